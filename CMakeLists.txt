@@ -1,0 +1,46 @@
+# bounce: real-time global illumination (PRT + RSM) in C on Vulkan.
+cmake_minimum_required(VERSION 3.25)
+project(bounce VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_C_STANDARD 17)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS ON)          # gnu17: M_PI, clock_gettime, mkstemp without feature macros
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(BOUNCE_WERROR "Treat warnings as errors" OFF)
+set(BOUNCE_SANITIZE "" CACHE STRING "Sanitizers for the whole build, e.g. address,undefined")
+option(BOUNCE_VIEWER "Build the GLFW viewer into the bounce executable" ON)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
+if(BOUNCE_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(BOUNCE_SANITIZE)
+  add_compile_options(-fsanitize=${BOUNCE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=${BOUNCE_SANITIZE})
+endif()
+
+find_package(Vulkan 1.3 REQUIRED COMPONENTS glslangValidator)
+find_package(OpenEXR 3.1 CONFIG REQUIRED)
+find_package(TinyGLTF CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+if(BOUNCE_VIEWER)
+  find_package(glfw3 3.3 REQUIRED)
+endif()
+
+# Where the third-party test data lives (beside the checkout); tests skip when it is absent.
+set(BOUNCE_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Third-party test data")
+
+add_subdirectory(shaders)
+add_subdirectory(src)
+
+enable_testing()
+add_subdirectory(tests)
+add_subdirectory(bench)

@@ -1,0 +1,56 @@
+// Images in memory: linear RGBA float, row 0 at the top. File formats: EXR (OpenEXR's C API, OpenEXRCore),
+// Radiance .hdr (stb_image), PNG previews (stb_image_write).
+#pragma once
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "core/log.h"
+
+// Larger images are refused before anything is allocated (16384 is also lavapipe's maxImageDimension2D).
+#define IMAGE_MAX_DIM 16384u
+#define IMAGE_MAX_PIXELS (1u << 28)
+
+typedef struct image {
+    uint32_t width, height;
+    float *px; // width*height*4 floats (RGBA), row-major, row 0 = top
+} image;
+
+// Checks the size (0, > IMAGE_MAX_DIM or > IMAGE_MAX_PIXELS -> BN_EINPUT naming `what`), then allocates zeros.
+bn_result image_alloc(image *img, uint32_t width, uint32_t height, const char *what);
+void image_free(image *img);
+static inline float *image_at(const image *img, uint32_t x, uint32_t y) { return img->px + 4 * ((uint64_t)y * img->width + x); }
+
+typedef struct image_load_info {
+    uint32_t nonfinite_replaced; // NaN/Inf samples replaced by 0 (a warning with the count is printed)
+    bool had_alpha;              // the file had an A channel (otherwise A = 1)
+    int channels;                // channels found (1 = Y/luminance, 3, 4)
+} image_load_info;
+
+// Loads EXR (by magic number) or Radiance .hdr. EXR: scanline or tiled, any compression OpenEXR supports,
+// half/float/uint channels; R,G,B,A / Y mapped by name (for layered files the layer named `layer`, NULL = the
+// un-prefixed channels, or the first layer when there are none); a data window smaller than the display
+// window is placed in it. NaN/Inf samples are replaced by 0 and counted. Logs one line and returns
+// BN_EINPUT for malformed, truncated or absurdly large files.
+bn_result image_load(const char *path, const char *layer, image *out, image_load_info *info);
+
+// One EXR layer: `name` "" = the main R,G,B,A channels, otherwise channels "<name>.R" etc.
+// `channels` 1 (Y), 3 (RGB) or 4 (RGBA); `data` holds width*height*channels floats interleaved, row 0 at top.
+typedef struct exr_layer {
+    const char *name;
+    int channels;
+    const float *data;
+} exr_layer;
+
+typedef enum exr_pixel { EXR_PIXEL_HALF, EXR_PIXEL_FLOAT } exr_pixel;
+
+// Writes a scanline EXR (ZIP compressed) through a temporary file renamed into place; refuses to replace an
+// existing file unless `overwrite`.
+bn_result exr_write_layers(const char *path, uint32_t width, uint32_t height, const exr_layer *layers, int layer_count,
+                           exr_pixel pixel, bool overwrite);
+bn_result exr_write(const char *path, const image *img, exr_pixel pixel, bool overwrite);
+
+// PNG preview: pixel * 2^exposure_ev, then the tone curve, then the sRGB transfer function, 8 bits.
+// Tone curve: the ACES filmic fit of Narkowicz (2015), x(2.51x+0.03)/(x(2.43x+0.59)+0.14), clamped to [0,1].
+// Non-finite pixels are written magenta so they cannot hide.
+bn_result png_write_preview(const char *path, const image *img, float exposure_ev, bool overwrite);
+void tonemap_pixel(const float rgb[3], float exposure_ev, uint8_t out[3]);

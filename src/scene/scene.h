@@ -1,0 +1,132 @@
+// A scene, in plain C: world-space triangle geometry, materials, textures, punctual lights and cameras.
+//
+// Conventions (docs/conventions.md): glTF world space, +Y up, right-handed, metres. Loading flattens the node
+// hierarchy: every mesh primitive instanced by a node becomes one scene_surface whose vertices are already in
+// world space (positions by the node's world matrix, normals by its inverse transpose, re-normalised; a node
+// with a negative determinant has its triangles' winding flipped so that front faces stay counter-clockwise).
+// All vertex attributes live in shared arrays indexed by the global vertex index; indices are global too.
+//
+// Units follow glTF: point and spot intensity in candela (lm/sr), directional in lux (lm/m^2), colour linear.
+// Emission is material.emissive * KHR_materials_emissive_strength, read as radiance in W/(sr m^2) units of
+// the renderer (the same scale as environment map texels).
+#pragma once
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "core/log.h"
+#include "core/vmath.h"
+
+#define SCENE_NAME_MAX 64
+
+typedef enum scene_alpha_mode { SCENE_ALPHA_OPAQUE, SCENE_ALPHA_MASK, SCENE_ALPHA_BLEND } scene_alpha_mode;
+
+typedef struct scene_material {
+    char name[SCENE_NAME_MAX];
+    float base_color[4];     // linear RGBA factor
+    int base_color_texture;  // index into scene.textures, -1 = none (texture is sRGB-encoded, uses TEXCOORD_0)
+    float metallic, roughness;
+    float emissive[3];       // linear, already multiplied by KHR_materials_emissive_strength
+    int emissive_texture;    // -1 = none (sRGB-encoded)
+    bool double_sided;
+    bool unlit;              // KHR_materials_unlit: shade with base colour only
+    scene_alpha_mode alpha_mode;
+    float alpha_cutoff;
+} scene_material;
+
+typedef enum scene_wrap { SCENE_WRAP_REPEAT, SCENE_WRAP_CLAMP, SCENE_WRAP_MIRROR } scene_wrap;
+
+typedef struct scene_texture {
+    char name[SCENE_NAME_MAX];
+    uint32_t width, height;
+    uint8_t *rgba8;          // width*height*4 bytes, as stored (sRGB for colour textures), row 0 = top (v = 0)
+    scene_wrap wrap_s, wrap_t;
+    bool nearest;            // magFilter NEAREST
+} scene_texture;
+
+typedef enum scene_light_type { SCENE_LIGHT_DIRECTIONAL, SCENE_LIGHT_POINT, SCENE_LIGHT_SPOT } scene_light_type;
+
+typedef struct scene_light {
+    char name[SCENE_NAME_MAX];
+    scene_light_type type;
+    float color[3];          // linear
+    float intensity;         // candela (point, spot) or lux (directional)
+    float position[3];       // world (point, spot)
+    float direction[3];      // world, unit: the direction the light travels (the node's -Z)
+    float range;             // 0 = infinite
+    float inner_cone, outer_cone; // radians (spot), 0 <= inner < outer <= pi/2
+} scene_light;
+
+typedef enum scene_camera_type { SCENE_CAMERA_PERSPECTIVE, SCENE_CAMERA_ORTHOGRAPHIC } scene_camera_type;
+
+typedef struct scene_camera {
+    char name[SCENE_NAME_MAX];
+    scene_camera_type type;
+    float yfov;              // radians (perspective)
+    float aspect;            // 0 = use the image's
+    float xmag, ymag;        // orthographic half extents
+    float znear, zfar;       // zfar 0 = infinite (perspective only)
+    mat4 world_from_camera;  // rigid (scale removed); camera looks down its -Z, +Y up
+} scene_camera;
+
+typedef struct scene_surface {
+    char name[SCENE_NAME_MAX]; // "<node>/<mesh>#<primitive>"
+    uint32_t first_index, index_count;   // into scene.indices (triangle list)
+    uint32_t first_vertex, vertex_count; // range of global vertices this surface uses
+    int material;                        // index into scene.materials (always valid)
+} scene_surface;
+
+typedef struct scene {
+    char name[256];          // file name or built-in name
+    uint64_t content_hash;   // hash of everything that affects rendering (geometry, materials, lights)
+
+    uint32_t vertex_count;
+    float *positions;        // 3 per vertex, world space
+    float *normals;          // 3 per vertex, world space, unit (generated when the file has none)
+    float *texcoords;        // 2 per vertex (TEXCOORD_0; zeros when absent), glTF UV: (0,0) = top-left
+    float *colors;           // 4 per vertex (COLOR_0; 1 when absent), linear, multiplies base colour
+
+    uint32_t index_count;    // multiple of 3
+    uint32_t *indices;       // global vertex indices, counter-clockwise front faces
+
+    uint32_t surface_count;
+    scene_surface *surfaces;
+    uint32_t material_count; // >= 1 (a default material is appended when a primitive has none)
+    scene_material *materials;
+    uint32_t texture_count;
+    scene_texture *textures;
+    uint32_t light_count;
+    scene_light *lights;
+    uint32_t camera_count;
+    scene_camera *cameras;
+
+    float bounds_min[3], bounds_max[3];
+    // Environment this scene is meant to be seen under, as an env spec (see image/envmap.h), "" = none.
+    // Read from the glTF scene's extras {"bounce": {"environment": "..."}}; --env overrides it.
+    char environment[256];
+} scene;
+
+typedef struct scene_load_opts {
+    bool verbose;            // print what was skipped (non-triangle primitives, unsupported optional extensions)
+    uint64_t max_bytes;      // refuse files/buffers bigger than this (0 = 2 GiB)
+} scene_load_opts;
+
+// Loads a .gltf/.glb file (see gltf.h for what is checked). On failure logs exactly one line
+// "<path>: <problem>" and returns BN_EINPUT (malformed or unsupported input) or BN_EFAIL.
+bn_result scene_load(const char *path, const scene_load_opts *opts, scene *out);
+void scene_free(scene *s);
+
+// Recomputes bounds and content_hash after any change.
+void scene_update_derived(scene *s);
+// Area-weighted vertex normals for a surface's triangles (used when a file has no normals).
+void scene_generate_normals(scene *s, const scene_surface *surf);
+
+// Built-in scenes (scene/builtin.c), by name; see scene_builtin_names(). Returns BN_EINPUT for an unknown name.
+bn_result scene_builtin(const char *name, scene *out);
+const char *const *scene_builtin_names(void); // NULL-terminated
+const char *scene_builtin_description(const char *name);
+// SCENE arguments: a path ending in .gltf/.glb, or a built-in name. NULL or "" = the default built-in scene.
+bn_result scene_open(const char *arg, const scene_load_opts *opts, scene *out);
+#define SCENE_DEFAULT "cornell"
+
+// Writes a scene as glTF 2.0 (.gltf with an embedded data: buffer): how scenes/ is produced from the built-ins.
+bn_result scene_write_gltf(const scene *s, const char *path, bool overwrite);
