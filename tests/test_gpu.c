@@ -1,0 +1,155 @@
+// The Vulkan layer on the default device with validation AND synchronization validation: buffers, images,
+// compute and graphics pipelines, push descriptors, specialization constants, timers, the shader table.
+#include <math.h>
+
+#include "gpu_test.h"
+#include "image/image.h"
+#include "shaders_gen.h"
+
+static gpu_shader shader(shader_id id) { return (gpu_shader){shader_blobs[id].name, shader_blobs[id].code, shader_blobs[id].size}; }
+
+static void test_shader_table(void)
+{
+    // Every embedded module is SPIR-V (magic number) and named after its source file.
+    for (int i = 0; i < SHADER_COUNT; i++) {
+        CHECK(shader_blobs[i].size >= 20 && shader_blobs[i].size % 4 == 0, "%s", shader_blobs[i].name);
+        CHECK(shader_blobs[i].code[0] == 0x07230203u, "%s: SPIR-V magic", shader_blobs[i].name);
+    }
+    CHECK(!strcmp(shader_blobs[SHADER_test_saxpy_comp].name, "test_saxpy.comp"));
+    CHECK(!strcmp(shader_blobs[SHADER_fullscreen_vert].name, "fullscreen.vert"));
+}
+
+static void test_buffers_and_compute(gpu_context *ctx)
+{
+    enum { N = 1000 };
+    float x[N], y[N], out[N];
+    for (int i = 0; i < N; i++) x[i] = (float)i, y[i] = 0.5f * (float)i;
+    gpu_buffer bx, by;
+    CHECK(gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "test.x", .size = sizeof x, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &bx) == BN_OK);
+    CHECK(gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "test.y", .size = sizeof y, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &by) == BN_OK);
+    CHECK(gpu_buffer_upload(ctx, &bx, 0, x, sizeof x) == BN_OK);
+    CHECK(gpu_buffer_upload(ctx, &by, 0, y, sizeof y) == BN_OK);
+    float offset = 0.25f;
+    uint32_t spec[1];
+    memcpy(spec, &offset, 4);
+    gpu_pipeline p;
+    gpu_binding b[] = {{0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}, {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+    CHECK(gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "test.saxpy", .shader = shader(SHADER_test_saxpy_comp),
+                                                               .bindings = b, .binding_count = 2, .push_size = 8,
+                                                               .spec = spec, .spec_count = 1}, &p) == BN_OK);
+    const char *names[] = {"saxpy"};
+    gpu_timer timer;
+    CHECK(gpu_timer_create(ctx, &(gpu_timer_desc){.name = "test.timer", .scope_names = names, .scope_count = 1}, &timer) == BN_OK);
+    VkCommandBuffer cmd = gpu_cmd_begin(ctx, "test.saxpy");
+    gpu_timer_frame_begin(ctx, &timer, cmd);
+    struct { float a; uint32_t n; } push = {2.0f, N};
+    // Two dispatches on the same y: the barrier between them is what synchronization validation checks.
+    gpu_timer_begin(ctx, &timer, cmd, 0);
+    for (int rep = 0; rep < 2; rep++) {
+        if (rep) gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+        gpu_bind(ctx, cmd, &p, (gpu_descriptor[]){{.binding = 0, .buffer = &bx}, {.binding = 1, .buffer = &by}}, 2);
+        gpu_push_constants(cmd, &p, &push, sizeof push);
+        vkCmdDispatch(cmd, gpu_groups(N, 64), 1, 1);
+    }
+    gpu_timer_end(ctx, &timer, cmd, 0);
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                       VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_TRANSFER_READ_BIT | VK_ACCESS_2_HOST_READ_BIT);
+    double wall_ms = -1;
+    CHECK(gpu_cmd_submit_wait(ctx, cmd, &wall_ms) == BN_OK);
+    CHECK(wall_ms >= 0);
+    gpu_timer_collect(ctx, &timer);
+    CHECK(isfinite(gpu_timer_ms(&timer, 0)) && gpu_timer_ms(&timer, 0) >= 0, "timer %.3f ms", gpu_timer_ms(&timer, 0));
+    CHECK(gpu_buffer_readback(ctx, &by, 0, out, sizeof out) == BN_OK);
+    int bad = 0;
+    for (int i = 0; i < N; i++) {
+        float want = y[i];
+        for (int rep = 0; rep < 2; rep++) want = 2.0f * x[i] + want + offset;
+        bad += fabsf(out[i] - want) > 1e-6f * fabsf(want);
+    }
+    CHECK(bad == 0, "%d wrong elements", bad);
+    gpu_timer_destroy(ctx, &timer);
+    gpu_pipeline_destroy(ctx, &p);
+    gpu_buffer_destroy(ctx, &bx);
+    gpu_buffer_destroy(ctx, &by);
+}
+
+static void test_images_and_graphics(gpu_context *ctx)
+{
+    // Upload an HDR image, run the display pass (full-screen triangle + tonemap.frag) into an RGBA8 target,
+    // read it back and compare with the CPU tone curve tonemap_pixel().
+    enum { W = 37, H = 23 };
+    float *hdr = bn_xcalloc(W * H * 4, sizeof(float));
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            float *p = hdr + 4 * (y * W + x);
+            p[0] = 0.01f * (float)x * (float)x, p[1] = 0.1f * (float)y, p[2] = (x + y) % 7 == 0 ? 100.0f : 0.02f, p[3] = 1;
+        }
+    gpu_image src, dst;
+    CHECK(gpu_image_create(ctx, &(gpu_image_desc){.name = "test.hdr", .format = VK_FORMAT_R32G32B32A32_SFLOAT, .width = W, .height = H,
+                                                  .usage = VK_IMAGE_USAGE_SAMPLED_BIT}, &src) == BN_OK);
+    CHECK(gpu_image_create(ctx, &(gpu_image_desc){.name = "test.ldr", .format = VK_FORMAT_R8G8B8A8_UNORM, .width = W, .height = H,
+                                                  .usage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT}, &dst) == BN_OK);
+    CHECK(gpu_image_upload(ctx, &src, 0, hdr, W * H * 16) == BN_OK);
+    float readback[W * H * 4];
+    CHECK(gpu_image_readback(ctx, &src, 0, readback, sizeof readback) == BN_OK);
+    CHECK(memcmp(readback, hdr, sizeof readback) == 0, "float image round trip");
+
+    VkSampler sampler;
+    CHECK(gpu_sampler_create(ctx, &(gpu_sampler_desc){.name = "test.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE}, &sampler) == BN_OK);
+    VkFormat fmt = VK_FORMAT_R8G8B8A8_UNORM;
+    gpu_pipeline p;
+    gpu_binding b[] = {{0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}};
+    CHECK(gpu_graphics_pipeline_create(ctx, &(gpu_graphics_desc){.name = "test.tonemap", .vert = shader(SHADER_fullscreen_vert),
+                                                                 .frag = shader(SHADER_tonemap_frag), .bindings = b, .binding_count = 1,
+                                                                 .push_size = 4, .color_formats = &fmt, .color_count = 1}, &p) == BN_OK);
+    float ev = 0.5f;
+    VkCommandBuffer cmd = gpu_cmd_begin(ctx, "test.tonemap");
+    gpu_image_to_sampled(ctx, cmd, &src);
+    gpu_render_begin(ctx, cmd, &(gpu_render_desc){.color = {&dst}, .color_count = 1, .clear = true});
+    gpu_bind(ctx, cmd, &p, (gpu_descriptor[]){{.binding = 0, .image = &src, .sampler = sampler}}, 1);
+    gpu_push_constants(cmd, &p, &ev, 4);
+    vkCmdDraw(cmd, 3, 1, 0, 0);
+    gpu_render_end(cmd);
+    CHECK(gpu_cmd_submit_wait(ctx, cmd, NULL) == BN_OK);
+    uint8_t ldr[W * H * 4];
+    CHECK(gpu_image_readback(ctx, &dst, 0, ldr, sizeof ldr) == BN_OK);
+    int worst = 0;
+    for (int i = 0; i < W * H; i++) {
+        uint8_t want[3];
+        tonemap_pixel(hdr + 4 * i, ev, want);
+        for (int c = 0; c < 3; c++) {
+            int d = abs((int)ldr[4 * i + c] - (int)want[c]);
+            if (d > worst) worst = d;
+        }
+    }
+    // UNORM conversion rounds to nearest; the CPU rounds too, float differences may flip one step.
+    CHECK(worst <= 1, "GPU tone curve differs from tonemap_pixel by %d/255", worst);
+    gpu_pipeline_destroy(ctx, &p);
+    gpu_sampler_destroy(ctx, sampler);
+    gpu_image_destroy(ctx, &src);
+    gpu_image_destroy(ctx, &dst);
+    free(hdr);
+}
+
+static void test_limits(gpu_context *ctx)
+{
+    // Absurd sizes are refused with one error line, not passed to the driver.
+    int before = log_error_count();
+    gpu_image img;
+    CHECK(gpu_image_create(ctx, &(gpu_image_desc){.name = "test.huge", .format = VK_FORMAT_R8G8B8A8_UNORM, .width = 1u << 20,
+                                                  .height = 4, .usage = VK_IMAGE_USAGE_SAMPLED_BIT}, &img) == BN_EINPUT);
+    CHECK(log_error_count() == before + 1);
+}
+
+int main(void)
+{
+    test_shader_table();
+    gpu_context ctx;
+    gpu_test_init(&ctx, true);
+    test_buffers_and_compute(&ctx);
+    test_images_and_graphics(&ctx);
+    test_limits(&ctx);
+    gpu_test_finish(&ctx);
+    return check_report();
+}
