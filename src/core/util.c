@@ -66,12 +66,35 @@ bn_result file_read_all(const char *path, size_t max_bytes, uint8_t **data, size
 bn_result out_file_begin(out_file *o, const char *path, bool overwrite)
 {
     memset(o, 0, sizeof *o);
-    if (!path || !*path) {
-        log_error("empty output path");
-        return BN_EINPUT;
-    }
+    bn_result r = out_file_check(path, overwrite);
+    if (r) return r;
     if (strlen(path) + 32 >= sizeof o->path) {
         log_error("%s: output path too long", path);
+        return BN_EINPUT;
+    }
+    char dir[2048];
+    path_dirname(path, dir, sizeof dir);
+    snprintf(o->path, sizeof o->path, "%s", path);
+    int n = snprintf(o->tmp_path, sizeof o->tmp_path, "%s/.%.1000s.tmp.XXXXXX", dir, path_basename(path));
+    if (n < 0 || (size_t)n >= sizeof o->tmp_path) {
+        log_error("%s: output path too long", path);
+        return BN_EINPUT;
+    }
+    int fd = mkstemp(o->tmp_path);
+    if (fd < 0) {
+        log_error("%s: cannot create a temporary file in %s: %s", path, dir, strerror(errno));
+        return BN_EFAIL;
+    }
+    fchmod(fd, 0644);
+    close(fd);
+    o->open = true;
+    return BN_OK;
+}
+
+bn_result out_file_check(const char *path, bool overwrite)
+{
+    if (!path || !*path) {
+        log_error("empty output path");
         return BN_EINPUT;
     }
     struct stat st;
@@ -91,20 +114,6 @@ bn_result out_file_begin(out_file *o, const char *path, bool overwrite)
         log_error("%s: folder %s does not exist", path, dir);
         return BN_EINPUT;
     }
-    snprintf(o->path, sizeof o->path, "%s", path);
-    int n = snprintf(o->tmp_path, sizeof o->tmp_path, "%s/.%.1000s.tmp.XXXXXX", dir, path_basename(path));
-    if (n < 0 || (size_t)n >= sizeof o->tmp_path) {
-        log_error("%s: output path too long", path);
-        return BN_EINPUT;
-    }
-    int fd = mkstemp(o->tmp_path);
-    if (fd < 0) {
-        log_error("%s: cannot create a temporary file in %s: %s", path, dir, strerror(errno));
-        return BN_EFAIL;
-    }
-    fchmod(fd, 0644);
-    close(fd);
-    o->open = true;
     return BN_OK;
 }
 

@@ -24,6 +24,8 @@ typedef struct out_file {
 // temporary name next to it. The caller writes tmp_path (by name or via out_file_fopen) and then commits.
 bn_result out_file_begin(out_file *o, const char *path, bool overwrite);
 bn_result out_file_commit(out_file *o); // fsync + rename; logs on failure and removes the temporary
+// The same checks as out_file_begin without reserving anything: lets a command refuse before long work.
+bn_result out_file_check(const char *path, bool overwrite);
 void out_file_abort(out_file *o);       // removes the temporary (safe to call twice)
 // Convenience: writes `size` bytes atomically.
 bn_result file_write_atomic(const char *path, const void *data, size_t size, bool overwrite);
