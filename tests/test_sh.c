@@ -3,6 +3,7 @@
 // the float 2-thread projection. Closed forms and exact quadratures are the references; tolerances are derived in
 // the comments (and in docs/sh.md).
 #include <math.h>
+#include <stdlib.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -192,8 +193,390 @@ static void test_basis(void)
     CHECK(worst_add < 1e-12, "addition theorem %.3g", worst_add);
 }
 
+
+// ---- solid angles and projection ---------------------------------------------------------------------------------
+static void test_solid_angles(void)
+{
+    const uint32_t sizes[][2] = {{8, 4}, {7, 3}, {128, 64}, {512, 256}, {1024, 512}, {4096, 2048}};
+    for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++) {
+        uint32_t w = sizes[s][0], h = sizes[s][1];
+        double sum = 0, mid = 0, worst_ratio = 0;
+        for (uint32_t j = 0; j < h; j++) {
+            double o = sh_latlong_solid_angle_sr(w, h, j);
+            double om = (2 * M_PI / w) * (M_PI / h) * sin(M_PI * (j + 0.5) / h);
+            double cosdiff = cos(M_PI * j / h) - cos(M_PI * (j + 1) / h); // loses digits to cancellation
+            sum += w * o, mid += w * om;
+            worst_ratio = fmax(worst_ratio, fabs(o / om - sin(M_PI / (2 * h)) / (M_PI / (2 * h))));
+            CHECK_NEAR(o * w / (2 * M_PI), cosdiff, 4e-16);
+        }
+        CHECK_REL(sum, 4 * M_PI, 1e-13, 0);
+        CHECK(worst_ratio < 1e-14, "exact = midpoint * sinc(pi/2H): %.3g", worst_ratio);
+        if (h == 256) {
+            printf("solid angles %ux%u: exact sum - 4pi = %.2e (relative); midpoint sum - 4pi = %.2e\n", w, h,
+                   sum / (4 * M_PI) - 1, mid / (4 * M_PI) - 1);
+            CHECK(mid / (4 * M_PI) - 1 > 1e-6, "the midpoint weights miss the 1e-6 requirement at H = 256");
+        }
+    }
+}
+
+// Quadrature error of texel-centre sampling with exact texel solid angles, for a band-limited integrand g (for
+// the projection tests, the product of a basis function of band <= L-1 with a band-limited map). About the map's
+// polar axis (+Y) the phi sum is exact for trigonometric degree < W, leaving 2pi gbar(theta), the phi average.
+// Omega_j = (2pi/W) 2 sin(theta_j) sin(Delta/2), Delta = pi/H, so the rule is sinc(Delta/2) times the midpoint
+// rule on h(theta) = 2pi gbar(theta) sin(theta); Euler-Maclaurin for the midpoint rule gives
+//   M[h] = I + (Delta^2/24) (h'(0) - h'(pi)) + O(Delta^4) = I + (Delta^2/24) 2pi (g(N) + g(S)) + O(Delta^4),
+//   Q = sinc(Delta/2) M[h] = I + (Delta^2/24) (2pi (g(N) + g(S)) - I) + O(Delta^4).
+// For g = Y_a Y_b with bands <= l, |g| <= (2l+1)/(4pi) at any point (addition theorem) and |I| <= 1, so
+//   |Q - I| <= (Delta^2/24) (2l + 2) = (Delta^2/24) 2L  (l = L-1).
+// The tests allow 1.5x that (the O(Delta^4) term) plus 1e-6 for the float storage of the map.
+static double centre_rule_tol(int order, uint32_t h)
+{
+    double d = M_PI / h;
+    return 1.5 * d * d / 24.0 * (2.0 * (order - 1) + 2.0) + 1e-6;
+}
+
+static void test_projection(void)
+{
+    // Constant map: L00 = sqrt(4pi) v (exact solid angles sum to 4pi), every other coefficient within the rule's
+    // error (the constant is band-limited, so only the theta rule errs).
+    const double v[3] = {0.25, 1.0, 3.5};
+    image cm = make_map(128, 64, fn_const, (void *)v);
+    sh_coeffs c, c2;
+    CHECK(sh_project_latlong_d(10, &cm, "constant", &c) == BN_OK);
+    double worst = 0;
+    for (int k = 1; k < 100; k++)
+        for (int ch = 0; ch < 3; ch++) worst = fmax(worst, fabs(c.c[k][ch]) / v[ch]);
+    for (int ch = 0; ch < 3; ch++) CHECK_REL(c.c[0][ch], sqrt(4 * M_PI) * v[ch], 1e-12, 0);
+    printf("constant 128x64 map, order 10: max |c_k|/v (k > 0) = %.2e (tolerance %.2e)\n", worst, centre_rule_tol(10, 64));
+    CHECK(worst < centre_rule_tol(10, 64), "%.3g", worst);
+
+    // Determinism and the three entry points agree bit for bit (same texel order, same batches).
+    CHECK(sh_project_latlong_d(10, &cm, "constant", &c2) == BN_OK);
+    CHECK(memcmp(&c, &c2, sizeof c) == 0, "same input, same bits");
+    double *omega = bn_xmalloc(sizeof(double) * 128 * 64);
+    for (uint32_t j = 0; j < 64; j++)
+        for (uint32_t i = 0; i < 128; i++) omega[j * 128 + i] = sh_latlong_solid_angle_sr(128, 64, j);
+    sh_image_mapping map;
+    sh_latlong_mapping(&cm, &map);
+    map.solid_angle_sr = NULL, map.solid_angles_sr = omega;
+    CHECK(sh_project_image_d(10, &cm, &map, "constant", &c2) == BN_OK);
+    CHECK(memcmp(&c, &c2, sizeof c) == 0, "solid-angle array = callback");
+    sh_texel *tx = bn_xmalloc(sizeof(sh_texel) * 128 * 64);
+    for (uint32_t j = 0; j < 64; j++)
+        for (uint32_t i = 0; i < 128; i++) {
+            sh_texel *t = &tx[j * 128 + i];
+            envmap_dir_d((i + 0.5) / 128, (j + 0.5) / 64, t->dir);
+            t->solid_angle_sr = omega[j * 128 + i];
+            for (int ch = 0; ch < 3; ch++) t->rgb[ch] = image_at(&cm, i, j)[ch];
+        }
+    CHECK(sh_project_texels_d(10, tx, 128 * 64, "texels", &c2) == BN_OK);
+    CHECK(memcmp(&c, &c2, sizeof c) == 0, "texel array = image");
+    // Bad input: one error line, BN_EINPUT, zeroed output.
+    tx[77].rgb[1] = NAN;
+    int errs = log_error_count();
+    CHECK(sh_project_texels_d(3, tx, 128 * 64, "nan-texels", &c2) == BN_EINPUT);
+    CHECK(log_error_count() == errs + 1);
+    CHECK(c2.c[0][0] == 0.0);
+    free(tx);
+    free(omega);
+    image_free(&cm);
+
+    // A map made of one basis function projects to the unit vector, within the rule's error; the error falls as
+    // Delta^2 (halving the texel size divides it by 4).
+    double worst_at[2] = {0, 0};
+    const uint32_t hs[2] = {32, 64};
+    for (int r = 0; r < 2; r++)
+        for (int k = 0; k < 100; k++) {
+            sh_coeffs e;
+            sh_coeffs_zero(&e, 10);
+            e.c[k][0] = e.c[k][1] = e.c[k][2] = 1.0;
+            image bm = make_map(2 * hs[r], hs[r], fn_sh, &e);
+            CHECK(sh_project_latlong_d(10, &bm, "basis map", &c) == BN_OK);
+            worst_at[r] = fmax(worst_at[r], max_abs_diff(&c, &e));
+            image_free(&bm);
+        }
+    printf("one-basis maps, order 10: max error %.2e at 64x32 (tol %.2e), %.2e at 128x64 (tol %.2e), ratio %.2f\n",
+           worst_at[0], centre_rule_tol(10, 32), worst_at[1], centre_rule_tol(10, 64), worst_at[0] / worst_at[1]);
+    CHECK(worst_at[0] < centre_rule_tol(10, 32), "%.3g", worst_at[0]);
+    CHECK(worst_at[1] < centre_rule_tol(10, 64), "%.3g", worst_at[1]);
+    CHECK(worst_at[0] / worst_at[1] > 3.5 && worst_at[0] / worst_at[1] < 4.5, "second-order convergence");
+}
+
+// ---- irradiance ------------------------------------------------------------------------------------------------
+static void test_irradiance(void)
+{
+    CHECK_NEAR(sh_cosine_lobe_A(0), M_PI, 1e-15);
+    CHECK_NEAR(sh_cosine_lobe_A(1), 2 * M_PI / 3, 1e-15);
+    CHECK_NEAR(sh_cosine_lobe_A(2), M_PI / 4, 1e-15);
+    CHECK(sh_cosine_lobe_A(3) == 0.0 && sh_cosine_lobe_A(5) == 0.0 && sh_cosine_lobe_A(9) == 0.0);
+    CHECK_NEAR(sh_cosine_lobe_A(4), -M_PI / 24, 1e-15);
+    CHECK_NEAR(sh_cosine_lobe_A(6), M_PI / 64, 1e-15);
+    // Against A_l = 2pi int_0^1 z P_l(z) dz by 16-node Gauss-Legendre on [0, 1] (exact to degree 31).
+    double x[16], w[16], worst = 0;
+    sh_gauss_legendre_d(16, x, w);
+    for (int l = 0; l <= 20; l++) {
+        double s = 0;
+        for (int i = 0; i < 16; i++) {
+            double z = 0.5 * (x[i] + 1);
+            s += 0.5 * w[i] * z * sh_legendre_poly_d(l, z);
+        }
+        worst = fmax(worst, fabs(2 * M_PI * s - sh_cosine_lobe_A(l)));
+    }
+    CHECK(worst < 1e-13, "A_l closed form vs quadrature: %.3g", worst);
+    // Zonal coefficients of max(cos, 0) (formulas.md 3.3): A_l = sqrt(4pi/(2l+1)) z_l.
+    CHECK_NEAR(sh_cosine_lobe_A(0) / sqrt(4 * M_PI), 0.886227, 5e-7);
+    CHECK_NEAR(sh_cosine_lobe_A(1) / sqrt(4 * M_PI / 3), 1.023327, 5e-7);
+    CHECK_NEAR(sh_cosine_lobe_A(2) / sqrt(4 * M_PI / 5), 0.495416, 5e-7);
+
+    // White furnace: a constant map of 1 gives E = pi in every direction, within the projection's rule error
+    // carried through the A_l.
+    const double one[3] = {1, 1, 1};
+    image fm = make_map(256, 128, fn_const, (void *)one);
+    for (int order = 1; order <= 10; order++) {
+        sh_coeffs c, e;
+        CHECK(sh_project_latlong_d(order, &fm, "furnace", &c) == BN_OK);
+        sh_irradiance(&c, &e);
+        double worst_e = 0;
+        for (int t = 0; t < 50; t++) {
+            double d[3], rgb[3];
+            rnd_dir(d);
+            sh_eval_sum_d(&e, d, rgb);
+            for (int ch = 0; ch < 3; ch++) worst_e = fmax(worst_e, fabs(rgb[ch] - M_PI));
+        }
+        // E - pi = sum_{l>0} A_l sum_m c_lm Y_lm with |c_lm| <= rule tol and |sum_m c_lm Y_lm| <= (2l+1)/sqrt(4pi) max|c|
+        double tol_e = 0;
+        for (int l = 1; l < order; l++) tol_e += fabs(sh_cosine_lobe_A(l)) * (2 * l + 1) / sqrt(4 * M_PI);
+        tol_e = tol_e * centre_rule_tol(order, 128) + 1e-13;
+        CHECK(worst_e <= tol_e, "furnace order %d: |E - pi| = %.3g > %.3g", order, worst_e, tol_e);
+        if (order == 3 || order == 10) printf("furnace 256x128, order %d: max |E - pi| = %.2e\n", order, worst_e);
+    }
+    image im;
+    CHECK(image_alloc(&im, 16, 8, "irradiance image") == BN_OK);
+    sh_coeffs c0;
+    sh_coeffs_zero(&c0, 3);
+    for (int ch = 0; ch < 3; ch++) c0.c[0][ch] = sqrt(4 * M_PI);
+    sh_reconstruct_latlong(&c0, true, &im);
+    CHECK_NEAR(image_at(&im, 5, 3)[1], M_PI, 1e-6);
+    CHECK_NEAR(image_at(&im, 0, 0)[2], M_PI, 1e-6);
+    image_free(&im);
+    image_free(&fm);
+
+    // Grace Cathedral, raw prefilter.c output (formulas.md 3.8) and the golden values of Eq. 13.
+    static const double grace[9][3] = {
+        {0.078908, 0.043710, 0.054161},    {0.039499, 0.034989, 0.060488},   {-0.033974, -0.018236, -0.026940},
+        {-0.029213, -0.005562, 0.000944},  {-0.011141, -0.005090, -0.012231}, {-0.026240, -0.022401, -0.047479},
+        {-0.015570, -0.009471, -0.014733}, {0.056014, 0.021444, 0.013915},    {0.021205, -0.005432, -0.030374}};
+    sh_coeffs g, ge;
+    sh_coeffs_zero(&g, 3);
+    memcpy(g.c, grace, sizeof grace);
+    sh_irradiance(&g, &ge);
+    const double dirs[4][3] = {{0, 0, 1}, {0, 0, -1}, {1, 0, 0}, {0, 1, 0}};
+    const double golden[4][3] = {{0.027450, 0.015383, 0.013132},
+                                 {0.096983, 0.052706, 0.068268},
+                                 {0.052991, 0.033061, 0.039583},
+                                 {0.105110, 0.079219, 0.126579}};
+    for (int i = 0; i < 4; i++) {
+        double rgb[3];
+        sh_eval_sum_d(&ge, dirs[i], rgb);
+        for (int ch = 0; ch < 3; ch++) CHECK_NEAR(rgb[ch], golden[i][ch], 6e-7); // golden rounded to 6 decimals
+    }
+    // Eq. 13 with prefilter's 6-decimal c1..c5, and the quadratic form n^T M n with prefilter's printed matrices.
+    static const double M[3][4][4] = {
+        {{0.009098, -0.004780, 0.024033, -0.014947}, {-0.004780, -0.009098, -0.011258, 0.020210},
+         {0.024033, -0.011258, -0.011570, -0.017383}, {-0.014947, 0.020210, -0.017383, 0.073787}},
+        {{-0.002331, -0.002184, 0.009201, -0.002846}, {-0.002184, 0.002331, -0.009611, 0.017903},
+         {0.009201, -0.009611, -0.007038, -0.009331}, {-0.002846, 0.017903, -0.009331, 0.041083}},
+        {{-0.013032, -0.005248, 0.005970, 0.000483}, {-0.005248, 0.013032, -0.020370, 0.030949},
+         {0.005970, -0.020370, -0.010948, -0.013784}, {0.000483, 0.030949, -0.013784, 0.051648}}};
+    const double c1 = 0.429043, c2 = 0.511664, c3 = 0.743125, c4 = 0.886227, c5 = 0.247708;
+    double worst13 = 0, worstM = 0;
+    for (int t = 0; t < 100; t++) {
+        double d[3], rgb[3];
+        rnd_dir(d);
+        sh_eval_sum_d(&ge, d, rgb);
+        double x = d[0], y = d[1], z = d[2], n4[4] = {x, y, z, 1};
+        for (int ch = 0; ch < 3; ch++) {
+            const double *L = &grace[0][ch];
+#define Lk(k) L[3 * (k)]
+            double e13 = c1 * Lk(8) * (x * x - y * y) + c3 * Lk(6) * z * z + c4 * Lk(0) - c5 * Lk(6) +
+                         2 * c1 * (Lk(4) * x * y + Lk(7) * x * z + Lk(5) * y * z) + 2 * c2 * (Lk(3) * x + Lk(1) * y + Lk(2) * z);
+#undef Lk
+            double eM = 0;
+            for (int a = 0; a < 4; a++)
+                for (int b = 0; b < 4; b++) eM += n4[a] * M[ch][a][b] * n4[b];
+            worst13 = fmax(worst13, fabs(rgb[ch] - e13));
+            worstM = fmax(worstM, fabs(rgb[ch] - eM));
+        }
+    }
+    printf("Grace irradiance: max |E - Eq.13| = %.2e, max |E - n^T M n| = %.2e\n", worst13, worstM);
+    CHECK(worst13 < 1e-6, "%.3g", worst13);  // c_i rounded to 6 decimals: <= 5e-7 * sum |L| terms
+    CHECK(worstM < 8e-6, "%.3g", worstM);    // 16 entries of M rounded to 6 decimals
+}
+
+// ---- rotation --------------------------------------------------------------------------------------------------
+static void rotate_reference(const sh_coeffs *f, const double R[3][3], const sh_quadrature *q, sh_coeffs *g)
+{
+    // g_k = int f(R^-1 w) Y_k(w) dw on the exact rule (f band-limited to the same order).
+    sh_coeffs_zero(g, f->order);
+    double y[SH_MAX_COEFFS];
+    for (uint32_t i = 0; i < q->count; i++) {
+        double src[3], v[3];
+        mat_t_vec(R, q->dir[i], src);
+        sh_eval_sum_d(f, src, v);
+        sh_eval_d(f->order, q->dir[i], y);
+        for (int k = 0; k < sh_count(f->order); k++)
+            for (int ch = 0; ch < 3; ch++) g->c[k][ch] += q->weight_sr[i] * v[ch] * y[k];
+    }
+}
+
+static void test_rotation(void)
+{
+    sh_quadrature q;
+    BN_CHECK(sh_quadrature_create(12, 24, &q) == BN_OK);
+    double worst_proj = 0, worst_orth = 0, worst_energy = 0, worst_comp = 0;
+    for (int t = 0; t < 8; t++) {
+        double R[3][3], R2[3][3], R12[3][3];
+        rnd_rotation(R), rnd_rotation(R2);
+        mat_mul(R, R2, R12);
+        sh_coeffs f, g, gref, h1, h2;
+        rnd_coeffs(&f, 10);
+        sh_rotation rot, rot2, rot12;
+        sh_rotation_init(&rot, 10, R);
+        sh_rotation_init(&rot2, 10, R2);
+        sh_rotation_init(&rot12, 10, R12);
+        sh_rotation_apply(&rot, &f, &g);
+        rotate_reference(&f, R, &q, &gref);
+        worst_proj = fmax(worst_proj, max_abs_diff(&g, &gref));
+        // composition: D(R1 R2) f = D(R1) (D(R2) f)
+        sh_rotation_apply(&rot2, &f, &h1);
+        sh_rotation_apply(&rot, &h1, &h1);
+        sh_rotation_apply(&rot12, &f, &h2);
+        worst_comp = fmax(worst_comp, max_abs_diff(&h1, &h2));
+        // orthogonality of each band matrix
+        for (int l = 0; l < 10; l++) {
+            const double *d = sh_rotation_band(&rot, l);
+            int n = 2 * l + 1;
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j < n; j++) {
+                    double s = 0;
+                    for (int k = 0; k < n; k++) s += d[i * n + k] * d[j * n + k];
+                    worst_orth = fmax(worst_orth, fabs(s - (i == j)));
+                }
+        }
+        double e0[30], e1[30];
+        sh_band_energy(&f, e0), sh_band_energy(&g, e1);
+        for (int k = 0; k < 30; k++) worst_energy = fmax(worst_energy, fabs(e0[k] - e1[k]) / fmax(e0[k], 1e-300));
+    }
+    printf("rotation, order 10, 8 random rotations: |D f - reprojection| %.2e, |D(R1R2) - D(R1)D(R2)| %.2e, "
+           "|D D^T - I| %.2e, band energy rel. change %.2e\n", worst_proj, worst_comp, worst_orth, worst_energy);
+    CHECK(worst_proj < 1e-9, "%.3g", worst_proj);
+    CHECK(worst_comp < 1e-12, "%.3g", worst_comp);
+    CHECK(worst_orth < 1e-12, "%.3g", worst_orth);
+    CHECK(worst_energy < 1e-12, "%.3g", worst_energy);
+    // Lower orders are the leading blocks of the same matrices.
+    double R[3][3];
+    rnd_rotation(R);
+    sh_rotation r3, r10;
+    sh_rotation_init(&r3, 3, R);
+    sh_rotation_init(&r10, 10, R);
+    CHECK(memcmp(r3.m, r10.m, sizeof(double) * 35) == 0);
+    sh_quadrature_destroy(&q);
+
+    // Euler convention: R = Ry(yaw) Rx(pitch) Rz(roll), right-handed.
+    double E[3][3], v[3];
+    const double X[3] = {1, 0, 0}, Y[3] = {0, 1, 0};
+    sh_rotation_matrix_euler_deg(90, 0, 0, E);
+    mat_vec(E, X, v);
+    CHECK(fabs(v[0]) < 1e-15 && fabs(v[1]) < 1e-15 && fabs(v[2] + 1) < 1e-15, "yaw +90: +X -> -Z");
+    sh_rotation_matrix_euler_deg(0, 90, 0, E);
+    mat_vec(E, Y, v);
+    CHECK(fabs(v[2] - 1) < 1e-15, "pitch +90: +Y -> +Z");
+    sh_rotation_matrix_euler_deg(0, 0, 90, E);
+    mat_vec(E, X, v);
+    CHECK(fabs(v[1] - 1) < 1e-15, "roll +90: +X -> +Y");
+    double A[3][3], B[3][3], C[3][3], AB[3][3], ABC[3][3];
+    sh_rotation_matrix_euler_deg(30, 0, 0, A);
+    sh_rotation_matrix_euler_deg(0, -50, 0, B);
+    sh_rotation_matrix_euler_deg(0, 0, 70, C);
+    mat_mul(A, B, AB);
+    mat_mul(AB, C, ABC);
+    sh_rotation_matrix_euler_deg(30, -50, 70, E);
+    double we = 0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) we = fmax(we, fabs(E[i][j] - ABC[i][j]));
+    CHECK(we < 1e-15, "R = Ry Rx Rz");
+
+    // A map rotated by a rotation that permutes the lat-long texels projects EXACTLY (to rounding) to the rotated
+    // coefficients: the rule is invariant, so sum Omega f(R^-1 w_i) Y(w_i) = D sum Omega f(w_j) Y(w_j).
+    // yaw +90 (Euler) shifts the image left by W/4; a half-turn about X maps column i to (3W/2 - 1 - i) mod W and
+    // row j to H - 1 - j.
+    disk dk = {{0.3, 0.8, -0.52}, cos(0.3), {4, 2, 1}, 0.1};
+    double nd = sqrt(0.09 + 0.64 + 0.2704);
+    for (int i = 0; i < 3; i++) dk.dir[i] /= nd;
+    const uint32_t W = 128, H = 64;
+    image f = make_map(W, H, fn_disk, &dk), g1, g2;
+    BN_CHECK(image_alloc(&g1, W, H, "yaw") == BN_OK && image_alloc(&g2, W, H, "x180") == BN_OK);
+    for (uint32_t j = 0; j < H; j++)
+        for (uint32_t i = 0; i < W; i++) {
+            memcpy(image_at(&g1, (i + 3 * W / 4) % W, j), image_at(&f, i, j), 16);
+            memcpy(image_at(&g2, (3 * W / 2 - 1 - i) % W, H - 1 - j), image_at(&f, i, j), 16);
+        }
+    sh_coeffs cf, cg1, cg2, rf1, rf2;
+    CHECK(sh_project_latlong_d(10, &f, "f", &cf) == BN_OK);
+    CHECK(sh_project_latlong_d(10, &g1, "g1", &cg1) == BN_OK);
+    CHECK(sh_project_latlong_d(10, &g2, "g2", &cg2) == BN_OK);
+    const double Rx180[3][3] = {{1, 0, 0}, {0, -1, 0}, {0, 0, -1}};
+    sh_rotation_matrix_euler_deg(90, 0, 0, E);
+    sh_rotation ry, rx;
+    sh_rotation_init(&ry, 10, E);
+    sh_rotation_init(&rx, 10, Rx180);
+    sh_rotation_apply(&ry, &cf, &rf1);
+    sh_rotation_apply(&rx, &cf, &rf2);
+    double d1 = max_abs_diff(&rf1, &cg1), d2 = max_abs_diff(&rf2, &cg2);
+    printf("permuting rotations of a 128x64 disk map: |D proj(f) - proj(f o R^-1)| = %.2e (yaw 90), %.2e (x 180)\n", d1, d2);
+    CHECK(d1 < 1e-12 && d2 < 1e-12, "%.3g %.3g", d1, d2);
+    double ef[30], eg[30];
+    sh_band_energy(&cf, ef), sh_band_energy(&cg2, eg);
+    for (int k = 0; k < 30; k++) CHECK_REL(ef[k], eg[k], 1e-11, 1e-15);
+    image_free(&g1);
+    image_free(&g2);
+
+    // An arbitrary rotation of a band-limited map: the two sides differ only by the rule's error on each.
+    sh_coeffs b, cb, cbr, rb;
+    rnd_coeffs(&b, 5);
+    double Rr[3][3];
+    sh_rotation_matrix_euler_deg(37, -21, 12, Rr);
+    image bm = make_map(256, 128, fn_sh, &b);
+    sh_rotation r5;
+    sh_rotation_init(&r5, 5, Rr);
+    sh_coeffs bro;
+    sh_rotation_apply(&r5, &b, &bro); // the rotated function is the band-limited expansion D b
+    image bmr = make_map(256, 128, fn_sh, &bro);
+    CHECK(sh_project_latlong_d(5, &bm, "b", &cb) == BN_OK);
+    CHECK(sh_project_latlong_d(5, &bmr, "b rotated", &cbr) == BN_OK);
+    sh_rotation_apply(&r5, &cb, &rb);
+    // Each projected coefficient errs by at most sum_k |b_k| tol (per channel); D is orthogonal per band, so the
+    // max-norm of D e is at most sqrt(2l+1) max|e| <= 3 max|e| at order 5; plus the other side's error.
+    double dr = max_abs_diff(&rb, &cbr), scale = 0;
+    for (int ch = 0; ch < 3; ch++) {
+        double sc = 0;
+        for (int k = 0; k < 25; k++) sc += fabs(b.c[k][ch]);
+        scale = fmax(scale, sc);
+    }
+    double tol_rot = (3 + 1) * scale * centre_rule_tol(5, 128);
+    printf("rotated 256x128 band-limited map (37,-21,12): |D proj(f) - proj(rotated)| = %.2e (tol %.2e)\n", dr, tol_rot);
+    CHECK(dr < tol_rot, "%.3g", dr);
+    image_free(&bm);
+    image_free(&bmr);
+    image_free(&f);
+}
+
 int main(void)
 {
     test_basis();
+    test_solid_angles();
+    test_projection();
+    test_irradiance();
+    test_rotation();
     return check_report();
 }
