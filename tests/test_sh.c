@@ -571,6 +571,247 @@ static void test_rotation(void)
     image_free(&f);
 }
 
+// ---- windows, global minimum, automatic window, ringing, reconstruction -------------------------------------------
+static double min3(const double v[3]) { return fmin(v[0], fmin(v[1], v[2])); }
+static double windowed_min_of(const sh_coeffs *c, sh_window_kind kind, double param, bool irr)
+{
+    sh_coeffs w = *c;
+    if (irr) sh_irradiance(&w, &w);
+    sh_window win = {kind, param};
+    sh_window_apply(&win, &w);
+    double mv[3], md[3][3];
+    sh_find_min(&w, mv, md);
+    return min3(mv);
+}
+
+static void test_windows(void)
+{
+    double sg[SH_MAX_ORDER];
+    sh_window w;
+    CHECK(sh_window_parse("sloan", &w) && w.kind == SH_WINDOW_SLOAN && w.param == SH_SLOAN_DEFAULT_LAMBDA);
+    CHECK(sh_window_parse("sloan:0.02", &w) && w.param == 0.02);
+    CHECK(sh_window_parse("hann:4.5", &w) && w.kind == SH_WINDOW_HANN && w.param == 4.5);
+    CHECK(sh_window_parse("lanczos", &w) && w.kind == SH_WINDOW_LANCZOS && w.param == 0);
+    CHECK(sh_window_parse("none", &w) && w.kind == SH_WINDOW_NONE);
+    CHECK(!sh_window_parse("none:2", &w) && !sh_window_parse("sloan:-1", &w) && !sh_window_parse("hann:", &w) &&
+          !sh_window_parse("hanning", &w) && !sh_window_parse("auto", &w) && !sh_window_parse("sloan:1x", &w));
+    sh_window_weights(&(sh_window){SH_WINDOW_SLOAN, 0.005}, 10, sg);
+    CHECK_NEAR(sg[0], 1, 0);
+    CHECK_NEAR(sg[1], 1 / 1.02, 1e-15);
+    CHECK_NEAR(sg[9], 1 / (1 + 0.005 * 81 * 100), 1e-15);
+    sh_window_weights(&(sh_window){SH_WINDOW_HANN, 0}, 4, sg); // w = L = 4
+    CHECK_NEAR(sg[1], 0.5 * (1 + cos(M_PI / 4)), 1e-15);
+    CHECK_NEAR(sg[2], 0.5, 1e-15);
+    CHECK(sg[4] == 0 && sg[9] == 0, "bands beyond the order are zero");
+    sh_window_weights(&(sh_window){SH_WINDOW_LANCZOS, 3}, 10, sg);
+    CHECK_NEAR(sg[1], sin(M_PI / 3) / (M_PI / 3), 1e-15);
+    CHECK(sg[3] == 0 && sg[5] == 0, "lanczos cutoff");
+    sh_window_weights(&(sh_window){SH_WINDOW_HANN, INFINITY}, 10, sg);
+    CHECK(sg[9] == 1, "infinite cutoff = no window");
+
+    // Global minimum, closed form: order-3 irradiance of a unit directional light along d is
+    // E(t) = (1/4)(3/8 + 2t + 15t^2/8), t = n.d, minimal on the ring t = -8/15 with E = -19/480.
+    sh_coeffs e;
+    double d[3] = {0.2, -0.5, 0.7}, y[SH_MAX_COEFFS];
+    double nd = sqrt(0.04 + 0.25 + 0.49);
+    for (int i = 0; i < 3; i++) d[i] /= nd;
+    sh_coeffs_zero(&e, 3);
+    sh_eval_d(3, d, y);
+    for (int k = 0; k < 9; k++)
+        for (int ch = 0; ch < 3; ch++) e.c[k][ch] = y[k] * (ch + 1);
+    sh_irradiance(&e, &e);
+    double mv[3], md[3][3];
+    sh_find_min(&e, mv, md);
+    for (int ch = 0; ch < 3; ch++) {
+        CHECK_NEAR(mv[ch], -19.0 / 480.0 * (ch + 1), 1e-12);
+        CHECK_NEAR(md[ch][0] * d[0] + md[ch][1] * d[1] + md[ch][2] * d[2], -8.0 / 15.0, 1e-5);
+    }
+    // Random expansions against brute force on 40k random directions: the search must find at least as low.
+    double worst_gap = -INFINITY;
+    for (int t = 0; t < 6; t++) {
+        int order = t < 2 ? 3 : t < 4 ? 6 : 10;
+        sh_coeffs c;
+        rnd_coeffs(&c, order);
+        sh_find_min(&c, mv, md);
+        double brute[3] = {INFINITY, INFINITY, INFINITY};
+        for (int i = 0; i < 40000; i++) {
+            double dd[3], v[3];
+            rnd_dir(dd);
+            sh_eval_sum_d(&c, dd, v);
+            for (int ch = 0; ch < 3; ch++) brute[ch] = fmin(brute[ch], v[ch]);
+        }
+        for (int ch = 0; ch < 3; ch++) {
+            double v[3];
+            sh_eval_sum_d(&c, md[ch], v);
+            CHECK_NEAR(v[ch], mv[ch], 1e-12); // the reported direction gives the reported value
+            worst_gap = fmax(worst_gap, mv[ch] - brute[ch]);
+        }
+    }
+    printf("global minimum: search - brute force (40k points), worst = %.2e (must be <= 0)\n", worst_gap);
+    CHECK(worst_gap <= 1e-12, "%.3g", worst_gap);
+
+    // Automatic windows on a ringing case: a bright disk (0.3 rad) on a dim background, order 10.
+    disk dk = {{0, 0.6, 0.8}, cos(0.3), {20, 10, 5}, 0.05};
+    image dm = make_map(256, 128, fn_disk, &dk);
+    sh_coeffs c;
+    CHECK(sh_project_latlong_d(10, &dm, "disk", &c) == BN_OK);
+    double m_none = windowed_min_of(&c, SH_WINDOW_NONE, 0, false);
+    CHECK(m_none < 0, "the unwindowed disk rings below zero: %.3g", m_none);
+    const sh_window_kind fams[3] = {SH_WINDOW_SLOAN, SH_WINDOW_HANN, SH_WINDOW_LANCZOS};
+    for (int f = 0; f < 3; f++) {
+        sh_window chosen;
+        sh_auto_window_info info;
+        CHECK(sh_window_auto(&c, fams[f], false, &chosen, &info));
+        CHECK(chosen.kind == fams[f]);
+        CHECK(info.min_value >= 0, "%s: %.3g", sh_window_name(fams[f]), info.min_value);
+        // weakest: a slightly weaker window of the same family rings again
+        double weaker = fams[f] == SH_WINDOW_SLOAN ? chosen.param * 0.999 : chosen.param * 1.001;
+        double m_weaker = windowed_min_of(&c, fams[f], weaker, false);
+        CHECK(m_weaker < 0, "%s weaker than auto: %.3g", sh_window_name(fams[f]), m_weaker);
+        printf("auto %s on a disk map, order 10: param %.6g, min %.2e (unwindowed %.3g, 0.1%% weaker %.2e), %d searches\n",
+               sh_window_name(fams[f]), chosen.param, info.min_value, m_none, m_weaker, info.iterations);
+        // ringing figures after the window: no texel is negative, so the negative fraction is exactly 0
+        sh_coeffs cw = c;
+        sh_window_apply(&chosen, &cw);
+        sh_ringing rg;
+        CHECK(sh_ringing_latlong(&cw, &dm, "disk", &rg) == BN_OK);
+        CHECK(rg.negative_fraction[0] == 0 && rg.negative_fraction[1] == 0 && rg.negative_fraction[2] == 0);
+        CHECK(min3(rg.min_value) >= 0);
+    }
+    // Irradiance target: order 3 of a directional light rings (-19/480 above), the window fixes it.
+    sh_coeffs_zero(&e, 3);
+    for (int k = 0; k < 9; k++)
+        for (int ch = 0; ch < 3; ch++) e.c[k][ch] = y[k];
+    sh_window chosen;
+    sh_auto_window_info info;
+    CHECK(sh_window_auto(&e, SH_WINDOW_SLOAN, true, &chosen, &info) && info.min_value >= 0 && chosen.param > 0);
+    CHECK(windowed_min_of(&e, SH_WINDOW_SLOAN, chosen.param * 0.999, true) < 0);
+    // Nothing to do for a non-negative expansion; impossible when L00 < 0.
+    sh_coeffs pos;
+    sh_coeffs_zero(&pos, 4);
+    for (int ch = 0; ch < 3; ch++) pos.c[0][ch] = 1, pos.c[2][ch] = 0.3, pos.c[6][ch] = 0.1;
+    CHECK(sh_window_auto(&pos, SH_WINDOW_SLOAN, false, &chosen, &info) && chosen.param == 0);
+    CHECK(sh_window_auto(&pos, SH_WINDOW_HANN, false, &chosen, &info) && isinf(chosen.param));
+    sh_coeffs neg = pos;
+    neg.c[0][1] = -1;
+    CHECK(!sh_window_auto(&neg, SH_WINDOW_SLOAN, false, &chosen, &info));
+    CHECK(!sh_window_auto(&neg, SH_WINDOW_LANCZOS, false, &chosen, &info));
+
+    // Ringing figures, unwindowed disk: recompute the negative fraction and the L2 error independently from a
+    // reconstructed image (float pixels, so 1e-5).
+    sh_ringing rg;
+    CHECK(sh_ringing_latlong(&c, &dm, "disk", &rg) == BN_OK);
+    image rec;
+    BN_CHECK(image_alloc(&rec, dm.width, dm.height, "rec") == BN_OK);
+    sh_reconstruct_latlong(&c, false, &rec);
+    for (int ch = 0; ch < 3; ch++) {
+        double neg_s = 0, abs_s = 0, e2 = 0, r2 = 0;
+        for (uint32_t j = 0; j < rec.height; j++) {
+            double om = sh_latlong_solid_angle_sr(rec.width, rec.height, j);
+            for (uint32_t i = 0; i < rec.width; i++) {
+                double fh = image_at(&rec, i, j)[ch], f0 = image_at(&dm, i, j)[ch];
+                neg_s += om * fmax(-fh, 0), abs_s += om * fabs(fh), e2 += om * (fh - f0) * (fh - f0), r2 += om * f0 * f0;
+            }
+        }
+        CHECK_REL(rg.negative_fraction[ch], neg_s / abs_s, 1e-5, 0);
+        CHECK_REL(rg.l2_error[ch], sqrt(e2 / r2), 1e-5, 0);
+        CHECK(rg.min_value[ch] < 0);
+    }
+    printf("ringing, disk order 10 unwindowed: min %.3g, negative fraction %.3g, L2 error %.3g (R)\n", rg.min_value[0],
+           rg.negative_fraction[0], rg.l2_error[0]);
+    image_free(&rec);
+    // Exact expansion of a constant against its map: min = v, nothing negative, L2 error ~ 0; zero coefficients: 1.
+    const double v[3] = {0.5, 1, 2};
+    image cm = make_map(64, 32, fn_const, (void *)v);
+    sh_coeffs cc;
+    sh_coeffs_zero(&cc, 5);
+    for (int ch = 0; ch < 3; ch++) cc.c[0][ch] = sqrt(4 * M_PI) * v[ch];
+    CHECK(sh_ringing_latlong(&cc, &cm, "const", &rg) == BN_OK);
+    for (int ch = 0; ch < 3; ch++) {
+        CHECK_NEAR(rg.min_value[ch], v[ch], 1e-12);
+        CHECK(rg.negative_fraction[ch] == 0);
+        CHECK(rg.l2_error[ch] < 1e-12);
+    }
+    sh_coeffs_zero(&cc, 5);
+    CHECK(sh_ringing_latlong(&cc, &cm, "const", &rg) == BN_OK);
+    CHECK_NEAR(rg.l2_error[1], 1.0, 1e-15);
+    image_free(&cm);
+    image_free(&dm);
+
+    // Reconstruction: texel centres carry the expansion; re-projection returns it within the rule's error.
+    sh_coeffs b, rb;
+    rnd_coeffs(&b, 5);
+    image r1;
+    BN_CHECK(image_alloc(&r1, 256, 128, "rec") == BN_OK);
+    sh_reconstruct_latlong(&b, false, &r1);
+    double dd[3], vv[3];
+    envmap_dir_d((17 + 0.5) / 256, (99 + 0.5) / 128, dd);
+    sh_eval_sum_d(&b, dd, vv);
+    CHECK_REL(image_at(&r1, 17, 99)[2], vv[2], 1e-6, 1e-7);
+    CHECK(image_at(&r1, 17, 99)[3] == 1.0f);
+    CHECK(sh_project_latlong_d(5, &r1, "rec", &rb) == BN_OK);
+    double sc = 0;
+    for (int k = 0; k < 25; k++) sc = fmax(sc, fabs(b.c[k][0]) + fabs(b.c[k][1]) + fabs(b.c[k][2]));
+    CHECK(max_abs_diff(&b, &rb) < 25 * sc * centre_rule_tol(5, 128), "%.3g", max_abs_diff(&b, &rb));
+    image_free(&r1);
+}
+
+// ---- float 2-thread projection ---------------------------------------------------------------------------------
+// Agreement with the double reference, two figures per channel: the error relative to the coefficient for
+// coefficients at least 1/10 of the channel's largest (must be <= 1e-5), and the error of every coefficient
+// relative to the largest (must be <= 4e-6). A float projection cannot do better on the small coefficients: the
+// float texel direction alone is off by ~1e-7 per component, which moves a band-9 function by ~l 1e-7 of its
+// maximum; measured, that is ~8e-7 of the largest coefficient on a map dominated by a small sun (docs/sh.md).
+static void float_err(const sh_coeffs *f, const sh_coeffs *d, double *rel_big, double *rel_max)
+{
+    *rel_big = *rel_max = 0;
+    for (int ch = 0; ch < 3; ch++) {
+        double big = 0;
+        for (int k = 0; k < sh_count(d->order); k++) big = fmax(big, fabs(d->c[k][ch]));
+        for (int k = 0; k < sh_count(d->order); k++) {
+            double e = fabs(f->c[k][ch] - d->c[k][ch]);
+            if (fabs(d->c[k][ch]) >= 0.1 * big) *rel_big = fmax(*rel_big, e / fabs(d->c[k][ch]));
+            *rel_max = fmax(*rel_max, e / big);
+        }
+    }
+}
+
+static void test_float_projection(void)
+{
+    image sky = make_map(512, 256, fn_sky, NULL);
+    disk dk = {{0.6, 0.0, -0.8}, cos(0.05), {3e4, 2e4, 1e4}, 0.2};
+    image sun = make_map(100, 50, fn_disk, &dk); // width not a multiple of 8: the lane tail
+    const image *maps[2] = {&sky, &sun};
+    const int orders[3] = {1, 3, 10};
+    for (int mi = 0; mi < 2; mi++)
+        for (int oi = 0; oi < 3; oi++) {
+            sh_coeffs cd, cf, cf1, cf2;
+            CHECK(sh_project_latlong_d(orders[oi], maps[mi], "map", &cd) == BN_OK);
+            CHECK(sh_project_latlong_f(orders[oi], maps[mi], 2, "map", &cf) == BN_OK);
+            CHECK(sh_project_latlong_f(orders[oi], maps[mi], 2, "map", &cf2) == BN_OK);
+            CHECK(sh_project_latlong_f(orders[oi], maps[mi], 1, "map", &cf1) == BN_OK);
+            CHECK(memcmp(&cf, &cf2, sizeof cf) == 0, "deterministic");
+            double e_big, e_max, e1_big, e1_max;
+            float_err(&cf, &cd, &e_big, &e_max);
+            float_err(&cf1, &cf, &e1_big, &e1_max);
+            printf("float projection %ux%u order %d vs double: relative error %.2e (coefficients >= max/10), "
+                   "%.2e of the largest (all); 1 vs 2 threads %.2e\n",
+                   maps[mi]->width, maps[mi]->height, orders[oi], e_big, e_max, e1_max);
+            CHECK(e_big < 1e-5, "%.3g", e_big);
+            CHECK(e_max < 4e-6, "%.3g", e_max);
+            CHECK(e1_max < 1e-12, "%.3g", e1_max);
+        }
+    // Non-finite texel: one error line.
+    image_at(&sun, 3, 7)[0] = INFINITY;
+    image_at(&sun, 4, 7)[0] = -INFINITY;
+    int errs = log_error_count();
+    sh_coeffs cf;
+    CHECK(sh_project_latlong_f(3, &sun, 2, "inf map", &cf) == BN_EINPUT);
+    CHECK(log_error_count() == errs + 1);
+    image_free(&sky);
+    image_free(&sun);
+}
+
 int main(void)
 {
     test_basis();
@@ -578,5 +819,7 @@ int main(void)
     test_projection();
     test_irradiance();
     test_rotation();
+    test_windows();
+    test_float_projection();
     return check_report();
 }

@@ -52,7 +52,7 @@ void sh_window_weights(const sh_window *w, int order, double sigma[SH_MAX_ORDER]
         case SH_WINDOW_HANN: s = l < cut ? 0.5 * (1.0 + cos(M_PI * l / cut)) : 0.0; break;
         case SH_WINDOW_LANCZOS: {
             double t = M_PI * l / cut;
-            s = l == 0 ? 1.0 : l < cut ? sin(t) / t : 0.0;
+            s = t == 0.0 ? 1.0 : l < cut ? sin(t) / t : 0.0;
             break;
         }
         case SH_WINDOW_SLOAN: s = 1.0 / (1.0 + w->param * l * l * (l + 1.0) * (l + 1.0)); break;
