@@ -24,18 +24,140 @@ typedef uint32_t guint;
 #define SHARED_OFFSET(name, field, off) _Static_assert(offsetof(name, field) == (off), #name "." #field " offset")
 #else
 #define SHARED_STRUCT(name) struct name
-#define SHARED_SIZE(name, size)
-#define SHARED_OFFSET(name, field, off)
+// GLSL: a constant that swallows the statement's semicolon (the size check itself is the C side's).
+#define SHARED_SIZE(name, size) const uint SHARED_SIZEOF_##name = size
+#define SHARED_OFFSET(name, field, off) const uint SHARED_OFFSETOF_##name##_##field = off
 #endif
 
 // ---- section: common --------------------------------------------------------------------------------------
 #define SHARED_PI 3.14159265358979323846
 
 // ---- section: renderer (foundation: shadow maps, G-buffer, lighting) ---------------------------------------
+// Binding indices of the raster passes.
+#define BIND_FRAME 0        // gpu_frame (uniform)
+#define BIND_MATERIALS 1    // gpu_material[] (storage)
+#define BIND_BASE_TEX 2     // base colour texture of the draw (sampler2D, sRGB)
+#define BIND_EMISSIVE_TEX 3 // emissive texture of the draw
+#define BIND_LIGHTS 1       // gpu_light[] (lighting pass)
+#define BIND_SHADOW_VIEWS 2 // gpu_shadow_view[]
+#define BIND_SHADOW_MAP 3   // sampler2DArrayShadow
+#define BIND_GB_ALBEDO 4
+#define BIND_GB_NORMAL 5
+#define BIND_GB_POSITION 6
+#define BIND_GB_EMISSIVE 7
+#define BIND_ENV 8          // lat-long environment (sampler2D)
+#define BIND_OUT 9          // rgba32f storage image
+
+#define LIGHT_DIRECTIONAL 0
+#define LIGHT_POINT 1
+#define LIGHT_SPOT 2
+#define MATERIAL_UNLIT 1u
+#define MATERIAL_ALPHA_MASK 2u
+#define MATERIAL_DOUBLE_SIDED 4u
+#define FRAME_HAS_ENV 1u
+#define FRAME_NO_SHADOWS 2u
+#define FRAME_NO_DIRECT 4u
+
+// Per frame (uniform buffer, std140).
+SHARED_STRUCT(gpu_frame) {
+    mat4 view_proj;         // world -> Vulkan clip
+    mat4 inv_view_proj;
+    vec4 camera_pos;        // xyz world
+    uvec4 size;             // x width, y height, z light count, w FRAME_* flags
+    vec4 env;               // x radiance scale of the environment, y shadow filter radius (texels), z normal-offset scale, w unused
+};
+SHARED_SIZE(gpu_frame, 176);
+
+// A punctual light (KHR_lights_punctual units: candela for point/spot, lux for directional).
+SHARED_STRUCT(gpu_light) {
+    vec4 position_range;    // xyz world position, w range (0 = infinite)
+    vec4 direction_type;    // xyz direction the light travels (unit), w LIGHT_* type
+    vec4 color;             // rgb = colour * intensity, w unused
+    vec4 spot;              // x, y: glTF cone scale and offset; z first shadow view (-1 = none); w shadow view count
+};
+SHARED_SIZE(gpu_light, 64);
+
+// One shadow map layer: a directional/spot light has one, a point light six (cube faces +X,-X,+Y,-Y,+Z,-Z).
+SHARED_STRUCT(gpu_shadow_view) {
+    mat4 view_proj;         // world -> the layer's clip space
+    vec4 params;            // x texel size at unit distance (perspective) or texel size (ortho), y 1 = ortho, z layer, w unused
+};
+SHARED_SIZE(gpu_shadow_view, 80);
+
+SHARED_STRUCT(gpu_material) {
+    vec4 base_color;        // linear RGBA factor
+    vec4 emissive;          // rgb linear (emissive strength applied), w unused
+    vec4 params;            // x metallic, y roughness, z alpha cutoff, w unused
+    uvec4 flags;            // x MATERIAL_* bits, y has base texture, z has emissive texture, w unused
+};
+SHARED_SIZE(gpu_material, 64);
+
+// Push constants of the G-buffer and shadow draws.
+SHARED_STRUCT(gpu_draw_push) {
+    uint material;
+    uint shadow_view;
+    uint pad0, pad1;
+};
+SHARED_SIZE(gpu_draw_push, 16);
 
 // ---- section: sh (environment projection) -----------------------------------------------------------------
 
 // ---- section: rt (BVH traversal, path tracer) -------------------------------------------------------------
+// Flattened BVH (docs/rt.md): a binary BVH whose child bounds live in the parent ("Aila-Laine" layout), so one
+// node fetch gives both child boxes. Node 0 is the root and is always an inner node (an empty scene or a single
+// leaf gets a root whose second child is an empty leaf). A child reference is either an inner node index or a
+// leaf (RT_LEAF_BIT set) packing the first triangle (in leaf order) and the triangle count.
+#define RT_STACK_SIZE 32u          // traversal stack entries; the builder keeps every leaf at depth <= this
+#define RT_MAX_LEAF 8u             // most triangles in one leaf the builder makes
+#define RT_LEAF_BIT 0x80000000u
+#define RT_LEAF_COUNT_SHIFT 27u    // bits 27..30: triangle count 0..15 (0 = empty leaf)
+#define RT_LEAF_COUNT_MASK 15u
+#define RT_LEAF_FIRST_MASK 0x07FFFFFFu // bits 0..26: first triangle; so at most 2^27 triangles
+#define RT_NO_HIT 0xFFFFFFFFu      // rt_hit.prim of a miss
+SHARED_STRUCT(rt_node) {
+    vec4 c0_xy;   // child 0 box: lo.x, hi.x, lo.y, hi.y
+    vec4 c1_xy;   // child 1 box: lo.x, hi.x, lo.y, hi.y
+    vec4 c01_z;   // child 0 lo.z, hi.z; child 1 lo.z, hi.z
+    uvec4 child;  // x: child 0 reference, y: child 1 reference, z, w: 0
+};
+SHARED_SIZE(rt_node, 64);
+// One triangle in leaf order: the three vertices as given (the watertight test needs the vertices themselves,
+// not v0 + edges, so that shared vertices transform to bit-identical values in every triangle that uses them).
+SHARED_STRUCT(rt_tri) {
+    vec4 v0;      // xyz: vertex 0, w: 0
+    vec4 v1;      // xyz: vertex 1, w: 0
+    float v2x, v2y, v2z;
+    uint prim;    // index of the triangle in the input (scene triangle = indices[3*prim .. 3*prim+2])
+};
+SHARED_SIZE(rt_tri, 48);
+SHARED_OFFSET(rt_tri, prim, 44);
+// A ray for rt_trace.comp: hits have tmin <= t < tmax, t in units of |dir| (dir need not be unit length).
+SHARED_STRUCT(rt_ray) {
+    vec4 org_tmin; // xyz: origin, w: tmin (>= 0)
+    vec4 dir_tmax; // xyz: direction (nonzero), w: tmax (may be +inf)
+};
+SHARED_SIZE(rt_ray, 32);
+// Hit record: hit point = (1 - u - v) v0 + u v1 + v v2 of triangle `prim`; prim = RT_NO_HIT for a miss
+// (t, u, v then 0). Any-hit queries report the first hit the traversal found (not necessarily the closest).
+SHARED_STRUCT(rt_hit) {
+    float t, u, v;
+    uint prim;
+};
+SHARED_SIZE(rt_hit, 16);
+// rt_trace.comp: bindings in set 0 and its push constants.
+#define RT_TRACE_BINDING_NODES 0
+#define RT_TRACE_BINDING_TRIS 1
+#define RT_TRACE_BINDING_RAYS 2
+#define RT_TRACE_BINDING_HITS 3
+#define RT_TRACE_LOCAL_SIZE 64
+#define RT_TRACE_ANY_HIT 1u        // rt_trace_params.flags: occlusion query instead of closest hit
+SHARED_STRUCT(rt_trace_params) {
+    uint ray_count;
+    uint flags;
+    uint pad0, pad1;
+};
+SHARED_SIZE(rt_trace_params, 16);
+
 
 // ---- section: prt (transport bake, relighting) ------------------------------------------------------------
 

@@ -102,13 +102,14 @@ static void test_images_and_graphics(gpu_context *ctx)
     gpu_binding b[] = {{0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}};
     CHECK(gpu_graphics_pipeline_create(ctx, &(gpu_graphics_desc){.name = "test.tonemap", .vert = shader(SHADER_fullscreen_vert),
                                                                  .frag = shader(SHADER_tonemap_frag), .bindings = b, .binding_count = 1,
-                                                                 .push_size = 4, .color_formats = &fmt, .color_count = 1}, &p) == BN_OK);
+                                                                 .push_size = 16, .color_formats = &fmt, .color_count = 1}, &p) == BN_OK);
     float ev = 0.5f;
+    struct { float ev; uint32_t mode, srgb_target, pad; } push = {ev, 0, 0, 0};
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "test.tonemap");
     gpu_image_to_sampled(ctx, cmd, &src);
     gpu_render_begin(ctx, cmd, &(gpu_render_desc){.color = {&dst}, .color_count = 1, .clear = true});
     gpu_bind(ctx, cmd, &p, (gpu_descriptor[]){{.binding = 0, .image = &src, .sampler = sampler}}, 1);
-    gpu_push_constants(cmd, &p, &ev, 4);
+    gpu_push_constants(cmd, &p, &push, sizeof push);
     vkCmdDraw(cmd, 3, 1, 0, 0);
     gpu_render_end(cmd);
     CHECK(gpu_cmd_submit_wait(ctx, cmd, NULL) == BN_OK);

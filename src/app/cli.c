@@ -3,12 +3,177 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "app/app.h"
+#include "app/commands.h"
+#include "app/render.h"
+#include "core/util.h"
+#include "image/envmap.h"
+
+static const cli_option no_opts[] = {{NULL}};
+
+// ---- bounce devices -----------------------------------------------------------------------------------------
+static int cmd_devices(int argc, char **argv)
+{
+    static const cli_command c = {.name = "devices", .summary = "list the Vulkan devices and which one bounce picks", .options = no_opts};
+    const char *pos[1];
+    int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
+    if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
+    gpu_print_devices(stdout);
+    gpu_context ctx;
+    bn_result r = app_gpu_init(&ctx, false, NULL, 0);
+    if (r) return exit_code(r);
+    char d[512];
+    gpu_describe(&ctx, d, sizeof d);
+    printf("selected: %s\n", d);
+    return app_gpu_finish(&ctx, EXIT_OK);
+}
+
+// ---- bounce scenes ------------------------------------------------------------------------------------------
+static int cmd_scenes(int argc, char **argv)
+{
+    static const cli_command c = {.name = "scenes", .summary = "list the built-in scenes", .options = no_opts};
+    const char *pos[1];
+    int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
+    if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
+    for (const char *const *n = scene_builtin_names(); *n; n++)
+        printf("%-14s %s%s\n", *n, scene_builtin_description(*n), strcmp(*n, SCENE_DEFAULT) ? "" : " (default)");
+    return EXIT_OK;
+}
+
+// ---- bounce info SCENE --------------------------------------------------------------------------------------
+static int cmd_info(int argc, char **argv)
+{
+    static const cli_command c = {.name = "info", .usage = "[SCENE]", .summary = "print what a scene contains",
+                                  .options = no_opts, .max_positional = 1};
+    const char *pos[1];
+    int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
+    if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
+    scene s;
+    bn_result r = app_open_scene(npos ? pos[0] : NULL, &s);
+    if (r) return exit_code(r);
+    printf("scene %s\n  %u vertices, %u triangles, %u surfaces, %u materials, %u textures, %u lights, %u cameras\n", s.name,
+           s.vertex_count, s.index_count / 3, s.surface_count, s.material_count, s.texture_count, s.light_count, s.camera_count);
+    printf("  bounds (%g, %g, %g) .. (%g, %g, %g) m\n", s.bounds_min[0], s.bounds_min[1], s.bounds_min[2], s.bounds_max[0],
+           s.bounds_max[1], s.bounds_max[2]);
+    static const char *types[] = {"directional", "point", "spot"};
+    for (uint32_t i = 0; i < s.light_count; i++) {
+        const scene_light *l = &s.lights[i];
+        printf("  light %u '%s': %s, %g %s, colour (%g, %g, %g)", i, l->name, types[l->type], l->intensity,
+               l->type == SCENE_LIGHT_DIRECTIONAL ? "lux" : "cd", l->color[0], l->color[1], l->color[2]);
+        if (l->type != SCENE_LIGHT_DIRECTIONAL) printf(", at (%g, %g, %g)", l->position[0], l->position[1], l->position[2]);
+        if (l->type != SCENE_LIGHT_POINT) printf(", towards (%g, %g, %g)", l->direction[0], l->direction[1], l->direction[2]);
+        if (l->type == SCENE_LIGHT_SPOT) printf(", cone %.1f/%.1f deg", l->inner_cone * 57.29578f, l->outer_cone * 57.29578f);
+        printf("\n");
+    }
+    for (uint32_t i = 0; i < s.camera_count; i++)
+        printf("  camera %u '%s': %s\n", i, s.cameras[i].name,
+               s.cameras[i].type == SCENE_CAMERA_PERSPECTIVE ? "perspective" : "orthographic");
+    if (s.environment[0]) printf("  environment: %s\n", s.environment);
+    scene_free(&s);
+    return EXIT_OK;
+}
+
+// ---- bounce env SPEC --out FILE.exr ----------------------------------------------------------------------------
+static int cmd_env(int argc, char **argv)
+{
+    static const char *out = NULL;
+    static long width = 1024;
+    static const cli_option opts[] = {
+        {"out", "FILE.exr", "where to write the lat-long map (required)", OPT_STRING, &out},
+        {"width", "N", "width of generated maps (height = N/2; default 1024)", OPT_INT, &width, 8, 16384},
+        {NULL},
+    };
+    static const cli_command c = {
+        .name = "env", .usage = "SPEC", .summary = "write an environment map (generated or converted) as a lat-long EXR",
+        .details = "SPEC: white[:V], constant:R,G,B, sky[:key=value,...], studio[:key=value,...], or a map file\n"
+                   "(lat-long .exr/.hdr, or a cube map, converted). See docs/images.md for every key.",
+        .options = opts, .min_positional = 1, .max_positional = 1};
+    out = NULL;
+    width = 1024;
+    const char *pos[1];
+    int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
+    if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
+    if (!out) {
+        log_error("env: --out FILE.exr is required");
+        return EXIT_USAGE;
+    }
+    bn_result r = out_file_check(out, g_cli.force);
+    if (r) return exit_code(r);
+    image img;
+    if ((r = envmap_open(pos[0], (uint32_t)width, &img))) return exit_code(r);
+    r = exr_write(out, &img, EXR_PIXEL_FLOAT, g_cli.force);
+    image_free(&img);
+    return exit_code(r);
+}
+
+// ---- bounce export-scene NAME --out FILE.gltf ------------------------------------------------------------------
+static int cmd_export_scene(int argc, char **argv)
+{
+    static const char *out = NULL;
+    static const cli_option opts[] = {{"out", "FILE.gltf", "where to write the scene (required)", OPT_STRING, &out}, {NULL}};
+    static const cli_command c = {.name = "export-scene", .usage = "SCENE",
+                                  .summary = "write a scene (e.g. a built-in one) as glTF 2.0 with an embedded buffer",
+                                  .options = opts, .min_positional = 1, .max_positional = 1};
+    out = NULL;
+    const char *pos[1];
+    int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
+    if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
+    if (!out) {
+        log_error("export-scene: --out FILE.gltf is required");
+        return EXIT_USAGE;
+    }
+    scene s;
+    bn_result r = app_open_scene(pos[0], &s);
+    if (r) return exit_code(r);
+    r = scene_write_gltf(&s, out, g_cli.force);
+    scene_free(&s);
+    return exit_code(r);
+}
+
+typedef struct command {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *summary;
+} command;
+
+// Every command, listed once (dispatch and `bounce --help`).
+static const command commands[] = {
+    {"render", cmd_render, "render a scene offscreen to EXR + PNG"},
+#ifdef BOUNCE_HAVE_VIEWER
+    {"view", cmd_view, "open the interactive viewer (GLFW window)"},
+#endif
+    {"scenes", cmd_scenes, "list the built-in scenes"},
+    {"info", cmd_info, "print what a scene contains"},
+    {"env", cmd_env, "write a generated or converted environment map"},
+    {"export-scene", cmd_export_scene, "write a scene as glTF"},
+    {"devices", cmd_devices, "list Vulkan devices"},
+};
+
+static void usage(FILE *f)
+{
+    fprintf(f, "bounce %s: real-time global illumination (PRT and reflective shadow maps) on Vulkan\n\n"
+               "usage: bounce COMMAND [options] [arguments]\n\ncommands:\n", BOUNCE_VERSION);
+    for (size_t i = 0; i < sizeof commands / sizeof *commands; i++) fprintf(f, "  %-14s %s\n", commands[i].name, commands[i].summary);
+    fprintf(f, "\n`bounce COMMAND --help` lists every option of a command. Exit codes: 0 ok, 1 failure, 2 bad input or\n"
+               "usage, 3 Vulkan validation messages. Documentation: README.md and docs/.\n");
+}
+
 int cli_main(int argc, char **argv)
 {
-    if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
-        printf("usage: bounce CMD [options]\n");
-        return argc < 2 ? 2 : 0;
+    if (argc < 2) {
+        usage(stderr);
+        return EXIT_USAGE;
     }
-    fprintf(stderr, "bounce: error: unknown command '%s' (see bounce --help)\n", argv[1]);
-    return 2;
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        usage(stdout);
+        return EXIT_OK;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("bounce %s\n", BOUNCE_VERSION);
+        return EXIT_OK;
+    }
+    for (size_t i = 0; i < sizeof commands / sizeof *commands; i++)
+        if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc - 2, argv + 2);
+    log_error("unknown command '%s' (see bounce --help)", argv[1]);
+    return EXIT_USAGE;
 }

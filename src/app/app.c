@@ -1,0 +1,65 @@
+#include "app/app.h"
+
+#include <string.h>
+
+#include "core/util.h"
+#include "image/envmap.h"
+
+bn_result app_gpu_init(gpu_context *ctx, bool present, const char *const *exts, uint32_t ext_count)
+{
+    gpu_context_desc d = {.app_name = "bounce",
+                          .validate = g_cli.validate,
+                          .device = g_cli.device,
+                          .instance_extensions = exts,
+                          .instance_extension_count = ext_count,
+                          .present = present};
+    return gpu_context_init(ctx, &d);
+}
+
+int app_gpu_finish(gpu_context *ctx, int code)
+{
+    gpu_context_finish(ctx);
+    if (ctx->validation_messages) {
+        log_error("the Vulkan validation layer reported %u message%s", ctx->validation_messages,
+                  ctx->validation_messages == 1 ? "" : "s");
+        return EXIT_VALIDATION;
+    }
+    return code;
+}
+
+bn_result app_open_scene(const char *arg, scene *s)
+{
+    scene_load_opts o = {.verbose = g_cli.verbose};
+    return scene_open(arg, &o, s);
+}
+
+bn_result app_open_env(const scene *s, const char *env_spec, uint32_t env_width, image *env, char *spec_out, size_t cap)
+{
+    memset(env, 0, sizeof *env);
+    const char *spec = env_spec && *env_spec ? env_spec : s->environment;
+    if (spec_out) snprintf(spec_out, cap, "%s", spec ? spec : "");
+    if (!spec || !*spec || !strcmp(spec, "none")) return BN_OK;
+    return envmap_open(spec, env_width, env);
+}
+
+bn_result app_check_outputs(const char *exr_path)
+{
+    if (!path_has_extension(exr_path, ".exr")) {
+        log_error("%s: the output must be an .exr file", exr_path);
+        return BN_EINPUT;
+    }
+    char png[4096];
+    path_replace_extension(exr_path, ".png", png, sizeof png);
+    bn_result r = out_file_check(exr_path, g_cli.force);
+    return r ? r : out_file_check(png, g_cli.force);
+}
+
+bn_result app_write_outputs(const char *exr_path, const image *img, bool half, float exposure_ev)
+{
+    char png[4096];
+    path_replace_extension(exr_path, ".png", png, sizeof png);
+    bn_result r = exr_write(exr_path, img, half ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT, g_cli.force);
+    if (!r) r = png_write_preview(png, img, exposure_ev, g_cli.force);
+    if (!r) log_verbose("wrote %s and %s", exr_path, png);
+    return r;
+}

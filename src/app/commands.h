@@ -1,0 +1,3 @@
+// Commands implemented in their own files.
+#pragma once
+int cmd_view(int argc, char **argv);

@@ -1,0 +1,48 @@
+// Declarative command-line options: each command lists its options once, and that list drives parsing,
+// validation (ranges, choices, formats) and `bounce CMD --help`. A bad flag or value prints one error line
+// naming the option and the value, and the command exits with 2.
+#pragma once
+#include <stdbool.h>
+#include <stdint.h>
+
+typedef enum opt_kind {
+    OPT_FLAG,    // bool
+    OPT_STRING,  // const char *
+    OPT_INT,     // long, in [lo, hi]
+    OPT_FLOAT,   // double, in [lo, hi]
+    OPT_SIZE,    // uint32_t[2] "WxH", each in [lo, hi]
+    OPT_CHOICE,  // int index into choices (NULL-terminated)
+    OPT_FLOAT3,  // double[3] "a,b,c"
+} opt_kind;
+
+typedef struct cli_option {
+    const char *name;              // long name without dashes
+    const char *arg;               // metavariable for help ("WxH"); NULL for flags
+    const char *help;
+    opt_kind kind;
+    void *target;
+    double lo, hi;
+    const char *const *choices;
+    bool *was_set;                 // optional: set when the option appears
+} cli_option;
+
+// Options every command takes (filled by cli_parse).
+typedef struct cli_globals {
+    bool verbose, validate, force, help;
+    const char *device;
+} cli_globals;
+extern cli_globals g_cli;
+
+typedef struct cli_command {
+    const char *name;
+    const char *usage;             // positional part, e.g. "[SCENE]"
+    const char *summary;           // one line
+    const char *details;           // paragraph for --help (may be NULL)
+    const cli_option *options;     // terminated by an entry with name == NULL
+    int min_positional, max_positional;
+} cli_command;
+
+// Parses argv (after the command name). Returns 0 to run, 1 after printing --help (exit 0), 2 on a usage
+// error (one line printed). Positional arguments are returned in pos[0..*npos).
+int cli_parse(const cli_command *cmd, int argc, char **argv, const char **pos, int *npos);
+void cli_print_help(const cli_command *cmd);

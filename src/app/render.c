@@ -1,0 +1,100 @@
+#include "app/render.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/util.h"
+
+// The methods, listed once: --method choices and dispatch come from this table.
+#define RENDER_METHODS(X) X("raster", render_raster)
+#define X_NAME(name, fn) name,
+#define X_FN(name, fn) fn,
+static const char *const method_names[] = {RENDER_METHODS(X_NAME) NULL};
+static const render_method_fn method_fns[] = {RENDER_METHODS(X_FN)};
+
+static render_options opt;
+static int method;
+static const cli_option render_opts[] = {
+    {"method", "M", "rendering method", OPT_CHOICE, &method, 0, 0, method_names},
+    {"out", "FILE.exr", "output image (default render.exr); a PNG preview is written next to it", OPT_STRING, &opt.out},
+    {"size", "WxH", "image size (default 640x360)", OPT_SIZE, opt.size, 1, 16384},
+    {"env", "MAP", "environment: .exr/.hdr lat-long file, or white[:V], constant:R,G,B, sky[:...], studio[:...], none", OPT_STRING, &opt.env},
+    {"env-scale", "K", "multiply the environment's radiance by K (default 1)", OPT_FLOAT, &opt.env_scale, 0, 1e9},
+    {"camera", "N", "use the scene's camera N (default: its first, or a view fitted to the scene)", OPT_INT, &opt.camera, 0, 1e6},
+    {"exposure", "EV", "exposure of the PNG preview in stops (default 0)", OPT_FLOAT, &opt.exposure, -30, 30},
+    {"half", NULL, "write half-float EXR (default float)", OPT_FLAG, &opt.half},
+    {"shadow-size", "N", "shadow map texels per side (default 1024)", OPT_INT, &opt.shadow_size, 16, 16384},
+    {"pcf", "R", "shadow filter radius in texels: (2R+1)^2 taps (default 1)", OPT_INT, &opt.pcf_radius, 0, 8},
+    {"no-shadows", NULL, "direct light without shadows", OPT_FLAG, &opt.no_shadows},
+    {NULL},
+};
+
+static const cli_command render_cmd = {
+    .name = "render",
+    .usage = "[SCENE]",
+    .summary = "render a scene offscreen to an EXR and a PNG preview",
+    .details = "SCENE is a .gltf/.glb file or a built-in scene name (see bounce scenes); none = the default scene.\n"
+               "Every method uses the same camera, pixel-centre sampling and units, so images subtract pixel by pixel.",
+    .options = render_opts,
+    .max_positional = 1,
+};
+
+int cmd_render(int argc, char **argv)
+{
+    memset(&opt, 0, sizeof opt);
+    opt.size[0] = 640, opt.size[1] = 360;
+    opt.env_scale = 1.0;
+    opt.camera = -1;
+    opt.shadow_size = 1024;
+    opt.pcf_radius = 1;
+    opt.out = "render.exr";
+    method = 0;
+    const char *pos[1];
+    int npos;
+    int pr = cli_parse(&render_cmd, argc, argv, pos, &npos);
+    if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
+
+    bn_result r = app_check_outputs(opt.out);
+    if (r) return exit_code(r);
+    scene s;
+    if ((r = app_open_scene(npos ? pos[0] : NULL, &s))) return exit_code(r);
+    image env;
+    char spec[512];
+    if ((r = app_open_env(&s, opt.env, 1024, &env, spec, sizeof spec))) {
+        scene_free(&s);
+        return exit_code(r);
+    }
+    render_job job = {.scene = &s, .env = env.px ? &env : NULL, .env_spec = spec, .opt = &opt};
+    if ((r = camera_from_scene(&s, (int)opt.camera, opt.size[0], opt.size[1], &job.camera))) {
+        image_free(&env);
+        scene_free(&s);
+        return exit_code(r);
+    }
+    gpu_context ctx;
+    if ((r = app_gpu_init(&ctx, false, NULL, 0))) {
+        image_free(&env);
+        scene_free(&s);
+        return exit_code(r);
+    }
+    job.ctx = &ctx;
+    double t0 = time_now_s();
+    r = method_fns[method](&job);
+    double total_ms = 1e3 * (time_now_s() - t0);
+    if (!r) {
+        if (log_is_verbose()) {
+            for (int i = 0; i < job.scope_count; i++) log_verbose("gpu %-24s %9.3f ms", job.scope_names[i], job.scope_ms[i]);
+            log_verbose("wall: submit %.3f ms, %s total %.3f ms", job.wall_ms, method_names[method], total_ms);
+        }
+        uint32_t bad = 0;
+        for (size_t i = 0; i < (size_t)job.out.width * job.out.height * 4; i++) bad += !isfinite(job.out.px[i]);
+        if (bad) log_warn("render: %u non-finite values in the output (shown magenta in the PNG)", bad);
+        r = app_write_outputs(opt.out, &job.out, opt.half, (float)opt.exposure);
+    }
+    image_free(&job.out);
+    for (int i = 0; i < job.aov_count; i++) free(job.aov_storage[i]);
+    image_free(&env);
+    int code = app_gpu_finish(&ctx, exit_code(r));
+    scene_free(&s);
+    return code;
+}

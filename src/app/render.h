@@ -1,0 +1,43 @@
+// `bounce render`: offscreen rendering to EXR (+ PNG preview) with one of the methods. Each method is one
+// function in its own file (render_<method>.c) that fills job->out with linear HDR radiance.
+#pragma once
+#include "app/app.h"
+#include "passes/camera.h"
+
+typedef struct render_options {
+    uint32_t size[2];
+    const char *env;
+    double env_scale;
+    long camera;
+    long shadow_size;
+    long pcf_radius;
+    bool no_shadows;
+    double exposure;
+    bool half;
+    const char *out;
+} render_options;
+
+#define RENDER_MAX_AOVS 8
+typedef struct render_job {
+    gpu_context *ctx;
+    const scene *scene;
+    const image *env;            // lat-long, NULL = no environment
+    const char *env_spec;
+    const render_options *opt;
+    render_camera camera;
+    image out;                   // the method allocates and fills it
+    // Extra layers for the EXR (e.g. direct / indirect, variance): the method fills them (owned storage).
+    exr_layer aovs[RENDER_MAX_AOVS];
+    float *aov_storage[RENDER_MAX_AOVS];
+    int aov_count;
+    // Timings: named GPU scopes and the wall time of the submissions.
+    const char *scope_names[32];
+    double scope_ms[32];
+    int scope_count;
+    double wall_ms;
+} render_job;
+
+typedef bn_result (*render_method_fn)(render_job *job);
+bn_result render_raster(render_job *job);
+
+int cmd_render(int argc, char **argv);

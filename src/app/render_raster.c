@@ -1,0 +1,40 @@
+// --method raster: the foundation renderer (passes/raster.h).
+#include <stdlib.h>
+#include <string.h>
+
+#include "app/render.h"
+#include "passes/raster.h"
+
+bn_result render_raster(render_job *job)
+{
+    gpu_context *ctx = job->ctx;
+    const render_options *o = job->opt;
+    gpu_scene gs;
+    gpu_environment env;
+    raster_renderer rr;
+    bn_result r = gpu_scene_create(ctx, job->scene, &gs);
+    if (r) return r;
+    if ((r = gpu_environment_create(ctx, job->env, (float)o->env_scale, &env))) {
+        gpu_scene_destroy(ctx, &gs);
+        return r;
+    }
+    raster_settings rs = {.width = job->camera.width, .height = job->camera.height, .shadow_size = (uint32_t)o->shadow_size,
+                          .pcf_radius = (int)o->pcf_radius, .no_shadows = o->no_shadows};
+    if ((r = raster_create(ctx, &gs, &rs, &rr))) goto done;
+    VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.raster");
+    gpu_timer_frame_begin(ctx, &rr.timer, cmd);
+    raster_record(ctx, cmd, &rr, &gs, &env, &job->camera);
+    if ((r = gpu_cmd_submit_wait(ctx, cmd, &job->wall_ms))) goto done;
+    gpu_timer_collect(ctx, &rr.timer);
+    for (int i = 0; i < RASTER_SCOPE_COUNT; i++) {
+        job->scope_names[job->scope_count] = raster_scope_names[i];
+        job->scope_ms[job->scope_count++] = gpu_timer_ms(&rr.timer, i);
+    }
+    if ((r = image_alloc(&job->out, rs.width, rs.height, "render"))) goto done;
+    r = gpu_image_readback(ctx, &rr.hdr, 0, job->out.px, (size_t)rs.width * rs.height * 16);
+done:
+    raster_destroy(ctx, &rr);
+    gpu_environment_destroy(ctx, &env);
+    gpu_scene_destroy(ctx, &gs);
+    return r;
+}

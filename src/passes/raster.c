@@ -1,0 +1,129 @@
+#include "passes/raster.h"
+
+#include <string.h>
+
+#include "shaders_gen.h"
+
+#define X_NAME(id, name) name,
+const char *const raster_scope_names[RASTER_SCOPE_COUNT] = {RASTER_SCOPES(X_NAME)};
+#undef X_NAME
+
+static bn_result make_hdr(gpu_context *ctx, raster_renderer *r)
+{
+    return gpu_image_create(ctx, &(gpu_image_desc){.name = "raster.hdr", .format = VK_FORMAT_R32G32B32A32_SFLOAT,
+                                                   .width = r->settings.width, .height = r->settings.height,
+                                                   .usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT}, &r->hdr);
+}
+
+bn_result raster_create(gpu_context *ctx, const gpu_scene *g, const raster_settings *s, raster_renderer *r)
+{
+    memset(r, 0, sizeof *r);
+    r->settings = *s;
+    if (!r->settings.shadow_size) r->settings.shadow_size = 1024;
+    bn_result res;
+    if ((res = gbuffer_create(ctx, s->width, s->height, &r->gb)) ||
+        (res = shadow_maps_create(ctx, g->src, r->settings.shadow_size, &r->shadows)) || (res = make_hdr(ctx, r)) ||
+        (res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "raster.frame", .size = sizeof(gpu_frame), .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT}, &r->frame_ubo)) ||
+        (res = gpu_sampler_create(ctx, &(gpu_sampler_desc){.name = "raster.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE}, &r->nearest)) ||
+        (res = gpu_timer_create(ctx, &(gpu_timer_desc){.name = "raster.timer", .scope_names = raster_scope_names,
+                                                       .scope_count = RASTER_SCOPE_COUNT, .slots = s->timer_slots}, &r->timer)))
+        goto fail;
+    gpu_binding b[] = {{BIND_FRAME, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER},
+                       {BIND_LIGHTS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                       {BIND_SHADOW_VIEWS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                       {BIND_SHADOW_MAP, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                       {BIND_GB_ALBEDO, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                       {BIND_GB_NORMAL, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                       {BIND_GB_POSITION, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                       {BIND_GB_EMISSIVE, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                       {BIND_ENV, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                       {BIND_OUT, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE}};
+    const shader_blob *cs = &shader_blobs[SHADER_lighting_comp];
+    if ((res = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "raster.lighting", .shader = {cs->name, cs->code, cs->size},
+                                                                     .bindings = b, .binding_count = 10}, &r->lighting)))
+        goto fail;
+    r->shadows_dirty = true;
+    return BN_OK;
+fail:
+    raster_destroy(ctx, r);
+    return res;
+}
+
+void raster_destroy(gpu_context *ctx, raster_renderer *r)
+{
+    gbuffer_destroy(ctx, &r->gb);
+    shadow_maps_destroy(ctx, &r->shadows);
+    gpu_pipeline_destroy(ctx, &r->lighting);
+    gpu_image_destroy(ctx, &r->hdr);
+    gpu_buffer_destroy(ctx, &r->frame_ubo);
+    gpu_sampler_destroy(ctx, r->nearest);
+    gpu_timer_destroy(ctx, &r->timer);
+    memset(r, 0, sizeof *r);
+}
+
+bn_result raster_resize(gpu_context *ctx, raster_renderer *r, uint32_t width, uint32_t height)
+{
+    gpu_wait_idle(ctx);
+    r->settings.width = width;
+    r->settings.height = height;
+    gpu_image_destroy(ctx, &r->hdr);
+    bn_result res = gbuffer_resize(ctx, &r->gb, width, height);
+    return res ? res : make_hdr(ctx, r);
+}
+
+void raster_frame_uniforms(const render_camera *cam, const gpu_environment *env, uint32_t light_count, uint32_t flags,
+                           const raster_settings *s, gpu_frame *f)
+{
+    memset(f, 0, sizeof *f);
+    memcpy(f->view_proj.m, cam->view_proj.m, sizeof f->view_proj.m);
+    memcpy(f->inv_view_proj.m, cam->inv_view_proj.m, sizeof f->inv_view_proj.m);
+    f->camera_pos = (gvec4){cam->position.x, cam->position.y, cam->position.z, 1};
+    f->size = (guvec4){cam->width, cam->height, light_count, flags | (env && env->present ? FRAME_HAS_ENV : 0)};
+    f->env = (gvec4){env ? env->scale : 0, (float)(s ? s->pcf_radius : 1), s && s->normal_offset > 0 ? s->normal_offset : 1.5f, 0};
+}
+
+void raster_record(gpu_context *ctx, VkCommandBuffer cmd, raster_renderer *r, gpu_scene *g, const gpu_environment *env,
+                   const render_camera *cam)
+{
+    const raster_settings *s = &r->settings;
+    uint32_t flags = (s->no_shadows ? FRAME_NO_SHADOWS : 0) | (s->no_direct ? FRAME_NO_DIRECT : 0);
+    gpu_frame frame;
+    raster_frame_uniforms(cam, env, g->light_count < 256 ? g->light_count : 256, flags, s, &frame);
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_UNIFORM_READ_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                       VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    vkCmdUpdateBuffer(cmd, r->frame_ubo.buffer, 0, sizeof frame, &frame);
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
+                       VK_ACCESS_2_UNIFORM_READ_BIT);
+
+    gpu_timer_begin(ctx, &r->timer, cmd, RASTER_SHADOW);
+    if (r->shadows_dirty) {
+        shadow_maps_update(ctx, cmd, &r->shadows, g->src);
+        gpu_scene_update_lights(ctx, cmd, g, r->shadows.first_view);
+        if (!s->no_shadows) shadow_maps_record(ctx, cmd, &r->shadows, g);
+        r->shadows_dirty = false;
+    }
+    gpu_timer_end(ctx, &r->timer, cmd, RASTER_SHADOW);
+
+    gpu_timer_begin(ctx, &r->timer, cmd, RASTER_GBUFFER);
+    gbuffer_record(ctx, cmd, &r->gb, g, &r->frame_ubo);
+    gpu_timer_end(ctx, &r->timer, cmd, RASTER_GBUFFER);
+
+    gpu_timer_begin(ctx, &r->timer, cmd, RASTER_LIGHTING);
+    gpu_image_to_storage(ctx, cmd, &r->hdr);
+    gpu_descriptor d[] = {
+        {.binding = BIND_FRAME, .buffer = &r->frame_ubo},
+        {.binding = BIND_LIGHTS, .buffer = &g->lights},
+        {.binding = BIND_SHADOW_VIEWS, .buffer = &r->shadows.views_buffer},
+        {.binding = BIND_SHADOW_MAP, .image = &r->shadows.depth, .sampler = r->shadows.compare_sampler},
+        {.binding = BIND_GB_ALBEDO, .image = &r->gb.albedo, .sampler = r->nearest},
+        {.binding = BIND_GB_NORMAL, .image = &r->gb.normal, .sampler = r->nearest},
+        {.binding = BIND_GB_POSITION, .image = &r->gb.position, .sampler = r->nearest},
+        {.binding = BIND_GB_EMISSIVE, .image = &r->gb.emissive, .sampler = r->nearest},
+        {.binding = BIND_ENV, .image = &env->latlong, .sampler = env->sampler},
+        {.binding = BIND_OUT, .image = &r->hdr},
+    };
+    gpu_bind(ctx, cmd, &r->lighting, d, 10);
+    vkCmdDispatch(cmd, gpu_groups(s->width, 8), gpu_groups(s->height, 8), 1);
+    gpu_image_to_sampled(ctx, cmd, &r->hdr);
+    gpu_timer_end(ctx, &r->timer, cmd, RASTER_LIGHTING);
+}
