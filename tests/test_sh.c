@@ -235,6 +235,20 @@ static double centre_rule_tol(int order, uint32_t h)
     return 1.5 * d * d / 24.0 * (2.0 * (order - 1) + 2.0) + 1e-6;
 }
 
+typedef struct half_ctx {
+    uint32_t w, h, row0; // the full map's size and the first row of this part
+} half_ctx;
+static void half_dir(void *user, uint32_t x, uint32_t y, double dir[3])
+{
+    const half_ctx *hc = user;
+    envmap_dir_d((x + 0.5) / hc->w, (hc->row0 + y + 0.5) / hc->h, dir);
+}
+static double half_omega(void *user, uint32_t x, uint32_t y)
+{
+    const half_ctx *hc = user;
+    return sh_latlong_solid_angle_sr(hc->w, hc->h, hc->row0 + y);
+}
+
 static void test_projection(void)
 {
     // Constant map: L00 = sqrt(4pi) v (exact solid angles sum to 4pi), every other coefficient within the rule's
@@ -271,8 +285,27 @@ static void test_projection(void)
         }
     CHECK(sh_project_texels_d(10, tx, 128 * 64, "texels", &c2) == BN_OK);
     CHECK(memcmp(&c, &c2, sizeof c) == 0, "texel array = image");
+    // A custom mapping (how cube faces plug in): the map cut into its top and bottom halves, each an image of its
+    // own with its own direction and solid-angle callbacks, projected separately and added.
+    {
+        image half[2];
+        half_ctx hc[2];
+        sh_coeffs sum, part;
+        for (int hh = 0; hh < 2; hh++) {
+            BN_CHECK(image_alloc(&half[hh], 128, 32, "half") == BN_OK);
+            memcpy(half[hh].px, image_at(&cm, 0, 32 * hh), sizeof(float) * 4 * 128 * 32);
+            hc[hh] = (half_ctx){128, 64, 32u * hh};
+            sh_image_mapping hm = {.dir = half_dir, .solid_angle_sr = half_omega, .user = &hc[hh]};
+            CHECK(sh_project_image_d(10, &half[hh], &hm, "half", hh ? &part : &sum) == BN_OK);
+            image_free(&half[hh]);
+        }
+        sh_coeffs_add(&sum, &part);
+        CHECK(max_abs_diff(&sum, &c) < 1e-14, "two halves = whole: %.3g", max_abs_diff(&sum, &c));
+    }
     // Bad input: one error line, BN_EINPUT, zeroed output.
     tx[77].rgb[1] = NAN;
+    printf("expected error line follows (a NaN texel):\n");
+    fflush(stdout);
     int errs = log_error_count();
     CHECK(sh_project_texels_d(3, tx, 128 * 64, "nan-texels", &c2) == BN_EINPUT);
     CHECK(log_error_count() == errs + 1);
@@ -804,6 +837,8 @@ static void test_float_projection(void)
     // Non-finite texel: one error line.
     image_at(&sun, 3, 7)[0] = INFINITY;
     image_at(&sun, 4, 7)[0] = -INFINITY;
+    printf("expected error line follows (infinite texels):\n");
+    fflush(stdout);
     int errs = log_error_count();
     sh_coeffs cf;
     CHECK(sh_project_latlong_f(3, &sun, 2, "inf map", &cf) == BN_EINPUT);

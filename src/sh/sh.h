@@ -32,6 +32,8 @@ typedef struct sh_coeffs {
 } sh_coeffs;
 
 void sh_coeffs_zero(sh_coeffs *c, int order);
+// acc += c (orders must match): e.g. the six faces of a cube map projected one by one, added in face order.
+void sh_coeffs_add(sh_coeffs *acc, const sh_coeffs *c);
 // Sum over the bands in [0, order) of the squared coefficients of band l: band_energy[l * 3 + channel].
 // Invariant under rotation (each band matrix is orthogonal).
 void sh_band_energy(const sh_coeffs *c, double band_energy[SH_MAX_ORDER * 3]);
@@ -109,10 +111,12 @@ double sh_latlong_solid_angle_sr(uint32_t width, uint32_t height, uint32_t row);
 void sh_latlong_mapping(const image *img, sh_image_mapping *map); // map->user = (void *)img
 bn_result sh_project_latlong_d(int order, const image *img, const char *what, sh_coeffs *out);
 
-// Float projection baseline (the benchmark's "straightforward 2-thread C projection"): float basis
-// (sh_eval_f's recurrence, 16 texels at a time for the vectoriser) and float per-lane partial sums over one
-// row of the map; the row sums are added in double, rows in order, then the threads' totals in thread order.
-// Deterministic for a given thread_count. thread_count 1..64.
+// Float projection baseline (the benchmark's "straightforward 2-thread C projection"): per texel the float
+// direction (sin theta sin phi, cos theta, -sin theta cos phi) from float row/column tables, sh_eval_f's recurrence
+// on 8 texels at once (GCC vector extensions, no intrinsics) fused with the accumulation into per-lane float sums
+// over one row; each row's lane sums are added in double and scaled by the row's solid angle, rows in order,
+// then the threads' totals in thread order. Rows are split into thread_count contiguous blocks (1..64); the
+// result is deterministic for a given thread_count. Fails on non-finite texels (one error line naming `what`).
 bn_result sh_project_latlong_f(int order, const image *img, int thread_count, const char *what, sh_coeffs *out);
 
 // Exact quadrature for band-limited functions: Gauss-Legendre in z = cos theta (n nodes, exact for

@@ -12,6 +12,13 @@ void sh_coeffs_zero(sh_coeffs *c, int order)
     c->order = order;
 }
 
+void sh_coeffs_add(sh_coeffs *acc, const sh_coeffs *c)
+{
+    BN_CHECK(acc->order == c->order);
+    for (int k = 0; k < sh_count(c->order); k++)
+        for (int ch = 0; ch < 3; ch++) acc->c[k][ch] += c->c[k][ch];
+}
+
 void sh_band_energy(const sh_coeffs *c, double e[SH_MAX_ORDER * 3])
 {
     memset(e, 0, sizeof(double) * SH_MAX_ORDER * 3);
