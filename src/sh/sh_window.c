@@ -283,7 +283,7 @@ bool sh_window_auto(const sh_coeffs *radiance, sh_window_kind family, bool irrad
                     }
                     good = t;
                 }
-                if (isinf(bad)) w.param = INFINITY; // windows this weak are indistinguishable from none
+                if (isinf(bad)) w.param = good; // no failure found below 1e6 bands: keep the weakest that passed
                 else {
                     for (int i = 0; i < steps; i++) {
                         double mid = 0.5 * (good + bad);
