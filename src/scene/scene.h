@@ -108,12 +108,21 @@ typedef struct scene {
 typedef struct scene_load_opts {
     bool verbose;            // print what was skipped (non-triangle primitives, unsupported optional extensions)
     uint64_t max_bytes;      // refuse files/buffers bigger than this (0 = 2 GiB)
+    // Optional: on failure the error line (without the "bounce: error: " prefix) is also copied here, so that
+    // callers such as the corpus test can tell refusals apart.
+    char *error;
+    size_t error_cap;
 } scene_load_opts;
 
 // Loads a .gltf/.glb file (see gltf.h for what is checked). On failure logs exactly one line
 // "<path>: <problem>" and returns BN_EINPUT (malformed or unsupported input) or BN_EFAIL.
 bn_result scene_load(const char *path, const scene_load_opts *opts, scene *out);
 void scene_free(scene *s);
+
+// The surface named `name`, or whose name starts with "name/" (loaded files name surfaces
+// "<node>/<mesh>#<primitive>", so "floor" finds both the built-in's "floor" and "floor/floor#0" of its export);
+// -1 when there is none.
+int scene_find_surface(const scene *s, const char *name);
 
 // Recomputes bounds and content_hash after any change.
 void scene_update_derived(scene *s);

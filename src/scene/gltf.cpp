@@ -1,0 +1,495 @@
+// The tinygltf 2.7 shim: parse with tinygltf, expose the model as the plain C structs of gltf.h.
+// This is the project's only C++ file. It checks nothing about the document's content (gltf_load.c does);
+// it keeps tinygltf inside the scene's folder, away from undecoded image bytes, and keeps every C++ exception
+// from crossing the extern "C" boundary.
+#include "scene/gltf.h"
+
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+#include <string>
+#include <vector>
+
+#include <sys/stat.h>
+
+// Debian's prebuilt libtinygltf: the header without TINYGLTF_IMPLEMENTATION and without config macros, so the
+// declarations match the library.
+#include <tiny_gltf.h>
+
+namespace {
+
+struct FsContext {
+    std::string base;      // base_dir as tinygltf joins it ("dir" -> "dir/uri")
+    std::string real_base; // realpath(base_dir)
+    uint64_t max_bytes = 0;
+    std::string problem;   // first refusal, reported instead of tinygltf's "File not found"
+    bool fatal = false;    // the problem refuses the file even where tinygltf carries on (an escaping URI)
+    tinygltf::Model *model = nullptr;
+};
+
+// Soft problems (an unsupported URI scheme, a missing uri) only explain a failure: tinygltf fails for buffers,
+// and images without data are refused by the C side only if a material uses them.
+void note(FsContext *c, const std::string &msg, bool fatal = false)
+{
+    if (fatal && !c->fatal) c->problem = msg, c->fatal = true;
+    else if (c->problem.empty()) c->problem = msg;
+}
+
+std::string shorten(const std::string &s) { return s.size() <= 64 ? s : s.substr(0, 60) + "..."; }
+
+// The part of `abs` below the scene's folder, or false when `abs` is not a path tinygltf built from base + uri
+// (tinygltf also tries "./uri", which is never ours unless base is ".").
+bool relative_part(const FsContext *c, const std::string &abs, std::string *rel)
+{
+    std::string prefix = c->base;
+    if (prefix.empty() || prefix.back() != '/') prefix += '/';
+    if (abs.compare(0, prefix.size(), prefix) != 0) return false;
+    *rel = abs.substr(prefix.size());
+    return true;
+}
+
+// URIs have been percent-decoded by tinygltf (dlib::urldecode) before they reach the callbacks.
+bool uri_stays_inside(FsContext *c, const std::string &rel)
+{
+    if (rel.empty()) {
+        note(c, "a buffer or image has no uri (its data is missing)");
+        return false;
+    }
+    if (rel[0] == '/') {
+        note(c, "URI '" + shorten(rel) + "' is an absolute path (only files inside the scene's folder may be referenced)", true);
+        return false;
+    }
+    size_t colon = rel.find(':'), slash = rel.find('/');
+    if (colon != std::string::npos && (slash == std::string::npos || colon < slash)) {
+        note(c, "URI '" + shorten(rel) + "' is not a relative path (supported: relative paths and base64 data: URIs of "
+                "application/octet-stream, application/gltf-buffer, image/png, image/jpeg)");
+        return false;
+    }
+    size_t start = 0;
+    while (start <= rel.size()) {
+        size_t end = rel.find('/', start);
+        if (end == std::string::npos) end = rel.size();
+        if (rel.compare(start, end - start, "..") == 0) {
+            note(c, "URI '" + shorten(rel) + "' leaves the scene's folder ('..')", true);
+            return false;
+        }
+        start = end + 1;
+    }
+    return true;
+}
+
+// A symbolic link may still lead out of the folder: compare real paths.
+bool real_path_inside(FsContext *c, const std::string &abs, const std::string &rel)
+{
+    char *real = realpath(abs.c_str(), nullptr);
+    if (!real) return false; // does not exist
+    std::string r(real);
+    free(real);
+    std::string prefix = c->real_base;
+    if (prefix.empty() || prefix.back() != '/') prefix += '/';
+    if (r.compare(0, prefix.size(), prefix) != 0) {
+        note(c, "URI '" + shorten(rel) + "' resolves (through a link) to a file outside the scene's folder", true);
+        return false;
+    }
+    return true;
+}
+
+bool fs_file_exists(const std::string &abs, void *user)
+{
+    FsContext *c = static_cast<FsContext *>(user);
+    std::string rel;
+    if (!relative_part(c, abs, &rel)) return false;
+    if (!uri_stays_inside(c, rel)) return false;
+    struct stat st;
+    if (stat(abs.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
+    return real_path_inside(c, abs, rel);
+}
+
+std::string fs_expand(const std::string &path, void *) { return path; } // never wordexp()
+
+bool fs_read(std::vector<unsigned char> *out, std::string *err, const std::string &abs, void *user)
+{
+    FsContext *c = static_cast<FsContext *>(user);
+    std::string rel;
+    if (!relative_part(c, abs, &rel) || !uri_stays_inside(c, rel) || !real_path_inside(c, abs, rel)) {
+        if (err) *err += "refused";
+        return false;
+    }
+    FILE *f = fopen(abs.c_str(), "rb");
+    if (!f) {
+        note(c, "cannot open '" + rel + "'");
+        return false;
+    }
+    struct stat st;
+    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
+        fclose(f);
+        note(c, "'" + rel + "' is not a regular file");
+        return false;
+    }
+    if ((uint64_t)st.st_size > c->max_bytes) {
+        fclose(f);
+        note(c, "'" + rel + "' is too large (" + std::to_string((long long)st.st_size) + " bytes, limit " +
+                    std::to_string((unsigned long long)c->max_bytes) + ")", true);
+        return false;
+    }
+    out->resize((size_t)st.st_size);
+    size_t got = st.st_size ? fread(out->data(), 1, out->size(), f) : 0;
+    fclose(f);
+    if (got != out->size()) {
+        note(c, "cannot read '" + rel + "'");
+        return false;
+    }
+    return true;
+}
+
+bool fs_write(std::string *err, const std::string &, const std::vector<unsigned char> &, void *)
+{
+    if (err) *err += "writing is disabled";
+    return false;
+}
+
+// Keeps the encoded bytes; gltf_load.c decodes the images that materials use, after checking their size.
+bool keep_image_bytes(tinygltf::Image *image, const int index, std::string *err, std::string *, int, int,
+                      const unsigned char *bytes, int size, void *user)
+{
+    FsContext *c = static_cast<FsContext *>(user);
+    if (image->bufferView >= 0) {
+        // tinygltf has checked the view and buffer indices but not the range it passes us.
+        const tinygltf::BufferView &v = c->model->bufferViews[(size_t)image->bufferView];
+        const tinygltf::Buffer &b = c->model->buffers[(size_t)v.buffer];
+        if (v.byteOffset > b.data.size() || v.byteLength > b.data.size() - v.byteOffset) {
+            note(c, "image " + std::to_string(index) + ": bufferView " + std::to_string(image->bufferView) +
+                        " runs past the end of buffer " + std::to_string(v.buffer));
+            if (err) *err += "image view out of range\n";
+            return false;
+        }
+        if (v.byteLength > c->max_bytes) {
+            note(c, "image " + std::to_string(index) + " is too large", true);
+            return false;
+        }
+        image->image.assign(b.data.begin() + (ptrdiff_t)v.byteOffset,
+                            b.data.begin() + (ptrdiff_t)(v.byteOffset + v.byteLength));
+    } else {
+        if (size < 0 || (uint64_t)size > c->max_bytes) {
+            note(c, "image " + std::to_string(index) + " is too large", true);
+            return false;
+        }
+        image->image.assign(bytes, bytes + size);
+    }
+    image->as_is = true;
+    return true;
+}
+
+// Everything the C structs point into.
+struct Impl {
+    tinygltf::Model model;
+    std::vector<const char *> ext_used, ext_required;
+    std::vector<gltf_buffer> buffers;
+    std::vector<gltf_buffer_view> views;
+    std::vector<gltf_accessor> accessors;
+    std::vector<gltf_mesh> meshes;
+    std::vector<std::vector<gltf_primitive>> primitives;
+    std::vector<std::vector<gltf_attribute>> attributes;
+    std::vector<std::vector<int>> target_accessors;
+    std::vector<gltf_node> nodes;
+    std::vector<gltf_scene> scenes;
+    std::vector<gltf_material> materials;
+    std::vector<gltf_texture> textures;
+    std::vector<gltf_sampler> samplers;
+    std::vector<gltf_image> images;
+    std::vector<gltf_camera> cameras;
+    std::vector<gltf_light> lights;
+};
+
+gltf_type type_of(int t)
+{
+    switch (t) {
+    case TINYGLTF_TYPE_SCALAR: return GLTF_SCALAR;
+    case TINYGLTF_TYPE_VEC2: return GLTF_VEC2;
+    case TINYGLTF_TYPE_VEC3: return GLTF_VEC3;
+    case TINYGLTF_TYPE_VEC4: return GLTF_VEC4;
+    case TINYGLTF_TYPE_MAT2: return GLTF_MAT2;
+    case TINYGLTF_TYPE_MAT3: return GLTF_MAT3;
+    case TINYGLTF_TYPE_MAT4: return GLTF_MAT4;
+    default: return GLTF_TYPE_INVALID;
+    }
+}
+
+template <size_t N> int copy_array(const std::vector<double> &v, double (&out)[N])
+{
+    for (size_t i = 0; i < N && i < v.size(); i++) out[i] = v[i];
+    return v.size() > (size_t)INT_MAX ? INT_MAX : (int)v.size();
+}
+
+gltf_texture_ref texture_ref(const tinygltf::TextureInfo &t)
+{
+    gltf_texture_ref r;
+    r.index = t.index;
+    r.texcoord = t.texCoord;
+    r.has_transform = t.extensions.count("KHR_texture_transform") != 0;
+    return r;
+}
+
+void expose(Impl *m, gltf_doc *d)
+{
+    tinygltf::Model &g = m->model;
+    d->version = g.asset.version.c_str();
+    d->min_version = g.asset.minVersion.c_str();
+    for (const std::string &s : g.extensionsUsed) m->ext_used.push_back(s.c_str());
+    for (const std::string &s : g.extensionsRequired) m->ext_required.push_back(s.c_str());
+    d->extensions_used = m->ext_used.data(), d->extensions_used_count = (int)m->ext_used.size();
+    d->extensions_required = m->ext_required.data(), d->extensions_required_count = (int)m->ext_required.size();
+    d->default_scene = g.defaultScene;
+    d->skin_count = (int)g.skins.size();
+
+    for (const tinygltf::Buffer &b : g.buffers) m->buffers.push_back({b.uri.c_str(), b.data.data(), b.data.size()});
+    for (const tinygltf::BufferView &v : g.bufferViews)
+        m->views.push_back({v.buffer, v.byteOffset, v.byteLength, v.byteStride, v.target});
+    for (const tinygltf::Accessor &a : g.accessors) {
+        gltf_accessor c{};
+        c.view = a.bufferView, c.offset = a.byteOffset, c.component = a.componentType, c.normalized = a.normalized;
+        c.count = a.count, c.type = type_of(a.type), c.sparse = a.sparse.isSparse;
+        if (c.sparse) {
+            c.sparse_count = a.sparse.count;
+            c.sparse_indices_view = a.sparse.indices.bufferView;
+            c.sparse_indices_offset = a.sparse.indices.byteOffset;
+            c.sparse_indices_component = a.sparse.indices.componentType;
+            c.sparse_values_view = a.sparse.values.bufferView;
+            c.sparse_values_offset = a.sparse.values.byteOffset;
+        }
+        m->accessors.push_back(c);
+    }
+    m->primitives.resize(g.meshes.size());
+    for (size_t i = 0; i < g.meshes.size(); i++)
+        for (const tinygltf::Primitive &p : g.meshes[i].primitives) {
+            m->attributes.emplace_back();
+            std::vector<gltf_attribute> &attrs = m->attributes.back();
+            for (const auto &kv : p.attributes) attrs.push_back({kv.first.c_str(), kv.second});
+            m->target_accessors.emplace_back();
+            for (const auto &t : p.targets)
+                for (const auto &kv : t) m->target_accessors.back().push_back(kv.second);
+            gltf_primitive c{};
+            c.attribute_count = (int)attrs.size();
+            c.indices = p.indices, c.material = p.material, c.mode = p.mode, c.target_count = (int)p.targets.size();
+            m->primitives[i].push_back(c);
+        }
+    // Attribute arrays are final now: point the primitives at them.
+    size_t next = 0;
+    for (size_t i = 0; i < g.meshes.size(); i++) {
+        for (gltf_primitive &p : m->primitives[i]) {
+            p.target_accessors = m->target_accessors[next].data();
+            p.target_accessor_count = (int)m->target_accessors[next].size();
+            p.attributes = m->attributes[next++].data();
+        }
+        m->meshes.push_back({g.meshes[i].name.c_str(), m->primitives[i].data(), (int)m->primitives[i].size()});
+    }
+    for (tinygltf::Node &n : g.nodes) {
+        gltf_node c{};
+        c.name = n.name.c_str();
+        c.mesh = n.mesh, c.camera = n.camera, c.skin = n.skin, c.light = -1;
+        auto it = n.extensions.find("KHR_lights_punctual");
+        if (it != n.extensions.end()) {
+            const tinygltf::Value &e = it->second;
+            c.light = GLTF_BAD_INDEX;
+            if (e.IsObject() && e.Has("light") && e.Get("light").IsInt()) c.light = e.Get("light").GetNumberAsInt();
+        }
+        c.children = n.children.data(), c.child_count = (int)n.children.size();
+        c.matrix_len = copy_array(n.matrix, c.matrix);
+        c.translation_len = copy_array(n.translation, c.translation);
+        c.rotation_len = copy_array(n.rotation, c.rotation);
+        c.scale_len = copy_array(n.scale, c.scale);
+        m->nodes.push_back(c);
+    }
+    for (tinygltf::Scene &s : g.scenes) {
+        gltf_scene c{};
+        c.name = s.name.c_str();
+        c.nodes = s.nodes.data(), c.node_count = (int)s.nodes.size();
+        if (s.extras.IsObject() && s.extras.Has("bounce")) {
+            const tinygltf::Value &b = s.extras.Get("bounce");
+            if (b.IsObject() && b.Has("environment")) {
+                const tinygltf::Value &e = b.Get("environment");
+                if (e.IsString()) c.environment = e.Get<std::string>().c_str();
+                else c.bad_environment = true;
+            } else if (!b.IsObject()) {
+                c.bad_environment = true;
+            }
+        }
+        m->scenes.push_back(c);
+    }
+    for (const tinygltf::Material &mt : g.materials) {
+        gltf_material c{};
+        c.name = mt.name.c_str();
+        c.base_color_len = copy_array(mt.pbrMetallicRoughness.baseColorFactor, c.base_color);
+        c.base_color_texture = texture_ref(mt.pbrMetallicRoughness.baseColorTexture);
+        c.metallic = mt.pbrMetallicRoughness.metallicFactor;
+        c.roughness = mt.pbrMetallicRoughness.roughnessFactor;
+        c.emissive_len = copy_array(mt.emissiveFactor, c.emissive);
+        c.emissive_texture = texture_ref(mt.emissiveTexture);
+        c.metallic_roughness_texture = texture_ref(mt.pbrMetallicRoughness.metallicRoughnessTexture);
+        c.normal_texture = {mt.normalTexture.index, mt.normalTexture.texCoord, false};
+        c.occlusion_texture = {mt.occlusionTexture.index, mt.occlusionTexture.texCoord, false};
+        c.emissive_strength = 1.0;
+        auto es = mt.extensions.find("KHR_materials_emissive_strength");
+        if (es != mt.extensions.end()) {
+            const tinygltf::Value &e = es->second;
+            if (!e.IsObject()) c.emissive_strength = NAN;
+            else if (e.Has("emissiveStrength"))
+                c.emissive_strength = e.Get("emissiveStrength").IsNumber() ? e.Get("emissiveStrength").GetNumberAsDouble() : NAN;
+        }
+        c.unlit = mt.extensions.count("KHR_materials_unlit") != 0;
+        c.double_sided = mt.doubleSided;
+        c.alpha_mode = mt.alphaMode.c_str();
+        c.alpha_cutoff = mt.alphaCutoff;
+        m->materials.push_back(c);
+    }
+    for (const tinygltf::Texture &t : g.textures) m->textures.push_back({t.source, t.sampler});
+    for (const tinygltf::Sampler &s : g.samplers) m->samplers.push_back({s.magFilter, s.minFilter, s.wrapS, s.wrapT});
+    for (const tinygltf::Image &im : g.images) {
+        gltf_image c{};
+        c.name = im.name.c_str(), c.uri = im.uri.c_str(), c.mime_type = im.mimeType.c_str(), c.view = im.bufferView;
+        if (im.as_is && !im.image.empty()) c.data = im.image.data(), c.size = im.image.size();
+        m->images.push_back(c);
+    }
+    for (const tinygltf::Camera &cm : g.cameras) {
+        gltf_camera c{};
+        c.name = cm.name.c_str();
+        c.type = cm.type == "perspective" ? GLTF_CAMERA_PERSPECTIVE
+                 : cm.type == "orthographic" ? GLTF_CAMERA_ORTHOGRAPHIC : GLTF_CAMERA_INVALID;
+        c.yfov = cm.perspective.yfov, c.aspect = cm.perspective.aspectRatio;
+        c.xmag = cm.orthographic.xmag, c.ymag = cm.orthographic.ymag;
+        if (c.type == GLTF_CAMERA_ORTHOGRAPHIC) c.znear = cm.orthographic.znear, c.zfar = cm.orthographic.zfar;
+        else c.znear = cm.perspective.znear, c.zfar = cm.perspective.zfar;
+        m->cameras.push_back(c);
+    }
+    for (const tinygltf::Light &l : g.lights) {
+        gltf_light c{};
+        c.name = l.name.c_str();
+        c.type = l.type == "directional" ? GLTF_LIGHT_DIRECTIONAL
+                 : l.type == "point" ? GLTF_LIGHT_POINT : l.type == "spot" ? GLTF_LIGHT_SPOT : GLTF_LIGHT_INVALID;
+        c.color_len = copy_array(l.color, c.color);
+        c.intensity = l.intensity, c.range = l.range;
+        c.inner_cone = l.spot.innerConeAngle, c.outer_cone = l.spot.outerConeAngle;
+        m->lights.push_back(c);
+    }
+    d->buffers = m->buffers.data(), d->buffer_count = (int)m->buffers.size();
+    d->views = m->views.data(), d->view_count = (int)m->views.size();
+    d->accessors = m->accessors.data(), d->accessor_count = (int)m->accessors.size();
+    d->meshes = m->meshes.data(), d->mesh_count = (int)m->meshes.size();
+    d->nodes = m->nodes.data(), d->node_count = (int)m->nodes.size();
+    d->scenes = m->scenes.data(), d->scene_count = (int)m->scenes.size();
+    d->materials = m->materials.data(), d->material_count = (int)m->materials.size();
+    d->textures = m->textures.data(), d->texture_count = (int)m->textures.size();
+    d->samplers = m->samplers.data(), d->sampler_count = (int)m->samplers.size();
+    d->images = m->images.data(), d->image_count = (int)m->images.size();
+    d->cameras = m->cameras.data(), d->camera_count = (int)m->cameras.size();
+    d->lights = m->lights.data(), d->light_count = (int)m->lights.size();
+}
+
+void put_u32(std::vector<unsigned char> &v, uint32_t x)
+{
+    for (int i = 0; i < 4; i++) v.push_back((unsigned char)(x >> (8 * i)));
+}
+
+// One line of tinygltf's (possibly multi-line) message.
+void first_line(const std::string &s, char *out, size_t cap)
+{
+    if (!out || !cap) return;
+    size_t start = s.find_first_not_of(" \t\r\n");
+    std::string line = start == std::string::npos ? std::string() : s.substr(start);
+    size_t end = line.find_first_of("\r\n");
+    if (end != std::string::npos) line.resize(end);
+    if (line.size() > 300) line = line.substr(0, 296) + " ...";
+    snprintf(out, cap, "%s", line.c_str());
+}
+
+} // namespace
+
+extern "C" bool gltf_doc_parse(const uint8_t *json, size_t json_size, bool binary, const uint8_t *bin,
+                               size_t bin_size, const char *base_dir, uint64_t max_bytes, gltf_doc *doc, char *err,
+                               size_t err_cap, char *warn, size_t warn_cap)
+{
+    std::memset(doc, 0, sizeof *doc);
+    if (err && err_cap) err[0] = 0;
+    if (warn && warn_cap) warn[0] = 0;
+    Impl *impl = nullptr;
+    try {
+        if (json_size + (uint64_t)bin_size + 64 > UINT_MAX) {
+            first_line("document too large for tinygltf (4 GiB)", err, err_cap);
+            return false;
+        }
+        impl = new Impl;
+        FsContext ctx;
+        ctx.base = base_dir;
+        ctx.max_bytes = max_bytes;
+        ctx.model = &impl->model;
+        char *real = realpath(base_dir, nullptr);
+        if (real) ctx.real_base = real, free(real);
+
+        tinygltf::TinyGLTF loader;
+        tinygltf::FsCallbacks fs{&fs_file_exists, &fs_expand, &fs_read, &fs_write, &ctx};
+        loader.SetFsCallbacks(fs);
+        loader.SetImageLoader(&keep_image_bytes, &ctx);
+
+        std::string terr, twarn;
+        bool ok;
+        if (binary) {
+            // A canonical GLB: header, JSON chunk (padded with spaces), BIN chunk; 8 zero bytes after the end
+            // keep tinygltf's reads in bounds whatever it does with the chunk headers.
+            std::vector<unsigned char> glb;
+            size_t jpad = (4 - json_size % 4) % 4;
+            glb.reserve(12 + 8 + json_size + jpad + (bin ? 8 + bin_size : 0) + 8);
+            put_u32(glb, 0x46546C67u), put_u32(glb, 2), put_u32(glb, 0);
+            put_u32(glb, (uint32_t)(json_size + jpad)), put_u32(glb, 0x4E4F534Au);
+            glb.insert(glb.end(), json, json + json_size);
+            glb.insert(glb.end(), jpad, ' ');
+            if (bin) {
+                put_u32(glb, (uint32_t)bin_size), put_u32(glb, 0x004E4942u);
+                glb.insert(glb.end(), bin, bin + bin_size);
+            }
+            uint32_t total = (uint32_t)glb.size();
+            std::memcpy(&glb[8], &total, 4);
+            glb.insert(glb.end(), 8, 0);
+            ok = loader.LoadBinaryFromMemory(&impl->model, &terr, &twarn, glb.data(), total, base_dir);
+        } else {
+            ok = loader.LoadASCIIFromString(&impl->model, &terr, &twarn, reinterpret_cast<const char *>(json),
+                                            (unsigned int)json_size, base_dir);
+        }
+        if (!ok) {
+            first_line(!ctx.problem.empty() ? ctx.problem
+                       : !terr.empty()       ? "tinygltf: " + terr
+                                             : std::string("tinygltf refused the file without giving a reason"),
+                       err, err_cap);
+            delete impl;
+            return false;
+        }
+        if (ctx.fatal) {
+            // An image URI leaving the folder (tinygltf only warns and carries on without its data): refused.
+            first_line(ctx.problem, err, err_cap);
+            delete impl;
+            return false;
+        }
+        first_line(twarn, warn, warn_cap);
+        expose(impl, doc);
+        doc->impl_ = impl;
+        return true;
+    } catch (const std::bad_alloc &) {
+        first_line("out of memory while parsing (tinygltf threw std::bad_alloc)", err, err_cap);
+    } catch (const std::exception &e) {
+        first_line(std::string("tinygltf threw an exception: ") + e.what(), err, err_cap);
+    } catch (...) {
+        first_line("tinygltf threw an unknown exception", err, err_cap);
+    }
+    delete impl;
+    std::memset(doc, 0, sizeof *doc);
+    return false;
+}
+
+extern "C" void gltf_doc_free(gltf_doc *doc)
+{
+    if (!doc) return;
+    delete static_cast<Impl *>(doc->impl_);
+    std::memset(doc, 0, sizeof *doc);
+}
