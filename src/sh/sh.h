@@ -177,9 +177,9 @@ void sh_window_apply(const sh_window *w, sh_coeffs *c); // in place
 // Global minimum of each channel of the expansion over the sphere. Method: evaluate on a Fibonacci sphere of
 // SH_MIN_SAMPLES points (mean spacing 0.055 rad, against the ~0.33 rad half-wavelength of band 9); take the
 // SH_MIN_STARTS lowest samples that are at least pi/(2L) apart; refine each by damped Newton steps in the tangent
-// plane (central-difference gradient and Hessian, gradient fallback, backtracking); keep the lowest. Limits in
-// docs/sh.md: a basin narrower than the sample spacing can be missed (not possible for L <= 10 expansions at
-// this density unless two minima of nearly equal depth compete, in which case both are usually refined).
+// plane (central-difference gradient and Hessian, gradient fallback, backtracking); keep the lowest. Limits
+// (docs/sh.md): nothing proves the global minimum is found; for L <= 10 a basin spans about 6 sample spacings,
+// so the remaining risk is a deeper minimum whose samples all rank behind those of 8 other basins.
 #define SH_MIN_SAMPLES 4096
 #define SH_MIN_STARTS 8
 void sh_find_min(const sh_coeffs *c, double min_value[3], double min_dir[3][3]);
