@@ -4,6 +4,7 @@
 // the environment map where no surface was drawn. Output: linear HDR radiance.
 #include "common.glsl"
 #include "lights.glsl"
+#include "sh_basis.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(std140, binding = BIND_FRAME) uniform Frame { gpu_frame frame; };
 layout(std430, binding = BIND_LIGHTS) readonly buffer Lights { gpu_light lights[]; };
@@ -74,6 +75,15 @@ void main()
                     if (max(E.r, max(E.g, E.b)) > 0.0) E *= shadow_factor(lights[i], pos.xyz, n, to_light, dist);
                     irradiance += E;
                 }
+            }
+            if ((frame.size.w & FRAME_SH_AMBIENT) != 0u) {
+                // Environment light without visibility: E(n) = sum_lm A_l L_lm Y_lm(n), the coefficients already
+                // multiplied by A_l (Ramamoorthi & Hanrahan 2001).
+                float y[9];
+                sh_eval_order3(n, y);
+                vec3 E = vec3(0.0);
+                for (int i = 0; i < 9; i++) E += frame.sh_irradiance[i].rgb * y[i];
+                irradiance += max(E, vec3(0.0));
             }
             radiance = albedo.rgb / PI * irradiance + e; // Lambert: L = rho / pi * E
         }

@@ -57,6 +57,7 @@ typedef uint32_t guint;
 #define FRAME_HAS_ENV 1u
 #define FRAME_NO_SHADOWS 2u
 #define FRAME_NO_DIRECT 4u
+#define FRAME_SH_AMBIENT 8u  // add unshadowed environment light from sh_irradiance (Ramamoorthi-Hanrahan)
 
 // Per frame (uniform buffer, std140).
 SHARED_STRUCT(gpu_frame) {
@@ -65,8 +66,9 @@ SHARED_STRUCT(gpu_frame) {
     vec4 camera_pos;        // xyz world
     uvec4 size;             // x width, y height, z light count, w FRAME_* flags
     vec4 env;               // x radiance scale of the environment, y shadow filter radius (texels), z normal-offset scale, w unused
+    vec4 sh_irradiance[9];  // order-3 SH of the environment's irradiance (rgb; scale applied), for FRAME_SH_AMBIENT
 };
-SHARED_SIZE(gpu_frame, 176);
+SHARED_SIZE(gpu_frame, 320);
 
 // A punctual light (KHR_lights_punctual units: candela for point/spot, lux for directional).
 SHARED_STRUCT(gpu_light) {

@@ -27,6 +27,7 @@ static const cli_option render_opts[] = {
     {"shadow-size", "N", "shadow map texels per side (default 1024)", OPT_INT, &opt.shadow_size, 16, 16384},
     {"pcf", "R", "shadow filter radius in texels: (2R+1)^2 taps (default 1)", OPT_INT, &opt.pcf_radius, 0, 8},
     {"no-shadows", NULL, "direct light without shadows", OPT_FLAG, &opt.no_shadows},
+    {"no-ambient", NULL, "raster: leave out the environment's unshadowed SH irradiance", OPT_FLAG, &opt.no_ambient},
     {NULL},
 };
 

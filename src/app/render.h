@@ -12,6 +12,7 @@ typedef struct render_options {
     long shadow_size;
     long pcf_radius;
     bool no_shadows;
+    bool no_ambient;
     double exposure;
     bool half;
     const char *out;

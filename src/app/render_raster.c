@@ -19,7 +19,8 @@ bn_result render_raster(render_job *job)
         return r;
     }
     raster_settings rs = {.width = job->camera.width, .height = job->camera.height, .shadow_size = (uint32_t)o->shadow_size,
-                          .pcf_radius = (int)o->pcf_radius, .no_shadows = o->no_shadows};
+                          .pcf_radius = (int)o->pcf_radius, .no_shadows = o->no_shadows,
+                          .no_ambient = o->no_ambient};
     if ((r = raster_create(ctx, &gs, &rs, &rr))) goto done;
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.raster");
     gpu_timer_frame_begin(ctx, &rr.timer, cmd);

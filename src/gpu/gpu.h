@@ -121,6 +121,7 @@ typedef struct gpu_image_desc {
     uint32_t layers;          // 0 = 1
     VkImageUsageFlags usage;  // TRANSFER_SRC/DST are always added
     bool cube;                // 6 layers viewed as a cube map (view type CUBE)
+    bool array;               // view as a 2D array even with one layer (shaders declare sampler2DArray)
 } gpu_image_desc;
 
 typedef struct gpu_image {

@@ -223,7 +223,7 @@ bn_result gpu_image_create(gpu_context *ctx, const gpu_image_desc *desc, gpu_ima
     VkImageViewCreateInfo vi = {.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO,
                                 .image = out->image,
                                 .viewType = desc->cube ? VK_IMAGE_VIEW_TYPE_CUBE
-                                            : layers > 1 ? VK_IMAGE_VIEW_TYPE_2D_ARRAY
+                                            : (layers > 1 || desc->array) ? VK_IMAGE_VIEW_TYPE_2D_ARRAY
                                                          : VK_IMAGE_VIEW_TYPE_2D,
                                 .format = desc->format,
                                 .subresourceRange = {out->aspect, 0, 1, 0, layers}};

@@ -2,6 +2,8 @@
 
 #include <string.h>
 
+#include "sh/sh.h"
+
 bn_result gpu_environment_create(gpu_context *ctx, const image *img, float scale, gpu_environment *env)
 {
     memset(env, 0, sizeof *env);
@@ -19,6 +21,16 @@ bn_result gpu_environment_create(gpu_context *ctx, const image *img, float scale
     }
     env->present = img != NULL;
     env->scale = scale;
+    if (img) {
+        sh_coeffs c;
+        if ((r = sh_project_latlong_d(3, img, "environment", &c))) {
+            gpu_environment_destroy(ctx, env);
+            return r;
+        }
+        sh_irradiance(&c, &c);
+        for (int i = 0; i < 9; i++)
+            for (int k = 0; k < 3; k++) env->sh_irradiance[i][k] = (float)(c.c[i][k] * scale);
+    }
     return BN_OK;
 }
 

@@ -9,6 +9,9 @@ typedef struct gpu_environment {
     VkSampler sampler;
     bool present;       // false: a 1x1 black stand-in, so bindings stay valid
     float scale;        // radiance multiplier
+    // Order-3 SH of the irradiance the map delivers (E_lm = A_l L_lm, Ramamoorthi & Hanrahan 2001), already
+    // multiplied by `scale`: the raster renderer's unshadowed environment term.
+    float sh_irradiance[9][3];
 } gpu_environment;
 
 // img may be NULL (no environment).

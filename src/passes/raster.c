@@ -80,6 +80,11 @@ void raster_frame_uniforms(const render_camera *cam, const gpu_environment *env,
     f->camera_pos = (gvec4){cam->position.x, cam->position.y, cam->position.z, 1};
     f->size = (guvec4){cam->width, cam->height, light_count, flags | (env && env->present ? FRAME_HAS_ENV : 0)};
     f->env = (gvec4){env ? env->scale : 0, (float)(s ? s->pcf_radius : 1), s && s->normal_offset > 0 ? s->normal_offset : 1.5f, 0};
+    if (env && env->present && !(s && s->no_ambient)) {
+        f->size.w |= FRAME_SH_AMBIENT;
+        for (int i = 0; i < 9; i++)
+            f->sh_irradiance[i] = (gvec4){env->sh_irradiance[i][0], env->sh_irradiance[i][1], env->sh_irradiance[i][2], 0};
+    }
 }
 
 void raster_record(gpu_context *ctx, VkCommandBuffer cmd, raster_renderer *r, gpu_scene *g, const gpu_environment *env,

@@ -23,6 +23,7 @@ typedef struct raster_settings {
     float normal_offset;    // receiver normal offset, in shadow texels (default 1.5)
     bool no_shadows;
     bool no_direct;         // emission and background only
+    bool no_ambient;        // leave out the environment's unshadowed SH irradiance
     uint32_t timer_slots;   // frames in flight (viewer 2, offscreen 1)
 } raster_settings;
 

@@ -104,7 +104,7 @@ bn_result shadow_maps_create(gpu_context *ctx, const scene *s, uint32_t size, sh
         log_warn("%s: only the first %u of %u lights cast shadows", s->name, shadowed, s->light_count);
     bn_result r;
     if ((r = gpu_image_create(ctx, &(gpu_image_desc){.name = "shadow.depth", .format = VK_FORMAT_D32_SFLOAT, .width = size, .height = size,
-                                                     .layers = layers ? layers : 1,
+                                                     .layers = layers ? layers : 1, .array = true,
                                                      .usage = VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT}, &sm->depth)) ||
         (r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "shadow.views", .size = sizeof sm->views, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &sm->views_buffer)) ||
         (r = gpu_sampler_create(ctx, &(gpu_sampler_desc){.name = "shadow.compare", .filter = VK_FILTER_NEAREST,

@@ -1,0 +1,44 @@
+// The benchmark harness: named suites over scenes and settings. Each measurement warms up, then runs N measured
+// frames or dispatches and reports per-pass GPU time (timestamps) and wall time per submit as median, p95 and
+// min, with peak memory; the run records device, driver, resolution, scene and git commit. One JSON file per
+// run. It never asserts timings.
+#pragma once
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "core/json.h"
+#include "gpu/gpu.h"
+
+typedef struct bench_stats {
+    double median, p95, min, mean;
+    int n;
+} bench_stats;
+
+typedef struct bench {
+    gpu_context *ctx;
+    json_writer *json;
+    int frames, warmup;   // measured and warm-up iterations per measurement
+    bool smoke;           // CI: tiny sizes and counts, checks that everything runs
+    uint32_t width, height;
+    const char *shared;   // ../shared/data or NULL
+    int measurements;
+} bench;
+
+// Sorts samples in place.
+void bench_stats_of(double *samples, int n, bench_stats *out);
+// A measurement: an object in the suite's "results" array. Call begin, any number of params/stats, then end.
+void bench_begin(bench *b, const char *name);
+void bench_param_str(bench *b, const char *key, const char *value);
+void bench_param_num(bench *b, const char *key, double value);
+void bench_stats_write(bench *b, const char *key, const bench_stats *s); // {"median":..,"p95":..,"min":..,"mean":..,"n":..}
+void bench_samples(bench *b, const char *key, double *samples, int n);     // computes and writes stats
+void bench_end(bench *b);
+double bench_peak_rss_mib(void);
+// A shared-data path or NULL when absent.
+const char *bench_shared(const bench *b, const char *rel);
+
+// Suites, listed once: name, function, description.
+#define BENCH_SUITES(X) X(raster, bench_suite_raster, "foundation renderer: shadow, G-buffer, lighting passes per scene and size")
+#define X_DECL(name, fn, desc) void fn(bench *b);
+BENCH_SUITES(X_DECL)
+#undef X_DECL

@@ -1,0 +1,47 @@
+# Helpers for the tests/cli_*.sh scripts (sourced). Usage in a script:
+#   source "$(dirname "$0")/cli.sh" "$@"      # sets B (the bounce binary) and T (an empty scratch folder)
+#   expect NAME RC CMD...                      # runs CMD, checks the exit code; stderr lands in $T/err
+#   expect_one_error NAME CMD...               # exit code 2 and exactly one "bounce: error:" line, no other output on stderr
+#   check NAME CONDITION                       # a shell condition
+#   finish                                     # prints "N passed, N failed" and exits
+B=$1
+T=$2
+rm -rf "$T" && mkdir -p "$T" || exit 1
+PASS=0
+FAIL=0
+check() {
+    if eval "$2"; then PASS=$((PASS + 1)); else echo "FAILED: $1" >&2; FAIL=$((FAIL + 1)); fi
+}
+expect() {
+    local name=$1 want=$2
+    shift 2
+    "$@" >"$T/out" 2>"$T/err"
+    local rc=$?
+    if [ "$rc" = "$want" ]; then
+        PASS=$((PASS + 1))
+    else
+        echo "FAILED: $name: exit code $rc, expected $want: $*" >&2
+        sed 's/^/    /' "$T/err" | head -20 >&2
+        FAIL=$((FAIL + 1))
+    fi
+}
+expect_one_error() {
+    local name=$1
+    shift
+    expect "$name" 2 "$@"
+    local lines errs
+    lines=$(wc -l <"$T/err")
+    errs=$(grep -c '^bounce: error: ' "$T/err")
+    if [ "$lines" = 1 ] && [ "$errs" = 1 ]; then
+        PASS=$((PASS + 1))
+    else
+        echo "FAILED: $name: expected exactly one error line, got:" >&2
+        sed 's/^/    /' "$T/err" | head -20 >&2
+        FAIL=$((FAIL + 1))
+    fi
+}
+finish() {
+    echo "$PASS passed, $FAIL failed"
+    [ "$FAIL" = 0 ]
+    exit $?
+}
