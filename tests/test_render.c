@@ -1,0 +1,254 @@
+// The foundation renderer against closed forms, on the default device with validation on:
+//  - a spot light over a Lambertian floor: every pixel equals (rho/pi) I cos(theta) / d^2 * glTF cone falloff;
+//  - the same with a box in the way: the shadowed pixels are black, the others unchanged (no acne, no leaks);
+//  - a point light (cube shadow map) and a directional light (orthographic shadow map), the same checks;
+//  - emission, the background and the SH environment term under constant maps (a furnace: L = rho * c);
+//  - every built-in scene renders finite, non-negative radiance.
+#include <math.h>
+#include <stdlib.h>
+
+#include "gpu_test.h"
+#include "image/envmap.h"
+#include "passes/raster.h"
+#include "scene/build.h"
+
+typedef struct frame_result {
+    image img;
+} frame_result;
+
+static bn_result render(gpu_context *ctx, const scene *s, const image *env, const render_camera *cam, bool shadows, image *out)
+{
+    gpu_scene gs;
+    gpu_environment ge;
+    raster_renderer rr;
+    bn_result r = gpu_scene_create(ctx, s, &gs);
+    if (r) return r;
+    if ((r = gpu_environment_create(ctx, env, 1.0f, &ge))) goto out_scene;
+    raster_settings rs = {.width = cam->width, .height = cam->height, .shadow_size = 1024, .pcf_radius = 1, .no_shadows = !shadows};
+    if ((r = raster_create(ctx, &gs, &rs, &rr))) goto out_env;
+    VkCommandBuffer cmd = gpu_cmd_begin(ctx, "test.render");
+    gpu_timer_frame_begin(ctx, &rr.timer, cmd);
+    raster_record(ctx, cmd, &rr, &gs, &ge, cam);
+    if (!(r = gpu_cmd_submit_wait(ctx, cmd, NULL)) && !(r = image_alloc(out, cam->width, cam->height, "test")))
+        r = gpu_image_readback(ctx, &rr.hdr, 0, out->px, (size_t)cam->width * cam->height * 16);
+    raster_destroy(ctx, &rr);
+out_env:
+    gpu_environment_destroy(ctx, &ge);
+out_scene:
+    gpu_scene_destroy(ctx, &gs);
+    return r;
+}
+
+// The floor point a pixel sees (the plane y = 0), or false when its ray misses the floor square |x|,|z| < half.
+static bool floor_point(const render_camera *cam, int x, int y, float half, vec3 *p)
+{
+    vec3 o, d;
+    camera_pixel_ray(cam, (float)x, (float)y, &o, &d);
+    if (d.y >= -1e-6f) return false;
+    float t = -o.y / d.y;
+    *p = v3_madd(o, d, t);
+    return fabsf(p->x) < half && fabsf(p->z) < half;
+}
+
+// Closed form of a punctual light's irradiance (lux) on the floor (normal +Y), KHR_lights_punctual units.
+static double irradiance_closed(const scene_light *l, vec3 p)
+{
+    vec3 n = v3(0, 1, 0);
+    if (l->type == SCENE_LIGHT_DIRECTIONAL) return l->intensity * fmax(0.0, -v3_dot(n, v3_load(l->direction)));
+    vec3 d = v3_sub(v3_load(l->position), p);
+    double d2 = v3_dot(d, d), dist = sqrt(d2);
+    vec3 to = v3_scale(d, (float)(1 / dist));
+    double e = l->intensity * fmax(0.0, v3_dot(n, to)) / d2;
+    if (l->type == SCENE_LIGHT_SPOT) {
+        double cd = -v3_dot(v3_load(l->direction), to), ci = cos(l->inner_cone), co = cos(l->outer_cone);
+        double a = fmin(fmax((cd - co) / fmax(0.001, ci - co), 0.0), 1.0);
+        e *= a * a;
+    }
+    return e;
+}
+
+// Does the segment p -> light pass through the axis-aligned box [lo, hi]? Distance of p from the shadow
+// boundary is estimated by re-testing points nudged by `margin` in x and z.
+static bool segment_hits_box(vec3 p, vec3 q, vec3 lo, vec3 hi)
+{
+    vec3 d = v3_sub(q, p);
+    double t0 = 0, t1 = 1;
+    for (int k = 0; k < 3; k++) {
+        double o = v3_get(p, k), dk = v3_get(d, k), a = v3_get(lo, k), b = v3_get(hi, k);
+        if (fabs(dk) < 1e-12) {
+            if (o < a || o > b) return false;
+            continue;
+        }
+        double ta = (a - o) / dk, tb = (b - o) / dk;
+        if (ta > tb) { double t = ta; ta = tb; tb = t; }
+        t0 = fmax(t0, ta), t1 = fmin(t1, tb);
+        if (t0 > t1) return false;
+    }
+    return true;
+}
+
+static vec3 light_point_for(const scene_light *l, vec3 p)
+{
+    return l->type == SCENE_LIGHT_DIRECTIONAL ? v3_madd(p, v3_load(l->direction), -100.0f) : v3_load(l->position);
+}
+
+// Renders the floor (albedo rho) under one light, with or without a box occluder, and compares every floor pixel
+// with the closed form. Pixels within `margin` metres (in x or z) of a shadow boundary are PCF penumbra: skipped.
+static void check_light(gpu_context *ctx, const char *what, scene_light light, bool with_box)
+{
+    const float rho = 0.5f, half = 2.0f, margin = 0.06f;
+    vec3 lo = v3(-0.25f, 0.4f, -0.25f), hi = v3(0.25f, 0.9f, 0.25f);
+    scene_builder b;
+    scene_builder_init(&b, what);
+    scene_material m = scene_material_diffuse("floor", rho, rho, rho);
+    int mat = scene_builder_add_material(&b, &m);
+    scene_builder_add_quad(&b, "floor", mat, v3(-half, 0, half), v3(2 * half, 0, 0), v3(0, 0, -2 * half), 1, 1);
+    if (with_box) scene_builder_add_box(&b, "box", mat, m4_translate(v3_scale(v3_add(lo, hi), 0.5f)), v3_sub(hi, lo));
+    scene_builder_add_light(&b, &light);
+    scene s;
+    scene_builder_finish(&b, &s);
+    render_camera cam;
+    camera_look_at(&cam, v3(0.3f, 3.2f, 1.6f), v3(0, 0, 0), 1.2f, 160, 120, 0.05f, 20);
+    image img;
+    CHECK(render(ctx, &s, NULL, &cam, true, &img) == BN_OK, "%s", what);
+    int compared = 0, bad = 0, shadowed = 0, lit = 0;
+    double worst = 0;
+    for (int y = 0; y < (int)cam.height; y++)
+        for (int x = 0; x < (int)cam.width; x++) {
+            vec3 p;
+            if (!floor_point(&cam, x, y, half - 0.05f, &p)) continue;
+            if (with_box && p.x > lo.x - margin && p.x < hi.x + margin && p.z > lo.z - margin && p.z < hi.z + margin) continue;
+            // Pixels that see the box (not the floor), or see the floor too close to the box's silhouette.
+            if (with_box && segment_hits_box(cam.position, p, v3_sub(lo, v3(margin, margin, margin)), v3_add(hi, v3(margin, margin, margin))))
+                continue;
+            double want = rho / M_PI * irradiance_closed(&light, p);
+            if (with_box) {
+                bool in = segment_hits_box(p, light_point_for(&light, p), lo, hi);
+                bool edge = false;
+                for (int k = 0; k < 4 && !edge; k++) {
+                    vec3 q = v3_add(p, v3(k == 0 ? margin : k == 1 ? -margin : 0, 0, k == 2 ? margin : k == 3 ? -margin : 0));
+                    edge = segment_hits_box(q, light_point_for(&light, q), lo, hi) != in;
+                }
+                if (edge) continue;
+                if (in) want = 0, shadowed++;
+                else lit += want > 0;
+            }
+            const float *px = image_at(&img, (uint32_t)x, (uint32_t)y);
+            double err = fabs(px[0] - want);
+            double tol = 2e-3 * want + 1e-6;
+            // The spot's cone falloff is steep at its edges, where the float math of the shader and the double
+            // closed form may differ by more: compare those pixels with a looser bound.
+            if (light.type == SCENE_LIGHT_SPOT) tol += 5e-3 * rho / M_PI * light.intensity;
+            compared++;
+            if (err > tol) bad++;
+            if (err > worst) worst = err;
+            if (!(isfinite(px[0]) && px[0] >= 0 && px[0] == px[1] && px[1] == px[2])) bad++;
+        }
+    CHECK(compared > 3000, "%s: %d floor pixels compared", what, compared);
+    CHECK(bad == 0, "%s: %d of %d pixels differ from the closed form (worst |d| = %.3g)", what, bad, compared, worst);
+    if (with_box) CHECK(shadowed > 50 && lit > 500, "%s: %d shadowed and %d lit pixels", what, shadowed, lit);
+    printf("%-34s %5d pixels, worst |rendered - closed form| = %.2e%s\n", what, compared, worst,
+           with_box ? " (shadow pixels must be 0)" : "");
+    image_free(&img);
+    scene_free(&s);
+}
+
+// Emission, background and the SH environment light, all under constant environments (exact in SH order 3).
+static void check_furnace(gpu_context *ctx)
+{
+    scene_builder b;
+    scene_builder_init(&b, "furnace");
+    scene_material m = scene_material_diffuse("grey", 0.6f, 0.3f, 0.9f);
+    scene_material e = scene_material_diffuse("lamp", 0.0f, 0.0f, 0.0f);
+    e.emissive[0] = 2.0f, e.emissive[1] = 3.0f, e.emissive[2] = 4.0f;
+    int mg = scene_builder_add_material(&b, &m), me = scene_builder_add_material(&b, &e);
+    scene_builder_add_uv_sphere(&b, "ball", mg, m4_translate(v3(-0.6f, 0, 0)), 0.5f, 32, 16);
+    scene_builder_add_quad(&b, "lamp", me, v3(0.3f, -0.3f, 0), v3(0.6f, 0, 0), v3(0, 0.6f, 0), 1, 1);
+    scene s;
+    scene_builder_finish(&b, &s);
+    image env;
+    // 512 x 256: the order-3 projection of a constant map is exact up to the lat-long quadrature's O(1/H^2) leak into
+    // band 2 (about 1e-5 here).
+    CHECK(envmap_open("constant:0.25,0.5,1.5", 512, &env) == BN_OK);
+    render_camera cam;
+    camera_look_at(&cam, v3(0, 0, 3), v3(0, 0, 0), 0.9f, 96, 64, 0.05f, 20);
+    image img;
+    CHECK(render(ctx, &s, &env, &cam, true, &img) == BN_OK);
+    const float c[3] = {0.25f, 0.5f, 1.5f}, rho[3] = {0.6f, 0.3f, 0.9f}, em[3] = {2, 3, 4};
+    int ball = 0, lamp = 0, sky = 0, bad = 0;
+    for (int y = 0; y < (int)cam.height; y++)
+        for (int x = 0; x < (int)cam.width; x++) {
+            vec3 o, d;
+            camera_pixel_ray(&cam, (float)x, (float)y, &o, &d);
+            // What the pixel sees: the sphere, the lamp quad (z = 0), or the sky; skip pixels near silhouettes.
+            vec3 oc = v3_sub(o, v3(-0.6f, 0, 0));
+            float bq = v3_dot(oc, d), cq = v3_dot(oc, oc) - 0.25f, disc = bq * bq - cq;
+            float t = -o.z / d.z;
+            vec3 q = v3_madd(o, d, t);
+            bool on_lamp = q.x > 0.3f && q.x < 0.9f && q.y > -0.3f && q.y < 0.3f;
+            bool near_lamp = q.x > 0.25f && q.x < 0.95f && q.y > -0.35f && q.y < 0.35f;
+            const float *px = image_at(&img, (uint32_t)x, (uint32_t)y);
+            for (int k = 0; k < 3; k++) {
+                double want;
+                if (disc > 0.01f) want = rho[k] * c[k], ball += k == 0; // E = pi c, L = rho/pi E
+                else if (disc > -0.01f) continue;
+                else if (on_lamp && !(q.x < 0.32f || q.x > 0.88f || q.y < -0.28f || q.y > 0.28f)) want = em[k], lamp += k == 0;
+                else if (!near_lamp) want = c[k], sky += k == 0;
+                else continue;
+                // The G-buffer stores albedo as half floats, and lavapipe converts to half by truncation (measured:
+                // 0.6 is stored as 0.59961, -6.5e-4): allow one half ulp, 2^-10 relative, plus the SH leak.
+                double tol = (disc > 0.01f ? 1.0 / 1024 : 1e-4) * want + 1e-5;
+                if (fabs(px[k] - want) > tol) bad++;
+            }
+        }
+    CHECK(ball > 300 && lamp > 100 && sky > 1000, "%d ball, %d lamp, %d sky pixels", ball, lamp, sky);
+    CHECK(bad == 0, "%d channel values differ from rho*c (ball), the emission (lamp) or c (background)", bad);
+    printf("furnace: %d ball pixels = rho * c, %d emissive pixels, %d background pixels, %d mismatches\n", ball, lamp, sky, bad);
+    image_free(&img);
+    image_free(&env);
+    scene_free(&s);
+}
+
+static void check_builtins(gpu_context *ctx)
+{
+    for (const char *const *n = scene_builtin_names(); *n; n++) {
+        scene s;
+        CHECK(scene_builtin(*n, &s) == BN_OK, "%s", *n);
+        image env = {0};
+        if (s.environment[0]) CHECK(envmap_open(s.environment, 128, &env) == BN_OK, "%s: %s", *n, s.environment);
+        render_camera cam;
+        CHECK(camera_from_scene(&s, -1, 80, 45, &cam) == BN_OK);
+        image img;
+        CHECK(render(ctx, &s, env.px ? &env : NULL, &cam, true, &img) == BN_OK, "%s", *n);
+        int bad = 0, positive = 0;
+        for (size_t i = 0; i < (size_t)img.width * img.height * 4; i++) {
+            bad += !isfinite(img.px[i]) || img.px[i] < 0;
+            positive += img.px[i] > 0;
+        }
+        CHECK(bad == 0, "%s: %d non-finite or negative values", *n, bad);
+        CHECK(positive > (int)(img.width * img.height), "%s: the image is (nearly) black", *n);
+        image_free(&img);
+        image_free(&env);
+        scene_free(&s);
+    }
+}
+
+int main(void)
+{
+    gpu_context ctx;
+    gpu_test_init(&ctx, false);
+    const float deg = (float)M_PI / 180;
+    scene_light spot = scene_light_spot("spot", v3(0.2f, 1.5f, -0.1f), v3(0, -1, 0), 6.0f, 25 * deg, 45 * deg, v3(1, 1, 1));
+    scene_light spot_tilted = scene_light_spot("spot", v3(-0.8f, 1.2f, 0.3f), v3(0.5f, -1, -0.2f), 9.0f, 10 * deg, 50 * deg, v3(1, 1, 1));
+    scene_light point = scene_light_point("point", v3(0.1f, 1.6f, 0.2f), 4.0f, v3(1, 1, 1));
+    scene_light sun = scene_light_directional("sun", v3(0.35f, -1, 0.2f), 3.0f, v3(1, 1, 1));
+    check_light(&ctx, "spot light falloff", spot, false);
+    check_light(&ctx, "tilted spot light falloff", spot_tilted, false);
+    check_light(&ctx, "spot light shadow", spot, true);
+    check_light(&ctx, "point light (cube shadow map)", point, true);
+    check_light(&ctx, "directional light (ortho shadow map)", sun, true);
+    check_furnace(&ctx);
+    check_builtins(&ctx);
+    gpu_test_finish(&ctx);
+    return check_report();
+}
