@@ -26,3 +26,23 @@ foreach(script ${CLI_TESTS})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT "${TEST_ENV}")
 endforeach()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
+# --- test_gltf_corpus_asan (scene module, issue 2) -------------------------------------------------------------------
+# The glTF corpus test once more, with the loader, the tinygltf shim and the core compiled with AddressSanitizer and
+# UndefinedBehaviorSanitizer inside an otherwise normal build, so every `ctest` runs the bad-glTF corpus sanitized.
+# Built from sources (core + scene; image.h is used for its limits only) rather than from the bn_* libraries, which
+# are not sanitized here. Skipped when the whole build is sanitized (BOUNCE_SANITIZE): test_gltf_corpus already is.
+if(NOT BOUNCE_SANITIZE)
+  file(GLOB GLTF_ASAN_SRCS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/*.c ${CMAKE_SOURCE_DIR}/src/scene/*.c
+       ${CMAKE_SOURCE_DIR}/src/scene/*.cpp)
+  add_executable(test_gltf_corpus_asan ${CMAKE_CURRENT_SOURCE_DIR}/test_gltf_corpus.c ${GLTF_ASAN_SRCS})
+  target_include_directories(test_gltf_corpus_asan PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(test_gltf_corpus_asan PRIVATE -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                         -fno-omit-frame-pointer)
+  target_link_options(test_gltf_corpus_asan PRIVATE -fsanitize=address,undefined)
+  target_link_libraries(test_gltf_corpus_asan PRIVATE TinyGLTF::TinyGLTF PkgConfig::STB ZLIB::ZLIB Threads::Threads m)
+  target_compile_definitions(test_gltf_corpus_asan PRIVATE BOUNCE_SHARED_DATA_DIR="${BOUNCE_SHARED_DATA}"
+                                                           BOUNCE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  add_test(NAME test_gltf_corpus_asan COMMAND test_gltf_corpus_asan)
+  set_tests_properties(test_gltf_corpus_asan PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
+endif()
