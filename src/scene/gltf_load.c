@@ -811,7 +811,7 @@ static void dm_normal_matrix(const dmat *a, double det, double n[9])
 static bool reserve(loader *L, void **p, uint64_t *cap, uint64_t need, size_t elem, const char *what)
 {
     if (need <= *cap) return true;
-    uint64_t c = *cap ? *cap : 64;
+    uint64_t c = *cap ? *cap : need;
     while (c < need) c *= 2;
     void *q = c <= SIZE_MAX / elem ? realloc(*p, (size_t)c * elem) : NULL;
     if (!q) {
@@ -827,7 +827,7 @@ static bool reserve_vertices(loader *L, uint64_t need)
 {
     if (need <= L->vertex_cap) return true;
     scene *s = L->s;
-    uint64_t c = L->vertex_cap ? L->vertex_cap : 256;
+    uint64_t c = L->vertex_cap ? L->vertex_cap : need;
     while (c < need) c *= 2;
     if (c > UINT32_MAX) c = UINT32_MAX;
     float **arrays[4] = {&s->positions, &s->normals, &s->texcoords, &s->colors};
@@ -1348,7 +1348,29 @@ static bn_result flatten(loader *L, const int *parent)
         free(all_roots);
         return fail(L, BN_EFAIL, "out of memory");
     }
+    // A first pass counts vertices and indices, so the scene arrays are allocated once (no realloc copies).
+    uint64_t nv = 0, ni = 0;
     int top = 0;
+    for (int k = 0; k < root_count; k++) stack[top++].node = roots[k];
+    while (top > 0) {
+        const gltf_node *n = &d->nodes[stack[--top].node];
+        for (int p = 0; n->mesh >= 0 && p < d->meshes[n->mesh].primitive_count; p++) {
+            const gltf_primitive *pr = &d->meshes[n->mesh].primitives[p];
+            const gltf_accessor *pos = find_attribute(d, pr, "POSITION");
+            if (pr->mode < GLTF_TRIANGLES || !pos) continue;
+            uint64_t c = pr->indices >= 0 ? d->accessors[pr->indices].count : pos->count;
+            nv += pos->count;
+            ni += pr->mode == GLTF_TRIANGLES ? c / 3 * 3 : c >= 3 ? 3 * (c - 2) : 0;
+        }
+        for (int c = 0; c < n->child_count; c++) stack[top++].node = n->children[c];
+    }
+    if (nv && nv <= UINT32_MAX && ni <= UINT32_MAX && nv * 48 + ni * 4 <= L->max_bytes) {
+        if (!reserve_vertices(L, nv) || !reserve(L, (void **)&L->s->indices, &L->index_cap, ni, 4, "indices")) {
+            free(all_roots), free(stack);
+            return BN_EFAIL;
+        }
+    }
+    top = 0;
     for (int k = root_count - 1; k >= 0; k--) stack[top].node = roots[k], stack[top++].parent_world = dm_identity();
     free(all_roots);
     bn_result r = BN_OK;

@@ -3,11 +3,13 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "core/hash.h"
 #include "core/util.h"
+#include "image/image.h"
 #include "scene/scene_internal.h"
 
 void scene_free(scene *s)
@@ -36,7 +38,21 @@ void scene_set_name(char *dst, size_t cap, const char *src)
     dst[n] = 0;
 }
 
-static uint64_t hash_f(uint64_t h, const float *v, size_t n) { return hash64(h, v, n * sizeof *v); }
+// The bulk arrays are hashed 8 bytes per step: FNV-1a's xor-multiply on 64-bit words followed by a xorshift
+// (core's byte-wise hash64 took a fifth of the load time of a 1M-triangle scene). Not cryptographic; a cache key.
+static uint64_t hash_words(uint64_t h, const void *data, size_t size)
+{
+    const uint8_t *p = data;
+    size_t i = 0;
+    for (; i + 8 <= size; i += 8) {
+        uint64_t w;
+        memcpy(&w, p + i, 8);
+        h = (h ^ w) * 0x100000001b3ull;
+        h ^= h >> 29;
+    }
+    return hash64(h, p + i, size - i);
+}
+static uint64_t hash_f(uint64_t h, const float *v, size_t n) { return hash_words(h, v, n * sizeof *v); }
 static uint64_t hash_i(uint64_t h, int64_t v) { return hash64_u64(h, (uint64_t)v); }
 
 // Field by field (never whole structs: padding bytes and names must not take part). Names, the scene name,
@@ -51,7 +67,7 @@ static uint64_t content_hash(const scene *s)
     h = hash_f(h, s->texcoords, 2 * (size_t)s->vertex_count);
     h = hash_f(h, s->colors, 4 * (size_t)s->vertex_count);
     h = hash_i(h, s->index_count);
-    h = hash64(h, s->indices, (size_t)s->index_count * sizeof *s->indices);
+    h = hash_words(h, s->indices, (size_t)s->index_count * sizeof *s->indices);
     h = hash_i(h, s->surface_count);
     for (uint32_t i = 0; i < s->surface_count; i++) {
         const scene_surface *f = &s->surfaces[i];
@@ -71,7 +87,7 @@ static uint64_t content_hash(const scene *s)
     for (uint32_t i = 0; i < s->texture_count; i++) {
         const scene_texture *t = &s->textures[i];
         h = hash_i(h, t->width), h = hash_i(h, t->height);
-        h = hash64(h, t->rgba8, (size_t)t->width * t->height * 4);
+        h = hash_words(h, t->rgba8, (size_t)t->width * t->height * 4);
         h = hash_i(h, t->wrap_s), h = hash_i(h, t->wrap_t), h = hash_i(h, t->nearest);
     }
     h = hash_i(h, s->light_count);
@@ -139,6 +155,101 @@ int scene_find_surface(const scene *s, const char *name)
         if (strcmp(f, name) == 0 || (strncmp(f, name, n) == 0 && f[n] == '/')) return (int)i;
     }
     return -1;
+}
+
+static bool finite_n(const float *v, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(v[i])) return false;
+    return true;
+}
+
+#define INVARIANT(cond, ...)                                       \
+    do {                                                           \
+        if (!(cond)) {                                             \
+            if (why && why_cap) snprintf(why, why_cap, __VA_ARGS__); \
+            return false;                                          \
+        }                                                          \
+    } while (0)
+
+bool scene_check(const scene *s, char *why, size_t why_cap)
+{
+    INVARIANT(s->index_count > 0 && s->index_count % 3 == 0 && s->vertex_count > 0, "%u indices, %u vertices", s->index_count,
+              s->vertex_count);
+    INVARIANT(s->positions && s->normals && s->texcoords && s->colors && s->indices, "missing arrays");
+    for (uint32_t i = 0; i < s->index_count; i++)
+        INVARIANT(s->indices[i] < s->vertex_count, "index %u = %u >= %u vertices", i, s->indices[i], s->vertex_count);
+    INVARIANT(s->surface_count > 0 && s->material_count > 0, "%u surfaces, %u materials", s->surface_count, s->material_count);
+    uint64_t next = 0;
+    for (uint32_t i = 0; i < s->surface_count; i++) {
+        const scene_surface *f = &s->surfaces[i];
+        INVARIANT(f->first_index == next && f->index_count % 3 == 0 && (uint64_t)f->first_index + f->index_count <= s->index_count,
+                  "surface %u: index range", i);
+        INVARIANT((uint64_t)f->first_vertex + f->vertex_count <= s->vertex_count, "surface %u: vertex range", i);
+        INVARIANT(f->material >= 0 && (uint32_t)f->material < s->material_count, "surface %u: material %d", i, f->material);
+        for (uint32_t k = 0; k < f->index_count; k++) {
+            uint32_t v = s->indices[f->first_index + k];
+            INVARIANT(v >= f->first_vertex && v < f->first_vertex + f->vertex_count, "surface %u: index outside its vertices", i);
+        }
+        next += f->index_count;
+    }
+    INVARIANT(next == s->index_count, "surfaces do not cover the index array");
+    INVARIANT(finite_n(s->positions, 3 * (size_t)s->vertex_count), "non-finite position");
+    INVARIANT(finite_n(s->texcoords, 2 * (size_t)s->vertex_count), "non-finite texcoord");
+    for (uint32_t v = 0; v < s->vertex_count; v++) {
+        const float *n = s->normals + 3 * (size_t)v;
+        double l = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
+        INVARIANT(fabs(l - 1) < 1e-5, "vertex %u: normal of length %g", v, l);
+        for (int k = 0; k < 4; k++) {
+            float c = s->colors[4 * (size_t)v + k];
+            INVARIANT(c >= 0 && c <= 1, "vertex %u: colour %g", v, c);
+        }
+    }
+    for (uint32_t i = 0; i < s->material_count; i++) {
+        const scene_material *m = &s->materials[i];
+        for (int k = 0; k < 4; k++) INVARIANT(m->base_color[k] >= 0 && m->base_color[k] <= 1, "material %u: base colour", i);
+        INVARIANT(m->metallic >= 0 && m->metallic <= 1 && m->roughness >= 0 && m->roughness <= 1, "material %u: metallic/roughness", i);
+        for (int k = 0; k < 3; k++) INVARIANT(isfinite(m->emissive[k]) && m->emissive[k] >= 0, "material %u: emission", i);
+        INVARIANT(m->base_color_texture >= -1 && m->base_color_texture < (int)s->texture_count, "material %u: base colour texture", i);
+        INVARIANT(m->emissive_texture >= -1 && m->emissive_texture < (int)s->texture_count, "material %u: emissive texture", i);
+        INVARIANT(isfinite(m->alpha_cutoff) && m->alpha_cutoff >= 0 && m->alpha_mode >= SCENE_ALPHA_OPAQUE && m->alpha_mode <= SCENE_ALPHA_BLEND,
+                  "material %u: alpha", i);
+    }
+    for (uint32_t i = 0; i < s->texture_count; i++) {
+        const scene_texture *t = &s->textures[i];
+        INVARIANT(t->rgba8 && t->width > 0 && t->height > 0 && t->width <= IMAGE_MAX_DIM && t->height <= IMAGE_MAX_DIM,
+                  "texture %u: %u x %u", i, t->width, t->height);
+    }
+    for (uint32_t i = 0; i < s->light_count; i++) {
+        const scene_light *l = &s->lights[i];
+        INVARIANT(l->type >= SCENE_LIGHT_DIRECTIONAL && l->type <= SCENE_LIGHT_SPOT, "light %u: type", i);
+        INVARIANT(finite_n(l->color, 3) && finite_n(l->position, 3) && finite_n(l->direction, 3) && isfinite(l->intensity) &&
+                      isfinite(l->range),
+                  "light %u: not finite", i);
+        INVARIANT(l->intensity >= 0 && l->range >= 0 && l->color[0] >= 0 && l->color[1] >= 0 && l->color[2] >= 0, "light %u: negative", i);
+        INVARIANT(fabsf(v3_len(v3_load(l->direction)) - 1) < 1e-5f, "light %u: direction not unit", i);
+        if (l->type == SCENE_LIGHT_SPOT)
+            INVARIANT(l->inner_cone >= 0 && l->inner_cone < l->outer_cone && l->outer_cone <= (float)(M_PI / 2), "light %u: cone angles", i);
+    }
+    for (uint32_t i = 0; i < s->camera_count; i++) {
+        const scene_camera *c = &s->cameras[i];
+        INVARIANT(finite_n(c->world_from_camera.m, 16), "camera %u: not finite", i);
+        if (c->type == SCENE_CAMERA_PERSPECTIVE)
+            INVARIANT(c->yfov > 0 && c->yfov < (float)M_PI && c->znear > 0 && (c->zfar == 0 || c->zfar > c->znear) && c->aspect >= 0,
+                      "camera %u: perspective", i);
+        else
+            INVARIANT(c->type == SCENE_CAMERA_ORTHOGRAPHIC && c->xmag != 0 && c->ymag != 0 && c->znear >= 0 && c->zfar > c->znear,
+                      "camera %u: orthographic", i);
+        vec3 x = v3_load(c->world_from_camera.m), y = v3_load(c->world_from_camera.m + 4), z = v3_load(c->world_from_camera.m + 8);
+        INVARIANT(fabsf(v3_len(x) - 1) < 1e-5f && fabsf(v3_len(y) - 1) < 1e-5f && fabsf(v3_len(z) - 1) < 1e-5f &&
+                      fabsf(v3_dot(x, y)) < 1e-5f && fabsf(v3_dot(y, z)) < 1e-5f && fabsf(v3_dot(x, z)) < 1e-5f &&
+                      v3_dot(v3_cross(x, y), z) > 0.999f,
+                  "camera %u: not rigid", i);
+    }
+    INVARIANT(finite_n(s->bounds_min, 3) && finite_n(s->bounds_max, 3) && s->bounds_min[0] <= s->bounds_max[0] &&
+                  s->bounds_min[1] <= s->bounds_max[1] && s->bounds_min[2] <= s->bounds_max[2],
+              "bounds");
+    return true;
 }
 
 bn_result scene_open(const char *arg, const scene_load_opts *opts, scene *out)
