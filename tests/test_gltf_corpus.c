@@ -129,22 +129,25 @@ static const char *reason_of(const char *msg)
 {
     static const struct { const char *needle, *reason; } reasons[] = {
         {"unsupported glTF extension", "unsupported required extension"},
-        {"nothing to draw", "nothing to draw"},
+        {"nothing to draw", "nothing to draw (no triangles)"},
+        {"tinygltf", "tinygltf refused it (JSON syntax, missing required properties, buffer sizes, ...)"},
         {".glb", "malformed .glb container"},
-        {"tinygltf", "tinygltf parse error"},
-        {"out of range", "index or range out of bounds"},
-        {"run past", "index or range out of bounds"},
-        {"do not fit", "index or range out of bounds"},
+        {"byte order mark", "malformed JSON (byte order mark)"},
+        {"URI", "URI leaving the folder, unsupported or missing data"},
+        {"has no uri", "URI leaving the folder, unsupported or missing data"},
         {"does not exist", "unresolved reference"},
-        {"loop", "node hierarchy"},
-        {"two parents", "node hierarchy"},
-        {"not a root", "node hierarchy"},
-        {"URI", "URI outside the scene's folder or malformed"},
-        {"image", "image"},
+        {"loop", "node hierarchy not a tree"},
+        {"two parents", "node hierarchy not a tree"},
+        {"not a root", "node hierarchy not a tree"},
+        {"out of range", "index or byte range out of bounds"},
+        {"run past", "index or byte range out of bounds"},
+        {"do not fit", "index or byte range out of bounds"},
+        {"restart", "index or byte range out of bounds"},
+        {"version", "unsupported or malformed asset version"},
     };
     for (size_t i = 0; i < sizeof reasons / sizeof reasons[0]; i++)
         if (strstr(msg, reasons[i].needle)) return reasons[i].reason;
-    return "other invalid value";
+    return "invalid value (range, type, count, alignment)";
 }
 
 // Files the validator finds no error in that the loader still refuses, each for a reason it names.
@@ -216,11 +219,11 @@ static void run_corpus(const char *root)
             CHECK(strstr(err, path) == err, "%s: the error line does not start with the file name: %s", path, err);
             const char *why = reason_of(err + strlen(path));
             // A file without validator errors may only be refused for what this loader does not support.
-            CHECK(num_errors != 0 || !strcmp(why, "unsupported required extension") || !strcmp(why, "nothing to draw") ||
+            CHECK(num_errors != 0 || !strcmp(why, "unsupported required extension") || !strcmp(why, "nothing to draw (no triangles)") ||
                       valid_refusal_allowed(path, err),
                   "%s: valid per the validator but refused: %s", path, err);
             // The documents checks come before "nothing to draw": an invalid file must be refused for its error.
-            CHECK(!must || strcmp(why, "nothing to draw"), "%s: has %s but was refused only as empty", path, must);
+            CHECK(!must || strcmp(why, "nothing to draw (no triangles)"), "%s: has %s but was refused only as empty", path, must);
             if (num_errors == 0) valid_refused++;
             int k = 0;
             while (tallies[k].reason && strcmp(tallies[k].reason, why)) k++;

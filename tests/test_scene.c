@@ -570,6 +570,7 @@ static void test_builtins_and_open(void)
     CHECK(envmap_sky_sun_direction(s.environment, &to_sun), "environment '%s' is a sky", s.environment);
     CHECK(v3_len(v3_add(v3_load(s.lights[0].direction), to_sun)) < 1e-6f, "sun direction vs sky");
     CHECK(s.lights[0].type == SCENE_LIGHT_DIRECTIONAL);
+    CHECK(s.lights[0].intensity == (float)envmap_sky_default.illum, "the sun's 10 lux are the sky's default sun");
     scene_free(&s);
     // prt-object: 2k-8k vertices, no punctual lights, the default sky.
     CHECK(scene_builtin("prt-object", &s) == BN_OK && s.light_count == 0 && !strcmp(s.environment, "sky"));

@@ -69,12 +69,13 @@ static void build_cornell(scene_builder *b)
 // The open variant: no ceiling; lit by the analytic sky without its sun disk (sun=0, so the sun is not counted
 // twice) plus a directional "sun" along the same direction. envmap.h's convention: the direction towards a sun
 // of elevation e and azimuth a (measured from -Z towards +X) is (cos e sin a, sin e, -cos e cos a); the light
-// travels the opposite way. Illuminance 5 lux on a plane facing the sun: the open floor receives
-// 5 sin(50 deg) = 3.83 lux of direct sun, the same order as the closed box's floor under its spot.
+// travels the opposite way. Illuminance 10 lux on a plane facing the sun: the default sun disk of the analytic
+// sky (image/envmap.h, illum = 10), so this scene's sun matches the one prt-object sees in its "sky"; the open
+// floor then receives 10 sin(50 deg) = 7.66 lux of direct sun, the order of the closed box's 5.10 lux.
 #define OPEN_SKY "sky:sun=0,elev=50,azim=30"
 #define OPEN_SUN_ELEV_DEG 50.0
 #define OPEN_SUN_AZIM_DEG 30.0
-#define OPEN_SUN_LUX 5.0f
+#define OPEN_SUN_LUX 10.0f
 
 static void build_cornell_open(scene_builder *b)
 {
@@ -112,7 +113,7 @@ typedef struct builtin {
 
 static const builtin builtins[] = {
     {"cornell", "Cornell box, 2 m, red/green walls, two blocks, a 20 cd spot light under the ceiling (the default)", build_cornell},
-    {"cornell-open", "the Cornell box without its ceiling, lit by the sky " OPEN_SKY " and a 5 lux directional sun", build_cornell_open},
+    {"cornell-open", "the Cornell box without its ceiling, lit by the sky " OPEN_SKY " and a 10 lux directional sun", build_cornell_open},
     {"prt-object", "a (2,3) torus knot (4096 vertices) on a ground plane under the default sky with its sun", build_prt_object},
 };
 #define BUILTIN_COUNT (sizeof builtins / sizeof builtins[0])
