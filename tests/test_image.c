@@ -560,6 +560,39 @@ static void test_shared_files(void)
         CHECK(nonzero_rb == 0, "missing R, B read as 0");
         image_free(&img);
     }
+    if ((p = test_shared("env/blender_city.exr"))) { // DWAB floats, a small sun of ~34000 (data/README.md)
+        CHECK(load_counting(p, NULL, &img, &info, &errs) == BN_OK && img.width == 1024 && img.height == 512);
+        float peak = 0;
+        for (size_t k = 0; img.px && k < (size_t)1024 * 512; k++) peak = fmaxf(peak, img.px[4 * k + 1]);
+        CHECK(peak > 30000 && peak < 40000, "blender_city peak %g", peak);
+        image_free(&img);
+    }
+    if ((p = test_shared("env/polyhaven_sky_512.exr"))) { // DWAB through OpenEXR's C++ decoder: damaged copies
+        uint8_t *data, *copy;
+        size_t size;
+        CHECK(file_read_all(p, 1 << 24, &data, &size) == BN_OK);
+        const char *bad = tmp_path("bad_dwa.exr");
+        int wrong = 0, n = 0;
+        for (size_t len = 0; data && len < size; len += 1 + size / 23, n++) {
+            write_bytes(bad, data, len);
+            bn_result r = load_counting(bad, NULL, &img, NULL, &errs);
+            wrong += r != BN_EINPUT || errs != 1;
+            image_free(&img);
+        }
+        copy = data ? bn_xmalloc(size) : NULL;
+        for (int trial = 0; copy && trial < 40; trial++, n++) {
+            memcpy(copy, data, size);
+            copy[rnd() % size] ^= (uint8_t)(1 + rnd() % 255);
+            write_bytes(bad, copy, size);
+            bn_result r = load_counting(bad, NULL, &img, NULL, &errs);
+            wrong += !((r == BN_OK && errs == 0) || (r == BN_EINPUT && errs == 1));
+            image_free(&img);
+        }
+        CHECK(wrong == 0, "%d of %d damaged DWAB files not handled with one line", wrong, n);
+        free(copy);
+        free(data);
+        unlink(bad);
+    }
     if ((p = test_shared("env/OrientationCube.exr"))) {
         CHECK(load_counting(p, NULL, &img, &info, &errs) == BN_OK && img.width == 512 && img.height == 3072 &&
               info.envmap == IMAGE_ENVMAP_CUBE);

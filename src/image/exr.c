@@ -366,6 +366,23 @@ static bn_result exr_read_all(exr_reader *r, const char *layer, image_load_info 
                  r->path, r->dw.min.x, r->dw.min.y, r->dw.max.x, r->dw.max.y, r->disp.min.x, r->disp.min.y,
                  r->disp.max.x, r->disp.max.y);
 
+    exr_compression_t comp;
+    if ((rv = exr_get_compression(r->ctx, r->part, &comp)) != EXR_ERR_SUCCESS)
+        return exr_fail(r, rv, "cannot read the compression");
+    if (comp == EXR_COMPRESSION_DWAA || comp == EXR_COMPRESSION_DWAB) {
+        // OpenEXRCore 3.1 cannot decode DWA: exr_rgba.c reads it through OpenEXR's C++ library, which sees only
+        // the un-prefixed channels of the first part.
+        if (r->part != 0 || *prefix) {
+            log_error("%s: DWA-compressed, and only its main (un-prefixed) RGBA layer can be read", r->path);
+            return BN_EINPUT;
+        }
+        exr_finish(&r->ctx);
+        r->ctx = NULL;
+        if ((res = image_alloc(r->out, (uint32_t)dispw, (uint32_t)disph, r->path))) return res;
+        int mask = 0;
+        res = exr_rgba_read(r->path, r->disp.min.x, r->disp.min.y, r->out, &r->nonfinite, &mask);
+        return res;
+    }
     if ((res = image_alloc(r->out, (uint32_t)dispw, (uint32_t)disph, r->path))) return res;
     r->scratch = bn_try_alloc((size_t)r->max_chunk_pixels * 4, CH_COUNT, r->path);
     if (!r->scratch) return BN_EFAIL;
@@ -397,7 +414,7 @@ bn_result image_load_exr(const char *path, const char *layer, image *out, image_
     exr_reader r = {.path = path, .out = out, .dec = EXR_DECODE_PIPELINE_INITIALIZER};
     t_exr_msg[0] = 0;
     bn_result res = exr_read_all(&r, layer, info);
-    if (r.dec_init || r.dec.channels) exr_decoding_destroy(r.ctx, &r.dec);
+    if (r.ctx && (r.dec_init || r.dec.channels)) exr_decoding_destroy(r.ctx, &r.dec);
     if (r.ctx) exr_finish(&r.ctx);
     free(r.scratch);
     t_exr_msg[0] = 0;
