@@ -516,6 +516,95 @@ static void run_mutants(void)
     printf("mutants: %d loaded safely, %d refused with one line\n", loaded, refused);
 }
 
+// --- hostile files ------------------------------------------------------------------------------------------------------
+// Crafted to exhaust the stack, the memory or the loops of a naive loader.
+
+static char *tri_json(const char *nodes, const char *scene_nodes)
+{
+    // One triangle: positions (0,0,0) (1,0,0) (0,1,0), base64 of 36 bytes of little-endian floats.
+    static const char *uri = "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA";
+    size_t cap = strlen(nodes) + strlen(scene_nodes) + 4096;
+    char *j = malloc(cap);
+    snprintf(j, cap,
+             "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[%s]}],\"nodes\":[%s],"
+             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0}}]}],"
+             "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[1,1,0]}],"
+             "\"bufferViews\":[{\"buffer\":0,\"byteLength\":36}],\"buffers\":[{\"byteLength\":36,\"uri\":\"%s\"}]}",
+             scene_nodes, nodes, uri);
+    return j;
+}
+
+static char hostile_err[1024];
+static bn_result load_text(const char *text, size_t n, const char *ext, uint64_t max_bytes, scene *s, int *lines)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/hostile-%ld%s", BOUNCE_TEST_TMP, (long)getpid(), ext);
+    FILE *f = fopen(path, "wb");
+    if (!f) return BN_EFAIL;
+    fwrite(text, 1, n, f);
+    fclose(f);
+    scene_load_opts opts = {.max_bytes = max_bytes, .error = hostile_err, .error_cap = sizeof hostile_err};
+    int before = log_error_count();
+    bn_result r = scene_load(path, &opts, s);
+    *lines = log_error_count() - before;
+    remove(path);
+    return r;
+}
+
+static void run_hostile(void)
+{
+    scene s;
+    int lines;
+    // 1. 100,000 nested arrays in extras (tinygltf's recursive conversion would overflow the stack).
+    size_t n = 100000, cap = 2 * n + 256, k = 0;
+    char *deep = malloc(cap);
+    k += (size_t)snprintf(deep, cap, "{\"asset\":{\"version\":\"2.0\"},\"extras\":");
+    for (size_t i = 0; i < n; i++) deep[k++] = '[';
+    for (size_t i = 0; i < n; i++) deep[k++] = ']';
+    deep[k++] = '}';
+    CHECK(load_text(deep, k, ".gltf", 0, &s, &lines) == BN_EINPUT && lines == 1 && strstr(hostile_err, "nested"), "deep JSON: %s",
+          hostile_err);
+    free(deep);
+
+    // 2. A chain of 20,000 nodes, each the child of the previous and 1 mm above it, the last with the triangle:
+    //    the hierarchy is walked without recursion; the triangle ends up 20 m up.
+    int chain = 20000;
+    char *nodes = malloc((size_t)chain * 64), *p = nodes;
+    for (int i = 0; i < chain; i++)
+        p += i + 1 < chain ? sprintf(p, "%s{\"translation\":[0,0.001,0],\"children\":[%d]}", i ? "," : "", i + 1)
+                           : sprintf(p, ",{\"translation\":[0,0.001,0],\"mesh\":0}");
+    char *j = tri_json(nodes, "0");
+    CHECK(load_text(j, strlen(j), ".gltf", 0, &s, &lines) == BN_OK, "node chain");
+    if (!lines) {
+        CHECK_NEAR(s.positions[1], 20.0, 1e-3);
+        scene_free(&s);
+    }
+    free(j);
+
+    // 3. The same triangle instanced by 50,000 nodes under a 1 MB limit (7.8 MB of scene): refused, not built.
+    int inst = 50000;
+    p = nodes = realloc(nodes, (size_t)inst * 16);
+    char *roots = malloc((size_t)inst * 8), *q = roots;
+    for (int i = 0; i < inst; i++) p += sprintf(p, "%s{\"mesh\":0}", i ? "," : ""), q += sprintf(q, "%s%d", i ? "," : "", i);
+    j = tri_json(nodes, roots);
+    CHECK(load_text(j, strlen(j), ".gltf", 1 << 20, &s, &lines) == BN_EINPUT && lines == 1 && strstr(hostile_err, "size limit"),
+          "instancing bomb: %s", hostile_err);
+    free(j), free(nodes), free(roots);
+
+    // 4. 2^62 elements without a buffer view (zeros: nothing to read, everything to allocate).
+    const char *zeros = "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
+                        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0}}]}],"
+                        "\"accessors\":[{\"componentType\":5126,\"count\":4611686018427387904,\"type\":\"VEC3\"}]}";
+    CHECK(load_text(zeros, strlen(zeros), ".gltf", 0, &s, &lines) == BN_EINPUT && lines == 1, "2^62 zeros");
+
+    // 5. A .glb whose BIN chunk claims 4 GiB - 16 bytes.
+    uint8_t glb[64] = {'g', 'l', 'T', 'F', 2, 0, 0, 0, 64, 0, 0, 0, 28, 0, 0, 0, 'J', 'S', 'O', 'N'};
+    memcpy(glb + 20, "{\"asset\":{\"version\":\"2.0\"}}", 28);
+    uint32_t huge = 0xFFFFFFF0u, bin = 0x004E4942u;
+    memcpy(glb + 48, &huge, 4), memcpy(glb + 52, &bin, 4);
+    CHECK(load_text((const char *)glb, sizeof glb, ".glb", 0, &s, &lines) == BN_EINPUT && lines == 1, "huge BIN chunk");
+}
+
 int main(void)
 {
     const char *corpus = test_shared_or_skip("bad_gltf/test");
@@ -523,5 +612,6 @@ int main(void)
     run_corpus(corpus);
     run_models();
     run_mutants();
+    run_hostile();
     return check_report();
 }

@@ -186,6 +186,29 @@ static bool js_skip_value(jscan *j)
     return true;
 }
 
+// Deepest nesting of arrays and objects. tinygltf 2.7 converts extras and extensions recursively and overflows
+// the stack on deeply nested JSON (a 100 kB file of nested arrays crashes it); glTF itself nests about 6 deep.
+#define JSON_MAX_DEPTH 256
+static bool json_depth_ok(const uint8_t *json, size_t size)
+{
+    long depth = 0;
+    bool in_string = false;
+    for (size_t i = 0; i < size; i++) {
+        uint8_t c = json[i];
+        if (in_string) {
+            if (c == '\\') i++;
+            else if (c == '"') in_string = false;
+        } else if (c == '"') {
+            in_string = true;
+        } else if (c == '[' || c == '{') {
+            if (++depth > JSON_MAX_DEPTH) return false;
+        } else if (c == ']' || c == '}') {
+            depth--;
+        }
+    }
+    return true;
+}
+
 // The first unsupported extension named in the top-level "extensionsRequired" (copied into out), or false.
 static bool first_unsupported_required(const uint8_t *json, size_t size, char *out, size_t cap)
 {
@@ -1419,6 +1442,10 @@ bn_result scene_load(const char *path, const scene_load_opts *opts, scene *out)
     if (json_size >= 3 && json[0] == 0xEF && json[1] == 0xBB && json[2] == 0xBF) {
         free(file);
         return fail(&L, BN_EINPUT, "the JSON starts with a byte order mark (glTF requires UTF-8 without BOM)");
+    }
+    if (!json_depth_ok(json, json_size)) {
+        free(file);
+        return fail(&L, BN_EINPUT, "JSON nested deeper than %d levels", JSON_MAX_DEPTH);
     }
     char ext[128];
     if (first_unsupported_required(json, json_size, ext, sizeof ext)) {
