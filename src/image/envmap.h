@@ -50,9 +50,10 @@ bool envmap_sky_sun_direction(const char *spec, vec3 *to_sun);
 //   sun disk:           angular diameter `sun_deg`, uniform white radiance L_sun = illum / (pi sin^2(delta)),
 //                       delta = half the diameter, so that its illuminance at normal incidence,
 //                       integral over the disk of L cos, is exactly `illum`. Never hidden by the horizon.
-// Texels are area-integrated: the sun disk is covered by stratified, equal-solid-angle samples whose radiance
-// is added to the texel containing them in proportion to solid angle, so the map holds exactly
-// L_sun x solid angle of the disk in total at any resolution; the sky dome is sampled at texel centres.
+// Texels are area-integrated: a texel whose bounding cone lies inside or outside the disk gets coverage 1 or 0
+// exactly; one on the disk's edge gets the sin(theta)-weighted fraction of m x m samples (uniform in theta and
+// phi, about 8 per sun radius) inside; the coverages are then scaled to sum exactly to the disk's solid angle,
+// so the map holds L_sun x that solid angle at any resolution. The sky dome is sampled at texel centres.
 typedef struct envmap_sky {
     double sun_deg, elev_deg, azim_deg; // sun angular diameter, elevation above the horizon, azimuth -Z -> +X
     double illum;                       // sun illuminance at normal incidence (renderer units, like glTF lux)
@@ -66,7 +67,7 @@ bn_result envmap_sky_generate(const envmap_sky *sky, uint32_t width, image *out)
 // each centred on a direction (elevation, azimuth as for the sun), facing the centre, with angular
 // half-widths (half_w_deg, half_h_deg) measured from its centre along its horizontal and vertical edges.
 // Solid angle of one light: 4 asin(sin(half_w) sin(half_h)). Texels on a light's edge hold the
-// solid-angle-weighted mean (16 x 16 equal-area samples), so every light's power is right at any resolution.
+// solid-angle-weighted mean of 16 x 16 samples, so every light's power is right at any resolution.
 typedef struct envmap_studio_light {
     double elev_deg, azim_deg, half_w_deg, half_h_deg, radiance;
 } envmap_studio_light;
