@@ -107,7 +107,7 @@ static void git_commit(char *out, size_t cap)
     char line[128];
     if (fgets(line, sizeof line, p)) {
         line[strcspn(line, "\r\n")] = 0;
-        if (*line) snprintf(out, cap, "%s", line);
+        if (*line) snprintf(out, cap, "%.40s", line);
     }
     pclose(p);
     snprintf(cmd, sizeof cmd, "git -C '%s' status --porcelain --untracked-files=no 2>/dev/null | head -1", BOUNCE_SOURCE_DIR);
