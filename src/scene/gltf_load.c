@@ -41,6 +41,7 @@ typedef struct loader {
     uint64_t index_cap;
     uint32_t surface_cap, light_cap, camera_cap;
     int *texture_map;   // glTF texture -> scene texture (-1 not yet, -2 none)
+    int64_t *index_stats; // per accessor used as indices: {largest value, first restart position}, -1 = not yet
     int default_material; // scene index of the appended default material, -1 = not yet
     uint64_t out_bytes; // bytes of scene arrays produced so far (bounded by max_bytes)
 } loader;
@@ -517,10 +518,12 @@ static bn_result check_texture_ref(loader *L, const char *what, int m, const glt
     return BN_OK;
 }
 
-static void read_accessor(const gltf_doc *d, const gltf_accessor *a, double *out);
+static void read_indices(const gltf_doc *d, const gltf_accessor *a, uint32_t *out);
 
 // All attributes of a primitive have the same count, and its index values are in range and are not the
-// primitive restart value (checked for every primitive, drawn or not).
+// primitive restart value (checked for every primitive, drawn or not). The largest index of each accessor and
+// the position of its first restart value are computed once (L->index_max), so a file whose thousands of
+// primitives share one big index accessor costs one pass over it.
 static bn_result check_primitive(loader *L, int mesh, int prim)
 {
     const gltf_doc *d = L->d;
@@ -533,27 +536,30 @@ static bn_result check_primitive(loader *L, int mesh, int prim)
         CHECK_OR_FAIL(acc->count == n, "mesh %d primitive %d: attribute %s has %llu elements but %s has %llu", mesh, prim,
                       p->attributes[a].name, (unsigned long long)acc->count, first, (unsigned long long)n);
     }
-    if (p->indices < 0 || !first) return BN_OK;
+    if (p->indices < 0) return BN_OK;
     const gltf_accessor *a = &d->accessors[p->indices];
     CHECK_OR_FAIL(a->type == GLTF_SCALAR && !a->normalized &&
                       (a->component == GLTF_UNSIGNED_BYTE || a->component == GLTF_UNSIGNED_SHORT || a->component == GLTF_UNSIGNED_INT),
                   "mesh %d primitive %d: indices accessor %d must be unsigned byte/short/int scalars", mesh, prim, p->indices);
-    double *v = malloc((size_t)a->count * sizeof *v);
-    if (!v) return fail(L, BN_EFAIL, "out of memory reading %llu indices", (unsigned long long)a->count);
-    read_accessor(d, a, v);
-    uint64_t restart = a->component == GLTF_UNSIGNED_BYTE ? 0xFFu : a->component == GLTF_UNSIGNED_SHORT ? 0xFFFFu : 0xFFFFFFFFu;
-    for (uint64_t i = 0; i < a->count; i++) {
-        uint64_t x = (uint64_t)v[i];
-        if (x >= n || x == restart) {
-            free(v);
-            if (x == restart)
-                return fail(L, BN_EINPUT, "mesh %d primitive %d: index %llu is the primitive restart value %llu", mesh, prim,
-                            (unsigned long long)i, (unsigned long long)x);
-            return fail(L, BN_EINPUT, "mesh %d primitive %d: index %llu = %llu is out of range (%llu vertices)", mesh, prim,
-                        (unsigned long long)i, (unsigned long long)x, (unsigned long long)n);
+    CHECK_OR_FAIL(a->view < 0 || d->views[a->view].stride == 0, "mesh %d primitive %d: the bufferView of indices accessor %d has a byteStride",
+                  mesh, prim, p->indices);
+    if (!first) return BN_OK;
+    int64_t *st = &L->index_stats[2 * p->indices]; // {largest index, position of the first restart value or -1}
+    if (st[0] < 0) {
+        uint32_t *v = malloc((size_t)a->count * sizeof *v);
+        if (!v) return fail(L, BN_EFAIL, "out of memory reading %llu indices", (unsigned long long)a->count);
+        read_indices(d, a, v);
+        uint32_t restart = a->component == GLTF_UNSIGNED_BYTE ? 0xFFu : a->component == GLTF_UNSIGNED_SHORT ? 0xFFFFu : 0xFFFFFFFFu;
+        st[0] = 0, st[1] = -1;
+        for (uint64_t i = 0; i < a->count; i++) {
+            if (v[i] > st[0]) st[0] = v[i];
+            if (v[i] == restart && st[1] < 0) st[1] = (int64_t)i;
         }
+        free(v);
     }
-    free(v);
+    CHECK_OR_FAIL(st[1] < 0, "mesh %d primitive %d: index %lld is the primitive restart value", mesh, prim, (long long)st[1]);
+    CHECK_OR_FAIL((uint64_t)st[0] < n, "mesh %d primitive %d: index value %lld is out of range (%llu vertices)", mesh, prim,
+                  (long long)st[0], (unsigned long long)n);
     return BN_OK;
 }
 
@@ -607,16 +613,25 @@ static bn_result check_document(loader *L, int *parent)
     if ((r = check_nodes(L, parent))) return r;
     CHECK_OR_FAIL(d->default_scene == -1 || valid_index(d->default_scene, d->scene_count), "default scene %d does not exist",
                   d->default_scene);
+    int *seen = malloc(((size_t)d->node_count + 1) * sizeof *seen); // last scene that listed each node
+    if (!seen) return fail(L, BN_EFAIL, "out of memory");
+    for (int i = 0; i < d->node_count; i++) seen[i] = -1;
     for (int i = 0; i < d->scene_count; i++) {
         const gltf_scene *sc = &d->scenes[i];
-        CHECK_OR_FAIL(!sc->bad_environment, "scene %d: extras.bounce.environment must be a string", i);
-        for (int k = 0; k < sc->node_count; k++) {
+        bool ok = !sc->bad_environment;
+        if (!ok) r = fail(L, BN_EINPUT, "scene %d: extras.bounce.environment must be a string", i);
+        for (int k = 0; k < sc->node_count && ok; k++) {
             int n = sc->nodes[k];
-            CHECK_OR_FAIL(valid_index(n, d->node_count), "scene %d: node %d does not exist", i, n);
-            CHECK_OR_FAIL(parent[n] == -1, "scene %d: node %d is not a root node (its parent is node %d)", i, n, parent[n]);
-            for (int j = 0; j < k; j++) CHECK_OR_FAIL(sc->nodes[j] != n, "scene %d: lists node %d twice", i, n);
+            if (!valid_index(n, d->node_count)) r = fail(L, BN_EINPUT, "scene %d: node %d does not exist", i, n), ok = false;
+            else if (parent[n] != -1)
+                r = fail(L, BN_EINPUT, "scene %d: node %d is not a root node (its parent is node %d)", i, n, parent[n]), ok = false;
+            else if (seen[n] == i) r = fail(L, BN_EINPUT, "scene %d: lists node %d twice", i, n), ok = false;
+            else seen[n] = i;
         }
+        if (!ok) break;
     }
+    free(seen);
+    if (r) return r;
     for (int i = 0; i < d->material_count; i++) {
         const gltf_material *m = &d->materials[i];
         CHECK_OR_FAIL(m->base_color_len == 4 && all_finite(m->base_color, 4) && in_unit_range(m->base_color, 4),
@@ -754,6 +769,26 @@ static void read_accessor(const gltf_doc *d, const gltf_accessor *a, double *out
             for (int k = 0; k < n; k++)
                 out[e * (uint64_t)n + (uint64_t)k] = read_component(vp + (uint64_t)j * elem + (uint64_t)k * (uint64_t)cs, a->component, a->normalized);
         }
+    }
+}
+
+// An index accessor (unsigned scalars, no stride) as 32-bit values, sparse substitution included.
+static void read_indices(const gltf_doc *d, const gltf_accessor *a, uint32_t *out)
+{
+    int cs = component_size(a->component);
+    if (a->view >= 0) {
+        const uint8_t *base = view_data(d, a->view) + a->offset;
+        for (uint64_t e = 0; e < a->count; e++) out[e] = (uint32_t)read_uint(base + e * (uint64_t)cs, a->component);
+    } else {
+        memset(out, 0, (size_t)a->count * sizeof *out);
+    }
+    if (a->sparse) {
+        const uint8_t *ip = view_data(d, a->sparse_indices_view) + a->sparse_indices_offset;
+        const uint8_t *vp = view_data(d, a->sparse_values_view) + a->sparse_values_offset;
+        int ics = component_size(a->sparse_indices_component);
+        for (int64_t j = 0; j < a->sparse_count; j++)
+            out[read_uint(ip + (uint64_t)j * (uint64_t)ics, a->sparse_indices_component)] =
+                (uint32_t)read_uint(vp + (uint64_t)j * (uint64_t)cs, a->component);
     }
 }
 
@@ -899,35 +934,14 @@ static bn_result primitive_triangles(loader *L, const char *where, const gltf_pr
     uint64_t n = vertex_count;
     uint32_t *src = NULL;
     if (p->indices >= 0) {
+        // check_primitive has checked the accessor's type and every value against the vertex count.
         const gltf_accessor *a = &d->accessors[p->indices];
-        CHECK_OR_FAIL(a->type == GLTF_SCALAR && !a->normalized &&
-                          (a->component == GLTF_UNSIGNED_BYTE || a->component == GLTF_UNSIGNED_SHORT ||
-                           a->component == GLTF_UNSIGNED_INT),
-                      "%s: indices accessor %d must be unsigned byte/short/int scalars", where, p->indices);
-        CHECK_OR_FAIL(a->view < 0 || d->views[a->view].stride == 0, "%s: the bufferView of indices accessor %d has a byteStride",
-                      where, p->indices);
         n = a->count;
-        double *tmp = malloc((size_t)n * sizeof *tmp);
         src = malloc((size_t)n * sizeof *src);
-        if (!tmp || !src) {
-            free(tmp), free(src);
-            return fail(L, BN_EFAIL, "%s: out of memory reading %llu indices", where, (unsigned long long)n);
-        }
-        read_accessor(d, a, tmp);
-        uint64_t restart = a->component == GLTF_UNSIGNED_BYTE ? 0xFFu : a->component == GLTF_UNSIGNED_SHORT ? 0xFFFFu : 0xFFFFFFFFu;
-        for (uint64_t i = 0; i < n; i++) {
-            uint64_t v = (uint64_t)tmp[i];
-            if (v == restart || v >= vertex_count) {
-                free(tmp), free(src);
-                if (v == restart)
-                    return fail(L, BN_EINPUT, "%s: index %llu is the primitive restart value %llu", where, (unsigned long long)i,
-                                (unsigned long long)v);
-                return fail(L, BN_EINPUT, "%s: index %llu = %llu is out of range (%llu vertices)", where, (unsigned long long)i,
-                            (unsigned long long)v, (unsigned long long)vertex_count);
-            }
-            src[i] = (uint32_t)v;
-        }
-        free(tmp);
+        if (!src) return fail(L, BN_EFAIL, "%s: out of memory reading %llu indices", where, (unsigned long long)n);
+        read_indices(d, a, src);
+        for (uint64_t i = 0; i < n; i++)
+            BN_CHECKF(src[i] < vertex_count, "%s: index %llu", where, (unsigned long long)i);
     }
     uint64_t tris;
     if (p->mode == GLTF_TRIANGLES) {
@@ -1467,12 +1481,15 @@ bn_result scene_load(const char *path, const scene_load_opts *opts, scene *out)
     L.d = &doc;
     scene_set_name(out->name, sizeof out->name, path);
     int *parent = malloc(((size_t)doc.node_count + 1) * sizeof *parent);
-    if (!parent) r = fail(&L, BN_EFAIL, "out of memory");
+    L.index_stats = malloc(((size_t)doc.accessor_count + 1) * 2 * sizeof *L.index_stats);
+    if (!parent || !L.index_stats) r = fail(&L, BN_EFAIL, "out of memory");
+    for (int i = 0; !r && i < 2 * doc.accessor_count; i++) L.index_stats[i] = -1;
     if (!r) r = check_document(&L, parent);
     if (!r) r = convert_materials(&L);
     if (!r) r = flatten(&L, parent);
     if (!r && out->index_count == 0) r = fail(&L, BN_EINPUT, "nothing to draw: the scene has no triangles");
     free(parent);
+    free(L.index_stats);
     free(L.texture_map);
     gltf_doc_free(&doc);
     if (r) {
