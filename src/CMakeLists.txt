@@ -19,7 +19,8 @@ function(bounce_module name)
 endfunction()
 
 bounce_module(core DEPS Threads::Threads ZLIB::ZLIB m)
-bounce_module(image DEPS bn_core OpenEXR::OpenEXRCore PkgConfig::STB)
+# OpenEXR::OpenEXR only for its C interface (ImfCRgbaFile.h): OpenEXRCore 3.1 cannot decode DWAA/DWAB.
+bounce_module(image DEPS bn_core OpenEXR::OpenEXRCore OpenEXR::OpenEXR PkgConfig::STB)
 bounce_module(scene DEPS bn_core bn_image TinyGLTF::TinyGLTF)
 bounce_module(sh DEPS bn_core bn_image)
 bounce_module(rt DEPS bn_core bn_scene)

@@ -13,12 +13,7 @@
 
 #include "check.h"
 #include "core/util.h"
-// image.h's exr_pixel enumerators share their names with OpenEXR's; here ours are IMAGE_EXR_PIXEL_*.
-#define EXR_PIXEL_HALF IMAGE_EXR_PIXEL_HALF
-#define EXR_PIXEL_FLOAT IMAGE_EXR_PIXEL_FLOAT
 #include "image/image.h"
-#undef EXR_PIXEL_HALF
-#undef EXR_PIXEL_FLOAT
 #include <openexr.h>
 
 static char g_tmp[4096];
@@ -124,7 +119,7 @@ static void test_exr_roundtrip(void)
     }
     const char *p = tmp_path("allhalves.exr");
     unlink(p);
-    CHECK(exr_write(p, &img, IMAGE_EXR_PIXEL_HALF, false) == BN_OK);
+    CHECK(exr_write(p, &img, IMAGE_PIXEL_HALF, false) == BN_OK);
     image back;
     image_load_info info;
     int errs, warns = log_warn_count();
@@ -151,7 +146,7 @@ static void test_exr_roundtrip(void)
     img.px[0] = 0.0f, img.px[1] = -0.0f, img.px[2] = 3.4028235e38f, img.px[3] = 1e-45f;
     p = tmp_path("floats.exr");
     unlink(p);
-    CHECK(exr_write(p, &img, IMAGE_EXR_PIXEL_FLOAT, false) == BN_OK);
+    CHECK(exr_write(p, &img, IMAGE_PIXEL_FLOAT, false) == BN_OK);
     CHECK(load_counting(p, NULL, &back, &info, &errs) == BN_OK && errs == 0);
     mismatches = 0;
     for (size_t k = 0; back.px && k < (size_t)256 * 256 * 4; k++) mismatches += float_bits(img.px[k]) != float_bits(back.px[k]);
@@ -160,9 +155,9 @@ static void test_exr_roundtrip(void)
 
     // Existing files are not replaced unless asked; no temporary file is left behind.
     errs = log_error_count();
-    CHECK(exr_write(p, &img, IMAGE_EXR_PIXEL_FLOAT, false) == BN_EINPUT && log_error_count() - errs == 1);
-    CHECK(exr_write(p, &img, IMAGE_EXR_PIXEL_HALF, true) == BN_OK);
-    CHECK(exr_write(tmp_path("no/such/folder.exr"), &img, IMAGE_EXR_PIXEL_HALF, true) == BN_EINPUT);
+    CHECK(exr_write(p, &img, IMAGE_PIXEL_FLOAT, false) == BN_EINPUT && log_error_count() - errs == 1);
+    CHECK(exr_write(p, &img, IMAGE_PIXEL_HALF, true) == BN_OK);
+    CHECK(exr_write(tmp_path("no/such/folder.exr"), &img, IMAGE_PIXEL_HALF, true) == BN_EINPUT);
     DIR *dir = opendir(g_tmp);
     int temps = 0;
     for (struct dirent *e; dir && (e = readdir(dir));) temps += strstr(e->d_name, ".tmp.") != NULL;
@@ -181,7 +176,7 @@ static void test_exr_roundtrip(void)
     exr_layer layers[3] = {{"", 4, rgba}, {"diffuse", 3, rgb}, {"depth", 1, y1}};
     p = tmp_path("layers.exr");
     unlink(p);
-    CHECK(exr_write_layers(p, W, H, layers, 3, IMAGE_EXR_PIXEL_FLOAT, false) == BN_OK);
+    CHECK(exr_write_layers(p, W, H, layers, 3, IMAGE_PIXEL_FLOAT, false) == BN_OK);
     int bad = 0;
     CHECK(load_counting(p, NULL, &back, &info, &errs) == BN_OK && info.channels == 4);
     for (int i = 0; back.px && i < W * H; i++)
@@ -200,7 +195,7 @@ static void test_exr_roundtrip(void)
     CHECK(bad == 0, "%d layer samples wrong", bad);
     CHECK(load_counting(p, "specular", &back, &info, &errs) == BN_EINPUT && errs == 1, "missing layer: one line");
     exr_layer dup[2] = {{"a", 3, rgb}, {"a", 1, y1}};
-    CHECK(exr_write_layers(tmp_path("dup.exr"), W, H, dup, 2, IMAGE_EXR_PIXEL_HALF, true) == BN_EINPUT);
+    CHECK(exr_write_layers(tmp_path("dup.exr"), W, H, dup, 2, IMAGE_PIXEL_HALF, true) == BN_EINPUT);
 }
 
 // A file with display window (0,0)-(9,7) and data window (-2,3)-(4,12), written with OpenEXRCore directly:
@@ -279,7 +274,7 @@ static void test_exr_bad_files(void)
     for (size_t k = 0; k < (size_t)64 * 48 * 4; k++) img.px[k] = (float)(rnd() % 1000) / 37.0f;
     const char *good = tmp_path("good.exr"), *bad = tmp_path("bad.exr");
     unlink(good);
-    CHECK(exr_write(good, &img, IMAGE_EXR_PIXEL_HALF, false) == BN_OK);
+    CHECK(exr_write(good, &img, IMAGE_PIXEL_HALF, false) == BN_OK);
     image_free(&img);
     uint8_t *data;
     size_t size;

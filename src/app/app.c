@@ -58,7 +58,7 @@ bn_result app_write_outputs(const char *exr_path, const image *img, bool half, f
 {
     char png[4096];
     path_replace_extension(exr_path, ".png", png, sizeof png);
-    bn_result r = exr_write(exr_path, img, half ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT, g_cli.force);
+    bn_result r = exr_write(exr_path, img, half ? IMAGE_PIXEL_HALF : IMAGE_PIXEL_FLOAT, g_cli.force);
     if (!r) r = png_write_preview(png, img, exposure_ev, g_cli.force);
     if (!r) log_verbose("wrote %s and %s", exr_path, png);
     return r;

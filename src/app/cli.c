@@ -101,7 +101,7 @@ static int cmd_env(int argc, char **argv)
     if (r) return exit_code(r);
     image img;
     if ((r = envmap_open(pos[0], (uint32_t)width, &img))) return exit_code(r);
-    r = exr_write(out, &img, EXR_PIXEL_FLOAT, g_cli.force);
+    r = exr_write(out, &img, IMAGE_PIXEL_FLOAT, g_cli.force);
     image_free(&img);
     return exit_code(r);
 }

@@ -11,14 +11,8 @@
 #include <string.h>
 
 #include "core/util.h"
-// image.h's exr_pixel enumerators share their names with OpenEXR's exr_pixel_type_t ones (EXR_PIXEL_HALF,
-// EXR_PIXEL_FLOAT); in this file ours are spelled IMAGE_EXR_PIXEL_*.
-#define EXR_PIXEL_HALF IMAGE_EXR_PIXEL_HALF
-#define EXR_PIXEL_FLOAT IMAGE_EXR_PIXEL_FLOAT
 #include "image/image.h"
 #include "image/image_internal.h"
-#undef EXR_PIXEL_HALF
-#undef EXR_PIXEL_FLOAT
 #include <openexr.h>
 
 // Largest tile we accept (a safety check against corrupt headers; OpenEXR files use 32..256 in practice).
@@ -442,7 +436,7 @@ static bn_result exr_write_fail(const char *path, exr_result_t rv, const char *w
 }
 
 static bn_result exr_write_body(const char *path, const char *tmp_path, uint32_t width, uint32_t height,
-                                const exr_out_channel *chans, int nchan, exr_pixel pixel)
+                                const exr_out_channel *chans, int nchan, image_pixel pixel)
 {
     exr_context_initializer_t init = exr_initializer();
     exr_context_t ctx = NULL;
@@ -453,8 +447,8 @@ static bn_result exr_write_body(const char *path, const char *tmp_path, uint32_t
     exr_result_t rv = exr_start_write(&ctx, tmp_path, EXR_WRITE_FILE_DIRECTLY, &init);
     if (rv != EXR_ERR_SUCCESS) return exr_write_fail(path, rv, "cannot create the file");
     int part = 0;
-    exr_pixel_type_t ptype = pixel == IMAGE_EXR_PIXEL_HALF ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT;
-    size_t bytes = pixel == IMAGE_EXR_PIXEL_HALF ? 2 : 4;
+    exr_pixel_type_t ptype = pixel == IMAGE_PIXEL_HALF ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT;
+    size_t bytes = pixel == IMAGE_PIXEL_HALF ? 2 : 4;
     bool longnames = false;
     for (int c = 0; c < nchan; c++) longnames |= strlen(chans[c].name) > 31;
     if ((rv = exr_add_part(ctx, NULL, EXR_STORAGE_SCANLINE, &part)) != EXR_ERR_SUCCESS ||
@@ -544,7 +538,7 @@ done:
 }
 
 bn_result exr_write_layers(const char *path, uint32_t width, uint32_t height, const exr_layer *layers, int layer_count,
-                           exr_pixel pixel, bool overwrite)
+                           image_pixel pixel, bool overwrite)
 {
     if (width < 1 || height < 1 || width > IMAGE_MAX_DIM || height > IMAGE_MAX_DIM ||
         (uint64_t)width * height > IMAGE_MAX_PIXELS) {
@@ -602,7 +596,7 @@ bn_result exr_write_layers(const char *path, uint32_t width, uint32_t height, co
     return res;
 }
 
-bn_result exr_write(const char *path, const image *img, exr_pixel pixel, bool overwrite)
+bn_result exr_write(const char *path, const image *img, image_pixel pixel, bool overwrite)
 {
     exr_layer layer = {.name = "", .channels = 4, .data = img->px};
     return exr_write_layers(path, img->width, img->height, &layer, 1, pixel, overwrite);

@@ -1,23 +1,17 @@
 // DWAA/DWAB pixel data. OpenEXRCore 3.1.5 (Debian 12) has no DWA decoder in C ("DWA/B decompression not yet
-// implemented in C"), while OpenEXR's C++ library in the same Debian package has one and exports a C
-// interface to it (ImfCRgbaFile.h, the RGBA interface). The image module links only OpenEXRCore, so that
-// library is opened here at run time; it is part of the same package as libOpenEXRCore, so it is present
-// wherever OpenEXRCore is. The RGBA interface delivers R, G, B, A as halves (DWA's lossy channels are halves
-// anyway) from the un-prefixed channels of the first part, filling a missing colour channel with 0 and a
-// missing A with 1, as the OpenEXRCore path does.
+// implemented in C"), while OpenEXR's C++ library in the same Debian package (libopenexr-dev) has one and exports a
+// C interface to it (ImfCRgbaFile.h, the RGBA interface), which bn_image links. The RGBA interface delivers
+// R, G, B, A as halves (DWA's lossy channels are halves anyway) from the un-prefixed channels of the first part,
+// filling a missing colour channel with 0 and a missing A with 1, as the OpenEXRCore path does.
 #include <ImfCRgbaFile.h>
-#include <dlfcn.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "image/image.h"
 #include "image/image_internal.h"
 
-static struct {
-    bool ok;
-    char why[256];
+static const struct {
     __typeof__(&ImfOpenInputFile) open;
     __typeof__(&ImfCloseInputFile) close;
     __typeof__(&ImfInputHeader) header;
@@ -26,43 +20,12 @@ static struct {
     __typeof__(&ImfInputSetFrameBuffer) set_frame_buffer;
     __typeof__(&ImfInputReadPixels) read_pixels;
     __typeof__(&ImfErrorMessage) error_message;
-} g_imf;
-static pthread_once_t g_imf_once = PTHREAD_ONCE_INIT;
-
-static void imf_load(void)
-{
-    // Kept loaded for the life of the process (never dlclose'd).
-    void *lib = dlopen("libOpenEXR-3_1.so.30", RTLD_NOW | RTLD_LOCAL);
-    if (!lib) lib = dlopen("libOpenEXR-3_1.so", RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        snprintf(g_imf.why, sizeof g_imf.why, "%s", dlerror());
-        return;
-    }
-#define IMF_SYM(field, name)                                                                  \
-    if (!(*(void **)&g_imf.field = dlsym(lib, #name))) {                                      \
-        snprintf(g_imf.why, sizeof g_imf.why, "libOpenEXR-3_1 has no %s", #name);             \
-        return;                                                                               \
-    }
-    IMF_SYM(open, ImfOpenInputFile)
-    IMF_SYM(close, ImfCloseInputFile)
-    IMF_SYM(header, ImfInputHeader)
-    IMF_SYM(data_window, ImfHeaderDataWindow)
-    IMF_SYM(channels, ImfInputChannels)
-    IMF_SYM(set_frame_buffer, ImfInputSetFrameBuffer)
-    IMF_SYM(read_pixels, ImfInputReadPixels)
-    IMF_SYM(error_message, ImfErrorMessage)
-#undef IMF_SYM
-    g_imf.ok = true;
-}
+} g_imf = {ImfOpenInputFile, ImfCloseInputFile, ImfInputHeader, ImfHeaderDataWindow,
+           ImfInputChannels, ImfInputSetFrameBuffer, ImfInputReadPixels, ImfErrorMessage};
 
 bn_result exr_rgba_read(const char *path, int disp_min_x, int disp_min_y, image *out, uint32_t *nonfinite,
                         int *channel_mask)
 {
-    pthread_once(&g_imf_once, imf_load);
-    if (!g_imf.ok) {
-        log_error("%s: DWA-compressed, and OpenEXR's DWA decoder (libOpenEXR-3_1) cannot be loaded: %s", path, g_imf.why);
-        return BN_EINPUT;
-    }
     ImfInputFile *in = g_imf.open(path);
     if (!in) {
         log_error("%s: cannot read the DWA-compressed file: %s", path, g_imf.error_message());

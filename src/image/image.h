@@ -49,13 +49,13 @@ typedef struct exr_layer {
     const float *data;
 } exr_layer;
 
-typedef enum exr_pixel { EXR_PIXEL_HALF, EXR_PIXEL_FLOAT } exr_pixel;
+typedef enum image_pixel { IMAGE_PIXEL_HALF, IMAGE_PIXEL_FLOAT } image_pixel; // sample type of written EXRs
 
 // Writes a scanline EXR (ZIP compressed) through a temporary file renamed into place; refuses to replace an
 // existing file unless `overwrite`. Half output rounds to nearest even (image_float_to_half).
 bn_result exr_write_layers(const char *path, uint32_t width, uint32_t height, const exr_layer *layers, int layer_count,
-                           exr_pixel pixel, bool overwrite);
-bn_result exr_write(const char *path, const image *img, exr_pixel pixel, bool overwrite);
+                           image_pixel pixel, bool overwrite);
+bn_result exr_write(const char *path, const image *img, image_pixel pixel, bool overwrite);
 
 // PNG preview: pixel * 2^exposure_ev, then the tone curve, then the sRGB transfer function, 8 bits, RGB
 // (alpha is ignored). Tone curve: the ACES filmic fit of Narkowicz (2015),
