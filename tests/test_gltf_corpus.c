@@ -603,6 +603,22 @@ static void run_hostile(void)
     uint32_t huge = 0xFFFFFFF0u, bin = 0x004E4942u;
     memcpy(glb + 48, &huge, 4), memcpy(glb + 52, &bin, 4);
     CHECK(load_text((const char *)glb, sizeof glb, ".glb", 0, &s, &lines) == BN_EINPUT && lines == 1, "huge BIN chunk");
+
+    // 6. 3,000 float accessors over the same 1 MiB (a 1.5 MB file asking for 3 GB of checking): refused by the
+    //    loader's check budget instead of hanging.
+    size_t bytes = 1 << 20, acc = 3000;
+    char *big = malloc(bytes * 4 / 3 + acc * 96 + 4096);
+    p = big + sprintf(big, "{\"asset\":{\"version\":\"2.0\"},\"accessors\":[");
+    for (size_t i = 0; i < acc; i++)
+        p += sprintf(p, "%s{\"bufferView\":0,\"componentType\":5126,\"count\":%zu,\"type\":\"SCALAR\"}", i ? "," : "", bytes / 4);
+    p += sprintf(p, "],\"bufferViews\":[{\"buffer\":0,\"byteLength\":%zu}],\"buffers\":[{\"byteLength\":%zu,"
+                    "\"uri\":\"data:application/octet-stream;base64,", bytes, bytes);
+    for (size_t i = 0; i < bytes / 3 * 4 + 4; i++) *p++ = 'A'; // base64 of zero bytes (one group more than needed)
+    p -= 4;
+    p += sprintf(p, "AA==\"}]}"); // 1 MiB = 3 x 349525 + 1 bytes: the last group holds one byte
+    bn_result r = load_text(big, (size_t)(p - big), ".gltf", 0, &s, &lines);
+    CHECK(r == BN_EINPUT && lines == 1 && strstr(hostile_err, "overlap"), "aliased accessors: %s", hostile_err);
+    free(big);
 }
 
 int main(void)

@@ -42,6 +42,7 @@ typedef struct loader {
     uint32_t surface_cap, light_cap, camera_cap;
     int *texture_map;   // glTF texture -> scene texture (-1 not yet, -2 none)
     int64_t *index_stats; // per accessor used as indices: {largest value, first restart position}, -1 = not yet
+    uint64_t check_budget; // bytes the document checks may still read (see spend())
     int default_material; // scene index of the appended default material, -1 = not yet
     uint64_t out_bytes; // bytes of scene arrays produced so far (bounded by max_bytes)
 } loader;
@@ -343,6 +344,20 @@ static uint64_t read_uint(const uint8_t *p, int comp)
 
 static const uint8_t *view_data(const gltf_doc *d, int view) { return d->buffers[d->views[view].buffer].data + d->views[view].offset; }
 
+// The document checks read accessor data (floats, sparse indices, index values). Accessors may alias the same
+// bytes, so a small file could make them read the same 100 MB thousands of times: the checks may read at most
+// 16 times the bytes of all buffers (plus 1 MiB), far more than any real file needs (its accessors cover each
+// byte about once).
+static bool spend(loader *L, uint64_t bytes)
+{
+    if (bytes <= L->check_budget) {
+        L->check_budget -= bytes;
+        return true;
+    }
+    fail(L, BN_EINPUT, "accessors overlap too much: checking them would read more than 16 times the buffers' bytes");
+    return false;
+}
+
 static bn_result check_accessor(loader *L, int i)
 {
     const gltf_doc *d = L->d;
@@ -386,6 +401,7 @@ static bn_result check_accessor(loader *L, int i)
         uint64_t stride = v->stride ? v->stride : elem;
         const uint8_t *base = view_data(d, a->view) + a->offset;
         int n = type_components(a->type);
+        if (!spend(L, a->count * 4 * (uint64_t)n)) return BN_EINPUT;
         for (uint64_t e = 0; e < a->count; e++)
             for (int k = 0; k < n; k++) {
                 float f;
@@ -416,6 +432,7 @@ static bn_result check_accessor(loader *L, int i)
         CHECK_OR_FAIL((uint64_t)vo <= vv->length && n <= (vv->length - (uint64_t)vo) / elem,
                       "accessor %d: %llu sparse values do not fit bufferView %d", i, (unsigned long long)n, a->sparse_values_view);
         const uint8_t *p = view_data(d, a->sparse_indices_view) + io;
+        if (!spend(L, n * ((uint64_t)ics + elem))) return BN_EINPUT;
         uint64_t prev = 0;
         for (uint64_t k = 0; k < n; k++) {
             uint64_t idx = read_uint(p + k * (uint64_t)ics, ic);
@@ -546,6 +563,7 @@ static bn_result check_primitive(loader *L, int mesh, int prim)
     if (!first) return BN_OK;
     int64_t *st = &L->index_stats[2 * p->indices]; // {largest index, position of the first restart value or -1}
     if (st[0] < 0) {
+        if (!spend(L, a->count * (uint64_t)component_size(a->component))) return BN_EINPUT;
         uint32_t *v = malloc((size_t)a->count * sizeof *v);
         if (!v) return fail(L, BN_EFAIL, "out of memory reading %llu indices", (unsigned long long)a->count);
         read_indices(d, a, v);
@@ -567,6 +585,8 @@ static bn_result check_document(loader *L, int *parent)
 {
     const gltf_doc *d = L->d;
     bn_result r;
+    L->check_budget = 1u << 20;
+    for (int i = 0; i < d->buffer_count; i++) L->check_budget += 16 * d->buffers[i].size;
     long major, minor;
     CHECK_OR_FAIL(parse_version(d->version, &major, &minor), "asset.version '%s' is not of the form major.minor", d->version);
     CHECK_OR_FAIL(major == 2, "unsupported glTF version %s (only 2.x)", d->version);
