@@ -125,6 +125,7 @@ static bn_result glb_split(loader *L, const uint8_t *data, size_t size, const ui
 // ---------------------------------------------------------------------------------------------------------------
 // 3. Document checks
 
+#define SUPPORTED_EXTENSIONS "KHR_lights_punctual, KHR_materials_emissive_strength, KHR_materials_unlit"
 static const char *const supported_extensions[] = {"KHR_lights_punctual", "KHR_materials_emissive_strength",
                                                    "KHR_materials_unlit", NULL};
 
@@ -597,9 +598,7 @@ static bn_result check_document(loader *L, int *parent)
     }
     for (int i = 0; i < d->extensions_required_count; i++)
         CHECK_OR_FAIL(is_supported_extension(d->extensions_required[i]),
-                      "requires the unsupported glTF extension %s (supported: KHR_lights_punctual, "
-                      "KHR_materials_emissive_strength, KHR_materials_unlit)",
-                      d->extensions_required[i]);
+                      "requires the unsupported glTF extension %s (supported: " SUPPORTED_EXTENSIONS ")", d->extensions_required[i]);
     for (int i = 0; i < d->extensions_used_count; i++)
         if (!is_supported_extension(d->extensions_used[i]))
             note(L, "ignoring the optional extension %s", d->extensions_used[i]);
@@ -1484,10 +1483,7 @@ bn_result scene_load(const char *path, const scene_load_opts *opts, scene *out)
     char ext[128];
     if (first_unsupported_required(json, json_size, ext, sizeof ext)) {
         free(file);
-        return fail(&L, BN_EINPUT,
-                    "requires the unsupported glTF extension %s (supported: KHR_lights_punctual, "
-                    "KHR_materials_emissive_strength, KHR_materials_unlit)",
-                    ext);
+        return fail(&L, BN_EINPUT, "requires the unsupported glTF extension %s (supported: " SUPPORTED_EXTENSIONS ")", ext);
     }
     char base_dir[4096], err[512], warn[512];
     path_dirname(path, base_dir, sizeof base_dir);

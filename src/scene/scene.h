@@ -114,7 +114,7 @@ typedef struct scene_load_opts {
     size_t error_cap;
 } scene_load_opts;
 
-// Loads a .gltf/.glb file (see gltf.h for what is checked). On failure logs exactly one line
+// Loads a .gltf/.glb file (gltf_load.c; docs/scenes.md lists every check). On failure logs exactly one line
 // "<path>: <problem>" and returns BN_EINPUT (malformed or unsupported input) or BN_EFAIL.
 bn_result scene_load(const char *path, const scene_load_opts *opts, scene *out);
 void scene_free(scene *s);
@@ -123,6 +123,15 @@ void scene_free(scene *s);
 // "<node>/<mesh>#<primitive>", so "floor" finds both the built-in's "floor" and "floor/floor#0" of its export);
 // -1 when there is none.
 int scene_find_surface(const scene *s, const char *name);
+
+// Checks the invariants every loaded or built scene satisfies, i.e. what a renderer may rely on: at least one
+// triangle; every index < vertex_count; surfaces tile the index array, use only their own vertex range and a
+// material that exists; positions, texcoords, colours, lights, cameras and bounds finite; normals unit (1e-5);
+// colours in [0, 1]; materials' factors in range and texture indices valid; textures non-empty within
+// IMAGE_MAX_DIM; light directions unit, intensities >= 0, spot cones 0 <= inner < outer <= pi/2; cameras
+// rigid (orthonormal, right-handed) with valid projections. Returns false and describes the first violation in
+// `why` (may be NULL). Logs nothing.
+bool scene_check(const scene *s, char *why, size_t why_cap);
 
 // Recomputes bounds and content_hash after any change.
 void scene_update_derived(scene *s);
