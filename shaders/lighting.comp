@@ -57,6 +57,7 @@ void main()
             // z = 0.5 rather than the far plane, which is at infinity for an infinite projection
             vec4 a = frame.inv_view_proj * vec4(ndc, 0.0, 1.0), b = frame.inv_view_proj * vec4(ndc, 0.5, 1.0);
             vec3 dir = b.xyz / b.w - a.xyz / a.w;
+            dir = mat3(frame.env_from_world) * dir;
             radiance = frame.env.x * textureLod(env_map, latlong_uv(dir), 0.0).rgb;
         }
     } else {

@@ -66,9 +66,10 @@ SHARED_STRUCT(gpu_frame) {
     vec4 camera_pos;        // xyz world
     uvec4 size;             // x width, y height, z light count, w FRAME_* flags
     vec4 env;               // x radiance scale of the environment, y shadow filter radius (texels), z normal-offset scale, w unused
-    vec4 sh_irradiance[9];  // order-3 SH of the environment's irradiance (rgb; scale applied), for FRAME_SH_AMBIENT
+    vec4 sh_irradiance[9];  // order-3 SH of the environment's irradiance (rgb; scale and rotation applied), FRAME_SH_AMBIENT
+    mat4 env_from_world;    // direction in the map = env_from_world * world direction (the inverse of the env rotation)
 };
-SHARED_SIZE(gpu_frame, 320);
+SHARED_SIZE(gpu_frame, 384);
 
 // A punctual light (KHR_lights_punctual units: candela for point/spot, lux for directional).
 SHARED_STRUCT(gpu_light) {

@@ -54,11 +54,16 @@ bn_result app_check_outputs(const char *exr_path)
     return r ? r : out_file_check(png, g_cli.force);
 }
 
-bn_result app_write_outputs(const char *exr_path, const image *img, bool half, float exposure_ev)
+bn_result app_write_outputs(const char *exr_path, const image *img, const exr_layer *aovs, int aov_count, bool half,
+                            float exposure_ev)
 {
     char png[4096];
     path_replace_extension(exr_path, ".png", png, sizeof png);
-    bn_result r = exr_write(exr_path, img, half ? IMAGE_PIXEL_HALF : IMAGE_PIXEL_FLOAT, g_cli.force);
+    exr_layer layers[16] = {{.name = "", .channels = 4, .data = img->px}};
+    int n = 1;
+    for (int i = 0; i < aov_count && n < 16; i++) layers[n++] = aovs[i];
+    bn_result r = exr_write_layers(exr_path, img->width, img->height, layers, n, half ? IMAGE_PIXEL_HALF : IMAGE_PIXEL_FLOAT,
+                                   g_cli.force);
     if (!r) r = png_write_preview(png, img, exposure_ev, g_cli.force);
     if (!r) log_verbose("wrote %s and %s", exr_path, png);
     return r;

@@ -36,6 +36,10 @@ void cli_print_help(const cli_command *cmd)
     if (cmd->details) printf("\n%s\n", cmd->details);
     printf("\noptions:\n");
     for (const cli_option *o = cmd->options; o && o->name; o++) print_option(o);
+    for (int g = 0; cmd->more_options && cmd->more_options[g]; g++) {
+        printf("\n%s:\n", cmd->more_titles && cmd->more_titles[g] ? cmd->more_titles[g] : "more options");
+        for (const cli_option *o = cmd->more_options[g]; o->name; o++) print_option(o);
+    }
     printf("\ncommon options:\n");
     for (const cli_option *o = global_options; o->name; o++) print_option(o);
 }
@@ -142,6 +146,7 @@ int cli_parse(const cli_command *cmd, int argc, char **argv, const char **pos, i
         const char *name = a + 2, *eq = strchr(name, '=');
         size_t n = eq ? (size_t)(eq - name) : strlen(name);
         const cli_option *o = find(cmd->options, name, n);
+        for (int g = 0; !o && cmd->more_options && cmd->more_options[g]; g++) o = find(cmd->more_options[g], name, n);
         if (!o) o = find(global_options, name, n);
         if (!o) {
             log_error("%s: unknown option '--%.*s' (see bounce %s --help)", cmd->name, (int)n, name, cmd->name);

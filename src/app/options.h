@@ -40,6 +40,9 @@ typedef struct cli_command {
     const char *details;           // paragraph for --help (may be NULL)
     const cli_option *options;     // terminated by an entry with name == NULL
     int min_positional, max_positional;
+    // More option lists (e.g. one per rendering method), NULL-terminated; each list ends with name == NULL.
+    const cli_option *const *more_options;
+    const char *const *more_titles; // help heading of each extra list
 } cli_command;
 
 // Parses argv (after the command name). Returns 0 to run, 1 after printing --help (exit 0), 2 on a usage

@@ -6,12 +6,16 @@
 
 #include "core/util.h"
 
-// The methods, listed once: --method choices and dispatch come from this table.
-#define RENDER_METHODS(X) X("raster", render_raster)
-#define X_NAME(name, fn) name,
-#define X_FN(name, fn) fn,
-static const char *const method_names[] = {RENDER_METHODS(X_NAME) NULL};
-static const render_method_fn method_fns[] = {RENDER_METHODS(X_FN)};
+// The methods, listed once: --method choices, dispatch and the option groups of --help come from this list.
+#define RENDER_METHODS(X) X(raster)
+#define X_PTR(name) &render_method_##name,
+static const render_method *const methods[] = {RENDER_METHODS(X_PTR)};
+#undef X_PTR
+#define METHOD_COUNT (int)(sizeof methods / sizeof *methods)
+static const char *method_names[METHOD_COUNT + 1];
+static const cli_option *method_options[METHOD_COUNT + 1];
+static const char *method_titles[METHOD_COUNT + 1];
+static char method_title_buf[METHOD_COUNT][64];
 
 static render_options opt;
 static int method;
@@ -27,11 +31,10 @@ static const cli_option render_opts[] = {
     {"shadow-size", "N", "shadow map texels per side (default 1024)", OPT_INT, &opt.shadow_size, 16, 16384},
     {"pcf", "R", "shadow filter radius in texels: (2R+1)^2 taps (default 1)", OPT_INT, &opt.pcf_radius, 0, 8},
     {"no-shadows", NULL, "direct light without shadows", OPT_FLAG, &opt.no_shadows},
-    {"no-ambient", NULL, "raster: leave out the environment's unshadowed SH irradiance", OPT_FLAG, &opt.no_ambient},
     {NULL},
 };
 
-static const cli_command render_cmd = {
+static cli_command render_cmd = {
     .name = "render",
     .usage = "[SCENE]",
     .summary = "render a scene offscreen to an EXR and a PNG preview",
@@ -39,6 +42,8 @@ static const cli_command render_cmd = {
                "Every method uses the same camera, pixel-centre sampling and units, so images subtract pixel by pixel.",
     .options = render_opts,
     .max_positional = 1,
+    .more_options = method_options,
+    .more_titles = method_titles,
 };
 
 int cmd_render(int argc, char **argv)
@@ -51,6 +56,18 @@ int cmd_render(int argc, char **argv)
     opt.pcf_radius = 1;
     opt.out = "render.exr";
     method = 0;
+    int groups = 0;
+    for (int i = 0; i < METHOD_COUNT; i++) {
+        method_names[i] = methods[i]->name;
+        if (methods[i]->reset) methods[i]->reset();
+        if (methods[i]->options) {
+            snprintf(method_title_buf[groups], sizeof method_title_buf[groups], "--method %s", methods[i]->name);
+            method_titles[groups] = method_title_buf[groups];
+            method_options[groups++] = methods[i]->options;
+        }
+    }
+    method_names[METHOD_COUNT] = NULL;
+    method_options[groups] = NULL;
     const char *pos[1];
     int npos;
     int pr = cli_parse(&render_cmd, argc, argv, pos, &npos);
@@ -80,7 +97,7 @@ int cmd_render(int argc, char **argv)
     }
     job.ctx = &ctx;
     double t0 = time_now_s();
-    r = method_fns[method](&job);
+    r = methods[method]->run(&job);
     double total_ms = 1e3 * (time_now_s() - t0);
     if (!r) {
         if (log_is_verbose()) {
@@ -90,7 +107,7 @@ int cmd_render(int argc, char **argv)
         uint32_t bad = 0;
         for (size_t i = 0; i < (size_t)job.out.width * job.out.height * 4; i++) bad += !isfinite(job.out.px[i]);
         if (bad) log_warn("render: %u non-finite values in the output (shown magenta in the PNG)", bad);
-        r = app_write_outputs(opt.out, &job.out, opt.half, (float)opt.exposure);
+        r = app_write_outputs(opt.out, &job.out, job.aovs, job.aov_count, opt.half, (float)opt.exposure);
     }
     image_free(&job.out);
     for (int i = 0; i < job.aov_count; i++) free(job.aov_storage[i]);

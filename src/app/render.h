@@ -12,7 +12,6 @@ typedef struct render_options {
     long shadow_size;
     long pcf_radius;
     bool no_shadows;
-    bool no_ambient;
     double exposure;
     bool half;
     const char *out;
@@ -38,7 +37,16 @@ typedef struct render_job {
     double wall_ms;
 } render_job;
 
-typedef bn_result (*render_method_fn)(render_job *job);
-bn_result render_raster(render_job *job);
+// A rendering method: its own file defines `const render_method render_method_<name>` and is listed once in
+// RENDER_METHODS (render.c). Its options (if any) appear under their own heading in `bounce render --help`;
+// `reset` restores their defaults before parsing.
+typedef struct render_method {
+    const char *name;
+    const char *summary;
+    bn_result (*run)(render_job *job);
+    const cli_option *options;
+    void (*reset)(void);
+} render_method;
+extern const render_method render_method_raster;
 
 int cmd_render(int argc, char **argv);

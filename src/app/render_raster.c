@@ -5,7 +5,18 @@
 #include "app/render.h"
 #include "passes/raster.h"
 
-bn_result render_raster(render_job *job)
+static struct {
+    bool no_ambient;
+} raster_opt;
+
+static const cli_option raster_options[] = {
+    {"no-ambient", NULL, "leave out the environment's unshadowed SH irradiance", OPT_FLAG, &raster_opt.no_ambient},
+    {NULL},
+};
+
+static void raster_reset(void) { raster_opt.no_ambient = false; }
+
+static bn_result render_raster(render_job *job)
 {
     gpu_context *ctx = job->ctx;
     const render_options *o = job->opt;
@@ -20,7 +31,7 @@ bn_result render_raster(render_job *job)
     }
     raster_settings rs = {.width = job->camera.width, .height = job->camera.height, .shadow_size = (uint32_t)o->shadow_size,
                           .pcf_radius = (int)o->pcf_radius, .no_shadows = o->no_shadows,
-                          .no_ambient = o->no_ambient};
+                          .no_ambient = raster_opt.no_ambient};
     if ((r = raster_create(ctx, &gs, &rs, &rr))) goto done;
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.raster");
     gpu_timer_frame_begin(ctx, &rr.timer, cmd);
@@ -39,3 +50,11 @@ done:
     gpu_scene_destroy(ctx, &gs);
     return r;
 }
+
+const render_method render_method_raster = {
+    .name = "raster",
+    .summary = "shadow maps, G-buffer, Lambert with the punctual lights, unshadowed SH environment light, emission",
+    .run = render_raster,
+    .options = raster_options,
+    .reset = raster_reset,
+};

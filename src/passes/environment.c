@@ -29,9 +29,25 @@ bn_result gpu_environment_create(gpu_context *ctx, const image *img, float scale
         }
         sh_irradiance(&c, &c);
         for (int i = 0; i < 9; i++)
-            for (int k = 0; k < 3; k++) env->sh_irradiance[i][k] = (float)(c.c[i][k] * scale);
+            for (int k = 0; k < 3; k++) env->sh_irradiance_map[i][k] = (float)(c.c[i][k] * scale);
     }
+    const double identity[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    gpu_environment_rotate(env, identity);
     return BN_OK;
+}
+
+void gpu_environment_rotate(gpu_environment *env, const double rotation[3][3])
+{
+    memcpy(env->rotation, rotation, sizeof env->rotation);
+    sh_coeffs c;
+    sh_coeffs_zero(&c, 3);
+    for (int i = 0; i < 9; i++)
+        for (int k = 0; k < 3; k++) c.c[i][k] = env->sh_irradiance_map[i][k];
+    sh_rotation rot;
+    sh_rotation_init(&rot, 3, rotation);
+    sh_rotation_apply(&rot, &c, &c);
+    for (int i = 0; i < 9; i++)
+        for (int k = 0; k < 3; k++) env->sh_irradiance[i][k] = (float)c.c[i][k];
 }
 
 void gpu_environment_destroy(gpu_context *ctx, gpu_environment *env)

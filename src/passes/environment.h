@@ -11,9 +11,15 @@ typedef struct gpu_environment {
     float scale;        // radiance multiplier
     // Order-3 SH of the irradiance the map delivers (E_lm = A_l L_lm, Ramamoorthi & Hanrahan 2001), already
     // multiplied by `scale`: the raster renderer's unshadowed environment term.
-    float sh_irradiance[9][3];
+    float sh_irradiance[9][3];      // rotated by `rotation`
+    float sh_irradiance_map[9][3];  // in the map's own frame
+    // The environment's rotation: a light seen in map direction d appears in world direction rotation * d
+    // (sh_rotation_matrix_euler_deg gives it from yaw, pitch, roll). Identity by default.
+    double rotation[3][3];
 } gpu_environment;
 
 // img may be NULL (no environment).
 bn_result gpu_environment_create(gpu_context *ctx, const image *img, float scale, gpu_environment *out);
 void gpu_environment_destroy(gpu_context *ctx, gpu_environment *env);
+// Sets the rotation and re-rotates the SH coefficients (cheap: no re-projection).
+void gpu_environment_rotate(gpu_environment *env, const double rotation[3][3]);

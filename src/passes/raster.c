@@ -80,6 +80,11 @@ void raster_frame_uniforms(const render_camera *cam, const gpu_environment *env,
     f->camera_pos = (gvec4){cam->position.x, cam->position.y, cam->position.z, 1};
     f->size = (guvec4){cam->width, cam->height, light_count, flags | (env && env->present ? FRAME_HAS_ENV : 0)};
     f->env = (gvec4){env ? env->scale : 0, (float)(s ? s->pcf_radius : 1), s && s->normal_offset > 0 ? s->normal_offset : 1.5f, 0};
+    // GLSL mat3(m) of a column-major mat4: the map direction is R^T * world direction.
+    float *m = f->env_from_world.m;
+    m[15] = 1;
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) m[c * 4 + r] = env ? (float)env->rotation[c][r] : (float)(r == c);
     if (env && env->present && !(s && s->no_ambient)) {
         f->size.w |= FRAME_SH_AMBIENT;
         for (int i = 0; i < 9; i++)
