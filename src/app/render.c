@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "core/util.h"
+#include "sh/sh.h"
 
 // The methods, listed once: --method choices, dispatch and the option groups of --help come from this list.
 #define RENDER_METHODS(X) X(raster)
@@ -25,6 +26,7 @@ static const cli_option render_opts[] = {
     {"size", "WxH", "image size (default 640x360)", OPT_SIZE, opt.size, 1, 16384},
     {"env", "MAP", "environment: .exr/.hdr lat-long file, or white[:V], constant:R,G,B, sky[:...], studio[:...], none", OPT_STRING, &opt.env},
     {"env-scale", "K", "multiply the environment's radiance by K (default 1)", OPT_FLOAT, &opt.env_scale, 0, 1e9},
+    {"rotate", "YAW,PITCH,ROLL", "rotate the environment, degrees: roll about +Z, then pitch about +X, then yaw about +Y", OPT_FLOAT3, opt.rotate},
     {"camera", "N", "use the scene's camera N (default: its first, or a view fitted to the scene)", OPT_INT, &opt.camera, 0, 1e6},
     {"exposure", "EV", "exposure of the PNG preview in stops (default 0)", OPT_FLOAT, &opt.exposure, -30, 30},
     {"half", NULL, "write half-float EXR (default float)", OPT_FLAG, &opt.half},
@@ -84,6 +86,7 @@ int cmd_render(int argc, char **argv)
         return exit_code(r);
     }
     render_job job = {.scene = &s, .env = env.px ? &env : NULL, .env_spec = spec, .opt = &opt};
+    sh_rotation_matrix_euler_deg(opt.rotate[0], opt.rotate[1], opt.rotate[2], job.env_rotation);
     if ((r = camera_from_scene(&s, (int)opt.camera, opt.size[0], opt.size[1], &job.camera))) {
         image_free(&env);
         scene_free(&s);

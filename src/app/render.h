@@ -8,6 +8,7 @@ typedef struct render_options {
     uint32_t size[2];
     const char *env;
     double env_scale;
+    double rotate[3];            // yaw, pitch, roll of the environment in degrees (sh.h's Euler convention)
     long camera;
     long shadow_size;
     long pcf_radius;
@@ -24,6 +25,7 @@ typedef struct render_job {
     const image *env;            // lat-long, NULL = no environment
     const char *env_spec;
     const render_options *opt;
+    double env_rotation[3][3];   // from --rotate: world direction = env_rotation * map direction
     render_camera camera;
     image out;                   // the method allocates and fills it
     // Extra layers for the EXR (e.g. direct / indirect, variance): the method fills them (owned storage).

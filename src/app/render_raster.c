@@ -29,6 +29,7 @@ static bn_result render_raster(render_job *job)
         gpu_scene_destroy(ctx, &gs);
         return r;
     }
+    gpu_environment_rotate(&env, job->env_rotation);
     raster_settings rs = {.width = job->camera.width, .height = job->camera.height, .shadow_size = (uint32_t)o->shadow_size,
                           .pcf_radius = (int)o->pcf_radius, .no_shadows = o->no_shadows,
                           .no_ambient = raster_opt.no_ambient};
