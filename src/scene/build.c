@@ -119,7 +119,8 @@ int scene_builder_add_mesh(scene_builder *b, const char *name, int material, con
         idx[t + 1] = base + indices[det < 0 ? t + 2 : t + 1];
         idx[t + 2] = base + indices[det < 0 ? t + 1 : t + 2];
     }
-    if (!normals) scene_normals_area_weighted(s->positions, idx, index_count, base, vertex_count, s->normals);
+    if (!normals)
+        BN_CHECKF(scene_normals_area_weighted(s->positions, idx, index_count, base, vertex_count, s->normals + 3 * (size_t)base), "%s: out of memory", name);
     scene_surface *f = &s->surfaces[s->surface_count];
     memset(f, 0, sizeof *f);
     scene_set_name(f->name, sizeof f->name, name);

@@ -1,7 +1,8 @@
 // glTF 2.0 loading: the checks tinygltf does not make, and the flattening of the default scene into a `scene`.
 //
 // Order of work (docs/scenes.md lists every check):
-//  1. read the file (max_bytes), split and check a .glb container;
+//  1. read the file (max_bytes), split and check a .glb container; refuse a BOM, JSON nested too deep and
+//     unsupported required extensions before tinygltf sees the JSON;
 //  2. parse with tinygltf through the shim (gltf.cpp), which keeps URIs inside the scene's folder;
 //  3. check the document: version, required extensions, then every object of the kinds the loader uses, whether
 //     or not the scene uses it (buffers, views, accessors incl. sparse indices, meshes, nodes and their hierarchy,
@@ -1115,16 +1116,20 @@ static bn_result emit_primitive(loader *L, int node, const dmat *world, int mesh
     if (!nrm || degenerate_normals) {
         // Generated normals (area-weighted, in world space, after the winding fix); with a NORMAL attribute only
         // its zero-length normals are replaced.
-        float *gen = nrm ? malloc((size_t)(base + n) * 3 * sizeof *gen) : s->normals;
+        float *gen = nrm ? malloc((size_t)n * 3 * sizeof *gen) : s->normals + 3 * (size_t)base;
         if (!gen) {
             free(tmp);
             return fail(L, BN_EFAIL, "%s: out of memory", where);
         }
-        scene_normals_area_weighted(s->positions, idx, tri_count, base, (uint32_t)n, gen);
+        if (!scene_normals_area_weighted(s->positions, idx, tri_count, base, (uint32_t)n, gen)) {
+            if (nrm) free(gen);
+            free(tmp);
+            return fail(L, BN_EFAIL, "%s: out of memory generating normals", where);
+        }
         if (nrm) {
             note(L, "%s: %llu zero-length normals replaced by generated ones", where, (unsigned long long)degenerate_normals);
-            for (uint64_t v = base; v < base + n; v++) {
-                float *o = s->normals + 3 * v;
+            for (uint64_t v = 0; v < n; v++) {
+                float *o = s->normals + 3 * (base + v);
                 if (o[0] == 0 && o[1] == 0 && o[2] == 0) memcpy(o, gen + 3 * v, 3 * sizeof *o);
             }
             free(gen);

@@ -116,10 +116,11 @@ void scene_update_derived(scene *s)
     s->content_hash = content_hash(s);
 }
 
-void scene_normals_area_weighted(const float *positions, const uint32_t *idx, uint64_t index_count,
-                                 uint32_t first_vertex, uint32_t vertex_count, float *normals)
+bool scene_normals_area_weighted(const float *positions, const uint32_t *idx, uint64_t index_count,
+                                 uint32_t first_vertex, uint32_t vertex_count, float *out)
 {
-    double *acc = bn_xcalloc((size_t)vertex_count * 3 + 1, sizeof *acc);
+    double *acc = calloc((size_t)vertex_count * 3 + 1, sizeof *acc);
+    if (!acc) return false;
     for (uint64_t t = 0; t + 3 <= index_count; t += 3) {
         const float *a = positions + 3 * (size_t)idx[t], *b = positions + 3 * (size_t)idx[t + 1],
                     *c = positions + 3 * (size_t)idx[t + 2];
@@ -134,17 +135,19 @@ void scene_normals_area_weighted(const float *positions, const uint32_t *idx, ui
     for (uint32_t k = 0; k < vertex_count; k++) {
         double *n = acc + 3 * (size_t)k;
         double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-        float *o = normals + 3 * ((size_t)first_vertex + k);
+        float *o = out + 3 * (size_t)k;
         if (len > 0 && isfinite(len)) o[0] = (float)(n[0] / len), o[1] = (float)(n[1] / len), o[2] = (float)(n[2] / len);
         else o[0] = 0, o[1] = 1, o[2] = 0;
     }
     free(acc);
+    return true;
 }
 
 void scene_generate_normals(scene *s, const scene_surface *surf)
 {
-    scene_normals_area_weighted(s->positions, s->indices + surf->first_index, surf->index_count, surf->first_vertex,
-                                surf->vertex_count, s->normals);
+    BN_CHECKF(scene_normals_area_weighted(s->positions, s->indices + surf->first_index, surf->index_count, surf->first_vertex,
+                                          surf->vertex_count, s->normals + 3 * (size_t)surf->first_vertex),
+              "out of memory generating normals for %u vertices", surf->vertex_count);
 }
 
 int scene_find_surface(const scene *s, const char *name)
