@@ -423,6 +423,43 @@ static void test_lights_and_cameras(void)
     CHECK(log_error_count() == before + 2);
 }
 
+// A .glb made by hand: JSON chunk, BIN chunk (the triangle), then a chunk of an unknown type, which readers must
+// skip (tinygltf 2.7 alone refuses such files; the loader hands it the first two chunks). Renamed .gltf it still
+// loads (binary by its magic number).
+static void test_glb_container(void)
+{
+    const char *json = "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}]," TRI_COMMON
+                       "\"buffers\":[{\"byteLength\":78}]}";
+    size_t jl = (strlen(json) + 3) / 4 * 4;
+    uint8_t glb[4096] = {0}, bin[80] = {0};
+    memcpy(bin, TRI_P, 36), memcpy(bin + 36, TRI_N, 36);
+    uint16_t idx[3] = {0, 1, 2};
+    memcpy(bin + 72, idx, 6);
+    uint32_t total = (uint32_t)(12 + 8 + jl + 8 + 80 + 8 + 4), h[3] = {0x46546C67u, 2, total};
+    memcpy(glb, h, 12);
+    uint32_t c0[2] = {(uint32_t)jl, 0x4E4F534Au}, c1[2] = {80, 0x004E4942u}, c2[2] = {4, 0x12345678u};
+    memcpy(glb + 12, c0, 8);
+    memset(glb + 20, ' ', jl);
+    memcpy(glb + 20, json, strlen(json));
+    memcpy(glb + 20 + jl, c1, 8);
+    memcpy(glb + 28 + jl, bin, 80);
+    memcpy(glb + 108 + jl, c2, 8);
+    const char *names[] = {TMP "/tri.glb", TMP "/glb_renamed.gltf"};
+    for (int i = 0; i < 2; i++) {
+        FILE *f = fopen(names[i], "wb");
+        CHECK(f);
+        if (!f) return;
+        fwrite(glb, 1, total, f);
+        fclose(f);
+        scene s;
+        CHECK(scene_load(names[i], NULL, &s) == BN_OK, "%s", names[i]);
+        if (s.vertex_count) {
+            CHECK(s.vertex_count == 3 && s.index_count == 3 && s.positions[3] == 1 && s.normals[2] == 1);
+            scene_free(&s);
+        }
+    }
+}
+
 // --- URIs and limits --------------------------------------------------------------------------------------------------
 
 static void mkdirs(const char *p) { mkdir(p, 0755); }
@@ -738,6 +775,7 @@ int main(int argc, char **argv)
     test_normal_generation();
     test_strips_and_fans();
     test_lights_and_cameras();
+    test_glb_container();
     test_uri_confinement();
     test_hash_and_bounds();
     test_builtins_and_open();

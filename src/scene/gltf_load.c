@@ -1463,7 +1463,6 @@ bn_result scene_load(const char *path, const scene_load_opts *opts, scene *out)
     L.s = out;
     if (opts && opts->error && opts->error_cap) opts->error[0] = 0;
 
-    bool binary = path_has_extension(path, ".glb");
     uint8_t *file = NULL;
     size_t size = 0;
     bn_result r = file_read_all(path, (size_t)(L.max_bytes < SIZE_MAX ? L.max_bytes : SIZE_MAX), &file, &size);
@@ -1471,6 +1470,9 @@ bn_result scene_load(const char *path, const scene_load_opts *opts, scene *out)
         if (opts && opts->error && opts->error_cap) snprintf(opts->error, opts->error_cap, "%s: cannot read the file", path);
         return r;
     }
+    // Binary by its magic number (a .glb renamed .gltf still loads), else by its extension (so that a broken .glb
+    // gets the container's messages).
+    bool binary = (size >= 4 && !memcmp(file, "glTF", 4)) || path_has_extension(path, ".glb");
     const uint8_t *json = file, *bin = NULL;
     size_t json_size = size, bin_size = 0;
     if (binary && (r = glb_split(&L, file, size, &json, &json_size, &bin, &bin_size))) {

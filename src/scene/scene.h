@@ -107,7 +107,7 @@ typedef struct scene {
 
 typedef struct scene_load_opts {
     bool verbose;            // print what was skipped (non-triangle primitives, unsupported optional extensions)
-    uint64_t max_bytes;      // refuse files/buffers bigger than this (0 = 2 GiB)
+    uint64_t max_bytes;      // refuse files, buffers, decoded images and scene arrays bigger than this (0 = 2 GiB)
     // Optional: on failure the error line (without the "bounce: error: " prefix) is also copied here, so that
     // callers such as the corpus test can tell refusals apart.
     char *error;
