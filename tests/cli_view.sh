@@ -13,9 +13,9 @@ trap 'kill $xvfb 2>/dev/null; wait $xvfb 2>/dev/null' EXIT
 for i in $(seq 50); do [ -e "/tmp/.X11-unix/X${display#:}" ] && break; sleep 0.1; done
 export DISPLAY=$display
 for s in cornell prt-object; do
-    expect "view $s" 0 timeout 300 "$B" view "$s" --size 200x120 --shadow-size 256 --frames 6
+    expect "view $s" 0 timeout 300 "$B" view "$s" --size 200x120 --frames 6
 done
-expect "view resize + minimise" 0 timeout 300 "$B" view cornell --size 240x136 --shadow-size 256 --frames 12 --exercise
+expect "view resize + minimise" 0 timeout 300 "$B" view cornell --size 240x136 --frames 12 --exercise
 expect "view help" 0 "$B" view --help
 unset DISPLAY
 expect "view without a display fails cleanly" 1 "$B" view --frames 1

@@ -1,17 +1,25 @@
-// `bounce view`: the interactive viewer, the only code that knows about windows (GLFW). The renderer draws into
-// its own HDR image exactly as offscreen; the window is one more output: a display pass tone-maps that image
-// into the swapchain.
+// `bounce view`: the interactive viewer, the only code that knows about windows (GLFW). The modes (view.h) draw
+// into their own HDR images exactly as offscreen; the window is one more output: a display pass tone-maps the
+// chosen image into the swapchain.
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
-#include "app/app.h"
 #include "app/commands.h"
+#include "app/view.h"
 #include "core/util.h"
-#include "passes/raster.h"
+#include "sh/sh.h"
 #include "shaders_gen.h"
+
+// Every viewer mode, listed once: number keys 1..9 select them in this order.
+#define VIEW_MODES(X) X(raster)
+#define X_PTR(name) &view_mode_##name,
+static const view_mode *const modes[] = {VIEW_MODES(X_PTR)};
+#undef X_PTR
+#define MODE_COUNT (int)(sizeof modes / sizeof *modes)
 
 typedef struct orbit {
     vec3 target;
@@ -20,14 +28,18 @@ typedef struct orbit {
 
 typedef struct viewer {
     GLFWwindow *window;
+    view_shared shared;
+    void *state[MODE_COUNT];
+    int mode, next_mode;
     orbit cam, home;
     double last_x, last_y;
     bool dragging[3];
-    int show;               // 0 final, 1 albedo, 2 normal, 3 emission
+    bool shift_drag;       // shift + left drag turns the environment
+    int show;              // 0 final, 1 albedo, 2 normal, 3 emission
     float exposure;
-    bool shadows, direct;
-    bool dirty_settings;
-    int camera_index;       // -1 = orbit camera
+    bool shadows, direct, flags_changed;
+    int camera_index;      // -1 = orbit camera
+    double env_yaw, env_pitch; // environment rotation in degrees
 } viewer;
 
 static const char *const show_names[] = {"final", "albedo", "normal", "emission"};
@@ -52,6 +64,16 @@ static void orbit_from_camera(orbit *o, const render_camera *c, const scene *s)
     o->yfov = c->ortho || c->yfov <= 0 ? 45.0f * (float)M_PI / 180 : c->yfov;
 }
 
+static void turn_environment(viewer *v, double dyaw, double dpitch)
+{
+    v->env_yaw = fmod(v->env_yaw + dyaw, 360.0);
+    v->env_pitch = fmax(-90.0, fmin(90.0, v->env_pitch + dpitch));
+    double R[3][3];
+    sh_rotation_matrix_euler_deg(v->env_yaw, v->env_pitch, 0, R);
+    gpu_environment_rotate(v->shared.env, R);
+    v->shared.env_changed = true;
+}
+
 static void on_scroll(GLFWwindow *w, double dx, double dy)
 {
     viewer *v = glfwGetWindowUserPointer(w);
@@ -63,18 +85,28 @@ static void on_key(GLFWwindow *w, int key, int scancode, int action, int mods)
 {
     viewer *v = glfwGetWindowUserPointer(w);
     if (action != GLFW_PRESS && action != GLFW_REPEAT) return;
+    if (key >= GLFW_KEY_1 && key < GLFW_KEY_1 + MODE_COUNT) {
+        v->next_mode = key - GLFW_KEY_1;
+        return;
+    }
+    const view_mode *m = modes[v->mode];
+    if (m->key && m->key(&v->shared, v->state[v->mode], key, mods)) return;
     switch (key) {
     case GLFW_KEY_ESCAPE:
     case GLFW_KEY_Q: glfwSetWindowShouldClose(w, 1); break;
     case GLFW_KEY_TAB: v->show = (v->show + 1) % 4; break;
-    case GLFW_KEY_S: v->shadows = !v->shadows, v->dirty_settings = true; break;
-    case GLFW_KEY_D: v->direct = !v->direct, v->dirty_settings = true; break;
+    case GLFW_KEY_S: v->shadows = !v->shadows, v->flags_changed = true; break;
+    case GLFW_KEY_D: v->direct = !v->direct, v->flags_changed = true; break;
     case GLFW_KEY_EQUAL:
     case GLFW_KEY_KP_ADD: v->exposure += 0.5f; break;
     case GLFW_KEY_MINUS:
     case GLFW_KEY_KP_SUBTRACT: v->exposure -= 0.5f; break;
     case GLFW_KEY_R: v->cam = v->home, v->camera_index = -1; break;
     case GLFW_KEY_C: v->camera_index++; break; // wraps in the loop, where the camera count is known
+    case GLFW_KEY_LEFT: turn_environment(v, -15, 0); break;
+    case GLFW_KEY_RIGHT: turn_environment(v, 15, 0); break;
+    case GLFW_KEY_UP: turn_environment(v, 0, 15); break;
+    case GLFW_KEY_DOWN: turn_environment(v, 0, -15); break;
     default: break;
     }
 }
@@ -84,6 +116,7 @@ static void on_mouse_button(GLFWwindow *w, int button, int action, int mods)
     viewer *v = glfwGetWindowUserPointer(w);
     if (button < 0 || button > 2) return;
     v->dragging[button] = action == GLFW_PRESS;
+    if (button == GLFW_MOUSE_BUTTON_LEFT) v->shift_drag = action == GLFW_PRESS && (mods & GLFW_MOD_SHIFT);
     glfwGetCursorPos(w, &v->last_x, &v->last_y);
 }
 
@@ -92,7 +125,9 @@ static void on_cursor(GLFWwindow *w, double x, double y)
     viewer *v = glfwGetWindowUserPointer(w);
     float dx = (float)(x - v->last_x), dy = (float)(y - v->last_y);
     v->last_x = x, v->last_y = y;
-    if (v->dragging[GLFW_MOUSE_BUTTON_LEFT]) { // orbit
+    if (v->dragging[GLFW_MOUSE_BUTTON_LEFT] && v->shift_drag) { // turn the lighting
+        turn_environment(v, 0.4 * dx, -0.4 * dy);
+    } else if (v->dragging[GLFW_MOUSE_BUTTON_LEFT]) { // orbit
         v->cam.yaw -= 0.008f * dx;
         v->cam.pitch = fmaxf(-1.55f, fminf(1.55f, v->cam.pitch + 0.008f * dy));
         v->camera_index = -1;
@@ -105,39 +140,73 @@ static void on_cursor(GLFWwindow *w, double x, double y)
     }
 }
 
+static bn_result resize_modes(viewer *v)
+{
+    for (int i = 0; i < MODE_COUNT; i++) {
+        if (!v->state[i]) continue;
+        bn_result r = modes[i]->resize(&v->shared, v->state[i]);
+        if (r) return r;
+    }
+    return BN_OK;
+}
+
+static bn_result enter_mode(viewer *v, int i)
+{
+    if (!v->state[i]) { // created on first use, kept afterwards so switching back is instant
+        gpu_wait_idle(v->shared.ctx);
+        bn_result r = modes[i]->create(&v->shared, &v->state[i]);
+        if (r) return r;
+    }
+    v->mode = i;
+    if (modes[i]->set_flags) modes[i]->set_flags(v->state[i], v->shadows, v->direct);
+    return BN_OK;
+}
+
+static const char view_details[] =
+    "mouse: left drag orbits, right or middle drag pans, wheel zooms, shift + left drag turns the environment\n"
+    "keys:  1..9 picks the mode (raster), Tab cycles final/albedo/normal/emission, S shadows on/off,\n"
+    "       D direct light on/off, arrows turn the environment, +/- exposure, C next scene camera,\n"
+    "       R resets the view, Q or Esc quits\n"
+    "The title bar shows the mode, the frame time and the GPU time of every pass.";
+
 int cmd_view(int argc, char **argv)
 {
     static uint32_t size[2];
-    static const char *env_spec;
+    static const char *env_spec, *mode_name;
     static double env_scale, exposure;
-    static long camera, frames, shadow_size;
+    static long camera, frames;
     static bool exercise;
     static const cli_option opts[] = {
         {"size", "WxH", "window size (default 960x540)", OPT_SIZE, size, 16, 16384},
+        {"mode", "NAME", "start in this mode (default raster)", OPT_STRING, &mode_name},
         {"env", "MAP", "environment (as for render)", OPT_STRING, &env_spec},
         {"env-scale", "K", "multiply the environment's radiance by K", OPT_FLOAT, &env_scale, 0, 1e9},
         {"camera", "N", "start from the scene's camera N", OPT_INT, &camera, 0, 1e6},
         {"exposure", "EV", "display exposure in stops", OPT_FLOAT, &exposure, -30, 30},
-        {"shadow-size", "N", "shadow map texels per side", OPT_INT, &shadow_size, 16, 16384},
         {"frames", "N", "quit after N frames (0 = run until closed)", OPT_INT, &frames, 0, 1e9},
-        {"exercise", NULL, "for tests: resize and minimise/restore the window while running --frames", OPT_FLAG, &exercise},
+        {"exercise", NULL, "for tests: cycle the modes, turn the environment, resize and minimise/restore the window during --frames", OPT_FLAG, &exercise},
         {NULL},
     };
-    static const cli_command c = {
-        .name = "view", .usage = "[SCENE]", .summary = "interactive viewer",
-        .details = "mouse: left drag orbits, right or middle drag pans, wheel zooms\n"
-                   "keys: Tab cycles final/albedo/normal/emission, S shadows on/off, D direct light on/off,\n"
-                   "      +/- exposure, C next scene camera, R reset the view, Q or Esc quit\n"
-                   "The title bar shows the frame time and the GPU time of every pass.",
-        .options = opts, .max_positional = 1};
+    static const cli_command c = {.name = "view", .usage = "[SCENE]", .summary = "interactive viewer",
+                                  .details = view_details, .options = opts, .max_positional = 1};
     size[0] = 960, size[1] = 540;
-    env_spec = NULL;
+    env_spec = mode_name = NULL;
     env_scale = 1, exposure = 0;
-    camera = -1, frames = 0, shadow_size = 1024;
+    camera = -1, frames = 0;
     exercise = false;
     const char *pos[1];
     int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
+    int start_mode = 0;
+    if (mode_name) {
+        start_mode = -1;
+        for (int i = 0; i < MODE_COUNT; i++)
+            if (!strcmp(modes[i]->name, mode_name)) start_mode = i;
+        if (start_mode < 0) {
+            log_error("view: --mode %s: no such mode", mode_name);
+            return EXIT_USAGE;
+        }
+    }
 
     scene s;
     bn_result r = app_open_scene(npos ? pos[0] : NULL, &s);
@@ -147,7 +216,6 @@ int cmd_view(int argc, char **argv)
         scene_free(&s);
         return exit_code(r);
     }
-    int code = EXIT_FAIL;
     if (!glfwInit()) {
         log_error("view: cannot open a window (no display? set DISPLAY, or use bounce render)");
         image_free(&env_img);
@@ -156,7 +224,7 @@ int cmd_view(int argc, char **argv)
     }
     glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
     viewer v = {.exposure = (float)exposure, .shadows = true, .direct = true, .camera_index = -1};
-    char title[512];
+    char title[768];
     snprintf(title, sizeof title, "bounce - %s", s.name);
     v.window = glfwCreateWindow((int)size[0], (int)size[1], title, NULL, NULL);
     if (!v.window || !glfwVulkanSupported()) {
@@ -183,11 +251,11 @@ int cmd_view(int argc, char **argv)
         scene_free(&s);
         return exit_code(r);
     }
+    int code = EXIT_FAIL;
     VkSurfaceKHR surface = VK_NULL_HANDLE;
     gpu_swapchain sc = {0};
     gpu_scene gs = {0};
     gpu_environment env = {0};
-    raster_renderer rr = {0};
     gpu_pipeline display = {0};
     VkSampler nearest = VK_NULL_HANDLE;
     if (glfwCreateWindowSurface(ctx.instance, v.window, NULL, &surface) != VK_SUCCESS) {
@@ -197,16 +265,18 @@ int cmd_view(int argc, char **argv)
     int fbw, fbh;
     glfwGetFramebufferSize(v.window, &fbw, &fbh);
     if ((r = gpu_swapchain_create(&ctx, surface, (uint32_t)fbw, (uint32_t)fbh, &sc))) goto done;
-    uint32_t rw = sc.extent.width ? sc.extent.width : 1, rh = sc.extent.height ? sc.extent.height : 1;
     render_camera cam;
-    if ((r = camera_from_scene(&s, (int)camera, rw, rh, &cam))) goto done;
+    if ((r = camera_from_scene(&s, (int)camera, sc.extent.width ? sc.extent.width : 1, sc.extent.height ? sc.extent.height : 1, &cam)))
+        goto done;
     orbit_from_camera(&v.cam, &cam, &s);
     v.home = v.cam;
     if ((r = gpu_scene_create(&ctx, &s, &gs)) || (r = gpu_environment_create(&ctx, env_img.px ? &env_img : NULL, (float)env_scale, &env)))
         goto done;
-    raster_settings rs = {.width = rw, .height = rh, .shadow_size = (uint32_t)shadow_size, .pcf_radius = 1,
-                          .timer_slots = GPU_FRAMES_IN_FLIGHT};
-    if ((r = raster_create(&ctx, &gs, &rs, &rr))) goto done;
+    v.shared = (view_shared){.ctx = &ctx, .scene = &s, .gs = &gs, .env = &env, .env_image = env_img.px ? &env_img : NULL,
+                             .width = sc.extent.width ? sc.extent.width : 1, .height = sc.extent.height ? sc.extent.height : 1,
+                             .frames_in_flight = GPU_FRAMES_IN_FLIGHT};
+    if ((r = enter_mode(&v, start_mode))) goto done;
+    v.next_mode = v.mode;
     if ((r = gpu_sampler_create(&ctx, &(gpu_sampler_desc){.name = "view.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE}, &nearest)))
         goto done;
     gpu_binding b[] = {{0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}};
@@ -217,25 +287,30 @@ int cmd_view(int argc, char **argv)
         goto done;
     bool srgb_target = sc.format == VK_FORMAT_B8G8R8A8_SRGB || sc.format == VK_FORMAT_R8G8B8A8_SRGB;
 
-    double last_title = 0, frame_start = time_now_s(), frame_ms = 0;
+    double last_title = 0, frame_start = time_now_s();
     long frame = 0;
     while (!glfwWindowShouldClose(v.window)) {
         glfwPollEvents();
-        if (exercise && frames) { // resize at a third of the run, minimise and restore at two thirds
+        if (exercise && frames) { // every mode in turn, an environment turn, a resize, a minimise and restore
+            if (frame % 4 == 3) v.next_mode = (v.mode + 1) % MODE_COUNT;
+            if (frame == 1) turn_environment(&v, 30, 10);
             if (frame == frames / 3) glfwSetWindowSize(v.window, (int)size[0] / 2 + 7, (int)size[1] / 2 + 3);
             if (frame == 2 * frames / 3) glfwIconifyWindow(v.window);
             if (frame == 2 * frames / 3 + 1) glfwRestoreWindow(v.window);
         }
+        if (v.next_mode != v.mode && (r = enter_mode(&v, v.next_mode))) goto done;
         glfwGetFramebufferSize(v.window, &fbw, &fbh);
         if (fbw == 0 || fbh == 0) { // minimised: wait for a size, render nothing
-            if (frames) frame++;
-            if (frames && frame >= frames) break;
+            if (frames && ++frame >= frames) break;
             glfwWaitEventsTimeout(0.05);
             continue;
         }
         if ((uint32_t)fbw != sc.extent.width || (uint32_t)fbh != sc.extent.height || !sc.swapchain) {
             if ((r = gpu_swapchain_resize(&ctx, &sc, (uint32_t)fbw, (uint32_t)fbh))) goto done;
-            if (sc.extent.width && (r = raster_resize(&ctx, &rr, sc.extent.width, sc.extent.height))) goto done;
+            if (sc.extent.width) {
+                v.shared.width = sc.extent.width, v.shared.height = sc.extent.height;
+                if ((r = resize_modes(&v))) goto done;
+            }
             continue;
         }
         VkCommandBuffer cmd = gpu_swapchain_frame_begin(&ctx, &sc);
@@ -243,12 +318,9 @@ int cmd_view(int argc, char **argv)
             if ((r = gpu_swapchain_resize(&ctx, &sc, (uint32_t)fbw, (uint32_t)fbh))) goto done;
             continue;
         }
-        if (v.dirty_settings) {
-            rr.settings.no_shadows = !v.shadows;
-            rr.settings.no_direct = !v.direct;
-            rr.shadows_dirty = true;
-            v.dirty_settings = false;
-        }
+        const view_mode *m = modes[v.mode];
+        if (v.flags_changed && m->set_flags) m->set_flags(v.state[v.mode], v.shadows, v.direct);
+        v.flags_changed = false;
         if (v.camera_index >= (int)s.camera_count) v.camera_index = s.camera_count ? 0 : -1;
         if (v.camera_index >= 0) {
             camera_from_scene(&s, v.camera_index, sc.extent.width, sc.extent.height, &cam);
@@ -259,38 +331,39 @@ int cmd_view(int argc, char **argv)
             camera_look_at(&cam, orbit_eye(&v.cam), v.cam.target, v.cam.yfov, sc.extent.width, sc.extent.height, zn,
                            v.cam.distance + 4 * radius);
         }
-        gpu_timer_frame_begin(&ctx, &rr.timer, cmd);
-        raster_record(&ctx, cmd, &rr, &gs, &env, &cam);
-        gpu_image *shown = v.show == 0 ? &rr.hdr : v.show == 1 ? &rr.gb.albedo : v.show == 2 ? &rr.gb.normal : &rr.gb.emissive;
+        view_output out = {0};
+        m->record(&v.shared, v.state[v.mode], cmd, &cam, &out);
+        v.shared.env_changed = v.shared.lights_changed = false;
+        gpu_image *aux[4] = {out.hdr, out.albedo, out.normal, out.emissive};
+        gpu_image *shown = aux[v.show] ? aux[v.show] : out.hdr;
         gpu_render_begin(&ctx, cmd, &(gpu_render_desc){.color = {gpu_swapchain_image(&sc)}, .color_count = 1, .clear = true});
         gpu_bind(&ctx, cmd, &display, (gpu_descriptor[]){{.binding = 0, .image = shown, .sampler = nearest}}, 1);
-        struct { float ev; uint32_t mode, srgb, pad; } push = {v.exposure, v.show == 0 ? 0u : v.show == 1 ? 1u : v.show == 2 ? 2u : 0u,
+        struct { float ev; uint32_t mode, srgb, pad; } push = {v.exposure, shown == out.albedo ? 1u : shown == out.normal ? 2u : 0u,
                                                                srgb_target, 0};
         gpu_push_constants(cmd, &display, &push, sizeof push);
         vkCmdDraw(cmd, 3, 1, 0, 0);
         gpu_render_end(cmd);
         gpu_swapchain_frame_end(&ctx, &sc, cmd);
-        double now = time_now_s();
-        frame_ms = 1e3 * (now - frame_start);
+        double now = time_now_s(), frame_ms = 1e3 * (now - frame_start);
         frame_start = now;
         if (now - last_title > 0.5) {
-            int n = snprintf(title, sizeof title, "bounce - %s - %s - %.1f ms", s.name, show_names[v.show], frame_ms);
-            for (int i = 0; i < RASTER_SCOPE_COUNT && n < (int)sizeof title; i++)
-                n += snprintf(title + n, sizeof title - (size_t)n, " | %s %.2f", raster_scope_names[i] + 7, gpu_timer_ms(&rr.timer, i));
+            int n = snprintf(title, sizeof title, "bounce - %s - %s %s - %.1f ms", s.name, m->name, show_names[v.show], frame_ms);
+            for (int i = 0; i < out.timing_count && n < (int)sizeof title; i++)
+                n += snprintf(title + n, sizeof title - (size_t)n, " | %s %.2f", out.timing_names[i], out.timing_ms[i]);
             glfwSetWindowTitle(v.window, title);
             log_verbose("%s", title);
             last_title = now;
         }
-        frame++;
-        if (frames && frame >= frames) break;
+        if (frames && ++frame >= frames) break;
     }
     code = EXIT_OK;
 done:
     if (r) code = exit_code(r);
     gpu_wait_idle(&ctx);
+    for (int i = 0; i < MODE_COUNT; i++)
+        if (v.state[i]) modes[i]->destroy(&v.shared, v.state[i]);
     gpu_pipeline_destroy(&ctx, &display);
     gpu_sampler_destroy(&ctx, nearest);
-    raster_destroy(&ctx, &rr);
     gpu_environment_destroy(&ctx, &env);
     gpu_scene_destroy(&ctx, &gs);
     if (sc.pool) gpu_swapchain_destroy(&ctx, &sc);

@@ -1,0 +1,44 @@
+// Viewer modes: each way of drawing the scene in `bounce view` (raster, and later PRT, RSM) is one file that
+// fills a view_mode and is listed once in VIEW_MODES (view.c). Number keys 1..9 pick the mode; keys a mode
+// does not handle go to the viewer (camera, exposure, environment rotation).
+#pragma once
+#include "app/app.h"
+#include "passes/camera.h"
+#include "passes/environment.h"
+#include "passes/gpu_scene.h"
+
+typedef struct view_shared {
+    gpu_context *ctx;
+    scene *scene;              // owned by the viewer; modes may move its lights (then set lights_changed)
+    gpu_scene *gs;
+    gpu_environment *env;      // rotation already applied (env->rotation, env->sh_irradiance)
+    const image *env_image;    // the lat-long map on the CPU, NULL when there is none
+    uint32_t width, height;    // render size (the window's framebuffer)
+    bool env_changed;          // the environment's rotation changed since the last frame
+    bool lights_changed;       // a light moved since the last frame
+    uint32_t frames_in_flight;
+} view_shared;
+
+#define VIEW_MAX_TIMINGS 16
+typedef struct view_output {
+    gpu_image *hdr;            // linear radiance to display (SHADER_READ_ONLY after the frame's commands)
+    gpu_image *albedo, *normal, *emissive; // for the debug views (may be NULL)
+    int timing_count;
+    const char *timing_names[VIEW_MAX_TIMINGS];
+    double timing_ms[VIEW_MAX_TIMINGS];
+} view_output;
+
+typedef struct view_mode {
+    const char *name;
+    const char *keys;          // help text of the mode's own keys ("" when none)
+    bn_result (*create)(view_shared *v, void **state);
+    void (*destroy)(view_shared *v, void *state);
+    bn_result (*resize)(view_shared *v, void *state);
+    // Records one frame. The mode's GPU timer (if any) gets gpu_timer_frame_begin here; out is filled.
+    void (*record)(view_shared *v, void *state, VkCommandBuffer cmd, const render_camera *cam, view_output *out);
+    bool (*key)(view_shared *v, void *state, int glfw_key, int mods); // true when the mode used the key
+    // Settings the viewer toggles for every mode.
+    void (*set_flags)(void *state, bool shadows, bool direct);
+} view_mode;
+
+extern const view_mode view_mode_raster;
