@@ -501,6 +501,7 @@ static void test_structure(void)
     check_rays_against_brute(&capped, &s, rays, n, &st);
     CHECK(st.wrong == 0 && st.any_wrong == 0 && st.bad_t == 0, "capped tree: %d wrong", st.wrong);
     free(rays);
+    rt_bvh_finish(&capped);
     // 3000 triangles need 10 levels of 4-triangle leaves: a cap of 9 is refused with one error line.
     int errors = log_error_count();
     CHECK(rt_bvh_init(&capped, &(rt_bvh_desc){.name = "too shallow", .positions = s.pos, .vertex_count = s.nv,
