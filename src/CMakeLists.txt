@@ -21,7 +21,7 @@ endfunction()
 bounce_module(core DEPS Threads::Threads ZLIB::ZLIB m)
 # OpenEXR::OpenEXR only for its C interface (ImfCRgbaFile.h): OpenEXRCore 3.1 cannot decode DWAA/DWAB.
 bounce_module(image DEPS bn_core OpenEXR::OpenEXRCore OpenEXR::OpenEXR PkgConfig::STB)
-bounce_module(scene DEPS bn_core bn_image TinyGLTF::TinyGLTF)
+bounce_module(scene DEPS bn_core bn_image TinyGLTF::TinyGLTF PkgConfig::STB)
 bounce_module(sh DEPS bn_core bn_image)
 bounce_module(rt DEPS bn_core bn_scene)
 bounce_module(gpu DEPS bn_core Vulkan::Vulkan)
