@@ -1,10 +1,11 @@
 // BVH traversal: the C twin of shaders/rt_bvh.glsl (same loop, same order of tests, same arithmetic).
 //
-// One loop over a reference `ref` and a fixed stack of RT_STACK_SIZE references: an inner node tests both child
-// boxes, goes on with the nearer child that is hit (front to back) and pushes the other; a leaf tests its
-// triangles; when nothing is left to go on with, it pops. Closest hit shrinks tmax with every hit, which culls
-// boxes behind it; any hit stops at the first hit. The builder keeps every leaf at depth <= RT_STACK_SIZE, and
-// a node at depth d is reached with at most d entries on the stack, so the stack never overflows.
+// "While-while" traversal (Aila & Laine 2009) over a reference `ref` and a fixed stack of RT_STACK_SIZE
+// references: an inner loop walks inner nodes, testing both child boxes, going on with the nearer child that is
+// hit (front to back) and pushing the other, until it reaches a leaf; the leaf's triangles are tested and the
+// next reference popped. Closest hit shrinks tmax with every hit, which culls boxes behind it; any hit stops at
+// the first hit. The builder keeps every leaf at depth <= RT_STACK_SIZE, and a node at depth d is reached with
+// at most d entries on the stack, so the stack never overflows.
 #include "rt/ray.h" // first: switches FMA contraction off for this file
 
 #include "rt/bvh.h"
@@ -27,38 +28,40 @@ static inline bool traverse(const rt_bvh *bvh, const rt_ray_pre *r, float tmax, 
     uint32_t sp = 0, ref = 0; // node 0, the root, is always an inner node
     hit->t = 0, hit->u = 0, hit->v = 0, hit->prim = RT_NO_HIT;
     uint32_t best_tri = RT_NO_HIT;
+    bool done = false;
     for (;;) {
-        if ((ref & RT_LEAF_BIT) == 0) {
+        while ((ref & RT_LEAF_BIT) == 0) {
             const rt_node *n = &bvh->nodes[ref];
             float tn0, tn1;
             bool h0 = child_box_hit(r, n, 0, tmax, &tn0);
             bool h1 = child_box_hit(r, n, 1, tmax, &tn1);
             if (h0 && h1) {
-                uint32_t near_ref = n->child.x, far_ref = n->child.y;
-                if (tn1 < tn0) near_ref = n->child.y, far_ref = n->child.x;
-                stack[sp++] = far_ref;
-                ref = near_ref;
-                continue;
-            }
-            if (h0 || h1) {
+                bool swap = tn1 < tn0;
+                stack[sp++] = swap ? n->child.x : n->child.y;
+                ref = swap ? n->child.y : n->child.x;
+            } else if (h0 || h1) {
                 ref = h0 ? n->child.x : n->child.y;
-                continue;
+            } else if (sp == 0) {
+                done = true;
+                break;
+            } else {
+                ref = stack[--sp];
             }
-        } else {
-            uint32_t first = ref & RT_LEAF_FIRST_MASK;
-            uint32_t end = first + ((ref >> RT_LEAF_COUNT_SHIFT) & RT_LEAF_COUNT_MASK);
-            for (uint32_t i = first; i < end; i++) {
-                const rt_tri *tr = &bvh->tris[i];
-                float t, u, v;
-                if (rt_tri_hit(r, v3(tr->v0.x, tr->v0.y, tr->v0.z), v3(tr->v1.x, tr->v1.y, tr->v1.z),
-                               v3(tr->v2x, tr->v2y, tr->v2z), tmax, &t, &u, &v)) {
-                    tmax = t;
-                    hit->t = t, hit->u = u, hit->v = v;
-                    best_tri = i;
-                    if (any) {
-                        hit->prim = tr->prim;
-                        return true;
-                    }
+        }
+        if (done) break;
+        uint32_t first = ref & RT_LEAF_FIRST_MASK;
+        uint32_t end = first + ((ref >> RT_LEAF_COUNT_SHIFT) & RT_LEAF_COUNT_MASK);
+        for (uint32_t i = first; i < end; i++) {
+            const rt_tri *tr = &bvh->tris[i];
+            float t, u, v;
+            if (rt_tri_hit(r, v3(tr->v0.x, tr->v0.y, tr->v0.z), v3(tr->v1.x, tr->v1.y, tr->v1.z),
+                           v3(tr->v2x, tr->v2y, tr->v2z), tmax, &t, &u, &v)) {
+                tmax = t;
+                hit->t = t, hit->u = u, hit->v = v;
+                best_tri = i;
+                if (any) {
+                    hit->prim = tr->prim;
+                    return true;
                 }
             }
         }
