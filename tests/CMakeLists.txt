@@ -8,6 +8,20 @@ set(TEST_ENV
   "BOUNCE_VALIDATE=1"
   "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0"
   "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+# Under AddressSanitizer, LeakSanitizer checks every test and every bounce run at exit. The Vulkan loader
+# unloads the driver and the validation layer at vkDestroyInstance, so their own leaks would show up as
+# "<unknown module>" and escape lsan.supp: keep them loaded for the whole process instead.
+if(BOUNCE_SANITIZE MATCHES "address")
+  find_library(LVP_LIBRARY vulkan_lvp)
+  find_library(VVL_LIBRARY VkLayer_khronos_validation)
+  set(preload "")
+  foreach(lib ${LVP_LIBRARY} ${VVL_LIBRARY})
+    if(lib)
+      string(APPEND preload "${lib}:")
+    endif()
+  endforeach()
+  list(APPEND TEST_ENV "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=1" "LD_PRELOAD=${preload}")
+endif()
 foreach(src ${TEST_SRCS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
