@@ -104,6 +104,46 @@ SHARED_STRUCT(gpu_draw_push) {
 SHARED_SIZE(gpu_draw_push, 16);
 
 // ---- section: sh (environment projection) -----------------------------------------------------------------
+// GPU SH projection (src/passes/sh_project.h, docs/sh.md "GPU projection"): sh_project_{latlong,cube}[_f].comp
+// write one partial sum per workgroup, sh_project_reduce[_f].comp adds them in a fixed order. The _f shaders are
+// the float path for devices without shaderFloat64; the others work in double. Buffers hold plain scalars of the
+// path's precision ("reals"), indexed as stated.
+#define SH_GPU_LANES 8u            // invocations per projection workgroup (lavapipe's SIMD width): one row each
+#define SH_GPU_REDUCE_LOCAL 128u   // the reduction is one workgroup, one invocation per coefficient (<= 100)
+#define SH_GPU_GEO_COLUMNS 4u      // lat-long geometry: [0..1] cos, sin of the column step of phi', then from
+                                   // here per column i (cos phi'_i, sin phi'_i), then at row_offset per row
+#define SH_GPU_BIND_SOURCE 0       // sampler2D lat-long, or sampler2DArray cube (layer = cube_face), RGBA32F
+#define SH_GPU_BIND_GEOMETRY 1     // lat-long: step, columns, then at row_offset (cos th, sin th, Omega, 0) per row;
+                                   // cube: solid angles of one quadrant of a face, [min(y,N-1-y)][min(x,N-1-x)]
+#define SH_GPU_BIND_CONSTS 2       // recurrence constants then the band rotation (offsets below)
+#define SH_GPU_BIND_PARTIALS 3     // [group][coefficient][channel]
+#define SH_GPU_BIND_RESULT 4       // [coefficient][channel]
+#define SH_GPU_CONST_A 0u          // a_lm at A + 10 l + m (sh_recurrence_table)
+#define SH_GPU_CONST_B 100u        // b_lm at B + 10 l + m
+#define SH_GPU_CONST_NMM 200u      // N_m^m at NMM + m
+#define SH_GPU_CONST_ROT 210u      // band l of the rotation at ROT + l(4l^2-1)/3, (2l+1)^2 row-major (sh_rotation)
+#define SH_GPU_CONST_COUNT 1540u
+SHARED_STRUCT(sh_gpu_params) {
+    uint width, height;            // lat-long W x H; cube N x N
+    uint rows_per_invocation;      // lat-long: consecutive rows per invocation
+    uint row_offset;               // lat-long: index of the row table in the geometry buffer
+    uint group_count;              // reduce: partial sums to add
+    uint rotate;                   // reduce: 1 = apply the band rotation (lat-long frame -> world frame)
+    uint quadrant;                 // cube: (N + 1) / 2, the row length of the solid-angle table
+    uint pad0;
+};
+SHARED_SIZE(sh_gpu_params, 32);
+
+// Lat-long -> cube conversion (src/passes/cube_convert.h): cube_from_latlong.comp, one invocation per cube texel.
+#define CUBE_CONVERT_LOCAL 8u      // 8 x 8 texels per workgroup, z = face
+#define CUBE_CONVERT_BIND_SOURCE 0 // sampler2D lat-long RGBA32F (texelFetch: the filter is the shader's own)
+#define CUBE_CONVERT_BIND_OUT 1    // image2DArray rgba32f, 6 layers in cube_face order
+SHARED_STRUCT(cube_convert_params) {
+    uint size;                     // N
+    uint src_width, src_height;
+    uint samples;                  // k: k x k supersamples per cube texel
+};
+SHARED_SIZE(cube_convert_params, 16);
 
 // ---- section: rt (BVH traversal, path tracer) -------------------------------------------------------------
 // Flattened BVH (docs/rt.md): a binary BVH whose child bounds live in the parent ("Aila-Laine" layout), so one
