@@ -63,7 +63,8 @@ typedef struct rt_bvh {
 } rt_bvh;
 
 // Builds the BVH. Fails with one logged line: BN_EINPUT for an index out of range, more than 2^27 triangles,
-// settings out of range or a max_depth too small for the triangle count; BN_EFAIL when memory runs out. On failure *bvh is zeroed (rt_bvh_finish is safe either way).
+// settings out of range or a max_depth too small for the triangle count; BN_EFAIL when memory runs out. On
+// failure *bvh is zeroed (rt_bvh_finish is safe either way).
 bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc);
 // All triangles of a scene; prim = global triangle index (scene.indices[3*prim ..]). desc may be NULL; its
 // geometry fields are ignored, its name defaults to the scene's.

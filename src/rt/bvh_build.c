@@ -388,7 +388,8 @@ bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
         return BN_EINPUT;
     }
 
-    build_ctx ctx = {.bins = bins, .max_leaf = max_leaf, .max_depth = max_depth, .node_cost = desc->node_cost > 0 ? desc->node_cost : 1.0f,
+    build_ctx ctx = {.bins = bins, .max_leaf = max_leaf, .max_depth = max_depth,
+                     .node_cost = desc->node_cost > 0 ? desc->node_cost : 1.0f,
                      .tri_cost = desc->tri_cost > 0 ? desc->tri_cost : 1.0f};
     bvh->prim_count = np;
     bvh->tri_of_prim = big_alloc(np ? np : 1, sizeof(uint32_t), "BVH triangle map");
@@ -468,7 +469,8 @@ bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
         if (n) {
             set_child_box(root, 0, ctx.nodes[0].box.lo, ctx.nodes[0].box.hi);
             root->child.x = leaf_ref(0, n);
-            f.sah_sum = ctx.node_cost * half_area(&ctx.nodes[0].box) + (double)ctx.tri_cost * n * half_area(&ctx.nodes[0].box);
+            float a = half_area(&ctx.nodes[0].box);
+            f.sah_sum = ctx.node_cost * a + (double)ctx.tri_cost * n * a;
             f.leaves = 1, f.max_depth = 1, f.max_leaf_tris = n;
         } else {
             set_child_box(root, 0, empty_lo, empty_hi);
@@ -551,8 +553,8 @@ void rt_bvh_finish(rt_bvh *bvh)
 void rt_bvh_stats_log(const rt_bvh *bvh, const char *name)
 {
     const rt_bvh_stats *s = &bvh->stats;
-    log_info("%s: BVH of %u triangles (%u non-finite and %u zero-area left out): %u nodes, %u leaves (avg %.2f, max %u), depth %u, "
-             "SAH %.2f, %.2f MiB (nodes %.2f, triangles %.2f), built in %.1f ms on %u thread%s",
+    log_info("%s: BVH of %u triangles (%u non-finite and %u zero-area left out): %u nodes, %u leaves (avg %.2f, "
+             "max %u), depth %u, SAH %.2f, %.2f MiB (nodes %.2f, triangles %.2f), built in %.1f ms on %u thread%s",
              name, s->tri_count, s->skipped_count, s->degenerate_count, s->node_count, s->leaf_count, s->avg_leaf_tris,
              s->max_leaf_tris, s->max_depth, s->sah_cost, s->total_bytes / 1048576.0, s->node_bytes / 1048576.0,
              s->tri_bytes / 1048576.0, s->build_s * 1e3, s->threads, s->threads == 1 ? "" : "s");

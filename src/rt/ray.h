@@ -142,7 +142,10 @@ static inline bool rt_box_hit(const rt_ray_pre *r, const float lo[3], const floa
 
 static inline float rt_max3_(float a, float b, float c) { return rt_maxf(rt_maxf(a, b), c); }
 
-static inline bool rt_edge_uncertain_(float e, float p, float q) { return fabsf(e) <= RT_EDGE_REL_ERROR * (fabsf(p) + fabsf(q)); }
+static inline bool rt_edge_uncertain_(float e, float p, float q)
+{
+    return fabsf(e) <= RT_EDGE_REL_ERROR * (fabsf(p) + fabsf(q));
+}
 
 static inline bool rt_tri_hit(const rt_ray_pre *r, vec3 v0, vec3 v1, vec3 v2, float tmax, float *t_out, float *u_out,
                               float *v_out)
