@@ -24,6 +24,7 @@ bounce_module(image DEPS bn_core OpenEXR::OpenEXRCore OpenEXR::OpenEXR PkgConfig
 bounce_module(scene DEPS bn_core bn_image TinyGLTF::TinyGLTF PkgConfig::STB)
 bounce_module(sh DEPS bn_core bn_image)
 bounce_module(rt DEPS bn_core bn_scene)
+target_include_directories(bn_rt PUBLIC ${CMAKE_SOURCE_DIR}/shaders) # rt structs live in shaders/shared.h
 bounce_module(gpu DEPS bn_core Vulkan::Vulkan)
 bounce_module(passes DEPS bn_gpu bn_shaders bn_scene bn_image bn_sh bn_rt)
 target_include_directories(bn_passes INTERFACE ${CMAKE_SOURCE_DIR}/shaders)

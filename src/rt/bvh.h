@@ -15,7 +15,7 @@
 #include "core/vmath.h"
 #include "scene/scene.h"
 // shaders/ is not on bn_rt's include path (src/CMakeLists.txt gives it only to bn_passes), hence the relative path.
-#include "../../shaders/shared.h"
+#include "shared.h"
 
 // What to build from and how. Zero means the default for every parameter.
 typedef struct rt_bvh_desc {
