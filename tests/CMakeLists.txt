@@ -9,18 +9,14 @@ set(TEST_ENV
   "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0"
   "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 # Under AddressSanitizer, LeakSanitizer checks every test and every bounce run at exit. The Vulkan loader
-# unloads the driver and the validation layer at vkDestroyInstance, so their own leaks would show up as
-# "<unknown module>" and escape lsan.supp: keep them loaded for the whole process instead.
+# unloads the driver at vkDestroyInstance, so lavapipe's own leaks would show up as "<unknown module>" and
+# escape lsan.supp: keep it loaded for the whole process instead. (Not the validation layer: it exports the
+# vk* entry points, and preloaded it captures GLFW's lookups; its leaks are attributed while it is loaded.)
 if(BOUNCE_SANITIZE MATCHES "address")
   find_library(LVP_LIBRARY vulkan_lvp)
-  find_library(VVL_LIBRARY VkLayer_khronos_validation)
-  set(preload "")
-  foreach(lib ${LVP_LIBRARY} ${VVL_LIBRARY})
-    if(lib)
-      string(APPEND preload "${lib}:")
-    endif()
-  endforeach()
-  list(APPEND TEST_ENV "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=1" "LD_PRELOAD=${preload}")
+  if(LVP_LIBRARY)
+    list(APPEND TEST_ENV "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=1" "LD_PRELOAD=${LVP_LIBRARY}")
+  endif()
 endif()
 foreach(src ${TEST_SRCS})
   get_filename_component(name ${src} NAME_WE)
