@@ -331,22 +331,8 @@ bn_result gpu_image_upload(gpu_context *ctx, gpu_image *img, uint32_t layer, con
 void gpu_cmd_copy_image_to_buffer(VkCommandBuffer cmd, gpu_image *img, uint32_t layer, gpu_buffer *dst)
 {
     BN_CHECK(dst->size >= (VkDeviceSize)img->width * img->height * gpu_format_size(img->format));
-    VkImageMemoryBarrier2 b = {.sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2,
-                               .srcStageMask = img->stage ? img->stage : VK_PIPELINE_STAGE_2_NONE,
-                               .srcAccessMask = img->access,
-                               .dstStageMask = VK_PIPELINE_STAGE_2_COPY_BIT,
-                               .dstAccessMask = VK_ACCESS_2_TRANSFER_READ_BIT,
-                               .oldLayout = img->layout,
-                               .newLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
-                               .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
-                               .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
-                               .image = img->image,
-                               .subresourceRange = {img->aspect, 0, 1, 0, img->layers}};
-    VkDependencyInfo di = {.sType = VK_STRUCTURE_TYPE_DEPENDENCY_INFO, .imageMemoryBarrierCount = 1, .pImageMemoryBarriers = &b};
-    vkCmdPipelineBarrier2(cmd, &di);
-    img->layout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
-    img->stage = VK_PIPELINE_STAGE_2_COPY_BIT;
-    img->access = VK_ACCESS_2_TRANSFER_READ_BIT;
+    gpu_image_barrier(NULL, cmd, img, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
+                      VK_ACCESS_2_TRANSFER_READ_BIT);
     VkBufferImageCopy region = {.imageSubresource = {img->aspect, 0, layer, 1}, .imageExtent = {img->width, img->height, 1}};
     vkCmdCopyImageToBuffer(cmd, img->image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, dst->buffer, 1, &region);
     // The host reads the buffer after the fence; make the copy's writes visible to it.
