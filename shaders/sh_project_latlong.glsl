@@ -21,8 +21,11 @@ layout(set = 0, binding = SH_GPU_BIND_SOURCE) uniform sampler2D src;
 layout(std430, set = 0, binding = SH_GPU_BIND_GEOMETRY) readonly buffer geometry_buffer { REAL geo[]; };
 layout(std430, set = 0, binding = SH_GPU_BIND_PARTIALS) writeonly buffer partials_buffer { REAL part[]; };
 
-// Moments of order n >= 2: cos and sin of n phi' by the Chebyshev recurrence from those of orders n-1, n-2
-// (c_n = 2 cos phi' c_{n-1} - c_{n-2}, likewise s_n), written out with literal indices so they stay in registers.
+// Moments of order n >= 2. Double: cos and sin of n phi' by the Chebyshev recurrence from orders n-1, n-2
+// (c_n = 2 cos phi' c_{n-1} - c_{n-2}, likewise s_n; rounding grows like n^2 ulp, 1e-14 at n = 9), because table
+// reads are what costs most on lavapipe. Float: read from the table (the recurrence's n^2 ulp would be 5e-6).
+// Written out with literal indices so the sums stay in registers.
+#if SH_DOUBLE
 #define SH_MOMENT(n)                                                                                  \
     if (ORDER > n) {                                                                                  \
         const REAL cn = c2 * cp - cq, sn = c2 * sp - sq;                                              \
@@ -30,15 +33,26 @@ layout(std430, set = 0, binding = SH_GPU_BIND_PARTIALS) writeonly buffer partial
         mc[n] += f * cn;                                                                              \
         ms[n] += f * sn;                                                                              \
     }
-
-// Column angles: cos, sin of phi'_i are rotated from column to column by the step angle and re-read from the
-// table every SH_SYNC_MASK + 1 columns (double: the rotation's rounding grows to about 64 ulp between re-reads;
-// float: every column, the table itself).
-#if SH_DOUBLE
-#define SH_SYNC_MASK 63u
 #else
-#define SH_SYNC_MASK 0u
+#define SH_MOMENT(n)                                                                                  \
+    if (ORDER > n) {                                                                                  \
+        sh_kahan(mc[n], ec[n], f * geo[col + 2u * (n - 1u)]);                                         \
+        sh_kahan(ms[n], es[n], f * geo[col + 2u * (n - 1u) + 1u]);                                    \
+    }
+// Kahan (compensated) summation: the float row sums see a sun of 1e5 among texels of 1 (their rounding would
+// otherwise reach 1e-5 of the largest coefficient); precise keeps the compiler from folding the compensation.
+void sh_kahan(inout vec3 sum, inout vec3 comp, vec3 v)
+{
+    precise vec3 y = v - comp;
+    precise vec3 t = sum + y;
+    comp = (t - sum) - y;
+    sum = t;
+}
 #endif
+
+// Double: cos, sin of phi'_i are rotated from column to column by the step angle and re-read from the table every
+// 64 columns (the rotation's rounding grows to about 64 ulp in between).
+#define SH_SYNC_MASK 63u
 
 void main()
 {
@@ -52,12 +66,22 @@ void main()
     for (uint j = row0; j < row1; j++) {
         RVEC3 mc[10], ms[10];
         for (int n = 0; n < 10; n++) mc[n] = ms[n] = RVEC3(0);
+#if !SH_DOUBLE
+        vec3 ec[10], es[10];
+        for (int n = 0; n < 10; n++) ec[n] = es[n] = vec3(0);
+#endif
         REAL c1 = REAL(1), s1 = REAL(0); // cos phi'_i, sin phi'_i
         for (uint i = 0u; i < W; i++) {
             const RVEC3 f = RVEC3(texelFetch(src, ivec2(i, j), 0).rgb);
+            const uint col = SH_GPU_GEO_COLUMNS + SH_GPU_COLUMN_STRIDE * i;
+#if SH_DOUBLE
             mc[0] += f;
+#else
+            sh_kahan(mc[0], ec[0], f);
+#endif
             if (ORDER > 1) {
-                if ((i & SH_SYNC_MASK) == 0u) c1 = geo[SH_GPU_GEO_COLUMNS + 2u * i], s1 = geo[SH_GPU_GEO_COLUMNS + 2u * i + 1u];
+#if SH_DOUBLE
+                if ((i & SH_SYNC_MASK) == 0u) c1 = geo[col], s1 = geo[col + 1u];
                 REAL cq = REAL(1), sq = REAL(0), cp = c1, sp = s1;
                 const REAL c2 = cp + cp;
                 mc[1] += f * cp;
@@ -66,6 +90,10 @@ void main()
                 const REAL cn = c1 * cd - s1 * sd; // next column: phi' decreases by 2pi/W
                 s1 = s1 * cd + c1 * sd;
                 c1 = cn;
+#else
+                SH_MOMENT(1) SH_MOMENT(2) SH_MOMENT(3) SH_MOMENT(4) SH_MOMENT(5) SH_MOMENT(6) SH_MOMENT(7) SH_MOMENT(8)
+                SH_MOMENT(9)
+#endif
             }
         }
         // The row's contribution, order by order: N_l^n(cos th) by the recurrence of sh.h, l = n .. L-1. Not

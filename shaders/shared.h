@@ -111,7 +111,9 @@ SHARED_SIZE(gpu_draw_push, 16);
 #define SH_GPU_LANES 8u            // invocations per projection workgroup (lavapipe's SIMD width): one row each
 #define SH_GPU_REDUCE_LOCAL 128u   // the reduction is one workgroup, one invocation per coefficient (<= 100)
 #define SH_GPU_GEO_COLUMNS 4u      // lat-long geometry: [0..1] cos, sin of the column step of phi', then from
-                                   // here per column i (cos phi'_i, sin phi'_i), then at row_offset per row
+                                   // here per column i, cos and sin of n phi'_i for n = 1 .. 9 (COLUMN_STRIDE
+                                   // reals), then at row_offset per row
+#define SH_GPU_COLUMN_STRIDE 18u
 #define SH_GPU_BIND_SOURCE 0       // sampler2D lat-long, or sampler2DArray cube (layer = cube_face), RGBA32F
 #define SH_GPU_BIND_GEOMETRY 1     // lat-long: step, columns, then at row_offset (cos th, sin th, Omega, 0) per row;
                                    // cube: solid angles of one quadrant of a face, [min(y,N-1-y)][min(x,N-1-x)]

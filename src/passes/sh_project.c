@@ -3,6 +3,9 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+
+#include "image/envmap.h"
 
 #include "shaders_gen.h"
 #include "shared.h"
@@ -105,17 +108,20 @@ static bn_result make_pipelines(gpu_context *ctx, sh_gpu_projector *p, sh_gpu_so
 }
 
 // Lat-long tables (shared.h SH_GPU_BIND_GEOMETRY), in double, rounded once for the float path: the column step of
-// phi' (cos, sin of -2pi/W); per column i, cos and sin of phi'_i = -2pi((i + 1/2)/W - 1/2); then per row j,
-// (cos th_j, sin th_j, Omega_j, 0), th_j = pi (j + 1/2)/H, Omega_j the exact solid angle of the row's texels.
-static uint32_t latlong_row_offset(uint32_t w) { return SH_GPU_GEO_COLUMNS + 2 * w + 2 * (w & 1); }
+// phi' (cos, sin of -2pi/W); per column i, cos and sin of n phi'_i, phi'_i = -2pi((i + 1/2)/W - 1/2), n = 1 .. 9
+// (the double shader reads n = 1 and recurs, the float shader reads all); then per row j, (cos th_j, sin th_j,
+// Omega_j, 0), th_j = pi (j + 1/2)/H, Omega_j the exact solid angle of the row's texels.
+static uint32_t latlong_row_offset(uint32_t w) { return SH_GPU_GEO_COLUMNS + SH_GPU_COLUMN_STRIDE * w + 2 * (w & 1); }
 
 static void latlong_geometry(uint32_t w, uint32_t h, double *g)
 {
     g[0] = cos(2.0 * M_PI / w), g[1] = -sin(2.0 * M_PI / w), g[2] = g[3] = 0;
     for (uint32_t i = 0; i < w; i++) {
         double phi = -2.0 * M_PI * ((i + 0.5) / w - 0.5);
-        g[SH_GPU_GEO_COLUMNS + 2 * i] = cos(phi);
-        g[SH_GPU_GEO_COLUMNS + 2 * i + 1] = sin(phi);
+        for (int n = 1; n < SH_MAX_ORDER; n++) {
+            g[SH_GPU_GEO_COLUMNS + SH_GPU_COLUMN_STRIDE * i + 2 * (n - 1)] = cos(n * phi);
+            g[SH_GPU_GEO_COLUMNS + SH_GPU_COLUMN_STRIDE * i + 2 * (n - 1) + 1] = sin(n * phi);
+        }
     }
     double *rows = g + latlong_row_offset(w);
     for (uint32_t j = 0; j < h; j++) {
@@ -283,6 +289,69 @@ bn_result sh_gpu_upload_cube(gpu_context *ctx, const cubemap *cube, const char *
     return r;
 }
 
+// ---- maps in their own form ---------------------------------------------------------------------------------------
+// The decisions of envmap_open (image/envmap.c), stopping before cube sources are resampled to lat-long.
+bn_result sh_gpu_map_open(const char *spec, uint32_t width, sh_gpu_map *m)
+{
+    memset(m, 0, sizeof *m);
+    m->source = SH_GPU_LATLONG;
+    struct stat st;
+    if (!spec || !*spec || envmap_spec_is_generated(spec)) return envmap_open(spec, width, &m->latlong);
+    if (stat(spec, &st) == 0 && S_ISDIR(st.st_mode)) {
+        m->source = SH_GPU_CUBE;
+        return cubemap_load_faces(spec, &m->cube);
+    }
+    image img;
+    image_load_info info;
+    bn_result r = image_load(spec, NULL, &img, &info);
+    if (r) return r;
+    bool cross = (img.width / 4 == img.height / 3 && img.width % 4 == 0 && img.height % 3 == 0) ||
+                 (img.width / 3 == img.height / 4 && img.width % 3 == 0 && img.height % 4 == 0);
+    if (info.envmap == IMAGE_ENVMAP_CUBE || (info.envmap == IMAGE_ENVMAP_NONE && img.width != 2 * img.height && cross)) {
+        m->source = SH_GPU_CUBE;
+        r = info.envmap == IMAGE_ENVMAP_CUBE ? cubemap_from_openexr(&img, spec, &m->cube) : cubemap_from_cross(&img, spec, &m->cube);
+        image_free(&img);
+        return r;
+    }
+    if (info.envmap == IMAGE_ENVMAP_NONE && img.width == 2 * img.height) {
+        m->latlong = img;
+        return BN_OK;
+    }
+    image_free(&img);
+    return envmap_open(spec, width, &m->latlong); // OpenEXR lat-long conversion, or envmap_open's refusal
+}
+
+void sh_gpu_map_free(sh_gpu_map *m)
+{
+    image_free(&m->latlong);
+    cubemap_free(&m->cube);
+    memset(m, 0, sizeof *m);
+}
+
+bn_result sh_gpu_map_upload(gpu_context *ctx, const sh_gpu_map *m, const char *name, gpu_image *out)
+{
+    return m->source == SH_GPU_CUBE ? sh_gpu_upload_cube(ctx, &m->cube, name, out) : sh_gpu_upload_latlong(ctx, &m->latlong, name, out);
+}
+
+static void cube_texel_dir(void *user, uint32_t x, uint32_t y, double dir[3])
+{
+    const cubemap *c = user;
+    cubemap_texel_dir_d(c->size, (int)(y / c->size), x, y % c->size, dir);
+}
+
+static double cube_texel_solid_angle(void *user, uint32_t x, uint32_t y)
+{
+    const cubemap *c = user;
+    return cubemap_texel_solid_angle_sr(c->size, x, y % c->size);
+}
+
+bn_result sh_gpu_map_project_d(int order, const sh_gpu_map *m, const char *what, sh_coeffs *out)
+{
+    if (m->source == SH_GPU_LATLONG) return sh_project_latlong_d(order, &m->latlong, what, out);
+    sh_image_mapping map = {.dir = cube_texel_dir, .solid_angle_sr = cube_texel_solid_angle, .user = (void *)&m->cube};
+    return sh_project_image_d(order, &m->cube.faces, &map, what, out);
+}
+
 // ---- CPU twin of sh_project_latlong.glsl --------------------------------------------------------------------------
 // The same operations in the same order as the double shader (column angles rotated and re-read every 64 columns,
 // Chebyshev recurrence for n phi', row moments, the recurrence for N_l^n, rotation back), summed row by row.
@@ -303,7 +372,7 @@ bn_result sh_gpu_latlong_model_d(int order, const image *img, const char *what, 
             const float *px = image_at(img, i, j);
             for (int ch = 0; ch < 3; ch++) mc[0][ch] += px[ch];
             if (order < 2) continue;
-            if ((i & 63) == 0) c1 = geo[SH_GPU_GEO_COLUMNS + 2 * i], s1 = geo[SH_GPU_GEO_COLUMNS + 2 * i + 1];
+            if ((i & 63) == 0) c1 = geo[SH_GPU_GEO_COLUMNS + SH_GPU_COLUMN_STRIDE * i], s1 = geo[SH_GPU_GEO_COLUMNS + SH_GPU_COLUMN_STRIDE * i + 1];
             double cq = 1, sq = 0, cp = c1, sp = s1, c2 = cp + cp;
             for (int n = 1; n < order; n++) {
                 if (n > 1) {

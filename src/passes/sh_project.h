@@ -89,6 +89,23 @@ bn_result sh_gpu_project(gpu_context *ctx, sh_gpu_projector *p, sh_gpu_source so
 bn_result sh_gpu_upload_latlong(gpu_context *ctx, const image *img, const char *name, gpu_image *out);
 bn_result sh_gpu_upload_cube(gpu_context *ctx, const cubemap *cube, const char *name, gpu_image *out);
 
+// An environment map in the form it came in: cube sources (a folder of faces, an EXR with envmap = cube, a 4:3 or
+// 3:4 cross) stay cube maps, so they are projected texel by texel without being resampled; everything else is
+// what envmap_open gives (generated specs at `width`, lat-long files as stored, OpenEXR lat-longs converted).
+// Errors as envmap_open (one line, BN_EINPUT).
+typedef struct sh_gpu_map {
+    sh_gpu_source source;
+    image latlong;  // SH_GPU_LATLONG
+    cubemap cube;   // SH_GPU_CUBE
+} sh_gpu_map;
+bn_result sh_gpu_map_open(const char *spec, uint32_t width, sh_gpu_map *out);
+void sh_gpu_map_free(sh_gpu_map *m);
+// Uploads the map (sh_gpu_upload_latlong or sh_gpu_upload_cube).
+bn_result sh_gpu_map_upload(gpu_context *ctx, const sh_gpu_map *m, const char *name, gpu_image *out);
+// The CPU double reference of the map's projection: sh_project_latlong_d, or sh_project_image_d over the six
+// faces with cubemap_texel_dir_d and cubemap_texel_solid_angle_sr.
+bn_result sh_gpu_map_project_d(int order, const sh_gpu_map *m, const char *what, sh_coeffs *out);
+
 // The lat-long algorithm of the shaders (row moments in the +Y-polar frame, rotated back), in plain C double:
 // the CPU twin the tests hold against sh_project_latlong_d, which it must equal to rounding.
 bn_result sh_gpu_latlong_model_d(int order, const image *img, const char *what, sh_coeffs *out);
