@@ -145,6 +145,7 @@ static const command commands[] = {
     {"scenes", cmd_scenes, "list the built-in scenes"},
     {"info", cmd_info, "print what a scene contains"},
     {"env", cmd_env, "write a generated or converted environment map"},
+    {"sh", cmd_sh, "project an environment map onto spherical harmonics (GPU)"},
     {"diff", cmd_diff, "error metrics of an image against a reference (RMSE, relMSE, PSNR, heatmap)"},
     {"export-scene", cmd_export_scene, "write a scene as glTF"},
     {"devices", cmd_devices, "list Vulkan devices"},

@@ -2,3 +2,4 @@
 #pragma once
 int cmd_view(int argc, char **argv);
 int cmd_diff(int argc, char **argv);
+int cmd_sh(int argc, char **argv);
