@@ -1,7 +1,7 @@
 // Traces a buffer of rays against the BVH (closest or any hit) and writes one rt_hit per ray: the GPU twin of
 // rt_trace_rays() in src/rt/bvh.h. Bindings, push constants and layouts: section "rt" of shared.h.
-#version 460
-#extension GL_GOOGLE_include_directive : require
+// The body of rt_trace.comp (double-precision edge re-evaluation) and rt_trace_f.comp (RT_NO_FP64, for devices
+// without shaderFloat64); src/passes/rt_gpu.c picks one.
 #include "shared.h"
 #define RT_NODES_BINDING RT_TRACE_BINDING_NODES
 #define RT_TRIS_BINDING RT_TRACE_BINDING_TRIS

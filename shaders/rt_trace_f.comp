@@ -1,0 +1,5 @@
+// rt_trace.glsl for devices without shaderFloat64 (RT_NO_FP64: float edge signs only; see rt_ray.glsl).
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#define RT_NO_FP64
+#include "rt_trace.glsl"
