@@ -207,6 +207,72 @@ SHARED_SIZE(rt_trace_params, 16);
 // ---- section: prt (transport bake, relighting) ------------------------------------------------------------
 
 // ---- section: rsm (reflective shadow maps, gather) ---------------------------------------------------------
+// docs/rsm.md derives every quantity here. One RSM layer per spot or directional light (point lights get none),
+// rendered with the same frustum as the light's shadow map (shadow_light_views). Targets of layer l:
+//   depth        D32
+//   position     RGBA32F: xyz world position of the texel's surface point, w = a_p = A_p / pi, with A_p the
+//                texel's world area (|dFdx(x) x dFdy(x)|): the near-contact clamp (w = 0: no geometry)
+//   normal_flux  RGBA32UI: x = packHalf2x16(n.x, n.y), y = packHalf2x16(n.z, rho.r), z = packHalf2x16(rho.g, rho.b),
+//                w = floatBitsToUint(q), with q the light's flux through the texel per unit colour*intensity
+//                (spot: cone falloff * range window * texel solid angle [sr]; directional: texel area [m^2]),
+//                so the reflected flux is  Phi_p = rho * (light colour * intensity) * q  [lm].
+#define RSM_MAX_LIGHTS 4u
+#define RSM_MAX_SAMPLES 4096u   // the sample table is a 64 KiB uniform buffer
+#define RSM_MAX_SIZE 4096u
+// Raster pass bindings (BIND_MATERIALS and BIND_BASE_TEX of the renderer section are reused).
+#define RSM_BIND_LIGHTS 0          // rsm_light[] (storage)
+// Gather pass bindings.
+#define RSM_BIND_PARAMS 1          // rsm_gather_params (uniform)
+#define RSM_BIND_SAMPLES 2         // vec4[RSM_MAX_SAMPLES] sample table (uniform): (xi1 sin 2pi xi2, xi1 cos 2pi xi2, xi1^2, xi1)
+#define RSM_BIND_POSITION 3        // sampler2DArray: RSM position + a_p
+#define RSM_BIND_NORMAL_FLUX 4     // usampler2DArray: RSM normal, albedo, q
+#define RSM_BIND_GB_ALBEDO 5       // camera G-buffer (sampler2D)
+#define RSM_BIND_GB_NORMAL 6
+#define RSM_BIND_GB_POSITION 7
+#define RSM_BIND_DIRECT 8          // the foundation renderer's HDR output (sampler2D)
+#define RSM_BIND_LOWRES 9          // rgba32f storage image: low-resolution irradiance, w = 1 where a sample exists
+#define RSM_BIND_OUT 10            // rgba32f storage image: final radiance = direct + indirect
+#define RSM_BIND_OUT_INDIRECT 11   // rgba32f storage image: indirect radiance K rho/pi E, w = 1 where gathered exactly
+#define RSM_BIND_LIST 12           // rsm_list header + pixel indices (storage): pixels the upsampling could not serve
+
+// Gather modes (specialization constant 0 of rsm_gather.comp).
+#define RSM_MODE_FULL 0u           // every pixel gathers (lowres factor 1), writes the outputs
+#define RSM_MODE_LOWRES 1u         // every low-resolution sample gathers, writes RSM_BIND_LOWRES
+#define RSM_MODE_UPSAMPLE 2u       // every pixel interpolates the low-resolution samples or joins the list
+#define RSM_MODE_LIST 3u           // the listed pixels gather exactly (indirect dispatch)
+#define RSM_GATHER_LOCAL 8u        // 8x8 groups (FULL, LOWRES, UPSAMPLE); LIST uses 64x1
+// rsm_gather_params.flags
+#define RSM_FLAG_ROTATE 1u         // rotate the pattern per pixel (interleaved gradient noise)
+#define RSM_FLAG_EXHAUSTIVE 2u     // sum every texel of the map instead of sampling (N = all texels)
+#define RSM_FLAG_PAPER 4u          // the paper's xi1^2 weights (else the normalised xi1 estimator)
+
+SHARED_STRUCT(rsm_light) {
+    mat4 view_proj;        // world -> the RSM layer's clip space (= the light's shadow view)
+    vec4 position_type;    // xyz world position (spot), w LIGHT_SPOT or LIGHT_DIRECTIONAL
+    vec4 direction_range;  // xyz unit direction the light travels, w range (0 = infinite)
+    vec4 color;            // rgb = colour * intensity (cd for spot, lux for directional), w unused
+    vec4 params;           // x, y: glTF cone scale/offset; z: tan(fov/2) (spot) or texel area m^2 (directional); w: size S
+};
+SHARED_SIZE(rsm_light, 128);
+
+SHARED_STRUCT(rsm_gather_params) {
+    uvec4 size;            // x width, y height, z RSM light count, w samples per light N
+    uvec4 lowres;          // x factor F, y low-res width, z low-res height, w RSM_FLAG_* bits
+    vec4 pattern;          // x r_max (RSM uv units), y estimator normalisation C (E = C/pi * sum w_i ...), z indirect scale K, w rotation offset (turns)
+    vec4 upsample;         // x min cos between normals, y plane tolerance and z distance tolerance (in F pixel footprints), w min suitable samples
+    vec4 camera;           // xyz camera position, w world size of a pixel at unit distance (perspective) ...
+    vec4 camera_ortho;     // x 1 = orthographic camera, y world pixel size (orthographic), z, w unused
+};
+SHARED_SIZE(rsm_gather_params, 96);
+
+// Head of the RSM_BIND_LIST buffer; uint pixel indices (y * width + x) follow it. dispatch_x counts groups of 64
+// (the upsampling pass bumps it when it appends the first pixel of a group), so the header doubles as the
+// VkDispatchIndirectCommand of the LIST pass (at byte offset 4).
+SHARED_STRUCT(rsm_list) {
+    uint count;
+    uint dispatch_x, dispatch_y, dispatch_z;
+};
+SHARED_SIZE(rsm_list, 16);
 
 #if defined(__STDC__) || defined(__cplusplus)
 #undef vec4

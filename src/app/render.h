@@ -50,5 +50,6 @@ typedef struct render_method {
     void (*reset)(void);
 } render_method;
 extern const render_method render_method_raster;
+extern const render_method render_method_rsm;
 
 int cmd_render(int argc, char **argv);

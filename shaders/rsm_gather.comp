@@ -1,0 +1,186 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Indirect light from reflective shadow maps (Dachsbacher & Stamminger 2005): every RSM texel is a diffuse point
+// emitter of its reflected flux; a pixel gathers N texels around its own projection (s, t) with the paper's
+// pattern (s + r_max xi1 sin 2pi xi2, t + r_max xi1 cos 2pi xi2), or every texel (exhaustive). docs/rsm.md derives
+// the two estimators (paper weights xi1^2, normalised weights xi1 with C = 2 pi r_max^2 S^2 / N) and the clamp.
+// One shader, four passes (specialization constant MODE, shared.h): FULL, LOWRES, UPSAMPLE, LIST.
+#include "common.glsl"
+#include "rsm_common.glsl"
+layout(constant_id = 0) const uint MODE = RSM_MODE_FULL;
+layout(constant_id = 3) const bool STORE_INDIRECT = true; // also write out_indirect (AOVs, tests)
+layout(local_size_x_id = 1, local_size_y_id = 2) in;
+layout(std140, binding = RSM_BIND_PARAMS) uniform Params { rsm_gather_params P; };
+layout(std430, binding = RSM_BIND_LIGHTS) readonly buffer Lights { rsm_light lights[]; };
+// The sample table is uniform (every invocation reads the same entry at the same time): a uniform buffer, which
+// llvmpipe reads about 20 % faster than a storage buffer in this loop.
+layout(std140, binding = RSM_BIND_SAMPLES) uniform Samples { vec4 samples[RSM_MAX_SAMPLES]; };
+layout(binding = RSM_BIND_POSITION) uniform sampler2DArray rsm_position;
+layout(binding = RSM_BIND_NORMAL_FLUX) uniform usampler2DArray rsm_normal_flux;
+layout(binding = RSM_BIND_GB_ALBEDO) uniform sampler2D gb_albedo;
+layout(binding = RSM_BIND_GB_NORMAL) uniform sampler2D gb_normal;
+layout(binding = RSM_BIND_GB_POSITION) uniform sampler2D gb_position;
+layout(binding = RSM_BIND_DIRECT) uniform sampler2D direct_hdr;
+layout(binding = RSM_BIND_LOWRES, rgba32f) uniform image2D lowres_img;
+layout(binding = RSM_BIND_OUT, rgba32f) uniform writeonly image2D out_final;
+layout(binding = RSM_BIND_OUT_INDIRECT, rgba32f) uniform writeonly image2D out_indirect;
+layout(std430, binding = RSM_BIND_LIST) buffer List { rsm_list head; uint pixels[]; };
+
+// Irradiance (lux) at x with normal n from one bounce off every RSM, indirect visibility ignored.
+vec3 gather(vec3 x, vec3 n, uvec2 px)
+{
+    bool exhaustive = (P.lowres.w & RSM_FLAG_EXHAUSTIVE) != 0u;
+    bool paper = (P.lowres.w & RSM_FLAG_PAPER) != 0u;
+    float turns = (P.lowres.w & RSM_FLAG_ROTATE) != 0u ? rsm_pixel_turns(px, P.pattern.w) : P.pattern.w;
+    vec2 cs = vec2(cos(2.0 * PI * turns), sin(2.0 * PI * turns));
+    vec3 E = vec3(0.0);
+    for (uint l = 0u; l < P.size.z; l++) {
+        rsm_light L = lights[l];
+        int S = int(L.params.w);
+        vec3 El = vec3(0.0);
+        if (exhaustive) {
+            for (int j = 0; j < S; j++)
+                for (int i = 0; i < S; i++) {
+                    ivec3 tc = ivec3(i, j, int(l));
+                    El += rsm_texel_term(texelFetch(rsm_position, tc, 0), texelFetch(rsm_normal_flux, tc, 0), x, n, 1.0);
+                }
+        } else {
+            vec2 st = rsm_project(L, x);
+            float rmax = P.pattern.x, fs = float(S);
+            for (uint k = 0u; k < P.size.w; k++) {
+                vec4 t = samples[k];
+                vec2 uv = st + rmax * vec2(cs.x * t.x - cs.y * t.y, cs.y * t.x + cs.x * t.y);
+                float w = paper ? t.z : t.w;
+                // Samples outside the map land on no texel: zero weight (branch-free, the fetch is clamped).
+                bool inside = all(greaterThanEqual(uv, vec2(0.0))) && all(lessThan(uv, vec2(1.0)));
+                ivec3 tc = ivec3(clamp(ivec2(floor(uv * fs)), ivec2(0), ivec2(S - 1)), int(l));
+                El += rsm_texel_term(texelFetch(rsm_position, tc, 0), texelFetch(rsm_normal_flux, tc, 0), x, n, inside ? w : 0.0);
+            }
+            El *= P.pattern.y;
+        }
+        E += El * L.color.rgb;
+    }
+    return E * (1.0 / PI);
+}
+
+// Final radiance = direct (foundation renderer: direct light, emission, background, SH environment) + indirect
+// K rho/pi E on lit (non-unlit) surfaces.
+void write_pixel(ivec2 px, vec3 E, vec4 albedo, bool covered, bool exact)
+{
+    vec3 ind = covered ? P.pattern.z * albedo.rgb * (1.0 / PI) * E : vec3(0.0);
+    imageStore(out_final, px, vec4(texelFetch(direct_hdr, px, 0).rgb + ind, 1.0));
+    if (STORE_INDIRECT) imageStore(out_indirect, px, vec4(ind, exact ? 1.0 : 0.0));
+}
+
+ivec2 sample_pixel(ivec2 ij)
+{
+    int F = int(P.lowres.x);
+    return min(ij * F + F / 2, ivec2(P.size.xy) - 1);
+}
+
+// World size of F pixels at x (what "close" means for the upsampling).
+float footprint(vec3 x)
+{
+    float pix = P.camera_ortho.x > 0.5 ? P.camera_ortho.y : P.camera.w * length(x - P.camera.xyz);
+    return pix * float(P.lowres.x);
+}
+
+// The upsampling pass's corners: the low-resolution samples around the group's 8 x 8 pixels (at most 6 x 6 for
+// F >= 2), loaded once per group into shared memory: irradiance (w = 1 where gathered), position, normal.
+#define CORNERS 6
+shared vec4 c_E[CORNERS * CORNERS], c_pos[CORNERS * CORNERS], c_nrm[CORNERS * CORNERS];
+
+void upsample()
+{
+    int F = int(P.lowres.x);
+    ivec2 last = ivec2(P.lowres.yz) - 1;
+    ivec2 base = ivec2(gl_WorkGroupID.xy) * int(RSM_GATHER_LOCAL);
+    ivec2 lo = ivec2(floor((vec2(base) - float(F / 2)) / float(F)));
+    uint li = gl_LocalInvocationIndex;
+    if (li < uint(CORNERS * CORNERS)) {
+        // Entry (a, b) holds sample clamp(lo + (a, b), 0, last); a pixel's corners are i0 + (0|1, 0|1) with
+        // 0 <= i0 - lo <= ceil(7 / F) (its g is at most 7 / F beyond the group's first), so within CORNERS for F >= 2.
+        ivec2 ij = clamp(lo + ivec2(int(li) % CORNERS, int(li) / CORNERS), ivec2(0), last);
+        vec4 e = imageLoad(lowres_img, ij);
+        ivec2 sp = sample_pixel(ij);
+        c_E[li] = e;
+        c_pos[li] = texelFetch(gb_position, sp, 0);
+        c_nrm[li] = vec4(normalize(texelFetch(gb_normal, sp, 0).xyz), 0.0);
+    }
+    barrier();
+    ivec2 id = ivec2(gl_GlobalInvocationID.xy);
+    if (id.x >= int(P.size.x) || id.y >= int(P.size.y)) return;
+    vec4 pos = texelFetch(gb_position, id, 0), albedo = texelFetch(gb_albedo, id, 0);
+    bool covered = pos.w != 0.0 && albedo.a != 0.0;
+    if (!covered) {
+        write_pixel(id, vec3(0.0), albedo, false, true);
+        return;
+    }
+    vec3 n = normalize(texelFetch(gb_normal, id, 0).xyz);
+    // The paper's section 4: bilinear interpolation of the four nearest low-resolution samples, using only those
+    // whose normal and position are close to this pixel's; with fewer suitable samples than
+    // min(upsample.w, corners of non-zero weight) the pixel joins the list and is gathered exactly.
+    vec2 g = (vec2(id) - float(F / 2)) / float(F);
+    ivec2 i0 = ivec2(floor(g));
+    vec2 f = g - vec2(i0);
+    float fp = footprint(pos.xyz);
+    vec3 Esum = vec3(0.0);
+    float wsum = 0.0, suitable = 0.0, needed = 0.0;
+    float tp = P.upsample.y * fp, td2 = P.upsample.z * P.upsample.z * fp * fp;
+    ivec2 kb = i0 - lo;
+    int k00 = kb.y * CORNERS + kb.x;
+    vec4 wq = vec4((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
+    int ks[4] = int[4](k00, k00 + 1, k00 + CORNERS, k00 + CORNERS + 1); // kb + (1, 1) < CORNERS (see k2 above)
+    // Branch-free (masks): llvmpipe runs this loop about 2x faster than with early continues.
+    for (int c = 0; c < 4; c++) {
+        int k = ks[c];
+        float w = wq[c];
+        vec4 e = c_E[k];
+        vec3 dd = c_pos[k].xyz - pos.xyz;
+        bool ok = w > 0.0 && e.w != 0.0 && dot(n, c_nrm[k].xyz) >= P.upsample.x && abs(dot(n, dd)) <= tp && dot(dd, dd) <= td2;
+        float m = ok ? 1.0 : 0.0;
+        needed += w > 0.0 ? 1.0 : 0.0;
+        suitable += m;
+        wsum += m * w;
+        Esum += (m * w) * e.rgb;
+    }
+    if (suitable >= min(P.upsample.w, needed) && wsum > 0.0) {
+        write_pixel(id, Esum / wsum, albedo, true, false);
+        return;
+    }
+    uint slot = atomicAdd(head.count, 1u);
+    pixels[slot] = uint(id.y) * P.size.x + uint(id.x);
+    if ((slot & 63u) == 0u) atomicAdd(head.dispatch_x, 1u);
+}
+
+void main()
+{
+    if (MODE == RSM_MODE_UPSAMPLE) {
+        upsample();
+        return;
+    }
+    if (MODE == RSM_MODE_LIST) {
+        uint i = gl_GlobalInvocationID.x;
+        if (i >= head.count) return;
+        ivec2 px = ivec2(pixels[i] % P.size.x, pixels[i] / P.size.x);
+        vec3 x = texelFetch(gb_position, px, 0).xyz, n = normalize(texelFetch(gb_normal, px, 0).xyz);
+        write_pixel(px, gather(x, n, uvec2(px)), texelFetch(gb_albedo, px, 0), true, true);
+        return;
+    }
+    ivec2 id = ivec2(gl_GlobalInvocationID.xy);
+    if (MODE == RSM_MODE_LOWRES) {
+        if (id.x >= int(P.lowres.y) || id.y >= int(P.lowres.z)) return;
+        ivec2 px = sample_pixel(id);
+        vec4 pos = texelFetch(gb_position, px, 0);
+        bool covered = pos.w != 0.0 && texelFetch(gb_albedo, px, 0).a != 0.0;
+        vec3 E = covered ? gather(pos.xyz, normalize(texelFetch(gb_normal, px, 0).xyz), uvec2(px)) : vec3(0.0);
+        imageStore(lowres_img, id, vec4(E, covered ? 1.0 : 0.0));
+        return;
+    }
+    // FULL
+    if (id.x >= int(P.size.x) || id.y >= int(P.size.y)) return;
+    vec4 pos = texelFetch(gb_position, id, 0), albedo = texelFetch(gb_albedo, id, 0);
+    bool covered = pos.w != 0.0 && albedo.a != 0.0;
+    vec3 E = covered ? gather(pos.xyz, normalize(texelFetch(gb_normal, id, 0).xyz), uvec2(id)) : vec3(0.0);
+    write_pixel(id, E, albedo, covered, true);
+}

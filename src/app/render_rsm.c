@@ -1,0 +1,134 @@
+// --method rsm: reflective shadow maps on top of the foundation renderer (passes/rsm.h, docs/rsm.md).
+#include <stdlib.h>
+#include <string.h>
+
+#include "app/render.h"
+#include "core/util.h"
+#include "passes/rsm.h"
+
+static const char *const weight_names[] = {"normalized", "paper", NULL};
+
+static struct {
+    long rsm_size, lowres;
+    const char *samples;
+    double r_max, indirect_scale;
+    int weights;
+    bool rotate, aov;
+} rsm_opt;
+
+static const cli_option rsm_options[] = {
+    {"rsm-size", "N", "reflective shadow map texels per side (default 256)", OPT_INT, &rsm_opt.rsm_size, 16, RSM_MAX_SIZE},
+    {"samples", "N|all", "RSM texels gathered per pixel and light (default 160), or all: every texel", OPT_STRING, &rsm_opt.samples},
+    {"rmax", "R", "sampling radius in RSM texture units, the map being [0,1]^2 (default 0.3)", OPT_FLOAT, &rsm_opt.r_max, 1e-4, 2},
+    {"indirect-scale", "K", "multiply the indirect light by K (default 1: physically scaled)", OPT_FLOAT, &rsm_opt.indirect_scale, 0, 1e6},
+    {"lowres", "F", "gather every F-th pixel in x and y, interpolate the rest, recompute where that fails (default 4; 1 = every pixel)",
+     OPT_INT, &rsm_opt.lowres, 1, 64},
+    {"weights", "W", "normalized (unbiased estimator, default) or paper (the xi1^2 weights of Dachsbacher & Stamminger)", OPT_CHOICE,
+     &rsm_opt.weights, 0, 0, weight_names},
+    {"rotate-pattern", NULL, "rotate the sample pattern per pixel: noise instead of banding", OPT_FLAG, &rsm_opt.rotate},
+    {"aov", NULL, "also write the layers direct (direct light, emission, background, environment) and indirect", OPT_FLAG, &rsm_opt.aov},
+    {NULL},
+};
+
+static void rsm_reset(void)
+{
+    rsm_opt.rsm_size = RSM_DEFAULT_SIZE;
+    rsm_opt.lowres = RSM_DEFAULT_LOWRES;
+    rsm_opt.samples = NULL;
+    rsm_opt.r_max = RSM_DEFAULT_RMAX;
+    rsm_opt.indirect_scale = 1;
+    rsm_opt.weights = 0;
+    rsm_opt.rotate = rsm_opt.aov = false;
+}
+
+static bn_result parse_samples(uint32_t *out)
+{
+    long n;
+    if (!rsm_opt.samples) {
+        *out = RSM_DEFAULT_SAMPLES;
+    } else if (!strcmp(rsm_opt.samples, "all")) {
+        *out = 0;
+    } else if (parse_int(rsm_opt.samples, 1, RSM_MAX_SAMPLES, &n)) {
+        *out = (uint32_t)n;
+    } else {
+        log_error("render: --samples %s: expected a count in [1, %u] or 'all'", rsm_opt.samples, RSM_MAX_SAMPLES);
+        return BN_EINPUT;
+    }
+    return BN_OK;
+}
+
+static bn_result add_aov(render_job *job, const char *name, gpu_image *img)
+{
+    size_t n = (size_t)img->width * img->height * 4;
+    float *px = bn_try_alloc(n, sizeof *px, "AOV");
+    if (!px) return BN_EFAIL;
+    bn_result r = gpu_image_readback(job->ctx, img, 0, px, n * sizeof *px);
+    if (r) {
+        free(px);
+        return r;
+    }
+    job->aov_storage[job->aov_count] = px;
+    job->aovs[job->aov_count++] = (exr_layer){.name = name, .channels = 4, .data = px};
+    return BN_OK;
+}
+
+static bn_result render_rsm(render_job *job)
+{
+    gpu_context *ctx = job->ctx;
+    const render_options *o = job->opt;
+    uint32_t samples;
+    bn_result r = parse_samples(&samples);
+    if (r) return r;
+    gpu_scene gs;
+    gpu_environment env;
+    rsm_renderer rr;
+    memset(&rr, 0, sizeof rr);
+    if ((r = gpu_scene_create(ctx, job->scene, &gs))) return r;
+    if ((r = gpu_environment_create(ctx, job->env, (float)o->env_scale, &env))) {
+        gpu_scene_destroy(ctx, &gs);
+        return r;
+    }
+    gpu_environment_rotate(&env, job->env_rotation);
+    rsm_settings rs = {.width = job->camera.width, .height = job->camera.height, .rsm_size = (uint32_t)rsm_opt.rsm_size,
+                       .samples = samples, .r_max = (float)rsm_opt.r_max, .indirect_scale = (float)rsm_opt.indirect_scale,
+                       .lowres = (uint32_t)rsm_opt.lowres, .paper_weights = rsm_opt.weights == 1, .rotate = rsm_opt.rotate,
+                       .store_indirect = rsm_opt.aov,
+                       .direct = {.shadow_size = (uint32_t)o->shadow_size, .pcf_radius = (int)o->pcf_radius,
+                                  .no_shadows = o->no_shadows}};
+    if ((r = rsm_create(ctx, &gs, &rs, &rr))) goto done;
+    VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.rsm");
+    rsm_frame_begin(ctx, &rr, cmd);
+    rsm_record(ctx, cmd, &rr, &gs, &env, &job->camera);
+    if ((r = gpu_cmd_submit_wait(ctx, cmd, &job->wall_ms))) goto done;
+    rsm_collect(ctx, &rr);
+    for (int i = 0; i < RASTER_SCOPE_COUNT; i++) {
+        job->scope_names[job->scope_count] = raster_scope_names[i];
+        job->scope_ms[job->scope_count++] = gpu_timer_ms(&rr.direct.timer, i);
+    }
+    for (int i = 0; i < RSM_SCOPE_COUNT; i++) {
+        job->scope_names[job->scope_count] = rsm_scope_names[i];
+        job->scope_ms[job->scope_count++] = gpu_timer_ms(&rr.timer, i);
+    }
+    if (rr.light_count)
+        log_verbose("rsm: %u light%s, RSM %ux%u, %u samples (0 = all texels), r_max %g, lowres %u: %.2f%% of the pixels "
+                    "gathered at full resolution", rr.light_count, rr.light_count == 1 ? "" : "s", rr.settings.rsm_size,
+                    rr.settings.rsm_size, samples, rr.settings.r_max, rr.settings.lowres, 100.0 * rr.recomputed_fraction);
+    else
+        log_warn("%s: no spot or directional light: no indirect light", job->scene->name);
+    if ((r = image_alloc(&job->out, rs.width, rs.height, "render"))) goto done;
+    if ((r = gpu_image_readback(ctx, &rr.hdr, 0, job->out.px, (size_t)rs.width * rs.height * 16))) goto done;
+    if (rsm_opt.aov && !(r = add_aov(job, "direct", &rr.direct.hdr))) r = add_aov(job, "indirect", &rr.indirect);
+done:
+    rsm_destroy(ctx, &rr);
+    gpu_environment_destroy(ctx, &env);
+    gpu_scene_destroy(ctx, &gs);
+    return r;
+}
+
+const render_method render_method_rsm = {
+    .name = "rsm",
+    .summary = "the raster renderer plus one bounce of diffuse indirect light from reflective shadow maps",
+    .run = render_rsm,
+    .options = rsm_options,
+    .reset = rsm_reset,
+};

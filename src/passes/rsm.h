@@ -1,0 +1,143 @@
+// Reflective shadow maps (Dachsbacher & Stamminger 2005, "Reflective Shadow Maps", I3D): one bounce of diffuse
+// indirect light from the scene's spot and directional lights, on top of the foundation renderer (raster.h:
+// shadow maps, camera G-buffer, direct light with PCF, emission, background, SH environment light).
+//
+//   1. RSM pass: per spot or directional light (at most RSM_MAX_LIGHTS; point lights get none, see docs/rsm.md)
+//      one layer of depth, world position (+ texel area), world normal, albedo and the light's flux through the
+//      texel (shared.h, section rsm), rendered with the light's shadow-map frustum;
+//   2. gather (rsm_gather.comp): per pixel, N texels around the pixel's projection with the paper's polar pattern
+//      and either the paper's xi1^2 weights or the normalised estimator derived in docs/rsm.md, or every texel;
+//   3. with lowres F > 1, the paper's speed-up: the gather runs on every F-th pixel in x and y, the other pixels
+//      interpolate the nearest low-resolution samples whose normal and position are close enough, and the rest
+//      (the "recomputed" pixels) are listed and gathered exactly in an indirect dispatch;
+//   4. composite: final = direct + K rho/pi E_indirect.
+// Units: irradiance in lux, radiance in the renderer's units (docs/conventions.md). Everything is timed in
+// scopes (RSM_SCOPES), and the CPU mirror of every formula is in rsm_cpu.c.
+#pragma once
+#include "passes/raster.h"
+
+#define RSM_SCOPES(X)                                                                                     \
+    X(RSM_MAPS, "rsm.maps")                                                                               \
+    X(RSM_GATHER, "rsm.gather")                                                                           \
+    X(RSM_UPSAMPLE, "rsm.upsample")                                                                       \
+    X(RSM_RECOMPUTE, "rsm.recompute")
+#define X_ENUM(id, name) id,
+enum { RSM_SCOPES(X_ENUM) RSM_SCOPE_COUNT };
+#undef X_ENUM
+extern const char *const rsm_scope_names[RSM_SCOPE_COUNT];
+
+// Defaults of the render method and the viewer (docs/rsm.md, "Defaults", gives the measurements behind them).
+#define RSM_DEFAULT_SIZE 256u
+#define RSM_DEFAULT_SAMPLES 160u
+#define RSM_DEFAULT_RMAX 0.3f
+#define RSM_DEFAULT_LOWRES 4u
+// Upsampling: a low-resolution sample serves a pixel when their normals are within acos(0.9) = 25.8 degrees,
+// the sample lies within 1 footprint of the pixel's tangent plane and within 4 footprints of the pixel, where a
+// footprint is the world size of F pixels at the pixel; at least 3 of the (non-zero weight) corners must serve.
+#define RSM_DEFAULT_UP_COS 0.9f
+#define RSM_DEFAULT_UP_PLANE 1.0f
+#define RSM_DEFAULT_UP_DIST 4.0f
+#define RSM_DEFAULT_UP_MIN 3u
+
+typedef struct rsm_settings {
+    uint32_t width, height;
+    uint32_t rsm_size;        // texels per side of each RSM layer (0 = RSM_DEFAULT_SIZE), 16..RSM_MAX_SIZE
+    uint32_t samples;         // N, texels gathered per pixel and light; 0 = every texel (exhaustive sum)
+    float r_max;              // pattern radius in RSM uv units (the map is [0, 1]^2); 0 = RSM_DEFAULT_RMAX
+    float indirect_scale;     // K, multiplies the indirect light (1 = physically scaled)
+    uint32_t lowres;          // F: 1 = gather every pixel; 0 = RSM_DEFAULT_LOWRES
+    bool paper_weights;       // the paper's xi1^2 weights instead of the normalised estimator
+    bool rotate;              // rotate the pattern per pixel (noise instead of banding)
+    float rotation_turns;     // a global rotation of the pattern, in turns (tests draw it at random)
+    bool no_indirect;         // direct light only (the viewer's toggle)
+    bool store_indirect;      // also write r->indirect (the AOV); costs a full-resolution store (~5 ms at 640x360)
+    // Upsampling thresholds; 0 = the RSM_DEFAULT_UP_* values.
+    float up_cos, up_plane, up_dist;
+    uint32_t up_min;
+    raster_settings direct;   // the foundation renderer (width, height and timer_slots are set from here)
+    uint32_t timer_slots;     // frames in flight (viewer 2, offscreen 1)
+} rsm_settings;
+
+typedef struct rsm_renderer {
+    rsm_settings settings;
+    raster_renderer direct;            // shadow maps, G-buffer, direct lighting
+    uint32_t light_count;              // lights that have an RSM layer
+    int light_index[RSM_MAX_LIGHTS];   // their indices in the scene
+    rsm_light lights[RSM_MAX_LIGHTS];
+    gpu_image depth, position, normal_flux; // RSM layers (2D arrays, light_count layers, at least 1)
+    gpu_image lowres, hdr, indirect;   // low-res irradiance, final radiance, indirect radiance (RGBA32F)
+    uint32_t lowres_width, lowres_height;
+    gpu_buffer lights_buffer, samples, params, list;
+    gpu_buffer list_readback[GPU_TIMER_MAX_SLOTS];
+    bool list_pending[GPU_TIMER_MAX_SLOTS];
+    uint32_t slot, slots;
+    gpu_pipeline raster, gather[4];    // gather[RSM_MODE_*]
+    VkSampler nearest;
+    gpu_timer timer;
+    bool maps_dirty;                   // lights moved: the RSM layers need re-rendering
+    uint32_t sample_count;             // entries in the sample table
+    double norm_paper, norm_normalized; // estimator constants C (docs/rsm.md)
+    double recomputed_fraction;        // pixels gathered exactly by the LIST pass / all pixels (1 when F = 1; NaN: unknown)
+    uint32_t recomputed_pixels;
+} rsm_renderer;
+
+// Lights that get no RSM (point lights, lights beyond RSM_MAX_LIGHTS) are reported with one log_warn line each.
+bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s, rsm_renderer *out);
+void rsm_destroy(gpu_context *ctx, rsm_renderer *r);
+bn_result rsm_resize(gpu_context *ctx, rsm_renderer *r, uint32_t width, uint32_t height);
+// Changes N, r_max, the weights or the RSM size (rebuilds what they need; waits for the device).
+bn_result rsm_configure(gpu_context *ctx, rsm_renderer *r, uint32_t samples, float r_max, bool paper_weights,
+                        uint32_t rsm_size, uint32_t lowres);
+// Call once per frame before rsm_record (starts both timers' slots, reads the recompute counter of the slot's
+// previous frame).
+void rsm_frame_begin(gpu_context *ctx, rsm_renderer *r, VkCommandBuffer cmd);
+// Records one frame; the result is r->hdr (and r->indirect with store_indirect) in SHADER_READ_ONLY layout. The stages can also be
+// recorded one by one (the benchmark submits each on its own to time it by wall clock):
+void rsm_record(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, gpu_scene *g, const gpu_environment *env,
+                const render_camera *cam);
+void rsm_record_direct(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, gpu_scene *g, const gpu_environment *env,
+                       const render_camera *cam);          // foundation renderer (+ scene light updates)
+void rsm_record_maps(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const gpu_scene *g); // when dirty
+void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const render_camera *cam);
+// After the frame's submission completed (offscreen): timer results and the recomputed fraction.
+void rsm_collect(gpu_context *ctx, rsm_renderer *r);
+
+// ---- CPU side (rsm_cpu.c): the mirror of rsm_common.glsl and the setup the shaders rely on -----------------
+
+// The RSM of one light: its shadow view (shadow_light_views) and parameters. False for point lights.
+bool rsm_light_setup(const scene *s, const scene_light *l, uint32_t size, rsm_light *out);
+// Solid angle of texel (i, j) of a perspective map of size S, frustum half-angle atan(t): the 2x2 Gauss rule of
+// the shader (float), and the exact closed form in double.
+float rsm_texel_solid_angle(float i, float j, float S, float t);
+double rsm_texel_solid_angle_exact(uint32_t i, uint32_t j, uint32_t S, double t);
+// The solid angle of the whole square frustum, 4 asin(sin^2 a) with tan a = t.
+double rsm_frustum_solid_angle(double t);
+// Flux factor q of a texel (shader: rsm_texel_flux_factor).
+float rsm_texel_flux_factor(const rsm_light *L, float i, float j, vec3 to_surface, float dist);
+// The sample table: entry k = (xi1 sin 2pi xi2, xi1 cos 2pi xi2, xi1^2, xi1) with (xi1, xi2) = ((k + 1/2) / N,
+// radical inverse of k in base 2): a Hammersley set, stratified in both xi1 and xi2 (docs/rsm.md). out has n
+// entries.
+void rsm_sample_table(uint32_t n, float (*out)[4]);
+// Estimator constants C for N samples, radius r_max, map size S: normalised 2 pi r_max^2 S^2 / N; paper
+// pi r_max^2 S^2 / sum xi1^2 (exact for a constant integrand over the disc).
+double rsm_norm_normalized(uint32_t n, double r_max, uint32_t S);
+double rsm_norm_paper(const float (*table)[4], uint32_t n, double r_max, uint32_t S);
+// Rotation of the pattern at a pixel, in turns (shader: rsm_pixel_turns).
+float rsm_pixel_turns(uint32_t x, uint32_t y, float offset);
+
+// A read-back RSM layer (texels row by row, as in the images).
+typedef struct rsm_layer_cpu {
+    uint32_t size;
+    const float *position;        // 4 floats per texel
+    const uint32_t *normal_flux;  // 4 uints per texel
+    rsm_light light;
+} rsm_layer_cpu;
+// Decodes one texel: normal, albedo, q (the flux factor); returns q.
+float rsm_texel_decode(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 *normal, vec3 *albedo);
+// The reflected flux of a texel, rho * colour * intensity * q (lm).
+vec3 rsm_texel_flux(const rsm_layer_cpu *m, uint32_t i, uint32_t j);
+// The gather of rsm_gather.comp for one receiver (x, n) at pixel px, in double: irradiance in lux. table/n as
+// given to the GPU, flags RSM_FLAG_*, norm the C of the chosen weights.
+void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
+                    double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
+                    double E[3]);

@@ -1,0 +1,205 @@
+// The CPU side of the RSM: light setup and the mirror of shaders/rsm_common.glsl and rsm_gather.comp (same
+// operations, float where the shader's choices (texel selection, solid angle) depend on float rounding, double
+// for the sums). docs/rsm.md derives every formula.
+#include <math.h>
+#include <string.h>
+
+#include "image/image.h"
+#include "passes/rsm.h"
+#include "passes/shadow.h"
+
+bool rsm_light_setup(const scene *s, const scene_light *l, uint32_t size, rsm_light *out)
+{
+    memset(out, 0, sizeof *out);
+    if (l->type == SCENE_LIGHT_POINT) return false;
+    gpu_shadow_view v;
+    uint32_t count = 0;
+    shadow_light_views(s, l, size, &v, &count);
+    BN_CHECK(count == 1);
+    memcpy(out->view_proj.m, v.view_proj.m, sizeof out->view_proj.m);
+    gpu_light g = gpu_light_from_scene(l, -1, 0);
+    bool dir = l->type == SCENE_LIGHT_DIRECTIONAL;
+    out->position_type = (gvec4){l->position[0], l->position[1], l->position[2], dir ? LIGHT_DIRECTIONAL : LIGHT_SPOT};
+    out->direction_range = (gvec4){l->direction[0], l->direction[1], l->direction[2], l->range};
+    out->color = g.color;
+    // shadow_light_views: params.x = 2 tan(fov/2) / size (perspective) or the texel's side in metres (ortho).
+    float texel = v.params.x;
+    out->params = (gvec4){g.spot.x, g.spot.y, dir ? texel * texel : 0.5f * texel * (float)size, (float)size};
+    return true;
+}
+
+float rsm_texel_solid_angle(float i, float j, float S, float t)
+{
+    float h = 2.0f * t / S;
+    float cx = ((i + 0.5f) * (2.0f / S) - 1.0f) * t, cy = ((j + 0.5f) * (2.0f / S) - 1.0f) * t;
+    float g = h * 0.28867513459481287f;
+    float sum = 0.0f;
+    for (int k = 0; k < 4; k++) {
+        float px = cx + ((k & 1) ? g : -g), py = cy + ((k & 2) ? g : -g);
+        float r2 = 1.0f + (px * px + py * py);
+        sum += 1.0f / (r2 * sqrtf(r2));
+    }
+    return 0.25f * h * h * sum;
+}
+
+// The solid angle of the rectangle [0, X] x [0, Y] of the unit-distance plane, seen from the origin, is
+// atan(X Y / sqrt(1 + X^2 + Y^2)) (e.g. the cube-map texel solid angle of Driscoll's "Cubemap texel solid
+// angle"; it follows from integrating dX dY / (1 + X^2 + Y^2)^(3/2) twice). A texel is the signed sum over its
+// four corners.
+static double corner(double x, double y) { return atan2(x * y, sqrt(1.0 + x * x + y * y)); }
+
+double rsm_texel_solid_angle_exact(uint32_t i, uint32_t j, uint32_t S, double t)
+{
+    double x0 = (2.0 * i / S - 1.0) * t, x1 = (2.0 * (i + 1) / S - 1.0) * t;
+    double y0 = (2.0 * j / S - 1.0) * t, y1 = (2.0 * (j + 1) / S - 1.0) * t;
+    return corner(x1, y1) - corner(x0, y1) - corner(x1, y0) + corner(x0, y0);
+}
+
+double rsm_frustum_solid_angle(double t)
+{
+    double s = sin(atan(t));
+    return 4.0 * asin(s * s);
+}
+
+float rsm_texel_flux_factor(const rsm_light *L, float i, float j, vec3 to_surface, float dist)
+{
+    if ((int)L->position_type.w == LIGHT_DIRECTIONAL) return L->params.z;
+    float cd = L->direction_range.x * to_surface.x + L->direction_range.y * to_surface.y + L->direction_range.z * to_surface.z;
+    float a = fminf(fmaxf(cd * L->params.x + L->params.y, 0.0f), 1.0f);
+    float q = a * a * rsm_texel_solid_angle(i, j, L->params.w, L->params.z);
+    float range = L->direction_range.w;
+    if (range > 0.0f) {
+        float r = dist / range;
+        float w = fminf(fmaxf(1.0f - r * r * r * r, 0.0f), 1.0f);
+        q *= w * w;
+    }
+    return q;
+}
+
+static double radical_inverse2(uint32_t k)
+{
+    k = (k << 16) | (k >> 16);
+    k = ((k & 0x00ff00ffu) << 8) | ((k & 0xff00ff00u) >> 8);
+    k = ((k & 0x0f0f0f0fu) << 4) | ((k & 0xf0f0f0f0u) >> 4);
+    k = ((k & 0x33333333u) << 2) | ((k & 0xccccccccu) >> 2);
+    k = ((k & 0x55555555u) << 1) | ((k & 0xaaaaaaaau) >> 1);
+    return (double)k * (1.0 / 4294967296.0);
+}
+
+void rsm_sample_table(uint32_t n, float (*out)[4])
+{
+    for (uint32_t k = 0; k < n; k++) {
+        double xi1 = (k + 0.5) / n, xi2 = radical_inverse2(k);
+        out[k][0] = (float)(xi1 * sin(2.0 * M_PI * xi2));
+        out[k][1] = (float)(xi1 * cos(2.0 * M_PI * xi2));
+        out[k][2] = (float)(xi1 * xi1);
+        out[k][3] = (float)xi1;
+    }
+}
+
+// Normalised estimator (docs/rsm.md): with xi1, xi2 uniform, the sample at distance r = r_max xi1 from (s, t) has
+// the density p(u) = 1 / (2 pi r r_max) per unit of uv area; the texels' values, spread over their 1/S^2 of uv
+// area, form f(u) = S^2 E_p(u), whose integral is the sum over texels. Monte Carlo: (1/N) sum f(u_i) / p(u_i)
+// = (2 pi r_max^2 S^2 / N) sum xi1_i E_p(u_i).
+double rsm_norm_normalized(uint32_t n, double r_max, uint32_t S)
+{
+    return n ? 2.0 * M_PI * r_max * r_max * (double)S * S / n : 0.0;
+}
+
+// The paper's xi1^2 weights, scaled so that a constant E_p over the disc (pi r_max^2 S^2 texels) is summed
+// exactly: C sum xi1_i^2 = pi r_max^2 S^2.
+double rsm_norm_paper(const float (*table)[4], uint32_t n, double r_max, uint32_t S)
+{
+    double sum = 0;
+    for (uint32_t k = 0; k < n; k++) sum += table[k][2];
+    return sum > 0 ? M_PI * r_max * r_max * (double)S * S / sum : 0.0;
+}
+
+float rsm_pixel_turns(uint32_t x, uint32_t y, float offset)
+{
+    uint32_t v = x * 1664525u + y * 22695477u + 1013904223u;
+    uint32_t s = v * 747796405u + 2891336453u;
+    uint32_t w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
+    w = (w >> 22u) ^ w;
+    float f = (float)(w >> 8u) * (1.0f / 16777216.0f) + offset;
+    return f - floorf(f);
+}
+
+float rsm_texel_decode(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 *normal, vec3 *albedo)
+{
+    const uint32_t *q = m->normal_flux + 4 * ((size_t)j * m->size + i);
+    float nx = image_half_to_float((uint16_t)(q[0] & 0xffff)), ny = image_half_to_float((uint16_t)(q[0] >> 16));
+    float nz = image_half_to_float((uint16_t)(q[1] & 0xffff)), r = image_half_to_float((uint16_t)(q[1] >> 16));
+    float g = image_half_to_float((uint16_t)(q[2] & 0xffff)), b = image_half_to_float((uint16_t)(q[2] >> 16));
+    if (normal) *normal = v3(nx, ny, nz);
+    if (albedo) *albedo = v3(r, g, b);
+    float f;
+    memcpy(&f, &q[3], 4);
+    return f;
+}
+
+vec3 rsm_texel_flux(const rsm_layer_cpu *m, uint32_t i, uint32_t j)
+{
+    vec3 rho;
+    float q = rsm_texel_decode(m, i, j, NULL, &rho);
+    return v3(rho.x * m->light.color.x * q, rho.y * m->light.color.y * q, rho.z * m->light.color.z * q);
+}
+
+static void texel_term(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 x, vec3 n, double w, double acc[3])
+{
+    const float *p = m->position + 4 * ((size_t)j * m->size + i);
+    vec3 np, rho;
+    double q = rsm_texel_decode(m, i, j, &np, &rho);
+    double d[3] = {(double)p[0] - x.x, (double)p[1] - x.y, (double)p[2] - x.z};
+    double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    double cp = fmax(0.0, -(np.x * d[0] + np.y * d[1] + np.z * d[2])), cx = fmax(0.0, n.x * d[0] + n.y * d[1] + n.z * d[2]);
+    double k = w * q * cp * cx / fmax(d2 * (d2 + p[3]), 1e-30);
+    acc[0] += k * rho.x, acc[1] += k * rho.y, acc[2] += k * rho.z;
+}
+
+static void project(const rsm_light *L, vec3 x, float st[2])
+{
+    mat4 vp;
+    memcpy(vp.m, L->view_proj.m, sizeof vp.m);
+    vec4 c = m4_mul_v4(vp, (vec4){x.x, x.y, x.z, 1});
+    if (c.w <= 1e-6f) {
+        st[0] = st[1] = 0.5f;
+        return;
+    }
+    st[0] = fminf(fmaxf(c.x / c.w * 0.5f + 0.5f, 0.0f), 1.0f);
+    st[1] = fminf(fmaxf(c.y / c.w * 0.5f + 0.5f, 0.0f), 1.0f);
+}
+
+void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
+                    double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
+                    double E[3])
+{
+    E[0] = E[1] = E[2] = 0;
+    float turns = (flags & RSM_FLAG_ROTATE) ? rsm_pixel_turns(px, py, rotation_turns) : rotation_turns;
+    float c = cosf(2.0f * (float)M_PI * turns), s = sinf(2.0f * (float)M_PI * turns);
+    for (uint32_t l = 0; l < map_count; l++) {
+        const rsm_layer_cpu *m = &maps[l];
+        uint32_t S = m->size;
+        double acc[3] = {0, 0, 0};
+        if (flags & RSM_FLAG_EXHAUSTIVE) {
+            for (uint32_t j = 0; j < S; j++)
+                for (uint32_t i = 0; i < S; i++) texel_term(m, i, j, x, nrm, 1.0, acc);
+        } else {
+            float st[2];
+            project(&m->light, x, st);
+            for (uint32_t k = 0; k < n; k++) {
+                const float *t = table[k];
+                float u = st[0] + r_max * (c * t[0] - s * t[1]), v = st[1] + r_max * (s * t[0] + c * t[1]);
+                if (!(u >= 0.0f && v >= 0.0f && u < 1.0f && v < 1.0f)) continue;
+                int ti = (int)floorf(u * (float)S), tj = (int)floorf(v * (float)S);
+                ti = ti < 0 ? 0 : ti > (int)S - 1 ? (int)S - 1 : ti;
+                tj = tj < 0 ? 0 : tj > (int)S - 1 ? (int)S - 1 : tj;
+                texel_term(m, (uint32_t)ti, (uint32_t)tj, x, nrm, (flags & RSM_FLAG_PAPER) ? t[2] : t[3], acc);
+            }
+            for (int k = 0; k < 3; k++) acc[k] *= norm;
+        }
+        E[0] += acc[0] * m->light.color.x / M_PI;
+        E[1] += acc[1] * m->light.color.y / M_PI;
+        E[2] += acc[2] * m->light.color.z / M_PI;
+    }
+}
