@@ -8,3 +8,14 @@ if(BENCH_SRCS)
                                                   BOUNCE_SHARED_DATA_DIR="${BOUNCE_SHARED_DATA}")
   set_target_properties(bounce_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()
+
+# --- optional: Intel Embree 3 (Debian libembree-dev) for the "rt" suite's same-run comparison (issue 4) -------------
+# Only when the package is present; it is not a dependency of bounce (not in the Makefile's package list).
+if(TARGET bounce_bench)
+  find_package(embree 3 CONFIG QUIET)
+  if(embree_FOUND)
+    target_link_libraries(bounce_bench PRIVATE embree)
+    target_compile_definitions(bounce_bench PRIVATE BOUNCE_HAVE_EMBREE=1)
+    message(STATUS "bounce_bench: Embree ${embree_VERSION} found, suite rt compares against it")
+  endif()
+endif()

@@ -106,4 +106,8 @@ typedef struct rt_perf {
 } rt_perf;
 // Fails (BN_EINPUT, logged) only for an empty BVH; BN_EFAIL when memory runs out.
 bn_result rt_measure_throughput(const rt_bvh *bvh, const rt_perf_desc *desc, rt_perf *out);
+// The rays rt_measure_throughput times (so other tracers, e.g. the GPU and Embree in bench/suite_rt.c, can be
+// timed on the very same rays). The BVH must not be empty.
+typedef enum rt_perf_ray_kind { RT_PERF_COHERENT, RT_PERF_INCOHERENT } rt_perf_ray_kind;
+void rt_perf_make_rays(const rt_bvh *bvh, rt_perf_ray_kind kind, uint32_t count, uint64_t seed, rt_ray *rays);
 void rt_perf_json(const rt_perf *p, json_writer *j);

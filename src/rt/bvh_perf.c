@@ -70,6 +70,13 @@ static void incoherent_rays(const rt_bvh *bvh, rt_ray *rays, uint32_t count, uin
     }
 }
 
+void rt_perf_make_rays(const rt_bvh *bvh, rt_perf_ray_kind kind, uint32_t count, uint64_t seed, rt_ray *rays)
+{
+    BN_CHECK(bvh->tri_count > 0);
+    if (kind == RT_PERF_COHERENT) coherent_rays(bvh, rays, count);
+    else incoherent_rays(bvh, rays, count, seed ? seed : 1);
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
