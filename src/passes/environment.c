@@ -2,6 +2,7 @@
 
 #include <string.h>
 
+#include "passes/sh_project.h"
 #include "sh/sh.h"
 
 bn_result gpu_environment_create(gpu_context *ctx, const image *img, float scale, gpu_environment *env)
@@ -22,8 +23,15 @@ bn_result gpu_environment_create(gpu_context *ctx, const image *img, float scale
     env->present = img != NULL;
     env->scale = scale;
     if (img) {
+        // The order-3 projection of the uploaded texture on the GPU (passes/sh_project.h: double precision where the
+        // device has shaderFloat64, equal to sh_project_latlong_d to rounding; float otherwise).
         sh_coeffs c;
-        if ((r = sh_project_latlong_d(3, img, "environment", &c))) {
+        sh_gpu_projector proj;
+        if (!(r = sh_gpu_projector_create(ctx, SH_GPU_AUTO, &proj))) {
+            r = sh_gpu_project(ctx, &proj, SH_GPU_LATLONG, &env->latlong, 3, "environment", &c, NULL);
+            sh_gpu_projector_destroy(ctx, &proj);
+        }
+        if (r) {
             gpu_environment_destroy(ctx, env);
             return r;
         }
