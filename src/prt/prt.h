@@ -1,0 +1,213 @@
+// Precomputed radiance transfer, the CPU side (Sloan, Kautz & Snyder 2002, "Precomputed Radiance Transfer for
+// Real-Time Rendering in Dynamic, Low-Frequency Lighting Environments", SIGGRAPH; GAMES202 lecture 7): the bake
+// settings, the bake mesh (the scene's triangles, subdivided so that transport stored on vertices can resolve
+// shadows), the stratified ray directions the GPU bake uses, the transport cache file, and CPU references of the
+// transport. No Vulkan here; the GPU bake and the renderer are src/passes/prt_*.h. docs/prt.md has the formulas,
+// the file format and the measured numbers.
+//
+// What a vertex stores. With l_k the SH coefficients of the environment's radiance (world frame, sh.h convention,
+// k = l(l+1)+m) and a the albedo of the receiving point (applied at render time, so that textures can modulate it),
+// the outgoing radiance of a diffuse vertex is
+//     L_o = a * sum_k l_k T_k        (per channel; T_k has 1 channel, or 3 when interreflection coloured it)
+//     T_k = (1/pi) int R_k(w) max(0, n.w) dw
+// where R_k(w) is the radiance arriving from w when the environment is the basis function Y_k:
+//     unshadowed      R_k = Y_k(w)                                  (T_k = A_l / pi Y_k(n), Ramamoorthi-Hanrahan)
+//     shadowed        R_k = V(w) Y_k(w)                             (V = 1 when the ray from the vertex escapes)
+//     interreflected  R_k = V Y_k + (1 - V) a_h sum_{b < B} T_k^(b)(h)  (h the first hit, a_h its albedo: Sloan 2002
+//                     section 4, "interreflected transfer": bounce b gathers bounce b-1 from the hit points,
+//                     interpolated with the hit's barycentrics; T = T^(0) + ... + T^(B))
+// Glossy vertices add a view-dependent term (the lecture's "transport matrix"): with the shared BRDF of
+// scene/brdf.h, f = rho_d/pi + rho_s lobe_e(r(w) . o),
+//     L_o(o) = rho_d sum_k l_k T_k + rho_s sum_j (sum_i M_ji l_i) Y_j(o)
+//     M_ji   = int R_i(w) max(0, n.w) phi_l(j) Y_j(r(w)) dw,   r(w) = 2 (n.w) n - w
+// because the lobe's projection onto the outgoing basis is int lobe(r.o) Y_j(o) do = phi_l Y_j(r) (Funk-Hecke,
+// brdf.h). R is that of the shadowed transport, or of the interreflected one with B bounces (the surfaces seen are
+// treated as diffuse: glossy-to-glossy paths are left out).
+//
+// The estimators (the GPU bake, prt_cpu_bake_vertex): S directions per vertex, stratified on an sx x sy grid of the
+// unit square (sx the largest divisor of S not above sqrt(S)), jittered by a hash of (seed, vertex, stratum), and
+// mapped to the cosine-weighted hemisphere about the vertex normal by the concentric map (Shirley & Chiu 1997).
+// The density is cos/pi, so every ray weighs the same:  T_k ~ (1/S) sum_s R_k(w_s),  M_ji ~ (pi/S) sum_s R_i phi Y_j.
+#pragma once
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/log.h"
+#include "core/vmath.h"
+#include "rt/bvh.h"
+#include "scene/scene.h"
+#include "sh/sh.h"
+
+#define PRT_MAX_ORDER SH_MAX_ORDER  // diffuse transports: orders 1 .. 10 (tests cover 1 .. 8)
+#define PRT_MAX_GLOSSY_ORDER 5      // glossy: L_in = L_out = 1 .. 5 (625 matrix entries per channel at 5)
+#define PRT_MAX_BOUNCES 8
+#define PRT_MAX_RAYS 65536u
+#define PRT_DEFAULT_ORDER 3
+#define PRT_DEFAULT_RAYS 1024u
+#define PRT_DEFAULT_BOUNCES 2       // interreflected
+#define PRT_AUTO_EDGE_FRACTION 32.0 // --max-edge auto: the scene's bounding-box diagonal / 32
+#define PRT_DEFAULT_MAX_VERTICES (1u << 20)
+
+typedef enum prt_transport { PRT_UNSHADOWED, PRT_SHADOWED, PRT_INTERREFLECTED, PRT_GLOSSY, PRT_TRANSPORT_COUNT } prt_transport;
+typedef enum prt_encoding { PRT_ENCODING_F32, PRT_ENCODING_F16, PRT_ENCODING_COUNT } prt_encoding;
+
+const char *prt_transport_name(prt_transport t);     // "unshadowed", "shadowed", "interreflected", "glossy"
+bool prt_transport_parse(const char *s, prt_transport *out);
+const char *prt_encoding_name(prt_encoding e);       // "f32", "f16"
+
+// Everything that affects a bake's result.
+typedef struct prt_settings {
+    int order;               // L: L^2 coefficients (glossy: L^2 x L^2 matrix entries)
+    prt_transport transport;
+    int bounces;             // interreflected: 1 .. PRT_MAX_BOUNCES; glossy: 0 (shadowed) .. PRT_MAX_BOUNCES; else 0
+    uint32_t rays;           // S directions per vertex, 1 .. PRT_MAX_RAYS
+    float max_edge_m;        // subdivide edges longer than this (metres); 0 = no target; < 0 = auto (diagonal / 32)
+    uint32_t max_vertices;   // vertex budget of the subdivision (never removes vertices); 0 = no budget
+    uint64_t seed;           // of the jitter
+    prt_encoding encoding;   // how the cache stores the transport
+} prt_settings;
+
+// order 3, shadowed, 1024 rays, auto edge length, 2^20 vertices, seed 1, f32 (bounces per transport).
+void prt_settings_default(prt_settings *s, prt_transport t);
+// Ranges and combinations; one error line naming `what` (e.g. "bake") and BN_EINPUT when wrong.
+bn_result prt_settings_check(const prt_settings *s, const char *what);
+// The edge length a setting means for a scene (auto resolved), 0 = none.
+float prt_settings_edge_m(const prt_settings *s, const scene *sc);
+// Hash of every setting except the order (a cache of a higher order serves every lower one: the first L^2
+// coefficients of an order-L' bake are bit-identical to an order-L bake with the same settings).
+uint64_t prt_settings_key(const prt_settings *s);
+// Channels of the stored transport: 3 when interreflection colours it, else 1.
+static inline uint32_t prt_channels(const prt_settings *s) { return s->bounces > 0 ? 3u : 1u; }
+
+// The strata grid of S rays: sx * sy = S, sx the largest divisor of S with sx <= sqrt(S).
+void prt_strata(uint32_t rays, uint32_t *sx, uint32_t *sy);
+
+// ---- the bake mesh ------------------------------------------------------------------------------------------
+// The scene's triangles (all surfaces, world space), subdivided: each pass splits every edge longer than the
+// target (the longest ones first: a pass takes only edges longer than half the longest candidate, and when the
+// budget would be exceeded, the longest ones that fit, never cutting a group of equal lengths), and replaces each
+// triangle by 2, 3 or 4 according to how many of its edges were split (the 3-way case cuts the remaining quad
+// along its shorter diagonal). Edges are split by vertex pairs, so the mesh stays conforming (no T-junctions)
+// wherever the scene shares vertices; a new vertex interpolates position, texcoord and colour linearly and the
+// normal by the normalised sum. Surfaces keep their triangles in order and their vertices contiguous.
+typedef struct prt_mesh {
+    uint32_t vertex_count, index_count, surface_count;
+    float *positions;        // 3 per vertex
+    float *normals;          // 3 per vertex, unit
+    float *texcoords;        // 2 per vertex
+    float *colors;           // 4 per vertex
+    uint32_t *indices;
+    scene_surface *surfaces; // first_index, index_count, first_vertex, vertex_count into this mesh; scene material
+    // Derived from the scene (not stored in the cache): per vertex the albedo the bake gathers at hit points
+    // (base colour factor * base colour texture at the vertex's texcoord * vertex colour, linear) and the Phong
+    // exponent of its material (brdf.h).
+    float *albedo_exponent;  // 4 per vertex
+    uint32_t passes;         // subdivision passes made
+} prt_mesh;
+
+// Fails (one line) only when memory runs out or the budget is below the scene's vertex count (BN_EINPUT).
+bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices, prt_mesh *out);
+// Recomputes albedo_exponent from the scene's materials and textures (after loading a cache).
+bn_result prt_mesh_derive(const scene *s, prt_mesh *m);
+void prt_mesh_free(prt_mesh *m);
+double prt_mesh_max_edge(const prt_mesh *m); // longest edge (metres)
+
+// ---- stratified directions (mirrored by shaders/prt_common.glsl) ------------------------------------------------
+// pcg3d (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering", JCGT 9(3)).
+static inline void prt_pcg3d(uint32_t v[3])
+{
+    v[0] = v[0] * 1664525u + 1013904223u;
+    v[1] = v[1] * 1664525u + 1013904223u;
+    v[2] = v[2] * 1664525u + 1013904223u;
+    v[0] += v[1] * v[2];
+    v[1] += v[2] * v[0];
+    v[2] += v[0] * v[1];
+    v[0] ^= v[0] >> 16u;
+    v[1] ^= v[1] >> 16u;
+    v[2] ^= v[2] >> 16u;
+    v[0] += v[1] * v[2];
+    v[1] += v[2] * v[0];
+    v[2] += v[0] * v[1];
+}
+// Direction s of vertex `vertex` about the unit normal n (world space), float, as the shader computes it.
+vec3 prt_direction(uint64_t seed, uint32_t vertex, uint32_t s, uint32_t sx, uint32_t sy, vec3 n);
+
+// ---- transport ----------------------------------------------------------------------------------------------
+// A bake: the mesh it was made on and its transport.
+typedef struct prt_data {
+    prt_settings settings;   // as baked (order = the order stored)
+    uint64_t scene_hash;
+    prt_mesh mesh;
+    uint32_t channels;       // 1 or 3
+    float *diffuse;          // [vertex][k][channel], k < L^2
+    float *glossy;           // glossy only: [vertex][j][i][channel], j (outgoing), i (incoming) < L^2
+    double bake_s;           // wall time of the bake (informative)
+    char device[128];        // what baked it (informative)
+} prt_data;
+
+static inline size_t prt_diffuse_floats(int order, uint32_t channels) { return (size_t)order * order * channels; }
+static inline size_t prt_glossy_floats(int order, uint32_t channels) { return (size_t)order * order * order * order * channels; }
+// Allocates diffuse (and glossy) for mesh->vertex_count vertices; zeroed.
+bn_result prt_data_alloc(prt_data *d);
+void prt_data_free(prt_data *d);
+// Bytes of transport per vertex as stored in the cache (the lecture's "big precomputation data").
+size_t prt_data_bytes_per_vertex(const prt_settings *s);
+// Truncates a bake of order L' >= order to `order` (in place).
+void prt_data_truncate(prt_data *d, int order);
+
+// ---- the cache file -----------------------------------------------------------------------------------------
+// A versioned little-endian binary file (docs/prt.md "Cache format"): a 256-byte header (magic, format version,
+// scene content hash, every setting, counts, section sizes, a CRC-32 of the header and one of the data), then the
+// mesh (positions, normals, texcoords, colours, indices, surfaces) and the transport (f32 or f16). Written through a
+// temporary file renamed into place.
+#define PRT_CACHE_VERSION 1u
+#define PRT_CACHE_HEADER_BYTES 256u
+#define PRT_CACHE_OFFSET_VERSION 8u      // uint32 format version
+#define PRT_CACHE_OFFSET_DATA_CRC 216u   // uint32 CRC-32 of the bytes after the header
+#define PRT_CACHE_OFFSET_HEADER_CRC 220u // uint32 CRC-32 of the header with this field zero
+typedef enum prt_cache_status {
+    PRT_CACHE_OK,
+    PRT_CACHE_MISSING,       // no such file
+    PRT_CACHE_CORRUPT,       // not a cache, truncated, wrong version, checksum mismatch, inconsistent content
+    PRT_CACHE_STALE,         // a good cache of another scene or other settings
+} prt_cache_status;
+
+bn_result prt_cache_write(const char *path, const prt_data *d, bool overwrite);
+// Reads and checks a cache. Returns PRT_CACHE_OK and fills *out (caller frees) only when everything is
+// consistent, the scene hash is s->content_hash, the settings equal `want` (any order >= want->order; the data is
+// then truncated to want->order), and every surface's material exists in the scene; otherwise the status and a
+// one-line reason in `why` (nothing is logged: callers say what they do about it). Never crashes on any input.
+prt_cache_status prt_cache_read(const char *path, const scene *s, const prt_settings *want, prt_data *out, char *why,
+                                size_t why_cap);
+// Just the file's own consistency (magic, version, sizes, checksums, mesh): for tests and `bounce bake --check`.
+prt_cache_status prt_cache_validate(const uint8_t *bytes, size_t size, char *why, size_t why_cap);
+// Default cache location: $BOUNCE_CACHE_DIR, else $XDG_CACHE_HOME/bounce, else ~/.cache/bounce; then
+// prt/<scene hash>-<transport>-<settings key>.prt. Folders are created. False when no folder can be found.
+bool prt_cache_default_path(const scene *s, const prt_settings *st, char *out, size_t cap);
+
+// ---- CPU references -----------------------------------------------------------------------------------------
+// Unshadowed diffuse transport in closed form: T_lm = A_l / pi * Y_lm(n) (the clamped cosine's zonal harmonics
+// rotated to n, Ramamoorthi & Hanrahan 2001), double.
+void prt_unshadowed_analytic(int order, const double n[3], double *t);
+
+// The passes of a bake (the GPU's and the CPU twin's): the direct pass traces nothing (unshadowed) or any-hit rays
+// (R = V Y); a gather pass traces closest-hit rays and forms R = V Y + (1 - V) front a_h prev(h) from the previous
+// pass's transport `prev` at the hit (barycentric interpolation), so B gather passes after the direct one give
+// T^(0) + ... + T^(B) (Sloan 2002's bounce series: summed, gather b adds exactly bounce b). A glossy pass also
+// accumulates the matrix M from the same R.
+typedef enum prt_trace { PRT_TRACE_NONE, PRT_TRACE_ANY, PRT_TRACE_GATHER } prt_trace;
+// The CPU twin of the GPU bake for one vertex: the same directions, rays through the CPU BVH (rt/bvh.h, built over
+// mesh with prim = triangle index), float like the shader. Writes L^2 * channels floats to out_diffuse and, when
+// glossy, L^4 * channels to out_glossy. prev: [vertex][k][channel] (channels 3) for PRT_TRACE_GATHER.
+void prt_cpu_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, prt_trace trace, bool glossy,
+                         uint32_t channels, const float *prev, uint32_t vertex, float *out_diffuse, float *out_glossy);
+// The whole bake on the CPU with the twin above (2 threads): for tests on small meshes.
+bn_result prt_cpu_bake(const prt_mesh *m, const prt_settings *s, prt_data *out);
+
+// An independent Monte Carlo estimate in double of the (continuous, not interpolated) diffuse transport at a point
+// with normal n: `rays` uniformly random cosine-weighted directions per level from a splitmix64 stream; bounces
+// recurse to the hit points (n_b rays at level b), the albedo at a hit interpolated from the mesh's vertices. Also
+// the estimator's standard error per coefficient (from the sample variance of the top level). rgb when bounces > 0.
+void prt_mc_reference(const prt_mesh *m, const rt_bvh *bvh, int order, bool shadowed, int bounces, const uint32_t *rays,
+                      const double p[3], const double n[3], uint64_t seed, double *t, double *stderr_out);
