@@ -9,8 +9,10 @@
 // X = (2 i / S - 1) t, and  Omega = integral dX dY / (1 + X^2 + Y^2)^(3/2).  The exact value is a difference of
 // F(X, Y) = atan(X Y / sqrt(1 + X^2 + Y^2)) at the four corners, which cancels catastrophically in float for
 // small texels; we integrate with the 2 x 2 Gauss-Legendre rule instead (nodes at the centre +- h / (2 sqrt 3),
-// weight h^2 / 4 each). Its relative error is below 2e-7 for S >= 64 and fov <= 160 degrees (test_rsm.c compares
-// it with the double-precision closed form for every texel).
+// weight h^2 / 4 each). Its relative error against the closed form (double, rsm_texel_solid_angle_exact) is float
+// rounding, <= 4e-7, for S >= 128 at any fov up to 160 degrees and for S >= 64 up to 117 degrees, and at most
+// 1.8e-5 at S = 64, 160 degrees (test_rsm.c checks every texel; docs/rsm.md has the table). The midpoint rule
+// would be 100 to 1000 times worse.
 float rsm_texel_solid_angle(vec2 texel, float S, float t)
 {
     float h = 2.0 * t / S;

@@ -33,6 +33,7 @@ vec3 gather(vec3 x, vec3 n, uvec2 px)
     bool paper = (P.lowres.w & RSM_FLAG_PAPER) != 0u;
     float turns = (P.lowres.w & RSM_FLAG_ROTATE) != 0u ? rsm_pixel_turns(px, P.pattern.w) : P.pattern.w;
     vec2 cs = vec2(cos(2.0 * PI * turns), sin(2.0 * PI * turns));
+    float ck = P.camera_ortho.z; // the near-contact clamp (1), or none (0: measurements only)
     vec3 E = vec3(0.0);
     for (uint l = 0u; l < P.size.z; l++) {
         rsm_light L = lights[l];
@@ -42,7 +43,8 @@ vec3 gather(vec3 x, vec3 n, uvec2 px)
             for (int j = 0; j < S; j++)
                 for (int i = 0; i < S; i++) {
                     ivec3 tc = ivec3(i, j, int(l));
-                    El += rsm_texel_term(texelFetch(rsm_position, tc, 0), texelFetch(rsm_normal_flux, tc, 0), x, n, 1.0);
+                    vec4 pa = texelFetch(rsm_position, tc, 0);
+                    El += rsm_texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, 1.0);
                 }
         } else {
             vec2 st = rsm_project(L, x);
@@ -54,7 +56,8 @@ vec3 gather(vec3 x, vec3 n, uvec2 px)
                 // Samples outside the map land on no texel: zero weight (branch-free, the fetch is clamped).
                 bool inside = all(greaterThanEqual(uv, vec2(0.0))) && all(lessThan(uv, vec2(1.0)));
                 ivec3 tc = ivec3(clamp(ivec2(floor(uv * fs)), ivec2(0), ivec2(S - 1)), int(l));
-                El += rsm_texel_term(texelFetch(rsm_position, tc, 0), texelFetch(rsm_normal_flux, tc, 0), x, n, inside ? w : 0.0);
+                vec4 pa = texelFetch(rsm_position, tc, 0);
+                El += rsm_texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, inside ? w : 0.0);
             }
             El *= P.pattern.y;
         }

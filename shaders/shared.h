@@ -261,7 +261,7 @@ SHARED_STRUCT(rsm_gather_params) {
     vec4 pattern;          // x r_max (RSM uv units), y estimator normalisation C (E = C/pi * sum w_i ...), z indirect scale K, w rotation offset (turns)
     vec4 upsample;         // x min cos between normals, y plane tolerance and z distance tolerance (in F pixel footprints), w min suitable samples
     vec4 camera;           // xyz camera position, w world size of a pixel at unit distance (perspective) ...
-    vec4 camera_ortho;     // x 1 = orthographic camera, y world pixel size (orthographic), z, w unused
+    vec4 camera_ortho;     // x 1 = orthographic camera, y world pixel size (orthographic), z clamp factor on a_p (1; 0 = none), w unused
 };
 SHARED_SIZE(rsm_gather_params, 96);
 

@@ -42,3 +42,4 @@ typedef struct view_mode {
 } view_mode;
 
 extern const view_mode view_mode_raster;
+extern const view_mode view_mode_rsm;

@@ -360,7 +360,7 @@ static void fill_params(const rsm_renderer *r, const render_camera *cam, rsm_gat
     p->camera = (gvec4){cam->position.x, cam->position.y, cam->position.z, pix};
     // An orthographic projection's m[5] is -1/ymag in Vulkan's y-down clip space: 2 ymag / H per pixel.
     float ortho_pix = cam->ortho ? 2.0f / (fabsf(cam->proj.m[5]) * (float)cam->height) : 0.0f;
-    p->camera_ortho = (gvec4){cam->ortho ? 1.0f : 0.0f, ortho_pix, 0, 0};
+    p->camera_ortho = (gvec4){cam->ortho ? 1.0f : 0.0f, ortho_pix, s->no_clamp ? 0.0f : 1.0f, 0};
 }
 
 void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const render_camera *cam)

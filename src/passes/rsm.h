@@ -50,6 +50,7 @@ typedef struct rsm_settings {
     bool rotate;              // rotate the pattern per pixel (noise instead of banding)
     float rotation_turns;     // a global rotation of the pattern, in turns (tests draw it at random)
     bool no_indirect;         // direct light only (the viewer's toggle)
+    bool no_clamp;            // leave out the near-contact clamp (a_p = 0): only to measure what it prevents
     bool store_indirect;      // also write r->indirect (the AOV); costs a full-resolution store (~5 ms at 640x360)
     // Upsampling thresholds; 0 = the RSM_DEFAULT_UP_* values.
     float up_cos, up_plane, up_dist;

@@ -302,6 +302,10 @@ bn_result rsm_receivers_from_camera(const scene *s, const rt_bvh *bvh, const ren
             const scene_material *m = &s->materials[s->surfaces[surf].material];
             bool front = v3_dot(gn, d) < 0;
             if (m->unlit || (!front && !m->double_sided)) continue; // the G-buffer culls single-sided back faces
+            // A hit on a triangle's boundary may lie exactly on an edge where another surface meets this one (a
+            // wall's foot on the floor): there the integrand's limit and its value differ (the other surface's
+            // cells are seen edge-on, cos = 0), so such measure-zero receivers are left out.
+            if (fminf(h.u, fminf(h.v, 1.0f - h.u - h.v)) < 1e-5f) continue;
             if (!front) gn = v3_scale(gn, -1);
             out->position[3 * i] = p.x, out->position[3 * i + 1] = p.y, out->position[3 * i + 2] = p.z;
             out->normal[3 * i] = gn.x, out->normal[3 * i + 1] = gn.y, out->normal[3 * i + 2] = gn.z;

@@ -55,7 +55,9 @@ void rsm_reference_direct(const rsm_reference *ref, const double y[3], const dou
 void rsm_reference_irradiance(const rsm_reference *ref, const double x[3], const double n[3], double E[3]);
 
 // Receivers: what a camera sees, by ray casting through the pixel centres (camera.h's convention) with the BVH,
-// so that the reference depends on no GPU output. Normal = geometric normal facing the camera.
+// so that the reference depends on no GPU output. Normal = geometric normal facing the camera. Hits within 1e-5
+// (barycentric) of a triangle's boundary are left out (surface -1): on an edge where surfaces meet, the
+// integrand's value is not its limit.
 typedef struct rsm_receivers {
     uint32_t width, height;
     double *position, *normal;   // 3 per pixel
