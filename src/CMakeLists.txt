@@ -25,13 +25,14 @@ bounce_module(scene DEPS bn_core bn_image TinyGLTF::TinyGLTF PkgConfig::STB)
 bounce_module(sh DEPS bn_core bn_image)
 bounce_module(rt DEPS bn_core bn_scene)
 target_include_directories(bn_rt PUBLIC ${CMAKE_SOURCE_DIR}/shaders) # rt structs live in shaders/shared.h
+bounce_module(prt DEPS bn_core bn_scene bn_sh bn_rt)
 bounce_module(gpu DEPS bn_core Vulkan::Vulkan)
-bounce_module(passes DEPS bn_gpu bn_shaders bn_scene bn_image bn_sh bn_rt)
+bounce_module(passes DEPS bn_gpu bn_shaders bn_scene bn_image bn_sh bn_rt bn_prt)
 target_include_directories(bn_passes INTERFACE ${CMAKE_SOURCE_DIR}/shaders)
 
 # Everything but the window: what tests and benchmarks link.
 add_library(bounce_lib INTERFACE)
-target_link_libraries(bounce_lib INTERFACE bn_passes bn_gpu bn_scene bn_image bn_sh bn_rt bn_core)
+target_link_libraries(bounce_lib INTERFACE bn_passes bn_prt bn_gpu bn_scene bn_image bn_sh bn_rt bn_core)
 
 file(GLOB APP_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.c)
 if(NOT BOUNCE_VIEWER)
