@@ -80,6 +80,7 @@ static bool gpu_project(sh_gpu_projector *p, sh_gpu_source src, const gpu_image 
 static void check_map(const char *name, const sh_gpu_map *m, int order, sh_coeffs *gpu_out)
 {
     sh_coeffs ref, g, f;
+    agreement ad = {0}, af = {0};
     CHECK(sh_gpu_map_project_d(order, m, name, &ref) == BN_OK);
     gpu_image img;
     if (sh_gpu_map_upload(&ctx, m, name, &img)) {
@@ -87,20 +88,23 @@ static void check_map(const char *name, const sh_gpu_map *m, int order, sh_coeff
         return;
     }
     if (have_double && gpu_project(&proj_d, m->source, &img, order, &g)) {
-        agreement a = agree(&g, &ref, 1e-5, 1e-12);
+        agreement a = ad = agree(&g, &ref, 1e-5, 1e-12);
         CHECK(a.within, "%s (%s, order %d): double path rel %.3g, of max %.3g", name, m->source == SH_GPU_CUBE ? "cube" : "lat-long",
               order, a.rel, a.of_max);
         worst_double_rel = fmax(worst_double_rel, a.rel), worst_double_of_max = fmax(worst_double_of_max, a.of_max);
         if (gpu_out) *gpu_out = g;
     }
     if (gpu_project(&proj_f, m->source, &img, order, &f)) {
-        agreement a = agree(&f, &ref, 0, 0);
+        agreement a = af = agree(&f, &ref, 0, 0);
         CHECK(float_path_ok(&a), "%s (%s, order %d): float path rel (>= max/10) %.3g, of max %.3g", name,
               m->source == SH_GPU_CUBE ? "cube" : "lat-long", order, a.rel_big, a.of_max);
         worst_float_rel_big = fmax(worst_float_rel_big, a.rel_big), worst_float_of_max = fmax(worst_float_of_max, a.of_max);
         if (gpu_out && !have_double) *gpu_out = f;
     }
     gpu_image_destroy(&ctx, &img);
+    printf("  %-30s %-8s %5ux%-5u L=%-2d double: rel %.2g, %.2g of max; float: rel (>= max/10) %.2g, %.2g of max\n", name,
+           m->source == SH_GPU_CUBE ? "cube" : "lat-long", m->source == SH_GPU_CUBE ? m->cube.size : m->latlong.width,
+           m->source == SH_GPU_CUBE ? m->cube.size : m->latlong.height, order, ad.rel, ad.of_max, af.rel_big, af.of_max);
 }
 
 static void check_spec(const char *spec, uint32_t width, int order)
@@ -358,6 +362,8 @@ static void test_cube_conversion(void)
 }
 
 // ---- shared maps ---------------------------------------------------------------------------------------------------
+static int cmp_name(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
+
 // A lat-long file and a cube file of the same scene (openexr-images): projected in their own forms (lat-long, and
 // cube from cubemap_load), bands l >= 1 must agree within `tol` of their largest coefficient at orders 6 and 10.
 // These maps are nearly uniform (L00 is 300 times any other coefficient of OrientationLatLong), so the comparison
@@ -429,6 +435,7 @@ static void test_shared_maps(void)
         names[n++] = bn_xstrdup(s);
     }
     closedir(d);
+    qsort(names, (size_t)n, sizeof *names, cmp_name);
     int projected = 0;
     double t0 = time_now_s();
     for (int i = 0; i < n; i++) {
