@@ -165,21 +165,26 @@ bn_result sh_gpu_projection_create(gpu_context *ctx, sh_gpu_projector *p, sh_gpu
         geo_count = (size_t)((width + 1) / 2) * ((width + 1) / 2);
     }
     const size_t real = p->use_double ? sizeof(double) : sizeof(float), n3 = (size_t)sh_count(order) * 3;
+    j->real_size = (uint32_t)real;
     double *geo = bn_try_alloc(geo_count, sizeof(double), "SH projection tables");
-    if (!geo) return BN_EFAIL;
+    float *geo_f = p->use_double ? NULL : bn_try_alloc(geo_count, sizeof(float), "SH projection tables");
+    if (!geo || (!p->use_double && !geo_f)) {
+        free(geo);
+        return BN_EFAIL;
+    }
     if (source == SH_GPU_LATLONG) latlong_geometry(width, height, geo);
     else cube_geometry(width, geo);
-    if (!p->use_double)
-        for (size_t i = 0; i < geo_count; i++) ((float *)geo)[i] = (float)geo[i]; // in place: float i <= double i
+    for (size_t i = 0; geo_f && i < geo_count; i++) geo_f[i] = (float)geo[i];
     if ((r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "sh.geometry", .size = geo_count * real,
                                                        .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .memory = GPU_MEMORY_UPLOAD}, &j->geometry)) ||
-        (r = gpu_buffer_upload(ctx, &j->geometry, 0, geo, geo_count * real)) ||
+        (r = gpu_buffer_upload(ctx, &j->geometry, 0, geo_f ? (const void *)geo_f : geo, geo_count * real)) ||
         (r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "sh.partials", .size = j->group_count * n3 * real,
                                                        .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &j->partials)) ||
         (r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "sh.result", .size = n3 * real,
                                                        .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .memory = GPU_MEMORY_READBACK}, &j->result)))
         sh_gpu_projection_destroy(ctx, j);
     free(geo);
+    free(geo_f);
     return r;
 }
 
@@ -229,14 +234,15 @@ void sh_gpu_projection_record(const gpu_context *ctx, VkCommandBuffer cmd, sh_gp
 bn_result sh_gpu_projection_read(gpu_context *ctx, const sh_gpu_projection *j, const char *what, sh_coeffs *out)
 {
     const int n = sh_count(j->order);
-    const bool dbl = j->result.size == (VkDeviceSize)n * 3 * sizeof(double);
-    double v[SH_MAX_COEFFS * 3];
-    bn_result r = gpu_buffer_readback(ctx, &j->result, 0, v, j->result.size);
+    double vd[SH_MAX_COEFFS * 3];
+    float vf[SH_MAX_COEFFS * 3];
+    const bool dbl = j->real_size == sizeof(double);
+    bn_result r = gpu_buffer_readback(ctx, &j->result, 0, dbl ? (void *)vd : vf, (VkDeviceSize)n * 3 * j->real_size);
     if (r) return r;
     sh_coeffs_zero(out, j->order);
     for (int k = 0; k < n; k++)
         for (int ch = 0; ch < 3; ch++) {
-            double x = dbl ? v[k * 3 + ch] : ((const float *)v)[k * 3 + ch];
+            double x = dbl ? vd[k * 3 + ch] : vf[k * 3 + ch];
             if (!isfinite(x)) {
                 log_error("%s: the map has non-finite texels (the projection is not finite)", what);
                 sh_coeffs_zero(out, j->order);

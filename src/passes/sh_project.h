@@ -58,6 +58,7 @@ typedef struct sh_gpu_projection {
     uint32_t rows_per_invocation;  // lat-long
     uint32_t group_count, groups_x; // partial sums; workgroups along x (the cube dispatch is groups_x x 6)
     uint32_t row_offset;           // lat-long: where the row table starts in `geometry`
+    uint32_t real_size;            // bytes per value in the buffers: 8 (double path) or 4 (float path)
     gpu_buffer geometry, partials, result;
 } sh_gpu_projection;
 
