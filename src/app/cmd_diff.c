@@ -13,8 +13,8 @@
 static void print_text(const char *a, const char *b, const char *mask, const image_metrics *m, const char *heatmap,
                        double heatmap_scale)
 {
-    printf("test       %s\nreference  %s\n", a, b);
-    printf("size       %ux%u, channels %s\n", m->width, m->height, metrics_channel_names[m->channel]);
+    printf("test               %s\nreference          %s\n", a, b);
+    printf("size               %ux%u, channels %s\n", m->width, m->height, metrics_channel_names[m->channel]);
     printf("pixels             %llu of %llu", (unsigned long long)m->pixels, (unsigned long long)m->width * m->height);
     if (mask) printf(" (mask %s)", mask);
     printf("\nrmse               %.9g\n", m->rmse);
@@ -28,7 +28,8 @@ static void print_text(const char *a, const char *b, const char *mask, const ima
     printf("   (exposure %g EV, 8-bit, peak 255)\n", m->exposure_ev);
     printf("nonfinite_test     %llu\nnonfinite_ref      %llu\n", (unsigned long long)m->nonfinite_test,
            (unsigned long long)m->nonfinite_ref);
-    if (heatmap) printf("heatmap            %s   (viridis, 0 .. %.9g = mean |a-b| over channels)\n", heatmap, heatmap_scale);
+    if (heatmap)
+        printf("heatmap            %s   (viridis, 0 .. %.9g = mean |a-b| over channels)\n", heatmap, heatmap_scale);
 }
 
 int cmd_diff(int argc, char **argv)
@@ -38,15 +39,15 @@ int cmd_diff(int argc, char **argv)
     static double exposure, heatmap_scale;
     static int channel;
     static const cli_option opts[] = {
-        {"mask", "M.exr", "compare only where the mask's alpha (or its first channel without alpha) is > 0.5", OPT_STRING,
-         &mask_path},
+        {"mask", "M.exr", "compare only where the mask's alpha (or its first channel without alpha) is > 0.5",
+         OPT_STRING, &mask_path},
         {"json", NULL, "print one JSON object instead of text", OPT_FLAG, &json},
         {"heatmap", "OUT.png", "write a false-colour (viridis) image of the per-pixel error", OPT_STRING, &heatmap},
         {"heatmap-scale", "E", "error shown as the top colour (default: the largest per-pixel error)", OPT_FLOAT,
          &heatmap_scale, 1e-30, 1e30},
-        {"exposure", "EV", "exposure of the tone mapping behind the PSNR, in stops (default 0)", OPT_FLOAT, &exposure, -30,
-         30},
-        {"channel", "C", "compare R, G, B or the luminance Y (default rgb)", OPT_CHOICE, &channel, 0, 0,
+        {"exposure", "EV", "exposure of the tone mapping behind the PSNR, in stops (default 0)", OPT_FLOAT, &exposure,
+         -30, 30},
+        {"channel", "C", "compare R, G, B, or the luminance Y; default rgb", OPT_CHOICE, &channel, 0, 0,
          metrics_channel_names},
         {NULL},
     };
@@ -87,8 +88,8 @@ int cmd_diff(int argc, char **argv)
     // The loader replaced the files' NaN/Inf samples by 0 before metrics_compute saw them: count them here.
     m.nonfinite_test += ia.nonfinite_replaced;
     m.nonfinite_ref += ib.nonfinite_replaced;
-    if (heatmap &&
-        (r = metrics_heatmap_write(heatmap, &a, &b, mask_path ? &mask : NULL, &mo, heatmap_scale, g_cli.force, &scale_used)))
+    if (heatmap && (r = metrics_heatmap_write(heatmap, &a, &b, mask_path ? &mask : NULL, &mo, heatmap_scale, g_cli.force,
+                                              &scale_used)))
         goto done;
 
     if (json) {
