@@ -7,6 +7,17 @@
 B=$1
 T=$2
 rm -rf "$T" && mkdir -p "$T" || exit 1
+# Under ASan the test environment preloads the Vulkan driver (tests/CMakeLists.txt). Give it to bounce and
+# bounce_bench only, through wrappers: loaded into every grep and python3 it costs seconds each.
+if [ -n "${LD_PRELOAD:-}" ]; then
+    mkdir -p "$T/bin"
+    for exe in "$B" "$(dirname "$B")/bounce_bench"; do
+        printf '#!/bin/sh\nLD_PRELOAD="%s" exec "%s" "$@"\n' "$LD_PRELOAD" "$exe" >"$T/bin/$(basename "$exe")"
+        chmod +x "$T/bin/$(basename "$exe")"
+    done
+    unset LD_PRELOAD
+    B="$T/bin/$(basename "$B")"
+fi
 PASS=0
 FAIL=0
 check() {

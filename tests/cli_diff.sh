@@ -4,11 +4,8 @@
 # heatmap PNG (written, never overwritten unasked), and one error line with exit code 2 for every bad input.
 source "$(dirname "$0")/cli.sh" "$@"
 
-# Under ASan the test environment preloads the Vulkan CPU driver into every process (tests/CMakeLists.txt). Only bounce
-# needs it: python3 takes seconds to start with LLVM preloaded, so the helpers here run without it.
-BOUNCE_LD_PRELOAD=${LD_PRELOAD-}
-unset LD_PRELOAD
-run_bounce() { LD_PRELOAD=$BOUNCE_LD_PRELOAD "$B" "$@"; }
+# (Under ASan, cli.sh gives the preloaded Vulkan driver to bounce only: python3 and grep run without it.)
+run_bounce() { "$B" "$@"; }
 
 have_py=0
 command -v python3 >/dev/null && have_py=1
