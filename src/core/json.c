@@ -1,6 +1,8 @@
 #include "core/json.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 
 static void indent(json_writer *j)
 {
@@ -99,8 +101,17 @@ void json_string(json_writer *j, const char *s)
 void json_number(json_writer *j, double v)
 {
     begin_value(j);
-    if (!isfinite(v)) fputs("null", j->f);
-    else fprintf(j->f, "%.9g", v);
+    if (!isfinite(v)) {
+        fputs("null", j->f);
+        return;
+    }
+    // The shortest of %.9g .. %.17g that reads back as the same double: short when it can be, exact always.
+    char buf[40];
+    for (int prec = 9; prec <= 17; prec++) {
+        snprintf(buf, sizeof buf, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v) break;
+    }
+    fputs(buf, j->f);
 }
 
 void json_int(json_writer *j, int64_t v)

@@ -1,5 +1,6 @@
 // A streaming JSON writer (no parser): --json outputs and benchmark results.
-// Commas and nesting are tracked; numbers that are not finite are written as null.
+// Commas and nesting are tracked; numbers are written exactly (they read back as the same double) and those
+// that are not finite as null.
 #pragma once
 #include <stdbool.h>
 #include <stdint.h>
