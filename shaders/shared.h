@@ -203,6 +203,94 @@ SHARED_STRUCT(rt_trace_params) {
 };
 SHARED_SIZE(rt_trace_params, 16);
 
+// -- rt: the path tracer (src/passes/path.h, shaders/path_*.glsl, docs/path.md) --
+// path_trace.comp (and path_trace_f.comp without shaderFloat64) adds one sample to a band of image rows: one
+// invocation per pixel, 8x8 groups; the accumulation buffer of the band holds per pixel the running mean and
+// the sum of squared deviations (Welford), 2 vec4 per pixel, bound at the band's offset.
+#define PATH_LOCAL 8u
+#define PATH_BIND_FRAME 0          // path_frame (storage, readonly: lavapipe re-inlines uniform-buffer values into
+                                   // the shader at every descriptor push, which costs ~15 ms per dispatch)
+#define PATH_BIND_NODES 1          // rt_node[] (rt_bvh.glsl)
+#define PATH_BIND_TRIS 2           // rt_tri[]
+#define PATH_BIND_PRIMS 3          // path_prim[] per scene triangle (rt_hit.prim)
+#define PATH_BIND_VERTICES 4       // path_vertex[]
+#define PATH_BIND_MATERIALS 5      // path_material[]
+#define PATH_BIND_TEXTURES 6       // uint[]: uvec4 header per texture (texel offset, width, height, PATH_TEX_*), then RGBA8 texels
+#define PATH_BIND_LIGHTS 7         // gpu_light[] (renderer section; at least one entry)
+#define PATH_BIND_TABLE 8          // path_emitter[]: emissive triangles (light sampling) or, in the RSM diagnostic,
+                                   // reflecting triangles (area sampling); at least one entry
+#define PATH_BIND_ENV 9            // sampler2D: lat-long RGBA32F (bilinear for the background, texelFetch for light)
+#define PATH_BIND_ENV_TABLES 10    // float[]: marginal CDF (H+1), conditional CDFs (H rows of W+1), pdf (W x H, per sr)
+#define PATH_BIND_ACCUM 11         // vec4[2 per pixel of the band]: mean, M2
+#define PATH_BIND_DISPATCH 12      // path_dispatch of this dispatch, bound at its slot (PATH_DISPATCH_STRIDE bytes
+                                   // apart). Not push constants: lavapipe inlines push-constant values that reach
+                                   // control flow into the shader and recompiles it for every new value (docs/path.md)
+#define PATH_DISPATCH_STRIDE 256u  // the largest minStorageBufferOffsetAlignment Vulkan allows
+#define PATH_MAX_DISPATCHES 1024u  // per submission
+
+#define PATH_FLAG_ENV 1u           // an environment map is bound
+#define PATH_FLAG_ENV_NEE 2u       // next-event estimation of the environment (importance-sampled map)
+#define PATH_FLAG_EMITTER_NEE 4u   // next-event estimation of emissive triangles
+#define PATH_FLAG_BSDF_HITS 8u     // emission/environment reached by BSDF sampling counts (MIS-weighted when NEE also does)
+#define PATH_FLAG_JITTER 16u       // uniform jitter over the pixel (else its centre)
+#define PATH_FLAG_RSM_DIAGNOSTIC 32u // one bounce of spot/directional light, indirect visibility ignored
+#define PATH_FLAG_ALPHA_MASK 64u   // some material is alpha-masked: rays pass through texels below the cutoff
+#define PATH_BOUNCES_UNLIMITED 0xFFFFFFFFu
+#define PATH_TEX_WRAP_S_SHIFT 0u   // 2 bits each: 0 repeat, 1 clamp, 2 mirrored repeat (scene_wrap)
+#define PATH_TEX_WRAP_T_SHIFT 2u
+#define PATH_TEX_NEAREST 16u
+
+SHARED_STRUCT(path_frame) {
+    mat4 inv_view_proj;     // the camera (camera.h): ray through inv_view_proj * (ndc, 0) and (ndc, 0.5)
+    mat4 map_from_world;    // environment direction in the map = map_from_world * world direction
+    mat4 world_from_map;    // and back (the --rotate rotation)
+    uvec4 size;             // x width, y height, z light count, w PATH_FLAG_*
+    uvec4 counts;           // x bounces (PATH_BOUNCES_UNLIMITED), y table entries, z reflections before Russian
+                            // roulette, w most reflections of a path (a safety cap, see docs/path.md)
+    uvec4 seed;             // xyz: the seed's three 32-bit words, w: unused
+    uvec4 env_size;         // x W, y H, z offset of the conditional CDFs, w offset of the pdf table (floats)
+    vec4 env;               // x radiance scale, y (diagnostic) total reflecting area m^2, z, w unused
+};
+SHARED_SIZE(path_frame, 272);
+
+// Per scene triangle: its three vertex indices and its material.
+SHARED_STRUCT(path_prim) {
+    uint i0, i1, i2, material;
+};
+SHARED_SIZE(path_prim, 16);
+
+SHARED_STRUCT(path_vertex) {
+    vec4 position_u;        // xyz world position, w texcoord u
+    vec4 normal_v;          // xyz unit world normal, w texcoord v
+    vec4 color;             // COLOR_0 (linear), multiplies the base colour
+};
+SHARED_SIZE(path_vertex, 48);
+
+SHARED_STRUCT(path_material) {
+    vec4 base_color;        // linear RGBA factor
+    vec4 emissive;          // rgb emitted radiance factor (strength applied); w: light-sampling density per unit
+                            // area, p_A = luminance(emissive) / sum over emitters of area * luminance (0 = none)
+    vec4 params;            // x metallic, y roughness, z alpha cutoff, w unused
+    uvec4 flags;            // x MATERIAL_* bits, y base colour texture + 1 (0 = none), z emissive texture + 1, w unused
+};
+SHARED_SIZE(path_material, 64);
+
+// A triangle of the sampling table and the cumulative probability up to and including it.
+SHARED_STRUCT(path_emitter) {
+    uint prim;
+    float cdf;
+    uint pad0, pad1;
+};
+SHARED_SIZE(path_emitter, 16);
+
+SHARED_STRUCT(path_dispatch) {
+    uint row0;              // first image row of the band
+    uint rows;              // rows in the band
+    uint sample_index;      // the sample this dispatch adds (0 = the first; the accumulation starts zeroed)
+    uint pad0;
+};
+SHARED_SIZE(path_dispatch, 16);
+
 
 // ---- section: prt (transport bake, relighting) ------------------------------------------------------------
 

@@ -51,5 +51,6 @@ typedef struct render_method {
 } render_method;
 extern const render_method render_method_raster;
 extern const render_method render_method_rsm;
+extern const render_method render_method_path;
 
 int cmd_render(int argc, char **argv);

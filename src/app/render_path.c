@@ -1,0 +1,94 @@
+// --method path: the Monte Carlo reference (passes/path.h, docs/path.md). Writes the mean radiance and an EXR
+// layer "variance" (variance.R/G/B: the estimated variance of each pixel's mean, s^2 / n).
+#include <stdlib.h>
+#include <string.h>
+
+#include "app/render.h"
+#include "core/util.h"
+#include "passes/path.h"
+
+static struct {
+    long spp, seed;
+    const char *bounces;
+    bool jitter;
+    int strategy, diagnostic;
+} path_opt;
+
+static const cli_option path_options[] = {
+    {"spp", "N", "samples per pixel (default 64; the variance layer needs N >= 2)", OPT_INT, &path_opt.spp, 1, 1 << 24},
+    {"bounces", "B", "indirect bounces: 0 = direct light with shadows only, B = at most B, inf or -1 = unlimited "
+                     "with Russian roulette (default inf)", OPT_STRING, &path_opt.bounces},
+    {"seed", "S", "random seed (default 0): the same command and seed give the same image bit for bit", OPT_INT,
+     &path_opt.seed, 0, 9007199254740991.0},
+    {"jitter", NULL, "sample uniformly over each pixel (a box filter) instead of at its centre like the raster methods",
+     OPT_FLAG, &path_opt.jitter},
+    {"strategy", "S", "how emitters and the environment are reached: mis (light and BSDF sampling, power heuristic; "
+                      "default), light, bsdf", OPT_CHOICE, &path_opt.strategy, 0, 0, path_strategy_names},
+    {"diagnostic", "D", "none (default) or rsm: one bounce of spot/directional light from directly lit surfaces with "
+                        "the visibility of the indirect segment ignored, indirect radiance only (what RSM approximates)",
+     OPT_CHOICE, &path_opt.diagnostic, 0, 0, path_mode_names},
+    {NULL},
+};
+
+static void path_reset(void)
+{
+    memset(&path_opt, 0, sizeof path_opt);
+    path_opt.spp = 64;
+    path_opt.bounces = "inf";
+}
+
+// "inf", "-1" or 0 .. PATH_MAX_BOUNCES.
+static bn_result parse_bounces(const char *s, int *out)
+{
+    long v;
+    if (!strcmp(s, "inf") || !strcmp(s, "-1")) {
+        *out = PATH_BOUNCES_INFINITE;
+        return BN_OK;
+    }
+    if (!parse_int(s, 0, PATH_MAX_BOUNCES, &v)) {
+        log_error("--bounces %s: expected 0 .. %d, inf or -1", s, PATH_MAX_BOUNCES);
+        return BN_EINPUT;
+    }
+    *out = (int)v;
+    return BN_OK;
+}
+
+static bn_result render_path(render_job *job)
+{
+    gpu_context *ctx = job->ctx;
+    path_settings set = {.seed = (uint64_t)path_opt.seed, .jitter = path_opt.jitter, .strategy = (path_strategy)path_opt.strategy,
+                         .mode = (path_mode)path_opt.diagnostic, .env_scale = (float)job->opt->env_scale, .progress = true};
+    bn_result r = parse_bounces(path_opt.bounces, &set.bounces);
+    if (r) return r;
+    memcpy(set.env_rotation, job->env_rotation, sizeof set.env_rotation);
+    path_tracer pt;
+    if ((r = path_tracer_create(ctx, job->scene, job->env, &job->camera, &set, &pt))) return r;
+    log_verbose("path: %u x %u, %ld spp, bounces %s, strategy %s%s, %u sampling-table triangles, bands of %u rows", pt.width,
+                pt.height, path_opt.spp, path_opt.bounces, path_strategy_names[set.strategy],
+                set.mode == PATH_MODE_RSM_DIAGNOSTIC ? ", RSM diagnostic" : "", pt.table_count, pt.band_rows);
+    if ((r = path_tracer_add_samples(ctx, &pt, (uint32_t)path_opt.spp))) goto done;
+    float *variance = NULL;
+    if ((r = path_tracer_read(ctx, &pt, &job->out, pt.samples >= 2 ? &variance : NULL))) goto done;
+    if (variance) {
+        job->aov_storage[job->aov_count] = variance;
+        job->aovs[job->aov_count++] = (exr_layer){.name = "variance", .channels = 3, .data = variance};
+    } else {
+        log_warn("path: one sample per pixel has no variance estimate; the variance layer is left out");
+    }
+    job->scope_names[job->scope_count] = path_scope_names[PATH_SCOPE_TRACE];
+    job->scope_ms[job->scope_count++] = pt.gpu_ms;
+    job->wall_ms = pt.wall_ms;
+    log_verbose("path: %u submissions, %u dispatches, %.1f M samples/s (wall)", pt.submits, pt.dispatches,
+                1e-3 * (double)pt.width * pt.height * pt.samples / pt.wall_ms);
+done:
+    path_tracer_destroy(ctx, &pt);
+    return r;
+}
+
+const render_method render_method_path = {
+    .name = "path",
+    .summary = "Monte Carlo path tracing (the reference): Lambert, emission, environment and punctual lights, MIS",
+    .run = render_path,
+    .options = path_options,
+    .reset = path_reset,
+};
