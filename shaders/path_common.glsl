@@ -34,7 +34,7 @@ vec4 rng4(uvec2 px, uint sample_index, uint dim, uvec3 seed)
 #define DIM_PIXEL 0u    // jitter (camera vertex only)
 #define DIM_ENV 1u      // environment light sample: texel row, column, position in the texel (4 numbers)
 #define DIM_EMITTER 2u  // emitter: triangle, 2 barycentric numbers
-#define DIM_BSDF 3u     // BSDF direction (2 numbers), Russian roulette (1)
+#define DIM_BSDF 3u     // BSDF lobe and direction (3 numbers), Russian roulette (1)
 #define DIM_AREA 4u     // RSM diagnostic: reflecting triangle and point
 
 // ---- sampling -----------------------------------------------------------------------------------------------------

@@ -5,6 +5,7 @@
 #include "shared.h"
 #include "common.glsl"
 #include "lights.glsl"
+#include "brdf.glsl"
 #define RT_NODES_BINDING PATH_BIND_NODES
 #define RT_TRIS_BINDING PATH_BIND_TRIS
 #include "rt_bvh.glsl"
@@ -74,6 +75,7 @@ struct surface {
     vec3 emission;    // emitted radiance towards the ray's origin (0 for the unlit side)
     uint material;
     uint mflags;
+    brdf_params brdf; // PATH_FLAG_GLOSSY: the glossy BRDF's parameters at the point
     bool reflects;    // false for the back of a single-sided material and for unlit materials
 };
 
@@ -110,6 +112,7 @@ surface surface_build(uint prim, float u, float v, vec3 p, vec3 ng, vec3 dir)
     if (m.flags.y != 0u) base *= tex_sample(m.flags.y - 1u, uv);
     s.albedo = base.rgb;
     s.alpha = base.a;
+    if (has_flag(PATH_FLAG_GLOSSY)) s.brdf = brdf_from_material(base.rgb, m.params.x, m.params.y);
     bool lit_side = front || two_sided;
     s.emission = lit_side ? material_emission(m, uv) : vec3(0.0);
     s.reflects = lit_side && (m.flags.x & MATERIAL_UNLIT) == 0u;
@@ -205,6 +208,36 @@ vec3 triangle_point(uint prim, vec2 u, out vec2 bc, out vec3 n)
     return (1.0 - bc.x - bc.y) * a + bc.x * b + bc.y * c;
 }
 
+// ---- the BSDF: Lambert with the base colour, or the glossy BRDF (brdf.glsl); wo points to the viewer ----------------
+vec3 bsdf_f(surface s, vec3 wi, vec3 wo)
+{
+    if (has_flag(PATH_FLAG_GLOSSY)) return brdf_eval(s.brdf, s.ns, wi, wo);
+    return dot(s.ns, wi) > 0.0 ? s.albedo / PI : vec3(0.0);
+}
+// The density (per sr) bsdf_sample draws wi from.
+float bsdf_pdf(surface s, vec3 wi, vec3 wo)
+{
+    if (has_flag(PATH_FLAG_GLOSSY)) return brdf_pdf(s.brdf, s.ns, wi, wo);
+    return max(dot(s.ns, wi), 0.0) / PI;
+}
+// wi with its pdf and the path weight f cos / pdf; false when the sample carries nothing. Lambert: cosine-weighted,
+// weight = albedo. Glossy: brdf_sample's lobe mixture. u.xyz used.
+bool bsdf_sample(surface s, vec3 wo, vec3 u, out vec3 wi, out float pdf, out vec3 weight)
+{
+    if (has_flag(PATH_FLAG_GLOSSY)) {
+        if (!brdf_sample(s.brdf, s.ns, wo, u.x, u.y, u.z, wi, pdf)) return false;
+        wi = normalize(wi);
+        float c = dot(s.ns, wi);
+        weight = brdf_eval(s.brdf, s.ns, wi, wo) * (max(c, 0.0) / pdf);
+        return c > 0.0 && max(weight.r, max(weight.g, weight.b)) > 0.0;
+    }
+    wi = sample_cosine(s.ns, u.xy);
+    float c = dot(s.ns, wi);
+    pdf = c / PI;
+    weight = s.albedo;
+    return c > 0.0;
+}
+
 // ---- estimators ---------------------------------------------------------------------------------------------------
 vec3 camera_ray(uvec2 px, uint si, out vec3 org)
 {
@@ -244,6 +277,7 @@ vec3 trace_sample(uvec2 px, uint si)
     uint k = 0u;          // the current path vertex
     uint next = 0u;       // its next light sample: 0 .. nlights-1 punctual lights, nlights env, nlights+1 emitter, then BSDF
     surface s;
+    vec3 wo = vec3(0.0); // towards the previous vertex (the viewer of s)
     for (;;) {
         rt_hit hit;
         uint tri;
@@ -276,6 +310,7 @@ vec3 trace_sample(uvec2 px, uint si)
                 break;
             }
             s = surface_at(hit.prim, tri, hit.u, hit.v, dir);
+            wo = -dir;
             if (diagnostic) {
                 if (!s.reflects || frame.counts.y == 0u) break;
                 vec4 u = rng4(px, si, DIM_AREA, seed);
@@ -316,7 +351,6 @@ vec3 trace_sample(uvec2 px, uint si)
         }
 
         // The next ray from vertex s: a light sample that can carry light, or the continuation.
-        vec3 f = s.albedo / PI; // Lambert
         bool have_ray = false;
         while (!have_ray) {
             uint n = next++;
@@ -332,7 +366,7 @@ vec3 trace_sample(uvec2 px, uint si)
                 if (max(e.r, max(e.g, e.b)) <= 0.0 || dot(s.ng, to_light) <= 0.0) continue;
                 dir = to_light;
                 tmax = type == LIGHT_DIRECTIONAL ? 1.0 / 0.0 : dist;
-                pending = beta * f * e;
+                pending = beta * bsdf_f(s, to_light, wo) * e;
                 have_ray = max(pending.r, max(pending.g, pending.b)) > 0.0;
             } else if (diagnostic) {
                 break;
@@ -342,10 +376,10 @@ vec3 trace_sample(uvec2 px, uint si)
                 vec3 wi = env_sample(rng4(px, si, PATH_DIMS * k + DIM_ENV, seed), t);
                 float cs = dot(s.ns, wi), pl = env_pdf(t);
                 if (cs <= 0.0 || dot(s.ng, wi) <= 0.0 || !(pl > 0.0)) continue;
-                float w = has_flag(PATH_FLAG_BSDF_HITS) ? mis_power(pl, cs / PI) : 1.0;
+                float w = has_flag(PATH_FLAG_BSDF_HITS) ? mis_power(pl, bsdf_pdf(s, wi, wo)) : 1.0;
                 dir = wi;
                 tmax = 1.0 / 0.0;
-                pending = beta * f * env_texel(t) * (cs * w / pl);
+                pending = beta * bsdf_f(s, wi, wo) * env_texel(t) * (cs * w / pl);
                 have_ray = true;
             } else if (n == nlights + 1u) { // emissive triangle by area x luminance, a uniform point on it
                 if (!has_flag(PATH_FLAG_EMITTER_NEE)) continue;
@@ -362,24 +396,24 @@ vec3 trace_sample(uvec2 px, uint si)
                 if (!(d2 > 0.0) || cs <= 0.0 || dot(s.ng, wi) <= 0.0 || cl <= 0.0 || !(pl > 0.0) ||
                     !any(greaterThan(e.emission, vec3(0.0))))
                     continue;
-                float w = has_flag(PATH_FLAG_BSDF_HITS) ? mis_power(pl, cs / PI) : 1.0;
+                float w = has_flag(PATH_FLAG_BSDF_HITS) ? mis_power(pl, bsdf_pdf(s, wi, wo)) : 1.0;
                 dir = rt_offset_ray(y, e.ng) - org; // to just before the emitter (e.ng faces x): t < 1
                 tmax = 1.0;
-                pending = beta * f * e.emission * (cs * w / pl);
+                pending = beta * bsdf_f(s, wi, wo) * e.emission * (cs * w / pl);
                 have_ray = true;
-            } else { // continue the path by sampling the BSDF: cosine-weighted, so f cos / pdf = rho
+            } else { // continue the path by sampling the BSDF
                 // At the last vertex B allows, the continuation can only find emission or the environment.
                 if (k == B && (!has_flag(PATH_FLAG_BSDF_HITS) || (!has_flag(PATH_FLAG_ENV) && frame.counts.y == 0u))) break;
                 vec4 u = rng4(px, si, PATH_DIMS * k + DIM_BSDF, seed);
-                vec3 wi = sample_cosine(s.ns, u.xy);
-                float cs = dot(s.ns, wi);
-                if (cs <= 0.0 || dot(s.ng, wi) <= 0.0) break; // below the true surface: carries nothing
-                pdf_bsdf = cs / PI;
-                beta *= s.albedo;
+                vec3 wi, weight;
+                float pdf;
+                if (!bsdf_sample(s, wo, u.xyz, wi, pdf, weight) || dot(s.ng, wi) <= 0.0) break; // nothing, or below the true surface
+                pdf_bsdf = pdf;
+                beta *= weight;
                 if (B == PATH_BOUNCES_UNLIMITED && k + 1u >= frame.counts.z) {
                     // Russian roulette (Arvo & Kirk 1990): survive with q = min(max(beta), 0.95), weight 1/q.
                     float q = min(max(beta.r, max(beta.g, beta.b)), 0.95);
-                    if (u.z >= q) break;
+                    if (u.w >= q) break;
                     beta /= q;
                 }
                 kind = RAY_EXTEND;

@@ -235,6 +235,7 @@ SHARED_SIZE(rt_trace_params, 16);
 #define PATH_FLAG_JITTER 16u       // uniform jitter over the pixel (else its centre)
 #define PATH_FLAG_RSM_DIAGNOSTIC 32u // one bounce of spot/directional light, indirect visibility ignored
 #define PATH_FLAG_ALPHA_MASK 64u   // some material is alpha-masked: rays pass through texels below the cutoff
+#define PATH_FLAG_GLOSSY 128u      // the glossy BRDF of scene/brdf.h (brdf.glsl) instead of Lambert with the base colour
 #define PATH_BOUNCES_UNLIMITED 0xFFFFFFFFu
 #define PATH_TEX_WRAP_S_SHIFT 0u   // 2 bits each: 0 repeat, 1 clamp, 2 mirrored repeat (scene_wrap)
 #define PATH_TEX_WRAP_T_SHIFT 2u

@@ -16,6 +16,9 @@
 //  - the same seed gives a bit-identical image whatever the split into dispatches and submissions; another seed
 //    a different one;
 //  - a base-colour texture (nearest, sRGB) and an alpha mask;
+//  - the glossy BRDF (scene/brdf.h): a point light's highlight pixel by pixel against the C brdf_eval, and the
+//    radiance at normal incidence under a sky against its closed form (the lobe integrates exactly per texel row),
+//    for each strategy (so brdf_sample and brdf_pdf must agree);
 //  - the RSM diagnostic: a lit wall and a floor, the floor's one-bounce radiance against the form-factor closed
 //    form, unchanged by an occluder between the two (visibility ignored), while the full path tracer sees it.
 #include <math.h>
@@ -26,6 +29,7 @@
 #include "gpu_test.h"
 #include "image/envmap.h"
 #include "passes/path.h"
+#include "scene/brdf.h"
 #include "scene/build.h"
 #include "sh/sh.h"
 
@@ -664,6 +668,111 @@ static void test_texture_and_mask(void)
     scene_free(&s);
 }
 
+typedef struct glossy_arg {
+    scene_material m;
+    scene_light l;
+    vec3 eye;
+} glossy_arg;
+
+static void fill_glossy(vec3 p, double out[3], const void *arg)
+{
+    const glossy_arg *a = arg;
+    const float base[3] = {a->m.base_color[0], a->m.base_color[1], a->m.base_color[2]};
+    brdf_params bp = brdf_from_material(&a->m, base);
+    vec3 to = v3_sub(v3_load(a->l.position), p), wo = v3_norm(v3_sub(a->eye, p));
+    double d2 = v3_dot(to, to);
+    vec3 wi = v3_scale(to, 1.0f / sqrtf((float)d2));
+    float f[3];
+    brdf_eval(&bp, v3(0, 1, 0), wi, wo, f);
+    double E = a->l.intensity * wi.y / d2;
+    for (int c = 0; c < 3; c++) out[c] = f[c] * E * a->l.color[c];
+}
+
+// An orthographic camera looking straight down at the floor: every pixel sees it at normal incidence.
+static void top_camera(render_camera *c, uint32_t w, uint32_t h)
+{
+    memset(c, 0, sizeof *c);
+    c->width = w, c->height = h, c->ortho = true, c->znear = 0.1f, c->zfar = 10;
+    c->view = m4_look_at(v3(0, 3, 0), v3(0, 0, 0), v3(0, 0, -1));
+    c->proj = m4_ortho(0.8f, 0.8f * h / w, 0.1f, 10);
+    camera_update(c);
+}
+
+static void test_glossy(void)
+{
+    scene_material m = scene_material_diffuse("glossy", 0.8f, 0.6f, 0.4f);
+    m.metallic = 0.3f, m.roughness = 0.6f; // e = 2 / 0.6^4 - 2 = 13.4
+    {
+        scene_builder b;
+        scene_builder_init(&b, "glossy plane");
+        add_floor(&b, scene_builder_add_material(&b, &m), 1);
+        glossy_arg a = {.m = m, .l = scene_light_point("bulb", v3(0.1f, 0.9f, -0.5f), 3.0f, v3(1, 1, 1)), .eye = v3(0, 2.2f, 1.2f)};
+        scene_builder_add_light(&b, &a.l);
+        scene s;
+        scene_builder_finish(&b, &s);
+        render_camera cam;
+        overhead_camera(&cam, 32, 32);
+        double *exp = floor_expected(&cam, 1, 0.02f, fill_glossy, &a);
+        result r;
+        path_settings set = settings(0, PATH_STRATEGY_MIS);
+        set.glossy = true;
+        if (render(&s, NULL, &cam, &set, 2, &r)) {
+            check_exact("glossy BRDF: point light, against C brdf_eval", &r, exp);
+            // The diffuse term is at most rho_d / pi * I / h^2 (right under the light, h = 0.9).
+            const float base[3] = {0.8f, 0.6f, 0.4f};
+            brdf_params bp = brdf_from_material(&m, base);
+            double peak = 0, diffuse_peak = bp.diffuse[0] / M_PI * a.l.intensity / (0.9 * 0.9);
+            for (int i = 0; i < 32 * 32; i++)
+                if (isfinite(exp[3 * i])) peak = fmax(peak, exp[3 * i]);
+            printf("  %-52s highlight peak %.3f against the diffuse term's largest %.3f\n", "", peak, diffuse_peak);
+            CHECK(peak > 1.5 * diffuse_peak, "the highlight should be in the image (%g vs %g)", peak, diffuse_peak);
+            result_free(&r);
+        }
+        free(exp);
+        scene_free(&s);
+    }
+    {
+        scene_builder b;
+        scene_builder_init(&b, "glossy plane");
+        add_floor(&b, scene_builder_add_material(&b, &m), 1);
+        scene s;
+        scene_builder_finish(&b, &s);
+        envmap_sky sky = envmap_sky_default;
+        sky.sun_deg = 10, sky.elev_deg = 60, sky.illum = 20;
+        image env;
+        BN_CHECK(envmap_sky_generate(&sky, 128, &env) == BN_OK);
+        // At normal incidence (wo = n) r(wi) . wo = cos(theta_i), so f cos = rho_d/pi c + rho_s (e+2)/(2pi) c^(e+1)
+        // and over a texel of row j: sum L (2pi/W) [rho_d/pi (c0^2 - c1^2)/2 + rho_s/(2pi) (c0^(e+2) - c1^(e+2))].
+        const float base[3] = {0.8f, 0.6f, 0.4f};
+        brdf_params bp = brdf_from_material(&m, base);
+        double val[3] = {0, 0, 0}, e = bp.exponent;
+        for (uint32_t j = 0; j < env.height / 2; j++) {
+            double c0 = cos(M_PI * j / env.height), c1 = cos(M_PI * (j + 1) / env.height);
+            for (int c = 0; c < 3; c++) {
+                double w = 2 * M_PI / env.width *
+                           (bp.diffuse[c] / M_PI * (c0 * c0 - c1 * c1) / 2 + bp.specular[c] / (2 * M_PI) * (pow(c0, e + 2) - pow(c1, e + 2)));
+                for (uint32_t i = 0; i < env.width; i++) val[c] += image_at(&env, i, j)[c] * w;
+            }
+        }
+        render_camera cam;
+        top_camera(&cam, 16, 16);
+        double *exp = floor_expected(&cam, 1, 0.02f, fill_constant, val);
+        for (int st = 0; st < 3; st++) {
+            result r;
+            path_settings set = settings(0, (path_strategy)st);
+            set.glossy = true;
+            if (!render(&s, &env, &cam, &set, st == PATH_STRATEGY_BSDF ? 512 : 128, &r)) continue;
+            char what[96];
+            snprintf(what, sizeof what, "glossy BRDF under a sky, normal incidence, %s", path_strategy_names[st]);
+            check_mean(what, &r, exp);
+            result_free(&r);
+        }
+        free(exp);
+        image_free(&env);
+        scene_free(&s);
+    }
+}
+
 typedef struct diag_arg {
     vec3 wall[4];
     double L_wall[3], rho_floor[3];
@@ -744,7 +853,7 @@ int main(void)
     struct { const char *name; void (*fn)(void); } tests[] = {
         {"punctual lights", test_punctual}, {"constant map", test_constant_map}, {"furnace", test_furnace},
         {"area light", test_area_light}, {"environment sampling", test_env_sampling}, {"convergence", test_convergence},
-        {"determinism", test_determinism}, {"texture and mask", test_texture_and_mask}, {"RSM diagnostic", test_rsm_diagnostic},
+        {"determinism", test_determinism}, {"texture and mask", test_texture_and_mask}, {"glossy BRDF", test_glossy}, {"RSM diagnostic", test_rsm_diagnostic},
     };
     for (size_t i = 0; i < sizeof tests / sizeof *tests; i++) {
         double t0 = time_now_s();

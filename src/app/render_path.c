@@ -11,8 +11,10 @@ static struct {
     long spp, seed;
     const char *bounces;
     bool jitter;
-    int strategy, diagnostic;
+    int strategy, diagnostic, brdf;
 } path_opt;
+
+static const char *const brdf_names[] = {"lambert", "glossy", NULL};
 
 static const cli_option path_options[] = {
     {"spp", "N", "samples per pixel (default 64; the variance layer needs N >= 2)", OPT_INT, &path_opt.spp, 1, 1 << 24},
@@ -24,6 +26,9 @@ static const cli_option path_options[] = {
      OPT_FLAG, &path_opt.jitter},
     {"strategy", "S", "how emitters and the environment are reached: mis (light and BSDF sampling, power heuristic; "
                       "default), light, bsdf", OPT_CHOICE, &path_opt.strategy, 0, 0, path_strategy_names},
+    {"brdf", "B", "lambert (base colour / pi, as the raster methods; default) or glossy (scene/brdf.h: Lambert + "
+                  "normalised Phong from metallic and roughness, the BRDF of PRT's glossy transport)", OPT_CHOICE,
+     &path_opt.brdf, 0, 0, brdf_names},
     {"diagnostic", "D", "none (default) or rsm: one bounce of spot/directional light from directly lit surfaces with "
                         "the visibility of the indirect segment ignored, indirect radiance only (what RSM approximates)",
      OPT_CHOICE, &path_opt.diagnostic, 0, 0, path_mode_names},
@@ -57,14 +62,14 @@ static bn_result render_path(render_job *job)
 {
     gpu_context *ctx = job->ctx;
     path_settings set = {.seed = (uint64_t)path_opt.seed, .jitter = path_opt.jitter, .strategy = (path_strategy)path_opt.strategy,
-                         .mode = (path_mode)path_opt.diagnostic, .env_scale = (float)job->opt->env_scale, .progress = true};
+                         .mode = (path_mode)path_opt.diagnostic, .glossy = path_opt.brdf == 1, .env_scale = (float)job->opt->env_scale, .progress = true};
     bn_result r = parse_bounces(path_opt.bounces, &set.bounces);
     if (r) return r;
     memcpy(set.env_rotation, job->env_rotation, sizeof set.env_rotation);
     path_tracer pt;
     if ((r = path_tracer_create(ctx, job->scene, job->env, &job->camera, &set, &pt))) return r;
-    log_verbose("path: %u x %u, %ld spp, bounces %s, strategy %s%s, %u sampling-table triangles, bands of %u rows", pt.width,
-                pt.height, path_opt.spp, path_opt.bounces, path_strategy_names[set.strategy],
+    log_verbose("path: %u x %u, %ld spp, bounces %s, strategy %s, brdf %s%s, %u sampling-table triangles, bands of %u rows",
+                pt.width, pt.height, path_opt.spp, path_opt.bounces, path_strategy_names[set.strategy], brdf_names[path_opt.brdf],
                 set.mode == PATH_MODE_RSM_DIAGNOSTIC ? ", RSM diagnostic" : "", pt.table_count, pt.band_rows);
     if ((r = path_tracer_add_samples(ctx, &pt, (uint32_t)path_opt.spp))) goto done;
     float *variance = NULL;

@@ -3,8 +3,9 @@
 // images subtract from theirs pixel by pixel. docs/path.md has the estimator with every pdf, MIS, next-event
 // estimation, Russian roulette, the RNG, the variance estimate, the RSM diagnostic and the measured speed.
 //
-// Surfaces: Lambertian (base colour factor x base colour texture x COLOR_0), emission (factor x strength x
-// emissive texture) as radiance, alpha masks. Lights: the punctual lights (KHR_lights_punctual units and
+// Surfaces: Lambertian (base colour factor x base colour texture x COLOR_0) or, on request, the glossy BRDF of
+// scene/brdf.h (Lambert + normalised Phong from metallic/roughness, shared with PRT), emission (factor x strength
+// x emissive texture) as radiance, alpha masks. Lights: the punctual lights (KHR_lights_punctual units and
 // falloffs, lights.glsl) by next-event estimation with shadow rays; the environment map by importance sampling
 // of its texels (luminance x exact solid angle) and emissive triangles by area x emitted luminance, each
 // combined with BSDF sampling by the power heuristic. All triangles block light from both sides; a
@@ -13,9 +14,7 @@
 //
 // Work is split into bands of image rows (one dispatch = one sample for one band) and the dispatches into
 // submissions of about `submit_target_ms`, so that no dispatch runs for seconds on lavapipe and none comes near
-// a GPU watchdog. The glossy BRDF of issue 5 (src/scene/brdf.h) did not exist when this was written: every
-// material is Lambertian here; path_trace.glsl's surface struct and the three BSDF steps of trace_path (NEE
-// weight f, sampling, pdf for MIS) are where it plugs in.
+// a GPU watchdog.
 #pragma once
 #include "gpu/gpu.h"
 #include "image/image.h"
@@ -56,6 +55,9 @@ typedef struct path_settings {
     bool jitter;               // uniform jitter over the pixel (a box filter) instead of its centre
     path_strategy strategy;
     path_mode mode;
+    bool glossy;               // the glossy BRDF of scene/brdf.h from each material's metallic and roughness (what
+                               // PRT's glossy transport uses); false: Lambert with the base colour (as the raster
+                               // methods). The RSM diagnostic is always Lambertian.
     float env_scale;           // environment radiance multiplier
     double env_rotation[3][3]; // world direction = env_rotation * map direction (all zeros = identity)
     uint32_t rr_start;         // 0 = PATH_DEFAULT_RR_START
