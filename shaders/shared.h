@@ -294,6 +294,41 @@ SHARED_SIZE(path_dispatch, 16);
 
 
 // ---- section: prt (transport bake, relighting) ------------------------------------------------------------
+// The bake (src/passes/prt_bake.h, shaders/prt_bake*.comp, docs/prt.md): one workgroup of PRT_BAKE_LOCAL invocations
+// per vertex, each invocation taking every PRT_BAKE_LOCAL-th of the S stratified directions (neighbouring strata in
+// neighbouring lanes: coherent rays). Specialization constants: 0 order L, 1 channels (1 or 3), 2 PRT_BAKE_TRACE_*.
+// Transport arrays are plain floats: diffuse [vertex][k][channel], glossy [vertex][j][i][channel].
+#define PRT_BAKE_LOCAL 64u
+#define PRT_BAKE_CHUNKS 8u             // the previous pass's transport is bound as up to 8 ranges of chunk_vertices
+#define PRT_BAKE_TRACE_NONE 0u         // unshadowed: no rays
+#define PRT_BAKE_TRACE_ANY 1u          // shadowed direct pass: any-hit rays, R = V Y
+#define PRT_BAKE_TRACE_GATHER 2u       // closest hit: R = V Y + (1 - V) front a_h prev(h)
+#define PRT_BAKE_BIND_NODES 0          // rt_node[] (BVH over the bake mesh, prim = triangle)
+#define PRT_BAKE_BIND_TRIS 1           // rt_tri[]
+#define PRT_BAKE_BIND_VERTICES 2       // prt_bake_vertex[]
+#define PRT_BAKE_BIND_INDICES 3        // uint[]: the bake mesh's triangles
+#define PRT_BAKE_BIND_SH 4             // float[PRT_SH_TABLE_FLOATS]: sh_recurrence_table a_f, b_f, nmm_f (offsets below)
+#define PRT_BAKE_BIND_OUT 5            // float[]: diffuse transport of the dispatch's vertices
+#define PRT_BAKE_BIND_OUT_GLOSSY 6     // float[]: glossy matrices of the dispatch's vertices (glossy shader)
+#define PRT_BAKE_BIND_PREV 7           // 7 .. 7 + PRT_BAKE_CHUNKS - 1: previous transport, chunk c = vertices from c C
+#define PRT_SH_A 0u                    // a_lm at PRT_SH_A + 10 l + m
+#define PRT_SH_B 100u                  // b_lm at PRT_SH_B + 10 l + m
+#define PRT_SH_NMM 200u                // N_m^m at PRT_SH_NMM + m
+#define PRT_SH_TABLE_FLOATS 210u
+SHARED_STRUCT(prt_bake_vertex) {
+    vec4 position;         // xyz world
+    vec4 normal;           // xyz unit shading normal
+    vec4 albedo_exponent;  // rgb albedo gathered at hits, w Phong exponent (brdf.h)
+};
+SHARED_SIZE(prt_bake_vertex, 48);
+SHARED_STRUCT(prt_bake_push) {
+    uint first_vertex;     // of this dispatch (workgroup x = first_vertex + gl_WorkGroupID.x)
+    uint rays, sx, sy;     // S = sx * sy strata
+    uint seed;             // low ^ high word of the 64-bit seed
+    uint chunk_vertices;   // C, vertices per PREV binding
+    uint pad0, pad1;
+};
+SHARED_SIZE(prt_bake_push, 32);
 
 // ---- section: rsm (reflective shadow maps, gather) ---------------------------------------------------------
 // docs/rsm.md derives every quantity here. One RSM layer per spot or directional light (point lights get none),

@@ -246,17 +246,6 @@ static void test_subdivision(void)
     scene_free(&sc);
 }
 
-static void sphere_on_plane(scene *out, float albedo)
-{
-    scene_builder bd;
-    scene_builder_init(&bd, "sphere-on-plane");
-    scene_material mt = scene_material_diffuse("m", albedo, albedo, albedo);
-    int mat = scene_builder_add_material(&bd, &mt);
-    scene_builder_add_quad(&bd, "floor", mat, v3(-2, 0, 2), v3(4, 0, 0), v3(0, 0, -4), 8, 8);
-    scene_builder_add_uv_sphere(&bd, "ball", mat, m4_translate(v3(0, 0.6f, 0)), 0.5f, 24, 12);
-    scene_builder_finish(&bd, out);
-}
-
 static size_t file_size(const char *path)
 {
     FILE *f = fopen(path, "rb");
@@ -285,7 +274,7 @@ static void spit(const char *path, const uint8_t *b, size_t n)
 static void test_cache(void)
 {
     scene sc;
-    sphere_on_plane(&sc, 0.6f);
+    prt_test_sphere_on_plane(&sc, 0.6f);
     prt_settings st;
     prt_settings_default(&st, PRT_SHADOWED);
     st.order = 4, st.rays = 64, st.max_edge_m = 0;
@@ -335,7 +324,7 @@ static void test_cache(void)
     CHECK(prt_cache_read(path, &sc, &other, &r, why, sizeof why) == PRT_CACHE_STALE);
     // Another scene (one material changed).
     scene sc2;
-    sphere_on_plane(&sc2, 0.61f);
+    prt_test_sphere_on_plane(&sc2, 0.61f);
     CHECK(sc2.content_hash != sc.content_hash);
     CHECK(prt_cache_read(path, &sc2, &st, &r, why, sizeof why) == PRT_CACHE_STALE);
     CHECK(strstr(why, "another scene") != NULL, "%s", why);
@@ -433,7 +422,7 @@ static void test_cache(void)
 static void test_shadowed_reference(void)
 {
     scene sc;
-    sphere_on_plane(&sc, 0.6f);
+    prt_test_sphere_on_plane(&sc, 0.6f);
     prt_mesh m;
     CHECK(prt_mesh_build(&sc, 0, 0, &m) == BN_OK);
     rt_bvh bvh;

@@ -54,3 +54,15 @@ static inline double prt_test_rand(void)
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return (double)((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
 }
+
+// A 4 x 4 m floor (8 x 8 cells) and a ball of radius 0.5 m resting 0.1 m above it: 406 vertices.
+static inline void prt_test_sphere_on_plane(scene *out, float albedo)
+{
+    scene_builder bd;
+    scene_builder_init(&bd, "sphere-on-plane");
+    scene_material mt = scene_material_diffuse("m", albedo, albedo, albedo);
+    int mat = scene_builder_add_material(&bd, &mt);
+    scene_builder_add_quad(&bd, "floor", mat, v3(-2, 0, 2), v3(4, 0, 0), v3(0, 0, -4), 8, 8);
+    scene_builder_add_uv_sphere(&bd, "ball", mat, m4_translate(v3(0, 0.6f, 0)), 0.5f, 24, 12);
+    scene_builder_finish(&bd, out);
+}

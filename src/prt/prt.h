@@ -47,7 +47,7 @@
 #define PRT_DEFAULT_RAYS 1024u
 #define PRT_DEFAULT_BOUNCES 2       // interreflected
 #define PRT_AUTO_EDGE_FRACTION 32.0 // --max-edge auto: the scene's bounding-box diagonal / 32
-#define PRT_DEFAULT_MAX_VERTICES (1u << 20)
+#define PRT_DEFAULT_MAX_VERTICES 0u   // no budget (--max-edge auto still stops at 2^20 vertices)
 
 typedef enum prt_transport { PRT_UNSHADOWED, PRT_SHADOWED, PRT_INTERREFLECTED, PRT_GLOSSY, PRT_TRANSPORT_COUNT } prt_transport;
 typedef enum prt_encoding { PRT_ENCODING_F32, PRT_ENCODING_F16, PRT_ENCODING_COUNT } prt_encoding;
@@ -68,7 +68,7 @@ typedef struct prt_settings {
     prt_encoding encoding;   // how the cache stores the transport
 } prt_settings;
 
-// order 3, shadowed, 1024 rays, auto edge length, 2^20 vertices, seed 1, f32 (bounces per transport).
+// order 3, 1024 rays, auto edge length, no vertex budget, seed 1, f32; 2 bounces for interreflected, else 0.
 void prt_settings_default(prt_settings *s, prt_transport t);
 // Ranges and combinations; one error line naming `what` (e.g. "bake") and BN_EINPUT when wrong.
 bn_result prt_settings_check(const prt_settings *s, const char *what);

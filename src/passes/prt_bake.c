@@ -1,0 +1,324 @@
+#include "passes/prt_bake.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/util.h"
+#include "shaders_gen.h"
+#include "shared.h"
+
+_Static_assert(PRT_BAKE_TRACE_NONE == PRT_TRACE_NONE && PRT_BAKE_TRACE_ANY == PRT_TRACE_ANY &&
+                   PRT_BAKE_TRACE_GATHER == PRT_TRACE_GATHER, "trace kinds");
+_Static_assert(PRT_SH_TABLE_FLOATS == 210 && SH_MAX_ORDER == 10, "SH table layout");
+
+#define MAX_BATCH 65535u  // maxComputeWorkGroupCount[0] every Vulkan device has
+
+typedef struct bake_gpu {
+    gpu_buffer nodes, tris, verts, indices, sh, t[2], glossy;
+    uint64_t limit_range;     // maxStorageBufferRange
+} bake_gpu;
+
+static uint64_t max_allocation(gpu_context *ctx)
+{
+    VkPhysicalDeviceMaintenance3Properties m3 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+    VkPhysicalDeviceProperties2 p2 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, .pNext = &m3};
+    vkGetPhysicalDeviceProperties2(ctx->physical, &p2);
+    return m3.maxMemoryAllocationSize;
+}
+
+static uint64_t device_heap(gpu_context *ctx)
+{
+    uint64_t best = 0;
+    for (uint32_t i = 0; i < ctx->memory.memoryHeapCount; i++)
+        if ((ctx->memory.memoryHeaps[i].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) && ctx->memory.memoryHeaps[i].size > best)
+            best = ctx->memory.memoryHeaps[i].size;
+    return best;
+}
+
+uint64_t prt_bake_device_bytes(uint32_t vertex_count, uint32_t index_count, const prt_settings *s)
+{
+    uint64_t v = vertex_count, tris = index_count / 3;
+    uint64_t nd = (uint64_t)s->order * s->order * prt_channels(s), nk = (uint64_t)s->order * s->order;
+    uint64_t b = tris * (64 + 48) + v * sizeof(prt_bake_vertex) + (uint64_t)index_count * 4 + PRT_SH_TABLE_FLOATS * 4;
+    b += v * nd * 4 * (s->bounces > 0 ? 2 : 1);
+    if (s->transport == PRT_GLOSSY) b += v * nd * nk * 4;
+    return b;
+}
+
+static void fmt_mib(uint64_t b, char *out, size_t cap)
+{
+    if (b >= (1ull << 30)) snprintf(out, cap, "%.2f GiB", b / 1073741824.0);
+    else snprintf(out, cap, "%.1f MiB", b / 1048576.0);
+}
+
+// Everything that must hold before a bake starts; one line when it does not.
+static bn_result check_fits(gpu_context *ctx, const prt_mesh *m, const prt_settings *s, uint64_t chunk_vertices)
+{
+    uint64_t v = m->vertex_count, nd = (uint64_t)s->order * s->order * prt_channels(s), nk = (uint64_t)s->order * s->order;
+    uint64_t range = ctx->props.limits.maxStorageBufferRange, alloc = max_allocation(ctx), heap = device_heap(ctx);
+    uint64_t need = prt_bake_device_bytes(m->vertex_count, m->index_count, s);
+    uint64_t t_bytes = v * nd * 4, g_bytes = s->transport == PRT_GLOSSY ? v * nd * nk * 4 : 0;
+    char a[32], b[32], c[32];
+    const char *what = NULL;
+    uint64_t size = 0, limit = 0;
+    if (v * sizeof(prt_bake_vertex) > range) what = "the vertex buffer", size = v * sizeof(prt_bake_vertex), limit = range;
+    else if ((uint64_t)m->index_count * 4 > range) what = "the index buffer", size = (uint64_t)m->index_count * 4, limit = range;
+    else if ((uint64_t)m->index_count / 3 * 64 > range) what = "the BVH", size = (uint64_t)m->index_count / 3 * 64, limit = range;
+    else if (s->bounces > 0 && t_bytes > PRT_BAKE_CHUNKS * (chunk_vertices * nd * 4)) what = "the transport gathered between passes",
+                                                                                       size = t_bytes, limit = PRT_BAKE_CHUNKS * chunk_vertices * nd * 4;
+    else if (t_bytes > alloc) what = "the transport buffer", size = t_bytes, limit = alloc;
+    else if (g_bytes > alloc) what = "the glossy transport buffer", size = g_bytes, limit = alloc;
+    else if (nd * nk * 4 > range) what = "one vertex's glossy matrix", size = nd * nk * 4, limit = range;
+    if (what) {
+        fmt_mib(size, a, sizeof a);
+        fmt_mib(limit, b, sizeof b);
+        log_error("prt bake: %s would take %s, more than this device allows (%s): %u vertices at order %d, %u channels; use fewer "
+                  "vertices (--max-vertices, --max-edge) or a lower order", what, a, b, m->vertex_count, s->order, prt_channels(s));
+        return BN_EINPUT;
+    }
+    if (heap && need > heap / 10 * 9) {
+        fmt_mib(need, a, sizeof a);
+        fmt_mib(heap, b, sizeof b);
+        fmt_mib(t_bytes + g_bytes, c, sizeof c);
+        log_error("prt bake: needs %s of device memory (transport %s for %u vertices at order %d), the device has %s; use fewer "
+                  "vertices (--max-vertices, --max-edge) or a lower order", a, c, m->vertex_count, s->order, b);
+        return BN_EINPUT;
+    }
+    return BN_OK;
+}
+
+static void bake_gpu_destroy(gpu_context *ctx, bake_gpu *g)
+{
+    gpu_buffer *b[] = {&g->nodes, &g->tris, &g->verts, &g->indices, &g->sh, &g->t[0], &g->t[1], &g->glossy};
+    for (size_t i = 0; i < sizeof b / sizeof *b; i++) gpu_buffer_destroy(ctx, b[i]);
+}
+
+static bn_result make_buffer(gpu_context *ctx, const char *name, uint64_t size, gpu_buffer *out, const void *data)
+{
+    bn_result r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size ? size : 16,
+                                                            .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, out);
+    if (!r && data) r = gpu_buffer_upload(ctx, out, 0, data, size);
+    return r;
+}
+
+typedef struct pass_desc {
+    prt_trace trace;
+    bool glossy;
+    const gpu_buffer *prev;   // NULL for the direct pass
+    gpu_buffer *out;
+} pass_desc;
+
+static bn_result make_pipeline(gpu_context *ctx, const prt_settings *s, uint32_t channels, prt_trace trace, bool glossy, gpu_pipeline *p)
+{
+    gpu_binding b[16];
+    uint32_t n = 0;
+    for (uint32_t i = 0; i <= PRT_BAKE_BIND_OUT; i++) b[n++] = (gpu_binding){i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    if (glossy) b[n++] = (gpu_binding){PRT_BAKE_BIND_OUT_GLOSSY, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    for (uint32_t i = 0; i < PRT_BAKE_CHUNKS; i++) b[n++] = (gpu_binding){PRT_BAKE_BIND_PREV + i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    uint32_t spec[3] = {(uint32_t)s->order, channels, (uint32_t)trace};
+    const shader_blob *cs = &shader_blobs[glossy ? SHADER_prt_bake_glossy_comp : SHADER_prt_bake_comp];
+    return gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = glossy ? "prt.bake_glossy" : "prt.bake",
+                                                                .shader = {cs->name, cs->code, cs->size}, .bindings = b, .binding_count = n,
+                                                                .push_size = sizeof(prt_bake_push), .spec = spec, .spec_count = 3}, p);
+}
+
+bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats)
+{
+    prt_bake_desc dflt = {0};
+    if (!desc) desc = &dflt;
+    prt_bake_stats st = {0};
+    double t_start = time_now_s();
+    bn_result r = prt_settings_check(s, "prt bake");
+    if (r) return r;
+    const prt_mesh *m = &out->mesh;
+    uint32_t ch = prt_channels(s), nk = (uint32_t)(s->order * s->order), nd = nk * ch;
+    uint64_t range = ctx->props.limits.maxStorageBufferRange;
+    uint64_t chunk = desc->chunk_vertices ? desc->chunk_vertices : range / ((uint64_t)nd * 4);
+    chunk = chunk / 64 * 64; // chunk offsets stay aligned (minStorageBufferOffsetAlignment <= 256 = 64 floats * 4)
+    if (chunk < 64) chunk = 64;
+    if ((r = check_fits(ctx, m, s, chunk))) return r;
+    if (!ctx->shader_float64) {
+        log_error("prt bake: the device %s has no shaderFloat64, which the watertight ray test needs (shaders/rt_ray.glsl)",
+                  ctx->props.deviceName);
+        return BN_EFAIL;
+    }
+    // The CPU side: results, BVH, vertex records.
+    out->settings = *s;
+    out->channels = ch;
+    free(out->diffuse), free(out->glossy);
+    out->diffuse = out->glossy = NULL;
+    if ((r = prt_data_alloc(out))) return r;
+    double t0 = time_now_s();
+    rt_bvh bvh;
+    if ((r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
+                                               .indices = m->indices, .tri_count = m->index_count / 3})))
+        return r;
+    st.bvh_s = time_now_s() - t0;
+    prt_bake_vertex *verts = bn_try_alloc(m->vertex_count, sizeof *verts, "PRT bake vertices");
+    if (!verts) {
+        rt_bvh_finish(&bvh);
+        return BN_EFAIL;
+    }
+    for (uint32_t v = 0; v < m->vertex_count; v++) {
+        const float *p = m->positions + 3 * (size_t)v, *n = m->normals + 3 * (size_t)v, *a = m->albedo_exponent + 4 * (size_t)v;
+        verts[v] = (prt_bake_vertex){{p[0], p[1], p[2], 0}, {n[0], n[1], n[2], 0}, {a[0], a[1], a[2], a[3]}};
+    }
+    float table[PRT_SH_TABLE_FLOATS] = {0};
+    const sh_recurrence_table *tab = sh_table();
+    for (int l = 0; l < SH_MAX_ORDER; l++)
+        for (int mm = 0; mm < SH_MAX_ORDER; mm++) {
+            table[PRT_SH_A + 10 * l + mm] = tab->a_f[l][mm];
+            table[PRT_SH_B + 10 * l + mm] = tab->b_f[l][mm];
+        }
+    for (int mm = 0; mm < SH_MAX_ORDER; mm++) table[PRT_SH_NMM + mm] = tab->nmm_f[mm];
+    bake_gpu g = {0};
+    uint64_t tbytes = (uint64_t)m->vertex_count * nd * 4, gbytes = (uint64_t)m->vertex_count * nd * nk * 4;
+    bool glossy = s->transport == PRT_GLOSSY;
+    if ((r = make_buffer(ctx, "prt.bvh_nodes", (uint64_t)bvh.node_count * sizeof(rt_node), &g.nodes, bvh.nodes)) ||
+        (r = make_buffer(ctx, "prt.bvh_tris", (uint64_t)(bvh.tri_count ? bvh.tri_count : 1) * sizeof(rt_tri), &g.tris, bvh.tris)) ||
+        (r = make_buffer(ctx, "prt.vertices", (uint64_t)m->vertex_count * sizeof *verts, &g.verts, verts)) ||
+        (r = make_buffer(ctx, "prt.indices", (uint64_t)m->index_count * 4, &g.indices, m->indices)) ||
+        (r = make_buffer(ctx, "prt.sh_table", sizeof table, &g.sh, table)) ||
+        (r = make_buffer(ctx, "prt.transport_a", tbytes, &g.t[0], NULL)) ||
+        (s->bounces > 0 && (r = make_buffer(ctx, "prt.transport_b", tbytes, &g.t[1], NULL))) ||
+        (glossy && (r = make_buffer(ctx, "prt.transport_glossy", gbytes, &g.glossy, NULL))))
+        goto done;
+    st.device_bytes = g.nodes.size + g.tris.size + g.verts.size + g.indices.size + g.sh.size + g.t[0].size + g.t[1].size + g.glossy.size;
+    free(verts);
+    verts = NULL;
+
+    // The passes: direct (into t[0]), then gathers alternating t[0] -> t[1] -> t[0] ...; glossy in the last one.
+    int pass_count = 1 + s->bounces;
+    pass_desc passes[1 + PRT_MAX_BOUNCES];
+    prt_trace first = s->transport == PRT_UNSHADOWED ? PRT_TRACE_NONE : PRT_TRACE_ANY;
+    for (int i = 0; i < pass_count; i++)
+        passes[i] = (pass_desc){i ? PRT_TRACE_GATHER : first, glossy && i == pass_count - 1, i ? &g.t[(i - 1) % 2] : NULL, &g.t[i % 2]};
+    gpu_pipeline pipes[2][3] = {{{0}}}; // [glossy][trace]
+    double tp = time_now_s();
+    for (int i = 0; i < pass_count && !r; i++) {
+        gpu_pipeline *p = &pipes[passes[i].glossy][passes[i].trace];
+        if (!p->pipeline) r = make_pipeline(ctx, s, ch, passes[i].trace, passes[i].glossy, p);
+    }
+    st.pipelines_s = time_now_s() - tp;
+    if (r) goto pipes_done;
+
+    uint32_t sx, sy;
+    prt_strata(s->rays, &sx, &sy);
+    prt_bake_push push = {.rays = s->rays, .sx = sx, .sy = sy, .seed = (uint32_t)s->seed ^ (uint32_t)(s->seed >> 32),
+                          .chunk_vertices = (uint32_t)chunk};
+    // Batch limits: workgroup count and the bound output ranges.
+    uint64_t max_batch = MAX_BATCH / 64 * 64;
+    if (range / ((uint64_t)nd * 4) < max_batch) max_batch = range / ((uint64_t)nd * 4) / 64 * 64;
+    if (glossy && range / ((uint64_t)nd * nk * 4) < max_batch) max_batch = range / ((uint64_t)nd * nk * 4) / 64 * 64;
+    if (max_batch < 64) max_batch = 64;
+    char what[160];
+    snprintf(what, sizeof what, "prt bake %s order %d, %u vertices x %u rays%s", prt_transport_name(s->transport), s->order,
+             m->vertex_count, s->rays, s->bounces ? " per pass" : "");
+    progress prog;
+    if (!desc->quiet) progress_begin(&prog, what, (uint64_t)pass_count * m->vertex_count);
+    double t_passes = time_now_s(), vertex_s = 0; // measured seconds per vertex of the current pass
+    uint64_t done_units = 0;
+    for (int i = 0; i < pass_count && !r; i++) {
+        const pass_desc *pd = &passes[i];
+        gpu_pipeline *p = &pipes[pd->glossy][pd->trace];
+        uint32_t batch = desc->batch_vertices ? desc->batch_vertices : 64;
+        for (uint32_t first_v = 0; first_v < m->vertex_count && !r;) {
+            if (!desc->batch_vertices && vertex_s > 0) {
+                double want = PRT_BAKE_TARGET_SUBMIT_S / vertex_s;
+                batch = want > (double)max_batch ? (uint32_t)max_batch : want < 64 ? 64 : (uint32_t)want / 64 * 64;
+            }
+            if (batch > max_batch) batch = (uint32_t)max_batch;
+            uint32_t count = m->vertex_count - first_v < batch ? m->vertex_count - first_v : batch;
+            gpu_descriptor d[16];
+            uint32_t n = 0;
+            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_NODES, .buffer = &g.nodes};
+            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_TRIS, .buffer = &g.tris};
+            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_VERTICES, .buffer = &g.verts};
+            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_INDICES, .buffer = &g.indices};
+            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_SH, .buffer = &g.sh};
+            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT, .buffer = pd->out, .offset = (uint64_t)first_v * nd * 4,
+                                      .range = (uint64_t)count * nd * 4};
+            if (pd->glossy)
+                d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT_GLOSSY, .buffer = &g.glossy,
+                                          .offset = (uint64_t)first_v * nd * nk * 4, .range = (uint64_t)count * nd * nk * 4};
+            for (uint32_t c = 0; c < PRT_BAKE_CHUNKS; c++) {
+                uint64_t off = c * chunk * nd * 4;
+                if (!pd->prev || off >= pd->prev->size) {
+                    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = &g.sh}; // unused: any valid buffer
+                } else {
+                    uint64_t len = pd->prev->size - off < chunk * nd * 4 ? pd->prev->size - off : chunk * nd * 4;
+                    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = pd->prev, .offset = off, .range = len};
+                }
+            }
+            push.first_vertex = first_v;
+            VkCommandBuffer cmd = gpu_cmd_begin(ctx, "prt.bake");
+            gpu_label_begin(ctx, cmd, pd->glossy ? "prt.bake_glossy" : pd->trace == PRT_TRACE_GATHER ? "prt.bake_gather" : "prt.bake_direct");
+            gpu_bind(ctx, cmd, p, d, n);
+            gpu_push_constants(cmd, p, &push, sizeof push);
+            vkCmdDispatch(cmd, count, 1, 1);
+            // The next pass and the readback read what this wrote: later commands in submission order (later submits
+            // included) see it after this barrier.
+            gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                               VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
+                               VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_HOST_READ_BIT);
+            gpu_label_end(ctx, cmd);
+            double ms = 0;
+            if ((r = gpu_cmd_submit_wait(ctx, cmd, &ms))) break;
+            if (count >= 16) vertex_s = 1e-3 * ms / count;
+            st.dispatches++;
+            first_v += count;
+            done_units += count;
+            if (!desc->quiet) progress_update(&prog, done_units);
+        }
+        if (pd->trace != PRT_TRACE_NONE) st.rays += (uint64_t)m->vertex_count * s->rays;
+        st.passes++;
+    }
+    st.passes_s = time_now_s() - t_passes;
+    if (!desc->quiet) progress_end(&prog);
+    if (!r) r = gpu_buffer_readback(ctx, passes[pass_count - 1].out, 0, out->diffuse, tbytes);
+    if (!r && glossy) r = gpu_buffer_readback(ctx, &g.glossy, 0, out->glossy, gbytes);
+pipes_done:
+    for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 3; b++) gpu_pipeline_destroy(ctx, &pipes[a][b]);
+done:
+    free(verts);
+    bake_gpu_destroy(ctx, &g);
+    rt_bvh_finish(&bvh);
+    if (!r) {
+        const float *vals[2] = {out->diffuse, out->glossy};
+        size_t counts[2] = {(size_t)m->vertex_count * nd, glossy ? (size_t)m->vertex_count * nd * nk : 0};
+        size_t bad = 0;
+        for (int k = 0; k < 2; k++)
+            for (size_t i = 0; i < counts[k]; i++) bad += !isfinite(vals[k][i]);
+        if (bad) {
+            log_error("prt bake: %zu non-finite transport values (device %s)", bad, ctx->props.deviceName);
+            r = BN_EFAIL;
+        }
+        gpu_describe(ctx, out->device, sizeof out->device);
+        st.total_s = time_now_s() - t_start;
+        out->bake_s = st.total_s;
+    }
+    if (stats) *stats = st;
+    return r;
+}
+
+bn_result prt_bake_scene(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_bake_desc *desc, prt_data *out,
+                         prt_bake_stats *stats)
+{
+    memset(out, 0, sizeof *out);
+    bn_result r = prt_settings_check(s, "prt bake");
+    if (r) return r;
+    double t0 = time_now_s();
+    if ((r = prt_mesh_build(sc, prt_settings_edge_m(s, sc), s->max_vertices, &out->mesh))) return r;
+    double mesh_s = time_now_s() - t0;
+    out->scene_hash = sc->content_hash;
+    r = prt_gpu_bake(ctx, s, desc, out, stats);
+    if (stats) {
+        stats->mesh_s = mesh_s;
+        stats->total_s += mesh_s;
+    }
+    if (!r) out->bake_s += mesh_s;
+    if (r) prt_data_free(out);
+    return r;
+}

@@ -1,0 +1,37 @@
+// The PRT bake on the GPU (shaders/prt_bake.comp, prt_bake_glossy.comp; the estimators and passes are those of
+// src/prt/prt.h, whose prt_cpu_bake_vertex is the shaders' C twin): a BVH over the bake mesh, then the direct pass
+// and B gather passes (and the glossy matrices in the last pass), one workgroup per vertex. Vertices go in batches
+// of one dispatch per submit, sized to about PRT_BAKE_TARGET_SUBMIT_S each, so no submit runs long and progress with
+// an ETA is shown between them. Every buffer is checked against the device's limits and memory before anything is
+// allocated; a bake that does not fit fails with one line saying what it needs. Results do not depend on the
+// batching and are bit-identical run to run.
+#pragma once
+#include "gpu/gpu.h"
+#include "prt/prt.h"
+
+#define PRT_BAKE_TARGET_SUBMIT_S 0.25
+
+typedef struct prt_bake_desc {
+    bool quiet;                  // no progress line
+    uint32_t batch_vertices;     // 0 = adaptive; otherwise every dispatch takes this many (tests: exercise splitting)
+    uint32_t chunk_vertices;     // 0 = as many as one binding of maxStorageBufferRange holds; tests force small chunks
+} prt_bake_desc;
+
+typedef struct prt_bake_stats {
+    double total_s;              // everything: mesh, BVH, uploads, passes, readback
+    double mesh_s, bvh_s;        // subdivision (prt_bake_scene), BVH build
+    double pipelines_s;          // pipeline creation (compilation on lavapipe)
+    double passes_s;             // the submits of all passes (wall)
+    uint64_t rays;               // rays traced
+    uint32_t passes, dispatches;
+    uint64_t device_bytes;       // device memory of the bake
+} prt_bake_stats;
+
+// Bakes the transport of out->mesh (built and derived) with settings s into out (allocated here): out->settings,
+// channels, diffuse, glossy, bake_s, device. stats may be NULL.
+bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats);
+// The whole job: the bake mesh of the scene (subdivided per s), then prt_gpu_bake; out->scene_hash set.
+bn_result prt_bake_scene(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_bake_desc *desc, prt_data *out,
+                         prt_bake_stats *stats);
+// Device memory a bake needs (an upper bound before the BVH exists), for messages and the benchmark.
+uint64_t prt_bake_device_bytes(uint32_t vertex_count, uint32_t index_count, const prt_settings *s);

@@ -1,0 +1,248 @@
+// The GPU bake (src/passes/prt_bake.h) on lavapipe with validation: against its C twin (same directions), against the
+// closed forms (unshadowed transport for orders 1..8, the interreflecting cavity), the glossy matrix against
+// quadrature, determinism (run to run, batching, chunked bindings) and the memory checks.
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gpu_test.h"
+#include "passes/prt_bake.h"
+#include "scene/brdf.h"
+#include "test_prt_common.h"
+
+static gpu_context ctx;
+
+static bn_result bake(const scene *sc, const prt_settings *s, const prt_bake_desc *d, prt_data *out)
+{
+    prt_bake_desc q = d ? *d : (prt_bake_desc){0};
+    q.quiet = true;
+    return prt_bake_scene(&ctx, sc, s, &q, out, NULL);
+}
+
+// GPU against the C twin: float sums in another order and GPU transcendentals move values by ~1e-6; a ray that grazes
+// an edge may see a different visibility, which moves the 1/S of a vertex: count vertices off by more than 2/S.
+static void compare_twin(const char *what, const prt_data *gpu, const prt_data *cpu, double max_flip_fraction)
+{
+    size_t nd = prt_diffuse_floats(gpu->settings.order, gpu->channels);
+    uint32_t flips = 0;
+    double worst_other = 0;
+    for (uint32_t v = 0; v < gpu->mesh.vertex_count; v++) {
+        double dv = 0;
+        for (size_t i = 0; i < nd; i++) dv = fmax(dv, fabs(gpu->diffuse[v * nd + i] - cpu->diffuse[v * nd + i]));
+        if (dv > 2e-5) flips++;
+        else worst_other = fmax(worst_other, dv);
+        if (gpu->glossy) {
+            size_t ng = prt_glossy_floats(gpu->settings.order, gpu->channels);
+            double dg = 0;
+            for (size_t i = 0; i < ng; i++) dg = fmax(dg, fabs(gpu->glossy[v * ng + i] - cpu->glossy[v * ng + i]));
+            if (dg > 1e-4 && dv <= 2e-5) flips++;
+        }
+    }
+    double frac = (double)flips / gpu->mesh.vertex_count;
+    printf("%s: GPU vs C twin: %u of %u vertices differ beyond rounding (%.2f%%), the rest by <= %.2g\n", what, flips,
+           gpu->mesh.vertex_count, 100 * frac, worst_other);
+    CHECK(frac <= max_flip_fraction, "%s: %u vertices differ", what, flips);
+}
+
+static void test_twin(void)
+{
+    scene sc;
+    prt_test_sphere_on_plane(&sc, 0.6f);
+    struct { prt_transport t; int order, bounces; uint32_t rays; } cases[] = {
+        {PRT_SHADOWED, 4, 0, 64}, {PRT_UNSHADOWED, 5, 0, 64}, {PRT_INTERREFLECTED, 3, 2, 64}, {PRT_GLOSSY, 3, 0, 64}, {PRT_GLOSSY, 2, 1, 64}};
+    for (size_t c = 0; c < sizeof cases / sizeof *cases; c++) {
+        prt_settings s;
+        prt_settings_default(&s, cases[c].t);
+        s.order = cases[c].order, s.bounces = cases[c].bounces, s.rays = cases[c].rays, s.max_edge_m = 0, s.max_vertices = 0;
+        prt_data g, cpu = {0};
+        CHECK(bake(&sc, &s, NULL, &g) == BN_OK);
+        CHECK(prt_mesh_build(&sc, 0, 0, &cpu.mesh) == BN_OK);
+        CHECK(prt_cpu_bake(&cpu.mesh, &s, &cpu) == BN_OK);
+        char what[64];
+        snprintf(what, sizeof what, "%s order %d, %d bounces", prt_transport_name(s.transport), s.order, s.bounces);
+        compare_twin(what, &g, &cpu, s.bounces ? 0.05 : 0.02);
+        prt_data_free(&g);
+        prt_data_free(&cpu);
+    }
+    scene_free(&sc);
+}
+
+// Unshadowed, every order 1..8, against A_l/pi Y(n) at every vertex of a sphere. The jittered-stratified estimator
+// of a smooth integrand errs by about |grad f| h / sqrt(S) with cell size h ~ 1/sqrt(S), i.e. ~ |grad Y_l| / S, and
+// |grad Y_l| grows like l max|Y_l|: the bound is 1.5 L / S (S = 1024; the CPU twin measures 5.7e-3 at L = 8 against
+// 1.2e-2). The mean error, which averages the jitter, stays below 1e-3.
+static void test_unshadowed_orders(void)
+{
+    scene_builder bd;
+    scene_builder_init(&bd, "ball");
+    scene_material mt = scene_material_diffuse("m", 0.5f, 0.5f, 0.5f);
+    scene_builder_add_uv_sphere(&bd, "ball", scene_builder_add_material(&bd, &mt), m4_identity(), 1, 12, 6);
+    scene sc;
+    scene_builder_finish(&bd, &sc);
+    for (int order = 1; order <= 8; order++) {
+        prt_settings s;
+        prt_settings_default(&s, PRT_UNSHADOWED);
+        s.order = order, s.rays = 1024, s.max_edge_m = 0;
+        prt_data g;
+        CHECK(bake(&sc, &s, NULL, &g) == BN_OK);
+        int nk = order * order;
+        double worst = 0, mean = 0;
+        for (uint32_t v = 0; v < g.mesh.vertex_count; v++) {
+            double n[3] = {g.mesh.normals[3 * v], g.mesh.normals[3 * v + 1], g.mesh.normals[3 * v + 2]}, t[64];
+            prt_unshadowed_analytic(order, n, t);
+            for (int k = 0; k < nk; k++) {
+                double e = g.diffuse[(size_t)v * nk + k] - t[k];
+                worst = fmax(worst, fabs(e));
+                mean += e;
+            }
+        }
+        mean /= (double)g.mesh.vertex_count * nk;
+        double bound = 1.5 * order / 1024.0;
+        printf("unshadowed order %d, 1024 rays: max error %.3g (bound %.3g), mean error %.2g\n", order, worst, bound, mean);
+        CHECK(worst < bound, "order %d: max error %g", order, worst);
+        CHECK(fabs(mean) < 1e-3, "order %d: mean error %g", order, mean);
+        prt_data_free(&g);
+    }
+    scene_free(&sc);
+}
+
+// The cavity of test_prt_common.h on the GPU: 2 bounces against the closed form.
+static void test_cavity(void)
+{
+    const double rho = 0.7, theta_c = 60 * M_PI / 180;
+    scene_builder bd;
+    scene_builder_init(&bd, "cavity");
+    scene_material mt = scene_material_diffuse("m", (float)rho, (float)rho, (float)rho);
+    prt_test_add_cavity(&bd, scene_builder_add_material(&bd, &mt), 1.0f, (float)theta_c, 48, 24);
+    scene sc;
+    scene_builder_finish(&bd, &sc);
+    prt_settings s;
+    prt_settings_default(&s, PRT_INTERREFLECTED);
+    s.order = 2, s.rays = 256, s.bounces = 2, s.max_edge_m = 0;
+    prt_data g;
+    CHECK(bake(&sc, &s, NULL, &g) == BN_OK);
+    double sum = 0, want = prt_test_cavity_t00(rho, theta_c, 2);
+    int n = 0;
+    for (uint32_t v = 0; v < g.mesh.vertex_count; v++)
+        if (g.mesh.positions[3 * v + 1] < 0.2f) sum += g.diffuse[(size_t)v * 4 * 3 + 1], n++; // green channel of T00
+    printf("GPU cavity, 2 bounces: mean T00 %.5f, closed form %.5f\n", sum / n, want);
+    CHECK(fabs(sum / n / want - 1) < 0.01);
+    prt_data_free(&g);
+    scene_free(&sc);
+}
+
+// Glossy, one upward-facing triangle (nothing occludes): M_ji = int_H Y_i(w) cos phi_l Y_j(r(w)) dw against a
+// 96 x 192 product quadrature in double. Error model: (pi/S) sum of S terms bounded by |Y_i Y_j| phi <= 1.2 phi,
+// stratified; 4e-2 absolute at S = 1024 over all 81 entries of order 3 (the largest entries are about 1).
+static void test_glossy_quadrature(void)
+{
+    scene_builder bd;
+    scene_builder_init(&bd, "tri");
+    scene_material mt = scene_material_diffuse("m", 0.5f, 0.5f, 0.5f);
+    mt.roughness = 0.6f; // e = 2/0.6^4 - 2 = 13.4
+    int mat = scene_builder_add_material(&bd, &mt);
+    scene_builder_add_quad(&bd, "q", mat, v3(-1, 0, 1), v3(2, 0, 0), v3(0, 0, -2), 1, 1);
+    scene sc;
+    scene_builder_finish(&bd, &sc);
+    prt_settings s;
+    prt_settings_default(&s, PRT_GLOSSY);
+    s.order = 3, s.rays = 1024, s.max_edge_m = 0;
+    prt_data g;
+    CHECK(bake(&sc, &s, NULL, &g) == BN_OK);
+    double e = brdf_exponent_from_roughness(0.6f), phi[3];
+    brdf_phong_zh(e, 3, phi);
+    sh_quadrature q;
+    CHECK(sh_quadrature_create(96, 192, &q) == BN_OK);
+    double M[9][9] = {{0}}, T[9] = {0};
+    for (uint32_t i = 0; i < q.count; i++) {
+        double *w = q.dir[i], c = w[1];
+        if (c <= 0) continue;
+        double r[3] = {-w[0], w[1], -w[2]}, yi[9], yj[9];
+        sh_eval_d(3, w, yi);
+        sh_eval_d(3, r, yj);
+        for (int a = 0; a < 9; a++) {
+            T[a] += q.weight_sr[i] * yi[a] * c / M_PI;
+            for (int b = 0; b < 9; b++) {
+                int l = (int)floor(sqrt(a));
+                M[a][b] += q.weight_sr[i] * yi[b] * c * phi[l] * yj[a];
+            }
+        }
+    }
+    sh_quadrature_destroy(&q);
+    double worst = 0, worst_t = 0, largest = 0;
+    for (uint32_t v = 0; v < g.mesh.vertex_count; v++)
+        for (int a = 0; a < 9; a++) {
+            worst_t = fmax(worst_t, fabs(g.diffuse[v * 9 + a] - T[a]));
+            for (int b = 0; b < 9; b++) {
+                worst = fmax(worst, fabs(g.glossy[(size_t)v * 81 + a * 9 + b] - M[a][b]));
+                largest = fmax(largest, fabs(M[a][b]));
+            }
+        }
+    printf("glossy order 3, e = %.1f, 1024 rays: matrix max error %.3g (largest entry %.3g), diffuse %.3g\n", e, worst, largest, worst_t);
+    CHECK(worst < 1.5 * M_PI * 3 * phi[0] / 1024, "glossy matrix error %g", worst);
+    CHECK(worst_t < 1.5 * 3 / 1024.0, "glossy pass diffuse error %g", worst_t);
+    prt_data_free(&g);
+    scene_free(&sc);
+}
+
+static bool same_data(const prt_data *a, const prt_data *b)
+{
+    size_t nd = (size_t)a->mesh.vertex_count * prt_diffuse_floats(a->settings.order, a->channels);
+    bool same = a->mesh.vertex_count == b->mesh.vertex_count && !memcmp(a->diffuse, b->diffuse, nd * 4);
+    if (same && a->glossy) same = !memcmp(a->glossy, b->glossy, nd * a->settings.order * a->settings.order * 4);
+    return same;
+}
+
+static void test_determinism_and_limits(void)
+{
+    scene sc;
+    prt_test_sphere_on_plane(&sc, 0.6f);
+    prt_settings s;
+    prt_settings_default(&s, PRT_INTERREFLECTED);
+    s.order = 3, s.rays = 32, s.bounces = 1, s.max_edge_m = 0;
+    prt_data a, b, c, d;
+    CHECK(bake(&sc, &s, NULL, &a) == BN_OK);
+    CHECK(bake(&sc, &s, NULL, &b) == BN_OK);
+    CHECK(same_data(&a, &b), "two bakes differ");
+    // Another batching, and the gathered transport split over 8 chunks of 64 vertices (406 vertices: 7 chunks).
+    CHECK(bake(&sc, &s, &(prt_bake_desc){.batch_vertices = 64, .chunk_vertices = 64}, &c) == BN_OK);
+    CHECK(same_data(&a, &c), "batching or chunking changed the result");
+    // Glossy too (the shared-memory batches).
+    s.transport = PRT_GLOSSY, s.bounces = 0;
+    prt_data_free(&b);
+    CHECK(bake(&sc, &s, NULL, &b) == BN_OK);
+    CHECK(bake(&sc, &s, &(prt_bake_desc){.batch_vertices = 128}, &d) == BN_OK);
+    CHECK(same_data(&b, &d), "glossy batching changed the result");
+    // An order-3 bake is the first 9 coefficients of an order-5 bake.
+    prt_data_free(&d);
+    s.transport = PRT_SHADOWED, s.order = 5;
+    prt_data e5, e3;
+    CHECK(bake(&sc, &s, NULL, &e5) == BN_OK);
+    s.order = 3;
+    CHECK(bake(&sc, &s, NULL, &e3) == BN_OK);
+    prt_data_truncate(&e5, 3);
+    CHECK(same_data(&e5, &e3), "order 3 differs from a truncated order 5");
+    prt_data_free(&e5), prt_data_free(&e3);
+    // Does not fit: the gathered transport of the floor subdivided to 0.2 m (> 512 vertices) needs more than 8 chunks
+    // of 64 vertices; one error line, nothing baked.
+    s.transport = PRT_INTERREFLECTED, s.bounces = 1, s.max_edge_m = 0.2f;
+    int errors = log_error_count();
+    CHECK(bake(&sc, &s, &(prt_bake_desc){.chunk_vertices = 64}, &d) == BN_EINPUT);
+    CHECK(log_error_count() == errors + 1);
+    prt_data_free(&a), prt_data_free(&b), prt_data_free(&c);
+    scene_free(&sc);
+}
+
+int main(void)
+{
+    setvbuf(stdout, NULL, _IONBF, 0);
+    gpu_test_init(&ctx, false);
+    test_twin();
+    test_unshadowed_orders();
+    test_cavity();
+    test_glossy_quadrature();
+    test_determinism_and_limits();
+    gpu_test_finish(&ctx);
+    return check_report();
+}
