@@ -8,6 +8,8 @@
 //                   weights and the pattern rotation (gather stage wall time + error + recomputed fraction)
 //   rsm.stability   flicker under small light steps (fixed and rotated pattern), near-contact corners, grazing
 //                   light, thin geometry
+//   rsm.visibility  what RSM leaves out by design: the reference with the indirect segment's visibility tested
+//                   (the one-bounce light a path tracer computes) over the reference without it, region by region
 // Nothing is asserted (the tests do that, on smaller cases).
 #include <math.h>
 #include <stdio.h>
@@ -356,6 +358,57 @@ static void stability_case(bench *b, rsm_testbed *t, const char *label, const ch
     }
 }
 
+// The visibility RSM ignores: the reference with and without visibility on the indirect segment (80x45, 6 cm
+// cells: a ray per receiver and cell).
+static void visibility(bench *b, scene *s, const char *label)
+{
+    uint32_t w = b->smoke ? 32 : 80, h = b->smoke ? 18 : 45;
+    rt_bvh bvh;
+    if (rt_bvh_init_scene(&bvh, s, NULL)) return;
+    render_camera cam;
+    rsm_receivers rcv;
+    double *E[2] = {calloc(3 * (size_t)w * h, sizeof(double)), calloc(3 * (size_t)w * h, sizeof(double))};
+    if (!camera_from_scene(s, -1, w, h, &cam) && !rsm_receivers_from_camera(s, &bvh, &cam, &rcv)) {
+        double secs[2];
+        for (int v = 0; v < 2; v++) {
+            rsm_reference ref;
+            double t0 = time_now_s();
+            if (!rsm_reference_init(&ref, &(rsm_reference_desc){.scene = s, .bvh = &bvh, .cell_m = b->smoke ? 0.2 : 0.06, .visibility = v})) {
+                rsm_reference_image(&ref, &rcv, E[v]);
+                rsm_reference_finish(&ref);
+            }
+            secs[v] = time_now_s() - t0;
+        }
+        double sum[2][RSM_REGION_COUNT] = {{0}};
+        for (size_t i = 0; i < (size_t)w * h; i++) {
+            if (rcv.surface[i] < 0) continue;
+            int r = rsm_region_of_surface(s, rcv.surface[i]);
+            for (int v = 0; v < 2; v++)
+                for (int c = 0; c < 3; c++) sum[v][r] += E[v][3 * i + c], sum[v][RSM_REGION_ALL] += E[v][3 * i + c];
+        }
+        bench_begin(b, "rsm.visibility");
+        bench_param_str(b, "scene", label);
+        bench_param_num(b, "width", w);
+        bench_param_num(b, "height", h);
+        bench_param_num(b, "reference_s", secs[0]);
+        bench_param_num(b, "visibility_reference_s", secs[1]);
+        json_key(b->json, "visible_over_ignored");
+        json_object_begin(b->json);
+        printf("  visibility %-12s tested / ignored:", label);
+        for (int r = 0; r < RSM_REGION_COUNT; r++)
+            if (sum[0][r] > 0) {
+                json_knumber(b->json, rsm_region_names[r], sum[1][r] / sum[0][r]);
+                printf(" %s %.3f", rsm_region_names[r], sum[1][r] / sum[0][r]);
+            }
+        printf("\n");
+        json_object_end(b->json);
+        bench_end(b);
+        rsm_receivers_free(&rcv);
+    }
+    free(E[0]), free(E[1]);
+    rt_bvh_finish(&bvh);
+}
+
 void bench_suite_rsm(bench *b)
 {
     uint32_t w = b->width, h = b->height, stride = w >= 320 ? w / 160 : 1;
@@ -387,6 +440,7 @@ void bench_suite_rsm(bench *b)
         }
         rsm_testbed_finish(&t, b->ctx);
         if (i == 0) resolutions(b, &scenes[i], labels[i]);
+        visibility(b, &scenes[i], labels[i]);
     }
     for (int i = 0; i < count; i++) scene_free(&scenes[i]);
     // Grazing light and thin geometry.

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/util.h"
 #include "gpu_test.h"
 #include "passes/rsm_eval.h"
 #include "scene/build.h"
@@ -677,32 +678,87 @@ static void test_point_light(void)
     scene_free(&s);
 }
 
+// The direct part is the foundation renderer's image, bit for bit, and the final image is direct + indirect:
+// with K = 0, the final image is the raster renderer's.
+static void test_direct_is_raster(void)
+{
+    scene s;
+    CHECK(scene_builtin("cornell-open", &s) == BN_OK);
+    rsm_testbed t;
+    CHECK(rsm_testbed_init(&t, &ctx, &s, 48, 27, 48, 0.5) == BN_OK);
+    raster_settings rs0 = {.width = 48, .height = 27, .shadow_size = 256, .pcf_radius = 1};
+    raster_renderer rr;
+    CHECK(raster_create(&ctx, &t.gs, &rs0, &rr) == BN_OK);
+    VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.raster");
+    gpu_timer_frame_begin(&ctx, &rr.timer, cmd);
+    raster_record(&ctx, cmd, &rr, &t.gs, &t.env, &t.cam);
+    CHECK(gpu_cmd_submit_wait(&ctx, cmd, NULL) == BN_OK);
+    float *raster = malloc(48 * 27 * 16);
+    CHECK(gpu_image_readback(&ctx, &rr.hdr, 0, raster, 48 * 27 * 16) == BN_OK);
+    raster_destroy(&ctx, &rr);
+    rsm_settings rs = base(48, 27);
+    rs.indirect_scale = 0;
+    rsm_frame f;
+    if (render(&t, &rs, &f)) {
+        CHECK(memcmp(f.direct, raster, 48 * 27 * 16) == 0, "the direct AOV differs from --method raster");
+        bool same = true;
+        for (size_t i = 0; i < 48 * 27 * 4; i++)
+            if (i % 4 != 3) same &= f.final[i] == raster[i];
+        CHECK(same, "K = 0 should give the raster image");
+        rsm_frame_free(&f);
+    }
+    free(raster);
+    rsm_testbed_finish(&t, &ctx);
+    scene_free(&s);
+}
+
+static double t_last;
+static void lap(const char *what)
+{
+    double now = time_now_s();
+    printf("[%s: %.1f s]\n", what, now - t_last);
+    t_last = now;
+}
+
 int main(void)
 {
+    t_last = time_now_s();
     test_solid_angle();
     test_estimators_cpu();
+    lap("cpu");
     gpu_test_init(&ctx, false);
     test_flux();
+    lap("flux");
     test_mirror();
+    lap("mirror");
     scene s;
     CHECK(scene_builtin("cornell", &s) == BN_OK);
-    // Measured 1.0 % overall at S = 128 (floor 2.7, walls 1.1, ceiling 0.1, boxes 2.5 %): the bounds are twice that.
-    test_exhaustive(&s, "built-in cornell", 0.03, (const double[4]){0.06, 0.01, 0.03, 0.06});
+    // Measured 0.9 % overall at S = 128 (floor 3.4, walls 0.4, ceiling 0.1, boxes 2.9 %); the shared box 1.5 %
+    // (floor 4.2, walls 1.4, ceiling 0.2, boxes 3.8 %). The bounds: about 1.5x the worse of the two.
+    test_exhaustive(&s, "built-in cornell", 0.025, (const double[4]){0.065, 0.005, 0.025, 0.06});
     scene_free(&s);
     const char *shared = test_shared("cornell/cornell_box.gltf");
     if (shared && rsm_scene_shared_cornell(shared, &s) == BN_OK) {
-        test_exhaustive(&s, "shared cornell + spot", 0.03, (const double[4]){0.06, 0.01, 0.03, 0.06});
+        test_exhaustive(&s, "shared cornell + spot", 0.025, (const double[4]){0.065, 0.005, 0.025, 0.06});
         scene_free(&s);
     } else {
         printf("shared cornell box not found: its accuracy check is skipped\n");
     }
+    lap("exhaustive");
     test_convergence();
+    lap("convergence");
     test_lowres();
+    lap("lowres");
     test_flicker();
+    lap("flicker");
     test_corners();
+    lap("corners");
     test_clamp();
     test_grazing_thin();
+    lap("clamp, grazing, thin");
     test_point_light();
+    test_direct_is_raster();
+    lap("point light, direct");
     gpu_test_finish(&ctx);
     return check_report();
 }

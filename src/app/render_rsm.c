@@ -19,7 +19,7 @@ static struct {
 static const cli_option rsm_options[] = {
     {"rsm-size", "N", "reflective shadow map texels per side (default 256)", OPT_INT, &rsm_opt.rsm_size, 16, RSM_MAX_SIZE},
     {"samples", "N|all", "RSM texels gathered per pixel and light (default 160), or all: every texel", OPT_STRING, &rsm_opt.samples},
-    {"rmax", "R", "sampling radius in RSM texture units, the map being [0,1]^2 (default 0.3)", OPT_FLOAT, &rsm_opt.r_max, 1e-4, 2},
+    {"rmax", "R", "sampling radius in RSM texture units, the map being [0,1]^2 (default 0.7)", OPT_FLOAT, &rsm_opt.r_max, 1e-4, 2},
     {"indirect-scale", "K", "multiply the indirect light by K (default 1: physically scaled)", OPT_FLOAT, &rsm_opt.indirect_scale, 0, 1e6},
     {"lowres", "F", "gather every F-th pixel in x and y, interpolate the rest, recompute where that fails (default 4; 1 = every pixel)",
      OPT_INT, &rsm_opt.lowres, 1, 64},

@@ -29,7 +29,7 @@ extern const char *const rsm_scope_names[RSM_SCOPE_COUNT];
 // Defaults of the render method and the viewer (docs/rsm.md, "Defaults", gives the measurements behind them).
 #define RSM_DEFAULT_SIZE 256u
 #define RSM_DEFAULT_SAMPLES 160u
-#define RSM_DEFAULT_RMAX 0.3f
+#define RSM_DEFAULT_RMAX 0.7f
 #define RSM_DEFAULT_LOWRES 4u
 // Upsampling: a low-resolution sample serves a pixel when their normals are within acos(0.9) = 25.8 degrees,
 // the sample lies within 1 footprint of the pixel's tangent plane and within 4 footprints of the pixel, where a

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# bounce render --method rsm from the command line (validation on: any message is exit 3): every option renders,
+# --aov writes the direct and indirect layers, bad values get one error line and exit 2 with nothing written, and
+# the viewer's rsm mode runs under Xvfb when it is installed.
+source "$(dirname "$0")/cli.sh" "$@"
+small=(--size 48x27 --shadow-size 128 --rsm-size 32 --samples 16)
+
+expect "rsm cornell" 0 "$B" render cornell --method rsm "${small[@]}" --out "$T/c.exr"
+check "c.exr written" "[ -s '$T/c.exr' ]"
+check "c.png written" "[ -s '$T/c.png' ]"
+expect "rsm cornell-open (sun + sky)" 0 "$B" render cornell-open --method rsm "${small[@]}" --out "$T/o.exr"
+expect "rsm --aov" 0 "$B" render cornell --method rsm "${small[@]}" --aov --out "$T/aov.exr"
+grep -aq 'direct.R' "$T/aov.exr"; check "aov.exr has the direct layer" "[ $? = 0 ]"
+grep -aq 'indirect.R' "$T/aov.exr"; check "aov.exr has the indirect layer" "[ $? = 0 ]"
+grep -aq 'indirect.R' "$T/c.exr"; check "no AOV layers without --aov" "[ $? != 0 ]"
+expect "every texel" 0 "$B" render cornell --method rsm --size 32x18 --shadow-size 128 --rsm-size 16 --samples all --out "$T/all.exr"
+expect "paper weights, rotated, r_max 1.5" 0 "$B" render cornell --method rsm "${small[@]}" --weights paper --rotate-pattern --rmax 1.5 --out "$T/p.exr"
+expect "full resolution" 0 "$B" render cornell --method rsm "${small[@]}" --lowres 1 --out "$T/f1.exr"
+expect "lowres 8, indirect scale 2" 0 "$B" render cornell --method rsm "${small[@]}" --lowres 8 --indirect-scale 2 --out "$T/f8.exr"
+expect "verbose" 0 "$B" render cornell --method rsm "${small[@]}" --verbose --out "$T/v.exr"
+grep -q 'rsm: 1 light' "$T/err"; check "--verbose reports the RSM lights and the recomputed fraction" "[ $? = 0 ]"
+grep -q 'rsm.gather' "$T/err"; check "--verbose prints the gather's timing" "[ $? = 0 ]"
+
+# Bad values: one line, exit 2, nothing written.
+expect_one_error "samples 0" "$B" render --method rsm --samples 0 --out "$T/bad.exr"
+expect_one_error "samples banana" "$B" render --method rsm --samples banana --out "$T/bad.exr"
+expect_one_error "samples too many" "$B" render --method rsm --samples 5000 --out "$T/bad.exr"
+expect_one_error "rsm-size too small" "$B" render --method rsm --rsm-size 8 --out "$T/bad.exr"
+expect_one_error "rsm-size absurd" "$B" render --method rsm --rsm-size 100000 --out "$T/bad.exr"
+expect_one_error "rmax 0" "$B" render --method rsm --rmax 0 --out "$T/bad.exr"
+expect_one_error "rmax too big" "$B" render --method rsm --rmax 3 --out "$T/bad.exr"
+expect_one_error "lowres 0" "$B" render --method rsm --lowres 0 --out "$T/bad.exr"
+expect_one_error "lowres 65" "$B" render --method rsm --lowres 65 --out "$T/bad.exr"
+expect_one_error "indirect scale negative" "$B" render --method rsm --indirect-scale -1 --out "$T/bad.exr"
+expect_one_error "unknown weights" "$B" render --method rsm --weights nope --out "$T/bad.exr"
+check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^bad\\.')\" ]"
+
+expect "render help" 0 "$B" render --help
+for o in rsm-size samples rmax indirect-scale lowres weights rotate-pattern aov; do
+    grep -q -- "--$o" "$T/out"; check "render --help lists --$o" "[ $? = 0 ]"
+done
+
+# The viewer's rsm mode, a few frames.
+if command -v Xvfb >/dev/null; then
+    display=:$((200 + RANDOM % 100))
+    Xvfb "$display" -screen 0 640x480x24 -nolisten tcp >"$T/xvfb.log" 2>&1 &
+    xvfb=$!
+    trap 'kill $xvfb 2>/dev/null; wait $xvfb 2>/dev/null' EXIT
+    for i in $(seq 50); do [ -e "/tmp/.X11-unix/X${display#:}" ] && break; sleep 0.1; done
+    export DISPLAY=$display
+    expect "view --mode rsm" 0 timeout 300 "$B" view cornell --mode rsm --size 160x90 --frames 4
+    unset DISPLAY
+else
+    echo "Xvfb not installed: the viewer's rsm mode is not run"
+fi
+finish
