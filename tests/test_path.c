@@ -255,6 +255,16 @@ static void test_constant_map(void)
         if (st == PATH_STRATEGY_BSDF) check_exact("  ... every BSDF ray escapes: exact", &r, exp);
         result_free(&r);
     }
+    // --env-scale multiplies the map's radiance (the sampling tables do not depend on it).
+    result r;
+    path_settings set = settings(0, PATH_STRATEGY_MIS);
+    set.env_scale = 2.5f;
+    double *exp2 = floor_expected(&cam, 1, 0.02f, fill_constant, (double[3]){2.5 * rho[0], 2.5 * rho[1], 2.5 * rho[2]});
+    if (render(&s, &env, &cam, &set, 64, &r)) {
+        check_mean("plane under a constant map, env scale 2.5, mis", &r, exp2);
+        result_free(&r);
+    }
+    free(exp2);
     free(exp);
     image_free(&env);
     scene_free(&s);
