@@ -330,6 +330,29 @@ SHARED_STRUCT(prt_bake_push) {
 };
 SHARED_SIZE(prt_bake_push, 32);
 
+// Relighting (src/passes/prt_render.h, shaders/prt_shade.comp, prt_vertex.*, prt_pixel.*, prt_background.frag). The
+// raster bindings BIND_FRAME (gpu_frame), BIND_MATERIALS, BIND_BASE_TEX, BIND_EMISSIVE_TEX and BIND_ENV are reused.
+// Specialization constants: 0 order L, 1 channels of the transport, 2 glossy (0/1).
+#define PRT_SHADE_LOCAL 64u
+#define PRT_BIND_PARAMS 4              // prt_render_params (uniform)
+#define PRT_BIND_TRANSPORT 5           // float[]: diffuse transport [v][k][c]
+#define PRT_BIND_GLOSSY 6              // float[]: glossy matrices [v][j][i][c]
+#define PRT_BIND_SHADED 7              // vec4[]: per vertex PRT_SHADED_STRIDE entries (below)
+#define PRT_BIND_INDICES 9             // uint[]: triangles (per-pixel shading pulls its vertices)
+#define PRT_BIND_VERTICES 10           // float[]: positions (3), texcoords (2), colours (4) per vertex, at the offsets in params
+#define PRT_BIND_SH 11                 // float[PRT_SH_TABLE_FLOATS]: the SH recurrence constants
+// Per vertex, written by prt_shade.comp: [0] = D, the diffuse radiance per unit albedo (sum_k l_k T_k), rgb;
+// [1] = S, the glossy radiance per unit rho_s towards the camera (vertex shading); [2 .. 2 + L^2) = the transferred
+// coefficients c_j = sum_i M_ji l_i (glossy, per-pixel shading evaluates sum_j c_j Y_j(o) per pixel).
+#define PRT_SHADED_STRIDE(order) (2u + (order) * (order))
+#define PRT_FLAG_PIXEL 1u              // prt_render_params.counts.w
+SHARED_STRUCT(prt_render_params) {
+    vec4 light[100];       // l_k rgb: the environment's radiance coefficients, world frame (rotated, windowed, scaled)
+    uvec4 counts;          // x vertex count, y offset of texcoords, z offset of colours in PRT_BIND_VERTICES, w flags
+    vec4 camera;           // xyz camera position (glossy view directions)
+};
+SHARED_SIZE(prt_render_params, 1632);
+
 // ---- section: rsm (reflective shadow maps, gather) ---------------------------------------------------------
 // docs/rsm.md derives every quantity here. One RSM layer per spot or directional light (point lights get none),
 // rendered with the same frustum as the light's shadow map (shadow_light_views). Targets of layer l:

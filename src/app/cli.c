@@ -146,6 +146,7 @@ static const command commands[] = {
     {"info", cmd_info, "print what a scene contains"},
     {"env", cmd_env, "write a generated or converted environment map"},
     {"sh", cmd_sh, "project an environment map onto spherical harmonics (GPU)"},
+    {"bake", cmd_bake, "precompute the PRT transport of a scene into a cache"},
     {"diff", cmd_diff, "error metrics of an image against a reference (RMSE, relMSE, PSNR, heatmap)"},
     {"export-scene", cmd_export_scene, "write a scene as glTF"},
     {"devices", cmd_devices, "list Vulkan devices"},

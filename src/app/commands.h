@@ -3,3 +3,4 @@
 int cmd_view(int argc, char **argv);
 int cmd_diff(int argc, char **argv);
 int cmd_sh(int argc, char **argv);
+int cmd_bake(int argc, char **argv);

@@ -8,7 +8,7 @@
 #include "sh/sh.h"
 
 // The methods, listed once: --method choices, dispatch and the option groups of --help come from this list.
-#define RENDER_METHODS(X) X(raster) X(rsm) X(path)
+#define RENDER_METHODS(X) X(raster) X(rsm) X(path) X(prt)
 #define X_PTR(name) &render_method_##name,
 static const render_method *const methods[] = {RENDER_METHODS(X_PTR)};
 #undef X_PTR

@@ -52,5 +52,6 @@ typedef struct render_method {
 extern const render_method render_method_raster;
 extern const render_method render_method_rsm;
 extern const render_method render_method_path;
+extern const render_method render_method_prt;
 
 int cmd_render(int argc, char **argv);

@@ -322,3 +322,42 @@ bn_result prt_bake_scene(gpu_context *ctx, const scene *sc, const prt_settings *
     if (r) prt_data_free(out);
     return r;
 }
+
+bn_result prt_load_or_bake(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_cache_use *u, prt_data *out, bool *baked)
+{
+    prt_cache_use none = {0};
+    if (!u) u = &none;
+    if (baked) *baked = false;
+    char def[1024] = "", why[512] = "";
+    const char *path = u->path;
+    bool own = !path; // the default location: bounce's own cache folder
+    if (own && prt_cache_default_path(sc, s, def, sizeof def)) path = def;
+    prt_cache_status st = PRT_CACHE_MISSING;
+    if (path && !u->rebake) {
+        st = own ? prt_cache_read(path, sc, s, out, why, sizeof why)
+                 : prt_cache_read_any(path, sc, s->transport, s->order, u->match_bounces ? s->bounces : -1, out, why, sizeof why);
+        if (st == PRT_CACHE_OK) {
+            log_verbose("prt: %s: %s transport, order %d, %d bounces, %u rays, %u vertices (baked in %.2f s on %s)", path,
+                        prt_transport_name(out->settings.transport), out->settings.order, out->settings.bounces, out->settings.rays,
+                        out->mesh.vertex_count, out->bake_s, out->device);
+            return BN_OK;
+        }
+    }
+    const char *state = u->rebake ? "rebake asked" : st == PRT_CACHE_MISSING ? "no cache yet" : st == PRT_CACHE_STALE ? "stale" : "corrupt";
+    if (!path) log_info("prt: no cache folder (set BOUNCE_CACHE_DIR or HOME): baking %s transport", prt_transport_name(s->transport));
+    else if (st == PRT_CACHE_MISSING || u->rebake) log_info("prt: %s: %s, baking %s transport", path, state, prt_transport_name(s->transport));
+    else log_info("prt: %s is %s (%s): rebaking %s transport", path, state, why, prt_transport_name(s->transport));
+    bn_result r = prt_bake_scene(ctx, sc, s, &(prt_bake_desc){.quiet = u->quiet}, out, NULL);
+    if (r) return r;
+    if (baked) *baked = true;
+    if (!path) return BN_OK;
+    if (!own && st != PRT_CACHE_MISSING && !u->rebake) {
+        log_warn("prt: %s was left as it is; bounce bake --force --out %s replaces it", path, path);
+        return BN_OK;
+    }
+    // A cache that cannot be written is not a reason to fail the render: say so and go on.
+    int errors = log_error_count();
+    if (prt_cache_write(path, out, own || u->rebake) != BN_OK && log_error_count() > errors)
+        log_warn("prt: the bake was not stored; the next run bakes again");
+    return BN_OK;
+}

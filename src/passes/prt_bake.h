@@ -35,3 +35,17 @@ bn_result prt_bake_scene(gpu_context *ctx, const scene *sc, const prt_settings *
                          prt_bake_stats *stats);
 // Device memory a bake needs (an upper bound before the BVH exists), for messages and the benchmark.
 uint64_t prt_bake_device_bytes(uint32_t vertex_count, uint32_t index_count, const prt_settings *s);
+
+// Where render and view get their transport: the cache at `path` (NULL = prt_cache_default_path) when it matches the
+// scene and settings (a file the user named needs to match only the scene, the transport kind, the order, and the
+// bounces when match_bounces: prt_cache_read_any; out->settings are then the file's), else a new bake, with one line saying why (missing, stale, corrupt). The new bake is stored
+// in the default location (replacing a stale or corrupt file there: the cache folder is bounce's own), or at an
+// explicit path only when nothing is there yet; an explicit file that is stale or corrupt is left untouched (a warning
+// says so: `bounce bake --force` replaces it). *baked (may be NULL) tells which happened.
+typedef struct prt_cache_use {
+    const char *path;
+    bool rebake;       // bake even when the cache matches
+    bool quiet;        // no progress line
+    bool match_bounces; // a named file must also have s->bounces
+} prt_cache_use;
+bn_result prt_load_or_bake(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_cache_use *u, prt_data *out, bool *baked);

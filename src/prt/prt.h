@@ -72,6 +72,8 @@ typedef struct prt_settings {
 void prt_settings_default(prt_settings *s, prt_transport t);
 // Ranges and combinations; one error line naming `what` (e.g. "bake") and BN_EINPUT when wrong.
 bn_result prt_settings_check(const prt_settings *s, const char *what);
+// "auto" (or NULL) -> -1, a length in metres >= 0 -> itself; false on anything else (no logging).
+bool prt_parse_edge(const char *s, float *out);
 // The edge length a setting means for a scene (auto resolved), 0 = none.
 float prt_settings_edge_m(const prt_settings *s, const scene *sc);
 // Hash of every setting except the order (a cache of a higher order serves every lower one: the first L^2
@@ -180,7 +182,11 @@ bn_result prt_cache_write(const char *path, const prt_data *d, bool overwrite);
 // one-line reason in `why` (nothing is logged: callers say what they do about it). Never crashes on any input.
 prt_cache_status prt_cache_read(const char *path, const scene *s, const prt_settings *want, prt_data *out, char *why,
                                 size_t why_cap);
-// Just the file's own consistency (magic, version, sizes, checksums, mesh): for tests and `bounce bake --check`.
+// The same for a file the user named: only the scene, the transport kind, the order (>= order) and, when bounces >= 0,
+// the bounces must match; out->settings are then the file's.
+prt_cache_status prt_cache_read_any(const char *path, const scene *s, prt_transport transport, int order, int bounces, prt_data *out,
+                                    char *why, size_t why_cap);
+// Just the file's own consistency (magic, version, sizes, checksums, mesh contents), on bytes in memory.
 prt_cache_status prt_cache_validate(const uint8_t *bytes, size_t size, char *why, size_t why_cap);
 // Default cache location: $BOUNCE_CACHE_DIR, else $XDG_CACHE_HOME/bounce, else ~/.cache/bounce; then
 // prt/<scene hash>-<transport>-<settings key>.prt. Folders are created. False when no folder can be found.

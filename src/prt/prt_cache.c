@@ -349,7 +349,8 @@ static void *copy_of(const void *src, size_t n)
     return p;
 }
 
-prt_cache_status prt_cache_read(const char *path, const scene *s, const prt_settings *want, prt_data *out, char *why, size_t cap)
+static prt_cache_status read_impl(const char *path, const scene *s, const prt_settings *want, bool loose, prt_data *out, char *why,
+                                  size_t cap)
 {
     memset(out, 0, sizeof *out);
     FILE *f = fopen(path, "rb");
@@ -388,9 +389,11 @@ prt_cache_status prt_cache_read(const char *path, const scene *s, const prt_sett
     if (h->scene_hash != s->content_hash) {
         say(why, cap, "baked for another scene (content hash %016llx, this scene %016llx)", (unsigned long long)h->scene_hash,
             (unsigned long long)s->content_hash);
-    } else if (h->transport != (int)want->transport || h->bounces != want->bounces || h->rays != want->rays ||
-               h->seed != want->seed || h->encoding != (int)want->encoding || h->max_vertices != want->max_vertices ||
-               h->max_edge_m != (want->max_edge_m < 0 ? -1.0f : want->max_edge_m)) {
+    } else if (loose && (h->transport != (int)want->transport || (want->bounces >= 0 && h->bounces != want->bounces))) {
+        say(why, cap, "holds %s transport with %d bounces", prt_transport_name(h->transport), h->bounces);
+    } else if (!loose && (h->transport != (int)want->transport || h->bounces != want->bounces || h->rays != want->rays ||
+                          h->seed != want->seed || h->encoding != (int)want->encoding || h->max_vertices != want->max_vertices ||
+                          h->max_edge_m != (want->max_edge_m < 0 ? -1.0f : want->max_edge_m))) {
         say(why, cap, "baked with other settings (%s, %d bounces, %u rays, seed %llu, %s, max edge %g, max vertices %u)",
             prt_transport_name(h->transport), h->bounces, h->rays, (unsigned long long)h->seed, prt_encoding_name(h->encoding),
             h->max_edge_m, h->max_vertices);
@@ -412,6 +415,9 @@ prt_cache_status prt_cache_read(const char *path, const scene *s, const prt_sett
     // Everything checks: make the prt_data.
     prt_data *d = out;
     d->settings = *want;
+    d->settings.transport = (prt_transport)h->transport, d->settings.bounces = h->bounces, d->settings.rays = h->rays;
+    d->settings.seed = h->seed, d->settings.encoding = (prt_encoding)h->encoding, d->settings.max_vertices = h->max_vertices;
+    d->settings.max_edge_m = h->max_edge_m;
     d->settings.order = h->order;
     d->scene_hash = h->scene_hash;
     d->channels = h->channels;
@@ -453,6 +459,20 @@ prt_cache_status prt_cache_read(const char *path, const scene *s, const prt_sett
     }
     prt_data_truncate(d, want->order);
     return PRT_CACHE_OK;
+}
+
+prt_cache_status prt_cache_read(const char *path, const scene *s, const prt_settings *want, prt_data *out, char *why, size_t cap)
+{
+    return read_impl(path, s, want, false, out, why, cap);
+}
+
+prt_cache_status prt_cache_read_any(const char *path, const scene *s, prt_transport transport, int order, int bounces, prt_data *out,
+                                    char *why, size_t cap)
+{
+    prt_settings want;
+    prt_settings_default(&want, transport);
+    want.order = order, want.bounces = bounces;
+    return read_impl(path, s, &want, true, out, why, cap);
 }
 
 // ---- where ----------------------------------------------------------------------------------------------------

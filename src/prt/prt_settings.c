@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "core/hash.h"
+#include "core/util.h"
 #include "prt/prt.h"
 
 static const char *const transport_names[PRT_TRANSPORT_COUNT] = {"unshadowed", "shadowed", "interreflected", "glossy"};
@@ -72,6 +73,18 @@ bn_result prt_settings_check(const prt_settings *s, const char *what)
         return BN_EINPUT;
     }
     return BN_OK;
+}
+
+bool prt_parse_edge(const char *s, float *out)
+{
+    double v;
+    if (!s || !strcmp(s, "auto")) {
+        *out = -1;
+        return true;
+    }
+    if (!parse_float(s, 0, 1e6, &v)) return false;
+    *out = (float)v;
+    return true;
 }
 
 float prt_settings_edge_m(const prt_settings *s, const scene *sc)

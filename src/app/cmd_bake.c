@@ -1,0 +1,141 @@
+// bounce bake SCENE: precomputes the PRT transport of a scene on the GPU (passes/prt_bake.h) and writes the transport
+// cache (src/prt/prt.h; format and location in docs/prt.md) that `render --method prt` and the viewer reuse.
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "app/app.h"
+#include "app/commands.h"
+#include "core/json.h"
+#include "core/util.h"
+#include "passes/prt_bake.h"
+
+static const char *const transport_choices[] = {"unshadowed", "shadowed", "interreflected", "glossy", NULL};
+
+static const char bake_details[] =
+    "Bakes, per vertex of the scene (subdivided first so that transport on vertices can show shadows), the SH transport\n"
+    "of the chosen kind with S stratified directions, and stores it with the subdivided mesh in a versioned cache file\n"
+    "(header with the scene's content hash and every setting, CRC-32 checksums). Without --out the cache goes to the\n"
+    "cache folder ($BOUNCE_CACHE_DIR, else $XDG_CACHE_HOME/bounce, else ~/.cache/bounce; then prt/), where render and\n"
+    "view look for it; an up-to-date cache there is kept unless --force. An existing --out FILE is replaced only with\n"
+    "--force. A render of a lower order uses the first coefficients of a higher-order cache.";
+
+int cmd_bake(int argc, char **argv)
+{
+    static long order, bounces, rays, max_vertices, seed;
+    static int transport;
+    static const char *max_edge, *out;
+    static bool compact, json, bounces_set;
+    static const cli_option opts[] = {
+        {"order", "L", "SH order: L bands, L^2 coefficients (default 3; 1..10 diffuse, 1..5 glossy)", OPT_INT, &order, 1, PRT_MAX_ORDER},
+        {"transport", "T", "unshadowed, shadowed (default), interreflected or glossy", OPT_CHOICE, &transport, 0, 0, transport_choices},
+        {"bounces", "B", "interreflection bounces (interreflected: default 2; glossy: default 0)", OPT_INT, &bounces, 0, PRT_MAX_BOUNCES,
+         NULL, &bounces_set},
+        {"rays", "S", "stratified directions per vertex (default 1024)", OPT_INT, &rays, 1, PRT_MAX_RAYS},
+        {"max-edge", "M|auto", "subdivide to edges of at most M metres (default auto: scene diagonal / 32; 0: none)", OPT_STRING, &max_edge},
+        {"max-vertices", "N", "vertex budget of the subdivision (default none; with --max-edge 0: split the longest edges up to N)",
+         OPT_INT, &max_vertices, 0, 1 << 28},
+        {"seed", "N", "seed of the jitter (default 1)", OPT_INT, &seed, 0, 4294967295.0},
+        {"compact", NULL, "store the transport as half floats", OPT_FLAG, &compact},
+        {"out", "FILE", "cache file to write (default: the cache folder)", OPT_STRING, &out},
+        {"json", NULL, "print the summary as one JSON object", OPT_FLAG, &json},
+        {NULL},
+    };
+    static const cli_command c = {.name = "bake", .usage = "SCENE", .summary = "precompute the PRT transport of a scene into a cache",
+                                  .details = bake_details, .options = opts, .min_positional = 1, .max_positional = 1};
+    order = PRT_DEFAULT_ORDER, transport = PRT_SHADOWED, bounces = 0, rays = PRT_DEFAULT_RAYS, max_vertices = 0, seed = 1;
+    max_edge = out = NULL;
+    compact = json = bounces_set = false;
+    const char *pos[1];
+    int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
+    if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
+
+    prt_settings s;
+    prt_settings_default(&s, (prt_transport)transport);
+    s.order = (int)order;
+    if (bounces_set) s.bounces = (int)bounces;
+    s.rays = (uint32_t)rays, s.max_vertices = (uint32_t)max_vertices, s.seed = (uint64_t)seed;
+    s.encoding = compact ? PRT_ENCODING_F16 : PRT_ENCODING_F32;
+    if (!prt_parse_edge(max_edge, &s.max_edge_m)) {
+        log_error("bake: --max-edge %s: expected a length in metres (0 = no subdivision) or auto", max_edge);
+        return EXIT_USAGE;
+    }
+    bn_result r = prt_settings_check(&s, "bake");
+    if (r) return exit_code(r);
+    if (out && (r = out_file_check(out, g_cli.force))) return exit_code(r);
+    scene sc;
+    if ((r = app_open_scene(pos[0], &sc))) return exit_code(r);
+    char path[1024];
+    if (out) {
+        snprintf(path, sizeof path, "%s", out);
+    } else if (!prt_cache_default_path(&sc, &s, path, sizeof path)) {
+        log_error("bake: no cache folder (set BOUNCE_CACHE_DIR or HOME), and no --out FILE");
+        scene_free(&sc);
+        return EXIT_USAGE;
+    } else if (!g_cli.force) {
+        prt_data have;
+        char why[256];
+        if (prt_cache_read(path, &sc, &s, &have, why, sizeof why) == PRT_CACHE_OK) {
+            printf("up to date: %s (%u vertices, order %d; --force rebakes)\n", path, have.mesh.vertex_count, have.settings.order);
+            prt_data_free(&have);
+            scene_free(&sc);
+            return EXIT_OK;
+        }
+    }
+    gpu_context ctx;
+    if ((r = app_gpu_init(&ctx, false, NULL, 0))) {
+        scene_free(&sc);
+        return exit_code(r);
+    }
+    prt_data d;
+    prt_bake_stats st;
+    r = prt_bake_scene(&ctx, &sc, &s, NULL, &d, &st);
+    // The default location is bounce's own folder: a stale or corrupt file there is replaced.
+    if (!r) r = prt_cache_write(path, &d, g_cli.force || !out);
+    if (!r) {
+        struct stat fs;
+        long long bytes = stat(path, &fs) == 0 ? (long long)fs.st_size : -1;
+        size_t per_vertex = prt_data_bytes_per_vertex(&s);
+        double rays_s = st.passes_s > 0 ? st.rays / st.passes_s : 0;
+        if (json) {
+            json_writer j;
+            json_begin(&j, stdout, false);
+            json_object_begin(&j);
+            json_kstring(&j, "scene", sc.name);
+            json_kint(&j, "scene_vertices", sc.vertex_count);
+            json_kint(&j, "bake_vertices", d.mesh.vertex_count);
+            json_kint(&j, "triangles", d.mesh.index_count / 3);
+            json_knumber(&j, "max_edge_m", prt_mesh_max_edge(&d.mesh));
+            json_kstring(&j, "transport", prt_transport_name(s.transport));
+            json_kint(&j, "order", s.order);
+            json_kint(&j, "bounces", s.bounces);
+            json_kint(&j, "rays", s.rays);
+            json_kint(&j, "channels", d.channels);
+            json_kstring(&j, "encoding", prt_encoding_name(s.encoding));
+            json_knumber(&j, "bake_s", st.total_s);
+            json_knumber(&j, "passes_s", st.passes_s);
+            json_kint(&j, "rays_traced", (int64_t)st.rays);
+            json_knumber(&j, "rays_per_s", rays_s);
+            json_kint(&j, "transport_bytes_per_vertex", (int64_t)per_vertex);
+            json_kint(&j, "file_bytes", bytes);
+            json_kstring(&j, "cache", path);
+            json_kstring(&j, "device", d.device);
+            json_object_end(&j);
+            json_end(&j);
+        } else {
+            printf("scene       %s: %u vertices, %u triangles\n", sc.name, sc.vertex_count, sc.index_count / 3);
+            printf("bake mesh   %u vertices, %u triangles (%u subdivision passes, longest edge %.3g m)\n", d.mesh.vertex_count,
+                   d.mesh.index_count / 3, d.mesh.passes, prt_mesh_max_edge(&d.mesh));
+            printf("transport   %s, order %d (%d coefficients), %d bounces, %u rays per vertex, %u channel%s\n",
+                   prt_transport_name(s.transport), s.order, s.order * s.order, s.bounces, s.rays, d.channels, d.channels > 1 ? "s" : "");
+            printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, passes %.3f); %.3g M rays, %.3g M rays/s\n", st.total_s,
+                   st.mesh_s, st.bvh_s, st.pipelines_s, st.passes_s, st.rays / 1e6, rays_s / 1e6);
+            printf("cache       %s: %lld bytes, %zu bytes of transport per vertex (%s)\n", path, bytes, per_vertex,
+                   prt_encoding_name(s.encoding));
+        }
+        prt_data_free(&d);
+    }
+    int code = app_gpu_finish(&ctx, exit_code(r));
+    scene_free(&sc);
+    return code;
+}

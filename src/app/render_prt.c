@@ -1,0 +1,161 @@
+// --method prt: precomputed radiance transfer (passes/prt_render.h, docs/prt.md). The transport comes from the cache
+// (baked first when it is missing, stale or corrupt), the lighting from the GPU SH projection of the environment,
+// rotated with --rotate and windowed with --window.
+#include <stdlib.h>
+#include <string.h>
+
+#include "app/render.h"
+#include "core/util.h"
+#include "passes/prt_bake.h"
+#include "passes/prt_render.h"
+
+static const char *const shading_choices[] = {"vertex", "pixel", NULL};
+
+static struct {
+    long order, rays, max_vertices, seed;
+    int shading;
+    const char *transport, *window, *max_edge, *cache;
+    bool rebake, compact;
+} o;
+
+static const cli_option prt_options[] = {
+    {"order", "L", "SH order: L bands, L^2 coefficients (default 3; 1..10 diffuse, 1..5 glossy)", OPT_INT, &o.order, 1, PRT_MAX_ORDER},
+    {"transport", "T[:B]", "unshadowed, shadowed (default), interreflected or glossy; :B bounces of interreflection "
+     "(interreflected: default 2; glossy: default 0)", OPT_STRING, &o.transport},
+    {"rays", "S", "stratified directions per vertex for the bake (default 1024)", OPT_INT, &o.rays, 1, PRT_MAX_RAYS},
+    {"max-edge", "M|auto", "subdivide the bake mesh to edges of at most M metres (default auto: scene diagonal / 32; 0: none)",
+     OPT_STRING, &o.max_edge},
+    {"max-vertices", "N", "vertex budget of the subdivision (default none)", OPT_INT, &o.max_vertices, 0, 1 << 28},
+    {"bake-seed", "N", "seed of the bake's jitter (default 1)", OPT_INT, &o.seed, 0, 4294967295.0},
+    {"window", "W", "window on the lighting against ringing: none (default), hann[:w], lanczos[:w], sloan[:lambda], auto",
+     OPT_STRING, &o.window},
+    {"shading", "vertex|pixel", "per-vertex (default) or per-pixel shading", OPT_CHOICE, &o.shading, 0, 0, shading_choices},
+    {"cache", "FILE", "transport cache to use (default: the cache folder, see docs/prt.md)", OPT_STRING, &o.cache},
+    {"rebake", NULL, "bake even when the cache matches", OPT_FLAG, &o.rebake},
+    {"compact", NULL, "store the transport as half floats", OPT_FLAG, &o.compact},
+    {NULL},
+};
+
+static void prt_reset(void)
+{
+    memset(&o, 0, sizeof o);
+    o.order = PRT_DEFAULT_ORDER;
+    o.rays = PRT_DEFAULT_RAYS;
+    o.seed = 1;
+}
+
+// The settings of --method prt (bounce bake has the same options).
+static bn_result settings_from_options(prt_settings *s, bool *bounces_given)
+{
+    // "T" or "T:B" (render's --bounces belongs to the path tracer: render options of all methods share one namespace).
+    char name[32] = "shadowed";
+    long bounces = -1;
+    *bounces_given = false;
+    if (o.transport) {
+        const char *colon = strchr(o.transport, ':');
+        size_t n = colon ? (size_t)(colon - o.transport) : strlen(o.transport);
+        prt_transport t;
+        snprintf(name, sizeof name, "%.*s", (int)(n < sizeof name ? n : sizeof name - 1), o.transport);
+        if (!prt_transport_parse(name, &t) || (colon && !parse_int(colon + 1, 0, PRT_MAX_BOUNCES, &bounces))) {
+            log_error("render: --transport %s: expected unshadowed, shadowed, interreflected[:B] or glossy[:B] (B = 0 .. %d)",
+                      o.transport, PRT_MAX_BOUNCES);
+            return BN_EINPUT;
+        }
+        *bounces_given = colon != NULL;
+    }
+    prt_transport t;
+    prt_transport_parse(name, &t);
+    prt_settings_default(s, t);
+    s->order = (int)o.order;
+    if (bounces >= 0) s->bounces = (int)bounces;
+    s->rays = (uint32_t)o.rays;
+    s->max_vertices = (uint32_t)o.max_vertices;
+    s->seed = (uint64_t)o.seed;
+    s->encoding = o.compact ? PRT_ENCODING_F16 : PRT_ENCODING_F32;
+    if (!prt_parse_edge(o.max_edge, &s->max_edge_m)) {
+        log_error("render: --max-edge %s: expected a length in metres (0 = no subdivision) or auto", o.max_edge);
+        return BN_EINPUT;
+    }
+    return prt_settings_check(s, "render");
+}
+
+static bn_result lighting(gpu_context *ctx, const gpu_environment *env, const render_job *job, int order, sh_coeffs *out)
+{
+    sh_coeffs map;
+    bn_result r = prt_lighting_project(ctx, env, order, &map);
+    if (r) return r;
+    sh_window w = {SH_WINDOW_NONE, 0};
+    if (o.window && !strcmp(o.window, "auto")) {
+        sh_auto_window_info info;
+        if (!sh_window_auto(&map, SH_WINDOW_SLOAN, false, &w, &info))
+            log_warn("render: --window auto: no Sloan window makes the lighting non-negative; using the strongest tried");
+        log_verbose("prt: automatic window sloan:%g (minimum %g)", w.param, info.min_value);
+    } else if (o.window && !sh_window_parse(o.window, &w)) {
+        log_error("render: --window %s: expected none, hann[:w], lanczos[:w], sloan[:lambda] or auto", o.window);
+        return BN_EINPUT;
+    }
+    prt_lighting_prepare(&map, job->env_rotation, &w, out);
+    return BN_OK;
+}
+
+static bn_result render_prt(render_job *job)
+{
+    gpu_context *ctx = job->ctx;
+    prt_settings s;
+    bool bounces_given;
+    bn_result r = settings_from_options(&s, &bounces_given);
+    sh_window probe;
+    if (!r && o.window && strcmp(o.window, "auto") && !sh_window_parse(o.window, &probe)) {
+        log_error("render: --window %s: expected none, hann[:w], lanczos[:w], sloan[:lambda] or auto", o.window);
+        r = BN_EINPUT;
+    }
+    if (r) return r;
+    gpu_scene gs;
+    gpu_environment env;
+    prt_data d = {0};
+    prt_renderer pr;
+    memset(&pr, 0, sizeof pr);
+    if ((r = gpu_scene_create(ctx, job->scene, &gs))) return r;
+    if ((r = gpu_environment_create(ctx, job->env, (float)job->opt->env_scale, &env))) {
+        gpu_scene_destroy(ctx, &gs);
+        return r;
+    }
+    gpu_environment_rotate(&env, job->env_rotation);
+    sh_coeffs light;
+    if ((r = prt_load_or_bake(ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given},
+                              &d, NULL)))
+        goto done;
+    if ((r = lighting(ctx, &env, job, s.order, &light))) goto done;
+    prt_render_settings rs = {.width = job->camera.width, .height = job->camera.height, .shading = (prt_shading)o.shading,
+                              .order = s.order, .timer_slots = 1};
+    if ((r = prt_renderer_create(ctx, &d, &rs, &pr))) goto done;
+    prt_renderer_set_lighting(&pr, &light);
+    VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.prt");
+    gpu_timer_frame_begin(ctx, &pr.timer, cmd);
+    prt_record(ctx, cmd, &pr, &gs, &env, &job->camera);
+    if ((r = gpu_cmd_submit_wait(ctx, cmd, &job->wall_ms))) goto done;
+    gpu_timer_collect(ctx, &pr.timer);
+    for (int i = 0; i < PRT_SCOPE_COUNT; i++) {
+        job->scope_names[job->scope_count] = prt_scope_names[i];
+        job->scope_ms[job->scope_count++] = gpu_timer_ms(&pr.timer, i);
+    }
+    log_verbose("prt: %s transport, order %d, %s shading, %u bake vertices (scene %u), %zu bytes of transport per vertex",
+                prt_transport_name(d.settings.transport), s.order, prt_shading_name(pr.settings.shading), d.mesh.vertex_count,
+                job->scene->vertex_count, prt_data_bytes_per_vertex(&d.settings));
+    if ((r = image_alloc(&job->out, rs.width, rs.height, "render"))) goto done;
+    r = gpu_image_readback(ctx, &pr.hdr, 0, job->out.px, (size_t)rs.width * rs.height * 16);
+done:
+    prt_renderer_destroy(ctx, &pr);
+    prt_data_free(&d);
+    gpu_environment_destroy(ctx, &env);
+    gpu_scene_destroy(ctx, &gs);
+    return r;
+}
+
+const render_method render_method_prt = {
+    .name = "prt",
+    .summary = "precomputed radiance transfer: baked SH transport (cached) relit by the environment's SH projection",
+    .run = render_prt,
+    .options = prt_options,
+    .reset = prt_reset,
+};
