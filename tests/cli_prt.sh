@@ -1,0 +1,97 @@
+#!/usr/bin/env bash
+# bounce bake and render --method prt from the command line: caches are written, reused, refused without --force,
+# rebaked with a message when missing, stale or corrupt (never a crash, never a silent wrong image), and bad input
+# gets one error line and exit code 2. Small bakes (few rays, order <= 3) keep it fast.
+source "$(dirname "$0")/cli.sh" "$@"
+export BOUNCE_CACHE_DIR="$T/cache"
+R="--size 64x36 --rays 32"
+
+expect "bake to the cache folder" 0 "$B" bake prt-object --rays 32
+cache=$(ls "$T"/cache/prt/*-shadowed-*.prt 2>/dev/null | head -1)
+check "cache written" "[ -s '$cache' ]"
+grep -q "bytes of transport per vertex" "$T/out"; check "bake reports the size per vertex" "[ $? = 0 ]"
+expect "bake again: up to date" 0 "$B" bake prt-object --rays 32
+grep -q "up to date" "$T/out"; check "second bake says up to date" "[ $? = 0 ]"
+sum=$(md5sum <"$cache")
+expect "render reuses the cache" 0 "$B" render prt-object --method prt $R --out "$T/a.exr"
+check "image written" "[ -s '$T/a.exr' ] && [ -s '$T/a.png' ]"
+grep -q "baking" "$T/err"; check "no bake when the cache matches" "[ $? != 0 ]"
+check "cache untouched" "[ \"\$(md5sum <'$cache')\" = '$sum' ]"
+expect "render is deterministic" 0 "$B" render prt-object --method prt $R --out "$T/b.exr"
+check "same image twice" "cmp -s '$T/a.exr' '$T/b.exr'"
+
+# Lower orders are served by a higher-order cache; a higher order is stale and rebaked with a message.
+expect "order 2 from the order-3 cache" 0 "$B" render prt-object --method prt $R --order 2 --out "$T/o2.exr"
+grep -q "baking" "$T/err"; check "order 2 needs no bake" "[ $? != 0 ]"
+expect "order 4 rebakes" 0 "$B" render prt-object --method prt $R --order 4 --out "$T/o4.exr"
+grep -q "stale (baked at order 3, order 4 asked)" "$T/err"; check "stale order is said" "[ $? = 0 ]"
+
+# Damage to the default cache: truncated, one flipped byte, garbage. Each time a message names the problem, the
+# render rebakes, writes a good image and a good cache.
+for damage in truncate flip garbage; do
+    case $damage in
+    truncate) head -c 1000 "$cache" >"$T/tmp" && cat "$T/tmp" >"$cache" ;;
+    flip) size=$(stat -c %s "$cache"); printf '\xff' | dd of="$cache" bs=1 seek=$((size / 2)) conv=notrunc status=none ;;
+    garbage) head -c 5000 /dev/urandom >"$cache" ;;
+    esac
+    expect "render after $damage" 0 "$B" render prt-object --method prt $R --order 4 --out "$T/d_$damage.exr"
+    grep -q "is corrupt" "$T/err"; check "$damage: the message says corrupt" "[ $? = 0 ]"
+    check "$damage: image = the good one" "cmp -s '$T/o4.exr' '$T/d_$damage.exr'"
+    expect "render after $damage, cache repaired" 0 "$B" render prt-object --method prt $R --order 4 --out "$T/r_$damage.exr"
+    grep -q "baking" "$T/err"; check "$damage: repaired cache is used" "[ $? != 0 ]"
+done
+
+# An explicit --out file: refused without --force, replaced with it; render --cache FILE uses it even with other bake
+# settings (rays), and leaves a stale one untouched.
+expect "bake --out" 0 "$B" bake prt-object --rays 16 --order 2 --out "$T/mine.prt"
+sum=$(md5sum <"$T/mine.prt")
+expect_one_error "bake --out exists" "$B" bake prt-object --rays 16 --order 2 --out "$T/mine.prt"
+grep -q "force" "$T/err"; check "error names --force" "[ $? = 0 ]"
+expect "render --cache FILE" 0 "$B" render prt-object --method prt --size 64x36 --order 2 --cache "$T/mine.prt" --out "$T/m.exr"
+grep -q "baking" "$T/err"; check "named cache used" "[ $? != 0 ]"
+expect "render --cache FILE of a lower order" 0 "$B" render prt-object --method prt --size 64x36 --order 3 --cache "$T/mine.prt" --out "$T/m3.exr"
+grep -q "left as it is" "$T/err"; check "named stale cache left alone" "[ $? = 0 ]"
+check "named cache untouched" "[ \"\$(md5sum <'$T/mine.prt')\" = '$sum' ]"
+expect "bake --out --force" 0 "$B" bake prt-object --rays 16 --order 3 --out "$T/mine.prt" --force
+check "replaced" "[ \"\$(md5sum <'$T/mine.prt')\" != '$sum' ]"
+expect "bake --compact --json" 0 "$B" bake prt-object --rays 16 --compact --json --out "$T/c.prt"
+grep -q '"encoding":"f16"' "$T/out"; check "json says f16" "[ $? = 0 ]"
+check "compact is smaller" "[ \$(stat -c %s '$T/c.prt') -lt \$(stat -c %s '$T/mine.prt') ]"
+
+# Every transport and shading, with windows.
+expect "unshadowed" 0 "$B" render prt-object --method prt $R --transport unshadowed --out "$T/u.exr"
+expect "interreflected:1" 0 "$B" render prt-object --method prt --size 64x36 --rays 16 --transport interreflected:1 --out "$T/i.exr"
+expect "glossy order 2" 0 "$B" render prt-object --method prt --size 64x36 --rays 16 --order 2 --transport glossy --out "$T/g.exr"
+expect "per-pixel shading" 0 "$B" render prt-object --method prt $R --shading pixel --out "$T/p.exr"
+expect "hann window" 0 "$B" render prt-object --method prt $R --window hann --out "$T/w1.exr"
+expect "auto window" 0 "$B" render prt-object --method prt $R --window auto --out "$T/w2.exr"
+expect "rotated environment" 0 "$B" render prt-object --method prt $R --rotate 90,10,0 --out "$T/rot.exr"
+check "rotation changes the image" "! cmp -s '$T/a.exr' '$T/rot.exr'"
+expect "bake with subdivision and a budget" 0 "$B" bake cornell --rays 16 --max-edge 0.3 --max-vertices 2000 --out "$T/cb.prt"
+grep -qE "bake mesh +[0-9]+ vertices" "$T/out"; check "bake mesh reported" "[ $? = 0 ]"
+
+# Bad input: one line, exit 2, nothing written.
+expect_one_error "bake without a scene" "$B" bake
+expect_one_error "bad order" "$B" bake prt-object --order 0
+expect_one_error "glossy order 6" "$B" bake prt-object --transport glossy --order 6
+expect_one_error "bad transport" "$B" bake prt-object --transport nope
+expect_one_error "zero rays" "$B" bake prt-object --rays 0
+expect_one_error "bounces on shadowed" "$B" bake prt-object --bounces 2
+expect_one_error "bad max-edge" "$B" bake prt-object --max-edge banana
+expect_one_error "budget below the scene" "$B" bake prt-object --max-vertices 10 --out "$T/x.prt"
+expect_one_error "out folder missing" "$B" bake prt-object --out "$T/no/such/x.prt"
+expect_one_error "unknown scene" "$B" bake no-such-scene
+expect_one_error "render bad transport" "$B" render prt-object --method prt $R --transport interreflected:99 --out "$T/x.exr"
+expect_one_error "render bad window" "$B" render prt-object --method prt $R --window banana --out "$T/x.exr"
+expect_one_error "render glossy order 7" "$B" render prt-object --method prt $R --transport glossy --order 7 --out "$T/x.exr"
+check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^x\\.')\" ]"
+
+expect "bake help" 0 "$B" bake --help
+for o in order transport bounces rays max-edge max-vertices seed compact out json force; do
+    grep -q -- "--$o" "$T/out"; check "bake --help lists --$o" "[ $? = 0 ]"
+done
+expect "render help" 0 "$B" render --help
+for o in order transport shading window cache rebake bake-seed; do
+    grep -q -- "--$o" "$T/out"; check "render --help lists --$o" "[ $? = 0 ]"
+done
+finish
