@@ -15,7 +15,7 @@
 #include "shaders_gen.h"
 
 // Every viewer mode, listed once: number keys 1..9 select them in this order.
-#define VIEW_MODES(X) X(raster) X(rsm)
+#define VIEW_MODES(X) X(raster) X(rsm) X(prt)
 #define X_PTR(name) &view_mode_##name,
 static const view_mode *const modes[] = {VIEW_MODES(X_PTR)};
 #undef X_PTR

@@ -43,3 +43,4 @@ typedef struct view_mode {
 
 extern const view_mode view_mode_raster;
 extern const view_mode view_mode_rsm;
+extern const view_mode view_mode_prt;
