@@ -21,7 +21,7 @@ layout(binding = RSM_BIND_GB_ALBEDO) uniform sampler2D gb_albedo;
 layout(binding = RSM_BIND_GB_NORMAL) uniform sampler2D gb_normal;
 layout(binding = RSM_BIND_GB_POSITION) uniform sampler2D gb_position;
 layout(binding = RSM_BIND_DIRECT) uniform sampler2D direct_hdr;
-layout(binding = RSM_BIND_LOWRES, rgba32f) uniform image2D lowres_img;
+layout(std430, binding = RSM_BIND_LOWRES) buffer Lowres { rsm_lowres_sample lowres[]; };
 layout(binding = RSM_BIND_OUT, rgba32f) uniform writeonly image2D out_final;
 layout(binding = RSM_BIND_OUT_INDIRECT, rgba32f) uniform writeonly image2D out_indirect;
 layout(std430, binding = RSM_BIND_LIST) buffer List { rsm_list head; uint pixels[]; };
@@ -88,31 +88,31 @@ float footprint(vec3 x)
     return pix * float(P.lowres.x);
 }
 
-// The upsampling pass's corners: the low-resolution samples around the group's 8 x 8 pixels (at most 6 x 6 for
-// F >= 2), loaded once per group into shared memory: irradiance (w = 1 where gathered), position, normal.
-#define CORNERS 6
-shared vec4 c_E[CORNERS * CORNERS], c_pos[CORNERS * CORNERS], c_nrm[CORNERS * CORNERS];
+// The upsampling pass (the paper's section 4): each invocation serves a 2 x 2 quad of pixels. A pixel is
+// interpolated bilinearly from the four nearest low-resolution samples, using only those whose normal and position
+// are close to its own; with fewer suitable samples than min(upsample.w, corners of non-zero weight) it joins the
+// list and is gathered exactly. For even F the four pixels of a quad (at even coordinates) share their four
+// corners, so these are fetched once per quad; a pixel of an odd F whose corners differ fetches its own.
+struct corners {
+    vec4 E[4], pos[4], nrm[4];
+};
 
-void upsample()
+corners load_corners(ivec2 i0)
 {
-    int F = int(P.lowres.x);
+    corners c;
     ivec2 last = ivec2(P.lowres.yz) - 1;
-    ivec2 base = ivec2(gl_WorkGroupID.xy) * int(RSM_GATHER_LOCAL);
-    ivec2 lo = ivec2(floor((vec2(base) - float(F / 2)) / float(F)));
-    uint li = gl_LocalInvocationIndex;
-    if (li < uint(CORNERS * CORNERS)) {
-        // Entry (a, b) holds sample clamp(lo + (a, b), 0, last); a pixel's corners are i0 + (0|1, 0|1) with
-        // 0 <= i0 - lo <= ceil(7 / F) (its g is at most 7 / F beyond the group's first), so within CORNERS for F >= 2.
-        ivec2 ij = clamp(lo + ivec2(int(li) % CORNERS, int(li) / CORNERS), ivec2(0), last);
-        vec4 e = imageLoad(lowres_img, ij);
-        ivec2 sp = sample_pixel(ij);
-        c_E[li] = e;
-        c_pos[li] = texelFetch(gb_position, sp, 0);
-        c_nrm[li] = vec4(normalize(texelFetch(gb_normal, sp, 0).xyz), 0.0);
+    for (int k = 0; k < 4; k++) {
+        ivec2 ij = clamp(i0 + ivec2(k & 1, k >> 1), ivec2(0), last);
+        rsm_lowres_sample ls = lowres[ij.y * int(P.lowres.y) + ij.x];
+        c.E[k] = ls.irradiance;
+        c.pos[k] = ls.position;
+        c.nrm[k] = ls.normal;
     }
-    barrier();
-    ivec2 id = ivec2(gl_GlobalInvocationID.xy);
-    if (id.x >= int(P.size.x) || id.y >= int(P.size.y)) return;
+    return c;
+}
+
+void upsample_pixel(ivec2 id, ivec2 i0, vec2 f, corners c)
+{
     vec4 pos = texelFetch(gb_position, id, 0), albedo = texelFetch(gb_albedo, id, 0);
     bool covered = pos.w != 0.0 && albedo.a != 0.0;
     if (!covered) {
@@ -120,40 +120,45 @@ void upsample()
         return;
     }
     vec3 n = normalize(texelFetch(gb_normal, id, 0).xyz);
-    // The paper's section 4: bilinear interpolation of the four nearest low-resolution samples, using only those
-    // whose normal and position are close to this pixel's; with fewer suitable samples than
-    // min(upsample.w, corners of non-zero weight) the pixel joins the list and is gathered exactly.
-    vec2 g = (vec2(id) - float(F / 2)) / float(F);
-    ivec2 i0 = ivec2(floor(g));
-    vec2 f = g - vec2(i0);
     float fp = footprint(pos.xyz);
+    float tp = P.upsample.y * fp, td2 = P.upsample.z * P.upsample.z * fp * fp;
+    vec4 wq = vec4((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
     vec3 Esum = vec3(0.0);
     float wsum = 0.0, suitable = 0.0, needed = 0.0;
-    float tp = P.upsample.y * fp, td2 = P.upsample.z * P.upsample.z * fp * fp;
-    ivec2 kb = i0 - lo;
-    int k00 = kb.y * CORNERS + kb.x;
-    vec4 wq = vec4((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
-    int ks[4] = int[4](k00, k00 + 1, k00 + CORNERS, k00 + CORNERS + 1); // kb + (1, 1) < CORNERS (see k2 above)
-    // Branch-free (masks): llvmpipe runs this loop about 2x faster than with early continues.
-    for (int c = 0; c < 4; c++) {
-        int k = ks[c];
-        float w = wq[c];
-        vec4 e = c_E[k];
-        vec3 dd = c_pos[k].xyz - pos.xyz;
-        bool ok = w > 0.0 && e.w != 0.0 && dot(n, c_nrm[k].xyz) >= P.upsample.x && abs(dot(n, dd)) <= tp && dot(dd, dd) <= td2;
+    // Branch-free (masks): llvmpipe runs this about 2x faster than with early continues.
+    for (int k = 0; k < 4; k++) {
+        float w = wq[k];
+        vec3 dd = c.pos[k].xyz - pos.xyz;
+        bool ok = w > 0.0 && c.E[k].w != 0.0 && dot(n, c.nrm[k].xyz) >= P.upsample.x && abs(dot(n, dd)) <= tp && dot(dd, dd) <= td2;
         float m = ok ? 1.0 : 0.0;
         needed += w > 0.0 ? 1.0 : 0.0;
         suitable += m;
         wsum += m * w;
-        Esum += (m * w) * e.rgb;
+        Esum += (m * w) * c.E[k].rgb;
     }
     if (suitable >= min(P.upsample.w, needed) && wsum > 0.0) {
-        write_pixel(id, Esum / wsum, albedo, true, false);
+        write_pixel(id, Esum / wsum, albedo, true, suitable == 1.0 && needed == 1.0 && sample_pixel(i0) == id);
         return;
     }
     uint slot = atomicAdd(head.count, 1u);
     pixels[slot] = uint(id.y) * P.size.x + uint(id.x);
     if ((slot & 63u) == 0u) atomicAdd(head.dispatch_x, 1u);
+}
+
+void upsample()
+{
+    ivec2 q = ivec2(gl_GlobalInvocationID.xy) * 2;
+    if (q.x >= int(P.size.x) || q.y >= int(P.size.y)) return;
+    float F = float(P.lowres.x), h = float(P.lowres.x / 2u);
+    ivec2 iq = ivec2(floor((vec2(q) - h) / F));
+    corners cq = load_corners(iq);
+    for (int k = 0; k < 4; k++) {
+        ivec2 id = q + ivec2(k & 1, k >> 1);
+        if (id.x >= int(P.size.x) || id.y >= int(P.size.y)) continue;
+        vec2 g = (vec2(id) - h) / F;
+        ivec2 i0 = ivec2(floor(g));
+        upsample_pixel(id, i0, g - vec2(i0), i0 == iq ? cq : load_corners(i0));
+    }
 }
 
 void main()
@@ -175,9 +180,12 @@ void main()
         if (id.x >= int(P.lowres.y) || id.y >= int(P.lowres.z)) return;
         ivec2 px = sample_pixel(id);
         vec4 pos = texelFetch(gb_position, px, 0);
+        vec3 n = normalize(texelFetch(gb_normal, px, 0).xyz);
         bool covered = pos.w != 0.0 && texelFetch(gb_albedo, px, 0).a != 0.0;
-        vec3 E = covered ? gather(pos.xyz, normalize(texelFetch(gb_normal, px, 0).xyz), uvec2(px)) : vec3(0.0);
-        imageStore(lowres_img, id, vec4(E, covered ? 1.0 : 0.0));
+        vec3 E = covered ? gather(pos.xyz, n, uvec2(px)) : vec3(0.0);
+        // The upsampling reads the samples' geometry from here: one storage buffer load each instead of three
+        // texture fetches (texel fetches from the G-buffer cost llvmpipe about 10 ns each in that pass).
+        lowres[id.y * int(P.lowres.y) + id.x] = rsm_lowres_sample(vec4(E, covered ? 1.0 : 0.0), vec4(pos.xyz, 1.0), vec4(n, 0.0));
         return;
     }
     // FULL

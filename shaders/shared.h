@@ -377,7 +377,7 @@ SHARED_SIZE(prt_render_params, 1632);
 #define RSM_BIND_GB_NORMAL 6
 #define RSM_BIND_GB_POSITION 7
 #define RSM_BIND_DIRECT 8          // the foundation renderer's HDR output (sampler2D)
-#define RSM_BIND_LOWRES 9          // rgba32f storage image: low-resolution irradiance, w = 1 where a sample exists
+#define RSM_BIND_LOWRES 9          // rsm_lowres_sample[] (storage): the low-resolution samples
 #define RSM_BIND_OUT 10            // rgba32f storage image: final radiance = direct + indirect
 #define RSM_BIND_OUT_INDIRECT 11   // rgba32f storage image: indirect radiance K rho/pi E, w = 1 where gathered exactly
 #define RSM_BIND_LIST 12           // rsm_list header + pixel indices (storage): pixels the upsampling could not serve
@@ -411,6 +411,14 @@ SHARED_STRUCT(rsm_gather_params) {
     vec4 camera_ortho;     // x 1 = orthographic camera, y world pixel size (orthographic), z clamp factor on a_p (1; 0 = none), w unused
 };
 SHARED_SIZE(rsm_gather_params, 96);
+
+// A low-resolution sample (pixel F i + F/2, F j + F/2), written by the LOWRES pass with what the upsampling needs.
+SHARED_STRUCT(rsm_lowres_sample) {
+    vec4 irradiance;       // rgb E (lux), w = 1 where the pixel had a lit surface and was gathered
+    vec4 position;         // xyz world position of the sample's pixel
+    vec4 normal;           // xyz unit normal
+};
+SHARED_SIZE(rsm_lowres_sample, 48);
 
 // Head of the RSM_BIND_LIST buffer; uint pixel indices (y * width + x) follow it. dispatch_x counts groups of 64
 // (the upsampling pass bumps it when it appends the first pixel of a group), so the header doubles as the

@@ -69,8 +69,9 @@ static bn_result make_targets(gpu_context *ctx, rsm_renderer *r)
     r->lowres_height = (s->height + F - 1) / F;
     VkImageUsageFlags u = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT;
     bn_result res;
-    if ((res = gpu_image_create(ctx, &(gpu_image_desc){.name = "rsm.lowres", .format = VK_FORMAT_R32G32B32A32_SFLOAT,
-                                                       .width = r->lowres_width, .height = r->lowres_height, .usage = u}, &r->lowres)) ||
+    VkDeviceSize lowres_size = sizeof(rsm_lowres_sample) * (F > 1 ? (VkDeviceSize)r->lowres_width * r->lowres_height : 1);
+    if ((res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.lowres", .size = lowres_size,
+                                                         .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &r->lowres)) ||
         (res = gpu_image_create(ctx, &(gpu_image_desc){.name = "rsm.hdr", .format = VK_FORMAT_R32G32B32A32_SFLOAT,
                                                        .width = s->width, .height = s->height, .usage = u}, &r->hdr)) ||
         (res = gpu_image_create(ctx, &(gpu_image_desc){.name = "rsm.indirect", .format = VK_FORMAT_R32G32B32A32_SFLOAT,
@@ -83,13 +84,12 @@ static bn_result make_targets(gpu_context *ctx, rsm_renderer *r)
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "rsm.targets");
     gpu_image_to_sampled(ctx, cmd, &r->hdr);
     gpu_image_to_sampled(ctx, cmd, &r->indirect);
-    gpu_image_to_storage(ctx, cmd, &r->lowres);
     return gpu_cmd_submit_wait(ctx, cmd, NULL);
 }
 
 static void destroy_targets(gpu_context *ctx, rsm_renderer *r)
 {
-    gpu_image_destroy(ctx, &r->lowres);
+    gpu_buffer_destroy(ctx, &r->lowres);
     gpu_image_destroy(ctx, &r->hdr);
     gpu_image_destroy(ctx, &r->indirect);
     gpu_buffer_destroy(ctx, &r->list);
@@ -197,7 +197,7 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
                         {RSM_BIND_GB_NORMAL, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
                         {RSM_BIND_GB_POSITION, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
                         {RSM_BIND_DIRECT, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
-                        {RSM_BIND_LOWRES, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+                        {RSM_BIND_LOWRES, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
                         {RSM_BIND_OUT, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
                         {RSM_BIND_OUT_INDIRECT, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
                         {RSM_BIND_LIST, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
@@ -381,7 +381,6 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         if (inputs[i]->layout != VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL) gpu_image_to_sampled(ctx, cmd, inputs[i]);
     gpu_image_to_storage(ctx, cmd, &r->hdr);
     gpu_image_to_storage(ctx, cmd, &r->indirect);
-    gpu_image_to_storage(ctx, cmd, &r->lowres);
     gpu_descriptor d[13] = {
         {.binding = RSM_BIND_PARAMS, .buffer = &r->params},
         {.binding = RSM_BIND_LIGHTS, .buffer = &r->lights_buffer},
@@ -392,7 +391,7 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         {.binding = RSM_BIND_GB_NORMAL, .image = &gb->normal, .sampler = r->nearest},
         {.binding = RSM_BIND_GB_POSITION, .image = &gb->position, .sampler = r->nearest},
         {.binding = RSM_BIND_DIRECT, .image = &r->direct.hdr, .sampler = r->nearest},
-        {.binding = RSM_BIND_LOWRES, .image = &r->lowres},
+        {.binding = RSM_BIND_LOWRES, .buffer = &r->lowres},
         {.binding = RSM_BIND_OUT, .image = &r->hdr},
         {.binding = RSM_BIND_OUT_INDIRECT, .image = &r->indirect},
         {.binding = RSM_BIND_LIST, .buffer = &r->list},
@@ -418,10 +417,11 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         vkCmdUpdateBuffer(cmd, r->list.buffer, 0, sizeof head, &head);
         gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                            VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
-        gpu_image_barrier(ctx, cmd, &r->lowres, VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                          VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                           VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT); // low-res samples
         gpu_bind(ctx, cmd, &r->gather[RSM_MODE_UPSAMPLE], d, 13);
-        vkCmdDispatch(cmd, gpu_groups(s->width, RSM_GATHER_LOCAL), gpu_groups(s->height, RSM_GATHER_LOCAL), 1);
+        // One invocation per 2 x 2 quad of pixels.
+        vkCmdDispatch(cmd, gpu_groups((s->width + 1) / 2, RSM_GATHER_LOCAL), gpu_groups((s->height + 1) / 2, RSM_GATHER_LOCAL), 1);
         gpu_timer_end(ctx, &r->timer, cmd, RSM_UPSAMPLE);
 
         gpu_timer_begin(ctx, &r->timer, cmd, RSM_RECOMPUTE);

@@ -33,11 +33,13 @@ extern const char *const rsm_scope_names[RSM_SCOPE_COUNT];
 #define RSM_DEFAULT_LOWRES 4u
 // Upsampling: a low-resolution sample serves a pixel when their normals are within acos(0.9) = 25.8 degrees,
 // the sample lies within 1 footprint of the pixel's tangent plane and within 4 footprints of the pixel, where a
-// footprint is the world size of F pixels at the pixel; at least 3 of the (non-zero weight) corners must serve.
+// footprint is the world size of F pixels at the pixel; at least 2 of the (non-zero weight) corners must serve (the
+// paper asks for 3: docs/rsm.md measures both; 2 recomputes 1.4 % of the pixels instead of 3.5 % at 640x360, for
+// an interpolation error of 0.4 % instead of 0.2 %).
 #define RSM_DEFAULT_UP_COS 0.9f
 #define RSM_DEFAULT_UP_PLANE 1.0f
 #define RSM_DEFAULT_UP_DIST 4.0f
-#define RSM_DEFAULT_UP_MIN 3u
+#define RSM_DEFAULT_UP_MIN 2u
 
 typedef struct rsm_settings {
     uint32_t width, height;
@@ -66,7 +68,8 @@ typedef struct rsm_renderer {
     int light_index[RSM_MAX_LIGHTS];   // their indices in the scene
     rsm_light lights[RSM_MAX_LIGHTS];
     gpu_image depth, position, normal_flux; // RSM layers (2D arrays, light_count layers, at least 1)
-    gpu_image lowres, hdr, indirect;   // low-res irradiance, final radiance, indirect radiance (RGBA32F)
+    gpu_buffer lowres;                 // rsm_lowres_sample per low-resolution sample
+    gpu_image hdr, indirect;           // final radiance, indirect radiance (RGBA32F)
     uint32_t lowres_width, lowres_height;
     gpu_buffer lights_buffer, samples, params, list;
     gpu_buffer list_readback[GPU_TIMER_MAX_SLOTS];
