@@ -1,5 +1,5 @@
 // The PRT bake's per-ray work, shared by prt_bake.comp (diffuse) and prt_bake_glossy.comp: stratified directions,
-// the SH basis, the ray, and R(w) (src/prt/prt.h gives the estimators; src/prt/prt_ref.c prt_cpu_bake_vertex is the
+// the SH basis (prt_sh.glsl), the ray, and R(w) (src/prt/prt.h gives the estimators; src/prt/prt_ref.c prt_cpu_bake_vertex is the
 // C twin, operation for operation). Include only, after defining nothing: the bindings come from shared.h.
 #ifndef PRT_BAKE_GLSL
 #define PRT_BAKE_GLSL
@@ -96,39 +96,15 @@ vec3 prt_direction(uint v, uint s, vec3 n)
     return t * dx + bt * dy + n * dz;
 }
 
-// The SH basis at a unit direction into g_y (sh.h sh_eval_f: the recurrence on the float tables).
-float g_y[NK];
-void prt_sh_eval(vec3 d)
-{
-    float c = 1.0, s = 0.0;
-    for (uint m = 0u; m < ORDER; m++) {
-        if (m > 0u) {
-            float cn = d.x * c - d.y * s;
-            s = d.x * s + d.y * c;
-            c = cn;
-        }
-        float p2 = 0.0, p1 = sh_c[PRT_SH_NMM + m];
-        for (uint l = m; l < ORDER; l++) {
-            float p = p1;
-            if (l > m) {
-                p = sh_c[PRT_SH_A + 10u * l + m] * (d.z * p1 - sh_c[PRT_SH_B + 10u * l + m] * p2);
-                p2 = p1;
-                p1 = p;
-            }
-            uint i = l * (l + 1u);
-            if (m == 0u) {
-                g_y[i] = p;
-            } else {
-                g_y[i + m] = p * c;
-                g_y[i - m] = p * s;
-            }
-        }
-    }
-}
+#include "prt_sh.glsl"
 
-// R(w) for vertex v along w from org into g_r; false when R = 0 (blocked, or a back face).
-float g_r[ND];
-bool prt_incident(uint v, vec3 org, vec3 w)
+// What one ray brings (the R(w) of src/prt/prt.h) for vertex v along w from org:
+//   PRT_RAY_BLOCKED  R = 0 (an any-hit ray that hit something, or a back face)
+//   PRT_RAY_ESCAPED  R = Y(w), in prt_y
+//   PRT_RAY_GATHERED R = a_h prev(h), interpolated with the hit's barycentrics, in prt_r[0 .. ND)
+const uint PRT_RAY_BLOCKED = 0u, PRT_RAY_ESCAPED = 1u, PRT_RAY_GATHERED = 2u;
+float prt_r[300];
+uint prt_incident(vec3 org, vec3 w)
 {
     bool escaped = true;
     rt_hit hit;
@@ -137,20 +113,18 @@ bool prt_incident(uint v, vec3 org, vec3 w)
     else if (TRACE == PRT_BAKE_TRACE_GATHER) escaped = !rt_closest_hit(org, w, 0.0, 1.0 / 0.0, hit, tri);
     if (escaped) {
         prt_sh_eval(w);
-        for (uint k = 0u; k < NK; k++)
-            for (uint c = 0u; c < CHANNELS; c++) g_r[k * CHANNELS + c] = g_y[k];
-        return true;
+        return PRT_RAY_ESCAPED;
     }
-    if (TRACE != PRT_BAKE_TRACE_GATHER || dot(rt_tri_normal(tri), w) >= 0.0) return false;
+    if (TRACE != PRT_BAKE_TRACE_GATHER || dot(rt_tri_normal(tri), w) >= 0.0) return PRT_RAY_BLOCKED;
     uint i0 = tri_indices[3u * hit.prim], i1 = tri_indices[3u * hit.prim + 1u], i2 = tri_indices[3u * hit.prim + 2u];
     float b0 = 1.0 - hit.u - hit.v, b1 = hit.u, b2 = hit.v;
     vec3 a = b0 * verts[i0].albedo_exponent.rgb + b1 * verts[i1].albedo_exponent.rgb + b2 * verts[i2].albedo_exponent.rgb;
     for (uint k = 0u; k < NK; k++)
         for (uint c = 0u; c < CHANNELS; c++) {
             uint e = k * CHANNELS + c;
-            g_r[e] = a[c] * (b0 * prev_at(i0, e) + b1 * prev_at(i1, e) + b2 * prev_at(i2, e));
+            prt_r[e] = a[c] * (b0 * prev_at(i0, e) + b1 * prev_at(i1, e) + b2 * prev_at(i2, e));
         }
-    return true;
+    return PRT_RAY_GATHERED;
 }
 
 #endif

@@ -38,12 +38,18 @@ void main()
         bool live = false;
         if (s < pc.rays) {
             vec3 w = prt_direction(v, s, n);
-            live = prt_incident(v, org, w);
+            uint got = prt_incident(org, w);
+            live = got != PRT_RAY_BLOCKED;
+            if (got == PRT_RAY_ESCAPED) {
+                for (uint k = 0u; k < NK; k++)
+                    for (uint c = 0u; c < CHANNELS; c++) s_r[lane * ND + k * CHANNELS + c] = prt_y[k];
+            } else if (got == PRT_RAY_GATHERED) {
+                for (uint i = 0u; i < ND; i++) s_r[lane * ND + i] = prt_r[i];
+            }
             if (live) {
                 prt_sh_eval(2.0 * dot(n, w) * n - w);
                 for (uint l = 0u; l < ORDER; l++)
-                    for (uint j = l * l; j < (l + 1u) * (l + 1u); j++) s_p[lane * NK + j] = phi[l] * g_y[j];
-                for (uint i = 0u; i < ND; i++) s_r[lane * ND + i] = g_r[i];
+                    for (uint j = l * l; j < (l + 1u) * (l + 1u); j++) s_p[lane * NK + j] = phi[l] * prt_y[j];
             }
         }
         if (!live) {

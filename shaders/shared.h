@@ -294,11 +294,13 @@ SHARED_SIZE(path_dispatch, 16);
 
 
 // ---- section: prt (transport bake, relighting) ------------------------------------------------------------
-// The bake (src/passes/prt_bake.h, shaders/prt_bake*.comp, docs/prt.md): one workgroup of PRT_BAKE_LOCAL invocations
-// per vertex, each invocation taking every PRT_BAKE_LOCAL-th of the S stratified directions (neighbouring strata in
-// neighbouring lanes: coherent rays). Specialization constants: 0 order L, 1 channels (1 or 3), 2 PRT_BAKE_TRACE_*.
+// The bake (src/passes/prt_bake.h, shaders/prt_bake*.comp, docs/prt.md): one workgroup per vertex, each invocation
+// taking every n-th of the S stratified directions (neighbouring strata in neighbouring lanes: coherent rays).
+// Specialization constants: 0 order L, 1 channels (1 or 3), 2 PRT_BAKE_TRACE_*, 3 (diffuse) the workgroup size.
 // Transport arrays are plain floats: diffuse [vertex][k][channel], glossy [vertex][j][i][channel].
-#define PRT_BAKE_LOCAL 64u
+#define PRT_BAKE_LOCAL 64u             // glossy bake: invocations per vertex
+#define PRT_MAX_RAYS 65536u          // S per vertex at most (src/prt/prt.h)
+#define PRT_BAKE_MAX_SUBGROUPS 4u      // diffuse bake: one workgroup of subgroupSize invocations (at most 4 subgroups)
 #define PRT_BAKE_CHUNKS 8u             // the previous pass's transport is bound as up to 8 ranges of chunk_vertices
 #define PRT_BAKE_TRACE_NONE 0u         // unshadowed: no rays
 #define PRT_BAKE_TRACE_ANY 1u          // shadowed direct pass: any-hit rays, R = V Y

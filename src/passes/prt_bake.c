@@ -109,18 +109,35 @@ typedef struct pass_desc {
     gpu_buffer *out;
 } pass_desc;
 
-static bn_result make_pipeline(gpu_context *ctx, const prt_settings *s, uint32_t channels, prt_trace trace, bool glossy, gpu_pipeline *p)
+// The diffuse shader's workgroup is one subgroup (prt_bake.comp); its reduction needs subgroup arithmetic.
+static bn_result subgroup_size(gpu_context *ctx, uint32_t *out)
+{
+    VkPhysicalDeviceSubgroupProperties sp = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+    VkPhysicalDeviceProperties2 p2 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, .pNext = &sp};
+    vkGetPhysicalDeviceProperties2(ctx->physical, &p2);
+    VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
+    if (!(sp.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) || (sp.supportedOperations & need) != need) {
+        log_error("prt bake: the device %s has no subgroup arithmetic in compute shaders", ctx->props.deviceName);
+        return BN_EFAIL;
+    }
+    uint32_t n = sp.subgroupSize;
+    *out = n < 1 ? 1 : n > 64 ? 64 : n;
+    return BN_OK;
+}
+
+static bn_result make_pipeline(gpu_context *ctx, const prt_settings *s, uint32_t channels, prt_trace trace, bool glossy, uint32_t local,
+                               gpu_pipeline *p)
 {
     gpu_binding b[16];
     uint32_t n = 0;
     for (uint32_t i = 0; i <= PRT_BAKE_BIND_OUT; i++) b[n++] = (gpu_binding){i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
     if (glossy) b[n++] = (gpu_binding){PRT_BAKE_BIND_OUT_GLOSSY, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
     for (uint32_t i = 0; i < PRT_BAKE_CHUNKS; i++) b[n++] = (gpu_binding){PRT_BAKE_BIND_PREV + i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-    uint32_t spec[3] = {(uint32_t)s->order, channels, (uint32_t)trace};
+    uint32_t spec[4] = {(uint32_t)s->order, channels, (uint32_t)trace, local};
     const shader_blob *cs = &shader_blobs[glossy ? SHADER_prt_bake_glossy_comp : SHADER_prt_bake_comp];
     return gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = glossy ? "prt.bake_glossy" : "prt.bake",
                                                                 .shader = {cs->name, cs->code, cs->size}, .bindings = b, .binding_count = n,
-                                                                .push_size = sizeof(prt_bake_push), .spec = spec, .spec_count = 3}, p);
+                                                                .push_size = sizeof(prt_bake_push), .spec = spec, .spec_count = 4}, p);
 }
 
 bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats)
@@ -196,9 +213,11 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
         passes[i] = (pass_desc){i ? PRT_TRACE_GATHER : first, glossy && i == pass_count - 1, i ? &g.t[(i - 1) % 2] : NULL, &g.t[i % 2]};
     gpu_pipeline pipes[2][3] = {{{0}}}; // [glossy][trace]
     double tp = time_now_s();
+    uint32_t local = 1;
+    r = subgroup_size(ctx, &local);
     for (int i = 0; i < pass_count && !r; i++) {
         gpu_pipeline *p = &pipes[passes[i].glossy][passes[i].trace];
-        if (!p->pipeline) r = make_pipeline(ctx, s, ch, passes[i].trace, passes[i].glossy, p);
+        if (!p->pipeline) r = make_pipeline(ctx, s, ch, passes[i].trace, passes[i].glossy, local, p);
     }
     st.pipelines_s = time_now_s() - tp;
     if (r) goto pipes_done;

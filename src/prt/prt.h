@@ -42,7 +42,7 @@
 #define PRT_MAX_ORDER SH_MAX_ORDER  // diffuse transports: orders 1 .. 10 (tests cover 1 .. 8)
 #define PRT_MAX_GLOSSY_ORDER 5      // glossy: L_in = L_out = 1 .. 5 (625 matrix entries per channel at 5)
 #define PRT_MAX_BOUNCES 8
-#define PRT_MAX_RAYS 65536u
+// PRT_MAX_RAYS (S at most): shaders/shared.h
 #define PRT_DEFAULT_ORDER 3
 #define PRT_DEFAULT_RAYS 1024u
 #define PRT_DEFAULT_BOUNCES 2       // interreflected
