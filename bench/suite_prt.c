@@ -1,0 +1,319 @@
+// Suite "prt": precomputed radiance transfer (passes/prt_bake.h, passes/prt_render.h, docs/prt.md).
+//   prt.bake        bake time and rays per second against vertex count (procedural torus knots on a floor, ~1k to
+//                   ~1M vertices; fewer rays per vertex on the biggest so that each stays under a minute), order and
+//                   rays per vertex (prt-object), and the shared Suzanne at order 5 with 1024 rays (issue 5's target)
+//   prt.frame       PRT frame cost per vertex and per pixel against order, next to the plain raster frame of the
+//                   same scene and size (warm-up, then N frames; medians of wall time per submit and GPU scopes)
+//   prt.cache       transport bytes per vertex, file size, and the compact (f16) encoding's error
+// Timings are reported, never asserted.
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "core/util.h"
+#include "harness.h"
+#include "image/envmap.h"
+#include "passes/prt_bake.h"
+#include "passes/prt_render.h"
+#include "passes/raster.h"
+#include "scene/build.h"
+
+static void knot_scene(uint32_t segments, uint32_t sides, scene *out)
+{
+    scene_builder b;
+    scene_builder_init(&b, "prt-bench-knot");
+    scene_material knot = scene_material_diffuse("knot", 0.8f, 0.8f, 0.8f), ground = scene_material_diffuse("ground", 0.5f, 0.5f, 0.5f);
+    int k = scene_builder_add_material(&b, &knot), g = scene_builder_add_material(&b, &ground);
+    scene_builder_add_quad(&b, "ground", g, v3(-3, 0, 3), v3(6, 0, 0), v3(0, 0, -6), 8, 8);
+    mat4 upright = m4_mul(m4_translate(v3(0, 0.95f, 0)), m4_rotate_axis(v3(1, 0, 0), (float)(M_PI / 2)));
+    scene_builder_add_torus_knot(&b, "knot", k, upright, 2, 3, 0.25f, 0.1f, segments, sides);
+    scene_camera cam = scene_camera_look_at("front", v3(0, 1.3f, 3.2f), v3(0, 0.85f, 0), v3(0, 1, 0), 0.7f, 0.05f, 50.0f);
+    scene_builder_add_camera(&b, &cam);
+    scene_builder_finish(&b, out);
+}
+
+static void bake_one(bench *b, const char *label, const scene *s, prt_transport t, int order, uint32_t rays, int bounces)
+{
+    prt_settings st;
+    prt_settings_default(&st, t);
+    st.order = order, st.rays = rays, st.max_edge_m = 0;
+    if (bounces >= 0) st.bounces = bounces;
+    int reps = b->smoke ? 1 : 3;
+    double wall[3], passes[3];
+    prt_bake_stats stats = {0};
+    uint32_t vertices = 0;
+    int n = 0;
+    for (int i = 0; i < reps; i++) {
+        prt_data d;
+        if (prt_bake_scene(b->ctx, s, &st, NULL, &d, &stats)) return;
+        wall[n] = stats.total_s * 1e3, passes[n] = stats.passes_s * 1e3;
+        vertices = d.mesh.vertex_count;
+        n++;
+        prt_data_free(&d);
+    }
+    bench_stats ps, ws;
+    double copy[3];
+    memcpy(copy, passes, sizeof copy);
+    bench_stats_of(copy, n, &ps);
+    memcpy(copy, wall, sizeof copy);
+    bench_stats_of(copy, n, &ws);
+    bench_begin(b, "prt.bake");
+    bench_param_str(b, "scene", label);
+    bench_param_str(b, "transport", prt_transport_name(t));
+    bench_param_num(b, "order", order);
+    bench_param_num(b, "bounces", st.bounces);
+    bench_param_num(b, "rays_per_vertex", rays);
+    bench_param_num(b, "vertices", vertices);
+    bench_param_num(b, "triangles", s->index_count / 3);
+    bench_param_num(b, "rays", (double)stats.rays);
+    bench_param_num(b, "device_bytes", (double)stats.device_bytes);
+    bench_param_num(b, "pipelines_ms", stats.pipelines_s * 1e3);
+    bench_param_num(b, "rays_per_s_median", ps.median > 0 ? stats.rays / (ps.median * 1e-3) : 0);
+    bench_samples(b, "bake_ms", wall, n);
+    bench_samples(b, "passes_ms", passes, n);
+    bench_end(b);
+    printf("  bake %-14s %-14s order %d, %4u rays: %8u vertices, median %9.1f ms (passes %.1f ms), %6.2f M rays/s\n", label,
+           prt_transport_name(t), order, rays, vertices, ws.median, ps.median,
+           ps.median > 0 ? stats.rays / (ps.median * 1e-3) / 1e6 : 0);
+}
+
+// Raster frames of the scene: the plain cost PRT is compared with.
+static double raster_frames(bench *b, const scene *s, const image *env_img, const char *label)
+{
+    gpu_context *ctx = b->ctx;
+    gpu_scene gs;
+    gpu_environment env;
+    raster_renderer rr;
+    double median = NAN;
+    if (gpu_scene_create(ctx, s, &gs)) return NAN;
+    if (gpu_environment_create(ctx, env_img, 1.0f, &env)) goto out_scene;
+    raster_settings rs = {.width = b->width, .height = b->height, .shadow_size = b->smoke ? 256 : 1024, .pcf_radius = 1};
+    if (raster_create(ctx, &gs, &rs, &rr)) goto out_env;
+    render_camera cam;
+    camera_from_scene(s, -1, b->width, b->height, &cam);
+    int total = b->warmup + b->frames;
+    double *wall = calloc((size_t)total, sizeof *wall);
+    // Two references: the whole raster frame (shadow maps, G-buffer, deferred lighting), and the G-buffer draw
+    // alone, the plain cost of drawing the mesh.
+    for (int kind = 0; kind < 2; kind++) {
+        int n = 0;
+        for (int f = 0; f < total; f++) {
+            VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.prt.raster");
+            gpu_timer_frame_begin(ctx, &rr.timer, cmd);
+            if (kind == 0) {
+                raster_record(ctx, cmd, &rr, &gs, &env, &cam);
+            } else {
+                gpu_frame frame;
+                raster_frame_uniforms(&cam, &env, 0, 0, &rs, &frame);
+                vkCmdUpdateBuffer(cmd, rr.frame_ubo.buffer, 0, sizeof frame, &frame);
+                gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
+                                   VK_ACCESS_2_UNIFORM_READ_BIT);
+                gbuffer_record(ctx, cmd, &rr.gb, &gs, &rr.frame_ubo);
+            }
+            double ms;
+            if (gpu_cmd_submit_wait(ctx, cmd, &ms)) break;
+            gpu_timer_collect(ctx, &rr.timer);
+            if (f >= b->warmup) wall[n++] = ms;
+        }
+        bench_begin(b, "prt.frame");
+        bench_param_str(b, "scene", label);
+        bench_param_str(b, "method", kind ? "raster.gbuffer" : "raster");
+        bench_param_num(b, "width", b->width);
+        bench_param_num(b, "height", b->height);
+        bench_param_num(b, "vertices", s->vertex_count);
+        bench_samples(b, "wall_ms", wall, n);
+        bench_end(b);
+        bench_stats st;
+        bench_stats_of(wall, n, &st);
+        if (kind == 0) median = st.median;
+        printf("  frame %-14s %-19s %5ux%-4u wall median %8.3f ms\n", label, kind ? "raster G-buffer only" : "raster", b->width,
+               b->height, st.median);
+    }
+    free(wall);
+    raster_destroy(ctx, &rr);
+out_env:
+    gpu_environment_destroy(ctx, &env);
+out_scene:
+    gpu_scene_destroy(ctx, &gs);
+    return median;
+}
+
+static void prt_frames(bench *b, const scene *s, const image *env_img, const prt_data *d, const char *label, prt_shading shading,
+                       int order, double raster_ms)
+{
+    gpu_context *ctx = b->ctx;
+    gpu_scene gs;
+    gpu_environment env;
+    prt_renderer pr;
+    if (gpu_scene_create(ctx, s, &gs)) return;
+    if (gpu_environment_create(ctx, env_img, 1.0f, &env)) goto out_scene;
+    sh_coeffs map, light;
+    if (prt_lighting_project(ctx, &env, order, &map)) goto out_env;
+    double R[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    prt_lighting_prepare(&map, R, NULL, &light);
+    if (prt_renderer_create(ctx, d, &(prt_render_settings){.width = b->width, .height = b->height, .shading = shading, .order = order,
+                                                           .timer_slots = 1}, &pr))
+        goto out_env;
+    prt_renderer_set_lighting(&pr, &light);
+    render_camera cam;
+    camera_from_scene(s, -1, b->width, b->height, &cam);
+    int total = b->warmup + b->frames, n = 0;
+    double *wall = calloc((size_t)total, sizeof *wall), *gpu[PRT_SCOPE_COUNT];
+    for (int i = 0; i < PRT_SCOPE_COUNT; i++) gpu[i] = calloc((size_t)total, sizeof(double));
+    for (int f = 0; f < total; f++) {
+        VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.prt");
+        gpu_timer_frame_begin(ctx, &pr.timer, cmd);
+        prt_record(ctx, cmd, &pr, &gs, &env, &cam);
+        double ms;
+        if (gpu_cmd_submit_wait(ctx, cmd, &ms)) break;
+        gpu_timer_collect(ctx, &pr.timer);
+        if (f < b->warmup) continue;
+        wall[n] = ms;
+        for (int i = 0; i < PRT_SCOPE_COUNT; i++) gpu[i][n] = gpu_timer_ms(&pr.timer, i);
+        n++;
+    }
+    bench_stats st;
+    double *copy = calloc((size_t)(n ? n : 1), sizeof *copy);
+    memcpy(copy, wall, (size_t)n * sizeof *copy);
+    bench_stats_of(copy, n, &st);
+    free(copy);
+    bench_begin(b, "prt.frame");
+    bench_param_str(b, "scene", label);
+    bench_param_str(b, "method", "prt");
+    bench_param_str(b, "transport", prt_transport_name(d->settings.transport));
+    bench_param_str(b, "shading", prt_shading_name(shading));
+    bench_param_num(b, "order", order);
+    bench_param_num(b, "width", b->width);
+    bench_param_num(b, "height", b->height);
+    bench_param_num(b, "vertices", d->mesh.vertex_count);
+    bench_param_num(b, "raster_wall_median_ms", raster_ms);
+    bench_param_num(b, "ratio_to_raster", st.median / raster_ms);
+    bench_samples(b, "wall_ms", wall, n);
+    json_key(b->json, "gpu_ms");
+    json_object_begin(b->json);
+    for (int i = 0; i < PRT_SCOPE_COUNT; i++) bench_samples(b, prt_scope_names[i], gpu[i], n);
+    json_object_end(b->json);
+    bench_end(b);
+    printf("  frame %-14s prt %-6s order %2d %5ux%-4u wall median %8.3f ms (%.2fx raster)\n", label, prt_shading_name(shading), order,
+           b->width, b->height, st.median, st.median / raster_ms);
+    for (int i = 0; i < PRT_SCOPE_COUNT; i++) free(gpu[i]);
+    free(wall);
+    prt_renderer_destroy(ctx, &pr);
+out_env:
+    gpu_environment_destroy(ctx, &env);
+out_scene:
+    gpu_scene_destroy(ctx, &gs);
+}
+
+static void cache_sizes(bench *b, const scene *s, const char *label, const prt_data *d)
+{
+    char path[512];
+    snprintf(path, sizeof path, "/tmp/bounce-bench-prt-%d.prt", (int)getpid());
+    prt_data copy = *d;
+    for (int e = 0; e < PRT_ENCODING_COUNT; e++) {
+        copy.settings.encoding = (prt_encoding)e;
+        if (prt_cache_write(path, &copy, true)) return;
+        FILE *f = fopen(path, "rb");
+        long bytes = 0;
+        if (f) fseek(f, 0, SEEK_END), bytes = ftell(f), fclose(f);
+        double worst_rel = 0, rms = 0;
+        prt_data back;
+        char why[256];
+        size_t nd = (size_t)d->mesh.vertex_count * prt_diffuse_floats(d->settings.order, d->channels);
+        if (prt_cache_read(path, s, &copy.settings, &back, why, sizeof why) == PRT_CACHE_OK) {
+            double largest = 0;
+            for (size_t i = 0; i < nd; i++) largest = fmax(largest, fabs(d->diffuse[i]));
+            for (size_t i = 0; i < nd; i++) {
+                double err = fabs(back.diffuse[i] - d->diffuse[i]);
+                worst_rel = fmax(worst_rel, err / largest);
+                rms += err * err;
+            }
+            rms = sqrt(rms / nd);
+            prt_data_free(&back);
+        }
+        size_t per_vertex = prt_data_bytes_per_vertex(&copy.settings);
+        double reference = (double)d->settings.order * d->settings.order * 3 * 4;
+        bench_begin(b, "prt.cache");
+        bench_param_str(b, "scene", label);
+        bench_param_str(b, "encoding", prt_encoding_name((prt_encoding)e));
+        bench_param_str(b, "transport", prt_transport_name(d->settings.transport));
+        bench_param_num(b, "order", d->settings.order);
+        bench_param_num(b, "vertices", d->mesh.vertex_count);
+        bench_param_num(b, "file_bytes", (double)bytes);
+        bench_param_num(b, "transport_bytes_per_vertex", (double)per_vertex);
+        bench_param_num(b, "reference_bytes_per_vertex", reference); // L^2 x 3 x 4 (issue 5's yardstick)
+        bench_param_num(b, "max_error_of_largest", worst_rel);
+        bench_param_num(b, "rms_error", rms);
+        bench_end(b);
+        printf("  cache %-14s %s order %d: %ld bytes, %zu B/vertex of transport (L^2 x 3 x 4 = %.0f), max error %.2g of the largest\n",
+               label, prt_encoding_name((prt_encoding)e), d->settings.order, bytes, per_vertex, reference, worst_rel);
+    }
+    unlink(path);
+}
+
+void bench_suite_prt(bench *b)
+{
+    image env_img = {0};
+    if (envmap_open("sky", b->smoke ? 128 : 512, &env_img)) return;
+    // Bake time against vertex count: knots of 1k .. 1M vertices; rays per vertex down to keep each bake < ~1 min.
+    static const uint32_t knots[][3] = {{64, 16, 1024}, {256, 16, 1024}, {512, 32, 1024}, {1024, 64, 256}, {2048, 128, 64}, {4096, 256, 16}};
+    int nk = b->smoke ? 1 : 6;
+    for (int i = 0; i < nk; i++) {
+        scene s;
+        knot_scene(knots[i][0], knots[i][1], &s);
+        char label[64];
+        snprintf(label, sizeof label, "knot-%uk", (s.vertex_count + 500) / 1000);
+        bake_one(b, label, &s, PRT_SHADOWED, 5, b->smoke ? 32 : knots[i][2], -1);
+        scene_free(&s);
+    }
+    // Against order, rays and transport on prt-object.
+    scene po;
+    if (scene_builtin("prt-object", &po) == BN_OK) {
+        if (!b->smoke) {
+            int orders[] = {1, 3, 5, 8};
+            for (int i = 0; i < 4; i++) bake_one(b, "prt-object", &po, PRT_SHADOWED, orders[i], 1024, -1);
+            uint32_t rays[] = {64, 256, 4096};
+            for (int i = 0; i < 3; i++) bake_one(b, "prt-object", &po, PRT_SHADOWED, 5, rays[i], -1);
+            bake_one(b, "prt-object", &po, PRT_UNSHADOWED, 5, 1024, -1);
+            bake_one(b, "prt-object", &po, PRT_INTERREFLECTED, 5, 1024, 2);
+            bake_one(b, "prt-object", &po, PRT_GLOSSY, 3, 1024, 0);
+        }
+        // Frames against order, per vertex and per pixel, next to raster.
+        prt_settings st;
+        prt_settings_default(&st, PRT_SHADOWED);
+        st.order = b->smoke ? 3 : 8, st.rays = b->smoke ? 16 : 256, st.max_edge_m = 0;
+        prt_data d;
+        if (prt_bake_scene(b->ctx, &po, &st, &(prt_bake_desc){.quiet = true}, &d, NULL) == BN_OK) {
+            double raster_ms = raster_frames(b, &po, &env_img, "prt-object");
+            int orders[] = {1, 2, 3, 4, 5, 6, 8};
+            int no = b->smoke ? 1 : 7;
+            for (int i = 0; i < no; i++)
+                for (int sh = 0; sh < 2; sh++)
+                    prt_frames(b, &po, &env_img, &d, "prt-object", (prt_shading)sh, b->smoke ? 3 : orders[i], raster_ms);
+            prt_data_truncate(&d, b->smoke ? 3 : 5);
+            cache_sizes(b, &po, "prt-object", &d);
+            prt_data_free(&d);
+        }
+        scene_free(&po);
+    }
+    // The shared Suzanne (11,808 vertices): issue 5's bake target, and its frame cost next to raster.
+    const char *suz = bench_shared(b, "gltf/Suzanne/glTF/Suzanne.gltf");
+    scene s;
+    if (suz && !b->smoke && scene_load(suz, &(scene_load_opts){0}, &s) == BN_OK) {
+        bake_one(b, "Suzanne", &s, PRT_SHADOWED, 5, 1024, -1);
+        prt_settings st;
+        prt_settings_default(&st, PRT_SHADOWED);
+        st.order = 5, st.rays = 64, st.max_edge_m = 0;
+        prt_data d;
+        if (prt_bake_scene(b->ctx, &s, &st, &(prt_bake_desc){.quiet = true}, &d, NULL) == BN_OK) {
+            double raster_ms = raster_frames(b, &s, &env_img, "Suzanne");
+            for (int sh = 0; sh < 2; sh++) prt_frames(b, &s, &env_img, &d, "Suzanne", (prt_shading)sh, 5, raster_ms);
+            cache_sizes(b, &s, "Suzanne", &d);
+            prt_data_free(&d);
+        }
+        scene_free(&s);
+    }
+    image_free(&env_img);
+}
