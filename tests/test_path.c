@@ -21,6 +21,7 @@
 //    for each strategy (so brdf_sample and brdf_pdf must agree);
 //  - the RSM diagnostic: a lit wall and a floor, the floor's one-bounce radiance against the form-factor closed
 //    form, unchanged by an occluder between the two (visibility ignored), while the full path tracer sees it.
+// PATH_TEST_TIMES=1 prints the time of every render.
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
