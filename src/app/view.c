@@ -162,12 +162,22 @@ static bn_result enter_mode(viewer *v, int i)
     return BN_OK;
 }
 
-static const char view_details[] =
+static const char view_details_head[] =
     "mouse: left drag orbits, right or middle drag pans, wheel zooms, shift + left drag turns the environment\n"
-    "keys:  1..9 picks the mode (raster), Tab cycles final/albedo/normal/emission, S shadows on/off,\n"
+    "keys:  number keys pick the mode, Tab cycles final/albedo/normal/emission, S shadows on/off,\n"
     "       D direct light on/off, arrows turn the environment, +/- exposure, C next scene camera,\n"
     "       R resets the view, Q or Esc quits\n"
-    "The title bar shows the mode, the frame time and the GPU time of every pass.";
+    "The title bar shows the mode, the frame time and the GPU time of every pass.\nmodes:";
+
+// The help text: the fixed part, then every mode with its number and its own keys (from the mode table).
+static const char *view_details(void)
+{
+    static char buf[4096];
+    int n = snprintf(buf, sizeof buf, "%s", view_details_head);
+    for (int i = 0; i < MODE_COUNT && n < (int)sizeof buf; i++)
+        n += snprintf(buf + n, sizeof buf - (size_t)n, "\n  %d %-8s %s", i + 1, modes[i]->name, modes[i]->keys);
+    return buf;
+}
 
 int cmd_view(int argc, char **argv)
 {
@@ -178,7 +188,7 @@ int cmd_view(int argc, char **argv)
     static bool exercise;
     static const cli_option opts[] = {
         {"size", "WxH", "window size (default 960x540)", OPT_SIZE, size, 16, 16384},
-        {"mode", "NAME", "start in this mode (default raster)", OPT_STRING, &mode_name},
+        {"mode", "NAME", "start in this mode (default raster; the modes are listed above)", OPT_STRING, &mode_name},
         {"env", "MAP", "environment (as for render)", OPT_STRING, &env_spec},
         {"env-scale", "K", "multiply the environment's radiance by K", OPT_FLOAT, &env_scale, 0, 1e9},
         {"camera", "N", "start from the scene's camera N", OPT_INT, &camera, 0, 1e6},
@@ -187,8 +197,9 @@ int cmd_view(int argc, char **argv)
         {"exercise", NULL, "for tests: cycle the modes, turn the environment, resize and minimise/restore the window during --frames", OPT_FLAG, &exercise},
         {NULL},
     };
-    static const cli_command c = {.name = "view", .usage = "[SCENE]", .summary = "interactive viewer",
-                                  .details = view_details, .options = opts, .max_positional = 1};
+    static cli_command c = {.name = "view", .usage = "[SCENE]", .summary = "interactive viewer", .options = opts,
+                            .max_positional = 1};
+    c.details = view_details();
     size[0] = 960, size[1] = 540;
     env_spec = mode_name = NULL;
     env_scale = 1, exposure = 0;
