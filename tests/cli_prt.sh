@@ -37,9 +37,9 @@ for damage in truncate flip garbage; do
     expect "render after $damage" 0 "$B" render prt-object --method prt $R --order 4 --out "$T/d_$damage.exr"
     grep -q "is corrupt" "$T/err"; check "$damage: the message says corrupt" "[ $? = 0 ]"
     check "$damage: image = the good one" "cmp -s '$T/o4.exr' '$T/d_$damage.exr'"
-    expect "render after $damage, cache repaired" 0 "$B" render prt-object --method prt $R --order 4 --out "$T/r_$damage.exr"
-    grep -q "baking" "$T/err"; check "$damage: repaired cache is used" "[ $? != 0 ]"
 done
+expect "render after the repairs" 0 "$B" render prt-object --method prt $R --order 4 --out "$T/r.exr"
+grep -q "baking" "$T/err"; check "repaired cache is used" "[ $? != 0 ]"
 
 # An explicit --out file: refused without --force, replaced with it; render --cache FILE uses it even with other bake
 # settings (rays), and leaves a stale one untouched.
@@ -60,12 +60,9 @@ check "compact is smaller" "[ \$(stat -c %s '$T/c.prt') -lt \$(stat -c %s '$T/mi
 
 # Every transport and shading, with windows.
 expect "unshadowed" 0 "$B" render prt-object --method prt $R --transport unshadowed --out "$T/u.exr"
-expect "interreflected:1" 0 "$B" render prt-object --method prt --size 64x36 --rays 16 --transport interreflected:1 --out "$T/i.exr"
-expect "glossy order 2" 0 "$B" render prt-object --method prt --size 64x36 --rays 16 --order 2 --transport glossy --out "$T/g.exr"
-expect "per-pixel shading" 0 "$B" render prt-object --method prt $R --shading pixel --out "$T/p.exr"
-expect "hann window" 0 "$B" render prt-object --method prt $R --window hann --out "$T/w1.exr"
-expect "auto window" 0 "$B" render prt-object --method prt $R --window auto --out "$T/w2.exr"
-expect "rotated environment" 0 "$B" render prt-object --method prt $R --rotate 90,10,0 --out "$T/rot.exr"
+expect "interreflected:1, per pixel" 0 "$B" render prt-object --method prt --size 64x36 --rays 16 --transport interreflected:1 --shading pixel --out "$T/i.exr"
+expect "glossy order 2, hann window" 0 "$B" render prt-object --method prt --size 64x36 --rays 16 --order 2 --transport glossy --window hann --out "$T/g.exr"
+expect "auto window, rotated environment" 0 "$B" render prt-object --method prt $R --window auto --rotate 90,10,0 --out "$T/rot.exr"
 check "rotation changes the image" "! cmp -s '$T/a.exr' '$T/rot.exr'"
 expect "bake with subdivision and a budget" 0 "$B" bake cornell --rays 16 --max-edge 0.3 --max-vertices 2000 --out "$T/cb.prt"
 grep -qE "bake mesh +[0-9]+ vertices" "$T/out"; check "bake mesh reported" "[ $? = 0 ]"

@@ -380,10 +380,10 @@ static void test_cache(void)
     memcpy(copy + PRT_CACHE_OFFSET_HEADER_CRC, &crc, 4);
     CHECK(prt_cache_validate(copy, size, why, sizeof why) == PRT_CACHE_CORRUPT && strstr(why, "index"), "%s", why);
     // Not a cache at all.
-    CHECK(prt_cache_validate((const uint8_t *)"hello, this is not a cache file, but it is long enough to have a header "
-                             "..........................................................................................."
-                             "...........................................................................................",
-                             260, why, sizeof why) == PRT_CACHE_CORRUPT);
+    char text[300];
+    memset(text, 'x', sizeof text);
+    memcpy(text, "hello, this is not a cache", 26);
+    CHECK(prt_cache_validate((const uint8_t *)text, sizeof text, why, sizeof why) == PRT_CACHE_CORRUPT && strstr(why, "magic"), "%s", why);
     free(copy);
     free(bytes);
 
@@ -403,6 +403,7 @@ static void test_cache(void)
     CHECK(worst_rel <= 1.0 / 2048 + 1e-9, "f16 relative error %g", worst_rel);
     printf("f16 cache: %zu bytes (f32 %zu), transport max error %.3g (%.2g of the largest |T|), relative %.3g\n", file_size(path16),
            file_size(path), worst, worst / scale, worst_rel);
+    prt_data_free(&r);
     CHECK(prt_cache_read(path16, &sc, &st, &r, why, sizeof why) == PRT_CACHE_STALE); // f32 asked, f16 stored
     prt_data_free(&r);
     // The default location follows BOUNCE_CACHE_DIR.
