@@ -1,0 +1,234 @@
+// PRT against the path tracer (src/passes/path.h) on the same scene, camera, map and BRDF: shadowed against
+// --bounces 0, interreflected (B bounces) against --bounces B, glossy against the glossy BRDF. The error is the
+// relative RMSE over the pixels that see geometry (found by casting the camera's rays on the CPU), with the path
+// tracer's own noise removed: E[mse] = bias^2 + mean(var), so the reported error is sqrt(max(0, mse - mean var)) /
+// mean |reference|, and the reference's noise (sqrt(mean var) / mean) is printed next to it.
+// With BOUNCE_PRT_REPORT=1 the test prints the error table of docs/prt.md (more maps and orders, larger images).
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gpu_test.h"
+#include "image/envmap.h"
+#include "passes/path.h"
+#include "passes/prt_bake.h"
+#include "passes/prt_render.h"
+#include "test_prt_common.h"
+
+static gpu_context ctx;
+static bool report;
+static uint32_t W = 96, H = 54;
+
+typedef struct reference {
+    image mean;
+    float *var;
+    uint8_t *mask;   // 1 where the pixel's centre ray hits the scene
+    double mean_abs; // over the mask
+    double noise;    // sqrt(mean var) / mean_abs
+} reference;
+
+static void make_mask(const scene *sc, const render_camera *cam, uint8_t *mask)
+{
+    rt_bvh bvh;
+    BN_CHECK(rt_bvh_init_scene(&bvh, sc, NULL) == BN_OK);
+    for (uint32_t y = 0; y < cam->height; y++)
+        for (uint32_t x = 0; x < cam->width; x++) {
+            vec3 o, d;
+            rt_hit h;
+            camera_pixel_ray(cam, x + 0.5f, y + 0.5f, &o, &d);
+            mask[y * cam->width + x] = rt_closest_hit(&bvh, o, d, 0, INFINITY, &h);
+        }
+    rt_bvh_finish(&bvh);
+}
+
+static void path_reference(const scene *sc, const image *env, const render_camera *cam, int bounces, bool glossy, uint32_t spp,
+                           reference *out)
+{
+    path_tracer pt;
+    path_settings ps = {.bounces = bounces, .seed = 7, .glossy = glossy, .env_scale = 1};
+    CHECK(path_tracer_create(&ctx, sc, env, cam, &ps, &pt) == BN_OK);
+    CHECK(path_tracer_add_samples(&ctx, &pt, spp) == BN_OK);
+    CHECK(path_tracer_read(&ctx, &pt, &out->mean, &out->var) == BN_OK);
+    path_tracer_destroy(&ctx, &pt);
+    out->mask = malloc(cam->width * cam->height);
+    make_mask(sc, cam, out->mask);
+    double sum = 0, var = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < (size_t)cam->width * cam->height; i++) {
+        if (!out->mask[i]) continue;
+        for (int c = 0; c < 3; c++) sum += fabs(out->mean.px[4 * i + c]), var += out->var[3 * i + c];
+        n += 3;
+    }
+    out->mean_abs = sum / n;
+    out->noise = sqrt(var / n) / out->mean_abs;
+}
+
+static void reference_free(reference *r)
+{
+    image_free(&r->mean);
+    free(r->var);
+    free(r->mask);
+}
+
+// The bias estimate of a PRT image against the reference (relative, noise removed), and its standard error: with
+// d_i = bias_i + noise_i, noise_i ~ N(0, v_i), Var(d_i^2 - v_i) = 2 v_i^2 + 4 bias_i^2 v_i, so the mean over n values
+// has the standard error s = sqrt(sum (2 v^2 + 4 d^2 v)) / n (d standing in for the bias), and the relative bias
+// e = sqrt(mse - mean v) / m has about s / (2 e m^2).
+static double last_sigma;
+static double error_of(const image *img, const reference *ref)
+{
+    double se = 0, var = 0, s2 = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < (size_t)ref->mean.width * ref->mean.height; i++) {
+        if (!ref->mask[i]) continue;
+        for (int c = 0; c < 3; c++) {
+            double d = img->px[4 * i + c] - ref->mean.px[4 * i + c], v = ref->var[3 * i + c];
+            se += d * d, var += v, s2 += 2 * v * v + 4 * d * d * v;
+        }
+        n += 3;
+    }
+    double e = sqrt(fmax(0, (se - var) / n)) / ref->mean_abs, m2 = ref->mean_abs * ref->mean_abs;
+    double sig_mse = sqrt(s2) / n;
+    last_sigma = e > 0 ? sig_mse / (2 * e * m2) : sqrt(sig_mse / m2);
+    return e;
+}
+
+static void prt_image(const scene *sc, const image *env, const render_camera *cam, const prt_data *d, int order, prt_shading shading,
+                      image *out)
+{
+    gpu_scene gs;
+    gpu_environment genv;
+    prt_renderer r;
+    CHECK(gpu_scene_create(&ctx, sc, &gs) == BN_OK);
+    CHECK(gpu_environment_create(&ctx, env, 1.0f, &genv) == BN_OK);
+    sh_coeffs light;
+    CHECK(prt_lighting_project(&ctx, &genv, order, &light) == BN_OK);
+    CHECK(prt_renderer_create(&ctx, d, &(prt_render_settings){.width = cam->width, .height = cam->height, .shading = shading,
+                                                             .order = order, .timer_slots = 1}, &r) == BN_OK);
+    prt_renderer_set_lighting(&r, &light);
+    VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.prt_accuracy");
+    gpu_timer_frame_begin(&ctx, &r.timer, cmd);
+    prt_record(&ctx, cmd, &r, &gs, &genv, cam);
+    CHECK(gpu_cmd_submit_wait(&ctx, cmd, NULL) == BN_OK);
+    CHECK(image_alloc(out, cam->width, cam->height, "prt") == BN_OK);
+    CHECK(gpu_image_readback(&ctx, &r.hdr, 0, out->px, (size_t)cam->width * cam->height * 16) == BN_OK);
+    prt_renderer_destroy(&ctx, &r);
+    gpu_environment_destroy(&ctx, &genv);
+    gpu_scene_destroy(&ctx, &gs);
+}
+
+static void bake(const scene *sc, prt_transport t, int order, int bounces, uint32_t rays, prt_data *out)
+{
+    prt_settings s;
+    prt_settings_default(&s, t);
+    s.order = order, s.rays = rays, s.bounces = bounces;
+    CHECK(prt_bake_scene(&ctx, sc, &s, &(prt_bake_desc){.quiet = true}, out, NULL) == BN_OK);
+}
+
+// Errors against orders 1 .. max for one transport and map; returns them in err[order].
+static void sweep(const char *map_name, const scene *sc, const image *env, const render_camera *cam, const prt_data *d,
+                  const reference *ref, int max_order, const int *orders, int norders, double *err)
+{
+    printf("  %-22s %-16s noise %.4f |", map_name, prt_transport_name(d->settings.transport), ref->noise);
+    for (int i = 0; i < norders; i++) {
+        if (orders[i] > max_order) continue;
+        image img;
+        prt_image(sc, env, cam, d, orders[i], PRT_SHADING_VERTEX, &img);
+        err[orders[i]] = error_of(&img, ref);
+        printf(" L%d %.4f+-%.4f", orders[i], err[orders[i]], last_sigma);
+        image_free(&img);
+    }
+    printf("\n");
+}
+
+int main(void)
+{
+    setvbuf(stdout, NULL, _IONBF, 0);
+    report = getenv("BOUNCE_PRT_REPORT") && atoi(getenv("BOUNCE_PRT_REPORT"));
+    if (report) W = 192, H = 108;
+    gpu_test_init(&ctx, false);
+    scene sc;
+    CHECK(scene_builtin("prt-object", &sc) == BN_OK);
+    render_camera cam;
+    CHECK(camera_from_scene(&sc, -1, W, H, &cam) == BN_OK);
+    uint32_t rays = 1024, spp = report ? 1024 : 128;
+    int max_order = report ? 8 : 6;
+    const int orders_test[] = {2, 4, 6}, orders_report[] = {1, 2, 3, 4, 5, 6, 8};
+    const int *orders = report ? orders_report : orders_test;
+    int norders = report ? 7 : 3;
+    prt_data shadowed, inter;
+    bake(&sc, PRT_SHADOWED, max_order, 0, rays, &shadowed);
+    bake(&sc, PRT_INTERREFLECTED, max_order, 1, rays, &inter);
+    const char *maps[] = {"sky:sun=0", "white", "studio", "shared:env/polyhaven_apartment_512.exr", "shared:env/blender_courtyard.exr"};
+    int nmaps = report ? 5 : 1;
+    printf("relative error against the path tracer (%ux%u, %u spp), noise removed:\n", W, H, spp);
+    for (int m = 0; m < nmaps; m++) {
+        image env = {0};
+        if (!strncmp(maps[m], "shared:", 7)) {
+            const char *p = test_shared(maps[m] + 7);
+            if (!p || envmap_open(p, 512, &env) != BN_OK) continue;
+        } else {
+            CHECK(envmap_open(maps[m], 256, &env) == BN_OK);
+        }
+        reference r0, r1;
+        path_reference(&sc, &env, &cam, 0, false, spp, &r0);
+        path_reference(&sc, &env, &cam, 1, false, spp, &r1);
+        double e_sh[11] = {0}, e_in[11] = {0}, e_sh1[11] = {0};
+        const char *name = strrchr(maps[m], '/') ? strrchr(maps[m], '/') + 1 : maps[m];
+        sweep(name, &sc, &env, &cam, &shadowed, &r0, max_order, orders, norders, e_sh);
+        sweep(name, &sc, &env, &cam, &inter, &r1, max_order, orders, norders, e_in);
+        // Shadowed transport against the one-bounce reference: what interreflection adds.
+        printf("  %-22s %-16s (vs path --bounces 1) |", name, "shadowed");
+        image img;
+        prt_image(&sc, &env, &cam, &shadowed, max_order, PRT_SHADING_VERTEX, &img);
+        e_sh1[max_order] = error_of(&img, &r1);
+        printf(" L%d %.4f\n", max_order, e_sh1[max_order]);
+        image_free(&img);
+        if (m == 0) {
+            // Low-frequency map: the error falls as the order rises and ends small; interreflection is what closes
+            // the gap to the one-bounce reference. Bounds: about 3x the measured values (0.9 % for both at order 6,
+            // each +-0.3 % from the reference's noise, see the +- printed; docs/prt.md), so that the bake's own
+            // noise and the estimate's spread cannot fail them, while a wrong visibility or bounce (15 % without
+            // interreflection) does.
+            CHECK(e_sh[6] < e_sh[2] && e_sh[4] < e_sh[2], "shadowed error does not fall: %g %g %g", e_sh[2], e_sh[4], e_sh[6]);
+            CHECK(e_in[6] < e_in[2], "interreflected error does not fall: %g %g", e_in[2], e_in[6]);
+            CHECK(e_sh[6] < 0.03, "shadowed order 6 error %g", e_sh[6]);
+            CHECK(e_in[6] < 0.03, "interreflected order 6 error %g", e_in[6]);
+            CHECK(e_in[6] < 0.5 * e_sh1[max_order], "interreflection: %g vs %g without", e_in[6], e_sh1[max_order]);
+        }
+        reference_free(&r0), reference_free(&r1);
+        image_free(&env);
+    }
+    prt_data_free(&shadowed), prt_data_free(&inter);
+
+    // Glossy: measured 5.3 % at order 4 (20.6 % at order 2): bound 10 %. The knot made of metal (rho_d = 0, rho_s = base = 0.9) of roughness 0.7 (Phong exponent 6.3), against the
+    // path tracer with the same BRDF, --bounces 0; per-vertex and per-pixel shading.
+    sc.materials[0].metallic = 1, sc.materials[0].roughness = 0.7f;
+    for (int c = 0; c < 3; c++) sc.materials[0].base_color[c] = 0.9f;
+    scene_update_derived(&sc);
+    image env;
+    CHECK(envmap_open("sky:sun=0", 256, &env) == BN_OK);
+    reference rg;
+    path_reference(&sc, &env, &cam, 0, true, spp, &rg);
+    int gmax = report ? 5 : 4;
+    prt_data glossy;
+    bake(&sc, PRT_GLOSSY, gmax, 0, rays, &glossy);
+    double e_g[11] = {0};
+    const int gorders_test[] = {2, 4}, gorders_report[] = {1, 2, 3, 4, 5};
+    sweep("sky:sun=0 (metal knot)", &sc, &env, &cam, &glossy, &rg, gmax, report ? gorders_report : gorders_test, report ? 5 : 2, e_g);
+    image px;
+    prt_image(&sc, &env, &cam, &glossy, gmax, PRT_SHADING_PIXEL, &px);
+    double e_px = error_of(&px, &rg);
+    printf("  glossy order %d per-pixel shading: %.4f (per-vertex %.4f)\n", gmax, e_px, e_g[gmax]);
+    CHECK(e_g[4] < e_g[2], "glossy error does not fall: %g %g", e_g[2], e_g[4]);
+    CHECK(e_g[4] < 0.1, "glossy order 4 error %g", e_g[4]);
+    CHECK(e_px < 0.1, "glossy per-pixel error %g", e_px);
+    image_free(&px);
+    prt_data_free(&glossy);
+    reference_free(&rg);
+    image_free(&env);
+    scene_free(&sc);
+    gpu_test_finish(&ctx);
+    return check_report();
+}
