@@ -58,6 +58,7 @@ static void params(bench *b, const char *scene, const rsm_settings *s)
     bench_param_num(b, "lowres", s->lowres);
     bench_param_str(b, "weights", s->paper_weights ? "paper" : "normalized");
     json_kbool(b->json, "rotate", s->rotate);
+    bench_param_num(b, "up_min", s->up_min ? s->up_min : RSM_DEFAULT_UP_MIN);
 }
 
 static int frames_for(const bench *b, const rsm_settings *s)
@@ -105,9 +106,9 @@ static void measure_gather(bench *b, rsm_testbed *t, const char *label, const ch
     bench_end(b);
     bench_stats st;
     bench_stats_of(wall, n, &st);
-    printf("  %-8s %-12s %4ux%-4u S %4u N %4u F %u r %.2f%s%s: gather %8.2f ms, recomputed %5.1f%%, error all %.3f"
+    printf("  %-10s %-12s %4ux%-4u S %4u N %4u F %u m %u r %.2f%s%s: gather %8.2f ms, recomputed %5.1f%%, error all %.3f"
            " (floor %.3f walls %.3f ceiling %.3f boxes %.3f)\n", sweep, label, s->width, s->height, s->rsm_size, s->samples,
-           s->lowres, s->r_max, s->paper_weights ? " paper" : "", s->rotate ? " rot" : "", st.median, 100 * r.recomputed_fraction,
+           s->lowres, s->up_min ? s->up_min : RSM_DEFAULT_UP_MIN, s->r_max, s->paper_weights ? " paper" : "", s->rotate ? " rot" : "", st.median, 100 * r.recomputed_fraction,
            e.rel_l1[RSM_REGION_ALL], e.rel_l1[RSM_REGION_FLOOR], e.rel_l1[RSM_REGION_WALLS], e.rel_l1[RSM_REGION_CEILING],
            e.rel_l1[RSM_REGION_BOXES]);
     free(wall);
@@ -196,6 +197,64 @@ static void measure_frame(bench *b, rsm_testbed *t, const char *label)
     rsm_destroy(ctx, &r);
 }
 
+// The paper's speed-up, measured robustly on a noisy machine: the full-resolution and the low-resolution gather
+// submitted alternately, frame after frame, so that both see the same load; the ratio of their medians next to
+// the ratio of their errors (the target: >= 8x faster at <= 1.2x the error).
+static void measure_speedup(bench *b, rsm_testbed *t, const char *label, uint32_t samples)
+{
+    gpu_context *ctx = b->ctx;
+    rsm_settings s[2];
+    rsm_renderer r[2];
+    rsm_error e[2];
+    int made = 0;
+    for (int i = 0; i < 2; i++) {
+        s[i] = defaults(b, t->cam.width, t->cam.height);
+        s[i].samples = samples, s[i].lowres = i ? RSM_DEFAULT_LOWRES : 1;
+        if (rsm_create(ctx, &t->gs, &s[i], &r[i])) break;
+        made++;
+        rsm_frame f;
+        if (rsm_frame_render(ctx, &r[i], &t->gs, &t->env, &t->cam, &f)) break;
+        rsm_compare(t->s, &t->rcv, t->E_ref, &f, 1.0, NULL, &e[i]);
+        rsm_frame_free(&f);
+    }
+    if (made == 2) {
+        int frames = samples > 400 ? 3 : b->frames < 8 ? b->frames : 8, n = 0;
+        double *w[2] = {calloc((size_t)frames, sizeof(double)), calloc((size_t)frames, sizeof(double))};
+        for (int k = 0; k < frames + 1; k++) {
+            double ms[2];
+            bool ok = true;
+            for (int i = 0; i < 2 && ok; i++) {
+                VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.rsm.speedup");
+                rsm_frame_begin(ctx, &r[i], cmd);
+                rsm_record_gather(ctx, cmd, &r[i], &t->cam);
+                ok = gpu_cmd_submit_wait(ctx, cmd, &ms[i]) == BN_OK;
+                rsm_collect(ctx, &r[i]);
+            }
+            if (!ok) break;
+            if (k == 0) continue; // warm-up
+            w[0][n] = ms[0], w[1][n] = ms[1], n++;
+        }
+        bench_stats a, c;
+        bench_begin(b, "rsm.speedup");
+        params(b, label, &s[1]);
+        bench_samples(b, "full_gather_wall_ms", w[0], n);
+        bench_samples(b, "lowres_gather_wall_ms", w[1], n);
+        bench_stats_of(w[0], n, &a);
+        bench_stats_of(w[1], n, &c);
+        bench_param_num(b, "speedup", a.median / c.median);
+        bench_param_num(b, "full_error", e[0].rel_l1[RSM_REGION_ALL]);
+        bench_param_num(b, "lowres_error", e[1].rel_l1[RSM_REGION_ALL]);
+        bench_param_num(b, "error_ratio", e[1].rel_l1[RSM_REGION_ALL] / e[0].rel_l1[RSM_REGION_ALL]);
+        bench_param_num(b, "recomputed_fraction", r[1].recomputed_fraction);
+        bench_end(b);
+        printf("  speedup  %-12s N %4u: F = 1 %8.2f ms, F = %u %7.2f ms (medians of %d alternated): %.2fx faster; error %.3f vs %.3f"
+               " (%.2fx)\n", label, samples, a.median, RSM_DEFAULT_LOWRES, c.median, n, a.median / c.median, e[0].rel_l1[RSM_REGION_ALL],
+               e[1].rel_l1[RSM_REGION_ALL], e[1].rel_l1[RSM_REGION_ALL] / e[0].rel_l1[RSM_REGION_ALL]);
+        free(w[0]), free(w[1]);
+    }
+    for (int i = 0; i < made; i++) rsm_destroy(ctx, &r[i]);
+}
+
 static void sweeps(bench *b, rsm_testbed *t, const char *label)
 {
     uint32_t w = t->cam.width, h = t->cam.height;
@@ -227,6 +286,18 @@ static void sweeps(bench *b, rsm_testbed *t, const char *label)
         measure_gather(b, t, label, "lowres", &s);
         s.rotate = true;
         measure_gather(b, t, label, "lowres", &s);
+    }
+    // The speed-up at the default N and at more samples, where the upsampling's fixed cost weighs less.
+    measure_speedup(b, t, label, RSM_DEFAULT_SAMPLES);
+    if (!b->smoke) {
+        measure_speedup(b, t, label, 400);
+        measure_speedup(b, t, label, 1024);
+    }
+    // How many corners must serve a pixel (the paper: 3).
+    for (uint32_t m = 1; m <= 3; m++) {
+        rsm_settings s = d;
+        s.up_min = m;
+        measure_gather(b, t, label, "up_min", &s);
     }
     static const float rs[] = {0.1f, 0.2f, 0.3f, 0.5f, 0.7f, 1.0f, 1.42f};
     for (int i = 0; i < (b->smoke ? 2 : 7); i++) {
@@ -430,8 +501,9 @@ void bench_suite_rsm(bench *b)
             else {
                 rsm_settings d = defaults(b, w, h);
                 measure_gather(b, &t, labels[i], "default", &d);
-                d.lowres = 1;
+                d.rotate = true;
                 measure_gather(b, &t, labels[i], "default", &d);
+                measure_speedup(b, &t, labels[i], RSM_DEFAULT_SAMPLES);
             }
             flicker(b, &t, labels[i]);
             uint8_t *mask = rsm_contact_mask(&scenes[i], &t.rcv, 0.05);
