@@ -412,7 +412,11 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
 
         gpu_timer_begin(ctx, &r->timer, cmd, RSM_UPSAMPLE);
         rsm_list head = {0, 0, 1, 1};
-        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT,
+        // Every gather pipeline binds the list writable (one declaration), so the layer counts each dispatch as a
+        // writer: order the reset after all of them.
+        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
+                           VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT |
+                               VK_ACCESS_2_TRANSFER_READ_BIT,
                            VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
         vkCmdUpdateBuffer(cmd, r->list.buffer, 0, sizeof head, &head);
         gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
@@ -433,6 +437,8 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
                            VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
         gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LIST], d, 13);
         vkCmdDispatchIndirect(cmd, r->list.buffer, offsetof(rsm_list, dispatch_x));
+        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                           VK_ACCESS_2_TRANSFER_READ_BIT);
         vkCmdCopyBuffer(cmd, r->list.buffer, r->list_readback[r->slot].buffer, 1, &(VkBufferCopy){0, 0, sizeof(rsm_list)});
         gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
                            VK_ACCESS_2_HOST_READ_BIT);
