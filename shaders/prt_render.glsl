@@ -15,7 +15,7 @@ layout(constant_id = 3) const uint DATA_ORDER = 3; // order of the uploaded tran
 const uint NK = ORDER * ORDER;
 const uint DNK = DATA_ORDER * DATA_ORDER;
 const uint DND = DNK * CHANNELS;                   // floats of diffuse transport per vertex
-const uint STRIDE = 2u + DNK;                      // PRT_SHADED_STRIDE(DATA_ORDER)
+const uint STRIDE = GLOSSY != 0u ? 2u + DNK : 2u;  // PRT_SHADED_STRIDE(GLOSSY, DATA_ORDER)
 
 layout(std140, binding = PRT_BIND_PARAMS) uniform Params { prt_render_params prm; };
 layout(std430, binding = PRT_BIND_SH) readonly buffer ShTable { float sh_c[]; };

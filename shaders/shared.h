@@ -344,9 +344,9 @@ SHARED_SIZE(prt_bake_push, 32);
 #define PRT_BIND_VERTICES 10           // float[]: positions (3), texcoords (2), colours (4) per vertex, at the offsets in params
 #define PRT_BIND_SH 11                 // float[PRT_SH_TABLE_FLOATS]: the SH recurrence constants
 // Per vertex, written by prt_shade.comp: [0] = D, the diffuse radiance per unit albedo (sum_k l_k T_k), rgb;
-// [1] = S, the glossy radiance per unit rho_s towards the camera (vertex shading); [2 .. 2 + L^2) = the transferred
-// coefficients c_j = sum_i M_ji l_i (glossy, per-pixel shading evaluates sum_j c_j Y_j(o) per pixel).
-#define PRT_SHADED_STRIDE(order) (2u + (order) * (order))
+// [1] = S, the glossy radiance per unit rho_s towards the camera (vertex shading); glossy only: [2 .. 2 + L^2) = the
+// transferred coefficients c_j = sum_i M_ji l_i (per-pixel shading evaluates sum_j c_j Y_j(o) per pixel).
+#define PRT_SHADED_STRIDE(glossy, order) ((glossy) ? 2u + (order) * (order) : 2u)
 #define PRT_FLAG_PIXEL 1u              // prt_render_params.counts.w
 SHARED_STRUCT(prt_render_params) {
     vec4 light[100];       // l_k rgb: the environment's radiance coefficients, world frame (rotated, windowed, scaled)

@@ -174,7 +174,7 @@ static void test_glossy(void)
     frame_out f;
     render(&sc, &d, &white, &light, PRT_SHADING_VERTEX, 5, &f);
     // S of every vertex from the shaded buffer (index 1 of the stride).
-    size_t stride = PRT_SHADED_STRIDE(5u);
+    size_t stride = PRT_SHADED_STRIDE(1, 5u);
     float *all = malloc(d.mesh.vertex_count * stride * 16);
     CHECK(gpu_buffer_readback(&ctx, &f.r.shaded, 0, all, d.mesh.vertex_count * stride * 16) == BN_OK);
     vec3 eye = v3(0, 0.3f, 3.2f);

@@ -127,7 +127,7 @@ bn_result prt_renderer_create(gpu_context *ctx, const prt_data *d, const prt_ren
         (r = buffer(ctx, "prt.vertex_data", v * 36, SB, vdata, &out->vertex_data)) ||
         (r = buffer(ctx, "prt.transport", v * nd * 4, SB, d->diffuse, &out->transport)) ||
         (r = buffer(ctx, "prt.glossy", out->glossy ? v * ng * 4 : 16, SB, out->glossy ? d->glossy : NULL, &out->glossy_transport)) ||
-        (r = buffer(ctx, "prt.shaded", v * 16 * PRT_SHADED_STRIDE((uint64_t)d->settings.order), SB, NULL, &out->shaded)) ||
+        (r = buffer(ctx, "prt.shaded", v * 16 * PRT_SHADED_STRIDE(d->glossy != NULL, (uint64_t)d->settings.order), SB, NULL, &out->shaded)) ||
         (r = buffer(ctx, "prt.params", sizeof(prt_render_params), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, NULL, &out->params)) ||
         (r = buffer(ctx, "prt.sh_table", sizeof table, SB, table, &out->sh_table)) ||
         (r = buffer(ctx, "prt.frame", sizeof(gpu_frame), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, NULL, &out->frame_ubo)) ||
@@ -253,7 +253,7 @@ void prt_record(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gp
 
 bn_result prt_renderer_read_diffuse(gpu_context *ctx, const prt_renderer *r, float *rgb)
 {
-    size_t stride = PRT_SHADED_STRIDE((size_t)r->data_order);
+    size_t stride = PRT_SHADED_STRIDE(r->glossy, (size_t)r->data_order);
     float *all = bn_try_alloc((size_t)r->vertex_count * stride * 4, sizeof(float), "PRT shaded readback");
     if (!all) return BN_EFAIL;
     bn_result res = gpu_buffer_readback(ctx, &r->shaded, 0, all, (uint64_t)r->vertex_count * stride * 16);
