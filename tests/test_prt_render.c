@@ -11,6 +11,7 @@
 #include "image/envmap.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
+#include "passes/raster.h"
 #include "test_prt_common.h"
 
 static gpu_context ctx;
@@ -203,6 +204,70 @@ static void test_glossy(void)
     scene_free(&sc);
 }
 
+// Albedo and base colour texture: the shared Suzanne (a textured model) under the white map with unshadowed order 1,
+// where D = 1 exactly (T_00 = Y_00 for every direction), so every pixel must equal the raster G-buffer's albedo
+// (same mesh, texture, sampler and interpolation; the G-buffer stores RGBA16F: half-float rounding, 2^-11 relative).
+static void test_texture(void)
+{
+    const char *path = test_shared("gltf/Suzanne/glTF/Suzanne.gltf");
+    if (!path) {
+        printf("texture test skipped: shared data absent\n");
+        return;
+    }
+    scene sc;
+    CHECK(scene_load(path, &(scene_load_opts){0}, &sc) == BN_OK);
+    CHECK(sc.texture_count > 0 && sc.materials[0].base_color_texture >= 0);
+    prt_data d;
+    CHECK(bake(&sc, PRT_UNSHADOWED, 1, 16, &d) == BN_OK);
+    image white;
+    CHECK(envmap_open("white", 32, &white) == BN_OK);
+    sh_coeffs light;
+    CHECK(sh_project_latlong_d(1, &white, "white", &light) == BN_OK);
+    frame_out f;
+    render(&sc, &d, &white, &light, PRT_SHADING_PIXEL, 1, &f);
+    gpu_scene gs;
+    gpu_environment env;
+    raster_renderer rr;
+    CHECK(gpu_scene_create(&ctx, &sc, &gs) == BN_OK);
+    CHECK(gpu_environment_create(&ctx, &white, 1.0f, &env) == BN_OK);
+    CHECK(raster_create(&ctx, &gs, &(raster_settings){.width = 96, .height = 96, .shadow_size = 64, .pcf_radius = 1, .timer_slots = 1}, &rr) ==
+          BN_OK);
+    render_camera cam;
+    camera_look_at(&cam, v3(0, 0.3f, 3.2f), v3(0, 0, 0), 0.6f, 96, 96, 0.05f, 20);
+    VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.raster");
+    gpu_timer_frame_begin(&ctx, &rr.timer, cmd);
+    raster_record(&ctx, cmd, &rr, &gs, &env, &cam);
+    CHECK(gpu_cmd_submit_wait(&ctx, cmd, NULL) == BN_OK);
+    uint16_t *alb = malloc(96 * 96 * 8), *pos = malloc(96 * 96 * 16);
+    CHECK(gpu_image_readback(&ctx, &rr.gb.albedo, 0, alb, 96 * 96 * 8) == BN_OK);
+    CHECK(gpu_image_readback(&ctx, &rr.gb.position, 0, pos, 96 * 96 * 16) == BN_OK);
+    double worst = 0;
+    int covered = 0, textured = 0;
+    for (int i = 0; i < 96 * 96; i++) {
+        float w;
+        memcpy(&w, (const uint8_t *)pos + 16 * i + 12, 4);
+        if (w == 0) continue;
+        covered++;
+        float a0 = image_half_to_float(alb[4 * i]);
+        textured += fabsf(a0 - image_half_to_float(alb[4 * (i + 1 < 96 * 96 ? i + 1 : i)])) > 1e-3f;
+        for (int c = 0; c < 3; c++) {
+            float a = image_half_to_float(alb[4 * i + c]);
+            worst = fmax(worst, fabs(f.img.px[4 * i + c] - a) / fmax(a, 1e-2));
+        }
+    }
+    printf("textured Suzanne, PRT albedo vs G-buffer albedo: %d pixels, worst relative difference %.3g\n", covered, worst);
+    CHECK(covered > 1000 && textured > 100, "%d covered, %d textured", covered, textured);
+    CHECK(worst < 2e-3, "albedo %g", worst);
+    free(alb), free(pos);
+    raster_destroy(&ctx, &rr);
+    gpu_environment_destroy(&ctx, &env);
+    gpu_scene_destroy(&ctx, &gs);
+    frame_free(&f);
+    image_free(&white);
+    prt_data_free(&d);
+    scene_free(&sc);
+}
+
 int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
@@ -213,6 +278,7 @@ int main(void)
     test_closed_form(&sky, &c);
     test_rotation(&sky, &c);
     test_glossy();
+    test_texture();
     image_free(&sky);
     gpu_test_finish(&ctx);
     return check_report();
