@@ -258,7 +258,7 @@ void bench_suite_prt(bench *b)
     image env_img = {0};
     if (envmap_open("sky", b->smoke ? 128 : 512, &env_img)) return;
     // Bake time against vertex count: knots of 1k .. 1M vertices; rays per vertex down to keep each bake < ~1 min.
-    static const uint32_t knots[][3] = {{64, 16, 1024}, {256, 16, 1024}, {512, 32, 1024}, {1024, 64, 256}, {2048, 128, 64}, {4096, 256, 16}};
+    static const uint32_t knots[][3] = {{64, 16, 1024}, {256, 16, 1024}, {512, 32, 1024}, {1024, 64, 128}, {2048, 128, 32}, {4096, 256, 8}};
     int nk = b->smoke ? 1 : 6;
     for (int i = 0; i < nk; i++) {
         scene s;

@@ -145,7 +145,9 @@ static void sweep(const char *map_name, const scene *sc, const image *env, const
 int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
-    report = getenv("BOUNCE_PRT_REPORT") && atoi(getenv("BOUNCE_PRT_REPORT"));
+    const char *rep = getenv("BOUNCE_PRT_REPORT");
+    report = rep && (atoi(rep) || !strcmp(rep, "noise"));
+    bool noise_only = rep && !strcmp(rep, "noise"); // BOUNCE_PRT_REPORT=noise: only the bake-noise table
     if (report) W = 192, H = 108;
     gpu_test_init(&ctx, false);
     scene sc;
@@ -157,11 +159,14 @@ int main(void)
     const int orders_test[] = {2, 4, 6}, orders_report[] = {1, 2, 3, 4, 5, 6, 8};
     const int *orders = report ? orders_report : orders_test;
     int norders = report ? 7 : 3;
-    prt_data shadowed, inter;
-    bake(&sc, PRT_SHADOWED, max_order, 0, rays, &shadowed);
-    bake(&sc, PRT_INTERREFLECTED, max_order, 1, rays, &inter);
+    prt_data shadowed = {0}, inter = {0}, inter2 = {0};
+    if (!noise_only) {
+        bake(&sc, PRT_SHADOWED, max_order, 0, rays, &shadowed);
+        bake(&sc, PRT_INTERREFLECTED, max_order, 1, rays, &inter);
+    }
+    if (report && !noise_only) bake(&sc, PRT_INTERREFLECTED, max_order, 2, rays, &inter2);
     const char *maps[] = {"sky:sun=0", "white", "studio", "shared:env/polyhaven_apartment_512.exr", "shared:env/blender_courtyard.exr"};
-    int nmaps = report ? 5 : 1;
+    int nmaps = noise_only ? 0 : report ? 5 : 1;
     printf("relative error against the path tracer (%ux%u, %u spp), noise removed:\n", W, H, spp);
     for (int m = 0; m < nmaps; m++) {
         image env = {0};
@@ -178,6 +183,14 @@ int main(void)
         const char *name = strrchr(maps[m], '/') ? strrchr(maps[m], '/') + 1 : maps[m];
         sweep(name, &sc, &env, &cam, &shadowed, &r0, max_order, orders, norders, e_sh);
         sweep(name, &sc, &env, &cam, &inter, &r1, max_order, orders, norders, e_in);
+        if (report) {
+            reference r2;
+            double e_in2[11] = {0};
+            path_reference(&sc, &env, &cam, 2, false, spp, &r2);
+            printf("  (2 bounces)");
+            sweep(name, &sc, &env, &cam, &inter2, &r2, max_order, orders, norders, e_in2);
+            reference_free(&r2);
+        }
         // Shadowed transport against the one-bounce reference: what interreflection adds.
         printf("  %-22s %-16s (vs path --bounces 1) |", name, "shadowed");
         image img;
@@ -200,8 +213,46 @@ int main(void)
         reference_free(&r0), reference_free(&r1);
         image_free(&env);
     }
-    prt_data_free(&shadowed), prt_data_free(&inter);
+    prt_data_free(&shadowed), prt_data_free(&inter), prt_data_free(&inter2);
 
+    if (report) {
+        // The bake's noise in the image (two seeds, relative RMS difference / sqrt 2 over the object's pixels) against
+        // the rays per vertex, shadowed order 6 on the low-frequency sky: what the default S is chosen against.
+        image env;
+        CHECK(envmap_open("sky:sun=0", 256, &env) == BN_OK);
+        uint8_t *mask = malloc((size_t)W * H);
+        make_mask(&sc, &cam, mask);
+        uint32_t ss[] = {64, 256, 1024, 4096};
+        for (int i = 0; i < 4; i++) {
+            image a, b;
+            prt_data d1, d2;
+            bake(&sc, PRT_SHADOWED, 6, 0, ss[i], &d1);
+            prt_settings st = d1.settings;
+            st.seed = 2;
+            CHECK(prt_bake_scene(&ctx, &sc, &st, &(prt_bake_desc){.quiet = true}, &d2, NULL) == BN_OK);
+            prt_image(&sc, &env, &cam, &d1, 6, PRT_SHADING_VERTEX, &a);
+            prt_image(&sc, &env, &cam, &d2, 6, PRT_SHADING_VERTEX, &b);
+            double se = 0, sum = 0;
+            size_t n = 0;
+            for (size_t p = 0; p < (size_t)W * H; p++)
+                if (mask[p])
+                    for (int c = 0; c < 3; c++) {
+                        double d = a.px[4 * p + c] - b.px[4 * p + c];
+                        se += d * d, sum += fabs(a.px[4 * p + c]), n++;
+                    }
+            printf("  bake noise, shadowed order 6, %4u rays: %.5f of the mean radiance\n", ss[i], sqrt(se / n / 2) / (sum / n));
+            image_free(&a), image_free(&b);
+            prt_data_free(&d1), prt_data_free(&d2);
+        }
+        free(mask);
+        image_free(&env);
+    }
+
+    if (noise_only) {
+        scene_free(&sc);
+        gpu_test_finish(&ctx);
+        return check_report();
+    }
     // Glossy: measured 5.3 % at order 4 (20.6 % at order 2): bound 10 %. The knot made of metal (rho_d = 0, rho_s = base = 0.9) of roughness 0.7 (Phong exponent 6.3), against the
     // path tracer with the same BRDF, --bounces 0; per-vertex and per-pixel shading.
     sc.materials[0].metallic = 1, sc.materials[0].roughness = 0.7f;

@@ -64,7 +64,6 @@ static bn_result check_fits(gpu_context *ctx, const prt_mesh *m, const prt_setti
     uint64_t size = 0, limit = 0;
     if (v * sizeof(prt_bake_vertex) > range) what = "the vertex buffer", size = v * sizeof(prt_bake_vertex), limit = range;
     else if ((uint64_t)m->index_count * 4 > range) what = "the index buffer", size = (uint64_t)m->index_count * 4, limit = range;
-    else if ((uint64_t)m->index_count / 3 * 64 > range) what = "the BVH", size = (uint64_t)m->index_count / 3 * 64, limit = range;
     else if (s->bounces > 0 && t_bytes > PRT_BAKE_CHUNKS * (chunk_vertices * nd * 4)) what = "the transport gathered between passes",
                                                                                        size = t_bytes, limit = PRT_BAKE_CHUNKS * chunk_vertices * nd * 4;
     else if (t_bytes > alloc) what = "the transport buffer", size = t_bytes, limit = alloc;
@@ -172,6 +171,16 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
                                                .indices = m->indices, .tri_count = m->index_count / 3})))
         return r;
     st.bvh_s = time_now_s() - t0;
+    uint64_t nb = (uint64_t)bvh.node_count * sizeof(rt_node), tb = (uint64_t)bvh.tri_count * sizeof(rt_tri);
+    if (nb > range || tb > range) {
+        char a[32], b[32];
+        fmt_mib(nb > tb ? nb : tb, a, sizeof a);
+        fmt_mib(range, b, sizeof b);
+        log_error("prt bake: the BVH's %s would take %s, more than one storage buffer can hold on this device (%s): %u triangles",
+                  nb > range ? "nodes" : "triangles", a, b, m->index_count / 3);
+        rt_bvh_finish(&bvh);
+        return BN_EINPUT;
+    }
     prt_bake_vertex *verts = bn_try_alloc(m->vertex_count, sizeof *verts, "PRT bake vertices");
     if (!verts) {
         rt_bvh_finish(&bvh);
