@@ -1,0 +1,485 @@
+// Reflective shadow maps (passes/rsm.h) against the path tracer (passes/path.h), issue 6 "Accuracy": on the built-in
+// Cornell box and on ../shared/data/cornell/ with the spot of rsm_scene_shared_cornell, at 80x45, region by region
+// (floor, ceiling, walls, boxes, and the box tops: box pixels whose normal points up):
+//   - D, the path tracer's RSM diagnostic (PATH_MODE_RSM_DIAGNOSTIC: one bounce of the spot, indirect visibility
+//     ignored, indirect only): what RSM approximates;
+//   - T, the true one-bounce light of the spot: (--bounces 1) - (--bounces 0). The built-in box has no emission and
+//     no environment, so the difference is the spot's one bounce exactly; the shared box's emissive quad is switched
+//     off here (emission set to 0, its geometry and albedo kept), so that both renders hold the spot's light only.
+//     With no jitter, the bounces-0 image (one shadow ray to a point light at every pixel centre) has no noise;
+//   - RSM's indirect AOV (r->indirect) at the default settings and with every texel, against both.
+// The path images' noise comes from their variance layer (s^2 / n per pixel and channel), checked here against the
+// difference of two independent halves of each render (seeds 1 and 2). A relative L1 error measured against a noisy
+// reference is biased up by the noise: with L_ref = L + n, E|a - L - n| lies in [|a - L|, |a - L| + E|n|], so the
+// true error lies in [measured - floor, measured], floor = sqrt(2/pi) sum sigma / sum L_ref (Gaussian noise). Means
+// over a region carry almost no noise: their ratios are what most bounds below rest on.
+// With BOUNCE_RSM_PATH_REPORT=1 the program prints the table of docs/rsm.md ("Against the path tracer"): error
+// against N (16, 64, 160, 400, 1024, every texel) and the low-resolution factor F (1, 2, 4), per region, against
+// both path references, with more samples per pixel (nothing more is asserted in that mode).
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/util.h"
+#include "gpu_test.h"
+#include "passes/path.h"
+#include "passes/rsm_eval.h"
+
+#define W 80u
+#define H 45u
+#define NPX ((size_t)W * H)
+
+static gpu_context ctx;
+
+enum { CAT_FLOOR, CAT_CEILING, CAT_WALLS, CAT_BOXES, CAT_TOPS, CAT_ALL, CAT_COUNT };
+static const char *const cat_names[CAT_COUNT] = {"floor", "ceiling", "walls", "boxes", "box tops", "all"};
+#define CAT_NONE 0xffu
+
+// A radiance image, 3 doubles per pixel, and the variance of each value (NULL: exact).
+typedef struct img3 {
+    double *L, *var;
+} img3;
+
+static void img3_free(img3 *m)
+{
+    free(m->L);
+    free(m->var);
+    memset(m, 0, sizeof *m);
+}
+
+typedef struct bed {
+    scene *s;
+    const char *label;
+    rt_bvh bvh;
+    render_camera cam;
+    rsm_receivers rcv;
+    gpu_scene gs;
+    gpu_environment env;
+    uint8_t cat[NPX];     // CAT_FLOOR .. CAT_BOXES, or CAT_NONE: not compared
+    uint8_t top[NPX];     // a box pixel with an upward normal
+    double to_E[3 * NPX]; // pi / rho per channel (0 where rho = 0): radiance to irradiance
+} bed;
+
+static bool bed_init(bed *b, scene *s, const char *label)
+{
+    memset(b, 0, sizeof *b);
+    b->s = s, b->label = label;
+    bool ok = rt_bvh_init_scene(&b->bvh, s, NULL) == BN_OK && camera_from_scene(s, -1, W, H, &b->cam) == BN_OK &&
+              rsm_receivers_from_camera(s, &b->bvh, &b->cam, &b->rcv) == BN_OK && gpu_scene_create(&ctx, s, &b->gs) == BN_OK &&
+              gpu_environment_create(&ctx, NULL, 1.0f, &b->env) == BN_OK;
+    CHECK(ok, "%s: test bed", label);
+    for (size_t i = 0; i < NPX; i++) {
+        b->cat[i] = CAT_NONE;
+        int surf = ok ? b->rcv.surface[i] : -1;
+        if (surf < 0) continue;
+        int reg = rsm_region_of_surface(s, surf);
+        if (reg > RSM_REGION_BOXES) continue;
+        b->cat[i] = (uint8_t)reg;
+        b->top[i] = reg == RSM_REGION_BOXES && b->rcv.normal[3 * i + 1] > 0.9;
+        const float *rho = s->materials[s->surfaces[surf].material].base_color;
+        for (int c = 0; c < 3; c++) b->to_E[3 * i + c] = rho[c] > 0 ? M_PI / rho[c] : 0;
+    }
+    return ok;
+}
+
+static void bed_finish(bed *b)
+{
+    if (b->gs.src) gpu_scene_destroy(&ctx, &b->gs);
+    gpu_environment_destroy(&ctx, &b->env);
+    rsm_receivers_free(&b->rcv);
+    rt_bvh_finish(&b->bvh);
+}
+
+// Leaves out the pixels where the GPU G-buffer sees another surface than the receivers' ray cast (silhouettes and
+// edges), as rsm_compare does: position within 1e-3 of the camera distance, normal within 25 degrees.
+static void bed_mask(bed *b, const rsm_frame *f)
+{
+    for (size_t i = 0; i < NPX; i++) {
+        if (b->cat[i] == CAT_NONE) continue;
+        const float *p = f->position + 4 * i, *n = f->normal + 4 * i;
+        const double *q = b->rcv.position + 3 * i, *rn = b->rcv.normal + 3 * i, *cam = b->rcv.camera;
+        double d2 = 0, c2 = 0, dot = 0, nn = 0;
+        for (int k = 0; k < 3; k++)
+            d2 += (p[k] - q[k]) * (p[k] - q[k]), c2 += (q[k] - cam[k]) * (q[k] - cam[k]), dot += n[k] * rn[k], nn += n[k] * n[k];
+        if (p[3] == 0 || f->albedo[4 * i + 3] == 0 || d2 > 1e-6 * c2 || dot < 0.9 * sqrt(nn)) b->cat[i] = CAT_NONE;
+    }
+}
+
+// ---- the path tracer ---------------------------------------------------------------------------------------------
+
+// One render of spp samples per pixel; NaN, Inf or a negative variance fails.
+static bool path_render(bed *b, path_mode mode, int bounces, uint32_t spp, uint64_t seed, img3 *out)
+{
+    memset(out, 0, sizeof *out);
+    path_settings set = {.bounces = bounces, .seed = seed, .mode = mode, .strategy = PATH_STRATEGY_MIS, .env_scale = 1.0f};
+    path_tracer pt;
+    if (path_tracer_create(&ctx, b->s, NULL, &b->cam, &set, &pt) != BN_OK) {
+        CHECK(false, "%s: path_tracer_create", b->label);
+        return false;
+    }
+    image mean = {0};
+    float *var = NULL;
+    bool ok = path_tracer_add_samples(&ctx, &pt, spp) == BN_OK && path_tracer_read(&ctx, &pt, &mean, &var) == BN_OK;
+    path_tracer_destroy(&ctx, &pt);
+    CHECK(ok, "%s: path tracing", b->label);
+    if (ok) {
+        out->L = bn_xmalloc(3 * NPX * sizeof(double));
+        out->var = bn_xmalloc(3 * NPX * sizeof(double));
+        uint32_t bad = 0;
+        for (size_t i = 0; i < NPX; i++)
+            for (int c = 0; c < 3; c++) {
+                out->L[3 * i + c] = mean.px[4 * i + c], out->var[3 * i + c] = var[3 * i + c];
+                bad += !isfinite(mean.px[4 * i + c]) || !isfinite(var[3 * i + c]) || var[3 * i + c] < 0;
+            }
+        CHECK(bad == 0, "%s: %u non-finite values or negative variances (mode %d, bounces %d)", b->label, bad, (int)mode, bounces);
+    }
+    image_free(&mean);
+    free(var);
+    return ok;
+}
+
+// A render as the mean of two independent halves (seeds 1 and 2), with the variance layer's sum (v1 + v2) / 4. The
+// halves test the layer: over the compared pixels, sum (A - B)^2 / sum (vA + vB) has expectation 1.
+static bool path_halves(bed *b, path_mode mode, int bounces, uint32_t spp, img3 *out, double *var_check)
+{
+    img3 h[2];
+    bool ok = path_render(b, mode, bounces, spp / 2, 1, &h[0]);
+    ok = path_render(b, mode, bounces, spp / 2, 2, &h[1]) && ok;
+    memset(out, 0, sizeof *out);
+    if (ok) {
+        out->L = bn_xmalloc(3 * NPX * sizeof(double));
+        out->var = bn_xmalloc(3 * NPX * sizeof(double));
+        double sq = 0, v = 0;
+        for (size_t k = 0; k < 3 * NPX; k++) {
+            out->L[k] = 0.5 * (h[0].L[k] + h[1].L[k]);
+            out->var[k] = 0.25 * (h[0].var[k] + h[1].var[k]);
+            if (b->cat[k / 3] == CAT_NONE) continue;
+            double d = h[0].L[k] - h[1].L[k];
+            sq += d * d, v += h[0].var[k] + h[1].var[k];
+        }
+        *var_check = v > 0 ? sq / v : NAN;
+    }
+    img3_free(&h[0]), img3_free(&h[1]);
+    return ok;
+}
+
+// ---- RSM ---------------------------------------------------------------------------------------------------------
+
+// RSM's indirect radiance (the AOV) with S texels per side, N samples (0 = every texel) and low-resolution factor F;
+// r_max and the pattern at their defaults. The first frame also makes the pixel mask.
+static bool rsm_render(bed *b, uint32_t S, uint32_t N, uint32_t F, bool make_mask, img3 *out, double *recomputed)
+{
+    memset(out, 0, sizeof *out);
+    rsm_settings rs = {.width = W, .height = H, .rsm_size = S, .samples = N, .r_max = RSM_DEFAULT_RMAX, .indirect_scale = 1,
+                       .lowres = F, .store_indirect = true, .direct = {.shadow_size = 256, .pcf_radius = 1}};
+    rsm_renderer r;
+    if (rsm_create(&ctx, &b->gs, &rs, &r) != BN_OK) {
+        CHECK(false, "%s: rsm_create", b->label);
+        return false;
+    }
+    rsm_frame f;
+    bool ok = rsm_frame_render(&ctx, &r, &b->gs, &b->env, &b->cam, &f) == BN_OK;
+    rsm_destroy(&ctx, &r);
+    CHECK(ok, "%s: RSM frame", b->label);
+    if (!ok) return false;
+    uint32_t bad = rsm_frame_nonfinite(&f);
+    CHECK(bad == 0, "%s: RSM S %u N %u F %u: %u non-finite values", b->label, S, N, F, bad);
+    if (make_mask) bed_mask(b, &f);
+    out->L = bn_xmalloc(3 * NPX * sizeof(double));
+    for (size_t i = 0; i < NPX; i++)
+        for (int c = 0; c < 3; c++) out->L[3 * i + c] = f.indirect[4 * i + c];
+    if (recomputed) *recomputed = f.recomputed_fraction;
+    rsm_frame_free(&f);
+    return true;
+}
+
+// ---- comparisons -------------------------------------------------------------------------------------------------
+
+typedef struct cmp {
+    double l1[CAT_COUNT];     // sum |a - ref| / sum ref over pixels and channels
+    double floor[CAT_COUNT];  // the noise's share of l1: sqrt(2/pi) sum sqrt(var_a + var_ref) / sum ref
+    double ratio[CAT_COUNT];  // sum a / sum ref
+    double sigma[CAT_COUNT];  // standard deviation of the ratio (from the variance layers)
+    // Relative RMS error with the noise removed: E (a - ref)^2 = (a - L)^2 + var, so
+    // sqrt(max(0, sum (a - ref)^2 - sum var) / n) / mean ref is the noise-free RMS error (unbiased inside the root);
+    // and the noise's own relative RMS, sqrt(sum var / n) / mean ref.
+    double rms[CAT_COUNT], rms_noise[CAT_COUNT];
+    uint32_t px[CAT_COUNT];
+} cmp;
+
+// a against ref over the compared pixels; with `irradiance`, values are first turned into irradiance (pi L / rho),
+// channels with rho = 0 left out: region sums then weigh pixels as the reference's visibility factors do
+// (bench/suite_rsm.c, rsm.visibility: sums of E over the region's receivers and channels).
+static void compare(const bed *b, const img3 *a, const img3 *ref, bool irradiance, cmp *out)
+{
+    double abs_[CAT_COUNT] = {0}, sa[CAT_COUNT] = {0}, sr[CAT_COUNT] = {0}, sd[CAT_COUNT] = {0}, va[CAT_COUNT] = {0},
+           vr[CAT_COUNT] = {0}, sq[CAT_COUNT] = {0}, cnt[CAT_COUNT] = {0};
+    memset(out, 0, sizeof *out);
+    for (size_t i = 0; i < NPX; i++) {
+        if (b->cat[i] == CAT_NONE) continue;
+        int cats[3] = {b->cat[i], CAT_ALL, b->top[i] ? CAT_TOPS : -1};
+        for (int k = 0; k < 3; k++)
+            if (cats[k] >= 0) out->px[cats[k]]++;
+        for (int c = 0; c < 3; c++) {
+            size_t j = 3 * i + c;
+            double w = irradiance ? b->to_E[j] : 1.0;
+            if (w == 0) continue;
+            double x = w * a->L[j], y = w * ref->L[j], vx = a->var ? w * w * a->var[j] : 0, vy = ref->var ? w * w * ref->var[j] : 0;
+            for (int k = 0; k < 3; k++) {
+                int C = cats[k];
+                if (C < 0) continue;
+                abs_[C] += fabs(x - y), sa[C] += x, sr[C] += y, sd[C] += sqrt(vx + vy), va[C] += vx, vr[C] += vy;
+                sq[C] += (x - y) * (x - y), cnt[C]++;
+            }
+        }
+    }
+    for (int C = 0; C < CAT_COUNT; C++) {
+        if (sr[C] <= 0) continue;
+        out->l1[C] = abs_[C] / sr[C];
+        out->floor[C] = sqrt(2 / M_PI) * sd[C] / sr[C];
+        out->ratio[C] = sa[C] / sr[C];
+        out->sigma[C] = out->ratio[C] * sqrt((sa[C] > 0 ? va[C] / (sa[C] * sa[C]) : 0) + vr[C] / (sr[C] * sr[C]));
+        double mean = sr[C] / cnt[C];
+        out->rms[C] = sqrt(fmax(0, sq[C] - va[C] - vr[C]) / cnt[C]) / mean;
+        out->rms_noise[C] = sqrt((va[C] + vr[C]) / cnt[C]) / mean;
+    }
+}
+
+static void print_cmp(const char *what, const cmp *e, bool with_floor)
+{
+    printf("  %-40s", what);
+    for (int C = 0; C < CAT_COUNT; C++)
+        if (e->px[C]) {
+            printf("\n    %-9s L1 %5.1f%%", cat_names[C], 100 * e->l1[C]);
+            if (with_floor) printf(" (noise %4.1f%%), RMS noise removed %5.1f%% (noise %4.1f%%)", 100 * e->floor[C], 100 * e->rms[C], 100 * e->rms_noise[C]);
+            printf(", ratio %.3f +- %.3f (%4u px)", e->ratio[C], e->sigma[C], e->px[C]);
+        }
+    printf("\n");
+}
+
+// ---- the scenes ----------------------------------------------------------------------------------------------------
+
+// The reference's visibility factors (docs/rsm.md "Visibility": the CPU one-bounce reference with the indirect segment's
+// visibility tested over the one without, 80x45, 6 cm cells): floor, ceiling, walls, boxes.
+typedef struct expect {
+    double visibility[4];
+} expect;
+
+typedef struct spp_plan {
+    uint32_t diag, one; // samples per pixel of D and of the bounces-1 render (each as two halves)
+} spp_plan;
+
+// T = (bounces 1) - (bounces 0): the variance is the bounces-1 render's (the bounces-0 one has none: checked).
+static bool true_one_bounce(bed *b, uint32_t spp, img3 *T, double *var_check)
+{
+    img3 b0;
+    bool ok = path_halves(b, PATH_MODE_FULL, 1, spp, T, var_check);
+    if (!path_render(b, PATH_MODE_FULL, 0, 2, 3, &b0)) ok = false;
+    if (ok) {
+        double vmax = 0;
+        for (size_t k = 0; k < 3 * NPX; k++) T->L[k] -= b0.L[k], vmax = fmax(vmax, b0.var[k]);
+        CHECK(vmax == 0, "%s: the bounces-0 image should be noise-free (pixel centres, one point light): variance %g", b->label, vmax);
+    }
+    img3_free(&b0);
+    return ok;
+}
+
+// The CPU one-bounce reference (rsm_reference.h, 6 cm cells as for docs/rsm.md's visibility factors) at every
+// receiver, as radiance rho / pi E: visibility ignored (what D estimates) or tested (what T estimates).
+static bool cpu_reference(bed *b, bool visibility, img3 *out, double *secs)
+{
+    double t0 = time_now_s();
+    memset(out, 0, sizeof *out);
+    rsm_reference ref;
+    if (rsm_reference_init(&ref, &(rsm_reference_desc){.scene = b->s, .bvh = &b->bvh, .cell_m = 0.06, .visibility = visibility}) != BN_OK)
+        return false;
+    out->L = bn_xmalloc(3 * NPX * sizeof(double));
+    bool ok = rsm_reference_image(&ref, &b->rcv, out->L) == BN_OK;
+    rsm_reference_finish(&ref);
+    for (size_t k = 0; k < 3 * NPX; k++) out->L[k] = b->to_E[k] > 0 ? out->L[k] * M_PI / b->to_E[k] : 0;
+    *secs = time_now_s() - t0;
+    return ok;
+}
+
+static void print_ratio_row(const char *what, const cmp *e)
+{
+    printf("| %s |", what);
+    for (int C = 0; C < CAT_COUNT; C++) printf(" %.3f +- %.3f |", e->ratio[C], e->sigma[C]);
+    printf("\n");
+}
+
+static void report_table(bed *b, const img3 *D, const img3 *T)
+{
+    img3 R0, R1;
+    double s0 = 0, s1 = 0;
+    if (cpu_reference(b, false, &R0, &s0) && cpu_reference(b, true, &R1, &s1)) {
+        printf("\n%s: the path references against the CPU reference (%.0f s without visibility, %.0f s with)\n| what |", b->label, s0, s1);
+        for (int C = 0; C < CAT_COUNT; C++) printf(" %s |", cat_names[C]);
+        printf("\n");
+        cmp e;
+        compare(b, D, &R0, true, &e);
+        print_ratio_row("D / reference without visibility (E sums)", &e);
+        compare(b, T, &R1, true, &e);
+        print_ratio_row("T / reference with visibility (E sums)", &e);
+        compare(b, &R1, &R0, true, &e);
+        print_ratio_row("reference: with / without visibility (E sums)", &e);
+        compare(b, T, D, true, &e);
+        print_ratio_row("T / D (E sums)", &e);
+        compare(b, D, &R0, false, &e);
+        print_cmp("D vs reference without visibility:", &e, true);
+        compare(b, T, &R1, false, &e);
+        print_cmp("T vs reference with visibility:", &e, true);
+        printf("noise (L1 floor) of D and T per region:");
+        for (int ref = 0; ref < 2; ref++) {
+            compare(b, ref ? T : D, ref ? T : D, false, &e);
+            printf("%s", ref ? "\n  T:" : "\n  D:");
+            for (int C = 0; C < CAT_COUNT; C++) printf(" %s %.1f %%", cat_names[C], 100 * e.floor[C] / sqrt(2.0));
+        }
+        printf("\n");
+    }
+    img3_free(&R0), img3_free(&R1);
+
+    static const uint32_t Ns[] = {16, 64, 160, 400, 1024, 0};
+    static const uint32_t Fs[] = {1, 2, 4};
+    printf("\n%s, RSM S = 256, r_max %.2f, fixed pattern; relative L1 error (mean ratio RSM / path) per region\n", b->label, RSM_DEFAULT_RMAX);
+    for (int ref = 0; ref < 2; ref++) {
+        printf("against %s:\n| N | F | recomputed |", ref ? "T (path --bounces 1 - --bounces 0)" : "D (path --diagnostic rsm)");
+        for (int C = 0; C < CAT_COUNT; C++) printf(" %s |", cat_names[C]);
+        printf("\n");
+        for (size_t n = 0; n < sizeof Ns / sizeof *Ns; n++)
+            for (size_t f = 0; f < sizeof Fs / sizeof *Fs; f++) {
+                img3 R;
+                double rec = NAN;
+                if (!rsm_render(b, 256, Ns[n], Fs[f], false, &R, &rec)) continue;
+                cmp e;
+                compare(b, &R, ref ? T : D, false, &e);
+                if (Ns[n]) printf("| %u | %u | %.2f %% |", Ns[n], Fs[f], 100 * rec);
+                else printf("| all | %u | %.2f %% |", Fs[f], 100 * rec);
+                for (int C = 0; C < CAT_COUNT; C++) printf(" %.1f %% (x%.2f) |", 100 * e.l1[C], e.ratio[C]);
+                printf("\n");
+                img3_free(&R);
+            }
+    }
+}
+
+static void run_scene(scene *s, const char *label, const expect *ex, spp_plan spp, bool report)
+{
+    double t0 = time_now_s();
+    static bed b; // 125 KiB: not on the stack
+    if (!bed_init(&b, s, label)) {
+        bed_finish(&b);
+        return;
+    }
+    printf("%s (%ux%u):\n", label, W, H);
+    img3 Rdef, Rall, Rall4, D, T;
+    double rec_def = NAN, vcD = NAN, vcT = NAN;
+    bool ok = rsm_render(&b, RSM_DEFAULT_SIZE, RSM_DEFAULT_SAMPLES, RSM_DEFAULT_LOWRES, true, &Rdef, &rec_def);
+    ok = rsm_render(&b, RSM_DEFAULT_SIZE, 0, 1, false, &Rall, NULL) && ok;
+    ok = rsm_render(&b, RSM_DEFAULT_SIZE, 0, 4, false, &Rall4, NULL) && ok;
+    double t_rsm = time_now_s();
+    ok = path_halves(&b, PATH_MODE_RSM_DIAGNOSTIC, 1, spp.diag, &D, &vcD) && ok;
+    double t_diag = time_now_s();
+    ok = true_one_bounce(&b, spp.one, &T, &vcT) && ok;
+    double t_one = time_now_s();
+    printf("  RSM frames %.1f s, D %u spp %.1f s, T %u spp %.1f s\n", t_rsm - t0, spp.diag, t_diag - t_rsm, spp.one, t_one - t_diag);
+    if (!ok) goto done;
+    uint32_t compared = 0;
+    for (size_t i = 0; i < NPX; i++) compared += b.cat[i] != CAT_NONE;
+    printf("  %u pixels compared; variance layer check, observed / reported squared difference of the halves: D %.3f, T %.3f\n",
+           compared, vcD, vcT);
+    CHECK(compared > 2000, "%s: %u pixels compared", label, compared);
+    // The variance layer, against the two halves' difference: expectation 1, and over ~7,500 pixel channels its
+    // spread is a few % for Gaussian noise; D's per-sample distribution is heavy-tailed (the 1/d^2 kernel near
+    // contacts), so the reported variance is itself noisy there. test_path.c measured 0.86 .. 0.99 on its cases.
+    CHECK(vcD > 0.7 && vcD < 1.3, "%s: D's variance layer: observed/reported %g", label, vcD);
+    CHECK(vcT > 0.7 && vcT < 1.3, "%s: T's variance layer: observed/reported %g", label, vcT);
+
+    cmp allD, allT, all4D, defD, defT, vis;
+    compare(&b, &Rall, &D, false, &allD);
+    compare(&b, &Rall4, &D, false, &all4D);
+    compare(&b, &Rdef, &D, false, &defD);
+    compare(&b, &Rall, &T, false, &allT);
+    compare(&b, &Rdef, &T, false, &defT);
+    compare(&b, &T, &D, true, &vis);
+    print_cmp("RSM every texel, F 1 vs D:", &allD, true);
+    print_cmp("RSM every texel, F 4 vs D:", &all4D, true);
+    printf("  (defaults: recomputed %.2f %%)\n", 100 * rec_def);
+    print_cmp("RSM defaults (N 160, F 4) vs D:", &defD, true);
+    print_cmp("RSM every texel, F 1 vs T:", &allT, true);
+    print_cmp("RSM defaults vs T:", &defT, true);
+    printf("  visibility T / D (irradiance sums):");
+    for (int C = 0; C < CAT_COUNT; C++)
+        if (vis.px[C]) printf(" %s %.3f +- %.3f", cat_names[C], vis.ratio[C], vis.sigma[C]);
+    printf("\n  the reference's factors:            ");
+    for (int C = 0; C < 4; C++) printf(" %s %.3f", cat_names[C], ex->visibility[C]);
+    printf("\n");
+
+    // (a) RSM with every texel (S = 256, F = 1) against D: the two compute the same quantity, so what separates them
+    // is RSM's discretisation (docs/rsm.md, "The map's own error": 1-4 %, means x0.96 .. x0.97 on the floor and the
+    // boxes against the CPU reference; test_rsm.c bounds its L1 error by 6.5 / 0.5 / 2.5 / 6 % on floor / ceiling /
+    // walls / boxes) plus D's noise. Means: within 4 % + 3 sigma (measured: built-in 1.026 +- 0.017, 0.991, 1.005,
+    // 0.993; shared 0.992 +- 0.023, 1.013, 0.977 +- 0.015, 1.016). L1: at most that bound plus the noise floor, with
+    // 20 % on the floor for its own scatter (measured L1 / floor on the ceiling, where RSM is within 0.1 %: 0.97 .. 1.01).
+    static const double map_l1[4] = {0.065, 0.005, 0.025, 0.06};
+    for (int C = 0; C < 4; C++) {
+        CHECK(fabs(allD.ratio[C] - 1) <= 0.04 + 3 * allD.sigma[C], "%s %s: RSM (every texel) / D = %.3f +- %.3f", label,
+              cat_names[C], allD.ratio[C], allD.sigma[C]);
+        CHECK(allD.l1[C] <= map_l1[C] + 1.2 * allD.floor[C], "%s %s: RSM (every texel) vs D: L1 %.3f, noise floor %.3f", label,
+              cat_names[C], allD.l1[C], allD.floor[C]);
+    }
+    // F = 4 adds the interpolation, coarse at 80x45 (a 20 x 12 grid; 9 % of the pixels recomputed): the whole image's
+    // mean within 5 % (measured 1.022, 1.021).
+    CHECK(fabs(all4D.ratio[CAT_ALL] - 1) <= 0.05 + 3 * all4D.sigma[CAT_ALL], "%s: RSM (every texel, F 4) / D = %.3f", label,
+          all4D.ratio[CAT_ALL]);
+    // (b) T / D per region, against the visibility factors the CPU reference computed (rays between each receiver
+    // and each 6 cm cell): 0.03 for the reference's cells (a cell hidden or not as a whole) and for what differs in
+    // the definition here (channels with rho = 0 left out, silhouette pixels masked), plus 3 sigma of the path noise.
+    // Measured: built-in 0.740 +- 0.012, 0.926, 0.818, 0.971 (against 0.718, 0.931, 0.812, 0.969); shared 0.739,
+    // 0.909, 0.815, 1.007 +- 0.009 (against 0.743, 0.892, 0.806, 0.967: the boxes are off by 4.4 sigma, docs/rsm.md).
+    for (int C = 0; C < 4; C++)
+        CHECK(fabs(vis.ratio[C] - ex->visibility[C]) <= 0.03 + 3 * vis.sigma[C], "%s %s: T / D = %.3f +- %.3f, reference %.3f",
+              label, cat_names[C], vis.ratio[C], vis.sigma[C], ex->visibility[C]);
+    // (c) RSM against the true one-bounce light: brighter by about 1 / visibility where objects hide lit surfaces.
+    // Every texel: 1/0.718 x 0.97 = 1.35 expected on the floor (measured 1.385, 1.339), 1.23 on the walls (1.209,
+    // 1.201), 1.07 .. 1.12 on the ceiling (1.070, 1.114); at the defaults the sampling error moves the means by up to
+    // 12 % (floor 1.511, 1.331; walls 1.079, 1.074, where r_max 0.7 truncates). The bounds: [1.2, 1.6] on the floor
+    // (both settings), [1.1, 1.35] on the walls and > 1 on the ceiling (every texel), and on the boxes, which see
+    // nearly everything (visibility 0.97), agreement within 5 % in the mean (measured 1.022, 1.011) and an L1 error
+    // within RSM's own 6 % plus the noise floor (measured 7.1 % with a 5.1 % floor, 7.5 % with 5.3 %).
+    CHECK(allT.ratio[CAT_FLOOR] >= 1.2 && allT.ratio[CAT_FLOOR] <= 1.6, "%s floor: RSM (every texel) / T = %.3f", label, allT.ratio[CAT_FLOOR]);
+    CHECK(defT.ratio[CAT_FLOOR] >= 1.2 && defT.ratio[CAT_FLOOR] <= 1.6, "%s floor: RSM (defaults) / T = %.3f", label, defT.ratio[CAT_FLOOR]);
+    CHECK(allT.ratio[CAT_WALLS] >= 1.1 && allT.ratio[CAT_WALLS] <= 1.35, "%s walls: RSM (every texel) / T = %.3f", label, allT.ratio[CAT_WALLS]);
+    CHECK(allT.ratio[CAT_CEILING] > 1.0 + 3 * allT.sigma[CAT_CEILING], "%s ceiling: RSM (every texel) / T = %.3f", label, allT.ratio[CAT_CEILING]);
+    CHECK(fabs(allT.ratio[CAT_BOXES] - 1) <= 0.05, "%s boxes: RSM (every texel) / T = %.3f", label, allT.ratio[CAT_BOXES]);
+    CHECK(allT.l1[CAT_BOXES] <= map_l1[CAT_BOXES] + 1.2 * allT.floor[CAT_BOXES], "%s boxes: RSM (every texel) vs T: L1 %.3f, noise floor %.3f",
+          label, allT.l1[CAT_BOXES], allT.floor[CAT_BOXES]);
+    if (report) report_table(&b, &D, &T);
+
+done:
+    img3_free(&Rdef), img3_free(&Rall), img3_free(&Rall4), img3_free(&D), img3_free(&T);
+    bed_finish(&b);
+    printf("[%s: %.1f s]\n", label, time_now_s() - t0);
+}
+
+int main(void)
+{
+    bool report = getenv("BOUNCE_RSM_PATH_REPORT") != NULL;
+    gpu_test_init(&ctx, false);
+    spp_plan spp = report ? (spp_plan){8192, 4096} : (spp_plan){2048, 1024};
+    scene s;
+    CHECK(scene_builtin("cornell", &s) == BN_OK);
+    run_scene(&s, "built-in cornell", &(expect){{0.718, 0.931, 0.812, 0.969}}, spp, report);
+    scene_free(&s);
+    const char *shared = test_shared("cornell/cornell_box.gltf");
+    if (shared && rsm_scene_shared_cornell(shared, &s) == BN_OK) {
+        // Only the spot: the emissive quad (the fixture) keeps its geometry and albedo but emits nothing.
+        for (uint32_t m = 0; m < s.material_count; m++) memset(s.materials[m].emissive, 0, sizeof s.materials[m].emissive);
+        scene_update_derived(&s);
+        run_scene(&s, "shared cornell + spot", &(expect){{0.743, 0.892, 0.806, 0.967}}, spp, report);
+        scene_free(&s);
+    } else {
+        printf("shared cornell box not found (../shared/data/cornell/cornell_box.gltf): its comparison is skipped\n");
+    }
+    gpu_test_finish(&ctx);
+    return check_report();
+}
