@@ -262,7 +262,7 @@ static void print_cmp(const char *what, const cmp *e, bool with_floor)
 // The reference's visibility factors (docs/rsm.md "Visibility": the CPU one-bounce reference with the indirect segment's
 // visibility tested over the one without, 80x45, 6 cm cells): floor, ceiling, walls, boxes.
 typedef struct expect {
-    double visibility[4];
+    double visibility[4], tol[4];
 } expect;
 
 typedef struct spp_plan {
@@ -296,49 +296,13 @@ static bool cpu_reference(bed *b, bool visibility, img3 *out, double *secs)
     out->L = bn_xmalloc(3 * NPX * sizeof(double));
     bool ok = rsm_reference_image(&ref, &b->rcv, out->L) == BN_OK;
     rsm_reference_finish(&ref);
-    for (size_t k = 0; k < 3 * NPX; k++) out->L[k] = b->to_E[k] > 0 ? out->L[k] * M_PI / b->to_E[k] : 0;
+    for (size_t k = 0; k < 3 * NPX; k++) out->L[k] = b->to_E[k] > 0 ? out->L[k] / b->to_E[k] : 0; // rho / pi E
     *secs = time_now_s() - t0;
     return ok;
 }
 
-static void print_ratio_row(const char *what, const cmp *e)
-{
-    printf("| %s |", what);
-    for (int C = 0; C < CAT_COUNT; C++) printf(" %.3f +- %.3f |", e->ratio[C], e->sigma[C]);
-    printf("\n");
-}
-
 static void report_table(bed *b, const img3 *D, const img3 *T)
 {
-    img3 R0, R1;
-    double s0 = 0, s1 = 0;
-    if (cpu_reference(b, false, &R0, &s0) && cpu_reference(b, true, &R1, &s1)) {
-        printf("\n%s: the path references against the CPU reference (%.0f s without visibility, %.0f s with)\n| what |", b->label, s0, s1);
-        for (int C = 0; C < CAT_COUNT; C++) printf(" %s |", cat_names[C]);
-        printf("\n");
-        cmp e;
-        compare(b, D, &R0, true, &e);
-        print_ratio_row("D / reference without visibility (E sums)", &e);
-        compare(b, T, &R1, true, &e);
-        print_ratio_row("T / reference with visibility (E sums)", &e);
-        compare(b, &R1, &R0, true, &e);
-        print_ratio_row("reference: with / without visibility (E sums)", &e);
-        compare(b, T, D, true, &e);
-        print_ratio_row("T / D (E sums)", &e);
-        compare(b, D, &R0, false, &e);
-        print_cmp("D vs reference without visibility:", &e, true);
-        compare(b, T, &R1, false, &e);
-        print_cmp("T vs reference with visibility:", &e, true);
-        printf("noise (L1 floor) of D and T per region:");
-        for (int ref = 0; ref < 2; ref++) {
-            compare(b, ref ? T : D, ref ? T : D, false, &e);
-            printf("%s", ref ? "\n  T:" : "\n  D:");
-            for (int C = 0; C < CAT_COUNT; C++) printf(" %s %.1f %%", cat_names[C], 100 * e.floor[C] / sqrt(2.0));
-        }
-        printf("\n");
-    }
-    img3_free(&R0), img3_free(&R1);
-
     static const uint32_t Ns[] = {16, 64, 160, 400, 1024, 0};
     static const uint32_t Fs[] = {1, 2, 4};
     printf("\n%s, RSM S = 256, r_max %.2f, fixed pattern; relative L1 error (mean ratio RSM / path) per region\n", b->label, RSM_DEFAULT_RMAX);
@@ -371,8 +335,8 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
         return;
     }
     printf("%s (%ux%u):\n", label, W, H);
-    img3 Rdef, Rall, Rall4, D, T;
-    double rec_def = NAN, vcD = NAN, vcT = NAN;
+    img3 Rdef, Rall, Rall4, D, T, R0 = {0}, R1 = {0};
+    double rec_def = NAN, vcD = NAN, vcT = NAN, s0 = 0, s1 = 0;
     bool ok = rsm_render(&b, RSM_DEFAULT_SIZE, RSM_DEFAULT_SAMPLES, RSM_DEFAULT_LOWRES, true, &Rdef, &rec_def);
     ok = rsm_render(&b, RSM_DEFAULT_SIZE, 0, 1, false, &Rall, NULL) && ok;
     ok = rsm_render(&b, RSM_DEFAULT_SIZE, 0, 4, false, &Rall4, NULL) && ok;
@@ -382,6 +346,10 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     ok = true_one_bounce(&b, spp.one, &T, &vcT) && ok;
     double t_one = time_now_s();
     printf("  RSM frames %.1f s, D %u spp %.1f s, T %u spp %.1f s\n", t_rsm - t0, spp.diag, t_diag - t_rsm, spp.one, t_one - t_diag);
+    ok = cpu_reference(&b, false, &R0, &s0) && ok;
+    ok = cpu_reference(&b, true, &R1, &s1) && ok;
+    CHECK(ok, "%s: renders and references", label);
+    printf("  CPU reference %.1f s without visibility, %.1f s with\n", s0, s1);
     if (!ok) goto done;
     uint32_t compared = 0;
     for (size_t i = 0; i < NPX; i++) compared += b.cat[i] != CAT_NONE;
@@ -394,7 +362,10 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     CHECK(vcD > 0.7 && vcD < 1.3, "%s: D's variance layer: observed/reported %g", label, vcD);
     CHECK(vcT > 0.7 && vcT < 1.3, "%s: T's variance layer: observed/reported %g", label, vcT);
 
-    cmp allD, allT, all4D, defD, defT, vis;
+    cmp allD, allT, all4D, defD, defT, vis, vis_ref, DR0, TR1;
+    compare(&b, &D, &R0, true, &DR0);
+    compare(&b, &T, &R1, true, &TR1);
+    compare(&b, &R1, &R0, true, &vis_ref);
     compare(&b, &Rall, &D, false, &allD);
     compare(&b, &Rall4, &D, false, &all4D);
     compare(&b, &Rdef, &D, false, &defD);
@@ -410,8 +381,17 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     printf("  visibility T / D (irradiance sums):");
     for (int C = 0; C < CAT_COUNT; C++)
         if (vis.px[C]) printf(" %s %.3f +- %.3f", cat_names[C], vis.ratio[C], vis.sigma[C]);
-    printf("\n  the reference's factors:            ");
+    printf("\n  the same for the CPU reference:     ");
+    for (int C = 0; C < CAT_COUNT; C++)
+        if (vis.px[C]) printf(" %s %.3f", cat_names[C], vis_ref.ratio[C]);
+    printf("\n  (docs/rsm.md, over every channel:    ");
     for (int C = 0; C < 4; C++) printf(" %s %.3f", cat_names[C], ex->visibility[C]);
+    printf(")\n  D / CPU reference without visibility:");
+    for (int C = 0; C < CAT_COUNT; C++)
+        if (DR0.px[C]) printf(" %s %.3f +- %.3f", cat_names[C], DR0.ratio[C], DR0.sigma[C]);
+    printf("\n  T / CPU reference with visibility:   ");
+    for (int C = 0; C < CAT_COUNT; C++)
+        if (TR1.px[C]) printf(" %s %.3f +- %.3f", cat_names[C], TR1.ratio[C], TR1.sigma[C]);
     printf("\n");
 
     // (a) RSM with every texel (S = 256, F = 1) against D: the two compute the same quantity, so what separates them
@@ -431,14 +411,26 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     // mean within 5 % (measured 1.022, 1.021).
     CHECK(fabs(all4D.ratio[CAT_ALL] - 1) <= 0.05 + 3 * all4D.sigma[CAT_ALL], "%s: RSM (every texel, F 4) / D = %.3f", label,
           all4D.ratio[CAT_ALL]);
-    // (b) T / D per region, against the visibility factors the CPU reference computed (rays between each receiver
-    // and each 6 cm cell): 0.03 for the reference's cells (a cell hidden or not as a whole) and for what differs in
-    // the definition here (channels with rho = 0 left out, silhouette pixels masked), plus 3 sigma of the path noise.
-    // Measured: built-in 0.740 +- 0.012, 0.926, 0.818, 0.971 (against 0.718, 0.931, 0.812, 0.969); shared 0.739,
-    // 0.909, 0.815, 1.007 +- 0.009 (against 0.743, 0.892, 0.806, 0.967: the boxes are off by 4.4 sigma, docs/rsm.md).
-    for (int C = 0; C < 4; C++)
-        CHECK(fabs(vis.ratio[C] - ex->visibility[C]) <= 0.03 + 3 * vis.sigma[C], "%s %s: T / D = %.3f +- %.3f, reference %.3f",
-              label, cat_names[C], vis.ratio[C], vis.sigma[C], ex->visibility[C]);
+    // (b) The two path references against the independent CPU reference (rsm_reference.h, 6 cm cells: 0.36 % at most
+    // from its own 2 cm result, docs/rsm.md), in irradiance sums per region: D against it without visibility, T
+    // against it with visibility (rays between each receiver and each cell), within 2 % (the reference's cells, a
+    // cell hidden or not as a whole) + 3 sigma of the path noise. Then T / D, the visibility factor as the path
+    // tracer sees it, against the reference's, within 3 % + 3 sigma. Measured with 8192 / 4096 spp (report mode):
+    // D / ref 0.990, 0.996, 0.996, 0.986 (built-in) and 0.996, 1.005, 0.999, 0.993 (shared); T / ref 0.996, 0.999,
+    // 1.002, 1.005 and 0.996, 0.996, 1.002, 1.008; T / D 0.722, 0.933, 0.817, 0.988 against 0.718, 0.931, 0.812,
+    // 0.969, and 0.743, 0.886, 0.832, 0.980 against 0.743, 0.892, 0.831, 0.967. The reference's factors are also
+    // held to docs/rsm.md's within 0.005, except on the shared box's walls, where the channels with rho = 0 (its
+    // red and green walls) are left out here and not there (0.831 here, 0.806 there): 0.03.
+    for (int C = 0; C < 4; C++) {
+        CHECK(fabs(DR0.ratio[C] - 1) <= 0.02 + 3 * DR0.sigma[C], "%s %s: D / CPU reference = %.3f +- %.3f", label, cat_names[C],
+              DR0.ratio[C], DR0.sigma[C]);
+        CHECK(fabs(TR1.ratio[C] - 1) <= 0.02 + 3 * TR1.sigma[C], "%s %s: T / CPU reference (visibility) = %.3f +- %.3f", label,
+              cat_names[C], TR1.ratio[C], TR1.sigma[C]);
+        CHECK(fabs(vis.ratio[C] - vis_ref.ratio[C]) <= 0.03 + 3 * vis.sigma[C], "%s %s: T / D = %.3f +- %.3f, reference %.3f",
+              label, cat_names[C], vis.ratio[C], vis.sigma[C], vis_ref.ratio[C]);
+        CHECK(fabs(vis_ref.ratio[C] - ex->visibility[C]) <= ex->tol[C], "%s %s: reference visibility %.3f, docs %.3f", label,
+              cat_names[C], vis_ref.ratio[C], ex->visibility[C]);
+    }
     // (c) RSM against the true one-bounce light: brighter by about 1 / visibility where objects hide lit surfaces.
     // Every texel: 1/0.718 x 0.97 = 1.35 expected on the floor (measured 1.385, 1.339), 1.23 on the walls (1.209,
     // 1.201), 1.07 .. 1.12 on the ceiling (1.070, 1.114); at the defaults the sampling error moves the means by up to
@@ -456,7 +448,7 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     if (report) report_table(&b, &D, &T);
 
 done:
-    img3_free(&Rdef), img3_free(&Rall), img3_free(&Rall4), img3_free(&D), img3_free(&T);
+    img3_free(&Rdef), img3_free(&Rall), img3_free(&Rall4), img3_free(&D), img3_free(&T), img3_free(&R0), img3_free(&R1);
     bed_finish(&b);
     printf("[%s: %.1f s]\n", label, time_now_s() - t0);
 }
@@ -465,17 +457,17 @@ int main(void)
 {
     bool report = getenv("BOUNCE_RSM_PATH_REPORT") != NULL;
     gpu_test_init(&ctx, false);
-    spp_plan spp = report ? (spp_plan){8192, 4096} : (spp_plan){2048, 1024};
+    spp_plan spp = report ? (spp_plan){8192, 4096} : (spp_plan){1536, 768};
     scene s;
     CHECK(scene_builtin("cornell", &s) == BN_OK);
-    run_scene(&s, "built-in cornell", &(expect){{0.718, 0.931, 0.812, 0.969}}, spp, report);
+    run_scene(&s, "built-in cornell", &(expect){{0.718, 0.931, 0.812, 0.969}, {0.005, 0.005, 0.005, 0.005}}, spp, report);
     scene_free(&s);
     const char *shared = test_shared("cornell/cornell_box.gltf");
     if (shared && rsm_scene_shared_cornell(shared, &s) == BN_OK) {
         // Only the spot: the emissive quad (the fixture) keeps its geometry and albedo but emits nothing.
         for (uint32_t m = 0; m < s.material_count; m++) memset(s.materials[m].emissive, 0, sizeof s.materials[m].emissive);
         scene_update_derived(&s);
-        run_scene(&s, "shared cornell + spot", &(expect){{0.743, 0.892, 0.806, 0.967}}, spp, report);
+        run_scene(&s, "shared cornell + spot", &(expect){{0.743, 0.892, 0.806, 0.967}, {0.005, 0.005, 0.03, 0.005}}, spp, report);
         scene_free(&s);
     } else {
         printf("shared cornell box not found (../shared/data/cornell/cornell_box.gltf): its comparison is skipped\n");
