@@ -15,7 +15,8 @@
 // over a region carry almost no noise: their ratios are what most bounds below rest on.
 // With BOUNCE_RSM_PATH_REPORT=1 the program prints the table of docs/rsm.md ("Against the path tracer"): error
 // against N (16, 64, 160, 400, 1024, every texel) and the low-resolution factor F (1, 2, 4), per region, against
-// both path references, with more samples per pixel (nothing more is asserted in that mode).
+// both path references, with more samples per pixel, and a map of the visibility factor per pixel (with =map: the
+// map only). Nothing more is asserted in that mode.
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -301,6 +302,24 @@ static bool cpu_reference(bed *b, bool visibility, img3 *out, double *secs)
     return ok;
 }
 
+// The visibility factor pixel by pixel, from the noise-free CPU references: E with visibility / E without, one
+// character per pixel: '0' .. '9' for 0-10 % .. 90-100 %, '#' for 100 %, '.' not compared.
+static void print_visibility_map(const bed *b, const img3 *R0, const img3 *R1)
+{
+    printf("%s: visibility per pixel (CPU reference with / without, irradiance summed over channels; 0 = under 10 %%)\n", b->label);
+    for (uint32_t y = 0; y < H; y++) {
+        for (uint32_t x = 0; x < W; x++) {
+            size_t i = (size_t)y * W + x;
+            double e0 = 0, e1 = 0;
+            for (int c = 0; c < 3; c++)
+                if (b->to_E[3 * i + c] > 0) e0 += b->to_E[3 * i + c] * R0->L[3 * i + c], e1 += b->to_E[3 * i + c] * R1->L[3 * i + c];
+            int v = e0 > 0 ? (int)floor(10 * e1 / e0) : -1;
+            putchar(b->cat[i] == CAT_NONE || v < 0 ? '.' : v >= 10 ? '#' : (char)('0' + v));
+        }
+        putchar('\n');
+    }
+}
+
 static void report_table(bed *b, const img3 *D, const img3 *T)
 {
     static const uint32_t Ns[] = {16, 64, 160, 400, 1024, 0};
@@ -445,7 +464,8 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     CHECK(fabs(allT.ratio[CAT_BOXES] - 1) <= 0.05, "%s boxes: RSM (every texel) / T = %.3f", label, allT.ratio[CAT_BOXES]);
     CHECK(allT.l1[CAT_BOXES] <= map_l1[CAT_BOXES] + 1.2 * allT.floor[CAT_BOXES], "%s boxes: RSM (every texel) vs T: L1 %.3f, noise floor %.3f",
           label, allT.l1[CAT_BOXES], allT.floor[CAT_BOXES]);
-    if (report) report_table(&b, &D, &T);
+    if (report) print_visibility_map(&b, &R0, &R1);
+    if (report && strcmp(getenv("BOUNCE_RSM_PATH_REPORT"), "map")) report_table(&b, &D, &T);
 
 done:
     img3_free(&Rdef), img3_free(&Rall), img3_free(&Rall4), img3_free(&D), img3_free(&T), img3_free(&R0), img3_free(&R1);
@@ -455,9 +475,10 @@ done:
 
 int main(void)
 {
-    bool report = getenv("BOUNCE_RSM_PATH_REPORT") != NULL;
+    const char *rep = getenv("BOUNCE_RSM_PATH_REPORT"); // "map": the visibility maps only, at the test's spp
+    bool report = rep != NULL, table = report && strcmp(rep, "map");
     gpu_test_init(&ctx, false);
-    spp_plan spp = report ? (spp_plan){8192, 4096} : (spp_plan){1536, 768};
+    spp_plan spp = table ? (spp_plan){8192, 4096} : (spp_plan){1536, 768};
     scene s;
     CHECK(scene_builtin("cornell", &s) == BN_OK);
     run_scene(&s, "built-in cornell", &(expect){{0.718, 0.931, 0.812, 0.969}, {0.005, 0.005, 0.005, 0.005}}, spp, report);
