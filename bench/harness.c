@@ -259,7 +259,12 @@ int main(int argc, char **argv)
     json_end(&j);
     bool ok = fclose(f) == 0;
     gpu_context_finish(&ctx);
-    if (!ok || out_file_commit(&of)) return 1;
+    if (!ok || out_file_commit(&of)) {
+        free(b.charts);
+        return 1;
+    }
     printf("wrote %s (%d measurements)\n", path, b.measurements);
+    path[strlen(path) - strlen(".json")] = 0;
+    bench_charts_write(&b, path);
     return 0;
 }

@@ -6,6 +6,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "chart.h"
 #include "core/json.h"
 #include "gpu/gpu.h"
 
@@ -22,6 +23,7 @@ typedef struct bench {
     uint32_t width, height;
     const char *shared;   // ../shared/data or NULL
     int measurements;
+    struct bench_chart_set *charts; // chart.h: points added by the suites, written at the end of the run
 } bench;
 
 // Sorts samples in place.

@@ -106,6 +106,14 @@ static void measure_gather(bench *b, rsm_testbed *t, const char *label, const ch
     bench_end(b);
     bench_stats st;
     bench_stats_of(wall, n, &st);
+    char series[96] = "", pl[16] = "";
+    if (!strcmp(sweep, "samples") && s->samples)
+        snprintf(series, sizeof series, "%s: N (labels), F = %u", label, s->lowres), snprintf(pl, sizeof pl, "%u", s->samples);
+    else if (!strcmp(sweep, "rsm_size"))
+        snprintf(series, sizeof series, "%s: RSM size (labels), F = %u", label, s->lowres), snprintf(pl, sizeof pl, "%u", s->rsm_size);
+    else if (!strcmp(sweep, "lowres") && !s->rotate)
+        snprintf(series, sizeof series, "%s: F (labels)", label), snprintf(pl, sizeof pl, "F%u", s->lowres);
+    if (series[0]) bench_chart_point(b, BENCH_CHART_RSM_ERROR_TIME, series, pl, st.median, e.rel_l1[RSM_REGION_ALL]);
     printf("  %-10s %-12s %4ux%-4u S %4u N %4u F %u m %u r %.2f%s%s: gather %8.2f ms, recomputed %5.1f%%, error all %.3f"
            " (floor %.3f walls %.3f ceiling %.3f boxes %.3f)\n", sweep, label, s->width, s->height, s->rsm_size, s->samples,
            s->lowres, s->up_min ? s->up_min : RSM_DEFAULT_UP_MIN, s->r_max, s->paper_weights ? " paper" : "", s->rotate ? " rot" : "", st.median, 100 * r.recomputed_fraction,

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The benchmark harness in its smoke configuration: it runs every suite, and writes one well-formed JSON file
-# that records the device, the commit and per-pass statistics. (Timings are never asserted.)
+# that records the device, the commit and per-pass statistics, and the charts of the run as SVG. (Timings are never
+# asserted.)
 source "$(dirname "$0")/cli.sh" "$@"
 bench="$(dirname "$B")/bounce_bench"
 expect "bench --list" 0 "$bench" --list
@@ -12,6 +13,12 @@ for key in '"git_commit"' '"device"' '"driver"' '"median"' '"p95"' '"min"' '"wal
 done
 if command -v python3 >/dev/null; then
     python3 -c "import json,sys; json.load(open(sys.argv[1]))" "$f"; check "JSON parses" "[ $? = 0 ]"
+fi
+svg=$(ls "$T"/bench-*-rsm-error-time.svg 2>/dev/null | head -1)
+check "the RSM error-against-time chart is written" "[ -n '$svg' ]"
+check "the chart is a complete SVG with a line per series" "head -1 '$svg' | grep -q '^<svg' && tail -1 '$svg' | grep -q '^</svg>' && grep -q '<polyline' '$svg'"
+if command -v python3 >/dev/null; then
+    python3 -c "import xml.dom.minidom,sys; xml.dom.minidom.parse(sys.argv[1])" "$svg"; check "the chart parses as XML" "[ $? = 0 ]"
 fi
 expect "bench bad option" 2 "$bench" --frames zero
 expect "bench unknown suite" 2 "$bench" --suite nope --out "$T"

@@ -1,0 +1,178 @@
+// SVG charts of a benchmark run (chart.h). Log-log axes spanning whole decades around the data, grid lines at
+// 1, 2 and 5 times each power of ten, one colour per series (the Okabe-Ito palette, readable by colour-blind
+// readers), a legend below the plot.
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "chart.h"
+#include "core/log.h"
+#include "core/util.h"
+#include "harness.h"
+
+#define MAX_SERIES 12
+#define MAX_POINTS 64
+
+typedef struct series {
+    char name[96];
+    int n;
+    double x[MAX_POINTS], y[MAX_POINTS];
+    char label[MAX_POINTS][16];
+} series;
+
+typedef struct chart {
+    int count;
+    series s[MAX_SERIES];
+} chart;
+
+struct bench_chart_set {
+    chart c[BENCH_CHART_COUNT];
+};
+
+static const struct {
+    const char *file, *title, *x_label, *y_label;
+} chart_info[] = {
+#define X_INFO(id, file, title, xl, yl) {file, title, xl, yl},
+    BENCH_CHARTS(X_INFO)
+#undef X_INFO
+};
+
+void bench_chart_point(bench *b, bench_chart_id id, const char *name, const char *label, double x, double y)
+{
+    BN_CHECK(id < BENCH_CHART_COUNT);
+    if (!(x > 0) || !(y > 0) || !isfinite(x) || !isfinite(y)) return;
+    if (!b->charts) b->charts = bn_xcalloc(1, sizeof *b->charts);
+    chart *c = &b->charts->c[id];
+    series *s = NULL;
+    for (int i = 0; i < c->count && !s; i++)
+        if (!strcmp(c->s[i].name, name)) s = &c->s[i];
+    if (!s) {
+        if (c->count == MAX_SERIES) return;
+        s = &c->s[c->count++];
+        snprintf(s->name, sizeof s->name, "%s", name);
+    }
+    if (s->n == MAX_POINTS) return;
+    snprintf(s->label[s->n], sizeof s->label[0], "%s", label ? label : "");
+    s->x[s->n] = x, s->y[s->n] = y, s->n++;
+}
+
+static void text(FILE *f, const char *t)
+{
+    for (; *t; t++) {
+        if (*t == '<') fputs("&lt;", f);
+        else if (*t == '>') fputs("&gt;", f);
+        else if (*t == '&') fputs("&amp;", f);
+        else fputc(*t, f);
+    }
+}
+
+// Decades [lo, hi] (powers of ten) that hold every value.
+static void decades(const chart *c, bool want_x, double *lo, double *hi)
+{
+    double mn = INFINITY, mx = -INFINITY;
+    for (int i = 0; i < c->count; i++)
+        for (int k = 0; k < c->s[i].n; k++) {
+            double v = log10(want_x ? c->s[i].x[k] : c->s[i].y[k]);
+            mn = fmin(mn, v), mx = fmax(mx, v);
+        }
+    *lo = floor(mn), *hi = ceil(mx);
+    if (*hi <= *lo) *hi = *lo + 1;
+}
+
+static void tick_label(char *buf, size_t n, double v)
+{
+    if (v >= 1e4 || v < 1e-3) snprintf(buf, n, "%g", v);
+    else snprintf(buf, n, "%.*f", v >= 1 ? 0 : (int)ceil(-log10(v) - 1e-9), v);
+}
+
+static bn_result write_one(const chart *c, int id, const char *path)
+{
+    static const char *colours[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9",
+                                    "#000000", "#F0E442", "#7f3c8d", "#11a579", "#3969ac", "#e73f74"};
+    const double W = 760, L = 90, R = 20, T = 40, PH = 380;
+    const double PW = W - L - R;
+    int legend_rows = (c->count + 1) / 2;
+    double H = T + PH + 60 + 18 * legend_rows;
+    double x0, x1, y0, y1;
+    decades(c, true, &x0, &x1);
+    decades(c, false, &y0, &y1);
+    out_file of;
+    if (out_file_begin(&of, path, false)) return BN_EFAIL;
+    FILE *f = fopen(of.tmp_path, "w");
+    if (!f) {
+        log_error("%s: cannot write", of.tmp_path);
+        out_file_abort(&of);
+        return BN_EFAIL;
+    }
+#define PX(v) (L + PW * (log10(v) - x0) / (x1 - x0))
+#define PY(v) (T + PH - PH * (log10(v) - y0) / (y1 - y0))
+    fprintf(f, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" font-family=\"sans-serif\" font-size=\"12\">\n", W, H);
+    fprintf(f, "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%.0f\" y=\"22\" font-size=\"15\" text-anchor=\"middle\">", W / 2);
+    text(f, chart_info[id].title);
+    fputs("</text>\n", f);
+    static const double mult[] = {1, 2, 5};
+    char buf[32];
+    for (double d = x0; d <= x1; d++)
+        for (int m = 0; m < 3 && (d < x1 || m == 0); m++) {
+            double v = mult[m] * pow(10, d), px = PX(v);
+            fprintf(f, "<line x1=\"%.1f\" y1=\"%.0f\" x2=\"%.1f\" y2=\"%.0f\" stroke=\"%s\"/>\n", px, T, px, T + PH, m ? "#eee" : "#ccc");
+            tick_label(buf, sizeof buf, v);
+            fprintf(f, "<text x=\"%.1f\" y=\"%.0f\" text-anchor=\"middle\">%s</text>\n", px, T + PH + 16, buf);
+        }
+    for (double d = y0; d <= y1; d++)
+        for (int m = 0; m < 3 && (d < y1 || m == 0); m++) {
+            double v = mult[m] * pow(10, d), py = PY(v);
+            fprintf(f, "<line x1=\"%.0f\" y1=\"%.1f\" x2=\"%.0f\" y2=\"%.1f\" stroke=\"%s\"/>\n", L, py, L + PW, py, m ? "#eee" : "#ccc");
+            tick_label(buf, sizeof buf, v);
+            fprintf(f, "<text x=\"%.0f\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n", L - 6, py + 4, buf);
+        }
+    fprintf(f, "<rect x=\"%.0f\" y=\"%.0f\" width=\"%.0f\" height=\"%.0f\" fill=\"none\" stroke=\"#444\"/>\n", L, T, PW, PH);
+    fprintf(f, "<text x=\"%.0f\" y=\"%.0f\" text-anchor=\"middle\">", L + PW / 2, T + PH + 36);
+    text(f, chart_info[id].x_label);
+    fprintf(f, "</text>\n<text transform=\"translate(18 %.0f) rotate(-90)\" text-anchor=\"middle\">", T + PH / 2);
+    text(f, chart_info[id].y_label);
+    fputs("</text>\n", f);
+    for (int i = 0; i < c->count; i++) {
+        const series *s = &c->s[i];
+        const char *col = colours[i % 12];
+        fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\" points=\"", col);
+        for (int k = 0; k < s->n; k++) fprintf(f, "%.1f,%.1f ", PX(s->x[k]), PY(s->y[k]));
+        fputs("\"/>\n", f);
+        for (int k = 0; k < s->n; k++) {
+            fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>\n", PX(s->x[k]), PY(s->y[k]), col);
+            if (!s->label[k][0]) continue;
+            fprintf(f, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"9\" fill=\"%s\">", PX(s->x[k]) + 4, PY(s->y[k]) - 4, col);
+            text(f, s->label[k]);
+            fputs("</text>\n", f);
+        }
+        double lx = L + (i % 2) * PW / 2, ly = T + PH + 58 + 18 * (i / 2);
+        fprintf(f, "<line x1=\"%.0f\" y1=\"%.0f\" x2=\"%.0f\" y2=\"%.0f\" stroke=\"%s\" stroke-width=\"2\"/>", lx, ly - 4, lx + 22, ly - 4, col);
+        fprintf(f, "<text x=\"%.0f\" y=\"%.0f\">", lx + 28, ly);
+        text(f, s->name);
+        fputs("</text>\n", f);
+    }
+    fputs("</svg>\n", f);
+#undef PX
+#undef PY
+    if (fclose(f) != 0) {
+        log_error("%s: cannot write", of.tmp_path);
+        out_file_abort(&of);
+        return BN_EFAIL;
+    }
+    return out_file_commit(&of);
+}
+
+void bench_charts_write(bench *b, const char *stem)
+{
+    if (!b->charts) return;
+    for (int id = 0; id < BENCH_CHART_COUNT; id++) {
+        const chart *c = &b->charts->c[id];
+        if (!c->count) continue;
+        char path[4400];
+        snprintf(path, sizeof path, "%s-%s.svg", stem, chart_info[id].file);
+        if (write_one(c, id, path) == BN_OK) printf("wrote %s\n", path);
+    }
+    free(b->charts);
+    b->charts = NULL;
+}

@@ -1,0 +1,24 @@
+// Charts of a benchmark run: suites add (x, y) points to named series of the charts listed below; at the end of the
+// run the harness writes each chart that got points as an SVG next to the run's JSON (`<run>-<chart>.svg`), log-log,
+// one polyline per series in the order its points came. The data of every point is also in the JSON.
+#pragma once
+
+struct bench;
+
+// Charts, listed once: id, file suffix, title, x axis, y axis.
+#define BENCH_CHARTS(X)                                                                                                \
+    X(RSM_ERROR_TIME, "rsm-error-time", "RSM: error of the indirect light against gather time",                     \
+      "gather wall time per frame (ms, median)", "relative L1 error against the one-bounce reference")
+
+typedef enum bench_chart_id {
+#define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,
+    BENCH_CHARTS(X_ENUM)
+#undef X_ENUM
+    BENCH_CHART_COUNT
+} bench_chart_id;
+
+// Adds a point to `series` (created on first use) of chart `id`, drawn with a short `label` (may be NULL) next to it.
+// Non-positive or non-finite values are dropped (log axes). The first 12 series of a chart, 64 points each, are kept.
+void bench_chart_point(struct bench *b, bench_chart_id id, const char *series, const char *label, double x, double y);
+// Writes every chart with points as `<stem>-<file>.svg` (temporary file + rename) and frees them.
+void bench_charts_write(struct bench *b, const char *stem);
