@@ -113,6 +113,10 @@ void gpu_buffer_destroy(gpu_context *ctx, gpu_buffer *buf);
 // Copies through the mapping when there is one, else through a staging buffer and a waited submit.
 bn_result gpu_buffer_upload(gpu_context *ctx, gpu_buffer *dst, VkDeviceSize offset, const void *data, VkDeviceSize size);
 bn_result gpu_buffer_readback(gpu_context *ctx, const gpu_buffer *src, VkDeviceSize offset, void *data, VkDeviceSize size);
+// A device-local storage buffer holding `data`: BN_EINPUT (logged, naming the buffer) when it is larger than one
+// storage-buffer binding can address (maxStorageBufferRange: 128 MiB on lavapipe), so a too-big scene is refused
+// instead of read past the range.
+bn_result gpu_storage_buffer_create(gpu_context *ctx, const char *name, const void *data, VkDeviceSize size, gpu_buffer *out);
 
 typedef struct gpu_image_desc {
     const char *name;

@@ -121,6 +121,17 @@ bn_result gpu_buffer_upload(gpu_context *ctx, gpu_buffer *dst, VkDeviceSize offs
     return r;
 }
 
+bn_result gpu_storage_buffer_create(gpu_context *ctx, const char *name, const void *data, VkDeviceSize size, gpu_buffer *out)
+{
+    if (size > ctx->props.limits.maxStorageBufferRange) {
+        log_error("%s: %.1f MiB exceeds the device's storage-buffer range (%.1f MiB)", name, size / 1048576.0,
+                  ctx->props.limits.maxStorageBufferRange / 1048576.0);
+        return BN_EINPUT;
+    }
+    bn_result r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, out);
+    return r ? r : gpu_buffer_upload(ctx, out, 0, data, size);
+}
+
 bn_result gpu_buffer_readback(gpu_context *ctx, const gpu_buffer *src, VkDeviceSize offset, void *data, VkDeviceSize size)
 {
     BN_CHECK(offset + size <= src->size);

@@ -80,17 +80,6 @@ size_t path_env_tables(const image *env, float **out)
     return n;
 }
 
-static bn_result storage(gpu_context *ctx, const char *name, const void *data, size_t size, gpu_buffer *out)
-{
-    if (size > ctx->props.limits.maxStorageBufferRange) {
-        log_error("%s: %.1f MiB exceeds the device's storage-buffer range (%.1f MiB)", name, size / 1048576.0,
-                  ctx->props.limits.maxStorageBufferRange / 1048576.0);
-        return BN_EINPUT;
-    }
-    bn_result r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, out);
-    return r ? r : gpu_buffer_upload(ctx, out, 0, data, size);
-}
-
 // A 3x3 rotation (row-major m[row][col]) as a column-major mat4, or its transpose (= inverse).
 static void mat4_from_3x3(const double m[3][3], bool transpose, float *out16)
 {
@@ -124,8 +113,8 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
         const float *p = s->positions + 3 * i, *n = s->normals + 3 * i, *uv = s->texcoords + 2 * i, *c = s->colors + 4 * i;
         verts[i] = (path_vertex){{p[0], p[1], p[2], uv[0]}, {n[0], n[1], n[2], uv[1]}, {c[0], c[1], c[2], c[3]}};
     }
-    r = storage(ctx, "path.prims", prims, sizeof *prims * (ntri ? ntri : 1), &pt->prims);
-    if (!r) r = storage(ctx, "path.vertices", verts, sizeof *verts * (s->vertex_count ? s->vertex_count : 1), &pt->vertices);
+    r = gpu_storage_buffer_create(ctx, "path.prims", prims, sizeof *prims * (ntri ? ntri : 1), &pt->prims);
+    if (!r) r = gpu_storage_buffer_create(ctx, "path.vertices", verts, sizeof *verts * (s->vertex_count ? s->vertex_count : 1), &pt->vertices);
     free(verts);
     if (r) {
         free(prims);
@@ -163,7 +152,7 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
     else pt->emitter_power = total;
     free(weight);
     free(prims);
-    r = storage(ctx, "path.table", table, sizeof *table * (count ? count : 1), &pt->table);
+    r = gpu_storage_buffer_create(ctx, "path.table", table, sizeof *table * (count ? count : 1), &pt->table);
     free(table);
     if (r) return r;
 
@@ -185,7 +174,7 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
     }
     if (alpha_mask) pt->flags |= PATH_FLAG_ALPHA_MASK;
     if (!diagnostic && count && pt->set.strategy != PATH_STRATEGY_BSDF) pt->flags |= PATH_FLAG_EMITTER_NEE;
-    r = storage(ctx, "path.materials", mats, sizeof *mats * (s->material_count ? s->material_count : 1), &pt->materials);
+    r = gpu_storage_buffer_create(ctx, "path.materials", mats, sizeof *mats * (s->material_count ? s->material_count : 1), &pt->materials);
     free(mats);
     if (r) return r;
 
@@ -210,13 +199,13 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
         memcpy(tex + at, t->rgba8, (size_t)t->width * t->height * 4); // RGBA bytes = unpackUnorm4x8 order
         at += (size_t)t->width * t->height;
     }
-    r = storage(ctx, "path.textures", tex, words * 4, &pt->textures);
+    r = gpu_storage_buffer_create(ctx, "path.textures", tex, words * 4, &pt->textures);
     free(tex);
     if (r) return r;
 
     gpu_light *lights = bn_xcalloc(s->light_count ? s->light_count : 1, sizeof *lights);
     for (uint32_t i = 0; i < s->light_count; i++) lights[i] = gpu_light_from_scene(&s->lights[i], -1, 0);
-    r = storage(ctx, "path.lights", lights, sizeof *lights * (s->light_count ? s->light_count : 1), &pt->lights);
+    r = gpu_storage_buffer_create(ctx, "path.lights", lights, sizeof *lights * (s->light_count ? s->light_count : 1), &pt->lights);
     free(lights);
     return r;
 }
@@ -263,7 +252,7 @@ bn_result path_tracer_create(gpu_context *ctx, const scene *s, const image *env,
     } else {
         tables = bn_xcalloc(1, sizeof(float));
     }
-    r = storage(ctx, "path.env_tables", tables, nt * sizeof(float), &pt->env_tables);
+    r = gpu_storage_buffer_create(ctx, "path.env_tables", tables, nt * sizeof(float), &pt->env_tables);
     free(tables);
     if (r) goto fail;
     if (set->strategy != PATH_STRATEGY_LIGHT) pt->flags |= PATH_FLAG_BSDF_HITS;

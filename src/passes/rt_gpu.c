@@ -9,17 +9,6 @@
 const char *const rt_gpu_scope_names[RT_GPU_SCOPE_COUNT] = {RT_GPU_SCOPES(X_NAME)};
 #undef X_NAME
 
-static bn_result upload(gpu_context *ctx, const char *name, const void *data, size_t size, gpu_buffer *out)
-{
-    if (size > ctx->props.limits.maxStorageBufferRange) {
-        log_error("%s: %.1f MiB exceeds the device's storage-buffer range (%.1f MiB)", name, size / 1048576.0,
-                  ctx->props.limits.maxStorageBufferRange / 1048576.0);
-        return BN_EINPUT;
-    }
-    bn_result r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, out);
-    return r ? r : gpu_buffer_upload(ctx, out, 0, data, size);
-}
-
 bn_result rt_gpu_bvh_create(gpu_context *ctx, const rt_bvh *bvh, const char *name, rt_gpu_bvh *g)
 {
     memset(g, 0, sizeof *g);
@@ -27,9 +16,9 @@ bn_result rt_gpu_bvh_create(gpu_context *ctx, const rt_bvh *bvh, const char *nam
     // An empty BVH still has one node and one (zero) triangle slot (bvh.h), so neither buffer is empty.
     size_t nb = (size_t)bvh->node_count * sizeof(rt_node), tb = (size_t)(bvh->tri_count ? bvh->tri_count : 1) * sizeof(rt_tri);
     snprintf(n, sizeof n, "%s.bvh_nodes", name);
-    bn_result r = upload(ctx, n, bvh->nodes, nb, &g->nodes);
+    bn_result r = gpu_storage_buffer_create(ctx, n, bvh->nodes, nb, &g->nodes);
     snprintf(n, sizeof n, "%s.bvh_tris", name);
-    if (!r) r = upload(ctx, n, bvh->tris, tb, &g->tris);
+    if (!r) r = gpu_storage_buffer_create(ctx, n, bvh->tris, tb, &g->tris);
     if (r) {
         rt_gpu_bvh_destroy(ctx, g);
         return r;
