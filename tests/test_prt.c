@@ -464,12 +464,8 @@ static void test_shadowed_reference(void)
 static void test_cavity(void)
 {
     const double rho = 0.7, theta_c = 60 * M_PI / 180;
-    scene_builder bd;
-    scene_builder_init(&bd, "cavity");
-    scene_material mt = scene_material_diffuse("m", (float)rho, (float)rho, (float)rho);
-    prt_test_add_cavity(&bd, scene_builder_add_material(&bd, &mt), 1.0f, (float)theta_c, 48, 24);
     scene sc;
-    scene_builder_finish(&bd, &sc);
+    prt_test_cavity_scene(rho, theta_c, &sc);
     prt_mesh m;
     CHECK(prt_mesh_build(&sc, 0, 0, &m) == BN_OK);
     int bounces[] = {0, 1, 3};

@@ -111,12 +111,8 @@ static void test_unshadowed_orders(void)
 static void test_cavity(void)
 {
     const double rho = 0.7, theta_c = 60 * M_PI / 180;
-    scene_builder bd;
-    scene_builder_init(&bd, "cavity");
-    scene_material mt = scene_material_diffuse("m", (float)rho, (float)rho, (float)rho);
-    prt_test_add_cavity(&bd, scene_builder_add_material(&bd, &mt), 1.0f, (float)theta_c, 48, 24);
     scene sc;
-    scene_builder_finish(&bd, &sc);
+    prt_test_cavity_scene(rho, theta_c, &sc);
     prt_settings s;
     prt_settings_default(&s, PRT_INTERREFLECTED);
     s.order = 2, s.rays = 256, s.bounces = 2, s.max_edge_m = 0;

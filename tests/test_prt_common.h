@@ -39,6 +39,16 @@ static inline void prt_test_add_cavity(scene_builder *b, int material, float rad
     free(pos), free(nrm), free(idx);
 }
 
+// The cavity of the tests: radius 1 m, albedo rho, 48 x 24 cells.
+static inline void prt_test_cavity_scene(double rho, double theta_c, scene *out)
+{
+    scene_builder bd;
+    scene_builder_init(&bd, "cavity");
+    scene_material mt = scene_material_diffuse("m", (float)rho, (float)rho, (float)rho);
+    prt_test_add_cavity(&bd, scene_builder_add_material(&bd, &mt), 1.0f, (float)theta_c, 48, 24);
+    scene_builder_finish(&bd, out);
+}
+
 static inline double prt_test_cavity_t00(double rho, double theta_c, int bounces)
 {
     double f = (1 - cos(theta_c)) / 2, s = 0, g = 1;
