@@ -1,5 +1,5 @@
-// SVG charts of a benchmark run (chart.h). Log-log axes spanning whole decades around the data, grid lines at
-// 1, 2 and 5 times each power of ten, one colour per series (the Okabe-Ito palette, readable by colour-blind
+// SVG charts of a benchmark run (chart.h). Log-log axes from the 1-2-5 step below the data to the one above, grid
+// lines at 1, 2 and 5 times each power of ten, one colour per series (the Okabe-Ito palette, readable by colour-blind
 // readers), a legend below the plot.
 #include <math.h>
 #include <stdio.h>
@@ -67,16 +67,20 @@ static void text(FILE *f, const char *t)
     }
 }
 
-// Decades [lo, hi] (powers of ten) that hold every value.
-static void decades(const chart *c, bool want_x, double *lo, double *hi)
+// The axis range [lo, hi] in log10: the nearest 1, 2 or 5 times a power of ten below the smallest value and above
+// the largest.
+static void axis_range(const chart *c, bool want_x, double *lo, double *hi)
 {
     double mn = INFINITY, mx = -INFINITY;
     for (int i = 0; i < c->count; i++)
         for (int k = 0; k < c->s[i].n; k++) {
-            double v = log10(want_x ? c->s[i].x[k] : c->s[i].y[k]);
+            double v = want_x ? c->s[i].x[k] : c->s[i].y[k];
             mn = fmin(mn, v), mx = fmax(mx, v);
         }
-    *lo = floor(mn), *hi = ceil(mx);
+    double d = floor(log10(mn)), u = floor(log10(mx));
+    double a = mn >= 5 * pow(10, d) ? 5 : mn >= 2 * pow(10, d) ? 2 : 1;
+    double b = mx <= pow(10, u) ? 1 : mx <= 2 * pow(10, u) ? 2 : mx <= 5 * pow(10, u) ? 5 : 10;
+    *lo = log10(a) + d, *hi = log10(b) + u;
     if (*hi <= *lo) *hi = *lo + 1;
 }
 
@@ -95,8 +99,8 @@ static bn_result write_one(const chart *c, int id, const char *path)
     int legend_rows = (c->count + 1) / 2;
     double H = T + PH + 60 + 18 * legend_rows;
     double x0, x1, y0, y1;
-    decades(c, true, &x0, &x1);
-    decades(c, false, &y0, &y1);
+    axis_range(c, true, &x0, &x1);
+    axis_range(c, false, &y0, &y1);
     out_file of;
     if (out_file_begin(&of, path, false)) return BN_EFAIL;
     FILE *f = fopen(of.tmp_path, "w");
@@ -113,16 +117,18 @@ static bn_result write_one(const chart *c, int id, const char *path)
     fputs("</text>\n", f);
     static const double mult[] = {1, 2, 5};
     char buf[32];
-    for (double d = x0; d <= x1; d++)
-        for (int m = 0; m < 3 && (d < x1 || m == 0); m++) {
+    for (double d = floor(x0); d <= x1; d++)
+        for (int m = 0; m < 3; m++) {
             double v = mult[m] * pow(10, d), px = PX(v);
+            if (log10(v) < x0 - 1e-9 || log10(v) > x1 + 1e-9) continue;
             fprintf(f, "<line x1=\"%.1f\" y1=\"%.0f\" x2=\"%.1f\" y2=\"%.0f\" stroke=\"%s\"/>\n", px, T, px, T + PH, m ? "#eee" : "#ccc");
             tick_label(buf, sizeof buf, v);
             fprintf(f, "<text x=\"%.1f\" y=\"%.0f\" text-anchor=\"middle\">%s</text>\n", px, T + PH + 16, buf);
         }
-    for (double d = y0; d <= y1; d++)
-        for (int m = 0; m < 3 && (d < y1 || m == 0); m++) {
+    for (double d = floor(y0); d <= y1; d++)
+        for (int m = 0; m < 3; m++) {
             double v = mult[m] * pow(10, d), py = PY(v);
+            if (log10(v) < y0 - 1e-9 || log10(v) > y1 + 1e-9) continue;
             fprintf(f, "<line x1=\"%.0f\" y1=\"%.1f\" x2=\"%.0f\" y2=\"%.1f\" stroke=\"%s\"/>\n", L, py, L + PW, py, m ? "#eee" : "#ccc");
             tick_label(buf, sizeof buf, v);
             fprintf(f, "<text x=\"%.0f\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n", L - 6, py + 4, buf);
