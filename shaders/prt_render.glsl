@@ -12,6 +12,7 @@ layout(constant_id = 0) const uint ORDER = 3;
 layout(constant_id = 1) const uint CHANNELS = 1;
 layout(constant_id = 2) const uint GLOSSY = 0;
 layout(constant_id = 3) const uint DATA_ORDER = 3; // order of the uploaded transport (its layout); ORDER <= DATA_ORDER
+layout(constant_id = 4) const uint LIGHT_ONLY = 0; // 1: the environment's light only (no emission, unlit surfaces black)
 const uint NK = ORDER * ORDER;
 const uint DNK = DATA_ORDER * DATA_ORDER;
 const uint DND = DNK * CHANNELS;                   // floats of diffuse transport per vertex
@@ -51,9 +52,11 @@ void prt_sh_eval(vec3 d)
 }
 
 // The surface's response to D and S (see the header), plus emission; unlit materials show their base colour.
+// LIGHT_ONLY: the response alone (the image another method adds to its own, which has the emission).
 vec3 prt_surface(gpu_material m, vec3 base, vec3 emissive, vec3 D, vec3 S)
 {
-    if ((m.flags.x & MATERIAL_UNLIT) != 0u) return base + emissive;
+    if (LIGHT_ONLY != 0u) emissive = vec3(0.0);
+    if ((m.flags.x & MATERIAL_UNLIT) != 0u) return LIGHT_ONLY != 0u ? vec3(0.0) : base + emissive;
     if (GLOSSY != 0u) {
         brdf_params p = brdf_from_material(base, m.params.x, m.params.y);
         return p.diffuse * D + p.specular * S + emissive;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # bounce render --method rsm from the command line (validation on: any message is exit 3): every option renders,
-# --aov writes the direct and indirect layers, bad values get one error line and exit 2 with nothing written, and
+# --aov writes the direct and indirect layers (and environment: PRT's environment light with a map), bad values get one error line and exit 2 with nothing written, and
 # the viewer's rsm mode runs under Xvfb when it is installed.
 source "$(dirname "$0")/cli.sh" "$@"
 small=(--size 48x27 --shadow-size 128 --rsm-size 32 --samples 16)
@@ -8,11 +8,29 @@ small=(--size 48x27 --shadow-size 128 --rsm-size 32 --samples 16)
 expect "rsm cornell" 0 "$B" render cornell --method rsm "${small[@]}" --out "$T/c.exr"
 check "c.exr written" "[ -s '$T/c.exr' ]"
 check "c.png written" "[ -s '$T/c.png' ]"
-expect "rsm cornell-open (sun + sky)" 0 "$B" render cornell-open --method rsm "${small[@]}" --out "$T/o.exr"
+expect "rsm cornell-open (sun + sky; PRT environment light)" 0 "$B" render cornell-open --method rsm "${small[@]}" --rays 128 --out "$T/o.exr"
 expect "rsm --aov" 0 "$B" render cornell --method rsm "${small[@]}" --aov --out "$T/aov.exr"
 grep -aq 'direct.R' "$T/aov.exr"; check "aov.exr has the direct layer" "[ $? = 0 ]"
 grep -aq 'indirect.R' "$T/aov.exr"; check "aov.exr has the indirect layer" "[ $? = 0 ]"
 grep -aq 'indirect.R' "$T/c.exr"; check "no AOV layers without --aov" "[ $? != 0 ]"
+# An environment map: PRT's shadowed environment light replaces the raster renderer's unshadowed SH irradiance
+# (--env-light prt, the default) and comes out as its own layer. It must bring RSM closer to the path tracer than
+# the unshadowed term does (measured at these settings: mean absolute error 0.029 against 0.052).
+envs=(--size 64x36 --shadow-size 128 --rsm-size 32 --samples 64)
+expect "rsm + PRT environment, --aov" 0 "$B" render cornell-open --method rsm "${envs[@]}" --max-edge 0.25 --rays 256 --aov --out "$T/e_prt.exr"
+grep -aq 'environment.R' "$T/e_prt.exr"; check "the environment layer is written" "[ $? = 0 ]"
+expect "rsm + SH environment" 0 "$B" render cornell-open --method rsm "${envs[@]}" --env-light sh --aov --out "$T/e_sh.exr"
+grep -aq 'environment.R' "$T/e_sh.exr"; check "--env-light sh: no environment layer" "[ $? != 0 ]"
+grep -aq 'environment.R' "$T/aov.exr"; check "no environment map: no environment layer" "[ $? != 0 ]"
+expect "path reference for the environment" 0 "$B" render cornell-open --method path --size 64x36 --spp 64 --out "$T/e_path.exr"
+mae() { "$B" diff "$1" "$T/e_path.exr" --json | sed -n 's/^ *"mae": \([0-9.e+-]*\),*$/\1/p'; }
+m_prt=$(mae "$T/e_prt.exr"); m_sh=$(mae "$T/e_sh.exr")
+echo "mean absolute error against the path tracer: PRT environment $m_prt, SH environment $m_sh"
+check "PRT's environment light is closer to the path tracer than the SH irradiance (bound 0.8x)" \
+    "awk -v a='$m_prt' -v b='$m_sh' 'BEGIN { exit !(a != \"\" && b != \"\" && a < 0.8 * b) }'"
+expect "diff --layer reads the environment layer" 0 "$B" diff "$T/e_prt.exr" "$T/e_prt.exr" --layer environment --ref-layer environment
+expect_one_error "diff --layer that does not exist" "$B" diff "$T/e_prt.exr" "$T/e_prt.exr" --layer nope
+expect_one_error "unknown --env-light" "$B" render cornell-open --method rsm --env-light nope --out "$T/bad.exr"
 expect "every texel" 0 "$B" render cornell --method rsm --size 32x18 --shadow-size 128 --rsm-size 16 --samples all --out "$T/all.exr"
 expect "paper weights, rotated, r_max 1.5" 0 "$B" render cornell --method rsm "${small[@]}" --weights paper --rotate-pattern --rmax 1.5 --out "$T/p.exr"
 expect "full resolution" 0 "$B" render cornell --method rsm "${small[@]}" --lowres 1 --out "$T/f1.exr"
@@ -36,7 +54,7 @@ expect_one_error "unknown weights" "$B" render --method rsm --weights nope --out
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^bad\\.')\" ]"
 
 expect "render help" 0 "$B" render --help
-for o in rsm-size samples rmax indirect-scale lowres weights rotate-pattern aov; do
+for o in rsm-size samples rmax indirect-scale lowres weights rotate-pattern env-light aov; do
     grep -q -- "--$o" "$T/out"; check "render --help lists --$o" "[ $? = 0 ]"
 done
 

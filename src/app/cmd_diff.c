@@ -34,13 +34,15 @@ static void print_text(const char *a, const char *b, const char *mask, const ima
 
 int cmd_diff(int argc, char **argv)
 {
-    static const char *mask_path, *heatmap;
+    static const char *mask_path, *heatmap, *layer, *ref_layer;
     static bool json;
     static double exposure, heatmap_scale;
     static int channel;
     static const cli_option opts[] = {
         {"mask", "M.exr", "compare only where the mask's alpha (or its first channel without alpha) is > 0.5",
          OPT_STRING, &mask_path},
+        {"layer", "NAME", "compare layer NAME of A (e.g. indirect of render --aov) instead of its main channels", OPT_STRING, &layer},
+        {"ref-layer", "NAME", "the same for the reference B", OPT_STRING, &ref_layer},
         {"json", NULL, "print one JSON object instead of text", OPT_FLAG, &json},
         {"heatmap", "OUT.png", "write a false-colour (viridis) image of the per-pixel error", OPT_STRING, &heatmap},
         {"heatmap-scale", "E", "error shown as the top colour (default: the largest per-pixel error)", OPT_FLOAT,
@@ -58,7 +60,7 @@ int cmd_diff(int argc, char **argv)
                    "images and the number of compared pixels (formulas: docs/metrics.md). The images must have the\n"
                    "same size. NaN/Inf samples are read as 0 and counted.",
         .options = opts, .min_positional = 2, .max_positional = 2};
-    mask_path = heatmap = NULL;
+    mask_path = heatmap = layer = ref_layer = NULL;
     json = false;
     exposure = heatmap_scale = 0;
     channel = METRICS_RGB;
@@ -81,8 +83,8 @@ int cmd_diff(int argc, char **argv)
                           .ref_name = pos[1], .mask_name = mask_path};
     image_metrics m;
     double scale_used = 0;
-    if ((r = image_load(pos[0], NULL, &a, &ia))) goto done;
-    if ((r = image_load(pos[1], NULL, &b, &ib))) goto done;
+    if ((r = image_load(pos[0], layer, &a, &ia))) goto done;
+    if ((r = image_load(pos[1], ref_layer, &b, &ib))) goto done;
     if (mask_path && (r = metrics_mask_load(mask_path, &mask))) goto done;
     if ((r = metrics_compute(&a, &b, mask_path ? &mask : NULL, &mo, &m))) goto done;
     // The loader replaced the files' NaN/Inf samples by 0 before metrics_compute saw them: count them here.
@@ -98,6 +100,8 @@ int cmd_diff(int argc, char **argv)
         json_object_begin(&j);
         json_kstring(&j, "test", pos[0]);
         json_kstring(&j, "reference", pos[1]);
+        if (layer) json_kstring(&j, "test_layer", layer);
+        if (ref_layer) json_kstring(&j, "reference_layer", ref_layer);
         json_key(&j, "mask");
         if (mask_path) json_string(&j, mask_path);
         else json_null(&j);

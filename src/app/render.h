@@ -3,6 +3,8 @@
 #pragma once
 #include "app/app.h"
 #include "passes/camera.h"
+#include "passes/environment.h"
+#include "passes/gpu_scene.h"
 
 typedef struct render_options {
     uint32_t size[2];
@@ -53,5 +55,10 @@ extern const render_method render_method_raster;
 extern const render_method render_method_rsm;
 extern const render_method render_method_path;
 extern const render_method render_method_prt;
+
+// The PRT image of job's scene and camera under `env` with the options of --method prt (cache, bake, order, window),
+// into *out (RGBA float at the camera's size); light_only: the environment's light alone (no background, no
+// emission), what --method rsm adds to its image. Adds its GPU scopes and wall time to the job.
+bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out);
 
 int cmd_render(int argc, char **argv);

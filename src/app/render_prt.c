@@ -98,7 +98,7 @@ static bn_result lighting(gpu_context *ctx, const gpu_environment *env, const re
     return BN_OK;
 }
 
-static bn_result render_prt(render_job *job)
+bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out)
 {
     gpu_context *ctx = job->ctx;
     prt_settings s;
@@ -110,30 +110,24 @@ static bn_result render_prt(render_job *job)
         r = BN_EINPUT;
     }
     if (r) return r;
-    gpu_scene gs;
-    gpu_environment env;
     prt_data d = {0};
     prt_renderer pr;
     memset(&pr, 0, sizeof pr);
-    if ((r = gpu_scene_create(ctx, job->scene, &gs))) return r;
-    if ((r = gpu_environment_create(ctx, job->env, (float)job->opt->env_scale, &env))) {
-        gpu_scene_destroy(ctx, &gs);
-        return r;
-    }
-    gpu_environment_rotate(&env, job->env_rotation);
     sh_coeffs light;
     if ((r = prt_load_or_bake(ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given},
                               &d, NULL)))
         goto done;
-    if ((r = lighting(ctx, &env, job, s.order, &light))) goto done;
+    if ((r = lighting(ctx, env, job, s.order, &light))) goto done;
     prt_render_settings rs = {.width = job->camera.width, .height = job->camera.height, .shading = (prt_shading)o.shading,
-                              .order = s.order, .timer_slots = 1};
+                              .order = s.order, .timer_slots = 1, .light_only = light_only};
     if ((r = prt_renderer_create(ctx, &d, &rs, &pr))) goto done;
     prt_renderer_set_lighting(&pr, &light);
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.prt");
     gpu_timer_frame_begin(ctx, &pr.timer, cmd);
-    prt_record(ctx, cmd, &pr, &gs, &env, &job->camera);
-    if ((r = gpu_cmd_submit_wait(ctx, cmd, &job->wall_ms))) goto done;
+    prt_record(ctx, cmd, &pr, gs, env, &job->camera);
+    double ms;
+    if ((r = gpu_cmd_submit_wait(ctx, cmd, &ms))) goto done;
+    job->wall_ms += ms;
     gpu_timer_collect(ctx, &pr.timer);
     for (int i = 0; i < PRT_SCOPE_COUNT; i++) {
         job->scope_names[job->scope_count] = prt_scope_names[i];
@@ -142,11 +136,27 @@ static bn_result render_prt(render_job *job)
     log_verbose("prt: %s transport, order %d, %s shading, %u bake vertices (scene %u), %zu bytes of transport per vertex",
                 prt_transport_name(d.settings.transport), s.order, prt_shading_name(pr.settings.shading), d.mesh.vertex_count,
                 job->scene->vertex_count, prt_data_bytes_per_vertex(&d.settings));
-    if ((r = image_alloc(&job->out, rs.width, rs.height, "render"))) goto done;
-    r = gpu_image_readback(ctx, &pr.hdr, 0, job->out.px, (size_t)rs.width * rs.height * 16);
+    if ((r = image_alloc(out, rs.width, rs.height, "render"))) goto done;
+    r = gpu_image_readback(ctx, &pr.hdr, 0, out->px, (size_t)rs.width * rs.height * 16);
 done:
     prt_renderer_destroy(ctx, &pr);
     prt_data_free(&d);
+    return r;
+}
+
+static bn_result render_prt(render_job *job)
+{
+    gpu_context *ctx = job->ctx;
+    gpu_scene gs;
+    gpu_environment env;
+    bn_result r = gpu_scene_create(ctx, job->scene, &gs);
+    if (r) return r;
+    if ((r = gpu_environment_create(ctx, job->env, (float)job->opt->env_scale, &env))) {
+        gpu_scene_destroy(ctx, &gs);
+        return r;
+    }
+    gpu_environment_rotate(&env, job->env_rotation);
+    r = render_prt_image(job, &gs, &env, false, &job->out);
     gpu_environment_destroy(ctx, &env);
     gpu_scene_destroy(ctx, &gs);
     return r;

@@ -7,12 +7,13 @@
 #include "passes/rsm.h"
 
 static const char *const weight_names[] = {"normalized", "paper", NULL};
+static const char *const env_light_names[] = {"prt", "sh", NULL};
 
 static struct {
     long rsm_size, lowres;
     const char *samples;
     double r_max, indirect_scale;
-    int weights;
+    int weights, env_light;
     bool rotate, aov;
 } rsm_opt;
 
@@ -26,7 +27,10 @@ static const cli_option rsm_options[] = {
     {"weights", "W", "normalized (unbiased estimator, default) or paper (the xi1^2 weights of Dachsbacher & Stamminger)", OPT_CHOICE,
      &rsm_opt.weights, 0, 0, weight_names},
     {"rotate-pattern", NULL, "rotate the sample pattern per pixel: noise instead of banding", OPT_FLAG, &rsm_opt.rotate},
-    {"aov", NULL, "also write the layers direct (direct light, emission, background, environment) and indirect", OPT_FLAG, &rsm_opt.aov},
+    {"env-light", "prt|sh", "how an environment map lights the scene: prt (shadowed PRT transport with the --method prt options, "
+     "default) or sh (the raster renderer's unshadowed SH irradiance)", OPT_CHOICE, &rsm_opt.env_light, 0, 0, env_light_names},
+    {"aov", NULL, "also write the layers direct (direct light, emission, background; the SH environment light with --env-light sh), "
+     "indirect and, with an environment map and --env-light prt, environment", OPT_FLAG, &rsm_opt.aov},
     {NULL},
 };
 
@@ -37,7 +41,7 @@ static void rsm_reset(void)
     rsm_opt.samples = NULL;
     rsm_opt.r_max = RSM_DEFAULT_RMAX;
     rsm_opt.indirect_scale = 1;
-    rsm_opt.weights = 0;
+    rsm_opt.weights = rsm_opt.env_light = 0;
     rsm_opt.rotate = rsm_opt.aov = false;
 }
 
@@ -72,6 +76,24 @@ static bn_result add_aov(render_job *job, const char *name, gpu_image *img)
     return BN_OK;
 }
 
+// The PRT environment light (light only) added to the RSM image; the "environment" AOV when asked.
+static bn_result add_environment(render_job *job, const gpu_scene *gs, const gpu_environment *env)
+{
+    image e = {0};
+    bn_result r = render_prt_image(job, gs, env, true, &e);
+    if (r) return r;
+    size_t n = (size_t)e.width * e.height * 4;
+    for (size_t i = 0; i < n; i++)
+        if (i % 4 != 3) job->out.px[i] += e.px[i];
+    if (rsm_opt.aov) {
+        job->aov_storage[job->aov_count] = e.px; // ownership moves to the job
+        job->aovs[job->aov_count++] = (exr_layer){.name = "environment", .channels = 4, .data = e.px};
+        return BN_OK;
+    }
+    image_free(&e);
+    return BN_OK;
+}
+
 static bn_result render_rsm(render_job *job)
 {
     gpu_context *ctx = job->ctx;
@@ -89,12 +111,15 @@ static bn_result render_rsm(render_job *job)
         return r;
     }
     gpu_environment_rotate(&env, job->env_rotation);
+    // With an environment map and --env-light prt, PRT's shadowed environment light replaces the raster renderer's
+    // unshadowed SH irradiance (issue 6: "PRT environment lighting adds to it").
+    bool prt_env = job->env && rsm_opt.env_light == 0;
     rsm_settings rs = {.width = job->camera.width, .height = job->camera.height, .rsm_size = (uint32_t)rsm_opt.rsm_size,
                        .samples = samples, .r_max = (float)rsm_opt.r_max, .indirect_scale = (float)rsm_opt.indirect_scale,
                        .lowres = (uint32_t)rsm_opt.lowres, .paper_weights = rsm_opt.weights == 1, .rotate = rsm_opt.rotate,
                        .store_indirect = rsm_opt.aov,
                        .direct = {.shadow_size = (uint32_t)o->shadow_size, .pcf_radius = (int)o->pcf_radius,
-                                  .no_shadows = o->no_shadows}};
+                                  .no_shadows = o->no_shadows, .no_ambient = prt_env}};
     if ((r = rsm_create(ctx, &gs, &rs, &rr))) goto done;
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.rsm");
     rsm_frame_begin(ctx, &rr, cmd);
@@ -118,6 +143,7 @@ static bn_result render_rsm(render_job *job)
     if ((r = image_alloc(&job->out, rs.width, rs.height, "render"))) goto done;
     if ((r = gpu_image_readback(ctx, &rr.hdr, 0, job->out.px, (size_t)rs.width * rs.height * 16))) goto done;
     if (rsm_opt.aov && !(r = add_aov(job, "direct", &rr.direct.hdr))) r = add_aov(job, "indirect", &rr.indirect);
+    if (!r && prt_env) r = add_environment(job, &gs, &env);
 done:
     rsm_destroy(ctx, &rr);
     gpu_environment_destroy(ctx, &env);

@@ -48,7 +48,7 @@ static gpu_shader blob(int id) { return (gpu_shader){shader_blobs[id].name, shad
 static bn_result make_pipelines(gpu_context *ctx, prt_renderer *r)
 {
     destroy_pipelines(ctx, r);
-    uint32_t spec[4] = {(uint32_t)r->settings.order, r->channels, r->glossy, (uint32_t)r->data_order};
+    uint32_t spec[5] = {(uint32_t)r->settings.order, r->channels, r->glossy, (uint32_t)r->data_order, r->settings.light_only};
     const VkDescriptorType SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, UB = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
                            TEX = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     gpu_binding shade_b[] = {{PRT_BIND_PARAMS, UB}, {PRT_BIND_TRANSPORT, SB}, {PRT_BIND_GLOSSY, SB},
@@ -68,7 +68,7 @@ static bn_result make_pipelines(gpu_context *ctx, prt_renderer *r)
     for (int ds = 0; ds < 2 && !res; ds++) {
         gpu_graphics_desc d = {.name = ds ? "prt.draw_vertex_double_sided" : "prt.draw_vertex", .vert = blob(SHADER_prt_vertex_vert),
                                .frag = blob(SHADER_prt_vertex_frag), .bindings = draw_b, .binding_count = 10,
-                               .push_size = sizeof(gpu_draw_push), .spec = spec, .spec_count = 4, .attrs = gpu_scene_vertex_attrs,
+                               .push_size = sizeof(gpu_draw_push), .spec = spec, .spec_count = 5, .attrs = gpu_scene_vertex_attrs,
                                .attr_count = 4, .color_formats = &k_hdr_format, .color_count = 1,
                                .depth_format = VK_FORMAT_D32_SFLOAT, .cull = ds ? VK_CULL_MODE_NONE : VK_CULL_MODE_BACK_BIT,
                                .depth_test = true, .depth_write = true};
@@ -212,8 +212,10 @@ void prt_record(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gp
     gpu_timer_begin(ctx, &r->timer, cmd, PRT_DRAW);
     gpu_render_begin(ctx, cmd, &(gpu_render_desc){.color = {&r->hdr}, .color_count = 1, .depth = &r->depth, .clear = true});
     gpu_descriptor bd[] = {{.binding = BIND_FRAME, .buffer = &r->frame_ubo}, {.binding = BIND_ENV, .image = &env->latlong, .sampler = env->sampler}};
-    gpu_bind(ctx, cmd, &r->background, bd, 2);
-    vkCmdDraw(cmd, 3, 1, 0, 0);
+    if (!r->settings.light_only) {
+        gpu_bind(ctx, cmd, &r->background, bd, 2);
+        vkCmdDraw(cmd, 3, 1, 0, 0);
+    }
     bool pixel = r->settings.shading == PRT_SHADING_PIXEL;
     if (!pixel) {
         VkBuffer vb[4] = {r->positions.buffer, r->normals.buffer, r->texcoords.buffer, r->colors.buffer};

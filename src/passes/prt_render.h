@@ -30,6 +30,8 @@ typedef struct prt_render_settings {
     prt_shading shading;
     int order;                 // 0 = the data's order; otherwise <= it (the first L^2 coefficients are used)
     uint32_t timer_slots;      // frames in flight (viewer 2, offscreen 1)
+    bool light_only;           // the environment's light only: no background (cleared to 0), no emission, unlit
+                               // surfaces black; what another method adds to its own image (render --method rsm)
 } prt_render_settings;
 
 typedef struct prt_renderer {
