@@ -431,6 +431,12 @@ SHARED_STRUCT(rsm_list) {
 };
 SHARED_SIZE(rsm_list, 16);
 
+// ---- section: compose (adding one pass's light to another's image) ----------------------------------------
+#define COMPOSE_LOCAL 8u           // 8 x 8 pixels per workgroup
+#define COMPOSE_BIND_A 0           // sampler2D RGBA32F: the image
+#define COMPOSE_BIND_B 1           // sampler2D RGBA32F: the light added to it (rgb)
+#define COMPOSE_BIND_OUT 2         // image2D rgba32f: a + b (rgb), a's alpha
+
 #if defined(__STDC__) || defined(__cplusplus)
 #undef vec4
 #undef uvec4

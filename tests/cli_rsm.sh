@@ -3,6 +3,7 @@
 # --aov writes the direct and indirect layers (and environment: PRT's environment light with a map), bad values get one error line and exit 2 with nothing written, and
 # the viewer's rsm mode runs under Xvfb when it is installed.
 source "$(dirname "$0")/cli.sh" "$@"
+export BOUNCE_CACHE_DIR="$T/cache" # PRT transport (environment light) and pipeline caches stay in the test's folder
 small=(--size 48x27 --shadow-size 128 --rsm-size 32 --samples 16)
 
 expect "rsm cornell" 0 "$B" render cornell --method rsm "${small[@]}" --out "$T/c.exr"
@@ -67,6 +68,8 @@ if command -v Xvfb >/dev/null; then
     for i in $(seq 50); do [ -e "/tmp/.X11-unix/X${display#:}" ] && break; sleep 0.1; done
     export DISPLAY=$display
     expect "view --mode rsm" 0 timeout 300 "$B" view cornell --mode rsm --size 160x90 --frames 4
+    expect "view --mode rsm with PRT's environment light (bake, resize, mode cycling)" 0 timeout 300 "$B" view cornell-open --mode rsm \
+        --size 160x90 --frames 8 --exercise
     unset DISPLAY
 else
     echo "Xvfb not installed: the viewer's rsm mode is not run"

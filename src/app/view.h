@@ -19,6 +19,10 @@ typedef struct view_shared {
     uint32_t frames_in_flight;
 } view_shared;
 
+// The order the viewer bakes diffuse PRT transport at: modes that use it (prt, rsm's environment light) share one
+// cache file and show lower orders from its first coefficients.
+#define VIEW_PRT_DIFFUSE_ORDER 6
+
 #define VIEW_MAX_TIMINGS 16
 typedef struct view_output {
     gpu_image *hdr;            // linear radiance to display (SHADER_READ_ONLY after the frame's commands)

@@ -12,7 +12,7 @@
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
 
-#define VIEW_DIFFUSE_ORDER 6
+#define VIEW_DIFFUSE_ORDER VIEW_PRT_DIFFUSE_ORDER
 #define VIEW_GLOSSY_ORDER 4
 
 static const char *const window_names[] = {"none", "hann", "sloan", "auto"};

@@ -1,6 +1,8 @@
 // Viewer mode "rsm": the foundation renderer plus one bounce from reflective shadow maps (passes/rsm.h). The
 // mode's keys turn the spot and directional lights (the RSM and the shadow maps follow), toggle the indirect
-// light, the pattern rotation, and change N and the low-resolution factor. The keys are GLFW's, so the file is
+// light, the pattern rotation, and change N and the low-resolution factor. With an environment map, PRT's shadowed
+// environment light (the default shadowed transport, cached or baked on entry) is added to the frame on the GPU
+// (passes/compose.h) instead of the raster renderer's unshadowed SH irradiance, as `render --method rsm` does. The keys are GLFW's, so the file is
 // compiled only with the viewer (BOUNCE_VIEWER).
 #ifdef BOUNCE_HAVE_VIEWER
 #include <math.h>
@@ -10,13 +12,39 @@
 #include <GLFW/glfw3.h>
 
 #include "app/view.h"
+#include "passes/compose.h"
+#include "passes/prt_bake.h"
+#include "passes/prt_render.h"
 #include "passes/rsm_eval.h"
 
 typedef struct view_rsm {
     rsm_renderer r;
     bool indirect;
     char recomputed_name[32];
+    bool prt_env;              // an environment map: PRT's environment light is added
+    prt_renderer prt;
+    sh_coeffs map_light;       // the map's coefficients in its own frame
+    compose_add compose;
 } view_rsm;
+
+static void destroy(view_shared *v, void *state);
+
+// PRT's environment light for the scene: shadowed transport at the default order (cache or bake), light only.
+static bn_result create_prt(view_shared *v, view_rsm *s)
+{
+    prt_settings ps;
+    prt_settings_default(&ps, PRT_SHADOWED);
+    int order = ps.order;
+    ps.order = VIEW_PRT_DIFFUSE_ORDER; // the prt mode's bake: one cache file for both
+    prt_data d = {0};
+    bn_result r = prt_load_or_bake(v->ctx, v->scene, &ps, NULL, &d, NULL);
+    if (!r) r = prt_renderer_create(v->ctx, &d, &(prt_render_settings){.width = v->width, .height = v->height, .order = order,
+                                                                       .timer_slots = v->frames_in_flight, .light_only = true}, &s->prt);
+    prt_data_free(&d);
+    if (!r) r = prt_lighting_project(v->ctx, v->env, order, &s->map_light);
+    if (!r) r = compose_add_create(v->ctx, v->width, v->height, &s->compose);
+    return r;
+}
 
 static bn_result create(view_shared *v, void **state)
 {
@@ -24,9 +52,12 @@ static bn_result create(view_shared *v, void **state)
     rsm_settings rs = {.width = v->width, .height = v->height, .rsm_size = RSM_DEFAULT_SIZE, .samples = RSM_DEFAULT_SAMPLES,
                        .r_max = RSM_DEFAULT_RMAX, .indirect_scale = 1, .lowres = RSM_DEFAULT_LOWRES,
                        .direct = {.shadow_size = 1024, .pcf_radius = 1}, .timer_slots = v->frames_in_flight};
+    s->prt_env = v->env->present;
+    rs.direct.no_ambient = s->prt_env;
     bn_result r = rsm_create(v->ctx, v->gs, &rs, &s->r);
+    if (!r && s->prt_env) r = create_prt(v, s);
     if (r) {
-        free(s);
+        destroy(v, s);
         return r;
     }
     s->indirect = true;
@@ -38,13 +69,18 @@ static void destroy(view_shared *v, void *state)
 {
     view_rsm *s = state;
     rsm_destroy(v->ctx, &s->r);
+    prt_renderer_destroy(v->ctx, &s->prt);
+    compose_add_destroy(v->ctx, &s->compose);
     free(s);
 }
 
 static bn_result resize(view_shared *v, void *state)
 {
     view_rsm *s = state;
-    return rsm_resize(v->ctx, &s->r, v->width, v->height);
+    bn_result r = rsm_resize(v->ctx, &s->r, v->width, v->height);
+    if (!r && s->prt_env) r = prt_renderer_resize(v->ctx, &s->prt, v->width, v->height);
+    if (!r && s->prt_env) r = compose_add_resize(v->ctx, &s->compose, v->width, v->height);
+    return r;
 }
 
 static void record(view_shared *v, void *state, VkCommandBuffer cmd, const render_camera *cam, view_output *out)
@@ -59,6 +95,15 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         rsm_record_gather(v->ctx, cmd, r, cam);
     }
     out->hdr = s->indirect ? &r->hdr : &r->direct.hdr;
+    if (s->prt_env) {
+        sh_coeffs world;
+        prt_lighting_prepare(&s->map_light, v->env->rotation, &(sh_window){SH_WINDOW_NONE, 0}, &world);
+        prt_renderer_set_lighting(&s->prt, &world);
+        gpu_timer_frame_begin(v->ctx, &s->prt.timer, cmd);
+        prt_record(v->ctx, cmd, &s->prt, v->gs, v->env, cam);
+        compose_add_record(v->ctx, cmd, &s->compose, out->hdr, &s->prt.hdr);
+        out->hdr = &s->compose.out;
+    }
     out->albedo = &r->direct.gb.albedo;
     out->normal = &r->direct.gb.normal;
     out->emissive = &r->direct.gb.emissive;
@@ -74,6 +119,8 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         snprintf(s->recomputed_name, sizeof s->recomputed_name, "N %u F %u recomputed%%", r->settings.samples, r->settings.lowres);
         out->timing_names[n] = s->recomputed_name, out->timing_ms[n++] = 100.0 * r->recomputed_fraction;
     }
+    for (int i = 0; s->prt_env && i < PRT_SCOPE_COUNT && n < VIEW_MAX_TIMINGS; i++)
+        out->timing_names[n] = prt_scope_names[i], out->timing_ms[n++] = gpu_timer_ms(&s->prt.timer, i);
     out->timing_count = n;
 }
 
