@@ -1,7 +1,8 @@
 // PRT relighting on lavapipe with validation (src/passes/prt_render.h): the per-vertex dot product against the
 // Ramamoorthi-Hanrahan irradiance closed form, per-pixel = per-vertex shading for diffuse transport, rotated
 // coefficients = the projection of the rotated map, the glossy matrix-vector product and view-direction evaluation
-// against the CPU, a glossy furnace, and finite images.
+// against the CPU, a glossy furnace, the light-only frame (what --method rsm adds) and the compose pass that adds
+// it on the GPU, and finite images.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,12 +10,14 @@
 
 #include "gpu_test.h"
 #include "image/envmap.h"
+#include "passes/compose.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
 #include "passes/raster.h"
 #include "test_prt_common.h"
 
 static gpu_context ctx;
+static bool g_light_only; // render(): PRT's light-only frame
 
 typedef struct frame_out {
     image img;
@@ -32,8 +35,8 @@ static void render(const scene *sc, const prt_data *d, const image *env_img, con
     CHECK(gpu_environment_create(&ctx, env_img, 1.0f, &env) == BN_OK);
     render_camera cam;
     camera_look_at(&cam, v3(0, 0.3f, 3.2f), v3(0, 0, 0), 0.6f, 96, 96, 0.05f, 20);
-    CHECK(prt_renderer_create(&ctx, d, &(prt_render_settings){.width = 96, .height = 96, .shading = shading, .order = order, .timer_slots = 1},
-                              &out->r) == BN_OK);
+    CHECK(prt_renderer_create(&ctx, d, &(prt_render_settings){.width = 96, .height = 96, .shading = shading, .order = order, .timer_slots = 1,
+                                                        .light_only = g_light_only}, &out->r) == BN_OK);
     prt_renderer_set_lighting(&out->r, light);
     VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.prt");
     gpu_timer_frame_begin(&ctx, &out->r.timer, cmd);
@@ -268,6 +271,64 @@ static void test_texture(void)
     scene_free(&sc);
 }
 
+// Light only: on the geometry the full frame minus the light-only frame is the emission (exactly: the same float
+// operations but the last addition), the background is 0 in the light-only frame and the map in the full one; the
+// compose pass then adds two frames exactly (one float addition per channel).
+static void test_light_only(const image *env, const sh_coeffs *c)
+{
+    scene sc;
+    scene_builder bd;
+    scene_builder_init(&bd, "glowing ball");
+    scene_material mt = scene_material_diffuse("m", 0.8f, 0.7f, 0.6f);
+    mt.emissive[0] = 0.25f, mt.emissive[1] = 0.125f, mt.emissive[2] = 0.5f;
+    scene_builder_add_uv_sphere(&bd, "ball", scene_builder_add_material(&bd, &mt), m4_identity(), 1, 32, 16);
+    scene_builder_finish(&bd, &sc);
+    prt_data d;
+    CHECK(bake(&sc, PRT_UNSHADOWED, 3, 64, &d) == BN_OK);
+    frame_out full, lo;
+    g_light_only = false;
+    render(&sc, &d, env, c, PRT_SHADING_VERTEX, 3, &full);
+    g_light_only = true;
+    render(&sc, &d, env, c, PRT_SHADING_VERTEX, 3, &lo);
+    g_light_only = false;
+    int geometry = 0, background = 0, bad_geometry = 0, bad_background = 0;
+    for (size_t p = 0; p < 96 * 96; p++) {
+        const float *a = full.img.px + 4 * p, *b = lo.img.px + 4 * p;
+        if (b[3] != 0) {
+            geometry++;
+            for (int ch = 0; ch < 3; ch++) bad_geometry += fabsf(a[ch] - b[ch] - mt.emissive[ch]) > 1e-6f * (1 + a[ch]);
+        } else {
+            background++;
+            bad_background += b[0] != 0 || b[1] != 0 || b[2] != 0 || !(a[0] + a[1] + a[2] > 0);
+        }
+    }
+    CHECK(geometry > 1000 && background > 1000, "%d geometry and %d background pixels", geometry, background);
+    CHECK(bad_geometry == 0, "%d geometry channels where full - light only != emission", bad_geometry);
+    CHECK(bad_background == 0, "%d background pixels not 0 (light only) / the map (full)", bad_background);
+
+    compose_add cp;
+    CHECK(compose_add_create(&ctx, 96, 96, &cp) == BN_OK);
+    VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.compose");
+    compose_add_record(&ctx, cmd, &cp, &full.r.hdr, &lo.r.hdr);
+    CHECK(gpu_cmd_submit_wait(&ctx, cmd, NULL) == BN_OK);
+    image sum;
+    CHECK(image_alloc(&sum, 96, 96, "sum") == BN_OK);
+    CHECK(gpu_image_readback(&ctx, &cp.out, 0, sum.px, 96 * 96 * 16) == BN_OK);
+    int bad_sum = 0;
+    for (size_t p = 0; p < 96 * 96; p++) {
+        for (int ch = 0; ch < 3; ch++) bad_sum += sum.px[4 * p + ch] != full.img.px[4 * p + ch] + lo.img.px[4 * p + ch];
+        bad_sum += sum.px[4 * p + 3] != full.img.px[4 * p + 3];
+    }
+    CHECK(bad_sum == 0, "%d values where compose != a + b", bad_sum);
+    printf("light only: %d geometry pixels (full - light only = emission), %d background pixels; compose exact\n", geometry,
+           background);
+    image_free(&sum);
+    compose_add_destroy(&ctx, &cp);
+    frame_free(&full), frame_free(&lo);
+    prt_data_free(&d);
+    scene_free(&sc);
+}
+
 int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
@@ -279,6 +340,7 @@ int main(void)
     test_rotation(&sky, &c);
     test_glossy();
     test_texture();
+    test_light_only(&sky, &c);
     image_free(&sky);
     gpu_test_finish(&ctx);
     return check_report();
