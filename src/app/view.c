@@ -40,7 +40,16 @@ typedef struct viewer {
     bool shadows, direct, flags_changed;
     int camera_index;      // -1 = orbit camera
     double env_yaw, env_pitch; // environment rotation in degrees
+    // Environment maps the E key cycles through: the scene's or --env (index 0, may be none), then generated ones.
+    const char *env_specs[8];
+    int env_count, env_index;
+    float env_scale;
+    image env_img;             // the current map on the CPU (px NULL when none)
 } viewer;
+
+// The generated maps E cycles through after the scene's own (or --env's).
+static const char *const extra_envs[] = {"sky", "sky:sun=0", "studio", "white"};
+#define ENV_WIDTH 1024
 
 static const char *const show_names[] = {"final", "albedo", "normal", "emission"};
 
@@ -72,6 +81,30 @@ static void turn_environment(viewer *v, double dyaw, double dpitch)
     sh_rotation_matrix_euler_deg(v->env_yaw, v->env_pitch, 0, R);
     gpu_environment_rotate(v->shared.env, R);
     v->shared.env_changed = true;
+}
+
+// Replaces the environment by map `index` of env_specs (loaded or generated; a map that fails to load leaves the
+// old one, with its one error line). Modes see shared.env_replaced and re-project their lighting.
+static void switch_environment(viewer *v, int index)
+{
+    index = (index % v->env_count + v->env_count) % v->env_count;
+    image img;
+    if (app_open_env(v->shared.scene, v->env_specs[index], ENV_WIDTH, &img, NULL, 0)) return;
+    gpu_environment env;
+    gpu_wait_idle(v->shared.ctx); // frames in flight still read the old map
+    if (gpu_environment_create(v->shared.ctx, img.px ? &img : NULL, v->env_scale, &env)) {
+        image_free(&img);
+        return;
+    }
+    gpu_environment_destroy(v->shared.ctx, v->shared.env);
+    *v->shared.env = env;
+    image_free(&v->env_img);
+    v->env_img = img;
+    v->shared.env_image = img.px ? &v->env_img : NULL;
+    v->env_index = index;
+    v->shared.env_replaced = true;
+    turn_environment(v, 0, 0); // the current rotation, and env_changed
+    log_info("view: environment %s", v->env_specs[index] ? v->env_specs[index] : img.px ? "of the scene" : "none");
 }
 
 static void on_scroll(GLFWwindow *w, double dx, double dy)
@@ -107,6 +140,7 @@ static void on_key(GLFWwindow *w, int key, int scancode, int action, int mods)
     case GLFW_KEY_RIGHT: turn_environment(v, 15, 0); break;
     case GLFW_KEY_UP: turn_environment(v, 0, 15); break;
     case GLFW_KEY_DOWN: turn_environment(v, 0, -15); break;
+    case GLFW_KEY_E: switch_environment(v, v->env_index + ((mods & GLFW_MOD_SHIFT) ? -1 : 1)); break;
     default: break;
     }
 }
@@ -165,7 +199,8 @@ static bn_result enter_mode(viewer *v, int i)
 static const char view_details_head[] =
     "mouse: left drag orbits, right or middle drag pans, wheel zooms, shift + left drag turns the environment\n"
     "keys:  number keys pick the mode, Tab cycles final/albedo/normal/emission, S shadows on/off,\n"
-    "       D direct light on/off, arrows turn the environment, +/- exposure, C next scene camera,\n"
+    "       D direct light on/off, arrows turn the environment, E / Shift+E next / previous environment map\n"
+    "       (the scene's or --env, then sky, sky:sun=0, studio, white), +/- exposure, C next scene camera,\n"
     "       R resets the view, Q or Esc quits\n"
     "The title bar shows the mode, the frame time and the GPU time of every pass.\nmodes:";
 
@@ -194,7 +229,7 @@ int cmd_view(int argc, char **argv)
         {"camera", "N", "start from the scene's camera N", OPT_INT, &camera, 0, 1e6},
         {"exposure", "EV", "display exposure in stops", OPT_FLOAT, &exposure, -30, 30},
         {"frames", "N", "quit after N frames (0 = run until closed)", OPT_INT, &frames, 0, 1e9},
-        {"exercise", NULL, "for tests: cycle the modes, turn the environment, resize and minimise/restore the window during --frames", OPT_FLAG, &exercise},
+        {"exercise", NULL, "for tests: cycle the modes, turn and switch the environment, resize and minimise/restore the window during --frames", OPT_FLAG, &exercise},
         {NULL},
     };
     static cli_command c = {.name = "view", .usage = "[SCENE]", .summary = "interactive viewer", .options = opts,
@@ -223,7 +258,7 @@ int cmd_view(int argc, char **argv)
     bn_result r = app_open_scene(npos ? pos[0] : NULL, &s);
     if (r) return exit_code(r);
     image env_img;
-    if ((r = app_open_env(&s, env_spec, 1024, &env_img, NULL, 0))) {
+    if ((r = app_open_env(&s, env_spec, ENV_WIDTH, &env_img, NULL, 0))) {
         scene_free(&s);
         return exit_code(r);
     }
@@ -234,7 +269,10 @@ int cmd_view(int argc, char **argv)
         return EXIT_FAIL;
     }
     glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
-    viewer v = {.exposure = (float)exposure, .shadows = true, .direct = true, .camera_index = -1};
+    viewer v = {.exposure = (float)exposure, .shadows = true, .direct = true, .camera_index = -1, .env_scale = (float)env_scale};
+    v.env_specs[v.env_count++] = env_spec; // NULL: the scene's own map (or none)
+    for (size_t i = 0; i < sizeof extra_envs / sizeof *extra_envs; i++) v.env_specs[v.env_count++] = extra_envs[i];
+    v.env_img = env_img; // the viewer owns the map from here
     char title[768];
     snprintf(title, sizeof title, "bounce - %s", s.name);
     v.window = glfwCreateWindow((int)size[0], (int)size[1], title, NULL, NULL);
@@ -242,7 +280,7 @@ int cmd_view(int argc, char **argv)
         log_error("view: cannot create a Vulkan window (no display, or GLFW without Vulkan support)");
         if (v.window) glfwDestroyWindow(v.window);
         glfwTerminate();
-        image_free(&env_img);
+        image_free(&v.env_img);
         scene_free(&s);
         return EXIT_FAIL;
     }
@@ -258,7 +296,7 @@ int cmd_view(int argc, char **argv)
     if ((r = app_gpu_init(&ctx, true, exts, next))) {
         glfwDestroyWindow(v.window);
         glfwTerminate();
-        image_free(&env_img);
+        image_free(&v.env_img);
         scene_free(&s);
         return exit_code(r);
     }
@@ -281,9 +319,9 @@ int cmd_view(int argc, char **argv)
         goto done;
     orbit_from_camera(&v.cam, &cam, &s);
     v.home = v.cam;
-    if ((r = gpu_scene_create(&ctx, &s, &gs)) || (r = gpu_environment_create(&ctx, env_img.px ? &env_img : NULL, (float)env_scale, &env)))
+    if ((r = gpu_scene_create(&ctx, &s, &gs)) || (r = gpu_environment_create(&ctx, v.env_img.px ? &v.env_img : NULL, (float)env_scale, &env)))
         goto done;
-    v.shared = (view_shared){.ctx = &ctx, .scene = &s, .gs = &gs, .env = &env, .env_image = env_img.px ? &env_img : NULL,
+    v.shared = (view_shared){.ctx = &ctx, .scene = &s, .gs = &gs, .env = &env, .env_image = v.env_img.px ? &v.env_img : NULL,
                              .width = sc.extent.width ? sc.extent.width : 1, .height = sc.extent.height ? sc.extent.height : 1,
                              .frames_in_flight = GPU_FRAMES_IN_FLIGHT};
     if ((r = enter_mode(&v, start_mode))) goto done;
@@ -305,6 +343,7 @@ int cmd_view(int argc, char **argv)
         if (exercise && frames) { // every mode in turn, an environment turn, a resize, a minimise and restore
             if (frame % 4 == 3) v.next_mode = (v.mode + 1) % MODE_COUNT;
             if (frame == 1) turn_environment(&v, 30, 10);
+            if (frame == 2 || frame == 6) switch_environment(&v, v.env_index + 1);
             if (frame == frames / 3) glfwSetWindowSize(v.window, (int)size[0] / 2 + 7, (int)size[1] / 2 + 3);
             if (frame == 2 * frames / 3) glfwIconifyWindow(v.window);
             if (frame == 2 * frames / 3 + 1) glfwRestoreWindow(v.window);
@@ -344,7 +383,7 @@ int cmd_view(int argc, char **argv)
         }
         view_output out = {0};
         m->record(&v.shared, v.state[v.mode], cmd, &cam, &out);
-        v.shared.env_changed = v.shared.lights_changed = false;
+        v.shared.env_changed = v.shared.lights_changed = v.shared.env_replaced = false;
         gpu_image *aux[4] = {out.hdr, out.albedo, out.normal, out.emissive};
         gpu_image *shown = aux[v.show] ? aux[v.show] : out.hdr;
         gpu_render_begin(&ctx, cmd, &(gpu_render_desc){.color = {gpu_swapchain_image(&sc)}, .color_count = 1, .clear = true});
@@ -382,7 +421,7 @@ done:
     code = app_gpu_finish(&ctx, code);
     glfwDestroyWindow(v.window);
     glfwTerminate();
-    image_free(&env_img);
+    image_free(&v.env_img);
     scene_free(&s);
     return code;
 }

@@ -15,6 +15,7 @@ typedef struct view_shared {
     const image *env_image;    // the lat-long map on the CPU, NULL when there is none
     uint32_t width, height;    // render size (the window's framebuffer)
     bool env_changed;          // the environment's rotation changed since the last frame
+    bool env_replaced;         // a different map since the last frame (env recreated): re-project its lighting
     bool lights_changed;       // a light moved since the last frame
     uint32_t frames_in_flight;
 } view_shared;

@@ -131,6 +131,14 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
                      prt_shading_name(p->shading), window_names[p->window]);
         p->relight = true;
     }
+    if (v->env_replaced) { // another map: its coefficients and automatic window
+        if (prt_lighting_project(v->ctx, v->env, VIEW_DIFFUSE_ORDER, &p->map_light) == BN_OK) {
+            sh_auto_window_info info;
+            p->auto_window = (sh_window){SH_WINDOW_NONE, 0};
+            if (v->env->present) sh_window_auto(&p->map_light, SH_WINDOW_SLOAN, false, &p->auto_window, &info);
+        }
+        p->relight = true;
+    }
     if (p->relight || v->env_changed) relight(v, p);
     gpu_timer_frame_begin(v->ctx, &p->r.timer, cmd);
     prt_record(v->ctx, cmd, &p->r, v->gs, v->env, cam);

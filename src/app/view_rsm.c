@@ -43,6 +43,10 @@ static bn_result create_prt(view_shared *v, view_rsm *s)
     prt_data_free(&d);
     if (!r) r = prt_lighting_project(v->ctx, v->env, order, &s->map_light);
     if (!r) r = compose_add_create(v->ctx, v->width, v->height, &s->compose);
+    if (r) { // nothing half-made stays behind (a later map switch may try again)
+        prt_renderer_destroy(v->ctx, &s->prt);
+        compose_add_destroy(v->ctx, &s->compose);
+    }
     return r;
 }
 
@@ -88,6 +92,14 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
     view_rsm *s = state;
     rsm_renderer *r = &s->r;
     if (v->lights_changed) r->maps_dirty = true;
+    if (v->env_replaced) {
+        // Another map: PRT's environment light for it (made on first need), or the SH term when there is none.
+        bool want = v->env->present;
+        if (want && !s->prt.shade.pipeline && create_prt(v, s) != BN_OK) want = false;
+        else if (want && prt_lighting_project(v->ctx, v->env, s->prt.settings.order, &s->map_light) != BN_OK) want = false;
+        s->prt_env = want;
+        r->direct.settings.no_ambient = want;
+    }
     rsm_frame_begin(v->ctx, r, cmd);
     rsm_record_direct(v->ctx, cmd, r, v->gs, v->env, cam);
     if (s->indirect) {
