@@ -32,6 +32,7 @@ check "PRT's environment light is closer to the path tracer than the SH irradian
 expect "diff --layer reads the environment layer" 0 "$B" diff "$T/e_prt.exr" "$T/e_prt.exr" --layer environment --ref-layer environment
 expect_one_error "diff --layer that does not exist" "$B" diff "$T/e_prt.exr" "$T/e_prt.exr" --layer nope
 expect_one_error "unknown --env-light" "$B" render cornell-open --method rsm --env-light nope --out "$T/bad.exr"
+expect_one_error "a bad PRT option for the environment light" "$B" render cornell-open --method rsm --transport nope --out "$T/bad.exr"
 expect "every texel" 0 "$B" render cornell --method rsm --size 32x18 --shadow-size 128 --rsm-size 16 --samples all --out "$T/all.exr"
 expect "paper weights, rotated, r_max 1.5" 0 "$B" render cornell --method rsm "${small[@]}" --weights paper --rotate-pattern --rmax 1.5 --out "$T/p.exr"
 expect "full resolution" 0 "$B" render cornell --method rsm "${small[@]}" --lowres 1 --out "$T/f1.exr"

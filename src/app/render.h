@@ -60,5 +60,7 @@ extern const render_method render_method_prt;
 // into *out (RGBA float at the camera's size); light_only: the environment's light alone (no background, no
 // emission), what --method rsm adds to its image. Adds its GPU scopes and wall time to the job.
 bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out);
+// The same options checked without rendering: a method that adds PRT refuses bad values before its own work.
+bn_result render_prt_check_options(void);
 
 int cmd_render(int argc, char **argv);

@@ -98,17 +98,31 @@ static bn_result lighting(gpu_context *ctx, const gpu_environment *env, const re
     return BN_OK;
 }
 
-bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out)
+// The PRT options as settings, every value checked (one error line for a bad one).
+static bn_result checked_settings(prt_settings *s, bool *bounces_given)
 {
-    gpu_context *ctx = job->ctx;
-    prt_settings s;
-    bool bounces_given;
-    bn_result r = settings_from_options(&s, &bounces_given);
+    bn_result r = settings_from_options(s, bounces_given);
     sh_window probe;
     if (!r && o.window && strcmp(o.window, "auto") && !sh_window_parse(o.window, &probe)) {
         log_error("render: --window %s: expected none, hann[:w], lanczos[:w], sloan[:lambda] or auto", o.window);
         r = BN_EINPUT;
     }
+    return r;
+}
+
+bn_result render_prt_check_options(void)
+{
+    prt_settings s;
+    bool bounces_given;
+    return checked_settings(&s, &bounces_given);
+}
+
+bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out)
+{
+    gpu_context *ctx = job->ctx;
+    prt_settings s;
+    bool bounces_given;
+    bn_result r = checked_settings(&s, &bounces_given);
     if (r) return r;
     prt_data d = {0};
     prt_renderer pr;

@@ -100,6 +100,7 @@ static bn_result render_rsm(render_job *job)
     const render_options *o = job->opt;
     uint32_t samples;
     bn_result r = parse_samples(&samples);
+    if (!r && job->env && rsm_opt.env_light == 0) r = render_prt_check_options();
     if (r) return r;
     gpu_scene gs;
     gpu_environment env;
