@@ -94,7 +94,7 @@ static bn_result write_one(const chart *c, int id, const char *path)
 {
     static const char *colours[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9",
                                     "#000000", "#F0E442", "#7f3c8d", "#11a579", "#3969ac", "#e73f74"};
-    const double W = 760, L = 90, R = 20, T = 40, PH = 380;
+    const double W = 760, L = 90, R = 56, T = 40, PH = 380; // R leaves room for the labels of the last points
     const double PW = W - L - R;
     int legend_rows = (c->count + 1) / 2;
     double H = T + PH + 60 + 18 * legend_rows;

@@ -8,7 +8,10 @@ struct bench;
 // Charts, listed once: id, file suffix, title, x axis, y axis.
 #define BENCH_CHARTS(X)                                                                                                \
     X(RSM_ERROR_TIME, "rsm-error-time", "RSM: error of the indirect light against gather time",                     \
-      "gather wall time per frame (ms, median)", "relative L1 error against the one-bounce reference")
+      "gather wall time per frame (ms, median)", "relative L1 error against the one-bounce reference")              \
+    X(PRT_ERROR_TIME, "prt-error-time", "Environment light on prt-object (sun-less sky): error against time",        \
+      "wall time per image (ms; frames: median; the path tracer: all its samples)",                               \
+      "relative RMS error against the path tracer (its noise removed)")
 
 typedef enum bench_chart_id {
 #define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,

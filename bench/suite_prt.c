@@ -5,6 +5,10 @@
 //   prt.frame       PRT frame cost per vertex and per pixel against order, next to the plain raster frame of the
 //                   same scene and size (warm-up, then N frames; medians of wall time per submit and GPU scopes)
 //   prt.cache       transport bytes per vertex, file size, and the compact (f16) encoding's error
+//   prt.accuracy    error against time for the environment light of prt-object under the sun-less sky: PRT per vertex
+//                   and per pixel at orders 1 .. 8, the raster renderer's unshadowed SH irradiance, and the path
+//                   tracer itself at 1 .. 64 spp, all against a path-traced reference (--bounces 0) of the same scene,
+//                   camera and size; the chart prt-error-time (chart.h)
 // Timings are reported, never asserted.
 #include <math.h>
 #include <stdio.h>
@@ -15,9 +19,11 @@
 #include "core/util.h"
 #include "harness.h"
 #include "image/envmap.h"
+#include "passes/path.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
 #include "passes/raster.h"
+#include "rt/bvh.h"
 #include "scene/build.h"
 
 static void knot_scene(uint32_t segments, uint32_t sides, scene *out)
@@ -80,7 +86,8 @@ static void bake_one(bench *b, const char *label, const scene *s, prt_transport 
 }
 
 // Raster frames of the scene: the plain cost PRT is compared with.
-static double raster_frames(bench *b, const scene *s, const image *env_img, const char *label)
+// The raster frame of the same scene; *last (when not NULL) gets the last frame's image.
+static double raster_frames(bench *b, const scene *s, const image *env_img, const char *label, image *last)
 {
     gpu_context *ctx = b->ctx;
     gpu_scene gs;
@@ -132,6 +139,9 @@ static double raster_frames(bench *b, const scene *s, const image *env_img, cons
                b->height, st.median);
     }
     free(wall);
+    if (last && image_alloc(last, b->width, b->height, "raster frame") == BN_OK &&
+        gpu_image_readback(ctx, &rr.hdr, 0, last->px, (size_t)b->width * b->height * 16))
+        image_free(last);
     raster_destroy(ctx, &rr);
 out_env:
     gpu_environment_destroy(ctx, &env);
@@ -140,14 +150,16 @@ out_scene:
     return median;
 }
 
-static void prt_frames(bench *b, const scene *s, const image *env_img, const prt_data *d, const char *label, prt_shading shading,
-                       int order, double raster_ms)
+// PRT frames at `order`; returns the median wall time, *last (when not NULL) gets the last frame's image.
+static double prt_frames(bench *b, const scene *s, const image *env_img, const prt_data *d, const char *label, prt_shading shading,
+                         int order, double raster_ms, image *last)
 {
+    double median = NAN;
     gpu_context *ctx = b->ctx;
     gpu_scene gs;
     gpu_environment env;
     prt_renderer pr;
-    if (gpu_scene_create(ctx, s, &gs)) return;
+    if (gpu_scene_create(ctx, s, &gs)) return NAN;
     if (gpu_environment_create(ctx, env_img, 1.0f, &env)) goto out_scene;
     sh_coeffs map, light;
     if (prt_lighting_project(ctx, &env, order, &map)) goto out_env;
@@ -200,11 +212,16 @@ static void prt_frames(bench *b, const scene *s, const image *env_img, const prt
            b->width, b->height, st.median, st.median / raster_ms);
     for (int i = 0; i < PRT_SCOPE_COUNT; i++) free(gpu[i]);
     free(wall);
+    median = st.median;
+    if (last && image_alloc(last, b->width, b->height, "prt frame") == BN_OK &&
+        gpu_image_readback(ctx, &pr.hdr, 0, last->px, (size_t)b->width * b->height * 16))
+        image_free(last);
     prt_renderer_destroy(ctx, &pr);
 out_env:
     gpu_environment_destroy(ctx, &env);
 out_scene:
     gpu_scene_destroy(ctx, &gs);
+    return median;
 }
 
 static void cache_sizes(bench *b, const scene *s, const char *label, const prt_data *d)
@@ -253,6 +270,136 @@ static void cache_sizes(bench *b, const scene *s, const char *label, const prt_d
     unlink(path);
 }
 
+// The reference of prt.accuracy: the path tracer's direct environment light (--bounces 0: what shadowed transport
+// is), its per-pixel variance, and the pixels that see geometry (a ray cast through each pixel centre).
+typedef struct accuracy_ref {
+    image mean;
+    float *var;
+    uint8_t *mask;
+    double mean_abs;
+} accuracy_ref;
+
+// Relative RMS error over the geometry's pixels with the reference's noise removed: sqrt(max(mse - mean var, 0)) /
+// mean |ref| (E[(a - r)^2] = bias^2 + var_a + var_r; the test image's own noise, for the path tracer at low spp, stays:
+// it is that method's error).
+static double accuracy_error(const image *img, const accuracy_ref *ref)
+{
+    double se = 0, var = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < (size_t)ref->mean.width * ref->mean.height; i++) {
+        if (!ref->mask[i]) continue;
+        for (int c = 0; c < 3; c++) {
+            double d = img->px[4 * i + c] - ref->mean.px[4 * i + c];
+            se += d * d, var += ref->var[3 * i + c], n++;
+        }
+    }
+    return n ? sqrt(fmax(se / n - var / n, 0)) / ref->mean_abs : NAN;
+}
+
+static bn_result path_image(bench *b, const scene *s, const image *env_img, const render_camera *cam, uint32_t spp, uint64_t seed,
+                            image *mean, float **var, double *ms)
+{
+    path_tracer pt;
+    bn_result r = path_tracer_create(b->ctx, s, env_img, cam, &(path_settings){.bounces = 0, .seed = seed, .env_scale = 1}, &pt);
+    if (r) return r;
+    double t0 = time_now_s();
+    if (!(r = path_tracer_add_samples(b->ctx, &pt, spp))) {
+        *ms = 1e3 * (time_now_s() - t0);
+        r = path_tracer_read(b->ctx, &pt, mean, var);
+    }
+    path_tracer_destroy(b->ctx, &pt);
+    return r;
+}
+
+static void accuracy_point(bench *b, const char *label, const char *method, int order, uint32_t spp, double ms, double err,
+                           const char *series, const char *point)
+{
+    bench_begin(b, "prt.accuracy");
+    bench_param_str(b, "scene", label);
+    bench_param_str(b, "map", "sky:sun=0");
+    bench_param_str(b, "method", method);
+    if (order) bench_param_num(b, "order", order);
+    if (spp) bench_param_num(b, "spp", spp);
+    bench_param_num(b, "width", b->width);
+    bench_param_num(b, "height", b->height);
+    bench_param_num(b, "wall_median_ms", ms);
+    bench_param_num(b, "relative_rms_error", err);
+    bench_end(b);
+    bench_chart_point(b, BENCH_CHART_PRT_ERROR_TIME, series, point, ms, err);
+    printf("  accuracy %-12s %-22s %4s: %9.2f ms, error %.4f\n", label, series, point, ms, err);
+}
+
+static void accuracy(bench *b, const scene *s)
+{
+    image env_img = {0};
+    accuracy_ref ref = {0};
+    prt_data d = {0};
+    const char *label = "prt-object";
+    if (envmap_open("sky:sun=0", b->smoke ? 128 : 512, &env_img)) return;
+    render_camera cam;
+    camera_from_scene(s, -1, b->width, b->height, &cam);
+    double ms;
+    uint32_t ref_spp = b->smoke ? 8 : 256;
+    if (path_image(b, s, &env_img, &cam, ref_spp, 1, &ref.mean, &ref.var, &ms)) goto out;
+    ref.mask = calloc((size_t)b->width * b->height, 1);
+    rt_bvh bvh;
+    if (rt_bvh_init_scene(&bvh, s, NULL)) goto out;
+    double sum = 0;
+    size_t n = 0;
+    for (uint32_t y = 0; y < b->height; y++)
+        for (uint32_t x = 0; x < b->width; x++) {
+            vec3 o, dir;
+            rt_hit h;
+            camera_pixel_ray(&cam, x + 0.5f, y + 0.5f, &o, &dir);
+            size_t i = (size_t)y * b->width + x;
+            if (!(ref.mask[i] = rt_closest_hit(&bvh, o, dir, 0, INFINITY, &h))) continue;
+            for (int c = 0; c < 3; c++) sum += fabs(ref.mean.px[4 * i + c]), n++;
+        }
+    rt_bvh_finish(&bvh);
+    ref.mean_abs = n ? sum / n : 1;
+    printf("  accuracy %-12s reference: path tracer, --bounces 0, %u spp, %ux%u (%.1f s)\n", label, ref_spp, b->width, b->height, 1e-3 * ms);
+    // PRT: one order-8 bake serves every order (its first coefficients).
+    prt_settings st;
+    prt_settings_default(&st, PRT_SHADOWED);
+    st.order = b->smoke ? 3 : 8, st.rays = b->smoke ? 64 : 1024;
+    if (prt_bake_scene(b->ctx, s, &st, &(prt_bake_desc){.quiet = true}, &d, NULL)) goto out;
+    image img;
+    double raster_ms = raster_frames(b, s, &env_img, "prt-object (sun-less sky)", &img);
+    if (img.px) {
+        accuracy_point(b, label, "raster", 3, 0, raster_ms, accuracy_error(&img, &ref), "raster: unshadowed SH irradiance", "L=3");
+        image_free(&img);
+    }
+    static const int orders[] = {1, 2, 3, 4, 5, 6, 8};
+    for (int sh = 0; sh < 2; sh++)
+        for (int i = 0; i < (b->smoke ? 2 : 7); i++) {
+            int order = b->smoke ? 1 + 2 * i : orders[i];
+            ms = prt_frames(b, s, &env_img, &d, "prt-object (sun-less sky)", (prt_shading)sh, order, raster_ms, &img);
+            if (!img.px) continue;
+            char point[16];
+            snprintf(point, sizeof point, "L=%d", order);
+            accuracy_point(b, label, "prt", order, 0, ms, accuracy_error(&img, &ref), sh ? "PRT shadowed, per pixel" : "PRT shadowed, per vertex",
+                           point);
+            image_free(&img);
+        }
+    // The path tracer itself: its error is its noise, falling as 1/sqrt(spp).
+    static const uint32_t spps[] = {1, 4, 16, 64};
+    for (int i = 0; i < (b->smoke ? 2 : 4); i++) {
+        float *var = NULL;
+        if (path_image(b, s, &env_img, &cam, spps[i], 2 + (uint64_t)i, &img, spps[i] > 1 ? &var : NULL, &ms)) continue;
+        char point[16];
+        snprintf(point, sizeof point, "%u spp", spps[i]);
+        accuracy_point(b, label, "path", 0, spps[i], ms, accuracy_error(&img, &ref), "path tracer", point);
+        image_free(&img);
+        free(var);
+    }
+out:
+    prt_data_free(&d);
+    image_free(&ref.mean);
+    free(ref.var);
+    free(ref.mask);
+    image_free(&env_img);
+}
+
 void bench_suite_prt(bench *b)
 {
     image env_img = {0};
@@ -286,16 +433,17 @@ void bench_suite_prt(bench *b)
         st.order = b->smoke ? 3 : 8, st.rays = b->smoke ? 16 : 256, st.max_edge_m = 0;
         prt_data d;
         if (prt_bake_scene(b->ctx, &po, &st, &(prt_bake_desc){.quiet = true}, &d, NULL) == BN_OK) {
-            double raster_ms = raster_frames(b, &po, &env_img, "prt-object");
+            double raster_ms = raster_frames(b, &po, &env_img, "prt-object", NULL);
             int orders[] = {1, 2, 3, 4, 5, 6, 8};
             int no = b->smoke ? 1 : 7;
             for (int i = 0; i < no; i++)
                 for (int sh = 0; sh < 2; sh++)
-                    prt_frames(b, &po, &env_img, &d, "prt-object", (prt_shading)sh, b->smoke ? 3 : orders[i], raster_ms);
+                    prt_frames(b, &po, &env_img, &d, "prt-object", (prt_shading)sh, b->smoke ? 3 : orders[i], raster_ms, NULL);
             prt_data_truncate(&d, b->smoke ? 3 : 5);
             cache_sizes(b, &po, "prt-object", &d);
             prt_data_free(&d);
         }
+        accuracy(b, &po);
         scene_free(&po);
     }
     // The shared Suzanne (11,808 vertices): issue 5's bake target, and its frame cost next to raster.
@@ -308,8 +456,8 @@ void bench_suite_prt(bench *b)
         st.order = 5, st.rays = 64, st.max_edge_m = 0;
         prt_data d;
         if (prt_bake_scene(b->ctx, &s, &st, &(prt_bake_desc){.quiet = true}, &d, NULL) == BN_OK) {
-            double raster_ms = raster_frames(b, &s, &env_img, "Suzanne");
-            for (int sh = 0; sh < 2; sh++) prt_frames(b, &s, &env_img, &d, "Suzanne", (prt_shading)sh, 5, raster_ms);
+            double raster_ms = raster_frames(b, &s, &env_img, "Suzanne", NULL);
+            for (int sh = 0; sh < 2; sh++) prt_frames(b, &s, &env_img, &d, "Suzanne", (prt_shading)sh, 5, raster_ms, NULL);
             cache_sizes(b, &s, "Suzanne", &d);
             prt_data_free(&d);
         }
