@@ -19,6 +19,7 @@
 #include "core/util.h"
 #include "harness.h"
 #include "image/envmap.h"
+#include "image/metrics.h"
 #include "passes/path.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
@@ -276,24 +277,12 @@ typedef struct accuracy_ref {
     image mean;
     float *var;
     uint8_t *mask;
-    double mean_abs;
 } accuracy_ref;
 
-// Relative RMS error over the geometry's pixels with the reference's noise removed: sqrt(max(mse - mean var, 0)) /
-// mean |ref| (E[(a - r)^2] = bias^2 + var_a + var_r; the test image's own noise, for the path tracer at low spp, stays:
-// it is that method's error).
+// Relative RMS error over the geometry's pixels with the reference's noise removed (image/metrics.h).
 static double accuracy_error(const image *img, const accuracy_ref *ref)
 {
-    double se = 0, var = 0;
-    size_t n = 0;
-    for (size_t i = 0; i < (size_t)ref->mean.width * ref->mean.height; i++) {
-        if (!ref->mask[i]) continue;
-        for (int c = 0; c < 3; c++) {
-            double d = img->px[4 * i + c] - ref->mean.px[4 * i + c];
-            se += d * d, var += ref->var[3 * i + c], n++;
-        }
-    }
-    return n ? sqrt(fmax(se / n - var / n, 0)) / ref->mean_abs : NAN;
+    return metrics_rel_rms_denoised(img, &ref->mean, ref->var, ref->mask, NULL);
 }
 
 static bn_result path_image(bench *b, const scene *s, const image *env_img, const render_camera *cam, uint32_t spp, uint64_t seed,
@@ -344,19 +333,14 @@ static void accuracy(bench *b, const scene *s)
     ref.mask = calloc((size_t)b->width * b->height, 1);
     rt_bvh bvh;
     if (rt_bvh_init_scene(&bvh, s, NULL)) goto out;
-    double sum = 0;
-    size_t n = 0;
     for (uint32_t y = 0; y < b->height; y++)
         for (uint32_t x = 0; x < b->width; x++) {
             vec3 o, dir;
             rt_hit h;
             camera_pixel_ray(&cam, x + 0.5f, y + 0.5f, &o, &dir);
-            size_t i = (size_t)y * b->width + x;
-            if (!(ref.mask[i] = rt_closest_hit(&bvh, o, dir, 0, INFINITY, &h))) continue;
-            for (int c = 0; c < 3; c++) sum += fabs(ref.mean.px[4 * i + c]), n++;
+            ref.mask[(size_t)y * b->width + x] = rt_closest_hit(&bvh, o, dir, 0, INFINITY, &h);
         }
     rt_bvh_finish(&bvh);
-    ref.mean_abs = n ? sum / n : 1;
     printf("  accuracy %-12s reference: path tracer, --bounces 0, %u spp, %ux%u (%.1f s)\n", label, ref_spp, b->width, b->height, 1e-3 * ms);
     // PRT: one order-8 bake serves every order (its first coefficients).
     prt_settings st;

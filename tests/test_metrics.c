@@ -506,6 +506,31 @@ static void test_heatmap(void)
     image_free(&a), image_free(&b), image_free(&mimg), image_free(&c2);
 }
 
+// metrics_rel_rms_denoised against hand values: reference 2 everywhere with variance 0.01 per value; a test off by 0.1
+// (d^2 = var) has no bias left; off by 0.2, sqrt(0.04 - 0.01) / 2; the mask picks the left half only; the standard
+// error follows sqrt(sum (2 v^2 + 4 d^2 v)) / n / (2 e m^2).
+static void test_denoised(void)
+{
+    image ref, a;
+    CHECK(image_alloc(&ref, 8, 4, "ref") == BN_OK && image_alloc(&a, 8, 4, "a") == BN_OK);
+    float var[8 * 4 * 3];
+    uint8_t mask[8 * 4];
+    for (int i = 0; i < 32; i++) {
+        for (int c = 0; c < 4; c++) ref.px[4 * i + c] = 2, a.px[4 * i + c] = (i % 8 < 4) ? 2.1f : 2.2f;
+        for (int c = 0; c < 3; c++) var[3 * i + c] = 0.01f;
+        mask[i] = i % 8 < 4;
+    }
+    double sigma;
+    CHECK_NEAR(metrics_rel_rms_denoised(&a, &ref, var, mask, &sigma), 0, 1e-3); // float rounding of 2.1 - 2 and 0.01
+    for (int i = 0; i < 32; i++) mask[i] = !mask[i];
+    double e = metrics_rel_rms_denoised(&a, &ref, var, mask, &sigma);
+    CHECK_NEAR(e, sqrt(0.03) / 2, 1e-5);
+    double n = 48, s = sqrt(n * (2 * 1e-4 + 4 * 0.04 * 0.01)) / n;
+    CHECK_NEAR(sigma, s / (2 * e * 4), 1e-5);
+    CHECK(isnan(metrics_rel_rms_denoised(&a, &ref, var, (uint8_t[32]){0}, NULL)), "no pixel selected gives NaN");
+    image_free(&ref), image_free(&a);
+}
+
 int main(void)
 {
     snprintf(g_tmp, sizeof g_tmp, "%s/test_metrics", BOUNCE_TEST_TMP);
@@ -520,5 +545,6 @@ int main(void)
     test_nonfinite_and_errors();
     test_json();
     test_heatmap();
+    test_denoised();
     return check_report();
 }

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "gpu_test.h"
+#include "image/metrics.h"
 #include "image/envmap.h"
 #include "passes/path.h"
 #include "passes/prt_bake.h"
@@ -71,27 +72,12 @@ static void reference_free(reference *r)
     free(r->mask);
 }
 
-// The bias estimate of a PRT image against the reference (relative, noise removed), and its standard error: with
-// d_i = bias_i + noise_i, noise_i ~ N(0, v_i), Var(d_i^2 - v_i) = 2 v_i^2 + 4 bias_i^2 v_i, so the mean over n values
-// has the standard error s = sqrt(sum (2 v^2 + 4 d^2 v)) / n (d standing in for the bias), and the relative bias
-// e = sqrt(mse - mean v) / m has about s / (2 e m^2).
+// The bias of a PRT image against the reference (relative, the reference's noise removed) and its standard error
+// (image/metrics.h, metrics_rel_rms_denoised).
 static double last_sigma;
 static double error_of(const image *img, const reference *ref)
 {
-    double se = 0, var = 0, s2 = 0;
-    size_t n = 0;
-    for (size_t i = 0; i < (size_t)ref->mean.width * ref->mean.height; i++) {
-        if (!ref->mask[i]) continue;
-        for (int c = 0; c < 3; c++) {
-            double d = img->px[4 * i + c] - ref->mean.px[4 * i + c], v = ref->var[3 * i + c];
-            se += d * d, var += v, s2 += 2 * v * v + 4 * d * d * v;
-        }
-        n += 3;
-    }
-    double e = sqrt(fmax(0, (se - var) / n)) / ref->mean_abs, m2 = ref->mean_abs * ref->mean_abs;
-    double sig_mse = sqrt(s2) / n;
-    last_sigma = e > 0 ? sig_mse / (2 * e * m2) : sqrt(sig_mse / m2);
-    return e;
+    return metrics_rel_rms_denoised(img, &ref->mean, ref->var, ref->mask, &last_sigma);
 }
 
 static void prt_image(const scene *sc, const image *env, const render_camera *cam, const prt_data *d, int order, prt_shading shading,

@@ -83,19 +83,24 @@ static void relight(view_shared *v, prt_view *p)
     p->relight = false;
 }
 
+// The environment's coefficients at VIEW_DIFFUSE_ORDER and its automatic window (on entry and after a map switch).
+static bn_result project_map(view_shared *v, prt_view *p)
+{
+    bn_result r = prt_lighting_project(v->ctx, v->env, VIEW_DIFFUSE_ORDER, &p->map_light);
+    p->auto_window = (sh_window){SH_WINDOW_NONE, 0};
+    sh_auto_window_info info;
+    if (!r && v->env->present) sh_window_auto(&p->map_light, SH_WINDOW_SLOAN, false, &p->auto_window, &info);
+    return r;
+}
+
 static bn_result create(view_shared *v, void **state)
 {
     prt_view *p = bn_xcalloc(1, sizeof *p);
     p->transport = p->shown = PRT_SHADOWED;
     p->order = PRT_DEFAULT_ORDER;
     p->shading = PRT_SHADING_VERTEX;
-    bn_result r = prt_lighting_project(v->ctx, v->env, VIEW_DIFFUSE_ORDER, &p->map_light);
-    if (!r) {
-        sh_auto_window_info info;
-        p->auto_window = (sh_window){SH_WINDOW_NONE, 0};
-        if (v->env->present) sh_window_auto(&p->map_light, SH_WINDOW_SLOAN, false, &p->auto_window, &info);
-        r = rebuild(v, p);
-    }
+    bn_result r = project_map(v, p);
+    if (!r) r = rebuild(v, p);
     if (r) {
         for (int t = 0; t < PRT_TRANSPORT_COUNT; t++) prt_data_free(&p->data[t]);
         free(p);
@@ -132,11 +137,7 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         p->relight = true;
     }
     if (v->env_replaced) { // another map: its coefficients and automatic window
-        if (prt_lighting_project(v->ctx, v->env, VIEW_DIFFUSE_ORDER, &p->map_light) == BN_OK) {
-            sh_auto_window_info info;
-            p->auto_window = (sh_window){SH_WINDOW_NONE, 0};
-            if (v->env->present) sh_window_auto(&p->map_light, SH_WINDOW_SLOAN, false, &p->auto_window, &info);
-        }
+        project_map(v, p);
         p->relight = true;
     }
     if (p->relight || v->env_changed) relight(v, p);

@@ -326,3 +326,24 @@ bn_result metrics_heatmap_write(const char *path, const image *test, const image
     if (scale_used) *scale_used = s;
     return BN_OK;
 }
+
+double metrics_rel_rms_denoised(const image *test, const image *ref, const float *ref_variance, const uint8_t *mask,
+                                double *sigma)
+{
+    BN_CHECK(test->width == ref->width && test->height == ref->height);
+    double se = 0, var = 0, s2 = 0, sum = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < (size_t)ref->width * ref->height; i++) {
+        if (mask && !mask[i]) continue;
+        for (int c = 0; c < 3; c++) {
+            double d = test->px[4 * i + c] - ref->px[4 * i + c], v = ref_variance[3 * i + c];
+            se += d * d, var += v, s2 += 2 * v * v + 4 * d * d * v, sum += fabs(ref->px[4 * i + c]);
+        }
+        n += 3;
+    }
+    if (sigma) *sigma = NAN;
+    if (!n || !(sum > 0)) return NAN;
+    double m = sum / n, e = sqrt(fmax(0, (se - var) / n)) / m, sig_mse = sqrt(s2) / n;
+    if (sigma) *sigma = e > 0 ? sig_mse / (2 * e * m * m) : sqrt(sig_mse) / m;
+    return e;
+}

@@ -88,6 +88,16 @@ typedef struct metrics_options {
 bn_result metrics_compute(const image *test, const image *ref, const metrics_mask *mask, const metrics_options *opt,
                           image_metrics *out);
 
+// Relative RMS error of `test` against a Monte Carlo reference with the reference's noise removed. With v_i the
+// variance of the reference's pixel mean (3 floats per pixel: path_tracer_read's layer) and d_i = test - ref per
+// channel, E[d_i^2] = bias_i^2 + v_i, so e = sqrt(max(mean d^2 - mean v, 0)) / mean |ref|, over the RGB channels of
+// the pixels with mask[i] != 0 (mask NULL: every pixel). The test image's own noise stays in (it is its error).
+// *sigma (may be NULL) gets e's standard error: Var(d^2 - v) = 2 v^2 + 4 bias^2 v per value (d standing in for the
+// bias), so mean d^2 - mean v has s = sqrt(sum (2 v^2 + 4 d^2 v)) / n and e about s / (2 e m^2) (sqrt(s) / m at e = 0).
+// NAN when no pixel is selected or the reference is 0 there.
+double metrics_rel_rms_denoised(const image *test, const image *ref, const float *ref_variance, const uint8_t *mask,
+                                double *sigma);
+
 // "R", "G", "B" (METRICS_RGB) or "Y" (METRICS_LUMINANCE) for max_pixel.channel.
 const char *metrics_channel_label(metrics_channel ch, int channel);
 
