@@ -14,6 +14,8 @@ endif()
 option(BOUNCE_WERROR "Treat warnings as errors" OFF)
 set(BOUNCE_SANITIZE "" CACHE STRING "Sanitizers for the whole build, e.g. address,undefined")
 option(BOUNCE_VIEWER "Build the GLFW viewer into the bounce executable" ON)
+option(BOUNCE_BENCH "Build the benchmark harness (bounce_bench)" ON)
+include(GNUInstallDirs)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 if(BOUNCE_WERROR)
@@ -41,6 +43,23 @@ set(BOUNCE_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Third-pa
 add_subdirectory(shaders)
 add_subdirectory(src)
 
-enable_testing()
-add_subdirectory(tests)
-add_subdirectory(bench)
+if(BOUNCE_BENCH)
+  add_subdirectory(bench)
+endif()
+# BUILD_TESTING (CTest's option, default ON): the test programs and the ctest entries.
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+
+# --- install: `cmake --install BUILD --prefix PREFIX` (or `make install PREFIX=...`) ---------------------------------
+# bin/bounce (+ bin/bounce_bench), the built-in scenes as glTF files, the documentation, and the licences of the
+# libraries compiled into the binaries (tinygltf with its bundled nlohmann json, stb; from Debian's copyright files).
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bounce/scenes)
+foreach(pkg libtinygltf-dev libstb-dev)
+  if(EXISTS /usr/share/doc/${pkg}/copyright)
+    install(FILES /usr/share/doc/${pkg}/copyright DESTINATION ${CMAKE_INSTALL_DOCDIR}/licenses RENAME ${pkg}.copyright)
+  endif()
+endforeach()

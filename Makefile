@@ -4,6 +4,8 @@
 #   make run     deps + build + render the default scene to out/default.exr and out/default.png
 #   make test    deps + build + the whole test suite (ctest)
 #   make bench   deps + build + the benchmark harness (results in out/bench/)
+#   make install deps + build + cmake --install into PREFIX (default /usr/local): bin/bounce, bin/bounce_bench,
+#                share/doc/bounce (docs, licences), share/bounce/scenes
 # CI=1 (set by .ci/run): warnings are errors, AddressSanitizer + UBSan, separate build folder.
 
 PACKAGES := cmake ninja-build pkg-config gcc g++ libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers \
@@ -19,7 +21,9 @@ endif
 JOBS ?= $(shell nproc)
 BOUNCE := $(BUILD)/bounce
 
-.PHONY: deps build run test bench clean
+PREFIX ?= /usr/local
+
+.PHONY: deps build run test bench install clean
 
 deps:
 	@missing=""; for p in $(PACKAGES); do \
@@ -50,6 +54,9 @@ test: build
 bench: build
 	@mkdir -p out/bench
 	$(BUILD)/bounce_bench --out out/bench $(BENCH_ARGS)
+
+install: build
+	cmake --install $(BUILD) --prefix $(PREFIX)
 
 clean:
 	rm -rf build build-ci

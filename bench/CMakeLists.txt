@@ -7,6 +7,7 @@ if(BENCH_SRCS)
   target_compile_definitions(bounce_bench PRIVATE BOUNCE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                   BOUNCE_SHARED_DATA_DIR="${BOUNCE_SHARED_DATA}")
   set_target_properties(bounce_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  install(TARGETS bounce_bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 
 # --- optional: Intel Embree 3 (Debian libembree-dev) for the "rt" suite's same-run comparison (issue 4) -------------

@@ -36,7 +36,7 @@ target_link_libraries(bounce_lib INTERFACE bn_passes bn_prt bn_gpu bn_scene bn_i
 
 file(GLOB APP_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.c)
 if(NOT BOUNCE_VIEWER)
-  list(FILTER APP_SRCS EXCLUDE REGEX "/view\\.c$")
+  list(FILTER APP_SRCS EXCLUDE REGEX "/view[^/]*\\.c$") # view.c and every view mode: the only GLFW users
 endif()
 add_library(bn_app STATIC ${APP_SRCS})
 target_link_libraries(bn_app PUBLIC bounce_lib)
@@ -48,3 +48,4 @@ endif()
 add_executable(bounce ${CMAKE_CURRENT_SOURCE_DIR}/main.c)
 target_link_libraries(bounce PRIVATE bn_app)
 set_target_properties(bounce PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+install(TARGETS bounce RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -15,6 +15,7 @@ if [ -n "${LD_PRELOAD:-}" ]; then
         printf '#!/bin/sh\nLD_PRELOAD="%s" exec "%s" "$@"\n' "$LD_PRELOAD" "$exe" >"$T/bin/$(basename "$exe")"
         chmod +x "$T/bin/$(basename "$exe")"
     done
+    BOUNCE_PRELOAD=$LD_PRELOAD # for scripts that run another bounce binary (cli_build.sh)
     unset LD_PRELOAD
     B="$T/bin/$(basename "$B")"
 fi

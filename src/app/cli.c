@@ -177,6 +177,12 @@ int cli_main(int argc, char **argv)
     }
     for (size_t i = 0; i < sizeof commands / sizeof *commands; i++)
         if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc - 2, argv + 2);
+#ifndef BOUNCE_HAVE_VIEWER
+    if (!strcmp(argv[1], "view")) {
+        log_error("view: this bounce was built without the viewer (cmake -DBOUNCE_VIEWER=OFF); use bounce render");
+        return EXIT_USAGE;
+    }
+#endif
     log_error("unknown command '%s' (see bounce --help)", argv[1]);
     return EXIT_USAGE;
 }

@@ -2,9 +2,8 @@
 // mode's keys turn the spot and directional lights (the RSM and the shadow maps follow), toggle the indirect
 // light, the pattern rotation, and change N and the low-resolution factor. With an environment map, PRT's shadowed
 // environment light (the default shadowed transport, cached or baked on entry) is added to the frame on the GPU
-// (passes/compose.h) instead of the raster renderer's unshadowed SH irradiance, as `render --method rsm` does. The keys are GLFW's, so the file is
-// compiled only with the viewer (BOUNCE_VIEWER).
-#ifdef BOUNCE_HAVE_VIEWER
+// (passes/compose.h) instead of the raster renderer's unshadowed SH irradiance, as `render --method rsm` does. Like every view
+// file it is compiled only with the viewer (BOUNCE_VIEWER, src/CMakeLists.txt).
 #include <math.h>
 #include <stdlib.h>
 
@@ -29,13 +28,13 @@ typedef struct view_rsm {
 
 static void destroy(view_shared *v, void *state);
 
-// PRT's environment light for the scene: shadowed transport at the default order (cache or bake), light only.
+// PRT's environment light for the scene: shadowed transport at the default order (cache or bake), light only. The
+// cache file is the prt mode's and render --method rsm's (one file per transport serves every order up to its own).
 static bn_result create_prt(view_shared *v, view_rsm *s)
 {
     prt_settings ps;
     prt_settings_default(&ps, PRT_SHADOWED);
     int order = ps.order;
-    ps.order = VIEW_PRT_DIFFUSE_ORDER; // the prt mode's bake: one cache file for both
     prt_data d = {0};
     bn_result r = prt_load_or_bake(v->ctx, v->scene, &ps, NULL, &d, NULL);
     if (!r) r = prt_renderer_create(v->ctx, &d, &(prt_render_settings){.width = v->width, .height = v->height, .order = order,
@@ -134,6 +133,8 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
     for (int i = 0; s->prt_env && i < PRT_SCOPE_COUNT && n < VIEW_MAX_TIMINGS; i++)
         out->timing_names[n] = prt_scope_names[i], out->timing_ms[n++] = gpu_timer_ms(&s->prt.timer, i);
     out->timing_count = n;
+    snprintf(out->status, sizeof out->status, "indirect %s N %u F %u rotation %s%s", s->indirect ? "on" : "off", r->settings.samples,
+             r->settings.lowres, r->settings.rotate ? "on" : "off", s->prt_env ? " + PRT environment light" : "");
 }
 
 static void turn_lights(view_shared *v, float yaw_deg, float pitch_deg)
@@ -195,4 +196,3 @@ const view_mode view_mode_rsm = {
     .key = key,
     .set_flags = set_flags,
 };
-#endif

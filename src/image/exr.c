@@ -549,7 +549,6 @@ bn_result exr_write_layers(const char *path, uint32_t width, uint32_t height, co
         log_error("%s: %d layers (1..64 supported)", path, layer_count);
         return BN_EINPUT;
     }
-    static const char *const comp_rgba[4] = {"R", "G", "B", "A"};
     exr_out_channel *chans = bn_xcalloc((size_t)layer_count * 4, sizeof *chans);
     int nchan = 0;
     bn_result res = BN_OK;
@@ -574,7 +573,7 @@ bn_result exr_write_layers(const char *path, uint32_t width, uint32_t height, co
             }
         }
         for (int c = 0; c < L->channels && !res; c++) {
-            const char *base = L->channels == 1 ? "Y" : comp_rgba[c];
+            const char base[2] = {L->channels == 1 ? 'Y' : "RGBA"[c], 0};
             exr_out_channel *o = &chans[nchan++];
             snprintf(o->name, sizeof o->name, "%s%s%s", name, *name ? "." : "", base);
             o->layer = L;
