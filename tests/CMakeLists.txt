@@ -5,18 +5,24 @@
 file(GLOB TEST_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 set(TEST_ENV
   "BOUNCE_SHARED_DATA=${BOUNCE_SHARED_DATA}"
-  "BOUNCE_VALIDATE=1"
+  "BOUNCE_VALIDATE=sync"
   "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0"
   "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 # Under AddressSanitizer, LeakSanitizer checks every test and every bounce run at exit. The Vulkan loader
-# unloads the driver at vkDestroyInstance, so lavapipe's own leaks would show up as "<unknown module>" and
-# escape lsan.supp: keep it loaded for the whole process instead. (Not the validation layer: it exports the
-# vk* entry points, and preloaded it captures GLFW's lookups; its leaks are attributed while it is loaded.)
+# unloads the driver and the validation layer at vkDestroyInstance, so their own leaks (synchronization validation
+# leaves some) would show up at addresses of whatever was mapped there later and escape lsan.supp: a preloaded
+# dlclose that does nothing (support/keep_loaded.c, built without sanitizers) keeps every library mapped, and
+# lavapipe is preloaded as well. (Not the validation layer itself: it exports the vk* entry points, and preloaded it
+# would capture GLFW's lookups.)
 if(BOUNCE_SANITIZE MATCHES "address")
+  add_library(bounce_keep_loaded SHARED ${CMAKE_CURRENT_SOURCE_DIR}/support/keep_loaded.c)
+  set_target_properties(bounce_keep_loaded PROPERTIES COMPILE_OPTIONS "" LINK_OPTIONS "")
+  set(PRELOAD $<TARGET_FILE:bounce_keep_loaded>)
   find_library(LVP_LIBRARY vulkan_lvp)
   if(LVP_LIBRARY)
-    list(APPEND TEST_ENV "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=1" "LD_PRELOAD=${LVP_LIBRARY}")
+    string(APPEND PRELOAD " ${LVP_LIBRARY}")
   endif()
+  list(APPEND TEST_ENV "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=1" "LD_PRELOAD=${PRELOAD}")
 endif()
 foreach(src ${TEST_SRCS})
   get_filename_component(name ${src} NAME_WE)
@@ -29,7 +35,17 @@ foreach(src ${TEST_SRCS})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
 endforeach()
 
+# Tests with a part that needs ../shared/data run that part as a second ctest entry, NAME_shared (the program with
+# the argument "shared"), which exits 77 when the data is absent: a missing part shows as skipped, never as passed.
+foreach(name test_cubemap test_image test_prt_render test_rsm test_sh_gpu test_rsm_path)
+  add_test(NAME ${name}_shared COMMAND ${name} shared)
+  set_tests_properties(${name}_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
+endforeach()
+
 file(GLOB CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli_*.sh)
+if(NOT TARGET bounce_bench) # -DBOUNCE_BENCH=OFF
+  list(FILTER CLI_TESTS EXCLUDE REGEX "/cli_bench\\.sh$")
+endif()
 foreach(script ${CLI_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME ${name} COMMAND bash ${script} $<TARGET_FILE:bounce> ${CMAKE_CURRENT_BINARY_DIR}/tmp/${name})
