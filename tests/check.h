@@ -4,6 +4,7 @@
 #pragma once
 #include <math.h>
 #include <stdarg.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -75,6 +76,10 @@ static inline const char *test_shared(const char *rel)
     struct stat st;
     return stat(out, &st) == 0 ? out : NULL;
 }
+
+// A test with a part that needs ../shared/data runs that part alone when started with the argument "shared": its
+// second ctest entry, NAME_shared (tests/CMakeLists.txt), which then skips (77) as a whole when the data is absent.
+static inline bool test_shared_part(int argc, char **argv) { return argc > 1 && !strcmp(argv[1], "shared"); }
 
 // Like test_shared, but skips the whole test with a message when the file is missing.
 static inline const char *test_shared_or_skip(const char *rel)

@@ -269,11 +269,7 @@ static void test_shared_pairs(void)
     const char *pairs[2][2] = {{"env/OrientationLatLong.exr", "env/OrientationCube.exr"},
                                {"env/WavyLinesLatLong.exr", "env/WavyLinesCube.exr"}};
     for (int p = 0; p < 2; p++) {
-        const char *lp = test_shared(pairs[p][0]), *cp = test_shared(pairs[p][1]);
-        if (!lp || !cp) {
-            printf("shared %s / %s not found: skipped\n", pairs[p][0], pairs[p][1]);
-            continue;
-        }
+        const char *lp = test_shared_or_skip(pairs[p][0]), *cp = test_shared_or_skip(pairs[p][1]);
         image ll, cl;
         double t0 = time_now_s();
         CHECK(envmap_open(lp, 0, &ll) == BN_OK);
@@ -347,11 +343,7 @@ static double seam_ratio(const cubemap *c)
 
 static void test_pisa(void)
 {
-    const char *dir = test_shared("env/pisa_cube");
-    if (!dir) {
-        printf("shared env/pisa_cube not found: skipped\n");
-        return;
-    }
+    const char *dir = test_shared_or_skip("env/pisa_cube");
     cubemap cube;
     CHECK(cubemap_load_faces(dir, &cube) == BN_OK && cube.size == 256);
     if (!cube.size) return;
@@ -391,12 +383,17 @@ static void test_pisa(void)
     cubemap_free(&cube);
 }
 
-int main(void)
+// With the argument "shared" (the ctest entry test_cubemap_shared): the shared maps only, skipped when absent.
+int main(int argc, char **argv)
 {
+    if (test_shared_part(argc, argv)) {
+        test_shared_or_skip("env");
+        test_shared_pairs();
+        test_pisa();
+        return check_report();
+    }
     test_geometry();
     test_resampling();
     test_cross();
-    test_shared_pairs();
-    test_pisa();
     return check_report();
 }

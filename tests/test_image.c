@@ -477,11 +477,7 @@ static void test_png(void)
 
 static void test_shared_files(void)
 {
-    const char *exr_dir = test_shared("exr"), *env_dir = test_shared("env");
-    if (!exr_dir && !env_dir) {
-        printf("shared data not found: shared-file checks skipped\n");
-        return;
-    }
+    const char *exr_dir = test_shared_or_skip("exr"), *env_dir = test_shared_or_skip("env");
     const char *dirs[2] = {exr_dir, env_dir};
     int loaded = 0;
     for (int d = 0; d < 2; d++) {
@@ -595,17 +591,21 @@ static void test_shared_files(void)
     }
 }
 
-int main(void)
+// With the argument "shared" (the ctest entry test_image_shared): the shared files only, skipped when absent.
+int main(int argc, char **argv)
 {
     snprintf(g_tmp, sizeof g_tmp, "%s/test_image", BOUNCE_TEST_TMP);
     mkdir(BOUNCE_TEST_TMP, 0755);
     mkdir(g_tmp, 0755);
+    if (test_shared_part(argc, argv)) {
+        test_shared_files();
+        return check_report();
+    }
     test_half();
     test_exr_roundtrip();
     test_exr_windows();
     test_exr_bad_files();
     test_hdr();
     test_png();
-    test_shared_files();
     return check_report();
 }

@@ -14,6 +14,7 @@
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
 #include "passes/raster.h"
+#include "scene/brdf.h"
 #include "test_prt_common.h"
 
 static gpu_context ctx;
@@ -196,10 +197,24 @@ static void test_glossy(void)
     }
     printf("glossy S at the vertices vs the CPU product: max difference %.3g\n", worst);
     CHECK(worst < 1e-4, "glossy shading %g", worst);
-    // Furnace: the centre pixel (the sphere's point facing the camera).
+    // Furnace: the centre pixel (the sphere's point facing the camera, o = n). Under L = 1 the order-5 model returns
+    // E = sum_{l<5} phi_l (2l+1)/(4pi) int_H cos(t) P_l(r(wi).n) dwi, and r(wi).n = wi.n = t, so with the
+    // Funk-Hecke factors of the lobe (scene/brdf.h) phi_l = (e+2) I_l(e):
+    //   E = sum_{l<5} (e+2) I_l(e) (2l+1)/2 I_l(1),  I_l(s) = int_0^1 t^s P_l(t) dt (recursion below),
+    // 0.990 at e = 13.4 (the full series sums to the lobe's albedo, 1). The other common Phong normalisation,
+    // (e+1)/(2pi), would give E (e+1)/(e+2), 6.5 % less: the tolerance (1.5 %: the bake's noise at 1024 rays,
+    // 0.3 %, and the interpolation between vertices) is under a quarter of that, so the check tells them apart.
+    double e = brdf_exponent_from_roughness(sc.materials[0].roughness), expect = 0, Ie[5], I1[5];
+    for (int l = 0; l < 5; l++) {
+        Ie[l] = l == 0 ? 1 / (e + 1) : l == 1 ? 1 / (e + 2) : Ie[l - 2] * (e - l + 2) / (e + l + 1);
+        I1[l] = l == 0 ? 0.5 : l == 1 ? 1.0 / 3 : I1[l - 2] * (1.0 - l + 2) / (1.0 + l + 1);
+        expect += (e + 2) * Ie[l] * (2 * l + 1) / 2 * I1[l];
+    }
     const float *px = image_at(&f.img, 48, 48);
-    printf("glossy furnace: centre pixel %.4f (lobe albedo at normal incidence 1)\n", px[0]);
-    CHECK(fabs(px[0] - 1.0) < 0.05, "furnace %g", px[0]);
+    printf("glossy furnace: centre pixel %.4f, order-5 closed form %.4f (the (e+1) normalisation: %.4f)\n", px[0], expect,
+           expect * (e + 1) / (e + 2));
+    CHECK(fabs(px[0] - expect) < 0.015, "furnace %g, expected %g", px[0], expect);
+    CHECK(expect * (1 - (e + 1) / (e + 2)) > 4 * 0.015, "the furnace tolerance must separate the normalisations");
     free(all);
     frame_free(&f);
     image_free(&white);
@@ -212,11 +227,7 @@ static void test_glossy(void)
 // (same mesh, texture, sampler and interpolation; the G-buffer stores RGBA16F: half-float rounding, 2^-11 relative).
 static void test_texture(void)
 {
-    const char *path = test_shared("gltf/Suzanne/glTF/Suzanne.gltf");
-    if (!path) {
-        printf("texture test skipped: shared data absent\n");
-        return;
-    }
+    const char *path = test_shared_or_skip("gltf/Suzanne/glTF/Suzanne.gltf");
     scene sc;
     CHECK(scene_load(path, &(scene_load_opts){0}, &sc) == BN_OK);
     CHECK(sc.texture_count > 0 && sc.materials[0].base_color_texture >= 0);
@@ -329,9 +340,17 @@ static void test_light_only(const image *env, const sh_coeffs *c)
     scene_free(&sc);
 }
 
-int main(void)
+// With the argument "shared" (the ctest entry test_prt_render_shared): the textured shared Suzanne only.
+int main(int argc, char **argv)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
+    if (test_shared_part(argc, argv)) {
+        test_shared_or_skip("gltf/Suzanne/glTF/Suzanne.gltf");
+        gpu_test_init(&ctx, false);
+        test_texture();
+        gpu_test_finish(&ctx);
+        return check_report();
+    }
     gpu_test_init(&ctx, false);
     image sky;
     CHECK(envmap_open("sky:sun=0", 128, &sky) == BN_OK);
@@ -339,7 +358,6 @@ int main(void)
     test_closed_form(&sky, &c);
     test_rotation(&sky, &c);
     test_glossy();
-    test_texture();
     test_light_only(&sky, &c);
     image_free(&sky);
     gpu_test_finish(&ctx);

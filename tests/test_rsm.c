@@ -722,9 +722,24 @@ static void lap(const char *what)
     t_last = now;
 }
 
-int main(void)
+// With the argument "shared" (the ctest entry test_rsm_shared): the shared box's accuracy check only.
+int main(int argc, char **argv)
 {
     t_last = time_now_s();
+    if (test_shared_part(argc, argv)) {
+        const char *shared = test_shared_or_skip("cornell/cornell_box.gltf");
+        gpu_test_init(&ctx, false);
+        scene s;
+        bool loaded = rsm_scene_shared_cornell(shared, &s) == BN_OK;
+        CHECK(loaded, "load %s", shared);
+        if (loaded) {
+            // The bounds as for the built-in box below.
+            test_exhaustive(&s, "shared cornell + spot", 0.025, (const double[4]){0.065, 0.005, 0.025, 0.06});
+            scene_free(&s);
+        }
+        gpu_test_finish(&ctx);
+        return check_report();
+    }
     test_solid_angle();
     test_estimators_cpu();
     lap("cpu");
@@ -739,13 +754,6 @@ int main(void)
     // (floor 4.2, walls 1.4, ceiling 0.2, boxes 3.8 %). The bounds: about 1.5x the worse of the two.
     test_exhaustive(&s, "built-in cornell", 0.025, (const double[4]){0.065, 0.005, 0.025, 0.06});
     scene_free(&s);
-    const char *shared = test_shared("cornell/cornell_box.gltf");
-    if (shared && rsm_scene_shared_cornell(shared, &s) == BN_OK) {
-        test_exhaustive(&s, "shared cornell + spot", 0.025, (const double[4]){0.065, 0.005, 0.025, 0.06});
-        scene_free(&s);
-    } else {
-        printf("shared cornell box not found: its accuracy check is skipped\n");
-    }
     lap("exhaustive");
     test_convergence();
     lap("convergence");

@@ -374,8 +374,7 @@ static void orientation_pair(const char *ll_name, const char *cube_name, double 
     char a_rel[64], b_rel[64];
     snprintf(a_rel, sizeof a_rel, "env/%s", ll_name);
     snprintf(b_rel, sizeof b_rel, "env/%s", cube_name);
-    const char *llp = test_shared(a_rel), *cbp = test_shared(b_rel);
-    if (!llp || !cbp) return;
+    const char *llp = test_shared_or_skip(a_rel), *cbp = test_shared_or_skip(b_rel);
     image ll;
     cubemap cube;
     BN_CHECK(envmap_open(llp, 0, &ll) == BN_OK);
@@ -418,11 +417,7 @@ static void orientation_pair(const char *ll_name, const char *cube_name, double 
 
 static void test_shared_maps(void)
 {
-    const char *dir = test_shared("env");
-    if (!dir) {
-        printf("SKIPPED (shared maps): ../shared/data/env not found; GPU vs CPU on the generated maps only\n");
-        return;
-    }
+    const char *dir = test_shared_or_skip("env");
     DIR *d = opendir(dir);
     BN_CHECK(d);
     struct dirent *e;
@@ -460,19 +455,24 @@ static void test_shared_maps(void)
     orientation_pair("WavyLinesLatLong.exr", "WavyLinesCube.exr", 0.01, false);
 }
 
-int main(void)
+// Two ctest entries (tests/CMakeLists.txt): without arguments the parts that need nothing but the device; with
+// "shared" the maps of ../shared/data/env, which exits 77 (ctest's skip) when they are absent.
+int main(int argc, char **argv)
 {
+    bool shared = test_shared_part(argc, argv);
+    if (shared) test_shared_or_skip("env");
     gpu_test_init(&ctx, false);
     have_double = ctx.shader_float64;
     if (have_double) BN_CHECK(sh_gpu_projector_create(&ctx, SH_GPU_DOUBLE, &proj_d) == BN_OK);
     else printf("the device has no shaderFloat64: only the float path runs\n");
     BN_CHECK(sh_gpu_projector_create(&ctx, SH_GPU_FLOAT, &proj_f) == BN_OK);
     double t0 = time_now_s(), t = t0;
-    void (*const parts[])(void) = {test_generated, test_bit_identical, test_closed_forms, test_cube_conversion, test_shared_maps};
-    const char *part_names[] = {"generated maps", "bit-identical reruns", "closed forms", "cube conversion", "shared maps"};
-    for (int i = 0; i < 5; i++) {
-        parts[i]();
-        printf("  (%s: %.1f s)\n", part_names[i], time_now_s() - t);
+    void (*const parts[])(void) = {test_generated, test_bit_identical, test_closed_forms, test_cube_conversion};
+    const char *part_names[] = {"generated maps", "bit-identical reruns", "closed forms", "cube conversion"};
+    for (int i = 0; i < (shared ? 1 : 4); i++) {
+        if (shared) test_shared_maps();
+        else parts[i]();
+        printf("  (%s: %.1f s)\n", shared ? "shared maps" : part_names[i], time_now_s() - t);
         t = time_now_s();
     }
     printf("GPU vs CPU double reference: double path worst relative %.3g (coefficients >= 1e-9 of the largest), %.3g of the "
