@@ -438,8 +438,10 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     // D / ref 0.990, 0.996, 0.996, 0.986 (built-in) and 0.996, 1.005, 0.999, 0.993 (shared); T / ref 0.996, 0.999,
     // 1.002, 1.005 and 0.996, 0.996, 1.002, 1.008; T / D 0.722, 0.933, 0.817, 0.988 against 0.718, 0.931, 0.812,
     // 0.969, and 0.743, 0.886, 0.832, 0.980 against 0.743, 0.892, 0.831, 0.967. The reference's factors are also
-    // held to docs/rsm.md's within 0.005, except on the shared box's walls, where the channels with rho = 0 (its
-    // red and green walls) are left out here and not there (0.831 here, 0.806 there): 0.03.
+    // compared with docs/rsm.md's table, within 0.005, except on the shared box's walls, where the channels with rho = 0
+    // (its red and green walls) are left out here and not there (0.831 here, 0.806 there): 0.03. That last comparison
+    // is a CHANGE DETECTOR, not an accuracy check: the table's numbers are this reference's own earlier output, held
+    // here so that the docs stay true when the reference changes.
     for (int C = 0; C < 4; C++) {
         CHECK(fabs(DR0.ratio[C] - 1) <= 0.02 + 3 * DR0.sigma[C], "%s %s: D / CPU reference = %.3f +- %.3f", label, cat_names[C],
               DR0.ratio[C], DR0.sigma[C]);
@@ -447,21 +449,28 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
               cat_names[C], TR1.ratio[C], TR1.sigma[C]);
         CHECK(fabs(vis.ratio[C] - vis_ref.ratio[C]) <= 0.03 + 3 * vis.sigma[C], "%s %s: T / D = %.3f +- %.3f, reference %.3f",
               label, cat_names[C], vis.ratio[C], vis.sigma[C], vis_ref.ratio[C]);
-        CHECK(fabs(vis_ref.ratio[C] - ex->visibility[C]) <= ex->tol[C], "%s %s: reference visibility %.3f, docs %.3f", label,
+        CHECK(fabs(vis_ref.ratio[C] - ex->visibility[C]) <= ex->tol[C],
+              "%s %s: change detector: reference visibility %.3f, docs/rsm.md's table %.3f", label,
               cat_names[C], vis_ref.ratio[C], ex->visibility[C]);
     }
-    // (c) RSM against the true one-bounce light: brighter by about 1 / visibility where objects hide lit surfaces.
-    // Every texel: 1/0.718 x 0.97 = 1.35 expected on the floor (measured 1.385, 1.339), 1.23 on the walls (1.209,
-    // 1.201), 1.07 .. 1.12 on the ceiling (1.070, 1.114); at the defaults the sampling error moves the means by up to
-    // 12 % (floor 1.511, 1.331; walls 1.079, 1.074, where r_max 0.7 truncates). The bounds: [1.2, 1.6] on the floor
-    // (both settings), [1.1, 1.35] on the walls and > 1 on the ceiling (every texel), and on the boxes, which see
-    // nearly everything (visibility 0.97), agreement within 5 % in the mean (measured 1.022, 1.011) and an L1 error
-    // within RSM's own 6 % plus the noise floor (measured 7.1 % with a 5.1 % floor, 7.5 % with 5.3 %).
-    CHECK(allT.ratio[CAT_FLOOR] >= 1.2 && allT.ratio[CAT_FLOOR] <= 1.6, "%s floor: RSM (every texel) / T = %.3f", label, allT.ratio[CAT_FLOOR]);
-    CHECK(defT.ratio[CAT_FLOOR] >= 1.2 && defT.ratio[CAT_FLOOR] <= 1.6, "%s floor: RSM (defaults) / T = %.3f", label, defT.ratio[CAT_FLOOR]);
-    CHECK(allT.ratio[CAT_WALLS] >= 1.1 && allT.ratio[CAT_WALLS] <= 1.35, "%s walls: RSM (every texel) / T = %.3f", label, allT.ratio[CAT_WALLS]);
-    CHECK(allT.ratio[CAT_CEILING] > 1.0 + 3 * allT.sigma[CAT_CEILING], "%s ceiling: RSM (every texel) / T = %.3f", label, allT.ratio[CAT_CEILING]);
-    CHECK(fabs(allT.ratio[CAT_BOXES] - 1) <= 0.05, "%s boxes: RSM (every texel) / T = %.3f", label, allT.ratio[CAT_BOXES]);
+    // (c) RSM against the true one-bounce light T. RSM ignores indirect visibility, so it is brighter than T by
+    // 1 / visibility, with the visibility factor taken from the independent CPU reference (R1 / R0 above, rays
+    // between every receiver and every cell): RSM / T x (R1 / R0) = RSM / D' where D' is the visibility-free light,
+    // which (a) and (b) hold to 1 within RSM's map error (4 %) and the reference's cells (2 %). So, per region:
+    // |RSM / T x R1 / R0 - 1| <= 0.06 + 3 sigma (T's noise). Where the reference says light is hidden
+    // (visibility < 0.9: the floor, and the walls of the built-in box), the excess itself must show: RSM / T
+    // > 1 + 3 sigma, the limit the method's docs describe. No bound here comes from an earlier run's output.
+    for (int C = 0; C < 4; C++) {
+        double predicted = allT.ratio[C] * vis_ref.ratio[C];
+        CHECK(fabs(predicted - 1) <= 0.06 + 3 * allT.sigma[C] * vis_ref.ratio[C],
+              "%s %s: RSM (every texel) / T = %.3f, x the CPU reference's visibility %.3f = %.3f (expected 1)", label,
+              cat_names[C], allT.ratio[C], vis_ref.ratio[C], predicted);
+        if (vis_ref.ratio[C] < 0.9)
+            CHECK(allT.ratio[C] > 1 + 3 * allT.sigma[C], "%s %s: RSM (every texel) / T = %.3f +- %.3f: the missing visibility"
+                  " (reference %.3f) must show", label, cat_names[C], allT.ratio[C], allT.sigma[C], vis_ref.ratio[C]);
+    }
+    // The boxes see nearly everything (visibility ~0.97): RSM's L1 error against T within its own map error (test_rsm.c)
+    // plus the noise floor, as against D in (a).
     CHECK(allT.l1[CAT_BOXES] <= map_l1[CAT_BOXES] + 1.2 * allT.floor[CAT_BOXES], "%s boxes: RSM (every texel) vs T: L1 %.3f, noise floor %.3f",
           label, allT.l1[CAT_BOXES], allT.floor[CAT_BOXES]);
     if (report) print_visibility_map(&b, &R0, &R1);
@@ -473,26 +482,32 @@ done:
     printf("[%s: %.1f s]\n", label, time_now_s() - t0);
 }
 
-int main(void)
+// Two ctest entries (tests/CMakeLists.txt): without arguments the built-in box; with "shared" the shared Cornell box
+// from ../shared/data, which exits 77 (ctest's skip) when the data is absent, so a missing box shows as skipped.
+int main(int argc, char **argv)
 {
     const char *rep = getenv("BOUNCE_RSM_PATH_REPORT"); // "map": the visibility maps only, at the test's spp
     bool report = rep != NULL, table = report && strcmp(rep, "map");
+    bool shared_box = test_shared_part(argc, argv);
+    const char *shared = shared_box ? test_shared_or_skip("cornell/cornell_box.gltf") : NULL;
     gpu_test_init(&ctx, false);
     spp_plan spp = table ? (spp_plan){8192, 4096} : (spp_plan){1536, 768};
     scene s;
-    CHECK(scene_builtin("cornell", &s) == BN_OK);
-    run_scene(&s, "built-in cornell", &(expect){{0.718, 0.931, 0.812, 0.969}, {0.005, 0.005, 0.005, 0.005}}, spp, report);
-    scene_free(&s);
-    const char *shared = test_shared("cornell/cornell_box.gltf");
-    if (shared && rsm_scene_shared_cornell(shared, &s) == BN_OK) {
+    if (!shared_box) {
+        CHECK(scene_builtin("cornell", &s) == BN_OK);
+        run_scene(&s, "built-in cornell", &(expect){{0.718, 0.931, 0.812, 0.969}, {0.005, 0.005, 0.005, 0.005}}, spp, report);
+        scene_free(&s);
+    } else {
+        bool loaded = rsm_scene_shared_cornell(shared, &s) == BN_OK;
+        CHECK(loaded, "load %s", shared);
+        if (!loaded) goto out;
         // Only the spot: the emissive quad (the fixture) keeps its geometry and albedo but emits nothing.
         for (uint32_t m = 0; m < s.material_count; m++) memset(s.materials[m].emissive, 0, sizeof s.materials[m].emissive);
         scene_update_derived(&s);
         run_scene(&s, "shared cornell + spot", &(expect){{0.743, 0.892, 0.806, 0.967}, {0.005, 0.005, 0.03, 0.005}}, spp, report);
         scene_free(&s);
-    } else {
-        printf("shared cornell box not found (../shared/data/cornell/cornell_box.gltf): its comparison is skipped\n");
     }
+out:
     gpu_test_finish(&ctx);
     return check_report();
 }
