@@ -14,6 +14,7 @@
 #include "image/envmap.h"
 #include "passes/path.h"
 #include "passes/prt_bake.h"
+#include "scene/brdf.h"
 #include "passes/prt_render.h"
 #include "test_prt_common.h"
 
@@ -258,6 +259,21 @@ int main(void)
     prt_image(&sc, &env, &cam, &glossy, gmax, PRT_SHADING_PIXEL, &px);
     double e_px = error_of(&px, &rg);
     printf("  glossy order %d per-pixel shading: %.4f (per-vertex %.4f)\n", gmax, e_px, e_g[gmax]);
+    // The lobe's normalisation: the two common Phong normalisations, (e+2)/(2pi) (Lewis 1994, bounce's) and
+    // (e+1)/(2pi), differ by the factor (e+1)/(e+2) = 0.88 at e = 6.33, which an RMS bound loose enough for SH
+    // truncation cannot see. The least-squares gain k = sum(prt ref) / sum(prt^2) between the per-pixel PRT image
+    // and the reference (geometry pixels) can: truncation moves light around the lobe but keeps its total, so k is
+    // near 1 for the right normalisation and near (e+2)/(e+1) = 1.14 for the other. The bound, half that gap,
+    // tells them apart by construction.
+    {
+        double e = brdf_exponent_from_roughness(sc.materials[0].roughness), pr = 0, pp = 0;
+        for (size_t i = 0; i < (size_t)cam.width * cam.height; i++)
+            for (int c = 0; rg.mask[i] && c < 3; c++) pr += (double)px.px[4 * i + c] * rg.mean.px[4 * i + c], pp += (double)px.px[4 * i + c] * px.px[4 * i + c];
+        double k = pr / pp, gap = 1 / (e + 1);
+        printf("  glossy gain PRT -> path: %.4f (the other normalisation would give %.4f; bound 1 +- %.4f)\n", k,
+               (e + 2) / (e + 1), gap / 2);
+        CHECK(fabs(k - 1) < gap / 2, "glossy gain %.4f: the lobe's normalisation (e = %.2f) is off", k, e);
+    }
     CHECK(e_g[4] < e_g[2], "glossy error does not fall: %g %g", e_g[2], e_g[4]);
     CHECK(e_g[4] < 0.1, "glossy order 4 error %g", e_g[4]);
     CHECK(e_px < 0.1, "glossy per-pixel error %g", e_px);
