@@ -1,5 +1,5 @@
 # One static library per module; includes point one way:
-#   core <- image, scene, sh, rt (plain C, no Vulkan)
+#   core <- image, scene, sh, rt (plain C, no Vulkan); image + sh <- basis (spherical bases, plain C)
 #   core <- gpu (Vulkan, knows nothing of scenes or files)
 #   passes <- gpu + shaders + scene/image/sh/rt data
 #   app (CLI, render, bake, view: the only GLFW user) <- everything
@@ -23,6 +23,7 @@ bounce_module(core DEPS Threads::Threads ZLIB::ZLIB m)
 bounce_module(image DEPS bn_core OpenEXR::OpenEXRCore OpenEXR::OpenEXR PkgConfig::STB)
 bounce_module(scene DEPS bn_core bn_image TinyGLTF::TinyGLTF PkgConfig::STB)
 bounce_module(sh DEPS bn_core bn_image)
+bounce_module(basis DEPS bn_core bn_image bn_sh)
 bounce_module(rt DEPS bn_core bn_scene)
 target_include_directories(bn_rt PUBLIC ${CMAKE_SOURCE_DIR}/shaders) # rt structs live in shaders/shared.h
 bounce_module(prt DEPS bn_core bn_scene bn_sh bn_rt)
@@ -32,7 +33,7 @@ target_include_directories(bn_passes INTERFACE ${CMAKE_SOURCE_DIR}/shaders)
 
 # Everything but the window: what tests and benchmarks link.
 add_library(bounce_lib INTERFACE)
-target_link_libraries(bounce_lib INTERFACE bn_passes bn_prt bn_gpu bn_scene bn_image bn_sh bn_rt bn_core)
+target_link_libraries(bounce_lib INTERFACE bn_passes bn_prt bn_gpu bn_scene bn_basis bn_image bn_sh bn_rt bn_core)
 
 file(GLOB APP_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.c)
 if(NOT BOUNCE_VIEWER)

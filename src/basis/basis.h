@@ -1,0 +1,165 @@
+// One interface for the spherical bases of PRT: the CPU double-precision layer (issue 10; issue 11 adds bases).
+// A basis turns a function on the sphere, given by its values at the texel centres of a cube of 6 x R x R texels
+// (image/cubemap.h: faces +X, -X, +Y, -Y, +Z, -Z, texel (x, y) of face f at ((f R + y) R + x)), into a vector of
+// coefficients, and back; selects K of them; takes the dot product of lighting and transport coefficients;
+// rotates them where the basis can. PRT code calls these functions, never a basis by name. Implemented:
+//   BASIS_HAAR  the 2D non-standard Haar wavelets on each cube face (haar.c, haar.h; Ng, Ramamoorthi & Hanrahan
+//               2003, "All-Frequency Shadows Using Non-linear Wavelet Lighting Approximation"), 6 R^2 coefficients,
+//               orthonormal for the plain sum over texels; does not rotate.
+//   BASIS_SH    real spherical harmonics of src/sh (sh.h conventions), order L: L^2 coefficients, orthonormal for
+//               the integral over the sphere, evaluated here by the cube-texel quadrature; rotates exactly.
+// docs/wavelets.md has the derivations and the numbers.
+//
+// Fields and coefficient vectors are double arrays with `channels` interleaved values per texel or coefficient
+// (1 for a transport row, 3 for RGB lighting): field[t * channels + ch], coeffs[i * channels + ch].
+//
+// Roles. The dot product of the two projections approximates the integral over the sphere,
+//     basis_dot(project(L, BASIS_LIGHT), project(T, BASIS_TRANSPORT))  ~  int L(w) T(w) dw
+//                                                            = sum_texels L_t T_t Omega_t   (cube quadrature),
+// and the roles say where the texel solid angle Omega_t goes: SH puts it on both sides (its coefficients are
+// integrals, c_k = sum_t Omega_t f_t Y_k(w_t)); Haar puts it on the transport side only (its basis is orthonormal
+// for the plain texel sum, so the lighting's coefficients are the transform of the radiance itself and the
+// Omega-weighted transport carries the measure; for Haar the identity is exact, see haar.h).
+#pragma once
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "core/log.h"
+#include "image/cubemap.h"
+#include "image/image.h"
+
+#define BASIS_MAX_CHANNELS 3
+
+typedef enum basis_kind { BASIS_SH, BASIS_HAAR } basis_kind;
+typedef enum basis_role { BASIS_LIGHT, BASIS_TRANSPORT } basis_role;
+
+// Rules for keeping K coefficients of a lighting vector (Ng 2003, section 5). With |c_i| the Euclidean norm of
+// coefficient i over the channels, the score is
+//   BASIS_SELECT_LINEAR     none: the first K in the basis's coarse-to-fine order (SH: index order; Haar: level by
+//                           level, all faces' scaling coefficients first): the linear approximation baseline
+//   BASIS_SELECT_MAGNITUDE  |c_i|                  (the best K-term approximation in L2 for an orthonormal basis)
+//   BASIS_SELECT_AREA       |c_i| * support_sr(i)  (the solid angle of the basis function's support: favours
+//                           coarse terms, whose reach over the transport is wider)
+//   BASIS_SELECT_TRANSPORT  |c_i| * w_i            (w: a transport summary, e.g. the mean |T_i| over vertices)
+// The basis's always-kept terms (Haar: the six face scaling coefficients) are kept first and count in K; ties in
+// score go to the earlier term in coarse-to-fine order, so the selection is deterministic.
+typedef enum basis_select_rule {
+    BASIS_SELECT_LINEAR,
+    BASIS_SELECT_MAGNITUDE,
+    BASIS_SELECT_AREA,
+    BASIS_SELECT_TRANSPORT,
+} basis_select_rule;
+
+typedef struct basis_desc {
+    basis_kind kind;
+    uint32_t cube_size; // R: texels per face side of the fields (Haar: a power of two, 8..128; SH: 1..512)
+    int sh_order;       // SH only: 1..SH_MAX_ORDER
+    const char *what;   // names the setting in error messages ("--cube-size", a cache file, ...)
+} basis_desc;
+
+typedef struct basis basis;
+typedef struct basis_ops {
+    const char *name;
+    // Fill b->coeff_count, b->support_sr, b->linear_order, b->always_kept after validating b->desc.
+    bn_result (*init)(basis *b);
+    void (*project)(const basis *b, basis_role role, const double *field, int channels, double *coeffs);
+    void (*reconstruct)(const basis *b, basis_role role, const double *coeffs, int channels, double *field);
+    // NULL: the basis cannot rotate (basis_rotate says so).
+    void (*rotate)(const basis *b, const double R[3][3], const double *in, int channels, double *out);
+    bool orthonormal; // dot = plain sum of products (else a Gram product; no such basis yet)
+} basis_ops;
+
+struct basis {
+    const basis_ops *ops;
+    basis_desc desc;
+    uint32_t cube_size;    // R
+    uint32_t texel_count;  // 6 R^2
+    uint32_t coeff_count;  // Haar: 6 R^2; SH: L^2
+    double *texel_sr;      // exact solid angle of texel (x, y), R^2 values (the same on every face), sums to 4pi/6
+    double *support_sr;    // per coefficient: solid angle of its basis function's support
+    uint32_t *linear_order;// coefficient indices, coarse to fine
+    uint32_t always_kept;  // the first always_kept entries of linear_order are always selected
+};
+
+// Validates the description (one error line naming desc->what and the problem, BN_EINPUT) and allocates.
+bn_result basis_init(basis *b, const basis_desc *desc);
+void basis_finish(basis *b);
+const char *basis_kind_name(basis_kind kind);
+// "sh" / "haar"; false on anything else (no logging).
+bool basis_kind_parse(const char *s, basis_kind *out);
+const char *basis_select_name(basis_select_rule rule);
+// "linear" / "magnitude" / "area" / "transport"; false on anything else (no logging).
+bool basis_select_parse(const char *s, basis_select_rule *out);
+
+// ---- fields -------------------------------------------------------------------------------------------------
+// RGB of a cube map whose face size is the basis's R (else one error line, BN_EINPUT); field holds 3 x 6R^2.
+bn_result basis_field_from_cubemap(const basis *b, const cubemap *c, const char *what, double *field);
+// A lat-long map resampled to the basis's cube (cubemap_from_latlong: solid-angle-weighted supersampling), RGB.
+bn_result basis_field_from_latlong(const basis *b, const image *ll, const char *what, double *field);
+// Unit direction through the centre of cube texel t (t = (f R + y) R + x) and its exact solid angle.
+void basis_texel_dir(const basis *b, uint32_t t, double dir[3]);
+double basis_texel_sr(const basis *b, uint32_t t);
+
+// ---- the operations -----------------------------------------------------------------------------------------
+// field (channels x 6R^2) -> coeffs (channels x coeff_count). channels 1..BASIS_MAX_CHANNELS.
+void basis_project(const basis *b, basis_role role, const double *field, int channels, double *coeffs);
+// coeffs -> the function's values at the texel centres (Haar: exact inverse of basis_project for either role;
+// SH: the expansion evaluated at each texel centre).
+void basis_reconstruct(const basis *b, basis_role role, const double *coeffs, int channels, double *field);
+// Keeps k coefficients of `coeffs` by `rule` and zeroes the others in place; kept[0 .. k) receives the kept
+// indices in ascending order (may be NULL). `weights` (coeff_count values, >= 0) only for BASIS_SELECT_TRANSPORT.
+// k outside [max(always_kept, 1), coeff_count], a missing weight vector or a negative or non-finite weight: one
+// error line naming `what`, BN_EINPUT, coeffs untouched.
+bn_result basis_select(const basis *b, basis_select_rule rule, uint32_t k, const double *weights, double *coeffs,
+                       int channels, uint32_t *kept, const char *what);
+// out[ch] = sum_i light[i, ch] * transport[i, transport_channels == 1 ? 0 : ch], summed in index order.
+// (Orthonormal bases only, which all implemented ones are; a Gram-matrix product would go here otherwise.)
+void basis_dot(const basis *b, const double *light, int channels, const double *transport, int transport_channels,
+               double *out);
+// The coefficients of g(w) = f(R^-1 w) (sh.h's rotation convention). A basis without rotation (Haar: the
+// rotated wavelets are not wavelets of the same cube) logs one error line naming `what` and returns BN_EINPUT:
+// rotate the map instead and project it again.
+bn_result basis_rotate(const basis *b, const double R[3][3], const double *in, int channels, double *out,
+                       const char *what);
+
+// ---- sparse rows (orthonormal bases) ---------------------------------------------------------------------------
+// A transport row stored sparse (basis_sparse.c): entries sorted by coefficient index; value[] the kept
+// coefficients in double; when bits > 0 also code[] with value ~ code * scale / q_max, q_max = 2^(bits-1) - 1.
+//
+// Thresholding (basis_row_sparsify) drops the smallest coefficients (by |c|, ties: the higher index first) for as
+// long as the dropped energy stays within energy_drop * E, E = sum c_i^2. So the dropped part d of row T has
+// ||d||_2 <= sqrt(energy_drop) ||T||_2 and, by Cauchy-Schwarz, changes any dot product by at most
+// ||L||_2 sqrt(energy_drop) ||T||_2.
+//
+// Quantization (basis_row_quantize): scale s = max |value| over the kept entries, rounded up to a float (so that
+// |value| / s <= 1 and no code clips), codes q_i = round(value_i q_max / s) in [-q_max, q_max]. The error of each
+// dequantized value is at most s / (2 q_max) (half a code step), hence
+//   |dot(L, value) - dot(L, dequantized)| <= (s / (2 q_max)) sum_kept |L_i|   (per channel),
+// and the row's L2 error is at most sqrt(count) s / (2 q_max). 8 bits: q_max = 127; 16 bits: q_max = 32767.
+typedef struct basis_sparse_row {
+    uint32_t count;
+    uint32_t *index;
+    double *value;
+    int bits;      // 0 (not quantized), 8 or 16
+    float scale;   // s (bits > 0)
+    int16_t *code; // bits > 0
+} basis_sparse_row;
+
+// A dense one-channel row (coeff_count values) -> sparse. energy_drop in [0, 1); 0 keeps every non-zero entry.
+bn_result basis_row_sparsify(const double *row, uint32_t coeff_count, double energy_drop, const char *what,
+                             basis_sparse_row *out);
+bn_result basis_row_quantize(basis_sparse_row *row, int bits, const char *what);
+void basis_row_finish(basis_sparse_row *row);
+static inline int basis_row_qmax(int bits) { return (1 << (bits - 1)) - 1; }
+// Bytes the row takes stored as 32-bit indices plus codes (or float values when not quantized) plus the scale.
+uint64_t basis_row_bytes(const basis_sparse_row *row);
+// out[ch] = sum over entries of v_e * light[index_e, ch], v_e the dequantized code when bits > 0, else value_e;
+// in entry order, in double. The relighting product of one vertex against a dense lighting vector (zero outside
+// the selected terms).
+void basis_row_dot(const basis_sparse_row *row, const double *light, int channels, double *out);
+// The error bound above for this row and lighting: (s / (2 q_max)) sum_entries |light[index_e, ch]|, per channel.
+void basis_row_quant_bound(const basis_sparse_row *row, const double *light, int channels, double *out);
+
+// The implementations (one file each). PRT code reaches them through basis_init only.
+extern const basis_ops basis_haar_ops;
+extern const basis_ops basis_sh_ops;
