@@ -404,6 +404,34 @@ static void test_sparse_rows(void)
     basis_finish(&b);
 }
 
+// The transport summary from sparse rows is the sum of |T_i| over the rows (exactly, unthresholded).
+static void test_transport_summary(void)
+{
+    basis b = make_haar(8);
+    uint32_t n = b.coeff_count;
+    double *rows = bn_xcalloc((size_t)3 * n, sizeof *rows), *sum = bn_xcalloc(n, sizeof *sum);
+    double occ[3] = {0, -1, 0};
+    for (int v = 0; v < 3; v++) {
+        double nrm[3];
+        random_dir(nrm);
+        double *t = transport_field(&b, nrm, occ);
+        basis_project(&b, BASIS_TRANSPORT, t, 1, rows + (size_t)v * n);
+        basis_sparse_row row;
+        BN_CHECK(basis_row_sparsify(rows + (size_t)v * n, n, 0, "row", &row) == BN_OK);
+        basis_row_add_abs(&row, sum);
+        basis_row_finish(&row);
+        free(t);
+    }
+    int ok = 1;
+    for (uint32_t i = 0; i < n; i++) {
+        double want = fabs(rows[i]) + fabs(rows[n + i]) + fabs(rows[2 * n + i]);
+        ok &= fabs(sum[i] - want) <= 1e-15 * want;
+    }
+    CHECK(ok, "summary = sum of |T_i| over the rows");
+    free(rows), free(sum);
+    basis_finish(&b);
+}
+
 static void test_bad_input(void)
 {
     uint32_t bad[] = {0, 4, 7, 12, 100, 256};
@@ -537,6 +565,7 @@ int main(void)
     test_select_rules();
     test_monotone();
     test_sparse_rows();
+    test_transport_summary();
     test_bad_input();
     test_latlong();
     test_sh_adapter();

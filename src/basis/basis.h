@@ -157,6 +157,9 @@ uint64_t basis_row_bytes(const basis_sparse_row *row);
 // in entry order, in double. The relighting product of one vertex against a dense lighting vector (zero outside
 // the selected terms).
 void basis_row_dot(const basis_sparse_row *row, const double *light, int channels, double *out);
+// The transport summary of BASIS_SELECT_TRANSPORT: sum[index_e] += |v_e| (v_e as in basis_row_dot) for every
+// entry; over all vertices, divided by their count, it is the mean |T_i| the rule weighs lighting terms by.
+void basis_row_add_abs(const basis_sparse_row *row, double *sum);
 // The error bound above for this row and lighting: (s / (2 q_max)) sum_entries |light[index_e, ch]|, per channel.
 void basis_row_quant_bound(const basis_sparse_row *row, const double *light, int channels, double *out);
 

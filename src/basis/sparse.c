@@ -121,6 +121,12 @@ void basis_row_dot(const basis_sparse_row *row, const double *light, int channel
     }
 }
 
+void basis_row_add_abs(const basis_sparse_row *row, double *sum)
+{
+    double step = row->bits ? (double)row->scale / basis_row_qmax(row->bits) : 0;
+    for (uint32_t e = 0; e < row->count; e++) sum[row->index[e]] += row->bits ? fabs(row->code[e] * step) : fabs(row->value[e]);
+}
+
 void basis_row_quant_bound(const basis_sparse_row *row, const double *light, int channels, double *out)
 {
     BN_CHECK(row->bits && channels >= 1 && channels <= BASIS_MAX_CHANNELS);
