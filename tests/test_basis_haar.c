@@ -311,7 +311,6 @@ static void test_monotone(void)
         if (ks[q] == n) CHECK(e == 0 && approx == full, "all terms: the unthresholded row, exactly");
     }
     CHECK(mono, "transport row error non-increasing in K");
-    (void)lnorm;
     free(l), free(t), free(lc), free(tc), free(k_c), free(rec), free(w);
     basis_finish(&b);
 }
