@@ -42,7 +42,7 @@ bn_result app_open_env(const scene *s, const char *env_spec, uint32_t env_width,
     return envmap_open(spec, env_width, env);
 }
 
-bn_result app_check_outputs(const char *exr_path)
+bn_result app_check_outputs(const char *exr_path, const char *const *inputs, int input_count)
 {
     if (!path_has_extension(exr_path, ".exr")) {
         log_error("%s: the output must be an .exr file", exr_path);
@@ -50,7 +50,10 @@ bn_result app_check_outputs(const char *exr_path)
     }
     char png[4096];
     path_replace_extension(exr_path, ".png", png, sizeof png);
-    bn_result r = out_file_check(exr_path, g_cli.force);
+    bn_result r = BN_OK;
+    for (int i = 0; i < input_count && !r; i++)
+        if (!(r = out_file_not_input(exr_path, inputs[i]))) r = out_file_not_input(png, inputs[i]);
+    if (!r) r = out_file_check(exr_path, g_cli.force);
     return r ? r : out_file_check(png, g_cli.force);
 }
 
@@ -62,9 +65,22 @@ bn_result app_write_outputs(const char *exr_path, const image *img, const exr_la
     exr_layer layers[16] = {{.name = "", .channels = 4, .data = img->px}};
     int n = 1;
     for (int i = 0; i < aov_count && n < 16; i++) layers[n++] = aovs[i];
-    bn_result r = exr_write_layers(exr_path, img->width, img->height, layers, n, half ? IMAGE_PIXEL_HALF : IMAGE_PIXEL_FLOAT,
-                                   g_cli.force);
-    if (!r) r = png_write_preview(png, img, exposure_ev, g_cli.force);
-    if (!r) log_verbose("wrote %s and %s", exr_path, png);
+    // One set: both files are written under temporary names first, then renamed together (out_file_commit_set), so
+    // a failure of either (a full disk) leaves neither.
+    out_file set[2];
+    bn_result r = out_file_begin(&set[0], exr_path, g_cli.force);
+    if (r) return r;
+    if ((r = out_file_begin(&set[1], png, g_cli.force))) {
+        out_file_abort(&set[0]);
+        return r;
+    }
+    r = exr_write_layers(set[0].tmp_path, img->width, img->height, layers, n, half ? IMAGE_PIXEL_HALF : IMAGE_PIXEL_FLOAT, true);
+    if (!r) r = png_write_preview(set[1].tmp_path, img, exposure_ev, true);
+    if (r) {
+        out_file_abort(&set[0]);
+        out_file_abort(&set[1]);
+        return r;
+    }
+    if (!(r = out_file_commit_set(set, 2))) log_verbose("wrote %s and %s", exr_path, png);
     return r;
 }

@@ -20,8 +20,9 @@ bn_result app_open_scene(const char *arg, scene *s);
 bn_result app_open_env(const scene *s, const char *env_spec, uint32_t env_width, image *env, char *spec_out, size_t cap);
 
 // Writes an HDR render: FILE.exr (float or half) with the main RGBA layer and any extra layers (AOVs such as
-// "direct", "indirect", "variance"), plus FILE.png next to it (the preview of the main layer).
+// "direct", "indirect", "variance"), plus FILE.png next to it (the preview of the main layer): both or neither.
 bn_result app_write_outputs(const char *exr_path, const image *img, const exr_layer *aovs, int aov_count, bool half,
                             float exposure_ev);
-// Refuses early (before rendering) when the outputs exist without --force or their folder is missing.
-bn_result app_check_outputs(const char *exr_path);
+// Refuses early (before rendering) when the outputs exist without --force, their folder is missing or takes no
+// files, or one of them is one of the command's inputs.
+bn_result app_check_outputs(const char *exr_path, const char *const *inputs, int input_count);

@@ -6,6 +6,7 @@
 #include "app/app.h"
 #include "app/commands.h"
 #include "app/render.h"
+#include "core/json.h"
 #include "core/util.h"
 #include "image/envmap.h"
 
@@ -41,35 +42,107 @@ static int cmd_scenes(int argc, char **argv)
 }
 
 // ---- bounce info SCENE --------------------------------------------------------------------------------------
-static int cmd_info(int argc, char **argv)
+static const char *const light_types[] = {"directional", "point", "spot"};
+
+static void json_vec3(json_writer *j, const char *key, const float v[3])
 {
-    static const cli_command c = {.name = "info", .usage = "[SCENE]", .summary = "print what a scene contains",
-                                  .options = no_opts, .max_positional = 1};
-    const char *pos[1];
-    int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
-    if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
-    scene s;
-    bn_result r = app_open_scene(npos ? pos[0] : NULL, &s);
-    if (r) return exit_code(r);
-    printf("scene %s\n  %u vertices, %u triangles, %u surfaces, %u materials, %u textures, %u lights, %u cameras\n", s.name,
-           s.vertex_count, s.index_count / 3, s.surface_count, s.material_count, s.texture_count, s.light_count, s.camera_count);
-    printf("  bounds (%g, %g, %g) .. (%g, %g, %g) m\n", s.bounds_min[0], s.bounds_min[1], s.bounds_min[2], s.bounds_max[0],
-           s.bounds_max[1], s.bounds_max[2]);
-    static const char *types[] = {"directional", "point", "spot"};
-    for (uint32_t i = 0; i < s.light_count; i++) {
-        const scene_light *l = &s.lights[i];
-        printf("  light %u '%s': %s, %g %s, colour (%g, %g, %g)", i, l->name, types[l->type], l->intensity,
+    json_key(j, key);
+    json_array_begin(j);
+    for (int i = 0; i < 3; i++) json_number(j, v[i]);
+    json_array_end(j);
+}
+
+// The same facts as the text, one JSON object: counts, bounds, every light and camera, the environment.
+static void info_json(const scene *s)
+{
+    json_writer j;
+    json_begin(&j, stdout, true);
+    json_object_begin(&j);
+    json_kstring(&j, "scene", s->name);
+    json_kint(&j, "vertices", s->vertex_count);
+    json_kint(&j, "triangles", s->index_count / 3);
+    json_kint(&j, "surfaces", s->surface_count);
+    json_kint(&j, "materials", s->material_count);
+    json_kint(&j, "textures", s->texture_count);
+    json_vec3(&j, "bounds_min_m", s->bounds_min);
+    json_vec3(&j, "bounds_max_m", s->bounds_max);
+    json_key(&j, "lights");
+    json_array_begin(&j);
+    for (uint32_t i = 0; i < s->light_count; i++) {
+        const scene_light *l = &s->lights[i];
+        json_object_begin(&j);
+        json_kstring(&j, "name", l->name);
+        json_kstring(&j, "type", light_types[l->type]);
+        json_knumber(&j, "intensity", l->intensity);
+        json_kstring(&j, "unit", l->type == SCENE_LIGHT_DIRECTIONAL ? "lux" : "cd");
+        json_vec3(&j, "color", l->color);
+        if (l->type != SCENE_LIGHT_DIRECTIONAL) json_vec3(&j, "position_m", l->position);
+        if (l->type != SCENE_LIGHT_POINT) json_vec3(&j, "direction", l->direction);
+        if (l->type == SCENE_LIGHT_SPOT) {
+            json_knumber(&j, "inner_cone_deg", l->inner_cone * 57.29578f);
+            json_knumber(&j, "outer_cone_deg", l->outer_cone * 57.29578f);
+        }
+        json_object_end(&j);
+    }
+    json_array_end(&j);
+    json_key(&j, "cameras");
+    json_array_begin(&j);
+    for (uint32_t i = 0; i < s->camera_count; i++) {
+        json_object_begin(&j);
+        json_kstring(&j, "name", s->cameras[i].name);
+        json_kstring(&j, "type", s->cameras[i].type == SCENE_CAMERA_PERSPECTIVE ? "perspective" : "orthographic");
+        json_object_end(&j);
+    }
+    json_array_end(&j);
+    json_key(&j, "environment");
+    if (s->environment[0]) json_string(&j, s->environment);
+    else json_null(&j);
+    json_object_end(&j);
+    json_end(&j);
+}
+
+static void info_text(const scene *s)
+{
+    printf("scene %s\n  %u vertices, %u triangles, %u surfaces, %u materials, %u textures, %u lights, %u cameras\n", s->name,
+           s->vertex_count, s->index_count / 3, s->surface_count, s->material_count, s->texture_count, s->light_count,
+           s->camera_count);
+    printf("  bounds (%g, %g, %g) .. (%g, %g, %g) m\n", s->bounds_min[0], s->bounds_min[1], s->bounds_min[2], s->bounds_max[0],
+           s->bounds_max[1], s->bounds_max[2]);
+    for (uint32_t i = 0; i < s->light_count; i++) {
+        const scene_light *l = &s->lights[i];
+        printf("  light %u '%s': %s, %g %s, colour (%g, %g, %g)", i, l->name, light_types[l->type], l->intensity,
                l->type == SCENE_LIGHT_DIRECTIONAL ? "lux" : "cd", l->color[0], l->color[1], l->color[2]);
         if (l->type != SCENE_LIGHT_DIRECTIONAL) printf(", at (%g, %g, %g)", l->position[0], l->position[1], l->position[2]);
         if (l->type != SCENE_LIGHT_POINT) printf(", towards (%g, %g, %g)", l->direction[0], l->direction[1], l->direction[2]);
         if (l->type == SCENE_LIGHT_SPOT) printf(", cone %.1f/%.1f deg", l->inner_cone * 57.29578f, l->outer_cone * 57.29578f);
         printf("\n");
     }
-    for (uint32_t i = 0; i < s.camera_count; i++)
-        printf("  camera %u '%s': %s\n", i, s.cameras[i].name,
-               s.cameras[i].type == SCENE_CAMERA_PERSPECTIVE ? "perspective" : "orthographic");
-    if (s.environment[0]) printf("  environment: %s\n", s.environment);
+    for (uint32_t i = 0; i < s->camera_count; i++)
+        printf("  camera %u '%s': %s\n", i, s->cameras[i].name,
+               s->cameras[i].type == SCENE_CAMERA_PERSPECTIVE ? "perspective" : "orthographic");
+    if (s->environment[0]) printf("  environment: %s\n", s->environment);
+}
+
+static int cmd_info(int argc, char **argv)
+{
+    static bool json;
+    static const cli_option opts[] = {{"json", NULL, "print one JSON object instead of text", OPT_FLAG, &json}, {NULL}};
+    static const cli_command c = {.name = "info", .usage = "[SCENE]", .summary = "print what a scene contains",
+                                  .options = opts, .max_positional = 1};
+    json = false;
+    const char *pos[1];
+    int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
+    if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
+    scene s;
+    bn_result r = app_open_scene(npos ? pos[0] : NULL, &s);
+    if (r) return exit_code(r);
+    if (json) info_json(&s);
+    else info_text(&s);
     scene_free(&s);
+    if (fflush(stdout) != 0) {
+        log_error("info: cannot write the output");
+        return EXIT_FAIL;
+    }
     return EXIT_OK;
 }
 
@@ -97,11 +170,10 @@ static int cmd_env(int argc, char **argv)
         log_error("env: --out FILE.exr is required");
         return EXIT_USAGE;
     }
-    bn_result r = out_file_check(out, g_cli.force);
+    image img; // the input first: a missing map is reported as missing, whatever exists at --out
+    bn_result r = envmap_open(pos[0], (uint32_t)width, &img);
     if (r) return exit_code(r);
-    image img;
-    if ((r = envmap_open(pos[0], (uint32_t)width, &img))) return exit_code(r);
-    r = exr_write(out, &img, IMAGE_PIXEL_FLOAT, g_cli.force);
+    if (!(r = out_file_not_input(out, pos[0]))) r = exr_write(out, &img, IMAGE_PIXEL_FLOAT, g_cli.force);
     image_free(&img);
     return exit_code(r);
 }
@@ -125,7 +197,7 @@ static int cmd_export_scene(int argc, char **argv)
     scene s;
     bn_result r = app_open_scene(pos[0], &s);
     if (r) return exit_code(r);
-    r = scene_write_gltf(&s, out, g_cli.force);
+    if (!(r = out_file_not_input(out, pos[0]))) r = scene_write_gltf(&s, out, g_cli.force);
     scene_free(&s);
     return exit_code(r);
 }

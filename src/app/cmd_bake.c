@@ -60,18 +60,23 @@ int cmd_bake(int argc, char **argv)
         log_error("bake: --max-edge %s: expected a length in metres (0 = no subdivision) or auto", max_edge);
         return EXIT_USAGE;
     }
+    // The input first, then everything that can refuse the bake (the subdivision's budget, the output: an input,
+    // existing, or a folder that takes no file), all before the GPU starts and the bake runs.
     bn_result r = prt_settings_check(&s, "bake");
     if (r) return exit_code(r);
-    if (out && (r = out_file_check(out, g_cli.force))) return exit_code(r);
     scene sc;
     if ((r = app_open_scene(pos[0], &sc))) return exit_code(r);
     char path[1024];
+    if ((r = prt_mesh_check_budget(&sc, prt_settings_edge_m(&s, &sc), s.max_vertices))) {
+        scene_free(&sc);
+        return exit_code(r);
+    }
     if (out) {
         snprintf(path, sizeof path, "%s", out);
+        if (!(r = out_file_not_input(out, pos[0]))) r = out_file_check(out, g_cli.force);
     } else if (!prt_cache_default_path(&sc, &s, path, sizeof path)) {
         log_error("bake: no cache folder (set BOUNCE_CACHE_DIR or HOME), and no --out FILE");
-        scene_free(&sc);
-        return EXIT_USAGE;
+        r = BN_EINPUT;
     } else if (!g_cli.force) {
         prt_data have;
         char why[256];
@@ -82,6 +87,11 @@ int cmd_bake(int argc, char **argv)
             return EXIT_OK;
         }
     }
+    if (!r && !out) r = out_file_check(path, true); // the cache folder: bounce's own, a stale file there is replaced
+    if (r) {
+        scene_free(&sc);
+        return exit_code(r);
+    }
     gpu_context ctx;
     if ((r = app_gpu_init(&ctx, false, NULL, 0))) {
         scene_free(&sc);
@@ -89,9 +99,9 @@ int cmd_bake(int argc, char **argv)
     }
     prt_data d;
     prt_bake_stats st;
-    r = prt_bake_scene(&ctx, &sc, &s, NULL, &d, &st);
+    bool baked = !(r = prt_bake_scene(&ctx, &sc, &s, NULL, &d, &st));
     // The default location is bounce's own folder: a stale or corrupt file there is replaced.
-    if (!r) r = prt_cache_write(path, &d, g_cli.force || !out);
+    if (baked) r = prt_cache_write(path, &d, g_cli.force || !out);
     if (!r) {
         struct stat fs;
         long long bytes = stat(path, &fs) == 0 ? (long long)fs.st_size : -1;
@@ -133,8 +143,8 @@ int cmd_bake(int argc, char **argv)
             printf("cache       %s: %lld bytes, %zu bytes of transport per vertex (%s)\n", path, bytes, per_vertex,
                    prt_encoding_name(s.encoding));
         }
-        prt_data_free(&d);
     }
+    if (baked) prt_data_free(&d); // also when the cache could not be written
     int code = app_gpu_finish(&ctx, exit_code(r));
     scene_free(&sc);
     return code;

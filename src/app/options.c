@@ -17,7 +17,54 @@ static const cli_option global_options[] = {
     {NULL},
 };
 
-static void print_option(const cli_option *o)
+// The options the last cli_parse saw, by target.
+#define MAX_GIVEN 64
+static const void *given[MAX_GIVEN];
+static int given_count;
+
+bool cli_given(const void *target)
+{
+    for (int i = 0; i < given_count; i++)
+        if (given[i] == target) return true;
+    return false;
+}
+
+bool cli_word_in(const char *list, const char *w)
+{
+    size_t n = strlen(w);
+    for (const char *p = list; p && *p;) {
+        while (*p == ' ') p++;
+        size_t k = strcspn(p, " ");
+        if (k == n && !strncmp(p, w, n)) return true;
+        p += k;
+    }
+    return false;
+}
+
+// "raster and rsm" from "raster rsm" (and "a, b and c" for three).
+static void scope_words(const char *scope, char *out, size_t cap)
+{
+    int words = 0, at = 0;
+    for (const char *p = scope; *p;) {
+        while (*p == ' ') p++;
+        if (!*p) break;
+        words++;
+        p += strcspn(p, " ");
+    }
+    out[0] = 0;
+    for (const char *p = scope; *p && (size_t)at < cap;) {
+        while (*p == ' ') p++;
+        if (!*p) break;
+        size_t k = strcspn(p, " ");
+        const char *sep = !at ? "" : at + 1 == words ? " and " : ", ";
+        size_t len = strlen(out);
+        snprintf(out + len, cap - len, "%s%.*s", sep, (int)k, p);
+        at++;
+        p += k;
+    }
+}
+
+static void print_option(const cli_option *o, const cli_option *variant, bool in_group)
 {
     char left[64];
     snprintf(left, sizeof left, "--%s%s%s", o->name, o->arg ? " " : "", o->arg ? o->arg : "");
@@ -27,6 +74,12 @@ static void print_option(const cli_option *o)
         for (int i = 0; o->choices[i]; i++) printf("%s%s", i ? "|" : "", o->choices[i]);
         printf(")");
     }
+    // Under a heading ("--method path") the scope is the heading unless it names more.
+    if (o->scope && variant && (!in_group || strchr(o->scope, ' '))) {
+        char w[128];
+        scope_words(o->scope, w, sizeof w);
+        printf(" [--%s %s]", variant->name, w);
+    }
     printf("\n");
 }
 
@@ -35,13 +88,13 @@ void cli_print_help(const cli_command *cmd)
     printf("usage: bounce %s [options] %s\n  %s\n", cmd->name, cmd->usage ? cmd->usage : "", cmd->summary);
     if (cmd->details) printf("\n%s\n", cmd->details);
     printf("\noptions:\n");
-    for (const cli_option *o = cmd->options; o && o->name; o++) print_option(o);
+    for (const cli_option *o = cmd->options; o && o->name; o++) print_option(o, cmd->variant, false);
     for (int g = 0; cmd->more_options && cmd->more_options[g]; g++) {
         printf("\n%s:\n", cmd->more_titles && cmd->more_titles[g] ? cmd->more_titles[g] : "more options");
-        for (const cli_option *o = cmd->more_options[g]; o->name; o++) print_option(o);
+        for (const cli_option *o = cmd->more_options[g]; o->name; o++) print_option(o, cmd->variant, true);
     }
     printf("\ncommon options:\n");
-    for (const cli_option *o = global_options; o->name; o++) print_option(o);
+    for (const cli_option *o = global_options; o->name; o++) print_option(o, NULL, false);
 }
 
 static const cli_option *find(const cli_option *list, const char *name, size_t n)
@@ -118,13 +171,37 @@ static bool set_value(const cli_command *cmd, const cli_option *o, const char *v
     return false;
 }
 
+// Refuses an option given under a variant it does not apply to (one line, naming both).
+static bool check_scopes(const cli_command *cmd, const cli_option *const *seen, int nseen)
+{
+    if (!cmd->variant) return true;
+    const char *active = cmd->variant->choices[*(const int *)cmd->variant->target];
+    for (int i = 0; i < nseen; i++) {
+        const cli_option *o = seen[i];
+        if (!o->scope || cli_word_in(o->scope, active)) continue;
+        char w[128];
+        scope_words(o->scope, w, sizeof w);
+        log_error("%s: --%s applies to --%s %s only (this %s uses --%s %s)", cmd->name, o->name, cmd->variant->name, w,
+                  cmd->name, cmd->variant->name, active);
+        return false;
+    }
+    return true;
+}
+
 int cli_parse(const cli_command *cmd, int argc, char **argv, const char **pos, int *npos)
 {
     *npos = 0;
+    given_count = 0;
+    const cli_option *seen[MAX_GIVEN];
+    int nseen = 0;
     bool only_positional = false;
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i];
         if (only_positional || a[0] != '-' || !a[1]) {
+            if (!*a) { // `render ''` is a mistake, not the default scene
+                log_error("%s: empty argument '' (see bounce %s --help)", cmd->name, cmd->name);
+                return 2;
+            }
             if (*npos >= cmd->max_positional) {
                 log_error("%s: unexpected argument '%s' (see bounce %s --help)", cmd->name, a, cmd->name);
                 return 2;
@@ -168,6 +245,8 @@ int cli_parse(const cli_command *cmd, int argc, char **argv, const char **pos, i
         }
         if (!set_value(cmd, o, v)) return 2;
         if (o->was_set) *o->was_set = true;
+        if (nseen < MAX_GIVEN) seen[nseen++] = o;
+        if (given_count < MAX_GIVEN) given[given_count++] = o->target;
     }
     if (g_cli.help) {
         cli_print_help(cmd);
@@ -177,6 +256,7 @@ int cli_parse(const cli_command *cmd, int argc, char **argv, const char **pos, i
         log_error("%s: missing argument %s (see bounce %s --help)", cmd->name, cmd->usage ? cmd->usage : "", cmd->name);
         return 2;
     }
+    if (!check_scopes(cmd, seen, nseen)) return 2;
     log_set_verbose(g_cli.verbose);
     return 0;
 }

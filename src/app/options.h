@@ -24,6 +24,10 @@ typedef struct cli_option {
     double lo, hi;
     const char *const *choices;
     bool *was_set;                 // optional: set when the option appears
+    // The variants of the command it applies to (values of the command's `variant` option, e.g. render's --method),
+    // space-separated: "path", "raster rsm". NULL: every variant. Given under another variant, it is refused with
+    // "--spp applies to --method path only (this render uses --method raster)" and exit code 2.
+    const char *scope;
 } cli_option;
 
 // Options every command takes (filled by cli_parse).
@@ -43,9 +47,14 @@ typedef struct cli_command {
     // More option lists (e.g. one per rendering method), NULL-terminated; each list ends with name == NULL.
     const cli_option *const *more_options;
     const char *const *more_titles; // help heading of each extra list
+    const cli_option *variant;     // the OPT_CHOICE option whose value picks the variant the scopes name (may be NULL)
 } cli_command;
 
 // Parses argv (after the command name). Returns 0 to run, 1 after printing --help (exit 0), 2 on a usage
 // error (one line printed). Positional arguments are returned in pos[0..*npos).
 int cli_parse(const cli_command *cmd, int argc, char **argv, const char **pos, int *npos);
 void cli_print_help(const cli_command *cmd);
+// Whether the last cli_parse saw the option whose target is `target` on the command line.
+bool cli_given(const void *target);
+// Whether word `w` is one of the space-separated words of `list`.
+bool cli_word_in(const char *list, const char *w);

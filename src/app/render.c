@@ -30,9 +30,9 @@ static const cli_option render_opts[] = {
     {"camera", "N", "use the scene's camera N (default: its first, or a view fitted to the scene)", OPT_INT, &opt.camera, 0, 1e6},
     {"exposure", "EV", "exposure of the PNG preview in stops (default 0)", OPT_FLOAT, &opt.exposure, -30, 30},
     {"half", NULL, "write half-float EXR (default float)", OPT_FLAG, &opt.half},
-    {"shadow-size", "N", "shadow map texels per side (default 1024)", OPT_INT, &opt.shadow_size, 16, 16384},
-    {"pcf", "R", "shadow filter radius in texels: (2R+1)^2 taps (default 1)", OPT_INT, &opt.pcf_radius, 0, 8},
-    {"no-shadows", NULL, "direct light without shadows", OPT_FLAG, &opt.no_shadows},
+    {"shadow-size", "N", "shadow map texels per side (default 1024)", OPT_INT, &opt.shadow_size, 16, 16384, .scope = "raster rsm"},
+    {"pcf", "R", "shadow filter radius in texels: (2R+1)^2 taps (default 1)", OPT_INT, &opt.pcf_radius, 0, 8, .scope = "raster rsm"},
+    {"no-shadows", NULL, "direct light without shadows", OPT_FLAG, &opt.no_shadows, .scope = "raster rsm"},
     {NULL},
 };
 
@@ -46,6 +46,7 @@ static cli_command render_cmd = {
     .max_positional = 1,
     .more_options = method_options,
     .more_titles = method_titles,
+    .variant = &render_opts[0],
 };
 
 int cmd_render(int argc, char **argv)
@@ -75,10 +76,11 @@ int cmd_render(int argc, char **argv)
     int pr = cli_parse(&render_cmd, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
 
-    bn_result r = app_check_outputs(opt.out);
-    if (r) return exit_code(r);
+    // Inputs first (a missing scene is reported as missing, whatever exists at --out), then the method's own checks,
+    // then the outputs, all before the GPU starts.
     scene s;
-    if ((r = app_open_scene(npos ? pos[0] : NULL, &s))) return exit_code(r);
+    bn_result r = app_open_scene(npos ? pos[0] : NULL, &s);
+    if (r) return exit_code(r);
     image env;
     char spec[512];
     if ((r = app_open_env(&s, opt.env, 1024, &env, spec, sizeof spec))) {
@@ -87,7 +89,9 @@ int cmd_render(int argc, char **argv)
     }
     render_job job = {.scene = &s, .env = env.px ? &env : NULL, .env_spec = spec, .opt = &opt};
     sh_rotation_matrix_euler_deg(opt.rotate[0], opt.rotate[1], opt.rotate[2], job.env_rotation);
-    if ((r = camera_from_scene(&s, (int)opt.camera, opt.size[0], opt.size[1], &job.camera))) {
+    const char *inputs[] = {npos ? pos[0] : NULL, spec};
+    if ((r = camera_from_scene(&s, (int)opt.camera, opt.size[0], opt.size[1], &job.camera)) ||
+        (methods[method]->check && (r = methods[method]->check(&job))) || (r = app_check_outputs(opt.out, inputs, 2))) {
         image_free(&env);
         scene_free(&s);
         return exit_code(r);

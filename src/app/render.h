@@ -43,11 +43,13 @@ typedef struct render_job {
 
 // A rendering method: its own file defines `const render_method render_method_<name>` and is listed once in
 // RENDER_METHODS (render.c). Its options (if any) appear under their own heading in `bounce render --help`;
-// `reset` restores their defaults before parsing.
+// `reset` restores their defaults before parsing; `check` (may be NULL) refuses bad or inapplicable values once the
+// scene and environment are loaded (job->scene, job->env), before any output is reserved or GPU work starts.
 typedef struct render_method {
     const char *name;
     const char *summary;
     bn_result (*run)(render_job *job);
+    bn_result (*check)(const render_job *job);
     const cli_option *options;
     void (*reset)(void);
 } render_method;
@@ -60,7 +62,10 @@ extern const render_method render_method_prt;
 // into *out (RGBA float at the camera's size); light_only: the environment's light alone (no background, no
 // emission), what --method rsm adds to its image. Adds its GPU scopes and wall time to the job.
 bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out);
-// The same options checked without rendering: a method that adds PRT refuses bad values before its own work.
-bn_result render_prt_check_options(void);
+// The same options checked without rendering (with the bake's vertex budget for job's scene): a method that adds
+// PRT refuses bad values before its own work.
+bn_result render_prt_check_options(const render_job *job);
+// The first --method prt option given on the command line, NULL when none was.
+const char *render_prt_given_option(void);
 
 int cmd_render(int argc, char **argv);

@@ -17,21 +17,21 @@ static struct {
 static const char *const brdf_names[] = {"lambert", "glossy", NULL};
 
 static const cli_option path_options[] = {
-    {"spp", "N", "samples per pixel (default 64; the variance layer needs N >= 2)", OPT_INT, &path_opt.spp, 1, 1 << 24},
+    {"spp", "N", "samples per pixel (default 64; the variance layer needs N >= 2)", OPT_INT, &path_opt.spp, 1, 1 << 24, .scope = "path"},
     {"bounces", "B", "indirect bounces: 0 = direct light with shadows only, B = at most B, inf or -1 = unlimited "
-                     "with Russian roulette (default inf)", OPT_STRING, &path_opt.bounces},
+                     "with Russian roulette (default inf)", OPT_STRING, &path_opt.bounces, .scope = "path"},
     {"seed", "S", "random seed (default 0): the same command and seed give the same image bit for bit", OPT_INT,
-     &path_opt.seed, 0, 9007199254740991.0},
+     &path_opt.seed, 0, 9007199254740991.0, .scope = "path"},
     {"jitter", NULL, "sample uniformly over each pixel (a box filter) instead of at its centre like the raster methods",
-     OPT_FLAG, &path_opt.jitter},
+     OPT_FLAG, &path_opt.jitter, .scope = "path"},
     {"strategy", "S", "how emitters and the environment are reached: mis (light and BSDF sampling, power heuristic; "
-                      "default), light, bsdf", OPT_CHOICE, &path_opt.strategy, 0, 0, path_strategy_names},
+                      "default), light, bsdf", OPT_CHOICE, &path_opt.strategy, 0, 0, path_strategy_names, .scope = "path"},
     {"brdf", "B", "lambert (base colour / pi, as the raster methods; default) or glossy (scene/brdf.h: Lambert + "
                   "normalised Phong from metallic and roughness, the BRDF of PRT's glossy transport)", OPT_CHOICE,
-     &path_opt.brdf, 0, 0, brdf_names},
+     &path_opt.brdf, 0, 0, brdf_names, .scope = "path"},
     {"diagnostic", "D", "none (default) or rsm: one bounce of spot/directional light from directly lit surfaces with "
                         "the visibility of the indirect segment ignored, indirect radiance only (what RSM approximates)",
-     OPT_CHOICE, &path_opt.diagnostic, 0, 0, path_mode_names},
+     OPT_CHOICE, &path_opt.diagnostic, 0, 0, path_mode_names, .scope = "path"},
     {NULL},
 };
 
@@ -56,6 +56,13 @@ static bn_result parse_bounces(const char *s, int *out)
     }
     *out = (int)v;
     return BN_OK;
+}
+
+static bn_result path_check(const render_job *job)
+{
+    (void)job;
+    int bounces;
+    return parse_bounces(path_opt.bounces, &bounces);
 }
 
 static bn_result render_path(render_job *job)
@@ -94,6 +101,7 @@ const render_method render_method_path = {
     .name = "path",
     .summary = "Monte Carlo path tracing (the reference): Lambert, emission, environment and punctual lights, MIS",
     .run = render_path,
+    .check = path_check,
     .options = path_options,
     .reset = path_reset,
 };

@@ -19,20 +19,20 @@ static struct {
 } o;
 
 static const cli_option prt_options[] = {
-    {"order", "L", "SH order: L bands, L^2 coefficients (default 3; 1..10 diffuse, 1..5 glossy)", OPT_INT, &o.order, 1, PRT_MAX_ORDER},
+    {"order", "L", "SH order: L bands, L^2 coefficients (default 3; 1..10 diffuse, 1..5 glossy)", OPT_INT, &o.order, 1, PRT_MAX_ORDER, .scope = "prt rsm"},
     {"transport", "T[:B]", "unshadowed, shadowed (default), interreflected or glossy; :B bounces of interreflection "
-     "(interreflected: default 2; glossy: default 0)", OPT_STRING, &o.transport},
-    {"rays", "S", "stratified directions per vertex for the bake (default 1024)", OPT_INT, &o.rays, 1, PRT_MAX_RAYS},
+     "(interreflected: default 2; glossy: default 0)", OPT_STRING, &o.transport, .scope = "prt rsm"},
+    {"rays", "S", "stratified directions per vertex for the bake (default 1024)", OPT_INT, &o.rays, 1, PRT_MAX_RAYS, .scope = "prt rsm"},
     {"max-edge", "M|auto", "subdivide the bake mesh to edges of at most M metres (default auto: scene diagonal / 32; 0: none)",
-     OPT_STRING, &o.max_edge},
-    {"max-vertices", "N", "vertex budget of the subdivision (default none)", OPT_INT, &o.max_vertices, 0, 1 << 28},
-    {"bake-seed", "N", "seed of the bake's jitter (default 1)", OPT_INT, &o.seed, 0, 4294967295.0},
+     OPT_STRING, &o.max_edge, .scope = "prt rsm"},
+    {"max-vertices", "N", "vertex budget of the subdivision (default none)", OPT_INT, &o.max_vertices, 0, 1 << 28, .scope = "prt rsm"},
+    {"bake-seed", "N", "seed of the bake's jitter (default 1)", OPT_INT, &o.seed, 0, 4294967295.0, .scope = "prt rsm"},
     {"window", "W", "window on the lighting against ringing: none (default), hann[:w], lanczos[:w], sloan[:lambda], auto",
-     OPT_STRING, &o.window},
-    {"shading", "vertex|pixel", "per-vertex (default) or per-pixel shading", OPT_CHOICE, &o.shading, 0, 0, shading_choices},
-    {"cache", "FILE", "transport cache to use (default: the cache folder, see docs/prt.md)", OPT_STRING, &o.cache},
-    {"rebake", NULL, "bake even when the cache matches", OPT_FLAG, &o.rebake},
-    {"compact", NULL, "store the transport as half floats", OPT_FLAG, &o.compact},
+     OPT_STRING, &o.window, .scope = "prt rsm"},
+    {"shading", "vertex|pixel", "per-vertex (default) or per-pixel shading", OPT_CHOICE, &o.shading, 0, 0, shading_choices, .scope = "prt rsm"},
+    {"cache", "FILE", "transport cache to use (default: the cache folder, see docs/prt.md)", OPT_STRING, &o.cache, .scope = "prt rsm"},
+    {"rebake", NULL, "bake even when the cache matches", OPT_FLAG, &o.rebake, .scope = "prt rsm"},
+    {"compact", NULL, "store the transport as half floats", OPT_FLAG, &o.compact, .scope = "prt rsm"},
     {NULL},
 };
 
@@ -110,11 +110,19 @@ static bn_result checked_settings(prt_settings *s, bool *bounces_given)
     return r;
 }
 
-bn_result render_prt_check_options(void)
+bn_result render_prt_check_options(const render_job *job)
 {
     prt_settings s;
     bool bounces_given;
-    return checked_settings(&s, &bounces_given);
+    bn_result r = checked_settings(&s, &bounces_given);
+    return r ? r : prt_mesh_check_budget(job->scene, prt_settings_edge_m(&s, job->scene), s.max_vertices);
+}
+
+const char *render_prt_given_option(void)
+{
+    for (const cli_option *p = prt_options; p->name; p++)
+        if (cli_given(p->target)) return p->name;
+    return NULL;
 }
 
 bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out)
@@ -180,6 +188,7 @@ const render_method render_method_prt = {
     .name = "prt",
     .summary = "precomputed radiance transfer: baked SH transport (cached) relit by the environment's SH projection",
     .run = render_prt,
+    .check = render_prt_check_options,
     .options = prt_options,
     .reset = prt_reset,
 };

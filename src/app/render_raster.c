@@ -10,7 +10,7 @@ static struct {
 } raster_opt;
 
 static const cli_option raster_options[] = {
-    {"no-ambient", NULL, "leave out the environment's unshadowed SH irradiance", OPT_FLAG, &raster_opt.no_ambient},
+    {"no-ambient", NULL, "leave out the environment's unshadowed SH irradiance", OPT_FLAG, &raster_opt.no_ambient, .scope = "raster"},
     {NULL},
 };
 

@@ -18,19 +18,19 @@ static struct {
 } rsm_opt;
 
 static const cli_option rsm_options[] = {
-    {"rsm-size", "N", "reflective shadow map texels per side (default 256)", OPT_INT, &rsm_opt.rsm_size, 16, RSM_MAX_SIZE},
-    {"samples", "N|all", "RSM texels gathered per pixel and light (default 160), or all: every texel", OPT_STRING, &rsm_opt.samples},
-    {"rmax", "R", "sampling radius in RSM texture units, the map being [0,1]^2 (default 0.7)", OPT_FLOAT, &rsm_opt.r_max, 1e-4, 2},
-    {"indirect-scale", "K", "multiply the indirect light by K (default 1: physically scaled)", OPT_FLOAT, &rsm_opt.indirect_scale, 0, 1e6},
+    {"rsm-size", "N", "reflective shadow map texels per side (default 256)", OPT_INT, &rsm_opt.rsm_size, 16, RSM_MAX_SIZE, .scope = "rsm"},
+    {"samples", "N|all", "RSM texels gathered per pixel and light (default 160), or all: every texel", OPT_STRING, &rsm_opt.samples, .scope = "rsm"},
+    {"rmax", "R", "sampling radius in RSM texture units, the map being [0,1]^2 (default 0.7)", OPT_FLOAT, &rsm_opt.r_max, 1e-4, 2, .scope = "rsm"},
+    {"indirect-scale", "K", "multiply the indirect light by K (default 1: physically scaled)", OPT_FLOAT, &rsm_opt.indirect_scale, 0, 1e6, .scope = "rsm"},
     {"lowres", "F", "gather every F-th pixel in x and y, interpolate the rest, recompute where that fails (default 4; 1 = every pixel)",
-     OPT_INT, &rsm_opt.lowres, 1, 64},
+     OPT_INT, &rsm_opt.lowres, 1, 64, .scope = "rsm"},
     {"weights", "W", "normalized (unbiased estimator, default) or paper (the xi1^2 weights of Dachsbacher & Stamminger)", OPT_CHOICE,
-     &rsm_opt.weights, 0, 0, weight_names},
-    {"rotate-pattern", NULL, "rotate the sample pattern per pixel: noise instead of banding", OPT_FLAG, &rsm_opt.rotate},
+     &rsm_opt.weights, 0, 0, weight_names, .scope = "rsm"},
+    {"rotate-pattern", NULL, "rotate the sample pattern per pixel: noise instead of banding", OPT_FLAG, &rsm_opt.rotate, .scope = "rsm"},
     {"env-light", "prt|sh", "how an environment map lights the scene: prt (shadowed PRT transport with the --method prt options, "
-     "default) or sh (the raster renderer's unshadowed SH irradiance)", OPT_CHOICE, &rsm_opt.env_light, 0, 0, env_light_names},
+     "default) or sh (the raster renderer's unshadowed SH irradiance)", OPT_CHOICE, &rsm_opt.env_light, 0, 0, env_light_names, .scope = "rsm"},
     {"aov", NULL, "also write the layers direct (direct light, emission, background; the SH environment light with --env-light sh), "
-     "indirect and, with an environment map and --env-light prt, environment", OPT_FLAG, &rsm_opt.aov},
+     "indirect and, with an environment map and --env-light prt, environment", OPT_FLAG, &rsm_opt.aov, .scope = "rsm"},
     {NULL},
 };
 
@@ -94,13 +94,32 @@ static bn_result add_environment(render_job *job, const gpu_scene *gs, const gpu
     return BN_OK;
 }
 
+// The PRT options apply to the environment light only: with a map and --env-light prt; --env-light needs a map.
+static bn_result rsm_check(const render_job *job)
+{
+    uint32_t samples;
+    bn_result r = parse_samples(&samples);
+    if (r) return r;
+    if (job->env && rsm_opt.env_light == 0) return render_prt_check_options(job);
+    if (!job->env && cli_given(&rsm_opt.env_light)) {
+        log_error("render: --env-light applies to --method rsm only with an environment map (this render has none)");
+        return BN_EINPUT;
+    }
+    const char *given = render_prt_given_option();
+    if (given) {
+        log_error("render: --%s applies to --method rsm only with an environment map and --env-light prt (this render has %s)",
+                  given, job->env ? "--env-light sh" : "no environment map");
+        return BN_EINPUT;
+    }
+    return BN_OK;
+}
+
 static bn_result render_rsm(render_job *job)
 {
     gpu_context *ctx = job->ctx;
     const render_options *o = job->opt;
     uint32_t samples;
     bn_result r = parse_samples(&samples);
-    if (!r && job->env && rsm_opt.env_light == 0) r = render_prt_check_options();
     if (r) return r;
     gpu_scene gs;
     gpu_environment env;
@@ -156,6 +175,7 @@ const render_method render_method_rsm = {
     .name = "rsm",
     .summary = "the raster renderer plus one bounce of diffuse indirect light from reflective shadow maps",
     .run = render_rsm,
+    .check = rsm_check,
     .options = rsm_options,
     .reset = rsm_reset,
 };

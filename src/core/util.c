@@ -1,7 +1,9 @@
+#define _GNU_SOURCE // renameat2
 #include "core/util.h"
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -24,18 +26,63 @@ bool file_exists(const char *path)
     return stat(path, &st) == 0;
 }
 
+static const char *file_kind(mode_t m)
+{
+    return S_ISDIR(m) ? "a folder" : S_ISFIFO(m) ? "a named pipe" : S_ISCHR(m) ? "a character device" : S_ISBLK(m) ? "a block device"
+         : S_ISSOCK(m) ? "a socket" : "not a plain file";
+}
+
+FILE *file_open_regular(const char *path, char *why, size_t cap)
+{
+    if (!path || !*path) {
+        snprintf(why, cap, "empty file name");
+        errno = ENOENT;
+        return NULL;
+    }
+    // O_NONBLOCK: open() of a FIFO with no writer returns at once instead of waiting for one.
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+    if (fd < 0) {
+        snprintf(why, cap, "%s", strerror(errno));
+        return NULL;
+    }
+    struct stat st;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        if (fstat(fd, &st) == 0) snprintf(why, cap, "%s, not a regular file", file_kind(st.st_mode));
+        else snprintf(why, cap, "%s", strerror(errno));
+        close(fd);
+        errno = EINVAL;
+        return NULL;
+    }
+    int fl = fcntl(fd, F_GETFL);
+    if (fl >= 0) fcntl(fd, F_SETFL, fl & ~O_NONBLOCK); // a regular file: ordinary blocking reads from here
+    FILE *f = fdopen(fd, "rb");
+    if (!f) {
+        snprintf(why, cap, "%s", strerror(errno));
+        close(fd);
+    }
+    return f;
+}
+
+bn_result file_open_read(const char *path, FILE **f)
+{
+    char why[128];
+    *f = file_open_regular(path, why, sizeof why);
+    if (*f) return BN_OK;
+    if (errno == EINVAL) log_error("%s: %s", path && *path ? path : "''", why);
+    else log_error("%s: cannot open: %s", path && *path ? path : "''", why);
+    return BN_EINPUT;
+}
+
 bn_result file_read_all(const char *path, size_t max_bytes, uint8_t **data, size_t *size)
 {
     *data = NULL;
     *size = 0;
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        log_error("%s: cannot open: %s", path, strerror(errno));
-        return BN_EINPUT;
-    }
+    FILE *f;
+    bn_result r = file_open_read(path, &f);
+    if (r) return r;
     struct stat st;
-    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
-        log_error("%s: not a regular file", path);
+    if (fstat(fileno(f), &st) != 0) {
+        log_error("%s: cannot stat: %s", path, strerror(errno));
         fclose(f);
         return BN_EINPUT;
     }
@@ -63,26 +110,33 @@ bn_result file_read_all(const char *path, size_t max_bytes, uint8_t **data, size
     return BN_OK;
 }
 
+// The temporary's name: ".NAME.tmp.XXXXXX" with NAME cut so that the whole stays within NAME_MAX.
+static bool tmp_name(const char *path, char *out, size_t cap)
+{
+    char dir[2048];
+    path_dirname(path, dir, sizeof dir);
+    int n = snprintf(out, cap, "%s/.%.200s.tmp.XXXXXX", dir, path_basename(path));
+    return n > 0 && (size_t)n < cap;
+}
+
 bn_result out_file_begin(out_file *o, const char *path, bool overwrite)
 {
     memset(o, 0, sizeof *o);
     bn_result r = out_file_check(path, overwrite);
     if (r) return r;
-    if (strlen(path) + 32 >= sizeof o->path) {
-        log_error("%s: output path too long", path);
-        return BN_EINPUT;
-    }
-    char dir[2048];
-    path_dirname(path, dir, sizeof dir);
+    struct stat st;
+    o->existed = lstat(path, &st) == 0;
+    o->overwrite = overwrite;
     snprintf(o->path, sizeof o->path, "%s", path);
-    int n = snprintf(o->tmp_path, sizeof o->tmp_path, "%s/.%.1000s.tmp.XXXXXX", dir, path_basename(path));
-    if (n < 0 || (size_t)n >= sizeof o->tmp_path) {
+    if (!tmp_name(path, o->tmp_path, sizeof o->tmp_path)) {
         log_error("%s: output path too long", path);
         return BN_EINPUT;
     }
     int fd = mkstemp(o->tmp_path);
     if (fd < 0) {
-        log_error("%s: cannot create a temporary file in %s: %s", path, dir, strerror(errno));
+        char dir[2048];
+        path_dirname(path, dir, sizeof dir);
+        log_error("%s: cannot create a file in %s: %s", path, dir, strerror(errno));
         return BN_EFAIL;
     }
     fchmod(fd, 0644);
@@ -91,30 +145,99 @@ bn_result out_file_begin(out_file *o, const char *path, bool overwrite)
     return BN_OK;
 }
 
+// Why `dir` (missing) cannot hold the output: the nearest folder above it that exists, and whether it is writable.
+static void missing_folder(const char *path, const char *dir)
+{
+    char up[2048];
+    snprintf(up, sizeof up, "%s", dir);
+    struct stat st;
+    for (int depth = 0; depth < 64; depth++) {
+        char parent[2048];
+        path_dirname(up, parent, sizeof parent);
+        if (!strcmp(parent, up)) break;
+        snprintf(up, sizeof up, "%s", parent);
+        if (stat(up, &st) != 0) continue;
+        if (S_ISDIR(st.st_mode) && access(up, W_OK) != 0 && errno == EROFS) {
+            log_error("%s: folder %s does not exist, and %s is on a read-only file system", path, dir, up);
+            return;
+        }
+        break;
+    }
+    log_error("%s: folder %s does not exist", path, dir);
+}
+
 bn_result out_file_check(const char *path, bool overwrite)
 {
     if (!path || !*path) {
         log_error("empty output path");
         return BN_EINPUT;
     }
+    const char *base = path_basename(path);
+    if (!*base) {
+        log_error("%s: names a folder, not a file", path);
+        return BN_EINPUT;
+    }
+    if (strlen(base) > NAME_MAX) {
+        log_error("%.60s...: file name too long (%zu bytes, at most %d)", path, strlen(base), NAME_MAX);
+        return BN_EINPUT;
+    }
+    if (strlen(path) >= 4000) {
+        log_error("%.60s...: path too long (%zu bytes, at most 3999)", path, strlen(path));
+        return BN_EINPUT;
+    }
     struct stat st;
-    if (stat(path, &st) == 0) {
-        if (S_ISDIR(st.st_mode)) {
+    // lstat: a symbolic link is something the user made, even when it dangles.
+    if (lstat(path, &st) == 0) {
+        if (S_ISDIR(st.st_mode) || (S_ISLNK(st.st_mode) && stat(path, &st) == 0 && S_ISDIR(st.st_mode))) {
             log_error("%s: is a folder", path);
             return BN_EINPUT;
         }
         if (!overwrite) {
-            log_error("%s: exists (use --force to overwrite)", path);
+            log_error("%s: exists%s (use --force to overwrite)", path, S_ISLNK(st.st_mode) ? " (a symbolic link)" : "");
             return BN_EINPUT;
         }
     }
     char dir[2048];
     path_dirname(path, dir, sizeof dir);
-    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
-        log_error("%s: folder %s does not exist", path, dir);
+    if (stat(dir, &st) != 0) {
+        if (errno == ENOENT) missing_folder(path, dir);
+        else log_error("%s: folder %s: %s", path, dir, strerror(errno));
         return BN_EINPUT;
     }
+    if (!S_ISDIR(st.st_mode)) {
+        log_error("%s: %s is not a folder", path, dir);
+        return BN_EINPUT;
+    }
+    // Can a file be made there? Try (a read-only file system, a full inode table, permissions for non-root users).
+    char probe[4096];
+    if (!tmp_name(path, probe, sizeof probe)) {
+        log_error("%s: output path too long", path);
+        return BN_EINPUT;
+    }
+    int fd = mkstemp(probe);
+    if (fd < 0) {
+        log_error("%s: cannot write in folder %s: %s", path, dir, strerror(errno));
+        return BN_EINPUT;
+    }
+    close(fd);
+    unlink(probe);
     return BN_OK;
+}
+
+// rename, or without `overwrite` a rename that fails when the name exists (a racing writer's file stays).
+static int rename_into_place(const char *from, const char *to, bool overwrite)
+{
+    if (overwrite) return rename(from, to);
+    int rc = renameat2(AT_FDCWD, from, AT_FDCWD, to, RENAME_NOREPLACE);
+    if (rc != 0 && (errno == EINVAL || errno == ENOSYS)) { // a file system without RENAME_NOREPLACE
+        struct stat st;
+        if (lstat(to, &st) == 0) {
+            errno = EEXIST;
+            return -1;
+        }
+        rc = rename(from, to);
+    }
+    return rc;
 }
 
 bn_result out_file_commit(out_file *o)
@@ -125,13 +248,36 @@ bn_result out_file_commit(out_file *o)
         fsync(fd);
         close(fd);
     }
-    if (rename(o->tmp_path, o->path) != 0) {
-        log_error("%s: cannot rename into place: %s", o->path, strerror(errno));
+    if (rename_into_place(o->tmp_path, o->path, o->overwrite) != 0) {
+        if (errno == EEXIST) log_error("%s: appeared while it was being written (use --force to overwrite)", o->path);
+        else log_error("%s: cannot rename into place: %s", o->path, strerror(errno));
         out_file_abort(o);
-        return BN_EFAIL;
+        return errno == EEXIST ? BN_EINPUT : BN_EFAIL;
     }
     o->open = false;
     return BN_OK;
+}
+
+bn_result out_file_commit_set(out_file *set, int n)
+{
+    for (int i = 0; i < n; i++) {
+        bn_result r = out_file_commit(&set[i]);
+        if (!r) continue;
+        for (int k = 0; k < i; k++) // undo: remove what this set put in place (a replaced file cannot come back)
+            if (!set[k].existed) unlink(set[k].path);
+        for (int k = i + 1; k < n; k++) out_file_abort(&set[k]);
+        return r;
+    }
+    return BN_OK;
+}
+
+bn_result out_file_not_input(const char *out, const char *input)
+{
+    struct stat a, b;
+    if (!out || !input || stat(out, &a) != 0 || stat(input, &b) != 0) return BN_OK;
+    if (a.st_dev != b.st_dev || a.st_ino != b.st_ino) return BN_OK;
+    log_error("%s: is also an input of this command (%s); choose another output", out, input);
+    return BN_EINPUT;
 }
 
 void out_file_abort(out_file *o)

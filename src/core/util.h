@@ -2,13 +2,22 @@
 #pragma once
 #include <stdbool.h>
 #include <stddef.h>
+#include <stdio.h>
 #include <stdint.h>
 
 #include "core/log.h"
 
 double time_now_s(void); // CLOCK_MONOTONIC seconds
 
-// Reads a whole file; refuses files larger than max_bytes. Logs "<path>: <problem>" on failure.
+// Opens `path` for reading only when it is a regular file, without ever blocking: it is opened with O_NONBLOCK (a
+// named pipe, device or socket would otherwise block in open() or read()) and checked with fstat on the descriptor
+// itself, so nothing can be swapped in between the check and the read. On failure returns NULL with errno set
+// (ENOENT for a missing file; EINVAL for something that is not a regular file) and the problem in why[cap]
+// ("No such file or directory", "a named pipe, not a regular file"). Every reader of user files goes through it.
+FILE *file_open_regular(const char *path, char *why, size_t cap);
+// The same, logging "<path>: <problem>" once; returns BN_EINPUT on failure.
+bn_result file_open_read(const char *path, FILE **f);
+// Reads a whole file (through file_open_regular); refuses files larger than max_bytes. Logs "<path>: <problem>".
 bn_result file_read_all(const char *path, size_t max_bytes, uint8_t **data, size_t *size);
 bool file_exists(const char *path);
 
@@ -19,13 +28,25 @@ typedef struct out_file {
     char path[4096];     // final name
     char tmp_path[4096]; // where the writer writes
     bool open;
+    bool existed;        // the final name existed at out_file_begin (replaced with overwrite)
+    bool overwrite;
 } out_file;
-// Checks the destination (exists and !overwrite -> BN_EINPUT; folder missing -> BN_EINPUT) and reserves a
-// temporary name next to it. The caller writes tmp_path (by name or via out_file_fopen) and then commits.
+// Checks the destination (exists, even as a dangling symbolic link, and !overwrite -> BN_EINPUT; folder missing or
+// not writable, name over NAME_MAX -> BN_EINPUT) and reserves a temporary name next to it. The caller writes tmp_path (by name or via out_file_fopen) and then commits.
 bn_result out_file_begin(out_file *o, const char *path, bool overwrite);
-bn_result out_file_commit(out_file *o); // fsync + rename; logs on failure and removes the temporary
-// The same checks as out_file_begin without reserving anything: lets a command refuse before long work.
+// fsync + rename; logs on failure and removes the temporary. Without overwrite the rename never replaces a file that
+// appeared meanwhile (RENAME_NOREPLACE): a racing writer's output stays, and this one fails with BN_EINPUT.
+bn_result out_file_commit(out_file *o);
+// Commits n outputs written as one set (an EXR and its PNG preview): all of them or none. When one fails, those
+// already renamed into place are removed again (unless they replaced an existing file, which cannot come back), and
+// the rest are aborted. Write every temporary before calling it: a failed write then leaves nothing.
+bn_result out_file_commit_set(out_file *set, int n);
+// The same checks as out_file_begin without reserving anything (it does create and remove a probe file, to know
+// that the folder takes files): lets a command refuse before long work.
 bn_result out_file_check(const char *path, bool overwrite);
+// Refuses (BN_EINPUT, one line) an output that is one of the command's inputs (the same file, by device and inode,
+// whatever the names): `bake scene.gltf --out scene.gltf --force` would replace the scene by a cache.
+bn_result out_file_not_input(const char *out, const char *input);
 void out_file_abort(out_file *o);       // removes the temporary (safe to call twice)
 // Convenience: writes `size` bytes atomically.
 bn_result file_write_atomic(const char *path, const void *data, size_t size, bool overwrite);

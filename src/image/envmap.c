@@ -1,5 +1,6 @@
 #include "image/envmap.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -82,6 +83,15 @@ bool envmap_spec_is_generated(const char *spec)
     if (!spec) return false;
     spec_split(spec, name, sizeof name, &args);
     return is_generator(name);
+}
+
+bn_result envmap_check_spec(const char *spec)
+{
+    struct stat st;
+    if (!spec || !*spec || envmap_spec_is_generated(spec) || lstat(spec, &st) == 0 || errno != ENOENT) return BN_OK;
+    log_error("%s: no such file, and not a generated map (white[:V], constant:R,G,B, sky[:key=value,...], "
+              "studio[:key=value,...]; docs/images.md)", spec);
+    return BN_EINPUT;
 }
 
 #define SPEC_ERR(...)                        \
@@ -516,6 +526,7 @@ bn_result envmap_open(const char *spec, uint32_t width, image *out)
     }
     if (width != 0 && check_width(width, spec)) return BN_EINPUT;
     if (envmap_spec_is_generated(spec)) return open_generated(spec, width, out);
+    if (envmap_check_spec(spec)) return BN_EINPUT;
     struct stat st;
     cubemap cube;
     if (stat(spec, &st) == 0 && S_ISDIR(st.st_mode)) return open_cube(&cube, cubemap_load_faces(spec, &cube), width, out);

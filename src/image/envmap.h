@@ -37,6 +37,9 @@ double envmap_texel_solid_angle_sr(uint32_t width, uint32_t height, uint32_t row
 // A generator name wins over a file of the same name (write ./sky for the file).
 bn_result envmap_open(const char *spec, uint32_t width, image *out);
 bool envmap_spec_is_generated(const char *spec);
+// A spec that is neither a generated map nor an existing path (a typo such as "studo"): one line naming it and
+// listing the generated maps, BN_EINPUT. BN_OK otherwise (the readers report any other problem with the file).
+bn_result envmap_check_spec(const char *spec);
 // The sun of a sky spec (for scenes that add a matching directional light): unit direction towards the sun.
 // False (nothing logged) when `spec` is not a valid sky spec.
 bool envmap_sky_sun_direction(const char *spec, vec3 *to_sun);

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/util.h"
 #include "image/image_internal.h"
 
 bn_result image_alloc(image *img, uint32_t width, uint32_t height, const char *what)
@@ -52,11 +53,9 @@ bn_result image_load(const char *path, const char *layer, image *out, image_load
     memset(info, 0, sizeof *info);
     out->width = out->height = 0;
     out->px = NULL;
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        log_error("%s: cannot open: %s", path, strerror(errno));
-        return BN_EINPUT;
-    }
+    FILE *f;
+    bn_result r = file_open_read(path, &f);
+    if (r) return r;
     unsigned char magic[16] = {0};
     size_t n = fread(magic, 1, sizeof magic, f);
     fclose(f);

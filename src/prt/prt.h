@@ -108,8 +108,18 @@ typedef struct prt_mesh {
     uint32_t passes;         // subdivision passes made
 } prt_mesh;
 
-// Fails (one line) only when memory runs out or the budget is below the scene's vertex count (BN_EINPUT).
+// Every subdivision has a vertex budget: max_vertices, or without one (0) PRT_DEFAULT_VERTEX_BUDGET (or the scene's
+// own count when larger). Edges are split longest first until they are at most max_edge_m or the budget is spent.
+// Fails (one line, BN_EINPUT) when the budget is below the scene's vertex count, or when no budget was given and
+// max_edge_m needs more vertices than the default one (prt_mesh_check_budget); BN_EFAIL when memory runs out.
+#define PRT_DEFAULT_VERTEX_BUDGET (1u << 20)
 bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices, prt_mesh *out);
+// The up-front part of prt_mesh_build's checks (O(triangles), no allocation): a command calls it before long work.
+// The vertices max_edge_m needs are bounded below by area: a triangle whose edges are all <= e has an area of at
+// most sqrt(3)/4 e^2 (the equilateral one), so the mesh needs F >= A / (sqrt(3)/4 e^2) triangles, and a triangle
+// mesh of F triangles has about F/2 vertices or more (Euler: V = F/2 + chi for a closed one, (F + B + 2)/2 for a
+// disc with B boundary vertices).
+bn_result prt_mesh_check_budget(const scene *s, float max_edge_m, uint32_t max_vertices);
 // Recomputes albedo_exponent from the scene's materials and textures (after loading a cache).
 bn_result prt_mesh_derive(const scene *s, prt_mesh *m);
 void prt_mesh_free(prt_mesh *m);

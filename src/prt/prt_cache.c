@@ -353,10 +353,12 @@ static prt_cache_status read_impl(const char *path, const scene *s, const prt_se
                                   size_t cap)
 {
     memset(out, 0, sizeof *out);
-    FILE *f = fopen(path, "rb");
+    char problem[128];
+    FILE *f = file_open_regular(path, problem, sizeof problem); // never blocks on a named pipe
     if (!f) {
-        say(why, cap, "%s", strerror(errno));
-        return errno == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
+        int e = errno;
+        say(why, cap, "%s", problem);
+        return e == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
     }
     struct stat st;
     if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode) || (uint64_t)st.st_size > MAX_FILE_BYTES) {

@@ -7,7 +7,6 @@
 #include "prt/prt.h"
 #include "scene/brdf.h"
 
-#define AUTO_MAX_VERTICES (1u << 20) // safety budget of --max-edge auto when no budget is given
 
 typedef struct growing {
     float *pos, *nrm, *uv, *col;
@@ -202,13 +201,40 @@ done:
     return split;
 }
 
-bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices, prt_mesh *out)
+static uint64_t default_budget(const scene *s)
 {
-    memset(out, 0, sizeof *out);
+    return s->vertex_count > PRT_DEFAULT_VERTEX_BUDGET ? s->vertex_count : PRT_DEFAULT_VERTEX_BUDGET;
+}
+
+bn_result prt_mesh_check_budget(const scene *s, float max_edge_m, uint32_t max_vertices)
+{
     if (max_vertices && max_vertices < s->vertex_count) {
         log_error("%s: a vertex budget of %u is below the scene's %u vertices", s->name, max_vertices, s->vertex_count);
         return BN_EINPUT;
     }
+    if (max_vertices || !(max_edge_m > 0)) return BN_OK; // a given budget caps the subdivision
+    double area = 0;
+    for (uint32_t t = 0; t < s->index_count / 3; t++) {
+        const uint32_t *i = s->indices + 3 * (size_t)t;
+        vec3 a = v3_load(s->positions + 3 * (size_t)i[0]), b = v3_load(s->positions + 3 * (size_t)i[1]),
+             c = v3_load(s->positions + 3 * (size_t)i[2]);
+        area += 0.5 * v3_len(v3_cross(v3_sub(b, a), v3_sub(c, a)));
+    }
+    double e = max_edge_m, need = 0.5 * area / (0.25 * sqrt(3.0) * e * e);
+    uint64_t budget = default_budget(s);
+    if (need > (double)budget) {
+        log_error("%s: --max-edge %g needs at least %.3g vertices, beyond the subdivision's vertex budget of %llu (a larger "
+                  "edge, or --max-vertices N to stop at N)", s->name, e, need, (unsigned long long)budget);
+        return BN_EINPUT;
+    }
+    return BN_OK;
+}
+
+bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices, prt_mesh *out)
+{
+    memset(out, 0, sizeof *out);
+    bn_result r = prt_mesh_check_budget(s, max_edge_m, max_vertices);
+    if (r) return r;
     growing g = {0};
     uint32_t index_count = s->index_count;
     uint32_t *idx = malloc((size_t)index_count * sizeof *idx), *tri_surf = malloc((size_t)(index_count / 3 + 1) * sizeof *tri_surf);
@@ -229,9 +255,8 @@ bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices
     }
     // Subdivision passes.
     double target = max_edge_m > 0 ? max_edge_m : 0;
-    uint64_t budget = max_vertices;
-    if (max_edge_m < 0) budget = budget ? budget : (s->vertex_count > AUTO_MAX_VERTICES ? s->vertex_count : AUTO_MAX_VERTICES);
-    bool subdivide = target > 0 || (max_edge_m == 0 && budget > 0);
+    uint64_t budget = max_vertices ? max_vertices : default_budget(s);
+    bool subdivide = target > 0 || (max_edge_m == 0 && max_vertices > 0);
     while (ok && subdivide && out->passes < 64) {
         int64_t n = subdivide_pass(&g, &idx, &index_count, &tri_surf, target, budget);
         if (n < 0) ok = false;

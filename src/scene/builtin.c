@@ -112,7 +112,7 @@ typedef struct builtin {
 } builtin;
 
 static const builtin builtins[] = {
-    {"cornell", "Cornell box, 2 m, red/green walls, two blocks, a 20 cd spot light under the ceiling (the default)", build_cornell},
+    {"cornell", "Cornell box, 2 m, red/green walls, two blocks, a 20 cd spot light under the ceiling", build_cornell},
     {"cornell-open", "the Cornell box without its ceiling, lit by the sky " OPEN_SKY " and a 10 lux directional sun", build_cornell_open},
     {"prt-object", "a (2,3) torus knot (4096 vertices) on a ground plane under the default sky with its sun", build_prt_object},
 };

@@ -19,6 +19,9 @@
 // declarations match the library.
 #include <tiny_gltf.h>
 
+// core/util.h (C only: log.h's _Noreturn): opens a path only if it is a regular file, never blocking on a FIFO.
+extern "C" FILE *file_open_regular(const char *path, char *why, size_t cap);
+
 namespace {
 
 struct FsContext {
@@ -118,9 +121,10 @@ bool fs_read(std::vector<unsigned char> *out, std::string *err, const std::strin
         if (err) *err += "refused";
         return false;
     }
-    FILE *f = fopen(abs.c_str(), "rb");
+    char why[128];
+    FILE *f = file_open_regular(abs.c_str(), why, sizeof why); // never blocks on a named pipe
     if (!f) {
-        note(c, "cannot open '" + rel + "'");
+        note(c, "cannot open '" + rel + "': " + why);
         return false;
     }
     struct stat st;
