@@ -17,4 +17,19 @@ done
 for f in $(grep -oE '\(docs/[a-z0-9_-]+\.md\)' "$readme" | tr -d '()'); do
     check "README link $f exists" "[ -f '$(dirname "$0")/../$f' ]"
 done
+# docs/metrics.md's mask example runs as written (its commands, python3's mask writer included) and gives its numbers.
+if command -v python3 >/dev/null; then
+    metrics="$(dirname "$0")/../docs/metrics.md"
+    sed -n '/^Example: two constant/,/^    {$/p' "$metrics" | grep '^    ' | grep -v '^    {$' | sed 's/^    //; s/^\$ //' >"$T/example.sh"
+    check "metrics.md has the mask example" "grep -q -- '--mask left.exr' '$T/example.sh'"
+    (cd "$T" && bounce() { "$B" "$@"; } && source ./example.sh) >"$T/example.json" 2>"$T/example.err"
+    check "the example runs" "[ $? = 0 ]"
+    python3 -c "
+import json, math, sys
+j = json.load(open('$T/example.json'))
+d = 0.25
+ok = j['pixels'] == 256 and j['mask'] == 'left.exr' and abs(j['rmse'] - d / math.sqrt(3)) < 1e-9 and abs(j['mae'] - d / 3) < 1e-9
+sys.exit(0 if ok else 1)" 2>/dev/null
+    check "the example's mask selects the left half (256 pixels) and its numbers hold" "[ $? = 0 ]"
+fi
 finish

@@ -68,12 +68,13 @@ int cmd_diff(int argc, char **argv)
     int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
     bn_result r;
-    if (heatmap) {
-        if (!path_has_extension(heatmap, ".png")) {
-            log_error("diff: --heatmap %s: expected a .png file name", heatmap);
-            return EXIT_USAGE;
-        }
-        if ((r = out_file_check(heatmap, g_cli.force))) return exit_code(r);
+    if (heatmap && !path_has_extension(heatmap, ".png")) {
+        log_error("diff: --heatmap %s: expected a .png file name", heatmap);
+        return EXIT_USAGE;
+    }
+    if (!heatmap && cli_given(&heatmap_scale)) {
+        log_error("diff: --heatmap-scale applies only with --heatmap OUT.png");
+        return EXIT_USAGE;
     }
 
     image a = {0}, b = {0};
@@ -86,6 +87,10 @@ int cmd_diff(int argc, char **argv)
     if ((r = image_load(pos[0], layer, &a, &ia))) goto done;
     if ((r = image_load(pos[1], ref_layer, &b, &ib))) goto done;
     if (mask_path && (r = metrics_mask_load(mask_path, &mask))) goto done;
+    // The inputs first (a missing input is reported as missing, whatever exists at --heatmap), then the output.
+    if (heatmap && ((r = out_file_not_input(heatmap, pos[0])) || (r = out_file_not_input(heatmap, pos[1])) ||
+                    (r = out_file_not_input(heatmap, mask_path)) || (r = out_file_check(heatmap, g_cli.force))))
+        goto done;
     if ((r = metrics_compute(&a, &b, mask_path ? &mask : NULL, &mo, &m))) goto done;
     // The loader replaced the files' NaN/Inf samples by 0 before metrics_compute saw them: count them here.
     m.nonfinite_test += ia.nonfinite_replaced;

@@ -533,7 +533,16 @@ bn_result envmap_open(const char *spec, uint32_t width, image *out)
     image img;
     image_load_info info;
     bn_result r = image_load(spec, NULL, &img, &info);
-    if (r) return r;
+    return r ? r : envmap_from_image(&img, &info, spec, width, out);
+}
+
+bn_result envmap_from_image(image *loaded, const image_load_info *loaded_info, const char *spec, uint32_t width, image *out)
+{
+    image img = *loaded;
+    image_load_info info = *loaded_info;
+    *loaded = (image){0};
+    cubemap cube;
+    bn_result r;
     if (info.envmap == IMAGE_ENVMAP_CUBE) {
         r = cubemap_from_openexr(&img, spec, &cube);
         image_free(&img);

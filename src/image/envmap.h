@@ -37,6 +37,9 @@ double envmap_texel_solid_angle_sr(uint32_t width, uint32_t height, uint32_t row
 // A generator name wins over a file of the same name (write ./sky for the file).
 bn_result envmap_open(const char *spec, uint32_t width, image *out);
 bool envmap_spec_is_generated(const char *spec);
+// envmap_open's decisions for an image already loaded from `spec` (which it takes over and frees), so that a caller
+// that looked at the file first does not load it (and warn about it) twice.
+bn_result envmap_from_image(image *loaded, const image_load_info *info, const char *spec, uint32_t width, image *out);
 // A spec that is neither a generated map nor an existing path (a typo such as "studo"): one line naming it and
 // listing the generated maps, BN_EINPUT. BN_OK otherwise (the readers report any other problem with the file).
 bn_result envmap_check_spec(const char *spec);

@@ -323,8 +323,7 @@ bn_result sh_gpu_map_open(const char *spec, uint32_t width, sh_gpu_map *m)
         m->latlong = img;
         return BN_OK;
     }
-    image_free(&img);
-    return envmap_open(spec, width, &m->latlong); // OpenEXR lat-long conversion, or envmap_open's refusal
+    return envmap_from_image(&img, &info, spec, width, &m->latlong); // OpenEXR lat-long conversion, or the refusal
 }
 
 void sh_gpu_map_free(sh_gpu_map *m)
