@@ -214,211 +214,271 @@ static const char *view_details(void)
     return buf;
 }
 
-int cmd_view(int argc, char **argv)
+// The command line of `bounce view`.
+typedef struct view_args {
+    uint32_t size[2];
+    const char *scene, *env_spec;
+    int start_mode;
+    double env_scale, exposure;
+    long camera, frames;
+    bool exercise;
+} view_args;
+
+// Parses the arguments into *a. Returns -1 to go on, else the exit code.
+static int parse_args(int argc, char **argv, view_args *a)
 {
-    static uint32_t size[2];
-    static const char *env_spec, *mode_name;
-    static double env_scale, exposure;
-    static long camera, frames;
-    static bool exercise;
+    static view_args o;
+    static const char *mode_name;
     static const cli_option opts[] = {
-        {"size", "WxH", "window size (default 960x540)", OPT_SIZE, size, 16, 16384},
+        {"size", "WxH", "window size (default 960x540)", OPT_SIZE, o.size, 16, 16384},
         {"mode", "NAME", "start in this mode (default raster; the modes are listed above)", OPT_STRING, &mode_name},
-        {"env", "MAP", "environment (as for render)", OPT_STRING, &env_spec},
-        {"env-scale", "K", "multiply the environment's radiance by K", OPT_FLOAT, &env_scale, 0, 1e9},
-        {"camera", "N", "start from the scene's camera N", OPT_INT, &camera, 0, 1e6},
-        {"exposure", "EV", "display exposure in stops", OPT_FLOAT, &exposure, -30, 30},
-        {"frames", "N", "quit after N frames (0 = run until closed)", OPT_INT, &frames, 0, 1e9},
-        {"exercise", NULL, "for tests: cycle the modes, turn and switch the environment, resize and minimise/restore the window during --frames", OPT_FLAG, &exercise},
+        {"env", "MAP", "environment (as for render)", OPT_STRING, &o.env_spec},
+        {"env-scale", "K", "multiply the environment's radiance by K", OPT_FLOAT, &o.env_scale, 0, 1e9},
+        {"camera", "N", "start from the scene's camera N", OPT_INT, &o.camera, 0, 1e6},
+        {"exposure", "EV", "display exposure in stops", OPT_FLOAT, &o.exposure, -30, 30},
+        {"frames", "N", "quit after N frames (0 = run until closed)", OPT_INT, &o.frames, 0, 1e9},
+        {"exercise", NULL, "for tests: cycle the modes, turn and switch the environment, resize and minimise/restore the window during --frames", OPT_FLAG, &o.exercise},
         {NULL},
     };
     static cli_command c = {.name = "view", .usage = "[SCENE]", .summary = "interactive viewer", .options = opts,
                             .max_positional = 1};
     c.details = view_details();
-    size[0] = 960, size[1] = 540;
-    env_spec = mode_name = NULL;
-    env_scale = 1, exposure = 0;
-    camera = -1, frames = 0;
-    exercise = false;
+    o = (view_args){.size = {960, 540}, .env_scale = 1, .camera = -1};
+    mode_name = NULL;
     const char *pos[1];
     int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
-    int start_mode = 0;
+    o.scene = npos ? pos[0] : NULL;
     if (mode_name) {
-        start_mode = -1;
+        o.start_mode = -1;
         for (int i = 0; i < MODE_COUNT; i++)
-            if (!strcmp(modes[i]->name, mode_name)) start_mode = i;
-        if (start_mode < 0) {
+            if (!strcmp(modes[i]->name, mode_name)) o.start_mode = i;
+        if (o.start_mode < 0) {
             log_error("view: --mode %s: no such mode", mode_name);
             return EXIT_USAGE;
         }
     }
+    *a = o;
+    return -1;
+}
 
-    scene s;
-    bn_result r = app_open_scene(npos ? pos[0] : NULL, &s);
-    if (r) return exit_code(r);
-    image env_img;
-    if ((r = app_open_env(&s, env_spec, ENV_WIDTH, &env_img, NULL, 0))) {
-        scene_free(&s);
-        return exit_code(r);
-    }
+// The window and its input callbacks. Returns false (one line logged) without a display or Vulkan support.
+static bool open_window(viewer *v, const view_args *a, const scene *s)
+{
     if (!glfwInit()) {
         log_error("view: cannot open a window (no display? set DISPLAY, or use bounce render)");
-        image_free(&env_img);
-        scene_free(&s);
-        return EXIT_FAIL;
+        return false;
     }
     glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
-    viewer v = {.exposure = (float)exposure, .shadows = true, .direct = true, .camera_index = -1, .env_scale = (float)env_scale};
-    v.env_specs[v.env_count++] = env_spec; // NULL: the scene's own map (or none)
-    for (size_t i = 0; i < sizeof extra_envs / sizeof *extra_envs; i++) v.env_specs[v.env_count++] = extra_envs[i];
-    v.env_img = env_img; // the viewer owns the map from here
     char title[768];
-    snprintf(title, sizeof title, "bounce - %s", s.name);
-    v.window = glfwCreateWindow((int)size[0], (int)size[1], title, NULL, NULL);
-    if (!v.window || !glfwVulkanSupported()) {
+    snprintf(title, sizeof title, "bounce - %s", s->name);
+    v->window = glfwCreateWindow((int)a->size[0], (int)a->size[1], title, NULL, NULL);
+    if (!v->window || !glfwVulkanSupported()) {
         log_error("view: cannot create a Vulkan window (no display, or GLFW without Vulkan support)");
-        if (v.window) glfwDestroyWindow(v.window);
+        if (v->window) glfwDestroyWindow(v->window);
+        v->window = NULL;
         glfwTerminate();
-        image_free(&v.env_img);
-        scene_free(&s);
-        return EXIT_FAIL;
+        return false;
     }
-    glfwSetWindowUserPointer(v.window, &v);
-    glfwSetScrollCallback(v.window, on_scroll);
-    glfwSetKeyCallback(v.window, on_key);
-    glfwSetMouseButtonCallback(v.window, on_mouse_button);
-    glfwSetCursorPosCallback(v.window, on_cursor);
+    glfwSetWindowUserPointer(v->window, v);
+    glfwSetScrollCallback(v->window, on_scroll);
+    glfwSetKeyCallback(v->window, on_key);
+    glfwSetMouseButtonCallback(v->window, on_mouse_button);
+    glfwSetCursorPosCallback(v->window, on_cursor);
+    return true;
+}
 
-    uint32_t next;
-    const char **exts = glfwGetRequiredInstanceExtensions(&next);
+// The GPU side of the window: surface, swapchain, scene, environment, the display pass and its sampler.
+typedef struct view_gpu {
     gpu_context ctx;
-    if ((r = app_gpu_init(&ctx, true, exts, next))) {
-        glfwDestroyWindow(v.window);
-        glfwTerminate();
-        image_free(&v.env_img);
-        scene_free(&s);
-        return exit_code(r);
-    }
-    int code = EXIT_FAIL;
-    VkSurfaceKHR surface = VK_NULL_HANDLE;
-    gpu_swapchain sc = {0};
-    gpu_scene gs = {0};
-    gpu_environment env = {0};
-    gpu_pipeline display = {0};
-    VkSampler nearest = VK_NULL_HANDLE;
-    if (glfwCreateWindowSurface(ctx.instance, v.window, NULL, &surface) != VK_SUCCESS) {
+    VkSurfaceKHR surface;
+    gpu_swapchain sc;
+    gpu_scene gs;
+    gpu_environment env;
+    gpu_pipeline display;
+    VkSampler nearest;
+    bool srgb_target;
+} view_gpu;
+
+static bn_result gpu_setup(view_gpu *g, viewer *v, const view_args *a, scene *s)
+{
+    if (glfwCreateWindowSurface(g->ctx.instance, v->window, NULL, &g->surface) != VK_SUCCESS) {
         log_error("view: cannot create a Vulkan surface for the window");
-        goto done;
+        return BN_EFAIL;
     }
     int fbw, fbh;
-    glfwGetFramebufferSize(v.window, &fbw, &fbh);
-    if ((r = gpu_swapchain_create(&ctx, surface, (uint32_t)fbw, (uint32_t)fbh, &sc))) goto done;
+    glfwGetFramebufferSize(v->window, &fbw, &fbh);
+    bn_result r = gpu_swapchain_create(&g->ctx, g->surface, (uint32_t)fbw, (uint32_t)fbh, &g->sc);
+    if (r) return r;
+    const uint32_t w = g->sc.extent.width ? g->sc.extent.width : 1, h = g->sc.extent.height ? g->sc.extent.height : 1;
     render_camera cam;
-    if ((r = camera_from_scene(&s, (int)camera, sc.extent.width ? sc.extent.width : 1, sc.extent.height ? sc.extent.height : 1, &cam)))
-        goto done;
-    orbit_from_camera(&v.cam, &cam, &s);
-    v.home = v.cam;
-    if ((r = gpu_scene_create(&ctx, &s, &gs)) || (r = gpu_environment_create(&ctx, v.env_img.px ? &v.env_img : NULL, (float)env_scale, &env)))
-        goto done;
-    v.shared = (view_shared){.ctx = &ctx, .scene = &s, .gs = &gs, .env = &env, .env_image = v.env_img.px ? &v.env_img : NULL,
-                             .width = sc.extent.width ? sc.extent.width : 1, .height = sc.extent.height ? sc.extent.height : 1,
-                             .frames_in_flight = GPU_FRAMES_IN_FLIGHT};
-    if ((r = enter_mode(&v, start_mode))) goto done;
-    v.next_mode = v.mode;
-    if ((r = gpu_sampler_create(&ctx, &(gpu_sampler_desc){.name = "view.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE}, &nearest)))
-        goto done;
+    if ((r = camera_from_scene(s, (int)a->camera, w, h, &cam))) return r;
+    orbit_from_camera(&v->cam, &cam, s);
+    v->home = v->cam;
+    if ((r = gpu_scene_create(&g->ctx, s, &g->gs)) ||
+        (r = gpu_environment_create(&g->ctx, v->env_img.px ? &v->env_img : NULL, (float)a->env_scale, &g->env)))
+        return r;
+    v->shared = (view_shared){.ctx = &g->ctx, .scene = s, .gs = &g->gs, .env = &g->env, .env_image = v->env_img.px ? &v->env_img : NULL,
+                              .width = w, .height = h, .frames_in_flight = GPU_FRAMES_IN_FLIGHT};
+    if ((r = enter_mode(v, a->start_mode))) return r;
+    v->next_mode = v->mode;
+    if ((r = gpu_sampler_create(&g->ctx, &(gpu_sampler_desc){.name = "view.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE},
+                                &g->nearest)))
+        return r;
     gpu_binding b[] = {{0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}};
     const shader_blob *vs = &shader_blobs[SHADER_fullscreen_vert], *fs = &shader_blobs[SHADER_tonemap_frag];
-    if ((r = gpu_graphics_pipeline_create(&ctx, &(gpu_graphics_desc){.name = "view.display", .vert = {vs->name, vs->code, vs->size},
-                                                                      .frag = {fs->name, fs->code, fs->size}, .bindings = b, .binding_count = 1,
-                                                                      .push_size = 16, .color_formats = &sc.format, .color_count = 1}, &display)))
-        goto done;
-    bool srgb_target = sc.format == VK_FORMAT_B8G8R8A8_SRGB || sc.format == VK_FORMAT_R8G8B8A8_SRGB;
+    g->srgb_target = g->sc.format == VK_FORMAT_B8G8R8A8_SRGB || g->sc.format == VK_FORMAT_R8G8B8A8_SRGB;
+    return gpu_graphics_pipeline_create(&g->ctx, &(gpu_graphics_desc){.name = "view.display", .vert = {vs->name, vs->code, vs->size},
+                                                                      .frag = {fs->name, fs->code, fs->size}, .bindings = b,
+                                                                      .binding_count = 1, .push_size = 16,
+                                                                      .color_formats = &g->sc.format, .color_count = 1},
+                                        &g->display);
+}
 
+static void gpu_teardown(view_gpu *g, viewer *v)
+{
+    gpu_wait_idle(&g->ctx);
+    for (int i = 0; i < MODE_COUNT; i++)
+        if (v->state[i]) modes[i]->destroy(&v->shared, v->state[i]);
+    gpu_pipeline_destroy(&g->ctx, &g->display);
+    gpu_sampler_destroy(&g->ctx, g->nearest);
+    gpu_environment_destroy(&g->ctx, &g->env);
+    gpu_scene_destroy(&g->ctx, &g->gs);
+    if (g->sc.pool) gpu_swapchain_destroy(&g->ctx, &g->sc);
+    if (g->surface) vkDestroySurfaceKHR(g->ctx.instance, g->surface, NULL);
+}
+
+// --exercise: every mode in turn, an environment turn and switch, a resize, a minimise and restore.
+static void exercise_step(viewer *v, const view_args *a, long frame)
+{
+    if (frame % 4 == 3) v->next_mode = (v->mode + 1) % MODE_COUNT;
+    if (frame == 1) turn_environment(v, 30, 10);
+    if (frame == 2 || frame == 6) switch_environment(v, v->env_index + 1);
+    if (frame == a->frames / 3) glfwSetWindowSize(v->window, (int)a->size[0] / 2 + 7, (int)a->size[1] / 2 + 3);
+    if (frame == 2 * a->frames / 3) glfwIconifyWindow(v->window);
+    if (frame == 2 * a->frames / 3 + 1) glfwRestoreWindow(v->window);
+}
+
+// The camera of this frame: the scene's camera C picked, or the orbit.
+static void frame_camera(viewer *v, const scene *s, uint32_t w, uint32_t h, render_camera *cam)
+{
+    if (v->camera_index >= (int)s->camera_count) v->camera_index = s->camera_count ? 0 : -1;
+    if (v->camera_index >= 0) {
+        camera_from_scene(s, v->camera_index, w, h, cam);
+        return;
+    }
+    float radius = 0.5f * v3_len(v3_sub(v3_load(s->bounds_max), v3_load(s->bounds_min)));
+    if (!(radius > 0)) radius = 1;
+    float zn = fmaxf(1e-3f * v->cam.distance, 1e-4f * radius);
+    camera_look_at(cam, orbit_eye(&v->cam), v->cam.target, v->cam.yfov, w, h, zn, v->cam.distance + 4 * radius);
+}
+
+// Records one frame of the current mode and the display pass into the swapchain; timings go to *out.
+static void draw_frame(viewer *v, view_gpu *g, VkCommandBuffer cmd, const scene *s, view_output *out)
+{
+    const view_mode *m = modes[v->mode];
+    if (v->flags_changed && m->set_flags) m->set_flags(v->state[v->mode], v->shadows, v->direct);
+    v->flags_changed = false;
+    render_camera cam;
+    frame_camera(v, s, g->sc.extent.width, g->sc.extent.height, &cam);
+    *out = (view_output){0};
+    m->record(&v->shared, v->state[v->mode], cmd, &cam, out);
+    v->shared.env_changed = v->shared.lights_changed = v->shared.env_replaced = false;
+    gpu_image *aux[4] = {out->hdr, out->albedo, out->normal, out->emissive};
+    gpu_image *shown = aux[v->show] ? aux[v->show] : out->hdr;
+    gpu_render_begin(&g->ctx, cmd, &(gpu_render_desc){.color = {gpu_swapchain_image(&g->sc)}, .color_count = 1, .clear = true});
+    gpu_bind(&g->ctx, cmd, &g->display, (gpu_descriptor[]){{.binding = 0, .image = shown, .sampler = g->nearest}}, 1);
+    struct { float ev; uint32_t mode, srgb, pad; } push = {v->exposure, shown == out->albedo ? 1u : shown == out->normal ? 2u : 0u,
+                                                           g->srgb_target, 0};
+    gpu_push_constants(cmd, &g->display, &push, sizeof push);
+    vkCmdDraw(cmd, 3, 1, 0, 0);
+    gpu_render_end(cmd);
+    gpu_swapchain_frame_end(&g->ctx, &g->sc, cmd);
+}
+
+// The title bar: mode, view, frame time and the GPU time of every pass (at most twice a second).
+static void update_title(viewer *v, const scene *s, const view_output *out, double frame_ms)
+{
+    char title[768];
+    int n = snprintf(title, sizeof title, "bounce - %s - %s %s - %.1f ms", s->name, modes[v->mode]->name, show_names[v->show], frame_ms);
+    for (int i = 0; i < out->timing_count && n < (int)sizeof title; i++)
+        n += snprintf(title + n, sizeof title - (size_t)n, " | %s %.2f", out->timing_names[i], out->timing_ms[i]);
+    glfwSetWindowTitle(v->window, title);
+    log_verbose("%s", title);
+}
+
+// Runs until the window closes (or --frames). Handles mode switches, minimising and resizes.
+static bn_result run_loop(viewer *v, view_gpu *g, const view_args *a, const scene *s)
+{
     double last_title = 0, frame_start = time_now_s();
-    long frame = 0;
-    while (!glfwWindowShouldClose(v.window)) {
+    bn_result r;
+    for (long frame = 0; !glfwWindowShouldClose(v->window);) {
         glfwPollEvents();
-        if (exercise && frames) { // every mode in turn, an environment turn, a resize, a minimise and restore
-            if (frame % 4 == 3) v.next_mode = (v.mode + 1) % MODE_COUNT;
-            if (frame == 1) turn_environment(&v, 30, 10);
-            if (frame == 2 || frame == 6) switch_environment(&v, v.env_index + 1);
-            if (frame == frames / 3) glfwSetWindowSize(v.window, (int)size[0] / 2 + 7, (int)size[1] / 2 + 3);
-            if (frame == 2 * frames / 3) glfwIconifyWindow(v.window);
-            if (frame == 2 * frames / 3 + 1) glfwRestoreWindow(v.window);
-        }
-        if (v.next_mode != v.mode && (r = enter_mode(&v, v.next_mode))) goto done;
-        glfwGetFramebufferSize(v.window, &fbw, &fbh);
+        if (a->exercise && a->frames) exercise_step(v, a, frame);
+        if (v->next_mode != v->mode && (r = enter_mode(v, v->next_mode))) return r;
+        int fbw, fbh;
+        glfwGetFramebufferSize(v->window, &fbw, &fbh);
         if (fbw == 0 || fbh == 0) { // minimised: wait for a size, render nothing
-            if (frames && ++frame >= frames) break;
+            if (a->frames && ++frame >= a->frames) break;
             glfwWaitEventsTimeout(0.05);
             continue;
         }
-        if ((uint32_t)fbw != sc.extent.width || (uint32_t)fbh != sc.extent.height || !sc.swapchain) {
-            if ((r = gpu_swapchain_resize(&ctx, &sc, (uint32_t)fbw, (uint32_t)fbh))) goto done;
-            if (sc.extent.width) {
-                v.shared.width = sc.extent.width, v.shared.height = sc.extent.height;
-                if ((r = resize_modes(&v))) goto done;
+        if ((uint32_t)fbw != g->sc.extent.width || (uint32_t)fbh != g->sc.extent.height || !g->sc.swapchain) {
+            if ((r = gpu_swapchain_resize(&g->ctx, &g->sc, (uint32_t)fbw, (uint32_t)fbh))) return r;
+            if (g->sc.extent.width) {
+                v->shared.width = g->sc.extent.width, v->shared.height = g->sc.extent.height;
+                if ((r = resize_modes(v))) return r;
             }
             continue;
         }
-        VkCommandBuffer cmd = gpu_swapchain_frame_begin(&ctx, &sc);
+        VkCommandBuffer cmd = gpu_swapchain_frame_begin(&g->ctx, &g->sc);
         if (!cmd) {
-            if ((r = gpu_swapchain_resize(&ctx, &sc, (uint32_t)fbw, (uint32_t)fbh))) goto done;
+            if ((r = gpu_swapchain_resize(&g->ctx, &g->sc, (uint32_t)fbw, (uint32_t)fbh))) return r;
             continue;
         }
-        const view_mode *m = modes[v.mode];
-        if (v.flags_changed && m->set_flags) m->set_flags(v.state[v.mode], v.shadows, v.direct);
-        v.flags_changed = false;
-        if (v.camera_index >= (int)s.camera_count) v.camera_index = s.camera_count ? 0 : -1;
-        if (v.camera_index >= 0) {
-            camera_from_scene(&s, v.camera_index, sc.extent.width, sc.extent.height, &cam);
-        } else {
-            float radius = 0.5f * v3_len(v3_sub(v3_load(s.bounds_max), v3_load(s.bounds_min)));
-            if (!(radius > 0)) radius = 1;
-            float zn = fmaxf(1e-3f * v.cam.distance, 1e-4f * radius);
-            camera_look_at(&cam, orbit_eye(&v.cam), v.cam.target, v.cam.yfov, sc.extent.width, sc.extent.height, zn,
-                           v.cam.distance + 4 * radius);
-        }
-        view_output out = {0};
-        m->record(&v.shared, v.state[v.mode], cmd, &cam, &out);
-        v.shared.env_changed = v.shared.lights_changed = v.shared.env_replaced = false;
-        gpu_image *aux[4] = {out.hdr, out.albedo, out.normal, out.emissive};
-        gpu_image *shown = aux[v.show] ? aux[v.show] : out.hdr;
-        gpu_render_begin(&ctx, cmd, &(gpu_render_desc){.color = {gpu_swapchain_image(&sc)}, .color_count = 1, .clear = true});
-        gpu_bind(&ctx, cmd, &display, (gpu_descriptor[]){{.binding = 0, .image = shown, .sampler = nearest}}, 1);
-        struct { float ev; uint32_t mode, srgb, pad; } push = {v.exposure, shown == out.albedo ? 1u : shown == out.normal ? 2u : 0u,
-                                                               srgb_target, 0};
-        gpu_push_constants(cmd, &display, &push, sizeof push);
-        vkCmdDraw(cmd, 3, 1, 0, 0);
-        gpu_render_end(cmd);
-        gpu_swapchain_frame_end(&ctx, &sc, cmd);
+        view_output out;
+        draw_frame(v, g, cmd, s, &out);
         double now = time_now_s(), frame_ms = 1e3 * (now - frame_start);
         frame_start = now;
         if (now - last_title > 0.5) {
-            int n = snprintf(title, sizeof title, "bounce - %s - %s %s - %.1f ms", s.name, m->name, show_names[v.show], frame_ms);
-            for (int i = 0; i < out.timing_count && n < (int)sizeof title; i++)
-                n += snprintf(title + n, sizeof title - (size_t)n, " | %s %.2f", out.timing_names[i], out.timing_ms[i]);
-            glfwSetWindowTitle(v.window, title);
-            log_verbose("%s", title);
+            update_title(v, s, &out, frame_ms);
             last_title = now;
         }
-        if (frames && ++frame >= frames) break;
+        if (a->frames && ++frame >= a->frames) break;
     }
-    code = EXIT_OK;
-done:
-    if (r) code = exit_code(r);
-    gpu_wait_idle(&ctx);
-    for (int i = 0; i < MODE_COUNT; i++)
-        if (v.state[i]) modes[i]->destroy(&v.shared, v.state[i]);
-    gpu_pipeline_destroy(&ctx, &display);
-    gpu_sampler_destroy(&ctx, nearest);
-    gpu_environment_destroy(&ctx, &env);
-    gpu_scene_destroy(&ctx, &gs);
-    if (sc.pool) gpu_swapchain_destroy(&ctx, &sc);
-    if (surface) vkDestroySurfaceKHR(ctx.instance, surface, NULL);
-    code = app_gpu_finish(&ctx, code);
+    return BN_OK;
+}
+
+int cmd_view(int argc, char **argv)
+{
+    view_args a;
+    int code = parse_args(argc, argv, &a);
+    if (code >= 0) return code;
+    scene s;
+    bn_result r = app_open_scene(a.scene, &s);
+    if (r) return exit_code(r);
+    viewer v = {.exposure = (float)a.exposure, .shadows = true, .direct = true, .camera_index = -1, .env_scale = (float)a.env_scale};
+    if ((r = app_open_env(&s, a.env_spec, ENV_WIDTH, &v.env_img, NULL, 0))) { // the viewer owns the map from here
+        scene_free(&s);
+        return exit_code(r);
+    }
+    v.env_specs[v.env_count++] = a.env_spec; // NULL: the scene's own map (or none)
+    for (size_t i = 0; i < sizeof extra_envs / sizeof *extra_envs; i++) v.env_specs[v.env_count++] = extra_envs[i];
+    if (!open_window(&v, &a, &s)) {
+        image_free(&v.env_img);
+        scene_free(&s);
+        return EXIT_FAIL;
+    }
+    uint32_t next;
+    const char **exts = glfwGetRequiredInstanceExtensions(&next);
+    view_gpu g = {0};
+    if (!(r = app_gpu_init(&g.ctx, true, exts, next))) {
+        if (!(r = gpu_setup(&g, &v, &a, &s))) r = run_loop(&v, &g, &a, &s);
+        gpu_teardown(&g, &v);
+        code = app_gpu_finish(&g.ctx, exit_code(r));
+    } else {
+        code = exit_code(r);
+    }
     glfwDestroyWindow(v.window);
     glfwTerminate();
     image_free(&v.env_img);

@@ -47,7 +47,7 @@
 #define PRT_DEFAULT_RAYS 1024u
 #define PRT_DEFAULT_BOUNCES 2       // interreflected
 #define PRT_AUTO_EDGE_FRACTION 32.0 // --max-edge auto: the scene's bounding-box diagonal / 32
-#define PRT_DEFAULT_MAX_VERTICES 0u   // no budget (--max-edge auto still stops at 2^20 vertices)
+#define PRT_DEFAULT_MAX_VERTICES 0u   // none given: the subdivision uses PRT_DEFAULT_VERTEX_BUDGET
 
 typedef enum prt_transport { PRT_UNSHADOWED, PRT_SHADOWED, PRT_INTERREFLECTED, PRT_GLOSSY, PRT_TRANSPORT_COUNT } prt_transport;
 typedef enum prt_encoding { PRT_ENCODING_F32, PRT_ENCODING_F16, PRT_ENCODING_COUNT } prt_encoding;
@@ -63,7 +63,7 @@ typedef struct prt_settings {
     int bounces;             // interreflected: 1 .. PRT_MAX_BOUNCES; glossy: 0 (shadowed) .. PRT_MAX_BOUNCES; else 0
     uint32_t rays;           // S directions per vertex, 1 .. PRT_MAX_RAYS
     float max_edge_m;        // subdivide edges longer than this (metres); 0 = no target; < 0 = auto (diagonal / 32)
-    uint32_t max_vertices;   // vertex budget of the subdivision (never removes vertices); 0 = no budget
+    uint32_t max_vertices;   // vertex budget of the subdivision (never removes vertices); 0 = the default one
     uint64_t seed;           // of the jitter
     prt_encoding encoding;   // how the cache stores the transport
 } prt_settings;

@@ -1,0 +1,158 @@
+#!/usr/bin/env bash
+# Command-line traps and attacks (issue 9, items 7 and 11): options given to a method they do not apply to, inputs
+# reported before outputs, typos in generated-map names, info --json, named pipes as inputs (no hang), an unbounded
+# subdivision, outputs that cannot be written, dangling symbolic links, over-long names, empty arguments, outputs
+# that are inputs. Each bad case: one error line, exit code 2, nothing written. (Mounted read-only and full file
+# systems: cli_fs.sh.)
+source "$(dirname "$0")/cli.sh" "$@"
+small=(--size 32x18)
+
+# ---- options scoped to their methods: every option of a method group, given to a method it does not apply to -----
+# option:value (no value for flags) and the methods it applies to; the list must cover `render --help` (checked).
+scoped=(
+    "spp:4 path" "bounces:2 path" "seed:1 path" "jitter path" "strategy:mis path" "brdf:lambert path" "diagnostic:none path"
+    "no-ambient raster"
+    "rsm-size:64 rsm" "samples:16 rsm" "rmax:0.5 rsm" "indirect-scale:1 rsm" "lowres:2 rsm" "weights:paper rsm"
+    "rotate-pattern rsm" "env-light:sh rsm" "aov rsm"
+    "order:2 prt,rsm" "transport:shadowed prt,rsm" "rays:16 prt,rsm" "max-edge:0 prt,rsm" "max-vertices:100 prt,rsm"
+    "bake-seed:1 prt,rsm" "window:none prt,rsm" "shading:pixel prt,rsm" "cache:$T/c.prt prt,rsm" "rebake prt,rsm"
+    "compact prt,rsm"
+    "shadow-size:64 raster,rsm" "pcf:1 raster,rsm" "no-shadows raster,rsm"
+)
+"$B" render --help >"$T/help"
+# The options under the "--method M:" headings, and those of the main list that name a method.
+listed=$(awk '/^--method [a-z]+:$/{on=1;next} /^$/{on=0} on&&/^  --/{print $1}' "$T/help"; grep -E '^  --.*\[--method ' "$T/help" | awk '{print $1}')
+for o in $listed; do
+    found=0
+    for e in "${scoped[@]}"; do [ "--${e%%[: ]*}" = "$o" ] && found=1; done
+    check "the test covers render $o" "[ $found = 1 ]"
+done
+for e in "${scoped[@]}"; do
+    opt=${e%% *} applies=${e#* } name=${opt%%:*}
+    args=(--"$name"); [ "$opt" != "$name" ] && args+=("${opt#*:}")
+    for m in raster rsm path prt; do
+        case ",$applies," in *",$m,"*) continue ;; esac
+        expect_one_error "--$name refused under --method $m" "$B" render cornell --method "$m" "${args[@]}" "${small[@]}" --out "$T/s.exr"
+        grep -q -- "--$name applies to --method .* only (this render uses --method $m)" "$T/err"
+        check "the error names --$name, where it applies and --method $m" "[ $? = 0 ]"
+    done
+done
+expect_one_error "prt options without an environment under rsm" "$B" render cornell --method rsm --order 4 "${small[@]}" --out "$T/s.exr"
+grep -q -- '--order applies to --method rsm only with an environment map and --env-light prt' "$T/err"; check "rsm error says when --order applies" "[ $? = 0 ]"
+expect_one_error "prt options with --env-light sh" "$B" render cornell --method rsm --env white --env-light sh --rays 8 "${small[@]}" --out "$T/s.exr"
+expect_one_error "--env-light without an environment" "$B" render cornell --method rsm --env-light prt "${small[@]}" --out "$T/s.exr"
+check "nothing written for a refused option" "[ ! -e '$T/s.exr' ] && [ ! -e '$T/s.png' ]"
+expect_one_error "diff --heatmap-scale without --heatmap" "$B" diff "$T/x.exr" "$T/y.exr" --heatmap-scale 2
+
+# ---- inputs before outputs ------------------------------------------------------------------------------------------
+mkdir -p "$T/cwd" && touch "$T/cwd/render.exr" "$T/cwd/out.prt" "$T/cwd/out.exr" "$T/cwd/heat.png"
+(cd "$T/cwd" && "$B" render missing.gltf) >"$T/out" 2>"$T/err"
+check "render: a missing scene is reported, not the existing default output" "grep -q 'missing.gltf' '$T/err' && ! grep -q exists '$T/err'"
+for c in "bake missing.gltf --out out.prt" "env missing.exr --out out.exr" "sh missing.exr --reconstruct out.exr" \
+         "diff missing.exr missing2.exr --heatmap heat.png" "render --env missing.exr"; do
+    (cd "$T/cwd" && "$B" $c) >"$T/out" 2>"$T/err"
+    check "$c: names the missing input, not the existing output" "[ \$(wc -l <'$T/err') = 1 ] && grep -q 'missing.*exr\|missing.gltf' '$T/err' && ! grep -q exists '$T/err'"
+done
+
+# ---- a typo in a generated map's name lists the generated maps -----------------------------------------------------
+for c in "render --env studo --out $T/s.exr" "env studo --out $T/s.exr" "sh studo"; do
+    expect_one_error "$c" "$B" $c
+    check "$c: lists the generated maps" "grep -q 'studo: no such file, and not a generated map' '$T/err' && grep -q 'studio\[' '$T/err' && grep -q 'sky\[' '$T/err'"
+done
+
+# ---- bounce scenes, bounce info --json ------------------------------------------------------------------------------
+expect "scenes" 0 "$B" scenes
+check "scenes: one default, said once" "[ \$(grep -c 'default' '$T/out') -ge 1 ] && [ \$(grep -c '(default)' '$T/out') = 1 ] && ! grep -q 'the default) (default' '$T/out'"
+expect "info --json" 0 "$B" info cornell --json
+cp "$T/out" "$T/info.json"
+expect "info text" 0 "$B" info cornell
+if command -v python3 >/dev/null; then
+    python3 - "$T/info.json" "$T/out" <<'EOF'
+import json, re, sys
+j = json.load(open(sys.argv[1]))
+text = open(sys.argv[2]).read()
+n = [int(x) for x in re.search(r'(\d+) vertices, (\d+) triangles, (\d+) surfaces, (\d+) materials, (\d+) textures, (\d+) lights, (\d+) cameras', text).groups()]
+ok = [j['vertices'], j['triangles'], j['surfaces'], j['materials'], j['textures'], len(j['lights']), len(j['cameras'])] == n
+ok = ok and j['scene'] == 'cornell' and len(j['bounds_min_m']) == 3 and j['lights'][0]['type'] == 'spot'
+ok = ok and ("light 0 '%s': spot, %g cd" % (j['lights'][0]['name'], j['lights'][0]['intensity'])) in text
+sys.exit(0 if ok else 1)
+EOF
+    check "info --json: the counts, bounds and lights of the text" "[ $? = 0 ]"
+fi
+
+# ---- named pipes as inputs: refused at once, never opened for a blocking read ---------------------------------------
+mkfifo "$T/p.gltf" "$T/p.exr" "$T/p.prt"
+for c in "info $T/p.gltf" "render $T/p.gltf --out $T/s.exr" "render --env $T/p.exr --out $T/s.exr" "sh $T/p.exr" \
+         "diff $T/p.exr $T/p.exr" "env $T/p.exr --out $T/s.exr" "bake $T/p.gltf --out $T/s.prt"; do
+    expect_one_error "named pipe: $c" timeout 60 "$B" $c
+    check "named pipe: $c: says so" "grep -q 'named pipe, not a regular file' '$T/err'"
+done
+expect "named pipe as --cache: read as unusable, not waited on" 0 timeout 120 "$B" render cornell --method prt --cache "$T/p.prt" \
+    --rays 8 --max-edge 0 "${small[@]}" --out "$T/pc.exr"
+grep -q 'named pipe' "$T/err"; check "--cache pipe: the warning names it" "[ $? = 0 ]"
+check "--cache pipe left as it is" "[ -p '$T/p.prt' ]"
+
+# ---- the subdivision's vertex budget is checked before any work -----------------------------------------------------
+expect_one_error "bake --max-edge 1e-6 refused" timeout 60 "$B" bake cornell --max-edge 0.000001 --out "$T/b.prt"
+grep -q 'vertex budget' "$T/err"; check "the error names the budget" "[ $? = 0 ]"
+expect_one_error "render --method prt --max-edge 1e-6 refused" timeout 60 "$B" render cornell --method prt --max-edge 0.000001 --out "$T/s.exr"
+expect "a given budget caps the subdivision instead" 0 "$B" bake cornell --max-edge 0.000001 --max-vertices 300 --rays 8 --out "$T/b.prt" --json
+nv=$(grep -o '"bake_vertices":[0-9]*' "$T/out" | cut -d: -f2)
+check "subdivided, and capped at 300 vertices" "[ '${nv:-0}' -gt 68 ] && [ '${nv:-0}' -le 300 ]"
+
+# ---- outputs that cannot be written: refused before the work ---------------------------------------------------------
+# (As root, permission bits do not stop writes; /proc/self takes no new files, for root too.)
+expect_one_error "bake into a folder that takes no files" "$B" bake cornell --rays 8 --out /proc/self/x.prt
+grep -q 'cannot write in folder /proc/self' "$T/err"; check "bake: says the folder takes no files (before baking)" "[ $? = 0 ]"
+expect_one_error "render into a folder that takes no files" "$B" render "${small[@]}" --out /proc/self/x.exr
+touch "$T/plainfile"
+expect_one_error "output under a file" "$B" render "${small[@]}" --out "$T/plainfile/x.exr"
+long=$(printf 'n%.0s' $(seq 260))
+expect_one_error "output name over 255 bytes" "$B" render "${small[@]}" --shadow-size 64 --out "$T/$long.exr"
+grep -q 'file name too long' "$T/err"; check "says the name is too long" "[ $? = 0 ]"
+name250=$(printf 'm%.0s' $(seq 246))
+expect "a 250-byte output name works (its temporary is shorter)" 0 "$B" render "${small[@]}" --shadow-size 64 --out "$T/$name250.exr"
+check "250-byte outputs written" "[ -s '$T/$name250.exr' ] && [ -s '$T/$name250.png' ]"
+ln -s "$T/nowhere.exr" "$T/dangling.exr"
+expect_one_error "a dangling symbolic link at the output is not replaced unasked" "$B" render "${small[@]}" --out "$T/dangling.exr"
+check "the link is still there" "[ -L '$T/dangling.exr' ] && [ ! -e '$T/nowhere.exr' ]"
+expect "--force replaces it" 0 "$B" render "${small[@]}" --shadow-size 64 --force --out "$T/dangling.exr"
+check "replaced by a file" "[ -f '$T/dangling.exr' ] && [ ! -L '$T/dangling.exr' ]"
+
+# ---- empty arguments, outputs that are inputs --------------------------------------------------------------------------
+expect_one_error "render ''" "$B" render '' "${small[@]}" --out "$T/e.exr"
+expect_one_error "info ''" "$B" info ''
+expect "export a scene" 0 "$B" export-scene cornell --out "$T/scene.gltf"
+sum=$(md5sum <"$T/scene.gltf")
+expect_one_error "bake --out the scene itself" "$B" bake "$T/scene.gltf" --rays 8 --out "$T/scene.gltf" --force
+ln "$T/scene.gltf" "$T/hard.prt"
+expect_one_error "bake --out a hard link to the scene" "$B" bake "$T/scene.gltf" --rays 8 --out "$T/hard.prt" --force
+expect_one_error "export-scene over its input" "$B" export-scene "$T/scene.gltf" --out "$T/scene.gltf" --force
+check "the scene is untouched" "[ \"\$(md5sum <'$T/scene.gltf')\" = '$sum' ]"
+expect "a map" 0 "$B" env sky --width 64 --out "$T/map.exr"
+sum=$(md5sum <"$T/map.exr")
+expect_one_error "render --out its --env" "$B" render --env "$T/map.exr" "${small[@]}" --force --out "$T/map.exr"
+expect_one_error "env --out its input" "$B" env "$T/map.exr" --force --out "$T/map.exr"
+expect_one_error "sh --reconstruct its input" "$B" sh "$T/map.exr" --force --reconstruct "$T/map.exr"
+check "the map is untouched" "[ \"\$(md5sum <'$T/map.exr')\" = '$sum' ]"
+
+# ---- sh: a loader warning is printed once ------------------------------------------------------------------------------
+if command -v python3 >/dev/null; then
+    python3 - "$T/nan.exr" <<'EOF'
+import struct, sys  # a 16x8 lat-long, one float channel Y, one NaN texel, uncompressed (OpenEXR file layout)
+out, w, h = sys.argv[1], 16, 8
+def attr(n, t, d): return n.encode() + b'\0' + t.encode() + b'\0' + struct.pack('<i', len(d)) + d
+box = struct.pack('<iiii', 0, 0, w - 1, h - 1)
+hdr = (struct.pack('<ii', 20000630, 2) + attr('channels', 'chlist', b'Y\0' + struct.pack('<iB3xii', 2, 0, 1, 1) + b'\0')
+       + attr('compression', 'compression', b'\0') + attr('dataWindow', 'box2i', box) + attr('displayWindow', 'box2i', box)
+       + attr('lineOrder', 'lineOrder', b'\0') + attr('pixelAspectRatio', 'float', struct.pack('<f', 1))
+       + attr('screenWindowCenter', 'v2f', struct.pack('<ff', 0, 0)) + attr('screenWindowWidth', 'float', struct.pack('<f', 1)) + b'\0')
+rows = [struct.pack('<ii', y, 4 * w) + b''.join(struct.pack('<f', float('nan') if (x, y) == (3, 2) else 1.0) for x in range(w)) for y in range(h)]
+offsets = [len(hdr) + 8 * h + sum(len(r) for r in rows[:y]) for y in range(h)]
+open(out, 'wb').write(hdr + b''.join(struct.pack('<Q', o) for o in offsets) + b''.join(rows))
+EOF
+    expect "sh of a map with a NaN" 0 "$B" sh "$T/nan.exr" --order 2
+    check "sh: the NaN warning once" "[ \$(grep -c 'NaN/Inf samples replaced' '$T/err') = 1 ]"
+fi
+check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.')\" ]"
+finish
