@@ -139,14 +139,15 @@ check "the map is untouched" "[ \"\$(md5sum <'$T/map.exr')\" = '$sum' ]"
 # ---- sh: a loader warning is printed once ------------------------------------------------------------------------------
 if command -v python3 >/dev/null; then
     python3 - "$T/nan.exr" <<'EOF'
-import struct, sys  # a 16x8 lat-long, one float channel Y, one NaN texel, uncompressed (OpenEXR file layout)
+import struct, sys  # a 16x8 lat-long (envmap attribute), one float channel Y, one NaN texel, uncompressed (OpenEXR layout)
 out, w, h = sys.argv[1], 16, 8
 def attr(n, t, d): return n.encode() + b'\0' + t.encode() + b'\0' + struct.pack('<i', len(d)) + d
 box = struct.pack('<iiii', 0, 0, w - 1, h - 1)
 hdr = (struct.pack('<ii', 20000630, 2) + attr('channels', 'chlist', b'Y\0' + struct.pack('<iB3xii', 2, 0, 1, 1) + b'\0')
        + attr('compression', 'compression', b'\0') + attr('dataWindow', 'box2i', box) + attr('displayWindow', 'box2i', box)
        + attr('lineOrder', 'lineOrder', b'\0') + attr('pixelAspectRatio', 'float', struct.pack('<f', 1))
-       + attr('screenWindowCenter', 'v2f', struct.pack('<ff', 0, 0)) + attr('screenWindowWidth', 'float', struct.pack('<f', 1)) + b'\0')
+       + attr('screenWindowCenter', 'v2f', struct.pack('<ff', 0, 0)) + attr('screenWindowWidth', 'float', struct.pack('<f', 1))
+       + attr('envmap', 'envmap', b'\0') + b'\0')  # ENVMAP_LATLONG: sh converts it as an OpenEXR lat-long map
 rows = [struct.pack('<ii', y, 4 * w) + b''.join(struct.pack('<f', float('nan') if (x, y) == (3, 2) else 1.0) for x in range(w)) for y in range(h)]
 offsets = [len(hdr) + 8 * h + sum(len(r) for r in rows[:y]) for y in range(h)]
 open(out, 'wb').write(hdr + b''.join(struct.pack('<Q', o) for o in offsets) + b''.join(rows))
