@@ -47,7 +47,7 @@
 #define PRT_DEFAULT_RAYS 1024u
 #define PRT_DEFAULT_BOUNCES 2       // interreflected
 #define PRT_AUTO_EDGE_FRACTION 32.0 // --max-edge auto: the scene's bounding-box diagonal / 32
-#define PRT_DEFAULT_MAX_VERTICES 0u   // no budget (--max-edge auto still stops at 2^20 vertices)
+#define PRT_DEFAULT_MAX_VERTICES 0u   // none given: the subdivision uses PRT_DEFAULT_VERTEX_BUDGET
 
 typedef enum prt_transport { PRT_UNSHADOWED, PRT_SHADOWED, PRT_INTERREFLECTED, PRT_GLOSSY, PRT_TRANSPORT_COUNT } prt_transport;
 typedef enum prt_encoding { PRT_ENCODING_F32, PRT_ENCODING_F16, PRT_ENCODING_COUNT } prt_encoding;
@@ -63,7 +63,7 @@ typedef struct prt_settings {
     int bounces;             // interreflected: 1 .. PRT_MAX_BOUNCES; glossy: 0 (shadowed) .. PRT_MAX_BOUNCES; else 0
     uint32_t rays;           // S directions per vertex, 1 .. PRT_MAX_RAYS
     float max_edge_m;        // subdivide edges longer than this (metres); 0 = no target; < 0 = auto (diagonal / 32)
-    uint32_t max_vertices;   // vertex budget of the subdivision (never removes vertices); 0 = no budget
+    uint32_t max_vertices;   // vertex budget of the subdivision (never removes vertices); 0 = the default one
     uint64_t seed;           // of the jitter
     prt_encoding encoding;   // how the cache stores the transport
 } prt_settings;
@@ -108,8 +108,18 @@ typedef struct prt_mesh {
     uint32_t passes;         // subdivision passes made
 } prt_mesh;
 
-// Fails (one line) only when memory runs out or the budget is below the scene's vertex count (BN_EINPUT).
+// Every subdivision has a vertex budget: max_vertices, or without one (0) PRT_DEFAULT_VERTEX_BUDGET (or the scene's
+// own count when larger). Edges are split longest first until they are at most max_edge_m or the budget is spent.
+// Fails (one line, BN_EINPUT) when the budget is below the scene's vertex count, or when no budget was given and
+// max_edge_m needs more vertices than the default one (prt_mesh_check_budget); BN_EFAIL when memory runs out.
+#define PRT_DEFAULT_VERTEX_BUDGET (1u << 20)
 bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices, prt_mesh *out);
+// The up-front part of prt_mesh_build's checks (O(triangles), no allocation): a command calls it before long work.
+// The vertices max_edge_m needs are bounded below by area: a triangle whose edges are all <= e has an area of at
+// most sqrt(3)/4 e^2 (the equilateral one), so the mesh needs F >= A / (sqrt(3)/4 e^2) triangles, and a triangle
+// mesh of F triangles has about F/2 vertices or more (Euler: V = F/2 + chi for a closed one, (F + B + 2)/2 for a
+// disc with B boundary vertices).
+bn_result prt_mesh_check_budget(const scene *s, float max_edge_m, uint32_t max_vertices);
 // Recomputes albedo_exponent from the scene's materials and textures (after loading a cache).
 bn_result prt_mesh_derive(const scene *s, prt_mesh *m);
 void prt_mesh_free(prt_mesh *m);
