@@ -60,19 +60,5 @@ for o in rsm-size samples rmax indirect-scale lowres weights rotate-pattern env-
     grep -q -- "--$o" "$T/out"; check "render --help lists --$o" "[ $? = 0 ]"
 done
 
-# The viewer's rsm mode, a few frames.
-if command -v Xvfb >/dev/null; then
-    display=:$((200 + RANDOM % 100))
-    Xvfb "$display" -screen 0 640x480x24 -nolisten tcp >"$T/xvfb.log" 2>&1 &
-    xvfb=$!
-    trap 'kill $xvfb 2>/dev/null; wait $xvfb 2>/dev/null' EXIT
-    for i in $(seq 50); do [ -e "/tmp/.X11-unix/X${display#:}" ] && break; sleep 0.1; done
-    export DISPLAY=$display
-    expect "view --mode rsm" 0 timeout 300 "$B" view cornell --mode rsm --size 160x90 --frames 4
-    expect "view --mode rsm with PRT's environment light (bake, resize, mode cycling)" 0 timeout 300 "$B" view cornell-open --mode rsm \
-        --size 160x90 --frames 8 --exercise
-    unset DISPLAY
-else
-    echo "Xvfb not installed: the viewer's rsm mode is not run"
-fi
+# The viewer's rsm mode runs in cli_view.sh (skipped there as a whole when Xvfb is absent).
 finish

@@ -20,6 +20,20 @@ done
 expect "view: modes, environment turned and switched, resize + minimise" 0 timeout 300 "$B" view cornell --size 240x136 --frames 12 --exercise --verbose
 grep -q 'view: environment sky$' "$T/err"; check "E switched to the generated sky" "[ $? = 0 ]"
 grep -q 'view: environment sky:sun=0$' "$T/err"; check "and on to the sun-less sky" "[ $? = 0 ]"
+# The rsm mode, with PRT's environment light on the open box (a bake, resize, mode cycling).
+expect "view --mode rsm" 0 timeout 300 "$B" view cornell --mode rsm --size 160x90 --frames 4 --verbose
+grep -q 'rsm final - .*indirect on N 160 F 4' "$T/err"; check "the rsm title shows N and F" "[ $? = 0 ]"
+expect "view --mode rsm with PRT's environment light (bake, resize, mode cycling)" 0 timeout 300 "$B" view cornell-open --mode rsm \
+    --size 160x90 --frames 8 --exercise
+# The prt mode: it enters at the default order and bakes no more than that (a later render at order 4 finds the cache
+# too low and rebakes); the title names the transport, the order, the map, and has no nan from the first frame's timers.
+expect "view --mode prt" 0 timeout 300 "$B" view prt-object --mode prt --size 160x90 --frames 6 --verbose
+grep -q 'prt final - shadowed L3 (loaded L3) vertex window none' "$T/err"; check "the prt title shows transport, order, shading, window" "[ $? = 0 ]"
+grep -q 'prt final - .* - map [^ ]' "$T/err"; check "the title names the map" "[ $? = 0 ]"
+grep -q 'nan' "$T/err"; check "no nan in the title" "[ $? != 0 ]"
+grep -q 'O lowers the order, Shift+O raises it' "$T/err"; check "the prt mode says which way O goes" "[ $? = 0 ]"
+expect "render --method prt --order 4 after the view" 0 "$B" render prt-object --method prt --order 4 --size 32x18 --out "$T/o4.exr"
+grep -q 'is stale' "$T/err"; check "the view baked order 3 only (order 4 needs a rebake)" "[ $? = 0 ]"
 expect "view help" 0 "$B" view --help
 grep -q 'E / Shift+E next / previous environment map' "$T/out"; check "view --help lists the environment key" "[ $? = 0 ]"
 unset DISPLAY

@@ -35,7 +35,8 @@ typedef struct viewer {
     double last_x, last_y;
     bool dragging[3];
     bool shift_drag;       // shift + left drag turns the environment
-    int show;              // 0 final, 1 albedo, 2 normal, 3 emission
+    int show;              // the view asked for (Tab): 0 final, 1 albedo, 2 normal, 3 emission
+    int shown;             // the view shown: show, or 0 when the mode has no such image
     float exposure;
     bool shadows, direct, flags_changed;
     int camera_index;      // -1 = orbit camera
@@ -202,7 +203,8 @@ static const char view_details_head[] =
     "       D direct light on/off, arrows turn the environment, E / Shift+E next / previous environment map\n"
     "       (the scene's or --env, then sky, sky:sun=0, studio, white), +/- exposure, C next scene camera,\n"
     "       R resets the view, Q or Esc quits\n"
-    "The title bar shows the mode, the frame time and the GPU time of every pass.\nmodes:";
+    "The title bar shows the mode, the view (and when the mode has no such view), the mode's settings (PRT: transport,\n"
+    "order, shading, window; RSM: N, F, rotation), the map, the frame time and the GPU time of every pass.\nmodes:";
 
 // The help text: the fixed part, then every mode with its number and its own keys (from the mode table).
 static const char *view_details(void)
@@ -385,7 +387,8 @@ static void draw_frame(viewer *v, view_gpu *g, VkCommandBuffer cmd, const scene 
     m->record(&v->shared, v->state[v->mode], cmd, &cam, out);
     v->shared.env_changed = v->shared.lights_changed = v->shared.env_replaced = false;
     gpu_image *aux[4] = {out->hdr, out->albedo, out->normal, out->emissive};
-    gpu_image *shown = aux[v->show] ? aux[v->show] : out->hdr;
+    v->shown = aux[v->show] ? v->show : 0; // a mode without the view asked for shows the final image (and says so)
+    gpu_image *shown = aux[v->shown];
     gpu_render_begin(&g->ctx, cmd, &(gpu_render_desc){.color = {gpu_swapchain_image(&g->sc)}, .color_count = 1, .clear = true});
     gpu_bind(&g->ctx, cmd, &g->display, (gpu_descriptor[]){{.binding = 0, .image = shown, .sampler = g->nearest}}, 1);
     struct { float ev; uint32_t mode, srgb, pad; } push = {v->exposure, shown == out->albedo ? 1u : shown == out->normal ? 2u : 0u,
@@ -396,13 +399,19 @@ static void draw_frame(viewer *v, view_gpu *g, VkCommandBuffer cmd, const scene 
     gpu_swapchain_frame_end(&g->ctx, &g->sc, cmd);
 }
 
-// The title bar: mode, view, frame time and the GPU time of every pass (at most twice a second).
+// The title bar: mode, the view shown, the mode's settings, the map, frame time and the GPU time of every pass (at
+// most twice a second; "-" for a pass whose first timestamps are not back yet).
 static void update_title(viewer *v, const scene *s, const view_output *out, double frame_ms)
 {
-    char title[768];
-    int n = snprintf(title, sizeof title, "bounce - %s - %s %s - %.1f ms", s->name, modes[v->mode]->name, show_names[v->show], frame_ms);
+    char title[1024], missing[64] = "";
+    if (v->shown != v->show) snprintf(missing, sizeof missing, " (no %s view in this mode)", show_names[v->show]);
+    const char *map = v->env_specs[v->env_index] ? v->env_specs[v->env_index] : v->shared.env->present ? "of the scene" : "none";
+    int n = snprintf(title, sizeof title, "bounce - %s - %s %s%s%s%s - map %s - %.1f ms", s->name, modes[v->mode]->name,
+                     show_names[v->shown], missing, out->status[0] ? " - " : "", out->status, map, frame_ms);
     for (int i = 0; i < out->timing_count && n < (int)sizeof title; i++)
-        n += snprintf(title + n, sizeof title - (size_t)n, " | %s %.2f", out->timing_names[i], out->timing_ms[i]);
+        n += isfinite(out->timing_ms[i])
+                 ? snprintf(title + n, sizeof title - (size_t)n, " | %s %.2f", out->timing_names[i], out->timing_ms[i])
+                 : snprintf(title + n, sizeof title - (size_t)n, " | %s -", out->timing_names[i]);
     glfwSetWindowTitle(v->window, title);
     log_verbose("%s", title);
 }

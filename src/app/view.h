@@ -20,14 +20,15 @@ typedef struct view_shared {
     uint32_t frames_in_flight;
 } view_shared;
 
-// The order the viewer bakes diffuse PRT transport at: modes that use it (prt, rsm's environment light) share one
-// cache file and show lower orders from its first coefficients.
+// The prt mode's top diffuse order: the orders it offers (O / Shift+O). A bake is of no more than the order shown
+// until the user asks for more (view_prt.c).
 #define VIEW_PRT_DIFFUSE_ORDER 6
 
 #define VIEW_MAX_TIMINGS 16
 typedef struct view_output {
     gpu_image *hdr;            // linear radiance to display (SHADER_READ_ONLY after the frame's commands)
     gpu_image *albedo, *normal, *emissive; // for the debug views (may be NULL)
+    char status[160];          // the mode's settings for the title (e.g. PRT's transport and order), "" when none
     int timing_count;
     const char *timing_names[VIEW_MAX_TIMINGS];
     double timing_ms[VIEW_MAX_TIMINGS];

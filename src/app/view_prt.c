@@ -1,7 +1,10 @@
-// Viewer mode "prt": precomputed radiance transfer (passes/prt_render.h) relit live. Transports are loaded from the
-// cache (or baked, with a message and progress on the terminal) the first time they are shown, at orders high enough
-// that switching the order never needs a re-bake (VIEW_DIFFUSE_ORDER, VIEW_GLOSSY_ORDER: a lower order uses the first
-// coefficients). Turning the environment rotates the lighting coefficients; nothing is re-projected or re-baked.
+// Viewer mode "prt": precomputed radiance transfer (passes/prt_render.h) relit live. A transport is loaded from the
+// cache the first time it is shown; a bake (with a message and progress on the terminal) is never of more than the
+// order shown, since on a big model it costs minutes: a cache at the mode's top order (VIEW_DIFFUSE_ORDER,
+// VIEW_GLOSSY_ORDER; one file per transport serves every lower order from its first coefficients) is used when it is
+// there, else the cache or a bake at the order shown (the default order's cache is `render --method prt`'s). Raising
+// the order past what is loaded bakes the top order once, so that every later switch is free. Turning the environment
+// rotates the lighting coefficients; nothing is re-projected or re-baked.
 #include <stdlib.h>
 #include <string.h>
 
@@ -28,19 +31,37 @@ typedef struct prt_view {
     sh_coeffs map_light;       // the environment's coefficients in the map's frame, at VIEW_DIFFUSE_ORDER
     sh_window auto_window;
     bool rebuild, relight;
+    bool fresh;                // data[transport] was replaced: the renderer must be made anew
 } prt_view;
 
 static int max_order(prt_transport t) { return t == PRT_GLOSSY ? VIEW_GLOSSY_ORDER : VIEW_DIFFUSE_ORDER; }
 
+// The transport t with at least the order shown (see the top of the file for which order is baked when).
 static bn_result ensure_data(view_shared *v, prt_view *p, prt_transport t)
 {
-    if (p->have[t]) return BN_OK;
+    int want = p->order < max_order(t) ? p->order : max_order(t);
+    if (p->have[t] && p->data[t].settings.order >= want) return BN_OK;
     prt_settings s;
     prt_settings_default(&s, t);
     s.order = max_order(t);
-    bn_result r = prt_load_or_bake(v->ctx, v->scene, &s, NULL, &p->data[t], NULL);
-    if (!r) p->have[t] = true;
-    return r;
+    prt_data d = {0};
+    char path[1024], why[256];
+    bn_result r = BN_OK;
+    bool top_cached = !p->have[t] && prt_cache_default_path(v->scene, &s, path, sizeof path) &&
+                      prt_cache_read(path, v->scene, &s, &d, why, sizeof why) == PRT_CACHE_OK;
+    if (!top_cached) {
+        if (p->have[t])
+            log_info("prt view: order %d is more than the loaded order %d: loading or baking order %d, after which every "
+                     "order up to it is free", want, p->data[t].settings.order, s.order);
+        else s.order = want;
+        r = prt_load_or_bake(v->ctx, v->scene, &s, NULL, &d, NULL);
+    }
+    if (r) return r;
+    if (p->have[t]) prt_data_free(&p->data[t]);
+    p->data[t] = d;
+    p->have[t] = true;
+    if (t == p->shown) p->fresh = true;
+    return BN_OK;
 }
 
 // (Re)makes the renderer for the current transport, order and shading; the old one stays when this fails.
@@ -53,7 +74,7 @@ static bn_result rebuild(view_shared *v, prt_view *p)
         return r;
     }
     if (p->order > max_order(p->transport)) p->order = max_order(p->transport);
-    if (p->have_renderer && p->shown == p->transport) return prt_renderer_configure(v->ctx, &p->r, p->shading, p->order);
+    if (p->have_renderer && p->shown == p->transport && !p->fresh) return prt_renderer_configure(v->ctx, &p->r, p->shading, p->order);
     prt_renderer nr;
     r = prt_renderer_create(v->ctx, &p->data[p->transport], &(prt_render_settings){.width = v->width, .height = v->height,
                                                                                    .shading = p->shading, .order = p->order,
@@ -66,6 +87,7 @@ static bn_result rebuild(view_shared *v, prt_view *p)
     p->r = nr;
     p->have_renderer = true;
     p->shown = p->transport;
+    p->fresh = false;
     p->relight = true;
     return BN_OK;
 }
@@ -106,8 +128,8 @@ static bn_result create(view_shared *v, void **state)
         free(p);
         return r;
     }
-    log_info("prt view: O / Shift+O order, T transport, P per-vertex/per-pixel, W window (%s transport, order %d)",
-             prt_transport_name(p->transport), p->order);
+    log_info("prt view: O lowers the order, Shift+O raises it, T transport, P per-vertex/per-pixel, W window (%s transport, "
+             "order %d)", prt_transport_name(p->transport), p->order);
     *state = p;
     return BN_OK;
 }
@@ -144,6 +166,8 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
     gpu_timer_frame_begin(v->ctx, &p->r.timer, cmd);
     prt_record(v->ctx, cmd, &p->r, v->gs, v->env, cam);
     out->hdr = &p->r.hdr;
+    snprintf(out->status, sizeof out->status, "%s L%d (loaded L%d) %s window %s", prt_transport_name(p->shown), p->r.settings.order,
+             p->data[p->shown].settings.order, prt_shading_name(p->r.settings.shading), window_names[p->window]);
     out->timing_count = PRT_SCOPE_COUNT;
     for (int i = 0; i < PRT_SCOPE_COUNT; i++) {
         out->timing_names[i] = prt_scope_names[i];
@@ -171,7 +195,8 @@ static bool key(view_shared *v, void *state, int glfw_key, int mods)
 
 const view_mode view_mode_prt = {
     .name = "prt",
-    .keys = "O / Shift+O order, T transport (baked on first use), P per-vertex / per-pixel, W lighting window",
+    .keys = "O lowers the SH order, Shift+O raises it (wrapping), T transport (loaded or baked on first use),\n"
+            "       P per-vertex / per-pixel, W lighting window; no albedo/normal/emission views (Tab)",
     .create = create,
     .destroy = destroy,
     .resize = resize,
