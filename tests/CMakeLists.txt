@@ -5,7 +5,7 @@
 file(GLOB TEST_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 set(TEST_ENV
   "BOUNCE_SHARED_DATA=${BOUNCE_SHARED_DATA}"
-  "BOUNCE_VALIDATE=1"
+  "BOUNCE_VALIDATE=sync"
   "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0"
   "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 # Under AddressSanitizer, LeakSanitizer checks every test and every bounce run at exit. The Vulkan loader
