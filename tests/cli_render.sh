@@ -42,6 +42,18 @@ expect_one_error "truncated EXR env" "$B" render --env "$T/truncated.exr" --out 
 expect_one_error "unknown command" "$B" frobnicate
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^a\\.')\" ]"
 
+# The documented maximum size where the device cannot hold it (lavapipe: one 2 GiB heap; a 16384x16384 RGBA32F
+# target is 4 GiB): one error line, exit 1, no abort, nothing written. It once aborted in vkBindImageMemory.
+"$B" render cornell --size 16384x16384 --out "$T/big.exr" >"$T/out" 2>"$T/err"
+rc=$?
+if grep -q 'out of device memory' "$T/err"; then
+    check "16384x16384 out of memory: exit 1" "[ $rc = 1 ]"
+    check "16384x16384 out of memory: one error line" "[ \"\$(wc -l <'$T/err')\" = 1 ] && [ \"\$(grep -c '^bounce: error: ' '$T/err')\" = 1 ]"
+    check "16384x16384 out of memory: nothing written" "[ ! -e '$T/big.exr' ]"
+else
+    check "16384x16384 renders where the device holds it" "[ $rc = 0 ]"
+fi
+
 # Help lists every option.
 expect "help" 0 "$B" --help
 expect "render help" 0 "$B" render --help

@@ -143,6 +143,83 @@ static void test_limits(gpu_context *ctx)
     CHECK(log_error_count() == before + 1);
 }
 
+static void test_initial_data(gpu_context *ctx)
+{
+    // Description structs carry the initial contents (as sokol's do): a buffer, and an image of two layers.
+    enum { N = 300, W = 5, H = 3 };
+    uint32_t words[N], back[N];
+    for (int i = 0; i < N; i++) words[i] = 0x9e3779b9u * (uint32_t)(i + 1);
+    gpu_buffer buf;
+    CHECK(gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "test.initial", .size = sizeof words, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                                    .data = words}, &buf) == BN_OK);
+    CHECK(gpu_buffer_readback(ctx, &buf, 0, back, sizeof back) == BN_OK && !memcmp(back, words, sizeof words), "buffer initial data");
+    gpu_buffer_destroy(ctx, &buf);
+    float texels[2 * W * H * 4], layer[W * H * 4];
+    for (int i = 0; i < 2 * W * H * 4; i++) texels[i] = 0.25f * (float)i - 3.0f;
+    gpu_image img;
+    CHECK(gpu_image_create(ctx, &(gpu_image_desc){.name = "test.initial_layers", .format = VK_FORMAT_R32G32B32A32_SFLOAT, .width = W,
+                                                  .height = H, .layers = 2, .usage = VK_IMAGE_USAGE_SAMPLED_BIT, .data = texels}, &img) == BN_OK);
+    CHECK(img.layout == VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    for (uint32_t l = 0; l < 2; l++) {
+        CHECK(gpu_image_readback(ctx, &img, l, layer, sizeof layer) == BN_OK);
+        CHECK(!memcmp(layer, texels + l * W * H * 4, sizeof layer), "image initial data, layer %u", l);
+    }
+    gpu_image_destroy(ctx, &img);
+}
+
+static void test_barrier_batches(gpu_context *ctx)
+{
+    // A batch records what it gathered in one barrier; a transition from a read to a read it covers is left out.
+    gpu_image a, b;
+    gpu_image_desc d = {.name = "test.batch_a", .format = VK_FORMAT_R8G8B8A8_UNORM, .width = 8, .height = 8,
+                        .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_STORAGE_BIT};
+    CHECK(gpu_image_create(ctx, &d, &a) == BN_OK);
+    d.name = "test.batch_b";
+    CHECK(gpu_image_create(ctx, &d, &b) == BN_OK);
+    VkCommandBuffer cmd = gpu_cmd_begin(ctx, "test.batch");
+    gpu_barriers bar = {0};
+    gpu_barriers_storage(&bar, &a);
+    gpu_barriers_sampled(&bar, &b);
+    CHECK(bar.image_count == 2);
+    gpu_barriers_record(cmd, &bar);
+    CHECK(bar.image_count == 0 && a.layout == VK_IMAGE_LAYOUT_GENERAL && b.layout == VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    gpu_barriers_sampled(&bar, &b); // sampled -> sampled: nothing to order
+    CHECK(bar.image_count == 0, "no-op read-to-read transition emitted");
+    gpu_barriers_image(&bar, &b, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_SAMPLED_READ_BIT); // a stage the last transition did not cover: kept
+    gpu_barriers_sampled(&bar, &a);                            // storage (a write) -> sampled: kept
+    CHECK(bar.image_count == 2);
+    gpu_barriers_record(cmd, &bar);
+    CHECK(gpu_cmd_submit_wait(ctx, cmd, NULL) == BN_OK);
+    gpu_image_destroy(ctx, &a);
+    gpu_image_destroy(ctx, &b);
+}
+
+static void test_out_of_memory(gpu_context *ctx)
+{
+    // More than the device has is a logged error (BN_EFAIL), not an abort, and nothing is left allocated: a buffer
+    // larger than its memory heap (refused before vkAllocateMemory), and an image at the largest size the device
+    // allows per side in the widest format bounce uses when that exceeds one allocation.
+    VkDeviceSize heap = 0;
+    for (uint32_t i = 0; i < ctx->memory.memoryHeapCount; i++)
+        if (ctx->memory.memoryHeaps[i].size > heap) heap = ctx->memory.memoryHeaps[i].size;
+    printf("largest heap %.1f GiB, maxMemoryAllocationSize %.1f GiB, maxImageDimension2D %u\n", heap / 1073741824.0,
+           ctx->max_allocation / 1073741824.0, ctx->props.limits.maxImageDimension2D);
+    int before = log_error_count();
+    gpu_buffer buf;
+    CHECK(gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "test.too_big", .size = heap + (64u << 20),
+                                                    .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &buf) == BN_EFAIL);
+    CHECK(log_error_count() == before + 1 && !buf.buffer && !buf.memory);
+    uint32_t side = ctx->props.limits.maxImageDimension2D;
+    if ((VkDeviceSize)side * side * 16 > ctx->max_allocation) {
+        gpu_image img;
+        before = log_error_count();
+        CHECK(gpu_image_create(ctx, &(gpu_image_desc){.name = "test.too_big_image", .format = VK_FORMAT_R32G32B32A32_SFLOAT, .width = side,
+                                                      .height = side, .usage = VK_IMAGE_USAGE_SAMPLED_BIT}, &img) == BN_EFAIL);
+        CHECK(log_error_count() == before + 1 && !img.image && !img.memory);
+    }
+}
+
 int main(void)
 {
     test_shader_table();
@@ -151,6 +228,9 @@ int main(void)
     test_buffers_and_compute(&ctx);
     test_images_and_graphics(&ctx);
     test_limits(&ctx);
+    test_initial_data(&ctx);
+    test_barrier_batches(&ctx);
+    test_out_of_memory(&ctx);
     gpu_test_finish(&ctx);
     return check_report();
 }

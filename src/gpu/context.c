@@ -368,11 +368,13 @@ bn_result gpu_context_init(gpu_context *ctx, const gpu_context_desc *desc)
         gpu_context_finish(ctx);
         return res;
     }
-    ctx->driver.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES;
+    VkPhysicalDeviceMaintenance3Properties m3 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+    ctx->driver = (VkPhysicalDeviceDriverProperties){.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES, .pNext = &m3};
     VkPhysicalDeviceProperties2 p2 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, .pNext = &ctx->driver};
     vkGetPhysicalDeviceProperties2(ctx->physical, &p2);
     ctx->props = p2.properties;
     ctx->driver.pNext = NULL;
+    ctx->max_allocation = m3.maxMemoryAllocationSize;
     vkGetPhysicalDeviceMemoryProperties(ctx->physical, &ctx->memory);
 
     // Features: the required ones, plus optional ones that some passes use when present.

@@ -50,6 +50,7 @@ typedef struct gpu_context {
     VkPhysicalDeviceProperties props;
     VkPhysicalDeviceDriverProperties driver;
     VkPhysicalDeviceMemoryProperties memory;
+    VkDeviceSize max_allocation;        // maxMemoryAllocationSize (Vulkan 1.1): the largest single allocation
     VkPhysicalDeviceFeatures features;  // the core features that were enabled
     bool shader_float64, shader_int64;
     VkPipelineCache pipeline_cache;
@@ -98,6 +99,7 @@ typedef struct gpu_buffer_desc {
     VkDeviceSize size;
     VkBufferUsageFlags usage; // TRANSFER_SRC/DST are always added
     gpu_memory memory;
+    const void *data;         // optional: the initial contents, `size` bytes (as sokol's sg_buffer_desc.data)
 } gpu_buffer_desc;
 
 typedef struct gpu_buffer {
@@ -126,6 +128,8 @@ typedef struct gpu_image_desc {
     VkImageUsageFlags usage;  // TRANSFER_SRC/DST are always added
     bool cube;                // 6 layers viewed as a cube map (view type CUBE)
     bool array;               // view as a 2D array even with one layer (shaders declare sampler2DArray)
+    const void *data;         // optional: the initial texels, tightly packed, layer after layer; the image is then
+                              // left SHADER_READ_ONLY for fragment and compute shaders (as after gpu_image_upload)
 } gpu_image_desc;
 
 typedef struct gpu_image {
@@ -153,14 +157,45 @@ bn_result gpu_image_readback(gpu_context *ctx, gpu_image *img, uint32_t layer, v
 // Recorded variants (caller submits); the staging buffer must outlive the submission.
 void gpu_cmd_copy_image_to_buffer(VkCommandBuffer cmd, gpu_image *img, uint32_t layer, gpu_buffer *dst);
 
-// Synchronization2 barriers. gpu_image_barrier transitions from the image's tracked state to the new one.
+// Synchronization2 barriers. An image's barrier goes from its tracked state to the new one; a transition from
+// read to read in the same layout, at stages and accesses the last one covered, is left out (nothing to order).
+// A pass gathers its barriers in a gpu_barriers and records them as one vkCmdPipelineBarrier2 (as niagara's
+// pipelineBarrier2 takes arrays); the single-barrier functions below are batches of one.
+#define GPU_BARRIER_MAX_IMAGES 16
+#define GPU_BARRIER_MAX_BUFFERS 8
+#define GPU_BARRIER_MAX_MEMORY 4
+typedef struct gpu_barriers {
+    VkMemoryBarrier2 memory[GPU_BARRIER_MAX_MEMORY];
+    VkBufferMemoryBarrier2 buffers[GPU_BARRIER_MAX_BUFFERS];
+    VkImageMemoryBarrier2 images[GPU_BARRIER_MAX_IMAGES];
+    uint32_t memory_count, buffer_count, image_count;
+} gpu_barriers;
+void gpu_barriers_image(gpu_barriers *b, gpu_image *img, VkImageLayout layout, VkPipelineStageFlags2 stage, VkAccessFlags2 access);
+void gpu_barriers_sampled(gpu_barriers *b, gpu_image *img); // sampled by fragment and compute shaders
+void gpu_barriers_storage(gpu_barriers *b, gpu_image *img); // compute read/write
+void gpu_barriers_memory(gpu_barriers *b, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
+                         VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access);
+void gpu_barriers_buffer(gpu_barriers *b, const gpu_buffer *buf, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
+                         VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access);
+// One vkCmdPipelineBarrier2 with everything gathered (none when nothing was), and empties the batch.
+void gpu_barriers_record(VkCommandBuffer cmd, gpu_barriers *b);
+
 void gpu_image_barrier(const gpu_context *ctx, VkCommandBuffer cmd, gpu_image *img, VkImageLayout layout,
                        VkPipelineStageFlags2 stage, VkAccessFlags2 access);
 void gpu_memory_barrier(VkCommandBuffer cmd, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
                         VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access);
-// Common transitions.
-void gpu_image_to_sampled(const gpu_context *ctx, VkCommandBuffer cmd, gpu_image *img); // fragment + compute reads
-void gpu_image_to_storage(const gpu_context *ctx, VkCommandBuffer cmd, gpu_image *img); // compute read/write
+void gpu_image_to_sampled(const gpu_context *ctx, VkCommandBuffer cmd, gpu_image *img);
+void gpu_image_to_storage(const gpu_context *ctx, VkCommandBuffer cmd, gpu_image *img);
+
+// The stage of vkCmdFillBuffer and vkCmdUpdateBuffer. The specification lists both among the clear commands
+// (VK_PIPELINE_STAGE_2_CLEAR_BIT); validation layers before 1.3.280 (Debian 12 ships 1.3.239) track them at
+// COPY (KhronosGroup/Vulkan-ValidationLayers#7406, #7543), and a barrier naming only one stage then leaves a
+// real hazard unreported or a false one reported. Barriers around them name both.
+#define GPU_STAGE_BUFFER_WRITE (VK_PIPELINE_STAGE_2_CLEAR_BIT | VK_PIPELINE_STAGE_2_COPY_BIT)
+// An inline update of the first `size` bytes (<= 65536; vkCmdUpdateBuffer): ordered after the earlier commands
+// whose `readers` stages read the buffer, and made visible to the later ones as `read_access`.
+void gpu_cmd_update_buffer(VkCommandBuffer cmd, gpu_buffer *buf, const void *data, VkDeviceSize size,
+                           VkPipelineStageFlags2 readers, VkAccessFlags2 read_access);
 
 typedef struct gpu_sampler_desc {
     const char *name;

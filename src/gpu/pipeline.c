@@ -247,12 +247,13 @@ void gpu_push_constants(VkCommandBuffer cmd, const gpu_pipeline *p, const void *
 void gpu_render_begin(const gpu_context *ctx, VkCommandBuffer cmd, const gpu_render_desc *desc)
 {
     VkRenderingAttachmentInfo ca[GPU_MAX_COLOR];
+    (void)ctx;
     uint32_t w = desc->width, h = desc->height;
+    gpu_barriers b = {0}; // every attachment's transition in one barrier
     for (uint32_t i = 0; i < desc->color_count; i++) {
         gpu_image *img = desc->color[i];
-        gpu_image_barrier(ctx, cmd, img, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
-                          VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                          VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT);
+        gpu_barriers_image(&b, img, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                           VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT);
         ca[i] = (VkRenderingAttachmentInfo){.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO,
                                             .imageView = gpu_image_layer_view(img, desc->layer),
                                             .imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
@@ -263,9 +264,9 @@ void gpu_render_begin(const gpu_context *ctx, VkCommandBuffer cmd, const gpu_ren
     }
     VkRenderingAttachmentInfo da = {0};
     if (desc->depth) {
-        gpu_image_barrier(ctx, cmd, desc->depth, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
-                          VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
-                          VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
+        gpu_barriers_image(&b, desc->depth, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
+                           VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
         da = (VkRenderingAttachmentInfo){.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO,
                                          .imageView = gpu_image_layer_view(desc->depth, desc->layer),
                                          .imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
@@ -274,6 +275,7 @@ void gpu_render_begin(const gpu_context *ctx, VkCommandBuffer cmd, const gpu_ren
                                          .clearValue.depthStencil = {1.0f, 0}};
         if (!w) w = desc->depth->width, h = desc->depth->height;
     }
+    gpu_barriers_record(cmd, &b);
     VkRenderingInfo ri = {.sType = VK_STRUCTURE_TYPE_RENDERING_INFO,
                           .renderArea = {{0, 0}, {w, h}},
                           .layerCount = 1,

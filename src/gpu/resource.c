@@ -16,6 +16,26 @@ static int find_memory_type(const gpu_context *ctx, uint32_t type_bits, VkMemory
     return best;
 }
 
+static double mib(VkDeviceSize b) { return b / 1048576.0; }
+
+static bool out_of_memory(VkResult r)
+{
+    return r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY;
+}
+
+// A creation call that can fail for want of memory (create, allocate, bind, map, view): logged once, naming the
+// object and its size. Anything else it returns is a bug and aborts.
+static bn_result vk_result(VkResult r, const char *call, const char *name, VkDeviceSize size)
+{
+    if (r == VK_SUCCESS) return BN_OK;
+    if (!out_of_memory(r) && r != VK_ERROR_MEMORY_MAP_FAILED) bn_abort(call, __FILE__, __LINE__, "%s: %s", name, gpu_result_string(r));
+    char amount[48] = "";
+    if (size) snprintf(amount, sizeof amount, " %.1f MiB", mib(size));
+    log_error("%s: out of %s memory allocating%s (%s: %s)", name, r == VK_ERROR_OUT_OF_HOST_MEMORY ? "host" : "device", amount,
+              call, gpu_result_string(r));
+    return BN_EFAIL;
+}
+
 static bn_result allocate(gpu_context *ctx, VkMemoryRequirements req, gpu_memory kind, const char *name,
                           VkDeviceMemory *out, VkMemoryPropertyFlags *flags)
 {
@@ -36,13 +56,22 @@ static bn_result allocate(gpu_context *ctx, VkMemoryRequirements req, gpu_memory
         log_error("%s: no suitable memory type", name);
         return BN_EFAIL;
     }
+    // Refused before asking: more than one allocation may hold, or more than the whole heap. (Drivers may
+    // overcommit past either and fail later, at bind or at first use: lavapipe's heap is system memory.)
+    VkDeviceSize heap = ctx->memory.memoryHeaps[ctx->memory.memoryTypes[type].heapIndex].size;
+    VkDeviceSize limit = ctx->max_allocation && ctx->max_allocation < heap ? ctx->max_allocation : heap;
+    if (req.size > limit) {
+        log_error("%s: out of device memory allocating %.1f MiB (the device allows %.1f MiB in one allocation)", name,
+                  mib(req.size), mib(limit));
+        return BN_EFAIL;
+    }
     VkMemoryAllocateInfo ai = {.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO,
                                .allocationSize = req.size,
                                .memoryTypeIndex = (uint32_t)type};
-    VkResult r = vkAllocateMemory(ctx->device, &ai, NULL, out);
-    if (r != VK_SUCCESS) {
-        log_error("%s: cannot allocate %.1f MiB of GPU memory: %s", name, req.size / 1048576.0, gpu_result_string(r));
-        return BN_EFAIL;
+    bn_result r = vk_result(vkAllocateMemory(ctx->device, &ai, NULL, out), "vkAllocateMemory", name, req.size);
+    if (r) {
+        *out = VK_NULL_HANDLE;
+        return r;
     }
     gpu_set_name(ctx, VK_OBJECT_TYPE_DEVICE_MEMORY, (uint64_t)*out, name);
     *flags = ctx->memory.memoryTypes[type].propertyFlags;
@@ -61,28 +90,26 @@ bn_result gpu_buffer_create(gpu_context *ctx, const gpu_buffer_desc *desc, gpu_b
                              .size = desc->size,
                              .usage = desc->usage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                              .sharingMode = VK_SHARING_MODE_EXCLUSIVE};
-    VkResult r = vkCreateBuffer(ctx->device, &ci, NULL, &out->buffer);
-    if (r != VK_SUCCESS) {
-        log_error("%s: cannot create a buffer of %.1f MiB: %s", desc->name, desc->size / 1048576.0, gpu_result_string(r));
-        return BN_EFAIL;
+    bn_result r = vk_result(vkCreateBuffer(ctx->device, &ci, NULL, &out->buffer), "vkCreateBuffer", desc->name, desc->size);
+    if (r) {
+        out->buffer = VK_NULL_HANDLE;
+        return r;
     }
     gpu_set_name(ctx, VK_OBJECT_TYPE_BUFFER, (uint64_t)out->buffer, desc->name);
     VkMemoryRequirements req;
     vkGetBufferMemoryRequirements(ctx->device, out->buffer, &req);
-    VkMemoryPropertyFlags flags;
-    bn_result res = allocate(ctx, req, desc->memory, desc->name, &out->memory, &flags);
-    if (res) {
-        vkDestroyBuffer(ctx->device, out->buffer, NULL);
-        memset(out, 0, sizeof *out);
-        return res;
-    }
-    VK_CHECK(vkBindBufferMemory(ctx->device, out->buffer, out->memory, 0));
+    VkMemoryPropertyFlags flags = 0;
     out->size = desc->size;
-    if (flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) {
-        VK_CHECK(vkMapMemory(ctx->device, out->memory, 0, VK_WHOLE_SIZE, 0, &out->mapped));
+    if (!(r = allocate(ctx, req, desc->memory, desc->name, &out->memory, &flags)))
+        r = vk_result(vkBindBufferMemory(ctx->device, out->buffer, out->memory, 0), "vkBindBufferMemory", desc->name, req.size);
+    if (!r && (flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT)) {
+        r = vk_result(vkMapMemory(ctx->device, out->memory, 0, VK_WHOLE_SIZE, 0, &out->mapped), "vkMapMemory", desc->name, req.size);
         out->coherent = (flags & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT) != 0;
+        if (r) out->mapped = NULL;
     }
-    return BN_OK;
+    if (!r && desc->data) r = gpu_buffer_upload(ctx, out, 0, desc->data, desc->size);
+    if (r) gpu_buffer_destroy(ctx, out);
+    return r;
 }
 
 void gpu_buffer_destroy(gpu_context *ctx, gpu_buffer *buf)
@@ -128,8 +155,7 @@ bn_result gpu_storage_buffer_create(gpu_context *ctx, const char *name, const vo
                   ctx->props.limits.maxStorageBufferRange / 1048576.0);
         return BN_EINPUT;
     }
-    bn_result r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, out);
-    return r ? r : gpu_buffer_upload(ctx, out, 0, data, size);
+    return gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .data = data}, out);
 }
 
 bn_result gpu_buffer_readback(gpu_context *ctx, const gpu_buffer *src, VkDeviceSize offset, void *data, VkDeviceSize size)
@@ -155,7 +181,7 @@ bn_result gpu_buffer_readback(gpu_context *ctx, const gpu_buffer *src, VkDeviceS
     return r;
 }
 
-uint32_t gpu_format_size(VkFormat f)
+static uint32_t texel_bytes(VkFormat f)
 {
     switch (f) {
     case VK_FORMAT_R8_UNORM: return 1;
@@ -173,8 +199,48 @@ uint32_t gpu_format_size(VkFormat f)
     case VK_FORMAT_R32G32_SFLOAT: return 8;
     case VK_FORMAT_R32G32B32A32_SFLOAT:
     case VK_FORMAT_R32G32B32A32_UINT: return 16;
-    default: bn_abort("format", __FILE__, __LINE__, "gpu_format_size: unhandled VkFormat %d", (int)f);
+    default: return 0;
     }
+}
+
+uint32_t gpu_format_size(VkFormat f)
+{
+    uint32_t n = texel_bytes(f);
+    if (!n) bn_abort("format", __FILE__, __LINE__, "gpu_format_size: unhandled VkFormat %d", (int)f);
+    return n;
+}
+
+// Before vkCreateImage: what the device supports for this format and usage (vkGetPhysicalDeviceImageFormatProperties:
+// extent, layers, maxResourceSize) and, for formats of known texel size, the memory it would take against one
+// allocation and its heap. Too big is an error line, not a driver call that fails at bind (or a validation message).
+static bn_result check_image_fits(gpu_context *ctx, const gpu_image_desc *desc, const VkImageCreateInfo *ci)
+{
+    VkImageFormatProperties fp;
+    VkResult fr = vkGetPhysicalDeviceImageFormatProperties(ctx->physical, ci->format, ci->imageType, ci->tiling, ci->usage, ci->flags, &fp);
+    if (fr == VK_ERROR_FORMAT_NOT_SUPPORTED) {
+        log_error("%s: the device %s does not support VkFormat %d for this use", desc->name, ctx->props.deviceName, (int)ci->format);
+        return BN_EFAIL;
+    }
+    if (fr != VK_SUCCESS) return vk_result(fr, "vkGetPhysicalDeviceImageFormatProperties", desc->name, 0);
+    if (ci->extent.width > fp.maxExtent.width || ci->extent.height > fp.maxExtent.height || ci->arrayLayers > fp.maxArrayLayers) {
+        log_error("%s: image size %ux%u x %u layers exceeds the device's limits for its format (%ux%u x %u layers)", desc->name,
+                  ci->extent.width, ci->extent.height, ci->arrayLayers, fp.maxExtent.width, fp.maxExtent.height, fp.maxArrayLayers);
+        return BN_EINPUT;
+    }
+    VkDeviceSize bytes = (VkDeviceSize)ci->extent.width * ci->extent.height * ci->arrayLayers * texel_bytes(ci->format);
+    VkDeviceSize heap = 0;
+    for (uint32_t i = 0; i < ctx->memory.memoryHeapCount; i++)
+        if ((ctx->memory.memoryHeaps[i].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) && ctx->memory.memoryHeaps[i].size > heap)
+            heap = ctx->memory.memoryHeaps[i].size;
+    VkDeviceSize limit = fp.maxResourceSize;
+    if (ctx->max_allocation && ctx->max_allocation < limit) limit = ctx->max_allocation;
+    if (heap && heap < limit) limit = heap;
+    if (bytes > limit) {
+        log_error("%s: out of device memory allocating %.1f MiB for a %ux%u image (the device allows %.1f MiB for one)", desc->name,
+                  mib(bytes), ci->extent.width, ci->extent.height, mib(limit));
+        return BN_EFAIL;
+    }
+    return BN_OK;
 }
 
 static bool is_depth(VkFormat f)
@@ -182,6 +248,8 @@ static bool is_depth(VkFormat f)
     return f == VK_FORMAT_D32_SFLOAT || f == VK_FORMAT_D16_UNORM || f == VK_FORMAT_D24_UNORM_S8_UINT ||
            f == VK_FORMAT_D32_SFLOAT_S8_UINT;
 }
+
+static bn_result upload_layers(gpu_context *ctx, gpu_image *img, uint32_t layer, uint32_t count, const void *data, size_t size);
 
 bn_result gpu_image_create(gpu_context *ctx, const gpu_image_desc *desc, gpu_image *out)
 {
@@ -207,22 +275,17 @@ bn_result gpu_image_create(gpu_context *ctx, const gpu_image_desc *desc, gpu_ima
                             .tiling = VK_IMAGE_TILING_OPTIMAL,
                             .usage = desc->usage | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
                             .initialLayout = VK_IMAGE_LAYOUT_UNDEFINED};
-    VkResult r = vkCreateImage(ctx->device, &ci, NULL, &out->image);
-    if (r != VK_SUCCESS) {
-        log_error("%s: cannot create a %ux%u image: %s", desc->name, desc->width, desc->height, gpu_result_string(r));
-        return BN_EFAIL;
+    bn_result r = check_image_fits(ctx, desc, &ci);
+    if (r) return r;
+    r = vk_result(vkCreateImage(ctx->device, &ci, NULL, &out->image), "vkCreateImage", desc->name, 0);
+    if (r) {
+        out->image = VK_NULL_HANDLE;
+        return r;
     }
     gpu_set_name(ctx, VK_OBJECT_TYPE_IMAGE, (uint64_t)out->image, desc->name);
     VkMemoryRequirements req;
     vkGetImageMemoryRequirements(ctx->device, out->image, &req);
     VkMemoryPropertyFlags flags;
-    bn_result res = allocate(ctx, req, GPU_MEMORY_DEVICE, desc->name, &out->memory, &flags);
-    if (res) {
-        vkDestroyImage(ctx->device, out->image, NULL);
-        memset(out, 0, sizeof *out);
-        return res;
-    }
-    VK_CHECK(vkBindImageMemory(ctx->device, out->image, out->memory, 0));
     out->format = desc->format;
     out->width = desc->width;
     out->height = desc->height;
@@ -231,6 +294,12 @@ bn_result gpu_image_create(gpu_context *ctx, const gpu_image_desc *desc, gpu_ima
     out->layout = VK_IMAGE_LAYOUT_UNDEFINED;
     out->stage = VK_PIPELINE_STAGE_2_NONE;
     out->access = VK_ACCESS_2_NONE;
+    if ((r = allocate(ctx, req, GPU_MEMORY_DEVICE, desc->name, &out->memory, &flags))) {
+        vkDestroyImage(ctx->device, out->image, NULL);
+        memset(out, 0, sizeof *out);
+        return r;
+    }
+    r = vk_result(vkBindImageMemory(ctx->device, out->image, out->memory, 0), "vkBindImageMemory", desc->name, req.size);
     VkImageViewCreateInfo vi = {.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO,
                                 .image = out->image,
                                 .viewType = desc->cube ? VK_IMAGE_VIEW_TYPE_CUBE
@@ -238,26 +307,33 @@ bn_result gpu_image_create(gpu_context *ctx, const gpu_image_desc *desc, gpu_ima
                                                          : VK_IMAGE_VIEW_TYPE_2D,
                                 .format = desc->format,
                                 .subresourceRange = {out->aspect, 0, 1, 0, layers}};
-    VK_CHECK(vkCreateImageView(ctx->device, &vi, NULL, &out->view));
-    gpu_set_name(ctx, VK_OBJECT_TYPE_IMAGE_VIEW, (uint64_t)out->view, desc->name);
-    if (layers > 1) {
+    if (!r && !(r = vk_result(vkCreateImageView(ctx->device, &vi, NULL, &out->view), "vkCreateImageView", desc->name, 0)))
+        gpu_set_name(ctx, VK_OBJECT_TYPE_IMAGE_VIEW, (uint64_t)out->view, desc->name);
+    if (!r && layers > 1) {
         out->layer_views = bn_xcalloc(layers, sizeof *out->layer_views);
-        for (uint32_t l = 0; l < layers; l++) {
+        for (uint32_t l = 0; l < layers && !r; l++) {
             vi.viewType = VK_IMAGE_VIEW_TYPE_2D;
             vi.subresourceRange = (VkImageSubresourceRange){out->aspect, 0, 1, l, 1};
-            VK_CHECK(vkCreateImageView(ctx->device, &vi, NULL, &out->layer_views[l]));
+            if ((r = vk_result(vkCreateImageView(ctx->device, &vi, NULL, &out->layer_views[l]), "vkCreateImageView", desc->name, 0))) {
+                out->layer_views[l] = VK_NULL_HANDLE;
+                break;
+            }
             char n[160];
             snprintf(n, sizeof n, "%s[%u]", desc->name, l);
             gpu_set_name(ctx, VK_OBJECT_TYPE_IMAGE_VIEW, (uint64_t)out->layer_views[l], n);
         }
     }
-    return BN_OK;
+    if (!r && desc->data)
+        r = upload_layers(ctx, out, 0, layers, desc->data, (size_t)desc->width * desc->height * layers * gpu_format_size(desc->format));
+    if (r) gpu_image_destroy(ctx, out);
+    return r;
 }
 
 void gpu_image_destroy(gpu_context *ctx, gpu_image *img)
 {
     if (img->layer_views)
-        for (uint32_t l = 0; l < img->layers; l++) vkDestroyImageView(ctx->device, img->layer_views[l], NULL);
+        for (uint32_t l = 0; l < img->layers; l++)
+            if (img->layer_views[l]) vkDestroyImageView(ctx->device, img->layer_views[l], NULL);
     free(img->layer_views);
     if (img->view) vkDestroyImageView(ctx->device, img->view, NULL);
     if (img->image && img->memory) vkDestroyImage(ctx->device, img->image, NULL);
@@ -271,58 +347,141 @@ VkImageView gpu_image_layer_view(const gpu_image *img, uint32_t layer)
     return img->layer_views ? img->layer_views[layer] : img->view;
 }
 
-void gpu_image_barrier(const gpu_context *ctx, VkCommandBuffer cmd, gpu_image *img, VkImageLayout layout,
-                       VkPipelineStageFlags2 stage, VkAccessFlags2 access)
+static const VkAccessFlags2 WRITE_ACCESS =
+    VK_ACCESS_2_SHADER_WRITE_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT |
+    VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_TRANSFER_WRITE_BIT | VK_ACCESS_2_HOST_WRITE_BIT |
+    VK_ACCESS_2_MEMORY_WRITE_BIT;
+
+void gpu_barriers_image(gpu_barriers *b, gpu_image *img, VkImageLayout layout, VkPipelineStageFlags2 stage, VkAccessFlags2 access)
 {
-    (void)ctx;
-    VkImageMemoryBarrier2 b = {.sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2,
-                               .srcStageMask = img->stage ? img->stage : VK_PIPELINE_STAGE_2_NONE,
-                               .srcAccessMask = img->access,
-                               .dstStageMask = stage,
-                               .dstAccessMask = access,
-                               .oldLayout = img->layout,
-                               .newLayout = layout,
-                               .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
-                               .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
-                               .image = img->image,
-                               .subresourceRange = {img->aspect, 0, 1, 0, img->layers}};
-    VkDependencyInfo di = {.sType = VK_STRUCTURE_TYPE_DEPENDENCY_INFO, .imageMemoryBarrierCount = 1, .pImageMemoryBarriers = &b};
-    vkCmdPipelineBarrier2(cmd, &di);
+    // Read to read in the same layout, at stages and accesses the last transition already covered: nothing to order.
+    if (layout == img->layout && !(img->access & WRITE_ACCESS) && !(access & WRITE_ACCESS) && (stage & ~img->stage) == 0 &&
+        (access & ~img->access) == 0)
+        return;
+    for (uint32_t i = 0; i < b->image_count; i++)
+        BN_CHECKF(b->images[i].image != img->image, "one image twice in a barrier batch");
+    BN_CHECK(b->image_count < GPU_BARRIER_MAX_IMAGES);
+    b->images[b->image_count++] = (VkImageMemoryBarrier2){.sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2,
+                                                          .srcStageMask = img->stage,
+                                                          .srcAccessMask = img->access,
+                                                          .dstStageMask = stage,
+                                                          .dstAccessMask = access,
+                                                          .oldLayout = img->layout,
+                                                          .newLayout = layout,
+                                                          .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+                                                          .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+                                                          .image = img->image,
+                                                          .subresourceRange = {img->aspect, 0, 1, 0, img->layers}};
     img->layout = layout;
     img->stage = stage;
     img->access = access;
 }
 
+void gpu_barriers_sampled(gpu_barriers *b, gpu_image *img)
+{
+    VkImageLayout layout = img->aspect == VK_IMAGE_ASPECT_DEPTH_BIT ? VK_IMAGE_LAYOUT_DEPTH_STENCIL_READ_ONLY_OPTIMAL
+                                                                    : VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+    gpu_barriers_image(b, img, layout, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+}
+
+void gpu_barriers_storage(gpu_barriers *b, gpu_image *img)
+{
+    gpu_barriers_image(b, img, VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+}
+
+void gpu_barriers_memory(gpu_barriers *b, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
+                         VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access)
+{
+    BN_CHECK(b->memory_count < GPU_BARRIER_MAX_MEMORY);
+    b->memory[b->memory_count++] = (VkMemoryBarrier2){.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER_2,
+                                                      .srcStageMask = src_stage,
+                                                      .srcAccessMask = src_access,
+                                                      .dstStageMask = dst_stage,
+                                                      .dstAccessMask = dst_access};
+}
+
+void gpu_barriers_buffer(gpu_barriers *b, const gpu_buffer *buf, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
+                         VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access)
+{
+    BN_CHECK(b->buffer_count < GPU_BARRIER_MAX_BUFFERS);
+    b->buffers[b->buffer_count++] = (VkBufferMemoryBarrier2){.sType = VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER_2,
+                                                             .srcStageMask = src_stage,
+                                                             .srcAccessMask = src_access,
+                                                             .dstStageMask = dst_stage,
+                                                             .dstAccessMask = dst_access,
+                                                             .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+                                                             .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+                                                             .buffer = buf->buffer,
+                                                             .size = VK_WHOLE_SIZE};
+}
+
+void gpu_barriers_record(VkCommandBuffer cmd, gpu_barriers *b)
+{
+    if (b->memory_count || b->buffer_count || b->image_count) {
+        VkDependencyInfo di = {.sType = VK_STRUCTURE_TYPE_DEPENDENCY_INFO,
+                               .memoryBarrierCount = b->memory_count,
+                               .pMemoryBarriers = b->memory,
+                               .bufferMemoryBarrierCount = b->buffer_count,
+                               .pBufferMemoryBarriers = b->buffers,
+                               .imageMemoryBarrierCount = b->image_count,
+                               .pImageMemoryBarriers = b->images};
+        vkCmdPipelineBarrier2(cmd, &di);
+    }
+    b->memory_count = b->buffer_count = b->image_count = 0;
+}
+
+void gpu_image_barrier(const gpu_context *ctx, VkCommandBuffer cmd, gpu_image *img, VkImageLayout layout,
+                       VkPipelineStageFlags2 stage, VkAccessFlags2 access)
+{
+    (void)ctx;
+    gpu_barriers b = {0};
+    gpu_barriers_image(&b, img, layout, stage, access);
+    gpu_barriers_record(cmd, &b);
+}
+
 void gpu_memory_barrier(VkCommandBuffer cmd, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
                         VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access)
 {
-    VkMemoryBarrier2 b = {.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER_2,
-                          .srcStageMask = src_stage,
-                          .srcAccessMask = src_access,
-                          .dstStageMask = dst_stage,
-                          .dstAccessMask = dst_access};
-    VkDependencyInfo di = {.sType = VK_STRUCTURE_TYPE_DEPENDENCY_INFO, .memoryBarrierCount = 1, .pMemoryBarriers = &b};
-    vkCmdPipelineBarrier2(cmd, &di);
+    gpu_barriers b = {0};
+    gpu_barriers_memory(&b, src_stage, src_access, dst_stage, dst_access);
+    gpu_barriers_record(cmd, &b);
 }
 
 void gpu_image_to_sampled(const gpu_context *ctx, VkCommandBuffer cmd, gpu_image *img)
 {
-    VkImageLayout layout = img->aspect == VK_IMAGE_ASPECT_DEPTH_BIT ? VK_IMAGE_LAYOUT_DEPTH_STENCIL_READ_ONLY_OPTIMAL
-                                                                    : VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
-    gpu_image_barrier(ctx, cmd, img, layout, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                      VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+    (void)ctx;
+    gpu_barriers b = {0};
+    gpu_barriers_sampled(&b, img);
+    gpu_barriers_record(cmd, &b);
 }
 
 void gpu_image_to_storage(const gpu_context *ctx, VkCommandBuffer cmd, gpu_image *img)
 {
-    gpu_image_barrier(ctx, cmd, img, VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                      VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    (void)ctx;
+    gpu_barriers b = {0};
+    gpu_barriers_storage(&b, img);
+    gpu_barriers_record(cmd, &b);
 }
 
-bn_result gpu_image_upload(gpu_context *ctx, gpu_image *img, uint32_t layer, const void *data, size_t size)
+void gpu_cmd_update_buffer(VkCommandBuffer cmd, gpu_buffer *buf, const void *data, VkDeviceSize size,
+                           VkPipelineStageFlags2 readers, VkAccessFlags2 read_access)
 {
-    BN_CHECK(layer < img->layers);
-    BN_CHECK(size == (size_t)img->width * img->height * gpu_format_size(img->format));
+    // Write after read: the earlier readers finish first (an execution dependency; nothing to make visible).
+    gpu_barriers b = {0};
+    gpu_barriers_buffer(&b, buf, readers, VK_ACCESS_2_NONE, GPU_STAGE_BUFFER_WRITE, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    gpu_barriers_record(cmd, &b);
+    vkCmdUpdateBuffer(cmd, buf->buffer, 0, size, data);
+    gpu_barriers_buffer(&b, buf, GPU_STAGE_BUFFER_WRITE, VK_ACCESS_2_TRANSFER_WRITE_BIT, readers, read_access);
+    gpu_barriers_record(cmd, &b);
+}
+
+// `count` layers from `layer` on, tightly packed one after the other, through one staging buffer and one copy.
+static bn_result upload_layers(gpu_context *ctx, gpu_image *img, uint32_t layer, uint32_t count, const void *data, size_t size)
+{
+    BN_CHECK(layer + count <= img->layers);
+    BN_CHECK(size == (size_t)img->width * img->height * count * gpu_format_size(img->format));
     gpu_buffer staging;
     bn_result r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "staging.image_upload", .size = size, .memory = GPU_MEMORY_UPLOAD}, &staging);
     if (r) return r;
@@ -331,12 +490,17 @@ bn_result gpu_image_upload(gpu_context *ctx, gpu_image *img, uint32_t layer, con
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "image_upload");
     gpu_image_barrier(ctx, cmd, img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
                       VK_ACCESS_2_TRANSFER_WRITE_BIT);
-    VkBufferImageCopy region = {.imageSubresource = {img->aspect, 0, layer, 1}, .imageExtent = {img->width, img->height, 1}};
+    VkBufferImageCopy region = {.imageSubresource = {img->aspect, 0, layer, count}, .imageExtent = {img->width, img->height, 1}};
     vkCmdCopyBufferToImage(cmd, staging.buffer, img->image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
     gpu_image_to_sampled(ctx, cmd, img);
     r = gpu_cmd_submit_wait(ctx, cmd, NULL);
     gpu_buffer_destroy(ctx, &staging);
     return r;
+}
+
+bn_result gpu_image_upload(gpu_context *ctx, gpu_image *img, uint32_t layer, const void *data, size_t size)
+{
+    return upload_layers(ctx, img, layer, 1, data, size);
 }
 
 void gpu_cmd_copy_image_to_buffer(VkCommandBuffer cmd, gpu_image *img, uint32_t layer, gpu_buffer *dst)
