@@ -278,8 +278,7 @@ bn_result path_tracer_create(gpu_context *ctx, const scene *s, const image *env,
     f.env_size = (guvec4){ew, eh, eh + 1, (eh + 1) + eh * (ew + 1)};
     f.env = (gvec4){set->env_scale, (float)pt->reflector_area_m2, 0, 0};
     if ((r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "path.frame", .size = sizeof f, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                                       .memory = GPU_MEMORY_UPLOAD}, &pt->frame)) ||
-        (r = gpu_buffer_upload(ctx, &pt->frame, 0, &f, sizeof f)))
+                                                       .memory = GPU_MEMORY_UPLOAD, .data = &f}, &pt->frame)))
         goto fail;
 
     VkDeviceSize accum = (VkDeviceSize)pt->width * pt->height * 32;
@@ -352,9 +351,12 @@ static void record_dispatch(gpu_context *ctx, VkCommandBuffer cmd, path_tracer *
                            .range = sizeof(path_dispatch)}};
     gpu_bind(ctx, cmd, &pt->pipeline, d, 13);
     vkCmdDispatch(cmd, gpu_groups(pt->width, PATH_LOCAL), gpu_groups(dp->rows, PATH_LOCAL), 1);
-    // The next sample of this band reads what this one wrote.
+    // The next sample of this band reads what this one wrote, and the readback (a copy, or the host through the
+    // mapping) what the last one did.
     gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_TRANSFER_READ_BIT |
+                           VK_ACCESS_2_HOST_READ_BIT);
 }
 
 bn_result path_tracer_add_samples(gpu_context *ctx, path_tracer *pt, uint32_t spp)
@@ -374,11 +376,17 @@ bn_result path_tracer_add_samples(gpu_context *ctx, path_tracer *pt, uint32_t sp
         gpu_timer_frame_begin(ctx, &pt->timer, cmd);
         gpu_timer_begin(ctx, &pt->timer, cmd, PATH_SCOPE_TRACE);
         if (pt->samples == 0 && done == 0) { // sample 0 reads zeros: the shader has no branch on the sample index
-            gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_READ_BIT | VK_ACCESS_2_MEMORY_WRITE_BIT,
-                               VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+            // The clear waits for earlier traces (writes) and readbacks (reads) of the buffer, the first trace for
+            // the clear. Its stage is named as CLEAR and COPY (GPU_STAGE_BUFFER_WRITE): a barrier from CLEAR alone
+            // left the fill and the trace unordered for the validation layer (SYNC-HAZARD-WRITE-AFTER-WRITE).
+            gpu_barriers b = {0};
+            gpu_barriers_buffer(&b, &pt->accum, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                                VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, GPU_STAGE_BUFFER_WRITE, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+            gpu_barriers_record(cmd, &b);
             vkCmdFillBuffer(cmd, pt->accum.buffer, 0, VK_WHOLE_SIZE, 0);
-            gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                               VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+            gpu_barriers_buffer(&b, &pt->accum, GPU_STAGE_BUFFER_WRITE, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+            gpu_barriers_record(cmd, &b);
         }
         // The previous submission has completed (each one is waited for), so the dispatch buffer is free to write.
         for (uint64_t k = 0; k < n; k++) {
