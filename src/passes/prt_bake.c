@@ -16,16 +16,9 @@ _Static_assert(PRT_SH_TABLE_FLOATS == 210 && SH_MAX_ORDER == 10, "SH table layou
 
 typedef struct bake_gpu {
     gpu_buffer nodes, tris, verts, indices, sh, t[2], glossy;
-    uint64_t limit_range;     // maxStorageBufferRange
+    uint32_t nd, nk;          // floats of one vertex's transport vector (nk per channel), of its glossy matrix row
+    uint64_t chunk;           // vertices per binding of the previous pass's transport
 } bake_gpu;
-
-static uint64_t max_allocation(gpu_context *ctx)
-{
-    VkPhysicalDeviceMaintenance3Properties m3 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
-    VkPhysicalDeviceProperties2 p2 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, .pNext = &m3};
-    vkGetPhysicalDeviceProperties2(ctx->physical, &p2);
-    return m3.maxMemoryAllocationSize;
-}
 
 static uint64_t device_heap(gpu_context *ctx)
 {
@@ -56,7 +49,7 @@ static void fmt_mib(uint64_t b, char *out, size_t cap)
 static bn_result check_fits(gpu_context *ctx, const prt_mesh *m, const prt_settings *s, uint64_t chunk_vertices)
 {
     uint64_t v = m->vertex_count, nd = (uint64_t)s->order * s->order * prt_channels(s), nk = (uint64_t)s->order * s->order;
-    uint64_t range = ctx->props.limits.maxStorageBufferRange, alloc = max_allocation(ctx), heap = device_heap(ctx);
+    uint64_t range = ctx->props.limits.maxStorageBufferRange, alloc = ctx->max_allocation, heap = device_heap(ctx);
     uint64_t need = prt_bake_device_bytes(m->vertex_count, m->index_count, s);
     uint64_t t_bytes = v * nd * 4, g_bytes = s->transport == PRT_GLOSSY ? v * nd * nk * 4 : 0;
     char a[32], b[32], c[32];
@@ -95,10 +88,8 @@ static void bake_gpu_destroy(gpu_context *ctx, bake_gpu *g)
 
 static bn_result make_buffer(gpu_context *ctx, const char *name, uint64_t size, gpu_buffer *out, const void *data)
 {
-    bn_result r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size ? size : 16,
-                                                            .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, out);
-    if (!r && data) r = gpu_buffer_upload(ctx, out, 0, data, size);
-    return r;
+    return gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size ? size : 16, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                                     .data = size ? data : NULL}, out);
 }
 
 typedef struct pass_desc {
@@ -139,53 +130,11 @@ static bn_result make_pipeline(gpu_context *ctx, const prt_settings *s, uint32_t
                                                                 .push_size = sizeof(prt_bake_push), .spec = spec, .spec_count = 4}, p);
 }
 
-bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats)
+// The inputs (BVH, vertex records, indices, the SH recurrence table) and the transport buffers, on the device.
+static bn_result bake_upload(gpu_context *ctx, const prt_mesh *m, const prt_settings *s, const rt_bvh *bvh, bake_gpu *g)
 {
-    prt_bake_desc dflt = {0};
-    if (!desc) desc = &dflt;
-    prt_bake_stats st = {0};
-    double t_start = time_now_s();
-    bn_result r = prt_settings_check(s, "prt bake");
-    if (r) return r;
-    const prt_mesh *m = &out->mesh;
-    uint32_t ch = prt_channels(s), nk = (uint32_t)(s->order * s->order), nd = nk * ch;
-    uint64_t range = ctx->props.limits.maxStorageBufferRange;
-    uint64_t chunk = desc->chunk_vertices ? desc->chunk_vertices : range / ((uint64_t)nd * 4);
-    chunk = chunk / 64 * 64; // chunk offsets stay aligned (minStorageBufferOffsetAlignment <= 256 = 64 floats * 4)
-    if (chunk < 64) chunk = 64;
-    if ((r = check_fits(ctx, m, s, chunk))) return r;
-    if (!ctx->shader_float64) {
-        log_error("prt bake: the device %s has no shaderFloat64, which the watertight ray test needs (shaders/rt_ray.glsl)",
-                  ctx->props.deviceName);
-        return BN_EFAIL;
-    }
-    // The CPU side: results, BVH, vertex records.
-    out->settings = *s;
-    out->channels = ch;
-    free(out->diffuse), free(out->glossy);
-    out->diffuse = out->glossy = NULL;
-    if ((r = prt_data_alloc(out))) return r;
-    double t0 = time_now_s();
-    rt_bvh bvh;
-    if ((r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
-                                               .indices = m->indices, .tri_count = m->index_count / 3})))
-        return r;
-    st.bvh_s = time_now_s() - t0;
-    uint64_t nb = (uint64_t)bvh.node_count * sizeof(rt_node), tb = (uint64_t)bvh.tri_count * sizeof(rt_tri);
-    if (nb > range || tb > range) {
-        char a[32], b[32];
-        fmt_mib(nb > tb ? nb : tb, a, sizeof a);
-        fmt_mib(range, b, sizeof b);
-        log_error("prt bake: the BVH's %s would take %s, more than one storage buffer can hold on this device (%s): %u triangles",
-                  nb > range ? "nodes" : "triangles", a, b, m->index_count / 3);
-        rt_bvh_finish(&bvh);
-        return BN_EINPUT;
-    }
     prt_bake_vertex *verts = bn_try_alloc(m->vertex_count, sizeof *verts, "PRT bake vertices");
-    if (!verts) {
-        rt_bvh_finish(&bvh);
-        return BN_EFAIL;
-    }
+    if (!verts) return BN_EFAIL;
     for (uint32_t v = 0; v < m->vertex_count; v++) {
         const float *p = m->positions + 3 * (size_t)v, *n = m->normals + 3 * (size_t)v, *a = m->albedo_exponent + 4 * (size_t)v;
         verts[v] = (prt_bake_vertex){{p[0], p[1], p[2], 0}, {n[0], n[1], n[2], 0}, {a[0], a[1], a[2], a[3]}};
@@ -198,21 +147,151 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
             table[PRT_SH_B + 10 * l + mm] = tab->b_f[l][mm];
         }
     for (int mm = 0; mm < SH_MAX_ORDER; mm++) table[PRT_SH_NMM + mm] = tab->nmm_f[mm];
-    bake_gpu g = {0};
-    uint64_t tbytes = (uint64_t)m->vertex_count * nd * 4, gbytes = (uint64_t)m->vertex_count * nd * nk * 4;
-    bool glossy = s->transport == PRT_GLOSSY;
-    if ((r = make_buffer(ctx, "prt.bvh_nodes", (uint64_t)bvh.node_count * sizeof(rt_node), &g.nodes, bvh.nodes)) ||
-        (r = make_buffer(ctx, "prt.bvh_tris", (uint64_t)(bvh.tri_count ? bvh.tri_count : 1) * sizeof(rt_tri), &g.tris, bvh.tris)) ||
-        (r = make_buffer(ctx, "prt.vertices", (uint64_t)m->vertex_count * sizeof *verts, &g.verts, verts)) ||
-        (r = make_buffer(ctx, "prt.indices", (uint64_t)m->index_count * 4, &g.indices, m->indices)) ||
-        (r = make_buffer(ctx, "prt.sh_table", sizeof table, &g.sh, table)) ||
-        (r = make_buffer(ctx, "prt.transport_a", tbytes, &g.t[0], NULL)) ||
-        (s->bounces > 0 && (r = make_buffer(ctx, "prt.transport_b", tbytes, &g.t[1], NULL))) ||
-        (glossy && (r = make_buffer(ctx, "prt.transport_glossy", gbytes, &g.glossy, NULL))))
-        goto done;
-    st.device_bytes = g.nodes.size + g.tris.size + g.verts.size + g.indices.size + g.sh.size + g.t[0].size + g.t[1].size + g.glossy.size;
+    uint64_t tbytes = (uint64_t)m->vertex_count * g->nd * 4, gbytes = tbytes * g->nk;
+    bn_result r = make_buffer(ctx, "prt.bvh_nodes", (uint64_t)bvh->node_count * sizeof(rt_node), &g->nodes, bvh->nodes);
+    if (!r) r = make_buffer(ctx, "prt.bvh_tris", (uint64_t)(bvh->tri_count ? bvh->tri_count : 1) * sizeof(rt_tri), &g->tris,
+                            bvh->tri_count ? bvh->tris : NULL);
+    if (!r) r = make_buffer(ctx, "prt.vertices", (uint64_t)m->vertex_count * sizeof *verts, &g->verts, verts);
+    if (!r) r = make_buffer(ctx, "prt.indices", (uint64_t)m->index_count * 4, &g->indices, m->indices);
+    if (!r) r = make_buffer(ctx, "prt.sh_table", sizeof table, &g->sh, table);
+    if (!r) r = make_buffer(ctx, "prt.transport_a", tbytes, &g->t[0], NULL);
+    if (!r && s->bounces > 0) r = make_buffer(ctx, "prt.transport_b", tbytes, &g->t[1], NULL);
+    if (!r && s->transport == PRT_GLOSSY) r = make_buffer(ctx, "prt.transport_glossy", gbytes, &g->glossy, NULL);
     free(verts);
-    verts = NULL;
+    return r;
+}
+
+// One dispatch's bindings: vertices [first_v, first_v + count) of the outputs, the previous pass's transport in
+// chunks of one storage-buffer range each.
+static uint32_t bake_descriptors(const bake_gpu *g, const pass_desc *pd, uint32_t first_v, uint32_t count, gpu_descriptor *d)
+{
+    uint32_t n = 0;
+    uint64_t nd = g->nd, nk = g->nk;
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_NODES, .buffer = &g->nodes};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_TRIS, .buffer = &g->tris};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_VERTICES, .buffer = &g->verts};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_INDICES, .buffer = &g->indices};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_SH, .buffer = &g->sh};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT, .buffer = pd->out, .offset = first_v * nd * 4, .range = count * nd * 4};
+    if (pd->glossy)
+        d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT_GLOSSY, .buffer = &g->glossy, .offset = first_v * nd * nk * 4,
+                                  .range = count * nd * nk * 4};
+    for (uint32_t c = 0; c < PRT_BAKE_CHUNKS; c++) {
+        uint64_t off = c * g->chunk * nd * 4, len = g->chunk * nd * 4;
+        if (!pd->prev || off >= pd->prev->size) {
+            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = &g->sh}; // unused: any valid buffer
+        } else {
+            if (pd->prev->size - off < len) len = pd->prev->size - off;
+            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = pd->prev, .offset = off, .range = len};
+        }
+    }
+    return n;
+}
+
+// One pass over every vertex, in batches sized so that a submission takes about PRT_BAKE_TARGET_SUBMIT_S.
+static bn_result bake_pass(gpu_context *ctx, const bake_gpu *g, const pass_desc *pd, const gpu_pipeline *p, prt_bake_push push,
+                           uint32_t vertex_count, uint64_t max_batch, const prt_bake_desc *desc, prt_bake_stats *st,
+                           progress *prog, uint64_t *done_units)
+{
+    double vertex_s = 0; // measured seconds per vertex of this pass
+    uint32_t batch = desc->batch_vertices ? desc->batch_vertices : 64;
+    for (uint32_t first_v = 0; first_v < vertex_count;) {
+        if (!desc->batch_vertices && vertex_s > 0) {
+            double want = PRT_BAKE_TARGET_SUBMIT_S / vertex_s;
+            batch = want > (double)max_batch ? (uint32_t)max_batch : want < 64 ? 64 : (uint32_t)want / 64 * 64;
+        }
+        if (batch > max_batch) batch = (uint32_t)max_batch;
+        uint32_t count = vertex_count - first_v < batch ? vertex_count - first_v : batch;
+        gpu_descriptor d[16];
+        uint32_t n = bake_descriptors(g, pd, first_v, count, d);
+        push.first_vertex = first_v;
+        VkCommandBuffer cmd = gpu_cmd_begin(ctx, "prt.bake");
+        gpu_label_begin(ctx, cmd, pd->glossy ? "prt.bake_glossy" : pd->trace == PRT_TRACE_GATHER ? "prt.bake_gather" : "prt.bake_direct");
+        gpu_bind(ctx, cmd, p, d, n);
+        gpu_push_constants(cmd, p, &push, sizeof push);
+        vkCmdDispatch(cmd, count, 1, 1);
+        // The next pass and the readback read what this wrote: later commands in submission order (later submits
+        // included) see it after this barrier.
+        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                           VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
+                           VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT | VK_ACCESS_2_HOST_READ_BIT);
+        gpu_label_end(ctx, cmd);
+        double ms = 0;
+        bn_result r = gpu_cmd_submit_wait(ctx, cmd, &ms);
+        if (r) return r;
+        if (count >= 16) vertex_s = 1e-3 * ms / count;
+        st->dispatches++;
+        first_v += count;
+        *done_units += count;
+        if (!desc->quiet) progress_update(prog, *done_units);
+    }
+    return BN_OK;
+}
+
+// Every value the device returned is finite, or one line says how many are not.
+static bn_result check_finite(const gpu_context *ctx, const prt_data *out, uint32_t nd, uint32_t nk)
+{
+    const float *vals[2] = {out->diffuse, out->glossy};
+    size_t counts[2] = {(size_t)out->mesh.vertex_count * nd, out->glossy ? (size_t)out->mesh.vertex_count * nd * nk : 0};
+    size_t bad = 0;
+    for (int k = 0; k < 2; k++)
+        for (size_t i = 0; i < counts[k]; i++) bad += !isfinite(vals[k][i]);
+    if (bad) {
+        log_error("prt bake: %zu non-finite transport values (device %s)", bad, ctx->props.deviceName);
+        return BN_EFAIL;
+    }
+    return BN_OK;
+}
+
+// The BVH's arrays fit one storage-buffer binding each.
+static bn_result check_bvh(gpu_context *ctx, const rt_bvh *bvh, uint32_t tri_count)
+{
+    uint64_t range = ctx->props.limits.maxStorageBufferRange;
+    uint64_t nb = (uint64_t)bvh->node_count * sizeof(rt_node), tb = (uint64_t)bvh->tri_count * sizeof(rt_tri);
+    if (nb <= range && tb <= range) return BN_OK;
+    char a[32], b[32];
+    fmt_mib(nb > tb ? nb : tb, a, sizeof a);
+    fmt_mib(range, b, sizeof b);
+    log_error("prt bake: the BVH's %s would take %s, more than one storage buffer can hold on this device (%s): %u triangles",
+              nb > range ? "nodes" : "triangles", a, b, tri_count);
+    return BN_EINPUT;
+}
+
+bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats)
+{
+    prt_bake_desc dflt = {0};
+    if (!desc) desc = &dflt;
+    prt_bake_stats st = {0};
+    double t_start = time_now_s();
+    bn_result r = prt_settings_check(s, "prt bake");
+    if (r) return r;
+    const prt_mesh *m = &out->mesh;
+    bake_gpu g = {.nk = (uint32_t)(s->order * s->order)};
+    uint32_t ch = prt_channels(s), nd = g.nd = g.nk * ch, nk = g.nk;
+    uint64_t range = ctx->props.limits.maxStorageBufferRange;
+    uint64_t chunk = desc->chunk_vertices ? desc->chunk_vertices : range / ((uint64_t)nd * 4);
+    chunk = chunk / 64 * 64; // chunk offsets stay aligned (minStorageBufferOffsetAlignment <= 256 = 64 floats * 4)
+    g.chunk = chunk = chunk < 64 ? 64 : chunk;
+    if ((r = check_fits(ctx, m, s, chunk))) return r;
+    if (!ctx->shader_float64) {
+        log_error("prt bake: the device %s has no shaderFloat64, which the watertight ray test needs (shaders/rt_ray.glsl)",
+                  ctx->props.deviceName);
+        return BN_EFAIL;
+    }
+    out->settings = *s;
+    out->channels = ch;
+    free(out->diffuse), free(out->glossy);
+    out->diffuse = out->glossy = NULL;
+    if ((r = prt_data_alloc(out))) return r;
+    double t0 = time_now_s();
+    rt_bvh bvh;
+    if ((r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
+                                               .indices = m->indices, .tri_count = m->index_count / 3})))
+        return r;
+    st.bvh_s = time_now_s() - t0;
+    bool glossy = s->transport == PRT_GLOSSY;
+    if ((r = check_bvh(ctx, &bvh, m->index_count / 3)) || (r = bake_upload(ctx, m, s, &bvh, &g))) goto done;
+    st.device_bytes = g.nodes.size + g.tris.size + g.verts.size + g.indices.size + g.sh.size + g.t[0].size + g.t[1].size + g.glossy.size;
 
     // The passes: direct (into t[0]), then gathers alternating t[0] -> t[1] -> t[0] ...; glossy in the last one.
     int pass_count = 1 + s->bounces;
@@ -229,7 +308,6 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
         if (!p->pipeline) r = make_pipeline(ctx, s, ch, passes[i].trace, passes[i].glossy, local, p);
     }
     st.pipelines_s = time_now_s() - tp;
-    if (r) goto pipes_done;
 
     uint32_t sx, sy;
     prt_strata(s->rays, &sx, &sy);
@@ -244,85 +322,25 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
     snprintf(what, sizeof what, "prt bake %s order %d, %u vertices x %u rays%s", prt_transport_name(s->transport), s->order,
              m->vertex_count, s->rays, s->bounces ? " per pass" : "");
     progress prog;
-    if (!desc->quiet) progress_begin(&prog, what, (uint64_t)pass_count * m->vertex_count);
-    double t_passes = time_now_s(), vertex_s = 0; // measured seconds per vertex of the current pass
+    if (!r && !desc->quiet) progress_begin(&prog, what, (uint64_t)pass_count * m->vertex_count);
+    double t_passes = time_now_s();
     uint64_t done_units = 0;
     for (int i = 0; i < pass_count && !r; i++) {
         const pass_desc *pd = &passes[i];
-        gpu_pipeline *p = &pipes[pd->glossy][pd->trace];
-        uint32_t batch = desc->batch_vertices ? desc->batch_vertices : 64;
-        for (uint32_t first_v = 0; first_v < m->vertex_count && !r;) {
-            if (!desc->batch_vertices && vertex_s > 0) {
-                double want = PRT_BAKE_TARGET_SUBMIT_S / vertex_s;
-                batch = want > (double)max_batch ? (uint32_t)max_batch : want < 64 ? 64 : (uint32_t)want / 64 * 64;
-            }
-            if (batch > max_batch) batch = (uint32_t)max_batch;
-            uint32_t count = m->vertex_count - first_v < batch ? m->vertex_count - first_v : batch;
-            gpu_descriptor d[16];
-            uint32_t n = 0;
-            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_NODES, .buffer = &g.nodes};
-            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_TRIS, .buffer = &g.tris};
-            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_VERTICES, .buffer = &g.verts};
-            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_INDICES, .buffer = &g.indices};
-            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_SH, .buffer = &g.sh};
-            d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT, .buffer = pd->out, .offset = (uint64_t)first_v * nd * 4,
-                                      .range = (uint64_t)count * nd * 4};
-            if (pd->glossy)
-                d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT_GLOSSY, .buffer = &g.glossy,
-                                          .offset = (uint64_t)first_v * nd * nk * 4, .range = (uint64_t)count * nd * nk * 4};
-            for (uint32_t c = 0; c < PRT_BAKE_CHUNKS; c++) {
-                uint64_t off = c * chunk * nd * 4;
-                if (!pd->prev || off >= pd->prev->size) {
-                    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = &g.sh}; // unused: any valid buffer
-                } else {
-                    uint64_t len = pd->prev->size - off < chunk * nd * 4 ? pd->prev->size - off : chunk * nd * 4;
-                    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = pd->prev, .offset = off, .range = len};
-                }
-            }
-            push.first_vertex = first_v;
-            VkCommandBuffer cmd = gpu_cmd_begin(ctx, "prt.bake");
-            gpu_label_begin(ctx, cmd, pd->glossy ? "prt.bake_glossy" : pd->trace == PRT_TRACE_GATHER ? "prt.bake_gather" : "prt.bake_direct");
-            gpu_bind(ctx, cmd, p, d, n);
-            gpu_push_constants(cmd, p, &push, sizeof push);
-            vkCmdDispatch(cmd, count, 1, 1);
-            // The next pass and the readback read what this wrote: later commands in submission order (later submits
-            // included) see it after this barrier.
-            gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                               VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
-                               VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_HOST_READ_BIT);
-            gpu_label_end(ctx, cmd);
-            double ms = 0;
-            if ((r = gpu_cmd_submit_wait(ctx, cmd, &ms))) break;
-            if (count >= 16) vertex_s = 1e-3 * ms / count;
-            st.dispatches++;
-            first_v += count;
-            done_units += count;
-            if (!desc->quiet) progress_update(&prog, done_units);
-        }
+        r = bake_pass(ctx, &g, pd, &pipes[pd->glossy][pd->trace], push, m->vertex_count, max_batch, desc, &st, &prog, &done_units);
         if (pd->trace != PRT_TRACE_NONE) st.rays += (uint64_t)m->vertex_count * s->rays;
         st.passes++;
     }
     st.passes_s = time_now_s() - t_passes;
-    if (!desc->quiet) progress_end(&prog);
-    if (!r) r = gpu_buffer_readback(ctx, passes[pass_count - 1].out, 0, out->diffuse, tbytes);
-    if (!r && glossy) r = gpu_buffer_readback(ctx, &g.glossy, 0, out->glossy, gbytes);
-pipes_done:
+    if (!desc->quiet && st.passes) progress_end(&prog);
+    if (!r) r = gpu_buffer_readback(ctx, passes[pass_count - 1].out, 0, out->diffuse, (uint64_t)m->vertex_count * nd * 4);
+    if (!r && glossy) r = gpu_buffer_readback(ctx, &g.glossy, 0, out->glossy, (uint64_t)m->vertex_count * nd * nk * 4);
     for (int a = 0; a < 2; a++)
         for (int b = 0; b < 3; b++) gpu_pipeline_destroy(ctx, &pipes[a][b]);
 done:
-    free(verts);
     bake_gpu_destroy(ctx, &g);
     rt_bvh_finish(&bvh);
-    if (!r) {
-        const float *vals[2] = {out->diffuse, out->glossy};
-        size_t counts[2] = {(size_t)m->vertex_count * nd, glossy ? (size_t)m->vertex_count * nd * nk : 0};
-        size_t bad = 0;
-        for (int k = 0; k < 2; k++)
-            for (size_t i = 0; i < counts[k]; i++) bad += !isfinite(vals[k][i]);
-        if (bad) {
-            log_error("prt bake: %zu non-finite transport values (device %s)", bad, ctx->props.deviceName);
-            r = BN_EFAIL;
-        }
+    if (!r && !(r = check_finite(ctx, out, nd, nk))) {
         gpu_describe(ctx, out->device, sizeof out->device);
         st.total_s = time_now_s() - t_start;
         out->bake_s = st.total_s;
