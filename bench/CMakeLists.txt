@@ -2,7 +2,7 @@
 file(GLOB BENCH_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 if(BENCH_SRCS)
   add_executable(bounce_bench ${BENCH_SRCS})
-  target_link_libraries(bounce_bench PRIVATE bounce_lib)
+  target_link_libraries(bounce_bench PRIVATE bounce_lib bn_test_support) # tests/support: the RSM reference
   target_include_directories(bounce_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(bounce_bench PRIVATE BOUNCE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                   BOUNCE_SHARED_DATA_DIR="${BOUNCE_SHARED_DATA}")

@@ -18,7 +18,7 @@
 
 #include "core/util.h"
 #include "harness.h"
-#include "passes/rsm_eval.h"
+#include "support/rsm_eval.h"
 
 static rsm_settings defaults(const bench *b, uint32_t w, uint32_t h)
 {

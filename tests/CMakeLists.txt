@@ -3,6 +3,12 @@
 # GPU tests run on whatever device Vulkan offers (CI: lavapipe) with the validation layer on; any validation
 # message fails them.
 file(GLOB TEST_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+# Test beds that are no part of the product (the RSM reference and its evaluation): linked by the tests and the
+# benchmark harness, included as "support/<name>.h".
+file(GLOB TEST_SUPPORT_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.c)
+add_library(bn_test_support STATIC ${TEST_SUPPORT_SRCS})
+target_include_directories(bn_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(bn_test_support PUBLIC bounce_lib)
 set(TEST_ENV
   "BOUNCE_SHARED_DATA=${BOUNCE_SHARED_DATA}"
   "BOUNCE_VALIDATE=sync"
@@ -21,7 +27,7 @@ endif()
 foreach(src ${TEST_SRCS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE bounce_lib)
+  target_link_libraries(${name} PRIVATE bounce_lib bn_test_support)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE BOUNCE_SHARED_DATA_DIR="${BOUNCE_SHARED_DATA}"
                                              BOUNCE_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")

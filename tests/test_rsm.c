@@ -13,7 +13,7 @@
 
 #include "core/util.h"
 #include "gpu_test.h"
-#include "passes/rsm_eval.h"
+#include "support/rsm_eval.h"
 #include "scene/build.h"
 
 static gpu_context ctx;

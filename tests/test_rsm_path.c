@@ -24,7 +24,7 @@
 #include "core/util.h"
 #include "gpu_test.h"
 #include "passes/path.h"
-#include "passes/rsm_eval.h"
+#include "support/rsm_eval.h"
 
 #define W 80u
 #define H 45u

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 
 #include "check.h"
-#include "passes/rsm_reference.h"
+#include "support/rsm_reference.h"
 #include "scene/build.h"
 
 // Lambert (1760) / Arvo (1995): the irradiance at x (normal n) from a polygon of uniform radiance L lying in the

@@ -15,7 +15,7 @@
 #include "passes/compose.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
-#include "passes/rsm_eval.h"
+#include "passes/rsm.h"
 
 typedef struct view_rsm {
     rsm_renderer r;

@@ -43,9 +43,11 @@ bn_result compose_add_resize(gpu_context *ctx, compose_add *c, uint32_t width, u
 void compose_add_record(const gpu_context *ctx, VkCommandBuffer cmd, compose_add *c, gpu_image *a, gpu_image *b)
 {
     BN_CHECK(a->width == c->out.width && a->height == c->out.height && b->width == a->width && b->height == a->height);
-    if (a->layout != VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL) gpu_image_to_sampled(ctx, cmd, a);
-    if (b->layout != VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL) gpu_image_to_sampled(ctx, cmd, b);
-    gpu_image_to_storage(ctx, cmd, &c->out);
+    gpu_barriers bar = {0};
+    gpu_barriers_sampled(&bar, a); // no barrier when already sampled
+    gpu_barriers_sampled(&bar, b);
+    gpu_barriers_storage(&bar, &c->out);
+    gpu_barriers_record(cmd, &bar);
     gpu_descriptor d[] = {{.binding = COMPOSE_BIND_A, .image = a, .sampler = c->nearest},
                           {.binding = COMPOSE_BIND_B, .image = b, .sampler = c->nearest},
                           {.binding = COMPOSE_BIND_OUT, .image = &c->out}};

@@ -11,8 +11,8 @@ bn_result gpu_environment_create(gpu_context *ctx, const image *img, float scale
     static const float black[4] = {0, 0, 0, 1};
     uint32_t w = img ? img->width : 1, h = img ? img->height : 1;
     bn_result r = gpu_image_create(ctx, &(gpu_image_desc){.name = "environment.latlong", .format = VK_FORMAT_R32G32B32A32_SFLOAT,
-                                                          .width = w, .height = h, .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_STORAGE_BIT}, &env->latlong);
-    if (!r) r = gpu_image_upload(ctx, &env->latlong, 0, img ? (const void *)img->px : black, (size_t)w * h * 16);
+                                                          .width = w, .height = h, .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_STORAGE_BIT,
+                                                          .data = img ? (const void *)img->px : black}, &env->latlong);
     if (!r) r = gpu_sampler_create(ctx, &(gpu_sampler_desc){.name = "environment.sampler", .filter = VK_FILTER_LINEAR,
                                                             .address = VK_SAMPLER_ADDRESS_MODE_REPEAT,
                                                             .address_v = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE}, &env->sampler);

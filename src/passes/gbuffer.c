@@ -94,9 +94,8 @@ void gbuffer_record(const gpu_context *ctx, VkCommandBuffer cmd, gbuffer *gb, co
         vkCmdDrawIndexed(cmd, surf->index_count, 1, surf->first_index, 0, 0);
     }
     gpu_render_end(cmd);
-    gpu_image_to_sampled(ctx, cmd, &gb->albedo);
-    gpu_image_to_sampled(ctx, cmd, &gb->normal);
-    gpu_image_to_sampled(ctx, cmd, &gb->position);
-    gpu_image_to_sampled(ctx, cmd, &gb->emissive);
-    gpu_image_to_sampled(ctx, cmd, &gb->depth);
+    gpu_barriers b = {0};
+    gpu_image *out[5] = {&gb->albedo, &gb->normal, &gb->position, &gb->emissive, &gb->depth};
+    for (int i = 0; i < 5; i++) gpu_barriers_sampled(&b, out[i]);
+    gpu_barriers_record(cmd, &b);
 }

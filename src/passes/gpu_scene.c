@@ -16,8 +16,8 @@ static bn_result stream(gpu_context *ctx, const char *name, const void *data, si
 {
     static const float zero[4];
     if (!size) data = zero, size = sizeof zero; // empty scenes still bind valid buffers
-    bn_result r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size, .usage = usage | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, out);
-    return r ? r : gpu_buffer_upload(ctx, out, 0, data, size);
+    return gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size, .usage = usage | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                                     .data = data}, out);
 }
 
 gpu_light gpu_light_from_scene(const scene_light *l, int first_shadow_view, int shadow_view_count)
@@ -70,8 +70,7 @@ bn_result gpu_scene_create(gpu_context *ctx, const scene *s, gpu_scene *g)
 
     static const uint8_t white[4] = {255, 255, 255, 255};
     if ((r = gpu_image_create(ctx, &(gpu_image_desc){.name = "scene.white", .format = VK_FORMAT_R8G8B8A8_SRGB, .width = 1, .height = 1,
-                                                     .usage = VK_IMAGE_USAGE_SAMPLED_BIT}, &g->white)) ||
-        (r = gpu_image_upload(ctx, &g->white, 0, white, 4)) ||
+                                                     .usage = VK_IMAGE_USAGE_SAMPLED_BIT, .data = white}, &g->white)) ||
         (r = gpu_sampler_create(ctx, &(gpu_sampler_desc){.name = "scene.sampler", .filter = VK_FILTER_LINEAR}, &g->default_sampler)))
         goto fail;
     g->textures = bn_xcalloc(s->texture_count ? s->texture_count : 1, sizeof *g->textures);
@@ -81,8 +80,8 @@ bn_result gpu_scene_create(gpu_context *ctx, const scene *s, gpu_scene *g)
         char name[96];
         snprintf(name, sizeof name, "scene.texture[%u]:%s", i, t->name);
         if ((r = gpu_image_create(ctx, &(gpu_image_desc){.name = name, .format = VK_FORMAT_R8G8B8A8_SRGB, .width = t->width,
-                                                         .height = t->height, .usage = VK_IMAGE_USAGE_SAMPLED_BIT}, &g->textures[i])) ||
-            (r = gpu_image_upload(ctx, &g->textures[i], 0, t->rgba8, (size_t)t->width * t->height * 4)))
+                                                         .height = t->height, .usage = VK_IMAGE_USAGE_SAMPLED_BIT, .data = t->rgba8},
+                                  &g->textures[i])))
             goto fail;
         static const VkSamplerAddressMode wrap[] = {VK_SAMPLER_ADDRESS_MODE_REPEAT, VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE,
                                                     VK_SAMPLER_ADDRESS_MODE_MIRRORED_REPEAT};
@@ -128,12 +127,9 @@ void gpu_scene_update_lights(const gpu_context *ctx, VkCommandBuffer cmd, gpu_sc
         int count = first < 0 ? 0 : s->lights[i].type == SCENE_LIGHT_POINT ? 6 : 1;
         lights[i] = gpu_light_from_scene(&s->lights[i], first, count);
     }
-    // An inline update: no host write can race a frame still reading the buffer.
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
-                       VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-    vkCmdUpdateBuffer(cmd, g->lights.buffer, 0, n * sizeof(gpu_light), lights);
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+    // An inline update: no host write can race a frame still reading the buffer (the raster lighting dispatch).
+    gpu_cmd_update_buffer(cmd, &g->lights, lights, n * sizeof(gpu_light), VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                          VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
     (void)ctx;
 }
 

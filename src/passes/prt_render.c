@@ -84,9 +84,7 @@ static bn_result make_pipelines(gpu_context *ctx, prt_renderer *r)
 
 static bn_result buffer(gpu_context *ctx, const char *name, uint64_t size, VkBufferUsageFlags usage, const void *data, gpu_buffer *out)
 {
-    bn_result r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size ? size : 16, .usage = usage}, out);
-    if (!r && data && size) r = gpu_buffer_upload(ctx, out, 0, data, size);
-    return r;
+    return gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size ? size : 16, .usage = usage, .data = size ? data : NULL}, out);
 }
 
 bn_result prt_renderer_create(gpu_context *ctx, const prt_data *d, const prt_render_settings *s, prt_renderer *out)
@@ -187,18 +185,24 @@ void prt_record(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gp
     prm.counts = (guvec4){r->vertex_count, 3 * r->vertex_count, 5 * r->vertex_count,
                           r->settings.shading == PRT_SHADING_PIXEL ? PRT_FLAG_PIXEL : 0};
     prm.camera = (gvec4){cam->position.x, cam->position.y, cam->position.z, 1};
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_UNIFORM_READ_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
-                       VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    // Both are read by the draws (vertex and fragment shaders), the parameters also by the shading dispatch.
+    VkPipelineStageFlags2 readers =
+        VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+    gpu_barriers b = {0};
+    gpu_barriers_buffer(&b, &r->frame_ubo, readers, VK_ACCESS_2_NONE, GPU_STAGE_BUFFER_WRITE, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    gpu_barriers_buffer(&b, &r->params, readers, VK_ACCESS_2_NONE, GPU_STAGE_BUFFER_WRITE, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    gpu_barriers_record(cmd, &b);
     vkCmdUpdateBuffer(cmd, r->frame_ubo.buffer, 0, sizeof frame, &frame);
     vkCmdUpdateBuffer(cmd, r->params.buffer, 0, sizeof prm, &prm);
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
-                       VK_ACCESS_2_UNIFORM_READ_BIT);
+    gpu_barriers_buffer(&b, &r->frame_ubo, GPU_STAGE_BUFFER_WRITE, VK_ACCESS_2_TRANSFER_WRITE_BIT, readers, VK_ACCESS_2_UNIFORM_READ_BIT);
+    gpu_barriers_buffer(&b, &r->params, GPU_STAGE_BUFFER_WRITE, VK_ACCESS_2_TRANSFER_WRITE_BIT, readers, VK_ACCESS_2_UNIFORM_READ_BIT);
 
     gpu_timer_begin(ctx, &r->timer, cmd, PRT_SHADE);
-    // The previous frame's draws read `shaded`; this dispatch rewrites it.
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
-                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_HOST_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    // The previous frame's draws read `shaded`; this dispatch rewrites it (in the same barrier as the updates').
+    gpu_barriers_buffer(&b, &r->shaded, VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
+                        VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_HOST_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    gpu_barriers_record(cmd, &b);
     gpu_descriptor sd[] = {{.binding = PRT_BIND_PARAMS, .buffer = &r->params},       {.binding = PRT_BIND_TRANSPORT, .buffer = &r->transport},
                            {.binding = PRT_BIND_GLOSSY, .buffer = &r->glossy_transport}, {.binding = PRT_BIND_SHADED, .buffer = &r->shaded},
                            {.binding = PRT_BIND_VERTICES, .buffer = &r->vertex_data}, {.binding = PRT_BIND_SH, .buffer = &r->sh_table}};

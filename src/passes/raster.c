@@ -99,11 +99,10 @@ void raster_record(gpu_context *ctx, VkCommandBuffer cmd, raster_renderer *r, gp
     uint32_t flags = (s->no_shadows ? FRAME_NO_SHADOWS : 0) | (s->no_direct ? FRAME_NO_DIRECT : 0);
     gpu_frame frame;
     raster_frame_uniforms(cam, env, g->light_count < 256 ? g->light_count : 256, flags, s, &frame);
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_UNIFORM_READ_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
-                       VK_ACCESS_2_TRANSFER_WRITE_BIT);
-    vkCmdUpdateBuffer(cmd, r->frame_ubo.buffer, 0, sizeof frame, &frame);
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
-                       VK_ACCESS_2_UNIFORM_READ_BIT);
+    // Read by the G-buffer's draws and the lighting dispatch.
+    gpu_cmd_update_buffer(cmd, &r->frame_ubo, &frame, sizeof frame,
+                          VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                          VK_ACCESS_2_UNIFORM_READ_BIT);
 
     gpu_timer_begin(ctx, &r->timer, cmd, RASTER_SHADOW);
     if (r->shadows_dirty) {

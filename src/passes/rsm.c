@@ -44,12 +44,14 @@ static bn_result make_maps(gpu_context *ctx, rsm_renderer *r)
     VkClearColorValue zero = {{0}};
     VkImageSubresourceRange all = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, layers};
     gpu_image *imgs[2] = {&r->position, &r->normal_flux};
-    for (int i = 0; i < 2; i++) {
-        gpu_image_barrier(ctx, cmd, imgs[i], VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-        vkCmdClearColorImage(cmd, imgs[i]->image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &zero, 1, &all);
-        gpu_image_to_sampled(ctx, cmd, imgs[i]);
-    }
-    gpu_image_to_sampled(ctx, cmd, &r->depth);
+    gpu_barriers b = {0};
+    for (int i = 0; i < 2; i++)
+        gpu_barriers_image(&b, imgs[i], VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    gpu_barriers_record(cmd, &b);
+    for (int i = 0; i < 2; i++) vkCmdClearColorImage(cmd, imgs[i]->image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &zero, 1, &all);
+    for (int i = 0; i < 2; i++) gpu_barriers_sampled(&b, imgs[i]);
+    gpu_barriers_sampled(&b, &r->depth);
+    gpu_barriers_record(cmd, &b);
     r->maps_dirty = true;
     return gpu_cmd_submit_wait(ctx, cmd, NULL);
 }
@@ -82,8 +84,10 @@ static bn_result make_targets(gpu_context *ctx, rsm_renderer *r)
                                                     .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT}, &r->list);
     if (res) return res;
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "rsm.targets");
-    gpu_image_to_sampled(ctx, cmd, &r->hdr);
-    gpu_image_to_sampled(ctx, cmd, &r->indirect);
+    gpu_barriers b = {0};
+    gpu_barriers_sampled(&b, &r->hdr);
+    gpu_barriers_sampled(&b, &r->indirect);
+    gpu_barriers_record(cmd, &b);
     return gpu_cmd_submit_wait(ctx, cmd, NULL);
 }
 
@@ -312,11 +316,10 @@ void rsm_record_maps(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, con
     if (r->maps_dirty && !r->settings.no_indirect) {
         const scene *s = g->src;
         update_lights(r, s);
-        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
-                           VK_ACCESS_2_TRANSFER_WRITE_BIT);
-        vkCmdUpdateBuffer(cmd, r->lights_buffer.buffer, 0, sizeof r->lights, r->lights);
-        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
-                           VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+        // Read by the map draws (vertex and fragment shaders) and the gather dispatches.
+        gpu_cmd_update_buffer(cmd, &r->lights_buffer, r->lights, sizeof r->lights,
+                              VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                              VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
         for (uint32_t l = 0; l < r->light_count; l++) {
             gpu_render_begin(ctx, cmd, &(gpu_render_desc){.color = {&r->position, &r->normal_flux}, .color_count = 2, .depth = &r->depth,
                                                           .layer = l, .clear = true});
@@ -337,9 +340,11 @@ void rsm_record_maps(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, con
             }
             gpu_render_end(cmd);
         }
-        gpu_image_to_sampled(ctx, cmd, &r->position);
-        gpu_image_to_sampled(ctx, cmd, &r->normal_flux);
-        gpu_image_to_sampled(ctx, cmd, &r->depth);
+        gpu_barriers b = {0};
+        gpu_barriers_sampled(&b, &r->position);
+        gpu_barriers_sampled(&b, &r->normal_flux);
+        gpu_barriers_sampled(&b, &r->depth);
+        gpu_barriers_record(cmd, &b);
         r->maps_dirty = false;
     }
     gpu_timer_end(ctx, &r->timer, cmd, RSM_MAPS);
@@ -369,18 +374,15 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
     gbuffer *gb = &r->direct.gb;
     rsm_gather_params params;
     fill_params(r, cam, &params);
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_UNIFORM_READ_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
-                       VK_ACCESS_2_TRANSFER_WRITE_BIT);
-    vkCmdUpdateBuffer(cmd, r->params.buffer, 0, sizeof params, &params);
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
-                       VK_ACCESS_2_UNIFORM_READ_BIT);
-    // The inputs are normally sampled already; a readback in between (tests, benchmark) leaves them in
-    // TRANSFER_SRC, so say where they must be.
+    gpu_cmd_update_buffer(cmd, &r->params, &params, sizeof params, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_UNIFORM_READ_BIT);
+    // The inputs are normally sampled already (no barrier then); a readback in between (tests, benchmark) leaves
+    // them in TRANSFER_SRC, so say where they must be.
+    gpu_barriers b = {0};
     gpu_image *inputs[6] = {&gb->albedo, &gb->normal, &gb->position, &r->direct.hdr, &r->position, &r->normal_flux};
-    for (int i = 0; i < 6; i++)
-        if (inputs[i]->layout != VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL) gpu_image_to_sampled(ctx, cmd, inputs[i]);
-    gpu_image_to_storage(ctx, cmd, &r->hdr);
-    gpu_image_to_storage(ctx, cmd, &r->indirect);
+    for (int i = 0; i < 6; i++) gpu_barriers_sampled(&b, inputs[i]);
+    gpu_barriers_storage(&b, &r->hdr);
+    gpu_barriers_storage(&b, &r->indirect);
+    gpu_barriers_record(cmd, &b);
     gpu_descriptor d[13] = {
         {.binding = RSM_BIND_PARAMS, .buffer = &r->params},
         {.binding = RSM_BIND_LIGHTS, .buffer = &r->lights_buffer},
@@ -413,28 +415,29 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         gpu_timer_begin(ctx, &r->timer, cmd, RSM_UPSAMPLE);
         rsm_list head = {0, 0, 1, 1};
         // Every gather pipeline binds the list writable (one declaration), so the layer counts each dispatch as a
-        // writer: order the reset after all of them.
-        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
-                           VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT |
-                               VK_ACCESS_2_TRANSFER_READ_BIT,
-                           VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+        // writer: order the reset after all of them, the last frame's indirect dispatch and its copy to the host.
+        gpu_barriers_buffer(&b, &r->list, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                            VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, GPU_STAGE_BUFFER_WRITE, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+        gpu_barriers_record(cmd, &b);
         vkCmdUpdateBuffer(cmd, r->list.buffer, 0, sizeof head, &head);
-        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                           VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
-        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                           VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT); // low-res samples
+        gpu_barriers_buffer(&b, &r->list, GPU_STAGE_BUFFER_WRITE, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                            VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+        gpu_barriers_memory(&b, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                            VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT); // low-res samples
+        gpu_barriers_record(cmd, &b);
         gpu_bind(ctx, cmd, &r->gather[RSM_MODE_UPSAMPLE], d, 13);
         // One invocation per 2 x 2 quad of pixels.
         vkCmdDispatch(cmd, gpu_groups((s->width + 1) / 2, RSM_GATHER_LOCAL), gpu_groups((s->height + 1) / 2, RSM_GATHER_LOCAL), 1);
         gpu_timer_end(ctx, &r->timer, cmd, RSM_UPSAMPLE);
 
         gpu_timer_begin(ctx, &r->timer, cmd, RSM_RECOMPUTE);
-        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                           VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
-                           VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
-        // The storage images were written by the upsampling pass; the list pass writes other pixels of them.
-        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                           VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+        // The list (indirect arguments and pixels) and the storage images were written by the upsampling pass; the
+        // list pass writes other pixels of the images.
+        gpu_barriers_memory(&b, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                            VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                            VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT |
+                                VK_ACCESS_2_TRANSFER_READ_BIT);
+        gpu_barriers_record(cmd, &b);
         gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LIST], d, 13);
         vkCmdDispatchIndirect(cmd, r->list.buffer, offsetof(rsm_list, dispatch_x));
         gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
@@ -445,8 +448,9 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         r->list_pending[r->slot] = true;
         gpu_timer_end(ctx, &r->timer, cmd, RSM_RECOMPUTE);
     }
-    gpu_image_to_sampled(ctx, cmd, &r->hdr);
-    gpu_image_to_sampled(ctx, cmd, &r->indirect);
+    gpu_barriers_sampled(&b, &r->hdr);
+    gpu_barriers_sampled(&b, &r->indirect);
+    gpu_barriers_record(cmd, &b);
 }
 
 void rsm_record(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, gpu_scene *g, const gpu_environment *env,
@@ -455,4 +459,13 @@ void rsm_record(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, gpu_scen
     rsm_record_direct(ctx, cmd, r, g, env, cam);
     rsm_record_maps(ctx, cmd, r, g);
     rsm_record_gather(ctx, cmd, r, cam);
+}
+
+void rsm_turn_light(scene_light *l, float yaw, float pitch)
+{
+    vec3 d = v3_norm(v3_load(l->direction));
+    d = m4_dir(m4_rotate_axis(v3(0, 1, 0), yaw), d);
+    vec3 side = v3_cross(d, v3(0, 1, 0));
+    side = v3_len(side) > 1e-3f ? v3_norm(side) : v3(1, 0, 0); // straight up or down: tilt about +X
+    v3_store(l->direction, v3_norm(m4_dir(m4_rotate_axis(side, pitch), d)));
 }

@@ -105,6 +105,9 @@ void rsm_record_maps(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, con
 void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const render_camera *cam);
 // After the frame's submission completed (offscreen): timer results and the recomputed fraction.
 void rsm_collect(gpu_context *ctx, rsm_renderer *r);
+// Turns a spot or directional light: yaw about world +Y, then pitch about the horizontal axis across its direction
+// (+X for a light pointing straight up or down), in radians (the viewer's light keys; the tests' light sweeps).
+void rsm_turn_light(scene_light *l, float yaw, float pitch);
 
 // ---- CPU side (rsm_cpu.c): the mirror of rsm_common.glsl and the setup the shaders rely on -----------------
 

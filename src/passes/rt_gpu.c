@@ -67,7 +67,10 @@ void rt_gpu_trace_record(const gpu_context *ctx, VkCommandBuffer cmd, const rt_g
 {
     BN_CHECK(first % RT_TRACE_LOCAL_SIZE == 0);
     BN_CHECK((VkDeviceSize)(first + count) * sizeof(rt_ray) <= rays->size && (VkDeviceSize)(first + count) * sizeof(rt_hit) <= hits->size);
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_WRITE_BIT,
+    // The rays come from a copy or the host, or from an earlier trace (the hits: read by a copy or the host, or
+    // written by an earlier trace).
+    VkPipelineStageFlags2 around = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT;
+    gpu_memory_barrier(cmd, around, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_TRANSFER_WRITE_BIT | VK_ACCESS_2_HOST_WRITE_BIT,
                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
     for (uint32_t done = 0; done < count;) {
         uint32_t n = count - done < RT_GPU_MAX_DISPATCH_RAYS ? count - done : RT_GPU_MAX_DISPATCH_RAYS;
@@ -83,8 +86,9 @@ void rt_gpu_trace_record(const gpu_context *ctx, VkCommandBuffer cmd, const rt_g
         vkCmdDispatch(cmd, gpu_groups(n, RT_TRACE_LOCAL_SIZE), 1, 1);
         done += n;
     }
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_READ_BIT | VK_ACCESS_2_MEMORY_WRITE_BIT);
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, around,
+                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_TRANSFER_READ_BIT |
+                           VK_ACCESS_2_TRANSFER_WRITE_BIT | VK_ACCESS_2_HOST_READ_BIT | VK_ACCESS_2_HOST_WRITE_BIT);
 }
 
 bn_result rt_gpu_trace(gpu_context *ctx, rt_gpu_tracer *t, const rt_gpu_bvh *bvh, const rt_ray *rays, uint32_t count,
@@ -95,10 +99,9 @@ bn_result rt_gpu_trace(gpu_context *ctx, rt_gpu_tracer *t, const rt_gpu_bvh *bvh
     if (!count) return BN_OK;
     gpu_buffer rb = {0}, hb = {0};
     bn_result r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rt.rays", .size = (VkDeviceSize)count * sizeof(rt_ray),
-                                                            .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &rb);
+                                                            .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .data = rays}, &rb);
     if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rt.hits", .size = (VkDeviceSize)count * sizeof(rt_hit),
                                                           .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .memory = GPU_MEMORY_READBACK}, &hb);
-    if (!r) r = gpu_buffer_upload(ctx, &rb, 0, rays, (VkDeviceSize)count * sizeof(rt_ray));
     if (!r) {
         VkCommandBuffer cmd = gpu_cmd_begin(ctx, "rt.trace");
         gpu_timer_frame_begin(ctx, &t->timer, cmd);

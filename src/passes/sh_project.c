@@ -55,8 +55,8 @@ bn_result sh_gpu_projector_create(gpu_context *ctx, sh_gpu_precision precision, 
     fill_consts(p->use_double, staging);
     bn_result r;
     if ((r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "sh.consts", .size = SH_GPU_CONST_COUNT * real,
-                                                       .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .memory = GPU_MEMORY_UPLOAD}, &p->consts)) ||
-        (r = gpu_buffer_upload(ctx, &p->consts, 0, staging, SH_GPU_CONST_COUNT * real)) ||
+                                                       .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .memory = GPU_MEMORY_UPLOAD,
+                                                       .data = staging}, &p->consts)) ||
         (r = gpu_sampler_create(ctx, &(gpu_sampler_desc){.name = "sh.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE}, &p->nearest)) ||
         (r = gpu_timer_create(ctx, &(gpu_timer_desc){.name = "sh.timer", .scope_names = sh_gpu_scope_names,
                                                      .scope_count = SH_GPU_SCOPE_COUNT}, &p->timer))) {
@@ -176,8 +176,8 @@ bn_result sh_gpu_projection_create(gpu_context *ctx, sh_gpu_projector *p, sh_gpu
     else cube_geometry(width, geo);
     for (size_t i = 0; geo_f && i < geo_count; i++) geo_f[i] = (float)geo[i];
     if ((r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "sh.geometry", .size = geo_count * real,
-                                                       .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .memory = GPU_MEMORY_UPLOAD}, &j->geometry)) ||
-        (r = gpu_buffer_upload(ctx, &j->geometry, 0, geo_f ? (const void *)geo_f : geo, geo_count * real)) ||
+                                                       .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .memory = GPU_MEMORY_UPLOAD,
+                                                       .data = geo_f ? (const void *)geo_f : geo}, &j->geometry)) ||
         (r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "sh.partials", .size = j->group_count * n3 * real,
                                                        .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &j->partials)) ||
         (r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "sh.result", .size = n3 * real,
@@ -277,22 +277,17 @@ bn_result sh_gpu_project(gpu_context *ctx, sh_gpu_projector *p, sh_gpu_source so
 
 bn_result sh_gpu_upload_latlong(gpu_context *ctx, const image *img, const char *name, gpu_image *out)
 {
-    bn_result r = gpu_image_create(ctx, &(gpu_image_desc){.name = name, .format = VK_FORMAT_R32G32B32A32_SFLOAT, .width = img->width,
-                                                          .height = img->height, .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_STORAGE_BIT}, out);
-    if (!r) r = gpu_image_upload(ctx, out, 0, img->px, (size_t)img->width * img->height * 16);
-    if (r) gpu_image_destroy(ctx, out);
-    return r;
+    return gpu_image_create(ctx, &(gpu_image_desc){.name = name, .format = VK_FORMAT_R32G32B32A32_SFLOAT, .width = img->width,
+                                                   .height = img->height, .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_STORAGE_BIT,
+                                                   .data = img->px}, out);
 }
 
 bn_result sh_gpu_upload_cube(gpu_context *ctx, const cubemap *cube, const char *name, gpu_image *out)
 {
-    const uint32_t n = cube->size;
-    bn_result r = gpu_image_create(ctx, &(gpu_image_desc){.name = name, .format = VK_FORMAT_R32G32B32A32_SFLOAT, .width = n, .height = n,
-                                                          .layers = 6, .array = true,
-                                                          .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_STORAGE_BIT}, out);
-    for (uint32_t f = 0; f < 6 && !r; f++) r = gpu_image_upload(ctx, out, f, cubemap_at(cube, (int)f, 0, 0), (size_t)n * n * 16);
-    if (r) gpu_image_destroy(ctx, out);
-    return r;
+    // The faces are stacked in cube_face order: the six layers one after the other.
+    return gpu_image_create(ctx, &(gpu_image_desc){.name = name, .format = VK_FORMAT_R32G32B32A32_SFLOAT, .width = cube->size,
+                                                   .height = cube->size, .layers = 6, .array = true,
+                                                   .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_STORAGE_BIT, .data = cube->faces.px}, out);
 }
 
 // ---- maps in their own form ---------------------------------------------------------------------------------------

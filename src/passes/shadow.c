@@ -103,15 +103,15 @@ bn_result shadow_maps_create(gpu_context *ctx, const scene *s, uint32_t size, sh
     if (shadowed < s->light_count)
         log_warn("%s: only the first %u of %u lights cast shadows", s->name, shadowed, s->light_count);
     bn_result r;
+    compute_views(sm, s);
     if ((r = gpu_image_create(ctx, &(gpu_image_desc){.name = "shadow.depth", .format = VK_FORMAT_D32_SFLOAT, .width = size, .height = size,
                                                      .layers = layers ? layers : 1, .array = true,
                                                      .usage = VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT}, &sm->depth)) ||
-        (r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "shadow.views", .size = sizeof sm->views, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &sm->views_buffer)) ||
+        (r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "shadow.views", .size = sizeof sm->views, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                                       .data = sm->views}, &sm->views_buffer)) ||
         (r = gpu_sampler_create(ctx, &(gpu_sampler_desc){.name = "shadow.compare", .filter = VK_FILTER_NEAREST,
                                                          .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE, .compare = true}, &sm->compare_sampler)))
         goto fail;
-    compute_views(sm, s);
-    if ((r = gpu_buffer_upload(ctx, &sm->views_buffer, 0, sm->views, sizeof sm->views))) goto fail;
     gpu_binding b[] = {{BIND_SHADOW_VIEWS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
     const shader_blob *vs = &shader_blobs[SHADER_shadow_vert];
     r = gpu_graphics_pipeline_create(ctx, &(gpu_graphics_desc){
@@ -145,11 +145,9 @@ void shadow_maps_update(const gpu_context *ctx, VkCommandBuffer cmd, shadow_maps
 {
     (void)ctx;
     compute_views(sm, s);
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
-                       VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-    vkCmdUpdateBuffer(cmd, sm->views_buffer.buffer, 0, sizeof(gpu_shadow_view) * (sm->view_count ? sm->view_count : 1), sm->views);
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+    // Read by the shadow draws (vertex shader) and the raster lighting dispatch.
+    gpu_cmd_update_buffer(cmd, &sm->views_buffer, sm->views, sizeof(gpu_shadow_view) * (sm->view_count ? sm->view_count : 1),
+                          VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
 }
 
 void shadow_maps_record(const gpu_context *ctx, VkCommandBuffer cmd, shadow_maps *sm, const gpu_scene *g)

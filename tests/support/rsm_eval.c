@@ -1,4 +1,4 @@
-#include "passes/rsm_eval.h"
+#include "support/rsm_eval.h"
 
 #include "core/util.h"
 #include "image/envmap.h"
@@ -228,15 +228,6 @@ bn_result rsm_scene_shared_cornell(const char *path, scene *out)
     out->camera_count++;
     scene_update_derived(out);
     return BN_OK;
-}
-
-void rsm_turn_light(scene_light *l, float yaw, float pitch)
-{
-    vec3 d = v3_norm(v3_load(l->direction));
-    d = m4_dir(m4_rotate_axis(v3(0, 1, 0), yaw), d);
-    vec3 side = v3_cross(d, v3(0, 1, 0));
-    side = v3_len(side) > 1e-3f ? v3_norm(side) : v3(1, 0, 0); // straight up or down: tilt about +X
-    v3_store(l->direction, v3_norm(m4_dir(m4_rotate_axis(side, pitch), d)));
 }
 
 bn_result rsm_testbed_init(rsm_testbed *t, gpu_context *ctx, scene *s, uint32_t w, uint32_t h, uint32_t stride, double cell_m)

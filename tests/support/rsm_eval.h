@@ -1,9 +1,10 @@
 // Measuring the RSM renderer against the CPU reference (rsm_reference.h): one frame rendered and read back,
 // the Cornell-box regions (floor, ceiling, walls, boxes), and error metrics per region. Shared by the tests
-// (tests/test_rsm*.c) and the benchmark suite (bench/suite_rsm.c), so both report the same numbers.
+// (tests/test_rsm*.c) and the benchmark suite (bench/suite_rsm.c), so both report the same numbers. A test bed, not
+// part of the product: tests/support/ is the bn_test_support library, which the tests and the benchmark link.
 #pragma once
 #include "passes/rsm.h"
-#include "passes/rsm_reference.h"
+#include "support/rsm_reference.h"
 
 typedef enum rsm_region {
     RSM_REGION_FLOOR,
@@ -62,9 +63,6 @@ uint32_t rsm_frame_nonfinite(const rsm_frame *f);
 // built-in box's spot light added: 20 cd, cones 30/55 degrees, 4 cm under the ceiling's centre, pointing down; and
 // a camera like the built-in's (3.6 m in front of the box's centre, 40 degrees).
 bn_result rsm_scene_shared_cornell(const char *path, scene *out);
-// Turns a spot or directional light: yaw about world +Y, then pitch about the horizontal axis across its direction
-// (+X for a light pointing straight up or down), in radians.
-void rsm_turn_light(scene_light *l, float yaw, float pitch);
 
 typedef struct rsm_testbed {
     scene *s;                  // borrowed

@@ -2,7 +2,7 @@
 // near-field splitting. Plain C on the CPU BVH (no Vulkan).
 #include "rt/ray.h" // first: no FMA contraction in the offset arithmetic (rt/ray.h's contract)
 
-#include "passes/rsm_reference.h"
+#include "support/rsm_reference.h"
 
 #include <math.h>
 #include <pthread.h>
