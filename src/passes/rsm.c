@@ -166,7 +166,10 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
     if ((res = raster_create(ctx, g, &r->settings.direct, &r->direct)) || (res = make_maps(ctx, r)) || (res = make_targets(ctx, r)) ||
         (res = make_samples(ctx, r)))
         goto fail;
-    if ((res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.lights", .size = sizeof r->lights, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &r->lights_buffer)) ||
+    // Every light's data goes into the buffer once here; later updates are recorded (rsm_record_maps).
+    update_lights(r, g->src);
+    if ((res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.lights", .size = sizeof r->lights, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                                         .data = r->lights}, &r->lights_buffer)) ||
         (res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.params", .size = sizeof(rsm_gather_params), .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT}, &r->params)) ||
         (res = gpu_sampler_create(ctx, &(gpu_sampler_desc){.name = "rsm.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE}, &r->nearest)) ||
         (res = gpu_timer_create(ctx, &(gpu_timer_desc){.name = "rsm.timer", .scope_names = rsm_scope_names, .scope_count = RSM_SCOPE_COUNT,
@@ -178,9 +181,6 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
         if ((res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = sizeof(rsm_list), .memory = GPU_MEMORY_READBACK}, &r->list_readback[i])))
             goto fail;
     }
-    // Every light's data goes into the buffer once here; later updates are recorded (rsm_record_maps).
-    update_lights(r, g->src);
-    if ((res = gpu_buffer_upload(ctx, &r->lights_buffer, 0, r->lights, sizeof r->lights))) goto fail;
 
     gpu_binding rb[] = {{RSM_BIND_LIGHTS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
                         {BIND_MATERIALS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
