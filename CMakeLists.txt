@@ -43,11 +43,16 @@ set(BOUNCE_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Third-pa
 add_subdirectory(shaders)
 add_subdirectory(src)
 
+# BUILD_TESTING (CTest's option, default ON): the test programs and the ctest entries.
+include(CTest)
+# The test beds (tests/support: the RSM CPU reference and its evaluation), no part of the product: linked by the
+# tests and by the benchmark harness, so built when either is.
+if(BUILD_TESTING OR BOUNCE_BENCH)
+  add_subdirectory(tests/support)
+endif()
 if(BOUNCE_BENCH)
   add_subdirectory(bench)
 endif()
-# BUILD_TESTING (CTest's option, default ON): the test programs and the ctest entries.
-include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
