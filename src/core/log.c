@@ -5,19 +5,44 @@
 
 static bool g_verbose;
 static int g_errors, g_warns;
+static FILE *g_out; // NULL = stderr
+
+void log_set_output(FILE *f) { g_out = f; }
 
 void log_set_verbose(bool verbose) { g_verbose = verbose; }
 bool log_is_verbose(void) { return g_verbose; }
 int log_error_count(void) { return g_errors; }
 int log_warn_count(void) { return g_warns; }
 
+size_t log_escape(const char *in, char *out, size_t cap)
+{
+    static const char hex[] = "0123456789abcdef";
+    size_t n = 0;
+    if (!cap) return 0;
+    for (const unsigned char *p = (const unsigned char *)in; *p; p++) {
+        // A C1 control in UTF-8 is the pair C2 80..C2 9F: both bytes are escaped.
+        bool c1 = (p[0] == 0xC2 && p[1] >= 0x80 && p[1] <= 0x9F) || (p > (const unsigned char *)in && p[-1] == 0xC2 &&
+                                                                     p[0] >= 0x80 && p[0] <= 0x9F);
+        if (*p < 0x20 || *p == 0x7F || c1) {
+            if (n + 4 >= cap) break;
+            out[n++] = '\\', out[n++] = 'x', out[n++] = hex[*p >> 4], out[n++] = hex[*p & 15];
+        } else {
+            if (n + 1 >= cap) break;
+            out[n++] = (char)*p;
+        }
+    }
+    out[n] = 0;
+    return n;
+}
+
 static void vlog(const char *tag, const char *fmt, va_list ap)
 {
-    char line[2048];
+    char line[2048], safe[4 * sizeof line];
     vsnprintf(line, sizeof line, fmt, ap);
     size_t n = strlen(line);
     while (n && line[n - 1] == '\n') line[--n] = 0;
-    fprintf(stderr, "bounce: %s%s\n", tag, line);
+    log_escape(line, safe, sizeof safe);
+    fprintf(g_out ? g_out : stderr, "bounce: %s%s\n", tag, safe);
 }
 
 void log_error(const char *fmt, ...)
@@ -57,15 +82,15 @@ void log_verbose(const char *fmt, ...)
 
 void bn_abort(const char *expr, const char *file, int line, const char *fmt, ...)
 {
-    fprintf(stderr, "bounce: internal error: %s:%d: %s", file, line, expr);
+    char msg[1024] = "", safe[4 * sizeof msg];
     if (fmt) {
         va_list ap;
         va_start(ap, fmt);
-        fputs(": ", stderr);
-        vfprintf(stderr, fmt, ap);
+        vsnprintf(msg, sizeof msg, fmt, ap);
         va_end(ap);
     }
-    fputc('\n', stderr);
+    log_escape(msg, safe, sizeof safe);
+    fprintf(stderr, "bounce: internal error: %s:%d: %s%s%s\n", file, line, expr, fmt ? ": " : "", safe);
     abort();
 }
 

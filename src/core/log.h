@@ -19,11 +19,19 @@ typedef enum bn_result {
 
 void log_set_verbose(bool verbose);
 bool log_is_verbose(void);
-// Errors: "bounce: error: <message>" on stderr, one line.
+// Errors: "bounce: error: <message>" on stderr, one line. Every message passes through log_escape(), so strings
+// from files (URIs, names, version strings) cannot reach the terminal raw; a trailing newline is dropped.
 void log_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 void log_warn(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 void log_info(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 void log_verbose(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+// Where log lines go: NULL (the default) = stderr. For tests that read the lines back and for fuzz targets.
+void log_set_output(FILE *f);
+// Copies `in` into out (cap bytes, always terminated, truncated at a whole character or escape) with what a
+// terminal would act on written as \xNN per byte: C0 controls (newline, carriage return, tab and escape
+// included), DEL, and the UTF-8 encodings of the C1 controls U+0080..U+009F (e.g. CSI U+009B). Other bytes,
+// UTF-8 included, are kept. Returns the length written.
+size_t log_escape(const char *in, char *out, size_t cap);
 // Counts of messages logged so far (tests assert "exactly one error line").
 int log_error_count(void);
 int log_warn_count(void);
