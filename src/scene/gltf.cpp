@@ -51,8 +51,11 @@ bool relative_part(const FsContext *c, const std::string &abs, std::string *rel)
     return true;
 }
 
-// URIs have been percent-decoded by tinygltf (dlib::urldecode) before they reach the callbacks.
-bool uri_stays_inside(FsContext *c, const std::string &rel)
+// URIs have been percent-decoded by tinygltf (dlib::urldecode) before they reach the callbacks. A relative URI is
+// resolved lexically (RFC 3986 5.2.4, remove_dot_segments): "." and empty segments are dropped and ".." removes
+// the segment before it, so "sub/../x.bin" names x.bin in the scene's folder (whether or not "sub" exists); a
+// ".." with nothing left to remove leaves the folder and is refused. *norm receives the resolved path.
+bool uri_stays_inside(FsContext *c, const std::string &rel, std::string *norm)
 {
     if (rel.empty()) {
         note(c, "a buffer or image has no uri (its data is missing)");
@@ -68,17 +71,34 @@ bool uri_stays_inside(FsContext *c, const std::string &rel)
                 "application/octet-stream, application/gltf-buffer, image/png, image/jpeg)");
         return false;
     }
+    std::vector<std::string> segments;
     size_t start = 0;
     while (start <= rel.size()) {
         size_t end = rel.find('/', start);
         if (end == std::string::npos) end = rel.size();
-        if (rel.compare(start, end - start, "..") == 0) {
-            note(c, "URI '" + shorten(rel) + "' leaves the scene's folder ('..')", true);
-            return false;
+        std::string seg = rel.substr(start, end - start);
+        if (seg == "..") {
+            if (segments.empty()) {
+                note(c, "URI '" + shorten(rel) + "' leaves the scene's folder ('..')", true);
+                return false;
+            }
+            segments.pop_back();
+        } else if (!seg.empty() && seg != ".") {
+            segments.push_back(seg);
         }
         start = end + 1;
     }
+    norm->clear();
+    for (const std::string &seg : segments) *norm += (norm->empty() ? "" : "/") + seg;
     return true;
+}
+
+// The file a URI names: the scene's folder + the resolved URI.
+std::string inside_path(const FsContext *c, const std::string &norm)
+{
+    std::string prefix = c->base;
+    if (prefix.empty() || prefix.back() != '/') prefix += '/';
+    return prefix + norm;
 }
 
 // A symbolic link may still lead out of the folder: compare real paths.
@@ -100,12 +120,13 @@ bool real_path_inside(FsContext *c, const std::string &abs, const std::string &r
 bool fs_file_exists(const std::string &abs, void *user)
 {
     FsContext *c = static_cast<FsContext *>(user);
-    std::string rel;
+    std::string rel, norm;
     if (!relative_part(c, abs, &rel)) return false;
-    if (!uri_stays_inside(c, rel)) return false;
+    if (!uri_stays_inside(c, rel, &norm)) return false;
+    std::string path = inside_path(c, norm);
     struct stat st;
-    if (stat(abs.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
-    return real_path_inside(c, abs, rel);
+    if (stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
+    return real_path_inside(c, path, rel);
 }
 
 std::string fs_expand(const std::string &path, void *) { return path; } // never wordexp()
@@ -113,12 +134,12 @@ std::string fs_expand(const std::string &path, void *) { return path; } // never
 bool fs_read(std::vector<unsigned char> *out, std::string *err, const std::string &abs, void *user)
 {
     FsContext *c = static_cast<FsContext *>(user);
-    std::string rel;
-    if (!relative_part(c, abs, &rel) || !uri_stays_inside(c, rel) || !real_path_inside(c, abs, rel)) {
+    std::string rel, norm;
+    if (!relative_part(c, abs, &rel) || !uri_stays_inside(c, rel, &norm) || !real_path_inside(c, inside_path(c, norm), rel)) {
         if (err) *err += "refused";
         return false;
     }
-    FILE *f = fopen(abs.c_str(), "rb");
+    FILE *f = fopen(inside_path(c, norm).c_str(), "rb");
     if (!f) {
         note(c, "cannot open '" + rel + "'");
         return false;
@@ -405,15 +426,32 @@ void first_line(const std::string &s, char *out, size_t cap)
     snprintf(out, cap, "%s", line.c_str());
 }
 
+// The first extension in extensionsRequired that is not in `supported` (empty names are left to the C checks).
+// tinygltf 2.7 reads extensionsRequired right after the JSON syntax and asset.version, before anything that can
+// fail on an extension's data, so this holds even when the parse failed: a Draco-compressed file is refused by
+// the extension's name, not by "accessor[0] invalid bufferView".
+const std::string *first_unsupported(const tinygltf::Model &m, const char *const *supported)
+{
+    for (const std::string &e : m.extensionsRequired) {
+        if (e.empty()) continue;
+        bool known = false;
+        for (const char *const *s = supported; s && *s && !known; s++) known = e == *s;
+        if (!known) return &e;
+    }
+    return nullptr;
+}
+
 } // namespace
 
 extern "C" bool gltf_doc_parse(const uint8_t *json, size_t json_size, bool binary, const uint8_t *bin,
-                               size_t bin_size, const char *base_dir, uint64_t max_bytes, gltf_doc *doc, char *err,
-                               size_t err_cap, char *warn, size_t warn_cap)
+                               size_t bin_size, const char *base_dir, uint64_t max_bytes,
+                               const char *const *supported_extensions, gltf_doc *doc, char *err, size_t err_cap,
+                               char *warn, size_t warn_cap, char *unsupported, size_t unsupported_cap)
 {
     std::memset(doc, 0, sizeof *doc);
     if (err && err_cap) err[0] = 0;
     if (warn && warn_cap) warn[0] = 0;
+    if (unsupported && unsupported_cap) unsupported[0] = 0;
     Impl *impl = nullptr;
     try {
         if (json_size + (uint64_t)bin_size + 64 > UINT_MAX) {
@@ -456,6 +494,11 @@ extern "C" bool gltf_doc_parse(const uint8_t *json, size_t json_size, bool binar
         } else {
             ok = loader.LoadASCIIFromString(&impl->model, &terr, &twarn, reinterpret_cast<const char *>(json),
                                             (unsigned int)json_size, base_dir);
+        }
+        if (const std::string *e = first_unsupported(impl->model, supported_extensions)) {
+            if (unsupported && unsupported_cap) snprintf(unsupported, unsupported_cap, "%s", e->c_str());
+            delete impl;
+            return false;
         }
         if (!ok) {
             first_line(!ctx.problem.empty() ? ctx.problem

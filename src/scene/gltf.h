@@ -8,9 +8,11 @@
 //
 // What the shim does guarantee:
 //  - no C++ exception escapes (std::bad_alloc, std::out_of_range ... become a one-line error message);
-//  - tinygltf opens no file outside the scene's folder: its filesystem callbacks refuse absolute URIs, any ".."
-//    component and any symbolic link leading out of the folder (after tinygltf's percent-decoding), and refuse
-//    files larger than `max_bytes`;
+//  - tinygltf opens no file outside the scene's folder: its filesystem callbacks resolve "." and ".." in a URI
+//    lexically (after tinygltf's percent-decoding; "sub/../x.bin" is x.bin) and refuse absolute URIs, a ".." that
+//    climbs above the folder and any symbolic link leading out of it, and refuse files larger than `max_bytes`;
+//  - a document that requires an extension not in `supported_extensions` is refused by its name, even where
+//    tinygltf fails on the extension's data first;
 //  - images are not decoded by tinygltf: their encoded bytes are kept (decoding, with size checks, is done in C
 //    only for images that a material uses), and an image stored in a buffer view is only read after the view has
 //    been checked against its buffer (tinygltf 2.7 itself reads past the buffer there);
@@ -203,11 +205,13 @@ typedef struct gltf_doc {
 // `bin` the .glb's BIN chunk (NULL when it has none). The .glb container itself is checked by the caller
 // (gltf_load.c); the shim hands tinygltf a canonical GLB rebuilt from the two chunks. External URIs are resolved
 // in `base_dir`, which the shim never leaves; files that URIs name may not exceed `max_bytes`.
-// On failure returns false and writes one line (no file name prefix, no newline) into err. On success the caller
-// owns *doc and frees it with gltf_doc_free(); tinygltf's warnings, if any, are in warn (first line).
+// On failure returns false and writes one line (no file name prefix, no newline) into err, or, when the document
+// requires an extension missing from `supported_extensions` (NULL-terminated), that extension's name into
+// `unsupported` (err then empty). On success the caller owns *doc and frees it with gltf_doc_free(); tinygltf's
+// warnings, if any, are in warn (first line).
 bool gltf_doc_parse(const uint8_t *json, size_t json_size, bool binary, const uint8_t *bin, size_t bin_size,
-                    const char *base_dir, uint64_t max_bytes, gltf_doc *doc, char *err, size_t err_cap, char *warn,
-                    size_t warn_cap);
+                    const char *base_dir, uint64_t max_bytes, const char *const *supported_extensions, gltf_doc *doc,
+                    char *err, size_t err_cap, char *warn, size_t warn_cap, char *unsupported, size_t unsupported_cap);
 void gltf_doc_free(gltf_doc *doc);
 
 #ifdef __cplusplus
