@@ -486,6 +486,11 @@ static void test_uri_confinement(void)
         const char *file, *uri, *expect; // expect NULL = loads
     } cases[] = {
         {"ok.gltf", "sub%20dir/tri.bin", NULL},
+        // "." and ".." resolve lexically inside the folder (RFC 3986 remove_dot_segments), even through a folder
+        // that does not exist; only a ".." that climbs above the folder is refused.
+        {"dotdot.gltf", "sub%20dir/../sub%20dir/tri.bin", NULL},
+        {"ghost.gltf", "no-such-dir/../sub%20dir/./tri.bin", NULL},
+        {"dot.gltf", "./sub%20dir//tri.bin", NULL},
         {"up.gltf", "../secret.bin", "leaves the scene's folder"},
         {"pct.gltf", "%2E%2E/secret.bin", "leaves the scene's folder"},
         {"deep.gltf", "sub%20dir/../../secret.bin", "leaves the scene's folder"},
@@ -529,6 +534,48 @@ static void test_uri_confinement(void)
     CHECK(scene_load(TMP "/uri/scene/ok.gltf", &opts, &s) == BN_EINPUT && strstr(err, "too large"), "max_bytes: %s", err);
     opts.max_bytes = 100;
     CHECK(scene_load(TMP "/uri/scene/ok.gltf", &opts, &s) == BN_EINPUT, "max_bytes on the file itself");
+}
+
+// --- control characters from files never reach the terminal raw -----------------------------------------------------
+
+static void test_escaping(void)
+{
+    char out[64];
+    log_escape("a\nb\r\t\x1b[31m\x7f", out, sizeof out);
+    CHECK(!strcmp(out, "a\\x0ab\\x0d\\x09\\x1b[31m\\x7f"), "C0/DEL: %s", out);
+    log_escape("caf\xc3\xa9 \xc2\x9b" "2J \xc2\xa0", out, sizeof out); // é kept, CSI (U+009B) escaped, NBSP kept
+    CHECK(!strcmp(out, "caf\xc3\xa9 \\xc2\\x9b" "2J \xc2\xa0"), "C1: %s", out);
+    CHECK(log_escape("\n\n\n", out, 8) == 4 && !strcmp(out, "\\x0a"), "truncation keeps whole escapes: %s", out);
+
+    // End to end: a version string, an attribute name and a URI with control characters, through the log.
+    static const struct { const char *json, *expect; } cases[] = {
+        {"{\"asset\":{\"version\":\"\\u001b]0;owned\\u0007\\n2.0\"}}", "asset.version '\\x1b]0;owned\\x07\\x0a2.0'"},
+        {"{\"asset\":{\"version\":\"2.0\"},\"meshes\":[{\"primitives\":[{\"attributes\":{\"POS\\r\\u001b[2J\":7}}]}]}",
+         "attribute POS\\x0d\\x1b[2J: accessor 7"},
+        {"{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"byteLength\":4,\"uri\":\"\\u001b[1mx\\nhttp://y\"}]}", "\\x1b[1mx\\x0ahttp"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char path[512], err[1024] = "";
+        snprintf(path, sizeof path, "%s/escape%zu.gltf", TMP, i);
+        write_text(path, cases[i].json);
+        FILE *logf = tmpfile();
+        CHECK(logf != NULL);
+        if (!logf) continue;
+        log_set_output(logf);
+        scene s;
+        scene_load_opts opts = {.error = err, .error_cap = sizeof err};
+        bn_result r = scene_load(path, &opts, &s);
+        log_set_output(NULL);
+        char line[2048] = "";
+        rewind(logf);
+        size_t got = fread(line, 1, sizeof line - 1, logf);
+        fclose(logf);
+        line[got] = 0;
+        CHECK(r == BN_EINPUT && got > 0 && line[got - 1] == '\n', "case %zu: r = %d, log '%s'", i, r, line);
+        bool raw = false;
+        for (size_t k = 0; k + 1 < got; k++) raw |= (unsigned char)line[k] < 0x20 || line[k] == 0x7f;
+        CHECK(!raw && strstr(line, cases[i].expect) && strstr(err, cases[i].expect), "case %zu: log '%s', error '%s'", i, line, err);
+    }
 }
 
 // --- content hash, bounds, scene_open ----------------------------------------------------------------------------------
@@ -777,6 +824,7 @@ int main(int argc, char **argv)
     test_lights_and_cameras();
     test_glb_container();
     test_uri_confinement();
+    test_escaping();
     test_hash_and_bounds();
     test_builtins_and_open();
     test_committed_scenes();

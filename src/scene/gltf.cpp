@@ -414,16 +414,23 @@ void put_u32(std::vector<unsigned char> &v, uint32_t x)
     for (int i = 0; i < 4; i++) v.push_back((unsigned char)(x >> (8 * i)));
 }
 
+// One of the shim's own messages (one line by construction, though a URI in it may hold any character: the log
+// escapes them), at most 300 bytes.
+void whole_message(std::string line, char *out, size_t cap)
+{
+    if (!out || !cap) return;
+    if (line.size() > 300) line = line.substr(0, 296) + " ...";
+    snprintf(out, cap, "%s", line.c_str());
+}
+
 // One line of tinygltf's (possibly multi-line) message.
 void first_line(const std::string &s, char *out, size_t cap)
 {
-    if (!out || !cap) return;
     size_t start = s.find_first_not_of(" \t\r\n");
     std::string line = start == std::string::npos ? std::string() : s.substr(start);
     size_t end = line.find_first_of("\r\n");
     if (end != std::string::npos) line.resize(end);
-    if (line.size() > 300) line = line.substr(0, 296) + " ...";
-    snprintf(out, cap, "%s", line.c_str());
+    whole_message(line, out, cap);
 }
 
 // The first extension in extensionsRequired that is not in `supported` (empty names are left to the C checks).
@@ -501,16 +508,15 @@ extern "C" bool gltf_doc_parse(const uint8_t *json, size_t json_size, bool binar
             return false;
         }
         if (!ok) {
-            first_line(!ctx.problem.empty() ? ctx.problem
-                       : !terr.empty()       ? "tinygltf: " + terr
-                                             : std::string("tinygltf refused the file without giving a reason"),
-                       err, err_cap);
+            if (!ctx.problem.empty()) whole_message(ctx.problem, err, err_cap);
+            else first_line(!terr.empty() ? "tinygltf: " + terr : std::string("tinygltf refused the file without giving a reason"),
+                            err, err_cap);
             delete impl;
             return false;
         }
         if (ctx.fatal) {
             // An image URI leaving the folder (tinygltf only warns and carries on without its data): refused.
-            first_line(ctx.problem, err, err_cap);
+            whole_message(ctx.problem, err, err_cap);
             delete impl;
             return false;
         }
