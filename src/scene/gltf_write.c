@@ -98,34 +98,41 @@ static void light_matrix(const scene_light *l, float m[16])
     m[15] = 1;
 }
 
-static bool write_json(FILE *f, const scene *s)
+// The binary payload: vertex arrays, then per-surface indices (relative to the surface's first vertex), nothing
+// else (textures go into data: URIs). Colours only when one differs from 1.
+typedef struct payload {
+    bytes bin;
+    size_t pos_off, nrm_off, uv_off, col_off, idx_off;
+    bool has_colors;
+} payload;
+
+static void build_payload(const scene *s, payload *p)
 {
-    // Binary payload: vertex arrays, then per-surface indices, then nothing else (textures go into data: URIs).
-    bool has_colors = false;
-    for (size_t i = 0; i < 4 * (size_t)s->vertex_count && !has_colors; i++) has_colors = s->colors[i] != 1.0f;
-    bytes bin = {0};
-    size_t pos_off = put(&bin, s->positions, 12 * (size_t)s->vertex_count);
-    size_t nrm_off = put(&bin, s->normals, 12 * (size_t)s->vertex_count);
-    size_t uv_off = put(&bin, s->texcoords, 8 * (size_t)s->vertex_count);
-    size_t col_off = has_colors ? put(&bin, s->colors, 16 * (size_t)s->vertex_count) : 0;
-    size_t idx_off = bin.n;
+    memset(p, 0, sizeof *p);
+    for (size_t i = 0; i < 4 * (size_t)s->vertex_count && !p->has_colors; i++) p->has_colors = s->colors[i] != 1.0f;
+    p->pos_off = put(&p->bin, s->positions, 12 * (size_t)s->vertex_count);
+    p->nrm_off = put(&p->bin, s->normals, 12 * (size_t)s->vertex_count);
+    p->uv_off = put(&p->bin, s->texcoords, 8 * (size_t)s->vertex_count);
+    p->col_off = p->has_colors ? put(&p->bin, s->colors, 16 * (size_t)s->vertex_count) : 0;
+    p->idx_off = p->bin.n;
     for (uint32_t i = 0; i < s->surface_count; i++) {
         const scene_surface *f = &s->surfaces[i];
         for (uint32_t k = 0; k < f->index_count; k++) {
             uint32_t v = s->indices[f->first_index + k] - f->first_vertex;
-            put(&bin, &v, 4);
+            put(&p->bin, &v, 4);
         }
     }
+}
+
+// asset, extensionsUsed, the scene (every node; the environment in its extras).
+static void write_asset_and_scene(json_writer *j, const scene *s)
+{
     bool emissive_strength = false, unlit = false;
     for (uint32_t i = 0; i < s->material_count; i++) {
         const scene_material *m = &s->materials[i];
         emissive_strength |= m->emissive[0] > 1 || m->emissive[1] > 1 || m->emissive[2] > 1;
         unlit |= m->unlit;
     }
-
-    json_writer jw, *j = &jw;
-    json_begin(j, f, false);
-    json_object_begin(j);
     json_key(j, "asset");
     json_object_begin(j);
     json_kstring(j, "version", "2.0");
@@ -160,7 +167,11 @@ static bool write_json(FILE *f, const scene *s)
     }
     json_object_end(j);
     json_array_end(j);
+}
 
+// Nodes: one per surface (its mesh), then one per light, then one per camera.
+static void write_nodes(json_writer *j, const scene *s)
+{
     json_key(j, "nodes");
     json_array_begin(j);
     for (uint32_t i = 0; i < s->surface_count; i++) {
@@ -192,9 +203,13 @@ static bool write_json(FILE *f, const scene *s)
         json_object_end(j);
     }
     json_array_end(j);
+}
 
-    // Views: 0 positions, 1 normals, 2 texcoords, 3 indices, (4 colours).
-    int attrs_per_surface = has_colors ? 5 : 4;
+// Meshes, accessors, views and the buffer. Views: 0 positions, 1 normals, 2 texcoords, 3 indices, (4 colours);
+// each surface has attrs_per_surface accessors in that order (colours last).
+static void write_geometry(json_writer *j, const scene *s, const payload *p)
+{
+    int attrs_per_surface = p->has_colors ? 5 : 4;
     json_key(j, "meshes");
     json_array_begin(j);
     for (uint32_t i = 0; i < s->surface_count; i++) {
@@ -209,7 +224,7 @@ static bool write_json(FILE *f, const scene *s)
         json_kint(j, "POSITION", a);
         json_kint(j, "NORMAL", a + 1);
         json_kint(j, "TEXCOORD_0", a + 2);
-        if (has_colors) json_kint(j, "COLOR_0", a + 4);
+        if (p->has_colors) json_kint(j, "COLOR_0", a + 4);
         json_object_end(j);
         json_kint(j, "indices", a + 3);
         json_kint(j, "material", s->surfaces[i].material);
@@ -234,30 +249,40 @@ static bool write_json(FILE *f, const scene *s)
         accessor(j, 1, 12 * (size_t)f->first_vertex, 5126, f->vertex_count, "VEC3", NULL, NULL);
         accessor(j, 2, 8 * (size_t)f->first_vertex, 5126, f->vertex_count, "VEC2", NULL, NULL);
         accessor(j, 3, idx_at, 5125, f->index_count, "SCALAR", NULL, NULL);
-        if (has_colors) accessor(j, 4, 16 * (size_t)f->first_vertex, 5126, f->vertex_count, "VEC4", NULL, NULL);
+        if (p->has_colors) accessor(j, 4, 16 * (size_t)f->first_vertex, 5126, f->vertex_count, "VEC4", NULL, NULL);
         idx_at += 4 * (size_t)f->index_count;
     }
     json_array_end(j);
 
     json_key(j, "bufferViews");
     json_array_begin(j);
-    view(j, pos_off, 12 * (size_t)s->vertex_count);
-    view(j, nrm_off, 12 * (size_t)s->vertex_count);
-    view(j, uv_off, 8 * (size_t)s->vertex_count);
-    view(j, idx_off, bin.n - idx_off);
-    if (has_colors) view(j, col_off, 16 * (size_t)s->vertex_count);
+    view(j, p->pos_off, 12 * (size_t)s->vertex_count);
+    view(j, p->nrm_off, 12 * (size_t)s->vertex_count);
+    view(j, p->uv_off, 8 * (size_t)s->vertex_count);
+    view(j, p->idx_off, p->bin.n - p->idx_off);
+    if (p->has_colors) view(j, p->col_off, 16 * (size_t)s->vertex_count);
     json_array_end(j);
 
     json_key(j, "buffers");
     json_array_begin(j);
     json_object_begin(j);
-    json_kint(j, "byteLength", (int64_t)bin.n);
+    json_kint(j, "byteLength", (int64_t)p->bin.n);
     json_key(j, "uri");
-    data_uri(j, "application/octet-stream", bin.p, bin.n);
+    data_uri(j, "application/octet-stream", p->bin.p, p->bin.n);
     json_object_end(j);
     json_array_end(j);
-    free(bin.p);
+}
 
+static void texture_ref(json_writer *j, const char *key, int index)
+{
+    json_key(j, key);
+    json_object_begin(j);
+    json_kint(j, "index", index);
+    json_object_end(j);
+}
+
+static void write_materials(json_writer *j, const scene *s)
+{
     json_key(j, "materials");
     json_array_begin(j);
     for (uint32_t i = 0; i < s->material_count; i++) {
@@ -267,12 +292,7 @@ static bool write_json(FILE *f, const scene *s)
         json_key(j, "pbrMetallicRoughness");
         json_object_begin(j);
         numbers(j, "baseColorFactor", m->base_color, 4);
-        if (m->base_color_texture >= 0) {
-            json_key(j, "baseColorTexture");
-            json_object_begin(j);
-            json_kint(j, "index", m->base_color_texture);
-            json_object_end(j);
-        }
+        if (m->base_color_texture >= 0) texture_ref(j, "baseColorTexture", m->base_color_texture);
         json_knumber(j, "metallicFactor", m->metallic);
         json_knumber(j, "roughnessFactor", m->roughness);
         json_object_end(j);
@@ -281,12 +301,7 @@ static bool write_json(FILE *f, const scene *s)
             float e[3] = {m->emissive[0] / strength, m->emissive[1] / strength, m->emissive[2] / strength};
             numbers(j, "emissiveFactor", e, 3);
         }
-        if (m->emissive_texture >= 0) {
-            json_key(j, "emissiveTexture");
-            json_object_begin(j);
-            json_kint(j, "index", m->emissive_texture);
-            json_object_end(j);
-        }
+        if (m->emissive_texture >= 0) texture_ref(j, "emissiveTexture", m->emissive_texture);
         if (m->alpha_mode != SCENE_ALPHA_OPAQUE) json_kstring(j, "alphaMode", m->alpha_mode == SCENE_ALPHA_MASK ? "MASK" : "BLEND");
         if (m->alpha_mode == SCENE_ALPHA_MASK) json_knumber(j, "alphaCutoff", m->alpha_cutoff);
         if (m->double_sided) json_kbool(j, "doubleSided", true);
@@ -309,106 +324,132 @@ static bool write_json(FILE *f, const scene *s)
         json_object_end(j);
     }
     json_array_end(j);
+}
 
+// Samplers, textures and images (one each per scene texture, PNG data: URIs); false when a PNG cannot be encoded.
+static bool write_textures(json_writer *j, const scene *s)
+{
     bool ok = true;
-    if (s->texture_count) {
-        json_key(j, "samplers");
-        json_array_begin(j);
-        for (uint32_t i = 0; i < s->texture_count; i++) {
-            static const int wrap[] = {10497, 33071, 33648};
-            const scene_texture *t = &s->textures[i];
-            json_object_begin(j);
-            json_kint(j, "magFilter", t->nearest ? 9728 : 9729);
-            json_kint(j, "wrapS", wrap[t->wrap_s]);
-            json_kint(j, "wrapT", wrap[t->wrap_t]);
-            json_object_end(j);
-        }
-        json_array_end(j);
-        json_key(j, "textures");
-        json_array_begin(j);
-        for (uint32_t i = 0; i < s->texture_count; i++) {
-            json_object_begin(j);
-            json_kint(j, "sampler", i);
-            json_kint(j, "source", i);
-            json_object_end(j);
-        }
-        json_array_end(j);
-        json_key(j, "images");
-        json_array_begin(j);
-        for (uint32_t i = 0; i < s->texture_count; i++) {
-            const scene_texture *t = &s->textures[i];
-            bytes png = {0};
-            ok &= stbi_write_png_to_func(png_sink, &png, (int)t->width, (int)t->height, 4, t->rgba8, (int)t->width * 4) != 0;
-            json_object_begin(j);
-            if (*t->name) json_kstring(j, "name", t->name);
-            json_key(j, "uri");
-            data_uri(j, "image/png", png.p, png.n);
-            json_object_end(j);
-            free(png.p);
-        }
-        json_array_end(j);
-    }
-
-    if (s->camera_count) {
-        json_key(j, "cameras");
-        json_array_begin(j);
-        for (uint32_t i = 0; i < s->camera_count; i++) {
-            const scene_camera *c = &s->cameras[i];
-            json_object_begin(j);
-            json_kstring(j, "name", c->name);
-            if (c->type == SCENE_CAMERA_PERSPECTIVE) {
-                json_kstring(j, "type", "perspective");
-                json_key(j, "perspective");
-                json_object_begin(j);
-                json_knumber(j, "yfov", c->yfov);
-                json_knumber(j, "znear", c->znear);
-                if (c->zfar > 0) json_knumber(j, "zfar", c->zfar);
-                if (c->aspect > 0) json_knumber(j, "aspectRatio", c->aspect);
-                json_object_end(j);
-            } else {
-                json_kstring(j, "type", "orthographic");
-                json_key(j, "orthographic");
-                json_object_begin(j);
-                json_knumber(j, "xmag", c->xmag);
-                json_knumber(j, "ymag", c->ymag);
-                json_knumber(j, "znear", c->znear);
-                json_knumber(j, "zfar", c->zfar);
-                json_object_end(j);
-            }
-            json_object_end(j);
-        }
-        json_array_end(j);
-    }
-
-    if (s->light_count) {
-        json_key(j, "extensions");
+    if (!s->texture_count) return ok;
+    json_key(j, "samplers");
+    json_array_begin(j);
+    for (uint32_t i = 0; i < s->texture_count; i++) {
+        static const int wrap[] = {10497, 33071, 33648};
+        const scene_texture *t = &s->textures[i];
         json_object_begin(j);
-        json_key(j, "KHR_lights_punctual");
-        json_object_begin(j);
-        json_key(j, "lights");
-        json_array_begin(j);
-        for (uint32_t i = 0; i < s->light_count; i++) {
-            const scene_light *l = &s->lights[i];
-            static const char *const types[] = {"directional", "point", "spot"};
-            json_object_begin(j);
-            json_kstring(j, "name", l->name);
-            json_kstring(j, "type", types[l->type]);
-            numbers(j, "color", l->color, 3);
-            json_knumber(j, "intensity", l->intensity);
-            if (l->range > 0 && l->type != SCENE_LIGHT_DIRECTIONAL) json_knumber(j, "range", l->range);
-            if (l->type == SCENE_LIGHT_SPOT) {
-                json_key(j, "spot");
-                json_object_begin(j);
-                json_knumber(j, "innerConeAngle", l->inner_cone);
-                json_knumber(j, "outerConeAngle", l->outer_cone);
-                json_object_end(j);
-            }
-            json_object_end(j);
-        }
-        json_array_end(j);
-        json_object_end(j);
+        json_kint(j, "magFilter", t->nearest ? 9728 : 9729);
+        json_kint(j, "wrapS", wrap[t->wrap_s]);
+        json_kint(j, "wrapT", wrap[t->wrap_t]);
         json_object_end(j);
     }
+    json_array_end(j);
+    json_key(j, "textures");
+    json_array_begin(j);
+    for (uint32_t i = 0; i < s->texture_count; i++) {
+        json_object_begin(j);
+        json_kint(j, "sampler", i);
+        json_kint(j, "source", i);
+        json_object_end(j);
+    }
+    json_array_end(j);
+    json_key(j, "images");
+    json_array_begin(j);
+    for (uint32_t i = 0; i < s->texture_count; i++) {
+        const scene_texture *t = &s->textures[i];
+        bytes png = {0};
+        ok &= stbi_write_png_to_func(png_sink, &png, (int)t->width, (int)t->height, 4, t->rgba8, (int)t->width * 4) != 0;
+        json_object_begin(j);
+        if (*t->name) json_kstring(j, "name", t->name);
+        json_key(j, "uri");
+        data_uri(j, "image/png", png.p, png.n);
+        json_object_end(j);
+        free(png.p);
+    }
+    json_array_end(j);
+    return ok;
+}
+
+static void write_cameras(json_writer *j, const scene *s)
+{
+    if (!s->camera_count) return;
+    json_key(j, "cameras");
+    json_array_begin(j);
+    for (uint32_t i = 0; i < s->camera_count; i++) {
+        const scene_camera *c = &s->cameras[i];
+        json_object_begin(j);
+        json_kstring(j, "name", c->name);
+        if (c->type == SCENE_CAMERA_PERSPECTIVE) {
+            json_kstring(j, "type", "perspective");
+            json_key(j, "perspective");
+            json_object_begin(j);
+            json_knumber(j, "yfov", c->yfov);
+            json_knumber(j, "znear", c->znear);
+            if (c->zfar > 0) json_knumber(j, "zfar", c->zfar);
+            if (c->aspect > 0) json_knumber(j, "aspectRatio", c->aspect);
+            json_object_end(j);
+        } else {
+            json_kstring(j, "type", "orthographic");
+            json_key(j, "orthographic");
+            json_object_begin(j);
+            json_knumber(j, "xmag", c->xmag);
+            json_knumber(j, "ymag", c->ymag);
+            json_knumber(j, "znear", c->znear);
+            json_knumber(j, "zfar", c->zfar);
+            json_object_end(j);
+        }
+        json_object_end(j);
+    }
+    json_array_end(j);
+}
+
+// The document's KHR_lights_punctual extension: its list of lights.
+static void write_lights(json_writer *j, const scene *s)
+{
+    if (!s->light_count) return;
+    json_key(j, "extensions");
+    json_object_begin(j);
+    json_key(j, "KHR_lights_punctual");
+    json_object_begin(j);
+    json_key(j, "lights");
+    json_array_begin(j);
+    for (uint32_t i = 0; i < s->light_count; i++) {
+        const scene_light *l = &s->lights[i];
+        static const char *const types[] = {"directional", "point", "spot"};
+        json_object_begin(j);
+        json_kstring(j, "name", l->name);
+        json_kstring(j, "type", types[l->type]);
+        numbers(j, "color", l->color, 3);
+        json_knumber(j, "intensity", l->intensity);
+        if (l->range > 0 && l->type != SCENE_LIGHT_DIRECTIONAL) json_knumber(j, "range", l->range);
+        if (l->type == SCENE_LIGHT_SPOT) {
+            json_key(j, "spot");
+            json_object_begin(j);
+            json_knumber(j, "innerConeAngle", l->inner_cone);
+            json_knumber(j, "outerConeAngle", l->outer_cone);
+            json_object_end(j);
+        }
+        json_object_end(j);
+    }
+    json_array_end(j);
+    json_object_end(j);
+    json_object_end(j);
+}
+
+static bool write_json(FILE *f, const scene *s)
+{
+    payload p;
+    build_payload(s, &p);
+    json_writer jw, *j = &jw;
+    json_begin(j, f, false);
+    json_object_begin(j);
+    write_asset_and_scene(j, s);
+    write_nodes(j, s);
+    write_geometry(j, s, &p);
+    free(p.bin.p);
+    write_materials(j, s);
+    bool ok = write_textures(j, s);
+    write_cameras(j, s);
+    write_lights(j, s);
     json_object_end(j);
     json_end(j);
     return ok;
