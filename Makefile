@@ -4,6 +4,7 @@
 #   make run     deps + build + render the default scene to out/default.exr and out/default.png
 #   make test    deps + build + the whole test suite (ctest)
 #   make bench   deps + build + the benchmark harness (results in out/bench/)
+#   make fuzz    clang + libFuzzer build in build-fuzz/, each fuzz target run FUZZ_SECONDS (tests/fuzz/README.md)
 # CI=1 (set by .ci/run): warnings are errors, AddressSanitizer + UBSan, separate build folder.
 
 PACKAGES := cmake ninja-build pkg-config gcc g++ libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers \
@@ -17,12 +18,17 @@ BUILD ?= build
 CMAKE_FLAGS := -DCMAKE_BUILD_TYPE=Release
 endif
 JOBS ?= $(shell nproc)
+FUZZ_PACKAGES := clang libclang-rt-14-dev
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 30
 BOUNCE := $(BUILD)/bounce
 
-.PHONY: deps build run test bench clean
+.PHONY: deps fuzz-deps build run test bench fuzz clean
 
-deps:
-	@missing=""; for p in $(PACKAGES); do \
+deps: PKGS = $(PACKAGES)
+fuzz-deps: PKGS = $(PACKAGES) $(FUZZ_PACKAGES)
+deps fuzz-deps:
+	@missing=""; for p in $(PKGS); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
 	done; \
 	if [ -n "$$missing" ]; then \
@@ -51,5 +57,11 @@ bench: build
 	@mkdir -p out/bench
 	$(BUILD)/bounce_bench --out out/bench $(BENCH_ARGS)
 
+fuzz: fuzz-deps
+	@[ -f $(FUZZ_BUILD)/build.ninja ] || CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja \
+	  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBOUNCE_FUZZ=ON -DBOUNCE_VIEWER=OFF
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_targets
+	bash tests/fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+
 clean:
-	rm -rf build build-ci
+	rm -rf build build-ci $(FUZZ_BUILD)

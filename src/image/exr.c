@@ -360,6 +360,13 @@ static bn_result exr_read_all(exr_reader *r, const char *layer, image_load_info 
                  r->path, r->dw.min.x, r->dw.min.y, r->dw.max.x, r->dw.max.y, r->disp.min.x, r->disp.min.y,
                  r->disp.max.x, r->disp.max.y);
 
+    // The first chunk's entry is read (OpenEXRCore checks the whole chunk table against the file size) before the
+    // image is allocated: a 300-byte file whose header claims 16384 x 16384 pixels is refused without allocating
+    // 4 GiB (found by tests/fuzz/fuzz_exr; regression file tests/fuzz/regress/exr/huge-no-chunks.exr).
+    exr_chunk_info_t first;
+    rv = storage == EXR_STORAGE_TILED ? exr_read_tile_chunk_info(r->ctx, r->part, 0, 0, 0, 0, &first)
+                                      : exr_read_scanline_chunk_info(r->ctx, r->part, r->dw.min.y, &first);
+    if (rv != EXR_ERR_SUCCESS) return exr_fail(r, rv, storage == EXR_STORAGE_TILED ? "cannot read tile" : "cannot read scanlines");
     exr_compression_t comp;
     if ((rv = exr_get_compression(r->ctx, r->part, &comp)) != EXR_ERR_SUCCESS)
         return exr_fail(r, rv, "cannot read the compression");
