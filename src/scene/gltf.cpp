@@ -254,18 +254,10 @@ gltf_texture_ref texture_ref(const tinygltf::TextureInfo &t)
     return r;
 }
 
-void expose(Impl *m, gltf_doc *d)
+// Buffers, views, accessors and meshes (primitives point into attributes and target_accessors).
+void expose_geometry(Impl *m)
 {
     tinygltf::Model &g = m->model;
-    d->version = g.asset.version.c_str();
-    d->min_version = g.asset.minVersion.c_str();
-    for (const std::string &s : g.extensionsUsed) m->ext_used.push_back(s.c_str());
-    for (const std::string &s : g.extensionsRequired) m->ext_required.push_back(s.c_str());
-    d->extensions_used = m->ext_used.data(), d->extensions_used_count = (int)m->ext_used.size();
-    d->extensions_required = m->ext_required.data(), d->extensions_required_count = (int)m->ext_required.size();
-    d->default_scene = g.defaultScene;
-    d->skin_count = (int)g.skins.size();
-
     for (const tinygltf::Buffer &b : g.buffers) m->buffers.push_back({b.uri.c_str(), b.data.data(), b.data.size()});
     for (const tinygltf::BufferView &v : g.bufferViews)
         m->views.push_back({v.buffer, v.byteOffset, v.byteLength, v.byteStride, v.target});
@@ -307,6 +299,12 @@ void expose(Impl *m, gltf_doc *d)
         }
         m->meshes.push_back({g.meshes[i].name.c_str(), m->primitives[i].data(), (int)m->primitives[i].size()});
     }
+}
+
+// Nodes (with their KHR_lights_punctual light) and scenes (with extras.bounce.environment).
+void expose_nodes_scenes(Impl *m)
+{
+    tinygltf::Model &g = m->model;
     for (tinygltf::Node &n : g.nodes) {
         gltf_node c{};
         c.name = n.name.c_str();
@@ -340,6 +338,11 @@ void expose(Impl *m, gltf_doc *d)
         }
         m->scenes.push_back(c);
     }
+}
+
+void expose_materials(Impl *m)
+{
+    tinygltf::Model &g = m->model;
     for (const tinygltf::Material &mt : g.materials) {
         gltf_material c{};
         c.name = mt.name.c_str();
@@ -366,6 +369,12 @@ void expose(Impl *m, gltf_doc *d)
         c.alpha_cutoff = mt.alphaCutoff;
         m->materials.push_back(c);
     }
+}
+
+// Textures, samplers, images, cameras and KHR_lights_punctual lights.
+void expose_rest(Impl *m)
+{
+    tinygltf::Model &g = m->model;
     for (const tinygltf::Texture &t : g.textures) m->textures.push_back({t.source, t.sampler});
     for (const tinygltf::Sampler &s : g.samplers) m->samplers.push_back({s.magFilter, s.minFilter, s.wrapS, s.wrapT});
     for (const tinygltf::Image &im : g.images) {
@@ -395,6 +404,24 @@ void expose(Impl *m, gltf_doc *d)
         c.inner_cone = l.spot.innerConeAngle, c.outer_cone = l.spot.outerConeAngle;
         m->lights.push_back(c);
     }
+}
+
+void expose(Impl *m, gltf_doc *d)
+{
+    tinygltf::Model &g = m->model;
+    d->version = g.asset.version.c_str();
+    d->min_version = g.asset.minVersion.c_str();
+    for (const std::string &s : g.extensionsUsed) m->ext_used.push_back(s.c_str());
+    for (const std::string &s : g.extensionsRequired) m->ext_required.push_back(s.c_str());
+    d->extensions_used = m->ext_used.data(), d->extensions_used_count = (int)m->ext_used.size();
+    d->extensions_required = m->ext_required.data(), d->extensions_required_count = (int)m->ext_required.size();
+    d->default_scene = g.defaultScene;
+    d->skin_count = (int)g.skins.size();
+
+    expose_geometry(m);
+    expose_nodes_scenes(m);
+    expose_materials(m);
+    expose_rest(m);
     d->buffers = m->buffers.data(), d->buffer_count = (int)m->buffers.size();
     d->views = m->views.data(), d->view_count = (int)m->views.size();
     d->accessors = m->accessors.data(), d->accessor_count = (int)m->accessors.size();
