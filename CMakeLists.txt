@@ -16,12 +16,21 @@ set(BOUNCE_SANITIZE "" CACHE STRING "Sanitizers for the whole build, e.g. addres
 option(BOUNCE_VIEWER "Build the GLFW viewer into the bounce executable" ON)
 option(BOUNCE_BENCH "Build the benchmark harness (bounce_bench)" ON)
 include(GNUInstallDirs)
+# libFuzzer build (`make fuzz`, tests/fuzz/README.md): clang only; everything instrumented for coverage and built
+# with AddressSanitizer + UBSan; the fuzz targets become libFuzzer binaries.
+option(BOUNCE_FUZZ "Build tests/fuzz targets as libFuzzer binaries (clang)" OFF)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 if(BOUNCE_WERROR)
   add_compile_options(-Werror)
 endif()
-if(BOUNCE_SANITIZE)
+if(BOUNCE_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "BOUNCE_FUZZ needs clang: configure with CC=clang CXX=clang++ in a fresh build folder")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+elseif(BOUNCE_SANITIZE)
   add_compile_options(-fsanitize=${BOUNCE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=${BOUNCE_SANITIZE})
 endif()

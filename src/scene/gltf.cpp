@@ -54,8 +54,11 @@ bool relative_part(const FsContext *c, const std::string &abs, std::string *rel)
     return true;
 }
 
-// URIs have been percent-decoded by tinygltf (dlib::urldecode) before they reach the callbacks.
-bool uri_stays_inside(FsContext *c, const std::string &rel)
+// URIs have been percent-decoded by tinygltf (dlib::urldecode) before they reach the callbacks. A relative URI is
+// resolved lexically (RFC 3986 5.2.4, remove_dot_segments): "." and empty segments are dropped and ".." removes
+// the segment before it, so "sub/../x.bin" names x.bin in the scene's folder (whether or not "sub" exists); a
+// ".." with nothing left to remove leaves the folder and is refused. *norm receives the resolved path.
+bool uri_stays_inside(FsContext *c, const std::string &rel, std::string *norm)
 {
     if (rel.empty()) {
         note(c, "a buffer or image has no uri (its data is missing)");
@@ -71,17 +74,34 @@ bool uri_stays_inside(FsContext *c, const std::string &rel)
                 "application/octet-stream, application/gltf-buffer, image/png, image/jpeg)");
         return false;
     }
+    std::vector<std::string> segments;
     size_t start = 0;
     while (start <= rel.size()) {
         size_t end = rel.find('/', start);
         if (end == std::string::npos) end = rel.size();
-        if (rel.compare(start, end - start, "..") == 0) {
-            note(c, "URI '" + shorten(rel) + "' leaves the scene's folder ('..')", true);
-            return false;
+        std::string seg = rel.substr(start, end - start);
+        if (seg == "..") {
+            if (segments.empty()) {
+                note(c, "URI '" + shorten(rel) + "' leaves the scene's folder ('..')", true);
+                return false;
+            }
+            segments.pop_back();
+        } else if (!seg.empty() && seg != ".") {
+            segments.push_back(seg);
         }
         start = end + 1;
     }
+    norm->clear();
+    for (const std::string &seg : segments) *norm += (norm->empty() ? "" : "/") + seg;
     return true;
+}
+
+// The file a URI names: the scene's folder + the resolved URI.
+std::string inside_path(const FsContext *c, const std::string &norm)
+{
+    std::string prefix = c->base;
+    if (prefix.empty() || prefix.back() != '/') prefix += '/';
+    return prefix + norm;
 }
 
 // A symbolic link may still lead out of the folder: compare real paths.
@@ -103,12 +123,13 @@ bool real_path_inside(FsContext *c, const std::string &abs, const std::string &r
 bool fs_file_exists(const std::string &abs, void *user)
 {
     FsContext *c = static_cast<FsContext *>(user);
-    std::string rel;
+    std::string rel, norm;
     if (!relative_part(c, abs, &rel)) return false;
-    if (!uri_stays_inside(c, rel)) return false;
+    if (!uri_stays_inside(c, rel, &norm)) return false;
+    std::string path = inside_path(c, norm);
     struct stat st;
-    if (stat(abs.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
-    return real_path_inside(c, abs, rel);
+    if (stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
+    return real_path_inside(c, path, rel);
 }
 
 std::string fs_expand(const std::string &path, void *) { return path; } // never wordexp()
@@ -116,13 +137,13 @@ std::string fs_expand(const std::string &path, void *) { return path; } // never
 bool fs_read(std::vector<unsigned char> *out, std::string *err, const std::string &abs, void *user)
 {
     FsContext *c = static_cast<FsContext *>(user);
-    std::string rel;
-    if (!relative_part(c, abs, &rel) || !uri_stays_inside(c, rel) || !real_path_inside(c, abs, rel)) {
+    std::string rel, norm;
+    if (!relative_part(c, abs, &rel) || !uri_stays_inside(c, rel, &norm) || !real_path_inside(c, inside_path(c, norm), rel)) {
         if (err) *err += "refused";
         return false;
     }
     char why[128];
-    FILE *f = file_open_regular(abs.c_str(), why, sizeof why); // never blocks on a named pipe
+    FILE *f = file_open_regular(inside_path(c, norm).c_str(), why, sizeof why); // never blocks on a named pipe
     if (!f) {
         note(c, "cannot open '" + rel + "': " + why);
         return false;
@@ -237,18 +258,10 @@ gltf_texture_ref texture_ref(const tinygltf::TextureInfo &t)
     return r;
 }
 
-void expose(Impl *m, gltf_doc *d)
+// Buffers, views, accessors and meshes (primitives point into attributes and target_accessors).
+void expose_geometry(Impl *m)
 {
     tinygltf::Model &g = m->model;
-    d->version = g.asset.version.c_str();
-    d->min_version = g.asset.minVersion.c_str();
-    for (const std::string &s : g.extensionsUsed) m->ext_used.push_back(s.c_str());
-    for (const std::string &s : g.extensionsRequired) m->ext_required.push_back(s.c_str());
-    d->extensions_used = m->ext_used.data(), d->extensions_used_count = (int)m->ext_used.size();
-    d->extensions_required = m->ext_required.data(), d->extensions_required_count = (int)m->ext_required.size();
-    d->default_scene = g.defaultScene;
-    d->skin_count = (int)g.skins.size();
-
     for (const tinygltf::Buffer &b : g.buffers) m->buffers.push_back({b.uri.c_str(), b.data.data(), b.data.size()});
     for (const tinygltf::BufferView &v : g.bufferViews)
         m->views.push_back({v.buffer, v.byteOffset, v.byteLength, v.byteStride, v.target});
@@ -290,6 +303,12 @@ void expose(Impl *m, gltf_doc *d)
         }
         m->meshes.push_back({g.meshes[i].name.c_str(), m->primitives[i].data(), (int)m->primitives[i].size()});
     }
+}
+
+// Nodes (with their KHR_lights_punctual light) and scenes (with extras.bounce.environment).
+void expose_nodes_scenes(Impl *m)
+{
+    tinygltf::Model &g = m->model;
     for (tinygltf::Node &n : g.nodes) {
         gltf_node c{};
         c.name = n.name.c_str();
@@ -323,6 +342,11 @@ void expose(Impl *m, gltf_doc *d)
         }
         m->scenes.push_back(c);
     }
+}
+
+void expose_materials(Impl *m)
+{
+    tinygltf::Model &g = m->model;
     for (const tinygltf::Material &mt : g.materials) {
         gltf_material c{};
         c.name = mt.name.c_str();
@@ -349,6 +373,12 @@ void expose(Impl *m, gltf_doc *d)
         c.alpha_cutoff = mt.alphaCutoff;
         m->materials.push_back(c);
     }
+}
+
+// Textures, samplers, images, cameras and KHR_lights_punctual lights.
+void expose_rest(Impl *m)
+{
+    tinygltf::Model &g = m->model;
     for (const tinygltf::Texture &t : g.textures) m->textures.push_back({t.source, t.sampler});
     for (const tinygltf::Sampler &s : g.samplers) m->samplers.push_back({s.magFilter, s.minFilter, s.wrapS, s.wrapT});
     for (const tinygltf::Image &im : g.images) {
@@ -378,6 +408,24 @@ void expose(Impl *m, gltf_doc *d)
         c.inner_cone = l.spot.innerConeAngle, c.outer_cone = l.spot.outerConeAngle;
         m->lights.push_back(c);
     }
+}
+
+void expose(Impl *m, gltf_doc *d)
+{
+    tinygltf::Model &g = m->model;
+    d->version = g.asset.version.c_str();
+    d->min_version = g.asset.minVersion.c_str();
+    for (const std::string &s : g.extensionsUsed) m->ext_used.push_back(s.c_str());
+    for (const std::string &s : g.extensionsRequired) m->ext_required.push_back(s.c_str());
+    d->extensions_used = m->ext_used.data(), d->extensions_used_count = (int)m->ext_used.size();
+    d->extensions_required = m->ext_required.data(), d->extensions_required_count = (int)m->ext_required.size();
+    d->default_scene = g.defaultScene;
+    d->skin_count = (int)g.skins.size();
+
+    expose_geometry(m);
+    expose_nodes_scenes(m);
+    expose_materials(m);
+    expose_rest(m);
     d->buffers = m->buffers.data(), d->buffer_count = (int)m->buffers.size();
     d->views = m->views.data(), d->view_count = (int)m->views.size();
     d->accessors = m->accessors.data(), d->accessor_count = (int)m->accessors.size();
@@ -397,27 +445,51 @@ void put_u32(std::vector<unsigned char> &v, uint32_t x)
     for (int i = 0; i < 4; i++) v.push_back((unsigned char)(x >> (8 * i)));
 }
 
+// One of the shim's own messages (one line by construction, though a URI in it may hold any character: the log
+// escapes them), at most 300 bytes.
+void whole_message(std::string line, char *out, size_t cap)
+{
+    if (!out || !cap) return;
+    if (line.size() > 300) line = line.substr(0, 296) + " ...";
+    snprintf(out, cap, "%s", line.c_str());
+}
+
 // One line of tinygltf's (possibly multi-line) message.
 void first_line(const std::string &s, char *out, size_t cap)
 {
-    if (!out || !cap) return;
     size_t start = s.find_first_not_of(" \t\r\n");
     std::string line = start == std::string::npos ? std::string() : s.substr(start);
     size_t end = line.find_first_of("\r\n");
     if (end != std::string::npos) line.resize(end);
-    if (line.size() > 300) line = line.substr(0, 296) + " ...";
-    snprintf(out, cap, "%s", line.c_str());
+    whole_message(line, out, cap);
+}
+
+// The first extension in extensionsRequired that is not in `supported` (empty names are left to the C checks).
+// tinygltf 2.7 reads extensionsRequired right after the JSON syntax and asset.version, before anything that can
+// fail on an extension's data, so this holds even when the parse failed: a Draco-compressed file is refused by
+// the extension's name, not by "accessor[0] invalid bufferView".
+const std::string *first_unsupported(const tinygltf::Model &m, const char *const *supported)
+{
+    for (const std::string &e : m.extensionsRequired) {
+        if (e.empty()) continue;
+        bool known = false;
+        for (const char *const *s = supported; s && *s && !known; s++) known = e == *s;
+        if (!known) return &e;
+    }
+    return nullptr;
 }
 
 } // namespace
 
 extern "C" bool gltf_doc_parse(const uint8_t *json, size_t json_size, bool binary, const uint8_t *bin,
-                               size_t bin_size, const char *base_dir, uint64_t max_bytes, gltf_doc *doc, char *err,
-                               size_t err_cap, char *warn, size_t warn_cap)
+                               size_t bin_size, const char *base_dir, uint64_t max_bytes,
+                               const char *const *supported_extensions, gltf_doc *doc, char *err, size_t err_cap,
+                               char *warn, size_t warn_cap, char *unsupported, size_t unsupported_cap)
 {
     std::memset(doc, 0, sizeof *doc);
     if (err && err_cap) err[0] = 0;
     if (warn && warn_cap) warn[0] = 0;
+    if (unsupported && unsupported_cap) unsupported[0] = 0;
     Impl *impl = nullptr;
     try {
         if (json_size + (uint64_t)bin_size + 64 > UINT_MAX) {
@@ -461,17 +533,21 @@ extern "C" bool gltf_doc_parse(const uint8_t *json, size_t json_size, bool binar
             ok = loader.LoadASCIIFromString(&impl->model, &terr, &twarn, reinterpret_cast<const char *>(json),
                                             (unsigned int)json_size, base_dir);
         }
+        if (const std::string *e = first_unsupported(impl->model, supported_extensions)) {
+            if (unsupported && unsupported_cap) snprintf(unsupported, unsupported_cap, "%s", e->c_str());
+            delete impl;
+            return false;
+        }
         if (!ok) {
-            first_line(!ctx.problem.empty() ? ctx.problem
-                       : !terr.empty()       ? "tinygltf: " + terr
-                                             : std::string("tinygltf refused the file without giving a reason"),
-                       err, err_cap);
+            if (!ctx.problem.empty()) whole_message(ctx.problem, err, err_cap);
+            else first_line(!terr.empty() ? "tinygltf: " + terr : std::string("tinygltf refused the file without giving a reason"),
+                            err, err_cap);
             delete impl;
             return false;
         }
         if (ctx.fatal) {
             // An image URI leaving the folder (tinygltf only warns and carries on without its data): refused.
-            first_line(ctx.problem, err, err_cap);
+            whole_message(ctx.problem, err, err_cap);
             delete impl;
             return false;
         }
