@@ -11,16 +11,27 @@
 
 #include "core/util.h"
 
+// Ascending, with every NaN after every number (so that the order is total even if one slips through).
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
+    if (isnan(x) || isnan(y)) return isnan(x) - isnan(y);
     return x < y ? -1 : x > y;
 }
 
 void bench_stats_of(double *v, int n, bench_stats *s)
 {
     memset(s, 0, sizeof *s);
-    s->n = n;
+    // The finite samples to the front (in their order), the others after them.
+    int k = 0;
+    for (int i = 0; i < n; i++)
+        if (isfinite(v[i])) {
+            double t = v[k];
+            v[k++] = v[i], v[i] = t;
+        }
+    s->n = k;
+    s->invalid = n > k ? n - k : 0;
+    n = k;
     if (n <= 0) {
         s->median = s->p95 = s->min = s->mean = NAN;
         return;
@@ -28,11 +39,33 @@ void bench_stats_of(double *v, int n, bench_stats *s)
     qsort(v, (size_t)n, sizeof *v, cmp_double);
     s->min = v[0];
     s->median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-    int k = (int)ceil(0.95 * n) - 1; // nearest-rank 95th percentile
-    s->p95 = v[k < 0 ? 0 : k >= n ? n - 1 : k];
+    int r = (int)ceil(0.95 * n) - 1; // nearest-rank 95th percentile
+    s->p95 = v[r < 0 ? 0 : r >= n ? n - 1 : r];
     double sum = 0;
     for (int i = 0; i < n; i++) sum += v[i];
     s->mean = sum / n;
+}
+
+// Peak resident memory per measurement (Linux): writing "5" to /proc/self/clear_refs resets VmHWM to the current
+// resident size (proc(5)); VmHWM in /proc/self/status is then the peak since the reset.
+static bool rss_reset(void)
+{
+    FILE *f = fopen("/proc/self/clear_refs", "w");
+    if (!f) return false;
+    bool ok = fputs("5", f) >= 0;
+    return fclose(f) == 0 && ok;
+}
+
+static double rss_hwm_mib(void)
+{
+    FILE *f = fopen("/proc/self/status", "r");
+    if (!f) return NAN;
+    char line[256];
+    double kib = NAN;
+    while (fgets(line, sizeof line, f))
+        if (!strncmp(line, "VmHWM:", 6)) kib = strtod(line + 6, NULL);
+    fclose(f);
+    return kib / 1024.0;
 }
 
 void bench_begin(bench *b, const char *name)
@@ -54,6 +87,7 @@ void bench_stats_write(bench *b, const char *key, const bench_stats *s)
     json_knumber(b->json, "min", s->min);
     json_knumber(b->json, "mean", s->mean);
     json_kint(b->json, "n", s->n);
+    json_kint(b->json, "invalid", s->invalid);
     json_object_end(b->json);
 }
 
@@ -64,9 +98,20 @@ void bench_samples(bench *b, const char *key, double *samples, int n)
     bench_stats_write(b, key, &s);
 }
 
+void bench_failed(bench *b, const char *why)
+{
+    json_kbool(b->json, "failed", true);
+    json_kstring(b->json, "failure", why);
+    b->failures++;
+    printf("  FAILED: %s\n", why);
+}
+
 void bench_end(bench *b)
 {
-    json_knumber(b->json, "peak_rss_mib", bench_peak_rss_mib());
+    if (b->rss_per_measurement) {
+        json_knumber(b->json, "peak_rss_mib", rss_hwm_mib());
+        rss_reset();
+    }
     json_object_end(b->json);
 }
 
@@ -75,6 +120,18 @@ double bench_peak_rss_mib(void)
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
     return (double)ru.ru_maxrss / 1024.0;
+}
+
+bool bench_fault(const char *point)
+{
+    const char *list = getenv("BOUNCE_BENCH_FAULT");
+    size_t len = strlen(point);
+    for (const char *p = list; p && *p;) {
+        size_t n = strcspn(p, ",");
+        if (n == len && !strncmp(p, point, n)) return true;
+        p += n + (p[n] == ',');
+    }
+    return false;
 }
 
 const char *bench_shared(const bench *b, const char *rel)
@@ -231,6 +288,8 @@ int main(int argc, char **argv)
     json_kint(&j, "frames", b.frames);
     json_kint(&j, "warmup", b.warmup);
     json_kbool(&j, "smoke", b.smoke);
+    b.rss_per_measurement = rss_reset() && isfinite(rss_hwm_mib());
+    json_kbool(&j, "peak_rss_per_measurement", b.rss_per_measurement);
     json_key(&j, "suites");
     json_object_begin(&j);
     printf("device: %s\ncommit: %s\n", dev, commit);
@@ -250,11 +309,14 @@ int main(int argc, char **argv)
         json_kstring(&j, "description", suites[s].description);
         json_key(&j, "results");
         json_array_begin(&j);
+        if (b.rss_per_measurement) rss_reset(); // the first row's peak: from the suite's start
         suites[s].run(&b);
         json_array_end(&j);
         json_object_end(&j);
     }
     json_object_end(&j);
+    json_knumber(&j, "process_peak_rss_mib", bench_peak_rss_mib()); // once per run: the whole process
+    json_kint(&j, "failed_measurements", b.failures);
     json_object_end(&j);
     json_end(&j);
     bool ok = fclose(f) == 0;
@@ -263,8 +325,8 @@ int main(int argc, char **argv)
         free(b.charts);
         return 1;
     }
-    printf("wrote %s (%d measurements)\n", path, b.measurements);
+    printf("wrote %s (%d measurements, %d failed)\n", path, b.measurements, b.failures);
     path[strlen(path) - strlen(".json")] = 0;
     bench_charts_write(&b, path);
-    return 0;
+    return b.failures ? 1 : 0; // the JSON has every row, the failed ones marked
 }

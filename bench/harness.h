@@ -1,6 +1,8 @@
 // The benchmark harness: named suites over scenes and settings. Each measurement warms up, then runs N measured
 // frames or dispatches and reports per-pass GPU time (timestamps) and wall time per submit as median, p95 and
-// min, with peak memory; the run records device, driver, resolution, scene and git commit. One JSON file per
+// min over the finite samples (non-finite ones counted as "invalid"), with the peak resident memory of the work
+// since the previous measurement; the run records device, driver, resolution, scene and git commit. A measurement
+// that cannot be made is written as a row marked "failed" with its "error", its values null. One JSON file per
 // run. It never asserts timings.
 #pragma once
 #include <stdbool.h>
@@ -11,8 +13,9 @@
 #include "gpu/gpu.h"
 
 typedef struct bench_stats {
-    double median, p95, min, mean;
-    int n;
+    double median, p95, min, mean; // over the finite samples; NAN when there is none
+    int n;                         // finite samples
+    int invalid;                   // non-finite samples (NaN: a timestamp that was not written), left out
 } bench_stats;
 
 typedef struct bench {
@@ -22,20 +25,31 @@ typedef struct bench {
     bool smoke;           // CI: tiny sizes and counts, checks that everything runs
     uint32_t width, height;
     const char *shared;   // ../shared/data or NULL
-    int measurements;
+    int measurements, failures;
+    bool rss_per_measurement; // /proc/self/clear_refs resets the peak (Linux): peak_rss_mib per row, else per run
     struct bench_chart_set *charts; // chart.h: points added by the suites, written at the end of the run
 } bench;
 
-// Sorts samples in place.
+// Reorders samples in place: the finite ones first, sorted ascending; the non-finite ones after them, counted in
+// out->invalid and left out of the statistics.
 void bench_stats_of(double *samples, int n, bench_stats *out);
 // A measurement: an object in the suite's "results" array. Call begin, any number of params/stats, then end.
 void bench_begin(bench *b, const char *name);
 void bench_param_str(bench *b, const char *key, const char *value);
 void bench_param_num(bench *b, const char *key, double value);
-void bench_stats_write(bench *b, const char *key, const bench_stats *s); // {"median":..,"p95":..,"min":..,"mean":..,"n":..}
-void bench_samples(bench *b, const char *key, double *samples, int n);     // computes and writes stats
+// {"median":..,"p95":..,"min":..,"mean":..,"n":..,"invalid":..} (null where there is no finite sample)
+void bench_stats_write(bench *b, const char *key, const bench_stats *s);
+void bench_samples(bench *b, const char *key, double *samples, int n); // computes and writes stats
+// Marks the measurement as failed: "failed": true and "failure": why (also printed, and counted in the run's
+// "failed_measurements"). The suite writes its values as null (json_knumber writes NAN as null), never 0.
+void bench_failed(bench *b, const char *why);
+// Ends the measurement: writes "peak_rss_mib", the peak resident memory since the previous measurement ended (the
+// work of this one, its set-up included), and resets the peak for the next.
 void bench_end(bench *b);
-double bench_peak_rss_mib(void);
+double bench_peak_rss_mib(void); // of the process, since it started
+// Fault injection for the tests (tests/cli_bench.sh): true when the environment variable BOUNCE_BENCH_FAULT lists
+// `point` (comma-separated), so that the suite takes the path of a failed render or read-back at that point.
+bool bench_fault(const char *point);
 // A shared-data path or NULL when absent.
 const char *bench_shared(const bench *b, const char *rel);
 

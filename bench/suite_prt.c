@@ -86,6 +86,19 @@ static void bake_one(bench *b, const char *label, const scene *s, prt_transport 
            ps.median > 0 ? stats.rays / (ps.median * 1e-3) / 1e6 : 0);
 }
 
+// The row of frames whose renderer could not be set up.
+static void frames_failed(bench *b, const char *label, const char *method, int order)
+{
+    bench_begin(b, "prt.frame");
+    bench_param_str(b, "scene", label);
+    bench_param_str(b, "method", method);
+    if (order) bench_param_num(b, "order", order);
+    bench_failed(b, "setting up the renderer failed");
+    json_key(b->json, "wall_ms");
+    json_null(b->json);
+    bench_end(b);
+}
+
 // Raster frames of the scene: the plain cost PRT is compared with.
 // The raster frame of the same scene; *last (when not NULL) gets the last frame's image.
 static double raster_frames(bench *b, const scene *s, const image *env_img, const char *label, image *last)
@@ -95,7 +108,9 @@ static double raster_frames(bench *b, const scene *s, const image *env_img, cons
     gpu_environment env;
     raster_renderer rr;
     double median = NAN;
-    if (gpu_scene_create(ctx, s, &gs)) return NAN;
+    bool ran = false;
+    if (last) *last = (image){0};
+    if (gpu_scene_create(ctx, s, &gs)) goto out;
     if (gpu_environment_create(ctx, env_img, 1.0f, &env)) goto out_scene;
     raster_settings rs = {.width = b->width, .height = b->height, .shadow_size = b->smoke ? 256 : 1024, .pcf_radius = 1};
     if (raster_create(ctx, &gs, &rs, &rr)) goto out_env;
@@ -131,6 +146,7 @@ static double raster_frames(bench *b, const scene *s, const image *env_img, cons
         bench_param_num(b, "width", b->width);
         bench_param_num(b, "height", b->height);
         bench_param_num(b, "vertices", s->vertex_count);
+        if (n < b->frames) bench_failed(b, "a frame's submit failed"), n = 0;
         bench_samples(b, "wall_ms", wall, n);
         bench_end(b);
         bench_stats st;
@@ -140,14 +156,17 @@ static double raster_frames(bench *b, const scene *s, const image *env_img, cons
                b->height, st.median);
     }
     free(wall);
-    if (last && image_alloc(last, b->width, b->height, "raster frame") == BN_OK &&
-        gpu_image_readback(ctx, &rr.hdr, 0, last->px, (size_t)b->width * b->height * 16))
+    ran = true;
+    if (last && isfinite(median) && image_alloc(last, b->width, b->height, "raster frame") == BN_OK &&
+        (bench_fault("prt.accuracy") || gpu_image_readback(ctx, &rr.hdr, 0, last->px, (size_t)b->width * b->height * 16)))
         image_free(last);
     raster_destroy(ctx, &rr);
 out_env:
     gpu_environment_destroy(ctx, &env);
 out_scene:
     gpu_scene_destroy(ctx, &gs);
+out:
+    if (!ran) frames_failed(b, label, "raster", 0);
     return median;
 }
 
@@ -160,7 +179,9 @@ static double prt_frames(bench *b, const scene *s, const image *env_img, const p
     gpu_scene gs;
     gpu_environment env;
     prt_renderer pr;
-    if (gpu_scene_create(ctx, s, &gs)) return NAN;
+    bool ran = false;
+    if (last) *last = (image){0};
+    if (gpu_scene_create(ctx, s, &gs)) goto out;
     if (gpu_environment_create(ctx, env_img, 1.0f, &env)) goto out_scene;
     sh_coeffs map, light;
     if (prt_lighting_project(ctx, &env, order, &map)) goto out_env;
@@ -187,6 +208,7 @@ static double prt_frames(bench *b, const scene *s, const image *env_img, const p
         for (int i = 0; i < PRT_SCOPE_COUNT; i++) gpu[i][n] = gpu_timer_ms(&pr.timer, i);
         n++;
     }
+    if (n < b->frames) n = 0; // a failed submit: the row says so, its times null
     bench_stats st;
     double *copy = calloc((size_t)(n ? n : 1), sizeof *copy);
     memcpy(copy, wall, (size_t)n * sizeof *copy);
@@ -201,6 +223,7 @@ static double prt_frames(bench *b, const scene *s, const image *env_img, const p
     bench_param_num(b, "width", b->width);
     bench_param_num(b, "height", b->height);
     bench_param_num(b, "vertices", d->mesh.vertex_count);
+    if (!n) bench_failed(b, "a frame's submit failed");
     bench_param_num(b, "raster_wall_median_ms", raster_ms);
     bench_param_num(b, "ratio_to_raster", st.median / raster_ms);
     bench_samples(b, "wall_ms", wall, n);
@@ -214,17 +237,22 @@ static double prt_frames(bench *b, const scene *s, const image *env_img, const p
     for (int i = 0; i < PRT_SCOPE_COUNT; i++) free(gpu[i]);
     free(wall);
     median = st.median;
-    if (last && image_alloc(last, b->width, b->height, "prt frame") == BN_OK &&
-        gpu_image_readback(ctx, &pr.hdr, 0, last->px, (size_t)b->width * b->height * 16))
+    ran = true;
+    if (last && n && image_alloc(last, b->width, b->height, "prt frame") == BN_OK &&
+        (bench_fault("prt.accuracy") || gpu_image_readback(ctx, &pr.hdr, 0, last->px, (size_t)b->width * b->height * 16)))
         image_free(last);
     prt_renderer_destroy(ctx, &pr);
 out_env:
     gpu_environment_destroy(ctx, &env);
 out_scene:
     gpu_scene_destroy(ctx, &gs);
+out:
+    if (!ran) frames_failed(b, label, "prt", order);
     return median;
 }
 
+// Per encoding: the file's size and the round trip's error (written, read back, compared). A write or read-back
+// that fails gives a row marked failed with null sizes and errors (fault point "prt.cache": the read-back).
 static void cache_sizes(bench *b, const scene *s, const char *label, const prt_data *d)
 {
     char path[512];
@@ -232,24 +260,33 @@ static void cache_sizes(bench *b, const scene *s, const char *label, const prt_d
     prt_data copy = *d;
     for (int e = 0; e < PRT_ENCODING_COUNT; e++) {
         copy.settings.encoding = (prt_encoding)e;
-        if (prt_cache_write(path, &copy, true)) return;
-        FILE *f = fopen(path, "rb");
-        long bytes = 0;
-        if (f) fseek(f, 0, SEEK_END), bytes = ftell(f), fclose(f);
-        double worst_rel = 0, rms = 0;
+        double worst_rel = NAN, rms = NAN, bytes = NAN;
         prt_data back;
-        char why[256];
+        char why[256] = "", failure[1024] = "";
         size_t nd = (size_t)d->mesh.vertex_count * prt_diffuse_floats(d->settings.order, d->channels);
-        if (prt_cache_read(path, s, &copy.settings, &back, why, sizeof why) == PRT_CACHE_OK) {
-            double largest = 0;
-            for (size_t i = 0; i < nd; i++) largest = fmax(largest, fabs(d->diffuse[i]));
-            for (size_t i = 0; i < nd; i++) {
-                double err = fabs(back.diffuse[i] - d->diffuse[i]);
-                worst_rel = fmax(worst_rel, err / largest);
-                rms += err * err;
+        if (prt_cache_write(path, &copy, true)) {
+            snprintf(failure, sizeof failure, "writing %s failed", path);
+        } else {
+            FILE *f = fopen(path, "rb");
+            if (f && fseek(f, 0, SEEK_END) == 0) bytes = (double)ftell(f);
+            if (f) fclose(f);
+            prt_cache_status st = PRT_CACHE_CORRUPT;
+            if (bench_fault("prt.cache")) snprintf(why, sizeof why, "fault injected by BOUNCE_BENCH_FAULT");
+            else st = prt_cache_read(path, s, &copy.settings, &back, why, sizeof why);
+            if (st != PRT_CACHE_OK) {
+                snprintf(failure, sizeof failure, "reading %s back failed%s%s", path, why[0] ? ": " : "", why);
+            } else {
+                double largest = 0, sq = 0;
+                for (size_t i = 0; i < nd; i++) largest = fmax(largest, fabs(d->diffuse[i]));
+                worst_rel = 0;
+                for (size_t i = 0; i < nd; i++) {
+                    double err = fabs(back.diffuse[i] - d->diffuse[i]);
+                    worst_rel = fmax(worst_rel, err / largest);
+                    sq += err * err;
+                }
+                rms = sqrt(sq / nd);
+                prt_data_free(&back);
             }
-            rms = sqrt(rms / nd);
-            prt_data_free(&back);
         }
         size_t per_vertex = prt_data_bytes_per_vertex(&copy.settings);
         double reference = (double)d->settings.order * d->settings.order * 3 * 4;
@@ -259,13 +296,14 @@ static void cache_sizes(bench *b, const scene *s, const char *label, const prt_d
         bench_param_str(b, "transport", prt_transport_name(d->settings.transport));
         bench_param_num(b, "order", d->settings.order);
         bench_param_num(b, "vertices", d->mesh.vertex_count);
-        bench_param_num(b, "file_bytes", (double)bytes);
+        if (failure[0]) bench_failed(b, failure);
+        bench_param_num(b, "file_bytes", bytes);
         bench_param_num(b, "transport_bytes_per_vertex", (double)per_vertex);
         bench_param_num(b, "reference_bytes_per_vertex", reference); // L^2 x 3 x 4 (issue 5's yardstick)
-        bench_param_num(b, "max_error_of_largest", worst_rel);
+        bench_param_num(b, "max_error_of_largest", worst_rel);       // f32: exactly 0 (a lossless round trip)
         bench_param_num(b, "rms_error", rms);
         bench_end(b);
-        printf("  cache %-14s %s order %d: %ld bytes, %zu B/vertex of transport (L^2 x 3 x 4 = %.0f), max error %.2g of the largest\n",
+        printf("  cache %-14s %s order %d: %.0f bytes, %zu B/vertex of transport (L^2 x 3 x 4 = %.0f), max error %.2g of the largest\n",
                label, prt_encoding_name((prt_encoding)e), d->settings.order, bytes, per_vertex, reference, worst_rel);
     }
     unlink(path);
@@ -279,10 +317,17 @@ typedef struct accuracy_ref {
     uint8_t *mask;
 } accuracy_ref;
 
-// Relative RMS error over the geometry's pixels with the reference's noise removed (image/metrics.h).
-static double accuracy_error(const image *img, const accuracy_ref *ref)
+// Relative RMS error over the geometry's pixels with the reference's noise removed (image/metrics.h), and its
+// standard error.
+typedef struct accuracy_err {
+    double e, sigma;
+} accuracy_err;
+
+static accuracy_err accuracy_error(const image *img, const accuracy_ref *ref)
 {
-    return metrics_rel_rms_denoised(img, &ref->mean, ref->var, ref->mask, NULL);
+    accuracy_err r;
+    r.e = metrics_rel_rms_denoised(img, &ref->mean, ref->var, ref->mask, &r.sigma);
+    return r;
 }
 
 static bn_result path_image(bench *b, const scene *s, const image *env_img, const render_camera *cam, uint32_t spp, uint64_t seed,
@@ -300,9 +345,17 @@ static bn_result path_image(bench *b, const scene *s, const image *env_img, cons
     return r;
 }
 
-static void accuracy_point(bench *b, const char *label, const char *method, int order, uint32_t spp, double ms, double err,
-                           const char *series, const char *point)
+// One point of the error-against-time chart. `ms` is the median of `runs` timed runs after a warm-up, and
+// `includes` says what each run's time covers; NAN ms or e: the measurement failed (`why`). An error within two
+// standard errors of 0 cannot be told apart from the reference's noise: it is written as null with its upper bound
+// (e + 2 sigma), and charted at that bound with the label marked "<=".
+static void accuracy_point(bench *b, const char *method, int order, uint32_t spp, double ms, int runs, const char *includes,
+                           accuracy_err err, const char *why, const char *series, const char *point)
 {
+    const char *label = "prt-object";
+    bool failed = why || !isfinite(ms) || !isfinite(err.e);
+    bool resolved = !failed && err.e > 2 * err.sigma;
+    double upper = err.e + 2 * (isfinite(err.sigma) ? err.sigma : 0);
     bench_begin(b, "prt.accuracy");
     bench_param_str(b, "scene", label);
     bench_param_str(b, "map", "sky:sun=0");
@@ -311,11 +364,73 @@ static void accuracy_point(bench *b, const char *label, const char *method, int 
     if (spp) bench_param_num(b, "spp", spp);
     bench_param_num(b, "width", b->width);
     bench_param_num(b, "height", b->height);
-    bench_param_num(b, "wall_median_ms", ms);
-    bench_param_num(b, "relative_rms_error", err);
+    if (failed) bench_failed(b, why ? why : "the time or the error could not be measured");
+    bench_param_num(b, "wall_median_ms", failed ? NAN : ms);
+    json_kint(b->json, "timed_runs", runs);
+    bench_param_str(b, "time_includes", includes);
+    bench_param_num(b, "relative_rms_error", resolved ? err.e : NAN);
+    bench_param_num(b, "relative_rms_error_sigma", failed ? NAN : err.sigma);
+    json_kbool(b->json, "error_resolved", resolved);
+    bench_param_num(b, "relative_rms_error_upper", failed ? NAN : upper);
     bench_end(b);
-    bench_chart_point(b, BENCH_CHART_PRT_ERROR_TIME, series, point, ms, err);
-    printf("  accuracy %-12s %-22s %4s: %9.2f ms, error %.4f\n", label, series, point, ms, err);
+    if (failed) return;
+    char pl[24];
+    snprintf(pl, sizeof pl, "%s%s", point, resolved ? "" : " <=");
+    bench_chart_point(b, BENCH_CHART_PRT_ERROR_TIME, series, pl, ms, resolved ? err.e : upper);
+    if (resolved) printf("  accuracy %-12s %-34s %-8s: %9.2f ms (median of %d), error %.4f +- %.4f\n", label, series, point, ms, runs, err.e, err.sigma);
+    else printf("  accuracy %-12s %-34s %-8s: %9.2f ms (median of %d), error below the reference's noise: <= %.4f\n", label, series, point,
+                ms, runs, upper);
+}
+
+// The median of v[0..n) (reorders v).
+static double median_of(double *v, int n)
+{
+    bench_stats st;
+    bench_stats_of(v, n, &st);
+    return st.median;
+}
+
+// The bake of prt.accuracy: one warm-up bake, then `reps` timed ones (their median in *bake_ms); *d keeps the last.
+static bn_result accuracy_bake(bench *b, const scene *s, const prt_settings *st, int reps, prt_data *d, double *bake_ms)
+{
+    double ms[3];
+    *bake_ms = NAN;
+    for (int i = 0; i <= reps; i++) {
+        prt_bake_stats stats = {0};
+        if (i) prt_data_free(d);
+        if (prt_bake_scene(b->ctx, s, st, &(prt_bake_desc){.quiet = true}, d, &stats)) return BN_EFAIL;
+        if (i) ms[i - 1] = 1e3 * stats.total_s;
+    }
+    *bake_ms = median_of(ms, reps);
+    return BN_OK;
+}
+
+// The path tracer's points: after one warm-up image, `reps` images per sample count (each its own seed), their
+// median time (the samples' dispatches only: the tracer's creation and the read-back excluded) and median error.
+static void accuracy_path(bench *b, const scene *s, const image *env_img, const render_camera *cam, const accuracy_ref *ref, int reps)
+{
+    static const uint32_t spps[] = {1, 4, 16, 64};
+    image img;
+    double ms;
+    if (!path_image(b, s, env_img, cam, 1, 99, &img, NULL, &ms)) image_free(&img); // warm-up
+    for (int i = 0; i < (b->smoke ? 2 : 4); i++) {
+        double t[3], e[3], sig[3];
+        int n = 0;
+        for (int r = 0; r < reps; r++) {
+            float *var = NULL;
+            if (path_image(b, s, env_img, cam, spps[i], 2 + 16 * (uint64_t)i + (uint64_t)r, &img, spps[i] > 1 ? &var : NULL, &t[n])) break;
+            accuracy_err err = bench_fault("prt.accuracy") ? (accuracy_err){NAN, NAN} : accuracy_error(&img, ref);
+            e[n] = err.e, sig[n] = err.sigma, n++;
+            image_free(&img);
+            free(var);
+        }
+        char point[16];
+        snprintf(point, sizeof point, "%u spp", spps[i]);
+        accuracy_err med = {n == reps ? median_of(e, n) : NAN, n == reps ? median_of(sig, n) : NAN};
+        accuracy_point(b, "path", 0, spps[i], n == reps ? median_of(t, n) : NAN, n,
+                       "the dispatches of all its samples (tracer creation and read-back excluded); error: the median over the runs",
+                       med, n < reps ? "a path-traced image failed" : NULL, "path tracer: all its samples", point);
+    }
 }
 
 static void accuracy(bench *b, const scene *s)
@@ -323,12 +438,14 @@ static void accuracy(bench *b, const scene *s)
     image env_img = {0};
     accuracy_ref ref = {0};
     prt_data d = {0};
-    const char *label = "prt-object";
+    const char *label = "prt-object (sun-less sky)";
     if (envmap_open("sky:sun=0", b->smoke ? 128 : 512, &env_img)) return;
     render_camera cam;
     camera_from_scene(s, -1, b->width, b->height, &cam);
     double ms;
-    uint32_t ref_spp = b->smoke ? 8 : 256;
+    // The reference's noise must stay below the errors it measures: at 8 spp (the smoke run's size before) it
+    // hid order 3's 2-3 % (the noise-removed error came out 0); 32 spp resolves it at 160 x 90.
+    uint32_t ref_spp = b->smoke ? 32 : 256;
     if (path_image(b, s, &env_img, &cam, ref_spp, 1, &ref.mean, &ref.var, &ms)) goto out;
     ref.mask = calloc((size_t)b->width * b->height, 1);
     rt_bvh bvh;
@@ -341,41 +458,47 @@ static void accuracy(bench *b, const scene *s)
             ref.mask[(size_t)y * b->width + x] = rt_closest_hit(&bvh, o, dir, 0, INFINITY, &h);
         }
     rt_bvh_finish(&bvh);
-    printf("  accuracy %-12s reference: path tracer, --bounces 0, %u spp, %ux%u (%.1f s)\n", label, ref_spp, b->width, b->height, 1e-3 * ms);
-    // PRT: one order-8 bake serves every order (its first coefficients).
+    printf("  accuracy prt-object   reference: path tracer, --bounces 0, %u spp, %ux%u (%.1f s)\n", ref_spp, b->width, b->height, 1e-3 * ms);
+    // PRT: one bake at the highest order serves every order (its first coefficients); its time is a point of its own.
     prt_settings st;
     prt_settings_default(&st, PRT_SHADOWED);
     st.order = b->smoke ? 3 : 8, st.rays = b->smoke ? 64 : 1024;
-    if (prt_bake_scene(b->ctx, s, &st, &(prt_bake_desc){.quiet = true}, &d, NULL)) goto out;
-    image img;
-    double raster_ms = raster_frames(b, s, &env_img, "prt-object (sun-less sky)", &img);
-    if (img.px) {
-        accuracy_point(b, label, "raster", 3, 0, raster_ms, accuracy_error(&img, &ref), "raster: unshadowed SH irradiance", "L=3");
-        image_free(&img);
+    int reps = b->smoke ? 2 : 3;
+    double bake_ms;
+    if (accuracy_bake(b, s, &st, reps, &d, &bake_ms)) {
+        accuracy_point(b, "prt", st.order, 0, NAN, 0, "the bake", (accuracy_err){NAN, NAN}, "the bake failed", "", "");
+        goto out;
     }
+    image img;
+    double raster_ms = raster_frames(b, s, &env_img, label, &img);
+    accuracy_point(b, "raster", 3, 0, raster_ms, b->frames, "one frame: shadow maps, G-buffer and lighting (median of the frames)",
+                   img.px ? accuracy_error(&img, &ref) : (accuracy_err){NAN, NAN}, img.px ? NULL : "the raster frame failed",
+                   "raster: unshadowed SH irradiance, frame", "L=3");
+    image_free(&img);
     static const int orders[] = {1, 2, 3, 4, 5, 6, 8};
+    int norders = b->smoke ? 2 : 7;
     for (int sh = 0; sh < 2; sh++)
-        for (int i = 0; i < (b->smoke ? 2 : 7); i++) {
+        for (int i = 0; i < norders; i++) {
             int order = b->smoke ? 1 + 2 * i : orders[i];
-            ms = prt_frames(b, s, &env_img, &d, "prt-object (sun-less sky)", (prt_shading)sh, order, raster_ms, &img);
-            if (!img.px) continue;
+            ms = prt_frames(b, s, &env_img, &d, label, (prt_shading)sh, order, raster_ms, &img);
             char point[16];
             snprintf(point, sizeof point, "L=%d", order);
-            accuracy_point(b, label, "prt", order, 0, ms, accuracy_error(&img, &ref), sh ? "PRT shadowed, per pixel" : "PRT shadowed, per vertex",
+            accuracy_err err = img.px ? accuracy_error(&img, &ref) : (accuracy_err){NAN, NAN};
+            accuracy_point(b, "prt", order, 0, ms, b->frames, "one frame (median of the frames); the bake excluded: its own point",
+                           err, img.px ? NULL : "the PRT frame failed", sh ? "PRT shadowed, per pixel: frame" : "PRT shadowed, per vertex: frame",
                            point);
+            // The bake and the first frame together: what the first image costs when nothing is cached.
+            if (!sh && order == st.order) {
+                char what[160];
+                snprintf(what, sizeof what, "the bake (order %d, %u rays per vertex; median of %d after a warm-up) plus one frame's median",
+                         st.order, st.rays, reps);
+                accuracy_point(b, "prt.bake+frame", order, 0, bake_ms + ms, reps, what, err, img.px ? NULL : "the PRT frame failed",
+                               "PRT per vertex: bake + first frame", point);
+            }
             image_free(&img);
         }
     // The path tracer itself: its error is its noise, falling as 1/sqrt(spp).
-    static const uint32_t spps[] = {1, 4, 16, 64};
-    for (int i = 0; i < (b->smoke ? 2 : 4); i++) {
-        float *var = NULL;
-        if (path_image(b, s, &env_img, &cam, spps[i], 2 + (uint64_t)i, &img, spps[i] > 1 ? &var : NULL, &ms)) continue;
-        char point[16];
-        snprintf(point, sizeof point, "%u spp", spps[i]);
-        accuracy_point(b, label, "path", 0, spps[i], ms, accuracy_error(&img, &ref), "path tracer", point);
-        image_free(&img);
-        free(var);
-    }
+    accuracy_path(b, s, &env_img, &cam, &ref, reps);
 out:
     prt_data_free(&d);
     image_free(&ref.mean);

@@ -27,9 +27,16 @@ static rsm_settings defaults(const bench *b, uint32_t w, uint32_t h)
                           .direct = {.shadow_size = b->smoke ? 256 : 1024, .pcf_radius = 1}};
 }
 
+// The error object of a row; e NULL (a failed render): "error": null and "nonfinite": null.
 static void write_error(bench *b, const rsm_error *e)
 {
     json_key(b->json, "error");
+    if (!e) {
+        json_null(b->json);
+        json_key(b->json, "nonfinite");
+        json_null(b->json);
+        return;
+    }
     json_object_begin(b->json);
     for (int r = 0; r < RSM_REGION_COUNT; r++) {
         if (!e->pixels[r]) continue;
@@ -61,6 +68,26 @@ static void params(bench *b, const char *scene, const rsm_settings *s)
     bench_param_num(b, "up_min", s->up_min ? s->up_min : RSM_DEFAULT_UP_MIN);
 }
 
+// A frame rendered and read back; fails at fault point `point` (bench_fault) for the tests.
+static bn_result render(bench *b, const char *point, rsm_renderer *r, rsm_testbed *t, rsm_frame *f)
+{
+    if (bench_fault(point)) return BN_EFAIL;
+    return rsm_frame_render(b->ctx, r, &t->gs, &t->env, &t->cam, f);
+}
+
+// The row of a measurement that could not be made: its settings (key: "sweep" or "case", may be NULL), "failed",
+// and a null error.
+static void failed_row(bench *b, const char *name, const char *key, const char *value, const char *label, const rsm_settings *s,
+                       const char *why)
+{
+    bench_begin(b, name);
+    if (key) bench_param_str(b, key, value);
+    params(b, label, s);
+    bench_failed(b, why);
+    write_error(b, NULL);
+    bench_end(b);
+}
+
 static int frames_for(const bench *b, const rsm_settings *s)
 {
     // Expensive points (full-resolution gathers with many samples, exhaustive sums) get fewer frames.
@@ -77,9 +104,13 @@ static void measure_gather(bench *b, rsm_testbed *t, const char *label, const ch
 {
     gpu_context *ctx = b->ctx;
     rsm_renderer r;
-    if (rsm_create(ctx, &t->gs, s, &r)) return;
+    if (rsm_create(ctx, &t->gs, s, &r)) {
+        failed_row(b, "rsm.gather", "sweep", sweep, label, s, "rsm_create failed");
+        return;
+    }
     rsm_frame f;
-    if (rsm_frame_render(ctx, &r, &t->gs, &t->env, &t->cam, &f)) {
+    if (render(b, "rsm.gather", &r, t, &f)) {
+        failed_row(b, "rsm.gather", "sweep", sweep, label, s, "the frame did not render");
         rsm_destroy(ctx, &r);
         return;
     }
@@ -96,6 +127,12 @@ static void measure_gather(bench *b, rsm_testbed *t, const char *label, const ch
         if (gpu_cmd_submit_wait(ctx, cmd, &ms)) break;
         rsm_collect(ctx, &r);
         if (k >= total - frames) wall[n++] = ms;
+    }
+    if (n < frames) {
+        failed_row(b, "rsm.gather", "sweep", sweep, label, s, "a gather submit failed");
+        free(wall);
+        rsm_destroy(ctx, &r);
+        return;
     }
     bench_begin(b, "rsm.gather");
     bench_param_str(b, "sweep", sweep);
@@ -129,7 +166,10 @@ static void measure_frame(bench *b, rsm_testbed *t, const char *label)
     gpu_context *ctx = b->ctx;
     rsm_settings s = defaults(b, t->cam.width, t->cam.height);
     rsm_renderer r;
-    if (rsm_create(ctx, &t->gs, &s, &r)) return;
+    if (rsm_create(ctx, &t->gs, &s, &r)) {
+        failed_row(b, "rsm.frame", NULL, NULL, label, &s, "rsm_create failed");
+        return;
+    }
     int total = b->warmup + b->frames;
     double *wall[6];
     for (int i = 0; i < 6; i++) wall[i] = calloc((size_t)total, sizeof(double));
@@ -169,11 +209,16 @@ static void measure_frame(bench *b, rsm_testbed *t, const char *label)
     }
     progress_end(&p);
     rsm_frame f;
-    rsm_error e = {0};
-    if (!rsm_frame_render(ctx, &r, &t->gs, &t->env, &t->cam, &f)) {
-        rsm_compare(t->s, &t->rcv, t->E_ref, &f, 1.0, NULL, &e);
-        rsm_frame_free(&f);
+    rsm_error e;
+    const char *why = n < b->frames ? "a submit failed" : render(b, "rsm.frame", &r, t, &f) ? "the frame did not render" : NULL;
+    if (why) {
+        failed_row(b, "rsm.frame", NULL, NULL, label, &s, why);
+        for (int i = 0; i < 6; i++) free(wall[i]);
+        rsm_destroy(ctx, &r);
+        return;
     }
+    rsm_compare(t->s, &t->rcv, t->E_ref, &f, 1.0, NULL, &e);
+    rsm_frame_free(&f);
     bench_begin(b, "rsm.frame");
     params(b, label, &s);
     bench_param_num(b, "triangles", t->s->index_count / 3);
@@ -215,17 +260,31 @@ static void measure_speedup(bench *b, rsm_testbed *t, const char *label, uint32_
     rsm_renderer r[2];
     rsm_error e[2];
     int made = 0;
-    for (int i = 0; i < 2; i++) {
+    const char *why = NULL;
+    for (int i = 0; i < 2 && !why; i++) {
         s[i] = defaults(b, t->cam.width, t->cam.height);
         s[i].samples = samples, s[i].lowres = i ? RSM_DEFAULT_LOWRES : 1;
-        if (rsm_create(ctx, &t->gs, &s[i], &r[i])) break;
+        if (rsm_create(ctx, &t->gs, &s[i], &r[i])) {
+            why = "rsm_create failed";
+            break;
+        }
         made++;
         rsm_frame f;
-        if (rsm_frame_render(ctx, &r[i], &t->gs, &t->env, &t->cam, &f)) break;
+        if (render(b, "rsm.speedup", &r[i], t, &f)) {
+            why = i ? "the low-resolution frame did not render" : "the full-resolution frame did not render";
+            break;
+        }
         rsm_compare(t->s, &t->rcv, t->E_ref, &f, 1.0, NULL, &e[i]);
         rsm_frame_free(&f);
     }
-    if (made == 2) {
+    if (why) {
+        bench_begin(b, "rsm.speedup");
+        params(b, label, &s[made == 2 ? 1 : 0]);
+        bench_failed(b, why);
+        static const char *nulls[] = {"speedup", "full_error", "lowres_error", "error_ratio"};
+        for (int i = 0; i < 4; i++) bench_param_num(b, nulls[i], NAN);
+        bench_end(b);
+    } else {
         int frames = samples > 400 ? 3 : b->frames < 8 ? b->frames : 8, n = 0;
         double *w[2] = {calloc((size_t)frames, sizeof(double)), calloc((size_t)frames, sizeof(double))};
         for (int k = 0; k < frames + 1; k++) {
@@ -244,6 +303,7 @@ static void measure_speedup(bench *b, rsm_testbed *t, const char *label, uint32_
         }
         bench_stats a, c;
         bench_begin(b, "rsm.speedup");
+        if (n < frames) bench_failed(b, "a gather submit failed"), n = 0; // the stats and the speed-up null
         params(b, label, &s[1]);
         bench_samples(b, "full_gather_wall_ms", w[0], n);
         bench_samples(b, "lowres_gather_wall_ms", w[1], n);
@@ -375,14 +435,18 @@ static void flicker(bench *b, rsm_testbed *t, const char *label)
         s.rotate = cfg & 1, s.lowres = cfg & 2 ? RSM_DEFAULT_LOWRES : 1;
         rsm_renderer r;
         t->s->lights[li] = saved;
-        if (rsm_create(b->ctx, &t->gs, &s, &r)) continue;
+        if (rsm_create(b->ctx, &t->gs, &s, &r)) {
+            failed_row(b, "rsm.stability", "case", "flicker", label, &s, "rsm_create failed");
+            continue;
+        }
         rsm_frame prev = {0}, cur;
         double fl_sum = 0, err_sum = 0;
-        for (int k = 0; k <= steps; k++) {
+        bool ok = true;
+        for (int k = 0; k <= steps && ok; k++) {
             t->s->lights[li] = saved;
             rsm_turn_light(&t->s->lights[li], 0, (float)(k * step_deg * M_PI / 180));
             r.maps_dirty = true;
-            if (rsm_frame_render(b->ctx, &r, &t->gs, &t->env, &t->cam, &cur)) break;
+            if (!(ok = !render(b, "rsm.stability", &r, t, &cur))) break;
             rsm_error e;
             rsm_compare(t->s, &t->rcv, refs[k], &cur, 1.0, NULL, &e);
             err_sum += e.rel_l1[RSM_REGION_ALL];
@@ -396,9 +460,10 @@ static void flicker(bench *b, rsm_testbed *t, const char *label)
         params(b, label, &s);
         bench_param_num(b, "step_deg", step_deg);
         bench_param_num(b, "steps", steps);
-        bench_param_num(b, "flicker", fl_sum / steps);
+        if (!ok) bench_failed(b, "a frame did not render");
+        bench_param_num(b, "flicker", ok ? fl_sum / steps : NAN);
         bench_param_num(b, "reference_change", ref_change);
-        bench_param_num(b, "mean_error", err_sum / (steps + 1));
+        bench_param_num(b, "mean_error", ok ? err_sum / (steps + 1) : NAN);
         bench_end(b);
         printf("  flicker  %-12s F %u%s: frame-to-frame change %.4f (reference's own change %.4f), mean error %.3f\n", label,
                s.lowres, s.rotate ? " rotated" : " fixed  ", fl_sum / steps, ref_change, err_sum / (steps + 1));
@@ -417,9 +482,14 @@ static void stability_case(bench *b, rsm_testbed *t, const char *label, const ch
         rsm_settings s = defaults(b, t->cam.width, t->cam.height);
         if (full) s.lowres = 1;
         rsm_renderer r;
-        if (rsm_create(b->ctx, &t->gs, &s, &r)) continue;
+        if (rsm_create(b->ctx, &t->gs, &s, &r)) {
+            failed_row(b, "rsm.stability", "case", which, label, &s, "rsm_create failed");
+            continue;
+        }
         rsm_frame f;
-        if (!rsm_frame_render(b->ctx, &r, &t->gs, &t->env, &t->cam, &f)) {
+        if (render(b, "rsm.stability", &r, t, &f)) {
+            failed_row(b, "rsm.stability", "case", which, label, &s, "the frame did not render");
+        } else {
             rsm_error e;
             rsm_compare(t->s, &t->rcv, t->E_ref, &f, 1.0, mask, &e);
             bench_begin(b, "rsm.stability");

@@ -38,14 +38,16 @@ static void tick(rt_bench_ctx *c)
 typedef struct embree_scene {
     RTCDevice device;
     RTCScene scene;
-    double build_ms;
 } embree_scene;
 
-static bool embree_create(const scene *s, embree_scene *e)
+// Builds the scene (releasing an earlier build): geometry buffers, copy, rtcCommitScene, timed as a whole; the
+// device is made once, outside the timing (like the C build's thread pool). Returns the build's wall time in ms
+// or NAN when Embree fails.
+static double embree_build(const scene *s, embree_scene *e)
 {
-    memset(e, 0, sizeof *e);
-    e->device = rtcNewDevice("threads=2");
-    if (!e->device) return false;
+    if (!e->device) e->device = rtcNewDevice("threads=2");
+    if (!e->device) return NAN;
+    if (e->scene) rtcReleaseScene(e->scene), e->scene = NULL;
     double t0 = time_now_s();
     e->scene = rtcNewScene(e->device);
     RTCGeometry g = rtcNewGeometry(e->device, RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -53,7 +55,7 @@ static bool embree_create(const scene *s, embree_scene *e)
     unsigned *ix = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), s->index_count / 3);
     if (!v || !ix) {
         rtcReleaseGeometry(g);
-        return false;
+        return NAN;
     }
     memcpy(v, s->positions, (size_t)s->vertex_count * 12);
     memcpy(ix, s->indices, (size_t)s->index_count * 4);
@@ -61,8 +63,8 @@ static bool embree_create(const scene *s, embree_scene *e)
     rtcAttachGeometry(e->scene, g);
     rtcReleaseGeometry(g);
     rtcCommitScene(e->scene);
-    e->build_ms = 1e3 * (time_now_s() - t0);
-    return true;
+    double ms = 1e3 * (time_now_s() - t0);
+    return rtcGetDeviceError(e->device) == RTC_ERROR_NONE ? ms : NAN;
 }
 
 static void embree_destroy(embree_scene *e)
@@ -129,7 +131,7 @@ static double embree_trace(const embree_scene *e, const rt_ray *rays, uint32_t c
     embree_worker(&eb);
     for (uint32_t t = 0; t < started; t++) pthread_join(th[t], NULL);
     double dt = time_now_s() - t0;
-    return dt > 0 ? count / dt : 0;
+    return dt > 0 ? count / dt : NAN; // a clock that did not move: an invalid sample
 }
 #endif
 
@@ -188,7 +190,7 @@ static void measure_rays(rt_bench_ctx *c, scene_rt *sr, rt_gpu_tracer *tracer, r
                 double t0 = time_now_s();
                 rt_trace_rays(&sr->bvh, rays, n, ch, flags, (uint32_t)threads);
                 double dt = time_now_s() - t0;
-                dst[k] = dt > 0 ? n / dt : 0;
+                dst[k] = dt > 0 ? n / dt : NAN;
                 tick(c);
             }
         }
@@ -203,7 +205,7 @@ static void measure_rays(rt_bench_ctx *c, scene_rt *sr, rt_gpu_tracer *tracer, r
             gpu_timer_collect(ctx, &tracer->timer);
             if (k < b->warmup) continue;
             double g = gpu_timer_ms(&tracer->timer, RT_GPU_SCOPE_TRACE);
-            gw[ngpu] = n / (1e-3 * ms);
+            gw[ngpu] = ms > 0 ? n / (1e-3 * ms) : NAN;
             gt[ngpu++] = isfinite(g) && g > 0 ? n / (1e-3 * g) : NAN;
             tick(c);
         }
@@ -256,16 +258,18 @@ out:
     free(eh);
 }
 
+// Both builds the same way: one warm-up build, then `builds` timed ones, their median; the last one is kept.
 static void measure_scene(rt_bench_ctx *c, rt_gpu_tracer *tracer, const scene *s, const char *label, bool rays)
 {
     bench *b = c->b;
     scene_rt sr = {.s = s, .label = label};
-    int builds = b->smoke ? 1 : 5;
-    double build_ms[8];
-    for (int k = 0; k < builds; k++) {
+    enum { BUILDS = 5 };
+    int builds = b->smoke ? 3 : BUILDS;
+    double build_ms[BUILDS];
+    for (int k = 0; k <= builds; k++) {
         if (k) rt_bvh_finish(&sr.bvh);
         if (rt_bvh_init_scene(&sr.bvh, s, NULL)) return;
-        build_ms[k] = 1e3 * sr.bvh.stats.build_s;
+        if (k) build_ms[k - 1] = 1e3 * sr.bvh.stats.build_s;
     }
     if (rays) tick(c);
     if (rt_gpu_bvh_create(b->ctx, &sr.bvh, "bench", &sr.gbvh)) {
@@ -287,20 +291,26 @@ static void measure_scene(rt_bench_ctx *c, rt_gpu_tracer *tracer, const scene *s
     bench_param_num(b, "bytes_per_triangle", st->tri_count ? (double)st->total_bytes / st->tri_count : 0);
     bench_samples(b, "build_ms", build_ms, builds);
 #ifdef BOUNCE_HAVE_EMBREE
-    sr.have_embree = embree_create(s, &sr.emb);
-    if (sr.have_embree) bench_param_num(b, "embree_build_ms", sr.emb.build_ms);
+    double emb_ms[BUILDS];
+    sr.have_embree = isfinite(embree_build(s, &sr.emb)); // warm-up
+    for (int k = 0; k < builds && sr.have_embree; k++) sr.have_embree = isfinite(emb_ms[k] = embree_build(s, &sr.emb));
+    if (sr.have_embree) bench_samples(b, "embree_build_ms", emb_ms, builds);
+    else bench_failed(b, "Embree: the scene build failed");
 #endif
     bench_end(b);
-    printf("  %-28s %8u triangles: build median %.1f ms, %u nodes, depth %u, %.2f MiB on the GPU, %.2f MiB total\n", label,
-           st->prim_count, median_of(build_ms, builds), st->node_count, st->max_depth, sr.gbvh.bytes / 1048576.0,
-           st->total_bytes / 1048576.0);
+    printf("  %-28s %8u triangles: build median %.2f ms (of %d after a warm-up), %u nodes, depth %u, %.2f MiB on the GPU,"
+           " %.2f MiB total\n", label, st->prim_count, median_of(build_ms, builds), builds, st->node_count, st->max_depth,
+           sr.gbvh.bytes / 1048576.0, st->total_bytes / 1048576.0);
+#ifdef BOUNCE_HAVE_EMBREE
+    if (sr.have_embree) printf("  %-28s Embree build median %.2f ms (the same count)\n", "", median_of(emb_ms, builds));
+#endif
     if (rays && sr.bvh.tri_count) {
         uint32_t n = b->smoke ? 4096u : 1u << 18;
         measure_rays(c, &sr, tracer, RT_PERF_COHERENT, n);
         measure_rays(c, &sr, tracer, RT_PERF_INCOHERENT, n);
     }
 #ifdef BOUNCE_HAVE_EMBREE
-    if (sr.have_embree) embree_destroy(&sr.emb);
+    embree_destroy(&sr.emb);
 #endif
     rt_gpu_bvh_destroy(b->ctx, &sr.gbvh);
     rt_bvh_finish(&sr.bvh);
