@@ -7,7 +7,7 @@
 # CI=1 (set by .ci/run): warnings are errors, AddressSanitizer + UBSan, separate build folder.
 
 PACKAGES := cmake ninja-build pkg-config gcc g++ libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers \
-            glslang-tools libglfw3-dev libtinygltf-dev libopenexr-dev libstb-dev zlib1g-dev xvfb xauth git
+            glslang-tools libglfw3-dev libtinygltf-dev libopenexr-dev libstb-dev zlib1g-dev xvfb xauth git python3
 
 ifeq ($(CI),1)
 BUILD ?= build-ci

@@ -90,13 +90,56 @@ static void tick_label(char *buf, size_t n, double v)
     else snprintf(buf, n, "%.*f", v >= 1 ? 0 : (int)ceil(-log10(v) - 1e-9), v);
 }
 
+// Text extents estimated from the font size: sans-serif glyphs average under 0.62 em (DejaVu Sans digits: 0.64),
+// the box reaching 0.8 em above the baseline and 0.25 em below.
+#define CHAR_EM 0.62
+typedef struct box {
+    double x0, y0, x1, y1;
+} box;
+
+static box text_box(double x, double baseline, double size, const char *t)
+{
+    return (box){x, baseline - 0.8 * size, x + CHAR_EM * size * (double)strlen(t), baseline + 0.25 * size};
+}
+
+static bool boxes_overlap(box a, box b) { return a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1; }
+
+// A place for the label of the point at (px, py): the first candidate, nearest first, in 8 directions, that stays
+// inside `area` and overlaps none of the `n` boxes in `taken` (labels placed before, every point's marker). Returns
+// false when there is none.
+static bool place_label(double px, double py, const char *t, double size, box area, const box *taken, int n, double *x, double *y)
+{
+    static const double dist[] = {4, 9, 16, 26, 40, 60};
+    static const int dir[8][2] = {{1, -1}, {1, 1}, {-1, -1}, {-1, 1}, {1, 0}, {-1, 0}, {0, -1}, {0, 1}};
+    double w = CHAR_EM * size * (double)strlen(t), asc = 0.8 * size, desc = 0.25 * size;
+    for (int d = 0; d < (int)(sizeof dist / sizeof *dist); d++)
+        for (int k = 0; k < 8; k++) {
+            double r = dist[d], bx, base;
+            bx = dir[k][0] > 0 ? px + r : dir[k][0] < 0 ? px - r - w : px - w / 2;
+            base = dir[k][1] < 0 ? py - r - desc : dir[k][1] > 0 ? py + r + asc : py + (asc - desc) / 2;
+            box bb = text_box(bx, base, size, t);
+            if (bb.x0 < area.x0 || bb.x1 > area.x1 || bb.y0 < area.y0 || bb.y1 > area.y1) continue;
+            bool free_here = true;
+            for (int i = 0; i < n && free_here; i++) free_here = !boxes_overlap(bb, taken[i]);
+            if (free_here) {
+                *x = bx, *y = base;
+                return true;
+            }
+        }
+    return false;
+}
+
 static bn_result write_one(const chart *c, int id, const char *path)
 {
     static const char *colours[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9",
                                     "#000000", "#F0E442", "#7f3c8d", "#11a579", "#3969ac", "#e73f74"};
     const double W = 760, L = 90, R = 56, T = 40, PH = 380; // R leaves room for the labels of the last points
     const double PW = W - L - R;
-    int legend_rows = (c->count + 1) / 2;
+    // The legend in two columns when every name fits in half the plot's width, else in one.
+    int columns = 2;
+    for (int i = 0; i < c->count; i++)
+        if (28 + CHAR_EM * 12 * (double)strlen(c->s[i].name) > PW / 2 - 8) columns = 1;
+    int legend_rows = (c->count + columns - 1) / columns;
     double H = T + PH + 60 + 18 * legend_rows;
     double x0, x1, y0, y1;
     axis_range(c, true, &x0, &x1);
@@ -139,6 +182,18 @@ static bn_result write_one(const chart *c, int id, const char *path)
     fprintf(f, "</text>\n<text transform=\"translate(18 %.0f) rotate(-90)\" text-anchor=\"middle\">", T + PH / 2);
     text(f, chart_info[id].y_label);
     fputs("</text>\n", f);
+    // Every point's marker is taken first, then each label gets the nearest free place (a leader line when it is
+    // more than a few pixels away); a label with no free place is left out (its value is in the JSON).
+    int npoints = 0;
+    for (int i = 0; i < c->count; i++) npoints += c->s[i].n;
+    box *taken = bn_xcalloc((size_t)(2 * npoints + 1), sizeof *taken);
+    int ntaken = 0;
+    for (int i = 0; i < c->count; i++)
+        for (int k = 0; k < c->s[i].n; k++) {
+            double px = PX(c->s[i].x[k]), py = PY(c->s[i].y[k]);
+            taken[ntaken++] = (box){px - 3.5, py - 3.5, px + 3.5, py + 3.5};
+        }
+    const box area = {L + 1, T + 1, W - 2, T + PH - 1};
     for (int i = 0; i < c->count; i++) {
         const series *s = &c->s[i];
         const char *col = colours[i % 12];
@@ -146,19 +201,30 @@ static bn_result write_one(const chart *c, int id, const char *path)
         for (int k = 0; k < s->n; k++) fprintf(f, "%.1f,%.1f ", PX(s->x[k]), PY(s->y[k]));
         fputs("\"/>\n", f);
         for (int k = 0; k < s->n; k++) {
-            fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>\n", PX(s->x[k]), PY(s->y[k]), col);
+            double px = PX(s->x[k]), py = PY(s->y[k]), tx, ty;
+            fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>\n", px, py, col);
             if (!s->label[k][0]) continue;
-            fprintf(f, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"9\" fill=\"%s\">", PX(s->x[k]) + 4, PY(s->y[k]) - 4, col);
+            if (!place_label(px, py, s->label[k], 9, area, taken, ntaken, &tx, &ty)) {
+                fputs("<!-- a label left out: no free place -->\n", f);
+                continue;
+            }
+            box bb = text_box(tx, ty, 9, s->label[k]);
+            taken[ntaken++] = bb;
+            double cx = fmin(fmax(px, bb.x0), bb.x1), cy = fmin(fmax(py, bb.y0), bb.y1);
+            if (hypot(cx - px, cy - py) > 8)
+                fprintf(f, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"0.5\"/>\n", px, py, cx, cy, col);
+            fprintf(f, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"9\" fill=\"%s\">", tx, ty, col);
             text(f, s->label[k]);
             fputs("</text>\n", f);
         }
-        double lx = L + (i % 2) * PW / 2, ly = T + PH + 58 + 18 * (i / 2);
+        double lx = L + (i % columns) * PW / 2, ly = T + PH + 58 + 18 * (i / columns);
         fprintf(f, "<line x1=\"%.0f\" y1=\"%.0f\" x2=\"%.0f\" y2=\"%.0f\" stroke=\"%s\" stroke-width=\"2\"/>", lx, ly - 4, lx + 22, ly - 4, col);
         fprintf(f, "<text x=\"%.0f\" y=\"%.0f\">", lx + 28, ly);
         text(f, s->name);
         fputs("</text>\n", f);
     }
     fputs("</svg>\n", f);
+    free(taken);
 #undef PX
 #undef PY
     if (fclose(f) != 0) {

@@ -10,7 +10,7 @@ struct bench;
     X(RSM_ERROR_TIME, "rsm-error-time", "RSM: error of the indirect light against gather time",                     \
       "gather wall time per frame (ms, median)", "relative L1 error against the one-bounce reference")              \
     X(PRT_ERROR_TIME, "prt-error-time", "Environment light on prt-object (sun-less sky): error against time",        \
-      "wall time per image (ms; frames: median; the path tracer: all its samples)",                               \
+      "wall time (ms): medians of runs after a warm-up; the legend says what each run includes",                 \
       "relative RMS error against the path tracer (its noise removed)")
 
 typedef enum bench_chart_id {
@@ -20,7 +20,8 @@ typedef enum bench_chart_id {
     BENCH_CHART_COUNT
 } bench_chart_id;
 
-// Adds a point to `series` (created on first use) of chart `id`, drawn with a short `label` (may be NULL) next to it.
+// Adds a point to `series` (created on first use) of chart `id`, drawn with a short `label` (may be NULL) next to it
+// (at the nearest place where it overlaps no other label and no point; left out when there is none).
 // Non-positive or non-finite values are dropped (log axes). The first 12 series of a chart, 64 points each, are kept.
 void bench_chart_point(struct bench *b, bench_chart_id id, const char *series, const char *label, double x, double y);
 // Writes every chart with points as `<stem>-<file>.svg` (temporary file + rename) and frees them.

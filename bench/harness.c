@@ -48,8 +48,14 @@ void bench_stats_of(double *v, int n, bench_stats *s)
 
 // Peak resident memory per measurement (Linux): writing "5" to /proc/self/clear_refs resets VmHWM to the current
 // resident size (proc(5)); VmHWM in /proc/self/status is then the peak since the reset.
+static double rss_max_seen; // the largest peak read before a reset: the process's peak once the run has reset it
+
+static double rss_hwm_mib(void);
+
 static bool rss_reset(void)
 {
+    double now = rss_hwm_mib();
+    if (now > rss_max_seen) rss_max_seen = now;
     FILE *f = fopen("/proc/self/clear_refs", "w");
     if (!f) return false;
     bool ok = fputs("5", f) >= 0;
@@ -93,6 +99,7 @@ void bench_stats_write(bench *b, const char *key, const bench_stats *s)
 
 void bench_samples(bench *b, const char *key, double *samples, int n)
 {
+    if (n > 0 && bench_fault("stats.nan")) samples[n / 2] = NAN; // a timestamp that was never written
     bench_stats s;
     bench_stats_of(samples, n, &s);
     bench_stats_write(b, key, &s);
@@ -117,9 +124,11 @@ void bench_end(bench *b)
 
 double bench_peak_rss_mib(void)
 {
+    // getrusage's ru_maxrss follows VmHWM, which the resets lower: keep the largest seen.
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
-    return (double)ru.ru_maxrss / 1024.0;
+    double now = rss_hwm_mib(), ru_mib = (double)ru.ru_maxrss / 1024.0;
+    return fmax(fmax(rss_max_seen, ru_mib), isfinite(now) ? now : 0);
 }
 
 bool bench_fault(const char *point)
@@ -177,6 +186,7 @@ static void usage(void)
 {
     printf("usage: bounce_bench [--suite NAME[,NAME...]] [--out DIR] [--frames N] [--warmup N] [--size WxH]\n"
            "                    [--device N|NAME] [--smoke] [--list]\n"
+           "--smoke: 3 frames after 1 of warm-up, small problems, 160x90 unless --size is given.\n"
            "Runs benchmark suites and writes one JSON file per run into DIR (default out/bench).\n"
            "Timings are reported as median, p95 and min of N measured frames after a warm-up; GPU time comes\n"
            "from timestamps and wall time from submit to fence (on lavapipe the two can disagree).\n");
@@ -186,6 +196,7 @@ int main(int argc, char **argv)
 {
     const char *out_dir = "out/bench", *which = NULL, *device = NULL;
     bench b = {.frames = 20, .warmup = 3, .width = 640, .height = 360};
+    bool sized = false;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         long n;
@@ -209,7 +220,7 @@ int main(int argc, char **argv)
             b.warmup = (int)n, i++;
         } else if (!strcmp(a, "--size") && v && sscanf(v, "%ux%u", &b.width, &b.height) == 2 && b.width && b.height &&
                    b.width <= 16384 && b.height <= 16384) {
-            i++;
+            sized = true, i++;
         } else {
             log_error("bounce_bench: bad option '%s'%s%s (see --help)", a, v ? " " : "", v ? v : "");
             return 2;
@@ -218,8 +229,7 @@ int main(int argc, char **argv)
     if (b.smoke) {
         b.frames = 3;
         b.warmup = 1;
-        b.width = 160;
-        b.height = 90;
+        if (!sized) b.width = 160, b.height = 90;
     }
     for (const char *p = which; p && *p;) {
         size_t len = strcspn(p, ",");

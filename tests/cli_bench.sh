@@ -1,25 +1,166 @@
 #!/usr/bin/env bash
 # The benchmark harness in its smoke configuration: it runs every suite, and writes one well-formed JSON file
 # that records the device, the commit and per-pass statistics, and the charts of the run as SVG. (Timings are never
-# asserted.)
+# asserted.) The JSON and the charts are then checked for numbers that are not what their labels say: medians
+# that are not of repeated runs, errors of exactly 0 that are not truly 0, unset values, failures not marked,
+# statistics without their count of invalid (NaN) samples, one peak RSS repeated in every row, chart labels
+# overlapping, the PRT chart's points missing. A second, smaller run injects failures (BOUNCE_BENCH_FAULT, a NaN
+# sample in every statistic) and checks that each is reported as a failure, never as a number.
+# python3 is a declared dependency (the Makefile's PACKAGES): these checks need a JSON and an XML parser.
 source "$(dirname "$0")/cli.sh" "$@"
 bench="$(dirname "$B")/bounce_bench"
+if ! command -v python3 >/dev/null; then
+    echo "FAILED: python3 not found: it is a dependency of the tests (make deps installs it)" >&2
+    exit 1
+fi
 expect "bench --list" 0 "$bench" --list
 expect "bench smoke" 0 "$bench" --smoke --out "$T"
+cp "$T/out" "$T/smoke.log"
 f=$(ls "$T"/bench-*.json 2>/dev/null | head -1)
 check "one JSON file" "[ -n '$f' ] && [ \$(ls '$T'/bench-*.json | wc -l) = 1 ]"
 for key in '"git_commit"' '"device"' '"driver"' '"median"' '"p95"' '"min"' '"wall_ms"' '"gpu_ms"' '"peak_rss_mib"' '"width"' '"scene"'; do
     grep -q "$key" "$f"; check "JSON has $key" "[ $? = 0 ]"
 done
-if command -v python3 >/dev/null; then
-    python3 -c "import json,sys; json.load(open(sys.argv[1]))" "$f"; check "JSON parses" "[ $? = 0 ]"
-fi
 svg=$(ls "$T"/bench-*-rsm-error-time.svg 2>/dev/null | head -1)
 check "the RSM error-against-time chart is written" "[ -n '$svg' ]"
 check "the chart is a complete SVG with a line per series" "head -1 '$svg' | grep -q '^<svg' && tail -1 '$svg' | grep -q '^</svg>' && grep -q '<polyline' '$svg'"
-if command -v python3 >/dev/null; then
-    python3 -c "import xml.dom.minidom,sys; xml.dom.minidom.parse(sys.argv[1])" "$svg"; check "the chart parses as XML" "[ $? = 0 ]"
-fi
+prt_svg=$(ls "$T"/bench-*-prt-error-time.svg 2>/dev/null | head -1)
+check "the PRT error-against-time chart is written" "[ -n '$prt_svg' ]"
+check "no error printed as 0.0000" "! grep -q 'error 0\.0000' '$T/smoke.log'"
+
+# check.py MODE JSON [SVG...]: prints one line per violation, exits 1 when there is any.
+cat >"$T/check.py" <<'EOF'
+import json, math, re, sys, xml.dom.minidom
+
+mode, path, svgs = sys.argv[1], sys.argv[2], sys.argv[3:]
+bad = []
+def fail(msg): bad.append(msg)
+def reject(c): raise ValueError("non-JSON number " + c)
+j = json.load(open(path), parse_constant=reject)  # NaN / Infinity are not JSON: the writer must write null
+rows = [(name, r) for name, s in j["suites"].items() for r in s["results"]]
+STATS = {"median", "p95", "min", "mean", "n"}
+ERRORISH = re.compile(r"error|rel_l1|rel_rms")
+
+def walk(row, v, where):
+    if isinstance(v, dict):
+        if STATS <= v.keys():
+            if "invalid" not in v: fail(f"{where}: statistics without their count of invalid samples")
+            n = v["n"]
+            for k in ("median", "p95", "min", "mean"):
+                if n > 0 and not isinstance(v[k], (int, float)): fail(f"{where}.{k}: unset with {n} samples")
+                if n == 0 and v[k] is not None: fail(f"{where}.{k}: a value without samples")
+            if n > 0 and isinstance(v["median"], (int, float)) and not v["min"] <= v["median"] <= v["p95"]:
+                fail(f"{where}: min <= median <= p95 does not hold")
+            if mode == "fault" and n + v.get("invalid", 0) > 0 and v.get("invalid", 0) < 1:
+                fail(f"{where}: the injected NaN sample is not counted as invalid")
+        for k, x in v.items(): walk(row, x, f"{where}.{k}")
+    elif isinstance(v, list):
+        for i, x in enumerate(v): walk(row, x, f"{where}[{i}]")
+    elif isinstance(v, (int, float)) and not isinstance(v, bool):
+        key = where.rsplit(".", 1)[-1]
+        lossless = row.get("name") == "prt.cache" and row.get("encoding") == "f32"  # a lossless round trip: truly 0
+        if ERRORISH.search(key) and v == 0 and not lossless: fail(f"{where}: an error of exactly 0")
+
+failed = 0
+for suite, r in rows:
+    where = f"{suite}/{r.get('name')}"
+    walk(r, r, where)
+    if r.get("failed"):
+        failed += 1
+        if not isinstance(r.get("failure"), str) or not r["failure"]: fail(f"{where}: failed without a reason")
+    elif "failure" in r: fail(f"{where}: a failure reason on a row not marked failed")
+    name = r.get("name")
+    if name == "rt.build":
+        if r["build_ms"]["n"] < 2: fail(f"{where}: the build time is not a median of repeated builds")
+        if "embree_build_ms" in r and (not isinstance(r["embree_build_ms"], dict) or r["embree_build_ms"]["n"] != r["build_ms"]["n"]):
+            fail(f"{where}: Embree's build is not measured as bounce's (a median of as many builds)")
+    if name == "prt.accuracy":
+        if not r.get("time_includes"): fail(f"{where}: no statement of what the time includes")
+        if r.get("failed"):
+            if r.get("wall_median_ms") is not None or r.get("relative_rms_error") is not None: fail(f"{where}: a failed point with values")
+        else:
+            if not r.get("timed_runs", 0) >= 2: fail(f"{where}: 'wall_median_ms' is not a median of repeated runs")
+            if not r.get("wall_median_ms", 0) > 0: fail(f"{where}: no time")
+            e = r.get("relative_rms_error")
+            if r.get("error_resolved"):
+                if not (isinstance(e, (int, float)) and e > 0): fail(f"{where}: a resolved error that is not positive")
+            elif e is not None or not r.get("relative_rms_error_upper", 0) > 0:
+                fail(f"{where}: an error below the noise without its upper bound")
+    if mode == "fault" and name in ("prt.cache", "prt.accuracy", "rsm.speedup", "rsm.frame", "rsm.stability", "rsm.gather"):
+        if not r.get("failed"): fail(f"{where}: the injected failure is not reported")
+        for k in ("max_error_of_largest", "rms_error", "relative_rms_error", "speedup", "full_error", "lowres_error", "error_ratio",
+                  "error", "flicker", "mean_error"):
+            if k in r and r[k] is not None: fail(f"{where}: the failed measurement has a value for {k}: {r[k]}")
+if failed != j.get("failed_measurements"): fail(f"{failed} rows marked failed, the run says {j.get('failed_measurements')}")
+if mode == "smoke" and failed: fail(f"{failed} measurements failed in the smoke run")
+if mode == "fault" and not failed: fail("no failure reported under fault injection")
+
+# Peak memory: per measurement, not the process's peak copied into every row.
+if j.get("peak_rss_per_measurement"):
+    peaks = [r.get("peak_rss_mib") for _, r in rows]
+    if not all(isinstance(p, (int, float)) and p > 0 for p in peaks): fail("a row without its peak RSS")
+    elif max(peaks) > j["process_peak_rss_mib"] + 1: fail("a row's peak above the process's")
+    elif len(peaks) > 10 and all(a <= b for a, b in zip(peaks, peaks[1:])):
+        fail("peak_rss_mib never falls from one row to the next: the process's peak, not the row's")
+elif any("peak_rss_mib" in r for _, r in rows): fail("peak_rss_mib in rows although it cannot be measured per row")
+if not j.get("process_peak_rss_mib", 0) > 0: fail("no process_peak_rss_mib")
+
+# Charts: XML, and no two texts overlapping (boxes from the font size: 0.6 em per character, 0.75 em above the
+# baseline and 0.2 below; rotated texts turned with them).
+def boxes(svg):
+    out = []
+    dom = xml.dom.minidom.parse(svg)
+    root = dom.documentElement
+    base = float(root.getAttribute("font-size") or 12)
+    for t in dom.getElementsByTagName("text"):
+        s = "".join(n.data for n in t.childNodes if n.nodeType == n.TEXT_NODE)
+        size = float(t.getAttribute("font-size") or base)
+        w, anchor = 0.6 * size * len(s), t.getAttribute("text-anchor") or "start"
+        x0 = {"start": 0, "middle": -w / 2, "end": -w}[anchor]
+        tr = t.getAttribute("transform")
+        if tr:
+            m = re.match(r"translate\(([-\d.]+) ([-\d.]+)\) rotate\(-90\)", tr)
+            cx, cy = float(m.group(1)), float(m.group(2))
+            out.append((s, cx - 0.75 * size, cy - x0 - w, cx + 0.2 * size, cy - x0))
+        else:
+            x, y = float(t.getAttribute("x")), float(t.getAttribute("y"))
+            out.append((s, x + x0, y - 0.75 * size, x + x0 + w, y + 0.2 * size))
+    return dom, out
+
+for svg in svgs:
+    try:
+        dom, bx = boxes(svg)
+    except Exception as e:
+        fail(f"{svg}: {e}")
+        continue
+    for i in range(len(bx)):
+        for k in range(i + 1, len(bx)):
+            a, b = bx[i], bx[k]
+            if a[1] < b[3] and b[1] < a[3] and a[2] < b[4] and b[2] < a[4]:
+                fail(f"{svg.rsplit('/', 1)[-1]}: '{a[0]}' overlaps '{b[0]}'")
+    if "prt-error-time" in svg:
+        texts = [b[0] for b in bx]
+        legend = [t for t in texts if t.startswith("PRT")]
+        if not any("bake" in t for t in texts): fail("prt chart: the bake is not shown")
+        labels = [t for t in texts if t.startswith("L=")]
+        if mode == "smoke" and labels.count("L=3") + labels.count("L=3 <=") < 3:
+            fail(f"prt chart: the L=3 points are missing (labels {labels})")
+for m in bad: print("  " + m)
+sys.exit(1 if bad else 0)
+EOF
+python3 "$T/check.py" smoke "$f" "$svg" "$prt_svg" >"$T/check.out" 2>&1
+check "the smoke run's JSON and charts say what they measure" "[ $? = 0 ] || { cat '$T/check.out' >&2; false; }"
+
+# Failures injected: the PRT cache's read-back, the PRT accuracy read-backs, every RSM render, and a NaN in every
+# statistic. The run must end with exit code 1, every affected row marked failed with null values.
+mkdir -p "$T/fault"
+BOUNCE_BENCH_FAULT=prt.cache,prt.accuracy,rsm.speedup,rsm.frame,rsm.gather,rsm.stability,stats.nan \
+    expect "bench with injected failures exits 1" 1 "$bench" --smoke --size 64x36 --suite rsm,prt --out "$T/fault"
+ff=$(ls "$T"/fault/bench-*.json 2>/dev/null | head -1)
+check "the failed run still writes its JSON" "[ -n '$ff' ]"
+python3 "$T/check.py" fault "$ff" >"$T/check.out" 2>&1
+check "injected failures are reported as failures, never as numbers" "[ $? = 0 ] || { cat '$T/check.out' >&2; false; }"
+
 expect "bench bad option" 2 "$bench" --frames zero
 expect "bench unknown suite" 2 "$bench" --suite nope --out "$T"
 finish
