@@ -48,6 +48,7 @@ static void measure(bench *b, const scene *s, const image *env, const char *labe
     bench_param_str(b, "environment", env ? s->environment : "");
     bench_param_str(b, "bounces", bounces < 0 ? "inf" : "0");
     bench_param_num(b, "band_rows", pt.band_rows);
+    if (n < frames) bench_failed(b, "adding a sample failed"), n = 0;
     bench_samples(b, "samples_per_s", rate, n);
     bench_samples(b, "wall_ms_per_spp", wall, n);
     bench_samples(b, "gpu_ms_per_spp", gpu, n);

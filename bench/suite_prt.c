@@ -54,7 +54,7 @@ static void bake_one(bench *b, const char *label, const scene *s, prt_transport 
     int n = 0;
     for (int i = 0; i < reps; i++) {
         prt_data d;
-        if (prt_bake_scene(b->ctx, s, &st, NULL, &d, &stats)) return;
+        if (prt_bake_scene(b->ctx, s, &st, NULL, &d, &stats)) break;
         wall[n] = stats.total_s * 1e3, passes[n] = stats.passes_s * 1e3;
         vertices = d.mesh.vertex_count;
         n++;
@@ -72,18 +72,19 @@ static void bake_one(bench *b, const char *label, const scene *s, prt_transport 
     bench_param_num(b, "order", order);
     bench_param_num(b, "bounces", st.bounces);
     bench_param_num(b, "rays_per_vertex", rays);
-    bench_param_num(b, "vertices", vertices);
+    if (n < reps) bench_failed(b, "a bake failed"), n = 0, ps.median = ws.median = NAN;
+    bench_param_num(b, "vertices", n ? vertices : NAN);
     bench_param_num(b, "triangles", s->index_count / 3);
     bench_param_num(b, "rays", (double)stats.rays);
     bench_param_num(b, "device_bytes", (double)stats.device_bytes);
     bench_param_num(b, "pipelines_ms", stats.pipelines_s * 1e3);
-    bench_param_num(b, "rays_per_s_median", ps.median > 0 ? stats.rays / (ps.median * 1e-3) : 0);
+    bench_param_num(b, "rays_per_s_median", ps.median > 0 ? stats.rays / (ps.median * 1e-3) : NAN);
     bench_samples(b, "bake_ms", wall, n);
     bench_samples(b, "passes_ms", passes, n);
     bench_end(b);
     printf("  bake %-14s %-14s order %d, %4u rays: %8u vertices, median %9.1f ms (passes %.1f ms), %6.2f M rays/s\n", label,
            prt_transport_name(t), order, rays, vertices, ws.median, ps.median,
-           ps.median > 0 ? stats.rays / (ps.median * 1e-3) / 1e6 : 0);
+           ps.median > 0 ? stats.rays / (ps.median * 1e-3) / 1e6 : NAN);
 }
 
 // The row of frames whose renderer could not be set up.

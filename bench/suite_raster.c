@@ -53,6 +53,7 @@ static void measure(bench *b, const scene *s, const char *label, uint32_t w, uin
     bench_param_num(b, "triangles", s->index_count / 3);
     bench_param_num(b, "lights", s->light_count);
     bench_param_num(b, "shadow_size", rs.shadow_size);
+    if (n < b->frames) bench_failed(b, "a frame's submit failed"), n = 0;
     bench_samples(b, "wall_ms", wall, n);
     bench_samples(b, "gpu_total_ms", gpu_sum, n);
     json_key(b->json, "gpu_ms");

@@ -33,6 +33,7 @@ static double measure_gpu(bench *b, sh_gpu_projector *p, sh_gpu_source src, cons
     if (sh_gpu_projection_create(ctx, p, src, order, img->width, img->height, &j)) return NAN;
     const uint64_t texels = src == SH_GPU_CUBE ? 6ull * img->width * img->width : (uint64_t)img->width * img->height;
     int total = b->warmup + b->frames, n = 0;
+    bool failed = false;
     double *wall = calloc((size_t)total, sizeof *wall), *gpu = calloc((size_t)total, sizeof *gpu);
     char what[160];
     snprintf(what, sizeof what, "sh %s %s %ux%u order %d", src == SH_GPU_CUBE ? "cube" : "lat-long", precision, n_face_or_w, h, order);
@@ -43,7 +44,10 @@ static double measure_gpu(bench *b, sh_gpu_projector *p, sh_gpu_source src, cons
         gpu_timer_frame_begin(ctx, &p->timer, cmd);
         sh_gpu_projection_record(ctx, cmd, p, &j, img);
         double ms;
-        if (gpu_cmd_submit_wait(ctx, cmd, &ms)) break;
+        if (gpu_cmd_submit_wait(ctx, cmd, &ms)) {
+            failed = true;
+            break;
+        }
         gpu_timer_collect(ctx, &p->timer);
         progress_update(&pr, (uint64_t)f + 1);
         if (f == b->warmup) total = b->warmup + iterations(b, ms * 1e-3);
@@ -62,6 +66,7 @@ static double measure_gpu(bench *b, sh_gpu_projector *p, sh_gpu_source src, cons
     bench_param_num(b, "height", h);
     bench_param_num(b, "texels", (double)texels);
     bench_param_num(b, "order", order);
+    if (failed) bench_failed(b, "a projection failed"), n = 0, bench_stats_of(wall, 0, &st);
     bench_stats_write(b, "wall_ms", &st);
     bench_samples(b, "gpu_ms", gpu, n);
     bench_param_num(b, "gtexel_coeff_per_s", throughput_g(texels, order, st.median));
@@ -75,6 +80,7 @@ static double measure_gpu(bench *b, sh_gpu_projector *p, sh_gpu_source src, cons
 static double measure_cpu(bench *b, const image *img, int order)
 {
     int total = b->warmup + b->frames, n = 0;
+    bool failed = false;
     double *wall = calloc((size_t)total, sizeof *wall);
     char what[160];
     snprintf(what, sizeof what, "sh cpu float 2 threads %ux%u order %d", img->width, img->height, order);
@@ -83,7 +89,10 @@ static double measure_cpu(bench *b, const image *img, int order)
     for (int f = 0; f < total; f++) {
         sh_coeffs c;
         double t0 = time_now_s();
-        if (sh_project_latlong_f(order, img, 2, "bench map", &c)) break;
+        if (sh_project_latlong_f(order, img, 2, "bench map", &c)) {
+            failed = true;
+            break;
+        }
         double ms = 1e3 * (time_now_s() - t0);
         progress_update(&pr, (uint64_t)f + 1);
         if (f == b->warmup) total = b->warmup + iterations(b, ms * 1e-3);
@@ -98,6 +107,7 @@ static double measure_cpu(bench *b, const image *img, int order)
     bench_param_num(b, "height", img->height);
     bench_param_num(b, "texels", (double)img->width * img->height);
     bench_param_num(b, "order", order);
+    if (failed) bench_failed(b, "a projection failed"), n = 0, bench_stats_of(wall, 0, &st);
     bench_stats_write(b, "wall_ms", &st);
     bench_param_num(b, "gtexel_coeff_per_s", throughput_g((uint64_t)img->width * img->height, order, st.median));
     bench_end(b);
