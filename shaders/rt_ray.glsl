@@ -10,7 +10,10 @@
 #define RT_RAY_GLSL
 
 #define RT_BOX_TFAR_SCALE 1.00000191
-#define RT_DIR_TINY 1e-20
+#define RT_DIR_PARALLEL (1.0 / 1180591620717411303424.0)
+#define RT_PARALLEL_INV 1e30
+#define RT_PARALLEL_REL (1.0 / 2097152.0)
+#define RT_PARALLEL_ABS (1.0 / 8589934592.0)
 #define RT_EDGE_REL_ERROR (1.0 / 4194304.0)
 #define RT_GAMMA(n) (float(n) * 5.9604645e-8 / (1.0 - float(n) * 5.9604645e-8))
 #define RT_OFFSET_ORIGIN (1.0 / 32.0)
@@ -20,19 +23,27 @@
 struct rt_ray_pre {
     vec3 org;
     vec3 inv_dir;
+    vec3 box_org_lo, box_org_hi; // the origin against the low and high planes of a slab (ray.h)
     int kx, ky, kz;
     float sx, sy, sz;
     float tmin;
 };
 
-float rt_safe_dir_(float d) { return abs(d) > RT_DIR_TINY ? d : (d >= 0.0 ? RT_DIR_TINY : -RT_DIR_TINY); }
+float rt_max3_(float a, float b, float c) { return max(max(a, b), c); }
 
 rt_ray_pre rt_ray_prepare(vec3 org, vec3 dir, float tmin)
 {
     rt_ray_pre r;
     r.org = org;
-    r.inv_dir = vec3(1.0 / rt_safe_dir_(dir.x), 1.0 / rt_safe_dir_(dir.y), 1.0 / rt_safe_dir_(dir.z));
     vec3 a = abs(dir);
+    // Slabs: 1/d, or for a direction component parallel to them the widened closed slab of ray.h.
+    bvec3 parallel = lessThanEqual(a, vec3(rt_max3_(a.x, a.y, a.z) * RT_DIR_PARALLEL));
+    vec3 e = max(abs(org) * RT_PARALLEL_REL, vec3(RT_PARALLEL_ABS));
+    for (int k = 0; k < 3; k++) {
+        r.inv_dir[k] = parallel[k] ? RT_PARALLEL_INV : 1.0 / dir[k];
+        r.box_org_lo[k] = parallel[k] ? org[k] + e[k] : org[k];
+        r.box_org_hi[k] = parallel[k] ? org[k] - e[k] : org[k];
+    }
     int kz = (a.x >= a.y && a.x >= a.z) ? 0 : (a.y >= a.z ? 1 : 2);
     int kx = kz == 2 ? 0 : kz + 1;
     int ky = kx == 2 ? 0 : kx + 1;
@@ -51,17 +62,15 @@ rt_ray_pre rt_ray_prepare(vec3 org, vec3 dir, float tmin)
     return r;
 }
 
-// Conservative slab test (Ize 2013); *tnear = entry distance.
+// Conservative slab test (Ize 2013), parallel slabs widened and closed (ray.h); *tnear = entry distance.
 bool rt_box_hit(rt_ray_pre r, vec3 lo, vec3 hi, float tmax, out float tnear)
 {
-    vec3 t0 = (lo - r.org) * r.inv_dir, t1 = (hi - r.org) * r.inv_dir;
+    vec3 t0 = (lo - r.box_org_lo) * r.inv_dir, t1 = (hi - r.box_org_hi) * r.inv_dir;
     vec3 tn = min(t0, t1), tf = max(t0, t1);
     tnear = max(max(tn.x, tn.y), max(tn.z, r.tmin));
     float tfar = min(min(min(tf.x, tf.y), tf.z) * RT_BOX_TFAR_SCALE, tmax);
     return tnear <= tfar;
 }
-
-float rt_max3_(float a, float b, float c) { return max(max(a, b), c); }
 
 bool rt_edge_uncertain_(float e, float p, float q) { return abs(e) <= RT_EDGE_REL_ERROR * (abs(p) + abs(q)); }
 

@@ -8,6 +8,7 @@
 
 #include "core/log.h"
 #include "core/vmath.h"
+#include "rt/bvh.h" // rt_ray
 
 #ifndef TEST_MESHES_SEED
 #error "define TEST_MESHES_SEED before including test_meshes.h"
@@ -121,4 +122,150 @@ static void make_icosphere(mesh *m, int levels, vec3 c, float r)
     }
     for (uint32_t i = 0; i < s.nv; i++) v3_store(s.pos + 3 * i, v3_madd(c, v3_load(s.pos + 3 * i), r));
     *m = s;
+}
+
+// ---- boxes of separate quads ------------------------------------------------------------------------------------
+// A closed box made like a scene of separate meshes (a Cornell box of floor, walls and ceiling quads): each of its
+// 6 faces is an n x n grid of quads, and every quad has its own 4 vertices, so no index is shared between quads:
+// neighbouring quads only share coordinates. All coordinates come from one function of the lattice point, so a
+// point shared by several quads is bit-identical in each. Without rotation (rot = NULL) the quads are exactly
+// axis-aligned: each has a zero-thickness bounding box, and the rays below have zero direction components.
+typedef struct quad_box {
+    vec3 centre, half;
+    int n;
+    bool rotated;
+    mat4 rot; // rotation about the centre (when rotated)
+} quad_box;
+
+// The point at lattice coordinates (i, j, k) in [0, n]^3 (not necessarily integers).
+static vec3 quad_box_point(const quad_box *b, float i, float j, float k)
+{
+    float n = (float)b->n;
+    vec3 l = v3(b->half.x * (2.0f * i / n - 1), b->half.y * (2.0f * j / n - 1), b->half.z * (2.0f * k / n - 1));
+    if (b->rotated) l = m4_dir(b->rot, l);
+    return v3_add(b->centre, l);
+}
+static vec3 quad_box_dir(const quad_box *b, vec3 d) { return b->rotated ? m4_dir(b->rot, d) : d; }
+
+static void make_quad_box(mesh *m, const quad_box *b)
+{
+    int n = b->n;
+    for (int face = 0; face < 6; face++) {
+        int ax = face / 2, side = face % 2, u_ax = (ax + 1) % 3, v_ax = (ax + 2) % 3;
+        for (int a = 0; a < n; a++)
+            for (int c = 0; c < n; c++) {
+                uint32_t q[4];
+                for (int corner = 0; corner < 4; corner++) {
+                    float l[3];
+                    l[ax] = side ? (float)n : 0.0f;
+                    l[u_ax] = (float)(a + (corner == 1 || corner == 2));
+                    l[v_ax] = (float)(c + (corner >= 2));
+                    q[corner] = mesh_vertex(m, quad_box_point(b, l[0], l[1], l[2]));
+                }
+                if (side) mesh_tri(m, q[0], q[1], q[2]), mesh_tri(m, q[0], q[2], q[3]);
+                else mesh_tri(m, q[0], q[2], q[1]), mesh_tri(m, q[0], q[3], q[2]);
+            }
+    }
+}
+
+// Rays at every vertex and edge of every quad of the box (its corners, the midpoints of its edges and the points
+// a third along them, computed in float), none of which may escape the closed box:
+//  - from inside: from the centre (zero direction components towards edge midpoints of an unrotated box) and
+//    from random interior points;
+//  - from outside, within the cone where every face around the target faces the origin (a convex corner seen
+//    from outside is covered by those faces only there);
+//  - unrotated boxes only: axis-parallel rays from the interior along the grid lines, which run exactly in the
+//    planes of the quads' edges (slab distances 0 x huge and zero-thickness boxes), and rays in the plane of a
+//    face (from a point on it, the normal component +0 or -0), which reach the edge where it meets another face.
+// Returns the number of rays written (at most quad_box_ray_cap).
+static int quad_box_ray_cap(const quad_box *b) { return 6 * b->n * b->n * (12 * 5 + 4) + 6 * (b->n + 1) * (b->n + 1) * 2; }
+static void quad_box_ray_(rt_ray *r, vec3 o, vec3 d)
+{
+    r->org_tmin = (gvec4){o.x, o.y, o.z, 0};
+    r->dir_tmax = (gvec4){d.x, d.y, d.z, INFINITY};
+}
+static int quad_box_rays(const quad_box *b, rt_ray *rays)
+{
+    int n = b->n, count = 0;
+    vec3 centre = quad_box_point(b, 0.5f * (float)n, 0.5f * (float)n, 0.5f * (float)n);
+    for (int face = 0; face < 6; face++) {
+        int ax = face / 2, side = face % 2, u_ax = (ax + 1) % 3, v_ax = (ax + 2) % 3;
+        for (int a = 0; a < n; a++)
+            for (int c = 0; c < n; c++) {
+                // The quad's corners and 8 edge points, as lattice coordinates, then in float space.
+                float corner[4][3];
+                for (int k = 0; k < 4; k++) {
+                    corner[k][ax] = side ? (float)n : 0.0f;
+                    corner[k][u_ax] = (float)(a + (k == 1 || k == 2));
+                    corner[k][v_ax] = (float)(c + (k >= 2));
+                }
+                for (int t = 0; t < 12; t++) {
+                    const float *l = corner[t % 4], *l2 = corner[(t + 1) % 4];
+                    vec3 p0 = quad_box_point(b, l[0], l[1], l[2]), p1 = quad_box_point(b, l2[0], l2[1], l2[2]);
+                    vec3 p = t < 4 ? p0 : t < 8 ? v3_scale(v3_add(p0, p1), 0.5f) : v3_add(v3_scale(p0, 2.0f / 3.0f),
+                                                                                          v3_scale(p1, 1.0f / 3.0f));
+                    float lw[3]; // lattice coordinates of p (for its outward direction)
+                    for (int k = 0; k < 3; k++)
+                        lw[k] = t < 4 ? l[k] : t < 8 ? 0.5f * (l[k] + l2[k]) : (2 * l[k] + l2[k]) / 3.0f;
+                    quad_box_ray_(&rays[count++], centre, v3_sub(p, centre));
+                    for (int k = 0; k < 2; k++) {
+                        vec3 o = quad_box_point(b, rnd_range(0.05f, 0.95f) * n, rnd_range(0.05f, 0.95f) * n,
+                                                rnd_range(0.05f, 0.95f) * n);
+                        quad_box_ray_(&rays[count++], o, v3_sub(p, o));
+                    }
+                    // Outward: the sum of the normals of the box faces p lies on.
+                    vec3 out_l = v3(lw[0] == 0 ? -1.0f : lw[0] == n ? 1.0f : 0.0f, lw[1] == 0 ? -1.0f : lw[1] == n ? 1.0f : 0.0f,
+                                    lw[2] == 0 ? -1.0f : lw[2] == n ? 1.0f : 0.0f);
+                    for (int k = 0; k < 2; k++) {
+                        vec3 dl = v3_norm(v3_add(v3_norm(out_l), v3_scale(rnd_unit(), 0.05f)));
+                        if ((out_l.x != 0 && dl.x * out_l.x <= 0.05f) || (out_l.y != 0 && dl.y * out_l.y <= 0.05f) ||
+                            (out_l.z != 0 && dl.z * out_l.z <= 0.05f)) { k--; continue; }
+                        vec3 o = v3_madd(p, quad_box_dir(b, dl), rnd_range(0.1f, 3) * v3_len(b->half));
+                        quad_box_ray_(&rays[count++], o, v3_sub(p, o));
+                    }
+                }
+            }
+    }
+    if (!b->rotated) // axis-parallel rays along the grid lines, both ways, through every lattice point of a face
+        for (int ax = 0; ax < 3; ax++) {
+            int u_ax = (ax + 1) % 3, v_ax = (ax + 2) % 3;
+            for (int a = 0; a <= n; a++)
+                for (int c = 0; c <= n; c++)
+                    for (int side = 0; side < 2; side++) {
+                        float l[3];
+                        l[ax] = 0.5f * (float)n;
+                        l[u_ax] = (float)a, l[v_ax] = (float)c;
+                        float d[3] = {0, 0, 0};
+                        d[ax] = side ? 1.0f : -1.0f;
+                        quad_box_ray_(&rays[count++], quad_box_point(b, l[0], l[1], l[2]), v3(d[0], d[1], d[2]));
+                    }
+            for (int side = 0; side < 2; side++)
+                for (int k = 0; k < 2 * n * n; k++) {
+                    float l[3], d[3];
+                    l[ax] = side ? (float)n : 0.0f;
+                    l[u_ax] = rnd_range(0.05f, 0.95f) * n, l[v_ax] = rnd_range(0.05f, 0.95f) * n;
+                    float phi = rnd_range(0, 2 * (float)M_PI);
+                    d[ax] = k % 2 ? -0.0f : 0.0f;
+                    d[u_ax] = cosf(phi), d[v_ax] = sinf(phi);
+                    quad_box_ray_(&rays[count++], quad_box_point(b, l[0], l[1], l[2]), v3(d[0], d[1], d[2]));
+                }
+        }
+    return count;
+}
+
+// The boxes both ray-casting tests use: unrotated (cubes and not, at and far from the origin), the Cornell box's
+// rotation (glTF's rounded quaternion for 90 degrees about x: nearly, not exactly, axis-aligned) and general ones.
+static int quad_boxes(quad_box *out)
+{
+    int k = 0;
+    out[k++] = (quad_box){.centre = {0, 0, 0}, .half = {1, 1, 1}, .n = 1};
+    out[k++] = (quad_box){.centre = {2.5f, -1.25f, 7}, .half = {1.5f, 0.75f, 2}, .n = 4};
+    out[k++] = (quad_box){.centre = {1000.3f, -400.7f, 250.1f}, .half = {0.37f, 0.41f, 0.29f}, .n = 3};
+    out[k++] = (quad_box){.centre = {0.1f, 0.2f, -0.3f}, .half = {1, 1, 1}, .n = 2, .rotated = true,
+                          .rot = m4_from_quat((quat){0.7071068286895752f, 0, 0, 0.7071068286895752f})};
+    out[k++] = (quad_box){.centre = {-3, 2, 1}, .half = {0.8f, 1.2f, 0.5f}, .n = 3, .rotated = true,
+                          .rot = m4_rotate_axis(v3(1, 2, 3), 0.7f)};
+    out[k++] = (quad_box){.centre = {0, 0, 0}, .half = {1, 1, 1}, .n = 2, .rotated = true,
+                          .rot = m4_rotate_axis(v3(0, 1, 0), (float)M_PI / 4)};
+    return k;
 }

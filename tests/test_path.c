@@ -21,6 +21,7 @@
 //    for each strategy (so brdf_sample and brdf_pdf must agree);
 //  - the RSM diagnostic: a lit wall and a floor, the floor's one-bounce radiance against the form-factor closed
 //    form, unchanged by an occluder between the two (visibility ignored), while the full path tracer sees it.
+//  - robustness (issue 9): no pixel-centre ray escapes a closed box of separate quads.
 // PATH_TEST_TIMES=1 prints the time of every render.
 #include <math.h>
 #include <stdlib.h>
@@ -857,6 +858,83 @@ static void test_rsm_diagnostic(void)
     }
 }
 
+// ---- robustness (issue 9) ---------------------------------------------------------------------------------------
+
+// Issue 9 item 2 end to end: a closed Cornell-sized box (x, z in [-1, 1], y in [0, 2]) whose faces are 2 x 2 grids
+// of separate quads (separate meshes sharing only edge coordinates, exact in float), black, under a constant map of
+// radiance 1, rendered with pixel-centre rays (no jitter). Nothing in the box reflects or emits, so a pixel is
+// exactly 0 unless its camera ray escapes between two faces and sees the map (radiance 1).
+//  - eyes inside, looking at the floor/wall edges and corners: every pixel must be 0 (odd sizes put the centre
+//    row and column of the level view in the planes x = 0 and y = 1 of the quads' inner edges);
+//  - eyes exactly in the plane of a face (ceiling, floor, a side wall), looking level along it: the centre row
+//    (column) of pixels then runs exactly in that plane, along the face to the edge where it meets the far wall,
+//    and must be 0 (the other rows leave the box through the plane the eye is in, legitimately). With the old
+//    traversal the rays in the ceiling's and the right wall's planes all escaped (129 + 97 pixels). That the row
+//    lies exactly in the plane depends on the camera arithmetic rounding exactly, as it does on lavapipe, where
+//    the shader runs the same IEEE operations as C; elsewhere these views are left out.
+static void test_separate_quads_no_leak(void)
+{
+    scene_builder b;
+    scene_builder_init(&b, "box of separate quads");
+    int m = add_material(&b, "black", v3(0, 0, 0), v3(0, 0, 0), false);
+    struct { vec3 c, u, v; } f[6] = { // corner and edges of each face, facing the inside
+        {{-1, 0, 1}, {2, 0, 0}, {0, 0, -2}}, {{-1, 2, -1}, {2, 0, 0}, {0, 0, 2}}, {{-1, 0, -1}, {2, 0, 0}, {0, 2, 0}},
+        {{-1, 0, 1}, {0, 0, -2}, {0, 2, 0}}, {{1, 0, -1}, {0, 0, 2}, {0, 2, 0}}, {{1, 0, 1}, {-2, 0, 0}, {0, 2, 0}},
+    };
+    int quads = 0;
+    for (int i = 0; i < 6; i++)
+        for (int a = 0; a < 2; a++)
+            for (int c = 0; c < 2; c++) {
+                vec3 u = v3_scale(f[i].u, 0.5f), v = v3_scale(f[i].v, 0.5f);
+                scene_builder_add_quad(&b, "quad", m, v3_add(f[i].c, v3_add(v3_scale(u, (float)a), v3_scale(v, (float)c))), u, v, 1, 1);
+                quads++;
+            }
+    scene s;
+    scene_builder_finish(&b, &s);
+    image env = constant_map(1.0f);
+    bool exact = ctx.driver.driverID == VK_DRIVER_ID_MESA_LLVMPIPE;
+    enum { WHOLE, CENTRE_ROW, CENTRE_COLUMN };
+    struct { vec3 eye, target; float fov; int check; } views[] = {
+        {{0, 1, 0.9f}, {0, 1, -1}, 1.2f, WHOLE},        // level, at the back wall: centre row/column on its inner edges
+        {{0, 1, 0.9f}, {0, 0, -1}, 1.4f, WHOLE},        // the floor/back wall edge
+        {{0.3f, 1.2f, 0.8f}, {-1, 0, -1}, 1.0f, WHOLE}, // the corner of floor, back and left walls
+        {{-0.7f, 0.4f, 0.9f}, {1, 0, 0.2f}, 1.6f, WHOLE}, // the floor/right wall edge, low and grazing the floor
+        {{0, 1.9f, 0}, {1, 2, -1}, 1.6f, WHOLE},        // the ceiling's edges, nearly in its plane
+        {{0, 2, 0.5f}, {0, 2, -1}, 1.2f, CENTRE_ROW},   // eye in the ceiling's plane
+        {{0, 0, 0.5f}, {0, 0, -1}, 1.2f, CENTRE_ROW},   // in the floor's
+        {{1, 1, 0.5f}, {1, 1, -1}, 1.2f, CENTRE_COLUMN}, // in the right wall's
+        {{-1, 1, 0.5f}, {-1, 1, -1}, 1.2f, CENTRE_COLUMN}, // in the left wall's
+    };
+    int leaks = 0, rays = 0, nviews = 0;
+    for (size_t k = 0; k < sizeof views / sizeof *views; k++) {
+        if (views[k].check != WHOLE && !exact) continue;
+        render_camera cam;
+        camera_look_at(&cam, views[k].eye, views[k].target, views[k].fov, 129, 97, 0.01f, 100);
+        result r;
+        path_settings set = settings(0, PATH_STRATEGY_MIS); // jitter off: pixel centres
+        bool ok = render(&s, &env, &cam, &set, 2, &r); // 2: the fewest with a variance; both samples alike
+        if (!ok) {
+            result_free(&r);
+            continue;
+        }
+        int n = 0, checked = 0;
+        for (uint32_t y = 0; y < r.h; y++)
+            for (uint32_t x = 0; x < r.w; x++) {
+                if ((views[k].check == CENTRE_ROW && y != r.h / 2) || (views[k].check == CENTRE_COLUMN && x != r.w / 2)) continue;
+                const float *p = r.mean.px + 4 * ((size_t)y * r.w + x);
+                n += p[0] != 0 || p[1] != 0 || p[2] != 0;
+                checked++;
+            }
+        leaks += n, rays += checked, nviews++;
+        CHECK(n == 0, "view %zu: %d of %d pixels see the environment through the box of separate quads", k, n, checked);
+        result_free(&r);
+    }
+    printf("  %-52s %d quads, %d pixel-centre rays in %d views%s: %d see the environment\n", "closed box of separate quads",
+           quads, rays, nviews, exact ? " (4 in the faces' planes)" : " (not lavapipe: none in the faces' planes)", leaks);
+    image_free(&env);
+    scene_free(&s);
+}
+
 int main(void)
 {
     gpu_test_init(&ctx, false);
@@ -865,6 +943,7 @@ int main(void)
         {"punctual lights", test_punctual}, {"constant map", test_constant_map}, {"furnace", test_furnace},
         {"area light", test_area_light}, {"environment sampling", test_env_sampling}, {"convergence", test_convergence},
         {"determinism", test_determinism}, {"texture and mask", test_texture_and_mask}, {"glossy BRDF", test_glossy}, {"RSM diagnostic", test_rsm_diagnostic},
+        {"no leaks", test_separate_quads_no_leak},
     };
     for (size_t i = 0; i < sizeof tests / sizeof *tests; i++) {
         double t0 = time_now_s();

@@ -483,6 +483,41 @@ static void test_watertight(void)
     mesh_free(&m);
 }
 
+// Boxes of separate quads (test_meshes.h): rays aimed exactly at every edge and vertex never escape, by closest
+// and by any hit. Neighbouring quads share only coordinates, so a ray at their common edge must be kept by the
+// slab test of at least one of their (often zero-thickness) boxes: the conservative slab test (ray.h).
+static void test_watertight_quads(void)
+{
+    quad_box boxes[8];
+    int nboxes = quad_boxes(boxes), total = 0, escapes_total = 0;
+    for (int k = 0; k < nboxes; k++) {
+        mesh m = {0};
+        make_quad_box(&m, &boxes[k]);
+        rt_bvh bvh;
+        CHECK(build(&bvh, &m, 2) == BN_OK);
+        rt_ray *rays = bn_xmalloc(sizeof(rt_ray) * quad_box_ray_cap(&boxes[k]));
+        int n = quad_box_rays(&boxes[k], rays), escapes[2] = {0, 0}, brute_escapes = 0;
+        for (int i = 0; i < n; i++) {
+            vec3 o = v3(rays[i].org_tmin.x, rays[i].org_tmin.y, rays[i].org_tmin.z);
+            vec3 d = v3(rays[i].dir_tmax.x, rays[i].dir_tmax.y, rays[i].dir_tmax.z);
+            rt_hit h;
+            escapes[0] += !rt_closest_hit(&bvh, o, d, 0, INFINITY, &h);
+            escapes[1] += !rt_any_hit(&bvh, o, d, 0, INFINITY);
+            brute_escapes += !brute_closest(&m, o, d, 0, INFINITY, &h);
+        }
+        printf("quad box %d (%u separate quads%s): %d rays at edges and vertices: %d + %d escapes (closest, any), "
+               "%d without the BVH\n", k, m.nt / 2, boxes[k].rotated ? ", rotated" : "", n, escapes[0], escapes[1],
+               brute_escapes);
+        CHECK(escapes[0] == 0 && escapes[1] == 0, "quad box %d: %d + %d rays escaped", k, escapes[0], escapes[1]);
+        CHECK(brute_escapes == 0, "quad box %d: %d rays escape the triangle test itself", k, brute_escapes);
+        total += n, escapes_total += escapes[0] + escapes[1];
+        free(rays);
+        rt_bvh_finish(&bvh);
+        mesh_free(&m);
+    }
+    printf("boxes of separate quads: %d rays, %d escapes\n", total, escapes_total);
+}
+
 // Rays leaving a surface point (offset by rt_offset_ray) never hit their own triangle.
 static void test_self_intersection(void)
 {
@@ -668,16 +703,14 @@ static void test_offset_function(void)
     CHECK(bad == 0, "%d offsets out of bounds or against the normal", bad);
 }
 
+// The shared models (the ctest entry test_rt_shared): skipped as a whole (77) when either is absent.
 static void test_shared_models(void)
 {
     const char *models[] = {"gltf/Suzanne/glTF/Suzanne.gltf",
                             "gltf/MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb"};
+    for (int k = 0; k < 2; k++) test_shared_or_skip(models[k]);
     for (int k = 0; k < 2; k++) {
         const char *path = test_shared(models[k]);
-        if (!path) {
-            printf("SKIPPED (shared model): %s not found\n", models[k]);
-            continue;
-        }
         scene s;
         if (scene_load(path, &(scene_load_opts){0}, &s) != BN_OK) {
             CHECK(0, "%s does not load", path);
@@ -704,17 +737,22 @@ static void test_shared_models(void)
     }
 }
 
-int main(void)
+// With the argument "shared" (the ctest entry test_rt_shared): the shared models only, skipped when absent.
+int main(int argc, char **argv)
 {
     const char *seed = getenv("RT_TEST_SEED"); // to run the random cases with other draws
     if (seed) rng_state = strtoull(seed, NULL, 10);
+    if (test_shared_part(argc, argv)) {
+        test_shared_models();
+        return check_report();
+    }
     test_triangle_accuracy();
     test_offset_function();
     test_against_brute_force();
     test_structure();
     test_watertight();
+    test_watertight_quads();
     test_self_intersection();
     test_degenerate_and_empty();
-    test_shared_models();
     return check_report();
 }

@@ -1,6 +1,7 @@
 // GPU ray casting (src/passes/rt_gpu.h, shaders/rt_trace.comp) against the C traversal (src/rt), with validation
 // and synchronization validation on: random soups, closed meshes (rays aimed at every vertex and edge midpoint from
-// inside must never escape), the shared Suzanne; closest hit and any hit; random, surface-leaving, aimed,
+// inside must never escape), boxes of separate quads (rays at every edge and vertex must never escape), the shared
+// Suzanne; closest hit and any hit; random, surface-leaving, aimed,
 // axis-aligned and non-unit rays, tmin > 0 and finite tmax; batches longer than one dispatch.
 //
 // Tolerance: on lavapipe (Mesa llvmpipe) the GLSL runs the same IEEE operations as the C code (LLVM's division is
@@ -220,6 +221,40 @@ static void test_watertight(const char *what, const mesh *m, const vec3 *inside,
     rt_bvh_finish(&bvh);
 }
 
+// Boxes of separate quads (test_meshes.h): rays aimed exactly at every edge and vertex, axis-parallel rays along
+// the quads' edges and rays in the faces' planes; none may escape on the GPU, and every result must match C.
+static void test_watertight_quads(void)
+{
+    quad_box boxes[8];
+    int nboxes = quad_boxes(boxes);
+    for (int k = 0; k < nboxes; k++) {
+        mesh m = {0};
+        make_quad_box(&m, &boxes[k]);
+        rt_bvh bvh;
+        CHECK(build(&bvh, &m) == BN_OK);
+        rt_ray *rays = bn_xmalloc(sizeof(rt_ray) * quad_box_ray_cap(&boxes[k]));
+        int n = quad_box_rays(&boxes[k], rays);
+        rt_gpu_bvh g;
+        CHECK(rt_gpu_bvh_create(&ctx, &bvh, "test", &g) == BN_OK);
+        rt_hit *gh = bn_xmalloc(sizeof(rt_hit) * n);
+        int escapes[2] = {0, 0};
+        for (int any = 0; any < 2; any++) {
+            CHECK(rt_gpu_trace(&ctx, &tracer, &g, rays, (uint32_t)n, gh, any ? RT_TRACE_ANY_HIT : 0, NULL, NULL) == BN_OK);
+            for (int i = 0; i < n; i++) escapes[any] += gh[i].prim == RT_NO_HIT;
+        }
+        char what[96];
+        snprintf(what, sizeof what, "box of %u separate quads%s", m.nt / 2, boxes[k].rotated ? ", rotated" : "");
+        printf("  %-48s %7d rays at edges and vertices: %d + %d escapes (closest, any)\n", what, n, escapes[0], escapes[1]);
+        CHECK(escapes[0] == 0 && escapes[1] == 0, "%s: %d + %d rays escaped on the GPU", what, escapes[0], escapes[1]);
+        free(gh);
+        rt_gpu_bvh_destroy(&ctx, &g);
+        trace_and_compare(what, &bvh, rays, n);
+        free(rays);
+        rt_bvh_finish(&bvh);
+        mesh_free(&m);
+    }
+}
+
 // A batch longer than one dispatch (RT_GPU_MAX_DISPATCH_RAYS): the split by buffer offsets must keep every
 // ray in its place. Most rays miss the bounds (cheap); every 97th is a real one.
 static void test_long_batch(void)
@@ -254,13 +289,38 @@ static void test_long_batch(void)
     mesh_free(&m);
 }
 
-int main(void)
+// The shared Suzanne (the ctest entry test_rt_gpu_shared): skipped (77) when absent.
+static void test_shared_model(void)
 {
+    const char *suz = test_shared_or_skip("gltf/Suzanne/glTF/Suzanne.gltf");
+    scene s;
+    mesh m = {0};
+    if (scene_load(suz, &(scene_load_opts){0}, &s) == BN_OK) {
+        mesh_from_scene(&s, &m);
+        test_mesh("Suzanne (3936)", &m, 20000);
+        mesh_free(&m);
+        scene_free(&s);
+    } else {
+        CHECK(false, "Suzanne did not load");
+    }
+}
+
+// With the argument "shared" (the ctest entry test_rt_gpu_shared): the shared model only, skipped when absent.
+int main(int argc, char **argv)
+{
+    bool shared = test_shared_part(argc, argv);
+    if (shared) test_shared_or_skip("gltf/Suzanne/glTF/Suzanne.gltf"); // before the device exists
     gpu_test_init(&ctx, true);
     exact_device = ctx.driver.driverID == VK_DRIVER_ID_MESA_LLVMPIPE;
     if (!exact_device) printf("not lavapipe: comparing with the tolerances of the header comment\n");
     CHECK(rt_gpu_tracer_create(&ctx, &tracer) == BN_OK);
     printf("traversal shader: %s\n", tracer.fp64 ? "rt_trace.comp (double re-evaluation)" : "rt_trace_f.comp (RT_NO_FP64)");
+    if (shared) {
+        test_shared_model();
+        rt_gpu_tracer_destroy(&ctx, &tracer);
+        gpu_test_finish(&ctx);
+        return check_report();
+    }
 
     mesh m = {0};
     make_soup(&m, 3000, v3(0, 0, 0), 1, 0.1f, 0);
@@ -298,21 +358,9 @@ int main(void)
         spine[k] = v3_scale(v3((2 + cosf(3 * t)) * cosf(2 * t), -sinf(3 * t), (2 + cosf(3 * t)) * sinf(2 * t)), 0.5f);
     }
     test_watertight("torus knot (1920)", &m, spine, 4);
+    test_watertight_quads();
     mesh_free(&m);
     scene_free(&knot);
-
-    const char *suz = test_shared("gltf/Suzanne/glTF/Suzanne.gltf");
-    scene s;
-    if (!suz) {
-        printf("  Suzanne: shared test data not found, skipped\n");
-    } else if (scene_load(suz, &(scene_load_opts){0}, &s) == BN_OK) {
-        mesh_from_scene(&s, &m);
-        test_mesh("Suzanne (3936)", &m, 20000);
-        mesh_free(&m);
-        scene_free(&s);
-    } else {
-        CHECK(false, "Suzanne did not load");
-    }
 
     test_long_batch();
 

@@ -21,14 +21,26 @@
 
 // Conservative slab test (Ize 2013, "Robust BVH Ray Traversal", JCGT 2(2)): a computed slab distance
 // (b - o) * (1/d) carries a relative error of at most gamma(3) = 3 eps / (1 - 3 eps), eps = 2^-24, when 1/d is
-// correctly rounded; GLSL allows 2.5 ulp for 1/d, which makes it about 7 eps per distance. Scaling the far
-// distance by 1 + 2 * (that bound) keeps every box the exact ray touches; we use 1 + 16 * 2^-23 (about
-// 1 + 1.9e-6, more than twice the bound), which costs nothing measurable.
+// correctly rounded, and always has the exact sign (rounding keeps the sign of b - o, and 0 only when b = o);
+// GLSL allows 2.5 ulp for 1/d, which makes it about 7 eps per distance. Scaling the far distance by 1 + 2 * (that
+// bound) keeps every box the exact ray touches; we use 1 + 16 * 2^-23 (about 1 + 1.9e-6, more than twice the
+// bound), which costs nothing measurable.
 #define RT_BOX_TFAR_SCALE 1.00000191f
-// Direction components smaller than this are replaced by +-RT_DIR_TINY before the reciprocal, so 1/d stays
-// finite and (b - o) * (1/d) never produces 0 * inf = NaN. A ray parallel to a slab then gets a huge but finite
-// distance of the right sign: boxes it touches are still kept (conservative).
-#define RT_DIR_TINY 1e-20f
+// Rays parallel to a slab. A direction component d_k with |d_k| <= 2^-70 max|d| (zero, or too small to matter
+// over any distance a float scene spans) is not inverted: 1/0 = inf and 0 * inf = NaN would poison the min/max,
+// and any finite stand-in for 1/d_k misclassifies the ray that lies exactly in a slab's boundary plane (an axis-
+// aligned ray along an edge of a zero-thickness box: with d_k = +0 replaced by +tiny, b - o = 0 on the far
+// side gives an exit distance of 0, and the box is rejected although the ray lies in it for every t). Instead the
+// slab is closed and widened by e = max(2^-21 |o_k|, 2^-33) on both sides (more than the drift |d_k| t of a
+// nearly parallel ray over 2^37 times |d|, and 4 ulps of o_k so that o_k +- e != o_k): the box side uses the origins
+// o_k + e (against lo) and o_k - e (against hi) with 1/d_k = +RT_PARALLEL_INV, so that lo - (o_k + e) < 0 <
+// hi - (o_k - e) exactly when o_k is in [lo - e, hi + e] (times 1e30: distances beyond any scene, of the right
+// sign), and otherwise both distances have the same sign and reject the box. Nothing is ever 0 * inf, and on the
+// other axes both origins are o_k itself, so their arithmetic is unchanged.
+#define RT_DIR_PARALLEL (1.0f / 1180591620717411303424.0f) // 2^-70
+#define RT_PARALLEL_INV 1e30f
+#define RT_PARALLEL_REL (1.0f / 2097152.0f)                // 2^-21
+#define RT_PARALLEL_ABS (1.0f / 8589934592.0f)             // 2^-33
 
 // min/max as compare-and-select, like GLSL's (fminf/fmaxf are library calls because of their NaN rules).
 static inline float rt_minf(float a, float b) { return a < b ? a : b; }
@@ -39,23 +51,35 @@ static inline float rt_maxf(float a, float b) { return a > b ? a : b; }
 typedef struct rt_ray_pre {
     float org[3];
     float inv_dir[3];
+    float box_org_lo[3], box_org_hi[3]; // the origin against the low and high planes of a slab (see above)
     int kx, ky, kz;     // kz: dimension of largest |dir|; (kx, ky) the other two, swapped when dir[kz] < 0
     float sx, sy, sz;   // shear: sx = dir[kx]/dir[kz], sy = dir[ky]/dir[kz], sz = 1/dir[kz]
     float tmin;
 } rt_ray_pre;
 
-static inline float rt_safe_dir_(float d) { return fabsf(d) > RT_DIR_TINY ? d : (d >= 0.0f ? RT_DIR_TINY : -RT_DIR_TINY); }
+static inline float rt_max3_(float a, float b, float c) { return rt_maxf(rt_maxf(a, b), c); }
+
+// The slab constants of axis k: 1/d, or the parallel form above.
+static inline void rt_slab_prepare_(rt_ray_pre *r, int k, float o, float d, float dmax)
+{
+    bool parallel = fabsf(d) <= dmax * RT_DIR_PARALLEL;
+    float e = rt_maxf(fabsf(o) * RT_PARALLEL_REL, RT_PARALLEL_ABS);
+    r->inv_dir[k] = parallel ? RT_PARALLEL_INV : 1.0f / d;
+    r->box_org_lo[k] = parallel ? o + e : o;
+    r->box_org_hi[k] = parallel ? o - e : o;
+}
 
 static inline rt_ray_pre rt_ray_prepare(vec3 org, vec3 dir, float tmin)
 {
     rt_ray_pre r;
     r.org[0] = org.x, r.org[1] = org.y, r.org[2] = org.z;
     float d[3] = {dir.x, dir.y, dir.z};
-    r.inv_dir[0] = 1.0f / rt_safe_dir_(dir.x);
-    r.inv_dir[1] = 1.0f / rt_safe_dir_(dir.y);
-    r.inv_dir[2] = 1.0f / rt_safe_dir_(dir.z);
     // The axis along which the ray is longest becomes the ray-space z (ties go to the lower axis, as in GLSL).
     float ax = fabsf(dir.x), ay = fabsf(dir.y), az = fabsf(dir.z);
+    float dmax = rt_max3_(ax, ay, az);
+    rt_slab_prepare_(&r, 0, org.x, dir.x, dmax);
+    rt_slab_prepare_(&r, 1, org.y, dir.y, dmax);
+    rt_slab_prepare_(&r, 2, org.z, dir.z, dmax);
     int kz = (ax >= ay && ax >= az) ? 0 : (ay >= az ? 1 : 2);
     int kx = kz == 2 ? 0 : kz + 1;
     int ky = kx == 2 ? 0 : kx + 1;
@@ -76,9 +100,9 @@ static inline rt_ray_pre rt_ray_prepare(vec3 org, vec3 dir, float tmin)
 // Slab test against one box; returns the entry distance in *tnear_out when the box overlaps [tmin, tmax].
 static inline bool rt_box_hit(const rt_ray_pre *r, const float lo[3], const float hi[3], float tmax, float *tnear_out)
 {
-    float t0x = (lo[0] - r->org[0]) * r->inv_dir[0], t1x = (hi[0] - r->org[0]) * r->inv_dir[0];
-    float t0y = (lo[1] - r->org[1]) * r->inv_dir[1], t1y = (hi[1] - r->org[1]) * r->inv_dir[1];
-    float t0z = (lo[2] - r->org[2]) * r->inv_dir[2], t1z = (hi[2] - r->org[2]) * r->inv_dir[2];
+    float t0x = (lo[0] - r->box_org_lo[0]) * r->inv_dir[0], t1x = (hi[0] - r->box_org_hi[0]) * r->inv_dir[0];
+    float t0y = (lo[1] - r->box_org_lo[1]) * r->inv_dir[1], t1y = (hi[1] - r->box_org_hi[1]) * r->inv_dir[1];
+    float t0z = (lo[2] - r->box_org_lo[2]) * r->inv_dir[2], t1z = (hi[2] - r->box_org_hi[2]) * r->inv_dir[2];
     float tnear = rt_maxf(rt_maxf(rt_minf(t0x, t1x), rt_minf(t0y, t1y)), rt_maxf(rt_minf(t0z, t1z), r->tmin));
     float tfar = rt_minf(rt_minf(rt_maxf(t0x, t1x), rt_maxf(t0y, t1y)), rt_maxf(t0z, t1z)) * RT_BOX_TFAR_SCALE;
     tfar = rt_minf(tfar, tmax);
@@ -139,8 +163,6 @@ static inline bool rt_box_hit(const rt_ray_pre *r, const float lo[3], const floa
 // Returns true for tmin <= t < tmax and t > dt; both windings hit. Barycentrics: hit = (1-u-v) v0 + u v1 + v v2.
 #define RT_EDGE_REL_ERROR (1.0f / 4194304.0f) // 2^-22
 #define RT_GAMMA(n) ((float)(n) * 5.9604645e-8f / (1.0f - (float)(n) * 5.9604645e-8f))
-
-static inline float rt_max3_(float a, float b, float c) { return rt_maxf(rt_maxf(a, b), c); }
 
 static inline bool rt_edge_uncertain_(float e, float p, float q)
 {
