@@ -63,12 +63,10 @@ vec2 sample_triangle_uv(vec2 u)
     float a = sqrt(u.x);
     return vec2(a * (1.0 - u.y), a * u.y);
 }
-// Power heuristic with beta = 2 (Veach & Guibas 1995): weight of strategy a against b, pdfs per steradian.
-float mis_power(float pa, float pb)
-{
-    float a = pa * pa, b = pb * pb;
-    return a + b > 0.0 ? a / (a + b) : 0.0;
-}
+// Power heuristic with beta = 2 (Veach & Guibas 1995): weight of strategy a against b, pdfs per steradian;
+// NaN-free for every input, and the light-sampling density path_light_pdf_sa (path_mis.h, shared with C).
+#include "path_mis.h"
+float mis_power(float pa, float pb) { return path_mis_power(pa, pb); }
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 
 #endif

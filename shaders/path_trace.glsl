@@ -338,8 +338,9 @@ vec3 trace_sample(uvec2 px, uint si)
                     } else if (has_flag(PATH_FLAG_BSDF_HITS)) {
                         float w = 1.0;
                         if (has_flag(PATH_FLAG_EMITTER_NEE)) {
-                            // The pdf light sampling would have had for this point: p_A d^2 / cos (dir is unit).
-                            float pl = materials[s.material].emissive.w * hit.t * hit.t / max(-dot(s.ng, dir), 1e-30);
+                            // The pdf light sampling would have had for this point: p_A d^2 / cos (dir is unit),
+                            // 0 where it skips the point (grazing), which leaves the whole weight here.
+                            float pl = path_light_pdf_sa(materials[s.material].emissive.w, hit.t * hit.t, -dot(s.ng, dir));
                             w = mis_power(pdf_bsdf, pl);
                         }
                         L += beta * (w * s.emission);
@@ -374,7 +375,7 @@ vec3 trace_sample(uvec2 px, uint si)
                 if (!has_flag(PATH_FLAG_ENV_NEE)) continue;
                 ivec2 t;
                 vec3 wi = env_sample(rng4(px, si, PATH_DIMS * k + DIM_ENV, seed), t);
-                float cs = dot(s.ns, wi), pl = env_pdf(t);
+                float cs = dot(s.ns, wi), pl = path_pdf_clean(env_pdf(t)); // 0: skipped (path_mis.h)
                 if (cs <= 0.0 || dot(s.ng, wi) <= 0.0 || !(pl > 0.0)) continue;
                 float w = has_flag(PATH_FLAG_BSDF_HITS) ? mis_power(pl, bsdf_pdf(s, wi, wo)) : 1.0;
                 dir = wi;
@@ -392,7 +393,7 @@ vec3 trace_sample(uvec2 px, uint si)
                 vec3 wi = d * inversesqrt(max(d2, 1e-30));
                 surface e = surface_build(prim, bc.x, bc.y, y, ny, wi);
                 float cs = dot(s.ns, wi), cl = -dot(e.ng, wi);
-                float pl = materials[e.material].emissive.w * d2 / max(cl, 1e-30);
+                float pl = path_light_pdf_sa(materials[e.material].emissive.w, d2, cl); // 0: skipped (path_mis.h)
                 if (!(d2 > 0.0) || cs <= 0.0 || dot(s.ng, wi) <= 0.0 || cl <= 0.0 || !(pl > 0.0) ||
                     !any(greaterThan(e.emission, vec3(0.0))))
                     continue;

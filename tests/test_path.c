@@ -21,7 +21,8 @@
 //    for each strategy (so brdf_sample and brdf_pdf must agree);
 //  - the RSM diagnostic: a lit wall and a floor, the floor's one-bounce radiance against the form-factor closed
 //    form, unchanged by an occluder between the two (visibility ignored), while the full path tracer sees it.
-//  - robustness (issue 9): no pixel-centre ray escapes a closed box of separate quads.
+//  - robustness (issue 9): the MIS weights of shaders/path_mis.h over extreme pdfs (CPU); grazing emitters give no
+//    NaN or Inf; no pixel-centre ray escapes a closed box of separate quads.
 // PATH_TEST_TIMES=1 prints the time of every render.
 #include <math.h>
 #include <stdlib.h>
@@ -31,6 +32,7 @@
 #include "gpu_test.h"
 #include "image/envmap.h"
 #include "passes/path.h"
+#include "path_mis.h"
 #include "scene/brdf.h"
 #include "scene/build.h"
 #include "sh/sh.h"
@@ -860,6 +862,102 @@ static void test_rsm_diagnostic(void)
 
 // ---- robustness (issue 9) ---------------------------------------------------------------------------------------
 
+// The MIS weights and light pdf of shaders/path_mis.h (the same source the shader compiles) over extreme inputs:
+// every weight in [0, 1] and finite, the two weights of a pair summing to 1 where both pdfs are in range, and the
+// light pdf finite and non-negative. CPU only: the C compiler evaluates in IEEE float, with denormals.
+static void test_mis_weights(void)
+{
+    const float v[] = {0.0f, -0.0f, 1e-45f, 1e-38f, 1e-31f, 1e-30f, 1e-20f, 1e-6f, 0.5f, 1.0f, 3.0f, 1e6f, 1e19f,
+                       1e20f, 1e30f, 1e31f, 3.4028235e38f, INFINITY, -1.0f, -INFINITY, NAN};
+    const int n = (int)(sizeof v / sizeof *v);
+    int bad = 0, bad_sum = 0, bad_pdf = 0;
+    double worst_sum = 0;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            float w = path_mis_power(v[i], v[j]), w2 = path_mis_power(v[j], v[i]);
+            bad += !(w >= 0.0f && w <= 1.0f) || !isfinite(w);
+            // Both pdfs in [1e-30, 1e30] (else they are cleaned): the pair sums to 1 within a few float roundings
+            // (r, r^2, 1 + r^2 and the quotient: 4 roundings of 2^-24 each, so 1e-6 is generous).
+            if (v[i] >= PATH_PDF_MIN && v[i] <= PATH_PDF_MAX && v[j] >= PATH_PDF_MIN && v[j] <= PATH_PDF_MAX) {
+                worst_sum = fmax(worst_sum, fabs((double)w + w2 - 1.0));
+                bad_sum += fabs((double)w + w2 - 1.0) > 1e-6;
+            }
+            for (int k = 0; k < n; k++) {
+                float p = path_light_pdf_sa(v[i], v[j], v[k]);
+                bad_pdf += !isfinite(p) || p < 0 || (p != 0 && (p < PATH_PDF_MIN || p > PATH_PDF_MAX)) ||
+                           (p != 0 && !(v[k] > PATH_COS_MIN));
+            }
+        }
+    // Reference points: equal pdfs share the weight; a strategy with pdf 0 gets none and the other all of it; a
+    // grazing or overflowing light pdf is 0 (skipped); the plain formula where nothing overflows.
+    CHECK(path_mis_power(2.0f, 2.0f) == 0.5f && path_mis_power(0.0f, 5.0f) == 0.0f && path_mis_power(5.0f, 0.0f) == 1.0f);
+    CHECK(path_mis_power(INFINITY, INFINITY) == 0.5f && path_mis_power(NAN, 1.0f) == 0.0f && path_mis_power(1.0f, NAN) == 1.0f);
+    CHECK_REL(path_mis_power(3.0f, 1.0f), 0.9, 1e-6, 0);
+    CHECK_REL(path_mis_power(1e-20f, 3e-20f), 0.1, 1e-6, 0);
+    CHECK(path_light_pdf_sa(1.0f, 1.0f, 1e-7f) == 0.0f && path_light_pdf_sa(1e30f, 1e30f, 1.0f) == 0.0f &&
+          path_light_pdf_sa(1.0f, 1.0f, 0.0f) == 0.0f && path_light_pdf_sa(2.0f, 3.0f, NAN) == 0.0f);
+    CHECK_REL(path_light_pdf_sa(2.0f, 3.0f, 0.5f), 12.0, 1e-7, 0);
+    printf("  %-52s %d x %d pdf pairs: %d weights outside [0, 1] or not finite, worst |w(a,b) + w(b,a) - 1| %.2g; "
+           "%d bad light pdfs of %d\n", "MIS weights (path_mis.h)", n, n, bad, worst_sum, bad_pdf, n * n * n);
+    CHECK(bad == 0 && bad_sum == 0 && bad_pdf == 0, "%d bad weights, %d pairs not summing to 1, %d bad light pdfs", bad,
+          bad_sum, bad_pdf);
+}
+
+// Grazing emitters (issue 9): a floor lit only by area lights seen edge-on, where the light pdf p_A d^2 / cos
+// used to reach 1e30 and the power heuristic inf / inf: every pixel and variance must be finite (render()
+// checks), and the floor's radiance stays at its closed form, which is 0 to float precision for the emitter in
+// the floor's plane lifted by 1e-25 (its form factor is of order (1e-25)^2) and for the coplanar one (exactly 0).
+static void test_grazing_lights(void)
+{
+    for (int config = 0; config < 3; config++) {
+        scene_builder b;
+        scene_builder_init(&b, "grazing");
+        // The floor x in [-1, 0], z in [-1, 1] (facing +Y); the emitters lie beside it, at x >= 0.5.
+        scene_builder_add_quad(&b, "floor", add_material(&b, "floor", v3(0.8f, 0.8f, 0.8f), v3(0, 0, 0), false), v3(-1, 0, 1),
+                               v3(1, 0, 0), v3(0, 0, -2), 1, 1);
+        int lm = add_material(&b, "light", v3(0, 0, 0), v3(50, 50, 50), false);
+        if (config == 0) // 1e-25 above the floor's plane, facing down: cos at the light about 1e-25 / d
+            scene_builder_add_quad(&b, "light", lm, v3(0.5f, 1e-25f, -1), v3(1, 0, 0), v3(0, 0, 2), 1, 1);
+        else if (config == 1) // in the floor's plane, facing up: cos exactly 0 towards every floor point
+            scene_builder_add_quad(&b, "light", lm, v3(0.5f, 0, 1), v3(1, 0, 0), v3(0, 0, -2), 1, 1);
+        else // a tiny (1e-4 m) emitter edge-on to the floor, just above it: p_A = 1e8, cos about 1e-7
+            scene_builder_add_quad(&b, "light", lm, v3(0.5f, 1e-7f, -5e-5f), v3(0, 1e-4f, 0), v3(0, 0, 1e-4f), 1, 1);
+        scene s;
+        scene_builder_finish(&b, &s);
+        render_camera cam;
+        camera_look_at(&cam, v3(-0.5f, 1.5f, 1.2f), v3(-0.5f, 0, 0), 0.9f, 16, 16, 0.01f, 100);
+        for (int glossy = 0; glossy < 2; glossy++) {
+            result r;
+            path_settings set = settings(PATH_BOUNCES_INFINITE, PATH_STRATEGY_MIS);
+            set.seed = 11 + config;
+            set.glossy = glossy;
+            if (glossy) s.materials[0].roughness = 0.05f, s.materials[0].metallic = 0.5f; // exponent 3.2e5, clamped to 1e4
+            if (!render(&s, NULL, &cam, &set, 64, &r)) {
+                result_free(&r);
+                continue;
+            }
+            double zero[3] = {0, 0, 0}, *exp = floor_expected(&cam, 1, 0.02f, fill_constant, zero);
+            for (size_t i = 0; i < 16 * 16; i++) { // the floor is x in [-1, 0] only
+                vec3 o, d;
+                camera_pixel_ray(&cam, (float)(i % 16), (float)(i / 16), &o, &d);
+                if (!(d.y < 0) || v3_madd(o, d, -o.y / d.y).x > -0.02f) exp[3 * i] = exp[3 * i + 1] = exp[3 * i + 2] = NAN;
+            }
+            if (config < 2) {
+                char what[96];
+                snprintf(what, sizeof what, "floor beside a grazing emitter (%s), %s", config ? "coplanar" : "1e-25 above",
+                         glossy ? "glossy" : "Lambert");
+                check_mean(what, &r, exp);
+            } else {
+                printf("  %-52s all %u pixels finite\n", glossy ? "tiny edge-on emitter, glossy" : "tiny edge-on emitter, Lambert",
+                       r.w * r.h);
+            }
+            free(exp);
+            result_free(&r);
+        }
+        scene_free(&s);
+    }
+}
+
 // Issue 9 item 2 end to end: a closed Cornell-sized box (x, z in [-1, 1], y in [0, 2]) whose faces are 2 x 2 grids
 // of separate quads (separate meshes sharing only edge coordinates, exact in float), black, under a constant map of
 // radiance 1, rendered with pixel-centre rays (no jitter). Nothing in the box reflects or emits, so a pixel is
@@ -943,7 +1041,7 @@ int main(void)
         {"punctual lights", test_punctual}, {"constant map", test_constant_map}, {"furnace", test_furnace},
         {"area light", test_area_light}, {"environment sampling", test_env_sampling}, {"convergence", test_convergence},
         {"determinism", test_determinism}, {"texture and mask", test_texture_and_mask}, {"glossy BRDF", test_glossy}, {"RSM diagnostic", test_rsm_diagnostic},
-        {"no leaks", test_separate_quads_no_leak},
+        {"MIS weights", test_mis_weights}, {"grazing lights", test_grazing_lights}, {"no leaks", test_separate_quads_no_leak},
     };
     for (size_t i = 0; i < sizeof tests / sizeof *tests; i++) {
         double t0 = time_now_s();
