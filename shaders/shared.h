@@ -431,6 +431,67 @@ SHARED_STRUCT(rsm_list) {
 };
 SHARED_SIZE(rsm_list, 16);
 
+// ---- section: haar (lighting in Haar wavelets on the cube, issue 10) -------------------------------------
+// src/passes/haar_light.h, docs/wavelets.md "GPU lighting pass". haar_transform.comp: the non-standard 2D Haar
+// transform of each cube face in tiles of T x T texels in shared memory (the levels inside a tile are local 2x2
+// steps), one dispatch per factor T of the face size. haar_score.comp, haar_hist.comp, haar_pick.comp: the radix
+// search of the K-th largest selection key; haar_compact.comp: the dense lighting vector and the kept list.
+// Coefficient i is face texel (x, y) of face f in the Mallat layout of src/basis/haar.h: i = (f R + y) R + x.
+#define HAAR_GPU_LOCAL 64u         // invocations per workgroup of every haar shader but pick
+#define HAAR_GPU_MAX_TILE 32u      // a tile of T x T texels, T <= 32: 3 x 1.25 x 1024 floats of shared memory
+#define HAAR_GPU_TILE_TEXELS 256u  // texels per workgroup at least: tiles of T < 16 are packed 256/T^2 per group
+#define HAAR_GPU_HIST_ITEMS 1024u  // keys per histogram workgroup
+#define HAAR_GPU_COMPACT_ITEMS 256u // coefficients per compaction workgroup
+#define HAAR_GPU_PASSES 8u         // radix passes: 8-bit digits of the 64-bit key (score bits, ~rank)
+#define HAAR_BIND_CUBE 0           // sampler2DArray RGBA32F, 6 layers in cube_face order (R x R)
+#define HAAR_BIND_COEFFS 1         // vec4 per coefficient: rgb, w = 0 (the full transform)
+#define HAAR_BIND_AVG_IN 2         // vec4 [face][y][x]: the averages a transform dispatch starts from (not the first)
+#define HAAR_BIND_AVG_OUT 3        // vec4 [face][y][x]: the averages it leaves for the next dispatch
+#define HAAR_BIND_RANK 4           // uint per coefficient: its position in basis.linear_order (coarse to fine)
+#define HAAR_BIND_SUPPORT 5        // float per coefficient: solid angle of its support (basis.support_sr)
+#define HAAR_BIND_WEIGHTS 6        // float per coefficient: transport summary (BASIS_SELECT_TRANSPORT)
+#define HAAR_BIND_KEYS 7           // uvec2 per coefficient: (score bits, or ~0 when always kept; ~rank)
+#define HAAR_BIND_HIST 8           // uint [pass][256]
+#define HAAR_BIND_STATE 9          // haar_select_state
+#define HAAR_BIND_GROUPS 10        // uint [group] kept counts, then [group] exclusive offsets
+#define HAAR_BIND_LIGHT 11         // vec4 per coefficient: the coefficient where kept, else 0 (what relighting reads)
+#define HAAR_BIND_KEPT 12          // haar_kept header, then the kept indices ascending
+#define HAAR_RULE_LINEAR 0u        // = basis_select_rule
+#define HAAR_RULE_MAGNITUDE 1u
+#define HAAR_RULE_AREA 2u
+#define HAAR_RULE_TRANSPORT 3u
+#define HAAR_COMPACT_LIGHT 0u      // haar_compact.comp modes: light vector + per-group counts
+#define HAAR_COMPACT_SCAN 1u       // one workgroup: exclusive offsets of the groups, total into the kept header
+#define HAAR_COMPACT_WRITE 2u      // the kept indices at their offsets, ascending
+SHARED_STRUCT(haar_params) {
+    uint size;                     // R
+    uint n;                        // transform: side of the grid this dispatch starts from (R, R/T, ...)
+    uint tile;                     // transform: T of this dispatch (<= n)
+    uint from_image;               // transform: 1 = read HAAR_BIND_CUBE, 0 = HAAR_BIND_AVG_IN
+    uint tiles;                    // transform: tiles in all (6 (n/T)^2)
+    uint tiles_per_group;          // transform: max(1, 256 / T^2)
+    uint count;                    // coefficients, 6 R^2
+    uint rule;                     // score: HAAR_RULE_*
+    uint always_kept;              // score: positions below this in linear order are always kept (6)
+    uint pass;                     // hist, pick: 0 .. HAAR_GPU_PASSES - 1; compact: HAAR_COMPACT_*
+    uint groups;                   // compact: workgroups of HAAR_GPU_COMPACT_ITEMS
+    uint pad0;
+};
+SHARED_SIZE(haar_params, 48);
+// The search: the K-th largest key so far (prefix of the digits found), and how many keys still to take among
+// those that share the prefix. Initialised to (0, 0, K, K); after the last pass prefix = that key, need = 1.
+SHARED_STRUCT(haar_select_state) {
+    uint prefix_hi, prefix_lo;
+    uint need;
+    uint k;
+};
+SHARED_SIZE(haar_select_state, 16);
+SHARED_STRUCT(haar_kept) {
+    uint count;                    // K
+    uint pad0, pad1, pad2;
+};
+SHARED_SIZE(haar_kept, 16);
+
 // ---- section: compose (adding one pass's light to another's image) ----------------------------------------
 #define COMPOSE_LOCAL 8u           // 8 x 8 pixels per workgroup
 #define COMPOSE_BIND_A 0           // sampler2D RGBA32F: the image

@@ -1,7 +1,7 @@
 # One static library per module; includes point one way:
 #   core <- image, scene, sh, rt (plain C, no Vulkan); image + sh <- basis (spherical bases, plain C)
 #   core <- gpu (Vulkan, knows nothing of scenes or files)
-#   passes <- gpu + shaders + scene/image/sh/rt data
+#   passes <- gpu + shaders + scene/image/sh/rt/basis data
 #   app (CLI, render, bake, view: the only GLFW user) <- everything
 # Each module's sources are the files in its folder.
 function(bounce_module name)
@@ -28,7 +28,7 @@ bounce_module(rt DEPS bn_core bn_scene)
 target_include_directories(bn_rt PUBLIC ${CMAKE_SOURCE_DIR}/shaders) # rt structs live in shaders/shared.h
 bounce_module(prt DEPS bn_core bn_scene bn_sh bn_rt)
 bounce_module(gpu DEPS bn_core Vulkan::Vulkan)
-bounce_module(passes DEPS bn_gpu bn_shaders bn_scene bn_image bn_sh bn_rt bn_prt)
+bounce_module(passes DEPS bn_gpu bn_shaders bn_scene bn_image bn_sh bn_rt bn_prt bn_basis)
 target_include_directories(bn_passes INTERFACE ${CMAKE_SOURCE_DIR}/shaders)
 
 # Everything but the window: what tests and benchmarks link.
