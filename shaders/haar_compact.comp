@@ -2,7 +2,7 @@
 // key (haar_pick.comp's final prefix; keys are unique, so exactly K are). Three modes, one dispatch each:
 //   HAAR_COMPACT_LIGHT  the dense lighting vector (the coefficient where kept, else 0) and each group's kept count
 //   HAAR_COMPACT_SCAN   one workgroup: the groups' exclusive offsets in group order, K into the kept header
-//   HAAR_COMPACT_WRITE  every group writes its kept indices, ascending, from its offset
+//   HAAR_COMPACT_WRITE  every group writes its kept (index, value) terms, by index ascending, from its offset
 // No atomics: the list is the same run to run.
 #version 460
 #extension GL_GOOGLE_include_directive : require
@@ -14,7 +14,7 @@ layout(std430, set = 0, binding = HAAR_BIND_KEYS) readonly buffer key_buffer { u
 layout(std430, set = 0, binding = HAAR_BIND_STATE) readonly buffer state_buffer { haar_select_state state; };
 layout(std430, set = 0, binding = HAAR_BIND_GROUPS) buffer group_buffer { uint groups[]; };
 layout(std430, set = 0, binding = HAAR_BIND_LIGHT) writeonly buffer light_buffer { vec4 light[]; };
-layout(std430, set = 0, binding = HAAR_BIND_KEPT) writeonly buffer kept_buffer { haar_kept kept_head; uint kept[]; };
+layout(std430, set = 0, binding = HAAR_BIND_KEPT) writeonly buffer kept_buffer { haar_kept kept_head; haar_term kept[]; };
 layout(push_constant) uniform push_block { haar_params params; };
 
 shared uint flags[HAAR_GPU_COMPACT_ITEMS];
@@ -58,5 +58,8 @@ void main()
     if (mode != HAAR_COMPACT_WRITE) return;
     const uint base = groups[params.groups + gl_WorkGroupID.x];
     for (uint q = lid; q < HAAR_GPU_COMPACT_ITEMS; q += HAAR_GPU_LOCAL)
-        if (flags[q] != 0u) kept[base + offsets[q]] = first + q;
+        if (flags[q] != 0u) {
+            const vec3 c = coeffs[first + q].rgb;
+            kept[base + offsets[q]] = haar_term(first + q, c.r, c.g, c.b);
+        }
 }

@@ -455,14 +455,14 @@ SHARED_SIZE(rsm_list, 16);
 #define HAAR_BIND_STATE 9          // haar_select_state
 #define HAAR_BIND_GROUPS 10        // uint [group] kept counts, then [group] exclusive offsets
 #define HAAR_BIND_LIGHT 11         // vec4 per coefficient: the coefficient where kept, else 0 (what relighting reads)
-#define HAAR_BIND_KEPT 12          // haar_kept header, then the kept indices ascending
+#define HAAR_BIND_KEPT 12          // haar_kept header, then a haar_term per kept coefficient, by index ascending
 #define HAAR_RULE_LINEAR 0u        // = basis_select_rule
 #define HAAR_RULE_MAGNITUDE 1u
 #define HAAR_RULE_AREA 2u
 #define HAAR_RULE_TRANSPORT 3u
 #define HAAR_COMPACT_LIGHT 0u      // haar_compact.comp modes: light vector + per-group counts
 #define HAAR_COMPACT_SCAN 1u       // one workgroup: exclusive offsets of the groups, total into the kept header
-#define HAAR_COMPACT_WRITE 2u      // the kept indices at their offsets, ascending
+#define HAAR_COMPACT_WRITE 2u      // the kept (index, value) terms at their offsets, by index ascending
 SHARED_STRUCT(haar_params) {
     uint size;                     // R
     uint n;                        // transform: side of the grid this dispatch starts from (R, R/T, ...)
@@ -491,6 +491,13 @@ SHARED_STRUCT(haar_kept) {
     uint pad0, pad1, pad2;
 };
 SHARED_SIZE(haar_kept, 16);
+// One kept term of the compact list: the coefficient index i = (f R + y) R + x and its RGB value.
+SHARED_STRUCT(haar_term) {
+    uint index;
+    float r, g, b;
+};
+SHARED_SIZE(haar_term, 16);
+SHARED_OFFSET(haar_term, r, 4);
 
 // ---- section: compose (adding one pass's light to another's image) ----------------------------------------
 #define COMPOSE_LOCAL 8u           // 8 x 8 pixels per workgroup

@@ -159,12 +159,15 @@ static void check_selection(haar_lighting *l, const twin *t, basis_select_rule r
     unsigned char *in_gpu = bn_xcalloc(n, 1), *in_cpu = bn_xcalloc(n, 1);
     memcpy(cpu, t->cpu, 3 * (size_t)n * sizeof *cpu);
     BN_CHECK(basis_select(&l->basis, rule, k, w, cpu, 3, kept_cpu, label) == BN_OK);
-    bn_result r = haar_light_read_selection(&ctx, l, light, kept, &count);
+    double *values = bn_xcalloc(3 * (size_t)n, sizeof *values);
+    bn_result r = haar_light_read_selection(&ctx, l, light, kept, values, &count);
     CHECK(r == BN_OK && count == k, "%s: %u kept", label, count);
     if (r || count != k) goto out;
-    bool ascending = true, light_ok = true;
+    bool ascending = true, light_ok = true, values_ok = true;
     for (uint32_t q = 0; q < k; q++) {
         if (q && kept[q] <= kept[q - 1]) ascending = false;
+        for (int ch = 0; ch < 3; ch++)
+            if (kept[q] >= n || values[3 * q + ch] != t->gpu[3 * (size_t)kept[q] + ch]) values_ok = false;
         if (kept[q] < n) in_gpu[kept[q]] = 1;
     }
     for (uint32_t q = 0; q < k; q++) in_cpu[kept_cpu[q]] = 1;
@@ -173,6 +176,7 @@ static void check_selection(haar_lighting *l, const twin *t, basis_select_rule r
             if (light[3 * i + ch] != (in_gpu[i] ? t->gpu[3 * i + ch] : 0.0)) light_ok = false;
     CHECK(ascending, "%s: the kept list is ascending", label);
     CHECK(light_ok, "%s: the lighting vector is the coefficient where kept, 0 elsewhere", label);
+    CHECK(values_ok, "%s: the compact list holds each kept coefficient's value", label);
     for (uint32_t p = 0; p < l->basis.always_kept; p++) CHECK(in_gpu[l->basis.linear_order[p]], "%s: face average kept", label);
     // eps per coefficient (the bound at the top of this file); the swaps' scores and the threshold gap.
     double lo_gpu_only = INFINITY, hi_cpu_only = -INFINITY, tau = INFINITY, tau_out = -INFINITY;
@@ -197,7 +201,7 @@ static void check_selection(haar_lighting *l, const twin *t, basis_select_rule r
     }
     st->swapped += swapped;
 out:
-    free(light), free(cpu), free(kept), free(kept_cpu), free(in_gpu), free(in_cpu);
+    free(light), free(values), free(cpu), free(kept), free(kept_cpu), free(in_gpu), free(in_cpu);
 }
 
 static bool run(haar_lighting *l, const gpu_image *latlong, const gpu_image *cube, basis_select_rule rule, uint32_t k,
@@ -384,8 +388,8 @@ static void test_deterministic(void)
     const uint32_t n = l.coeff_count, k = n / 50;
     double *a = bn_xcalloc(3 * (size_t)n, sizeof *a), *b = bn_xcalloc(3 * (size_t)n, sizeof *b);
     uint32_t *ka = bn_xcalloc(n, sizeof *ka), *kb = bn_xcalloc(n, sizeof *kb), ca = 0, cb = 0;
-    if (run(&l, NULL, &img, BASIS_SELECT_MAGNITUDE, k, NULL)) haar_light_read_selection(&ctx, &l, a, ka, &ca);
-    if (run(&l, NULL, &img, BASIS_SELECT_MAGNITUDE, k, NULL)) haar_light_read_selection(&ctx, &l, b, kb, &cb);
+    if (run(&l, NULL, &img, BASIS_SELECT_MAGNITUDE, k, NULL)) haar_light_read_selection(&ctx, &l, a, ka, NULL, &ca);
+    if (run(&l, NULL, &img, BASIS_SELECT_MAGNITUDE, k, NULL)) haar_light_read_selection(&ctx, &l, b, kb, NULL, &cb);
     CHECK(ca == k && cb == k && !memcmp(ka, kb, k * sizeof *ka) && !memcmp(a, b, 3 * (size_t)n * sizeof *a),
           "two runs gave different selections");
     free(a), free(b), free(ka), free(kb);

@@ -112,7 +112,7 @@ bn_result haar_lighting_create(gpu_context *ctx, const haar_lighting_desc *desc,
         (r = storage(ctx, desc->name, "state", sizeof(haar_select_state), &l->state)) ||
         (r = storage(ctx, desc->name, "groups", 2ull * l->compact_groups * 4, &l->groups)) ||
         (r = storage(ctx, desc->name, "light", n * v4, &l->light)) ||
-        (r = storage(ctx, desc->name, "kept", sizeof(haar_kept) + n * 4ull, &l->kept)))
+        (r = storage(ctx, desc->name, "kept", sizeof(haar_kept) + n * sizeof(haar_term), &l->kept)))
         goto out;
     // The weights stay 0 until set (the transport rule refuses to run before), but are defined for the validation.
     float *zero = bn_try_alloc(n, sizeof *zero, desc->name);
@@ -288,24 +288,31 @@ bn_result haar_light_read_coeffs(gpu_context *ctx, const haar_lighting *l, const
     return r;
 }
 
-bn_result haar_light_read_selection(gpu_context *ctx, const haar_lighting *l, double *light, uint32_t *kept, uint32_t *count)
+bn_result haar_light_read_selection(gpu_context *ctx, const haar_lighting *l, double *light, uint32_t *kept,
+                                    double *kept_values, uint32_t *count)
 {
     const uint32_t n = l->coeff_count;
     float *v = bn_try_alloc(n, 16, "haar selection");
-    uint32_t *k = bn_try_alloc(n + 4, 4, "haar selection");
-    bn_result r = v && k ? BN_OK : BN_EFAIL;
+    haar_term *t = bn_try_alloc(n + 1, sizeof *t, "haar selection"); // the header is one term's size
+    bn_result r = v && t ? BN_OK : BN_EFAIL;
+    _Static_assert(sizeof(haar_kept) == sizeof(haar_term), "header and terms share the list's stride");
     if (!r) r = gpu_buffer_readback(ctx, &l->light, 0, v, n * 16ull);
-    if (!r) r = gpu_buffer_readback(ctx, &l->kept, 0, k, (n + 4) * 4ull);
-    if (!r && (!unpack(v, n, light) || k[0] > n)) {
+    if (!r) r = gpu_buffer_readback(ctx, &l->kept, 0, t, (n + 1) * sizeof *t);
+    const uint32_t k = r ? 0 : ((const haar_kept *)t)->count;
+    if (!r && (!unpack(v, n, light) || k > n)) {
         log_error("haar selection: the lighting vector is not finite (non-finite texels in the map)");
         r = BN_EINPUT;
     }
     if (!r) {
-        *count = k[0];
-        memcpy(kept, k + 4, k[0] * sizeof *kept);
+        *count = k;
+        for (uint32_t q = 0; q < k; q++) {
+            kept[q] = t[1 + q].index;
+            if (kept_values)
+                kept_values[3 * q] = t[1 + q].r, kept_values[3 * q + 1] = t[1 + q].g, kept_values[3 * q + 2] = t[1 + q].b;
+        }
     }
     free(v);
-    free(k);
+    free(t);
     return r;
 }
 

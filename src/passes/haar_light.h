@@ -14,7 +14,8 @@
 // Outputs (what the relighting pass reads), both device-local storage buffers of the haar_lighting:
 //   light  vec4 per coefficient index i = (f R + y) R + x (the Mallat layout of basis/haar.h): rgb = the
 //          coefficient where kept, 0 elsewhere; w = 0.
-//   kept   a haar_kept header (count = K) then the K kept indices in ascending order.
+//   kept   the compact list: a haar_kept header (count = K), then K haar_term (index, RGB value), by index
+//          ascending (what a relighting pass that walks the kept terms reads).
 #pragma once
 #include "basis/basis.h"
 #include "gpu/gpu.h"
@@ -83,11 +84,12 @@ bn_result haar_light_record_select(const gpu_context *ctx, VkCommandBuffer cmd, 
                                    basis_select_rule rule, uint32_t k, const char *what);
 
 // Read-backs (after the submission completed), in double for comparison with the C twin: coeffs and light as
-// 3 x coeff_count interleaved RGB (basis.h's layout), kept as up to coeff_count indices (*count = K). A non-finite
+// 3 x coeff_count interleaved RGB (basis.h's layout); the compact list as up to coeff_count indices in `kept` and,
+// when kept_values is not NULL, 3 values per kept term (*count = K). A non-finite
 // coefficient means the map had non-finite texels: one error line naming `what`, BN_EINPUT.
 bn_result haar_light_read_coeffs(gpu_context *ctx, const haar_lighting *l, const char *what, double *coeffs);
 bn_result haar_light_read_selection(gpu_context *ctx, const haar_lighting *l, double *light, uint32_t *kept,
-                                    uint32_t *count);
+                                    double *kept_values, uint32_t *count);
 
 typedef struct haar_light_timing {
     double wall_ms;                               // submit to fence
