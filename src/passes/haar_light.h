@@ -30,7 +30,7 @@ enum { HAAR_GPU_SCOPES(X_ENUM) HAAR_GPU_SCOPE_COUNT };
 #undef X_ENUM
 extern const char *const haar_gpu_scope_names[HAAR_GPU_SCOPE_COUNT];
 
-#define HAAR_GPU_DEFAULT_TILE 16u // measured in bench suite haar (docs/wavelets.md)
+#define HAAR_GPU_DEFAULT_TILE 32u // the fastest transform on lavapipe (bench suite haar, docs/wavelets.md)
 
 // The pipelines, the lat-long -> cube converter, a sampler and the timer (HAAR_GPU_SCOPES).
 typedef struct haar_light_pass {
