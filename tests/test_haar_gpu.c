@@ -437,6 +437,21 @@ static void test_bad_input(void)
     w[3] = 1e300; // finite in double, not in float
     CHECK(haar_lighting_set_weights(&ctx, &l, w, "weights") == BN_EINPUT && log_error_count() - before == 3);
     free(w);
+    // A map with a non-finite texel: the transform read back is refused with one line.
+    cubemap c;
+    BN_CHECK(cubemap_alloc(&c, 8, "nan cube") == BN_OK);
+    cubemap_at(&c, CUBE_NEG_Z, 3, 4)[1] = NAN;
+    gpu_image img;
+    BN_CHECK(sh_gpu_upload_cube(&ctx, &c, "test.nan", &img) == BN_OK);
+    double *coeffs = bn_xcalloc(3 * (size_t)n, sizeof *coeffs);
+    if (run(&l, NULL, &img, BASIS_SELECT_MAGNITUDE, 6, NULL)) {
+        before = log_error_count();
+        CHECK(haar_light_read_coeffs(&ctx, &l, "nan map", coeffs) == BN_EINPUT && log_error_count() - before == 1,
+              "a non-finite map refused with one line");
+    }
+    free(coeffs);
+    gpu_image_destroy(&ctx, &img);
+    cubemap_free(&c);
     haar_lighting_destroy(&ctx, &l);
 }
 

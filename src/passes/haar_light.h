@@ -11,7 +11,7 @@
 // find the K-th largest key exactly, and everything at or above it is kept: the K best scores, ties to the coarser
 // term, as basis_select does. No float atomics anywhere: the outputs are the same run to run.
 //
-// Outputs (what the relighting pass reads), both device-local storage buffers of the haar_lighting:
+// Outputs (what a relighting pass will read; none exists yet), both device-local storage buffers of the haar_lighting:
 //   light  vec4 per coefficient index i = (f R + y) R + x (the Mallat layout of basis/haar.h): rgb = the
 //          coefficient where kept, 0 elsewhere; w = 0.
 //   kept   the compact list: a haar_kept header (count = K), then K haar_term (index, RGB value), by index
