@@ -5,10 +5,12 @@
 #include <sys/stat.h>
 
 #include "app/app.h"
+#include "app/cmd_bake_shard.h"
 #include "app/commands.h"
 #include "core/json.h"
 #include "core/util.h"
 #include "passes/prt_bake.h"
+#include "prt/prt_part.h"
 
 static const char *const transport_choices[] = {"unshadowed", "shadowed", "interreflected", "glossy", NULL};
 
@@ -18,14 +20,16 @@ static const char bake_details[] =
     "(header with the scene's content hash and every setting, CRC-32 checksums). Without --out the cache goes to the\n"
     "cache folder ($BOUNCE_CACHE_DIR, else $XDG_CACHE_HOME/bounce, else ~/.cache/bounce; then prt/), where render and\n"
     "view look for it; an up-to-date cache there is kept unless --force. An existing --out FILE is replaced only with\n"
-    "--force. A render of a lower order uses the first coefficients of a higher-order cache.";
+    "--force. A render of a lower order uses the first coefficients of a higher-order cache.\n"
+    "--shard i/n bakes part i of n of the vertices into a part file; --merge PART... joins a complete set into the cache\n"
+    "the one-machine bake writes, byte for byte (with bounces: one round per pass, --previous; docs/scale.md).";
 
 int cmd_bake(int argc, char **argv)
 {
     static long order, bounces, rays, max_vertices, seed;
     static int transport;
-    static const char *max_edge, *out;
-    static bool compact, json, bounces_set;
+    static const char *max_edge, *out, *shard, *previous;
+    static bool compact, json, bounces_set, merge;
     static const cli_option opts[] = {
         {"order", "L", "SH order: L bands, L^2 coefficients (default 3; 1..10 diffuse, 1..5 glossy)", OPT_INT, &order, 1, PRT_MAX_ORDER},
         {"transport", "T", "unshadowed, shadowed (default), interreflected or glossy", OPT_CHOICE, &transport, 0, 0, transport_choices},
@@ -38,17 +42,32 @@ int cmd_bake(int argc, char **argv)
         {"seed", "N", "seed of the jitter (default 1)", OPT_INT, &seed, 0, 4294967295.0},
         {"compact", NULL, "store the transport as half floats", OPT_FLAG, &compact},
         {"out", "FILE", "cache file to write (default: the cache folder)", OPT_STRING, &out},
+        {"shard", "i/n|auto", "bake part i of n (from 0) of the vertices into the part file --out (auto: from Slurm, Kubernetes or "
+                              "GNU parallel; docs/scale.md)", OPT_STRING, &shard},
+        {"previous", "ROUND", "with --shard and bounces: the merged previous round (pass b-1) this round's pass gathers from",
+         OPT_STRING, &previous},
+        {"merge", NULL, "join the part files given instead of SCENE into the cache --out (or the round file of an earlier pass)",
+         OPT_FLAG, &merge},
         {"json", NULL, "print the summary as one JSON object", OPT_FLAG, &json},
         {NULL},
     };
     static const cli_command c = {.name = "bake", .usage = "SCENE", .summary = "precompute the PRT transport of a scene into a cache",
-                                  .details = bake_details, .options = opts, .min_positional = 1, .max_positional = 1};
+                                  .details = bake_details, .options = opts, .min_positional = 1, .max_positional = 4096};
     order = PRT_DEFAULT_ORDER, transport = PRT_SHADOWED, bounces = 0, rays = PRT_DEFAULT_RAYS, max_vertices = 0, seed = 1;
-    max_edge = out = NULL;
-    compact = json = bounces_set = false;
-    const char *pos[1];
+    max_edge = out = shard = previous = NULL;
+    compact = json = bounces_set = merge = false;
+    static const char *pos[4096];
     int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
+    if (merge) return bake_merge_main(opts, pos, npos, out, json);
+    if (npos > 1) {
+        log_error("bake: one SCENE, %d given (--merge joins part files)", npos);
+        return EXIT_USAGE;
+    }
+    if (previous && !shard) {
+        log_error("bake: --previous applies to --shard only");
+        return EXIT_USAGE;
+    }
 
     prt_settings s;
     prt_settings_default(&s, (prt_transport)transport);
@@ -62,6 +81,7 @@ int cmd_bake(int argc, char **argv)
     }
     // The input first, then everything that can refuse the bake (the subdivision's budget, the output: an input,
     // existing, or a folder that takes no file), all before the GPU starts and the bake runs.
+    if (shard) return bake_shard_main(pos[0], &s, shard, previous, out, json);
     bn_result r = prt_settings_check(&s, "bake");
     if (r) return exit_code(r);
     scene sc;
@@ -100,6 +120,7 @@ int cmd_bake(int argc, char **argv)
     prt_data d;
     prt_bake_stats st;
     bool baked = !(r = prt_bake_scene(&ctx, &sc, &s, NULL, &d, &st));
+    if (baked && prt_reproducible()) d.bake_s = 0; // SOURCE_DATE_EPOCH: the same bytes every run (docs/scale.md)
     // The default location is bounce's own folder: a stale or corrupt file there is replaced.
     if (baked) r = prt_cache_write(path, &d, g_cli.force || !out);
     if (!r) {

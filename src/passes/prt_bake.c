@@ -131,7 +131,9 @@ static bn_result make_pipeline(gpu_context *ctx, const prt_settings *s, uint32_t
 }
 
 // The inputs (BVH, vertex records, indices, the SH recurrence table) and the transport buffers, on the device.
-static bn_result bake_upload(gpu_context *ctx, const prt_mesh *m, const prt_settings *s, const rt_bvh *bvh, bake_gpu *g)
+// previous[i] (may be NULL): the initial contents of transport buffer i (a single gather pass of a shard).
+static bn_result bake_upload(gpu_context *ctx, const prt_mesh *m, const prt_settings *s, const rt_bvh *bvh, const float *const previous[2],
+                             bake_gpu *g)
 {
     prt_bake_vertex *verts = bn_try_alloc(m->vertex_count, sizeof *verts, "PRT bake vertices");
     if (!verts) return BN_EFAIL;
@@ -154,8 +156,8 @@ static bn_result bake_upload(gpu_context *ctx, const prt_mesh *m, const prt_sett
     if (!r) r = make_buffer(ctx, "prt.vertices", (uint64_t)m->vertex_count * sizeof *verts, &g->verts, verts);
     if (!r) r = make_buffer(ctx, "prt.indices", (uint64_t)m->index_count * 4, &g->indices, m->indices);
     if (!r) r = make_buffer(ctx, "prt.sh_table", sizeof table, &g->sh, table);
-    if (!r) r = make_buffer(ctx, "prt.transport_a", tbytes, &g->t[0], NULL);
-    if (!r && s->bounces > 0) r = make_buffer(ctx, "prt.transport_b", tbytes, &g->t[1], NULL);
+    if (!r) r = make_buffer(ctx, "prt.transport_a", tbytes, &g->t[0], previous[0]);
+    if (!r && s->bounces > 0) r = make_buffer(ctx, "prt.transport_b", tbytes, &g->t[1], previous[1]);
     if (!r && s->transport == PRT_GLOSSY) r = make_buffer(ctx, "prt.transport_glossy", gbytes, &g->glossy, NULL);
     free(verts);
     return r;
@@ -188,20 +190,20 @@ static uint32_t bake_descriptors(const bake_gpu *g, const pass_desc *pd, uint32_
     return n;
 }
 
-// One pass over every vertex, in batches sized so that a submission takes about PRT_BAKE_TARGET_SUBMIT_S.
+// One pass over vertices [v0, v1), in batches sized so that a submission takes about PRT_BAKE_TARGET_SUBMIT_S.
 static bn_result bake_pass(gpu_context *ctx, const bake_gpu *g, const pass_desc *pd, const gpu_pipeline *p, prt_bake_push push,
-                           uint32_t vertex_count, uint64_t max_batch, const prt_bake_desc *desc, prt_bake_stats *st,
+                           uint32_t v0, uint32_t v1, uint64_t max_batch, const prt_bake_desc *desc, prt_bake_stats *st,
                            progress *prog, uint64_t *done_units)
 {
     double vertex_s = 0; // measured seconds per vertex of this pass
     uint32_t batch = desc->batch_vertices ? desc->batch_vertices : 64;
-    for (uint32_t first_v = 0; first_v < vertex_count;) {
+    for (uint32_t first_v = v0; first_v < v1;) {
         if (!desc->batch_vertices && vertex_s > 0) {
             double want = PRT_BAKE_TARGET_SUBMIT_S / vertex_s;
             batch = want > (double)max_batch ? (uint32_t)max_batch : want < 64 ? 64 : (uint32_t)want / 64 * 64;
         }
         if (batch > max_batch) batch = (uint32_t)max_batch;
-        uint32_t count = vertex_count - first_v < batch ? vertex_count - first_v : batch;
+        uint32_t count = v1 - first_v < batch ? v1 - first_v : batch;
         gpu_descriptor d[16];
         uint32_t n = bake_descriptors(g, pd, first_v, count, d);
         push.first_vertex = first_v;
@@ -257,6 +259,29 @@ static bn_result check_bvh(gpu_context *ctx, const rt_bvh *bvh, uint32_t tri_cou
     return BN_EINPUT;
 }
 
+// The vertices and passes a bake runs (prt_bake_desc: all of them, or a shard's range and pass).
+typedef struct bake_plan {
+    uint32_t v0, v1;           // vertex range
+    int p0, p1;                // passes p0 .. p1
+    const float *init[2];      // initial contents of t[0], t[1]
+} bake_plan;
+
+static bn_result bake_plan_make(const prt_mesh *m, const prt_settings *s, const prt_bake_desc *desc, bake_plan *pl)
+{
+    *pl = (bake_plan){.v0 = desc->range_first, .v1 = desc->range_end, .p0 = 0, .p1 = s->bounces};
+    if (!pl->v0 && !pl->v1) pl->v1 = m->vertex_count;
+    if (desc->single_pass) pl->p0 = pl->p1 = desc->pass;
+    bool partial = pl->v0 > 0 || pl->v1 < m->vertex_count;
+    if (pl->v0 > pl->v1 || pl->v1 > m->vertex_count || pl->p0 < 0 || pl->p1 > s->bounces || (partial && pl->p0 != pl->p1) ||
+        (pl->p0 > 0 && !desc->previous)) {
+        log_error("prt bake: vertices %u..%u, passes %d..%d of a %u-vertex bake with %d bounces cannot be baked on their own", pl->v0,
+                  pl->v1, pl->p0, pl->p1, m->vertex_count, s->bounces);
+        return BN_EINPUT;
+    }
+    if (pl->p0 > 0) pl->init[(pl->p0 - 1) % 2] = desc->previous;
+    return BN_OK;
+}
+
 bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats)
 {
     prt_bake_desc dflt = {0};
@@ -273,6 +298,8 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
     chunk = chunk / 64 * 64; // chunk offsets stay aligned (minStorageBufferOffsetAlignment <= 256 = 64 floats * 4)
     g.chunk = chunk = chunk < 64 ? 64 : chunk;
     if ((r = check_fits(ctx, m, s, chunk))) return r;
+    bake_plan pl;
+    if ((r = bake_plan_make(m, s, desc, &pl))) return r;
     if (!ctx->shader_float64) {
         log_error("prt bake: the device %s has no shaderFloat64, which the watertight ray test needs (shaders/rt_ray.glsl)",
                   ctx->props.deviceName);
@@ -290,7 +317,7 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
         return r;
     st.bvh_s = time_now_s() - t0;
     bool glossy = s->transport == PRT_GLOSSY;
-    if ((r = check_bvh(ctx, &bvh, m->index_count / 3)) || (r = bake_upload(ctx, m, s, &bvh, &g))) goto done;
+    if ((r = check_bvh(ctx, &bvh, m->index_count / 3)) || (r = bake_upload(ctx, m, s, &bvh, pl.init, &g))) goto done;
     st.device_bytes = g.nodes.size + g.tris.size + g.verts.size + g.indices.size + g.sh.size + g.t[0].size + g.t[1].size + g.glossy.size;
 
     // The passes: direct (into t[0]), then gathers alternating t[0] -> t[1] -> t[0] ...; glossy in the last one.
@@ -303,7 +330,7 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
     double tp = time_now_s();
     uint32_t local = 1;
     r = subgroup_size(ctx, &local);
-    for (int i = 0; i < pass_count && !r; i++) {
+    for (int i = pl.p0; i <= pl.p1 && !r; i++) {
         gpu_pipeline *p = &pipes[passes[i].glossy][passes[i].trace];
         if (!p->pipeline) r = make_pipeline(ctx, s, ch, passes[i].trace, passes[i].glossy, local, p);
     }
@@ -319,22 +346,25 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
     if (glossy && range / ((uint64_t)nd * nk * 4) < max_batch) max_batch = range / ((uint64_t)nd * nk * 4) / 64 * 64;
     if (max_batch < 64) max_batch = 64;
     char what[160];
-    snprintf(what, sizeof what, "prt bake %s order %d, %u vertices x %u rays%s", prt_transport_name(s->transport), s->order,
-             m->vertex_count, s->rays, s->bounces ? " per pass" : "");
+    uint32_t nv = pl.v1 - pl.v0;
+    snprintf(what, sizeof what, "prt bake %s order %d, %u vertices x %u rays%s", prt_transport_name(s->transport), s->order, nv, s->rays,
+             pl.p1 > pl.p0 ? " per pass" : "");
     progress prog;
-    if (!r && !desc->quiet) progress_begin(&prog, what, (uint64_t)pass_count * m->vertex_count);
+    if (!r && !desc->quiet) progress_begin(&prog, what, (uint64_t)(pl.p1 - pl.p0 + 1) * nv);
     double t_passes = time_now_s();
     uint64_t done_units = 0;
-    for (int i = 0; i < pass_count && !r; i++) {
+    for (int i = pl.p0; i <= pl.p1 && !r; i++) {
         const pass_desc *pd = &passes[i];
-        r = bake_pass(ctx, &g, pd, &pipes[pd->glossy][pd->trace], push, m->vertex_count, max_batch, desc, &st, &prog, &done_units);
-        if (pd->trace != PRT_TRACE_NONE) st.rays += (uint64_t)m->vertex_count * s->rays;
+        r = bake_pass(ctx, &g, pd, &pipes[pd->glossy][pd->trace], push, pl.v0, pl.v1, max_batch, desc, &st, &prog, &done_units);
+        if (pd->trace != PRT_TRACE_NONE) st.rays += (uint64_t)nv * s->rays;
         st.passes++;
     }
     st.passes_s = time_now_s() - t_passes;
     if (!desc->quiet && st.passes) progress_end(&prog);
-    if (!r) r = gpu_buffer_readback(ctx, passes[pass_count - 1].out, 0, out->diffuse, (uint64_t)m->vertex_count * nd * 4);
-    if (!r && glossy) r = gpu_buffer_readback(ctx, &g.glossy, 0, out->glossy, (uint64_t)m->vertex_count * nd * nk * 4);
+    uint64_t o = (uint64_t)pl.v0 * nd;
+    if (!r && nv) r = gpu_buffer_readback(ctx, passes[pl.p1].out, o * 4, out->diffuse + o, (uint64_t)nv * nd * 4);
+    if (!r && nv && glossy && pl.p1 == s->bounces)
+        r = gpu_buffer_readback(ctx, &g.glossy, o * nk * 4, out->glossy + o * nk, (uint64_t)nv * nd * nk * 4);
     for (int a = 0; a < 2; a++)
         for (int b = 0; b < 3; b++) gpu_pipeline_destroy(ctx, &pipes[a][b]);
 done:

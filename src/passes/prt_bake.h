@@ -15,6 +15,16 @@ typedef struct prt_bake_desc {
     bool quiet;                  // no progress line
     uint32_t batch_vertices;     // 0 = adaptive; otherwise every dispatch takes this many (tests: exercise splitting)
     uint32_t chunk_vertices;     // 0 = as many as one binding of maxStorageBufferRange holds; tests force small chunks
+    // Shards (src/prt/prt_part.c, docs/scale.md): only vertices [range_first, range_end) are baked (both 0: all of
+    // them); out->diffuse and out->glossy keep zeros elsewhere. Every vertex's direction and result depend only on its
+    // index, so a range's values are bit-identical to the same vertices of a whole bake on the same device. A gather
+    // pass needs the previous pass of every vertex, so a range of a transport with bounces runs one pass only:
+    // single_pass with `pass` (0: the direct pass, b >= 1: gather b, glossy matrices in pass B) and, for b >= 1,
+    // `previous`, the result of pass b - 1 for every vertex ([vertex][k][channel], channels 3).
+    uint32_t range_first, range_end;
+    bool single_pass;
+    int pass;
+    const float *previous;
 } prt_bake_desc;
 
 typedef struct prt_bake_stats {
