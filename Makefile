@@ -11,7 +11,7 @@
 #   runs every fuzz target for CI_FUZZ_SECONDS (default 45) after the suite.
 
 PACKAGES := cmake ninja-build pkg-config gcc g++ libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers \
-            glslang-tools libglfw3-dev libtinygltf-dev libopenexr-dev libstb-dev zlib1g-dev xvfb xauth git python3
+            glslang-tools libglfw3-dev libtinygltf-dev libopenexr-dev libstb-dev zlib1g-dev xvfb xauth git python3 parallel
 
 ifeq ($(CI),1)
 BUILD ?= build-ci

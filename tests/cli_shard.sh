@@ -1,0 +1,102 @@
+#!/usr/bin/env bash
+# Sharded bakes (docs/scale.md): 4 shards through GNU parallel and through the batch engines' environment variables
+# (Slurm's, Kubernetes' set by hand), merged, equal byte for byte to the one-machine bake; interreflection in rounds;
+# every refusal (damaged, missing, duplicated or mismatched parts, bad --shard, options that do not apply) is one
+# error line and exit code 2. Order 2, 16 rays and the unsubdivided built-in scene keep each bake about a second.
+source "$(dirname "$0")/cli.sh" "$@"
+S="prt-object --order 2 --rays 16 --max-edge 0"
+export SOURCE_DATE_EPOCH=1 # the informative bake time is left out: whole files compare (docs/scale.md)
+
+expect "one-machine bake" 0 "$B" bake $S --out "$T/full.prt"
+
+# GNU parallel: the index from PARALLEL_SEQ (1-based), the count from BOUNCE_SHARD_COUNT, as in docs/scale/parallel.sh.
+check "GNU parallel is installed (make deps)" "parallel --version 2>/dev/null | grep -q 'GNU parallel'"
+# Without SOURCE_DATE_EPOCH here: the merged cache then carries the parts' summed bake time, and everything else
+# (header fields before and after it, device string, both sections) must still be equal.
+(unset SOURCE_DATE_EPOCH; BOUNCE_SHARD_COUNT=4 parallel --will-cite -j 2 "$B" bake $S --shard auto --out "$T/par-{#}.prt" ::: a b c d \
+    >"$T/par.out" 2>"$T/par.err")
+check "4 shards through GNU parallel" "[ $? = 0 ]"
+for i in 0 1 2 3; do
+    grep -q "shard       $i of 4" "$T/par.out"; check "PARALLEL_SEQ gave shard $i of 4" "[ $? = 0 ]"
+done
+(unset SOURCE_DATE_EPOCH; "$B" bake --merge "$T"/par-*.prt --out "$T/par.prt" >"$T/out" 2>"$T/err")
+check "merge the GNU parallel parts" "[ $? = 0 ]"
+# Cache header (src/prt/prt_cache.c): bake_s is bytes 112..119, header_crc 220..223 (it covers bake_s).
+check "merged = one-machine bake except bake_s and the header CRC" \
+    "cmp -s -n 112 '$T/par.prt' '$T/full.prt' && cmp -s -i 120 -n 100 '$T/par.prt' '$T/full.prt' && cmp -s -i 224 '$T/par.prt' '$T/full.prt'"
+check "the merged bake time is the parts' (not zero)" "! cmp -s -i 112 -n 8 '$T/par.prt' '$T/full.prt'"
+
+# Slurm job array by hand (sbatch --array=0-3 sets these; docs/scale/slurm.sbatch).
+for i in 0 1 2 3; do
+    SLURM_ARRAY_TASK_ID=$((i + 10)) SLURM_ARRAY_TASK_MIN=10 SLURM_ARRAY_TASK_MAX=13 SLURM_ARRAY_TASK_COUNT=4 \
+        expect "Slurm task $((i + 10)) of 10-13" 0 "$B" bake $S --shard auto --out "$T/slurm-$i.prt"
+    grep -q "shard       $i of 4" "$T/out"; check "Slurm task $((i + 10)) is shard $i" "[ $? = 0 ]"
+done
+expect "merge the Slurm parts" 0 "$B" bake --merge "$T"/slurm-3.prt "$T"/slurm-1.prt "$T"/slurm-0.prt "$T"/slurm-2.prt --out "$T/slurm.prt"
+check "merged = one-machine bake, the whole file" "cmp '$T/slurm.prt' '$T/full.prt'"
+expect "render uses the merged cache" 0 "$B" render prt-object --method prt --order 2 --rays 16 --max-edge 0 --size 32x18 \
+    --cache "$T/slurm.prt" --out "$T/m.exr"
+grep -q "baking" "$T/err"; check "no bake for the merged cache" "[ $? != 0 ]"
+
+# Interreflection in B + 1 rounds: round b's shards gather from the merged round b - 1 (Kubernetes' index by hand).
+I="$S --transport interreflected --bounces 1"
+expect "one-machine interreflected bake" 0 "$B" bake $I --out "$T/ifull.prt"
+for i in 0 1; do
+    JOB_COMPLETION_INDEX=$i BOUNCE_SHARD_COUNT=2 expect "round 0, Kubernetes index $i" 0 "$B" bake $I --shard auto --out "$T/r0-$i.prt"
+done
+expect "merge round 0" 0 "$B" bake --merge "$T"/r0-*.prt --out "$T/round0.prt"
+grep -q "round file" "$T/out"; check "round 0 merges into a round file" "[ $? = 0 ]"
+for i in 0 1; do
+    expect "round 1, shard $i" 0 "$B" bake $I --shard $i/2 --previous "$T/round0.prt" --out "$T/r1-$i.prt"
+done
+expect "merge round 1" 0 "$B" bake --merge "$T"/r1-*.prt --out "$T/iparts.prt"
+check "interreflected merged = one-machine bake, the whole file" "cmp '$T/iparts.prt' '$T/ifull.prt'"
+
+# Refusals of --shard (before any bake).
+expect_one_error "shard index = count" "$B" bake $S --shard 4/4 --out "$T/x.prt"
+expect_one_error "shard count 0" "$B" bake $S --shard 0/0 --out "$T/x.prt"
+expect_one_error "shard not i/n" "$B" bake $S --shard 1 --out "$T/x.prt"
+expect_one_error "shard without --out" "$B" bake $S --shard 0/4
+expect_one_error "auto without variables" env -u SLURM_ARRAY_TASK_ID -u JOB_COMPLETION_INDEX -u PARALLEL_SEQ "$B" bake $S --shard auto --out "$T/x.prt"
+grep -q "no shard index in the environment" "$T/err"; check "auto without variables says which it reads" "[ $? = 0 ]"
+JOB_COMPLETION_INDEX=1 expect_one_error "Kubernetes index without a count" env -u BOUNCE_SHARD_COUNT "$B" bake $S --shard auto --out "$T/x.prt"
+SLURM_ARRAY_TASK_ID=2 SLURM_ARRAY_TASK_MIN=0 SLURM_ARRAY_TASK_MAX=6 SLURM_ARRAY_TASK_COUNT=4 \
+    expect_one_error "Slurm array with a step" "$B" bake $S --shard auto --out "$T/x.prt"
+PARALLEL_SEQ=5 expect_one_error "PARALLEL_SEQ past the count" "$B" bake $S --shard auto/4 --out "$T/x.prt"
+expect_one_error "--previous on a bake without bounces" "$B" bake $S --shard 0/2 --previous "$T/round0.prt" --out "$T/x.prt"
+expect_one_error "--previous is a part, not a merged round" "$B" bake $I --shard 0/2 --previous "$T/r0-0.prt" --out "$T/x.prt"
+expect_one_error "--previous without --shard" "$B" bake $I --previous "$T/round0.prt" --out "$T/x.prt"
+
+# Refusals of --merge.
+P="$T/slurm-0.prt $T/slurm-1.prt $T/slurm-2.prt $T/slurm-3.prt"
+expect_one_error "missing part" "$B" bake --merge "$T/slurm-0.prt" "$T/slurm-1.prt" "$T/slurm-3.prt" --out "$T/x.prt"
+grep -q "part 2 of 4 is missing" "$T/err"; check "the missing part is named" "[ $? = 0 ]"
+expect_one_error "duplicated part" "$B" bake --merge $P "$T/par-2.prt" --out "$T/x.prt"
+grep -q "are both part 1 of 4" "$T/err"; check "the duplicate is named" "[ $? = 0 ]"
+expect_one_error "the same file twice" "$B" bake --merge $P "$T/slurm-3.prt" --out "$T/x.prt"
+cp "$T/slurm-2.prt" "$T/flip.prt"
+printf '\x01' | dd of="$T/flip.prt" bs=1 seek=300 conv=notrunc status=none
+expect_one_error "damaged part (one byte)" "$B" bake --merge "$T/slurm-0.prt" "$T/slurm-1.prt" "$T/flip.prt" "$T/slurm-3.prt" --out "$T/x.prt"
+grep -q "damaged part (data checksum mismatch)" "$T/err"; check "the damage is named" "[ $? = 0 ]"
+head -c 1000 "$T/slurm-0.prt" >"$T/short.prt"
+expect_one_error "truncated part" "$B" bake --merge "$T/short.prt" "$T/slurm-1.prt" "$T/slurm-2.prt" "$T/slurm-3.prt" --out "$T/x.prt"
+expect_one_error "a cache is not a part" "$B" bake --merge "$T/full.prt" --out "$T/x.prt"
+expect_one_error "no such part" "$B" bake --merge "$T/nothing.prt" --out "$T/x.prt"
+expect "shard 0 of 2" 0 "$B" bake $S --shard 0/2 --out "$T/half.prt"
+expect_one_error "parts of different counts" "$B" bake --merge "$T/half.prt" "$T/slurm-1.prt" "$T/slurm-2.prt" "$T/slurm-3.prt" --out "$T/x.prt"
+grep -q "different shard counts" "$T/err"; check "different counts are named" "[ $? = 0 ]"
+expect "a shard with other settings" 0 "$B" bake $S --seed 2 --shard 1/4 --out "$T/seed2.prt"
+expect_one_error "parts of different settings" "$B" bake --merge "$T/slurm-0.prt" "$T/seed2.prt" "$T/slurm-2.prt" "$T/slurm-3.prt" --out "$T/x.prt"
+grep -q "different settings" "$T/err"; check "different settings are named" "[ $? = 0 ]"
+expect "a shard of another scene" 0 "$B" bake cornell --order 2 --rays 16 --max-edge 0 --shard 1/4 --out "$T/cornell.prt"
+expect_one_error "parts of different scenes" "$B" bake --merge "$T/slurm-0.prt" "$T/cornell.prt" "$T/slurm-2.prt" "$T/slurm-3.prt" --out "$T/x.prt"
+grep -q "different scenes" "$T/err"; check "different scenes are named" "[ $? = 0 ]"
+expect_one_error "parts of different rounds" "$B" bake --merge "$T/r0-0.prt" "$T/r1-1.prt" --out "$T/x.prt"
+expect_one_error "--merge with a scene option" "$B" bake --merge $P --order 3 --out "$T/x.prt"
+grep -q -- "--order does not apply to --merge" "$T/err"; check "the option is named" "[ $? = 0 ]"
+expect_one_error "--merge with --shard" "$B" bake --merge $P --shard 0/4 --out "$T/x.prt"
+expect_one_error "--merge without --out" "$B" bake --merge $P
+expect_one_error "--merge onto an existing file" "$B" bake --merge $P --out "$T/full.prt"
+expect_one_error "two scenes without --merge" "$B" bake prt-object cornell --out "$T/x.prt"
+check "no refusal left an output" "[ ! -e '$T/x.prt' ]"
+finish
