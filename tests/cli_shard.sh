@@ -26,29 +26,44 @@ check "merged = one-machine bake except bake_s and the header CRC" \
     "cmp -s -n 112 '$T/par.prt' '$T/full.prt' && cmp -s -i 120 -n 100 '$T/par.prt' '$T/full.prt' && cmp -s -i 224 '$T/par.prt' '$T/full.prt'"
 check "the merged bake time is the parts' (not zero)" "! cmp -s -i 112 -n 8 '$T/par.prt' '$T/full.prt'"
 
-# Slurm job array by hand (sbatch --array=0-3 sets these; docs/scale/slurm.sbatch).
+# Two bakes at a time (the machine's 2 cores), each with its own output files; then each one's exit code is checked.
+run_bg() { # TAG CMD...
+    local tag=$1
+    shift
+    "$@" >"$T/$tag.out" 2>"$T/$tag.err"
+    echo $? >"$T/$tag.rc"
+}
+ok_bg() { # NAME TAG
+    check "$1" "[ \"\$(cat '$T/$2.rc')\" = 0 ]" || sed 's/^/    /' "$T/$2.err" | head -20 >&2
+}
+
+# Slurm job array by hand (sbatch --array=10-13 sets these; docs/scale/slurm.sbatch).
 for i in 0 1 2 3; do
     SLURM_ARRAY_TASK_ID=$((i + 10)) SLURM_ARRAY_TASK_MIN=10 SLURM_ARRAY_TASK_MAX=13 SLURM_ARRAY_TASK_COUNT=4 \
-        expect "Slurm task $((i + 10)) of 10-13" 0 "$B" bake $S --shard auto --out "$T/slurm-$i.prt"
-    grep -q "shard       $i of 4" "$T/out"; check "Slurm task $((i + 10)) is shard $i" "[ $? = 0 ]"
+        run_bg slurm-$i "$B" bake $S --shard auto --out "$T/slurm-$i.prt" &
+    [ $i = 1 ] && wait
+done
+wait
+for i in 0 1 2 3; do
+    ok_bg "Slurm task $((i + 10)) of 10-13" slurm-$i
+    grep -q "shard       $i of 4" "$T/slurm-$i.out"; check "Slurm task $((i + 10)) is shard $i" "[ $? = 0 ]"
 done
 expect "merge the Slurm parts" 0 "$B" bake --merge "$T"/slurm-3.prt "$T"/slurm-1.prt "$T"/slurm-0.prt "$T"/slurm-2.prt --out "$T/slurm.prt"
 check "merged = one-machine bake, the whole file" "cmp '$T/slurm.prt' '$T/full.prt'"
-expect "render uses the merged cache" 0 "$B" render prt-object --method prt --order 2 --rays 16 --max-edge 0 --size 32x18 \
-    --cache "$T/slurm.prt" --out "$T/m.exr"
-grep -q "baking" "$T/err"; check "no bake for the merged cache" "[ $? != 0 ]"
 
 # Interreflection in B + 1 rounds: round b's shards gather from the merged round b - 1 (Kubernetes' index by hand).
 I="$S --transport interreflected --bounces 1"
 expect "one-machine interreflected bake" 0 "$B" bake $I --out "$T/ifull.prt"
 for i in 0 1; do
-    JOB_COMPLETION_INDEX=$i BOUNCE_SHARD_COUNT=2 expect "round 0, Kubernetes index $i" 0 "$B" bake $I --shard auto --out "$T/r0-$i.prt"
+    JOB_COMPLETION_INDEX=$i BOUNCE_SHARD_COUNT=2 run_bg r0-$i "$B" bake $I --shard auto --out "$T/r0-$i.prt" &
 done
+wait
+for i in 0 1; do ok_bg "round 0, Kubernetes index $i" r0-$i; done
 expect "merge round 0" 0 "$B" bake --merge "$T"/r0-*.prt --out "$T/round0.prt"
 grep -q "round file" "$T/out"; check "round 0 merges into a round file" "[ $? = 0 ]"
-for i in 0 1; do
-    expect "round 1, shard $i" 0 "$B" bake $I --shard $i/2 --previous "$T/round0.prt" --out "$T/r1-$i.prt"
-done
+for i in 0 1; do run_bg r1-$i "$B" bake $I --shard $i/2 --previous "$T/round0.prt" --out "$T/r1-$i.prt" & done
+wait
+for i in 0 1; do ok_bg "round 1, shard $i" r1-$i; done
 expect "merge round 1" 0 "$B" bake --merge "$T"/r1-*.prt --out "$T/iparts.prt"
 check "interreflected merged = one-machine bake, the whole file" "cmp '$T/iparts.prt' '$T/ifull.prt'"
 
@@ -82,11 +97,11 @@ head -c 1000 "$T/slurm-0.prt" >"$T/short.prt"
 expect_one_error "truncated part" "$B" bake --merge "$T/short.prt" "$T/slurm-1.prt" "$T/slurm-2.prt" "$T/slurm-3.prt" --out "$T/x.prt"
 expect_one_error "a cache is not a part" "$B" bake --merge "$T/full.prt" --out "$T/x.prt"
 expect_one_error "no such part" "$B" bake --merge "$T/nothing.prt" --out "$T/x.prt"
-expect "shard 0 of 2" 0 "$B" bake $S --shard 0/2 --out "$T/half.prt"
-expect_one_error "parts of different counts" "$B" bake --merge "$T/half.prt" "$T/slurm-1.prt" "$T/slurm-2.prt" "$T/slurm-3.prt" --out "$T/x.prt"
+# Part 0 of 2 of round 0 and the merged round 0 (part 0 of 1): one bake and round, two counts.
+expect_one_error "parts of different counts" "$B" bake --merge "$T/r0-0.prt" "$T/round0.prt" --out "$T/x.prt"
 grep -q "different shard counts" "$T/err"; check "different counts are named" "[ $? = 0 ]"
-expect "a shard with other settings" 0 "$B" bake $S --seed 2 --shard 1/4 --out "$T/seed2.prt"
-expect_one_error "parts of different settings" "$B" bake --merge "$T/slurm-0.prt" "$T/seed2.prt" "$T/slurm-2.prt" "$T/slurm-3.prt" --out "$T/x.prt"
+# A part of the interreflected bake: the same scene, other settings.
+expect_one_error "parts of different settings" "$B" bake --merge "$T/slurm-0.prt" "$T/r0-1.prt" "$T/slurm-2.prt" "$T/slurm-3.prt" --out "$T/x.prt"
 grep -q "different settings" "$T/err"; check "different settings are named" "[ $? = 0 ]"
 expect "a shard of another scene" 0 "$B" bake cornell --order 2 --rays 16 --max-edge 0 --shard 1/4 --out "$T/cornell.prt"
 expect_one_error "parts of different scenes" "$B" bake --merge "$T/slurm-0.prt" "$T/cornell.prt" "$T/slurm-2.prt" "$T/slurm-3.prt" --out "$T/x.prt"

@@ -1,6 +1,6 @@
 // The GPU bake (src/passes/prt_bake.h) on lavapipe with validation: against its C twin (same directions), against the
 // closed forms (unshadowed transport for orders 1..8, the interreflecting cavity), the glossy matrix against
-// quadrature, determinism (run to run, batching, chunked bindings) and the memory checks.
+// quadrature, determinism (run to run, batching, chunked bindings), shards' vertex ranges and the memory checks.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -230,6 +230,46 @@ static void test_determinism_and_limits(void)
     scene_free(&sc);
 }
 
+// Shards (prt_bake_desc's range and single pass; docs/scale.md): uneven vertex ranges baked apart, pass by pass for a
+// glossy bake with one bounce (the direct pass, then the gather with the glossy matrices from the assembled direct
+// pass), give exactly the floats of the whole bake, under another batching and chunking too. Bit-identity is the
+// claim, so the comparison is memcmp.
+static void test_ranges(void)
+{
+    scene sc;
+    prt_test_sphere_on_plane(&sc, 0.6f);
+    prt_settings s;
+    prt_settings_default(&s, PRT_GLOSSY);
+    s.order = 2, s.rays = 32, s.bounces = 1, s.max_edge_m = 0;
+    prt_data whole, part;
+    CHECK(bake(&sc, &s, NULL, &whole) == BN_OK);
+    uint32_t v = whole.mesh.vertex_count, cut[4] = {0, 37, 250, v};
+    size_t nd = prt_diffuse_floats(s.order, whole.channels), ng = nd * s.order * s.order;
+    float *pass0 = calloc((size_t)v * nd, sizeof(float)), *final = calloc((size_t)v * nd, sizeof(float));
+    float *glossy = calloc((size_t)v * ng, sizeof(float));
+    for (int pass = 0; pass <= 1; pass++)
+        for (int k = 0; k < 3; k++) {
+            prt_bake_desc d = {.batch_vertices = 64, .chunk_vertices = 64, .range_first = cut[k], .range_end = cut[k + 1],
+                               .single_pass = true, .pass = pass, .previous = pass ? pass0 : NULL};
+            CHECK(bake(&sc, &s, &d, &part) == BN_OK);
+            if (!part.diffuse) continue;
+            size_t n = cut[k + 1] - cut[k];
+            memcpy((pass ? final : pass0) + cut[k] * nd, part.diffuse + cut[k] * nd, n * nd * 4);
+            if (pass) memcpy(glossy + cut[k] * ng, part.glossy + cut[k] * ng, n * ng * 4);
+            prt_data_free(&part);
+        }
+    CHECK(!memcmp(final, whole.diffuse, (size_t)v * nd * 4), "diffuse transport of the ranges differs from the whole bake");
+    CHECK(!memcmp(glossy, whole.glossy, (size_t)v * ng * 4), "glossy transport of the ranges differs from the whole bake");
+    // A range of a bake with bounces needs one pass at a time (the gather reads every vertex of the previous one).
+    int errors = log_error_count();
+    CHECK(bake(&sc, &s, &(prt_bake_desc){.range_first = 0, .range_end = 10}, &part) == BN_EINPUT);
+    CHECK(bake(&sc, &s, &(prt_bake_desc){.single_pass = true, .pass = 1}, &part) == BN_EINPUT); // no previous
+    CHECK(log_error_count() == errors + 2);
+    free(pass0), free(glossy), free(final);
+    prt_data_free(&whole);
+    scene_free(&sc);
+}
+
 int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
@@ -239,6 +279,7 @@ int main(void)
     test_cavity();
     test_glossy_quadrature();
     test_determinism_and_limits();
+    test_ranges();
     gpu_test_finish(&ctx);
     return check_report();
 }

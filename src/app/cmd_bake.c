@@ -10,7 +10,6 @@
 #include "core/json.h"
 #include "core/util.h"
 #include "passes/prt_bake.h"
-#include "prt/prt_part.h"
 
 static const char *const transport_choices[] = {"unshadowed", "shadowed", "interreflected", "glossy", NULL};
 
@@ -51,23 +50,17 @@ int cmd_bake(int argc, char **argv)
         {"json", NULL, "print the summary as one JSON object", OPT_FLAG, &json},
         {NULL},
     };
-    static const cli_command c = {.name = "bake", .usage = "SCENE", .summary = "precompute the PRT transport of a scene into a cache",
-                                  .details = bake_details, .options = opts, .min_positional = 1, .max_positional = 4096};
+    static const cli_command c = {.name = "bake", .usage = "SCENE | --merge PART...",
+                                  .summary = "precompute the PRT transport of a scene into a cache",
+                                  .details = bake_details, .options = opts, .min_positional = 1, .max_positional = 1 << 16};
     order = PRT_DEFAULT_ORDER, transport = PRT_SHADOWED, bounces = 0, rays = PRT_DEFAULT_RAYS, max_vertices = 0, seed = 1;
     max_edge = out = shard = previous = NULL;
     compact = json = bounces_set = merge = false;
-    static const char *pos[4096];
+    static const char *pos[1 << 16];
     int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
     if (merge) return bake_merge_main(opts, pos, npos, out, json);
-    if (npos > 1) {
-        log_error("bake: one SCENE, %d given (--merge joins part files)", npos);
-        return EXIT_USAGE;
-    }
-    if (previous && !shard) {
-        log_error("bake: --previous applies to --shard only");
-        return EXIT_USAGE;
-    }
+    if (!bake_shard_args_ok(npos, shard, previous)) return EXIT_USAGE;
 
     prt_settings s;
     prt_settings_default(&s, (prt_transport)transport);
@@ -120,7 +113,6 @@ int cmd_bake(int argc, char **argv)
     prt_data d;
     prt_bake_stats st;
     bool baked = !(r = prt_bake_scene(&ctx, &sc, &s, NULL, &d, &st));
-    if (baked && prt_reproducible()) d.bake_s = 0; // SOURCE_DATE_EPOCH: the same bytes every run (docs/scale.md)
     // The default location is bounce's own folder: a stale or corrupt file there is replaced.
     if (baked) r = prt_cache_write(path, &d, g_cli.force || !out);
     if (!r) {

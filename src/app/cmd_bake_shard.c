@@ -193,7 +193,8 @@ int bake_shard_main(const char *scene_arg, const prt_settings *s, const char *sp
         return EXIT_USAGE;
     }
     if (previous && s->bounces == 0) {
-        log_error("bake: --previous applies to bakes with bounces only (this %s bake is done in one round)", prt_transport_name(s->transport));
+        log_error("bake: --previous applies to bakes with bounces only (this %s bake is done in one round)",
+                  prt_transport_name(s->transport));
         return EXIT_USAGE;
     }
     bn_result r = prt_settings_check(s, "bake");
@@ -219,6 +220,19 @@ int bake_shard_main(const char *scene_arg, const prt_settings *s, const char *sp
     prt_part_free(&prev);
     scene_free(&sc);
     return code;
+}
+
+bool bake_shard_args_ok(int npos, const char *shard, const char *previous)
+{
+    if (npos > 1) {
+        log_error("bake: one SCENE, %d given (--merge joins part files)", npos);
+        return false;
+    }
+    if (previous && !shard) {
+        log_error("bake: --previous applies to --shard only");
+        return false;
+    }
+    return true;
 }
 
 int bake_merge_main(const cli_option *opts, const char *const *parts, int n, const char *out, bool json)

@@ -11,6 +11,8 @@ int bake_shard_main(const char *scene_arg, const prt_settings *s, const char *sp
 // `bake --merge PART... --out FILE`; refuses (exit 2, one line) every option of `opts` given besides --merge, --out
 // and --json: the parts carry their settings.
 int bake_merge_main(const cli_option *opts, const char *const *parts, int n, const char *out, bool json);
+// Without --merge: one SCENE, and --previous only with --shard; one error line and false otherwise.
+bool bake_shard_args_ok(int npos, const char *shard, const char *previous);
 // Parses "i/n", "auto" or "auto/n" (index and count from the batch engine's environment; docs/scale.md) into
 // 0 <= *index < *count; one error line and false otherwise.
 bool bake_shard_parse(const char *spec, uint32_t *index, uint32_t *count);

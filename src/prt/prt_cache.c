@@ -18,6 +18,7 @@
 #include "core/util.h"
 #include "image/image.h"
 #include "prt/prt.h"
+#include "prt/prt_part.h"
 
 #if !defined(__BYTE_ORDER__) || __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
 #error "the PRT cache reader and writer assume a little-endian host"
@@ -159,7 +160,7 @@ bn_result prt_cache_write(const char *path, const prt_data *d, bool overwrite)
     h.diffuse_bytes = diffuse_bytes(m->vertex_count, st->order, d->channels, st->encoding);
     h.glossy_bytes = d->glossy ? glossy_bytes(m->vertex_count, st->order, d->channels, st->encoding) : 0;
     h.data_bytes = h.mesh_bytes + h.diffuse_bytes + h.glossy_bytes;
-    h.bake_s = d->bake_s;
+    h.bake_s = prt_reproducible() ? 0 : d->bake_s; // informative: SOURCE_DATE_EPOCH leaves it out (docs/scale.md)
     snprintf(h.device, sizeof h.device, "%.95s", d->device);
     emitter *e = calloc(1, sizeof *e);
     if (!e) {

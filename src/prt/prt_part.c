@@ -360,8 +360,8 @@ static const char *part_mismatch(const prt_part *a, const prt_part *b)
     if (a->data.scene_hash != b->data.scene_hash) return "different scenes";
     if (x->order != y->order || prt_settings_key(x) != prt_settings_key(y)) return "different settings";
     if (a->mesh_hash != b->mesh_hash || a->data.mesh.vertex_count != b->data.mesh.vertex_count) return "different bake meshes";
-    if (a->count != b->count) return "different shard counts";
     if (a->pass != b->pass) return "different rounds";
+    if (a->count != b->count) return "different shard counts";
     return NULL;
 }
 
@@ -448,7 +448,8 @@ bn_result prt_part_merge(const char *const *paths, int n, const char *out_path, 
     prt_data d = {0};
     if (!r) r = assemble(parts, n, by_index, &d);
     bool cache = !r && parts[0].pass == d.settings.bounces;
-    if (!r) r = cache ? prt_cache_write(out_path, &d, overwrite) : prt_part_write(out_path, &d, 0, 1, 0, d.mesh.vertex_count, parts[0].pass, overwrite);
+    if (!r && cache) r = prt_cache_write(out_path, &d, overwrite);
+    else if (!r) r = prt_part_write(out_path, &d, 0, 1, 0, d.mesh.vertex_count, parts[0].pass, overwrite); // a round file
     if (!r && summary) {
         double sum = 0;
         for (int i = 0; i < n; i++) sum += parts[i].data.bake_s;
