@@ -20,6 +20,7 @@ static const char MAGIC[8] = {'B', 'N', 'S', 'H', 'A', 'R', 'D', '\n'};
 #define MAX_VERTICES (1u << 28)
 #define MAX_SURFACES (1u << 20)
 #define MAX_FILE_BYTES (64ull << 30)
+#define MAX_PARTS (1u << 30) // as bake --shard takes
 
 typedef struct part_header {
     char magic[8];
@@ -224,7 +225,7 @@ static bool check_header(const part_header *h, size_t size, const uint8_t *data,
         return false;
     }
     if (h->vertex_count < 1 || h->vertex_count > MAX_VERTICES || h->index_count < 3 || h->index_count % 3 || h->surface_count < 1 ||
-        h->surface_count > MAX_SURFACES || h->count < 1 || h->index >= h->count) {
+        h->surface_count > MAX_SURFACES || h->count < 1 || h->count > MAX_PARTS || h->index >= h->count) {
         say(why, cap, "header counts out of range (%u vertices, part %u of %u)", h->vertex_count, h->index, h->count);
         return false;
     }
@@ -373,30 +374,51 @@ static void merged_device(const prt_part *parts, int n, char *out, size_t cap)
     else snprintf(out, cap, "%s", parts[0].data.device);
 }
 
-// Checks the set: one bake, one round, each part once, none missing. One error line when not.
-static bn_result check_set(const char *const *paths, const prt_part *parts, int n, int *by_index)
+// Every part of one bake and one round. One error line when not.
+static bn_result check_same(const char *const *paths, const prt_part *parts, int n)
 {
-    uint32_t count = parts[0].count;
-    for (int i = 0; i < n; i++) {
+    for (int i = 1; i < n; i++) {
         const char *what = part_mismatch(&parts[0], &parts[i]);
         if (what) {
             log_error("bake --merge: %s and %s are parts of %s", paths[0], paths[i], what);
             return BN_EINPUT;
         }
+    }
+    return BN_OK;
+}
+
+// At least as many parts as the count: each part once. One error line when not.
+static bn_result check_set(const char *const *paths, const prt_part *parts, int n, int *by_index)
+{
+    uint32_t count = parts[0].count;
+    for (int i = 0; i < n; i++) {
         if (by_index[parts[i].index] >= 0) {
             log_error("bake --merge: %s and %s are both part %u of %u", paths[by_index[parts[i].index]], paths[i], parts[i].index, count);
             return BN_EINPUT;
         }
         by_index[parts[i].index] = i;
     }
-    for (uint32_t k = 0; k < count; k++)
-        if (by_index[k] < 0) {
-            uint32_t missing = 0;
-            for (uint32_t j = k; j < count; j++) missing += by_index[j] < 0;
-            log_error("bake --merge: part %u of %u is missing (%d given, %u missing)", k, count, n, missing);
-            return BN_EINPUT;
-        }
-    return BN_OK;
+    return BN_OK; // n >= count distinct indices below count: every part is there (fewer: missing_from_few)
+}
+
+static int by_part_index(const void *a, const void *b)
+{
+    uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+// Fewer parts than the count (not one index per part of the set): names the first missing index without a table of
+// `count` entries (a damaged count could be a billion).
+static bn_result missing_from_few(const prt_part *parts, int n)
+{
+    uint32_t *idx = malloc((size_t)n * sizeof *idx), k = 0;
+    if (!idx) return BN_EFAIL;
+    for (int i = 0; i < n; i++) idx[i] = parts[i].index;
+    qsort(idx, (size_t)n, sizeof *idx, by_part_index);
+    for (int i = 0; i < n && idx[i] <= k; i++) k = idx[i] + 1; // sorted: the first gap
+    free(idx);
+    log_error("bake --merge: part %u of %u is missing (%d given)", k, parts[0].count, n);
+    return BN_EINPUT;
 }
 
 static bn_result assemble(prt_part *parts, int n, const int *by_index, prt_data *d)
@@ -440,6 +462,8 @@ bn_result prt_part_merge(const char *const *paths, int n, const char *out_path, 
             r = BN_EINPUT;
         }
     }
+    if (!r) r = check_same(paths, parts, n);
+    if (!r && parts[0].count > (uint32_t)n) r = missing_from_few(parts, n);
     if (!r && !(by_index = malloc(parts[0].count * sizeof *by_index))) r = BN_EFAIL;
     if (!r) {
         for (uint32_t k = 0; k < parts[0].count; k++) by_index[k] = -1;
