@@ -192,10 +192,9 @@ static void usage(void)
            "from timestamps and wall time from submit to fence (on lavapipe the two can disagree).\n");
 }
 
-int main(int argc, char **argv)
+// Options into *b, *out_dir, *which and *device: -1 to go on, else the exit code (0 after --help or --list).
+static int parse_args(int argc, char **argv, bench *b, const char **out_dir, const char **which, const char **device)
 {
-    const char *out_dir = "out/bench", *which = NULL, *device = NULL;
-    bench b = {.frames = 20, .warmup = 3, .width = 640, .height = 360};
     bool sized = false;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -207,30 +206,95 @@ int main(int argc, char **argv)
             for (int s = 0; s < SUITE_COUNT; s++) printf("%-12s %s\n", suites[s].name, suites[s].description);
             return 0;
         } else if (!strcmp(a, "--smoke")) {
-            b.smoke = true;
+            b->smoke = true;
         } else if (!strcmp(a, "--out") && v) {
-            out_dir = v, i++;
+            *out_dir = v, i++;
         } else if (!strcmp(a, "--suite") && v) {
-            which = v, i++;
+            *which = v, i++;
         } else if (!strcmp(a, "--device") && v) {
-            device = v, i++;
+            *device = v, i++;
         } else if (!strcmp(a, "--frames") && v && parse_int(v, 1, 100000, &n)) {
-            b.frames = (int)n, i++;
+            b->frames = (int)n, i++;
         } else if (!strcmp(a, "--warmup") && v && parse_int(v, 0, 100000, &n)) {
-            b.warmup = (int)n, i++;
-        } else if (!strcmp(a, "--size") && v && sscanf(v, "%ux%u", &b.width, &b.height) == 2 && b.width && b.height &&
-                   b.width <= 16384 && b.height <= 16384) {
+            b->warmup = (int)n, i++;
+        } else if (!strcmp(a, "--size") && v && sscanf(v, "%ux%u", &b->width, &b->height) == 2 && b->width && b->height &&
+                   b->width <= 16384 && b->height <= 16384) {
             sized = true, i++;
         } else {
             log_error("bounce_bench: bad option '%s'%s%s (see --help)", a, v ? " " : "", v ? v : "");
             return 2;
         }
     }
-    if (b.smoke) {
-        b.frames = 3;
-        b.warmup = 1;
-        if (!sized) b.width = 160, b.height = 90;
+    if (b->smoke) {
+        b->frames = 3;
+        b->warmup = 1;
+        if (!sized) b->width = 160, b->height = 90;
     }
+    return -1;
+}
+
+// The run's header fields: commit, date, device, threads, frame counts, whether peak RSS is per row.
+static void write_header(json_writer *j, bench *b, const gpu_context *ctx, const char *commit, const char *dev, time_t now)
+{
+    json_kstring(j, "bounce_bench", "1");
+    json_kstring(j, "git_commit", commit);
+    char date[32];
+    strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", gmtime(&now));
+    json_kstring(j, "date", date);
+    json_key(j, "device");
+    json_object_begin(j);
+    json_kstring(j, "name", ctx->props.deviceName);
+    json_kstring(j, "type", gpu_device_type_string(ctx->props.deviceType));
+    json_kstring(j, "driver", ctx->driver.driverName);
+    json_kstring(j, "driver_info", ctx->driver.driverInfo);
+    char api[32];
+    snprintf(api, sizeof api, "%u.%u.%u", VK_API_VERSION_MAJOR(ctx->props.apiVersion), VK_API_VERSION_MINOR(ctx->props.apiVersion),
+             VK_API_VERSION_PATCH(ctx->props.apiVersion));
+    json_kstring(j, "vulkan", api);
+    json_kstring(j, "description", dev);
+    json_object_end(j);
+    json_kint(j, "cpu_count", sysconf(_SC_NPROCESSORS_ONLN));
+    const char *lp = getenv("LP_NUM_THREADS");
+    json_kstring(j, "lp_num_threads", lp ? lp : "");
+    json_kint(j, "frames", b->frames);
+    json_kint(j, "warmup", b->warmup);
+    json_kbool(j, "smoke", b->smoke);
+    b->rss_per_measurement = rss_reset() && isfinite(rss_hwm_mib());
+    json_kbool(j, "peak_rss_per_measurement", b->rss_per_measurement);
+}
+
+// Every suite asked for (all when which is NULL), each as an object with its rows.
+static void run_suites(bench *b, const char *which)
+{
+    for (int s = 0; s < SUITE_COUNT; s++) {
+        if (which) {
+            bool want = false;
+            for (const char *p = which; *p;) {
+                size_t len = strcspn(p, ",");
+                want |= strlen(suites[s].name) == len && !strncmp(suites[s].name, p, len);
+                p += len + (p[len] == ',');
+            }
+            if (!want) continue;
+        }
+        printf("suite %s: %s\n", suites[s].name, suites[s].description);
+        json_key(b->json, suites[s].name);
+        json_object_begin(b->json);
+        json_kstring(b->json, "description", suites[s].description);
+        json_key(b->json, "results");
+        json_array_begin(b->json);
+        if (b->rss_per_measurement) rss_reset(); // the first row's peak: from the suite's start
+        suites[s].run(b);
+        json_array_end(b->json);
+        json_object_end(b->json);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    const char *out_dir = "out/bench", *which = NULL, *device = NULL;
+    bench b = {.frames = 20, .warmup = 3, .width = 640, .height = 360};
+    int rc = parse_args(argc, argv, &b, &out_dir, &which, &device);
+    if (rc >= 0) return rc;
     for (const char *p = which; p && *p;) {
         size_t len = strcspn(p, ",");
         bool found = false;
@@ -275,55 +339,11 @@ int main(int argc, char **argv)
     json_begin(&j, f, true);
     b.json = &j;
     json_object_begin(&j);
-    json_kstring(&j, "bounce_bench", "1");
-    json_kstring(&j, "git_commit", commit);
-    char date[32];
-    strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", gmtime(&now));
-    json_kstring(&j, "date", date);
-    json_key(&j, "device");
-    json_object_begin(&j);
-    json_kstring(&j, "name", ctx.props.deviceName);
-    json_kstring(&j, "type", gpu_device_type_string(ctx.props.deviceType));
-    json_kstring(&j, "driver", ctx.driver.driverName);
-    json_kstring(&j, "driver_info", ctx.driver.driverInfo);
-    char api[32];
-    snprintf(api, sizeof api, "%u.%u.%u", VK_API_VERSION_MAJOR(ctx.props.apiVersion), VK_API_VERSION_MINOR(ctx.props.apiVersion),
-             VK_API_VERSION_PATCH(ctx.props.apiVersion));
-    json_kstring(&j, "vulkan", api);
-    json_kstring(&j, "description", dev);
-    json_object_end(&j);
-    json_kint(&j, "cpu_count", sysconf(_SC_NPROCESSORS_ONLN));
-    const char *lp = getenv("LP_NUM_THREADS");
-    json_kstring(&j, "lp_num_threads", lp ? lp : "");
-    json_kint(&j, "frames", b.frames);
-    json_kint(&j, "warmup", b.warmup);
-    json_kbool(&j, "smoke", b.smoke);
-    b.rss_per_measurement = rss_reset() && isfinite(rss_hwm_mib());
-    json_kbool(&j, "peak_rss_per_measurement", b.rss_per_measurement);
+    write_header(&j, &b, &ctx, commit, dev, now);
     json_key(&j, "suites");
     json_object_begin(&j);
     printf("device: %s\ncommit: %s\n", dev, commit);
-    for (int s = 0; s < SUITE_COUNT; s++) {
-        if (which) {
-            bool want = false;
-            for (const char *p = which; *p;) {
-                size_t len = strcspn(p, ",");
-                want |= strlen(suites[s].name) == len && !strncmp(suites[s].name, p, len);
-                p += len + (p[len] == ',');
-            }
-            if (!want) continue;
-        }
-        printf("suite %s: %s\n", suites[s].name, suites[s].description);
-        json_key(&j, suites[s].name);
-        json_object_begin(&j);
-        json_kstring(&j, "description", suites[s].description);
-        json_key(&j, "results");
-        json_array_begin(&j);
-        if (b.rss_per_measurement) rss_reset(); // the first row's peak: from the suite's start
-        suites[s].run(&b);
-        json_array_end(&j);
-        json_object_end(&j);
-    }
+    run_suites(&b, which);
     json_object_end(&j);
     json_knumber(&j, "process_peak_rss_mib", bench_peak_rss_mib()); // once per run: the whole process
     json_kint(&j, "failed_measurements", b.failures);

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The build is conventional (issue 9): `cmake --install` into a temporary prefix gives a bounce that renders, with
 # its docs, built-in scenes and licences; a build with -DBOUNCE_VIEWER=OFF -DBUILD_TESTING=OFF -DBOUNCE_BENCH=OFF
-# compiles (no GLFW anywhere) and its bounce renders and refuses `view` with one line.
+# compiles (no GLFW anywhere) and its bounce renders and refuses `view` with one line; the bench then builds without
+# the tests.
 source "$(dirname "$0")/cli.sh" "$@"
 SRC=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=$(dirname "$1") # the bounce binary sits at the top of its build folder
@@ -29,4 +30,9 @@ expect "the viewer-less bounce renders" 0 "$NB/bounce" render cornell --size 32x
 expect_one_error "the viewer-less bounce refuses view" "$NB/bounce" view
 grep -q 'built without the viewer' "$T/err"; check "and says why" "[ $? = 0 ]"
 "$NB/bounce" --help | grep -q '^  view '; check "its --help does not list view" "[ $? != 0 ]"
+# The bench without the tests: it links the test beds (tests/support), which must then still be built. The same
+# folder reconfigured, so only the bench and the test beds compile.
+expect "reconfigure with -DBOUNCE_BENCH=ON (tests still off)" 0 cmake -S "$SRC" -B "$NB" -DBOUNCE_BENCH=ON
+expect "the bench builds without the tests" 0 cmake --build "$NB" -j "$(nproc)"
+check "bounce_bench built, no test program" "[ -x '$NB/bounce_bench' ] && ! [ -e '$NB/tests/test_gpu' ]"
 finish

@@ -299,9 +299,9 @@ static void pipeline_cache_save(gpu_context *ctx)
     free(data);
 }
 
-bn_result gpu_context_init(gpu_context *ctx, const gpu_context_desc *desc)
+// The instance, with the validation layer (and synchronization validation) when asked for, and its messenger.
+static bn_result create_instance(gpu_context *ctx, const gpu_context_desc *desc, bool *debug_utils_out)
 {
-    memset(ctx, 0, sizeof *ctx);
     const char *env = getenv("BOUNCE_VALIDATE");
     bool validate = desc->validate || desc->sync_validation || (env && *env && strcmp(env, "0"));
     bool sync = desc->sync_validation || (env && !strcmp(env, "sync"));
@@ -362,12 +362,13 @@ bn_result gpu_context_init(gpu_context *ctx, const gpu_context_desc *desc)
         own.pNext = NULL;
         VK_CHECK(create(ctx->instance, &own, NULL, &ctx->messenger));
     }
+    *debug_utils_out = debug_utils;
+    return BN_OK;
+}
 
-    bn_result res = pick_device(ctx, desc);
-    if (res) {
-        gpu_context_finish(ctx);
-        return res;
-    }
+// Properties and memory of the picked device.
+static void read_properties(gpu_context *ctx)
+{
     VkPhysicalDeviceMaintenance3Properties m3 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
     ctx->driver = (VkPhysicalDeviceDriverProperties){.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES, .pNext = &m3};
     VkPhysicalDeviceProperties2 p2 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, .pNext = &ctx->driver};
@@ -376,7 +377,12 @@ bn_result gpu_context_init(gpu_context *ctx, const gpu_context_desc *desc)
     ctx->driver.pNext = NULL;
     ctx->max_allocation = m3.maxMemoryAllocationSize;
     vkGetPhysicalDeviceMemoryProperties(ctx->physical, &ctx->memory);
+}
 
+// The device with the required features and the optional ones present; *host_query_reset says whether timestamps
+// can be reset from the host.
+static bn_result create_device(gpu_context *ctx, const gpu_context_desc *desc, bool debug_utils, bool *host_query_reset)
+{
     // Features: the required ones, plus optional ones that some passes use when present.
     VkPhysicalDeviceVulkan13Features a13 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
     VkPhysicalDeviceVulkan12Features a12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES, .pNext = &a13};
@@ -434,10 +440,9 @@ bn_result gpu_context_init(gpu_context *ctx, const gpu_context_desc *desc)
                               .pQueueCreateInfos = &qci,
                               .enabledExtensionCount = dext_count,
                               .ppEnabledExtensionNames = dexts};
-    r = vkCreateDevice(ctx->physical, &dci, NULL, &ctx->device);
+    VkResult r = vkCreateDevice(ctx->physical, &dci, NULL, &ctx->device);
     if (r != VK_SUCCESS) {
         log_error("cannot create the Vulkan device on %s: %s", ctx->props.deviceName, gpu_result_string(r));
-        gpu_context_finish(ctx);
         return BN_EFAIL;
     }
     vkGetDeviceQueue(ctx->device, ctx->queue_family, 0, &ctx->queue);
@@ -450,16 +455,40 @@ bn_result gpu_context_init(gpu_context *ctx, const gpu_context_desc *desc)
     }
     gpu_set_name(ctx, VK_OBJECT_TYPE_DEVICE, (uint64_t)ctx->device, "bounce.device");
     gpu_set_name(ctx, VK_OBJECT_TYPE_QUEUE, (uint64_t)ctx->queue, "bounce.queue");
+    *host_query_reset = a12.hostQueryReset;
+    return BN_OK;
+}
 
+// Timestamp support of the queue family.
+static void read_timestamps(gpu_context *ctx, bool host_query_reset)
+{
     uint32_t qn = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(ctx->physical, &qn, NULL);
     VkQueueFamilyProperties *qp = bn_xcalloc(qn, sizeof *qp);
     vkGetPhysicalDeviceQueueFamilyProperties(ctx->physical, &qn, qp);
     uint32_t bits = qp[ctx->queue_family].timestampValidBits;
     free(qp);
-    ctx->timestamps = bits > 0 && ctx->props.limits.timestampPeriod > 0 && a12.hostQueryReset;
+    ctx->timestamps = bits > 0 && ctx->props.limits.timestampPeriod > 0 && host_query_reset;
     ctx->timestamp_period_ns = ctx->props.limits.timestampPeriod;
     ctx->timestamp_mask = bits >= 64 ? ~0ull : ((1ull << bits) - 1);
+}
+
+bn_result gpu_context_init(gpu_context *ctx, const gpu_context_desc *desc)
+{
+    memset(ctx, 0, sizeof *ctx);
+    bool debug_utils = false, host_query_reset = false;
+    bn_result res = create_instance(ctx, desc, &debug_utils);
+    if (res) return res;
+    if ((res = pick_device(ctx, desc))) {
+        gpu_context_finish(ctx);
+        return res;
+    }
+    read_properties(ctx);
+    if ((res = create_device(ctx, desc, debug_utils, &host_query_reset))) {
+        gpu_context_finish(ctx);
+        return res;
+    }
+    read_timestamps(ctx, host_query_reset);
 
     VkCommandPoolCreateInfo pci = {.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO,
                                    .flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT |
@@ -471,7 +500,7 @@ bn_result gpu_context_init(gpu_context *ctx, const gpu_context_desc *desc)
 
     char d[512];
     gpu_describe(ctx, d, sizeof d);
-    log_verbose("device: %s%s", d, validate ? (ctx->sync_validation ? " (validation + sync validation)" : " (validation)") : "");
+    log_verbose("device: %s%s", d, ctx->validation ? (ctx->sync_validation ? " (validation + sync validation)" : " (validation)") : "");
     return BN_OK;
 }
 

@@ -272,6 +272,83 @@ static bn_result exr_choose_layer(exr_reader *r, const char *layer, char *prefix
 static int64_t box_w(exr_attr_box2i_t b) { return (int64_t)b.max.x - b.min.x + 1; }
 static int64_t box_h(exr_attr_box2i_t b) { return (int64_t)b.max.y - b.min.y + 1; }
 
+// The selected channels can be read: not luminance/chroma, not subsampled, a known sample type.
+static bn_result exr_check_channels(const exr_reader *r, const exr_attr_chlist_t *cl, const char *prefix)
+{
+    if (!r->sel.ch[CH_R] && !r->sel.ch[CH_G] && !r->sel.ch[CH_B] &&
+        (layer_has(cl, prefix, "RY") || layer_has(cl, prefix, "BY"))) {
+        log_error("%s: luminance/chroma images (Y, RY, BY channels) are not supported", r->path);
+        return BN_EINPUT;
+    }
+    for (int k = 0; k < CH_COUNT; k++) {
+        const exr_attr_chlist_entry_t *e = r->sel.ch[k];
+        if (!e) continue;
+        if (e->x_sampling != 1 || e->y_sampling != 1) {
+            log_error("%s: channel %s is subsampled (%d x %d), which is not supported", r->path, e->name.str,
+                      e->x_sampling, e->y_sampling);
+            return BN_EINPUT;
+        }
+        if (e->pixel_type != EXR_PIXEL_HALF && e->pixel_type != EXR_PIXEL_FLOAT && e->pixel_type != EXR_PIXEL_UINT) {
+            log_error("%s: channel %s has an unknown sample type %d", r->path, e->name.str, (int)e->pixel_type);
+            return BN_EINPUT;
+        }
+    }
+    return BN_OK;
+}
+
+// The data and display windows (within the size limits) and the envmap attribute.
+static bn_result exr_read_windows(exr_reader *r, image_load_info *info)
+{
+    exr_result_t rv;
+    if ((rv = exr_get_data_window(r->ctx, r->part, &r->dw)) != EXR_ERR_SUCCESS ||
+        (rv = exr_get_display_window(r->ctx, r->part, &r->disp)) != EXR_ERR_SUCCESS)
+        return exr_fail(r, rv, "cannot read the data/display window");
+    int64_t dispw = box_w(r->disp), disph = box_h(r->disp), dataw = box_w(r->dw), datah = box_h(r->dw);
+    if (dispw < 1 || disph < 1 || dispw > IMAGE_MAX_DIM || disph > IMAGE_MAX_DIM ||
+        dispw * disph > (int64_t)IMAGE_MAX_PIXELS || dataw < 1 || datah < 1 || dataw > IMAGE_MAX_DIM ||
+        datah > IMAGE_MAX_DIM || dataw * datah > (int64_t)IMAGE_MAX_PIXELS) {
+        log_error("%s: image size out of range: display window %lldx%lld, data window %lldx%lld (limit %u per side, "
+                  "%u pixels)",
+                  r->path, (long long)dispw, (long long)disph, (long long)dataw, (long long)datah, IMAGE_MAX_DIM,
+                  IMAGE_MAX_PIXELS);
+        return BN_EINPUT;
+    }
+    exr_envmap_t em;
+    if (exr_attr_get_envmap(r->ctx, r->part, "envmap", &em) == EXR_ERR_SUCCESS)
+        info->envmap = em == EXR_ENVMAP_CUBE ? IMAGE_ENVMAP_CUBE : em == EXR_ENVMAP_LATLONG ? IMAGE_ENVMAP_LATLONG
+                                                                                          : IMAGE_ENVMAP_NONE;
+    t_exr_msg[0] = 0; // an absent optional attribute may have reported an error
+    return BN_OK;
+}
+
+// Every chunk of level 0 into the image (tiles row by row, or scanline blocks).
+static bn_result exr_read_chunks(exr_reader *r, exr_storage_t storage, uint32_t tile_w, uint32_t tile_h, int32_t lines)
+{
+    exr_result_t rv;
+    bn_result res;
+    int64_t dataw = box_w(r->dw), datah = box_h(r->dw);
+    exr_chunk_info_t ci;
+    if (storage == EXR_STORAGE_TILED) {
+        int64_t ntx = (dataw + tile_w - 1) / tile_w, nty = (datah + tile_h - 1) / tile_h;
+        for (int64_t ty = 0; ty < nty; ty++) {
+            for (int64_t tx = 0; tx < ntx; tx++) {
+                rv = exr_read_tile_chunk_info(r->ctx, r->part, (int)tx, (int)ty, 0, 0, &ci);
+                if (rv != EXR_ERR_SUCCESS) return exr_fail(r, rv, "cannot read tile");
+                res = exr_read_chunk_into(r, &ci, r->dw.min.x + tx * tile_w, r->dw.min.y + ty * tile_h);
+                if (res) return res;
+            }
+        }
+    } else {
+        for (int64_t y = r->dw.min.y; y <= r->dw.max.y; y += lines) {
+            rv = exr_read_scanline_chunk_info(r->ctx, r->part, (int)y, &ci);
+            if (rv != EXR_ERR_SUCCESS) return exr_fail(r, rv, "cannot read scanlines");
+            res = exr_read_chunk_into(r, &ci, r->dw.min.x, ci.start_y);
+            if (res) return res;
+        }
+    }
+    return BN_OK;
+}
+
 static bn_result exr_read_all(exr_reader *r, const char *layer, image_load_info *info)
 {
     exr_context_initializer_t init = exr_initializer();
@@ -291,42 +368,9 @@ static bn_result exr_read_all(exr_reader *r, const char *layer, image_load_info 
         log_error("%s: deep images are not supported", r->path);
         return BN_EINPUT;
     }
-    if (!r->sel.ch[CH_R] && !r->sel.ch[CH_G] && !r->sel.ch[CH_B] &&
-        (layer_has(cl, prefix, "RY") || layer_has(cl, prefix, "BY"))) {
-        log_error("%s: luminance/chroma images (Y, RY, BY channels) are not supported", r->path);
-        return BN_EINPUT;
-    }
-    for (int k = 0; k < CH_COUNT; k++) {
-        const exr_attr_chlist_entry_t *e = r->sel.ch[k];
-        if (!e) continue;
-        if (e->x_sampling != 1 || e->y_sampling != 1) {
-            log_error("%s: channel %s is subsampled (%d x %d), which is not supported", r->path, e->name.str,
-                      e->x_sampling, e->y_sampling);
-            return BN_EINPUT;
-        }
-        if (e->pixel_type != EXR_PIXEL_HALF && e->pixel_type != EXR_PIXEL_FLOAT && e->pixel_type != EXR_PIXEL_UINT) {
-            log_error("%s: channel %s has an unknown sample type %d", r->path, e->name.str, (int)e->pixel_type);
-            return BN_EINPUT;
-        }
-    }
-    if ((rv = exr_get_data_window(r->ctx, r->part, &r->dw)) != EXR_ERR_SUCCESS ||
-        (rv = exr_get_display_window(r->ctx, r->part, &r->disp)) != EXR_ERR_SUCCESS)
-        return exr_fail(r, rv, "cannot read the data/display window");
-    int64_t dispw = box_w(r->disp), disph = box_h(r->disp), dataw = box_w(r->dw), datah = box_h(r->dw);
-    if (dispw < 1 || disph < 1 || dispw > IMAGE_MAX_DIM || disph > IMAGE_MAX_DIM ||
-        dispw * disph > (int64_t)IMAGE_MAX_PIXELS || dataw < 1 || datah < 1 || dataw > IMAGE_MAX_DIM ||
-        datah > IMAGE_MAX_DIM || dataw * datah > (int64_t)IMAGE_MAX_PIXELS) {
-        log_error("%s: image size out of range: display window %lldx%lld, data window %lldx%lld (limit %u per side, "
-                  "%u pixels)",
-                  r->path, (long long)dispw, (long long)disph, (long long)dataw, (long long)datah, IMAGE_MAX_DIM,
-                  IMAGE_MAX_PIXELS);
-        return BN_EINPUT;
-    }
-    exr_envmap_t em;
-    if (exr_attr_get_envmap(r->ctx, r->part, "envmap", &em) == EXR_ERR_SUCCESS)
-        info->envmap = em == EXR_ENVMAP_CUBE ? IMAGE_ENVMAP_CUBE : em == EXR_ENVMAP_LATLONG ? IMAGE_ENVMAP_LATLONG
-                                                                                          : IMAGE_ENVMAP_NONE;
-    t_exr_msg[0] = 0; // an absent optional attribute may have reported an error
+    if ((res = exr_check_channels(r, cl, prefix))) return res;
+    if ((res = exr_read_windows(r, info))) return res;
+    int64_t dispw = box_w(r->disp), disph = box_h(r->disp), dataw = box_w(r->dw);
 
     // Chunk geometry (level 0), and the scratch size from it, before the big allocations.
     uint32_t tile_w = 0, tile_h = 0;
@@ -388,26 +432,7 @@ static bn_result exr_read_all(exr_reader *r, const char *layer, image_load_info 
     r->scratch = bn_try_alloc((size_t)r->max_chunk_pixels * 4, CH_COUNT, r->path);
     if (!r->scratch) return BN_EFAIL;
 
-    exr_chunk_info_t ci;
-    if (storage == EXR_STORAGE_TILED) {
-        int64_t ntx = (dataw + tile_w - 1) / tile_w, nty = (datah + tile_h - 1) / tile_h;
-        for (int64_t ty = 0; ty < nty; ty++) {
-            for (int64_t tx = 0; tx < ntx; tx++) {
-                rv = exr_read_tile_chunk_info(r->ctx, r->part, (int)tx, (int)ty, 0, 0, &ci);
-                if (rv != EXR_ERR_SUCCESS) return exr_fail(r, rv, "cannot read tile");
-                res = exr_read_chunk_into(r, &ci, r->dw.min.x + tx * tile_w, r->dw.min.y + ty * tile_h);
-                if (res) return res;
-            }
-        }
-    } else {
-        for (int64_t y = r->dw.min.y; y <= r->dw.max.y; y += lines) {
-            rv = exr_read_scanline_chunk_info(r->ctx, r->part, (int)y, &ci);
-            if (rv != EXR_ERR_SUCCESS) return exr_fail(r, rv, "cannot read scanlines");
-            res = exr_read_chunk_into(r, &ci, r->dw.min.x, ci.start_y);
-            if (res) return res;
-        }
-    }
-    return BN_OK;
+    return exr_read_chunks(r, storage, tile_w, tile_h, lines);
 }
 
 bn_result image_load_exr(const char *path, const char *layer, image *out, image_load_info *info)

@@ -357,17 +357,11 @@ static uint32_t flatten(flatten_ctx *f, uint32_t bi, uint32_t depth)
     return idx;
 }
 
-bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
+// The settings and sizes a build can take; one error line naming the BVH otherwise.
+static bn_result check_build(const rt_bvh_desc *desc, uint32_t bins, uint32_t max_leaf, uint32_t threads, uint32_t max_depth)
 {
-    double t0 = time_now_s();
-    memset(bvh, 0, sizeof *bvh);
-    BN_CHECK(desc && desc->name && (desc->tri_count == 0 || desc->positions));
     const char *name = desc->name;
     const uint32_t np = desc->tri_count;
-    uint32_t bins = desc->bins ? desc->bins : RT_DEFAULT_BINS;
-    uint32_t max_leaf = desc->max_leaf ? desc->max_leaf : RT_DEFAULT_MAX_LEAF;
-    uint32_t threads = desc->threads ? desc->threads : 2;
-    uint32_t max_depth = desc->max_depth ? desc->max_depth : RT_STACK_SIZE;
     if (bins < 4 || bins > RT_MAX_BINS || max_leaf > RT_MAX_LEAF || threads > 64 || max_depth > RT_STACK_SIZE) {
         log_error("%s: BVH settings out of range (bins %u: 4..%u, max leaf %u: 1..%u, threads %u: 1..64, max depth %u: "
                   "1..%u)", name, bins, RT_MAX_BINS, max_leaf, RT_MAX_LEAF, threads, max_depth, RT_STACK_SIZE);
@@ -382,33 +376,28 @@ bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
                   desc->vertex_count);
         return BN_EINPUT;
     }
-
     if (median_height(np, max_leaf) > max_depth) {
         log_error("%s: %u triangles do not fit a BVH of depth %u with %u per leaf", name, np, max_depth, max_leaf);
         return BN_EINPUT;
     }
+    return BN_OK;
+}
 
-    build_ctx ctx = {.bins = bins, .max_leaf = max_leaf, .max_depth = max_depth,
-                     .node_cost = desc->node_cost > 0 ? desc->node_cost : 1.0f,
-                     .tri_cost = desc->tri_cost > 0 ? desc->tri_cost : 1.0f};
-    bvh->prim_count = np;
-    bvh->tri_of_prim = big_alloc(np ? np : 1, sizeof(uint32_t), "BVH triangle map");
-    ctx.refs = big_alloc(np ? np : 1, sizeof(build_ref), "BVH build references");
-    if (!bvh->tri_of_prim || !ctx.refs) goto oom;
-
-    // Triangle bounds. Left out: triangles with a non-finite coordinate (their bounds would poison the build) and
-    // zero-area ones (cross(v1 - v0, v2 - v0) = 0 in float: a point or a segment has no normal to shade with).
+// The build references (triangle bounds) into refs, tri_of_prim set to RT_NO_HIT. Left out: triangles with a
+// non-finite coordinate (their bounds would poison the build) and zero-area ones (cross(v1 - v0, v2 - v0) = 0 in
+// float: a point or a segment has no normal to shade with). An index past the vertices: one error line, BN_EINPUT.
+static bn_result gather_refs(rt_bvh *bvh, const rt_bvh_desc *desc, build_ref *refs, uint32_t *n_out, uint32_t *skipped_out,
+                             uint32_t *degenerate_out)
+{
     uint32_t n = 0, skipped = 0, degenerate = 0;
-    for (uint32_t p = 0; p < np; p++) {
+    for (uint32_t p = 0; p < desc->tri_count; p++) {
         uint32_t vi[3] = {3 * p, 3 * p + 1, 3 * p + 2};
         if (desc->indices) {
             for (int c = 0; c < 3; c++) {
                 vi[c] = desc->indices[3 * (size_t)p + c];
                 if (vi[c] >= desc->vertex_count) {
-                    log_error("%s: triangle %u uses vertex %u, but there are only %u vertices", name, p, vi[c],
+                    log_error("%s: triangle %u uses vertex %u, but there are only %u vertices", desc->name, p, vi[c],
                               desc->vertex_count);
-                    free(ctx.refs);
-                    rt_bvh_finish(bvh);
                     return BN_EINPUT;
                 }
             }
@@ -429,13 +418,97 @@ bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
             degenerate++;
             continue;
         }
-        build_ref *r = &ctx.refs[n++];
+        build_ref *r = &refs[n++];
         for (int k = 0; k < 3; k++) {
             r->lo[k] = minf_(minf_(v[0][k], v[1][k]), v[2][k]);
             r->hi[k] = maxf_(maxf_(v[0][k], v[1][k]), v[2][k]);
         }
         memcpy(&r->lo[3], &p, 4);
         r->hi[3] = 0;
+    }
+    *n_out = n, *skipped_out = skipped, *degenerate_out = degenerate;
+    return BN_OK;
+}
+
+// The flattened tree of a build of n references into bvh->nodes (flat_nodes of them, allocated). The root of the
+// flattened tree is always an inner node: a single-leaf tree (or an empty one) gets a root whose second child is an
+// empty leaf.
+static void flatten_tree(build_ctx *ctx, rt_bvh *bvh, uint32_t n, bool root_leaf, flatten_ctx *f)
+{
+    *f = (flatten_ctx){.b = ctx, .bvh = bvh};
+    if (!root_leaf) {
+        flatten(f, 0, 0);
+        return;
+    }
+    box4 empty;
+    box_empty(&empty);
+    rt_node *root = &bvh->nodes[0];
+    memset(root, 0, sizeof *root);
+    f->next = 1;
+    if (n) {
+        set_child_box(root, 0, ctx->nodes[0].box.lo, ctx->nodes[0].box.hi);
+        root->child.x = leaf_ref(0, n);
+        float a = half_area(&ctx->nodes[0].box);
+        f->sah_sum = ctx->node_cost * a + (double)ctx->tri_cost * n * a;
+        f->leaves = 1, f->max_depth = 1, f->max_leaf_tris = n;
+    } else {
+        set_child_box(root, 0, empty.lo, empty.hi);
+        root->child.x = leaf_ref(0, 0);
+    }
+    set_child_box(root, 1, empty.lo, empty.hi);
+    root->child.y = leaf_ref(0, 0);
+}
+
+// The triangles in leaf order (the references' order after the build), tri_of_prim, and the bounds.
+static void store_triangles(const build_ctx *ctx, rt_bvh *bvh, const rt_bvh_desc *desc, uint32_t n)
+{
+    memset(bvh->tris, 0, sizeof(rt_tri));
+    for (uint32_t i = 0; i < n; i++) {
+        uint32_t p = ref_prim(&ctx->refs[i]);
+        uint32_t vi[3] = {3 * p, 3 * p + 1, 3 * p + 2};
+        if (desc->indices)
+            for (int c = 0; c < 3; c++) vi[c] = desc->indices[3 * (size_t)p + c];
+        const float *v0 = desc->positions + 3 * (size_t)vi[0], *v1 = desc->positions + 3 * (size_t)vi[1],
+                    *v2 = desc->positions + 3 * (size_t)vi[2];
+        rt_tri *t = &bvh->tris[i];
+        t->v0 = (gvec4){v0[0], v0[1], v0[2], 0};
+        t->v1 = (gvec4){v1[0], v1[1], v1[2], 0};
+        t->v2x = v2[0], t->v2y = v2[1], t->v2z = v2[2];
+        t->prim = p;
+        bvh->tri_of_prim[p] = i;
+    }
+    bvh->tri_count = n;
+    box4 empty;
+    box_empty(&empty);
+    memcpy(bvh->bounds_min, n ? ctx->nodes[0].box.lo : empty.lo, sizeof bvh->bounds_min);
+    memcpy(bvh->bounds_max, n ? ctx->nodes[0].box.hi : empty.hi, sizeof bvh->bounds_max);
+}
+
+bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
+{
+    double t0 = time_now_s();
+    memset(bvh, 0, sizeof *bvh);
+    BN_CHECK(desc && desc->name && (desc->tri_count == 0 || desc->positions));
+    const uint32_t np = desc->tri_count;
+    uint32_t bins = desc->bins ? desc->bins : RT_DEFAULT_BINS;
+    uint32_t max_leaf = desc->max_leaf ? desc->max_leaf : RT_DEFAULT_MAX_LEAF;
+    uint32_t threads = desc->threads ? desc->threads : 2;
+    uint32_t max_depth = desc->max_depth ? desc->max_depth : RT_STACK_SIZE;
+    bn_result res = check_build(desc, bins, max_leaf, threads, max_depth);
+    if (res) return res;
+
+    build_ctx ctx = {.bins = bins, .max_leaf = max_leaf, .max_depth = max_depth,
+                     .node_cost = desc->node_cost > 0 ? desc->node_cost : 1.0f,
+                     .tri_cost = desc->tri_cost > 0 ? desc->tri_cost : 1.0f};
+    bvh->prim_count = np;
+    bvh->tri_of_prim = big_alloc(np ? np : 1, sizeof(uint32_t), "BVH triangle map");
+    ctx.refs = big_alloc(np ? np : 1, sizeof(build_ref), "BVH build references");
+    if (!bvh->tri_of_prim || !ctx.refs) goto oom;
+    uint32_t n, skipped, degenerate;
+    if ((res = gather_refs(bvh, desc, ctx.refs, &n, &skipped, &degenerate))) {
+        free(ctx.refs);
+        rt_bvh_finish(bvh);
+        return res;
     }
 
     // A binary tree with n >= 1 leaves of >= 1 triangle has at most 2n - 1 nodes.
@@ -452,61 +525,15 @@ bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
     }
 
     uint32_t build_nodes = atomic_load(&ctx.node_next);
-    // The root of the flattened tree is always an inner node: a single-leaf tree (or an empty one) gets a root
-    // whose second child is an empty leaf.
     bool root_leaf = n == 0 || ctx.nodes[0].leaf;
     uint32_t flat_nodes = root_leaf ? 1 : build_nodes / 2;
     bvh->nodes = big_alloc(flat_nodes, sizeof(rt_node), "BVH nodes");
     if (!bvh->nodes) goto oom;
-    flatten_ctx f = {.b = &ctx, .bvh = bvh};
-    box4 empty;
-    box_empty(&empty);
-    const float *empty_lo = empty.lo, *empty_hi = empty.hi;
-    if (root_leaf) {
-        rt_node *root = &bvh->nodes[0];
-        memset(root, 0, sizeof *root);
-        f.next = 1;
-        if (n) {
-            set_child_box(root, 0, ctx.nodes[0].box.lo, ctx.nodes[0].box.hi);
-            root->child.x = leaf_ref(0, n);
-            float a = half_area(&ctx.nodes[0].box);
-            f.sah_sum = ctx.node_cost * a + (double)ctx.tri_cost * n * a;
-            f.leaves = 1, f.max_depth = 1, f.max_leaf_tris = n;
-        } else {
-            set_child_box(root, 0, empty_lo, empty_hi);
-            root->child.x = leaf_ref(0, 0);
-        }
-        set_child_box(root, 1, empty_lo, empty_hi);
-        root->child.y = leaf_ref(0, 0);
-    } else {
-        flatten(&f, 0, 0);
-    }
+    flatten_ctx f;
+    flatten_tree(&ctx, bvh, n, root_leaf, &f);
     BN_CHECK(f.next == flat_nodes);
     bvh->node_count = flat_nodes;
-
-    memset(bvh->tris, 0, sizeof(rt_tri));
-    for (uint32_t i = 0; i < n; i++) {
-        uint32_t p = ref_prim(&ctx.refs[i]);
-        uint32_t vi[3] = {3 * p, 3 * p + 1, 3 * p + 2};
-        if (desc->indices)
-            for (int c = 0; c < 3; c++) vi[c] = desc->indices[3 * (size_t)p + c];
-        const float *v0 = desc->positions + 3 * (size_t)vi[0], *v1 = desc->positions + 3 * (size_t)vi[1],
-                    *v2 = desc->positions + 3 * (size_t)vi[2];
-        rt_tri *t = &bvh->tris[i];
-        t->v0 = (gvec4){v0[0], v0[1], v0[2], 0};
-        t->v1 = (gvec4){v1[0], v1[1], v1[2], 0};
-        t->v2x = v2[0], t->v2y = v2[1], t->v2z = v2[2];
-        t->prim = p;
-        bvh->tri_of_prim[p] = i;
-    }
-    bvh->tri_count = n;
-    if (n) {
-        memcpy(bvh->bounds_min, ctx.nodes[0].box.lo, sizeof bvh->bounds_min);
-        memcpy(bvh->bounds_max, ctx.nodes[0].box.hi, sizeof bvh->bounds_max);
-    } else {
-        memcpy(bvh->bounds_min, empty_lo, sizeof bvh->bounds_min);
-        memcpy(bvh->bounds_max, empty_hi, sizeof bvh->bounds_max);
-    }
+    store_triangles(&ctx, bvh, desc, n);
 
     rt_bvh_stats *s = &bvh->stats;
     s->prim_count = np, s->tri_count = n, s->skipped_count = skipped, s->degenerate_count = degenerate;
