@@ -10,17 +10,8 @@
 #include "core/util.h"
 #include "image/envmap.h"
 
-static uint64_t g_rng = 0x243f6a8885a308d3ull;
-static double urand(void)
-{
-    g_rng ^= g_rng << 13, g_rng ^= g_rng >> 7, g_rng ^= g_rng << 17;
-    return (double)(g_rng >> 11) / 9007199254740992.0;
-}
-static void random_dir(double d[3])
-{
-    double z = 2 * urand() - 1, phi = 2 * M_PI * urand(), r = sqrt(1 - z * z);
-    d[0] = r * cos(phi), d[1] = z, d[2] = r * sin(phi);
-}
+#define TEST_RNG_SEED 0x243f6a8885a308d3ull
+#include "test_rng.h"
 static double dot(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 static void test_convention(void)

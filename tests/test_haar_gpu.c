@@ -39,12 +39,8 @@
 static gpu_context ctx;
 static haar_light_pass pass;
 
-static uint64_t g_rng = 0x9e3779b97f4a7c15ull;
-static double urand(void)
-{
-    g_rng ^= g_rng << 13, g_rng ^= g_rng >> 7, g_rng ^= g_rng << 17;
-    return (double)(g_rng >> 11) / 9007199254740992.0;
-}
+#define TEST_RNG_SEED 0x9e3779b97f4a7c15ull
+#include "test_rng.h"
 
 // A cube with all frequencies: random texels (per channel) and two small bright squares ("suns") on faces +Y, +Z.
 static void make_random_cube(cubemap *c, uint32_t R)

@@ -27,12 +27,9 @@ static const char *tmp_path(const char *name)
     return p;
 }
 
-static uint64_t g_rng = 0x9e3779b97f4a7c15ull;
-static uint32_t rnd(void)
-{
-    g_rng ^= g_rng << 13, g_rng ^= g_rng >> 7, g_rng ^= g_rng << 17;
-    return (uint32_t)(g_rng >> 16);
-}
+#define TEST_RNG_SEED 0x9e3779b97f4a7c15ull
+#include "test_rng.h"
+static uint32_t rnd(void) { return (uint32_t)(rng_next() >> 16); }
 
 static float bits_to_float(uint32_t u)
 {

@@ -27,12 +27,8 @@ static const char *tmp_path(const char *name)
     return p;
 }
 
-static uint64_t g_rng = 0x2545f4914f6cdd1dull;
-static double rnd01(void)
-{
-    g_rng ^= g_rng << 13, g_rng ^= g_rng >> 7, g_rng ^= g_rng << 17;
-    return (double)(g_rng >> 11) / 9007199254740992.0;
-}
+#define TEST_RNG_SEED 0x2545f4914f6cdd1dull
+#include "test_rng.h"
 
 static image make(uint32_t w, uint32_t h, float r, float g, float b)
 {
@@ -66,7 +62,7 @@ static int code_of(float v, float ev)
 static void test_identical(void)
 {
     image a = make(13, 7, 0, 0, 0);
-    for (uint32_t i = 0; i < 13 * 7 * 4; i++) a.px[i] = (float)(rnd01() * 10 - 2);
+    for (uint32_t i = 0; i < 13 * 7 * 4; i++) a.px[i] = (float)(urand() * 10 - 2);
     image_metrics m;
     CHECK(compute(&a, &a, NULL, METRICS_RGB, 0, &m) == BN_OK);
     CHECK(m.rmse == 0 && m.rel_mse == 0 && m.mae == 0 && m.smape == 0 && m.max_abs == 0);
@@ -245,7 +241,7 @@ static void test_psnr(void)
     CHECK_NEAR(m.psnr_tonemapped_db, 10 * log10(255.0 * 255.0 * 300 / (D * D)), 1e-12);
     // Exposure: metrics at EV 1 of (a, b) are those at EV 0 of (2a, 2b) (powers of two scale exactly).
     image_metrics m1, m0;
-    for (uint32_t i = 0; i < 100 * 4; i++) c.px[i] = (float)rnd01(), e.px[i] = (float)rnd01();
+    for (uint32_t i = 0; i < 100 * 4; i++) c.px[i] = (float)urand(), e.px[i] = (float)urand();
     image c2 = make(10, 10, 0, 0, 0), e2 = make(10, 10, 0, 0, 0);
     for (uint32_t i = 0; i < 100 * 4; i++) c2.px[i] = 2 * c.px[i], e2.px[i] = 2 * e.px[i];
     CHECK(compute(&c, &e, NULL, METRICS_RGB, 1, &m1) == BN_OK && compute(&c2, &e2, NULL, METRICS_RGB, 0, &m0) == BN_OK);
@@ -265,9 +261,9 @@ static void test_random(void)
     enum { W = 37, H = 23 };
     image a = make(W, H, 0, 0, 0), b = make(W, H, 0, 0, 0), mimg = make(W, H, 0, 0, 0);
     for (uint32_t i = 0; i < W * H * 4; i++) {
-        a.px[i] = (float)(rnd01() * 4 - 1);
-        b.px[i] = (float)(rnd01() * 4 - 1);
-        mimg.px[i] = (float)rnd01();
+        a.px[i] = (float)(urand() * 4 - 1);
+        b.px[i] = (float)(urand() * 4 - 1);
+        mimg.px[i] = (float)urand();
     }
     metrics_mask mask;
     CHECK(metrics_mask_from_image(&mimg, true, &mask, "mask") == BN_OK);
