@@ -332,6 +332,22 @@ SHARED_STRUCT(prt_bake_push) {
 };
 SHARED_SIZE(prt_bake_push, 32);
 
+// Haar transport bake (src/passes/prt_haar_bake.h, shaders/prt_haar_bake.comp): invocation (texel t, vertex v of the
+// batch) writes V(w_t) max(0, n.w_t) Omega_t to out[v 6R^2 + t]; workgroups of PRT_HAAR_BAKE_LOCAL texels (x) of one
+// vertex (y). Specialization constant 0: PRT_BAKE_TRACE_NONE (unshadowed) or PRT_BAKE_TRACE_ANY (shadowed).
+#define PRT_HAAR_BAKE_LOCAL 64u
+#define PRT_HAAR_BIND_NODES 0          // rt_node[]
+#define PRT_HAAR_BIND_TRIS 1           // rt_tri[]
+#define PRT_HAAR_BIND_VERTICES 2       // prt_bake_vertex[] (position, normal)
+#define PRT_HAAR_BIND_TEXELS 3         // vec4[6 R^2]: (w_t, Omega_t), prt_haar_texel_table
+#define PRT_HAAR_BIND_OUT 4            // float[]: the batch's Omega-weighted transport, 6 R^2 per vertex
+SHARED_STRUCT(prt_haar_bake_push) {
+    uint first_vertex;     // of this dispatch (vertex = first_vertex + gl_WorkGroupID.y)
+    uint texels;           // 6 R^2
+    uint pad0, pad1;
+};
+SHARED_SIZE(prt_haar_bake_push, 16);
+
 // Relighting (src/passes/prt_render.h, shaders/prt_shade.comp, prt_vertex.*, prt_pixel.*, prt_background.frag). The
 // raster bindings BIND_FRAME (gpu_frame), BIND_MATERIALS, BIND_BASE_TEX, BIND_EMISSIVE_TEX and BIND_ENV are reused.
 // Specialization constants: 0 order L, 1 channels of the transport, 2 glossy (0/1).

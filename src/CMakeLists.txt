@@ -26,7 +26,7 @@ bounce_module(sh DEPS bn_core bn_image)
 bounce_module(basis DEPS bn_core bn_image bn_sh)
 bounce_module(rt DEPS bn_core bn_scene)
 target_include_directories(bn_rt PUBLIC ${CMAKE_SOURCE_DIR}/shaders) # rt structs live in shaders/shared.h
-bounce_module(prt DEPS bn_core bn_scene bn_sh bn_rt)
+bounce_module(prt DEPS bn_core bn_scene bn_sh bn_rt bn_basis)
 bounce_module(gpu DEPS bn_core Vulkan::Vulkan)
 bounce_module(passes DEPS bn_gpu bn_shaders bn_scene bn_image bn_sh bn_rt bn_prt bn_basis)
 target_include_directories(bn_passes INTERFACE ${CMAKE_SOURCE_DIR}/shaders)

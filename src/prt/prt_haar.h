@@ -15,6 +15,7 @@
 // 8 or 16 bits with one scale per row and channel (basis_row_quantize's rule). The entries of vertex v are
 // [row_start[v], row_start[v + 1]), ascending in coefficient index.
 #pragma once
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "prt/prt.h"
@@ -43,3 +44,37 @@ typedef struct prt_haar_data {
     float *scale;             // bits > 0: vertex_count * channels row scales; else NULL
     double bake_s;            // wall time of the bake (informative)
 } prt_haar_data;
+
+// ---- settings, rows, the CPU twin (src/prt/prt_haar.c) -------------------------------------------------------------
+// Interreflected Haar transport is not baked yet (docs/wavelets.md): prt_haar_settings_check refuses it.
+#define PRT_HAAR_DEFAULT_CUBE_SIZE 32u
+#define PRT_HAAR_DEFAULT_ENERGY_DROP 1e-4
+void prt_haar_settings_default(prt_haar_settings *s, prt_transport transport);
+// One error line naming `what` and the setting, BN_EINPUT, when a value is out of range or not supported.
+bn_result prt_haar_settings_check(const prt_haar_settings *s, const char *what);
+void prt_haar_data_free(prt_haar_data *d);
+// Stored bytes of vertex v's row: per entry a 32-bit index and a 4-byte float (bits 0) or a bits/8-byte code, plus
+// 4 bytes of scale per channel when quantized (the cache stores exactly this); and the mean over all vertices.
+uint64_t prt_haar_row_bytes(const prt_haar_data *d, uint32_t v);
+double prt_haar_bytes_per_vertex(const prt_haar_data *d);
+
+// The texel table both bakes use: per texel t of the 6 R^2 cube texels, (w_t as floats, Omega_t as float) where
+// w_t is basis_texel_dir (the texel centre) and Omega_t basis_texel_sr; 4 floats per texel.
+bn_result prt_haar_texel_table(uint32_t cube_size, float **out);
+// The CPU twin of the GPU bake for one vertex: field[t] = V(w_t) max(0, n.w_t) in double (w_t of basis_texel_dir,
+// without the solid angle: basis_project's BASIS_TRANSPORT role applies Omega_t in double), V by an any-hit ray of the
+// C BVH from rt_offset_ray(p, n) along the float w_t of the table, as the GPU (shadowed only; bvh may be NULL for
+// unshadowed). field: 6 R^2 doubles.
+struct rt_bvh;
+struct basis;
+void prt_haar_cpu_field(const prt_mesh *m, const struct rt_bvh *bvh, const struct basis *b, prt_transport transport,
+                        const float *table, uint32_t vertex, double *field);
+// Row assembly shared by both bakes: d->settings and d->mesh set, then prt_haar_rows_begin allocates row_start (and
+// scale when quantized); prt_haar_rows_add appends vertex v's row (v = 0, 1, ... in order) from its field: the Haar
+// transform (basis_project, BASIS_TRANSPORT), basis_row_sparsify(energy_drop), basis_row_quantize(bits).
+// scratch: 6 R^2 doubles.
+bn_result prt_haar_rows_begin(prt_haar_data *d);
+bn_result prt_haar_rows_add(prt_haar_data *d, const struct basis *b, uint32_t v, const double *field, bool with_sr,
+                            double *scratch);
+// The whole CPU bake of d->mesh (2 threads for the fields), rows as the GPU bake makes them.
+bn_result prt_haar_cpu_bake(prt_haar_data *d, const prt_haar_settings *s);

@@ -1,0 +1,35 @@
+// The Haar transport bake on the GPU (issue 10; prt_haar.h has the data): the bake mesh of the scene (prt_mesh_build,
+// as the SH bake), a BVH over it, then per vertex one any-hit ray per cube texel direction w_t (shaders/
+// prt_haar_bake.comp) giving the Omega-weighted transport V(w_t) max(0, n.w_t) Omega_t of all 6 R^2 texels. Vertices
+// go in batches whose output stays within PRT_HAAR_BATCH_BYTES of device memory; each batch is read back and every
+// row is Haar-transformed, thresholded and quantized on the CPU in double (basis_project, basis_row_sparsify,
+// basis_row_quantize: prt_haar_rows_add). The C twin is prt_haar_cpu_bake (src/prt/prt_haar.c).
+#pragma once
+#include "gpu/gpu.h"
+#include "prt/prt_haar.h"
+#include "scene/scene.h"
+
+#define PRT_HAAR_BATCH_BYTES (32ull << 20)
+
+typedef struct prt_haar_bake_stats {
+    double total_s;        // everything: mesh, BVH, uploads, rays, readback, rows
+    double mesh_s, bvh_s;  // subdivision, BVH build
+    double pipelines_s;    // pipeline creation
+    double trace_s;        // the submits of the ray dispatches (wall)
+    double rows_s;         // readback + CPU transform, threshold, quantization
+    uint64_t rays;         // any-hit rays traced (shadowed: texels with n.w_t > 0)
+    uint32_t dispatches, batch_vertices;
+    uint64_t device_bytes;
+} prt_haar_bake_stats;
+
+typedef struct prt_haar_bake_desc {
+    bool quiet;               // no progress line
+    uint32_t batch_vertices;  // 0: as many as PRT_HAAR_BATCH_BYTES allows; tests force small batches
+} prt_haar_bake_desc;
+
+// out is overwritten (memset first; prt_haar_data_free it). stats and desc may be NULL.
+bn_result prt_haar_bake_scene(gpu_context *ctx, const scene *sc, const prt_haar_settings *s, const prt_haar_bake_desc *desc,
+                              prt_haar_data *out, prt_haar_bake_stats *stats);
+// The bake of out->mesh (built) with settings s: out's rows (prt_haar_rows_*). Used by prt_haar_bake_scene.
+bn_result prt_haar_gpu_bake(gpu_context *ctx, const prt_haar_settings *s, const prt_haar_bake_desc *desc, prt_haar_data *out,
+                            prt_haar_bake_stats *stats);

@@ -1,0 +1,335 @@
+// The Haar transport bake (src/passes/prt_haar_bake.h, prt_haar.h) on lavapipe with validation, at R = 8 on a floor
+// under a floating box (313 vertices): GPU rows against the C twin, the unshadowed plane against the texel sum and
+// pi, one bright texel, the box's shadow, thresholding and quantization against basis.h's bounds, batching.
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "basis/basis.h"
+#include "gpu_test.h"
+#include "passes/prt_haar_bake.h"
+#include "rt/bvh.h"
+#include "scene/build.h"
+
+static gpu_context ctx;
+static const double EPS_F = 0x1.0p-24; // half an ulp of 1 in float
+
+// A 4 x 4 m floor at y = 0 (16 x 16 cells, a vertex at the origin) under a 1 x 0.5 x 1 m box whose bottom face is at
+// y = 0.5: from the origin, every direction through the +Y cube face (|w.x|, |w.z| < w.y) hits that face, and every
+// other upward direction passes below the box (it reaches |x| = 0.5 or |z| = 0.5 at a height < 0.5).
+static void floor_box_scene(scene *out)
+{
+    scene_builder bd;
+    scene_builder_init(&bd, "floor-box");
+    scene_material mt = scene_material_diffuse("m", 0.5f, 0.5f, 0.5f);
+    int mat = scene_builder_add_material(&bd, &mt);
+    scene_builder_add_quad(&bd, "floor", mat, v3(-2, 0, 2), v3(4, 0, 0), v3(0, 0, -4), 16, 16);
+    scene_builder_add_box(&bd, "box", mat, m4_translate(v3(0, 0.75f, 0)), v3(1, 0.5f, 1));
+    scene_builder_finish(&bd, out);
+}
+
+static prt_haar_settings settings(prt_transport t, double energy_drop, int bits)
+{
+    prt_haar_settings s;
+    prt_haar_settings_default(&s, t);
+    s.cube_size = 8, s.energy_drop = energy_drop, s.bits = bits, s.max_edge_m = 0, s.max_vertices = 0;
+    return s;
+}
+
+static void bake(const scene *sc, const prt_haar_settings *s, uint32_t batch, prt_haar_data *out)
+{
+    prt_haar_bake_stats st;
+    CHECK(prt_haar_bake_scene(&ctx, sc, s, &(prt_haar_bake_desc){.quiet = true, .batch_vertices = batch}, out, &st) == BN_OK);
+    CHECK(out->mesh.vertex_count == 313 && out->coeff_count == 384 && out->channels == 1);
+}
+
+// Vertex v's row scattered into a dense vector.
+static void dense_row(const prt_haar_data *d, uint32_t v, double *row)
+{
+    memset(row, 0, d->coeff_count * sizeof *row);
+    for (uint64_t e = d->row_start[v]; e < d->row_start[v + 1]; e++) row[d->index[e]] = d->value[e];
+}
+
+static double dot(const double *a, const double *b, uint32_t n)
+{
+    double s = 0;
+    for (uint32_t i = 0; i < n; i++) s += a[i] * b[i];
+    return s;
+}
+
+static double norm(const double *a, uint32_t n) { return sqrt(dot(a, a, n)); }
+
+static uint32_t vertex_at(const prt_mesh *m, float x, float y, float z, float ny)
+{
+    for (uint32_t v = 0; v < m->vertex_count; v++) {
+        const float *p = m->positions + 3 * (size_t)v;
+        if (fabsf(p[0] - x) < 1e-6f && fabsf(p[1] - y) < 1e-6f && fabsf(p[2] - z) < 1e-6f && m->normals[3 * v + 1] == ny) return v;
+    }
+    return UINT32_MAX;
+}
+
+// GPU rows against the C twin. The twin computes max(0, n.w_t) Omega_t in double from the double w_t and Omega_t;
+// the GPU in float from their float roundings, then both are transformed in double, so the rows differ by the GPU's
+// field error (orthonormal transform: the same L2 norm). Per texel, with u = EPS_F the unit roundoff: the float dot
+// of 3 terms errs by <= 3u (sum |n_i w_i| <= 1), w's rounding moves n.w by <= u, Omega's rounding and the product
+// add 2u relative: |dT_t| <= 6u Omega_t, bounded by 12u Omega_t (a factor 2 to spare); and each side stores its
+// coefficients as floats (<= u |c_i| each). A shadow ray that
+// grazes an edge may see another visibility on the two sides: vertices beyond the bound are counted, at most 2 %.
+static void test_twin(const scene *sc, basis *b)
+{
+    prt_transport ts[2] = {PRT_UNSHADOWED, PRT_SHADOWED};
+    uint32_t n = b->coeff_count;
+    double sum_o2 = 0;
+    for (uint32_t t = 0; t < n; t++) sum_o2 += basis_texel_sr(b, t) * basis_texel_sr(b, t);
+    double *g = malloc(n * sizeof *g), *c = malloc(n * sizeof *c);
+    for (int k = 0; k < 2; k++) {
+        prt_haar_settings s = settings(ts[k], 0, 0);
+        prt_haar_data gd, cd = {0};
+        bake(sc, &s, 0, &gd);
+        CHECK(prt_mesh_build(sc, 0, 0, &cd.mesh) == BN_OK);
+        CHECK(prt_haar_cpu_bake(&cd, &s) == BN_OK);
+        uint32_t off = 0;
+        double worst = 0;
+        for (uint32_t v = 0; v < gd.mesh.vertex_count; v++) {
+            dense_row(&gd, v, g), dense_row(&cd, v, c);
+            double diff = 0;
+            for (uint32_t i = 0; i < n; i++) diff += (g[i] - c[i]) * (g[i] - c[i]);
+            diff = sqrt(diff);
+            double tol = 12 * EPS_F * sqrt(sum_o2) + 2 * EPS_F * norm(c, n);
+            if (diff > tol) off++;
+            else worst = fmax(worst, diff / tol);
+        }
+        printf("%s: GPU vs C twin: %u of %u rows beyond the rounding bound, the rest within %.2f of it\n", prt_transport_name(ts[k]),
+               off, gd.mesh.vertex_count, worst);
+        CHECK(off <= (ts[k] == PRT_UNSHADOWED ? 0 : gd.mesh.vertex_count / 50), "%u rows off", off);
+        prt_haar_data_free(&gd), prt_haar_data_free(&cd);
+    }
+    free(g), free(c);
+}
+
+// Unshadowed floor under constant radiance 1: the dot product with the transform of the constant map is
+// sum_t max(0, n.w_t) Omega_t (Parseval), the cube quadrature of int max(0, n.w) dw = pi. GPU against that texel sum
+// in double: the per-texel bound of test_twin summed, 12 EPS_F sum Omega_t (4 pi), plus the float storage of the
+// coefficients (EPS_F sum |l_i c_i|). The texel sum against pi: the midpoint rule's error (the horizon of n = +Y runs
+// along texel edges, so the integrand is smooth on every texel): measured 5.2e-3 relative at R = 8, bounded at 1 %.
+static void test_constant_plane(const scene *sc, basis *b)
+{
+    uint32_t n = b->coeff_count;
+    double *one = malloc(n * sizeof *one), *l = malloc(n * sizeof *l), *row = malloc(n * sizeof *row);
+    for (uint32_t t = 0; t < n; t++) one[t] = 1;
+    basis_project(b, BASIS_LIGHT, one, 1, l);
+    double sum = 0;
+    for (uint32_t t = 0; t < n; t++) {
+        double w[3];
+        basis_texel_dir(b, t, w);
+        sum += fmax(0, w[1]) * basis_texel_sr(b, t);
+    }
+    printf("unshadowed plane, R = 8: texel sum %.9f, pi %.9f, quadrature error %.3e relative\n", sum, M_PI, fabs(sum - M_PI) / M_PI);
+    CHECK(fabs(sum - M_PI) < 0.01 * M_PI);
+    prt_haar_settings s = settings(PRT_UNSHADOWED, 0, 0);
+    prt_haar_data d;
+    bake(sc, &s, 0, &d);
+    uint32_t checked = 0;
+    double worst = 0;
+    for (uint32_t v = 0; v < d.mesh.vertex_count; v++) {
+        if (d.mesh.positions[3 * v + 1] != 0 || d.mesh.normals[3 * v + 1] != 1) continue; // the floor's vertices
+        dense_row(&d, v, row);
+        double abs_sum = 0;
+        for (uint32_t i = 0; i < n; i++) abs_sum += fabs(l[i] * row[i]);
+        double got = dot(l, row, n), tol = 12 * EPS_F * 4 * M_PI + EPS_F * abs_sum;
+        CHECK(fabs(got - sum) <= tol, "vertex %u: %.9g vs %.9g", v, got, sum);
+        worst = fmax(worst, fabs(got - sum));
+        checked++;
+    }
+    printf("unshadowed plane: %u floor vertices, GPU dot vs texel sum within %.2e\n", checked, worst);
+    CHECK(checked == 289);
+    prt_haar_data_free(&d);
+    free(one), free(l), free(row);
+}
+
+// One bright texel k (radiance 1 there, 0 elsewhere) lights vertex v by exactly T_k = V(w_k) max(0, n.w_k) Omega_k:
+// against the C twin's field value (shadow flips excluded by comparing where the twin's row matches, test_twin),
+// within the rounding of test_twin's per-texel bound plus the coefficients' float storage. The box's shadow: from the
+// floor vertex at the origin every +Y-face texel is blocked (T = 0) and every other upward texel is lit.
+static void test_bright_texel_and_shadow(const scene *sc, basis *b)
+{
+    uint32_t n = b->coeff_count, r = b->cube_size;
+    prt_haar_settings s = settings(PRT_SHADOWED, 0, 0);
+    prt_haar_data d;
+    bake(sc, &s, 0, &d);
+    float *table;
+    CHECK(prt_haar_texel_table(r, &table) == BN_OK);
+    rt_bvh bvh;
+    CHECK(rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "test", .positions = d.mesh.positions, .vertex_count = d.mesh.vertex_count,
+                                             .indices = d.mesh.indices, .tri_count = d.mesh.index_count / 3}) == BN_OK);
+    double *e = calloc(n, sizeof *e), *l = malloc(n * sizeof *l), *row = malloc(n * sizeof *row), *field = malloc(n * sizeof *field);
+    uint32_t o = vertex_at(&d.mesh, 0, 0, 0, 1), lit = 0, blocked = 0, mismatched = 0;
+    CHECK(o != UINT32_MAX);
+    uint32_t texels[] = {0, 37, 2 * r * r + 27, 2 * r * r + 3, 4 * r * r + 9, 5 * r * r + 60, 3 * r * r + 5, r * r + 44};
+    for (uint32_t v = 0; v < d.mesh.vertex_count; v += (v == o ? 1 : 7)) {
+        dense_row(&d, v, row);
+        prt_haar_cpu_field(&d.mesh, &bvh, b, PRT_SHADOWED, table, v, field);
+        for (size_t q = 0; q < sizeof texels / sizeof *texels; q++) {
+            uint32_t k = texels[q];
+            e[k] = 1;
+            basis_project(b, BASIS_LIGHT, e, 1, l);
+            e[k] = 0;
+            double abs_sum = 0;
+            for (uint32_t i = 0; i < n; i++) abs_sum += fabs(l[i] * row[i]);
+            double got = dot(l, row, n), tol = 12 * EPS_F * basis_texel_sr(b, k) + EPS_F * abs_sum + 1e-15;
+            mismatched += fabs(got - field[k] * basis_texel_sr(b, k)) > tol;
+            double w[3];
+            basis_texel_dir(b, k, w);
+            if (field[k] > 0) lit++;
+            else if (w[0] * d.mesh.normals[3 * v] + w[1] * d.mesh.normals[3 * v + 1] + w[2] * d.mesh.normals[3 * v + 2] > 0) blocked++;
+        }
+    }
+    printf("bright texel: %u lit and %u shadowed (vertex, texel) pairs checked, %u off\n", lit, blocked, mismatched);
+    CHECK(mismatched <= 1 && lit > 20 && blocked > 5, "%u off, %u lit, %u blocked", mismatched, lit, blocked);
+    // The shadow under the box, on the reconstructed row of the vertex at the origin.
+    dense_row(&d, o, row);
+    basis_reconstruct(b, BASIS_LIGHT, row, 1, field); // the plain inverse: the Omega-weighted field
+    uint32_t top_bad = 0, side_bad = 0;
+    double tmax = 0;
+    for (uint32_t t = 0; t < n; t++) tmax = fmax(tmax, basis_texel_sr(b, t));
+    for (uint32_t t = 0; t < n; t++) {
+        double w[3];
+        basis_texel_dir(b, t, w);
+        double want = t / (r * r) == 2 || w[1] <= 0 ? 0 : w[1] * basis_texel_sr(b, t);
+        // The GPU's bound per texel (test_twin) plus the float storage of the coefficients: <= EPS_F ||row|| per texel
+        // (orthonormal inverse), doubled for the double rounding of the inverse.
+        if (fabs(field[t] - want) > 12 * EPS_F * tmax + 2 * EPS_F * norm(row, n)) ++*(t / (r * r) == 2 ? &top_bad : &side_bad);
+    }
+    printf("box shadow at the origin: %u of %u +Y texels not zero, %u other texels off V cos Omega\n", top_bad, r * r, side_bad);
+    CHECK(top_bad == 0 && side_bad == 0);
+    rt_bvh_finish(&bvh);
+    free(table), free(e), free(l), free(row), free(field);
+    prt_haar_data_free(&d);
+}
+
+// A fixed positive lighting vector: a random map in [0, 1) per texel, transformed.
+static void random_light(basis *b, double *l)
+{
+    uint32_t n = b->coeff_count;
+    double *f = malloc(n * sizeof *f);
+    uint64_t x = 0x9E3779B97F4A7C15ull;
+    for (uint32_t t = 0; t < n; t++) {
+        x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+        f[t] = (double)(x >> 11) * 0x1.0p-53;
+    }
+    basis_project(b, BASIS_LIGHT, f, 1, l);
+    free(f);
+}
+
+// Thresholding: against the unthresholded row, the dot product moves by at most sqrt(energy_drop) ||L|| ||T||
+// (basis.h; plus the float storage of both rows, EPS_F sum |L_i T_i| each), the dropped part's norm grows and the
+// entry count falls monotonically with energy_drop. Quantization: within basis_row_quant_bound of the f32 row at the
+// same threshold (same entries), plus the float rounding of both. Batching changes nothing (bit-identical).
+static void test_threshold_quant(const scene *sc, basis *b)
+{
+    uint32_t n = b->coeff_count;
+    double drops[] = {0, 1e-4, 1e-3, 1e-2, 1e-1};
+    const int nd = sizeof drops / sizeof *drops;
+    prt_haar_data d[5], q8, q16, batched;
+    for (int i = 0; i < nd; i++) {
+        prt_haar_settings s = settings(PRT_SHADOWED, drops[i], 0);
+        bake(sc, &s, 0, &d[i]);
+    }
+    prt_haar_settings s = settings(PRT_SHADOWED, 1e-3, 8);
+    bake(sc, &s, 0, &q8);
+    s.bits = 16;
+    bake(sc, &s, 0, &q16);
+    s = settings(PRT_SHADOWED, 0, 0);
+    bake(sc, &s, 7, &batched);
+    CHECK(batched.entry_count == d[0].entry_count && !memcmp(batched.row_start, d[0].row_start, 314 * 8) &&
+          !memcmp(batched.index, d[0].index, d[0].entry_count * 4) && !memcmp(batched.value, d[0].value, d[0].entry_count * 4),
+          "batches of 7 vertices differ from one batch");
+    double *l = malloc(n * sizeof *l), *t0 = malloc(n * sizeof *t0), *ti = malloc(n * sizeof *ti);
+    random_light(b, l);
+    double ln = norm(l, n);
+    uint32_t bound_fail = 0, mono_fail = 0, quant_fail[2] = {0, 0};
+    double worst_q[2] = {0, 0};
+    for (uint32_t v = 0; v < d[0].mesh.vertex_count; v++) {
+        dense_row(&d[0], v, t0);
+        double tn = norm(t0, n), ref = dot(l, t0, n), prev_norm = 0, abs_sum = 0;
+        for (uint32_t k = 0; k < n; k++) abs_sum += fabs(l[k] * t0[k]);
+        uint64_t prev_count = UINT64_MAX;
+        for (int i = 1; i < nd; i++) {
+            dense_row(&d[i], v, ti);
+            double err = fabs(dot(l, ti, n) - ref), dn = 0;
+            for (uint32_t k = 0; k < n; k++) dn += (ti[k] - t0[k]) * (ti[k] - t0[k]);
+            dn = sqrt(dn);
+            bound_fail += err > sqrt(drops[i]) * ln * tn + 2 * EPS_F * abs_sum;
+            uint64_t count = d[i].row_start[v + 1] - d[i].row_start[v];
+            mono_fail += count > prev_count || dn + 2 * EPS_F * tn < prev_norm;
+            prev_count = count, prev_norm = dn;
+        }
+        // Quantized rows against the f32 row at energy_drop 1e-3 (d[2]).
+        const prt_haar_data *qs[2] = {&q8, &q16};
+        for (int k = 0; k < 2; k++) {
+            const prt_haar_data *qd = qs[k];
+            uint64_t a = qd->row_start[v], e_end = qd->row_start[v + 1];
+            if (e_end - a != d[2].row_start[v + 1] - d[2].row_start[v]) {
+                quant_fail[k]++;
+                continue;
+            }
+            double got = 0, f32 = 0, lsum = 0, asum = 0;
+            for (uint64_t e = a; e < e_end; e++) {
+                uint32_t i = qd->index[e];
+                got += l[i] * qd->value[e];
+                f32 += l[i] * d[2].value[d[2].row_start[v] + (e - a)];
+                lsum += fabs(l[i]);
+                asum += fabs(l[i] * qd->value[e]);
+            }
+            int qmax = basis_row_qmax(qd->settings.bits);
+            double bound = (double)qd->scale[v] / (2 * qmax) * lsum + 2 * EPS_F * asum + 1e-15;
+            quant_fail[k] += fabs(got - f32) > bound;
+            worst_q[k] = fmax(worst_q[k], fabs(got - f32) / bound);
+        }
+    }
+    printf("threshold: entries per vertex");
+    for (int i = 0; i < nd; i++) printf(" %.1f (drop %g)", (double)d[i].entry_count / d[i].mesh.vertex_count, drops[i]);
+    printf("; quantized dot within %.2f (8 bits), %.2f (16 bits) of the bound\n", worst_q[0], worst_q[1]);
+    CHECK(bound_fail == 0 && mono_fail == 0, "%u bound, %u monotonicity failures", bound_fail, mono_fail);
+    CHECK(quant_fail[0] == 0 && quant_fail[1] == 0, "%u / %u quantization failures", quant_fail[0], quant_fail[1]);
+    CHECK(d[4].entry_count < d[0].entry_count);
+    CHECK(prt_haar_bytes_per_vertex(&q8) < prt_haar_bytes_per_vertex(&q16) &&
+          prt_haar_bytes_per_vertex(&q16) < prt_haar_bytes_per_vertex(&d[2]));
+    for (int i = 0; i < nd; i++) prt_haar_data_free(&d[i]);
+    prt_haar_data_free(&q8), prt_haar_data_free(&q16), prt_haar_data_free(&batched);
+    free(l), free(t0), free(ti);
+}
+
+// Settings the bake refuses, one error line each.
+static void test_refusals(const scene *sc)
+{
+    prt_haar_settings bad[4] = {settings(PRT_SHADOWED, 0, 0), settings(PRT_SHADOWED, 1.0, 0), settings(PRT_SHADOWED, 0, 4),
+                                settings(PRT_GLOSSY, 0, 0)};
+    bad[0].cube_size = 12;
+    for (int i = 0; i < 4; i++) {
+        int errors = log_error_count();
+        prt_haar_data d;
+        CHECK(prt_haar_bake_scene(&ctx, sc, &bad[i], &(prt_haar_bake_desc){.quiet = true}, &d, NULL) == BN_EINPUT);
+        CHECK(log_error_count() == errors + 1);
+    }
+}
+
+int main(void)
+{
+    setvbuf(stdout, NULL, _IONBF, 0);
+    gpu_test_init(&ctx, true);
+    scene sc;
+    floor_box_scene(&sc);
+    basis b;
+    CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_HAAR, .cube_size = 8, .what = "test"}) == BN_OK);
+    test_twin(&sc, &b);
+    test_constant_plane(&sc, &b);
+    test_bright_texel_and_shadow(&sc, &b);
+    test_threshold_quant(&sc, &b);
+    test_refusals(&sc);
+    basis_finish(&b);
+    scene_free(&sc);
+    gpu_test_finish(&ctx);
+    return check_report();
+}
