@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "basis/basis.h"
 #include "gpu_test.h"
@@ -301,6 +302,98 @@ static void test_threshold_quant(const scene *sc, basis *b)
     free(l), free(t0), free(ti);
 }
 
+static bool same_rows(const prt_haar_data *a, const prt_haar_data *b)
+{
+    uint32_t v = a->mesh.vertex_count;
+    bool same = v == b->mesh.vertex_count && a->entry_count == b->entry_count && a->coeff_count == b->coeff_count &&
+                a->settings.bits == b->settings.bits && !memcmp(a->row_start, b->row_start, (v + 1) * 8ull) &&
+                !memcmp(a->index, b->index, a->entry_count * 4) && !memcmp(a->value, b->value, a->entry_count * 4) &&
+                !memcmp(a->mesh.positions, b->mesh.positions, v * 12ull) && !memcmp(a->mesh.normals, b->mesh.normals, v * 12ull) &&
+                a->mesh.index_count == b->mesh.index_count && !memcmp(a->mesh.indices, b->mesh.indices, a->mesh.index_count * 4ull);
+    if (same && a->settings.bits)
+        same = !memcmp(a->code, b->code, a->entry_count * 2) && !memcmp(a->scale, b->scale, v * 4ull);
+    return same;
+}
+
+static uint8_t *slurp(const char *path, size_t *size)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END);
+    *size = (size_t)ftell(f);
+    fseek(f, 0, SEEK_SET);
+    uint8_t *b = malloc(*size);
+    if (fread(b, 1, *size, f) != *size) *size = 0;
+    fclose(f);
+    return b;
+}
+
+static void spit(const char *path, const uint8_t *b, size_t size)
+{
+    FILE *f = fopen(path, "wb");
+    fwrite(b, 1, size, f);
+    fclose(f);
+}
+
+// The cache: a round trip gives the same rows and mesh bit for bit (and writing what was read gives the same file);
+// one changed byte anywhere (header or data) -> corrupt; truncation -> corrupt; each other setting or another scene
+// -> stale; no file -> missing.
+static void test_cache(const scene *sc)
+{
+    mkdir(BOUNCE_TEST_TMP, 0755);
+    const char *path = BOUNCE_TEST_TMP "/haar.prth", *path2 = BOUNCE_TEST_TMP "/haar2.prth", *bad = BOUNCE_TEST_TMP "/haar_bad.prth";
+    int bits_cases[3] = {0, 8, 16};
+    for (int k = 0; k < 3; k++) {
+        prt_haar_settings s = settings(PRT_SHADOWED, 1e-3, bits_cases[k]);
+        prt_haar_data d, r, r2;
+        bake(sc, &s, 0, &d);
+        CHECK(prt_haar_cache_write(path, &d, true) == BN_OK);
+        char why[256] = "";
+        CHECK(prt_haar_cache_read(path, sc, &s, &r, why, sizeof why) == PRT_CACHE_OK, "%s", why);
+        CHECK(same_rows(&d, &r), "bits %d: the round trip changed the rows", bits_cases[k]);
+        CHECK(prt_haar_cache_write(path2, &r, true) == BN_OK);
+        size_t n1 = 0, n2 = 0;
+        uint8_t *b1 = slurp(path, &n1), *b2 = slurp(path2, &n2);
+        CHECK(b1 && b2 && n1 == n2 && !memcmp(b1, b2, n1), "bits %d: rewriting the read cache changed the file", bits_cases[k]);
+        CHECK(prt_haar_cache_read(path2, sc, &s, &r2, why, sizeof why) == PRT_CACHE_OK);
+        prt_haar_data_free(&r2);
+        // One flipped byte at spread positions, header and data.
+        size_t pos[] = {0, 9, 40, 130, 255, 256, n1 / 3, n1 / 2, n1 - 1};
+        for (size_t i = 0; i < sizeof pos / sizeof *pos; i++) {
+            b1[pos[i]] ^= 0x20;
+            spit(bad, b1, n1);
+            b1[pos[i]] ^= 0x20;
+            prt_haar_data x;
+            CHECK(prt_haar_cache_read(bad, sc, &s, &x, why, sizeof why) == PRT_CACHE_CORRUPT, "byte %zu", pos[i]);
+        }
+        spit(bad, b1, n1 - 8);
+        prt_haar_data x;
+        CHECK(prt_haar_cache_read(bad, sc, &s, &x, why, sizeof why) == PRT_CACHE_CORRUPT && strstr(why, "truncated"), "%s", why);
+        prt_haar_settings other[6] = {s, s, s, s, s, s};
+        other[0].transport = PRT_UNSHADOWED, other[1].cube_size = 16, other[2].energy_drop = 1e-4, other[3].bits = bits_cases[(k + 1) % 3];
+        other[4].max_edge_m = 0.5f, other[5].max_vertices = 5000;
+        for (int o = 0; o < 6; o++) {
+            CHECK(prt_haar_cache_read(path, sc, &other[o], &x, why, sizeof why) == PRT_CACHE_STALE, "setting %d", o);
+            CHECK(strstr(why, "other settings") != NULL, "%s", why);
+        }
+        scene sc2;
+        scene_builder bd;
+        scene_builder_init(&bd, "other");
+        scene_material mt = scene_material_diffuse("m", 0.5f, 0.5f, 0.5f);
+        scene_builder_add_quad(&bd, "floor", scene_builder_add_material(&bd, &mt), v3(-1, 0, 1), v3(2, 0, 0), v3(0, 0, -2), 2, 2);
+        scene_builder_finish(&bd, &sc2);
+        CHECK(prt_haar_cache_read(path, &sc2, &s, &x, why, sizeof why) == PRT_CACHE_STALE && strstr(why, "another scene"), "%s", why);
+        scene_free(&sc2);
+        free(b1), free(b2);
+        prt_haar_data_free(&d), prt_haar_data_free(&r);
+    }
+    prt_haar_data x;
+    char why[256];
+    remove(bad);
+    CHECK(prt_haar_cache_read(bad, sc, &(prt_haar_settings){0}, &x, why, sizeof why) == PRT_CACHE_MISSING);
+    printf("cache: round trips bit-identical (f32, 8, 16 bits); damaged, truncated, stale and missing files detected\n");
+}
+
 // Settings the bake refuses, one error line each.
 static void test_refusals(const scene *sc)
 {
@@ -327,6 +420,7 @@ int main(void)
     test_constant_plane(&sc, &b);
     test_bright_texel_and_shadow(&sc, &b);
     test_threshold_quant(&sc, &b);
+    test_cache(&sc);
     test_refusals(&sc);
     basis_finish(&b);
     scene_free(&sc);

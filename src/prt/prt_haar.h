@@ -78,3 +78,19 @@ bn_result prt_haar_rows_add(prt_haar_data *d, const struct basis *b, uint32_t v,
                             double *scratch);
 // The whole CPU bake of d->mesh (2 threads for the fields), rows as the GPU bake makes them.
 bn_result prt_haar_cpu_bake(prt_haar_data *d, const prt_haar_settings *s);
+
+// ---- the cache file (src/prt/prt_haar_cache.c; docs/wavelets.md "Cache format") ----------------------------------
+// Versioned little-endian binary, own magic ("BNHAAR"), a 256-byte header with every setting (transport, bounces,
+// R, energy_drop, bits, max edge, vertex budget), a CRC-32 of the header and one of the data; the mesh and the rows
+// as stored in prt_haar_data. Written through a temporary file renamed into place. Statuses and `why` as the SH
+// cache's (prt.h prt_cache_status): MISSING, CORRUPT (not a Haar cache, truncated, wrong version, checksum, bad
+// content), STALE (another scene or other settings); nothing is logged by the reader.
+#define PRT_HAAR_CACHE_VERSION 1u
+#define PRT_HAAR_CACHE_HEADER_BYTES 256u
+#define PRT_HAAR_CACHE_OFFSET_DATA_CRC 120u
+bn_result prt_haar_cache_write(const char *path, const prt_haar_data *d, bool overwrite);
+prt_cache_status prt_haar_cache_read(const char *path, const scene *s, const prt_haar_settings *want, prt_haar_data *out,
+                                     char *why, size_t why_cap);
+prt_cache_status prt_haar_cache_validate(const uint8_t *bytes, size_t size, char *why, size_t why_cap);
+// <cache folder of prt_cache_default_path>/<scene hash>-haar-<transport>-<settings key>.prth; false without a folder.
+bool prt_haar_cache_default_path(const scene *s, const prt_haar_settings *st, char *out, size_t cap);
