@@ -11,6 +11,7 @@
 #include "passes/prt_bake.h"
 
 static const char *const transport_choices[] = {"unshadowed", "shadowed", "interreflected", "glossy", NULL};
+static const char *const basis_choices[] = {"sh", "haar", NULL};
 
 static const char bake_details[] =
     "Bakes, per vertex of the scene (subdivided first so that transport on vertices can show shadows), the SH transport\n"
@@ -18,31 +19,44 @@ static const char bake_details[] =
     "(header with the scene's content hash and every setting, CRC-32 checksums). Without --out the cache goes to the\n"
     "cache folder ($BOUNCE_CACHE_DIR, else $XDG_CACHE_HOME/bounce, else ~/.cache/bounce; then prt/), where render and\n"
     "view look for it; an up-to-date cache there is kept unless --force. An existing --out FILE is replaced only with\n"
-    "--force. A render of a lower order uses the first coefficients of a higher-order cache.";
+    "--force. A render of a lower order uses the first coefficients of a higher-order cache.\n"
+    "With --basis haar the transport is sampled at every texel of a cube of 6 x R x R directions (one ray each), weighted\n"
+    "by the texel's solid angle, Haar-transformed per face, thresholded (--threshold: the dropped energy fraction per\n"
+    "row) and optionally quantized (--bits), and stored sparse in a Haar cache (.prth; docs/wavelets.md).";
 
 int cmd_bake(int argc, char **argv)
 {
-    static long order, bounces, rays, max_vertices, seed;
-    static int transport;
+    static long order, bounces, rays, max_vertices, seed, cube_size, bits;
+    static double threshold;
+    static int transport, basis;
     static const char *max_edge, *out;
     static bool compact, json, bounces_set;
     static const cli_option opts[] = {
-        {"order", "L", "SH order: L bands, L^2 coefficients (default 3; 1..10 diffuse, 1..5 glossy)", OPT_INT, &order, 1, PRT_MAX_ORDER},
+        {"basis", "sh|haar", "the transport's basis (default sh)", OPT_CHOICE, &basis, 0, 0, basis_choices},
+        {"order", "L", "SH order: L bands, L^2 coefficients (default 3; 1..10 diffuse, 1..5 glossy)", OPT_INT, &order, 1, PRT_MAX_ORDER,
+         .scope = "sh"},
         {"transport", "T", "unshadowed, shadowed (default), interreflected or glossy", OPT_CHOICE, &transport, 0, 0, transport_choices},
         {"bounces", "B", "interreflection bounces (interreflected: default 2; glossy: default 0)", OPT_INT, &bounces, 0, PRT_MAX_BOUNCES,
          NULL, &bounces_set},
-        {"rays", "S", "stratified directions per vertex (default 1024)", OPT_INT, &rays, 1, PRT_MAX_RAYS},
+        {"rays", "S", "stratified directions per vertex (default 1024)", OPT_INT, &rays, 1, PRT_MAX_RAYS, .scope = "sh"},
         {"max-edge", "M|auto", "subdivide to edges of at most M metres (default auto: scene diagonal / 32; 0: none)", OPT_STRING, &max_edge},
         {"max-vertices", "N", "vertex budget of the subdivision (default none; with --max-edge 0: split the longest edges up to N)",
          OPT_INT, &max_vertices, 0, 1 << 28},
-        {"seed", "N", "seed of the jitter (default 1)", OPT_INT, &seed, 0, 4294967295.0},
-        {"compact", NULL, "store the transport as half floats", OPT_FLAG, &compact},
+        {"seed", "N", "seed of the jitter (default 1)", OPT_INT, &seed, 0, 4294967295.0, .scope = "sh"},
+        {"compact", NULL, "store the transport as half floats", OPT_FLAG, &compact, .scope = "sh"},
+        {"cube-size", "R", "Haar: texels per cube face side, a power of two 8..128 (default 32)", OPT_INT, &cube_size, 1, 1 << 20,
+         .scope = "haar"},
+        {"threshold", "E", "Haar: dropped energy fraction per row, in [0, 1) (default 1e-4)", OPT_FLOAT, &threshold, 0, 1, .scope = "haar"},
+        {"bits", "0|8|16", "Haar: 0 stores f32 values, 8 or 16 codes with one scale per row (default 0)", OPT_INT, &bits, 0, 16,
+         .scope = "haar"},
         {"out", "FILE", "cache file to write (default: the cache folder)", OPT_STRING, &out},
         {"json", NULL, "print the summary as one JSON object", OPT_FLAG, &json},
         {NULL},
     };
     static const cli_command c = {.name = "bake", .usage = "SCENE", .summary = "precompute the PRT transport of a scene into a cache",
-                                  .details = bake_details, .options = opts, .min_positional = 1, .max_positional = 1};
+                                  .details = bake_details, .options = opts, .min_positional = 1, .max_positional = 1,
+                                  .variant = &opts[0]};
+    basis = 0, cube_size = PRT_HAAR_DEFAULT_CUBE_SIZE, threshold = PRT_HAAR_DEFAULT_ENERGY_DROP, bits = 0;
     order = PRT_DEFAULT_ORDER, transport = PRT_SHADOWED, bounces = 0, rays = PRT_DEFAULT_RAYS, max_vertices = 0, seed = 1;
     max_edge = out = NULL;
     compact = json = bounces_set = false;
@@ -50,6 +64,17 @@ int cmd_bake(int argc, char **argv)
     int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
 
+    if (basis == 1) {
+        prt_haar_settings hs;
+        prt_haar_settings_default(&hs, (prt_transport)transport);
+        if (bounces_set) hs.bounces = (int)bounces;
+        hs.cube_size = (uint32_t)cube_size, hs.energy_drop = threshold, hs.bits = (int)bits, hs.max_vertices = (uint32_t)max_vertices;
+        if (!prt_parse_edge(max_edge, &hs.max_edge_m)) {
+            log_error("bake: --max-edge %s: expected a length in metres (0 = no subdivision) or auto", max_edge);
+            return EXIT_USAGE;
+        }
+        return cmd_bake_haar(pos[0], &hs, out, json);
+    }
     prt_settings s;
     prt_settings_default(&s, (prt_transport)transport);
     s.order = (int)order;

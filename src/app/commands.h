@@ -4,3 +4,7 @@ int cmd_view(int argc, char **argv);
 int cmd_diff(int argc, char **argv);
 int cmd_sh(int argc, char **argv);
 int cmd_bake(int argc, char **argv);
+// bake --basis haar (cmd_bake_haar.c), after cmd_bake has parsed the options into s.
+#include <stdbool.h>
+#include "prt/prt_haar.h"
+int cmd_bake_haar(const char *scene_path, const prt_haar_settings *s, const char *out, bool json);

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# bounce bake --basis haar from the command line: the Haar cache is written to the cache folder (its own name next to
+# the SH caches), reused when up to date, --out refuses to replace a file without --force, JSON summary, and bad
+# values or options of the other basis get one error line and exit code 2. R = 8 keeps it fast.
+source "$(dirname "$0")/cli.sh" "$@"
+export BOUNCE_CACHE_DIR="$T/cache"
+H="--basis haar --cube-size 8"
+
+expect "haar bake to the cache folder" 0 "$B" bake prt-object $H
+cache=$(ls "$T"/cache/prt/*-haar-shadowed-*.prth 2>/dev/null | head -1)
+check "haar cache written" "[ -s '$cache' ]"
+grep -q "bytes of transport per vertex" "$T/out"; check "bake reports the size per vertex" "[ $? = 0 ]"
+expect "haar bake again: up to date" 0 "$B" bake prt-object $H
+grep -q "up to date" "$T/out"; check "second bake says up to date" "[ $? = 0 ]"
+expect "another threshold is another cache" 0 "$B" bake prt-object $H --threshold 1e-2 --bits 8
+check "two haar caches" "[ \$(ls '$T'/cache/prt/*-haar-shadowed-*.prth | wc -l) = 2 ]"
+expect "unshadowed to a file, json" 0 "$B" bake prt-object $H --transport unshadowed --out "$T/u.prth" --json
+grep -q '"basis":"haar"' "$T/out"; check "json names the basis" "[ $? = 0 ]"
+check "file written" "[ -s '$T/u.prth' ]"
+expect "an existing --out needs --force" 2 "$B" bake prt-object $H --transport unshadowed --out "$T/u.prth"
+expect "--force replaces it" 0 "$B" bake prt-object $H --transport unshadowed --out "$T/u.prth" --force
+
+# One error line and exit 2 for each bad value, and for options of the other basis.
+for bad in "--cube-size 12" "--cube-size 256" "--bits 7" "--threshold 1" "--threshold -0.5" "--transport glossy" \
+           "--transport interreflected" "--order 4" "--rays 64" "--compact"; do
+    expect_one_error "refused: $bad" "$B" bake prt-object --basis haar $bad
+done
+expect "sh refuses --cube-size" 2 "$B" bake prt-object --cube-size 16
+grep -q "applies to --basis haar only" "$T/err"; check "the message names the basis" "[ $? = 0 ]"
+expect_one_error "unknown basis" "$B" bake prt-object --basis wave
+finish
