@@ -408,9 +408,83 @@ static void test_refusals(const scene *sc)
     }
 }
 
-int main(void)
+// ---- measure mode (docs/wavelets.md "Haar bake: measured"): `test_prt_haar_bake measure R` bakes prt-object (no
+// subdivision) at cube size R, f32 and unthresholded, and reports per threshold and code size the mean stored bytes
+// per vertex and the error each costs against that row: the dot product under the generated sky (luminance of
+// `sky`, projected at R), as sum |error| / sum |reference| over vertices and the 95th percentile of the per-vertex
+// relative error (vertices whose reference is at least 1 % of the mean). The rows are thresholded and quantized
+// from the baked f32 row with the functions the bake uses (basis_row_sparsify, basis_row_quantize).
+#include "image/envmap.h"
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static int measure(uint32_t r)
+{
+    gpu_test_init(&ctx, false);
+    scene sc;
+    CHECK(scene_builtin("prt-object", &sc) == BN_OK);
+    basis b;
+    CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_HAAR, .cube_size = r, .what = "measure"}) == BN_OK);
+    uint32_t n = b.coeff_count;
+    image ll;
+    CHECK(envmap_open("sky", 1024, &ll) == BN_OK);
+    double *rgb = malloc(3 * (size_t)n * sizeof *rgb), *lum = malloc(n * sizeof *lum), *l = malloc(n * sizeof *l);
+    CHECK(basis_field_from_latlong(&b, &ll, "sky", rgb) == BN_OK);
+    for (uint32_t t = 0; t < n; t++) lum[t] = 0.2126 * rgb[3 * t] + 0.7152 * rgb[3 * t + 1] + 0.0722 * rgb[3 * t + 2];
+    basis_project(&b, BASIS_LIGHT, lum, 1, l);
+    prt_haar_settings s = settings(PRT_SHADOWED, 0, 0);
+    s.cube_size = r;
+    prt_haar_data d;
+    prt_haar_bake_stats st;
+    CHECK(prt_haar_bake_scene(&ctx, &sc, &s, &(prt_haar_bake_desc){.quiet = true}, &d, &st) == BN_OK);
+    uint32_t nv = d.mesh.vertex_count;
+    printf("prt-object, R = %u: %u vertices, bake %.2f s (rays %.2f s, rows %.2f s), %.3g M rays, %.3g M rays/s; dense f32 row %u bytes\n",
+           r, nv, st.total_s, st.trace_s, st.rows_s, st.rays / 1e6, st.rays / 1e6 / st.trace_s, n * 4);
+    double *ref = malloc(nv * sizeof *ref), *row = malloc(n * sizeof *row), *rel = malloc(nv * sizeof *rel), mean = 0;
+    for (uint32_t v = 0; v < nv; v++) {
+        dense_row(&d, v, row);
+        ref[v] = dot(l, row, n), mean += fabs(ref[v]) / nv;
+    }
+    double drops[] = {0, 1e-5, 1e-4, 1e-3, 1e-2};
+    int bits[] = {0, 16, 8};
+    printf("| threshold | bits | entries/vertex | bytes/vertex | sum abs err / sum ref | p95 rel err |\n|---|---|---|---|---|---|\n");
+    for (size_t i = 0; i < sizeof drops / sizeof *drops; i++)
+        for (size_t k = 0; k < sizeof bits / sizeof *bits; k++) {
+            double bytes = 0, entries = 0, err = 0, refsum = 0;
+            uint32_t nrel = 0;
+            for (uint32_t v = 0; v < nv; v++) {
+                dense_row(&d, v, row);
+                basis_sparse_row sr;
+                CHECK(basis_row_sparsify(row, n, drops[i], "measure", &sr) == BN_OK);
+                if (bits[k]) CHECK(basis_row_quantize(&sr, bits[k], "measure") == BN_OK);
+                double got;
+                basis_row_dot(&sr, l, 1, &got);
+                entries += sr.count;
+                bytes += sr.count * (4.0 + (bits[k] ? bits[k] / 8 : 4)) + (bits[k] ? 4 : 0);
+                err += fabs(got - ref[v]), refsum += fabs(ref[v]);
+                if (fabs(ref[v]) >= 0.01 * mean) rel[nrel++] = fabs(got - ref[v]) / fabs(ref[v]);
+                basis_row_finish(&sr);
+            }
+            qsort(rel, nrel, sizeof *rel, cmp_double);
+            printf("| %g | %d | %.1f | %.0f | %.2e | %.2e |\n", drops[i], bits[k], entries / nv, bytes / nv, err / refsum,
+                   nrel ? rel[(size_t)(0.95 * (nrel - 1))] : 0);
+        }
+    free(ref), free(row), free(rel), free(rgb), free(lum), free(l);
+    image_free(&ll);
+    prt_haar_data_free(&d);
+    basis_finish(&b);
+    scene_free(&sc);
+    gpu_test_finish(&ctx);
+    return check_report();
+}
+
+int main(int argc, char **argv)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
+    if (argc > 2 && !strcmp(argv[1], "measure")) return measure((uint32_t)atoi(argv[2]));
     gpu_test_init(&ctx, true);
     scene sc;
     floor_box_scene(&sc);

@@ -46,7 +46,7 @@ int cmd_bake(int argc, char **argv)
         {"compact", NULL, "store the transport as half floats", OPT_FLAG, &compact, .scope = "sh"},
         {"cube-size", "R", "Haar: texels per cube face side, a power of two 8..128 (default 32)", OPT_INT, &cube_size, 1, 1 << 20,
          .scope = "haar"},
-        {"threshold", "E", "Haar: dropped energy fraction per row, in [0, 1) (default 1e-4)", OPT_FLOAT, &threshold, 0, 1, .scope = "haar"},
+        {"threshold", "E", "Haar: dropped energy fraction per row, in [0, 1) (default 1e-5)", OPT_FLOAT, &threshold, 0, 1, .scope = "haar"},
         {"bits", "0|8|16", "Haar: 0 stores f32 values, 8 or 16 codes with one scale per row (default 0)", OPT_INT, &bits, 0, 16,
          .scope = "haar"},
         {"out", "FILE", "cache file to write (default: the cache folder)", OPT_STRING, &out},

@@ -48,7 +48,7 @@ typedef struct prt_haar_data {
 // ---- settings, rows, the CPU twin (src/prt/prt_haar.c) -------------------------------------------------------------
 // Interreflected Haar transport is not baked yet (docs/wavelets.md): prt_haar_settings_check refuses it.
 #define PRT_HAAR_DEFAULT_CUBE_SIZE 32u
-#define PRT_HAAR_DEFAULT_ENERGY_DROP 1e-4
+#define PRT_HAAR_DEFAULT_ENERGY_DROP 1e-5
 void prt_haar_settings_default(prt_haar_settings *s, prt_transport transport);
 // One error line naming `what` and the setting, BN_EINPUT, when a value is out of range or not supported.
 bn_result prt_haar_settings_check(const prt_haar_settings *s, const char *what);
