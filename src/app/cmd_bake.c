@@ -35,7 +35,7 @@ int cmd_bake(int argc, char **argv)
         {"basis", "sh|haar", "the transport's basis (default sh)", OPT_CHOICE, &basis, 0, 0, basis_choices},
         {"order", "L", "SH order: L bands, L^2 coefficients (default 3; 1..10 diffuse, 1..5 glossy)", OPT_INT, &order, 1, PRT_MAX_ORDER,
          .scope = "sh"},
-        {"transport", "T", "unshadowed, shadowed (default), interreflected or glossy", OPT_CHOICE, &transport, 0, 0, transport_choices},
+        {"transport", "T", "unshadowed, shadowed (default), interreflected or glossy (haar: the first two)", OPT_CHOICE, &transport, 0, 0, transport_choices},
         {"bounces", "B", "interreflection bounces (interreflected: default 2; glossy: default 0)", OPT_INT, &bounces, 0, PRT_MAX_BOUNCES,
          NULL, &bounces_set},
         {"rays", "S", "stratified directions per vertex (default 1024)", OPT_INT, &rays, 1, PRT_MAX_RAYS, .scope = "sh"},
