@@ -112,6 +112,8 @@ grep -q -- "--order does not apply to --merge" "$T/err"; check "the option is na
 expect_one_error "--merge with --shard" "$B" bake --merge $P --shard 0/4 --out "$T/x.prt"
 expect_one_error "--merge without --out" "$B" bake --merge $P
 expect_one_error "--merge onto an existing file" "$B" bake --merge $P --out "$T/full.prt"
+expect_one_error "--shard with --basis haar (not sharded yet)" "$B" bake prt-object --basis haar --shard 0/2 --out "$T/x.prt"
+expect_one_error "--merge with --basis haar" "$B" bake --merge $P --basis haar --out "$T/x.prt"
 expect_one_error "two scenes without --merge" "$B" bake prt-object cornell --out "$T/x.prt"
 check "no refusal left an output" "[ ! -e '$T/x.prt' ]"
 finish
