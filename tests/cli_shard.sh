@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Sharded bakes (docs/scale.md): 4 shards through GNU parallel and through the batch engines' environment variables
-# (Slurm's, Kubernetes' set by hand), merged, equal byte for byte to the one-machine bake; interreflection in rounds;
+# Sharded bakes (docs/scale.md): 4 shards through the shipped recipes (docs/scale/parallel.sh with GNU parallel, and
+# docs/scale/slurm.sbatch with Slurm's variables set by hand), merged, equal byte for byte to the one-machine bake;
+# the Kubernetes manifest's count; interreflection in rounds (Kubernetes' index set by hand);
 # every refusal (damaged, missing, duplicated or mismatched parts, bad --shard, options that do not apply) is one
 # error line and exit code 2. Order 2, 16 rays and the unsubdivided built-in scene keep each bake about a second.
 source "$(dirname "$0")/cli.sh" "$@"
@@ -9,18 +10,23 @@ export SOURCE_DATE_EPOCH=1 # the informative bake time is left out: whole files 
 
 expect "one-machine bake" 0 "$B" bake $S --out "$T/full.prt"
 
-# GNU parallel: the index from PARALLEL_SEQ (1-based), the count from BOUNCE_SHARD_COUNT, as in docs/scale/parallel.sh.
+# The recipes of docs/scale/ as shipped, with this bounce first in PATH.
+recipes="$(dirname "$0")/../docs/scale"
+export PATH="$(cd "$(dirname "$B")" && pwd):$PATH"
+check "bounce in PATH is the one under test" "[ \"\$(command -v bounce)\" -ef '$B' ]"
+
+# GNU parallel (docs/scale/parallel.sh): the index from PARALLEL_SEQ (1-based), the count from BOUNCE_SHARD_COUNT.
 check "GNU parallel is installed (make deps)" "parallel --version 2>/dev/null | grep -q 'GNU parallel'"
 # Without SOURCE_DATE_EPOCH here: the merged cache then carries the parts' summed bake time, and everything else
 # (header fields before and after it, device string, both sections) must still be equal.
-(unset SOURCE_DATE_EPOCH; BOUNCE_SHARD_COUNT=4 parallel --will-cite -j 2 "$B" bake $S --shard auto --out "$T/par-{#}.prt" ::: a b c d \
+(unset SOURCE_DATE_EPOCH; SHARDS=4 JOBS=2 sh "$recipes/parallel.sh" prt-object "$T/par.prt" --order 2 --rays 16 --max-edge 0 \
     >"$T/par.out" 2>"$T/par.err")
-check "4 shards through GNU parallel" "[ $? = 0 ]"
+check "4 shards and the merge through docs/scale/parallel.sh" "[ $? = 0 ]" || sed 's/^/    /' "$T/par.err" | head -20 >&2
 for i in 0 1 2 3; do
     grep -q "shard       $i of 4" "$T/par.out"; check "PARALLEL_SEQ gave shard $i of 4" "[ $? = 0 ]"
 done
-(unset SOURCE_DATE_EPOCH; "$B" bake --merge "$T"/par-*.prt --out "$T/par.prt" >"$T/out" 2>"$T/err")
-check "merge the GNU parallel parts" "[ $? = 0 ]"
+grep -q "merged      4 parts" "$T/par.out"; check "parallel.sh merged 4 parts" "[ $? = 0 ]"
+check "parallel.sh removed its parts" "! ls -d '$T'/par.prt.parts.* >/dev/null 2>&1"
 # Cache header (src/prt/prt_cache.c): bake_s is bytes 112..119, header_crc 220..223 (it covers bake_s).
 check "merged = one-machine bake except bake_s and the header CRC" \
     "cmp -s -n 112 '$T/par.prt' '$T/full.prt' && cmp -s -i 120 -n 100 '$T/par.prt' '$T/full.prt' && cmp -s -i 224 '$T/par.prt' '$T/full.prt'"
@@ -37,19 +43,28 @@ ok_bg() { # NAME TAG
     check "$1" "[ \"\$(cat '$T/$2.rc')\" = 0 ]" || sed 's/^/    /' "$T/$2.err" | head -20 >&2
 }
 
-# Slurm job array by hand (sbatch --array=10-13 sets these; docs/scale/slurm.sbatch).
+# Slurm (docs/scale/slurm.sbatch run as an array's tasks would run it: sbatch --array=10-13 sets these variables).
+mkdir -p "$T/slurm"
 for i in 0 1 2 3; do
-    SLURM_ARRAY_TASK_ID=$((i + 10)) SLURM_ARRAY_TASK_MIN=10 SLURM_ARRAY_TASK_MAX=13 SLURM_ARRAY_TASK_COUNT=4 \
-        run_bg slurm-$i "$B" bake $S --shard auto --out "$T/slurm-$i.prt" &
+    (cd "$T/slurm" && SLURM_ARRAY_TASK_ID=$((i + 10)) SLURM_ARRAY_TASK_MIN=10 SLURM_ARRAY_TASK_MAX=13 SLURM_ARRAY_TASK_COUNT=4 \
+        SCENE=prt-object SETTINGS="--order 2 --rays 16 --max-edge 0" run_bg slurm-$i bash "$recipes/slurm.sbatch") &
     [ $i = 1 ] && wait
 done
 wait
 for i in 0 1 2 3; do
     ok_bg "Slurm task $((i + 10)) of 10-13" slurm-$i
     grep -q "shard       $i of 4" "$T/slurm-$i.out"; check "Slurm task $((i + 10)) is shard $i" "[ $? = 0 ]"
+    mv "$T/slurm/parts/part-$((i + 10)).prt" "$T/slurm-$i.prt"
 done
 expect "merge the Slurm parts" 0 "$B" bake --merge "$T"/slurm-3.prt "$T"/slurm-1.prt "$T"/slurm-0.prt "$T"/slurm-2.prt --out "$T/slurm.prt"
 check "merged = one-machine bake, the whole file" "cmp '$T/slurm.prt' '$T/full.prt'"
+
+# Kubernetes (docs/scale/k8s-indexed-job.yaml): the count the pods are told is the Job's number of completions.
+k8s="$recipes/k8s-indexed-job.yaml"
+completions=$(sed -n 's/^ *completions: *\([0-9]*\).*/\1/p' "$k8s")
+count=$(grep -A1 'name: BOUNCE_SHARD_COUNT' "$k8s" | sed -n 's/.*value: *"\([0-9]*\)".*/\1/p')
+check "the manifest's BOUNCE_SHARD_COUNT ($count) = its completions ($completions)" "[ -n '$count' ] && [ '$count' = '$completions' ]"
+grep -q 'completionMode: Indexed' "$k8s" && grep -q -- '--shard auto' "$k8s"; check "the manifest is an Indexed Job with --shard auto" "[ $? = 0 ]"
 
 # Interreflection in B + 1 rounds: round b's shards gather from the merged round b - 1 (Kubernetes' index by hand).
 I="$S --transport interreflected --bounces 1"
@@ -86,7 +101,8 @@ expect_one_error "--previous without --shard" "$B" bake $I --previous "$T/round0
 P="$T/slurm-0.prt $T/slurm-1.prt $T/slurm-2.prt $T/slurm-3.prt"
 expect_one_error "missing part" "$B" bake --merge "$T/slurm-0.prt" "$T/slurm-1.prt" "$T/slurm-3.prt" --out "$T/x.prt"
 grep -q "part 2 of 4 is missing" "$T/err"; check "the missing part is named" "[ $? = 0 ]"
-expect_one_error "duplicated part" "$B" bake --merge $P "$T/par-2.prt" --out "$T/x.prt"
+cp "$T/slurm-1.prt" "$T/copy-1.prt"
+expect_one_error "duplicated part" "$B" bake --merge $P "$T/copy-1.prt" --out "$T/x.prt"
 grep -q "are both part 1 of 4" "$T/err"; check "the duplicate is named" "[ $? = 0 ]"
 expect_one_error "the same file twice" "$B" bake --merge $P "$T/slurm-3.prt" --out "$T/x.prt"
 cp "$T/slurm-2.prt" "$T/flip.prt"
