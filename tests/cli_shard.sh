@@ -131,5 +131,10 @@ expect_one_error "--merge onto an existing file" "$B" bake --merge $P --out "$T/
 expect_one_error "--shard with --basis haar (not sharded yet)" "$B" bake prt-object --basis haar --shard 0/2 --out "$T/x.prt"
 expect_one_error "--merge with --basis haar" "$B" bake --merge $P --basis haar --out "$T/x.prt"
 expect_one_error "two scenes without --merge" "$B" bake prt-object cornell --out "$T/x.prt"
+# A part where a cache is expected: the render says what it is (and bakes, leaving the named file as it is).
+expect "render given a part as its cache" 0 "$B" render prt-object --method prt --order 2 --rays 16 --max-edge 0 --size 16x9 \
+    --cache "$T/slurm-1.prt" --out "$T/r.exr"
+grep -q "a part of a sharded bake, not a cache: bounce bake --merge joins the parts" "$T/err"; check "the render names the part" "[ $? = 0 ]"
+check "the part is left as it was" "cmp -s '$T/slurm-1.prt' '$T/copy-1.prt'"
 check "no refusal left an output" "[ ! -e '$T/x.prt' ]"
 finish

@@ -227,7 +227,8 @@ static prt_cache_status check_bytes(const uint8_t *bytes, size_t size, layout *L
     file_header h;
     memcpy(&h, bytes, sizeof h);
     if (memcmp(h.magic, MAGIC, 8)) {
-        say(why, cap, "not a bounce PRT cache (bad magic)");
+        if (prt_part_magic(bytes, size)) say(why, cap, "a part of a sharded bake, not a cache: bounce bake --merge joins the parts");
+        else say(why, cap, "not a bounce PRT cache (bad magic)");
         return PRT_CACHE_CORRUPT;
     }
     if (h.version != PRT_CACHE_VERSION) {

@@ -346,6 +346,8 @@ prt_cache_status prt_part_read(const char *path, prt_part *out, char *why, size_
     return PRT_CACHE_OK;
 }
 
+bool prt_part_magic(const uint8_t *bytes, size_t size) { return size >= 8 && !memcmp(bytes, MAGIC, 8); }
+
 void prt_part_free(prt_part *p)
 {
     prt_data_free(&p->data);

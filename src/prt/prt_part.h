@@ -44,6 +44,8 @@ bn_result prt_part_write(const char *path, const prt_data *d, uint32_t index, ui
 // PRT_CACHE_OK, or MISSING / CORRUPT with a reason in why; nothing is logged.
 prt_cache_status prt_part_read(const char *path, prt_part *out, char *why, size_t why_cap);
 void prt_part_free(prt_part *p);
+// Whether the bytes start like a part file (so that a reader of caches can say what it was given).
+bool prt_part_magic(const uint8_t *bytes, size_t size);
 
 // Joins n parts of one bake and round into `out_path`: the cache (the last pass) or the round file (an earlier one).
 // Refuses, with one error line and BN_EINPUT, damaged parts, parts of different bakes, rounds or counts, duplicated and
