@@ -27,6 +27,51 @@ static const char bake_details[] =
     "--shard i/n bakes part i of n of the vertices into a part file; --merge PART... joins a complete set into the cache\n"
     "the one-machine bake writes, byte for byte (with bounces: one round per pass, --previous; docs/scale.md; SH only).";
 
+// The summary of a finished bake: text lines, or one JSON object.
+static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d, const prt_bake_stats *st, const char *path, bool json)
+{
+    struct stat fs;
+    long long bytes = stat(path, &fs) == 0 ? (long long)fs.st_size : -1;
+    size_t per_vertex = prt_data_bytes_per_vertex(s);
+    double rays_s = st->passes_s > 0 ? st->rays / st->passes_s : 0;
+    if (json) {
+        json_writer j;
+        json_begin(&j, stdout, false);
+        json_object_begin(&j);
+        json_kstring(&j, "scene", sc->name);
+        json_kint(&j, "scene_vertices", sc->vertex_count);
+        json_kint(&j, "bake_vertices", d->mesh.vertex_count);
+        json_kint(&j, "triangles", d->mesh.index_count / 3);
+        json_knumber(&j, "max_edge_m", prt_mesh_max_edge(&d->mesh));
+        json_kstring(&j, "transport", prt_transport_name(s->transport));
+        json_kint(&j, "order", s->order);
+        json_kint(&j, "bounces", s->bounces);
+        json_kint(&j, "rays", s->rays);
+        json_kint(&j, "channels", d->channels);
+        json_kstring(&j, "encoding", prt_encoding_name(s->encoding));
+        json_knumber(&j, "bake_s", st->total_s);
+        json_knumber(&j, "passes_s", st->passes_s);
+        json_kint(&j, "rays_traced", (int64_t)st->rays);
+        json_knumber(&j, "rays_per_s", rays_s);
+        json_kint(&j, "transport_bytes_per_vertex", (int64_t)per_vertex);
+        json_kint(&j, "file_bytes", bytes);
+        json_kstring(&j, "cache", path);
+        json_kstring(&j, "device", d->device);
+        json_object_end(&j);
+        json_end(&j);
+    } else {
+        printf("scene       %s: %u vertices, %u triangles\n", sc->name, sc->vertex_count, sc->index_count / 3);
+        printf("bake mesh   %u vertices, %u triangles (%u subdivision passes, longest edge %.3g m)\n", d->mesh.vertex_count,
+               d->mesh.index_count / 3, d->mesh.passes, prt_mesh_max_edge(&d->mesh));
+        printf("transport   %s, order %d (%d coefficients), %d bounces, %u rays per vertex, %u channel%s\n",
+               prt_transport_name(s->transport), s->order, s->order * s->order, s->bounces, s->rays, d->channels, d->channels > 1 ? "s" : "");
+        printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, passes %.3f); %.3g M rays, %.3g M rays/s\n", st->total_s,
+               st->mesh_s, st->bvh_s, st->pipelines_s, st->passes_s, st->rays / 1e6, rays_s / 1e6);
+        printf("cache       %s: %lld bytes, %zu bytes of transport per vertex (%s)\n", path, bytes, per_vertex,
+               prt_encoding_name(s->encoding));
+    }
+}
+
 int cmd_bake(int argc, char **argv)
 {
     static long order, bounces, rays, max_vertices, seed, cube_size, bits;
@@ -140,48 +185,7 @@ int cmd_bake(int argc, char **argv)
     bool baked = !(r = prt_bake_scene(&ctx, &sc, &s, NULL, &d, &st));
     // The default location is bounce's own folder: a stale or corrupt file there is replaced.
     if (baked) r = prt_cache_write(path, &d, g_cli.force || !out);
-    if (!r) {
-        struct stat fs;
-        long long bytes = stat(path, &fs) == 0 ? (long long)fs.st_size : -1;
-        size_t per_vertex = prt_data_bytes_per_vertex(&s);
-        double rays_s = st.passes_s > 0 ? st.rays / st.passes_s : 0;
-        if (json) {
-            json_writer j;
-            json_begin(&j, stdout, false);
-            json_object_begin(&j);
-            json_kstring(&j, "scene", sc.name);
-            json_kint(&j, "scene_vertices", sc.vertex_count);
-            json_kint(&j, "bake_vertices", d.mesh.vertex_count);
-            json_kint(&j, "triangles", d.mesh.index_count / 3);
-            json_knumber(&j, "max_edge_m", prt_mesh_max_edge(&d.mesh));
-            json_kstring(&j, "transport", prt_transport_name(s.transport));
-            json_kint(&j, "order", s.order);
-            json_kint(&j, "bounces", s.bounces);
-            json_kint(&j, "rays", s.rays);
-            json_kint(&j, "channels", d.channels);
-            json_kstring(&j, "encoding", prt_encoding_name(s.encoding));
-            json_knumber(&j, "bake_s", st.total_s);
-            json_knumber(&j, "passes_s", st.passes_s);
-            json_kint(&j, "rays_traced", (int64_t)st.rays);
-            json_knumber(&j, "rays_per_s", rays_s);
-            json_kint(&j, "transport_bytes_per_vertex", (int64_t)per_vertex);
-            json_kint(&j, "file_bytes", bytes);
-            json_kstring(&j, "cache", path);
-            json_kstring(&j, "device", d.device);
-            json_object_end(&j);
-            json_end(&j);
-        } else {
-            printf("scene       %s: %u vertices, %u triangles\n", sc.name, sc.vertex_count, sc.index_count / 3);
-            printf("bake mesh   %u vertices, %u triangles (%u subdivision passes, longest edge %.3g m)\n", d.mesh.vertex_count,
-                   d.mesh.index_count / 3, d.mesh.passes, prt_mesh_max_edge(&d.mesh));
-            printf("transport   %s, order %d (%d coefficients), %d bounces, %u rays per vertex, %u channel%s\n",
-                   prt_transport_name(s.transport), s.order, s.order * s.order, s.bounces, s.rays, d.channels, d.channels > 1 ? "s" : "");
-            printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, passes %.3f); %.3g M rays, %.3g M rays/s\n", st.total_s,
-                   st.mesh_s, st.bvh_s, st.pipelines_s, st.passes_s, st.rays / 1e6, rays_s / 1e6);
-            printf("cache       %s: %lld bytes, %zu bytes of transport per vertex (%s)\n", path, bytes, per_vertex,
-                   prt_encoding_name(s.encoding));
-        }
-    }
+    if (!r) print_bake(&sc, &s, &d, &st, path, json);
     if (baked) prt_data_free(&d); // also when the cache could not be written
     int code = app_gpu_finish(&ctx, exit_code(r));
     scene_free(&sc);
