@@ -2,7 +2,8 @@
 // src/image/cubemap.c, which this mirrors in float). Each cube texel is the solid-angle-weighted mean of k x k
 // bilinear lookups spread uniformly over it in face coordinates (a, b) = (2s - 1, 2t - 1), weighted by the
 // gnomonic area element (1 + a^2 + b^2)^(-3/2), so the texel holds the mean radiance over its footprint. Lookups
-// are bilinear on texel centres, with taps wrapping in u and reflected over the poles (the texel across a pole is
+// are bilinear on texel centres, in the direction params.to_map takes the texel's into the map's frame (identity
+// unless the environment is rotated), with taps wrapping in u and reflected over the poles (the texel across a pole is
 // half a turn away), as latlong_sample_d does. Face orientation: cubemap_dir_d (image/cubemap.h).
 #version 460
 #extension GL_GOOGLE_include_directive : require
@@ -63,7 +64,8 @@ void main()
         for (uint i = 0u; i < k; i++) {
             const float a = 2.0 * ((float(id.x) + (float(i) + 0.5) / float(k)) / float(n)) - 1.0;
             const float r2 = 1.0 + a * a + b * b, w = k == 1u ? 1.0 : 1.0 / (r2 * sqrt(r2));
-            acc += w * latlong_bilinear(cube_dir(face, a, b));
+            const vec3 d = cube_dir(face, a, b);
+            acc += w * latlong_bilinear(vec3(dot(params.to_map[0].xyz, d), dot(params.to_map[1].xyz, d), dot(params.to_map[2].xyz, d)));
             wsum += w;
         }
     }

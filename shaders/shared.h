@@ -144,8 +144,10 @@ SHARED_STRUCT(cube_convert_params) {
     uint size;                     // N
     uint src_width, src_height;
     uint samples;                  // k: k x k supersamples per cube texel
+    vec4 to_map[3];                // rows of the 3x3 matrix taking a cube (world) direction to the map's frame
+                                   // (the transpose of the environment's rotation; identity when not rotated)
 };
-SHARED_SIZE(cube_convert_params, 16);
+SHARED_SIZE(cube_convert_params, 64);
 
 // ---- section: rt (BVH traversal, path tracer) -------------------------------------------------------------
 // Flattened BVH (docs/rt.md): a binary BVH whose child bounds live in the parent ("Aila-Laine" layout), so one
@@ -498,6 +500,22 @@ SHARED_STRUCT(haar_term) {
 };
 SHARED_SIZE(haar_term, 16);
 SHARED_OFFSET(haar_term, r, 4);
+
+// ---- section: prt_haar (Haar relighting, issue 10: src/passes/prt_haar_render.h) -------------------------------
+// prt_haar_shade.comp: per vertex, D = scale * sum over the row's entries e of value_e * light[index_e].rgb, into
+// the SH renderer's PRT_BIND_SHADED (D at [v * stride], S = 0 at [v * stride + 1]); one invocation per vertex,
+// PRT_SHADE_LOCAL per workgroup.
+#define PRT_HAAR_BIND_ROWS 0           // uint[vertex_count + 1]: row_start (prt_haar.h), in entries
+#define PRT_HAAR_BIND_INDEX 1          // uint[entries]: coefficient index, ascending within a row
+#define PRT_HAAR_BIND_VALUE 2          // float[entries * channels]: the transport coefficient (dequantized)
+#define PRT_HAAR_BIND_LIGHT 3          // vec4 per coefficient: haar_lighting.light (HAAR_BIND_LIGHT's buffer)
+SHARED_STRUCT(prt_haar_shade_params) {
+    uint vertex_count;
+    uint channels;                 // 1 or 3 values per entry
+    uint stride;                   // vec4s per vertex in PRT_BIND_SHADED (PRT_SHADED_STRIDE)
+    float scale;                   // the environment's scale / pi: D is radiance per unit albedo (prt_haar.h)
+};
+SHARED_SIZE(prt_haar_shade_params, 16);
 
 // ---- section: compose (adding one pass's light to another's image) ----------------------------------------
 #define COMPOSE_LOCAL 8u           // 8 x 8 pixels per workgroup

@@ -48,9 +48,19 @@ bn_result cube_convert_image_create(gpu_context *ctx, uint32_t size, const char 
 void cube_convert_record(const gpu_context *ctx, VkCommandBuffer cmd, const cube_converter *c, const gpu_image *latlong,
                          gpu_image *cube, uint32_t samples)
 {
+    cube_convert_record_rotated(ctx, cmd, c, latlong, cube, samples, NULL);
+}
+
+void cube_convert_record_rotated(const gpu_context *ctx, VkCommandBuffer cmd, const cube_converter *c, const gpu_image *latlong,
+                                 gpu_image *cube, uint32_t samples, const double rotation[3][3])
+{
     BN_CHECK(cube->layers == 6 && cube->width == cube->height);
     cube_convert_params params = {.size = cube->width, .src_width = latlong->width, .src_height = latlong->height,
                                   .samples = samples ? samples : cube_convert_samples(latlong->height, cube->width)};
+    // Map direction = rotation^T * world direction (the rotation is orthogonal): row i of to_map is column i of it.
+    float *rows[3] = {&params.to_map[0].x, &params.to_map[1].x, &params.to_map[2].x};
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) rows[i][j] = rotation ? (float)rotation[j][i] : (float)(i == j);
     gpu_image_to_storage(ctx, cmd, cube);
     gpu_descriptor d[] = {{.binding = CUBE_CONVERT_BIND_SOURCE, .image = latlong, .sampler = c->nearest},
                           {.binding = CUBE_CONVERT_BIND_OUT, .image = cube}};

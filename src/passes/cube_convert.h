@@ -26,6 +26,10 @@ bn_result cube_convert_image_create(gpu_context *ctx, uint32_t size, const char 
 // (0 = cube_convert_samples); `cube` is left SHADER_READ_ONLY.
 void cube_convert_record(const gpu_context *ctx, VkCommandBuffer cmd, const cube_converter *c, const gpu_image *latlong,
                          gpu_image *cube, uint32_t samples);
+// The same with the environment's rotation (environment.h: world direction = rotation * map direction): each cube
+// texel holds the rotated map, L'(w) = L(rotation^T w); NULL = identity (cube_convert_record).
+void cube_convert_record_rotated(const gpu_context *ctx, VkCommandBuffer cmd, const cube_converter *c, const gpu_image *latlong,
+                                 gpu_image *cube, uint32_t samples, const double rotation[3][3]);
 // One call: records, submits and waits (wall_ms may be NULL).
 bn_result cube_convert_run(gpu_context *ctx, const cube_converter *c, const gpu_image *latlong, gpu_image *cube,
                            uint32_t samples, double *wall_ms);

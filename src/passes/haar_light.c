@@ -163,8 +163,14 @@ static void compute_barrier(VkCommandBuffer cmd)
 void haar_light_record_resample(const gpu_context *ctx, VkCommandBuffer cmd, haar_light_pass *p, haar_lighting *l,
                                 const gpu_image *latlong)
 {
+    haar_light_record_resample_rotated(ctx, cmd, p, l, latlong, NULL);
+}
+
+void haar_light_record_resample_rotated(const gpu_context *ctx, VkCommandBuffer cmd, haar_light_pass *p, haar_lighting *l,
+                                        const gpu_image *latlong, const double rotation[3][3])
+{
     gpu_timer_begin(ctx, &p->timer, cmd, HAAR_GPU_RESAMPLE);
-    cube_convert_record(ctx, cmd, &p->convert, latlong, &l->cube, 0);
+    cube_convert_record_rotated(ctx, cmd, &p->convert, latlong, &l->cube, 0, rotation);
     gpu_timer_end(ctx, &p->timer, cmd, HAAR_GPU_RESAMPLE);
 }
 

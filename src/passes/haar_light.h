@@ -11,7 +11,7 @@
 // find the K-th largest key exactly, and everything at or above it is kept: the K best scores, ties to the coarser
 // term, as basis_select does. No float atomics anywhere: the outputs are the same run to run.
 //
-// Outputs (what a relighting pass will read; none exists yet), both device-local storage buffers of the haar_lighting:
+// Outputs (what the relighting pass, prt_haar_render.h, reads), both device-local storage buffers of the haar_lighting:
 //   light  vec4 per coefficient index i = (f R + y) R + x (the Mallat layout of basis/haar.h): rgb = the
 //          coefficient where kept, 0 elsewhere; w = 0.
 //   kept   the compact list: a haar_kept header (count = K), then K haar_term (index, RGB value), by index
@@ -74,6 +74,10 @@ bn_result haar_lighting_set_weights(gpu_context *ctx, haar_lighting *l, const do
 // The lat-long map (RGBA32F, SHADER_READ_ONLY) into l->cube with cube_convert's filter (cube_convert_samples).
 void haar_light_record_resample(const gpu_context *ctx, VkCommandBuffer cmd, haar_light_pass *p, haar_lighting *l,
                                 const gpu_image *latlong);
+// The same with the environment's rotation (wavelets do not rotate: the rotated map is resampled into the cube,
+// cube_convert_record_rotated); NULL = identity.
+void haar_light_record_resample_rotated(const gpu_context *ctx, VkCommandBuffer cmd, haar_light_pass *p, haar_lighting *l,
+                                        const gpu_image *latlong, const double rotation[3][3]);
 // The transform of `cube` (R x R x 6 RGBA32F in SHADER_READ_ONLY: l->cube after the resampling, or a cube map
 // uploaded with sh_gpu_upload_cube) into l->coeffs.
 void haar_light_record_transform(const gpu_context *ctx, VkCommandBuffer cmd, haar_light_pass *p, haar_lighting *l,

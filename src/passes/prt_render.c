@@ -87,14 +87,16 @@ static bn_result buffer(gpu_context *ctx, const char *name, uint64_t size, VkBuf
     return gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size ? size : 16, .usage = usage, .data = size ? data : NULL}, out);
 }
 
-bn_result prt_renderer_create(gpu_context *ctx, const prt_data *d, const prt_render_settings *s, prt_renderer *out)
+// The bake mesh m with the SH transport `diffuse` (and `glossy`) of order `order`; diffuse NULL: no transport
+// (prt_renderer_create_mesh: another basis's shading writes `shaded`).
+static bn_result create(gpu_context *ctx, const prt_mesh *m, int order, uint32_t channels, const float *diffuse, const float *glossy,
+                        const prt_render_settings *s, prt_renderer *out)
 {
     memset(out, 0, sizeof *out);
     out->settings = *s;
-    const prt_mesh *m = &d->mesh;
-    out->data_order = d->settings.order;
-    out->channels = d->channels;
-    out->glossy = d->glossy != NULL;
+    out->data_order = order;
+    out->channels = channels;
+    out->glossy = glossy != NULL;
     if (out->settings.order <= 0 || out->settings.order > out->data_order) out->settings.order = out->data_order;
     out->vertex_count = m->vertex_count, out->index_count = m->index_count, out->surface_count = m->surface_count;
     out->surfaces = bn_xcalloc(m->surface_count ? m->surface_count : 1, sizeof *out->surfaces);
@@ -115,7 +117,7 @@ bn_result prt_renderer_create(gpu_context *ctx, const prt_data *d, const prt_ren
             table[PRT_SH_B + 10 * l + k] = tab->b_f[l][k];
         }
     for (int k = 0; k < SH_MAX_ORDER; k++) table[PRT_SH_NMM + k] = tab->nmm_f[k];
-    size_t nd = prt_diffuse_floats(d->settings.order, d->channels), ng = prt_glossy_floats(d->settings.order, d->channels);
+    size_t nd = prt_diffuse_floats(order, channels), ng = prt_glossy_floats(order, channels);
     bn_result r;
     if ((r = buffer(ctx, "prt.positions", v * 12, VB | SB, m->positions, &out->positions)) ||
         (r = buffer(ctx, "prt.normals", v * 12, VB, m->normals, &out->normals)) ||
@@ -123,9 +125,9 @@ bn_result prt_renderer_create(gpu_context *ctx, const prt_data *d, const prt_ren
         (r = buffer(ctx, "prt.colors", v * 16, VB, m->colors, &out->colors)) ||
         (r = buffer(ctx, "prt.indices", (uint64_t)m->index_count * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT | SB, m->indices, &out->indices)) ||
         (r = buffer(ctx, "prt.vertex_data", v * 36, SB, vdata, &out->vertex_data)) ||
-        (r = buffer(ctx, "prt.transport", v * nd * 4, SB, d->diffuse, &out->transport)) ||
-        (r = buffer(ctx, "prt.glossy", out->glossy ? v * ng * 4 : 16, SB, out->glossy ? d->glossy : NULL, &out->glossy_transport)) ||
-        (r = buffer(ctx, "prt.shaded", v * 16 * PRT_SHADED_STRIDE(d->glossy != NULL, (uint64_t)d->settings.order), SB, NULL, &out->shaded)) ||
+        (r = buffer(ctx, "prt.transport", diffuse ? v * nd * 4 : 16, SB, diffuse, &out->transport)) ||
+        (r = buffer(ctx, "prt.glossy", out->glossy ? v * ng * 4 : 16, SB, glossy, &out->glossy_transport)) ||
+        (r = buffer(ctx, "prt.shaded", v * 16 * PRT_SHADED_STRIDE(glossy != NULL, (uint64_t)order), SB, NULL, &out->shaded)) ||
         (r = buffer(ctx, "prt.params", sizeof(prt_render_params), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, NULL, &out->params)) ||
         (r = buffer(ctx, "prt.sh_table", sizeof table, SB, table, &out->sh_table)) ||
         (r = buffer(ctx, "prt.frame", sizeof(gpu_frame), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, NULL, &out->frame_ubo)) ||
@@ -138,6 +140,18 @@ bn_result prt_renderer_create(gpu_context *ctx, const prt_data *d, const prt_ren
     }
     free(vdata);
     return BN_OK;
+}
+
+bn_result prt_renderer_create(gpu_context *ctx, const prt_data *d, const prt_render_settings *s, prt_renderer *out)
+{
+    return create(ctx, &d->mesh, d->settings.order, d->channels, d->diffuse, d->glossy, s, out);
+}
+
+bn_result prt_renderer_create_mesh(gpu_context *ctx, const prt_mesh *m, const prt_render_settings *s, prt_renderer *out)
+{
+    prt_render_settings vs = *s;
+    vs.shading = PRT_SHADING_VERTEX, vs.order = 1;
+    return create(ctx, m, 1, 1, NULL, NULL, &vs, out);
 }
 
 void prt_renderer_destroy(gpu_context *ctx, prt_renderer *r)
@@ -173,8 +187,25 @@ void prt_renderer_set_lighting(prt_renderer *r, const sh_coeffs *light)
     for (int k = 0; k < sh_count(light->order); k++) memcpy(r->light.c[k], light->c[k], sizeof light->c[k]);
 }
 
+// The SH shading: D (and S) per vertex from the transport and prm.light (prt_shade.comp).
+static void record_sh_shade(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, void *user)
+{
+    (void)user;
+    gpu_descriptor sd[] = {{.binding = PRT_BIND_PARAMS, .buffer = &r->params},       {.binding = PRT_BIND_TRANSPORT, .buffer = &r->transport},
+                           {.binding = PRT_BIND_GLOSSY, .buffer = &r->glossy_transport}, {.binding = PRT_BIND_SHADED, .buffer = &r->shaded},
+                           {.binding = PRT_BIND_VERTICES, .buffer = &r->vertex_data}, {.binding = PRT_BIND_SH, .buffer = &r->sh_table}};
+    gpu_bind(ctx, cmd, &r->shade, sd, 6);
+    vkCmdDispatch(cmd, gpu_groups(r->vertex_count, PRT_SHADE_LOCAL), 1, 1);
+}
+
 void prt_record(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gpu_scene *g, const gpu_environment *env,
                 const render_camera *cam)
+{
+    prt_record_shaded_by(ctx, cmd, r, g, env, cam, record_sh_shade, NULL);
+}
+
+void prt_record_shaded_by(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gpu_scene *g, const gpu_environment *env,
+                          const render_camera *cam, prt_shade_fn shade, void *user)
 {
     gpu_frame frame;
     raster_frame_uniforms(cam, env, 0, 0, NULL, &frame);
@@ -203,11 +234,7 @@ void prt_record(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gp
                         VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_HOST_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                         VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
     gpu_barriers_record(cmd, &b);
-    gpu_descriptor sd[] = {{.binding = PRT_BIND_PARAMS, .buffer = &r->params},       {.binding = PRT_BIND_TRANSPORT, .buffer = &r->transport},
-                           {.binding = PRT_BIND_GLOSSY, .buffer = &r->glossy_transport}, {.binding = PRT_BIND_SHADED, .buffer = &r->shaded},
-                           {.binding = PRT_BIND_VERTICES, .buffer = &r->vertex_data}, {.binding = PRT_BIND_SH, .buffer = &r->sh_table}};
-    gpu_bind(ctx, cmd, &r->shade, sd, 6);
-    vkCmdDispatch(cmd, gpu_groups(r->vertex_count, PRT_SHADE_LOCAL), 1, 1);
+    shade(ctx, cmd, r, user);
     gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                        VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
                        VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_HOST_READ_BIT);

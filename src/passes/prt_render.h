@@ -60,6 +60,15 @@ void prt_renderer_set_lighting(prt_renderer *r, const sh_coeffs *light);
 // Records one frame; the result is r->hdr in SHADER_READ_ONLY layout. Call gpu_timer_frame_begin(r->timer) first.
 void prt_record(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gpu_scene *g, const gpu_environment *env,
                 const render_camera *cam);
+// The parts another basis's relighting shares (prt_haar_render.h), so that its mesh, draws, albedo, textures and
+// background are the SH renderer's: a renderer of the bake mesh m without SH transport (vertex shading, order 1:
+// `shaded` holds D and S per vertex, PRT_SHADED_STRIDE(0, 1)), and prt_record with the shading dispatch replaced
+// by `shade`, which must write D (and S) of every vertex into r->shaded with compute shaders (the barriers around
+// it and the prt.shade scope are prt_record's).
+bn_result prt_renderer_create_mesh(gpu_context *ctx, const prt_mesh *m, const prt_render_settings *s, prt_renderer *out);
+typedef void (*prt_shade_fn)(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, void *user);
+void prt_record_shaded_by(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gpu_scene *g, const gpu_environment *env,
+                          const render_camera *cam, prt_shade_fn shade, void *user);
 // Reads the per-vertex D (rgb, 3 floats per vertex) of the last frame (tests): valid after its submission completed.
 bn_result prt_renderer_read_diffuse(gpu_context *ctx, const prt_renderer *r, float *rgb);
 

@@ -1,0 +1,340 @@
+// Haar relighting on the GPU (src/passes/prt_haar_render.h, docs/wavelets.md "Relighting") against its C twin,
+// under validation incl. synchronization validation. The transport rows are built on the CPU (support/haar_rows.h:
+// the unshadowed max(0, n.w) Omega_t of a sphere's vertices, Haar-transformed, every non-zero coefficient kept), so
+// the test checks the relighting alone: the GPU lighting + selection + sparse products per vertex against
+// basis_select and basis_row_dot in double on the same cube; a constant map with every term kept against the
+// direct texel sum (about pi for an upward vertex, so D = 1 per unit albedo); one bright texel against
+// V max(0, n.w) Omega of its direction; the error against all terms falling with K; refusals; finite images.
+//
+// Tolerance (derived). The GPU forms D = fl(s_f fl(sum_e v_e l_e)) in float, v_e the rows' float values (the
+// twin reads the same floats), l_e the float lighting vector, s_f = float(s), s = scale / pi. A sum of n products
+// in float (fused or not) is within gamma_n sum_e |v_e| |l_e| of the exact one (Higham, "Accuracy and stability",
+// 3.1; gamma_n = n u / (1 - n u), u = 2^-24), and s_f and the product add two roundings of |D|: gamma_(n+3) covers
+// all three. The twin's lighting lc differs from the GPU's lg by the transform's float rounding (test_haar_gpu
+// bounds it), which changes the product by at most sum_e |v_e| |lg_e - lc_e|: that sum, computed from the two
+// vectors read back, is the second term. So per vertex and channel
+//     |D_gpu - s sum_e v_e lc_e|  <=  s (gamma_(n+3) sum_e |v_e| |lg_e| + sum_e |v_e| |lg_e - lc_e|)  (+ slack)
+// where the slack, for the closed forms (references built from the exact double transport instead of the float
+// values), is s u sum_e |v_e| |lc_e|: each stored value is the double coefficient rounded to float.
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "basis/basis.h"
+#include "gpu_test.h"
+#include "image/envmap.h"
+#include "passes/cube_convert.h"
+#include "passes/prt_haar_render.h"
+#include "passes/sh_project.h"
+#include "scene/build.h"
+#include "support/haar_rows.h"
+
+#define U_FLOAT (1.0 / 16777216.0)
+#define R_TEST 16u                    // 1536 coefficients: every rule and K in seconds on lavapipe under ASan
+#define SIZE 64u
+
+static gpu_context ctx;
+
+static double gamma_n(double n) { return n * U_FLOAT / (1 - n * U_FLOAT); }
+
+typedef struct bed {
+    scene sc;
+    prt_haar_data hd;
+    gpu_scene gs;
+    gpu_environment env;
+    render_camera cam;
+    prt_haar_renderer r;
+    uint32_t n;          // coefficients
+} bed;
+
+typedef struct frame {
+    float *d;            // per-vertex D (3 per vertex)
+    double *light;       // the GPU's dense lighting vector, 3 per coefficient
+    uint32_t *kept, k;
+} frame;
+
+static void bed_init(bed *b, const image *env_img)
+{
+    scene_builder bd;
+    scene_builder_init(&bd, "ball");
+    scene_material mt = scene_material_diffuse("m", 0.8f, 0.7f, 0.6f);
+    scene_builder_add_uv_sphere(&bd, "ball", scene_builder_add_material(&bd, &mt), m4_identity(), 1, 24, 12);
+    scene_builder_finish(&bd, &b->sc);
+    BN_CHECK(haar_rows_unshadowed(&b->sc, R_TEST, 0, &b->hd) == BN_OK);
+    b->n = b->hd.coeff_count;
+    CHECK(gpu_scene_create(&ctx, &b->sc, &b->gs) == BN_OK);
+    CHECK(gpu_environment_create(&ctx, env_img, 1.0f, &b->env) == BN_OK);
+    camera_look_at(&b->cam, v3(0, 0.3f, 3.2f), v3(0, 0, 0), 0.6f, SIZE, SIZE, 0.05f, 20);
+    prt_haar_render_settings s = {.base = {.width = SIZE, .height = SIZE, .timer_slots = 1}, .rule = BASIS_SELECT_MAGNITUDE};
+    BN_CHECK(prt_haar_renderer_create(&ctx, &b->hd, &s, &b->r) == BN_OK);
+}
+
+static void bed_finish(bed *b)
+{
+    prt_haar_renderer_destroy(&ctx, &b->r);
+    gpu_environment_destroy(&ctx, &b->env);
+    gpu_scene_destroy(&ctx, &b->gs);
+    haar_rows_free(&b->hd);
+    scene_free(&b->sc);
+}
+
+// One frame with `rule` and k terms, of the environment (cube NULL) or of `cube`; the image must be finite.
+static void render(bed *b, basis_select_rule rule, uint32_t k, const gpu_image *cube, frame *out)
+{
+    CHECK(prt_haar_renderer_select(&b->r, rule, k, "test") == BN_OK);
+    VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.prt_haar");
+    gpu_timer_frame_begin(&ctx, &b->r.light_pass.timer, cmd);
+    gpu_timer_frame_begin(&ctx, &b->r.base.timer, cmd);
+    prt_haar_record(&ctx, cmd, &b->r, &b->gs, &b->env, &b->cam, cube);
+    CHECK(gpu_cmd_submit_wait(&ctx, cmd, NULL) == BN_OK);
+    image img;
+    CHECK(image_alloc(&img, SIZE, SIZE, "test") == BN_OK);
+    CHECK(gpu_image_readback(&ctx, &b->r.base.hdr, 0, img.px, SIZE * SIZE * 16) == BN_OK);
+    uint32_t bad = 0;
+    for (size_t i = 0; i < SIZE * SIZE * 4; i++) bad += !isfinite(img.px[i]);
+    CHECK(bad == 0, "%u non-finite values in the image", bad);
+    image_free(&img);
+    const uint32_t nv = b->hd.mesh.vertex_count;
+    out->d = malloc(nv * 12);
+    out->light = malloc(3 * b->n * sizeof *out->light);
+    out->kept = malloc(b->n * sizeof *out->kept);
+    CHECK(prt_renderer_read_diffuse(&ctx, &b->r.base, out->d) == BN_OK);
+    CHECK(haar_light_read_selection(&ctx, &b->r.lighting, out->light, out->kept, NULL, &out->k) == BN_OK);
+    CHECK(out->k == k, "kept %u of %u", out->k, k);
+}
+
+static void frame_free(frame *f) { free(f->d), free(f->light), free(f->kept); }
+
+// The GPU's D against s * basis_row_dot(row, lc) for every vertex within the bound at the top of the file (slack:
+// whether to add the float rounding of the stored values). Returns the worst error / bound.
+static double check_twin(const bed *b, const frame *f, const double *lc, bool slack, const char *label)
+{
+    const double s = 1.0 / M_PI;
+    double *scratch = malloc(b->n * sizeof *scratch), worst = 0, largest = 0;
+    uint32_t fails = 0;
+    for (uint32_t v = 0; v < b->hd.mesh.vertex_count; v++) {
+        basis_sparse_row row;
+        haar_rows_view(&b->hd, v, scratch, &row);
+        double dot[3];
+        basis_row_dot(&row, lc, 3, dot);
+        for (int c = 0; c < 3; c++) {
+            double a = 0, dl = 0, al = 0;
+            for (uint32_t e = 0; e < row.count; e++) {
+                const size_t i = 3 * (size_t)row.index[e] + c;
+                a += fabs(row.value[e] * f->light[i]), dl += fabs(row.value[e]) * fabs(f->light[i] - lc[i]);
+                al += fabs(row.value[e] * lc[i]);
+            }
+            const double bound = s * (gamma_n(row.count + 3.0) * a + dl + (slack ? U_FLOAT * al : 0)) + 1e-300;
+            const double err = fabs(f->d[3 * v + c] - s * dot[c]);
+            worst = fmax(worst, err / bound), largest = fmax(largest, fabs(s * dot[c]));
+            fails += err > bound;
+        }
+    }
+    free(scratch);
+    printf("%s: worst |D_gpu - D_twin| = %.3g of the bound (largest D %.3g)\n", label, worst, largest);
+    CHECK(fails == 0, "%s: %u vertex channels outside the bound", label, fails);
+    return worst;
+}
+
+// The twin's lighting: the cube the GPU resampled (read back), basis_project(BASIS_LIGHT), basis_select(rule, k).
+static void twin_lighting(bed *b, basis_select_rule rule, uint32_t k, const gpu_image *cube, double *lc, uint32_t *kept)
+{
+    cubemap cm;
+    CHECK(cube_convert_readback(&ctx, cube ? (gpu_image *)cube : &b->r.lighting.cube, &cm) == BN_OK);
+    double *field = malloc(3 * b->n * sizeof *field), *w = malloc(b->n * sizeof *w);
+    CHECK(basis_field_from_cubemap(&b->r.lighting.basis, &cm, "test", field) == BN_OK);
+    basis_project(&b->r.lighting.basis, BASIS_LIGHT, field, 3, lc);
+    prt_haar_transport_summary(&b->hd, w);
+    CHECK(basis_select(&b->r.lighting.basis, rule, k, w, lc, 3, kept, "test") == BN_OK);
+    free(field), free(w);
+    cubemap_free(&cm);
+}
+
+// A constant map of radiance 1, every term kept: pi D_v = sum_t max(0, n.w_t) Omega_t, the cube quadrature of
+// the cosine (pi exactly in the limit); D = 1 for the top vertex to the quadrature's error. R is even, so no texel
+// straddles the horizon of n = +Y (the side faces' middle line is a texel edge): the midpoint rule on a smooth
+// integrand, whose error shrinks as 1/R^2; 1 % at R = 16 is a loose bound on it (printed).
+static void test_constant(void)
+{
+    image env;
+    BN_CHECK(image_alloc(&env, 64, 32, "constant") == BN_OK);
+    for (size_t i = 0; i < 64 * 32; i++) env.px[4 * i] = env.px[4 * i + 1] = env.px[4 * i + 2] = env.px[4 * i + 3] = 1;
+    bed b;
+    bed_init(&b, &env);
+    frame f;
+    render(&b, BASIS_SELECT_MAGNITUDE, b.n, NULL, &f);
+    // Exact lighting: each face's scaling coefficient is R times its mean (1), every wavelet 0 (basis/haar.h).
+    double *le = calloc(3 * b.n, sizeof *le);
+    for (int face = 0; face < 6; face++)
+        for (int c = 0; c < 3; c++) le[3 * (size_t)face * R_TEST * R_TEST + c] = R_TEST;
+    check_twin(&b, &f, le, true, "constant map, all terms");
+    // The twin's product with the exact lighting is the texel sum (Parseval), to the float rounding of the values.
+    double worst_parseval = 0, top_d = 0, top_y = -2;
+    for (uint32_t v = 0; v < b.hd.mesh.vertex_count; v++) {
+        const float *nr = b.hd.mesh.normals + 3 * v;
+        double sum = 0, dir[3];
+        for (uint32_t t = 0; t < b.n; t++) {
+            basis_texel_dir(&b.r.lighting.basis, t, dir);
+            sum += fmax(0, nr[0] * dir[0] + nr[1] * dir[1] + nr[2] * dir[2]) * basis_texel_sr(&b.r.lighting.basis, t);
+        }
+        worst_parseval = fmax(worst_parseval, fabs(f.d[3 * v] * M_PI - sum) / sum);
+        if (nr[1] > top_y) top_y = nr[1], top_d = f.d[3 * v + 1];
+    }
+    printf("constant map: pi D against the texel sum within %.3g relative; top vertex (n.y = %.4f) D = %.5f\n", worst_parseval,
+           top_y, top_d);
+    CHECK(worst_parseval < 1e-5, "pi D = sum max(0, n.w) Omega: %g", worst_parseval);
+    CHECK(top_y > 0.999 && fabs(top_d - 1) < 0.01, "upward vertex: D = %g, expected 1 (pi / pi)", top_d);
+    free(le);
+    frame_free(&f);
+    bed_finish(&b);
+    image_free(&env);
+}
+
+// One bright texel t of radiance E (a cube given directly, not resampled), every term kept: pi D_v = E max(0,
+// n.w_t) Omega_t. The twin's lighting is the double transform of the same cube.
+static void test_bright_texel(void)
+{
+    image env;
+    BN_CHECK(image_alloc(&env, 8, 4, "black") == BN_OK); // the background only; the cube is the light
+    bed b;
+    bed_init(&b, &env);
+    cubemap cm;
+    BN_CHECK(cubemap_alloc(&cm, R_TEST, "bright texel") == BN_OK);
+    const int face = CUBE_POS_Y;
+    const uint32_t x = 5, y = 9, t = ((uint32_t)face * R_TEST + y) * R_TEST + x;
+    const float E = 1000;
+    for (int c = 0; c < 3; c++) cubemap_at(&cm, face, x, y)[c] = E;
+    gpu_image cube;
+    CHECK(sh_gpu_upload_cube(&ctx, &cm, "test.bright", &cube) == BN_OK);
+    frame f;
+    render(&b, BASIS_SELECT_MAGNITUDE, b.n, &cube, &f);
+    double *field = malloc(3 * b.n * sizeof *field), *lc = malloc(3 * b.n * sizeof *lc);
+    CHECK(basis_field_from_cubemap(&b.r.lighting.basis, &cm, "test", field) == BN_OK);
+    basis_project(&b.r.lighting.basis, BASIS_LIGHT, field, 3, lc);
+    check_twin(&b, &f, lc, true, "one bright texel, all terms");
+    double dir[3], lit = 0;
+    basis_texel_dir(&b.r.lighting.basis, t, dir);
+    const double sr = basis_texel_sr(&b.r.lighting.basis, t);
+    // Against the closed form: the bound of check_twin (slack included) holds for it as well; here the float error
+    // of the product is what is left, relative to E Omega / pi.
+    double worst = 0;
+    for (uint32_t v = 0; v < b.hd.mesh.vertex_count; v++) {
+        const float *nr = b.hd.mesh.normals + 3 * v;
+        const double want = E * fmax(0, nr[0] * dir[0] + nr[1] * dir[1] + nr[2] * dir[2]) * sr / M_PI;
+        worst = fmax(worst, fabs(f.d[3 * v] - want) / (E * sr / M_PI));
+        lit += want > 0;
+    }
+    printf("one bright texel: %g of the vertices lit, |D - E cos Omega / pi| <= %.3g of E Omega / pi\n",
+           lit / b.hd.mesh.vertex_count, worst);
+    CHECK(lit > 0 && worst < 1e-4, "bright texel: %g", worst);
+    free(field), free(lc);
+    frame_free(&f);
+    gpu_image_destroy(&ctx, &cube);
+    cubemap_free(&cm);
+    bed_finish(&b);
+    image_free(&env);
+}
+
+// A sky with a sun (all frequencies): every rule at K = 1 % (the default) and 10 %, the GPU's kept set equal to
+// basis_select's on the resampled cube, and D equal to the twin's within the bound.
+static void test_sky_rules(bed *b)
+{
+    const basis_select_rule rules[] = {BASIS_SELECT_LINEAR, BASIS_SELECT_MAGNITUDE, BASIS_SELECT_AREA, BASIS_SELECT_TRANSPORT};
+    const uint32_t ks[] = {prt_haar_default_terms(R_TEST), b->n / 10};
+    double *lc = malloc(3 * b->n * sizeof *lc);
+    uint32_t *kept = malloc(b->n * sizeof *kept);
+    for (size_t ri = 0; ri < 4; ri++)
+        for (size_t ki = 0; ki < 2; ki++) {
+            frame f;
+            render(b, rules[ri], ks[ki], NULL, &f);
+            twin_lighting(b, rules[ri], ks[ki], NULL, lc, kept);
+            uint32_t diff = 0;
+            for (uint32_t q = 0; q < f.k; q++) diff += f.kept[q] != kept[q];
+            char label[96];
+            snprintf(label, sizeof label, "sky, %s, K = %u", basis_select_name(rules[ri]), ks[ki]);
+            CHECK(diff == 0, "%s: %u kept terms differ from basis_select's", label, diff);
+            check_twin(b, &f, lc, false, label);
+            frame_free(&f);
+        }
+    free(lc), free(kept);
+}
+
+// The error against all terms, RMS over vertices of D_K - D_all, falls as K grows (magnitude rule: each K keeps
+// the K largest, a superset of the smaller K's, so the lighting's L2 error falls, checked too), and is 0 at all.
+// Per vertex it is within Cauchy-Schwarz, |D_K - D_all| <= s ||T_v|| ||l_all - l_K|| plus both frames' rounding.
+static void test_monotone(bed *b)
+{
+    const uint32_t ks[] = {6, 15, 61, 154, 614, b->n};
+    const size_t nk = sizeof ks / sizeof *ks;
+    const uint32_t nv = b->hd.mesh.vertex_count;
+    frame all;
+    render(b, BASIS_SELECT_MAGNITUDE, b->n, NULL, &all);
+    double prev_rms = INFINITY, prev_l2 = INFINITY, *scratch = malloc(b->n * sizeof *scratch);
+    for (size_t q = 0; q < nk; q++) {
+        frame f;
+        render(b, BASIS_SELECT_MAGNITUDE, ks[q], NULL, &f);
+        double l2[3] = {0}, sq = 0;
+        for (uint32_t i = 0; i < b->n; i++)
+            for (int c = 0; c < 3; c++) l2[c] += pow(all.light[3 * i + c] - f.light[3 * i + c], 2);
+        uint32_t cs_fails = 0;
+        for (uint32_t v = 0; v < nv; v++) {
+            basis_sparse_row row;
+            haar_rows_view(&b->hd, v, scratch, &row);
+            double tn = 0;
+            for (uint32_t e = 0; e < row.count; e++) tn += row.value[e] * row.value[e];
+            for (int c = 0; c < 3; c++) {
+                double a = 0;
+                for (uint32_t e = 0; e < row.count; e++)
+                    a += fabs(row.value[e]) * (fabs(all.light[3 * row.index[e] + c]) + fabs(f.light[3 * row.index[e] + c]));
+                const double dd = f.d[3 * v + c] - all.d[3 * v + c];
+                sq += dd * dd;
+                cs_fails += fabs(dd) > (sqrt(tn * l2[c]) + gamma_n(row.count + 3.0) * a) / M_PI;
+            }
+        }
+        const double rms = sqrt(sq / (3.0 * nv)), l2sum = sqrt(l2[0] + l2[1] + l2[2]);
+        printf("K = %4u: RMS |D_K - D_all| = %.4g, lighting L2 error %.4g\n", ks[q], rms, l2sum);
+        CHECK(cs_fails == 0, "K = %u: %u vertex channels beyond Cauchy-Schwarz", ks[q], cs_fails);
+        CHECK(rms <= prev_rms && l2sum <= prev_l2, "K = %u: error grew (%g after %g)", ks[q], rms, prev_rms);
+        if (ks[q] == b->n) CHECK(rms == 0, "all terms: D_K = D_all bit for bit");
+        prev_rms = rms, prev_l2 = l2sum;
+        frame_free(&f);
+    }
+    free(scratch);
+    frame_free(&all);
+}
+
+static void test_refusals(bed *b)
+{
+    uint32_t before = log_error_count();
+    CHECK(prt_haar_renderer_select(&b->r, BASIS_SELECT_MAGNITUDE, 5, "--terms") == BN_EINPUT, "K below the six averages");
+    CHECK(prt_haar_renderer_select(&b->r, BASIS_SELECT_MAGNITUDE, b->n + 1, "--terms") == BN_EINPUT, "K above 6 R^2");
+    CHECK(log_error_count() - before == 2, "one line each");
+    prt_haar_renderer r2;
+    before = log_error_count();
+    prt_haar_render_settings s = {.base = {.width = 8, .height = 8, .shading = PRT_SHADING_PIXEL, .timer_slots = 1}};
+    CHECK(prt_haar_renderer_create(&ctx, &b->hd, &s, &r2) == BN_EINPUT && log_error_count() - before == 1,
+          "per-pixel shading refused with one line");
+    CHECK(prt_haar_default_terms(32) == 61 && prt_haar_default_terms(8) == 6 && prt_haar_default_terms(128) == 983,
+          "default K = 1 %% of 6 R^2, rounded");
+}
+
+int main(void)
+{
+    gpu_test_init(&ctx, true);
+    test_constant();
+    test_bright_texel();
+    image sky;
+    BN_CHECK(envmap_open("sky:sun=2", 128, &sky) == BN_OK);
+    bed b;
+    bed_init(&b, &sky);
+    printf("sphere: %u vertices, %llu row entries (%.0f per vertex of %u)\n", b.hd.mesh.vertex_count,
+           (unsigned long long)b.hd.entry_count, (double)b.hd.entry_count / b.hd.mesh.vertex_count, b.n);
+    test_sky_rules(&b);
+    test_monotone(&b);
+    test_refusals(&b);
+    bed_finish(&b);
+    image_free(&sky);
+    gpu_test_finish(&ctx);
+    return check_report();
+}
