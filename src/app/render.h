@@ -2,9 +2,11 @@
 // function in its own file (render_<method>.c) that fills job->out with linear HDR radiance.
 #pragma once
 #include "app/app.h"
+#include "basis/basis.h"
 #include "passes/camera.h"
 #include "passes/environment.h"
 #include "passes/gpu_scene.h"
+#include "prt/prt_haar.h"
 
 typedef struct render_options {
     uint32_t size[2];
@@ -67,5 +69,22 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
 bn_result render_prt_check_options(const render_job *job);
 // The first --method prt option given on the command line, NULL when none was.
 const char *render_prt_given_option(void);
+
+// --method prt --basis haar (render_prt_haar.c): the Haar options of --method prt, parsed and range-checked.
+typedef struct render_prt_haar_args {
+    prt_transport transport;
+    int bounces;                 // -1: the transport's default
+    uint32_t cube_size, terms;   // terms 0: 1 % of 6 R^2
+    basis_select_rule rule;
+    float max_edge_m;            // prt_parse_edge's value (-1 = auto)
+    uint32_t max_vertices;
+    const char *cache;
+    bool rebake;
+} render_prt_haar_args;
+// The bake settings the arguments mean; one error line and BN_EINPUT for an unsupported transport or K past 6 R^2.
+bn_result render_prt_haar_settings(const render_prt_haar_args *a, prt_haar_settings *s);
+// As render_prt_image, with the Haar basis: transport from the cache or a bake, lighting per frame on the GPU.
+bn_result render_prt_haar_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, const render_prt_haar_args *a,
+                                bool light_only, image *out);
 
 int cmd_render(int argc, char **argv);

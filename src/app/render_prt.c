@@ -10,10 +10,12 @@
 #include "passes/prt_render.h"
 
 static const char *const shading_choices[] = {"vertex", "pixel", NULL};
+static const char *const basis_choices[] = {"sh", "haar", NULL};                              // basis_kind order
+static const char *const select_choices[] = {"linear", "magnitude", "area", "transport", NULL}; // basis_select_rule order
 
 static struct {
-    long order, rays, max_vertices, seed;
-    int shading;
+    long order, rays, max_vertices, seed, terms, cube_size;
+    int shading, basis, select;
     const char *transport, *window, *max_edge, *cache;
     bool rebake, compact;
 } o;
@@ -33,6 +35,13 @@ static const cli_option prt_options[] = {
     {"cache", "FILE", "transport cache to use (default: the cache folder, see docs/prt.md)", OPT_STRING, &o.cache, .scope = "prt rsm"},
     {"rebake", NULL, "bake even when the cache matches", OPT_FLAG, &o.rebake, .scope = "prt rsm"},
     {"compact", NULL, "store the transport as half floats", OPT_FLAG, &o.compact, .scope = "prt rsm"},
+    {"basis", "sh|haar", "basis of transport and lighting: spherical harmonics (default) or Haar wavelets on a cube "
+     "(docs/wavelets.md)", OPT_CHOICE, &o.basis, 0, 0, basis_choices, .scope = "prt"},
+    {"terms", "K", "haar: lighting terms kept per frame (default 1 % of the cube's 6 R^2)", OPT_INT, &o.terms, 6,
+     6 * 128 * 128, .scope = "prt"},
+    {"select", "RULE", "haar: how the K terms are chosen (default area)", OPT_CHOICE, &o.select, 0, 0, select_choices, .scope = "prt"},
+    {"cube-size", "R", "haar: cube face size of transport and lighting, a power of two 8..128 (default 32)", OPT_INT,
+     &o.cube_size, 8, 128, .scope = "prt"},
     {NULL},
 };
 
@@ -42,6 +51,36 @@ static void prt_reset(void)
     o.order = PRT_DEFAULT_ORDER;
     o.rays = PRT_DEFAULT_RAYS;
     o.seed = 1;
+    o.basis = BASIS_SH;
+    o.select = BASIS_SELECT_AREA;
+    o.cube_size = PRT_HAAR_DEFAULT_CUBE_SIZE;
+}
+
+// Options of one basis given with the other: one line each, BN_EINPUT.
+static bn_result check_basis_options(void)
+{
+    static const char *const sh_only = "order rays bake-seed window compact", *const haar_only = "terms select cube-size";
+    const bool haar = o.basis == BASIS_HAAR;
+    for (const cli_option *p = prt_options; p->name; p++) {
+        if (!cli_given(p->target) || !cli_word_in(haar ? sh_only : haar_only, p->name)) continue;
+        log_error("render: --%s applies to --basis %s only (this render uses --basis %s)", p->name, haar ? "sh" : "haar",
+                  basis_choices[o.basis]);
+        return BN_EINPUT;
+    }
+    if (haar && o.shading == PRT_SHADING_PIXEL) {
+        log_error("render: --shading pixel: the haar basis is shaded per vertex only");
+        return BN_EINPUT;
+    }
+    return BN_OK;
+}
+
+// The Haar arguments from the options (s: the shared ones, parsed by settings_from_options).
+static void haar_args(const prt_settings *s, bool bounces_given, render_prt_haar_args *a)
+{
+    *a = (render_prt_haar_args){.transport = s->transport, .bounces = bounces_given ? s->bounces : -1,
+                                .cube_size = (uint32_t)o.cube_size, .terms = (uint32_t)o.terms,
+                                .rule = (basis_select_rule)o.select, .max_edge_m = s->max_edge_m,
+                                .max_vertices = s->max_vertices, .cache = o.cache, .rebake = o.rebake};
 }
 
 // The settings of --method prt (bounce bake has the same options).
@@ -101,7 +140,8 @@ static bn_result lighting(gpu_context *ctx, const gpu_environment *env, const re
 // The PRT options as settings, every value checked (one error line for a bad one).
 static bn_result checked_settings(prt_settings *s, bool *bounces_given)
 {
-    bn_result r = settings_from_options(s, bounces_given);
+    bn_result r = check_basis_options();
+    if (!r) r = settings_from_options(s, bounces_given);
     sh_window probe;
     if (!r && o.window && strcmp(o.window, "auto") && !sh_window_parse(o.window, &probe)) {
         log_error("render: --window %s: expected none, hann[:w], lanczos[:w], sloan[:lambda] or auto", o.window);
@@ -115,6 +155,12 @@ bn_result render_prt_check_options(const render_job *job)
     prt_settings s;
     bool bounces_given;
     bn_result r = checked_settings(&s, &bounces_given);
+    if (!r && o.basis == BASIS_HAAR) {
+        render_prt_haar_args a;
+        prt_haar_settings hs;
+        haar_args(&s, bounces_given, &a);
+        r = render_prt_haar_settings(&a, &hs);
+    }
     return r ? r : prt_mesh_check_budget(job->scene, prt_settings_edge_m(&s, job->scene), s.max_vertices);
 }
 
@@ -132,6 +178,11 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     bool bounces_given;
     bn_result r = checked_settings(&s, &bounces_given);
     if (r) return r;
+    if (o.basis == BASIS_HAAR) {
+        render_prt_haar_args a;
+        haar_args(&s, bounces_given, &a);
+        return render_prt_haar_image(job, gs, env, &a, light_only, out);
+    }
     prt_data d = {0};
     prt_renderer pr;
     memset(&pr, 0, sizeof pr);
@@ -186,7 +237,8 @@ static bn_result render_prt(render_job *job)
 
 const render_method render_method_prt = {
     .name = "prt",
-    .summary = "precomputed radiance transfer: baked SH transport (cached) relit by the environment's SH projection",
+    .summary = "precomputed radiance transfer: baked SH (or, with --basis haar, Haar wavelet) transport (cached) relit by "
+               "the environment's projection in the same basis",
     .run = render_prt,
     .check = render_prt_check_options,
     .options = prt_options,

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# render --method prt --basis haar from the command line (docs/wavelets.md "Relighting"): it renders (baking the
+# Haar transport into the cache, then reusing it), the image is finite, --rotate resamples the rotated map (a
+# different image), every Haar option changes what it says, and bad or inapplicable values get one error line and
+# exit code 2. A small cube (R = 8) and no subdivision keep the bakes fast.
+source "$(dirname "$0")/cli.sh" "$@"
+export BOUNCE_CACHE_DIR="$T/cache"
+H="prt-object --method prt --basis haar --size 48x27 --cube-size 8 --max-edge 0 --env sky"
+
+expect "haar render" 0 "$B" render $H --out "$T/h.exr"
+check "image written" "[ -s '$T/h.exr' ] && [ -s '$T/h.png' ]"
+grep -q "non-finite" "$T/err"; check "no non-finite values" "[ $? != 0 ]"
+expect "diff against itself" 0 "$B" diff "$T/h.exr" "$T/h.exr" --json
+grep -q '"nonfinite_test": 0,' "$T/out"; check "diff counts no non-finite value" "[ $? = 0 ]"
+expect "haar render again, verbose" 0 "$B" render $H --out "$T/h2.exr" -v
+grep -q "baking" "$T/err"; check "the cache is reused" "[ $? != 0 ]"
+check "deterministic" "cmp -s '$T/h.exr' '$T/h2.exr'"
+for scope in haar.resample haar.transform haar.select prt.shade prt.draw; do
+    grep -q "gpu $scope" "$T/err"; check "verbose timing names $scope" "[ $? = 0 ]"
+done
+grep -q "K = 6 of 384" "$T/err"; check "default K = 1 % of 6 R^2 (at least 6)" "[ $? = 0 ]"
+
+for rule in linear magnitude area transport; do
+    expect "--select $rule" 0 "$B" render $H --terms 40 --select $rule --out "$T/s_$rule.exr"
+done
+check "K changes the image" "! cmp -s '$T/h.exr' '$T/s_area.exr'"
+check "the rule changes the image" "! cmp -s '$T/s_linear.exr' '$T/s_magnitude.exr'"
+expect "all terms" 0 "$B" render $H --terms 384 --out "$T/all.exr"
+expect "--rotate" 0 "$B" render $H --rotate 90,0,0 --out "$T/rot.exr"
+check "a rotated map lights differently" "! cmp -s '$T/h.exr' '$T/rot.exr'"
+
+# Bad values and options of the other basis: one line, exit 2, nothing written.
+expect_one_error "--cube-size not a power of two" "$B" render $H --cube-size 24 --out "$T/bad1.exr"
+expect_one_error "--cube-size out of range" "$B" render $H --cube-size 256 --out "$T/bad2.exr"
+expect_one_error "--terms past 6 R^2" "$B" render $H --terms 385 --out "$T/bad3.exr"
+expect_one_error "--terms below 6" "$B" render $H --terms 5 --out "$T/bad4.exr"
+expect_one_error "--select unknown" "$B" render $H --select biggest --out "$T/bad5.exr"
+expect_one_error "--basis unknown" "$B" render prt-object --method prt --basis pca --out "$T/bad6.exr"
+expect_one_error "--order with haar" "$B" render $H --order 4 --out "$T/bad7.exr"
+expect_one_error "--window with haar" "$B" render $H --window hann --out "$T/bad8.exr"
+expect_one_error "--shading pixel with haar" "$B" render $H --shading pixel --out "$T/bad9.exr"
+expect_one_error "glossy haar transport" "$B" render $H --transport glossy --out "$T/bad10.exr"
+expect_one_error "--terms with sh" "$B" render prt-object --method prt --terms 10 --out "$T/bad11.exr"
+expect_one_error "--cube-size with sh" "$B" render prt-object --method prt --cube-size 16 --out "$T/bad12.exr"
+expect_one_error "--basis with raster" "$B" render prt-object --method raster --basis haar --out "$T/bad13.exr"
+check "nothing written for bad input" "! ls '$T'/bad*.exr >/dev/null 2>&1"
+finish
