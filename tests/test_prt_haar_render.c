@@ -28,6 +28,7 @@
 #include "passes/prt_haar_render.h"
 #include "passes/sh_project.h"
 #include "scene/build.h"
+#include "sh/sh.h"
 #include "support/haar_rows.h"
 
 #define U_FLOAT (1.0 / 16777216.0)
@@ -304,6 +305,64 @@ static void test_monotone(bed *b)
     frame_free(&all);
 }
 
+// Wavelets do not rotate: --rotate resamples the rotated map (cube_convert_record_rotated). Yaw +90 degrees shifts
+// the lat-long image left by W/4 (sh.h), so the cube resampled from the map rotated by yaw 90 must equal the cube
+// resampled from the unrotated map shifted by W/4 columns. Both look up the same texels at directions that differ
+// by float rounding only, mostly in atan: Vulkan allows atan 4096 ulp, so u and v may differ by
+// delta = 4096 u pi / (2 pi) = 2048 u of a turn (at most 2048 u W, 2048 u H texels), and a bilinear lookup moves by
+// at most delta times the largest step between neighbouring texels per axis; plus 1e-5 of the largest texel for the
+// rounding of the k x k weighted sums. D follows from the lighting read back as in check_twin.
+static void test_rotation(bed *b, const image *sky)
+{
+    const uint32_t K = prt_haar_default_terms(R_TEST), W = sky->width, H = sky->height;
+    frame f0, f1, f2;
+    cubemap c0, c1, c2;
+    render(b, BASIS_SELECT_MAGNITUDE, K, NULL, &f0);
+    CHECK(cube_convert_readback(&ctx, &b->r.lighting.cube, &c0) == BN_OK);
+    double rot[3][3], id[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    sh_rotation_matrix_euler_deg(90, 0, 0, rot);
+    gpu_environment_rotate(&b->env, rot);
+    render(b, BASIS_SELECT_MAGNITUDE, K, NULL, &f1);
+    CHECK(cube_convert_readback(&ctx, &b->r.lighting.cube, &c1) == BN_OK);
+    gpu_environment_rotate(&b->env, id);
+    image shifted;
+    BN_CHECK(image_alloc(&shifted, W, H, "shifted") == BN_OK);
+    for (uint32_t y = 0; y < H; y++)
+        for (uint32_t x = 0; x < W; x++) memcpy(&shifted.px[4 * ((size_t)y * W + x)], &sky->px[4 * ((size_t)y * W + (x + W / 4) % W)], 16);
+    gpu_environment keep = b->env;
+    CHECK(gpu_environment_create(&ctx, &shifted, 1.0f, &b->env) == BN_OK);
+    render(b, BASIS_SELECT_MAGNITUDE, K, NULL, &f2);
+    CHECK(cube_convert_readback(&ctx, &b->r.lighting.cube, &c2) == BN_OK);
+    gpu_environment_destroy(&ctx, &b->env);
+    b->env = keep;
+    double step = 0, top = 0;
+    for (uint32_t y = 0; y < H; y++)
+        for (uint32_t x = 0; x < W; x++)
+            for (int c = 0; c < 3; c++) {
+                const float *p = &sky->px[4 * ((size_t)y * W + x) + c];
+                top = fmax(top, *p);
+                step = fmax(step, fabs(sky->px[4 * ((size_t)y * W + (x + 1) % W) + c] - *p));
+                if (y + 1 < H) step = fmax(step, fabs(p[4 * W] - *p));
+            }
+    const double tol = 2048 * U_FLOAT * (W + H) * step + 1e-5 * top;
+    double worst = 0, moved = 0;
+    for (uint32_t t = 0; t < b->n; t++)
+        for (int c = 0; c < 3; c++) {
+            const float *p0 = c0.faces.px + 4 * (size_t)t + c, *p1 = c1.faces.px + 4 * (size_t)t + c,
+                        *p2 = c2.faces.px + 4 * (size_t)t + c;
+            worst = fmax(worst, fabs(*p1 - *p2)), moved = fmax(moved, fabs(*p1 - *p0));
+        }
+    printf("yaw 90: rotated resampling against the shifted map within %.3g (bound %.3g); it moved texels by up to %.3g\n", worst,
+           tol, moved);
+    CHECK(worst <= tol, "rotated cube: %g > %g", worst, tol);
+    CHECK(moved > tol, "the rotation must change the cube by more than the bound");
+    // The same lighting (to the cubes' difference) gives the same D: the bound of check_twin with l2 as the twin.
+    check_twin(b, &f1, f2.light, false, "yaw 90 against the shifted map");
+    image_free(&shifted);
+    cubemap_free(&c0), cubemap_free(&c1), cubemap_free(&c2);
+    frame_free(&f0), frame_free(&f1), frame_free(&f2);
+}
+
 static void test_refusals(bed *b)
 {
     uint32_t before = log_error_count();
@@ -332,6 +391,7 @@ int main(void)
            (unsigned long long)b.hd.entry_count, (double)b.hd.entry_count / b.hd.mesh.vertex_count, b.n);
     test_sky_rules(&b);
     test_monotone(&b);
+    test_rotation(&b, &sky);
     test_refusals(&b);
     bed_finish(&b);
     image_free(&sky);
