@@ -3,7 +3,8 @@
 // target: the Haar frame at K = 1 % within 2x the SH order-8 frame).
 //   prt_haar.frame   warm-up, then N frames of resample + transform + select + sparse products + draw: medians of
 //                    wall time per submit and of every GPU scope (haar.resample, haar.transform, haar.select,
-//                    prt.shade, prt.draw), for K = 0.1 %, 1 % and 10 % of 6 R^2 (area rule) and the three rules at 1 %
+//                    prt.shade, prt.draw), for K = 0.1 %, 1 % and 10 % of 6 R^2 (area rule) by both walks of the
+//                    product (the row's entries, the kept terms), and the three rules at 1 % (the automatic walk)
 //   prt_haar.sh8     the SH frame it is compared with (order 8, shadowed, per-vertex shading)
 // Timings are reported, never asserted.
 #include <math.h>
@@ -31,10 +32,12 @@ static void failed_row(bench *b, const char *name, const char *why)
 }
 
 // Median wall ms of the Haar frame with (rule, k); the row prt_haar.frame.
-static double haar_frames(bench *b, frame_bed *fb, const prt_haar_data *d, basis_select_rule rule, uint32_t k, double sh_ms)
+static double haar_frames(bench *b, frame_bed *fb, const prt_haar_data *d, basis_select_rule rule, uint32_t k, prt_haar_walk walk,
+                          double sh_ms)
 {
     prt_haar_renderer r;
-    prt_haar_render_settings s = {.base = {.width = b->width, .height = b->height, .timer_slots = 1}, .terms = k, .rule = rule};
+    prt_haar_render_settings s = {.base = {.width = b->width, .height = b->height, .timer_slots = 1}, .terms = k, .rule = rule,
+                                  .walk = walk};
     if (prt_haar_renderer_create(b->ctx, d, &s, &r)) {
         failed_row(b, "prt_haar.frame", "the renderer could not be made");
         return NAN;
@@ -69,6 +72,7 @@ static double haar_frames(bench *b, frame_bed *fb, const prt_haar_data *d, basis
     bench_param_str(b, "scene", "prt-object");
     bench_param_str(b, "rule", basis_select_name(rule));
     bench_param_num(b, "terms", k);
+    bench_param_str(b, "walk", prt_haar_walk_for(&r) == PRT_HAAR_WALK_KEPT ? "kept" : "rows");
     bench_param_num(b, "cube_size", d->settings.cube_size);
     bench_param_num(b, "coefficients", d->coeff_count);
     bench_param_num(b, "vertices", d->mesh.vertex_count);
@@ -85,8 +89,9 @@ static double haar_frames(bench *b, frame_bed *fb, const prt_haar_data *d, basis
     for (int i = 0; i < PRT_SCOPE_COUNT; i++) bench_samples(b, prt_scope_names[i], gpu[HAAR_GPU_SCOPE_COUNT + i], n);
     json_object_end(b->json);
     bench_end(b);
-    printf("  frame prt-object haar R %u K %5u %-9s %5ux%-4u wall median %8.3f ms (%.2fx SH order 8)\n", d->settings.cube_size, k,
-           basis_select_name(rule), b->width, b->height, st.median, st.median / sh_ms);
+    printf("  frame prt-object haar R %u K %5u %-9s %-4s %5ux%-4u wall median %8.3f ms (%.2fx SH order 8)\n", d->settings.cube_size, k,
+           basis_select_name(rule), prt_haar_walk_for(&r) == PRT_HAAR_WALK_KEPT ? "kept" : "rows", b->width, b->height, st.median,
+           st.median / sh_ms);
     for (int i = 0; i < SCOPES; i++) free(gpu[i]);
     free(wall);
     prt_haar_renderer_destroy(b->ctx, &r);
@@ -169,10 +174,11 @@ void bench_suite_prt_haar(bench *b)
         const double sh_ms = sh_frames(b, &fb, &d);
         const uint32_t n = hd.coeff_count, ks[3] = {(uint32_t)fmax(6, lround(n * 0.001)), prt_haar_default_terms(hs.cube_size),
                                                     (uint32_t)lround(n * 0.1)};
-        for (int i = 0; i < 3; i++) haar_frames(b, &fb, &hd, BASIS_SELECT_AREA, ks[i], sh_ms);
+        for (int i = 0; i < 3; i++)
+            for (int w = PRT_HAAR_WALK_ROWS; w <= PRT_HAAR_WALK_KEPT; w++) haar_frames(b, &fb, &hd, BASIS_SELECT_AREA, ks[i], w, sh_ms);
         if (!b->smoke) {
-            haar_frames(b, &fb, &hd, BASIS_SELECT_MAGNITUDE, ks[1], sh_ms);
-            haar_frames(b, &fb, &hd, BASIS_SELECT_TRANSPORT, ks[1], sh_ms);
+            haar_frames(b, &fb, &hd, BASIS_SELECT_MAGNITUDE, ks[1], PRT_HAAR_WALK_AUTO, sh_ms);
+            haar_frames(b, &fb, &hd, BASIS_SELECT_TRANSPORT, ks[1], PRT_HAAR_WALK_AUTO, sh_ms);
         }
     }
     prt_haar_data_free(&hd);

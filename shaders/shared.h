@@ -518,20 +518,26 @@ SHARED_SIZE(haar_term, 16);
 SHARED_OFFSET(haar_term, r, 4);
 
 // ---- section: prt_haar (Haar relighting, issue 10: src/passes/prt_haar_render.h) -------------------------------
-// prt_haar_shade.comp: per vertex, D = scale * sum over the row's entries e of value_e * light[index_e].rgb, into
+// prt_haar_shade.comp: per vertex, D = scale * sum over the row's entries e of value_e * light[index_e].rgb (walking
+// the row, or the kept terms found in it), into
 // the SH renderer's PRT_BIND_SHADED (D at [v * stride], S = 0 at [v * stride + 1]); one invocation per vertex,
 // PRT_SHADE_LOCAL per workgroup.
 #define PRT_HAAR_BIND_ROWS 0           // uint[vertex_count + 1]: row_start (prt_haar.h), in entries
 #define PRT_HAAR_BIND_INDEX 1          // uint[entries]: coefficient index, ascending within a row
 #define PRT_HAAR_BIND_VALUE 2          // float[entries * channels]: the transport coefficient (dequantized)
 #define PRT_HAAR_BIND_LIGHT 3          // vec4 per coefficient: haar_lighting.light (HAAR_BIND_LIGHT's buffer)
+#define PRT_HAAR_BIND_KEPT 4           // haar_lighting.kept: the haar_kept header, then K haar_term by index ascending
+#define PRT_HAAR_PRODUCT_ROWS 0u       // walk every entry of the row against the dense vector
+#define PRT_HAAR_PRODUCT_KEPT 1u       // walk the K kept terms, each found in the row by binary search
 SHARED_STRUCT(prt_haar_shade_params) {
     uint vertex_count;
     uint channels;                 // 1 or 3 values per entry
     uint stride;                   // vec4s per vertex in PRT_BIND_SHADED (PRT_SHADED_STRIDE)
     float scale;                   // the environment's scale / pi: D is radiance per unit albedo (prt_haar.h)
+    uint product;                  // PRT_HAAR_PRODUCT_*
+    uint pad0, pad1, pad2;
 };
-SHARED_SIZE(prt_haar_shade_params, 16);
+SHARED_SIZE(prt_haar_shade_params, 32);
 
 // ---- section: compose (adding one pass's light to another's image) ----------------------------------------
 #define COMPOSE_LOCAL 8u           // 8 x 8 pixels per workgroup

@@ -238,26 +238,35 @@ static void test_bright_texel(void)
 }
 
 // A sky with a sun (all frequencies): every rule at K = 1 % (the default) and 10 %, the GPU's kept set equal to
-// basis_select's on the resampled cube, and D equal to the twin's within the bound.
+// basis_select's on the resampled cube, and D equal to the twin's within the bound, by either walk of the product.
 static void test_sky_rules(bed *b)
 {
     const basis_select_rule rules[] = {BASIS_SELECT_LINEAR, BASIS_SELECT_MAGNITUDE, BASIS_SELECT_AREA, BASIS_SELECT_TRANSPORT};
     const uint32_t ks[] = {prt_haar_default_terms(R_TEST), b->n / 10};
     double *lc = malloc(3 * b->n * sizeof *lc);
     uint32_t *kept = malloc(b->n * sizeof *kept);
+    uint32_t same_bits = 0, pairs = 0;
     for (size_t ri = 0; ri < 4; ri++)
         for (size_t ki = 0; ki < 2; ki++) {
-            frame f;
-            render(b, rules[ri], ks[ki], NULL, &f);
-            twin_lighting(b, rules[ri], ks[ki], NULL, lc, kept);
-            uint32_t diff = 0;
-            for (uint32_t q = 0; q < f.k; q++) diff += f.kept[q] != kept[q];
-            char label[96];
-            snprintf(label, sizeof label, "sky, %s, K = %u", basis_select_name(rules[ri]), ks[ki]);
-            CHECK(diff == 0, "%s: %u kept terms differ from basis_select's", label, diff);
-            check_twin(b, &f, lc, false, label);
-            frame_free(&f);
+            frame f[2];
+            for (int w = 0; w < 2; w++) { // both walks of the product: the row's entries, the kept terms
+                b->r.walk = w ? PRT_HAAR_WALK_KEPT : PRT_HAAR_WALK_ROWS;
+                render(b, rules[ri], ks[ki], NULL, &f[w]);
+                twin_lighting(b, rules[ri], ks[ki], NULL, lc, kept);
+                uint32_t diff = 0;
+                for (uint32_t q = 0; q < f[w].k; q++) diff += f[w].kept[q] != kept[q];
+                char label[96];
+                snprintf(label, sizeof label, "sky, %s, K = %u, %s walk", basis_select_name(rules[ri]), ks[ki], w ? "kept" : "row");
+                CHECK(diff == 0, "%s: %u kept terms differ from basis_select's", label, diff);
+                check_twin(b, &f[w], lc, false, label);
+            }
+            pairs++;
+            same_bits += !memcmp(f[0].d, f[1].d, b->hd.mesh.vertex_count * 12);
+            frame_free(&f[0]), frame_free(&f[1]);
         }
+    b->r.walk = PRT_HAAR_WALK_AUTO;
+    // The same terms in the same order: the walks may differ only where the compiler contracts differently.
+    printf("the two walks gave the same bits in %u of %u frames\n", same_bits, pairs);
     free(lc), free(kept);
 }
 

@@ -91,7 +91,8 @@ bn_result prt_haar_renderer_create(gpu_context *ctx, const prt_haar_data *d, con
         log_error("haar transport: %u channels (must be 1 or 3)", d->channels);
         return BN_EINPUT;
     }
-    out->channels = d->channels, out->entry_count = d->entry_count;
+    out->channels = d->channels, out->entry_count = d->entry_count, out->walk = s->walk;
+    out->mean_row = d->mesh.vertex_count ? (double)d->entry_count / d->mesh.vertex_count : 0;
     bn_result r = haar_lighting_create(ctx, &(haar_lighting_desc){.name = "--cube-size", .cube_size = d->settings.cube_size}, &out->lighting);
     if (r) return r;
     if (out->lighting.coeff_count != d->coeff_count) {
@@ -106,12 +107,12 @@ bn_result prt_haar_renderer_create(gpu_context *ctx, const prt_haar_data *d, con
     free(w);
     const VkDescriptorType SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     const gpu_binding b[] = {{PRT_HAAR_BIND_ROWS, SB}, {PRT_HAAR_BIND_INDEX, SB}, {PRT_HAAR_BIND_VALUE, SB},
-                             {PRT_HAAR_BIND_LIGHT, SB}, {PRT_BIND_SHADED, SB}};
+                             {PRT_HAAR_BIND_LIGHT, SB}, {PRT_HAAR_BIND_KEPT, SB}, {PRT_BIND_SHADED, SB}};
     const shader_blob *cs = &shader_blobs[SHADER_prt_haar_shade_comp];
     if (r || (r = prt_haar_renderer_select(out, s->rule, s->terms, "--terms")) || (r = upload_rows(ctx, d, out)) ||
         (r = haar_light_pass_create(ctx, &out->light_pass)) ||
         (r = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "prt_haar.shade", .shader = {cs->name, cs->code, cs->size},
-                                                                  .bindings = b, .binding_count = 5,
+                                                                  .bindings = b, .binding_count = 6,
                                                                   .push_size = sizeof(prt_haar_shade_params)}, &out->shade)) ||
         (r = prt_renderer_create_mesh(ctx, &d->mesh, &s->base, &out->base)))
         prt_haar_renderer_destroy(ctx, out);
@@ -130,6 +131,13 @@ void prt_haar_renderer_destroy(gpu_context *ctx, prt_haar_renderer *r)
     memset(r, 0, sizeof *r);
 }
 
+prt_haar_walk prt_haar_walk_for(const prt_haar_renderer *r)
+{
+    if (r->walk != PRT_HAAR_WALK_AUTO) return r->walk;
+    const double n = r->mean_row;
+    return n > 0 && r->terms * (1.0 + ceil(log2(n))) < n ? PRT_HAAR_WALK_KEPT : PRT_HAAR_WALK_ROWS;
+}
+
 typedef struct shade_job {
     prt_haar_renderer *r;
     float scale;
@@ -143,12 +151,13 @@ static void record_shade(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *ba
     // The selection's compact pass wrote the lighting vector; this dispatch reads it.
     gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                        VK_ACCESS_2_SHADER_READ_BIT);
-    prt_haar_shade_params prm = {.vertex_count = base->vertex_count, .channels = r->channels,
-                                 .stride = PRT_SHADED_STRIDE(0u, 1u), .scale = job->scale};
+    prt_haar_shade_params prm = {.vertex_count = base->vertex_count, .channels = r->channels, .stride = PRT_SHADED_STRIDE(0u, 1u),
+                                 .scale = job->scale,
+                                 .product = prt_haar_walk_for(r) == PRT_HAAR_WALK_KEPT ? PRT_HAAR_PRODUCT_KEPT : PRT_HAAR_PRODUCT_ROWS};
     gpu_descriptor d[] = {{.binding = PRT_HAAR_BIND_ROWS, .buffer = &r->row_start}, {.binding = PRT_HAAR_BIND_INDEX, .buffer = &r->index},
                           {.binding = PRT_HAAR_BIND_VALUE, .buffer = &r->value}, {.binding = PRT_HAAR_BIND_LIGHT, .buffer = &r->lighting.light},
-                          {.binding = PRT_BIND_SHADED, .buffer = &base->shaded}};
-    gpu_bind(ctx, cmd, &r->shade, d, 5);
+                          {.binding = PRT_HAAR_BIND_KEPT, .buffer = &r->lighting.kept}, {.binding = PRT_BIND_SHADED, .buffer = &base->shaded}};
+    gpu_bind(ctx, cmd, &r->shade, d, 6);
     gpu_push_constants(cmd, &r->shade, &prm, sizeof prm);
     vkCmdDispatch(cmd, gpu_groups(base->vertex_count, PRT_SHADE_LOCAL), 1, 1);
 }

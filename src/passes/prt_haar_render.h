@@ -3,7 +3,7 @@
 //   1. the environment map, rotated by the environment's rotation, resampled into a cube of 6 x R x R texels
 //      (wavelets do not rotate: a rotation is a new cube, then a new transform),
 //   2. its Haar transform and the K terms a rule keeps (haar_light.h: the dense vector l, zero outside the kept),
-//   3. per vertex v, the sparse product of its transport row (prt_haar.h) with l,
+//   3. per vertex v, the sparse product of its transport row (prt_haar.h) with l (walking the row or the kept terms),
 //          D_v = (scale / pi) sum_{e in row v} value_e l[index_e]     (rgb; value_e per channel when RGB rows)
 //      which is the cube quadrature of (1/pi) int L V max(0, n.w) dw restricted to the kept lighting terms, the
 //      radiance per unit albedo that the SH renderer's draws read (prt_haar_shade.comp),
@@ -20,10 +20,17 @@
 #include "passes/prt_render.h"
 #include "prt/prt_haar.h"
 
+// How the per-vertex product walks its terms (prt_haar_shade.comp): every entry of the row against the dense
+// lighting vector (n reads per vertex, n the row's length), or the K kept terms, each found in the row by binary
+// search (about K (1 + log2 n) reads). Both add the same terms in the same order. AUTO takes the kept terms when
+// K (1 + ceil(log2 n)) < n for the mean row length n (bench suite prt_haar measures both).
+typedef enum prt_haar_walk { PRT_HAAR_WALK_AUTO, PRT_HAAR_WALK_ROWS, PRT_HAAR_WALK_KEPT } prt_haar_walk;
+
 typedef struct prt_haar_render_settings {
     prt_render_settings base;  // shading must be PRT_SHADING_VERTEX (else one error line, BN_EINPUT); order ignored
     uint32_t terms;            // K: always_kept (6) .. 6 R^2; 0 = prt_haar_default_terms(R)
     basis_select_rule rule;
+    prt_haar_walk walk;
 } prt_haar_render_settings;
 
 typedef struct prt_haar_renderer {
@@ -34,8 +41,13 @@ typedef struct prt_haar_renderer {
     gpu_pipeline shade;
     uint32_t channels, terms;
     uint64_t entry_count;
+    double mean_row;            // entries per vertex
     basis_select_rule rule;
+    prt_haar_walk walk;         // as set (AUTO resolved per frame by prt_haar_walk_for)
 } prt_haar_renderer;
+
+// The walk a frame with r's K uses (ROWS or KEPT).
+prt_haar_walk prt_haar_walk_for(const prt_haar_renderer *r);
 
 // K = 1 % of the 6 R^2 coefficients, rounded (at least the six face averages).
 uint32_t prt_haar_default_terms(uint32_t cube_size);
