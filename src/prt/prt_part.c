@@ -281,6 +281,7 @@ static bool read_mesh(const part_header *h, const uint8_t **p, prt_mesh *m, char
              memchr(fs[s].name, 0, sizeof fs[s].name);
         for (uint32_t i = next_index; ok && i < next_index + fs[s].index_count; i++)
             ok = m->indices[i] >= fs[s].first_vertex && m->indices[i] < fs[s].first_vertex + fs[s].vertex_count;
+        if (!ok) break; // nothing of a bad surface is read further (its name may have no terminator)
         scene_surface *sf = &m->surfaces[s];
         snprintf(sf->name, sizeof sf->name, "%s", fs[s].name);
         sf->first_index = fs[s].first_index, sf->index_count = fs[s].index_count;

@@ -4,21 +4,24 @@
 #   fuzz_hdr        image_load on .hdr bytes     (fuzz_image.c)
 #   fuzz_prt_cache  prt_cache_validate / prt_cache_read_any, checksums as given and recomputed
 #   fuzz_prt_part   prt_part_read (sharded bakes' part files), checksums as given and recomputed
+#   fuzz_prt_haar_cache  prt_haar_cache_validate / prt_haar_cache_read (the Haar transport cache), the same way
 # BOUNCE_FUZZ=ON (clang only; `make fuzz`): libFuzzer binaries, the whole build instrumented (top-level
 # CMakeLists.txt). Otherwise: the same sources with replay_main.c, and one ctest per target that replays
 # tests/fuzz/regress/<target>/ (the inputs fuzzing found, plus the seeds the project made), so every `make test`
 # runs them (under ASan + UBSan in CI).
-set(FUZZ_TARGETS fuzz_gltf fuzz_exr fuzz_hdr fuzz_prt_cache fuzz_prt_part)
+set(FUZZ_TARGETS fuzz_gltf fuzz_exr fuzz_hdr fuzz_prt_cache fuzz_prt_part fuzz_prt_haar_cache)
 set(FUZZ_SRC_fuzz_gltf fuzz_gltf.c)
 set(FUZZ_SRC_fuzz_exr fuzz_image.c)
 set(FUZZ_SRC_fuzz_hdr fuzz_image.c)
 set(FUZZ_SRC_fuzz_prt_cache fuzz_prt_cache.c)
 set(FUZZ_SRC_fuzz_prt_part fuzz_prt_part.c)
+set(FUZZ_SRC_fuzz_prt_haar_cache fuzz_prt_haar_cache.c)
 set(FUZZ_LIBS_fuzz_gltf bn_scene bn_core)
 set(FUZZ_LIBS_fuzz_exr bn_image bn_core)
 set(FUZZ_LIBS_fuzz_hdr bn_image bn_core)
 set(FUZZ_LIBS_fuzz_prt_cache bn_prt bn_scene bn_core)
 set(FUZZ_LIBS_fuzz_prt_part bn_prt bn_scene bn_core)
+set(FUZZ_LIBS_fuzz_prt_haar_cache bn_prt bn_scene bn_core)
 
 add_custom_target(fuzz_targets)
 foreach(t ${FUZZ_TARGETS})

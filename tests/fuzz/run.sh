@@ -11,7 +11,7 @@ seconds=${2:?usage: run.sh BUILD_DIR SECONDS [TARGET...]}
 shift 2
 here=$(cd "$(dirname "$0")" && pwd)
 data=${BOUNCE_SHARED_DATA:-$here/../../../shared/data}
-targets=${*:-gltf exr hdr prt_cache prt_part}
+targets=${*:-gltf exr hdr prt_cache prt_part prt_haar_cache}
 out=$build/fuzz
 mkdir -p "$out/artifacts"
 # -malloc_limit_mb above 4 GiB: a 16384 x 16384 image (the readers' limit, image.h) is a 4 GiB allocation that the
@@ -32,10 +32,10 @@ seed() { # seed TARGET FIND-ARGS...
 seed gltf \( -name '*.gltf' -o -name '*.glb' \) -type f
 seed exr -name '*.exr' -type f
 seed hdr -name '*.hdr' -type f
-mkdir -p "$out/seeds/prt_cache" "$out/seeds/prt_part"
+mkdir -p "$out/seeds/prt_cache" "$out/seeds/prt_part" "$out/seeds/prt_haar_cache"
 [ -d "$data" ] || echo "run.sh: $data not found: fuzzing from tests/fuzz/regress only"
 
-declare -A max_len=([gltf]=65536 [exr]=262144 [hdr]=262144 [prt_cache]=16384 [prt_part]=16384)
+declare -A max_len=([gltf]=65536 [exr]=262144 [hdr]=262144 [prt_cache]=16384 [prt_part]=16384 [prt_haar_cache]=65536)
 status=0
 for t in $targets; do
     mkdir -p "$out/corpus/$t"
