@@ -129,7 +129,7 @@ static void measure_size(bench *b, haar_light_pass *p, const gpu_image *ll, uint
 void bench_suite_haar(bench *b)
 {
     haar_light_pass p;
-    if (haar_light_pass_create(b->ctx, &p)) return;
+    if (haar_light_pass_create(b->ctx, 1, &p)) return;
     image img;
     gpu_image ll = {0};
     if (envmap_sky_generate(&envmap_sky_default, b->smoke ? 256 : 1024, &img)) goto out;

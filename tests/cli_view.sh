@@ -28,12 +28,33 @@ expect "view --mode rsm with PRT's environment light (bake, resize, mode cycling
 # The prt mode: it enters at the default order and bakes no more than that (a later render at order 4 finds the cache
 # too low and rebakes); the title names the transport, the order, the map, and has no nan from the first frame's timers.
 expect "view --mode prt" 0 timeout 300 "$B" view prt-object --mode prt --size 160x90 --frames 6 --verbose
-grep -q 'prt final - shadowed L3 (loaded L3) vertex window none' "$T/err"; check "the prt title shows transport, order, shading, window" "[ $? = 0 ]"
+grep -q 'prt final - sh shadowed L3 (loaded L3) vertex window none' "$T/err"; check "the prt title shows transport, order, shading, window" "[ $? = 0 ]"
 grep -q 'prt final - .* - map [^ ]' "$T/err"; check "the title names the map" "[ $? = 0 ]"
 grep -q 'nan' "$T/err"; check "no nan in the title" "[ $? != 0 ]"
 grep -q 'O lowers the order, Shift+O raises it' "$T/err"; check "the prt mode says which way O goes" "[ $? = 0 ]"
 expect "render --method prt --order 4 after the view" 0 "$B" render prt-object --method prt --order 4 --size 32x18 --out "$T/o4.exr"
 grep -q 'is stale' "$T/err"; check "the view baked order 3 only (order 4 needs a rebake)" "[ $? = 0 ]"
+# The prt mode in the haar basis (--keys: one key per frame): B bakes render's haar transport at R = 16 (1536
+# coefficients, default K = 1 % = 15), Shift+K doubles K to 30, the arrows turn the map (resampled every frame), E
+# switches it, P is refused with a line, L picks the next rule (transport), k halves K to 15; back to SH and haar again.
+# The last frame's title must show the basis, K and its share, the rule and every haar pass's time, without nan.
+expect "view --mode prt, haar basis" 0 timeout 300 "$B" view prt-object --mode prt --size 160x90 --cube-size 16 --frames 14 \
+    --keys '.BK><^eplk.bb' --verbose
+grep -q 'prt view: haar basis: the shadowed transport at R = 16' "$T/err"; check "B says what it loads or bakes" "[ $? = 0 ]"
+grep -q 'prt view: haar R16 K 30 (2 % of 1536) area' "$T/err"; check "Shift+K doubled K" "[ $? = 0 ]"
+grep -q 'per-pixel shading is not available in the haar basis' "$T/err"; check "P says haar is per-vertex only" "[ $? = 0 ]"
+grep -q 'view: environment sky$' "$T/err"; check "E switched the map in haar mode" "[ $? = 0 ]"
+title=$(grep 'prt final - ' "$T/err" | tail -1)
+echo "$title" | grep -q 'prt final - haar R16 K 15 (0.98 % of 1536) transport, shadowed vertex - map sky'
+check "the last title shows haar, K, its share and the rule" "[ $? = 0 ]"
+for pass in haar.resample haar.transform haar.select prt.shade prt.draw; do
+    echo "$title" | grep -q "| $pass [0-9]"; check "the title times $pass" "[ $? = 0 ]"
+done
+grep -q 'nan' "$T/err"; check "no nan in the haar titles" "[ $? != 0 ]"
+[ "$(grep -c 'baking haar' "$T/err")" = 1 ]; check "one bake: the second B finds the renderer" "[ $? = 0 ]"
+expect "render --basis haar --cube-size 16 after the view" 0 "$B" render prt-object --method prt --basis haar --cube-size 16 \
+    --size 32x18 --out "$T/h16.exr"
+grep -q 'baking' "$T/err"; check "the view's haar bake is render's cache" "[ $? != 0 ]"
 expect "view help" 0 "$B" view --help
 grep -q 'E / Shift+E next / previous environment map' "$T/out"; check "view --help lists the environment key" "[ $? = 0 ]"
 unset DISPLAY

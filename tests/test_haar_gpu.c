@@ -454,7 +454,7 @@ static void test_bad_input(void)
 int main(void)
 {
     gpu_test_init(&ctx, true);
-    BN_CHECK(haar_light_pass_create(&ctx, &pass) == BN_OK);
+    BN_CHECK(haar_light_pass_create(&ctx, 1, &pass) == BN_OK);
     select_stats st = {0};
     const uint32_t sizes[] = {8, 32, 128};
     for (size_t i = 0; i < sizeof sizes / sizeof *sizes; i++) test_size(sizes[i], &st);

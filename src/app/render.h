@@ -83,6 +83,11 @@ typedef struct render_prt_haar_args {
 } render_prt_haar_args;
 // The bake settings the arguments mean; one error line and BN_EINPUT for an unsupported transport or K past 6 R^2.
 bn_result render_prt_haar_settings(const render_prt_haar_args *a, prt_haar_settings *s);
+// The transport of settings s from the cache (bounce's folder, or a->cache), else baked, and stored in bounce's folder
+// (a named file that does not match is left as it is), with the SH cache's messages (prt_load_or_bake). Of a, only
+// cache and rebake are read. Also the viewer's prt mode (view_prt.c) on its first switch to the haar basis.
+bn_result render_prt_haar_load_or_bake(gpu_context *ctx, const scene *sc, const prt_haar_settings *s, const render_prt_haar_args *a,
+                                       prt_haar_data *out);
 // As render_prt_image, with the Haar basis: transport from the cache or a bake, lighting per frame on the GPU.
 bn_result render_prt_haar_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, const render_prt_haar_args *a,
                                 bool light_only, image *out);

@@ -23,10 +23,8 @@ bn_result render_prt_haar_settings(const render_prt_haar_args *a, prt_haar_setti
     return r;
 }
 
-// The transport from the cache (bounce's folder, or --cache FILE), else baked, and stored in bounce's folder (a named
-// file that does not match is left as it is), with the SH cache's messages (prt_load_or_bake).
-static bn_result load_or_bake(gpu_context *ctx, const scene *sc, const prt_haar_settings *s, const render_prt_haar_args *a,
-                              prt_haar_data *out)
+bn_result render_prt_haar_load_or_bake(gpu_context *ctx, const scene *sc, const prt_haar_settings *s, const render_prt_haar_args *a,
+                                       prt_haar_data *out)
 {
     char def[1024] = "", why[512] = "";
     const char *path = a->cache;
@@ -67,7 +65,7 @@ bn_result render_prt_haar_image(render_job *job, const gpu_scene *gs, const gpu_
     prt_haar_data d = {0};
     prt_haar_renderer hr;
     memset(&hr, 0, sizeof hr);
-    if ((r = load_or_bake(ctx, job->scene, &s, a, &d))) goto done;
+    if ((r = render_prt_haar_load_or_bake(ctx, job->scene, &s, a, &d))) goto done;
     prt_haar_render_settings rs = {.base = {.width = job->camera.width, .height = job->camera.height, .shading = PRT_SHADING_VERTEX,
                                             .timer_slots = 1, .light_only = light_only},
                                    .terms = a->terms, .rule = a->rule};

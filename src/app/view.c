@@ -3,6 +3,7 @@
 // chosen image into the swapchain.
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
+#include <ctype.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -10,7 +11,9 @@
 
 #include "app/commands.h"
 #include "app/view.h"
+#include "basis/haar.h"
 #include "core/util.h"
+#include "prt/prt_haar.h"
 #include "sh/sh.h"
 #include "shaders_gen.h"
 
@@ -204,7 +207,7 @@ static const char view_details_head[] =
     "       (the scene's or --env, then sky, sky:sun=0, studio, white), +/- exposure, C next scene camera,\n"
     "       R resets the view, Q or Esc quits\n"
     "The title bar shows the mode, the view (and when the mode has no such view), the mode's settings (PRT: transport,\n"
-    "order, shading, window; RSM: N, F, rotation), the map, the frame time and the GPU time of every pass.\nmodes:";
+    "basis, order, shading, window, or haar R, K and its share of 6 R^2, selection rule; RSM: N, F, rotation), the map, the frame time and the GPU time of every pass.\nmodes:";
 
 // The help text: the fixed part, then every mode with its number and its own keys (from the mode table).
 static const char *view_details(void)
@@ -222,7 +225,8 @@ typedef struct view_args {
     const char *scene, *env_spec;
     int start_mode;
     double env_scale, exposure;
-    long camera, frames;
+    long camera, frames, cube_size;
+    const char *keys;
     bool exercise;
 } view_args;
 
@@ -239,18 +243,31 @@ static int parse_args(int argc, char **argv, view_args *a)
         {"camera", "N", "start from the scene's camera N", OPT_INT, &o.camera, 0, 1e6},
         {"exposure", "EV", "display exposure in stops", OPT_FLOAT, &o.exposure, -30, 30},
         {"frames", "N", "quit after N frames (0 = run until closed)", OPT_INT, &o.frames, 0, 1e9},
+        {"cube-size", "R", "prt mode, haar basis: cube face size, a power of two 8..128 (default 32)", OPT_INT, &o.cube_size,
+         HAAR_MIN_SIZE, HAAR_MAX_SIZE},
+        {"keys", "KEYS", "for tests: press one key per frame from the first: a letter or digit (upper case: with Shift), "
+         "< > ^ v arrows, . none", OPT_STRING, &o.keys},
         {"exercise", NULL, "for tests: cycle the modes, turn and switch the environment, resize and minimise/restore the window during --frames", OPT_FLAG, &o.exercise},
         {NULL},
     };
     static cli_command c = {.name = "view", .usage = "[SCENE]", .summary = "interactive viewer", .options = opts,
                             .max_positional = 1};
     c.details = view_details();
-    o = (view_args){.size = {960, 540}, .env_scale = 1, .camera = -1};
+    o = (view_args){.size = {960, 540}, .env_scale = 1, .camera = -1, .cube_size = PRT_HAAR_DEFAULT_CUBE_SIZE};
     mode_name = NULL;
     const char *pos[1];
     int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
     o.scene = npos ? pos[0] : NULL;
+    if (o.cube_size & (o.cube_size - 1)) {
+        log_error("view: --cube-size %ld: must be a power of two", o.cube_size);
+        return EXIT_USAGE;
+    }
+    for (const char *k = o.keys; k && *k; k++)
+        if (!isalnum((unsigned char)*k) && !strchr("<>^v.", *k)) {
+            log_error("view: --keys %s: '%c' is not a letter, digit, arrow (< > ^ v) or . (none)", o.keys, *k);
+            return EXIT_USAGE;
+        }
     if (mode_name) {
         o.start_mode = -1;
         for (int i = 0; i < MODE_COUNT; i++)
@@ -321,7 +338,8 @@ static bn_result gpu_setup(view_gpu *g, viewer *v, const view_args *a, scene *s)
         (r = gpu_environment_create(&g->ctx, v->env_img.px ? &v->env_img : NULL, (float)a->env_scale, &g->env)))
         return r;
     v->shared = (view_shared){.ctx = &g->ctx, .scene = s, .gs = &g->gs, .env = &g->env, .env_image = v->env_img.px ? &v->env_img : NULL,
-                              .width = w, .height = h, .frames_in_flight = GPU_FRAMES_IN_FLIGHT};
+                              .width = w, .height = h, .frames_in_flight = GPU_FRAMES_IN_FLIGHT,
+                              .haar_cube_size = (uint32_t)a->cube_size};
     if ((r = enter_mode(v, a->start_mode))) return r;
     v->next_mode = v->mode;
     if ((r = gpu_sampler_create(&g->ctx, &(gpu_sampler_desc){.name = "view.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE},
@@ -359,6 +377,19 @@ static void exercise_step(viewer *v, const view_args *a, long frame)
     if (frame == a->frames / 3) glfwSetWindowSize(v->window, (int)a->size[0] / 2 + 7, (int)a->size[1] / 2 + 3);
     if (frame == 2 * a->frames / 3) glfwIconifyWindow(v->window);
     if (frame == 2 * a->frames / 3 + 1) glfwRestoreWindow(v->window);
+}
+
+// --keys: the key of this frame, as if pressed (letters and digits as GLFW names them, upper case with Shift).
+static void key_step(viewer *v, const view_args *a, long frame)
+{
+    if (!a->keys || frame >= (long)strlen(a->keys)) return;
+    const char c = a->keys[frame];
+    static const char arrows[] = "<>^v";
+    static const int arrow_keys[] = {GLFW_KEY_LEFT, GLFW_KEY_RIGHT, GLFW_KEY_UP, GLFW_KEY_DOWN};
+    if (c == '.') return;
+    const char *arrow = strchr(arrows, c);
+    int key = arrow ? arrow_keys[arrow - arrows] : isdigit((unsigned char)c) ? GLFW_KEY_0 + (c - '0') : GLFW_KEY_A + (toupper(c) - 'A');
+    on_key(v->window, key, 0, GLFW_PRESS, !arrow && isupper((unsigned char)c) ? GLFW_MOD_SHIFT : 0);
 }
 
 // The camera of this frame: the scene's camera C picked, or the orbit.
@@ -424,6 +455,7 @@ static bn_result run_loop(viewer *v, view_gpu *g, const view_args *a, const scen
     for (long frame = 0; !glfwWindowShouldClose(v->window);) {
         glfwPollEvents();
         if (a->exercise && a->frames) exercise_step(v, a, frame);
+        key_step(v, a, frame);
         if (v->next_mode != v->mode && (r = enter_mode(v, v->next_mode))) return r;
         int fbw, fbh;
         glfwGetFramebufferSize(v->window, &fbw, &fbh);
@@ -449,7 +481,7 @@ static bn_result run_loop(viewer *v, view_gpu *g, const view_args *a, const scen
         draw_frame(v, g, cmd, s, &out);
         double now = time_now_s(), frame_ms = 1e3 * (now - frame_start);
         frame_start = now;
-        if (now - last_title > 0.5) {
+        if (now - last_title > 0.5 || (a->frames && frame + 1 >= a->frames)) { // and the last of --frames
             update_title(v, s, &out, frame_ms);
             last_title = now;
         }

@@ -18,6 +18,7 @@ typedef struct view_shared {
     bool env_replaced;         // a different map since the last frame (env recreated): re-project its lighting
     bool lights_changed;       // a light moved since the last frame
     uint32_t frames_in_flight;
+    uint32_t haar_cube_size;   // R of the prt mode's haar basis (view --cube-size)
 } view_shared;
 
 // The prt mode's top diffuse order: the orders it offers (O / Shift+O). A bake is of no more than the order shown

@@ -5,14 +5,22 @@
 // there, else the cache or a bake at the order shown (the default order's cache is `render --method prt`'s). Raising
 // the order past what is loaded bakes the top order once, so that every later switch is free. Turning the environment
 // rotates the lighting coefficients; nothing is re-projected or re-baked.
+// B switches to the haar basis (passes/prt_haar_render.h): its transport (render --method prt --basis haar's: shadowed,
+// R = view --cube-size, default 32) is loaded from the cache or baked on the first switch only, through render's
+// render_prt_haar_load_or_bake; K starts at render's default (1 % of 6 R^2) and K / Shift+K halve / double it within
+// [6, 6 R^2], L cycles the selection rule. The haar lighting is the rotated map resampled into the cube, transformed
+// and cut to K terms every frame, so turning or switching the map needs nothing here. O, T, W and P act on the SH
+// basis only (haar shades per vertex, one transport): in haar mode they say so in the log.
 #include <stdlib.h>
 #include <string.h>
 
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 
+#include "app/render.h"
 #include "app/view.h"
 #include "passes/prt_bake.h"
+#include "passes/prt_haar_render.h"
 #include "passes/prt_render.h"
 
 #define VIEW_DIFFUSE_ORDER VIEW_PRT_DIFFUSE_ORDER
@@ -32,6 +40,13 @@ typedef struct prt_view {
     sh_window auto_window;
     bool rebuild, relight;
     bool fresh;                // data[transport] was replaced: the renderer must be made anew
+    basis_kind basis;          // shown: BASIS_SH or BASIS_HAAR
+    bool to_haar;              // B asked for the haar basis: made on the next frame
+    prt_haar_renderer hr;      // made on the first switch to haar, kept afterwards
+    bool have_haar;
+    uint32_t terms;            // K asked for (0 = render's default until the renderer exists)
+    basis_select_rule rule;
+    bool reselect;             // K or the rule changed
 } prt_view;
 
 static int max_order(prt_transport t) { return t == PRT_GLOSSY ? VIEW_GLOSSY_ORDER : VIEW_DIFFUSE_ORDER; }
@@ -115,12 +130,120 @@ static bn_result project_map(view_shared *v, prt_view *p)
     return r;
 }
 
+// The haar renderer, on the first switch to the basis: render --method prt --basis haar's default transport at
+// view --cube-size, from its cache or baked (render_prt_haar_load_or_bake), at render's default K and rule.
+static bn_result ensure_haar(view_shared *v, prt_view *p)
+{
+    if (p->have_haar) return BN_OK;
+    prt_haar_settings hs;
+    prt_haar_settings_default(&hs, PRT_SHADOWED);
+    hs.cube_size = v->haar_cube_size;
+    bn_result r = prt_haar_settings_check(&hs, "view");
+    if (r) return r;
+    log_info("prt view: haar basis: the %s transport at R = %u from the cache, else baked once (as render --method prt "
+             "--basis haar --cube-size %u)", prt_transport_name(hs.transport), hs.cube_size, hs.cube_size);
+    gpu_wait_idle(v->ctx);
+    prt_haar_data d = {0};
+    if ((r = render_prt_haar_load_or_bake(v->ctx, v->scene, &hs, &(render_prt_haar_args){0}, &d))) return r;
+    r = prt_haar_renderer_create(v->ctx, &d, &(prt_haar_render_settings){.base = {.width = v->width, .height = v->height,
+                                                                                  .shading = PRT_SHADING_VERTEX,
+                                                                                  .timer_slots = v->frames_in_flight},
+                                                                         .terms = p->terms, .rule = p->rule}, &p->hr);
+    prt_haar_data_free(&d);
+    if (r) return r;
+    p->have_haar = true;
+    p->terms = p->hr.terms;
+    return BN_OK;
+}
+
+static void haar_status(const prt_view *p, char *buf, size_t size)
+{
+    const uint32_t n = p->hr.lighting.coeff_count;
+    snprintf(buf, size, "haar R%u K %u (%.2g %% of %u) %s, %s vertex", p->hr.lighting.cube_size, p->hr.terms, 100.0 * p->hr.terms / n,
+             n, basis_select_name(p->hr.rule), prt_transport_name(PRT_SHADOWED));
+}
+
+// One frame in the haar basis: the rotated map resampled, transformed and cut to K terms, then shaded and drawn.
+static void record_haar(view_shared *v, prt_view *p, VkCommandBuffer cmd, const render_camera *cam, view_output *out)
+{
+    gpu_timer_frame_begin(v->ctx, &p->hr.light_pass.timer, cmd);
+    gpu_timer_frame_begin(v->ctx, &p->hr.base.timer, cmd);
+    prt_haar_record(v->ctx, cmd, &p->hr, v->gs, v->env, cam, NULL);
+    out->hdr = &p->hr.base.hdr;
+    haar_status(p, out->status, sizeof out->status);
+    out->timing_count = HAAR_GPU_SCOPE_COUNT + PRT_SCOPE_COUNT;
+    for (int i = 0; i < HAAR_GPU_SCOPE_COUNT; i++) {
+        out->timing_names[i] = haar_gpu_scope_names[i];
+        out->timing_ms[i] = gpu_timer_ms(&p->hr.light_pass.timer, i);
+    }
+    for (int i = 0; i < PRT_SCOPE_COUNT; i++) {
+        out->timing_names[HAAR_GPU_SCOPE_COUNT + i] = prt_scope_names[i];
+        out->timing_ms[HAAR_GPU_SCOPE_COUNT + i] = gpu_timer_ms(&p->hr.base.timer, i);
+    }
+}
+
+// B's switch and K / L's new selection, before the frame.
+static void haar_updates(view_shared *v, prt_view *p)
+{
+    if (p->to_haar) {
+        p->to_haar = false;
+        if (ensure_haar(v, p) == BN_OK) p->basis = BASIS_HAAR;
+        p->reselect = p->basis == BASIS_HAAR;
+    }
+    if (p->reselect && p->have_haar) {
+        p->reselect = false;
+        if (prt_haar_renderer_select(&p->hr, p->rule, p->terms, "prt view") == BN_OK) {
+            char st[160];
+            haar_status(p, st, sizeof st);
+            log_info("prt view: %s", st);
+        }
+    }
+}
+
+// The haar basis's keys (B, K, L) and, while it is shown, the SH-only ones (O, T, W, P); false for other keys.
+static bool haar_key(prt_view *p, int glfw_key, int mods)
+{
+    const bool haar = p->basis == BASIS_HAAR;
+    switch (glfw_key) {
+    case GLFW_KEY_B:
+        if (haar) p->basis = BASIS_SH, p->relight = true, log_info("prt view: SH basis");
+        else p->to_haar = true;
+        return true;
+    case GLFW_KEY_K:
+    case GLFW_KEY_L:
+        if (!haar) {
+            log_info("prt view: K and L set the haar basis's lighting terms and selection rule: B switches to it");
+            return true;
+        }
+        if (glfw_key == GLFW_KEY_L) {
+            p->rule = (basis_select_rule)((p->rule + 1) % (BASIS_SELECT_TRANSPORT + 1));
+        } else {
+            const uint32_t lo = p->hr.lighting.basis.always_kept, hi = p->hr.lighting.coeff_count;
+            uint64_t k = (mods & GLFW_MOD_SHIFT) ? 2ull * p->hr.terms : p->hr.terms / 2;
+            p->terms = (uint32_t)(k < lo ? lo : k > hi ? hi : k);
+        }
+        p->reselect = true;
+        return true;
+    case GLFW_KEY_P:
+        if (haar) log_info("prt view: per-pixel shading is not available in the haar basis (per-vertex only)");
+        return haar;
+    case GLFW_KEY_O:
+    case GLFW_KEY_T:
+    case GLFW_KEY_W:
+        if (haar) log_info("prt view: O, T and W set the SH basis's order, transport and window: B switches back to it");
+        return haar;
+    default: return false;
+    }
+}
+
 static bn_result create(view_shared *v, void **state)
 {
     prt_view *p = bn_xcalloc(1, sizeof *p);
     p->transport = p->shown = PRT_SHADOWED;
     p->order = PRT_DEFAULT_ORDER;
     p->shading = PRT_SHADING_VERTEX;
+    p->basis = BASIS_SH;
+    p->rule = BASIS_SELECT_AREA; // render --method prt --basis haar's default
     bn_result r = project_map(v, p);
     if (!r) r = rebuild(v, p);
     if (r) {
@@ -129,7 +252,8 @@ static bn_result create(view_shared *v, void **state)
         return r;
     }
     log_info("prt view: O lowers the order, Shift+O raises it, T transport, P per-vertex/per-pixel, W window (%s transport, "
-             "order %d)", prt_transport_name(p->transport), p->order);
+             "order %d); B haar basis, K / Shift+K halve / double its terms, L its selection rule", prt_transport_name(p->transport),
+             p->order);
     *state = p;
     return BN_OK;
 }
@@ -138,6 +262,7 @@ static void destroy(view_shared *v, void *state)
 {
     prt_view *p = state;
     if (p->have_renderer) prt_renderer_destroy(v->ctx, &p->r);
+    if (p->have_haar) prt_haar_renderer_destroy(v->ctx, &p->hr);
     for (int t = 0; t < PRT_TRANSPORT_COUNT; t++) prt_data_free(&p->data[t]);
     free(p);
 }
@@ -145,7 +270,9 @@ static void destroy(view_shared *v, void *state)
 static bn_result resize(view_shared *v, void *state)
 {
     prt_view *p = state;
-    return prt_renderer_resize(v->ctx, &p->r, v->width, v->height);
+    bn_result r = prt_renderer_resize(v->ctx, &p->r, v->width, v->height);
+    if (!r && p->have_haar) r = prt_renderer_resize(v->ctx, &p->hr.base, v->width, v->height);
+    return r;
 }
 
 static void record(view_shared *v, void *state, VkCommandBuffer cmd, const render_camera *cam, view_output *out)
@@ -162,11 +289,17 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         project_map(v, p);
         p->relight = true;
     }
+    haar_updates(v, p);
+    if (p->basis == BASIS_HAAR) { // the SH lighting follows the map when B switches back
+        p->relight |= v->env_changed;
+        record_haar(v, p, cmd, cam, out);
+        return;
+    }
     if (p->relight || v->env_changed) relight(v, p);
     gpu_timer_frame_begin(v->ctx, &p->r.timer, cmd);
     prt_record(v->ctx, cmd, &p->r, v->gs, v->env, cam);
     out->hdr = &p->r.hdr;
-    snprintf(out->status, sizeof out->status, "%s L%d (loaded L%d) %s window %s", prt_transport_name(p->shown), p->r.settings.order,
+    snprintf(out->status, sizeof out->status, "sh %s L%d (loaded L%d) %s window %s", prt_transport_name(p->shown), p->r.settings.order,
              p->data[p->shown].settings.order, prt_shading_name(p->r.settings.shading), window_names[p->window]);
     out->timing_count = PRT_SCOPE_COUNT;
     for (int i = 0; i < PRT_SCOPE_COUNT; i++) {
@@ -178,6 +311,7 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
 static bool key(view_shared *v, void *state, int glfw_key, int mods)
 {
     prt_view *p = state;
+    if (haar_key(p, glfw_key, mods)) return true;
     switch (glfw_key) {
     case GLFW_KEY_O:
         p->order += (mods & GLFW_MOD_SHIFT) ? 1 : -1;
@@ -196,7 +330,9 @@ static bool key(view_shared *v, void *state, int glfw_key, int mods)
 const view_mode view_mode_prt = {
     .name = "prt",
     .keys = "O lowers the SH order, Shift+O raises it (wrapping), T transport (loaded or baked on first use),\n"
-            "       P per-vertex / per-pixel, W lighting window; no albedo/normal/emission views (Tab)",
+            "       P per-vertex / per-pixel, W lighting window; no albedo/normal/emission views (Tab);\n"
+            "       B SH / haar basis (haar: render's transport at --cube-size, cached or baked on the first switch),\n"
+            "       K / Shift+K halve / double the haar lighting terms (6 .. 6 R^2), L haar selection rule",
     .create = create,
     .destroy = destroy,
     .resize = resize,

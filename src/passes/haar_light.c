@@ -29,7 +29,7 @@ static bn_result make_pipeline(gpu_context *ctx, const char *name, shader_id id,
 
 #define SB VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
 
-bn_result haar_light_pass_create(gpu_context *ctx, haar_light_pass *p)
+bn_result haar_light_pass_create(gpu_context *ctx, uint32_t timer_slots, haar_light_pass *p)
 {
     memset(p, 0, sizeof *p);
     const gpu_binding bt[] = {{HAAR_BIND_CUBE, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}, {HAAR_BIND_COEFFS, SB},
@@ -50,7 +50,7 @@ bn_result haar_light_pass_create(gpu_context *ctx, haar_light_pass *p)
         (r = gpu_sampler_create(ctx, &(gpu_sampler_desc){.name = "haar.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE},
                                 &p->nearest)) ||
         (r = gpu_timer_create(ctx, &(gpu_timer_desc){.name = "haar.timer", .scope_names = haar_gpu_scope_names,
-                                                     .scope_count = HAAR_GPU_SCOPE_COUNT}, &p->timer)))
+                                                     .scope_count = HAAR_GPU_SCOPE_COUNT, .slots = timer_slots}, &p->timer)))
         haar_light_pass_destroy(ctx, p);
     return r;
 }

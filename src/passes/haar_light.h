@@ -32,7 +32,8 @@ extern const char *const haar_gpu_scope_names[HAAR_GPU_SCOPE_COUNT];
 
 #define HAAR_GPU_DEFAULT_TILE 32u // the fastest transform on lavapipe (bench suite haar, docs/wavelets.md)
 
-// The pipelines, the lat-long -> cube converter, a sampler and the timer (HAAR_GPU_SCOPES).
+// The pipelines, the lat-long -> cube converter, a sampler and the timer (HAAR_GPU_SCOPES) of timer_slots frames in
+// flight (0 = 1; the viewer has GPU_FRAMES_IN_FLIGHT).
 typedef struct haar_light_pass {
     gpu_pipeline transform, score, hist, pick, compact;
     cube_converter convert;
@@ -40,7 +41,7 @@ typedef struct haar_light_pass {
     gpu_timer timer;
 } haar_light_pass;
 
-bn_result haar_light_pass_create(gpu_context *ctx, haar_light_pass *out);
+bn_result haar_light_pass_create(gpu_context *ctx, uint32_t timer_slots, haar_light_pass *out);
 void haar_light_pass_destroy(gpu_context *ctx, haar_light_pass *p);
 
 typedef struct haar_lighting_desc {

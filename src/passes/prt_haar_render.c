@@ -110,7 +110,7 @@ bn_result prt_haar_renderer_create(gpu_context *ctx, const prt_haar_data *d, con
                              {PRT_HAAR_BIND_LIGHT, SB}, {PRT_HAAR_BIND_KEPT, SB}, {PRT_BIND_SHADED, SB}};
     const shader_blob *cs = &shader_blobs[SHADER_prt_haar_shade_comp];
     if (r || (r = prt_haar_renderer_select(out, s->rule, s->terms, "--terms")) || (r = upload_rows(ctx, d, out)) ||
-        (r = haar_light_pass_create(ctx, &out->light_pass)) ||
+        (r = haar_light_pass_create(ctx, s->base.timer_slots, &out->light_pass)) ||
         (r = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "prt_haar.shade", .shader = {cs->name, cs->code, cs->size},
                                                                   .bindings = b, .binding_count = 6,
                                                                   .push_size = sizeof(prt_haar_shade_params)}, &out->shade)) ||
