@@ -55,6 +55,12 @@ grep -q 'nan' "$T/err"; check "no nan in the haar titles" "[ $? != 0 ]"
 expect "render --basis haar --cube-size 16 after the view" 0 "$B" render prt-object --method prt --basis haar --cube-size 16 \
     --size 32x18 --out "$T/h16.exr"
 grep -q 'baking' "$T/err"; check "the view's haar bake is render's cache" "[ $? != 0 ]"
+# The haar basis kept through --exercise's mode cycling (prt, raster, rsm, prt), resize, minimise and restore (frames
+# 11..13 are prt again, after the resize at frame 4): the cache above, so no bake; validation stays silent.
+expect "view --mode prt, haar basis through mode cycling, resize and minimise" 0 timeout 300 "$B" view prt-object --mode prt \
+    --size 160x90 --cube-size 16 --frames 14 --exercise --keys B --verbose
+grep 'final - ' "$T/err" | tail -1 | grep -q 'prt final - haar R16 K 15 .* | prt.draw [0-9]'
+check "the haar prt mode draws after the resize and minimise" "[ $? = 0 ]"
 expect "view help" 0 "$B" view --help
 grep -q 'E / Shift+E next / previous environment map' "$T/out"; check "view --help lists the environment key" "[ $? = 0 ]"
 unset DISPLAY
