@@ -1,10 +1,13 @@
 // Suite "prt_haar": the whole Haar relighting frame (passes/prt_haar_render.h, docs/wavelets.md) on prt-object under
 // the sky with a sun, next to the SH order-8 per-vertex frame of the same scene, bake mesh and size (issue 10's speed
 // target: the Haar frame at K = 1 % within 2x the SH order-8 frame).
-//   prt_haar.frame   warm-up, then N frames of resample + transform + select + sparse products + draw: medians of
-//                    wall time per submit and of every GPU scope (haar.resample, haar.transform, haar.select,
-//                    prt.shade, prt.draw), for K = 0.1 %, 1 % and 10 % of 6 R^2 (area rule) by both walks of the
-//                    product (the row's entries, the kept terms), and the three rules at 1 % (the automatic walk)
+//   prt_haar.frame   warm-up, then N frames: medians of wall time per submit and of every GPU scope (haar.resample,
+//                    haar.transform, haar.select, prt.shade, prt.draw), for K = 0.1 %, 1 % and 10 % of 6 R^2 (area
+//                    rule) by both walks of the product (the row's entries, the kept terms), and the three rules at
+//                    1 % (the automatic walk). Parameter "lighting": "reused" = the map and its rotation unchanged,
+//                    so after the first frame prt_haar_record reuses the lighting buffers (sparse products + draw
+//                    only; the haar.* samples of such frames are null); "rotating" = the map turns 1 degree of yaw
+//                    per frame, so every frame also resamples, transforms and selects (K = 1 %, each rule)
 //   prt_haar.sh8     the SH frame it is compared with (order 8, shadowed, per-vertex shading)
 // Timings are reported, never asserted.
 #include <math.h>
@@ -17,6 +20,7 @@
 #include "passes/prt_bake.h"
 #include "passes/prt_haar_bake.h"
 #include "passes/prt_haar_render.h"
+#include "sh/sh.h"
 
 typedef struct frame_bed {
     gpu_scene gs;
@@ -33,7 +37,7 @@ static void failed_row(bench *b, const char *name, const char *why)
 
 // Median wall ms of the Haar frame with (rule, k); the row prt_haar.frame.
 static double haar_frames(bench *b, frame_bed *fb, const prt_haar_data *d, basis_select_rule rule, uint32_t k, prt_haar_walk walk,
-                          double sh_ms)
+                          bool rotating, double sh_ms)
 {
     prt_haar_renderer r;
     prt_haar_render_settings s = {.base = {.width = b->width, .height = b->height, .timer_slots = 1}, .terms = k, .rule = rule,
@@ -48,6 +52,10 @@ static double haar_frames(bench *b, frame_bed *fb, const prt_haar_data *d, basis
     for (int i = 0; i < SCOPES; i++) gpu[i] = calloc((size_t)total, sizeof(double));
     int n = 0;
     for (int f = 0; f < total; f++) {
+        double rot[3][3];
+        sh_rotation_matrix_euler_deg(rotating ? f + 1.0 : 0.0, 0, 0, rot);
+        gpu_environment_rotate(&fb->env, rot);
+        const uint64_t runs = r.lighting_runs;
         VkCommandBuffer cmd = gpu_cmd_begin(b->ctx, "bench.prt_haar");
         gpu_timer_frame_begin(b->ctx, &r.light_pass.timer, cmd);
         gpu_timer_frame_begin(b->ctx, &r.base.timer, cmd);
@@ -58,7 +66,8 @@ static double haar_frames(bench *b, frame_bed *fb, const prt_haar_data *d, basis
         gpu_timer_collect(b->ctx, &r.base.timer);
         if (f < b->warmup) continue;
         wall[n] = ms;
-        for (int i = 0; i < HAAR_GPU_SCOPE_COUNT; i++) gpu[i][n] = gpu_timer_ms(&r.light_pass.timer, i);
+        // gpu_timer keeps the last times of scopes a frame did not record: a reused frame's are null.
+        for (int i = 0; i < HAAR_GPU_SCOPE_COUNT; i++) gpu[i][n] = r.lighting_runs > runs ? gpu_timer_ms(&r.light_pass.timer, i) : NAN;
         for (int i = 0; i < PRT_SCOPE_COUNT; i++) gpu[HAAR_GPU_SCOPE_COUNT + i][n] = gpu_timer_ms(&r.base.timer, i);
         n++;
     }
@@ -71,6 +80,7 @@ static double haar_frames(bench *b, frame_bed *fb, const prt_haar_data *d, basis
     bench_begin(b, "prt_haar.frame");
     bench_param_str(b, "scene", "prt-object");
     bench_param_str(b, "rule", basis_select_name(rule));
+    bench_param_str(b, "lighting", rotating ? "rotating" : "reused");
     bench_param_num(b, "terms", k);
     bench_param_str(b, "walk", prt_haar_walk_for(&r) == PRT_HAAR_WALK_KEPT ? "kept" : "rows");
     bench_param_num(b, "cube_size", d->settings.cube_size);
@@ -89,9 +99,11 @@ static double haar_frames(bench *b, frame_bed *fb, const prt_haar_data *d, basis
     for (int i = 0; i < PRT_SCOPE_COUNT; i++) bench_samples(b, prt_scope_names[i], gpu[HAAR_GPU_SCOPE_COUNT + i], n);
     json_object_end(b->json);
     bench_end(b);
-    printf("  frame prt-object haar R %u K %5u %-9s %-4s %5ux%-4u wall median %8.3f ms (%.2fx SH order 8)\n", d->settings.cube_size, k,
-           basis_select_name(rule), prt_haar_walk_for(&r) == PRT_HAAR_WALK_KEPT ? "kept" : "rows", b->width, b->height, st.median,
-           st.median / sh_ms);
+    printf("  frame prt-object haar R %u K %5u %-9s %-4s %-8s %5ux%-4u wall median %8.3f ms (%.2fx SH order 8)\n", d->settings.cube_size,
+           k, basis_select_name(rule), prt_haar_walk_for(&r) == PRT_HAAR_WALK_KEPT ? "kept" : "rows", rotating ? "rotating" : "reused",
+           b->width, b->height, st.median, st.median / sh_ms);
+    const double id[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    gpu_environment_rotate(&fb->env, id);
     for (int i = 0; i < SCOPES; i++) free(gpu[i]);
     free(wall);
     prt_haar_renderer_destroy(b->ctx, &r);
@@ -175,10 +187,13 @@ void bench_suite_prt_haar(bench *b)
         const uint32_t n = hd.coeff_count, ks[3] = {(uint32_t)fmax(6, lround(n * 0.001)), prt_haar_default_terms(hs.cube_size),
                                                     (uint32_t)lround(n * 0.1)};
         for (int i = 0; i < 3; i++)
-            for (int w = PRT_HAAR_WALK_ROWS; w <= PRT_HAAR_WALK_KEPT; w++) haar_frames(b, &fb, &hd, BASIS_SELECT_AREA, ks[i], w, sh_ms);
+            for (int w = PRT_HAAR_WALK_ROWS; w <= PRT_HAAR_WALK_KEPT; w++) haar_frames(b, &fb, &hd, BASIS_SELECT_AREA, ks[i], w, false, sh_ms);
+        haar_frames(b, &fb, &hd, BASIS_SELECT_AREA, ks[1], PRT_HAAR_WALK_AUTO, true, sh_ms);
         if (!b->smoke) {
-            haar_frames(b, &fb, &hd, BASIS_SELECT_MAGNITUDE, ks[1], PRT_HAAR_WALK_AUTO, sh_ms);
-            haar_frames(b, &fb, &hd, BASIS_SELECT_TRANSPORT, ks[1], PRT_HAAR_WALK_AUTO, sh_ms);
+            for (int rot = 0; rot < 2; rot++) {
+                haar_frames(b, &fb, &hd, BASIS_SELECT_MAGNITUDE, ks[1], PRT_HAAR_WALK_AUTO, rot, sh_ms);
+                haar_frames(b, &fb, &hd, BASIS_SELECT_TRANSPORT, ks[1], PRT_HAAR_WALK_AUTO, rot, sh_ms);
+            }
         }
     }
     prt_haar_data_free(&hd);

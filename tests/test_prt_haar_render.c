@@ -4,7 +4,8 @@
 // the test checks the relighting alone: the GPU lighting + selection + sparse products per vertex against
 // basis_select and basis_row_dot in double on the same cube; a constant map with every term kept against the
 // direct texel sum (about pi for an upward vertex, so D = 1 per unit albedo); one bright texel against
-// V max(0, n.w) Omega of its direction; the error against all terms falling with K; refusals; finite images.
+// V max(0, n.w) Omega of its direction; the error against all terms falling with K; frame reuse (test_reuse);
+// refusals; finite images.
 //
 // Tolerance (derived). The GPU forms D = fl(s_f fl(sum_e v_e l_e)) in float, v_e the rows' float values (the
 // twin reads the same floats), l_e the float lighting vector, s_f = float(s), s = scale / pi. A sum of n products
@@ -34,6 +35,12 @@
 #define U_FLOAT (1.0 / 16777216.0)
 #define R_TEST 16u                    // 1536 coefficients: every rule and K in seconds on lavapipe under ASan
 #define SIZE 64u
+// Haar K = 1 %'s excess frame-to-frame change measured on 2026-12-24 (test_stability; lavapipe), per rule: the
+// magnitude rule's 17 % per degree is the instability docs/wavelets.md "Stability" reports, not a target.
+#define STAB_LINEAR 0.0295
+#define STAB_MAGNITUDE 0.1734
+#define STAB_AREA 0.0391
+#define STAB_TRANSPORT 0.0407
 
 static gpu_context ctx;
 
@@ -372,6 +379,166 @@ static void test_rotation(bed *b, const image *sky)
     frame_free(&f0), frame_free(&f1), frame_free(&f2);
 }
 
+// Frame reuse (prt_haar_record): with the same key (map generation, rotation, K, rule, R) the second frame records
+// no lighting work (lighting_runs unchanged, no haar.* timestamp written) and its D is bit-identical (the same
+// buffers, the same shading dispatch). Changing rotation, K, the rule or the map's generation re-runs; the new D
+// is checked against the C twin of the new lighting (check_twin), and the lighting is deterministic (no float
+// atomics, haar_light.h), so a re-run of the same lighting gives the first D bit for bit. The scale is applied in
+// the shading: 2x the scale reuses the buffers and gives exactly 2 D (float(2/pi) = 2 float(1/pi), a power of 2).
+static uint64_t runs_of(const bed *b, frame *f, basis_select_rule rule, uint32_t k, bool *timed)
+{
+    const uint64_t before = b->r.lighting_runs;
+    render((bed *)b, rule, k, NULL, f);
+    const gpu_timer *t = &b->r.light_pass.timer;
+    *timed = false;
+    for (int i = 0; t->enabled && i < HAAR_GPU_SCOPE_COUNT; i++) *timed = *timed || t->written[t->slot][i];
+    return b->r.lighting_runs - before;
+}
+
+static bool same_d(const bed *b, const frame *x, const frame *y, float factor)
+{
+    for (uint32_t i = 0; i < 3 * b->hd.mesh.vertex_count; i++)
+        if (x->d[i] != factor * y->d[i]) return false;
+    return true;
+}
+
+static void test_reuse(bed *b)
+{
+    const uint32_t K = prt_haar_default_terms(R_TEST), nv = b->hd.mesh.vertex_count;
+    const bool stamps = b->r.light_pass.timer.enabled;
+    double *lc = malloc(3 * b->n * sizeof *lc), rot[3][3], id[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    uint32_t *kept = malloc(b->n * sizeof *kept);
+    frame f0, f1, f2;
+    bool timed;
+    prt_haar_renderer_invalidate(&b->r);
+    CHECK(runs_of(b, &f0, BASIS_SELECT_MAGNITUDE, K, &timed) == 1 && timed == stamps, "first frame: lighting recorded");
+    CHECK(runs_of(b, &f1, BASIS_SELECT_MAGNITUDE, K, &timed) == 0 && !timed, "same key: no lighting work");
+    CHECK(same_d(b, &f0, &f1, 1) && !memcmp(f0.light, f1.light, 3 * b->n * sizeof *f0.light), "reused frame: D bit-identical");
+    frame_free(&f1);
+    b->env.scale = 2;
+    CHECK(runs_of(b, &f1, BASIS_SELECT_MAGNITUDE, K, &timed) == 0 && !timed, "scale: no lighting work");
+    CHECK(same_d(b, &f1, &f0, 2), "scale 2: D doubled exactly");
+    b->env.scale = 1;
+    frame_free(&f1);
+    const struct { const char *what; basis_select_rule rule; uint32_t k; double yaw; } step[] = {
+        {"yaw 1 degree", BASIS_SELECT_MAGNITUDE, K, 1}, {"K = 10 %", BASIS_SELECT_MAGNITUDE, (uint32_t)lround(0.1 * b->n), 0}, {"area rule", BASIS_SELECT_AREA, K, 0}};
+    for (size_t i = 0; i < sizeof step / sizeof *step; i++) {
+        sh_rotation_matrix_euler_deg(step[i].yaw, 0, 0, rot);
+        gpu_environment_rotate(&b->env, rot);
+        CHECK(runs_of(b, &f1, step[i].rule, step[i].k, &timed) == 1 && timed == stamps, "%s: lighting re-run", step[i].what);
+        twin_lighting(b, step[i].rule, step[i].k, NULL, lc, kept);
+        check_twin(b, &f1, lc, false, step[i].what);
+        uint32_t moved = 0;
+        for (uint32_t v = 0; v < 3 * nv; v++) moved += f1.d[v] != f0.d[v];
+        printf("%s: %u of %u vertex channels changed\n", step[i].what, moved, 3 * nv);
+        CHECK(moved > 0, "%s: D must change", step[i].what);
+        gpu_environment_rotate(&b->env, id);
+        frame_free(&f1);
+    }
+    // Back to the first key's content: a re-run with a new generation (the same texels) gives f0 bit for bit.
+    gpu_environment_touch(&b->env);
+    CHECK(runs_of(b, &f2, BASIS_SELECT_MAGNITUDE, K, &timed) == 1, "new generation: lighting re-run");
+    CHECK(same_d(b, &f2, &f0, 1), "the same lighting re-run: D bit-identical");
+    frame_free(&f2), frame_free(&f0);
+    free(lc), free(kept);
+}
+
+// Stability when the map turns (issue 10, "Stability where the method fails"): the sky with a sun turned in 1 degree
+// yaw steps over STAB_FRAMES frames. Per frame, per vertex: D of the reference, (1/pi) sum_texels L max(0, n.(R d))
+// Omega over the lat-long map itself (the exact unshadowed D of the convex sphere, which a path tracer at bounces 0
+// converges to, without its noise); of Haar at K = 1 % by each rule and with every term (the cube quadrature); of SH
+// order 10 (irradiance of the rotated order-10 projection / pi). Change of a method = the relative RMS change of D
+// between consecutive frames (rsm_flicker's metric on vertices: sqrt(mean (X_f+1 - X_f)^2) / mean X_f), averaged
+// over the steps; its excess = the same of (X_f+1 - X_f) - (ref_f+1 - ref_f), the change the lighting did not cause.
+// The assertion is a CHANGE DETECTOR, not a derived bound: Haar K = 1 %'s excess (each rule) within 1.5x what was
+// measured on 2026-12-24 (STAB_EXCESS_MAX, docs/wavelets.md "Stability"); the derived part is only that the
+// reference must change (the sun moves) and that every term follows the reference closer than K = 1 % does.
+#define STAB_FRAMES 10
+static const double STAB_EXCESS_MAX[4] = {STAB_LINEAR, STAB_MAGNITUDE, STAB_AREA, STAB_TRANSPORT};
+
+typedef struct stab_series { double change, excess, error; } stab_series;
+
+static stab_series stab_of(const double *x, const double *ref, size_t n)
+{
+    stab_series s = {0};
+    for (int f = 0; f < STAB_FRAMES; f++) {
+        double e2 = 0, m = 0;
+        for (size_t i = 0; i < n; i++) e2 += pow(x[f * n + i] - ref[f * n + i], 2), m += ref[f * n + i];
+        s.error += sqrt(e2 / n) / (m / n) / STAB_FRAMES;
+        if (f + 1 == STAB_FRAMES) break;
+        double c2 = 0, x2 = 0, mx = 0;
+        for (size_t i = 0; i < n; i++) {
+            const double dx = x[(f + 1) * n + i] - x[f * n + i], dr = ref[(f + 1) * n + i] - ref[f * n + i];
+            c2 += dx * dx, x2 += (dx - dr) * (dx - dr), mx += x[f * n + i];
+        }
+        s.change += sqrt(c2 / n) / (mx / n) / (STAB_FRAMES - 1), s.excess += sqrt(x2 / n) / (mx / n) / (STAB_FRAMES - 1);
+    }
+    return s;
+}
+
+static void test_stability(bed *b, const image *sky)
+{
+    const uint32_t nv = b->hd.mesh.vertex_count, K = prt_haar_default_terms(R_TEST), W = sky->width, H = sky->height;
+    const size_t n = 3 * (size_t)nv;
+    double *ref = calloc(STAB_FRAMES * n, sizeof *ref), *sh = calloc(STAB_FRAMES * n, sizeof *sh), *hx = malloc(STAB_FRAMES * n * sizeof *hx);
+    sh_image_mapping map;
+    sh_latlong_mapping(sky, &map);
+    sh_coeffs c10;
+    CHECK(sh_project_latlong_d(10, sky, "sky", &c10) == BN_OK);
+    double rot[STAB_FRAMES][3][3], id[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    for (int f = 0; f < STAB_FRAMES; f++) {
+        sh_rotation_matrix_euler_deg(f, 0, 0, rot[f]);
+        sh_coeffs e;
+        sh_rotation r10;
+        sh_rotation_init(&r10, 10, rot[f]);
+        sh_rotation_apply(&r10, &c10, &e);
+        sh_irradiance(&e, &e);
+        for (uint32_t v = 0; v < nv; v++) {
+            const float *nf = &b->hd.mesh.normals[3 * v];
+            double nw[3] = {nf[0], nf[1], nf[2]}, nm[3], rgb[3]; // n.(R d) = (R^T n).d
+            for (int i = 0; i < 3; i++) nm[i] = rot[f][0][i] * nw[0] + rot[f][1][i] * nw[1] + rot[f][2][i] * nw[2];
+            sh_eval_sum_d(&e, nw, rgb);
+            for (int c = 0; c < 3; c++) sh[f * n + 3 * v + c] = rgb[c] / M_PI;
+            for (uint32_t y = 0; y < H; y++)
+                for (uint32_t x = 0; x < W; x++) {
+                    double d[3];
+                    map.dir(map.user, x, y, d);
+                    const double cosine = nm[0] * d[0] + nm[1] * d[1] + nm[2] * d[2];
+                    if (cosine <= 0) continue;
+                    const double w = cosine * map.solid_angle_sr(map.user, x, y) / M_PI;
+                    for (int c = 0; c < 3; c++) ref[f * n + 3 * v + c] += w * sky->px[4 * ((size_t)y * W + x) + c];
+                }
+        }
+    }
+    const stab_series rs = stab_of(ref, ref, n), ss = stab_of(sh, ref, n);
+    printf("stability, 1 degree yaw steps: reference change %.4f\n", rs.change);
+    printf("  SH order 10: change %.4f, excess %.4f, error %.4f\n", ss.change, ss.excess, ss.error);
+    CHECK(rs.change > 0, "the turning sun must change the reference");
+    stab_series all = {0};
+    const basis_select_rule rules[5] = {BASIS_SELECT_MAGNITUDE, BASIS_SELECT_LINEAR, BASIS_SELECT_MAGNITUDE, BASIS_SELECT_AREA, BASIS_SELECT_TRANSPORT};
+    for (int q = 0; q < 5; q++) {
+        const uint32_t k = q ? K : b->n; // first every term (any rule keeps them all), then K = 1 % by each rule
+        for (int f = 0; f < STAB_FRAMES; f++) {
+            gpu_environment_rotate(&b->env, rot[f]);
+            frame fr;
+            render(b, rules[q], k, NULL, &fr);
+            for (size_t i = 0; i < n; i++) hx[f * n + i] = fr.d[i];
+            frame_free(&fr);
+        }
+        const stab_series hs = stab_of(hx, ref, n);
+        printf("  Haar K = %4u %-9s: change %.4f, excess %.4f, error %.4f\n", k, q ? basis_select_name(rules[q]) : "(all)", hs.change,
+               hs.excess, hs.error);
+        if (!q) all = hs;
+        else {
+            CHECK(hs.excess <= 1.5 * STAB_EXCESS_MAX[q - 1], "%s: excess change %.4f past 1.5x the measured %.4f (change detector)",
+                  basis_select_name(rules[q]), hs.excess, STAB_EXCESS_MAX[q - 1]);
+            CHECK(all.error < hs.error, "%s: every term must follow the reference closer than K = %u", basis_select_name(rules[q]), K);
+        }
+    }
+    gpu_environment_rotate(&b->env, id);
+    free(ref), free(sh), free(hx);
+}
+
 static void test_refusals(bed *b)
 {
     uint32_t before = log_error_count();
@@ -401,6 +568,8 @@ int main(void)
     test_sky_rules(&b);
     test_monotone(&b);
     test_rotation(&b, &sky);
+    test_reuse(&b);
+    test_stability(&b, &sky);
     test_refusals(&b);
     bed_finish(&b);
     image_free(&sky);

@@ -1,9 +1,14 @@
 #include "passes/environment.h"
 
+#include <stdatomic.h>
 #include <string.h>
 
 #include "passes/sh_project.h"
 #include "sh/sh.h"
+
+static atomic_uint_fast64_t environment_generations;
+
+void gpu_environment_touch(gpu_environment *env) { env->generation = atomic_fetch_add(&environment_generations, 1) + 1; }
 
 bn_result gpu_environment_create(gpu_context *ctx, const image *img, float scale, gpu_environment *env)
 {
@@ -22,6 +27,7 @@ bn_result gpu_environment_create(gpu_context *ctx, const image *img, float scale
     }
     env->present = img != NULL;
     env->scale = scale;
+    gpu_environment_touch(env);
     if (img) {
         // The order-3 projection of the uploaded texture on the GPU (passes/sh_project.h: double precision where the
         // device has shaderFloat64, equal to sh_project_latlong_d to rounding; float otherwise).

@@ -16,10 +16,16 @@ typedef struct gpu_environment {
     // The environment's rotation: a light seen in map direction d appears in world direction rotation * d
     // (sh_rotation_matrix_euler_deg gives it from yaw, pitch, roll). Identity by default.
     double rotation[3][3];
+    // Which map content this is: unique per gpu_environment_create in the process (never 0), and bumped by
+    // gpu_environment_touch. Passes that keep results derived from the map (prt_haar_render.h's frame reuse) key on
+    // it, not on the struct's address or the image handle, which a destroy + create can hand out again.
+    uint64_t generation;
 } gpu_environment;
 
 // img may be NULL (no environment).
 bn_result gpu_environment_create(gpu_context *ctx, const image *img, float scale, gpu_environment *out);
 void gpu_environment_destroy(gpu_context *ctx, gpu_environment *env);
+// Call after writing new texels into env->latlong in place (a new generation: derived results are stale).
+void gpu_environment_touch(gpu_environment *env);
 // Sets the rotation and re-rotates the SH coefficients (cheap: no re-projection).
 void gpu_environment_rotate(gpu_environment *env, const double rotation[3][3]);

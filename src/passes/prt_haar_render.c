@@ -162,16 +162,35 @@ static void record_shade(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *ba
     vkCmdDispatch(cmd, gpu_groups(base->vertex_count, PRT_SHADE_LOCAL), 1, 1);
 }
 
+void prt_haar_renderer_invalidate(prt_haar_renderer *r) { r->key_valid = false; }
+
+static bool same_key(const prt_haar_light_key *a, const prt_haar_light_key *b)
+{
+    bool same = a->generation == b->generation && a->terms == b->terms && a->cube_size == b->cube_size && a->rule == b->rule;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) same = same && a->rotation[i][j] == b->rotation[i][j];
+    return same;
+}
+
 void prt_haar_record(gpu_context *ctx, VkCommandBuffer cmd, prt_haar_renderer *r, const gpu_scene *g, const gpu_environment *env,
                      const render_camera *cam, const gpu_image *cube)
 {
-    if (!cube) {
-        haar_light_record_resample_rotated(ctx, cmd, &r->light_pass, &r->lighting, &env->latlong, env->rotation);
-        cube = &r->lighting.cube;
+    prt_haar_light_key key = {.generation = env->generation, .terms = r->terms, .cube_size = r->lighting.cube_size, .rule = r->rule};
+    memcpy(key.rotation, env->rotation, sizeof key.rotation);
+    const bool reuse = !cube && r->key_valid && same_key(&key, &r->key);
+    if (!reuse) {
+        if (!cube) {
+            haar_light_record_resample_rotated(ctx, cmd, &r->light_pass, &r->lighting, &env->latlong, env->rotation);
+            cube = &r->lighting.cube;
+            r->key = key, r->key_valid = true;
+        } else {
+            r->key_valid = false;
+        }
+        haar_light_record_transform(ctx, cmd, &r->light_pass, &r->lighting, cube);
+        // K and the rule were checked when set, and the transport summary was uploaded at creation.
+        BN_CHECK(haar_light_record_select(ctx, cmd, &r->light_pass, &r->lighting, r->rule, r->terms, "--terms") == BN_OK);
+        r->lighting_runs++;
     }
-    haar_light_record_transform(ctx, cmd, &r->light_pass, &r->lighting, cube);
-    // K and the rule were checked when set, and the transport summary was uploaded at creation.
-    BN_CHECK(haar_light_record_select(ctx, cmd, &r->light_pass, &r->lighting, r->rule, r->terms, "--terms") == BN_OK);
     // Without a map the stand-in is black (environment.h): no light, as the SH renderer's zero vector.
     shade_job job = {.r = r, .scale = env->present ? (float)(env->scale / M_PI) : 0.0f};
     prt_record_shaded_by(ctx, cmd, &r->base, g, env, cam, record_shade, &job);

@@ -33,6 +33,16 @@ typedef struct prt_haar_render_settings {
     prt_haar_walk walk;
 } prt_haar_render_settings;
 
+// What the lighting buffers (steps 1-2) were made from: the map's content (gpu_environment.generation), its
+// rotation, K, the rule and R. The scale is not part of it: it multiplies in step 3 (scale / pi), and the selection
+// rules rank by ratios that a common positive factor does not change.
+typedef struct prt_haar_light_key {
+    uint64_t generation;
+    double rotation[3][3];
+    uint32_t terms, cube_size;
+    basis_select_rule rule;
+} prt_haar_light_key;
+
 typedef struct prt_haar_renderer {
     prt_renderer base;          // mesh, targets, draws, the prt.shade / prt.draw timer
     haar_light_pass light_pass; // pipelines and the haar.resample / transform / select timer
@@ -44,6 +54,9 @@ typedef struct prt_haar_renderer {
     double mean_row;            // entries per vertex
     basis_select_rule rule;
     prt_haar_walk walk;         // as set (AUTO resolved per frame by prt_haar_walk_for)
+    prt_haar_light_key key;     // of the lighting buffers' content, when key_valid
+    bool key_valid;
+    uint64_t lighting_runs;     // frames that recorded steps 1-2 (the rest reused the buffers)
 } prt_haar_renderer;
 
 // The walk a frame with r's K uses (ROWS or KEPT).
@@ -67,5 +80,13 @@ bn_result prt_haar_renderer_select(prt_haar_renderer *r, basis_select_rule rule,
 // gpu_timer_frame_begin on r->light_pass.timer and r->base.timer first. `cube` NULL: the lighting is env's lat-long
 // map, rotated and scaled; otherwise that cube image (R x R x 6 RGBA32F, SHADER_READ_ONLY, in world frame, times
 // env->scale) is transformed instead of a resampling (tests: a cube with one bright texel).
+// Frame reuse: with cube NULL, when the key of this frame (env's generation and rotation, K, the rule, R) equals
+// the key of the buffers, steps 1-2 are not recorded (no haar.* timer scope is written: gpu_timer_ms keeps the
+// times of the last frame that wrote them, so read lighting_runs to tell) and the buffers of the earlier frame are
+// read as they are; otherwise they are recorded, lighting_runs counts the frame and the key is stored. A frame
+// with a `cube` always records them and leaves no key (its content is not known). The buffers must not be written
+// between frames by anything else (prt_haar_renderer_invalidate if they are).
+// A rotating map changes the key every frame, so it pays steps 1-2 every frame.
+void prt_haar_renderer_invalidate(prt_haar_renderer *r); // the next frame records steps 1-2
 void prt_haar_record(gpu_context *ctx, VkCommandBuffer cmd, prt_haar_renderer *r, const gpu_scene *g, const gpu_environment *env,
                      const render_camera *cam, const gpu_image *cube);
