@@ -187,7 +187,8 @@ void bench_suite_prt_haar(bench *b)
         const uint32_t n = hd.coeff_count, ks[3] = {(uint32_t)fmax(6, lround(n * 0.001)), prt_haar_default_terms(hs.cube_size),
                                                     (uint32_t)lround(n * 0.1)};
         for (int i = 0; i < 3; i++)
-            for (int w = PRT_HAAR_WALK_ROWS; w <= PRT_HAAR_WALK_KEPT; w++) haar_frames(b, &fb, &hd, BASIS_SELECT_AREA, ks[i], w, false, sh_ms);
+            for (int w = PRT_HAAR_WALK_ROWS; w <= PRT_HAAR_WALK_KEPT; w++)
+                haar_frames(b, &fb, &hd, BASIS_SELECT_AREA, ks[i], w, false, sh_ms);
         haar_frames(b, &fb, &hd, BASIS_SELECT_AREA, ks[1], PRT_HAAR_WALK_AUTO, true, sh_ms);
         if (!b->smoke) {
             for (int rot = 0; rot < 2; rot++) {

@@ -421,7 +421,9 @@ static void test_reuse(bed *b)
     b->env.scale = 1;
     frame_free(&f1);
     const struct { const char *what; basis_select_rule rule; uint32_t k; double yaw; } step[] = {
-        {"yaw 1 degree", BASIS_SELECT_MAGNITUDE, K, 1}, {"K = 10 %", BASIS_SELECT_MAGNITUDE, (uint32_t)lround(0.1 * b->n), 0}, {"area rule", BASIS_SELECT_AREA, K, 0}};
+        {"yaw 1 degree", BASIS_SELECT_MAGNITUDE, K, 1},
+        {"K = 10 %", BASIS_SELECT_MAGNITUDE, (uint32_t)lround(0.1 * b->n), 0},
+        {"area rule", BASIS_SELECT_AREA, K, 0}};
     for (size_t i = 0; i < sizeof step / sizeof *step; i++) {
         sh_rotation_matrix_euler_deg(step[i].yaw, 0, 0, rot);
         gpu_environment_rotate(&b->env, rot);
@@ -480,7 +482,8 @@ static void test_stability(bed *b, const image *sky)
 {
     const uint32_t nv = b->hd.mesh.vertex_count, K = prt_haar_default_terms(R_TEST), W = sky->width, H = sky->height;
     const size_t n = 3 * (size_t)nv;
-    double *ref = calloc(STAB_FRAMES * n, sizeof *ref), *sh = calloc(STAB_FRAMES * n, sizeof *sh), *hx = malloc(STAB_FRAMES * n * sizeof *hx);
+    double *ref = calloc(STAB_FRAMES * n, sizeof *ref), *sh = calloc(STAB_FRAMES * n, sizeof *sh);
+    double *hx = malloc(STAB_FRAMES * n * sizeof *hx);
     sh_image_mapping map;
     sh_latlong_mapping(sky, &map);
     sh_coeffs c10;
@@ -515,7 +518,8 @@ static void test_stability(bed *b, const image *sky)
     printf("  SH order 10: change %.4f, excess %.4f, error %.4f\n", ss.change, ss.excess, ss.error);
     CHECK(rs.change > 0, "the turning sun must change the reference");
     stab_series all = {0};
-    const basis_select_rule rules[5] = {BASIS_SELECT_MAGNITUDE, BASIS_SELECT_LINEAR, BASIS_SELECT_MAGNITUDE, BASIS_SELECT_AREA, BASIS_SELECT_TRANSPORT};
+    const basis_select_rule rules[5] = {BASIS_SELECT_MAGNITUDE, BASIS_SELECT_LINEAR, BASIS_SELECT_MAGNITUDE, BASIS_SELECT_AREA,
+                                        BASIS_SELECT_TRANSPORT};
     for (int q = 0; q < 5; q++) {
         const uint32_t k = q ? K : b->n; // first every term (any rule keeps them all), then K = 1 % by each rule
         for (int f = 0; f < STAB_FRAMES; f++) {
