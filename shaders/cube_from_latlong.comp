@@ -1,7 +1,9 @@
 // Lat-long -> cube map conversion (src/passes/cube_convert.h; CPU twin: cubemap_from_latlong in
 // src/image/cubemap.c, which this mirrors in float). Each cube texel is the solid-angle-weighted mean of k x k
 // bilinear lookups spread uniformly over it in face coordinates (a, b) = (2s - 1, 2t - 1), weighted by the
-// gnomonic area element (1 + a^2 + b^2)^(-3/2), so the texel holds the mean radiance over its footprint. Lookups
+// gnomonic area element (1 + a^2 + b^2)^(-3/2), so the texel holds the mean radiance over its footprint (the box;
+// CUBE_KERNEL_TENT: 2k x 2k lookups over the 2 x 2 texels around it, also weighted by the tent 1 - |offset| per axis,
+// in texels from its centre, so a feature smaller than a texel moves between texels continuously). Lookups
 // are bilinear on texel centres, in the direction params.to_map takes the texel's into the map's frame (identity
 // unless the environment is rotated), with taps wrapping in u and reflected over the poles (the texel across a pole is
 // half a turn away), as latlong_sample_d does. Face orientation: cubemap_dir_d (image/cubemap.h).
@@ -57,13 +59,20 @@ void main()
     const uvec3 id = gl_GlobalInvocationID;
     if (id.x >= n || id.y >= n) return;
     const int face = int(id.z);
+    // Box: k samples per axis over [0, 1) texels, weight 1. Tent: 2k over [-0.5, 1.5), weight 1 - |offset from the
+    // texel centre| in texels (so a sun smaller than a texel is shared between neighbours as it moves, not hopped).
+    const bool tent = params.kernel == CUBE_KERNEL_TENT;
+    const uint m = tent ? 2u * k : k;
+    const float span = tent ? 2.0 : 1.0, lo = tent ? -0.5 : 0.0;
     vec4 acc = vec4(0);
     float wsum = 0.0;
-    for (uint j = 0u; j < k; j++) {
-        const float b = 2.0 * ((float(id.y) + (float(j) + 0.5) / float(k)) / float(n)) - 1.0;
-        for (uint i = 0u; i < k; i++) {
-            const float a = 2.0 * ((float(id.x) + (float(i) + 0.5) / float(k)) / float(n)) - 1.0;
-            const float r2 = 1.0 + a * a + b * b, w = k == 1u ? 1.0 : 1.0 / (r2 * sqrt(r2));
+    for (uint j = 0u; j < m; j++) {
+        const float oy = lo + span * (float(j) + 0.5) / float(m);
+        const float b = 2.0 * ((float(id.y) + oy) / float(n)) - 1.0, ty = tent ? 1.0 - abs(oy - 0.5) : 1.0;
+        for (uint i = 0u; i < m; i++) {
+            const float ox = lo + span * (float(i) + 0.5) / float(m);
+            const float a = 2.0 * ((float(id.x) + ox) / float(n)) - 1.0, tx = tent ? 1.0 - abs(ox - 0.5) : 1.0;
+            const float r2 = 1.0 + a * a + b * b, w = (k == 1u && !tent ? 1.0 : 1.0 / (r2 * sqrt(r2))) * tx * ty;
             const vec3 d = cube_dir(face, a, b);
             acc += w * latlong_bilinear(vec3(dot(params.to_map[0].xyz, d), dot(params.to_map[1].xyz, d), dot(params.to_map[2].xyz, d)));
             wsum += w;

@@ -146,8 +146,12 @@ SHARED_STRUCT(cube_convert_params) {
     uint samples;                  // k: k x k supersamples per cube texel
     vec4 to_map[3];                // rows of the 3x3 matrix taking a cube (world) direction to the map's frame
                                    // (the transpose of the environment's rotation; identity when not rotated)
+    uint kernel;                   // CUBE_KERNEL_BOX: the mean over the texel; CUBE_KERNEL_TENT: a tent 2 texels wide
+    uint pad0, pad1, pad2;
 };
-SHARED_SIZE(cube_convert_params, 64);
+SHARED_SIZE(cube_convert_params, 80);
+#define CUBE_KERNEL_BOX 0u
+#define CUBE_KERNEL_TENT 1u
 
 // ---- section: rt (BVH traversal, path tracer) -------------------------------------------------------------
 // Flattened BVH (docs/rt.md): a binary BVH whose child bounds live in the parent ("Aila-Laine" layout), so one

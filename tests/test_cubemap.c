@@ -375,6 +375,56 @@ static void test_pisa(void)
 }
 
 // With the argument "shared" (the ctest entry test_cubemap_shared): the shared maps only, skipped when absent.
+// The tent kernel (cubemap_from_latlong_kernel; the Haar lighting's resample, docs/wavelets.md "Stability"): a
+// constant map stays constant (the weights are normalised: float rounding only), and a sun one lat-long texel wide
+// (1.4 deg on 256 x 128) stepped across cube texels (7.2 deg at N = 16, face -Z) moves the cube's solid-angle-weighted
+// centroid with it. The box holds the sun in one texel until it crosses the edge, so its centroid lags by up to half
+// a texel (measured 0.50); the tent shares it linearly between neighbouring texels, so its centroid follows up to the
+// gnomonic grid's unevenness and the bilinear source lookups (measured 0.017 texels): the test allows 0.1 texels.
+static double centroid_lag(const cubemap *c, const double sun[3])
+{
+    double m[3] = {0};
+    for (int f = 0; f < 6; f++)
+        for (uint32_t y = 0; y < c->size; y++)
+            for (uint32_t x = 0; x < c->size; x++) {
+                double d[3], w = cubemap_at(c, f, x, y)[0] * cubemap_texel_solid_angle_sr(c->size, x, y);
+                cubemap_texel_dir_d(c->size, f, x, y, d);
+                for (int i = 0; i < 3; i++) m[i] += w * d[i];
+            }
+    const double len = sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+    return acos(fmin(1.0, (m[0] * sun[0] + m[1] * sun[1] + m[2] * sun[2]) / len));
+}
+
+static void test_tent(void)
+{
+    image ll;
+    CHECK(image_alloc(&ll, 256, 128, "tent") == BN_OK);
+    for (size_t i = 0; i < 256 * 128 * 4; i++) ll.px[i] = 1;
+    cubemap cube;
+    CHECK(cubemap_from_latlong_kernel(&ll, 16, 6, true, &cube) == BN_OK);
+    double worst = 0;
+    for (size_t i = 0; i < 16 * 16 * 6 * 4; i++) worst = fmax(worst, fabs(cube.faces.px[i] - 1));
+    CHECK(worst < 1e-6, "tent: a constant map changes by %.3g", worst);
+    cubemap_free(&cube);
+    double lag[2] = {0};
+    for (uint32_t x = 124; x <= 132; x++) { // +-5.6 deg around the face centre (u = 0.5)
+        memset(ll.px, 0, 256 * 128 * 16);
+        image_at(&ll, x, 64)[0] = 1;
+        double sun[3];
+        envmap_dir_d((x + 0.5) / 256, 64.5 / 128, sun);
+        for (int tent = 0; tent < 2; tent++) {
+            CHECK(cubemap_from_latlong_kernel(&ll, 16, 6, tent, &cube) == BN_OK);
+            lag[tent] = fmax(lag[tent], centroid_lag(&cube, sun));
+            cubemap_free(&cube);
+        }
+    }
+    const double texel = 2.0 / 16;
+    printf("sun centroid lag: box %.3f texels, tent %.3f texels\n", lag[0] / texel, lag[1] / texel);
+    CHECK(lag[0] > 0.25 * texel, "the box must hold the sun in a texel (lag %.3g texels)", lag[0] / texel);
+    CHECK(lag[1] < 0.1 * texel, "tent lag %.3g texels (box %.3g)", lag[1] / texel, lag[0] / texel);
+    image_free(&ll);
+}
+
 int main(int argc, char **argv)
 {
     if (test_shared_part(argc, argv)) {
@@ -385,6 +435,7 @@ int main(int argc, char **argv)
     }
     test_geometry();
     test_resampling();
+    test_tent();
     test_cross();
     return check_report();
 }

@@ -30,17 +30,19 @@
 #include "passes/sh_project.h"
 #include "scene/build.h"
 #include "sh/sh.h"
+#include "shared.h"
 #include "support/haar_rows.h"
 
 #define U_FLOAT (1.0 / 16777216.0)
 #define R_TEST 16u                    // 1536 coefficients: every rule and K in seconds on lavapipe under ASan
 #define SIZE 64u
-// Haar K = 1 %'s excess frame-to-frame change measured on 2026-12-24 (test_stability; lavapipe), per rule: the
-// magnitude rule's 17 % per degree is the instability docs/wavelets.md "Stability" reports, not a target.
-#define STAB_LINEAR 0.0295
-#define STAB_MAGNITUDE 0.1734
-#define STAB_AREA 0.0391
-#define STAB_TRANSPORT 0.0407
+// Haar K = 1 %'s excess frame-to-frame change measured on 2026-12-24 (test_stability; lavapipe; resampled with the
+// tent, the default), per rule: the magnitude rule's 16 % per degree is the instability docs/wavelets.md "Stability"
+// reports, not a target.
+#define STAB_LINEAR 0.0300
+#define STAB_MAGNITUDE 0.1577
+#define STAB_AREA 0.0387
+#define STAB_TRANSPORT 0.0327
 
 static gpu_context ctx;
 
@@ -452,9 +454,10 @@ static void test_reuse(bed *b)
 // order 10 (irradiance of the rotated order-10 projection / pi). Change of a method = the relative RMS change of D
 // between consecutive frames (rsm_flicker's metric on vertices: sqrt(mean (X_f+1 - X_f)^2) / mean X_f), averaged
 // over the steps; its excess = the same of (X_f+1 - X_f) - (ref_f+1 - ref_f), the change the lighting did not cause.
-// The assertion is a CHANGE DETECTOR, not a derived bound: Haar K = 1 %'s excess (each rule) within 1.5x what was
-// measured on 2026-12-24 (STAB_EXCESS_MAX, docs/wavelets.md "Stability"); the derived part is only that the
-// reference must change (the sun moves) and that every term follows the reference closer than K = 1 % does.
+// The assertion on K = 1 % is a CHANGE DETECTOR, not a derived bound: Haar K = 1 %'s excess (each rule) within 1.5x
+// what was measured on 2026-12-24 (STAB_EXCESS_MAX, docs/wavelets.md "Stability"); the derived part is that the
+// reference must change (the sun moves), that every term follows the reference closer than K = 1 % does, and that
+// the tent resample (the default) changes less than the box with every term at no more than 5 % more error.
 #define STAB_FRAMES 10
 static const double STAB_EXCESS_MAX[4] = {STAB_LINEAR, STAB_MAGNITUDE, STAB_AREA, STAB_TRANSPORT};
 
@@ -517,11 +520,14 @@ static void test_stability(bed *b, const image *sky)
     printf("stability, 1 degree yaw steps: reference change %.4f\n", rs.change);
     printf("  SH order 10: change %.4f, excess %.4f, error %.4f\n", ss.change, ss.excess, ss.error);
     CHECK(rs.change > 0, "the turning sun must change the reference");
-    stab_series all = {0};
-    const basis_select_rule rules[5] = {BASIS_SELECT_MAGNITUDE, BASIS_SELECT_LINEAR, BASIS_SELECT_MAGNITUDE, BASIS_SELECT_AREA,
-                                        BASIS_SELECT_TRANSPORT};
-    for (int q = 0; q < 5; q++) {
-        const uint32_t k = q ? K : b->n; // first every term (any rule keeps them all), then K = 1 % by each rule
+    stab_series all = {0}, box = {0};
+    const basis_select_rule rules[6] = {BASIS_SELECT_MAGNITUDE, BASIS_SELECT_MAGNITUDE, BASIS_SELECT_LINEAR, BASIS_SELECT_MAGNITUDE,
+                                        BASIS_SELECT_AREA, BASIS_SELECT_TRANSPORT};
+    for (int q = 0; q < 6; q++) {
+        // q 0: every term (any rule keeps them all) resampled with the box; q 1: every term with the tent (the
+        // default); then K = 1 % by each rule with the tent.
+        const uint32_t k = q > 1 ? K : b->n;
+        b->r.lighting.kernel = q ? CUBE_KERNEL_TENT : CUBE_KERNEL_BOX;
         for (int f = 0; f < STAB_FRAMES; f++) {
             gpu_environment_rotate(&b->env, rot[f]);
             frame fr;
@@ -530,15 +536,24 @@ static void test_stability(bed *b, const image *sky)
             frame_free(&fr);
         }
         const stab_series hs = stab_of(hx, ref, n);
-        printf("  Haar K = %4u %-9s: change %.4f, excess %.4f, error %.4f\n", k, q ? basis_select_name(rules[q]) : "(all)", hs.change,
-               hs.excess, hs.error);
-        if (!q) all = hs;
-        else {
-            CHECK(hs.excess <= 1.5 * STAB_EXCESS_MAX[q - 1], "%s: excess change %.4f past 1.5x the measured %.4f (change detector)",
-                  basis_select_name(rules[q]), hs.excess, STAB_EXCESS_MAX[q - 1]);
+        printf("  Haar K = %4u %-9s: change %.4f, excess %.4f, error %.4f\n", k,
+               q == 0 ? "(all,box)" : q == 1 ? "(all)" : basis_select_name(rules[q]), hs.change, hs.excess, hs.error);
+        if (q == 0) box = hs;
+        else if (q == 1) {
+            all = hs;
+            // The tent shares a sun smaller than a texel between neighbouring texels as it moves, where the box
+            // hops it from one texel to the next: with every term (the cube quadrature alone) the excess must drop,
+            // and the wider kernel must not cost more than 5 % in error (it blurs by about a texel, far below the
+            // cosine lobe D integrates over; measured: it lowers the error, docs/wavelets.md).
+            CHECK(all.excess < box.excess, "tent excess %.4f not below the box's %.4f", all.excess, box.excess);
+            CHECK(all.error <= 1.05 * box.error, "tent error %.4f past 1.05x the box's %.4f", all.error, box.error);
+        } else {
+            CHECK(hs.excess <= 1.5 * STAB_EXCESS_MAX[q - 2], "%s: excess change %.4f past 1.5x the measured %.4f (change detector)",
+                  basis_select_name(rules[q]), hs.excess, STAB_EXCESS_MAX[q - 2]);
             CHECK(all.error < hs.error, "%s: every term must follow the reference closer than K = %u", basis_select_name(rules[q]), K);
         }
     }
+    b->r.lighting.kernel = CUBE_KERNEL_TENT;
     gpu_environment_rotate(&b->env, id);
     free(ref), free(sh), free(hx);
 }

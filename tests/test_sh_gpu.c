@@ -20,6 +20,7 @@
 #include "image/envmap.h"
 #include "passes/cube_convert.h"
 #include "passes/sh_project.h"
+#include "shared.h"
 
 typedef struct agreement {
     double rel;      // max |g - c| / |c| over coefficients with |c| >= 1e-9 of the channel's largest
@@ -329,6 +330,21 @@ static double cube_vs_latlong(const char *spec, uint32_t width, uint32_t size, i
     *texel_diff = dmax / vmax;
     CHECK(*texel_diff <= 1e-6 * ll.width, "%s -> cube %u: GPU and CPU conversion differ by %.3g of the largest texel", spec, size,
           *texel_diff);
+    // The tent kernel against its twin, the same bound (each lookup is rounded as the box's are).
+    {
+        VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.cube_tent");
+        cube_convert_record_kernel(&ctx, cmd, &cc, &gll, &gcube, (uint32_t)k_cpu, NULL, CUBE_KERNEL_TENT);
+        BN_CHECK(gpu_cmd_submit_wait(&ctx, cmd, NULL) == BN_OK);
+        cubemap gt, ct;
+        BN_CHECK(cube_convert_readback(&ctx, &gcube, &gt) == BN_OK);
+        BN_CHECK(cubemap_from_latlong_kernel(&ll, size, k_cpu, true, &ct) == BN_OK);
+        double tmax = 0, tv = 0;
+        for (size_t t = 0; t < (size_t)size * size * 6 * 4; t++)
+            tmax = fmax(tmax, fabs(gt.faces.px[t] - ct.faces.px[t])), tv = fmax(tv, fabs(ct.faces.px[t]));
+        CHECK(isfinite(tmax) && tmax / tv <= 1e-6 * ll.width, "%s -> cube %u, tent: GPU and CPU differ by %.3g of the largest texel",
+              spec, size, tmax / tv);
+        cubemap_free(&gt), cubemap_free(&ct);
+    }
     // Now with the default (more) samples, projected on the GPU, against the lat-long projection.
     BN_CHECK(cube_convert_run(&ctx, &cc, &gll, &gcube, 0, NULL) == BN_OK);
     sh_gpu_projector *p = have_double ? &proj_d : &proj_f;

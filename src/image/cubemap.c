@@ -168,19 +168,29 @@ static int supersampling(double ratio)
 
 bn_result cubemap_from_latlong(const image *ll, uint32_t size, cubemap *out)
 {
+    // Source texel pi/H rad; target texel at the face centre 2/N rad.
+    return cubemap_from_latlong_kernel(ll, size, supersampling((2.0 / size) / (M_PI / ll->height)), false, out);
+}
+
+bn_result cubemap_from_latlong_kernel(const image *ll, uint32_t size, int k, bool tent, cubemap *out)
+{
+    BN_CHECK(k >= 1);
     bn_result r = cubemap_alloc(out, size, "cube map");
     if (r) return r;
-    // Source texel pi/H rad; target texel at the face centre 2/N rad.
-    int k = supersampling((2.0 / size) / (M_PI / ll->height));
+    // Box: k lookups per axis over the texel [0, 1); tent: 2k over [-0.5, 1.5) weighted 1 - |offset - 0.5|.
+    const int m = tent ? 2 * k : k;
+    const double span = tent ? 2.0 : 1.0, lo = tent ? -0.5 : 0.0;
     for (int f = 0; f < 6; f++) {
         for (uint32_t y = 0; y < size; y++) {
             for (uint32_t x = 0; x < size; x++) {
                 double acc[4] = {0}, wsum = 0;
-                for (int j = 0; j < k; j++) {
-                    for (int i = 0; i < k; i++) {
-                        double s = (x + (i + 0.5) / k) / size, t = (y + (j + 0.5) / k) / size;
+                for (int j = 0; j < m; j++) {
+                    const double oy = lo + span * (j + 0.5) / m, ty = tent ? 1 - fabs(oy - 0.5) : 1;
+                    for (int i = 0; i < m; i++) {
+                        const double ox = lo + span * (i + 0.5) / m, tx = tent ? 1 - fabs(ox - 0.5) : 1;
+                        double s = (x + ox) / size, t = (y + oy) / size;
                         double a = 2 * s - 1, b = 2 * t - 1, d[3], v[4];
-                        double w = k == 1 ? 1.0 : pow(1.0 + a * a + b * b, -1.5); // gnomonic area element
+                        double w = (k == 1 && !tent ? 1.0 : pow(1.0 + a * a + b * b, -1.5)) * tx * ty; // gnomonic area
                         cubemap_dir_d(f, s, t, d);
                         latlong_sample_d(ll, d, v);
                         for (int q = 0; q < 4; q++) acc[q] += w * v[q];

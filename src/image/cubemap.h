@@ -19,6 +19,7 @@
 // cube, is the MIRROR image of the view in that direction (looking at +X with +Y up, +Z is on the right, but s
 // grows towards -Z). Loaders below convert every file convention into this one. See docs/images.md.
 #pragma once
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "core/log.h"
@@ -60,6 +61,11 @@ void latlong_sample_d(const image *ll, const double dir[3], double rgba[4]);
 // Resampling in double precision. Each output texel is the solid-angle-weighted mean of k x k bilinear
 // lookups spread over it, k = ceil(source texel density / target density) (1..8), so shrinking does not alias.
 bn_result cubemap_from_latlong(const image *ll, uint32_t size, cubemap *out);
+// The same with k given (>= 1) and the kernel: the box above (tent false) or a tent 2 texels wide (tent true: 2k x 2k
+// lookups over the 2 x 2 texels around each texel, weighted by the area element and 1 - |offset| per axis, offsets
+// in texels from the texel centre; s, t outside [0, 1] continue the face's plane). The twin of
+// cube_convert_record_kernel (passes/cube_convert.h).
+bn_result cubemap_from_latlong_kernel(const image *ll, uint32_t size, int k, bool tent, cubemap *out);
 // width 0 = 4N (lat-long texels as wide as cube texels at the face centres); height = width / 2.
 bn_result cubemap_to_latlong(const cubemap *c, uint32_t width, image *out);
 

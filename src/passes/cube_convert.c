@@ -54,9 +54,17 @@ void cube_convert_record(const gpu_context *ctx, VkCommandBuffer cmd, const cube
 void cube_convert_record_rotated(const gpu_context *ctx, VkCommandBuffer cmd, const cube_converter *c, const gpu_image *latlong,
                                  gpu_image *cube, uint32_t samples, const double rotation[3][3])
 {
+    cube_convert_record_kernel(ctx, cmd, c, latlong, cube, samples, rotation, CUBE_KERNEL_BOX);
+}
+
+void cube_convert_record_kernel(const gpu_context *ctx, VkCommandBuffer cmd, const cube_converter *c, const gpu_image *latlong,
+                                gpu_image *cube, uint32_t samples, const double rotation[3][3], uint32_t kernel)
+{
+    BN_CHECK(kernel == CUBE_KERNEL_BOX || kernel == CUBE_KERNEL_TENT);
     BN_CHECK(cube->layers == 6 && cube->width == cube->height);
     cube_convert_params params = {.size = cube->width, .src_width = latlong->width, .src_height = latlong->height,
-                                  .samples = samples ? samples : cube_convert_samples(latlong->height, cube->width)};
+                                  .samples = samples ? samples : cube_convert_samples(latlong->height, cube->width),
+                                  .kernel = kernel};
     // Map direction = rotation^T * world direction (the rotation is orthogonal): row i of to_map is column i of it.
     float *rows[3] = {&params.to_map[0].x, &params.to_map[1].x, &params.to_map[2].x};
     for (int i = 0; i < 3; i++)

@@ -30,6 +30,11 @@ void cube_convert_record(const gpu_context *ctx, VkCommandBuffer cmd, const cube
 // texel holds the rotated map, L'(w) = L(rotation^T w); NULL = identity (cube_convert_record).
 void cube_convert_record_rotated(const gpu_context *ctx, VkCommandBuffer cmd, const cube_converter *c, const gpu_image *latlong,
                                  gpu_image *cube, uint32_t samples, const double rotation[3][3]);
+// The same with the kernel: CUBE_KERNEL_BOX (what the two above use) or CUBE_KERNEL_TENT (2k x 2k lookups over the
+// 2 x 2 texels around each texel, tent-weighted: a feature smaller than a texel is shared between neighbours as it
+// moves instead of hopping; CPU twin cubemap_from_latlong_kernel; docs/wavelets.md "Stability").
+void cube_convert_record_kernel(const gpu_context *ctx, VkCommandBuffer cmd, const cube_converter *c, const gpu_image *latlong,
+                                gpu_image *cube, uint32_t samples, const double rotation[3][3], uint32_t kernel);
 // One call: records, submits and waits (wall_ms may be NULL).
 bn_result cube_convert_run(gpu_context *ctx, const cube_converter *c, const gpu_image *latlong, gpu_image *cube,
                            uint32_t samples, double *wall_ms);

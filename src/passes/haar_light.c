@@ -79,6 +79,7 @@ bn_result haar_lighting_create(gpu_context *ctx, const haar_lighting_desc *desc,
 {
     memset(l, 0, sizeof *l);
     BN_CHECK(desc->name);
+    l->kernel = desc->box_resample ? CUBE_KERNEL_BOX : CUBE_KERNEL_TENT;
     bn_result r = basis_init(&l->basis, &(basis_desc){.kind = BASIS_HAAR, .cube_size = desc->cube_size, .what = desc->name});
     if (r) return r; // one error line from the basis (R not a power of two in 8..128)
     const uint32_t tile = desc->tile ? desc->tile : HAAR_GPU_DEFAULT_TILE;
@@ -170,7 +171,7 @@ void haar_light_record_resample_rotated(const gpu_context *ctx, VkCommandBuffer 
                                         const gpu_image *latlong, const double rotation[3][3])
 {
     gpu_timer_begin(ctx, &p->timer, cmd, HAAR_GPU_RESAMPLE);
-    cube_convert_record_rotated(ctx, cmd, &p->convert, latlong, &l->cube, 0, rotation);
+    cube_convert_record_kernel(ctx, cmd, &p->convert, latlong, &l->cube, 0, rotation, l->kernel);
     gpu_timer_end(ctx, &p->timer, cmd, HAAR_GPU_RESAMPLE);
 }
 

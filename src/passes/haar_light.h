@@ -48,6 +48,9 @@ typedef struct haar_lighting_desc {
     const char *name;     // debug name of the buffers; also names the setting in error messages ("--cube-size")
     uint32_t cube_size;   // R: a power of two in HAAR_MIN_SIZE..HAAR_MAX_SIZE (else one error line, BN_EINPUT)
     uint32_t tile;        // T of the transform: a power of two 2..HAAR_GPU_MAX_TILE; 0 = HAAR_GPU_DEFAULT_TILE
+    bool box_resample;    // resample with the texel mean only (CUBE_KERNEL_BOX, as before 2026-12-24); default (false):
+                          // the tent 2 texels wide, whose frame-to-frame change under a turning sun is lower at
+                          // no cost in error (docs/wavelets.md "Stability when the map turns")
 } haar_lighting_desc;
 
 // The buffers of one cube size, and the CPU Haar basis of that size whose tables they hold.
@@ -55,6 +58,7 @@ typedef struct haar_lighting {
     basis basis;                 // linear_order (ranks), support_sr, always_kept: the C twin's tables
     uint32_t cube_size, coeff_count, tile;
     uint32_t compact_groups;     // workgroups of HAAR_GPU_COMPACT_ITEMS coefficients
+    uint32_t kernel;             // the resample's CUBE_KERNEL_BOX or CUBE_KERNEL_TENT (haar_lighting_desc.box_resample)
     bool have_weights;
     gpu_image cube;              // R x R x 6 RGBA32F: where haar_light_record_resample puts the map
     gpu_buffer coeffs;           // vec4 per coefficient: the whole transform
