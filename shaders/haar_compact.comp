@@ -1,6 +1,7 @@
 // The selection's outputs (src/passes/haar_light.h): a coefficient is kept when its key is >= the K-th largest
 // key (haar_pick.comp's final prefix; keys are unique, so exactly K are). Three modes, one dispatch each:
-//   HAAR_COMPACT_LIGHT  the dense lighting vector (the coefficient where kept, else 0) and each group's kept count
+//   HAAR_COMPACT_LIGHT  the dense lighting vector (the coefficient's RGB and w = 1 where kept, else 0: the next
+//                       selection's hysteresis reads w) and each group's kept count
 //   HAAR_COMPACT_SCAN   one workgroup: the groups' exclusive offsets in group order, K into the kept header
 //   HAAR_COMPACT_WRITE  every group writes its kept (index, value) terms, by index ascending, from its offset
 // No atomics: the list is the same run to run.
@@ -43,7 +44,7 @@ void main()
         const uint i = first + q;
         const bool k = i < params.count && is_kept(i);
         flags[q] = k ? 1u : 0u;
-        if (mode == HAAR_COMPACT_LIGHT && i < params.count) light[i] = k ? coeffs[i] : vec4(0.0);
+        if (mode == HAAR_COMPACT_LIGHT && i < params.count) light[i] = k ? vec4(coeffs[i].rgb, 1.0) : vec4(0.0);
     }
     barrier();
     if (lid == 0u) { // a serial scan of 256 flags: cheap next to the passes over all coefficients

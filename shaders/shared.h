@@ -497,7 +497,8 @@ SHARED_STRUCT(haar_params) {
     uint always_kept;              // score: positions below this in linear order are always kept (6)
     uint pass;                     // hist, pick: 0 .. HAAR_GPU_PASSES - 1; compact: HAAR_COMPACT_*
     uint groups;                   // compact: workgroups of HAAR_GPU_COMPACT_ITEMS
-    uint pad0;
+    float hysteresis;              // score: h > 0 multiplies the scores of the terms kept last time (light.w = 1)
+                                   // by 1 + h; 0 = off (haar_lighting.hysteresis)
 };
 SHARED_SIZE(haar_params, 48);
 // The search: the K-th largest key so far (prefix of the digits found), and how many keys still to take among

@@ -148,7 +148,17 @@ static double check_twin(const bed *b, const frame *f, const double *lc, bool sl
 }
 
 // The twin's lighting: the cube the GPU resampled (read back), basis_project(BASIS_LIGHT), basis_select(rule, k).
+static void twin_lighting_coherent(bed *b, basis_select_rule rule, uint32_t k, const gpu_image *cube, const unsigned char *prev,
+                                   double h, double *lc, uint32_t *kept);
+
 static void twin_lighting(bed *b, basis_select_rule rule, uint32_t k, const gpu_image *cube, double *lc, uint32_t *kept)
+{
+    twin_lighting_coherent(b, rule, k, cube, NULL, 0, lc, kept);
+}
+
+// The same with the hysteresis: prev = the previous frame's kept flags, h its factor (basis_select_coherent).
+static void twin_lighting_coherent(bed *b, basis_select_rule rule, uint32_t k, const gpu_image *cube, const unsigned char *prev,
+                                   double h, double *lc, uint32_t *kept)
 {
     cubemap cm;
     CHECK(cube_convert_readback(&ctx, cube ? (gpu_image *)cube : &b->r.lighting.cube, &cm) == BN_OK);
@@ -156,7 +166,7 @@ static void twin_lighting(bed *b, basis_select_rule rule, uint32_t k, const gpu_
     CHECK(basis_field_from_cubemap(&b->r.lighting.basis, &cm, "test", field) == BN_OK);
     basis_project(&b->r.lighting.basis, BASIS_LIGHT, field, 3, lc);
     prt_haar_transport_summary(&b->hd, w);
-    CHECK(basis_select(&b->r.lighting.basis, rule, k, w, lc, 3, kept, "test") == BN_OK);
+    CHECK(basis_select_coherent(&b->r.lighting.basis, rule, k, w, lc, 3, prev, (float)h, kept, "test") == BN_OK);
     free(field), free(w);
     cubemap_free(&cm);
 }
@@ -481,6 +491,36 @@ static stab_series stab_of(const double *x, const double *ref, size_t n)
     return s;
 }
 
+// Hysteresis (temporal coherence of the selection): the turning sun at K = 1 % by `rule` with factor h, every
+// frame's GPU kept set equal to basis_select_coherent's given the previous frame's (the C twin), the kept set's
+// turnover per step (terms replaced) into *turnover. Returns the series against ref.
+static stab_series hysteresis_series(bed *b, basis_select_rule rule, uint32_t k, double h, double rot[][3][3], const double *ref,
+                                     double *hx, size_t n, double *turnover)
+{
+    unsigned char *prev = calloc(b->n, 1);
+    double *lc = malloc(3 * b->n * sizeof *lc);
+    uint32_t *kept = malloc(b->n * sizeof *kept), diff = 0, replaced = 0;
+    b->r.lighting.hysteresis = (float)h;
+    b->r.lighting.have_prev = false;
+    for (int f = 0; f < STAB_FRAMES; f++) {
+        gpu_environment_rotate(&b->env, rot[f]);
+        frame fr;
+        render(b, rule, k, NULL, &fr);
+        twin_lighting_coherent(b, rule, k, NULL, f ? prev : NULL, h, lc, kept);
+        for (uint32_t q = 0; q < k; q++) diff += fr.kept[q] != kept[q];
+        for (uint32_t q = 0; q < k; q++) replaced += f && !prev[fr.kept[q]];
+        memset(prev, 0, b->n);
+        for (uint32_t q = 0; q < k; q++) prev[fr.kept[q]] = 1;
+        for (size_t i = 0; i < n; i++) hx[f * n + i] = fr.d[i];
+        frame_free(&fr);
+    }
+    CHECK(diff == 0, "%s, h = %g: %u kept terms differ from basis_select_coherent's", basis_select_name(rule), h, diff);
+    b->r.lighting.hysteresis = 0;
+    *turnover = (double)replaced / (STAB_FRAMES - 1);
+    free(prev), free(lc), free(kept);
+    return stab_of(hx, ref, n);
+}
+
 static void test_stability(bed *b, const image *sky)
 {
     const uint32_t nv = b->hd.mesh.vertex_count, K = prt_haar_default_terms(R_TEST), W = sky->width, H = sky->height;
@@ -520,7 +560,7 @@ static void test_stability(bed *b, const image *sky)
     printf("stability, 1 degree yaw steps: reference change %.4f\n", rs.change);
     printf("  SH order 10: change %.4f, excess %.4f, error %.4f\n", ss.change, ss.excess, ss.error);
     CHECK(rs.change > 0, "the turning sun must change the reference");
-    stab_series all = {0}, box = {0};
+    stab_series all = {0}, box = {0}, lin = {0};
     const basis_select_rule rules[6] = {BASIS_SELECT_MAGNITUDE, BASIS_SELECT_MAGNITUDE, BASIS_SELECT_LINEAR, BASIS_SELECT_MAGNITUDE,
                                         BASIS_SELECT_AREA, BASIS_SELECT_TRANSPORT};
     for (int q = 0; q < 6; q++) {
@@ -548,12 +588,29 @@ static void test_stability(bed *b, const image *sky)
             CHECK(all.excess < box.excess, "tent excess %.4f not below the box's %.4f", all.excess, box.excess);
             CHECK(all.error <= 1.05 * box.error, "tent error %.4f past 1.05x the box's %.4f", all.error, box.error);
         } else {
+            if (rules[q] == BASIS_SELECT_LINEAR) lin = hs;
             CHECK(hs.excess <= 1.5 * STAB_EXCESS_MAX[q - 2], "%s: excess change %.4f past 1.5x the measured %.4f (change detector)",
                   basis_select_name(rules[q]), hs.excess, STAB_EXCESS_MAX[q - 2]);
             CHECK(all.error < hs.error, "%s: every term must follow the reference closer than K = %u", basis_select_name(rules[q]), K);
         }
     }
     b->r.lighting.kernel = CUBE_KERNEL_TENT;
+    // Hysteresis h = 0.25 and 1 per rule (off by default: docs/wavelets.md "Stability" measured it mixed). The
+    // linear rule's scores are all 0, so (1 + h) changes nothing: its series must be the plain one exactly (derived).
+    // The others: each rule's excess within 1.5x what was measured on 2026-12-24 at h = 1 (a CHANGE DETECTOR).
+    const double hs_[] = {0.25, 1.0}, excess_h1[4] = {STAB_LINEAR, 0.1443, 0.0295, 0.0309};
+    for (int q = 2; q < 6; q++)
+        for (size_t j = 0; j < sizeof hs_ / sizeof *hs_; j++) {
+            double turnover;
+            const stab_series hs = hysteresis_series(b, rules[q], K, hs_[j], rot, ref, hx, n, &turnover);
+            printf("  Haar K = %4u %-9s h = %.2f: change %.4f, excess %.4f, error %.4f, %.1f terms replaced per step\n", K,
+                   basis_select_name(rules[q]), hs_[j], hs.change, hs.excess, hs.error, turnover);
+            if (rules[q] == BASIS_SELECT_LINEAR)
+                CHECK(hs.excess == lin.excess && hs.error == lin.error && turnover == 0, "linear: the hysteresis changed the series");
+            else if (hs_[j] == 1.0)
+                CHECK(hs.excess <= 1.5 * excess_h1[q - 2], "%s, h = 1: excess change %.4f past 1.5x the measured %.4f (change detector)",
+                      basis_select_name(rules[q]), hs.excess, excess_h1[q - 2]);
+        }
     gpu_environment_rotate(&b->env, id);
     free(ref), free(sh), free(hx);
 }

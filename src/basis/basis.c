@@ -154,6 +154,13 @@ static int by_score_desc(const void *pa, const void *pb)
 bn_result basis_select(const basis *b, basis_select_rule rule, uint32_t k, const double *weights, double *coeffs,
                        int channels, uint32_t *kept, const char *what)
 {
+    return basis_select_coherent(b, rule, k, weights, coeffs, channels, NULL, 0, kept, what);
+}
+
+bn_result basis_select_coherent(const basis *b, basis_select_rule rule, uint32_t k, const double *weights, double *coeffs,
+                                int channels, const unsigned char *prev, double hysteresis, uint32_t *kept, const char *what)
+{
+    BN_CHECK(hysteresis >= 0 && isfinite(hysteresis));
     BN_CHECK(channels >= 1 && channels <= BASIS_MAX_CHANNELS && (unsigned)rule < 4);
     uint32_t n = b->coeff_count, lo = b->always_kept > 1 ? b->always_kept : 1;
     if (k < lo || k > n) {
@@ -191,6 +198,7 @@ bn_result basis_select(const basis *b, basis_select_rule rule, uint32_t k, const
         case BASIS_SELECT_AREA: score = m * b->support_sr[i]; break;
         case BASIS_SELECT_TRANSPORT: score = m * weights[i]; break;
         }
+        if (prev && prev[i]) score *= 1 + hysteresis;
         s[p] = (scored){score, pos};
     }
     qsort(s, rest, sizeof *s, by_score_desc);

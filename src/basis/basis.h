@@ -112,6 +112,12 @@ void basis_reconstruct(const basis *b, basis_role role, const double *coeffs, in
 // error line naming `what`, BN_EINPUT, coeffs untouched.
 bn_result basis_select(const basis *b, basis_select_rule rule, uint32_t k, const double *weights, double *coeffs,
                        int channels, uint32_t *kept, const char *what);
+// The same with temporal coherence (hysteresis, after Overbeck, Ben-Artzi, Ramamoorthi & Grinspun 2006): the
+// score of every coefficient i with prev[i] != 0 (coeff_count flags: the previous frame's kept set; NULL = none)
+// is multiplied by 1 + hysteresis (>= 0) before the K largest are taken, so a kept term is replaced only when a
+// new one beats it by that factor. The C twin of the Haar lighting pass's hysteresis (passes/haar_light.h).
+bn_result basis_select_coherent(const basis *b, basis_select_rule rule, uint32_t k, const double *weights, double *coeffs,
+                                int channels, const unsigned char *prev, double hysteresis, uint32_t *kept, const char *what);
 // out[ch] = sum_i light[i, ch] * transport[i, transport_channels == 1 ? 0 : ch], summed in index order.
 // (Orthonormal bases only, which all implemented ones are; a Gram-matrix product would go here otherwise.)
 void basis_dot(const basis *b, const double *light, int channels, const double *transport, int transport_channels,

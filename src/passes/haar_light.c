@@ -35,14 +35,14 @@ bn_result haar_light_pass_create(gpu_context *ctx, uint32_t timer_slots, haar_li
     const gpu_binding bt[] = {{HAAR_BIND_CUBE, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}, {HAAR_BIND_COEFFS, SB},
                               {HAAR_BIND_AVG_IN, SB}, {HAAR_BIND_AVG_OUT, SB}};
     const gpu_binding bs[] = {{HAAR_BIND_COEFFS, SB}, {HAAR_BIND_RANK, SB}, {HAAR_BIND_SUPPORT, SB}, {HAAR_BIND_WEIGHTS, SB},
-                              {HAAR_BIND_KEYS, SB}};
+                              {HAAR_BIND_KEYS, SB}, {HAAR_BIND_LIGHT, SB}};
     const gpu_binding bh[] = {{HAAR_BIND_KEYS, SB}, {HAAR_BIND_HIST, SB}, {HAAR_BIND_STATE, SB}};
     const gpu_binding bp[] = {{HAAR_BIND_HIST, SB}, {HAAR_BIND_STATE, SB}};
     const gpu_binding bc[] = {{HAAR_BIND_COEFFS, SB}, {HAAR_BIND_KEYS, SB}, {HAAR_BIND_STATE, SB}, {HAAR_BIND_GROUPS, SB},
                               {HAAR_BIND_LIGHT, SB}, {HAAR_BIND_KEPT, SB}};
     bn_result r;
     if ((r = make_pipeline(ctx, "haar.transform", SHADER_haar_transform_comp, bt, 4, &p->transform)) ||
-        (r = make_pipeline(ctx, "haar.score", SHADER_haar_score_comp, bs, 5, &p->score)) ||
+        (r = make_pipeline(ctx, "haar.score", SHADER_haar_score_comp, bs, 6, &p->score)) ||
         (r = make_pipeline(ctx, "haar.hist", SHADER_haar_hist_comp, bh, 3, &p->hist)) ||
         (r = make_pipeline(ctx, "haar.pick", SHADER_haar_pick_comp, bp, 2, &p->pick)) ||
         (r = make_pipeline(ctx, "haar.compact", SHADER_haar_compact_comp, bc, 6, &p->compact)) ||
@@ -80,6 +80,8 @@ bn_result haar_lighting_create(gpu_context *ctx, const haar_lighting_desc *desc,
     memset(l, 0, sizeof *l);
     BN_CHECK(desc->name);
     l->kernel = desc->box_resample ? CUBE_KERNEL_BOX : CUBE_KERNEL_TENT;
+    l->hysteresis = desc->hysteresis;
+    BN_CHECK(l->hysteresis >= 0 && isfinite(l->hysteresis));
     bn_result r = basis_init(&l->basis, &(basis_desc){.kind = BASIS_HAAR, .cube_size = desc->cube_size, .what = desc->name});
     if (r) return r; // one error line from the basis (R not a power of two in 8..128)
     const uint32_t tile = desc->tile ? desc->tile : HAAR_GPU_DEFAULT_TILE;
@@ -245,11 +247,13 @@ bn_result haar_light_record_select(const gpu_context *ctx, VkCommandBuffer cmd, 
     vkCmdFillBuffer(cmd, l->hist.buffer, 0, VK_WHOLE_SIZE, 0);
     gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_READ_BIT | VK_ACCESS_2_SHADER_WRITE_BIT);
-    haar_params params = {.size = l->cube_size, .count = n, .rule = (uint32_t)rule, .always_kept = lo, .groups = l->compact_groups};
+    // The hysteresis reads the previous selection's flags (light.w), so only once there was one.
+    haar_params params = {.size = l->cube_size, .count = n, .rule = (uint32_t)rule, .always_kept = lo, .groups = l->compact_groups,
+                          .hysteresis = l->have_prev ? l->hysteresis : 0.0f};
     const gpu_descriptor ds[] = {{.binding = HAAR_BIND_COEFFS, .buffer = &l->coeffs}, {.binding = HAAR_BIND_RANK, .buffer = &l->rank},
                                  {.binding = HAAR_BIND_SUPPORT, .buffer = &l->support}, {.binding = HAAR_BIND_WEIGHTS, .buffer = &l->weights},
-                                 {.binding = HAAR_BIND_KEYS, .buffer = &l->keys}};
-    dispatch(ctx, cmd, &p->score, ds, 5, &params, gpu_groups(n, HAAR_GPU_LOCAL));
+                                 {.binding = HAAR_BIND_KEYS, .buffer = &l->keys}, {.binding = HAAR_BIND_LIGHT, .buffer = &l->light}};
+    dispatch(ctx, cmd, &p->score, ds, 6, &params, gpu_groups(n, HAAR_GPU_LOCAL));
     const gpu_descriptor dh[] = {{.binding = HAAR_BIND_KEYS, .buffer = &l->keys}, {.binding = HAAR_BIND_HIST, .buffer = &l->hist},
                                  {.binding = HAAR_BIND_STATE, .buffer = &l->state}};
     for (uint32_t pass = 0; pass < HAAR_GPU_PASSES; pass++) {
@@ -266,6 +270,7 @@ bn_result haar_light_record_select(const gpu_context *ctx, VkCommandBuffer cmd, 
         dispatch(ctx, cmd, &p->compact, dc, 6, &params, modes[m] == HAAR_COMPACT_SCAN ? 1 : l->compact_groups);
     }
     gpu_timer_end(ctx, &p->timer, cmd, HAAR_GPU_SELECT);
+    l->have_prev = true;
     gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT |
                        VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_HOST_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
     return BN_OK;

@@ -51,6 +51,8 @@ typedef struct haar_lighting_desc {
     bool box_resample;    // resample with the texel mean only (CUBE_KERNEL_BOX, as before 2026-12-24); default (false):
                           // the tent 2 texels wide, whose frame-to-frame change under a turning sun is lower at
                           // no cost in error (docs/wavelets.md "Stability when the map turns")
+    float hysteresis;     // h >= 0: a selection multiplies the scores of the terms the previous one kept by 1 + h
+                          // (temporal coherence, after Overbeck et al. 2006; C twin basis_select_coherent); 0 = off
 } haar_lighting_desc;
 
 // The buffers of one cube size, and the CPU Haar basis of that size whose tables they hold.
@@ -59,6 +61,8 @@ typedef struct haar_lighting {
     uint32_t cube_size, coeff_count, tile;
     uint32_t compact_groups;     // workgroups of HAAR_GPU_COMPACT_ITEMS coefficients
     uint32_t kernel;             // the resample's CUBE_KERNEL_BOX or CUBE_KERNEL_TENT (haar_lighting_desc.box_resample)
+    float hysteresis;            // haar_lighting_desc.hysteresis (may be changed between selections)
+    bool have_prev;              // a selection ran: light.w flags its kept terms, which the hysteresis reads
     bool have_weights;
     gpu_image cube;              // R x R x 6 RGBA32F: where haar_light_record_resample puts the map
     gpu_buffer coeffs;           // vec4 per coefficient: the whole transform
