@@ -146,8 +146,12 @@ SHARED_STRUCT(cube_convert_params) {
     uint samples;                  // k: k x k supersamples per cube texel
     vec4 to_map[3];                // rows of the 3x3 matrix taking a cube (world) direction to the map's frame
                                    // (the transpose of the environment's rotation; identity when not rotated)
+    uint kernel;                   // CUBE_KERNEL_BOX: the mean over the texel; CUBE_KERNEL_TENT: a tent 2 texels wide
+    uint pad0, pad1, pad2;
 };
-SHARED_SIZE(cube_convert_params, 64);
+SHARED_SIZE(cube_convert_params, 80);
+#define CUBE_KERNEL_BOX 0u
+#define CUBE_KERNEL_TENT 1u
 
 // ---- section: rt (BVH traversal, path tracer) -------------------------------------------------------------
 // Flattened BVH (docs/rt.md): a binary BVH whose child bounds live in the parent ("Aila-Laine" layout), so one
@@ -493,7 +497,8 @@ SHARED_STRUCT(haar_params) {
     uint always_kept;              // score: positions below this in linear order are always kept (6)
     uint pass;                     // hist, pick: 0 .. HAAR_GPU_PASSES - 1; compact: HAAR_COMPACT_*
     uint groups;                   // compact: workgroups of HAAR_GPU_COMPACT_ITEMS
-    uint pad0;
+    float hysteresis;              // score: h > 0 multiplies the scores of the terms kept last time (light.w = 1)
+                                   // by 1 + h; 0 = off (haar_lighting.hysteresis)
 };
 SHARED_SIZE(haar_params, 48);
 // The search: the K-th largest key so far (prefix of the digits found), and how many keys still to take among

@@ -30,17 +30,19 @@
 #include "passes/sh_project.h"
 #include "scene/build.h"
 #include "sh/sh.h"
+#include "shared.h"
 #include "support/haar_rows.h"
 
 #define U_FLOAT (1.0 / 16777216.0)
 #define R_TEST 16u                    // 1536 coefficients: every rule and K in seconds on lavapipe under ASan
 #define SIZE 64u
-// Haar K = 1 %'s excess frame-to-frame change measured on 2026-12-24 (test_stability; lavapipe), per rule: the
-// magnitude rule's 17 % per degree is the instability docs/wavelets.md "Stability" reports, not a target.
-#define STAB_LINEAR 0.0295
-#define STAB_MAGNITUDE 0.1734
-#define STAB_AREA 0.0391
-#define STAB_TRANSPORT 0.0407
+// Haar K = 1 %'s excess frame-to-frame change measured on 2026-12-24 (test_stability; lavapipe; resampled with the
+// tent, the default), per rule: the magnitude rule's 16 % per degree is the instability docs/wavelets.md "Stability"
+// reports, not a target.
+#define STAB_LINEAR 0.0300
+#define STAB_MAGNITUDE 0.1577
+#define STAB_AREA 0.0387
+#define STAB_TRANSPORT 0.0327
 
 static gpu_context ctx;
 
@@ -146,7 +148,17 @@ static double check_twin(const bed *b, const frame *f, const double *lc, bool sl
 }
 
 // The twin's lighting: the cube the GPU resampled (read back), basis_project(BASIS_LIGHT), basis_select(rule, k).
+static void twin_lighting_coherent(bed *b, basis_select_rule rule, uint32_t k, const gpu_image *cube, const unsigned char *prev,
+                                   double h, double *lc, uint32_t *kept);
+
 static void twin_lighting(bed *b, basis_select_rule rule, uint32_t k, const gpu_image *cube, double *lc, uint32_t *kept)
+{
+    twin_lighting_coherent(b, rule, k, cube, NULL, 0, lc, kept);
+}
+
+// The same with the hysteresis: prev = the previous frame's kept flags, h its factor (basis_select_coherent).
+static void twin_lighting_coherent(bed *b, basis_select_rule rule, uint32_t k, const gpu_image *cube, const unsigned char *prev,
+                                   double h, double *lc, uint32_t *kept)
 {
     cubemap cm;
     CHECK(cube_convert_readback(&ctx, cube ? (gpu_image *)cube : &b->r.lighting.cube, &cm) == BN_OK);
@@ -154,7 +166,7 @@ static void twin_lighting(bed *b, basis_select_rule rule, uint32_t k, const gpu_
     CHECK(basis_field_from_cubemap(&b->r.lighting.basis, &cm, "test", field) == BN_OK);
     basis_project(&b->r.lighting.basis, BASIS_LIGHT, field, 3, lc);
     prt_haar_transport_summary(&b->hd, w);
-    CHECK(basis_select(&b->r.lighting.basis, rule, k, w, lc, 3, kept, "test") == BN_OK);
+    CHECK(basis_select_coherent(&b->r.lighting.basis, rule, k, w, lc, 3, prev, (float)h, kept, "test") == BN_OK);
     free(field), free(w);
     cubemap_free(&cm);
 }
@@ -452,9 +464,10 @@ static void test_reuse(bed *b)
 // order 10 (irradiance of the rotated order-10 projection / pi). Change of a method = the relative RMS change of D
 // between consecutive frames (rsm_flicker's metric on vertices: sqrt(mean (X_f+1 - X_f)^2) / mean X_f), averaged
 // over the steps; its excess = the same of (X_f+1 - X_f) - (ref_f+1 - ref_f), the change the lighting did not cause.
-// The assertion is a CHANGE DETECTOR, not a derived bound: Haar K = 1 %'s excess (each rule) within 1.5x what was
-// measured on 2026-12-24 (STAB_EXCESS_MAX, docs/wavelets.md "Stability"); the derived part is only that the
-// reference must change (the sun moves) and that every term follows the reference closer than K = 1 % does.
+// The assertion on K = 1 % is a CHANGE DETECTOR, not a derived bound: Haar K = 1 %'s excess (each rule) within 1.5x
+// what was measured on 2026-12-24 (STAB_EXCESS_MAX, docs/wavelets.md "Stability"); the derived part is that the
+// reference must change (the sun moves), that every term follows the reference closer than K = 1 % does, and that
+// the tent resample (the default) changes less than the box with every term at no more than 5 % more error.
 #define STAB_FRAMES 10
 static const double STAB_EXCESS_MAX[4] = {STAB_LINEAR, STAB_MAGNITUDE, STAB_AREA, STAB_TRANSPORT};
 
@@ -476,6 +489,36 @@ static stab_series stab_of(const double *x, const double *ref, size_t n)
         s.change += sqrt(c2 / n) / (mx / n) / (STAB_FRAMES - 1), s.excess += sqrt(x2 / n) / (mx / n) / (STAB_FRAMES - 1);
     }
     return s;
+}
+
+// Hysteresis (temporal coherence of the selection): the turning sun at K = 1 % by `rule` with factor h, every
+// frame's GPU kept set equal to basis_select_coherent's given the previous frame's (the C twin), the kept set's
+// turnover per step (terms replaced) into *turnover. Returns the series against ref.
+static stab_series hysteresis_series(bed *b, basis_select_rule rule, uint32_t k, double h, double rot[][3][3], const double *ref,
+                                     double *hx, size_t n, double *turnover)
+{
+    unsigned char *prev = calloc(b->n, 1);
+    double *lc = malloc(3 * b->n * sizeof *lc);
+    uint32_t *kept = malloc(b->n * sizeof *kept), diff = 0, replaced = 0;
+    b->r.lighting.hysteresis = (float)h;
+    b->r.lighting.have_prev = false;
+    for (int f = 0; f < STAB_FRAMES; f++) {
+        gpu_environment_rotate(&b->env, rot[f]);
+        frame fr;
+        render(b, rule, k, NULL, &fr);
+        twin_lighting_coherent(b, rule, k, NULL, f ? prev : NULL, h, lc, kept);
+        for (uint32_t q = 0; q < k; q++) diff += fr.kept[q] != kept[q];
+        for (uint32_t q = 0; q < k; q++) replaced += f && !prev[fr.kept[q]];
+        memset(prev, 0, b->n);
+        for (uint32_t q = 0; q < k; q++) prev[fr.kept[q]] = 1;
+        for (size_t i = 0; i < n; i++) hx[f * n + i] = fr.d[i];
+        frame_free(&fr);
+    }
+    CHECK(diff == 0, "%s, h = %g: %u kept terms differ from basis_select_coherent's", basis_select_name(rule), h, diff);
+    b->r.lighting.hysteresis = 0;
+    *turnover = (double)replaced / (STAB_FRAMES - 1);
+    free(prev), free(lc), free(kept);
+    return stab_of(hx, ref, n);
 }
 
 static void test_stability(bed *b, const image *sky)
@@ -517,11 +560,14 @@ static void test_stability(bed *b, const image *sky)
     printf("stability, 1 degree yaw steps: reference change %.4f\n", rs.change);
     printf("  SH order 10: change %.4f, excess %.4f, error %.4f\n", ss.change, ss.excess, ss.error);
     CHECK(rs.change > 0, "the turning sun must change the reference");
-    stab_series all = {0};
-    const basis_select_rule rules[5] = {BASIS_SELECT_MAGNITUDE, BASIS_SELECT_LINEAR, BASIS_SELECT_MAGNITUDE, BASIS_SELECT_AREA,
-                                        BASIS_SELECT_TRANSPORT};
-    for (int q = 0; q < 5; q++) {
-        const uint32_t k = q ? K : b->n; // first every term (any rule keeps them all), then K = 1 % by each rule
+    stab_series all = {0}, box = {0}, lin = {0};
+    const basis_select_rule rules[6] = {BASIS_SELECT_MAGNITUDE, BASIS_SELECT_MAGNITUDE, BASIS_SELECT_LINEAR, BASIS_SELECT_MAGNITUDE,
+                                        BASIS_SELECT_AREA, BASIS_SELECT_TRANSPORT};
+    for (int q = 0; q < 6; q++) {
+        // q 0: every term (any rule keeps them all) resampled with the box; q 1: every term with the tent (the
+        // default); then K = 1 % by each rule with the tent.
+        const uint32_t k = q > 1 ? K : b->n;
+        b->r.lighting.kernel = q ? CUBE_KERNEL_TENT : CUBE_KERNEL_BOX;
         for (int f = 0; f < STAB_FRAMES; f++) {
             gpu_environment_rotate(&b->env, rot[f]);
             frame fr;
@@ -530,15 +576,41 @@ static void test_stability(bed *b, const image *sky)
             frame_free(&fr);
         }
         const stab_series hs = stab_of(hx, ref, n);
-        printf("  Haar K = %4u %-9s: change %.4f, excess %.4f, error %.4f\n", k, q ? basis_select_name(rules[q]) : "(all)", hs.change,
-               hs.excess, hs.error);
-        if (!q) all = hs;
-        else {
-            CHECK(hs.excess <= 1.5 * STAB_EXCESS_MAX[q - 1], "%s: excess change %.4f past 1.5x the measured %.4f (change detector)",
-                  basis_select_name(rules[q]), hs.excess, STAB_EXCESS_MAX[q - 1]);
+        printf("  Haar K = %4u %-9s: change %.4f, excess %.4f, error %.4f\n", k,
+               q == 0 ? "(all,box)" : q == 1 ? "(all)" : basis_select_name(rules[q]), hs.change, hs.excess, hs.error);
+        if (q == 0) box = hs;
+        else if (q == 1) {
+            all = hs;
+            // The tent shares a sun smaller than a texel between neighbouring texels as it moves, where the box
+            // hops it from one texel to the next: with every term (the cube quadrature alone) the excess must drop,
+            // and the wider kernel must not cost more than 5 % in error (it blurs by about a texel, far below the
+            // cosine lobe D integrates over; measured: it lowers the error, docs/wavelets.md).
+            CHECK(all.excess < box.excess, "tent excess %.4f not below the box's %.4f", all.excess, box.excess);
+            CHECK(all.error <= 1.05 * box.error, "tent error %.4f past 1.05x the box's %.4f", all.error, box.error);
+        } else {
+            if (rules[q] == BASIS_SELECT_LINEAR) lin = hs;
+            CHECK(hs.excess <= 1.5 * STAB_EXCESS_MAX[q - 2], "%s: excess change %.4f past 1.5x the measured %.4f (change detector)",
+                  basis_select_name(rules[q]), hs.excess, STAB_EXCESS_MAX[q - 2]);
             CHECK(all.error < hs.error, "%s: every term must follow the reference closer than K = %u", basis_select_name(rules[q]), K);
         }
     }
+    b->r.lighting.kernel = CUBE_KERNEL_TENT;
+    // Hysteresis h = 0.25 and 1 per rule (off by default: docs/wavelets.md "Stability" measured it mixed). The
+    // linear rule's scores are all 0, so (1 + h) changes nothing: its series must be the plain one exactly (derived).
+    // The others: each rule's excess within 1.5x what was measured on 2026-12-24 at h = 1 (a CHANGE DETECTOR).
+    const double hs_[] = {0.25, 1.0}, excess_h1[4] = {STAB_LINEAR, 0.1443, 0.0295, 0.0309};
+    for (int q = 2; q < 6; q++)
+        for (size_t j = 0; j < sizeof hs_ / sizeof *hs_; j++) {
+            double turnover;
+            const stab_series hs = hysteresis_series(b, rules[q], K, hs_[j], rot, ref, hx, n, &turnover);
+            printf("  Haar K = %4u %-9s h = %.2f: change %.4f, excess %.4f, error %.4f, %.1f terms replaced per step\n", K,
+                   basis_select_name(rules[q]), hs_[j], hs.change, hs.excess, hs.error, turnover);
+            if (rules[q] == BASIS_SELECT_LINEAR)
+                CHECK(hs.excess == lin.excess && hs.error == lin.error && turnover == 0, "linear: the hysteresis changed the series");
+            else if (hs_[j] == 1.0)
+                CHECK(hs.excess <= 1.5 * excess_h1[q - 2], "%s, h = 1: excess change %.4f past 1.5x the measured %.4f (change detector)",
+                      basis_select_name(rules[q]), hs.excess, excess_h1[q - 2]);
+        }
     gpu_environment_rotate(&b->env, id);
     free(ref), free(sh), free(hx);
 }
