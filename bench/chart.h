@@ -11,6 +11,14 @@ struct bench;
       "gather wall time per frame (ms, median)", "relative L1 error against the one-bounce reference")              \
     X(PRT_ERROR_TIME, "prt-error-time", "Environment light on prt-object (sun-less sky): error against time",        \
       "wall time (ms): medians of runs after a warm-up; the legend says what each run includes",                 \
+      "relative RMS error against the path tracer (its noise removed)")                                          \
+    X(HAAR_ERROR_TERMS, "haar-error-terms", "prt-object under the sky with a sun: error against lighting terms",   \
+      "lighting terms (SH: order^2; Haar: K)", "relative RMS error against the path tracer (its noise removed)")  \
+    X(HAAR_ERROR_TIME, "haar-error-time", "prt-object under the sky with a sun: error against frame time",         \
+      "wall time per frame (ms, median after a warm-up); the legend says what the frame does",                   \
+      "relative RMS error against the path tracer (its noise removed)")                                          \
+    X(HAAR_ERROR_BYTES, "haar-error-bytes", "prt-object under the sky with a sun: error against transport size",   \
+      "transport bytes per vertex (SH: order^2 x 4 x channels; Haar: the stored row, every K)",                  \
       "relative RMS error against the path tracer (its noise removed)")
 
 typedef enum bench_chart_id {

@@ -27,6 +27,13 @@ check "the chart is a complete SVG with a line per series" "head -1 '$svg' | gre
 prt_svg=$(ls "$T"/bench-*-prt-error-time.svg 2>/dev/null | head -1)
 check "the PRT error-against-time chart is written" "[ -n '$prt_svg' ]"
 check "no error printed as 0.0000" "! grep -q 'error 0\.0000' '$T/smoke.log'"
+haar_svgs=""
+for c in terms time bytes; do # suite haar_accuracy: SH and Haar on each of its three charts
+    h=$(ls "$T"/bench-*-haar-error-$c.svg 2>/dev/null | head -1)
+    check "the Haar error-against-$c chart is written with an SH and a Haar line" \
+        "[ -n '$h' ] && [ \$(grep -c '<polyline' '$h') -ge 2 ] && grep -q '>SH ' '$h' && grep -q '>Haar ' '$h'"
+    haar_svgs="$haar_svgs $h"
+done
 
 # check.py MODE JSON [SVG...]: prints one line per violation, exits 1 when there is any.
 cat >"$T/check.py" <<'EOF'
@@ -74,7 +81,7 @@ for suite, r in rows:
         if r["build_ms"]["n"] < 2: fail(f"{where}: the build time is not a median of repeated builds")
         if "embree_build_ms" in r and (not isinstance(r["embree_build_ms"], dict) or r["embree_build_ms"]["n"] != r["build_ms"]["n"]):
             fail(f"{where}: Embree's build is not measured as bounce's (a median of as many builds)")
-    if name == "prt.accuracy":
+    if name in ("prt.accuracy", "haar_accuracy.point"):
         if not r.get("time_includes"): fail(f"{where}: no statement of what the time includes")
         if r.get("failed"):
             if r.get("wall_median_ms") is not None or r.get("relative_rms_error") is not None: fail(f"{where}: a failed point with values")
@@ -86,7 +93,7 @@ for suite, r in rows:
                 if not (isinstance(e, (int, float)) and e > 0): fail(f"{where}: a resolved error that is not positive")
             elif e is not None or not r.get("relative_rms_error_upper", 0) > 0:
                 fail(f"{where}: an error below the noise without its upper bound")
-    if mode == "fault" and name in ("prt.cache", "prt.accuracy", "rsm.speedup", "rsm.frame", "rsm.stability", "rsm.gather"):
+    if mode == "fault" and name in ("prt.cache", "prt.accuracy", "haar_accuracy.point", "rsm.speedup", "rsm.frame", "rsm.stability", "rsm.gather"):
         if not r.get("failed"): fail(f"{where}: the injected failure is not reported")
         for k in ("max_error_of_largest", "rms_error", "relative_rms_error", "speedup", "full_error", "lowres_error", "error_ratio",
                   "error", "flicker", "mean_error"):
@@ -148,14 +155,14 @@ for svg in svgs:
 for m in bad: print("  " + m)
 sys.exit(1 if bad else 0)
 EOF
-python3 "$T/check.py" smoke "$f" "$svg" "$prt_svg" >"$T/check.out" 2>&1
+python3 "$T/check.py" smoke "$f" "$svg" "$prt_svg" $haar_svgs >"$T/check.out" 2>&1
 check "the smoke run's JSON and charts say what they measure" "[ $? = 0 ] || { cat '$T/check.out' >&2; false; }"
 
-# Failures injected: the PRT cache's read-back, the PRT accuracy read-backs, every RSM render, and a NaN in every
+# Failures injected: the PRT cache's read-back, the PRT and Haar accuracy read-backs, every RSM render, and a NaN in every
 # statistic. The run must end with exit code 1, every affected row marked failed with null values.
 mkdir -p "$T/fault"
-BOUNCE_BENCH_FAULT=prt.cache,prt.accuracy,rsm.speedup,rsm.frame,rsm.gather,rsm.stability,stats.nan \
-    expect "bench with injected failures exits 1" 1 "$bench" --smoke --size 64x36 --suite rsm,prt --out "$T/fault"
+BOUNCE_BENCH_FAULT=prt.cache,prt.accuracy,haar_accuracy,rsm.speedup,rsm.frame,rsm.gather,rsm.stability,stats.nan \
+    expect "bench with injected failures exits 1" 1 "$bench" --smoke --size 64x36 --suite rsm,prt,haar_accuracy --out "$T/fault"
 ff=$(ls "$T"/fault/bench-*.json 2>/dev/null | head -1)
 check "the failed run still writes its JSON" "[ -n '$ff' ]"
 python3 "$T/check.py" fault "$ff" >"$T/check.out" 2>&1
