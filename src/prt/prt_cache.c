@@ -18,6 +18,7 @@
 #include "core/util.h"
 #include "image/image.h"
 #include "prt/prt.h"
+#include "prt/prt_file.h"
 #include "prt/prt_part.h"
 
 #if !defined(__BYTE_ORDER__) || __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
@@ -51,90 +52,36 @@ _Static_assert(offsetof(file_header, version) == PRT_CACHE_OFFSET_VERSION, "vers
 _Static_assert(offsetof(file_header, data_crc) == PRT_CACHE_OFFSET_DATA_CRC, "data_crc offset");
 _Static_assert(offsetof(file_header, header_crc) == PRT_CACHE_OFFSET_HEADER_CRC, "header_crc offset");
 
-typedef struct file_surface {
-    uint32_t first_index, index_count, first_vertex, vertex_count;
-    int32_t material;
-    char name[64];
-} file_surface;
-_Static_assert(sizeof(file_surface) == 84, "PRT cache surface size");
-
-static uint64_t pad8(uint64_t n) { return (n + 7) & ~7ull; }
-
-static uint64_t mesh_bytes(uint64_t v, uint64_t i, uint64_t s)
-{
-    return pad8(v * 3 * 4) * 2 + pad8(v * 2 * 4) + pad8(v * 4 * 4) + pad8(i * 4) + pad8(s * sizeof(file_surface));
-}
 static uint64_t diffuse_bytes(uint64_t v, int order, uint32_t ch, int enc)
 {
-    return pad8(v * (uint64_t)order * order * ch * (enc == PRT_ENCODING_F16 ? 2 : 4));
+    return prt_pad8(v * (uint64_t)order * order * ch * (enc == PRT_ENCODING_F16 ? 2 : 4));
 }
 static uint64_t glossy_bytes(uint64_t v, int order, uint32_t ch, int enc)
 {
-    return pad8(v * (uint64_t)order * order * order * order * ch * (enc == PRT_ENCODING_F16 ? 2 : 4));
-}
-
-static void say(char *why, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static void say(char *why, size_t cap, const char *fmt, ...)
-{
-    if (!why || !cap) return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(why, cap, fmt, ap);
-    va_end(ap);
+    return prt_pad8(v * (uint64_t)order * order * order * order * ch * (enc == PRT_ENCODING_F16 ? 2 : 4));
 }
 
 // ---- writing ------------------------------------------------------------------------------------------------
-// Sections are produced twice: once into the CRC, once into the file, through the same emitter.
-typedef struct emitter {
-    FILE *f;          // NULL: CRC only
-    uint32_t crc;
-    bool ok;
-    uint16_t halves[4096];
-} emitter;
-
-static void emit(emitter *e, const void *data, size_t n)
-{
-    if (!n) return;
-    e->crc = crc32_bytes(e->crc, data, n);
-    if (e->f && fwrite(data, 1, n, e->f) != n) e->ok = false;
-}
-static void emit_pad(emitter *e, uint64_t written)
-{
-    static const uint8_t zeros[8];
-    emit(e, zeros, (size_t)(pad8(written) - written));
-}
-static void emit_floats(emitter *e, const float *x, size_t n, int enc)
+static void emit_floats(prt_emitter *e, const float *x, size_t n, int enc)
 {
     if (enc == PRT_ENCODING_F16) {
+        uint16_t halves[4096];
         for (size_t i = 0; i < n; i += 4096) {
             size_t k = n - i < 4096 ? n - i : 4096;
-            for (size_t j = 0; j < k; j++) e->halves[j] = image_float_to_half(x[i + j]);
-            emit(e, e->halves, k * 2);
+            for (size_t j = 0; j < k; j++) halves[j] = image_float_to_half(x[i + j]);
+            prt_emit(e, halves, k * 2);
         }
-        emit_pad(e, (uint64_t)n * 2);
+        prt_emit_pad(e, (uint64_t)n * 2);
     } else {
-        emit(e, x, n * 4);
-        emit_pad(e, (uint64_t)n * 4);
+        prt_emit_padded(e, x, (uint64_t)n * 4);
     }
 }
 
-static void emit_data(emitter *e, const prt_data *d)
+static void emit_data(prt_emitter *e, const void *ctx)
 {
-    const prt_mesh *m = &d->mesh;
-    size_t v = m->vertex_count;
-    emit_floats(e, m->positions, v * 3, PRT_ENCODING_F32);
-    emit_floats(e, m->normals, v * 3, PRT_ENCODING_F32);
-    emit_floats(e, m->texcoords, v * 2, PRT_ENCODING_F32);
-    emit_floats(e, m->colors, v * 4, PRT_ENCODING_F32);
-    emit(e, m->indices, (size_t)m->index_count * 4);
-    emit_pad(e, (uint64_t)m->index_count * 4);
-    for (uint32_t i = 0; i < m->surface_count; i++) {
-        const scene_surface *s = &m->surfaces[i];
-        file_surface fs = {s->first_index, s->index_count, s->first_vertex, s->vertex_count, s->material, {0}};
-        snprintf(fs.name, sizeof fs.name, "%s", s->name);
-        emit(e, &fs, sizeof fs);
-    }
-    emit_pad(e, (uint64_t)m->surface_count * sizeof(file_surface));
+    const prt_data *d = ctx;
+    size_t v = d->mesh.vertex_count;
+    prt_emit_mesh(e, &d->mesh);
     emit_floats(e, d->diffuse, v * prt_diffuse_floats(d->settings.order, d->channels), d->settings.encoding);
     if (d->glossy) emit_floats(e, d->glossy, v * prt_glossy_floats(d->settings.order, d->channels), d->settings.encoding);
 }
@@ -156,43 +103,13 @@ bn_result prt_cache_write(const char *path, const prt_data *d, bool overwrite)
     h.seed = st->seed;
     h.vertex_count = m->vertex_count, h.index_count = m->index_count, h.surface_count = m->surface_count;
     h.channels = d->channels;
-    h.mesh_bytes = mesh_bytes(m->vertex_count, m->index_count, m->surface_count);
+    h.mesh_bytes = prt_mesh_section_bytes(m->vertex_count, m->index_count, m->surface_count);
     h.diffuse_bytes = diffuse_bytes(m->vertex_count, st->order, d->channels, st->encoding);
     h.glossy_bytes = d->glossy ? glossy_bytes(m->vertex_count, st->order, d->channels, st->encoding) : 0;
     h.data_bytes = h.mesh_bytes + h.diffuse_bytes + h.glossy_bytes;
     h.bake_s = prt_reproducible() ? 0 : d->bake_s; // informative: SOURCE_DATE_EPOCH leaves it out (docs/scale.md)
     snprintf(h.device, sizeof h.device, "%.95s", d->device);
-    emitter *e = calloc(1, sizeof *e);
-    if (!e) {
-        log_error("%s: out of memory", path);
-        return BN_EFAIL;
-    }
-    e->ok = true;
-    emit_data(e, d);
-    h.data_crc = e->crc;
-    h.header_crc = crc32_bytes(0, &h, sizeof h);
-    out_file o;
-    bn_result r = out_file_begin(&o, path, overwrite);
-    if (r) {
-        free(e);
-        return r;
-    }
-    FILE *f = fopen(o.tmp_path, "wb");
-    if (f) {
-        e->f = f;
-        e->crc = 0;
-        e->ok = fwrite(&h, sizeof h, 1, f) == 1;
-        emit_data(e, d);
-        if (fclose(f) != 0) e->ok = false;
-    }
-    bool ok = f && e->ok;
-    free(e);
-    if (!ok) {
-        log_error("%s: write failed: %s", path, strerror(errno));
-        out_file_abort(&o);
-        return BN_EFAIL;
-    }
-    return out_file_commit(&o);
+    return prt_file_write(path, overwrite, &h, sizeof h, offsetof(file_header, data_crc), offsetof(file_header, header_crc), emit_data, d);
 }
 
 // ---- reading ------------------------------------------------------------------------------------------------
@@ -214,31 +131,31 @@ typedef struct layout {
     const file_header *h;
     const float *pos, *nrm, *uv, *col;
     const uint32_t *idx;
-    const file_surface *surf;
+    const prt_file_surface *surf;
     const uint8_t *diffuse, *glossy;
 } layout;
 
 static prt_cache_status check_bytes(const uint8_t *bytes, size_t size, layout *L, char *why, size_t cap)
 {
     if (size < HEADER_BYTES) {
-        say(why, cap, "%zu bytes: too short for a PRT cache", size);
+        prt_say(why, cap, "%zu bytes: too short for a PRT cache", size);
         return PRT_CACHE_CORRUPT;
     }
     file_header h;
     memcpy(&h, bytes, sizeof h);
     if (memcmp(h.magic, MAGIC, 8)) {
-        if (prt_part_magic(bytes, size)) say(why, cap, "a part of a sharded bake, not a cache: bounce bake --merge joins the parts");
-        else say(why, cap, "not a bounce PRT cache (bad magic)");
+        if (prt_part_magic(bytes, size)) prt_say(why, cap, "a part of a sharded bake, not a cache: bounce bake --merge joins the parts");
+        else prt_say(why, cap, "not a bounce PRT cache (bad magic)");
         return PRT_CACHE_CORRUPT;
     }
     if (h.version != PRT_CACHE_VERSION) {
-        say(why, cap, "cache format version %u, this bounce reads version %u", h.version, PRT_CACHE_VERSION);
+        prt_say(why, cap, "cache format version %u, this bounce reads version %u", h.version, PRT_CACHE_VERSION);
         return PRT_CACHE_CORRUPT;
     }
     uint32_t stored = h.header_crc;
     h.header_crc = 0;
     if (h.header_bytes != HEADER_BYTES || crc32_bytes(0, &h, sizeof h) != stored) {
-        say(why, cap, "header checksum mismatch");
+        prt_say(why, cap, "header checksum mismatch");
         return PRT_CACHE_CORRUPT;
     }
     h.header_crc = stored;
@@ -247,74 +164,74 @@ static prt_cache_status check_bytes(const uint8_t *bytes, size_t size, layout *L
     if (h.order < 1 || h.order > max_order || h.transport < 0 || h.transport >= PRT_TRANSPORT_COUNT || h.bounces < 0 ||
         h.bounces > PRT_MAX_BOUNCES || h.encoding < 0 || h.encoding >= PRT_ENCODING_COUNT || h.rays < 1 || h.rays > PRT_MAX_RAYS ||
         h.channels != (h.bounces > 0 ? 3u : 1u) || !isfinite(h.max_edge_m)) {
-        say(why, cap, "header settings out of range (order %d, transport %d, bounces %d, channels %u)", h.order, h.transport, h.bounces,
+        prt_say(why, cap, "header settings out of range (order %d, transport %d, bounces %d, channels %u)", h.order, h.transport, h.bounces,
             h.channels);
         return PRT_CACHE_CORRUPT;
     }
     if (h.vertex_count < 1 || h.vertex_count > MAX_VERTICES || h.index_count < 3 || h.index_count % 3 ||
         h.index_count / 3 > 4ull * MAX_VERTICES || h.surface_count < 1 || h.surface_count > MAX_SURFACES) {
-        say(why, cap, "header counts out of range (%u vertices, %u indices, %u surfaces)", h.vertex_count, h.index_count, h.surface_count);
+        prt_say(why, cap, "header counts out of range (%u vertices, %u indices, %u surfaces)", h.vertex_count, h.index_count, h.surface_count);
         return PRT_CACHE_CORRUPT;
     }
-    uint64_t mb = mesh_bytes(h.vertex_count, h.index_count, h.surface_count);
+    uint64_t mb = prt_mesh_section_bytes(h.vertex_count, h.index_count, h.surface_count);
     uint64_t db = diffuse_bytes(h.vertex_count, h.order, h.channels, h.encoding);
     uint64_t gb = glossy ? glossy_bytes(h.vertex_count, h.order, h.channels, h.encoding) : 0;
     if (h.mesh_bytes != mb || h.diffuse_bytes != db || h.glossy_bytes != gb || h.data_bytes != mb + db + gb) {
-        say(why, cap, "section sizes do not match the counts");
+        prt_say(why, cap, "section sizes do not match the counts");
         return PRT_CACHE_CORRUPT;
     }
     if ((uint64_t)size != HEADER_BYTES + h.data_bytes) {
-        say(why, cap, "%zu bytes, the header says %llu (%s)", size, (unsigned long long)(HEADER_BYTES + h.data_bytes),
+        prt_say(why, cap, "%zu bytes, the header says %llu (%s)", size, (unsigned long long)(HEADER_BYTES + h.data_bytes),
             (uint64_t)size < HEADER_BYTES + h.data_bytes ? "truncated" : "trailing data");
         return PRT_CACHE_CORRUPT;
     }
     if (crc32_bytes(0, bytes + HEADER_BYTES, (size_t)h.data_bytes) != h.data_crc) {
-        say(why, cap, "data checksum mismatch");
+        prt_say(why, cap, "data checksum mismatch");
         return PRT_CACHE_CORRUPT;
     }
     // Content: the CRC says the bytes are what was written; these say that what was written can be used safely.
     const uint8_t *p = bytes + HEADER_BYTES;
     uint64_t v = h.vertex_count;
     L->h = (const file_header *)bytes;
-    L->pos = (const float *)p, p += pad8(v * 12);
-    L->nrm = (const float *)p, p += pad8(v * 12);
-    L->uv = (const float *)p, p += pad8(v * 8);
-    L->col = (const float *)p, p += pad8(v * 16);
-    L->idx = (const uint32_t *)p, p += pad8((uint64_t)h.index_count * 4);
-    L->surf = (const file_surface *)p, p += pad8((uint64_t)h.surface_count * sizeof(file_surface));
+    L->pos = (const float *)p, p += prt_pad8(v * 12);
+    L->nrm = (const float *)p, p += prt_pad8(v * 12);
+    L->uv = (const float *)p, p += prt_pad8(v * 8);
+    L->col = (const float *)p, p += prt_pad8(v * 16);
+    L->idx = (const uint32_t *)p, p += prt_pad8((uint64_t)h.index_count * 4);
+    L->surf = (const prt_file_surface *)p, p += prt_pad8((uint64_t)h.surface_count * sizeof(prt_file_surface));
     L->diffuse = p, p += db;
     L->glossy = gb ? p : NULL;
     if (!all_finite(L->pos, v * 3) || !all_finite(L->uv, v * 2) || !all_finite(L->col, v * 4)) {
-        say(why, cap, "non-finite vertex data");
+        prt_say(why, cap, "non-finite vertex data");
         return PRT_CACHE_CORRUPT;
     }
     for (uint64_t i = 0; i < v; i++) {
         double l = sqrt((double)L->nrm[3 * i] * L->nrm[3 * i] + (double)L->nrm[3 * i + 1] * L->nrm[3 * i + 1] +
                         (double)L->nrm[3 * i + 2] * L->nrm[3 * i + 2]);
         if (!(fabs(l - 1) < 1e-3)) {
-            say(why, cap, "vertex %llu: normal of length %g", (unsigned long long)i, l);
+            prt_say(why, cap, "vertex %llu: normal of length %g", (unsigned long long)i, l);
             return PRT_CACHE_CORRUPT;
         }
     }
     uint32_t next_index = 0, next_vertex = 0;
     for (uint32_t s = 0; s < h.surface_count; s++) {
-        file_surface fs;
+        prt_file_surface fs;
         memcpy(&fs, &L->surf[s], sizeof fs);
         if (fs.first_index != next_index || fs.index_count % 3 || fs.index_count > h.index_count - fs.first_index ||
             fs.first_vertex != next_vertex || fs.vertex_count > h.vertex_count - fs.first_vertex || fs.material < 0 ||
             memchr(fs.name, 0, sizeof fs.name) == NULL) {
-            say(why, cap, "surface %u: ranges do not tile the mesh", s);
+            prt_say(why, cap, "surface %u: ranges do not tile the mesh", s);
             return PRT_CACHE_CORRUPT;
         }
         for (uint32_t i = fs.first_index; i < fs.first_index + fs.index_count; i++)
             if (L->idx[i] < fs.first_vertex || L->idx[i] >= fs.first_vertex + fs.vertex_count) {
-                say(why, cap, "index %u (%u) outside its surface's vertices", i, L->idx[i]);
+                prt_say(why, cap, "index %u (%u) outside its surface's vertices", i, L->idx[i]);
                 return PRT_CACHE_CORRUPT;
             }
         next_index += fs.index_count, next_vertex += fs.vertex_count;
     }
     if (next_index != h.index_count || next_vertex != h.vertex_count) {
-        say(why, cap, "surfaces do not cover the mesh");
+        prt_say(why, cap, "surfaces do not cover the mesh");
         return PRT_CACHE_CORRUPT;
     }
     size_t nd = (size_t)v * prt_diffuse_floats(h.order, h.channels), ng = gb ? (size_t)v * prt_glossy_floats(h.order, h.channels) : 0;
@@ -322,7 +239,7 @@ static prt_cache_status check_bytes(const uint8_t *bytes, size_t size, layout *L
                       ? all_finite_half((const uint16_t *)L->diffuse, nd) && (!ng || all_finite_half((const uint16_t *)L->glossy, ng))
                       : all_finite((const float *)L->diffuse, nd) && (!ng || all_finite((const float *)L->glossy, ng));
     if (!finite) {
-        say(why, cap, "non-finite transport");
+        prt_say(why, cap, "non-finite transport");
         return PRT_CACHE_CORRUPT;
     }
     return PRT_CACHE_OK;
@@ -359,27 +276,27 @@ static prt_cache_status read_impl(const char *path, const scene *s, const prt_se
     FILE *f = file_open_regular(path, problem, sizeof problem); // never blocks on a named pipe
     if (!f) {
         int e = errno;
-        say(why, cap, "%s", problem);
+        prt_say(why, cap, "%s", problem);
         return e == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
     }
     struct stat st;
     if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode) || (uint64_t)st.st_size > MAX_FILE_BYTES) {
         fclose(f);
-        say(why, cap, "not a regular file of a plausible size");
+        prt_say(why, cap, "not a regular file of a plausible size");
         return PRT_CACHE_CORRUPT;
     }
     size_t size = (size_t)st.st_size;
     uint8_t *bytes = malloc(size ? size : 1);
     if (!bytes) {
         fclose(f);
-        say(why, cap, "out of memory reading %zu bytes", size);
+        prt_say(why, cap, "out of memory reading %zu bytes", size);
         return PRT_CACHE_CORRUPT;
     }
     bool ok = fread(bytes, 1, size, f) == size;
     fclose(f);
     if (!ok) {
         free(bytes);
-        say(why, cap, "read error");
+        prt_say(why, cap, "read error");
         return PRT_CACHE_CORRUPT;
     }
     layout L;
@@ -391,23 +308,23 @@ static prt_cache_status read_impl(const char *path, const scene *s, const prt_se
     const file_header *h = L.h;
     status = PRT_CACHE_STALE;
     if (h->scene_hash != s->content_hash) {
-        say(why, cap, "baked for another scene (content hash %016llx, this scene %016llx)", (unsigned long long)h->scene_hash,
+        prt_say(why, cap, "baked for another scene (content hash %016llx, this scene %016llx)", (unsigned long long)h->scene_hash,
             (unsigned long long)s->content_hash);
     } else if (loose && (h->transport != (int)want->transport || (want->bounces >= 0 && h->bounces != want->bounces))) {
-        say(why, cap, "holds %s transport with %d bounces", prt_transport_name(h->transport), h->bounces);
+        prt_say(why, cap, "holds %s transport with %d bounces", prt_transport_name(h->transport), h->bounces);
     } else if (!loose && (h->transport != (int)want->transport || h->bounces != want->bounces || h->rays != want->rays ||
                           h->seed != want->seed || h->encoding != (int)want->encoding || h->max_vertices != want->max_vertices ||
                           h->max_edge_m != (want->max_edge_m < 0 ? -1.0f : want->max_edge_m))) {
-        say(why, cap, "baked with other settings (%s, %d bounces, %u rays, seed %llu, %s, max edge %g, max vertices %u)",
+        prt_say(why, cap, "baked with other settings (%s, %d bounces, %u rays, seed %llu, %s, max edge %g, max vertices %u)",
             prt_transport_name(h->transport), h->bounces, h->rays, (unsigned long long)h->seed, prt_encoding_name(h->encoding),
             h->max_edge_m, h->max_vertices);
     } else if (h->order < want->order) {
-        say(why, cap, "baked at order %d, order %d asked", h->order, want->order);
+        prt_say(why, cap, "baked at order %d, order %d asked", h->order, want->order);
     } else {
         status = PRT_CACHE_OK;
         for (uint32_t i = 0; i < h->surface_count; i++)
             if ((uint32_t)L.surf[i].material >= s->material_count) {
-                say(why, cap, "surface %u uses material %d, the scene has %u", i, L.surf[i].material, s->material_count);
+                prt_say(why, cap, "surface %u uses material %d, the scene has %u", i, L.surf[i].material, s->material_count);
                 status = PRT_CACHE_CORRUPT;
                 break;
             }
@@ -442,11 +359,11 @@ static prt_cache_status read_impl(const char *path, const scene *s, const prt_se
     if (!m->positions || !m->normals || !m->texcoords || !m->colors || !m->indices || !m->surfaces || !m->albedo_exponent || r) {
         free(bytes);
         prt_data_free(d);
-        say(why, cap, "out of memory");
+        prt_say(why, cap, "out of memory");
         return PRT_CACHE_CORRUPT;
     }
     for (uint32_t i = 0; i < h->surface_count; i++) {
-        file_surface fs;
+        prt_file_surface fs;
         memcpy(&fs, &L.surf[i], sizeof fs);
         scene_surface *sf = &m->surfaces[i];
         snprintf(sf->name, sizeof sf->name, "%s", fs.name);

@@ -19,7 +19,9 @@
 #include "basis/haar.h"
 #include "core/hash.h"
 #include "core/util.h"
+#include "prt/prt_file.h"
 #include "prt/prt_haar.h"
+#include "prt/prt_part.h"
 
 #if !defined(__BYTE_ORDER__) || __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
 #error "the Haar cache reader and writer assume a little-endian host"
@@ -48,88 +50,34 @@ typedef struct file_header {
 _Static_assert(sizeof(file_header) == PRT_HAAR_CACHE_HEADER_BYTES, "Haar cache header size");
 _Static_assert(offsetof(file_header, data_crc) == PRT_HAAR_CACHE_OFFSET_DATA_CRC, "data_crc offset");
 
-typedef struct file_surface {
-    uint32_t first_index, index_count, first_vertex, vertex_count;
-    int32_t material;
-    char name[64];
-} file_surface;
-_Static_assert(sizeof(file_surface) == 84, "surface record size");
-
-static uint64_t pad8(uint64_t n) { return (n + 7) & ~7ull; }
-static uint64_t mesh_bytes(uint64_t v, uint64_t i, uint64_t s)
-{
-    return pad8(v * 12) * 2 + pad8(v * 8) + pad8(v * 16) + pad8(i * 4) + pad8(s * sizeof(file_surface));
-}
 static uint64_t rows_bytes(uint64_t v, uint64_t e, int bits)
 {
-    uint64_t b = pad8((v + 1) * 8) + pad8(e * 4);
-    return b + (bits ? pad8(e * (uint64_t)bits / 8) + pad8(v * 4) : pad8(e * 4));
-}
-
-static void say(char *why, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static void say(char *why, size_t cap, const char *fmt, ...)
-{
-    if (!why || !cap) return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(why, cap, fmt, ap);
-    va_end(ap);
+    uint64_t b = prt_pad8((v + 1) * 8) + prt_pad8(e * 4);
+    return b + (bits ? prt_pad8(e * (uint64_t)bits / 8) + prt_pad8(v * 4) : prt_pad8(e * 4));
 }
 
 // ---- writing: every section goes once into the CRC and once into the file, through the same emitter ------------
-typedef struct emitter {
-    FILE *f;
-    uint32_t crc;
-    bool ok;
-    int8_t bytes[4096];
-} emitter;
-
-static void emit(emitter *e, const void *data, size_t n)
+static void emit_data(prt_emitter *e, const void *ctx)
 {
-    if (!n) return;
-    e->crc = crc32_bytes(e->crc, data, n);
-    if (e->f && fwrite(data, 1, n, e->f) != n) e->ok = false;
-}
-static void emit_padded(emitter *e, const void *data, uint64_t n)
-{
-    static const uint8_t zeros[8];
-    emit(e, data, (size_t)n);
-    emit(e, zeros, (size_t)(pad8(n) - n));
-}
-
-static void emit_data(emitter *e, const prt_haar_data *d)
-{
-    const prt_mesh *m = &d->mesh;
-    uint64_t v = m->vertex_count, n = d->entry_count;
-    emit_padded(e, m->positions, v * 12);
-    emit_padded(e, m->normals, v * 12);
-    emit_padded(e, m->texcoords, v * 8);
-    emit_padded(e, m->colors, v * 16);
-    emit_padded(e, m->indices, (uint64_t)m->index_count * 4);
-    for (uint32_t i = 0; i < m->surface_count; i++) {
-        const scene_surface *s = &m->surfaces[i];
-        file_surface fs = {s->first_index, s->index_count, s->first_vertex, s->vertex_count, s->material, {0}};
-        snprintf(fs.name, sizeof fs.name, "%s", s->name);
-        emit(e, &fs, sizeof fs);
-    }
-    static const uint8_t zeros[8];
-    uint64_t sb = (uint64_t)m->surface_count * sizeof(file_surface);
-    emit(e, zeros, (size_t)(pad8(sb) - sb));
-    emit_padded(e, d->row_start, (v + 1) * 8);
-    emit_padded(e, d->index, n * 4);
+    const prt_haar_data *d = ctx;
+    uint64_t v = d->mesh.vertex_count, n = d->entry_count;
+    prt_emit_mesh(e, &d->mesh);
+    prt_emit_padded(e, d->row_start, (v + 1) * 8);
+    prt_emit_padded(e, d->index, n * 4);
     if (d->settings.bits == 16) {
-        emit_padded(e, d->code, n * 2);
+        prt_emit_padded(e, d->code, n * 2);
     } else if (d->settings.bits == 8) {
-        for (uint64_t i = 0; i < n; i += sizeof e->bytes) {
-            uint64_t k = n - i < sizeof e->bytes ? n - i : sizeof e->bytes;
-            for (uint64_t j = 0; j < k; j++) e->bytes[j] = (int8_t)d->code[i + j];
-            emit(e, e->bytes, (size_t)k);
+        int8_t bytes[4096];
+        for (uint64_t i = 0; i < n; i += sizeof bytes) {
+            uint64_t k = n - i < sizeof bytes ? n - i : sizeof bytes;
+            for (uint64_t j = 0; j < k; j++) bytes[j] = (int8_t)d->code[i + j];
+            prt_emit(e, bytes, (size_t)k);
         }
-        emit(e, zeros, (size_t)(pad8(n) - n));
+        prt_emit_pad(e, n);
     } else {
-        emit_padded(e, d->value, n * 4);
+        prt_emit_padded(e, d->value, n * 4);
     }
-    if (d->settings.bits) emit_padded(e, d->scale, v * 4);
+    if (d->settings.bits) prt_emit_padded(e, d->scale, v * 4);
 }
 
 bn_result prt_haar_cache_write(const char *path, const prt_haar_data *d, bool overwrite)
@@ -146,40 +94,11 @@ bn_result prt_haar_cache_write(const char *path, const prt_haar_data *d, bool ov
     h.max_edge_m = st->max_edge_m < 0 ? -1.0f : st->max_edge_m, h.max_vertices = st->max_vertices;
     h.vertex_count = m->vertex_count, h.index_count = m->index_count, h.surface_count = m->surface_count;
     h.channels = d->channels, h.coeff_count = d->coeff_count, h.entry_count = d->entry_count;
-    h.mesh_bytes = mesh_bytes(m->vertex_count, m->index_count, m->surface_count);
+    h.mesh_bytes = prt_mesh_section_bytes(m->vertex_count, m->index_count, m->surface_count);
     h.rows_bytes = rows_bytes(m->vertex_count, d->entry_count, st->bits);
     h.data_bytes = h.mesh_bytes + h.rows_bytes;
-    h.bake_s = d->bake_s;
-    emitter *e = calloc(1, sizeof *e);
-    if (!e) {
-        log_error("%s: out of memory", path);
-        return BN_EFAIL;
-    }
-    e->ok = true;
-    emit_data(e, d);
-    h.data_crc = e->crc;
-    h.header_crc = crc32_bytes(0, &h, sizeof h);
-    out_file o;
-    bn_result r = out_file_begin(&o, path, overwrite);
-    if (r) {
-        free(e);
-        return r;
-    }
-    FILE *f = fopen(o.tmp_path, "wb");
-    if (f) {
-        e->f = f, e->crc = 0;
-        e->ok = fwrite(&h, sizeof h, 1, f) == 1;
-        emit_data(e, d);
-        if (fclose(f) != 0) e->ok = false;
-    }
-    bool ok = f && e->ok;
-    free(e);
-    if (!ok) {
-        log_error("%s: write failed: %s", path, strerror(errno));
-        out_file_abort(&o);
-        return BN_EFAIL;
-    }
-    return out_file_commit(&o);
+    h.bake_s = prt_reproducible() ? 0 : d->bake_s; // informative: SOURCE_DATE_EPOCH leaves it out (docs/scale.md)
+    return prt_file_write(path, overwrite, &h, sizeof h, offsetof(file_header, data_crc), offsetof(file_header, header_crc), emit_data, d);
 }
 
 // ---- reading ------------------------------------------------------------------------------------------------------
@@ -187,7 +106,7 @@ typedef struct layout {
     file_header h;
     const float *pos, *nrm, *uv, *col, *value, *scale;
     const uint32_t *idx, *index;
-    const file_surface *surf;
+    const prt_file_surface *surf;
     const uint64_t *row_start;
     const uint8_t *codes;
 } layout;
@@ -202,16 +121,16 @@ static bool all_finite(const float *x, uint64_t n)
 static prt_cache_status check_header(const uint8_t *bytes, size_t size, file_header *h, char *why, size_t cap)
 {
     if (size < sizeof *h) {
-        say(why, cap, "%zu bytes: too short for a Haar transport cache", size);
+        prt_say(why, cap, "%zu bytes: too short for a Haar transport cache", size);
         return PRT_CACHE_CORRUPT;
     }
     memcpy(h, bytes, sizeof *h);
     if (memcmp(h->magic, MAGIC, 8)) {
-        say(why, cap, "not a bounce Haar transport cache (bad magic)");
+        prt_say(why, cap, "not a bounce Haar transport cache (bad magic)");
         return PRT_CACHE_CORRUPT;
     }
     if (h->version != PRT_HAAR_CACHE_VERSION) {
-        say(why, cap, "Haar cache format version %u, this bounce reads version %u", h->version, PRT_HAAR_CACHE_VERSION);
+        prt_say(why, cap, "Haar cache format version %u, this bounce reads version %u", h->version, PRT_HAAR_CACHE_VERSION);
         return PRT_CACHE_CORRUPT;
     }
     uint32_t stored = h->header_crc;
@@ -219,35 +138,35 @@ static prt_cache_status check_header(const uint8_t *bytes, size_t size, file_hea
     bool crc_ok = h->header_bytes == sizeof *h && crc32_bytes(0, h, sizeof *h) == stored;
     h->header_crc = stored;
     if (!crc_ok) {
-        say(why, cap, "header checksum mismatch");
+        prt_say(why, cap, "header checksum mismatch");
         return PRT_CACHE_CORRUPT;
     }
     if (h->transport < 0 || h->transport >= PRT_TRANSPORT_COUNT || (h->transport != PRT_UNSHADOWED && h->transport != PRT_SHADOWED) ||
         h->bounces != 0 || !haar_size_valid(h->cube_size) || !(h->energy_drop >= 0 && h->energy_drop < 1) ||
         (h->bits != 0 && h->bits != 8 && h->bits != 16) || h->channels != 1 || h->coeff_count != 6 * h->cube_size * h->cube_size ||
         !isfinite(h->max_edge_m)) {
-        say(why, cap, "header settings out of range (transport %d, R %u, bits %d, channels %u)", h->transport, h->cube_size, h->bits,
+        prt_say(why, cap, "header settings out of range (transport %d, R %u, bits %d, channels %u)", h->transport, h->cube_size, h->bits,
             h->channels);
         return PRT_CACHE_CORRUPT;
     }
     if (h->vertex_count < 1 || h->vertex_count > MAX_VERTICES || h->index_count < 3 || h->index_count % 3 || h->surface_count < 1 ||
         h->surface_count > MAX_SURFACES || h->entry_count > (uint64_t)h->vertex_count * h->coeff_count) {
-        say(why, cap, "header counts out of range (%u vertices, %u indices, %u surfaces, %llu entries)", h->vertex_count, h->index_count,
+        prt_say(why, cap, "header counts out of range (%u vertices, %u indices, %u surfaces, %llu entries)", h->vertex_count, h->index_count,
             h->surface_count, (unsigned long long)h->entry_count);
         return PRT_CACHE_CORRUPT;
     }
-    uint64_t mb = mesh_bytes(h->vertex_count, h->index_count, h->surface_count), rb = rows_bytes(h->vertex_count, h->entry_count, h->bits);
+    uint64_t mb = prt_mesh_section_bytes(h->vertex_count, h->index_count, h->surface_count), rb = rows_bytes(h->vertex_count, h->entry_count, h->bits);
     if (h->mesh_bytes != mb || h->rows_bytes != rb || h->data_bytes != mb + rb) {
-        say(why, cap, "section sizes do not match the counts");
+        prt_say(why, cap, "section sizes do not match the counts");
         return PRT_CACHE_CORRUPT;
     }
     if ((uint64_t)size != sizeof *h + h->data_bytes) {
-        say(why, cap, "%zu bytes, the header says %llu (%s)", size, (unsigned long long)(sizeof *h + h->data_bytes),
+        prt_say(why, cap, "%zu bytes, the header says %llu (%s)", size, (unsigned long long)(sizeof *h + h->data_bytes),
             (uint64_t)size < sizeof *h + h->data_bytes ? "truncated" : "trailing data");
         return PRT_CACHE_CORRUPT;
     }
     if (crc32_bytes(0, bytes + sizeof *h, (size_t)h->data_bytes) != h->data_crc) {
-        say(why, cap, "data checksum mismatch");
+        prt_say(why, cap, "data checksum mismatch");
         return PRT_CACHE_CORRUPT;
     }
     return PRT_CACHE_OK;
@@ -259,69 +178,69 @@ static prt_cache_status check_content(const layout *L, char *why, size_t cap)
     const file_header *h = &L->h;
     uint64_t v = h->vertex_count;
     if (!all_finite(L->pos, v * 3) || !all_finite(L->uv, v * 2) || !all_finite(L->col, v * 4)) {
-        say(why, cap, "non-finite vertex data");
+        prt_say(why, cap, "non-finite vertex data");
         return PRT_CACHE_CORRUPT;
     }
     for (uint64_t i = 0; i < v; i++) {
         const float *n = L->nrm + 3 * i;
         double l = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
         if (!(fabs(l - 1) < 1e-3)) {
-            say(why, cap, "vertex %llu: normal of length %g", (unsigned long long)i, l);
+            prt_say(why, cap, "vertex %llu: normal of length %g", (unsigned long long)i, l);
             return PRT_CACHE_CORRUPT;
         }
     }
     uint32_t next_index = 0, next_vertex = 0;
     for (uint32_t s = 0; s < h->surface_count; s++) {
-        file_surface fs;
+        prt_file_surface fs;
         memcpy(&fs, &L->surf[s], sizeof fs);
         if (fs.first_index != next_index || fs.index_count % 3 || fs.index_count > h->index_count - fs.first_index ||
             fs.first_vertex != next_vertex || fs.vertex_count > h->vertex_count - fs.first_vertex || fs.material < 0 ||
             !memchr(fs.name, 0, sizeof fs.name)) {
-            say(why, cap, "surface %u: ranges do not tile the mesh", s);
+            prt_say(why, cap, "surface %u: ranges do not tile the mesh", s);
             return PRT_CACHE_CORRUPT;
         }
         for (uint32_t i = fs.first_index; i < fs.first_index + fs.index_count; i++)
             if (L->idx[i] < fs.first_vertex || L->idx[i] >= fs.first_vertex + fs.vertex_count) {
-                say(why, cap, "index %u (%u) outside its surface's vertices", i, L->idx[i]);
+                prt_say(why, cap, "index %u (%u) outside its surface's vertices", i, L->idx[i]);
                 return PRT_CACHE_CORRUPT;
             }
         next_index += fs.index_count, next_vertex += fs.vertex_count;
     }
     if (next_index != h->index_count || next_vertex != h->vertex_count) {
-        say(why, cap, "surfaces do not cover the mesh");
+        prt_say(why, cap, "surfaces do not cover the mesh");
         return PRT_CACHE_CORRUPT;
     }
     if (L->row_start[0] != 0 || L->row_start[v] != h->entry_count) {
-        say(why, cap, "row offsets do not cover the %llu entries", (unsigned long long)h->entry_count);
+        prt_say(why, cap, "row offsets do not cover the %llu entries", (unsigned long long)h->entry_count);
         return PRT_CACHE_CORRUPT;
     }
     for (uint64_t i = 0; i < v; i++) {
         uint64_t a = L->row_start[i], b = L->row_start[i + 1];
         if (b < a || b > h->entry_count || b - a > h->coeff_count) {
-            say(why, cap, "vertex %llu: row offsets out of order", (unsigned long long)i);
+            prt_say(why, cap, "vertex %llu: row offsets out of order", (unsigned long long)i);
             return PRT_CACHE_CORRUPT;
         }
         for (uint64_t e = a; e < b; e++)
             if (L->index[e] >= h->coeff_count || (e > a && L->index[e] <= L->index[e - 1])) {
-                say(why, cap, "vertex %llu: coefficient indices not ascending below %u", (unsigned long long)i, h->coeff_count);
+                prt_say(why, cap, "vertex %llu: coefficient indices not ascending below %u", (unsigned long long)i, h->coeff_count);
                 return PRT_CACHE_CORRUPT;
             }
     }
     if (h->bits == 0 && !all_finite(L->value, h->entry_count)) {
-        say(why, cap, "non-finite transport");
+        prt_say(why, cap, "non-finite transport");
         return PRT_CACHE_CORRUPT;
     }
     if (h->bits) {
         int qmax = basis_row_qmax(h->bits);
         for (uint64_t i = 0; i < v; i++)
             if (!isfinite(L->scale[i]) || L->scale[i] < 0) {
-                say(why, cap, "vertex %llu: bad row scale", (unsigned long long)i);
+                prt_say(why, cap, "vertex %llu: bad row scale", (unsigned long long)i);
                 return PRT_CACHE_CORRUPT;
             }
         for (uint64_t e = 0; e < h->entry_count; e++) {
             int c = h->bits == 8 ? ((const int8_t *)L->codes)[e] : ((const int16_t *)L->codes)[e];
             if (c < -qmax || c > qmax) {
-                say(why, cap, "code %d of entry %llu outside +-%d", c, (unsigned long long)e, qmax);
+                prt_say(why, cap, "code %d of entry %llu outside +-%d", c, (unsigned long long)e, qmax);
                 return PRT_CACHE_CORRUPT;
             }
         }
@@ -336,17 +255,17 @@ prt_cache_status prt_haar_cache_validate(const uint8_t *bytes, size_t size, char
     if (st != PRT_CACHE_OK) return st;
     const uint8_t *p = bytes + sizeof L.h;
     uint64_t v = L.h.vertex_count, n = L.h.entry_count;
-    L.pos = (const float *)p, p += pad8(v * 12);
-    L.nrm = (const float *)p, p += pad8(v * 12);
-    L.uv = (const float *)p, p += pad8(v * 8);
-    L.col = (const float *)p, p += pad8(v * 16);
-    L.idx = (const uint32_t *)p, p += pad8((uint64_t)L.h.index_count * 4);
-    L.surf = (const file_surface *)p, p += pad8((uint64_t)L.h.surface_count * sizeof(file_surface));
-    L.row_start = (const uint64_t *)p, p += pad8((v + 1) * 8);
-    L.index = (const uint32_t *)p, p += pad8(n * 4);
+    L.pos = (const float *)p, p += prt_pad8(v * 12);
+    L.nrm = (const float *)p, p += prt_pad8(v * 12);
+    L.uv = (const float *)p, p += prt_pad8(v * 8);
+    L.col = (const float *)p, p += prt_pad8(v * 16);
+    L.idx = (const uint32_t *)p, p += prt_pad8((uint64_t)L.h.index_count * 4);
+    L.surf = (const prt_file_surface *)p, p += prt_pad8((uint64_t)L.h.surface_count * sizeof(prt_file_surface));
+    L.row_start = (const uint64_t *)p, p += prt_pad8((v + 1) * 8);
+    L.index = (const uint32_t *)p, p += prt_pad8(n * 4);
     L.value = L.h.bits ? NULL : (const float *)p;
     L.codes = L.h.bits ? p : NULL;
-    p += L.h.bits ? pad8(n * (uint64_t)L.h.bits / 8) : pad8(n * 4);
+    p += L.h.bits ? prt_pad8(n * (uint64_t)L.h.bits / 8) : prt_pad8(n * 4);
     L.scale = L.h.bits ? (const float *)p : NULL;
     return check_content(&L, why, cap);
 }
@@ -367,22 +286,22 @@ static bool unpack(const uint8_t *bytes, prt_haar_data *d)
     uint64_t v = h.vertex_count, n = h.entry_count;
     prt_mesh *m = &d->mesh;
     m->vertex_count = h.vertex_count, m->index_count = h.index_count, m->surface_count = h.surface_count;
-    m->positions = copy_of(p, v * 12), p += pad8(v * 12);
-    m->normals = copy_of(p, v * 12), p += pad8(v * 12);
-    m->texcoords = copy_of(p, v * 8), p += pad8(v * 8);
-    m->colors = copy_of(p, v * 16), p += pad8(v * 16);
-    m->indices = copy_of(p, (size_t)h.index_count * 4), p += pad8((uint64_t)h.index_count * 4);
-    const file_surface *fsurf = (const file_surface *)p;
-    p += pad8((uint64_t)h.surface_count * sizeof(file_surface));
+    m->positions = copy_of(p, v * 12), p += prt_pad8(v * 12);
+    m->normals = copy_of(p, v * 12), p += prt_pad8(v * 12);
+    m->texcoords = copy_of(p, v * 8), p += prt_pad8(v * 8);
+    m->colors = copy_of(p, v * 16), p += prt_pad8(v * 16);
+    m->indices = copy_of(p, (size_t)h.index_count * 4), p += prt_pad8((uint64_t)h.index_count * 4);
+    const prt_file_surface *fsurf = (const prt_file_surface *)p;
+    p += prt_pad8((uint64_t)h.surface_count * sizeof(prt_file_surface));
     m->surfaces = calloc(h.surface_count, sizeof *m->surfaces);
     m->albedo_exponent = calloc(v * 4, sizeof(float));
-    d->row_start = copy_of(p, (v + 1) * 8), p += pad8((v + 1) * 8);
-    d->index = copy_of(p, n * 4), p += pad8(n * 4);
+    d->row_start = copy_of(p, (v + 1) * 8), p += prt_pad8((v + 1) * 8);
+    d->index = copy_of(p, n * 4), p += prt_pad8(n * 4);
     d->value = malloc(n ? n * 4 : 1);
     if (h.bits) {
         d->code = malloc(n ? n * 2 : 1);
         const uint8_t *codes = p;
-        p += pad8(n * (uint64_t)h.bits / 8);
+        p += prt_pad8(n * (uint64_t)h.bits / 8);
         d->scale = copy_of(p, v * 4);
         if (d->code && d->value && d->scale && d->row_start)
             for (uint32_t i = 0; i < h.vertex_count; i++) {
@@ -399,7 +318,7 @@ static bool unpack(const uint8_t *bytes, prt_haar_data *d)
         !d->row_start || !d->index || !d->value || (h.bits && (!d->code || !d->scale)))
         return false;
     for (uint32_t i = 0; i < h.surface_count; i++) {
-        file_surface fs;
+        prt_file_surface fs;
         memcpy(&fs, &fsurf[i], sizeof fs);
         scene_surface *sf = &m->surfaces[i];
         snprintf(sf->name, sizeof sf->name, "%s", fs.name);
@@ -424,7 +343,7 @@ prt_cache_status prt_haar_cache_read(const char *path, const scene *s, const prt
     FILE *f = file_open_regular(path, problem, sizeof problem); // never blocks on a named pipe
     if (!f) {
         int e = errno;
-        say(why, cap, "%s", problem);
+        prt_say(why, cap, "%s", problem);
         return e == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
     }
     struct stat st;
@@ -437,7 +356,7 @@ prt_cache_status prt_haar_cache_read(const char *path, const scene *s, const prt
     fclose(f);
     if (!ok) {
         free(bytes);
-        say(why, cap, "not a readable regular file of a plausible size");
+        prt_say(why, cap, "not a readable regular file of a plausible size");
         return PRT_CACHE_CORRUPT;
     }
     prt_cache_status status = prt_haar_cache_validate(bytes, size, why, cap);
@@ -447,32 +366,32 @@ prt_cache_status prt_haar_cache_read(const char *path, const scene *s, const prt
         float want_edge = want->max_edge_m < 0 ? -1.0f : want->max_edge_m;
         status = PRT_CACHE_STALE;
         if (h.scene_hash != s->content_hash)
-            say(why, cap, "baked for another scene (content hash %016llx, this scene %016llx)", (unsigned long long)h.scene_hash,
+            prt_say(why, cap, "baked for another scene (content hash %016llx, this scene %016llx)", (unsigned long long)h.scene_hash,
                 (unsigned long long)s->content_hash);
         else if (h.transport != (int)want->transport || h.bounces != want->bounces || h.cube_size != want->cube_size ||
                  h.energy_drop != want->energy_drop || h.bits != want->bits || h.max_edge_m != want_edge ||
                  h.max_vertices != want->max_vertices)
-            say(why, cap, "baked with other settings (%s, %d bounces, R %u, threshold %g, %d bits, max edge %g, max vertices %u)",
+            prt_say(why, cap, "baked with other settings (%s, %d bounces, R %u, threshold %g, %d bits, max edge %g, max vertices %u)",
                 prt_transport_name(h.transport), h.bounces, h.cube_size, h.energy_drop, h.bits, h.max_edge_m, h.max_vertices);
         else
             status = PRT_CACHE_OK;
     }
     if (status == PRT_CACHE_OK) {
-        const file_surface *fsurf = (const file_surface *)(bytes + sizeof h + pad8((uint64_t)h.vertex_count * 12) * 2 +
-                                                           pad8((uint64_t)h.vertex_count * 8) + pad8((uint64_t)h.vertex_count * 16) +
-                                                           pad8((uint64_t)h.index_count * 4));
+        const prt_file_surface *fsurf = (const prt_file_surface *)(bytes + sizeof h + prt_pad8((uint64_t)h.vertex_count * 12) * 2 +
+                                                           prt_pad8((uint64_t)h.vertex_count * 8) + prt_pad8((uint64_t)h.vertex_count * 16) +
+                                                           prt_pad8((uint64_t)h.index_count * 4));
         for (uint32_t i = 0; i < h.surface_count && status == PRT_CACHE_OK; i++) {
             int32_t mat;
-            memcpy(&mat, (const uint8_t *)&fsurf[i] + offsetof(file_surface, material), sizeof mat);
+            memcpy(&mat, (const uint8_t *)&fsurf[i] + offsetof(prt_file_surface, material), sizeof mat);
             if ((uint32_t)mat >= s->material_count) {
-                say(why, cap, "surface %u uses material %d, the scene has %u", i, mat, s->material_count);
+                prt_say(why, cap, "surface %u uses material %d, the scene has %u", i, mat, s->material_count);
                 status = PRT_CACHE_CORRUPT;
             }
         }
     }
     if (status == PRT_CACHE_OK && (!unpack(bytes, out) || prt_mesh_derive(s, &out->mesh) != BN_OK)) {
         prt_haar_data_free(out);
-        say(why, cap, "out of memory");
+        prt_say(why, cap, "out of memory");
         status = PRT_CACHE_CORRUPT;
     }
     free(bytes);

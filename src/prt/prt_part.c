@@ -1,5 +1,6 @@
 // Part files of sharded bakes and their merge (prt_part.h, docs/scale.md).
 #include "prt/prt_part.h"
+#include "prt/prt_file.h"
 
 #include <errno.h>
 #include <math.h>
@@ -38,40 +39,11 @@ typedef struct part_header {
 } part_header;
 _Static_assert(sizeof(part_header) == PRT_PART_HEADER_BYTES, "part header size");
 
-typedef struct part_surface {
-    uint32_t first_index, index_count, first_vertex, vertex_count;
-    int32_t material;
-    char name[64];
-} part_surface;
-_Static_assert(sizeof(part_surface) == 84, "part surface size");
-
-static uint64_t pad8(uint64_t n) { return (n + 7) & ~7ull; }
-static uint64_t mesh_bytes(uint64_t v, uint64_t i, uint64_t s)
-{
-    return pad8(v * 12) * 2 + pad8(v * 8) + pad8(v * 16) + pad8(i * 4) + pad8(s * sizeof(part_surface));
-}
-
-static void say(char *why, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static void say(char *why, size_t cap, const char *fmt, ...)
-{
-    if (!why || !cap) return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(why, cap, fmt, ap);
-    va_end(ap);
-}
 
 void prt_shard_range(uint32_t vertex_count, uint32_t index, uint32_t count, uint32_t *first, uint32_t *end)
 {
     *first = (uint32_t)((uint64_t)vertex_count * index / count);
     *end = (uint32_t)((uint64_t)vertex_count * (index + 1) / count);
-}
-
-static part_surface surface_record(const scene_surface *s)
-{
-    part_surface fs = {s->first_index, s->index_count, s->first_vertex, s->vertex_count, s->material, {0}};
-    snprintf(fs.name, sizeof fs.name, "%s", s->name);
-    return fs;
 }
 
 uint64_t prt_mesh_hash(const prt_mesh *m)
@@ -84,7 +56,7 @@ uint64_t prt_mesh_hash(const prt_mesh *m)
     h = hash64(h, m->colors, v * 16);
     h = hash64(h, m->indices, (size_t)m->index_count * 4);
     for (uint32_t i = 0; i < m->surface_count; i++) {
-        part_surface fs = surface_record(&m->surfaces[i]);
+        prt_file_surface fs = prt_file_surface_of(&m->surfaces[i]);
         h = hash64(h, &fs, sizeof fs);
     }
     return h;
@@ -97,48 +69,19 @@ bool prt_reproducible(void)
 }
 
 // ---- writing ------------------------------------------------------------------------------------------------
-// Sections go twice through one emitter: into the CRC, then into the file.
-typedef struct emitter {
-    FILE *f;
-    uint32_t crc;
-    bool ok;
-} emitter;
+typedef struct part_source {
+    const prt_data *d;
+    const part_header *h;
+} part_source;
 
-static void emit(emitter *e, const void *data, size_t n)
+static void emit_part(prt_emitter *e, const void *ctx)
 {
-    static const uint8_t zeros[8];
-    if (!n) return;
-    e->crc = crc32_bytes(e->crc, data, n);
-    if (e->f && fwrite(data, 1, n, e->f) != n) e->ok = false;
-    size_t pad = (size_t)(pad8(n) - n);
-    if (pad) {
-        e->crc = crc32_bytes(e->crc, zeros, pad);
-        if (e->f && fwrite(zeros, 1, pad, e->f) != pad) e->ok = false;
-    }
-}
-
-static void emit_part(emitter *e, const prt_data *d, const part_header *h)
-{
-    const prt_mesh *m = &d->mesh;
-    size_t v = m->vertex_count;
-    if (h->mesh_bytes) {
-        emit(e, m->positions, v * 12);
-        emit(e, m->normals, v * 12);
-        emit(e, m->texcoords, v * 8);
-        emit(e, m->colors, v * 16);
-        emit(e, m->indices, (size_t)m->index_count * 4);
-        part_surface *fs = calloc(m->surface_count, sizeof *fs);
-        if (!fs) {
-            e->ok = false;
-            return;
-        }
-        for (uint32_t i = 0; i < m->surface_count; i++) fs[i] = surface_record(&m->surfaces[i]);
-        emit(e, fs, (size_t)m->surface_count * sizeof *fs);
-        free(fs);
-    }
+    const prt_data *d = ((const part_source *)ctx)->d;
+    const part_header *h = ((const part_source *)ctx)->h;
+    if (h->mesh_bytes) prt_emit_mesh(e, &d->mesh);
     size_t nd = prt_diffuse_floats(d->settings.order, d->channels), ng = prt_glossy_floats(d->settings.order, d->channels);
-    emit(e, d->diffuse + (size_t)h->first * nd, (size_t)h->diffuse_bytes);
-    if (h->glossy_bytes) emit(e, d->glossy + (size_t)h->first * ng, (size_t)h->glossy_bytes);
+    prt_emit_padded(e, d->diffuse + (size_t)h->first * nd, h->diffuse_bytes);
+    if (h->glossy_bytes) prt_emit_padded(e, d->glossy + (size_t)h->first * ng, h->glossy_bytes);
 }
 
 bn_result prt_part_write(const char *path, const prt_data *d, uint32_t index, uint32_t count, uint32_t first, uint32_t end, int pass,
@@ -155,31 +98,16 @@ bn_result prt_part_write(const char *path, const prt_data *d, uint32_t index, ui
     h.rays = st->rays, h.max_vertices = st->max_vertices, h.max_edge_m = st->max_edge_m < 0 ? -1.0f : st->max_edge_m;
     h.seed = st->seed, h.settings_key = prt_settings_key(st), h.scene_hash = d->scene_hash, h.mesh_hash = prt_mesh_hash(m);
     h.vertex_count = m->vertex_count, h.index_count = m->index_count, h.surface_count = m->surface_count, h.channels = d->channels;
-    h.mesh_bytes = index == 0 ? mesh_bytes(m->vertex_count, m->index_count, m->surface_count) : 0;
+    h.mesh_bytes = index == 0 ? prt_mesh_section_bytes(m->vertex_count, m->index_count, m->surface_count) : 0;
     h.diffuse_bytes = (uint64_t)(end - first) * prt_diffuse_floats(st->order, d->channels) * 4;
     h.glossy_bytes = d->glossy && pass == st->bounces ? (uint64_t)(end - first) * prt_glossy_floats(st->order, d->channels) * 4 : 0;
-    h.data_bytes = h.mesh_bytes + pad8(h.diffuse_bytes) + pad8(h.glossy_bytes);
+    h.data_bytes = h.mesh_bytes + prt_pad8(h.diffuse_bytes) + prt_pad8(h.glossy_bytes);
     h.bake_s = prt_reproducible() ? 0 : d->bake_s;
     snprintf(h.device, sizeof h.device, "%.95s", d->device);
-    emitter e = {.ok = true};
-    emit_part(&e, d, &h);
-    h.data_crc = e.crc;
-    h.header_crc = crc32_bytes(0, &h, sizeof h);
-    out_file o;
-    bn_result r = out_file_begin(&o, path, overwrite);
-    if (r) return r;
-    FILE *f = fopen(o.tmp_path, "wb");
-    if (f) {
-        e = (emitter){.f = f, .ok = e.ok && fwrite(&h, sizeof h, 1, f) == 1};
-        emit_part(&e, d, &h);
-        if (fclose(f) != 0) e.ok = false;
-    }
-    if (!f || !e.ok) {
-        log_error("%s: write failed: %s", path, f ? strerror(errno) : "cannot create the file");
-        out_file_abort(&o);
-        return BN_EFAIL;
-    }
-    return out_file_commit(&o);
+    // The header is passed as a copy: the CRCs go into it while the data still reads its ranges.
+    part_header out = h;
+    return prt_file_write(path, overwrite, &out, sizeof out, offsetof(part_header, data_crc), offsetof(part_header, header_crc), emit_part,
+                          &(part_source){d, &h});
 }
 
 // ---- reading ------------------------------------------------------------------------------------------------
@@ -190,15 +118,15 @@ static uint8_t *read_bytes(const char *path, size_t *size, prt_cache_status *st,
     FILE *f = file_open_regular(path, problem, sizeof problem);
     if (!f) {
         *st = errno == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
-        say(why, cap, "%s", problem);
+        prt_say(why, cap, "%s", problem);
         return NULL;
     }
     struct stat s;
     uint8_t *bytes = NULL;
     *st = PRT_CACHE_CORRUPT;
-    if (fstat(fileno(f), &s) != 0 || (uint64_t)s.st_size > MAX_FILE_BYTES) say(why, cap, "not a file of a plausible size");
-    else if (!(bytes = malloc(s.st_size ? (size_t)s.st_size : 1))) say(why, cap, "out of memory");
-    else if (fread(bytes, 1, (size_t)s.st_size, f) != (size_t)s.st_size) say(why, cap, "read error");
+    if (fstat(fileno(f), &s) != 0 || (uint64_t)s.st_size > MAX_FILE_BYTES) prt_say(why, cap, "not a file of a plausible size");
+    else if (!(bytes = malloc(s.st_size ? (size_t)s.st_size : 1))) prt_say(why, cap, "out of memory");
+    else if (fread(bytes, 1, (size_t)s.st_size, f) != (size_t)s.st_size) prt_say(why, cap, "read error");
     else *st = PRT_CACHE_OK, *size = (size_t)s.st_size;
     fclose(f);
     if (*st != PRT_CACHE_OK) free(bytes);
@@ -211,7 +139,7 @@ static bool check_header(const part_header *h, size_t size, const uint8_t *data,
     part_header c = *h;
     c.header_crc = 0;
     if (h->header_bytes != PRT_PART_HEADER_BYTES || crc32_bytes(0, &c, sizeof c) != h->header_crc) {
-        say(why, cap, "header checksum mismatch");
+        prt_say(why, cap, "header checksum mismatch");
         return false;
     }
     prt_settings s = {.order = h->order, .transport = (prt_transport)h->transport, .bounces = h->bounces, .rays = h->rays,
@@ -221,29 +149,29 @@ static bool check_header(const part_header *h, size_t size, const uint8_t *data,
     if (h->order < 1 || h->order > max_order || h->transport < 0 || h->transport >= PRT_TRANSPORT_COUNT || h->bounces < 0 ||
         h->bounces > PRT_MAX_BOUNCES || h->encoding < 0 || h->encoding >= PRT_ENCODING_COUNT || h->rays < 1 || h->rays > PRT_MAX_RAYS ||
         h->channels != prt_channels(&s) || h->pass < 0 || h->pass > h->bounces || prt_settings_key(&s) != h->settings_key) {
-        say(why, cap, "header settings out of range or not matching their key");
+        prt_say(why, cap, "header settings out of range or not matching their key");
         return false;
     }
     if (h->vertex_count < 1 || h->vertex_count > MAX_VERTICES || h->index_count < 3 || h->index_count % 3 || h->surface_count < 1 ||
         h->surface_count > MAX_SURFACES || h->count < 1 || h->count > MAX_PARTS || h->index >= h->count) {
-        say(why, cap, "header counts out of range (%u vertices, part %u of %u)", h->vertex_count, h->index, h->count);
+        prt_say(why, cap, "header counts out of range (%u vertices, part %u of %u)", h->vertex_count, h->index, h->count);
         return false;
     }
     prt_shard_range(h->vertex_count, h->index, h->count, &first, &end);
     uint64_t nv = end - first, db = nv * prt_diffuse_floats(h->order, h->channels) * 4;
     uint64_t gb = h->transport == PRT_GLOSSY && h->pass == h->bounces ? nv * prt_glossy_floats(h->order, h->channels) * 4 : 0;
-    uint64_t mb = h->index == 0 ? mesh_bytes(h->vertex_count, h->index_count, h->surface_count) : 0;
+    uint64_t mb = h->index == 0 ? prt_mesh_section_bytes(h->vertex_count, h->index_count, h->surface_count) : 0;
     if (h->first != first || h->end != end || h->mesh_bytes != mb || h->diffuse_bytes != db || h->glossy_bytes != gb ||
-        h->data_bytes != mb + pad8(db) + pad8(gb)) {
-        say(why, cap, "vertex range or section sizes do not match the counts");
+        h->data_bytes != mb + prt_pad8(db) + prt_pad8(gb)) {
+        prt_say(why, cap, "vertex range or section sizes do not match the counts");
         return false;
     }
     if ((uint64_t)size != PRT_PART_HEADER_BYTES + h->data_bytes) {
-        say(why, cap, "%zu bytes, the header says %llu", size, (unsigned long long)(PRT_PART_HEADER_BYTES + h->data_bytes));
+        prt_say(why, cap, "%zu bytes, the header says %llu", size, (unsigned long long)(PRT_PART_HEADER_BYTES + h->data_bytes));
         return false;
     }
     if (crc32_bytes(0, data, (size_t)h->data_bytes) != h->data_crc) {
-        say(why, cap, "data checksum mismatch");
+        prt_say(why, cap, "data checksum mismatch");
         return false;
     }
     return true;
@@ -253,7 +181,7 @@ static void *copy_of(const uint8_t **p, size_t n)
 {
     void *q = malloc(n ? n : 1);
     if (q) memcpy(q, *p, n);
-    *p += pad8(n);
+    *p += prt_pad8(n);
     return q;
 }
 
@@ -266,11 +194,11 @@ static bool read_mesh(const part_header *h, const uint8_t **p, prt_mesh *m, char
     m->texcoords = copy_of(p, v * 8);
     m->colors = copy_of(p, v * 16);
     m->indices = copy_of(p, (size_t)h->index_count * 4);
-    part_surface *fs = copy_of(p, (size_t)h->surface_count * sizeof *fs);
+    prt_file_surface *fs = copy_of(p, (size_t)h->surface_count * sizeof *fs);
     m->surfaces = calloc(h->surface_count, sizeof *m->surfaces);
     if (!m->positions || !m->normals || !m->texcoords || !m->colors || !m->indices || !fs || !m->surfaces) {
         free(fs);
-        say(why, cap, "out of memory");
+        prt_say(why, cap, "out of memory");
         return false;
     }
     uint32_t next_index = 0, next_vertex = 0;
@@ -290,11 +218,11 @@ static bool read_mesh(const part_header *h, const uint8_t **p, prt_mesh *m, char
     }
     free(fs);
     if (!ok || next_index != h->index_count || next_vertex != h->vertex_count) {
-        say(why, cap, "the mesh's surfaces do not tile it");
+        prt_say(why, cap, "the mesh's surfaces do not tile it");
         return false;
     }
     if (prt_mesh_hash(m) != h->mesh_hash) {
-        say(why, cap, "the mesh does not match its hash");
+        prt_say(why, cap, "the mesh does not match its hash");
         return false;
     }
     return true;
@@ -310,13 +238,13 @@ prt_cache_status prt_part_read(const char *path, prt_part *out, char *why, size_
     part_header h;
     if (size < sizeof h || memcmp(bytes, MAGIC, 8)) {
         free(bytes);
-        say(why, cap, "not a bounce bake part (bad magic)");
+        prt_say(why, cap, "not a bounce bake part (bad magic)");
         return PRT_CACHE_CORRUPT;
     }
     memcpy(&h, bytes, sizeof h);
     if (h.version != PRT_PART_VERSION) {
         free(bytes);
-        say(why, cap, "part format version %u, this bounce reads version %u", h.version, PRT_PART_VERSION);
+        prt_say(why, cap, "part format version %u, this bounce reads version %u", h.version, PRT_PART_VERSION);
         return PRT_CACHE_CORRUPT;
     }
     if (!check_header(&h, size, bytes + sizeof h, why, cap)) {
@@ -337,7 +265,7 @@ prt_cache_status prt_part_read(const char *path, prt_part *out, char *why, size_
     if (ok) {
         d->diffuse = copy_of(&p, (size_t)h.diffuse_bytes);
         if (h.glossy_bytes) d->glossy = copy_of(&p, (size_t)h.glossy_bytes);
-        if (!d->diffuse || (h.glossy_bytes && !d->glossy)) ok = false, say(why, cap, "out of memory");
+        if (!d->diffuse || (h.glossy_bytes && !d->glossy)) ok = false, prt_say(why, cap, "out of memory");
     }
     free(bytes);
     if (!ok) {
