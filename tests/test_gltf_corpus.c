@@ -285,11 +285,14 @@ static void run_models(void)
     printf("sample models:\n");
     // Every variant of every model (glTF, glTF-Embedded, glTF-Binary) but Draco loads safely.
     file_list files = {0};
-    list_files(test_shared("gltf"), &files);
+    const char *root = test_shared("gltf");
+    size_t root_len = root ? strlen(root) : 0; // the part after it is the model's path (the checkout's own path
+                                               // may hold "gltf/", e.g. a worktree named wt-gltf)
+    list_files(root, &files);
     qsort(files.paths, (size_t)files.count, sizeof *files.paths, cmp_str);
     CHECK(files.count >= 30, "%d sample files", files.count);
     for (int i = 0; i < files.count; i++) {
-        const char *rel = strstr(files.paths[i], "gltf/") + 5;
+        const char *rel = files.paths[i] + root_len + 1;
         char relp[4096];
         snprintf(relp, sizeof relp, "gltf/%s", rel);
         if (strstr(rel, "Draco") || strstr(rel, "MetalRoughSpheres")) { // Draco: refused below; the big one: timed below
@@ -396,7 +399,8 @@ static void run_models(void)
     // Suzanne: one primitive of 11,808 vertices (3,936 triangles), its base colour texture decoded.
     if (load("gltf/Suzanne/glTF/Suzanne.gltf", &s, NULL)) {
         CHECK(s.vertex_count == 11808 && s.index_count == 3 * 3936, "Suzanne: %u vertices, %u triangles", s.vertex_count, s.index_count / 3);
-        CHECK(s.texture_count == 1 && s.materials[0].base_color_texture == 0);
+        CHECK(s.texture_count == 2 && s.materials[0].base_color_texture == 0 && s.materials[0].metallic_roughness_texture == 1,
+              "Suzanne: base colour and metallic-roughness textures decoded");
         scene_free(&s);
     }
     // Box With Spaces: percent-encoded URIs of the buffer and the images.

@@ -43,18 +43,15 @@ static void *grow(void *p, uint32_t *cap, uint64_t need, size_t elem)
 scene_material scene_material_diffuse(const char *name, float r, float g, float b)
 {
     scene_material m;
-    memset(&m, 0, sizeof m);
-    scene_set_name(m.name, sizeof m.name, name);
+    scene_material_defaults(&m, name);
     m.base_color[0] = r, m.base_color[1] = g, m.base_color[2] = b, m.base_color[3] = 1;
-    m.base_color_texture = m.emissive_texture = -1;
     m.metallic = 0, m.roughness = 1;
-    m.alpha_mode = SCENE_ALPHA_OPAQUE, m.alpha_cutoff = 0.5f;
     return m;
 }
 
 int scene_builder_add_material(scene_builder *b, const scene_material *m)
 {
-    BN_CHECK(m->base_color_texture < (int)b->s.texture_count && m->emissive_texture < (int)b->s.texture_count);
+    for (int k = 0; k < SCENE_TEX_COUNT; k++) BN_CHECK(scene_material_texture(m, (scene_texture_slot)k) < (int)b->s.texture_count);
     b->s.materials = grow(b->s.materials, &b->material_cap, (uint64_t)b->s.material_count + 1, sizeof *m);
     b->s.materials[b->s.material_count] = *m;
     return (int)b->s.material_count++;

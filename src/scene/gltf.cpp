@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <deque>
 #include <new>
 #include <string>
 #include <vector>
@@ -222,6 +223,8 @@ struct Impl {
     std::vector<gltf_node> nodes;
     std::vector<gltf_scene> scenes;
     std::vector<gltf_material> materials;
+    std::vector<std::vector<const char *>> material_extensions; // names point into extension_names
+    std::deque<std::string> extension_names;
     std::vector<gltf_texture> textures;
     std::vector<gltf_sampler> samplers;
     std::vector<gltf_image> images;
@@ -249,13 +252,121 @@ template <size_t N> int copy_array(const std::vector<double> &v, double (&out)[N
     return v.size() > (size_t)INT_MAX ? INT_MAX : (int)v.size();
 }
 
-gltf_texture_ref texture_ref(const tinygltf::TextureInfo &t)
+// KHR_texture_transform's object (glTF extension spec): offset [2], rotation, scale [2], texCoord; anything of
+// another type or length marks the reference malformed.
+void texture_transform(const tinygltf::ExtensionMap &ext, gltf_texture_ref *r)
 {
-    gltf_texture_ref r;
-    r.index = t.index;
-    r.texcoord = t.texCoord;
-    r.has_transform = t.extensions.count("KHR_texture_transform") != 0;
+    r->offset[0] = r->offset[1] = 0, r->rotation = 0, r->scale[0] = r->scale[1] = 1, r->texcoord_override = -1;
+    auto it = ext.find("KHR_texture_transform");
+    if (it == ext.end()) return;
+    r->has_transform = true;
+    const tinygltf::Value &e = it->second;
+    if (!e.IsObject()) {
+        r->bad_transform = true;
+        return;
+    }
+    const char *pairs[2] = {"offset", "scale"};
+    double *dst[2] = {r->offset, r->scale};
+    for (int k = 0; k < 2; k++) {
+        if (!e.Has(pairs[k])) continue;
+        const tinygltf::Value &a = e.Get(pairs[k]);
+        if (!a.IsArray() || a.ArrayLen() != 2 || !a.Get(0).IsNumber() || !a.Get(1).IsNumber()) {
+            r->bad_transform = true;
+            continue;
+        }
+        dst[k][0] = a.Get(0).GetNumberAsDouble(), dst[k][1] = a.Get(1).GetNumberAsDouble();
+    }
+    if (e.Has("rotation")) {
+        if (e.Get("rotation").IsNumber()) r->rotation = e.Get("rotation").GetNumberAsDouble();
+        else r->bad_transform = true;
+    }
+    if (e.Has("texCoord")) {
+        if (e.Get("texCoord").IsInt()) r->texcoord_override = e.Get("texCoord").GetNumberAsInt();
+        else r->bad_transform = true;
+    }
+}
+
+gltf_texture_ref texture_ref(int index, int texcoord, double factor, const tinygltf::ExtensionMap &ext)
+{
+    gltf_texture_ref r{};
+    r.index = index;
+    r.texcoord = texcoord;
+    r.factor = factor;
+    texture_transform(ext, &r);
     return r;
+}
+
+gltf_texture_ref texture_ref(const tinygltf::TextureInfo &t) { return texture_ref(t.index, t.texCoord, 1.0, t.extensions); }
+
+// A textureInfo held in an extension's JSON (tinygltf parses only the core ones): index, texCoord, extensions.
+// *bad when it is not an object or its members have the wrong type.
+gltf_texture_ref texture_ref_value(const tinygltf::Value &v, bool *bad)
+{
+    tinygltf::ExtensionMap ext;
+    int index = -1, texcoord = 0;
+    if (!v.IsObject()) {
+        *bad = true;
+        return texture_ref(-1, 0, 1.0, ext);
+    }
+    if (v.Has("index")) {
+        if (v.Get("index").IsInt()) index = v.Get("index").GetNumberAsInt();
+        else *bad = true;
+    }
+    if (v.Has("texCoord")) {
+        if (v.Get("texCoord").IsInt()) texcoord = v.Get("texCoord").GetNumberAsInt();
+        else *bad = true;
+    }
+    if (v.Has("extensions") && v.Get("extensions").IsObject()) {
+        const tinygltf::Value &e = v.Get("extensions");
+        for (const std::string &k : e.Keys()) ext[k] = e.Get(k);
+    }
+    return texture_ref(index, texcoord, 1.0, ext);
+}
+
+// KHR_materials_anisotropy: anisotropyStrength, anisotropyRotation, anisotropyTexture.
+void anisotropy(const tinygltf::ExtensionMap &ext, gltf_material *c)
+{
+    c->anisotropy_texture = texture_ref(-1, 0, 1.0, tinygltf::ExtensionMap());
+    auto it = ext.find("KHR_materials_anisotropy");
+    if (it == ext.end()) return;
+    c->has_anisotropy = true;
+    const tinygltf::Value &e = it->second;
+    if (!e.IsObject()) {
+        c->bad_anisotropy = true;
+        return;
+    }
+    const char *names[2] = {"anisotropyStrength", "anisotropyRotation"};
+    double *dst[2] = {&c->anisotropy_strength, &c->anisotropy_rotation};
+    for (int k = 0; k < 2; k++)
+        if (e.Has(names[k])) {
+            if (e.Get(names[k]).IsNumber()) *dst[k] = e.Get(names[k]).GetNumberAsDouble();
+            else c->bad_anisotropy = true;
+        }
+    if (e.Has("anisotropyTexture")) c->anisotropy_texture = texture_ref_value(e.Get("anisotropyTexture"), &c->bad_anisotropy);
+}
+
+// The names of the extensions on a material and on its texture references (each once), copied into `store`
+// (a deque: its elements never move) so that the C side can point at them.
+void material_extension_names(const tinygltf::Material &mt, std::deque<std::string> *store, std::vector<const char *> *out)
+{
+    auto add = [store, out](const std::string &name) {
+        for (const char *n : *out)
+            if (name == n) return;
+        store->push_back(name);
+        out->push_back(store->back().c_str());
+    };
+    const tinygltf::ExtensionMap *maps[] = {&mt.extensions, &mt.pbrMetallicRoughness.baseColorTexture.extensions,
+                                            &mt.pbrMetallicRoughness.metallicRoughnessTexture.extensions,
+                                            &mt.normalTexture.extensions, &mt.occlusionTexture.extensions,
+                                            &mt.emissiveTexture.extensions};
+    for (const tinygltf::ExtensionMap *m : maps)
+        for (const auto &kv : *m) add(kv.first);
+    auto an = mt.extensions.find("KHR_materials_anisotropy");
+    if (an != mt.extensions.end() && an->second.IsObject() && an->second.Has("anisotropyTexture")) {
+        const tinygltf::Value &t = an->second.Get("anisotropyTexture");
+        if (t.IsObject() && t.Has("extensions") && t.Get("extensions").IsObject())
+            for (const std::string &k : t.Get("extensions").Keys()) add(k);
+    }
 }
 
 // Buffers, views, accessors and meshes (primitives point into attributes and target_accessors).
@@ -357,8 +468,10 @@ void expose_materials(Impl *m)
         c.emissive_len = copy_array(mt.emissiveFactor, c.emissive);
         c.emissive_texture = texture_ref(mt.emissiveTexture);
         c.metallic_roughness_texture = texture_ref(mt.pbrMetallicRoughness.metallicRoughnessTexture);
-        c.normal_texture = {mt.normalTexture.index, mt.normalTexture.texCoord, false};
-        c.occlusion_texture = {mt.occlusionTexture.index, mt.occlusionTexture.texCoord, false};
+        c.normal_texture = texture_ref(mt.normalTexture.index, mt.normalTexture.texCoord, mt.normalTexture.scale, mt.normalTexture.extensions);
+        c.occlusion_texture = texture_ref(mt.occlusionTexture.index, mt.occlusionTexture.texCoord, mt.occlusionTexture.strength,
+                                          mt.occlusionTexture.extensions);
+        anisotropy(mt.extensions, &c);
         c.emissive_strength = 1.0;
         auto es = mt.extensions.find("KHR_materials_emissive_strength");
         if (es != mt.extensions.end()) {
@@ -372,6 +485,12 @@ void expose_materials(Impl *m)
         c.alpha_mode = mt.alphaMode.c_str();
         c.alpha_cutoff = mt.alphaCutoff;
         m->materials.push_back(c);
+        m->material_extensions.emplace_back();
+        material_extension_names(mt, &m->extension_names, &m->material_extensions.back());
+    }
+    for (size_t i = 0; i < m->materials.size(); i++) { // the name lists are final now
+        m->materials[i].extensions = m->material_extensions[i].data();
+        m->materials[i].extension_count = (int)m->material_extensions[i].size();
     }
 }
 

@@ -117,7 +117,12 @@ typedef struct gltf_scene {
 typedef struct gltf_texture_ref {
     int index;                  // -1 = none
     int texcoord;
-    bool has_transform;         // KHR_texture_transform on this texture reference
+    double factor;              // normalTexture.scale, occlusionTexture.strength (1 for the others)
+    // KHR_texture_transform on this reference; bad_transform: present but malformed (not an object, a member of
+    // the wrong type or length). Defaults: offset 0, rotation 0, scale 1, texcoord_override -1 (none).
+    bool has_transform, bad_transform;
+    double offset[2], rotation, scale[2];
+    int texcoord_override;
 } gltf_texture_ref;
 
 typedef struct gltf_material {
@@ -129,12 +134,21 @@ typedef struct gltf_material {
     int emissive_len;           // valid: 3
     double emissive[3];
     gltf_texture_ref emissive_texture;
-    gltf_texture_ref metallic_roughness_texture, normal_texture, occlusion_texture; // checked, not used
+    gltf_texture_ref metallic_roughness_texture, normal_texture, occlusion_texture;
     double emissive_strength;   // KHR_materials_emissive_strength (1 when absent, NaN when malformed)
     bool unlit;                 // KHR_materials_unlit present
+    // KHR_materials_anisotropy (has_anisotropy: present; bad_anisotropy: malformed): strength (default 0),
+    // rotation (radians, default 0), texture.
+    bool has_anisotropy, bad_anisotropy;
+    double anisotropy_strength, anisotropy_rotation;
+    gltf_texture_ref anisotropy_texture;
     bool double_sided;
     const char *alpha_mode;     // "OPAQUE", "MASK", "BLEND" (anything else is invalid)
     double alpha_cutoff;
+    // Names of the extensions on the material and on its texture references (each once, in the order met;
+    // KHR_texture_transform included), for reporting what is used and ignored.
+    const char *const *extensions;
+    int extension_count;
 } gltf_material;
 
 typedef struct gltf_texture {

@@ -227,6 +227,14 @@ static bn_result check_texture_ref(loader *L, const char *what, int m, const glt
     CHECK_OR_FAIL(t->index == -1 || valid_index(t->index, L->d->texture_count), "material %d: %s texture %d does not exist", m, what,
                   t->index);
     CHECK_OR_FAIL(t->texcoord >= 0, "material %d: %s texCoord %d is negative", m, what, t->texcoord);
+    CHECK_OR_FAIL(!t->bad_transform, "material %d: %s texture: malformed KHR_texture_transform (offset and scale are 2 numbers, "
+                  "rotation a number, texCoord an integer)", m, what);
+    CHECK_OR_FAIL(isfinite(t->offset[0]) && isfinite(t->offset[1]) && isfinite(t->rotation) && isfinite(t->scale[0]) &&
+                      isfinite(t->scale[1]),
+                  "material %d: %s texture: KHR_texture_transform has a non-finite value", m, what);
+    CHECK_OR_FAIL(t->texcoord_override >= -1, "material %d: %s texture: KHR_texture_transform texCoord %d is negative", m, what,
+                  t->texcoord_override);
+    CHECK_OR_FAIL(isfinite(t->factor), "material %d: %s texture: scale/strength is not finite", m, what);
     return BN_OK;
 }
 
@@ -290,9 +298,7 @@ static bn_result check_asset(loader *L)
     for (int i = 0; i < d->extensions_required_count; i++)
         CHECK_OR_FAIL(gltf_is_supported_extension(d->extensions_required[i]),
                       "requires the unsupported glTF extension %s (supported: " GLTF_SUPPORTED_EXTENSIONS ")", d->extensions_required[i]);
-    for (int i = 0; i < d->extensions_used_count; i++)
-        if (!gltf_is_supported_extension(d->extensions_used[i]))
-            gltf_note(L, "ignoring the optional extension %s", d->extensions_used[i]);
+    // Unsupported optional extensions are named after the materials are read (gltf_material.c), once.
     return BN_OK;
 }
 
@@ -380,6 +386,13 @@ static bn_result check_materials(loader *L)
         if ((r = check_texture_ref(L, "metallicRoughness", i, &m->metallic_roughness_texture))) return r;
         if ((r = check_texture_ref(L, "normal", i, &m->normal_texture))) return r;
         if ((r = check_texture_ref(L, "occlusion", i, &m->occlusion_texture))) return r;
+        CHECK_OR_FAIL(m->occlusion_texture.factor >= 0 && m->occlusion_texture.factor <= 1,
+                      "material %d: occlusionTexture.strength %g is not in [0, 1]", i, m->occlusion_texture.factor);
+        CHECK_OR_FAIL(!m->bad_anisotropy, "material %d: malformed KHR_materials_anisotropy (anisotropyStrength and anisotropyRotation "
+                      "are numbers, anisotropyTexture a textureInfo)", i);
+        CHECK_OR_FAIL(isfinite(m->anisotropy_strength) && m->anisotropy_strength >= 0 && isfinite(m->anisotropy_rotation),
+                      "material %d: KHR_materials_anisotropy: strength %g must be >= 0 and rotation finite", i, m->anisotropy_strength);
+        if ((r = check_texture_ref(L, "anisotropy", i, &m->anisotropy_texture))) return r;
     }
     return BN_OK;
 }

@@ -10,6 +10,7 @@
 #include "core/vmath.h"
 #include "scene/gltf_internal.h"
 #include "scene/scene_internal.h"
+#include "scene/tangent.h"
 
 // ---------------------------------------------------------------------------------------------------------------
 // 4. Flattening
@@ -100,6 +101,11 @@ static bool reserve(loader *L, void **p, uint64_t *cap, uint64_t need, size_t el
     return true;
 }
 
+// The per-vertex arrays of a loaded scene (a loaded scene always has texcoords1 and tangents) and their floats.
+#define VERTEX_ARRAYS 6
+static const size_t vertex_floats[VERTEX_ARRAYS] = {3, 3, 2, 4, 2, 4};
+#define VERTEX_BYTES (4 * (3 + 3 + 2 + 4 + 2 + 4))
+
 static bool reserve_vertices(loader *L, uint64_t need)
 {
     if (need <= L->vertex_cap) return true;
@@ -107,10 +113,9 @@ static bool reserve_vertices(loader *L, uint64_t need)
     uint64_t c = L->vertex_cap ? L->vertex_cap : need;
     while (c < need) c *= 2;
     if (c > UINT32_MAX) c = UINT32_MAX;
-    float **arrays[4] = {&s->positions, &s->normals, &s->texcoords, &s->colors};
-    const size_t per[4] = {3, 3, 2, 4};
-    for (int k = 0; k < 4; k++) {
-        float *q = realloc(*arrays[k], (size_t)c * per[k] * sizeof(float));
+    float **arrays[VERTEX_ARRAYS] = {&s->positions, &s->normals, &s->texcoords, &s->colors, &s->texcoords1, &s->tangents};
+    for (int k = 0; k < VERTEX_ARRAYS; k++) {
+        float *q = realloc(*arrays[k], (size_t)c * vertex_floats[k] * sizeof(float));
         if (!q) {
             gltf_fail(L, BN_EFAIL, "out of memory for %llu vertices", (unsigned long long)need);
             return false;
@@ -206,7 +211,7 @@ static void primitive_name(loader *L, char *out, size_t cap, int node, int mesh,
 // One primitive being emitted: its attributes (type-checked), its vertex range in the scene and its world matrix.
 typedef struct prim_out {
     const char *where;
-    const gltf_accessor *pos, *nrm, *uv, *col;
+    const gltf_accessor *pos, *nrm, *uv, *col, *uv1, *tan;
     const dmat *world;
     double det;
     uint32_t base;      // first scene vertex
@@ -239,6 +244,11 @@ static bn_result primitive_attributes(loader *L, const gltf_primitive *p, prim_o
                   where);
     CHECK_OR_FAIL(!uv || (uv->type == GLTF_VEC2 && is_float_or_normalized_unsigned(uv)),
                   "%s: TEXCOORD_0 must be VEC2 of floats or normalized unsigned bytes/shorts", where);
+    const gltf_accessor *uv1 = o->uv1 = find_attribute(d, p, "TEXCOORD_1"), *tan = o->tan = find_attribute(d, p, "TANGENT");
+    CHECK_OR_FAIL(!uv1 || (uv1->type == GLTF_VEC2 && is_float_or_normalized_unsigned(uv1)),
+                  "%s: TEXCOORD_1 must be VEC2 of floats or normalized unsigned bytes/shorts", where);
+    CHECK_OR_FAIL(!tan || (tan->type == GLTF_VEC4 && tan->component == GLTF_FLOAT && !tan->normalized), "%s: TANGENT must be float VEC4",
+                  where);
     CHECK_OR_FAIL(!col || ((col->type == GLTF_VEC3 || col->type == GLTF_VEC4) && is_float_or_normalized_unsigned(col)),
                   "%s: COLOR_0 must be VEC3/VEC4 of floats or normalized unsigned bytes/shorts", where);
     o->n = pos->count;
@@ -317,18 +327,22 @@ static bn_result emit_normals(loader *L, const prim_out *o)
     return BN_OK;
 }
 
-// TEXCOORD_0 (0 when absent) and COLOR_0 (clamped to [0, 1], the spec's range; white when absent).
+// TEXCOORD_0 and _1 (0 when absent) and COLOR_0 (clamped to [0, 1], the spec's range; white when absent).
 static bn_result emit_texcoords_colors(loader *L, const prim_out *o)
 {
     scene *s = L->s;
     const uint64_t n = o->n;
     const uint32_t base = o->base;
-    if (o->uv) {
-        gltf_read_accessor(L->d, o->uv, o->tmp);
-        if (!finite_all(o->tmp, 2 * n)) return gltf_fail(L, BN_EINPUT, "%s: TEXCOORD_0 has a non-finite value", o->where);
-        for (uint64_t v = 0; v < 2 * n; v++) s->texcoords[2 * (size_t)base + v] = (float)o->tmp[v];
-    } else {
-        memset(s->texcoords + 2 * (size_t)base, 0, (size_t)n * 2 * sizeof(float));
+    const gltf_accessor *sets[2] = {o->uv, o->uv1};
+    float *dst[2] = {s->texcoords, s->texcoords1};
+    for (int k = 0; k < 2; k++) {
+        if (sets[k]) {
+            gltf_read_accessor(L->d, sets[k], o->tmp);
+            if (!finite_all(o->tmp, 2 * n)) return gltf_fail(L, BN_EINPUT, "%s: TEXCOORD_%d has a non-finite value", o->where, k);
+            for (uint64_t v = 0; v < 2 * n; v++) dst[k][2 * (size_t)base + v] = (float)o->tmp[v];
+        } else {
+            memset(dst[k] + 2 * (size_t)base, 0, (size_t)n * 2 * sizeof(float));
+        }
     }
     if (o->col) {
         int nc = gltf_type_components(o->col->type);
@@ -347,6 +361,105 @@ static bn_result emit_texcoords_colors(loader *L, const prim_out *o)
     return BN_OK;
 }
 
+// Tangents from the file's TANGENT: xyz by the world matrix (tangents are surface directions, like edges),
+// orthogonalised against the world normal and normalised; w's sign flipped under a mirroring matrix (the
+// bitangent w cross(N, T) must follow the mirrored surface, and cross(MN, MT) = det(M) M cross(N, T) for
+// orthogonal M). Vertices whose TANGENT is degenerate get the vertex's generated one.
+static bn_result file_tangents(loader *L, const prim_out *o, uint64_t *degenerate)
+{
+    scene *s = L->s;
+    const double *m = o->world->m;
+    gltf_read_accessor(L->d, o->tan, o->tmp);
+    if (!finite_all(o->tmp, 4 * o->n)) return gltf_fail(L, BN_EINPUT, "%s: TANGENT has a non-finite value", o->where);
+    *degenerate = 0;
+    for (uint64_t v = 0; v < o->n; v++) {
+        const double *x = o->tmp + 4 * v;
+        const float *nf = s->normals + 3 * (size_t)(o->base + v);
+        double y[3];
+        for (int k = 0; k < 3; k++) y[k] = m[k] * x[0] + m[4 + k] * x[1] + m[8 + k] * x[2];
+        double d = y[0] * nf[0] + y[1] * nf[1] + y[2] * nf[2];
+        for (int k = 0; k < 3; k++) y[k] -= d * nf[k];
+        double len = sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
+        float *t = s->tangents + 4 * (size_t)(o->base + v);
+        if (!(len > 1e-12) || !isfinite(len)) {
+            t[3] = 0; // marks it for the generated one
+            (*degenerate)++;
+            continue;
+        }
+        for (int k = 0; k < 3; k++) t[k] = (float)(y[k] / len);
+        t[3] = ((x[3] < 0) != (o->det < 0)) ? -1.0f : 1.0f;
+    }
+    return BN_OK;
+}
+
+// The texture coordinates the material's normal map is sampled with (they define its tangent frame).
+static const float *normal_map_texcoords(loader *L, const gltf_primitive *p)
+{
+    const scene *s = L->s;
+    if (p->material >= 0 && s->materials[p->material].normal_texture >= 0 && s->materials[p->material].uv[SCENE_TEX_NORMAL].texcoord == 1)
+        return s->texcoords1;
+    return s->texcoords;
+}
+
+// Duplicates the vertices scene_tangent_split asked for (every attribute) after the primitive's own.
+static bn_result append_split_vertices(loader *L, prim_out *o, const uint32_t *dup, uint32_t extra)
+{
+    scene *s = L->s;
+    if ((uint64_t)o->base + o->n + extra > UINT32_MAX || L->out_bytes + (uint64_t)extra * VERTEX_BYTES > L->max_bytes)
+        return gltf_fail(L, BN_EINPUT, "%s: the scene exceeds the size limit (splitting %u mirrored-UV vertices)", o->where, extra);
+    L->out_bytes += (uint64_t)extra * VERTEX_BYTES;
+    if (!reserve_vertices(L, o->base + o->n + extra)) return BN_EFAIL;
+    float *arrays[VERTEX_ARRAYS] = {s->positions, s->normals, s->texcoords, s->colors, s->texcoords1, s->tangents};
+    for (uint32_t k = 0; k < extra; k++)
+        for (int a = 0; a < VERTEX_ARRAYS; a++)
+            memcpy(arrays[a] + vertex_floats[a] * (o->base + o->n + k), arrays[a] + vertex_floats[a] * dup[k], vertex_floats[a] * sizeof(float));
+    o->n += extra;
+    return BN_OK;
+}
+
+// TANGENT from the file, else generated (scene/tangent.h: MikkTSpace-style; where the material has a normal map
+// or anisotropy, vertices on mirrored-UV seams are split first, so this may add vertices to the primitive).
+static bn_result emit_tangents(loader *L, const gltf_primitive *p, prim_out *o)
+{
+    scene *s = L->s;
+    uint32_t *idx = s->indices + s->index_count;
+    uint64_t degenerate = 0;
+    bn_result r;
+    if (o->tan) {
+        if ((r = file_tangents(L, o, &degenerate))) return r;
+        if (!degenerate) return BN_OK;
+        gltf_note(L, "%s: %llu degenerate tangents replaced by generated ones", o->where, (unsigned long long)degenerate);
+    }
+    const float *uv = normal_map_texcoords(L, p);
+    uint32_t extra = 0, *dup = NULL;
+    // Only a normal map or anisotropy reads the handedness: other primitives keep their vertices as stored (the
+    // mesh a file describes is what PRT bakes per vertex), and their seam vertices take the handedness of the
+    // summed bitangent.
+    const scene_material *mat = p->material >= 0 ? &s->materials[p->material] : NULL;
+    bool frame_used = mat && (mat->normal_texture >= 0 || mat->anisotropy_strength > 0 || mat->anisotropy_texture >= 0);
+    if (!o->tan && frame_used) {
+        extra = scene_tangent_split(uv, idx, o->tri_count, o->base, (uint32_t)o->n, &dup);
+        if (extra == UINT32_MAX) return gltf_fail(L, BN_EFAIL, "%s: out of memory splitting tangent frames", o->where);
+        r = extra ? append_split_vertices(L, o, dup, extra) : BN_OK;
+        free(dup);
+        if (r) return r;
+        if (extra) gltf_note(L, "%s: %u vertices split where mirrored UVs meet (tangent handedness)", o->where, extra);
+        uv = normal_map_texcoords(L, p); // the arrays may have moved
+        idx = s->indices + s->index_count;
+    }
+    float *gen = o->tan ? malloc((size_t)o->n * 4 * sizeof *gen) : s->tangents + 4 * (size_t)o->base;
+    if (!gen || !scene_tangents_generate(s->positions, s->normals, uv, idx, o->tri_count, o->base, (uint32_t)o->n, gen)) {
+        if (o->tan) free(gen);
+        return gltf_fail(L, BN_EFAIL, "%s: out of memory generating tangents", o->where);
+    }
+    if (o->tan) {
+        for (uint64_t v = 0; v < o->n; v++)
+            if (s->tangents[4 * (size_t)(o->base + v) + 3] == 0) memcpy(s->tangents + 4 * (size_t)(o->base + v), gen + 4 * v, 4 * sizeof *gen);
+        free(gen);
+    }
+    return BN_OK;
+}
+
 // The surface of an emitted primitive; a primitive without a material gets glTF's default material (appended
 // once: every property at its default, baseColor 1, metallic 1, roughness 1).
 static void append_surface(loader *L, const gltf_primitive *p, const prim_out *o)
@@ -361,13 +474,7 @@ static void append_surface(loader *L, const gltf_primitive *p, const prim_out *o
         f->material = p->material;
     } else {
         if (L->default_material < 0) {
-            scene_material *dm = &s->materials[s->material_count];
-            memset(dm, 0, sizeof *dm);
-            scene_set_name(dm->name, sizeof dm->name, "default");
-            for (int k = 0; k < 4; k++) dm->base_color[k] = 1;
-            dm->metallic = dm->roughness = 1;
-            dm->base_color_texture = dm->emissive_texture = -1;
-            dm->alpha_mode = SCENE_ALPHA_OPAQUE, dm->alpha_cutoff = 0.5f;
+            scene_material_defaults(&s->materials[s->material_count], "default");
             L->default_material = (int)s->material_count++;
         }
         f->material = L->default_material;
@@ -398,7 +505,7 @@ static bn_result emit_primitive(loader *L, int node, const dmat *world, int mesh
         return BN_OK;
     }
     // Limits: 32-bit global vertex and index counts, and max_bytes for everything the scene holds.
-    uint64_t n = o.n, bytes = n * (12 + 12 + 8 + 16) + o.tri_count * 4;
+    uint64_t n = o.n, bytes = n * VERTEX_BYTES + o.tri_count * 4;
     if ((uint64_t)s->vertex_count + n > UINT32_MAX || (uint64_t)s->index_count + o.tri_count > UINT32_MAX ||
         L->out_bytes + bytes > L->max_bytes) {
         free(tri);
@@ -421,6 +528,7 @@ static bn_result emit_primitive(loader *L, int node, const dmat *world, int mesh
     free(tri);
     if (!r) r = emit_normals(L, &o);
     if (!r) r = emit_texcoords_colors(L, &o);
+    if (!r) r = emit_tangents(L, p, &o);
     free(o.tmp);
     if (!r) append_surface(L, p, &o);
     return r;
@@ -557,7 +665,7 @@ bn_result gltf_flatten(loader *L, const int *parent)
         }
         for (int c = 0; c < n->child_count; c++) stack[top++].node = n->children[c];
     }
-    if (nv && nv <= UINT32_MAX && ni <= UINT32_MAX && nv * 48 + ni * 4 <= L->max_bytes) {
+    if (nv && nv <= UINT32_MAX && ni <= UINT32_MAX && nv * VERTEX_BYTES + ni * 4 <= L->max_bytes) {
         if (!reserve_vertices(L, nv) || !reserve(L, (void **)&L->s->indices, &L->index_cap, ni, 4, "indices")) {
             free(all_roots), free(stack);
             return BN_EFAIL;

@@ -45,7 +45,9 @@ void gltf_note(loader *L, const char *fmt, ...) __attribute__((format(printf, 2,
     } while (0)
 
 // The extensions the loader implements (a file that requires any other is refused, naming it).
-#define GLTF_SUPPORTED_EXTENSIONS "KHR_lights_punctual, KHR_materials_emissive_strength, KHR_materials_unlit"
+#define GLTF_SUPPORTED_EXTENSIONS                                                                                \
+    "KHR_lights_punctual, KHR_materials_emissive_strength, KHR_materials_unlit, KHR_materials_anisotropy, "    \
+    "KHR_texture_transform"
 extern const char *const gltf_supported_extensions[]; // NULL-terminated
 bool gltf_is_supported_extension(const char *e);
 
@@ -53,6 +55,8 @@ bool gltf_is_supported_extension(const char *e);
 bn_result gltf_check_document(loader *L, int *parent);
 // gltf_material.c: scene materials (and the textures they use) from the document's materials.
 bn_result gltf_convert_materials(loader *L);
+// gltf_material.c: one warning line naming every used extension that bounce ignores (after a successful load).
+void gltf_report_ignored_extensions(loader *L);
 // gltf_flatten.c: the default scene (or every root node) into L->s.
 bn_result gltf_flatten(loader *L, const int *parent);
 

@@ -25,7 +25,7 @@
 #define DEFAULT_MAX_BYTES (2ull << 30)
 
 const char *const gltf_supported_extensions[] = {"KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_materials_unlit",
-                                                 NULL};
+                                                 "KHR_materials_anisotropy", "KHR_texture_transform", NULL};
 
 bool gltf_is_supported_extension(const char *e)
 {
@@ -190,6 +190,7 @@ bn_result scene_load(const char *path, const scene_load_opts *opts, scene *out)
     if (!r) r = gltf_convert_materials(&L);
     if (!r) r = gltf_flatten(&L, parent);
     if (!r && out->index_count == 0) r = gltf_fail(&L, BN_EINPUT, "nothing to draw: the scene has no triangles");
+    if (!r) gltf_report_ignored_extensions(&L);
     free(parent);
     free(L.index_stats);
     free(L.texture_map);

@@ -18,6 +18,8 @@ void scene_free(scene *s)
     free(s->positions);
     free(s->normals);
     free(s->texcoords);
+    free(s->texcoords1);
+    free(s->tangents);
     free(s->colors);
     free(s->indices);
     free(s->surfaces);
@@ -66,6 +68,9 @@ static uint64_t content_hash(const scene *s)
     h = hash_f(h, s->normals, 3 * (size_t)s->vertex_count);
     h = hash_f(h, s->texcoords, 2 * (size_t)s->vertex_count);
     h = hash_f(h, s->colors, 4 * (size_t)s->vertex_count);
+    h = hash_i(h, s->texcoords1 != NULL), h = hash_i(h, s->tangents != NULL);
+    if (s->texcoords1) h = hash_f(h, s->texcoords1, 2 * (size_t)s->vertex_count);
+    if (s->tangents) h = hash_f(h, s->tangents, 4 * (size_t)s->vertex_count);
     h = hash_i(h, s->index_count);
     h = hash_words(h, s->indices, (size_t)s->index_count * sizeof *s->indices);
     h = hash_i(h, s->surface_count);
@@ -82,6 +87,13 @@ static uint64_t content_hash(const scene *s)
         h = hash_f(h, m->emissive, 3), h = hash_i(h, m->emissive_texture);
         h = hash_i(h, m->double_sided), h = hash_i(h, m->unlit), h = hash_i(h, m->alpha_mode);
         h = hash_f(h, &m->alpha_cutoff, 1);
+        h = hash_i(h, m->metallic_roughness_texture), h = hash_i(h, m->normal_texture), h = hash_f(h, &m->normal_scale, 1);
+        h = hash_i(h, m->occlusion_texture), h = hash_f(h, &m->occlusion_strength, 1);
+        h = hash_f(h, &m->anisotropy_strength, 1), h = hash_f(h, &m->anisotropy_rotation, 1), h = hash_i(h, m->anisotropy_texture);
+        for (int k = 0; k < SCENE_TEX_COUNT; k++) {
+            const scene_uv_transform *u = &m->uv[k];
+            h = hash_i(h, u->texcoord), h = hash_f(h, u->offset, 2), h = hash_f(h, &u->rotation, 1), h = hash_f(h, u->scale, 2);
+        }
     }
     h = hash_i(h, s->texture_count);
     for (uint32_t i = 0; i < s->texture_count; i++) {
@@ -175,6 +187,46 @@ static bool finite_n(const float *v, size_t n)
         }                                                          \
     } while (0)
 
+// Tangents: unit (1e-5, as normals), orthogonal to the vertex normal (|dot| < 1e-3: the loader orthogonalises in
+// double and rounds to float, so the residual is ~1e-7; 1e-3 leaves room for files' own TANGENT after the
+// world transform has been applied to both), w exactly +-1.
+static bool tangents_ok(const scene *s, char *why, size_t why_cap)
+{
+    for (uint32_t v = 0; v < s->vertex_count; v++) {
+        const float *t = s->tangents + 4 * (size_t)v, *n = s->normals + 3 * (size_t)v;
+        double l = sqrt((double)t[0] * t[0] + (double)t[1] * t[1] + (double)t[2] * t[2]);
+        double d = (double)t[0] * n[0] + (double)t[1] * n[1] + (double)t[2] * n[2];
+        INVARIANT(fabs(l - 1) < 1e-5, "vertex %u: tangent of length %g", v, l);
+        INVARIANT(fabs(d) < 1e-3, "vertex %u: tangent not orthogonal to the normal (dot %g)", v, d);
+        INVARIANT(t[3] == 1.0f || t[3] == -1.0f, "vertex %u: tangent handedness %g (must be +-1)", v, t[3]);
+    }
+    return true;
+}
+
+// The fields of the full metallic-roughness material: texture indices, their UV sets and transforms, factors.
+static bool material_extra_ok(const scene *s, const scene_material *m, uint32_t i, char *why, size_t why_cap)
+{
+    for (int k = 0; k < SCENE_TEX_COUNT; k++) {
+        int t = scene_material_texture(m, (scene_texture_slot)k);
+        const scene_uv_transform *u = &m->uv[k];
+        INVARIANT(t >= -1 && t < (int)s->texture_count, "material %u: %s texture %d", i, scene_texture_slot_name(k), t);
+        INVARIANT(u->texcoord == 0 || u->texcoord == 1, "material %u: %s texture uses TEXCOORD_%d", i, scene_texture_slot_name(k),
+                  u->texcoord);
+        INVARIANT(t < 0 || u->texcoord == 0 || s->texcoords1, "material %u: %s texture uses TEXCOORD_1, which no vertex has", i,
+                  scene_texture_slot_name(k));
+        INVARIANT(finite_n(u->offset, 2) && isfinite(u->rotation) && finite_n(u->scale, 2), "material %u: %s texture transform", i,
+                  scene_texture_slot_name(k));
+    }
+    INVARIANT(isfinite(m->normal_scale), "material %u: normal scale", i);
+    INVARIANT(m->occlusion_strength >= 0 && m->occlusion_strength <= 1, "material %u: occlusion strength %g", i, m->occlusion_strength);
+    INVARIANT(m->anisotropy_strength >= 0 && m->anisotropy_strength <= 1 && isfinite(m->anisotropy_rotation),
+              "material %u: anisotropy", i);
+    INVARIANT(isfinite(m->emissive_strength) && m->emissive_strength >= 0, "material %u: emissive strength", i);
+    INVARIANT(m->normal_texture < 0 || s->tangents, "material %u: normal texture without tangents", i);
+    INVARIANT((m->anisotropy_texture < 0 && m->anisotropy_strength == 0) || s->tangents, "material %u: anisotropy without tangents", i);
+    return true;
+}
+
 bool scene_check(const scene *s, char *why, size_t why_cap)
 {
     INVARIANT(s->index_count > 0 && s->index_count % 3 == 0 && s->vertex_count > 0, "%u indices, %u vertices", s->index_count,
@@ -199,6 +251,8 @@ bool scene_check(const scene *s, char *why, size_t why_cap)
     INVARIANT(next == s->index_count, "surfaces do not cover the index array");
     INVARIANT(finite_n(s->positions, 3 * (size_t)s->vertex_count), "non-finite position");
     INVARIANT(finite_n(s->texcoords, 2 * (size_t)s->vertex_count), "non-finite texcoord");
+    INVARIANT(!s->texcoords1 || finite_n(s->texcoords1, 2 * (size_t)s->vertex_count), "non-finite texcoord (set 1)");
+    if (s->tangents && !tangents_ok(s, why, why_cap)) return false;
     for (uint32_t v = 0; v < s->vertex_count; v++) {
         const float *n = s->normals + 3 * (size_t)v;
         double l = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
@@ -217,6 +271,7 @@ bool scene_check(const scene *s, char *why, size_t why_cap)
         INVARIANT(m->emissive_texture >= -1 && m->emissive_texture < (int)s->texture_count, "material %u: emissive texture", i);
         INVARIANT(isfinite(m->alpha_cutoff) && m->alpha_cutoff >= 0 && m->alpha_mode >= SCENE_ALPHA_OPAQUE && m->alpha_mode <= SCENE_ALPHA_BLEND,
                   "material %u: alpha", i);
+        if (!material_extra_ok(s, m, i, why, why_cap)) return false;
     }
     for (uint32_t i = 0; i < s->texture_count; i++) {
         const scene_texture *t = &s->textures[i];
@@ -269,4 +324,63 @@ bn_result scene_open(const char *arg, const scene_load_opts *opts, scene *out)
     }
     log_error("%s: unknown scene (not a .gltf/.glb file; built-in scenes: %s)", arg, list);
     return BN_EINPUT;
+}
+
+void scene_material_defaults(scene_material *m, const char *name)
+{
+    memset(m, 0, sizeof *m);
+    scene_set_name(m->name, sizeof m->name, name ? name : "");
+    for (int k = 0; k < 4; k++) m->base_color[k] = 1;
+    m->metallic = m->roughness = 1;
+    m->base_color_texture = m->metallic_roughness_texture = m->normal_texture = m->occlusion_texture = m->emissive_texture =
+        m->anisotropy_texture = -1;
+    m->normal_scale = m->occlusion_strength = m->emissive_strength = 1;
+    for (int k = 0; k < SCENE_TEX_COUNT; k++) m->uv[k] = scene_uv_identity();
+    m->alpha_mode = SCENE_ALPHA_OPAQUE, m->alpha_cutoff = 0.5f;
+}
+
+int scene_material_texture(const scene_material *m, scene_texture_slot slot)
+{
+    switch (slot) {
+    case SCENE_TEX_BASE_COLOR: return m->base_color_texture;
+    case SCENE_TEX_METALLIC_ROUGHNESS: return m->metallic_roughness_texture;
+    case SCENE_TEX_NORMAL: return m->normal_texture;
+    case SCENE_TEX_OCCLUSION: return m->occlusion_texture;
+    case SCENE_TEX_EMISSIVE: return m->emissive_texture;
+    case SCENE_TEX_ANISOTROPY: return m->anisotropy_texture;
+    default: return -1;
+    }
+}
+
+const char *scene_texture_slot_name(scene_texture_slot slot)
+{
+#define SLOT_NAME(up, low, gltf) gltf,
+    static const char *const names[] = {SCENE_TEXTURE_SLOTS(SLOT_NAME)};
+#undef SLOT_NAME
+    return slot >= 0 && slot < SCENE_TEX_COUNT ? names[slot] : "?";
+}
+
+scene_uv_transform scene_uv_identity(void) { return (scene_uv_transform){.texcoord = 0, .scale = {1, 1}}; }
+
+bool scene_uv_is_identity(const scene_uv_transform *t)
+{
+    return t->offset[0] == 0 && t->offset[1] == 0 && t->rotation == 0 && t->scale[0] == 1 && t->scale[1] == 1;
+}
+
+void scene_uv_apply(const scene_uv_transform *t, const float uv0[2], const float uv1[2], float out[2])
+{
+    const float *uv = t->texcoord == 1 && uv1 ? uv1 : uv0;
+    double c = cos(t->rotation), s = sin(t->rotation), u = (double)t->scale[0] * uv[0], v = (double)t->scale[1] * uv[1];
+    out[0] = (float)(c * u + s * v + t->offset[0]);
+    out[1] = (float)(-s * u + c * v + t->offset[1]);
+}
+
+bool scene_has_own_light(const scene *s)
+{
+    if (s->light_count) return true;
+    for (uint32_t i = 0; i < s->surface_count; i++) {
+        const scene_material *m = &s->materials[s->surfaces[i].material];
+        if (m->emissive_texture < 0 && (m->emissive[0] > 0 || m->emissive[1] > 0 || m->emissive[2] > 0)) return true;
+    }
+    return false;
 }

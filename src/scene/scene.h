@@ -20,17 +20,56 @@
 
 typedef enum scene_alpha_mode { SCENE_ALPHA_OPAQUE, SCENE_ALPHA_MASK, SCENE_ALPHA_BLEND } scene_alpha_mode;
 
+// The texture slots of the glTF 2.0 metallic-roughness material (+ KHR_materials_anisotropy), listed once.
+#define SCENE_TEXTURE_SLOTS(X)                                                                                   \
+    X(BASE_COLOR, base_color, "baseColor") X(METALLIC_ROUGHNESS, metallic_roughness, "metallicRoughness")        \
+    X(NORMAL, normal, "normal") X(OCCLUSION, occlusion, "occlusion") X(EMISSIVE, emissive, "emissive")            \
+    X(ANISOTROPY, anisotropy, "anisotropy")
+#define SCENE_TEX_ENUM(up, low, gltf) SCENE_TEX_##up,
+typedef enum scene_texture_slot { SCENE_TEXTURE_SLOTS(SCENE_TEX_ENUM) SCENE_TEX_COUNT } scene_texture_slot;
+#undef SCENE_TEX_ENUM
+
+// How a material samples one texture: its TEXCOORD set and its KHR_texture_transform. The transformed UV is
+// uv' = T(offset) * R(rotation) * S(scale) * uv, i.e. (the extension's matrix, rows):
+//     u' =  cos(r) sx u + sin(r) sy v + ox
+//     v' = -sin(r) sx u + cos(r) sy v + oy
+// Identity: offset 0, rotation 0, scale 1 (scene_uv_identity()); note that zero-filled memory is NOT identity.
+typedef struct scene_uv_transform {
+    int texcoord;            // 0 or 1: TEXCOORD_<n> (KHR_texture_transform's texCoord override already applied)
+    float offset[2];
+    float rotation;          // radians
+    float scale[2];
+} scene_uv_transform;
+
+// The glTF 2.0 metallic-roughness material (docs/scenes.md lists what each method uses). Texture indices are
+// into scene.textures, -1 = none; uv[slot] says how each is sampled. Make one with scene_material_defaults()
+// (glTF's defaults) and change what differs: zero-filled memory names texture 0 and a zero UV scale.
 typedef struct scene_material {
     char name[SCENE_NAME_MAX];
     float base_color[4];     // linear RGBA factor
-    int base_color_texture;  // index into scene.textures, -1 = none (texture is sRGB-encoded, uses TEXCOORD_0)
+    int base_color_texture;  // sRGB-encoded RGBA
     float metallic, roughness;
+    int metallic_roughness_texture; // linear: G = roughness, B = metallic (multiply the factors)
+    int normal_texture;      // tangent-space normal (linear, RGB = XYZ * 0.5 + 0.5), needs scene.tangents
+    float normal_scale;      // scales the map's X and Y (normalTexture.scale, default 1)
+    int occlusion_texture;   // linear R = ambient occlusion
+    float occlusion_strength; // occlusion = 1 + strength * (R - 1) (default 1)
     float emissive[3];       // linear, already multiplied by KHR_materials_emissive_strength
-    int emissive_texture;    // -1 = none (sRGB-encoded)
+    float emissive_strength; // KHR_materials_emissive_strength as read (1 when absent), for reports
+    int emissive_texture;    // sRGB-encoded
+    // KHR_materials_anisotropy: strength in [0, 1], rotation (radians, from the tangent towards the bitangent);
+    // texture RG = direction in tangent space ([0,1] -> [-1,1]), B = strength multiplier (linear).
+    float anisotropy_strength, anisotropy_rotation;
+    int anisotropy_texture;
+    scene_uv_transform uv[SCENE_TEX_COUNT];
     bool double_sided;
     bool unlit;              // KHR_materials_unlit: shade with base colour only
     scene_alpha_mode alpha_mode;
-    float alpha_cutoff;
+    float alpha_cutoff;      // MASK: alpha < cutoff is not drawn (default 0.5)
+    // For `bounce info` (not rendering, not hashed): the material-level glTF extensions read, and those present
+    // on the material (or its textures) that bounce ignores, comma-separated.
+    char extensions[128];
+    char ignored[128];
 } scene_material;
 
 typedef enum scene_wrap { SCENE_WRAP_REPEAT, SCENE_WRAP_CLAMP, SCENE_WRAP_MIRROR } scene_wrap;
@@ -83,6 +122,11 @@ typedef struct scene {
     float *positions;        // 3 per vertex, world space
     float *normals;          // 3 per vertex, world space, unit (generated when the file has none)
     float *texcoords;        // 2 per vertex (TEXCOORD_0; zeros when absent), glTF UV: (0,0) = top-left
+    float *texcoords1;       // 2 per vertex (TEXCOORD_1; zeros when absent), NULL = no vertex has a second set
+    // 4 per vertex, world space: xyz unit and orthogonal to the normal, w = +-1 the handedness: bitangent =
+    // w * cross(normal, tangent.xyz) (glTF TANGENT). From the file (TANGENT) or generated (scene/tangent.h).
+    // NULL = none (built-in scenes): a renderer that needs a frame builds one around the normal.
+    float *tangents;
     float *colors;           // 4 per vertex (COLOR_0; 1 when absent), linear, multiplies base colour
 
     uint32_t index_count;    // multiple of 3
@@ -103,6 +147,8 @@ typedef struct scene {
     // Environment this scene is meant to be seen under, as an env spec (see image/envmap.h), "" = none.
     // Read from the glTF scene's extras {"bounce": {"environment": "..."}}; --env overrides it.
     char environment[256];
+    // glTF extensions the file uses that bounce ignores, comma-separated, "" = none (for `bounce info`).
+    char ignored_extensions[256];
 } scene;
 
 typedef struct scene_load_opts {
@@ -127,11 +173,27 @@ int scene_find_surface(const scene *s, const char *name);
 // Checks the invariants every loaded or built scene satisfies, i.e. what a renderer may rely on: at least one
 // triangle; every index < vertex_count; surfaces tile the index array, use only their own vertex range and a
 // material that exists; positions, texcoords, colours, lights, cameras and bounds finite; normals unit (1e-5);
-// colours in [0, 1]; materials' factors in range and texture indices valid; textures non-empty within
+// colours in [0, 1]; materials' factors in range, texture indices valid, UV sets 0 or 1 (1 only with
+// texcoords1), UV transforms finite, normal maps and anisotropy only with tangents; tangents (when present) unit,
+// orthogonal to the normal and w = +-1; textures non-empty within
 // IMAGE_MAX_DIM; light directions unit, intensities >= 0, spot cones 0 <= inner < outer <= pi/2; cameras
 // rigid (orthonormal, right-handed) with valid projections. Returns false and describes the first violation in
 // `why` (may be NULL). Logs nothing.
 bool scene_check(const scene *s, char *why, size_t why_cap);
+
+// glTF's material defaults: white, metallic 1, roughness 1, no textures (identity UV transforms on TEXCOORD_0),
+// normal scale and occlusion strength 1, no emission, no anisotropy, opaque, cutoff 0.5, single-sided.
+void scene_material_defaults(scene_material *m, const char *name);
+int scene_material_texture(const scene_material *m, scene_texture_slot slot); // the slot's texture index, -1 = none
+const char *scene_texture_slot_name(scene_texture_slot slot);                 // glTF's name: "baseColor", ...
+scene_uv_transform scene_uv_identity(void);
+bool scene_uv_is_identity(const scene_uv_transform *t);
+// The UV a texture is sampled at (the closed form above), from the vertex's or interpolated TEXCOORD_0/1.
+void scene_uv_apply(const scene_uv_transform *t, const float uv0[2], const float uv1[2], float out[2]);
+// Whether the scene lights itself: a punctual light, or a surface whose material emits uniformly (emissive
+// factor > 0 without an emissive texture: an area light such as the Cornell box's). A textured emission is read as
+// surface detail (DamagedHelmet's glowing displays), not as what lights the scene.
+bool scene_has_own_light(const scene *s);
 
 // Recomputes bounds and content_hash after any change.
 void scene_update_derived(scene *s);

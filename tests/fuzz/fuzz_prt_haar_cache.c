@@ -43,8 +43,9 @@ static void read_back(const uint8_t *data, size_t size)
     scene_material mats[16];
     memset(mats, 0, sizeof mats);
     for (int i = 0; i < 16; i++) {
+        scene_material_defaults(&mats[i], "m");
         for (int k = 0; k < 4; k++) mats[i].base_color[k] = 0.5f;
-        mats[i].roughness = 0.5f, mats[i].base_color_texture = mats[i].emissive_texture = -1;
+        mats[i].metallic = 0, mats[i].roughness = 0.5f;
     }
     sc.materials = mats, sc.material_count = 16;
     // The header's own scene hash and settings (file_header in prt_haar_cache.c: offsets 16 .. 56).
