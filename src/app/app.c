@@ -35,8 +35,18 @@ bn_result app_open_scene(const char *arg, scene *s)
 
 bn_result app_open_env(const scene *s, const char *env_spec, uint32_t env_width, image *env, char *spec_out, size_t cap)
 {
+    static bool said_default; // the viewer reopens the first map when cycling back to it: say it once per run
     memset(env, 0, sizeof *env);
     const char *spec = env_spec && *env_spec ? env_spec : s->environment;
+    // A scene that nothing lights (no light, no emission, no environment given) would render black: it gets the
+    // default environment instead, said once on stderr. "none" (--env or the scene's own) keeps it black.
+    if ((!spec || !*spec) && !scene_has_own_light(s)) {
+        spec = APP_DEFAULT_ENV;
+        if (!said_default)
+            log_info("%s has no light and no environment: lit by the default environment '" APP_DEFAULT_ENV
+                     "' (--env none for none)", s->name);
+        said_default = true;
+    }
     if (spec_out) snprintf(spec_out, cap, "%s", spec ? spec : "");
     if (!spec || !*spec || !strcmp(spec, "none")) return BN_OK;
     return envmap_open(spec, env_width, env);

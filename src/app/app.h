@@ -15,7 +15,10 @@ bn_result app_gpu_init(gpu_context *ctx, bool present, const char *const *exts, 
 int app_gpu_finish(gpu_context *ctx, int code);
 
 // Opens SCENE (file or built-in name) and its environment: env_spec (--env) wins over the scene's own;
-// env_width is the width of generated maps. env->px is NULL when there is no environment.
+// env_width is the width of generated maps. env->px is NULL when there is no environment. A scene with neither
+// (no --env, none of its own) that nothing lights (scene_has_own_light) gets APP_DEFAULT_ENV, said once on
+// stderr; "none" asks for no environment explicitly (black where nothing else lights the scene).
+#define APP_DEFAULT_ENV "studio"
 bn_result app_open_scene(const char *arg, scene *s);
 bn_result app_open_env(const scene *s, const char *env_spec, uint32_t env_width, image *env, char *spec_out, size_t cap);
 

@@ -53,6 +53,108 @@ static void json_vec3(json_writer *j, const char *key, const float v[3])
 }
 
 // The same facts as the text, one JSON object: counts, bounds, every light and camera, the environment.
+static const char *const alpha_modes[] = {"OPAQUE", "MASK", "BLEND"};
+
+// A comma-separated list (scene_material.extensions/ignored) as a JSON array of strings.
+static void json_name_list(json_writer *j, const char *key, const char *list)
+{
+    json_key(j, key);
+    json_array_begin(j);
+    while (list && *list) {
+        const char *end = strchr(list, ',');
+        size_t n = end ? (size_t)(end - list) : strlen(list);
+        char name[128];
+        snprintf(name, sizeof name, "%.*s", (int)n, list);
+        json_string(j, name);
+        list = end ? end + 1 + (end[1] == ' ') : NULL;
+    }
+    json_array_end(j);
+}
+
+// What each material uses: its textures (index, TEXCOORD set, KHR_texture_transform), alpha mode, factors of the
+// optional parts, the extensions read and those ignored.
+static void info_json_materials(json_writer *j, const scene *s)
+{
+    json_key(j, "materials");
+    json_array_begin(j);
+    for (uint32_t i = 0; i < s->material_count; i++) {
+        const scene_material *m = &s->materials[i];
+        json_object_begin(j);
+        json_kstring(j, "name", m->name);
+        json_kstring(j, "alpha_mode", alpha_modes[m->alpha_mode]);
+        if (m->alpha_mode == SCENE_ALPHA_MASK) json_knumber(j, "alpha_cutoff", m->alpha_cutoff);
+        json_kbool(j, "double_sided", m->double_sided);
+        json_kbool(j, "unlit", m->unlit);
+        json_knumber(j, "metallic", m->metallic);
+        json_knumber(j, "roughness", m->roughness);
+        json_knumber(j, "emissive_strength", m->emissive_strength);
+        if (m->normal_texture >= 0) json_knumber(j, "normal_scale", m->normal_scale);
+        if (m->occlusion_texture >= 0) json_knumber(j, "occlusion_strength", m->occlusion_strength);
+        if (m->anisotropy_strength > 0 || m->anisotropy_texture >= 0) {
+            json_knumber(j, "anisotropy_strength", m->anisotropy_strength);
+            json_knumber(j, "anisotropy_rotation_rad", m->anisotropy_rotation);
+        }
+        json_key(j, "textures");
+        json_array_begin(j);
+        for (int k = 0; k < SCENE_TEX_COUNT; k++) {
+            int t = scene_material_texture(m, (scene_texture_slot)k);
+            if (t < 0) continue;
+            const scene_uv_transform *u = &m->uv[k];
+            json_object_begin(j);
+            json_kstring(j, "slot", scene_texture_slot_name((scene_texture_slot)k));
+            json_kint(j, "texture", t);
+            json_kint(j, "texcoord", u->texcoord);
+            json_key(j, "transform");
+            if (scene_uv_is_identity(u)) {
+                json_null(j);
+            } else {
+                json_object_begin(j);
+                json_key(j, "offset"), json_array_begin(j), json_number(j, u->offset[0]), json_number(j, u->offset[1]), json_array_end(j);
+                json_knumber(j, "rotation_rad", u->rotation);
+                json_key(j, "scale"), json_array_begin(j), json_number(j, u->scale[0]), json_number(j, u->scale[1]), json_array_end(j);
+                json_object_end(j);
+            }
+            json_object_end(j);
+        }
+        json_array_end(j);
+        json_name_list(j, "extensions", m->extensions);
+        json_name_list(j, "ignored", m->ignored);
+        json_object_end(j);
+    }
+    json_array_end(j);
+    json_name_list(j, "ignored_extensions", s->ignored_extensions);
+}
+
+static void info_text_materials(const scene *s)
+{
+    for (uint32_t i = 0; i < s->material_count; i++) {
+        const scene_material *m = &s->materials[i];
+        printf("  material %u '%s': %s", i, m->name, alpha_modes[m->alpha_mode]);
+        if (m->alpha_mode == SCENE_ALPHA_MASK) printf(" (cutoff %g)", m->alpha_cutoff);
+        printf("%s%s, metallic %g, roughness %g", m->double_sided ? ", double-sided" : "", m->unlit ? ", unlit" : "", m->metallic,
+               m->roughness);
+        if (m->emissive_strength != 1) printf(", emissive strength %g", m->emissive_strength);
+        if (m->anisotropy_strength > 0 || m->anisotropy_texture >= 0)
+            printf(", anisotropy %g at %g deg", m->anisotropy_strength, m->anisotropy_rotation * 57.29578f);
+        printf("\n");
+        for (int k = 0; k < SCENE_TEX_COUNT; k++) {
+            int t = scene_material_texture(m, (scene_texture_slot)k);
+            if (t < 0) continue;
+            const scene_uv_transform *u = &m->uv[k];
+            printf("    %s texture %d, TEXCOORD_%d", scene_texture_slot_name((scene_texture_slot)k), t, u->texcoord);
+            if (k == SCENE_TEX_NORMAL) printf(", scale %g", m->normal_scale);
+            if (k == SCENE_TEX_OCCLUSION) printf(", strength %g", m->occlusion_strength);
+            if (!scene_uv_is_identity(u))
+                printf(", transform offset (%g, %g) rotation %g rad scale (%g, %g)", u->offset[0], u->offset[1], u->rotation, u->scale[0],
+                       u->scale[1]);
+            printf("\n");
+        }
+        if (m->extensions[0]) printf("    extensions: %s\n", m->extensions);
+        if (m->ignored[0]) printf("    ignored: %s\n", m->ignored);
+    }
+    if (s->ignored_extensions[0]) printf("  ignored extensions: %s\n", s->ignored_extensions);
+}
+
 static void info_json(const scene *s)
 {
     json_writer j;
@@ -97,6 +199,8 @@ static void info_json(const scene *s)
     json_key(&j, "environment");
     if (s->environment[0]) json_string(&j, s->environment);
     else json_null(&j);
+    json_kbool(&j, "lights_itself", scene_has_own_light(s));
+    info_json_materials(&j, s);
     json_object_end(&j);
     json_end(&j);
 }
@@ -121,6 +225,8 @@ static void info_text(const scene *s)
         printf("  camera %u '%s': %s\n", i, s->cameras[i].name,
                s->cameras[i].type == SCENE_CAMERA_PERSPECTIVE ? "perspective" : "orthographic");
     if (s->environment[0]) printf("  environment: %s\n", s->environment);
+    else if (!scene_has_own_light(s)) printf("  environment: none; nothing lights the scene (render uses '" APP_DEFAULT_ENV "')\n");
+    info_text_materials(s);
 }
 
 static int cmd_info(int argc, char **argv)

@@ -24,7 +24,8 @@ static const cli_option render_opts[] = {
     {"method", "M", "rendering method", OPT_CHOICE, &method, 0, 0, method_names},
     {"out", "FILE.exr", "output image (default render.exr); a PNG preview is written next to it", OPT_STRING, &opt.out},
     {"size", "WxH", "image size (default 640x360)", OPT_SIZE, opt.size, 1, 16384},
-    {"env", "MAP", "environment: .exr/.hdr lat-long file, or white[:V], constant:R,G,B, sky[:...], studio[:...], none", OPT_STRING, &opt.env},
+    {"env", "MAP", "environment: .exr/.hdr lat-long file, or white[:V], constant:R,G,B, sky[:...], studio[:...], none "
+                   "(default: the scene's own; studio for a scene nothing lights; none = no environment)", OPT_STRING, &opt.env},
     {"env-scale", "K", "multiply the environment's radiance by K (default 1)", OPT_FLOAT, &opt.env_scale, 0, 1e9},
     {"rotate", "YAW,PITCH,ROLL", "rotate the environment, degrees: roll about +Z, then pitch about +X, then yaw about +Y", OPT_FLOAT3, opt.rotate},
     {"camera", "N", "use the scene's camera N (default: its first, or a view fitted to the scene)", OPT_INT, &opt.camera, 0, 1e6},
