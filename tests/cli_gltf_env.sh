@@ -51,7 +51,7 @@ check "each unsupported extension named once, on one line" \
 check "info lists the material's ignored extension" "grep -q 'ignored: KHR_materials_sheen' '$T/out'"
 expect "info --json" 0 "$B" info --json "$T/ext.gltf"
 check "info --json: ignored per material and per scene" "python3 -c 'import json,sys; d=json.load(open(\"$T/out\")); \
-sys.exit(0 if d[\"materials\"][0][\"ignored\"] == [\"KHR_materials_sheen\"] and d[\"ignored_extensions\"] == [\"KHR_materials_sheen\", \"EXT_made_up\"] else 1)'"
+sys.exit(0 if d[\"material_list\"][0][\"ignored\"] == [\"KHR_materials_sheen\"] and d[\"ignored_extensions\"] == [\"KHR_materials_sheen\", \"EXT_made_up\"] else 1)'"
 tri "$T/req.gltf" '"extensionsUsed":["EXT_made_up"],"extensionsRequired":["EXT_made_up"],' "" ""
 expect_one_error "a required unsupported extension is refused" "$B" info "$T/req.gltf"
 check "the error names it" "grep -q 'requires the unsupported glTF extension EXT_made_up' '$T/err'"

@@ -75,7 +75,7 @@ static void json_name_list(json_writer *j, const char *key, const char *list)
 // optional parts, the extensions read and those ignored.
 static void info_json_materials(json_writer *j, const scene *s)
 {
-    json_key(j, "materials");
+    json_key(j, "material_list"); // "materials" is the count
     json_array_begin(j);
     for (uint32_t i = 0; i < s->material_count; i++) {
         const scene_material *m = &s->materials[i];
