@@ -1,12 +1,15 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // G-buffer: albedo (linear), world normal (facing the viewer for double-sided surfaces), world position,
-// emission. Position w = 1 marks covered pixels.
+// emission. Position w = 1 marks covered pixels. Textures are sampled at their KHR_texture_transform UVs
+// (scene_uv_apply); the normal map perturbs the normal in the tangent frame (scene_normal_map is the C twin).
 #include "shared.h"
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
 layout(location = 3) in vec4 in_color;
+layout(location = 4) in vec4 in_tangent;
+layout(location = 5) in vec2 in_uv1;
 layout(location = 0) out vec4 out_albedo;
 layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_position;
@@ -14,17 +17,39 @@ layout(location = 3) out vec4 out_emissive;
 layout(std430, binding = BIND_MATERIALS) readonly buffer Materials { gpu_material materials[]; };
 layout(binding = BIND_BASE_TEX) uniform sampler2D base_tex;
 layout(binding = BIND_EMISSIVE_TEX) uniform sampler2D emissive_tex;
+layout(binding = BIND_NORMAL_TEX) uniform sampler2D normal_tex;
 layout(push_constant) uniform Push { gpu_draw_push draw; };
+// The UV a texture slot samples: its TEXCOORD set through its transform rows (shared.h, gpu_material).
+vec2 slot_uv(vec4 r0, vec4 r1)
+{
+    vec3 uv = vec3(r0.w != 0.0 ? in_uv1 : in_uv, 1.0);
+    return vec2(dot(r0.xyz, uv), dot(r1.xyz, uv));
+}
+
+// glTF's normal map: (2 rgb - 1) * (scale, scale, 1) in the frame T (Gram-Schmidt against n), B = w n x T, n.
+vec3 normal_mapped(vec3 n, vec4 t, vec3 rgb, float scale)
+{
+    vec3 tt = t.xyz - n * dot(n, t.xyz);
+    if (dot(tt, tt) < 1e-20) return n;
+    tt = normalize(tt);
+    vec3 b = (t.w < 0.0 ? -1.0 : 1.0) * cross(n, tt);
+    vec3 x = (2.0 * rgb - 1.0) * vec3(scale, scale, 1.0);
+    vec3 p = x.x * tt + x.y * b + x.z * n;
+    return dot(p, p) > 0.0 ? normalize(p) : n;
+}
+
 void main()
 {
     gpu_material m = materials[draw.material];
     vec4 base = m.base_color * in_color;
-    if (m.flags.y != 0u) base *= texture(base_tex, in_uv);
+    if (m.flags.y != 0u) base *= texture(base_tex, slot_uv(m.uv_base[0], m.uv_base[1]));
     if ((m.flags.x & MATERIAL_ALPHA_MASK) != 0u && base.a < m.params.z) discard;
     vec3 n = normalize(in_normal);
-    if (!gl_FrontFacing) n = -n; // only double-sided surfaces draw back faces
+    vec4 t = in_tangent;
+    if (!gl_FrontFacing) n = -n, t.w = -t.w; // only double-sided surfaces draw back faces: mirror the frame too
+    if (m.flags.w != 0u) n = normal_mapped(n, t, texture(normal_tex, slot_uv(m.uv_normal[0], m.uv_normal[1])).rgb, m.params.w);
     vec3 e = m.emissive.rgb;
-    if (m.flags.z != 0u) e *= texture(emissive_tex, in_uv).rgb;
+    if (m.flags.z != 0u) e *= texture(emissive_tex, slot_uv(m.uv_emissive[0], m.uv_emissive[1])).rgb;
     out_albedo = vec4(base.rgb, (m.flags.x & MATERIAL_UNLIT) != 0u ? 0.0 : 1.0);
     out_normal = vec4(n, m.params.y);
     out_position = vec4(in_pos, 1.0);

@@ -38,6 +38,7 @@ typedef uint32_t guint;
 #define BIND_MATERIALS 1    // gpu_material[] (storage)
 #define BIND_BASE_TEX 2     // base colour texture of the draw (sampler2D, sRGB)
 #define BIND_EMISSIVE_TEX 3 // emissive texture of the draw
+#define BIND_NORMAL_TEX 10  // normal texture of the draw (G-buffer pass; linear UNORM)
 #define BIND_LIGHTS 1       // gpu_light[] (lighting pass)
 #define BIND_SHADOW_VIEWS 2 // gpu_shadow_view[]
 #define BIND_SHADOW_MAP 3   // sampler2DArrayShadow
@@ -87,13 +88,18 @@ SHARED_STRUCT(gpu_shadow_view) {
 };
 SHARED_SIZE(gpu_shadow_view, 80);
 
+// uv_*: the texture's UV (KHR_texture_transform, scene_uv_apply) as two rows of an affine map,
+// u' = dot(r0.xyz, (u, v, 1)), v' = dot(r1.xyz, (u, v, 1)); r0.w = the TEXCOORD set (0 or 1).
 SHARED_STRUCT(gpu_material) {
     vec4 base_color;        // linear RGBA factor
     vec4 emissive;          // rgb linear (emissive strength applied), w unused
-    vec4 params;            // x metallic, y roughness, z alpha cutoff, w unused
-    uvec4 flags;            // x MATERIAL_* bits, y has base texture, z has emissive texture, w unused
+    vec4 params;            // x metallic, y roughness, z alpha cutoff, w normal scale
+    uvec4 flags;            // x MATERIAL_* bits, y has base texture, z has emissive texture, w has normal texture
+    vec4 uv_base[2];
+    vec4 uv_emissive[2];
+    vec4 uv_normal[2];
 };
-SHARED_SIZE(gpu_material, 64);
+SHARED_SIZE(gpu_material, 160);
 
 // Push constants of the G-buffer and shadow draws.
 SHARED_STRUCT(gpu_draw_push) {

@@ -3,6 +3,7 @@
 //  - the same with a box in the way: the shadowed pixels are black, the others unchanged (no acne, no leaks);
 //  - a point light (cube shadow map) and a directional light (orthographic shadow map), the same checks;
 //  - emission, the background and the SH environment term under constant maps (a furnace: L = rho * c);
+//  - a normal map (against scene_normal_map, its C twin), KHR_texture_transform and TEXCOORD_1 in the G-buffer;
 //  - every built-in scene renders finite, non-negative radiance.
 #include <math.h>
 #include <stdlib.h>
@@ -11,6 +12,7 @@
 #include "image/envmap.h"
 #include "passes/raster.h"
 #include "scene/build.h"
+#include "scene/tangent.h"
 
 typedef struct frame_result {
     image img;
@@ -209,6 +211,127 @@ static void check_furnace(gpu_context *ctx)
     scene_free(&s);
 }
 
+// A floor (u along +x, v along +z: TEXCOORD_0 (s, 1 - t) of scene_builder_add_quad with edge_v = -z) lit by a
+// directional light, with one texture added by hand: the material fields of issue 13 in the G-buffer.
+static void textured_floor(scene *s, float rho, float half, scene_light light, uint32_t w, uint32_t h, const uint8_t *rgba)
+{
+    scene_builder b;
+    scene_builder_init(&b, "textured floor");
+    scene_material m = scene_material_diffuse("floor", rho, rho, rho);
+    int mat = scene_builder_add_material(&b, &m);
+    scene_builder_add_quad(&b, "floor", mat, v3(-half, 0, half), v3(2 * half, 0, 0), v3(0, 0, -2 * half), 1, 1);
+    scene_builder_add_light(&b, &light);
+    scene_builder_finish(&b, s);
+    s->textures = calloc(1, sizeof *s->textures);
+    s->textures[0] = (scene_texture){.width = w, .height = h, .rgba8 = malloc((size_t)w * h * 4), .nearest = true};
+    memcpy(s->textures[0].rgba8, rgba, (size_t)w * h * 4);
+    s->texture_count = 1;
+}
+
+// Normal map: a constant texel tilts the floor's normal; every floor pixel must equal the Lambert closed form with
+// scene_normal_map's normal (the C twin of gbuffer.frag), for scale 1 and 0.5, with the file-style tangents
+// (+x, w = +1: bitangent -z = -dP/dv) and with the frame gpu_scene builds for a scene without tangents
+// (scene_tangent_any around +y, w = +1; for +y that is +x again, so the image must not change).
+static void check_normal_map(gpu_context *ctx)
+{
+    const float rho = 0.5f, half = 2.0f;
+    const uint8_t texel[4] = {200, 90, 230, 255};
+    scene_light sun = scene_light_directional("sun", v3(0.35f, -1, 0.2f), 3.0f, v3(1, 1, 1));
+    for (int c = 0; c < 3; c++) {
+        scene s;
+        textured_floor(&s, rho, half, sun, 1, 1, texel);
+        s.materials[0].normal_texture = 0;
+        s.materials[0].normal_scale = c == 1 ? 0.5f : 1.0f;
+        if (c < 2) {
+            s.tangents = calloc(4 * (size_t)s.vertex_count, sizeof *s.tangents);
+            for (uint32_t v = 0; v < s.vertex_count; v++) s.tangents[4 * v] = 1, s.tangents[4 * v + 3] = 1;
+        }
+        char why[128] = "";
+        if (c < 2) CHECK(scene_check(&s, why, sizeof why), "%s", why);
+        float n[3] = {0, 1, 0}, t[4] = {1, 0, 0, 1}, rgb[3] = {texel[0] / 255.0f, texel[1] / 255.0f, texel[2] / 255.0f}, np[3];
+        if (c == 2) scene_tangent_any(n, t), t[3] = 1;
+        scene_normal_map(n, t, rgb, s.materials[0].normal_scale, np);
+        double e = sun.intensity * fmax(0.0, -(np[0] * sun.direction[0] + np[1] * sun.direction[1] + np[2] * sun.direction[2]));
+        double want = rho / M_PI * e, flat = rho / M_PI * sun.intensity * -sun.direction[1];
+        render_camera cam;
+        camera_look_at(&cam, v3(0.3f, 3.2f, 1.6f), v3(0, 0, 0), 1.2f, 96, 72, 0.05f, 20);
+        image img;
+        CHECK(render(ctx, &s, NULL, &cam, false, &img) == BN_OK);
+        int compared = 0, bad = 0;
+        double worst = 0;
+        for (int y = 0; y < (int)cam.height; y++)
+            for (int x = 0; x < (int)cam.width; x++) {
+                vec3 p;
+                if (!floor_point(&cam, x, y, half - 0.05f, &p)) continue;
+                const float *px = image_at(&img, (uint32_t)x, (uint32_t)y);
+                double err = fabs(px[0] - want);
+                compared++;
+                // check_light's bound (2e-3 relative, float shading); the normal's decode and normalisation add
+                // float rounding of order 1e-6.
+                bad += err > 2e-3 * want + 1e-6;
+                worst = fmax(worst, err);
+            }
+        CHECK(compared > 1500 && bad == 0, "normal map %d: %d of %d pixels differ from the twin (worst %.3g, want %.4f, flat %.4f)", c,
+              bad, compared, worst, want, flat);
+        CHECK(fabs(want - flat) > 0.05 * flat, "normal map %d: the texel changes the shading (%.4f vs flat %.4f)", c, want, flat);
+        printf("normal map %d (scale %g%s): %d pixels, worst |rendered - twin| = %.2e (flat would be %.4f, mapped %.4f)\n", c,
+               s.materials[0].normal_scale, c == 2 ? ", gpu_scene's frame" : "", compared, worst, flat, want);
+        image_free(&img);
+        scene_free(&s);
+    }
+}
+
+// KHR_texture_transform and TEXCOORD_1 in the G-buffer: a 2x1 base colour texture (white | black, nearest,
+// repeat). Offset (0.5, 0) swaps the halves; TEXCOORD_1 = (1 - u, v) with no transform mirrors them. Floor
+// pixels away from the texel boundaries (u = 0, 0.5, 1, with 0.05 margin) must be white-lit or black as the
+// closed form scene_uv_apply says.
+static void check_texture_transform(gpu_context *ctx)
+{
+    const float rho = 0.5f, half = 2.0f;
+    const uint8_t texels[8] = {255, 255, 255, 255, 0, 0, 0, 255};
+    scene_light sun = scene_light_directional("sun", v3(0, -1, 0), 2.0f, v3(1, 1, 1));
+    for (int c = 0; c < 2; c++) {
+        scene s;
+        textured_floor(&s, rho, half, sun, 2, 1, texels);
+        s.materials[0].base_color_texture = 0;
+        scene_uv_transform *u = &s.materials[0].uv[SCENE_TEX_BASE_COLOR];
+        if (c == 0) u->offset[0] = 0.5f;
+        if (c == 1) {
+            u->texcoord = 1;
+            s.texcoords1 = malloc(2 * (size_t)s.vertex_count * sizeof *s.texcoords1);
+            for (uint32_t v = 0; v < s.vertex_count; v++)
+                s.texcoords1[2 * v] = 1 - s.texcoords[2 * v], s.texcoords1[2 * v + 1] = s.texcoords[2 * v + 1];
+        }
+        char why[128] = "";
+        CHECK(scene_check(&s, why, sizeof why), "%s", why);
+        render_camera cam;
+        camera_look_at(&cam, v3(0, 3.5f, 0.01f), v3(0, 0, 0), 1.2f, 96, 72, 0.05f, 20);
+        image img;
+        CHECK(render(ctx, &s, NULL, &cam, false, &img) == BN_OK);
+        int white = 0, black = 0, bad = 0;
+        double lit = rho / M_PI * sun.intensity;
+        for (int y = 0; y < (int)cam.height; y++)
+            for (int x = 0; x < (int)cam.width; x++) {
+                vec3 p;
+                if (!floor_point(&cam, x, y, half - 0.05f, &p)) continue;
+                float uv0[2] = {(p.x + half) / (2 * half), (p.z + half) / (2 * half)}, uv1[2] = {1 - uv0[0], uv0[1]}, t[2];
+                scene_uv_apply(u, uv0, uv1, t);
+                double f = t[0] - floor(t[0]); // REPEAT
+                if (fabs(f - 0.5) < 0.05 || f < 0.05 || f > 0.95) continue;
+                double want = f < 0.5 ? lit : 0;
+                const float *px = image_at(&img, (uint32_t)x, (uint32_t)y);
+                bad += fabs(px[0] - want) > 2e-3 * lit;
+                white += want > 0, black += want == 0;
+            }
+        CHECK(white > 500 && black > 500 && bad == 0, "%s: %d white, %d black pixels, %d wrong", c ? "TEXCOORD_1" : "offset", white, black,
+              bad);
+        printf("texture transform (%s): %d white and %d black texels as the closed form says, %d wrong\n",
+               c ? "TEXCOORD_1 mirrored" : "offset 0.5", white, black, bad);
+        image_free(&img);
+        scene_free(&s);
+    }
+}
+
 static void check_builtins(gpu_context *ctx)
 {
     for (const char *const *n = scene_builtin_names(); *n; n++) {
@@ -248,6 +371,8 @@ int main(void)
     check_light(&ctx, "point light (cube shadow map)", point, true);
     check_light(&ctx, "directional light (ortho shadow map)", sun, true);
     check_furnace(&ctx);
+    check_normal_map(&ctx);
+    check_texture_transform(&ctx);
     check_builtins(&ctx);
     gpu_test_finish(&ctx);
     return check_report();

@@ -4,11 +4,16 @@
 #include <stdlib.h>
 #include <string.h>
 
-const gpu_vertex_attr gpu_scene_vertex_attrs[4] = {
+#include "core/log.h"
+#include "scene/tangent.h"
+
+const gpu_vertex_attr gpu_scene_vertex_attrs[GPU_SCENE_STREAMS] = {
     {0, VK_FORMAT_R32G32B32_SFLOAT, 12},
     {1, VK_FORMAT_R32G32B32_SFLOAT, 12},
     {2, VK_FORMAT_R32G32_SFLOAT, 8},
     {3, VK_FORMAT_R32G32B32A32_SFLOAT, 16},
+    {4, VK_FORMAT_R32G32B32A32_SFLOAT, 16},
+    {5, VK_FORMAT_R32G32_SFLOAT, 8},
 };
 
 static bn_result stream(gpu_context *ctx, const char *name, const void *data, size_t size, VkBufferUsageFlags usage,
@@ -18,6 +23,48 @@ static bn_result stream(gpu_context *ctx, const char *name, const void *data, si
     if (!size) data = zero, size = sizeof zero; // empty scenes still bind valid buffers
     return gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = name, .size = size, .usage = usage | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                                                      .data = data}, out);
+}
+
+// A texture slot's UV transform as gpu_material's two rows (shared.h), the expanded matrix of scene_uv_apply.
+static void uv_rows(const scene_uv_transform *t, gvec4 rows[2])
+{
+    float c = cosf(t->rotation), s = sinf(t->rotation);
+    rows[0] = (gvec4){c * t->scale[0], s * t->scale[1], t->offset[0], (float)t->texcoord};
+    rows[1] = (gvec4){-s * t->scale[0], c * t->scale[1], t->offset[1], 0};
+}
+
+// Tangents for the G-buffer's normal maps; a scene without them (built-ins) gets any frame around each normal.
+static bn_result tangent_stream(gpu_context *ctx, const scene *s, gpu_buffer *out)
+{
+    if (s->tangents) return stream(ctx, "scene.tangents", s->tangents, (size_t)s->vertex_count * 16, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, out);
+    float *t = bn_xcalloc((size_t)s->vertex_count + 1, 16);
+    for (uint32_t v = 0; v < s->vertex_count; v++) scene_tangent_any(s->normals + 3 * (size_t)v, t + 4 * (size_t)v), t[4 * (size_t)v + 3] = 1;
+    bn_result r = stream(ctx, "scene.tangents", t, (size_t)s->vertex_count * 16, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, out);
+    free(t);
+    return r;
+}
+
+static bn_result texcoord1_stream(gpu_context *ctx, const scene *s, gpu_buffer *out)
+{
+    if (s->texcoords1) return stream(ctx, "scene.texcoords1", s->texcoords1, (size_t)s->vertex_count * 8, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, out);
+    float *t = bn_xcalloc((size_t)s->vertex_count + 1, 8);
+    bn_result r = stream(ctx, "scene.texcoords1", t, (size_t)s->vertex_count * 8, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, out);
+    free(t);
+    return r;
+}
+
+// Normal maps are data, not colour: a texture only normal maps use is uploaded UNORM (no sRGB decode). One that
+// a material also uses as colour stays sRGB (said once: its normals are then decoded as colour).
+static bool texture_is_linear(const scene *s, uint32_t t)
+{
+    bool normal = false, colour = false;
+    for (uint32_t i = 0; i < s->material_count; i++) {
+        const scene_material *m = &s->materials[i];
+        normal = normal || m->normal_texture == (int)t;
+        colour = colour || m->base_color_texture == (int)t || m->emissive_texture == (int)t;
+    }
+    if (normal && colour) log_warn("scene texture %u is a normal map and a colour texture: the G-buffer reads it as sRGB", t);
+    return normal && !colour;
 }
 
 gpu_light gpu_light_from_scene(const scene_light *l, int first_shadow_view, int shadow_view_count)
@@ -44,7 +91,8 @@ bn_result gpu_scene_create(gpu_context *ctx, const scene *s, gpu_scene *g)
     if ((r = stream(ctx, "scene.positions", s->positions, nv * 12, vb, &g->positions)) ||
         (r = stream(ctx, "scene.normals", s->normals, nv * 12, vb, &g->normals)) ||
         (r = stream(ctx, "scene.texcoords", s->texcoords, nv * 8, vb, &g->texcoords)) ||
-        (r = stream(ctx, "scene.colors", s->colors, nv * 16, vb, &g->colors)) ||
+        (r = stream(ctx, "scene.colors", s->colors, nv * 16, vb, &g->colors)) || (r = tangent_stream(ctx, s, &g->tangents)) ||
+        (r = texcoord1_stream(ctx, s, &g->texcoords1)) ||
         (r = stream(ctx, "scene.indices", s->indices, (size_t)s->index_count * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, &g->indices)))
         goto fail;
 
@@ -53,11 +101,15 @@ bn_result gpu_scene_create(gpu_context *ctx, const scene *s, gpu_scene *g)
         const scene_material *m = &s->materials[i];
         mats[i].base_color = (gvec4){m->base_color[0], m->base_color[1], m->base_color[2], m->base_color[3]};
         mats[i].emissive = (gvec4){m->emissive[0], m->emissive[1], m->emissive[2], 0};
-        mats[i].params = (gvec4){m->metallic, m->roughness, m->alpha_cutoff, 0};
+        mats[i].params = (gvec4){m->metallic, m->roughness, m->alpha_cutoff, m->normal_scale};
         mats[i].flags.x = (m->unlit ? MATERIAL_UNLIT : 0) | (m->alpha_mode == SCENE_ALPHA_MASK ? MATERIAL_ALPHA_MASK : 0) |
                           (m->double_sided ? MATERIAL_DOUBLE_SIDED : 0);
         mats[i].flags.y = m->base_color_texture >= 0;
         mats[i].flags.z = m->emissive_texture >= 0;
+        mats[i].flags.w = m->normal_texture >= 0;
+        uv_rows(&m->uv[SCENE_TEX_BASE_COLOR], mats[i].uv_base);
+        uv_rows(&m->uv[SCENE_TEX_EMISSIVE], mats[i].uv_emissive);
+        uv_rows(&m->uv[SCENE_TEX_NORMAL], mats[i].uv_normal);
     }
     r = stream(ctx, "scene.materials", mats, sizeof *mats * (s->material_count ? s->material_count : 1), 0, &g->materials);
     free(mats);
@@ -79,7 +131,8 @@ bn_result gpu_scene_create(gpu_context *ctx, const scene *s, gpu_scene *g)
         const scene_texture *t = &s->textures[i];
         char name[96];
         snprintf(name, sizeof name, "scene.texture[%u]:%s", i, t->name);
-        if ((r = gpu_image_create(ctx, &(gpu_image_desc){.name = name, .format = VK_FORMAT_R8G8B8A8_SRGB, .width = t->width,
+        VkFormat format = texture_is_linear(s, i) ? VK_FORMAT_R8G8B8A8_UNORM : VK_FORMAT_R8G8B8A8_SRGB;
+        if ((r = gpu_image_create(ctx, &(gpu_image_desc){.name = name, .format = format, .width = t->width,
                                                          .height = t->height, .usage = VK_IMAGE_USAGE_SAMPLED_BIT, .data = t->rgba8},
                                   &g->textures[i])))
             goto fail;
@@ -101,6 +154,8 @@ void gpu_scene_destroy(gpu_context *ctx, gpu_scene *g)
     gpu_buffer_destroy(ctx, &g->normals);
     gpu_buffer_destroy(ctx, &g->texcoords);
     gpu_buffer_destroy(ctx, &g->colors);
+    gpu_buffer_destroy(ctx, &g->tangents);
+    gpu_buffer_destroy(ctx, &g->texcoords1);
     gpu_buffer_destroy(ctx, &g->indices);
     gpu_buffer_destroy(ctx, &g->materials);
     gpu_buffer_destroy(ctx, &g->lights);
@@ -135,8 +190,9 @@ void gpu_scene_update_lights(const gpu_context *ctx, VkCommandBuffer cmd, gpu_sc
 
 void gpu_scene_bind_geometry(VkCommandBuffer cmd, const gpu_scene *g)
 {
-    VkBuffer b[4] = {g->positions.buffer, g->normals.buffer, g->texcoords.buffer, g->colors.buffer};
-    VkDeviceSize off[4] = {0};
-    vkCmdBindVertexBuffers(cmd, 0, 4, b, off);
+    VkBuffer b[GPU_SCENE_STREAMS] = {g->positions.buffer, g->normals.buffer, g->texcoords.buffer,
+                                     g->colors.buffer,    g->tangents.buffer, g->texcoords1.buffer};
+    VkDeviceSize off[GPU_SCENE_STREAMS] = {0};
+    vkCmdBindVertexBuffers(cmd, 0, GPU_SCENE_STREAMS, b, off);
     vkCmdBindIndexBuffer(cmd, g->indices.buffer, 0, VK_INDEX_TYPE_UINT32);
 }

@@ -150,3 +150,22 @@ bool scene_tangents_generate(const float *positions, const float *normals, const
     free(acc), free(orient);
     return true;
 }
+
+void scene_normal_map(const float n[3], const float t[4], const float rgb[3], float scale, float out[3])
+{
+    double N[3] = {n[0], n[1], n[2]}, T[3] = {t[0], t[1], t[2]}, B[3], x[3];
+    double l = sqrt(dot3(N, N));
+    for (int k = 0; k < 3; k++) N[k] /= l;
+    if (!orthonormalise(T, N)) {
+        float nf[3] = {(float)N[0], (float)N[1], (float)N[2]}, tf[3];
+        scene_tangent_any(nf, tf);
+        T[0] = tf[0], T[1] = tf[1], T[2] = tf[2];
+    }
+    double w = t[3] < 0 ? -1 : 1;
+    B[0] = w * (N[1] * T[2] - N[2] * T[1]), B[1] = w * (N[2] * T[0] - N[0] * T[2]), B[2] = w * (N[0] * T[1] - N[1] * T[0]);
+    double tx = (2.0 * rgb[0] - 1) * scale, ty = (2.0 * rgb[1] - 1) * scale, tz = 2.0 * rgb[2] - 1;
+    for (int k = 0; k < 3; k++) x[k] = tx * T[k] + ty * B[k] + tz * N[k];
+    double lx = sqrt(dot3(x, x));
+    if (!(lx > 0)) lx = 1, x[0] = N[0], x[1] = N[1], x[2] = N[2];
+    for (int k = 0; k < 3; k++) out[k] = (float)(x[k] / lx);
+}

@@ -41,5 +41,10 @@ uint32_t scene_tangent_split(const float *texcoords, uint32_t *idx, uint64_t ind
 bool scene_tangents_generate(const float *positions, const float *normals, const float *texcoords, const uint32_t *idx,
                              uint64_t index_count, uint32_t base, uint32_t n, float *out);
 
+// glTF's normal map (the CPU twin of shaders/gbuffer.frag's): the texel's rgb in [0, 1] -> (2 rgb - 1) scaled
+// by (scale, scale, 1), in the frame T (tangent.xyz made orthogonal to n by Gram-Schmidt), B = w cross(N, T), N,
+// normalised. n: the interpolated normal (any length > 0), t: the interpolated tangent with its w.
+void scene_normal_map(const float n[3], const float t[4], const float rgb[3], float scale, float out[3]);
+
 // A unit tangent perpendicular to unit normal n (Duff et al. 2017, "Building an orthonormal basis, revisited").
 void scene_tangent_any(const float n[3], float t[3]);
