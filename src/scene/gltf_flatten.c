@@ -417,8 +417,8 @@ static bn_result append_split_vertices(loader *L, prim_out *o, const uint32_t *d
     return BN_OK;
 }
 
-// TANGENT from the file, else generated (scene/tangent.h: MikkTSpace-style; where the material has a normal map
-// or anisotropy, vertices on mirrored-UV seams are split first, so this may add vertices to the primitive).
+// TANGENT from the file, else, where the material has a normal map or anisotropy, generated (scene/tangent.h:
+// MikkTSpace-style; vertices on mirrored-UV seams are split first, so this may add vertices to the primitive).
 static bn_result emit_tangents(loader *L, const gltf_primitive *p, prim_out *o)
 {
     scene *s = L->s;
@@ -432,12 +432,20 @@ static bn_result emit_tangents(loader *L, const gltf_primitive *p, prim_out *o)
     }
     const float *uv = normal_map_texcoords(L, p);
     uint32_t extra = 0, *dup = NULL;
-    // Only a normal map or anisotropy reads the handedness: other primitives keep their vertices as stored (the
-    // mesh a file describes is what PRT bakes per vertex), and their seam vertices take the handedness of the
-    // summed bitangent.
+    // Only a normal map or anisotropy reads the frame: other primitives without TANGENT keep their vertices as
+    // stored (the mesh a file describes is what PRT bakes per vertex) and get any frame around the normal
+    // (generating for every primitive added 80-180 ms to the 1M-triangle MetalRoughSpheres load, ~40 %).
     const scene_material *mat = p->material >= 0 ? &s->materials[p->material] : NULL;
     bool frame_used = mat && (mat->normal_texture >= 0 || mat->anisotropy_strength > 0 || mat->anisotropy_texture >= 0);
-    if (!o->tan && frame_used) {
+    if (!o->tan && !frame_used) {
+        for (uint64_t v = 0; v < o->n; v++) {
+            float *t = s->tangents + 4 * (size_t)(o->base + v);
+            scene_tangent_any(s->normals + 3 * (size_t)(o->base + v), t);
+            t[3] = 1;
+        }
+        return BN_OK;
+    }
+    if (!o->tan) {
         extra = scene_tangent_split(uv, idx, o->tri_count, o->base, (uint32_t)o->n, &dup);
         if (extra == UINT32_MAX) return gltf_fail(L, BN_EFAIL, "%s: out of memory splitting tangent frames", o->where);
         r = extra ? append_split_vertices(L, o, dup, extra) : BN_OK;

@@ -124,7 +124,8 @@ typedef struct scene {
     float *texcoords;        // 2 per vertex (TEXCOORD_0; zeros when absent), glTF UV: (0,0) = top-left
     float *texcoords1;       // 2 per vertex (TEXCOORD_1; zeros when absent), NULL = no vertex has a second set
     // 4 per vertex, world space: xyz unit and orthogonal to the normal, w = +-1 the handedness: bitangent =
-    // w * cross(normal, tangent.xyz) (glTF TANGENT). From the file (TANGENT) or generated (scene/tangent.h).
+    // w * cross(normal, tangent.xyz) (glTF TANGENT). From the file (TANGENT), else generated (scene/tangent.h)
+    // where the material has a normal map or anisotropy, else any frame around the normal (w = +1).
     // NULL = none (built-in scenes): a renderer that needs a frame builds one around the normal.
     float *tangents;
     float *colors;           // 4 per vertex (COLOR_0; 1 when absent), linear, multiplies base colour
