@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// G-buffer: albedo (linear), world normal (facing the viewer for double-sided surfaces), world position,
-// emission. Position w = 1 marks covered pixels. Textures are sampled at their KHR_texture_transform UVs
+// G-buffer: albedo (linear; alpha 0 = unlit, else 1 + ambient occlusion in [0, 1]), world normal (facing the
+// viewer for double-sided surfaces), world position, emission. Position w = 1 marks covered pixels. Textures are sampled at their KHR_texture_transform UVs
 // (scene_uv_apply); the normal map perturbs the normal in the tangent frame (scene_normal_map is the C twin).
 #include "shared.h"
 layout(location = 0) in vec3 in_pos;
@@ -18,6 +18,7 @@ layout(std430, binding = BIND_MATERIALS) readonly buffer Materials { gpu_materia
 layout(binding = BIND_BASE_TEX) uniform sampler2D base_tex;
 layout(binding = BIND_EMISSIVE_TEX) uniform sampler2D emissive_tex;
 layout(binding = BIND_NORMAL_TEX) uniform sampler2D normal_tex;
+layout(binding = BIND_OCCLUSION_TEX) uniform sampler2D occlusion_tex;
 layout(push_constant) uniform Push { gpu_draw_push draw; };
 // The UV a texture slot samples: its TEXCOORD set through its transform rows (shared.h, gpu_material).
 vec2 slot_uv(vec4 r0, vec4 r1)
@@ -50,7 +51,11 @@ void main()
     if (m.flags.w != 0u) n = normal_mapped(n, t, texture(normal_tex, slot_uv(m.uv_normal[0], m.uv_normal[1])).rgb, m.params.w);
     vec3 e = m.emissive.rgb;
     if (m.flags.z != 0u) e *= texture(emissive_tex, slot_uv(m.uv_emissive[0], m.uv_emissive[1])).rgb;
-    out_albedo = vec4(base.rgb, (m.flags.x & MATERIAL_UNLIT) != 0u ? 0.0 : 1.0);
+    // glTF occlusion: 1 + strength * (R - 1), for the environment (ambient) light only (lighting.comp).
+    float ao = 1.0;
+    if ((m.flags.x & MATERIAL_OCCLUSION) != 0u)
+        ao = 1.0 + m.params2.x * (texture(occlusion_tex, slot_uv(m.uv_occlusion[0], m.uv_occlusion[1])).r - 1.0);
+    out_albedo = vec4(base.rgb, (m.flags.x & MATERIAL_UNLIT) != 0u ? 0.0 : 1.0 + ao);
     out_normal = vec4(n, m.params.y);
     out_position = vec4(in_pos, 1.0);
     out_emissive = vec4(e, m.params.x);

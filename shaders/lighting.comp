@@ -84,7 +84,9 @@ void main()
                 sh_eval_order3(n, y);
                 vec3 E = vec3(0.0);
                 for (int i = 0; i < 9; i++) E += frame.sh_irradiance[i].rgb * y[i];
-                irradiance += max(E, vec3(0.0));
+                // The material's ambient occlusion (G-buffer albedo alpha = 1 + occlusion) dims this term only:
+                // glTF's occlusion applies to indirect light, not to the punctual lights.
+                irradiance += max(E, vec3(0.0)) * clamp(albedo.a - 1.0, 0.0, 1.0);
             }
             radiance = albedo.rgb / PI * irradiance + e; // Lambert: L = rho / pi * E
         }

@@ -39,6 +39,7 @@ typedef uint32_t guint;
 #define BIND_BASE_TEX 2     // base colour texture of the draw (sampler2D, sRGB)
 #define BIND_EMISSIVE_TEX 3 // emissive texture of the draw
 #define BIND_NORMAL_TEX 10  // normal texture of the draw (G-buffer pass; linear UNORM)
+#define BIND_OCCLUSION_TEX 11 // occlusion texture of the draw (G-buffer pass; R, linear UNORM)
 #define BIND_LIGHTS 1       // gpu_light[] (lighting pass)
 #define BIND_SHADOW_VIEWS 2 // gpu_shadow_view[]
 #define BIND_SHADOW_MAP 3   // sampler2DArrayShadow
@@ -55,6 +56,7 @@ typedef uint32_t guint;
 #define MATERIAL_UNLIT 1u
 #define MATERIAL_ALPHA_MASK 2u
 #define MATERIAL_DOUBLE_SIDED 4u
+#define MATERIAL_OCCLUSION 8u // has an occlusion texture
 #define FRAME_HAS_ENV 1u
 #define FRAME_NO_SHADOWS 2u
 #define FRAME_NO_DIRECT 4u
@@ -98,8 +100,10 @@ SHARED_STRUCT(gpu_material) {
     vec4 uv_base[2];
     vec4 uv_emissive[2];
     vec4 uv_normal[2];
+    vec4 uv_occlusion[2];
+    vec4 params2;           // x occlusion strength, yzw unused
 };
-SHARED_SIZE(gpu_material, 160);
+SHARED_SIZE(gpu_material, 208);
 
 // Push constants of the G-buffer and shadow draws.
 SHARED_STRUCT(gpu_draw_push) {

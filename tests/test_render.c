@@ -3,7 +3,8 @@
 //  - the same with a box in the way: the shadowed pixels are black, the others unchanged (no acne, no leaks);
 //  - a point light (cube shadow map) and a directional light (orthographic shadow map), the same checks;
 //  - emission, the background and the SH environment term under constant maps (a furnace: L = rho * c);
-//  - a normal map (against scene_normal_map, its C twin), KHR_texture_transform and TEXCOORD_1 in the G-buffer;
+//  - a normal map (against scene_normal_map, its C twin), KHR_texture_transform, TEXCOORD_1 and the occlusion
+//    texture (ambient light only) in the G-buffer;
 //  - every built-in scene renders finite, non-negative radiance.
 #include <math.h>
 #include <stdlib.h>
@@ -332,6 +333,51 @@ static void check_texture_transform(gpu_context *ctx)
     }
 }
 
+// Occlusion: a floor under a constant environment (SH ambient E = pi c, exact in order 3) and a sun, with a
+// one-texel occlusion map R = 100/255 at strength 1 and 0.5: L = rho/pi (E_sun + pi c ao), ao = 1 + s (R - 1); the
+// sun's light is not occluded (glTF: occlusion dims indirect light only).
+static void check_occlusion(gpu_context *ctx)
+{
+    const float rho = 0.5f, half = 2.0f, c = 0.75f;
+    const uint8_t texel[4] = {100, 0, 0, 255};
+    scene_light sun = scene_light_directional("sun", v3(0.2f, -1, 0.1f), 2.0f, v3(1, 1, 1));
+    image env;
+    CHECK(envmap_open("constant:0.75,0.75,0.75", 512, &env) == BN_OK);
+    for (int k = 0; k < 2; k++) {
+        scene s;
+        textured_floor(&s, rho, half, sun, 1, 1, texel);
+        s.materials[0].occlusion_texture = 0;
+        s.materials[0].occlusion_strength = k ? 0.5f : 1.0f;
+        double ao = 1 + s.materials[0].occlusion_strength * (texel[0] / 255.0 - 1);
+        vec3 d = v3_norm(v3_load(sun.direction));
+        double want = rho / M_PI * (sun.intensity * -d.y + M_PI * c * ao);
+        render_camera cam;
+        camera_look_at(&cam, v3(0.3f, 3.2f, 1.6f), v3(0, 0, 0), 1.2f, 96, 72, 0.05f, 20);
+        image img;
+        CHECK(render(ctx, &s, &env, &cam, false, &img) == BN_OK);
+        int compared = 0, bad = 0;
+        double worst = 0;
+        for (int y = 0; y < (int)cam.height; y++)
+            for (int x = 0; x < (int)cam.width; x++) {
+                vec3 p;
+                if (!floor_point(&cam, x, y, half - 0.05f, &p)) continue;
+                const float *px = image_at(&img, (uint32_t)x, (uint32_t)y);
+                double err = fabs(px[0] - want);
+                // Half-float G-buffer: albedo to 2^-10 relative (check_furnace), and ao stored as 1 + ao in [1, 2],
+                // whose half ulp is 2^-10 absolute (lavapipe truncates): 1e-3 of the ambient term.
+                bad += err > want / 1024 + 1e-3 * rho * c + 1e-5;
+                worst = fmax(worst, err);
+                compared++;
+            }
+        CHECK(compared > 1500 && bad == 0, "occlusion %d: %d of %d pixels off (worst %.3g, want %.4f)", k, bad, compared, worst, want);
+        printf("occlusion (strength %g, ao %.4f): %d pixels, worst |rendered - closed form| = %.2e of %.4f\n",
+               s.materials[0].occlusion_strength, ao, compared, worst, want);
+        image_free(&img);
+        scene_free(&s);
+    }
+    image_free(&env);
+}
+
 static void check_builtins(gpu_context *ctx)
 {
     for (const char *const *n = scene_builtin_names(); *n; n++) {
@@ -373,6 +419,7 @@ int main(void)
     check_furnace(&ctx);
     check_normal_map(&ctx);
     check_texture_transform(&ctx);
+    check_occlusion(&ctx);
     check_builtins(&ctx);
     gpu_test_finish(&ctx);
     return check_report();
