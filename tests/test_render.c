@@ -285,18 +285,21 @@ static void check_normal_map(gpu_context *ctx)
 // KHR_texture_transform and TEXCOORD_1 in the G-buffer: a 2x1 base colour texture (white | black, nearest,
 // repeat). Offset (0.5, 0) swaps the halves; TEXCOORD_1 = (1 - u, v) with no transform mirrors them. Floor
 // pixels away from the texel boundaries (u = 0, 0.5, 1, with 0.05 margin) must be white-lit or black as the
-// closed form scene_uv_apply says.
+// closed form scene_uv_apply says. Third case, the alpha cutoff: white | white with alpha 64/255, MASK at 0.5,
+// offset 0.5: the transparent half is discarded and shows the (black, no environment) background.
 static void check_texture_transform(gpu_context *ctx)
 {
     const float rho = 0.5f, half = 2.0f;
-    const uint8_t texels[8] = {255, 255, 255, 255, 0, 0, 0, 255};
+    const uint8_t texels[8] = {255, 255, 255, 255, 0, 0, 0, 255}, masked[8] = {255, 255, 255, 255, 255, 255, 255, 64};
     scene_light sun = scene_light_directional("sun", v3(0, -1, 0), 2.0f, v3(1, 1, 1));
-    for (int c = 0; c < 2; c++) {
+    const char *names[3] = {"offset 0.5", "TEXCOORD_1 mirrored", "alpha cutoff, offset 0.5"};
+    for (int c = 0; c < 3; c++) {
         scene s;
-        textured_floor(&s, rho, half, sun, 2, 1, texels);
+        textured_floor(&s, rho, half, sun, 2, 1, c == 2 ? masked : texels);
         s.materials[0].base_color_texture = 0;
         scene_uv_transform *u = &s.materials[0].uv[SCENE_TEX_BASE_COLOR];
-        if (c == 0) u->offset[0] = 0.5f;
+        if (c != 1) u->offset[0] = 0.5f;
+        if (c == 2) s.materials[0].alpha_mode = SCENE_ALPHA_MASK, s.materials[0].alpha_cutoff = 0.5f;
         if (c == 1) {
             u->texcoord = 1;
             s.texcoords1 = malloc(2 * (size_t)s.vertex_count * sizeof *s.texcoords1);
@@ -324,10 +327,8 @@ static void check_texture_transform(gpu_context *ctx)
                 bad += fabs(px[0] - want) > 2e-3 * lit;
                 white += want > 0, black += want == 0;
             }
-        CHECK(white > 500 && black > 500 && bad == 0, "%s: %d white, %d black pixels, %d wrong", c ? "TEXCOORD_1" : "offset", white, black,
-              bad);
-        printf("texture transform (%s): %d white and %d black texels as the closed form says, %d wrong\n",
-               c ? "TEXCOORD_1 mirrored" : "offset 0.5", white, black, bad);
+        CHECK(white > 500 && black > 500 && bad == 0, "%s: %d white, %d black pixels, %d wrong", names[c], white, black, bad);
+        printf("texture transform (%s): %d white and %d black texels as the closed form says, %d wrong\n", names[c], white, black, bad);
         image_free(&img);
         scene_free(&s);
     }
