@@ -196,10 +196,10 @@ static void run_corpus(const char *root)
         const char *path = files.paths[i];
         char err[1024] = "";
         scene_load_opts opts = {.error = err, .error_cap = sizeof err};
-        int before = log_error_count();
+        int before = log_error_count(), warns_before = log_warn_count();
         scene s;
         bn_result r = scene_load(path, &opts, &s);
-        int lines = log_error_count() - before;
+        int lines = log_error_count() - before, warnings = log_warn_count() - warns_before;
         int num_errors;
         char *errors = report_errors(path, &num_errors);
         CHECK(errors, "%s: no validator report", path);
@@ -214,7 +214,7 @@ static void run_corpus(const char *root)
             scene_free(&s);
         } else {
             refused++;
-            CHECK(lines == 1, "%s: refused with %d error lines", path, lines);
+            CHECK(lines == 1 && warnings == 0, "%s: refused with %d error lines and %d warnings (one line in all)", path, lines, warnings);
             CHECK(r == BN_EINPUT, "%s: refused with result %d", path, r);
             CHECK(strstr(err, path) == err, "%s: the error line does not start with the file name: %s", path, err);
             const char *why = reason_of(err + strlen(path));

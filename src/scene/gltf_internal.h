@@ -32,6 +32,8 @@ typedef struct loader {
     uint64_t check_budget; // bytes the document checks may still read (see spend() in gltf_check.c)
     int default_material; // scene index of the appended default material, -1 = not yet
     uint64_t out_bytes; // bytes of scene arrays produced so far (bounded by max_bytes)
+    char texcoord_warning[256]; // the first texture left out for its TEXCOORD set (said after a successful load)
+    int texcoord_warnings;
 } loader;
 
 // Logs the first problem of a load as one line "<path>: <problem>" (later calls only return r).
@@ -55,7 +57,8 @@ bool gltf_is_supported_extension(const char *e);
 bn_result gltf_check_document(loader *L, int *parent);
 // gltf_material.c: scene materials (and the textures they use) from the document's materials.
 bn_result gltf_convert_materials(loader *L);
-// gltf_material.c: one warning line naming every used extension that bounce ignores (after a successful load).
+// gltf_material.c: after a successful load, one warning line naming every used extension that bounce ignores, and
+// one for the textures left out for their TEXCOORD set (so that a refused file prints only its error line).
 void gltf_report_ignored_extensions(loader *L);
 // gltf_flatten.c: the default scene (or every root node) into L->s.
 bn_result gltf_flatten(loader *L, const int *parent);

@@ -83,8 +83,9 @@ static bn_result material_texture(loader *L, int m, scene_texture_slot slot, con
     if (ref->index < 0) return BN_OK;
     int set = ref->texcoord_override >= 0 ? ref->texcoord_override : ref->texcoord;
     if (set > 1) {
-        log_warn("%s: material %d: %s texture uses TEXCOORD_%d; only TEXCOORD_0 and TEXCOORD_1 are supported, texture ignored",
-                 L->path, m, scene_texture_slot_name(slot), set);
+        if (!L->texcoord_warnings++)
+            snprintf(L->texcoord_warning, sizeof L->texcoord_warning, "material %d: %s texture uses TEXCOORD_%d", m,
+                     scene_texture_slot_name(slot), set);
         return BN_OK;
     }
     uv->texcoord = set;
@@ -194,6 +195,11 @@ void gltf_report_ignored_extensions(loader *L)
     scene_set_name(L->s->ignored_extensions, sizeof L->s->ignored_extensions, list);
     if (n) log_warn("%s: ignoring the glTF extension%s %s (not supported by bounce; `bounce info` lists what each material uses)",
                     L->path, n > 1 ? "s" : "", list);
+    if (L->texcoord_warnings == 1)
+        log_warn("%s: %s; only TEXCOORD_0 and TEXCOORD_1 are supported, texture ignored", L->path, L->texcoord_warning);
+    else if (L->texcoord_warnings > 1)
+        log_warn("%s: %s and %d more textures use a TEXCOORD set above 1; only TEXCOORD_0 and TEXCOORD_1 are supported, "
+                 "textures ignored", L->path, L->texcoord_warning, L->texcoord_warnings - 1);
 }
 
 bn_result gltf_convert_materials(loader *L)
