@@ -199,6 +199,11 @@ double rsm_flicker(const rsm_frame *a, const rsm_frame *b)
     return cnt && sum > 0 ? sqrt(sq / cnt) / (sum / cnt) : 0;
 }
 
+double rsm_indirect_rel_rms(const rsm_frame *f, const rsm_frame *converged)
+{
+    return rsm_flicker(converged, f);
+}
+
 bn_result rsm_scene_shared_cornell(const char *path, scene *out)
 {
     bn_result r = scene_load(path, &(scene_load_opts){0}, out);

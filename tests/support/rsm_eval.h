@@ -54,6 +54,11 @@ void rsm_compare(const scene *s, const rsm_receivers *rcv, const double *E_ref, 
 // Frame-to-frame change of the indirect radiance on the pixels both frames cover (a static camera: every covered
 // pixel is static): sqrt(mean (a - b)^2) / mean a, pooled over channels.
 double rsm_flicker(const rsm_frame *a, const rsm_frame *b);
+// The clean-image metric (docs/rsm.md, "Clean images"): the pixel-level relative RMS error of f's indirect layer
+// against `converged` (the same renderer with every texel at F = 1: the estimator's limit, so what is left is the
+// sampling, interpolation and filter error), sqrt(mean (f - c)^2) / mean c over the channels of the pixels both
+// cover (= rsm_flicker(converged, f)).
+double rsm_indirect_rel_rms(const rsm_frame *f, const rsm_frame *converged);
 // Counts non-finite values in a frame's final and indirect images.
 uint32_t rsm_frame_nonfinite(const rsm_frame *f);
 

@@ -1,0 +1,155 @@
+// Suite "rsm_clean": issue 14's clean-image metric. For each built-in box, the pixel-level relative RMS error of
+// the indirect layer of an image (rsm_indirect_rel_rms) against the converged indirect layer of the same estimator
+// (every texel, F = 1, the same RSM), over the pixels covered by geometry, next to the gather stage's wall time per
+// submit (median). Rows:
+//   rsm_clean.point   one setting: pattern, filter, N, r_max, F; its error against the converged image and its
+//                     gather time (the gather stage alone, which includes the filter passes when they are on)
+// Nothing is asserted (tests/test_rsm.c asserts the default image's error bound on a smaller case).
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "harness.h"
+#include "image/envmap.h"
+#include "passes/camera.h"
+#include "support/rsm_eval.h"
+
+typedef struct clean_bed {
+    scene s;
+    gpu_scene gs;
+    gpu_environment env;
+    image env_img;
+    render_camera cam;
+    rsm_frame converged;
+    double converged_ms;
+} clean_bed;
+
+// The settings of the clean-image rows: the issue's "today" (N 160, r_max 0.7, F 4, S 256, fixed pattern, no
+// filter) unless a row says otherwise.
+static rsm_settings today(const bench *b)
+{
+    return (rsm_settings){.width = b->width, .height = b->height, .rsm_size = b->smoke ? 64 : 256, .samples = 160,
+                          .r_max = 0.7f, .indirect_scale = 1, .lowres = 4, .store_indirect = true,
+                          .direct = {.shadow_size = b->smoke ? 256 : 1024, .pcf_radius = 1}};
+}
+
+static void bed_finish(bench *b, clean_bed *t)
+{
+    rsm_frame_free(&t->converged);
+    if (t->gs.src) gpu_scene_destroy(b->ctx, &t->gs);
+    gpu_environment_destroy(b->ctx, &t->env);
+    image_free(&t->env_img);
+    scene_free(&t->s);
+}
+
+// The scene on the GPU and its converged indirect layer (every texel at F = 1).
+static bn_result bed_init(bench *b, const char *name, clean_bed *t)
+{
+    memset(t, 0, sizeof *t);
+    bn_result r;
+    if ((r = scene_builtin(name, &t->s))) return r;
+    if (t->s.environment[0] && (r = envmap_open(t->s.environment, 256, &t->env_img))) goto fail;
+    if ((r = camera_from_scene(&t->s, -1, b->width, b->height, &t->cam)) || (r = gpu_scene_create(b->ctx, &t->s, &t->gs)) ||
+        (r = gpu_environment_create(b->ctx, t->env_img.px ? &t->env_img : NULL, 1.0f, &t->env)))
+        goto fail;
+    rsm_settings s = today(b);
+    s.samples = 0, s.lowres = 1;
+    rsm_renderer rr;
+    if ((r = rsm_create(b->ctx, &t->gs, &s, &rr))) goto fail;
+    r = rsm_frame_render(b->ctx, &rr, &t->gs, &t->env, &t->cam, &t->converged);
+    t->converged_ms = t->converged.wall_ms;
+    rsm_destroy(b->ctx, &rr);
+    if (!r) return BN_OK;
+fail:
+    bed_finish(b, t);
+    return r;
+}
+
+static void row_params(bench *b, const char *scene, const char *label, const rsm_settings *s)
+{
+    bench_param_str(b, "scene", scene);
+    bench_param_str(b, "setting", label);
+    bench_param_num(b, "width", s->width);
+    bench_param_num(b, "height", s->height);
+    bench_param_num(b, "rsm_size", s->rsm_size);
+    bench_param_num(b, "samples", s->samples);
+    bench_param_num(b, "r_max", s->r_max);
+    bench_param_num(b, "lowres", s->lowres);
+    json_kbool(b->json, "rotate", s->rotate);
+}
+
+static void point(bench *b, clean_bed *t, const char *scene, const char *label, const rsm_settings *s)
+{
+    gpu_context *ctx = b->ctx;
+    rsm_renderer r;
+    rsm_frame f = {0};
+    const char *why = NULL;
+    if (rsm_create(ctx, &t->gs, s, &r)) {
+        why = "rsm_create failed";
+    } else if (bench_fault("rsm_clean.point") || rsm_frame_render(ctx, &r, &t->gs, &t->env, &t->cam, &f)) {
+        why = "the frame did not render";
+        rsm_destroy(ctx, &r);
+    }
+    if (why) {
+        bench_begin(b, "rsm_clean.point");
+        row_params(b, scene, label, s);
+        bench_failed(b, why);
+        json_key(b->json, "rel_rms");
+        json_null(b->json);
+        bench_end(b);
+        return;
+    }
+    double err = rsm_indirect_rel_rms(&f, &t->converged);
+    uint32_t nonfinite = rsm_frame_nonfinite(&f);
+    rsm_frame_free(&f);
+    int frames = b->frames, total = (b->warmup < 1 ? 1 : b->warmup) + frames, n = 0;
+    double *wall = calloc((size_t)total, sizeof *wall);
+    for (int k = 0; wall && k < total; k++) {
+        VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.rsm_clean.gather");
+        rsm_frame_begin(ctx, &r, cmd);
+        rsm_record_gather(ctx, cmd, &r, &t->cam);
+        double ms;
+        if (gpu_cmd_submit_wait(ctx, cmd, &ms)) break;
+        rsm_collect(ctx, &r);
+        if (k >= total - frames) wall[n++] = ms;
+    }
+    bench_begin(b, "rsm_clean.point");
+    row_params(b, scene, label, s);
+    if (n < frames) bench_failed(b, "a gather submit failed");
+    bench_samples(b, "gather_wall_ms", wall, n);
+    bench_param_num(b, "recomputed_fraction", r.recomputed_fraction);
+    json_knumber(b->json, "rel_rms", err);
+    json_kint(b->json, "nonfinite", nonfinite);
+    bench_param_num(b, "converged_wall_ms", t->converged_ms);
+    bench_end(b);
+    bench_stats st;
+    bench_stats_of(wall, n, &st);
+    printf("  %-12s %-28s %ux%u S %u N %u r %.2f F %u: gather %7.2f ms (min %7.2f), relative RMS error %.4f\n", scene, label,
+           s->width, s->height, s->rsm_size, s->samples, s->r_max, s->lowres, st.median, st.min, err);
+    free(wall);
+    rsm_destroy(ctx, &r);
+}
+
+void bench_suite_rsm_clean(bench *b)
+{
+    static const char *const scenes[] = {"cornell", "cornell-open"};
+    for (int i = 0; i < (b->smoke ? 1 : 2); i++) {
+        clean_bed t;
+        if (bed_init(b, scenes[i], &t)) {
+            bench_begin(b, "rsm_clean.point");
+            bench_param_str(b, "scene", scenes[i]);
+            bench_failed(b, "the converged image did not render");
+            json_key(b->json, "rel_rms");
+            json_null(b->json);
+            bench_end(b);
+            continue;
+        }
+        printf("  converged %s: %.1f s (every texel, F = 1)\n", scenes[i], t.converged_ms / 1000);
+        rsm_settings s = today(b);
+        point(b, &t, scenes[i], "today: fixed pattern", &s);
+        s.rotate = true;
+        point(b, &t, scenes[i], "today: --rotate-pattern", &s);
+        bed_finish(b, &t);
+    }
+}
