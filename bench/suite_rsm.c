@@ -22,8 +22,11 @@
 
 static rsm_settings defaults(const bench *b, uint32_t w, uint32_t h)
 {
-    return (rsm_settings){.width = w, .height = h, .rsm_size = b->smoke ? 64 : RSM_DEFAULT_SIZE, .samples = RSM_DEFAULT_SAMPLES,
-                          .r_max = RSM_DEFAULT_RMAX, .indirect_scale = 1, .lowres = RSM_DEFAULT_LOWRES,
+    // The estimator as this suite's tables in docs/rsm.md measured it (the defaults of 2026-12-14: N 160, r_max 0.7,
+    // the fixed pattern, no filter); suite rsm_clean measures the defaults since 2026-12-24.
+    return (rsm_settings){.width = w, .height = h, .rsm_size = b->smoke ? 64 : RSM_DEFAULT_SIZE, .samples = 160,
+                          .r_max = 0.7f, .indirect_scale = 1, .lowres = RSM_DEFAULT_LOWRES,
+                          .pattern = RSM_PATTERN_FIXED, .filter = RSM_FILTER_NONE,
                           .direct = {.shadow_size = b->smoke ? 256 : 1024, .pcf_radius = 1}};
 }
 
@@ -356,7 +359,7 @@ static void sweeps(bench *b, rsm_testbed *t, const char *label)
         measure_gather(b, t, label, "lowres", &s);
     }
     // The speed-up at the default N and at more samples, where the upsampling's fixed cost weighs less.
-    measure_speedup(b, t, label, RSM_DEFAULT_SAMPLES);
+    measure_speedup(b, t, label, 160);
     if (!b->smoke) {
         measure_speedup(b, t, label, 400);
         measure_speedup(b, t, label, 1024);
@@ -581,7 +584,7 @@ void bench_suite_rsm(bench *b)
                 measure_gather(b, &t, labels[i], "default", &d);
                 d.rotate = true;
                 measure_gather(b, &t, labels[i], "default", &d);
-                measure_speedup(b, &t, labels[i], RSM_DEFAULT_SAMPLES);
+                measure_speedup(b, &t, labels[i], 160);
             }
             flicker(b, &t, labels[i]);
             uint8_t *mask = rsm_contact_mask(&scenes[i], &t.rcv, 0.05);

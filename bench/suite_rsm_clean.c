@@ -31,6 +31,7 @@ static rsm_settings today(const bench *b)
 {
     return (rsm_settings){.width = b->width, .height = b->height, .rsm_size = b->smoke ? 64 : 256, .samples = 160,
                           .r_max = 0.7f, .indirect_scale = 1, .lowres = 4, .store_indirect = true,
+                          .pattern = RSM_PATTERN_FIXED, .filter = RSM_FILTER_NONE,
                           .direct = {.shadow_size = b->smoke ? 256 : 1024, .pcf_radius = 1}};
 }
 
@@ -77,6 +78,10 @@ static void row_params(bench *b, const char *scene, const char *label, const rsm
     bench_param_num(b, "r_max", s->r_max);
     bench_param_num(b, "lowres", s->lowres);
     json_kbool(b->json, "rotate", s->rotate);
+    static const char *const patterns[] = {"default", "fixed", "rotated", "interleaved"};
+    bench_param_str(b, "pattern", patterns[s->pattern]);
+    bench_param_str(b, "filter", s->filter == RSM_FILTER_ATROUS ? "atrous" : s->filter == RSM_FILTER_NONE ? "none" : "default");
+    bench_param_num(b, "filter_passes", s->filter == RSM_FILTER_ATROUS ? s->filter_passes : 0);
 }
 
 static void point(bench *b, clean_bed *t, const char *scene, const char *label, const rsm_settings *s)
@@ -148,8 +153,27 @@ void bench_suite_rsm_clean(bench *b)
         printf("  converged %s: %.1f s (every texel, F = 1)\n", scenes[i], t.converged_ms / 1000);
         rsm_settings s = today(b);
         point(b, &t, scenes[i], "today: fixed pattern", &s);
-        s.rotate = true;
+        s.pattern = RSM_PATTERN_HASH;
         point(b, &t, scenes[i], "today: --rotate-pattern", &s);
+        // The defaults since 2026-12-24 (docs/rsm.md, "Clean images"), and each part of them alone.
+        rsm_settings d = today(b);
+        d.samples = RSM_DEFAULT_SAMPLES, d.r_max = RSM_DEFAULT_RMAX, d.pattern = RSM_PATTERN_DEFAULT, d.filter = RSM_FILTER_DEFAULT;
+        point(b, &t, scenes[i], "defaults", &d);
+        rsm_settings v = d;
+        v.filter = RSM_FILTER_NONE;
+        point(b, &t, scenes[i], "defaults, --filter none", &v);
+        v = d, v.pattern = RSM_PATTERN_FIXED;
+        point(b, &t, scenes[i], "defaults, --pattern fixed", &v);
+        v = d, v.samples = s.samples, v.r_max = s.r_max;
+        point(b, &t, scenes[i], "defaults at today's N and r_max", &v);
+        for (uint32_t p = 1; p <= (b->smoke ? 0u : 3u); p += 2) {
+            char label[64];
+            v = d, v.filter_passes = p;
+            snprintf(label, sizeof label, "defaults, --filter atrous:%u", p);
+            point(b, &t, scenes[i], label, &v);
+        }
+        v = d, v.lowres = 1;
+        if (!b->smoke) point(b, &t, scenes[i], "defaults, --lowres 1", &v);
         bed_finish(b, &t);
     }
 }

@@ -83,4 +83,41 @@ float rsm_pixel_turns(uvec2 p, float offset)
     w = (w >> 22u) ^ w;
     return fract(float(w >> 8u) * (1.0 / 16777216.0) + offset);
 }
+
+// Interleaved sampling (Keller & Heidrich 2001; Segovia et al. 2006): the 16 cells of every 4 x 4 tile of the
+// gathering grid (low-resolution samples at F > 1, pixels at F = 1) use 16 rotations of the pattern, by
+// (b + 1/2) / 16 turns with b the cell's index in the 4 x 4 Bayer matrix (neighbours differ by half a turn), plus a
+// global offset. Over a tile the 16 patterns together are one pattern of 16 N samples (each radius ring gets 16
+// angles), which the edge-stopping filter below then averages; no pixel's estimator changes its expectation.
+float rsm_interleave_turns(uvec2 cell, float offset)
+{
+    const uint bayer[16] = uint[16](0u, 8u, 2u, 10u, 12u, 4u, 14u, 6u, 3u, 11u, 1u, 9u, 15u, 7u, 13u, 5u);
+    return fract((float(bayer[(cell.y & 3u) * 4u + (cell.x & 3u)]) + 0.5) * (1.0 / 16.0) + offset);
+}
+
+// The a-trous filter (Dammertz et al. 2010, "Edge-avoiding A-Trous wavelet transform for fast global illumination
+// filtering"): the B3-spline taps 1/16, 1/4, 3/8, 1/4, 1/16 per axis at offsets -2..2 times the pass's step.
+float rsm_atrous_h(int k)
+{
+    return k == 0 ? 0.375 : (k == 1 || k == -1) ? 0.25 : 0.0625;
+}
+
+// Its geometry edge-stopping weight between the centre sample (n_p, x_p) and a tap (n_q, x_q, covered): the normals'
+// agreement max(0, n_p.n_q)^k (k = sigma.x: 32 gives 0.6 at 10 degrees, 0 across a 90 degree corner), times a
+// Gaussian in the tap's distance from the centre's tangent plane, exp(-(|n_p.(x_q - x_p)| inv)^2), times a Gaussian
+// in the tap's world distance from the centre, exp(-(|x_q - x_p| inv / 4)^2), with inv = 1 / (sigma.y footprints of
+// step * F pixels at x_p): taps across a depth step (a box's face over the wall behind it) lose their weight at once,
+// taps on the same plane keep it out to about 4 footprints (the kernel's outer taps on a surface facing the camera,
+// 2 step samples away, keep exp(-1/4)), so that a surface seen at a grazing angle (the ceiling, the floor), whose
+// screen neighbours lie far apart, is not blurred over metres. No weight on the irradiance itself: the noise must
+// not stop the filter (the discontinuity buffer of Segovia et al. 2006 is geometric for the same reason).
+float rsm_filter_edge(vec3 np, vec3 xp, vec3 nq, vec3 xq, float covered, float k, float inv)
+{
+    if (covered == 0.0) return 0.0;
+    float c = dot(np, nq);
+    float wn = c > 0.0 ? pow(c, k) : 0.0;
+    vec3 d = xq - xp;
+    float t = abs(dot(np, d)) * inv, r2 = dot(d, d) * (inv * inv) * (1.0 / 16.0);
+    return wn * exp(-(t * t + r2));
+}
 #endif

@@ -26,12 +26,15 @@ layout(binding = RSM_BIND_OUT, rgba32f) uniform writeonly image2D out_final;
 layout(binding = RSM_BIND_OUT_INDIRECT, rgba32f) uniform writeonly image2D out_indirect;
 layout(std430, binding = RSM_BIND_LIST) buffer List { rsm_list head; uint pixels[]; };
 
-// Irradiance (lux) at x with normal n from one bounce off every RSM, indirect visibility ignored.
-vec3 gather(vec3 x, vec3 n, uvec2 px)
+// Irradiance (lux) at x with normal n from one bounce off every RSM, indirect visibility ignored. px: the pixel
+// (the hashed rotation), cell: the gathering cell (the interleaved rotation; the low-resolution sample at F > 1).
+vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
 {
     bool exhaustive = (P.lowres.w & RSM_FLAG_EXHAUSTIVE) != 0u;
     bool paper = (P.lowres.w & RSM_FLAG_PAPER) != 0u;
-    float turns = (P.lowres.w & RSM_FLAG_ROTATE) != 0u ? rsm_pixel_turns(px, P.pattern.w) : P.pattern.w;
+    float turns = (P.lowres.w & RSM_FLAG_ROTATE) != 0u       ? rsm_pixel_turns(px, P.pattern.w)
+                  : (P.lowres.w & RSM_FLAG_INTERLEAVE) != 0u ? rsm_interleave_turns(cell, P.pattern.w)
+                                                             : P.pattern.w;
     vec2 cs = vec2(cos(2.0 * PI * turns), sin(2.0 * PI * turns));
     float ck = P.camera_ortho.z; // the near-contact clamp (1), or none (0: measurements only)
     vec3 E = vec3(0.0);
@@ -172,7 +175,7 @@ void main()
         if (i >= head.count) return;
         ivec2 px = ivec2(pixels[i] % P.size.x, pixels[i] / P.size.x);
         vec3 x = texelFetch(gb_position, px, 0).xyz, n = normalize(texelFetch(gb_normal, px, 0).xyz);
-        write_pixel(px, gather(x, n, uvec2(px)), texelFetch(gb_albedo, px, 0), true, true);
+        write_pixel(px, gather(x, n, uvec2(px), uvec2(px)), texelFetch(gb_albedo, px, 0), true, true);
         return;
     }
     ivec2 id = ivec2(gl_GlobalInvocationID.xy);
@@ -182,7 +185,7 @@ void main()
         vec4 pos = texelFetch(gb_position, px, 0);
         vec3 n = normalize(texelFetch(gb_normal, px, 0).xyz);
         bool covered = pos.w != 0.0 && texelFetch(gb_albedo, px, 0).a != 0.0;
-        vec3 E = covered ? gather(pos.xyz, n, uvec2(px)) : vec3(0.0);
+        vec3 E = covered ? gather(pos.xyz, n, uvec2(px), uvec2(id)) : vec3(0.0);
         // The upsampling reads the samples' geometry from here: one storage buffer load each instead of three
         // texture fetches (texel fetches from the G-buffer cost llvmpipe about 10 ns each in that pass).
         lowres[id.y * int(P.lowres.y) + id.x] = rsm_lowres_sample(vec4(E, covered ? 1.0 : 0.0), vec4(pos.xyz, 1.0), vec4(n, 0.0));
@@ -192,6 +195,6 @@ void main()
     if (id.x >= int(P.size.x) || id.y >= int(P.size.y)) return;
     vec4 pos = texelFetch(gb_position, id, 0), albedo = texelFetch(gb_albedo, id, 0);
     bool covered = pos.w != 0.0 && albedo.a != 0.0;
-    vec3 E = covered ? gather(pos.xyz, normalize(texelFetch(gb_normal, id, 0).xyz), uvec2(id)) : vec3(0.0);
+    vec3 E = covered ? gather(pos.xyz, normalize(texelFetch(gb_normal, id, 0).xyz), uvec2(id), uvec2(id)) : vec3(0.0);
     write_pixel(id, E, albedo, covered, true);
 }

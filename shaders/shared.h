@@ -416,6 +416,8 @@ SHARED_SIZE(prt_render_params, 1632);
 #define RSM_FLAG_ROTATE 1u         // rotate the pattern per pixel (interleaved gradient noise)
 #define RSM_FLAG_EXHAUSTIVE 2u     // sum every texel of the map instead of sampling (N = all texels)
 #define RSM_FLAG_PAPER 4u          // the paper's xi1^2 weights (else the normalised xi1 estimator)
+#define RSM_FLAG_INTERLEAVE 8u     // interleaved sampling: the pattern turns by (b + 1/2) / 16 with b the 4 x 4 Bayer index
+                                   // of the gathering cell (low-resolution sample or pixel), rsm_interleave_turns
 
 SHARED_STRUCT(rsm_light) {
     mat4 view_proj;        // world -> the RSM layer's clip space (= the light's shadow view)
@@ -452,6 +454,19 @@ SHARED_STRUCT(rsm_list) {
     uint dispatch_x, dispatch_y, dispatch_z;
 };
 SHARED_SIZE(rsm_list, 16);
+
+// The edge-stopping a-trous filter of the indirect light (rsm_filter.comp, docs/rsm.md "Clean images"): one pass
+// reads rsm_lowres_sample[] at RSM_FILTER_BIND_SRC and writes the filtered copy to RSM_FILTER_BIND_DST; the passes
+// ping-pong between the two buffers with step 1, 2, 4, ... samples.
+#define RSM_FILTER_BIND_SRC 0
+#define RSM_FILTER_BIND_DST 1
+#define RSM_FILTER_LOCAL 8u
+SHARED_STRUCT(rsm_filter_push) {
+    uvec4 size;            // x, y the sample grid (low-resolution width, height), z step (samples), w F (pixels per sample)
+    vec4 camera;           // xyz camera position, w world size of a pixel at unit distance (perspective)
+    vec4 sigma;            // x normal exponent, y plane tolerance (in footprints of step * F pixels), z 1 = orthographic, w world pixel size (orthographic)
+};
+SHARED_SIZE(rsm_filter_push, 48);
 
 // ---- section: haar (lighting in Haar wavelets on the cube, issue 10) -------------------------------------
 // src/passes/haar_light.h, docs/wavelets.md "GPU lighting pass". haar_transform.comp: the non-standard 2D Haar

@@ -53,6 +53,14 @@ expect_one_error "lowres 0" "$B" render --method rsm --lowres 0 --out "$T/bad.ex
 expect_one_error "lowres 65" "$B" render --method rsm --lowres 65 --out "$T/bad.exr"
 expect_one_error "indirect scale negative" "$B" render --method rsm --indirect-scale -1 --out "$T/bad.exr"
 expect_one_error "unknown weights" "$B" render --method rsm --weights nope --out "$T/bad.exr"
+expect "--filter none --pattern fixed (the estimator of 2026-12-14)" 0 "$B" render cornell --method rsm "${small[@]}" --filter none --pattern fixed --out "$T/nf.exr"
+expect "--filter atrous:3 at full resolution" 0 "$B" render cornell --method rsm "${small[@]}" --filter atrous:3 --lowres 1 --out "$T/a3.exr"
+expect "--pattern rotated" 0 "$B" render cornell --method rsm "${small[@]}" --pattern rotated --out "$T/pr.exr"
+check "the filter changes the image" "! cmp -s '$T/nf.exr' '$T/c.exr'"
+expect_one_error "unknown filter" "$B" render --method rsm --filter blur --out "$T/bad.exr"
+expect_one_error "filter passes 0" "$B" render --method rsm --filter atrous:0 --out "$T/bad.exr"
+expect_one_error "filter passes too many" "$B" render --method rsm --filter atrous:9 --out "$T/bad.exr"
+expect_one_error "unknown pattern" "$B" render --method rsm --pattern nope --out "$T/bad.exr"
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^bad\\.')\" ]"
 
 expect "render help" 0 "$B" render --help

@@ -18,10 +18,13 @@
 
 static gpu_context ctx;
 
+// The estimator itself: the fixed pattern and no filter (the filter and the interleaved pattern, the defaults since
+// 2026-12-24, have their own tests in test_rsm_filter.c).
 static rsm_settings base(uint32_t w, uint32_t h)
 {
     return (rsm_settings){.width = w, .height = h, .rsm_size = 64, .samples = 64, .r_max = 1.0f, .indirect_scale = 1,
-                          .lowres = 1, .store_indirect = true, .direct = {.shadow_size = 256, .pcf_radius = 1}};
+                          .lowres = 1, .store_indirect = true, .pattern = RSM_PATTERN_FIXED, .filter = RSM_FILTER_NONE,
+                          .direct = {.shadow_size = 256, .pcf_radius = 1}};
 }
 
 static bool render(rsm_testbed *t, const rsm_settings *s, rsm_frame *f)
@@ -245,10 +248,11 @@ static void test_mirror(void)
     CHECK(scene_builtin("cornell", &s) == BN_OK);
     rsm_testbed t;
     CHECK(rsm_testbed_init(&t, &ctx, &s, 48, 27, 48, 0.2) == BN_OK);
-    for (int cfg = 0; cfg < 4; cfg++) {
+    for (int cfg = 0; cfg < 5; cfg++) {
         rsm_settings rs = base(48, 27);
         rs.rsm_size = 32;
         rs.rotate = cfg == 1 || cfg == 2;
+        if (cfg == 4) rs.pattern = RSM_PATTERN_INTERLEAVED; // at F = 1 the gathering cell is the pixel
         rs.paper_weights = cfg == 2;
         rs.samples = cfg == 3 ? 0 : 64;
         rs.rotation_turns = 0.3f;
@@ -261,7 +265,7 @@ static void test_mirror(void)
         CHECK(rsm_layer_read(&ctx, &r, 0, &m) == BN_OK);
         float(*table)[4] = malloc(RSM_MAX_SAMPLES * sizeof *table);
         rsm_sample_table(rs.samples, table);
-        uint32_t flags = (rs.rotate ? RSM_FLAG_ROTATE : 0) | (rs.paper_weights ? RSM_FLAG_PAPER : 0) | (rs.samples ? 0 : RSM_FLAG_EXHAUSTIVE);
+        uint32_t flags = (rs.rotate ? RSM_FLAG_ROTATE : 0) | (cfg == 4 ? RSM_FLAG_INTERLEAVE : 0) | (rs.paper_weights ? RSM_FLAG_PAPER : 0) | (rs.samples ? 0 : RSM_FLAG_EXHAUSTIVE);
         double norm = rs.samples ? (rs.paper_weights ? r.norm_paper : r.norm_normalized) : 1;
         int compared = 0, off = 0;
         double worst_inlier = 0;
@@ -285,7 +289,7 @@ static void test_mirror(void)
                 }
             }
         printf("mirror, %s: %d values, %d beyond 1e-4, worst inlier %.2e\n",
-               cfg == 0 ? "fixed" : cfg == 1 ? "rotated" : cfg == 2 ? "paper rotated" : "exhaustive", compared, off, worst_inlier);
+               cfg == 0 ? "fixed" : cfg == 1 ? "rotated" : cfg == 2 ? "paper rotated" : cfg == 3 ? "exhaustive" : "interleaved", compared, off, worst_inlier);
         CHECK(compared > 1000);
         CHECK(off <= (cfg == 3 ? 0 : compared / 100), "%d of %d", off, compared);
         free(table);
@@ -400,7 +404,7 @@ static void test_lowres(void)
     rsm_testbed t;
     CHECK(rsm_testbed_init(&t, &ctx, &s, 160, 90, 2, 0.06) == BN_OK);
     rsm_settings rs = base(160, 90);
-    rs.r_max = RSM_DEFAULT_RMAX;
+    rs.r_max = 0.7f; // the bounds below were measured at this r_max (the default until 2026-12-24)
     rsm_frame full, low;
     if (!render(&t, &rs, &full)) return;
     rs.lowres = 4;
@@ -485,7 +489,7 @@ static void test_flicker(void)
     for (int rot = 0; rot < 2; rot++) {
         rsm_settings rs = base(80, 45);
         rs.rotate = rot;
-        rs.r_max = RSM_DEFAULT_RMAX;
+        rs.r_max = 0.7f; // the bounds below were measured at this r_max (the default until 2026-12-24)
         rsm_settings ex = rs;
         ex.samples = 0;
         rsm_frame a, b, ea, eb;

@@ -167,12 +167,13 @@ static bool path_halves(bed *b, path_mode mode, int bounces, uint32_t spp, img3 
 // ---- RSM ---------------------------------------------------------------------------------------------------------
 
 // RSM's indirect radiance (the AOV) with S texels per side, N samples (0 = every texel) and low-resolution factor F;
-// r_max and the pattern at their defaults. The first frame also makes the pixel mask.
+// r_max 0.7, the fixed pattern and no filter: the settings the bounds below were measured with (2026-12-14; the
+// defaults until 2026-12-24). The first frame also makes the pixel mask.
 static bool rsm_render(bed *b, uint32_t S, uint32_t N, uint32_t F, bool make_mask, img3 *out, double *recomputed)
 {
     memset(out, 0, sizeof *out);
-    rsm_settings rs = {.width = W, .height = H, .rsm_size = S, .samples = N, .r_max = RSM_DEFAULT_RMAX, .indirect_scale = 1,
-                       .lowres = F, .store_indirect = true, .direct = {.shadow_size = 256, .pcf_radius = 1}};
+    rsm_settings rs = {.width = W, .height = H, .rsm_size = S, .samples = N, .r_max = 0.7f, .indirect_scale = 1,
+                       .lowres = F, .store_indirect = true, .pattern = RSM_PATTERN_FIXED, .filter = RSM_FILTER_NONE, .direct = {.shadow_size = 256, .pcf_radius = 1}};
     rsm_renderer r;
     if (rsm_create(&ctx, &b->gs, &rs, &r) != BN_OK) {
         CHECK(false, "%s: rsm_create", b->label);
@@ -324,7 +325,7 @@ static void report_table(bed *b, const img3 *D, const img3 *T)
 {
     static const uint32_t Ns[] = {16, 64, 160, 400, 1024, 0};
     static const uint32_t Fs[] = {1, 2, 4};
-    printf("\n%s, RSM S = 256, r_max %.2f, fixed pattern; relative L1 error (mean ratio RSM / path) per region\n", b->label, RSM_DEFAULT_RMAX);
+    printf("\n%s, RSM S = 256, r_max %.2f, fixed pattern; relative L1 error (mean ratio RSM / path) per region\n", b->label, 0.7);
     for (int ref = 0; ref < 2; ref++) {
         printf("against %s:\n| N | F | recomputed |", ref ? "T (path --bounces 1 - --bounces 0)" : "D (path --diagnostic rsm)");
         for (int C = 0; C < CAT_COUNT; C++) printf(" %s |", cat_names[C]);
@@ -356,7 +357,7 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     printf("%s (%ux%u):\n", label, W, H);
     img3 Rdef, Rall, Rall4, D, T, R0 = {0}, R1 = {0};
     double rec_def = NAN, vcD = NAN, vcT = NAN, s0 = 0, s1 = 0;
-    bool ok = rsm_render(&b, RSM_DEFAULT_SIZE, RSM_DEFAULT_SAMPLES, RSM_DEFAULT_LOWRES, true, &Rdef, &rec_def);
+    bool ok = rsm_render(&b, RSM_DEFAULT_SIZE, 160, RSM_DEFAULT_LOWRES, true, &Rdef, &rec_def); // the defaults of 2026-12-14
     ok = rsm_render(&b, RSM_DEFAULT_SIZE, 0, 1, false, &Rall, NULL) && ok;
     ok = rsm_render(&b, RSM_DEFAULT_SIZE, 0, 4, false, &Rall4, NULL) && ok;
     double t_rsm = time_now_s();

@@ -8,10 +8,12 @@
 
 static const char *const weight_names[] = {"normalized", "paper", NULL};
 static const char *const env_light_names[] = {"prt", "sh", NULL};
+static const char *const pattern_names[] = {"interleaved", "fixed", "rotated", NULL};
 
 static struct {
     long rsm_size, lowres;
-    const char *samples;
+    const char *samples, *filter;
+    int pattern;
     double r_max, indirect_scale;
     int weights, env_light;
     bool rotate, aov;
@@ -26,7 +28,11 @@ static const cli_option rsm_options[] = {
      OPT_INT, &rsm_opt.lowres, 1, 64, .scope = "rsm"},
     {"weights", "W", "normalized (unbiased estimator, default) or paper (the xi1^2 weights of Dachsbacher & Stamminger)", OPT_CHOICE,
      &rsm_opt.weights, 0, 0, weight_names, .scope = "rsm"},
-    {"rotate-pattern", NULL, "rotate the sample pattern per pixel: noise instead of banding", OPT_FLAG, &rsm_opt.rotate, .scope = "rsm"},
+    {"rotate-pattern", NULL, "rotate the sample pattern per pixel by a hash (= --pattern rotated)", OPT_FLAG, &rsm_opt.rotate, .scope = "rsm"},
+    {"pattern", "P", "sample pattern: interleaved (16 rotations over every 4x4 tile of gathering cells, default), fixed (the paper's, "
+     "the same everywhere) or rotated (per pixel by a hash)", OPT_CHOICE, &rsm_opt.pattern, 0, 0, pattern_names, .scope = "rsm"},
+    {"filter", "none|atrous[:N]", "filter of the indirect light: atrous (N edge-stopping a-trous passes on the gathering grid, "
+     "default 3; the default when sampling) or none (the default with --samples all)", OPT_STRING, &rsm_opt.filter, .scope = "rsm"},
     {"env-light", "prt|sh", "how an environment map lights the scene: prt (shadowed PRT transport with the --method prt options, "
      "default) or sh (the raster renderer's unshadowed SH irradiance)", OPT_CHOICE, &rsm_opt.env_light, 0, 0, env_light_names, .scope = "rsm"},
     {"aov", NULL, "also write the layers direct (direct light, emission, background; the SH environment light with --env-light sh), "
@@ -38,7 +44,8 @@ static void rsm_reset(void)
 {
     rsm_opt.rsm_size = RSM_DEFAULT_SIZE;
     rsm_opt.lowres = RSM_DEFAULT_LOWRES;
-    rsm_opt.samples = NULL;
+    rsm_opt.samples = rsm_opt.filter = NULL;
+    rsm_opt.pattern = 0;
     rsm_opt.r_max = RSM_DEFAULT_RMAX;
     rsm_opt.indirect_scale = 1;
     rsm_opt.weights = rsm_opt.env_light = 0;
@@ -94,12 +101,32 @@ static bn_result add_environment(render_job *job, const gpu_scene *gs, const gpu
     return BN_OK;
 }
 
+// --filter none|atrous[:N] -> settings (filter 0 and passes 0 when not given: the renderer's defaults).
+static bn_result parse_filter(uint32_t *filter, uint32_t *passes)
+{
+    *filter = RSM_FILTER_DEFAULT, *passes = 0;
+    const char *f = rsm_opt.filter;
+    if (!f) return BN_OK;
+    long n;
+    if (!strcmp(f, "none")) {
+        *filter = RSM_FILTER_NONE;
+    } else if (!strcmp(f, "atrous")) {
+        *filter = RSM_FILTER_ATROUS;
+    } else if (!strncmp(f, "atrous:", 7) && parse_int(f + 7, 1, RSM_MAX_FILTER_PASSES, &n)) {
+        *filter = RSM_FILTER_ATROUS, *passes = (uint32_t)n;
+    } else {
+        log_error("render: --filter %s: expected none, atrous or atrous:N with N in [1, %u]", f, RSM_MAX_FILTER_PASSES);
+        return BN_EINPUT;
+    }
+    return BN_OK;
+}
+
 // The PRT options apply to the environment light only: with a map and --env-light prt; --env-light needs a map.
 static bn_result rsm_check(const render_job *job)
 {
-    uint32_t samples;
+    uint32_t samples, filter, passes;
     bn_result r = parse_samples(&samples);
-    if (r) return r;
+    if (r || (r = parse_filter(&filter, &passes))) return r;
     if (job->env && rsm_opt.env_light == 0) return render_prt_check_options(job);
     if (!job->env && cli_given(&rsm_opt.env_light)) {
         log_error("render: --env-light applies to --method rsm only with an environment map (this render has none)");
@@ -118,9 +145,10 @@ static bn_result render_rsm(render_job *job)
 {
     gpu_context *ctx = job->ctx;
     const render_options *o = job->opt;
-    uint32_t samples;
+    uint32_t samples, filter, passes;
     bn_result r = parse_samples(&samples);
-    if (r) return r;
+    if (r || (r = parse_filter(&filter, &passes))) return r;
+    static const uint32_t patterns[] = {RSM_PATTERN_INTERLEAVED, RSM_PATTERN_FIXED, RSM_PATTERN_HASH};
     gpu_scene gs;
     gpu_environment env;
     rsm_renderer rr;
@@ -137,7 +165,7 @@ static bn_result render_rsm(render_job *job)
     rsm_settings rs = {.width = job->camera.width, .height = job->camera.height, .rsm_size = (uint32_t)rsm_opt.rsm_size,
                        .samples = samples, .r_max = (float)rsm_opt.r_max, .indirect_scale = (float)rsm_opt.indirect_scale,
                        .lowres = (uint32_t)rsm_opt.lowres, .paper_weights = rsm_opt.weights == 1, .rotate = rsm_opt.rotate,
-                       .store_indirect = rsm_opt.aov,
+                       .pattern = patterns[rsm_opt.pattern], .filter = filter, .filter_passes = passes, .store_indirect = rsm_opt.aov,
                        .direct = {.shadow_size = (uint32_t)o->shadow_size, .pcf_radius = (int)o->pcf_radius,
                                   .no_shadows = o->no_shadows, .no_ambient = prt_env}};
     if ((r = rsm_create(ctx, &gs, &rs, &rr))) goto done;

@@ -21,6 +21,12 @@ static void fill_defaults(rsm_settings *s)
     if (!(s->up_plane > 0)) s->up_plane = RSM_DEFAULT_UP_PLANE;
     if (!(s->up_dist > 0)) s->up_dist = RSM_DEFAULT_UP_DIST;
     if (!s->up_min) s->up_min = RSM_DEFAULT_UP_MIN;
+    if (!s->pattern) s->pattern = RSM_DEFAULT_PATTERN;
+    if (s->pattern == RSM_PATTERN_HASH) s->rotate = true;
+    if (!s->filter) s->filter = s->samples ? RSM_DEFAULT_FILTER : RSM_FILTER_NONE;
+    if (!s->filter_passes) s->filter_passes = RSM_DEFAULT_FILTER_PASSES;
+    if (!(s->filter_normal > 0)) s->filter_normal = RSM_DEFAULT_FILTER_NORMAL;
+    if (!(s->filter_plane > 0)) s->filter_plane = RSM_DEFAULT_FILTER_PLANE;
     s->direct.width = s->width;
     s->direct.height = s->height;
     s->direct.timer_slots = s->timer_slots;
@@ -71,9 +77,21 @@ static bn_result make_targets(gpu_context *ctx, rsm_renderer *r)
     r->lowres_height = (s->height + F - 1) / F;
     VkImageUsageFlags u = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT;
     bn_result res;
-    VkDeviceSize lowres_size = sizeof(rsm_lowres_sample) * (F > 1 ? (VkDeviceSize)r->lowres_width * r->lowres_height : 1);
+    // The filter runs on the gathering grid: the low-resolution samples, or at F = 1 every pixel (then gathered
+    // by the LOWRES pass and "upsampled" one to one).
+    r->filter_on = s->filter == RSM_FILTER_ATROUS;
+    VkDeviceSize grid = (VkDeviceSize)r->lowres_width * r->lowres_height;
+    VkDeviceSize lowres_size = sizeof(rsm_lowres_sample) * (F > 1 || r->filter_on ? grid : 1);
+    VkDeviceSize filtered_size = sizeof(rsm_lowres_sample) * (r->filter_on ? grid : 1);
+    if (lowres_size > ctx->props.limits.maxStorageBufferRange) {
+        log_error("rsm: %ux%u samples at F = %u need %llu bytes, more than a storage buffer holds here (%u): use a larger --lowres",
+                  r->lowres_width, r->lowres_height, F, (unsigned long long)lowres_size, ctx->props.limits.maxStorageBufferRange);
+        return BN_EINPUT;
+    }
     if ((res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.lowres", .size = lowres_size,
                                                          .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &r->lowres)) ||
+        (res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.lowres_filtered", .size = filtered_size,
+                                                         .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &r->lowres_filtered)) ||
         (res = gpu_image_create(ctx, &(gpu_image_desc){.name = "rsm.hdr", .format = VK_FORMAT_R32G32B32A32_SFLOAT,
                                                        .width = s->width, .height = s->height, .usage = u}, &r->hdr)) ||
         (res = gpu_image_create(ctx, &(gpu_image_desc){.name = "rsm.indirect", .format = VK_FORMAT_R32G32B32A32_SFLOAT,
@@ -94,6 +112,7 @@ static bn_result make_targets(gpu_context *ctx, rsm_renderer *r)
 static void destroy_targets(gpu_context *ctx, rsm_renderer *r)
 {
     gpu_buffer_destroy(ctx, &r->lowres);
+    gpu_buffer_destroy(ctx, &r->lowres_filtered);
     gpu_image_destroy(ctx, &r->hdr);
     gpu_image_destroy(ctx, &r->indirect);
     gpu_buffer_destroy(ctx, &r->list);
@@ -156,6 +175,11 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
                   RSM_MAX_SAMPLES * 16);
         return BN_EFAIL;
     }
+    if (rs->pattern > RSM_PATTERN_INTERLEAVED || rs->filter > RSM_FILTER_ATROUS || rs->filter_passes > RSM_MAX_FILTER_PASSES) {
+        log_error("rsm: pattern %u, filter %u or filter passes %u out of range (passes: 1..%u)", rs->pattern, rs->filter,
+                  rs->filter_passes, RSM_MAX_FILTER_PASSES);
+        return BN_EINPUT;
+    }
     if (rs->rsm_size < 16 || rs->rsm_size > RSM_MAX_SIZE || rs->samples > RSM_MAX_SAMPLES || rs->lowres > 64) {
         log_error("rsm: settings out of range (RSM size %u: 16..%u; samples %u: 0..%u; lowres %u: 1..64)", rs->rsm_size,
                   RSM_MAX_SIZE, rs->samples, RSM_MAX_SAMPLES, rs->lowres);
@@ -214,6 +238,12 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
                                                                          .spec_count = 4}, &r->gather[m])))
             goto fail;
     }
+    gpu_binding fb[] = {{RSM_FILTER_BIND_SRC, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}, {RSM_FILTER_BIND_DST, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+    const shader_blob *fcs = &shader_blobs[SHADER_rsm_filter_comp];
+    if ((res = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "rsm.filter", .shader = {fcs->name, fcs->code, fcs->size},
+                                                                     .bindings = fb, .binding_count = 2, .push_size = sizeof(rsm_filter_push)},
+                                           &r->filter)))
+        goto fail;
     return BN_OK;
 fail:
     rsm_destroy(ctx, r);
@@ -231,6 +261,7 @@ void rsm_destroy(gpu_context *ctx, rsm_renderer *r)
     for (uint32_t i = 0; i < GPU_TIMER_MAX_SLOTS; i++) gpu_buffer_destroy(ctx, &r->list_readback[i]);
     gpu_pipeline_destroy(ctx, &r->raster);
     for (int m = 0; m < 4; m++) gpu_pipeline_destroy(ctx, &r->gather[m]);
+    gpu_pipeline_destroy(ctx, &r->filter);
     gpu_sampler_destroy(ctx, r->nearest);
     gpu_timer_destroy(ctx, &r->timer);
     memset(r, 0, sizeof *r);
@@ -355,7 +386,8 @@ static void fill_params(const rsm_renderer *r, const render_camera *cam, rsm_gat
     const rsm_settings *s = &r->settings;
     memset(p, 0, sizeof *p);
     uint32_t flags = (s->rotate ? RSM_FLAG_ROTATE : 0) | (s->samples == 0 ? RSM_FLAG_EXHAUSTIVE : 0) |
-                     (s->paper_weights ? RSM_FLAG_PAPER : 0);
+                     (s->paper_weights ? RSM_FLAG_PAPER : 0) |
+                     (!s->rotate && s->pattern == RSM_PATTERN_INTERLEAVED ? RSM_FLAG_INTERLEAVE : 0);
     p->size = (guvec4){s->width, s->height, s->no_indirect ? 0 : r->light_count, s->samples};
     p->lowres = (guvec4){s->lowres, r->lowres_width, r->lowres_height, flags};
     double norm = s->paper_weights ? r->norm_paper : r->norm_normalized;
@@ -398,7 +430,7 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         {.binding = RSM_BIND_OUT_INDIRECT, .image = &r->indirect},
         {.binding = RSM_BIND_LIST, .buffer = &r->list},
     };
-    if (s->lowres <= 1) {
+    if (s->lowres <= 1 && !r->filter_on) {
         gpu_timer_begin(ctx, &r->timer, cmd, RSM_GATHER);
         gpu_bind(ctx, cmd, &r->gather[RSM_MODE_FULL], d, 13);
         vkCmdDispatch(cmd, gpu_groups(s->width, RSM_GATHER_LOCAL), gpu_groups(s->height, RSM_GATHER_LOCAL), 1);
@@ -411,6 +443,18 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LOWRES], d, 13);
         vkCmdDispatch(cmd, gpu_groups(r->lowres_width, RSM_GATHER_LOCAL), gpu_groups(r->lowres_height, RSM_GATHER_LOCAL), 1);
         gpu_timer_end(ctx, &r->timer, cmd, RSM_GATHER);
+
+        gpu_timer_begin(ctx, &r->timer, cmd, RSM_FILTER);
+        if (r->filter_on) {
+            gpu_buffer *src = &r->lowres, *dst = &r->lowres_filtered;
+            for (uint32_t k = 0; k < s->filter_passes; k++) {
+                rsm_record_filter_pass(ctx, cmd, r, cam, src, dst, r->lowres_width, r->lowres_height, 1u << k);
+                gpu_buffer *t = src;
+                src = dst, dst = t;
+            }
+            d[9].buffer = src; // the upsampling and the list read the filtered samples
+        }
+        gpu_timer_end(ctx, &r->timer, cmd, RSM_FILTER);
 
         gpu_timer_begin(ctx, &r->timer, cmd, RSM_UPSAMPLE);
         rsm_list head = {0, 0, 1, 1};
@@ -451,6 +495,20 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
     gpu_barriers_sampled(&b, &r->hdr);
     gpu_barriers_sampled(&b, &r->indirect);
     gpu_barriers_record(cmd, &b);
+}
+
+void rsm_record_filter_pass(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const render_camera *cam, gpu_buffer *src,
+                            gpu_buffer *dst, uint32_t w, uint32_t h, uint32_t step)
+{
+    // src was written and dst read (the previous pass, the previous frame's upsampling) by compute work.
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    gpu_descriptor d[2] = {{.binding = RSM_FILTER_BIND_SRC, .buffer = src}, {.binding = RSM_FILTER_BIND_DST, .buffer = dst}};
+    gpu_bind(ctx, cmd, &r->filter, d, 2);
+    rsm_filter_push push = rsm_filter_params(&r->settings, cam, w, h, step);
+    push.size.w = r->settings.lowres;
+    gpu_push_constants(cmd, &r->filter, &push, sizeof push);
+    vkCmdDispatch(cmd, gpu_groups(w, RSM_FILTER_LOCAL), gpu_groups(h, RSM_FILTER_LOCAL), 1);
 }
 
 void rsm_record(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, gpu_scene *g, const gpu_environment *env,

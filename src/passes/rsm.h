@@ -20,7 +20,8 @@
     X(RSM_MAPS, "rsm.maps")                                                                               \
     X(RSM_GATHER, "rsm.gather")                                                                           \
     X(RSM_UPSAMPLE, "rsm.upsample")                                                                       \
-    X(RSM_RECOMPUTE, "rsm.recompute")
+    X(RSM_RECOMPUTE, "rsm.recompute")                                                                     \
+    X(RSM_FILTER, "rsm.filter")
 #define X_ENUM(id, name) id,
 enum { RSM_SCOPES(X_ENUM) RSM_SCOPE_COUNT };
 #undef X_ENUM
@@ -28,8 +29,8 @@ extern const char *const rsm_scope_names[RSM_SCOPE_COUNT];
 
 // Defaults of the render method and the viewer (docs/rsm.md, "Defaults", gives the measurements behind them).
 #define RSM_DEFAULT_SIZE 256u
-#define RSM_DEFAULT_SAMPLES 160u
-#define RSM_DEFAULT_RMAX 0.7f
+#define RSM_DEFAULT_SAMPLES 224u
+#define RSM_DEFAULT_RMAX 0.85f
 #define RSM_DEFAULT_LOWRES 4u
 // Upsampling: a low-resolution sample serves a pixel when their normals are within acos(0.9) = 25.8 degrees,
 // the sample lies within 1 footprint of the pixel's tangent plane and within 4 footprints of the pixel, where a
@@ -40,6 +41,26 @@ extern const char *const rsm_scope_names[RSM_SCOPE_COUNT];
 #define RSM_DEFAULT_UP_PLANE 1.0f
 #define RSM_DEFAULT_UP_DIST 4.0f
 #define RSM_DEFAULT_UP_MIN 2u
+// The sample pattern and the filter of the irradiance (docs/rsm.md, "Clean images"): interleaved sampling (16
+// rotations of the pattern over each 4 x 4 tile of gathering cells) and the edge-stopping a-trous filter on the
+// gathering grid, before the upsampling.
+typedef enum rsm_pattern {
+    RSM_PATTERN_DEFAULT,      // = RSM_DEFAULT_PATTERN
+    RSM_PATTERN_FIXED,        // the same pattern everywhere (the paper; the default before 2026-12-24)
+    RSM_PATTERN_HASH,         // rotated per pixel by a hash (white noise; same as rotate = true)
+    RSM_PATTERN_INTERLEAVED,  // rotated by the 4 x 4 Bayer index of the gathering cell
+} rsm_pattern;
+typedef enum rsm_filter {
+    RSM_FILTER_DEFAULT,       // RSM_DEFAULT_FILTER when sampling, none with every texel (nothing to denoise)
+    RSM_FILTER_NONE,
+    RSM_FILTER_ATROUS,        // filter_passes passes of rsm_filter.comp, steps 1, 2, 4, ...
+} rsm_filter;
+#define RSM_DEFAULT_PATTERN RSM_PATTERN_INTERLEAVED
+#define RSM_DEFAULT_FILTER RSM_FILTER_ATROUS
+#define RSM_DEFAULT_FILTER_PASSES 2u
+#define RSM_MAX_FILTER_PASSES 8u
+#define RSM_DEFAULT_FILTER_NORMAL 32.0f   // normal exponent k of rsm_filter_edge
+#define RSM_DEFAULT_FILTER_PLANE 0.5f     // plane tolerance, in footprints of step * F pixels
 
 typedef struct rsm_settings {
     uint32_t width, height;
@@ -49,7 +70,11 @@ typedef struct rsm_settings {
     float indirect_scale;     // K, multiplies the indirect light (1 = physically scaled)
     uint32_t lowres;          // F: 1 = gather every pixel; 0 = RSM_DEFAULT_LOWRES
     bool paper_weights;       // the paper's xi1^2 weights instead of the normalised estimator
-    bool rotate;              // rotate the pattern per pixel (noise instead of banding)
+    bool rotate;              // rotate the pattern per pixel by a hash (= pattern RSM_PATTERN_HASH; the viewer's P key)
+    uint32_t pattern;         // rsm_pattern (0 = RSM_DEFAULT_PATTERN)
+    uint32_t filter;          // rsm_filter (0 = RSM_FILTER_DEFAULT)
+    uint32_t filter_passes;   // a-trous passes, 1..RSM_MAX_FILTER_PASSES (0 = RSM_DEFAULT_FILTER_PASSES)
+    float filter_normal, filter_plane; // edge-stopping parameters (0 = RSM_DEFAULT_FILTER_*)
     float rotation_turns;     // a global rotation of the pattern, in turns (tests draw it at random)
     bool no_indirect;         // direct light only (the viewer's toggle)
     bool no_clamp;            // leave out the near-contact clamp (a_p = 0): only to measure what it prevents
@@ -68,7 +93,9 @@ typedef struct rsm_renderer {
     int light_index[RSM_MAX_LIGHTS];   // their indices in the scene
     rsm_light lights[RSM_MAX_LIGHTS];
     gpu_image depth, position, normal_flux; // RSM layers (2D arrays, light_count layers, at least 1)
-    gpu_buffer lowres;                 // rsm_lowres_sample per low-resolution sample
+    gpu_buffer lowres;                 // rsm_lowres_sample per low-resolution sample (per pixel at F = 1 with the filter)
+    gpu_buffer lowres_filtered;        // the filter's ping-pong partner
+    bool filter_on;                    // the filter runs (settings resolved)
     gpu_image hdr, indirect;           // final radiance, indirect radiance (RGBA32F)
     uint32_t lowres_width, lowres_height;
     gpu_buffer lights_buffer, samples, params, list;
@@ -76,6 +103,7 @@ typedef struct rsm_renderer {
     bool list_pending[GPU_TIMER_MAX_SLOTS];
     uint32_t slot, slots;
     gpu_pipeline raster, gather[4];    // gather[RSM_MODE_*]
+    gpu_pipeline filter;               // rsm_filter.comp
     VkSampler nearest;
     gpu_timer timer;
     bool maps_dirty;                   // lights moved: the RSM layers need re-rendering
@@ -103,6 +131,11 @@ void rsm_record_direct(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, g
                        const render_camera *cam);          // foundation renderer (+ scene light updates)
 void rsm_record_maps(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const gpu_scene *g); // when dirty
 void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const render_camera *cam);
+// One filter pass from src to dst (rsm_lowres_sample[] of w x h) with the given step: what rsm_record_gather
+// records per pass, exposed for the test against the C twin (rsm_filter_cpu). Orders itself after earlier compute
+// work; the caller orders what reads dst.
+void rsm_record_filter_pass(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const render_camera *cam, gpu_buffer *src,
+                            gpu_buffer *dst, uint32_t w, uint32_t h, uint32_t step);
 // After the frame's submission completed (offscreen): timer results and the recomputed fraction.
 void rsm_collect(gpu_context *ctx, rsm_renderer *r);
 // Turns a spot or directional light: yaw about world +Y, then pitch about the horizontal axis across its direction
@@ -131,6 +164,12 @@ double rsm_norm_normalized(uint32_t n, double r_max, uint32_t S);
 double rsm_norm_paper(const float (*table)[4], uint32_t n, double r_max, uint32_t S);
 // Rotation of the pattern at a pixel, in turns (shader: rsm_pixel_turns).
 float rsm_pixel_turns(uint32_t x, uint32_t y, float offset);
+// Interleaved rotation of gathering cell (x, y), in turns (shader: rsm_interleave_turns).
+float rsm_interleave_turns(uint32_t x, uint32_t y, float offset);
+// The push constants of one filter pass of r's settings for camera cam (what rsm_record_filter_pass pushes).
+rsm_filter_push rsm_filter_params(const rsm_settings *s, const render_camera *cam, uint32_t w, uint32_t h, uint32_t step);
+// The plain C twin of one rsm_filter.comp pass (float, the shader's operations in its order): src -> dst, w x h.
+void rsm_filter_cpu(const rsm_lowres_sample *src, rsm_lowres_sample *dst, const rsm_filter_push *p);
 
 // A read-back RSM layer (texels row by row, as in the images).
 typedef struct rsm_layer_cpu {

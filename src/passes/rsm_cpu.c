@@ -175,7 +175,9 @@ void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (
                     double E[3])
 {
     E[0] = E[1] = E[2] = 0;
-    float turns = (flags & RSM_FLAG_ROTATE) ? rsm_pixel_turns(px, py, rotation_turns) : rotation_turns;
+    float turns = (flags & RSM_FLAG_ROTATE)       ? rsm_pixel_turns(px, py, rotation_turns)
+                  : (flags & RSM_FLAG_INTERLEAVE) ? rsm_interleave_turns(px, py, rotation_turns)
+                                                  : rotation_turns;
     float c = cosf(2.0f * (float)M_PI * turns), s = sinf(2.0f * (float)M_PI * turns);
     for (uint32_t l = 0; l < map_count; l++) {
         const rsm_layer_cpu *m = &maps[l];
@@ -202,4 +204,70 @@ void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (
         E[1] += acc[1] * m->light.color.y / M_PI;
         E[2] += acc[2] * m->light.color.z / M_PI;
     }
+}
+
+float rsm_interleave_turns(uint32_t x, uint32_t y, float offset)
+{
+    static const uint32_t bayer[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
+    float t = ((float)bayer[(y & 3u) * 4u + (x & 3u)] + 0.5f) * (1.0f / 16.0f) + offset;
+    return t - floorf(t);
+}
+
+rsm_filter_push rsm_filter_params(const rsm_settings *s, const render_camera *cam, uint32_t w, uint32_t h, uint32_t step)
+{
+    float pix = cam->ortho ? 0.0f : 2.0f * tanf(0.5f * cam->yfov) / (float)cam->height;
+    // As fill_params (rsm.c): an orthographic projection's m[5] is -1/ymag, 2 ymag / H per pixel.
+    float ortho_pix = cam->ortho ? 2.0f / (fabsf(cam->proj.m[5]) * (float)cam->height) : 0.0f;
+    float k = s->filter_normal > 0 ? s->filter_normal : RSM_DEFAULT_FILTER_NORMAL;
+    float plane = s->filter_plane > 0 ? s->filter_plane : RSM_DEFAULT_FILTER_PLANE;
+    return (rsm_filter_push){.size = {w, h, step, s->lowres ? s->lowres : 1},
+                             .camera = {cam->position.x, cam->position.y, cam->position.z, pix},
+                             .sigma = {k, plane, cam->ortho ? 1.0f : 0.0f, ortho_pix}};
+}
+
+static float atrous_h(int k)
+{
+    return k == 0 ? 0.375f : (k == 1 || k == -1) ? 0.25f : 0.0625f;
+}
+
+// rsm_filter_edge of rsm_common.glsl.
+static float filter_edge(const gvec4 *np, const gvec4 *xp, const gvec4 *nq, const gvec4 *xq, float covered, float k, float inv)
+{
+    if (covered == 0.0f) return 0.0f;
+    float c = np->x * nq->x + np->y * nq->y + np->z * nq->z;
+    float wn = c > 0.0f ? powf(c, k) : 0.0f;
+    float dx = xq->x - xp->x, dy = xq->y - xp->y, dz = xq->z - xp->z;
+    float t = fabsf(np->x * dx + np->y * dy + np->z * dz) * inv, r2 = (dx * dx + dy * dy + dz * dz) * (inv * inv) * (1.0f / 16.0f);
+    return wn * expf(-(t * t + r2));
+}
+
+void rsm_filter_cpu(const rsm_lowres_sample *src, rsm_lowres_sample *dst, const rsm_filter_push *p)
+{
+    int W = (int)p->size.x, H = (int)p->size.y, step = (int)p->size.z;
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            const rsm_lowres_sample *c = &src[y * W + x];
+            rsm_lowres_sample *o = &dst[y * W + x];
+            if (c->irradiance.w == 0.0f) {
+                *o = *c;
+                continue;
+            }
+            const gvec4 *cp = &c->position;
+            float ex = cp->x - p->camera.x, ey = cp->y - p->camera.y, ez = cp->z - p->camera.z;
+            float pix = p->sigma.z > 0.5f ? p->sigma.w : p->camera.w * sqrtf(ex * ex + ey * ey + ez * ez);
+            float fp = p->sigma.y * pix * (float)(p->size.w * p->size.z);
+            float inv = 1.0f / (fp > 1e-30f ? fp : 1e-30f);
+            float sum[3] = {0, 0, 0}, wsum = 0;
+            for (int dy = -2; dy <= 2; dy++)
+                for (int dx = -2; dx <= 2; dx++) {
+                    int qx = x + dx * step, qy = y + dy * step;
+                    if (qx < 0 || qy < 0 || qx >= W || qy >= H) continue;
+                    const rsm_lowres_sample *q = &src[qy * W + qx];
+                    float w = atrous_h(dx) * atrous_h(dy) * filter_edge(&c->normal, cp, &q->normal, &q->position, q->irradiance.w, p->sigma.x, inv);
+                    sum[0] += w * q->irradiance.x, sum[1] += w * q->irradiance.y, sum[2] += w * q->irradiance.z;
+                    wsum += w;
+                }
+            *o = (rsm_lowres_sample){.irradiance = {sum[0] / wsum, sum[1] / wsum, sum[2] / wsum, 1.0f}, .position = c->position,
+                                     .normal = c->normal};
+        }
 }
