@@ -413,7 +413,7 @@ SHARED_SIZE(prt_render_params, 1632);
 #define RSM_MODE_LIST 3u           // the listed pixels gather exactly (indirect dispatch)
 #define RSM_GATHER_LOCAL 8u        // 8x8 groups (FULL, LOWRES, UPSAMPLE); LIST uses 64x1
 // rsm_gather_params.flags
-#define RSM_FLAG_ROTATE 1u         // rotate the pattern per pixel (interleaved gradient noise)
+#define RSM_FLAG_ROTATE 1u         // rotate the pattern per pixel by a PCG hash of the pixel (rsm_pixel_turns)
 #define RSM_FLAG_EXHAUSTIVE 2u     // sum every texel of the map instead of sampling (N = all texels)
 #define RSM_FLAG_PAPER 4u          // the paper's xi1^2 weights (else the normalised xi1 estimator)
 #define RSM_FLAG_INTERLEAVE 8u     // interleaved sampling: the pattern turns by (b + 1/2) / 16 with b the 4 x 4 Bayer index

@@ -64,7 +64,7 @@ expect_one_error "unknown pattern" "$B" render --method rsm --pattern nope --out
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^bad\\.')\" ]"
 
 expect "render help" 0 "$B" render --help
-for o in rsm-size samples rmax indirect-scale lowres weights rotate-pattern env-light aov; do
+for o in rsm-size samples rmax indirect-scale lowres weights rotate-pattern pattern filter env-light aov; do
     grep -q -- "--$o" "$T/out"; check "render --help lists --$o" "[ $? = 0 ]"
 done
 

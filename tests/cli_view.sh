@@ -22,7 +22,7 @@ grep -q 'view: environment sky$' "$T/err"; check "E switched to the generated sk
 grep -q 'view: environment sky:sun=0$' "$T/err"; check "and on to the sun-less sky" "[ $? = 0 ]"
 # The rsm mode, with PRT's environment light on the open box (a bake, resize, mode cycling).
 expect "view --mode rsm" 0 timeout 300 "$B" view cornell --mode rsm --size 160x90 --frames 4 --verbose
-grep -q 'rsm final - .*indirect on N 160 F 4' "$T/err"; check "the rsm title shows N and F" "[ $? = 0 ]"
+grep -q 'rsm final - .*indirect on N 224 F 4' "$T/err"; check "the rsm title shows N and F" "[ $? = 0 ]"
 expect "view --mode rsm with PRT's environment light (bake, resize, mode cycling)" 0 timeout 300 "$B" view cornell-open --mode rsm \
     --size 160x90 --frames 8 --exercise
 # The prt mode: it enters at the default order and bakes no more than that (a later render at order 4 finds the cache

@@ -191,7 +191,6 @@ static void test_twin_gpu(rsm_testbed *t)
         CHECK(gpu_cmd_submit_wait(&ctx, cmd, NULL) == BN_OK);
         CHECK(gpu_buffer_readback(&ctx, &dst, 0, gpu, n * sizeof *gpu) == BN_OK);
         rsm_filter_push p = rsm_filter_params(&r.settings, &t->cam, w, h, step);
-        p.size.w = r.settings.lowres;
         rsm_filter_cpu(in, cpu, &p);
         double worst = 0, changed = 0;
         for (uint32_t i = 0; i < n; i++) {

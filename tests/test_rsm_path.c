@@ -395,7 +395,7 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     print_cmp("RSM every texel, F 1 vs D:", &allD, true);
     print_cmp("RSM every texel, F 4 vs D:", &all4D, true);
     printf("  (defaults: recomputed %.2f %%)\n", 100 * rec_def);
-    print_cmp("RSM defaults (N 160, F 4) vs D:", &defD, true);
+    print_cmp("RSM, 2026-12-14 defaults (N 160, F 4) vs D:", &defD, true);
     print_cmp("RSM every texel, F 1 vs T:", &allT, true);
     print_cmp("RSM defaults vs T:", &defT, true);
     printf("  visibility T / D (irradiance sums):");

@@ -21,8 +21,8 @@ static struct {
 
 static const cli_option rsm_options[] = {
     {"rsm-size", "N", "reflective shadow map texels per side (default 256)", OPT_INT, &rsm_opt.rsm_size, 16, RSM_MAX_SIZE, .scope = "rsm"},
-    {"samples", "N|all", "RSM texels gathered per pixel and light (default 160), or all: every texel", OPT_STRING, &rsm_opt.samples, .scope = "rsm"},
-    {"rmax", "R", "sampling radius in RSM texture units, the map being [0,1]^2 (default 0.7)", OPT_FLOAT, &rsm_opt.r_max, 1e-4, 2, .scope = "rsm"},
+    {"samples", "N|all", "RSM texels gathered per pixel and light (default 224), or all: every texel", OPT_STRING, &rsm_opt.samples, .scope = "rsm"},
+    {"rmax", "R", "sampling radius in RSM texture units, the map being [0,1]^2 (default 0.85)", OPT_FLOAT, &rsm_opt.r_max, 1e-4, 2, .scope = "rsm"},
     {"indirect-scale", "K", "multiply the indirect light by K (default 1: physically scaled)", OPT_FLOAT, &rsm_opt.indirect_scale, 0, 1e6, .scope = "rsm"},
     {"lowres", "F", "gather every F-th pixel in x and y, interpolate the rest, recompute where that fails (default 4; 1 = every pixel)",
      OPT_INT, &rsm_opt.lowres, 1, 64, .scope = "rsm"},
@@ -32,7 +32,7 @@ static const cli_option rsm_options[] = {
     {"pattern", "P", "sample pattern: interleaved (16 rotations over every 4x4 tile of gathering cells, default), fixed (the paper's, "
      "the same everywhere) or rotated (per pixel by a hash)", OPT_CHOICE, &rsm_opt.pattern, 0, 0, pattern_names, .scope = "rsm"},
     {"filter", "none|atrous[:N]", "filter of the indirect light: atrous (N edge-stopping a-trous passes on the gathering grid, "
-     "default 3; the default when sampling) or none (the default with --samples all)", OPT_STRING, &rsm_opt.filter, .scope = "rsm"},
+     "default 2; the default when sampling) or none (the default with --samples all)", OPT_STRING, &rsm_opt.filter, .scope = "rsm"},
     {"env-light", "prt|sh", "how an environment map lights the scene: prt (shadowed PRT transport with the --method prt options, "
      "default) or sh (the raster renderer's unshadowed SH irradiance)", OPT_CHOICE, &rsm_opt.env_light, 0, 0, env_light_names, .scope = "rsm"},
     {"aov", NULL, "also write the layers direct (direct light, emission, background; the SH environment light with --env-light sh), "

@@ -506,7 +506,6 @@ void rsm_record_filter_pass(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer 
     gpu_descriptor d[2] = {{.binding = RSM_FILTER_BIND_SRC, .buffer = src}, {.binding = RSM_FILTER_BIND_DST, .buffer = dst}};
     gpu_bind(ctx, cmd, &r->filter, d, 2);
     rsm_filter_push push = rsm_filter_params(&r->settings, cam, w, h, step);
-    push.size.w = r->settings.lowres;
     gpu_push_constants(cmd, &r->filter, &push, sizeof push);
     vkCmdDispatch(cmd, gpu_groups(w, RSM_FILTER_LOCAL), gpu_groups(h, RSM_FILTER_LOCAL), 1);
 }
