@@ -206,6 +206,14 @@ void bench_suite_rsm_clean(bench *b)
         rsm_settings d = today(b);
         d.samples = RSM_DEFAULT_SAMPLES, d.r_max = RSM_DEFAULT_RMAX, d.pattern = RSM_PATTERN_DEFAULT, d.filter = RSM_FILTER_DEFAULT;
         point(b, &t, scenes[i], "defaults", &d);
+        // The metric's spread over the pattern's global rotation (the interleaved set is one of many as good).
+        for (int k = 1; k <= (b->smoke ? 0 : 2); k++) {
+            char label[64];
+            rsm_settings o = d;
+            o.rotation_turns = 0.25f * (float)k + 0.03f;
+            snprintf(label, sizeof label, "defaults, offset %.2f turns", o.rotation_turns);
+            point(b, &t, scenes[i], label, &o);
+        }
         rsm_settings v = d;
         v.filter = RSM_FILTER_NONE;
         point(b, &t, scenes[i], "defaults, --filter none", &v);
