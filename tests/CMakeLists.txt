@@ -38,7 +38,7 @@ endforeach()
 
 # Tests with a part that needs ../shared/data run that part as a second ctest entry, NAME_shared (the program with
 # the argument "shared"), which exits 77 when the data is absent: a missing part shows as skipped, never as passed.
-foreach(name test_cubemap test_image test_prt_render test_rsm test_sh_gpu test_rsm_path test_rt test_rt_gpu)
+foreach(name test_cubemap test_image test_prt_render test_rsm test_sh_gpu test_rsm_path test_rt test_rt_gpu test_env_decompose)
   add_test(NAME ${name}_shared COMMAND ${name} shared)
   set_tests_properties(${name}_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
 endforeach()
