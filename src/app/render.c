@@ -20,6 +20,7 @@ static char method_title_buf[METHOD_COUNT][64];
 
 static render_options opt;
 static int method;
+static const char *const sun_choices[] = {"off", "auto", NULL};
 static const cli_option render_opts[] = {
     {"method", "M", "rendering method", OPT_CHOICE, &method, 0, 0, method_names},
     {"out", "FILE.exr", "output image (default render.exr); a PNG preview is written next to it", OPT_STRING, &opt.out},
@@ -33,6 +34,9 @@ static const cli_option render_opts[] = {
     {"shadow-size", "N", "shadow map texels per side (default 1024)", OPT_INT, &opt.shadow_size, 16, 16384, .scope = "raster rsm"},
     {"pcf", "R", "shadow filter radius in texels: (2R+1)^2 taps (default 1)", OPT_INT, &opt.pcf_radius, 0, 8, .scope = "raster rsm"},
     {"no-shadows", NULL, "direct light without shadows", OPT_FLAG, &opt.no_shadows, .scope = "raster rsm"},
+    {"sun", "auto|off", "auto: take the map's compact bright sources (sun, small lights) out as shadow-mapped directional "
+     "lights and light the scene with the remainder (default off; docs/prt.md)", OPT_CHOICE, &opt.sun, 0, 0, sun_choices,
+     .scope = "raster prt"},
     {NULL},
 };
 
@@ -57,6 +61,7 @@ int cmd_render(int argc, char **argv)
     opt.camera = -1;
     opt.shadow_size = 1024;
     opt.pcf_radius = 1;
+    opt.sun = 0;
     opt.out = "render.exr";
     method = 0;
     int groups = 0;
@@ -89,15 +94,26 @@ int cmd_render(int argc, char **argv)
     }
     render_job job = {.scene = &s, .env = env.px ? &env : NULL, .env_spec = spec, .opt = &opt};
     sh_rotation_matrix_euler_deg(opt.rotate[0], opt.rotate[1], opt.rotate[2], job.env_rotation);
+    image remainder = {0};
+    env_decomposition dec;
+    if (opt.sun && !job.env) {
+        log_error("render: --sun auto takes its sources from an environment map (this render has none)");
+        image_free(&env);
+        scene_free(&s);
+        return EXIT_USAGE;
+    }
     const char *inputs[] = {npos ? pos[0] : NULL, spec};
     if ((r = camera_from_scene(&s, (int)opt.camera, opt.size[0], opt.size[1], &job.camera)) ||
         (methods[method]->check && (r = methods[method]->check(&job))) || (r = app_check_outputs(opt.out, inputs, 2))) {
+        image_free(&remainder);
         image_free(&env);
         scene_free(&s);
         return exit_code(r);
     }
+    if (opt.sun && !(r = render_sun_prepare(&job, &remainder, &dec))) job.sun = &dec, job.env_remainder = &remainder;
     gpu_context ctx;
-    if ((r = app_gpu_init(&ctx, false, NULL, 0))) {
+    if (r || (r = app_gpu_init(&ctx, false, NULL, 0))) {
+        image_free(&remainder);
         image_free(&env);
         scene_free(&s);
         return exit_code(r);
@@ -118,6 +134,7 @@ int cmd_render(int argc, char **argv)
     }
     image_free(&job.out);
     for (int i = 0; i < job.aov_count; i++) free(job.aov_storage[i]);
+    image_free(&remainder);
     image_free(&env);
     int code = app_gpu_finish(&ctx, exit_code(r));
     scene_free(&s);

@@ -3,6 +3,7 @@
 #pragma once
 #include "app/app.h"
 #include "basis/basis.h"
+#include "image/env_decompose.h"
 #include "passes/camera.h"
 #include "passes/environment.h"
 #include "passes/gpu_scene.h"
@@ -19,6 +20,7 @@ typedef struct render_options {
     bool no_shadows;
     double exposure;
     bool half;
+    int sun;                     // --sun: 0 off, 1 auto
     const char *out;
 } render_options;
 
@@ -28,6 +30,10 @@ typedef struct render_job {
     const scene *scene;
     const image *env;            // lat-long, NULL = no environment
     const char *env_spec;
+    // --sun auto: the map's compact sources and the map without them (render_sun.c); NULL otherwise. env stays the
+    // whole map (the background); the methods light the scene with sun + env_remainder instead of env.
+    const env_decomposition *sun;
+    const image *env_remainder;
     const render_options *opt;
     double env_rotation[3][3];   // from --rotate: world direction = env_rotation * map direction
     render_camera camera;
@@ -91,5 +97,15 @@ bn_result render_prt_haar_load_or_bake(gpu_context *ctx, const scene *sc, const 
 // As render_prt_image, with the Haar basis: transport from the cache or a bake, lighting per frame on the GPU.
 bn_result render_prt_haar_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, const render_prt_haar_args *a,
                                 bool light_only, image *out);
+
+// --sun auto (render_sun.c): the decomposition of job->env, reported with --verbose (direction, solid angle,
+// illuminance); the scene the direct pass sees (job's scene with its own lights when `keep`, plus the sources as
+// directional lights; *storage owns the array, the copy is not scene_free'd); the raster ambient term from the
+// remainder's order-3 SH; and the sources' shadow-mapped direct light + emission + background (the raster pass
+// without ambient) for --method prt.
+bn_result render_sun_prepare(render_job *job, image *remainder, env_decomposition *dec);
+bn_result render_sun_scene(const render_job *job, bool keep, scene *lit, scene_light **storage);
+void render_sun_ambient(const render_job *job, const image *remainder, gpu_environment *env);
+bn_result render_sun_direct(render_job *job, gpu_scene *lit, const gpu_environment *env, image *out);
 
 int cmd_render(int argc, char **argv);

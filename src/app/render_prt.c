@@ -217,8 +217,41 @@ done:
     return r;
 }
 
+// --sun auto: the sources' shadow-mapped direct light with emission and the background (the raster pass without
+// ambient, as --method rsm's direct image), plus PRT's light-only frame of the remainder (as --method rsm adds it).
+static bn_result render_prt_sun(render_job *job)
+{
+    gpu_context *ctx = job->ctx;
+    scene lit;
+    scene_light *lights = NULL;
+    gpu_scene gs;
+    gpu_environment whole, rest;
+    image light = {0};
+    memset(&gs, 0, sizeof gs);
+    memset(&whole, 0, sizeof whole);
+    memset(&rest, 0, sizeof rest);
+    bn_result r = render_sun_scene(job, false, &lit, &lights);
+    if (!r) r = gpu_scene_create(ctx, &lit, &gs);
+    if (!r) r = gpu_environment_create(ctx, job->env, (float)job->opt->env_scale, &whole);
+    if (!r) r = gpu_environment_create(ctx, job->env_remainder, (float)job->opt->env_scale, &rest);
+    if (r) goto done;
+    gpu_environment_rotate(&whole, job->env_rotation);
+    gpu_environment_rotate(&rest, job->env_rotation);
+    if ((r = render_prt_image(job, &gs, &rest, true, &light)) || (r = render_sun_direct(job, &gs, &whole, &job->out))) goto done;
+    for (size_t i = 0; i < (size_t)light.width * light.height * 4; i++)
+        if (i % 4 != 3) job->out.px[i] += light.px[i];
+done:
+    image_free(&light);
+    if (rest.latlong.image) gpu_environment_destroy(ctx, &rest);
+    if (whole.latlong.image) gpu_environment_destroy(ctx, &whole);
+    if (gs.positions.buffer) gpu_scene_destroy(ctx, &gs);
+    free(lights);
+    return r;
+}
+
 static bn_result render_prt(render_job *job)
 {
+    if (job->sun) return render_prt_sun(job);
     gpu_context *ctx = job->ctx;
     gpu_scene gs;
     gpu_environment env;

@@ -23,13 +23,23 @@ static bn_result render_raster(render_job *job)
     gpu_scene gs;
     gpu_environment env;
     raster_renderer rr;
-    bn_result r = gpu_scene_create(ctx, job->scene, &gs);
-    if (r) return r;
+    // --sun auto: the scene's lights plus the map's sources, the remainder's SH as the ambient term, the whole map as
+    // the background.
+    scene lit;
+    scene_light *lights = NULL;
+    bn_result r = job->sun ? render_sun_scene(job, true, &lit, &lights) : BN_OK;
+    if (!r) r = gpu_scene_create(ctx, job->sun ? &lit : job->scene, &gs);
+    if (r) {
+        free(lights);
+        return r;
+    }
     if ((r = gpu_environment_create(ctx, job->env, (float)o->env_scale, &env))) {
         gpu_scene_destroy(ctx, &gs);
+        free(lights);
         return r;
     }
     gpu_environment_rotate(&env, job->env_rotation);
+    if (job->sun) render_sun_ambient(job, job->env_remainder, &env);
     raster_settings rs = {.width = job->camera.width, .height = job->camera.height, .shadow_size = (uint32_t)o->shadow_size,
                           .pcf_radius = (int)o->pcf_radius, .no_shadows = o->no_shadows,
                           .no_ambient = raster_opt.no_ambient};
@@ -49,6 +59,7 @@ done:
     raster_destroy(ctx, &rr);
     gpu_environment_destroy(ctx, &env);
     gpu_scene_destroy(ctx, &gs);
+    free(lights);
     return r;
 }
 
