@@ -263,7 +263,7 @@ bn_result env_decompose(const image *map, const env_decompose_params *p, env_dec
     out->candidates = wk.ncomp;
     component kept[ENV_DECOMPOSE_MAX_LIGHTS];
     int nkept = 0;
-    qsort(wk.comp, (size_t)wk.ncomp, sizeof *wk.comp, cmp_flux_desc); // labels stay attached to the seeds
+    if (wk.ncomp) qsort(wk.comp, (size_t)wk.ncomp, sizeof *wk.comp, cmp_flux_desc); // labels stay with the seeds
     for (int c = 0; c < wk.ncomp && nkept < p->max_lights; c++)
         if (wk.comp[c].sr <= p->max_solid_angle_sr) kept[nkept++] = wk.comp[c];
     // Regions first (every source's region, grown), then the rings, so that no ring takes another source's texels.
