@@ -44,8 +44,7 @@ static void check_identity(const image *map, const image *rem, const env_decompo
             for (int k = 0; k < 3; k++) n[k] = cos(a) * L->dir[k] + sin(a) * t[k] / tl;
         }
         double e_map[3], e_rem[3];
-        env_irradiance_d(map, n, e_map);
-        env_irradiance_d(rem, n, e_rem);
+        CHECK(env_irradiance_d(map, n, e_map) == BN_OK && env_irradiance_d(rem, n, e_rem) == BN_OK);
         for (int c = 0; c < 3; c++) {
             double lights = 0, allowed = 0;
             bool all_linear = true;

@@ -59,6 +59,9 @@ static int neighbours(uint32_t w, uint32_t h, uint32_t i, uint32_t out[8])
     return (int)n;
 }
 
+static void column_table(uint32_t w, double *col);
+static void irradiance(const image *map, const double *col, const double n[3], double out[3]);
+
 typedef struct component {
     uint32_t seed;
     double sr, flux_y;
@@ -71,6 +74,7 @@ typedef struct work {
     int16_t *owner;   // -1 or the source index
     int16_t *ring;    // -1 or the source whose ring it is in
     uint32_t *stack;
+    double *col;      // column_table
     component *comp;
     int ncomp, capcomp;
 } work;
@@ -207,7 +211,7 @@ static bool measure_source(work *wk, const uint32_t *texels, uint32_t count, int
     L->source_sr = sum_wy / peak;
     L->flux_share = flux_y > 0 ? sum_wy / flux_y : 0;
     double e_map[3];
-    env_irradiance_d(map, L->dir, e_map);
+    irradiance(map, wk->col, L->dir, e_map);
     double e_map_y = 0.2126 * e_map[0] + 0.7152 * e_map[1] + 0.0722 * e_map[2];
     L->share = e_map_y > 0 ? L->illuminance_y / e_map_y : 0;
     L->texels = count;
@@ -243,8 +247,10 @@ bn_result env_decompose(const image *map, const env_decompose_params *p, env_dec
     wk.owner = bn_try_alloc(n, sizeof *wk.owner, "environment decomposition");
     wk.ring = bn_try_alloc(n, sizeof *wk.ring, "environment decomposition");
     wk.stack = bn_try_alloc(n, sizeof *wk.stack, "environment decomposition");
-    bn_result r = row_sr && wk.label && wk.owner && wk.ring && wk.stack ? BN_OK : BN_EFAIL;
+    wk.col = bn_try_alloc(2 * (size_t)w, sizeof *wk.col, "environment decomposition");
+    bn_result r = row_sr && wk.label && wk.owner && wk.ring && wk.stack && wk.col ? BN_OK : BN_EFAIL;
     if (r) goto done;
+    column_table(w, wk.col);
     wk.row_sr = row_sr;
     for (uint32_t y = 0; y < h; y++) row_sr[y] = envmap_texel_solid_angle_sr(w, h, y);
     memset(wk.label, 0, n * sizeof *wk.label);
@@ -300,25 +306,45 @@ done:
     free(wk.owner);
     free(wk.ring);
     free(wk.stack);
+    free(wk.col);
     free(wk.comp);
     if (r && remainder) image_free(remainder);
     return r;
 }
 
-void env_irradiance_d(const image *map, const double n[3], double out[3])
+// envmap_dir_d's texel-centre directions, (sin theta sin phi, cos theta, -sin theta cos phi), from a column table
+// of (sin phi, cos phi) and one (sin theta, cos theta) per row.
+static void column_table(uint32_t w, double *col)
+{
+    for (uint32_t x = 0; x < w; x++) {
+        double phi = 2.0 * M_PI * ((x + 0.5) / w - 0.5);
+        col[2 * x] = sin(phi), col[2 * x + 1] = cos(phi);
+    }
+}
+
+static void irradiance(const image *map, const double *col, const double n[3], double out[3])
 {
     const uint32_t w = map->width, h = map->height;
     out[0] = out[1] = out[2] = 0;
     for (uint32_t y = 0; y < h; y++) {
-        double row[3] = {0, 0, 0}, sr = envmap_texel_solid_angle_sr(w, h, y);
+        double row[3] = {0, 0, 0}, sr = envmap_texel_solid_angle_sr(w, h, y), theta = M_PI * ((y + 0.5) / h);
+        double st = sin(theta), ct = cos(theta), a = n[0] * st, b = n[1] * ct, c = -n[2] * st;
+        const float *px = map->px + 4 * (size_t)y * w;
         for (uint32_t x = 0; x < w; x++) {
-            double d[3];
-            envmap_dir_d((x + 0.5) / w, (y + 0.5) / h, d);
-            double c = n[0] * d[0] + n[1] * d[1] + n[2] * d[2];
-            if (c <= 0) continue;
-            const float *px = map->px + 4 * ((size_t)y * w + x);
-            for (int k = 0; k < 3; k++) row[k] += px[k] * c;
+            double cs = a * col[2 * x] + b + c * col[2 * x + 1];
+            if (cs <= 0) continue;
+            for (int k = 0; k < 3; k++) row[k] += px[4 * x + k] * cs;
         }
         for (int k = 0; k < 3; k++) out[k] += row[k] * sr;
     }
+}
+
+bn_result env_irradiance_d(const image *map, const double n[3], double out[3])
+{
+    double *col = bn_try_alloc(2 * (size_t)map->width, sizeof *col, "environment irradiance");
+    if (!col) return BN_EFAIL;
+    column_table(map->width, col);
+    irradiance(map, col, n, out);
+    free(col);
+    return BN_OK;
 }

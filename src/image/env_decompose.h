@@ -82,5 +82,5 @@ typedef struct env_decomposition {
 bn_result env_decompose(const image *map, const env_decompose_params *p, env_decomposition *out, image *remainder);
 
 // The brute-force (midpoint, exact texel solid angles) irradiance of a lat-long map at unit normal n, per channel:
-// sum_t L_t max(0, n.w_t) Omega_t. The reference the identity above is stated in.
-void env_irradiance_d(const image *map, const double n[3], double out[3]);
+// sum_t L_t max(0, n.w_t) Omega_t. The reference the identity above is stated in. BN_EFAIL (logged) out of memory.
+bn_result env_irradiance_d(const image *map, const double n[3], double out[3]);
