@@ -3,7 +3,8 @@
 # shadow-mapped directional light for --method raster and prt, the decomposition is reported with --verbose
 # (direction, solid angle, illuminance), --rotate turns the light with the map, and against the path tracer the
 # sun-lit PRT order 3 and raster frames are closer with the sun taken out than without; bad or inapplicable values
-# get one error line and exit code 2. Small images and a small bake keep it fast.
+# get one error line and exit code 2; `bounce env --decompose [--json]` reports the same. Small images and a small bake
+# keep it fast.
 source "$(dirname "$0")/cli.sh" "$@"
 export BOUNCE_CACHE_DIR="$T/cache"
 S="prt-object --size 48x27 --env sky"
@@ -54,6 +55,27 @@ expect "raster --sun auto, yaw -90" 0 "$B" render $S --method raster --sun auto 
 a=$("$B" diff "$T/r_rot1.exr" "$T/path_rot.exr" --json | sed -n 's/.*"rel_mse": \([^,]*\),.*/\1/p')
 b=$("$B" diff "$T/r_rot2.exr" "$T/path_rot.exr" --json | sed -n 's/.*"rel_mse": \([^,]*\),.*/\1/p')
 check "turned sun matches the turned path frame (rel_mse $a < 0.2, against $b)" "awk 'BEGIN { exit !($a < 0.2 && $b > 1) }'"
+
+# bounce env --decompose: the same report without a render, as text and JSON; --out writes the remainder, in which
+# nothing compact is left.
+expect "env --decompose" 0 "$B" env sky --decompose
+grep -q "elevation 35.006 deg, azimuth 29.992 deg; solid angle 6.722e-05 sr" "$T/out"; check "env reports the sky's sun" "[ $? = 0 ]"
+expect "env --decompose --json --out" 0 "$B" env sky --decompose --json --out "$T/rest.exr"
+if command -v python3 >/dev/null; then
+    python3 -c "
+import json, sys
+j = json.load(open('$T/out'))
+s = j['sources']
+# The sky's sun: 35 degrees up, 30 from -Z towards +X, 10 lux, 2 pi (1 - cos 0.265 deg) = 6.722e-05 sr.
+ok = len(s) == 1 and abs(s[0]['elevation_deg'] - 35) < 0.05 and abs(s[0]['azimuth_deg'] - 30) < 0.05 \
+    and abs(s[0]['illuminance_lux'] - 10) < 1e-3 and abs(s[0]['solid_angle_sr'] - 6.722e-05) < 1e-7
+sys.exit(0 if ok else 1)"
+    check "env --json: direction, illuminance and solid angle" "[ $? = 0 ]"
+fi
+check "env --out writes the remainder" "[ -s '$T/rest.exr' ]"
+expect "env --decompose on the remainder" 0 "$B" env "$T/rest.exr" --decompose
+grep -q ", 0 sources" "$T/out"; check "nothing left in the remainder" "[ $? = 0 ]"
+expect_one_error "env --json without --decompose" "$B" env sky --json --out "$T/y.exr"
 
 expect_one_error "--sun maybe" "$B" render $S --method raster --sun maybe --out "$T/x.exr"
 expect_one_error "--sun auto without a map" "$B" render prt-object --size 48x27 --env none --method raster --sun auto --out "$T/x.exr"

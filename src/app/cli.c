@@ -151,9 +151,13 @@ static int cmd_env(int argc, char **argv)
 {
     static const char *out = NULL;
     static long width = 1024;
+    static bool decompose, json;
     static const cli_option opts[] = {
-        {"out", "FILE.exr", "where to write the lat-long map (required)", OPT_STRING, &out},
+        {"out", "FILE.exr", "where to write the lat-long map (required; with --decompose optional: the remainder)", OPT_STRING, &out},
         {"width", "N", "width of generated maps (height = N/2; default 1024)", OPT_INT, &width, 8, 16384},
+        {"decompose", NULL, "report the map's compact bright sources (direction, solid angle, illuminance), as render --sun "
+         "auto takes them out (docs/prt.md)", OPT_FLAG, &decompose},
+        {"json", NULL, "with --decompose: one JSON object instead of text", OPT_FLAG, &json},
         {NULL},
     };
     static const cli_command c = {
@@ -163,17 +167,24 @@ static int cmd_env(int argc, char **argv)
         .options = opts, .min_positional = 1, .max_positional = 1};
     out = NULL;
     width = 1024;
+    decompose = json = false;
     const char *pos[1];
     int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
-    if (!out) {
+    if (json && !decompose) {
+        log_error("env: --json applies to --decompose only");
+        return EXIT_USAGE;
+    }
+    if (!out && !decompose) {
         log_error("env: --out FILE.exr is required");
         return EXIT_USAGE;
     }
     image img; // the input first: a missing map is reported as missing, whatever exists at --out
     bn_result r = envmap_open(pos[0], (uint32_t)width, &img);
     if (r) return exit_code(r);
-    if (!(r = out_file_not_input(out, pos[0]))) r = exr_write(out, &img, IMAGE_PIXEL_FLOAT, g_cli.force);
+    if (out) r = out_file_not_input(out, pos[0]);
+    if (!r && decompose) r = cmd_env_decompose(&img, json, out, g_cli.force);
+    else if (!r) r = exr_write(out, &img, IMAGE_PIXEL_FLOAT, g_cli.force);
     image_free(&img);
     return exit_code(r);
 }
