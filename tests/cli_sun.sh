@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # render --sun auto|off (docs/prt.md "Environment decomposition"): the sky's sun is taken out of the map as a
-# shadow-mapped directional light for --method raster and prt, the decomposition is reported with --verbose
-# (direction, solid angle, illuminance), --rotate turns the light with the map, and against the path tracer the
+# shadow-mapped directional light for --method raster, rsm (with its RSM bounce) and prt, the decomposition is
+# reported with --verbose (direction, solid angle, illuminance), --rotate turns the light with the map, and against the
+# path tracer the
 # sun-lit PRT order 3 and raster frames are closer with the sun taken out than without; bad or inapplicable values
 # get one error line and exit code 2; `bounce env --decompose [--json]` reports the same. Small images and a small bake
 # keep it fast.
 source "$(dirname "$0")/cli.sh" "$@"
 export BOUNCE_CACHE_DIR="$T/cache"
 S="prt-object --size 48x27 --env sky"
-P="--method prt --order 3 --rays 64 --max-edge 0"
+Q="--order 3 --rays 64 --max-edge 0"
+P="--method prt $Q"
 
 expect "raster --sun auto" 0 "$B" render $S --method raster --sun auto --out "$T/r_sun.exr" -v
 check "image written" "[ -s '$T/r_sun.exr' ] && [ -s '$T/r_sun.png' ]"
@@ -36,6 +38,14 @@ grep -q "non-finite" "$T/err"; check "no non-finite values" "[ $? != 0 ]"
 expect "prt" 0 "$B" render $S $P --out "$T/p.exr"
 expect "prt --sun auto under the sun-less sky" 0 "$B" render prt-object --size 48x27 --env sky:sun=0 $P --sun auto --out "$T/p_none.exr" -v
 grep -q "sun: no compact source" "$T/err"; check "no source under the sun-less sky" "[ $? = 0 ]"
+
+# --method rsm: the sun joins the scene's lights, so it gets a reflective shadow map and its bounce (the scene has no
+# light of its own: without --sun there is no indirect light, and a warning says so).
+expect "rsm --sun auto" 0 "$B" render $S --method rsm --sun auto $Q --out "$T/m_sun.exr" -v
+grep -q "rsm: 1 light, RSM" "$T/err"; check "rsm: the extracted sun has an RSM" "[ $? = 0 ]"
+grep -q "1 source taken out" "$T/err"; check "rsm: one source" "[ $? = 0 ]"
+expect "rsm --sun auto --env-light sh" 0 "$B" render $S --method rsm --env-light sh --sun auto --out "$T/m_sh.exr" -v
+grep -q "rsm: 1 light, RSM" "$T/err"; check "rsm --env-light sh: the extracted sun has an RSM" "[ $? = 0 ]"
 
 # Against the path tracer (direct light, what shadowed transport and the raster renderer compute; 256 spp, whose noise
 # is far below the gaps measured in docs/prt.md: rel_mse 0.21 -> 0.022 for PRT order 3, 0.71 -> 0.085 for raster).
@@ -80,6 +90,5 @@ expect_one_error "env --json without --decompose" "$B" env sky --json --out "$T/
 expect_one_error "--sun maybe" "$B" render $S --method raster --sun maybe --out "$T/x.exr"
 expect_one_error "--sun auto without a map" "$B" render prt-object --size 48x27 --env none --method raster --sun auto --out "$T/x.exr"
 expect_one_error "--sun with --method path" "$B" render $S --method path --sun auto --out "$T/x.exr"
-expect_one_error "--sun with --method rsm" "$B" render $S --method rsm --sun auto --out "$T/x.exr"
 check "nothing written by the refusals" "[ ! -e '$T/x.exr' ]"
 finish

@@ -18,7 +18,7 @@ scoped=(
     "bake-seed:1 prt,rsm" "window:none prt,rsm" "shading:pixel prt,rsm" "cache:$T/c.prt prt,rsm" "rebake prt,rsm"
     "compact prt,rsm" "basis:haar prt" "terms:10 prt" "select:area prt" "cube-size:16 prt"
     "shadow-size:64 raster,rsm" "pcf:1 raster,rsm" "no-shadows raster,rsm"
-    "sun:auto raster,prt"
+    "sun:auto raster,rsm,prt"
 )
 "$B" render --help >"$T/help"
 # The options under the "--method M:" headings, and those of the main list that name a method.

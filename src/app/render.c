@@ -36,7 +36,7 @@ static const cli_option render_opts[] = {
     {"no-shadows", NULL, "direct light without shadows", OPT_FLAG, &opt.no_shadows, .scope = "raster rsm"},
     {"sun", "auto|off", "auto: take the map's compact bright sources (sun, small lights) out as shadow-mapped directional "
      "lights and light the scene with the remainder (default off; docs/prt.md)", OPT_CHOICE, &opt.sun, 0, 0, sun_choices,
-     .scope = "raster prt"},
+     .scope = "raster rsm prt"},
     {NULL},
 };
 

@@ -122,18 +122,31 @@ static bn_result render_rsm(render_job *job)
     bn_result r = parse_samples(&samples);
     if (r) return r;
     gpu_scene gs;
-    gpu_environment env;
+    gpu_environment env, rest;
     rsm_renderer rr;
     memset(&rr, 0, sizeof rr);
-    if ((r = gpu_scene_create(ctx, job->scene, &gs))) return r;
+    memset(&rest, 0, sizeof rest);
+    // --sun auto: the map's sources join the scene's lights (direct light with shadow maps and an RSM bounce each), the
+    // remainder is the environment light (PRT's or the SH ambient), the whole map the background.
+    scene lit;
+    scene_light *lights = NULL;
+    if (job->sun && (r = render_sun_scene(job, true, &lit, &lights))) return r;
+    if ((r = gpu_scene_create(ctx, job->sun ? &lit : job->scene, &gs))) {
+        free(lights);
+        return r;
+    }
     if ((r = gpu_environment_create(ctx, job->env, (float)o->env_scale, &env))) {
         gpu_scene_destroy(ctx, &gs);
+        free(lights);
         return r;
     }
     gpu_environment_rotate(&env, job->env_rotation);
     // With an environment map and --env-light prt, PRT's shadowed environment light replaces the raster renderer's
     // unshadowed SH irradiance (issue 6: "PRT environment lighting adds to it").
     bool prt_env = job->env && rsm_opt.env_light == 0;
+    if (job->sun && !prt_env) render_sun_ambient(job, job->env_remainder, &env);
+    if (job->sun && prt_env && (r = gpu_environment_create(ctx, job->env_remainder, (float)o->env_scale, &rest))) goto done;
+    if (rest.present) gpu_environment_rotate(&rest, job->env_rotation);
     rsm_settings rs = {.width = job->camera.width, .height = job->camera.height, .rsm_size = (uint32_t)rsm_opt.rsm_size,
                        .samples = samples, .r_max = (float)rsm_opt.r_max, .indirect_scale = (float)rsm_opt.indirect_scale,
                        .lowres = (uint32_t)rsm_opt.lowres, .paper_weights = rsm_opt.weights == 1, .rotate = rsm_opt.rotate,
@@ -163,11 +176,13 @@ static bn_result render_rsm(render_job *job)
     if ((r = image_alloc(&job->out, rs.width, rs.height, "render"))) goto done;
     if ((r = gpu_image_readback(ctx, &rr.hdr, 0, job->out.px, (size_t)rs.width * rs.height * 16))) goto done;
     if (rsm_opt.aov && !(r = add_aov(job, "direct", &rr.direct.hdr))) r = add_aov(job, "indirect", &rr.indirect);
-    if (!r && prt_env) r = add_environment(job, &gs, &env);
+    if (!r && prt_env) r = add_environment(job, &gs, rest.present ? &rest : &env);
 done:
     rsm_destroy(ctx, &rr);
+    if (rest.present) gpu_environment_destroy(ctx, &rest);
     gpu_environment_destroy(ctx, &env);
     gpu_scene_destroy(ctx, &gs);
+    free(lights);
     return r;
 }
 
