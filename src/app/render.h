@@ -105,7 +105,7 @@ bn_result render_prt_haar_image(render_job *job, const gpu_scene *gs, const gpu_
 // without ambient) for --method prt.
 bn_result render_sun_prepare(render_job *job, image *remainder, env_decomposition *dec);
 bn_result render_sun_scene(const render_job *job, bool keep, scene *lit, scene_light **storage);
-void render_sun_ambient(const render_job *job, const image *remainder, gpu_environment *env);
+bn_result render_sun_ambient(const render_job *job, const image *remainder, gpu_environment *env);
 bn_result render_sun_direct(render_job *job, gpu_scene *lit, const gpu_environment *env, image *out);
 
 int cmd_render(int argc, char **argv);

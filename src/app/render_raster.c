@@ -39,7 +39,12 @@ static bn_result render_raster(render_job *job)
         return r;
     }
     gpu_environment_rotate(&env, job->env_rotation);
-    if (job->sun) render_sun_ambient(job, job->env_remainder, &env);
+    if (job->sun && (r = render_sun_ambient(job, job->env_remainder, &env))) {
+        gpu_environment_destroy(ctx, &env);
+        gpu_scene_destroy(ctx, &gs);
+        free(lights);
+        return r;
+    }
     raster_settings rs = {.width = job->camera.width, .height = job->camera.height, .shadow_size = (uint32_t)o->shadow_size,
                           .pcf_radius = (int)o->pcf_radius, .no_shadows = o->no_shadows,
                           .no_ambient = raster_opt.no_ambient};

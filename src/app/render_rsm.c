@@ -144,7 +144,7 @@ static bn_result render_rsm(render_job *job)
     // With an environment map and --env-light prt, PRT's shadowed environment light replaces the raster renderer's
     // unshadowed SH irradiance (issue 6: "PRT environment lighting adds to it").
     bool prt_env = job->env && rsm_opt.env_light == 0;
-    if (job->sun && !prt_env) render_sun_ambient(job, job->env_remainder, &env);
+    if (job->sun && !prt_env && (r = render_sun_ambient(job, job->env_remainder, &env))) goto done;
     if (job->sun && prt_env && (r = gpu_environment_create(ctx, job->env_remainder, (float)o->env_scale, &rest))) goto done;
     if (rest.present) gpu_environment_rotate(&rest, job->env_rotation);
     rsm_settings rs = {.width = job->camera.width, .height = job->camera.height, .rsm_size = (uint32_t)rsm_opt.rsm_size,

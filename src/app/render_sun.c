@@ -66,14 +66,16 @@ bn_result render_sun_scene(const render_job *job, bool keep, scene *lit, scene_l
 
 // The raster renderer's ambient term from the remainder: its order-3 SH irradiance (double precision on the CPU,
 // the reference the GPU projection equals), scaled and rotated as gpu_environment_create + rotate would.
-void render_sun_ambient(const render_job *job, const image *remainder, gpu_environment *env)
+bn_result render_sun_ambient(const render_job *job, const image *remainder, gpu_environment *env)
 {
     sh_coeffs c;
-    if (sh_project_latlong_d(3, remainder, "environment remainder", &c)) return; // finite: the map loaded finite
+    bn_result r = sh_project_latlong_d(3, remainder, "environment remainder", &c);
+    if (r) return r;
     sh_irradiance(&c, &c);
     for (int i = 0; i < 9; i++)
         for (int k = 0; k < 3; k++) env->sh_irradiance_map[i][k] = (float)(c.c[i][k] * job->opt->env_scale);
     gpu_environment_rotate(env, job->env_rotation);
+    return BN_OK;
 }
 
 // The extracted sources' direct light with shadow maps, the emission and the background (the original map), without
