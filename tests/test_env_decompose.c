@@ -1,6 +1,7 @@
 // Environment decomposition (image/env_decompose.h): a generated sky's disc sun is found with its direction,
 // solid angle and illuminance; the extracted light plus the remainder reproduce the map's irradiance within the
-// bounds the header derives; a sun across the u = 0 seam and one across the pole are one source; maps without a
+// bounds the header derives; a sun across the u = 0 seam and one across the pole are one source; two suns are both
+// found, the more powerful first; maps without a
 // compact source give nothing; bad parameters are refused. With the argument "shared": the sun of the shared
 // sun-lit HDRs.
 #include <math.h>
@@ -118,6 +119,39 @@ done:
     image_free(&rem);
 }
 
+// Two suns: the sky's 3 degree sun (10 lux) plus a 2 degree one of 5 lux elsewhere, added as the difference of two
+// generated skies (with and without that sun): both found, the more powerful first, each where it was put, with its
+// illuminance (tolerances as test_sky_sun's), and the identity holds for the pair.
+static void test_two_suns(void)
+{
+    envmap_sky a = envmap_sky_default, b = envmap_sky_default, b0;
+    a.sun_deg = 3, b.sun_deg = 2, b.elev_deg = 20, b.azim_deg = -120, b.illum = 5;
+    b0 = b, b0.sun_deg = 0;
+    image ma, mb, mb0, rem;
+    CHECK(envmap_sky_generate(&a, 512, &ma) == BN_OK && envmap_sky_generate(&b, 512, &mb) == BN_OK &&
+          envmap_sky_generate(&b0, 512, &mb0) == BN_OK);
+    for (size_t i = 0; i < (size_t)ma.width * ma.height * 4; i++)
+        if (i % 4 != 3) ma.px[i] += mb.px[i] - mb0.px[i];
+    env_decomposition dec;
+    CHECK(env_decompose(&ma, NULL, &dec, &rem) == BN_OK);
+    CHECK(dec.count == 2, "two suns: %d sources", dec.count);
+    if (dec.count == 2) {
+        const envmap_sky *want[2] = {&a, &b};
+        for (int s = 0; s < 2; s++) {
+            vec3 t = envmap_sky_to_sun(want[s]);
+            double to_sun[3] = {t.x, t.y, t.z}, delta = want[s]->sun_deg / 2 * M_PI / 180;
+            double disc_sr = 2 * M_PI * (1 - cos(delta)), tol_e = 1.0 * (disc_sr + dec.light[s].region_sr) + want[s]->illum * delta * delta / 2;
+            CHECK(angle_deg(dec.light[s].dir, to_sun) < 0.5 * 180.0 / 256, "sun %d: %.4f degrees off", s, angle_deg(dec.light[s].dir, to_sun));
+            CHECK_NEAR(dec.light[s].illuminance_y, want[s]->illum, tol_e);
+        }
+        check_identity(&ma, &rem, &dec, 60, "two suns");
+    }
+    image_free(&ma);
+    image_free(&mb);
+    image_free(&mb0);
+    image_free(&rem);
+}
+
 // Maps with no compact source: the sun-less sky, a constant map, a black one, and a sky whose 1 degree sun is above
 // the threshold (L_sun = 0.02 / (pi sin^2 0.5 deg) = 84, most of it in the texel that holds most of the disc at
 // 512 x 256, against 100 x the sky's median 0.33) but whose 0.02 lux are 1.3 % of the ~1.5 lux the sky delivers on a
@@ -207,6 +241,7 @@ int main(int argc, char **argv)
     test_sky_sun(35, 30, "sky, sun 3 deg at 35 deg");
     test_sky_sun(10, 180, "sun across the u = 0 seam");
     test_sky_sun(89.5, 0, "sun across the pole");
+    test_two_suns();
     test_nothing();
     test_bad();
     return check_report();
