@@ -74,3 +74,9 @@ if(NOT BOUNCE_SANITIZE)
   set_tests_properties(test_gltf_corpus_asan PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
 endif()
 add_subdirectory(fuzz)
+
+# test_path_target's heavy-tailed case (issue 12): --strategy bsdf under a sun-lit sky, where the rounds must stop at
+# the cap and say so, the predictor still agreeing with the achieved error.
+add_test(NAME test_path_target_bsdf_sun COMMAND test_path_target)
+set_tests_properties(test_path_target_bsdf_sun PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+                     ENVIRONMENT "${TEST_ENV};PATH_TARGET_CASE=bsdf-sun")

@@ -38,6 +38,14 @@ grep -q 'variance layer is left out' "$T/err"; check "one sample: says why" "[ $
 expect "verbose" 0 $R --spp 2 --verbose --out "$T/v.exr"
 grep -q 'path.trace' "$T/err"; check "--verbose prints the pass time" "[ $? = 0 ]"
 grep -q 'samples/s' "$T/err"; check "--verbose prints samples per second" "[ $? = 0 ]"
+# --target-error: rounds until the predicted error is met (accuracy: test_path_target.c); a cap that stops it says so.
+expect "--target-error 0.3" 0 $R --target-error 0.3 --verbose --out "$T/te.exr"
+grep -q 'target-error 0.3: [0-9]* spp in [0-9]* rounds, predicted relative RMS error' "$T/err"
+check "--verbose reports the spp used and the predicted error" "[ $? = 0 ]"
+check "target met: no cap warning" "! grep -q 'not reached' '$T/err'"
+check "--target-error keeps the variance layer" "grep -qa 'variance.R' '$T/te.exr'"
+expect "--target-error with a low cap" 0 $R --target-error 0.001 --spp 4 --out "$T/tc.exr"
+grep -q 'target-error 0.001 not reached: stopped at the cap of 4 spp' "$T/err"; check "the cap is said on stderr" "[ $? = 0 ]"
 
 # Bad values: one line, exit 2, nothing written.
 expect_one_error "spp 0" $R --spp 0 --out "$T/x.exr"
@@ -52,10 +60,14 @@ expect_one_error "unknown strategy" $R --strategy best --out "$T/x.exr"
 expect_one_error "unknown diagnostic" $R --diagnostic prt --out "$T/x.exr"
 expect_one_error "unknown brdf" $R --brdf phong --out "$T/x.exr"
 expect_one_error "jitter with a value" $R --jitter=1 --out "$T/x.exr"
+for e in 0 -0.1 2 nan inf 1e-5 lots ""; do
+    expect_one_error "--target-error '$e'" $R --target-error "$e" --out "$T/x.exr"
+done
+expect_one_error "--target-error with --spp 1" $R --target-error 0.1 --spp 1 --out "$T/x.exr"
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^x\\.')\" ]"
 
 expect "render help" 0 "$B" render --help
-for o in spp bounces seed jitter strategy brdf diagnostic; do
+for o in spp bounces seed jitter strategy brdf diagnostic target-error; do
     grep -q -- "--$o" "$T/out"; check "render --help lists --$o" "[ $? = 0 ]"
 done
 grep -q -- "--method path" "$T/out"; check "help has a --method path section" "[ $? = 0 ]"
