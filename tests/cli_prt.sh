@@ -83,6 +83,24 @@ expect_one_error "render bad window" "$B" render prt-object --method prt $R --wi
 expect_one_error "render glossy order 7" "$B" render prt-object --method prt $R --transport glossy --order 7 --out "$T/x.exr"
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^x\\.')\" ]"
 
+# --target-error (docs/model-selection.md): the SH order from the predicted truncation error of a bake at order 10;
+# an explicit --order wins and says so; a sun the orders cannot hold is said; the accuracy is test_prt_select's.
+expect "--target-error, low-frequency map" 0 "$B" render prt-object --method prt $R --env sky:sun=0 --target-error 0.05 --verbose --out "$T/te.exr"
+grep -q 'target-error 0.05: SH order [1-9], window none, predicted truncation error' "$T/err"
+check "--verbose names the chosen order below 10 and the predicted error" "[ $? = 0 ]"
+grep -q 'bake noise not included' "$T/err"; check "--verbose says the bake noise is not included" "[ $? = 0 ]"
+expect "--target-error with --order" 0 "$B" render prt-object --method prt $R --env sky:sun=0 --target-error 0.05 --order 3 --verbose --out "$T/to.exr"
+grep -q -- '--order 3 given: it wins over --target-error 0.05' "$T/err"; check "an explicit --order wins, said" "[ $? = 0 ]"
+grep -q 'shadowed transport, order 3, ' "$T/err"; check "order 3 rendered" "[ $? = 0 ]"
+expect "--target-error under a sun, --sun off" 0 "$B" render prt-object --method prt $R --env sky --sun off --target-error 0.05 --out "$T/ts.exr"
+grep -q 'no SH order below 10 is predicted to meet it' "$T/err"; check "a target no order meets is said" "[ $? = 0 ]"
+for e in 0 2 nan -1 x; do
+    expect_one_error "prt --target-error '$e'" "$B" render prt-object --method prt $R --target-error "$e" --out "$T/x.exr"
+done
+expect_one_error "--target-error with --basis haar" "$B" render prt-object --method prt --size 32x18 --basis haar --target-error 0.05 --out "$T/x.exr"
+expect_one_error "--target-error with glossy" "$B" render prt-object --method prt $R --transport glossy --target-error 0.05 --out "$T/x.exr"
+expect_one_error "--target-error under --method rsm" "$B" render cornell --method rsm --size 32x18 --target-error 0.05 --out "$T/x.exr"
+
 expect "bake help" 0 "$B" bake --help
 for o in order transport bounces rays max-edge max-vertices seed compact out json force; do
     grep -q -- "--$o" "$T/out"; check "bake --help lists --$o" "[ $? = 0 ]"

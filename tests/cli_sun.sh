@@ -56,6 +56,17 @@ for pair in "p p_sun" "r r_sun"; do
     a=$(rel "$T/$1.exr") b=$(rel "$T/$2.exr")
     check "$2 closer to the path tracer than $1 (rel_mse $b < $a / 3)" "awk 'BEGIN { exit !($b < $a / 3) }'"
 done
+# --target-error without --sun (docs/model-selection.md): no SH order below 10 is predicted to hold the sun, so the
+# selector takes it out, and the frame is as much closer to the path tracer as order 3 with --sun auto (the same bound).
+expect "prt --target-error under the sun" 0 "$B" render $S --method prt --rays 64 --max-edge 0 --target-error 0.05 --out "$T/p_te.exr" -v
+grep -q -- "no SH order below 10 meets it on the whole map (order 9: .*): --sun auto" "$T/err"
+check "--target-error takes the sun out when no order holds it" "[ $? = 0 ]"
+grep -q -- "--target-error 0.05: SH order [0-9]*, window none, predicted truncation error" "$T/err"
+check "--target-error then picks the order of the remainder" "[ $? = 0 ]"
+a=$(rel "$T/p.exr") b=$(rel "$T/p_te.exr")
+check "p_te closer to the path tracer than p (rel_mse $b < $a / 3)" "awk 'BEGIN { exit !($b < $a / 3) }'"
+expect "prt --target-error --sun off" 0 "$B" render $S --method prt --rays 64 --max-edge 0 --target-error 0.05 --sun off --out "$T/p_teoff.exr" -v
+check "an explicit --sun off wins: no decomposition" "! grep -q 'sun: map' '$T/err'"
 
 # The light turns with the map: against the path tracer under the same --rotate, the turned raster frame is as close
 # as the unturned one (0.09 either way), and the frame turned the other way is far off (3.8).

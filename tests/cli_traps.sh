@@ -19,7 +19,7 @@ scoped=(
     "compact prt,rsm" "basis:haar prt" "terms:10 prt" "select:area prt" "cube-size:16 prt"
     "shadow-size:64 raster,rsm" "pcf:1 raster,rsm" "no-shadows raster,rsm"
     "sun:auto raster,rsm,prt"
-    "target-error:0.1 path"
+    "target-error:0.1 path,prt"
 )
 "$B" render --help >"$T/help"
 # The options under the "--method M:" headings, and those of the main list that name a method.

@@ -10,7 +10,7 @@
 // sigma^2 = sigma_a^2 + sigma_pred^2; a tighter target takes more samples; and the coverage mask against the
 // scene (the open box fills the middle of the frame: some pixels covered, some not). Z = 4.
 // PATH_TARGET_CASE=bsdf-sun (ctest test_path_target_bsdf_sun) is the heavy-tailed case of docs/path.md: prt-object
-// under its sky with a 3-degree sun, --strategy bsdf (the sun found by chance). Neither target is reachable within
+// under its sky with its 0.53-degree sun, --strategy bsdf (the sun found by chance). Neither target is reachable within
 // the cap of 1024 spp there, so the checks are: the rounds stop at the cap and say so (capped), the predictor did not
 // claim the target (pred > E), and it still agrees with the achieved error within Z sd.
 #include <math.h>

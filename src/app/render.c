@@ -37,6 +37,9 @@ static const cli_option render_opts[] = {
     {"sun", "auto|off", "auto: take the map's compact bright sources (sun, small lights) out as shadow-mapped directional "
      "lights and light the scene with the remainder (default off; docs/prt.md)", OPT_CHOICE, &opt.sun, 0, 0, sun_choices,
      .scope = "raster rsm prt"},
+    {"target-error", "E", "pick the model for a relative RMS error of at most E over the pixels that see geometry, "
+     "1e-4 .. 1, e.g. 0.02 (docs/metrics.md, docs/model-selection.md): path: samples in rounds up to --spp; prt: the "
+     "SH order (an explicit --order wins)", OPT_FLOAT, &opt.target_error, 1e-4, 1, .scope = "path prt"},
     {NULL},
 };
 
@@ -110,7 +113,10 @@ int cmd_render(int argc, char **argv)
         scene_free(&s);
         return exit_code(r);
     }
-    if (opt.sun && !(r = render_sun_prepare(&job, &remainder, &dec))) job.sun = &dec, job.env_remainder = &remainder;
+    // --target-error under prt with a map and no --sun: the selector may take the sources out (render_prt.c).
+    bool sun_try = !opt.sun && opt.target_error > 0 && methods[method] == &render_method_prt && job.env && !cli_given(&opt.sun);
+    if ((opt.sun || sun_try) && !(r = render_sun_prepare(&job, &remainder, &dec)) && (opt.sun || dec.count))
+        job.sun = &dec, job.env_remainder = &remainder, job.sun_by_target = sun_try;
     gpu_context ctx;
     if (r || (r = app_gpu_init(&ctx, false, NULL, 0))) {
         image_free(&remainder);

@@ -21,6 +21,7 @@ typedef struct render_options {
     double exposure;
     bool half;
     int sun;                     // --sun: 0 off, 1 auto
+    double target_error;         // --target-error: 0 = not given (docs/model-selection.md)
     const char *out;
 } render_options;
 
@@ -34,6 +35,9 @@ typedef struct render_job {
     // whole map (the background); the methods light the scene with sun + env_remainder instead of env.
     const env_decomposition *sun;
     const image *env_remainder;
+    // --target-error under --method prt without --sun: the decomposition was made for the selector, which uses it only
+    // when no SH order below 10 is predicted to meet the target on the whole map (render_prt.c).
+    bool sun_by_target;
     const render_options *opt;
     double env_rotation[3][3];   // from --rotate: world direction = env_rotation * map direction
     render_camera camera;

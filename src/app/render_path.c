@@ -12,7 +12,6 @@
 
 static struct {
     long spp, seed;             // spp 0: not given (64, or PATH_TARGET_DEFAULT_CAP with --target-error)
-    double target_error;        // 0: not given
     const char *bounces;
     bool jitter;
     int strategy, diagnostic, brdf;
@@ -26,9 +25,6 @@ static const char *const brdf_names[] = {"lambert", "glossy", NULL};
 static const cli_option path_options[] = {
     {"spp", "N", "samples per pixel (default 64; the variance layer needs N >= 2); with --target-error the most samples "
                  "per pixel (default 4096)", OPT_INT, &path_opt.spp, 1, 1 << 24, .scope = "path"},
-    {"target-error", "E", "render in rounds until the estimated relative RMS error over the pixels that see geometry "
-                          "(docs/metrics.md) is at most E, 1e-4 .. 1, e.g. 0.02 (or --spp is reached)", OPT_FLOAT,
-     &path_opt.target_error, 1e-4, 1, .scope = "path"},
     {"bounces", "B", "indirect bounces: 0 = direct light with shadows only, B = at most B, inf or -1 = unlimited "
                      "with Russian roulette (default inf)", OPT_STRING, &path_opt.bounces, .scope = "path"},
     {"seed", "S", "random seed (default 0): the same command and seed give the same image bit for bit", OPT_INT,
@@ -70,10 +66,9 @@ static bn_result parse_bounces(const char *s, int *out)
 
 static bn_result path_check(const render_job *job)
 {
-    (void)job;
     int bounces;
     bn_result r = parse_bounces(path_opt.bounces, &bounces);
-    if (!r && path_opt.target_error > 0 && path_opt.spp == 1) {
+    if (!r && job->opt->target_error > 0 && path_opt.spp == 1) {
         log_error("render: --target-error needs --spp >= 2 (the variance of the mean needs two samples)");
         return BN_EINPUT;
     }
@@ -93,14 +88,14 @@ static bn_result render_path_to_target(render_job *job, path_tracer *pt, uint32_
         mask = NULL;
     }
     path_target_result res;
-    r = path_trace_to_target(job->ctx, pt, mask, path_opt.target_error, cap, &res);
+    r = path_trace_to_target(job->ctx, pt, mask, job->opt->target_error, cap, &res);
     free(mask);
     if (r) return r;
     if (res.capped)
         log_warn("path: --target-error %g not reached: stopped at the cap of %u spp with a predicted error of %.4g (raise --spp)",
-                 path_opt.target_error, cap, res.predicted);
+                 job->opt->target_error, cap, res.predicted);
     log_verbose("path: --target-error %g: %u spp in %u rounds, predicted relative RMS error %.4g over %zu covered pixels",
-                path_opt.target_error, res.spp, res.rounds, res.predicted, covered);
+                job->opt->target_error, res.spp, res.rounds, res.predicted, covered);
     return BN_OK;
 }
 
@@ -114,11 +109,11 @@ static bn_result render_path(render_job *job)
     memcpy(set.env_rotation, job->env_rotation, sizeof set.env_rotation);
     path_tracer pt;
     if ((r = path_tracer_create(ctx, job->scene, job->env, &job->camera, &set, &pt))) return r;
-    long spp = path_opt.spp ? path_opt.spp : path_opt.target_error > 0 ? PATH_TARGET_DEFAULT_CAP : PATH_DEFAULT_SPP;
+    long spp = path_opt.spp ? path_opt.spp : job->opt->target_error > 0 ? PATH_TARGET_DEFAULT_CAP : PATH_DEFAULT_SPP;
     log_verbose("path: %u x %u, %ld spp%s, bounces %s, strategy %s, brdf %s%s, %u sampling-table triangles, bands of %u rows",
-                pt.width, pt.height, spp, path_opt.target_error > 0 ? " at most" : "", path_opt.bounces, path_strategy_names[set.strategy], brdf_names[path_opt.brdf],
+                pt.width, pt.height, spp, job->opt->target_error > 0 ? " at most" : "", path_opt.bounces, path_strategy_names[set.strategy], brdf_names[path_opt.brdf],
                 set.mode == PATH_MODE_RSM_DIAGNOSTIC ? ", RSM diagnostic" : "", pt.table_count, pt.band_rows);
-    if (path_opt.target_error > 0) {
+    if (job->opt->target_error > 0) {
         if ((r = render_path_to_target(job, &pt, (uint32_t)spp))) goto done;
     } else if ((r = path_tracer_add_samples(ctx, &pt, (uint32_t)spp))) {
         goto done;

@@ -8,6 +8,7 @@
 #include "core/util.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
+#include "prt/prt_select.h"
 
 static const char *const shading_choices[] = {"vertex", "pixel", NULL};
 static const char *const basis_choices[] = {"sh", "haar", NULL};                              // basis_kind order
@@ -155,6 +156,11 @@ bn_result render_prt_check_options(const render_job *job)
     prt_settings s;
     bool bounces_given;
     bn_result r = checked_settings(&s, &bounces_given);
+    if (!r && job->opt->target_error > 0 && (o.basis == BASIS_HAAR || s.transport == PRT_GLOSSY)) {
+        log_error("render: --target-error chooses the SH order of a diffuse transport only (this render uses %s)",
+                  o.basis == BASIS_HAAR ? "--basis haar" : "--transport glossy");
+        return BN_EINPUT;
+    }
     if (!r && o.basis == BASIS_HAAR) {
         render_prt_haar_args a;
         prt_haar_settings hs;
@@ -169,6 +175,30 @@ const char *render_prt_given_option(void)
     for (const cli_option *p = prt_options; p->name; p++)
         if (cli_given(p->target)) return p->name;
     return NULL;
+}
+
+// --target-error without --order: the lowest SH order whose predicted truncation error (prt/prt_select.h) is at most
+// the target, from the bake at the highest order (d) and the lighting at that order.
+static bn_result choose_order(render_job *job, const gpu_environment *env, const prt_data *d, int *order)
+{
+    double target = job->opt->target_error, pred;
+    sh_coeffs map, full;
+    bn_result r = prt_lighting_project(job->ctx, env, d->settings.order, &map);
+    if (r) return r;
+    prt_lighting_prepare(&map, job->env_rotation, &(sh_window){SH_WINDOW_NONE, 0}, &full);
+    bool met;
+    *order = prt_select_order(d, &full, target, &pred, &met);
+    if (!met) {
+        log_warn("prt: --target-error %g: no SH order below %d is predicted to meet it (order %d: %.4g); using order %d, "
+                 "whose error beyond order %d is not predicted", target, d->settings.order, d->settings.order - 1, pred, *order,
+                 d->settings.order);
+        return BN_OK;
+    }
+    log_verbose("prt: --target-error %g: SH order %d, window %s, predicted truncation error %.4g (relative RMS over %u bake "
+                "vertices; bake noise not included: the bake stores no per-vertex variance)", target, *order,
+                o.window ? o.window : "none", pred, d->mesh.vertex_count);
+    if (o.window) log_verbose("prt: the prediction is for no window (--window %s given: a window only adds RMS error)", o.window);
+    return BN_OK;
 }
 
 bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out)
@@ -187,12 +217,20 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     prt_renderer pr;
     memset(&pr, 0, sizeof pr);
     sh_coeffs light;
+    // --target-error: an explicit --order wins (said once); else the bake (or the cache) at the highest order, of which
+    // the chosen order uses the first coefficients.
+    bool select = job->opt->target_error > 0 && !cli_given(&o.order);
+    if (job->opt->target_error > 0 && !select)
+        log_info("prt: --order %ld given: it wins over --target-error %g (no order is chosen)", o.order, job->opt->target_error);
+    if (select) s.order = PRT_MAX_ORDER;
+    int order = s.order;
     if ((r = prt_load_or_bake(ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given},
                               &d, NULL)))
         goto done;
-    if ((r = lighting(ctx, env, job, s.order, &light))) goto done;
+    if (select && (r = choose_order(job, env, &d, &order))) goto done;
+    if ((r = lighting(ctx, env, job, order, &light))) goto done;
     prt_render_settings rs = {.width = job->camera.width, .height = job->camera.height, .shading = (prt_shading)o.shading,
-                              .order = s.order, .timer_slots = 1, .light_only = light_only};
+                              .order = order, .timer_slots = 1, .light_only = light_only};
     if ((r = prt_renderer_create(ctx, &d, &rs, &pr))) goto done;
     prt_renderer_set_lighting(&pr, &light);
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.prt");
@@ -207,7 +245,7 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
         job->scope_ms[job->scope_count++] = gpu_timer_ms(&pr.timer, i);
     }
     log_verbose("prt: %s transport, order %d, %s shading, %u bake vertices (scene %u), %zu bytes of transport per vertex",
-                prt_transport_name(d.settings.transport), s.order, prt_shading_name(pr.settings.shading), d.mesh.vertex_count,
+                prt_transport_name(d.settings.transport), order, prt_shading_name(pr.settings.shading), d.mesh.vertex_count,
                 job->scene->vertex_count, prt_data_bytes_per_vertex(&d.settings));
     if ((r = image_alloc(out, rs.width, rs.height, "render"))) goto done;
     r = gpu_image_readback(ctx, &pr.hdr, 0, out->px, (size_t)rs.width * rs.height * 16);
@@ -249,9 +287,40 @@ done:
     return r;
 }
 
+// --target-error without --sun, a map with compact sources: they are taken out (--sun auto) when no SH order below
+// the bake's is predicted to meet the target on the whole map, since the sun's energy lies beyond every order
+// (docs/model-selection.md). The sources' shadow-mapped light is not predicted.
+static bn_result sun_needed(render_job *job, const gpu_environment *env, bool *need)
+{
+    prt_settings s;
+    bool bounces_given, met;
+    bn_result r = checked_settings(&s, &bounces_given);
+    if (r) return r;
+    s.order = PRT_MAX_ORDER;
+    prt_data d = {0};
+    sh_coeffs map, full;
+    double pred;
+    if (!(r = prt_load_or_bake(job->ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given},
+                               &d, NULL)) &&
+        !(r = prt_lighting_project(job->ctx, env, PRT_MAX_ORDER, &map))) {
+        o.rebake = false; // the bake just made (or loaded) serves the render that follows
+        prt_lighting_prepare(&map, job->env_rotation, &(sh_window){SH_WINDOW_NONE, 0}, &full);
+        int order = prt_select_order(&d, &full, job->opt->target_error, &pred, &met);
+        *need = !met;
+        if (met)
+            log_verbose("prt: --target-error %g: SH order %d is predicted to meet it on the whole map (%.4g): --sun off", job->opt->target_error,
+                        order, pred);
+        else
+            log_warn("prt: --target-error %g: no SH order below %d meets it on the whole map (order %d: %.4g): --sun auto; "
+                     "the error of the sources' shadow-mapped light is not predicted, so the target may not be met",
+                     job->opt->target_error, PRT_MAX_ORDER, PRT_MAX_ORDER - 1, pred);
+    }
+    prt_data_free(&d);
+    return r;
+}
+
 static bn_result render_prt(render_job *job)
 {
-    if (job->sun) return render_prt_sun(job);
     gpu_context *ctx = job->ctx;
     gpu_scene gs;
     gpu_environment env;
@@ -262,7 +331,14 @@ static bn_result render_prt(render_job *job)
         return r;
     }
     gpu_environment_rotate(&env, job->env_rotation);
-    r = render_prt_image(job, &gs, &env, false, &job->out);
+    bool need = true;
+    if (job->sun && job->sun_by_target) r = sun_needed(job, &env, &need);
+    if (!r && job->sun && need) {
+        gpu_environment_destroy(ctx, &env);
+        gpu_scene_destroy(ctx, &gs);
+        return render_prt_sun(job);
+    }
+    if (!r) r = render_prt_image(job, &gs, &env, false, &job->out);
     gpu_environment_destroy(ctx, &env);
     gpu_scene_destroy(ctx, &gs);
     return r;
