@@ -94,6 +94,8 @@ grep -q -- '--order 3 given: it wins over --target-error 0.05' "$T/err"; check "
 grep -q 'shadowed transport, order 3, ' "$T/err"; check "order 3 rendered" "[ $? = 0 ]"
 expect "--target-error under a sun, --sun off" 0 "$B" render prt-object --method prt $R --env sky --sun off --target-error 0.05 --out "$T/ts.exr"
 grep -q 'no SH order below 10 is predicted to meet it' "$T/err"; check "a target no order meets is said" "[ $? = 0 ]"
+expect "--target-error without an environment" 0 "$B" render cornell --method prt --size 32x18 --rays 16 --target-error 0.05 --out "$T/tn.exr"
+grep -q 'no light, so there is no error to predict; using order 1' "$T/err"; check "no light: said, order 1" "[ $? = 0 ]"
 for e in 0 2 nan -1 x; do
     expect_one_error "prt --target-error '$e'" "$B" render prt-object --method prt $R --target-error "$e" --out "$T/x.exr"
 done

@@ -120,6 +120,13 @@ int main(void)
         image_free(&ref);
         free(var);
     }
+    // No light: nothing to predict, order 1 (every order renders black), not claimed as met.
+    sh_coeffs dark;
+    sh_coeffs_zero(&dark, PRT_MAX_ORDER);
+    double p;
+    bool met = true;
+    int n_dark = prt_select_order(&d, &dark, 0.05, &p, &met);
+    CHECK(n_dark == 1 && !met && isnan(p), "no light: order %d, met %d, predicted %g", n_dark, met, p);
     prt_data_free(&d);
     free(mask);
     scene_free(&sc);

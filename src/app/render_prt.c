@@ -188,6 +188,11 @@ static bn_result choose_order(render_job *job, const gpu_environment *env, const
     prt_lighting_prepare(&map, job->env_rotation, &(sh_window){SH_WINDOW_NONE, 0}, &full);
     bool met;
     *order = prt_select_order(d, &full, target, &pred, &met);
+    if (isnan(pred)) {
+        log_warn("prt: --target-error %g: the environment gives the bake vertices no light, so there is no error to predict; "
+                 "using order 1", target);
+        return BN_OK;
+    }
     if (!met) {
         log_warn("prt: --target-error %g: no SH order below %d is predicted to meet it (order %d: %.4g); using order %d, "
                  "whose error beyond order %d is not predicted", target, d->settings.order, d->settings.order - 1, pred, *order,

@@ -48,6 +48,10 @@ int prt_select_order(const prt_data *d, const sh_coeffs *full, double target, do
     for (int n = 1; n <= full->order; n++) {
         used.order = n;
         *predicted = prt_truncation_error(d, full, &used, NULL);
+        if (isnan(*predicted)) { // no light (or no vertex): every order renders the same
+            *met = false;
+            return 1;
+        }
         // At the bake's own order the in-band difference is 0: the predictor cannot see the tail beyond it, so
         // that order "meets" any target only as far as the predictor knows (*met false).
         if (*predicted <= target && n < full->order) {

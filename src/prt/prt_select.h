@@ -21,4 +21,5 @@ double prt_truncation_error(const prt_data *d, const sh_coeffs *full, const sh_c
 // The lowest order n in 1 .. full->order - 1 whose truncation of `full` (no window) has e_pred <= target (*met true);
 // else full->order (*met false: its own e_pred is 0 only because the tail beyond it is unknown; *predicted gets that
 // of full->order - 1, a lower bound on the error of every lower order). *predicted: the chosen order's e_pred.
+// Without light (the radiance is 0 everywhere) or vertices: order 1, *met false, *predicted NaN.
 int prt_select_order(const prt_data *d, const sh_coeffs *full, double target, double *predicted, bool *met);
