@@ -38,7 +38,7 @@ endforeach()
 
 # Tests with a part that needs ../shared/data run that part as a second ctest entry, NAME_shared (the program with
 # the argument "shared"), which exits 77 when the data is absent: a missing part shows as skipped, never as passed.
-foreach(name test_cubemap test_image test_prt_render test_rsm test_sh_gpu test_rsm_path test_rt test_rt_gpu test_gltf_pbr)
+foreach(name test_cubemap test_image test_prt_render test_rsm test_sh_gpu test_rsm_path test_rt test_rt_gpu test_gltf_pbr test_env_decompose)
   add_test(NAME ${name}_shared COMMAND ${name} shared)
   set_tests_properties(${name}_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
 endforeach()
@@ -74,3 +74,9 @@ if(NOT BOUNCE_SANITIZE)
   set_tests_properties(test_gltf_corpus_asan PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
 endif()
 add_subdirectory(fuzz)
+
+# test_path_target's heavy-tailed case (issue 12): --strategy bsdf under a sun-lit sky, where the rounds must stop at
+# the cap and say so, the predictor still agreeing with the achieved error.
+add_test(NAME test_path_target_bsdf_sun COMMAND test_path_target)
+set_tests_properties(test_path_target_bsdf_sun PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+                     ENVIRONMENT "${TEST_ENV};PATH_TARGET_CASE=bsdf-sun")
