@@ -6,6 +6,7 @@
 #include "common.glsl"
 #include "lights.glsl"
 #include "brdf.glsl"
+#include "brdf_gltf.h"
 #define RT_NODES_BINDING PATH_BIND_NODES
 #define RT_TRIS_BINDING PATH_BIND_TRIS
 #include "rt_bvh.glsl"
@@ -76,6 +77,8 @@ struct surface {
     uint material;
     uint mflags;
     brdf_params brdf; // PATH_FLAG_GLOSSY: the glossy BRDF's parameters at the point
+    bg_material gm;   // PATH_FLAG_GLTF: the glTF material at the point (brdf_gltf.h)
+    vec3 t, b;        // PATH_FLAG_GLTF: the local frame (t, b, ns) the glTF BRDF works in
     bool reflects;    // false for the back of a single-sided material and for unlit materials
 };
 
@@ -112,7 +115,13 @@ surface surface_build(uint prim, float u, float v, vec3 p, vec3 ng, vec3 dir)
     if (m.flags.y != 0u) base *= tex_sample(m.flags.y - 1u, uv);
     s.albedo = base.rgb;
     s.alpha = base.a;
-    if (has_flag(PATH_FLAG_GLOSSY)) s.brdf = brdf_from_material(base.rgb, m.params.x, m.params.y);
+    if (has_flag(PATH_FLAG_GLTF)) {
+        // Factors only (no metallic-roughness texture yet); isotropic, so the frame's orientation is free.
+        s.gm = bg_material(base.rgb, m.params.x, m.params.y, 0.0, 1.0, 0.0);
+        frame_of(ns, s.t, s.b);
+    } else if (has_flag(PATH_FLAG_GLOSSY)) {
+        s.brdf = brdf_from_material(base.rgb, m.params.x, m.params.y);
+    }
     bool lit_side = front || two_sided;
     s.emission = lit_side ? material_emission(m, uv) : vec3(0.0);
     s.reflects = lit_side && (m.flags.x & MATERIAL_UNLIT) == 0u;
@@ -208,22 +217,46 @@ vec3 triangle_point(uint prim, vec2 u, out vec2 bc, out vec3 n)
     return (1.0 - bc.x - bc.y) * a + bc.x * b + bc.y * c;
 }
 
-// ---- the BSDF: Lambert with the base colour, or the glossy BRDF (brdf.glsl); wo points to the viewer ----------------
+// ---- the BSDF: Lambert with the base colour, the glossy BRDF (brdf.glsl) or the glTF BRDF (brdf_gltf.h) ------------
+// wo points to the viewer.
+vec3 to_local(surface s, vec3 w) { return vec3(dot(w, s.t), dot(w, s.b), dot(w, s.ns)); }
 vec3 bsdf_f(surface s, vec3 wi, vec3 wo)
 {
+    if (has_flag(PATH_FLAG_GLTF)) return bg_eval(s.gm, to_local(s, wi), to_local(s, wo));
     if (has_flag(PATH_FLAG_GLOSSY)) return brdf_eval(s.brdf, s.ns, wi, wo);
     return dot(s.ns, wi) > 0.0 ? s.albedo / PI : vec3(0.0);
 }
 // The density (per sr) bsdf_sample draws wi from.
 float bsdf_pdf(surface s, vec3 wi, vec3 wo)
 {
+    if (has_flag(PATH_FLAG_GLTF)) {
+        if (has_flag(PATH_FLAG_UNIFORM_BSDF)) return dot(s.ns, wi) > 0.0 ? 1.0 / (2.0 * PI) : 0.0;
+        return bg_pdf(s.gm, to_local(s, wi), to_local(s, wo));
+    }
     if (has_flag(PATH_FLAG_GLOSSY)) return brdf_pdf(s.brdf, s.ns, wi, wo);
     return max(dot(s.ns, wi), 0.0) / PI;
 }
 // wi with its pdf and the path weight f cos / pdf; false when the sample carries nothing. Lambert: cosine-weighted,
-// weight = albedo. Glossy: brdf_sample's lobe mixture. u.xyz used.
+// weight = albedo. Glossy: brdf_sample's lobe mixture. glTF: bg_sample's mixture of the visible-normal sampler and
+// the cosine (or, for tests, uniform directions over the hemisphere). u.xyz used.
 bool bsdf_sample(surface s, vec3 wo, vec3 u, out vec3 wi, out float pdf, out vec3 weight)
 {
+    if (has_flag(PATH_FLAG_GLTF)) {
+        vec3 v = to_local(s, wo), l;
+        if (!(v.z > 0.0)) return false; // a viewer below the shading normal's plane sees f = 0
+        if (has_flag(PATH_FLAG_UNIFORM_BSDF)) {
+            float r = sqrt(max(0.0, 1.0 - u.y * u.y)), phi = 2.0 * PI * u.z;
+            l = vec3(r * cos(phi), r * sin(phi), u.y);
+        } else {
+            l = bg_sample(s.gm, v, u.x, u.y, u.z);
+        }
+        wi = normalize(s.t * l.x + s.b * l.y + s.ns * l.z);
+        pdf = bsdf_pdf(s, wi, wo);
+        float c = dot(s.ns, wi);
+        if (!(c > 0.0) || !(pdf > 0.0)) return false; // below the horizon: f = 0
+        weight = bsdf_f(s, wi, wo) * (c / pdf);
+        return max(weight.r, max(weight.g, weight.b)) > 0.0;
+    }
     if (has_flag(PATH_FLAG_GLOSSY)) {
         if (!brdf_sample(s.brdf, s.ns, wo, u.x, u.y, u.z, wi, pdf)) return false;
         wi = normalize(wi);

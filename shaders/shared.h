@@ -242,6 +242,8 @@ SHARED_SIZE(rt_trace_params, 16);
 #define PATH_FLAG_RSM_DIAGNOSTIC 32u // one bounce of spot/directional light, indirect visibility ignored
 #define PATH_FLAG_ALPHA_MASK 64u   // some material is alpha-masked: rays pass through texels below the cutoff
 #define PATH_FLAG_GLOSSY 128u      // the glossy BRDF of scene/brdf.h (brdf.glsl) instead of Lambert with the base colour
+#define PATH_FLAG_GLTF 256u        // the glTF metallic-roughness BRDF (brdf_gltf.h), VNDF-sampled; over PATH_FLAG_GLOSSY
+#define PATH_FLAG_UNIFORM_BSDF 512u // tests: with PATH_FLAG_GLTF, BSDF directions uniform over the hemisphere (pdf 1/2pi)
 #define PATH_BOUNCES_UNLIMITED 0xFFFFFFFFu
 #define PATH_TEX_WRAP_S_SHIFT 0u   // 2 bits each: 0 repeat, 1 clamp, 2 mirrored repeat (scene_wrap)
 #define PATH_TEX_WRAP_T_SHIFT 2u

@@ -14,7 +14,7 @@ static struct {
     int strategy, diagnostic, brdf;
 } path_opt;
 
-static const char *const brdf_names[] = {"lambert", "glossy", NULL};
+static const char *const brdf_names[] = {"lambert", "glossy", "gltf", NULL};
 
 static const cli_option path_options[] = {
     {"spp", "N", "samples per pixel (default 64; the variance layer needs N >= 2)", OPT_INT, &path_opt.spp, 1, 1 << 24, .scope = "path"},
@@ -26,8 +26,9 @@ static const cli_option path_options[] = {
      OPT_FLAG, &path_opt.jitter, .scope = "path"},
     {"strategy", "S", "how emitters and the environment are reached: mis (light and BSDF sampling, power heuristic; "
                       "default), light, bsdf", OPT_CHOICE, &path_opt.strategy, 0, 0, path_strategy_names, .scope = "path"},
-    {"brdf", "B", "lambert (base colour / pi, as the raster methods; default) or glossy (scene/brdf.h: Lambert + "
-                  "normalised Phong from metallic and roughness, the BRDF of PRT's glossy transport)", OPT_CHOICE,
+    {"brdf", "B", "lambert (base colour / pi, as the raster methods; default), glossy (scene/brdf.h: Lambert + "
+                  "normalised Phong from metallic and roughness, the BRDF of PRT's glossy transport) or gltf (the glTF "
+                  "2.0 metallic-roughness BRDF: GGX, Smith, Schlick; shaders/brdf_gltf.h)", OPT_CHOICE,
      &path_opt.brdf, 0, 0, brdf_names, .scope = "path"},
     {"diagnostic", "D", "none (default) or rsm: one bounce of spot/directional light from directly lit surfaces with "
                         "the visibility of the indirect segment ignored, indirect radiance only (what RSM approximates)",
@@ -69,7 +70,7 @@ static bn_result render_path(render_job *job)
 {
     gpu_context *ctx = job->ctx;
     path_settings set = {.seed = (uint64_t)path_opt.seed, .jitter = path_opt.jitter, .strategy = (path_strategy)path_opt.strategy,
-                         .mode = (path_mode)path_opt.diagnostic, .glossy = path_opt.brdf == 1, .env_scale = (float)job->opt->env_scale, .progress = true};
+                         .mode = (path_mode)path_opt.diagnostic, .glossy = path_opt.brdf == 1, .gltf = path_opt.brdf == 2, .env_scale = (float)job->opt->env_scale, .progress = true};
     bn_result r = parse_bounces(path_opt.bounces, &set.bounces);
     if (r) return r;
     memcpy(set.env_rotation, job->env_rotation, sizeof set.env_rotation);

@@ -258,6 +258,7 @@ bn_result path_tracer_create(gpu_context *ctx, const scene *s, const image *env,
     if (set->strategy != PATH_STRATEGY_LIGHT) pt->flags |= PATH_FLAG_BSDF_HITS;
     if (set->jitter) pt->flags |= PATH_FLAG_JITTER;
     if (set->mode == PATH_MODE_RSM_DIAGNOSTIC) pt->flags |= PATH_FLAG_RSM_DIAGNOSTIC;
+    else if (set->gltf) pt->flags |= PATH_FLAG_GLTF | (set->uniform_bsdf ? PATH_FLAG_UNIFORM_BSDF : 0);
     else if (set->glossy) pt->flags |= PATH_FLAG_GLOSSY;
 
     path_frame f;

@@ -3,7 +3,8 @@
 // images subtract from theirs pixel by pixel. docs/path.md has the estimator with every pdf, MIS, next-event
 // estimation, Russian roulette, the RNG, the variance estimate, the RSM diagnostic and the measured speed.
 //
-// Surfaces: Lambertian (base colour factor x base colour texture x COLOR_0) or, on request, the glossy BRDF of
+// Surfaces: Lambertian (base colour factor x base colour texture x COLOR_0) or, on request, the glTF 2.0
+// metallic-roughness BRDF (shaders/brdf_gltf.h, visible-normal sampling) or the glossy BRDF of
 // scene/brdf.h (Lambert + normalised Phong from metallic/roughness, shared with PRT), emission (factor x strength
 // x emissive texture) as radiance, alpha masks. Lights: the punctual lights (KHR_lights_punctual units and
 // falloffs, lights.glsl) by next-event estimation with shadow rays; the environment map by importance sampling
@@ -58,6 +59,10 @@ typedef struct path_settings {
     bool glossy;               // the glossy BRDF of scene/brdf.h from each material's metallic and roughness (what
                                // PRT's glossy transport uses); false: Lambert with the base colour (as the raster
                                // methods). The RSM diagnostic is always Lambertian.
+    bool gltf;                 // the glTF 2.0 metallic-roughness BRDF (shaders/brdf_gltf.h: GGX, height-correlated
+                               // Smith, Schlick, the metal/dielectric mix) with visible-normal sampling; over glossy
+    bool uniform_bsdf;         // tests: with gltf, BSDF directions uniform over the hemisphere instead of the
+                               // importance sampling (the same image, more noise)
     float env_scale;           // environment radiance multiplier
     double env_rotation[3][3]; // world direction = env_rotation * map direction (all zeros = identity)
     uint32_t rr_start;         // 0 = PATH_DEFAULT_RR_START

@@ -1,0 +1,351 @@
+// The path tracer with the glTF metallic-roughness BRDF (`--brdf gltf`, shaders/brdf_gltf.h) on the default
+// device with validation on (tests/CMakeLists.txt sets BOUNCE_VALIDATE=sync):
+//  - GPU = C twin: a point light's highlight on a plane, pixel by pixel, against bg_eval from the same header
+//    compiled as C (zero variance at pixel centres with bounces 0: held to 1e-4 relative);
+//  - importance against uniform sampling: a plane under a sky at normal incidence, rendered with the
+//    visible-normal sampler (BSDF only, and MIS with the environment), and with uniform hemisphere directions,
+//    all against the closed form sum over texels of L int_texel f cos (C quadrature of bg_eval per texel);
+//  - white furnace: a white metal plane under a constant map of 1 seen at many angles: each pixel is the
+//    single-scattering albedo E(mu) (C quadrature of bg_eval), never above 1.
+// Statistical checks compare the mean over a set of pixels with its expected value within 5 standard deviations
+// of the reported variance (sigma = sqrt(sum var) / N) plus 1e-4 relative for the quadrature of the reference.
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "brdf_gltf.h"
+#include "core/util.h"
+#include "gpu_test.h"
+#include "image/envmap.h"
+#include "passes/path.h"
+#include "scene/build.h"
+
+#define Z 5.0
+
+static gpu_context ctx;
+
+typedef struct result {
+    image mean;
+    float *var;
+    uint32_t w, h;
+} result;
+
+static bool render(const scene *s, const image *env, const render_camera *cam, const path_settings *set, uint32_t spp, result *out)
+{
+    memset(out, 0, sizeof *out);
+    path_tracer pt;
+    if (path_tracer_create(&ctx, s, env, cam, set, &pt) != BN_OK) {
+        CHECK(false, "path_tracer_create failed");
+        return false;
+    }
+    bool ok = path_tracer_add_samples(&ctx, &pt, spp) == BN_OK && path_tracer_read(&ctx, &pt, &out->mean, &out->var) == BN_OK;
+    out->w = pt.width, out->h = pt.height;
+    path_tracer_destroy(&ctx, &pt);
+    CHECK(ok, "path tracing failed");
+    if (!ok) return false;
+    uint32_t bad = 0;
+    for (size_t i = 0; i < (size_t)out->w * out->h; i++) {
+        for (int c = 0; c < 4; c++) bad += !isfinite(out->mean.px[4 * i + c]);
+        for (int c = 0; c < 3; c++) bad += !isfinite(out->var[3 * i + c]) || out->var[3 * i + c] < 0;
+    }
+    CHECK(bad == 0, "%u non-finite or negative values", bad);
+    return bad == 0;
+}
+
+static void result_free(result *r)
+{
+    image_free(&r->mean);
+    free(r->var);
+}
+
+// Mean over the pixels where expected is finite against the mean of expected, per channel, within Z sigma +
+// 1e-4 relative. Returns the largest |d| / sigma.
+static double check_mean(const char *what, const result *r, const double *expected)
+{
+    double zmax = 0;
+    for (int c = 0; c < 3; c++) {
+        double sum = 0, ref = 0, var = 0;
+        uint64_t n = 0;
+        for (size_t i = 0; i < (size_t)r->w * r->h; i++) {
+            if (!isfinite(expected[3 * i + c])) continue;
+            sum += r->mean.px[4 * i + c], ref += expected[3 * i + c], var += r->var[3 * i + c];
+            n++;
+        }
+        CHECK(n > 0, "%s: no pixels", what);
+        if (!n) return INFINITY;
+        double mean = sum / n, exp = ref / n, sigma = sqrt(var) / n, d = fabs(mean - exp);
+        zmax = fmax(zmax, sigma > 0 ? d / sigma : 0);
+        if (c == 0) printf("  %-58s %.6f vs %.6f (%.2f sigma, %llu px)\n", what, mean, exp, sigma > 0 ? d / sigma : 0.0, (unsigned long long)n);
+        CHECK(d <= Z * sigma + 1e-4 * fabs(exp), "%s, channel %d: %.7g vs %.7g: |d| %.3g > %.0f sigma (%.3g)", what, c, mean, exp, d, Z, sigma);
+    }
+    return zmax;
+}
+
+static scene plane_scene(const scene_material *m, const scene_light *light)
+{
+    scene_builder b;
+    scene_builder_init(&b, "gltf plane");
+    int id = scene_builder_add_material(&b, m);
+    scene_builder_add_quad(&b, "floor", id, v3(-1, 0, 1), v3(2, 0, 0), v3(0, 0, -2), 1, 1);
+    if (light) scene_builder_add_light(&b, light);
+    scene s;
+    scene_builder_finish(&b, &s);
+    return s;
+}
+
+static bg_material bg_of(const scene_material *m)
+{
+    return (bg_material){.base = BG_V3(m->base_color[0], m->base_color[1], m->base_color[2]), .metallic = m->metallic,
+                         .roughness = m->roughness, .aniso_cos = 1};
+}
+// A direction in the floor's local frame (n = +y; any tangent frame: the material is isotropic).
+static bg_v3 floor_local(vec3 w) { return BG_V3(w.x, w.z, w.y); }
+
+// Per pixel: NaN off the floor (|x|, |z| < 1 - margin), else fn at the point the pixel centre sees.
+typedef void (*floor_fn)(vec3 p, vec3 wo, double out[3], const void *arg);
+static double *floor_expected(const render_camera *cam, float margin, floor_fn fn, const void *arg)
+{
+    double *e = bn_xmalloc(sizeof(double) * 3 * cam->width * cam->height);
+    for (uint32_t y = 0; y < cam->height; y++)
+        for (uint32_t x = 0; x < cam->width; x++) {
+            double *o = e + 3 * ((size_t)y * cam->width + x);
+            o[0] = o[1] = o[2] = NAN;
+            vec3 org, d;
+            camera_pixel_ray(cam, (float)x, (float)y, &org, &d);
+            if (d.y >= 0) continue;
+            vec3 p = v3_madd(org, d, -org.y / d.y);
+            if (fabsf(p.x) < 1 - margin && fabsf(p.z) < 1 - margin) fn(p, v3_norm(v3_scale(d, -1)), o, arg);
+        }
+    return e;
+}
+
+// ---- GPU = C twin -------------------------------------------------------------------------------------------------
+typedef struct light_arg {
+    bg_material m;
+    scene_light l;
+} light_arg;
+
+static void fill_light(vec3 p, vec3 wo, double out[3], const void *arg)
+{
+    const light_arg *a = arg;
+    vec3 to = v3_sub(v3_load(a->l.position), p);
+    double d2 = v3_dot(to, to);
+    vec3 wi = v3_scale(to, 1.0f / sqrtf((float)d2));
+    bg_v3 f = bg_eval(a->m, floor_local(wi), floor_local(wo));
+    double E = a->l.intensity * wi.y / d2;
+    out[0] = f.x * E, out[1] = f.y * E, out[2] = f.z * E;
+}
+
+static void test_point_light(void)
+{
+    static const float cases[][2] = {{0.0f, 0.3f}, {1.0f, 0.5f}, {0.4f, 0.8f}}; // metallic, roughness
+    for (int k = 0; k < 3; k++) {
+        scene_material m = scene_material_diffuse("gltf", 0.8f, 0.6f, 0.4f);
+        m.metallic = cases[k][0], m.roughness = cases[k][1];
+        light_arg a = {.m = bg_of(&m), .l = scene_light_point("bulb", v3(0.1f, 0.9f, -0.5f), 3.0f, v3(1, 1, 1))};
+        scene s = plane_scene(&m, &a.l);
+        render_camera cam;
+        camera_look_at(&cam, v3(0, 2.2f, 1.2f), v3(0, 0, 0), 0.6f, 32, 32, 0.01f, 100);
+        double *exp = floor_expected(&cam, 0.02f, fill_light, &a);
+        path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 3, .gltf = true};
+        result r;
+        if (render(&s, NULL, &cam, &set, 2, &r)) {
+            uint32_t bad = 0, n = 0;
+            double worst = 0, peak = 0;
+            for (size_t i = 0; i < 32 * 32; i++)
+                for (int c = 0; c < 3; c++) {
+                    double e = exp[3 * i + c];
+                    if (!isfinite(e)) continue;
+                    double d = fabs(r.mean.px[4 * i + c] - e);
+                    n++, peak = fmax(peak, e);
+                    worst = fmax(worst, d / (fabs(e) + 1e-6));
+                    // The same operations in GLSL and C; the GPU's sqrt, division and pow differ in the last bits.
+                    bad += d > 1e-4 * fabs(e) + 1e-6;
+                }
+            printf("  point light, metallic %.1f roughness %.1f: %u values, largest relative error %.2g (peak %.3f)\n", cases[k][0],
+                   cases[k][1], n, worst, peak);
+            CHECK(n > 0 && bad == 0, "GPU and C glTF BRDF differ: %u of %u values", bad, n);
+            result_free(&r);
+        }
+        free(exp);
+        scene_free(&s);
+    }
+}
+
+// ---- importance vs uniform sampling under a sky ---------------------------------------------------------------------
+// An orthographic camera looking straight down at the floor: every pixel sees it at normal incidence.
+static void top_camera(render_camera *c, uint32_t w, uint32_t h)
+{
+    memset(c, 0, sizeof *c);
+    c->width = w, c->height = h, c->ortho = true, c->znear = 0.1f, c->zfar = 10;
+    c->view = m4_look_at(v3(0, 3, 0), v3(0, 0, 0), v3(0, 0, -1));
+    c->proj = m4_ortho(0.8f, 0.8f * h / w, 0.1f, 10);
+    camera_update(c);
+}
+
+static void fill_constant(vec3 p, vec3 wo, double out[3], const void *arg)
+{
+    const double *c = arg;
+    (void)p, (void)wo;
+    out[0] = c[0], out[1] = c[1], out[2] = c[2];
+}
+
+static void test_sky(void)
+{
+    scene_material m = scene_material_diffuse("gltf", 0.9f, 0.7f, 0.3f);
+    m.metallic = 1.0f, m.roughness = 0.5f;
+    scene s = plane_scene(&m, NULL);
+    envmap_sky sky = envmap_sky_default;
+    sky.sun_deg = 10, sky.elev_deg = 65, sky.illum = 20;
+    image env;
+    BN_CHECK(envmap_sky_generate(&sky, 64, &env) == BN_OK);
+    // L(n) = sum over texels of L_texel int_texel f(l, n) l_n dl: 8 x 8 midpoint points per texel in (cos theta, phi)
+    // (equal solid angle), upper hemisphere only. The map is lat-long with +Y up (envmap.h): row j covers theta in
+    // [pi j / H, pi (j + 1) / H] from +Y; phi as latlong_dir.
+    bg_material g = bg_of(&m);
+    double val[3] = {0, 0, 0};
+    bg_v3 v = BG_V3(0, 0, 1);
+    for (uint32_t j = 0; j < env.height / 2; j++) {
+        double c0 = cos(M_PI * j / env.height), c1 = cos(M_PI * (j + 1) / env.height);
+        for (uint32_t i = 0; i < env.width; i++) {
+            double acc[3] = {0, 0, 0};
+            for (int a = 0; a < 8; a++)
+                for (int b = 0; b < 8; b++) {
+                    double ct = c0 + (c1 - c0) * (a + 0.5) / 8, st = sqrt(fmax(0, 1 - ct * ct));
+                    double ph = 2 * M_PI * ((i + (b + 0.5) / 8) / env.width - 0.5);
+                    vec3 w = v3((float)(st * sin(ph)), (float)ct, (float)(-st * cos(ph))); // latlong_dir
+                    bg_v3 f = bg_eval(g, floor_local(w), v);
+                    acc[0] += f.x * ct, acc[1] += f.y * ct, acc[2] += f.z * ct;
+                }
+            double omega = 2 * M_PI / env.width * (c0 - c1) / 64;
+            const float *L = image_at(&env, i, j);
+            for (int c = 0; c < 3; c++) val[c] += L[c] * acc[c] * omega;
+        }
+    }
+    render_camera cam;
+    top_camera(&cam, 16, 16);
+    double *exp = floor_expected(&cam, 0.02f, fill_constant, val);
+    struct {
+        const char *what;
+        path_strategy st;
+        bool uniform;
+        uint32_t spp;
+    } runs[] = {{"sky, metal r 0.5: BSDF only, visible normals", PATH_STRATEGY_BSDF, false, 256},
+                {"sky, metal r 0.5: BSDF only, uniform hemisphere", PATH_STRATEGY_BSDF, true, 1024},
+                {"sky, metal r 0.5: MIS, visible normals", PATH_STRATEGY_MIS, false, 128},
+                {"sky, metal r 0.5: MIS, uniform hemisphere", PATH_STRATEGY_MIS, true, 128}};
+    double var_vndf = 0, var_uniform = 0;
+    for (int k = 0; k < 4; k++) {
+        path_settings set = {.bounces = 0, .strategy = runs[k].st, .env_scale = 1, .seed = 11, .gltf = true, .uniform_bsdf = runs[k].uniform};
+        result r;
+        if (!render(&s, &env, &cam, &set, runs[k].spp, &r)) continue;
+        check_mean(runs[k].what, &r, exp);
+        double vs = 0;
+        for (size_t i = 0; i < 16 * 16; i++) vs += r.var[3 * i + 1] * runs[k].spp; // variance of one sample
+        if (k == 0) var_vndf = vs;
+        if (k == 1) var_uniform = vs;
+        result_free(&r);
+    }
+    printf("  per-sample variance, BSDF only: visible normals %.3g, uniform %.3g (%.1fx)\n", var_vndf / 256, var_uniform / 256,
+           var_uniform / var_vndf);
+    CHECK(var_vndf < var_uniform, "importance sampling should have less variance than uniform sampling");
+    free(exp);
+    image_free(&env);
+    scene_free(&s);
+}
+
+// ---- white furnace ----------------------------------------------------------------------------------------------
+#define MU_TABLE 129
+
+// E(mu) = int f(l, v) l_n dl for a white metal by midpoint quadrature over the half vector (theta = pi/2 u^2).
+static double albedo(bg_material m, double mu)
+{
+    bg_v3 v = BG_V3((float)sqrt(fmax(0, 1 - mu * mu)), 0, (float)mu);
+    double s = 0;
+    const int nu = 512, nphi = 256;
+    for (int i = 0; i < nu; i++) {
+        double u = (i + 0.5) / nu, th = M_PI / 2 * u * u, w = sin(th) * M_PI * u / nu * 2 * M_PI / nphi;
+        for (int j = 0; j < nphi; j++) {
+            double ph = 2 * M_PI * (j + 0.5) / nphi;
+            bg_v3 h = BG_V3((float)(sin(th) * cos(ph)), (float)(sin(th) * sin(ph)), (float)cos(th));
+            float vh = bg_dot(v, h);
+            if (!(vh > 0)) continue;
+            bg_v3 l = bg_add(bg_scale(h, 2 * vh), bg_scale(v, -1));
+            if (!(l.z > 0)) continue;
+            s += w * bg_eval(m, l, v).y * l.z * 4 * vh;
+        }
+    }
+    return s;
+}
+
+typedef struct furnace_arg {
+    double table[MU_TABLE]; // E at mu = k / (MU_TABLE - 1)
+} furnace_arg;
+
+static void fill_furnace(vec3 p, vec3 wo, double out[3], const void *arg)
+{
+    const furnace_arg *a = arg;
+    (void)p;
+    double x = fmin(fmax(wo.y, 0.0), 1.0) * (MU_TABLE - 1);
+    int k = (int)x < MU_TABLE - 1 ? (int)x : MU_TABLE - 2;
+    double e = a->table[k] + (x - k) * (a->table[k + 1] - a->table[k]); // linear: error ~ (1/128)^2 E'' / 8
+    out[0] = out[1] = out[2] = e;
+}
+
+static void test_white_furnace(void)
+{
+    image env;
+    BN_CHECK(image_alloc(&env, 64, 32, "white") == BN_OK);
+    for (size_t i = 0; i < 64 * 32; i++) env.px[4 * i] = env.px[4 * i + 1] = env.px[4 * i + 2] = env.px[4 * i + 3] = 1;
+    static const float rough[] = {0.3f, 0.7f, 1.0f};
+    for (int k = 0; k < 3; k++) {
+        scene_material m = scene_material_diffuse("white metal", 1, 1, 1);
+        m.metallic = 1, m.roughness = rough[k];
+        scene s = plane_scene(&m, NULL);
+        furnace_arg *a = bn_xmalloc(sizeof *a);
+        for (int t = 0; t < MU_TABLE; t++) a->table[t] = albedo(bg_of(&m), fmax((double)t / (MU_TABLE - 1), 1e-3));
+        // Looking at the plane from low and close: the pixels see it from mu ~ 0.15 to ~ 0.95.
+        render_camera cam;
+        camera_look_at(&cam, v3(0, 0.35f, 1.3f), v3(0, 0, -0.3f), 1.4f, 24, 24, 0.01f, 100);
+        double *exp = floor_expected(&cam, 0.0f, fill_furnace, a);
+        path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 5, .gltf = true};
+        result r;
+        if (render(&s, &env, &cam, &set, 256, &r)) {
+            char what[96];
+            snprintf(what, sizeof what, "white furnace, white metal r %.1f (E(mu) %.3f .. %.3f)", rough[k], a->table[MU_TABLE / 8], a->table[MU_TABLE - 1]);
+            check_mean(what, &r, exp);
+            // No pixel above 1 beyond its own noise: the single-scattering model only loses energy.
+            uint32_t over = 0, n = 0;
+            double hi = 0;
+            for (size_t i = 0; i < 24 * 24; i++) {
+                if (!isfinite(exp[3 * i])) continue;
+                n++;
+                hi = fmax(hi, r.mean.px[4 * i + 1]);
+                over += r.mean.px[4 * i + 1] > 1 + Z * sqrt(r.var[3 * i + 1]);
+            }
+            printf("  %-58s brightest pixel %.4f of %u\n", "", hi, n);
+            CHECK(over == 0, "%u pixels above 1 beyond 5 sigma", over);
+            result_free(&r);
+        }
+        free(exp);
+        free(a);
+        scene_free(&s);
+    }
+    image_free(&env);
+}
+
+int main(void)
+{
+    gpu_test_init(&ctx, false);
+    double t0 = time_now_s();
+    test_point_light();
+    printf("[point light: %.1f s]\n", time_now_s() - t0);
+    t0 = time_now_s();
+    test_sky();
+    printf("[sky: %.1f s]\n", time_now_s() - t0);
+    t0 = time_now_s();
+    test_white_furnace();
+    printf("[white furnace: %.1f s]\n", time_now_s() - t0);
+    gpu_test_finish(&ctx);
+    return check_report();
+}
