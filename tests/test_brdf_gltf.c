@@ -5,7 +5,8 @@
 //  - white furnace: the directional albedo E(mu) = int f cos of a white metal (F = 1) equals an independent
 //    double-precision quadrature of the specification's formulas, is <= 1 everywhere, and what is missing
 //    (1 - E: the energy of the light that scatters more than once between microfacets, which a single-scattering
-//    model drops) is printed per roughness;
+//    model drops) is printed per roughness; a white dielectric against the same reference, <= 1 head on, and
+//    its gain above 1 at grazing views (the specification's fresnel_mix does not conserve energy there) printed;
 //  - reciprocity f(l, v) = f(v, l); Fresnel limits F(1) = F0, F(0) = 1, and the BRDF's values at normal and
 //    grazing incidence;
 //  - the sampler: a histogram of bg_sample over the sphere against bg_pdf integrated over each bin (chi-square);
@@ -112,19 +113,29 @@ static double ref_white_metal(double alpha, const double l[3], const double v[3]
     double V = 0.5 / (l[2] * sqrt(v[2] * v[2] * (1 - a2) + a2) + v[2] * sqrt(l[2] * l[2] * (1 - a2) + a2));
     return D * V;
 }
+// A white dielectric by the specification's fresnel_mix: (1 - F) / pi + F D V, F = Schlick(0.04, v.h).
+static double ref_white_dielectric(double alpha, const double l[3], const double v[3])
+{
+    if (l[2] <= 0 || v[2] <= 0) return 0;
+    double h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]}, hn = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    double vh = (v[0] * h[0] + v[1] * h[1] + v[2] * h[2]) / hn, F = 0.04 + 0.96 * pow(1 - vh, 5);
+    return (1 - F) / M_PI + F * ref_white_metal(alpha, l, v);
+}
 // E(mu) = int f(l, v) l_n dl by midpoint in (theta_l, phi_l), phi over [0, pi] twice (symmetric about v's plane).
-static double ref_albedo(double alpha, double mu, int nth, int nphi)
+typedef double (*ref_fn)(double alpha, const double l[3], const double v[3]);
+static double ref_albedo_fn(ref_fn fn, double alpha, double mu, int nth, int nphi)
 {
     double v[3] = {sqrt(1 - mu * mu), 0, mu}, s = 0;
     for (int i = 0; i < nth; i++) {
         double th = M_PI / 2 * (i + 0.5) / nth, w = sin(th) * cos(th) * (M_PI / 2 / nth) * (2 * M_PI / nphi);
         for (int j = 0; j < nphi / 2; j++) {
             double ph = 2 * M_PI * (j + 0.5) / nphi, l[3] = {sin(th) * cos(ph), sin(th) * sin(ph), cos(th)};
-            s += 2 * w * ref_white_metal(alpha, l, v);
+            s += 2 * w * fn(alpha, l, v);
         }
     }
     return s;
 }
+static double ref_albedo(double alpha, double mu, int nth, int nphi) { return ref_albedo_fn(ref_white_metal, alpha, mu, nth, nphi); }
 // The same E(mu) from brdf_gltf.h over the half vector: l = reflect(v, h), dl = 4 (v.h) dh.
 static double albedo_h(const void *p, bg_v3 h)
 {
@@ -165,6 +176,30 @@ static void test_white_furnace(void)
         }
     printf("  largest E over roughness 0.05..1 x mu 0.1..1: %.5f\n", worst);
     CHECK(worst <= 1.0 + 1e-3, "the single-scattering albedo exceeds 1: %g", worst);
+    // A white dielectric, (1 - F(|v.h|)) / pi + F(|v.h|) D V: the specification's fresnel_mix weighs the diffuse
+    // term by 1 - F at the half vector of each l, not by what the specular lobe reflects for this v, so the sum is
+    // not bounded by 1: at grazing views the mirror lobe reflects almost everything (F -> 1 at its half vectors)
+    // while the diffuse term keeps most of its weight elsewhere. Checked against the independent double
+    // quadrature, at most 1 head on (where F is small everywhere), and the excess printed (docs/path.md).
+    static const double dmus[] = {1.0, 0.5, 0.1};
+    printf("  white dielectric (fresnel_mix), E(mu) reference | brdf_gltf.h:\n");
+    for (int r = 0; r < 3; r++) {
+        float dr = (float[]){0.3f, 0.6f, 1.0f}[r];
+        printf("  roughness %.1f:", dr);
+        for (int k = 0; k < 3; k++) {
+            double ref = ref_albedo_fn(ref_white_dielectric, (double)dr * dr, dmus[k], 2000, 1000);
+            double ref0 = ref_albedo_fn(ref_white_dielectric, (double)dr * dr, dmus[k], 1000, 500);
+            lobe_ctx c = {.m = material(1, 1, 1, 0, dr, 0, 0), .v = BG_V3((float)sqrt(1 - dmus[k] * dmus[k]), 0, (float)dmus[k])};
+            double e = hemisphere_polar(1024, 512, albedo_h, &c), e0 = hemisphere_polar(512, 256, albedo_h, &c);
+            printf("  mu %.1f: %.4f|%.4f", dmus[k], ref, e);
+            CHECK_NEAR(e, ref, 2 * (fabs(ref - ref0) + fabs(e - e0)) + 2e-5);
+            if (k == 0) CHECK(e <= 1 + 2 * fabs(e - e0) + 2e-5, "white dielectric head on: E = %g > 1", e);
+        }
+        printf("\n");
+    }
+    lobe_ctx cg = {.m = material(1, 1, 1, 0, 0.1f, 0, 0), .v = BG_V3((float)sqrt(1 - 0.01), 0, 0.1f)};
+    printf("  white dielectric, roughness 0.1, mu 0.1: E = %.3f (the model's energy gain at grazing views)\n",
+           hemisphere_polar(2048, 512, albedo_h, &cg));
     // The uniform average E_avg = 2 int E(mu) mu dmu at roughness 1 (the loss Kulla & Conty 2017 compensate).
     double avg = 0;
     for (int k = 0; k < 64; k++) {
