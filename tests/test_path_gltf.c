@@ -6,7 +6,8 @@
 //    visible-normal sampler (BSDF only, and MIS with the environment), and with uniform hemisphere directions,
 //    all against the closed form sum over texels of L int_texel f cos (C quadrature of bg_eval per texel);
 //  - white furnace: a white metal plane under a constant map of 1 seen at many angles: each pixel is the
-//    single-scattering albedo E(mu) (C quadrature of bg_eval), never above 1.
+//    single-scattering albedo E(mu) (C quadrature of bg_eval), never above 1; the same for a white metal sphere
+//    (the disc's mean against the mean of E(mu), with unlimited bounces).
 // Statistical checks compare the mean over a set of pixels with its expected value within 5 standard deviations
 // of the reported variance (sigma = sqrt(sum var) / N) plus 1e-4 relative for the quadrature of the reference.
 #include <math.h>
@@ -334,6 +335,70 @@ static void test_white_furnace(void)
     image_free(&env);
 }
 
+// A white metal sphere (roughness 0.7) under the map of 1, seen by an orthographic camera: no pixel above 1 beyond
+// its noise, and the disc's mean equal to the mean of E(mu) over its pixels (mu from the exact sphere at each pixel
+// centre, pixels with mu < 0.2 left out: the faceted silhouette). The tessellation moves the surface the pixels
+// see; its error is estimated by halving it (32 x 16 against 64 x 32 facets) and allowed on top of 5 sigma.
+static void test_sphere_furnace(void)
+{
+    image env;
+    BN_CHECK(image_alloc(&env, 64, 32, "white") == BN_OK);
+    for (size_t i = 0; i < 64 * 32; i++) env.px[4 * i] = env.px[4 * i + 1] = env.px[4 * i + 2] = env.px[4 * i + 3] = 1;
+    scene_material m = scene_material_diffuse("white metal", 1, 1, 1);
+    m.metallic = 1, m.roughness = 0.7f;
+    furnace_arg *a = bn_xmalloc(sizeof *a);
+    for (int t = 0; t < MU_TABLE; t++) a->table[t] = albedo(bg_of(&m), fmax((double)t / (MU_TABLE - 1), 1e-3));
+    const uint32_t W = 32;
+    render_camera cam;
+    memset(&cam, 0, sizeof cam);
+    cam.width = cam.height = W, cam.ortho = true, cam.znear = 0.1f, cam.zfar = 10;
+    cam.view = m4_look_at(v3(0, 0, 3), v3(0, 0, 0), v3(0, 1, 0));
+    cam.proj = m4_ortho(1.1f, 1.1f, 0.1f, 10);
+    camera_update(&cam);
+    double *exp = bn_xmalloc(sizeof(double) * 3 * W * W);
+    for (uint32_t i = 0; i < W * W; i++) {
+        vec3 org, d;
+        camera_pixel_ray(&cam, (float)(i % W), (float)(i / W), &org, &d);
+        double r2 = (double)org.x * org.x + (double)org.y * org.y, mu = sqrt(fmax(0.0, 1 - r2));
+        double x = fmin(fmax(mu, 0.0), 1.0) * (MU_TABLE - 1);
+        int k = (int)x < MU_TABLE - 1 ? (int)x : MU_TABLE - 2;
+        double v = r2 < 1 && mu >= 0.2 ? a->table[k] + (x - k) * (a->table[k + 1] - a->table[k]) : NAN;
+        exp[3 * i] = exp[3 * i + 1] = exp[3 * i + 2] = v;
+    }
+    double mean[2] = {0, 0}, sigma = 0, ref = 0;
+    uint32_t n = 0, over = 0;
+    for (int t = 0; t < 2; t++) {
+        scene_builder b;
+        scene_builder_init(&b, "sphere");
+        scene_builder_add_uv_sphere(&b, "ball", scene_builder_add_material(&b, &m), m4_identity(), 1.0f, t ? 64 : 32, t ? 32 : 16);
+        scene s;
+        scene_builder_finish(&b, &s);
+        path_settings set = {.bounces = PATH_BOUNCES_INFINITE, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 21, .gltf = true};
+        result r;
+        if (render(&s, &env, &cam, &set, 256, &r)) {
+            double sum = 0, var = 0;
+            n = 0, ref = 0;
+            for (uint32_t i = 0; i < W * W; i++) {
+                over += r.mean.px[4 * i + 1] > 1 + Z * sqrt(r.var[3 * i + 1]);
+                if (!isfinite(exp[3 * i])) continue;
+                sum += r.mean.px[4 * i + 1], var += r.var[3 * i + 1], ref += exp[3 * i + 1], n++;
+            }
+            mean[t] = sum / n, ref /= n;
+            if (t) sigma = sqrt(var) / n;
+            result_free(&r);
+        }
+        scene_free(&s);
+    }
+    double tess = fabs(mean[1] - mean[0]);
+    printf("  %-58s %.5f vs %.5f (sigma %.2g, tessellation %.2g, %u px); 32 x 16 facets: %.5f\n",
+           "white furnace, white metal sphere r 0.7, bounces inf", mean[1], ref, sigma, tess, n, mean[0]);
+    CHECK(n > 0 && fabs(mean[1] - ref) <= Z * sigma + tess, "sphere furnace: %g vs E(mu) %g", mean[1], ref);
+    CHECK(over == 0, "%u sphere pixels above 1 beyond 5 sigma", over);
+    free(exp);
+    free(a);
+    image_free(&env);
+}
+
 int main(void)
 {
     gpu_test_init(&ctx, false);
@@ -346,6 +411,9 @@ int main(void)
     t0 = time_now_s();
     test_white_furnace();
     printf("[white furnace: %.1f s]\n", time_now_s() - t0);
+    t0 = time_now_s();
+    test_sphere_furnace();
+    printf("[sphere furnace: %.1f s]\n", time_now_s() - t0);
     gpu_test_finish(&ctx);
     return check_report();
 }
