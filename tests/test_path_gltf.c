@@ -7,7 +7,9 @@
 //    all against the closed form sum over texels of L int_texel f cos (C quadrature of bg_eval per texel);
 //  - white furnace: a white metal plane under a constant map of 1 seen at many angles: each pixel is the
 //    single-scattering albedo E(mu) (C quadrature of bg_eval), never above 1; the same for a white metal sphere
-//    (the disc's mean against the mean of E(mu), with unlimited bounces).
+//    (the disc's mean against the mean of E(mu), with unlimited bounces);
+//  - roughness 0 (alpha at its floor): a copper mirror shows the texel of each pixel's mirror direction times the
+//    Fresnel term, with MIS and with BSDF sampling alone, every value finite.
 // Statistical checks compare the mean over a set of pixels with its expected value within 5 standard deviations
 // of the reported variance (sigma = sqrt(sum var) / N) plus 1e-4 relative for the quadrature of the reference.
 #include <math.h>
@@ -399,6 +401,68 @@ static void test_sphere_furnace(void)
     image_free(&env);
 }
 
+// Roughness 0 (alpha at its floor, 1e-3): a nearly perfect copper mirror under a sunless sky. Each pixel sees the
+// texel of its mirror direction, times the metal's Fresnel at v.h = mu and the white-metal albedo E(mu) at that
+// alpha. GGX has a long tail (the part of D's mass beyond a half-angle t is ~ alpha^2 / t^2), so pixels whose
+// mirror direction is within a quarter texel of a texel edge are left out: the rest spill at most
+// (1e-3 / 0.01)^2 = 1e-2 of their light into neighbours that differ by less than 10 % in a sky without a sun,
+// 1e-3 relative. Over the lobe v.h moves by ~alpha, so F by at most 5 (1 - base) alpha < 2.5e-3. 5e-3 relative
+// is allowed on top of 5 sigma. Also every value finite with unlimited bounces (render() checks).
+static void test_mirror(void)
+{
+    scene_material m = scene_material_diffuse("copper mirror", 0.95f, 0.64f, 0.54f);
+    m.metallic = 1, m.roughness = 0;
+    scene s = plane_scene(&m, NULL);
+    envmap_sky sky = envmap_sky_default;
+    sky.illum = 0; // no sun: a smooth sky
+    image env;
+    BN_CHECK(envmap_sky_generate(&sky, 64, &env) == BN_OK);
+    render_camera cam;
+    camera_look_at(&cam, v3(0, 1.2f, 1.6f), v3(0, 0, 0), 0.9f, 16, 16, 0.01f, 100);
+    bg_material white = bg_of(&m);
+    white.base = BG_V3(1, 1, 1);
+    double *exp = bn_xmalloc(sizeof(double) * 3 * 16 * 16);
+    for (uint32_t i = 0; i < 16 * 16; i++) {
+        double *o = exp + 3 * i;
+        o[0] = o[1] = o[2] = NAN;
+        vec3 org, d;
+        camera_pixel_ray(&cam, (float)(i % 16), (float)(i / 16), &org, &d);
+        if (d.y >= 0) continue;
+        vec3 p = v3_madd(org, d, -org.y / d.y);
+        if (fabsf(p.x) > 0.98f || fabsf(p.z) > 0.98f) continue;
+        vec3 r = v3(d.x, -d.y, d.z); // the mirror direction
+        float u, v;
+        envmap_uv(r, &u, &v);
+        double fu = u * env.width - floor(u * env.width), fv = v * env.height - floor(v * env.height);
+        if (fu < 0.25 || fu > 0.75 || fv < 0.25 || fv > 0.75) continue;
+        const float *L = image_at(&env, (uint32_t)(u * env.width) % env.width, (uint32_t)(v * env.height) % env.height);
+        double mu = -d.y, e = albedo(white, mu), w5 = pow(1 - mu, 5);
+        for (int c = 0; c < 3; c++) o[c] = (m.base_color[c] + (1 - m.base_color[c]) * w5) * e * L[c];
+    }
+    for (int st = 0; st < 2; st++) {
+        path_settings set = {.bounces = PATH_BOUNCES_INFINITE, .strategy = st ? PATH_STRATEGY_BSDF : PATH_STRATEGY_MIS,
+                             .env_scale = 1, .seed = 4, .gltf = true};
+        result r;
+        if (!render(&s, &env, &cam, &set, 64, &r)) continue;
+        uint32_t bad = 0, n = 0;
+        double worst = 0;
+        for (uint32_t i = 0; i < 16 * 16; i++)
+            for (int c = 0; c < 3; c++) {
+                double e = exp[3 * i + c];
+                if (!isfinite(e)) continue;
+                double dd = fabs(r.mean.px[4 * i + c] - e), tol = Z * sqrt(r.var[3 * i + c]) + 5e-3 * e;
+                n++, worst = fmax(worst, dd / (e + 1e-6));
+                bad += dd > tol;
+            }
+        printf("  roughness 0 copper mirror under a sunless sky, %-4s: %u values, largest relative error %.2g\n", st ? "bsdf" : "mis", n, worst);
+        CHECK(n > 0 && bad == 0, "mirror: %u of %u values off the mirrored texel", bad, n);
+        result_free(&r);
+    }
+    free(exp);
+    image_free(&env);
+    scene_free(&s);
+}
+
 int main(void)
 {
     gpu_test_init(&ctx, false);
@@ -414,6 +478,9 @@ int main(void)
     t0 = time_now_s();
     test_sphere_furnace();
     printf("[sphere furnace: %.1f s]\n", time_now_s() - t0);
+    t0 = time_now_s();
+    test_mirror();
+    printf("[mirror: %.1f s]\n", time_now_s() - t0);
     gpu_test_finish(&ctx);
     return check_report();
 }
