@@ -100,7 +100,7 @@ done:
 
 const render_method render_method_path = {
     .name = "path",
-    .summary = "Monte Carlo path tracing (the reference): Lambert, emission, environment and punctual lights, MIS",
+    .summary = "Monte Carlo path tracing (the reference): Lambert, glossy or glTF BRDF, emission, environment and punctual lights, MIS",
     .run = render_path,
     .check = path_check,
     .options = path_options,
