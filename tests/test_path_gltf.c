@@ -9,7 +9,8 @@
 //    single-scattering albedo E(mu) (C quadrature of bg_eval), never above 1; the same for a white metal sphere
 //    (the disc's mean against the mean of E(mu), with unlimited bounces);
 //  - roughness 0 (alpha at its floor): a copper mirror shows the texel of each pixel's mirror direction times the
-//    Fresnel term, with MIS and with BSDF sampling alone, every value finite.
+//    Fresnel term, with MIS and with BSDF sampling alone, every value finite;
+//  - grazing emitters (issue 9's robustness cases): no NaN or Inf, and nothing on a floor no light reaches.
 // Statistical checks compare the mean over a set of pixels with its expected value within 5 standard deviations
 // of the reported variance (sigma = sqrt(sum var) / N) plus 1e-4 relative for the quadrature of the reference.
 #include <math.h>
@@ -463,6 +464,55 @@ static void test_mirror(void)
     scene_free(&s);
 }
 
+// Robustness (issue 9's cases, test_path.c "grazing lights", with the glTF BRDF): a floor x in [-1, 0] beside an
+// emitter 1e-25 above its plane or in it (the floor receives nothing: 0 within the noise), and a tiny (1e-4 m)
+// emitter edge-on just above it (p_A = 1e8, cos ~ 1e-7); roughness 0 and 0.5, unlimited bounces, MIS: every
+// value finite (render() checks).
+static void test_grazing(void)
+{
+    for (int config = 0; config < 3; config++)
+        for (int k = 0; k < 2; k++) {
+            scene_material fm = scene_material_diffuse("floor", 0.8f, 0.8f, 0.8f);
+            fm.metallic = 0.5f, fm.roughness = k ? 0.5f : 0.0f;
+            scene_material lm = scene_material_diffuse("light", 0, 0, 0);
+            lm.emissive[0] = lm.emissive[1] = lm.emissive[2] = 50;
+            scene_builder b;
+            scene_builder_init(&b, "grazing");
+            int f = scene_builder_add_material(&b, &fm), l = scene_builder_add_material(&b, &lm);
+            scene_builder_add_quad(&b, "floor", f, v3(-1, 0, 1), v3(1, 0, 0), v3(0, 0, -2), 1, 1);
+            if (config == 0) scene_builder_add_quad(&b, "light", l, v3(0.5f, 1e-25f, -1), v3(1, 0, 0), v3(0, 0, 2), 1, 1);
+            else if (config == 1) scene_builder_add_quad(&b, "light", l, v3(0.5f, 0, 1), v3(1, 0, 0), v3(0, 0, -2), 1, 1);
+            else scene_builder_add_quad(&b, "light", l, v3(0.5f, 1e-7f, -5e-5f), v3(0, 1e-4f, 0), v3(0, 0, 1e-4f), 1, 1);
+            scene s;
+            scene_builder_finish(&b, &s);
+            render_camera cam;
+            camera_look_at(&cam, v3(-0.5f, 1.5f, 1.2f), v3(-0.5f, 0, 0), 0.9f, 16, 16, 0.01f, 100);
+            path_settings set = {.bounces = PATH_BOUNCES_INFINITE, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 13 + config, .gltf = true};
+            result r;
+            if (render(&s, NULL, &cam, &set, 64, &r)) {
+                if (config < 2) {
+                    double *exp = bn_xmalloc(sizeof(double) * 3 * 16 * 16);
+                    for (size_t i = 0; i < 16 * 16; i++) {
+                        vec3 o, d;
+                        camera_pixel_ray(&cam, (float)(i % 16), (float)(i / 16), &o, &d);
+                        vec3 p = v3_madd(o, d, -o.y / d.y);
+                        bool floor = d.y < 0 && p.x < -0.02f && p.x > -0.98f && fabsf(p.z) < 0.98f;
+                        exp[3 * i] = exp[3 * i + 1] = exp[3 * i + 2] = floor ? 0.0 : NAN;
+                    }
+                    char what[96];
+                    snprintf(what, sizeof what, "floor beside a grazing emitter (%s), roughness %.1f", config ? "coplanar" : "1e-25 above",
+                             fm.roughness);
+                    check_mean(what, &r, exp);
+                    free(exp);
+                } else {
+                    printf("  tiny edge-on emitter, roughness %.1f: all %u pixels finite\n", fm.roughness, r.w * r.h);
+                }
+                result_free(&r);
+            }
+            scene_free(&s);
+        }
+}
+
 int main(void)
 {
     gpu_test_init(&ctx, false);
@@ -481,6 +531,9 @@ int main(void)
     t0 = time_now_s();
     test_mirror();
     printf("[mirror: %.1f s]\n", time_now_s() - t0);
+    t0 = time_now_s();
+    test_grazing();
+    printf("[grazing lights: %.1f s]\n", time_now_s() - t0);
     gpu_test_finish(&ctx);
     return check_report();
 }
