@@ -36,6 +36,8 @@ vec4 rng4(uvec2 px, uint sample_index, uint dim, uvec3 seed)
 #define DIM_EMITTER 2u  // emitter: triangle, 2 barycentric numbers
 #define DIM_BSDF 3u     // BSDF lobe and direction (3 numbers), Russian roulette (1)
 #define DIM_AREA 4u     // RSM diagnostic: reflecting triangle and point
+#define DIM_ALPHA 5u    // --brdf gltf, alpha BLEND: the stochastic-transparency threshold of one surface a ray meets
+                        // (the dimension's bits 20 and up tell the surfaces and rays of one vertex apart)
 
 // ---- sampling -----------------------------------------------------------------------------------------------------
 // Right-handed frame (t, b, n) around a unit n (Duff et al. 2017, as vmath.h v3_frame).

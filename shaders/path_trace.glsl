@@ -7,6 +7,7 @@
 #include "lights.glsl"
 #include "brdf.glsl"
 #include "brdf_gltf.h"
+#include "material_gltf.h"
 #define RT_NODES_BINDING PATH_BIND_NODES
 #define RT_TRIS_BINDING PATH_BIND_TRIS
 #include "rt_bvh.glsl"
@@ -40,14 +41,15 @@ int wrap_texel(int i, int n, uint mode)
     int k = i % n;
     return k < 0 ? k + n : k;
 }
-vec4 texel(uint offset, int w, int x, int y)
+vec4 texel(uint offset, int w, int x, int y, bool srgb)
 {
     vec4 c = unpackUnorm4x8(tex_data[offset + uint(y * w + x)]);
-    return vec4(srgb_decode(c.rgb), c.a); // decoded before filtering, as an sRGB sampler does
+    return srgb ? vec4(srgb_decode(c.rgb), c.a) : c; // decoded before filtering, as an sRGB sampler does
 }
 // texture t (0-based) at glTF uv ((0, 0) = the image's top-left texel corner): bilinear, or nearest when the
-// sampler says so; no mipmaps (the raster passes sample level 0 as well).
-vec4 tex_sample(uint t, vec2 uv)
+// sampler says so; no mipmaps (the raster passes sample level 0 as well). Colour textures (base colour,
+// emissive) are sRGB-decoded, data textures (metallic-roughness, normal, anisotropy) read linear.
+vec4 tex_sample(uint t, vec2 uv, bool srgb)
 {
     uint offset = tex_data[4u * t], flags = tex_data[4u * t + 3u];
     int w = int(tex_data[4u * t + 1u]), h = int(tex_data[4u * t + 2u]);
@@ -55,15 +57,22 @@ vec4 tex_sample(uint t, vec2 uv)
     vec2 p = uv * vec2(w, h);
     if ((flags & PATH_TEX_NEAREST) != 0u) {
         ivec2 i = ivec2(floor(p));
-        return texel(offset, w, wrap_texel(i.x, w, ms), wrap_texel(i.y, h, mt));
+        return texel(offset, w, wrap_texel(i.x, w, ms), wrap_texel(i.y, h, mt), srgb);
     }
     p -= 0.5;
     vec2 f = p - floor(p);
     ivec2 i = ivec2(floor(p));
     int x0 = wrap_texel(i.x, w, ms), x1 = wrap_texel(i.x + 1, w, ms);
     int y0 = wrap_texel(i.y, h, mt), y1 = wrap_texel(i.y + 1, h, mt);
-    return mix(mix(texel(offset, w, x0, y0), texel(offset, w, x1, y0), f.x),
-               mix(texel(offset, w, x0, y1), texel(offset, w, x1, y1), f.x), f.y);
+    return mix(mix(texel(offset, w, x0, y0, srgb), texel(offset, w, x1, y0, srgb), f.x),
+               mix(texel(offset, w, x0, y1, srgb), texel(offset, w, x1, y1, srgb), f.x), f.y);
+}
+// The UV texture slot k (PATH_SLOT_*) of material m samples: its TEXCOORD set through its transform rows.
+vec2 slot_uv(path_material m, uint k, vec2 uv0, vec2 uv1)
+{
+    vec4 r0 = m.uv[2u * k], r1 = m.uv[2u * k + 1u];
+    vec2 uv = r0.w != 0.0 ? uv1 : uv0;
+    return mg_uv(r0.xyz, r1.xyz, uv.x, uv.y).xy;
 }
 
 // ---- surfaces -----------------------------------------------------------------------------------------------------
@@ -82,11 +91,33 @@ struct surface {
     bool reflects;    // false for the back of a single-sided material and for unlit materials
 };
 
-vec3 material_emission(path_material m, vec2 uv)
+vec3 material_emission(path_material m, vec2 uv0, vec2 uv1)
 {
     vec3 e = m.emissive.rgb;
-    if (m.flags.z != 0u && any(greaterThan(e, vec3(0.0)))) e *= tex_sample(m.flags.z - 1u, uv).rgb;
+    if (m.flags.z != 0u && any(greaterThan(e, vec3(0.0))))
+        e *= tex_sample(m.flags.z - 1u, slot_uv(m, PATH_SLOT_EMISSIVE, uv0, uv1), true).rgb;
     return e;
+}
+
+// The glTF material at the point (material_gltf.h has the definitions; test_path_gltf.c runs the same text in C):
+// the normal map tilts s.ns, the metallic-roughness and anisotropy textures scale their factors, and the
+// frame (s.t, s.b, s.ns) follows the vertex tangent with its handedness.
+void surface_gltf(inout surface s, path_material m, vec4 tangent, vec2 uv0, vec2 uv1)
+{
+    vec3 ft, fb;
+    frame_of(s.ns, ft, fb); // where the tangent is missing or along the normal
+    float w = tangent.w < 0.0 ? -1.0 : 1.0;
+    if (m.tex.y != 0u) {
+        vec3 rgb = tex_sample(m.tex.y - 1u, slot_uv(m, PATH_SLOT_NORMAL, uv0, uv1), false).rgb;
+        vec3 n = mg_normal_map(s.ns, tangent.xyz, w, rgb, m.params.w, ft);
+        if (dot(n, s.ng) > 0.0) s.ns = n; // a mapped normal below the true surface: keep the interpolated one
+        frame_of(s.ns, ft, fb);
+    }
+    vec3 mr = m.tex.x != 0u ? tex_sample(m.tex.x - 1u, slot_uv(m, PATH_SLOT_MR, uv0, uv1), false).rgb : vec3(1.0);
+    vec3 an = m.tex.z != 0u ? tex_sample(m.tex.z - 1u, slot_uv(m, PATH_SLOT_ANISO, uv0, uv1), false).rgb : vec3(1.0, 0.5, 1.0);
+    s.gm = mg_material(s.albedo, m.params.x, m.params.y, mr, m.aniso.x, m.aniso.y, an);
+    s.t = mg_tangent(s.ns, tangent.xyz, ft);
+    s.b = w * cross(s.ns, s.t);
 }
 
 // The surface of scene triangle `prim` at barycentrics (u, v) (point p, unit geometric normal ng of the
@@ -100,6 +131,7 @@ surface surface_build(uint prim, float u, float v, vec3 p, vec3 ng, vec3 dir)
     s.p = p;
     vec3 ns = w * a.normal_v.xyz + u * b.normal_v.xyz + v * c.normal_v.xyz;
     vec2 uv = w * vec2(a.position_u.w, a.normal_v.w) + u * vec2(b.position_u.w, b.normal_v.w) + v * vec2(c.position_u.w, c.normal_v.w);
+    vec2 uv1 = w * a.uv1.xy + u * b.uv1.xy + v * c.uv1.xy;
     vec4 col = w * a.color + u * b.color + v * c.color;
     path_material m = materials[P.material];
     s.material = P.material;
@@ -112,18 +144,19 @@ surface surface_build(uint prim, float u, float v, vec3 p, vec3 ng, vec3 dir)
     s.ng = ng;
     s.ns = ns;
     vec4 base = m.base_color * col;
-    if (m.flags.y != 0u) base *= tex_sample(m.flags.y - 1u, uv);
+    if (m.flags.y != 0u) base *= tex_sample(m.flags.y - 1u, slot_uv(m, PATH_SLOT_BASE, uv, uv1), true);
     s.albedo = base.rgb;
     s.alpha = base.a;
     if (has_flag(PATH_FLAG_GLTF)) {
-        // Factors only (no metallic-roughness texture yet); isotropic, so the frame's orientation is free.
-        s.gm = bg_material(base.rgb, m.params.x, m.params.y, 0.0, 1.0, 0.0);
-        frame_of(ns, s.t, s.b);
+        vec4 t = w * a.tangent + u * b.tangent + v * c.tangent;
+        t.w = a.tangent.w; // one handedness per vertex and, after the loader's split, per triangle
+        if (!front) t.w = -t.w; // the back of a double-sided surface: the mirrored frame, as the G-buffer does
+        surface_gltf(s, m, t, uv, uv1);
     } else if (has_flag(PATH_FLAG_GLOSSY)) {
         s.brdf = brdf_from_material(base.rgb, m.params.x, m.params.y);
     }
     bool lit_side = front || two_sided;
-    s.emission = lit_side ? material_emission(m, uv) : vec3(0.0);
+    s.emission = lit_side ? material_emission(m, uv, uv1) : vec3(0.0);
     s.reflects = lit_side && (m.flags.x & MATERIAL_UNLIT) == 0u;
     return s;
 }
@@ -134,20 +167,24 @@ surface surface_at(uint prim, uint tri, float u, float v, vec3 dir)
     return surface_build(prim, u, v, rt_tri_point(tri, u, v), rt_tri_normal(tri), dir);
 }
 
-// Alpha mask (glTF MASK): a texel below the cutoff is not there; rays pass through it.
-bool masked_out(uint prim, float u, float v)
+// Alpha mask (glTF MASK): a texel below the cutoff is not there; rays pass through it. With --brdf gltf, BLEND
+// is stochastic transparency (docs/path.md): the surface is there with probability alpha, i.e. the cutoff is
+// the uniform number xi, which gives alpha x the surface + (1 - alpha) x what is behind it in expectation.
+bool masked_out(uint prim, float u, float v, float xi)
 {
     path_prim P = prims[prim];
     path_material m = materials[P.material];
-    if ((m.flags.x & MATERIAL_ALPHA_MASK) == 0u) return false;
+    bool blend = has_flag(PATH_FLAG_GLTF) && (m.flags.w & PATH_MATERIAL_BLEND) != 0u;
+    if ((m.flags.x & MATERIAL_ALPHA_MASK) == 0u && !blend) return false;
     path_vertex a = vertices[P.i0], b = vertices[P.i1], c = vertices[P.i2];
     float w = 1.0 - u - v;
     float alpha = m.base_color.a * (w * a.color.a + u * b.color.a + v * c.color.a);
     if (m.flags.y != 0u) {
         vec2 uv = w * vec2(a.position_u.w, a.normal_v.w) + u * vec2(b.position_u.w, b.normal_v.w) + v * vec2(c.position_u.w, c.normal_v.w);
-        alpha *= tex_sample(m.flags.y - 1u, uv).a;
+        vec2 uv1 = w * a.uv1.xy + u * b.uv1.xy + v * c.uv1.xy;
+        alpha *= tex_sample(m.flags.y - 1u, slot_uv(m, PATH_SLOT_BASE, uv, uv1), true).a;
     }
-    return alpha < m.params.z;
+    return alpha < (blend ? xi : m.params.z);
 }
 
 // Most masked-out surfaces one ray passes through before the next is taken as opaque (docs/path.md).
@@ -316,7 +353,8 @@ vec3 trace_sample(uvec2 px, uint si)
         uint tri;
         bool occlusion = kind == RAY_SHADOW && !has_flag(PATH_FLAG_ALPHA_MASK);
         bool found = rt_traverse(org, dir, 0.0, tmax, occlusion, hit, tri);
-        if (found && has_flag(PATH_FLAG_ALPHA_MASK) && passes < PATH_MAX_PASS_THROUGH && masked_out(hit.prim, hit.u, hit.v)) {
+        float xi = has_flag(PATH_FLAG_GLTF) ? rng4(px, si, (PATH_DIMS * k + DIM_ALPHA) ^ (((passes << 4u) | (next & 15u)) << 20u), seed).x : 0.0;
+        if (found && has_flag(PATH_FLAG_ALPHA_MASK) && passes < PATH_MAX_PASS_THROUGH && masked_out(hit.prim, hit.u, hit.v, xi)) {
             // The texel is not there: go on from just past it with what is left of the ray.
             vec3 ng = rt_tri_normal(tri);
             vec3 p = rt_offset_ray(rt_tri_point(tri, hit.u, hit.v), dot(ng, dir) < 0.0 ? -ng : ng);

@@ -278,17 +278,31 @@ SHARED_STRUCT(path_vertex) {
     vec4 position_u;        // xyz world position, w texcoord u
     vec4 normal_v;          // xyz unit world normal, w texcoord v
     vec4 color;             // COLOR_0 (linear), multiplies the base colour
+    vec4 tangent;           // xyz world tangent, w = +-1 handedness (scene.tangents; any frame when the scene has none)
+    vec4 uv1;               // xy TEXCOORD_1 (zeros when absent), zw unused
 };
-SHARED_SIZE(path_vertex, 48);
+SHARED_SIZE(path_vertex, 80);
 
+// Texture slots of path_material.tex and .uv (shaders/material_gltf.h).
+#define PATH_SLOT_BASE 0u
+#define PATH_SLOT_MR 1u            // metallic-roughness (linear: G roughness, B metallic)
+#define PATH_SLOT_NORMAL 2u        // tangent-space normal (linear)
+#define PATH_SLOT_EMISSIVE 3u
+#define PATH_SLOT_ANISO 4u         // KHR_materials_anisotropy (linear: RG direction, B strength)
+#define PATH_SLOTS 5u
 SHARED_STRUCT(path_material) {
     vec4 base_color;        // linear RGBA factor
     vec4 emissive;          // rgb emitted radiance factor (strength applied); w: light-sampling density per unit
                             // area, p_A = luminance(emissive) / sum over emitters of area * luminance (0 = none)
-    vec4 params;            // x metallic, y roughness, z alpha cutoff, w unused
-    uvec4 flags;            // x MATERIAL_* bits, y base colour texture + 1 (0 = none), z emissive texture + 1, w unused
+    vec4 params;            // x metallic, y roughness, z alpha cutoff, w normal scale
+    uvec4 flags;            // x MATERIAL_* bits, y base colour texture + 1 (0 = none), z emissive texture + 1,
+                            // w PATH_MATERIAL_BLEND when the alpha mode is BLEND
+    uvec4 tex;              // metallic-roughness, normal, anisotropy texture + 1 (0 = none), w unused
+    vec4 aniso;             // x anisotropy strength, y rotation (radians), z, w unused
+    vec4 uv[2 * PATH_SLOTS]; // per slot two rows of its KHR_texture_transform, r0.w = its TEXCOORD set (shared.h gpu_material)
 };
-SHARED_SIZE(path_material, 64);
+SHARED_SIZE(path_material, 256);
+#define PATH_MATERIAL_BLEND 1u
 
 // A triangle of the sampling table and the cumulative probability up to and including it.
 SHARED_STRUCT(path_emitter) {

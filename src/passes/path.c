@@ -7,6 +7,7 @@
 #include "core/util.h"
 #include "image/envmap.h"
 #include "passes/gpu_scene.h"
+#include "scene/tangent.h"
 #include "shaders_gen.h"
 #include "shared.h"
 
@@ -111,7 +112,12 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
     }
     for (uint32_t i = 0; i < s->vertex_count; i++) {
         const float *p = s->positions + 3 * i, *n = s->normals + 3 * i, *uv = s->texcoords + 2 * i, *c = s->colors + 4 * i;
-        verts[i] = (path_vertex){{p[0], p[1], p[2], uv[0]}, {n[0], n[1], n[2], uv[1]}, {c[0], c[1], c[2], c[3]}};
+        const float *uv1 = s->texcoords1 ? s->texcoords1 + 2 * i : (const float[2]){0, 0};
+        float t[4] = {0, 0, 0, 1};
+        if (s->tangents) memcpy(t, s->tangents + 4 * (size_t)i, sizeof t);
+        else scene_tangent_any(n, t); // built-ins: any frame (only anisotropy or a normal map would need the file's)
+        verts[i] = (path_vertex){{p[0], p[1], p[2], uv[0]}, {n[0], n[1], n[2], uv[1]}, {c[0], c[1], c[2], c[3]},
+                                 {t[0], t[1], t[2], t[3]}, {uv1[0], uv1[1], 0, 0}};
     }
     r = gpu_storage_buffer_create(ctx, "path.prims", prims, sizeof *prims * (ntri ? ntri : 1), &pt->prims);
     if (!r) r = gpu_storage_buffer_create(ctx, "path.vertices", verts, sizeof *verts * (s->vertex_count ? s->vertex_count : 1), &pt->vertices);
@@ -157,7 +163,7 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
     if (r) return r;
 
     path_material *mats = bn_xcalloc(s->material_count ? s->material_count : 1, sizeof *mats);
-    bool alpha_mask = false;
+    bool alpha_mask = false, alpha_blend = false;
     for (uint32_t i = 0; i < s->material_count; i++) {
         const scene_material *m = &s->materials[i];
         double lum = luminance_d(m->emissive);
@@ -165,14 +171,29 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
         // p_A of light sampling for every emitting triangle of this material: luminance / sum(area x luminance).
         float pa = !diagnostic && count && lum > 0 ? (float)(lum / total) : 0.0f;
         mats[i].emissive = (gvec4){m->emissive[0], m->emissive[1], m->emissive[2], pa};
-        mats[i].params = (gvec4){m->metallic, m->roughness, m->alpha_cutoff, 0};
+        mats[i].params = (gvec4){m->metallic, m->roughness, m->alpha_cutoff, m->normal_scale};
         mats[i].flags.x = (m->unlit ? MATERIAL_UNLIT : 0) | (m->alpha_mode == SCENE_ALPHA_MASK ? MATERIAL_ALPHA_MASK : 0) |
                           (m->double_sided ? MATERIAL_DOUBLE_SIDED : 0);
         mats[i].flags.y = m->base_color_texture >= 0 ? (uint32_t)m->base_color_texture + 1 : 0;
         mats[i].flags.z = m->emissive_texture >= 0 ? (uint32_t)m->emissive_texture + 1 : 0;
+        mats[i].flags.w = m->alpha_mode == SCENE_ALPHA_BLEND ? PATH_MATERIAL_BLEND : 0;
+        mats[i].tex = (guvec4){(uint32_t)(m->metallic_roughness_texture + 1), (uint32_t)(m->normal_texture + 1),
+                               (uint32_t)(m->anisotropy_texture + 1), 0};
+        mats[i].aniso = (gvec4){m->anisotropy_strength, m->anisotropy_rotation, 0, 0};
+        static const scene_texture_slot slots[PATH_SLOTS] = {SCENE_TEX_BASE_COLOR, SCENE_TEX_METALLIC_ROUGHNESS,
+                                                             SCENE_TEX_NORMAL, SCENE_TEX_EMISSIVE, SCENE_TEX_ANISOTROPY};
+        for (uint32_t k = 0; k < PATH_SLOTS; k++) {
+            // scene_uv_apply's closed form as two rows (gpu_scene.c's uv_rows for the G-buffer does the same).
+            const scene_uv_transform *t = &m->uv[slots[k]];
+            float c = cosf(t->rotation), sn = sinf(t->rotation);
+            mats[i].uv[2 * k] = (gvec4){c * t->scale[0], sn * t->scale[1], t->offset[0], (float)t->texcoord};
+            mats[i].uv[2 * k + 1] = (gvec4){-sn * t->scale[0], c * t->scale[1], t->offset[1], 0};
+        }
+        alpha_blend |= m->alpha_mode == SCENE_ALPHA_BLEND;
         alpha_mask |= m->alpha_mode == SCENE_ALPHA_MASK;
     }
-    if (alpha_mask) pt->flags |= PATH_FLAG_ALPHA_MASK;
+    // BLEND is stochastic transparency (docs/path.md): the pass-through test of MASK with a random cutoff.
+    if (alpha_mask || (alpha_blend && pt->set.gltf)) pt->flags |= PATH_FLAG_ALPHA_MASK;
     if (!diagnostic && count && pt->set.strategy != PATH_STRATEGY_BSDF) pt->flags |= PATH_FLAG_EMITTER_NEE;
     r = gpu_storage_buffer_create(ctx, "path.materials", mats, sizeof *mats * (s->material_count ? s->material_count : 1), &pt->materials);
     free(mats);
