@@ -10,7 +10,11 @@
 //    (the disc's mean against the mean of E(mu), with unlimited bounces);
 //  - roughness 0 (alpha at its floor): a copper mirror shows the texel of each pixel's mirror direction times the
 //    Fresnel term, with MIS and with BSDF sampling alone, every value finite;
-//  - grazing emitters (issue 9's robustness cases): no NaN or Inf, and nothing on a floor no light reaches.
+//  - grazing emitters (issue 9's robustness cases): no NaN or Inf, and nothing on a floor no light reaches;
+//  - the whole material per point (GPU = C twin, material_gltf.h compiled as C): a quad with 4x4 base colour,
+//    metallic-roughness, normal and anisotropy textures (nearest), KHR_texture_transform and TEXCOORD_1 on some
+//    slots, file tangents of either handedness, lit by a point light, pixel by pixel against the same evaluation
+//    in C (barycentrics from the scene's own triangles, texels by the same wrap and sRGB decode).
 // Statistical checks compare the mean over a set of pixels with its expected value within 5 standard deviations
 // of the reported variance (sigma = sqrt(sum var) / N) plus 1e-4 relative for the quadrature of the reference.
 #include <math.h>
@@ -18,6 +22,7 @@
 #include <string.h>
 
 #include "brdf_gltf.h"
+#include "material_gltf.h"
 #include "core/util.h"
 #include "gpu_test.h"
 #include "image/envmap.h"
@@ -513,10 +518,373 @@ static void test_grazing(void)
         }
 }
 
-int main(void)
+// ---- the whole material per point: GPU = C twin ----------------------------------------------------------------
+typedef struct tex_arg {
+    const scene *s;
+    scene_light l;
+    int uv_margin_bad; // set per pixel: the point lies within the margin of a texel boundary of some slot
+} tex_arg;
+
+static float srgb_dec(float c) { return c > 0.04045f ? powf((c + 0.055f) / 1.055f, 2.4f) : c / 12.92f; }
+// Nearest texel of texture t at uv (repeat wrap, as the test's textures are made); *edge set when uv is within
+// 0.02 texel of a boundary (where the GPU's and C's float hit points may pick different texels).
+static bg_v3 texel_at(const scene *s, int t, const float uv[2], bool srgb, float *alpha, bool *edge)
 {
+    const scene_texture *tx = &s->textures[t];
+    float px = uv[0] * tx->width, py = uv[1] * tx->height;
+    float fx = px - floorf(px), fy = py - floorf(py);
+    *edge |= fx < 0.02f || fx > 0.98f || fy < 0.02f || fy > 0.98f;
+    int x = ((int)floorf(px) % (int)tx->width + (int)tx->width) % (int)tx->width;
+    int y = ((int)floorf(py) % (int)tx->height + (int)tx->height) % (int)tx->height;
+    const uint8_t *c = tx->rgba8 + 4 * ((size_t)y * tx->width + x);
+    float r = c[0] / 255.0f, g = c[1] / 255.0f, b = c[2] / 255.0f;
+    if (alpha) *alpha = c[3] / 255.0f;
+    return srgb ? BG_V3(srgb_dec(r), srgb_dec(g), srgb_dec(b)) : BG_V3(r, g, b);
+}
+static void slot_uv_c(const scene_material *m, scene_texture_slot k, const float uv0[2], const float uv1[2], float out[2])
+{
+    const scene_uv_transform *t = &m->uv[k];
+    float c = cosf(t->rotation), sn = sinf(t->rotation);
+    bg_v3 r0 = BG_V3(c * t->scale[0], sn * t->scale[1], t->offset[0]), r1 = BG_V3(-sn * t->scale[0], c * t->scale[1], t->offset[1]);
+    const float *uv = t->texcoord ? uv1 : uv0;
+    bg_v3 o = mg_uv(r0, r1, uv[0], uv[1]);
+    out[0] = o.x, out[1] = o.y;
+}
+
+// The radiance the GPU computes at floor point p towards wo with bounces 0: surface_build + surface_gltf of
+// path_trace.glsl in C, then bg_eval x the point light's irradiance on the mapped normal.
+static void fill_textured(vec3 p, vec3 wo, double out[3], const void *arg)
+{
+    tex_arg *a = (tex_arg *)arg;
+    const scene *s = a->s;
+    const scene_material *m = &s->materials[0];
+    out[0] = out[1] = out[2] = NAN;
+    for (uint32_t tri = 0; tri < s->index_count / 3; tri++) {
+        const uint32_t *ix = s->indices + 3 * tri;
+        vec3 A = v3_load(s->positions + 3 * ix[0]), B = v3_load(s->positions + 3 * ix[1]), C = v3_load(s->positions + 3 * ix[2]);
+        vec3 e1 = v3_sub(B, A), e2 = v3_sub(C, A), q = v3_sub(p, A), n = v3_cross(e1, e2);
+        float d = v3_dot(n, n), u = v3_dot(v3_cross(q, e2), n) / d, v = v3_dot(v3_cross(e1, q), n) / d, w = 1 - u - v;
+        if (u < 0 || v < 0 || w < 0) continue;
+        float uv0[2], uv1[2], t[4];
+        for (int c = 0; c < 2; c++) {
+            uv0[c] = w * s->texcoords[2 * ix[0] + c] + u * s->texcoords[2 * ix[1] + c] + v * s->texcoords[2 * ix[2] + c];
+            uv1[c] = w * s->texcoords1[2 * ix[0] + c] + u * s->texcoords1[2 * ix[1] + c] + v * s->texcoords1[2 * ix[2] + c];
+        }
+        for (int c = 0; c < 4; c++) t[c] = w * s->tangents[4 * ix[0] + c] + u * s->tangents[4 * ix[1] + c] + v * s->tangents[4 * ix[2] + c];
+        float sw = s->tangents[4 * ix[0] + 3] < 0 ? -1.0f : 1.0f;
+        bool edge = false;
+        float suv[2], alpha;
+        bg_v3 ng = BG_V3(0, 1, 0), ft = BG_V3(1, 0, 0), ns = ng;
+        slot_uv_c(m, SCENE_TEX_BASE_COLOR, uv0, uv1, suv);
+        bg_v3 base = texel_at(s, m->base_color_texture, suv, true, &alpha, &edge);
+        base = BG_V3(base.x * m->base_color[0], base.y * m->base_color[1], base.z * m->base_color[2]);
+        slot_uv_c(m, SCENE_TEX_NORMAL, uv0, uv1, suv);
+        bg_v3 nm = mg_normal_map(ns, BG_V3(t[0], t[1], t[2]), sw, texel_at(s, m->normal_texture, suv, false, NULL, &edge), m->normal_scale, ft);
+        if (bg_dot(nm, ng) > 0) ns = nm;
+        slot_uv_c(m, SCENE_TEX_METALLIC_ROUGHNESS, uv0, uv1, suv);
+        bg_v3 mr = texel_at(s, m->metallic_roughness_texture, suv, false, NULL, &edge);
+        slot_uv_c(m, SCENE_TEX_ANISOTROPY, uv0, uv1, suv);
+        bg_v3 an = texel_at(s, m->anisotropy_texture, suv, false, NULL, &edge);
+        bg_material bm = mg_material(base, m->metallic, m->roughness, mr, m->anisotropy_strength, m->anisotropy_rotation, an);
+        bg_v3 tt = mg_tangent(ns, BG_V3(t[0], t[1], t[2]), ft), bb = bg_scale(mg_cross(ns, tt), sw);
+        vec3 to = v3_sub(v3_load(a->l.position), p);
+        double d2 = v3_dot(to, to);
+        vec3 wi = v3_scale(to, 1.0f / sqrtf((float)d2));
+        bg_v3 l = BG_V3(wi.x, wi.y, wi.z), vv = BG_V3(wo.x, wo.y, wo.z);
+        bg_v3 ll = BG_V3(bg_dot(l, tt), bg_dot(l, bb), bg_dot(l, ns)), vl = BG_V3(bg_dot(vv, tt), bg_dot(vv, bb), bg_dot(vv, ns));
+        bg_v3 f = bg_eval(bm, ll, vl);
+        double E = a->l.intensity * fmax(0.0, ll.z) / d2;
+        if (edge) return; // NaN: not compared
+        out[0] = f.x * E, out[1] = f.y * E, out[2] = f.z * E;
+        return;
+    }
+}
+
+static void put_texture(scene *s, int i, const uint8_t *rgba)
+{
+    s->textures[i] = (scene_texture){.width = 4, .height = 4, .rgba8 = malloc(64), .nearest = true};
+    memcpy(s->textures[i].rgba8, rgba, 64);
+}
+
+static void test_textured(void)
+{
+    uint8_t tex[4][64];
+    uint32_t h = 12345;
+    for (int k = 0; k < 4; k++)
+        for (int i = 0; i < 64; i++) {
+            h = h * 1664525u + 1013904223u;
+            uint8_t r = (uint8_t)(h >> 24);
+            // Normal map texels tilt by at most ~40 degrees (z >= 0.75), base colour and MR anywhere in (0.1, 1].
+            if (k == 2) r = (uint8_t)(i % 4 == 2 ? 224 + r / 8 : 80 + r * 96 / 255);
+            else r = (uint8_t)(26 + r * 229 / 255);
+            tex[k][i] = (i % 4 == 3) ? 255 : r;
+        }
+    for (int c = 0; c < 2; c++) {
+        scene_material m = scene_material_diffuse("gltf", 0.9f, 0.8f, 0.7f);
+        m.metallic = 0.8f, m.roughness = 0.9f;
+        m.normal_scale = c ? 0.6f : 1.0f;
+        m.anisotropy_strength = 0.7f, m.anisotropy_rotation = 0.4f;
+        m.uv[SCENE_TEX_METALLIC_ROUGHNESS].rotation = 0.3f, m.uv[SCENE_TEX_METALLIC_ROUGHNESS].offset[0] = 0.1f;
+        m.uv[SCENE_TEX_METALLIC_ROUGHNESS].scale[1] = 1.5f;
+        m.uv[SCENE_TEX_NORMAL].texcoord = 1;
+        m.uv[SCENE_TEX_ANISOTROPY].texcoord = c;
+        tex_arg a = {.l = scene_light_point("bulb", v3(0.3f, 1.1f, -0.2f), 4.0f, v3(1, 1, 1))};
+        scene s = plane_scene(&m, &a.l); // the builder takes no textures: they are added by hand below
+        scene_material *sm = &s.materials[0];
+        sm->base_color_texture = 0, sm->metallic_roughness_texture = 1, sm->normal_texture = 2, sm->anisotropy_texture = 3;
+        s.textures = calloc(4, sizeof *s.textures);
+        for (int k = 0; k < 4; k++) put_texture(&s, k, tex[k]);
+        s.texture_count = 4;
+        s.texcoords1 = calloc(2 * (size_t)s.vertex_count, sizeof *s.texcoords1);
+        s.tangents = calloc(4 * (size_t)s.vertex_count, sizeof *s.tangents);
+        for (uint32_t v = 0; v < s.vertex_count; v++) {
+            // TEXCOORD_1 = (1 - u, 2 v): mirrored; case 1 gives the tangents the other handedness.
+            s.texcoords1[2 * v] = 1 - s.texcoords[2 * v], s.texcoords1[2 * v + 1] = 2 * s.texcoords[2 * v + 1];
+            s.tangents[4 * v] = 1, s.tangents[4 * v + 3] = c ? -1.0f : 1.0f;
+        }
+        char why[128] = "";
+        CHECK(scene_check(&s, why, sizeof why), "%s", why);
+        a.s = &s;
+        render_camera cam;
+        camera_look_at(&cam, v3(0, 2.2f, 1.2f), v3(0, 0, 0), 0.6f, 48, 48, 0.01f, 100);
+        double *exp = floor_expected(&cam, 0.02f, fill_textured, &a);
+        path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 5, .gltf = true};
+        result r;
+        if (render(&s, NULL, &cam, &set, 2, &r)) {
+            uint32_t bad = 0, n = 0;
+            double worst = 0, lo = INFINITY, hi = 0;
+            for (size_t i = 0; i < 48 * 48; i++)
+                for (int ch = 0; ch < 3; ch++) {
+                    double e = exp[3 * i + ch];
+                    if (!isfinite(e)) continue;
+                    double d = fabs(r.mean.px[4 * i + ch] - e);
+                    n++, lo = fmin(lo, e), hi = fmax(hi, e);
+                    worst = fmax(worst, d / (fabs(e) + 1e-6));
+                    // The same operations in GLSL and C (test_point_light's bound); the texel decode, the normal's
+                    // normalisation and the frame's Gram-Schmidt add float rounding of order 1e-6 relative.
+                    bad += d > 2e-4 * fabs(e) + 1e-6;
+                }
+            printf("  textured quad (normal scale %.1f, handedness %+d): %u values in [%.4f, %.4f], largest relative error %.2g\n",
+                   m.normal_scale, c ? -1 : 1, n, lo, hi, worst);
+            CHECK(n > 3000 && bad == 0, "GPU and C material evaluation differ: %u of %u values (worst %.3g)", bad, n, worst);
+            // The textures matter: the values spread over more than a factor 3 (a flat factor-only quad would not).
+            CHECK(hi > 3 * lo, "textured quad: values in [%.4f, %.4f] do not vary with the texels", lo, hi);
+            result_free(&r);
+        }
+        free(exp);
+        scene_free(&s);
+    }
+}
+
+// ---- the shared PBR samples (test_path_gltf_shared) -------------------------------------------------------------
+static bool load_shared(const char *rel, scene *s)
+{
+    const char *path = test_shared_or_skip(rel);
+    char err[512] = "";
+    scene_load_opts o = {.error = err, .error_cap = sizeof err};
+    bn_result r = scene_load(path, &o, s);
+    CHECK(r == BN_OK, "%s: %s", rel, err);
+    return r == BN_OK;
+}
+
+// EnvironmentTest: per row (one surface: metallic, white dielectric, black dielectric) 11 spheres of radius 0.647,
+// 2 apart, whose metallic and roughness come from a metallicRoughnessTexture. Each sphere is moved to 10x its
+// centre, 20 units from the next (a neighbour then covers < 2 degrees, more than 85 degrees from the normal of
+// the front point: below 1e-3 of the cosine lobe), and seen alone by an orthographic camera straight at its
+// centre, 4x4 pixels over +-0.1 (mu = n.v >= 0.97), under a constant environment of 1 with bounces 0: the pixels'
+// mean is then the directional albedo E(mu) of the sphere's material (albedo(), the white-furnace quadrature).
+// The expected interval: E over mu in [0.97, 1] and over the roughness and metallic texels of the sphere's front
+// cap (the JPEG's texels vary a little within a sphere's island), widened by 5 sigma and 1e-3 (quadrature).
+#define ENV_SPHERES 11
+static void test_environment_spheres(void)
+{
+    scene s;
+    if (!load_shared("gltf-pbr/EnvironmentTest/glTF/EnvironmentTest.gltf", &s)) return;
+    image env;
+    BN_CHECK(image_alloc(&env, 64, 32, "white") == BN_OK);
+    for (size_t i = 0; i < 64 * 32 * 4; i++) env.px[i] = 1;
+    const float radius = 0.647f;
+    uint32_t checked = 0;
+    for (uint32_t si = 0; si < s.surface_count; si++) {
+        const scene_surface *sf = &s.surfaces[si];
+        const scene_material *m = &s.materials[sf->material];
+        if (m->metallic_roughness_texture < 0) continue;
+        float minx = INFINITY;
+        for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) minx = fminf(minx, s.positions[3 * v]);
+        float lo[ENV_SPHERES][3], hi[ENV_SPHERES][3];
+        for (int k = 0; k < ENV_SPHERES; k++)
+            for (int c = 0; c < 3; c++) lo[k][c] = INFINITY, hi[k][c] = -INFINITY;
+        for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
+            int k = (int)floorf((s.positions[3 * v] - minx) / 2);
+            k = k < 0 ? 0 : k >= ENV_SPHERES ? ENV_SPHERES - 1 : k;
+            for (int c = 0; c < 3; c++) lo[k][c] = fminf(lo[k][c], s.positions[3 * v + c]), hi[k][c] = fmaxf(hi[k][c], s.positions[3 * v + c]);
+        }
+        // The material per sphere: the range of the texels at the front cap's vertices (z > centre + 0.9 r).
+        float rmin[ENV_SPHERES], rmax[ENV_SPHERES], mmin[ENV_SPHERES], mmax[ENV_SPHERES];
+        for (int k = 0; k < ENV_SPHERES; k++) rmin[k] = mmin[k] = INFINITY, rmax[k] = mmax[k] = -INFINITY;
+        for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
+            int k = (int)floorf((s.positions[3 * v] - minx) / 2);
+            k = k < 0 ? 0 : k >= ENV_SPHERES ? ENV_SPHERES - 1 : k;
+            float cz = 0.5f * (lo[k][2] + hi[k][2]);
+            if (s.positions[3 * v + 2] < cz + 0.9f * radius) continue;
+            float uv[2];
+            bool edge = false;
+            slot_uv_c(m, SCENE_TEX_METALLIC_ROUGHNESS, s.texcoords + 2 * v, s.texcoords + 2 * v, uv);
+            bg_v3 mr = texel_at(&s, m->metallic_roughness_texture, uv, false, NULL, &edge);
+            rmin[k] = fminf(rmin[k], m->roughness * mr.y), rmax[k] = fmaxf(rmax[k], m->roughness * mr.y);
+            mmin[k] = fminf(mmin[k], m->metallic * mr.z), mmax[k] = fmaxf(mmax[k], m->metallic * mr.z);
+        }
+        // Move the spheres apart (see above).
+        for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
+            int k = (int)floorf((s.positions[3 * v] - minx) / 2);
+            k = k < 0 ? 0 : k >= ENV_SPHERES ? ENV_SPHERES - 1 : k;
+            for (int c = 0; c < 3; c++) s.positions[3 * v + c] += 9 * 0.5f * (lo[k][c] + hi[k][c]);
+        }
+        scene_update_derived(&s);
+        double spread_lo = INFINITY, spread_hi = 0;
+        for (int k = 0; k < ENV_SPHERES; k++) {
+            if (!(rmax[k] >= rmin[k])) continue;
+            vec3 c = v3(10 * 0.5f * (lo[k][0] + hi[k][0]), 10 * 0.5f * (lo[k][1] + hi[k][1]), 10 * 0.5f * (lo[k][2] + hi[k][2]));
+            double emin = INFINITY, emax = -INFINITY;
+            for (int a = 0; a < 2; a++)
+                for (int b = 0; b < 2; b++)
+                    for (int mu = 0; mu < 2; mu++) {
+                        bg_material bm = {.base = BG_V3(m->base_color[0], m->base_color[1], m->base_color[2]),
+                                          .metallic = a ? mmax[k] : mmin[k], .roughness = b ? rmax[k] : rmin[k], .aniso_cos = 1};
+                        double e = albedo(bm, mu ? 1.0 : 0.97);
+                        emin = fmin(emin, e), emax = fmax(emax, e);
+                    }
+            render_camera cam;
+            memset(&cam, 0, sizeof cam);
+            cam.width = cam.height = 4, cam.ortho = true, cam.znear = 0.1f, cam.zfar = 10;
+            cam.view = m4_look_at(v3_add(c, v3(0, 0, 3)), c, v3(0, 1, 0));
+            cam.proj = m4_ortho(0.1f, 0.1f, 0.1f, 10);
+            camera_update(&cam);
+            path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 31 + k, .gltf = true};
+            result r;
+            if (!render(&s, &env, &cam, &set, 256, &r)) continue;
+            double sum = 0, var = 0;
+            for (int i = 0; i < 16; i++) sum += r.mean.px[4 * i + 1], var += r.var[3 * i + 1];
+            double mean = sum / 16, sigma = sqrt(var) / 16;
+            printf("  %-22s sphere %2d: metallic %.2f-%.2f roughness %.2f-%.2f: %.4f in [%.4f, %.4f] (sigma %.1g)\n", m->name, k,
+                   mmin[k], mmax[k], rmin[k], rmax[k], mean, emin, emax, sigma);
+            CHECK(mean >= emin - Z * sigma - 1e-3 && mean <= emax + Z * sigma + 1e-3,
+                  "%s sphere %d: %.4f outside E's [%.4f, %.4f] (5 sigma %.2g)", m->name, k, mean, emin, emax, Z * sigma);
+            spread_lo = fmin(spread_lo, mean), spread_hi = fmax(spread_hi, mean);
+            checked++;
+            result_free(&r);
+        }
+        printf("  %s: the spheres' albedos span [%.4f, %.4f]\n", m->name, spread_lo, spread_hi);
+    }
+    CHECK(checked == 3 * ENV_SPHERES, "EnvironmentTest: %u of %d spheres checked", checked, 3 * ENV_SPHERES);
+    image_free(&env);
+    scene_free(&s);
+}
+
+// AlphaBlendModeTest: the MASK quads (cutoffs 0.25, 0.5 default, 0.75) alone (every other triangle collapsed to
+// zero area) before a constant coloured environment, bounces 0, seen straight on by an orthographic camera. Where
+// the label texture's alpha is below the cutoff the camera ray passes through and the pixel is the background,
+// exactly the map's value with zero variance; where it is above, the quad is there (its shading has variance).
+// Pixels whose four bilinear texels are not all on one side of the cutoff are left out.
+static void test_alpha_cutoff(void)
+{
+    scene s;
+    if (!load_shared("gltf-pbr/AlphaBlendModeTest/glTF/AlphaBlendModeTest.gltf", &s)) return;
+    image env;
+    BN_CHECK(image_alloc(&env, 16, 8, "blue") == BN_OK);
+    const float bg[3] = {0.2f, 0.5f, 1.0f};
+    for (size_t i = 0; i < 16 * 8; i++) env.px[4 * i] = bg[0], env.px[4 * i + 1] = bg[1], env.px[4 * i + 2] = bg[2], env.px[4 * i + 3] = 1;
+    static const char *names[] = {"TestCutoff25", "TestCutoffDefault", "TestCutoff75"};
+    for (int q = 0; q < 3; q++) {
+        int sfi = scene_find_surface(&s, names[q]);
+        CHECK(sfi >= 0, "no surface %s", names[q]);
+        if (sfi < 0) continue;
+        scene c;
+        memset(&c, 0, sizeof c);
+        // A copy of the indices with every other surface's triangles collapsed onto one vertex (never hit).
+        uint32_t *keep = s.indices, *idx = bn_xmalloc(sizeof *idx * s.index_count);
+        const scene_surface *sf = &s.surfaces[sfi];
+        for (uint32_t i = 0; i < s.index_count; i++)
+            idx[i] = i >= sf->first_index && i < sf->first_index + sf->index_count ? s.indices[i] : s.indices[i - i % 3];
+        s.indices = idx;
+        const scene_material *m = &s.materials[sf->material];
+        float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+        for (uint32_t i = sf->first_index; i < sf->first_index + sf->index_count; i++)
+            for (int k = 0; k < 3; k++) lo[k] = fminf(lo[k], s.positions[3 * idx[i] + k]), hi[k] = fmaxf(hi[k], s.positions[3 * idx[i] + k]);
+        vec3 ctr = v3(0.5f * (lo[0] + hi[0]), 0.5f * (lo[1] + hi[1]), 0.5f * (lo[2] + hi[2]));
+        const uint32_t W = 40, H = 64;
+        render_camera cam;
+        memset(&cam, 0, sizeof cam);
+        cam.width = W, cam.height = H, cam.ortho = true, cam.znear = 0.1f, cam.zfar = 10;
+        cam.view = m4_look_at(v3_add(ctr, v3(0, 0, 3)), ctr, v3(0, 1, 0));
+        cam.proj = m4_ortho(0.5f * (hi[0] - lo[0]), 0.5f * (hi[0] - lo[0]) * H / W, 0.1f, 10);
+        camera_update(&cam);
+        path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 41, .gltf = true};
+        result r;
+        if (render(&s, &env, &cam, &set, 16, &r)) {
+            uint32_t through = 0, there = 0, bad = 0;
+            for (uint32_t y = 0; y < H; y++)
+                for (uint32_t x = 0; x < W; x++) {
+                    vec3 o, d;
+                    camera_pixel_ray(&cam, (float)x, (float)y, &o, &d);
+                    vec3 p = v3_madd(o, d, (ctr.z - o.z) / d.z);
+                    // The quad's UV at p: its triangles' barycentrics.
+                    float uv[2] = {NAN, NAN};
+                    for (uint32_t i = sf->first_index; i < sf->first_index + sf->index_count; i += 3) {
+                        const uint32_t *ix = idx + i;
+                        vec3 A = v3_load(s.positions + 3 * ix[0]), B = v3_load(s.positions + 3 * ix[1]), C = v3_load(s.positions + 3 * ix[2]);
+                        vec3 e1 = v3_sub(B, A), e2 = v3_sub(C, A), qv = v3_sub(p, A), n = v3_cross(e1, e2);
+                        float dd = v3_dot(n, n), u = v3_dot(v3_cross(qv, e2), n) / dd, v = v3_dot(v3_cross(e1, qv), n) / dd;
+                        if (u < 0 || v < 0 || u + v > 1) continue;
+                        float t0[2], uvw[2];
+                        for (int k = 0; k < 2; k++)
+                            t0[k] = (1 - u - v) * s.texcoords[2 * ix[0] + k] + u * s.texcoords[2 * ix[1] + k] + v * s.texcoords[2 * ix[2] + k];
+                        slot_uv_c(m, SCENE_TEX_BASE_COLOR, t0, t0, uvw);
+                        uv[0] = uvw[0], uv[1] = uvw[1];
+                    }
+                    if (!isfinite(uv[0])) continue;
+                    // The four texels bilinear filtering mixes; alpha = factor x texel alpha (no vertex colours here).
+                    const scene_texture *tx = &s.textures[m->base_color_texture];
+                    int below = 0, above = 0;
+                    for (int k = 0; k < 4; k++) {
+                        float tuv[2] = {uv[0] + ((k & 1) ? 0.5f : -0.5f) / tx->width, uv[1] + ((k & 2) ? 0.5f : -0.5f) / tx->height}, a;
+                        bool edge = false;
+                        texel_at(&s, m->base_color_texture, tuv, true, &a, &edge);
+                        a *= m->base_color[3];
+                        below += a < m->alpha_cutoff - 0.02f, above += a > m->alpha_cutoff + 0.02f;
+                    }
+                    size_t i = (size_t)y * W + x;
+                    const float *px = r.mean.px + 4 * i;
+                    bool is_bg = px[0] == bg[0] && px[1] == bg[1] && px[2] == bg[2] && r.var[3 * i] == 0;
+                    if (below == 4) through++, bad += !is_bg;
+                    else if (above == 4) there++, bad += is_bg;
+                }
+            printf("  %-18s cutoff %.2f: %u pixels see through to the environment, %u see the quad\n", names[q], m->alpha_cutoff, through, there);
+            CHECK(bad == 0 && through > 50 && there > 50, "%s: %u of %u classified pixels wrong", names[q], bad, through + there);
+            result_free(&r);
+        }
+        s.indices = keep;
+        free(idx);
+    }
+    image_free(&env);
+    scene_free(&s);
+}
+
+int main(int argc, char **argv)
+{
+    bool shared = test_shared_part(argc, argv);
+    if (shared) test_shared_or_skip("gltf-pbr"); // exits 77 when the samples are absent
     gpu_test_init(&ctx, false);
     double t0 = time_now_s();
+    if (shared) {
+        test_alpha_cutoff();
+        printf("[AlphaBlendModeTest: %.1f s]\n", time_now_s() - t0);
+        t0 = time_now_s();
+        test_environment_spheres();
+        printf("[EnvironmentTest: %.1f s]\n", time_now_s() - t0);
+        gpu_test_finish(&ctx);
+        return check_report();
+    }
     test_point_light();
     printf("[point light: %.1f s]\n", time_now_s() - t0);
     t0 = time_now_s();
@@ -534,6 +902,9 @@ int main(void)
     t0 = time_now_s();
     test_grazing();
     printf("[grazing lights: %.1f s]\n", time_now_s() - t0);
+    t0 = time_now_s();
+    test_textured();
+    printf("[textured quad: %.1f s]\n", time_now_s() - t0);
     gpu_test_finish(&ctx);
     return check_report();
 }
