@@ -64,6 +64,7 @@ def write_exr(path, w, h, rows):
         f.write(hdr + struct.pack("<%dQ" % h, *offs) + b"".join(lines))
 
 
-w, h, rows = read_png(sys.argv[1])
-write_exr(sys.argv[2], w, h, rows)
-print("%s: %d of %d pixels" % (sys.argv[2], sum(v > 127 for r in rows for v in r), w * h))
+if __name__ == "__main__":
+    w, h, rows = read_png(sys.argv[1])
+    write_exr(sys.argv[2], w, h, rows)
+    print("%s: %d of %d pixels" % (sys.argv[2], sum(v > 127 for r in rows for v in r), w * h))
