@@ -870,6 +870,99 @@ static void test_alpha_cutoff(void)
     scene_free(&s);
 }
 
+// NormalTangentMirrorTest: per row (5) and group (dielectric, metal) a normal-mapped flat cell with the file's
+// UVs ("Normal", tangent handedness +1) and two with mirrored UVs ("V Mirror", "U Mirror", handedness -1), all
+// meant to look like the "Geometry" cell. Each flat 0.3 x 0.3 cell (4 vertices; found as the flat connected
+// quads of that size) is seen alone-framed by an orthographic camera straight on, 32 x 32 pixels over its middle
+// 80 %, lit by a sun from the upper right front, bounces 0, no environment: zero variance, so the cells compare
+// pixel by pixel. The RMS difference of each mirrored cell from its row's Normal cell must be below a quarter of
+// what the wrong handedness gives (the same renders with the mirrored cells' tangent w forced to +1): the effect
+// the test is about, measured in the same run, so the bound holds whatever the texels' own asymmetry is. Only the
+// dielectric group (the Normal cell's mean above 0.05) is compared: the metal cells reflect the sun only in a
+// highlight a few pixels wide (cell means 2-6e-4), whose pixel-grid aliasing is as large as the effect.
+static double cell_rms(const scene *s, const float lo[2], const float hi[2], const image *ref, image *out)
+{
+    render_camera cam;
+    memset(&cam, 0, sizeof cam);
+    vec3 c = v3(0.5f * (lo[0] + hi[0]), 0.5f * (lo[1] + hi[1]), 0);
+    cam.width = cam.height = 32, cam.ortho = true, cam.znear = 0.1f, cam.zfar = 10;
+    cam.view = m4_look_at(v3_add(c, v3(0, 0, 3)), c, v3(0, 1, 0));
+    cam.proj = m4_ortho(0.4f * (hi[0] - lo[0]), 0.4f * (hi[1] - lo[1]), 0.1f, 10);
+    camera_update(&cam);
+    path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 51, .gltf = true};
+    result r;
+    if (!render(s, NULL, &cam, &set, 2, &r)) return INFINITY; // 2: the variance layer needs 2 (both are the same)
+    double d2 = 0;
+    if (ref)
+        for (size_t i = 0; i < 32 * 32 * 4; i++)
+            if (i % 4 != 3) d2 += (r.mean.px[i] - ref->px[i]) * (double)(r.mean.px[i] - ref->px[i]);
+    if (out) *out = r.mean, r.mean.px = NULL;
+    result_free(&r);
+    return sqrt(d2 / (32 * 32 * 3));
+}
+
+static void test_tangent_mirror(void)
+{
+    scene s;
+    if (!load_shared("gltf-pbr/NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf", &s)) return;
+    scene_light sun = scene_light_directional("sun", v3(-0.6f, -0.3f, -0.74f), 3.0f, v3(1, 1, 1));
+    s.lights = calloc(1, sizeof *s.lights);
+    s.lights[0] = sun;
+    s.light_count = 1;
+    // The flat 0.3 x 0.3 four-vertex quads: vertices 4k .. 4k+3 of each two-triangle component.
+    typedef struct cell { float lo[2], hi[2]; float w; uint32_t first; } cell;
+    cell cells[64];
+    int n = 0;
+    for (uint32_t t = 0; t + 1 < s.index_count / 3 && n < 64; t++) {
+        const uint32_t *a = s.indices + 3 * t;
+        uint32_t vmin = a[0], vmax = a[0];
+        for (int k = 0; k < 6; k++) vmin = a[k] < vmin ? a[k] : vmin, vmax = a[k] > vmax ? a[k] : vmax;
+        if (vmax - vmin != 3) continue;
+        float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+        for (uint32_t v = vmin; v <= vmax; v++)
+            for (int k = 0; k < 3; k++) lo[k] = fminf(lo[k], s.positions[3 * v + k]), hi[k] = fmaxf(hi[k], s.positions[3 * v + k]);
+        if (hi[2] - lo[2] > 1e-3f || fabsf(hi[0] - lo[0] - 0.3f) > 0.02f || fabsf(hi[1] - lo[1] - 0.3f) > 0.02f) continue;
+        bool seen = false;
+        for (int i = 0; i < n; i++) seen |= cells[i].first == vmin;
+        if (seen) continue;
+        cells[n++] = (cell){{lo[0], lo[1]}, {hi[0], hi[1]}, s.tangents[4 * vmin + 3], vmin};
+    }
+    CHECK(n == 30, "NormalTangentMirrorTest: %d flat cells, expected 30 (5 rows x 2 groups x 3)", n);
+    double worst_ratio = 0;
+    int compared = 0;
+    for (int i = 0; i < n; i++) {
+        if (cells[i].w < 0) continue; // a "Normal" cell: its row's mirrored ones lie to its right, 0.3 - 0.4 apart
+        image ref = {0};
+        cell_rms(&s, cells[i].lo, cells[i].hi, NULL, &ref);
+        if (!ref.px) continue;
+        double mean = 0;
+        for (size_t k = 0; k < 32 * 32 * 4; k++) mean += k % 4 != 3 ? ref.px[k] / (32.0 * 32 * 3) : 0;
+        if (mean < 0.05) { // the metal group: see above
+            image_free(&ref);
+            continue;
+        }
+        for (int j = 0; j < n; j++) {
+            if (cells[j].w >= 0 || fabsf(cells[j].lo[1] - cells[i].lo[1]) > 0.05f) continue;
+            float dx = cells[j].lo[0] - cells[i].lo[0];
+            if (dx < 0.2f || dx > 0.8f) continue;
+            double right = cell_rms(&s, cells[j].lo, cells[j].hi, &ref, NULL);
+            for (uint32_t v = cells[j].first; v < cells[j].first + 4; v++) s.tangents[4 * v + 3] = 1;
+            double wrong = cell_rms(&s, cells[j].lo, cells[j].hi, &ref, NULL);
+            for (uint32_t v = cells[j].first; v < cells[j].first + 4; v++) s.tangents[4 * v + 3] = -1;
+            printf("  cell at (%.2f, %.2f) vs Normal at (%.2f, %.2f): RMS %.4f, with handedness +1 %.4f (mean %.4f)\n", cells[j].lo[0],
+                   cells[j].lo[1], cells[i].lo[0], cells[i].lo[1], right, wrong, mean);
+            CHECK(right < 0.25 * wrong, "mirrored cell at (%.2f, %.2f): RMS %.4g not below a quarter of the wrong handedness' %.4g",
+                  cells[j].lo[0], cells[j].lo[1], right, wrong);
+            worst_ratio = fmax(worst_ratio, right / wrong);
+            compared++;
+        }
+        image_free(&ref);
+    }
+    printf("  NormalTangentMirrorTest: %d mirrored cells, largest RMS ratio right / wrong handedness %.3f\n", compared, worst_ratio);
+    CHECK(compared == 10, "NormalTangentMirrorTest: %d mirrored cells compared, expected 10", compared);
+    scene_free(&s);
+}
+
 int main(int argc, char **argv)
 {
     bool shared = test_shared_part(argc, argv);
@@ -877,6 +970,9 @@ int main(int argc, char **argv)
     gpu_test_init(&ctx, false);
     double t0 = time_now_s();
     if (shared) {
+        test_tangent_mirror();
+        printf("[NormalTangentMirrorTest: %.1f s]\n", time_now_s() - t0);
+        t0 = time_now_s();
         test_alpha_cutoff();
         printf("[AlphaBlendModeTest: %.1f s]\n", time_now_s() - t0);
         t0 = time_now_s();
