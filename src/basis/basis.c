@@ -12,6 +12,9 @@ static const basis_ops *ops_of(basis_kind kind)
     switch (kind) {
     case BASIS_SH: return &basis_sh_ops;
     case BASIS_HAAR: return &basis_haar_ops;
+    case BASIS_ZH: return &basis_zh_ops;
+    case BASIS_SG: return &basis_sg_ops;
+    case BASIS_PC: return &basis_pc_ops;
     }
     return NULL;
 }
@@ -22,8 +25,9 @@ bn_result basis_init(basis *b, const basis_desc *desc)
     BN_CHECK(desc->what);
     const basis_ops *ops = ops_of(desc->kind);
     BN_CHECK(ops);
-    if (desc->kind == BASIS_SH && (desc->cube_size < 1 || desc->cube_size > BASIS_SH_MAX_CUBE)) {
-        log_error("%s: SH cube size %u is out of range (1..%u)", desc->what, desc->cube_size, BASIS_SH_MAX_CUBE);
+    if (desc->kind != BASIS_HAAR && (desc->cube_size < 1 || desc->cube_size > BASIS_SH_MAX_CUBE)) {
+        log_error("%s: %s cube size %u is out of range (1..%u)", desc->what, desc->kind == BASIS_SH ? "SH" : ops->name,
+                  desc->cube_size, BASIS_SH_MAX_CUBE);
         return BN_EINPUT;
     }
     b->ops = ops;
@@ -39,11 +43,17 @@ bn_result basis_init(basis *b, const basis_desc *desc)
     b->texel_sr = bn_xcalloc((size_t)r * r, sizeof *b->texel_sr);
     for (uint32_t y = 0; y < r; y++)
         for (uint32_t x = 0; x < r; x++) b->texel_sr[y * r + x] = cubemap_texel_solid_angle_sr(r, x, y);
+    b->gram_condition = 1;
+    if (ops->prepare && (res = ops->prepare(b))) {
+        basis_finish(b);
+        return res;
+    }
     return BN_OK;
 }
 
 void basis_finish(basis *b)
 {
+    if (b->ops && b->ops->finish) b->ops->finish(b);
     free(b->texel_sr);
     free(b->support_sr);
     free(b->linear_order);
@@ -56,6 +66,9 @@ bool basis_kind_parse(const char *s, basis_kind *out)
 {
     if (!strcmp(s, "sh")) *out = BASIS_SH;
     else if (!strcmp(s, "haar")) *out = BASIS_HAAR;
+    else if (!strcmp(s, "zh")) *out = BASIS_ZH;
+    else if (!strcmp(s, "sg")) *out = BASIS_SG;
+    else if (!strcmp(s, "pc")) *out = BASIS_PC;
     else return false;
     return true;
 }
@@ -139,6 +152,32 @@ void basis_reconstruct(const basis *b, basis_role role, const double *coeffs, in
     b->ops->reconstruct(b, role, coeffs, channels, field);
 }
 
+void basis_eval(const basis *b, const double *coeffs, int channels, const double dir[3], double *out)
+{
+    BN_CHECK(channels >= 1 && channels <= BASIS_MAX_CHANNELS);
+    if (b->ops->eval) {
+        b->ops->eval(b, coeffs, channels, dir, out);
+        return;
+    }
+    double s, t;
+    uint32_t r = b->cube_size;
+    int f = cubemap_face_st_d(dir, &s, &t);
+    uint32_t x = (uint32_t)fmin(s * r, r - 1), y = (uint32_t)fmin(t * r, r - 1);
+    double *field = bn_xcalloc((size_t)b->texel_count * channels, sizeof *field);
+    basis_reconstruct(b, BASIS_LIGHT, coeffs, channels, field);
+    for (int ch = 0; ch < channels; ch++) out[ch] = field[(size_t)((f * r + y) * r + x) * channels + ch];
+    free(field);
+}
+
+uint64_t basis_bytes(const basis *b, int channels)
+{
+    uint64_t ch = (uint64_t)channels;
+    switch (b->desc.kind) {
+    case BASIS_ZH: return (uint64_t)b->desc.terms * (8 + 4 * (uint64_t)b->desc.sh_order * ch);
+    default: return (uint64_t)b->coeff_count * 4 * ch;
+    }
+}
+
 typedef struct scored {
     double score;
     uint32_t pos; // position in linear_order
@@ -163,6 +202,10 @@ bn_result basis_select_coherent(const basis *b, basis_select_rule rule, uint32_t
     BN_CHECK(hysteresis >= 0 && isfinite(hysteresis));
     BN_CHECK(channels >= 1 && channels <= BASIS_MAX_CHANNELS && (unsigned)rule < 4);
     uint32_t n = b->coeff_count, lo = b->always_kept > 1 ? b->always_kept : 1;
+    if (!b->ops->selectable) {
+        log_error("%s: the %s basis has no K-term selection: its lobe count is its term count", what, b->ops->name);
+        return BN_EINPUT;
+    }
     if (k < lo || k > n) {
         log_error("%s: %u terms is out of range for the %s basis (%u..%u)", what, k, b->ops->name, lo, n);
         return BN_EINPUT;
@@ -221,8 +264,12 @@ bn_result basis_select_coherent(const basis *b, basis_select_rule rule, uint32_t
 void basis_dot(const basis *b, const double *light, int channels, const double *transport, int transport_channels,
                double *out)
 {
-    BN_CHECK(b->ops->orthonormal && channels >= 1 && channels <= BASIS_MAX_CHANNELS);
+    BN_CHECK(channels >= 1 && channels <= BASIS_MAX_CHANNELS);
     BN_CHECK(transport_channels == 1 || transport_channels == channels);
+    if (!b->ops->orthonormal) {
+        b->ops->dot(b, light, channels, transport, transport_channels, out);
+        return;
+    }
     for (int ch = 0; ch < channels; ch++) {
         double acc = 0;
         int tc = transport_channels == 1 ? 0 : ch;

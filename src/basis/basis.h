@@ -8,6 +8,16 @@
 //               orthonormal for the plain sum over texels; does not rotate.
 //   BASIS_SH    real spherical harmonics of src/sh (sh.h conventions), order L: L^2 coefficients, orthonormal for
 //               the integral over the sphere, evaluated here by the cube-texel quadrature; rotates exactly.
+//   BASIS_ZH    zonal harmonics (zh.c; Sloan, Luna & Snyder 2005): N lobes, each an axis and L per-band weights,
+//               fitted to the function's order-L SH projection; rotates exactly (the axes turn). Not orthonormal:
+//               the dot product goes through the lobes' SH expansion (their Gram matrix in closed form).
+//   BASIS_SG    spherical Gaussians (sg.c): K lobes at Fibonacci-sphere centres, one sharpness from K, amplitudes
+//               by least squares or non-negative least squares; the dot product through the closed-form Gram
+//               matrix; rotation = rotate the centres and refit (not exact).
+//   BASIS_PC    piecewise constant (pc.c): the texels of a coarse cube of 6 n^2 texels (n = 1: the ambient cube),
+//               coefficients the solid-angle-weighted means; the dot product through the diagonal Gram matrix of
+//               the coarse texels' solid angles; does not rotate (a rotated texel is no texel of the cube).
+// docs/bases.md has the three new bases' derivations and the study.
 // docs/wavelets.md has the derivations and the numbers.
 //
 // Fields and coefficient vectors are double arrays with `channels` interleaved values per texel or coefficient
@@ -19,7 +29,8 @@
 // and the roles say where the texel solid angle Omega_t goes: SH puts it on both sides (its coefficients are
 // integrals, c_k = sum_t Omega_t f_t Y_k(w_t)); Haar puts it on the transport side only (its basis is orthonormal
 // for the plain texel sum, so the lighting's coefficients are the transform of the radiance itself and the
-// Omega-weighted transport carries the measure; for Haar the identity is exact, see haar.h).
+// Omega-weighted transport carries the measure; for Haar the identity is exact, see haar.h). ZH, SG and PC ignore the
+// role: both sides hold the coefficients of the function itself, and basis_dot applies the Gram matrix.
 #pragma once
 #include <stdbool.h>
 #include <stdint.h>
@@ -29,8 +40,12 @@
 #include "image/image.h"
 
 #define BASIS_MAX_CHANNELS 3
+#define BASIS_ZH_MAX_LOBES 64u
+#define BASIS_SG_MAX_LOBES 512u
 
-typedef enum basis_kind { BASIS_SH, BASIS_HAAR } basis_kind;
+typedef enum basis_kind { BASIS_SH, BASIS_HAAR, BASIS_ZH, BASIS_SG, BASIS_PC } basis_kind;
+// How BASIS_SG fits its amplitudes: plain least squares (rings, may go negative) or non-negative least squares.
+typedef enum basis_fit { BASIS_FIT_NNLS, BASIS_FIT_LS } basis_fit;
 typedef enum basis_role { BASIS_LIGHT, BASIS_TRANSPORT } basis_role;
 
 // Rules for keeping K coefficients of a lighting vector (Ng 2003, section 5). With |c_i| the Euclidean norm of
@@ -53,7 +68,9 @@ typedef enum basis_select_rule {
 typedef struct basis_desc {
     basis_kind kind;
     uint32_t cube_size; // R: texels per face side of the fields (Haar: a power of two, 8..128; SH: 1..512)
-    int sh_order;       // SH only: 1..SH_MAX_ORDER
+    int sh_order;       // SH and ZH: 1..SH_MAX_ORDER
+    uint32_t terms;     // ZH: lobes N (1..BASIS_ZH_MAX_LOBES); SG: lobes K (1..BASIS_SG_MAX_LOBES); PC: n, R % n == 0
+    basis_fit fit;      // SG only
     const char *what;   // names the setting in error messages ("--cube-size", a cache file, ...)
 } basis_desc;
 
@@ -66,7 +83,16 @@ typedef struct basis_ops {
     void (*reconstruct)(const basis *b, basis_role role, const double *coeffs, int channels, double *field);
     // NULL: the basis cannot rotate (basis_rotate says so).
     void (*rotate)(const basis *b, const double R[3][3], const double *in, int channels, double *out);
-    bool orthonormal; // dot = plain sum of products (else a Gram product; no such basis yet)
+    bool orthonormal; // dot = plain sum of products (else `dot`, the Gram product)
+    // May be NULL. Called by basis_init after texel_sr is filled (SG: its Gram matrices).
+    bn_result (*prepare)(basis *b);
+    // The function at one unit direction (NULL: basis_eval reconstructs the field and takes the texel there).
+    void (*eval)(const basis *b, const double *coeffs, int channels, const double dir[3], double *out);
+    // The Gram product of non-orthonormal bases (basis_dot).
+    void (*dot)(const basis *b, const double *light, int channels, const double *transport, int transport_channels,
+                double *out);
+    void (*finish)(basis *b); // frees impl; may be NULL
+    bool selectable;          // basis_select applies (ZH and SG: the term count is the lobe count of the desc)
 } basis_ops;
 
 struct basis {
@@ -79,14 +105,20 @@ struct basis {
     double *support_sr;    // per coefficient: solid angle of its basis function's support
     uint32_t *linear_order;// coefficient indices, coarse to fine
     uint32_t always_kept;  // the first always_kept entries of linear_order are always selected
+    double gram_condition; // SG: condition number of the closed-form Gram matrix; 1 for the orthonormal bases
+    void *impl;            // the basis's own tables (ZH, SG, PC)
 };
 
 // Validates the description (one error line naming desc->what and the problem, BN_EINPUT) and allocates.
 bn_result basis_init(basis *b, const basis_desc *desc);
 void basis_finish(basis *b);
 const char *basis_kind_name(basis_kind kind);
-// "sh" / "haar"; false on anything else (no logging).
+// "sh" / "haar" / "zh" / "sg" / "pc"; false on anything else (no logging).
 bool basis_kind_parse(const char *s, basis_kind *out);
+// Bytes a coefficient vector of `channels` takes stored as floats: SH L^2 x 4 x ch; Haar 6 R^2 x 4 x ch (dense);
+// ZH N x (8 + 4 L ch) (an axis as two angles, shared by the channels); SG K x 4 x ch (centres and sharpness follow
+// from K); PC 6 n^2 x 4 x ch.
+uint64_t basis_bytes(const basis *b, int channels);
 const char *basis_select_name(basis_select_rule rule);
 // "linear" / "magnitude" / "area" / "transport"; false on anything else (no logging).
 bool basis_select_parse(const char *s, basis_select_rule *out);
@@ -106,10 +138,12 @@ void basis_project(const basis *b, basis_role role, const double *field, int cha
 // coeffs -> the function's values at the texel centres (Haar: exact inverse of basis_project for either role;
 // SH: the expansion evaluated at each texel centre).
 void basis_reconstruct(const basis *b, basis_role role, const double *coeffs, int channels, double *field);
+// The function the coefficients describe at unit direction dir (out: channels values).
+void basis_eval(const basis *b, const double *coeffs, int channels, const double dir[3], double *out);
 // Keeps k coefficients of `coeffs` by `rule` and zeroes the others in place; kept[0 .. k) receives the kept
 // indices in ascending order (may be NULL). `weights` (coeff_count values, >= 0) only for BASIS_SELECT_TRANSPORT.
-// k outside [max(always_kept, 1), coeff_count], a missing weight vector or a negative or non-finite weight: one
-// error line naming `what`, BN_EINPUT, coeffs untouched.
+// k outside [max(always_kept, 1), coeff_count], a missing weight vector or a negative or non-finite weight, or a
+// basis without selection (ZH, SG): one error line naming `what`, BN_EINPUT, coeffs untouched.
 bn_result basis_select(const basis *b, basis_select_rule rule, uint32_t k, const double *weights, double *coeffs,
                        int channels, uint32_t *kept, const char *what);
 // The same with temporal coherence (hysteresis, after Overbeck, Ben-Artzi, Ramamoorthi & Grinspun 2006): the
@@ -118,8 +152,8 @@ bn_result basis_select(const basis *b, basis_select_rule rule, uint32_t k, const
 // new one beats it by that factor. The C twin of the Haar lighting pass's hysteresis (passes/haar_light.h).
 bn_result basis_select_coherent(const basis *b, basis_select_rule rule, uint32_t k, const double *weights, double *coeffs,
                                 int channels, const unsigned char *prev, double hysteresis, uint32_t *kept, const char *what);
-// out[ch] = sum_i light[i, ch] * transport[i, transport_channels == 1 ? 0 : ch], summed in index order.
-// (Orthonormal bases only, which all implemented ones are; a Gram-matrix product would go here otherwise.)
+// out[ch] = sum_i light[i, ch] * transport[i, transport_channels == 1 ? 0 : ch], summed in index order, for the
+// orthonormal bases; for ZH, SG and PC the Gram product sum_ij light_i G_ij transport_j (see each basis).
 void basis_dot(const basis *b, const double *light, int channels, const double *transport, int transport_channels,
                double *out);
 // The coefficients of g(w) = f(R^-1 w) (sh.h's rotation convention). A basis without rotation (Haar: the
@@ -172,3 +206,6 @@ void basis_row_quant_bound(const basis_sparse_row *row, const double *light, int
 // The implementations (one file each). PRT code reaches them through basis_init only.
 extern const basis_ops basis_haar_ops;
 extern const basis_ops basis_sh_ops;
+extern const basis_ops basis_zh_ops;
+extern const basis_ops basis_sg_ops;
+extern const basis_ops basis_pc_ops;

@@ -137,4 +137,5 @@ const basis_ops basis_haar_ops = {
     .reconstruct = haar_reconstruct,
     .rotate = NULL, // a rotated Haar function is not a Haar function of the same cube
     .orthonormal = true,
+    .selectable = true,
 };

@@ -57,6 +57,17 @@ static void sh_basis_reconstruct(const basis *b, basis_role role, const double *
     }
 }
 
+static void sh_basis_eval(const basis *b, const double *coeffs, int channels, const double dir[3], double *out)
+{
+    double y[SH_MAX_COEFFS];
+    sh_eval_d(b->desc.sh_order, dir, y);
+    for (int ch = 0; ch < channels; ch++) {
+        double acc = 0;
+        for (uint32_t k = 0; k < b->coeff_count; k++) acc += coeffs[k * channels + ch] * y[k];
+        out[ch] = acc;
+    }
+}
+
 static void sh_basis_rotate(const basis *b, const double R[3][3], const double *in, int channels, double *out)
 {
     sh_rotation rot;
@@ -76,5 +87,7 @@ const basis_ops basis_sh_ops = {
     .project = sh_basis_project,
     .reconstruct = sh_basis_reconstruct,
     .rotate = sh_basis_rotate,
+    .eval = sh_basis_eval,
     .orthonormal = true,
+    .selectable = true,
 };
