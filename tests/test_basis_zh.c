@@ -1,0 +1,162 @@
+// Zonal harmonics basis (src/basis/zh.c, zh.h, docs/bases.md): an SH function of order L is reproduced by
+// N = 2L - 1 lobes (in the span); the fit's residual never grows with N and reaches rounding at N = 2L - 1; the
+// rotation of the axes equals the SH rotation of the expansion; the dot product equals the integral of the
+// product (brute force over the cube); bad settings are refused.
+// Tolerances. The per-band weights come from the normal equations of (2l+1) x N systems, whose error is about
+// cond(A_l)^2 x 2^-53 relative; with the greedy axes cond(A_l) stays below ~1e3 (measured ~10..300), hence 1e-9
+// relative on the coefficients (residual norm / ||f||). The brute-force integral is the cube-texel midpoint rule,
+// whose error falls as h^2: |Q_R - I| ~ |Q_R/2 - Q_R| / 3, so |Q_128 - I| <= |Q_64 - Q_128| (3x margin).
+#include <math.h>
+
+#include "basis/basis.h"
+#include "basis/zh.h"
+#include "check.h"
+#include "sh/sh.h"
+
+#define TEST_RNG_SEED 0x13198a2e03707344ull
+#include "test_rng.h"
+
+static void random_sh(int order, int channels, double decay, double *f)
+{
+    for (int l = 0; l < order; l++)
+        for (int m = 0; m < 2 * l + 1; m++)
+            for (int ch = 0; ch < channels; ch++) f[(l * l + m) * channels + ch] = (2 * urand() - 1) * pow(decay, l);
+}
+
+static double norm(const double *v, int n)
+{
+    double s = 0;
+    for (int i = 0; i < n; i++) s += v[i] * v[i];
+    return sqrt(s);
+}
+
+static void test_span(void)
+{
+    for (int order = 1; order <= 5; order++) {
+        uint32_t n = 2 * (uint32_t)order - 1;
+        double f[SH_MAX_COEFFS * 3], back[SH_MAX_COEFFS * 3], *c = bn_xcalloc(n * (3 + order) * 3, sizeof *c);
+        random_sh(order, 3, 1.0, f);
+        double res = zh_fit_sh(order, n, f, 3, c);
+        zh_to_sh(order, n, c, 3, back);
+        double e = 0;
+        for (int i = 0; i < order * order * 3; i++) e += (back[i] - f[i]) * (back[i] - f[i]);
+        double fn = norm(f, order * order * 3);
+        CHECK(sqrt(e) <= 1e-9 * fn, "order %d, %u lobes: |fit - f| = %.3g of %.3g", order, n, sqrt(e), fn);
+        CHECK_NEAR(res, e, 1e-9 * fn * fn);
+        free(c);
+    }
+}
+
+static void test_error_falls(void)
+{
+    const int order = 6;
+    double f[SH_MAX_COEFFS], prev = INFINITY, first = 0, *c = bn_xcalloc(11 * (3 + order), sizeof *c);
+    random_sh(order, 1, 0.7, f);
+    double fn2 = norm(f, order * order) * norm(f, order * order);
+    for (uint32_t n = 1; n <= 11; n++) {
+        double res = zh_fit_sh(order, n, f, 1, c);
+        printf("  zh order %d, %2u lobes: relative L2 fit error %.3e\n", order, n, sqrt(res / fn2));
+        CHECK(res <= prev + 1e-12 * fn2, "%u lobes: residual %.6g after %.6g", n, res, prev);
+        if (n == 1) first = res;
+        prev = res;
+    }
+    CHECK(prev <= 1e-18 * fn2, "11 lobes reproduce order 6: %.3g", prev / fn2);
+    CHECK(first > 0.1 * fn2, "one lobe does not: %.3g", first / fn2);
+    free(c);
+}
+
+static void test_rotation(void)
+{
+    const int order = 4;
+    uint32_t n = 5;
+    double f[SH_MAX_COEFFS * 3], *c = bn_xcalloc(n * (3 + order) * 3, sizeof *c), *rc = bn_xcalloc(n * (3 + order) * 3, sizeof *rc);
+    random_sh(order, 3, 0.8, f);
+    zh_fit_sh(order, n, f, 3, c);
+    basis b;
+    CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_ZH, .cube_size = 4, .sh_order = order, .terms = n, .what = "test"}) == BN_OK);
+    double R[3][3];
+    sh_rotation_matrix_euler_deg(30, -50, 70, R);
+    CHECK(basis_rotate(&b, R, c, 3, rc, "test") == BN_OK);
+    double a[SH_MAX_COEFFS * 3], e[SH_MAX_COEFFS * 3];
+    zh_to_sh(order, n, c, 3, a);
+    zh_to_sh(order, n, rc, 3, e);
+    sh_coeffs s;
+    sh_coeffs_zero(&s, order);
+    for (int k = 0; k < order * order; k++)
+        for (int ch = 0; ch < 3; ch++) s.c[k][ch] = a[k * 3 + ch];
+    sh_rotation rot;
+    sh_rotation_init(&rot, order, R);
+    sh_rotation_apply(&rot, &s, &s);
+    double d = 0;
+    for (int k = 0; k < order * order; k++)
+        for (int ch = 0; ch < 3; ch++) d = fmax(d, fabs(s.c[k][ch] - e[k * 3 + ch]));
+    CHECK(d <= 1e-12 * norm(a, order * order * 3), "ZH rotation vs SH rotation: %.3g", d);
+    basis_finish(&b);
+    free(c), free(rc);
+}
+
+// Cube quadrature of L(w) T(w) with both given by SH coefficients.
+static double quad(uint32_t r, int order, const double *l, const double *t)
+{
+    basis b;
+    BN_CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_SH, .cube_size = r, .sh_order = order, .what = "quad"}) == BN_OK);
+    double s = 0, d[3], y[SH_MAX_COEFFS];
+    for (uint32_t i = 0; i < b.texel_count; i++) {
+        basis_texel_dir(&b, i, d);
+        sh_eval_d(order, d, y);
+        double lv = 0, tv = 0;
+        for (int k = 0; k < order * order; k++) lv += l[k] * y[k], tv += t[k] * y[k];
+        s += basis_texel_sr(&b, i) * lv * tv;
+    }
+    basis_finish(&b);
+    return s;
+}
+
+static void test_dot_identity(void)
+{
+    const int order = 3;
+    uint32_t n = 5;
+    double l[SH_MAX_COEFFS], t[SH_MAX_COEFFS], cl[5 * 6], ct[5 * 6], out;
+    random_sh(order, 1, 1, l);
+    random_sh(order, 1, 1, t);
+    zh_fit_sh(order, n, l, 1, cl);
+    zh_fit_sh(order, n, t, 1, ct);
+    basis b;
+    CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_ZH, .cube_size = 8, .sh_order = order, .terms = n, .what = "test"}) == BN_OK);
+    basis_dot(&b, cl, 1, ct, 1, &out);
+    double q64 = quad(64, order, l, t), q128 = quad(128, order, l, t), exact = 0;
+    for (int k = 0; k < order * order; k++) exact += l[k] * t[k];
+    CHECK_NEAR(out, exact, 1e-9 * norm(l, 9) * norm(t, 9));
+    CHECK(fabs(out - q128) <= fabs(q64 - q128) + 1e-12, "dot %.12g, brute force %.12g (R 64: %.12g)", out, q128, q64);
+    // Through the basis: a field, its ZH projection, evaluation matches the ZH expansion's SH evaluation.
+    double *field = bn_xcalloc(b.texel_count, sizeof *field), *c = bn_xcalloc(b.coeff_count, sizeof *c), d[3], y[SH_MAX_COEFFS], v;
+    for (uint32_t i = 0; i < b.texel_count; i++) {
+        basis_texel_dir(&b, i, d);
+        sh_eval_d(order, d, y);
+        field[i] = 0;
+        for (int k = 0; k < 9; k++) field[i] += l[k] * y[k];
+    }
+    basis_project(&b, BASIS_LIGHT, field, 1, c);
+    double sh[SH_MAX_COEFFS];
+    zh_to_sh(order, n, c, 1, sh);
+    random_dir(d);
+    basis_eval(&b, c, 1, d, &v);
+    sh_eval_d(order, d, y);
+    double ref = 0;
+    for (int k = 0; k < 9; k++) ref += sh[k] * y[k];
+    CHECK_NEAR(v, ref, 1e-12 * norm(sh, 9));
+    CHECK(basis_select(&b, BASIS_SELECT_MAGNITUDE, 2, NULL, c, 1, NULL, "test: expected error") == BN_EINPUT);
+    free(field), free(c);
+    basis_finish(&b);
+    CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_ZH, .cube_size = 8, .sh_order = 0, .terms = 2, .what = "test: expected error"}) == BN_EINPUT);
+    CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_ZH, .cube_size = 8, .sh_order = 3, .terms = 0, .what = "test: expected error"}) == BN_EINPUT);
+}
+
+int main(void)
+{
+    test_span();
+    test_error_falls();
+    test_rotation();
+    test_dot_identity();
+    return check_report();
+}
