@@ -222,6 +222,7 @@ static const command commands[] = {
     {"diff", cmd_diff, "error metrics of an image against a reference (RMSE, relMSE, PSNR, heatmap)"},
     {"export-scene", cmd_export_scene, "write a scene as glTF"},
     {"devices", cmd_devices, "list Vulkan devices"},
+    {"project", cmd_project, "project an environment map onto sh, haar, zh, sg or pc and measure it (CPU)"},
 };
 
 static void usage(FILE *f)

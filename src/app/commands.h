@@ -3,6 +3,7 @@
 int cmd_view(int argc, char **argv);
 int cmd_diff(int argc, char **argv);
 int cmd_sh(int argc, char **argv);
+int cmd_project(int argc, char **argv);
 int cmd_bake(int argc, char **argv);
 // bake --basis haar (cmd_bake_haar.c), after cmd_bake has parsed the options into s.
 #include <stdbool.h>
