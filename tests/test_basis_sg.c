@@ -118,6 +118,42 @@ static double objective(const double *g, const double *c, const double *x, int n
 
 // NNLS (Lawson-Hanson) against every active set of a K = 8 problem, and its Kuhn-Tucker conditions; LS is the
 // unconstrained optimum, so its objective is never above NNLS's, and on the sun its reconstruction goes negative.
+// The Kuhn-Tucker conditions of min 0.5 x^T G x - c^T x, x >= 0 (necessary and sufficient: the problem is convex):
+// x >= 0, gradient w = c - G x zero where x > 0 and <= 0 where x = 0, to 1e-9 max |c| (the solver's stopping
+// tolerance is 1e-12 max |c|; the passive solves add cond(G) 2^-53 relative).
+static void check_kkt(const double *g, const double *c, const double *x, int k, const char *what)
+{
+    double cmax = 0;
+    for (int i = 0; i < k; i++) cmax = fmax(cmax, fabs(c[i]));
+    int bad = 0;
+    for (int i = 0; i < k; i++) {
+        double w = c[i];
+        for (int j = 0; j < k; j++) w -= g[i * k + j] * x[j];
+        if (x[i] < 0 || (x[i] > 0 && fabs(w) > 1e-9 * cmax) || (x[i] == 0 && w > 1e-9 * cmax)) bad++;
+    }
+    CHECK(bad == 0, "%s: %d of %d amplitudes break the Kuhn-Tucker conditions", what, bad, k);
+}
+
+// Large K: the active set method converges (Kuhn-Tucker conditions) on the sun and on a field of bright dots.
+static void test_nnls_large(void)
+{
+    static const uint32_t ks[] = {48, 192};
+    for (int i = 0; i < 2; i++) {
+        uint32_t k = ks[i];
+        basis b = make_sg(16, k, BASIS_FIT_NNLS);
+        double *f = sun_field(&b), *g = bn_xcalloc((size_t)k * k, sizeof *g), *c = bn_xcalloc(k, sizeof *c), *x = bn_xcalloc(k, sizeof *x);
+        for (uint32_t t = 0; t < b.texel_count; t += 37) f[t] += 20 * urand();
+        sg_normal_equations(&b, f, g, c);
+        int steps = lsq_nnls_gram(g, c, (int)k, 0, x);
+        CHECK(steps < 10 * (int)k, "K %u: %d outer steps (the limit is %u)", k, steps, 10 * k);
+        char what[32];
+        snprintf(what, sizeof what, "NNLS K %u", k);
+        check_kkt(g, c, x, (int)k, what);
+        free(f), free(g), free(c), free(x);
+        basis_finish(&b);
+    }
+}
+
 static void test_nnls(void)
 {
     enum { K = 8 };
@@ -141,15 +177,7 @@ static void test_nnls(void)
     }
     double o = objective(g, c, x, K), scale = fabs(best) + 1e-300;
     CHECK(fabs(o - best) <= 1e-10 * scale, "NNLS objective %.12g, exhaustive %.12g", o, best);
-    double cmax = 0;
-    for (int i = 0; i < K; i++) cmax = fmax(cmax, fabs(c[i]));
-    for (int i = 0; i < K; i++) {
-        double w = c[i];
-        for (int j = 0; j < K; j++) w -= g[i * K + j] * x[j];
-        CHECK(x[i] >= 0);
-        if (x[i] > 0) CHECK(fabs(w) <= 1e-9 * cmax, "passive %d: gradient %.3g", i, w);
-        else CHECK(w <= 1e-9 * cmax, "active %d: gradient %.3g", i, w);
-    }
+    check_kkt(g, c, x, K, "NNLS K 8");
     basis bl = make_sg(16, K, BASIS_FIT_LS);
     double xl[K];
     basis_project(&bl, BASIS_LIGHT, f, 1, xl);
@@ -198,6 +226,7 @@ int main(void)
     test_gram_closed_form();
     test_span_and_residual();
     test_nnls();
+    test_nnls_large();
     test_dot_and_rotation();
     return check_report();
 }

@@ -110,20 +110,20 @@ int lsq_nnls_gram(const double *g, const double *c, int n, double tol, double *x
     double cmax = 0;
     for (int i = 0; i < n; i++) cmax = fmax(cmax, fabs(c[i]));
     if (tol <= 0) tol = 1e-12 * (cmax > 0 ? cmax : 1);
-    unsigned char *passive = bn_xcalloc((size_t)n, 1);
+    unsigned char *passive = bn_xcalloc((size_t)n, 1), *skip = bn_xcalloc((size_t)n, 1);
     int *p = bn_xcalloc((size_t)n, sizeof *p);
     double *w = bn_xcalloc((size_t)n, sizeof *w), *z = bn_xcalloc((size_t)n, sizeof *z);
     double *sub = bn_xcalloc((size_t)n * n, sizeof *sub);
     for (int i = 0; i < n; i++) x[i] = 0;
     int outer = 0;
-    for (; outer < 3 * n; outer++) {
+    for (; outer < 10 * n; outer++) {
         int best = -1;
         double wmax = tol;
         for (int i = 0; i < n; i++) {
             double s = c[i];
             for (int j = 0; j < n; j++) s -= g[i * n + j] * x[j];
             w[i] = s;
-            if (!passive[i] && s > wmax) wmax = s, best = i;
+            if (!passive[i] && !skip[i] && s > wmax) wmax = s, best = i;
         }
         if (best < 0) break; // Kuhn-Tucker conditions hold: w <= tol on the active set
         passive[best] = 1;
@@ -133,27 +133,34 @@ int lsq_nnls_gram(const double *g, const double *c, int n, double tol, double *x
                 if (passive[i]) p[np++] = i;
             passive_solve(g, c, n, p, np, sub, z);
             double alpha = 1;
-            bool feasible = true;
+            int blocking = -1;
             for (int k = 0; k < np; k++) {
                 int i = p[k];
                 if (z[i] <= 0) {
-                    feasible = false;
                     double a = x[i] / (x[i] - z[i]);
-                    if (a < alpha) alpha = a;
+                    if (blocking < 0 || a < alpha) alpha = a, blocking = i;
                 }
             }
-            if (feasible) {
+            if (blocking < 0) {
                 for (int i = 0; i < n; i++) x[i] = z[i];
+                memset(skip, 0, (size_t)n);
                 break;
             }
-            // Step to the boundary; indices that reached zero leave the passive set.
+            if (inner == 0 && blocking == best && alpha == 0) { // rounding: the new index cannot enter; try another
+                passive[best] = 0, skip[best] = 1;
+                break;
+            }
+            // Step to the boundary: the blocking index leaves the passive set (set to zero exactly, so that
+            // rounding cannot keep it at a tiny positive value and stall the loop), and so does any other that
+            // reached zero.
             for (int i = 0; i < n; i++) {
+                if (!passive[i]) continue;
                 x[i] += alpha * (z[i] - x[i]);
-                if (passive[i] && x[i] <= 1e-15 * (fabs(z[i]) + 1e-300)) passive[i] = 0, x[i] = 0;
+                if (i == blocking || x[i] <= 0) passive[i] = 0, x[i] = 0;
             }
         }
     }
-    free(passive), free(p), free(w), free(z), free(sub);
+    free(passive), free(skip), free(p), free(w), free(z), free(sub);
     return outer;
 }
 
