@@ -28,6 +28,8 @@ expect "reconstruct" 0 "$B" project sky --basis pc --terms 24 $C --reconstruct "
 check "reconstruction written" "[ -s '$T/r.exr' ]"
 expect "an existing --reconstruct needs --force" 2 "$B" project sky --basis pc --terms 24 $C --reconstruct "$T/r.exr"
 expect "--force replaces it" 0 "$B" project sky --basis pc --terms 24 $C --reconstruct "$T/r.exr" --force
+expect "tone-mapped png" 0 "$B" project sky --basis sg --terms 12 $C --reconstruct "$T/r.png" --exposure -2
+check "png written" "[ \"\$(head -c 4 '$T/r.png' | tail -c 3)\" = PNG ]"
 
 # One error line and exit 2 for each bad value.
 for bad in "--basis sh --terms 10" "--basis sh --terms 121" "--basis pc --terms 7" "--basis pc --terms 54" \
@@ -35,7 +37,7 @@ for bad in "--basis sh --terms 10" "--basis sh --terms 121" "--basis pc --terms 
            "--basis zh --terms 0" "--basis zh --terms 65" "--basis zh --terms 3 --order 11" "--basis sg --terms 513" \
            "--basis sg --terms 4 --fit lasso" "--basis sh --terms 9 --fit ls" "--basis sg --terms 4 --order 3" \
            "--basis wave --terms 4" "--basis sh" "--basis sh --terms 9 --cube-size 0" \
-           "--basis sh --terms 9 --reconstruct $T/x.png"; do
+           "--basis sh --terms 9 --reconstruct $T/x.jpg" "--basis sh --terms 9 --exposure 99"; do
     expect_one_error "refused: $bad" "$B" project sky $bad
 done
 expect_one_error "missing map" "$B" project "$T/none.exr" --basis sh --terms 9

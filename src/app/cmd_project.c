@@ -15,6 +15,7 @@ static const char *const project_basis_choices[] = {"sh", "haar", "zh", "sg", "p
 static const char *const fit_choices[] = {"nnls", "ls", NULL};
 static int opt_basis, opt_fit;
 static long opt_terms, opt_order, opt_cube;
+static double opt_exposure;
 static const char *opt_reconstruct;
 static bool opt_json, opt_terms_set;
 
@@ -27,7 +28,9 @@ static const cli_option project_opts[] = {
      fit_choices, .scope = "sg"},
     {"cube-size", "R", "texels per face side of the cube the map is resampled to (default 64; haar: a power of two 8..128)",
      OPT_INT, &opt_cube, 1, 512},
-    {"reconstruct", "OUT.exr", "write the reconstruction as a lat-long EXR (4R x 2R)", OPT_STRING, &opt_reconstruct},
+    {"reconstruct", "OUT.exr|OUT.png", "write the reconstruction as a lat-long (4R x 2R): EXR, or a tone-mapped PNG",
+     OPT_STRING, &opt_reconstruct},
+    {"exposure", "EV", "exposure of the PNG's tone mapping, in stops (default 0)", OPT_FLOAT, &opt_exposure, -30, 30},
     {"json", NULL, "print one JSON object instead of text", OPT_FLAG, &opt_json},
     {NULL},
 };
@@ -70,7 +73,9 @@ static int write_reconstruction(const project_run *run)
     res = cubemap_to_latlong(&c, 4 * r, &ll);
     cubemap_free(&c);
     if (!res) {
-        res = exr_write(opt_reconstruct, &ll, IMAGE_PIXEL_FLOAT, g_cli.force);
+        res = path_has_extension(opt_reconstruct, ".png")
+                  ? png_write_preview(opt_reconstruct, &ll, (float)opt_exposure, g_cli.force)
+                  : exr_write(opt_reconstruct, &ll, IMAGE_PIXEL_FLOAT, g_cli.force);
         image_free(&ll);
     }
     return exit_code(res);
@@ -166,7 +171,7 @@ static int project_run_all(project_run *run)
 
 int cmd_project(int argc, char **argv)
 {
-    opt_basis = 0, opt_fit = 0, opt_terms = 0, opt_order = 3, opt_cube = 64;
+    opt_basis = 0, opt_fit = 0, opt_terms = 0, opt_order = 3, opt_cube = 64, opt_exposure = 0;
     opt_reconstruct = NULL, opt_json = opt_terms_set = false;
     const char *pos[1];
     int npos, pr = cli_parse(&project_cmd, argc, argv, pos, &npos);
@@ -175,8 +180,8 @@ int cmd_project(int argc, char **argv)
         log_error("project: --terms K is required");
         return EXIT_USAGE;
     }
-    if (opt_reconstruct && !path_has_extension(opt_reconstruct, ".exr")) {
-        log_error("%s: --reconstruct writes an .exr file", opt_reconstruct);
+    if (opt_reconstruct && !path_has_extension(opt_reconstruct, ".exr") && !path_has_extension(opt_reconstruct, ".png")) {
+        log_error("%s: --reconstruct writes an .exr or a .png file", opt_reconstruct);
         return EXIT_USAGE;
     }
     static const basis_kind kinds[] = {BASIS_SH, BASIS_HAAR, BASIS_ZH, BASIS_SG, BASIS_PC};
