@@ -20,24 +20,24 @@ struct bench;
     X(HAAR_ERROR_BYTES, "haar-error-bytes", "prt-object under the sky with a sun: error against transport size",   \
       "transport bytes per vertex (SH: order^2 x 4 x channels; Haar: the stored row, every K)",                  \
       "relative RMS error against the path tracer (its noise removed)") \
-    X(BASES_LOW_TERMS, "bases-low-terms", "Irradiance from each basis, low-frequency maps (sun-less sky, overcast): error against terms",                \
-      "terms K (SH: L^2; Haar: kept; ZH, SG: lobes; PC: 6 n^2 texels)", "relative L2 irradiance error against brute force (class mean)") \
-    X(BASES_LOW_BYTES, "bases-low-bytes", "Irradiance from each basis, low-frequency maps (sun-less sky, overcast): error against bytes",                \
-      "bytes of the RGB lighting vector (floats; Haar: index + RGB per kept term)", "relative L2 irradiance error against brute force (class mean)") \
-    X(BASES_LOW_TIME, "bases-low-time", "Irradiance from each basis, low-frequency maps (sun-less sky, overcast): error against projection time",        \
-      "CPU projection time, double, ms (median; loaded machine)", "relative L2 irradiance error against brute force (class mean)") \
-    X(BASES_MEDIUM_TERMS, "bases-medium-terms", "Irradiance from each basis, medium-frequency maps (studio, interiors): error against terms",                \
-      "terms K (SH: L^2; Haar: kept; ZH, SG: lobes; PC: 6 n^2 texels)", "relative L2 irradiance error against brute force (class mean)") \
-    X(BASES_MEDIUM_BYTES, "bases-medium-bytes", "Irradiance from each basis, medium-frequency maps (studio, interiors): error against bytes",                \
-      "bytes of the RGB lighting vector (floats; Haar: index + RGB per kept term)", "relative L2 irradiance error against brute force (class mean)") \
-    X(BASES_MEDIUM_TIME, "bases-medium-time", "Irradiance from each basis, medium-frequency maps (studio, interiors): error against projection time",        \
-      "CPU projection time, double, ms (median; loaded machine)", "relative L2 irradiance error against brute force (class mean)") \
-    X(BASES_HIGH_TERMS, "bases-high-terms", "Irradiance from each basis, high-frequency maps (sun-lit skies, spot1Lux): error against terms",                \
-      "terms K (SH: L^2; Haar: kept; ZH, SG: lobes; PC: 6 n^2 texels)", "relative L2 irradiance error against brute force (class mean)") \
-    X(BASES_HIGH_BYTES, "bases-high-bytes", "Irradiance from each basis, high-frequency maps (sun-lit skies, spot1Lux): error against bytes",                \
-      "bytes of the RGB lighting vector (floats; Haar: index + RGB per kept term)", "relative L2 irradiance error against brute force (class mean)") \
-    X(BASES_HIGH_TIME, "bases-high-time", "Irradiance from each basis, high-frequency maps (sun-lit skies, spot1Lux): error against projection time",        \
-      "CPU projection time, double, ms (median; loaded machine)", "relative L2 irradiance error against brute force (class mean)")
+    X(BASES_LOW_TERMS, "bases-low-terms", "Irradiance, low-frequency maps: error against terms",                \
+      "terms K (SH: L^2; Haar: kept; ZH, SG: lobes; PC: 6 n^2 texels)", "irradiance relative L2 error (class mean)") \
+    X(BASES_LOW_BYTES, "bases-low-bytes", "Irradiance, low-frequency maps: error against bytes",                \
+      "bytes of the RGB lighting vector (floats; Haar: index + RGB per kept term)", "irradiance relative L2 error (class mean)") \
+    X(BASES_LOW_TIME, "bases-low-time", "Irradiance, low-frequency maps: error against projection time",        \
+      "CPU projection time, double, ms (median; loaded machine)", "irradiance relative L2 error (class mean)") \
+    X(BASES_MEDIUM_TERMS, "bases-medium-terms", "Irradiance, medium-frequency maps: error against terms",                \
+      "terms K (SH: L^2; Haar: kept; ZH, SG: lobes; PC: 6 n^2 texels)", "irradiance relative L2 error (class mean)") \
+    X(BASES_MEDIUM_BYTES, "bases-medium-bytes", "Irradiance, medium-frequency maps: error against bytes",                \
+      "bytes of the RGB lighting vector (floats; Haar: index + RGB per kept term)", "irradiance relative L2 error (class mean)") \
+    X(BASES_MEDIUM_TIME, "bases-medium-time", "Irradiance, medium-frequency maps: error against projection time",        \
+      "CPU projection time, double, ms (median; loaded machine)", "irradiance relative L2 error (class mean)") \
+    X(BASES_HIGH_TERMS, "bases-high-terms", "Irradiance, high-frequency maps: error against terms",                \
+      "terms K (SH: L^2; Haar: kept; ZH, SG: lobes; PC: 6 n^2 texels)", "irradiance relative L2 error (class mean)") \
+    X(BASES_HIGH_BYTES, "bases-high-bytes", "Irradiance, high-frequency maps: error against bytes",                \
+      "bytes of the RGB lighting vector (floats; Haar: index + RGB per kept term)", "irradiance relative L2 error (class mean)") \
+    X(BASES_HIGH_TIME, "bases-high-time", "Irradiance, high-frequency maps: error against projection time",        \
+      "CPU projection time, double, ms (median; loaded machine)", "irradiance relative L2 error (class mean)")
 
 typedef enum bench_chart_id {
 #define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,

@@ -34,6 +34,15 @@ for c in terms time bytes; do # suite haar_accuracy: SH and Haar on each of its 
         "[ -n '$h' ] && [ \$(grep -c '<polyline' '$h') -ge 2 ] && grep -q '>SH ' '$h' && grep -q '>Haar ' '$h'"
     haar_svgs="$haar_svgs $h"
 done
+bases_svgs=""
+for cls in low medium high; do # suite bases: the six bases of the smoke run on each class's three charts
+    for c in terms bytes time; do
+        h=$(ls "$T"/bench-*-bases-$cls-$c.svg 2>/dev/null | head -1)
+        check "the bases $cls-$c chart is written with a line per basis" \
+            "[ -n '$h' ] && [ \$(grep -c '<polyline' '$h') -ge 6 ] && grep -q '>SG NNLS' '$h' && grep -q '>piecewise constant' '$h'"
+        bases_svgs="$bases_svgs $h"
+    done
+done
 
 # check.py MODE JSON [SVG...]: prints one line per violation, exits 1 when there is any.
 cat >"$T/check.py" <<'EOF'
@@ -93,6 +102,10 @@ for suite, r in rows:
                 if not (isinstance(e, (int, float)) and e > 0): fail(f"{where}: a resolved error that is not positive")
             elif e is not None or not r.get("relative_rms_error_upper", 0) > 0:
                 fail(f"{where}: an error below the noise without its upper bound")
+    if name == "bases.irradiance" and not r.get("failed"):
+        if not r.get("irradiance_relative_l2", 0) > 0 or not r.get("irradiance_smape", 0) > 0: fail(f"{where}: no irradiance error")
+        if not r.get("project_calls", 0) >= 1 or not r.get("project_ms_median", 0) > 0: fail(f"{where}: no projection time")
+    if name == "bases.winner" and (r.get("failed") or r.get("winner") in (None, "none")): fail(f"{where}: a budget without a winner")
     if mode == "fault" and name in ("prt.cache", "prt.accuracy", "haar_accuracy.point", "rsm.speedup", "rsm.frame", "rsm.stability", "rsm.gather"):
         if not r.get("failed"): fail(f"{where}: the injected failure is not reported")
         for k in ("max_error_of_largest", "rms_error", "relative_rms_error", "speedup", "full_error", "lowres_error", "error_ratio",
@@ -155,7 +168,7 @@ for svg in svgs:
 for m in bad: print("  " + m)
 sys.exit(1 if bad else 0)
 EOF
-python3 "$T/check.py" smoke "$f" "$svg" "$prt_svg" $haar_svgs >"$T/check.out" 2>&1
+python3 "$T/check.py" smoke "$f" "$svg" "$prt_svg" $haar_svgs $bases_svgs >"$T/check.out" 2>&1
 check "the smoke run's JSON and charts say what they measure" "[ $? = 0 ] || { cat '$T/check.out' >&2; false; }"
 
 # Failures injected: the PRT cache's read-back, the PRT and Haar accuracy read-backs, every RSM render, and a NaN in every
