@@ -13,8 +13,11 @@ layout(constant_id = 1) const uint CHANNELS = 1;
 layout(constant_id = 2) const uint GLOSSY = 0;
 layout(constant_id = 3) const uint DATA_ORDER = 3; // order of the uploaded transport (its layout); ORDER <= DATA_ORDER
 layout(constant_id = 4) const uint LIGHT_ONLY = 0; // 1: the environment's light only (no emission, unlit surfaces black)
-const uint NK = ORDER * ORDER;
-const uint DNK = DATA_ORDER * DATA_ORDER;
+// > 0: K coefficients of another basis (prt/prt_dense.h: PC, SG), relit by the same dot product; ORDER and
+// DATA_ORDER are then 0 and the transport is diffuse, one channel.
+layout(constant_id = 5) const uint TERMS = 0;
+const uint NK = ORDER * ORDER + TERMS;
+const uint DNK = DATA_ORDER * DATA_ORDER + TERMS;
 const uint DND = DNK * CHANNELS;                   // floats of diffuse transport per vertex
 const uint STRIDE = GLOSSY != 0u ? 2u + DNK : 2u;  // PRT_SHADED_STRIDE(GLOSSY, DATA_ORDER)
 

@@ -2,6 +2,7 @@
 // function in its own file (render_<method>.c) that fills job->out with linear HDR radiance.
 #pragma once
 #include "app/app.h"
+#include "basis/approx.h"
 #include "basis/basis.h"
 #include "passes/camera.h"
 #include "passes/environment.h"
@@ -91,5 +92,16 @@ bn_result render_prt_haar_load_or_bake(gpu_context *ctx, const scene *sc, const 
 // As render_prt_image, with the Haar basis: transport from the cache or a bake, lighting per frame on the GPU.
 bn_result render_prt_haar_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, const render_prt_haar_args *a,
                                 bool light_only, image *out);
+
+// --method prt --basis pc|sg (render_prt_dense.c; prt/prt_dense.h): the Haar bake's dense transport converted to
+// K rows per vertex, relit against the basis's projection of the map (CPU, double) by the SH renderer's shading
+// pass. Bakes on every run (no cache). The rotation must be the identity (the map is not resampled rotated).
+typedef struct render_prt_dense_args {
+    render_prt_haar_args haar;   // transport, R, subdivision (terms and rule unused)
+    basis_approx_spec spec;      // BASIS_PC or BASIS_SG, K, SG's fit
+} render_prt_dense_args;
+bn_result render_prt_dense_check(const render_prt_dense_args *a, const double rotation[3][3]);
+bn_result render_prt_dense_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, const render_prt_dense_args *a,
+                                 bool light_only, image *out);
 
 int cmd_render(int argc, char **argv);

@@ -8,14 +8,16 @@
 #include "core/util.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
+#include "prt/prt_dense.h"
 
 static const char *const shading_choices[] = {"vertex", "pixel", NULL};
-static const char *const basis_choices[] = {"sh", "haar", NULL};                              // basis_kind order
+static const char *const basis_choices[] = {"sh", "haar", "zh", "sg", "pc", NULL};            // basis_kind order
+static const char *const fit_choices[] = {"nnls", "ls", NULL};                                // basis_fit order
 static const char *const select_choices[] = {"linear", "magnitude", "area", "transport", NULL}; // basis_select_rule order
 
 static struct {
     long order, rays, max_vertices, seed, terms, cube_size;
-    int shading, basis, select;
+    int shading, basis, select, fit;
     const char *transport, *window, *max_edge, *cache;
     bool rebake, compact;
 } o;
@@ -35,12 +37,15 @@ static const cli_option prt_options[] = {
     {"cache", "FILE", "transport cache to use (default: the cache folder, see docs/prt.md)", OPT_STRING, &o.cache, .scope = "prt rsm"},
     {"rebake", NULL, "bake even when the cache matches", OPT_FLAG, &o.rebake, .scope = "prt rsm"},
     {"compact", NULL, "store the transport as half floats", OPT_FLAG, &o.compact, .scope = "prt rsm"},
-    {"basis", "sh|haar", "basis of transport and lighting: spherical harmonics (default) or Haar wavelets on a cube "
-     "(docs/wavelets.md)", OPT_CHOICE, &o.basis, 0, 0, basis_choices, .scope = "prt"},
-    {"terms", "K", "haar: lighting terms kept per frame (default 1 % of the cube's 6 R^2)", OPT_INT, &o.terms, 6,
-     6 * 128 * 128, .scope = "prt"},
+    {"basis", "sh|haar|zh|sg|pc", "basis of transport and lighting: spherical harmonics (default), Haar wavelets on a cube "
+     "(docs/wavelets.md), zonal harmonics, spherical Gaussians or piecewise constant (docs/bases.md)", OPT_CHOICE, &o.basis, 0, 0,
+     basis_choices, .scope = "prt"},
+    {"terms", "K", "haar: lighting terms kept per frame (default 1 % of the cube's 6 R^2); zh: lobes per vertex (default 2); "
+     "sg: lobes (default 24); pc: 6 n^2 texels (default 24)", OPT_INT, &o.terms, 1, 6 * 128 * 128, .scope = "prt"},
+    {"fit", "nnls|ls", "sg: the lighting's fit, non-negative (default) or plain least squares", OPT_CHOICE, &o.fit, 0, 0,
+     fit_choices, .scope = "prt"},
     {"select", "RULE", "haar: how the K terms are chosen (default area)", OPT_CHOICE, &o.select, 0, 0, select_choices, .scope = "prt"},
-    {"cube-size", "R", "haar: cube face size of transport and lighting, a power of two 8..128 (default 32)", OPT_INT,
+    {"cube-size", "R", "haar, sg, pc: cube face size of the transport bake and lighting, a power of two 8..128 (default 32)", OPT_INT,
      &o.cube_size, 8, 128, .scope = "prt"},
     {NULL},
 };
@@ -56,23 +61,35 @@ static void prt_reset(void)
     o.cube_size = PRT_HAAR_DEFAULT_CUBE_SIZE;
 }
 
-// Options of one basis given with the other: one line each, BN_EINPUT.
+// Options that do not apply to the basis given: one line each, BN_EINPUT. ZH refits the SH bake (its options apply);
+// SG and PC convert the Haar bake's dense transport (the cube size applies).
 static bn_result check_basis_options(void)
 {
-    static const char *const sh_only = "order rays bake-seed window compact", *const haar_only = "terms select cube-size";
-    const bool haar = o.basis == BASIS_HAAR;
+    static const char *const not_for[] = {
+        [BASIS_SH] = "terms select cube-size fit", [BASIS_HAAR] = "order rays bake-seed window compact fit",
+        [BASIS_ZH] = "select cube-size fit", [BASIS_SG] = "order rays bake-seed window compact select",
+        [BASIS_PC] = "order rays bake-seed window compact select fit"};
     for (const cli_option *p = prt_options; p->name; p++) {
-        if (!cli_given(p->target) || !cli_word_in(haar ? sh_only : haar_only, p->name)) continue;
-        log_error("render: --%s applies to --basis %s only (this render uses --basis %s)", p->name, haar ? "sh" : "haar",
-                  basis_choices[o.basis]);
+        if (!cli_given(p->target) || !cli_word_in(not_for[o.basis], p->name)) continue;
+        log_error("render: --%s does not apply to --basis %s", p->name, basis_choices[o.basis]);
         return BN_EINPUT;
     }
-    if (haar && o.shading == PRT_SHADING_PIXEL) {
-        log_error("render: --shading pixel: the haar basis is shaded per vertex only");
+    if (o.basis != BASIS_SH && o.basis != BASIS_ZH && o.shading == PRT_SHADING_PIXEL) {
+        log_error("render: --shading pixel: the %s basis is shaded per vertex only", basis_choices[o.basis]);
+        return BN_EINPUT;
+    }
+    if (o.basis == BASIS_HAAR && o.terms && o.terms < 6) {
+        log_error("render: --terms %ld: the haar basis keeps at least its 6 face scaling coefficients", o.terms);
+        return BN_EINPUT;
+    }
+    if (o.basis == BASIS_ZH && o.terms > (long)BASIS_ZH_MAX_LOBES) {
+        log_error("render: --terms %ld: zh takes 1..%u lobes", o.terms, BASIS_ZH_MAX_LOBES);
         return BN_EINPUT;
     }
     return BN_OK;
 }
+
+static void dense_args(const prt_settings *s, bool bounces_given, render_prt_dense_args *a);
 
 // The Haar arguments from the options (s: the shared ones, parsed by settings_from_options).
 static void haar_args(const prt_settings *s, bool bounces_given, render_prt_haar_args *a)
@@ -81,6 +98,12 @@ static void haar_args(const prt_settings *s, bool bounces_given, render_prt_haar
                                 .cube_size = (uint32_t)o.cube_size, .terms = (uint32_t)o.terms,
                                 .rule = (basis_select_rule)o.select, .max_edge_m = s->max_edge_m,
                                 .max_vertices = s->max_vertices, .cache = o.cache, .rebake = o.rebake};
+}
+
+static void dense_args(const prt_settings *s, bool bounces_given, render_prt_dense_args *a)
+{
+    haar_args(s, bounces_given, &a->haar);
+    a->spec = (basis_approx_spec){.kind = (basis_kind)o.basis, .terms = o.terms ? (uint32_t)o.terms : 24u, .fit = (basis_fit)o.fit};
 }
 
 // The settings of --method prt (bounce bake has the same options).
@@ -161,6 +184,15 @@ bn_result render_prt_check_options(const render_job *job)
         haar_args(&s, bounces_given, &a);
         r = render_prt_haar_settings(&a, &hs);
     }
+    if (!r && (o.basis == BASIS_SG || o.basis == BASIS_PC)) {
+        render_prt_dense_args a;
+        dense_args(&s, bounces_given, &a);
+        r = render_prt_dense_check(&a, job->env_rotation);
+    }
+    if (!r && o.basis == BASIS_ZH && s.transport == PRT_GLOSSY) {
+        log_error("render: --transport glossy: the zh basis fits diffuse transport only");
+        r = BN_EINPUT;
+    }
     return r ? r : prt_mesh_check_budget(job->scene, prt_settings_edge_m(&s, job->scene), s.max_vertices);
 }
 
@@ -183,6 +215,11 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
         haar_args(&s, bounces_given, &a);
         return render_prt_haar_image(job, gs, env, &a, light_only, out);
     }
+    if (o.basis == BASIS_SG || o.basis == BASIS_PC) {
+        render_prt_dense_args a;
+        dense_args(&s, bounces_given, &a);
+        return render_prt_dense_image(job, gs, env, &a, light_only, out);
+    }
     prt_data d = {0};
     prt_renderer pr;
     memset(&pr, 0, sizeof pr);
@@ -190,6 +227,14 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     if ((r = prt_load_or_bake(ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given},
                               &d, NULL)))
         goto done;
+    if (o.basis == BASIS_ZH) {
+        uint32_t lobes = o.terms ? (uint32_t)o.terms : 2u;
+        double err, secs;
+        if ((r = prt_zh_fit_transport(&d, lobes, &err, &secs))) goto done;
+        log_verbose("prt: zh basis, %u lobes at order %d fitted to the SH transport in %.2f s (relative L2 error %.3g), "
+                    "%llu bytes per vertex; relit through their SH expansion", lobes, s.order, secs, err,
+                    (unsigned long long)prt_zh_bytes_per_vertex(s.order, lobes, d.channels));
+    }
     if ((r = lighting(ctx, env, job, s.order, &light))) goto done;
     prt_render_settings rs = {.width = job->camera.width, .height = job->camera.height, .shading = (prt_shading)o.shading,
                               .order = s.order, .timer_slots = 1, .light_only = light_only};

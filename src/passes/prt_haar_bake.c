@@ -97,8 +97,8 @@ static bn_result trace_batch(gpu_context *ctx, const haar_gpu *g, const gpu_pipe
 }
 
 // Rows of one batch from its read-back fields; shadowed rays counted (one per texel with n.w_t > 0, as the shader).
-static bn_result batch_rows(prt_haar_data *out, const basis *b, const float *table, const float *field, uint32_t first, uint32_t count,
-                            double *dfield, double *scratch, prt_haar_bake_stats *st)
+static bn_result batch_rows(prt_haar_data *out, const prt_haar_bake_desc *desc, const basis *b, const float *table, const float *field,
+                            uint32_t first, uint32_t count, double *dfield, double *scratch, prt_haar_bake_stats *st)
 {
     uint32_t texels = b->texel_count;
     for (uint32_t i = 0; i < count; i++) {
@@ -114,6 +114,10 @@ static bn_result batch_rows(prt_haar_data *out, const basis *b, const float *tab
                 const float *e = table + 4 * (size_t)t;
                 st->rays += n[0] * e[0] + n[1] * e[1] + n[2] * e[2] > 0.0f;
             }
+        }
+        if (desc->dense_sink) {
+            desc->dense_sink(desc->sink_user, v, dfield);
+            continue;
         }
         bn_result r = prt_haar_rows_add(out, b, v, dfield, true, scratch);
         if (r) return r;
@@ -174,7 +178,7 @@ bn_result prt_haar_gpu_bake(gpu_context *ctx, const prt_haar_settings *s, const 
         uint32_t count = m->vertex_count - first < batch ? m->vertex_count - first : batch;
         r = trace_batch(ctx, &g, &pipe, texels, first, count, field, &st);
         double tr = time_now_s();
-        if (!r) r = batch_rows(out, &b, table, field, first, count, dfield, scratch, &st);
+        if (!r) r = batch_rows(out, desc, &b, table, field, first, count, dfield, scratch, &st);
         st.rows_s += time_now_s() - tr;
         if (!desc->quiet) progress_update(&prog, first + count);
     }

@@ -25,6 +25,10 @@ typedef struct prt_haar_bake_stats {
 typedef struct prt_haar_bake_desc {
     bool quiet;               // no progress line
     uint32_t batch_vertices;  // 0: as many as PRT_HAAR_BATCH_BYTES allows; tests force small batches
+    // Not NULL: each vertex's Omega-weighted dense transport (6 R^2 doubles, before the Haar transform) goes to this
+    // sink instead of the Haar rows (the dense bases' post-process, prt/prt_dense.h; passes/prt_dense_bake.h).
+    void (*dense_sink)(void *user, uint32_t vertex, const double *weighted);
+    void *sink_user;
 } prt_haar_bake_desc;
 
 // out is overwritten (memset first; prt_haar_data_free it). stats and desc may be NULL.

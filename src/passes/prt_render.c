@@ -11,6 +11,8 @@
 const char *const prt_scope_names[PRT_SCOPE_COUNT] = {PRT_SCOPES(X_NAME)};
 #undef X_NAME
 
+_Static_assert(sizeof(((prt_render_params *)0)->light) / sizeof(gvec4) == PRT_RENDER_MAX_TERMS, "the lighting block's size");
+
 static const VkFormat k_hdr_format = VK_FORMAT_R32G32B32A32_SFLOAT;
 
 const char *prt_shading_name(prt_shading s) { return s == PRT_SHADING_PIXEL ? "pixel" : "vertex"; }
@@ -48,14 +50,14 @@ static gpu_shader blob(int id) { return (gpu_shader){shader_blobs[id].name, shad
 static bn_result make_pipelines(gpu_context *ctx, prt_renderer *r)
 {
     destroy_pipelines(ctx, r);
-    uint32_t spec[5] = {(uint32_t)r->settings.order, r->channels, r->glossy, (uint32_t)r->data_order, r->settings.light_only};
+    uint32_t spec[6] = {(uint32_t)r->settings.order, r->channels, r->glossy, (uint32_t)r->data_order, r->settings.light_only, r->terms};
     const VkDescriptorType SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, UB = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
                            TEX = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     gpu_binding shade_b[] = {{PRT_BIND_PARAMS, UB}, {PRT_BIND_TRANSPORT, SB}, {PRT_BIND_GLOSSY, SB},
                              {PRT_BIND_SHADED, SB}, {PRT_BIND_VERTICES, SB}, {PRT_BIND_SH, SB}};
     bn_result res = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "prt.shade", .shader = blob(SHADER_prt_shade_comp),
                                                                           .bindings = shade_b, .binding_count = 6, .spec = spec,
-                                                                          .spec_count = 4}, &r->shade);
+                                                                          .spec_count = 6}, &r->shade);
     gpu_binding bg_b[] = {{BIND_FRAME, UB}, {BIND_ENV, TEX}};
     if (!res)
         res = gpu_graphics_pipeline_create(ctx, &(gpu_graphics_desc){.name = "prt.background", .vert = blob(SHADER_fullscreen_vert),
@@ -68,7 +70,7 @@ static bn_result make_pipelines(gpu_context *ctx, prt_renderer *r)
     for (int ds = 0; ds < 2 && !res; ds++) {
         gpu_graphics_desc d = {.name = ds ? "prt.draw_vertex_double_sided" : "prt.draw_vertex", .vert = blob(SHADER_prt_vertex_vert),
                                .frag = blob(SHADER_prt_vertex_frag), .bindings = draw_b, .binding_count = 10,
-                               .push_size = sizeof(gpu_draw_push), .spec = spec, .spec_count = 5, .attrs = gpu_scene_vertex_attrs,
+                               .push_size = sizeof(gpu_draw_push), .spec = spec, .spec_count = 6, .attrs = gpu_scene_vertex_attrs,
                                .attr_count = 4, .color_formats = &k_hdr_format, .color_count = 1,
                                .depth_format = VK_FORMAT_D32_SFLOAT, .cull = ds ? VK_CULL_MODE_NONE : VK_CULL_MODE_BACK_BIT,
                                .depth_test = true, .depth_write = true};
@@ -89,11 +91,13 @@ static bn_result buffer(gpu_context *ctx, const char *name, uint64_t size, VkBuf
 
 // The bake mesh m with the SH transport `diffuse` (and `glossy`) of order `order`; diffuse NULL: no transport
 // (prt_renderer_create_mesh: another basis's shading writes `shaded`).
-static bn_result create(gpu_context *ctx, const prt_mesh *m, int order, uint32_t channels, const float *diffuse, const float *glossy,
-                        const prt_render_settings *s, prt_renderer *out)
+// terms > 0: `diffuse` holds `terms` one-channel coefficients per vertex of another basis (order 0).
+static bn_result create(gpu_context *ctx, const prt_mesh *m, int order, uint32_t terms, uint32_t channels, const float *diffuse,
+                        const float *glossy, const prt_render_settings *s, prt_renderer *out)
 {
     memset(out, 0, sizeof *out);
     out->settings = *s;
+    out->terms = terms;
     out->data_order = order;
     out->channels = channels;
     out->glossy = glossy != NULL;
@@ -117,7 +121,7 @@ static bn_result create(gpu_context *ctx, const prt_mesh *m, int order, uint32_t
             table[PRT_SH_B + 10 * l + k] = tab->b_f[l][k];
         }
     for (int k = 0; k < SH_MAX_ORDER; k++) table[PRT_SH_NMM + k] = tab->nmm_f[k];
-    size_t nd = prt_diffuse_floats(order, channels), ng = prt_glossy_floats(order, channels);
+    size_t nd = terms ? terms : prt_diffuse_floats(order, channels), ng = prt_glossy_floats(order, channels);
     bn_result r;
     if ((r = buffer(ctx, "prt.positions", v * 12, VB | SB, m->positions, &out->positions)) ||
         (r = buffer(ctx, "prt.normals", v * 12, VB, m->normals, &out->normals)) ||
@@ -144,14 +148,36 @@ static bn_result create(gpu_context *ctx, const prt_mesh *m, int order, uint32_t
 
 bn_result prt_renderer_create(gpu_context *ctx, const prt_data *d, const prt_render_settings *s, prt_renderer *out)
 {
-    return create(ctx, &d->mesh, d->settings.order, d->channels, d->diffuse, d->glossy, s, out);
+    return create(ctx, &d->mesh, d->settings.order, 0, d->channels, d->diffuse, d->glossy, s, out);
+}
+
+bn_result prt_renderer_create_terms(gpu_context *ctx, const prt_mesh *m, uint32_t terms, const float *rows, const prt_render_settings *s,
+                                    prt_renderer *out)
+{
+    if (terms < 1 || terms > PRT_RENDER_MAX_TERMS) {
+        log_error("prt renderer: %u coefficients per vertex: the lighting block holds 1..%u", terms, PRT_RENDER_MAX_TERMS);
+        return BN_EINPUT;
+    }
+    if (s->shading != PRT_SHADING_VERTEX) {
+        log_error("prt renderer: a basis other than sh is shaded per vertex only");
+        return BN_EINPUT;
+    }
+    prt_render_settings vs = *s;
+    vs.order = 0;
+    return create(ctx, m, 0, terms, 1, rows, NULL, &vs, out);
+}
+
+void prt_renderer_set_terms_lighting(prt_renderer *r, const double *light)
+{
+    for (uint32_t k = 0; k < r->terms; k++)
+        for (int c = 0; c < 3; c++) r->term_light[k][c] = light[3 * k + c];
 }
 
 bn_result prt_renderer_create_mesh(gpu_context *ctx, const prt_mesh *m, const prt_render_settings *s, prt_renderer *out)
 {
     prt_render_settings vs = *s;
     vs.shading = PRT_SHADING_VERTEX, vs.order = 1;
-    return create(ctx, m, 1, 1, NULL, NULL, &vs, out);
+    return create(ctx, m, 1, 0, 1, NULL, NULL, &vs, out);
 }
 
 void prt_renderer_destroy(gpu_context *ctx, prt_renderer *r)
@@ -213,6 +239,8 @@ void prt_record_shaded_by(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r
     memset(&prm, 0, sizeof prm);
     for (int k = 0; k < sh_count(r->settings.order); k++)
         prm.light[k] = (gvec4){(float)r->light.c[k][0], (float)r->light.c[k][1], (float)r->light.c[k][2], 0};
+    for (uint32_t k = 0; k < r->terms; k++)
+        prm.light[k] = (gvec4){(float)r->term_light[k][0], (float)r->term_light[k][1], (float)r->term_light[k][2], 0};
     prm.counts = (guvec4){r->vertex_count, 3 * r->vertex_count, 5 * r->vertex_count,
                           r->settings.shading == PRT_SHADING_PIXEL ? PRT_FLAG_PIXEL : 0};
     prm.camera = (gvec4){cam->position.x, cam->position.y, cam->position.z, 1};

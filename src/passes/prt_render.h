@@ -22,6 +22,8 @@ enum { PRT_SCOPES(X_ENUM) PRT_SCOPE_COUNT };
 #undef X_ENUM
 extern const char *const prt_scope_names[PRT_SCOPE_COUNT];
 
+#define PRT_RENDER_MAX_TERMS 100u // the lighting block's coefficients (shared.h prt_render_params.light)
+
 typedef enum prt_shading { PRT_SHADING_VERTEX, PRT_SHADING_PIXEL } prt_shading;
 const char *prt_shading_name(prt_shading s);
 
@@ -47,6 +49,8 @@ typedef struct prt_renderer {
     gpu_image hdr, depth;
     gpu_timer timer;
     sh_coeffs light;           // the lighting vector in use (world frame)
+    uint32_t terms;            // > 0: a basis other than SH, K coefficients per vertex (prt_renderer_create_terms)
+    double term_light[PRT_RENDER_MAX_TERMS][3];
 } prt_renderer;
 
 // Uploads the bake mesh and transport of d (which may be freed afterwards) and makes the pipelines.
@@ -69,6 +73,13 @@ bn_result prt_renderer_create_mesh(gpu_context *ctx, const prt_mesh *m, const pr
 typedef void (*prt_shade_fn)(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, void *user);
 void prt_record_shaded_by(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gpu_scene *g, const gpu_environment *env,
                           const render_camera *cam, prt_shade_fn shade, void *user);
+// Another basis's diffuse transport (prt/prt_dense.h: PC and SG): `terms` K (1..PRT_RENDER_MAX_TERMS) one-channel
+// coefficients per vertex of mesh m (rows: vertex_count x K), relit by the same shading pass as SH, D = sum_k l_k
+// r_k (shaders/prt_shade.comp with TERMS = K), its lighting from prt_renderer_set_terms_lighting (K x 3 doubles,
+// the basis's coefficients of the radiance). Vertex shading only (else one error line, BN_EINPUT); no glossy.
+bn_result prt_renderer_create_terms(gpu_context *ctx, const prt_mesh *m, uint32_t terms, const float *rows, const prt_render_settings *s,
+                                    prt_renderer *out);
+void prt_renderer_set_terms_lighting(prt_renderer *r, const double *light);
 // Reads the per-vertex D (rgb, 3 floats per vertex) of the last frame (tests): valid after its submission completed.
 bn_result prt_renderer_read_diffuse(gpu_context *ctx, const prt_renderer *r, float *rgb);
 

@@ -1,0 +1,13 @@
+// The dense bases' transport on the GPU (prt/prt_dense.h): the Haar bake's rays (passes/prt_haar_bake.h) with its
+// per-vertex Omega-weighted dense transport sent to the PC or SG row conversion (prt_dense_builder, CPU double)
+// instead of the Haar transform. Not cached: each run bakes (docs/bases.md).
+#pragma once
+#include "gpu/gpu.h"
+#include "prt/prt_dense.h"
+#include "prt/prt_haar.h"
+#include "scene/scene.h"
+
+// out is overwritten (prt_dense_data_free it). s: the Haar bake's settings (transport, R, subdivision; its
+// threshold and bits are not used); spec: PC or SG and K. batch_vertices as prt_haar_bake_desc (0: automatic).
+bn_result prt_dense_bake_scene(gpu_context *ctx, const scene *sc, const prt_haar_settings *s, const basis_approx_spec *spec,
+                               bool quiet, uint32_t batch_vertices, prt_dense_data *out);
