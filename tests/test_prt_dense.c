@@ -106,7 +106,8 @@ static void test_identity(const prt_mesh *m, const basis_approx_spec *spec, cons
     basis_finish(&b);
 }
 
-// The GPU bake's rows against the C twin (prt_dense_cpu_bake). The dense transport differs per texel by the float
+// The GPU bake's rows against the C twin (prt_dense_cpu_bake), for spec and for a second basis baked from the same
+// rays (one bake, two conversions: each must equal its own single bake bit for bit). The dense transport differs per texel by the float
 // rounding of V cos Omega, within 12 EPS_F Omega_t (the Haar bake test's bound), so row k within
 // (1/pi) sum_t 12 EPS_F Omega_t |phi_k(w_t)| plus the float storage of both rows (EPS_F |r_k| each). Shadowed rows
 // may differ where a ray grazes an edge: at most 2 % of the vertices (as the Haar bake test allows).
@@ -115,7 +116,14 @@ static void test_gpu_rows(const scene *sc, const basis_approx_spec *spec, prt_de
     prt_haar_settings s;
     prt_haar_settings_default(&s, PRT_SHADOWED);
     s.cube_size = R, s.max_edge_m = 0;
-    CHECK(prt_dense_bake_scene(&ctx, sc, &s, spec, true, 50, gd) == BN_OK);
+    CHECK(prt_dense_bake_scene(&ctx, sc, &s, spec, 1, true, 50, gd) == BN_OK);
+    basis_approx_spec two[2] = {*spec, {.kind = BASIS_SG, .terms = 12}};
+    prt_dense_data pair[2];
+    CHECK(prt_dense_bake_scene(&ctx, sc, &s, two, 2, true, 0, pair) == BN_OK);
+    CHECK(!memcmp(pair[0].rows, gd->rows, 313 * sizeof(float) * gd->coeff_count), "the shared bake's rows differ");
+    CHECK(pair[1].coeff_count == 12 && pair[1].mesh.vertex_count == 313 &&
+          !memcmp(pair[1].mesh.positions, gd->mesh.positions, 313 * 12) && !memcmp(pair[1].mesh.indices, gd->mesh.indices, gd->mesh.index_count * 4));
+    prt_dense_data_free(&pair[0]), prt_dense_data_free(&pair[1]);
     prt_dense_data cd = {.spec = *spec, .cube_size = R};
     CHECK(prt_mesh_build(sc, 0, 0, &cd.mesh) == BN_OK);
     CHECK(prt_dense_cpu_bake(&cd, PRT_SHADOWED) == BN_OK);

@@ -61,7 +61,7 @@ bn_result render_prt_dense_image(render_job *job, const gpu_scene *gs, const gpu
     prt_renderer pr;
     memset(&pr, 0, sizeof pr);
     double *light = NULL;
-    if ((r = prt_dense_bake_scene(ctx, job->scene, &s, &a->spec, false, 0, &d))) goto done;
+    if ((r = prt_dense_bake_scene(ctx, job->scene, &s, &a->spec, 1, false, 0, &d))) goto done;
     light = bn_try_alloc(3 * (size_t)d.coeff_count, sizeof *light, "render lighting");
     if (!light) {
         r = BN_EFAIL;

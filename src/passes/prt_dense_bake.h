@@ -7,7 +7,9 @@
 #include "prt/prt_haar.h"
 #include "scene/scene.h"
 
-// out is overwritten (prt_dense_data_free it). s: the Haar bake's settings (transport, R, subdivision; its
-// threshold and bits are not used); spec: PC or SG and K. batch_vertices as prt_haar_bake_desc (0: automatic).
-bn_result prt_dense_bake_scene(gpu_context *ctx, const scene *sc, const prt_haar_settings *s, const basis_approx_spec *spec,
-                               bool quiet, uint32_t batch_vertices, prt_dense_data *out);
+// out[0 .. count) are overwritten (prt_dense_data_free each), one per spec, all from the same rays: each vertex's
+// dense transport goes to every spec's conversion. s: the Haar bake's settings (transport, R, subdivision; its
+// threshold and bits are not used); specs: PC or SG and K. batch_vertices as prt_haar_bake_desc (0: automatic).
+#define PRT_DENSE_BAKE_MAX_SPECS 16u
+bn_result prt_dense_bake_scene(gpu_context *ctx, const scene *sc, const prt_haar_settings *s, const basis_approx_spec *specs,
+                               uint32_t count, bool quiet, uint32_t batch_vertices, prt_dense_data *out);

@@ -73,6 +73,29 @@ void prt_dense_relight(uint32_t k, const double *light, const float *row, double
         for (int c = 0; c < 3; c++) out[c] += light[3 * i + c] * row[i];
 }
 
+static void *dup(const void *src, size_t bytes, bool *ok)
+{
+    if (!src || !bytes) return NULL;
+    void *p = bn_try_alloc(bytes, 1, "mesh copy");
+    if (p) memcpy(p, src, bytes);
+    else *ok = false;
+    return p;
+}
+
+bn_result prt_mesh_copy(const prt_mesh *m, prt_mesh *out)
+{
+    bool ok = true;
+    size_t v = m->vertex_count;
+    *out = *m;
+    out->positions = dup(m->positions, v * 12, &ok), out->normals = dup(m->normals, v * 12, &ok);
+    out->texcoords = dup(m->texcoords, v * 8, &ok), out->colors = dup(m->colors, v * 16, &ok);
+    out->indices = dup(m->indices, (size_t)m->index_count * 4, &ok);
+    out->surfaces = dup(m->surfaces, m->surface_count * sizeof *m->surfaces, &ok);
+    out->albedo_exponent = dup(m->albedo_exponent, v * 16, &ok);
+    if (!ok) prt_mesh_free(out);
+    return ok ? BN_OK : BN_EFAIL;
+}
+
 void prt_dense_data_free(prt_dense_data *d)
 {
     prt_mesh_free(&d->mesh);

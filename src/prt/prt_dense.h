@@ -49,6 +49,8 @@ void prt_dense_light(const basis *b, const double *field, double scale, double *
 // The relit value per channel of one row: sum_k light[k] row[k], in double (the C twin of the shading pass).
 void prt_dense_relight(uint32_t k, const double *light, const float *row, double out[3]);
 void prt_dense_data_free(prt_dense_data *d);
+// A deep copy of m (every array), BN_EFAIL when memory runs out.
+bn_result prt_mesh_copy(const prt_mesh *m, prt_mesh *out);
 // Bytes of one vertex's row stored as floats (K x 4).
 static inline uint64_t prt_dense_bytes_per_vertex(const prt_dense_data *d) { return 4ull * d->coeff_count; }
 // Rows from the Omega-weighted dense transport: begin allocates d->rows for d->mesh; add converts vertex v.
