@@ -37,7 +37,13 @@ struct bench;
     X(BASES_HIGH_BYTES, "bases-high-bytes", "Irradiance, high-frequency maps: error against bytes",                \
       "bytes of the RGB lighting vector (floats; Haar: index + RGB per kept term)", "irradiance relative L2 error (class mean)") \
     X(BASES_HIGH_TIME, "bases-high-time", "Irradiance, high-frequency maps: error against projection time",        \
-      "CPU projection time, double, ms (median; loaded machine)", "irradiance relative L2 error (class mean)")
+      "CPU projection time, double, ms (median; loaded machine)", "irradiance relative L2 error (class mean)") \
+    X(BASES_PRT_LOW_BYTES, "bases-prt-low-bytes", "Shadowed PRT, sun-less sky: error against transport size",       \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_PRT_MEDIUM_BYTES, "bases-prt-medium-bytes", "Shadowed PRT, studio: error against transport size",       \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_PRT_HIGH_BYTES, "bases-prt-high-bytes", "Shadowed PRT, sky with a sun: error against transport size",   \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)")
 
 typedef enum bench_chart_id {
 #define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,

@@ -24,6 +24,7 @@
 
 #include "core/util.h"
 #include "harness.h"
+#include "prt_accuracy.h"
 #include "image/envmap.h"
 #include "image/metrics.h"
 #include "passes/path.h"
@@ -32,25 +33,6 @@
 #include "passes/prt_haar_render.h"
 #include "rt/bvh.h"
 #include "scene/build.h"
-
-typedef struct acc_bed {
-    gpu_scene gs;
-    gpu_environment env;
-    render_camera cam;
-    image ref;      // the reference's pixel mean
-    float *var;     // its variance (3 floats per pixel)
-    uint8_t *mask;  // pixels that see geometry
-} acc_bed;
-
-typedef struct acc_point {
-    const char *method, *rule; // "sh" / "haar"; the Haar rule or NULL
-    int order;                 // SH
-    uint32_t terms;            // lighting terms: order^2 or K
-    uint32_t cube;             // Haar: R
-    double bytes;              // transport bytes per vertex
-    double ms, redo_ms;        // medians (NAN: none)
-    double e, sigma;           // NAN e: no image
-} acc_point;
 
 static double median_of(double *v, int n)
 {
@@ -109,10 +91,7 @@ static void acc_write(bench *b, const acc_point *p, const char *why)
     else printf(", error below the reference's noise: <= %.4f\n", upper);
 }
 
-// Median wall ms of b->frames submits after b->warmup; each calls rec. NAN when a submit failed.
-typedef void (*acc_rec_fn)(bench *b, VkCommandBuffer cmd, void *r, acc_bed *bed, bool redo);
-
-static double acc_time(bench *b, acc_rec_fn rec, void *r, acc_bed *bed, bool redo)
+double acc_time(bench *b, acc_rec_fn rec, void *r, acc_bed *bed, bool redo)
 {
     double *wall = calloc((size_t)b->frames, sizeof *wall);
     int n = 0;
@@ -128,7 +107,7 @@ static double acc_time(bench *b, acc_rec_fn rec, void *r, acc_bed *bed, bool red
     return m;
 }
 
-static void acc_error(const acc_bed *bed, gpu_image *hdr, bench *b, acc_point *p)
+void acc_error(const acc_bed *bed, gpu_image *hdr, bench *b, acc_point *p)
 {
     image img;
     p->e = p->sigma = NAN;
@@ -192,8 +171,7 @@ static void haar_point(bench *b, acc_bed *bed, const prt_haar_data *d, basis_sel
     prt_haar_renderer_destroy(b->ctx, &r);
 }
 
-// The reference (path tracer, --bounces 0, spp samples, its variance) and the mask of pixels that see geometry.
-static bn_result acc_reference(bench *b, const scene *s, const image *env_img, uint32_t spp, acc_bed *bed)
+bn_result acc_reference(bench *b, const scene *s, const image *env_img, uint32_t spp, acc_bed *bed)
 {
     path_tracer pt;
     bn_result r = path_tracer_create(b->ctx, s, env_img, &bed->cam, &(path_settings){.bounces = 0, .seed = 1, .env_scale = 1}, &pt);

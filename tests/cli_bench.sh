@@ -43,6 +43,11 @@ for cls in low medium high; do # suite bases: the six bases of the smoke run on 
         bases_svgs="$bases_svgs $h"
     done
 done
+for cls in low medium high; do # suite bases_prt: SH, ZH, SG NNLS, SG LS and PC on each class's bytes chart
+    h=$(ls "$T"/bench-*-bases-prt-$cls-bytes.svg 2>/dev/null | head -1)
+    check "the bases-prt $cls-bytes chart is written with a line per basis" \
+        "[ -n '$h' ] && [ \$(grep -c '<polyline' '$h') -ge 4 ] && grep -q '>SG LS' '$h' && grep -q '>ZH, order 3' '$h'"
+done
 
 # check.py MODE JSON [SVG...]: prints one line per violation, exits 1 when there is any.
 cat >"$T/check.py" <<'EOF'
@@ -90,7 +95,7 @@ for suite, r in rows:
         if r["build_ms"]["n"] < 2: fail(f"{where}: the build time is not a median of repeated builds")
         if "embree_build_ms" in r and (not isinstance(r["embree_build_ms"], dict) or r["embree_build_ms"]["n"] != r["build_ms"]["n"]):
             fail(f"{where}: Embree's build is not measured as bounce's (a median of as many builds)")
-    if name in ("prt.accuracy", "haar_accuracy.point"):
+    if name in ("prt.accuracy", "haar_accuracy.point", "bases_prt.point"):
         if not r.get("time_includes"): fail(f"{where}: no statement of what the time includes")
         if r.get("failed"):
             if r.get("wall_median_ms") is not None or r.get("relative_rms_error") is not None: fail(f"{where}: a failed point with values")
