@@ -43,6 +43,12 @@ struct bench;
     X(BASES_PRT_MEDIUM_BYTES, "bases-prt-medium-bytes", "Shadowed PRT, studio: error against transport size",       \
       "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
     X(BASES_PRT_HIGH_BYTES, "bases-prt-high-bytes", "Shadowed PRT, sky with a sun: error against transport size",   \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_PRT_SUZANNE_LOW_BYTES, "bases-prt-suzanne-low-bytes", "Shadowed PRT on Suzanne, sun-less sky: error against transport size", \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_PRT_SUZANNE_MEDIUM_BYTES, "bases-prt-suzanne-medium-bytes", "Shadowed PRT on Suzanne, studio: error against transport size", \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_PRT_SUZANNE_HIGH_BYTES, "bases-prt-suzanne-high-bytes", "Shadowed PRT on Suzanne, sky with a sun: error against transport size", \
       "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)")
 
 typedef enum bench_chart_id {

@@ -11,7 +11,9 @@
 //        the SG lighting fitted by NNLS and by LS (two points per K, the same transport); bytes K x 4
 // Every point: the median wall time per submit of repeated frames (shade + draw; the lighting made once before,
 // excluded) and the error. Charts bases-prt-<class>-bytes: error against transport bytes per vertex, one line per
-// basis. --smoke: SH order 3 (ZH N = 1), R = 8, PC 6 and 24, SG 6 and 24, no subdivision, 32 spp; full: 256 spp (a 2-core machine's budget).
+// basis; the same on the shared Suzanne (full runs only; charts bases-prt-suzanne-<class>-bytes). --smoke: SH
+// order 3 (ZH N = 1), R = 8, PC 6 and 24, SG 6 and 24, no subdivision, 32 spp; full: 256 spp (a 2-core machine's
+// budget).
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,12 +28,12 @@
 
 typedef struct bp_map {
     const char *cls, *spec;
-    bench_chart_id chart;
+    bench_chart_id chart, suzanne_chart;
 } bp_map;
 
 typedef struct bp_point {
     acc_point a;             // method = basis name, rule = SG fit, order, terms, bytes, ms, e, sigma
-    const char *map, *cls;
+    const char *scene, *map, *cls;
     bench_chart_id chart;
     double prep_s, prep_error; // ZH: fit time and fit error; PC, SG: conversion time; NAN otherwise
 } bp_point;
@@ -43,7 +45,7 @@ static void bp_write(bench *b, const bp_point *p, const char *why)
     bool resolved = !failed && a->e > 2 * a->sigma;
     double upper = a->e + 2 * (isfinite(a->sigma) ? a->sigma : 0);
     bench_begin(b, "bases_prt.point");
-    bench_param_str(b, "scene", "prt-object");
+    bench_param_str(b, "scene", p->scene);
     bench_param_str(b, "map", p->map);
     bench_param_str(b, "class", p->cls);
     bench_param_str(b, "basis", a->method);
@@ -193,10 +195,11 @@ static void free_bakes(bp_bakes *k)
     for (uint32_t i = 0; i < k->nd; i++) prt_dense_data_free(&k->dense[i]);
 }
 
-static void map_points(bench *b, acc_bed *bed, bp_bakes *k, const bp_map *m, const image *env_img)
+static void map_points(bench *b, acc_bed *bed, bp_bakes *k, const char *scene_name, const bp_map *m, const image *env_img)
 {
-    bp_point base = {.a = {.ms = NAN, .redo_ms = NAN, .e = NAN, .sigma = NAN}, .map = m->spec, .cls = m->cls, .chart = m->chart,
-                     .prep_s = NAN, .prep_error = NAN};
+    bool suz = strcmp(scene_name, "prt-object") != 0;
+    bp_point base = {.a = {.ms = NAN, .redo_ms = NAN, .e = NAN, .sigma = NAN}, .scene = scene_name, .map = m->spec, .cls = m->cls,
+                     .chart = suz ? m->suzanne_chart : m->chart, .prep_s = NAN, .prep_error = NAN};
     for (int order = 1; order <= k->sh.settings.order; order++) sh_point(b, bed, &k->sh, order, base);
     for (int i = 0; i < k->nz; i++) {
         bp_point p = base;
@@ -211,34 +214,36 @@ static void map_points(bench *b, acc_bed *bed, bp_bakes *k, const bp_map *m, con
     }
 }
 
-void bench_suite_bases_prt(bench *b)
+static const bp_map bp_maps[] = {{"low", "sky:sun=0", BENCH_CHART_BASES_PRT_LOW_BYTES, BENCH_CHART_BASES_PRT_SUZANNE_LOW_BYTES},
+                                 {"medium", "studio", BENCH_CHART_BASES_PRT_MEDIUM_BYTES, BENCH_CHART_BASES_PRT_SUZANNE_MEDIUM_BYTES},
+                                 {"high", "sky", BENCH_CHART_BASES_PRT_HIGH_BYTES, BENCH_CHART_BASES_PRT_SUZANNE_HIGH_BYTES}};
+
+// Every point of one scene under the three maps.
+static void scene_study(bench *b, const char *name, const scene *po)
 {
-    static const bp_map maps[] = {{"low", "sky:sun=0", BENCH_CHART_BASES_PRT_LOW_BYTES},
-                                  {"medium", "studio", BENCH_CHART_BASES_PRT_MEDIUM_BYTES},
-                                  {"high", "sky", BENCH_CHART_BASES_PRT_HIGH_BYTES}};
-    scene po;
-    if (scene_builtin("prt-object", &po) != BN_OK) return;
     acc_bed bed = {0};
     bp_bakes k = {0};
-    camera_from_scene(&po, -1, b->width, b->height, &bed.cam);
-    bool have_gs = gpu_scene_create(b->ctx, &po, &bed.gs) == BN_OK;
-    if (!have_gs || make_bakes(b, &po, &k)) {
+    camera_from_scene(po, -1, b->width, b->height, &bed.cam);
+    bool have_gs = gpu_scene_create(b->ctx, po, &bed.gs) == BN_OK;
+    if (!have_gs || make_bakes(b, po, &k)) {
         bench_begin(b, "bases_prt.point");
+        bench_param_str(b, "scene", name);
         bench_failed(b, "the scene or a bake could not be made");
         bench_end(b);
     }
     for (int i = 0; have_gs && k.nd && i < 3; i++) {
         image env_img = {0};
-        bool ok = envmap_open(maps[i].spec, b->smoke ? 128 : 1024, &env_img) == BN_OK;
+        bool ok = envmap_open(bp_maps[i].spec, b->smoke ? 128 : 1024, &env_img) == BN_OK;
         bool have_env = ok && gpu_environment_create(b->ctx, &env_img, 1.0f, &bed.env) == BN_OK;
         // 32 spp in the smoke run; 256 in the full one (the sun's noise: the rows say when an error is not resolved).
-        if (!have_env || acc_reference(b, &po, &env_img, b->smoke ? 32 : 256, &bed)) {
+        if (!have_env || acc_reference(b, po, &env_img, b->smoke ? 32 : 256, &bed)) {
             bench_begin(b, "bases_prt.point");
-            bench_param_str(b, "map", maps[i].spec);
+            bench_param_str(b, "scene", name);
+            bench_param_str(b, "map", bp_maps[i].spec);
             bench_failed(b, "the map or its reference could not be made");
             bench_end(b);
         } else {
-            map_points(b, &bed, &k, &maps[i], &env_img);
+            map_points(b, &bed, &k, name, &bp_maps[i], &env_img);
         }
         image_free(&bed.ref);
         free(bed.var), free(bed.mask);
@@ -248,5 +253,20 @@ void bench_suite_bases_prt(bench *b)
     }
     free_bakes(&k);
     if (have_gs) gpu_scene_destroy(b->ctx, &bed.gs);
-    scene_free(&po);
+}
+
+void bench_suite_bases_prt(bench *b)
+{
+    scene po;
+    if (scene_builtin("prt-object", &po) == BN_OK) {
+        scene_study(b, "prt-object", &po);
+        scene_free(&po);
+    }
+    // The shared Suzanne (full runs only, as suite prt): the same study on a second, organic mesh.
+    const char *suz = bench_shared(b, "gltf/Suzanne/glTF/Suzanne.gltf");
+    scene s;
+    if (suz && !b->smoke && scene_load(suz, &(scene_load_opts){0}, &s) == BN_OK) {
+        scene_study(b, "Suzanne", &s);
+        scene_free(&s);
+    }
 }
