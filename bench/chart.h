@@ -19,7 +19,37 @@ struct bench;
       "relative RMS error against the path tracer (its noise removed)")                                          \
     X(HAAR_ERROR_BYTES, "haar-error-bytes", "prt-object under the sky with a sun: error against transport size",   \
       "transport bytes per vertex (SH: order^2 x 4 x channels; Haar: the stored row, every K)",                  \
-      "relative RMS error against the path tracer (its noise removed)")
+      "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_LOW_TERMS, "bases-low-terms", "Irradiance, low-frequency maps: error against terms",                \
+      "terms K (SH: L^2; Haar: kept; ZH, SG: lobes; PC: 6 n^2 texels)", "irradiance relative L2 error (class mean)") \
+    X(BASES_LOW_BYTES, "bases-low-bytes", "Irradiance, low-frequency maps: error against bytes",                \
+      "bytes of the RGB lighting vector (floats; Haar: index + RGB per kept term)", "irradiance relative L2 error (class mean)") \
+    X(BASES_LOW_TIME, "bases-low-time", "Irradiance, low-frequency maps: error against projection time",        \
+      "CPU projection time, double, ms (median; loaded machine)", "irradiance relative L2 error (class mean)") \
+    X(BASES_MEDIUM_TERMS, "bases-medium-terms", "Irradiance, medium-frequency maps: error against terms",                \
+      "terms K (SH: L^2; Haar: kept; ZH, SG: lobes; PC: 6 n^2 texels)", "irradiance relative L2 error (class mean)") \
+    X(BASES_MEDIUM_BYTES, "bases-medium-bytes", "Irradiance, medium-frequency maps: error against bytes",                \
+      "bytes of the RGB lighting vector (floats; Haar: index + RGB per kept term)", "irradiance relative L2 error (class mean)") \
+    X(BASES_MEDIUM_TIME, "bases-medium-time", "Irradiance, medium-frequency maps: error against projection time",        \
+      "CPU projection time, double, ms (median; loaded machine)", "irradiance relative L2 error (class mean)") \
+    X(BASES_HIGH_TERMS, "bases-high-terms", "Irradiance, high-frequency maps: error against terms",                \
+      "terms K (SH: L^2; Haar: kept; ZH, SG: lobes; PC: 6 n^2 texels)", "irradiance relative L2 error (class mean)") \
+    X(BASES_HIGH_BYTES, "bases-high-bytes", "Irradiance, high-frequency maps: error against bytes",                \
+      "bytes of the RGB lighting vector (floats; Haar: index + RGB per kept term)", "irradiance relative L2 error (class mean)") \
+    X(BASES_HIGH_TIME, "bases-high-time", "Irradiance, high-frequency maps: error against projection time",        \
+      "CPU projection time, double, ms (median; loaded machine)", "irradiance relative L2 error (class mean)") \
+    X(BASES_PRT_LOW_BYTES, "bases-prt-low-bytes", "Shadowed PRT, sun-less sky: error against transport size",       \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_PRT_MEDIUM_BYTES, "bases-prt-medium-bytes", "Shadowed PRT, studio: error against transport size",       \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_PRT_HIGH_BYTES, "bases-prt-high-bytes", "Shadowed PRT, sky with a sun: error against transport size",   \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_PRT_SUZANNE_LOW_BYTES, "bases-prt-suzanne-low-bytes", "Shadowed PRT on Suzanne, sun-less sky: error against transport size", \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_PRT_SUZANNE_MEDIUM_BYTES, "bases-prt-suzanne-medium-bytes", "Shadowed PRT on Suzanne, studio: error against transport size", \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(BASES_PRT_SUZANNE_HIGH_BYTES, "bases-prt-suzanne-high-bytes", "Shadowed PRT on Suzanne, sky with a sun: error against transport size", \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)")
 
 typedef enum bench_chart_id {
 #define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,

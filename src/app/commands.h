@@ -3,6 +3,7 @@
 int cmd_view(int argc, char **argv);
 int cmd_diff(int argc, char **argv);
 int cmd_sh(int argc, char **argv);
+int cmd_project(int argc, char **argv);
 int cmd_bake(int argc, char **argv);
 // bounce env MAP --decompose (cmd_env_decompose.c): the map's compact sources (image/env_decompose.h) as text or one
 // JSON object on stdout; out (may be NULL): where to write the remainder map.

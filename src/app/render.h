@@ -2,6 +2,7 @@
 // function in its own file (render_<method>.c) that fills job->out with linear HDR radiance.
 #pragma once
 #include "app/app.h"
+#include "basis/approx.h"
 #include "basis/basis.h"
 #include "image/env_decompose.h"
 #include "passes/camera.h"
@@ -111,5 +112,15 @@ bn_result render_sun_prepare(render_job *job, image *remainder, env_decompositio
 bn_result render_sun_scene(const render_job *job, bool keep, scene *lit, scene_light **storage);
 bn_result render_sun_ambient(const render_job *job, const image *remainder, gpu_environment *env);
 bn_result render_sun_direct(render_job *job, gpu_scene *lit, const gpu_environment *env, image *out);
+// --method prt --basis pc|sg (render_prt_dense.c; prt/prt_dense.h): the Haar bake's dense transport converted to
+// K rows per vertex, relit against the basis's projection of the map (CPU, double) by the SH renderer's shading
+// pass. Bakes on every run (no cache). The rotation must be the identity (the map is not resampled rotated).
+typedef struct render_prt_dense_args {
+    render_prt_haar_args haar;   // transport, R, subdivision (terms and rule unused)
+    basis_approx_spec spec;      // BASIS_PC or BASIS_SG, K, SG's fit
+} render_prt_dense_args;
+bn_result render_prt_dense_check(const render_prt_dense_args *a, const double rotation[3][3]);
+bn_result render_prt_dense_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, const render_prt_dense_args *a,
+                                 bool light_only, image *out);
 
 int cmd_render(int argc, char **argv);
