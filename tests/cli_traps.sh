@@ -16,7 +16,7 @@ scoped=(
     "rotate-pattern rsm" "env-light:sh rsm" "aov rsm" "pattern:fixed rsm" "filter:none rsm"
     "order:2 prt,rsm" "transport:shadowed prt,rsm" "rays:16 prt,rsm" "max-edge:0 prt,rsm" "max-vertices:100 prt,rsm"
     "bake-seed:1 prt,rsm" "window:none prt,rsm" "shading:pixel prt,rsm" "cache:$T/c.prt prt,rsm" "rebake prt,rsm"
-    "compact prt,rsm" "basis:haar prt" "terms:10 prt" "select:area prt" "cube-size:16 prt"
+    "compact prt,rsm" "basis:haar prt" "terms:10 prt" "select:area prt" "cube-size:16 prt" "fit:ls prt"
     "shadow-size:64 raster,rsm" "pcf:1 raster,rsm" "no-shadows raster,rsm"
     "sun:auto raster,rsm,prt"
     "target-error:0.1 path,prt"
