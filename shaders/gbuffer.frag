@@ -4,6 +4,8 @@
 // viewer for double-sided surfaces), world position, emission. Position w = 1 marks covered pixels. Textures are sampled at their KHR_texture_transform UVs
 // (scene_uv_apply); the normal map perturbs the normal in the tangent frame (scene_normal_map is the C twin).
 #include "shared.h"
+#include "brdf_gltf.h"
+#include "material_gltf.h"
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
@@ -20,23 +22,21 @@ layout(binding = BIND_EMISSIVE_TEX) uniform sampler2D emissive_tex;
 layout(binding = BIND_NORMAL_TEX) uniform sampler2D normal_tex;
 layout(binding = BIND_OCCLUSION_TEX) uniform sampler2D occlusion_tex;
 layout(push_constant) uniform Push { gpu_draw_push draw; };
-// The UV a texture slot samples: its TEXCOORD set through its transform rows (shared.h, gpu_material).
+// The UV a texture slot samples: its TEXCOORD set (r0.w) through its transform rows (shared.h, gpu_material);
+// the transform and the normal map are material_gltf.h's, the path tracer's and the C tests' one source.
 vec2 slot_uv(vec4 r0, vec4 r1)
 {
-    vec3 uv = vec3(r0.w != 0.0 ? in_uv1 : in_uv, 1.0);
-    return vec2(dot(r0.xyz, uv), dot(r1.xyz, uv));
+    vec2 uv = r0.w != 0.0 ? in_uv1 : in_uv;
+    return mg_uv(r0.xyz, r1.xyz, uv.x, uv.y).xy;
 }
 
-// glTF's normal map: (2 rgb - 1) * (scale, scale, 1) in the frame T (Gram-Schmidt against n), B = w n x T, n.
+// The normal map in the frame of the vertex tangent; where the tangent runs along n the G-buffer keeps the
+// unmapped normal (scene_normal_map and the path tracer map in an arbitrary frame there: a degenerate tangent).
 vec3 normal_mapped(vec3 n, vec4 t, vec3 rgb, float scale)
 {
     vec3 tt = t.xyz - n * dot(n, t.xyz);
     if (dot(tt, tt) < 1e-20) return n;
-    tt = normalize(tt);
-    vec3 b = (t.w < 0.0 ? -1.0 : 1.0) * cross(n, tt);
-    vec3 x = (2.0 * rgb - 1.0) * vec3(scale, scale, 1.0);
-    vec3 p = x.x * tt + x.y * b + x.z * n;
-    return dot(p, p) > 0.0 ? normalize(p) : n;
+    return mg_normal_map(n, t.xyz, t.w, rgb, scale, normalize(tt));
 }
 
 void main()
