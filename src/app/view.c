@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "app/commands.h"
+#include "app/render.h"
 #include "app/view.h"
 #include "basis/haar.h"
 #include "core/util.h"
@@ -49,6 +50,17 @@ typedef struct viewer {
     int env_count, env_index;
     float env_scale;
     image env_img;             // the current map on the CPU (px NULL when none)
+    // --sun auto: render's decomposition of the starting map (render_sun.c through a render_job that holds the
+    // viewer's scene, map, --env-scale and the environment's rotation), the scene with the sources as lights (the
+    // modes see it as shared.scene; the sources are its lights from sun_first on) and the remainder on the GPU.
+    render_options sun_opt;
+    render_job sun_job;
+    env_decomposition sun_dec;
+    image sun_remainder;
+    scene sun_scene;
+    scene_light *sun_lights;
+    uint32_t sun_first;
+    gpu_environment sun_env;
 } viewer;
 
 // The generated maps E cycles through after the scene's own (or --env's).
@@ -85,6 +97,17 @@ static void turn_environment(viewer *v, double dyaw, double dpitch)
     sh_rotation_matrix_euler_deg(v->env_yaw, v->env_pitch, 0, R);
     gpu_environment_rotate(v->shared.env, R);
     v->shared.env_changed = true;
+    if (!v->shared.sun) return;
+    gpu_environment_rotate(&v->sun_env, R);
+    // The sources turn with the map: render_sun_scene's directions under the new rotation.
+    memcpy(v->sun_job.env_rotation, R, sizeof R);
+    scene turned;
+    scene_light *lights;
+    if (render_sun_scene(&v->sun_job, true, &turned, &lights)) return;
+    for (uint32_t i = v->sun_first; i < turned.light_count; i++)
+        memcpy(v->sun_lights[i].direction, lights[i].direction, sizeof lights[i].direction);
+    free(lights);
+    v->shared.lights_changed = true;
 }
 
 // Replaces the environment by map `index` of env_specs (loaded or generated; a map that fails to load leaves the
@@ -92,6 +115,10 @@ static void turn_environment(viewer *v, double dyaw, double dpitch)
 static void switch_environment(viewer *v, int index)
 {
     index = (index % v->env_count + v->env_count) % v->env_count;
+    if (v->shared.sun) { // the sources are lights with shadow maps made for the starting map
+        log_info("view: --sun auto: the map stays the one decomposed (E switches maps under --sun off)");
+        return;
+    }
     image img;
     if (app_open_env(v->shared.scene, v->env_specs[index], ENV_WIDTH, &img, NULL, 0)) return;
     gpu_environment env;
@@ -229,6 +256,8 @@ typedef struct view_args {
     long camera, frames, cube_size;
     const char *keys;
     bool exercise;
+    int sun;                   // --sun: 0 off, 1 auto
+    const char *dump;          // --dump FILE.exr: the last frame's HDR image
 } view_args;
 
 // Parses the arguments into *a. Returns -1 to go on, else the exit code.
@@ -236,6 +265,7 @@ static int parse_args(int argc, char **argv, view_args *a)
 {
     static view_args o;
     static const char *mode_name;
+    static const char *const sun_choices[] = {"off", "auto", NULL};
     static const cli_option opts[] = {
         {"size", "WxH", "window size (default 960x540)", OPT_SIZE, o.size, 16, 16384},
         {"mode", "NAME", "start in this mode (default raster; the modes are listed above)", OPT_STRING, &mode_name},
@@ -248,6 +278,11 @@ static int parse_args(int argc, char **argv, view_args *a)
          HAAR_MIN_SIZE, HAAR_MAX_SIZE},
         {"keys", "KEYS", "for tests: press one key per frame from the first: a letter or digit (upper case: with Shift), "
          "< > ^ v arrows, . none", OPT_STRING, &o.keys},
+        {"sun", "auto|off", "auto: take the map's compact bright sources (sun, small lights) out as shadow-mapped directional "
+         "lights and light the scene with the remainder, as render --sun auto (raster, rsm, prt's SH basis; default off; "
+         "docs/prt.md)", OPT_CHOICE, &o.sun, 0, 0, sun_choices},
+        {"dump", "FILE.exr", "for tests: write the last frame's image (the mode's linear HDR output, before the display's "
+         "exposure) to FILE.exr and FILE.png", OPT_STRING, &o.dump},
         {"exercise", NULL, "for tests: cycle the modes, turn and switch the environment, resize and minimise/restore the window during --frames", OPT_FLAG, &o.exercise},
         {NULL},
     };
@@ -338,7 +373,13 @@ static bn_result gpu_setup(view_gpu *g, viewer *v, const view_args *a, scene *s)
     if ((r = gpu_scene_create(&g->ctx, s, &g->gs)) ||
         (r = gpu_environment_create(&g->ctx, v->env_img.px ? &v->env_img : NULL, (float)a->env_scale, &g->env)))
         return r;
-    v->shared = (view_shared){.ctx = &g->ctx, .scene = s, .gs = &g->gs, .env = &g->env, .env_image = v->env_img.px ? &v->env_img : NULL,
+    // --sun auto: the raster ambient term is the remainder's SH irradiance, the PRT lighting its projection.
+    const bool sun = a->sun != 0;
+    if (sun && ((r = render_sun_ambient(&v->sun_job, &v->sun_remainder, &g->env)) ||
+                (r = gpu_environment_create(&g->ctx, &v->sun_remainder, (float)a->env_scale, &v->sun_env))))
+        return r;
+    v->shared = (view_shared){.ctx = &g->ctx, .scene = s, .gs = &g->gs, .env = &g->env, .light_env = sun ? &v->sun_env : &g->env,
+                              .sun = sun, .env_image = v->env_img.px ? &v->env_img : NULL,
                               .width = w, .height = h, .frames_in_flight = GPU_FRAMES_IN_FLIGHT,
                               .haar_cube_size = (uint32_t)a->cube_size};
     if ((r = enter_mode(v, a->start_mode))) return r;
@@ -364,6 +405,7 @@ static void gpu_teardown(view_gpu *g, viewer *v)
     gpu_pipeline_destroy(&g->ctx, &g->display);
     gpu_sampler_destroy(&g->ctx, g->nearest);
     gpu_environment_destroy(&g->ctx, &g->env);
+    if (v->sun_env.latlong.image) gpu_environment_destroy(&g->ctx, &v->sun_env);
     gpu_scene_destroy(&g->ctx, &g->gs);
     if (g->sc.pool) gpu_swapchain_destroy(&g->ctx, &g->sc);
     if (g->surface) vkDestroySurfaceKHR(g->ctx.instance, g->surface, NULL);
@@ -448,11 +490,28 @@ static void update_title(viewer *v, const scene *s, const view_output *out, doub
     log_verbose("%s", title);
 }
 
+// --dump: the last frame's image (RGBA float, the render size) read back and written as render writes its output.
+static bn_result dump_frame(viewer *v, view_gpu *g, const view_args *a, gpu_image *hdr)
+{
+    if (!hdr) {
+        log_error("view: --dump %s: no frame was drawn", a->dump);
+        return BN_EFAIL;
+    }
+    gpu_wait_idle(&g->ctx);
+    image img;
+    bn_result r = image_alloc(&img, v->shared.width, v->shared.height, "view.dump");
+    if (!r) r = gpu_image_readback(&g->ctx, hdr, 0, img.px, (size_t)img.width * img.height * 16);
+    if (!r) r = app_write_outputs(a->dump, &img, NULL, 0, false, v->exposure);
+    image_free(&img);
+    return r;
+}
+
 // Runs until the window closes (or --frames). Handles mode switches, minimising and resizes.
 static bn_result run_loop(viewer *v, view_gpu *g, const view_args *a, const scene *s)
 {
     double last_title = 0, frame_start = time_now_s();
     bn_result r;
+    gpu_image *last = NULL; // the last frame's image, for --dump
     for (long frame = 0; !glfwWindowShouldClose(v->window);) {
         glfwPollEvents();
         if (a->exercise && a->frames) exercise_step(v, a, frame);
@@ -480,6 +539,7 @@ static bn_result run_loop(viewer *v, view_gpu *g, const view_args *a, const scen
         }
         view_output out;
         draw_frame(v, g, cmd, s, &out);
+        last = out.hdr;
         double now = time_now_s(), frame_ms = 1e3 * (now - frame_start);
         frame_start = now;
         if (now - last_title > 0.5 || (a->frames && frame + 1 >= a->frames)) { // and the last of --frames
@@ -488,7 +548,26 @@ static bn_result run_loop(viewer *v, view_gpu *g, const view_args *a, const scen
         }
         if (a->frames && ++frame >= a->frames) break;
     }
-    return BN_OK;
+    return a->dump ? dump_frame(v, g, a, last) : BN_OK;
+}
+
+// --sun auto: render's decomposition of the starting map (reported with --verbose as render reports it) and the
+// scene with the sources as directional lights after the scene's own. Exit code as render's: 2 without a map.
+static bn_result sun_prepare(viewer *v, const view_args *a, scene *s, const char *spec)
+{
+    if (!v->env_img.px) {
+        log_error("view: --sun auto takes its sources from an environment map (this view has none)");
+        return BN_EINPUT;
+    }
+    v->sun_opt = (render_options){.env_scale = a->env_scale, .sun = 1};
+    v->sun_job = (render_job){.scene = s, .env = &v->env_img, .env_spec = spec, .opt = &v->sun_opt};
+    sh_rotation_matrix_euler_deg(0, 0, 0, v->sun_job.env_rotation);
+    bn_result r = render_sun_prepare(&v->sun_job, &v->sun_remainder, &v->sun_dec);
+    if (r) return r;
+    v->sun_job.sun = &v->sun_dec;
+    v->sun_job.env_remainder = &v->sun_remainder;
+    v->sun_first = s->light_count;
+    return render_sun_scene(&v->sun_job, true, &v->sun_scene, &v->sun_lights);
 }
 
 int cmd_view(int argc, char **argv)
@@ -500,29 +579,37 @@ int cmd_view(int argc, char **argv)
     bn_result r = app_open_scene(a.scene, &s);
     if (r) return exit_code(r);
     viewer v = {.exposure = (float)a.exposure, .shadows = true, .direct = true, .camera_index = -1, .env_scale = (float)a.env_scale};
-    if ((r = app_open_env(&s, a.env_spec, ENV_WIDTH, &v.env_img, NULL, 0))) { // the viewer owns the map from here
+    char spec[512];
+    const char *inputs[] = {a.scene, spec};
+    if ((r = app_open_env(&s, a.env_spec, ENV_WIDTH, &v.env_img, spec, sizeof spec)) || // the viewer owns the map from here
+        (a.sun && (r = sun_prepare(&v, &a, &s, spec))) || (a.dump && (r = app_check_outputs(a.dump, inputs, 2)))) {
+        free(v.sun_lights);
+        image_free(&v.sun_remainder);
+        image_free(&v.env_img);
         scene_free(&s);
         return exit_code(r);
     }
+    scene *shown = a.sun ? &v.sun_scene : &s; // a shallow copy of s with its own light array under --sun auto
     v.env_specs[v.env_count++] = a.env_spec; // NULL: the scene's own map (or none)
     for (size_t i = 0; i < sizeof extra_envs / sizeof *extra_envs; i++) v.env_specs[v.env_count++] = extra_envs[i];
-    if (!open_window(&v, &a, &s)) {
-        image_free(&v.env_img);
-        scene_free(&s);
-        return EXIT_FAIL;
-    }
-    uint32_t next;
-    const char **exts = glfwGetRequiredInstanceExtensions(&next);
-    view_gpu g = {0};
-    if (!(r = app_gpu_init(&g.ctx, true, exts, next))) {
-        if (!(r = gpu_setup(&g, &v, &a, &s))) r = run_loop(&v, &g, &a, &s);
-        gpu_teardown(&g, &v);
-        code = app_gpu_finish(&g.ctx, exit_code(r));
+    if (open_window(&v, &a, shown)) {
+        uint32_t next;
+        const char **exts = glfwGetRequiredInstanceExtensions(&next);
+        view_gpu g = {0};
+        if (!(r = app_gpu_init(&g.ctx, true, exts, next))) {
+            if (!(r = gpu_setup(&g, &v, &a, shown))) r = run_loop(&v, &g, &a, shown);
+            gpu_teardown(&g, &v);
+            code = app_gpu_finish(&g.ctx, exit_code(r));
+        } else {
+            code = exit_code(r);
+        }
+        glfwDestroyWindow(v.window);
+        glfwTerminate();
     } else {
-        code = exit_code(r);
+        code = EXIT_FAIL;
     }
-    glfwDestroyWindow(v.window);
-    glfwTerminate();
+    free(v.sun_lights);
+    image_free(&v.sun_remainder);
     image_free(&v.env_img);
     scene_free(&s);
     return code;

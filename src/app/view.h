@@ -12,6 +12,12 @@ typedef struct view_shared {
     scene *scene;              // owned by the viewer; modes may move its lights (then set lights_changed)
     gpu_scene *gs;
     gpu_environment *env;      // rotation already applied (env->rotation, env->sh_irradiance)
+    // The map that lights the scene, what the modes project for PRT: env, or under view --sun auto the remainder of
+    // the decomposition (render_sun.c), turned with env. env stays the whole map (the background).
+    gpu_environment *light_env;
+    // view --sun auto: the map's compact sources are directional lights at the end of scene's lights (shadow-mapped by
+    // the raster pass), env's SH irradiance is the remainder's, and the prt mode adds the sources' direct light.
+    bool sun;
     const image *env_image;    // the lat-long map on the CPU, NULL when there is none
     uint32_t width, height;    // render size (the window's framebuffer)
     bool env_changed;          // the environment's rotation changed since the last frame

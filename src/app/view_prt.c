@@ -11,6 +11,10 @@
 // [6, 6 R^2], L cycles the selection rule. The haar lighting is the rotated map resampled into the cube, transformed
 // and cut to K terms every frame, so turning or switching the map needs nothing here. O, T, W and P act on the SH
 // basis only (haar shades per vertex, one transport): in haar mode they say so in the log.
+// view --sun auto (the SH basis, as render --method prt --sun auto): the SH frame is the remainder's light only
+// (shared.light_env), and the raster pass without ambient adds the sources' shadow-mapped direct light, the emission
+// and the background (the whole map), summed on the GPU (passes/compose.h). The raster pass sees the viewer's scene,
+// so a scene's own lights are lit too, where render's prt frame has the sources only. The haar basis keeps the whole map.
 #include <stdlib.h>
 #include <string.h>
 
@@ -19,9 +23,11 @@
 
 #include "app/render.h"
 #include "app/view.h"
+#include "passes/compose.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_haar_render.h"
 #include "passes/prt_render.h"
+#include "passes/raster.h"
 
 #define VIEW_DIFFUSE_ORDER VIEW_PRT_DIFFUSE_ORDER
 #define VIEW_GLOSSY_ORDER 4
@@ -47,6 +53,9 @@ typedef struct prt_view {
     uint32_t terms;            // K asked for (0 = render's default until the renderer exists)
     basis_select_rule rule;
     bool reselect;             // K or the rule changed
+    bool have_sun;             // view --sun auto: sun_rr's direct light + the SH frame, into sun_add.out
+    raster_renderer sun_rr;
+    compose_add sun_add;
 } prt_view;
 
 static int max_order(prt_transport t) { return t == PRT_GLOSSY ? VIEW_GLOSSY_ORDER : VIEW_DIFFUSE_ORDER; }
@@ -93,7 +102,8 @@ static bn_result rebuild(view_shared *v, prt_view *p)
     prt_renderer nr;
     r = prt_renderer_create(v->ctx, &p->data[p->transport], &(prt_render_settings){.width = v->width, .height = v->height,
                                                                                    .shading = p->shading, .order = p->order,
-                                                                                   .timer_slots = v->frames_in_flight}, &nr);
+                                                                                   .timer_slots = v->frames_in_flight,
+                                                                                   .light_only = v->sun}, &nr);
     if (r) {
         p->transport = p->shown;
         return r;
@@ -123,7 +133,7 @@ static void relight(view_shared *v, prt_view *p)
 // The environment's coefficients at VIEW_DIFFUSE_ORDER and its automatic window (on entry and after a map switch).
 static bn_result project_map(view_shared *v, prt_view *p)
 {
-    bn_result r = prt_lighting_project(v->ctx, v->env, VIEW_DIFFUSE_ORDER, &p->map_light);
+    bn_result r = prt_lighting_project(v->ctx, v->light_env, VIEW_DIFFUSE_ORDER, &p->map_light);
     p->auto_window = (sh_window){SH_WINDOW_NONE, 0};
     sh_auto_window_info info;
     if (!r && v->env->present) sh_window_auto(&p->map_light, SH_WINDOW_SLOAN, false, &p->auto_window, &info);
@@ -246,7 +256,16 @@ static bn_result create(view_shared *v, void **state)
     p->rule = BASIS_SELECT_AREA; // render --method prt --basis haar's default
     bn_result r = project_map(v, p);
     if (!r) r = rebuild(v, p);
+    if (!r && v->sun) { // render_sun_direct's raster pass, every frame
+        p->have_sun = true;
+        r = raster_create(v->ctx, v->gs, &(raster_settings){.width = v->width, .height = v->height, .shadow_size = 1024,
+                                                           .pcf_radius = 1, .no_ambient = true, .timer_slots = v->frames_in_flight},
+                          &p->sun_rr);
+        if (!r) r = compose_add_create(v->ctx, v->width, v->height, &p->sun_add);
+    }
     if (r) {
+        if (p->have_sun) raster_destroy(v->ctx, &p->sun_rr), compose_add_destroy(v->ctx, &p->sun_add);
+        if (p->have_renderer) prt_renderer_destroy(v->ctx, &p->r);
         for (int t = 0; t < PRT_TRANSPORT_COUNT; t++) prt_data_free(&p->data[t]);
         free(p);
         return r;
@@ -263,6 +282,7 @@ static void destroy(view_shared *v, void *state)
     prt_view *p = state;
     if (p->have_renderer) prt_renderer_destroy(v->ctx, &p->r);
     if (p->have_haar) prt_haar_renderer_destroy(v->ctx, &p->hr);
+    if (p->have_sun) raster_destroy(v->ctx, &p->sun_rr), compose_add_destroy(v->ctx, &p->sun_add);
     for (int t = 0; t < PRT_TRANSPORT_COUNT; t++) prt_data_free(&p->data[t]);
     free(p);
 }
@@ -272,6 +292,8 @@ static bn_result resize(view_shared *v, void *state)
     prt_view *p = state;
     bn_result r = prt_renderer_resize(v->ctx, &p->r, v->width, v->height);
     if (!r && p->have_haar) r = prt_renderer_resize(v->ctx, &p->hr.base, v->width, v->height);
+    if (!r && p->have_sun) r = raster_resize(v->ctx, &p->sun_rr, v->width, v->height);
+    if (!r && p->have_sun) r = compose_add_resize(v->ctx, &p->sun_add, v->width, v->height);
     return r;
 }
 
@@ -306,6 +328,18 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         out->timing_names[i] = prt_scope_names[i];
         out->timing_ms[i] = gpu_timer_ms(&p->r.timer, i);
     }
+    if (!p->have_sun) return;
+    if (v->lights_changed) p->sun_rr.shadows_dirty = true;
+    gpu_timer_frame_begin(v->ctx, &p->sun_rr.timer, cmd);
+    raster_record(v->ctx, cmd, &p->sun_rr, v->gs, v->env, cam);
+    compose_add_record(v->ctx, cmd, &p->sun_add, &p->sun_rr.hdr, &p->r.hdr);
+    out->hdr = &p->sun_add.out;
+    for (int i = 0; i < RASTER_SCOPE_COUNT; i++) {
+        out->timing_names[out->timing_count] = raster_scope_names[i];
+        out->timing_ms[out->timing_count++] = gpu_timer_ms(&p->sun_rr.timer, i);
+    }
+    size_t n = strlen(out->status);
+    snprintf(out->status + n, sizeof out->status - n, " + sun (raster)");
 }
 
 static bool key(view_shared *v, void *state, int glfw_key, int mods)

@@ -40,7 +40,7 @@ static bn_result create_prt(view_shared *v, view_rsm *s)
     if (!r) r = prt_renderer_create(v->ctx, &d, &(prt_render_settings){.width = v->width, .height = v->height, .order = order,
                                                                        .timer_slots = v->frames_in_flight, .light_only = true}, &s->prt);
     prt_data_free(&d);
-    if (!r) r = prt_lighting_project(v->ctx, v->env, order, &s->map_light);
+    if (!r) r = prt_lighting_project(v->ctx, v->light_env, order, &s->map_light);
     if (!r) r = compose_add_create(v->ctx, v->width, v->height, &s->compose);
     if (r) { // nothing half-made stays behind (a later map switch may try again)
         prt_renderer_destroy(v->ctx, &s->prt);
@@ -95,7 +95,7 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         // Another map: PRT's environment light for it (made on first need), or the SH term when there is none.
         bool want = v->env->present;
         if (want && !s->prt.shade.pipeline && create_prt(v, s) != BN_OK) want = false;
-        else if (want && prt_lighting_project(v->ctx, v->env, s->prt.settings.order, &s->map_light) != BN_OK) want = false;
+        else if (want && prt_lighting_project(v->ctx, v->light_env, s->prt.settings.order, &s->map_light) != BN_OK) want = false;
         s->prt_env = want;
         r->direct.settings.no_ambient = want;
     }
