@@ -44,7 +44,7 @@ check "raster: view --sun off is render --sun off (rel_mse $c < $TOL)" "awk 'BEG
 expect "view raster --sun auto, map turned" 0 timeout 300 "$B" view $S --size $Z --sun auto --frames 3 --keys '>' --dump "$T/v_rot.exr"
 expect "render raster --sun auto --rotate 15,0,0" 0 "$B" render $S --size $Z --method raster --sun auto --rotate 15,0,0 --out "$T/r_rot.exr"
 a=$(rel "$T/v_rot.exr" "$T/r_rot.exr") b=$(rel "$T/v_rot.exr" "$T/r_sun.exr")
-check "raster: the turned view is render --rotate 15,0,0 (rel_mse $a < $TOL, unturned $b > 0.01)" "awk 'BEGIN { exit !($a < $TOL && $b > 0.05) }'"
+check "raster: the turned view is render --rotate 15,0,0 (rel_mse $a < $TOL, unturned $b > 0.05)" "awk 'BEGIN { exit !($a < $TOL && $b > 0.05) }'"
 
 # prt: the view bakes the default transport (order 3), render --method prt finds it in the cache.
 expect "view prt --sun auto --dump" 0 timeout 300 "$B" view $S --size $Z --mode prt --sun auto --frames 3 --dump "$T/vp_sun.exr" --verbose
