@@ -62,6 +62,11 @@ expect "view rsm --sun auto" 0 timeout 300 "$B" view $S --size $Z --mode rsm --s
 expect "render rsm --sun auto" 0 "$B" render $S --size $Z --method rsm --sun auto --out "$T/rm_sun.exr"
 a=$(rel "$T/vm_sun.exr" "$T/rm_sun.exr")
 check "rsm: view --sun auto is render --sun auto (rel_mse $a < $TOL)" "awk 'BEGIN { exit !($a < $TOL) }'"
+# Every mode under the sun through --exercise's mode cycling (prt's raster pass and sum made on entry), environment
+# turns, resize, minimise and restore: validation stays silent and the last prt title still has the sun's pass.
+expect "view --sun auto --exercise" 0 timeout 300 "$B" view $S --size 120x68 --mode prt --sun auto --frames 14 --exercise --verbose
+grep 'prt final - ' "$T/err" | tail -1 | grep -q '+ sun (raster) .* | raster.lighting [0-9]'
+check "the prt mode draws the sun after the resize and minimise" "[ $? = 0 ]"
 # E keeps the decomposed map under --sun auto (its sources' shadow maps are made for it), with a line.
 expect "view --sun auto, E" 0 timeout 300 "$B" view $S --size $Z --sun auto --frames 2 --keys e
 grep -q 'view: --sun auto: the map stays the one decomposed' "$T/err"; check "E says the map stays" "[ $? = 0 ]"
