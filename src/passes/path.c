@@ -90,11 +90,11 @@ static void mat4_from_3x3(const double m[3][3], bool transpose, float *out16)
     out16[15] = 1;
 }
 
-// Scene tables: triangles, vertices, materials, textures, lights; the sampling table (emitters, or reflectors
-// for the diagnostic).
-static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
+// Triangles (indices and material) and vertices. The triangles stay with the caller, who frees them: the
+// sampling table reads their materials.
+static bn_result upload_geometry(gpu_context *ctx, path_tracer *pt, const scene *s, path_prim **prims_out)
 {
-    bn_result r;
+    *prims_out = NULL;
     uint32_t ntri = s->index_count / 3;
     path_prim *prims = bn_try_alloc(ntri ? ntri : 1, sizeof *prims, "path tracer triangles");
     path_vertex *verts = bn_try_alloc(s->vertex_count ? s->vertex_count : 1, sizeof *verts, "path tracer vertices");
@@ -119,23 +119,29 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
         verts[i] = (path_vertex){{p[0], p[1], p[2], uv[0]}, {n[0], n[1], n[2], uv[1]}, {c[0], c[1], c[2], c[3]},
                                  {t[0], t[1], t[2], t[3]}, {uv1[0], uv1[1], 0, 0}};
     }
-    r = gpu_storage_buffer_create(ctx, "path.prims", prims, sizeof *prims * (ntri ? ntri : 1), &pt->prims);
+    bn_result r = gpu_storage_buffer_create(ctx, "path.prims", prims, sizeof *prims * (ntri ? ntri : 1), &pt->prims);
     if (!r) r = gpu_storage_buffer_create(ctx, "path.vertices", verts, sizeof *verts * (s->vertex_count ? s->vertex_count : 1), &pt->vertices);
     free(verts);
     if (r) {
         free(prims);
         return r;
     }
+    *prims_out = prims;
+    return BN_OK;
+}
 
-    // Sampling table: emissive triangles by area x luminance of the emissive factor (the full path tracer), or
-    // every reflecting triangle by area (the diagnostic). Accumulated in double, rounded once.
+// Sampling table: emissive triangles by area x luminance of the emissive factor (the full path tracer), or
+// every reflecting triangle by area (the diagnostic). Accumulated in double, rounded once. Sets table_count and
+// emitter_power (or reflector_area_m2).
+static bn_result upload_sampling_table(gpu_context *ctx, path_tracer *pt, const scene *s, const path_prim *prims)
+{
+    uint32_t ntri = s->index_count / 3;
     bool diagnostic = pt->set.mode == PATH_MODE_RSM_DIAGNOSTIC;
     double *weight = bn_try_alloc(ntri ? ntri : 1, sizeof(double), "path tracer sampling table");
     path_emitter *table = bn_try_alloc(ntri ? ntri : 1, sizeof(path_emitter), "path tracer sampling table");
     if (!weight || !table) {
         free(weight);
         free(table);
-        free(prims);
         return BN_EFAIL;
     }
     double total = 0;
@@ -157,11 +163,18 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
     if (diagnostic) pt->reflector_area_m2 = total;
     else pt->emitter_power = total;
     free(weight);
-    free(prims);
-    r = gpu_storage_buffer_create(ctx, "path.table", table, sizeof *table * (count ? count : 1), &pt->table);
+    bn_result r = gpu_storage_buffer_create(ctx, "path.table", table, sizeof *table * (count ? count : 1), &pt->table);
     free(table);
-    if (r) return r;
+    return r;
+}
 
+// Materials, after the sampling table (p_A of light sampling needs emitter_power and table_count); sets the
+// alpha-mask and emitter-NEE flags.
+static bn_result upload_materials(gpu_context *ctx, path_tracer *pt, const scene *s)
+{
+    bool diagnostic = pt->set.mode == PATH_MODE_RSM_DIAGNOSTIC;
+    uint32_t count = pt->table_count;
+    double total = pt->emitter_power;
     path_material *mats = bn_xcalloc(s->material_count ? s->material_count : 1, sizeof *mats);
     bool alpha_mask = false, alpha_blend = false;
     for (uint32_t i = 0; i < s->material_count; i++) {
@@ -195,12 +208,15 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
     // BLEND is stochastic transparency (docs/path.md): the pass-through test of MASK with a random cutoff.
     if (alpha_mask || (alpha_blend && pt->set.gltf)) pt->flags |= PATH_FLAG_ALPHA_MASK;
     if (!diagnostic && count && pt->set.strategy != PATH_STRATEGY_BSDF) pt->flags |= PATH_FLAG_EMITTER_NEE;
-    r = gpu_storage_buffer_create(ctx, "path.materials", mats, sizeof *mats * (s->material_count ? s->material_count : 1), &pt->materials);
+    bn_result r = gpu_storage_buffer_create(ctx, "path.materials", mats, sizeof *mats * (s->material_count ? s->material_count : 1), &pt->materials);
     free(mats);
-    if (r) return r;
+    return r;
+}
 
-    // Textures: a uvec4 header per texture (texel offset in uints, width, height, PATH_TEX_* flags), then the
-    // RGBA8 texels of each, row 0 at the top.
+// Textures: a uvec4 header per texture (texel offset in uints, width, height, PATH_TEX_* flags), then the
+// RGBA8 texels of each, row 0 at the top.
+static bn_result upload_textures(gpu_context *ctx, path_tracer *pt, const scene *s)
+{
     size_t words = 4 * (size_t)(s->texture_count ? s->texture_count : 1);
     for (uint32_t i = 0; i < s->texture_count; i++) words += (size_t)s->textures[i].width * s->textures[i].height;
     if (words > ctx->props.limits.maxStorageBufferRange / 4) {
@@ -220,14 +236,32 @@ static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
         memcpy(tex + at, t->rgba8, (size_t)t->width * t->height * 4); // RGBA bytes = unpackUnorm4x8 order
         at += (size_t)t->width * t->height;
     }
-    r = gpu_storage_buffer_create(ctx, "path.textures", tex, words * 4, &pt->textures);
+    bn_result r = gpu_storage_buffer_create(ctx, "path.textures", tex, words * 4, &pt->textures);
     free(tex);
-    if (r) return r;
+    return r;
+}
 
+static bn_result upload_lights(gpu_context *ctx, path_tracer *pt, const scene *s)
+{
     gpu_light *lights = bn_xcalloc(s->light_count ? s->light_count : 1, sizeof *lights);
     for (uint32_t i = 0; i < s->light_count; i++) lights[i] = gpu_light_from_scene(&s->lights[i], -1, 0);
-    r = gpu_storage_buffer_create(ctx, "path.lights", lights, sizeof *lights * (s->light_count ? s->light_count : 1), &pt->lights);
+    bn_result r = gpu_storage_buffer_create(ctx, "path.lights", lights, sizeof *lights * (s->light_count ? s->light_count : 1), &pt->lights);
     free(lights);
+    return r;
+}
+
+// Scene tables: triangles, vertices, the sampling table (emitters, or reflectors for the diagnostic), materials,
+// textures, lights.
+static bn_result upload_scene(gpu_context *ctx, path_tracer *pt, const scene *s)
+{
+    path_prim *prims;
+    bn_result r = upload_geometry(ctx, pt, s, &prims);
+    if (r) return r;
+    r = upload_sampling_table(ctx, pt, s, prims);
+    free(prims);
+    if (!r) r = upload_materials(ctx, pt, s);
+    if (!r) r = upload_textures(ctx, pt, s);
+    if (!r) r = upload_lights(ctx, pt, s);
     return r;
 }
 
