@@ -42,9 +42,8 @@ foreach(name test_cubemap test_image test_prt_render test_rsm test_sh_gpu test_r
   add_test(NAME ${name}_shared COMMAND ${name} shared)
   set_tests_properties(${name}_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
 endforeach()
-# test_path_gltf_shared (issue 13): the path tracer's glTF material on the shared PBR samples.
-add_test(NAME test_path_gltf_shared COMMAND test_path_gltf shared)
-set_tests_properties(test_path_gltf_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
+# test_path_gltf_shared (issue 13), the path tracer's glTF material on the shared PBR samples, is its own program
+# (test_path_gltf_shared.c, from the glob above); it exits 77 when the samples are absent.
 
 file(GLOB CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli_*.sh)
 if(NOT TARGET bounce_bench) # -DBOUNCE_BENCH=OFF

@@ -36,57 +36,16 @@
 #include "scene/brdf.h"
 #include "scene/build.h"
 #include "sh/sh.h"
+#include "support/path_bed.h"
 
 #define Z 5.0
 
 static gpu_context ctx;
 
-typedef struct result {
-    image mean;
-    float *var; // 3 per pixel
-    uint32_t w, h;
-    double wall_ms;
-} result;
-
-static void result_free(result *r)
-{
-    image_free(&r->mean);
-    free(r->var);
-    memset(r, 0, sizeof *r);
-}
-
 static path_settings settings(int bounces, path_strategy st)
 {
     path_settings s = {.bounces = bounces, .strategy = st, .env_scale = 1.0f, .seed = 7};
     return s;
-}
-
-static bool render(const scene *s, const image *env, const render_camera *cam, const path_settings *set, uint32_t spp, result *out)
-{
-    memset(out, 0, sizeof *out);
-    path_tracer pt;
-    double t0 = time_now_s();
-    if (path_tracer_create(&ctx, s, env, cam, set, &pt) != BN_OK) {
-        CHECK(false, "path_tracer_create failed");
-        return false;
-    }
-    double t1 = time_now_s();
-    bool ok = path_tracer_add_samples(&ctx, &pt, spp) == BN_OK && path_tracer_read(&ctx, &pt, &out->mean, &out->var) == BN_OK;
-    if (getenv("PATH_TEST_TIMES"))
-        printf("    create %.3f s, %u spp %.3f s (%u submits, %u dispatches, wall %.1f ms)\n", t1 - t0, spp, time_now_s() - t1,
-               pt.submits, pt.dispatches, pt.wall_ms);
-    out->w = pt.width, out->h = pt.height;
-    out->wall_ms = pt.wall_ms;
-    path_tracer_destroy(&ctx, &pt);
-    CHECK(ok, "path tracing failed");
-    if (!ok) return false;
-    uint32_t bad = 0;
-    for (size_t i = 0; i < (size_t)out->w * out->h; i++) {
-        for (int c = 0; c < 4; c++) bad += !isfinite(out->mean.px[4 * i + c]);
-        for (int c = 0; c < 3; c++) bad += !isfinite(out->var[3 * i + c]) || out->var[3 * i + c] < 0;
-    }
-    CHECK(bad == 0, "%u non-finite or negative values in the image or its variance", bad);
-    return bad == 0;
 }
 
 // Mean over the pixels where expected[] (3 per pixel) is finite, against the mean of expected, per channel:
@@ -221,7 +180,7 @@ static void test_furnace(void)
     for (int bi = 0; bi < 3; bi++) {
         result r;
         path_settings set = settings(bounces[bi], PATH_STRATEGY_MIS);
-        if (!render(&s, NULL, &cam, &set, 128, &r)) continue;
+        if (!path_bed_render(&ctx, &s, NULL, &cam, &set, 128, &r)) continue;
         double e[3], *exp = bn_xmalloc(sizeof(double) * 3 * 16 * 16);
         for (int c = 0; c < 3; c++) {
             double rc = v3_get(rho, c);
@@ -252,7 +211,7 @@ static void test_constant_map(void)
     for (int st = 0; st < 3; st++) {
         result r;
         path_settings set = settings(0, (path_strategy)st);
-        if (!render(&s, &env, &cam, &set, 64, &r)) continue;
+        if (!path_bed_render(&ctx, &s, &env, &cam, &set, 64, &r)) continue;
         char what[96];
         snprintf(what, sizeof what, "plane under a constant map, %s", path_strategy_names[st]);
         check_mean(what, &r, exp);
@@ -264,7 +223,7 @@ static void test_constant_map(void)
     path_settings set = settings(0, PATH_STRATEGY_MIS);
     set.env_scale = 2.5f;
     double *exp2 = floor_expected(&cam, 1, 0.02f, fill_constant, (double[3]){2.5 * rho[0], 2.5 * rho[1], 2.5 * rho[2]});
-    if (render(&s, &env, &cam, &set, 64, &r)) {
+    if (path_bed_render(&ctx, &s, &env, &cam, &set, 64, &r)) {
         check_mean("plane under a constant map, env scale 2.5, mis", &r, exp2);
         result_free(&r);
     }
@@ -333,7 +292,7 @@ static void test_punctual(void)
         double *exp = floor_expected(&cam, 1, 0.02f, fill_punctual, &a);
         result r;
         path_settings set = settings(0, PATH_STRATEGY_MIS);
-        if (render(&s, NULL, &cam, &set, 2, &r)) {
+        if (path_bed_render(&ctx, &s, NULL, &cam, &set, 2, &r)) {
             check_exact(names[i], &r, exp);
             if (i == 2) { // the image must cover the cone's edge: full, partial and no cone light all present
                 int full = 0, partial = 0, none = 0;
@@ -419,7 +378,7 @@ static void test_area_light(void)
     for (int st = 0; st < 3; st++) {
         result r;
         path_settings set = settings(0, (path_strategy)st);
-        if (!render(&s, NULL, &cam, &set, st == PATH_STRATEGY_BSDF ? 512 : 128, &r)) continue;
+        if (!path_bed_render(&ctx, &s, NULL, &cam, &set, st == PATH_STRATEGY_BSDF ? 512 : 128, &r)) continue;
         char what[96];
         snprintf(what, sizeof what, "emissive quad over a plane (form factor), %s", path_strategy_names[st]);
         check_mean(what, &r, exp);
@@ -494,7 +453,7 @@ static void test_env_sampling(void)
             if (st == PATH_STRATEGY_BSDF && !sun) continue; // a 0.53-degree sun is practically never hit by chance
             result r;
             path_settings set = settings(0, (path_strategy)st);
-            if (!render(&s, &env, &cam, &set, st == PATH_STRATEGY_BSDF ? 512 : 128, &r)) continue;
+            if (!path_bed_render(&ctx, &s, &env, &cam, &set, st == PATH_STRATEGY_BSDF ? 512 : 128, &r)) continue;
             char what[96];
             snprintf(what, sizeof what, "plane under a sky, %.2f-degree sun, %s", sky.sun_deg, path_strategy_names[st]);
             check_mean(what, &r, exp);
@@ -510,7 +469,7 @@ static void test_env_sampling(void)
             result r;
             path_settings set = settings(0, PATH_STRATEGY_MIS);
             memcpy(set.env_rotation, R, sizeof R);
-            if (render(&s, &env, &cam, &set, 128, &r)) {
+            if (path_bed_render(&ctx, &s, &env, &cam, &set, 128, &r)) {
                 check_mean("the same sky rotated (70, 25, -15), mis", &r, exp);
                 CHECK(fabs(Eq[0] - E[0]) > 0.05 * E[0], "the rotation should change the irradiance: %g vs %g", Eq[0], E[0]);
                 result_free(&r);
@@ -544,7 +503,7 @@ static void test_convergence(void)
         path_settings set = settings(0, PATH_STRATEGY_MIS);
         set.seed = 100 + k;
         rmse[k] = NAN;
-        if (!render(&s, &env, &cam, &set, spp[k], &r)) continue;
+        if (!path_bed_render(&ctx, &s, &env, &cam, &set, spp[k], &r)) continue;
         double se = 0, var = 0;
         int n = 0;
         for (uint32_t y = 0; y < 16; y++)
@@ -582,11 +541,11 @@ static void test_determinism(void)
     path_settings set = settings(PATH_BOUNCES_INFINITE, PATH_STRATEGY_MIS);
     set.seed = 1234;
     set.jitter = true;
-    bool ok = render(&s, NULL, &cam, &set, 6, &a);
+    bool ok = path_bed_render(&ctx, &s, NULL, &cam, &set, 6, &a);
     set.band_pixels = 8 * 24, set.submit_target_ms = 1e-3; // other bands and one dispatch per submission
-    ok &= render(&s, NULL, &cam, &set, 6, &b2);
+    ok &= path_bed_render(&ctx, &s, NULL, &cam, &set, 6, &b2);
     set.band_pixels = 0, set.submit_target_ms = 0, set.seed = 1235;
-    ok &= render(&s, NULL, &cam, &set, 6, &c);
+    ok &= path_bed_render(&ctx, &s, NULL, &cam, &set, 6, &c);
     set.seed = 1234;
     // The same 6 samples added in two steps (progressive rendering) give the same bits too.
     path_tracer pt;
@@ -640,7 +599,7 @@ static void test_texture_and_mask(void)
     overhead_camera(&cam, 32, 32);
     result r;
     path_settings set = settings(0, PATH_STRATEGY_BSDF); // every BSDF ray escapes: exactly the albedo
-    if (render(&s, &env, &cam, &set, 2, &r)) {
+    if (path_bed_render(&ctx, &s, &env, &cam, &set, 2, &r)) {
         // The builder's texcoords are (s, 1 - t) over corner + s edge_u + t edge_v: u = (x + 1) / 2, v = (z + 1) / 2
         // (glTF v = 0 at the image's top).
         double *exp = bn_xmalloc(sizeof(double) * 3 * 32 * 32);
@@ -665,7 +624,7 @@ static void test_texture_and_mask(void)
     }
     // Opaque (alpha above the cutoff), the quad hides the floor: the camera sees its white top, lit by the map.
     s.materials[mm].base_color[3] = 0.9f;
-    if (render(&s, &env, &cam, &set, 2, &r)) {
+    if (path_bed_render(&ctx, &s, &env, &cam, &set, 2, &r)) {
         double *exp = bn_xmalloc(sizeof(double) * 3 * 32 * 32);
         for (uint32_t i = 0; i < 32 * 32; i++) {
             vec3 o, d;
@@ -730,7 +689,7 @@ static void test_glossy(void)
         result r;
         path_settings set = settings(0, PATH_STRATEGY_MIS);
         set.glossy = true;
-        if (render(&s, NULL, &cam, &set, 2, &r)) {
+        if (path_bed_render(&ctx, &s, NULL, &cam, &set, 2, &r)) {
             check_exact("glossy BRDF: point light, against C brdf_eval", &r, exp);
             // The diffuse term is at most rho_d / pi * I / h^2 (right under the light, h = 0.9).
             const float base[3] = {0.8f, 0.6f, 0.4f};
@@ -775,7 +734,7 @@ static void test_glossy(void)
             result r;
             path_settings set = settings(0, (path_strategy)st);
             set.glossy = true;
-            if (!render(&s, &env, &cam, &set, st == PATH_STRATEGY_BSDF ? 512 : 128, &r)) continue;
+            if (!path_bed_render(&ctx, &s, &env, &cam, &set, st == PATH_STRATEGY_BSDF ? 512 : 128, &r)) continue;
             char what[96];
             snprintf(what, sizeof what, "glossy BRDF under a sky, normal incidence, %s", path_strategy_names[st]);
             check_mean(what, &r, exp);
@@ -838,7 +797,7 @@ static void test_rsm_diagnostic(void)
         result r;
         path_settings set = settings(1, PATH_STRATEGY_MIS);
         set.mode = PATH_MODE_RSM_DIAGNOSTIC;
-        if (render(&s, NULL, &cam, &set, 256, &r)) {
+        if (path_bed_render(&ctx, &s, NULL, &cam, &set, 256, &r)) {
             check_mean(occ ? "RSM diagnostic, occluder between floor and wall" : "RSM diagnostic: floor lit by a wall",
                        &r, exp);
             result_free(&r);
@@ -846,7 +805,7 @@ static void test_rsm_diagnostic(void)
         if (occ) { // the real one-bounce light is blocked by the occluder: the path tracer must see less
             result full, direct;
             path_settings fs = settings(1, PATH_STRATEGY_MIS), ds = settings(0, PATH_STRATEGY_MIS);
-            if (render(&s, NULL, &cam, &fs, 64, &full) && render(&s, NULL, &cam, &ds, 64, &direct)) {
+            if (path_bed_render(&ctx, &s, NULL, &cam, &fs, 64, &full) && path_bed_render(&ctx, &s, NULL, &cam, &ds, 64, &direct)) {
                 double ind = 0, diag = 0;
                 for (size_t i = 0; i < 24 * 24; i++)
                     if (isfinite(exp[3 * i])) ind += full.mean.px[4 * i] - direct.mean.px[4 * i], diag += exp[3 * i];
@@ -904,7 +863,7 @@ static void test_mis_weights(void)
 }
 
 // Grazing emitters (issue 9): a floor lit only by area lights seen edge-on, where the light pdf p_A d^2 / cos
-// used to reach 1e30 and the power heuristic inf / inf: every pixel and variance must be finite (render()
+// used to reach 1e30 and the power heuristic inf / inf: every pixel and variance must be finite (path_bed_render(&ctx, )
 // checks), and the floor's radiance stays at its closed form, which is 0 to float precision for the emitter in
 // the floor's plane lifted by 1e-25 (its form factor is of order (1e-25)^2) and for the coplanar one (exactly 0).
 static void test_grazing_lights(void)
@@ -932,7 +891,7 @@ static void test_grazing_lights(void)
             set.seed = 11 + config;
             set.glossy = glossy;
             if (glossy) s.materials[0].roughness = 0.05f, s.materials[0].metallic = 0.5f; // exponent 3.2e5, clamped to 1e4
-            if (!render(&s, NULL, &cam, &set, 64, &r)) {
+            if (!path_bed_render(&ctx, &s, NULL, &cam, &set, 64, &r)) {
                 result_free(&r);
                 continue;
             }
@@ -1010,7 +969,7 @@ static void test_separate_quads_no_leak(void)
         camera_look_at(&cam, views[k].eye, views[k].target, views[k].fov, 129, 97, 0.01f, 100);
         result r;
         path_settings set = settings(0, PATH_STRATEGY_MIS); // jitter off: pixel centres
-        bool ok = render(&s, &env, &cam, &set, 2, &r); // 2: the fewest with a variance; both samples alike
+        bool ok = path_bed_render(&ctx, &s, &env, &cam, &set, 2, &r); // 2: the fewest with a variance; both samples alike
         if (!ok) {
             result_free(&r);
             continue;

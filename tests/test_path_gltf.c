@@ -28,44 +28,12 @@
 #include "image/envmap.h"
 #include "passes/path.h"
 #include "scene/build.h"
+#include "support/path_bed.h"
+#include "support/path_gltf_twin.h"
 
 #define Z 5.0
 
 static gpu_context ctx;
-
-typedef struct result {
-    image mean;
-    float *var;
-    uint32_t w, h;
-} result;
-
-static bool render(const scene *s, const image *env, const render_camera *cam, const path_settings *set, uint32_t spp, result *out)
-{
-    memset(out, 0, sizeof *out);
-    path_tracer pt;
-    if (path_tracer_create(&ctx, s, env, cam, set, &pt) != BN_OK) {
-        CHECK(false, "path_tracer_create failed");
-        return false;
-    }
-    bool ok = path_tracer_add_samples(&ctx, &pt, spp) == BN_OK && path_tracer_read(&ctx, &pt, &out->mean, &out->var) == BN_OK;
-    out->w = pt.width, out->h = pt.height;
-    path_tracer_destroy(&ctx, &pt);
-    CHECK(ok, "path tracing failed");
-    if (!ok) return false;
-    uint32_t bad = 0;
-    for (size_t i = 0; i < (size_t)out->w * out->h; i++) {
-        for (int c = 0; c < 4; c++) bad += !isfinite(out->mean.px[4 * i + c]);
-        for (int c = 0; c < 3; c++) bad += !isfinite(out->var[3 * i + c]) || out->var[3 * i + c] < 0;
-    }
-    CHECK(bad == 0, "%u non-finite or negative values", bad);
-    return bad == 0;
-}
-
-static void result_free(result *r)
-{
-    image_free(&r->mean);
-    free(r->var);
-}
 
 // Mean over the pixels where expected is finite against the mean of expected, per channel, within Z sigma +
 // 1e-4 relative. Returns the largest |d| / sigma.
@@ -158,7 +126,7 @@ static void test_point_light(void)
         double *exp = floor_expected(&cam, 0.02f, fill_light, &a);
         path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 3, .gltf = true};
         result r;
-        if (render(&s, NULL, &cam, &set, 2, &r)) {
+        if (path_bed_render(&ctx, &s, NULL, &cam, &set, 2, &r)) {
             uint32_t bad = 0, n = 0;
             double worst = 0, peak = 0;
             for (size_t i = 0; i < 32 * 32; i++)
@@ -247,7 +215,7 @@ static void test_sky(void)
     for (int k = 0; k < 4; k++) {
         path_settings set = {.bounces = 0, .strategy = runs[k].st, .env_scale = 1, .seed = 11, .gltf = true, .uniform_bsdf = runs[k].uniform};
         result r;
-        if (!render(&s, &env, &cam, &set, runs[k].spp, &r)) continue;
+        if (!path_bed_render(&ctx, &s, &env, &cam, &set, runs[k].spp, &r)) continue;
         check_mean(runs[k].what, &r, exp);
         double vs = 0;
         for (size_t i = 0; i < 16 * 16; i++) vs += r.var[3 * i + 1] * runs[k].spp; // variance of one sample
@@ -265,27 +233,6 @@ static void test_sky(void)
 
 // ---- white furnace ----------------------------------------------------------------------------------------------
 #define MU_TABLE 129
-
-// E(mu) = int f(l, v) l_n dl for a white metal by midpoint quadrature over the half vector (theta = pi/2 u^2).
-static double albedo(bg_material m, double mu)
-{
-    bg_v3 v = BG_V3((float)sqrt(fmax(0, 1 - mu * mu)), 0, (float)mu);
-    double s = 0;
-    const int nu = 512, nphi = 256;
-    for (int i = 0; i < nu; i++) {
-        double u = (i + 0.5) / nu, th = M_PI / 2 * u * u, w = sin(th) * M_PI * u / nu * 2 * M_PI / nphi;
-        for (int j = 0; j < nphi; j++) {
-            double ph = 2 * M_PI * (j + 0.5) / nphi;
-            bg_v3 h = BG_V3((float)(sin(th) * cos(ph)), (float)(sin(th) * sin(ph)), (float)cos(th));
-            float vh = bg_dot(v, h);
-            if (!(vh > 0)) continue;
-            bg_v3 l = bg_add(bg_scale(h, 2 * vh), bg_scale(v, -1));
-            if (!(l.z > 0)) continue;
-            s += w * bg_eval(m, l, v).y * l.z * 4 * vh;
-        }
-    }
-    return s;
-}
 
 typedef struct furnace_arg {
     double table[MU_TABLE]; // E at mu = k / (MU_TABLE - 1)
@@ -319,7 +266,7 @@ static void test_white_furnace(void)
         double *exp = floor_expected(&cam, 0.0f, fill_furnace, a);
         path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 5, .gltf = true};
         result r;
-        if (render(&s, &env, &cam, &set, 256, &r)) {
+        if (path_bed_render(&ctx, &s, &env, &cam, &set, 256, &r)) {
             char what[96];
             snprintf(what, sizeof what, "white furnace, white metal r %.1f (E(mu) %.3f .. %.3f)", rough[k], a->table[MU_TABLE / 8], a->table[MU_TABLE - 1]);
             check_mean(what, &r, exp);
@@ -383,7 +330,7 @@ static void test_sphere_furnace(void)
         scene_builder_finish(&b, &s);
         path_settings set = {.bounces = PATH_BOUNCES_INFINITE, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 21, .gltf = true};
         result r;
-        if (render(&s, &env, &cam, &set, 256, &r)) {
+        if (path_bed_render(&ctx, &s, &env, &cam, &set, 256, &r)) {
             double sum = 0, var = 0;
             n = 0, ref = 0;
             for (uint32_t i = 0; i < W * W; i++) {
@@ -413,7 +360,7 @@ static void test_sphere_furnace(void)
 // mirror direction is within a quarter texel of a texel edge are left out: the rest spill at most
 // (1e-3 / 0.01)^2 = 1e-2 of their light into neighbours that differ by less than 10 % in a sky without a sun,
 // 1e-3 relative. Over the lobe v.h moves by ~alpha, so F by at most 5 (1 - base) alpha < 2.5e-3. 5e-3 relative
-// is allowed on top of 5 sigma. Also every value finite with unlimited bounces (render() checks).
+// is allowed on top of 5 sigma. Also every value finite with unlimited bounces (path_bed_render(&ctx, ) checks).
 static void test_mirror(void)
 {
     scene_material m = scene_material_diffuse("copper mirror", 0.95f, 0.64f, 0.54f);
@@ -449,7 +396,7 @@ static void test_mirror(void)
         path_settings set = {.bounces = PATH_BOUNCES_INFINITE, .strategy = st ? PATH_STRATEGY_BSDF : PATH_STRATEGY_MIS,
                              .env_scale = 1, .seed = 4, .gltf = true};
         result r;
-        if (!render(&s, &env, &cam, &set, 64, &r)) continue;
+        if (!path_bed_render(&ctx, &s, &env, &cam, &set, 64, &r)) continue;
         uint32_t bad = 0, n = 0;
         double worst = 0;
         for (uint32_t i = 0; i < 16 * 16; i++)
@@ -472,7 +419,7 @@ static void test_mirror(void)
 // Robustness (issue 9's cases, test_path.c "grazing lights", with the glTF BRDF): a floor x in [-1, 0] beside an
 // emitter 1e-25 above its plane or in it (the floor receives nothing: 0 within the noise), and a tiny (1e-4 m)
 // emitter edge-on just above it (p_A = 1e8, cos ~ 1e-7); roughness 0 and 0.5, unlimited bounces, MIS: every
-// value finite (render() checks).
+// value finite (path_bed_render(&ctx, ) checks).
 static void test_grazing(void)
 {
     for (int config = 0; config < 3; config++)
@@ -494,7 +441,7 @@ static void test_grazing(void)
             camera_look_at(&cam, v3(-0.5f, 1.5f, 1.2f), v3(-0.5f, 0, 0), 0.9f, 16, 16, 0.01f, 100);
             path_settings set = {.bounces = PATH_BOUNCES_INFINITE, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 13 + config, .gltf = true};
             result r;
-            if (render(&s, NULL, &cam, &set, 64, &r)) {
+            if (path_bed_render(&ctx, &s, NULL, &cam, &set, 64, &r)) {
                 if (config < 2) {
                     double *exp = bn_xmalloc(sizeof(double) * 3 * 16 * 16);
                     for (size_t i = 0; i < 16 * 16; i++) {
@@ -524,32 +471,6 @@ typedef struct tex_arg {
     scene_light l;
     int uv_margin_bad; // set per pixel: the point lies within the margin of a texel boundary of some slot
 } tex_arg;
-
-static float srgb_dec(float c) { return c > 0.04045f ? powf((c + 0.055f) / 1.055f, 2.4f) : c / 12.92f; }
-// Nearest texel of texture t at uv (repeat wrap, as the test's textures are made); *edge set when uv is within
-// 0.02 texel of a boundary (where the GPU's and C's float hit points may pick different texels).
-static bg_v3 texel_at(const scene *s, int t, const float uv[2], bool srgb, float *alpha, bool *edge)
-{
-    const scene_texture *tx = &s->textures[t];
-    float px = uv[0] * tx->width, py = uv[1] * tx->height;
-    float fx = px - floorf(px), fy = py - floorf(py);
-    *edge |= fx < 0.02f || fx > 0.98f || fy < 0.02f || fy > 0.98f;
-    int x = ((int)floorf(px) % (int)tx->width + (int)tx->width) % (int)tx->width;
-    int y = ((int)floorf(py) % (int)tx->height + (int)tx->height) % (int)tx->height;
-    const uint8_t *c = tx->rgba8 + 4 * ((size_t)y * tx->width + x);
-    float r = c[0] / 255.0f, g = c[1] / 255.0f, b = c[2] / 255.0f;
-    if (alpha) *alpha = c[3] / 255.0f;
-    return srgb ? BG_V3(srgb_dec(r), srgb_dec(g), srgb_dec(b)) : BG_V3(r, g, b);
-}
-static void slot_uv_c(const scene_material *m, scene_texture_slot k, const float uv0[2], const float uv1[2], float out[2])
-{
-    const scene_uv_transform *t = &m->uv[k];
-    float c = cosf(t->rotation), sn = sinf(t->rotation);
-    bg_v3 r0 = BG_V3(c * t->scale[0], sn * t->scale[1], t->offset[0]), r1 = BG_V3(-sn * t->scale[0], c * t->scale[1], t->offset[1]);
-    const float *uv = t->texcoord ? uv1 : uv0;
-    bg_v3 o = mg_uv(r0, r1, uv[0], uv[1]);
-    out[0] = o.x, out[1] = o.y;
-}
 
 // The radiance the GPU computes at floor point p towards wo with bounces 0: surface_build + surface_gltf of
 // path_trace.glsl in C, then bg_eval x the point light's irradiance on the mapped normal.
@@ -650,7 +571,7 @@ static void test_textured(void)
         double *exp = floor_expected(&cam, 0.02f, fill_textured, &a);
         path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 5, .gltf = true};
         result r;
-        if (render(&s, NULL, &cam, &set, 2, &r)) {
+        if (path_bed_render(&ctx, &s, NULL, &cam, &set, 2, &r)) {
             uint32_t bad = 0, n = 0;
             double worst = 0, lo = INFINITY, hi = 0;
             for (size_t i = 0; i < 48 * 48; i++)
@@ -676,311 +597,10 @@ static void test_textured(void)
     }
 }
 
-// ---- the shared PBR samples (test_path_gltf_shared) -------------------------------------------------------------
-static bool load_shared(const char *rel, scene *s)
+int main(void)
 {
-    const char *path = test_shared_or_skip(rel);
-    char err[512] = "";
-    scene_load_opts o = {.error = err, .error_cap = sizeof err};
-    bn_result r = scene_load(path, &o, s);
-    CHECK(r == BN_OK, "%s: %s", rel, err);
-    return r == BN_OK;
-}
-
-// EnvironmentTest: per row (one surface: metallic, white dielectric, black dielectric) 11 spheres of radius 0.647,
-// 2 apart, whose metallic and roughness come from a metallicRoughnessTexture. Each sphere is moved to 10x its
-// centre, 20 units from the next (a neighbour then covers < 2 degrees, more than 85 degrees from the normal of
-// the front point: below 1e-3 of the cosine lobe), and seen alone by an orthographic camera straight at its
-// centre, 4x4 pixels over +-0.1 (mu = n.v >= 0.97), under a constant environment of 1 with bounces 0: the pixels'
-// mean is then the directional albedo E(mu) of the sphere's material (albedo(), the white-furnace quadrature).
-// The expected interval: E over mu in [0.97, 1] and over the roughness and metallic texels of the sphere's front
-// cap (the JPEG's texels vary a little within a sphere's island), widened by 5 sigma and 1e-3 (quadrature).
-#define ENV_SPHERES 11
-static void test_environment_spheres(void)
-{
-    scene s;
-    if (!load_shared("gltf-pbr/EnvironmentTest/glTF/EnvironmentTest.gltf", &s)) return;
-    image env;
-    BN_CHECK(image_alloc(&env, 64, 32, "white") == BN_OK);
-    for (size_t i = 0; i < 64 * 32 * 4; i++) env.px[i] = 1;
-    const float radius = 0.647f;
-    uint32_t checked = 0;
-    for (uint32_t si = 0; si < s.surface_count; si++) {
-        const scene_surface *sf = &s.surfaces[si];
-        const scene_material *m = &s.materials[sf->material];
-        if (m->metallic_roughness_texture < 0) continue;
-        float minx = INFINITY;
-        for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) minx = fminf(minx, s.positions[3 * v]);
-        float lo[ENV_SPHERES][3], hi[ENV_SPHERES][3];
-        for (int k = 0; k < ENV_SPHERES; k++)
-            for (int c = 0; c < 3; c++) lo[k][c] = INFINITY, hi[k][c] = -INFINITY;
-        for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
-            int k = (int)floorf((s.positions[3 * v] - minx) / 2);
-            k = k < 0 ? 0 : k >= ENV_SPHERES ? ENV_SPHERES - 1 : k;
-            for (int c = 0; c < 3; c++) lo[k][c] = fminf(lo[k][c], s.positions[3 * v + c]), hi[k][c] = fmaxf(hi[k][c], s.positions[3 * v + c]);
-        }
-        // The material per sphere: the range of the texels at the front cap's vertices (z > centre + 0.9 r).
-        float rmin[ENV_SPHERES], rmax[ENV_SPHERES], mmin[ENV_SPHERES], mmax[ENV_SPHERES];
-        for (int k = 0; k < ENV_SPHERES; k++) rmin[k] = mmin[k] = INFINITY, rmax[k] = mmax[k] = -INFINITY;
-        for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
-            int k = (int)floorf((s.positions[3 * v] - minx) / 2);
-            k = k < 0 ? 0 : k >= ENV_SPHERES ? ENV_SPHERES - 1 : k;
-            float cz = 0.5f * (lo[k][2] + hi[k][2]);
-            if (s.positions[3 * v + 2] < cz + 0.9f * radius) continue;
-            float uv[2];
-            bool edge = false;
-            slot_uv_c(m, SCENE_TEX_METALLIC_ROUGHNESS, s.texcoords + 2 * v, s.texcoords + 2 * v, uv);
-            bg_v3 mr = texel_at(&s, m->metallic_roughness_texture, uv, false, NULL, &edge);
-            rmin[k] = fminf(rmin[k], m->roughness * mr.y), rmax[k] = fmaxf(rmax[k], m->roughness * mr.y);
-            mmin[k] = fminf(mmin[k], m->metallic * mr.z), mmax[k] = fmaxf(mmax[k], m->metallic * mr.z);
-        }
-        // Move the spheres apart (see above).
-        for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
-            int k = (int)floorf((s.positions[3 * v] - minx) / 2);
-            k = k < 0 ? 0 : k >= ENV_SPHERES ? ENV_SPHERES - 1 : k;
-            for (int c = 0; c < 3; c++) s.positions[3 * v + c] += 9 * 0.5f * (lo[k][c] + hi[k][c]);
-        }
-        scene_update_derived(&s);
-        double spread_lo = INFINITY, spread_hi = 0;
-        for (int k = 0; k < ENV_SPHERES; k++) {
-            if (!(rmax[k] >= rmin[k])) continue;
-            vec3 c = v3(10 * 0.5f * (lo[k][0] + hi[k][0]), 10 * 0.5f * (lo[k][1] + hi[k][1]), 10 * 0.5f * (lo[k][2] + hi[k][2]));
-            double emin = INFINITY, emax = -INFINITY;
-            for (int a = 0; a < 2; a++)
-                for (int b = 0; b < 2; b++)
-                    for (int mu = 0; mu < 2; mu++) {
-                        bg_material bm = {.base = BG_V3(m->base_color[0], m->base_color[1], m->base_color[2]),
-                                          .metallic = a ? mmax[k] : mmin[k], .roughness = b ? rmax[k] : rmin[k], .aniso_cos = 1};
-                        double e = albedo(bm, mu ? 1.0 : 0.97);
-                        emin = fmin(emin, e), emax = fmax(emax, e);
-                    }
-            render_camera cam;
-            memset(&cam, 0, sizeof cam);
-            cam.width = cam.height = 4, cam.ortho = true, cam.znear = 0.1f, cam.zfar = 10;
-            cam.view = m4_look_at(v3_add(c, v3(0, 0, 3)), c, v3(0, 1, 0));
-            cam.proj = m4_ortho(0.1f, 0.1f, 0.1f, 10);
-            camera_update(&cam);
-            path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 31 + k, .gltf = true};
-            result r;
-            if (!render(&s, &env, &cam, &set, 256, &r)) continue;
-            double sum = 0, var = 0;
-            for (int i = 0; i < 16; i++) sum += r.mean.px[4 * i + 1], var += r.var[3 * i + 1];
-            double mean = sum / 16, sigma = sqrt(var) / 16;
-            printf("  %-22s sphere %2d: metallic %.2f-%.2f roughness %.2f-%.2f: %.4f in [%.4f, %.4f] (sigma %.1g)\n", m->name, k,
-                   mmin[k], mmax[k], rmin[k], rmax[k], mean, emin, emax, sigma);
-            CHECK(mean >= emin - Z * sigma - 1e-3 && mean <= emax + Z * sigma + 1e-3,
-                  "%s sphere %d: %.4f outside E's [%.4f, %.4f] (5 sigma %.2g)", m->name, k, mean, emin, emax, Z * sigma);
-            spread_lo = fmin(spread_lo, mean), spread_hi = fmax(spread_hi, mean);
-            checked++;
-            result_free(&r);
-        }
-        printf("  %s: the spheres' albedos span [%.4f, %.4f]\n", m->name, spread_lo, spread_hi);
-    }
-    CHECK(checked == 3 * ENV_SPHERES, "EnvironmentTest: %u of %d spheres checked", checked, 3 * ENV_SPHERES);
-    image_free(&env);
-    scene_free(&s);
-}
-
-// AlphaBlendModeTest: the MASK quads (cutoffs 0.25, 0.5 default, 0.75) alone (every other triangle collapsed to
-// zero area) before a constant coloured environment, bounces 0, seen straight on by an orthographic camera. Where
-// the label texture's alpha is below the cutoff the camera ray passes through and the pixel is the background,
-// exactly the map's value with zero variance; where it is above, the quad is there (its shading has variance).
-// Pixels whose four bilinear texels are not all on one side of the cutoff are left out.
-static void test_alpha_cutoff(void)
-{
-    scene s;
-    if (!load_shared("gltf-pbr/AlphaBlendModeTest/glTF/AlphaBlendModeTest.gltf", &s)) return;
-    image env;
-    BN_CHECK(image_alloc(&env, 16, 8, "blue") == BN_OK);
-    const float bg[3] = {0.2f, 0.5f, 1.0f};
-    for (size_t i = 0; i < 16 * 8; i++) env.px[4 * i] = bg[0], env.px[4 * i + 1] = bg[1], env.px[4 * i + 2] = bg[2], env.px[4 * i + 3] = 1;
-    static const char *names[] = {"TestCutoff25", "TestCutoffDefault", "TestCutoff75"};
-    for (int q = 0; q < 3; q++) {
-        int sfi = scene_find_surface(&s, names[q]);
-        CHECK(sfi >= 0, "no surface %s", names[q]);
-        if (sfi < 0) continue;
-        scene c;
-        memset(&c, 0, sizeof c);
-        // A copy of the indices with every other surface's triangles collapsed onto one vertex (never hit).
-        uint32_t *keep = s.indices, *idx = bn_xmalloc(sizeof *idx * s.index_count);
-        const scene_surface *sf = &s.surfaces[sfi];
-        for (uint32_t i = 0; i < s.index_count; i++)
-            idx[i] = i >= sf->first_index && i < sf->first_index + sf->index_count ? s.indices[i] : s.indices[i - i % 3];
-        s.indices = idx;
-        const scene_material *m = &s.materials[sf->material];
-        float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-        for (uint32_t i = sf->first_index; i < sf->first_index + sf->index_count; i++)
-            for (int k = 0; k < 3; k++) lo[k] = fminf(lo[k], s.positions[3 * idx[i] + k]), hi[k] = fmaxf(hi[k], s.positions[3 * idx[i] + k]);
-        vec3 ctr = v3(0.5f * (lo[0] + hi[0]), 0.5f * (lo[1] + hi[1]), 0.5f * (lo[2] + hi[2]));
-        const uint32_t W = 40, H = 64;
-        render_camera cam;
-        memset(&cam, 0, sizeof cam);
-        cam.width = W, cam.height = H, cam.ortho = true, cam.znear = 0.1f, cam.zfar = 10;
-        cam.view = m4_look_at(v3_add(ctr, v3(0, 0, 3)), ctr, v3(0, 1, 0));
-        cam.proj = m4_ortho(0.5f * (hi[0] - lo[0]), 0.5f * (hi[0] - lo[0]) * H / W, 0.1f, 10);
-        camera_update(&cam);
-        path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 41, .gltf = true};
-        result r;
-        if (render(&s, &env, &cam, &set, 16, &r)) {
-            uint32_t through = 0, there = 0, bad = 0;
-            for (uint32_t y = 0; y < H; y++)
-                for (uint32_t x = 0; x < W; x++) {
-                    vec3 o, d;
-                    camera_pixel_ray(&cam, (float)x, (float)y, &o, &d);
-                    vec3 p = v3_madd(o, d, (ctr.z - o.z) / d.z);
-                    // The quad's UV at p: its triangles' barycentrics.
-                    float uv[2] = {NAN, NAN};
-                    for (uint32_t i = sf->first_index; i < sf->first_index + sf->index_count; i += 3) {
-                        const uint32_t *ix = idx + i;
-                        vec3 A = v3_load(s.positions + 3 * ix[0]), B = v3_load(s.positions + 3 * ix[1]), C = v3_load(s.positions + 3 * ix[2]);
-                        vec3 e1 = v3_sub(B, A), e2 = v3_sub(C, A), qv = v3_sub(p, A), n = v3_cross(e1, e2);
-                        float dd = v3_dot(n, n), u = v3_dot(v3_cross(qv, e2), n) / dd, v = v3_dot(v3_cross(e1, qv), n) / dd;
-                        if (u < 0 || v < 0 || u + v > 1) continue;
-                        float t0[2], uvw[2];
-                        for (int k = 0; k < 2; k++)
-                            t0[k] = (1 - u - v) * s.texcoords[2 * ix[0] + k] + u * s.texcoords[2 * ix[1] + k] + v * s.texcoords[2 * ix[2] + k];
-                        slot_uv_c(m, SCENE_TEX_BASE_COLOR, t0, t0, uvw);
-                        uv[0] = uvw[0], uv[1] = uvw[1];
-                    }
-                    if (!isfinite(uv[0])) continue;
-                    // The four texels bilinear filtering mixes; alpha = factor x texel alpha (no vertex colours here).
-                    const scene_texture *tx = &s.textures[m->base_color_texture];
-                    int below = 0, above = 0;
-                    for (int k = 0; k < 4; k++) {
-                        float tuv[2] = {uv[0] + ((k & 1) ? 0.5f : -0.5f) / tx->width, uv[1] + ((k & 2) ? 0.5f : -0.5f) / tx->height}, a;
-                        bool edge = false;
-                        texel_at(&s, m->base_color_texture, tuv, true, &a, &edge);
-                        a *= m->base_color[3];
-                        below += a < m->alpha_cutoff - 0.02f, above += a > m->alpha_cutoff + 0.02f;
-                    }
-                    size_t i = (size_t)y * W + x;
-                    const float *px = r.mean.px + 4 * i;
-                    bool is_bg = px[0] == bg[0] && px[1] == bg[1] && px[2] == bg[2] && r.var[3 * i] == 0;
-                    if (below == 4) through++, bad += !is_bg;
-                    else if (above == 4) there++, bad += is_bg;
-                }
-            printf("  %-18s cutoff %.2f: %u pixels see through to the environment, %u see the quad\n", names[q], m->alpha_cutoff, through, there);
-            CHECK(bad == 0 && through > 50 && there > 50, "%s: %u of %u classified pixels wrong", names[q], bad, through + there);
-            result_free(&r);
-        }
-        s.indices = keep;
-        free(idx);
-    }
-    image_free(&env);
-    scene_free(&s);
-}
-
-// NormalTangentMirrorTest: per row (5) and group (dielectric, metal) a normal-mapped flat cell with the file's
-// UVs ("Normal", tangent handedness +1) and two with mirrored UVs ("V Mirror", "U Mirror", handedness -1), all
-// meant to look like the "Geometry" cell. Each flat 0.3 x 0.3 cell (4 vertices; found as the flat connected
-// quads of that size) is seen alone-framed by an orthographic camera straight on, 32 x 32 pixels over its middle
-// 80 %, lit by a sun from the upper right front, bounces 0, no environment: zero variance, so the cells compare
-// pixel by pixel. The RMS difference of each mirrored cell from its row's Normal cell must be below a quarter of
-// what the wrong handedness gives (the same renders with the mirrored cells' tangent w forced to +1): the effect
-// the test is about, measured in the same run, so the bound holds whatever the texels' own asymmetry is. Only the
-// dielectric group (the Normal cell's mean above 0.05) is compared: the metal cells reflect the sun only in a
-// highlight a few pixels wide (cell means 2-6e-4), whose pixel-grid aliasing is as large as the effect.
-static double cell_rms(const scene *s, const float lo[2], const float hi[2], const image *ref, image *out)
-{
-    render_camera cam;
-    memset(&cam, 0, sizeof cam);
-    vec3 c = v3(0.5f * (lo[0] + hi[0]), 0.5f * (lo[1] + hi[1]), 0);
-    cam.width = cam.height = 32, cam.ortho = true, cam.znear = 0.1f, cam.zfar = 10;
-    cam.view = m4_look_at(v3_add(c, v3(0, 0, 3)), c, v3(0, 1, 0));
-    cam.proj = m4_ortho(0.4f * (hi[0] - lo[0]), 0.4f * (hi[1] - lo[1]), 0.1f, 10);
-    camera_update(&cam);
-    path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 51, .gltf = true};
-    result r;
-    if (!render(s, NULL, &cam, &set, 2, &r)) return INFINITY; // 2: the variance layer needs 2 (both are the same)
-    double d2 = 0;
-    if (ref)
-        for (size_t i = 0; i < 32 * 32 * 4; i++)
-            if (i % 4 != 3) d2 += (r.mean.px[i] - ref->px[i]) * (double)(r.mean.px[i] - ref->px[i]);
-    if (out) *out = r.mean, r.mean.px = NULL;
-    result_free(&r);
-    return sqrt(d2 / (32 * 32 * 3));
-}
-
-static void test_tangent_mirror(void)
-{
-    scene s;
-    if (!load_shared("gltf-pbr/NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf", &s)) return;
-    scene_light sun = scene_light_directional("sun", v3(-0.6f, -0.3f, -0.74f), 3.0f, v3(1, 1, 1));
-    s.lights = calloc(1, sizeof *s.lights);
-    s.lights[0] = sun;
-    s.light_count = 1;
-    // The flat 0.3 x 0.3 four-vertex quads: vertices 4k .. 4k+3 of each two-triangle component.
-    typedef struct cell { float lo[2], hi[2]; float w; uint32_t first; } cell;
-    cell cells[64];
-    int n = 0;
-    for (uint32_t t = 0; t + 1 < s.index_count / 3 && n < 64; t++) {
-        const uint32_t *a = s.indices + 3 * t;
-        uint32_t vmin = a[0], vmax = a[0];
-        for (int k = 0; k < 6; k++) vmin = a[k] < vmin ? a[k] : vmin, vmax = a[k] > vmax ? a[k] : vmax;
-        if (vmax - vmin != 3) continue;
-        float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-        for (uint32_t v = vmin; v <= vmax; v++)
-            for (int k = 0; k < 3; k++) lo[k] = fminf(lo[k], s.positions[3 * v + k]), hi[k] = fmaxf(hi[k], s.positions[3 * v + k]);
-        if (hi[2] - lo[2] > 1e-3f || fabsf(hi[0] - lo[0] - 0.3f) > 0.02f || fabsf(hi[1] - lo[1] - 0.3f) > 0.02f) continue;
-        bool seen = false;
-        for (int i = 0; i < n; i++) seen |= cells[i].first == vmin;
-        if (seen) continue;
-        cells[n++] = (cell){{lo[0], lo[1]}, {hi[0], hi[1]}, s.tangents[4 * vmin + 3], vmin};
-    }
-    CHECK(n == 30, "NormalTangentMirrorTest: %d flat cells, expected 30 (5 rows x 2 groups x 3)", n);
-    double worst_ratio = 0;
-    int compared = 0;
-    for (int i = 0; i < n; i++) {
-        if (cells[i].w < 0) continue; // a "Normal" cell: its row's mirrored ones lie to its right, 0.3 - 0.4 apart
-        image ref = {0};
-        cell_rms(&s, cells[i].lo, cells[i].hi, NULL, &ref);
-        if (!ref.px) continue;
-        double mean = 0;
-        for (size_t k = 0; k < 32 * 32 * 4; k++) mean += k % 4 != 3 ? ref.px[k] / (32.0 * 32 * 3) : 0;
-        if (mean < 0.05) { // the metal group: see above
-            image_free(&ref);
-            continue;
-        }
-        for (int j = 0; j < n; j++) {
-            if (cells[j].w >= 0 || fabsf(cells[j].lo[1] - cells[i].lo[1]) > 0.05f) continue;
-            float dx = cells[j].lo[0] - cells[i].lo[0];
-            if (dx < 0.2f || dx > 0.8f) continue;
-            double right = cell_rms(&s, cells[j].lo, cells[j].hi, &ref, NULL);
-            for (uint32_t v = cells[j].first; v < cells[j].first + 4; v++) s.tangents[4 * v + 3] = 1;
-            double wrong = cell_rms(&s, cells[j].lo, cells[j].hi, &ref, NULL);
-            for (uint32_t v = cells[j].first; v < cells[j].first + 4; v++) s.tangents[4 * v + 3] = -1;
-            printf("  cell at (%.2f, %.2f) vs Normal at (%.2f, %.2f): RMS %.4f, with handedness +1 %.4f (mean %.4f)\n", cells[j].lo[0],
-                   cells[j].lo[1], cells[i].lo[0], cells[i].lo[1], right, wrong, mean);
-            CHECK(right < 0.25 * wrong, "mirrored cell at (%.2f, %.2f): RMS %.4g not below a quarter of the wrong handedness' %.4g",
-                  cells[j].lo[0], cells[j].lo[1], right, wrong);
-            worst_ratio = fmax(worst_ratio, right / wrong);
-            compared++;
-        }
-        image_free(&ref);
-    }
-    printf("  NormalTangentMirrorTest: %d mirrored cells, largest RMS ratio right / wrong handedness %.3f\n", compared, worst_ratio);
-    CHECK(compared == 10, "NormalTangentMirrorTest: %d mirrored cells compared, expected 10", compared);
-    scene_free(&s);
-}
-
-int main(int argc, char **argv)
-{
-    bool shared = test_shared_part(argc, argv);
-    if (shared) test_shared_or_skip("gltf-pbr"); // exits 77 when the samples are absent
     gpu_test_init(&ctx, false);
     double t0 = time_now_s();
-    if (shared) {
-        test_tangent_mirror();
-        printf("[NormalTangentMirrorTest: %.1f s]\n", time_now_s() - t0);
-        t0 = time_now_s();
-        test_alpha_cutoff();
-        printf("[AlphaBlendModeTest: %.1f s]\n", time_now_s() - t0);
-        t0 = time_now_s();
-        test_environment_spheres();
-        printf("[EnvironmentTest: %.1f s]\n", time_now_s() - t0);
-        gpu_test_finish(&ctx);
-        return check_report();
-    }
     test_point_light();
     printf("[point light: %.1f s]\n", time_now_s() - t0);
     t0 = time_now_s();
