@@ -57,6 +57,25 @@ static cli_command render_cmd = {
     .variant = &render_opts[0],
 };
 
+bn_result render_frame_finish(render_job *job, VkCommandBuffer cmd, gpu_timer *timer, const char *const *scope_names,
+                              int scope_count, gpu_image *hdr, image *out)
+{
+    gpu_context *ctx = job->ctx;
+    double ms;
+    bn_result r = gpu_cmd_submit_wait(ctx, cmd, &ms);
+    if (r) return r;
+    job->wall_ms += ms;
+    gpu_timer_collect(ctx, timer);
+    int room = (int)(sizeof job->scope_names / sizeof *job->scope_names);
+    for (int i = 0; i < scope_count && job->scope_count < room; i++) {
+        job->scope_names[job->scope_count] = scope_names[i];
+        job->scope_ms[job->scope_count++] = gpu_timer_ms(timer, (uint32_t)i);
+    }
+    uint32_t w = job->camera.width, h = job->camera.height;
+    if ((r = image_alloc(out, w, h, "render"))) return r;
+    return gpu_image_readback(ctx, hdr, 0, out->px, (size_t)w * h * 16);
+}
+
 int cmd_render(int argc, char **argv)
 {
     memset(&opt, 0, sizeof opt);

@@ -123,4 +123,10 @@ bn_result render_prt_dense_check(const render_prt_dense_args *a, const double ro
 bn_result render_prt_dense_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, const render_prt_dense_args *a,
                                  bool light_only, image *out);
 
+// The end of a one-frame render: submits `cmd` (recorded, its timer's frame begun) and waits, adds the wall time
+// and the timer's scopes (scope_names[0 .. scope_count), as many as the job has room for) to the job, and reads `hdr`
+// back into *out (RGBA float at the camera's size).
+bn_result render_frame_finish(render_job *job, VkCommandBuffer cmd, gpu_timer *timer, const char *const *scope_names,
+                              int scope_count, gpu_image *hdr, image *out);
+
 int cmd_render(int argc, char **argv);

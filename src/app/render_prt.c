@@ -286,19 +286,10 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.prt");
     gpu_timer_frame_begin(ctx, &pr.timer, cmd);
     prt_record(ctx, cmd, &pr, gs, env, &job->camera);
-    double ms;
-    if ((r = gpu_cmd_submit_wait(ctx, cmd, &ms))) goto done;
-    job->wall_ms += ms;
-    gpu_timer_collect(ctx, &pr.timer);
-    for (int i = 0; i < PRT_SCOPE_COUNT; i++) {
-        job->scope_names[job->scope_count] = prt_scope_names[i];
-        job->scope_ms[job->scope_count++] = gpu_timer_ms(&pr.timer, i);
-    }
+    if ((r = render_frame_finish(job, cmd, &pr.timer, prt_scope_names, PRT_SCOPE_COUNT, &pr.hdr, out))) goto done;
     log_verbose("prt: %s transport, order %d, %s shading, %u bake vertices (scene %u), %zu bytes of transport per vertex",
                 prt_transport_name(d.settings.transport), order, prt_shading_name(pr.settings.shading), d.mesh.vertex_count,
                 job->scene->vertex_count, prt_data_bytes_per_vertex(&d.settings));
-    if ((r = image_alloc(out, rs.width, rs.height, "render"))) goto done;
-    r = gpu_image_readback(ctx, &pr.hdr, 0, out->px, (size_t)rs.width * rs.height * 16);
 done:
     prt_renderer_destroy(ctx, &pr);
     prt_data_free(&d);

@@ -75,20 +75,11 @@ bn_result render_prt_dense_image(render_job *job, const gpu_scene *gs, const gpu
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.prt_dense");
     gpu_timer_frame_begin(ctx, &pr.timer, cmd);
     prt_record(ctx, cmd, &pr, gs, env, &job->camera);
-    double ms;
-    if ((r = gpu_cmd_submit_wait(ctx, cmd, &ms))) goto done;
-    job->wall_ms += ms;
-    gpu_timer_collect(ctx, &pr.timer);
-    for (int i = 0; i < PRT_SCOPE_COUNT; i++) {
-        job->scope_names[job->scope_count] = prt_scope_names[i];
-        job->scope_ms[job->scope_count++] = gpu_timer_ms(&pr.timer, i);
-    }
+    if ((r = render_frame_finish(job, cmd, &pr.timer, prt_scope_names, PRT_SCOPE_COUNT, &pr.hdr, out))) goto done;
     log_verbose("prt: %s basis, K = %u, %s transport from the dense bake at R = %u (%.2f s) converted in %.2f s, %u bake vertices "
                 "(scene %u), %llu bytes of transport per vertex",
                 basis_kind_name(a->spec.kind), d.coeff_count, prt_transport_name(s.transport), s.cube_size, d.bake_s, d.convert_s,
                 d.mesh.vertex_count, job->scene->vertex_count, (unsigned long long)prt_dense_bytes_per_vertex(&d));
-    if ((r = image_alloc(out, rs.width, rs.height, "render"))) goto done;
-    r = gpu_image_readback(ctx, &pr.hdr, 0, out->px, (size_t)rs.width * rs.height * 16);
 done:
     free(light);
     prt_renderer_destroy(ctx, &pr);

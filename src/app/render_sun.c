@@ -91,17 +91,7 @@ bn_result render_sun_direct(render_job *job, gpu_scene *lit, const gpu_environme
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.sun");
     gpu_timer_frame_begin(ctx, &rr.timer, cmd);
     raster_record(ctx, cmd, &rr, lit, env, &job->camera);
-    double ms;
-    if ((r = gpu_cmd_submit_wait(ctx, cmd, &ms))) goto done;
-    job->wall_ms += ms;
-    gpu_timer_collect(ctx, &rr.timer);
-    for (int i = 0; i < RASTER_SCOPE_COUNT && job->scope_count < 32; i++) {
-        job->scope_names[job->scope_count] = raster_scope_names[i];
-        job->scope_ms[job->scope_count++] = gpu_timer_ms(&rr.timer, i);
-    }
-    if ((r = image_alloc(out, rs.width, rs.height, "render"))) goto done;
-    r = gpu_image_readback(ctx, &rr.hdr, 0, out->px, (size_t)rs.width * rs.height * 16);
-done:
+    r = render_frame_finish(job, cmd, &rr.timer, raster_scope_names, RASTER_SCOPE_COUNT, &rr.hdr, out);
     raster_destroy(ctx, &rr);
     return r;
 }
