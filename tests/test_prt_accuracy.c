@@ -16,6 +16,7 @@
 #include "passes/prt_bake.h"
 #include "scene/brdf.h"
 #include "passes/prt_render.h"
+#include "support/prt_image.h"
 #include "test_prt_common.h"
 
 static gpu_context ctx;
@@ -81,30 +82,6 @@ static double error_of(const image *img, const reference *ref)
     return metrics_rel_rms_denoised(img, &ref->mean, ref->var, ref->mask, &last_sigma);
 }
 
-static void prt_image(const scene *sc, const image *env, const render_camera *cam, const prt_data *d, int order, prt_shading shading,
-                      image *out)
-{
-    gpu_scene gs;
-    gpu_environment genv;
-    prt_renderer r;
-    CHECK(gpu_scene_create(&ctx, sc, &gs) == BN_OK);
-    CHECK(gpu_environment_create(&ctx, env, 1.0f, &genv) == BN_OK);
-    sh_coeffs light;
-    CHECK(prt_lighting_project(&ctx, &genv, order, &light) == BN_OK);
-    CHECK(prt_renderer_create(&ctx, d, &(prt_render_settings){.width = cam->width, .height = cam->height, .shading = shading,
-                                                             .order = order, .timer_slots = 1}, &r) == BN_OK);
-    prt_renderer_set_lighting(&r, &light);
-    VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.prt_accuracy");
-    gpu_timer_frame_begin(&ctx, &r.timer, cmd);
-    prt_record(&ctx, cmd, &r, &gs, &genv, cam);
-    CHECK(gpu_cmd_submit_wait(&ctx, cmd, NULL) == BN_OK);
-    CHECK(image_alloc(out, cam->width, cam->height, "prt") == BN_OK);
-    CHECK(gpu_image_readback(&ctx, &r.hdr, 0, out->px, (size_t)cam->width * cam->height * 16) == BN_OK);
-    prt_renderer_destroy(&ctx, &r);
-    gpu_environment_destroy(&ctx, &genv);
-    gpu_scene_destroy(&ctx, &gs);
-}
-
 static void bake(const scene *sc, prt_transport t, int order, int bounces, uint32_t rays, prt_data *out)
 {
     prt_settings s;
@@ -121,7 +98,7 @@ static void sweep(const char *map_name, const scene *sc, const image *env, const
     for (int i = 0; i < norders; i++) {
         if (orders[i] > max_order) continue;
         image img;
-        prt_image(sc, env, cam, d, orders[i], PRT_SHADING_VERTEX, &img);
+        prt_test_image(&ctx, sc, env, cam, d, orders[i], PRT_SHADING_VERTEX, &img);
         err[orders[i]] = error_of(&img, ref);
         printf(" L%d %.4f+-%.4f", orders[i], err[orders[i]], last_sigma);
         image_free(&img);
@@ -181,7 +158,7 @@ int main(void)
         // Shadowed transport against the one-bounce reference: what interreflection adds.
         printf("  %-22s %-16s (vs path --bounces 1) |", name, "shadowed");
         image img;
-        prt_image(&sc, &env, &cam, &shadowed, max_order, PRT_SHADING_VERTEX, &img);
+        prt_test_image(&ctx, &sc, &env, &cam, &shadowed, max_order, PRT_SHADING_VERTEX, &img);
         e_sh1[max_order] = error_of(&img, &r1);
         printf(" L%d %.4f\n", max_order, e_sh1[max_order]);
         image_free(&img);
@@ -217,8 +194,8 @@ int main(void)
             prt_settings st = d1.settings;
             st.seed = 2;
             CHECK(prt_bake_scene(&ctx, &sc, &st, &(prt_bake_desc){.quiet = true}, &d2, NULL) == BN_OK);
-            prt_image(&sc, &env, &cam, &d1, 6, PRT_SHADING_VERTEX, &a);
-            prt_image(&sc, &env, &cam, &d2, 6, PRT_SHADING_VERTEX, &b);
+            prt_test_image(&ctx, &sc, &env, &cam, &d1, 6, PRT_SHADING_VERTEX, &a);
+            prt_test_image(&ctx, &sc, &env, &cam, &d2, 6, PRT_SHADING_VERTEX, &b);
             double se = 0, sum = 0;
             size_t n = 0;
             for (size_t p = 0; p < (size_t)W * H; p++)
@@ -256,7 +233,7 @@ int main(void)
     const int gorders_test[] = {2, 4}, gorders_report[] = {1, 2, 3, 4, 5};
     sweep("sky:sun=0 (metal knot)", &sc, &env, &cam, &glossy, &rg, gmax, report ? gorders_report : gorders_test, report ? 5 : 2, e_g);
     image px;
-    prt_image(&sc, &env, &cam, &glossy, gmax, PRT_SHADING_PIXEL, &px);
+    prt_test_image(&ctx, &sc, &env, &cam, &glossy, gmax, PRT_SHADING_PIXEL, &px);
     double e_px = error_of(&px, &rg);
     printf("  glossy order %d per-pixel shading: %.4f (per-vertex %.4f)\n", gmax, e_px, e_g[gmax]);
     // The lobe's normalisation: the two common Phong normalisations, (e+2)/(2pi) (Lewis 1994, bounce's) and

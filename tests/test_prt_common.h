@@ -76,3 +76,17 @@ static inline void prt_test_sphere_on_plane(scene *out, float albedo)
     scene_builder_add_uv_sphere(&bd, "ball", mat, m4_translate(v3(0, 0.6f, 0)), 0.5f, 24, 12);
     scene_builder_finish(&bd, out);
 }
+
+// A 4 x 4 m floor at y = 0 (16 x 16 cells, a vertex at the origin) under a 1 x 0.5 x 1 m box whose bottom face is at
+// y = 0.5: from the origin, every direction through the +Y cube face (|w.x|, |w.z| < w.y) hits that face, and every
+// other upward direction passes below the box (it reaches |x| = 0.5 or |z| = 0.5 at a height < 0.5).
+static inline void prt_test_floor_box(scene *out)
+{
+    scene_builder bd;
+    scene_builder_init(&bd, "floor-box");
+    scene_material mt = scene_material_diffuse("m", 0.5f, 0.5f, 0.5f);
+    int mat = scene_builder_add_material(&bd, &mt);
+    scene_builder_add_quad(&bd, "floor", mat, v3(-2, 0, 2), v3(4, 0, 0), v3(0, 0, -4), 16, 16);
+    scene_builder_add_box(&bd, "box", mat, m4_translate(v3(0, 0.75f, 0)), v3(1, 0.5f, 1));
+    scene_builder_finish(&bd, out);
+}

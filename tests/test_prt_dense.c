@@ -15,21 +15,11 @@
 #include "passes/prt_render.h"
 #include "rt/bvh.h"
 #include "scene/build.h"
+#include "test_prt_common.h"
 
 static gpu_context ctx;
 static const double EPS_F = 0x1.0p-24; // half an ulp of 1 in float
 static const uint32_t R = 8;
-
-static void floor_box_scene(scene *out)
-{
-    scene_builder bd;
-    scene_builder_init(&bd, "floor-box");
-    scene_material mt = scene_material_diffuse("m", 0.5f, 0.5f, 0.5f);
-    int mat = scene_builder_add_material(&bd, &mt);
-    scene_builder_add_quad(&bd, "floor", mat, v3(-2, 0, 2), v3(4, 0, 0), v3(0, 0, -4), 16, 16);
-    scene_builder_add_box(&bd, "box", mat, m4_translate(v3(0, 0.75f, 0)), v3(1, 0.5f, 1));
-    scene_builder_finish(&bd, out);
-}
 
 // A fixed positive RGB radiance field with one bright texel (a "sun"), so that every basis approximates it badly.
 static void light_field(const basis *b, double *f)
@@ -241,7 +231,7 @@ int main(void)
     setvbuf(stdout, NULL, _IONBF, 0);
     gpu_test_init(&ctx, true);
     scene sc;
-    floor_box_scene(&sc);
+    prt_test_floor_box(&sc);
     prt_mesh m;
     CHECK(prt_mesh_build(&sc, 0, 0, &m) == BN_OK);
     basis cube;

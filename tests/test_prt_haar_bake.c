@@ -12,23 +12,10 @@
 #include "passes/prt_haar_bake.h"
 #include "rt/bvh.h"
 #include "scene/build.h"
+#include "test_prt_common.h"
 
 static gpu_context ctx;
 static const double EPS_F = 0x1.0p-24; // half an ulp of 1 in float
-
-// A 4 x 4 m floor at y = 0 (16 x 16 cells, a vertex at the origin) under a 1 x 0.5 x 1 m box whose bottom face is at
-// y = 0.5: from the origin, every direction through the +Y cube face (|w.x|, |w.z| < w.y) hits that face, and every
-// other upward direction passes below the box (it reaches |x| = 0.5 or |z| = 0.5 at a height < 0.5).
-static void floor_box_scene(scene *out)
-{
-    scene_builder bd;
-    scene_builder_init(&bd, "floor-box");
-    scene_material mt = scene_material_diffuse("m", 0.5f, 0.5f, 0.5f);
-    int mat = scene_builder_add_material(&bd, &mt);
-    scene_builder_add_quad(&bd, "floor", mat, v3(-2, 0, 2), v3(4, 0, 0), v3(0, 0, -4), 16, 16);
-    scene_builder_add_box(&bd, "box", mat, m4_translate(v3(0, 0.75f, 0)), v3(1, 0.5f, 1));
-    scene_builder_finish(&bd, out);
-}
 
 static prt_haar_settings settings(prt_transport t, double energy_drop, int bits)
 {
@@ -487,7 +474,7 @@ int main(int argc, char **argv)
     if (argc > 2 && !strcmp(argv[1], "measure")) return measure((uint32_t)atoi(argv[2]));
     gpu_test_init(&ctx, true);
     scene sc;
-    floor_box_scene(&sc);
+    prt_test_floor_box(&sc);
     basis b;
     CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_HAAR, .cube_size = 8, .what = "test"}) == BN_OK);
     test_twin(&sc, &b);

@@ -21,6 +21,7 @@
 #include "passes/path_target.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
+#include "support/prt_image.h"
 #include "prt/prt_select.h"
 
 #define Z 3.0
@@ -28,28 +29,6 @@
 #define H 54
 
 static gpu_context ctx;
-
-static void prt_image(const scene *sc, const image *env, const render_camera *cam, const prt_data *d, int order, image *out)
-{
-    gpu_scene gs;
-    gpu_environment genv;
-    prt_renderer r;
-    CHECK(gpu_scene_create(&ctx, sc, &gs) == BN_OK);
-    CHECK(gpu_environment_create(&ctx, env, 1.0f, &genv) == BN_OK);
-    sh_coeffs light;
-    CHECK(prt_lighting_project(&ctx, &genv, order, &light) == BN_OK);
-    CHECK(prt_renderer_create(&ctx, d, &(prt_render_settings){.width = W, .height = H, .order = order, .timer_slots = 1}, &r) == BN_OK);
-    prt_renderer_set_lighting(&r, &light);
-    VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.prt_select");
-    gpu_timer_frame_begin(&ctx, &r.timer, cmd);
-    prt_record(&ctx, cmd, &r, &gs, &genv, cam);
-    CHECK(gpu_cmd_submit_wait(&ctx, cmd, NULL) == BN_OK);
-    CHECK(image_alloc(out, W, H, "prt") == BN_OK);
-    CHECK(gpu_image_readback(&ctx, &r.hdr, 0, out->px, (size_t)W * H * 16) == BN_OK);
-    prt_renderer_destroy(&ctx, &r);
-    gpu_environment_destroy(&ctx, &genv);
-    gpu_scene_destroy(&ctx, &gs);
-}
 
 int main(void)
 {
@@ -86,7 +65,7 @@ int main(void)
         double meas[PRT_MAX_ORDER + 1], sd[PRT_MAX_ORDER + 1], pred[PRT_MAX_ORDER + 1], exact[PRT_MAX_ORDER + 1];
         for (int n = PRT_MAX_ORDER; n >= 1; n--) {
             image img;
-            prt_image(&sc, &env, &cam, &d, n, &img);
+            prt_test_image(&ctx, &sc, &env, &cam, &d, n, PRT_SHADING_VERTEX, &img);
             meas[n] = metrics_rel_rms_denoised(&img, &ref, var, mask, &sd[n]);
             used = full, used.order = n;
             pred[n] = prt_truncation_error(&d, &full, &used, &exact[n]);

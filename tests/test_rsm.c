@@ -14,6 +14,7 @@
 #include "core/util.h"
 #include "gpu_test.h"
 #include "support/rsm_eval.h"
+#include "support/rsm_render.h"
 #include "scene/build.h"
 
 static gpu_context ctx;
@@ -25,21 +26,6 @@ static rsm_settings base(uint32_t w, uint32_t h)
     return (rsm_settings){.width = w, .height = h, .rsm_size = 64, .samples = 64, .r_max = 1.0f, .indirect_scale = 1,
                           .lowres = 1, .store_indirect = true, .pattern = RSM_PATTERN_FIXED, .filter = RSM_FILTER_NONE,
                           .direct = {.shadow_size = 256, .pcf_radius = 1}};
-}
-
-static bool render(rsm_testbed *t, const rsm_settings *s, rsm_frame *f)
-{
-    rsm_renderer r;
-    memset(f, 0, sizeof *f);
-    if (rsm_create(&ctx, &t->gs, s, &r) != BN_OK) {
-        CHECK(false, "rsm_create");
-        return false;
-    }
-    bool ok = rsm_frame_render(&ctx, &r, &t->gs, &t->env, &t->cam, f) == BN_OK;
-    rsm_destroy(&ctx, &r);
-    CHECK(ok, "frame");
-    if (ok) CHECK(rsm_frame_nonfinite(f) == 0, "%u non-finite values", rsm_frame_nonfinite(f));
-    return ok;
 }
 
 // Pooled relative RMS and L1 difference of two frames' indirect radiance over the pixels both cover.
@@ -314,7 +300,7 @@ static void test_exhaustive(scene *s, const char *label, double bound_all, const
     rsm_settings rs = base(80, 45);
     rs.rsm_size = 128, rs.samples = 0;
     rsm_frame f;
-    if (render(&t, &rs, &f)) {
+    if (rsm_test_render(&ctx, &t, &rs, &f)) {
         rsm_error e;
         rsm_compare(s, &t.rcv, t.E_ref, &f, 1.0, NULL, &e);
         char what[96];
@@ -341,7 +327,7 @@ static void test_convergence(void)
     rs.r_max = 1.5f;
     rs.samples = 0;
     rsm_frame exh;
-    if (!render(&t, &rs, &exh)) return;
+    if (!rsm_test_render(&ctx, &t, &rs, &exh)) return;
     rsm_error ee;
     rsm_compare(&s, &t.rcv, t.E_ref, &exh, 1.0, NULL, &ee);
     const uint32_t ns[4] = {16, 64, 256, 1024};
@@ -350,7 +336,7 @@ static void test_convergence(void)
     for (int k = 0; k < 4; k++) {
         rs.samples = ns[k];
         rsm_frame f;
-        if (!render(&t, &rs, &f)) return;
+        if (!rsm_test_render(&ctx, &t, &rs, &f)) return;
         frame_diff(&f, &exh, &rms[k], &l1[k]);
         rsm_error e;
         rsm_compare(&s, &t.rcv, t.E_ref, &f, 1.0, NULL, &e);
@@ -380,7 +366,7 @@ static void test_convergence(void)
         rs.rotation_turns = (float)uniform01();
         rsm_frame f;
         T[k] = 0;
-        if (!render(&t, &rs, &f)) return;
+        if (!rsm_test_render(&ctx, &t, &rs, &f)) return;
         for (size_t i = 0; i < 80 * 45; i++)
             if (exh.position[4 * i + 3] != 0 && exh.albedo[4 * i + 3] != 0)
                 for (int c = 0; c < 3; c++) T[k] += f.indirect[4 * i + c];
@@ -406,7 +392,7 @@ static void test_lowres(void)
     rsm_settings rs = base(160, 90);
     rs.r_max = 0.7f; // the bounds below were measured at this r_max (the default until 2026-12-24)
     rsm_frame full, low;
-    if (!render(&t, &rs, &full)) return;
+    if (!rsm_test_render(&ctx, &t, &rs, &full)) return;
     rs.lowres = 4;
     rsm_renderer r;
     CHECK(rsm_create(&ctx, &t.gs, &rs, &r) == BN_OK);
@@ -442,9 +428,9 @@ static void test_lowres(void)
         ex.samples = 0;
         rsm_frame a, b;
         double erms, el1;
-        if (render(&t, &ex, &a)) {
+        if (rsm_test_render(&ctx, &t, &ex, &a)) {
             ex.lowres = 4;
-            if (render(&t, &ex, &b)) {
+            if (rsm_test_render(&ctx, &t, &ex, &b)) {
                 frame_diff(&b, &a, &erms, &el1);
                 printf("F = 4 on the exhaustive field: interpolation error vs F = 1: rms %.4f l1 %.4f\n", erms, el1);
                 CHECK(el1 < 0.06, "%g", el1);
@@ -494,13 +480,13 @@ static void test_flicker(void)
         ex.samples = 0;
         rsm_frame a, b, ea, eb;
         s.lights[0] = saved;
-        if (!render(&t, &rs, &a) || !render(&t, &ex, &ea)) return;
+        if (!rsm_test_render(&ctx, &t, &rs, &a) || !rsm_test_render(&ctx, &t, &ex, &ea)) return;
         double *s1 = calloc(npx * 3, sizeof(double)), *s2 = calloc(npx * 3, sizeof(double));
         for (int k = 0; k < K; k++) {
             rsm_settings rk = rs;
             rk.rotation_turns = (float)uniform01();
             rsm_frame f;
-            if (!render(&t, &rk, &f)) return;
+            if (!rsm_test_render(&ctx, &t, &rk, &f)) return;
             for (size_t i = 0; i < npx * 3; i++) {
                 double v = f.indirect[4 * (i / 3) + i % 3];
                 s1[i] += v, s2[i] += v * v;
@@ -517,7 +503,7 @@ static void test_flicker(void)
         double sigma = cnt ? sqrt(var / cnt) / (mean / cnt) : 0;
         free(s1), free(s2);
         rsm_turn_light(&s.lights[0], 0, step);
-        if (!render(&t, &rs, &b) || !render(&t, &ex, &eb)) return;
+        if (!rsm_test_render(&ctx, &t, &rs, &b) || !rsm_test_render(&ctx, &t, &ex, &eb)) return;
         double fl = rsm_flicker(&a, &b), true_change = rsm_flicker(&ea, &eb);
         double bound = 1.25 * sqrt(true_change * true_change + 2 * sigma * sigma);
         printf("flicker, %s pattern: %.4f per 0.25 degree step; exhaustive change %.4f, random error sigma %.4f, bound %.4f\n",
@@ -547,7 +533,7 @@ static void test_corners(void)
         rsm_settings rs = base(w, h);
         rs.rsm_size = 256, rs.samples = 0, rs.lowres = low ? 4 : 1;
         rsm_frame f;
-        if (mask && render(&t, &rs, &f)) {
+        if (mask && rsm_test_render(&ctx, &t, &rs, &f)) {
             rsm_error e;
             rsm_compare(&s, &t.rcv, t.E_ref, &f, 1.0, mask, &e);
             print_error(low ? "corners, F = 4, 160x90:" : "corners, F = 1, 80x45:", &e);
@@ -629,7 +615,7 @@ static void test_grazing_thin(void)
         rsm_settings rs = base(80, 45);
         rs.rsm_size = 256, rs.samples = 0, rs.lowres = 4;
         rsm_frame f;
-        if (render(&t, &rs, &f)) {
+        if (rsm_test_render(&ctx, &t, &rs, &f)) {
             rsm_error e;
             rsm_compare(&s, &t.rcv, t.E_ref, &f, 1.0, NULL, &e);
             print_error(which ? "thin panel:" : "grazing light, 5 degrees:", &e);
@@ -670,7 +656,7 @@ static void test_point_light(void)
     int warns = log_warn_count();
     rsm_settings rs = base(32, 18);
     rsm_frame f;
-    if (render(&t, &rs, &f)) {
+    if (rsm_test_render(&ctx, &t, &rs, &f)) {
         CHECK(log_warn_count() == warns + 1);
         bool zero = true, same = true;
         for (size_t i = 0; i < 32 * 18 * 4; i++) {
@@ -705,7 +691,7 @@ static void test_direct_is_raster(void)
     rsm_settings rs = base(48, 27);
     rs.indirect_scale = 0;
     rsm_frame f;
-    if (render(&t, &rs, &f)) {
+    if (rsm_test_render(&ctx, &t, &rs, &f)) {
         CHECK(memcmp(f.direct, raster, 48 * 27 * 16) == 0, "the direct AOV differs from --method raster");
         bool same = true;
         for (size_t i = 0; i < 48 * 27 * 4; i++)

@@ -15,6 +15,7 @@
 #include "core/util.h"
 #include "gpu_test.h"
 #include "support/rsm_eval.h"
+#include "support/rsm_render.h"
 
 static gpu_context ctx;
 static uint64_t rng = 0x2545f4914f6cdd1dull;
@@ -144,21 +145,6 @@ static rsm_settings defaults(uint32_t w, uint32_t h)
                           .direct = {.shadow_size = 256, .pcf_radius = 1}};
 }
 
-static bool render(rsm_testbed *t, const rsm_settings *s, rsm_frame *f)
-{
-    rsm_renderer r;
-    memset(f, 0, sizeof *f);
-    if (rsm_create(&ctx, &t->gs, s, &r) != BN_OK) {
-        CHECK(false, "rsm_create");
-        return false;
-    }
-    bool ok = rsm_frame_render(&ctx, &r, &t->gs, &t->env, &t->cam, f) == BN_OK;
-    rsm_destroy(&ctx, &r);
-    CHECK(ok, "frame");
-    if (ok) CHECK(rsm_frame_nonfinite(f) == 0, "%u non-finite values", rsm_frame_nonfinite(f));
-    return ok;
-}
-
 // One pass on the device against the twin, on the low-resolution samples of a frame rendered without the filter.
 // Tolerance: the weights carry the device's exp and pow, which Vulkan allows 3 + 2|x| ulp (exp) and exp2(k log2 c)
 // with log2 good to 2^-21 absolute (pow): k = 32 gives 1.5e-5 relative on the normal weight, exp(-x) at x <= 20
@@ -218,7 +204,7 @@ static double random_error(rsm_testbed *t, const rsm_settings *s, int K, rsm_fra
         rsm_settings rk = *s;
         rk.rotation_turns = (float)uniform01();
         if (k) rsm_frame_free(&f);
-        if (!render(t, &rk, &f)) break;
+        if (!rsm_test_render(&ctx, t, &rk, &f)) break;
         for (size_t i = 0; i < npx * 3; i++) {
             double v = f.indirect[4 * (i / 3) + i % 3];
             s1[i] += v, s2[i] += v * v;
@@ -256,10 +242,10 @@ static void test_default_error(rsm_testbed *t)
     rsm_settings conv = defaults(640, 360);
     conv.samples = 0, conv.lowres = 1;
     rsm_frame C, D, U, M;
-    if (!render(t, &conv, &C)) return;
+    if (!rsm_test_render(&ctx, t, &conv, &C)) return;
     rsm_settings d = defaults(640, 360), u = d;
     u.filter = RSM_FILTER_NONE;
-    if (!render(t, &d, &D) || !render(t, &u, &U)) return;
+    if (!rsm_test_render(&ctx, t, &d, &D) || !rsm_test_render(&ctx, t, &u, &U)) return;
     const int K = 6;
     double sigma_d = random_error(t, &d, K, &M), sigma_u = random_error(t, &u, K, NULL);
     double e_d = rsm_indirect_rel_rms(&D, &C), e_u = rsm_indirect_rel_rms(&U, &C), e_mean = rsm_indirect_rel_rms(&M, &C);
@@ -286,10 +272,10 @@ static void test_flicker_filtered(rsm_testbed *t, scene *s)
         ex.samples = 0;
         rsm_frame a, b, ea, eb;
         s->lights[0] = saved;
-        if (!render(t, &rs, &a) || !render(t, &ex, &ea)) return;
+        if (!rsm_test_render(&ctx, t, &rs, &a) || !rsm_test_render(&ctx, t, &ex, &ea)) return;
         double sigma = random_error(t, &rs, 4, NULL);
         rsm_turn_light(&s->lights[0], 0, step);
-        if (!render(t, &rs, &b) || !render(t, &ex, &eb)) return;
+        if (!rsm_test_render(&ctx, t, &rs, &b) || !rsm_test_render(&ctx, t, &ex, &eb)) return;
         double fl = rsm_flicker(&a, &b), true_change = rsm_flicker(&ea, &eb);
         double bound = 1.25 * sqrt(true_change * true_change + 2 * sigma * sigma);
         printf("flicker with the filter, F = %d: %.4f per 0.25 degree step; exhaustive change %.4f, random error %.4f, bound %.4f\n",
