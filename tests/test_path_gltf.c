@@ -41,13 +41,8 @@ static double check_mean(const char *what, const result *r, const double *expect
 {
     double zmax = 0;
     for (int c = 0; c < 3; c++) {
-        double sum = 0, ref = 0, var = 0;
-        uint64_t n = 0;
-        for (size_t i = 0; i < (size_t)r->w * r->h; i++) {
-            if (!isfinite(expected[3 * i + c])) continue;
-            sum += r->mean.px[4 * i + c], ref += expected[3 * i + c], var += r->var[3 * i + c];
-            n++;
-        }
+        double sum, ref, var;
+        uint64_t n = path_bed_sums(r, expected, c, &sum, &ref, &var);
         CHECK(n > 0, "%s: no pixels", what);
         if (!n) return INFINITY;
         double mean = sum / n, exp = ref / n, sigma = sqrt(var) / n, d = fabs(mean - exp);

@@ -1,6 +1,6 @@
 // The path tracer's test bed, shared by test_path.c, test_path_gltf.c and test_path_gltf_shared.c: one render to
-// its mean image and per-pixel variance, checked finite. Header-only (static inline) because it CHECKs, and
-// check.h's counters belong to the test's own translation unit.
+// its mean image and per-pixel variance, checked finite, and the sums a comparison of pixel means is made of.
+// Header-only (static inline) because it CHECKs, and check.h's counters belong to the test's own translation unit.
 #pragma once
 #include <math.h>
 #include <stdio.h>
@@ -54,4 +54,18 @@ static inline bool path_bed_render(gpu_context *ctx, const scene *s, const image
     }
     CHECK(bad == 0, "%u non-finite or negative values in the image or its variance", bad);
     return bad == 0;
+}
+
+// Channel c over the pixels where expected (3 per pixel) is finite: the sums of r's mean, of expected and of r's
+// reported variance; returns the number of those pixels.
+static inline uint64_t path_bed_sums(const result *r, const double *expected, int c, double *sum, double *ref, double *var)
+{
+    *sum = *ref = *var = 0;
+    uint64_t n = 0;
+    for (size_t i = 0; i < (size_t)r->w * r->h; i++) {
+        if (!isfinite(expected[3 * i + c])) continue;
+        *sum += r->mean.px[4 * i + c], *ref += expected[3 * i + c], *var += r->var[3 * i + c];
+        n++;
+    }
+    return n;
 }
