@@ -111,25 +111,7 @@ static void overhead_camera(render_camera *cam, uint32_t w, uint32_t h)
     camera_look_at(cam, v3(0, 2.2f, 1.2f), v3(0, 0, 0), 0.6f, w, h, 0.01f, 100);
 }
 
-// Expected per pixel from the floor point its centre sees (NaN where it misses |x|, |z| < half - margin).
-typedef void (*floor_fn)(vec3 p, double out[3], const void *arg);
-static double *floor_expected(const render_camera *cam, float half, float margin, floor_fn fn, const void *arg)
-{
-    double *e = bn_xmalloc(sizeof(double) * 3 * cam->width * cam->height);
-    for (uint32_t y = 0; y < cam->height; y++)
-        for (uint32_t x = 0; x < cam->width; x++) {
-            double *o = e + 3 * ((size_t)y * cam->width + x);
-            o[0] = o[1] = o[2] = NAN;
-            vec3 org, d;
-            camera_pixel_ray(cam, (float)x, (float)y, &org, &d);
-            if (d.y >= 0) continue;
-            vec3 p = v3_madd(org, d, -org.y / d.y);
-            if (fabsf(p.x) < half - margin && fabsf(p.z) < half - margin) fn(p, o, arg);
-        }
-    return e;
-}
-
-static void fill_constant(vec3 p, double out[3], const void *arg)
+static void fill_constant(vec3 p, vec3 wo, double out[3], const void *arg)
 {
     const double *c = arg;
     (void)p;
@@ -235,7 +217,7 @@ typedef struct punctual_arg {
 } punctual_arg;
 
 // KHR_lights_punctual irradiance at a floor point, written from the spec (not from lights.glsl).
-static void fill_punctual(vec3 p, double out[3], const void *arg)
+static void fill_punctual(vec3 p, vec3 wo, double out[3], const void *arg)
 {
     const punctual_arg *a = arg;
     double E[3] = {0, 0, 0};
@@ -337,7 +319,7 @@ typedef struct area_arg {
     double rho[3], Le;
 } area_arg;
 
-static void fill_area(vec3 p, double out[3], const void *arg)
+static void fill_area(vec3 p, vec3 wo, double out[3], const void *arg)
 {
     const area_arg *a = arg;
     double F = form_factor(p, v3(0, 1, 0), a->quad, 4);
@@ -642,7 +624,7 @@ typedef struct glossy_arg {
     vec3 eye;
 } glossy_arg;
 
-static void fill_glossy(vec3 p, double out[3], const void *arg)
+static void fill_glossy(vec3 p, vec3 view, double out[3], const void *arg) // its own wo, from a->eye
 {
     const glossy_arg *a = arg;
     const float base[3] = {a->m.base_color[0], a->m.base_color[1], a->m.base_color[2]};

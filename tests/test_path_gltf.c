@@ -73,24 +73,6 @@ static bg_material bg_of(const scene_material *m)
 // A direction in the floor's local frame (n = +y; any tangent frame: the material is isotropic).
 static bg_v3 floor_local(vec3 w) { return BG_V3(w.x, w.z, w.y); }
 
-// Per pixel: NaN off the floor (|x|, |z| < 1 - margin), else fn at the point the pixel centre sees.
-typedef void (*floor_fn)(vec3 p, vec3 wo, double out[3], const void *arg);
-static double *floor_expected(const render_camera *cam, float margin, floor_fn fn, const void *arg)
-{
-    double *e = bn_xmalloc(sizeof(double) * 3 * cam->width * cam->height);
-    for (uint32_t y = 0; y < cam->height; y++)
-        for (uint32_t x = 0; x < cam->width; x++) {
-            double *o = e + 3 * ((size_t)y * cam->width + x);
-            o[0] = o[1] = o[2] = NAN;
-            vec3 org, d;
-            camera_pixel_ray(cam, (float)x, (float)y, &org, &d);
-            if (d.y >= 0) continue;
-            vec3 p = v3_madd(org, d, -org.y / d.y);
-            if (fabsf(p.x) < 1 - margin && fabsf(p.z) < 1 - margin) fn(p, v3_norm(v3_scale(d, -1)), o, arg);
-        }
-    return e;
-}
-
 // ---- GPU = C twin -------------------------------------------------------------------------------------------------
 typedef struct light_arg {
     bg_material m;
@@ -118,7 +100,7 @@ static void test_point_light(void)
         scene s = plane_scene(&m, &a.l);
         render_camera cam;
         camera_look_at(&cam, v3(0, 2.2f, 1.2f), v3(0, 0, 0), 0.6f, 32, 32, 0.01f, 100);
-        double *exp = floor_expected(&cam, 0.02f, fill_light, &a);
+        double *exp = floor_expected(&cam, 1, 0.02f, fill_light, &a);
         path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 3, .gltf = true};
         result r;
         if (path_bed_render(&ctx, &s, NULL, &cam, &set, 2, &r)) {
@@ -196,7 +178,7 @@ static void test_sky(void)
     }
     render_camera cam;
     top_camera(&cam, 16, 16);
-    double *exp = floor_expected(&cam, 0.02f, fill_constant, val);
+    double *exp = floor_expected(&cam, 1, 0.02f, fill_constant, val);
     struct {
         const char *what;
         path_strategy st;
@@ -258,7 +240,7 @@ static void test_white_furnace(void)
         // Looking at the plane from low and close: the pixels see it from mu ~ 0.15 to ~ 0.95.
         render_camera cam;
         camera_look_at(&cam, v3(0, 0.35f, 1.3f), v3(0, 0, -0.3f), 1.4f, 24, 24, 0.01f, 100);
-        double *exp = floor_expected(&cam, 0.0f, fill_furnace, a);
+        double *exp = floor_expected(&cam, 1, 0.0f, fill_furnace, a);
         path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 5, .gltf = true};
         result r;
         if (path_bed_render(&ctx, &s, &env, &cam, &set, 256, &r)) {
@@ -563,7 +545,7 @@ static void test_textured(void)
         a.s = &s;
         render_camera cam;
         camera_look_at(&cam, v3(0, 2.2f, 1.2f), v3(0, 0, 0), 0.6f, 48, 48, 0.01f, 100);
-        double *exp = floor_expected(&cam, 0.02f, fill_textured, &a);
+        double *exp = floor_expected(&cam, 1, 0.02f, fill_textured, &a);
         path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 5, .gltf = true};
         result r;
         if (path_bed_render(&ctx, &s, NULL, &cam, &set, 2, &r)) {

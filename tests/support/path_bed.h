@@ -69,3 +69,22 @@ static inline uint64_t path_bed_sums(const result *r, const double *expected, in
     }
     return n;
 }
+
+// Expected values per pixel from the point of the floor y = 0 its centre sees, and the direction back to the camera:
+// fn's, where that point lies within |x|, |z| < half - margin, NaN elsewhere (3 per pixel; the caller frees).
+typedef void (*floor_fn)(vec3 p, vec3 wo, double out[3], const void *arg);
+static inline double *floor_expected(const render_camera *cam, float half, float margin, floor_fn fn, const void *arg)
+{
+    double *e = bn_xmalloc(sizeof(double) * 3 * cam->width * cam->height);
+    for (uint32_t y = 0; y < cam->height; y++)
+        for (uint32_t x = 0; x < cam->width; x++) {
+            double *o = e + 3 * ((size_t)y * cam->width + x);
+            o[0] = o[1] = o[2] = NAN;
+            vec3 org, d;
+            camera_pixel_ray(cam, (float)x, (float)y, &org, &d);
+            if (d.y >= 0) continue;
+            vec3 p = v3_madd(org, d, -org.y / d.y);
+            if (fabsf(p.x) < half - margin && fabsf(p.z) < half - margin) fn(p, v3_norm(v3_scale(d, -1)), o, arg);
+        }
+    return e;
+}
