@@ -15,8 +15,8 @@
 //   configs  SH K = L^2, L = 1..10; Haar K in {6, 24, 96, 384, 1536} kept by magnitude; ZH order 3 with 1, 2, 3, 5
 //            lobes and order 6 with 2, 4, 8, 11; SG K in {6, 12, 24, 48, 96, 192} by LS and by NNLS; PC 6 n^2,
 //            n = 1, 2, 4, 8, 16.
-//   time     the projection (Haar: with its selection) on the CPU in double, median of 3 calls (1 when a call takes
-//            over 0.5 s); the basis's set-up (SG: its Gram matrices) separately. Wall clock on a shared machine.
+//   time     the projection (Haar: with its selection) on the CPU in double, median of 3 calls after one untimed
+//            warm-up call (1 call in smoke runs); the basis's set-up (SG: its Gram matrices) separately. Wall clock.
 //   bytes    RGB as floats (approx.h): SH 12 L^2, Haar 16 K, ZH N (8 + 12 L), SG 12 K, PC 72 n^2.
 // Rows: bases.irradiance (one per map and config), bases.winner (per class and budget of bytes, 48 .. 18432, or of
 // projection time, 1 .. 1000 ms: the config of each basis with the least mean relative L2 within the budget, and the
@@ -153,18 +153,15 @@ static void run_point(bases_ctx *cx, const bases_map *m, const char *map_name, c
     double *coeffs = bn_xcalloc((size_t)bs->coeff_count * 3, sizeof *coeffs);
     double *recon = bn_xcalloc((size_t)bs->texel_count * 3, sizeof *recon);
     double *e = bn_xcalloc((size_t)cx->nm.count * 3, sizeof *e), times[3];
-    int reps = 0;
+    // One untimed warm-up call (caches, page faults), then 3 timed calls (1 in smoke runs): the median of those.
     bn_result res = BN_OK;
-    for (; reps < 3 && !res; reps++) {
+    int reps = 0, want = b->smoke ? 1 : 3;
+    for (int call = 0; call <= want && !res; call++) {
         double t0 = time_now_s();
         basis_project(bs, BASIS_LIGHT, f->field, 3, coeffs);
         if (select_k && select_k < bs->coeff_count)
             res = basis_select(bs, BASIS_SELECT_MAGNITUDE, select_k, NULL, coeffs, 3, NULL, "bases");
-        times[reps] = 1e3 * (time_now_s() - t0);
-        if (times[reps] > 500 || b->smoke) {
-            reps++;
-            break;
-        }
+        if (call > 0) times[reps++] = 1e3 * (time_now_s() - t0);
     }
     double ms = median3(times, reps), rel = NAN, sm = NAN;
     basis_field_error fe = {NAN, NAN, NAN};
