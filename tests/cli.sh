@@ -4,6 +4,7 @@
 #   expect_one_error NAME CMD...               # exit code 2 and exactly one "bounce: error:" line, no other output on stderr
 #   check NAME CONDITION                       # a shell condition
 #   finish                                     # prints "N passed, N failed" and exits
+#   start_xvfb                                 # a private X server as DISPLAY, stopped on exit; SKIPPED (77) without Xvfb
 B=$1
 T=$2
 rm -rf "$T" && mkdir -p "$T" || exit 1
@@ -56,4 +57,17 @@ finish() {
     echo "$PASS passed, $FAIL failed"
     [ "$FAIL" = 0 ]
     exit $?
+}
+
+start_xvfb() {
+    if ! command -v Xvfb >/dev/null; then
+        echo "SKIPPED: Xvfb is not installed (apt-get install xvfb)"
+        exit 77
+    fi
+    display=:$((90 + RANDOM % 100))
+    Xvfb "$display" -screen 0 800x600x24 -nolisten tcp >"$T/xvfb.log" 2>&1 &
+    xvfb=$!
+    trap 'kill $xvfb 2>/dev/null; wait $xvfb 2>/dev/null' EXIT
+    for i in $(seq 50); do [ -e "/tmp/.X11-unix/X${display#:}" ] && break; sleep 0.1; done
+    export DISPLAY=$display
 }

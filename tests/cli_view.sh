@@ -4,16 +4,7 @@
 # be clean (exit 0, no validation message = not exit 3).
 source "$(dirname "$0")/cli.sh" "$@"
 export BOUNCE_CACHE_DIR="$T/cache" # the modes' PRT bakes stay in the test's folder
-if ! command -v Xvfb >/dev/null; then
-    echo "SKIPPED: Xvfb is not installed (apt-get install xvfb)"
-    exit 77
-fi
-display=:$((90 + RANDOM % 100))
-Xvfb "$display" -screen 0 800x600x24 -nolisten tcp >"$T/xvfb.log" 2>&1 &
-xvfb=$!
-trap 'kill $xvfb 2>/dev/null; wait $xvfb 2>/dev/null' EXIT
-for i in $(seq 50); do [ -e "/tmp/.X11-unix/X${display#:}" ] && break; sleep 0.1; done
-export DISPLAY=$display
+start_xvfb
 for s in cornell prt-object; do
     expect "view $s" 0 timeout 300 "$B" view "$s" --size 200x120 --frames 6
 done

@@ -9,16 +9,7 @@ S="prt-object --env sky"
 Z=96x54
 expect_one_error "view --sun maybe" "$B" view $S --sun maybe --frames 1
 expect_one_error "view --sun auto without a map" "$B" view prt-object --env none --sun auto --frames 1
-if ! command -v Xvfb >/dev/null; then
-    echo "SKIPPED: Xvfb is not installed (apt-get install xvfb)"
-    exit 77
-fi
-display=:$((90 + RANDOM % 100))
-Xvfb "$display" -screen 0 800x600x24 -nolisten tcp >"$T/xvfb.log" 2>&1 &
-xvfb=$!
-trap 'kill $xvfb 2>/dev/null; wait $xvfb 2>/dev/null' EXIT
-for i in $(seq 50); do [ -e "/tmp/.X11-unix/X${display#:}" ] && break; sleep 0.1; done
-export DISPLAY=$display
+start_xvfb
 rel() { "$B" diff "$1" "$2" --json | sed -n 's/.*"rel_mse": \([^,]*\),.*/\1/p'; }
 
 expect "view raster --sun auto --dump" 0 timeout 300 "$B" view $S --size $Z --sun auto --frames 3 --dump "$T/v_sun.exr" --verbose
