@@ -18,6 +18,7 @@
 
 #include "core/util.h"
 #include "harness.h"
+#include "rsm_timing.h"
 #include "support/rsm_eval.h"
 
 static rsm_settings defaults(const bench *b, uint32_t w, uint32_t h)
@@ -120,17 +121,9 @@ static void measure_gather(bench *b, rsm_testbed *t, const char *label, const ch
     rsm_error e;
     rsm_compare(t->s, &t->rcv, t->E_ref, &f, 1.0, NULL, &e);
     rsm_frame_free(&f);
-    int frames = frames_for(b, s), total = (b->warmup < 1 ? 1 : b->warmup) + frames, n = 0;
-    double *wall = calloc((size_t)total, sizeof *wall);
-    for (int k = 0; k < total; k++) {
-        VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.rsm.gather");
-        rsm_frame_begin(ctx, &r, cmd);
-        rsm_record_gather(ctx, cmd, &r, &t->cam);
-        double ms;
-        if (gpu_cmd_submit_wait(ctx, cmd, &ms)) break;
-        rsm_collect(ctx, &r);
-        if (k >= total - frames) wall[n++] = ms;
-    }
+    int frames = frames_for(b, s);
+    double *wall = bn_xcalloc((size_t)frames, sizeof *wall);
+    int n = bench_rsm_gather_times(ctx, &r, &t->cam, "bench.rsm.gather", b->warmup, frames, wall);
     if (n < frames) {
         failed_row(b, "rsm.gather", "sweep", sweep, label, s, "a gather submit failed");
         free(wall);

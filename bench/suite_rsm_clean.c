@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "harness.h"
+#include "rsm_timing.h"
 #include "image/envmap.h"
 #include "passes/camera.h"
 #include "support/rsm_eval.h"
@@ -108,17 +109,9 @@ static void point(bench *b, clean_bed *t, const char *scene, const char *label, 
     double err = rsm_indirect_rel_rms(&f, &t->converged);
     uint32_t nonfinite = rsm_frame_nonfinite(&f);
     rsm_frame_free(&f);
-    int frames = b->frames, total = (b->warmup < 1 ? 1 : b->warmup) + frames, n = 0;
-    double *wall = calloc((size_t)total, sizeof *wall);
-    for (int k = 0; wall && k < total; k++) {
-        VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.rsm_clean.gather");
-        rsm_frame_begin(ctx, &r, cmd);
-        rsm_record_gather(ctx, cmd, &r, &t->cam);
-        double ms;
-        if (gpu_cmd_submit_wait(ctx, cmd, &ms)) break;
-        rsm_collect(ctx, &r);
-        if (k >= total - frames) wall[n++] = ms;
-    }
+    int frames = b->frames;
+    double *wall = bn_xcalloc((size_t)frames, sizeof *wall);
+    int n = bench_rsm_gather_times(ctx, &r, &t->cam, "bench.rsm_clean.gather", b->warmup, frames, wall);
     bench_begin(b, "rsm_clean.point");
     row_params(b, scene, label, s);
     if (n < frames) bench_failed(b, "a gather submit failed");
