@@ -21,8 +21,7 @@
 //    for each strategy (so brdf_sample and brdf_pdf must agree);
 //  - the RSM diagnostic: a lit wall and a floor, the floor's one-bounce radiance against the form-factor closed
 //    form, unchanged by an occluder between the two (visibility ignored), while the full path tracer sees it.
-//  - robustness (issue 9): the MIS weights of shaders/path_mis.h over extreme pdfs (CPU); grazing emitters give no
-//    NaN or Inf; no pixel-centre ray escapes a closed box of separate quads.
+//  - robustness (issue 9): test_path_robust.c.
 // PATH_TEST_TIMES=1 prints the time of every render.
 #include <math.h>
 #include <stdlib.h>
@@ -42,34 +41,14 @@
 
 static gpu_context ctx;
 
-static path_settings settings(int bounces, path_strategy st)
-{
-    path_settings s = {.bounces = bounces, .strategy = st, .env_scale = 1.0f, .seed = 7};
-    return s;
-}
-
-// Mean over the pixels where expected[] (3 per pixel) is finite, against the mean of expected, per channel:
-// |d| <= Z sigma + 1e-5 |expected|. Prints the figures; returns the largest |d| / sigma.
+// Mean over the pixels where expected is finite against the mean of expected, per channel, within Z sigma +
+// 1e-5 relative (float rounding). Largest |d| / sigma.
 static double check_mean(const char *what, const result *r, const double *expected)
 {
-    double zmax = 0;
-    for (int c = 0; c < 3; c++) {
-        double sum, ref, var;
-        uint64_t n = path_bed_sums(r, expected, c, &sum, &ref, &var);
-        if (!n) {
-            CHECK(false, "%s: no pixels to compare", what);
-            return INFINITY;
-        }
-        double mean = sum / n, exp = ref / n, sigma = sqrt(var) / n, d = fabs(mean - exp);
-        double tol = Z * sigma + 1e-5 * fabs(exp);
-        zmax = fmax(zmax, sigma > 0 ? d / sigma : (d > 0 ? INFINITY : 0));
-        if (c == 0 || d > tol)
-            printf("  %-52s ch %d: %.6f vs %.6f (|d| %.2g, sigma %.2g, %llu px)\n", what, c, mean, exp, d, sigma, (unsigned long long)n);
-        CHECK(d <= tol, "%s, channel %d: %.7g vs closed form %.7g: |d| = %.3g > %.1f sigma (%.3g) + 1e-5", what, c, mean, exp, d, Z,
-              sigma, d);
-    }
-    return zmax;
+    return path_bed_check_mean(what, r, expected, Z, 1e-5);
 }
+
+
 
 // Per-pixel agreement for zero-variance images: |L - expected| <= 1e-4 |expected| + 1e-6.
 static void check_exact(const char *what, const result *r, const double *expected)
@@ -91,40 +70,10 @@ static void check_exact(const char *what, const result *r, const double *expecte
 
 // ---- scenes -----------------------------------------------------------------------------------------------------
 
-static int add_material(scene_builder *b, const char *name, vec3 rho, vec3 emission, bool double_sided)
-{
-    scene_material m = scene_material_diffuse(name, rho.x, rho.y, rho.z);
-    v3_store(m.emissive, emission);
-    m.double_sided = double_sided;
-    return scene_builder_add_material(b, &m);
-}
 
-// The floor square y = 0, |x|, |z| <= half, facing +Y.
-static void add_floor(scene_builder *b, int mat, float half)
-{
-    scene_builder_add_quad(b, "floor", mat, v3(-half, 0, half), v3(2 * half, 0, 0), v3(0, 0, -2 * half), 1, 1);
-}
 
-// Looking down at the origin from above and in front (camera_look_at's up is +Y, so not straight down).
-static void overhead_camera(render_camera *cam, uint32_t w, uint32_t h)
-{
-    camera_look_at(cam, v3(0, 2.2f, 1.2f), v3(0, 0, 0), 0.6f, w, h, 0.01f, 100);
-}
 
-static void fill_constant(vec3 p, vec3 wo, double out[3], const void *arg)
-{
-    const double *c = arg;
-    (void)p;
-    out[0] = c[0], out[1] = c[1], out[2] = c[2];
-}
 
-static image constant_map(float v)
-{
-    image m;
-    BN_CHECK(image_alloc(&m, 64, 32, "test map") == BN_OK);
-    for (size_t i = 0; i < 64 * 32; i++) m.px[4 * i] = m.px[4 * i + 1] = m.px[4 * i + 2] = v, m.px[4 * i + 3] = 1;
-    return m;
-}
 
 // ---- tests ------------------------------------------------------------------------------------------------------
 
@@ -135,7 +84,7 @@ static void test_furnace(void)
     const float Le = 1.0f;
     scene_builder b;
     scene_builder_init(&b, "furnace");
-    int m = add_material(&b, "wall", rho, v3(Le, Le, Le), false);
+    int m = path_bed_material(&b, "wall", rho, v3(Le, Le, Le), false);
     struct { vec3 c, u, v; } q[6] = {
         {{-1, -1, 1}, {2, 0, 0}, {0, 0, -2}},  // floor, +Y
         {{-1, 1, -1}, {2, 0, 0}, {0, 0, 2}},   // ceiling, -Y
@@ -156,7 +105,7 @@ static void test_furnace(void)
     const int bounces[] = {0, 2, PATH_BOUNCES_INFINITE};
     for (int bi = 0; bi < 3; bi++) {
         result r;
-        path_settings set = settings(bounces[bi], PATH_STRATEGY_MIS);
+        path_settings set = path_bed_settings(bounces[bi], PATH_STRATEGY_MIS);
         if (!path_bed_render(&ctx, &s, NULL, &cam, &set, 128, &r)) continue;
         double e[3], *exp = bn_xmalloc(sizeof(double) * 3 * 16 * 16);
         for (int c = 0; c < 3; c++) {
@@ -178,16 +127,16 @@ static void test_constant_map(void)
     const double rho[3] = {0.8, 0.5, 0.2};
     scene_builder b;
     scene_builder_init(&b, "plane");
-    add_floor(&b, add_material(&b, "floor", v3(0.8f, 0.5f, 0.2f), v3(0, 0, 0), false), 1);
+    path_bed_floor(&b, path_bed_material(&b, "floor", v3(0.8f, 0.5f, 0.2f), v3(0, 0, 0), false), 1);
     scene s;
     scene_builder_finish(&b, &s);
-    image env = constant_map(1.0f);
+    image env = path_bed_constant_map(1.0f);
     render_camera cam;
-    overhead_camera(&cam, 16, 16);
-    double *exp = floor_expected(&cam, 1, 0.02f, fill_constant, rho);
+    path_bed_overhead_camera(&cam, 16, 16);
+    double *exp = floor_expected(&cam, 1, 0.02f, path_bed_fill_constant, rho);
     for (int st = 0; st < 3; st++) {
         result r;
-        path_settings set = settings(0, (path_strategy)st);
+        path_settings set = path_bed_settings(0, (path_strategy)st);
         if (!path_bed_render(&ctx, &s, &env, &cam, &set, 64, &r)) continue;
         char what[96];
         snprintf(what, sizeof what, "plane under a constant map, %s", path_strategy_names[st]);
@@ -197,9 +146,9 @@ static void test_constant_map(void)
     }
     // --env-scale multiplies the map's radiance (the sampling tables do not depend on it).
     result r;
-    path_settings set = settings(0, PATH_STRATEGY_MIS);
+    path_settings set = path_bed_settings(0, PATH_STRATEGY_MIS);
     set.env_scale = 2.5f;
-    double *exp2 = floor_expected(&cam, 1, 0.02f, fill_constant, (double[3]){2.5 * rho[0], 2.5 * rho[1], 2.5 * rho[2]});
+    double *exp2 = floor_expected(&cam, 1, 0.02f, path_bed_fill_constant, (double[3]){2.5 * rho[0], 2.5 * rho[1], 2.5 * rho[2]});
     if (path_bed_render(&ctx, &s, &env, &cam, &set, 64, &r)) {
         check_mean("plane under a constant map, env scale 2.5, mis", &r, exp2);
         result_free(&r);
@@ -259,16 +208,16 @@ static void test_punctual(void)
     for (int i = 0; i < 4; i++) {
         scene_builder b;
         scene_builder_init(&b, "lit plane");
-        add_floor(&b, add_material(&b, "floor", v3(0.7f, 0.6f, 0.5f), v3(0, 0, 0), false), 1);
+        path_bed_floor(&b, path_bed_material(&b, "floor", v3(0.7f, 0.6f, 0.5f), v3(0, 0, 0), false), 1);
         scene_builder_add_light(&b, &lights[i]);
         scene s;
         scene_builder_finish(&b, &s);
         render_camera cam;
-        overhead_camera(&cam, 32, 32);
+        path_bed_overhead_camera(&cam, 32, 32);
         punctual_arg a = {.l = &s.lights[0], .n = 1, .rho = {0.7, 0.6, 0.5}};
         double *exp = floor_expected(&cam, 1, 0.02f, fill_punctual, &a);
         result r;
-        path_settings set = settings(0, PATH_STRATEGY_MIS);
+        path_settings set = path_bed_settings(0, PATH_STRATEGY_MIS);
         if (path_bed_render(&ctx, &s, NULL, &cam, &set, 2, &r)) {
             check_exact(names[i], &r, exp);
             if (i == 2) { // the image must cover the cone's edge: full, partial and no cone light all present
@@ -330,18 +279,18 @@ static void test_area_light(void)
 {
     scene_builder b;
     scene_builder_init(&b, "area light");
-    add_floor(&b, add_material(&b, "floor", v3(0.9f, 0.6f, 0.3f), v3(0, 0, 0), false), 1);
+    path_bed_floor(&b, path_bed_material(&b, "floor", v3(0.9f, 0.6f, 0.3f), v3(0, 0, 0), false), 1);
     area_arg a = {.rho = {0.9, 0.6, 0.3}, .Le = 3};
     // A 0.6 x 0.4 emitter at height 0.8, facing down, off-centre.
     vec3 c = v3(-0.2f, 0.8f, -0.1f), u = v3(0.6f, 0, 0), v = v3(0, 0, 0.4f);
     BN_CHECK(v3_cross(u, v).y < 0);
-    int lm = add_material(&b, "light", v3(0, 0, 0), v3(3, 3, 3), false);
+    int lm = path_bed_material(&b, "light", v3(0, 0, 0), v3(3, 3, 3), false);
     scene_builder_add_quad(&b, "light", lm, c, u, v, 1, 1);
     a.quad[0] = c, a.quad[1] = v3_add(c, u), a.quad[2] = v3_add(v3_add(c, u), v), a.quad[3] = v3_add(c, v);
     scene s;
     scene_builder_finish(&b, &s);
     render_camera cam;
-    overhead_camera(&cam, 16, 16);
+    path_bed_overhead_camera(&cam, 16, 16);
     double *exp = floor_expected(&cam, 1, 0.02f, fill_area, &a);
     // Pixels whose view of the floor the emitter hides: the camera sees the emitter's back there.
     for (uint32_t y = 0; y < 16; y++)
@@ -354,7 +303,7 @@ static void test_area_light(void)
         }
     for (int st = 0; st < 3; st++) {
         result r;
-        path_settings set = settings(0, (path_strategy)st);
+        path_settings set = path_bed_settings(0, (path_strategy)st);
         if (!path_bed_render(&ctx, &s, NULL, &cam, &set, st == PATH_STRATEGY_BSDF ? 512 : 128, &r)) continue;
         char what[96];
         snprintf(what, sizeof what, "emissive quad over a plane (form factor), %s", path_strategy_names[st]);
@@ -409,11 +358,11 @@ static void test_env_sampling(void)
     const double rho[3] = {0.6, 0.6, 0.6};
     scene_builder b;
     scene_builder_init(&b, "plane");
-    add_floor(&b, add_material(&b, "floor", v3(0.6f, 0.6f, 0.6f), v3(0, 0, 0), false), 1);
+    path_bed_floor(&b, path_bed_material(&b, "floor", v3(0.6f, 0.6f, 0.6f), v3(0, 0, 0), false), 1);
     scene s;
     scene_builder_finish(&b, &s);
     render_camera cam;
-    overhead_camera(&cam, 16, 16);
+    path_bed_overhead_camera(&cam, 16, 16);
     const double identity[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
     for (int sun = 0; sun < 2; sun++) {
         envmap_sky sky = envmap_sky_default;
@@ -425,11 +374,11 @@ static void test_env_sampling(void)
         for (int c = 0; c < 3; c++) E[c] = exact_plus_y(&env, c);
         CHECK_REL(Eq[0], E[0], 1e-4, 0); // the quadrature used under rotation agrees with the exact sum
         double val[3] = {rho[0] / M_PI * E[0], rho[1] / M_PI * E[1], rho[2] / M_PI * E[2]};
-        double *exp = floor_expected(&cam, 1, 0.02f, fill_constant, val);
+        double *exp = floor_expected(&cam, 1, 0.02f, path_bed_fill_constant, val);
         for (int st = 0; st < 3; st++) {
             if (st == PATH_STRATEGY_BSDF && !sun) continue; // a 0.53-degree sun is practically never hit by chance
             result r;
-            path_settings set = settings(0, (path_strategy)st);
+            path_settings set = path_bed_settings(0, (path_strategy)st);
             if (!path_bed_render(&ctx, &s, &env, &cam, &set, st == PATH_STRATEGY_BSDF ? 512 : 128, &r)) continue;
             char what[96];
             snprintf(what, sizeof what, "plane under a sky, %.2f-degree sun, %s", sky.sun_deg, path_strategy_names[st]);
@@ -442,9 +391,9 @@ static void test_env_sampling(void)
             sh_rotation_matrix_euler_deg(70, 25, -15, R);
             irradiance_of_map(&env, R, v3(0, 1, 0), Eq);
             for (int c = 0; c < 3; c++) val[c] = rho[c] / M_PI * Eq[c];
-            exp = floor_expected(&cam, 1, 0.02f, fill_constant, val);
+            exp = floor_expected(&cam, 1, 0.02f, path_bed_fill_constant, val);
             result r;
-            path_settings set = settings(0, PATH_STRATEGY_MIS);
+            path_settings set = path_bed_settings(0, PATH_STRATEGY_MIS);
             memcpy(set.env_rotation, R, sizeof R);
             if (path_bed_render(&ctx, &s, &env, &cam, &set, 128, &r)) {
                 check_mean("the same sky rotated (70, 25, -15), mis", &r, exp);
@@ -463,7 +412,7 @@ static void test_convergence(void)
 {
     scene_builder b;
     scene_builder_init(&b, "plane");
-    add_floor(&b, add_material(&b, "floor", v3(0.6f, 0.6f, 0.6f), v3(0, 0, 0), false), 1);
+    path_bed_floor(&b, path_bed_material(&b, "floor", v3(0.6f, 0.6f, 0.6f), v3(0, 0, 0), false), 1);
     scene s;
     scene_builder_finish(&b, &s);
     envmap_sky sky = envmap_sky_default;
@@ -472,12 +421,12 @@ static void test_convergence(void)
     BN_CHECK(envmap_sky_generate(&sky, 128, &env) == BN_OK);
     double val = 0.6 / M_PI * exact_plus_y(&env, 0);
     render_camera cam;
-    overhead_camera(&cam, 16, 16);
+    path_bed_overhead_camera(&cam, 16, 16);
     const uint32_t spp[] = {4, 16, 64, 256};
     double rmse[4];
     for (int k = 0; k < 4; k++) {
         result r;
-        path_settings set = settings(0, PATH_STRATEGY_MIS);
+        path_settings set = path_bed_settings(0, PATH_STRATEGY_MIS);
         set.seed = 100 + k;
         rmse[k] = NAN;
         if (!path_bed_render(&ctx, &s, &env, &cam, &set, spp[k], &r)) continue;
@@ -515,7 +464,7 @@ static void test_determinism(void)
     render_camera cam;
     BN_CHECK(camera_from_scene(&s, -1, 24, 16, &cam) == BN_OK);
     result a, b2, c, d;
-    path_settings set = settings(PATH_BOUNCES_INFINITE, PATH_STRATEGY_MIS);
+    path_settings set = path_bed_settings(PATH_BOUNCES_INFINITE, PATH_STRATEGY_MIS);
     set.seed = 1234;
     set.jitter = true;
     bool ok = path_bed_render(&ctx, &s, NULL, &cam, &set, 6, &a);
@@ -553,8 +502,8 @@ static void test_texture_and_mask(void)
 {
     scene_builder b;
     scene_builder_init(&b, "textured");
-    int m = add_material(&b, "floor", v3(1, 1, 1), v3(0, 0, 0), false);
-    add_floor(&b, m, 1);
+    int m = path_bed_material(&b, "floor", v3(1, 1, 1), v3(0, 0, 0), false);
+    path_bed_floor(&b, m, 1);
     scene_material masked = scene_material_diffuse("masked", 1, 1, 1);
     masked.base_color[3] = 0.2f;
     masked.alpha_mode = SCENE_ALPHA_MASK;
@@ -571,11 +520,11 @@ static void test_texture_and_mask(void)
     memcpy(s.textures[0].rgba8, texels, 16);
     s.textures[0].nearest = true;
     s.materials[m].base_color_texture = 0;
-    image env = constant_map(1.0f);
+    image env = path_bed_constant_map(1.0f);
     render_camera cam;
-    overhead_camera(&cam, 32, 32);
+    path_bed_overhead_camera(&cam, 32, 32);
     result r;
-    path_settings set = settings(0, PATH_STRATEGY_BSDF); // every BSDF ray escapes: exactly the albedo
+    path_settings set = path_bed_settings(0, PATH_STRATEGY_BSDF); // every BSDF ray escapes: exactly the albedo
     if (path_bed_render(&ctx, &s, &env, &cam, &set, 2, &r)) {
         // The builder's texcoords are (s, 1 - t) over corner + s edge_u + t edge_v: u = (x + 1) / 2, v = (z + 1) / 2
         // (glTF v = 0 at the image's top).
@@ -638,15 +587,6 @@ static void fill_glossy(vec3 p, vec3 view, double out[3], const void *arg) // it
     for (int c = 0; c < 3; c++) out[c] = f[c] * E * a->l.color[c];
 }
 
-// An orthographic camera looking straight down at the floor: every pixel sees it at normal incidence.
-static void top_camera(render_camera *c, uint32_t w, uint32_t h)
-{
-    memset(c, 0, sizeof *c);
-    c->width = w, c->height = h, c->ortho = true, c->znear = 0.1f, c->zfar = 10;
-    c->view = m4_look_at(v3(0, 3, 0), v3(0, 0, 0), v3(0, 0, -1));
-    c->proj = m4_ortho(0.8f, 0.8f * h / w, 0.1f, 10);
-    camera_update(c);
-}
 
 static void test_glossy(void)
 {
@@ -655,16 +595,16 @@ static void test_glossy(void)
     {
         scene_builder b;
         scene_builder_init(&b, "glossy plane");
-        add_floor(&b, scene_builder_add_material(&b, &m), 1);
+        path_bed_floor(&b, scene_builder_add_material(&b, &m), 1);
         glossy_arg a = {.m = m, .l = scene_light_point("bulb", v3(0.1f, 0.9f, -0.5f), 3.0f, v3(1, 1, 1)), .eye = v3(0, 2.2f, 1.2f)};
         scene_builder_add_light(&b, &a.l);
         scene s;
         scene_builder_finish(&b, &s);
         render_camera cam;
-        overhead_camera(&cam, 32, 32);
+        path_bed_overhead_camera(&cam, 32, 32);
         double *exp = floor_expected(&cam, 1, 0.02f, fill_glossy, &a);
         result r;
-        path_settings set = settings(0, PATH_STRATEGY_MIS);
+        path_settings set = path_bed_settings(0, PATH_STRATEGY_MIS);
         set.glossy = true;
         if (path_bed_render(&ctx, &s, NULL, &cam, &set, 2, &r)) {
             check_exact("glossy BRDF: point light, against C brdf_eval", &r, exp);
@@ -684,7 +624,7 @@ static void test_glossy(void)
     {
         scene_builder b;
         scene_builder_init(&b, "glossy plane");
-        add_floor(&b, scene_builder_add_material(&b, &m), 1);
+        path_bed_floor(&b, scene_builder_add_material(&b, &m), 1);
         scene s;
         scene_builder_finish(&b, &s);
         envmap_sky sky = envmap_sky_default;
@@ -705,11 +645,11 @@ static void test_glossy(void)
             }
         }
         render_camera cam;
-        top_camera(&cam, 16, 16);
-        double *exp = floor_expected(&cam, 1, 0.02f, fill_constant, val);
+        path_bed_top_camera(&cam, 16, 16);
+        double *exp = floor_expected(&cam, 1, 0.02f, path_bed_fill_constant, val);
         for (int st = 0; st < 3; st++) {
             result r;
-            path_settings set = settings(0, (path_strategy)st);
+            path_settings set = path_bed_settings(0, (path_strategy)st);
             set.glossy = true;
             if (!path_bed_render(&ctx, &s, &env, &cam, &set, st == PATH_STRATEGY_BSDF ? 512 : 128, &r)) continue;
             char what[96];
@@ -748,13 +688,13 @@ static void test_rsm_diagnostic(void)
     for (int occ = 0; occ < 2; occ++) {
         scene_builder b;
         scene_builder_init(&b, "wall and floor");
-        int mf = add_material(&b, "floor", rho_f, v3(0, 0, 0), false);
-        int mw = add_material(&b, "wall", rho_w, v3(0, 0, 0), false);
+        int mf = path_bed_material(&b, "floor", rho_f, v3(0, 0, 0), false);
+        int mw = path_bed_material(&b, "wall", rho_w, v3(0, 0, 0), false);
         scene_builder_add_quad(&b, "floor", mf, v3(0, 0, 0.5f), v3(1, 0, 0), v3(0, 0, -1), 1, 1);
         scene_builder_add_quad(&b, "wall", mw, v3(0, 0, -0.5f), v3(0, 1, 0), v3(0, 0, 1), 1, 1);
         if (occ) { // a black block between the wall and the floor pixels (x > 0.3), low enough to leave the wall
                    // in full light (the light ray to the wall at height h passes x at height h + x)
-            int mb = add_material(&b, "black", v3(0, 0, 0), v3(0, 0, 0), false);
+            int mb = path_bed_material(&b, "black", v3(0, 0, 0), v3(0, 0, 0), false);
             scene_builder_add_box(&b, "block", mb, m4_translate(v3(0.2f, 0.06f, 0)), v3(0.1f, 0.12f, 1.2f));
         }
         scene_light l = scene_light_directional("sun", ldir, E_perp, v3(1, 1, 1));
@@ -772,7 +712,7 @@ static void test_rsm_diagnostic(void)
             if (p.x > 0.3f && p.x < 0.95f && fabsf(p.z) < 0.47f) fill_diag(p, exp + 3 * i, &a);
         }
         result r;
-        path_settings set = settings(1, PATH_STRATEGY_MIS);
+        path_settings set = path_bed_settings(1, PATH_STRATEGY_MIS);
         set.mode = PATH_MODE_RSM_DIAGNOSTIC;
         if (path_bed_render(&ctx, &s, NULL, &cam, &set, 256, &r)) {
             check_mean(occ ? "RSM diagnostic, occluder between floor and wall" : "RSM diagnostic: floor lit by a wall",
@@ -781,7 +721,7 @@ static void test_rsm_diagnostic(void)
         }
         if (occ) { // the real one-bounce light is blocked by the occluder: the path tracer must see less
             result full, direct;
-            path_settings fs = settings(1, PATH_STRATEGY_MIS), ds = settings(0, PATH_STRATEGY_MIS);
+            path_settings fs = path_bed_settings(1, PATH_STRATEGY_MIS), ds = path_bed_settings(0, PATH_STRATEGY_MIS);
             if (path_bed_render(&ctx, &s, NULL, &cam, &fs, 64, &full) && path_bed_render(&ctx, &s, NULL, &cam, &ds, 64, &direct)) {
                 double ind = 0, diag = 0;
                 for (size_t i = 0; i < 24 * 24; i++)
@@ -796,179 +736,6 @@ static void test_rsm_diagnostic(void)
     }
 }
 
-// ---- robustness (issue 9) ---------------------------------------------------------------------------------------
-
-// The MIS weights and light pdf of shaders/path_mis.h (the same source the shader compiles) over extreme inputs:
-// every weight in [0, 1] and finite, the two weights of a pair summing to 1 where both pdfs are in range, and the
-// light pdf finite and non-negative. CPU only: the C compiler evaluates in IEEE float, with denormals.
-static void test_mis_weights(void)
-{
-    const float v[] = {0.0f, -0.0f, 1e-45f, 1e-38f, 1e-31f, 1e-30f, 1e-20f, 1e-6f, 0.5f, 1.0f, 3.0f, 1e6f, 1e19f,
-                       1e20f, 1e30f, 1e31f, 3.4028235e38f, INFINITY, -1.0f, -INFINITY, NAN};
-    const int n = (int)(sizeof v / sizeof *v);
-    int bad = 0, bad_sum = 0, bad_pdf = 0;
-    double worst_sum = 0;
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < n; j++) {
-            float w = path_mis_power(v[i], v[j]), w2 = path_mis_power(v[j], v[i]);
-            bad += !(w >= 0.0f && w <= 1.0f) || !isfinite(w);
-            // Both pdfs in [1e-30, 1e30] (else they are cleaned): the pair sums to 1 within a few float roundings
-            // (r, r^2, 1 + r^2 and the quotient: 4 roundings of 2^-24 each, so 1e-6 is generous).
-            if (v[i] >= PATH_PDF_MIN && v[i] <= PATH_PDF_MAX && v[j] >= PATH_PDF_MIN && v[j] <= PATH_PDF_MAX) {
-                worst_sum = fmax(worst_sum, fabs((double)w + w2 - 1.0));
-                bad_sum += fabs((double)w + w2 - 1.0) > 1e-6;
-            }
-            for (int k = 0; k < n; k++) {
-                float p = path_light_pdf_sa(v[i], v[j], v[k]);
-                bad_pdf += !isfinite(p) || p < 0 || (p != 0 && (p < PATH_PDF_MIN || p > PATH_PDF_MAX)) ||
-                           (p != 0 && !(v[k] > PATH_COS_MIN));
-            }
-        }
-    // Reference points: equal pdfs share the weight; a strategy with pdf 0 gets none and the other all of it; a
-    // grazing or overflowing light pdf is 0 (skipped); the plain formula where nothing overflows.
-    CHECK(path_mis_power(2.0f, 2.0f) == 0.5f && path_mis_power(0.0f, 5.0f) == 0.0f && path_mis_power(5.0f, 0.0f) == 1.0f);
-    CHECK(path_mis_power(INFINITY, INFINITY) == 0.5f && path_mis_power(NAN, 1.0f) == 0.0f && path_mis_power(1.0f, NAN) == 1.0f);
-    CHECK_REL(path_mis_power(3.0f, 1.0f), 0.9, 1e-6, 0);
-    CHECK_REL(path_mis_power(1e-20f, 3e-20f), 0.1, 1e-6, 0);
-    CHECK(path_light_pdf_sa(1.0f, 1.0f, 1e-7f) == 0.0f && path_light_pdf_sa(1e30f, 1e30f, 1.0f) == 0.0f &&
-          path_light_pdf_sa(1.0f, 1.0f, 0.0f) == 0.0f && path_light_pdf_sa(2.0f, 3.0f, NAN) == 0.0f);
-    CHECK_REL(path_light_pdf_sa(2.0f, 3.0f, 0.5f), 12.0, 1e-7, 0);
-    printf("  %-52s %d x %d pdf pairs: %d weights outside [0, 1] or not finite, worst |w(a,b) + w(b,a) - 1| %.2g; "
-           "%d bad light pdfs of %d\n", "MIS weights (path_mis.h)", n, n, bad, worst_sum, bad_pdf, n * n * n);
-    CHECK(bad == 0 && bad_sum == 0 && bad_pdf == 0, "%d bad weights, %d pairs not summing to 1, %d bad light pdfs", bad,
-          bad_sum, bad_pdf);
-}
-
-// Grazing emitters (issue 9): a floor lit only by area lights seen edge-on, where the light pdf p_A d^2 / cos
-// used to reach 1e30 and the power heuristic inf / inf: every pixel and variance must be finite (path_bed_render(&ctx, )
-// checks), and the floor's radiance stays at its closed form, which is 0 to float precision for the emitter in
-// the floor's plane lifted by 1e-25 (its form factor is of order (1e-25)^2) and for the coplanar one (exactly 0).
-static void test_grazing_lights(void)
-{
-    for (int config = 0; config < 3; config++) {
-        scene_builder b;
-        scene_builder_init(&b, "grazing");
-        // The floor x in [-1, 0], z in [-1, 1] (facing +Y); the emitters lie beside it, at x >= 0.5.
-        scene_builder_add_quad(&b, "floor", add_material(&b, "floor", v3(0.8f, 0.8f, 0.8f), v3(0, 0, 0), false), v3(-1, 0, 1),
-                               v3(1, 0, 0), v3(0, 0, -2), 1, 1);
-        int lm = add_material(&b, "light", v3(0, 0, 0), v3(50, 50, 50), false);
-        if (config == 0) // 1e-25 above the floor's plane, facing down: cos at the light about 1e-25 / d
-            scene_builder_add_quad(&b, "light", lm, v3(0.5f, 1e-25f, -1), v3(1, 0, 0), v3(0, 0, 2), 1, 1);
-        else if (config == 1) // in the floor's plane, facing up: cos exactly 0 towards every floor point
-            scene_builder_add_quad(&b, "light", lm, v3(0.5f, 0, 1), v3(1, 0, 0), v3(0, 0, -2), 1, 1);
-        else // a tiny (1e-4 m) emitter edge-on to the floor, just above it: p_A = 1e8, cos about 1e-7
-            scene_builder_add_quad(&b, "light", lm, v3(0.5f, 1e-7f, -5e-5f), v3(0, 1e-4f, 0), v3(0, 0, 1e-4f), 1, 1);
-        scene s;
-        scene_builder_finish(&b, &s);
-        render_camera cam;
-        camera_look_at(&cam, v3(-0.5f, 1.5f, 1.2f), v3(-0.5f, 0, 0), 0.9f, 16, 16, 0.01f, 100);
-        for (int glossy = 0; glossy < 2; glossy++) {
-            result r;
-            path_settings set = settings(PATH_BOUNCES_INFINITE, PATH_STRATEGY_MIS);
-            set.seed = 11 + config;
-            set.glossy = glossy;
-            if (glossy) s.materials[0].roughness = 0.05f, s.materials[0].metallic = 0.5f; // exponent 3.2e5, clamped to 1e4
-            if (!path_bed_render(&ctx, &s, NULL, &cam, &set, 64, &r)) {
-                result_free(&r);
-                continue;
-            }
-            double zero[3] = {0, 0, 0}, *exp = floor_expected(&cam, 1, 0.02f, fill_constant, zero);
-            for (size_t i = 0; i < 16 * 16; i++) { // the floor is x in [-1, 0] only
-                vec3 o, d;
-                camera_pixel_ray(&cam, (float)(i % 16), (float)(i / 16), &o, &d);
-                if (!(d.y < 0) || v3_madd(o, d, -o.y / d.y).x > -0.02f) exp[3 * i] = exp[3 * i + 1] = exp[3 * i + 2] = NAN;
-            }
-            if (config < 2) {
-                char what[96];
-                snprintf(what, sizeof what, "floor beside a grazing emitter (%s), %s", config ? "coplanar" : "1e-25 above",
-                         glossy ? "glossy" : "Lambert");
-                check_mean(what, &r, exp);
-            } else {
-                printf("  %-52s all %u pixels finite\n", glossy ? "tiny edge-on emitter, glossy" : "tiny edge-on emitter, Lambert",
-                       r.w * r.h);
-            }
-            free(exp);
-            result_free(&r);
-        }
-        scene_free(&s);
-    }
-}
-
-// Issue 9 item 2 end to end: a closed Cornell-sized box (x, z in [-1, 1], y in [0, 2]) whose faces are 2 x 2 grids
-// of separate quads (separate meshes sharing only edge coordinates, exact in float), black, under a constant map of
-// radiance 1, rendered with pixel-centre rays (no jitter). Nothing in the box reflects or emits, so a pixel is
-// exactly 0 unless its camera ray escapes between two faces and sees the map (radiance 1).
-//  - eyes inside, looking at the floor/wall edges and corners: every pixel must be 0 (odd sizes put the centre
-//    row and column of the level view in the planes x = 0 and y = 1 of the quads' inner edges);
-//  - eyes exactly in the plane of a face (ceiling, floor, a side wall), looking level along it: the centre row
-//    (column) of pixels then runs exactly in that plane, along the face to the edge where it meets the far wall,
-//    and must be 0 (the other rows leave the box through the plane the eye is in, legitimately). With the old
-//    traversal the rays in the ceiling's and the right wall's planes all escaped (129 + 97 pixels). That the row
-//    lies exactly in the plane depends on the camera arithmetic rounding exactly, as it does on lavapipe, where
-//    the shader runs the same IEEE operations as C; elsewhere these views are left out.
-static void test_separate_quads_no_leak(void)
-{
-    scene_builder b;
-    scene_builder_init(&b, "box of separate quads");
-    int m = add_material(&b, "black", v3(0, 0, 0), v3(0, 0, 0), false);
-    struct { vec3 c, u, v; } f[6] = { // corner and edges of each face, facing the inside
-        {{-1, 0, 1}, {2, 0, 0}, {0, 0, -2}}, {{-1, 2, -1}, {2, 0, 0}, {0, 0, 2}}, {{-1, 0, -1}, {2, 0, 0}, {0, 2, 0}},
-        {{-1, 0, 1}, {0, 0, -2}, {0, 2, 0}}, {{1, 0, -1}, {0, 0, 2}, {0, 2, 0}}, {{1, 0, 1}, {-2, 0, 0}, {0, 2, 0}},
-    };
-    int quads = 0;
-    for (int i = 0; i < 6; i++)
-        for (int a = 0; a < 2; a++)
-            for (int c = 0; c < 2; c++) {
-                vec3 u = v3_scale(f[i].u, 0.5f), v = v3_scale(f[i].v, 0.5f);
-                scene_builder_add_quad(&b, "quad", m, v3_add(f[i].c, v3_add(v3_scale(u, (float)a), v3_scale(v, (float)c))), u, v, 1, 1);
-                quads++;
-            }
-    scene s;
-    scene_builder_finish(&b, &s);
-    image env = constant_map(1.0f);
-    bool exact = ctx.driver.driverID == VK_DRIVER_ID_MESA_LLVMPIPE;
-    enum { WHOLE, CENTRE_ROW, CENTRE_COLUMN };
-    struct { vec3 eye, target; float fov; int check; } views[] = {
-        {{0, 1, 0.9f}, {0, 1, -1}, 1.2f, WHOLE},        // level, at the back wall: centre row/column on its inner edges
-        {{0, 1, 0.9f}, {0, 0, -1}, 1.4f, WHOLE},        // the floor/back wall edge
-        {{0.3f, 1.2f, 0.8f}, {-1, 0, -1}, 1.0f, WHOLE}, // the corner of floor, back and left walls
-        {{-0.7f, 0.4f, 0.9f}, {1, 0, 0.2f}, 1.6f, WHOLE}, // the floor/right wall edge, low and grazing the floor
-        {{0, 1.9f, 0}, {1, 2, -1}, 1.6f, WHOLE},        // the ceiling's edges, nearly in its plane
-        {{0, 2, 0.5f}, {0, 2, -1}, 1.2f, CENTRE_ROW},   // eye in the ceiling's plane
-        {{0, 0, 0.5f}, {0, 0, -1}, 1.2f, CENTRE_ROW},   // in the floor's
-        {{1, 1, 0.5f}, {1, 1, -1}, 1.2f, CENTRE_COLUMN}, // in the right wall's
-        {{-1, 1, 0.5f}, {-1, 1, -1}, 1.2f, CENTRE_COLUMN}, // in the left wall's
-    };
-    int leaks = 0, rays = 0, nviews = 0;
-    for (size_t k = 0; k < sizeof views / sizeof *views; k++) {
-        if (views[k].check != WHOLE && !exact) continue;
-        render_camera cam;
-        camera_look_at(&cam, views[k].eye, views[k].target, views[k].fov, 129, 97, 0.01f, 100);
-        result r;
-        path_settings set = settings(0, PATH_STRATEGY_MIS); // jitter off: pixel centres
-        bool ok = path_bed_render(&ctx, &s, &env, &cam, &set, 2, &r); // 2: the fewest with a variance; both samples alike
-        if (!ok) {
-            result_free(&r);
-            continue;
-        }
-        int n = 0, checked = 0;
-        for (uint32_t y = 0; y < r.h; y++)
-            for (uint32_t x = 0; x < r.w; x++) {
-                if ((views[k].check == CENTRE_ROW && y != r.h / 2) || (views[k].check == CENTRE_COLUMN && x != r.w / 2)) continue;
-                const float *p = r.mean.px + 4 * ((size_t)y * r.w + x);
-                n += p[0] != 0 || p[1] != 0 || p[2] != 0;
-                checked++;
-            }
-        leaks += n, rays += checked, nviews++;
-        CHECK(n == 0, "view %zu: %d of %d pixels see the environment through the box of separate quads", k, n, checked);
-        result_free(&r);
-    }
-    printf("  %-52s %d quads, %d pixel-centre rays in %d views%s: %d see the environment\n", "closed box of separate quads",
-           quads, rays, nviews, exact ? " (4 in the faces' planes)" : " (not lavapipe: none in the faces' planes)", leaks);
-    image_free(&env);
-    scene_free(&s);
-}
-
 int main(void)
 {
     gpu_test_init(&ctx, false);
@@ -977,7 +744,6 @@ int main(void)
         {"punctual lights", test_punctual}, {"constant map", test_constant_map}, {"furnace", test_furnace},
         {"area light", test_area_light}, {"environment sampling", test_env_sampling}, {"convergence", test_convergence},
         {"determinism", test_determinism}, {"texture and mask", test_texture_and_mask}, {"glossy BRDF", test_glossy}, {"RSM diagnostic", test_rsm_diagnostic},
-        {"MIS weights", test_mis_weights}, {"grazing lights", test_grazing_lights}, {"no leaks", test_separate_quads_no_leak},
     };
     for (size_t i = 0; i < sizeof tests / sizeof *tests; i++) {
         double t0 = time_now_s();

@@ -36,22 +36,12 @@
 static gpu_context ctx;
 
 // Mean over the pixels where expected is finite against the mean of expected, per channel, within Z sigma +
-// 1e-4 relative. Returns the largest |d| / sigma.
+// 1e-4 relative (the glTF material's float evaluation order differs from the closed forms'). Largest |d| / sigma.
 static double check_mean(const char *what, const result *r, const double *expected)
 {
-    double zmax = 0;
-    for (int c = 0; c < 3; c++) {
-        double sum, ref, var;
-        uint64_t n = path_bed_sums(r, expected, c, &sum, &ref, &var);
-        CHECK(n > 0, "%s: no pixels", what);
-        if (!n) return INFINITY;
-        double mean = sum / n, exp = ref / n, sigma = sqrt(var) / n, d = fabs(mean - exp);
-        zmax = fmax(zmax, sigma > 0 ? d / sigma : 0);
-        if (c == 0) printf("  %-58s %.6f vs %.6f (%.2f sigma, %llu px)\n", what, mean, exp, sigma > 0 ? d / sigma : 0.0, (unsigned long long)n);
-        CHECK(d <= Z * sigma + 1e-4 * fabs(exp), "%s, channel %d: %.7g vs %.7g: |d| %.3g > %.0f sigma (%.3g)", what, c, mean, exp, d, Z, sigma);
-    }
-    return zmax;
+    return path_bed_check_mean(what, r, expected, Z, 1e-4);
 }
+
 
 static scene plane_scene(const scene_material *m, const scene_light *light)
 {
@@ -126,23 +116,7 @@ static void test_point_light(void)
     }
 }
 
-// ---- importance vs uniform sampling under a sky ---------------------------------------------------------------------
-// An orthographic camera looking straight down at the floor: every pixel sees it at normal incidence.
-static void top_camera(render_camera *c, uint32_t w, uint32_t h)
-{
-    memset(c, 0, sizeof *c);
-    c->width = w, c->height = h, c->ortho = true, c->znear = 0.1f, c->zfar = 10;
-    c->view = m4_look_at(v3(0, 3, 0), v3(0, 0, 0), v3(0, 0, -1));
-    c->proj = m4_ortho(0.8f, 0.8f * h / w, 0.1f, 10);
-    camera_update(c);
-}
 
-static void fill_constant(vec3 p, vec3 wo, double out[3], const void *arg)
-{
-    const double *c = arg;
-    (void)p, (void)wo;
-    out[0] = c[0], out[1] = c[1], out[2] = c[2];
-}
 
 static void test_sky(void)
 {
@@ -177,8 +151,8 @@ static void test_sky(void)
         }
     }
     render_camera cam;
-    top_camera(&cam, 16, 16);
-    double *exp = floor_expected(&cam, 1, 0.02f, fill_constant, val);
+    path_bed_top_camera(&cam, 16, 16);
+    double *exp = floor_expected(&cam, 1, 0.02f, path_bed_fill_constant, val);
     struct {
         const char *what;
         path_strategy st;

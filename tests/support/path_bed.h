@@ -1,5 +1,6 @@
-// The path tracer's test bed, shared by test_path.c, test_path_gltf.c and test_path_gltf_shared.c: one render to
-// its mean image and per-pixel variance, checked finite, and the sums a comparison of pixel means is made of.
+// The path tracer's test bed, shared by test_path.c, test_path_robust.c, test_path_gltf.c and test_path_gltf_shared.c:
+// one render to its mean image and per-pixel variance, checked finite, the sums a comparison of pixel means is made
+// of, and the small scenes, cameras and checks those tests share.
 // Header-only (static inline) because it CHECKs, and check.h's counters belong to the test's own translation unit.
 #pragma once
 #include <math.h>
@@ -9,7 +10,9 @@
 
 #include "check.h"
 #include "core/util.h"
+#include "passes/camera.h"
 #include "passes/path.h"
+#include "scene/build.h"
 
 typedef struct result {
     image mean;
@@ -87,4 +90,81 @@ static inline double *floor_expected(const render_camera *cam, float half, float
             if (fabsf(p.x) < half - margin && fabsf(p.z) < half - margin) fn(p, v3_norm(v3_scale(d, -1)), o, arg);
         }
     return e;
+}
+
+// ---- small scenes, cameras and checks shared by the path tests ------------------------------------------------
+
+static inline path_settings path_bed_settings(int bounces, path_strategy st)
+{
+    path_settings s = {.bounces = bounces, .strategy = st, .env_scale = 1.0f, .seed = 7};
+    return s;
+}
+
+// Mean over the pixels where expected[] (3 per pixel) is finite, against the mean of expected, per channel:
+// |d| <= z sigma + rel |expected| (sigma from the reported variances). Prints the figures; returns the largest
+// |d| / sigma.
+static inline double path_bed_check_mean(const char *what, const result *r, const double *expected, double z, double rel)
+{
+    double zmax = 0;
+    for (int c = 0; c < 3; c++) {
+        double sum, ref, var;
+        uint64_t n = path_bed_sums(r, expected, c, &sum, &ref, &var);
+        if (!n) {
+            CHECK(false, "%s: no pixels to compare", what);
+            return INFINITY;
+        }
+        double mean = sum / n, exp = ref / n, sigma = sqrt(var) / n, d = fabs(mean - exp);
+        double tol = z * sigma + rel * fabs(exp);
+        zmax = fmax(zmax, sigma > 0 ? d / sigma : (d > 0 ? INFINITY : 0));
+        if (c == 0 || d > tol)
+            printf("  %-52s ch %d: %.6f vs %.6f (|d| %.2g, sigma %.2g, %llu px)\n", what, c, mean, exp, d, sigma, (unsigned long long)n);
+        CHECK(d <= tol, "%s, channel %d: %.7g vs closed form %.7g: |d| = %.3g > %.1f sigma (%.3g) + %.0e relative", what, c, mean, exp,
+              d, z, sigma, rel);
+    }
+    return zmax;
+}
+
+static inline int path_bed_material(scene_builder *b, const char *name, vec3 rho, vec3 emission, bool double_sided)
+{
+    scene_material m = scene_material_diffuse(name, rho.x, rho.y, rho.z);
+    v3_store(m.emissive, emission);
+    m.double_sided = double_sided;
+    return scene_builder_add_material(b, &m);
+}
+
+// The floor square y = 0, |x|, |z| <= half, facing +Y.
+static inline void path_bed_floor(scene_builder *b, int mat, float half)
+{
+    scene_builder_add_quad(b, "floor", mat, v3(-half, 0, half), v3(2 * half, 0, 0), v3(0, 0, -2 * half), 1, 1);
+}
+
+// Looking down at the origin from above and in front (camera_look_at's up is +Y, so not straight down).
+static inline void path_bed_overhead_camera(render_camera *cam, uint32_t w, uint32_t h)
+{
+    camera_look_at(cam, v3(0, 2.2f, 1.2f), v3(0, 0, 0), 0.6f, w, h, 0.01f, 100);
+}
+
+static inline void path_bed_fill_constant(vec3 p, vec3 wo, double out[3], const void *arg)
+{
+    const double *c = arg;
+    (void)p, (void)wo;
+    out[0] = c[0], out[1] = c[1], out[2] = c[2];
+}
+
+static inline image path_bed_constant_map(float v)
+{
+    image m;
+    BN_CHECK(image_alloc(&m, 64, 32, "test map") == BN_OK);
+    for (size_t i = 0; i < 64 * 32; i++) m.px[4 * i] = m.px[4 * i + 1] = m.px[4 * i + 2] = v, m.px[4 * i + 3] = 1;
+    return m;
+}
+
+// An orthographic camera looking straight down at the floor: every pixel sees it at normal incidence.
+static inline void path_bed_top_camera(render_camera *c, uint32_t w, uint32_t h)
+{
+    memset(c, 0, sizeof *c);
+    c->width = w, c->height = h, c->ortho = true, c->znear = 0.1f, c->zfar = 10;
+    c->view = m4_look_at(v3(0, 3, 0), v3(0, 0, 0), v3(0, 0, -1));
+    c->proj = m4_ortho(0.8f, 0.8f * h / w, 0.1f, 10);
+    camera_update(c);
 }
