@@ -18,7 +18,9 @@
 //   time     the projection (Haar: with its selection) on the CPU in double, median of 3 calls after one untimed
 //            warm-up call (1 call in smoke runs); the basis's set-up (SG: its Gram matrices) separately. Wall clock.
 //   bytes    RGB as floats (approx.h): SH 12 L^2, Haar 16 K, ZH N (8 + 12 L), SG 12 K, PC 72 n^2.
-// Rows: bases.irradiance (one per map and config), bases.winner (per class and budget of bytes, 48 .. 18432, or of
+//   gpu      SG and PC lighting on the GPU (passes/basis_light.h) against the CPU, end to end from the sky's lat-long
+//            map: row bases.gpu_project (gpu_rows below says what each time includes).
+// Rows: bases.irradiance (one per map and config), bases.gpu_project (SG and PC configs), bases.winner (per class and budget of bytes, 48 .. 18432, or of
 // projection time, 1 .. 1000 ms: the config of each basis with the least mean relative L2 within the budget, and the
 // winner; a budget nothing fits has no row). Charts (chart.h): per class, the mean
 // relative L2 over the class's maps against terms, against bytes and against projection time, one line per basis.
@@ -31,6 +33,8 @@
 #include "core/util.h"
 #include "harness.h"
 #include "image/envmap.h"
+#include "passes/basis_light.h"
+#include "passes/environment.h"
 
 enum { CLASS_LOW, CLASS_MEDIUM, CLASS_HIGH, CLASS_COUNT };
 static const char *const class_names[CLASS_COUNT] = {"low", "medium", "high"};
@@ -306,6 +310,63 @@ static bool load_field(bases_ctx *cx, const basis *probe, const bases_map *m, ba
     return true;
 }
 
+// SG and PC lighting on the GPU (passes/basis_light.h) against the CPU, end to end from the lat-long map of the
+// generated sky (the work does not depend on the content): GPU = the submission's wall time (lat-long -> cube
+// conversion + moments) and the whole call (uploads of the tables, readback, the CPU solve from the moments); CPU =
+// cubemap_from_latlong + basis_project in double on this machine's threads. Each: median of 3 calls after one
+// untimed warm-up (1 in smoke runs).
+static void gpu_rows(bases_ctx *cx)
+{
+    bench *b = cx->b;
+    image ll;
+    gpu_environment env;
+    basis_light_pass pass;
+    if (envmap_open("sky", b->smoke ? 128 : 1024, &ll)) return;
+    bool ok = !gpu_environment_create(b->ctx, &ll, 1.0f, &env);
+    bool have_pass = ok && !basis_light_pass_create(b->ctx, &pass);
+    for (int ci = 0; ci < CONFIG_COUNT; ci++) {
+        const bases_config *c = &configs[ci];
+        if ((c->spec.kind != BASIS_SG && c->spec.kind != BASIS_PC) || (b->smoke && !c->smoke)) continue;
+        basis_desc desc;
+        uint32_t select_k;
+        basis bs;
+        bool made = have_pass && !basis_approx_desc(&c->spec, cx->r, "bases", &desc, &select_k) && !basis_init(&bs, &desc);
+        double gpu[3], call[3], cpu[3];
+        int reps = 0, want = b->smoke ? 1 : 3;
+        bn_result res = made ? BN_OK : BN_EFAIL;
+        double *coeffs = made ? bn_xcalloc((size_t)bs.coeff_count * 3, sizeof *coeffs) : NULL;
+        double *field = made ? bn_xcalloc((size_t)bs.texel_count * 3, sizeof *field) : NULL;
+        for (int k = 0; k <= want && !res; k++) {
+            basis_light_out out = {0};
+            double t0 = time_now_s();
+            res = basis_light_project(b->ctx, &pass, &bs, &env.latlong, 1.0, "bases", coeffs, &out);
+            double t1 = time_now_s();
+            if (!res) res = basis_field_from_latlong(&bs, &ll, "sky", field);
+            if (!res) basis_project(&bs, BASIS_LIGHT, field, 3, coeffs);
+            if (k > 0) gpu[reps] = out.wall_ms, call[reps] = 1e3 * (t1 - t0), cpu[reps++] = 1e3 * (time_now_s() - t1);
+        }
+        bench_begin(b, "bases.gpu_project");
+        bench_param_str(b, "map", "sky");
+        bench_param_str(b, "series", c->series);
+        bench_param_num(b, "terms", c->spec.terms);
+        bench_param_num(b, "cube_size", cx->r);
+        if (res) bench_failed(b, made ? "the GPU or CPU projection failed" : "the basis or the GPU pass could not be made");
+        else {
+            bench_param_num(b, "gpu_ms_median", median3(gpu, reps));
+            bench_param_num(b, "call_ms_median", median3(call, reps));
+            bench_param_num(b, "cpu_ms_median", median3(cpu, reps));
+            printf("  bases gpu %-18s K %4u: GPU %.3f ms (call %.3f ms), CPU %.3f ms\n", c->series, c->spec.terms, median3(gpu, reps),
+                   median3(call, reps), median3(cpu, reps));
+        }
+        bench_end(b);
+        free(coeffs), free(field);
+        if (made) basis_finish(&bs);
+    }
+    if (have_pass) basis_light_pass_destroy(b->ctx, &pass);
+    if (ok) gpu_environment_destroy(b->ctx, &env);
+    image_free(&ll);
+}
+
 void bench_suite_bases(bench *b)
 {
     static bases_ctx cx;
@@ -345,6 +406,7 @@ void bench_suite_bases(bench *b)
         basis_finish(&bs);
     }
     for (int cls = 0; cls < CLASS_COUNT; cls++) write_class(&cx, cls);
+    gpu_rows(&cx);
     for (int mi = 0; mi < MAP_COUNT; mi++) free(fields[mi].field), free(fields[mi].e_ref);
     free(cx.tdir), free(cx.nm.dir), free(cx.nm.sr);
     basis_finish(&probe);

@@ -591,6 +591,25 @@ SHARED_SIZE(prt_haar_shade_params, 32);
 #define COMPOSE_BIND_B 1           // sampler2D RGBA32F: the light added to it (rgb)
 #define COMPOSE_BIND_OUT 2         // image2D rgba32f: a + b (rgb), a's alpha
 
+// ---- section: basis_light (lobe moments of the lighting for SG and PC, issue 11: src/passes/basis_light.h) ----
+// Workgroup (x, y): BASIS_MOM_LOCAL lobes x one chunk of params.chunk texels (t = (f R + y) R + x); each invocation
+// sums B_lobe(w_t) * rgb_t * Omega_t over the chunk in float; one partial per (chunk, lobe), added on the CPU in double.
+#define BASIS_MOM_LOCAL 64u
+#define BASIS_MOM_CHUNK 256u       // texels per chunk
+#define BASIS_MOM_SG 0u
+#define BASIS_MOM_PC 1u
+#define BASIS_MOM_BIND_CUBE 0      // sampler2DArray RGBA32F, 6 layers in cube_face order (R x R)
+#define BASIS_MOM_BIND_TEXELS 1    // vec4 per texel: centre direction (xyz), exact solid angle (w)
+#define BASIS_MOM_BIND_LOBES 2     // vec4 per lobe: SG (mu, lambda); PC unused (basis_lobe_table)
+#define BASIS_MOM_BIND_PARTIALS 3  // vec4 [chunk][lobe]: rgb, w = 0
+SHARED_STRUCT(basis_moments_params) {
+    uint size;   // R
+    uint kind;   // BASIS_MOM_SG / BASIS_MOM_PC
+    uint lobes;  // K
+    uint pc_n;   // PC: coarse texels per face side (R % n == 0)
+};
+SHARED_SIZE(basis_moments_params, 16);
+
 #if defined(__STDC__) || defined(__cplusplus)
 #undef vec4
 #undef uvec4

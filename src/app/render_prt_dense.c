@@ -1,12 +1,13 @@
 // --method prt --basis pc|sg: PRT in piecewise constant or spherical Gaussians (prt/prt_dense.h, docs/bases.md). The
 // transport is the Haar bake's dense per-texel transport converted to K rows per vertex (passes/prt_dense_bake.h);
-// the lighting is the basis's projection of the map resampled into the same cube (CPU, double), times the
-// environment's scale; the SH renderer's shading pass takes the dot product per vertex.
+// the lighting is the basis's projection of the map resampled into the same cube (GPU, passes/basis_light.h), times
+// the environment's scale; the SH renderer's shading pass takes the dot product per vertex.
 #include <stdlib.h>
 #include <string.h>
 
 #include "app/render.h"
 #include "core/util.h"
+#include "passes/basis_light.h"
 #include "passes/prt_dense_bake.h"
 #include "passes/prt_render.h"
 
@@ -29,8 +30,9 @@ bn_result render_prt_dense_check(const render_prt_dense_args *a, const double ro
     return BN_OK;
 }
 
-// The basis's lighting coefficients (K x 3) of the job's map, times the environment's scale; zero without a map.
-static bn_result dense_lighting(const render_job *job, const gpu_environment *env, const render_prt_dense_args *a, double *light,
+// The basis's lighting coefficients (K x 3) of the job's map, times the environment's scale, by the GPU lobe
+// projection (passes/basis_light.h); zero without a map.
+static bn_result dense_lighting(render_job *job, const gpu_environment *env, const render_prt_dense_args *a, double *light,
                                 uint32_t k)
 {
     memset(light, 0, 3 * (size_t)k * sizeof *light);
@@ -38,11 +40,14 @@ static bn_result dense_lighting(const render_job *job, const gpu_environment *en
     basis b;
     bn_result r = prt_dense_basis(&a->spec, a->haar.cube_size, "render lighting", &b);
     if (r) return r;
-    double *field = bn_try_alloc(3 * (size_t)b.texel_count, sizeof *field, "render lighting field");
-    if (!field) r = BN_EFAIL;
-    if (!r) r = basis_field_from_latlong(&b, job->env, "environment", field);
-    if (!r) prt_dense_light(&b, field, env->scale, light);
-    free(field);
+    basis_light_pass pass;
+    if (!(r = basis_light_pass_create(job->ctx, &pass))) {
+        basis_light_out out = {0};
+        r = basis_light_project(job->ctx, &pass, &b, &env->latlong, env->scale, "environment", light, &out);
+        if (!r) log_verbose("prt: %s lighting projected on the GPU in %.2f ms (cube R = %u, %u lobes)", basis_kind_name(b.desc.kind),
+                            out.wall_ms, b.cube_size, b.coeff_count);
+        basis_light_pass_destroy(job->ctx, &pass);
+    }
     basis_finish(&b);
     return r;
 }

@@ -291,3 +291,23 @@ bn_result basis_rotate(const basis *b, const double R[3][3], const double *in, i
     b->ops->rotate(b, R, in, channels, out);
     return BN_OK;
 }
+
+bool basis_has_moments(const basis *b) { return b->ops->moments != NULL; }
+
+void basis_moments(const basis *b, const double *field, int channels, double *moments)
+{
+    BN_CHECK(basis_has_moments(b) && channels >= 1 && channels <= BASIS_MAX_CHANNELS);
+    b->ops->moments(b, field, channels, moments);
+}
+
+void basis_from_moments(const basis *b, const double *moments, int channels, double *coeffs)
+{
+    BN_CHECK(basis_has_moments(b) && channels >= 1 && channels <= BASIS_MAX_CHANNELS);
+    b->ops->from_moments(b, moments, channels, coeffs);
+}
+
+void basis_lobe_table(const basis *b, float *lobes)
+{
+    BN_CHECK(basis_has_moments(b));
+    b->ops->lobe_table(b, lobes);
+}

@@ -92,6 +92,12 @@ typedef struct basis_ops {
     void (*dot)(const basis *b, const double *light, int channels, const double *transport, int transport_channels,
                 double *out);
     void (*finish)(basis *b); // frees impl; may be NULL
+    // May be NULL (SH, Haar, ZH). The lobe moments m_i = sum_t Omega_t f_t B_i(w_t) of a field (channels
+    // interleaved, coeff_count x channels), the coefficients from them (the projection = from_moments(moments)),
+    // and the lobes as the GPU pass reads them (basis_lobe_table).
+    void (*moments)(const basis *b, const double *field, int channels, double *moments);
+    void (*from_moments)(const basis *b, const double *moments, int channels, double *coeffs);
+    void (*lobe_table)(const basis *b, float *lobes);
     bool selectable;          // basis_select applies (ZH and SG: the term count is the lobe count of the desc)
 } basis_ops;
 
@@ -161,6 +167,19 @@ void basis_dot(const basis *b, const double *light, int channels, const double *
 // rotate the map instead and project it again.
 bn_result basis_rotate(const basis *b, const double R[3][3], const double *in, int channels, double *out,
                        const char *what);
+
+// ---- lobe moments (the GPU lighting pass of SG and PC, passes/basis_light.h, and its C twin) ------------------
+// SG and PC project in two steps: the moments m_i = sum_t Omega_t f_t B_i(w_t) over the cube texels (B_i the lobe
+// exp(lambda (mu_i . w - 1)) or the coarse texel's indicator: the heavy part, K x 6R^2 terms, what the GPU pass
+// computes), then the coefficients from the K moments (SG: the least-squares or NNLS solve against the quadrature
+// Gram matrix; PC: m_i / Omega_i). basis_project(f) = basis_from_moments(basis_moments(f)) exactly.
+bool basis_has_moments(const basis *b);
+// moments: coeff_count x channels. Only where basis_has_moments (BN_CHECK).
+void basis_moments(const basis *b, const double *field, int channels, double *moments);
+void basis_from_moments(const basis *b, const double *moments, int channels, double *coeffs);
+// 4 floats per lobe for the GPU pass: SG (mu_i, lambda); PC (0, 0, 0, 0): the shader finds the coarse texel
+// from the fine one (R and n in its parameters).
+void basis_lobe_table(const basis *b, float *lobes);
 
 // ---- sparse rows (orthonormal bases) ---------------------------------------------------------------------------
 // A transport row stored sparse (basis_sparse.c): entries sorted by coefficient index; value[] the kept

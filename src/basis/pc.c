@@ -61,20 +61,33 @@ static uint32_t coarse_of(const basis *b, uint32_t t)
     return (f * p->n + y / p->s) * p->n + x / p->s;
 }
 
-static void pc_project(const basis *b, basis_role role, const double *field, int channels, double *coeffs)
+// The moments m_i = sum_{t in i} Omega_t f_t (the indicator lobes); the coefficients divide by Omega_i.
+static void pc_moments(const basis *b, const double *field, int channels, double *m)
 {
-    (void)role;
-    const pc_impl *p = b->impl;
-    memset(coeffs, 0, sizeof *coeffs * b->coeff_count * channels);
+    memset(m, 0, sizeof *m * b->coeff_count * channels);
     for (uint32_t t = 0; t < b->texel_count; t++) {
         uint32_t i = coarse_of(b, t);
         double w = basis_texel_sr(b, t);
-        for (int ch = 0; ch < channels; ch++) coeffs[(size_t)i * channels + ch] += w * field[(size_t)t * channels + ch];
+        for (int ch = 0; ch < channels; ch++) m[(size_t)i * channels + ch] += w * field[(size_t)t * channels + ch];
     }
+}
+
+static void pc_from_moments(const basis *b, const double *m, int channels, double *coeffs)
+{
+    const pc_impl *p = b->impl;
     uint32_t nn = p->n * p->n;
     for (uint32_t i = 0; i < b->coeff_count; i++)
-        for (int ch = 0; ch < channels; ch++) coeffs[(size_t)i * channels + ch] /= p->omega[i % nn];
+        for (int ch = 0; ch < channels; ch++) coeffs[(size_t)i * channels + ch] = m[(size_t)i * channels + ch] / p->omega[i % nn];
 }
+
+static void pc_project(const basis *b, basis_role role, const double *field, int channels, double *coeffs)
+{
+    (void)role;
+    pc_moments(b, field, channels, coeffs);
+    pc_from_moments(b, coeffs, channels, coeffs);
+}
+
+static void pc_lobe_table(const basis *b, float *lobes) { memset(lobes, 0, sizeof *lobes * 4 * b->coeff_count); }
 
 static void pc_reconstruct(const basis *b, basis_role role, const double *coeffs, int channels, double *field)
 {
@@ -117,6 +130,9 @@ const basis_ops basis_pc_ops = {
     .eval = pc_eval,
     .dot = pc_dot,
     .finish = pc_finish,
+    .moments = pc_moments,
+    .from_moments = pc_from_moments,
+    .lobe_table = pc_lobe_table,
     .orthonormal = false,
     .selectable = true,
 };

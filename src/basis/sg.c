@@ -128,13 +128,12 @@ void sg_normal_equations(const basis *b, const double *field, double *gram_q, do
     sg_rhs(b, field, 1, c);
 }
 
-// The fit of sg.c's header from the field (channels interleaved).
-static void sg_fit(const basis *b, const double *field, int channels, double *coeffs)
+// The fit of sg.c's header from the moments c (channels interleaved): the normal equations against the quadrature
+// Gram matrix, by NNLS or Cholesky (ridge where singular).
+static void sg_from_moments(const basis *b, const double *c, int channels, double *coeffs)
 {
     const sg_impl *s = b->impl;
     uint32_t k = s->k;
-    double *c = bn_xcalloc((size_t)k * channels, sizeof *c);
-    sg_rhs(b, field, channels, c);
     double *g = bn_xcalloc((size_t)k * k, sizeof *g), *rhs = bn_xcalloc(k, sizeof *rhs), *x = bn_xcalloc(k, sizeof *x);
     for (int ch = 0; ch < channels; ch++) {
         for (uint32_t i = 0; i < k; i++) rhs[i] = c[i * channels + ch];
@@ -147,7 +146,23 @@ static void sg_fit(const basis *b, const double *field, int channels, double *co
         }
         for (uint32_t i = 0; i < k; i++) coeffs[i * channels + ch] = x[i];
     }
-    free(c), free(g), free(rhs), free(x);
+    free(g), free(rhs), free(x);
+}
+
+static void sg_fit(const basis *b, const double *field, int channels, double *coeffs)
+{
+    const sg_impl *s = b->impl;
+    double *c = bn_xcalloc((size_t)s->k * channels, sizeof *c);
+    sg_rhs(b, field, channels, c);
+    sg_from_moments(b, c, channels, coeffs);
+    free(c);
+}
+
+static void sg_lobe_table(const basis *b, float *lobes)
+{
+    const sg_impl *s = b->impl;
+    for (uint32_t i = 0; i < s->k; i++)
+        for (int r = 0; r < 4; r++) lobes[4 * i + r] = (float)(r < 3 ? s->mu[i][r] : s->lambda);
 }
 
 static void sg_project(const basis *b, basis_role role, const double *field, int channels, double *coeffs)
@@ -224,6 +239,9 @@ const basis_ops basis_sg_ops = {
     .eval = sg_eval,
     .dot = sg_dot,
     .finish = sg_finish,
+    .moments = sg_rhs,
+    .from_moments = sg_from_moments,
+    .lobe_table = sg_lobe_table,
     .orthonormal = false,
     .selectable = false,
 };
