@@ -3,8 +3,9 @@
 // B_i(w) = exp(lambda (mu_i . w - 1)) (SG) or the indicator of coarse texel i (PC: fine texel (x, y) of face f
 // lies in coarse texel (f n + y / s) n + x / s, s = R / n). Texel directions and solid angles come from the table
 // the CPU fills in double (basis_texel_dir, basis_texel_sr), rounded to float once. Layout: shared.h
-// "section: basis_light"; each workgroup stages BASIS_MOM_LOCAL texels at a time in shared memory, every lane
-// (one lobe) adds them all. No atomics: the partials are the same run to run.
+// "section: basis_light"; SG: each workgroup stages BASIS_MOM_LOCAL texels at a time in shared memory, every lane
+// (one lobe) adds them all; PC: each invocation adds its coarse texel's block (one partial per lobe). No atomics:
+// the partials are the same run to run.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
@@ -17,34 +18,41 @@ layout(std430, set = 0, binding = BASIS_MOM_BIND_PARTIALS) writeonly buffer part
 layout(push_constant) uniform push_block { basis_moments_params params; };
 
 shared vec3 s_dir[BASIS_MOM_LOCAL];   // direction
-shared uint s_coarse[BASIS_MOM_LOCAL]; // PC: the coarse texel holding it
 shared vec3 s_val[BASIS_MOM_LOCAL];   // rgb * Omega
+
+// PC: the lobe's own s x s block of fine texels, in row order (one partial per lobe: chunk 0).
+vec3 pc_moment(uint lobe)
+{
+    const uint R = params.size, n = params.pc_n, s = R / n, nn = n * n;
+    const uint f = lobe / nn, X = lobe % nn % n, Y = lobe % nn / n;
+    vec3 acc = vec3(0.0);
+    for (uint y = Y * s; y < Y * s + s; y++)
+        for (uint x = X * s; x < X * s + s; x++)
+            acc += texelFetch(cube, ivec3(x, y, f), 0).rgb * texels[(f * R + y) * R + x].w;
+    return acc;
+}
 
 void main()
 {
     const uint lane = gl_LocalInvocationID.x, lobe = gl_GlobalInvocationID.x, chunk = gl_WorkGroupID.y;
+    if (params.kind == BASIS_MOM_PC) {
+        if (lobe < params.lobes) partials[lobe] = vec4(pc_moment(lobe), 0.0);
+        return;
+    }
     const uint R = params.size, total = 6u * R * R;
     const uint t0 = chunk * BASIS_MOM_CHUNK, t1 = min(t0 + BASIS_MOM_CHUNK, total);
     const vec4 lb = lobe < params.lobes ? lobes[lobe] : vec4(0.0);
-    const uint n = max(params.pc_n, 1u), s = R / n;
     vec3 acc = vec3(0.0);
     for (uint base = t0; base < t1; base += BASIS_MOM_LOCAL) {
         const uint t = base + lane;
         if (t < t1) {
-            const uint f = t / (R * R), y = t % (R * R) / R, x = t % R;
             const vec4 e = texels[t];
             s_dir[lane] = e.xyz;
-            s_coarse[lane] = (f * n + y / s) * n + x / s;
-            s_val[lane] = texelFetch(cube, ivec3(x, y, f), 0).rgb * e.w;
+            s_val[lane] = texelFetch(cube, ivec3(t % R, t % (R * R) / R, t / (R * R)), 0).rgb * e.w;
         }
         barrier();
         const uint count = min(BASIS_MOM_LOCAL, t1 - base);
-        if (params.kind == BASIS_MOM_SG) {
-            for (uint j = 0; j < count; j++) acc += exp(lb.w * (dot(lb.xyz, s_dir[j]) - 1.0)) * s_val[j];
-        } else {
-            for (uint j = 0; j < count; j++)
-                if (s_coarse[j] == lobe) acc += s_val[j];
-        }
+        for (uint j = 0; j < count; j++) acc += exp(lb.w * (dot(lb.xyz, s_dir[j]) - 1.0)) * s_val[j];
         barrier();
     }
     if (lobe < params.lobes) partials[chunk * params.lobes + lobe] = vec4(acc, 0.0);

@@ -592,8 +592,9 @@ SHARED_SIZE(prt_haar_shade_params, 32);
 #define COMPOSE_BIND_OUT 2         // image2D rgba32f: a + b (rgb), a's alpha
 
 // ---- section: basis_light (lobe moments of the lighting for SG and PC, issue 11: src/passes/basis_light.h) ----
-// Workgroup (x, y): BASIS_MOM_LOCAL lobes x one chunk of params.chunk texels (t = (f R + y) R + x); each invocation
-// sums B_lobe(w_t) * rgb_t * Omega_t over the chunk in float; one partial per (chunk, lobe), added on the CPU in double.
+// SG: workgroup (x, y) = BASIS_MOM_LOCAL lobes x one chunk of BASIS_MOM_CHUNK texels (t = (f R + y) R + x); each
+// invocation sums B_lobe(w_t) * rgb_t * Omega_t over the chunk in float; one partial per (chunk, lobe), added on the
+// CPU in double. PC: one invocation per lobe sums its (R/n)^2 fine texels; one partial per lobe (one "chunk").
 #define BASIS_MOM_LOCAL 64u
 #define BASIS_MOM_CHUNK 256u       // texels per chunk
 #define BASIS_MOM_SG 0u

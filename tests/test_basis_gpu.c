@@ -12,7 +12,8 @@
 // exponent x = lambda (mu . w - 1) carries the float rounding of mu, w (one u per component) and the dot product (3
 // operations), |dx| <= 6 lambda u, so exp's value is off by 6 lambda u relative plus exp's own error, at most
 // (3 + 2|x|) ulp by the GLSL specification with |x| <= 2 lambda; summing a chunk of C = 256 terms adds at most
-// C u (Higham's gamma_C). Total relative bound (C + 5 + 10 lambda) u per moment; PC (indicator lobes) (C + 2) u.
+// C u (Higham's gamma_C). Total relative bound (C + 5 + 10 lambda) u per moment. PC (indicator lobes): one float
+// sum over the coarse texel's s^2 = (R/n)^2 fine texels, (s^2 + 2) u.
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -46,7 +47,8 @@ static void check_basis(basis_light_pass *pass, const gpu_environment *env, basi
     CHECK(memcmp(cc, cm, sizeof *cc * 3 * k) == 0, "%s: project != from_moments(moments)", basis_kind_name(kind));
 
     double lambda = kind == BASIS_SG ? k * log(2.0) / 2 : 0;
-    double tol = (kind == BASIS_SG ? BASIS_MOM_CHUNK + 5 + 10 * lambda : BASIS_MOM_CHUNK + 2) * U, worst = 0;
+    double s = kind == BASIS_PC ? (double)r / terms : 0;
+    double tol = (kind == BASIS_SG ? BASIS_MOM_CHUNK + 5 + 10 * lambda : s * s + 2) * U, worst = 0;
     for (size_t i = 0; i < 3 * (size_t)k; i++) {
         double rel = fabs(mg[i] - mc[i]) / fmax(fabs(mc[i]), 1e-300);
         if (mc[i] == 0) rel = mg[i] == 0 ? 0 : INFINITY;

@@ -52,10 +52,16 @@ static bn_result upload_tables(gpu_context *ctx, const basis *b, gpu_buffer *tex
 }
 
 // Records the conversion into cube and the moments into partials; submits and waits.
+// Partial sums per lobe: SG one per chunk of texels, PC one (its own block).
+static uint32_t chunk_count(const basis *b)
+{
+    return b->desc.kind == BASIS_SG ? gpu_groups(b->texel_count, BASIS_MOM_CHUNK) : 1;
+}
+
 static bn_result run_moments(gpu_context *ctx, basis_light_pass *p, const basis *b, const gpu_image *latlong, gpu_image *cube,
                              const gpu_buffer *texels, const gpu_buffer *lobes, const gpu_buffer *partials, double *wall_ms)
 {
-    const uint32_t chunks = gpu_groups(b->texel_count, BASIS_MOM_CHUNK);
+    const uint32_t chunks = chunk_count(b);
     basis_moments_params params = {.size = b->cube_size, .kind = b->desc.kind == BASIS_SG ? BASIS_MOM_SG : BASIS_MOM_PC,
                                    .lobes = b->coeff_count, .pc_n = b->desc.kind == BASIS_PC ? b->desc.terms : 1};
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "basis.light");
@@ -91,7 +97,7 @@ bn_result basis_light_project(gpu_context *ctx, basis_light_pass *p, const basis
         log_error("%s: the %s basis has no GPU lobe projection (SG and PC do)", what, basis_kind_name(b->desc.kind));
         return BN_EINPUT;
     }
-    const uint32_t k = b->coeff_count, chunks = gpu_groups(b->texel_count, BASIS_MOM_CHUNK);
+    const uint32_t k = b->coeff_count, chunks = chunk_count(b);
     gpu_image cube = {0};
     gpu_buffer texels = {0}, lobes = {0}, partials = {0};
     float *part = bn_try_alloc((size_t)chunks * k, 16, what);
