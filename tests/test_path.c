@@ -740,16 +740,12 @@ int main(void)
 {
     gpu_test_init(&ctx, false);
     printf("path shader: %s\n", ctx.shader_float64 ? "path_trace.comp" : "path_trace_f.comp (RT_NO_FP64)");
-    struct { const char *name; void (*fn)(void); } tests[] = {
+    static const path_bed_case tests[] = {
         {"punctual lights", test_punctual}, {"constant map", test_constant_map}, {"furnace", test_furnace},
         {"area light", test_area_light}, {"environment sampling", test_env_sampling}, {"convergence", test_convergence},
         {"determinism", test_determinism}, {"texture and mask", test_texture_and_mask}, {"glossy BRDF", test_glossy}, {"RSM diagnostic", test_rsm_diagnostic},
     };
-    for (size_t i = 0; i < sizeof tests / sizeof *tests; i++) {
-        double t0 = time_now_s();
-        tests[i].fn();
-        printf("[%s: %.1f s]\n", tests[i].name, time_now_s() - t0);
-    }
+    path_bed_run(tests, sizeof tests / sizeof *tests);
     gpu_test_finish(&ctx);
     return check_report();
 }

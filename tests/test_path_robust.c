@@ -201,14 +201,10 @@ static void test_separate_quads_no_leak(void)
 int main(void)
 {
     gpu_test_init(&ctx, false);
-    struct { const char *name; void (*fn)(void); } tests[] = {
+    static const path_bed_case tests[] = {
         {"MIS weights", test_mis_weights}, {"grazing lights", test_grazing_lights}, {"no leaks", test_separate_quads_no_leak},
     };
-    for (size_t i = 0; i < sizeof tests / sizeof *tests; i++) {
-        double t0 = time_now_s();
-        tests[i].fn();
-        printf("[%s: %.1f s]\n", tests[i].name, time_now_s() - t0);
-    }
+    path_bed_run(tests, sizeof tests / sizeof *tests);
     gpu_test_finish(&ctx);
     return check_report();
 }

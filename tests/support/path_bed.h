@@ -168,3 +168,17 @@ static inline void path_bed_top_camera(render_camera *c, uint32_t w, uint32_t h)
     c->proj = m4_ortho(0.8f, 0.8f * h / w, 0.1f, 10);
     camera_update(c);
 }
+
+// Runs the named cases in order, printing each one's wall time.
+typedef struct path_bed_case {
+    const char *name;
+    void (*fn)(void);
+} path_bed_case;
+static inline void path_bed_run(const path_bed_case *cases, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        double t0 = time_now_s();
+        cases[i].fn();
+        printf("[%s: %.1f s]\n", cases[i].name, time_now_s() - t0);
+    }
+}
