@@ -5,7 +5,8 @@
 //   rsm.frame       the default settings: whole frames (static light, and the light moving: shadow map + RSM
 //                   re-rendered every frame), and each stage submitted on its own
 //   rsm.gather      sweeps over N, the RSM size, the output resolution, the low-resolution factor, r_max, the
-//                   weights and the pattern rotation (gather stage wall time + error + recomputed fraction)
+//                   weights, the pattern rotation and --sampling flux against N (gather stage wall time + error +
+//                   recomputed fraction)
 //   rsm.stability   flicker under small light steps (fixed and rotated pattern), near-contact corners, grazing
 //                   light, thin geometry
 //   rsm.visibility  what RSM leaves out by design: the reference with the indirect segment's visibility tested
@@ -70,6 +71,7 @@ static void params(bench *b, const char *scene, const rsm_settings *s)
     bench_param_str(b, "weights", s->paper_weights ? "paper" : "normalized");
     json_kbool(b->json, "rotate", s->rotate);
     bench_param_num(b, "up_min", s->up_min ? s->up_min : RSM_DEFAULT_UP_MIN);
+    bench_param_str(b, "sampling", s->sampling == RSM_SAMPLING_FLUX ? "flux" : "pattern");
 }
 
 // A frame rendered and read back; fails at fault point `point` (bench_fault) for the tests.
@@ -144,12 +146,14 @@ static void measure_gather(bench *b, rsm_testbed *t, const char *label, const ch
         snprintf(series, sizeof series, "%s: N (labels), F = %u", label, s->lowres), snprintf(pl, sizeof pl, "%u", s->samples);
     else if (!strcmp(sweep, "rsm_size"))
         snprintf(series, sizeof series, "%s: RSM size (labels), F = %u", label, s->lowres), snprintf(pl, sizeof pl, "%u", s->rsm_size);
+    else if (!strcmp(sweep, "flux"))
+        snprintf(series, sizeof series, "%s: --sampling flux, N (labels), F = %u", label, s->lowres), snprintf(pl, sizeof pl, "%u", s->samples);
     else if (!strcmp(sweep, "lowres") && !s->rotate)
         snprintf(series, sizeof series, "%s: F (labels)", label), snprintf(pl, sizeof pl, "F%u", s->lowres);
     if (series[0]) bench_chart_point(b, BENCH_CHART_RSM_ERROR_TIME, series, pl, st.median, e.rel_l1[RSM_REGION_ALL]);
     printf("  %-10s %-12s %4ux%-4u S %4u N %4u F %u m %u r %.2f%s%s: gather %8.2f ms, recomputed %5.1f%%, error all %.3f"
            " (floor %.3f walls %.3f ceiling %.3f boxes %.3f)\n", sweep, label, s->width, s->height, s->rsm_size, s->samples,
-           s->lowres, s->up_min ? s->up_min : RSM_DEFAULT_UP_MIN, s->r_max, s->paper_weights ? " paper" : "", s->rotate ? " rot" : "", st.median, 100 * r.recomputed_fraction,
+           s->lowres, s->up_min ? s->up_min : RSM_DEFAULT_UP_MIN, s->r_max, s->paper_weights ? " paper" : s->sampling == RSM_SAMPLING_FLUX ? " flux" : "", s->rotate ? " rot" : "", st.median, 100 * r.recomputed_fraction,
            e.rel_l1[RSM_REGION_ALL], e.rel_l1[RSM_REGION_FLOOR], e.rel_l1[RSM_REGION_WALLS], e.rel_l1[RSM_REGION_CEILING],
            e.rel_l1[RSM_REGION_BOXES]);
     free(wall);
@@ -370,6 +374,13 @@ static void sweeps(bench *b, rsm_testbed *t, const char *label)
         measure_gather(b, t, label, "r_max", &s);
         s.paper_weights = true;
         measure_gather(b, t, label, "r_max", &s);
+    }
+    // Flux importance sampling (--sampling flux, docs/rsm.md "Importance sampling") against N, at F = 4: a series of
+    // the error-against-time chart beside the pattern's.
+    for (int i = 0; i < nn; i++) {
+        rsm_settings s = d;
+        s.samples = nl[i], s.sampling = RSM_SAMPLING_FLUX;
+        measure_gather(b, t, label, "flux", &s);
     }
 }
 

@@ -2,8 +2,9 @@
 // the indirect layer of an image (rsm_indirect_rel_rms) against the converged indirect layer of the same estimator
 // (every texel, F = 1, the same RSM), over the pixels covered by geometry, next to the gather stage's wall time per
 // submit (median). Rows:
-//   rsm_clean.point   one setting: pattern, filter, N, r_max, F; its error against the converged image and its
-//                     gather time (the gather stage alone, which includes the filter passes when they are on)
+//   rsm_clean.point   one setting: pattern, filter, N, r_max, F, sampling; its error against the converged image and
+//                     its gather time (the gather stage alone, which includes the filter and flux passes when on)
+//   rsm_clean.time_ratio  two settings' gather times, submitted alternately
 // Nothing is asserted (tests/test_rsm.c asserts the default image's error bound on a smaller case).
 #include <math.h>
 #include <stdio.h>
@@ -83,6 +84,7 @@ static void row_params(bench *b, const char *scene, const char *label, const rsm
     bench_param_str(b, "pattern", patterns[s->pattern]);
     bench_param_str(b, "filter", s->filter == RSM_FILTER_ATROUS ? "atrous" : s->filter == RSM_FILTER_NONE ? "none" : "default");
     bench_param_num(b, "filter_passes", s->filter == RSM_FILTER_ATROUS ? s->filter_passes : 0);
+    bench_param_str(b, "sampling", s->sampling == RSM_SAMPLING_FLUX ? "flux" : s->sampling == RSM_SAMPLING_PATTERN ? "pattern" : "default");
 }
 
 static void point(bench *b, clean_bed *t, const char *scene, const char *label, const rsm_settings *s)
@@ -131,7 +133,8 @@ static void point(bench *b, clean_bed *t, const char *scene, const char *label, 
 
 // The gather time of two settings, submitted alternately (A, B, A, B ...) so that both see the same load: medians
 // and their ratio B / A.
-static void time_ratio(bench *b, clean_bed *t, const char *scene, const rsm_settings *sa, const rsm_settings *sb)
+static void time_ratio(bench *b, clean_bed *t, const char *scene, const rsm_settings *sa, const rsm_settings *sb, const char *la,
+                       const char *lb)
 {
     gpu_context *ctx = b->ctx;
     rsm_renderer r[2];
@@ -159,8 +162,8 @@ static void time_ratio(bench *b, clean_bed *t, const char *scene, const rsm_sett
     }
     bench_begin(b, "rsm_clean.time_ratio");
     bench_param_str(b, "scene", scene);
-    bench_param_str(b, "a", "today: fixed pattern");
-    bench_param_str(b, "b", "defaults");
+    bench_param_str(b, "a", la);
+    bench_param_str(b, "b", lb);
     if (!ok || n < frames) bench_failed(b, "a frame or a gather submit failed");
     bench_stats st[2];
     for (int w = 0; w < 2; w++) {
@@ -170,8 +173,8 @@ static void time_ratio(bench *b, clean_bed *t, const char *scene, const rsm_sett
     json_knumber(b->json, "ratio_of_medians", ok ? st[1].median / st[0].median : NAN);
     bench_end(b);
     if (ok)
-        printf("  %-12s gather, alternated (%d each): today %.2f ms (min %.2f), defaults %.2f ms (min %.2f): %.2fx (min %.2fx)\n", scene,
-               n, st[0].median, st[0].min, st[1].median, st[1].min, st[1].median / st[0].median, st[1].min / st[0].min);
+        printf("  %-12s gather, alternated (%d each): %s %.2f ms (min %.2f), %s %.2f ms (min %.2f): %.2fx (min %.2fx)\n", scene, n, la,
+               st[0].median, st[0].min, lb, st[1].median, st[1].min, st[1].median / st[0].median, st[1].min / st[0].min);
     free(wall[0]), free(wall[1]);
     for (int i = 0; i < made && i < 2; i++) rsm_destroy(ctx, &r[i]);
 }
@@ -221,9 +224,24 @@ void bench_suite_rsm_clean(bench *b)
             point(b, &t, scenes[i], label, &v);
         }
         s.pattern = RSM_PATTERN_FIXED, s.rotate = false;
-        time_ratio(b, &t, scenes[i], &s, &d);
+        time_ratio(b, &t, scenes[i], &s, &d, "today: fixed pattern", "defaults");
         v = d, v.lowres = 1;
         if (!b->smoke) point(b, &t, scenes[i], "defaults, --lowres 1", &v);
+        // Flux importance sampling (docs/rsm.md, "Importance sampling"): the defaults with each sampling, and their
+        // gather times alternated.
+        rsm_settings pa = d, fl = d;
+        pa.sampling = RSM_SAMPLING_PATTERN, fl.sampling = RSM_SAMPLING_FLUX;
+        point(b, &t, scenes[i], "defaults, --sampling pattern", &pa);
+        point(b, &t, scenes[i], "defaults, --sampling flux", &fl);
+        v = fl, v.filter = RSM_FILTER_NONE;
+        point(b, &t, scenes[i], "--sampling flux, --filter none", &v);
+        for (int k = 1; k <= (b->smoke ? 0 : 2); k++) {
+            char label[64];
+            v = fl, v.rotation_turns = 0.25f * (float)k + 0.03f, v.jitter_turns = 0.5f * v.rotation_turns;
+            snprintf(label, sizeof label, "--sampling flux, offset %.2f turns", v.rotation_turns);
+            point(b, &t, scenes[i], label, &v);
+        }
+        time_ratio(b, &t, scenes[i], &pa, &fl, "--sampling pattern", "--sampling flux");
         bed_finish(b, &t);
     }
 }

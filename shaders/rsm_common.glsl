@@ -89,10 +89,30 @@ float rsm_pixel_turns(uvec2 p, float offset)
 // (b + 1/2) / 16 turns with b the cell's index in the 4 x 4 Bayer matrix (neighbours differ by half a turn), plus a
 // global offset. Over a tile the 16 patterns together are one pattern of 16 N samples (each radius ring gets 16
 // angles), which the edge-stopping filter below then averages; no pixel's estimator changes its expectation.
-float rsm_interleave_turns(uvec2 cell, float offset)
+uint rsm_bayer16(uvec2 cell)
 {
     const uint bayer[16] = uint[16](0u, 8u, 2u, 10u, 12u, 4u, 14u, 6u, 3u, 11u, 1u, 9u, 15u, 7u, 13u, 5u);
-    return fract((float(bayer[(cell.y & 3u) * 4u + (cell.x & 3u)]) + 0.5) * (1.0 / 16.0) + offset);
+    return bayer[(cell.y & 3u) * 4u + (cell.x & 3u)];
+}
+
+float rsm_interleave_turns(uvec2 cell, float offset)
+{
+    return fract((float(rsm_bayer16(cell)) + 0.5) * (1.0 / 16.0) + offset);
+}
+
+// Importance sampling by flux (docs/rsm.md, "Importance sampling"): a texel's weight is the luminance of its
+// reflected flux, q (rho * colour) . (0.2126, 0.7152, 0.0722) (Rec. 709), positive wherever any channel of the flux is.
+float rsm_texel_lum(uvec4 nf, vec3 color)
+{
+    vec2 nzr = unpackHalf2x16(nf.y), gb = unpackHalf2x16(nf.z);
+    vec3 c = vec3(nzr.y, gb) * color;
+    return max(uintBitsToFloat(nf.w), 0.0) * (0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z);
+}
+
+// The radical inverse of k in base 2 to 24 bits (exact in float, < 1).
+float rsm_radical_inverse(uint k)
+{
+    return float(bitfieldReverse(k) >> 8u) * (1.0 / 16777216.0);
 }
 
 // The a-trous filter (Dammertz et al. 2010, "Edge-avoiding A-Trous wavelet transform for fast global illumination

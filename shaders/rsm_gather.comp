@@ -25,12 +25,79 @@ layout(std430, binding = RSM_BIND_LOWRES) buffer Lowres { rsm_lowres_sample lowr
 layout(binding = RSM_BIND_OUT, rgba32f) uniform writeonly image2D out_final;
 layout(binding = RSM_BIND_OUT_INDIRECT, rgba32f) uniform writeonly image2D out_indirect;
 layout(std430, binding = RSM_BIND_LIST) buffer List { rsm_list head; uint pixels[]; };
+layout(std430, binding = RSM_BIND_FLUX) readonly buffer Flux { uvec4 flux_head; uvec4 flux_samples[]; };
+
+// --sampling flux (docs/rsm.md, "Importance sampling"): two techniques over the map's uv square of every layer,
+// combined by the balance heuristic: N_p pattern samples per light (the polar pattern, its radius stratified and
+// jittered: density N_p / (2 pi r r_max) in the disc around the pixel's projection) and the N_f texels of set b drawn
+// in proportion to their flux luminance over all layers (density N_f S^2 lum / total, uniform inside the texel). A
+// sample at u of layer l adds S^2 T(u) colour / (N_p p_pat(u) + N_f p_flux(u)): unbiased for the sum over all texels
+// of all layers, with no truncation at r_max (the flux technique covers the whole map).
+vec3 gather_flux(vec3 x, vec3 n, float turns, uint b)
+{
+    if (P.size.z == 0u) return vec3(0.0); // no RSM light (the flux passes did not run)
+    float ck = P.camera_ortho.z, rmax = P.pattern.x, Np = float(P.size.w), Nf = P.flux.x;
+    float total = uintBitsToFloat(flux_head.x);
+    float kf = Nf / max(total, 1e-30);
+    vec2 cs = vec2(cos(2.0 * PI * turns), sin(2.0 * PI * turns));
+    float jr = fract(P.flux.y + (float(b) + 0.5) * (1.0 / 16.0));
+    vec2 st[RSM_MAX_LIGHTS];
+    vec3 E = vec3(0.0);
+    for (uint l = 0u; l < P.size.z; l++) {
+        rsm_light L = lights[l];
+        int S = int(L.params.w);
+        float fs = float(S), S2 = fs * fs;
+        st[l] = rsm_project(L, x);
+        vec3 El = vec3(0.0);
+        for (uint k = 0u; k < P.size.w; k++) {
+            vec4 t = samples[k];
+            float xi1 = max((float(k) + jr) / Np, 1e-7);
+            vec2 dir = t.xy / t.w;
+            vec2 uv = st[l] + (rmax * xi1) * vec2(cs.x * dir.x - cs.y * dir.y, cs.y * dir.x + cs.x * dir.y);
+            bool inside = all(greaterThanEqual(uv, vec2(0.0))) && all(lessThan(uv, vec2(1.0)));
+            ivec3 tc = ivec3(clamp(ivec2(floor(uv * fs)), ivec2(0), ivec2(S - 1)), int(l));
+            vec4 pa = texelFetch(rsm_position, tc, 0);
+            uvec4 nf = texelFetch(rsm_normal_flux, tc, 0);
+            float dens = Np / (2.0 * PI * rmax * rmax * xi1) + kf * S2 * rsm_texel_lum(nf, L.color.rgb);
+            El += rsm_texel_term(vec4(pa.xyz, pa.w * ck), nf, x, n, inside ? S2 / dens : 0.0);
+        }
+        E += El * L.color.rgb;
+    }
+    if (!(total > 0.0)) return E * (1.0 / PI);
+    uint first = b * uint(Nf);
+    for (uint k = 0u; k < uint(Nf); k++) {
+        uvec4 e = flux_samples[first + k];
+        uint l = e.y;
+        rsm_light L = lights[l];
+        int S = int(L.params.w);
+        float fs = float(S), S2 = fs * fs;
+        ivec3 tc = ivec3(int(e.x & 0xffffu), int(e.x >> 16u), int(l));
+        vec2 uv = (vec2(tc.xy) + vec2(uintBitsToFloat(e.z), uintBitsToFloat(e.w))) / fs;
+        float r = length(uv - st[l]);
+        vec4 pa = texelFetch(rsm_position, tc, 0);
+        uvec4 nf = texelFetch(rsm_normal_flux, tc, 0);
+        float pp = r < rmax && r > 0.0 ? Np / (2.0 * PI * r * rmax) : 0.0;
+        float dens = pp + kf * S2 * rsm_texel_lum(nf, L.color.rgb);
+        E += rsm_texel_term(vec4(pa.xyz, pa.w * ck), nf, x, n, dens > 0.0 ? S2 / dens : 0.0) * L.color.rgb;
+    }
+    return E * (1.0 / PI);
+}
 
 // Irradiance (lux) at x with normal n from one bounce off every RSM, indirect visibility ignored. px: the pixel
 // (the hashed rotation), cell: the gathering cell (the interleaved rotation; the low-resolution sample at F > 1).
 vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
 {
     bool exhaustive = (P.lowres.w & RSM_FLAG_EXHAUSTIVE) != 0u;
+    if (!exhaustive && (P.lowres.w & RSM_FLAG_FLUX) != 0u) {
+        // The set of flux samples: the cell's Bayer index (interleaved), a hash of the pixel (rotated) or set 0.
+        uint b = (P.lowres.w & RSM_FLAG_ROTATE) != 0u       ? min(uint(rsm_pixel_turns(px, 0.0) * 16.0), 15u)
+                 : (P.lowres.w & RSM_FLAG_INTERLEAVE) != 0u ? rsm_bayer16(cell)
+                                                            : 0u;
+        float turns = (P.lowres.w & RSM_FLAG_ROTATE) != 0u       ? rsm_pixel_turns(px, P.pattern.w)
+                      : (P.lowres.w & RSM_FLAG_INTERLEAVE) != 0u ? rsm_interleave_turns(cell, P.pattern.w)
+                                                                 : P.pattern.w;
+        return gather_flux(x, n, turns, b);
+    }
     bool paper = (P.lowres.w & RSM_FLAG_PAPER) != 0u;
     float turns = (P.lowres.w & RSM_FLAG_ROTATE) != 0u       ? rsm_pixel_turns(px, P.pattern.w)
                   : (P.lowres.w & RSM_FLAG_INTERLEAVE) != 0u ? rsm_interleave_turns(cell, P.pattern.w)

@@ -431,6 +431,9 @@ SHARED_SIZE(prt_render_params, 1632);
 #define RSM_BIND_OUT 10            // rgba32f storage image: final radiance = direct + indirect
 #define RSM_BIND_OUT_INDIRECT 11   // rgba32f storage image: indirect radiance K rho/pi E, w = 1 where gathered exactly
 #define RSM_BIND_LIST 12           // rsm_list header + pixel indices (storage): pixels the upsampling could not serve
+#define RSM_BIND_FLUX 13           // the flux-sampled texels (storage, written by rsm_flux.comp): uvec4 head (x = float bits of
+                                   // the total flux luminance), then RSM_FLUX_SETS sets of N_f uvec4 (x i | j << 16, y layer,
+                                   // z, w float bits of the position inside the texel); --sampling flux only
 
 // Gather modes (specialization constant 0 of rsm_gather.comp).
 #define RSM_MODE_FULL 0u           // every pixel gathers (lowres factor 1), writes the outputs
@@ -444,6 +447,8 @@ SHARED_SIZE(prt_render_params, 1632);
 #define RSM_FLAG_PAPER 4u          // the paper's xi1^2 weights (else the normalised xi1 estimator)
 #define RSM_FLAG_INTERLEAVE 8u     // interleaved sampling: the pattern turns by (b + 1/2) / 16 with b the 4 x 4 Bayer index
                                    // of the gathering cell (low-resolution sample or pixel), rsm_interleave_turns
+#define RSM_FLAG_FLUX 16u          // --sampling flux: N_p pattern samples per light (jittered radius) and N_f texels drawn in
+                                   // proportion to their flux, combined by the balance heuristic (docs/rsm.md, "Importance sampling")
 
 SHARED_STRUCT(rsm_light) {
     mat4 view_proj;        // world -> the RSM layer's clip space (= the light's shadow view)
@@ -461,8 +466,9 @@ SHARED_STRUCT(rsm_gather_params) {
     vec4 upsample;         // x min cos between normals, y plane tolerance and z distance tolerance (in F pixel footprints), w min suitable samples
     vec4 camera;           // xyz camera position, w world size of a pixel at unit distance (perspective) ...
     vec4 camera_ortho;     // x 1 = orthographic camera, y world pixel size (orthographic), z clamp factor on a_p (1; 0 = none), w unused
+    vec4 flux;             // --sampling flux: x N_f (flux samples per set), y the radius jitter's offset (turns), z, w unused
 };
-SHARED_SIZE(rsm_gather_params, 96);
+SHARED_SIZE(rsm_gather_params, 112);
 
 // A low-resolution sample (pixel F i + F/2, F j + F/2), written by the LOWRES pass with what the upsampling needs.
 SHARED_STRUCT(rsm_lowres_sample) {
@@ -493,6 +499,25 @@ SHARED_STRUCT(rsm_filter_push) {
     vec4 sigma;            // x normal exponent, y plane tolerance (in footprints of step * F pixels), z 1 = orthographic, w world pixel size (orthographic)
 };
 SHARED_SIZE(rsm_filter_push, 48);
+
+// Flux importance sampling of the RSM texels (rsm_flux.comp, docs/rsm.md "Importance sampling"): per frame, ROWS
+// writes the inclusive prefix sums of every texel row's flux luminance (cdf[(l S + j) S + i]), MARGINAL the inclusive
+// prefix over all rows of all layers (cdf[L S S + l S + j]), DRAW the RSM_FLUX_SETS x N_f texels of RSM_BIND_FLUX by
+// inverting the two (set b, sample k: u = (k + fract(b / 16 + offset)) / N_f, stratified, one set per 4 x 4 Bayer cell).
+#define RSM_FLUX_BIND_NORMAL_FLUX 0 // usampler2DArray: the RSM layers' normal, albedo, q
+#define RSM_FLUX_BIND_LIGHTS 1      // rsm_light[] (storage)
+#define RSM_FLUX_BIND_CDF 2         // float[] (storage): L S S row prefixes, then L S row-marginal prefixes
+#define RSM_FLUX_BIND_SAMPLES 3     // = the gather's RSM_BIND_FLUX
+#define RSM_FLUX_MODE_ROWS 0u
+#define RSM_FLUX_MODE_MARGINAL 1u
+#define RSM_FLUX_MODE_DRAW 2u
+#define RSM_FLUX_LOCAL 64u
+#define RSM_FLUX_SETS 16u
+SHARED_STRUCT(rsm_flux_push) {
+    uvec4 size;            // x S, y layers L, z N_f (samples per set), w unused
+    vec4 offset;           // x the strata's offset (turns), y the offset of the position across rows inside a texel (turns), z, w unused
+};
+SHARED_SIZE(rsm_flux_push, 32);
 
 // ---- section: haar (lighting in Haar wavelets on the cube, issue 10) -------------------------------------
 // src/passes/haar_light.h, docs/wavelets.md "GPU lighting pass". haar_transform.comp: the non-standard 2D Haar

@@ -82,3 +82,7 @@ add_subdirectory(fuzz)
 add_test(NAME test_path_target_bsdf_sun COMMAND test_path_target)
 set_tests_properties(test_path_target_bsdf_sun PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
                      ENVIRONMENT "${TEST_ENV};PATH_TARGET_CASE=bsdf-sun")
+
+# test_rsm_flux (issue 14, flux importance sampling): its near-ceiling check on the shared box as a second entry.
+add_test(NAME test_rsm_flux_shared COMMAND test_rsm_flux shared)
+set_tests_properties(test_rsm_flux_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")

@@ -13,7 +13,7 @@ scoped=(
     "spp:4 path" "bounces:2 path" "seed:1 path" "jitter path" "strategy:mis path" "brdf:lambert path" "diagnostic:none path"
     "no-ambient raster"
     "rsm-size:64 rsm" "samples:16 rsm" "rmax:0.5 rsm" "indirect-scale:1 rsm" "lowres:2 rsm" "weights:paper rsm"
-    "rotate-pattern rsm" "env-light:sh rsm" "aov rsm" "pattern:fixed rsm" "filter:none rsm"
+    "rotate-pattern rsm" "env-light:sh rsm" "aov rsm" "pattern:fixed rsm" "filter:none rsm" "sampling:flux rsm"
     "order:2 prt,rsm" "transport:shadowed prt,rsm" "rays:16 prt,rsm" "max-edge:0 prt,rsm" "max-vertices:100 prt,rsm"
     "bake-seed:1 prt,rsm" "window:none prt,rsm" "shading:pixel prt,rsm" "cache:$T/c.prt prt,rsm" "rebake prt,rsm"
     "compact prt,rsm" "basis:haar prt" "terms:10 prt" "select:area prt" "cube-size:16 prt" "fit:ls prt"

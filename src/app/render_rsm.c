@@ -9,11 +9,12 @@
 static const char *const weight_names[] = {"normalized", "paper", NULL};
 static const char *const env_light_names[] = {"prt", "sh", NULL};
 static const char *const pattern_names[] = {"interleaved", "fixed", "rotated", NULL};
+static const char *const sampling_names[] = {"pattern", "flux", NULL};
 
 static struct {
     long rsm_size, lowres;
     const char *samples, *filter;
-    int pattern;
+    int pattern, sampling;
     double r_max, indirect_scale;
     int weights, env_light;
     bool rotate, aov;
@@ -33,6 +34,9 @@ static const cli_option rsm_options[] = {
      "the same everywhere) or rotated (per pixel by a hash)", OPT_CHOICE, &rsm_opt.pattern, 0, 0, pattern_names, .scope = "rsm"},
     {"filter", "none|atrous[:N]", "filter of the indirect light: atrous (N edge-stopping a-trous passes on the gathering grid, "
      "default 2; the default when sampling) or none (the default with --samples all)", OPT_STRING, &rsm_opt.filter, .scope = "rsm"},
+    {"sampling", "S", "how texels are chosen: pattern (the pattern around the pixel's projection alone, default) or flux (half of N "
+     "drawn in proportion to the texels' flux, combined with the pattern by multiple importance sampling)", OPT_CHOICE,
+     &rsm_opt.sampling, 0, 0, sampling_names, .scope = "rsm"},
     {"env-light", "prt|sh", "how an environment map lights the scene: prt (shadowed PRT transport with the --method prt options, "
      "default) or sh (the raster renderer's unshadowed SH irradiance)", OPT_CHOICE, &rsm_opt.env_light, 0, 0, env_light_names, .scope = "rsm"},
     {"aov", NULL, "also write the layers direct (direct light, emission, background; the SH environment light with --env-light sh), "
@@ -45,7 +49,7 @@ static void rsm_reset(void)
     rsm_opt.rsm_size = RSM_DEFAULT_SIZE;
     rsm_opt.lowres = RSM_DEFAULT_LOWRES;
     rsm_opt.samples = rsm_opt.filter = NULL;
-    rsm_opt.pattern = 0;
+    rsm_opt.pattern = rsm_opt.sampling = 0;
     rsm_opt.r_max = RSM_DEFAULT_RMAX;
     rsm_opt.indirect_scale = 1;
     rsm_opt.weights = rsm_opt.env_light = 0;
@@ -149,6 +153,7 @@ static bn_result render_rsm(render_job *job)
     bn_result r = parse_samples(&samples);
     if (r || (r = parse_filter(&filter, &passes))) return r;
     static const uint32_t patterns[] = {RSM_PATTERN_INTERLEAVED, RSM_PATTERN_FIXED, RSM_PATTERN_HASH};
+    static const uint32_t samplings[] = {RSM_SAMPLING_PATTERN, RSM_SAMPLING_FLUX};
     gpu_scene gs;
     gpu_environment env, rest;
     rsm_renderer rr;
@@ -178,7 +183,8 @@ static bn_result render_rsm(render_job *job)
     rsm_settings rs = {.width = job->camera.width, .height = job->camera.height, .rsm_size = (uint32_t)rsm_opt.rsm_size,
                        .samples = samples, .r_max = (float)rsm_opt.r_max, .indirect_scale = (float)rsm_opt.indirect_scale,
                        .lowres = (uint32_t)rsm_opt.lowres, .paper_weights = rsm_opt.weights == 1, .rotate = rsm_opt.rotate,
-                       .pattern = patterns[rsm_opt.pattern], .filter = filter, .filter_passes = passes, .store_indirect = rsm_opt.aov,
+                       .pattern = patterns[rsm_opt.pattern],
+                       .sampling = cli_given(&rsm_opt.sampling) ? samplings[rsm_opt.sampling] : RSM_SAMPLING_DEFAULT, .filter = filter, .filter_passes = passes, .store_indirect = rsm_opt.aov,
                        .direct = {.shadow_size = (uint32_t)o->shadow_size, .pcf_radius = (int)o->pcf_radius,
                                   .no_shadows = o->no_shadows, .no_ambient = prt_env}};
     if ((r = rsm_create(ctx, &gs, &rs, &rr))) goto done;

@@ -27,6 +27,8 @@ static void fill_defaults(rsm_settings *s)
     if (!s->filter_passes) s->filter_passes = RSM_DEFAULT_FILTER_PASSES;
     if (!(s->filter_normal > 0)) s->filter_normal = RSM_DEFAULT_FILTER_NORMAL;
     if (!(s->filter_plane > 0)) s->filter_plane = RSM_DEFAULT_FILTER_PLANE;
+    if (!s->sampling) s->sampling = s->paper_weights ? RSM_SAMPLING_PATTERN : RSM_DEFAULT_SAMPLING; // flux has its own weights
+    if (!(s->flux_share > 0)) s->flux_share = RSM_DEFAULT_FLUX_SHARE;
     s->direct.width = s->width;
     s->direct.height = s->height;
     s->direct.timer_slots = s->timer_slots;
@@ -118,16 +120,42 @@ static void destroy_targets(gpu_context *ctx, rsm_renderer *r)
     gpu_buffer_destroy(ctx, &r->list);
 }
 
+// --sampling flux: the prefix sums (L S S + L S floats) and the drawn texels (a head and RSM_FLUX_SETS N_f entries);
+// 16 bytes each otherwise (the gather binds the samples either way).
+static bn_result make_flux(gpu_context *ctx, rsm_renderer *r)
+{
+    gpu_buffer_destroy(ctx, &r->flux_cdf);
+    gpu_buffer_destroy(ctx, &r->flux_samples);
+    uint32_t L = r->light_count ? r->light_count : 1;
+    VkDeviceSize cdf = r->flux_on ? 4 * (VkDeviceSize)rsm_flux_cdf_count(r->settings.rsm_size, L) : 16;
+    VkDeviceSize drawn = r->flux_on ? 16 * (1 + (VkDeviceSize)RSM_FLUX_SETS * r->flux_nf) : 16;
+    if (cdf > ctx->props.limits.maxStorageBufferRange) {
+        log_error("rsm: --sampling flux over %u layers of %u^2 texels needs %llu bytes, more than a storage buffer holds here (%u)", L,
+                  r->settings.rsm_size, (unsigned long long)cdf, ctx->props.limits.maxStorageBufferRange);
+        return BN_EINPUT;
+    }
+    bn_result res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.flux_cdf", .size = cdf, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT},
+                                      &r->flux_cdf);
+    if (!res)
+        res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.flux_samples", .size = drawn, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT},
+                                &r->flux_samples);
+    return res;
+}
+
 static bn_result make_samples(gpu_context *ctx, rsm_renderer *r)
 {
     const rsm_settings *s = &r->settings;
+    r->flux_on = s->sampling == RSM_SAMPLING_FLUX && s->samples > 0;
+    r->flux_np = s->samples, r->flux_nf = 0;
+    if (r->flux_on) rsm_flux_split(s->samples, s->flux_share, r->light_count, &r->flux_np, &r->flux_nf);
     // The whole RSM_MAX_SAMPLES table is bound (the shader declares a fixed-size uniform array); unused entries are 0.
+    // With --sampling flux it holds the N_p pattern samples (the shader jitters their radius).
     float(*table)[4] = bn_xcalloc(RSM_MAX_SAMPLES, sizeof *table);
-    rsm_sample_table(s->samples, table);
-    r->sample_count = s->samples;
-    r->norm_normalized = rsm_norm_normalized(s->samples, s->r_max, s->rsm_size);
-    r->norm_paper = rsm_norm_paper((const float(*)[4])table, s->samples, s->r_max, s->rsm_size);
-    bn_result res = BN_OK;
+    rsm_sample_table(r->flux_np, table);
+    r->sample_count = r->flux_np;
+    r->norm_normalized = rsm_norm_normalized(r->flux_np, s->r_max, s->rsm_size);
+    r->norm_paper = rsm_norm_paper((const float(*)[4])table, r->flux_np, s->r_max, s->rsm_size);
+    bn_result res = make_flux(ctx, r);
     if (!r->samples.buffer)
         res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.samples", .size = RSM_MAX_SAMPLES * sizeof *table,
                                                         .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT}, &r->samples);
@@ -174,6 +202,11 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
         log_error("rsm: the device's uniform buffers hold %u bytes, the sample table needs %u", ctx->props.limits.maxUniformBufferRange,
                   RSM_MAX_SAMPLES * 16);
         return BN_EFAIL;
+    }
+    if (rs->sampling > RSM_SAMPLING_FLUX || rs->flux_share > 1 || (rs->sampling == RSM_SAMPLING_FLUX && rs->paper_weights)) {
+        log_error("rsm: sampling %u out of range, flux share %g not in (0, 1], or the paper's weights with flux sampling (it has its own)",
+                  rs->sampling, rs->flux_share);
+        return BN_EINPUT;
     }
     if (rs->pattern > RSM_PATTERN_INTERLEAVED || rs->filter > RSM_FILTER_ATROUS || rs->filter_passes > RSM_MAX_FILTER_PASSES) {
         log_error("rsm: pattern %u, filter %u or filter passes %u out of range (passes: 1..%u)", rs->pattern, rs->filter,
@@ -228,13 +261,14 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
                         {RSM_BIND_LOWRES, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
                         {RSM_BIND_OUT, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
                         {RSM_BIND_OUT_INDIRECT, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
-                        {RSM_BIND_LIST, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+                        {RSM_BIND_LIST, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                        {RSM_BIND_FLUX, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
     const shader_blob *cs = &shader_blobs[SHADER_rsm_gather_comp];
     static const char *const names[4] = {"rsm.gather.full", "rsm.gather.lowres", "rsm.gather.upsample", "rsm.gather.list"};
     for (uint32_t m = 0; m < 4; m++) {
         uint32_t spec[4] = {m, m == RSM_MODE_LIST ? 64 : RSM_GATHER_LOCAL, m == RSM_MODE_LIST ? 1 : RSM_GATHER_LOCAL, rs->store_indirect};
         if ((res = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = names[m], .shader = {cs->name, cs->code, cs->size},
-                                                                         .bindings = gb, .binding_count = 13, .spec = spec,
+                                                                         .bindings = gb, .binding_count = 14, .spec = spec,
                                                                          .spec_count = 4}, &r->gather[m])))
             goto fail;
     }
@@ -244,6 +278,17 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
                                                                      .bindings = fb, .binding_count = 2, .push_size = sizeof(rsm_filter_push)},
                                            &r->filter)))
         goto fail;
+    gpu_binding xb[] = {{RSM_FLUX_BIND_NORMAL_FLUX, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                        {RSM_FLUX_BIND_LIGHTS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                        {RSM_FLUX_BIND_CDF, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                        {RSM_FLUX_BIND_SAMPLES, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+    const shader_blob *xcs = &shader_blobs[SHADER_rsm_flux_comp];
+    static const char *const flux_names[3] = {"rsm.flux.rows", "rsm.flux.marginal", "rsm.flux.draw"};
+    for (uint32_t m = 0; m < 3; m++)
+        if ((res = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = flux_names[m], .shader = {xcs->name, xcs->code, xcs->size},
+                                                                         .bindings = xb, .binding_count = 4, .spec = &m, .spec_count = 1,
+                                                                         .push_size = sizeof(rsm_flux_push)}, &r->flux[m])))
+            goto fail;
     return BN_OK;
 fail:
     rsm_destroy(ctx, r);
@@ -262,6 +307,9 @@ void rsm_destroy(gpu_context *ctx, rsm_renderer *r)
     gpu_pipeline_destroy(ctx, &r->raster);
     for (int m = 0; m < 4; m++) gpu_pipeline_destroy(ctx, &r->gather[m]);
     gpu_pipeline_destroy(ctx, &r->filter);
+    for (int m = 0; m < 3; m++) gpu_pipeline_destroy(ctx, &r->flux[m]);
+    gpu_buffer_destroy(ctx, &r->flux_cdf);
+    gpu_buffer_destroy(ctx, &r->flux_samples);
     gpu_sampler_destroy(ctx, r->nearest);
     gpu_timer_destroy(ctx, &r->timer);
     memset(r, 0, sizeof *r);
@@ -387,8 +435,8 @@ static void fill_params(const rsm_renderer *r, const render_camera *cam, rsm_gat
     memset(p, 0, sizeof *p);
     uint32_t flags = (s->rotate ? RSM_FLAG_ROTATE : 0) | (s->samples == 0 ? RSM_FLAG_EXHAUSTIVE : 0) |
                      (s->paper_weights ? RSM_FLAG_PAPER : 0) |
-                     (!s->rotate && s->pattern == RSM_PATTERN_INTERLEAVED ? RSM_FLAG_INTERLEAVE : 0);
-    p->size = (guvec4){s->width, s->height, s->no_indirect ? 0 : r->light_count, s->samples};
+                     (!s->rotate && s->pattern == RSM_PATTERN_INTERLEAVED ? RSM_FLAG_INTERLEAVE : 0) | (r->flux_on ? RSM_FLAG_FLUX : 0);
+    p->size = (guvec4){s->width, s->height, s->no_indirect ? 0 : r->light_count, r->flux_on ? r->flux_np : s->samples};
     p->lowres = (guvec4){s->lowres, r->lowres_width, r->lowres_height, flags};
     double norm = s->paper_weights ? r->norm_paper : r->norm_normalized;
     p->pattern = (gvec4){s->r_max, (float)norm, s->indirect_scale, s->rotation_turns};
@@ -398,6 +446,30 @@ static void fill_params(const rsm_renderer *r, const render_camera *cam, rsm_gat
     // An orthographic projection's m[5] is -1/ymag in Vulkan's y-down clip space: 2 ymag / H per pixel.
     float ortho_pix = cam->ortho ? 2.0f / (fabsf(cam->proj.m[5]) * (float)cam->height) : 0.0f;
     p->camera_ortho = (gvec4){cam->ortho ? 1.0f : 0.0f, ortho_pix, s->no_clamp ? 0.0f : 1.0f, 0};
+    p->flux = (gvec4){(float)r->flux_nf, s->jitter_turns, 0, 0};
+}
+
+// rsm_flux.comp's three passes: prefix sums of the texels' flux luminance, then the frame's flux samples.
+static void record_flux(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r)
+{
+    const rsm_settings *s = &r->settings;
+    uint32_t S = s->rsm_size, L = r->light_count ? r->light_count : 1;
+    gpu_descriptor d[4] = {{.binding = RSM_FLUX_BIND_NORMAL_FLUX, .image = &r->normal_flux, .sampler = r->nearest},
+                           {.binding = RSM_FLUX_BIND_LIGHTS, .buffer = &r->lights_buffer},
+                           {.binding = RSM_FLUX_BIND_CDF, .buffer = &r->flux_cdf},
+                           {.binding = RSM_FLUX_BIND_SAMPLES, .buffer = &r->flux_samples}};
+    rsm_flux_push push = {.size = {S, L, r->flux_nf, 0}, .offset = {s->rotation_turns, s->jitter_turns, 0, 0}};
+    uint32_t groups[3] = {gpu_groups(S * L, RSM_FLUX_LOCAL), 1, gpu_groups(RSM_FLUX_SETS * r->flux_nf, RSM_FLUX_LOCAL)};
+    for (uint32_t m = 0; m < 3; m++) {
+        // Each pass reads what the previous one wrote; the first overwrites what the last frame's passes and gather read.
+        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                           VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+        gpu_bind(ctx, cmd, &r->flux[m], d, 4);
+        gpu_push_constants(cmd, &r->flux[m], &push, sizeof push);
+        vkCmdDispatch(cmd, groups[m], 1, 1);
+    }
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
 }
 
 void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const render_camera *cam)
@@ -415,7 +487,10 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
     gpu_barriers_storage(&b, &r->hdr);
     gpu_barriers_storage(&b, &r->indirect);
     gpu_barriers_record(cmd, &b);
-    gpu_descriptor d[13] = {
+    gpu_timer_begin(ctx, &r->timer, cmd, RSM_FLUX);
+    if (r->flux_on && r->light_count && !s->no_indirect) record_flux(ctx, cmd, r);
+    gpu_timer_end(ctx, &r->timer, cmd, RSM_FLUX);
+    gpu_descriptor d[14] = {
         {.binding = RSM_BIND_PARAMS, .buffer = &r->params},
         {.binding = RSM_BIND_LIGHTS, .buffer = &r->lights_buffer},
         {.binding = RSM_BIND_SAMPLES, .buffer = &r->samples},
@@ -429,10 +504,11 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         {.binding = RSM_BIND_OUT, .image = &r->hdr},
         {.binding = RSM_BIND_OUT_INDIRECT, .image = &r->indirect},
         {.binding = RSM_BIND_LIST, .buffer = &r->list},
+        {.binding = RSM_BIND_FLUX, .buffer = &r->flux_samples},
     };
     if (s->lowres <= 1 && !r->filter_on) {
         gpu_timer_begin(ctx, &r->timer, cmd, RSM_GATHER);
-        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_FULL], d, 13);
+        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_FULL], d, 14);
         vkCmdDispatch(cmd, gpu_groups(s->width, RSM_GATHER_LOCAL), gpu_groups(s->height, RSM_GATHER_LOCAL), 1);
         gpu_timer_end(ctx, &r->timer, cmd, RSM_GATHER);
         r->list_pending[r->slot] = false;
@@ -440,7 +516,7 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         r->recomputed_pixels = s->width * s->height;
     } else {
         gpu_timer_begin(ctx, &r->timer, cmd, RSM_GATHER);
-        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LOWRES], d, 13);
+        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LOWRES], d, 14);
         vkCmdDispatch(cmd, gpu_groups(r->lowres_width, RSM_GATHER_LOCAL), gpu_groups(r->lowres_height, RSM_GATHER_LOCAL), 1);
         gpu_timer_end(ctx, &r->timer, cmd, RSM_GATHER);
 
@@ -469,7 +545,7 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         gpu_barriers_memory(&b, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                             VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT); // low-res samples
         gpu_barriers_record(cmd, &b);
-        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_UPSAMPLE], d, 13);
+        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_UPSAMPLE], d, 14);
         // One invocation per 2 x 2 quad of pixels.
         vkCmdDispatch(cmd, gpu_groups((s->width + 1) / 2, RSM_GATHER_LOCAL), gpu_groups((s->height + 1) / 2, RSM_GATHER_LOCAL), 1);
         gpu_timer_end(ctx, &r->timer, cmd, RSM_UPSAMPLE);
@@ -482,7 +558,7 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
                             VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT |
                                 VK_ACCESS_2_TRANSFER_READ_BIT);
         gpu_barriers_record(cmd, &b);
-        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LIST], d, 13);
+        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LIST], d, 14);
         vkCmdDispatchIndirect(cmd, r->list.buffer, offsetof(rsm_list, dispatch_x));
         gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
                            VK_ACCESS_2_TRANSFER_READ_BIT);

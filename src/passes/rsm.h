@@ -21,7 +21,8 @@
     X(RSM_GATHER, "rsm.gather")                                                                           \
     X(RSM_UPSAMPLE, "rsm.upsample")                                                                       \
     X(RSM_RECOMPUTE, "rsm.recompute")                                                                     \
-    X(RSM_FILTER, "rsm.filter")
+    X(RSM_FILTER, "rsm.filter")                                                                           \
+    X(RSM_FLUX, "rsm.flux")
 #define X_ENUM(id, name) id,
 enum { RSM_SCOPES(X_ENUM) RSM_SCOPE_COUNT };
 #undef X_ENUM
@@ -55,6 +56,16 @@ typedef enum rsm_filter {
     RSM_FILTER_NONE,
     RSM_FILTER_ATROUS,        // filter_passes passes of rsm_filter.comp, steps 1, 2, 4, ...
 } rsm_filter;
+// How the gather chooses texels (docs/rsm.md, "Importance sampling"): the polar pattern around the pixel's projection
+// alone, or half of N as the pattern and half as texels drawn in proportion to their flux (rsm_flux.comp), combined
+// by the balance heuristic.
+typedef enum rsm_sampling {
+    RSM_SAMPLING_DEFAULT,     // = RSM_DEFAULT_SAMPLING
+    RSM_SAMPLING_PATTERN,     // the pattern alone (the only method before 2026-12-25)
+    RSM_SAMPLING_FLUX,        // pattern + flux importance sampling, multiple importance sampling
+} rsm_sampling;
+#define RSM_DEFAULT_SAMPLING RSM_SAMPLING_PATTERN
+#define RSM_DEFAULT_FLUX_SHARE 0.5f       // the share of N drawn by flux (the rest is the pattern)
 #define RSM_DEFAULT_PATTERN RSM_PATTERN_INTERLEAVED
 #define RSM_DEFAULT_FILTER RSM_FILTER_ATROUS
 #define RSM_DEFAULT_FILTER_PASSES 2u
@@ -76,6 +87,10 @@ typedef struct rsm_settings {
     uint32_t filter_passes;   // a-trous passes, 1..RSM_MAX_FILTER_PASSES (0 = RSM_DEFAULT_FILTER_PASSES)
     float filter_normal, filter_plane; // edge-stopping parameters (0 = RSM_DEFAULT_FILTER_*)
     float rotation_turns;     // a global rotation of the pattern, in turns (tests draw it at random)
+    uint32_t sampling;        // rsm_sampling (0 = RSM_DEFAULT_SAMPLING)
+    float flux_share;         // --sampling flux: share of N drawn by flux, 0..1 (0 = RSM_DEFAULT_FLUX_SHARE; 1e-6: none)
+    float jitter_turns;       // --sampling flux: the second random offset (the pattern's radius, the flux samples'
+                              // row position); with rotation_turns drawn at random each sample is uniform in its stratum
     bool no_indirect;         // direct light only (the viewer's toggle)
     bool no_clamp;            // leave out the near-contact clamp (a_p = 0): only to measure what it prevents
     bool store_indirect;      // also write r->indirect (the AOV); costs a full-resolution store (~5 ms at 640x360)
@@ -104,6 +119,10 @@ typedef struct rsm_renderer {
     uint32_t slot, slots;
     gpu_pipeline raster, gather[4];    // gather[RSM_MODE_*]
     gpu_pipeline filter;               // rsm_filter.comp
+    gpu_pipeline flux[3];              // rsm_flux.comp, RSM_FLUX_MODE_*
+    gpu_buffer flux_cdf, flux_samples; // its prefix sums and drawn texels (RSM_BIND_FLUX; 16 bytes without --sampling flux)
+    bool flux_on;                      // sampling resolved to RSM_SAMPLING_FLUX (and N > 0)
+    uint32_t flux_np, flux_nf;         // pattern samples per light, flux samples per set (over all lights)
     VkSampler nearest;
     gpu_timer timer;
     bool maps_dirty;                   // lights moved: the RSM layers need re-rendering
@@ -168,6 +187,9 @@ float rsm_pixel_turns(uint32_t x, uint32_t y, float offset);
 float rsm_interleave_turns(uint32_t x, uint32_t y, float offset);
 // The push constants of one filter pass of r's settings for camera cam (what rsm_record_filter_pass pushes).
 rsm_filter_push rsm_filter_params(const rsm_settings *s, const render_camera *cam, uint32_t w, uint32_t h, uint32_t step);
+// The pattern / flux split of N for light_count lights (--sampling flux): *np pattern samples per light, *nf flux
+// samples per set, nf = round(N share) light_count.
+void rsm_flux_split(uint32_t n, float share, uint32_t light_count, uint32_t *np, uint32_t *nf);
 // The plain C twin of one rsm_filter.comp pass (float, the shader's operations in its order): src -> dst, w x h.
 void rsm_filter_cpu(const rsm_lowres_sample *src, rsm_lowres_sample *dst, const rsm_filter_push *p);
 
@@ -187,3 +209,23 @@ vec3 rsm_texel_flux(const rsm_layer_cpu *m, uint32_t i, uint32_t j);
 void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
                     double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
                     double E[3]);
+
+// One texel's term (shader: rsm_texel_term) times w, added to acc (double); the receiver's RSM uv (rsm_project).
+void rsm_texel_term_cpu(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 x, vec3 n, double w, double acc[3]);
+void rsm_project_cpu(const rsm_light *L, vec3 x, float st[2]);
+
+// ---- flux importance sampling (rsm_flux_cpu.c): the C twin of rsm_flux.comp and of the gather's flux branch -------
+// Texel flux luminance (shader: rsm_texel_lum) of texel (i, j) of m.
+float rsm_texel_lum_cpu(const rsm_layer_cpu *m, uint32_t i, uint32_t j);
+// Floats in the prefix-sum buffer for L layers of size S: L S S + L S.
+size_t rsm_flux_cdf_count(uint32_t S, uint32_t L);
+// ROWS and MARGINAL of rsm_flux.comp, in float and in the shader's order: cdf has rsm_flux_cdf_count entries.
+void rsm_flux_build_cpu(const rsm_layer_cpu *maps, uint32_t L, float *cdf);
+// DRAW: RSM_FLUX_SETS * nf entries (the RSM_BIND_FLUX layout) and the total flux luminance.
+void rsm_flux_draw_cpu(const float *cdf, uint32_t S, uint32_t L, uint32_t nf, float offset, float offset2, uint32_t (*out)[4],
+                       float *total);
+// The flux branch of the gather for one receiver, in double (sums) and float (texel selection, as the shader):
+// np pattern samples per light (table of np entries), nf flux samples per set out of `drawn`, flags RSM_FLAG_*.
+void rsm_gather_flux_cpu(const rsm_layer_cpu *maps, uint32_t L, const float (*table)[4], uint32_t np, uint32_t nf, float r_max,
+                         const uint32_t (*drawn)[4], float total, uint32_t flags, float rotation_turns, float jitter_turns,
+                         uint32_t px, uint32_t py, vec3 x, vec3 nrm, double E[3]);

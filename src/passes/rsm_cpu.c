@@ -145,7 +145,7 @@ vec3 rsm_texel_flux(const rsm_layer_cpu *m, uint32_t i, uint32_t j)
     return v3(rho.x * m->light.color.x * q, rho.y * m->light.color.y * q, rho.z * m->light.color.z * q);
 }
 
-static void texel_term(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 x, vec3 n, double w, double acc[3])
+void rsm_texel_term_cpu(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 x, vec3 n, double w, double acc[3])
 {
     const float *p = m->position + 4 * ((size_t)j * m->size + i);
     vec3 np, rho;
@@ -157,7 +157,7 @@ static void texel_term(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 x, v
     acc[0] += k * rho.x, acc[1] += k * rho.y, acc[2] += k * rho.z;
 }
 
-static void project(const rsm_light *L, vec3 x, float st[2])
+void rsm_project_cpu(const rsm_light *L, vec3 x, float st[2])
 {
     mat4 vp;
     memcpy(vp.m, L->view_proj.m, sizeof vp.m);
@@ -185,10 +185,10 @@ void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (
         double acc[3] = {0, 0, 0};
         if (flags & RSM_FLAG_EXHAUSTIVE) {
             for (uint32_t j = 0; j < S; j++)
-                for (uint32_t i = 0; i < S; i++) texel_term(m, i, j, x, nrm, 1.0, acc);
+                for (uint32_t i = 0; i < S; i++) rsm_texel_term_cpu(m, i, j, x, nrm, 1.0, acc);
         } else {
             float st[2];
-            project(&m->light, x, st);
+            rsm_project_cpu(&m->light, x, st);
             for (uint32_t k = 0; k < n; k++) {
                 const float *t = table[k];
                 float u = st[0] + r_max * (c * t[0] - s * t[1]), v = st[1] + r_max * (s * t[0] + c * t[1]);
@@ -196,7 +196,7 @@ void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (
                 int ti = (int)floorf(u * (float)S), tj = (int)floorf(v * (float)S);
                 ti = ti < 0 ? 0 : ti > (int)S - 1 ? (int)S - 1 : ti;
                 tj = tj < 0 ? 0 : tj > (int)S - 1 ? (int)S - 1 : tj;
-                texel_term(m, (uint32_t)ti, (uint32_t)tj, x, nrm, (flags & RSM_FLAG_PAPER) ? t[2] : t[3], acc);
+                rsm_texel_term_cpu(m, (uint32_t)ti, (uint32_t)tj, x, nrm, (flags & RSM_FLAG_PAPER) ? t[2] : t[3], acc);
             }
             for (int k = 0; k < 3; k++) acc[k] *= norm;
         }
