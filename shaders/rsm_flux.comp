@@ -3,7 +3,7 @@
 // Flux importance sampling of the RSM texels (docs/rsm.md, "Importance sampling"), once per frame before the gather:
 // ROWS (one invocation per texel row of every layer) writes each row's inclusive prefix sum of the texels' flux
 // luminance, MARGINAL (one invocation) the inclusive prefix over the rows of all layers, DRAW (one invocation per
-// sample) inverts the two for RSM_FLUX_SETS stratified sets of N_f samples. shared.h, section rsm, gives the layout;
+// sample) inverts the two for RSM_FLUX_SETS (1) stratified set of N_f samples. shared.h, section rsm, gives the layout;
 // src/passes/rsm_flux_cpu.c is the C twin, operation for operation.
 #include "common.glsl"
 #include "rsm_common.glsl"

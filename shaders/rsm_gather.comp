@@ -29,8 +29,9 @@ layout(std430, binding = RSM_BIND_FLUX) readonly buffer Flux { uvec4 flux_head; 
 
 // --sampling flux (docs/rsm.md, "Importance sampling"): two techniques over the map's uv square of every layer,
 // combined by the balance heuristic: N_p pattern samples per light (the polar pattern, its radius stratified and
-// jittered: density N_p / (2 pi r r_max) in the disc around the pixel's projection) and the N_f texels of set b drawn
-// in proportion to their flux luminance over all layers (density N_f S^2 lum / total, uniform inside the texel). A
+// jittered: density N_p / (2 pi r r_max) in the disc around the pixel's projection; b, the cell's index in the 4 x 4
+// tile, offsets the jitter as the rotation) and the frame's N_f texels drawn in proportion to their flux luminance over
+// all layers, the same for every pixel (density N_f S^2 lum / total, uniform inside the texel). A
 // sample at u of layer l adds S^2 T(u) colour / (N_p p_pat(u) + N_f p_flux(u)): unbiased for the sum over all texels
 // of all layers, with no truncation at r_max (the flux technique covers the whole map).
 vec3 gather_flux(vec3 x, vec3 n, float turns, uint b)
@@ -64,9 +65,8 @@ vec3 gather_flux(vec3 x, vec3 n, float turns, uint b)
         E += El * L.color.rgb;
     }
     if (!(total > 0.0)) return E * (1.0 / PI);
-    uint first = b * uint(Nf);
     for (uint k = 0u; k < uint(Nf); k++) {
-        uvec4 e = flux_samples[first + k];
+        uvec4 e = flux_samples[k];
         uint l = e.y;
         rsm_light L = lights[l];
         int S = int(L.params.w);
@@ -89,7 +89,7 @@ vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
 {
     bool exhaustive = (P.lowres.w & RSM_FLAG_EXHAUSTIVE) != 0u;
     if (!exhaustive && (P.lowres.w & RSM_FLAG_FLUX) != 0u) {
-        // The set of flux samples: the cell's Bayer index (interleaved), a hash of the pixel (rotated) or set 0.
+        // The cell's offset of the radius jitter: its Bayer index (interleaved), a hash of the pixel (rotated) or 0.
         uint b = (P.lowres.w & RSM_FLAG_ROTATE) != 0u       ? min(uint(rsm_pixel_turns(px, 0.0) * 16.0), 15u)
                  : (P.lowres.w & RSM_FLAG_INTERLEAVE) != 0u ? rsm_bayer16(cell)
                                                             : 0u;

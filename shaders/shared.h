@@ -432,7 +432,7 @@ SHARED_SIZE(prt_render_params, 1632);
 #define RSM_BIND_OUT_INDIRECT 11   // rgba32f storage image: indirect radiance K rho/pi E, w = 1 where gathered exactly
 #define RSM_BIND_LIST 12           // rsm_list header + pixel indices (storage): pixels the upsampling could not serve
 #define RSM_BIND_FLUX 13           // the flux-sampled texels (storage, written by rsm_flux.comp): uvec4 head (x = float bits of
-                                   // the total flux luminance), then RSM_FLUX_SETS sets of N_f uvec4 (x i | j << 16, y layer,
+                                   // the total flux luminance), then N_f uvec4 (x i | j << 16, y layer,
                                    // z, w float bits of the position inside the texel); --sampling flux only
 
 // Gather modes (specialization constant 0 of rsm_gather.comp).
@@ -503,7 +503,7 @@ SHARED_SIZE(rsm_filter_push, 48);
 // Flux importance sampling of the RSM texels (rsm_flux.comp, docs/rsm.md "Importance sampling"): per frame, ROWS
 // writes the inclusive prefix sums of every texel row's flux luminance (cdf[(l S + j) S + i]), MARGINAL the inclusive
 // prefix over all rows of all layers (cdf[L S S + l S + j]), DRAW the RSM_FLUX_SETS x N_f texels of RSM_BIND_FLUX by
-// inverting the two (set b, sample k: u = (k + fract(b / 16 + offset)) / N_f, stratified, one set per 4 x 4 Bayer cell).
+// inverting the two (sample k: u = (k + fract(offset)) / N_f, stratified; the same texels for every pixel).
 #define RSM_FLUX_BIND_NORMAL_FLUX 0 // usampler2DArray: the RSM layers' normal, albedo, q
 #define RSM_FLUX_BIND_LIGHTS 1      // rsm_light[] (storage)
 #define RSM_FLUX_BIND_CDF 2         // float[] (storage): L S S row prefixes, then L S row-marginal prefixes
@@ -512,7 +512,7 @@ SHARED_SIZE(rsm_filter_push, 48);
 #define RSM_FLUX_MODE_MARGINAL 1u
 #define RSM_FLUX_MODE_DRAW 2u
 #define RSM_FLUX_LOCAL 64u
-#define RSM_FLUX_SETS 16u
+#define RSM_FLUX_SETS 1u           // one set for every pixel (16 interleaved sets showed as stripes: docs/rsm.md)
 SHARED_STRUCT(rsm_flux_push) {
     uvec4 size;            // x S, y layers L, z N_f (samples per set), w unused
     vec4 offset;           // x the strata's offset (turns), y the offset of the position across rows inside a texel (turns), z, w unused

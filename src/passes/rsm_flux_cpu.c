@@ -105,7 +105,7 @@ void rsm_flux_draw_cpu(const float *cdf, uint32_t S, uint32_t L, uint32_t nf, fl
     }
 }
 
-// The set of flux samples and the pattern's rotation at a gathering cell (rsm_gather.comp, gather).
+// The offset of the pattern's radius jitter and its rotation at a gathering cell (rsm_gather.comp, gather).
 static void cell_set(uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, uint32_t *b, float *turns)
 {
     static const uint32_t bayer[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
@@ -154,7 +154,7 @@ void rsm_gather_flux_cpu(const rsm_layer_cpu *maps, uint32_t L, const float (*ta
     }
     if (total > 0.0f && L > 0) {
         for (uint32_t k = 0; k < nf; k++) {
-            const uint32_t *e = drawn[b * nf + k];
+            const uint32_t *e = drawn[k];
             uint32_t l = e[1], i = e[0] & 0xffffu, j = e[0] >> 16;
             const rsm_layer_cpu *m = &maps[l];
             float fs = (float)m->size;
