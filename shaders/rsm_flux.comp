@@ -57,7 +57,7 @@ void draw(uint m)
     float total = cdf[base + R - 1u];
     if (m == 0u) head = uvec4(floatBitsToUint(total), 0u, 0u, 0u);
     uint b = m / Nf, k = m % Nf;
-    // Set b, stratum k: uniform in [k, k + 1) / N_f for a uniform offset; the 16 sets together are 16 N_f strata.
+    // Set b (RSM_FLUX_SETS = 1: b = 0), stratum k: uniform in [k, k + 1) / N_f for a uniform offset.
     float u = (float(k) + fract(float(b) * (1.0 / 16.0) + P.offset.x)) / float(Nf);
     float t = u * total;
     uint r = search(base, R, t);

@@ -37,7 +37,7 @@ static bool covered(const rsm_frame *f, size_t i) { return f->position[4 * i + 3
 // Tolerances: the prefix sums add the same floats in the same order on both sides; the device may fuse the
 // luminance's multiply-adds (one rounding less per texel: 2^-24 relative per term), so a prefix of n terms can
 // differ by n 2^-24 of the row's total, <= 2e-6 for S = 32 rows and 32 rows per layer. The drawn texels then agree
-// except where a target lies within that distance of a prefix (a handful of 16 x N_f). The gather is compared on the
+// except where a target lies within that distance of a prefix (a handful of the N_f). The gather is compared on the
 // GPU's own drawn texels, so only its float arithmetic differs (1e-4 relative, as test_rsm.c's mirror test: a
 // pattern sample whose cos/sin rounds onto the neighbouring texel may differ more, a few pixels in a thousand).
 static void test_twin(rsm_testbed *t)
