@@ -20,9 +20,18 @@ check "file written" "[ -s '$T/u.prth' ]"
 expect "an existing --out needs --force" 2 "$B" bake prt-object $H --transport unshadowed --out "$T/u.prth"
 expect "--force replaces it" 0 "$B" bake prt-object $H --transport unshadowed --out "$T/u.prth" --force
 
+# Interreflected transport (baked on the CPU): its own cache (transport and bounces in the key), RGB rows.
+expect "interreflected haar bake" 0 "$B" bake prt-object $H --transport interreflected --bounces 1 --json
+grep -q '"channels":3' "$T/out"; check "interreflected rows are RGB" "[ $? = 0 ]"
+check "interreflected cache written" "[ \$(ls '$T'/cache/prt/*-haar-interreflected-*.prth | wc -l) = 1 ]"
+expect "another bounce count is another cache" 0 "$B" bake prt-object $H --transport interreflected --bounces 2
+check "two interreflected caches" "[ \$(ls '$T'/cache/prt/*-haar-interreflected-*.prth | wc -l) = 2 ]"
+expect_one_error "interreflection over the memory budget" "$B" bake prt-object --basis haar --transport interreflected --cube-size 128
+grep -q "the largest that fits is --cube-size" "$T/err"; check "the refusal names the largest R" "[ $? = 0 ]"
+
 # One error line and exit 2 for each bad value, and for options of the other basis.
 for bad in "--cube-size 12" "--cube-size 256" "--bits 7" "--threshold 1" "--threshold -0.5" "--transport glossy" \
-           "--transport interreflected" "--order 4" "--rays 64" "--compact"; do
+           "--transport interreflected --bounces 9" "--transport shadowed --bounces 1" "--order 4" "--rays 64" "--compact"; do
     expect_one_error "refused: $bad" "$B" bake prt-object --basis haar $bad
 done
 expect "sh refuses --cube-size" 2 "$B" bake prt-object --cube-size 16

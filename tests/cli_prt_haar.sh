@@ -29,6 +29,15 @@ expect "all terms" 0 "$B" render $H --terms 384 --out "$T/all.exr"
 expect "--rotate" 0 "$B" render $H --rotate 90,0,0 --out "$T/rot.exr"
 check "a rotated map lights differently" "! cmp -s '$T/h.exr' '$T/rot.exr'"
 
+# Interreflected Haar transport (baked on the CPU, RGB rows): its own cache, another image than shadowed, reused.
+expect "haar interreflected render" 0 "$B" render $H --transport interreflected:1 --out "$T/ir.exr" -v
+grep -q "baking haar interreflected" "$T/err"; check "a shadowed cache is not used for interreflected" "[ $? = 0 ]"
+check "interreflection changes the image" "! cmp -s '$T/h.exr' '$T/ir.exr'"
+expect "interreflected again" 0 "$B" render $H --transport interreflected:1 --out "$T/ir2.exr" -v
+grep -q "baking" "$T/err"; check "the interreflected cache is reused" "[ $? != 0 ]"
+check "interreflected deterministic" "cmp -s '$T/ir.exr' '$T/ir2.exr'"
+expect_one_error "interreflected bounces out of range" "$B" render $H --transport interreflected:9 --out "$T/bad14.exr"
+
 # Bad values and options of the other basis: one line, exit 2, nothing written.
 expect_one_error "--cube-size not a power of two" "$B" render $H --cube-size 24 --out "$T/bad1.exr"
 expect_one_error "--cube-size out of range" "$B" render $H --cube-size 256 --out "$T/bad2.exr"

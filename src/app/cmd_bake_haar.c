@@ -26,6 +26,8 @@ static void summary(const scene *sc, const prt_haar_data *d, const prt_haar_bake
         json_kint(&j, "bake_vertices", d->mesh.vertex_count);
         json_kint(&j, "triangles", d->mesh.index_count / 3);
         json_kstring(&j, "transport", prt_transport_name(s->transport));
+        json_kint(&j, "bounces", s->bounces);
+        json_kint(&j, "channels", d->channels);
         json_kint(&j, "cube_size", s->cube_size);
         json_kint(&j, "coefficients", d->coeff_count);
         json_knumber(&j, "threshold", s->energy_drop);
@@ -48,6 +50,10 @@ static void summary(const scene *sc, const prt_haar_data *d, const prt_haar_bake
            d->mesh.index_count / 3, d->mesh.passes, prt_mesh_max_edge(&d->mesh));
     printf("transport   %s, Haar on a cube of 6 x %u x %u (%u coefficients), threshold %g, %s\n", prt_transport_name(s->transport),
            s->cube_size, s->cube_size, d->coeff_count, s->energy_drop, s->bits ? (s->bits == 8 ? "8-bit codes" : "16-bit codes") : "f32");
+    if (s->transport == PRT_INTERREFLECTED)
+        printf("bounces     %d, %u channel%s, on the CPU (2 threads): %llu gather entries (%.1f per vertex)\n", s->bounces, d->channels,
+               d->channels > 1 ? "s" : "", (unsigned long long)st->gather_entries,
+               d->mesh.vertex_count ? (double)st->gather_entries / d->mesh.vertex_count : 0.0);
     printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, rays %.3f, rows %.3f); %.3g M rays, %.3g M rays/s\n", st->total_s,
            st->mesh_s, st->bvh_s, st->pipelines_s, st->trace_s, st->rows_s, st->rays / 1e6, rays_s / 1e6);
     printf("cache       %s: %lld bytes, %.1f entries and %.0f bytes of transport per vertex\n", path, bytes, entries, per_vertex);

@@ -3,7 +3,8 @@
 // prt_haar_bake.comp) giving the Omega-weighted transport V(w_t) max(0, n.w_t) Omega_t of all 6 R^2 texels. Vertices
 // go in batches whose output stays within PRT_HAAR_BATCH_BYTES of device memory; each batch is read back and every
 // row is Haar-transformed, thresholded and quantized on the CPU in double (basis_project, basis_row_sparsify,
-// basis_row_quantize: prt_haar_rows_add). The C twin is prt_haar_cpu_bake (src/prt/prt_haar.c).
+// basis_row_quantize: prt_haar_rows_add). The C twin is prt_haar_cpu_bake (src/prt/prt_haar.c). Interreflected
+// transport is baked on the CPU, all of it (prt_haar_bounce_bake, prt_haar.h): no GPU pass is made for it.
 #pragma once
 #include "gpu/gpu.h"
 #include "prt/prt_haar.h"
@@ -20,6 +21,7 @@ typedef struct prt_haar_bake_stats {
     uint64_t rays;         // any-hit rays traced (shadowed: texels with n.w_t > 0)
     uint32_t dispatches, batch_vertices;
     uint64_t device_bytes;
+    uint64_t gather_entries; // interreflected: entries of the gather matrix (prt_haar_bounce_bake)
 } prt_haar_bake_stats;
 
 typedef struct prt_haar_bake_desc {

@@ -13,19 +13,23 @@
 
 void prt_haar_settings_default(prt_haar_settings *s, prt_transport transport)
 {
-    *s = (prt_haar_settings){.transport = transport, .bounces = transport == PRT_INTERREFLECTED ? 1 : 0,
+    *s = (prt_haar_settings){.transport = transport, .bounces = transport == PRT_INTERREFLECTED ? PRT_DEFAULT_BOUNCES : 0,
                              .cube_size = PRT_HAAR_DEFAULT_CUBE_SIZE, .energy_drop = PRT_HAAR_DEFAULT_ENERGY_DROP, .bits = 0,
                              .max_edge_m = -1, .max_vertices = 0};
 }
 
 bn_result prt_haar_settings_check(const prt_haar_settings *s, const char *what)
 {
-    if (s->transport != PRT_UNSHADOWED && s->transport != PRT_SHADOWED) {
-        log_error("%s: Haar transport %s is not baked (unshadowed and shadowed are)", what,
+    if (s->transport != PRT_UNSHADOWED && s->transport != PRT_SHADOWED && s->transport != PRT_INTERREFLECTED) {
+        log_error("%s: Haar transport %s is not baked (unshadowed, shadowed and interreflected are)", what,
                   s->transport < PRT_TRANSPORT_COUNT ? prt_transport_name(s->transport) : "?");
         return BN_EINPUT;
     }
-    if (s->bounces != 0) {
+    if (s->transport == PRT_INTERREFLECTED && (s->bounces < 0 || s->bounces > PRT_MAX_BOUNCES)) {
+        log_error("%s: interreflected Haar transport takes 0 .. %d bounces, not %d", what, PRT_MAX_BOUNCES, s->bounces);
+        return BN_EINPUT;
+    }
+    if (s->transport != PRT_INTERREFLECTED && s->bounces != 0) {
         log_error("%s: %d bounces given for %s Haar transport, which has none", what, s->bounces, prt_transport_name(s->transport));
         return BN_EINPUT;
     }
@@ -107,14 +111,14 @@ void prt_haar_cpu_field(const prt_mesh *m, const struct rt_bvh *bvh, const basis
 bn_result prt_haar_rows_begin(prt_haar_data *d)
 {
     uint32_t nv = d->mesh.vertex_count, r = d->settings.cube_size;
-    d->channels = 1;
+    d->channels = prt_haar_channels(&d->settings);
     d->coeff_count = 6 * r * r;
     d->entry_count = 0;
     d->row_start = bn_try_alloc((size_t)nv + 1, sizeof *d->row_start, "Haar transport rows");
     if (!d->row_start) return BN_EFAIL;
     d->row_start[0] = 0;
     if (d->settings.bits) {
-        d->scale = bn_try_alloc(nv ? nv : 1, sizeof *d->scale, "Haar transport scales");
+        d->scale = bn_try_alloc(nv ? (size_t)nv * d->channels : 1, sizeof *d->scale, "Haar transport scales");
         if (!d->scale) return BN_EFAIL;
     }
     return BN_OK;
@@ -136,9 +140,9 @@ static bn_result rows_reserve(prt_haar_data *d, uint64_t need)
     uint64_t c = cap_for(need);
     uint32_t *ix = realloc(d->index, c * sizeof *ix);
     if (ix) d->index = ix;
-    float *val = ix ? realloc(d->value, c * sizeof *val) : NULL;
+    float *val = ix ? realloc(d->value, c * d->channels * sizeof *val) : NULL;
     if (val) d->value = val;
-    int16_t *code = val && d->settings.bits ? realloc(d->code, c * sizeof *code) : NULL;
+    int16_t *code = val && d->settings.bits ? realloc(d->code, c * d->channels * sizeof *code) : NULL;
     if (code) d->code = code;
     if (!ix || !val || (d->settings.bits && !code)) {
         log_error("Haar transport rows: out of memory for %llu entries", (unsigned long long)c);
@@ -179,6 +183,47 @@ bn_result prt_haar_rows_add(prt_haar_data *d, const basis *b, uint32_t v, const 
     return r;
 }
 
+// The kept entries of an RGB row: one index set from the RGB norm, each channel's values, and per channel the
+// codes and scale of basis_row_quantize (run on that channel's values over the shared index set).
+bn_result prt_haar_rows_add_rgb(prt_haar_data *d, const basis *b, uint32_t v, const double *field, double *scratch)
+{
+    const uint32_t n = d->coeff_count;
+    BN_CHECK(d->channels == 3 && b->coeff_count == n);
+    double *coef = scratch, *mag = scratch + 3 * (size_t)n;
+    for (int c = 0; c < 3; c++) basis_project(b, BASIS_TRANSPORT, field + (size_t)c * n, 1, coef + (size_t)c * n);
+    for (uint32_t i = 0; i < n; i++)
+        mag[i] = sqrt(coef[i] * coef[i] + coef[n + i] * coef[n + i] + coef[2 * (size_t)n + i] * coef[2 * (size_t)n + i]);
+    basis_sparse_row row;
+    bn_result r = basis_row_sparsify(mag, n, d->settings.energy_drop, "Haar transport row", &row);
+    if (r) return r;
+    uint64_t first = d->row_start[v];
+    BN_CHECK(first == d->entry_count);
+    r = rows_reserve(d, first + row.count);
+    for (uint32_t e = 0; !r && e < row.count; e++) {
+        d->index[first + e] = row.index[e];
+        for (int c = 0; c < 3; c++) d->value[(first + e) * 3 + c] = (float)coef[(size_t)c * n + row.index[e]];
+    }
+    for (int c = 0; !r && d->settings.bits && c < 3; c++) {
+        basis_sparse_row q = {.count = row.count, .index = bn_try_alloc(row.count ? row.count : 1, sizeof(uint32_t), "Haar row"),
+                              .value = bn_try_alloc(row.count ? row.count : 1, sizeof(double), "Haar row")};
+        if (!q.index || !q.value) r = BN_EFAIL;
+        for (uint32_t e = 0; !r && e < row.count; e++) q.index[e] = row.index[e], q.value[e] = coef[(size_t)c * n + row.index[e]];
+        if (!r) r = basis_row_quantize(&q, d->settings.bits, "Haar transport row");
+        if (!r) {
+            double step = (double)q.scale / basis_row_qmax(d->settings.bits);
+            for (uint32_t e = 0; e < row.count; e++) {
+                d->code[(first + e) * 3 + c] = q.code[e];
+                d->value[(first + e) * 3 + c] = (float)(q.code[e] * step);
+            }
+            d->scale[(size_t)v * 3 + c] = q.scale;
+        }
+        basis_row_finish(&q);
+    }
+    if (!r) d->row_start[v + 1] = d->entry_count = first + row.count;
+    basis_row_finish(&row);
+    return r;
+}
+
 typedef struct field_job {
     const prt_haar_data *d;
     const rt_bvh *bvh;
@@ -201,6 +246,7 @@ bn_result prt_haar_cpu_bake(prt_haar_data *d, const prt_haar_settings *s)
 {
     bn_result r = prt_haar_settings_check(s, "Haar CPU bake");
     if (r) return r;
+    if (s->transport == PRT_INTERREFLECTED) return prt_haar_bounce_bake(d, s, NULL);
     double t0 = time_now_s();
     d->settings = *s;
     const prt_mesh *m = &d->mesh;

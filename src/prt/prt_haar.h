@@ -46,7 +46,9 @@ typedef struct prt_haar_data {
 } prt_haar_data;
 
 // ---- settings, rows, the CPU twin (src/prt/prt_haar.c) -------------------------------------------------------------
-// Interreflected Haar transport is not baked yet (docs/wavelets.md): prt_haar_settings_check refuses it.
+// Interreflected transport takes 0 .. PRT_MAX_BOUNCES bounces (default PRT_DEFAULT_BOUNCES); 0 is the shadowed
+// transport made by the bounce bake's own rays (tested bit for bit against the shadowed CPU bake). It is baked on the
+// CPU (prt_haar_bounce_bake below), RGB rows (3 channels) when bounces > 0.
 #define PRT_HAAR_DEFAULT_CUBE_SIZE 32u
 #define PRT_HAAR_DEFAULT_ENERGY_DROP 1e-5
 void prt_haar_settings_default(prt_haar_settings *s, prt_transport transport);
@@ -76,8 +78,40 @@ void prt_haar_cpu_field(const prt_mesh *m, const struct rt_bvh *bvh, const struc
 bn_result prt_haar_rows_begin(prt_haar_data *d);
 bn_result prt_haar_rows_add(prt_haar_data *d, const struct basis *b, uint32_t v, const double *field, bool with_sr,
                             double *scratch);
-// The whole CPU bake of d->mesh (2 threads for the fields), rows as the GPU bake makes them.
+// RGB rows (d->channels = 3): vertex v's row from three planar fields (field + c 6R^2, each without the solid
+// angle: BASIS_TRANSPORT applies it), thresholded on the energy summed over the channels (basis_row_sparsify of the
+// per-coefficient RGB norm: one index set for the three channels), each channel quantized with its own scale.
+// scratch: 4 x 6 R^2 doubles.
+bn_result prt_haar_rows_add_rgb(prt_haar_data *d, const struct basis *b, uint32_t v, const double *field, double *scratch);
+// Channels of a bake's rows: 3 when interreflection colours them (bounces > 0), else 1 (as prt_channels).
+static inline uint32_t prt_haar_channels(const prt_haar_settings *s) { return s->transport == PRT_INTERREFLECTED && s->bounces > 0 ? 3u : 1u; }
+// The whole CPU bake of d->mesh (2 threads for the fields), rows as the GPU bake makes them; interreflected transport
+// goes to prt_haar_bounce_bake.
 bn_result prt_haar_cpu_bake(prt_haar_data *d, const prt_haar_settings *s);
+
+// ---- interreflection (src/prt/prt_haar_bounce.c; docs/wavelets.md "Interreflection") --------------------------------
+// In the texel domain, before the Haar transform, mirroring the SH bake (prt.h "interreflected"): with g(v, t) the
+// transport of vertex v towards cube texel t without the solid angle, a_h the albedo interpolated at a hit,
+//     g_0(v, t)     = V(w_t) max(0, n_v.w_t)                                            (the shadowed field)
+//     g_{b+1}(v, t) = g_0(v, t) + (1/pi) sum_{j: ray w_j hits a front face at h} max(0, n_v.w_j) Omega_j a_h g_b(h, t)
+// per colour, g_b(h, .) interpolated with the hit's barycentrics; the bake's result is g_B (= sum of bounces 0..B).
+// The hits of one vertex are folded into a sparse gather matrix G (vertex -> mesh vertex, an RGB weight
+// (1/pi) cos Omega a_h b_i per entry), made once from one closest-hit ray per texel and reused by every bounce.
+// Runs on the CPU, 2 threads. Memory: the fields (g_0 in double, two RGB float fields) take
+// PRT_HAAR_BOUNCE_FIELD_BYTES per vertex and texel; a bake over PRT_HAAR_BOUNCE_BUDGET_BYTES is refused.
+#define PRT_HAAR_BOUNCE_FIELD_BYTES 32u
+#define PRT_HAAR_BOUNCE_BUDGET_BYTES (2ull << 30)
+// Bytes of the fields for V vertices at cube size R, and the largest R whose fields fit the budget (0: none).
+uint64_t prt_haar_bounce_bytes(uint32_t vertices, uint32_t cube_size);
+uint32_t prt_haar_bounce_max_size(uint32_t vertices);
+typedef struct prt_haar_bounce_stats {
+    double trace_s, gather_s, rows_s; // the rays and G, the B bounce passes, the transform and rows
+    uint64_t rays, hits;              // closest-hit rays (texels with n.w_t > 0), front-face hits among them
+    uint64_t gather_entries;          // entries of G
+} prt_haar_bounce_stats;
+// The interreflected bake of d->mesh (settings s, transport PRT_INTERREFLECTED): d's rows. BN_EINPUT with one line
+// when the fields would exceed the budget (naming the largest R that fits). stats may be NULL.
+bn_result prt_haar_bounce_bake(prt_haar_data *d, const prt_haar_settings *s, prt_haar_bounce_stats *stats);
 
 // ---- the cache file (src/prt/prt_haar_cache.c; docs/wavelets.md "Cache format") ----------------------------------
 // Versioned little-endian binary, own magic ("BNHAAR"), a 256-byte header with every setting (transport, bounces,

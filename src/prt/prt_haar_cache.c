@@ -3,8 +3,9 @@
 //           a CRC-32 of the header (with header_crc zero) and one of everything after it)
 //   mesh:   positions f32[3V], normals f32[3V], texcoords f32[2V], colours f32[4V], indices u32[I],
 //           surfaces {u32 first_index, index_count, first_vertex, vertex_count; i32 material; char name[64]}[N]
-//   rows:   row_start u64[V + 1], index u32[E], then bits 0: f32[E]; bits 8: i8[E] codes and f32[V] scales;
-//           bits 16: i16[E] codes and f32[V] scales (the bytes prt_haar_row_bytes counts)
+//   rows:   row_start u64[V + 1], index u32[E], then with C channels (1, or 3 for interreflected with bounces;
+//           entry-major, channel-minor) bits 0: f32[E C]; bits 8: i8[E C] codes and f32[V C] scales;
+//           bits 16: i16[E C] codes and f32[V C] scales (the bytes prt_haar_row_bytes counts)
 // Written through a temporary file renamed into place (core/util.h out_file), like the SH cache (prt_cache.c).
 #include <errno.h>
 #include <math.h>
@@ -50,20 +51,20 @@ typedef struct file_header {
 _Static_assert(sizeof(file_header) == PRT_HAAR_CACHE_HEADER_BYTES, "Haar cache header size");
 _Static_assert(offsetof(file_header, data_crc) == PRT_HAAR_CACHE_OFFSET_DATA_CRC, "data_crc offset");
 
-static uint64_t rows_bytes(uint64_t v, uint64_t e, int bits)
+static uint64_t rows_bytes(uint64_t v, uint64_t e, int bits, uint64_t ch)
 {
     uint64_t b = prt_pad8((v + 1) * 8) + prt_pad8(e * 4);
-    return b + (bits ? prt_pad8(e * (uint64_t)bits / 8) + prt_pad8(v * 4) : prt_pad8(e * 4));
+    return b + (bits ? prt_pad8(e * ch * (uint64_t)bits / 8) + prt_pad8(v * ch * 4) : prt_pad8(e * ch * 4));
 }
 
 // ---- writing: every section goes once into the CRC and once into the file, through the same emitter ------------
 static void emit_data(prt_emitter *e, const void *ctx)
 {
     const prt_haar_data *d = ctx;
-    uint64_t v = d->mesh.vertex_count, n = d->entry_count;
+    uint64_t v = d->mesh.vertex_count * (uint64_t)d->channels, n = d->entry_count * d->channels;
     prt_emit_mesh(e, &d->mesh);
-    prt_emit_padded(e, d->row_start, (v + 1) * 8);
-    prt_emit_padded(e, d->index, n * 4);
+    prt_emit_padded(e, d->row_start, ((uint64_t)d->mesh.vertex_count + 1) * 8);
+    prt_emit_padded(e, d->index, d->entry_count * 4);
     if (d->settings.bits == 16) {
         prt_emit_padded(e, d->code, n * 2);
     } else if (d->settings.bits == 8) {
@@ -95,7 +96,7 @@ bn_result prt_haar_cache_write(const char *path, const prt_haar_data *d, bool ov
     h.vertex_count = m->vertex_count, h.index_count = m->index_count, h.surface_count = m->surface_count;
     h.channels = d->channels, h.coeff_count = d->coeff_count, h.entry_count = d->entry_count;
     h.mesh_bytes = prt_mesh_section_bytes(m->vertex_count, m->index_count, m->surface_count);
-    h.rows_bytes = rows_bytes(m->vertex_count, d->entry_count, st->bits);
+    h.rows_bytes = rows_bytes(m->vertex_count, d->entry_count, st->bits, d->channels);
     h.data_bytes = h.mesh_bytes + h.rows_bytes;
     h.bake_s = prt_reproducible() ? 0 : d->bake_s; // informative: SOURCE_DATE_EPOCH leaves it out (docs/scale.md)
     return prt_file_write(path, overwrite, &h, sizeof h, offsetof(file_header, data_crc), offsetof(file_header, header_crc), emit_data, d);
@@ -141,9 +142,11 @@ static prt_cache_status check_header(const uint8_t *bytes, size_t size, file_hea
         prt_say(why, cap, "header checksum mismatch");
         return PRT_CACHE_CORRUPT;
     }
-    if (h->transport < 0 || h->transport >= PRT_TRANSPORT_COUNT || (h->transport != PRT_UNSHADOWED && h->transport != PRT_SHADOWED) ||
-        h->bounces != 0 || !haar_size_valid(h->cube_size) || !(h->energy_drop >= 0 && h->energy_drop < 1) ||
-        (h->bits != 0 && h->bits != 8 && h->bits != 16) || h->channels != 1 || h->coeff_count != 6 * h->cube_size * h->cube_size ||
+    bool ir = h->transport == PRT_INTERREFLECTED;
+    if (h->transport < 0 || h->transport >= PRT_TRANSPORT_COUNT || (h->transport != PRT_UNSHADOWED && h->transport != PRT_SHADOWED && !ir) ||
+        (ir ? h->bounces < 0 || h->bounces > PRT_MAX_BOUNCES : h->bounces != 0) || !haar_size_valid(h->cube_size) ||
+        !(h->energy_drop >= 0 && h->energy_drop < 1) || (h->bits != 0 && h->bits != 8 && h->bits != 16) ||
+        h->channels != (ir && h->bounces > 0 ? 3u : 1u) || h->coeff_count != 6 * h->cube_size * h->cube_size ||
         !isfinite(h->max_edge_m)) {
         prt_say(why, cap, "header settings out of range (transport %d, R %u, bits %d, channels %u)", h->transport, h->cube_size, h->bits,
             h->channels);
@@ -155,7 +158,7 @@ static prt_cache_status check_header(const uint8_t *bytes, size_t size, file_hea
             h->surface_count, (unsigned long long)h->entry_count);
         return PRT_CACHE_CORRUPT;
     }
-    uint64_t mb = prt_mesh_section_bytes(h->vertex_count, h->index_count, h->surface_count), rb = rows_bytes(h->vertex_count, h->entry_count, h->bits);
+    uint64_t mb = prt_mesh_section_bytes(h->vertex_count, h->index_count, h->surface_count), rb = rows_bytes(h->vertex_count, h->entry_count, h->bits, h->channels);
     if (h->mesh_bytes != mb || h->rows_bytes != rb || h->data_bytes != mb + rb) {
         prt_say(why, cap, "section sizes do not match the counts");
         return PRT_CACHE_CORRUPT;
@@ -226,18 +229,18 @@ static prt_cache_status check_content(const layout *L, char *why, size_t cap)
                 return PRT_CACHE_CORRUPT;
             }
     }
-    if (h->bits == 0 && !all_finite(L->value, h->entry_count)) {
+    if (h->bits == 0 && !all_finite(L->value, h->entry_count * h->channels)) {
         prt_say(why, cap, "non-finite transport");
         return PRT_CACHE_CORRUPT;
     }
     if (h->bits) {
         int qmax = basis_row_qmax(h->bits);
-        for (uint64_t i = 0; i < v; i++)
+        for (uint64_t i = 0; i < v * h->channels; i++)
             if (!isfinite(L->scale[i]) || L->scale[i] < 0) {
-                prt_say(why, cap, "vertex %llu: bad row scale", (unsigned long long)i);
+                prt_say(why, cap, "vertex %llu: bad row scale", (unsigned long long)(i / h->channels));
                 return PRT_CACHE_CORRUPT;
             }
-        for (uint64_t e = 0; e < h->entry_count; e++) {
+        for (uint64_t e = 0; e < h->entry_count * h->channels; e++) {
             int c = h->bits == 8 ? ((const int8_t *)L->codes)[e] : ((const int16_t *)L->codes)[e];
             if (c < -qmax || c > qmax) {
                 prt_say(why, cap, "code %d of entry %llu outside +-%d", c, (unsigned long long)e, qmax);
@@ -265,7 +268,7 @@ prt_cache_status prt_haar_cache_validate(const uint8_t *bytes, size_t size, char
     L.index = (const uint32_t *)p, p += prt_pad8(n * 4);
     L.value = L.h.bits ? NULL : (const float *)p;
     L.codes = L.h.bits ? p : NULL;
-    p += L.h.bits ? prt_pad8(n * (uint64_t)L.h.bits / 8) : prt_pad8(n * 4);
+    p += L.h.bits ? prt_pad8(n * L.h.channels * (uint64_t)L.h.bits / 8) : prt_pad8(n * L.h.channels * 4);
     L.scale = L.h.bits ? (const float *)p : NULL;
     return check_content(&L, why, cap);
 }
@@ -297,22 +300,24 @@ static bool unpack(const uint8_t *bytes, prt_haar_data *d)
     m->albedo_exponent = calloc(v * 4, sizeof(float));
     d->row_start = copy_of(p, (v + 1) * 8), p += prt_pad8((v + 1) * 8);
     d->index = copy_of(p, n * 4), p += prt_pad8(n * 4);
-    d->value = malloc(n ? n * 4 : 1);
+    const uint64_t ch = h.channels, nc = n * ch;
+    d->value = malloc(nc ? nc * 4 : 1);
     if (h.bits) {
-        d->code = malloc(n ? n * 2 : 1);
+        d->code = malloc(nc ? nc * 2 : 1);
         const uint8_t *codes = p;
-        p += prt_pad8(n * (uint64_t)h.bits / 8);
-        d->scale = copy_of(p, v * 4);
+        p += prt_pad8(nc * (uint64_t)h.bits / 8);
+        d->scale = copy_of(p, v * ch * 4);
         if (d->code && d->value && d->scale && d->row_start)
-            for (uint32_t i = 0; i < h.vertex_count; i++) {
-                double q = (double)d->scale[i] / basis_row_qmax(h.bits);
-                for (uint64_t e = d->row_start[i]; e < d->row_start[i + 1]; e++) {
-                    d->code[e] = h.bits == 8 ? ((const int8_t *)codes)[e] : ((const int16_t *)codes)[e];
-                    d->value[e] = (float)(d->code[e] * q);
+            for (uint32_t i = 0; i < h.vertex_count; i++)
+                for (uint64_t c = 0; c < ch; c++) {
+                    double q = (double)d->scale[i * ch + c] / basis_row_qmax(h.bits);
+                    for (uint64_t e = d->row_start[i] * ch + c; e < d->row_start[i + 1] * ch; e += ch) {
+                        d->code[e] = h.bits == 8 ? ((const int8_t *)codes)[e] : ((const int16_t *)codes)[e];
+                        d->value[e] = (float)(d->code[e] * q);
+                    }
                 }
-            }
     } else if (d->value) {
-        memcpy(d->value, p, n * 4);
+        memcpy(d->value, p, nc * 4);
     }
     if (!m->positions || !m->normals || !m->texcoords || !m->colors || !m->indices || !m->surfaces || !m->albedo_exponent ||
         !d->row_start || !d->index || !d->value || (h.bits && (!d->code || !d->scale)))
