@@ -36,6 +36,14 @@ check "interreflection changes the image" "! cmp -s '$T/h.exr' '$T/ir.exr'"
 expect "interreflected again" 0 "$B" render $H --transport interreflected:1 --out "$T/ir2.exr" -v
 grep -q "baking" "$T/err"; check "the interreflected cache is reused" "[ $? != 0 ]"
 check "interreflected deterministic" "cmp -s '$T/ir.exr' '$T/ir2.exr'"
+# Against the path tracer with one bounce: interreflected Haar must be closer than shadowed Haar. Measured 2026-12-25:
+# PSNR 23.1 dB against 18.6 dB, while two 64-spp references differ at 38 dB (their noise is ~1 % of the shadowed
+# error's MSE, so it cannot close a 4.5 dB gap); asserted: at least 1 dB better.
+expect "path reference, 1 bounce" 0 "$B" render prt-object --method path --bounces 1 --spp 64 --size 48x27 --env sky --out "$T/p1.exr"
+psnr() { "$B" diff "$1" "$T/p1.exr" --json | sed -n 's/.*"psnr_tonemapped_db": *\([0-9.]*\).*/\1/p'; }
+ps=$(psnr "$T/h.exr"); pi=$(psnr "$T/ir.exr")
+echo "against path --bounces 1: shadowed haar $ps dB, interreflected haar $pi dB"
+check "interreflection brings haar closer to the path tracer" "awk -v a='$pi' -v b='$ps' 'BEGIN{exit !(a > b + 1)}'"
 expect_one_error "interreflected bounces out of range" "$B" render $H --transport interreflected:9 --out "$T/bad14.exr"
 
 # Bad values and options of the other basis: one line, exit 2, nothing written.

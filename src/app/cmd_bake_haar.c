@@ -54,8 +54,12 @@ static void summary(const scene *sc, const prt_haar_data *d, const prt_haar_bake
         printf("bounces     %d, %u channel%s, on the CPU (2 threads): %llu gather entries (%.1f per vertex)\n", s->bounces, d->channels,
                d->channels > 1 ? "s" : "", (unsigned long long)st->gather_entries,
                d->mesh.vertex_count ? (double)st->gather_entries / d->mesh.vertex_count : 0.0);
-    printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, rays %.3f, rows %.3f); %.3g M rays, %.3g M rays/s\n", st->total_s,
-           st->mesh_s, st->bvh_s, st->pipelines_s, st->trace_s, st->rows_s, st->rays / 1e6, rays_s / 1e6);
+    if (s->transport == PRT_INTERREFLECTED)
+        printf("bake        %.3f s (mesh %.3f, CPU rays and gather matrix %.3f, bounces and rows %.3f); %.3g M rays, %.3g M rays/s\n",
+               st->total_s, st->mesh_s, st->trace_s, st->rows_s, st->rays / 1e6, rays_s / 1e6);
+    else
+        printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, rays %.3f, rows %.3f); %.3g M rays, %.3g M rays/s\n", st->total_s,
+               st->mesh_s, st->bvh_s, st->pipelines_s, st->trace_s, st->rows_s, st->rays / 1e6, rays_s / 1e6);
     printf("cache       %s: %lld bytes, %.1f entries and %.0f bytes of transport per vertex\n", path, bytes, entries, per_vertex);
 }
 

@@ -16,8 +16,8 @@ typedef struct prt_haar_bake_stats {
     double total_s;        // everything: mesh, BVH, uploads, rays, readback, rows
     double mesh_s, bvh_s;  // subdivision, BVH build
     double pipelines_s;    // pipeline creation
-    double trace_s;        // the submits of the ray dispatches (wall)
-    double rows_s;         // readback + CPU transform, threshold, quantization
+    double trace_s;        // the submits of the ray dispatches (wall); interreflected: the CPU rays and gather matrix
+    double rows_s;         // readback + CPU transform, threshold, quantization; interreflected: also the bounces
     uint64_t rays;         // any-hit rays traced (shadowed: texels with n.w_t > 0)
     uint32_t dispatches, batch_vertices;
     uint64_t device_bytes;
