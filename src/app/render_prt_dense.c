@@ -16,6 +16,11 @@ bn_result render_prt_dense_check(const render_prt_dense_args *a, const double ro
     bn_result r = render_prt_haar_settings(&(render_prt_haar_args){.transport = a->haar.transport, .bounces = a->haar.bounces,
                                                                    .cube_size = a->haar.cube_size}, &s);
     if (r) return r;
+    if (s.transport == PRT_INTERREFLECTED) { // the Haar bake's interreflection makes sparse Haar rows, no dense ones
+        log_error("render: --transport interreflected: the %s basis is made from unshadowed or shadowed transport only",
+                  basis_kind_name(a->spec.kind));
+        return BN_EINPUT;
+    }
     basis b;
     if ((r = prt_dense_basis(&a->spec, a->haar.cube_size, "render: --terms", &b))) return r;
     basis_finish(&b);
