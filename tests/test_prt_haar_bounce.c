@@ -149,7 +149,7 @@ static void test_zero_bounces(const prt_mesh *m)
     printf("bounces 0: bit-identical to the shadowed bake (f32 and 8 bits)\n");
 }
 
-// The cache: RGB rows round-trip bit for bit (f32 and 16-bit codes, a scale per channel), the key and the reader tell
+// The cache: RGB rows round-trip bit for bit (f32, 8- and 16-bit codes, a scale per channel), the key and the reader tell
 // transport and bounces apart (a shadowed cache never serves an interreflected render, nor 1 bounce a 2-bounce one),
 // and a damaged RGB file is caught.
 static void test_cache(const scene *sc, const prt_mesh *m)
@@ -162,8 +162,8 @@ static void test_cache(const scene *sc, const prt_mesh *m)
     CHECK(prt_haar_cache_default_path(sc, &s1, p1, sizeof p1) && prt_haar_cache_default_path(sc, &s2, p2, sizeof p2) &&
           prt_haar_cache_default_path(sc, &sh, p0, sizeof p0));
     CHECK(strcmp(p1, p2) && strcmp(p1, p0) && strstr(p1, "-haar-interreflected-"), "cache names %s %s %s", p0, p1, p2);
-    int bits[2] = {0, 16};
-    for (int i = 0; i < 2; i++) {
+    int bits[3] = {0, 8, 16};
+    for (int i = 0; i < 3; i++) {
         prt_haar_settings s = s1;
         s.bits = bits[i];
         prt_haar_data d, back;
@@ -201,7 +201,7 @@ static void test_cache(const scene *sc, const prt_mesh *m)
     prt_haar_settings s16 = s1;
     s16.bits = 16;
     CHECK(prt_haar_cache_read(path, sc, &s16, &back, why, sizeof why) == PRT_CACHE_CORRUPT, "damaged RGB cache");
-    printf("cache: RGB rows round trip (f32, 16 bits); transport and bounces in the key; damage detected\n");
+    printf("cache: RGB rows round trip (f32, 8, 16 bits); transport and bounces in the key; damage detected\n");
 }
 
 // The memory budget: the fields take 32 bytes per vertex and texel, so the largest cube for V vertices is the largest R
