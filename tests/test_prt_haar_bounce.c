@@ -149,6 +149,65 @@ static void test_zero_bounces(const prt_mesh *m)
     printf("bounces 0: bit-identical to the shadowed bake (f32 and 8 bits)\n");
 }
 
+// Against the SH interreflected bake (prt_cpu_bake, order 1, the C twin of the GPU bake) under a constant map, where
+// both estimate the same integral (1/pi) int R(w) max(0, n.w) dw with R gathered from the hits (SH: T_00 l_00 with
+// l_00 = 2 sqrt(pi); Haar: the constant map's dot product / pi): the bounce increment E_1 - E_0 of every vertex of the
+// floor under a box (313 vertices). Tolerance, from the two estimators' own errors, as means over the vertices: the
+// SH bake's is Monte Carlo noise, E|e_SH| = mean |SH(seed 1) - SH(seed 2)| / sqrt 2 (two independent estimates); the
+// Haar bake's is the cube quadrature's, E|e_H16| <= mean |H(R = 8) - H(R = 16)| when doubling R at least halves it
+// (first order: the visibility edges cut texels); so mean |H16 - SH| <= E|e_H16| + E|e_SH|, times 1.5 for the
+// spread of a mean over 313 correlated vertices.
+// The SH CPU bake of m (borrowed) with `bounces` (0: shadowed); 0 on success.
+static int sh_bake(const prt_mesh *m, uint64_t seed, int bounces, prt_data *d)
+{
+    prt_settings st;
+    prt_settings_default(&st, bounces ? PRT_INTERREFLECTED : PRT_SHADOWED);
+    st.order = 1, st.rays = 1024, st.bounces = bounces, st.seed = seed;
+    memset(d, 0, sizeof *d);
+    d->mesh = *m;
+    return prt_cpu_bake(m, &st, d) == BN_OK ? 0 : -1;
+}
+
+static void test_against_sh(const prt_mesh *m)
+{
+    const uint32_t nv = m->vertex_count;
+    double *inc[4]; // SH seed 1, SH seed 2, Haar R 8, Haar R 16
+    for (int i = 0; i < 4; i++) inc[i] = calloc(nv, sizeof(double));
+    for (int k = 0; k < 2; k++) {
+        prt_data d0, d1;
+        CHECK(sh_bake(m, 1 + 6 * (uint64_t)k, 0, &d0) == 0 && sh_bake(m, 1 + 6 * (uint64_t)k, 1, &d1) == 0);
+        for (uint32_t v = 0; v < nv; v++) inc[k][v] = 2 * sqrt(M_PI) * (d1.diffuse[(size_t)v * 3] - d0.diffuse[v]); // red channel
+        free(d0.diffuse), free(d1.diffuse);
+    }
+    for (int k = 0; k < 2; k++) {
+        uint32_t r = k ? 16 : 8;
+        basis b;
+        CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_HAAR, .cube_size = r, .what = "test"}) == BN_OK);
+        double *one = malloc(b.texel_count * sizeof *one), *l = malloc(b.texel_count * sizeof *l);
+        for (uint32_t t = 0; t < b.texel_count; t++) one[t] = 1;
+        basis_project(&b, BASIS_LIGHT, one, 1, l);
+        prt_haar_data h0, h1;
+        CHECK(bake(m, &(prt_haar_settings){.transport = PRT_SHADOWED, .cube_size = r}, &h0) == BN_OK);
+        CHECK(bake(m, &(prt_haar_settings){.transport = PRT_INTERREFLECTED, .bounces = 1, .cube_size = r}, &h1) == BN_OK);
+        for (uint32_t v = 0; v < nv; v++) inc[2 + k][v] = constant_response(&h1, l, v, 0) - constant_response(&h0, l, v, 0);
+        release(&h0), release(&h1);
+        free(one), free(l);
+        basis_finish(&b);
+    }
+    double noise = 0, quad = 0, diff = 0, mean = 0;
+    for (uint32_t v = 0; v < nv; v++) {
+        noise += fabs(inc[0][v] - inc[1][v]) / sqrt(2.0) / nv, quad += fabs(inc[2][v] - inc[3][v]) / nv;
+        diff += fabs(inc[3][v] - 0.5 * (inc[0][v] + inc[1][v])) / nv, mean += inc[3][v] / nv;
+    }
+    // Against the mean of the two SH bakes, whose noise is 1/sqrt 2 of one's.
+    double tol = 1.5 * (quad + noise / sqrt(2.0));
+    printf("against SH (order 1, 1024 rays), bounce increment under a constant map: mean %.5f, mean |Haar R 16 - SH| %.5f, "
+           "tolerance %.5f (SH noise %.5f, Haar R 8 - R 16 %.5f)\n", mean, diff, tol, noise, quad);
+    CHECK(mean > 0.01, "the bounce adds light under the box");
+    CHECK(diff <= tol, "Haar and SH bounces differ by %g > %g", diff, tol);
+    for (int i = 0; i < 4; i++) free(inc[i]);
+}
+
 // The cache: RGB rows round-trip bit for bit (f32, 8- and 16-bit codes, a scale per channel), the key and the reader tell
 // transport and bounces apart (a shadowed cache never serves an interreflected render, nor 1 bounce a 2-bounce one),
 // and a damaged RGB file is caught.
@@ -230,6 +289,7 @@ int main(void)
     prt_mesh m;
     CHECK(prt_mesh_build(&sc, 0, 0, &m) == BN_OK);
     test_zero_bounces(&m);
+    test_against_sh(&m);
     test_cache(&sc, &m);
     prt_mesh_free(&m);
     scene_free(&sc);
