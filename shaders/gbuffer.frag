@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // G-buffer: albedo (linear; alpha 0 = unlit, else 1 + ambient occlusion in [0, 1]), world normal (facing the
-// viewer for double-sided surfaces), world position, emission. Position w = 1 marks covered pixels. Textures are sampled at their KHR_texture_transform UVs
+// viewer for double-sided surfaces; w = roughness), world position, emission (w = metallic). Metallic and
+// roughness are the factors times the metallic-roughness texel (B, G; mg_material's rule). Position w = 1 marks covered pixels. Textures are sampled at their KHR_texture_transform UVs
 // (scene_uv_apply); the normal map perturbs the normal in the tangent frame (scene_normal_map is the C twin).
 #include "shared.h"
 #include "brdf_gltf.h"
@@ -21,6 +22,7 @@ layout(binding = BIND_BASE_TEX) uniform sampler2D base_tex;
 layout(binding = BIND_EMISSIVE_TEX) uniform sampler2D emissive_tex;
 layout(binding = BIND_NORMAL_TEX) uniform sampler2D normal_tex;
 layout(binding = BIND_OCCLUSION_TEX) uniform sampler2D occlusion_tex;
+layout(binding = BIND_MR_TEX) uniform sampler2D mr_tex;
 layout(push_constant) uniform Push { gpu_draw_push draw; };
 // The UV a texture slot samples: its TEXCOORD set (r0.w) through its transform rows (shared.h, gpu_material);
 // the transform and the normal map are material_gltf.h's, the path tracer's and the C tests' one source.
@@ -55,8 +57,13 @@ void main()
     float ao = 1.0;
     if ((m.flags.x & MATERIAL_OCCLUSION) != 0u)
         ao = 1.0 + m.params2.x * (texture(occlusion_tex, slot_uv(m.uv_occlusion[0], m.uv_occlusion[1])).r - 1.0);
+    float metallic = m.params.x, roughness = m.params.y;
+    if ((m.flags.x & MATERIAL_MR) != 0u) {
+        vec3 mr = texture(mr_tex, slot_uv(m.uv_mr[0], m.uv_mr[1])).rgb;
+        metallic = clamp(metallic * mr.b, 0.0, 1.0), roughness = clamp(roughness * mr.g, 0.0, 1.0);
+    }
     out_albedo = vec4(base.rgb, (m.flags.x & MATERIAL_UNLIT) != 0u ? 0.0 : 1.0 + ao);
-    out_normal = vec4(n, m.params.y);
+    out_normal = vec4(n, roughness);
     out_position = vec4(in_pos, 1.0);
-    out_emissive = vec4(e, m.params.x);
+    out_emissive = vec4(e, metallic);
 }

@@ -49,6 +49,9 @@ typedef uint32_t guint;
 #define BIND_GB_EMISSIVE 7
 #define BIND_ENV 8          // lat-long environment (sampler2D)
 #define BIND_OUT 9          // rgba32f storage image
+#define BIND_MR_TEX 12      // metallic-roughness texture of the draw (G-buffer pass; G roughness, B metallic, linear)
+#define BIND_IBL_SPECULAR 10 // lighting pass, FRAME_GLTF: the prefiltered environment (sampler2DArray, passes/ibl.h)
+#define BIND_IBL_DFG 11     // lighting pass, FRAME_GLTF: the split-sum DFG table (sampler2D, image/ibl.h)
 
 #define LIGHT_DIRECTIONAL 0
 #define LIGHT_POINT 1
@@ -57,10 +60,12 @@ typedef uint32_t guint;
 #define MATERIAL_ALPHA_MASK 2u
 #define MATERIAL_DOUBLE_SIDED 4u
 #define MATERIAL_OCCLUSION 8u // has an occlusion texture
+#define MATERIAL_MR 16u       // has a metallic-roughness texture
 #define FRAME_HAS_ENV 1u
 #define FRAME_NO_SHADOWS 2u
 #define FRAME_NO_DIRECT 4u
 #define FRAME_SH_AMBIENT 8u  // add unshadowed environment light from sh_irradiance (Ramamoorthi-Hanrahan)
+#define FRAME_GLTF 16u       // the glTF BRDF (brdf_gltf.h) for the lights, split-sum environment light (docs/raster.md)
 
 // Per frame (uniform buffer, std140).
 SHARED_STRUCT(gpu_frame) {
@@ -68,7 +73,8 @@ SHARED_STRUCT(gpu_frame) {
     mat4 inv_view_proj;
     vec4 camera_pos;        // xyz world
     uvec4 size;             // x width, y height, z light count, w FRAME_* flags
-    vec4 env;               // x radiance scale of the environment, y shadow filter radius (texels), z normal-offset scale, w unused
+    vec4 env;               // x radiance scale of the environment, y shadow filter radius (texels), z normal-offset scale,
+                            // w FRAME_GLTF: the prefiltered layers (IBL_LAYERS; layer k - 1 holds roughness k / w)
     vec4 sh_irradiance[9];  // order-3 SH of the environment's irradiance (rgb; scale and rotation applied), FRAME_SH_AMBIENT
     mat4 env_from_world;    // direction in the map = env_from_world * world direction (the inverse of the env rotation)
 };
@@ -102,8 +108,9 @@ SHARED_STRUCT(gpu_material) {
     vec4 uv_normal[2];
     vec4 uv_occlusion[2];
     vec4 params2;           // x occlusion strength, yzw unused
+    vec4 uv_mr[2];          // the metallic-roughness texture's UV rows
 };
-SHARED_SIZE(gpu_material, 208);
+SHARED_SIZE(gpu_material, 240);
 
 // Push constants of the G-buffer and shadow draws.
 SHARED_STRUCT(gpu_draw_push) {
@@ -162,6 +169,23 @@ SHARED_STRUCT(cube_convert_params) {
 SHARED_SIZE(cube_convert_params, 80);
 #define CUBE_KERNEL_BOX 0u
 #define CUBE_KERNEL_TENT 1u
+
+// ---- section: ibl (split-sum environment light of the raster renderer, docs/raster.md) -----------------------
+// ibl_prefilter.comp (src/passes/ibl.h; C twin ibl_prefilter_d in src/image/ibl.c): per texel of a lat-long layer
+// the GGX-weighted mean of the environment around its direction (n = v = r), `samples` Hammersley points.
+#define IBL_LOCAL 8u               // 8 x 8 texels per workgroup
+#define IBL_BIND_SOURCE 0          // sampler2D lat-long RGBA32F (texelFetch: bilinear with pole reflection, latlong_sample_d)
+#define IBL_BIND_OUT 1             // image2DArray rgba32f, one layer per roughness
+#define IBL_LAYERS 6u              // raster: roughness k / 6, k = 1..6 (roughness 0 is the environment itself)
+#define IBL_DFG_SIZE 32u           // the DFG table: IBL_DFG_SIZE^2 nodes over n.v x roughness, both 0..1
+SHARED_STRUCT(ibl_prefilter_params) {
+    uint width, height;            // of the output layer
+    uint samples;                  // Hammersley points per texel
+    uint layer;
+    float roughness;               // perceptual; alpha = max(roughness^2, BG_ALPHA_MIN)
+    uint pad0, pad1, pad2;
+};
+SHARED_SIZE(ibl_prefilter_params, 32);
 
 // ---- section: rt (BVH traversal, path tracer) -------------------------------------------------------------
 // Flattened BVH (docs/rt.md): a binary BVH whose child bounds live in the parent ("Aila-Laine" layout), so one

@@ -42,10 +42,11 @@ bn_result gbuffer_create(gpu_context *ctx, uint32_t width, uint32_t height, gbuf
                        {BIND_BASE_TEX, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
                        {BIND_EMISSIVE_TEX, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
                        {BIND_NORMAL_TEX, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
-                       {BIND_OCCLUSION_TEX, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}};
+                       {BIND_OCCLUSION_TEX, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                       {BIND_MR_TEX, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}};
     const shader_blob *vs = &shader_blobs[SHADER_gbuffer_vert], *fs = &shader_blobs[SHADER_gbuffer_frag];
     gpu_graphics_desc d = {.name = "gbuffer.culled", .vert = {vs->name, vs->code, vs->size}, .frag = {fs->name, fs->code, fs->size},
-                           .bindings = b, .binding_count = 6, .push_size = sizeof(gpu_draw_push),
+                           .bindings = b, .binding_count = 7, .push_size = sizeof(gpu_draw_push),
                            .attrs = gpu_scene_vertex_attrs, .attr_count = GPU_SCENE_STREAMS, .color_formats = formats, .color_count = 4,
                            .depth_format = VK_FORMAT_D32_SFLOAT, .cull = VK_CULL_MODE_BACK_BIT, .depth_test = true, .depth_write = true};
     if ((r = gpu_graphics_pipeline_create(ctx, &d, &gb->culled))) goto fail;
@@ -84,15 +85,17 @@ void gbuffer_record(const gpu_context *ctx, VkCommandBuffer cmd, gbuffer *gb, co
         const scene_material *m = &s->materials[surf->material];
         const gpu_pipeline *p = m->double_sided ? &gb->double_sided : &gb->culled;
         int bt = m->base_color_texture, et = m->emissive_texture, nt = m->normal_texture, ot = m->occlusion_texture;
-        gpu_descriptor d[6] = {
+        int mt = m->metallic_roughness_texture;
+        gpu_descriptor d[7] = {
             {.binding = BIND_FRAME, .buffer = frame_ubo},
             {.binding = BIND_MATERIALS, .buffer = &g->materials},
             {.binding = BIND_BASE_TEX, .image = bt >= 0 ? &g->textures[bt] : &g->white, .sampler = bt >= 0 ? g->samplers[bt] : g->default_sampler},
             {.binding = BIND_EMISSIVE_TEX, .image = et >= 0 ? &g->textures[et] : &g->white, .sampler = et >= 0 ? g->samplers[et] : g->default_sampler},
             {.binding = BIND_NORMAL_TEX, .image = nt >= 0 ? &g->textures[nt] : &g->white, .sampler = nt >= 0 ? g->samplers[nt] : g->default_sampler},
             {.binding = BIND_OCCLUSION_TEX, .image = ot >= 0 ? &g->textures[ot] : &g->white, .sampler = ot >= 0 ? g->samplers[ot] : g->default_sampler},
+            {.binding = BIND_MR_TEX, .image = mt >= 0 ? &g->textures[mt] : &g->white, .sampler = mt >= 0 ? g->samplers[mt] : g->default_sampler},
         };
-        gpu_bind(ctx, cmd, p, d, 6);
+        gpu_bind(ctx, cmd, p, d, 7);
         gpu_draw_push push = {.material = (uint32_t)surf->material};
         gpu_push_constants(cmd, p, &push, sizeof push);
         vkCmdDrawIndexed(cmd, surf->index_count, 1, surf->first_index, 0, 0);
