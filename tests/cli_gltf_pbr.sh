@@ -31,4 +31,7 @@ check "info shows the transform" "grep -q \"material 5 'All'\" '$T/out' && grep 
 expect "LightsPunctualLamp: info text" 0 "$B" info "$D/LightsPunctualLamp/glTF/LightsPunctualLamp.gltf"
 check "the ignored extension is named once on stderr" "[ \"\$(grep -c 'ignoring the glTF extension KHR_materials_transmission' '$T/err')\" = 1 ]"
 check "info lists it per material and for the scene" "grep -q 'ignored: KHR_materials_transmission' '$T/out' && grep -q 'ignored extensions: KHR_materials_transmission' '$T/out'"
+expect "EnvironmentTest: raster's default is the glTF BRDF" 0 "$B" render "$D/EnvironmentTest/glTF/EnvironmentTest.gltf" --method raster \
+    --verbose --size 64x48 --out "$T/env_default.exr"
+check "raster picks gltf for a scene with metallic-roughness materials" "grep -q 'raster: brdf gltf (split-sum environment light) (default for this scene)' '$T/err'"
 finish

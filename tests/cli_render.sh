@@ -65,4 +65,13 @@ grep -q '^selected: ' "$T/out"; check "devices names the selected device" "[ $? 
 expect "verbose render names the device" 0 "$B" render --verbose --size 32x18 --shadow-size 64 --out "$T/v.exr"
 grep -q 'device: ' "$T/err"; check "--verbose prints the device" "[ $? = 0 ]"
 grep -q 'raster.lighting' "$T/err"; check "--verbose prints pass timings" "[ $? = 0 ]"
+# --brdf under raster (docs/raster.md): the built-in scenes are Lambertian (metallic 0, roughness 1), so their default
+# stays lambert; gltf when asked for (the split-sum environment light); glossy is the path tracer's only.
+expect "raster --brdf gltf" 0 "$B" render cornell --method raster --brdf gltf --env sky --verbose --size 32x18 --shadow-size 64 --out "$T/g.exr"
+grep -q 'raster: brdf gltf (split-sum environment light)$' "$T/err"; check "--brdf gltf is used" "[ $? = 0 ]"
+grep -q 'raster: prefiltered environment 6 layers' "$T/err"; check "--brdf gltf prefilters the environment" "[ $? = 0 ]"
+expect "raster default on cornell" 0 "$B" render cornell --method raster --verbose --size 32x18 --shadow-size 64 --out "$T/l.exr"
+grep -q 'raster: brdf lambert (default for this scene)' "$T/err"; check "cornell's default is lambert" "[ $? = 0 ]"
+expect_one_error "raster --brdf glossy" "$B" render cornell --method raster --brdf glossy --size 32x18 --out "$T/x.exr"
+grep -q -- '--brdf glossy applies to --method path only' "$T/err"; check "the error says where glossy applies" "[ $? = 0 ]"
 finish

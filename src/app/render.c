@@ -21,6 +21,7 @@ static char method_title_buf[METHOD_COUNT][64];
 static render_options opt;
 static int method;
 static const char *const sun_choices[] = {"off", "auto", NULL};
+const char *const render_brdf_names[] = {"lambert", "glossy", "gltf", NULL};
 static const cli_option render_opts[] = {
     {"method", "M", "rendering method", OPT_CHOICE, &method, 0, 0, method_names},
     {"out", "FILE.exr", "output image (default render.exr); a PNG preview is written next to it", OPT_STRING, &opt.out},
@@ -41,6 +42,11 @@ static const cli_option render_opts[] = {
     {"target-error", "E", "pick the model for a relative RMS error of at most E over the pixels that see geometry, "
      "1e-4 .. 1, e.g. 0.02 (docs/metrics.md, docs/model-selection.md): path: samples in rounds up to --spp; prt: the "
      "SH order (an explicit --order wins)", OPT_FLOAT, &opt.target_error, 1e-4, 1, .scope = "path prt"},
+    {"brdf", "B", "lambert (base colour / pi), glossy (path only: scene/brdf.h, Lambert + normalised Phong from metallic and "
+     "roughness, the BRDF of PRT's glossy transport) or gltf (the glTF 2.0 metallic-roughness BRDF: GGX, Smith, Schlick; "
+     "shaders/brdf_gltf.h; raster: split-sum environment light, docs/raster.md). Default: path lambert; raster gltf when "
+     "a material is metallic or not fully rough or has a metallic-roughness texture, else lambert", OPT_CHOICE, &opt.brdf,
+     0, 0, render_brdf_names, .scope = "path raster"},
     {NULL},
 };
 

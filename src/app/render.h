@@ -23,8 +23,12 @@ typedef struct render_options {
     bool half;
     int sun;                     // --sun: 0 off, 1 auto
     double target_error;         // --target-error: 0 = not given (docs/model-selection.md)
+    int brdf;                    // --brdf: RENDER_BRDF_* (path: lambert unless given; raster: render_raster.c's default)
     const char *out;
 } render_options;
+
+enum { RENDER_BRDF_LAMBERT, RENDER_BRDF_GLOSSY, RENDER_BRDF_GLTF };
+extern const char *const render_brdf_names[]; // lambert, glossy, gltf
 
 #define RENDER_MAX_AOVS 8
 typedef struct render_job {

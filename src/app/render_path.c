@@ -14,13 +14,11 @@ static struct {
     long spp, seed;             // spp 0: not given (64, or PATH_TARGET_DEFAULT_CAP with --target-error)
     const char *bounces;
     bool jitter;
-    int strategy, diagnostic, brdf;
+    int strategy, diagnostic;
 } path_opt;
 
 #define PATH_DEFAULT_SPP 64
 #define PATH_TARGET_DEFAULT_CAP 4096
-
-static const char *const brdf_names[] = {"lambert", "glossy", "gltf", NULL};
 
 static const cli_option path_options[] = {
     {"spp", "N", "samples per pixel (default 64; the variance layer needs N >= 2); with --target-error the most samples "
@@ -33,10 +31,6 @@ static const cli_option path_options[] = {
      OPT_FLAG, &path_opt.jitter, .scope = "path"},
     {"strategy", "S", "how emitters and the environment are reached: mis (light and BSDF sampling, power heuristic; "
                       "default), light, bsdf", OPT_CHOICE, &path_opt.strategy, 0, 0, path_strategy_names, .scope = "path"},
-    {"brdf", "B", "lambert (base colour / pi, as the raster methods; default), glossy (scene/brdf.h: Lambert + "
-                  "normalised Phong from metallic and roughness, the BRDF of PRT's glossy transport) or gltf (the glTF "
-                  "2.0 metallic-roughness BRDF: GGX, Smith, Schlick; shaders/brdf_gltf.h)", OPT_CHOICE,
-     &path_opt.brdf, 0, 0, brdf_names, .scope = "path"},
     {"diagnostic", "D", "none (default) or rsm: one bounce of spot/directional light from directly lit surfaces with "
                         "the visibility of the indirect segment ignored, indirect radiance only (what RSM approximates)",
      OPT_CHOICE, &path_opt.diagnostic, 0, 0, path_mode_names, .scope = "path"},
@@ -104,7 +98,7 @@ static bn_result render_path(render_job *job)
 {
     gpu_context *ctx = job->ctx;
     path_settings set = {.seed = (uint64_t)path_opt.seed, .jitter = path_opt.jitter, .strategy = (path_strategy)path_opt.strategy,
-                         .mode = (path_mode)path_opt.diagnostic, .glossy = path_opt.brdf == 1, .gltf = path_opt.brdf == 2, .env_scale = (float)job->opt->env_scale, .progress = true};
+                         .mode = (path_mode)path_opt.diagnostic, .glossy = job->opt->brdf == RENDER_BRDF_GLOSSY, .gltf = job->opt->brdf == RENDER_BRDF_GLTF, .env_scale = (float)job->opt->env_scale, .progress = true};
     bn_result r = parse_bounces(path_opt.bounces, &set.bounces);
     if (r) return r;
     memcpy(set.env_rotation, job->env_rotation, sizeof set.env_rotation);
@@ -112,7 +106,7 @@ static bn_result render_path(render_job *job)
     if ((r = path_tracer_create(ctx, job->scene, job->env, &job->camera, &set, &pt))) return r;
     long spp = path_opt.spp ? path_opt.spp : job->opt->target_error > 0 ? PATH_TARGET_DEFAULT_CAP : PATH_DEFAULT_SPP;
     log_verbose("path: %u x %u, %ld spp%s, bounces %s, strategy %s, brdf %s%s, %u sampling-table triangles, bands of %u rows",
-                pt.width, pt.height, spp, job->opt->target_error > 0 ? " at most" : "", path_opt.bounces, path_strategy_names[set.strategy], brdf_names[path_opt.brdf],
+                pt.width, pt.height, spp, job->opt->target_error > 0 ? " at most" : "", path_opt.bounces, path_strategy_names[set.strategy], render_brdf_names[job->opt->brdf],
                 set.mode == PATH_MODE_RSM_DIAGNOSTIC ? ", RSM diagnostic" : "", pt.table_count, pt.band_rows);
     if (job->opt->target_error > 0) {
         if ((r = render_path_to_target(job, &pt, (uint32_t)spp))) goto done;

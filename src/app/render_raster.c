@@ -2,7 +2,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "app/options.h"
 #include "app/render.h"
+#include "core/log.h"
 #include "passes/raster.h"
 
 static struct {
@@ -15,6 +17,20 @@ static const cli_option raster_options[] = {
 };
 
 static void raster_reset(void) { raster_opt.no_ambient = false; }
+
+static bool raster_gltf(const render_job *job)
+{
+    return cli_given(&job->opt->brdf) ? job->opt->brdf == RENDER_BRDF_GLTF : raster_scene_wants_gltf(job->scene);
+}
+
+static bn_result raster_check(const render_job *job)
+{
+    if (cli_given(&job->opt->brdf) && job->opt->brdf == RENDER_BRDF_GLOSSY) {
+        log_error("render: --brdf glossy applies to --method path only (--method raster: lambert or gltf)");
+        return BN_EINPUT;
+    }
+    return BN_OK;
+}
 
 static bn_result render_raster(render_job *job)
 {
@@ -47,8 +63,19 @@ static bn_result render_raster(render_job *job)
     }
     raster_settings rs = {.width = job->camera.width, .height = job->camera.height, .shadow_size = (uint32_t)o->shadow_size,
                           .pcf_radius = (int)o->pcf_radius, .no_shadows = o->no_shadows,
-                          .no_ambient = raster_opt.no_ambient};
-    if ((r = raster_create(ctx, &gs, &rs, &rr))) goto done;
+                          .no_ambient = raster_opt.no_ambient, .gltf = raster_gltf(job)};
+    log_verbose("raster: brdf %s%s", rs.gltf ? "gltf (split-sum environment light)" : "lambert", cli_given(&o->brdf) ? "" : " (default for this scene)");
+    // The specular environment of --sun auto is the remainder, as the SH ambient is: the sources are lights now.
+    gpu_environment rem = {0};
+    if ((r = raster_create(ctx, &gs, &rs, &rr)) ||
+        (rs.gltf && job->sun && (r = gpu_environment_create(ctx, job->env_remainder, (float)o->env_scale, &rem))) ||
+        (r = raster_prepare_ibl(ctx, &rr, job->sun ? &rem : &env))) {
+        gpu_environment_destroy(ctx, &rem);
+        goto done;
+    }
+    gpu_environment_destroy(ctx, &rem);
+    if (rs.gltf && env.present)
+        log_verbose("raster: prefiltered environment %u layers in %.1f ms, DFG table in %.1f ms", rr.ibl.layers, rr.ibl.prefilter_ms, rr.ibl.dfg_ms);
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.raster");
     gpu_timer_frame_begin(ctx, &rr.timer, cmd);
     raster_record(ctx, cmd, &rr, &gs, &env, &job->camera);
@@ -70,8 +97,10 @@ done:
 
 const render_method render_method_raster = {
     .name = "raster",
-    .summary = "shadow maps, G-buffer, Lambert with the punctual lights, unshadowed SH environment light, emission",
+    .summary = "shadow maps, G-buffer, Lambert or the glTF BRDF with the punctual lights, unshadowed SH environment light "
+               "(glTF: plus the split-sum specular), emission",
     .run = render_raster,
+    .check = raster_check,
     .options = raster_options,
     .reset = raster_reset,
 };

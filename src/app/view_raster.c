@@ -2,15 +2,19 @@
 #include <stdlib.h>
 
 #include "app/view.h"
+#include "core/log.h"
 #include "passes/raster.h"
 
 static bn_result create(view_shared *v, void **state)
 {
     raster_renderer *rr = bn_xcalloc(1, sizeof *rr);
     raster_settings rs = {.width = v->width, .height = v->height, .shadow_size = 1024, .pcf_radius = 1,
-                          .timer_slots = v->frames_in_flight};
+                          .timer_slots = v->frames_in_flight, .gltf = raster_scene_wants_gltf(v->gs->src)};
+    // The glTF BRDF as render --method raster picks it by default (docs/raster.md), lit by the map that lights.
     bn_result r = raster_create(v->ctx, v->gs, &rs, rr);
+    if (!r) r = raster_prepare_ibl(v->ctx, rr, v->light_env);
     if (r) {
+        raster_destroy(v->ctx, rr);
         free(rr);
         return r;
     }
@@ -30,6 +34,8 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
 {
     raster_renderer *rr = state;
     if (v->lights_changed) rr->shadows_dirty = true;
+    // A new map: prefilter it (waits for the frames in flight first); an error keeps the previous one.
+    if (v->env_replaced && raster_prepare_ibl(v->ctx, rr, v->light_env)) log_warn("view: the new map could not be prefiltered");
     gpu_timer_frame_begin(v->ctx, &rr->timer, cmd);
     raster_record(v->ctx, cmd, rr, v->gs, v->env, cam);
     out->hdr = &rr->hdr;

@@ -2,6 +2,7 @@
 
 #include <string.h>
 
+#include "core/log.h"
 #include "shaders_gen.h"
 
 #define X_NAME(id, name) name,
@@ -28,6 +29,12 @@ bn_result raster_create(gpu_context *ctx, const gpu_scene *g, const raster_setti
         (res = gpu_timer_create(ctx, &(gpu_timer_desc){.name = "raster.timer", .scope_names = raster_scope_names,
                                                        .scope_count = RASTER_SCOPE_COUNT, .slots = s->timer_slots}, &r->timer)))
         goto fail;
+    static const float zero[4];
+    for (int i = 0; i < 2 && !res; i++)
+        res = gpu_image_create(ctx, &(gpu_image_desc){.name = i ? "raster.ibl_standin.dfg" : "raster.ibl_standin.specular",
+                                                      .format = VK_FORMAT_R32G32B32A32_SFLOAT, .width = 1, .height = 1, .array = !i,
+                                                      .usage = VK_IMAGE_USAGE_SAMPLED_BIT, .data = zero}, &r->ibl_standin[i]);
+    if (res) goto fail;
     gpu_binding b[] = {{BIND_FRAME, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER},
                        {BIND_LIGHTS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
                        {BIND_SHADOW_VIEWS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
@@ -37,10 +44,12 @@ bn_result raster_create(gpu_context *ctx, const gpu_scene *g, const raster_setti
                        {BIND_GB_POSITION, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
                        {BIND_GB_EMISSIVE, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
                        {BIND_ENV, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
-                       {BIND_OUT, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE}};
+                       {BIND_OUT, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
+                       {BIND_IBL_SPECULAR, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                       {BIND_IBL_DFG, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}};
     const shader_blob *cs = &shader_blobs[SHADER_lighting_comp];
     if ((res = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "raster.lighting", .shader = {cs->name, cs->code, cs->size},
-                                                                     .bindings = b, .binding_count = 10}, &r->lighting)))
+                                                                     .bindings = b, .binding_count = 12}, &r->lighting)))
         goto fail;
     r->shadows_dirty = true;
     return BN_OK;
@@ -58,7 +67,31 @@ void raster_destroy(gpu_context *ctx, raster_renderer *r)
     gpu_buffer_destroy(ctx, &r->frame_ubo);
     gpu_sampler_destroy(ctx, r->nearest);
     gpu_timer_destroy(ctx, &r->timer);
+    gpu_ibl_destroy(ctx, &r->ibl);
+    for (int i = 0; i < 2; i++) gpu_image_destroy(ctx, &r->ibl_standin[i]);
     memset(r, 0, sizeof *r);
+}
+
+bool raster_scene_wants_gltf(const scene *s)
+{
+    for (uint32_t i = 0; i < s->material_count; i++) {
+        const scene_material *m = &s->materials[i];
+        if (!m->unlit && (m->metallic > 0 || m->roughness < 1 || m->metallic_roughness_texture >= 0)) return true;
+    }
+    return false;
+}
+
+bn_result raster_prepare_ibl(gpu_context *ctx, raster_renderer *r, const gpu_environment *env)
+{
+    if (!r->settings.gltf || !env || !env->present || env->generation == r->ibl_generation) return BN_OK;
+    if (r->ibl_generation) gpu_wait_idle(ctx); // frames in flight may still read the old one (the viewer)
+    gpu_ibl_destroy(ctx, &r->ibl);
+    r->ibl_generation = 0;
+    gpu_ibl_desc d = r->settings.ibl;
+    if (!d.name) d.name = "raster.ibl";
+    bn_result res = gpu_ibl_create(ctx, env, &d, &r->ibl);
+    if (!res) r->ibl_generation = env->generation;
+    return res;
 }
 
 bn_result raster_resize(gpu_context *ctx, raster_renderer *r, uint32_t width, uint32_t height)
@@ -79,7 +112,9 @@ void raster_frame_uniforms(const render_camera *cam, const gpu_environment *env,
     memcpy(f->inv_view_proj.m, cam->inv_view_proj.m, sizeof f->inv_view_proj.m);
     f->camera_pos = (gvec4){cam->position.x, cam->position.y, cam->position.z, 1};
     f->size = (guvec4){cam->width, cam->height, light_count, flags | (env && env->present ? FRAME_HAS_ENV : 0)};
-    f->env = (gvec4){env ? env->scale : 0, (float)(s ? s->pcf_radius : 1), s && s->normal_offset > 0 ? s->normal_offset : 1.5f, 0};
+    f->env = (gvec4){env ? env->scale : 0, (float)(s ? s->pcf_radius : 1), s && s->normal_offset > 0 ? s->normal_offset : 1.5f,
+                     (float)(s && s->gltf ? (s->ibl.layers ? s->ibl.layers : IBL_LAYERS) : 0)};
+    if (s && s->gltf) f->size.w |= FRAME_GLTF;
     // GLSL mat3(m) of a column-major mat4: the map direction is R^T * world direction.
     float *m = f->env_from_world.m;
     m[15] = 1;
@@ -119,6 +154,9 @@ void raster_record(gpu_context *ctx, VkCommandBuffer cmd, raster_renderer *r, gp
 
     gpu_timer_begin(ctx, &r->timer, cmd, RASTER_LIGHTING);
     gpu_image_to_storage(ctx, cmd, &r->hdr);
+    // The split sum reads the ibl raster_prepare_ibl made; without one (no map, or its prefilter failed and the
+    // caller said so) the stand-ins, whose specular environment term is black.
+    bool ibl = s->gltf && env->present && r->ibl_generation != 0;
     gpu_descriptor d[] = {
         {.binding = BIND_FRAME, .buffer = &r->frame_ubo},
         {.binding = BIND_LIGHTS, .buffer = &g->lights},
@@ -130,8 +168,10 @@ void raster_record(gpu_context *ctx, VkCommandBuffer cmd, raster_renderer *r, gp
         {.binding = BIND_GB_EMISSIVE, .image = &r->gb.emissive, .sampler = r->nearest},
         {.binding = BIND_ENV, .image = &env->latlong, .sampler = env->sampler},
         {.binding = BIND_OUT, .image = &r->hdr},
+        {.binding = BIND_IBL_SPECULAR, .image = ibl ? &r->ibl.specular : &r->ibl_standin[0], .sampler = ibl ? r->ibl.sampler : r->nearest},
+        {.binding = BIND_IBL_DFG, .image = ibl ? &r->ibl.dfg : &r->ibl_standin[1], .sampler = ibl ? r->ibl.sampler : r->nearest},
     };
-    gpu_bind(ctx, cmd, &r->lighting, d, 10);
+    gpu_bind(ctx, cmd, &r->lighting, d, 12);
     vkCmdDispatch(cmd, gpu_groups(s->width, 8), gpu_groups(s->height, 8), 1);
     gpu_image_to_sampled(ctx, cmd, &r->hdr);
     gpu_timer_end(ctx, &r->timer, cmd, RASTER_LIGHTING);
