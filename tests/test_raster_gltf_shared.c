@@ -1,0 +1,190 @@
+// The raster renderer's glTF material (split-sum environment light, docs/raster.md) against the path tracer
+// (`--brdf gltf`, the reference) on EnvironmentTest's spheres (../shared/data/gltf-pbr; exits 77 when absent)
+// under the shared HDR polyhaven_park_512.exr: the table per sphere (metallic x roughness) of issue 13, with the
+// target "raster + prefiltered environment within 10 % mean relative error at roughness >= 0.4".
+//
+// Set-up as test_path_gltf_shared.c: each sphere (3 rows of 11: metal, white and black dielectric, roughness 0..1
+// from a metallicRoughnessTexture) is moved to 10x its centre so no neighbour shows in its reflections (< 2 degrees
+// of the sky, and the path tracer's bounces 0 sees no interreflection anyway), and seen alone by an orthographic
+// camera at its centre, R x R pixels over +-1.05 radius. The pixels whose centre lies within 0.9 radius of the
+// sphere's centre (n.v >= 0.44) are compared: per pixel |raster - path| / path of the luminance, averaged over the
+// disc (the mean relative error, MRE). The path tracer's own noise is reported with it (the mean of sigma / mean
+// over the disc, PATH_SPP samples): it is part of every MRE, and the check allows for it.
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/util.h"
+#include "gpu_test.h"
+#include "image/envmap.h"
+#include "passes/path.h"
+#include "passes/raster.h"
+#include "support/path_bed.h"
+#include "support/path_gltf_twin.h"
+
+#define SPHERES 11
+#define R 24
+#define PATH_SPP 256 // RASTER_TABLE_SPP overrides (the docs' table: more, on a faster device)
+#define RADIUS 0.647f
+
+static gpu_context ctx;
+
+typedef struct sphere {
+    vec3 centre;          // after the move
+    float metallic, roughness; // the mean of the texels at the front cap's vertices
+    bool found;
+} sphere;
+
+// Per sphere of a row's surface: bounds, the material at the front cap, then the move (test_path_gltf_shared.c).
+static void spread_row(scene *s, const scene_surface *sf, sphere out[SPHERES])
+{
+    const scene_material *m = &s->materials[sf->material];
+    float minx = INFINITY, lo[SPHERES][3], hi[SPHERES][3], msum[SPHERES] = {0}, rsum[SPHERES] = {0};
+    int cnt[SPHERES] = {0};
+    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) minx = fminf(minx, s->positions[3 * v]);
+    for (int k = 0; k < SPHERES; k++)
+        for (int c = 0; c < 3; c++) lo[k][c] = INFINITY, hi[k][c] = -INFINITY;
+    int *which = malloc(sizeof(int) * sf->vertex_count);
+    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
+        int k = (int)floorf((s->positions[3 * v] - minx) / 2);
+        k = k < 0 ? 0 : k >= SPHERES ? SPHERES - 1 : k;
+        which[v - sf->first_vertex] = k;
+        for (int c = 0; c < 3; c++) lo[k][c] = fminf(lo[k][c], s->positions[3 * v + c]), hi[k][c] = fmaxf(hi[k][c], s->positions[3 * v + c]);
+    }
+    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
+        int k = which[v - sf->first_vertex];
+        if (s->positions[3 * v + 2] < 0.5f * (lo[k][2] + hi[k][2]) + 0.9f * RADIUS) continue;
+        float uv[2];
+        bool edge = false;
+        slot_uv_c(m, SCENE_TEX_METALLIC_ROUGHNESS, s->texcoords + 2 * v, s->texcoords + 2 * v, uv);
+        bg_v3 mr = texel_at(s, m->metallic_roughness_texture, uv, false, NULL, &edge);
+        msum[k] += m->metallic * mr.z, rsum[k] += m->roughness * mr.y, cnt[k]++;
+    }
+    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
+        int k = which[v - sf->first_vertex];
+        for (int c = 0; c < 3; c++) s->positions[3 * v + c] += 9 * 0.5f * (lo[k][c] + hi[k][c]);
+    }
+    free(which);
+    for (int k = 0; k < SPHERES; k++) {
+        out[k].found = cnt[k] > 0;
+        out[k].centre = v3(10 * 0.5f * (lo[k][0] + hi[k][0]), 10 * 0.5f * (lo[k][1] + hi[k][1]), 10 * 0.5f * (lo[k][2] + hi[k][2]));
+        out[k].metallic = cnt[k] ? msum[k] / cnt[k] : 0, out[k].roughness = cnt[k] ? rsum[k] / cnt[k] : 0;
+    }
+}
+
+static render_camera sphere_camera(vec3 c)
+{
+    render_camera cam;
+    memset(&cam, 0, sizeof cam);
+    cam.width = cam.height = R, cam.ortho = true, cam.znear = 0.1f, cam.zfar = 10;
+    cam.view = m4_look_at(v3_add(c, v3(0, 0, 3)), c, v3(0, 1, 0));
+    cam.proj = m4_ortho(1.05f * RADIUS, 1.05f * RADIUS, 0.1f, 10);
+    camera_update(&cam);
+    return cam;
+}
+
+static bool raster_image(raster_renderer *rr, gpu_scene *gs, gpu_environment *env, const render_camera *cam, float *out)
+{
+    VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.raster");
+    gpu_timer_frame_begin(&ctx, &rr->timer, cmd);
+    raster_record(&ctx, cmd, rr, gs, env, cam);
+    bn_result r = gpu_cmd_submit_wait(&ctx, cmd, NULL);
+    gpu_timer_collect(&ctx, &rr->timer);
+    if (!r) r = gpu_image_readback(&ctx, &rr->hdr, 0, out, (size_t)R * R * 16);
+    CHECK(r == BN_OK, "raster render");
+    return r == BN_OK;
+}
+
+static double lum(const float *p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
+
+int main(void)
+{
+    const char *gl = test_shared_or_skip("gltf-pbr/EnvironmentTest/glTF/EnvironmentTest.gltf");
+    const char *hdr = test_shared_or_skip("env/polyhaven_park_512.exr");
+    gpu_test_init(&ctx, false);
+    scene s;
+    char err[512] = "";
+    BN_CHECK(scene_load(gl, &(scene_load_opts){.error = err, .error_cap = sizeof err}, &s) == BN_OK);
+    image env;
+    BN_CHECK(envmap_open(hdr, 0, &env) == BN_OK);
+    sphere sph[3][SPHERES];
+    const char *row_name[3];
+    int rows = 0;
+    for (uint32_t si = 0; si < s.surface_count && rows < 3; si++) {
+        const scene_surface *sf = &s.surfaces[si];
+        if (s.materials[sf->material].metallic_roughness_texture < 0) continue;
+        row_name[rows] = s.materials[sf->material].name;
+        spread_row(&s, sf, sph[rows++]);
+    }
+    scene_update_derived(&s);
+    CHECK(rows == 3, "EnvironmentTest: %d rows of spheres", rows);
+    gpu_scene gs;
+    gpu_environment genv;
+    raster_renderer rr;
+    BN_CHECK(gpu_scene_create(&ctx, &s, &gs) == BN_OK && gpu_environment_create(&ctx, &env, 1, &genv) == BN_OK);
+    raster_settings rs = {.width = R, .height = R, .no_shadows = true, .gltf = true, .timer_slots = 1};
+    BN_CHECK(raster_create(&ctx, &gs, &rs, &rr) == BN_OK && raster_prepare_ibl(&ctx, &rr, &genv) == BN_OK);
+    uint32_t negative = 0;
+    for (size_t i = 0; i < (size_t)env.width * env.height * 4; i++) negative += env.px[i] < 0;
+    printf("environment %u x %u, %u negative texel values\n", env.width, env.height, negative);
+    printf("prefilter %.1f ms, DFG table %.1f ms; per sphere: MRE of raster vs path (mean signed relative error, path noise), disc n.v >= 0.44\n",
+           rr.ibl.prefilter_ms, rr.ibl.dfg_ms);
+    float *ras = malloc(sizeof(float) * 4 * R * R);
+    const char *spp_env = getenv("RASTER_TABLE_SPP");
+    uint32_t spp = spp_env && atoi(spp_env) > 0 ? (uint32_t)atoi(spp_env) : PATH_SPP;
+    double worst_target = 0;
+    int in_target = 0, targeted = 0;
+    for (int row = 0; row < rows; row++) {
+        static const char *const kind[3] = {"metal", "white dielectric", "black dielectric"};
+        printf("  %s (%s):\n   ", kind[row], row_name[row]);
+        for (int k = 0; k < SPHERES; k++) {
+            const sphere *q = &sph[row][k];
+            if (!q->found) continue;
+            render_camera cam = sphere_camera(q->centre);
+            path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 7 + k + 11 * row, .gltf = true};
+            result p;
+            if (!path_bed_render(&ctx, &s, &env, &cam, &set, spp, &p)) continue;
+            if (raster_image(&rr, &gs, &genv, &cam, ras)) {
+                double mre = 0, noise = 0, bias = 0;
+                int n = 0, dropped = 0;
+                for (int y = 0; y < R; y++)
+                    for (int x = 0; x < R; x++) {
+                        double dx = ((x + 0.5) / R * 2 - 1) * 1.05, dy = ((y + 0.5) / R * 2 - 1) * 1.05;
+                        if (dx * dx + dy * dy > 0.81) continue;
+                        size_t i = (size_t)y * R + x;
+                        double ref = lum(p.mean.px + 4 * i), sig = sqrt(0.2126 * 0.2126 * p.var[3 * i] + 0.7152 * 0.7152 * p.var[3 * i + 1] +
+                                                                         0.0722 * 0.0722 * p.var[3 * i + 2]);
+                        // The map has negative texels (234 of them): a dark pixel's mean can come out <= 0, where a
+                        // relative error means nothing; such pixels are left out (and counted).
+                        if (!(ref > 0)) {
+                            dropped++;
+                            continue;
+                        }
+                        mre += fabs(lum(ras + 4 * i) - ref) / ref, bias += (lum(ras + 4 * i) - ref) / ref, noise += sig / ref, n++;
+                    }
+                mre /= n, noise /= n, bias /= n;
+                if (dropped) printf(" [%d px <= 0 left out]", dropped);
+                printf(" r%.2f %5.1f%% (%+.1f%%, %.1f%%)", q->roughness, 100 * mre, 100 * bias, 100 * noise);
+                // The target, at roughness >= 0.4 (the texels' 0.41 for the nominal 0.4): the measured MRE is the true one
+                // plus the reference's noise, per pixel |a + e| <= |a| + |e| and E|e| <= sigma, so a true MRE <= 10 %
+                // measures at most 10 % + the mean sigma / mean (printed as the path noise).
+                if (q->roughness >= 0.4f - 0.02f) {
+                    worst_target = fmax(worst_target, mre), in_target += mre <= 0.10, targeted++;
+                    CHECK(mre <= 0.10 + noise, "%s roughness %.2f: MRE %.1f %% > 10 %% + the reference's noise %.1f %%", row_name[row],
+                          q->roughness, 100 * mre, 100 * noise);
+                }
+            }
+            result_free(&p);
+        }
+        printf("   [metallic %.2f]\n", sph[row][0].metallic);
+    }
+    printf("roughness >= 0.4: %d of %d spheres within 10 %%, worst %.1f %%\n", in_target, targeted, 100 * worst_target);
+    free(ras);
+    raster_destroy(&ctx, &rr);
+    gpu_environment_destroy(&ctx, &genv);
+    gpu_scene_destroy(&ctx, &gs);
+    image_free(&env);
+    scene_free(&s);
+    gpu_test_finish(&ctx);
+    return check_report();
+}
