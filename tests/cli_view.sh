@@ -54,6 +54,12 @@ grep 'final - ' "$T/err" | tail -1 | grep -q 'prt final - haar R16 K 15 .* | prt
 check "the haar prt mode draws after the resize and minimise" "[ $? = 0 ]"
 expect "view help" 0 "$B" view --help
 grep -q 'E / Shift+E next / previous environment map' "$T/out"; check "view --help lists the environment key" "[ $? = 0 ]"
+# A glTF PBR scene: the raster mode picks the glTF BRDF as render does (docs/raster.md) and prefilters the map
+# (validation on); runs only where ../shared has the sample.
+ET="${BOUNCE_SHARED_DATA:-$(dirname "$0")/../../shared/data}/gltf-pbr/EnvironmentTest/glTF/EnvironmentTest.gltf"
+if [ -f "$ET" ]; then
+    expect "view EnvironmentTest: glTF raster" 0 timeout 300 "$B" view "$ET" --size 160x90 --frames 4
+fi
 unset DISPLAY
 expect "view without a display fails cleanly" 1 "$B" view --frames 1
 finish
