@@ -13,11 +13,12 @@ grep -q "bytes of transport per vertex" "$T/out"; check "bake reports the size p
 expect "bake again: up to date" 0 "$B" bake prt-object --rays 32
 grep -q "up to date" "$T/out"; check "second bake says up to date" "[ $? = 0 ]"
 sum=$(md5sum <"$cache")
-expect "render reuses the cache" 0 "$B" render prt-object --method prt $R --out "$T/a.exr"
+# --order 3: the bake's order (without --order, render's default model bakes at order 10 for its selector).
+expect "render reuses the cache" 0 "$B" render prt-object --method prt $R --order 3 --out "$T/a.exr"
 check "image written" "[ -s '$T/a.exr' ] && [ -s '$T/a.png' ]"
 grep -q "baking" "$T/err"; check "no bake when the cache matches" "[ $? != 0 ]"
 check "cache untouched" "[ \"\$(md5sum <'$cache')\" = '$sum' ]"
-expect "render is deterministic" 0 "$B" render prt-object --method prt $R --out "$T/b.exr"
+expect "render is deterministic" 0 "$B" render prt-object --method prt $R --order 3 --out "$T/b.exr"
 check "same image twice" "cmp -s '$T/a.exr' '$T/b.exr'"
 
 # Lower orders are served by a higher-order cache; a higher order is stale and rebaked with a message.
@@ -59,10 +60,10 @@ grep -q '"encoding":"f16"' "$T/out"; check "json says f16" "[ $? = 0 ]"
 check "compact is smaller" "[ \$(stat -c %s '$T/c.prt') -lt \$(stat -c %s '$T/mine.prt') ]"
 
 # Every transport and shading, with windows.
-expect "unshadowed" 0 "$B" render prt-object --method prt $R --transport unshadowed --out "$T/u.exr"
-expect "interreflected:1, per pixel" 0 "$B" render prt-object --method prt --size 64x36 --rays 16 --transport interreflected:1 --shading pixel --out "$T/i.exr"
+expect "unshadowed" 0 "$B" render prt-object --method prt $R --order 3 --transport unshadowed --out "$T/u.exr"
+expect "interreflected:1, per pixel" 0 "$B" render prt-object --method prt --size 64x36 --rays 16 --order 3 --transport interreflected:1 --shading pixel --out "$T/i.exr"
 expect "glossy order 2, hann window" 0 "$B" render prt-object --method prt --size 64x36 --rays 16 --order 2 --transport glossy --window hann --out "$T/g.exr"
-expect "auto window, rotated environment" 0 "$B" render prt-object --method prt $R --window auto --rotate 90,10,0 --out "$T/rot.exr"
+expect "auto window, rotated environment" 0 "$B" render prt-object --method prt $R --order 3 --window auto --rotate 90,10,0 --out "$T/rot.exr"
 check "rotation changes the image" "! cmp -s '$T/a.exr' '$T/rot.exr'"
 expect "bake with subdivision and a budget" 0 "$B" bake cornell --rays 16 --max-edge 0.3 --max-vertices 2000 --out "$T/cb.prt"
 grep -qE "bake mesh +[0-9]+ vertices" "$T/out"; check "bake mesh reported" "[ $? = 0 ]"
@@ -86,7 +87,7 @@ check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^
 # --target-error (docs/model-selection.md): the SH order from the predicted truncation error of a bake at order 10;
 # an explicit --order wins and says so; a sun the orders cannot hold is said; the accuracy is test_prt_select's.
 expect "--target-error, low-frequency map" 0 "$B" render prt-object --method prt $R --env sky:sun=0 --target-error 0.05 --verbose --out "$T/te.exr"
-grep -q 'target-error 0.05: SH order [1-9], window none, predicted truncation error' "$T/err"
+grep -q 'target-error 0.05: SH order [1-9], window [a-z0-9.:]*, predicted truncation error' "$T/err"
 check "--verbose names the chosen order below 10 and the predicted error" "[ $? = 0 ]"
 grep -q 'bake noise not included' "$T/err"; check "--verbose says the bake noise is not included" "[ $? = 0 ]"
 expect "--target-error with --order" 0 "$B" render prt-object --method prt $R --env sky:sun=0 --target-error 0.05 --order 3 --verbose --out "$T/to.exr"

@@ -37,14 +37,15 @@ expect "render raster --sun auto --rotate 15,0,0" 0 "$B" render $S --size $Z --m
 a=$(rel "$T/v_rot.exr" "$T/r_rot.exr") b=$(rel "$T/v_rot.exr" "$T/r_sun.exr")
 check "raster: the turned view is render --rotate 15,0,0 (rel_mse $a < $TOL, unturned $b > 0.05)" "awk 'BEGIN { exit !($a < $TOL && $b > 0.05) }'"
 
-# prt: the view bakes the default transport (order 3), render --method prt finds it in the cache.
+# prt: the view bakes the default transport (order 3), render --method prt --order 3 finds it in the cache (without
+# --order, render's default model would bake at order 10 for its selector: docs/model-selection.md).
 expect "view prt --sun auto --dump" 0 timeout 300 "$B" view $S --size $Z --mode prt --sun auto --frames 3 --dump "$T/vp_sun.exr" --verbose
 grep 'prt final - ' "$T/err" | tail -1 | grep -q 'sh shadowed L3 .* + sun (raster) - map sky'
 check "the prt title says the sun is the raster pass's" "[ $? = 0 ]"
 grep 'final - ' "$T/err" | grep -qw 'nan'; check "no nan in the prt titles" "[ $? != 0 ]"
-expect "render prt --sun auto" 0 "$B" render $S --size $Z --method prt --sun auto --out "$T/rp_sun.exr"
+expect "render prt --sun auto" 0 "$B" render $S --size $Z --method prt --order 3 --sun auto --out "$T/rp_sun.exr"
 grep -q 'baking' "$T/err"; check "render found the view's bake" "[ $? != 0 ]"
-expect "render prt --sun off" 0 "$B" render $S --size $Z --method prt --out "$T/rp_off.exr"
+expect "render prt --sun off" 0 "$B" render $S --size $Z --method prt --order 3 --sun off --out "$T/rp_off.exr"
 a=$(rel "$T/vp_sun.exr" "$T/rp_sun.exr") b=$(rel "$T/rp_off.exr" "$T/rp_sun.exr")
 check "prt: view --sun auto is render --sun auto (rel_mse $a < $TOL, --sun off $b > 0.1)" "awk 'BEGIN { exit !($a < $TOL && $b > 0.1) }'"
 

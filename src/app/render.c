@@ -40,7 +40,11 @@ static const cli_option render_opts[] = {
      .scope = "raster rsm prt"},
     {"target-error", "E", "pick the model for a relative RMS error of at most E over the pixels that see geometry, "
      "1e-4 .. 1, e.g. 0.02 (docs/metrics.md, docs/model-selection.md): path: samples in rounds up to --spp; prt: the "
-     "SH order (an explicit --order wins)", OPT_FLOAT, &opt.target_error, 1e-4, 1, .scope = "path prt"},
+     "SH order (an explicit --order wins); prt's default without --order: 0.02", OPT_FLOAT, &opt.target_error, 1e-4, 1,
+     .scope = "path prt"},
+    {"reference", "REF.exr", "a --method path render of the same scene, camera and size: report the achieved error against "
+     "it (docs/metrics.md) with --verbose and --json", OPT_STRING, &opt.reference},
+    {"json", NULL, "print one JSON object: the model chosen, its predicted error, its cost and the achieved error", OPT_FLAG, &opt.json},
     {NULL},
 };
 
@@ -74,6 +78,38 @@ bn_result render_frame_finish(render_job *job, VkCommandBuffer cmd, gpu_timer *t
     uint32_t w = job->camera.width, h = job->camera.height;
     if ((r = image_alloc(out, w, h, "render"))) return r;
     return gpu_image_readback(ctx, hdr, 0, out->px, (size_t)w * h * 16);
+}
+
+// After a successful run: timings (--verbose), the non-finite count, the achieved error (--reference), the
+// outputs, and the JSON object (--json).
+static bn_result render_finish(render_job *job, double total_ms, const image *ref, const float *ref_variance)
+{
+    if (log_is_verbose()) {
+        for (int i = 0; i < job->scope_count; i++) log_verbose("gpu %-24s %9.3f ms", job->scope_names[i], job->scope_ms[i]);
+        log_verbose("wall: submit %.3f ms, %s total %.3f ms", job->wall_ms, method_names[method], total_ms);
+    }
+    uint32_t bad = 0;
+    for (size_t i = 0; i < (size_t)job->out.width * job->out.height * 4; i++) bad += !isfinite(job->out.px[i]);
+    if (bad) log_warn("render: %u non-finite values in the output (shown magenta in the PNG)", bad);
+    render_negative neg;
+    render_negative_stats(&job->out, &neg);
+    if (neg.pixels)
+        log_verbose("render: %llu pixels with a negative channel (lowest %.4g, mean %.4g): ringing; --window auto lifts it",
+                    (unsigned long long)neg.pixels, neg.minimum, neg.mean);
+    double achieved = NAN, sigma = NAN;
+    bn_result r = ref->px ? render_achieved_error(job, ref, ref_variance, &achieved, &sigma) : BN_OK;
+    if (!r) r = app_write_outputs(opt.out, &job->out, job->aovs, job->aov_count, opt.half, (float)opt.exposure);
+    if (!r && opt.json) render_report_json(job, method_names[method], total_ms, achieved, sigma);
+    return r;
+}
+
+// prt's default target (RENDER_PRT_DEFAULT_TARGET): no --target-error, no --order, the SH basis and a diffuse
+// transport, and a map (without one PRT has no light to predict: the fixed order renders the same black frame).
+static void take_default_target(const render_job *job)
+{
+    if (methods[method] != &render_method_prt || cli_given(&opt.target_error) || !job->env || !render_prt_takes_default()) return;
+    opt.target_error = RENDER_PRT_DEFAULT_TARGET;
+    opt.target_default = true;
 }
 
 int cmd_render(int argc, char **argv)
@@ -133,12 +169,22 @@ int cmd_render(int argc, char **argv)
         scene_free(&s);
         return exit_code(r);
     }
+    take_default_target(&job);
+    image ref = {0};
+    float *ref_variance = NULL;
+    if (opt.reference && (r = render_reference_load(opt.reference, job.camera.width, job.camera.height, &ref, &ref_variance))) {
+        image_free(&env);
+        scene_free(&s);
+        return exit_code(r);
+    }
     // --target-error under prt with a map and no --sun: the selector may take the sources out (render_prt.c).
     bool sun_try = !opt.sun && opt.target_error > 0 && methods[method] == &render_method_prt && job.env && !cli_given(&opt.sun);
     if ((opt.sun || sun_try) && !(r = render_sun_prepare(&job, &remainder, &dec)) && (opt.sun || dec.count))
         job.sun = &dec, job.env_remainder = &remainder, job.sun_by_target = sun_try;
     gpu_context ctx;
     if (r || (r = app_gpu_init(&ctx, false, NULL, 0))) {
+        image_free(&ref);
+        free(ref_variance);
         image_free(&remainder);
         image_free(&env);
         scene_free(&s);
@@ -147,19 +193,11 @@ int cmd_render(int argc, char **argv)
     job.ctx = &ctx;
     double t0 = time_now_s();
     r = methods[method]->run(&job);
-    double total_ms = 1e3 * (time_now_s() - t0);
-    if (!r) {
-        if (log_is_verbose()) {
-            for (int i = 0; i < job.scope_count; i++) log_verbose("gpu %-24s %9.3f ms", job.scope_names[i], job.scope_ms[i]);
-            log_verbose("wall: submit %.3f ms, %s total %.3f ms", job.wall_ms, method_names[method], total_ms);
-        }
-        uint32_t bad = 0;
-        for (size_t i = 0; i < (size_t)job.out.width * job.out.height * 4; i++) bad += !isfinite(job.out.px[i]);
-        if (bad) log_warn("render: %u non-finite values in the output (shown magenta in the PNG)", bad);
-        r = app_write_outputs(opt.out, &job.out, job.aovs, job.aov_count, opt.half, (float)opt.exposure);
-    }
+    if (!r) r = render_finish(&job, 1e3 * (time_now_s() - t0), &ref, ref_variance);
     image_free(&job.out);
     for (int i = 0; i < job.aov_count; i++) free(job.aov_storage[i]);
+    image_free(&ref);
+    free(ref_variance);
     image_free(&remainder);
     image_free(&env);
     int code = app_gpu_finish(&ctx, exit_code(r));

@@ -22,9 +22,33 @@ typedef struct render_options {
     double exposure;
     bool half;
     int sun;                     // --sun: 0 off, 1 auto
-    double target_error;         // --target-error: 0 = not given (docs/model-selection.md)
+    double target_error;         // --target-error: 0 = not given (docs/model-selection.md); prt's default: below
+    bool target_default;         // target_error is RENDER_PRT_DEFAULT_TARGET, not given (render_prt_takes_default)
+    bool json;                   // --json: one JSON object on stdout (render_report.c)
+    const char *reference;       // --reference REF.exr: the achieved error against it (docs/metrics.md)
     const char *out;
 } render_options;
+
+// --method prt without --order or --target-error (SH basis, a diffuse transport, a map): the selector's target, 2 %
+// relative RMS (docs/model-selection.md "The default model" says why).
+#define RENDER_PRT_DEFAULT_TARGET 0.02
+
+// What a method chose and what it cost, for --verbose and --json (render_report.c). chosen false: the method
+// chose nothing (fixed settings); the cost fields are filled whenever the method knows them.
+typedef struct render_model {
+    bool chosen;
+    char basis[16];              // "sh"
+    int order;                   // SH order rendered
+    char window[48];             // "none", "sloan:0.0123", ...
+    bool sun;                    // the map's compact sources were taken out (--sun auto, given or chosen)
+    int sources;                 // how many
+    double predicted;            // predicted error of the model (NaN: not predicted)
+    bool met;                    // the prediction meets the target
+    double window_error;         // prt: the selector's window's own predicted error (0: no window chosen)
+    uint32_t vertices;           // bake vertices
+    uint64_t bytes;              // transport bytes (vertices x bytes per vertex)
+    uint32_t spp, rounds;        // path: samples per pixel and rounds
+} render_model;
 
 #define RENDER_MAX_AOVS 8
 typedef struct render_job {
@@ -52,6 +76,7 @@ typedef struct render_job {
     double scope_ms[32];
     int scope_count;
     double wall_ms;
+    render_model model;
 } render_job;
 
 // A rendering method: its own file defines `const render_method render_method_<name>` and is listed once in
@@ -80,6 +105,24 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
 bn_result render_prt_check_options(const render_job *job);
 // The first --method prt option given on the command line, NULL when none was.
 const char *render_prt_given_option(void);
+// Whether --method prt takes the default target: no --order, the SH basis and a diffuse transport (the options as
+// parsed; call after the method's check).
+bool render_prt_takes_default(void);
+
+// --reference and --json (render_report.c). The reference (main channels) and its variance layer (3 floats per
+// pixel: a `render --method path` EXR), which must have the render's size (one error line otherwise); the achieved
+// error of job->out against it over the covered pixels (metrics_rel_rms_denoised: its noise removed; *sigma its
+// standard error); the one JSON object of the render on stdout (achieved NaN without --reference).
+bn_result render_reference_load(const char *path, uint32_t width, uint32_t height, image *ref, float **variance);
+bn_result render_achieved_error(const render_job *job, const image *ref, const float *variance, double *achieved, double *sigma);
+// Ringing shows as negative radiance: the pixels with a channel below -1e-4 x the mean |channel| of the image, the
+// lowest channel value and that mean (non-finite values left out).
+typedef struct render_negative {
+    uint64_t pixels;
+    double minimum, mean;
+} render_negative;
+void render_negative_stats(const image *img, render_negative *out);
+void render_report_json(const render_job *job, const char *method, double total_ms, double achieved, double sigma);
 
 // --method prt --basis haar (render_prt_haar.c): the Haar options of --method prt, parsed and range-checked.
 typedef struct render_prt_haar_args {

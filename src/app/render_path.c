@@ -97,6 +97,7 @@ static bn_result render_path_to_target(render_job *job, path_tracer *pt, uint32_
                  job->opt->target_error, cap, res.predicted);
     log_verbose("path: --target-error %g: %u spp in %u rounds, predicted relative RMS error %.4g over %zu covered pixels",
                 job->opt->target_error, res.spp, res.rounds, res.predicted, covered);
+    job->model = (render_model){.chosen = true, .predicted = res.predicted, .met = !res.capped, .spp = res.spp, .rounds = res.rounds};
     return BN_OK;
 }
 
@@ -130,6 +131,7 @@ static bn_result render_path(render_job *job)
     job->scope_names[job->scope_count] = path_scope_names[PATH_SCOPE_TRACE];
     job->scope_ms[job->scope_count++] = pt.gpu_ms;
     job->wall_ms = pt.wall_ms;
+    job->model.spp = pt.samples;
     log_verbose("path: %u submissions, %u dispatches, %.1f M samples/s (wall)", pt.submits, pt.dispatches,
                 1e-3 * (double)pt.width * pt.height * pt.samples / pt.wall_ms);
 done:

@@ -24,7 +24,8 @@ static struct {
 } o;
 
 static const cli_option prt_options[] = {
-    {"order", "L", "SH order: L bands, L^2 coefficients (default 3; 1..10 diffuse, 1..5 glossy)", OPT_INT, &o.order, 1, PRT_MAX_ORDER, .scope = "prt rsm"},
+    {"order", "L", "SH order: L bands, L^2 coefficients, 1..10 diffuse, 1..5 glossy (default: chosen for --target-error, 0.02 "
+     "without it, with a map and a diffuse transport; else 3)", OPT_INT, &o.order, 1, PRT_MAX_ORDER, .scope = "prt rsm"},
     {"transport", "T[:B]", "unshadowed, shadowed (default), interreflected or glossy; :B bounces of interreflection "
      "(interreflected: default 2; glossy: default 0)", OPT_STRING, &o.transport, .scope = "prt rsm"},
     {"rays", "S", "stratified directions per vertex for the bake (default 1024)", OPT_INT, &o.rays, 1, PRT_MAX_RAYS, .scope = "prt rsm"},
@@ -142,13 +143,16 @@ static bn_result settings_from_options(prt_settings *s, bool *bounces_given)
     return prt_settings_check(s, "render");
 }
 
-static bn_result lighting(gpu_context *ctx, const gpu_environment *env, const render_job *job, int order, sh_coeffs *out)
+// The lighting at `order`: windowed by `chosen` (the selector's window) when not NULL, else by --window.
+static bn_result lighting(gpu_context *ctx, const gpu_environment *env, const render_job *job, int order, const sh_window *chosen,
+                          sh_coeffs *out)
 {
     sh_coeffs map;
     bn_result r = prt_lighting_project(ctx, env, order, &map);
     if (r) return r;
     sh_window w = {SH_WINDOW_NONE, 0};
-    if (o.window && !strcmp(o.window, "auto")) {
+    if (chosen) w = *chosen;
+    else if (o.window && !strcmp(o.window, "auto")) {
         sh_auto_window_info info;
         if (!sh_window_auto(&map, SH_WINDOW_SLOAN, false, &w, &info))
             log_warn("render: --window auto: no Sloan window makes the lighting non-negative; using the strongest tried");
@@ -209,33 +213,92 @@ const char *render_prt_given_option(void)
     return NULL;
 }
 
-// --target-error without --order: the lowest SH order whose predicted truncation error (prt/prt_select.h) is at most
-// the target, from the bake at the highest order (d) and the lighting at that order.
-static bn_result choose_order(render_job *job, const gpu_environment *env, const prt_data *d, int *order)
+bool render_prt_takes_default(void)
 {
-    double target = job->opt->target_error, pred;
+    prt_settings s;
+    bool bounces_given;
+    return !cli_given(&o.order) && o.basis == BASIS_SH && !checked_settings(&s, &bounces_given) && s.transport != PRT_GLOSSY;
+}
+
+// "--target-error E" or "the default target E" (no --target-error given, render_prt_takes_default).
+static const char *target_name(const render_job *job, char *buf, size_t cap)
+{
+    snprintf(buf, cap, "%s %g", job->opt->target_default ? "the default target" : "--target-error", job->opt->target_error);
+    return buf;
+}
+// What the user asked for is warned about; what the default decided is said with --verbose only.
+#define SELECT_NOTE(job, ...) ((job)->opt->target_default ? log_verbose(__VA_ARGS__) : log_warn(__VA_ARGS__))
+
+// The selection (prt/prt_select.h) for the bake at the highest order (d) and the lighting at that order; the guard
+// against ringing unless --window is given (then that window is used as given).
+static bn_result select_model(const render_job *job, const gpu_environment *env, const prt_data *d, prt_selection *sel)
+{
     sh_coeffs map, full;
     bn_result r = prt_lighting_project(job->ctx, env, d->settings.order, &map);
     if (r) return r;
     prt_lighting_prepare(&map, job->env_rotation, &(sh_window){SH_WINDOW_NONE, 0}, &full);
-    bool met;
-    *order = prt_select_order(d, &full, target, &pred, &met);
-    if (isnan(pred)) {
-        log_warn("prt: --target-error %g: the environment gives the bake vertices no light, so there is no error to predict; "
-                 "using order 1", target);
-        return BN_OK;
-    }
-    if (!met) {
-        log_warn("prt: --target-error %g: no SH order below %d is predicted to meet it (order %d: %.4g); using order %d, "
-                 "whose error beyond order %d is not predicted", target, d->settings.order, d->settings.order - 1, pred, *order,
-                 d->settings.order);
-        return BN_OK;
-    }
-    log_verbose("prt: --target-error %g: SH order %d, window %s, predicted truncation error %.4g (relative RMS over %u bake "
-                "vertices; bake noise not included: the bake stores no per-vertex variance)", target, *order,
-                o.window ? o.window : "none", pred, d->mesh.vertex_count);
-    if (o.window) log_verbose("prt: the prediction is for no window (--window %s given: a window only adds RMS error)", o.window);
+    prt_select_model(d, &full, job->opt->target_error, !o.window, sel);
     return BN_OK;
+}
+
+// --target-error (or the default target) without --order: the lowest SH order whose predicted truncation error
+// (prt/prt_select.h) is at most the target, guarded against ringing.
+static bn_result choose_order(render_job *job, const gpu_environment *env, const prt_data *d, prt_selection *sel)
+{
+    char tn[64];
+    bn_result r = select_model(job, env, d, sel);
+    if (r) return r;
+    target_name(job, tn, sizeof tn);
+    if (isnan(sel->predicted)) {
+        SELECT_NOTE(job, "prt: %s: the environment gives the bake vertices no light, so there is no error to predict; using order 1", tn);
+        return BN_OK;
+    }
+    char wn[48];
+    snprintf(wn, sizeof wn, sel->window.kind == SH_WINDOW_NONE ? "%s" : "%s:%.4g", sh_window_name(sel->window.kind), sel->window.param);
+    if (!sel->met)
+        SELECT_NOTE(job, "prt: %s: no SH order below %d is predicted to meet it (order %d: %.4g); using order %d, "
+                    "whose error beyond order %d is not predicted", tn, d->settings.order, d->settings.order - 1, sel->predicted,
+                    sel->order, d->settings.order);
+    log_verbose("prt: %s: SH order %d, window %s, predicted truncation error %.4g (relative RMS over %u bake "
+                "vertices; bake noise not included: the bake stores no per-vertex variance)", tn, sel->order,
+                o.window ? o.window : wn, sel->predicted, d->mesh.vertex_count);
+    if (o.window) log_verbose("prt: the prediction is for no window (--window %s given: a window only adds RMS error)", o.window);
+    else if (sel->rings)
+        log_verbose("prt: order %d renders some vertices negative (lowest %.3g of the mean: it rings), and no window keeps "
+                    "the target; --window auto removes the ringing at a cost in error", sel->order, sel->minimum);
+    else if (sel->window.kind != SH_WINDOW_NONE)
+        log_verbose("prt: order %d's lighting goes negative (it would ring): the weakest Sloan window that lifts it, "
+                    "%s, is in the prediction (its own share %.4g)", sel->order, wn, sel->window_error);
+    return BN_OK;
+}
+
+// Keeps the first order^2 coefficients of every vertex (diffuse transport: the selector's bake at the highest order
+// serves the chosen order), so the GPU holds no more than the model uses. In place: vertex v's block moves to an
+// offset no larger than its own.
+static void truncate_transport(prt_data *d, int order)
+{
+    size_t from = prt_diffuse_floats(d->settings.order, d->channels), to = prt_diffuse_floats(order, d->channels);
+    for (uint32_t v = 1; v < d->mesh.vertex_count && to < from; v++) memmove(d->diffuse + v * to, d->diffuse + v * from, to * sizeof(float));
+    d->settings.order = order;
+}
+
+// The model rendered, for --json (the sun fields are the caller's).
+static void record_model(render_job *job, const prt_data *d, int order, const prt_selection *sel)
+{
+    render_model *m = &job->model;
+    m->chosen = sel != NULL;
+    snprintf(m->basis, sizeof m->basis, "sh");
+    m->order = order;
+    sh_window w = {SH_WINDOW_NONE, 0};
+    if (sel && !o.window) w = sel->window;
+    if (o.window) snprintf(m->window, sizeof m->window, "%s", o.window);
+    else snprintf(m->window, sizeof m->window, w.kind == SH_WINDOW_NONE ? "%s" : "%s:%.4g", sh_window_name(w.kind), w.param);
+    m->predicted = sel ? sel->predicted : NAN;
+    m->met = sel && sel->met;
+    m->window_error = sel && !o.window ? sel->window_error : 0;
+    m->vertices = d->mesh.vertex_count;
+    // What the render keeps on the GPU (the cache file holds the bake's order, truncate_transport the chosen one).
+    m->bytes = (uint64_t)d->mesh.vertex_count * prt_data_bytes_per_vertex(&d->settings);
 }
 
 bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out)
@@ -262,6 +325,7 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     // --target-error: an explicit --order wins (said once); else the bake (or the cache) at the highest order, of which
     // the chosen order uses the first coefficients.
     bool select = job->opt->target_error > 0 && !cli_given(&o.order);
+    prt_selection sel = {0};
     if (job->opt->target_error > 0 && !select)
         log_info("prt: --order %ld given: it wins over --target-error %g (no order is chosen)", o.order, job->opt->target_error);
     if (select) s.order = PRT_MAX_ORDER;
@@ -269,7 +333,8 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     if ((r = prt_load_or_bake(ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given},
                               &d, NULL)))
         goto done;
-    if (select && (r = choose_order(job, env, &d, &order))) goto done;
+    if (select && (r = choose_order(job, env, &d, &sel))) goto done;
+    if (select) truncate_transport(&d, order = sel.order);
     if (o.basis == BASIS_ZH) {
         uint32_t lobes = o.terms ? (uint32_t)o.terms : 2u;
         double err, secs;
@@ -278,7 +343,7 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
                     "%llu bytes per vertex; relit through their SH expansion", lobes, order, secs, err,
                     (unsigned long long)prt_zh_bytes_per_vertex(order, lobes, d.channels));
     }
-    if ((r = lighting(ctx, env, job, order, &light))) goto done;
+    if ((r = lighting(ctx, env, job, order, select && !o.window ? &sel.window : NULL, &light))) goto done;
     prt_render_settings rs = {.width = job->camera.width, .height = job->camera.height, .shading = (prt_shading)o.shading,
                               .order = order, .timer_slots = 1, .light_only = light_only};
     if ((r = prt_renderer_create(ctx, &d, &rs, &pr))) goto done;
@@ -290,6 +355,7 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     log_verbose("prt: %s transport, order %d, %s shading, %u bake vertices (scene %u), %zu bytes of transport per vertex",
                 prt_transport_name(d.settings.transport), order, prt_shading_name(pr.settings.shading), d.mesh.vertex_count,
                 job->scene->vertex_count, prt_data_bytes_per_vertex(&d.settings));
+    if (o.basis == BASIS_SH) record_model(job, &d, order, select ? &sel : NULL);
 done:
     prt_renderer_destroy(ctx, &pr);
     prt_data_free(&d);
@@ -317,6 +383,8 @@ static bn_result render_prt_sun(render_job *job)
     gpu_environment_rotate(&whole, job->env_rotation);
     gpu_environment_rotate(&rest, job->env_rotation);
     if ((r = render_prt_image(job, &gs, &rest, true, &light)) || (r = render_sun_direct(job, &gs, &whole, &job->out))) goto done;
+    job->model.sun = true;
+    job->model.sources = (int)job->sun->count;
     for (size_t i = 0; i < (size_t)light.width * light.height * 4; i++)
         if (i % 4 != 3) job->out.px[i] += light.px[i];
 done:
@@ -334,27 +402,28 @@ done:
 static bn_result sun_needed(render_job *job, const gpu_environment *env, bool *need)
 {
     prt_settings s;
-    bool bounces_given, met;
+    bool bounces_given;
     bn_result r = checked_settings(&s, &bounces_given);
     if (r) return r;
     s.order = PRT_MAX_ORDER;
     prt_data d = {0};
     sh_coeffs map, full;
-    double pred;
     if (!(r = prt_load_or_bake(job->ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given},
                                &d, NULL)) &&
         !(r = prt_lighting_project(job->ctx, env, PRT_MAX_ORDER, &map))) {
         o.rebake = false; // the bake just made (or loaded) serves the render that follows
         prt_lighting_prepare(&map, job->env_rotation, &(sh_window){SH_WINDOW_NONE, 0}, &full);
-        int order = prt_select_order(&d, &full, job->opt->target_error, &pred, &met);
-        *need = !met;
-        if (met)
-            log_verbose("prt: --target-error %g: SH order %d is predicted to meet it on the whole map (%.4g): --sun off", job->opt->target_error,
-                        order, pred);
+        prt_selection sel;
+        prt_select_model(&d, &full, job->opt->target_error, !o.window, &sel);
+        *need = !sel.met;
+        char tn[64];
+        target_name(job, tn, sizeof tn);
+        if (sel.met)
+            log_verbose("prt: %s: SH order %d is predicted to meet it on the whole map (%.4g): --sun off", tn, sel.order, sel.predicted);
         else
-            log_warn("prt: --target-error %g: no SH order below %d meets it on the whole map (order %d: %.4g): --sun auto; "
-                     "the error of the sources' shadow-mapped light is not predicted, so the target may not be met",
-                     job->opt->target_error, PRT_MAX_ORDER, PRT_MAX_ORDER - 1, pred);
+            SELECT_NOTE(job, "prt: %s: no SH order below %d meets it on the whole map (order %d: %.4g): --sun auto; "
+                        "the error of the sources' shadow-mapped light is not predicted, so the target may not be met",
+                        tn, PRT_MAX_ORDER, PRT_MAX_ORDER - 1, sel.predicted);
     }
     prt_data_free(&d);
     return r;

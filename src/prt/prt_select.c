@@ -2,6 +2,8 @@
 
 #include <math.h>
 
+#include "sh/sh.h"
+
 double prt_truncation_error(const prt_data *d, const sh_coeffs *full, const sh_coeffs *used, double *exact)
 {
     int order = full->order, nk = order * order, stride = d->settings.order * d->settings.order;
@@ -63,4 +65,83 @@ int prt_select_order(const prt_data *d, const sh_coeffs *full, double target, do
     *predicted = below;
     *met = false;
     return full->order;
+}
+
+// The lowest rendered vertex radiance a_v sum_k T_vk U_k over vertices and channels, relative to the mean |R_v|.
+static double vertex_minimum(const prt_data *d, const sh_coeffs *u)
+{
+    int nk = u->order * u->order, stride = d->settings.order * d->settings.order;
+    uint32_t ch = d->channels;
+    double lo = INFINITY, sum = 0;
+    for (uint32_t v = 0; v < d->mesh.vertex_count; v++) {
+        const float *t = d->diffuse + (size_t)v * stride * ch;
+        const float *a = d->mesh.albedo_exponent + 4 * (size_t)v;
+        for (int c = 0; c < 3; c++) {
+            double r = 0;
+            for (int k = 0; k < nk; k++) r += t[(size_t)k * ch + (ch == 3 ? (uint32_t)c : 0)] * u->c[k][c];
+            lo = fmin(lo, a[c] * r), sum += fabs(a[c] * r);
+        }
+    }
+    return sum > 0 ? lo / (sum / (3.0 * d->mesh.vertex_count)) : 0;
+}
+
+// Order n's lighting: the truncation of full; when nonneg and it renders a vertex negative (below PRT_RING_FLOOR of
+// the mean), windowed by the weakest Sloan window that makes the lighting itself non-negative (which makes every
+// vertex non-negative, above). *minimum: vertex_minimum of the lighting returned.
+static void guarded_lighting(const prt_data *d, const sh_coeffs *full, int n, bool nonneg, sh_coeffs *used, sh_window *w,
+                             double *minimum)
+{
+    *used = *full;
+    used->order = n;
+    *w = (sh_window){SH_WINDOW_NONE, 0};
+    *minimum = vertex_minimum(d, used);
+    if (!nonneg || *minimum >= PRT_RING_FLOOR) return;
+    sh_auto_window_info info;
+    sh_window_auto(used, SH_WINDOW_SLOAN, false, w, &info); // false: L00 < 0 (no light); its strongest try is kept
+    sh_window_apply(w, used);
+    *minimum = vertex_minimum(d, used);
+}
+
+// e_pred of the windowed lighting against the plain truncation at order n: the window's own share of the error.
+static double window_error(const prt_data *d, const sh_coeffs *full, int n, const sh_coeffs *windowed)
+{
+    sh_coeffs plain = *full;
+    plain.order = n;
+    return prt_truncation_error(d, &plain, windowed, NULL);
+}
+
+void prt_select_model(const prt_data *d, const sh_coeffs *full, double target, bool nonneg, prt_selection *out)
+{
+    sh_coeffs used;
+    *out = (prt_selection){.order = 1, .window = {SH_WINDOW_NONE, 0}, .predicted = NAN, .minimum = NAN};
+    double below = NAN;
+    int first_plain = 0; // the lowest order whose plain truncation meets the target
+    double first_plain_pred = NAN;
+    for (int n = 1; n < full->order; n++) {
+        used = *full;
+        used.order = n;
+        double plain = prt_truncation_error(d, full, &used, NULL);
+        if (isnan(plain)) return; // no light (or no vertex): every order renders the same, order 1
+        below = plain;
+        if (plain * PRT_SELECT_MARGIN > target) continue;
+        if (!first_plain) first_plain = n, first_plain_pred = plain;
+        sh_window w;
+        double minimum;
+        guarded_lighting(d, full, n, nonneg, &used, &w, &minimum);
+        double pred = w.kind == SH_WINDOW_NONE ? plain : prt_truncation_error(d, full, &used, NULL);
+        if (pred * PRT_SELECT_MARGIN > target) continue;
+        *out = (prt_selection){.order = n, .window = w, .predicted = pred, .minimum = minimum, .met = true};
+        out->window_error = w.kind == SH_WINDOW_NONE ? 0 : window_error(d, full, n, &used);
+        return;
+    }
+    // No window keeps the target: the window would cost more than the ringing, so the plain truncation is kept
+    // (*rings says so). That of the lowest order that meets the target, else the bake's own order (its in-band error
+    // is 0, the tail beyond unknown) with the prediction of the order below (a lower bound on every lower order's).
+    out->order = first_plain ? first_plain : full->order;
+    out->predicted = first_plain ? first_plain_pred : below;
+    out->met = first_plain != 0;
+    used = *full;
+    used.order = out->order;
+    out->minimum = vertex_minimum(d, &used);
+    out->rings = nonneg && out->minimum < PRT_RING_FLOOR;
 }
