@@ -49,7 +49,9 @@ struct bench;
     X(BASES_PRT_SUZANNE_MEDIUM_BYTES, "bases-prt-suzanne-medium-bytes", "Shadowed PRT on Suzanne, studio: error against transport size", \
       "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
     X(BASES_PRT_SUZANNE_HIGH_BYTES, "bases-prt-suzanne-high-bytes", "Shadowed PRT on Suzanne, sky with a sun: error against transport size", \
-      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)")
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(SELECT_PREDICTED_ACHIEVED, "select-predicted-achieved", "PRT selector: achieved against predicted error, one point per case", \
+      "predicted truncation error of the chosen model", "achieved relative RMS error against the path tracer (its noise removed)")
 
 typedef enum bench_chart_id {
 #define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,
