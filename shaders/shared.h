@@ -591,6 +591,25 @@ SHARED_SIZE(prt_haar_shade_params, 32);
 #define COMPOSE_BIND_B 1           // sampler2D RGBA32F: the light added to it (rgb)
 #define COMPOSE_BIND_OUT 2         // image2D rgba32f: a + b (rgb), a's alpha
 
+// ---- section: prt_cpca (clustered PCA transport, issue 13: src/passes/prt_cpca_render.h, src/prt/prt_cpca.h) ------
+// prt_cpca_project.comp: one invocation per (cluster c, vector j <= n', row r), proj[(c (1 + n') + j) rows + r] =
+// row r of vector j (0: the mean, 1 + i: basis vector i) dotted with the lighting. prt_cpca_shade.comp: one per
+// vertex, out_r = proj[c(p), 0, r] + sum_j w_pj proj[c(p), 1 + j, r] into PRT_BIND_SHADED (D at [v * stride], S
+// at [v * stride + 1]; glossy: the transferred coefficients c_j = out_{1+j} at [v * stride + 2 + j], S from them
+// towards the camera). PRT_SHADE_LOCAL invocations per workgroup.
+#define PRT_CPCA_BIND_LIGHT 0          // vec4[terms]: the lighting l_k, rgb
+#define PRT_CPCA_BIND_VECTORS 1        // float[clusters][1 + n'][dim]: each cluster's mean, then its n' basis vectors
+#define PRT_CPCA_BIND_PROJ 2           // vec4[clusters][1 + n'][rows]: this frame's projections
+#define PRT_CPCA_BIND_CLUSTER 3        // uint[vertex_count]
+#define PRT_CPCA_BIND_WEIGHTS 4        // float[vertex_count][n']
+#define PRT_CPCA_FLAG_PIXEL 1u         // prt_cpca_params.flags: per-pixel shading (no S towards the camera)
+SHARED_STRUCT(prt_cpca_params) {
+    uint clusters, vectors, rows, terms; // C, n', R (1 or 1 + L^2), L^2
+    uint channels, vertex_count, stride, flags; // 1 or 3; stride: vec4s per vertex in PRT_BIND_SHADED
+    vec4 camera;                       // xyz: the camera position (glossy, vertex shading)
+};
+SHARED_SIZE(prt_cpca_params, 48);
+
 #if defined(__STDC__) || defined(__cplusplus)
 #undef vec4
 #undef uvec4

@@ -123,6 +123,15 @@ bn_result render_prt_dense_check(const render_prt_dense_args *a, const double ro
 bn_result render_prt_dense_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, const render_prt_dense_args *a,
                                  bool light_only, image *out);
 
+// --method prt --compress cpca[:C,N] (render_prt_cpca.c; prt/prt_cpca.h): the SH transport (diffuse vector, or
+// glossy vector and matrix) compressed by clustered PCA after the bake or the cache, relit from the compressed form
+// on the GPU (passes/prt_cpca_render.h). The check runs before any work: one error line and BN_EINPUT for a bad
+// spec, N above the transport's dimension, another basis or per-pixel shading; C above the bake's vertex count is
+// refused (the same way) once the bake is known.
+bn_result render_prt_cpca_check(const char *spec, const prt_settings *s, bool sh_basis, bool pixel);
+bn_result render_prt_cpca_image(render_job *job, const gpu_environment *env, const gpu_scene *gs, const prt_data *d, int order,
+                                const sh_coeffs *light, const char *spec, bool light_only, image *out);
+
 // The end of a one-frame render: submits `cmd` (recorded, its timer's frame begun) and waits, adds the wall time
 // and the timer's scopes (scope_names[0 .. scope_count), as many as the job has room for) to the job, and reads `hdr`
 // back into *out (RGBA float at the camera's size).

@@ -21,6 +21,7 @@ static struct {
     int shading, basis, select, fit;
     const char *transport, *window, *max_edge, *cache;
     bool rebake, compact;
+    const char *compress; // --compress cpca[:C,N] (render_prt_cpca.c)
 } o;
 
 static const cli_option prt_options[] = {
@@ -48,6 +49,8 @@ static const cli_option prt_options[] = {
     {"select", "RULE", "haar: how the K terms are chosen (default area)", OPT_CHOICE, &o.select, 0, 0, select_choices, .scope = "prt"},
     {"cube-size", "R", "haar, sg, pc: cube face size of the transport bake and lighting, a power of two 8..128 (default 32)", OPT_INT,
      &o.cube_size, 8, 128, .scope = "prt"},
+    {"compress", "cpca[:C,N]", "sh: the transport compressed by clustered PCA, C clusters (default 64) of N PCA vectors (default 4; 0: "
+     "vector quantization), relit from the compressed form (docs/prt.md)", OPT_STRING, &o.compress, .scope = "prt"},
     {NULL},
 };
 
@@ -199,6 +202,7 @@ bn_result render_prt_check_options(const render_job *job)
         log_error("render: --transport glossy: the zh basis fits diffuse transport only");
         r = BN_EINPUT;
     }
+    if (!r && o.compress) r = render_prt_cpca_check(o.compress, &s, o.basis == BASIS_SH, o.shading == PRT_SHADING_PIXEL);
     return r ? r : prt_mesh_check_budget(job->scene, prt_settings_edge_m(&s, job->scene), s.max_vertices);
 }
 
@@ -279,6 +283,10 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
                     (unsigned long long)prt_zh_bytes_per_vertex(order, lobes, d.channels));
     }
     if ((r = lighting(ctx, env, job, order, &light))) goto done;
+    if (o.compress) {
+        r = render_prt_cpca_image(job, env, gs, &d, order, &light, o.compress, light_only, out);
+        goto done;
+    }
     prt_render_settings rs = {.width = job->camera.width, .height = job->camera.height, .shading = (prt_shading)o.shading,
                               .order = order, .timer_slots = 1, .light_only = light_only};
     if ((r = prt_renderer_create(ctx, &d, &rs, &pr))) goto done;

@@ -92,15 +92,16 @@ static bn_result buffer(gpu_context *ctx, const char *name, uint64_t size, VkBuf
 // The bake mesh m with the SH transport `diffuse` (and `glossy`) of order `order`; diffuse NULL: no transport
 // (prt_renderer_create_mesh: another basis's shading writes `shaded`).
 // terms > 0: `diffuse` holds `terms` one-channel coefficients per vertex of another basis (order 0).
+// glossy_layout: `shaded` and the draws of a glossy transport (glossy may still be NULL: another shading writes it).
 static bn_result create(gpu_context *ctx, const prt_mesh *m, int order, uint32_t terms, uint32_t channels, const float *diffuse,
-                        const float *glossy, const prt_render_settings *s, prt_renderer *out)
+                        const float *glossy, bool glossy_layout, const prt_render_settings *s, prt_renderer *out)
 {
     memset(out, 0, sizeof *out);
     out->settings = *s;
     out->terms = terms;
     out->data_order = order;
     out->channels = channels;
-    out->glossy = glossy != NULL;
+    out->glossy = glossy != NULL || glossy_layout;
     if (out->settings.order <= 0 || out->settings.order > out->data_order) out->settings.order = out->data_order;
     out->vertex_count = m->vertex_count, out->index_count = m->index_count, out->surface_count = m->surface_count;
     out->surfaces = bn_xcalloc(m->surface_count ? m->surface_count : 1, sizeof *out->surfaces);
@@ -130,8 +131,8 @@ static bn_result create(gpu_context *ctx, const prt_mesh *m, int order, uint32_t
         (r = buffer(ctx, "prt.indices", (uint64_t)m->index_count * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT | SB, m->indices, &out->indices)) ||
         (r = buffer(ctx, "prt.vertex_data", v * 36, SB, vdata, &out->vertex_data)) ||
         (r = buffer(ctx, "prt.transport", diffuse ? v * nd * 4 : 16, SB, diffuse, &out->transport)) ||
-        (r = buffer(ctx, "prt.glossy", out->glossy ? v * ng * 4 : 16, SB, glossy, &out->glossy_transport)) ||
-        (r = buffer(ctx, "prt.shaded", v * 16 * PRT_SHADED_STRIDE(glossy != NULL, (uint64_t)order), SB, NULL, &out->shaded)) ||
+        (r = buffer(ctx, "prt.glossy", glossy ? v * ng * 4 : 16, SB, glossy, &out->glossy_transport)) ||
+        (r = buffer(ctx, "prt.shaded", v * 16 * PRT_SHADED_STRIDE(out->glossy, (uint64_t)order), SB, NULL, &out->shaded)) ||
         (r = buffer(ctx, "prt.params", sizeof(prt_render_params), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, NULL, &out->params)) ||
         (r = buffer(ctx, "prt.sh_table", sizeof table, SB, table, &out->sh_table)) ||
         (r = buffer(ctx, "prt.frame", sizeof(gpu_frame), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, NULL, &out->frame_ubo)) ||
@@ -148,7 +149,7 @@ static bn_result create(gpu_context *ctx, const prt_mesh *m, int order, uint32_t
 
 bn_result prt_renderer_create(gpu_context *ctx, const prt_data *d, const prt_render_settings *s, prt_renderer *out)
 {
-    return create(ctx, &d->mesh, d->settings.order, 0, d->channels, d->diffuse, d->glossy, s, out);
+    return create(ctx, &d->mesh, d->settings.order, 0, d->channels, d->diffuse, d->glossy, false, s, out);
 }
 
 bn_result prt_renderer_create_terms(gpu_context *ctx, const prt_mesh *m, uint32_t terms, const float *rows, const prt_render_settings *s,
@@ -164,7 +165,7 @@ bn_result prt_renderer_create_terms(gpu_context *ctx, const prt_mesh *m, uint32_
     }
     prt_render_settings vs = *s;
     vs.order = 0;
-    return create(ctx, m, 0, terms, 1, rows, NULL, &vs, out);
+    return create(ctx, m, 0, terms, 1, rows, NULL, false, &vs, out);
 }
 
 void prt_renderer_set_terms_lighting(prt_renderer *r, const double *light)
@@ -177,7 +178,14 @@ bn_result prt_renderer_create_mesh(gpu_context *ctx, const prt_mesh *m, const pr
 {
     prt_render_settings vs = *s;
     vs.shading = PRT_SHADING_VERTEX, vs.order = 1;
-    return create(ctx, m, 1, 0, 1, NULL, NULL, &vs, out);
+    return create(ctx, m, 1, 0, 1, NULL, NULL, false, &vs, out);
+}
+
+bn_result prt_renderer_create_mesh_glossy(gpu_context *ctx, const prt_mesh *m, int order, const prt_render_settings *s, prt_renderer *out)
+{
+    prt_render_settings vs = *s;
+    vs.shading = PRT_SHADING_VERTEX, vs.order = order;
+    return create(ctx, m, order, 0, 1, NULL, NULL, true, &vs, out);
 }
 
 void prt_renderer_destroy(gpu_context *ctx, prt_renderer *r)

@@ -70,6 +70,9 @@ void prt_record(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gp
 // by `shade`, which must write D (and S) of every vertex into r->shaded with compute shaders (the barriers around
 // it and the prt.shade scope are prt_record's).
 bn_result prt_renderer_create_mesh(gpu_context *ctx, const prt_mesh *m, const prt_render_settings *s, prt_renderer *out);
+// The same with the glossy layout of `order` (PRT_SHADED_STRIDE(1, order): D, S and the L^2 transferred
+// coefficients per vertex) and the glossy surface response in the draws (vertex shading; prt_cpca_render.h).
+bn_result prt_renderer_create_mesh_glossy(gpu_context *ctx, const prt_mesh *m, int order, const prt_render_settings *s, prt_renderer *out);
 typedef void (*prt_shade_fn)(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, void *user);
 void prt_record_shaded_by(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r, const gpu_scene *g, const gpu_environment *env,
                           const render_camera *cam, prt_shade_fn shade, void *user);

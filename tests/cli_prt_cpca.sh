@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# render --method prt --compress cpca[:C,N] (docs/prt.md "CPCA"): diffuse and glossy transport relit from the
+# clustered-PCA form render finite images, C and N change them, the verbose line names clusters, vectors, error and
+# bytes, n' = D reproduces the uncompressed image to float rounding; bad or inapplicable values get one error line and
+# exit code 2. No subdivision and 64 rays keep the bakes fast.
+source "$(dirname "$0")/cli.sh" "$@"
+export BOUNCE_CACHE_DIR="$T/cache"
+P="prt-object --method prt --size 48x27 --max-edge 0 --rays 64 --env sky"
+
+expect "uncompressed" 0 "$B" render $P --out "$T/f32.exr"
+expect "cpca default" 0 "$B" render $P --compress cpca --out "$T/cpca.exr" -v
+grep -q "prt: cpca 64 clusters x 4 vectors of dimension 9" "$T/err"; check "the verbose line names C, N and D" "[ $? = 0 ]"
+grep -q "bytes per vertex (f32 36)" "$T/err"; check "the verbose line gives the bytes next to f32's" "[ $? = 0 ]"
+grep -q "gpu prt.shade" "$T/err"; check "cpca is shaded by the prt pass" "[ $? = 0 ]"
+expect "cpca vq" 0 "$B" render $P --compress cpca:16,0 --out "$T/vq.exr"
+check "N changes the image" "! cmp -s '$T/cpca.exr' '$T/vq.exr'"
+expect "vq against f32" 0 "$B" diff "$T/vq.exr" "$T/f32.exr" --json
+vq=$(sed -n 's/.*"rel_mse": \([0-9.eE+-]*\).*/\1/p' "$T/out" | head -1)
+check "16 clusters of VQ are visibly off (rel_mse $vq)" "awk 'BEGIN { exit !($vq > 1e-6) }'"
+# n' = D = 9: every cluster's basis spans R^9, so the image is the uncompressed one to float rounding: the
+# reconstruction's (2 sqrt(D) + 1) u ~ 4e-7 of |x - m|, times the cancellation of D = sum_k l_k T_k under the sky
+# (sum |l_k T_k| / |D|, up to ~10 at shadowed vertices); relative RMS 1e-5 (rel_mse 1e-10) bounds it (1.9e-6
+# measured), where 16 clusters of VQ are ~1e-2 off.
+expect "cpca n' = D" 0 "$B" render $P --compress cpca:8,9 --out "$T/full.exr"
+expect "n' = D against f32" 0 "$B" diff "$T/full.exr" "$T/f32.exr" --json
+rel=$(sed -n 's/.*"rel_mse": \([0-9.eE+-]*\).*/\1/p' "$T/out" | head -1)
+check "n' = D reproduces the uncompressed image (rel_mse $rel)" "awk 'BEGIN { exit !($rel < 1e-10) }'"
+expect "glossy cpca" 0 "$B" render $P --transport glossy --order 3 --compress cpca:32,8 --out "$T/glossy.exr" -v
+grep -q "prt: cpca 32 clusters x 8 vectors of dimension 90" "$T/err"; check "glossy: D = (1 + L^2) L^2" "[ $? = 0 ]"
+expect "interreflected cpca" 0 "$B" render $P --transport interreflected:1 --compress cpca:8,16 --out "$T/inter.exr"
+for f in cpca vq full glossy inter; do
+    expect "$f image finite" 0 "$B" diff "$T/$f.exr" "$T/$f.exr" --json
+    grep -q '"nonfinite_test": 0,' "$T/out"; check "$f has no non-finite value" "[ $? = 0 ]"
+done
+
+expect_one_error "no clusters" "$B" render $P --compress cpca:0,3 --out "$T/bad1.exr"
+expect_one_error "n' past the dimension" "$B" render $P --compress cpca:8,10 --out "$T/bad2.exr"
+expect_one_error "more clusters than vertices" "$B" render $P --compress cpca:1000000,2 --out "$T/bad3.exr"
+expect_one_error "malformed" "$B" render $P --compress cpca:4, --out "$T/bad4.exr"
+expect_one_error "unknown scheme" "$B" render $P --compress pca --out "$T/bad5.exr"
+expect_one_error "with --basis haar" "$B" render $P --basis haar --compress cpca --out "$T/bad6.exr"
+expect_one_error "with --shading pixel" "$B" render $P --shading pixel --compress cpca --out "$T/bad7.exr"
+expect_one_error "with --method path" "$B" render prt-object --method path --compress cpca --out "$T/bad8.exr"
+expect_one_error "with --method rsm" "$B" render prt-object --method rsm --compress cpca --out "$T/bad9.exr"
+check "nothing written for bad input" "! ls '$T'/bad*.exr >/dev/null 2>&1"
+finish
