@@ -49,7 +49,11 @@ struct bench;
     X(BASES_PRT_SUZANNE_MEDIUM_BYTES, "bases-prt-suzanne-medium-bytes", "Shadowed PRT on Suzanne, studio: error against transport size", \
       "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
     X(BASES_PRT_SUZANNE_HIGH_BYTES, "bases-prt-suzanne-high-bytes", "Shadowed PRT on Suzanne, sky with a sun: error against transport size", \
-      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)")
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (its noise removed)") \
+    X(CPCA_DIFFUSE_BYTES, "cpca-diffuse-bytes", "CPCA of shadowed diffuse transport (order 5), sun-less sky: error against bytes", \
+      "transport bytes per vertex (CPCA: index + n' weights + the clusters' share)", "relative RMS error against the path tracer (its noise removed)") \
+    X(CPCA_GLOSSY_BYTES, "cpca-glossy-bytes", "CPCA of glossy transport (order 3: vector + matrix), sun-less sky: error against bytes", \
+      "transport bytes per vertex (CPCA: index + n' weights + the clusters' share)", "relative RMS error against the path tracer (its noise removed)")
 
 typedef enum bench_chart_id {
 #define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,
