@@ -12,7 +12,7 @@
 //                frames (CPCA: the per-cluster projection + per-vertex shading + draw; f32/f16: the SH shading + draw).
 // Charts cpca-diffuse-bytes and cpca-glossy-bytes: error against the path tracer over bytes per vertex, one line per
 // cluster count and one point each for f32 and f16. --smoke: order 3 diffuse, glossy order 2, no subdivision, 16
-// clusters, n' 0 and 2, 16 spp. The full run: the default subdivision, C = 64 and 256, 256 spp.
+// clusters, n' 0 and 2, 16 spp. The full run: the default subdivision, C = 16, 64 and 256, 256 spp.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -69,8 +69,12 @@ static void cp_write(bench *b, const cp_point *p, bench_chart_id chart, const ch
         snprintf(label, sizeof label, "%s%s", p->form, resolved ? "" : " <=");
     }
     bench_chart_point(b, chart, series, label, p->bytes, resolved ? p->e : upper);
-    printf("  cpca %-7s %-4s C %4u n' %2u: %7.1f B/vertex (%5.1fx), transport error %.4f, %7.3f ms, error %.4f +- %.4f (vs f32 PRT %.4f)\n",
-           p->transport, p->form, p->clusters, p->vectors, p->bytes, p->ratio, p->transport_error, p->ms, p->e, p->sigma, p->e_f32);
+    if (!strcmp(p->form, "f32"))
+        printf("  cpca %-7s f32 (the reference form): %7.1f B/vertex, %7.3f ms, error %.4f +- %.4f\n", p->transport, p->bytes, p->ms, p->e,
+               p->sigma);
+    else
+        printf("  cpca %-7s %-4s C %4u n' %2u: %7.1f B/vertex (%5.1fx), transport error %.3g, %7.3f ms, error %.4f +- %.4f (vs f32 PRT %.3g)\n",
+               p->transport, p->form, p->clusters, p->vectors, p->bytes, p->ratio, p->transport_error, p->ms, p->e, p->sigma, p->e_f32);
 }
 
 // Plain relative RMS of a frame against the f32 PRT frame over the geometry's pixels.
@@ -129,7 +133,6 @@ static void sh_point(bench *b, acc_bed *bed, const prt_data *d, const sh_coeffs 
     }
     prt_renderer_set_lighting(&r, light);
     measure(b, bed, &(cp_frame){.sh = &r}, &r.hdr, f32, &p, keep);
-    if (keep && !f32) p.e_f32 = 0;
     cp_write(b, &p, chart, isfinite(p.ms) ? NULL : "a frame's submit failed");
     prt_renderer_destroy(b->ctx, &r);
 }
@@ -185,7 +188,8 @@ static void transport_study(bench *b, acc_bed *bed, const scene *po, prt_transpo
     prt_data d = {0};
     sh_coeffs map, light;
     const double id[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-    cp_point base = {.transport = name, .order = order, .build_s = NAN, .ms = NAN, .e = NAN, .sigma = NAN, .e_f32 = NAN};
+    cp_point base = {.transport = name, .order = order, .transport_error = NAN, .build_s = NAN, .ms = NAN, .e = NAN, .sigma = NAN,
+                     .e_f32 = NAN};
     if (prt_bake_scene(b->ctx, po, &st, &(prt_bake_desc){.quiet = true}, &d, NULL) || prt_lighting_project(b->ctx, &bed->env, order, &map)) {
         base.form = "f32";
         cp_write(b, &base, chart, "the bake or the lighting could not be made");
@@ -199,11 +203,11 @@ static void transport_study(bench *b, acc_bed *bed, const scene *po, prt_transpo
     printf("  cpca %s bake: order %d, %u vertices, D = %u\n", name, order, d.mesh.vertex_count, base.dim);
     image f32 = {0};
     cp_point p = base;
-    p.form = "f32", p.bytes = 4.0 * base.dim, p.ratio = 1, p.transport_error = 0;
+    p.form = "f32", p.bytes = 4.0 * base.dim, p.ratio = 1, p.transport_error = NAN; // the reference form: no error against itself
     sh_point(b, bed, &d, &light, p, chart, NULL, &f32);
-    static const uint32_t full_c[] = {64, 256}, smoke_c[] = {16}, full_n[] = {0, 1, 2, 4, 8, 16}, smoke_n[] = {0, 2};
+    static const uint32_t full_c[] = {16, 64, 256}, smoke_c[] = {16}, full_n[] = {0, 1, 2, 4, 8, 16}, smoke_n[] = {0, 2};
     const uint32_t *cs = b->smoke ? smoke_c : full_c, *ns = b->smoke ? smoke_n : full_n;
-    const int ncs = b->smoke ? 1 : 2, nns = b->smoke ? 2 : 6;
+    const int ncs = b->smoke ? 1 : 3, nns = b->smoke ? 2 : 6;
     for (int ci = 0; x && f32.px && ci < ncs; ci++)
         for (int ni = 0; ni < nns; ni++) {
             if (ns[ni] > base.dim || cs[ci] > d.mesh.vertex_count) continue;
