@@ -27,6 +27,13 @@ rel=$(sed -n 's/.*"rel_mse": \([0-9.eE+-]*\).*/\1/p' "$T/out" | head -1)
 check "n' = D reproduces the uncompressed image (rel_mse $rel)" "awk 'BEGIN { exit !($rel < 1e-10) }'"
 expect "glossy cpca" 0 "$B" render $P --transport glossy --order 3 --compress cpca:32,8 --out "$T/glossy.exr" -v
 grep -q "prt: cpca 32 clusters x 8 vectors of dimension 90" "$T/err"; check "glossy: D = (1 + L^2) L^2" "[ $? = 0 ]"
+# Glossy order 2: D = (1 + 4) 4 = 20, so n' = 20 spans it and the glossy image (D, the c_j and S per vertex, the
+# glossy draws) equals the uncompressed glossy renderer's to float rounding, as above.
+expect "glossy order 2 uncompressed" 0 "$B" render $P --transport glossy --order 2 --out "$T/g2.exr"
+expect "glossy order 2, n' = D" 0 "$B" render $P --transport glossy --order 2 --compress cpca:4,20 --out "$T/g2full.exr"
+expect "glossy n' = D against f32" 0 "$B" diff "$T/g2full.exr" "$T/g2.exr" --json
+rel=$(sed -n 's/.*"rel_mse": \([0-9.eE+-]*\).*/\1/p' "$T/out" | head -1)
+check "glossy n' = D reproduces the uncompressed image (rel_mse $rel)" "awk 'BEGIN { exit !($rel < 1e-10) }'"
 expect "interreflected cpca" 0 "$B" render $P --transport interreflected:1 --compress cpca:8,16 --out "$T/inter.exr"
 for f in cpca vq full glossy inter; do
     expect "$f image finite" 0 "$B" diff "$T/$f.exr" "$T/$f.exr" --json
