@@ -5,7 +5,8 @@
 # exit code 2. No subdivision and 64 rays keep the bakes fast.
 source "$(dirname "$0")/cli.sh" "$@"
 export BOUNCE_CACHE_DIR="$T/cache"
-P="prt-object --method prt --size 48x27 --max-edge 0 --rays 64 --env sky"
+# --order 3: a fixed model (D = 9), not the default selector's choice, which depends on the map.
+P="prt-object --method prt --order 3 --size 48x27 --max-edge 0 --rays 64 --env sky"
 
 expect "uncompressed" 0 "$B" render $P --out "$T/f32.exr"
 expect "cpca default" 0 "$B" render $P --compress cpca --out "$T/cpca.exr" -v
@@ -25,7 +26,7 @@ expect "cpca n' = D" 0 "$B" render $P --compress cpca:8,9 --out "$T/full.exr"
 expect "n' = D against f32" 0 "$B" diff "$T/full.exr" "$T/f32.exr" --json
 rel=$(sed -n 's/.*"rel_mse": \([0-9.eE+-]*\).*/\1/p' "$T/out" | head -1)
 check "n' = D reproduces the uncompressed image (rel_mse $rel)" "awk 'BEGIN { exit !($rel < 1e-10) }'"
-expect "glossy cpca" 0 "$B" render $P --transport glossy --order 3 --compress cpca:32,8 --out "$T/glossy.exr" -v
+expect "glossy cpca" 0 "$B" render $P --transport glossy --compress cpca:32,8 --out "$T/glossy.exr" -v
 grep -q "prt: cpca 32 clusters x 8 vectors of dimension 90" "$T/err"; check "glossy: D = (1 + L^2) L^2" "[ $? = 0 ]"
 # Glossy order 2: D = (1 + 4) 4 = 20, so n' = 20 spans it and the glossy image (D, the c_j and S per vertex, the
 # glossy draws) equals the uncompressed glossy renderer's to float rounding, as above.
