@@ -13,10 +13,12 @@
 
 static gpu_context ctx;
 
+// The GPU path unless the desc names another (on lavapipe AUTO would take the CPU path: these tests are the GPU's).
 static bn_result bake(const scene *sc, const prt_settings *s, const prt_bake_desc *d, prt_data *out)
 {
     prt_bake_desc q = d ? *d : (prt_bake_desc){0};
     q.quiet = true;
+    if (q.path == PRT_BAKE_AUTO) q.path = PRT_BAKE_GPU;
     return prt_bake_scene(&ctx, sc, s, &q, out, NULL);
 }
 
@@ -232,9 +234,9 @@ static void test_determinism_and_limits(void)
 
 // Shards (prt_bake_desc's range and single pass; docs/scale.md): uneven vertex ranges baked apart, pass by pass for a
 // glossy bake with one bounce (the direct pass, then the gather with the glossy matrices from the assembled direct
-// pass), give exactly the floats of the whole bake, under another batching and chunking too. Bit-identity is the
-// claim, so the comparison is memcmp.
-static void test_ranges(void)
+// pass), give exactly the floats of the whole bake, under another batching and chunking too; on either path (the CPU
+// path's ranges against its own whole bake). Bit-identity is the claim, so the comparison is memcmp.
+static void test_ranges(prt_bake_path path)
 {
     scene sc;
     prt_test_sphere_on_plane(&sc, 0.6f);
@@ -242,15 +244,15 @@ static void test_ranges(void)
     prt_settings_default(&s, PRT_GLOSSY);
     s.order = 2, s.rays = 32, s.bounces = 1, s.max_edge_m = 0;
     prt_data whole, part;
-    CHECK(bake(&sc, &s, NULL, &whole) == BN_OK);
+    CHECK(bake(&sc, &s, &(prt_bake_desc){.path = path}, &whole) == BN_OK);
     uint32_t v = whole.mesh.vertex_count, cut[4] = {0, 37, 250, v};
     size_t nd = prt_diffuse_floats(s.order, whole.channels), ng = nd * s.order * s.order;
     float *pass0 = calloc((size_t)v * nd, sizeof(float)), *final = calloc((size_t)v * nd, sizeof(float));
     float *glossy = calloc((size_t)v * ng, sizeof(float));
     for (int pass = 0; pass <= 1; pass++)
         for (int k = 0; k < 3; k++) {
-            prt_bake_desc d = {.batch_vertices = 64, .chunk_vertices = 64, .range_first = cut[k], .range_end = cut[k + 1],
-                               .single_pass = true, .pass = pass, .previous = pass ? pass0 : NULL};
+            prt_bake_desc d = {.path = path, .threads = 3, .batch_vertices = 64, .chunk_vertices = 64, .range_first = cut[k],
+                               .range_end = cut[k + 1], .single_pass = true, .pass = pass, .previous = pass ? pass0 : NULL};
             CHECK(bake(&sc, &s, &d, &part) == BN_OK);
             if (!part.diffuse) continue;
             size_t n = cut[k + 1] - cut[k];
@@ -262,11 +264,67 @@ static void test_ranges(void)
     CHECK(!memcmp(glossy, whole.glossy, (size_t)v * ng * 4), "glossy transport of the ranges differs from the whole bake");
     // A range of a bake with bounces needs one pass at a time (the gather reads every vertex of the previous one).
     int errors = log_error_count();
-    CHECK(bake(&sc, &s, &(prt_bake_desc){.range_first = 0, .range_end = 10}, &part) == BN_EINPUT);
-    CHECK(bake(&sc, &s, &(prt_bake_desc){.single_pass = true, .pass = 1}, &part) == BN_EINPUT); // no previous
+    CHECK(bake(&sc, &s, &(prt_bake_desc){.path = path, .range_first = 0, .range_end = 10}, &part) == BN_EINPUT);
+    CHECK(bake(&sc, &s, &(prt_bake_desc){.path = path, .single_pass = true, .pass = 1}, &part) == BN_EINPUT); // no previous
     CHECK(log_error_count() == errors + 2);
     free(pass0), free(glossy), free(final);
     prt_data_free(&whole);
+    scene_free(&sc);
+}
+
+static bool same_floats(const float *a, const float *b, size_t n) { return (!a && !b) || (a && b && !memcmp(a, b, n * sizeof(float))); }
+
+// The CPU path (prt_bake_desc.path, prt_cpu_bake_run) for every bake kind: bit-identical for 1, 2 and 3 threads and
+// to the per-vertex twin prt_cpu_bake_vertex (the direction-major groups change the schedule, not the sums), equal to
+// the GPU path within compare_twin's tolerance (float sums in another order, GPU transcendentals, grazing-ray
+// visibility flips: the twins are not bit-identical), and AUTO takes it on lavapipe (a CPU device) and says so.
+static void test_cpu_path(void)
+{
+    scene sc;
+    prt_test_sphere_on_plane(&sc, 0.6f);
+    struct { prt_transport t; int order, bounces; } cases[] = {
+        {PRT_UNSHADOWED, 5, 0}, {PRT_SHADOWED, 4, 0}, {PRT_INTERREFLECTED, 3, 2}, {PRT_GLOSSY, 3, 0}, {PRT_GLOSSY, 2, 1}};
+    for (size_t c = 0; c < sizeof cases / sizeof *cases; c++) {
+        prt_settings s;
+        prt_settings_default(&s, cases[c].t);
+        s.order = cases[c].order, s.bounces = cases[c].bounces, s.rays = 64, s.max_edge_m = 0;
+        char what[64];
+        snprintf(what, sizeof what, "CPU path, %s order %d, %d bounces", prt_transport_name(s.transport), s.order, s.bounces);
+        prt_data g, cpu[3];
+        prt_bake_stats st[3];
+        CHECK(bake(&sc, &s, NULL, &g) == BN_OK);
+        for (uint32_t k = 0; k < 3; k++) {
+            prt_bake_desc d = {.quiet = true, .path = k == 1 ? PRT_BAKE_AUTO : PRT_BAKE_CPU, .threads = k + 1};
+            CHECK(prt_bake_scene(&ctx, &sc, &s, &d, &cpu[k], &st[k]) == BN_OK);
+            CHECK(st[k].path == PRT_BAKE_CPU && st[k].threads == k + 1, "%s: path %d, %u threads", what, st[k].path, st[k].threads);
+            CHECK(!strcmp(cpu[k].device, PRT_CPU_DEVICE), "%s: device '%s'", what, cpu[k].device);
+        }
+        size_t nv = g.mesh.vertex_count, nd = prt_diffuse_floats(s.order, g.channels), ng = prt_glossy_floats(s.order, g.channels);
+        for (int k = 1; k < 3; k++)
+            CHECK(same_floats(cpu[0].diffuse, cpu[k].diffuse, nv * nd) && same_floats(cpu[0].glossy, cpu[k].glossy, cpu[0].glossy ? nv * ng : 0),
+                  "%s: 1 and %d threads differ", what, k + 1);
+        // The per-vertex twin on the passes the CPU path ran (the direct pass, then the gathers from the previous).
+        float *prev = NULL, *cur = calloc(nv * nd, sizeof(float)), *gl = s.transport == PRT_GLOSSY ? calloc(nv * ng, sizeof(float)) : NULL;
+        rt_bvh bvh;
+        CHECK(rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "twin", .positions = g.mesh.positions, .vertex_count = (uint32_t)nv,
+                                                 .indices = g.mesh.indices, .tri_count = g.mesh.index_count / 3}) == BN_OK);
+        for (int p = 0; p <= s.bounces; p++) {
+            prt_trace tr = p ? PRT_TRACE_GATHER : s.transport == PRT_UNSHADOWED ? PRT_TRACE_NONE : PRT_TRACE_ANY;
+            bool glossy = gl && p == s.bounces;
+            for (uint32_t v = 0; v < nv; v++)
+                prt_cpu_bake_vertex(&g.mesh, &bvh, &s, tr, glossy, g.channels, prev, v, cur + v * nd, glossy ? gl + v * ng : NULL);
+            free(prev);
+            prev = cur;
+            cur = calloc(nv * nd, sizeof(float));
+        }
+        CHECK(same_floats(prev, cpu[0].diffuse, nv * nd) && same_floats(gl, cpu[0].glossy, gl ? nv * ng : 0),
+              "%s: differs from the per-vertex twin", what);
+        compare_twin(what, &g, &cpu[0], s.bounces ? 0.05 : 0.02);
+        rt_bvh_finish(&bvh);
+        free(prev), free(cur), free(gl);
+        prt_data_free(&g);
+        for (int k = 0; k < 3; k++) prt_data_free(&cpu[k]);
+    }
     scene_free(&sc);
 }
 
@@ -279,7 +337,9 @@ int main(void)
     test_cavity();
     test_glossy_quadrature();
     test_determinism_and_limits();
-    test_ranges();
+    test_ranges(PRT_BAKE_GPU);
+    test_ranges(PRT_BAKE_CPU);
+    test_cpu_path();
     gpu_test_finish(&ctx);
     return check_report();
 }

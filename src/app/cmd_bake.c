@@ -13,6 +13,8 @@
 
 static const char *const transport_choices[] = {"unshadowed", "shadowed", "interreflected", "glossy", NULL};
 static const char *const basis_choices[] = {"sh", "haar", NULL};
+static const char *const bake_on_choices[] = {"auto", "gpu", "cpu", NULL}; // prt_bake_path order
+_Static_assert(PRT_BAKE_AUTO == 0 && PRT_BAKE_GPU == 1 && PRT_BAKE_CPU == 2 && PRT_BAKE_PATH_COUNT == 3, "bake_on_choices");
 
 static const char bake_details[] =
     "Bakes, per vertex of the scene (subdivided first so that transport on vertices can show shadows), the SH transport\n"
@@ -57,6 +59,8 @@ static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d
         json_kint(&j, "file_bytes", bytes);
         json_kstring(&j, "cache", path);
         json_kstring(&j, "device", d->device);
+        json_kstring(&j, "bake_path", prt_bake_path_name(st->path));
+        json_kint(&j, "threads", st->path == PRT_BAKE_CPU ? st->threads : 0);
         json_object_end(&j);
         json_end(&j);
     } else {
@@ -65,8 +69,10 @@ static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d
                d->mesh.index_count / 3, d->mesh.passes, prt_mesh_max_edge(&d->mesh));
         printf("transport   %s, order %d (%d coefficients), %d bounces, %u rays per vertex, %u channel%s\n",
                prt_transport_name(s->transport), s->order, s->order * s->order, s->bounces, s->rays, d->channels, d->channels > 1 ? "s" : "");
-        printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, passes %.3f); %.3g M rays, %.3g M rays/s\n", st->total_s,
-               st->mesh_s, st->bvh_s, st->pipelines_s, st->passes_s, st->rays / 1e6, rays_s / 1e6);
+        char on[64] = "GPU";
+        if (st->path == PRT_BAKE_CPU) snprintf(on, sizeof on, "CPU, %u threads", st->threads);
+        printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, passes %.3f); %.3g M rays, %.3g M rays/s; %s path\n", st->total_s,
+               st->mesh_s, st->bvh_s, st->pipelines_s, st->passes_s, st->rays / 1e6, rays_s / 1e6, on);
         printf("cache       %s: %lld bytes, %zu bytes of transport per vertex (%s)\n", path, bytes, per_vertex,
                prt_encoding_name(s->encoding));
     }
@@ -74,9 +80,9 @@ static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d
 
 int cmd_bake(int argc, char **argv)
 {
-    static long order, bounces, rays, max_vertices, seed, cube_size, bits;
+    static long order, bounces, rays, max_vertices, seed, cube_size, bits, threads;
     static double threshold;
-    static int transport, basis;
+    static int transport, basis, bake_on;
     static const char *max_edge, *out, *shard, *previous;
     static bool compact, json, bounces_set, merge;
     static const cli_option opts[] = {
@@ -104,6 +110,10 @@ int cmd_bake(int argc, char **argv)
          OPT_STRING, &previous, .scope = "sh"},
         {"merge", NULL, "join the part files given instead of SCENE into the cache --out (or the round file of an earlier pass)",
          OPT_FLAG, &merge, .scope = "sh"},
+        {"bake-on", "WHERE", "where the bake runs: auto (default: the CPU when the Vulkan device is one), the gpu, or the cpu through "
+         "the C twin of the GPU bake", OPT_CHOICE, &bake_on, 0, 0, bake_on_choices, .scope = "sh"},
+        {"threads", "N", "threads of a CPU bake (default: every core; the result does not depend on it)", OPT_INT, &threads, 1, 256,
+         .scope = "sh"},
         {"json", NULL, "print the summary as one JSON object", OPT_FLAG, &json},
         {NULL},
     };
@@ -115,6 +125,7 @@ int cmd_bake(int argc, char **argv)
     order = PRT_DEFAULT_ORDER, transport = PRT_SHADOWED, bounces = 0, rays = PRT_DEFAULT_RAYS, max_vertices = 0, seed = 1;
     max_edge = out = shard = previous = NULL;
     compact = json = bounces_set = merge = false;
+    bake_on = PRT_BAKE_AUTO, threads = 0;
     static const char *pos[1 << 16];
     int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
@@ -144,7 +155,8 @@ int cmd_bake(int argc, char **argv)
     }
     // The input first, then everything that can refuse the bake (the subdivision's budget, the output: an input,
     // existing, or a folder that takes no file), all before the GPU starts and the bake runs.
-    if (shard) return bake_shard_main(pos[0], &s, shard, previous, out, json);
+    prt_bake_desc how = {.path = (prt_bake_path)bake_on, .threads = (uint32_t)threads};
+    if (shard) return bake_shard_main(pos[0], &s, &how, shard, previous, out, json);
     bn_result r = prt_settings_check(&s, "bake");
     if (r) return exit_code(r);
     scene sc;
@@ -182,7 +194,7 @@ int cmd_bake(int argc, char **argv)
     }
     prt_data d;
     prt_bake_stats st;
-    bool baked = !(r = prt_bake_scene(&ctx, &sc, &s, NULL, &d, &st));
+    bool baked = !(r = prt_bake_scene(&ctx, &sc, &s, &how, &d, &st));
     // The default location is bounce's own folder: a stale or corrupt file there is replaced.
     if (baked) r = prt_cache_write(path, &d, g_cli.force || !out);
     if (!r) print_bake(&sc, &s, &d, &st, path, json);

@@ -151,8 +151,8 @@ static void print_shard(const scene *sc, const prt_settings *s, const prt_data *
     printf("part        %s\n", out);
 }
 
-static int shard_bake(gpu_context *ctx, const scene *sc, const prt_settings *s, uint32_t index, uint32_t count, prt_part *prev,
-                      const char *out, bool json)
+static int shard_bake(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_bake_desc *how, uint32_t index, uint32_t count,
+                      prt_part *prev, const char *out, bool json)
 {
     prt_data d = {0};
     double t0 = time_now_s();
@@ -168,13 +168,17 @@ static int shard_bake(gpu_context *ctx, const scene *sc, const prt_settings *s, 
     uint32_t first, end;
     prt_shard_range(d.mesh.vertex_count, index, count, &first, &end);
     int pass = prev->data.diffuse ? prev->pass + 1 : 0;
-    prt_bake_desc desc = {.range_first = first, .range_end = end, .single_pass = true, .pass = pass, .previous = prev->data.diffuse};
+    prt_bake_desc desc = {.path = how->path, .threads = how->threads, .range_first = first, .range_end = end, .single_pass = true,
+                          .pass = pass, .previous = prev->data.diffuse};
     prt_bake_stats st = {0};
     if (first < end) {
-        r = prt_gpu_bake(ctx, s, &desc, &d, &st);
+        r = prt_bake_mesh(ctx, s, &desc, &d, &st);
     } else { // more shards than vertices: an empty part, so that the set stays complete
         d.settings = *s, d.channels = prt_channels(s);
-        if (!(r = prt_data_alloc(&d))) gpu_describe(ctx, d.device, sizeof d.device);
+        if (!(r = prt_data_alloc(&d))) {
+            if (prt_bake_path_resolve(ctx, how->path) == PRT_BAKE_CPU) snprintf(d.device, sizeof d.device, "%s", PRT_CPU_DEVICE);
+            else gpu_describe(ctx, d.device, sizeof d.device);
+        }
     }
     st.total_s += mesh_s;
     d.bake_s = st.total_s;
@@ -184,7 +188,8 @@ static int shard_bake(gpu_context *ctx, const scene *sc, const prt_settings *s, 
     return exit_code(r);
 }
 
-int bake_shard_main(const char *scene_arg, const prt_settings *s, const char *spec, const char *previous, const char *out, bool json)
+int bake_shard_main(const char *scene_arg, const prt_settings *s, const prt_bake_desc *how, const char *spec, const char *previous,
+                    const char *out, bool json)
 {
     uint32_t index, count;
     if (!bake_shard_parse(spec, &index, &count)) return EXIT_USAGE;
@@ -214,7 +219,7 @@ int bake_shard_main(const char *scene_arg, const prt_settings *s, const char *sp
     if ((r = app_gpu_init(&ctx, false, NULL, 0))) {
         code = exit_code(r);
     } else {
-        code = shard_bake(&ctx, &sc, s, index, count, &prev, out, json);
+        code = shard_bake(&ctx, &sc, s, how, index, count, &prev, out, json);
         code = app_gpu_finish(&ctx, code);
     }
     prt_part_free(&prev);

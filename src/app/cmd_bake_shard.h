@@ -4,10 +4,13 @@
 #include <stdbool.h>
 
 #include "app/options.h"
+#include "passes/prt_bake.h"
 #include "prt/prt.h"
 
-// `bake SCENE --shard SPEC --out PART [--previous ROUND]` with the settings s (checked here). Returns the exit code.
-int bake_shard_main(const char *scene_arg, const prt_settings *s, const char *spec, const char *previous, const char *out, bool json);
+// `bake SCENE --shard SPEC --out PART [--previous ROUND]` with the settings s (checked here), on how->path with
+// how->threads (the rest of `how` is not read). Returns the exit code.
+int bake_shard_main(const char *scene_arg, const prt_settings *s, const prt_bake_desc *how, const char *spec, const char *previous,
+                    const char *out, bool json);
 // `bake --merge PART... --out FILE`; refuses (exit 2, one line) every option of `opts` given besides --merge, --out
 // and --json: the parts carry their settings.
 int bake_merge_main(const cli_option *opts, const char *const *parts, int n, const char *out, bool json);

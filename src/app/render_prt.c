@@ -15,10 +15,12 @@ static const char *const shading_choices[] = {"vertex", "pixel", NULL};
 static const char *const basis_choices[] = {"sh", "haar", "zh", "sg", "pc", NULL};            // basis_kind order
 static const char *const fit_choices[] = {"nnls", "ls", NULL};                                // basis_fit order
 static const char *const select_choices[] = {"linear", "magnitude", "area", "transport", NULL}; // basis_select_rule order
+static const char *const bake_on_choices[] = {"auto", "gpu", "cpu", NULL};                       // prt_bake_path order
 
 static struct {
     long order, rays, max_vertices, seed, terms, cube_size;
-    int shading, basis, select, fit;
+    long bake_threads;
+    int shading, basis, select, fit, bake_on;
     const char *transport, *window, *max_edge, *cache;
     bool rebake, compact;
 } o;
@@ -48,6 +50,9 @@ static const cli_option prt_options[] = {
     {"select", "RULE", "haar: how the K terms are chosen (default area)", OPT_CHOICE, &o.select, 0, 0, select_choices, .scope = "prt"},
     {"cube-size", "R", "haar, sg, pc: cube face size of the transport bake and lighting, a power of two 8..128 (default 32)", OPT_INT,
      &o.cube_size, 8, 128, .scope = "prt"},
+    {"bake-on", "WHERE", "sh, zh: where a bake runs: auto (default: the CPU when the Vulkan device is one), the gpu, or the cpu "
+     "through the C twin", OPT_CHOICE, &o.bake_on, 0, 0, bake_on_choices, .scope = "prt"},
+    {"bake-threads", "N", "sh, zh: threads of a CPU bake (default: every core)", OPT_INT, &o.bake_threads, 1, 256, .scope = "prt"},
     {NULL},
 };
 
@@ -67,9 +72,9 @@ static void prt_reset(void)
 static bn_result check_basis_options(void)
 {
     static const char *const not_for[] = {
-        [BASIS_SH] = "terms select cube-size fit", [BASIS_HAAR] = "order rays bake-seed window compact fit",
-        [BASIS_ZH] = "select cube-size fit", [BASIS_SG] = "order rays bake-seed window compact select",
-        [BASIS_PC] = "order rays bake-seed window compact select fit"};
+        [BASIS_SH] = "terms select cube-size fit", [BASIS_HAAR] = "order rays bake-seed window compact fit bake-on bake-threads",
+        [BASIS_ZH] = "select cube-size fit", [BASIS_SG] = "order rays bake-seed window compact select bake-on bake-threads",
+        [BASIS_PC] = "order rays bake-seed window compact select fit bake-on bake-threads"};
     for (const cli_option *p = prt_options; p->name; p++) {
         if (!cli_given(p->target) || !cli_word_in(not_for[o.basis], p->name)) continue;
         log_error("render: --%s does not apply to --basis %s", p->name, basis_choices[o.basis]);
@@ -266,7 +271,8 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
         log_info("prt: --order %ld given: it wins over --target-error %g (no order is chosen)", o.order, job->opt->target_error);
     if (select) s.order = PRT_MAX_ORDER;
     int order = s.order;
-    if ((r = prt_load_or_bake(ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given},
+    if ((r = prt_load_or_bake(ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given,
+                                                   .path_kind = (prt_bake_path)o.bake_on, .threads = (uint32_t)o.bake_threads},
                               &d, NULL)))
         goto done;
     if (select && (r = choose_order(job, env, &d, &order))) goto done;
@@ -341,7 +347,8 @@ static bn_result sun_needed(render_job *job, const gpu_environment *env, bool *n
     prt_data d = {0};
     sh_coeffs map, full;
     double pred;
-    if (!(r = prt_load_or_bake(job->ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given},
+    if (!(r = prt_load_or_bake(job->ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given,
+                                                   .path_kind = (prt_bake_path)o.bake_on, .threads = (uint32_t)o.bake_threads},
                                &d, NULL)) &&
         !(r = prt_lighting_project(job->ctx, env, PRT_MAX_ORDER, &map))) {
         o.rebake = false; // the bake just made (or loaded) serves the render that follows

@@ -395,23 +395,30 @@ static void fmt_duration(double s, char *out, size_t cap)
     else snprintf(out, cap, "%dh%02dm", (int)s / 3600, ((int)s / 60) % 60);
 }
 
-void progress_update(progress *p, uint64_t done)
+static void progress_print(progress *p, double frac, const char *counts)
 {
     double now = time_now_s();
     if (now - p->last_print_s < (p->tty ? 0.1 : 5.0)) return;
     if (!p->tty && !log_is_verbose()) return;
     p->last_print_s = now;
-    double frac = (double)done / (double)p->total;
     if (frac > 1) frac = 1;
     double elapsed = now - p->start_s;
     char eta[32] = "?";
     if (frac > 0.001) fmt_duration(elapsed * (1 - frac) / frac, eta, sizeof eta);
     char el[32];
     fmt_duration(elapsed, el, sizeof el);
-    fprintf(stderr, "%s%s: %5.1f%% (%llu/%llu) %s elapsed, ETA %s%s", p->tty ? "\r" : "", p->what, 100 * frac,
-            (unsigned long long)done, (unsigned long long)p->total, el, eta, p->tty ? "\033[K" : "\n");
+    fprintf(stderr, "%s%s: %5.1f%%%s %s elapsed, ETA %s%s", p->tty ? "\r" : "", p->what, 100 * frac, counts, el, eta, p->tty ? "\033[K" : "\n");
     p->printed = true;
 }
+
+void progress_update(progress *p, uint64_t done)
+{
+    char counts[64];
+    snprintf(counts, sizeof counts, " (%llu/%llu)", (unsigned long long)done, (unsigned long long)p->total);
+    progress_print(p, (double)done / (double)p->total, counts);
+}
+
+void progress_update_fraction(progress *p, double fraction) { progress_print(p, fraction, ""); }
 
 void progress_end(progress *p)
 {

@@ -73,4 +73,7 @@ typedef struct progress {
 } progress;
 void progress_begin(progress *p, const char *what, uint64_t total);
 void progress_update(progress *p, uint64_t done);
+// The same from a fraction of the work in [0, 1] (work measured in units of unequal cost, e.g. the PRT bake's passes):
+// the ETA is elapsed * (1 - fraction) / fraction, so it holds as far as the fraction is proportional to the time spent.
+void progress_update_fraction(progress *p, double fraction);
 void progress_end(progress *p);

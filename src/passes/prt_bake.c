@@ -190,10 +190,24 @@ static uint32_t bake_descriptors(const bake_gpu *g, const pass_desc *pd, uint32_
     return n;
 }
 
+// The progress line and the desc's hook, from the fraction of the bake's cost done.
+typedef struct bake_progress {
+    progress prog;
+    const prt_bake_desc *desc;
+} bake_progress;
+
+static void bake_progress_cb(void *user, double fraction)
+{
+    bake_progress *b = user;
+    if (!b->desc->quiet) progress_update_fraction(&b->prog, fraction);
+    if (b->desc->on_progress) b->desc->on_progress(b->desc->progress_user, fraction);
+}
+
 // One pass over vertices [v0, v1), in batches sized so that a submission takes about PRT_BAKE_TARGET_SUBMIT_S.
+// bp (may be NULL): progress, frac0 + frac_per_vertex * vertices done.
 static bn_result bake_pass(gpu_context *ctx, const bake_gpu *g, const pass_desc *pd, const gpu_pipeline *p, prt_bake_push push,
                            uint32_t v0, uint32_t v1, uint64_t max_batch, const prt_bake_desc *desc, prt_bake_stats *st,
-                           progress *prog, uint64_t *done_units)
+                           bake_progress *bp, double frac0, double frac_per_vertex)
 {
     double vertex_s = 0; // measured seconds per vertex of this pass
     uint32_t batch = desc->batch_vertices ? desc->batch_vertices : 64;
@@ -224,8 +238,7 @@ static bn_result bake_pass(gpu_context *ctx, const bake_gpu *g, const pass_desc 
         if (count >= 16) vertex_s = 1e-3 * ms / count;
         st->dispatches++;
         first_v += count;
-        *done_units += count;
-        if (!desc->quiet) progress_update(prog, *done_units);
+        if (bp) bake_progress_cb(bp, frac0 + frac_per_vertex * (first_v - v0));
     }
     return BN_OK;
 }
@@ -279,6 +292,44 @@ static bn_result bake_plan_make(const prt_mesh *m, const prt_settings *s, const 
         return BN_EINPUT;
     }
     if (pl->p0 > 0) pl->init[(pl->p0 - 1) % 2] = desc->previous;
+    return BN_OK;
+}
+
+// The GPU twin of prt_bake_cpu.c's pilot: each kind of pass of the plan timed on 4 blocks of vertices spread over the
+// range (1 % of it, at least 64 vertices), baked into the outputs that the real passes overwrite; frac0[i] and
+// per_vertex[i]: the fraction of the bake's cost before pass i and per vertex of it.
+static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc *passes, gpu_pipeline pipes[2][3], prt_bake_push push,
+                           const bake_plan *pl, uint64_t max_batch, const prt_bake_desc *desc, double *frac0, double *per_vertex)
+{
+    uint32_t nv = pl->v1 - pl->v0, want = nv / 100 < 64 ? 64 : nv / 100, block = (want + 3) / 4;
+    double cost[1 + PRT_MAX_BOUNCES], total = 0;
+    prt_bake_stats scratch = {0};
+    for (int i = pl->p0; i <= pl->p1; i++) {
+        int same = -1;
+        for (int q = pl->p0; q < i && same < 0; q++)
+            if (passes[q].trace == passes[i].trace && passes[q].glossy == passes[i].glossy) same = q;
+        if (same >= 0) {
+            cost[i] = cost[same];
+        } else {
+            double t0 = time_now_s();
+            uint32_t baked = 0;
+            for (uint32_t b = 0; b < 4; b++) {
+                uint32_t a = pl->v0 + (uint32_t)((uint64_t)nv * (2 * b + 1) / 8), e = nv - (a - pl->v0) < block ? pl->v1 : a + block;
+                if (a >= e) continue;
+                bn_result r = bake_pass(ctx, g, &passes[i], &pipes[passes[i].glossy][passes[i].trace], push, a, e, max_batch, desc, &scratch,
+                                        NULL, 0, 0);
+                if (r) return r;
+                baked += e - a;
+            }
+            cost[i] = (time_now_s() - t0) / (baked ? baked : 1) + 1e-9;
+        }
+        total += cost[i] * nv;
+    }
+    double before = 0;
+    for (int i = pl->p0; i <= pl->p1; i++) {
+        frac0[i] = before / total, per_vertex[i] = cost[i] / total;
+        before += cost[i] * nv;
+    }
     return BN_OK;
 }
 
@@ -349,18 +400,20 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
     uint32_t nv = pl.v1 - pl.v0;
     snprintf(what, sizeof what, "prt bake %s order %d, %u vertices x %u rays%s", prt_transport_name(s->transport), s->order, nv, s->rays,
              pl.p1 > pl.p0 ? " per pass" : "");
-    progress prog;
-    if (!r && !desc->quiet) progress_begin(&prog, what, (uint64_t)(pl.p1 - pl.p0 + 1) * nv);
-    double t_passes = time_now_s();
-    uint64_t done_units = 0;
+    bake_progress bp = {.desc = desc};
+    bool report = !desc->quiet || desc->on_progress;
+    if (!r && !desc->quiet) progress_begin(&bp.prog, what, 1);
+    double t_passes = time_now_s(), frac0[1 + PRT_MAX_BOUNCES] = {0}, per_vertex[1 + PRT_MAX_BOUNCES] = {0};
+    if (!r && report) r = gpu_pilot(ctx, &g, passes, pipes, push, &pl, max_batch, desc, frac0, per_vertex);
     for (int i = pl.p0; i <= pl.p1 && !r; i++) {
         const pass_desc *pd = &passes[i];
-        r = bake_pass(ctx, &g, pd, &pipes[pd->glossy][pd->trace], push, pl.v0, pl.v1, max_batch, desc, &st, &prog, &done_units);
+        r = bake_pass(ctx, &g, pd, &pipes[pd->glossy][pd->trace], push, pl.v0, pl.v1, max_batch, desc, &st, report ? &bp : NULL,
+                      frac0[i], per_vertex[i]);
         if (pd->trace != PRT_TRACE_NONE) st.rays += (uint64_t)nv * s->rays;
         st.passes++;
     }
     st.passes_s = time_now_s() - t_passes;
-    if (!desc->quiet && st.passes) progress_end(&prog);
+    if (!desc->quiet && st.passes) progress_end(&bp.prog);
     uint64_t o = (uint64_t)pl.v0 * nd;
     if (!r && nv) r = gpu_buffer_readback(ctx, passes[pl.p1].out, o * 4, out->diffuse + o, (uint64_t)nv * nd * 4);
     if (!r && nv && glossy && pl.p1 == s->bounces)
@@ -379,6 +432,89 @@ done:
     return r;
 }
 
+const char *prt_bake_path_name(prt_bake_path p)
+{
+    static const char *const names[] = {"auto", "gpu", "cpu"};
+    return p < PRT_BAKE_PATH_COUNT ? names[p] : "?";
+}
+
+prt_bake_path prt_bake_path_resolve(const gpu_context *ctx, prt_bake_path want)
+{
+    if (want != PRT_BAKE_AUTO) return want;
+    return ctx->props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU ? PRT_BAKE_CPU : PRT_BAKE_GPU;
+}
+
+// The CPU path: the same plan (vertex range, passes) through the threaded C twin.
+static bn_result cpu_bake(const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *st)
+{
+    const prt_mesh *m = &out->mesh;
+    bake_plan pl;
+    bn_result r = bake_plan_make(m, s, desc, &pl);
+    if (r) return r;
+    out->settings = *s;
+    out->channels = prt_channels(s);
+    free(out->diffuse), free(out->glossy);
+    out->diffuse = out->glossy = NULL;
+    if ((r = prt_data_alloc(out))) return r;
+    double t0 = time_now_s();
+    rt_bvh bvh;
+    if ((r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
+                                               .indices = m->indices, .tri_count = m->index_count / 3})))
+        return r;
+    st->bvh_s = time_now_s() - t0;
+    st->threads = prt_cpu_threads(desc->threads);
+    uint32_t nv = pl.v1 - pl.v0;
+    char what[160];
+    snprintf(what, sizeof what, "prt bake %s order %d, %u vertices x %u rays%s (CPU, %u threads)", prt_transport_name(s->transport),
+             s->order, nv, s->rays, pl.p1 > pl.p0 ? " per pass" : "", st->threads);
+    bake_progress bp = {.desc = desc};
+    if (!desc->quiet) progress_begin(&bp.prog, what, 1);
+    bool report = !desc->quiet || desc->on_progress;
+    double tp = time_now_s();
+    r = prt_cpu_bake_run(m, &bvh, s,
+                         &(prt_cpu_run){.threads = st->threads, .range_first = pl.v0, .range_end = pl.v1, .single_pass = desc->single_pass,
+                                        .pass = desc->pass, .previous = desc->previous, .progress = report ? bake_progress_cb : NULL,
+                                        .user = &bp},
+                         out->diffuse, out->glossy);
+    st->passes_s = time_now_s() - tp;
+    if (!desc->quiet) progress_end(&bp.prog);
+    for (int i = pl.p0; i <= pl.p1 && !r; i++) {
+        if (i > 0 || s->transport != PRT_UNSHADOWED) st->rays += (uint64_t)nv * s->rays;
+        st->passes++;
+    }
+    rt_bvh_finish(&bvh);
+    if (!r) snprintf(out->device, sizeof out->device, "%s", PRT_CPU_DEVICE);
+    return r;
+}
+
+bn_result prt_bake_mesh(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats)
+{
+    prt_bake_desc dflt = {0};
+    if (!desc) desc = &dflt;
+    prt_bake_path path = prt_bake_path_resolve(ctx, desc->path);
+    prt_bake_stats st = {0};
+    bn_result r;
+    if (path == PRT_BAKE_GPU) {
+        r = prt_gpu_bake(ctx, s, desc, out, &st);
+    } else {
+        double t0 = time_now_s();
+        if (!(r = prt_settings_check(s, "prt bake")) && !(r = cpu_bake(s, desc, out, &st))) {
+            const uint32_t nk = (uint32_t)(s->order * s->order);
+            r = check_finite(ctx, out, nk * prt_channels(s), nk);
+        }
+        st.total_s = time_now_s() - t0;
+        if (!r) out->bake_s = st.total_s;
+    }
+    st.path = path;
+    char how[32] = "";
+    if (path == PRT_BAKE_CPU) snprintf(how, sizeof how, ", %u threads", st.threads);
+    if (!r)
+        log_verbose("prt bake: %s path%s (%s; Vulkan device %s), %.3f s", path == PRT_BAKE_CPU ? "CPU" : "GPU", how,
+                    desc->path == PRT_BAKE_AUTO ? "auto" : "asked", ctx->props.deviceName, st.total_s);
+    if (stats) *stats = st;
+    return r;
+}
+
 bn_result prt_bake_scene(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_bake_desc *desc, prt_data *out,
                          prt_bake_stats *stats)
 {
@@ -389,7 +525,7 @@ bn_result prt_bake_scene(gpu_context *ctx, const scene *sc, const prt_settings *
     if ((r = prt_mesh_build(sc, prt_settings_edge_m(s, sc), s->max_vertices, &out->mesh))) return r;
     double mesh_s = time_now_s() - t0;
     out->scene_hash = sc->content_hash;
-    r = prt_gpu_bake(ctx, s, desc, out, stats);
+    r = prt_bake_mesh(ctx, s, desc, out, stats);
     if (stats) {
         stats->mesh_s = mesh_s;
         stats->total_s += mesh_s;
@@ -423,7 +559,7 @@ bn_result prt_load_or_bake(gpu_context *ctx, const scene *sc, const prt_settings
     if (!path) log_info("prt: no cache folder (set BOUNCE_CACHE_DIR or HOME): baking %s transport", prt_transport_name(s->transport));
     else if (st == PRT_CACHE_MISSING || u->rebake) log_info("prt: %s: %s, baking %s transport", path, state, prt_transport_name(s->transport));
     else log_info("prt: %s is %s (%s): rebaking %s transport", path, state, why, prt_transport_name(s->transport));
-    bn_result r = prt_bake_scene(ctx, sc, s, &(prt_bake_desc){.quiet = u->quiet}, out, NULL);
+    bn_result r = prt_bake_scene(ctx, sc, s, &(prt_bake_desc){.quiet = u->quiet, .path = u->path_kind, .threads = u->threads}, out, NULL);
     if (r) return r;
     if (baked) *baked = true;
     if (!path) return BN_OK;

@@ -11,8 +11,25 @@
 
 #define PRT_BAKE_TARGET_SUBMIT_S 0.25
 
+// Which engine bakes: the compute shaders on the Vulkan device, or the threaded C twin on the host's cores
+// (prt.h prt_cpu_bake_run). AUTO takes the CPU path where the Vulkan device is itself the CPU
+// (VkPhysicalDeviceType CPU: lavapipe, SwiftShader), where the C traversal on the same cores is faster (docs/prt.md
+// "CPU path"), and the GPU path elsewhere. The two agree to float rounding and rare grazing-ray visibility flips, not
+// bit for bit (tests/test_prt_bake.c derives the tolerance); each is bit-identical run to run, and the CPU path for
+// every thread count.
+typedef enum prt_bake_path { PRT_BAKE_AUTO, PRT_BAKE_GPU, PRT_BAKE_CPU, PRT_BAKE_PATH_COUNT } prt_bake_path;
+const char *prt_bake_path_name(prt_bake_path p); // "auto", "gpu", "cpu"
+// The path a bake with `want` runs on ctx's device (never AUTO).
+prt_bake_path prt_bake_path_resolve(const gpu_context *ctx, prt_bake_path want);
+
 typedef struct prt_bake_desc {
     bool quiet;                  // no progress line
+    prt_bake_path path;          // AUTO (0) by default
+    uint32_t threads;            // CPU path: 0 = every online processor
+    // Called (also when quiet) with the fraction of the bake's cost done, weighted by each pass's measured cost (a
+    // pilot of each kind of pass first; docs/prt.md "ETA"), from the thread that called the bake. May be NULL.
+    void (*on_progress)(void *user, double fraction);
+    void *progress_user;
     uint32_t batch_vertices;     // 0 = adaptive; otherwise every dispatch takes this many (tests: exercise splitting)
     uint32_t chunk_vertices;     // 0 = as many as one binding of maxStorageBufferRange holds; tests force small chunks
     // Shards (src/prt/prt_part.c, docs/scale.md): only vertices [range_first, range_end) are baked (both 0: all of
@@ -34,13 +51,18 @@ typedef struct prt_bake_stats {
     double passes_s;             // the submits of all passes (wall)
     uint64_t rays;               // rays traced
     uint32_t passes, dispatches;
-    uint64_t device_bytes;       // device memory of the bake
+    uint64_t device_bytes;       // device memory of the bake (0 on the CPU path)
+    prt_bake_path path;          // the path that ran (GPU or CPU)
+    uint32_t threads;            // CPU path: the threads it used
 } prt_bake_stats;
 
 // Bakes the transport of out->mesh (built and derived) with settings s into out (allocated here): out->settings,
-// channels, diffuse, glossy, bake_s, device. stats may be NULL.
+// channels, diffuse, glossy, bake_s, device (PRT_CPU_DEVICE on the CPU path), on the path desc->path resolves to;
+// one verbose line says which path ran. stats may be NULL.
+bn_result prt_bake_mesh(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats);
+// The same on the GPU path whatever desc->path says.
 bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats);
-// The whole job: the bake mesh of the scene (subdivided per s), then prt_gpu_bake; out->scene_hash set.
+// The whole job: the bake mesh of the scene (subdivided per s), then prt_bake_mesh; out->scene_hash set.
 bn_result prt_bake_scene(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_bake_desc *desc, prt_data *out,
                          prt_bake_stats *stats);
 // Device memory a bake needs (an upper bound before the BVH exists), for messages and the benchmark.
@@ -57,5 +79,7 @@ typedef struct prt_cache_use {
     bool rebake;       // bake even when the cache matches
     bool quiet;        // no progress line
     bool match_bounces; // a named file must also have s->bounces
+    prt_bake_path path_kind; // a bake's path (AUTO by default) and CPU threads (0 = all)
+    uint32_t threads;
 } prt_cache_use;
 bn_result prt_load_or_bake(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_cache_use *u, prt_data *out, bool *baked);

@@ -218,8 +218,44 @@ typedef enum prt_trace { PRT_TRACE_NONE, PRT_TRACE_ANY, PRT_TRACE_GATHER } prt_t
 // glossy, L^4 * channels to out_glossy. prev: [vertex][k][channel] (channels 3) for PRT_TRACE_GATHER.
 void prt_cpu_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, prt_trace trace, bool glossy,
                          uint32_t channels, const float *prev, uint32_t vertex, float *out_diffuse, float *out_glossy);
-// The whole bake on the CPU with the twin above (2 threads): for tests on small meshes.
+// The same for a group of at most PRT_CPU_GROUP vertices, direction-major (stratum s of every vertex of the group, then
+// s + 1, in chunks of PRT_CPU_RAY_CHUNK strata): coherent rays, and the same result as prt_cpu_bake_vertex for each
+// vertex, bit for bit. Writes vertex v's transport at out_diffuse + v * L^2 * channels (and out_glossy + v * L^4 *
+// channels); scratch: prt_cpu_group_scratch_floats floats.
+#define PRT_CPU_GROUP 8u
+#define PRT_CPU_RAY_CHUNK 256u
+size_t prt_cpu_group_scratch_floats(const prt_settings *s, uint32_t channels);
+void prt_cpu_bake_group(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, prt_trace trace, bool glossy, uint32_t channels,
+                        const float *prev, const uint32_t *vertices, uint32_t count, float *scratch, float *out_diffuse,
+                        float *out_glossy);
+// The whole bake on the CPU with the twin above (prt_cpu_bake_run on every core; builds its own BVH).
 bn_result prt_cpu_bake(const prt_mesh *m, const prt_settings *s, prt_data *out);
+
+// The threaded CPU bake (prt_bake_cpu.c): the passes of the GPU bake (the direct pass, then gathers b = 1 .. B, the
+// glossy matrices in pass B) through prt_cpu_bake_vertex, blocks of vertices taken by `threads` threads from one
+// counter. Each vertex is one call that depends only on its index, so the result is bit-identical for every thread
+// count. Like prt_bake_desc's shards: only vertices [range_first, range_end) (both 0: all), and a range of a bake with
+// bounces runs one pass (single_pass, `pass`; `previous` = pass - 1 of every vertex for pass >= 1). Writes the last
+// pass's transport to diffuse ([vertex][k][channel], mesh->vertex_count vertices allocated) and, when it is pass B
+// of a glossy bake, the matrices to glossy. progress (may be NULL) is called from the calling thread after each group
+// with the fraction of the bake's cost done: each kind of pass is timed on a pilot of 1 % of the vertices first
+// (prt_bake_cpu.c pilot), so the fraction weighs every pass by its measured cost.
+typedef struct prt_cpu_run {
+    uint32_t threads;            // 0 = every online processor (sysconf)
+    uint32_t range_first, range_end;
+    bool single_pass;
+    int pass;
+    const float *previous;
+    void (*progress)(void *user, double fraction);
+    void *user;
+} prt_cpu_run;
+bn_result prt_cpu_bake_run(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, const prt_cpu_run *run, float *diffuse,
+                           float *glossy);
+// What prt_data.device says of a CPU bake (the cache's device field: the same on every machine, so that a merge of
+// shards baked on the CPU equals the one-machine bake byte for byte; the thread count is reported, not stored).
+#define PRT_CPU_DEVICE "CPU: the C twin of the GPU bake"
+// The threads a run with `want` (0 = all) uses: sysconf(_SC_NPROCESSORS_ONLN) for 0, at most 256.
+uint32_t prt_cpu_threads(uint32_t want);
 
 // An independent Monte Carlo estimate in double of the (continuous, not interpolated) diffuse transport at a point
 // with normal n: `rays` uniformly random cosine-weighted directions per level from a splitmix64 stream; bounces

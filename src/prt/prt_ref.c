@@ -1,7 +1,6 @@
 // CPU references of the transport: the twin of the GPU bake (same directions, float, CPU BVH) and an independent
 // Monte Carlo estimate in double (prt.h).
 #include <math.h>
-#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -40,101 +39,139 @@ static hit_info trace_ray(const prt_mesh *m, const rt_bvh *bvh, vec3 org, vec3 w
     return h;
 }
 
-void prt_cpu_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, prt_trace trace, bool glossy,
-                         uint32_t channels, const float *prev, uint32_t vertex, float *out_diffuse, float *out_glossy)
+// One vertex's sums while its rays come in, in ray order.
+typedef struct twin_vertex {
+    uint32_t v;
+    vec3 n, org;
+    float phi[PRT_MAX_GLOSSY_ORDER];
+    float *acc, *accg;  // nk * channels, and (glossy) nk * nk * channels
+} twin_vertex;
+
+static void twin_begin(const prt_mesh *m, int order, bool glossy, size_t nd, uint32_t vertex, float *acc, float *accg, twin_vertex *tv)
 {
-    int order = s->order, nk = order * order;
-    uint32_t sx, sy;
-    prt_strata(s->rays, &sx, &sy);
-    vec3 p = v3_load(m->positions + 3 * (size_t)vertex), n = v3_load(m->normals + 3 * (size_t)vertex);
-    vec3 org = rt_offset_ray(p, n);
-    float phi[PRT_MAX_GLOSSY_ORDER] = {0};
+    *tv = (twin_vertex){.v = vertex, .acc = acc, .accg = accg};
+    vec3 p = v3_load(m->positions + 3 * (size_t)vertex);
+    tv->n = v3_load(m->normals + 3 * (size_t)vertex);
+    tv->org = rt_offset_ray(p, tv->n);
     if (glossy) {
         double phid[PRT_MAX_GLOSSY_ORDER];
         brdf_phong_zh(m->albedo_exponent[4 * (size_t)vertex + 3], order, phid);
-        for (int l = 0; l < order; l++) phi[l] = (float)phid[l];
+        for (int l = 0; l < order; l++) tv->phi[l] = (float)phid[l];
     }
+    memset(acc, 0, nd * sizeof(float));
+    if (glossy) memset(accg, 0, nd * order * order * sizeof(float));
+}
+
+// Ray w of the vertex with what it met, h: R(w) added to the sums (and the glossy matrix).
+static void twin_add(const prt_mesh *m, int order, prt_trace trace, bool glossy, uint32_t channels, const float *prev, twin_vertex *tv,
+                     vec3 w, const hit_info *h)
+{
+    int nk = order * order;
     size_t nd = (size_t)nk * channels;
+    float r_in[SH_MAX_COEFFS * 3];
+    if (h->escaped) {
+        float y[SH_MAX_COEFFS], wd[3] = {w.x, w.y, w.z};
+        sh_eval_f(order, wd, y);
+        for (int k = 0; k < nk; k++)
+            for (uint32_t c = 0; c < channels; c++) r_in[k * channels + c] = y[k];
+    } else if (h->front && trace == PRT_TRACE_GATHER) {
+        const uint32_t *t = m->indices + 3 * (size_t)h->tri;
+        float a[3] = {0, 0, 0};
+        for (int i = 0; i < 3; i++)
+            for (int c = 0; c < 3; c++) a[c] += h->b[i] * m->albedo_exponent[4 * (size_t)t[i] + c];
+        for (int k = 0; k < nk; k++)
+            for (uint32_t c = 0; c < channels; c++) {
+                float g = 0;
+                for (int i = 0; i < 3; i++) g += h->b[i] * prev[((size_t)t[i] * nk + k) * channels + c];
+                r_in[k * channels + c] = a[c] * g;
+            }
+    } else {
+        return; // blocked: R = 0
+    }
+    for (size_t i = 0; i < nd; i++) tv->acc[i] += r_in[i];
+    if (glossy) {
+        vec3 rw = brdf_reflect(w, tv->n);
+        float yr[SH_MAX_COEFFS], rd[3] = {rw.x, rw.y, rw.z};
+        sh_eval_f(order, rd, yr);
+        for (int l = 0; l < order; l++)
+            for (int mm = -l; mm <= l; mm++) {
+                int j = sh_index(l, mm);
+                float pj = tv->phi[l] * yr[j];
+                for (size_t i = 0; i < nd; i++) tv->accg[(size_t)j * nd + i] += r_in[i] * pj;
+            }
+    }
+}
+
+static void twin_end(const twin_vertex *tv, uint32_t rays, bool glossy, size_t nd, size_t nk, float *out_diffuse, float *out_glossy)
+{
+    for (size_t i = 0; i < nd; i++) out_diffuse[i] = tv->acc[i] / (float)rays;
+    if (glossy) {
+        float scale = (float)M_PI / (float)rays;
+        for (size_t i = 0; i < nd * nk; i++) out_glossy[i] = tv->accg[i] * scale;
+    }
+}
+
+size_t prt_cpu_group_scratch_floats(const prt_settings *s, uint32_t channels)
+{
+    size_t nd = prt_diffuse_floats(s->order, channels), nk = (size_t)s->order * s->order;
+    size_t ray = (sizeof(vec3) + sizeof(hit_info) + sizeof(float) - 1) / sizeof(float);
+    return PRT_CPU_GROUP * (nd + nd * nk + PRT_CPU_RAY_CHUNK * ray);
+}
+
+// Direction-major: for a chunk of strata, stratum s of every vertex of the group is traced before stratum s + 1
+// (neighbouring vertices' rays of one stratum are nearly parallel from nearby origins: they walk the same nodes,
+// which stay in cache), then each vertex's rays of the chunk are summed in ray order. Every vertex's sums see the
+// same rays in the same order as a vertex baked alone, so the grouping changes nothing in the result.
+void prt_cpu_bake_group(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, prt_trace trace, bool glossy, uint32_t channels,
+                        const float *prev, const uint32_t *vertices, uint32_t count, float *scratch, float *out_diffuse,
+                        float *out_glossy)
+{
+    BN_CHECK(count <= PRT_CPU_GROUP);
+    int order = s->order;
+    size_t nk = (size_t)order * order, nd = nk * channels;
+    uint32_t sx, sy;
+    prt_strata(s->rays, &sx, &sy);
+    twin_vertex tv[PRT_CPU_GROUP];
+    float *acc = scratch, *accg = acc + PRT_CPU_GROUP * nd;
+    vec3 *dirs = (vec3 *)(accg + PRT_CPU_GROUP * nd * nk);
+    hit_info *hits = (hit_info *)(dirs + PRT_CPU_GROUP * PRT_CPU_RAY_CHUNK);
+    for (uint32_t i = 0; i < count; i++)
+        twin_begin(m, order, glossy, nd, vertices[i], acc + i * nd, accg + i * nd * nk, &tv[i]);
+    for (uint32_t s0 = 0; s0 < s->rays; s0 += PRT_CPU_RAY_CHUNK) {
+        uint32_t n = s->rays - s0 < PRT_CPU_RAY_CHUNK ? s->rays - s0 : PRT_CPU_RAY_CHUNK;
+        for (uint32_t j = 0; j < n; j++)
+            for (uint32_t i = 0; i < count; i++) {
+                vec3 w = dirs[i * PRT_CPU_RAY_CHUNK + j] = prt_direction(s->seed, tv[i].v, s0 + j, sx, sy, tv[i].n);
+                hits[i * PRT_CPU_RAY_CHUNK + j] = trace == PRT_TRACE_NONE ? (hit_info){.escaped = true}
+                                                                           : trace_ray(m, bvh, tv[i].org, w, trace == PRT_TRACE_GATHER);
+            }
+        for (uint32_t i = 0; i < count; i++)
+            for (uint32_t j = 0; j < n; j++)
+                twin_add(m, order, trace, glossy, channels, prev, &tv[i], dirs[i * PRT_CPU_RAY_CHUNK + j], &hits[i * PRT_CPU_RAY_CHUNK + j]);
+    }
+    for (uint32_t i = 0; i < count; i++)
+        twin_end(&tv[i], s->rays, glossy, nd, nk, out_diffuse + (size_t)tv[i].v * nd, glossy ? out_glossy + (size_t)tv[i].v * nd * nk : NULL);
+}
+
+void prt_cpu_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, prt_trace trace, bool glossy,
+                         uint32_t channels, const float *prev, uint32_t vertex, float *out_diffuse, float *out_glossy)
+{
+    int order = s->order;
+    size_t nk = (size_t)order * order, nd = nk * channels;
+    uint32_t sx, sy;
+    prt_strata(s->rays, &sx, &sy);
     float *acc = calloc(nd, sizeof(float)), *accg = glossy ? calloc(nd * nk, sizeof(float)) : NULL;
     BN_CHECK(acc && (!glossy || accg));
-    float r_in[SH_MAX_COEFFS * 3];
+    twin_vertex tv;
+    twin_begin(m, order, glossy, nd, vertex, acc, accg, &tv);
     for (uint32_t si = 0; si < s->rays; si++) {
-        vec3 w = prt_direction(s->seed, vertex, si, sx, sy, n);
-        hit_info h = trace == PRT_TRACE_NONE ? (hit_info){.escaped = true} : trace_ray(m, bvh, org, w, trace == PRT_TRACE_GATHER);
-        if (h.escaped) {
-            float y[SH_MAX_COEFFS], wd[3] = {w.x, w.y, w.z};
-            sh_eval_f(order, wd, y);
-            for (int k = 0; k < nk; k++)
-                for (uint32_t c = 0; c < channels; c++) r_in[k * channels + c] = y[k];
-        } else if (h.front && trace == PRT_TRACE_GATHER) {
-            const uint32_t *t = m->indices + 3 * (size_t)h.tri;
-            float a[3] = {0, 0, 0};
-            for (int i = 0; i < 3; i++)
-                for (int c = 0; c < 3; c++) a[c] += h.b[i] * m->albedo_exponent[4 * (size_t)t[i] + c];
-            for (int k = 0; k < nk; k++)
-                for (uint32_t c = 0; c < channels; c++) {
-                    float g = 0;
-                    for (int i = 0; i < 3; i++) g += h.b[i] * prev[((size_t)t[i] * nk + k) * channels + c];
-                    r_in[k * channels + c] = a[c] * g;
-                }
-        } else {
-            continue; // blocked: R = 0
-        }
-        for (size_t i = 0; i < nd; i++) acc[i] += r_in[i];
-        if (glossy) {
-            vec3 rw = brdf_reflect(w, n);
-            float yr[SH_MAX_COEFFS], rd[3] = {rw.x, rw.y, rw.z};
-            sh_eval_f(order, rd, yr);
-            for (int l = 0; l < order; l++)
-                for (int mm = -l; mm <= l; mm++) {
-                    int j = sh_index(l, mm);
-                    float pj = phi[l] * yr[j];
-                    for (size_t i = 0; i < nd; i++) accg[(size_t)j * nd + i] += r_in[i] * pj;
-                }
-        }
+        vec3 w = prt_direction(s->seed, vertex, si, sx, sy, tv.n);
+        hit_info h = trace == PRT_TRACE_NONE ? (hit_info){.escaped = true} : trace_ray(m, bvh, tv.org, w, trace == PRT_TRACE_GATHER);
+        twin_add(m, order, trace, glossy, channels, prev, &tv, w, &h);
     }
-    for (size_t i = 0; i < nd; i++) out_diffuse[i] = acc[i] / (float)s->rays;
-    if (glossy) {
-        float scale = (float)M_PI / (float)s->rays;
-        for (size_t i = 0; i < nd * nk; i++) out_glossy[i] = accg[i] * scale;
-    }
+    twin_end(&tv, s->rays, glossy, nd, nk, out_diffuse, out_glossy);
     free(acc);
     free(accg);
-}
-
-typedef struct bake_job {
-    const prt_mesh *m;
-    const rt_bvh *bvh;
-    const prt_settings *s;
-    prt_trace trace;
-    bool glossy;
-    uint32_t channels;
-    const float *prev;
-    float *out, *out_glossy;
-    uint32_t first, end;
-} bake_job;
-
-static void *bake_thread(void *arg)
-{
-    bake_job *j = arg;
-    size_t nd = prt_diffuse_floats(j->s->order, j->channels), ng = prt_glossy_floats(j->s->order, j->channels);
-    for (uint32_t v = j->first; v < j->end; v++)
-        prt_cpu_bake_vertex(j->m, j->bvh, j->s, j->trace, j->glossy, j->channels, j->prev, v, j->out + v * nd,
-                            j->glossy ? j->out_glossy + v * ng : NULL);
-    return NULL;
-}
-
-static void run_pass(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, prt_trace trace, bool glossy, uint32_t channels,
-                     const float *prev, float *out, float *out_glossy)
-{
-    bake_job jobs[2];
-    pthread_t th[2];
-    uint32_t half = m->vertex_count / 2;
-    for (int i = 0; i < 2; i++) {
-        jobs[i] = (bake_job){m, bvh, s, trace, glossy, channels, prev, out, out_glossy, i ? half : 0, i ? m->vertex_count : half};
-        BN_CHECK(pthread_create(&th[i], NULL, bake_thread, &jobs[i]) == 0);
-    }
-    for (int i = 0; i < 2; i++) pthread_join(th[i], NULL);
 }
 
 bn_result prt_cpu_bake(const prt_mesh *m, const prt_settings *s, prt_data *out)
@@ -143,32 +180,18 @@ bn_result prt_cpu_bake(const prt_mesh *m, const prt_settings *s, prt_data *out)
     bn_result r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt cpu bake", .positions = m->positions, .vertex_count = m->vertex_count,
                                                    .indices = m->indices, .tri_count = m->index_count / 3});
     if (r) return r;
-    uint32_t ch = out->channels = prt_channels(s);
+    out->channels = prt_channels(s);
     out->settings = *s;
     if (!out->diffuse && (r = prt_data_alloc(out))) {
         rt_bvh_finish(&bvh);
         return r;
     }
-    size_t nd = (size_t)m->vertex_count * prt_diffuse_floats(s->order, ch);
     double t0 = time_now_s();
-    bool glossy = s->transport == PRT_GLOSSY;
-    prt_trace first = s->transport == PRT_UNSHADOWED ? PRT_TRACE_NONE : PRT_TRACE_ANY;
-    if (s->bounces == 0) {
-        run_pass(m, &bvh, s, first, glossy, ch, NULL, out->diffuse, out->glossy);
-    } else {
-        float *prev = calloc(nd, sizeof(float));
-        BN_CHECK(prev);
-        run_pass(m, &bvh, s, first, false, ch, NULL, prev, NULL);
-        for (int b = 1; b <= s->bounces; b++) {
-            run_pass(m, &bvh, s, PRT_TRACE_GATHER, glossy && b == s->bounces, ch, prev, out->diffuse, out->glossy);
-            if (b < s->bounces) memcpy(prev, out->diffuse, nd * sizeof(float));
-        }
-        free(prev);
-    }
+    r = prt_cpu_bake_run(m, &bvh, s, &(prt_cpu_run){0}, out->diffuse, out->glossy);
     out->bake_s = time_now_s() - t0;
-    snprintf(out->device, sizeof out->device, "CPU reference (2 threads)");
+    snprintf(out->device, sizeof out->device, "%s", PRT_CPU_DEVICE);
     rt_bvh_finish(&bvh);
-    return BN_OK;
+    return r;
 }
 
 // ---- independent Monte Carlo in double ---------------------------------------------------------------------------
