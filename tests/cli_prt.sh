@@ -111,4 +111,35 @@ expect "render help" 0 "$B" render --help
 for o in order transport shading window cache rebake bake-seed; do
     grep -q -- "--$o" "$T/out"; check "render --help lists --$o" "[ $? = 0 ]"
 done
+
+# Where the bake runs (docs/prt.md "CPU path"): the CPU path writes the same file for 1 and 3 threads (the bake time,
+# informative, left out by SOURCE_DATE_EPOCH); --verbose and --json say which path ran; auto takes the CPU on a CPU
+# device. The GPU path agrees with it to float rounding (test_prt_bake measures that), so its file is not compared.
+export SOURCE_DATE_EPOCH=1
+P="prt-object --rays 16 --order 2 --max-edge 0"
+expect "bake on the CPU, 1 thread" 0 "$B" bake $P --bake-on cpu --threads 1 --out "$T/cpu1.prt" --verbose
+grep -q "prt bake: CPU path, 1 thread (asked" "$T/err"; check "verbose says the CPU path ran, 1 thread" "[ $? = 0 ]"
+grep -q "CPU path, 1 thread$" "$T/out"; check "the summary says the CPU path" "[ $? = 0 ]"
+expect "bake on the CPU, 3 threads" 0 "$B" bake $P --bake-on cpu --threads 3 --json --out "$T/cpu3.prt"
+grep -q '"bake_path": *"cpu"' "$T/out" && grep -q '"threads": *3' "$T/out"; check "json: bake_path cpu, 3 threads" "[ $? = 0 ]"
+check "1 and 3 threads: the same cache, byte for byte" "cmp '$T/cpu1.prt' '$T/cpu3.prt'"
+expect "bake on the GPU" 0 "$B" bake $P --bake-on gpu --json --out "$T/gpu.prt"
+grep -q '"bake_path": *"gpu"' "$T/out"; check "json: bake_path gpu" "[ $? = 0 ]"
+expect "bake, auto" 0 "$B" bake $P --json --out "$T/auto.prt"
+if "$B" devices 2>/dev/null | grep -q '^selected: .*\[cpu\]'; then
+    grep -q '"bake_path": *"cpu"' "$T/out"; check "auto on a CPU device: the CPU path" "[ $? = 0 ]"
+    check "auto = --bake-on cpu, byte for byte" "cmp '$T/auto.prt' '$T/cpu1.prt'"
+fi
+expect "render bakes on the GPU when asked" 0 "$B" render prt-object --method prt --size 32x18 --rays 16 --order 2 --bake-on gpu \
+    --rebake --verbose --out "$T/bg.exr"
+grep -q "prt bake: GPU path (asked" "$T/err"; check "render: verbose says the GPU path ran" "[ $? = 0 ]"
+expect "render bakes on the CPU, 2 threads" 0 "$B" render prt-object --method prt --size 32x18 --rays 16 --order 2 --bake-on cpu \
+    --bake-threads 2 --rebake --verbose --out "$T/bc.exr"
+grep -q "prt bake: CPU path, 2 threads" "$T/err"; check "render: verbose says the CPU path ran, 2 threads" "[ $? = 0 ]"
+expect_one_error "bake --bake-on tpu" "$B" bake $P --bake-on tpu --out "$T/x.prt"
+expect_one_error "bake --threads 0" "$B" bake $P --threads 0 --out "$T/x.prt"
+expect_one_error "bake --threads with --basis haar" "$B" bake prt-object --basis haar --threads 2 --out "$T/x.prth"
+expect_one_error "render --bake-threads with --basis haar" "$B" render prt-object --method prt --size 32x18 --basis haar \
+    --bake-threads 2 --out "$T/x.exr"
+unset SOURCE_DATE_EPOCH
 finish

@@ -137,4 +137,18 @@ expect "render given a part as its cache" 0 "$B" render prt-object --method prt 
 grep -q "a part of a sharded bake, not a cache: bounce bake --merge joins the parts" "$T/err"; check "the render names the part" "[ $? = 0 ]"
 check "the part is left as it was" "cmp -s '$T/slurm-1.prt' '$T/copy-1.prt'"
 check "no refusal left an output" "[ ! -e '$T/x.prt' ]"
+
+# Either bake path (docs/prt.md "CPU path"; auto, above, is the CPU path on lavapipe): shards merge into that path's
+# one-machine bake byte for byte, on the GPU path, and on the CPU path whatever each shard's thread count.
+expect "one-machine bake on the GPU path" 0 "$B" bake $S --bake-on gpu --out "$T/gfull.prt"
+for i in 0 1; do
+    expect "GPU path shard $i of 2" 0 "$B" bake $S --bake-on gpu --shard $i/2 --out "$T/g-$i.prt"
+    expect "CPU path shard $i of 2, $((2 * i + 1)) threads" 0 "$B" bake $S --bake-on cpu --threads $((2 * i + 1)) --shard $i/2 --out "$T/c-$i.prt"
+done
+expect "merge the GPU path's shards" 0 "$B" bake --merge "$T/g-1.prt" "$T/g-0.prt" --out "$T/gmerged.prt"
+check "GPU path: merged = one-machine bake, the whole file" "cmp '$T/gmerged.prt' '$T/gfull.prt'"
+expect "one-machine bake on the CPU path, 2 threads" 0 "$B" bake $S --bake-on cpu --threads 2 --out "$T/cfull.prt"
+expect "merge the CPU path's shards" 0 "$B" bake --merge "$T/c-0.prt" "$T/c-1.prt" --out "$T/cmerged.prt"
+check "CPU path: merged (1 and 3 threads) = one-machine bake (2 threads), the whole file" "cmp '$T/cmerged.prt' '$T/cfull.prt'"
+expect_one_error "--bake-on with --merge" "$B" bake --merge "$T/c-0.prt" "$T/c-1.prt" --bake-on cpu --out "$T/x.prt"
 finish

@@ -20,6 +20,7 @@ scoped=(
     "shadow-size:64 raster,rsm" "pcf:1 raster,rsm" "no-shadows raster,rsm"
     "sun:auto raster,rsm,prt"
     "target-error:0.1 path,prt"
+    "bake-on:cpu prt" "bake-threads:2 prt"
 )
 "$B" render --help >"$T/help"
 # The options under the "--method M:" headings, and those of the main list that name a method.

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "gpu_test.h"
 #include "passes/prt_bake.h"
@@ -328,6 +329,66 @@ static void test_cpu_path(void)
     scene_free(&sc);
 }
 
+// ---- ETA (issue 15: within 25 % of the final time once 10 % of the work is done, every bake kind) ----------------
+// The progress fraction weighs each pass by its piloted cost (prt_bake.h on_progress). The ETA a progress line shows
+// is elapsed / fraction; it holds when the fraction is proportional to the time spent. Wall time on the shared 2-core
+// machine moves by up to 2x from one second to the next (other engineers' builds), which no fraction can follow, so
+// the test measures time as this process's CPU time (CLOCK_PROCESS_CPUTIME_ID: the bake's threads and llvmpipe's,
+// which run in this process, and nothing of the other processes): that is the work done, which the fraction models.
+// Time runs from the fraction-0 sample (where the progress line starts its clock: after the mesh, BVH and pipelines)
+// to the fraction-1 sample; from every sample with fraction >= 0.1 on, the prediction t / f of that total must be
+// within 25 % of it (the issue's bound). The pilot's time, which the fraction leaves out, is inside t.
+typedef struct eta_log {
+    double t0, t[4096], f[4096];
+    int n;
+} eta_log;
+
+static double cpu_now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static void eta_record(void *user, double fraction)
+{
+    eta_log *e = user;
+    if (e->n < 4096) e->t[e->n] = cpu_now_s() - e->t0, e->f[e->n++] = fraction;
+}
+
+static void test_eta(void)
+{
+    scene sc;
+    prt_test_sphere_on_plane(&sc, 0.6f);
+    struct { prt_transport t; int order, bounces; } cases[] = {
+        {PRT_UNSHADOWED, 3, 0}, {PRT_SHADOWED, 3, 0}, {PRT_INTERREFLECTED, 3, 2}, {PRT_GLOSSY, 3, 1}};
+    static eta_log e;
+    for (int path = PRT_BAKE_GPU; path <= PRT_BAKE_CPU; path++)
+        for (size_t c = 0; c < sizeof cases / sizeof *cases; c++) {
+            prt_settings s;
+            prt_settings_default(&s, cases[c].t);
+            s.order = cases[c].order, s.bounces = cases[c].bounces, s.rays = 128, s.max_edge_m = 0.2f;
+            prt_data d;
+            e.n = 0;
+            e.t0 = cpu_now_s();
+            prt_bake_desc desc = {.quiet = true, .path = (prt_bake_path)path, .on_progress = eta_record, .progress_user = &e};
+            CHECK(prt_bake_scene(&ctx, &sc, &s, &desc, &d, NULL) == BN_OK);
+            bool monotonic = e.n > 1 && e.f[0] == 0 && e.f[e.n - 1] > 0.999 && e.f[e.n - 1] < 1.001;
+            double total = e.n ? e.t[e.n - 1] - e.t[0] : 0, worst = 0;
+            for (int i = 1; i < e.n; i++) {
+                if (e.f[i] < e.f[i - 1]) monotonic = false;
+                if (e.f[i] >= 0.1) worst = fmax(worst, fabs((e.t[i] - e.t[0]) / e.f[i] / total - 1));
+            }
+            printf("ETA, %s path, %s, %d bounces, %u vertices: %d samples over %.2f s of CPU time, worst ETA error after 10 %%: %.1f %%\n",
+                   path == PRT_BAKE_CPU ? "CPU" : "GPU", prt_transport_name(s.transport), s.bounces, d.mesh.vertex_count, e.n, total,
+                   100 * worst);
+            CHECK(monotonic, "the fraction must rise to 1");
+            CHECK(worst <= 0.25, "ETA off by %.1f %%", 100 * worst);
+            prt_data_free(&d);
+        }
+    scene_free(&sc);
+}
+
 int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
@@ -340,6 +401,7 @@ int main(void)
     test_ranges(PRT_BAKE_GPU);
     test_ranges(PRT_BAKE_CPU);
     test_cpu_path();
+    test_eta();
     gpu_test_finish(&ctx);
     return check_report();
 }

@@ -69,9 +69,9 @@ static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d
                d->mesh.index_count / 3, d->mesh.passes, prt_mesh_max_edge(&d->mesh));
         printf("transport   %s, order %d (%d coefficients), %d bounces, %u rays per vertex, %u channel%s\n",
                prt_transport_name(s->transport), s->order, s->order * s->order, s->bounces, s->rays, d->channels, d->channels > 1 ? "s" : "");
-        char on[64] = "GPU";
-        if (st->path == PRT_BAKE_CPU) snprintf(on, sizeof on, "CPU, %u threads", st->threads);
-        printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, passes %.3f); %.3g M rays, %.3g M rays/s; %s path\n", st->total_s,
+        char on[64] = "GPU path";
+        if (st->path == PRT_BAKE_CPU) snprintf(on, sizeof on, "CPU path, %u thread%s", st->threads, st->threads == 1 ? "" : "s");
+        printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, passes %.3f); %.3g M rays, %.3g M rays/s; %s\n", st->total_s,
                st->mesh_s, st->bvh_s, st->pipelines_s, st->passes_s, st->rays / 1e6, rays_s / 1e6, on);
         printf("cache       %s: %lld bytes, %zu bytes of transport per vertex (%s)\n", path, bytes, per_vertex,
                prt_encoding_name(s->encoding));

@@ -403,6 +403,7 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
     bake_progress bp = {.desc = desc};
     bool report = !desc->quiet || desc->on_progress;
     if (!r && !desc->quiet) progress_begin(&bp.prog, what, 1);
+    if (!r && report) bake_progress_cb(&bp, 0); // the start of the time the ETA extrapolates
     double t_passes = time_now_s(), frac0[1 + PRT_MAX_BOUNCES] = {0}, per_vertex[1 + PRT_MAX_BOUNCES] = {0};
     if (!r && report) r = gpu_pilot(ctx, &g, passes, pipes, push, &pl, max_batch, desc, frac0, per_vertex);
     for (int i = pl.p0; i <= pl.p1 && !r; i++) {
@@ -470,6 +471,7 @@ static bn_result cpu_bake(const prt_settings *s, const prt_bake_desc *desc, prt_
     bake_progress bp = {.desc = desc};
     if (!desc->quiet) progress_begin(&bp.prog, what, 1);
     bool report = !desc->quiet || desc->on_progress;
+    if (report) bake_progress_cb(&bp, 0); // the start of the time the ETA extrapolates
     double tp = time_now_s();
     r = prt_cpu_bake_run(m, &bvh, s,
                          &(prt_cpu_run){.threads = st->threads, .range_first = pl.v0, .range_end = pl.v1, .single_pass = desc->single_pass,
@@ -507,7 +509,7 @@ bn_result prt_bake_mesh(gpu_context *ctx, const prt_settings *s, const prt_bake_
     }
     st.path = path;
     char how[32] = "";
-    if (path == PRT_BAKE_CPU) snprintf(how, sizeof how, ", %u threads", st.threads);
+    if (path == PRT_BAKE_CPU) snprintf(how, sizeof how, ", %u thread%s", st.threads, st.threads == 1 ? "" : "s");
     if (!r)
         log_verbose("prt bake: %s path%s (%s; Vulkan device %s), %.3f s", path == PRT_BAKE_CPU ? "CPU" : "GPU", how,
                     desc->path == PRT_BAKE_AUTO ? "auto" : "asked", ctx->props.deviceName, st.total_s);

@@ -27,7 +27,8 @@ typedef struct prt_bake_desc {
     prt_bake_path path;          // AUTO (0) by default
     uint32_t threads;            // CPU path: 0 = every online processor
     // Called (also when quiet) with the fraction of the bake's cost done, weighted by each pass's measured cost (a
-    // pilot of each kind of pass first; docs/prt.md "ETA"), from the thread that called the bake. May be NULL.
+    // pilot of each kind of pass first; docs/prt.md "ETA"), from the thread that called the bake: 0 when the progress
+    // line starts (after the BVH and the pipelines, before the pilot), then after each batch, 1 after the last. May be NULL.
     void (*on_progress)(void *user, double fraction);
     void *progress_user;
     uint32_t batch_vertices;     // 0 = adaptive; otherwise every dispatch takes this many (tests: exercise splitting)
