@@ -1,7 +1,8 @@
 // Suite "prt": precomputed radiance transfer (passes/prt_bake.h, passes/prt_render.h, docs/prt.md).
 //   prt.bake        bake time and rays per second against vertex count (procedural torus knots on a floor, ~1k to
 //                   ~1M vertices; fewer rays per vertex on the biggest so that each stays under a minute), order and
-//                   rays per vertex (prt-object), and the shared Suzanne at order 5 with 1024 rays (issue 5's target)
+//                   rays per vertex (prt-object), and the shared Suzanne at order 5 with 1024 rays (issue 5's target);
+//                   all on the GPU path, then (appended rows, bake_path "cpu") Suzanne and prt-object on the CPU path
 //   prt.frame       PRT frame cost per vertex and per pixel against order, next to the plain raster frame of the
 //                   same scene and size (warm-up, then N frames; medians of wall time per submit and GPU scopes)
 //   prt.cache       transport bytes per vertex, file size, and the compact (f16) encoding's error
@@ -41,7 +42,7 @@ static void knot_scene(uint32_t segments, uint32_t sides, scene *out)
     scene_builder_finish(&b, out);
 }
 
-static void bake_one(bench *b, const char *label, const scene *s, prt_transport t, int order, uint32_t rays, int bounces)
+static void bake_one(bench *b, const char *label, const scene *s, prt_transport t, int order, uint32_t rays, int bounces, prt_bake_path path)
 {
     prt_settings st;
     prt_settings_default(&st, t);
@@ -54,7 +55,7 @@ static void bake_one(bench *b, const char *label, const scene *s, prt_transport 
     int n = 0;
     for (int i = 0; i < reps; i++) {
         prt_data d;
-        if (prt_bake_scene(b->ctx, s, &st, NULL, &d, &stats)) break;
+        if (prt_bake_scene(b->ctx, s, &st, &(prt_bake_desc){.path = path}, &d, &stats)) break;
         wall[n] = stats.total_s * 1e3, passes[n] = stats.passes_s * 1e3;
         vertices = d.mesh.vertex_count;
         n++;
@@ -72,6 +73,7 @@ static void bake_one(bench *b, const char *label, const scene *s, prt_transport 
     bench_param_num(b, "order", order);
     bench_param_num(b, "bounces", st.bounces);
     bench_param_num(b, "rays_per_vertex", rays);
+    bench_param_str(b, "bake_path", prt_bake_path_name(path));
     if (n < reps) bench_failed(b, "a bake failed"), n = 0, ps.median = ws.median = NAN;
     bench_param_num(b, "vertices", n ? vertices : NAN);
     bench_param_num(b, "triangles", s->index_count / 3);
@@ -79,11 +81,12 @@ static void bake_one(bench *b, const char *label, const scene *s, prt_transport 
     bench_param_num(b, "device_bytes", (double)stats.device_bytes);
     bench_param_num(b, "pipelines_ms", stats.pipelines_s * 1e3);
     bench_param_num(b, "rays_per_s_median", ps.median > 0 ? stats.rays / (ps.median * 1e-3) : NAN);
+    bench_param_num(b, "threads", path == PRT_BAKE_CPU ? stats.threads : 0);
     bench_samples(b, "bake_ms", wall, n);
     bench_samples(b, "passes_ms", passes, n);
     bench_end(b);
-    printf("  bake %-14s %-14s order %d, %4u rays: %8u vertices, median %9.1f ms (passes %.1f ms), %6.2f M rays/s\n", label,
-           prt_transport_name(t), order, rays, vertices, ws.median, ps.median,
+    printf("  bake %-14s %-14s order %d, %4u rays, %s path: %8u vertices, median %9.1f ms (passes %.1f ms), %6.2f M rays/s\n", label,
+           prt_transport_name(t), order, rays, path == PRT_BAKE_CPU ? "CPU" : "GPU", vertices, ws.median, ps.median,
            ps.median > 0 ? stats.rays / (ps.median * 1e-3) / 1e6 : NAN);
 }
 
@@ -520,7 +523,7 @@ void bench_suite_prt(bench *b)
         knot_scene(knots[i][0], knots[i][1], &s);
         char label[64];
         snprintf(label, sizeof label, "knot-%uk", (s.vertex_count + 500) / 1000);
-        bake_one(b, label, &s, PRT_SHADOWED, 5, b->smoke ? 32 : knots[i][2], -1);
+        bake_one(b, label, &s, PRT_SHADOWED, 5, b->smoke ? 32 : knots[i][2], -1, PRT_BAKE_GPU);
         scene_free(&s);
     }
     // Against order, rays and transport on prt-object.
@@ -528,12 +531,12 @@ void bench_suite_prt(bench *b)
     if (scene_builtin("prt-object", &po) == BN_OK) {
         if (!b->smoke) {
             int orders[] = {1, 3, 5, 8};
-            for (int i = 0; i < 4; i++) bake_one(b, "prt-object", &po, PRT_SHADOWED, orders[i], 1024, -1);
+            for (int i = 0; i < 4; i++) bake_one(b, "prt-object", &po, PRT_SHADOWED, orders[i], 1024, -1, PRT_BAKE_GPU);
             uint32_t rays[] = {64, 256, 4096};
-            for (int i = 0; i < 3; i++) bake_one(b, "prt-object", &po, PRT_SHADOWED, 5, rays[i], -1);
-            bake_one(b, "prt-object", &po, PRT_UNSHADOWED, 5, 1024, -1);
-            bake_one(b, "prt-object", &po, PRT_INTERREFLECTED, 5, 1024, 2);
-            bake_one(b, "prt-object", &po, PRT_GLOSSY, 3, 1024, 0);
+            for (int i = 0; i < 3; i++) bake_one(b, "prt-object", &po, PRT_SHADOWED, 5, rays[i], -1, PRT_BAKE_GPU);
+            bake_one(b, "prt-object", &po, PRT_UNSHADOWED, 5, 1024, -1, PRT_BAKE_GPU);
+            bake_one(b, "prt-object", &po, PRT_INTERREFLECTED, 5, 1024, 2, PRT_BAKE_GPU);
+            bake_one(b, "prt-object", &po, PRT_GLOSSY, 3, 1024, 0, PRT_BAKE_GPU);
         }
         // Frames against order, per vertex and per pixel, next to raster.
         prt_settings st;
@@ -558,7 +561,7 @@ void bench_suite_prt(bench *b)
     const char *suz = bench_shared(b, "gltf/Suzanne/glTF/Suzanne.gltf");
     scene s;
     if (suz && !b->smoke && scene_load(suz, &(scene_load_opts){0}, &s) == BN_OK) {
-        bake_one(b, "Suzanne", &s, PRT_SHADOWED, 5, 1024, -1);
+        bake_one(b, "Suzanne", &s, PRT_SHADOWED, 5, 1024, -1, PRT_BAKE_GPU);
         prt_settings st;
         prt_settings_default(&st, PRT_SHADOWED);
         st.order = 5, st.rays = 64, st.max_edge_m = 0;
@@ -570,6 +573,21 @@ void bench_suite_prt(bench *b)
             prt_data_free(&d);
         }
         scene_free(&s);
+    }
+    // The CPU path (the threaded C twin, every core; auto's choice where the Vulkan device is a CPU) on the bakes
+    // above, next to their GPU rows (issue 15): the Suzanne target and prt-object's transports.
+    if (suz && !b->smoke && scene_load(suz, &(scene_load_opts){0}, &s) == BN_OK) {
+        bake_one(b, "Suzanne", &s, PRT_SHADOWED, 5, 1024, -1, PRT_BAKE_CPU);
+        scene_free(&s);
+    }
+    if (scene_builtin("prt-object", &po) == BN_OK) {
+        bake_one(b, "prt-object", &po, PRT_SHADOWED, 5, b->smoke ? 32 : 1024, -1, PRT_BAKE_CPU);
+        if (!b->smoke) {
+            bake_one(b, "prt-object", &po, PRT_UNSHADOWED, 5, 1024, -1, PRT_BAKE_CPU);
+            bake_one(b, "prt-object", &po, PRT_INTERREFLECTED, 5, 1024, 2, PRT_BAKE_CPU);
+            bake_one(b, "prt-object", &po, PRT_GLOSSY, 3, 1024, 0, PRT_BAKE_CPU);
+        }
+        scene_free(&po);
     }
     image_free(&env_img);
 }

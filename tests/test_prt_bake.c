@@ -367,7 +367,9 @@ static void test_eta(void)
         for (size_t c = 0; c < sizeof cases / sizeof *cases; c++) {
             prt_settings s;
             prt_settings_default(&s, cases[c].t);
-            s.order = cases[c].order, s.bounces = cases[c].bounces, s.rays = 128, s.max_edge_m = 0.2f;
+            // Long enough (0.3 to 20 s of CPU time under ASan) that a submit's or a thread start's fixed cost is a few
+            // per cent at most; the GPU path, slower on lavapipe, with fewer rays.
+            s.order = cases[c].order, s.bounces = cases[c].bounces, s.rays = path == PRT_BAKE_CPU ? 512 : 256, s.max_edge_m = 0.2f;
             prt_data d;
             e.n = 0;
             e.t0 = cpu_now_s();

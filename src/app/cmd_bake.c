@@ -78,6 +78,22 @@ static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d
     }
 }
 
+// The bake on the device and path `how` names, written to `path` (replacing a file there when forced or when it is
+// bounce's own cache folder: a stale or corrupt file there is replaced), and its summary. Returns the exit code.
+static int bake_and_write(const scene *sc, const prt_settings *s, const prt_bake_desc *how, const char *path, bool own_folder, bool json)
+{
+    gpu_context ctx;
+    bn_result r = app_gpu_init(&ctx, false, NULL, 0);
+    if (r) return exit_code(r);
+    prt_data d;
+    prt_bake_stats st;
+    bool baked = !(r = prt_bake_scene(&ctx, sc, s, how, &d, &st));
+    if (baked) r = prt_cache_write(path, &d, g_cli.force || own_folder);
+    if (!r) print_bake(sc, s, &d, &st, path, json);
+    if (baked) prt_data_free(&d); // also when the cache could not be written
+    return app_gpu_finish(&ctx, exit_code(r));
+}
+
 int cmd_bake(int argc, char **argv)
 {
     static long order, bounces, rays, max_vertices, seed, cube_size, bits, threads;
@@ -187,19 +203,7 @@ int cmd_bake(int argc, char **argv)
         scene_free(&sc);
         return exit_code(r);
     }
-    gpu_context ctx;
-    if ((r = app_gpu_init(&ctx, false, NULL, 0))) {
-        scene_free(&sc);
-        return exit_code(r);
-    }
-    prt_data d;
-    prt_bake_stats st;
-    bool baked = !(r = prt_bake_scene(&ctx, &sc, &s, &how, &d, &st));
-    // The default location is bounce's own folder: a stale or corrupt file there is replaced.
-    if (baked) r = prt_cache_write(path, &d, g_cli.force || !out);
-    if (!r) print_bake(&sc, &s, &d, &st, path, json);
-    if (baked) prt_data_free(&d); // also when the cache could not be written
-    int code = app_gpu_finish(&ctx, exit_code(r));
+    int code = bake_and_write(&sc, &s, &how, path, !out, json);
     scene_free(&sc);
     return code;
 }

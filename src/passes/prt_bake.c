@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "core/util.h"
 #include "shaders_gen.h"
@@ -295,8 +296,19 @@ static bn_result bake_plan_make(const prt_mesh *m, const prt_settings *s, const 
     return BN_OK;
 }
 
+// The pilot's clock: on a CPU device (lavapipe) the device's work is this process's CPU time, which the other
+// processes of a loaded machine do not inflate; on a GPU, wall time.
+static double pilot_clock_s(const gpu_context *ctx)
+{
+    if (ctx->props.deviceType != VK_PHYSICAL_DEVICE_TYPE_CPU) return time_now_s();
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 // The GPU twin of prt_bake_cpu.c's pilot: each kind of pass of the plan timed on 4 blocks of vertices spread over the
-// range (1 % of it, at least 64 vertices), baked into the outputs that the real passes overwrite; frac0[i] and
+// range (1 % of it, at least 64 vertices in all) after an untimed block, baked into the outputs that the real passes
+// overwrite (timed by pilot_clock_s); frac0[i] and
 // per_vertex[i]: the fraction of the bake's cost before pass i and per vertex of it.
 static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc *passes, gpu_pipeline pipes[2][3], prt_bake_push push,
                            const bake_plan *pl, uint64_t max_batch, const prt_bake_desc *desc, double *frac0, double *per_vertex)
@@ -304,6 +316,7 @@ static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc 
     uint32_t nv = pl->v1 - pl->v0, want = nv / 100 < 64 ? 64 : nv / 100, block = (want + 3) / 4;
     double cost[1 + PRT_MAX_BOUNCES], total = 0;
     prt_bake_stats scratch = {0};
+    if (!nv) return BN_OK; // nothing to bake, nothing to weigh
     for (int i = pl->p0; i <= pl->p1; i++) {
         int same = -1;
         for (int q = pl->p0; q < i && same < 0; q++)
@@ -311,17 +324,23 @@ static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc 
         if (same >= 0) {
             cost[i] = cost[same];
         } else {
-            double t0 = time_now_s();
+            // Untimed first: a device may compile or page in at the first dispatch of a pipeline (lavapipe does).
+            bn_result r = bake_pass(ctx, g, &passes[i], &pipes[passes[i].glossy][passes[i].trace], push, pl->v0,
+                                    pl->v1 - pl->v0 < 64 ? pl->v1 : pl->v0 + 64, max_batch, desc, &scratch, NULL, 0, 0);
+            if (r) return r;
+            double t0 = pilot_clock_s(ctx);
             uint32_t baked = 0;
             for (uint32_t b = 0; b < 4; b++) {
-                uint32_t a = pl->v0 + (uint32_t)((uint64_t)nv * (2 * b + 1) / 8), e = nv - (a - pl->v0) < block ? pl->v1 : a + block;
+                // Blocks start at multiples of 64 vertices, as batches do (binding offsets stay aligned).
+                uint32_t a = (pl->v0 + (uint32_t)((uint64_t)nv * (2 * b + 1) / 8)) / 64 * 64;
+                if (a < pl->v0) a = pl->v0;
+                uint32_t e = pl->v1 - a < block ? pl->v1 : a + block;
                 if (a >= e) continue;
-                bn_result r = bake_pass(ctx, g, &passes[i], &pipes[passes[i].glossy][passes[i].trace], push, a, e, max_batch, desc, &scratch,
-                                        NULL, 0, 0);
+                r = bake_pass(ctx, g, &passes[i], &pipes[passes[i].glossy][passes[i].trace], push, a, e, max_batch, desc, &scratch, NULL, 0, 0);
                 if (r) return r;
                 baked += e - a;
             }
-            cost[i] = (time_now_s() - t0) / (baked ? baked : 1) + 1e-9;
+            cost[i] = (pilot_clock_s(ctx) - t0) / (baked ? baked : 1) + 1e-12;
         }
         total += cost[i] * nv;
     }

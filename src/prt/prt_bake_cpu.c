@@ -8,6 +8,7 @@
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "core/log.h"
@@ -35,17 +36,38 @@ typedef struct cpu_pass {
     const float *prev;
     float *out, *out_glossy;
     const uint32_t *order;   // the range's vertices, groups of neighbours (spatial order)
-    uint32_t count;
+    uint32_t count, groups, stride; // vertices, groups of PRT_CPU_GROUP, the order groups are taken in (work_group)
     size_t scratch_floats;
     atomic_uint next, done;
     double frac0, frac_per_vertex; // progress: the fraction of the bake before this pass, and per vertex of it
 } cpu_pass;
 
+// Group k of a pass is group (k * stride) mod groups of the spatial order, stride coprime with the count and near
+// groups / golden ratio: every prefix of the pass is spread over the whole mesh, so the cost per vertex done so far is
+// the pass's average (the ETA's premise) even where costs differ from one part of the scene to another.
+static uint32_t gcd(uint32_t a, uint32_t b)
+{
+    while (b) {
+        uint32_t r = a % b;
+        a = b, b = r;
+    }
+    return a;
+}
+
+static uint32_t group_stride(uint32_t groups)
+{
+    if (groups <= 2) return 1;
+    uint32_t s = (uint32_t)(groups * 0.6180339887);
+    while (gcd(groups, s) != 1) s++; // ends at groups - 1 at the latest
+    return s;
+}
+
 // Bakes the next group of vertices; false when none is left.
 static bool work_group(cpu_pass *p, float *scratch)
 {
-    uint32_t first = atomic_fetch_add(&p->next, PRT_CPU_GROUP);
-    if (first >= p->count) return false;
+    uint32_t k = atomic_fetch_add(&p->next, 1u);
+    if (k >= p->groups) return false;
+    uint32_t first = (uint32_t)((uint64_t)k * p->stride % p->groups) * PRT_CPU_GROUP;
     uint32_t n = p->count - first < PRT_CPU_GROUP ? p->count - first : PRT_CPU_GROUP;
     prt_cpu_bake_group(p->m, p->bvh, p->s, p->trace, p->glossy, p->channels, p->prev, p->order + first, n, scratch, p->out,
                        p->out_glossy);
@@ -133,20 +155,26 @@ static uint32_t *spatial_order(const prt_mesh *m, uint32_t v0, uint32_t v1)
 // up to 10x (no rays, shadow rays that stop at the first hit, closest hits that gather 3 L^2 values), so each
 // kind of pass is timed on a pilot: groups of vertices spread over the spatial order (PILOT_FRACTION of them, at
 // least 2 groups), baked into the outputs that the real passes overwrite (a gather reads `zeros`, a pass's previous
-// or a zeroed buffer: the cost does not depend on the values). Sets each pass's frac0 and frac_per_vertex.
+// or a zeroed buffer: the cost does not depend on the values). The pilot runs on the calling thread and is timed in
+// that thread's CPU time: the passes' relative costs are what matters (every pass runs on the same threads), and CPU
+// time does not count the time other processes of a loaded machine take from it. Sets each pass's frac0 and
+// frac_per_vertex.
 #define PILOT_FRACTION 0.01
-static bn_result pilot(cpu_pass *passes, int p0, int p1, uint32_t threads, const prt_cpu_run *run, const float *zeros, float *diffuse,
-                       float *glossy)
+static double thread_cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static bn_result pilot(cpu_pass *passes, int p0, int p1, const float *zeros, float *diffuse, float *glossy)
 {
     uint32_t count = passes[p0].count, groups = (count + PRT_CPU_GROUP - 1) / PRT_CPU_GROUP;
+    if (!count) return BN_OK; // nothing to bake, nothing to weigh
     uint32_t want = (uint32_t)(groups * PILOT_FRACTION) < 2 ? 2 : (uint32_t)(groups * PILOT_FRACTION);
     if (want > groups) want = groups;
-    uint32_t *list = bn_try_alloc((size_t)want * PRT_CPU_GROUP, sizeof *list, "PRT cpu bake pilot"), n = 0;
-    if (!list) return BN_EFAIL;
-    for (uint32_t g = 0; g < want; g++) {
-        uint32_t first = (uint32_t)((uint64_t)g * groups / want) * PRT_CPU_GROUP;
-        for (uint32_t i = first; i < first + PRT_CPU_GROUP && i < count; i++) list[n++] = passes[p0].order[i];
-    }
+    float *scratch = bn_try_alloc(passes[p0].scratch_floats, sizeof(float), "PRT cpu bake pilot");
+    if (!scratch) return BN_EFAIL;
     double cost[1 + PRT_MAX_BOUNCES], total = 0;
     for (int p = p0; p <= p1; p++) {
         int same = -1; // a pass of a kind already timed
@@ -155,15 +183,17 @@ static bn_result pilot(cpu_pass *passes, int p0, int p1, uint32_t threads, const
         if (same >= 0) {
             cost[p] = cost[same];
         } else {
-            cpu_pass pp = passes[p];
-            pp.order = list, pp.count = n, pp.out = diffuse, pp.out_glossy = glossy, pp.prev = zeros;
-            double t0 = time_now_s();
-            bn_result r = run_pass(&pp, threads, run, false);
-            if (r) {
-                free(list);
-                return r;
+            const cpu_pass *c = &passes[p];
+            uint32_t baked = 0;
+            double t0 = thread_cpu_s();
+            for (uint32_t g = 0; g < want; g++) {
+                uint32_t first = (uint32_t)((uint64_t)g * groups / want) * PRT_CPU_GROUP;
+                uint32_t n = count - first < PRT_CPU_GROUP ? count - first : PRT_CPU_GROUP;
+                prt_cpu_bake_group(c->m, c->bvh, c->s, c->trace, c->glossy, c->channels, zeros, c->order + first, n, scratch, diffuse,
+                                   glossy);
+                baked += n;
             }
-            cost[p] = (time_now_s() - t0) / n + 1e-9; // seconds per vertex (never 0)
+            cost[p] = (thread_cpu_s() - t0) / baked + 1e-12; // seconds per vertex (never 0)
         }
         total += cost[p] * count;
     }
@@ -172,7 +202,7 @@ static bn_result pilot(cpu_pass *passes, int p0, int p1, uint32_t threads, const
         passes[p].frac0 = before / total, passes[p].frac_per_vertex = cost[p] / total;
         before += cost[p] * count;
     }
-    free(list);
+    free(scratch);
     return BN_OK;
 }
 
@@ -200,10 +230,12 @@ bn_result prt_cpu_bake_run(const prt_mesh *m, const rt_bvh *bvh, const prt_setti
     for (int p = p0; p <= p1; p++)
         passes[p] = (cpu_pass){.m = m, .bvh = bvh, .s = s, .trace = p ? PRT_TRACE_GATHER : first,
                                .glossy = s->transport == PRT_GLOSSY && p == s->bounces, .channels = ch, .order = order,
-                               .count = v1 - v0, .scratch_floats = prt_cpu_group_scratch_floats(s, ch)};
+                               .count = v1 - v0, .groups = (v1 - v0 + PRT_CPU_GROUP - 1) / PRT_CPU_GROUP,
+                               .stride = group_stride((v1 - v0 + PRT_CPU_GROUP - 1) / PRT_CPU_GROUP),
+                               .scratch_floats = prt_cpu_group_scratch_floats(s, ch)};
     for (int p = p0; p <= p1 && !r; p++) // intermediate passes of a whole bake: every vertex, into buffers of their own
         if (p < p1 && !bufs[p % 2] && !(bufs[p % 2] = bn_try_alloc(nd, sizeof(float), "PRT cpu bake pass"))) r = BN_EFAIL;
-    if (!r && run->progress) r = pilot(passes, p0, p1, threads, run, p0 < p1 ? bufs[p0 % 2] : run->previous, diffuse, glossy);
+    if (!r && run->progress) r = pilot(passes, p0, p1, p0 < p1 ? bufs[p0 % 2] : run->previous, diffuse, glossy);
     for (int p = p0; p <= p1 && !r; p++) {
         float *dst = p < p1 ? bufs[p % 2] : diffuse;
         passes[p].prev = prev, passes[p].out = dst, passes[p].out_glossy = glossy;
