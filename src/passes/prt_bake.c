@@ -211,14 +211,26 @@ static bn_result bake_pass(gpu_context *ctx, const bake_gpu *g, const pass_desc 
                            bake_progress *bp, double frac0, double frac_per_vertex)
 {
     double vertex_s = 0; // measured seconds per vertex of this pass
-    uint32_t batch = desc->batch_vertices ? desc->batch_vertices : 64;
-    for (uint32_t first_v = v0; first_v < v1;) {
+    uint32_t batch = desc->batch_vertices ? desc->batch_vertices : 64, done = 0;
+    // The range in 8 slices (starts at multiples of 64 vertices, as binding offsets need), batches taken from them in
+    // turn (bit-reversed order), so that the vertices done at any moment are spread over the mesh: the ETA's
+    // premise that the cost so far is the pass's average (docs/prt.md "ETA"). Results do not depend on the order.
+    static const uint32_t turn[8] = {0, 4, 2, 6, 1, 5, 3, 7};
+    uint32_t cur[8], end[8];
+    for (uint32_t k = 0; k < 8; k++) {
+        cur[k] = k ? (v0 + (uint32_t)((uint64_t)(v1 - v0) * k / 8)) / 64 * 64 : v0;
+        if (cur[k] < v0) cur[k] = v0;
+    }
+    for (uint32_t k = 0; k < 8; k++) end[k] = k < 7 ? cur[k + 1] : v1;
+    for (uint32_t visit = 0; done < v1 - v0; visit++) {
+        uint32_t sl = turn[visit % 8], first_v = cur[sl];
+        if (first_v >= end[sl]) continue;
         if (!desc->batch_vertices && vertex_s > 0) {
             double want = PRT_BAKE_TARGET_SUBMIT_S / vertex_s;
             batch = want > (double)max_batch ? (uint32_t)max_batch : want < 64 ? 64 : (uint32_t)want / 64 * 64;
         }
         if (batch > max_batch) batch = (uint32_t)max_batch;
-        uint32_t count = v1 - first_v < batch ? v1 - first_v : batch;
+        uint32_t count = end[sl] - first_v < batch ? end[sl] - first_v : batch;
         gpu_descriptor d[16];
         uint32_t n = bake_descriptors(g, pd, first_v, count, d);
         push.first_vertex = first_v;
@@ -238,8 +250,8 @@ static bn_result bake_pass(gpu_context *ctx, const bake_gpu *g, const pass_desc 
         if (r) return r;
         if (count >= 16) vertex_s = 1e-3 * ms / count;
         st->dispatches++;
-        first_v += count;
-        if (bp) bake_progress_cb(bp, frac0 + frac_per_vertex * (first_v - v0));
+        cur[sl] += count, done += count;
+        if (bp) bake_progress_cb(bp, frac0 + frac_per_vertex * done);
     }
     return BN_OK;
 }
@@ -306,15 +318,15 @@ static double pilot_clock_s(const gpu_context *ctx)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-// The GPU twin of prt_bake_cpu.c's pilot: each kind of pass of the plan timed on 4 blocks of vertices spread over the
-// range (1 % of it, at least 64 vertices in all) after an untimed block, baked into the outputs that the real passes
+// The GPU twin of prt_bake_cpu.c's pilot: each kind of pass of the plan timed on 8 blocks of vertices spread over the
+// range (1 % of it, at least 128 vertices in all) after an untimed block, baked into the outputs that the real passes
 // overwrite (timed by pilot_clock_s); frac0[i] and
 // per_vertex[i]: the fraction of the bake's cost before pass i and per vertex of it.
 static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc *passes, gpu_pipeline pipes[2][3], prt_bake_push push,
                            const bake_plan *pl, uint64_t max_batch, const prt_bake_desc *desc, double *frac0, double *per_vertex)
 {
-    uint32_t nv = pl->v1 - pl->v0, want = nv / 100 < 64 ? 64 : nv / 100, block = (want + 3) / 4;
-    double cost[1 + PRT_MAX_BOUNCES], total = 0;
+    uint32_t nv = pl->v1 - pl->v0, want = nv / 100 < 128 ? 128 : nv / 100, block = (want + 7) / 8;
+    double cost[1 + PRT_MAX_BOUNCES], total = 0, start = pilot_clock_s(ctx);
     prt_bake_stats scratch = {0};
     if (!nv) return BN_OK; // nothing to bake, nothing to weigh
     for (int i = pl->p0; i <= pl->p1; i++) {
@@ -330,9 +342,9 @@ static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc 
             if (r) return r;
             double t0 = pilot_clock_s(ctx);
             uint32_t baked = 0;
-            for (uint32_t b = 0; b < 4; b++) {
+            for (uint32_t b = 0; b < 8; b++) {
                 // Blocks start at multiples of 64 vertices, as batches do (binding offsets stay aligned).
-                uint32_t a = (pl->v0 + (uint32_t)((uint64_t)nv * (2 * b + 1) / 8)) / 64 * 64;
+                uint32_t a = (pl->v0 + (uint32_t)((uint64_t)nv * (2 * b + 1) / 16)) / 64 * 64;
                 if (a < pl->v0) a = pl->v0;
                 uint32_t e = pl->v1 - a < block ? pl->v1 : a + block;
                 if (a >= e) continue;
@@ -344,7 +356,8 @@ static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc 
         }
         total += cost[i] * nv;
     }
-    double before = 0;
+    double before = pilot_clock_s(ctx) - start; // the pilot is work done too: its share comes first
+    total += before;
     for (int i = pl->p0; i <= pl->p1; i++) {
         frac0[i] = before / total, per_vertex[i] = cost[i] / total;
         before += cost[i] * nv;

@@ -154,56 +154,59 @@ static uint32_t *spatial_order(const prt_mesh *m, uint32_t v0, uint32_t v1)
 // The progress of a bake as the fraction of its cost (docs/prt.md "ETA"): the passes' costs per vertex differ by
 // up to 10x (no rays, shadow rays that stop at the first hit, closest hits that gather 3 L^2 values), so each
 // kind of pass is timed on a pilot: groups of vertices spread over the spatial order (PILOT_FRACTION of them, at
-// least 2 groups), baked into the outputs that the real passes overwrite (a gather reads `zeros`, a pass's previous
-// or a zeroed buffer: the cost does not depend on the values). The pilot runs on the calling thread and is timed in
-// that thread's CPU time: the passes' relative costs are what matters (every pass runs on the same threads), and CPU
-// time does not count the time other processes of a loaded machine take from it. Sets each pass's frac0 and
-// frac_per_vertex.
+// least PILOT_MIN_GROUPS), baked into the outputs that the real passes overwrite (a gather reads `zeros`, a pass's
+// previous or a zeroed buffer: the cost does not depend on the values), on every thread, timed in the process's CPU
+// time: the passes' relative costs are what matters, and CPU time does not count what other processes of a loaded
+// machine take from this one. Sets each pass's frac0 and frac_per_vertex.
 #define PILOT_FRACTION 0.01
-static double thread_cpu_s(void)
+#define PILOT_MIN_GROUPS 8u
+static double process_cpu_s(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static bn_result pilot(cpu_pass *passes, int p0, int p1, const float *zeros, float *diffuse, float *glossy)
+static bn_result pilot(cpu_pass *passes, int p0, int p1, uint32_t threads, const prt_cpu_run *run, const float *zeros, float *diffuse,
+                       float *glossy)
 {
-    uint32_t count = passes[p0].count, groups = (count + PRT_CPU_GROUP - 1) / PRT_CPU_GROUP;
+    uint32_t count = passes[p0].count, groups = passes[p0].groups;
     if (!count) return BN_OK; // nothing to bake, nothing to weigh
-    uint32_t want = (uint32_t)(groups * PILOT_FRACTION) < 2 ? 2 : (uint32_t)(groups * PILOT_FRACTION);
+    uint32_t want = (uint32_t)(groups * PILOT_FRACTION) < PILOT_MIN_GROUPS ? PILOT_MIN_GROUPS : (uint32_t)(groups * PILOT_FRACTION);
     if (want > groups) want = groups;
-    float *scratch = bn_try_alloc(passes[p0].scratch_floats, sizeof(float), "PRT cpu bake pilot");
-    if (!scratch) return BN_EFAIL;
-    double cost[1 + PRT_MAX_BOUNCES], total = 0;
-    for (int p = p0; p <= p1; p++) {
+    uint32_t *list = bn_try_alloc((size_t)want * PRT_CPU_GROUP, sizeof *list, "PRT cpu bake pilot"), n = 0;
+    if (!list) return BN_EFAIL;
+    for (uint32_t g = 0; g < want; g++) {
+        uint32_t first = (uint32_t)((uint64_t)g * groups / want) * PRT_CPU_GROUP;
+        for (uint32_t i = first; i < first + PRT_CPU_GROUP && i < count; i++) list[n++] = passes[p0].order[i];
+    }
+    double cost[1 + PRT_MAX_BOUNCES], total = 0, start = process_cpu_s();
+    bn_result r = BN_OK;
+    for (int p = p0; p <= p1 && !r; p++) {
         int same = -1; // a pass of a kind already timed
         for (int q = p0; q < p && same < 0; q++)
             if (passes[q].trace == passes[p].trace && passes[q].glossy == passes[p].glossy) same = q;
         if (same >= 0) {
             cost[p] = cost[same];
         } else {
-            const cpu_pass *c = &passes[p];
-            uint32_t baked = 0;
-            double t0 = thread_cpu_s();
-            for (uint32_t g = 0; g < want; g++) {
-                uint32_t first = (uint32_t)((uint64_t)g * groups / want) * PRT_CPU_GROUP;
-                uint32_t n = count - first < PRT_CPU_GROUP ? count - first : PRT_CPU_GROUP;
-                prt_cpu_bake_group(c->m, c->bvh, c->s, c->trace, c->glossy, c->channels, zeros, c->order + first, n, scratch, diffuse,
-                                   glossy);
-                baked += n;
-            }
-            cost[p] = (thread_cpu_s() - t0) / baked + 1e-12; // seconds per vertex (never 0)
+            cpu_pass pp = passes[p];
+            pp.order = list, pp.count = n, pp.groups = (n + PRT_CPU_GROUP - 1) / PRT_CPU_GROUP, pp.stride = 1;
+            pp.out = diffuse, pp.out_glossy = glossy, pp.prev = zeros;
+            double t0 = process_cpu_s();
+            r = run_pass(&pp, threads, run, false);
+            cost[p] = (process_cpu_s() - t0) / n + 1e-12; // CPU seconds per vertex (never 0)
         }
         total += cost[p] * count;
     }
-    double before = 0;
+    // The pilot is work done too (the progress line's clock runs through it): its share comes first.
+    double before = process_cpu_s() - start;
+    total += before;
     for (int p = p0; p <= p1; p++) {
         passes[p].frac0 = before / total, passes[p].frac_per_vertex = cost[p] / total;
         before += cost[p] * count;
     }
-    free(scratch);
-    return BN_OK;
+    free(list);
+    return r;
 }
 
 bn_result prt_cpu_bake_run(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, const prt_cpu_run *run, float *diffuse,
@@ -235,7 +238,7 @@ bn_result prt_cpu_bake_run(const prt_mesh *m, const rt_bvh *bvh, const prt_setti
                                .scratch_floats = prt_cpu_group_scratch_floats(s, ch)};
     for (int p = p0; p <= p1 && !r; p++) // intermediate passes of a whole bake: every vertex, into buffers of their own
         if (p < p1 && !bufs[p % 2] && !(bufs[p % 2] = bn_try_alloc(nd, sizeof(float), "PRT cpu bake pass"))) r = BN_EFAIL;
-    if (!r && run->progress) r = pilot(passes, p0, p1, p0 < p1 ? bufs[p0 % 2] : run->previous, diffuse, glossy);
+    if (!r && run->progress) r = pilot(passes, p0, p1, threads, run, p0 < p1 ? bufs[p0 % 2] : run->previous, diffuse, glossy);
     for (int p = p0; p <= p1 && !r; p++) {
         float *dst = p < p1 ? bufs[p % 2] : diffuse;
         passes[p].prev = prev, passes[p].out = dst, passes[p].out_glossy = glossy;
