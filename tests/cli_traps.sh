@@ -21,6 +21,7 @@ scoped=(
     "sun:auto raster,rsm,prt"
     "target-error:0.1 path,prt"
     "compress:cpca prt"
+    "bake-on:cpu prt" "bake-threads:2 prt"
 )
 "$B" render --help >"$T/help"
 # The options under the "--method M:" headings, and those of the main list that name a method.

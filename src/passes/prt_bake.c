@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "core/util.h"
 #include "shaders_gen.h"
@@ -190,20 +191,46 @@ static uint32_t bake_descriptors(const bake_gpu *g, const pass_desc *pd, uint32_
     return n;
 }
 
+// The progress line and the desc's hook, from the fraction of the bake's cost done.
+typedef struct bake_progress {
+    progress prog;
+    const prt_bake_desc *desc;
+} bake_progress;
+
+static void bake_progress_cb(void *user, double fraction)
+{
+    bake_progress *b = user;
+    if (!b->desc->quiet) progress_update_fraction(&b->prog, fraction);
+    if (b->desc->on_progress) b->desc->on_progress(b->desc->progress_user, fraction);
+}
+
 // One pass over vertices [v0, v1), in batches sized so that a submission takes about PRT_BAKE_TARGET_SUBMIT_S.
+// bp (may be NULL): progress, frac0 + frac_per_vertex * vertices done.
 static bn_result bake_pass(gpu_context *ctx, const bake_gpu *g, const pass_desc *pd, const gpu_pipeline *p, prt_bake_push push,
                            uint32_t v0, uint32_t v1, uint64_t max_batch, const prt_bake_desc *desc, prt_bake_stats *st,
-                           progress *prog, uint64_t *done_units)
+                           bake_progress *bp, double frac0, double frac_per_vertex)
 {
     double vertex_s = 0; // measured seconds per vertex of this pass
-    uint32_t batch = desc->batch_vertices ? desc->batch_vertices : 64;
-    for (uint32_t first_v = v0; first_v < v1;) {
+    uint32_t batch = desc->batch_vertices ? desc->batch_vertices : 64, done = 0;
+    // The range in 8 slices (starts at multiples of 64 vertices, as binding offsets need), batches taken from them in
+    // turn (bit-reversed order), so that the vertices done at any moment are spread over the mesh: the ETA's
+    // premise that the cost so far is the pass's average (docs/prt.md "ETA"). Results do not depend on the order.
+    static const uint32_t turn[8] = {0, 4, 2, 6, 1, 5, 3, 7};
+    uint32_t cur[8], end[8];
+    for (uint32_t k = 0; k < 8; k++) {
+        cur[k] = k ? (v0 + (uint32_t)((uint64_t)(v1 - v0) * k / 8)) / 64 * 64 : v0;
+        if (cur[k] < v0) cur[k] = v0;
+    }
+    for (uint32_t k = 0; k < 8; k++) end[k] = k < 7 ? cur[k + 1] : v1;
+    for (uint32_t visit = 0; done < v1 - v0; visit++) {
+        uint32_t sl = turn[visit % 8], first_v = cur[sl];
+        if (first_v >= end[sl]) continue;
         if (!desc->batch_vertices && vertex_s > 0) {
             double want = PRT_BAKE_TARGET_SUBMIT_S / vertex_s;
             batch = want > (double)max_batch ? (uint32_t)max_batch : want < 64 ? 64 : (uint32_t)want / 64 * 64;
         }
         if (batch > max_batch) batch = (uint32_t)max_batch;
-        uint32_t count = v1 - first_v < batch ? v1 - first_v : batch;
+        uint32_t count = end[sl] - first_v < batch ? end[sl] - first_v : batch;
         gpu_descriptor d[16];
         uint32_t n = bake_descriptors(g, pd, first_v, count, d);
         push.first_vertex = first_v;
@@ -223,9 +250,8 @@ static bn_result bake_pass(gpu_context *ctx, const bake_gpu *g, const pass_desc 
         if (r) return r;
         if (count >= 16) vertex_s = 1e-3 * ms / count;
         st->dispatches++;
-        first_v += count;
-        *done_units += count;
-        if (!desc->quiet) progress_update(prog, *done_units);
+        cur[sl] += count, done += count;
+        if (bp) bake_progress_cb(bp, frac0 + frac_per_vertex * done);
     }
     return BN_OK;
 }
@@ -279,6 +305,63 @@ static bn_result bake_plan_make(const prt_mesh *m, const prt_settings *s, const 
         return BN_EINPUT;
     }
     if (pl->p0 > 0) pl->init[(pl->p0 - 1) % 2] = desc->previous;
+    return BN_OK;
+}
+
+// The pilot's clock: on a CPU device (lavapipe) the device's work is this process's CPU time, which the other
+// processes of a loaded machine do not inflate; on a GPU, wall time.
+static double pilot_clock_s(const gpu_context *ctx)
+{
+    if (ctx->props.deviceType != VK_PHYSICAL_DEVICE_TYPE_CPU) return time_now_s();
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+// The GPU twin of prt_bake_cpu.c's pilot: each kind of pass of the plan timed on 8 blocks of vertices spread over the
+// range (1 % of it, at least 128 vertices in all) after an untimed block, baked into the outputs that the real passes
+// overwrite (timed by pilot_clock_s); frac0[i] and
+// per_vertex[i]: the fraction of the bake's cost before pass i and per vertex of it.
+static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc *passes, gpu_pipeline pipes[2][3], prt_bake_push push,
+                           const bake_plan *pl, uint64_t max_batch, const prt_bake_desc *desc, double *frac0, double *per_vertex)
+{
+    uint32_t nv = pl->v1 - pl->v0, want = nv / 100 < 128 ? 128 : nv / 100, block = (want + 7) / 8;
+    double cost[1 + PRT_MAX_BOUNCES], total = 0, start = pilot_clock_s(ctx);
+    prt_bake_stats scratch = {0};
+    if (!nv) return BN_OK; // nothing to bake, nothing to weigh
+    for (int i = pl->p0; i <= pl->p1; i++) {
+        int same = -1;
+        for (int q = pl->p0; q < i && same < 0; q++)
+            if (passes[q].trace == passes[i].trace && passes[q].glossy == passes[i].glossy) same = q;
+        if (same >= 0) {
+            cost[i] = cost[same];
+        } else {
+            // Untimed first: a device may compile or page in at the first dispatch of a pipeline (lavapipe does).
+            bn_result r = bake_pass(ctx, g, &passes[i], &pipes[passes[i].glossy][passes[i].trace], push, pl->v0,
+                                    pl->v1 - pl->v0 < 64 ? pl->v1 : pl->v0 + 64, max_batch, desc, &scratch, NULL, 0, 0);
+            if (r) return r;
+            double t0 = pilot_clock_s(ctx);
+            uint32_t baked = 0;
+            for (uint32_t b = 0; b < 8; b++) {
+                // Blocks start at multiples of 64 vertices, as batches do (binding offsets stay aligned).
+                uint32_t a = (pl->v0 + (uint32_t)((uint64_t)nv * (2 * b + 1) / 16)) / 64 * 64;
+                if (a < pl->v0) a = pl->v0;
+                uint32_t e = pl->v1 - a < block ? pl->v1 : a + block;
+                if (a >= e) continue;
+                r = bake_pass(ctx, g, &passes[i], &pipes[passes[i].glossy][passes[i].trace], push, a, e, max_batch, desc, &scratch, NULL, 0, 0);
+                if (r) return r;
+                baked += e - a;
+            }
+            cost[i] = (pilot_clock_s(ctx) - t0) / (baked ? baked : 1) + 1e-12;
+        }
+        total += cost[i] * nv;
+    }
+    double before = pilot_clock_s(ctx) - start; // the pilot is work done too: its share comes first
+    total += before;
+    for (int i = pl->p0; i <= pl->p1; i++) {
+        frac0[i] = before / total, per_vertex[i] = cost[i] / total;
+        before += cost[i] * nv;
+    }
     return BN_OK;
 }
 
@@ -349,18 +432,21 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
     uint32_t nv = pl.v1 - pl.v0;
     snprintf(what, sizeof what, "prt bake %s order %d, %u vertices x %u rays%s", prt_transport_name(s->transport), s->order, nv, s->rays,
              pl.p1 > pl.p0 ? " per pass" : "");
-    progress prog;
-    if (!r && !desc->quiet) progress_begin(&prog, what, (uint64_t)(pl.p1 - pl.p0 + 1) * nv);
-    double t_passes = time_now_s();
-    uint64_t done_units = 0;
+    bake_progress bp = {.desc = desc};
+    bool report = !desc->quiet || desc->on_progress;
+    if (!r && !desc->quiet) progress_begin(&bp.prog, what, 1);
+    if (!r && report) bake_progress_cb(&bp, 0); // the start of the time the ETA extrapolates
+    double t_passes = time_now_s(), frac0[1 + PRT_MAX_BOUNCES] = {0}, per_vertex[1 + PRT_MAX_BOUNCES] = {0};
+    if (!r && report) r = gpu_pilot(ctx, &g, passes, pipes, push, &pl, max_batch, desc, frac0, per_vertex);
     for (int i = pl.p0; i <= pl.p1 && !r; i++) {
         const pass_desc *pd = &passes[i];
-        r = bake_pass(ctx, &g, pd, &pipes[pd->glossy][pd->trace], push, pl.v0, pl.v1, max_batch, desc, &st, &prog, &done_units);
+        r = bake_pass(ctx, &g, pd, &pipes[pd->glossy][pd->trace], push, pl.v0, pl.v1, max_batch, desc, &st, report ? &bp : NULL,
+                      frac0[i], per_vertex[i]);
         if (pd->trace != PRT_TRACE_NONE) st.rays += (uint64_t)nv * s->rays;
         st.passes++;
     }
     st.passes_s = time_now_s() - t_passes;
-    if (!desc->quiet && st.passes) progress_end(&prog);
+    if (!desc->quiet && st.passes) progress_end(&bp.prog);
     uint64_t o = (uint64_t)pl.v0 * nd;
     if (!r && nv) r = gpu_buffer_readback(ctx, passes[pl.p1].out, o * 4, out->diffuse + o, (uint64_t)nv * nd * 4);
     if (!r && nv && glossy && pl.p1 == s->bounces)
@@ -379,6 +465,90 @@ done:
     return r;
 }
 
+const char *prt_bake_path_name(prt_bake_path p)
+{
+    static const char *const names[] = {"auto", "gpu", "cpu"};
+    return p < PRT_BAKE_PATH_COUNT ? names[p] : "?";
+}
+
+prt_bake_path prt_bake_path_resolve(const gpu_context *ctx, prt_bake_path want)
+{
+    if (want != PRT_BAKE_AUTO) return want;
+    return ctx->props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU ? PRT_BAKE_CPU : PRT_BAKE_GPU;
+}
+
+// The CPU path: the same plan (vertex range, passes) through the threaded C twin.
+static bn_result cpu_bake(const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *st)
+{
+    const prt_mesh *m = &out->mesh;
+    bake_plan pl;
+    bn_result r = bake_plan_make(m, s, desc, &pl);
+    if (r) return r;
+    out->settings = *s;
+    out->channels = prt_channels(s);
+    free(out->diffuse), free(out->glossy);
+    out->diffuse = out->glossy = NULL;
+    if ((r = prt_data_alloc(out))) return r;
+    double t0 = time_now_s();
+    rt_bvh bvh;
+    if ((r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
+                                               .indices = m->indices, .tri_count = m->index_count / 3})))
+        return r;
+    st->bvh_s = time_now_s() - t0;
+    st->threads = prt_cpu_threads(desc->threads);
+    uint32_t nv = pl.v1 - pl.v0;
+    char what[160];
+    snprintf(what, sizeof what, "prt bake %s order %d, %u vertices x %u rays%s (CPU, %u threads)", prt_transport_name(s->transport),
+             s->order, nv, s->rays, pl.p1 > pl.p0 ? " per pass" : "", st->threads);
+    bake_progress bp = {.desc = desc};
+    if (!desc->quiet) progress_begin(&bp.prog, what, 1);
+    bool report = !desc->quiet || desc->on_progress;
+    if (report) bake_progress_cb(&bp, 0); // the start of the time the ETA extrapolates
+    double tp = time_now_s();
+    r = prt_cpu_bake_run(m, &bvh, s,
+                         &(prt_cpu_run){.threads = st->threads, .range_first = pl.v0, .range_end = pl.v1, .single_pass = desc->single_pass,
+                                        .pass = desc->pass, .previous = desc->previous, .progress = report ? bake_progress_cb : NULL,
+                                        .user = &bp},
+                         out->diffuse, out->glossy);
+    st->passes_s = time_now_s() - tp;
+    if (!desc->quiet) progress_end(&bp.prog);
+    for (int i = pl.p0; i <= pl.p1 && !r; i++) {
+        if (i > 0 || s->transport != PRT_UNSHADOWED) st->rays += (uint64_t)nv * s->rays;
+        st->passes++;
+    }
+    rt_bvh_finish(&bvh);
+    if (!r) snprintf(out->device, sizeof out->device, "%s", PRT_CPU_DEVICE);
+    return r;
+}
+
+bn_result prt_bake_mesh(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats)
+{
+    prt_bake_desc dflt = {0};
+    if (!desc) desc = &dflt;
+    prt_bake_path path = prt_bake_path_resolve(ctx, desc->path);
+    prt_bake_stats st = {0};
+    bn_result r;
+    if (path == PRT_BAKE_GPU) {
+        r = prt_gpu_bake(ctx, s, desc, out, &st);
+    } else {
+        double t0 = time_now_s();
+        if (!(r = prt_settings_check(s, "prt bake")) && !(r = cpu_bake(s, desc, out, &st))) {
+            const uint32_t nk = (uint32_t)(s->order * s->order);
+            r = check_finite(ctx, out, nk * prt_channels(s), nk);
+        }
+        st.total_s = time_now_s() - t0;
+        if (!r) out->bake_s = st.total_s;
+    }
+    st.path = path;
+    char how[32] = "";
+    if (path == PRT_BAKE_CPU) snprintf(how, sizeof how, ", %u thread%s", st.threads, st.threads == 1 ? "" : "s");
+    if (!r)
+        log_verbose("prt bake: %s path%s (%s; Vulkan device %s), %.3f s", path == PRT_BAKE_CPU ? "CPU" : "GPU", how,
+                    desc->path == PRT_BAKE_AUTO ? "auto" : "asked", ctx->props.deviceName, st.total_s);
+    if (stats) *stats = st;
+    return r;
+}
+
 bn_result prt_bake_scene(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_bake_desc *desc, prt_data *out,
                          prt_bake_stats *stats)
 {
@@ -389,7 +559,7 @@ bn_result prt_bake_scene(gpu_context *ctx, const scene *sc, const prt_settings *
     if ((r = prt_mesh_build(sc, prt_settings_edge_m(s, sc), s->max_vertices, &out->mesh))) return r;
     double mesh_s = time_now_s() - t0;
     out->scene_hash = sc->content_hash;
-    r = prt_gpu_bake(ctx, s, desc, out, stats);
+    r = prt_bake_mesh(ctx, s, desc, out, stats);
     if (stats) {
         stats->mesh_s = mesh_s;
         stats->total_s += mesh_s;
@@ -423,7 +593,7 @@ bn_result prt_load_or_bake(gpu_context *ctx, const scene *sc, const prt_settings
     if (!path) log_info("prt: no cache folder (set BOUNCE_CACHE_DIR or HOME): baking %s transport", prt_transport_name(s->transport));
     else if (st == PRT_CACHE_MISSING || u->rebake) log_info("prt: %s: %s, baking %s transport", path, state, prt_transport_name(s->transport));
     else log_info("prt: %s is %s (%s): rebaking %s transport", path, state, why, prt_transport_name(s->transport));
-    bn_result r = prt_bake_scene(ctx, sc, s, &(prt_bake_desc){.quiet = u->quiet}, out, NULL);
+    bn_result r = prt_bake_scene(ctx, sc, s, &(prt_bake_desc){.quiet = u->quiet, .path = u->path_kind, .threads = u->threads}, out, NULL);
     if (r) return r;
     if (baked) *baked = true;
     if (!path) return BN_OK;
