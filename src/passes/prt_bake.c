@@ -365,6 +365,22 @@ static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc 
     return BN_OK;
 }
 
+// Both bake paths' start: the output's settings and storage, then the BVH of the bake mesh (its build time in *bvh_s).
+static bn_result bake_start(const prt_mesh *m, const prt_settings *s, int channels, prt_data *out, rt_bvh *bvh, double *bvh_s)
+{
+    out->settings = *s;
+    out->channels = channels;
+    free(out->diffuse), free(out->glossy);
+    out->diffuse = out->glossy = NULL;
+    bn_result r = prt_data_alloc(out);
+    if (r) return r;
+    double t0 = time_now_s();
+    r = rt_bvh_init(bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
+                                        .indices = m->indices, .tri_count = m->index_count / 3});
+    *bvh_s = time_now_s() - t0;
+    return r;
+}
+
 bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats)
 {
     prt_bake_desc dflt = {0};
@@ -388,17 +404,8 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
                   ctx->props.deviceName);
         return BN_EFAIL;
     }
-    out->settings = *s;
-    out->channels = ch;
-    free(out->diffuse), free(out->glossy);
-    out->diffuse = out->glossy = NULL;
-    if ((r = prt_data_alloc(out))) return r;
-    double t0 = time_now_s();
     rt_bvh bvh;
-    if ((r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
-                                               .indices = m->indices, .tri_count = m->index_count / 3})))
-        return r;
-    st.bvh_s = time_now_s() - t0;
+    if ((r = bake_start(m, s, ch, out, &bvh, &st.bvh_s))) return r;
     bool glossy = s->transport == PRT_GLOSSY;
     if ((r = check_bvh(ctx, &bvh, m->index_count / 3)) || (r = bake_upload(ctx, m, s, &bvh, pl.init, &g))) goto done;
     st.device_bytes = g.nodes.size + g.tris.size + g.verts.size + g.indices.size + g.sh.size + g.t[0].size + g.t[1].size + g.glossy.size;
@@ -484,17 +491,8 @@ static bn_result cpu_bake(const prt_settings *s, const prt_bake_desc *desc, prt_
     bake_plan pl;
     bn_result r = bake_plan_make(m, s, desc, &pl);
     if (r) return r;
-    out->settings = *s;
-    out->channels = prt_channels(s);
-    free(out->diffuse), free(out->glossy);
-    out->diffuse = out->glossy = NULL;
-    if ((r = prt_data_alloc(out))) return r;
-    double t0 = time_now_s();
     rt_bvh bvh;
-    if ((r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
-                                               .indices = m->indices, .tri_count = m->index_count / 3})))
-        return r;
-    st->bvh_s = time_now_s() - t0;
+    if ((r = bake_start(m, s, prt_channels(s), out, &bvh, &st->bvh_s))) return r;
     st->threads = prt_cpu_threads(desc->threads);
     uint32_t nv = pl.v1 - pl.v0;
     char what[160];
