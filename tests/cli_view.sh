@@ -14,6 +14,10 @@ grep -q 'view: environment sky:sun=0$' "$T/err"; check "and on to the sun-less s
 # The rsm mode, with PRT's environment light on the open box (a bake, resize, mode cycling).
 expect "view --mode rsm" 0 timeout 300 "$B" view cornell --mode rsm --size 160x90 --frames 4 --verbose
 grep -q 'rsm final - .*indirect on N 224 F 4' "$T/err"; check "the rsm title shows N and F" "[ $? = 0 ]"
+# X switches the texel choice to flux importance sampling and back (render --sampling; validation silent throughout).
+expect "view --mode rsm, X: flux sampling" 0 timeout 300 "$B" view cornell --mode rsm --size 160x90 --frames 6 --keys ".X..X." --verbose
+check "X turns flux sampling on, then off" "[ \"\$(grep -c 'rsm view: sampling flux' '$T/err')\" = 1 ] && grep -q 'rsm view: sampling pattern$' '$T/err'"
+check "the title ends with pattern sampling again" "grep -q 'rsm final - .*sampling pattern' '$T/err'"
 expect "view --mode rsm with PRT's environment light (bake, resize, mode cycling)" 0 timeout 300 "$B" view cornell-open --mode rsm \
     --size 160x90 --frames 8 --exercise
 # The prt mode: it enters at the default order and bakes no more than that (a later render at order 4 finds the cache

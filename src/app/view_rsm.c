@@ -133,8 +133,9 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
     for (int i = 0; s->prt_env && i < PRT_SCOPE_COUNT && n < VIEW_MAX_TIMINGS; i++)
         out->timing_names[n] = prt_scope_names[i], out->timing_ms[n++] = gpu_timer_ms(&s->prt.timer, i);
     out->timing_count = n;
-    snprintf(out->status, sizeof out->status, "indirect %s N %u F %u rotation %s%s", s->indirect ? "on" : "off", r->settings.samples,
-             r->settings.lowres, r->settings.rotate ? "on" : "off", s->prt_env ? " + PRT environment light" : "");
+    snprintf(out->status, sizeof out->status, "indirect %s N %u F %u rotation %s sampling %s%s", s->indirect ? "on" : "off",
+             r->settings.samples, r->settings.lowres, r->settings.rotate ? "on" : "off",
+             r->settings.sampling == RSM_SAMPLING_FLUX ? "flux" : "pattern", s->prt_env ? " + PRT environment light" : "");
 }
 
 static void turn_lights(view_shared *v, float yaw_deg, float pitch_deg)
@@ -168,6 +169,12 @@ static bool key(view_shared *v, void *state, int glfw_key, int mods)
         rsm_configure(v->ctx, &s->r, n, rs->r_max, rs->paper_weights, rs->rsm_size, rs->lowres);
         return true;
     }
+    case GLFW_KEY_X: { // render --sampling pattern|flux (docs/rsm.md "Importance sampling")
+        uint32_t next = rs->sampling == RSM_SAMPLING_FLUX ? RSM_SAMPLING_PATTERN : RSM_SAMPLING_FLUX;
+        if (rsm_set_sampling(v->ctx, &s->r, next) == BN_OK)
+            log_info("rsm view: sampling %s", next == RSM_SAMPLING_FLUX ? "flux (pattern + flux importance sampling)" : "pattern");
+        return true;
+    }
     case GLFW_KEY_F: {
         uint32_t f = rs->lowres >= 8 ? 1 : rs->lowres * 2;
         rsm_configure(v->ctx, &s->r, rs->samples, rs->r_max, rs->paper_weights, rs->rsm_size, f);
@@ -188,7 +195,8 @@ static void set_flags(void *state, bool shadows, bool direct)
 const view_mode view_mode_rsm = {
     .name = "rsm",
     .keys = "I/K, J/L turn the spot and directional lights (shift: 1 degree, else 5), G indirect light on/off,\n"
-            "       P per-pixel pattern rotation, N/M halve/double the samples, F cycles the low-resolution factor 1/2/4/8",
+            "       P per-pixel pattern rotation, N/M halve/double the samples, F cycles the low-resolution factor 1/2/4/8,\n"
+            "       X sampling pattern / flux (importance sampling by the texels' flux)",
     .create = create,
     .destroy = destroy,
     .resize = resize,

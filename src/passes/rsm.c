@@ -353,6 +353,17 @@ bn_result rsm_configure(gpu_context *ctx, rsm_renderer *r, uint32_t samples, flo
     return res;
 }
 
+bn_result rsm_set_sampling(gpu_context *ctx, rsm_renderer *r, uint32_t sampling)
+{
+    if (sampling < RSM_SAMPLING_PATTERN || sampling > RSM_SAMPLING_FLUX || (sampling == RSM_SAMPLING_FLUX && r->settings.paper_weights)) {
+        log_error("rsm: sampling %u out of range, or flux sampling with the paper's weights (it has its own)", sampling);
+        return BN_EINPUT;
+    }
+    gpu_wait_idle(ctx);
+    r->settings.sampling = sampling;
+    return make_samples(ctx, r);
+}
+
 static void read_list(gpu_context *ctx, rsm_renderer *r);
 
 void rsm_frame_begin(gpu_context *ctx, rsm_renderer *r, VkCommandBuffer cmd)

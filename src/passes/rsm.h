@@ -139,6 +139,9 @@ bn_result rsm_resize(gpu_context *ctx, rsm_renderer *r, uint32_t width, uint32_t
 // Changes N, r_max, the weights or the RSM size (rebuilds what they need; waits for the device).
 bn_result rsm_configure(gpu_context *ctx, rsm_renderer *r, uint32_t samples, float r_max, bool paper_weights,
                         uint32_t rsm_size, uint32_t lowres);
+// Switches the texel choice (rsm_sampling: pattern or flux; remakes the sample table and the flux buffers; waits for
+// the device). Flux with the paper's weights is refused (BN_EINPUT, one line) as rsm_create refuses it.
+bn_result rsm_set_sampling(gpu_context *ctx, rsm_renderer *r, uint32_t sampling);
 // Call once per frame before rsm_record (starts both timers' slots, reads the recompute counter of the slot's
 // previous frame).
 void rsm_frame_begin(gpu_context *ctx, rsm_renderer *r, VkCommandBuffer cmd);
