@@ -53,6 +53,30 @@ static bool floor_point(const render_camera *cam, int x, int y, float half, vec3
     return fabsf(p->x) < half && fabsf(p->z) < half;
 }
 
+// Renders s (under env, may be NULL) from the floor test's camera and counts the floor pixels (within half - 0.05)
+// whose red channel is off `want` by more than rel * want + abs; *compared and *worst get the pixels looked at and
+// the largest difference.
+static int floor_off(gpu_context *ctx, const scene *s, const image *env, float half, double want, double rel, double abs,
+                     int *compared, double *worst)
+{
+    render_camera cam;
+    camera_look_at(&cam, v3(0.3f, 3.2f, 1.6f), v3(0, 0, 0), 1.2f, 96, 72, 0.05f, 20);
+    image img;
+    CHECK(render(ctx, s, env, &cam, false, &img) == BN_OK);
+    int bad = 0;
+    for (int y = 0; y < (int)cam.height; y++)
+        for (int x = 0; x < (int)cam.width; x++) {
+            vec3 p;
+            if (!floor_point(&cam, x, y, half - 0.05f, &p)) continue;
+            double err = fabs(image_at(&img, (uint32_t)x, (uint32_t)y)[0] - want);
+            (*compared)++;
+            bad += err > rel * want + abs;
+            *worst = fmax(*worst, err);
+        }
+    image_free(&img);
+    return bad;
+}
+
 // Closed form of a punctual light's irradiance (lux) on the floor (normal +Y), KHR_lights_punctual units.
 static double irradiance_closed(const scene_light *l, vec3 p)
 {
@@ -254,30 +278,16 @@ static void check_normal_map(gpu_context *ctx)
         scene_normal_map(n, t, rgb, s.materials[0].normal_scale, np);
         double e = sun.intensity * fmax(0.0, -(np[0] * sun.direction[0] + np[1] * sun.direction[1] + np[2] * sun.direction[2]));
         double want = rho / M_PI * e, flat = rho / M_PI * sun.intensity * -sun.direction[1];
-        render_camera cam;
-        camera_look_at(&cam, v3(0.3f, 3.2f, 1.6f), v3(0, 0, 0), 1.2f, 96, 72, 0.05f, 20);
-        image img;
-        CHECK(render(ctx, &s, NULL, &cam, false, &img) == BN_OK);
-        int compared = 0, bad = 0;
+        // check_light's bound (2e-3 relative, float shading); the normal's decode and normalisation add float
+        // rounding of order 1e-6.
+        int compared = 0;
         double worst = 0;
-        for (int y = 0; y < (int)cam.height; y++)
-            for (int x = 0; x < (int)cam.width; x++) {
-                vec3 p;
-                if (!floor_point(&cam, x, y, half - 0.05f, &p)) continue;
-                const float *px = image_at(&img, (uint32_t)x, (uint32_t)y);
-                double err = fabs(px[0] - want);
-                compared++;
-                // check_light's bound (2e-3 relative, float shading); the normal's decode and normalisation add
-                // float rounding of order 1e-6.
-                bad += err > 2e-3 * want + 1e-6;
-                worst = fmax(worst, err);
-            }
+        int bad = floor_off(ctx, &s, NULL, half, want, 2e-3, 1e-6, &compared, &worst);
         CHECK(compared > 1500 && bad == 0, "normal map %d: %d of %d pixels differ from the twin (worst %.3g, want %.4f, flat %.4f)", c,
               bad, compared, worst, want, flat);
         CHECK(fabs(want - flat) > 0.05 * flat, "normal map %d: the texel changes the shading (%.4f vs flat %.4f)", c, want, flat);
         printf("normal map %d (scale %g%s): %d pixels, worst |rendered - twin| = %.2e (flat would be %.4f, mapped %.4f)\n", c,
                s.materials[0].normal_scale, c == 2 ? ", gpu_scene's frame" : "", compared, worst, flat, want);
-        image_free(&img);
         scene_free(&s);
     }
 }
@@ -352,28 +362,14 @@ static void check_occlusion(gpu_context *ctx)
         double ao = 1 + s.materials[0].occlusion_strength * (texel[0] / 255.0 - 1);
         vec3 d = v3_norm(v3_load(sun.direction));
         double want = rho / M_PI * (sun.intensity * -d.y + M_PI * c * ao);
-        render_camera cam;
-        camera_look_at(&cam, v3(0.3f, 3.2f, 1.6f), v3(0, 0, 0), 1.2f, 96, 72, 0.05f, 20);
-        image img;
-        CHECK(render(ctx, &s, &env, &cam, false, &img) == BN_OK);
-        int compared = 0, bad = 0;
+        // Half-float G-buffer: albedo to 2^-10 relative (check_furnace), and ao stored as 1 + ao in [1, 2], whose
+        // half ulp is 2^-10 absolute (lavapipe truncates): 1e-3 of the ambient term.
+        int compared = 0;
         double worst = 0;
-        for (int y = 0; y < (int)cam.height; y++)
-            for (int x = 0; x < (int)cam.width; x++) {
-                vec3 p;
-                if (!floor_point(&cam, x, y, half - 0.05f, &p)) continue;
-                const float *px = image_at(&img, (uint32_t)x, (uint32_t)y);
-                double err = fabs(px[0] - want);
-                // Half-float G-buffer: albedo to 2^-10 relative (check_furnace), and ao stored as 1 + ao in [1, 2],
-                // whose half ulp is 2^-10 absolute (lavapipe truncates): 1e-3 of the ambient term.
-                bad += err > want / 1024 + 1e-3 * rho * c + 1e-5;
-                worst = fmax(worst, err);
-                compared++;
-            }
+        int bad = floor_off(ctx, &s, &env, half, want, 1.0 / 1024, 1e-3 * rho * c + 1e-5, &compared, &worst);
         CHECK(compared > 1500 && bad == 0, "occlusion %d: %d of %d pixels off (worst %.3g, want %.4f)", k, bad, compared, worst, want);
         printf("occlusion (strength %g, ao %.4f): %d pixels, worst |rendered - closed form| = %.2e of %.4f\n",
                s.materials[0].occlusion_strength, ao, compared, worst, want);
-        image_free(&img);
         scene_free(&s);
     }
     image_free(&env);
