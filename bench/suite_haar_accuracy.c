@@ -180,7 +180,7 @@ bn_result acc_reference(bench *b, const scene *s, const image *env_img, uint32_t
     if (!(r = path_tracer_add_samples(b->ctx, &pt, spp))) r = path_tracer_read(b->ctx, &pt, &bed->ref, &bed->var);
     path_tracer_destroy(b->ctx, &pt);
     if (r) return r;
-    printf("  haar_accuracy reference: path tracer, --bounces 0, %u spp, %ux%u (%.1f s)\n", spp, b->width, b->height, time_now_s() - t0);
+    printf("  reference (%s): path tracer, --bounces 0, %u spp, %ux%u (%.1f s)\n", s->name, spp, b->width, b->height, time_now_s() - t0);
     bed->mask = calloc((size_t)b->width * b->height, 1);
     rt_bvh bvh;
     if ((r = rt_bvh_init_scene(&bvh, s, NULL))) return r;
