@@ -86,3 +86,7 @@ set_tests_properties(test_path_target_bsdf_sun PROPERTIES SKIP_RETURN_CODE 77 TI
 # test_rsm_flux (issue 14, flux importance sampling): its near-ceiling check on the shared box as a second entry.
 add_test(NAME test_rsm_flux_shared COMMAND test_rsm_flux shared)
 set_tests_properties(test_rsm_flux_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
+
+# test_rt_wide (issue 15, the 4-wide occlusion walk): the shared models as a second entry.
+add_test(NAME test_rt_wide_shared COMMAND test_rt_wide shared)
+set_tests_properties(test_rt_wide_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")

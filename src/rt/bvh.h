@@ -46,10 +46,34 @@ typedef struct rt_bvh_stats {
     double sah_cost;           // (1/A(root)) * (sum inner A(n) node_cost + sum leaves A(l) n(l) tri_cost)
     double build_s;            // wall time of rt_bvh_init (build + flatten)
     size_t node_bytes, tri_bytes; // flattened sizes (what the GPU stores)
-    size_t total_bytes;        // node_bytes + tri_bytes + the CPU-side prim -> tri map
+    size_t total_bytes;        // node_bytes + tri_bytes + the CPU-side prim -> tri map + wide_bytes
+    uint32_t wide_nodes;       // nodes of the CPU's 4-wide copy (rt_node4, rt_any_hit)
+    size_t wide_bytes;         // their size (CPU only, not uploaded)
     uint32_t threads;          // threads the build used
     uint32_t bins, max_leaf;
 } rt_bvh_stats;
+
+// A node of the CPU's 4-wide BVH (bvh_wide.c): the binary tree with inner levels skipped, so that one node holds
+// up to four children (boxes as structure of arrays for a 4-lane slab test). child[i] is a wide node index or a
+// binary leaf reference (RT_LEAF_BIT, triangles in bvh.tris); slots count..3 are unused. 128 bytes, 2 cache lines.
+typedef struct rt_node4 {
+    _Alignas(16) float lo[3][4]; // lo[axis][child]
+    float hi[3][4];
+    uint32_t child[4];
+    uint32_t count;              // children 1..4 (0 only for the root of an empty BVH)
+    uint32_t leaf_mask;          // bit i: child[i] is a leaf
+    uint32_t block_first, block_count; // the triangles of the leaf children, in bvh.blocks
+} rt_node4;
+
+// The triangles of a wide node's leaf children as structure of arrays, four lanes per block (the node's leaves one
+// after the other; unused lanes have lane_bit 0). 192 bytes, 3 cache lines.
+typedef struct rt_tri4 {
+    _Alignas(16) float v[3][3][4]; // v[vertex][axis][lane], the vertices as in bvh.tris
+    uint32_t tri[4];             // leaf-order triangle (bvh.tris) of each lane
+    uint32_t lane_bit[4];        // 1 << the child slot the lane's leaf has in its node, 0 = unused lane
+    uint32_t bits;               // or of lane_bit: the slots with a triangle in this block
+    uint32_t pad_[3];
+} rt_tri4;
 
 typedef struct rt_bvh {
     rt_node *nodes;            // node_count entries, node 0 = root (always inner)
@@ -58,6 +82,10 @@ typedef struct rt_bvh {
     uint32_t tri_count;
     uint32_t *tri_of_prim;     // prim_count entries: leaf-order index of an input triangle, RT_NO_HIT if left out
     uint32_t prim_count;
+    rt_node4 *wide;            // wide_count nodes, node 0 = root: the 4-wide copy rt_any_hit traverses
+    uint32_t wide_count;
+    rt_tri4 *blocks;           // block_count blocks of the wide nodes' leaf triangles
+    uint32_t block_count;
     float bounds_min[3], bounds_max[3]; // of all triangles in the BVH (min > max when empty)
     rt_bvh_stats stats;
 } rt_bvh;
@@ -74,11 +102,19 @@ void rt_bvh_finish(rt_bvh *bvh);
 // Closest hit with tmin <= t < tmax (tmin >= 0, dir nonzero and not necessarily unit: t is in units of |dir|).
 // Returns false and hit->prim = RT_NO_HIT on a miss.
 bool rt_closest_hit(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax, rt_hit *hit);
-// Any hit with tmin <= t < tmax (occlusion).
+// Any hit with tmin <= t < tmax (occlusion), through the 4-wide BVH: the same answer as the binary walk's
+// (rt_trace_rays with RT_TRACE_ANY_HIT, the GPU's) for every ray, bit for bit (bvh_wide.c says why).
 bool rt_any_hit(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax);
+// The same through the binary walk of rt_trace_rays and the GPU (for tests and the benchmark).
+bool rt_any_hit_binary(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax);
+// Collapses bvh->nodes into bvh->wide (rt_bvh_init does this; BN_EFAIL when memory runs out).
+bn_result rt_bvh_wide_build(rt_bvh *bvh);
 // The same traversals for a batch, as shaders/rt_trace.comp does them (flags: RT_TRACE_ANY_HIT), on `threads`
 // threads (0 = 2). Any-hit results follow rt_hit's comment in shared.h.
 void rt_trace_rays(const rt_bvh *bvh, const rt_ray *rays, uint32_t count, rt_hit *hits, uint32_t flags, uint32_t threads);
+
+// rt_any_hit for a batch (occluded[i] = 1 when ray i hits something in [tmin, tmax)), on `threads` threads (0 = 2).
+void rt_any_hit_rays(const rt_bvh *bvh, const rt_ray *rays, uint32_t count, uint8_t *occluded, uint32_t threads);
 
 // Geometry of a hit triangle, from the BVH's own copy of the vertices (hit->prim must be a hit).
 vec3 rt_hit_point(const rt_bvh *bvh, const rt_hit *hit);       // (1-u-v) v0 + u v1 + v v2
@@ -108,6 +144,9 @@ typedef struct rt_perf {
 bn_result rt_measure_throughput(const rt_bvh *bvh, const rt_perf_desc *desc, rt_perf *out);
 // The rays rt_measure_throughput times (so other tracers, e.g. the GPU and Embree in bench/suite_rt.c, can be
 // timed on the very same rays). The BVH must not be empty.
-typedef enum rt_perf_ray_kind { RT_PERF_COHERENT, RT_PERF_INCOHERENT } rt_perf_ray_kind;
+// RT_PERF_VERTEX: the PRT bake's kind of ray: from a triangle's corner (a mesh vertex), offset with rt_offset_ray
+// along that triangle's geometric normal, uniform in its hemisphere, tmax = +inf (the bake offsets along the vertex
+// normal instead, which the BVH does not know).
+typedef enum rt_perf_ray_kind { RT_PERF_COHERENT, RT_PERF_INCOHERENT, RT_PERF_VERTEX } rt_perf_ray_kind;
 void rt_perf_make_rays(const rt_bvh *bvh, rt_perf_ray_kind kind, uint32_t count, uint64_t seed, rt_ray *rays);
 void rt_perf_json(const rt_perf *p, json_writer *j);

@@ -8,6 +8,7 @@
 // evaluates the bins - 1 planes between slots on all three axes with two sweeps, and splits at the cheapest;
 // a range of at most max_leaf triangles becomes a leaf when that is cheaper than its best split.
 #include "rt/bvh.h"
+#include "rt/bvh_wide.h"
 
 #include <float.h>
 #include <pthread.h>
@@ -56,7 +57,7 @@ typedef struct bin {
 // Large arrays are 2 MiB aligned and marked for transparent huge pages where Linux offers them (THP in madvise
 // mode): on the CI VM a first touch of a 4 KiB page costs about 15 us, which made page faults a third of a
 // 1M-triangle build (250 ms per 64 MiB); with huge pages the same memory costs about 10 ms. Freed with free().
-static void *big_alloc(size_t count, size_t size, const char *what)
+void *rt_big_alloc_(size_t count, size_t size, const char *what)
 {
     const size_t huge = (size_t)2 << 20;
     if (size && count > ((size_t)-1 - huge) / size) {
@@ -501,8 +502,8 @@ bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
                      .node_cost = desc->node_cost > 0 ? desc->node_cost : 1.0f,
                      .tri_cost = desc->tri_cost > 0 ? desc->tri_cost : 1.0f};
     bvh->prim_count = np;
-    bvh->tri_of_prim = big_alloc(np ? np : 1, sizeof(uint32_t), "BVH triangle map");
-    ctx.refs = big_alloc(np ? np : 1, sizeof(build_ref), "BVH build references");
+    bvh->tri_of_prim = rt_big_alloc_(np ? np : 1, sizeof(uint32_t), "BVH triangle map");
+    ctx.refs = rt_big_alloc_(np ? np : 1, sizeof(build_ref), "BVH build references");
     if (!bvh->tri_of_prim || !ctx.refs) goto oom;
     uint32_t n, skipped, degenerate;
     if ((res = gather_refs(bvh, desc, ctx.refs, &n, &skipped, &degenerate))) {
@@ -513,8 +514,8 @@ bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
 
     // A binary tree with n >= 1 leaves of >= 1 triangle has at most 2n - 1 nodes.
     ctx.node_cap = n ? 2 * n : 1;
-    ctx.nodes = big_alloc(ctx.node_cap, sizeof(build_node), "BVH build nodes");
-    bvh->tris = big_alloc(n ? n : 1, sizeof(rt_tri), "BVH triangles");
+    ctx.nodes = rt_big_alloc_(ctx.node_cap, sizeof(build_node), "BVH build nodes");
+    bvh->tris = rt_big_alloc_(n ? n : 1, sizeof(rt_tri), "BVH triangles");
     if (!ctx.nodes || !bvh->tris) goto oom;
     atomic_init(&ctx.node_next, 1u);
     uint32_t used_threads = (n >= RT_PARALLEL_MIN) ? threads : 1;
@@ -527,7 +528,7 @@ bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
     uint32_t build_nodes = atomic_load(&ctx.node_next);
     bool root_leaf = n == 0 || ctx.nodes[0].leaf;
     uint32_t flat_nodes = root_leaf ? 1 : build_nodes / 2;
-    bvh->nodes = big_alloc(flat_nodes, sizeof(rt_node), "BVH nodes");
+    bvh->nodes = rt_big_alloc_(flat_nodes, sizeof(rt_node), "BVH nodes");
     if (!bvh->nodes) goto oom;
     flatten_ctx f;
     flatten_tree(&ctx, bvh, n, root_leaf, &f);
@@ -544,10 +545,12 @@ bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc)
     s->sah_cost = root_area > 0.0f ? f.sah_sum / root_area : 0.0;
     s->node_bytes = (size_t)flat_nodes * sizeof(rt_node);
     s->tri_bytes = (size_t)(n ? n : 1) * sizeof(rt_tri);
-    s->total_bytes = s->node_bytes + s->tri_bytes + (size_t)np * sizeof(uint32_t);
     s->threads = used_threads, s->bins = bins, s->max_leaf = max_leaf;
     free(ctx.refs);
     free(ctx.nodes);
+    ctx.refs = NULL, ctx.nodes = NULL;
+    if (rt_bvh_wide_build(bvh)) goto oom;
+    s->total_bytes = s->node_bytes + s->tri_bytes + (size_t)np * sizeof(uint32_t) + s->wide_bytes;
     s->build_s = time_now_s() - t0;
     return BN_OK;
 
@@ -572,6 +575,8 @@ bn_result rt_bvh_init_scene(rt_bvh *bvh, const scene *s, const rt_bvh_desc *desc
 void rt_bvh_finish(rt_bvh *bvh)
 {
     free(bvh->nodes);
+    free(bvh->wide);
+    free(bvh->blocks);
     free(bvh->tris);
     free(bvh->tri_of_prim);
     memset(bvh, 0, sizeof *bvh);
@@ -605,6 +610,8 @@ void rt_bvh_stats_json(const rt_bvh *bvh, json_writer *j)
     json_kint(j, "node_bytes", (int64_t)s->node_bytes);
     json_kint(j, "triangle_bytes", (int64_t)s->tri_bytes);
     json_kint(j, "total_bytes", (int64_t)s->total_bytes);
+    json_kint(j, "wide_nodes", s->wide_nodes);
+    json_kint(j, "wide_bytes", (int64_t)s->wide_bytes);
     json_kint(j, "threads", s->threads);
     json_kint(j, "bins", s->bins);
     json_kint(j, "max_leaf", s->max_leaf);

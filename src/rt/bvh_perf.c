@@ -47,8 +47,9 @@ static void coherent_rays(const rt_bvh *bvh, rt_ray *rays, uint32_t count)
                 }
 }
 
-// From random points of random triangles into the hemisphere above them (uniform in solid angle).
-static void incoherent_rays(const rt_bvh *bvh, rt_ray *rays, uint32_t count, uint64_t seed)
+// From random points of random triangles (from their corners when `vertex`) into the hemisphere above them
+// (uniform in solid angle).
+static void incoherent_rays(const rt_bvh *bvh, rt_ray *rays, uint32_t count, uint64_t seed, bool vertex)
 {
     uint64_t s = seed;
     for (uint32_t i = 0; i < count; i++) {
@@ -61,6 +62,7 @@ static void incoherent_rays(const rt_bvh *bvh, rt_ray *rays, uint32_t count, uin
         float a = sqrtf(rnd01(&s)), b = rnd01(&s);
         float u = a * (1 - b), v = a * b, w = 1 - u - v;
         vec3 p = v3_add(v3_add(v3_scale(v0, w), v3_scale(v1, u)), v3_scale(v2, v));
+        if (vertex) p = b < 1.0f / 3.0f ? v0 : (b < 2.0f / 3.0f ? v1 : v2); // b is uniform in [0, 1)
         // Uniform hemisphere: cos(theta) uniform in [0, 1).
         float z = rnd01(&s), phi = 2.0f * (float)M_PI * rnd01(&s), r = sqrtf(fmaxf(0.0f, 1 - z * z));
         vec3 tt, bb;
@@ -74,7 +76,7 @@ void rt_perf_make_rays(const rt_bvh *bvh, rt_perf_ray_kind kind, uint32_t count,
 {
     BN_CHECK(bvh->tri_count > 0);
     if (kind == RT_PERF_COHERENT) coherent_rays(bvh, rays, count);
-    else incoherent_rays(bvh, rays, count, seed ? seed : 1);
+    else incoherent_rays(bvh, rays, count, seed ? seed : 1, kind == RT_PERF_VERTEX);
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -132,7 +134,7 @@ bn_result rt_measure_throughput(const rt_bvh *bvh, const rt_perf_desc *desc, rt_
     out->coherent_hit_fraction = hit_fraction(hits, d.ray_count);
     out->any_coherent_rays_s = median_rays_s(bvh, rays, hits, d.ray_count, RT_TRACE_ANY_HIT, d.threads, d.repeats);
 
-    incoherent_rays(bvh, rays, d.ray_count, d.seed);
+    incoherent_rays(bvh, rays, d.ray_count, d.seed, false);
     out->closest_incoherent_rays_s = median_rays_s(bvh, rays, hits, d.ray_count, 0, d.threads, d.repeats);
     out->incoherent_hit_fraction = hit_fraction(hits, d.ray_count);
     out->any_incoherent_rays_s = median_rays_s(bvh, rays, hits, d.ray_count, RT_TRACE_ANY_HIT, d.threads, d.repeats);

@@ -9,6 +9,7 @@
 #include "rt/ray.h" // first: switches FMA contraction off for this file
 
 #include "rt/bvh.h"
+#include "rt/bvh_wide.h"
 
 #include <pthread.h>
 #include <stdatomic.h>
@@ -79,11 +80,21 @@ bool rt_closest_hit(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tma
     return traverse(bvh, &r, tmax, false, hit);
 }
 
-bool rt_any_hit(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax)
+bool rt_any_hit_binary(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax)
 {
     rt_ray_pre r = rt_ray_prepare(org, dir, tmin);
     rt_hit hit;
     return traverse(bvh, &r, tmax, true, &hit);
+}
+
+bool rt_any_hit(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax)
+{
+    rt_ray_pre r = rt_ray_prepare(org, dir, tmin);
+    if (!bvh->wide) { // a BVH that rt_bvh_init did not finish (zeroed): the binary walk knows what to do
+        rt_hit hit;
+        return traverse(bvh, &r, tmax, true, &hit);
+    }
+    return rt_wide_any_hit_(bvh, &r, tmax);
 }
 
 vec3 rt_hit_point(const rt_bvh *bvh, const rt_hit *hit)
@@ -111,7 +122,8 @@ vec3 rt_prim_normal(const rt_bvh *bvh, uint32_t prim)
 typedef struct batch {
     const rt_bvh *bvh;
     const rt_ray *rays;
-    rt_hit *hits;
+    rt_hit *hits;       // rt_trace_rays
+    uint8_t *occluded;  // rt_any_hit_rays (hits = NULL)
     uint32_t count, flags;
     atomic_uint next;
 } batch;
@@ -119,6 +131,11 @@ typedef struct batch {
 static void trace_one(const batch *b, uint32_t i)
 {
     const rt_ray *ray = &b->rays[i];
+    if (b->occluded) {
+        b->occluded[i] = rt_any_hit(b->bvh, v3(ray->org_tmin.x, ray->org_tmin.y, ray->org_tmin.z),
+                                    v3(ray->dir_tmax.x, ray->dir_tmax.y, ray->dir_tmax.z), ray->org_tmin.w, ray->dir_tmax.w);
+        return;
+    }
     rt_ray_pre r = rt_ray_prepare(v3(ray->org_tmin.x, ray->org_tmin.y, ray->org_tmin.z),
                                   v3(ray->dir_tmax.x, ray->dir_tmax.y, ray->dir_tmax.z), ray->org_tmin.w);
     traverse(b->bvh, &r, ray->dir_tmax.w, (b->flags & RT_TRACE_ANY_HIT) != 0, &b->hits[i]);
@@ -136,19 +153,31 @@ static void *batch_worker(void *arg)
     return NULL;
 }
 
-void rt_trace_rays(const rt_bvh *bvh, const rt_ray *rays, uint32_t count, rt_hit *hits, uint32_t flags, uint32_t threads)
+static void run_batch(batch *b, uint32_t threads)
 {
     if (threads == 0) threads = 2;
     if (threads > 64) threads = 64;
-    batch b = {.bvh = bvh, .rays = rays, .hits = hits, .count = count, .flags = flags};
-    atomic_init(&b.next, 0u);
+    uint32_t count = b->count;
+    atomic_init(&b->next, 0u);
     pthread_t th[64];
     uint32_t started = 0;
     if (count > RT_BATCH_CHUNK)
         for (uint32_t t = 1; t < threads; t++) {
-            if (pthread_create(&th[started], NULL, batch_worker, &b) != 0) break; // fewer threads, same result
+            if (pthread_create(&th[started], NULL, batch_worker, b) != 0) break; // fewer threads, same result
             started++;
         }
-    batch_worker(&b);
+    batch_worker(b);
     for (uint32_t t = 0; t < started; t++) pthread_join(th[t], NULL);
+}
+
+void rt_trace_rays(const rt_bvh *bvh, const rt_ray *rays, uint32_t count, rt_hit *hits, uint32_t flags, uint32_t threads)
+{
+    batch b = {.bvh = bvh, .rays = rays, .hits = hits, .count = count, .flags = flags};
+    run_batch(&b, threads);
+}
+
+void rt_any_hit_rays(const rt_bvh *bvh, const rt_ray *rays, uint32_t count, uint8_t *occluded, uint32_t threads)
+{
+    batch b = {.bvh = bvh, .rays = rays, .occluded = occluded, .count = count};
+    run_batch(&b, threads);
 }
