@@ -1,7 +1,8 @@
 // Suite "rt": BVH build time and memory, and rays per second of closest-hit and any-hit queries for coherent
-// (pinhole camera, 8x8 tiles) and incoherent (uniform hemisphere from random surface points) rays, on the
-// built-in scenes, the shared Suzanne and MetalRoughSpheresNoTextures: the GPU traversal (rt_trace.comp, wall
-// time per submit and timestamps) next to the C traversal on 1 and 2 threads and, when bounce_bench was built
+// (pinhole camera, 8x8 tiles), incoherent (uniform hemisphere from random surface points) and vertex rays (the PRT
+// bake's: from mesh vertices), on the built-in scenes, the shared Suzanne and MetalRoughSpheresNoTextures: the GPU
+// traversal (rt_trace.comp, wall time per submit and timestamps) next to the C traversal on 1 and 2 threads (the
+// binary walk of rt_trace_rays and, for any hit, rt_any_hit's 4-wide one, the CPU bake's) and, when bounce_bench was built
 // with Intel Embree 3 (Debian libembree-dev; bench/CMakeLists.txt finds it), Embree on 1 and 2 threads, all on
 // the same rays in the same run. Rays come from rt_perf_make_rays (src/rt/bvh.h), so every tracer gets exactly
 // the same work; the hit fractions are recorded to show it.
@@ -179,9 +180,10 @@ static void measure_rays(rt_bench_ctx *c, scene_rt *sr, rt_gpu_tracer *tracer, r
         gpu_buffer_upload(ctx, &rb, 0, rays, (VkDeviceSize)n * sizeof(rt_ray)))
         goto out;
     const int reps = c->repeats;
+    const char *kind_name = kind == RT_PERF_COHERENT ? "coherent" : kind == RT_PERF_INCOHERENT ? "incoherent" : "vertex";
     for (int any = 0; any < 2; any++) {
         uint32_t flags = any ? RT_TRACE_ANY_HIT : 0;
-        double c1[64], c2[64], gw[64], gt[64];
+        double c1[64], c2[64], gw[64], gt[64], w1[64], w2[64];
         int ngpu = 0;
         for (int threads = 1; threads <= 2; threads++) {
             double *dst = threads == 1 ? c1 : c2;
@@ -194,6 +196,20 @@ static void measure_rays(rt_bench_ctx *c, scene_rt *sr, rt_gpu_tracer *tracer, r
                 tick(c);
             }
         }
+        uint32_t wide_differ = 0;
+        if (any) // rt_any_hit's 4-wide walk (the PRT bake's CPU path), on the same rays
+            for (int threads = 1; threads <= 2; threads++) {
+                double *dst = threads == 1 ? w1 : w2;
+                rt_any_hit_rays(&sr->bvh, rays, n, eh, (uint32_t)threads); // warm-up
+                for (int k = 0; k < reps; k++) {
+                    double t0 = time_now_s();
+                    rt_any_hit_rays(&sr->bvh, rays, n, eh, (uint32_t)threads);
+                    double dt = time_now_s() - t0;
+                    dst[k] = dt > 0 ? n / dt : NAN;
+                    tick(c);
+                }
+                for (uint32_t i = 0; i < n && threads == 2; i++) wide_differ += eh[i] != (ch[i].prim != RT_NO_HIT);
+            }
         for (int k = 0; k < b->warmup + reps; k++) {
             VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.rt");
             gpu_timer_frame_begin(ctx, &tracer->timer, cmd);
@@ -215,7 +231,7 @@ static void measure_rays(rt_bench_ctx *c, scene_rt *sr, rt_gpu_tracer *tracer, r
         bench_begin(b, "rt.rays");
         bench_param_str(b, "scene", sr->label);
         bench_param_num(b, "triangles", sr->bvh.tri_count);
-        bench_param_str(b, "rays_kind", kind == RT_PERF_COHERENT ? "coherent" : "incoherent");
+        bench_param_str(b, "rays_kind", kind_name);
         bench_param_str(b, "query", any ? "any_hit" : "closest_hit");
         bench_param_num(b, "rays", n);
         bench_param_num(b, "hit_fraction", hit_fraction(ch, n));
@@ -223,6 +239,11 @@ static void measure_rays(rt_bench_ctx *c, scene_rt *sr, rt_gpu_tracer *tracer, r
         bench_param_str(b, "gpu_shader", tracer->fp64 ? "rt_trace.comp" : "rt_trace_f.comp");
         bench_samples(b, "c_1thread_rays_s", c1, reps);
         bench_samples(b, "c_2threads_rays_s", c2, reps);
+        if (any) {
+            bench_param_num(b, "wide_binary_disagreements", wide_differ);
+            bench_samples(b, "c_wide_1thread_rays_s", w1, reps);
+            bench_samples(b, "c_wide_2threads_rays_s", w2, reps);
+        }
         double gw_med = median_of(gw, ngpu);
         bench_samples(b, "gpu_wall_rays_s", gw, ngpu);
         bench_samples(b, "gpu_timestamp_rays_s", gt, ngpu);
@@ -240,13 +261,15 @@ static void measure_rays(rt_bench_ctx *c, scene_rt *sr, rt_gpu_tracer *tracer, r
             bench_samples(b, "embree_1thread_rays_s", e1, reps);
             bench_samples(b, "embree_2threads_rays_s", e2, reps);
             bench_param_num(b, "gpu_wall_over_embree_2threads", gw_med / e2_med);
+            if (any) bench_param_num(b, "c_wide_2threads_over_embree_2threads", median_of(w2, reps) / e2_med);
         }
 #endif
         bench_end(b);
-        printf("  %-28s %-10s %-7s C1 %6.2f  C2 %6.2f  GPU %6.2f (ts %6.2f)", sr->label,
-               kind == RT_PERF_COHERENT ? "coherent" : "incoherent", any ? "any" : "closest", 1e-6 * median_of(c1, reps),
-               1e-6 * median_of(c2, reps), 1e-6 * gw_med, 1e-6 * median_of(gt, ngpu));
+        printf("  %-28s %-10s %-7s C1 %6.2f  C2 %6.2f  GPU %6.2f (ts %6.2f)", sr->label, kind_name, any ? "any" : "closest",
+               1e-6 * median_of(c1, reps), 1e-6 * median_of(c2, reps), 1e-6 * gw_med, 1e-6 * median_of(gt, ngpu));
+        if (any) printf("  wide1 %6.2f  wide2 %6.2f", 1e-6 * median_of(w1, reps), 1e-6 * median_of(w2, reps));
         if (isfinite(e2_med)) printf("  Embree2 %6.2f  GPU/Embree2 %.2f", 1e-6 * e2_med, gw_med / e2_med);
+        if (isfinite(e2_med) && any) printf("  wide2/Embree2 %.2f", median_of(w2, reps) / e2_med);
         printf(" M rays/s\n");
     }
 out:
@@ -308,6 +331,7 @@ static void measure_scene(rt_bench_ctx *c, rt_gpu_tracer *tracer, const scene *s
         uint32_t n = b->smoke ? 4096u : 1u << 18;
         measure_rays(c, &sr, tracer, RT_PERF_COHERENT, n);
         measure_rays(c, &sr, tracer, RT_PERF_INCOHERENT, n);
+        measure_rays(c, &sr, tracer, RT_PERF_VERTEX, n); // the PRT bake's rays (rt_perf_ray_kind)
     }
 #ifdef BOUNCE_HAVE_EMBREE
     embree_destroy(&sr.emb);
@@ -342,13 +366,13 @@ void bench_suite_rt(bench *b)
     if (c.repeats < 1) c.repeats = 1;
     int scenes = 3 + nshared_rays;
 #ifdef BOUNCE_HAVE_EMBREE
-    int per_query = 5 * c.repeats; // C 1 and 2 threads, GPU, Embree 1 and 2 threads
+    int per_query = 6 * c.repeats; // C 1 and 2 threads, GPU, Embree 1 and 2 threads, (any hit) the wide walk
     printf("  Embree %s on the same rays\n", RTC_VERSION_STRING);
 #else
-    int per_query = 3 * c.repeats;
+    int per_query = 4 * c.repeats;
     printf("  Embree 3: not built in (install libembree-dev and reconfigure to compare)\n");
 #endif
-    progress_begin(&c.prog, "rt suite", (uint64_t)scenes * (1 + 4 * per_query));
+    progress_begin(&c.prog, "rt suite", (uint64_t)scenes * (1 + 6 * per_query)); // 3 ray kinds x 2 queries
     for (int i = 0; i < 3; i++) {
         scene s;
         if (scene_builtin(builtins[i], &s)) continue;
