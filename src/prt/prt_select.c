@@ -2,6 +2,7 @@
 
 #include <math.h>
 
+#include "prt/prt_noise.h"
 #include "sh/sh.h"
 
 double prt_truncation_error(const prt_data *d, const sh_coeffs *full, const sh_coeffs *used, double *exact)
@@ -110,11 +111,32 @@ static double window_error(const prt_data *d, const sh_coeffs *full, int n, cons
     return prt_truncation_error(d, &plain, windowed, NULL);
 }
 
+// Order n meets the target when (margin x truncation)^2 + noise^2 <= E^2 (prt_select_model_noise).
+static bool meets(double trunc, double noise, double target)
+{
+    double t = trunc * PRT_SELECT_MARGIN;
+    return t * t + noise * noise <= target * target;
+}
+
+// The noise of lighting u (0 without a noise estimate) into *n and *sd.
+static double noise_of(const prt_data *d, const float *noise, const sh_coeffs *full, const sh_coeffs *u, double *sd)
+{
+    *sd = 0;
+    if (!noise) return 0;
+    double e = prt_noise_error(d, noise, full, u, sd);
+    return isnan(e) ? 0 : e;
+}
+
 void prt_select_model(const prt_data *d, const sh_coeffs *full, double target, bool nonneg, prt_selection *out)
 {
+    prt_select_model_noise(d, NULL, full, target, nonneg, out);
+}
+
+void prt_select_model_noise(const prt_data *d, const float *noise, const sh_coeffs *full, double target, bool nonneg, prt_selection *out)
+{
     sh_coeffs used;
-    *out = (prt_selection){.order = 1, .window = {SH_WINDOW_NONE, 0}, .predicted = NAN, .minimum = NAN};
-    double below = NAN;
+    *out = (prt_selection){.order = 1, .window = {SH_WINDOW_NONE, 0}, .predicted = NAN, .minimum = NAN, .truncation = NAN};
+    double below = NAN, nsd;
     int first_plain = 0; // the lowest order whose plain truncation meets the target
     double first_plain_pred = NAN;
     for (int n = 1; n < full->order; n++) {
@@ -123,14 +145,16 @@ void prt_select_model(const prt_data *d, const sh_coeffs *full, double target, b
         double plain = prt_truncation_error(d, full, &used, NULL);
         if (isnan(plain)) return; // no light (or no vertex): every order renders the same, order 1
         below = plain;
-        if (plain * PRT_SELECT_MARGIN > target) continue;
+        if (!meets(plain, noise_of(d, noise, full, &used, &nsd), target)) continue;
         if (!first_plain) first_plain = n, first_plain_pred = plain;
         sh_window w;
         double minimum;
         guarded_lighting(d, full, n, nonneg, &used, &w, &minimum);
         double pred = w.kind == SH_WINDOW_NONE ? plain : prt_truncation_error(d, full, &used, NULL);
-        if (pred * PRT_SELECT_MARGIN > target) continue;
-        *out = (prt_selection){.order = n, .window = w, .predicted = pred, .minimum = minimum, .met = true};
+        double nz = noise_of(d, noise, full, &used, &nsd);
+        if (!meets(pred, nz, target)) continue;
+        *out = (prt_selection){.order = n, .window = w, .predicted = sqrt(pred * pred + nz * nz), .minimum = minimum, .met = true,
+                               .truncation = pred, .noise = nz, .noise_sd = nsd};
         out->window_error = w.kind == SH_WINDOW_NONE ? 0 : window_error(d, full, n, &used);
         return;
     }
@@ -138,10 +162,12 @@ void prt_select_model(const prt_data *d, const sh_coeffs *full, double target, b
     // (*rings says so). That of the lowest order that meets the target, else the bake's own order (its in-band error
     // is 0, the tail beyond unknown) with the prediction of the order below (a lower bound on every lower order's).
     out->order = first_plain ? first_plain : full->order;
-    out->predicted = first_plain ? first_plain_pred : below;
+    out->truncation = first_plain ? first_plain_pred : below;
     out->met = first_plain != 0;
     used = *full;
     used.order = out->order;
+    out->noise = noise_of(d, noise, full, &used, &out->noise_sd);
+    out->predicted = sqrt(out->truncation * out->truncation + out->noise * out->noise);
     out->minimum = vertex_minimum(d, &used);
     out->rings = nonneg && out->minimum < PRT_RING_FLOOR;
 }

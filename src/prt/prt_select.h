@@ -9,8 +9,8 @@
 // with |.|^2 the band's energy (sum over its 2l+1 coefficients). The predicted relative RMS error is
 //     e_pred = sqrt(mean_{v,c} E_vc^2) / mean_{v,c} |R_vc|
 // over the bake vertices and R, G, B (vertices, not pixels: the mesh is the only geometry the bake knows). Not
-// included: the tail beyond the bake's order, the bake's Monte Carlo noise (no per-vertex variance is stored), the
-// interpolation between vertices and the glossy term.
+// included here: the tail beyond the bake's order, the interpolation between vertices and the glossy term; the bake's
+// Monte Carlo noise is prt_noise.h's, which prt_select_model_noise adds in quadrature.
 #pragma once
 #include "prt/prt.h"
 
@@ -54,5 +54,12 @@ typedef struct prt_selection {
     bool rings;        // the guard found no window within the target: the lighting chosen renders vertices negative
     double window_error; // the chosen window's own in-band error (e_pred of the windowed against the plain
                          // truncation at the chosen order; 0 without a window): with met false, a lower bound
+    double truncation; // the truncation part of predicted (= predicted without noise)
+    double noise, noise_sd; // the bake's predicted noise under the chosen lighting (prt_noise.h) and its sd; 0 without
 } prt_selection;
 void prt_select_model(const prt_data *d, const sh_coeffs *full, double target, bool nonneg, prt_selection *out);
+// The same with the bake's noise (noise: prt_noise_delta of d, NULL = none): an order meets the target E when
+// (PRT_SELECT_MARGIN e_trunc)^2 + e_noise^2 <= E^2, with e_noise that of its own lighting (a lower order's lighting
+// sees less of the noise of the high coefficients); predicted = sqrt(e_trunc^2 + e_noise^2). The margin is on the
+// truncation only: the noise's prediction is unbiased for its square (prt_noise.h).
+void prt_select_model_noise(const prt_data *d, const float *noise, const sh_coeffs *full, double target, bool nonneg, prt_selection *out);

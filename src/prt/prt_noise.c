@@ -1,0 +1,67 @@
+#include "prt/prt_noise.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+bn_result prt_noise_delta(const prt_data *a, const prt_data *b, const char *what, float **out)
+{
+    *out = NULL;
+    if (a->mesh.vertex_count != b->mesh.vertex_count || a->channels != b->channels || b->settings.order < a->settings.order ||
+        !a->diffuse || !b->diffuse) {
+        log_error("%s: the noise partner bake does not match the bake (%u / %u vertices, %u / %u channels, order %d / %d)", what,
+                  a->mesh.vertex_count, b->mesh.vertex_count, a->channels, b->channels, a->settings.order, b->settings.order);
+        return BN_EINPUT;
+    }
+    size_t na = prt_diffuse_floats(a->settings.order, a->channels), nb = prt_diffuse_floats(b->settings.order, b->channels);
+    float *d = malloc((size_t)a->mesh.vertex_count * na * sizeof(float) + 1);
+    if (!d) {
+        log_error("%s: out of memory for the bake's noise (%u vertices)", what, a->mesh.vertex_count);
+        return BN_EFAIL;
+    }
+    const float inv = (float)(1.0 / sqrt(2.0));
+    for (uint32_t v = 0; v < a->mesh.vertex_count; v++)
+        for (size_t i = 0; i < na; i++) d[v * na + i] = (a->diffuse[v * na + i] - b->diffuse[v * nb + i]) * inv;
+    *out = d;
+    return BN_OK;
+}
+
+double prt_noise_error(const prt_data *d, const float *delta, const sh_coeffs *full, const sh_coeffs *used, double *sd)
+{
+    int stride = d->settings.order * d->settings.order, nf = full->order * full->order, nu = used->order * used->order;
+    uint32_t ch = d->channels;
+    double s2 = 0, s4 = 0, sum = 0;
+    size_t n = 0;
+    for (uint32_t v = 0; v < d->mesh.vertex_count; v++) {
+        const float *t = d->diffuse + (size_t)v * stride * ch, *dt = delta + (size_t)v * stride * ch;
+        const float *a = d->mesh.albedo_exponent + 4 * (size_t)v;
+        double q = 0; // the vertex's three squares
+        for (int c = 0; c < 3; c++) {
+            uint32_t tc = ch == 3 ? (uint32_t)c : 0;
+            double r = 0, x = 0;
+            for (int k = 0; k < nf; k++) r += t[(size_t)k * ch + tc] * full->c[k][c];
+            for (int k = 0; k < nu; k++) x += dt[(size_t)k * ch + tc] * used->c[k][c];
+            x *= a[c];
+            q += x * x, sum += fabs(a[c] * r);
+        }
+        s2 += q, s4 += q * q, n++;
+    }
+    if (sd) *sd = NAN;
+    if (!n || !(sum > 0)) return NAN;
+    double mq = s2 / n, m = sum / (3.0 * n), m2 = mq / 3, e = sqrt(m2) / m;
+    if (sd) {
+        double var = s4 / n - mq * mq; // of one vertex's q
+        *sd = mq > 0 ? e * sqrt(fmax(var, 0) / n) / (2 * mq) : 0;
+    }
+    return e;
+}
+
+uint32_t prt_noise_rays(double e0, uint32_t s0, double budget, bool *met)
+{
+    *met = true;
+    for (uint32_t s = PRT_NOISE_LADDER_MIN; s <= PRT_NOISE_LADDER_MAX; s *= 2) {
+        if (s < s0) continue;
+        if (!(e0 > 0) || e0 * sqrt((double)s0 / s) <= budget) return s; // no noise (e0 = 0, NaN: no light) needs no rays
+    }
+    *met = false;
+    return PRT_NOISE_LADDER_MAX;
+}

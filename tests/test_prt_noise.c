@@ -1,0 +1,143 @@
+// The bake's noise predictor and the ray ladder (prt/prt_noise.h, docs/model-selection.md "PRT: the bake's noise"),
+// on the CPU twin of the bake (prt_cpu_bake: the GPU path's estimator, test_prt_bake holds the two equal).
+// prt-object without subdivision, shadowed transport at order 6, lit by the sun-less sky's SH projection.
+// Predicted: e_S from a bake at S rays and its partner (another jitter seed). Achieved: the same bake's difference
+// from a reference, the mean of two 2048-ray bakes (its own noise e_ref^2 = e_2048^2 / 2, predicted from that pair),
+// as m_S^2 = mean (a sum_k (T_S - T_ref)_k L_k)^2 / mean|R|^2, whose expectation is e_S^2 + e_ref^2 (independent
+// rays), so achieved = sqrt(m_S^2 - e_ref^2). Tolerance: both sides are means over V vertices; each one's sd comes
+// from the spread of its own squares (prt_noise_error's sd, and the same formula here), combined in quadrature; the
+// check is |achieved - predicted| <= Z sd with Z = 4. Then: the 1/sqrt(S) extrapolation from 64 rays is not below
+// the noise achieved at 256 (it is meant as an upper bound: stratification falls faster), the ladder's arithmetic,
+// and prt_select_model_noise's budget.
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "check.h"
+#include "image/envmap.h"
+#include "prt/prt_noise.h"
+#include "prt/prt_select.h"
+
+#define Z 4.0
+#define ORDER 6
+
+static void bake(const prt_mesh *m, uint32_t rays, uint64_t seed, prt_data *out)
+{
+    prt_settings s;
+    prt_settings_default(&s, PRT_SHADOWED);
+    s.order = ORDER, s.rays = rays, s.seed = seed, s.max_edge_m = 0;
+    *out = (prt_data){.mesh = *m};
+    CHECK(prt_cpu_bake(m, &s, out) == BN_OK);
+}
+
+// m^2 of T against the reference transport ref (same layout), and its sd from the spread of the squares.
+static double measured_sq(const prt_data *d, const float *ref, const sh_coeffs *l, double *sd)
+{
+    size_t nd = prt_diffuse_floats(ORDER, d->channels);
+    double s2 = 0, s4 = 0, sum = 0;
+    size_t n = 0;
+    for (uint32_t v = 0; v < d->mesh.vertex_count; v++) {
+        double q = 0; // one vertex's three channels share its rays: one unit of the spread (prt_noise.h)
+        for (int c = 0; c < 3; c++) {
+            double x = 0, r = 0, a = d->mesh.albedo_exponent[4 * v + c];
+            for (int k = 0; k < ORDER * ORDER; k++) {
+                x += (d->diffuse[v * nd + k] - ref[v * nd + k]) * l->c[k][c];
+                r += d->diffuse[v * nd + k] * l->c[k][c];
+            }
+            x *= a, q += x * x, sum += fabs(a * r);
+        }
+        s2 += q, s4 += q * q, n++;
+    }
+    double m = sum / (3.0 * n), mq = s2 / n;
+    *sd = sqrt(fmax(s4 / n - mq * mq, 0) / n) / 3 / (m * m);
+    return mq / 3 / (m * m);
+}
+
+int main(void)
+{
+    setvbuf(stdout, NULL, _IONBF, 0);
+    scene sc;
+    CHECK(scene_builtin("prt-object", &sc) == BN_OK);
+    prt_mesh mesh;
+    CHECK(prt_mesh_build(&sc, 0, 0, &mesh) == BN_OK);
+    CHECK(prt_mesh_derive(&sc, &mesh) == BN_OK);
+    image env = {0};
+    sh_coeffs light;
+    CHECK(envmap_open("sky:sun=0", 128, &env) == BN_OK);
+    CHECK(sh_project_latlong_d(ORDER, &env, "sky", &light) == BN_OK);
+    printf("prt-object, %u bake vertices, shadowed order %d, sky:sun=0\n", mesh.vertex_count, ORDER);
+
+    // The reference: the mean of two 2048-ray bakes with different seeds.
+    prt_data r1, r2;
+    bake(&mesh, 2048, 1001, &r1);
+    bake(&mesh, 2048, prt_noise_partner_seed(1001), &r2);
+    float *dref = NULL;
+    CHECK(prt_noise_delta(&r1, &r2, "test", &dref) == BN_OK);
+    double ref_sd, e2048 = prt_noise_error(&r1, dref, &light, &light, &ref_sd);
+    size_t nd = prt_diffuse_floats(ORDER, r1.channels), total = (size_t)mesh.vertex_count * nd;
+    float *ref = malloc(total * sizeof(float));
+    for (size_t i = 0; i < total; i++) ref[i] = 0.5f * (r1.diffuse[i] + r2.diffuse[i]);
+    double eref2 = e2048 * e2048 / 2;
+    printf("reference: 2 x 2048 rays, e_2048 %.5f (sd %.2g), reference noise %.5f\n", e2048, ref_sd, sqrt(eref2));
+
+    const uint32_t counts[] = {64, 256};
+    double achieved[2], predicted[2], sds[2];
+    for (int i = 0; i < 2; i++) {
+        prt_data a, b;
+        bake(&mesh, counts[i], 1, &a);
+        bake(&mesh, counts[i], prt_noise_partner_seed(1), &b);
+        float *dn = NULL;
+        CHECK(prt_noise_delta(&a, &b, "test", &dn) == BN_OK);
+        double psd, msd;
+        predicted[i] = prt_noise_error(&a, dn, &light, &light, &psd);
+        double m2 = measured_sq(&a, ref, &light, &msd);
+        achieved[i] = sqrt(fmax(m2 - eref2, 0));
+        // sd of achieved from its square's: d sqrt(x) = dx / (2 sqrt(x)); the reference's noise term's own sd (as e^2/2)
+        double asd = sqrt(msd * msd + pow(e2048 * ref_sd, 2)) / (2 * fmax(achieved[i], 1e-12));
+        sds[i] = sqrt(psd * psd + asd * asd);
+        printf("S = %4u: predicted %.5f (sd %.2g), achieved %.5f (sd %.2g), achieved / predicted %.3f\n", counts[i], predicted[i], psd,
+               achieved[i], asd, achieved[i] / predicted[i]);
+        CHECK(fabs(achieved[i] - predicted[i]) <= Z * sds[i], "S %u: |%.5f - %.5f| > %g x %.3g", counts[i], achieved[i], predicted[i],
+              Z, sds[i]);
+        // A lower order's lighting sees less of the noise (fewer noisy coefficients).
+        sh_coeffs low = light;
+        low.order = 2;
+        CHECK(prt_noise_error(&a, dn, &light, &low, NULL) < predicted[i]);
+        if (i == 0) {
+            // prt_select_model_noise: a target below the noise cannot be met; a loose one is, within the budget.
+            prt_selection sel;
+            prt_select_model_noise(&a, dn, &light, predicted[0] * 0.5, false, &sel);
+            CHECK(!sel.met && sel.noise > 0);
+            prt_select_model_noise(&a, dn, &light, 0.5, false, &sel);
+            CHECK(sel.met && pow(sel.truncation * PRT_SELECT_MARGIN, 2) + pow(sel.noise, 2) <= 0.25);
+            CHECK_NEAR(sel.predicted, sqrt(sel.truncation * sel.truncation + sel.noise * sel.noise), 1e-12);
+        }
+        free(dn);
+        a.mesh = b.mesh = (prt_mesh){0};
+        prt_data_free(&a), prt_data_free(&b);
+    }
+    // The 1/sqrt(S) extrapolation from 64 rays is meant as an upper bound at 256.
+    double extrap = predicted[0] * 0.5;
+    printf("64 -> 256 extrapolated %.5f, achieved at 256 %.5f (ratio %.3f)\n", extrap, achieved[1], achieved[1] / extrap);
+    CHECK(achieved[1] <= extrap + Z * sds[1]);
+
+    // The ladder's arithmetic.
+    bool met;
+    CHECK(prt_noise_rays(0.04, 64, 0.01, &met) == 1024 && met); // sqrt(64 / S) <= 1/4
+    CHECK(prt_noise_rays(0.04, 64, 0.04, &met) == 64 && met);
+    CHECK(prt_noise_rays(0.04, 64, 0.001, &met) == PRT_NOISE_LADDER_MAX && !met);
+    CHECK(prt_noise_rays(NAN, 64, 0.01, &met) == 64 && met);
+    CHECK(prt_noise_partner_seed(1) != 1 && prt_noise_partner_seed(prt_noise_partner_seed(7)) == 7);
+    prt_data other = {0};
+    float *bad = NULL;
+    other.mesh.vertex_count = mesh.vertex_count + 1;
+    other.channels = r1.channels, other.settings.order = ORDER, other.diffuse = ref;
+    CHECK(prt_noise_delta(&r1, &other, "test", &bad) == BN_EINPUT && !bad);
+
+    free(ref), free(dref);
+    r2.mesh = (prt_mesh){0};
+    prt_data_free(&r1), prt_data_free(&r2);
+    image_free(&env);
+    scene_free(&sc);
+    return check_report();
+}
