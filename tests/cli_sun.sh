@@ -61,7 +61,7 @@ done
 expect "prt --target-error under the sun" 0 "$B" render $S --method prt --rays 64 --max-edge 0 --target-error 0.05 --out "$T/p_te.exr" -v
 grep -q -- "no SH order below 10 meets it on the whole map (order 9: .*): --sun auto" "$T/err"
 check "--target-error takes the sun out when no order holds it" "[ $? = 0 ]"
-grep -q -- "--target-error 0.05: SH order [0-9]*, window none, predicted truncation error" "$T/err"
+grep -q -- "--target-error 0.05: SH order [0-9]*, window none, 64 rays, predicted error" "$T/err"
 check "--target-error then picks the order of the remainder" "[ $? = 0 ]"
 a=$(rel "$T/p.exr") b=$(rel "$T/p_te.exr")
 check "p_te closer to the path tracer than p (rel_mse $b < $a / 3)" "awk 'BEGIN { exit !($b < $a / 3) }'"

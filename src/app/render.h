@@ -52,6 +52,9 @@ typedef struct render_model {
     uint32_t vertices;           // bake vertices
     uint64_t bytes;              // transport bytes (vertices x bytes per vertex)
     uint32_t spp, rounds;        // path: samples per pixel and rounds
+    uint32_t rays;               // prt: rays per vertex of the bake (0: not sh)
+    bool rays_chosen;            // prt: picked from the ladder for --target-error (prt/prt_noise.h)
+    double truncation, noise, noise_sd; // prt, chosen: the two parts of predicted (noise NaN: not estimated)
 } render_model;
 
 #define RENDER_MAX_AOVS 8

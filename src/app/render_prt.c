@@ -4,11 +4,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "app/prt_model.h"
 #include "app/render.h"
 #include "core/util.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
 #include "prt/prt_dense.h"
+#include "prt/prt_noise.h"
 #include "prt/prt_select.h"
 
 static const char *const shading_choices[] = {"vertex", "pixel", NULL};
@@ -238,24 +240,33 @@ static const char *target_name(const render_job *job, char *buf, size_t cap)
 // What the user asked for is warned about; what the default decided is said with --verbose only.
 #define SELECT_NOTE(job, ...) ((job)->opt->target_default ? log_verbose(__VA_ARGS__) : log_warn(__VA_ARGS__))
 
-// The selection (prt/prt_select.h) for the bake at the highest order (d) and the lighting at that order; the guard
-// against ringing unless --window is given (then that window is used as given).
-static bn_result select_model(const render_job *job, const gpu_environment *env, const prt_data *d, prt_selection *sel)
+// The lighting at the bake's order, unwindowed: what the predictors compare every lighting with.
+static bn_result full_lighting(const render_job *job, const gpu_environment *env, int order, sh_coeffs *full)
 {
-    sh_coeffs map, full;
-    bn_result r = prt_lighting_project(job->ctx, env, d->settings.order, &map);
-    if (r) return r;
-    prt_lighting_prepare(&map, job->env_rotation, &(sh_window){SH_WINDOW_NONE, 0}, &full);
-    prt_select_model(d, &full, job->opt->target_error, !o.window, sel);
-    return BN_OK;
+    sh_coeffs map;
+    bn_result r = prt_lighting_project(job->ctx, env, order, &map);
+    if (!r) prt_lighting_prepare(&map, job->env_rotation, &(sh_window){SH_WINDOW_NONE, 0}, full);
+    return r;
 }
 
-// --target-error (or the default target) without --order: the lowest SH order whose predicted truncation error
-// (prt/prt_select.h) is at most the target, guarded against ringing.
-static bn_result choose_order(render_job *job, const gpu_environment *env, const prt_data *d, prt_selection *sel)
+// The selection (prt/prt_select.h) for the bake at the highest order (d), its noise estimate (prt/prt_noise.h) and
+// the lighting at that order; the guard against ringing unless --window is given (then that window is used as given).
+static bn_result select_model(const render_job *job, const gpu_environment *env, const prt_data *d, const float *noise,
+                              prt_selection *sel)
+{
+    sh_coeffs full;
+    bn_result r = full_lighting(job, env, d->settings.order, &full);
+    if (!r) prt_select_model_noise(d, noise, &full, job->opt->target_error, !o.window, sel);
+    return r;
+}
+
+// --target-error (or the default target) without --order: the lowest SH order whose predicted error, truncation
+// (prt/prt_select.h) and the bake's noise (prt/prt_noise.h) in quadrature, is at most the target, guarded against
+// ringing.
+static bn_result choose_order(render_job *job, const gpu_environment *env, const prt_data *d, const float *noise, prt_selection *sel)
 {
     char tn[64];
-    bn_result r = select_model(job, env, d, sel);
+    bn_result r = select_model(job, env, d, noise, sel);
     if (r) return r;
     target_name(job, tn, sizeof tn);
     if (isnan(sel->predicted)) {
@@ -265,12 +276,12 @@ static bn_result choose_order(render_job *job, const gpu_environment *env, const
     char wn[48];
     snprintf(wn, sizeof wn, sel->window.kind == SH_WINDOW_NONE ? "%s" : "%s:%.4g", sh_window_name(sel->window.kind), sel->window.param);
     if (!sel->met)
-        SELECT_NOTE(job, "prt: %s: no SH order below %d is predicted to meet it (order %d: %.4g); using order %d, "
-                    "whose error beyond order %d is not predicted", tn, d->settings.order, d->settings.order - 1, sel->predicted,
-                    sel->order, d->settings.order);
-    log_verbose("prt: %s: SH order %d, window %s, predicted truncation error %.4g (relative RMS over %u bake "
-                "vertices; bake noise not included: the bake stores no per-vertex variance)", tn, sel->order,
-                o.window ? o.window : wn, sel->predicted, d->mesh.vertex_count);
+        SELECT_NOTE(job, "prt: %s: no SH order below %d is predicted to meet it (order %d: %.4g with the bake's noise); using "
+                    "order %d, whose error beyond order %d is not predicted", tn, d->settings.order, d->settings.order - 1,
+                    sel->predicted, sel->order, d->settings.order);
+    log_verbose("prt: %s: SH order %d, window %s, %u rays, predicted error %.4g: truncation %.4g, bake noise %.4g (sd %.2g) "
+                "(relative RMS over %u bake vertices)", tn, sel->order, o.window ? o.window : wn, d->settings.rays, sel->predicted,
+                sel->truncation, sel->noise, sel->noise_sd, d->mesh.vertex_count);
     if (o.window) log_verbose("prt: the prediction is for no window (--window %s given: a window only adds RMS error)", o.window);
     else if (sel->rings)
         log_verbose("prt: order %d renders some vertices negative (lowest %.3g of the mean: it rings), and no window keeps "
@@ -278,6 +289,24 @@ static bn_result choose_order(render_job *job, const gpu_environment *env, const
     else if (sel->window.kind != SH_WINDOW_NONE)
         log_verbose("prt: order %d's lighting goes negative (it would ring): the weakest Sloan window that lifts it, "
                     "%s, is in the prediction (its own share %.4g)", sel->order, wn, sel->window_error);
+    return BN_OK;
+}
+
+// --target-error E given, no --order, no --rays: the rays from the ladder (prt/prt_noise.h), at the bake's order.
+static bn_result choose_rays(render_job *job, const gpu_environment *env, const prt_cache_use *u, prt_settings *s)
+{
+    sh_coeffs full;
+    uint32_t rays;
+    double e0;
+    bool met;
+    bn_result r = full_lighting(job, env, s->order, &full);
+    if (!r) r = prt_model_rays(job->ctx, job->scene, s, u, &full, job->opt->target_error, &rays, &e0, &met);
+    if (r) return r;
+    if (!met)
+        log_warn("prt: --target-error %g: even %u rays per vertex are predicted to leave a bake noise of %.4g, above the noise's "
+                 "share %g; baking %u", job->opt->target_error, rays, e0 * sqrt((double)PRT_NOISE_LADDER_MIN / rays),
+                 PRT_NOISE_SHARE * job->opt->target_error, rays);
+    s->rays = rays;
     return BN_OK;
 }
 
@@ -292,7 +321,7 @@ static void truncate_transport(prt_data *d, int order)
 }
 
 // The model rendered, for --json (the sun fields are the caller's).
-static void record_model(render_job *job, const prt_data *d, int order, const prt_selection *sel)
+static void record_model(render_job *job, const prt_data *d, int order, const prt_selection *sel, bool rays_chosen)
 {
     render_model *m = &job->model;
     m->chosen = sel != NULL;
@@ -305,6 +334,9 @@ static void record_model(render_job *job, const prt_data *d, int order, const pr
     m->predicted = sel ? sel->predicted : NAN;
     m->met = sel && sel->met;
     m->window_error = sel && !o.window ? sel->window_error : 0;
+    m->rays = d->settings.rays, m->rays_chosen = rays_chosen;
+    m->truncation = sel ? sel->truncation : NAN;
+    m->noise = sel ? sel->noise : NAN, m->noise_sd = sel ? sel->noise_sd : NAN;
     m->vertices = d->mesh.vertex_count;
     // What the render keeps on the GPU (the cache file holds the bake's order, truncate_transport the chosen one).
     m->bytes = (uint64_t)d->mesh.vertex_count * prt_data_bytes_per_vertex(&d->settings);
@@ -339,11 +371,14 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
         log_info("prt: --order %ld given: it wins over --target-error %g (no order is chosen)", o.order, job->opt->target_error);
     if (select) s.order = PRT_MAX_ORDER;
     int order = s.order;
-    if ((r = prt_load_or_bake(ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given,
-                                                   .path_kind = (prt_bake_path)o.bake_on, .threads = (uint32_t)o.bake_threads},
-                              &d, NULL)))
-        goto done;
-    if (select && (r = choose_order(job, env, &d, &sel))) goto done;
+    prt_cache_use use = {.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given, .path_kind = (prt_bake_path)o.bake_on,
+                         .threads = (uint32_t)o.bake_threads};
+    // An explicit target picks the rays too (the default target keeps --rays, 1024 without it: bake's default cache).
+    bool rays_chosen = select && !job->opt->target_default && !cli_given(&o.rays);
+    float *noise = NULL;
+    if (rays_chosen && (r = choose_rays(job, env, &use, &s))) goto done;
+    if ((r = prt_load_or_bake(ctx, job->scene, &s, &use, &d, NULL))) goto done;
+    if (select && ((r = prt_model_noise(ctx, job->scene, &d, &use, &noise)) || (r = choose_order(job, env, &d, noise, &sel)))) goto done;
     if (select) truncate_transport(&d, order = sel.order);
     if (o.basis == BASIS_ZH) {
         uint32_t lobes = o.terms ? (uint32_t)o.terms : 2u;
@@ -369,8 +404,9 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     log_verbose("prt: %s transport, order %d, %s shading, %u bake vertices (scene %u), %zu bytes of transport per vertex",
                 prt_transport_name(d.settings.transport), order, prt_shading_name(pr.settings.shading), d.mesh.vertex_count,
                 job->scene->vertex_count, prt_data_bytes_per_vertex(&d.settings));
-    if (o.basis == BASIS_SH) record_model(job, &d, order, select ? &sel : NULL);
+    if (o.basis == BASIS_SH) record_model(job, &d, order, select ? &sel : NULL, rays_chosen);
 done:
+    free(noise);
     prt_renderer_destroy(ctx, &pr);
     prt_data_free(&d);
     return r;
@@ -420,6 +456,8 @@ static bn_result sun_needed(render_job *job, const gpu_environment *env, bool *n
     bn_result r = checked_settings(&s, &bounces_given);
     if (r) return r;
     s.order = PRT_MAX_ORDER;
+    // When the rays will be chosen, the ladder's pilot bake (which that choice loads again) decides the sun.
+    if (!job->opt->target_default && !cli_given(&o.rays) && !cli_given(&o.order)) s.rays = PRT_NOISE_LADDER_MIN;
     prt_data d = {0};
     sh_coeffs map, full;
     if (!(r = prt_load_or_bake(job->ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given,

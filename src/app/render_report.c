@@ -86,13 +86,20 @@ static void model_json(json_writer *j, const render_job *job, const char *method
         json_kstring(j, "window", m->window);
         json_kbool(j, "sun", m->sun);
         json_kint(j, "sources", m->sources);
+        json_kint(j, "rays", m->rays);
+        json_kbool(j, "rays_chosen", m->rays_chosen);
     }
     if (!strcmp(method, "path")) json_kint(j, "spp", m->spp);
     if (m->rounds) json_kint(j, "rounds", m->rounds);
     if (m->chosen) {
         json_knumber(j, "predicted_error", m->predicted);
         json_kbool(j, "predicted_meets_target", m->met);
-        if (!strcmp(method, "prt")) json_knumber(j, "window_error", m->window_error);
+        if (!strcmp(method, "prt")) {
+            json_knumber(j, "window_error", m->window_error);
+            json_knumber(j, "predicted_truncation", m->truncation);
+            json_knumber(j, "predicted_noise", m->noise);
+            json_knumber(j, "predicted_noise_sd", m->noise_sd);
+        }
     }
     json_object_end(j);
 }

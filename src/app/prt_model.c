@@ -1,0 +1,44 @@
+#include "app/prt_model.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+#include "prt/prt_noise.h"
+
+bn_result prt_model_noise(gpu_context *ctx, const scene *sc, const prt_data *d, const prt_cache_use *u, float **noise)
+{
+    *noise = NULL;
+    prt_settings ps = d->settings;
+    ps.seed = prt_noise_partner_seed(ps.seed);
+    prt_cache_use pu = u ? *u : (prt_cache_use){0};
+    pu.path = NULL, pu.match_bounces = false;
+    prt_data partner = {0};
+    log_verbose("prt: the bake's noise from its partner bake (seed %#llx, the same settings otherwise)", (unsigned long long)ps.seed);
+    bn_result r = prt_load_or_bake(ctx, sc, &ps, &pu, &partner, NULL);
+    if (!r) r = prt_noise_delta(d, &partner, "prt", noise);
+    prt_data_free(&partner);
+    return r;
+}
+
+bn_result prt_model_rays(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_cache_use *u, const sh_coeffs *full,
+                         double target, uint32_t *rays, double *e0, bool *met)
+{
+    prt_settings ps = *s;
+    ps.rays = PRT_NOISE_LADDER_MIN;
+    prt_cache_use pu = u ? *u : (prt_cache_use){0};
+    pu.path = NULL, pu.match_bounces = false; // the pilot lives in the cache folder, never in a file the user named
+    prt_data pilot = {0};
+    float *noise = NULL;
+    bn_result r = prt_load_or_bake(ctx, sc, &ps, &pu, &pilot, NULL);
+    if (!r) r = prt_model_noise(ctx, sc, &pilot, &pu, &noise);
+    if (!r) {
+        *e0 = prt_noise_error(&pilot, noise, full, full, NULL);
+        *rays = prt_noise_rays(*e0, ps.rays, PRT_NOISE_SHARE * target, met);
+        log_verbose("prt: the pilot bake at %u rays has a predicted noise of %.4g; %u rays are predicted to bring it to %.4g "
+                    "(the noise's share of the target: %g x %g)", ps.rays, *e0, *rays, *e0 * sqrt((double)ps.rays / *rays),
+                    PRT_NOISE_SHARE, target);
+    }
+    free(noise);
+    prt_data_free(&pilot);
+    return r;
+}
