@@ -6,11 +6,12 @@ source "$(dirname "$0")/cli.sh" "$@"
 export BOUNCE_CACHE_DIR="$T/cache"
 R="--size 64x36 --rays 32"
 
-expect "bake to the cache folder" 0 "$B" bake prt-object --rays 32
+# --order 3 throughout: without it bake makes render's default bake (order 10 and its noise partner, cli_prt_noise.sh).
+expect "bake to the cache folder" 0 "$B" bake prt-object --rays 32 --order 3
 cache=$(ls "$T"/cache/prt/*-shadowed-*.prt 2>/dev/null | head -1)
 check "cache written" "[ -s '$cache' ]"
 grep -q "bytes of transport per vertex" "$T/out"; check "bake reports the size per vertex" "[ $? = 0 ]"
-expect "bake again: up to date" 0 "$B" bake prt-object --rays 32
+expect "bake again: up to date" 0 "$B" bake prt-object --rays 32 --order 3
 grep -q "up to date" "$T/out"; check "second bake says up to date" "[ $? = 0 ]"
 sum=$(md5sum <"$cache")
 # --order 3: the bake's order (without --order, render's default model bakes at order 10 for its selector).
@@ -55,7 +56,7 @@ grep -q "left as it is" "$T/err"; check "named stale cache left alone" "[ $? = 0
 check "named cache untouched" "[ \"\$(md5sum <'$T/mine.prt')\" = '$sum' ]"
 expect "bake --out --force" 0 "$B" bake prt-object --rays 16 --order 3 --out "$T/mine.prt" --force
 check "replaced" "[ \"\$(md5sum <'$T/mine.prt')\" != '$sum' ]"
-expect "bake --compact --json" 0 "$B" bake prt-object --rays 16 --compact --json --out "$T/c.prt"
+expect "bake --compact --json" 0 "$B" bake prt-object --rays 16 --order 3 --compact --json --out "$T/c.prt"
 grep -q '"encoding":"f16"' "$T/out"; check "json says f16" "[ $? = 0 ]"
 check "compact is smaller" "[ \$(stat -c %s '$T/c.prt') -lt \$(stat -c %s '$T/mine.prt') ]"
 
@@ -87,9 +88,9 @@ check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^
 # --target-error (docs/model-selection.md): the SH order from the predicted truncation error of a bake at order 10;
 # an explicit --order wins and says so; a sun the orders cannot hold is said; the accuracy is test_prt_select's.
 expect "--target-error, low-frequency map" 0 "$B" render prt-object --method prt $R --env sky:sun=0 --target-error 0.05 --verbose --out "$T/te.exr"
-grep -q 'target-error 0.05: SH order [1-9], window [a-z0-9.:]*, predicted truncation error' "$T/err"
-check "--verbose names the chosen order below 10 and the predicted error" "[ $? = 0 ]"
-grep -q 'bake noise not included' "$T/err"; check "--verbose says the bake noise is not included" "[ $? = 0 ]"
+grep -q 'target-error 0.05: SH order [1-9], window [a-z0-9.:]*, 32 rays, predicted error [0-9.e-]*: truncation' "$T/err"
+check "--verbose names the chosen order below 10, the rays (--rays 32 given) and the predicted error" "[ $? = 0 ]"
+grep -q 'bake noise [0-9.e-]* (sd' "$T/err"; check "--verbose gives the bake noise (prt/prt_noise.h) and its sd" "[ $? = 0 ]"
 expect "--target-error with --order" 0 "$B" render prt-object --method prt $R --env sky:sun=0 --target-error 0.05 --order 3 --verbose --out "$T/to.exr"
 grep -q -- '--order 3 given: it wins over --target-error 0.05' "$T/err"; check "an explicit --order wins, said" "[ $? = 0 ]"
 grep -q 'shadowed transport, order 3, ' "$T/err"; check "order 3 rendered" "[ $? = 0 ]"

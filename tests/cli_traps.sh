@@ -159,5 +159,15 @@ EOF
     expect "sh of a map with a NaN" 0 "$B" sh "$T/nan.exr" --order 2
     check "sh: the NaN warning once" "[ \$(grep -c 'NaN/Inf samples replaced' '$T/err') = 1 ]"
 fi
+# ---- bake --target-error / --env and view --order (issue 12): one error line naming the flag, exit 2 ----------------
+expect_one_error "bake --target-error 0" "$B" bake prt-object --target-error 0
+expect_one_error "bake --target-error x" "$B" bake prt-object --target-error x
+expect_one_error "bake --target-error with glossy" "$B" bake prt-object --transport glossy --target-error 0.05
+grep -q -- '--target-error' "$T/err"; check "the glossy refusal names --target-error" "[ $? = 0 ]"
+expect_one_error "bake --target-error without a map" "$B" bake cornell --target-error 0.05
+expect_one_error "bake --env with --order" "$B" bake prt-object --order 3 --env sky
+grep -q -- '--env' "$T/err"; check "the refusal names --env" "[ $? = 0 ]"
+expect_one_error "view --order 0" "$B" view prt-object --order 0 --frames 1
+expect_one_error "view --order 11" "$B" view prt-object --order 11 --frames 1
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.')\" ]"
 finish

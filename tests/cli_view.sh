@@ -18,17 +18,27 @@ grep -q 'rsm final - .*indirect on N 224 F 4' "$T/err"; check "the rsm title sho
 expect "view --mode rsm, X: flux sampling" 0 timeout 300 "$B" view cornell --mode rsm --size 160x90 --frames 6 --keys ".X..X." --verbose
 check "X turns flux sampling on, then off" "[ \"\$(grep -c 'rsm view: sampling flux' '$T/err')\" = 1 ] && grep -q 'rsm view: sampling pattern$' '$T/err'"
 check "the title ends with pattern sampling again" "grep -q 'rsm final - .*sampling pattern' '$T/err'"
+# (--order 3: the cycling's prt mode keeps the fixed model; without it, it would bake render's default model, as below.)
 expect "view --mode rsm with PRT's environment light (bake, resize, mode cycling)" 0 timeout 300 "$B" view cornell-open --mode rsm \
-    --size 160x90 --frames 8 --exercise
-# The prt mode: it enters at the default order and bakes no more than that (a later render at order 4 finds the cache
-# too low and rebakes); the title names the transport, the order, the map, and has no nan from the first frame's timers.
+    --size 160x90 --frames 8 --exercise --order 3
+# The prt mode: without --order it enters at the model render --method prt chooses at the default target (issue 12:
+# the order-10 bake with its noise partner, said once on stderr), so a default render afterwards finds both in the
+# cache; the title names the transport, the order, the map, and has no nan from the first frame's timers.
 expect "view --mode prt" 0 timeout 300 "$B" view prt-object --mode prt --size 160x90 --frames 6 --verbose
-grep -q 'prt final - sh shadowed L3 (loaded L3) vertex window none' "$T/err"; check "the prt title shows transport, order, shading, window" "[ $? = 0 ]"
+grep -Eq 'prt final - sh shadowed L([1-9]|10) \(loaded L10\) vertex window (none|auto)' "$T/err"
+check "the prt title shows transport, order (the chosen one of the order-10 bake), shading, window" "[ $? = 0 ]"
+check "the chosen model is said once" "[ \"\$(grep -c 'prt view: the default target 0.02: SH order' '$T/err')\" = 1 ]"
 grep -q 'prt final - .* - map [^ ]' "$T/err"; check "the title names the map" "[ $? = 0 ]"
 grep -q 'nan' "$T/err"; check "no nan in the title" "[ $? != 0 ]"
 grep -q 'O lowers the order, Shift+O raises it' "$T/err"; check "the prt mode says which way O goes" "[ $? = 0 ]"
-expect "render --method prt --order 4 after the view" 0 "$B" render prt-object --method prt --order 4 --size 32x18 --out "$T/o4.exr"
-grep -q 'is stale' "$T/err"; check "the view baked order 3 only (order 4 needs a rebake)" "[ $? = 0 ]"
+vo=$(grep -o 'prt view: the default target 0.02: SH order [0-9]*' "$T/err" | grep -o '[0-9]*$')
+expect "render --method prt (default model) after the view" 0 "$B" render prt-object --method prt --sun off --size 32x18 --out "$T/d.exr" --verbose
+grep -q 'baking' "$T/err"; check "render's default model finds the view's bake and its partner" "[ $? != 0 ]"
+ro=$(grep -o 'prt: the default target 0.02: SH order [0-9]*' "$T/err" | grep -o '[0-9]*$')
+check "the view's order ($vo) is render's (--sun off, the view's default: $ro)" "[ -n '$vo' ] && [ '$vo' = '$ro' ]"
+expect "view --order 4" 0 timeout 300 "$B" view prt-object --mode prt --size 160x90 --frames 2 --order 4 --verbose
+grep -q 'prt final - sh shadowed L4 (loaded L10)' "$T/err"; check "--order 4 wins, served by the order-10 cache" "[ $? = 0 ]"
+grep -q 'prt view: the default target' "$T/err"; check "--order: no model chosen" "[ $? != 0 ]"
 # The prt mode in the haar basis (--keys: one key per frame): B bakes render's haar transport at R = 16 (1536
 # coefficients, default K = 1 % = 15), Shift+K doubles K to 30, the arrows turn the map (resampled every frame), E
 # switches it, P is refused with a line, L picks the next rule (transport), k halves K to 15; back to SH and haar again.

@@ -37,9 +37,9 @@ expect "render raster --sun auto --rotate 15,0,0" 0 "$B" render $S --size $Z --m
 a=$(rel "$T/v_rot.exr" "$T/r_rot.exr") b=$(rel "$T/v_rot.exr" "$T/r_sun.exr")
 check "raster: the turned view is render --rotate 15,0,0 (rel_mse $a < $TOL, unturned $b > 0.05)" "awk 'BEGIN { exit !($a < $TOL && $b > 0.05) }'"
 
-# prt: the view bakes the default transport (order 3), render --method prt --order 3 finds it in the cache (without
-# --order, render's default model would bake at order 10 for its selector: docs/model-selection.md).
-expect "view prt --sun auto --dump" 0 timeout 300 "$B" view $S --size $Z --mode prt --sun auto --frames 3 --dump "$T/vp_sun.exr" --verbose
+# prt: view --order 3 bakes the fixed model's transport (order 3), render --method prt --order 3 finds it in the cache
+# (without --order both would choose the model of the order-10 bake: docs/model-selection.md).
+expect "view prt --sun auto --dump" 0 timeout 300 "$B" view $S --size $Z --mode prt --sun auto --order 3 --frames 3 --dump "$T/vp_sun.exr" --verbose
 grep 'prt final - ' "$T/err" | tail -1 | grep -q 'sh shadowed L3 .* + sun (raster) - map sky'
 check "the prt title says the sun is the raster pass's" "[ $? = 0 ]"
 grep 'final - ' "$T/err" | grep -qw 'nan'; check "no nan in the prt titles" "[ $? != 0 ]"
@@ -56,7 +56,7 @@ a=$(rel "$T/vm_sun.exr" "$T/rm_sun.exr")
 check "rsm: view --sun auto is render --sun auto (rel_mse $a < $TOL)" "awk 'BEGIN { exit !($a < $TOL) }'"
 # Every mode under the sun through --exercise's mode cycling (prt's raster pass and sum made on entry), environment
 # turns, resize, minimise and restore: validation stays silent and the last prt title still has the sun's pass.
-expect "view --sun auto --exercise" 0 timeout 300 "$B" view $S --size 120x68 --mode prt --sun auto --frames 14 --exercise --verbose
+expect "view --sun auto --exercise" 0 timeout 300 "$B" view $S --size 120x68 --mode prt --sun auto --order 3 --frames 14 --exercise --verbose
 grep 'prt final - ' "$T/err" | tail -1 | grep -q '+ sun (raster) .* | raster.lighting [0-9]'
 check "the prt mode draws the sun after the resize and minimise" "[ $? = 0 ]"
 # E keeps the decomposed map under --sun auto (its sources' shadow maps are made for it), with a line.

@@ -5,10 +5,12 @@
 #include <sys/stat.h>
 
 #include "app/app.h"
+#include "app/cmd_bake_model.h"
 #include "app/cmd_bake_shard.h"
 #include "app/commands.h"
 #include "core/json.h"
 #include "core/util.h"
+#include "app/render.h"
 #include "passes/prt_bake.h"
 
 static const char *const transport_choices[] = {"unshadowed", "shadowed", "interreflected", "glossy", NULL};
@@ -27,11 +29,47 @@ static const char bake_details[] =
     "by the texel's solid angle, Haar-transformed per face, thresholded (--threshold: the dropped energy fraction per\n"
     "row) and optionally quantized (--bits), and stored sparse in a Haar cache (.prth; docs/wavelets.md).\n"
     "--shard i/n bakes part i of n of the vertices into a part file; --merge PART... joins a complete set into the cache\n"
-    "the one-machine bake writes, byte for byte (with bounces: one round per pass, --previous; docs/scale.md; SH only).";
+    "the one-machine bake writes, byte for byte (with bounces: one round per pass, --previous; docs/scale.md; SH only).\n"
+    "Without --order (SH, a diffuse transport, a map): the bake is of order 10 with its noise partner (another seed), the\n"
+    "bake `render --method prt` makes for its default, and the model it would render is reported: the selector at the\n"
+    "default target 0.02, or at --target-error E, which also picks the rays per vertex (docs/model-selection.md).";
 
 // The summary of a finished bake: text lines, or one JSON object.
-static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d, const prt_bake_stats *st, const char *path, bool json)
+// The model line (text) or fields (JSON) of a bake that chose one.
+static void print_model(json_writer *j, const prt_data *d, const bake_model *m)
 {
+    const prt_selection *x = &m->sel;
+    char w[48];
+    snprintf(w, sizeof w, x->window.kind == SH_WINDOW_NONE ? "%s" : "%s:%.4g", sh_window_name(x->window.kind), x->window.param);
+    if (!j) {
+        printf("model       %s %g: SH order %d, window %s%s, %u rays%s; predicted error %.4g (truncation %.4g, bake noise %.4g)%s\n",
+               m->target_default ? "the default target" : "--target-error", m->target, x->order, w,
+               m->sun ? ", the map's compact sources taken out (render's --sun auto)" : "", d->settings.rays,
+               m->rays_chosen ? " (chosen)" : "", x->predicted, x->truncation, x->noise, x->met ? "" : ", not predicted to meet it");
+        return;
+    }
+    json_key(j, "model");
+    json_object_begin(j);
+    json_knumber(j, "target", m->target);
+    json_kbool(j, "target_default", m->target_default);
+    json_kint(j, "order", x->order);
+    json_kstring(j, "window", w);
+    json_kbool(j, "sun", m->sun);
+    json_kint(j, "sources", m->sources);
+    json_kint(j, "rays", d->settings.rays);
+    json_kbool(j, "rays_chosen", m->rays_chosen);
+    json_knumber(j, "predicted_error", x->predicted);
+    json_knumber(j, "predicted_truncation", x->truncation);
+    json_knumber(j, "predicted_noise", x->noise);
+    json_knumber(j, "predicted_noise_sd", x->noise_sd);
+    json_kbool(j, "predicted_meets_target", x->met);
+    json_object_end(j);
+}
+
+static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d, const prt_bake_stats *st_or_null, const char *path,
+                       bool json, const bake_model *m)
+{
+    const prt_bake_stats none = {0}, *st = st_or_null ? st_or_null : &none;
     struct stat fs;
     long long bytes = stat(path, &fs) == 0 ? (long long)fs.st_size : -1;
     size_t per_vertex = prt_data_bytes_per_vertex(s);
@@ -61,6 +99,8 @@ static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d
         json_kstring(&j, "device", d->device);
         json_kstring(&j, "bake_path", prt_bake_path_name(st->path));
         json_kint(&j, "threads", st->path == PRT_BAKE_CPU ? st->threads : 0);
+        json_kbool(&j, "up_to_date", !st_or_null);
+        if (m) print_model(&j, d, m);
         json_object_end(&j);
         json_end(&j);
     } else {
@@ -69,6 +109,8 @@ static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d
                d->mesh.index_count / 3, d->mesh.passes, prt_mesh_max_edge(&d->mesh));
         printf("transport   %s, order %d (%d coefficients), %d bounces, %u rays per vertex, %u channel%s\n",
                prt_transport_name(s->transport), s->order, s->order * s->order, s->bounces, s->rays, d->channels, d->channels > 1 ? "s" : "");
+        if (m) print_model(NULL, d, m);
+        if (!st_or_null) return;
         char on[64] = "GPU path";
         if (st->path == PRT_BAKE_CPU) snprintf(on, sizeof on, "CPU path, %u thread%s", st->threads, st->threads == 1 ? "" : "s");
         printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, passes %.3f); %.3g M rays, %.3g M rays/s; %s\n", st->total_s,
@@ -89,22 +131,60 @@ static int bake_and_write(const scene *sc, const prt_settings *s, const prt_bake
     prt_bake_stats st;
     bool baked = !(r = prt_bake_scene(&ctx, sc, s, how, &d, &st));
     if (baked) r = prt_cache_write(path, &d, g_cli.force || own_folder);
-    if (!r) print_bake(sc, s, &d, &st, path, json);
+    if (!r) print_bake(sc, s, &d, &st, path, json, NULL);
     if (baked) prt_data_free(&d); // also when the cache could not be written
     return app_gpu_finish(&ctx, exit_code(r));
+}
+
+// --target-error and --env apply to a bake that chooses its model (chooses); with --order, --target-error is told
+// that --order wins (as render says). False (one error line) when they are given where they do not apply.
+static bool model_flags_ok(bool chooses, bool glossy, double target, int order, const char *env_spec, const char *shard)
+{
+    if (target > 0 && order && !shard && !env_spec && !glossy) {
+        log_info("bake: --order %d given: it wins over --target-error %g (no model is chosen)", order, target);
+        return true;
+    }
+    if ((target > 0 || env_spec) && !chooses) {
+        log_error("bake: --%s chooses the model of an SH diffuse bake without --order (not with %s)", env_spec ? "env" : "target-error",
+                  order ? "--order" : shard ? "--shard" : "--transport glossy");
+        return false;
+    }
+    return true;
+}
+
+// Without --order: the model render chooses, under the scene's map (or --env). Returns the exit code, or -1 when the
+// scene has no map (then the fixed order 3, as render's default without one). target 0: the default target.
+static int bake_choose(const scene *sc, prt_settings *s, const prt_bake_desc *how, const char *scene_arg, const char *out,
+                       const char *env_spec, bool json, double target, bool rays_given)
+{
+    image env;
+    char spec[512];
+    bn_result r = app_open_env(sc, env_spec, 1024, &env, spec, sizeof spec);
+    if (!r && !env.px && target > 0) {
+        log_error("bake: --target-error predicts against an environment map, and this scene has none (give --env MAP)");
+        r = BN_EINPUT;
+    }
+    if (!r && out) r = out_file_not_input(out, scene_arg);
+    if (!r && out) r = out_file_check(out, g_cli.force);
+    int code = r ? exit_code(r) : -1;
+    if (!r && env.px)
+        code = bake_model_main(sc, &env, s, how, out, g_cli.force, json, target > 0 ? target : RENDER_PRT_DEFAULT_TARGET, !(target > 0),
+                               rays_given, print_bake);
+    image_free(&env);
+    return code;
 }
 
 int cmd_bake(int argc, char **argv)
 {
     static long order, bounces, rays, max_vertices, seed, cube_size, bits, threads;
-    static double threshold;
+    static double threshold, target;
     static int transport, basis, bake_on;
-    static const char *max_edge, *out, *shard, *previous;
+    static const char *max_edge, *out, *shard, *previous, *env_spec;
     static bool compact, json, bounces_set, merge;
     static const cli_option opts[] = {
         {"basis", "sh|haar", "the transport's basis (default sh)", OPT_CHOICE, &basis, 0, 0, basis_choices},
-        {"order", "L", "SH order: L bands, L^2 coefficients (default 3; 1..10 diffuse, 1..5 glossy)", OPT_INT, &order, 1, PRT_MAX_ORDER,
-         .scope = "sh"},
+        {"order", "L", "SH order: L bands, L^2 coefficients (1..10 diffuse, 1..5 glossy; default: 10 and the model render would "
+         "choose, with a map and a diffuse transport; else 3)", OPT_INT, &order, 1, PRT_MAX_ORDER, .scope = "sh"},
         {"transport", "T", "unshadowed, shadowed (default), interreflected or glossy (haar: the first three)", OPT_CHOICE, &transport, 0, 0, transport_choices},
         {"bounces", "B", "interreflection bounces (interreflected: default 2, haar 0..8; glossy: default 0)", OPT_INT, &bounces, 0, PRT_MAX_BOUNCES,
          NULL, &bounces_set},
@@ -131,6 +211,11 @@ int cmd_bake(int argc, char **argv)
         {"threads", "N", "threads of a CPU bake (default: every core; the result does not depend on it)", OPT_INT, &threads, 1, 256,
          .scope = "sh"},
         {"json", NULL, "print the summary as one JSON object", OPT_FLAG, &json},
+        {"target-error", "E", "without --order: choose the model (SH order, window, rays per vertex unless --rays) for a relative "
+         "RMS error of at most E, as render --method prt does (default target 0.02, rays 1024)", OPT_FLOAT, &target, 1e-4, 1,
+         .scope = "sh"},
+        {"env", "MAP", "the map the model is chosen under, as render's --env (default: the scene's own)", OPT_STRING, &env_spec,
+         .scope = "sh"},
         {NULL},
     };
     static const cli_command c = {.name = "bake", .usage = "SCENE | --merge PART...",
@@ -139,7 +224,8 @@ int cmd_bake(int argc, char **argv)
                                   .variant = &opts[0]};
     basis = 0, cube_size = PRT_HAAR_DEFAULT_CUBE_SIZE, threshold = PRT_HAAR_DEFAULT_ENERGY_DROP, bits = 0;
     order = PRT_DEFAULT_ORDER, transport = PRT_SHADOWED, bounces = 0, rays = PRT_DEFAULT_RAYS, max_vertices = 0, seed = 1;
-    max_edge = out = shard = previous = NULL;
+    max_edge = out = shard = previous = env_spec = NULL;
+    target = 0;
     compact = json = bounces_set = merge = false;
     bake_on = PRT_BAKE_AUTO, threads = 0;
     static const char *pos[1 << 16];
@@ -172,6 +258,8 @@ int cmd_bake(int argc, char **argv)
     // The input first, then everything that can refuse the bake (the subdivision's budget, the output: an input,
     // existing, or a folder that takes no file), all before the GPU starts and the bake runs.
     prt_bake_desc how = {.path = (prt_bake_path)bake_on, .threads = (uint32_t)threads};
+    bool chooses = !cli_given(&order) && s.transport != PRT_GLOSSY && !shard;
+    if (!model_flags_ok(chooses, s.transport == PRT_GLOSSY, cli_given(&target) ? target : 0, cli_given(&order) ? (int)order : 0, env_spec, shard)) return EXIT_USAGE;
     if (shard) return bake_shard_main(pos[0], &s, &how, shard, previous, out, json);
     bn_result r = prt_settings_check(&s, "bake");
     if (r) return exit_code(r);
@@ -181,6 +269,11 @@ int cmd_bake(int argc, char **argv)
     if ((r = prt_mesh_check_budget(&sc, prt_settings_edge_m(&s, &sc), s.max_vertices))) {
         scene_free(&sc);
         return exit_code(r);
+    }
+    int code = chooses ? bake_choose(&sc, &s, &how, pos[0], out, env_spec, json, cli_given(&target) ? target : 0, cli_given(&rays)) : -1;
+    if (code >= 0) {
+        scene_free(&sc);
+        return code;
     }
     if (out) {
         snprintf(path, sizeof path, "%s", out);
@@ -203,7 +296,7 @@ int cmd_bake(int argc, char **argv)
         scene_free(&sc);
         return exit_code(r);
     }
-    int code = bake_and_write(&sc, &s, &how, path, !out, json);
+    code = bake_and_write(&sc, &s, &how, path, !out, json);
     scene_free(&sc);
     return code;
 }

@@ -253,7 +253,7 @@ typedef struct view_args {
     const char *scene, *env_spec;
     int start_mode;
     double env_scale, exposure;
-    long camera, frames, cube_size;
+    long camera, frames, cube_size, order;
     const char *keys;
     bool exercise;
     int sun;                   // --sun: 0 off, 1 auto
@@ -276,6 +276,8 @@ static int parse_args(int argc, char **argv, view_args *a)
         {"frames", "N", "quit after N frames (0 = run until closed)", OPT_INT, &o.frames, 0, 1e9},
         {"cube-size", "R", "prt mode, haar basis: cube face size, a power of two 8..128 (default 32)", OPT_INT, &o.cube_size,
          HAAR_MIN_SIZE, HAAR_MAX_SIZE},
+        {"order", "L", "prt mode: start at SH order L, 1..10 (default: chosen for render's default target 0.02 with a map, "
+         "as render --method prt --sun off; else 3)", OPT_INT, &o.order, 1, PRT_MAX_ORDER},
         {"keys", "KEYS", "for tests: press one key per frame from the first: a letter or digit (upper case: with Shift), "
          "< > ^ v arrows, . none", OPT_STRING, &o.keys},
         {"sun", "auto|off", "auto: take the map's compact bright sources (sun, small lights) out as shadow-mapped directional "
@@ -381,7 +383,7 @@ static bn_result gpu_setup(view_gpu *g, viewer *v, const view_args *a, scene *s)
     v->shared = (view_shared){.ctx = &g->ctx, .scene = s, .gs = &g->gs, .env = &g->env, .light_env = sun ? &v->sun_env : &g->env,
                               .sun = sun, .env_image = v->env_img.px ? &v->env_img : NULL,
                               .width = w, .height = h, .frames_in_flight = GPU_FRAMES_IN_FLIGHT,
-                              .haar_cube_size = (uint32_t)a->cube_size};
+                              .haar_cube_size = (uint32_t)a->cube_size, .prt_order = (int)a->order};
     if ((r = enter_mode(v, a->start_mode))) return r;
     v->next_mode = v->mode;
     if ((r = gpu_sampler_create(&g->ctx, &(gpu_sampler_desc){.name = "view.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE},

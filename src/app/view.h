@@ -25,11 +25,12 @@ typedef struct view_shared {
     bool lights_changed;       // a light moved since the last frame
     uint32_t frames_in_flight;
     uint32_t haar_cube_size;   // R of the prt mode's haar basis (view --cube-size)
+    int prt_order;             // view --order: the prt mode's first SH order; 0 = chosen (view_prt.c)
 } view_shared;
 
-// The prt mode's top diffuse order: the orders it offers (O / Shift+O). A bake is of no more than the order shown
-// until the user asks for more (view_prt.c).
-#define VIEW_PRT_DIFFUSE_ORDER 6
+// The prt mode's top diffuse order: the orders it offers (O / Shift+O), the bake's highest (PRT_MAX_ORDER), which its
+// default model needs (view_prt.c).
+#define VIEW_PRT_DIFFUSE_ORDER 10
 
 #define VIEW_MAX_TIMINGS 16
 typedef struct view_output {

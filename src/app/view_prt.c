@@ -2,8 +2,11 @@
 // cache the first time it is shown; a bake (with a message and progress on the terminal) is never of more than the
 // order shown, since on a big model it costs minutes: a cache at the mode's top order (VIEW_DIFFUSE_ORDER,
 // VIEW_GLOSSY_ORDER; one file per transport serves every lower order from its first coefficients) is used when it is
-// there, else the cache or a bake at the order shown (the default order's cache is `render --method prt`'s). Raising
-// the order past what is loaded bakes the top order once, so that every later switch is free. Turning the environment
+// there, else the cache or a bake at the order shown. Raising the order past what is loaded bakes the top order once,
+// so that every later switch is free. With a map and no --order the mode starts at the model render --method prt's
+// selector chooses at the default target (RENDER_PRT_DEFAULT_TARGET; prt/prt_select.h with the bake's noise,
+// prt/prt_noise.h) for the map it shows (the remainder under --sun auto): that needs the order-10 bake and its noise
+// partner, render's default bake, so the two share one cache; the choice is said once on stderr. Turning the environment
 // rotates the lighting coefficients; nothing is re-projected or re-baked.
 // B switches to the haar basis (passes/prt_haar_render.h): its transport (render --method prt --basis haar's: shadowed,
 // R = view --cube-size, default 32) is loaded from the cache or baked on the first switch only, through render's
@@ -21,6 +24,7 @@
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 
+#include "app/prt_model.h"
 #include "app/render.h"
 #include "app/view.h"
 #include "passes/compose.h"
@@ -28,6 +32,7 @@
 #include "passes/prt_haar_render.h"
 #include "passes/prt_render.h"
 #include "passes/raster.h"
+#include "prt/prt_select.h"
 
 #define VIEW_DIFFUSE_ORDER VIEW_PRT_DIFFUSE_ORDER
 #define VIEW_GLOSSY_ORDER 4
@@ -138,6 +143,36 @@ static bn_result project_map(view_shared *v, prt_view *p)
     sh_auto_window_info info;
     if (!r && v->env->present) sh_window_auto(&p->map_light, SH_WINDOW_SLOAN, false, &p->auto_window, &info);
     return r;
+}
+
+// No --order, a map: the order-10 bake (render's default one) and the selector's model at the default target, for
+// the lighting shown (map_light, turned as the view is). The bake stays loaded: every order up to 10 is then free.
+static bn_result choose_model(view_shared *v, prt_view *p)
+{
+    prt_settings s;
+    prt_settings_default(&s, PRT_SHADOWED);
+    s.order = PRT_MAX_ORDER;
+    prt_data d = {0};
+    float *noise = NULL;
+    bn_result r = prt_load_or_bake(v->ctx, v->scene, &s, NULL, &d, NULL);
+    if (!r) r = prt_model_noise(v->ctx, v->scene, &d, NULL, &noise);
+    if (r) {
+        prt_data_free(&d);
+        return r;
+    }
+    sh_coeffs full;
+    prt_lighting_prepare(&p->map_light, v->env->rotation, &(sh_window){SH_WINDOW_NONE, 0}, &full);
+    prt_selection sel;
+    prt_select_model_noise(&d, noise, &full, RENDER_PRT_DEFAULT_TARGET, true, &sel);
+    free(noise);
+    p->data[PRT_SHADOWED] = d;
+    p->have[PRT_SHADOWED] = true;
+    p->order = sel.order;
+    if (sel.window.kind != SH_WINDOW_NONE) p->window = 3, p->auto_window = sel.window; // W cycles on from "auto"
+    log_info("prt view: the default target %g: SH order %d, window %s, %u rays, predicted error %.4g (truncation %.4g, bake noise "
+             "%.4g)%s; --order L starts at order L", RENDER_PRT_DEFAULT_TARGET, sel.order, window_names[p->window], d.settings.rays,
+             sel.predicted, sel.truncation, sel.noise, sel.met ? "" : ", no order below 10 is predicted to meet it");
+    return BN_OK;
 }
 
 // The haar renderer, on the first switch to the basis: render --method prt --basis haar's default transport at
@@ -255,6 +290,8 @@ static bn_result create(view_shared *v, void **state)
     p->basis = BASIS_SH;
     p->rule = BASIS_SELECT_AREA; // render --method prt --basis haar's default
     bn_result r = project_map(v, p);
+    if (v->prt_order) p->order = v->prt_order;
+    else if (!r && v->env_image) r = choose_model(v, p);
     if (!r) r = rebuild(v, p);
     if (!r && v->sun) { // render_sun_direct's raster pass, every frame
         p->have_sun = true;
