@@ -87,10 +87,14 @@ check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.|^
 
 # --target-error (docs/model-selection.md): the SH order from the predicted truncation error of a bake at order 10;
 # an explicit --order wins and says so; a sun the orders cannot hold is said; the accuracy is test_prt_select's.
-expect "--target-error, low-frequency map" 0 "$B" render prt-object --method prt $R --env sky:sun=0 --target-error 0.05 --verbose --out "$T/te.exr"
-grep -q 'target-error 0.05: SH order [1-9], window [a-z0-9.:]*, 32 rays, predicted error [0-9.e-]*: truncation' "$T/err"
+# (0.1: at 32 rays the bake's own noise is about 0.07, which no order removes; 5 % is said to be out of reach.)
+expect "--target-error, low-frequency map" 0 "$B" render prt-object --method prt $R --env sky:sun=0 --target-error 0.1 --verbose --out "$T/te.exr"
+grep -q 'target-error 0.1: SH order [1-9], window [a-z0-9.:]*, 32 rays, predicted error [0-9.e-]*: truncation' "$T/err"
 check "--verbose names the chosen order below 10, the rays (--rays 32 given) and the predicted error" "[ $? = 0 ]"
 grep -q 'bake noise [0-9.e-]* (sd' "$T/err"; check "--verbose gives the bake noise (prt/prt_noise.h) and its sd" "[ $? = 0 ]"
+expect "--target-error 0.05 at 32 rays" 0 "$B" render prt-object --method prt $R --env sky:sun=0 --target-error 0.05 --out "$T/te5.exr"
+grep -q 'no SH order below 10 is predicted to meet it (order 9: .* with the bake.s noise)' "$T/err"
+check "32 rays: 5 % is out of reach for the bake's noise, said" "[ $? = 0 ]"
 expect "--target-error with --order" 0 "$B" render prt-object --method prt $R --env sky:sun=0 --target-error 0.05 --order 3 --verbose --out "$T/to.exr"
 grep -q -- '--order 3 given: it wins over --target-error 0.05' "$T/err"; check "an explicit --order wins, said" "[ $? = 0 ]"
 grep -q 'shadowed transport, order 3, ' "$T/err"; check "order 3 rendered" "[ $? = 0 ]"
