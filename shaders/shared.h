@@ -403,6 +403,19 @@ SHARED_STRUCT(prt_haar_bake_push) {
     uint pad0, pad1;
 };
 SHARED_SIZE(prt_haar_bake_push, 16);
+// Interreflected Haar bake on the GPU (src/passes/prt_haar_bounce_gpu.h; C twin src/prt/prt_haar_bounce.c).
+// prt_haar_hits.comp: the bake's bindings 0..3, PRT_HAAR_BIND_OUT as rt_hit[] (one per texel and vertex of the batch),
+// a ray where the float n.w_t > -PRT_HAAR_TRACE_SLACK (prt_haar.h: a superset of the C twin's double n.w_t > 0).
+// prt_haar_gather.comp: one bounce over a chunk of W texels, invocation (texel t < W of the chunk, vertex v):
+// cur[(v 3 + c) W + t] = g0[v W + t] + sum_e w[3 e + c] prev[(u_e 3 + c) W + t]; push prt_haar_bake_push
+// (first_vertex, texels = W); workgroups of PRT_HAAR_BAKE_LOCAL texels of one vertex.
+#define PRT_HAAR_TRACE_SLACK 1e-5
+#define PRT_HAAR_GATHER_BIND_START 0   // uint[V + 1]: G's row offsets
+#define PRT_HAAR_GATHER_BIND_U 1       // uint[entries]: the mesh vertex of an entry
+#define PRT_HAAR_GATHER_BIND_W 2       // float[3 entries]: its RGB weight
+#define PRT_HAAR_GATHER_BIND_G0 3      // float[V W]: g_0 of the chunk
+#define PRT_HAAR_GATHER_BIND_PREV 4    // float[V 3 W]: the previous bounce's field of the chunk
+#define PRT_HAAR_GATHER_BIND_CUR 5     // float[V 3 W]: this bounce's
 
 // Relighting (src/passes/prt_render.h, shaders/prt_shade.comp, prt_vertex.*, prt_pixel.*, prt_background.frag). The
 // raster bindings BIND_FRAME (gpu_frame), BIND_MATERIALS, BIND_BASE_TEX, BIND_EMISSIVE_TEX and BIND_ENV are reused.

@@ -6,6 +6,7 @@
 
 #include "basis/basis.h"
 #include "core/util.h"
+#include "passes/prt_haar_bounce_gpu.h"
 #include "rt/bvh.h"
 #include "shaders_gen.h"
 #include "shared.h"
@@ -125,19 +126,21 @@ static bn_result batch_rows(prt_haar_data *out, const prt_haar_bake_desc *desc, 
     return BN_OK;
 }
 
-// Interreflected transport runs on the CPU (prt_haar_bounce_bake: rays, gather and rows; docs/wavelets.md).
-static bn_result bounce_bake(const prt_haar_settings *s, const prt_haar_bake_desc *desc, prt_haar_data *out, prt_haar_bake_stats *stats,
-                             double t_start)
+// Interreflected transport: the GPU bounce pass or its C twin, as desc->path resolves on this device.
+static bn_result bounce_bake(gpu_context *ctx, const prt_haar_settings *s, const prt_haar_bake_desc *desc, prt_haar_data *out,
+                             prt_haar_bake_stats *stats, double t_start)
 {
     if (desc->dense_sink) {
         log_error("prt haar bake: dense transport rows are made for unshadowed and shadowed transport only");
         return BN_EINPUT;
     }
-    prt_haar_bounce_stats bs;
-    bn_result r = prt_haar_bounce_bake(out, s, &bs);
+    prt_haar_bounce_stats bs = {0};
+    prt_bake_path path = prt_bake_path_resolve(ctx, desc->path);
+    bn_result r = path == PRT_BAKE_GPU ? prt_haar_bounce_gpu_bake(ctx, out, s, &bs, NULL) : prt_haar_bounce_bake(out, s, &bs);
     if (stats) {
         *stats = (prt_haar_bake_stats){.trace_s = bs.trace_s, .rows_s = bs.gather_s + bs.rows_s, .rays = bs.rays,
-                                       .total_s = time_now_s() - t_start, .gather_entries = bs.gather_entries};
+                                       .total_s = time_now_s() - t_start, .gather_entries = bs.gather_entries, .path = path,
+                                       .gather_s = bs.gather_s};
     }
     if (!r) out->bake_s = time_now_s() - t_start;
     return r;
@@ -148,11 +151,11 @@ bn_result prt_haar_gpu_bake(gpu_context *ctx, const prt_haar_settings *s, const 
 {
     prt_haar_bake_desc dflt = {0};
     if (!desc) desc = &dflt;
-    prt_haar_bake_stats st = {0};
+    prt_haar_bake_stats st = {.path = PRT_BAKE_GPU};
     double t_start = time_now_s();
     bn_result r = prt_haar_settings_check(s, "prt haar bake");
     if (r) return r;
-    if (s->transport == PRT_INTERREFLECTED) return bounce_bake(s, desc, out, stats, t_start);
+    if (s->transport == PRT_INTERREFLECTED) return bounce_bake(ctx, s, desc, out, stats, t_start);
     if (!ctx->shader_float64) {
         log_error("prt haar bake: the device %s has no shaderFloat64, which the watertight ray test needs (shaders/rt_ray.glsl)",
                   ctx->props.deviceName);

@@ -4,9 +4,11 @@
 // go in batches whose output stays within PRT_HAAR_BATCH_BYTES of device memory; each batch is read back and every
 // row is Haar-transformed, thresholded and quantized on the CPU in double (basis_project, basis_row_sparsify,
 // basis_row_quantize: prt_haar_rows_add). The C twin is prt_haar_cpu_bake (src/prt/prt_haar.c). Interreflected
-// transport is baked on the CPU, all of it (prt_haar_bounce_bake, prt_haar.h): no GPU pass is made for it.
+// transport goes where desc->path says, as the SH bake (prt_bake_path_resolve: auto = the CPU on a CPU device, else
+// the GPU): the GPU bounce pass (passes/prt_haar_bounce_gpu.h) or the C twin (prt_haar_bounce_bake, prt_haar.h).
 #pragma once
 #include "gpu/gpu.h"
+#include "passes/prt_bake.h"
 #include "prt/prt_haar.h"
 #include "scene/scene.h"
 
@@ -22,6 +24,8 @@ typedef struct prt_haar_bake_stats {
     uint32_t dispatches, batch_vertices;
     uint64_t device_bytes;
     uint64_t gather_entries; // interreflected: entries of the gather matrix (prt_haar_bounce_bake)
+    prt_bake_path path;      // interreflected: where it ran (PRT_BAKE_GPU or PRT_BAKE_CPU); else PRT_BAKE_GPU
+    double gather_s;         // interreflected: the B bounces (part of rows_s)
 } prt_haar_bake_stats;
 
 typedef struct prt_haar_bake_desc {
@@ -31,6 +35,7 @@ typedef struct prt_haar_bake_desc {
     // sink instead of the Haar rows (the dense bases' post-process, prt/prt_dense.h; passes/prt_dense_bake.h).
     void (*dense_sink)(void *user, uint32_t vertex, const double *weighted);
     void *sink_user;
+    prt_bake_path path;       // interreflected transport: AUTO (0) by default, GPU or CPU
 } prt_haar_bake_desc;
 
 // out is overwritten (memset first; prt_haar_data_free it). stats and desc may be NULL.

@@ -112,6 +112,33 @@ typedef struct prt_haar_bounce_stats {
 // The interreflected bake of d->mesh (settings s, transport PRT_INTERREFLECTED): d's rows. BN_EINPUT with one line
 // when the fields would exceed the budget (naming the largest R that fits). stats may be NULL.
 bn_result prt_haar_bounce_bake(prt_haar_data *d, const prt_haar_settings *s, prt_haar_bounce_stats *stats);
+// The same bake with its two heavy steps done elsewhere (the GPU pass, passes/prt_haar_bounce_gpu.h), each the twin
+// of the C step it replaces; the rest (G folded from the hits in double, the rows) is this file's, shared by both.
+struct rt_hit;
+// A ray is needed where n.w_t > 0 in double (w_t of basis_texel_dir); the float dot of the table's w_t is within
+// ~4e-7 of it, so a tracer that traces every texel with float n.w_t > -PRT_HAAR_TRACE_SLACK (shaders/shared.h,
+// 1e-5) covers every such ray.
+typedef struct prt_haar_gather_matrix {
+    uint32_t vertex_count, texel_count;
+    const double *g0;        // V x N: g_0 (vertex-major)
+    const uint64_t *start;   // V + 1: vertex v's entries are [start[v], start[v + 1]), ascending in u
+    const uint32_t *u;       // per entry: the mesh vertex gathered from
+    const float *w;          // per entry: its RGB weight (1/pi) sum cos Omega a_h b_i
+} prt_haar_gather_matrix;
+typedef struct prt_haar_bounce_hooks {
+    // Not NULL: the closest-hit rays of vertices [first, first + count) (count <= batch): rec gets one rt_hit per
+    // vertex and texel, vertex-major (prim RT_NO_HIT for a miss, else the mesh triangle and the hit's u, v), from
+    // rt_offset_ray(p, n) along the table's float w_t (as the C rays), for every texel with float
+    // n.w_t > -PRT_HAAR_TRACE_SLACK (the others are not read).
+    bn_result (*trace)(void *user, uint32_t first, uint32_t count, struct rt_hit *rec);
+    uint32_t batch;
+    // Not NULL: g_B = g_0 + G g_{B-1}, g_0 in every channel before the first bounce, into out (V x 3 x N floats,
+    // vertex-major, 3 planar channels), summing in float in the C twin's order (entries ascending, zero weights skipped).
+    bn_result (*gather)(void *user, const prt_haar_gather_matrix *g, int bounces, float *out);
+    void *user;
+} prt_haar_bounce_hooks;
+bn_result prt_haar_bounce_bake_with(prt_haar_data *d, const prt_haar_settings *s, const prt_haar_bounce_hooks *hooks,
+                                    prt_haar_bounce_stats *stats);
 
 // ---- the cache file (src/prt/prt_haar_cache.c; docs/wavelets.md "Cache format") ----------------------------------
 // Versioned little-endian binary, own magic ("BNHAAR"), a 256-byte header with every setting (transport, bounces,

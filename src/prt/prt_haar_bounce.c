@@ -84,7 +84,8 @@ static bool job_reserve(bounce_job *j, uint64_t need)
 }
 
 // Vertex v: its g_0 row and its gather entries (sorted by mesh vertex, so G does not depend on the thread split).
-static bool trace_vertex(bounce_job *j, uint32_t v)
+// rec: the vertex's hits from a trace hook (NULL: the C BVH's closest hits).
+static bool trace_vertex(bounce_job *j, uint32_t v, const rt_hit *rec)
 {
     const prt_mesh *m = j->m;
     const uint32_t nt = j->texels;
@@ -102,7 +103,8 @@ static bool trace_vertex(bounce_job *j, uint32_t v)
         j->rays++;
         vec3 dir = v3(e[0], e[1], e[2]);
         rt_hit hit;
-        if (!rt_closest_hit(j->bvh, org, dir, 0.0f, INFINITY, &hit)) { // escaped: exactly !rt_any_hit
+        if (rec) hit = rec[t];
+        if (rec ? hit.prim == RT_NO_HIT : !rt_closest_hit(j->bvh, org, dir, 0.0f, INFINITY, &hit)) { // escaped: exactly !rt_any_hit
             g0[t] = c;
             continue;
         }
@@ -136,7 +138,7 @@ static bool trace_vertex(bounce_job *j, uint32_t v)
 static void *trace_thread(void *arg)
 {
     bounce_job *j = arg;
-    for (uint32_t v = j->first; v < j->end && !j->failed; v++) j->failed = !trace_vertex(j, v);
+    for (uint32_t v = j->first; v < j->end && !j->failed; v++) j->failed = !trace_vertex(j, v, NULL);
     return NULL;
 }
 
@@ -198,42 +200,90 @@ static bn_result check_budget(const prt_haar_settings *s, uint32_t nv)
     return BN_EINPUT;
 }
 
-// The B bounce passes and the rows of the result (g_0's rows when B = 0: one channel, as prt_haar_cpu_bake).
-static bn_result bounce_rows(prt_haar_data *d, const basis *b, bounce_job *jobs, const uint64_t *start, const uint32_t *gu,
-                             const float *gw, prt_haar_bounce_stats *st)
+// g_B in f (V x 3 x N floats) by the C twin: B passes of gather_thread on 2 threads, ping-ponging with a second field.
+static bn_result cpu_bounces(bounce_job *jobs, const prt_haar_gather_matrix *g, int bounces, float *f)
+{
+    const uint32_t nv = g->vertex_count, nt = g->texel_count;
+    float *other = bn_try_alloc((size_t)nv * 3 * nt, sizeof(float), "Haar bounce fields");
+    if (!other) return BN_EFAIL;
+    // Pass k reads field[(k - 1) & 1] and writes field[k & 1]; the one that pass B writes must be f.
+    float *field[2] = {bounces & 1 ? other : f, bounces & 1 ? f : other};
+    for (size_t i = 0; i < (size_t)nv * nt; i++)
+        for (int c = 0; c < 3; c++) field[0][(i / nt * 3 + c) * nt + i % nt] = (float)g->g0[i];
+    for (int k = 1; k <= bounces; k++) {
+        for (int i = 0; i < 2; i++)
+            jobs[i].prev = field[(k - 1) & 1], jobs[i].cur = field[k & 1], jobs[i].start = g->start, jobs[i].gu = g->u, jobs[i].gw = g->w;
+        run2(jobs, gather_thread);
+    }
+    free(other);
+    return BN_OK;
+}
+
+// The B bounce passes (the hook's or the C twin's) and the rows of the result (g_0's rows when B = 0: one channel, as
+// prt_haar_cpu_bake).
+static bn_result bounce_rows(prt_haar_data *d, const basis *b, bounce_job *jobs, const prt_haar_gather_matrix *g,
+                             const prt_haar_bounce_hooks *hooks, prt_haar_bounce_stats *st)
 {
     const uint32_t nv = d->mesh.vertex_count, nt = b->texel_count;
     const int bounces = d->settings.bounces;
-    float *f[2] = {NULL, NULL};
+    float *last = NULL;
     double *field = bn_try_alloc((size_t)nt * 4, sizeof *field, "Haar bounce row"),
            *scratch = bn_try_alloc((size_t)nt * 4, sizeof *scratch, "Haar bounce row");
     bn_result r = field && scratch ? BN_OK : BN_EFAIL;
-    for (int i = 0; !r && bounces > 0 && i < 2; i++)
-        if (!(f[i] = bn_try_alloc((size_t)nv * 3 * nt, sizeof(float), "Haar bounce fields"))) r = BN_EFAIL;
+    if (!r && bounces > 0 && !(last = bn_try_alloc((size_t)nv * 3 * nt, sizeof(float), "Haar bounce fields"))) r = BN_EFAIL;
     double t0 = time_now_s();
-    for (size_t i = 0; !r && bounces > 0 && i < (size_t)nv * nt; i++)
-        for (int c = 0; c < 3; c++) f[0][(i / nt * 3 + c) * nt + i % nt] = (float)jobs[0].g0[i];
-    for (int k = 1; !r && k <= bounces; k++) {
-        for (int i = 0; i < 2; i++) jobs[i].prev = f[(k - 1) & 1], jobs[i].cur = f[k & 1], jobs[i].start = start, jobs[i].gu = gu, jobs[i].gw = gw;
-        run2(jobs, gather_thread);
-    }
+    if (!r && bounces > 0) r = hooks->gather ? hooks->gather(hooks->user, g, bounces, last) : cpu_bounces(jobs, g, bounces, last);
     st->gather_s = time_now_s() - t0;
     t0 = time_now_s();
-    const float *last = bounces > 0 ? f[bounces & 1] : NULL;
     for (uint32_t v = 0; !r && v < nv; v++) {
         if (!last) {
-            r = prt_haar_rows_add(d, b, v, jobs[0].g0 + (size_t)v * nt, false, field);
+            r = prt_haar_rows_add(d, b, v, g->g0 + (size_t)v * nt, false, field);
             continue;
         }
         for (size_t i = 0; i < 3 * (size_t)nt; i++) field[i] = last[(size_t)v * 3 * nt + i]; // 3 planar channels
         r = prt_haar_rows_add_rgb(d, b, v, field, scratch);
     }
     st->rows_s = time_now_s() - t0;
-    free(f[0]), free(f[1]), free(field), free(scratch);
+    free(last), free(field), free(scratch);
     return r;
 }
 
+// The rays and G: on 2 threads through the C BVH, or from the trace hook's hits, folded in vertex order by job 0
+// (the fold is the C twin's own code, so G differs only by what the two tracers return).
+static bn_result trace_all(bounce_job *jobs, uint32_t nv, const prt_haar_bounce_hooks *hooks)
+{
+    if (!hooks->trace) {
+        run2(jobs, trace_thread);
+    } else {
+        const uint32_t nt = jobs[0].texels, batch = hooks->batch ? hooks->batch : 1;
+        rt_hit *rec = bn_try_alloc((size_t)batch * nt, sizeof *rec, "Haar bounce hits");
+        if (!rec) return BN_EFAIL;
+        jobs[0].first = 0, jobs[0].end = nv, jobs[1].first = jobs[1].end = nv;
+        for (uint32_t first = 0; first < nv && !jobs[0].failed; first += batch) {
+            uint32_t count = nv - first < batch ? nv - first : batch;
+            bn_result r = hooks->trace(hooks->user, first, count, rec);
+            if (r) {
+                free(rec);
+                return r;
+            }
+            for (uint32_t i = 0; i < count && !jobs[0].failed; i++) jobs[0].failed = !trace_vertex(&jobs[0], first + i, rec + (size_t)i * nt);
+        }
+        free(rec);
+    }
+    if (jobs[0].failed || jobs[1].failed) {
+        log_error("Haar interreflection: out of memory for the gather entries");
+        return BN_EFAIL;
+    }
+    return BN_OK;
+}
+
 bn_result prt_haar_bounce_bake(prt_haar_data *d, const prt_haar_settings *s, prt_haar_bounce_stats *stats)
+{
+    return prt_haar_bounce_bake_with(d, s, &(prt_haar_bounce_hooks){0}, stats);
+}
+
+bn_result prt_haar_bounce_bake_with(prt_haar_data *d, const prt_haar_settings *s, const prt_haar_bounce_hooks *hooks,
+                                    prt_haar_bounce_stats *stats)
 {
     prt_haar_bounce_stats st = {0};
     bn_result r = prt_haar_settings_check(s, "Haar interreflection");
@@ -273,17 +323,14 @@ bn_result prt_haar_bounce_bake(prt_haar_data *d, const prt_haar_settings *s, prt
     if (!r) r = prt_haar_rows_begin(d);
     if (!r) {
         jobs[0].table = jobs[1].table = table;
-        run2(jobs, trace_thread);
-        if (jobs[0].failed || jobs[1].failed) {
-            log_error("Haar interreflection: out of memory for the gather entries");
-            r = BN_EFAIL;
-        }
+        r = trace_all(jobs, nv, hooks);
         st.trace_s = time_now_s() - t0;
     }
     if (!r) r = join_gather(jobs, nv, &start, &gu, &gw);
     if (!r) {
         st.rays = jobs[0].rays + jobs[1].rays, st.hits = jobs[0].hits + jobs[1].hits, st.gather_entries = start[nv];
-        r = bounce_rows(d, &b, jobs, start, gu, gw, &st);
+        prt_haar_gather_matrix g = {.vertex_count = nv, .texel_count = nt, .g0 = g0, .start = start, .u = gu, .w = gw};
+        r = bounce_rows(d, &b, jobs, &g, hooks, &st);
     }
     for (int i = 0; i < 2; i++) free(jobs[i].u), free(jobs[i].w), free(jobs[i].acc), free(jobs[i].touched), free(jobs[i].mark);
     free(g0), free(count), free(table), free(start), free(gu), free(gw);

@@ -1,0 +1,23 @@
+// The interreflected Haar bake on the GPU (issue 10; docs/wavelets.md "Interreflection"): the two heavy steps of
+// prt_haar_bounce_bake_with (prt/prt_haar.h) as compute passes, each the twin of the C step it replaces.
+//  - Rays (shaders/prt_haar_hits.comp): one closest-hit ray per vertex and cube texel through the GPU BVH traversal
+//    (shaders/rt_bvh.glsl, the twin of the C traversal), in batches of at most PRT_HAAR_BATCH_BYTES of hit records,
+//    read back and folded into the gather matrix G on the CPU by the C twin's own code (in double).
+//  - Bounces (shaders/prt_haar_gather.comp): g_{b+1} = g_0 + G g_b over texel chunks (bounces do not mix texels):
+//    per chunk g_0 and the first field go up, B dispatches ping-pong two fields on the device, the last comes back.
+// The Haar transform, threshold and quantization of the rows stay on the CPU, as for the shadowed GPU bake.
+#pragma once
+#include "gpu/gpu.h"
+#include "prt/prt_haar.h"
+
+#define PRT_HAAR_GATHER_BYTES (96ull << 20) // one field of a texel chunk at most (within lavapipe's 128 MiB binding)
+
+typedef struct prt_haar_bounce_gpu_stats {
+    double trace_gpu_s, gather_gpu_s; // the waited submits of the ray and the bounce dispatches (wall)
+    uint32_t trace_batch, chunk_texels, chunks;
+} prt_haar_bounce_gpu_stats;
+
+// prt_haar_bounce_bake_with(d, s, GPU hooks): d->mesh built, d's rows out. Needs shaderFloat64 (the watertight ray
+// test); gpu_stats may be NULL.
+bn_result prt_haar_bounce_gpu_bake(gpu_context *ctx, prt_haar_data *d, const prt_haar_settings *s, prt_haar_bounce_stats *stats,
+                                   prt_haar_bounce_gpu_stats *gpu_stats);
