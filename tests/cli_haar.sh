@@ -28,10 +28,19 @@ expect "another bounce count is another cache" 0 "$B" bake prt-object $H --trans
 check "two interreflected caches" "[ \$(ls '$T'/cache/prt/*-haar-interreflected-*.prth | wc -l) = 2 ]"
 expect_one_error "interreflection over the memory budget" "$B" bake prt-object --basis haar --transport interreflected --cube-size 128
 grep -q "the largest that fits is --cube-size" "$T/err"; check "the refusal names the largest R" "[ $? = 0 ]"
+# --bake-on gpu|cpu chooses where interreflected transport is baked (the GPU bounce pass or its C twin); the summary
+# says which. No subdivision keeps the GPU gather short on lavapipe.
+expect "interreflected on the GPU" 0 "$B" bake prt-object $H --max-edge 0 --transport interreflected --bounces 1 --bake-on gpu \
+    --out "$T/ig.prth" --json
+grep -q '"bake_on":"gpu"' "$T/out"; check "the GPU bounce pass ran" "[ $? = 0 ]"
+expect "interreflected on the CPU" 0 "$B" bake prt-object $H --max-edge 0 --transport interreflected --bounces 1 --bake-on cpu \
+    --out "$T/ic.prth"
+grep -q "on the CPU (2 threads)" "$T/out"; check "the C twin ran" "[ $? = 0 ]"
 
 # One error line and exit 2 for each bad value, and for options of the other basis.
 for bad in "--cube-size 12" "--cube-size 256" "--bits 7" "--threshold 1" "--threshold -0.5" "--transport glossy" \
-           "--transport interreflected --bounces 9" "--transport shadowed --bounces 1" "--order 4" "--rays 64" "--compact"; do
+           "--transport interreflected --bounces 9" "--transport shadowed --bounces 1" "--order 4" "--rays 64" "--compact" \
+           "--bake-on gpu" "--transport interreflected --bake-on tpu"; do
     expect_one_error "refused: $bad" "$B" bake prt-object --basis haar $bad
 done
 expect "sh refuses --cube-size" 2 "$B" bake prt-object --cube-size 16

@@ -45,6 +45,23 @@ ps=$(psnr "$T/h.exr"); pi=$(psnr "$T/ir.exr")
 echo "against path --bounces 1: shadowed haar $ps dB, interreflected haar $pi dB"
 check "interreflection brings haar closer to the path tracer" "awk -v a='$pi' -v b='$ps' 'BEGIN{exit !(a > b + 1)}'"
 expect_one_error "interreflected bounces out of range" "$B" render $H --transport interreflected:9 --out "$T/bad14.exr"
+# interreflected:0: the shadowed rows made by the bounce bake's own closest-hit rays (on the CPU here), a cache of its
+# own. Against the shadowed image (GPU-baked rows) only the two bakes' rounding may differ, plus a visibility flip where
+# a ray grazes an edge (test_prt_haar_bake allows 2 % of the rows, each flip moving a vertex by about one texel of
+# 384, 1/384 relative): rel_mse <= 0.02 / 384^2 = 1.4e-7, asserted < 1e-6 (interreflection itself changes it ~1e-2).
+# Measured 2026-12-25 on lavapipe: 1.6e-13.
+expect "haar interreflected:0 render" 0 "$B" render $H --transport interreflected:0 --out "$T/ir0.exr" -v
+grep -q "baking haar interreflected" "$T/err"; check "interreflected:0 bakes its own cache" "[ $? = 0 ]"
+expect "interreflected:0 against shadowed" 0 "$B" diff "$T/ir0.exr" "$T/h.exr" --json
+r0=$(sed -n 's/.*"rel_mse": *\([0-9.e+-]*\).*/\1/p' "$T/out"); echo "interreflected:0 vs shadowed: rel_mse $r0"
+check "interreflected:0 renders the shadowed transport" "awk -v r='$r0' 'BEGIN{exit !(r != \"\" && r < 1e-6)}'"
+# The GPU bounce pass (--bake-on gpu; auto is the CPU on lavapipe): the same image as the C twin's bake to its
+# rounding (test_prt_haar_bounce_gpu's row bound, 3.8e-5 relative at one bounce, and 2 % grazing rows as above:
+# asserted rel_mse < 1e-6). Measured 2026-12-25 on lavapipe: bit-identical.
+expect "interreflected:1 baked on the GPU" 0 "$B" render $H --transport interreflected:1 --bake-on gpu --cache "$T/irg.prth" --out "$T/irg.exr"
+expect "GPU bake against the C twin's" 0 "$B" diff "$T/irg.exr" "$T/ir.exr" --json
+rg=$(sed -n 's/.*"rel_mse": *\([0-9.e+-]*\).*/\1/p' "$T/out"); echo "interreflected:1 GPU vs CPU bake: rel_mse $rg"
+check "the GPU bake renders as the CPU bake" "awk -v r='$rg' 'BEGIN{exit !(r != \"\" && r < 1e-6)}'"
 
 # Bad values and options of the other basis: one line, exit 2, nothing written.
 expect_one_error "--cube-size not a power of two" "$B" render $H --cube-size 24 --out "$T/bad1.exr"

@@ -159,5 +159,13 @@ EOF
     expect "sh of a map with a NaN" 0 "$B" sh "$T/nan.exr" --order 2
     check "sh: the NaN warning once" "[ \$(grep -c 'NaN/Inf samples replaced' '$T/err') = 1 ]"
 fi
+# Interreflected Haar (issue 10): 0 bounces is Haar's only (SH needs 1..8), --bake-on chooses for interreflected
+# transport only, view --transport takes what render --basis haar does.
+expect_one_error "sh interreflected:0" "$B" render cornell --method prt --transport interreflected:0 "${small[@]}" --out "$T/s.exr"
+expect_one_error "haar shadowed --bake-on cpu" "$B" render cornell --method prt --basis haar --bake-on cpu "${small[@]}" --out "$T/s.exr"
+for bad in glossy shadowed:1 interreflected:9 interreflected:x sun; do
+    expect_one_error "view --transport $bad" "$B" view cornell --mode prt --transport "$bad" --frames 1
+done
+check "nothing written for the interreflected traps" "[ ! -e '$T/s.exr' ]"
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.')\" ]"
 finish

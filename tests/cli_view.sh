@@ -56,6 +56,18 @@ expect "view --mode prt, haar basis through mode cycling, resize and minimise" 0
     --size 160x90 --cube-size 16 --frames 14 --exercise --keys B --verbose
 grep 'final - ' "$T/err" | tail -1 | grep -q 'prt final - haar R16 K 15 .* | prt.draw [0-9]'
 check "the haar prt mode draws after the resize and minimise" "[ $? = 0 ]"
+# Interreflected haar in the viewer (view --transport interreflected:B, baked on the CPU on lavapipe): B loads or
+# bakes render's interreflected transport, the title names it with its bounces, and render finds the same cache.
+expect "view --mode prt --transport interreflected:1, haar basis" 0 timeout 300 "$B" view prt-object --mode prt --size 160x90 \
+    --cube-size 8 --transport interreflected:1 --frames 4 --keys '.B..' --verbose
+grep -q 'prt view: haar basis: the interreflected transport (1 bounces, baked on the CPU) at R = 8' "$T/err"
+check "B says it loads or bakes interreflected haar" "[ $? = 0 ]"
+grep 'prt final - ' "$T/err" | tail -1 | grep -q 'prt final - haar R8 K 6 (1.6 % of 384) area, interreflected B1 vertex - map'
+check "the title names the interreflected transport and its bounces" "[ $? = 0 ]"
+grep -q 'nan' "$T/err"; check "no nan in the interreflected haar titles" "[ $? != 0 ]"
+expect "render the view's interreflected haar transport" 0 "$B" render prt-object --method prt --basis haar --cube-size 8 \
+    --transport interreflected:1 --size 32x18 --out "$T/ir8.exr"
+grep -q 'baking' "$T/err"; check "the view's interreflected bake is render's cache" "[ $? != 0 ]"
 expect "view help" 0 "$B" view --help
 grep -q 'E / Shift+E next / previous environment map' "$T/out"; check "view --help lists the environment key" "[ $? = 0 ]"
 # A glTF PBR scene: the raster mode picks the glTF BRDF as render does (docs/raster.md) and prefilters the map

@@ -127,7 +127,7 @@ int cmd_bake(int argc, char **argv)
         {"merge", NULL, "join the part files given instead of SCENE into the cache --out (or the round file of an earlier pass)",
          OPT_FLAG, &merge, .scope = "sh"},
         {"bake-on", "WHERE", "where the bake runs: auto (default: the CPU when the Vulkan device is one), the gpu, or the cpu through "
-         "the C twin of the GPU bake", OPT_CHOICE, &bake_on, 0, 0, bake_on_choices, .scope = "sh"},
+         "the C twin of the GPU bake (haar: interreflected transport only)", OPT_CHOICE, &bake_on, 0, 0, bake_on_choices, .scope = "sh haar"},
         {"threads", "N", "threads of a CPU bake (default: every core; the result does not depend on it)", OPT_INT, &threads, 1, 256,
          .scope = "sh"},
         {"json", NULL, "print the summary as one JSON object", OPT_FLAG, &json},
@@ -157,7 +157,12 @@ int cmd_bake(int argc, char **argv)
             log_error("bake: --max-edge %s: expected a length in metres (0 = no subdivision) or auto", max_edge);
             return EXIT_USAGE;
         }
-        return cmd_bake_haar(pos[0], &hs, out, json);
+        if (cli_given(&bake_on) && hs.transport != PRT_INTERREFLECTED) {
+            log_error("bake: --bake-on: the %s Haar bake runs on the GPU only (--bake-on chooses for interreflected transport)",
+                      prt_transport_name(hs.transport));
+            return EXIT_USAGE;
+        }
+        return cmd_bake_haar(pos[0], &hs, bake_on, out, json);
     }
     prt_settings s;
     prt_settings_default(&s, (prt_transport)transport);

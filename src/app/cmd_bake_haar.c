@@ -37,6 +37,8 @@ static void summary(const scene *sc, const prt_haar_data *d, const prt_haar_bake
         json_knumber(&j, "bake_s", st->total_s);
         json_knumber(&j, "trace_s", st->trace_s);
         json_knumber(&j, "rows_s", st->rows_s);
+        if (s->transport == PRT_INTERREFLECTED) json_kstring(&j, "bake_on", prt_bake_path_name(st->path));
+        if (s->transport == PRT_INTERREFLECTED) json_knumber(&j, "bounces_s", st->gather_s);
         json_kint(&j, "rays_traced", (int64_t)st->rays);
         json_knumber(&j, "rays_per_s", rays_s);
         json_kint(&j, "file_bytes", bytes);
@@ -51,19 +53,19 @@ static void summary(const scene *sc, const prt_haar_data *d, const prt_haar_bake
     printf("transport   %s, Haar on a cube of 6 x %u x %u (%u coefficients), threshold %g, %s\n", prt_transport_name(s->transport),
            s->cube_size, s->cube_size, d->coeff_count, s->energy_drop, s->bits ? (s->bits == 8 ? "8-bit codes" : "16-bit codes") : "f32");
     if (s->transport == PRT_INTERREFLECTED)
-        printf("bounces     %d, %u channel%s, on the CPU (2 threads): %llu gather entries (%.1f per vertex)\n", s->bounces, d->channels,
-               d->channels > 1 ? "s" : "", (unsigned long long)st->gather_entries,
+        printf("bounces     %d, %u channel%s, on the %s: %llu gather entries (%.1f per vertex)\n", s->bounces, d->channels,
+               d->channels > 1 ? "s" : "", st->path == PRT_BAKE_GPU ? "GPU" : "CPU (2 threads)", (unsigned long long)st->gather_entries,
                d->mesh.vertex_count ? (double)st->gather_entries / d->mesh.vertex_count : 0.0);
     if (s->transport == PRT_INTERREFLECTED)
-        printf("bake        %.3f s (mesh %.3f, CPU rays and gather matrix %.3f, bounces and rows %.3f); %.3g M rays, %.3g M rays/s\n",
-               st->total_s, st->mesh_s, st->trace_s, st->rows_s, st->rays / 1e6, rays_s / 1e6);
+        printf("bake        %.3f s (mesh %.3f, rays and gather matrix %.3f, bounces %.3f, rows %.3f); %.3g M rays, %.3g M rays/s\n",
+               st->total_s, st->mesh_s, st->trace_s, st->gather_s, st->rows_s - st->gather_s, st->rays / 1e6, rays_s / 1e6);
     else
         printf("bake        %.3f s (mesh %.3f, BVH %.3f, pipelines %.3f, rays %.3f, rows %.3f); %.3g M rays, %.3g M rays/s\n", st->total_s,
                st->mesh_s, st->bvh_s, st->pipelines_s, st->trace_s, st->rows_s, st->rays / 1e6, rays_s / 1e6);
     printf("cache       %s: %lld bytes, %.1f entries and %.0f bytes of transport per vertex\n", path, bytes, entries, per_vertex);
 }
 
-int cmd_bake_haar(const char *scene_path, const prt_haar_settings *s, const char *out, bool json)
+int cmd_bake_haar(const char *scene_path, const prt_haar_settings *s, int bake_on, const char *out, bool json)
 {
     bn_result r = prt_haar_settings_check(s, "bake");
     if (r) return exit_code(r);
@@ -103,7 +105,7 @@ int cmd_bake_haar(const char *scene_path, const prt_haar_settings *s, const char
     }
     prt_haar_data d;
     prt_haar_bake_stats st;
-    bool baked = !(r = prt_haar_bake_scene(&ctx, &sc, s, NULL, &d, &st));
+    bool baked = !(r = prt_haar_bake_scene(&ctx, &sc, s, &(prt_haar_bake_desc){.path = (prt_bake_path)bake_on}, &d, &st));
     if (baked) r = prt_haar_cache_write(path, &d, g_cli.force || !out);
     if (!r) summary(&sc, &d, &st, path, json);
     if (baked) prt_haar_data_free(&d);

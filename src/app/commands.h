@@ -12,4 +12,5 @@ bn_result cmd_env_decompose(const image *map, bool json, const char *out, bool f
 // bake --basis haar (cmd_bake_haar.c), after cmd_bake has parsed the options into s.
 #include <stdbool.h>
 #include "prt/prt_haar.h"
-int cmd_bake_haar(const char *scene_path, const prt_haar_settings *s, const char *out, bool json);
+// bake_on: a prt_bake_path (passes/prt_bake.h): where interreflected transport is baked.
+int cmd_bake_haar(const char *scene_path, const prt_haar_settings *s, int bake_on, const char *out, bool json);

@@ -138,12 +138,16 @@ typedef struct render_prt_haar_args {
     uint32_t max_vertices;
     const char *cache;
     bool rebake;
+    int bake_on;                 // a prt_bake_path (passes/prt_bake.h): where interreflected transport is baked
 } render_prt_haar_args;
 // The bake settings the arguments mean; one error line and BN_EINPUT for an unsupported transport or K past 6 R^2.
 bn_result render_prt_haar_settings(const render_prt_haar_args *a, prt_haar_settings *s);
+// "T" or "interreflected:B" (view --transport): the Haar transport and its bounces (-1: not given); one error line
+// naming `what` and BN_EINPUT for anything else (glossy, a count on another transport, B past PRT_MAX_BOUNCES).
+bn_result render_prt_haar_parse_transport(const char *text, const char *what, prt_transport *t, int *bounces);
 // The transport of settings s from the cache (bounce's folder, or a->cache), else baked, and stored in bounce's folder
 // (a named file that does not match is left as it is), with the SH cache's messages (prt_load_or_bake). Of a, only
-// cache and rebake are read. Also the viewer's prt mode (view_prt.c) on its first switch to the haar basis.
+// cache, rebake and bake_on are read. Also the viewer's prt mode (view_prt.c) on its first switch to the haar basis.
 bn_result render_prt_haar_load_or_bake(gpu_context *ctx, const scene *sc, const prt_haar_settings *s, const render_prt_haar_args *a,
                                        prt_haar_data *out);
 // As render_prt_image, with the Haar basis: transport from the cache or a bake, lighting per frame on the GPU.

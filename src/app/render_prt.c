@@ -54,8 +54,8 @@ static const cli_option prt_options[] = {
      &o.cube_size, 8, 128, .scope = "prt"},
     {"compress", "cpca[:C,N]", "sh: the transport compressed by clustered PCA, C clusters (default 64) of N PCA vectors (default 4; 0: "
      "vector quantization), relit from the compressed form (docs/prt.md)", OPT_STRING, &o.compress, .scope = "prt"},
-    {"bake-on", "WHERE", "sh, zh: where a bake runs: auto (default: the CPU when the Vulkan device is one), the gpu, or the cpu "
-     "through the C twin", OPT_CHOICE, &o.bake_on, 0, 0, bake_on_choices, .scope = "prt"},
+    {"bake-on", "WHERE", "sh, zh, haar (interreflected): where a bake runs: auto (default: the CPU when the Vulkan device is "
+     "one), the gpu, or the cpu through the C twin", OPT_CHOICE, &o.bake_on, 0, 0, bake_on_choices, .scope = "prt"},
     {"bake-threads", "N", "sh, zh: threads of a CPU bake (default: every core)", OPT_INT, &o.bake_threads, 1, 256, .scope = "prt"},
     {NULL},
 };
@@ -76,7 +76,7 @@ static void prt_reset(void)
 static bn_result check_basis_options(void)
 {
     static const char *const not_for[] = {
-        [BASIS_SH] = "terms select cube-size fit", [BASIS_HAAR] = "order rays bake-seed window compact fit bake-on bake-threads",
+        [BASIS_SH] = "terms select cube-size fit", [BASIS_HAAR] = "order rays bake-seed window compact fit bake-threads",
         [BASIS_ZH] = "select cube-size fit", [BASIS_SG] = "order rays bake-seed window compact select bake-on bake-threads",
         [BASIS_PC] = "order rays bake-seed window compact select fit bake-on bake-threads"};
     for (const cli_option *p = prt_options; p->name; p++) {
@@ -107,7 +107,7 @@ static void haar_args(const prt_settings *s, bool bounces_given, render_prt_haar
     *a = (render_prt_haar_args){.transport = s->transport, .bounces = bounces_given ? s->bounces : -1,
                                 .cube_size = (uint32_t)o.cube_size, .terms = (uint32_t)o.terms,
                                 .rule = (basis_select_rule)o.select, .max_edge_m = s->max_edge_m,
-                                .max_vertices = s->max_vertices, .cache = o.cache, .rebake = o.rebake};
+                                .max_vertices = s->max_vertices, .cache = o.cache, .rebake = o.rebake, .bake_on = o.bake_on};
 }
 
 static void dense_args(const prt_settings *s, bool bounces_given, render_prt_dense_args *a)
@@ -148,7 +148,11 @@ static bn_result settings_from_options(prt_settings *s, bool *bounces_given)
         log_error("render: --max-edge %s: expected a length in metres (0 = no subdivision) or auto", o.max_edge);
         return BN_EINPUT;
     }
-    return prt_settings_check(s, "render");
+    // Haar's interreflected transport takes 0 bounces (the shadowed rows through the bounce bake, prt_haar.h), SH's
+    // does not: the Haar bounce count is checked by render_prt_haar_settings, everything else here.
+    prt_settings sh = *s;
+    if (o.basis == BASIS_HAAR && sh.transport == PRT_INTERREFLECTED && sh.bounces == 0) sh.bounces = 1;
+    return prt_settings_check(&sh, "render");
 }
 
 // The lighting at `order`: windowed by `chosen` (the selector's window) when not NULL, else by --window.

@@ -1,9 +1,11 @@
 // --method prt --basis haar: PRT in Haar wavelets (passes/prt_haar_render.h, docs/wavelets.md). The transport comes
 // from the Haar bake (passes/prt_haar_bake.h), the lighting from the environment resampled into the cube (rotated by
 // --rotate), transformed and cut to --terms K terms by the --select rule, every frame on the GPU.
+#include <stdio.h>
 #include <string.h>
 
 #include "app/render.h"
+#include "core/util.h"
 #include "passes/prt_haar_bake.h"
 #include "passes/prt_haar_render.h"
 
@@ -15,12 +17,34 @@ bn_result render_prt_haar_settings(const render_prt_haar_args *a, prt_haar_setti
     s->max_edge_m = a->max_edge_m;
     s->max_vertices = a->max_vertices;
     bn_result r = prt_haar_settings_check(s, "render");
+    if (!r && a->bake_on != PRT_BAKE_AUTO && s->transport != PRT_INTERREFLECTED) {
+        log_error("render: --bake-on: the %s Haar bake runs on the GPU only (--bake-on chooses for interreflected transport)",
+                  prt_transport_name(s->transport));
+        r = BN_EINPUT;
+    }
     if (!r && a->terms > 6ull * s->cube_size * s->cube_size) {
         log_error("render: --terms %u: the haar basis at --cube-size %u has %u coefficients", a->terms, s->cube_size,
                   6 * s->cube_size * s->cube_size);
         r = BN_EINPUT;
     }
     return r;
+}
+
+bn_result render_prt_haar_parse_transport(const char *text, const char *what, prt_transport *t, int *bounces)
+{
+    const char *colon = strchr(text, ':');
+    size_t n = colon ? (size_t)(colon - text) : strlen(text);
+    char name[32];
+    snprintf(name, sizeof name, "%.*s", (int)(n < sizeof name ? n : sizeof name - 1), text);
+    long b = -1;
+    if (!prt_transport_parse(name, t) || *t == PRT_GLOSSY ||
+        (colon && (*t != PRT_INTERREFLECTED || !parse_int(colon + 1, 0, PRT_MAX_BOUNCES, &b)))) {
+        log_error("%s: --transport %s: expected unshadowed, shadowed or interreflected[:B] (haar; B = 0 .. %d)", what, text,
+                  PRT_MAX_BOUNCES);
+        return BN_EINPUT;
+    }
+    *bounces = (int)b;
+    return BN_OK;
 }
 
 bn_result render_prt_haar_load_or_bake(gpu_context *ctx, const scene *sc, const prt_haar_settings *s, const render_prt_haar_args *a,
@@ -43,7 +67,7 @@ bn_result render_prt_haar_load_or_bake(gpu_context *ctx, const scene *sc, const 
     if (!path) log_info("prt: no cache folder (set BOUNCE_CACHE_DIR or HOME): baking haar %s transport", prt_transport_name(s->transport));
     else if (st == PRT_CACHE_MISSING || a->rebake) log_info("prt: %s: %s, baking haar %s transport", path, state, prt_transport_name(s->transport));
     else log_info("prt: %s is %s (%s): rebaking haar %s transport", path, state, why, prt_transport_name(s->transport));
-    bn_result r = prt_haar_bake_scene(ctx, sc, s, NULL, out, NULL);
+    bn_result r = prt_haar_bake_scene(ctx, sc, s, &(prt_haar_bake_desc){.path = (prt_bake_path)a->bake_on}, out, NULL);
     if (r || !path) return r;
     if (!own && st != PRT_CACHE_MISSING && !a->rebake) {
         log_warn("prt: %s was left as it is; bounce bake --basis haar --force --out %s replaces it", path, path);

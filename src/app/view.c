@@ -258,6 +258,9 @@ typedef struct view_args {
     bool exercise;
     int sun;                   // --sun: 0 off, 1 auto
     const char *dump;          // --dump FILE.exr: the last frame's HDR image
+    const char *transport;     // --transport T[:B]: the prt mode's haar transport
+    prt_transport haar_transport;
+    int haar_bounces;
 } view_args;
 
 // Parses the arguments into *a. Returns -1 to go on, else the exit code.
@@ -276,6 +279,8 @@ static int parse_args(int argc, char **argv, view_args *a)
         {"frames", "N", "quit after N frames (0 = run until closed)", OPT_INT, &o.frames, 0, 1e9},
         {"cube-size", "R", "prt mode, haar basis: cube face size, a power of two 8..128 (default 32)", OPT_INT, &o.cube_size,
          HAAR_MIN_SIZE, HAAR_MAX_SIZE},
+        {"transport", "T[:B]", "prt mode, haar basis: unshadowed, shadowed (default) or interreflected[:B] (B bounces, 0 .. 8, "
+         "default 2; baked on the CPU), as render --method prt --basis haar --transport", OPT_STRING, &o.transport},
         {"keys", "KEYS", "for tests: press one key per frame from the first: a letter or digit (upper case: with Shift), "
          "< > ^ v arrows, . none", OPT_STRING, &o.keys},
         {"sun", "auto|off", "auto: take the map's compact bright sources (sun, small lights) out as shadow-mapped directional "
@@ -299,6 +304,8 @@ static int parse_args(int argc, char **argv, view_args *a)
         log_error("view: --cube-size %ld: must be a power of two", o.cube_size);
         return EXIT_USAGE;
     }
+    o.haar_transport = PRT_SHADOWED, o.haar_bounces = -1;
+    if (o.transport && render_prt_haar_parse_transport(o.transport, "view", &o.haar_transport, &o.haar_bounces)) return EXIT_USAGE;
     for (const char *k = o.keys; k && *k; k++)
         if (!isalnum((unsigned char)*k) && !strchr("<>^v.", *k)) {
             log_error("view: --keys %s: '%c' is not a letter, digit, arrow (< > ^ v) or . (none)", o.keys, *k);
@@ -381,7 +388,8 @@ static bn_result gpu_setup(view_gpu *g, viewer *v, const view_args *a, scene *s)
     v->shared = (view_shared){.ctx = &g->ctx, .scene = s, .gs = &g->gs, .env = &g->env, .light_env = sun ? &v->sun_env : &g->env,
                               .sun = sun, .env_image = v->env_img.px ? &v->env_img : NULL,
                               .width = w, .height = h, .frames_in_flight = GPU_FRAMES_IN_FLIGHT,
-                              .haar_cube_size = (uint32_t)a->cube_size};
+                              .haar_cube_size = (uint32_t)a->cube_size, .haar_transport = (int)a->haar_transport,
+                              .haar_bounces = a->haar_bounces};
     if ((r = enter_mode(v, a->start_mode))) return r;
     v->next_mode = v->mode;
     if ((r = gpu_sampler_create(&g->ctx, &(gpu_sampler_desc){.name = "view.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE},

@@ -25,6 +25,8 @@ typedef struct view_shared {
     bool lights_changed;       // a light moved since the last frame
     uint32_t frames_in_flight;
     uint32_t haar_cube_size;   // R of the prt mode's haar basis (view --cube-size)
+    int haar_transport;        // view --transport: the prt mode's haar transport (a prt_transport), and its bounces
+    int haar_bounces;          // (interreflected: -1 = the default, PRT_DEFAULT_BOUNCES)
 } view_shared;
 
 // The prt mode's top diffuse order: the orders it offers (O / Shift+O). A bake is of no more than the order shown

@@ -5,8 +5,8 @@
 // there, else the cache or a bake at the order shown (the default order's cache is `render --method prt`'s). Raising
 // the order past what is loaded bakes the top order once, so that every later switch is free. Turning the environment
 // rotates the lighting coefficients; nothing is re-projected or re-baked.
-// B switches to the haar basis (passes/prt_haar_render.h): its transport (render --method prt --basis haar's: shadowed,
-// R = view --cube-size, default 32) is loaded from the cache or baked on the first switch only, through render's
+// B switches to the haar basis (passes/prt_haar_render.h): its transport (render --method prt --basis haar's: view
+// --transport, default shadowed; interreflected[:B] baked on the CPU; R = view --cube-size, default 32) is loaded from the cache or baked on the first switch only, through render's
 // render_prt_haar_load_or_bake; K starts at render's default (1 % of 6 R^2) and K / Shift+K halve / double it within
 // [6, 6 R^2], L cycles the selection rule. The haar lighting is the rotated map resampled into the cube, transformed
 // and cut to K terms every frame, so turning or switching the map needs nothing here. O, T, W and P act on the SH
@@ -49,6 +49,7 @@ typedef struct prt_view {
     basis_kind basis;          // shown: BASIS_SH or BASIS_HAAR
     bool to_haar;              // B asked for the haar basis: made on the next frame
     prt_haar_renderer hr;      // made on the first switch to haar, kept afterwards
+    prt_haar_settings haar;    // its transport (view --transport, R = view --cube-size)
     bool have_haar;
     uint32_t terms;            // K asked for (0 = render's default until the renderer exists)
     basis_select_rule rule;
@@ -146,12 +147,15 @@ static bn_result ensure_haar(view_shared *v, prt_view *p)
 {
     if (p->have_haar) return BN_OK;
     prt_haar_settings hs;
-    prt_haar_settings_default(&hs, PRT_SHADOWED);
+    prt_haar_settings_default(&hs, (prt_transport)v->haar_transport);
+    if (hs.transport == PRT_INTERREFLECTED && v->haar_bounces >= 0) hs.bounces = v->haar_bounces;
     hs.cube_size = v->haar_cube_size;
     bn_result r = prt_haar_settings_check(&hs, "view");
     if (r) return r;
-    log_info("prt view: haar basis: the %s transport at R = %u from the cache, else baked once (as render --method prt "
-             "--basis haar --cube-size %u)", prt_transport_name(hs.transport), hs.cube_size, hs.cube_size);
+    char bounces[48] = "";
+    if (hs.transport == PRT_INTERREFLECTED) snprintf(bounces, sizeof bounces, " (%d bounces, baked on the CPU)", hs.bounces);
+    log_info("prt view: haar basis: the %s transport%s at R = %u from the cache, else baked once (as render --method prt "
+             "--basis haar --cube-size %u)", prt_transport_name(hs.transport), bounces, hs.cube_size, hs.cube_size);
     gpu_wait_idle(v->ctx);
     prt_haar_data d = {0};
     if ((r = render_prt_haar_load_or_bake(v->ctx, v->scene, &hs, &(render_prt_haar_args){0}, &d))) return r;
@@ -162,6 +166,7 @@ static bn_result ensure_haar(view_shared *v, prt_view *p)
     prt_haar_data_free(&d);
     if (r) return r;
     p->have_haar = true;
+    p->haar = hs;
     p->terms = p->hr.terms;
     return BN_OK;
 }
@@ -169,8 +174,10 @@ static bn_result ensure_haar(view_shared *v, prt_view *p)
 static void haar_status(const prt_view *p, char *buf, size_t size)
 {
     const uint32_t n = p->hr.lighting.coeff_count;
-    snprintf(buf, size, "haar R%u K %u (%.2g %% of %u) %s, %s vertex", p->hr.lighting.cube_size, p->hr.terms, 100.0 * p->hr.terms / n,
-             n, basis_select_name(p->hr.rule), prt_transport_name(PRT_SHADOWED));
+    char bounces[16] = "";
+    if (p->haar.transport == PRT_INTERREFLECTED) snprintf(bounces, sizeof bounces, " B%d", p->haar.bounces);
+    snprintf(buf, size, "haar R%u K %u (%.2g %% of %u) %s, %s%s vertex", p->hr.lighting.cube_size, p->hr.terms, 100.0 * p->hr.terms / n,
+             n, basis_select_name(p->hr.rule), prt_transport_name(p->haar.transport), bounces);
 }
 
 // One frame in the haar basis: the rotated map resampled, transformed and cut to K terms, then shaded and drawn.
@@ -365,7 +372,7 @@ const view_mode view_mode_prt = {
     .name = "prt",
     .keys = "O lowers the SH order, Shift+O raises it (wrapping), T transport (loaded or baked on first use),\n"
             "       P per-vertex / per-pixel, W lighting window; no albedo/normal/emission views (Tab);\n"
-            "       B SH / haar basis (haar: render's transport at --cube-size, cached or baked on the first switch),\n"
+            "       B SH / haar basis (haar: render's transport, --transport at --cube-size, cached or baked on the first switch),\n"
             "       K / Shift+K halve / double the haar lighting terms (6 .. 6 R^2), L haar selection rule",
     .create = create,
     .destroy = destroy,
