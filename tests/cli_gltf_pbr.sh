@@ -34,4 +34,12 @@ check "info lists it per material and for the scene" "grep -q 'ignored: KHR_mate
 expect "EnvironmentTest: raster's default is the glTF BRDF" 0 "$B" render "$D/EnvironmentTest/glTF/EnvironmentTest.gltf" --method raster \
     --verbose --size 64x48 --out "$T/env_default.exr"
 check "raster picks gltf for a scene with metallic-roughness materials" "grep -q 'raster: brdf gltf (split-sum environment light) (default for this scene)' '$T/err'"
+# The path tracer's default follows raster's rule (issue 13), so both agree on a glTF file; --brdf still wins.
+expect "EnvironmentTest: path's default is the glTF BRDF" 0 "$B" render "$D/EnvironmentTest/glTF/EnvironmentTest.gltf" --method path \
+    --spp 2 --verbose --size 32x24 --out "$T/path_default.exr"
+check "path picks gltf for the same scene, said once" "[ \"\$(grep -c 'path: brdf gltf (default for this scene)' '$T/err')\" = 1 ]"
+expect "EnvironmentTest: path --brdf lambert" 0 "$B" render "$D/EnvironmentTest/glTF/EnvironmentTest.gltf" --method path \
+    --brdf lambert --spp 2 --verbose --size 32x24 --out "$T/path_lambert.exr"
+check "an explicit --brdf wins" "grep -q 'path: brdf lambert$' '$T/err'"
+check "and renders another image" "! cmp -s '$T/path_default.exr' '$T/path_lambert.exr'"
 finish

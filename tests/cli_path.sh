@@ -73,4 +73,7 @@ for o in spp bounces seed jitter strategy brdf diagnostic target-error; do
     grep -q -- "--$o" "$T/out"; check "render --help lists --$o" "[ $? = 0 ]"
 done
 grep -q -- "--method path" "$T/out"; check "help has a --method path section" "[ $? = 0 ]"
+# The default BRDF (issue 13): raster's rule, so a built-in Lambertian scene stays lambert, said under --verbose.
+expect "default brdf on cornell" 0 $R --spp 2 --verbose cornell --out "$T/dl.exr"
+check "cornell's path default is lambert" "grep -q 'path: brdf lambert (default for this scene)' '$T/err'"
 finish

@@ -24,7 +24,7 @@ typedef struct render_options {
     int sun;                     // --sun: 0 off, 1 auto
     double target_error;         // --target-error: 0 = not given (docs/model-selection.md); prt's default: below
     bool target_default;         // target_error is RENDER_PRT_DEFAULT_TARGET, not given (render_prt_takes_default)
-    int brdf;                    // --brdf: RENDER_BRDF_* (path: lambert unless given; raster: render_raster.c's default)
+    int brdf;                    // --brdf: RENDER_BRDF_* (unless given: raster_scene_wants_gltf's rule in both path and raster)
     bool json;                   // --json: one JSON object on stdout (render_report.c)
     const char *reference;       // --reference REF.exr: the achieved error against it (docs/metrics.md)
     const char *out;

@@ -9,6 +9,7 @@
 #include "core/util.h"
 #include "passes/path.h"
 #include "passes/path_target.h"
+#include "passes/raster.h"
 
 static struct {
     long spp, seed;             // spp 0: not given (64, or PATH_TARGET_DEFAULT_CAP with --target-error)
@@ -63,6 +64,11 @@ static bn_result path_check(const render_job *job)
 {
     int bounces;
     bn_result r = parse_bounces(path_opt.bounces, &bounces);
+    if (!r && path_opt.diagnostic == PATH_MODE_RSM_DIAGNOSTIC && cli_given(&job->opt->brdf) && job->opt->brdf != RENDER_BRDF_LAMBERT) {
+        log_error("render: --brdf %s does not apply to --diagnostic rsm (always Lambertian; --brdf lambert or none)",
+                  render_brdf_names[job->opt->brdf]);
+        return BN_EINPUT;
+    }
     if (!r && job->opt->target_error > 0 && path_opt.spp == 1) {
         log_error("render: --target-error needs --spp >= 2 (the variance of the mean needs two samples)");
         return BN_EINPUT;
@@ -95,11 +101,23 @@ static bn_result render_path_to_target(render_job *job, path_tracer *pt, uint32_
     return BN_OK;
 }
 
+// The BRDF: --brdf when given, else raster's rule (raster_scene_wants_gltf: gltf as soon as one material is not the
+// Lambertian special case), so that both methods agree on a glTF file by default. The RSM diagnostic is Lambertian.
+static int path_brdf(const render_job *job)
+{
+    if (cli_given(&job->opt->brdf)) return job->opt->brdf;
+    if (path_opt.diagnostic == PATH_MODE_RSM_DIAGNOSTIC) return RENDER_BRDF_LAMBERT;
+    return raster_scene_wants_gltf(job->scene) ? RENDER_BRDF_GLTF : RENDER_BRDF_LAMBERT;
+}
+
 static bn_result render_path(render_job *job)
 {
     gpu_context *ctx = job->ctx;
+    int brdf = path_brdf(job);
     path_settings set = {.seed = (uint64_t)path_opt.seed, .jitter = path_opt.jitter, .strategy = (path_strategy)path_opt.strategy,
-                         .mode = (path_mode)path_opt.diagnostic, .glossy = job->opt->brdf == RENDER_BRDF_GLOSSY, .gltf = job->opt->brdf == RENDER_BRDF_GLTF, .env_scale = (float)job->opt->env_scale, .progress = true};
+                         .mode = (path_mode)path_opt.diagnostic, .glossy = brdf == RENDER_BRDF_GLOSSY, .gltf = brdf == RENDER_BRDF_GLTF,
+                         .env_scale = (float)job->opt->env_scale, .progress = true};
+    log_verbose("path: brdf %s%s", render_brdf_names[brdf], cli_given(&job->opt->brdf) ? "" : " (default for this scene)");
     bn_result r = parse_bounces(path_opt.bounces, &set.bounces);
     if (r) return r;
     memcpy(set.env_rotation, job->env_rotation, sizeof set.env_rotation);
@@ -107,7 +125,7 @@ static bn_result render_path(render_job *job)
     if ((r = path_tracer_create(ctx, job->scene, job->env, &job->camera, &set, &pt))) return r;
     long spp = path_opt.spp ? path_opt.spp : job->opt->target_error > 0 ? PATH_TARGET_DEFAULT_CAP : PATH_DEFAULT_SPP;
     log_verbose("path: %u x %u, %ld spp%s, bounces %s, strategy %s, brdf %s%s, %u sampling-table triangles, bands of %u rows",
-                pt.width, pt.height, spp, job->opt->target_error > 0 ? " at most" : "", path_opt.bounces, path_strategy_names[set.strategy], render_brdf_names[job->opt->brdf],
+                pt.width, pt.height, spp, job->opt->target_error > 0 ? " at most" : "", path_opt.bounces, path_strategy_names[set.strategy], render_brdf_names[brdf],
                 set.mode == PATH_MODE_RSM_DIAGNOSTIC ? ", RSM diagnostic" : "", pt.table_count, pt.band_rows);
     if (job->opt->target_error > 0) {
         if ((r = render_path_to_target(job, &pt, (uint32_t)spp))) goto done;
