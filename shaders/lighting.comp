@@ -20,6 +20,7 @@ layout(binding = BIND_ENV) uniform sampler2D env_map;
 layout(binding = BIND_OUT, rgba32f) uniform writeonly image2D out_image;
 layout(binding = BIND_IBL_SPECULAR) uniform sampler2DArray ibl_specular;
 layout(binding = BIND_IBL_DFG) uniform sampler2D ibl_dfg;
+layout(binding = BIND_GB_ANISO) uniform sampler2D gb_aniso;
 
 // Percentage-closer filtering: a (2r+1)^2 box of depth comparisons around the projected point. The receiver is
 // pushed along its normal by a fraction of a shadow texel (normal offset, Holbein 2011) before projection; the
@@ -73,7 +74,10 @@ vec3 prefiltered(vec3 d, float roughness)
 // Radiance towards v of a glTF surface: sum over the lights of f(l, v) E_l (the full BRDF, shadowed), plus, with
 // FRAME_SH_AMBIENT, the environment by the split sum: (1 - metallic) (1 - 0.04) C(n.v) base / pi E_SH(n) +
 // prefiltered(r, roughness) (F0 A + B), F0 = mix(0.04, base, metallic), both times the occlusion.
-vec3 shade_gltf(vec3 p, vec3 n, vec3 v, vec4 albedo, float metallic, float roughness)
+// aniso: KHR_materials_anisotropy from the G-buffer (world direction, strength): the BRDF's frame has x along the
+// direction, so the lights see the anisotropic GGX of brdf_gltf.h (the path tracer's); the environment's lookup
+// direction comes from a bent normal (below; docs/raster.md measures its error).
+vec3 shade_gltf(vec3 p, vec3 n, vec3 v, vec4 albedo, float metallic, float roughness, vec4 aniso)
 {
     // A normal-mapped normal can face away from the viewer: bend it to n.v = 1e-3 (as glTF viewers clamp n.v).
     float nv = dot(n, v);
@@ -82,6 +86,8 @@ vec3 shade_gltf(vec3 p, vec3 n, vec3 v, vec4 albedo, float metallic, float rough
     bg_material m;
     m.base = albedo.rgb, m.metallic = metallic, m.roughness = roughness, m.anisotropy = 0.0, m.aniso_cos = 1.0, m.aniso_sin = 0.0;
     vec3 t = abs(n.x) > 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
+    vec3 ta = aniso.xyz - n * dot(n, aniso.xyz); // the direction again in the plane of the (bent) normal
+    if (aniso.w > 0.0 && dot(ta, ta) > 1e-12) t = ta, m.anisotropy = clamp(aniso.w, 0.0, 1.0);
     t = normalize(t - n * dot(n, t));
     vec3 b = cross(n, t);
     vec3 vl = vec3(dot(v, t), dot(v, b), nv);
@@ -105,7 +111,16 @@ vec3 shade_gltf(vec3 p, vec3 n, vec3 v, vec4 albedo, float metallic, float rough
         // rough surfaces the cosine pulls the lobe from the mirror direction towards n; the split sum's n = v = r
         // prefilter cannot, so the lookup moves instead (docs/raster.md measures both).
         float s = (1.0 - roughness) * (sqrt(1.0 - roughness) + roughness);
-        vec3 r = mat3(frame.env_from_world) * normalize(mix(n, reflect(-v, n), s));
+        // Anisotropy: the bent normal of Filament (section "Anisotropy" of its IBL chapter, after Revie 2011) as the
+        // glTF Sample Viewer and three.js use it: a lobe stretched along t reflects as if the normal leaned towards
+        // v within the plane of n and t, n_a = normalize(v - b (b.v)), by the weight 1 - (1 - strength
+        // (1 - roughness))^4; the prefilter and the DFG stay isotropic at the base roughness. Exact at strength 0.
+        vec3 nb = n, na = v - b * dot(b, v);
+        if (m.anisotropy > 0.0 && dot(na, na) > 1e-8) {
+            float bend = 1.0 - m.anisotropy * (1.0 - roughness), bend2 = bend * bend;
+            nb = normalize(mix(normalize(na), n, bend2 * bend2));
+        }
+        vec3 r = mat3(frame.env_from_world) * normalize(mix(nb, reflect(-v, nb), s));
         vec3 diffuse = (1.0 - metallic) * (1.0 - BG_DIELECTRIC_F0) * dfg.z * albedo.rgb / PI * sh_irradiance(n);
         radiance += (diffuse + prefiltered(r, roughness) * (f0 * dfg.x + dfg.y)) * clamp(albedo.a - 1.0, 0.0, 1.0);
     }
@@ -139,7 +154,8 @@ void main()
             vec2 ndc = (vec2(px) + 0.5) / vec2(frame.size.xy) * 2.0 - 1.0;
             vec4 a = frame.inv_view_proj * vec4(ndc, 0.0, 1.0), b = frame.inv_view_proj * vec4(ndc, 0.5, 1.0);
             vec3 v = normalize(a.xyz / a.w - b.xyz / b.w);
-            radiance = shade_gltf(pos.xyz, n, v, albedo, texelFetch(gb_emissive, px, 0).w, texelFetch(gb_normal, px, 0).w) + e;
+            radiance = shade_gltf(pos.xyz, n, v, albedo, texelFetch(gb_emissive, px, 0).w, texelFetch(gb_normal, px, 0).w,
+                                  texelFetch(gb_aniso, px, 0)) + e;
         } else {
             vec3 irradiance = vec3(0.0);
             if ((frame.size.w & FRAME_NO_DIRECT) == 0u) {

@@ -52,6 +52,8 @@ typedef uint32_t guint;
 #define BIND_MR_TEX 12      // metallic-roughness texture of the draw (G-buffer pass; G roughness, B metallic, linear)
 #define BIND_IBL_SPECULAR 10 // lighting pass, FRAME_GLTF: the prefiltered environment (sampler2DArray, passes/ibl.h)
 #define BIND_IBL_DFG 11     // lighting pass, FRAME_GLTF: the split-sum DFG table (sampler2D, image/ibl.h)
+#define BIND_ANISO_TEX 13   // KHR_materials_anisotropy texture of the draw (G-buffer pass; RG direction, B strength, linear)
+#define BIND_GB_ANISO 12    // lighting pass: the G-buffer's anisotropy target (world direction, strength)
 
 #define LIGHT_DIRECTIONAL 0
 #define LIGHT_POINT 1
@@ -61,6 +63,7 @@ typedef uint32_t guint;
 #define MATERIAL_DOUBLE_SIDED 4u
 #define MATERIAL_OCCLUSION 8u // has an occlusion texture
 #define MATERIAL_MR 16u       // has a metallic-roughness texture
+#define MATERIAL_ANISO 32u    // has a KHR_materials_anisotropy texture
 #define FRAME_HAS_ENV 1u
 #define FRAME_NO_SHADOWS 2u
 #define FRAME_NO_DIRECT 4u
@@ -109,8 +112,10 @@ SHARED_STRUCT(gpu_material) {
     vec4 uv_occlusion[2];
     vec4 params2;           // x occlusion strength, yzw unused
     vec4 uv_mr[2];          // the metallic-roughness texture's UV rows
+    vec4 aniso;             // KHR_materials_anisotropy: x strength, y rotation (radians), zw unused
+    vec4 uv_aniso[2];       // the anisotropy texture's UV rows
 };
-SHARED_SIZE(gpu_material, 240);
+SHARED_SIZE(gpu_material, 288);
 
 // Push constants of the G-buffer and shadow draws.
 SHARED_STRUCT(gpu_draw_push) {

@@ -86,3 +86,6 @@ set_tests_properties(test_path_target_bsdf_sun PROPERTIES SKIP_RETURN_CODE 77 TI
 # test_rsm_flux (issue 14, flux importance sampling): its near-ceiling check on the shared box as a second entry.
 add_test(NAME test_rsm_flux_shared COMMAND test_rsm_flux shared)
 set_tests_properties(test_rsm_flux_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
+
+# test_brdf_aniso and test_raster_aniso_shared (issue 13, KHR_materials_anisotropy in raster) come from the glob
+# above; test_raster_aniso_shared exits 77 when ../shared is absent.

@@ -159,5 +159,26 @@ EOF
     expect "sh of a map with a NaN" 0 "$B" sh "$T/nan.exr" --order 2
     check "sh: the NaN warning once" "[ \$(grep -c 'NaN/Inf samples replaced' '$T/err') = 1 ]"
 fi
+# ---- issue 13 (anisotropy, the path default): bad KHR_materials_anisotropy values and a --brdf the RSM diagnostic
+# cannot use, each one error line naming the file or the flag, exit 2 ------------------------------------------------
+aniso() { # $1 = file, $2 = the extension's JSON object
+    printf '{"asset":{"version":"2.0"},"extensionsUsed":["KHR_materials_anisotropy"],"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],' >"$1"
+    printf '"materials":[{"extensions":{"KHR_materials_anisotropy":%s}}],' "$2" >>"$1"
+    printf '"meshes":[{"primitives":[{"attributes":{"POSITION":0},"material":0}]}],' >>"$1"
+    printf '"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[-1,-1,0],"max":[1,1,0]}],' >>"$1"
+    printf '"bufferViews":[{"buffer":0,"byteLength":36}],"buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,AACAvwAAgL8AAAAAAACAPwAAgL8AAAAAAAAAAAAAgD8AAAAA"}]}' >>"$1"
+}
+aniso "$T/aniso_neg.gltf" '{"anisotropyStrength":-0.5}'
+expect_one_error "negative anisotropyStrength" "$B" render "$T/aniso_neg.gltf" --method raster "${small[@]}" --out "$T/s.exr"
+check "the error names the file and the extension" "grep -q 'aniso_neg.gltf' '$T/err' && grep -q 'KHR_materials_anisotropy' '$T/err'"
+aniso "$T/aniso_str.gltf" '{"anisotropyStrength":"strong"}'
+expect_one_error "anisotropyStrength not a number" "$B" render "$T/aniso_str.gltf" --method path --spp 2 "${small[@]}" --out "$T/s.exr"
+check "the error names the file and the extension" "grep -q 'aniso_str.gltf' '$T/err' && grep -q 'malformed KHR_materials_anisotropy' '$T/err'"
+aniso "$T/aniso_tex.gltf" '{"anisotropyStrength":0.5,"anisotropyTexture":{"index":7}}'
+expect_one_error "anisotropyTexture out of range" "$B" render "$T/aniso_tex.gltf" --method raster "${small[@]}" --out "$T/s.exr"
+check "the error names the file" "grep -q 'aniso_tex.gltf' '$T/err'"
+expect_one_error "--brdf gltf with --diagnostic rsm" "$B" render cornell --method path --diagnostic rsm --brdf gltf --spp 2 "${small[@]}" --out "$T/s.exr"
+check "the error names --brdf and --diagnostic rsm" "grep -q -- '--brdf gltf does not apply to --diagnostic rsm' '$T/err'"
+check "nothing written for a refused value" "[ ! -e '$T/s.exr' ]"
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.')\" ]"
 finish

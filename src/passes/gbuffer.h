@@ -1,11 +1,11 @@
 // The camera G-buffer: albedo (a = 0 for unlit), world normal, world position (w = 1 where covered), emission,
-// depth. Shared by the raster renderer, RSM and the PRT per-pixel path.
+// anisotropy (KHR_materials_anisotropy: unit world direction in the tangent plane, w strength), depth. Shared by the raster renderer, RSM and the PRT per-pixel path.
 #pragma once
 #include "passes/gpu_scene.h"
 
 typedef struct gbuffer {
     uint32_t width, height;
-    gpu_image albedo, normal, position, emissive, depth;
+    gpu_image albedo, normal, position, emissive, aniso, depth;
     gpu_pipeline culled, double_sided;
 } gbuffer;
 

@@ -53,14 +53,15 @@ static bn_result texcoord1_stream(gpu_context *ctx, const scene *s, gpu_buffer *
     return r;
 }
 
-// Normal, occlusion and metallic-roughness maps are data, not colour: a texture only they use is uploaded UNORM (no sRGB decode). One
+// Normal, occlusion, metallic-roughness and anisotropy maps are data, not colour: a texture only they use is uploaded UNORM (no sRGB decode). One
 // that a material also uses as colour stays sRGB (said once: its data is then decoded as colour).
 static bool texture_is_linear(const scene *s, uint32_t t)
 {
     bool normal = false, colour = false;
     for (uint32_t i = 0; i < s->material_count; i++) {
         const scene_material *m = &s->materials[i];
-        normal = normal || m->normal_texture == (int)t || m->occlusion_texture == (int)t || m->metallic_roughness_texture == (int)t;
+        normal = normal || m->normal_texture == (int)t || m->occlusion_texture == (int)t || m->metallic_roughness_texture == (int)t ||
+                 m->anisotropy_texture == (int)t;
         colour = colour || m->base_color_texture == (int)t || m->emissive_texture == (int)t;
     }
     if (normal && colour) log_warn("scene texture %u is a normal or occlusion map and a colour texture: the G-buffer reads it as sRGB", t);
@@ -115,6 +116,9 @@ bn_result gpu_scene_create(gpu_context *ctx, const scene *s, gpu_scene *g)
         if (m->occlusion_texture >= 0) mats[i].flags.x |= MATERIAL_OCCLUSION;
         uv_rows(&m->uv[SCENE_TEX_METALLIC_ROUGHNESS], mats[i].uv_mr);
         if (m->metallic_roughness_texture >= 0) mats[i].flags.x |= MATERIAL_MR;
+        mats[i].aniso = (gvec4){m->anisotropy_strength, m->anisotropy_rotation, 0, 0};
+        uv_rows(&m->uv[SCENE_TEX_ANISOTROPY], mats[i].uv_aniso);
+        if (m->anisotropy_texture >= 0) mats[i].flags.x |= MATERIAL_ANISO;
     }
     r = stream(ctx, "scene.materials", mats, sizeof *mats * (s->material_count ? s->material_count : 1), 0, &g->materials);
     free(mats);

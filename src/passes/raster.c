@@ -46,10 +46,11 @@ bn_result raster_create(gpu_context *ctx, const gpu_scene *g, const raster_setti
                        {BIND_ENV, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
                        {BIND_OUT, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
                        {BIND_IBL_SPECULAR, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
-                       {BIND_IBL_DFG, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}};
+                       {BIND_IBL_DFG, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                       {BIND_GB_ANISO, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}};
     const shader_blob *cs = &shader_blobs[SHADER_lighting_comp];
     if ((res = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "raster.lighting", .shader = {cs->name, cs->code, cs->size},
-                                                                     .bindings = b, .binding_count = 12}, &r->lighting)))
+                                                                     .bindings = b, .binding_count = 13}, &r->lighting)))
         goto fail;
     r->shadows_dirty = true;
     return BN_OK;
@@ -170,8 +171,9 @@ void raster_record(gpu_context *ctx, VkCommandBuffer cmd, raster_renderer *r, gp
         {.binding = BIND_OUT, .image = &r->hdr},
         {.binding = BIND_IBL_SPECULAR, .image = ibl ? &r->ibl.specular : &r->ibl_standin[0], .sampler = ibl ? r->ibl.sampler : r->nearest},
         {.binding = BIND_IBL_DFG, .image = ibl ? &r->ibl.dfg : &r->ibl_standin[1], .sampler = ibl ? r->ibl.sampler : r->nearest},
+        {.binding = BIND_GB_ANISO, .image = &r->gb.aniso, .sampler = r->nearest},
     };
-    gpu_bind(ctx, cmd, &r->lighting, d, 12);
+    gpu_bind(ctx, cmd, &r->lighting, d, 13);
     vkCmdDispatch(cmd, gpu_groups(s->width, 8), gpu_groups(s->height, 8), 1);
     gpu_image_to_sampled(ctx, cmd, &r->hdr);
     gpu_timer_end(ctx, &r->timer, cmd, RASTER_LIGHTING);
