@@ -16,9 +16,11 @@
 //    over all covered pixels the energy-weighted error sum |raster - path| / sum path must be <= 3 % and the
 //    median per-pixel relative error <= 1 %. The same raster with the anisotropy removed (the isotropic pass it
 //    replaces) must be at least 5x further from the path tracer, so the check sees anisotropy at all.
-// 2. Environment light, measured (printed, docs/raster.md): the same view under polyhaven_park_512.exr, path tracer
-//    --bounces 0 at ANISO_ENV_SPP (default 64) against raster's split sum with the bent normal, and against the
-//    isotropic raster, over the donuts' pixels: the mean relative error and the reference's noise.
+// 2. Environment light, measured (printed, docs/raster.md): under polyhaven_park_512.exr, each donut material seen
+//    alone (the others moved away, the labels' plane removed), path tracer --bounces 0 at ANISO_ENV_SPP (default
+//    64) against raster's split sum with the bent normal, and against the isotropic raster, over the donut's
+//    pixels: median, mean and energy-weighted relative error and the reference's noise. ANISO_DUMP=DIR writes the
+//    images as PNG previews (docs/images/*aniso*).
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
