@@ -90,3 +90,5 @@ set_tests_properties(test_rsm_flux_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT
 # test_rt_wide (issue 15, the 4-wide occlusion walk): the shared models as a second entry.
 add_test(NAME test_rt_wide_shared COMMAND test_rt_wide shared)
 set_tests_properties(test_rt_wide_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
+# test_brdf_aniso and test_raster_aniso_shared (issue 13, KHR_materials_anisotropy in raster) come from the glob
+# above; test_raster_aniso_shared exits 77 when ../shared is absent.
