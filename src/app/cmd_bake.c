@@ -10,10 +10,12 @@
 #include "core/json.h"
 #include "core/util.h"
 #include "passes/prt_bake.h"
+#include "prt/prt_adapt.h"
 
 static const char *const transport_choices[] = {"unshadowed", "shadowed", "interreflected", "glossy", NULL};
 static const char *const basis_choices[] = {"sh", "haar", NULL};
 static const char *const bake_on_choices[] = {"auto", "gpu", "cpu", NULL}; // prt_bake_path order
+static const char *const subdiv_choices[] = {"uniform", "adaptive", NULL}; // prt_subdiv order
 _Static_assert(PRT_BAKE_AUTO == 0 && PRT_BAKE_GPU == 1 && PRT_BAKE_CPU == 2 && PRT_BAKE_PATH_COUNT == 3, "bake_on_choices");
 
 static const char bake_details[] =
@@ -60,6 +62,7 @@ static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d
         json_kstring(&j, "cache", path);
         json_kstring(&j, "device", d->device);
         json_kstring(&j, "bake_path", prt_bake_path_name(st->path));
+        json_kstring(&j, "subdiv", prt_subdiv_name(s->subdiv));
         json_kint(&j, "threads", st->path == PRT_BAKE_CPU ? st->threads : 0);
         json_object_end(&j);
         json_end(&j);
@@ -98,7 +101,9 @@ int cmd_bake(int argc, char **argv)
 {
     static long order, bounces, rays, max_vertices, seed, cube_size, bits, threads;
     static double threshold;
-    static int transport, basis, bake_on;
+    static int transport, basis, bake_on, subdiv;
+    static double subdiv_error;
+    static bool subdiv_error_set;
     static const char *max_edge, *out, *shard, *previous;
     static bool compact, json, bounces_set, merge;
     static const cli_option opts[] = {
@@ -113,6 +118,10 @@ int cmd_bake(int argc, char **argv)
         {"max-vertices", "N", "vertex budget of the subdivision (default none; with --max-edge 0: split the longest edges up to N)",
          OPT_INT, &max_vertices, 0, 1 << 28},
         {"seed", "N", "seed of the jitter (default 1)", OPT_INT, &seed, 0, 4294967295.0, .scope = "sh"},
+        {"subdiv", "uniform|adaptive", "the bake mesh: uniform to --max-edge (default), or adaptive: a coarse mesh (auto: diagonal / 8) "
+         "refined where neighbouring vertices' transport differs (docs/prt.md)", OPT_CHOICE, &subdiv, 0, 0, subdiv_choices, .scope = "sh"},
+        {"subdiv-error", "E", "adaptive: split edges whose ends' transport differs by more than E relative (default 0.1)", OPT_FLOAT,
+         &subdiv_error, 1e-6, 10, NULL, &subdiv_error_set, .scope = "sh"},
         {"compact", NULL, "store the transport as half floats", OPT_FLAG, &compact, .scope = "sh"},
         {"cube-size", "R", "Haar: texels per cube face side, a power of two 8..128 (default 32)", OPT_INT, &cube_size, 1, 1 << 20,
          .scope = "haar"},
@@ -142,6 +151,7 @@ int cmd_bake(int argc, char **argv)
     max_edge = out = shard = previous = NULL;
     compact = json = bounces_set = merge = false;
     bake_on = PRT_BAKE_AUTO, threads = 0;
+    subdiv = PRT_SUBDIV_UNIFORM, subdiv_error = PRT_ADAPT_DEFAULT_ERROR, subdiv_error_set = false;
     static const char *pos[1 << 16];
     int npos, pr = cli_parse(&c, argc, argv, pos, &npos);
     if (pr) return pr == 1 ? EXIT_OK : EXIT_USAGE;
@@ -165,8 +175,17 @@ int cmd_bake(int argc, char **argv)
     if (bounces_set) s.bounces = (int)bounces;
     s.rays = (uint32_t)rays, s.max_vertices = (uint32_t)max_vertices, s.seed = (uint64_t)seed;
     s.encoding = compact ? PRT_ENCODING_F16 : PRT_ENCODING_F32;
+    s.subdiv = (prt_subdiv)subdiv, s.subdiv_error = (float)subdiv_error;
     if (!prt_parse_edge(max_edge, &s.max_edge_m)) {
         log_error("bake: --max-edge %s: expected a length in metres (0 = no subdivision) or auto", max_edge);
+        return EXIT_USAGE;
+    }
+    if (subdiv_error_set && s.subdiv != PRT_SUBDIV_ADAPTIVE) {
+        log_error("bake: --subdiv-error applies to --subdiv adaptive only");
+        return EXIT_USAGE;
+    }
+    if (shard && s.subdiv == PRT_SUBDIV_ADAPTIVE) {
+        log_error("bake: --subdiv adaptive: shards need the mesh before the bake (--shard takes --subdiv uniform)");
         return EXIT_USAGE;
     }
     // The input first, then everything that can refuse the bake (the subdivision's budget, the output: an input,

@@ -8,6 +8,7 @@
 #include "core/util.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
+#include "prt/prt_adapt.h"
 #include "prt/prt_dense.h"
 #include "prt/prt_select.h"
 
@@ -16,11 +17,13 @@ static const char *const basis_choices[] = {"sh", "haar", "zh", "sg", "pc", NULL
 static const char *const fit_choices[] = {"nnls", "ls", NULL};                                // basis_fit order
 static const char *const select_choices[] = {"linear", "magnitude", "area", "transport", NULL}; // basis_select_rule order
 static const char *const bake_on_choices[] = {"auto", "gpu", "cpu", NULL};                       // prt_bake_path order
+static const char *const subdiv_choices[] = {"uniform", "adaptive", NULL};                       // prt_subdiv order
 
 static struct {
     long order, rays, max_vertices, seed, terms, cube_size;
     long bake_threads;
-    int shading, basis, select, fit, bake_on;
+    int shading, basis, select, fit, bake_on, subdiv;
+    double subdiv_error;
     const char *transport, *window, *max_edge, *cache;
     bool rebake, compact;
     const char *compress; // --compress cpca[:C,N] (render_prt_cpca.c)
@@ -57,6 +60,11 @@ static const cli_option prt_options[] = {
     {"bake-on", "WHERE", "sh, zh: where a bake runs: auto (default: the CPU when the Vulkan device is one), the gpu, or the cpu "
      "through the C twin", OPT_CHOICE, &o.bake_on, 0, 0, bake_on_choices, .scope = "prt"},
     {"bake-threads", "N", "sh, zh: threads of a CPU bake (default: every core)", OPT_INT, &o.bake_threads, 1, 256, .scope = "prt"},
+    {"subdiv", "uniform|adaptive", "sh, zh: the bake mesh, uniform to --max-edge (default) or adaptive: a coarse mesh (auto: "
+     "diagonal / 8) refined where neighbouring vertices' transport differs (docs/prt.md)", OPT_CHOICE, &o.subdiv, 0, 0, subdiv_choices,
+     .scope = "prt"},
+    {"subdiv-error", "E", "adaptive: split edges whose ends' transport differs by more than E relative (default 0.1)", OPT_FLOAT,
+     &o.subdiv_error, 1e-6, 10, .scope = "prt"},
     {NULL},
 };
 
@@ -69,6 +77,8 @@ static void prt_reset(void)
     o.basis = BASIS_SH;
     o.select = BASIS_SELECT_AREA;
     o.cube_size = PRT_HAAR_DEFAULT_CUBE_SIZE;
+    o.subdiv = PRT_SUBDIV_UNIFORM;
+    o.subdiv_error = PRT_ADAPT_DEFAULT_ERROR;
 }
 
 // Options that do not apply to the basis given: one line each, BN_EINPUT. ZH refits the SH bake (its options apply);
@@ -76,9 +86,9 @@ static void prt_reset(void)
 static bn_result check_basis_options(void)
 {
     static const char *const not_for[] = {
-        [BASIS_SH] = "terms select cube-size fit", [BASIS_HAAR] = "order rays bake-seed window compact fit bake-on bake-threads",
-        [BASIS_ZH] = "select cube-size fit", [BASIS_SG] = "order rays bake-seed window compact select bake-on bake-threads",
-        [BASIS_PC] = "order rays bake-seed window compact select fit bake-on bake-threads"};
+        [BASIS_SH] = "terms select cube-size fit", [BASIS_HAAR] = "order rays bake-seed window compact fit bake-on bake-threads subdiv subdiv-error",
+        [BASIS_ZH] = "select cube-size fit", [BASIS_SG] = "order rays bake-seed window compact select bake-on bake-threads subdiv subdiv-error",
+        [BASIS_PC] = "order rays bake-seed window compact select fit bake-on bake-threads subdiv subdiv-error"};
     for (const cli_option *p = prt_options; p->name; p++) {
         if (!cli_given(p->target) || !cli_word_in(not_for[o.basis], p->name)) continue;
         log_error("render: --%s does not apply to --basis %s", p->name, basis_choices[o.basis]);
@@ -144,8 +154,13 @@ static bn_result settings_from_options(prt_settings *s, bool *bounces_given)
     s->max_vertices = (uint32_t)o.max_vertices;
     s->seed = (uint64_t)o.seed;
     s->encoding = o.compact ? PRT_ENCODING_F16 : PRT_ENCODING_F32;
+    s->subdiv = (prt_subdiv)o.subdiv, s->subdiv_error = (float)o.subdiv_error;
     if (!prt_parse_edge(o.max_edge, &s->max_edge_m)) {
         log_error("render: --max-edge %s: expected a length in metres (0 = no subdivision) or auto", o.max_edge);
+        return BN_EINPUT;
+    }
+    if (cli_given(&o.subdiv_error) && s->subdiv != PRT_SUBDIV_ADAPTIVE) {
+        log_error("render: --subdiv-error applies to --subdiv adaptive only");
         return BN_EINPUT;
     }
     return prt_settings_check(s, "render");

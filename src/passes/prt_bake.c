@@ -1,4 +1,5 @@
 #include "passes/prt_bake.h"
+#include "passes/prt_adapt_bake.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -550,6 +551,7 @@ bn_result prt_bake_mesh(gpu_context *ctx, const prt_settings *s, const prt_bake_
 bn_result prt_bake_scene(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_bake_desc *desc, prt_data *out,
                          prt_bake_stats *stats)
 {
+    if (s->subdiv == PRT_SUBDIV_ADAPTIVE) return prt_adapt_bake_scene(ctx, sc, s, desc, out, stats);
     memset(out, 0, sizeof *out);
     bn_result r = prt_settings_check(s, "prt bake");
     if (r) return r;

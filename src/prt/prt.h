@@ -51,6 +51,11 @@
 
 typedef enum prt_transport { PRT_UNSHADOWED, PRT_SHADOWED, PRT_INTERREFLECTED, PRT_GLOSSY, PRT_TRANSPORT_COUNT } prt_transport;
 typedef enum prt_encoding { PRT_ENCODING_F32, PRT_ENCODING_F16, PRT_ENCODING_COUNT } prt_encoding;
+// How the bake mesh is subdivided: uniformly to max_edge_m (the default), or adaptively by transport variation
+// (prt_adapt.h: a coarse mesh refined where neighbouring vertices' transport differs by more than subdiv_error).
+typedef enum prt_subdiv { PRT_SUBDIV_UNIFORM, PRT_SUBDIV_ADAPTIVE, PRT_SUBDIV_COUNT } prt_subdiv;
+const char *prt_subdiv_name(prt_subdiv m);           // "uniform", "adaptive"
+bool prt_subdiv_parse(const char *s, prt_subdiv *out);
 
 const char *prt_transport_name(prt_transport t);     // "unshadowed", "shadowed", "interreflected", "glossy"
 bool prt_transport_parse(const char *s, prt_transport *out);
@@ -66,6 +71,8 @@ typedef struct prt_settings {
     uint32_t max_vertices;   // vertex budget of the subdivision (never removes vertices); 0 = the default one
     uint64_t seed;           // of the jitter
     prt_encoding encoding;   // how the cache stores the transport
+    prt_subdiv subdiv;       // uniform (0, the default) or adaptive
+    float subdiv_error;      // adaptive: split edges whose ends' relative transport difference exceeds this (> 0)
 } prt_settings;
 
 // order 3, 1024 rays, auto edge length, no vertex budget, seed 1, f32; 2 bounces for interreflected, else 0.
@@ -74,9 +81,10 @@ void prt_settings_default(prt_settings *s, prt_transport t);
 bn_result prt_settings_check(const prt_settings *s, const char *what);
 // "auto" (or NULL) -> -1, a length in metres >= 0 -> itself; false on anything else (no logging).
 bool prt_parse_edge(const char *s, float *out);
-// The edge length a setting means for a scene (auto resolved), 0 = none.
+// The edge length a setting means for a scene (auto resolved: diagonal / 32, or with adaptive subdivision the coarse
+// mesh's diagonal / 8), 0 = none.
 float prt_settings_edge_m(const prt_settings *s, const scene *sc);
-// Hash of every setting except the order (a cache of a higher order serves every lower one: the first L^2
+// Hash of every setting except the order (the adaptive ones only when adaptive, so uniform keys stay as they were; a cache of a higher order serves every lower one: the first L^2
 // coefficients of an order-L' bake are bit-identical to an order-L bake with the same settings).
 uint64_t prt_settings_key(const prt_settings *s);
 // Channels of the stored transport: 3 when interreflection colours it, else 1.

@@ -45,7 +45,9 @@ typedef struct file_header {
     double bake_s;
     char device[96];
     uint32_t data_crc, header_crc;
-    uint8_t reserved[32];
+    uint32_t subdiv;         // prt_subdiv (0 = uniform: files written before the field read as uniform)
+    float subdiv_error;      // adaptive only, else 0
+    uint8_t reserved[24];
 } file_header;
 _Static_assert(sizeof(file_header) == HEADER_BYTES && HEADER_BYTES == PRT_CACHE_HEADER_BYTES, "PRT cache header size");
 _Static_assert(offsetof(file_header, version) == PRT_CACHE_OFFSET_VERSION, "version offset");
@@ -101,6 +103,8 @@ bn_result prt_cache_write(const char *path, const prt_data *d, bool overwrite)
     h.max_edge_m = st->max_edge_m < 0 ? -1.0f : st->max_edge_m;
     h.edge_m = (float)prt_mesh_max_edge(m);
     h.seed = st->seed;
+    h.subdiv = (uint32_t)st->subdiv;
+    h.subdiv_error = st->subdiv == PRT_SUBDIV_ADAPTIVE ? st->subdiv_error : 0.0f;
     h.vertex_count = m->vertex_count, h.index_count = m->index_count, h.surface_count = m->surface_count;
     h.channels = d->channels;
     h.mesh_bytes = prt_mesh_section_bytes(m->vertex_count, m->index_count, m->surface_count);
@@ -163,7 +167,7 @@ static prt_cache_status check_bytes(const uint8_t *bytes, size_t size, layout *L
     int max_order = glossy ? PRT_MAX_GLOSSY_ORDER : PRT_MAX_ORDER;
     if (h.order < 1 || h.order > max_order || h.transport < 0 || h.transport >= PRT_TRANSPORT_COUNT || h.bounces < 0 ||
         h.bounces > PRT_MAX_BOUNCES || h.encoding < 0 || h.encoding >= PRT_ENCODING_COUNT || h.rays < 1 || h.rays > PRT_MAX_RAYS ||
-        h.channels != (h.bounces > 0 ? 3u : 1u) || !isfinite(h.max_edge_m)) {
+        h.channels != (h.bounces > 0 ? 3u : 1u) || !isfinite(h.max_edge_m) || h.subdiv >= PRT_SUBDIV_COUNT || !isfinite(h.subdiv_error)) {
         prt_say(why, cap, "header settings out of range (order %d, transport %d, bounces %d, channels %u)", h.order, h.transport, h.bounces,
             h.channels);
         return PRT_CACHE_CORRUPT;
@@ -314,10 +318,11 @@ static prt_cache_status read_impl(const char *path, const scene *s, const prt_se
         prt_say(why, cap, "holds %s transport with %d bounces", prt_transport_name(h->transport), h->bounces);
     } else if (!loose && (h->transport != (int)want->transport || h->bounces != want->bounces || h->rays != want->rays ||
                           h->seed != want->seed || h->encoding != (int)want->encoding || h->max_vertices != want->max_vertices ||
-                          h->max_edge_m != (want->max_edge_m < 0 ? -1.0f : want->max_edge_m))) {
-        prt_say(why, cap, "baked with other settings (%s, %d bounces, %u rays, seed %llu, %s, max edge %g, max vertices %u)",
+                          h->max_edge_m != (want->max_edge_m < 0 ? -1.0f : want->max_edge_m) || h->subdiv != (uint32_t)want->subdiv ||
+                          (want->subdiv == PRT_SUBDIV_ADAPTIVE && h->subdiv_error != want->subdiv_error))) {
+        prt_say(why, cap, "baked with other settings (%s, %d bounces, %u rays, seed %llu, %s, max edge %g, max vertices %u, %s subdivision)",
             prt_transport_name(h->transport), h->bounces, h->rays, (unsigned long long)h->seed, prt_encoding_name(h->encoding),
-            h->max_edge_m, h->max_vertices);
+            h->max_edge_m, h->max_vertices, prt_subdiv_name((prt_subdiv)h->subdiv));
     } else if (h->order < want->order) {
         prt_say(why, cap, "baked at order %d, order %d asked", h->order, want->order);
     } else {
@@ -339,6 +344,8 @@ static prt_cache_status read_impl(const char *path, const scene *s, const prt_se
     d->settings.transport = (prt_transport)h->transport, d->settings.bounces = h->bounces, d->settings.rays = h->rays;
     d->settings.seed = h->seed, d->settings.encoding = (prt_encoding)h->encoding, d->settings.max_vertices = h->max_vertices;
     d->settings.max_edge_m = h->max_edge_m;
+    d->settings.subdiv = h->subdiv == PRT_SUBDIV_ADAPTIVE ? PRT_SUBDIV_ADAPTIVE : PRT_SUBDIV_UNIFORM;
+    if (d->settings.subdiv == PRT_SUBDIV_ADAPTIVE) d->settings.subdiv_error = h->subdiv_error;
     d->settings.order = h->order;
     d->scene_hash = h->scene_hash;
     d->channels = h->channels;

@@ -6,6 +6,7 @@
 #include "core/hash.h"
 #include "core/util.h"
 #include "prt/prt.h"
+#include "prt/prt_adapt.h"
 
 static const char *const transport_names[PRT_TRANSPORT_COUNT] = {"unshadowed", "shadowed", "interreflected", "glossy"};
 
@@ -16,6 +17,20 @@ bool prt_transport_parse(const char *s, prt_transport *out)
     for (int i = 0; i < PRT_TRANSPORT_COUNT; i++)
         if (s && !strcmp(s, transport_names[i])) {
             *out = (prt_transport)i;
+            return true;
+        }
+    return false;
+}
+
+static const char *const subdiv_names[PRT_SUBDIV_COUNT] = {"uniform", "adaptive"};
+
+const char *prt_subdiv_name(prt_subdiv m) { return (unsigned)m < PRT_SUBDIV_COUNT ? subdiv_names[m] : "?"; }
+
+bool prt_subdiv_parse(const char *s, prt_subdiv *out)
+{
+    for (int i = 0; i < PRT_SUBDIV_COUNT; i++)
+        if (s && !strcmp(s, subdiv_names[i])) {
+            *out = (prt_subdiv)i;
             return true;
         }
     return false;
@@ -34,6 +49,8 @@ void prt_settings_default(prt_settings *s, prt_transport t)
     s->max_vertices = PRT_DEFAULT_MAX_VERTICES;
     s->seed = 1;
     s->encoding = PRT_ENCODING_F32;
+    s->subdiv = PRT_SUBDIV_UNIFORM;
+    s->subdiv_error = PRT_ADAPT_DEFAULT_ERROR;
 }
 
 bn_result prt_settings_check(const prt_settings *s, const char *what)
@@ -68,6 +85,10 @@ bn_result prt_settings_check(const prt_settings *s, const char *what)
         log_error("%s: the edge length must be finite", what);
         return BN_EINPUT;
     }
+    if ((unsigned)s->subdiv >= PRT_SUBDIV_COUNT || (s->subdiv == PRT_SUBDIV_ADAPTIVE && !(s->subdiv_error > 0 && s->subdiv_error < 1e6f))) {
+        log_error("%s: --subdiv-error %g: expected a relative transport difference > 0", what, (double)s->subdiv_error);
+        return BN_EINPUT;
+    }
     if ((unsigned)s->encoding >= PRT_ENCODING_COUNT) {
         log_error("%s: unknown encoding %d", what, (int)s->encoding);
         return BN_EINPUT;
@@ -95,7 +116,7 @@ float prt_settings_edge_m(const prt_settings *s, const scene *sc)
         double e = (double)sc->bounds_max[i] - sc->bounds_min[i];
         if (e > 0) d2 += e * e;
     }
-    return (float)(sqrt(d2) / PRT_AUTO_EDGE_FRACTION);
+    return (float)(sqrt(d2) / (s->subdiv == PRT_SUBDIV_ADAPTIVE ? PRT_ADAPT_COARSE_FRACTION : PRT_AUTO_EDGE_FRACTION));
 }
 
 uint64_t prt_settings_key(const prt_settings *s)
@@ -108,6 +129,11 @@ uint64_t prt_settings_key(const prt_settings *s)
     h = hash64(h, &e, sizeof e);
     h = hash64(h, &s->max_vertices, sizeof s->max_vertices);
     h = hash64_u64(h, s->seed);
+    if (s->subdiv == PRT_SUBDIV_ADAPTIVE) {
+        uint32_t m = (uint32_t)s->subdiv;
+        h = hash64(h, &m, sizeof m);
+        h = hash64(h, &s->subdiv_error, sizeof s->subdiv_error);
+    }
     h = hash64_u64(h, PRT_CACHE_VERSION);
     return h;
 }
