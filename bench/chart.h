@@ -55,7 +55,11 @@ struct bench;
     X(CPCA_DIFFUSE_BYTES, "cpca-diffuse-bytes", "CPCA of shadowed diffuse transport (order 5), sun-less sky: error against bytes", \
       "transport bytes per vertex (CPCA: index + n' weights + the clusters' share)", "relative RMS error against the path tracer (its noise removed)") \
     X(CPCA_GLOSSY_BYTES, "cpca-glossy-bytes", "CPCA of glossy transport (order 3: vector + matrix), sun-less sky: error against bytes", \
-      "transport bytes per vertex (CPCA: index + n' weights + the clusters' share)", "relative RMS error against the path tracer (its noise removed)")
+      "transport bytes per vertex (CPCA: index + n' weights + the clusters' share)", "relative RMS error against the path tracer (its noise removed)") \
+    X(ADAPT_ERROR_VERTICES, "adapt-error-vertices", "Bake mesh: adaptive against uniform subdivision, shading error against vertices", \
+      "vertices of the bake mesh", "relative RMS of the interpolated shading against a much finer uniform bake") \
+    X(ADAPT_PREDICTED_MEASURED, "adapt-predicted-measured", "Mesh-error predictor: measured against predicted, one point per mesh", \
+      "predicted mesh error (step model)", "measured relative RMS against a much finer uniform bake")
 
 typedef enum bench_chart_id {
 #define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,

@@ -22,6 +22,7 @@ scoped=(
     "target-error:0.1 path,prt"
     "compress:cpca prt"
     "bake-on:cpu prt" "bake-threads:2 prt"
+    "subdiv:adaptive prt" "subdiv-error:0.1 prt"
 )
 "$B" render --help >"$T/help"
 # The options under the "--method M:" headings, and those of the main list that name a method.
@@ -159,5 +160,21 @@ EOF
     expect "sh of a map with a NaN" 0 "$B" sh "$T/nan.exr" --order 2
     check "sh: the NaN warning once" "[ \$(grep -c 'NaN/Inf samples replaced' '$T/err') = 1 ]"
 fi
+# ---- adaptive subdivision (issue 12): bad values, one line naming the flag, exit 2 -----------------------------------
+expect_one_error "bake --subdiv-error 0" "$B" bake prt-object --subdiv adaptive --subdiv-error 0 --out "$T/a.prt"
+grep -q -- "--subdiv-error" "$T/err"
+expect_one_error "bake --subdiv-error -1" "$B" bake prt-object --subdiv adaptive --subdiv-error -1 --out "$T/a.prt"
+expect_one_error "bake --subdiv-error nan" "$B" bake prt-object --subdiv adaptive --subdiv-error nan --out "$T/a.prt"
+expect_one_error "bake --subdiv fine" "$B" bake prt-object --subdiv fine --out "$T/a.prt"
+grep -q -- "--subdiv" "$T/err"
+expect_one_error "bake --subdiv-error without adaptive" "$B" bake prt-object --subdiv-error 0.1 --out "$T/a.prt"
+grep -q -- "--subdiv-error applies to --subdiv adaptive only" "$T/err"
+expect_one_error "bake --subdiv adaptive --shard" "$B" bake prt-object --subdiv adaptive --shard 0/2 --out "$T/a.part"
+expect_one_error "bake --basis haar --subdiv adaptive" "$B" bake prt-object --basis haar --subdiv adaptive --out "$T/a.prt"
+expect_one_error "render --subdiv-error 0" "$B" render prt-object --method prt --subdiv adaptive --subdiv-error 0 "${small[@]}" --out "$T/a.exr"
+grep -q -- "--subdiv-error" "$T/err"
+expect_one_error "render --subdiv-error without adaptive" "$B" render prt-object --method prt --subdiv-error 0.2 "${small[@]}" --out "$T/a.exr"
+expect_one_error "render --basis haar --subdiv adaptive" "$B" render prt-object --method prt --basis haar --subdiv adaptive "${small[@]}" --out "$T/a.exr"
+check "no adaptive output written" "[ ! -e '$T/a.prt' ] && [ ! -e '$T/a.exr' ] && [ ! -e '$T/a.part' ]"
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.')\" ]"
 finish

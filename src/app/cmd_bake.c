@@ -120,7 +120,8 @@ int cmd_bake(int argc, char **argv)
         {"seed", "N", "seed of the jitter (default 1)", OPT_INT, &seed, 0, 4294967295.0, .scope = "sh"},
         {"subdiv", "uniform|adaptive", "the bake mesh: uniform to --max-edge (default), or adaptive: a coarse mesh (auto: diagonal / 8) "
          "refined where neighbouring vertices' transport differs (docs/prt.md)", OPT_CHOICE, &subdiv, 0, 0, subdiv_choices, .scope = "sh"},
-        {"subdiv-error", "E", "adaptive: split edges whose ends' transport differs by more than E relative (default 0.1)", OPT_FLOAT,
+        {"subdiv-error", "E", "adaptive: split an edge when its ends' occluded transport differs by d with d x its length / the coarse "
+         "edge > E (default 0.1)", OPT_FLOAT,
          &subdiv_error, 1e-6, 10, NULL, &subdiv_error_set, .scope = "sh"},
         {"compact", NULL, "store the transport as half floats", OPT_FLAG, &compact, .scope = "sh"},
         {"cube-size", "R", "Haar: texels per cube face side, a power of two 8..128 (default 32)", OPT_INT, &cube_size, 1, 1 << 20,

@@ -63,7 +63,8 @@ static const cli_option prt_options[] = {
     {"subdiv", "uniform|adaptive", "sh, zh: the bake mesh, uniform to --max-edge (default) or adaptive: a coarse mesh (auto: "
      "diagonal / 8) refined where neighbouring vertices' transport differs (docs/prt.md)", OPT_CHOICE, &o.subdiv, 0, 0, subdiv_choices,
      .scope = "prt"},
-    {"subdiv-error", "E", "adaptive: split edges whose ends' transport differs by more than E relative (default 0.1)", OPT_FLOAT,
+    {"subdiv-error", "E", "adaptive: split an edge when its ends' occluded transport differs by d with d x its length / the coarse "
+         "edge > E (default 0.1)", OPT_FLOAT,
      &o.subdiv_error, 1e-6, 10, .scope = "prt"},
     {NULL},
 };
