@@ -4,12 +4,13 @@
 //               diagonal / 8, 16, 24, 32): vertices, bake time, the measured error (relative RMS of the interpolated
 //               shading against a much finer uniform bake's vertex shading, prt_adapt_measure) and the predicted
 //               one (prt_adapt_predict).
-// Scenes: prt-object, and a 1 x 0.5 x 1 m box resting on a 4 x 4 m floor (a contact shadow around its foot, an open
-// floor beyond). Shadowed transport, order 3, 256 rays (reference: diagonal / 64, 256 rays: the bake noise is in
-// every mesh's error alike, about as much as in the reference). Shading under an
+// Scenes: a 1 x 0.5 x 1 m box 1 cm above a 4 x 4 m floor (a contact shadow around its foot, an open floor beyond; not
+// resting on it, where the floor under the box and the box's bottom would be coplanar and the visibility between
+// them a coin toss), and prt-object. Shadowed transport, order 3, 512 rays (reference: diagonal / 128, 512 rays: the
+// bake noise is in every mesh's error alike, about as much as in the reference). Shading under an
 // analytic sky: a constant 0.5 plus 3 max(0, d.w) toward d = (0.3, 1, 0.2) / |.|, projected to order 3 in closed form.
 // Charts adapt-error-vertices (error against vertices, one line per scene and method) and adapt-predicted-measured.
-// --smoke: the box only, the reference at diagonal / 16, 64 rays, E = 0.1 and two uniform meshes.
+// --smoke: the box only, the reference at diagonal / 32, 64 rays, E = 0.1 and two uniform meshes.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -41,7 +42,7 @@ static bn_result bake(bench *b, const scene *s, prt_subdiv mode, float edge, flo
 {
     prt_settings st;
     prt_settings_default(&st, PRT_SHADOWED);
-    st.rays = b->smoke ? 64 : 256, st.max_edge_m = edge, st.subdiv = mode, st.subdiv_error = error;
+    st.rays = b->smoke ? 64 : 512, st.max_edge_m = edge, st.subdiv = mode, st.subdiv_error = error;
     double t0 = time_now_s();
     bn_result r = prt_bake_scene(b->ctx, s, &st, &(prt_bake_desc){.quiet = true}, out, NULL);
     *secs = time_now_s() - t0;
@@ -97,14 +98,14 @@ static void scene_rows(bench *b, const char *name, const scene *s)
     double diag = diagonal(s), secs, l[9];
     adapt_light(l);
     prt_data ref;
-    if (bake(b, s, PRT_SUBDIV_UNIFORM, (float)(diag / (b->smoke ? 16 : 64)), 0, &ref, &secs)) {
+    if (bake(b, s, PRT_SUBDIV_UNIFORM, (float)(diag / (b->smoke ? 32 : 128)), 0, &ref, &secs)) {
         bench_begin(b, "adapt.mesh");
         bench_param_str(b, "scene", name);
         bench_failed(b, "the reference bake could not be made");
         bench_end(b);
         return;
     }
-    printf("  adapt %s: reference %u vertices (diagonal / %d), %.1f s\n", name, ref.mesh.vertex_count, b->smoke ? 16 : 64, secs);
+    printf("  adapt %s: reference %u vertices (diagonal / %d), %.1f s\n", name, ref.mesh.vertex_count, b->smoke ? 32 : 128, secs);
     float *rs = malloc(ref.mesh.vertex_count * sizeof *rs);
     if (rs) {
         prt_adapt_shade(&ref, l, rs);
@@ -125,7 +126,7 @@ void bench_suite_adapt(bench *b)
     scene_material mt = scene_material_diffuse("m", 0.5f, 0.5f, 0.5f);
     int mat = scene_builder_add_material(&bd, &mt);
     scene_builder_add_quad(&bd, "floor", mat, v3(-2, 0, 2), v3(4, 0, 0), v3(0, 0, -4), 4, 4);
-    scene_builder_add_box(&bd, "box", mat, m4_translate(v3(0, 0.25f, 0)), v3(1, 0.5f, 1));
+    scene_builder_add_box(&bd, "box", mat, m4_translate(v3(0, 0.26f, 0)), v3(1, 0.5f, 1)); // 1 cm up: no coplanar faces
     scene_builder_finish(&bd, &s);
     scene_rows(b, "box-on-floor", &s);
     scene_free(&s);
