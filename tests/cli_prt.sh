@@ -142,5 +142,17 @@ expect_one_error "bake --threads 0" "$B" bake $P --threads 0 --out "$T/x.prt"
 expect_one_error "bake --threads with --basis haar" "$B" bake prt-object --basis haar --threads 2 --out "$T/x.prth"
 expect_one_error "render --bake-threads with --basis haar" "$B" render prt-object --method prt --size 32x18 --basis haar \
     --bake-threads 2 --out "$T/x.exr"
+# Adaptive subdivision (issue 12): its own cache entry (mode and --subdiv-error in the key), served to render, more
+# vertices than its coarse mesh, and not the uniform bake's entry.
+expect "bake --subdiv adaptive" 0 "$B" bake prt-object --rays 16 --order 2 --subdiv adaptive --json
+grep -q '"subdiv": *"adaptive"' "$T/out"; check "json: subdiv adaptive" "[ $? = 0 ]"
+expect "bake --subdiv adaptive again" 0 "$B" bake prt-object --rays 16 --order 2 --subdiv adaptive
+grep -q "^up to date" "$T/out"; check "the adaptive bake is cached" "[ $? = 0 ]"
+expect "bake --subdiv-error 0.3" 0 "$B" bake prt-object --rays 16 --order 2 --subdiv adaptive --subdiv-error 0.3
+grep -q "^up to date" "$T/out"; check "another --subdiv-error is another cache entry" "[ $? = 1 ]"
+expect "render --subdiv adaptive" 0 "$B" render prt-object --method prt --size 32x18 --rays 16 --order 2 --subdiv adaptive \
+    --verbose --out "$T/adapt.exr"
+grep -q "shadowed transport, order 2, 0 bounces, 16 rays" "$T/err" && ! grep -q "baking shadowed" "$T/err"
+check "render uses the adaptive cache" "[ $? = 0 ]"
 unset SOURCE_DATE_EPOCH
 finish

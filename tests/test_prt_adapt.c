@@ -151,7 +151,8 @@ static void test_conformity_and_rule(void)
     CHECK_REL(boundary, boundary0, 1e-5, 0); // boundary edges only ever split into halves along the input's boundary
     CHECK(max_use <= max_use0, "an edge used by %u triangles", max_use);
     CHECK(tj == 0, "%u T-junctions", tj);
-    // Longest-edge bisection keeps every angle at least half the input's smallest (Rosenberg & Stenger 1975).
+    // Longest-edge bisection keeps every angle at least half the input's smallest (Rosenberg & Stenger 1975); the
+    // second bisections of prt_adapt_split are not all at a child's longest edge, so here it is checked, not given.
     CHECK(angle >= 0.5 * angle0 - 1e-6, "smallest angle %.2f deg", angle * 180 / M_PI);
     // The budget: a round with room for 10 vertices splits at most 10 edges.
     fill_step(&a, &t, 0.13, 0.2);
@@ -333,6 +334,42 @@ static void test_predictor(void)
     scene_free(&sc);
 }
 
+// Transports with bounces are refined on their shadowed part and baked whole on the final mesh: the same mesh as the
+// shadowed adaptive bake with the same seed and rays (bit for bit: the rounds are the same bakes), three channels.
+// The final bake numbers the vertices anew, so its jitter differs from the rounds': per vertex the interreflected
+// T_00 = shadowed T_00 + the gathered bounce (>= 0) + noise, so the mean over vertices of (interreflected - shadowed)
+// must not be below 0 by more than 3 standard errors of that mean (from the differences' own spread).
+static void test_bounces(void)
+{
+    scene sc;
+    prt_test_floor_box(&sc);
+    prt_settings s;
+    prt_settings_default(&s, PRT_SHADOWED);
+    s.order = 2, s.rays = 64, s.max_edge_m = 0.5f, s.subdiv = PRT_SUBDIV_ADAPTIVE;
+    prt_data sh, ir;
+    CHECK(prt_bake_scene(&ctx, &sc, &s, &(prt_bake_desc){.quiet = true, .path = PRT_BAKE_CPU}, &sh, NULL) == BN_OK);
+    prt_settings_default(&s, PRT_INTERREFLECTED);
+    s.order = 2, s.rays = 64, s.bounces = 1, s.max_edge_m = 0.5f, s.subdiv = PRT_SUBDIV_ADAPTIVE;
+    CHECK(prt_bake_scene(&ctx, &sc, &s, &(prt_bake_desc){.quiet = true, .path = PRT_BAKE_CPU}, &ir, NULL) == BN_OK);
+    CHECK(ir.channels == 3 && ir.mesh.vertex_count == sh.mesh.vertex_count && ir.mesh.index_count == sh.mesh.index_count);
+    CHECK(!memcmp(ir.mesh.positions, sh.mesh.positions, sh.mesh.vertex_count * 3 * sizeof(float)) &&
+          !memcmp(ir.mesh.indices, sh.mesh.indices, sh.mesh.index_count * sizeof(uint32_t)), "the meshes differ");
+    double sum = 0, sum2 = 0;
+    uint32_t n = sh.mesh.vertex_count;
+    for (uint32_t v = 0; v < n; v++) {
+        double d = (ir.diffuse[v * 4 * 3] + ir.diffuse[v * 4 * 3 + 1] + ir.diffuse[v * 4 * 3 + 2]) / 3.0 - sh.diffuse[v * 4];
+        sum += d, sum2 += d * d;
+    }
+    double mean = sum / n, se = sqrt(fmax(sum2 / n - mean * mean, 0) / n);
+    printf("bounces: %u vertices (%u rounds), interreflected - shadowed T_00: mean %.4g (standard error %.2g)\n", n, ir.mesh.passes, mean, se);
+    CHECK(mean >= -3 * se, "mean %.4g, se %.2g", mean, se);
+    uint32_t bad = 0;
+    for (size_t i = 0; i < (size_t)n * 12; i++) bad += !isfinite(ir.diffuse[i]);
+    CHECK(bad == 0, "%u non-finite values", bad);
+    prt_data_free(&sh), prt_data_free(&ir);
+    scene_free(&sc);
+}
+
 int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
@@ -341,6 +378,7 @@ int main(void)
     test_gpu_twin();
     test_predictor_model();
     test_predictor();
+    test_bounces();
     gpu_test_finish(&ctx);
     return check_report();
 }
