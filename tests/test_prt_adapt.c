@@ -298,9 +298,10 @@ static void test_predictor_model(void)
     scene_free(&coarse), scene_free(&fine);
 }
 
-// The predictor against the measured error, and adaptive against uniform at equal vertex count, on the floor-box
-// scene (a box 0.5 m above a floor: a soft shadow under it, an open floor around it). Reference: a uniform bake at
-// edges of 1/8 of the test meshes' coarse edge with 4x their rays.
+// The predictor against the measured error on real bakes (an adaptive mesh and a uniform one of about as many
+// vertices) of the floor-box scene (a box 0.5 m above a floor: a soft shadow under it, an open floor around it).
+// Reference: a uniform bake at edges of 1/8 of the test meshes' coarse edge with 4x their rays. (Adaptive against
+// uniform at equal vertex count is measured by the benchmark, suite adapt, not asserted here.)
 static void test_predictor(void)
 {
     scene sc;
