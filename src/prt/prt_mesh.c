@@ -333,15 +333,15 @@ static int wrap(int i, int n, scene_wrap w)
     return ((i % n) + n) % n;
 }
 
-// Bilinear (or nearest) lookup of a colour texture at glTF uv, texel centres at (i + 0.5) / width, decoded to linear.
-static void texture_sample(const scene_texture *t, float u, float v, float rgb[3])
+// Bilinear (or nearest) lookup of a texture at glTF uv, texel centres at (i + 0.5) / width (decoded to linear when srgb).
+void prt_texture_sample(const scene_texture *t, float u, float v, bool srgb, float rgb[3])
 {
     float x = u * t->width - 0.5f, y = v * t->height - 0.5f;
     if (!isfinite(x) || !isfinite(y)) x = y = 0;
     if (t->nearest) {
         int ix = wrap((int)floorf(x + 0.5f), (int)t->width, t->wrap_s), iy = wrap((int)floorf(y + 0.5f), (int)t->height, t->wrap_t);
         const uint8_t *p = t->rgba8 + 4 * ((size_t)iy * t->width + ix);
-        for (int c = 0; c < 3; c++) rgb[c] = srgb_to_linear(p[c]);
+        for (int c = 0; c < 3; c++) rgb[c] = srgb ? srgb_to_linear(p[c]) : p[c] / 255.0f;
         return;
     }
     float fx = floorf(x), fy = floorf(y), ax = x - fx, ay = y - fy;
@@ -352,7 +352,7 @@ static void texture_sample(const scene_texture *t, float u, float v, float rgb[3
             int ix = wrap(x0 + i, (int)t->width, t->wrap_s), iy = wrap(y0 + j, (int)t->height, t->wrap_t);
             float w = (i ? ax : 1 - ax) * (j ? ay : 1 - ay);
             const uint8_t *p = t->rgba8 + 4 * ((size_t)iy * t->width + ix);
-            for (int c = 0; c < 3; c++) rgb[c] += w * srgb_to_linear(p[c]);
+            for (int c = 0; c < 3; c++) rgb[c] += w * (srgb ? srgb_to_linear(p[c]) : p[c] / 255.0f);
         }
 }
 
@@ -370,7 +370,7 @@ bn_result prt_mesh_derive(const scene *s, prt_mesh *m)
         float e = brdf_exponent_from_roughness(mat->roughness);
         for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
             float rgb[3] = {1, 1, 1};
-            if (tex) texture_sample(tex, m->texcoords[2 * v], m->texcoords[2 * v + 1], rgb);
+            if (tex) prt_texture_sample(tex, m->texcoords[2 * v], m->texcoords[2 * v + 1], true, rgb);
             for (int c = 0; c < 3; c++) m->albedo_exponent[4 * v + c] = mat->base_color[c] * m->colors[4 * v + c] * rgb[c];
             m->albedo_exponent[4 * v + 3] = e;
         }

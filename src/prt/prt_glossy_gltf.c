@@ -1,0 +1,270 @@
+// PRT glossy transport for the glTF BRDF: tables, the per-vertex estimator and the threaded bake (prt_glossy_gltf.h
+// has the derivation).
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "brdf_gltf.h"
+#include "core/util.h"
+#include "prt/prt_glossy_gltf.h"
+#include "rt/ray.h"
+
+// Outgoing quadrature points per angle (header: about 24 per lobe width, clamped).
+static int lobe_points(float roughness)
+{
+    double a = fmax((double)roughness * roughness, BG_ALPHA_MIN);
+    double n = ceil(24.0 / a);
+    return n < 64 ? 64 : n > 256 ? 256 : (int)n;
+}
+
+void prt_gltf_lobe_build(float roughness, int order, prt_gltf_lobe *out)
+{
+    memset(out, 0, sizeof *out);
+    out->roughness = roughness, out->order = order;
+    int nk = order * order, n = lobe_points(roughness), nq = 0, qs[PRT_GLTF_MAX_NK];
+    for (int l = 0; l < order; l++)
+        for (int m = 0; m <= l; m++) qs[nq++] = sh_index(l, m); // G0 has no m < 0 part (header)
+    size_t np = (size_t)n * n;
+    double *y = malloc(sizeof(double) * np * nk), *w = malloc(sizeof(double) * np);
+    bg_v3 *o = malloc(sizeof(bg_v3) * np);
+    BN_CHECK(y && w && o);
+    double dth = M_PI / 2 / n, dph = M_PI / n;
+    for (int a = 0; a < n; a++)
+        for (int b = 0; b < n; b++) {
+            size_t p = (size_t)a * n + b;
+            double th = (a + 0.5) * dth, ph = (b + 0.5) * dph;
+            double d[3] = {sin(th) * cos(ph), sin(th) * sin(ph), cos(th)};
+            o[p] = BG_V3((float)d[0], (float)d[1], (float)d[2]);
+            w[p] = 2.0 * sin(th) * dth * dph; // phi_o in [0, pi], doubled: f is even in phi_o
+            sh_eval_d(order, d, y + p * nk);
+        }
+    bg_material mats[4];
+    for (int c = 0; c < 4; c++) {
+        float base = (float)(c >> 1);
+        mats[c] = (bg_material){.base = BG_V3(base, base, base), .metallic = (float)(c & 1), .roughness = roughness, .aniso_cos = 1};
+    }
+    for (int k = 0; k < PRT_GLTF_MU; k++) {
+        double mu = (k + 0.5) / PRT_GLTF_MU;
+        bg_v3 wi = BG_V3((float)sqrt(1 - mu * mu), 0.0f, (float)mu);
+        for (size_t p = 0; p < np; p++)
+            for (int c = 0; c < 4; c++) {
+                double f = bg_eval(mats[c], wi, o[p]).x * w[p];
+                if (f == 0) continue;
+                for (int q = 0; q < nq; q++) out->g[c][k][qs[q]] += f * y[p * nk + qs[q]];
+            }
+    }
+    free(y), free(w), free(o);
+}
+
+static float clamp01(float x) { return x < 0 ? 0 : x > 1 ? 1 : x; }
+
+bn_result prt_gltf_vertex_materials(const scene *s, const prt_mesh *m, float *out)
+{
+    for (uint32_t i = 0; i < m->surface_count; i++) {
+        const scene_surface *sf = &m->surfaces[i];
+        if (sf->material < 0 || (uint32_t)sf->material >= s->material_count) {
+            log_error("%s: bake mesh surface %u has material %d, the scene has %u", s->name, i, sf->material, s->material_count);
+            return BN_EINPUT;
+        }
+        const scene_material *mat = &s->materials[sf->material];
+        int ti = mat->metallic_roughness_texture;
+        const scene_texture *tex = ti >= 0 && (uint32_t)ti < s->texture_count ? &s->textures[ti] : NULL;
+        for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
+            float mr[3] = {1, 1, 1}, uv[2];
+            if (tex) {
+                scene_uv_apply(&mat->uv[SCENE_TEX_METALLIC_ROUGHNESS], m->texcoords + 2 * v, m->texcoords + 2 * v, uv);
+                prt_texture_sample(tex, uv[0], uv[1], false, mr); // glTF: roughness in G, metallic in B, linear
+            }
+            for (int c = 0; c < 3; c++) out[5 * (size_t)v + c] = m->albedo_exponent[4 * (size_t)v + c];
+            out[5 * (size_t)v + 3] = clamp01(mat->metallic * mr[2]);
+            out[5 * (size_t)v + 4] = clamp01(mat->roughness * mr[1]);
+        }
+    }
+    return BN_OK;
+}
+
+static void frame(const double n[3], double t[3], double b[3])
+{
+    double a[3] = {fabs(n[0]) > 0.9 ? 0 : 1, fabs(n[0]) > 0.9 ? 1 : 0, 0};
+    double d = a[0] * n[0] + a[1] * n[1];
+    for (int c = 0; c < 3; c++) t[c] = a[c] - d * n[c];
+    double l = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+    for (int c = 0; c < 3; c++) t[c] /= l;
+    b[0] = n[1] * t[2] - n[2] * t[1], b[1] = n[2] * t[0] - n[0] * t[2], b[2] = n[0] * t[1] - n[1] * t[0];
+}
+
+// G^loc(w) for the per-vertex tables P (the part without base colour) and Q (the base colour's coefficient) at
+// mu = n.w, turned about z to the direction's azimuth (cphi, sphi).
+static void lobe_at(int order, const double (*P)[PRT_GLTF_MAX_NK], const double (*Q)[PRT_GLTF_MAX_NK], double mu, double cphi,
+                    double sphi, double *gp, double *gq)
+{
+    double u = mu * PRT_GLTF_MU - 0.5;
+    int k0 = (int)floor(u);
+    k0 = k0 < 0 ? 0 : k0 > PRT_GLTF_MU - 2 ? PRT_GLTF_MU - 2 : k0;
+    double fr = u - k0;
+    fr = fr < 0 ? 0 : fr > 1 ? 1 : fr;
+    double cm = 1, sm = 0;
+    for (int m = 0; m < order; m++) {
+        if (m > 0) {
+            double c2 = cm * cphi - sm * sphi;
+            sm = sm * cphi + cm * sphi, cm = c2;
+        }
+        for (int l = m; l < order; l++) {
+            int q = sh_index(l, m);
+            double p = (1 - fr) * P[k0][q] + fr * P[k0 + 1][q], g = (1 - fr) * Q[k0][q] + fr * Q[k0 + 1][q];
+            if (m == 0) {
+                gp[q] = p, gq[q] = g;
+                continue;
+            }
+            gp[q] = p * cm, gq[q] = g * cm;
+            gp[sh_index(l, -m)] = p * sm, gq[sh_index(l, -m)] = g * sm;
+        }
+    }
+}
+
+void prt_gltf_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, const float mat[5], const prt_gltf_lobe *lobe,
+                          uint32_t vertex, double *out)
+{
+    int L = s->order, nk = L * L;
+    double P[PRT_GLTF_MU][PRT_GLTF_MAX_NK], Q[PRT_GLTF_MU][PRT_GLTF_MAX_NK];
+    double mt = mat[3];
+    for (int k = 0; k < PRT_GLTF_MU; k++)
+        for (int q = 0; q < nk; q++) {
+            P[k][q] = (1 - mt) * lobe->g[0][k][q] + mt * lobe->g[1][k][q];
+            Q[k][q] = (1 - mt) * (lobe->g[2][k][q] - lobe->g[0][k][q]) + mt * (lobe->g[3][k][q] - lobe->g[1][k][q]);
+        }
+    vec3 nf = v3_load(m->normals + 3 * (size_t)vertex), org = rt_offset_ray(v3_load(m->positions + 3 * (size_t)vertex), nf);
+    double n[3] = {nf.x, nf.y, nf.z}, t[3], b[3];
+    frame(n, t, b);
+    static _Thread_local double ap[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK], aq[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK];
+    memset(ap, 0, sizeof ap), memset(aq, 0, sizeof aq);
+    uint32_t sx, sy;
+    prt_strata(s->rays, &sx, &sy);
+    for (uint32_t si = 0; si < s->rays; si++) {
+        vec3 w = prt_direction(s->seed, vertex, si, sx, sy, nf);
+        if (rt_any_hit(bvh, org, w, 0.0f, INFINITY)) continue;
+        double wd[3] = {w.x, w.y, w.z}, yw[PRT_GLTF_MAX_NK], gp[PRT_GLTF_MAX_NK], gq[PRT_GLTF_MAX_NK];
+        double mu = wd[0] * n[0] + wd[1] * n[1] + wd[2] * n[2];
+        if (!(mu > 0)) continue;
+        double x = wd[0] * t[0] + wd[1] * t[1] + wd[2] * t[2], y = wd[0] * b[0] + wd[1] * b[1] + wd[2] * b[2], r = sqrt(x * x + y * y);
+        sh_eval_d(L, wd, yw);
+        lobe_at(L, P, Q, mu, r > 0 ? x / r : 1, r > 0 ? y / r : 0, gp, gq);
+        for (int q = 0; q < nk; q++)
+            for (int i = 0; i < nk; i++) ap[q * nk + i] += gp[q] * yw[i], aq[q * nk + i] += gq[q] * yw[i];
+    }
+    // Local outgoing index q to the world frame: world = R local, R's columns t, b, n.
+    double R[3][3] = {{t[0], b[0], n[0]}, {t[1], b[1], n[1]}, {t[2], b[2], n[2]}}, scale = M_PI / s->rays;
+    sh_rotation rot;
+    sh_rotation_init(&rot, L, R);
+    for (int i = 0; i < nk; i++) {
+        sh_coeffs c;
+        sh_coeffs_zero(&c, L);
+        for (int q = 0; q < nk; q++)
+            for (int ch = 0; ch < 3; ch++) c.c[q][ch] = scale * (ap[q * nk + i] + mat[ch] * aq[q * nk + i]);
+        sh_rotation_apply(&rot, &c, &c);
+        for (int j = 0; j < nk; j++)
+            for (int ch = 0; ch < 3; ch++) out[((size_t)j * nk + i) * 3 + ch] = c.c[j][ch];
+    }
+}
+
+// ---- the threaded bake ----------------------------------------------------------------------------------------
+typedef struct bake_job {
+    const prt_mesh *m;
+    const prt_settings *s;
+    rt_bvh bvh;
+    const float *mat;
+    prt_gltf_lobe *lobes[PRT_GLTF_ROUGH_STEPS + 1];
+    int keys[PRT_GLTF_ROUGH_STEPS + 1], key_count;
+    atomic_uint next;
+    int phase; // 0: tables, 1: vertices
+    float *glossy;
+} bake_job;
+
+static int rough_key(float r) { return (int)lrintf(clamp01(r) * PRT_GLTF_ROUGH_STEPS); }
+
+#define BLOCK 16u
+static void *bake_thread(void *arg)
+{
+    bake_job *j = arg;
+    size_t ng = prt_glossy_floats(j->s->order, 3);
+    double *acc = malloc(sizeof(double) * ng);
+    BN_CHECK(acc);
+    for (;;) {
+        unsigned first = atomic_fetch_add(&j->next, j->phase ? BLOCK : 1u);
+        if (j->phase == 0) {
+            if (first >= (unsigned)j->key_count) break;
+            int k = j->keys[first];
+            prt_gltf_lobe_build((float)k / PRT_GLTF_ROUGH_STEPS, j->s->order, j->lobes[k]);
+            continue;
+        }
+        if (first >= j->m->vertex_count) break;
+        for (uint32_t v = first; v < first + BLOCK && v < j->m->vertex_count; v++) {
+            prt_gltf_bake_vertex(j->m, &j->bvh, j->s, j->mat + 5 * (size_t)v, j->lobes[rough_key(j->mat[5 * (size_t)v + 4])], v, acc);
+            for (size_t e = 0; e < ng; e++) j->glossy[(size_t)v * ng + e] = (float)acc[e];
+        }
+    }
+    free(acc);
+    return NULL;
+}
+
+static void run_phase(bake_job *j, int phase, uint32_t threads)
+{
+    j->phase = phase;
+    atomic_store(&j->next, 0u);
+    pthread_t th[256];
+    uint32_t started = 0;
+    for (; started < threads; started++)
+        if (pthread_create(&th[started], NULL, bake_thread, j) != 0) break;
+    if (started == 0) bake_thread(j); // no thread could start: this one does it all
+    for (uint32_t t = 0; t < started; t++) pthread_join(th[t], NULL);
+}
+
+bn_result prt_gltf_bake(const scene *sc, prt_mesh *m, const prt_settings *s, uint32_t threads, prt_data *out)
+{
+    if (s->transport != PRT_GLOSSY || s->bounces != 0 || s->order < 1 || s->order > PRT_MAX_GLOSSY_ORDER) {
+        log_error("prt: the glTF glossy transport is shadowed glossy (no bounces) of order 1..%d", PRT_MAX_GLOSSY_ORDER);
+        return BN_EINPUT;
+    }
+    struct timespec t0;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    bake_job *j = calloc(1, sizeof *j);
+    float *mat = malloc(sizeof(float) * 5 * (m->vertex_count ? m->vertex_count : 1));
+    bn_result r = j && mat ? BN_OK : BN_EFAIL;
+    if (!r) r = prt_gltf_vertex_materials(sc, m, mat);
+    if (!r) r = rt_bvh_init(&j->bvh, &(rt_bvh_desc){.name = "prt gltf bake", .positions = m->positions, .vertex_count = m->vertex_count,
+                                                    .indices = m->indices, .tri_count = m->index_count / 3});
+    if (r) {
+        free(j), free(mat);
+        return r;
+    }
+    *out = (prt_data){.settings = *s, .scene_hash = sc->content_hash, .mesh = *m, .channels = 3};
+    memset(m, 0, sizeof *m);
+    if (!(r = prt_data_alloc(out))) {
+        j->m = &out->mesh, j->s = s, j->mat = mat, j->glossy = out->glossy;
+        for (uint32_t v = 0; v < out->mesh.vertex_count; v++) {
+            int k = rough_key(mat[5 * (size_t)v + 4]);
+            if (j->lobes[k]) continue;
+            if (!(j->lobes[k] = malloc(sizeof(prt_gltf_lobe)))) {
+                r = BN_EFAIL;
+                break;
+            }
+            j->keys[j->key_count++] = k;
+        }
+        uint32_t nt = prt_cpu_threads(threads);
+        if (!r) run_phase(j, 0, nt), run_phase(j, 1, nt);
+        log_verbose("prt: glTF glossy bake, order %d, %u rays, %u vertices, %d roughness tables, %u threads", s->order, s->rays,
+                    out->mesh.vertex_count, j->key_count, nt);
+    }
+    for (int k = 0; k <= PRT_GLTF_ROUGH_STEPS; k++) free(j->lobes[k]);
+    rt_bvh_finish(&j->bvh);
+    free(j), free(mat);
+    struct timespec t1;
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    out->bake_s = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    snprintf(out->device, sizeof out->device, "CPU: prt_glossy_gltf.c (double)");
+    if (r) prt_data_free(out);
+    return r;
+}

@@ -1,0 +1,70 @@
+// PRT glossy transport for the glTF 2.0 metallic-roughness BRDF (issue 13): the transport matrix of an arbitrary
+// (here: GGX, height-correlated Smith, Schlick Fresnel, the metal/dielectric mix of shaders/brdf_gltf.h) BRDF per
+// vertex, spatially varying from the material and its textures sampled at the vertices. Plain C, double sums.
+// docs/prt.md "Glossy transport for the glTF BRDF" has the measured numbers.
+//
+// Derivation. The outgoing radiance of a point with normal n, lit by the distant environment L_env(w) = sum_i l_i
+// Y_i(w) (world-frame SH, sh.h) through the shadowed incident field (V the visibility: Sloan, Kautz & Snyder 2002,
+// "Precomputed Radiance Transfer for Real-Time Rendering in Dynamic, Low-Frequency Lighting Environments", section 5,
+// "transferred radiance"), is
+//     L_o(o) = int_H V(w) L_env(w) f(w, o) max(0, n.w) dw = sum_i l_i F_i(o),   F_i(o) = int_H V Y_i f cos dw.
+// Projecting the view dependence onto the SH of the outgoing direction (Kautz, Sloan & Snyder 2002, "Fast, Arbitrary
+// BRDF Shading for Low-Frequency Lighting Using Spherical Harmonics", EGWR: the BRDF as an SH matrix in the local
+// frame, applied to the incident field's coefficients; here the incident field is not truncated, the integral over
+// w is taken by Monte Carlo as for the other transports) gives
+//     L_o(o) ~ sum_j c_j Y_j(o),   c_j = sum_i M_ji l_i,   M_ji = int_H V(w) Y_i(w) max(0, n.w) G_j(w) dw,
+//     G_j(w) = int_H f(w, o) Y_j(o) do
+// (G(w): the SH coefficients of the BRDF slice for incident w, the reflected field's lobe). This is the form of the
+// Phong glossy transport (prt.h), whose lobe projection Funk-Hecke gives in closed form (phi_l Y_j(r)); the glTF BRDF
+// has none, so G is tabulated:
+//   * Isotropy: in the local frame (z = n, x = t, y = b) f depends on theta_w, theta_o and phi_o - phi_w only. So
+//     G^loc(w) is the z-rotation by phi_w of G0(mu) = G^loc at (sqrt(1 - mu^2), 0, mu), mu = n.w, and G0 has no
+//     m < 0 part (f is even in phi_o then): G_{l,m} = cos(m phi_w) G0_{l,m}, G_{l,-m} = sin(m phi_w) G0_{l,m}
+//     (m > 0; sh.h's real SH: m > 0 ~ cos m phi, m < 0 ~ sin |m| phi).
+//   * Linearity: brdf_gltf.h's f is bilinear in (base, metallic) per channel, f = (1-m)[f(0,0) + b (f(1,0) - f(0,0))]
+//     + m[f(0,1) + b (f(1,1) - f(0,1))] with f(b, m) the BRDF of base b, metallic m: four tables (bg_eval at the
+//     corners: the shared BRDF code, not a copy) per roughness serve every base colour and metallic value.
+//   * The table: PRT_GLTF_MU nodes mu_k = (k + 1/2) / PRT_GLTF_MU (linear interpolation between them, constant
+//     beyond the end nodes), each G0 by the midpoint rule over the outgoing hemisphere (theta_o in [0, pi/2],
+//     phi_o in [0, pi], doubled by the symmetry), n x n points with n = clamp(24 / alpha, 64, 256), alpha =
+//     roughness^2: about 24 points per lobe width in each angle down to alpha = 0.094 (roughness 0.31); rougher
+//     lobes are resolved better, smoother ones worse (the cap).
+//   * Roughness at a vertex is rounded to 1/256 (the texture's own 8-bit step) and one table is made per value used.
+// The estimator: the bake's stratified cosine-weighted directions (prt_direction, the same S rays per vertex as the
+// other transports), M_ji ~ (pi/S) sum_s V(w_s) Y_i(w_s) G_j(w_s), accumulated in double in the local frame for
+// the outgoing index and rotated to the world frame once per vertex (sh_rotation_apply, world = (t b n) local).
+// Channels: 3 (the base colour at the vertex is in the matrix); the diffuse vector of the prt_data is zero: the
+// whole BRDF (its diffuse lobe included, which carries the Fresnel weight 1 - F) is in M. The render evaluates
+// L_o = sum_j c_j Y_j(o) (+ emission): prt_render_settings.gltf.
+//
+// Material at a vertex: base = prt_mesh.albedo_exponent's rgb (base colour factor x base colour texture x vertex
+// colour), metallic and roughness = the factors x the metallic-roughness texture's B and G (linear, bilinear, at
+// the vertex's texcoord through the slot's KHR_texture_transform; the bake mesh keeps TEXCOORD_0 only).
+#pragma once
+#include "prt/prt.h"
+
+#define PRT_GLTF_MU 64         // table nodes in mu = n.w
+#define PRT_GLTF_MAX_NK 25     // L^2 at PRT_MAX_GLOSSY_ORDER
+#define PRT_GLTF_ROUGH_STEPS 256
+
+// G0 for the four (base, metallic) corners of one roughness: g[corner][k][q], corner = 2 base + metallic, k the mu
+// node, q = sh_index(l, m) (only m >= 0 entries non-zero).
+typedef struct prt_gltf_lobe {
+    float roughness;
+    int order;
+    double g[4][PRT_GLTF_MU][PRT_GLTF_MAX_NK];
+} prt_gltf_lobe;
+
+void prt_gltf_lobe_build(float roughness, int order, prt_gltf_lobe *out);
+
+// Per vertex: base rgb, metallic, roughness (5 floats), from the scene's materials and textures (see the header).
+bn_result prt_gltf_vertex_materials(const scene *s, const prt_mesh *m, float *out);
+
+// One vertex's matrix, world frame, [j][i][channel] doubles (L^4 x 3), from its material mat (5 floats) and the table
+// of its roughness. bvh over m (prim = triangle) for the shadow rays.
+void prt_gltf_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, const float mat[5], const prt_gltf_lobe *lobe,
+                          uint32_t vertex, double *out);
+
+// The whole bake: s->transport glossy, bounces 0 (shadowed), order 1 .. PRT_MAX_GLOSSY_ORDER; the mesh is taken over
+// by out (moved from *m, which is zeroed). out: channels 3, diffuse zero, glossy the matrices. threads 0 = all.
+bn_result prt_gltf_bake(const scene *sc, prt_mesh *m, const prt_settings *s, uint32_t threads, prt_data *out);

@@ -1,0 +1,198 @@
+// PRT glossy transport of the glTF BRDF (prt/prt_glossy_gltf.h) against a brute-force double integral, for one
+// tilted normal and one coloured, half-metallic material, with no occluder:
+//     M_ji = int_H dw int_H do Y_i(w) (n.w) f(w, o) Y_j(o)
+// by the midpoint rule in (theta, phi) over both hemispheres, in a frame about n other than the bake's, with
+// brdf_gltf.h's bg_eval (no table, no Monte Carlo, no SH rotation). Also: the table's interpolation in mu against
+// the lobe projection computed at the point itself, the vertex materials from a metallic-roughness texture, and the
+// whole bake against the per-vertex estimator.
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "brdf_gltf.h"
+#include "check.h"
+#include "prt/prt_glossy_gltf.h"
+#include "scene/build.h"
+
+#define ORDER 5
+#define NK (ORDER * ORDER)
+#define ROUGH 0.6f
+#define METAL 0.5f
+static const float BASE[3] = {0.8f, 0.5f, 0.2f};
+
+static void unit(double v[3])
+{
+    double l = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    for (int c = 0; c < 3; c++) v[c] /= l;
+}
+static void cross(const double a[3], const double b[3], double o[3])
+{
+    o[0] = a[1] * b[2] - a[2] * b[1], o[1] = a[2] * b[0] - a[0] * b[2], o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+// The brute-force reference on an nt x 4nt grid per hemisphere: [j][i][channel].
+static void reference(const double n[3], int nt, double *m)
+{
+    double t[3] = {0.2, 1, -0.3}, b[3];
+    double d = t[0] * n[0] + t[1] * n[1] + t[2] * n[2];
+    for (int c = 0; c < 3; c++) t[c] -= d * n[c];
+    unit(t);
+    cross(n, t, b);
+    int np = 4 * nt;
+    size_t count = (size_t)nt * np;
+    double *y = malloc(sizeof(double) * count * NK), *wt = malloc(sizeof(double) * count), *g = malloc(sizeof(double) * NK * 3);
+    bg_v3 *loc = malloc(sizeof(bg_v3) * count);
+    double dth = M_PI / 2 / nt, dph = 2 * M_PI / np;
+    for (int a = 0; a < nt; a++)
+        for (int k = 0; k < np; k++) {
+            size_t p = (size_t)a * np + k;
+            double th = (a + 0.5) * dth, ph = (k + 0.5) * dph, l[3] = {sin(th) * cos(ph), sin(th) * sin(ph), cos(th)}, w[3];
+            for (int c = 0; c < 3; c++) w[c] = l[0] * t[c] + l[1] * b[c] + l[2] * n[c];
+            sh_eval_d(ORDER, w, y + p * NK);
+            wt[p] = sin(th) * dth * dph;
+            loc[p] = BG_V3((float)l[0], (float)l[1], (float)l[2]);
+        }
+    bg_material mat = {.base = BG_V3(BASE[0], BASE[1], BASE[2]), .metallic = METAL, .roughness = ROUGH, .aniso_cos = 1};
+    memset(m, 0, sizeof(double) * NK * NK * 3);
+    for (size_t pw = 0; pw < count; pw++) {
+        memset(g, 0, sizeof(double) * NK * 3);
+        for (size_t po = 0; po < count; po++) {
+            bg_v3 f = bg_eval(mat, loc[pw], loc[po]);
+            double fw[3] = {f.x * wt[po], f.y * wt[po], f.z * wt[po]};
+            for (int j = 0; j < NK; j++)
+                for (int c = 0; c < 3; c++) g[j * 3 + c] += fw[c] * y[po * NK + j];
+        }
+        double cw = loc[pw].z * wt[pw];
+        for (int j = 0; j < NK; j++)
+            for (int i = 0; i < NK; i++)
+                for (int c = 0; c < 3; c++) m[(j * NK + i) * 3 + c] += cw * y[pw * NK + i] * g[j * 3 + c];
+    }
+    free(y), free(wt), free(g), free(loc);
+}
+
+// One small triangle in the plane through p perpendicular to n, all three normals n: nothing occludes the
+// hemisphere above it.
+static void one_triangle(const double n[3], prt_mesh *m, rt_bvh *bvh)
+{
+    memset(m, 0, sizeof *m);
+    m->vertex_count = 3, m->index_count = 3, m->surface_count = 1;
+    m->positions = calloc(9, sizeof(float)), m->normals = calloc(9, sizeof(float)), m->texcoords = calloc(6, sizeof(float));
+    m->colors = calloc(12, sizeof(float)), m->indices = calloc(3, sizeof(uint32_t)), m->surfaces = calloc(1, sizeof(scene_surface));
+    m->albedo_exponent = calloc(12, sizeof(float));
+    double t[3] = {1, 0, 0}, b[3];
+    cross(n, t, b), unit(b), cross(b, n, t);
+    for (int v = 0; v < 3; v++) {
+        double a = 2 * M_PI * v / 3;
+        for (int c = 0; c < 3; c++) {
+            m->positions[3 * v + c] = (float)(0.01 * (cos(a) * t[c] + sin(a) * b[c]));
+            m->normals[3 * v + c] = (float)n[c];
+            m->albedo_exponent[4 * v + c] = BASE[c];
+        }
+        m->indices[v] = (uint32_t)v;
+    }
+    m->surfaces[0] = (scene_surface){.index_count = 3, .vertex_count = 3, .material = 0};
+    BN_CHECK(rt_bvh_init(bvh, &(rt_bvh_desc){.name = "test", .positions = m->positions, .vertex_count = 3, .indices = m->indices,
+                                             .tri_count = 1}) == BN_OK);
+}
+
+// The error of the table's linear interpolation in mu: h^2/8 |G0''| between nodes, with h^2 G0'' estimated by the
+// second difference of the nodes, |G(k-1) - 2 G(k) + G(k+1)|; the largest over every coefficient and corner.
+static double table_interpolation_error(const prt_gltf_lobe *lobe)
+{
+    double worst = 0;
+    for (int c = 0; c < 4; c++)
+        for (int k = 1; k + 1 < PRT_GLTF_MU; k++)
+            for (int q = 0; q < NK; q++)
+                worst = fmax(worst, fabs(lobe->g[c][k - 1][q] - 2 * lobe->g[c][k][q] + lobe->g[c][k + 1][q]) / 8);
+    return worst;
+}
+
+static void check_matrix(void)
+{
+    double n[3] = {0.3, -0.4, 0.85};
+    unit(n);
+    size_t ne = NK * NK * 3;
+    double *ref = malloc(sizeof(double) * ne), *coarse = malloc(sizeof(double) * ne), *sum = calloc(ne, sizeof(double)),
+           *sum2 = calloc(ne, sizeof(double)), *one = malloc(sizeof(double) * ne);
+    reference(n, 32, ref);
+    reference(n, 16, coarse);
+    prt_mesh m;
+    rt_bvh bvh;
+    one_triangle(n, &m, &bvh);
+    prt_gltf_lobe *lobe = malloc(sizeof *lobe);
+    prt_gltf_lobe_build(ROUGH, ORDER, lobe);
+    double interp = table_interpolation_error(lobe);
+    const int seeds = 6;
+    prt_settings s;
+    prt_settings_default(&s, PRT_GLOSSY);
+    s.order = ORDER, s.rays = 4096;
+    float mat[5] = {BASE[0], BASE[1], BASE[2], METAL, ROUGH};
+    for (int k = 0; k < seeds; k++) {
+        s.seed = 11 + (uint64_t)k;
+        prt_gltf_bake_vertex(&m, &bvh, &s, mat, lobe, 0, one);
+        for (size_t e = 0; e < ne; e++) sum[e] += one[e], sum2[e] += one[e] * one[e];
+    }
+    // Tolerance per entry, from the three error sources of the bake and the reference's own:
+    //  * Monte Carlo: 4 standard errors of the mean of the seeds (sample standard deviation / sqrt(seeds));
+    //  * the table's linear interpolation in mu: |dM_ji| <= int cos |Y_i| |dG_j| dw <= pi max|Y_i| max|dG|, with
+    //    max|Y_i| <= sqrt((2l+1)/(4 pi)) = 0.85 for l <= 4 (|Y_lm| <= that bound for real SH), taken as 1.5;
+    //  * the reference's midpoint rule (error ~ h^2): |fine - coarse| / 3 estimates the fine one's, counted 3 times.
+    double worst = 0, largest = 0, worst_tol = 0;
+    int bad = 0;
+    for (size_t e = 0; e < ne; e++) {
+        double mean = sum[e] / seeds, var = fmax(0, (sum2[e] - seeds * mean * mean) / (seeds - 1));
+        double tol = 4 * sqrt(var / seeds) + M_PI * 1.5 * interp + fabs(ref[e] - coarse[e]) + 1e-6;
+        double err = fabs(mean - ref[e]);
+        largest = fmax(largest, fabs(ref[e]));
+        if (err > worst) worst = err, worst_tol = tol;
+        if (err > tol && bad++ < 5) printf("entry %zu (j %zu i %zu ch %zu): bake %.6f ref %.6f tol %.2e\n", e, e / 3 / NK, e / 3 % NK, e % 3, mean, ref[e], tol);
+    }
+    printf("glTF glossy matrix, order %d, roughness %.2f, metallic %.2f: worst |bake - reference| %.3e (its tolerance %.3e), "
+           "largest entry %.4f, table interpolation bound %.2e, reference grid change %.2e\n",
+           ORDER, ROUGH, METAL, worst, worst_tol, largest, M_PI * 1.5 * interp, fabs(ref[0] - coarse[0]));
+    CHECK(bad == 0, "%d of %zu matrix entries outside their tolerance", bad, ne);
+    CHECK(largest > 0.1, "the reference is not trivial (largest entry %.3f)", largest);
+    rt_bvh_finish(&bvh);
+    prt_mesh_free(&m);
+    free(lobe), free(ref), free(coarse), free(sum), free(sum2), free(one);
+}
+
+// Materials at the vertices: a 2 x 1 metallic-roughness texture (left texel G = 255, B = 0: rough dielectric; right
+// G = 64, B = 255: metal of roughness 0.25), nearest, factors 0.8 (roughness) and 1 (metallic).
+static void check_materials(void)
+{
+    scene_builder bld;
+    scene_builder_init(&bld, "mr");
+    scene_material mt = scene_material_diffuse("mr", 1, 1, 1);
+    mt.roughness = 0.8f, mt.metallic = 1;
+    int mi = scene_builder_add_material(&bld, &mt);
+    float pos[] = {0, 0, 0, 1, 0, 0, 0, 1, 0}, nrm[] = {0, 0, 1, 0, 0, 1, 0, 0, 1}, uv[] = {0.25f, 0.5f, 0.75f, 0.5f, 0.25f, 0.5f};
+    uint32_t idx[] = {0, 1, 2};
+    scene_builder_add_mesh(&bld, "tri", mi, pos, nrm, uv, 3, idx, 3, m4_identity());
+    scene s;
+    scene_builder_finish(&bld, &s);
+    static const uint8_t px[8] = {0, 255, 0, 255, 0, 64, 255, 255};
+    s.textures = calloc(1, sizeof *s.textures);
+    s.textures[0] = (scene_texture){.width = 2, .height = 1, .rgba8 = malloc(8), .nearest = true};
+    memcpy(s.textures[0].rgba8, px, 8);
+    s.texture_count = 1;
+    s.materials[0].metallic_roughness_texture = 0; // after finish: the builder checks textures it holds
+    prt_mesh m;
+    BN_CHECK(prt_mesh_build(&s, 0, 0, &m) == BN_OK);
+    float mat[15];
+    BN_CHECK(prt_gltf_vertex_materials(&s, &m, mat) == BN_OK);
+    CHECK_NEAR(mat[3], 0.0, 1e-6);
+    CHECK_NEAR(mat[4], 0.8, 1e-6);
+    CHECK_NEAR(mat[5 + 3], 1.0, 1e-6);
+    CHECK_NEAR(mat[5 + 4], 0.8 * 64 / 255.0, 1e-6);
+    CHECK_NEAR(mat[0], 1.0, 1e-6);
+    prt_mesh_free(&m);
+    scene_free(&s);
+}
+
+int main(void)
+{
+    check_materials();
+    check_matrix();
+    return check_report();
+}
