@@ -10,7 +10,7 @@
 
 layout(constant_id = 0) const uint ORDER = 3;
 layout(constant_id = 1) const uint CHANNELS = 1;
-layout(constant_id = 2) const uint GLOSSY = 0;
+layout(constant_id = 2) const uint GLOSSY = 0; // 1: Phong glossy (brdf.glsl), 2: glTF BRDF (prt_render_settings.gltf)
 layout(constant_id = 3) const uint DATA_ORDER = 3; // order of the uploaded transport (its layout); ORDER <= DATA_ORDER
 layout(constant_id = 4) const uint LIGHT_ONLY = 0; // 1: the environment's light only (no emission, unlit surfaces black)
 // > 0: K coefficients of another basis (prt/prt_dense.h: PC, SG), relit by the same dot product; ORDER and
@@ -60,6 +60,7 @@ vec3 prt_surface(gpu_material m, vec3 base, vec3 emissive, vec3 D, vec3 S)
 {
     if (LIGHT_ONLY != 0u) emissive = vec3(0.0);
     if ((m.flags.x & MATERIAL_UNLIT) != 0u) return LIGHT_ONLY != 0u ? vec3(0.0) : base + emissive;
+    if (GLOSSY == 2u) return S + emissive; // glTF BRDF: base colour, Fresnel and both lobes are in the matrix
     if (GLOSSY != 0u) {
         brdf_params p = brdf_from_material(base, m.params.x, m.params.y);
         return p.diffuse * D + p.specular * S + emissive;

@@ -10,7 +10,7 @@ small=(--size 32x18)
 # ---- options scoped to their methods: every option of a method group, given to a method it does not apply to -----
 # option:value (no value for flags) and the methods it applies to; the list must cover `render --help` (checked).
 scoped=(
-    "spp:4 path" "bounces:2 path" "seed:1 path" "jitter path" "strategy:mis path" "brdf:lambert path,raster" "diagnostic:none path"
+    "spp:4 path" "bounces:2 path" "seed:1 path" "jitter path" "strategy:mis path" "brdf:lambert path,raster,prt" "diagnostic:none path"
     "no-ambient raster"
     "rsm-size:64 rsm" "samples:16 rsm" "rmax:0.5 rsm" "indirect-scale:1 rsm" "lowres:2 rsm" "weights:paper rsm"
     "rotate-pattern rsm" "env-light:sh rsm" "aov rsm" "pattern:fixed rsm" "filter:none rsm" "sampling:flux rsm"
@@ -159,5 +159,13 @@ EOF
     expect "sh of a map with a NaN" 0 "$B" sh "$T/nan.exr" --order 2
     check "sh: the NaN warning once" "[ \$(grep -c 'NaN/Inf samples replaced' '$T/err') = 1 ]"
 fi
+# ---- --method prt --brdf: gltf only with shadowed glossy transport on the SH basis, glossy only with glossy transport ----
+for bad in "--brdf gltf" "--brdf gltf --transport interreflected" "--brdf gltf --transport glossy:1" \
+           "--brdf gltf --transport glossy --basis haar" "--brdf gltf --transport glossy --compress cpca" \
+           "--brdf gltf --transport glossy --cache $T/g.prt" "--brdf glossy --transport shadowed" "--brdf lambert --transport glossy"; do
+    expect_one_error "render --method prt $bad" "$B" render cornell --method prt --env white $bad "${small[@]}" --out "$T/s.exr"
+    check "prt $bad: the error names --brdf" "grep -q -- '--brdf' '$T/err'"
+done
+check "nothing written for a refused --brdf" "[ ! -e '$T/s.exr' ] && [ ! -e '$T/g.prt' ]"
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.')\" ]"
 finish

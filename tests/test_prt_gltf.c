@@ -13,6 +13,7 @@
 #include "check.h"
 #include "prt/prt_glossy_gltf.h"
 #include "scene/build.h"
+#include "support/path_gltf_twin.h"
 
 #define ORDER 5
 #define NK (ORDER * ORDER)
@@ -107,6 +108,23 @@ static double table_interpolation_error(const prt_gltf_lobe *lobe)
     return worst;
 }
 
+// The error of the linear interpolation between the roughness grid's tables (k, k + 1 around r): w (1 - w) / 2
+// h^2 |G''| <= h^2 |G''| / 8, with h^2 G'' from the second differences of the tables k - 1 .. k + 2.
+static double roughness_interpolation_error(float r)
+{
+    int k = (int)floorf(r * PRT_GLTF_ROUGH_STEPS);
+    prt_gltf_lobe *t = malloc(4 * sizeof *t);
+    for (int i = 0; i < 4; i++) prt_gltf_lobe_build((float)(k - 1 + i) / PRT_GLTF_ROUGH_STEPS, ORDER, false, &t[i]);
+    double worst = 0;
+    for (int i = 1; i <= 2; i++)
+        for (int c = 0; c < 4; c++)
+            for (int m = 0; m < PRT_GLTF_MU; m++)
+                for (int q = 0; q < NK; q++)
+                    worst = fmax(worst, fabs(t[i - 1].g[c][m][q] - 2 * t[i].g[c][m][q] + t[i + 1].g[c][m][q]) / 8);
+    free(t);
+    return worst;
+}
+
 static void check_matrix(void)
 {
     double n[3] = {0.3, -0.4, 0.85};
@@ -120,8 +138,8 @@ static void check_matrix(void)
     rt_bvh bvh;
     one_triangle(n, &m, &bvh);
     prt_gltf_lobe *lobe = malloc(sizeof *lobe);
-    prt_gltf_lobe_build(ROUGH, ORDER, lobe);
-    double interp = table_interpolation_error(lobe);
+    prt_gltf_lobe_for(ROUGH, ORDER, false, lobe);
+    double interp = table_interpolation_error(lobe) + roughness_interpolation_error(ROUGH);
     const int seeds = 6;
     prt_settings s;
     prt_settings_default(&s, PRT_GLOSSY);
@@ -134,7 +152,7 @@ static void check_matrix(void)
     }
     // Tolerance per entry, from the three error sources of the bake and the reference's own:
     //  * Monte Carlo: 4 standard errors of the mean of the seeds (sample standard deviation / sqrt(seeds));
-    //  * the table's linear interpolation in mu: |dM_ji| <= int cos |Y_i| |dG_j| dw <= pi max|Y_i| max|dG|, with
+    //  * the tables' linear interpolation in mu and in roughness: |dM_ji| <= int cos |Y_i| |dG_j| dw <= pi max|Y_i| max|dG|, with
     //    max|Y_i| <= sqrt((2l+1)/(4 pi)) = 0.85 for l <= 4 (|Y_lm| <= that bound for real SH), taken as 1.5;
     //  * the reference's midpoint rule (error ~ h^2): |fine - coarse| / 3 estimates the fine one's, counted 3 times.
     double worst = 0, largest = 0, worst_tol = 0;
@@ -148,7 +166,7 @@ static void check_matrix(void)
         if (err > tol && bad++ < 5) printf("entry %zu (j %zu i %zu ch %zu): bake %.6f ref %.6f tol %.2e\n", e, e / 3 / NK, e / 3 % NK, e % 3, mean, ref[e], tol);
     }
     printf("glTF glossy matrix, order %d, roughness %.2f, metallic %.2f: worst |bake - reference| %.3e (its tolerance %.3e), "
-           "largest entry %.4f, table interpolation bound %.2e, reference grid change %.2e\n",
+           "largest entry %.4f, table interpolation bound (mu, roughness) %.2e, reference grid change %.2e\n",
            ORDER, ROUGH, METAL, worst, worst_tol, largest, M_PI * 1.5 * interp, fabs(ref[0] - coarse[0]));
     CHECK(bad == 0, "%d of %zu matrix entries outside their tolerance", bad, ne);
     CHECK(largest > 0.1, "the reference is not trivial (largest entry %.3f)", largest);
@@ -190,8 +208,53 @@ static void check_materials(void)
     scene_free(&s);
 }
 
+// The outgoing fit (prt_gltf_lobe_fit) against the plain projection, under the white furnace (L_env = 1, l_00 =
+// sqrt(4 pi)): L_o(o) = sum_j c_j Y_j(o) must approach the directional albedo E(o) = int f cos dw (path_gltf_twin.h's
+// albedo, by quadrature over the half vector) at the views the renders see (n.o from 0.44 to 1). The fit exists
+// because the projection rings at grazing views (prt_glossy_gltf.h), so the check is that it does better there, for
+// the specular-only black dielectric and a metal, both rough; the numbers are printed.
+static void check_fit(void)
+{
+    double n[3] = {0, 0, 1};
+    prt_mesh m;
+    rt_bvh bvh;
+    one_triangle(n, &m, &bvh);
+    prt_settings s;
+    prt_settings_default(&s, PRT_GLOSSY);
+    s.order = ORDER, s.rays = 4096;
+    static const float mats[2][5] = {{0, 0, 0, 0, 1.0f}, {1, 1, 1, 1, 0.6f}};
+    static const char *const name[2] = {"black dielectric, roughness 1", "white metal, roughness 0.6"};
+    prt_gltf_lobe *lobe = malloc(sizeof *lobe);
+    double *mx = malloc(sizeof(double) * NK * NK * 3);
+    for (int k = 0; k < 2; k++) {
+        double worst[2] = {0, 0}, grazing[2] = {0, 0};
+        for (int fit = 0; fit < 2; fit++) {
+            prt_gltf_lobe_for(mats[k][4], ORDER, fit, lobe);
+            prt_gltf_bake_vertex(&m, &bvh, &s, mats[k], lobe, 0, mx);
+            for (double mu = 0.12; mu <= 1.0001; mu += 0.08) {
+                double o[3] = {sqrt(fmax(0, 1 - mu * mu)), 0, mu}, y[NK], lo = 0;
+                sh_eval_d(ORDER, o, y);
+                for (int j = 0; j < NK; j++) lo += sqrt(4 * M_PI) * mx[(j * NK + 0) * 3 + 1] * y[j];
+                bg_material bm = {.base = BG_V3(mats[k][0], mats[k][1], mats[k][2]), .metallic = mats[k][3], .roughness = mats[k][4],
+                                  .aniso_cos = 1};
+                double e = albedo(bm, mu);
+                if (mu >= 0.44 - 1e-9) worst[fit] = fmax(worst[fit], fabs(lo - e) / e);
+                else grazing[fit] = fmax(grazing[fit], fabs(lo - e) / e);
+            }
+        }
+        printf("white furnace, %s: worst relative error over n.o in [0.44, 1]: projection %.1f %%, fit %.1f %%; "
+               "in [0.12, 0.44): projection %.1f %%, fit %.1f %%\n", name[k], 100 * worst[0], 100 * worst[1], 100 * grazing[0],
+               100 * grazing[1]);
+        CHECK(worst[1] < worst[0], "%s: the fit (%.3f) does not beat the projection (%.3f)", name[k], worst[1], worst[0]);
+    }
+    free(lobe), free(mx);
+    rt_bvh_finish(&bvh);
+    prt_mesh_free(&m);
+}
+
 int main(void)
 {
+    check_fit();
     check_materials();
     check_matrix();
     return check_report();

@@ -46,8 +46,9 @@ static const cli_option render_opts[] = {
     {"brdf", "B", "lambert (base colour / pi), glossy (path only: scene/brdf.h, Lambert + normalised Phong from metallic and "
      "roughness, the BRDF of PRT's glossy transport) or gltf (the glTF 2.0 metallic-roughness BRDF: GGX, Smith, Schlick; "
      "shaders/brdf_gltf.h; raster: split-sum environment light, docs/raster.md). Default: path lambert; raster gltf when "
-     "a material is metallic or not fully rough or has a metallic-roughness texture, else lambert", OPT_CHOICE, &opt.brdf,
-     0, 0, render_brdf_names, .scope = "path raster"},
+     "a material is metallic or not fully rough or has a metallic-roughness texture, else lambert; prt: gltf with "
+     "--transport glossy bakes the glTF BRDF's transport (docs/prt.md)", OPT_CHOICE, &opt.brdf,
+     0, 0, render_brdf_names, .scope = "path raster prt"},
     {"reference", "REF.exr", "a --method path render of the same scene, camera and size: report the achieved error against "
      "it (docs/metrics.md) with --verbose and --json", OPT_STRING, &opt.reference},
     {"json", NULL, "print one JSON object: the model chosen, its predicted error, its cost and the achieved error", OPT_FLAG, &opt.json},

@@ -191,6 +191,9 @@ bn_result render_prt_check_options(const render_job *job)
     prt_settings s;
     bool bounces_given;
     bn_result r = checked_settings(&s, &bounces_given);
+    if (!r && cli_given(&job->opt->brdf))
+        r = render_prt_gltf_check(job->opt->brdf, &s, &(render_prt_gltf_flags){.sh_basis = o.basis == BASIS_SH, .compress = o.compress,
+                                  .cache = o.cache || o.rebake, .compact = o.compact, .gpu = o.bake_on == PRT_BAKE_GPU});
     if (!r && job->opt->target_error > 0 && (o.basis != BASIS_SH || s.transport == PRT_GLOSSY)) {
         log_error("render: --target-error chooses the SH order of a diffuse transport only (this render uses %s%s)",
                   o.basis != BASIS_SH ? "--basis " : "--transport glossy", o.basis != BASIS_SH ? basis_choices[o.basis] : "");
@@ -339,7 +342,10 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
         log_info("prt: --order %ld given: it wins over --target-error %g (no order is chosen)", o.order, job->opt->target_error);
     if (select) s.order = PRT_MAX_ORDER;
     int order = s.order;
-    if ((r = prt_load_or_bake(ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given,
+    bool gltf = cli_given(&job->opt->brdf) && job->opt->brdf == RENDER_BRDF_GLTF;
+    if (gltf) {
+        if ((r = render_prt_gltf_data(job, &s, (uint32_t)o.bake_threads, &d))) goto done;
+    } else if ((r = prt_load_or_bake(ctx, job->scene, &s, &(prt_cache_use){.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given,
                                                    .path_kind = (prt_bake_path)o.bake_on, .threads = (uint32_t)o.bake_threads},
                               &d, NULL)))
         goto done;
@@ -359,7 +365,7 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
         goto done;
     }
     prt_render_settings rs = {.width = job->camera.width, .height = job->camera.height, .shading = (prt_shading)o.shading,
-                              .order = order, .timer_slots = 1, .light_only = light_only};
+                              .order = order, .timer_slots = 1, .light_only = light_only, .gltf = gltf};
     if ((r = prt_renderer_create(ctx, &d, &rs, &pr))) goto done;
     prt_renderer_set_lighting(&pr, &light);
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.prt");

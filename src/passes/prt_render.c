@@ -50,7 +50,7 @@ static gpu_shader blob(int id) { return (gpu_shader){shader_blobs[id].name, shad
 static bn_result make_pipelines(gpu_context *ctx, prt_renderer *r)
 {
     destroy_pipelines(ctx, r);
-    uint32_t spec[6] = {(uint32_t)r->settings.order, r->channels, r->glossy, (uint32_t)r->data_order, r->settings.light_only, r->terms};
+    uint32_t spec[6] = {(uint32_t)r->settings.order, r->channels, r->glossy ? (r->settings.gltf ? 2u : 1u) : 0u, (uint32_t)r->data_order, r->settings.light_only, r->terms};
     const VkDescriptorType SB = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, UB = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
                            TEX = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     gpu_binding shade_b[] = {{PRT_BIND_PARAMS, UB}, {PRT_BIND_TRANSPORT, SB}, {PRT_BIND_GLOSSY, SB},

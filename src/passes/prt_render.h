@@ -34,6 +34,8 @@ typedef struct prt_render_settings {
     uint32_t timer_slots;      // frames in flight (viewer 2, offscreen 1)
     bool light_only;           // the environment's light only: no background (cleared to 0), no emission, unlit
                                // surfaces black; what another method adds to its own image (render --method rsm)
+    bool gltf;                 // glossy transport of the glTF BRDF (prt/prt_glossy_gltf.h): the matrix holds the whole
+                               // BRDF with the vertex's base colour, so L = sum_j c_j Y_j(o) (+ emission)
 } prt_render_settings;
 
 typedef struct prt_renderer {

@@ -20,7 +20,51 @@ static int lobe_points(float roughness)
     return n < 64 ? 64 : n > 256 ? 256 : (int)n;
 }
 
-void prt_gltf_lobe_build(float roughness, int order, prt_gltf_lobe *out)
+// Solves A x = b in place (b becomes x) for a symmetric positive definite n x n A (Cholesky, A overwritten).
+static void cholesky_solve(int n, double *a, double *b)
+{
+    for (int j = 0; j < n; j++) {
+        double d = a[j * n + j];
+        for (int k = 0; k < j; k++) d -= a[j * n + k] * a[j * n + k];
+        a[j * n + j] = sqrt(d);
+        for (int i = j + 1; i < n; i++) {
+            double v = a[i * n + j];
+            for (int k = 0; k < j; k++) v -= a[i * n + k] * a[j * n + k];
+            a[i * n + j] = v / a[j * n + j];
+        }
+    }
+    for (int i = 0; i < n; i++) {
+        for (int k = 0; k < i; k++) b[i] -= a[i * n + k] * b[k];
+        b[i] /= a[i * n + i];
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        for (int k = i + 1; k < n; k++) b[i] -= a[k * n + i] * b[k];
+        b[i] /= a[i * n + i];
+    }
+}
+
+// The fit (prt_glossy_gltf.h "The outgoing fit") from the weighted projections in out->g and the grid's weighted
+// Gram matrix h (m >= 0 functions qs[0 .. nq)), per node and corner.
+static void lobe_fit(prt_gltf_lobe *out, int nq, const int *qs, const double *h)
+{
+    double sgn[PRT_GLTF_MAX_NK];
+    for (int p = 0; p < nq; p++) {
+        int l = (int)floor(sqrt((double)qs[p])), m = qs[p] - l * (l + 1);
+        sgn[p] = (l + m) % 2 ? -1 : 1;
+    }
+    for (int c = 0; c < 4; c++)
+        for (int k = 0; k < PRT_GLTF_MU; k++) {
+            double a[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK], x[PRT_GLTF_MAX_NK];
+            for (int p = 0; p < nq; p++) {
+                for (int q = 0; q < nq; q++) a[p * nq + q] = (1 + PRT_GLTF_BELOW * sgn[p] * sgn[q]) * h[p * nq + q];
+                x[p] = (1 + PRT_GLTF_BELOW * sgn[p]) * out->g[c][k][qs[p]];
+            }
+            cholesky_solve(nq, a, x);
+            for (int p = 0; p < nq; p++) out->g[c][k][qs[p]] = x[p];
+        }
+}
+
+void prt_gltf_lobe_build(float roughness, int order, bool fit, prt_gltf_lobe *out)
 {
     memset(out, 0, sizeof *out);
     out->roughness = roughness, out->order = order;
@@ -39,6 +83,7 @@ void prt_gltf_lobe_build(float roughness, int order, prt_gltf_lobe *out)
             double d[3] = {sin(th) * cos(ph), sin(th) * sin(ph), cos(th)};
             o[p] = BG_V3((float)d[0], (float)d[1], (float)d[2]);
             w[p] = 2.0 * sin(th) * dth * dph; // phi_o in [0, pi], doubled: f is even in phi_o
+            if (fit) w[p] *= pow(d[2], PRT_GLTF_FIT_POWER);
             sh_eval_d(order, d, y + p * nk);
         }
     bg_material mats[4];
@@ -56,10 +101,47 @@ void prt_gltf_lobe_build(float roughness, int order, prt_gltf_lobe *out)
                 for (int q = 0; q < nq; q++) out->g[c][k][qs[q]] += f * y[p * nk + qs[q]];
             }
     }
+    if (fit) {
+        double h[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK] = {0};
+        for (size_t p = 0; p < np; p++)
+            for (int a = 0; a < nq; a++)
+                for (int b = 0; b < nq; b++) h[a * nq + b] += w[p] * y[p * nk + qs[a]] * y[p * nk + qs[b]];
+        lobe_fit(out, nq, qs, h);
+    }
     free(y), free(w), free(o);
 }
 
 static float clamp01(float x) { return x < 0 ? 0 : x > 1 ? 1 : x; }
+
+void prt_gltf_lobe_mix(const prt_gltf_lobe *a, const prt_gltf_lobe *b, double w, prt_gltf_lobe *out)
+{
+    out->roughness = (float)((1 - w) * a->roughness + w * b->roughness), out->order = a->order;
+    for (int c = 0; c < 4; c++)
+        for (int k = 0; k < PRT_GLTF_MU; k++)
+            for (int q = 0; q < PRT_GLTF_MAX_NK; q++) out->g[c][k][q] = (1 - w) * a->g[c][k][q] + w * b->g[c][k][q];
+}
+
+// The grid cell of a roughness: tables k and k + 1, weight w of k + 1.
+static int rough_cell(float r, double *w)
+{
+    double u = clamp01(r) * PRT_GLTF_ROUGH_STEPS;
+    int k = (int)floor(u);
+    k = k > PRT_GLTF_ROUGH_STEPS - 1 ? PRT_GLTF_ROUGH_STEPS - 1 : k;
+    *w = u - k;
+    return k;
+}
+
+void prt_gltf_lobe_for(float roughness, int order, bool fit, prt_gltf_lobe *out)
+{
+    double w;
+    int k = rough_cell(roughness, &w);
+    prt_gltf_lobe *hi = malloc(sizeof *hi);
+    BN_CHECK(hi);
+    prt_gltf_lobe_build((float)k / PRT_GLTF_ROUGH_STEPS, order, fit, out);
+    prt_gltf_lobe_build((float)(k + 1) / PRT_GLTF_ROUGH_STEPS, order, fit, hi);
+    prt_gltf_lobe_mix(out, hi, w, out);
+    free(hi);
+}
 
 bn_result prt_gltf_vertex_materials(const scene *s, const prt_mesh *m, float *out)
 {
@@ -183,7 +265,6 @@ typedef struct bake_job {
     float *glossy;
 } bake_job;
 
-static int rough_key(float r) { return (int)lrintf(clamp01(r) * PRT_GLTF_ROUGH_STEPS); }
 
 #define BLOCK 16u
 static void *bake_thread(void *arg)
@@ -191,22 +272,26 @@ static void *bake_thread(void *arg)
     bake_job *j = arg;
     size_t ng = prt_glossy_floats(j->s->order, 3);
     double *acc = malloc(sizeof(double) * ng);
-    BN_CHECK(acc);
+    prt_gltf_lobe *mix = malloc(sizeof *mix);
+    BN_CHECK(acc && mix);
     for (;;) {
         unsigned first = atomic_fetch_add(&j->next, j->phase ? BLOCK : 1u);
         if (j->phase == 0) {
             if (first >= (unsigned)j->key_count) break;
             int k = j->keys[first];
-            prt_gltf_lobe_build((float)k / PRT_GLTF_ROUGH_STEPS, j->s->order, j->lobes[k]);
+            prt_gltf_lobe_build((float)k / PRT_GLTF_ROUGH_STEPS, j->s->order, true, j->lobes[k]);
             continue;
         }
         if (first >= j->m->vertex_count) break;
         for (uint32_t v = first; v < first + BLOCK && v < j->m->vertex_count; v++) {
-            prt_gltf_bake_vertex(j->m, &j->bvh, j->s, j->mat + 5 * (size_t)v, j->lobes[rough_key(j->mat[5 * (size_t)v + 4])], v, acc);
+            double w;
+            int k = rough_cell(j->mat[5 * (size_t)v + 4], &w);
+            prt_gltf_lobe_mix(j->lobes[k], j->lobes[k + 1], w, mix);
+            prt_gltf_bake_vertex(j->m, &j->bvh, j->s, j->mat + 5 * (size_t)v, mix, v, acc);
             for (size_t e = 0; e < ng; e++) j->glossy[(size_t)v * ng + e] = (float)acc[e];
         }
     }
-    free(acc);
+    free(acc), free(mix);
     return NULL;
 }
 
@@ -244,14 +329,14 @@ bn_result prt_gltf_bake(const scene *sc, prt_mesh *m, const prt_settings *s, uin
     memset(m, 0, sizeof *m);
     if (!(r = prt_data_alloc(out))) {
         j->m = &out->mesh, j->s = s, j->mat = mat, j->glossy = out->glossy;
-        for (uint32_t v = 0; v < out->mesh.vertex_count; v++) {
-            int k = rough_key(mat[5 * (size_t)v + 4]);
-            if (j->lobes[k]) continue;
-            if (!(j->lobes[k] = malloc(sizeof(prt_gltf_lobe)))) {
-                r = BN_EFAIL;
-                break;
+        for (uint32_t v = 0; v < out->mesh.vertex_count && !r; v++) {
+            double w;
+            int k0 = rough_cell(mat[5 * (size_t)v + 4], &w);
+            for (int k = k0; k <= k0 + 1 && !r; k++) {
+                if (j->lobes[k]) continue;
+                if (!(j->lobes[k] = malloc(sizeof(prt_gltf_lobe)))) r = BN_EFAIL;
+                else j->keys[j->key_count++] = k;
             }
-            j->keys[j->key_count++] = k;
         }
         uint32_t nt = prt_cpu_threads(threads);
         if (!r) run_phase(j, 0, nt), run_phase(j, 1, nt);

@@ -29,7 +29,19 @@
 //     phi_o in [0, pi], doubled by the symmetry), n x n points with n = clamp(24 / alpha, 64, 256), alpha =
 //     roughness^2: about 24 points per lobe width in each angle down to alpha = 0.094 (roughness 0.31); rougher
 //     lobes are resolved better, smoother ones worse (the cap).
-//   * Roughness at a vertex is rounded to 1/256 (the texture's own 8-bit step) and one table is made per value used.
+//   * Roughness: tables on the grid r_k = k / PRT_GLTF_ROUGH_STEPS, linearly interpolated between the two around a
+//     vertex's roughness (prt_gltf_lobe_mix); only the grid tables some vertex needs are made.
+// The outgoing fit. f(w, .) is zero below the horizon, and at grazing view angles Fresnel makes it largest just
+// above it: the plain SH projection of that jump rings (Gibbs) into the views that matter. Measured on
+// EnvironmentTest (docs/prt.md): +35 % mean signed error on the black (specular-only) dielectric at roughness 1,
+// +16 % on the metal. Only o above the horizon is ever evaluated, so the outgoing coefficients may be any function
+// there that is close to f on the upper hemisphere: the bake takes the least-squares fit on the upper hemisphere,
+// regularised below it towards f's mirror image f_mirror(o) = f(o_x, o_y, -o_z) with the weight PRT_GLTF_BELOW
+// (bounded values at silhouette vertices, whose o dips below the horizon). With s_q = (-1)^(l+m) (the parity of
+// Y_q under z -> -z) and H_pq = int_H Y_p Y_q, the normal equations are
+//     sum_q (1 + eps s_p s_q) H_pq g_q = (1 + eps s_p) b_p,   b_p = int_H f Y_p  (the projection),
+// eps = 1 gives the projection of the even extension, eps -> 0 the hemisphere least squares. Linear in f, so it is
+// applied to the tables (per node and corner) and commutes with everything after it.
 // The estimator: the bake's stratified cosine-weighted directions (prt_direction, the same S rays per vertex as the
 // other transports), M_ji ~ (pi/S) sum_s V(w_s) Y_i(w_s) G_j(w_s), accumulated in double in the local frame for
 // the outgoing index and rotated to the world frame once per vertex (sh_rotation_apply, world = (t b n) local).
@@ -45,7 +57,7 @@
 
 #define PRT_GLTF_MU 64         // table nodes in mu = n.w
 #define PRT_GLTF_MAX_NK 25     // L^2 at PRT_MAX_GLOSSY_ORDER
-#define PRT_GLTF_ROUGH_STEPS 256
+#define PRT_GLTF_ROUGH_STEPS 32 // roughness grid: tables at k / 32
 
 // G0 for the four (base, metallic) corners of one roughness: g[corner][k][q], corner = 2 base + metallic, k the mu
 // node, q = sh_index(l, m) (only m >= 0 entries non-zero).
@@ -55,7 +67,17 @@ typedef struct prt_gltf_lobe {
     double g[4][PRT_GLTF_MU][PRT_GLTF_MAX_NK];
 } prt_gltf_lobe;
 
-void prt_gltf_lobe_build(float roughness, int order, prt_gltf_lobe *out);
+// fit false: G0 is the plain SH projection of the BRDF slice (zero below the horizon); true: the fit the bake uses
+// ("The outgoing fit" above), minimising int_H mu_o^P (g - f)^2 + PRT_GLTF_BELOW int_below |mu_o|^P (g - f_mirror)^2.
+#define PRT_GLTF_BELOW 0.1
+#ifndef PRT_GLTF_FIT_POWER
+#define PRT_GLTF_FIT_POWER 4.0
+#endif
+void prt_gltf_lobe_build(float roughness, int order, bool fit, prt_gltf_lobe *out);
+// out = (1 - w) a + w b (the table between two grid roughnesses); out may be a.
+void prt_gltf_lobe_mix(const prt_gltf_lobe *a, const prt_gltf_lobe *b, double w, prt_gltf_lobe *out);
+// The table the bake uses for a roughness: the grid tables around it, mixed (tests).
+void prt_gltf_lobe_for(float roughness, int order, bool fit, prt_gltf_lobe *out);
 
 // Per vertex: base rgb, metallic, roughness (5 floats), from the scene's materials and textures (see the header).
 bn_result prt_gltf_vertex_materials(const scene *s, const prt_mesh *m, float *out);
