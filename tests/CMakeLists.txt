@@ -86,3 +86,7 @@ set_tests_properties(test_path_target_bsdf_sun PROPERTIES SKIP_RETURN_CODE 77 TI
 # test_rsm_flux (issue 14, flux importance sampling): its near-ceiling check on the shared box as a second entry.
 add_test(NAME test_rsm_flux_shared COMMAND test_rsm_flux shared)
 set_tests_properties(test_rsm_flux_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
+
+# test_prt_gltf_shared (issue 13, PRT glossy transport of the glTF BRDF on EnvironmentTest): a 13,794-vertex CPU bake
+# (47 s in a Release build on the loaded 2-core machine, several times that under ASan) and 33 path-traced spheres.
+set_tests_properties(test_prt_gltf_shared PROPERTIES TIMEOUT 2400)

@@ -1,0 +1,70 @@
+// EnvironmentTest's spheres as the glTF test beds measure them (test_raster_gltf_shared.c's set-up, shared here for
+// test_prt_gltf_shared.c): each sphere of a row (3 rows of 11: metal, white and black dielectric, roughness 0..1 from
+// a metallicRoughnessTexture) is moved to 10x its centre so no neighbour shows in its reflections, and seen alone by
+// an orthographic camera at its centre, GLTF_SPHERES_R x GLTF_SPHERES_R pixels over +-1.05 radius. Header-only.
+#pragma once
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "passes/camera.h"
+#include "support/path_gltf_twin.h"
+
+#define GLTF_SPHERES 11
+#define GLTF_SPHERES_R 24
+#define GLTF_SPHERES_RADIUS 0.647f
+
+typedef struct gltf_sphere {
+    vec3 centre;          // after the move
+    float metallic, roughness; // the mean of the texels at the front cap's vertices
+    bool found;
+} gltf_sphere;
+
+// Per sphere of a row's surface: bounds, the material at the front cap, then the move (test_path_gltf_shared.c).
+static inline void gltf_spheres_spread_row(scene *s, const scene_surface *sf, gltf_sphere out[GLTF_SPHERES])
+{
+    const scene_material *m = &s->materials[sf->material];
+    float minx = INFINITY, lo[GLTF_SPHERES][3], hi[GLTF_SPHERES][3], msum[GLTF_SPHERES] = {0}, rsum[GLTF_SPHERES] = {0};
+    int cnt[GLTF_SPHERES] = {0};
+    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) minx = fminf(minx, s->positions[3 * v]);
+    for (int k = 0; k < GLTF_SPHERES; k++)
+        for (int c = 0; c < 3; c++) lo[k][c] = INFINITY, hi[k][c] = -INFINITY;
+    int *which = malloc(sizeof(int) * sf->vertex_count);
+    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
+        int k = (int)floorf((s->positions[3 * v] - minx) / 2);
+        k = k < 0 ? 0 : k >= GLTF_SPHERES ? GLTF_SPHERES - 1 : k;
+        which[v - sf->first_vertex] = k;
+        for (int c = 0; c < 3; c++) lo[k][c] = fminf(lo[k][c], s->positions[3 * v + c]), hi[k][c] = fmaxf(hi[k][c], s->positions[3 * v + c]);
+    }
+    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
+        int k = which[v - sf->first_vertex];
+        if (s->positions[3 * v + 2] < 0.5f * (lo[k][2] + hi[k][2]) + 0.9f * GLTF_SPHERES_RADIUS) continue;
+        float uv[2];
+        bool edge = false;
+        slot_uv_c(m, SCENE_TEX_METALLIC_ROUGHNESS, s->texcoords + 2 * v, s->texcoords + 2 * v, uv);
+        bg_v3 mr = texel_at(s, m->metallic_roughness_texture, uv, false, NULL, &edge);
+        msum[k] += m->metallic * mr.z, rsum[k] += m->roughness * mr.y, cnt[k]++;
+    }
+    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
+        int k = which[v - sf->first_vertex];
+        for (int c = 0; c < 3; c++) s->positions[3 * v + c] += 9 * 0.5f * (lo[k][c] + hi[k][c]);
+    }
+    free(which);
+    for (int k = 0; k < GLTF_SPHERES; k++) {
+        out[k].found = cnt[k] > 0;
+        out[k].centre = v3(10 * 0.5f * (lo[k][0] + hi[k][0]), 10 * 0.5f * (lo[k][1] + hi[k][1]), 10 * 0.5f * (lo[k][2] + hi[k][2]));
+        out[k].metallic = cnt[k] ? msum[k] / cnt[k] : 0, out[k].roughness = cnt[k] ? rsum[k] / cnt[k] : 0;
+    }
+}
+
+static inline render_camera gltf_spheres_camera(vec3 c)
+{
+    render_camera cam;
+    memset(&cam, 0, sizeof cam);
+    cam.width = cam.height = GLTF_SPHERES_R, cam.ortho = true, cam.znear = 0.1f, cam.zfar = 10;
+    cam.view = m4_look_at(v3_add(c, v3(0, 0, 3)), c, v3(0, 1, 0));
+    cam.proj = m4_ortho(1.05f * GLTF_SPHERES_RADIUS, 1.05f * GLTF_SPHERES_RADIUS, 0.1f, 10);
+    camera_update(&cam);
+    return cam;
+}
+
