@@ -29,9 +29,9 @@ static gpu_context ctx;
 // within its documented MRE + the reference's noise (the mean sigma / mean over the disc: E|e| <= sigma per pixel,
 // so a render whose true error is the documented one measures at most that plus the noise; + 0.5 points for
 // rounding between devices), and the target (5 %) is checked the same way where the table meets it.
-static const double documented[3][6] = {{0.400, 0.221, 0.117, 0.083, 0.093, 0.115},
-                                        {0.054, 0.043, 0.036, 0.037, 0.036, 0.033},
-                                        {0.631, 0.435, 0.281, 0.204, 0.185, 0.199}};
+static const double documented[3][6] = {{0.304, 0.160, 0.085, 0.065, 0.062, 0.057},
+                                        {0.043, 0.037, 0.035, 0.036, 0.035, 0.033},
+                                        {0.332, 0.221, 0.134, 0.099, 0.083, 0.078}};
 
 static bool prt_image(prt_renderer *pr, gpu_scene *gs, gpu_environment *env, const render_camera *cam, float *out)
 {
@@ -128,10 +128,18 @@ int main(void)
             const gltf_sphere *q = &sph[row][k];
             if (!q->found) continue;
             render_camera cam = gltf_spheres_camera(q->centre);
+            // The PRT renderer takes the view direction from the eye point (right for perspective cameras); under this
+            // orthographic camera at 3 m that is up to 11 degrees off the parallel rays the path tracer traces, which
+            // biased the rough specular lobes by +10 ... +19 %. The PRT frame's eye goes 300 m away (0.12 degrees).
+            render_camera far = cam;
+            far.znear = 290, far.zfar = 310;
+            far.view = m4_look_at(v3_add(q->centre, v3(0, 0, 300)), q->centre, v3(0, 1, 0));
+            far.proj = m4_ortho(1.05f * GLTF_SPHERES_RADIUS, 1.05f * GLTF_SPHERES_RADIUS, far.znear, far.zfar);
+            camera_update(&far);
             path_settings ps = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 7 + k + 11 * row, .gltf = true};
             result p;
             if (!path_bed_render(&ctx, &s, &env, &cam, &ps, spp, &p)) continue;
-            if (prt_image(&pr, &gs, &genv, &cam, img)) {
+            if (prt_image(&pr, &gs, &genv, &far, img)) {
                 double mre, bias, noise;
                 int dropped;
                 disc_error(img, &p, &mre, &bias, &noise, &dropped);

@@ -32,14 +32,16 @@
 //   * Roughness: tables on the grid r_k = k / PRT_GLTF_ROUGH_STEPS, linearly interpolated between the two around a
 //     vertex's roughness (prt_gltf_lobe_mix); only the grid tables some vertex needs are made.
 // The outgoing fit. f(w, .) is zero below the horizon, and at grazing view angles Fresnel makes it largest just
-// above it: the plain SH projection of that jump rings (Gibbs) into the views that matter. Measured on
-// EnvironmentTest (docs/prt.md): +35 % mean signed error on the black (specular-only) dielectric at roughness 1,
-// +16 % on the metal. Only o above the horizon is ever evaluated, so the outgoing coefficients may be any function
-// there that is close to f on the upper hemisphere: the bake takes the least-squares fit on the upper hemisphere,
-// regularised below it towards f's mirror image f_mirror(o) = f(o_x, o_y, -o_z) with the weight PRT_GLTF_BELOW
-// (bounded values at silhouette vertices, whose o dips below the horizon). With s_q = (-1)^(l+m) (the parity of
-// Y_q under z -> -z) and H_pq = int_H Y_p Y_q, the normal equations are
-//     sum_q (1 + eps s_p s_q) H_pq g_q = (1 + eps s_p) b_p,   b_p = int_H f Y_p  (the projection),
+// above it: the plain SH projection of that jump rings (Gibbs) into the views that matter. Measured under the
+// white furnace (test_prt_gltf): 30 % off the directional albedo for the black (specular-only) dielectric at
+// roughness 1, 16 % for a white metal at 0.6, at n.o >= 0.44. Only o above the horizon is ever evaluated, so the
+// outgoing coefficients may be any function there that is close to f on the upper hemisphere: the bake takes the
+// least-squares fit on the upper hemisphere weighted by mu_o^P (P = PRT_GLTF_FIT_POWER = 4: the views near the
+// normal count most; of P = 0, 1, 2, 3, 4, 6 it gave the smallest furnace error, 4.6 % and 0.4 %), regularised below
+// the horizon towards f's mirror image f_mirror(o) = f(o_x, o_y, -o_z) with the weight PRT_GLTF_BELOW (bounded values
+// at silhouette vertices, whose o dips below the horizon). With s_q = (-1)^(l+m) (the parity of Y_q under z -> -z)
+// and H_pq = int_H mu^P Y_p Y_q, the normal equations are
+//     sum_q (1 + eps s_p s_q) H_pq g_q = (1 + eps s_p) b_p,   b_p = int_H mu^P f Y_p,
 // eps = 1 gives the projection of the even extension, eps -> 0 the hemisphere least squares. Linear in f, so it is
 // applied to the tables (per node and corner) and commutes with everything after it.
 // The estimator: the bake's stratified cosine-weighted directions (prt_direction, the same S rays per vertex as the
