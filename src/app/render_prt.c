@@ -294,6 +294,14 @@ static void truncate_transport(prt_data *d, int order)
     d->settings.order = order;
 }
 
+// Transport bytes per vertex of d: the cache's count, or for the glTF glossy transport (3 channels without bounces,
+// never cached) the f32 floats the GPU holds, its diffuse vector and matrix.
+static size_t bytes_per_vertex(const prt_data *d)
+{
+    if (d->channels == prt_channels(&d->settings)) return prt_data_bytes_per_vertex(&d->settings);
+    return (prt_diffuse_floats(d->settings.order, d->channels) + prt_glossy_floats(d->settings.order, d->channels)) * sizeof(float);
+}
+
 // The model rendered, for --json (the sun fields are the caller's).
 static void record_model(render_job *job, const prt_data *d, int order, const prt_selection *sel)
 {
@@ -310,7 +318,7 @@ static void record_model(render_job *job, const prt_data *d, int order, const pr
     m->window_error = sel && !o.window ? sel->window_error : 0;
     m->vertices = d->mesh.vertex_count;
     // What the render keeps on the GPU (the cache file holds the bake's order, truncate_transport the chosen one).
-    m->bytes = (uint64_t)d->mesh.vertex_count * prt_data_bytes_per_vertex(&d->settings);
+    m->bytes = (uint64_t)d->mesh.vertex_count * bytes_per_vertex(d);
 }
 
 bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out)
@@ -374,7 +382,7 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     if ((r = render_frame_finish(job, cmd, &pr.timer, prt_scope_names, PRT_SCOPE_COUNT, &pr.hdr, out))) goto done;
     log_verbose("prt: %s transport, order %d, %s shading, %u bake vertices (scene %u), %zu bytes of transport per vertex",
                 prt_transport_name(d.settings.transport), order, prt_shading_name(pr.settings.shading), d.mesh.vertex_count,
-                job->scene->vertex_count, prt_data_bytes_per_vertex(&d.settings));
+                job->scene->vertex_count, bytes_per_vertex(&d));
     if (o.basis == BASIS_SH) record_model(job, &d, order, select ? &sel : NULL);
 done:
     prt_renderer_destroy(ctx, &pr);
