@@ -92,3 +92,6 @@ add_test(NAME test_rt_wide_shared COMMAND test_rt_wide shared)
 set_tests_properties(test_rt_wide_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
 # test_brdf_aniso and test_raster_aniso_shared (issue 13, KHR_materials_anisotropy in raster) come from the glob
 # above; test_raster_aniso_shared exits 77 when ../shared is absent.
+# test_prt_gltf_shared (issue 13, PRT glossy transport of the glTF BRDF on EnvironmentTest): a 13,794-vertex CPU bake
+# (47 s in a Release build on the loaded 2-core machine, several times that under ASan) and 33 path-traced spheres.
+set_tests_properties(test_prt_gltf_shared PROPERTIES TIMEOUT 2400)

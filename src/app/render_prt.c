@@ -213,6 +213,9 @@ bn_result render_prt_check_options(const render_job *job)
     prt_settings s;
     bool bounces_given;
     bn_result r = checked_settings(&s, &bounces_given);
+    if (!r && cli_given(&job->opt->brdf))
+        r = render_prt_gltf_check(job->opt->brdf, &s, &(render_prt_gltf_flags){.sh_basis = o.basis == BASIS_SH, .compress = o.compress,
+                                  .cache = o.cache || o.rebake, .compact = o.compact, .gpu = o.bake_on == PRT_BAKE_GPU});
     if (!r && job->opt->target_error > 0 && (o.basis != BASIS_SH || s.transport == PRT_GLOSSY)) {
         log_error("render: --target-error chooses the SH order of a diffuse transport only (this render uses %s%s)",
                   o.basis != BASIS_SH ? "--basis " : "--transport glossy", o.basis != BASIS_SH ? basis_choices[o.basis] : "");
@@ -340,6 +343,14 @@ static void truncate_transport(prt_data *d, int order)
     d->settings.order = order;
 }
 
+// Transport bytes per vertex of d: the cache's count, or for the glTF glossy transport (3 channels without bounces,
+// never cached) the f32 floats the GPU holds, its diffuse vector and matrix.
+static size_t bytes_per_vertex(const prt_data *d)
+{
+    if (d->channels == prt_channels(&d->settings)) return prt_data_bytes_per_vertex(&d->settings);
+    return (prt_diffuse_floats(d->settings.order, d->channels) + prt_glossy_floats(d->settings.order, d->channels)) * sizeof(float);
+}
+
 // The model rendered, for --json (the sun fields are the caller's).
 static void record_model(render_job *job, const prt_data *d, int order, const prt_selection *sel, bool rays_chosen)
 {
@@ -359,7 +370,7 @@ static void record_model(render_job *job, const prt_data *d, int order, const pr
     m->noise = sel ? sel->noise : NAN, m->noise_sd = sel ? sel->noise_sd : NAN;
     m->vertices = d->mesh.vertex_count;
     // What the render keeps on the GPU (the cache file holds the bake's order, truncate_transport the chosen one).
-    m->bytes = (uint64_t)d->mesh.vertex_count * prt_data_bytes_per_vertex(&d->settings);
+    m->bytes = (uint64_t)d->mesh.vertex_count * bytes_per_vertex(d);
 }
 
 bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, bool light_only, image *out)
@@ -396,8 +407,13 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     // An explicit target picks the rays too (the default target keeps --rays, 1024 without it: bake's default cache).
     bool rays_chosen = select && !job->opt->target_default && !cli_given(&o.rays);
     float *noise = NULL;
-    if (rays_chosen && (r = choose_rays(job, env, &use, &s))) goto done;
-    if ((r = prt_load_or_bake(ctx, job->scene, &s, &use, &d, NULL))) goto done;
+    bool gltf = cli_given(&job->opt->brdf) && job->opt->brdf == RENDER_BRDF_GLTF;
+    if (gltf) {
+        if ((r = render_prt_gltf_data(job, &s, (uint32_t)o.bake_threads, &d))) goto done;
+    } else {
+        if (rays_chosen && (r = choose_rays(job, env, &use, &s))) goto done;
+        if ((r = prt_load_or_bake(ctx, job->scene, &s, &use, &d, NULL))) goto done;
+    }
     if (select && ((r = prt_model_noise(ctx, job->scene, &d, &use, &noise)) || (r = choose_order(job, env, &d, noise, &sel)))) goto done;
     if (select) truncate_transport(&d, order = sel.order);
     if (o.basis == BASIS_ZH) {
@@ -414,7 +430,7 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
         goto done;
     }
     prt_render_settings rs = {.width = job->camera.width, .height = job->camera.height, .shading = (prt_shading)o.shading,
-                              .order = order, .timer_slots = 1, .light_only = light_only};
+                              .order = order, .timer_slots = 1, .light_only = light_only, .gltf = gltf};
     if ((r = prt_renderer_create(ctx, &d, &rs, &pr))) goto done;
     prt_renderer_set_lighting(&pr, &light);
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.prt");
@@ -423,7 +439,7 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     if ((r = render_frame_finish(job, cmd, &pr.timer, prt_scope_names, PRT_SCOPE_COUNT, &pr.hdr, out))) goto done;
     log_verbose("prt: %s transport, order %d, %s shading, %u bake vertices (scene %u), %zu bytes of transport per vertex",
                 prt_transport_name(d.settings.transport), order, prt_shading_name(pr.settings.shading), d.mesh.vertex_count,
-                job->scene->vertex_count, prt_data_bytes_per_vertex(&d.settings));
+                job->scene->vertex_count, bytes_per_vertex(&d));
     if (o.basis == BASIS_SH) record_model(job, &d, order, select ? &sel : NULL, rays_chosen);
 done:
     free(noise);
