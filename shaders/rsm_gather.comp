@@ -26,6 +26,7 @@ layout(binding = RSM_BIND_OUT, rgba32f) uniform writeonly image2D out_final;
 layout(binding = RSM_BIND_OUT_INDIRECT, rgba32f) uniform writeonly image2D out_indirect;
 layout(std430, binding = RSM_BIND_LIST) buffer List { rsm_list head; uint pixels[]; };
 layout(std430, binding = RSM_BIND_FLUX) readonly buffer Flux { uvec4 flux_head; uvec4 flux_samples[]; };
+#include "rsm_visibility.glsl"
 
 // --sampling flux (docs/rsm.md, "Importance sampling"): two techniques over the map's uv square of every layer,
 // combined by the balance heuristic: N_p pattern samples per light (the polar pattern, its radius stratified and
@@ -83,7 +84,8 @@ vec3 gather_flux(vec3 x, vec3 n, float turns, uint b)
     return E * (1.0 / PI);
 }
 
-// Irradiance (lux) at x with normal n from one bounce off every RSM, indirect visibility ignored. px: the pixel
+// Irradiance (lux) at x with normal n from one bounce off every RSM, indirect visibility ignored unless --visibility
+// asks for it (RSM_FLAG_VIS_*: every term times rsm_visibility's V; not with --sampling flux). px: the pixel
 // (the hashed rotation), cell: the gathering cell (the interleaved rotation; the low-resolution sample at F > 1).
 vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
 {
@@ -104,17 +106,32 @@ vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
                                                              : P.pattern.w;
     vec2 cs = vec2(cos(2.0 * PI * turns), sin(2.0 * PI * turns));
     float ck = P.camera_ortho.z; // the near-contact clamp (1), or none (0: measurements only)
+    // --visibility (rsm_visibility.glsl): each term times V(x, x_p), x projected into both views once per pixel.
+    bool vis = (P.lowres.w & (RSM_FLAG_VIS_LIGHT | RSM_FLAG_VIS_SCREEN)) != 0u;
+    vec4 cx = P.camera_view_proj * vec4(x, 1.0);
     vec3 E = vec3(0.0);
     for (uint l = 0u; l < P.size.z; l++) {
         rsm_light L = lights[l];
         int S = int(L.params.w);
+        vec4 lx = L.view_proj * vec4(x, 1.0);
         vec3 El = vec3(0.0);
-        if (exhaustive) {
+        // Two copies of the exhaustive loop: llvmpipe runs at most 65535 loop iterations per invocation in all (gallivm's
+        // loop limiter, which counts the march's loop once per texel even where no lane enters it), so the march
+        // must not sit in the plain sum's loop (S = 256: 65536 texels). With the march, S^2 (K + 1) < 65536 there.
+        if (exhaustive && !vis) {
             for (int j = 0; j < S; j++)
                 for (int i = 0; i < S; i++) {
                     ivec3 tc = ivec3(i, j, int(l));
                     vec4 pa = texelFetch(rsm_position, tc, 0);
                     El += rsm_texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, 1.0);
+                }
+        } else if (exhaustive) {
+            for (int j = 0; j < S; j++)
+                for (int i = 0; i < S; i++) {
+                    ivec3 tc = ivec3(i, j, int(l));
+                    vec4 pa = texelFetch(rsm_position, tc, 0);
+                    float v = pa.w != 0.0 && dot(n, pa.xyz - x) > 0.0 ? rsm_visibility(L, l, x, lx, cx, pa.xyz, uint(j * S + i)) : 1.0;
+                    El += rsm_texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, v);
                 }
         } else {
             vec2 st = rsm_project(L, x);
@@ -127,6 +144,10 @@ vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
                 bool inside = all(greaterThanEqual(uv, vec2(0.0))) && all(lessThan(uv, vec2(1.0)));
                 ivec3 tc = ivec3(clamp(ivec2(floor(uv * fs)), ivec2(0), ivec2(S - 1)), int(l));
                 vec4 pa = texelFetch(rsm_position, tc, 0);
+                // Only where the term can be non-zero (a texel with geometry, on the receiver's front side, in front
+                // of the texel): the march costs K steps, the test a few operations.
+                vec3 d = pa.xyz - x;
+                if (vis && inside && pa.w != 0.0 && dot(n, d) > 0.0) w *= rsm_visibility(L, l, x, lx, cx, pa.xyz, k);
                 El += rsm_texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, inside ? w : 0.0);
             }
             El *= P.pattern.y;

@@ -473,6 +473,8 @@ SHARED_SIZE(prt_render_params, 1632);
                                    // of the gathering cell (low-resolution sample or pixel), rsm_interleave_turns
 #define RSM_FLAG_FLUX 16u          // --sampling flux: N_p pattern samples per light (jittered radius) and N_f texels drawn in
                                    // proportion to their flux, combined by the balance heuristic (docs/rsm.md, "Importance sampling")
+#define RSM_FLAG_VIS_LIGHT 32u     // --visibility rsm/both: march each sample's segment against the RSM depth (rsm_visibility.glsl)
+#define RSM_FLAG_VIS_SCREEN 64u    // --visibility screen/both: ... against the camera G-buffer's depth; both flags: hidden in both views
 
 SHARED_STRUCT(rsm_light) {
     mat4 view_proj;        // world -> the RSM layer's clip space (= the light's shadow view)
@@ -491,8 +493,11 @@ SHARED_STRUCT(rsm_gather_params) {
     vec4 camera;           // xyz camera position, w world size of a pixel at unit distance (perspective) ...
     vec4 camera_ortho;     // x 1 = orthographic camera, y world pixel size (orthographic), z clamp factor on a_p (1; 0 = none), w unused
     vec4 flux;             // --sampling flux: x N_f (flux samples per set), y the radius jitter's offset (turns), z, w unused
+    mat4 camera_view_proj; // --visibility: world -> the camera's clip space (the G-buffer's pixels)
+    vec4 camera_forward;   // xyz the camera's unit forward direction (orthographic depth), w unused
+    vec4 visibility;       // x steps K per segment, y bias kb (footprints), z 1 / K, w unused
 };
-SHARED_SIZE(rsm_gather_params, 112);
+SHARED_SIZE(rsm_gather_params, 208);
 
 // A low-resolution sample (pixel F i + F/2, F j + F/2), written by the LOWRES pass with what the upsampling needs.
 SHARED_STRUCT(rsm_lowres_sample) {

@@ -13,7 +13,7 @@ static const char *const sampling_names[] = {"pattern", "flux", NULL};
 
 static struct {
     long rsm_size, lowres;
-    const char *samples, *filter;
+    const char *samples, *filter, *visibility;
     int pattern, sampling;
     double r_max, indirect_scale;
     int weights, env_light;
@@ -37,6 +37,9 @@ static const cli_option rsm_options[] = {
     {"sampling", "S", "how texels are chosen: pattern (the pattern around the pixel's projection alone, default) or flux (half of N "
      "drawn in proportion to the texels' flux, combined with the pattern by multiple importance sampling)", OPT_CHOICE,
      &rsm_opt.sampling, 0, 0, sampling_names, .scope = "rsm"},
+    {"visibility", "none|rsm|screen|both[:K]", "indirect visibility: none (ignored, the paper's method, default), or each "
+     "gathered texel's segment to the pixel marched in K steps (default 3) against the RSM's depth (rsm), the camera's depth "
+     "(screen) or both (blocked where hidden in both views); not with --sampling flux", OPT_STRING, &rsm_opt.visibility, .scope = "rsm"},
     {"env-light", "prt|sh", "how an environment map lights the scene: prt (shadowed PRT transport with the --method prt options, "
      "default) or sh (the raster renderer's unshadowed SH irradiance)", OPT_CHOICE, &rsm_opt.env_light, 0, 0, env_light_names, .scope = "rsm"},
     {"aov", NULL, "also write the layers direct (direct light, emission, background; the SH environment light with --env-light sh), "
@@ -48,7 +51,7 @@ static void rsm_reset(void)
 {
     rsm_opt.rsm_size = RSM_DEFAULT_SIZE;
     rsm_opt.lowres = RSM_DEFAULT_LOWRES;
-    rsm_opt.samples = rsm_opt.filter = NULL;
+    rsm_opt.samples = rsm_opt.filter = rsm_opt.visibility = NULL;
     rsm_opt.pattern = rsm_opt.sampling = 0;
     rsm_opt.r_max = RSM_DEFAULT_RMAX;
     rsm_opt.indirect_scale = 1;
@@ -125,12 +128,39 @@ static bn_result parse_filter(uint32_t *filter, uint32_t *passes)
     return BN_OK;
 }
 
+// --visibility none|rsm|screen|both[:K] -> settings (0 when not given: the renderer's defaults); refused with flux
+// sampling, which has no visibility (rsm_create would refuse it too, less plainly).
+static bn_result parse_visibility(uint32_t *mode, uint32_t *steps)
+{
+    *mode = RSM_VISIBILITY_DEFAULT, *steps = 0;
+    const char *v = rsm_opt.visibility;
+    if (!v) return BN_OK;
+    static const char *const names[] = {"none", "rsm", "screen", "both"};
+    static const uint32_t modes[] = {RSM_VISIBILITY_NONE, RSM_VISIBILITY_RSM, RSM_VISIBILITY_SCREEN, RSM_VISIBILITY_BOTH};
+    for (int i = 0; i < 4; i++) {
+        size_t n = strlen(names[i]);
+        long k;
+        if (strncmp(v, names[i], n)) continue;
+        if (v[n] == 0) *mode = modes[i];
+        else if (i > 0 && v[n] == ':' && parse_int(v + n + 1, 1, RSM_MAX_VIS_STEPS, &k)) *mode = modes[i], *steps = (uint32_t)k;
+    }
+    if (*mode == RSM_VISIBILITY_DEFAULT) {
+        log_error("render: --visibility %s: expected none, rsm, screen or both, optionally :K with K in [1, %u] steps", v, RSM_MAX_VIS_STEPS);
+        return BN_EINPUT;
+    }
+    if (*mode != RSM_VISIBILITY_NONE && rsm_opt.sampling == 1) {
+        log_error("render: --visibility %s does not apply with --sampling flux (its flux-drawn texels have no visibility yet)", v);
+        return BN_EINPUT;
+    }
+    return BN_OK;
+}
+
 // The PRT options apply to the environment light only: with a map and --env-light prt; --env-light needs a map.
 static bn_result rsm_check(const render_job *job)
 {
-    uint32_t samples, filter, passes;
+    uint32_t samples, filter, passes, vis, vis_steps;
     bn_result r = parse_samples(&samples);
-    if (r || (r = parse_filter(&filter, &passes))) return r;
+    if (r || (r = parse_filter(&filter, &passes)) || (r = parse_visibility(&vis, &vis_steps))) return r;
     if (job->env && rsm_opt.env_light == 0) return render_prt_check_options(job);
     if (!job->env && cli_given(&rsm_opt.env_light)) {
         log_error("render: --env-light applies to --method rsm only with an environment map (this render has none)");
@@ -149,9 +179,9 @@ static bn_result render_rsm(render_job *job)
 {
     gpu_context *ctx = job->ctx;
     const render_options *o = job->opt;
-    uint32_t samples, filter, passes;
+    uint32_t samples, filter, passes, vis, vis_steps;
     bn_result r = parse_samples(&samples);
-    if (r || (r = parse_filter(&filter, &passes))) return r;
+    if (r || (r = parse_filter(&filter, &passes)) || (r = parse_visibility(&vis, &vis_steps))) return r;
     static const uint32_t patterns[] = {RSM_PATTERN_INTERLEAVED, RSM_PATTERN_FIXED, RSM_PATTERN_HASH};
     static const uint32_t samplings[] = {RSM_SAMPLING_PATTERN, RSM_SAMPLING_FLUX};
     gpu_scene gs;
@@ -185,6 +215,7 @@ static bn_result render_rsm(render_job *job)
                        .lowres = (uint32_t)rsm_opt.lowres, .paper_weights = rsm_opt.weights == 1, .rotate = rsm_opt.rotate,
                        .pattern = patterns[rsm_opt.pattern],
                        .sampling = cli_given(&rsm_opt.sampling) ? samplings[rsm_opt.sampling] : RSM_SAMPLING_DEFAULT, .filter = filter, .filter_passes = passes, .store_indirect = rsm_opt.aov,
+                       .visibility = vis, .vis_steps = vis_steps,
                        .direct = {.shadow_size = (uint32_t)o->shadow_size, .pcf_radius = (int)o->pcf_radius,
                                   .no_shadows = o->no_shadows, .no_ambient = prt_env}};
     if ((r = rsm_create(ctx, &gs, &rs, &rr))) goto done;
@@ -203,8 +234,9 @@ static bn_result render_rsm(render_job *job)
     }
     if (rr.light_count)
         log_verbose("rsm: %u light%s, RSM %ux%u, %u samples (0 = all texels), r_max %g, lowres %u: %.2f%% of the pixels "
-                    "gathered at full resolution", rr.light_count, rr.light_count == 1 ? "" : "s", rr.settings.rsm_size,
-                    rr.settings.rsm_size, samples, rr.settings.r_max, rr.settings.lowres, 100.0 * rr.recomputed_fraction);
+                    "gathered at full resolution; visibility %s, %u steps", rr.light_count, rr.light_count == 1 ? "" : "s", rr.settings.rsm_size,
+                    rr.settings.rsm_size, samples, rr.settings.r_max, rr.settings.lowres, 100.0 * rr.recomputed_fraction,
+                    (const char *const[]){"default", "none", "rsm", "screen", "both"}[rr.settings.visibility], rr.settings.vis_steps);
     else
         log_warn("%s: no spot or directional light: no indirect light", job->scene->name);
     if ((r = image_alloc(&job->out, rs.width, rs.height, "render"))) goto done;

@@ -29,6 +29,9 @@ static void fill_defaults(rsm_settings *s)
     if (!(s->filter_plane > 0)) s->filter_plane = RSM_DEFAULT_FILTER_PLANE;
     if (!s->sampling) s->sampling = s->paper_weights ? RSM_SAMPLING_PATTERN : RSM_DEFAULT_SAMPLING; // flux has its own weights
     if (!(s->flux_share > 0)) s->flux_share = RSM_DEFAULT_FLUX_SHARE;
+    if (!s->visibility) s->visibility = RSM_DEFAULT_VISIBILITY;
+    if (!s->vis_steps) s->vis_steps = RSM_DEFAULT_VIS_STEPS;
+    if (!(s->vis_bias > 0)) s->vis_bias = RSM_DEFAULT_VIS_BIAS;
     s->direct.width = s->width;
     s->direct.height = s->height;
     s->direct.timer_slots = s->timer_slots;
@@ -208,6 +211,16 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
                   rs->sampling, rs->flux_share);
         return BN_EINPUT;
     }
+    if (rs->visibility > RSM_VISIBILITY_BOTH || rs->vis_steps > RSM_MAX_VIS_STEPS ||
+        (rs->visibility != RSM_VISIBILITY_NONE && rs->sampling == RSM_SAMPLING_FLUX)) {
+        log_error("rsm: visibility %u or its steps %u out of range (1..%u), or visibility with flux sampling (not implemented)",
+                  rs->visibility, rs->vis_steps, RSM_MAX_VIS_STEPS);
+        return BN_EINPUT;
+    }
+    uint64_t vis_loops = (uint64_t)rs->rsm_size * rs->rsm_size * (rs->vis_steps + 1);
+    if (rs->visibility != RSM_VISIBILITY_NONE && rs->samples == 0 && vis_loops > 65535 && ctx->props.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU)
+        log_warn("rsm: every texel with --visibility runs %llu loop iterations per pixel, more than llvmpipe's 65535: the sum is cut "
+                 "short (a smaller --rsm-size)", (unsigned long long)vis_loops);
     if (rs->pattern > RSM_PATTERN_INTERLEAVED || rs->filter > RSM_FILTER_ATROUS || rs->filter_passes > RSM_MAX_FILTER_PASSES) {
         log_error("rsm: pattern %u, filter %u or filter passes %u out of range (passes: 1..%u)", rs->pattern, rs->filter,
                   rs->filter_passes, RSM_MAX_FILTER_PASSES);
@@ -355,8 +368,10 @@ bn_result rsm_configure(gpu_context *ctx, rsm_renderer *r, uint32_t samples, flo
 
 bn_result rsm_set_sampling(gpu_context *ctx, rsm_renderer *r, uint32_t sampling)
 {
-    if (sampling < RSM_SAMPLING_PATTERN || sampling > RSM_SAMPLING_FLUX || (sampling == RSM_SAMPLING_FLUX && r->settings.paper_weights)) {
-        log_error("rsm: sampling %u out of range, or flux sampling with the paper's weights (it has its own)", sampling);
+    if (sampling < RSM_SAMPLING_PATTERN || sampling > RSM_SAMPLING_FLUX || (sampling == RSM_SAMPLING_FLUX && r->settings.paper_weights) ||
+        (sampling == RSM_SAMPLING_FLUX && r->settings.visibility != RSM_VISIBILITY_NONE)) {
+        log_error("rsm: sampling %u out of range, or flux sampling with the paper's weights (it has its own) or with --visibility",
+                  sampling);
         return BN_EINPUT;
     }
     gpu_wait_idle(ctx);
@@ -446,7 +461,8 @@ static void fill_params(const rsm_renderer *r, const render_camera *cam, rsm_gat
     memset(p, 0, sizeof *p);
     uint32_t flags = (s->rotate ? RSM_FLAG_ROTATE : 0) | (s->samples == 0 ? RSM_FLAG_EXHAUSTIVE : 0) |
                      (s->paper_weights ? RSM_FLAG_PAPER : 0) |
-                     (!s->rotate && s->pattern == RSM_PATTERN_INTERLEAVED ? RSM_FLAG_INTERLEAVE : 0) | (r->flux_on ? RSM_FLAG_FLUX : 0);
+                     (!s->rotate && s->pattern == RSM_PATTERN_INTERLEAVED ? RSM_FLAG_INTERLEAVE : 0) | (r->flux_on ? RSM_FLAG_FLUX : 0) |
+                     rsm_visibility_flags(s->visibility);
     p->size = (guvec4){s->width, s->height, s->no_indirect ? 0 : r->light_count, r->flux_on ? r->flux_np : s->samples};
     p->lowres = (guvec4){s->lowres, r->lowres_width, r->lowres_height, flags};
     double norm = s->paper_weights ? r->norm_paper : r->norm_normalized;
@@ -458,6 +474,9 @@ static void fill_params(const rsm_renderer *r, const render_camera *cam, rsm_gat
     float ortho_pix = cam->ortho ? 2.0f / (fabsf(cam->proj.m[5]) * (float)cam->height) : 0.0f;
     p->camera_ortho = (gvec4){cam->ortho ? 1.0f : 0.0f, ortho_pix, s->no_clamp ? 0.0f : 1.0f, 0};
     p->flux = (gvec4){(float)r->flux_nf, s->jitter_turns, 0, 0};
+    memcpy(p->camera_view_proj.m, cam->view_proj.m, sizeof p->camera_view_proj.m);
+    p->camera_forward = (gvec4){cam->forward.x, cam->forward.y, cam->forward.z, 0};
+    p->visibility = (gvec4){(float)s->vis_steps, s->vis_bias, 1.0f / (float)s->vis_steps, 0};
 }
 
 // rsm_flux.comp's three passes: prefix sums of the texels' flux luminance, then the frame's flux samples.

@@ -64,6 +64,19 @@ typedef enum rsm_sampling {
     RSM_SAMPLING_PATTERN,     // the pattern alone (the only method before 2026-12-25)
     RSM_SAMPLING_FLUX,        // pattern + flux importance sampling, multiple importance sampling
 } rsm_sampling;
+// Indirect visibility (docs/rsm.md "Indirect visibility", shaders/rsm_visibility.glsl): every gathered term times
+// V(x, x_p), the segment from receiver to texel marched in K steps against the RSM depth, the camera depth, or both.
+typedef enum rsm_visibility_mode {
+    RSM_VISIBILITY_DEFAULT,   // = RSM_DEFAULT_VISIBILITY
+    RSM_VISIBILITY_NONE,      // indirect visibility ignored (the paper; the only method before 2026-12-25)
+    RSM_VISIBILITY_RSM,       // a step hidden behind the light's first surface (the RSM) blocks
+    RSM_VISIBILITY_SCREEN,    // a step hidden behind the camera's first surface (the G-buffer) blocks
+    RSM_VISIBILITY_BOTH,      // a step hidden in both views blocks
+} rsm_visibility_mode;
+#define RSM_DEFAULT_VISIBILITY RSM_VISIBILITY_NONE
+#define RSM_DEFAULT_VIS_STEPS 3u          // K: measured in docs/rsm.md (4 costs 2.4x the gather, 2 is 8 % off on the walls)
+#define RSM_MAX_VIS_STEPS 32u
+#define RSM_DEFAULT_VIS_BIAS 1.5f          // kb: the depth bias in footprints of the texel (pixel) hit
 #define RSM_DEFAULT_SAMPLING RSM_SAMPLING_PATTERN
 #define RSM_DEFAULT_FLUX_SHARE 0.5f       // the share of N drawn by flux (the rest is the pattern)
 #define RSM_DEFAULT_PATTERN RSM_PATTERN_INTERLEAVED
@@ -91,6 +104,9 @@ typedef struct rsm_settings {
     float flux_share;         // --sampling flux: share of N drawn by flux, 0..1 (0 = RSM_DEFAULT_FLUX_SHARE; 1e-6: none)
     float jitter_turns;       // --sampling flux: the second random offset (the pattern's radius, the flux samples'
                               // row position); with rotation_turns drawn at random each sample is uniform in its stratum
+    uint32_t visibility;      // rsm_visibility_mode (0 = RSM_DEFAULT_VISIBILITY); not with --sampling flux
+    uint32_t vis_steps;       // K, steps per segment, 1..RSM_MAX_VIS_STEPS (0 = RSM_DEFAULT_VIS_STEPS)
+    float vis_bias;           // kb (0 = RSM_DEFAULT_VIS_BIAS)
     bool no_indirect;         // direct light only (the viewer's toggle)
     bool no_clamp;            // leave out the near-contact clamp (a_p = 0): only to measure what it prevents
     bool store_indirect;      // also write r->indirect (the AOV); costs a full-resolution store (~5 ms at 640x360)
@@ -212,6 +228,31 @@ vec3 rsm_texel_flux(const rsm_layer_cpu *m, uint32_t i, uint32_t j);
 void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
                     double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
                     double E[3]);
+
+// ---- indirect visibility (rsm_visibility.c): the C twin of rsm_visibility.glsl ---------------------------------------
+// What the visibility march reads besides the RSM layers: the mode's RSM_FLAG_VIS_* bits, K and kb, the camera
+// G-buffer's positions (4 floats per pixel, row 0 at the top) and the camera.
+typedef struct rsm_vis_cpu {
+    uint32_t flags;           // RSM_FLAG_VIS_LIGHT and/or RSM_FLAG_VIS_SCREEN (0: visibility ignored)
+    uint32_t steps;
+    float bias;
+    const float *gb_position; // width x height x 4
+    uint32_t width, height;
+    mat4 view_proj;
+    vec3 cam_position, cam_forward;
+    bool ortho;
+    float pix, ortho_pix;     // a pixel's world size at unit distance (perspective) or in world units (orthographic)
+} rsm_vis_cpu;
+// The flags of a mode (RSM_VISIBILITY_*; 0 for none).
+uint32_t rsm_visibility_flags(uint32_t mode);
+// The march's inputs from settings s (resolved), the camera and a read-back G-buffer position image.
+rsm_vis_cpu rsm_vis_setup(const rsm_settings *s, const render_camera *cam, const float *gb_position);
+// V(x, x_p) (shader: rsm_visibility) for layer l of maps, sample index k: 1 or 0.
+float rsm_visibility_cpu(const rsm_layer_cpu *maps, uint32_t l, const rsm_vis_cpu *v, vec3 x, vec3 xp, uint32_t k);
+// rsm_gather_cpu with every term times rsm_visibility_cpu (vis NULL or flags 0: rsm_gather_cpu).
+void rsm_gather_vis_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
+                        double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
+                        const rsm_vis_cpu *vis, double E[3]);
 
 // One texel's term (shader: rsm_texel_term) times w, added to acc (double); the receiver's RSM uv (rsm_project).
 void rsm_texel_term_cpu(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 x, vec3 n, double w, double acc[3]);

@@ -174,6 +174,20 @@ void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (
                     double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
                     double E[3])
 {
+    rsm_gather_vis_cpu(maps, map_count, table, n, r_max, norm, flags, rotation_turns, px, py, x, nrm, NULL, E);
+}
+
+// The receiver's side of a texel, as the shader tests it before marching: dot(n, x_p - x) > 0 in float.
+static bool front_of(vec3 x, vec3 nrm, const float *p)
+{
+    return nrm.x * (p[0] - x.x) + nrm.y * (p[1] - x.y) + nrm.z * (p[2] - x.z) > 0.0f;
+}
+
+void rsm_gather_vis_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
+                        double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
+                        const rsm_vis_cpu *vis, double E[3])
+{
+    bool use_vis = vis && vis->flags;
     E[0] = E[1] = E[2] = 0;
     float turns = (flags & RSM_FLAG_ROTATE)       ? rsm_pixel_turns(px, py, rotation_turns)
                   : (flags & RSM_FLAG_INTERLEAVE) ? rsm_interleave_turns(px, py, rotation_turns)
@@ -185,7 +199,11 @@ void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (
         double acc[3] = {0, 0, 0};
         if (flags & RSM_FLAG_EXHAUSTIVE) {
             for (uint32_t j = 0; j < S; j++)
-                for (uint32_t i = 0; i < S; i++) rsm_texel_term_cpu(m, i, j, x, nrm, 1.0, acc);
+                for (uint32_t i = 0; i < S; i++) {
+                    const float *p = m->position + 4 * ((size_t)j * S + i);
+                    float v = use_vis && p[3] != 0.0f && front_of(x, nrm, p) ? rsm_visibility_cpu(maps, l, vis, x, v3(p[0], p[1], p[2]), j * S + i) : 1.0f;
+                    rsm_texel_term_cpu(m, i, j, x, nrm, v, acc);
+                }
         } else {
             float st[2];
             rsm_project_cpu(&m->light, x, st);
@@ -196,7 +214,10 @@ void rsm_gather_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (
                 int ti = (int)floorf(u * (float)S), tj = (int)floorf(v * (float)S);
                 ti = ti < 0 ? 0 : ti > (int)S - 1 ? (int)S - 1 : ti;
                 tj = tj < 0 ? 0 : tj > (int)S - 1 ? (int)S - 1 : tj;
-                rsm_texel_term_cpu(m, (uint32_t)ti, (uint32_t)tj, x, nrm, (flags & RSM_FLAG_PAPER) ? t[2] : t[3], acc);
+                float w = (flags & RSM_FLAG_PAPER) ? t[2] : t[3];
+                const float *p = m->position + 4 * ((size_t)tj * S + (uint32_t)ti);
+                if (use_vis && p[3] != 0.0f && front_of(x, nrm, p)) w *= rsm_visibility_cpu(maps, l, vis, x, v3(p[0], p[1], p[2]), k);
+                rsm_texel_term_cpu(m, (uint32_t)ti, (uint32_t)tj, x, nrm, w, acc);
             }
             for (int k = 0; k < 3; k++) acc[k] *= norm;
         }
