@@ -86,3 +86,7 @@ set_tests_properties(test_path_target_bsdf_sun PROPERTIES SKIP_RETURN_CODE 77 TI
 # test_rsm_flux (issue 14, flux importance sampling): its near-ceiling check on the shared box as a second entry.
 add_test(NAME test_rsm_flux_shared COMMAND test_rsm_flux shared)
 set_tests_properties(test_rsm_flux_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "${TEST_ENV}")
+
+# test_rsm_vis (issue 14, indirect visibility): the march costs K steps per gathered texel; under ASan on a shared
+# 2-core machine the program took 7 minutes, more than the default 600 s leaves room for.
+set_tests_properties(test_rsm_vis PROPERTIES TIMEOUT 1500)

@@ -57,6 +57,15 @@ expect "--filter none --pattern fixed (the estimator of 2026-12-14)" 0 "$B" rend
 expect "--filter atrous:3 at full resolution" 0 "$B" render cornell --method rsm "${small[@]}" --filter atrous:3 --lowres 1 --out "$T/a3.exr"
 expect "--pattern rotated" 0 "$B" render cornell --method rsm "${small[@]}" --pattern rotated --out "$T/pr.exr"
 check "the filter changes the image" "! cmp -s '$T/nf.exr' '$T/c.exr'"
+# --visibility (issue 14): each mode renders, the march removes light (the built-in box hides 13 % of its one bounce),
+# --verbose names the mode and K; none is the default, bit for bit.
+expect "--visibility none" 0 "$B" render cornell --method rsm "${small[@]}" --visibility none --out "$T/vnone.exr"
+check "--visibility none is the default" "cmp -s '$T/vnone.exr' '$T/c.exr'"
+for v in rsm screen both both:2; do
+    expect "--visibility $v" 0 "$B" render cornell --method rsm "${small[@]}" --visibility "$v" --verbose --out "$T/v-$v.exr"
+    check "--visibility $v changes the image" "! cmp -s '$T/v-$v.exr' '$T/c.exr'"
+done
+check "--verbose names the visibility and its steps" "grep -q 'visibility both, 2 steps' '$T/err'"
 expect_one_error "unknown filter" "$B" render --method rsm --filter blur --out "$T/bad.exr"
 expect_one_error "filter passes 0" "$B" render --method rsm --filter atrous:0 --out "$T/bad.exr"
 expect_one_error "filter passes too many" "$B" render --method rsm --filter atrous:9 --out "$T/bad.exr"

@@ -22,6 +22,7 @@ scoped=(
     "target-error:0.1 path,prt"
     "compress:cpca prt"
     "bake-on:cpu prt" "bake-threads:2 prt"
+    "visibility:both rsm"
 )
 "$B" render --help >"$T/help"
 # The options under the "--method M:" headings, and those of the main list that name a method.
@@ -159,5 +160,13 @@ EOF
     expect "sh of a map with a NaN" 0 "$B" sh "$T/nan.exr" --order 2
     check "sh: the NaN warning once" "[ \$(grep -c 'NaN/Inf samples replaced' '$T/err') = 1 ]"
 fi
+# --visibility (issue 14, indirect visibility): bad modes and step counts name the flag, exit 2, write nothing.
+for v in rays both:0 both:33 both:x none:4 "" both: ; do
+    expect_one_error "render --visibility '$v'" "$B" render cornell --method rsm --visibility "$v" "${small[@]}" --out "$T/vis.exr"
+    check "the --visibility '$v' error names the flag" "grep -q -- '--visibility' '$T/err'"
+done
+expect_one_error "render --visibility both --sampling flux" "$B" render cornell --method rsm --visibility both --sampling flux "${small[@]}" --out "$T/vis.exr"
+check "the flux refusal names both flags" "grep -q -- '--visibility both does not apply with --sampling flux' '$T/err'"
+check "no --visibility output written" "[ ! -e '$T/vis.exr' ]"
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.')\" ]"
 finish

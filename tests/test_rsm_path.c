@@ -195,6 +195,30 @@ static bool rsm_render(bed *b, uint32_t S, uint32_t N, uint32_t F, bool make_mas
     return true;
 }
 
+// An RSM frame with settings rs (width, height, store_indirect set here), its indirect layer into *out.
+static bool rsm_render_with(bed *b, rsm_settings rs, img3 *out)
+{
+    memset(out, 0, sizeof *out);
+    rs.width = W, rs.height = H, rs.store_indirect = true, rs.indirect_scale = 1;
+    rs.direct = (raster_settings){.shadow_size = 256, .pcf_radius = 1};
+    rsm_renderer r;
+    if (rsm_create(&ctx, &b->gs, &rs, &r) != BN_OK) {
+        CHECK(false, "%s: rsm_create", b->label);
+        return false;
+    }
+    rsm_frame f;
+    bool ok = rsm_frame_render(&ctx, &r, &b->gs, &b->env, &b->cam, &f) == BN_OK;
+    rsm_destroy(&ctx, &r);
+    CHECK(ok, "%s: RSM frame", b->label);
+    if (!ok) return false;
+    CHECK(rsm_frame_nonfinite(&f) == 0, "%s: non-finite values", b->label);
+    out->L = bn_xmalloc(3 * NPX * sizeof(double));
+    for (size_t i = 0; i < NPX; i++)
+        for (int c = 0; c < 3; c++) out->L[3 * i + c] = f.indirect[4 * i + c];
+    rsm_frame_free(&f);
+    return true;
+}
+
 // ---- comparisons -------------------------------------------------------------------------------------------------
 
 typedef struct cmp {
@@ -346,6 +370,71 @@ static void report_table(bed *b, const img3 *D, const img3 *T)
     }
 }
 
+// (e) --visibility (docs/rsm.md "Indirect visibility"): RSM with the march against T, next to RSM without it, every
+// texel (S = 96, F = 1: S^2 (K + 1) < 65536, llvmpipe's loop limit, rsm_gather.comp) and at the defaults; and the march against the CPU reference with visibility (R1).
+static void check_visibility(bed *b, const img3 *T, const img3 *R1)
+{
+    typedef struct vcase {
+        const char *name;
+        uint32_t vis, samples, size, lowres;
+    } vcase;
+    static const vcase cases[] = {
+        {"none, every texel S 96 F 1", RSM_VISIBILITY_NONE, 0, 96, 1},
+        {"both, every texel S 96 F 1", RSM_VISIBILITY_BOTH, 0, 96, 1},
+        {"rsm, every texel S 96 F 1", RSM_VISIBILITY_RSM, 0, 96, 1},
+        {"screen, every texel S 96 F 1", RSM_VISIBILITY_SCREEN, 0, 96, 1},
+        {"none, defaults", RSM_VISIBILITY_NONE, RSM_DEFAULT_SAMPLES, 0, 0},
+        {"both, defaults", RSM_VISIBILITY_BOTH, RSM_DEFAULT_SAMPLES, 0, 0},
+    };
+    // BOUNCE_RSM_VIS_STEPS / BOUNCE_RSM_VIS_BIAS: measure another K or kb (docs/rsm.md's table); the bounds below
+    // are for the defaults.
+    const char *ks = getenv("BOUNCE_RSM_VIS_STEPS"), *kb = getenv("BOUNCE_RSM_VIS_BIAS");
+    cmp got[sizeof cases / sizeof cases[0]];
+    memset(got, 0, sizeof got);
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        rsm_settings rs = {.samples = cases[c].samples, .rsm_size = cases[c].size, .lowres = cases[c].lowres, .visibility = cases[c].vis,
+                           .vis_steps = ks ? (uint32_t)atoi(ks) : 0, .vis_bias = kb ? (float)atof(kb) : 0};
+        if (!cases[c].samples) rs.filter = RSM_FILTER_NONE;
+        img3 R;
+        double t0 = time_now_s();
+        if (!rsm_render_with(b, rs, &R)) continue;
+        double dt = time_now_s() - t0;
+        cmp e, er;
+        compare(b, &R, T, false, &e);
+        compare(b, &R, R1, false, &er);
+        printf("  visibility %-32s (%.1f s) vs T:", cases[c].name, dt);
+        for (int C = 0; C < CAT_COUNT; C++)
+            if (e.px[C]) printf(" %s x%.3f +- %.3f (L1 %.1f%%)", cat_names[C], e.ratio[C], e.sigma[C], 100 * e.l1[C]);
+        printf("\n      vs CPU reference with visibility:");
+        for (int C = 0; C < CAT_COUNT; C++)
+            if (er.px[C]) printf(" %s x%.3f (L1 %.1f%%)", cat_names[C], er.ratio[C], 100 * er.l1[C]);
+        printf("\n");
+        got[c] = e;
+        if (c == 1)
+            for (int C = 0; C < 4; C++)
+                CHECK(fabs(er.ratio[C] - 1) <= 0.10, "%s %s: --visibility both (every texel) / CPU reference with visibility = %.3f",
+                      b->label, cat_names[C], er.ratio[C]);
+        img3_free(&R);
+    }
+    if (ks || kb) return;
+    // The target, every region within 10 % of the true one bounce, for the march with every texel (T's noise:
+    // 3 sigma of the ratio on top), where without the march the floor is x1.32 .. 1.34 and the walls x1.18 .. 1.20.
+    // At the defaults the march must not take a region further from T than the plain gather is (3 sigma), and the
+    // regions where visibility matters (the floor and the walls, reference visibility 0.72 .. 0.83) must meet the
+    // target there too; the ceiling at the defaults does not (x1.15 .. 1.23 without the march: the sampling's own
+    // bias at 80x45, docs/rsm.md), nor do the box tops (x0.63: 12-19 pixels and the pattern).
+    for (int C = 0; C < 4; C++) {
+        const cmp *all = &got[1], *none = &got[4], *def = &got[5];
+        CHECK(fabs(all->ratio[C] - 1) <= 0.10 + 3 * all->sigma[C], "%s %s: --visibility both (every texel) / T = %.3f +- %.3f", b->label,
+              cat_names[C], all->ratio[C], all->sigma[C]);
+        CHECK(fabs(def->ratio[C] - 1) <= fabs(none->ratio[C] - 1) + 3 * def->sigma[C],
+              "%s %s: --visibility both at the defaults / T = %.3f, without %.3f", b->label, cat_names[C], def->ratio[C], none->ratio[C]);
+        if (C == CAT_FLOOR || C == CAT_WALLS)
+            CHECK(fabs(def->ratio[C] - 1) <= 0.10 + 3 * def->sigma[C], "%s %s: --visibility both at the defaults / T = %.3f +- %.3f",
+                  b->label, cat_names[C], def->ratio[C], def->sigma[C]);
+    }
+}
+
 static void run_scene(scene *s, const char *label, const expect *ex, spp_plan spp, bool report)
 {
     double t0 = time_now_s();
@@ -474,6 +563,7 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     // plus the noise floor, as against D in (a).
     CHECK(allT.l1[CAT_BOXES] <= map_l1[CAT_BOXES] + 1.2 * allT.floor[CAT_BOXES], "%s boxes: RSM (every texel) vs T: L1 %.3f, noise floor %.3f",
           label, allT.l1[CAT_BOXES], allT.floor[CAT_BOXES]);
+    check_visibility(&b, &T, &R1);
     if (report) print_visibility_map(&b, &R0, &R1);
     if (report && strcmp(getenv("BOUNCE_RSM_PATH_REPORT"), "map")) report_table(&b, &D, &T);
 

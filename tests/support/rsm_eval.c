@@ -272,7 +272,7 @@ bn_result rsm_testbed_update_reference(rsm_testbed *t)
 {
     double t0 = time_now_s();
     rsm_reference ref;
-    bn_result r = rsm_reference_init(&ref, &(rsm_reference_desc){.scene = t->s, .bvh = &t->bvh, .cell_m = t->cell_m});
+    bn_result r = rsm_reference_init(&ref, &(rsm_reference_desc){.scene = t->s, .bvh = &t->bvh, .cell_m = t->cell_m, .visibility = t->visibility});
     if (r) return r;
     r = rsm_reference_image(&ref, &t->rcv, t->E_ref);
     rsm_reference_finish(&ref);

@@ -81,6 +81,7 @@ typedef struct rsm_testbed {
     double cell_m;
     double *E_ref;             // 3 per pixel (0 off the grid)
     double ref_s;              // seconds the last reference took
+    bool visibility;           // the reference tests the indirect segment's visibility (set it, then update the reference)
 } rsm_testbed;
 // Builds everything for scene s at w x h (the scene's first camera, or the default view) and computes the
 // reference (cell_m, see rsm_reference_desc) at one pixel of every stride x stride cell. The scene's environment is loaded when it
