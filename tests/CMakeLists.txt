@@ -95,3 +95,6 @@ set_tests_properties(test_rt_wide_shared PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 
 # test_prt_gltf_shared (issue 13, PRT glossy transport of the glTF BRDF on EnvironmentTest): a 13,794-vertex CPU bake
 # (47 s in a Release build on the loaded 2-core machine, several times that under ASan) and 33 path-traced spheres.
 set_tests_properties(test_prt_gltf_shared PROPERTIES TIMEOUT 2400)
+# test_rsm_vis (issue 14, indirect visibility): the march costs K steps per gathered texel; under ASan on a shared
+# 2-core machine the program took 7 minutes, more than the default 600 s leaves room for.
+set_tests_properties(test_rsm_vis PROPERTIES TIMEOUT 1500)
