@@ -55,7 +55,9 @@ struct bench;
     X(CPCA_DIFFUSE_BYTES, "cpca-diffuse-bytes", "CPCA of shadowed diffuse transport (order 5), sun-less sky: error against bytes", \
       "transport bytes per vertex (CPCA: index + n' weights + the clusters' share)", "relative RMS error against the path tracer (its noise removed)") \
     X(CPCA_GLOSSY_BYTES, "cpca-glossy-bytes", "CPCA of glossy transport (order 3: vector + matrix), sun-less sky: error against bytes", \
-      "transport bytes per vertex (CPCA: index + n' weights + the clusters' share)", "relative RMS error against the path tracer (its noise removed)")
+      "transport bytes per vertex (CPCA: index + n' weights + the clusters' share)", "relative RMS error against the path tracer (its noise removed)") \
+    X(ROOFLINE, "roofline", "Roofline: each GPU kernel against the same-run FMA and bandwidth probes", \
+      "arithmetic intensity (FLOP per byte of compulsory traffic)", "achieved GFLOP/s (median of the runs after a warm-up)")
 
 typedef enum bench_chart_id {
 #define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,
