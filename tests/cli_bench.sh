@@ -188,4 +188,50 @@ check "injected failures are reported as failures, never as numbers" "[ $? = 0 ]
 
 expect "bench bad option" 2 "$bench" --frames zero
 expect "bench unknown suite" 2 "$bench" --suite nope --out "$T"
+
+# Suite roofline (issue 15), from the smoke run above: both probes and every kernel, each with finite positive
+# counts, rates and intensity, its time labelled as what it is (the median of the timed runs after the warm-up), and
+# its fractions of the probes in (0, 1.5]. Why 1.5 and not 1: the probes measure what this machine attains, not a
+# datasheet peak, and they run seconds before the kernels on a shared machine whose clock moves (docs/benchmarks.md:
+# 1.1 to 3.6 GHz); a kernel whose mul + add pairs the compiler fuses into fma can also meet the FMA probe's own rate.
+# Well above 1 means a count or a probe is wrong (the smoke kernels are small and sit far below both roofs).
+roof_svg=$(ls "$T"/bench-*-roofline.svg 2>/dev/null | head -1)
+check "the roofline chart is written with the roofs and a point per kernel" \
+    "[ -n '$roof_svg' ] && grep -q '>roofs: ' '$roof_svg' && [ \$(grep -c '<circle' '$roof_svg') -ge 7 ]"
+python3 "$T/check.py" smoke "$f" "$roof_svg" >"$T/check.out" 2>&1
+check "the roofline chart's labels do not overlap" "[ $? = 0 ] || { cat '$T/check.out' >&2; false; }"
+cat >"$T/roof.py" <<'EOF'
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+rows = j["suites"]["roofline"]["results"]
+bad = []
+def positive(r, key): return isinstance(r.get(key), (int, float)) and math.isfinite(r[key]) and r[key] > 0
+def labelled(r, where):
+    want = f"median of {r.get('timed_runs')} runs after {j['warmup']} warm-up"
+    if r.get("timing") != want: bad.append(f"{where}: timing '{r.get('timing')}', not '{want}'")
+    if not r.get("timed_runs", 0) >= 2 or r["wall_ms"]["n"] != r["timed_runs"]: bad.append(f"{where}: not a median of the timed runs")
+for name, key in (("roofline.probe_fma", "flop_per_s"), ("roofline.probe_bandwidth", "bytes_per_s")):
+    r = next((r for r in rows if r["name"] == name), None)
+    if r is None or r.get("failed") or not positive(r, key): bad.append(f"{name}: no finite positive {key}")
+    else: labelled(r, name)
+kernels = {"sh_project_latlong", "haar_transform", "prt_shade", "rsm_gather"}
+for r in rows:
+    if r["name"] != "roofline.kernel": continue
+    k = r.get("kernel")
+    kernels.discard(k)
+    if r.get("failed"):
+        bad.append(f"{k}: failed ({r.get('failure')})")
+        continue
+    labelled(r, k)
+    for key in ("flop_per_run", "bytes_per_run", "intensity_flop_per_byte", "flop_per_s", "bytes_per_s"):
+        if not positive(r, key): bad.append(f"{k}: {key} = {r.get(key)}")
+    for key in ("flop_fraction_of_fma_probe", "bytes_fraction_of_bandwidth_probe"):
+        if not (positive(r, key) and r[key] <= 1.5): bad.append(f"{k}: {key} = {r.get(key)} outside (0, 1.5]")
+for k in sorted(kernels): bad.append(f"kernel {k} missing")
+for m in bad: print("  " + m)
+sys.exit(1 if bad else 0)
+EOF
+python3 "$T/roof.py" "$f" >"$T/roof.out" 2>&1
+check "suite roofline: every kernel with finite positive rates and fractions of the probes in (0, 1.5]" \
+    "[ $? = 0 ] || { cat '$T/roof.out' >&2; false; }"
 finish
