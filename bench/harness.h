@@ -68,7 +68,7 @@ const char *bench_shared(const bench *b, const char *rel);
     X(bases_prt, bench_suite_bases_prt, "issue 11 part 2: shadowed PRT in SH, ZH, SG (NNLS, LS) and piecewise constant on prt-object (and the shared Suzanne) against the path tracer under a low, a medium and a high-frequency map: error against transport bytes per vertex, with frame time") \
     X(select, bench_suite_select, "issue 12: the PRT selector at targets 5, 2, 1 % on prt-object (and the shared Suzanne) under low, medium, sun-removed and sun-lit maps: predicted against achieved error, cost against SH order 10") \
     X(cpca, bench_suite_cpca, "issue 13: clustered PCA of PRT transport on prt-object (sun-less sky), diffuse order 5 and glossy order 3: error against the path tracer and the f32 PRT over bytes per vertex for n' = 0 (VQ), 1, 2, 4, 8, 16 at 16, 64 and 256 clusters, next to f32 and f16, with frame time") \
-    X(roofline, bench_suite_roofline, "issue 15: same-run FMA and bandwidth probes, then each main GPU kernel (SH lat-long projection, Haar transform, PRT shading, RSM gather) as achieved FLOP/s and bytes/s from an analytic count, arithmetic intensity and the fraction of each probe; a roofline chart")
+    X(roofline, bench_suite_roofline, "issue 15: same-run FMA and bandwidth probes, then each main GPU kernel (SH lat-long and cube projection, Haar transform, PRT shading, RSM gather) as achieved FLOP/s and bytes/s from an analytic count, arithmetic intensity and the fraction of each probe; a roofline chart")
 #define X_DECL(name, fn, desc) void fn(bench *b);
 BENCH_SUITES(X_DECL)
 #undef X_DECL

@@ -2,7 +2,7 @@
 // GPU kernels, each set up through its pass's public functions (the same ones suites sh, haar, prt and rsm time),
 // timed by its pass's own timer scope, with an analytic count of its FLOPs and compulsory bytes written next to it:
 // achieved FLOP/s, bytes/s, arithmetic intensity and the fraction of each probe, and one roofline chart.
-// Kernels: sh_project_latlong (float path), haar_transform, prt_shade (per-vertex diffuse relighting) and
+// Kernels: sh_project_latlong and sh_project_cube (float path), haar_transform, prt_shade (per-vertex diffuse relighting) and
 // rsm_gather (every pixel, the sampled estimator). Not here: the GPU bake (its work is the BVH traversal's node and
 // triangle visits, which depend on the rays and the tree; docs/benchmarks.md "Roofline" says what is missing).
 #include <math.h>
@@ -13,6 +13,7 @@
 #include "core/util.h"
 #include "image/envmap.h"
 #include "passes/camera.h"
+#include "passes/cube_convert.h"
 #include "passes/haar_light.h"
 #include "passes/prt_render.h"
 #include "passes/rsm.h"
@@ -69,6 +70,28 @@ static double sh_latlong_flop(uint32_t w, uint32_t h, int order, uint32_t groups
     return texel * w * h + row * h + 3.0 * order * order * SH_GPU_LANES * groups;
 }
 
+// The cube-map projection (sh_project_cube.glsl, float path), N x N x 6 texels: ceil(L/2) passes over every texel,
+// each running two orders m_a = p and m_b = L-1-p (slots r < nsteps = na + nb). Per texel and pass: the centre
+// direction (sc = 2 (x + 1/2) / N - 1: 4; d = f0 + sc f1: 6; d *= 1 / sqrt(d.d): 10), w = rgb * Omega (3), the
+// powers (x + i y)^m of both orders by binary powering (sh_zpow: 5 per bit for the squaring, 4 bits, and 6 per set
+// bit of m), and per slot the recurrence (4, except at its two starts) and the two sums (p1 * c) * w (7 each).
+// Per row and pass: each slot's RGB sums into shared memory (3 adds, 6 when m > 0); per row: tc (4); per
+// workgroup: the partial sums (SH_GPU_LANES adds each). Bytes: the texels once (16 each: every pass re-reads them,
+// from the caches), the solid-angle quadrant table, the constants, the partial sums written.
+static double sh_cube_flop(uint32_t n, int order, uint32_t groups)
+{
+    double texel = 0, row = 4;
+    for (int pass = 0; pass < (order + 1) / 2; pass++) {
+        const int ma = pass, mb = order - 1 - pass, na = order - ma, nb = mb > ma ? order - mb : 0;
+        texel += 23 + (20 + 6 * __builtin_popcount((unsigned)ma)) + (20 + 6 * __builtin_popcount((unsigned)(nb > 0 ? mb : 0)));
+        for (int r = 0; r < na + nb; r++) {
+            texel += 14 + (r > 0 && r != na ? 4 : 0);
+            row += (r < na ? ma : mb) > 0 ? 6 : 3;
+        }
+    }
+    return 6.0 * n * n * texel + 6.0 * n * row + 3.0 * order * order * SH_GPU_LANES * groups;
+}
+
 typedef struct sh_run {
     sh_gpu_projector *p;
     sh_gpu_projection *j;
@@ -89,33 +112,45 @@ static double sh_collect(gpu_context *ctx, void *user)
     return gpu_timer_ms(&s->p->timer, SH_GPU_PROJECT);
 }
 
+// One projection row: img of source `src` (w x h lat-long, or faces of w x w).
+static void sh_row(bench *b, const roofline_probes *pr, span *sp, sh_gpu_projector *p, sh_gpu_source src, const gpu_image *img, int order)
+{
+    sh_gpu_projection j;
+    if (sh_gpu_projection_create(b->ctx, p, src, order, img->width, img->height, &j)) return;
+    const bool cube = src == SH_GPU_CUBE;
+    const double texels = cube ? 6.0 * img->width * img->width : (double)img->width * img->height;
+    const double flop = cube ? sh_cube_flop(img->width, order, j.group_count) : sh_latlong_flop(img->width, img->height, order, j.group_count);
+    const double bytes = 16.0 * texels + (double)j.geometry.size + (double)p->consts.size + (double)j.partials.size;
+    bench_begin(b, "roofline.kernel");
+    bench_param_num(b, cube ? "face" : "width", img->width);
+    bench_param_num(b, "height", img->height);
+    bench_param_num(b, "order", order);
+    bench_param_str(b, "precision", "float");
+    sh_run run = {p, &j, img};
+    kernel_row(b, cube ? "sh_project_cube" : "sh_project_latlong", pr, &(roofline_kernel){sh_record, sh_collect, &run}, flop, bytes, sp);
+    sh_gpu_projection_destroy(b->ctx, &j);
+}
+
 static void measure_sh(bench *b, const roofline_probes *pr, span *sp)
 {
     gpu_context *ctx = b->ctx;
-    const uint32_t n = b->smoke ? 32 : 256, w = 4 * n, h = 2 * n; // the lat-long envmap_open makes of an n^2 cube
+    const uint32_t n = b->smoke ? 32 : 256, w = 4 * n; // the lat-long envmap_open makes of an n^2 cube, and the cube
     const int order = b->smoke ? 3 : 10;
     sh_gpu_projector p;
     if (sh_gpu_projector_create(ctx, SH_GPU_FLOAT, &p)) return;
+    cube_converter cc;
+    bool have_cc = !cube_convert_create(ctx, &cc);
     image img = {0};
-    gpu_image ll = {0};
-    sh_gpu_projection j;
-    bool made = false;
-    if (!envmap_sky_generate(&envmap_sky_default, w, &img) && !sh_gpu_upload_latlong(ctx, &img, "roofline.latlong", &ll) &&
-        !sh_gpu_projection_create(ctx, &p, SH_GPU_LATLONG, order, w, h, &j)) {
-        made = true;
-        const double flop = sh_latlong_flop(w, h, order, j.group_count);
-        const double bytes = 16.0 * w * h + (double)j.geometry.size + (double)p.consts.size + (double)j.partials.size;
-        bench_begin(b, "roofline.kernel");
-        bench_param_num(b, "width", w);
-        bench_param_num(b, "height", h);
-        bench_param_num(b, "order", order);
-        bench_param_str(b, "precision", "float");
-        sh_run run = {&p, &j, &ll};
-        kernel_row(b, "sh_project_latlong", pr, &(roofline_kernel){sh_record, sh_collect, &run}, flop, bytes, sp);
+    gpu_image ll = {0}, cube = {0};
+    if (have_cc && !envmap_sky_generate(&envmap_sky_default, w, &img) && !sh_gpu_upload_latlong(ctx, &img, "roofline.latlong", &ll)) {
+        sh_row(b, pr, sp, &p, SH_GPU_LATLONG, &ll, order);
+        if (!cube_convert_image_create(ctx, n, "roofline.cube", &cube) && !cube_convert_run(ctx, &cc, &ll, &cube, 0, NULL))
+            sh_row(b, pr, sp, &p, SH_GPU_CUBE, &cube, order);
     }
-    if (made) sh_gpu_projection_destroy(ctx, &j);
+    gpu_image_destroy(ctx, &cube);
     gpu_image_destroy(ctx, &ll);
     image_free(&img);
+    if (have_cc) cube_convert_destroy(ctx, &cc);
     sh_gpu_projector_destroy(ctx, &p);
 }
 

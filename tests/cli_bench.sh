@@ -197,7 +197,7 @@ expect "bench unknown suite" 2 "$bench" --suite nope --out "$T"
 # Well above 1 means a count or a probe is wrong (the smoke kernels are small and sit far below both roofs).
 roof_svg=$(ls "$T"/bench-*-roofline.svg 2>/dev/null | head -1)
 check "the roofline chart is written with the roofs and a point per kernel" \
-    "[ -n '$roof_svg' ] && grep -q '>roofs: ' '$roof_svg' && [ \$(grep -c '<circle' '$roof_svg') -ge 7 ]"
+    "[ -n '$roof_svg' ] && grep -q '>roofs: ' '$roof_svg' && [ \$(grep -c '<circle' '$roof_svg') -ge 8 ]"
 python3 "$T/check.py" smoke "$f" "$roof_svg" >"$T/check.out" 2>&1
 check "the roofline chart's labels do not overlap" "[ $? = 0 ] || { cat '$T/check.out' >&2; false; }"
 cat >"$T/roof.py" <<'EOF'
@@ -214,7 +214,7 @@ for name, key in (("roofline.probe_fma", "flop_per_s"), ("roofline.probe_bandwid
     r = next((r for r in rows if r["name"] == name), None)
     if r is None or r.get("failed") or not positive(r, key): bad.append(f"{name}: no finite positive {key}")
     else: labelled(r, name)
-kernels = {"sh_project_latlong", "haar_transform", "prt_shade", "rsm_gather"}
+kernels = {"sh_project_latlong", "sh_project_cube", "haar_transform", "prt_shade", "rsm_gather"}
 for r in rows:
     if r["name"] != "roofline.kernel": continue
     k = r.get("kernel")
