@@ -147,25 +147,24 @@ static bn_result probe_create(gpu_context *ctx, bool bandwidth, probe *p)
 
 // The probe's row. The FMA probe first sizes its loop so that one run takes about target_ms (a run of 1024 steps,
 // scaled; at least 1024, so that the loop and not the start of the invocations is what is timed), so the same probe
-// fills a CPU device and a large GPU for long enough to time.
+// fills a CPU device and a large GPU for long enough to time. Its row counts these two runs ("calibration_runs"),
+// which come before the warm-up.
 static double probe_row(bench *b, probe *p, double target_ms, roofline_probes *out)
 {
+    bool ok = true;
     if (!p->bandwidth) {
         p->fma = (roofline_fma_params){.m = 1.0f - 1.0f / 1024.0f, .c = 1.0f / 1024.0f, .iterations = 1024};
         roofline_timing cal = {0};
         bench warm = *b;
         warm.warmup = 1, warm.frames = 1; // one untimed run (the pipeline's first dispatch), one to scale from
-        if (!roofline_measure(&warm, "bench.roofline.calibrate", &(roofline_kernel){probe_record, probe_collect, p}, &cal)) {
-            roofline_timing_free(&cal);
-            return NAN;
-        }
-        double ms = isfinite(cal.gpu_ms[0]) && cal.gpu_ms[0] > 0 ? cal.gpu_ms[0] : cal.wall_ms[0];
+        ok = roofline_measure(&warm, "bench.roofline.calibrate", &(roofline_kernel){probe_record, probe_collect, p}, &cal);
+        double ms = !ok ? 0 : isfinite(cal.gpu_ms[0]) && cal.gpu_ms[0] > 0 ? cal.gpu_ms[0] : cal.wall_ms[0];
         roofline_timing_free(&cal);
         double it = ms > 0 ? 1024.0 * target_ms / ms : 1024.0;
         p->fma.iterations = (uint32_t)fmin(fmax(it, 1024.0), 1 << 22);
     }
     roofline_timing t = {0};
-    bool ok = roofline_measure(b, "bench.roofline.probe", &(roofline_kernel){probe_record, probe_collect, p}, &t);
+    ok = ok && roofline_measure(b, "bench.roofline.probe", &(roofline_kernel){probe_record, probe_collect, p}, &t);
     // FMA: chains x 4 lanes x 2 FLOP per step, and the final sum (7 vec4 adds) per invocation; it stores 16 bytes.
     // Bandwidth: every byte of src read once and every byte of dst written once.
     const double inv = p->invocations;
@@ -181,6 +180,7 @@ static double probe_row(bench *b, probe *p, double target_ms, roofline_probes *o
         bench_param_num(b, "invocations", inv);
         bench_param_num(b, "iterations", p->fma.iterations);
         bench_param_num(b, "chains", ROOFLINE_FMA_CHAINS);
+        bench_param_num(b, "calibration_runs", 2);
     }
     double rate = NAN;
     if (!ok || t.n == 0) {

@@ -679,7 +679,7 @@ SHARED_STRUCT(prt_cpca_params) {
 SHARED_SIZE(prt_cpca_params, 48);
 
 // ---- section: roofline (the benchmark's probes, bench/roofline_probe.c; docs/benchmarks.md "Roofline") ---------
-// roofline_fma.comp: 8 independent vec4 fma chains per invocation; roofline_bandwidth.comp: a vec4 copy (grid-stride).
+// roofline_fma.comp: 8 independent vec4 fma chains per invocation; roofline_bandwidth.comp: a grid-stride float copy.
 #define ROOFLINE_LOCAL 64u             // invocations per workgroup of both probes
 #define ROOFLINE_FMA_CHAINS 8u         // independent vec4 fma chains per invocation (roofline_fma.comp)
 SHARED_STRUCT(roofline_fma_params) {
@@ -690,7 +690,7 @@ SHARED_SIZE(roofline_fma_params, 16);
 #define ROOFLINE_COPY_INVOCATIONS 32768u // invocations of the bandwidth probe (a grid-stride loop) on a GPU
 #define ROOFLINE_COPY_INVOCATIONS_CPU 1024u // on a CPU device: 16 workgroups (each costs lavapipe a fixed start)
 SHARED_STRUCT(roofline_copy_params) {
-    uint elements, pad0, pad1, pad2;   // vec4s in the bound range: a multiple of 4 x the invocations
+    uint elements, pad0, pad1, pad2;   // 16-byte units in the bound range (4 x elements floats: a multiple of 4 x invocations)
 };
 SHARED_SIZE(roofline_copy_params, 16);
 
