@@ -17,6 +17,13 @@ enum { PROBE_SCOPES(X_ENUM) PROBE_SCOPE_COUNT };
 static const char *const probe_scope_names[PROBE_SCOPE_COUNT] = {PROBE_SCOPES(X_NAME)};
 #undef X_NAME
 
+// The time of a run: the GPU timestamps' span, unless it is missing or under half the wall time per submit, which
+// happens on lavapipe (docs/benchmarks.md: spans far shorter than the dispatch) and is then not the work's time; the
+// wall time (submit to fence) is then used, which includes the submit and whatever else the command buffer holds, so
+// the rate from it is a lower bound.
+static bool stamps_cover(double gpu_ms, double wall_ms) { return isfinite(gpu_ms) && gpu_ms > 0 && gpu_ms >= 0.5 * wall_ms; }
+#define TIME_SOURCE(stamped) ((stamped) ? "gpu timestamps" : "wall per submit (timestamps missing or under half of it)")
+
 bool roofline_measure(bench *b, const char *label, const roofline_kernel *k, roofline_timing *t)
 {
     t->gpu_ms = bn_xcalloc((size_t)b->frames, sizeof *t->gpu_ms);
@@ -46,13 +53,13 @@ void roofline_write(bench *b, const char *kernel, const roofline_probes *p, doub
     bench_stats g, w;
     bench_stats_of(t->gpu_ms, t->n, &g);
     bench_stats_of(t->wall_ms, t->n, &w);
-    const bool stamped = isfinite(g.median) && g.median > 0;
+    const bool stamped = stamps_cover(g.median, w.median);
     const double ms = stamped ? g.median : w.median, flop_s = flop / (ms * 1e-3), bytes_s = bytes / (ms * 1e-3);
     char timing[96];
     snprintf(timing, sizeof timing, "median of %d runs after %d warm-up", t->n, b->warmup);
     bench_param_str(b, "kernel", kernel);
     bench_param_str(b, "timing", timing);
-    bench_param_str(b, "time_source", stamped ? "gpu timestamps" : "wall (no timestamps)");
+    bench_param_str(b, "time_source", TIME_SOURCE(stamped));
     bench_param_num(b, "timed_runs", t->n);
     bench_param_num(b, "warmup_runs", b->warmup);
     bench_stats_write(b, "gpu_ms", &g);
@@ -158,7 +165,7 @@ static double probe_row(bench *b, probe *p, double target_ms, roofline_probes *o
         bench warm = *b;
         warm.warmup = 1, warm.frames = 1; // one untimed run (the pipeline's first dispatch), one to scale from
         ok = roofline_measure(&warm, "bench.roofline.calibrate", &(roofline_kernel){probe_record, probe_collect, p}, &cal);
-        double ms = !ok ? 0 : isfinite(cal.gpu_ms[0]) && cal.gpu_ms[0] > 0 ? cal.gpu_ms[0] : cal.wall_ms[0];
+        double ms = !ok ? 0 : stamps_cover(cal.gpu_ms[0], cal.wall_ms[0]) ? cal.gpu_ms[0] : cal.wall_ms[0];
         roofline_timing_free(&cal);
         double it = ms > 0 ? 1024.0 * target_ms / ms : 1024.0;
         p->fma.iterations = (uint32_t)fmin(fmax(it, 1024.0), 1 << 22);
@@ -189,12 +196,12 @@ static double probe_row(bench *b, probe *p, double target_ms, roofline_probes *o
         bench_stats g, w;
         bench_stats_of(t.gpu_ms, t.n, &g);
         bench_stats_of(t.wall_ms, t.n, &w);
-        const bool stamped = isfinite(g.median) && g.median > 0;
+        const bool stamped = stamps_cover(g.median, w.median);
         const double ms = stamped ? g.median : w.median;
         char timing[96];
         snprintf(timing, sizeof timing, "median of %d runs after %d warm-up", t.n, b->warmup);
         bench_param_str(b, "timing", timing);
-        bench_param_str(b, "time_source", stamped ? "gpu timestamps" : "wall (no timestamps)");
+        bench_param_str(b, "time_source", TIME_SOURCE(stamped));
         bench_param_num(b, "timed_runs", t.n);
         bench_stats_write(b, "gpu_ms", &g);
         bench_stats_write(b, "wall_ms", &w);
