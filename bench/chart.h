@@ -59,7 +59,9 @@ struct bench;
     X(ADAPT_ERROR_VERTICES, "adapt-error-vertices", "Bake mesh: adaptive against uniform subdivision, shading error against vertices", \
       "vertices of the bake mesh", "relative RMS of the interpolated shading against a much finer uniform bake") \
     X(ADAPT_PREDICTED_MEASURED, "adapt-predicted-measured", "Mesh-error predictor: measured against predicted, one point per mesh", \
-      "predicted mesh error (step model)", "measured relative RMS against a much finer uniform bake")
+      "predicted mesh error (step model)", "measured relative RMS against a much finer uniform bake") \
+    X(ROOFLINE, "roofline", "Roofline: each GPU kernel against the same-run FMA and bandwidth probes", \
+      "arithmetic intensity (FLOP per byte of compulsory traffic)", "achieved GFLOP/s (median of the runs after a warm-up)")
 
 typedef enum bench_chart_id {
 #define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,
