@@ -243,7 +243,9 @@ static void test_ranges(prt_bake_path path)
     prt_test_sphere_on_plane(&sc, 0.6f);
     prt_settings s;
     prt_settings_default(&s, PRT_GLOSSY);
-    s.order = 2, s.rays = 32, s.bounces = 1, s.max_edge_m = 0;
+    // Order 3: 9 floats per vertex and channel, so a range starting at vertex 37 would bind its outputs at an offset
+    // that is not a multiple of 16 bytes (the GPU path must bake from the multiple of 64 below: prt_bake.c bake_pass).
+    s.order = 3, s.rays = 32, s.bounces = 1, s.max_edge_m = 0;
     prt_data whole, part;
     CHECK(bake(&sc, &s, &(prt_bake_desc){.path = path}, &whole) == BN_OK);
     uint32_t v = whole.mesh.vertex_count, cut[4] = {0, 37, 250, v};

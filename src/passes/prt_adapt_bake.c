@@ -26,11 +26,8 @@ bn_result prt_adapt_bake_range(gpu_context *ctx, const prt_adapt_mesh *a, const 
     prt_data tmp = {0};
     prt_adapt_mesh_view(a, &tmp.mesh);
     prt_bake_desc d = desc ? *desc : (prt_bake_desc){0};
-    // The GPU binds the range's outputs at an offset of range_first vertices, which must be a multiple of 64 (the
-    // storage-buffer offset alignment, prt_bake.c): start at the multiple of 64 below v0. The up to 63 old vertices
-    // baked again get the values they have (a vertex's result depends only on its index and the path); only
-    // [v0, v1) is copied out.
-    d.range_first = v0 / 64 * 64, d.range_end = v1, d.single_pass = false;
+    // Only [v0, v1) is baked (the GPU path aligns its binding offsets itself, prt_bake.c bake_pass) and copied out.
+    d.range_first = v0, d.range_end = v1, d.single_pass = false;
     bn_result r = prt_bake_mesh(ctx, s, &d, &tmp, stats);
     size_t nk = (size_t)s->order * s->order;
     if (!r) memcpy(transport + (size_t)v0 * nk, tmp.diffuse + (size_t)v0 * nk, (size_t)(v1 - v0) * nk * sizeof(float));

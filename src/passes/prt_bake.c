@@ -213,6 +213,13 @@ static bn_result bake_pass(gpu_context *ctx, const bake_gpu *g, const pass_desc 
 {
     double vertex_s = 0; // measured seconds per vertex of this pass
     uint32_t batch = desc->batch_vertices ? desc->batch_vertices : 64, done = 0;
+    // Binding offsets are first vertex x floats per vertex x 4 bytes: from a multiple of 64 vertices they are multiples
+    // of 256 bytes, every device's minStorageBufferOffsetAlignment or more. A range that starts elsewhere (a shard's,
+    // vertex_count x i / n) is baked from the multiple of 64 below it: each vertex's transport depends on that vertex
+    // (and the previous pass) only, so the up to 63 vertices before the range get the values a whole bake gives them,
+    // in outputs outside the range, which the callers do not read. Progress counts the range's own vertices.
+    uint32_t lead = v0 % 64;
+    v0 -= lead;
     // The range in 8 slices (starts at multiples of 64 vertices, as binding offsets need), batches taken from them in
     // turn (bit-reversed order), so that the vertices done at any moment are spread over the mesh: the ETA's
     // premise that the cost so far is the pass's average (docs/prt.md "ETA"). Results do not depend on the order.
@@ -252,7 +259,7 @@ static bn_result bake_pass(gpu_context *ctx, const bake_gpu *g, const pass_desc 
         if (count >= 16) vertex_s = 1e-3 * ms / count;
         st->dispatches++;
         cur[sl] += count, done += count;
-        if (bp) bake_progress_cb(bp, frac0 + frac_per_vertex * done);
+        if (bp) bake_progress_cb(bp, frac0 + frac_per_vertex * (done > lead ? done - lead : 0));
     }
     return BN_OK;
 }
