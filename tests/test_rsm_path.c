@@ -435,6 +435,33 @@ static void check_visibility(bed *b, const img3 *T, const img3 *R1)
     }
 }
 
+// The comparisons run_scene checks, printed (the numbers docs/rsm.md quotes).
+static void print_cmps(const cmp *allD, const cmp *all4D, double rec_def, const cmp *defD, const cmp *allT, const cmp *defT,
+                       const cmp *vis, const cmp *vis_ref, const cmp *DR0, const cmp *TR1, const expect *ex)
+{
+    print_cmp("RSM every texel, F 1 vs D:", allD, true);
+    print_cmp("RSM every texel, F 4 vs D:", all4D, true);
+    printf("  (defaults: recomputed %.2f %%)\n", 100 * rec_def);
+    print_cmp("RSM, 2026-12-14 defaults (N 160, F 4) vs D:", defD, true);
+    print_cmp("RSM every texel, F 1 vs T:", allT, true);
+    print_cmp("RSM defaults vs T:", defT, true);
+    printf("  visibility T / D (irradiance sums):");
+    for (int C = 0; C < CAT_COUNT; C++)
+        if (vis->px[C]) printf(" %s %.3f +- %.3f", cat_names[C], vis->ratio[C], vis->sigma[C]);
+    printf("\n  the same for the CPU reference:     ");
+    for (int C = 0; C < CAT_COUNT; C++)
+        if (vis->px[C]) printf(" %s %.3f", cat_names[C], vis_ref->ratio[C]);
+    printf("\n  (docs/rsm.md, over every channel:    ");
+    for (int C = 0; C < 4; C++) printf(" %s %.3f", cat_names[C], ex->visibility[C]);
+    printf(")\n  D / CPU reference without visibility:");
+    for (int C = 0; C < CAT_COUNT; C++)
+        if (DR0->px[C]) printf(" %s %.3f +- %.3f", cat_names[C], DR0->ratio[C], DR0->sigma[C]);
+    printf("\n  T / CPU reference with visibility:   ");
+    for (int C = 0; C < CAT_COUNT; C++)
+        if (TR1->px[C]) printf(" %s %.3f +- %.3f", cat_names[C], TR1->ratio[C], TR1->sigma[C]);
+    printf("\n");
+}
+
 static void run_scene(scene *s, const char *label, const expect *ex, spp_plan spp, bool report)
 {
     double t0 = time_now_s();
@@ -481,27 +508,7 @@ static void run_scene(scene *s, const char *label, const expect *ex, spp_plan sp
     compare(&b, &Rall, &T, false, &allT);
     compare(&b, &Rdef, &T, false, &defT);
     compare(&b, &T, &D, true, &vis);
-    print_cmp("RSM every texel, F 1 vs D:", &allD, true);
-    print_cmp("RSM every texel, F 4 vs D:", &all4D, true);
-    printf("  (defaults: recomputed %.2f %%)\n", 100 * rec_def);
-    print_cmp("RSM, 2026-12-14 defaults (N 160, F 4) vs D:", &defD, true);
-    print_cmp("RSM every texel, F 1 vs T:", &allT, true);
-    print_cmp("RSM defaults vs T:", &defT, true);
-    printf("  visibility T / D (irradiance sums):");
-    for (int C = 0; C < CAT_COUNT; C++)
-        if (vis.px[C]) printf(" %s %.3f +- %.3f", cat_names[C], vis.ratio[C], vis.sigma[C]);
-    printf("\n  the same for the CPU reference:     ");
-    for (int C = 0; C < CAT_COUNT; C++)
-        if (vis.px[C]) printf(" %s %.3f", cat_names[C], vis_ref.ratio[C]);
-    printf("\n  (docs/rsm.md, over every channel:    ");
-    for (int C = 0; C < 4; C++) printf(" %s %.3f", cat_names[C], ex->visibility[C]);
-    printf(")\n  D / CPU reference without visibility:");
-    for (int C = 0; C < CAT_COUNT; C++)
-        if (DR0.px[C]) printf(" %s %.3f +- %.3f", cat_names[C], DR0.ratio[C], DR0.sigma[C]);
-    printf("\n  T / CPU reference with visibility:   ");
-    for (int C = 0; C < CAT_COUNT; C++)
-        if (TR1.px[C]) printf(" %s %.3f +- %.3f", cat_names[C], TR1.ratio[C], TR1.sigma[C]);
-    printf("\n");
+    print_cmps(&allD, &all4D, rec_def, &defD, &allT, &defT, &vis, &vis_ref, &DR0, &TR1, ex);
 
     // (a) RSM with every texel (S = 256, F = 1) against D: the two compute the same quantity, so what separates them
     // is RSM's discretisation (docs/rsm.md, "The map's own error": 1-4 %, means x0.96 .. x0.97 on the floor and the

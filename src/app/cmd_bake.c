@@ -177,6 +177,46 @@ static int bake_choose(const scene *sc, prt_settings *s, const prt_bake_desc *ho
     return code;
 }
 
+// The fixed-model bake: into --out (never over the input; existing only with --force) or the cache folder (an up-to-date
+// entry is kept unless --force). Returns the exit code.
+static int bake_to_cache(const scene *sc, const prt_settings *s, const prt_bake_desc *how, const char *input, const char *out, bool json)
+{
+    char path[1024];
+    bn_result r = BN_OK;
+    if (out) {
+        snprintf(path, sizeof path, "%s", out);
+        if (!(r = out_file_not_input(out, input))) r = out_file_check(out, g_cli.force);
+    } else if (!prt_cache_default_path(sc, s, path, sizeof path)) {
+        log_error("bake: no cache folder (set BOUNCE_CACHE_DIR or HOME), and no --out FILE");
+        r = BN_EINPUT;
+    } else if (!g_cli.force) {
+        prt_data have;
+        char why[256];
+        if (prt_cache_read(path, sc, s, &have, why, sizeof why) == PRT_CACHE_OK) {
+            printf("up to date: %s (%u vertices, order %d; --force rebakes)\n", path, have.mesh.vertex_count, have.settings.order);
+            prt_data_free(&have);
+            return EXIT_OK;
+        }
+    }
+    if (!r && !out) r = out_file_check(path, true); // the cache folder: bounce's own, a stale file there is replaced
+    if (r) return exit_code(r);
+    return bake_and_write(sc, s, how, path, !out, json);
+}
+
+// --subdiv-error needs --subdiv adaptive, and adaptive needs the whole bake (a shard needs its mesh before the bake).
+static bool subdiv_flags_ok(const prt_settings *s, bool error_given, const char *shard)
+{
+    if (error_given && s->subdiv != PRT_SUBDIV_ADAPTIVE) {
+        log_error("bake: --subdiv-error applies to --subdiv adaptive only");
+        return false;
+    }
+    if (shard && s->subdiv == PRT_SUBDIV_ADAPTIVE) {
+        log_error("bake: --subdiv adaptive: shards need the mesh before the bake (--shard takes --subdiv uniform)");
+        return false;
+    }
+    return true;
+}
+
 int cmd_bake(int argc, char **argv)
 {
     static long order, bounces, rays, max_vertices, seed, cube_size, bits, threads;
@@ -272,14 +312,7 @@ int cmd_bake(int argc, char **argv)
         log_error("bake: --max-edge %s: expected a length in metres (0 = no subdivision) or auto", max_edge);
         return EXIT_USAGE;
     }
-    if (subdiv_error_set && s.subdiv != PRT_SUBDIV_ADAPTIVE) {
-        log_error("bake: --subdiv-error applies to --subdiv adaptive only");
-        return EXIT_USAGE;
-    }
-    if (shard && s.subdiv == PRT_SUBDIV_ADAPTIVE) {
-        log_error("bake: --subdiv adaptive: shards need the mesh before the bake (--shard takes --subdiv uniform)");
-        return EXIT_USAGE;
-    }
+    if (!subdiv_flags_ok(&s, subdiv_error_set, shard)) return EXIT_USAGE;
     // The input first, then everything that can refuse the bake (the subdivision's budget, the output: an input,
     // existing, or a folder that takes no file), all before the GPU starts and the bake runs.
     prt_bake_desc how = {.path = (prt_bake_path)bake_on, .threads = (uint32_t)threads};
@@ -290,7 +323,6 @@ int cmd_bake(int argc, char **argv)
     if (r) return exit_code(r);
     scene sc;
     if ((r = app_open_scene(pos[0], &sc))) return exit_code(r);
-    char path[1024];
     if ((r = prt_mesh_check_budget(&sc, prt_settings_edge_m(&s, &sc), s.max_vertices))) {
         scene_free(&sc);
         return exit_code(r);
@@ -300,28 +332,7 @@ int cmd_bake(int argc, char **argv)
         scene_free(&sc);
         return code;
     }
-    if (out) {
-        snprintf(path, sizeof path, "%s", out);
-        if (!(r = out_file_not_input(out, pos[0]))) r = out_file_check(out, g_cli.force);
-    } else if (!prt_cache_default_path(&sc, &s, path, sizeof path)) {
-        log_error("bake: no cache folder (set BOUNCE_CACHE_DIR or HOME), and no --out FILE");
-        r = BN_EINPUT;
-    } else if (!g_cli.force) {
-        prt_data have;
-        char why[256];
-        if (prt_cache_read(path, &sc, &s, &have, why, sizeof why) == PRT_CACHE_OK) {
-            printf("up to date: %s (%u vertices, order %d; --force rebakes)\n", path, have.mesh.vertex_count, have.settings.order);
-            prt_data_free(&have);
-            scene_free(&sc);
-            return EXIT_OK;
-        }
-    }
-    if (!r && !out) r = out_file_check(path, true); // the cache folder: bounce's own, a stale file there is replaced
-    if (r) {
-        scene_free(&sc);
-        return exit_code(r);
-    }
-    code = bake_and_write(&sc, &s, &how, path, !out, json);
+    code = bake_to_cache(&sc, &s, &how, pos[0], out, json);
     scene_free(&sc);
     return code;
 }
