@@ -3,7 +3,7 @@
 // under the shared HDR polyhaven_park_512.exr: the table per sphere (metallic x roughness) of issue 13, with the
 // target "raster + prefiltered environment within 10 % mean relative error at roughness >= 0.4".
 //
-// Set-up as test_path_gltf_shared.c: each sphere (3 rows of 11: metal, white and black dielectric, roughness 0..1
+// Set-up (support/gltf_spheres.h) as test_path_gltf_shared.c: each sphere (3 rows of 11: metal, white and black dielectric, roughness 0..1
 // from a metallicRoughnessTexture) is moved to 10x its centre so no neighbour shows in its reflections (< 2 degrees
 // of the sky, and the path tracer's bounces 0 sees no interreflection anyway), and seen alone by an orthographic
 // camera at its centre, R x R pixels over +-1.05 radius. The pixels whose centre lies within 0.9 radius of the
@@ -20,68 +20,17 @@
 #include "passes/path.h"
 #include "passes/raster.h"
 #include "support/path_bed.h"
+#include "support/gltf_spheres.h"
 #include "support/path_gltf_twin.h"
 
-#define SPHERES 11
-#define R 24
+#define SPHERES GLTF_SPHERES
+#define R GLTF_SPHERES_R
 #define PATH_SPP 256 // RASTER_TABLE_SPP overrides (the docs' table: more, on a faster device)
-#define RADIUS 0.647f
+#define RADIUS GLTF_SPHERES_RADIUS
 
 static gpu_context ctx;
 
-typedef struct sphere {
-    vec3 centre;          // after the move
-    float metallic, roughness; // the mean of the texels at the front cap's vertices
-    bool found;
-} sphere;
-
-// Per sphere of a row's surface: bounds, the material at the front cap, then the move (test_path_gltf_shared.c).
-static void spread_row(scene *s, const scene_surface *sf, sphere out[SPHERES])
-{
-    const scene_material *m = &s->materials[sf->material];
-    float minx = INFINITY, lo[SPHERES][3], hi[SPHERES][3], msum[SPHERES] = {0}, rsum[SPHERES] = {0};
-    int cnt[SPHERES] = {0};
-    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) minx = fminf(minx, s->positions[3 * v]);
-    for (int k = 0; k < SPHERES; k++)
-        for (int c = 0; c < 3; c++) lo[k][c] = INFINITY, hi[k][c] = -INFINITY;
-    int *which = malloc(sizeof(int) * sf->vertex_count);
-    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
-        int k = (int)floorf((s->positions[3 * v] - minx) / 2);
-        k = k < 0 ? 0 : k >= SPHERES ? SPHERES - 1 : k;
-        which[v - sf->first_vertex] = k;
-        for (int c = 0; c < 3; c++) lo[k][c] = fminf(lo[k][c], s->positions[3 * v + c]), hi[k][c] = fmaxf(hi[k][c], s->positions[3 * v + c]);
-    }
-    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
-        int k = which[v - sf->first_vertex];
-        if (s->positions[3 * v + 2] < 0.5f * (lo[k][2] + hi[k][2]) + 0.9f * RADIUS) continue;
-        float uv[2];
-        bool edge = false;
-        slot_uv_c(m, SCENE_TEX_METALLIC_ROUGHNESS, s->texcoords + 2 * v, s->texcoords + 2 * v, uv);
-        bg_v3 mr = texel_at(s, m->metallic_roughness_texture, uv, false, NULL, &edge);
-        msum[k] += m->metallic * mr.z, rsum[k] += m->roughness * mr.y, cnt[k]++;
-    }
-    for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {
-        int k = which[v - sf->first_vertex];
-        for (int c = 0; c < 3; c++) s->positions[3 * v + c] += 9 * 0.5f * (lo[k][c] + hi[k][c]);
-    }
-    free(which);
-    for (int k = 0; k < SPHERES; k++) {
-        out[k].found = cnt[k] > 0;
-        out[k].centre = v3(10 * 0.5f * (lo[k][0] + hi[k][0]), 10 * 0.5f * (lo[k][1] + hi[k][1]), 10 * 0.5f * (lo[k][2] + hi[k][2]));
-        out[k].metallic = cnt[k] ? msum[k] / cnt[k] : 0, out[k].roughness = cnt[k] ? rsum[k] / cnt[k] : 0;
-    }
-}
-
-static render_camera sphere_camera(vec3 c)
-{
-    render_camera cam;
-    memset(&cam, 0, sizeof cam);
-    cam.width = cam.height = R, cam.ortho = true, cam.znear = 0.1f, cam.zfar = 10;
-    cam.view = m4_look_at(v3_add(c, v3(0, 0, 3)), c, v3(0, 1, 0));
-    cam.proj = m4_ortho(1.05f * RADIUS, 1.05f * RADIUS, 0.1f, 10);
-    camera_update(&cam);
-    return cam;
-}
+typedef gltf_sphere sphere;
 
 static bool raster_image(raster_renderer *rr, gpu_scene *gs, gpu_environment *env, const render_camera *cam, float *out)
 {
@@ -114,7 +63,7 @@ int main(void)
         const scene_surface *sf = &s.surfaces[si];
         if (s.materials[sf->material].metallic_roughness_texture < 0) continue;
         row_name[rows] = s.materials[sf->material].name;
-        spread_row(&s, sf, sph[rows++]);
+        gltf_spheres_spread_row(&s, sf, sph[rows++]);
     }
     scene_update_derived(&s);
     CHECK(rows == 3, "EnvironmentTest: %d rows of spheres", rows);
@@ -140,7 +89,7 @@ int main(void)
         for (int k = 0; k < SPHERES; k++) {
             const sphere *q = &sph[row][k];
             if (!q->found) continue;
-            render_camera cam = sphere_camera(q->centre);
+            render_camera cam = gltf_spheres_camera(q->centre);
             path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 7 + k + 11 * row, .gltf = true};
             result p;
             if (!path_bed_render(&ctx, &s, &env, &cam, &set, spp, &p)) continue;

@@ -471,7 +471,6 @@ static void test_flicker(void)
     scene_light saved = s.lights[0];
     const float step = (float)(0.25 * M_PI / 180);
     const int K = 4;
-    size_t npx = 80 * 45;
     for (int rot = 0; rot < 2; rot++) {
         rsm_settings rs = base(80, 45);
         rs.rotate = rot;
@@ -481,27 +480,8 @@ static void test_flicker(void)
         rsm_frame a, b, ea, eb;
         s.lights[0] = saved;
         if (!rsm_test_render(&ctx, &t, &rs, &a) || !rsm_test_render(&ctx, &t, &ex, &ea)) return;
-        double *s1 = calloc(npx * 3, sizeof(double)), *s2 = calloc(npx * 3, sizeof(double));
-        for (int k = 0; k < K; k++) {
-            rsm_settings rk = rs;
-            rk.rotation_turns = (float)uniform01();
-            rsm_frame f;
-            if (!rsm_test_render(&ctx, &t, &rk, &f)) return;
-            for (size_t i = 0; i < npx * 3; i++) {
-                double v = f.indirect[4 * (i / 3) + i % 3];
-                s1[i] += v, s2[i] += v * v;
-            }
-            rsm_frame_free(&f);
-        }
-        double var = 0, mean = 0;
-        size_t cnt = 0;
-        for (size_t i = 0; i < npx * 3; i++) {
-            if (a.position[4 * (i / 3) + 3] == 0 || a.albedo[4 * (i / 3) + 3] == 0) continue;
-            double m = s1[i] / K;
-            var += fmax(0, s2[i] / K - m * m) * K / (K - 1), mean += a.indirect[4 * (i / 3) + i % 3], cnt++;
-        }
-        double sigma = cnt ? sqrt(var / cnt) / (mean / cnt) : 0;
-        free(s1), free(s2);
+        double sigma = rsm_rotation_sigma(&ctx, &t, &rs, &a, K, uniform01);
+        if (sigma < 0) return;
         rsm_turn_light(&s.lights[0], 0, step);
         if (!rsm_test_render(&ctx, &t, &rs, &b) || !rsm_test_render(&ctx, &t, &ex, &eb)) return;
         double fl = rsm_flicker(&a, &b), true_change = rsm_flicker(&ea, &eb);
