@@ -33,7 +33,7 @@ void main()
         return;
     }
     const bool pixel = (cp.flags & PRT_CPCA_FLAG_PIXEL) != 0u;
-    if (!pixel) prt_sh_eval(normalize(cp.camera.xyz - vec3(vdata[3u * v], vdata[3u * v + 1u], vdata[3u * v + 2u])));
+    if (!pixel) prt_sh_eval(normalize(cp.camera.xyz - vec3(vdata[3u * v], vdata[3u * v + 1u], vdata[3u * v + 2u]) * cp.camera.w));
     vec3 s = vec3(0.0);
     for (uint j = 0u; j + 1u < cp.rows; j++) {
         const vec3 c = row(v, first, 1u + j);

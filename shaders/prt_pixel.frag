@@ -43,7 +43,7 @@ void main()
     }
     vec3 s = vec3(0.0);
     if (GLOSSY != 0u) {
-        prt_sh_eval(normalize(prm.camera.xyz - in_pos));
+        prt_sh_eval(normalize(prm.camera.xyz - in_pos * prm.camera.w));
         for (uint j = 0u; j < NK; j++) {
             vec3 c = b.x * shaded[v0 * STRIDE + 2u + j].rgb + b.y * shaded[v1 * STRIDE + 2u + j].rgb + b.z * shaded[v2 * STRIDE + 2u + j].rgb;
             s += c * g_y[j];

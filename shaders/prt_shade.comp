@@ -24,7 +24,7 @@ void main()
     if (GLOSSY == 0u) return;
     vec3 p = vec3(vdata[3u * v], vdata[3u * v + 1u], vdata[3u * v + 2u]);
     bool pixel = (prm.counts.w & PRT_FLAG_PIXEL) != 0u;
-    if (!pixel) prt_sh_eval(normalize(prm.camera.xyz - p));
+    if (!pixel) prt_sh_eval(normalize(prm.camera.xyz - p * prm.camera.w));
     vec3 s = vec3(0.0);
     for (uint j = 0u; j < NK; j++) {
         vec3 c = vec3(0.0);

@@ -441,7 +441,7 @@ SHARED_SIZE(prt_haar_bake_push, 16);
 SHARED_STRUCT(prt_render_params) {
     vec4 light[100];       // l_k rgb: the environment's radiance coefficients, world frame (rotated, windowed, scaled)
     uvec4 counts;          // x vertex count, y offset of texcoords, z offset of colours in PRT_BIND_VERTICES, w flags
-    vec4 camera;           // xyz camera position (glossy view directions)
+    vec4 camera;           // the eye, homogeneous: xyz position, w 1; orthographic: xyz the unit direction towards it, w 0 (glossy view directions: normalize(xyz - p w))
 };
 SHARED_SIZE(prt_render_params, 1632);
 
@@ -697,7 +697,7 @@ SHARED_SIZE(basis_moments_params, 16);
 SHARED_STRUCT(prt_cpca_params) {
     uint clusters, vectors, rows, terms; // C, n', R (1 or 1 + L^2), L^2
     uint channels, vertex_count, stride, flags; // 1 or 3; stride: vec4s per vertex in PRT_BIND_SHADED
-    vec4 camera;                       // xyz: the camera position (glossy, vertex shading)
+    vec4 camera;                       // the eye as prt_params.camera (position w 1, orthographic: direction w 0)
 };
 SHARED_SIZE(prt_cpca_params, 48);
 

@@ -128,18 +128,13 @@ int main(void)
             const gltf_sphere *q = &sph[row][k];
             if (!q->found) continue;
             render_camera cam = gltf_spheres_camera(q->centre);
-            // The PRT renderer takes the view direction from the eye point (right for perspective cameras); under this
-            // orthographic camera at 3 m that is up to 11 degrees off the parallel rays the path tracer traces, which
-            // biased the rough specular lobes by +10 ... +19 %. The PRT frame's eye goes 300 m away (0.12 degrees).
-            render_camera far = cam;
-            far.znear = 290, far.zfar = 310;
-            far.view = m4_look_at(v3_add(q->centre, v3(0, 0, 300)), q->centre, v3(0, 1, 0));
-            far.proj = m4_ortho(1.05f * GLTF_SPHERES_RADIUS, 1.05f * GLTF_SPHERES_RADIUS, far.znear, far.zfar);
-            camera_update(&far);
+            // The same orthographic camera for both: PRT's glossy shading takes an orthographic camera's view
+            // direction as the parallel one the path tracer traces (prt_render.c; before 2026-12-25 it took the
+            // direction to the eye point, up to 11 degrees off at 3 m, +10 ... +19 % on the rough specular lobes).
             path_settings ps = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 7 + k + 11 * row, .gltf = true};
             result p;
             if (!path_bed_render(&ctx, &s, &env, &cam, &ps, spp, &p)) continue;
-            if (prt_image(&pr, &gs, &genv, &far, img)) {
+            if (prt_image(&pr, &gs, &genv, &cam, img)) {
                 double mre, bias, noise;
                 int dropped;
                 disc_error(img, &p, &mre, &bias, &noise, &dropped);

@@ -107,7 +107,9 @@ static void record_shade(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *ba
     prt_cpca_params prm = {.clusters = r->clusters, .vectors = r->vectors, .rows = r->layout.rows, .terms = r->layout.terms,
                            .channels = r->layout.channels, .vertex_count = base->vertex_count,
                            .stride = PRT_SHADED_STRIDE(base->glossy, (uint32_t)base->data_order),
-                           .camera = {job->cam->position.x, job->cam->position.y, job->cam->position.z, 1}};
+                           .camera = {job->cam->ortho ? -job->cam->forward.x : job->cam->position.x,
+                                      job->cam->ortho ? -job->cam->forward.y : job->cam->position.y,
+                                      job->cam->ortho ? -job->cam->forward.z : job->cam->position.z, job->cam->ortho ? 0.0f : 1.0f}};
     // The previous frame's shading read the projections this dispatch rewrites.
     gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);

@@ -251,7 +251,10 @@ void prt_record_shaded_by(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *r
         prm.light[k] = (gvec4){(float)r->term_light[k][0], (float)r->term_light[k][1], (float)r->term_light[k][2], 0};
     prm.counts = (guvec4){r->vertex_count, 3 * r->vertex_count, 5 * r->vertex_count,
                           r->settings.shading == PRT_SHADING_PIXEL ? PRT_FLAG_PIXEL : 0};
-    prm.camera = (gvec4){cam->position.x, cam->position.y, cam->position.z, 1};
+    // The eye as a homogeneous point (shared.h prt_params.camera): the position (w 1), or for an orthographic camera
+    // the direction towards it (w 0), which is every pixel's view direction.
+    prm.camera = cam->ortho ? (gvec4){-cam->forward.x, -cam->forward.y, -cam->forward.z, 0}
+                            : (gvec4){cam->position.x, cam->position.y, cam->position.z, 1};
     // Both are read by the draws (vertex and fragment shaders), the parameters also by the shading dispatch.
     VkPipelineStageFlags2 readers =
         VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
