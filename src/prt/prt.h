@@ -130,6 +130,8 @@ bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices
 bn_result prt_mesh_check_budget(const scene *s, float max_edge_m, uint32_t max_vertices);
 // Recomputes albedo_exponent from the scene's materials and textures (after loading a cache).
 bn_result prt_mesh_derive(const scene *s, prt_mesh *m);
+// The material of bake-mesh surface i, or NULL (logged once) when its index is not the scene's.
+const scene_material *prt_surface_material(const scene *s, const prt_mesh *m, uint32_t i);
 // Bilinear (or nearest, as the texture says) lookup at glTF uv with the texture's wrap modes; sRGB-decoded when srgb.
 void prt_texture_sample(const scene_texture *t, float u, float v, bool srgb, float rgb[3]);
 void prt_mesh_free(prt_mesh *m);

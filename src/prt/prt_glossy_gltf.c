@@ -147,11 +147,8 @@ bn_result prt_gltf_vertex_materials(const scene *s, const prt_mesh *m, float *ou
 {
     for (uint32_t i = 0; i < m->surface_count; i++) {
         const scene_surface *sf = &m->surfaces[i];
-        if (sf->material < 0 || (uint32_t)sf->material >= s->material_count) {
-            log_error("%s: bake mesh surface %u has material %d, the scene has %u", s->name, i, sf->material, s->material_count);
-            return BN_EINPUT;
-        }
-        const scene_material *mat = &s->materials[sf->material];
+        const scene_material *mat = prt_surface_material(s, m, i);
+        if (!mat) return BN_EINPUT;
         int ti = mat->metallic_roughness_texture;
         const scene_texture *tex = ti >= 0 && (uint32_t)ti < s->texture_count ? &s->textures[ti] : NULL;
         for (uint32_t v = sf->first_vertex; v < sf->first_vertex + sf->vertex_count; v++) {

@@ -356,15 +356,22 @@ void prt_texture_sample(const scene_texture *t, float u, float v, bool srgb, flo
         }
 }
 
+const scene_material *prt_surface_material(const scene *s, const prt_mesh *m, uint32_t i)
+{
+    const scene_surface *sf = &m->surfaces[i];
+    if (sf->material < 0 || (uint32_t)sf->material >= s->material_count) {
+        log_error("%s: bake mesh surface %u has material %d, the scene has %u", s->name, i, sf->material, s->material_count);
+        return NULL;
+    }
+    return &s->materials[sf->material];
+}
+
 bn_result prt_mesh_derive(const scene *s, prt_mesh *m)
 {
     for (uint32_t i = 0; i < m->surface_count; i++) {
         const scene_surface *sf = &m->surfaces[i];
-        if (sf->material < 0 || (uint32_t)sf->material >= s->material_count) {
-            log_error("%s: bake mesh surface %u has material %d, the scene has %u", s->name, i, sf->material, s->material_count);
-            return BN_EINPUT;
-        }
-        const scene_material *mat = &s->materials[sf->material];
+        const scene_material *mat = prt_surface_material(s, m, i);
+        if (!mat) return BN_EINPUT;
         const scene_texture *tex = mat->base_color_texture >= 0 && (uint32_t)mat->base_color_texture < s->texture_count
                                        ? &s->textures[mat->base_color_texture] : NULL;
         float e = brdf_exponent_from_roughness(mat->roughness);
