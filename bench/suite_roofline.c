@@ -70,26 +70,29 @@ static double sh_latlong_flop(uint32_t w, uint32_t h, int order, uint32_t groups
     return texel * w * h + row * h + 3.0 * order * order * SH_GPU_LANES * groups;
 }
 
-// The cube-map projection (sh_project_cube.glsl, float path), N x N x 6 texels: ceil(L/2) passes over every texel,
-// each running two orders m_a = p and m_b = L-1-p (slots r < nsteps = na + nb). Per texel and pass: the centre
-// direction (sc = 2 (x + 1/2) / N - 1: 4; d = f0 + sc f1: 6; d *= 1 / sqrt(d.d): 10), w = rgb * Omega (3), the
-// powers (x + i y)^m of both orders by binary powering (sh_zpow: 5 per bit for the squaring, 4 bits, and 6 per set
-// bit of m), and per slot the recurrence (4, except at its two starts) and the two sums (p1 * c) * w (7 each).
-// Per row and pass: each slot's RGB sums into shared memory (3 adds, 6 when m > 0); per row: tc (4); per
-// workgroup: the partial sums (SH_GPU_LANES adds each). Bytes: the texels once (16 each: every pass re-reads them,
-// from the caches), the solid-angle quadrant table, the constants, the partial sums written.
+// The cube-map projection (sh_project_cube.glsl, float path), N x N x 6 texels in 3 Q^2 octets (Q = (N + 1) / 2:
+// a quadrant texel of the positive face of an axis with its mirrors and the opposite face's), ceil(L/2) passes over
+// every octet, each running two orders m_a = p and m_b = L-1-p (slots r < nsteps = na + nb). Per octet and pass: the
+// centre direction (sc = 2 (x + 1/2) / N - 1: 4; d = f0 + sc f1: 6; d *= 1 / sqrt(d.d): 10), the 8 signed sums
+// (3 butterfly stages of 4 RGB add/sub pairs: 72), their weighting by Omega (1 + 8 x 3), the powers (x + i y)^m of
+// both orders by binary powering (sh_zpow: 5 per bit for the squaring, 4 bits, and 6 per set bit of m), and per slot
+// the recurrence (4, except at its two starts) and the two sums (p1 * c) * w (7 each). Per quadrant row and pass:
+// each slot's RGB sums into shared memory (3 adds, 6 when m > 0); per row: tc (4); per workgroup: the partial sums
+// (SH_GPU_LANES adds each). Bytes: the texels once (16 each: every pass re-reads them, from the caches), the
+// solid-angle quadrant table, the constants, the partial sums written.
 static double sh_cube_flop(uint32_t n, int order, uint32_t groups)
 {
-    double texel = 0, row = 4;
+    const double q = (n + 1) / 2;
+    double octet = 0, row = 4;
     for (int pass = 0; pass < (order + 1) / 2; pass++) {
         const int ma = pass, mb = order - 1 - pass, na = order - ma, nb = mb > ma ? order - mb : 0;
-        texel += 23 + (20 + 6 * __builtin_popcount((unsigned)ma)) + (20 + 6 * __builtin_popcount((unsigned)(nb > 0 ? mb : 0)));
+        octet += 20 + 72 + 25 + (20 + 6 * __builtin_popcount((unsigned)ma)) + (20 + 6 * __builtin_popcount((unsigned)(nb > 0 ? mb : 0)));
         for (int r = 0; r < na + nb; r++) {
-            texel += 14 + (r > 0 && r != na ? 4 : 0);
+            octet += 14 + (r > 0 && r != na ? 4 : 0);
             row += (r < na ? ma : mb) > 0 ? 6 : 3;
         }
     }
-    return 6.0 * n * n * texel + 6.0 * n * row + 3.0 * order * order * SH_GPU_LANES * groups;
+    return 3.0 * q * q * octet + 3.0 * q * row + 3.0 * order * order * SH_GPU_LANES * groups;
 }
 
 typedef struct sh_run {

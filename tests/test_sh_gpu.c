@@ -152,6 +152,14 @@ static void test_generated(void)
         char name[64];
         snprintf(name, sizeof name, "cube N=%u", sizes[s]);
         check_map(name, &m, 10, NULL);
+        // The CPU twin of the cube shader (octets) against the texel-by-texel reference: the same sum in another
+        // order, with the mirrored texels' directions equal to +-d up to one rounding of sc or tc, so both agree to
+        // a few hundred double ulps of the coefficient (1e-12 relative; 1e-14 of the largest for the coefficients
+        // that vanish by symmetry, whose computed values are rounding noise in both).
+        sh_coeffs cref, cmodel;
+        BN_CHECK(sh_gpu_map_project_d(10, &m, name, &cref) == BN_OK && sh_gpu_cube_model_d(10, &m.cube, name, &cmodel) == BN_OK);
+        agreement ca = agree(&cmodel, &cref, 1e-12, 1e-14);
+        CHECK(ca.within, "%s: octet model vs reference: rel %.3g, of max %.3g", name, ca.rel, ca.of_max);
         sh_gpu_map_free(&m);
     }
     // The CPU twin of the lat-long shader equals the reference to rounding.

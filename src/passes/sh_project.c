@@ -160,8 +160,10 @@ bn_result sh_gpu_projection_create(gpu_context *ctx, sh_gpu_projector *p, sh_gpu
         j->row_offset = latlong_row_offset(width);
         geo_count = (size_t)j->row_offset + 4 * (size_t)height;
     } else {
-        j->groups_x = gpu_groups(width, SH_GPU_LANES);
-        j->group_count = 6 * j->groups_x;
+        // One invocation per quadrant row of the positive face of each axis (an octet of texels per quadrant texel:
+        // sh_project_cube.glsl).
+        j->groups_x = gpu_groups((width + 1) / 2, SH_GPU_LANES);
+        j->group_count = 3 * j->groups_x;
         geo_count = (size_t)((width + 1) / 2) * ((width + 1) / 2);
     }
     const size_t real = p->use_double ? sizeof(double) : sizeof(float), n3 = (size_t)sh_count(order) * 3;
@@ -214,7 +216,7 @@ void sh_gpu_projection_record(const gpu_context *ctx, VkCommandBuffer cmd, sh_gp
                           {.binding = SH_GPU_BIND_PARTIALS, .buffer = &j->partials}};
     gpu_bind(ctx, cmd, pp, d, 4);
     gpu_push_constants(cmd, pp, &params, sizeof params);
-    vkCmdDispatch(cmd, j->groups_x, j->source == SH_GPU_CUBE ? 6 : 1, 1);
+    vkCmdDispatch(cmd, j->groups_x, j->source == SH_GPU_CUBE ? 3 : 1, 1);
     gpu_timer_end(ctx, &p->timer, cmd, SH_GPU_PROJECT);
     gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_WRITE_BIT,
                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_READ_BIT);
@@ -407,6 +409,60 @@ bn_result sh_gpu_latlong_model_d(int order, const image *img, const char *what, 
     sh_rotation rot;
     sh_rotation_init(&rot, order, k_frame_to_world);
     sh_rotation_apply(&rot, &frame, out);
+    for (int k = 0; k < sh_count(order); k++)
+        for (int ch = 0; ch < 3; ch++)
+            if (!isfinite(out->c[k][ch])) {
+                log_error("%s: the map has non-finite texels (the projection is not finite)", what);
+                sh_coeffs_zero(out, order);
+                return BN_EINPUT;
+            }
+    return BN_OK;
+}
+
+// ---- CPU twin of sh_project_cube.glsl -----------------------------------------------------------------------------
+// The octet algorithm in plain C double: per quadrant texel (x, y) of the positive face of each axis, the 8 texels
+// whose directions are s * d (the opposite face and the mirrors x -> N-1-x, y -> N-1-y), their signed sums
+// P_b = sum_u (-1)^popcount(u & b) f_u over the sign patterns u (bit 0 x, 1 y, 2 z negated), and the basis of d once:
+// c_lm += Y_lm(d) Omega P_b(l, m), b the parity of Y_lm in x, y, z. A middle row or column weighs half (it is its
+// own mirror).
+static unsigned cube_parity(int l, int m)
+{
+    const int a = abs(m);
+    return (unsigned)(m >= 0 ? (a & 1) : ((a + 1) & 1)) | (m < 0 ? 2u : 0u) | (unsigned)(((l - a) & 1) << 2);
+}
+
+bn_result sh_gpu_cube_model_d(int order, const cubemap *c, const char *what, sh_coeffs *out)
+{
+    BN_CHECK(order >= 1 && order <= SH_MAX_ORDER);
+    static const unsigned g[3][3] = {{5, 4, 2}, {6, 1, 4}, {5, 1, 2}}; // per axis: gf, gx, gy (sh_project_cube.glsl)
+    const uint32_t n = c->size, q = (n + 1) / 2;
+    sh_coeffs_zero(out, order);
+    for (int axis = 0; axis < 3; axis++)
+        for (uint32_t y = 0; y < q; y++)
+            for (uint32_t x = 0; x < q; x++) {
+                double f[8][3], d[3], yb[SH_MAX_COEFFS];
+                for (unsigned k = 0; k < 8; k++) { // k = fi + 2 mx + 4 my
+                    const unsigned u = (k & 1 ? g[axis][0] : 0) ^ (k & 2 ? g[axis][1] : 0) ^ (k & 4 ? g[axis][2] : 0);
+                    const uint32_t tx = k & 2 ? n - 1 - x : x, ty = k & 4 ? n - 1 - y : y;
+                    const float *px = image_at(&c->faces, tx, (uint32_t)(2 * axis + (k & 1)) * n + ty);
+                    for (int ch = 0; ch < 3; ch++) f[u][ch] = px[ch];
+                }
+                for (unsigned h = 1; h < 8; h += h)
+                    for (unsigned u = 0; u < 8; u++)
+                        if (!(u & h))
+                            for (int ch = 0; ch < 3; ch++) {
+                                const double e = f[u][ch], o = f[u | h][ch];
+                                f[u][ch] = e + o, f[u | h][ch] = e - o;
+                            }
+                const double om = cubemap_texel_solid_angle_sr(n, x, y) * (x == n - 1 - x ? 0.5 : 1) * (y == n - 1 - y ? 0.5 : 1);
+                cubemap_texel_dir_d(n, 2 * axis, x, y, d);
+                sh_eval_d(order, d, yb);
+                for (int l = 0; l < order; l++)
+                    for (int m = -l; m <= l; m++) {
+                        const unsigned b = cube_parity(l, m);
+                        for (int ch = 0; ch < 3; ch++) out->c[sh_index(l, m)][ch] += yb[sh_index(l, m)] * (om * f[b][ch]);
+                    }
+            }
     for (int k = 0; k < sh_count(order); k++)
         for (int ch = 0; ch < 3; ch++)
             if (!isfinite(out->c[k][ch])) {

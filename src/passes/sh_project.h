@@ -56,7 +56,7 @@ typedef struct sh_gpu_projection {
     int order;
     uint32_t width, height;        // lat-long W x H; cube N x N
     uint32_t rows_per_invocation;  // lat-long
-    uint32_t group_count, groups_x; // partial sums; workgroups along x (the cube dispatch is groups_x x 6)
+    uint32_t group_count, groups_x; // partial sums; workgroups along x (the cube dispatch is groups_x x 3: one row of workgroups per axis)
     uint32_t row_offset;           // lat-long: where the row table starts in `geometry`
     uint32_t real_size;            // bytes per value in the buffers: 8 (double path) or 4 (float path)
     gpu_buffer geometry, partials, result;
@@ -110,3 +110,7 @@ bn_result sh_gpu_map_project_d(int order, const sh_gpu_map *m, const char *what,
 // The lat-long algorithm of the shaders (row moments in the +Y-polar frame, rotated back), in plain C double:
 // the CPU twin the tests hold against sh_project_latlong_d, which it must equal to rounding.
 bn_result sh_gpu_latlong_model_d(int order, const image *img, const char *what, sh_coeffs *out);
+// The cube algorithm of the shaders (the basis once per octet of texels related by sign flips of the direction,
+// against the octet's 8 signed sums), in plain C double: the CPU twin the tests hold against the texel-by-texel
+// reference (sh_gpu_map_project_d of the cube), which it must equal to rounding.
+bn_result sh_gpu_cube_model_d(int order, const cubemap *c, const char *what, sh_coeffs *out);
