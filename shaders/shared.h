@@ -374,6 +374,9 @@ SHARED_SIZE(path_dispatch, 16);
 #define PRT_BAKE_BIND_OUT 5            // float[]: diffuse transport of the dispatch's vertices
 #define PRT_BAKE_BIND_OUT_GLOSSY 6     // float[]: glossy matrices of the dispatch's vertices (glossy shader)
 #define PRT_BAKE_BIND_PREV 7           // 7 .. 7 + PRT_BAKE_CHUNKS - 1: previous transport, chunk c = vertices from c C
+#define PRT_BAKE_BIND_GLTF_LOBES 15    // glTF glossy bake (prt_bake_gltf.comp): float[PRT_GLTF_ROUGH_STEPS + 1][4][MU][NKMAX]
+#define PRT_BAKE_GLTF_MU 64u           // = PRT_GLTF_MU (prt/prt_glossy_gltf.h)
+#define PRT_BAKE_GLTF_NKMAX 25u        // = PRT_GLTF_MAX_NK
 #define PRT_SH_A 0u                    // a_lm at PRT_SH_A + 10 l + m
 #define PRT_SH_B 100u                  // b_lm at PRT_SH_B + 10 l + m
 #define PRT_SH_NMM 200u                // N_m^m at PRT_SH_NMM + m

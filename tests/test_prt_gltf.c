@@ -15,6 +15,10 @@
 #include "scene/build.h"
 #include "support/path_gltf_twin.h"
 
+#ifndef BOUNCE_TEST_TMP
+#define BOUNCE_TEST_TMP "/tmp"
+#endif
+
 #define ORDER 5
 #define NK (ORDER * ORDER)
 #define ROUGH 0.6f
@@ -175,9 +179,9 @@ static void check_matrix(void)
     free(lobe), free(ref), free(coarse), free(sum), free(sum2), free(one);
 }
 
-// Materials at the vertices: a 2 x 1 metallic-roughness texture (left texel G = 255, B = 0: rough dielectric; right
-// G = 64, B = 255: metal of roughness 0.25), nearest, factors 0.8 (roughness) and 1 (metallic).
-static void check_materials(void)
+// A scene for the material checks: a 2 x 1 metallic-roughness texture (left texel G = 255, B = 0: rough dielectric;
+// right G = 64, B = 255: metal of roughness 0.25), nearest, factors 0.8 (roughness) and 1 (metallic).
+static void mr_scene(scene *s)
 {
     scene_builder bld;
     scene_builder_init(&bld, "mr");
@@ -187,14 +191,20 @@ static void check_materials(void)
     float pos[] = {0, 0, 0, 1, 0, 0, 0, 1, 0}, nrm[] = {0, 0, 1, 0, 0, 1, 0, 0, 1}, uv[] = {0.25f, 0.5f, 0.75f, 0.5f, 0.25f, 0.5f};
     uint32_t idx[] = {0, 1, 2};
     scene_builder_add_mesh(&bld, "tri", mi, pos, nrm, uv, 3, idx, 3, m4_identity());
-    scene s;
-    scene_builder_finish(&bld, &s);
+    scene_builder_finish(&bld, s);
     static const uint8_t px[8] = {0, 255, 0, 255, 0, 64, 255, 255};
-    s.textures = calloc(1, sizeof *s.textures);
-    s.textures[0] = (scene_texture){.width = 2, .height = 1, .rgba8 = malloc(8), .nearest = true};
-    memcpy(s.textures[0].rgba8, px, 8);
-    s.texture_count = 1;
-    s.materials[0].metallic_roughness_texture = 0; // after finish: the builder checks textures it holds
+    s->textures = calloc(1, sizeof *s->textures);
+    s->textures[0] = (scene_texture){.width = 2, .height = 1, .rgba8 = malloc(8), .nearest = true};
+    memcpy(s->textures[0].rgba8, px, 8);
+    s->texture_count = 1;
+    s->materials[0].metallic_roughness_texture = 0; // after finish: the builder checks textures it holds
+}
+
+// Materials at the vertices from mr_scene's texture.
+static void check_materials(void)
+{
+    scene s;
+    mr_scene(&s);
     prt_mesh m;
     BN_CHECK(prt_mesh_build(&s, 0, 0, &m) == BN_OK);
     float mat[15];
@@ -206,6 +216,70 @@ static void check_materials(void)
     CHECK_NEAR(mat[0], 1.0, 1e-6);
     prt_mesh_free(&m);
     scene_free(&s);
+}
+
+// The settings a render looks the cache up with: s plus the BRDF key of the scene's bake mesh.
+static prt_settings keyed(const scene *sc, prt_settings s)
+{
+    prt_mesh m;
+    BN_CHECK(prt_mesh_build(sc, 0, 0, &m) == BN_OK && prt_gltf_brdf_key_of(sc, &m, s.order, &s.brdf_key) == BN_OK);
+    prt_mesh_free(&m);
+    return s;
+}
+
+static prt_cache_status lookup(const char *path, const scene *sc, const prt_settings *want)
+{
+    prt_data d;
+    char why[512] = "";
+    prt_cache_status st = prt_cache_read(path, sc, want, &d, why, sizeof why);
+    if (st == PRT_CACHE_OK) prt_data_free(&d);
+    else printf("  cache miss as expected? %s\n", why);
+    return st;
+}
+
+// The cache of the glTF transport (render_prt_gltf_data's): the bake, written and read back, is the bake bit for bit
+// (f32 both ways); every part of the key misses when changed: order (the fit does not truncate), rays, seed, a
+// material factor (the scene hash does not see a change made after loading; the key's materials do) and the Phong
+// transport's settings (brdf_key 0), which also get another default file name.
+static void check_cache(void)
+{
+    scene sc;
+    mr_scene(&sc);
+    prt_settings s;
+    prt_settings_default(&s, PRT_GLOSSY);
+    s.order = 3, s.rays = 64, s.max_edge_m = 0;
+    prt_mesh m;
+    prt_data d, back;
+    BN_CHECK(prt_mesh_build(&sc, 0, 0, &m) == BN_OK && prt_gltf_bake(&sc, &m, &s, 1, &d) == BN_OK);
+    prt_settings want = keyed(&sc, s);
+    CHECK(want.brdf_key != 0 && d.settings.brdf_key == want.brdf_key, "the bake records the key the lookup computes");
+    char path[512], why[512] = "";
+    snprintf(path, sizeof path, "%s/test_prt_gltf_cache.prt", BOUNCE_TEST_TMP);
+    BN_CHECK(prt_cache_write(path, &d, true) == BN_OK);
+    CHECK(prt_cache_read(path, &sc, &want, &back, why, sizeof why) == PRT_CACHE_OK, "cache read: %s", why);
+    size_t ng = (size_t)d.mesh.vertex_count * prt_glossy_floats(s.order, 3);
+    CHECK(back.channels == 3 && back.mesh.vertex_count == d.mesh.vertex_count && back.glossy &&
+              memcmp(back.glossy, d.glossy, ng * sizeof(float)) == 0 &&
+              memcmp(back.mesh.positions, d.mesh.positions, 9 * sizeof(float)) == 0,
+          "cached transport = fresh bake, bit for bit");
+    prt_data_free(&back);
+    prt_settings o = s;
+    o.order = 2;
+    CHECK(lookup(path, &sc, (o = keyed(&sc, o), &o)) == PRT_CACHE_STALE, "order 2 misses an order-3 glTF bake");
+    o = s, o.rays = 32;
+    CHECK(lookup(path, &sc, (o = keyed(&sc, o), &o)) == PRT_CACHE_STALE, "other rays miss");
+    o = s, o.seed = 2;
+    CHECK(lookup(path, &sc, (o = keyed(&sc, o), &o)) == PRT_CACHE_STALE, "another seed misses");
+    CHECK(lookup(path, &sc, &s) == PRT_CACHE_STALE, "the Phong transport's settings (brdf_key 0) miss");
+    char p0[1024], p1[1024];
+    CHECK(prt_cache_default_path(&sc, &s, p0, sizeof p0) && prt_cache_default_path(&sc, &want, p1, sizeof p1) && strcmp(p0, p1) != 0,
+          "the glTF and the Phong transport have different default files");
+    sc.materials[0].metallic = 0.5f;
+    o = keyed(&sc, s);
+    CHECK(o.brdf_key != want.brdf_key && lookup(path, &sc, &o) == PRT_CACHE_STALE, "a changed material factor misses");
+    remove(path);
+    prt_data_free(&d);
+    scene_free(&sc);
 }
 
 // The outgoing fit (prt_gltf_lobe_fit) against the plain projection, under the white furnace (L_env = 1, l_00 =
@@ -256,6 +330,7 @@ int main(void)
 {
     check_fit();
     check_materials();
+    check_cache();
     check_matrix();
     return check_report();
 }

@@ -187,13 +187,14 @@ bn_result render_prt_cpca_image(render_job *job, const gpu_environment *env, con
                                 const sh_coeffs *light, const char *spec, bool light_only, image *out);
 
 // --method prt --brdf B (render_prt_gltf.c): gltf is the glossy transport of the glTF BRDF (prt/prt_glossy_gltf.h),
-// baked on the CPU, not cached; glossy is the Phong glossy transport, lambert the diffuse ones. The check refuses
-// other combinations (one error line, BN_EINPUT); render_prt_gltf_data builds the bake mesh and bakes it.
+// baked on the GPU or the CPU (--bake-on), cached in the cache folder (prt_settings.brdf_key in the key); glossy is the Phong glossy transport,
+// lambert the diffuse ones. The check refuses other combinations (one error line, BN_EINPUT); render_prt_gltf_data
+// builds the bake mesh, reads the cache (unless rebake) or bakes and stores it.
 typedef struct render_prt_gltf_flags {
-    bool sh_basis, compress, cache, compact, gpu;
+    bool sh_basis, compress, cache, compact;
 } render_prt_gltf_flags;
 bn_result render_prt_gltf_check(int brdf, const prt_settings *s, const render_prt_gltf_flags *f);
-bn_result render_prt_gltf_data(const render_job *job, const prt_settings *s, uint32_t threads, prt_data *out);
+bn_result render_prt_gltf_data(const render_job *job, const prt_settings *s, uint32_t threads, bool rebake, int bake_on, prt_data *out);
 
 // The end of a one-frame render: submits `cmd` (recorded, its timer's frame begun) and waits, adds the wall time
 // and the timer's scopes (scope_names[0 .. scope_count), as many as the job has room for) to the job, and reads `hdr`

@@ -215,7 +215,7 @@ bn_result render_prt_check_options(const render_job *job)
     bn_result r = checked_settings(&s, &bounces_given);
     if (!r && cli_given(&job->opt->brdf))
         r = render_prt_gltf_check(job->opt->brdf, &s, &(render_prt_gltf_flags){.sh_basis = o.basis == BASIS_SH, .compress = o.compress,
-                                  .cache = o.cache || o.rebake, .compact = o.compact, .gpu = o.bake_on == PRT_BAKE_GPU});
+                                  .cache = o.cache != NULL, .compact = o.compact});
     if (!r && job->opt->target_error > 0 && (o.basis != BASIS_SH || s.transport == PRT_GLOSSY)) {
         log_error("render: --target-error chooses the SH order of a diffuse transport only (this render uses %s%s)",
                   o.basis != BASIS_SH ? "--basis " : "--transport glossy", o.basis != BASIS_SH ? basis_choices[o.basis] : "");
@@ -409,7 +409,7 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     float *noise = NULL;
     bool gltf = cli_given(&job->opt->brdf) && job->opt->brdf == RENDER_BRDF_GLTF;
     if (gltf) {
-        if ((r = render_prt_gltf_data(job, &s, (uint32_t)o.bake_threads, &d))) goto done;
+        if ((r = render_prt_gltf_data(job, &s, (uint32_t)o.bake_threads, o.rebake, o.bake_on, &d))) goto done;
     } else {
         if (rays_chosen && (r = choose_rays(job, env, &use, &s))) goto done;
         if ((r = prt_load_or_bake(ctx, job->scene, &s, &use, &d, NULL))) goto done;

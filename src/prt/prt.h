@@ -73,6 +73,8 @@ typedef struct prt_settings {
     prt_encoding encoding;   // how the cache stores the transport
     prt_subdiv subdiv;       // uniform (0, the default) or adaptive
     float subdiv_error;      // adaptive: split edges whose ends' relative transport difference exceeds this (> 0)
+    uint64_t brdf_key;       // 0: the transport's own BRDF (Lambert, Phong); else the glTF BRDF's (prt_gltf_brdf_key: its
+                             // tables, the order, the vertex materials), which the cache then records and matches
 } prt_settings;
 
 // order 3, 1024 rays, auto edge length, no vertex budget, seed 1, f32; 2 bounces for interreflected, else 0.

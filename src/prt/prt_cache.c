@@ -47,7 +47,8 @@ typedef struct file_header {
     uint32_t data_crc, header_crc;
     uint32_t subdiv;         // prt_subdiv (0 = uniform: files written before the field read as uniform)
     float subdiv_error;      // adaptive only, else 0
-    uint8_t reserved[24];
+    uint64_t brdf_key;       // prt_settings.brdf_key: 0 (files written before the field too), or the glTF BRDF's key
+    uint8_t reserved[16];
 } file_header;
 _Static_assert(sizeof(file_header) == HEADER_BYTES && HEADER_BYTES == PRT_CACHE_HEADER_BYTES, "PRT cache header size");
 _Static_assert(offsetof(file_header, version) == PRT_CACHE_OFFSET_VERSION, "version offset");
@@ -105,6 +106,7 @@ bn_result prt_cache_write(const char *path, const prt_data *d, bool overwrite)
     h.seed = st->seed;
     h.subdiv = (uint32_t)st->subdiv;
     h.subdiv_error = st->subdiv == PRT_SUBDIV_ADAPTIVE ? st->subdiv_error : 0.0f;
+    h.brdf_key = st->brdf_key;
     h.vertex_count = m->vertex_count, h.index_count = m->index_count, h.surface_count = m->surface_count;
     h.channels = d->channels;
     h.mesh_bytes = prt_mesh_section_bytes(m->vertex_count, m->index_count, m->surface_count);
@@ -167,7 +169,8 @@ static prt_cache_status check_bytes(const uint8_t *bytes, size_t size, layout *L
     int max_order = glossy ? PRT_MAX_GLOSSY_ORDER : PRT_MAX_ORDER;
     if (h.order < 1 || h.order > max_order || h.transport < 0 || h.transport >= PRT_TRANSPORT_COUNT || h.bounces < 0 ||
         h.bounces > PRT_MAX_BOUNCES || h.encoding < 0 || h.encoding >= PRT_ENCODING_COUNT || h.rays < 1 || h.rays > PRT_MAX_RAYS ||
-        h.channels != (h.bounces > 0 ? 3u : 1u) || !isfinite(h.max_edge_m) || h.subdiv >= PRT_SUBDIV_COUNT || !isfinite(h.subdiv_error)) {
+        h.channels != (h.bounces > 0 || (glossy && h.brdf_key) ? 3u : 1u) || (h.brdf_key && !glossy) || !isfinite(h.max_edge_m) ||
+        h.subdiv >= PRT_SUBDIV_COUNT || !isfinite(h.subdiv_error)) {
         prt_say(why, cap, "header settings out of range (order %d, transport %d, bounces %d, channels %u)", h.order, h.transport, h.bounces,
             h.channels);
         return PRT_CACHE_CORRUPT;
@@ -314,8 +317,13 @@ static prt_cache_status read_impl(const char *path, const scene *s, const prt_se
     if (h->scene_hash != s->content_hash) {
         prt_say(why, cap, "baked for another scene (content hash %016llx, this scene %016llx)", (unsigned long long)h->scene_hash,
             (unsigned long long)s->content_hash);
-    } else if (loose && (h->transport != (int)want->transport || (want->bounces >= 0 && h->bounces != want->bounces))) {
-        prt_say(why, cap, "holds %s transport with %d bounces", prt_transport_name(h->transport), h->bounces);
+    } else if (loose && (h->transport != (int)want->transport || (want->bounces >= 0 && h->bounces != want->bounces) ||
+                         (h->brdf_key != 0) != (want->brdf_key != 0))) {
+        prt_say(why, cap, "holds %s transport (%s BRDF) with %d bounces", prt_transport_name(h->transport), h->brdf_key ? "glTF" : "its own",
+                h->bounces);
+    } else if (!loose && h->brdf_key != want->brdf_key) {
+        prt_say(why, cap, "baked for another BRDF (BRDF key %016llx, %016llx asked: tables, order or vertex materials changed)",
+                (unsigned long long)h->brdf_key, (unsigned long long)want->brdf_key);
     } else if (!loose && (h->transport != (int)want->transport || h->bounces != want->bounces || h->rays != want->rays ||
                           h->seed != want->seed || h->encoding != (int)want->encoding || h->max_vertices != want->max_vertices ||
                           h->max_edge_m != (want->max_edge_m < 0 ? -1.0f : want->max_edge_m) || h->subdiv != (uint32_t)want->subdiv ||
@@ -346,6 +354,7 @@ static prt_cache_status read_impl(const char *path, const scene *s, const prt_se
     d->settings.max_edge_m = h->max_edge_m;
     d->settings.subdiv = h->subdiv == PRT_SUBDIV_ADAPTIVE ? PRT_SUBDIV_ADAPTIVE : PRT_SUBDIV_UNIFORM;
     if (d->settings.subdiv == PRT_SUBDIV_ADAPTIVE) d->settings.subdiv_error = h->subdiv_error;
+    d->settings.brdf_key = h->brdf_key;
     d->settings.order = h->order;
     d->scene_hash = h->scene_hash;
     d->channels = h->channels;

@@ -5,9 +5,9 @@
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "brdf_gltf.h"
+#include "core/hash.h"
 #include "core/util.h"
 #include "prt/prt_glossy_gltf.h"
 #include "rt/ray.h"
@@ -122,7 +122,7 @@ void prt_gltf_lobe_mix(const prt_gltf_lobe *a, const prt_gltf_lobe *b, double w,
 }
 
 // The grid cell of a roughness: tables k and k + 1, weight w of k + 1.
-static int rough_cell(float r, double *w)
+int prt_gltf_rough_cell(float r, double *w)
 {
     double u = clamp01(r) * PRT_GLTF_ROUGH_STEPS;
     int k = (int)floor(u);
@@ -134,7 +134,7 @@ static int rough_cell(float r, double *w)
 void prt_gltf_lobe_for(float roughness, int order, bool fit, prt_gltf_lobe *out)
 {
     double w;
-    int k = rough_cell(roughness, &w);
+    int k = prt_gltf_rough_cell(roughness, &w);
     prt_gltf_lobe *hi = malloc(sizeof *hi);
     BN_CHECK(hi);
     prt_gltf_lobe_build((float)k / PRT_GLTF_ROUGH_STEPS, order, fit, out);
@@ -165,7 +165,33 @@ bn_result prt_gltf_vertex_materials(const scene *s, const prt_mesh *m, float *ou
     return BN_OK;
 }
 
-static void frame(const double n[3], double t[3], double b[3])
+uint64_t prt_gltf_brdf_key(int order, const float *mat, uint32_t vertex_count)
+{
+    double params[4] = {PRT_GLTF_MU, PRT_GLTF_ROUGH_STEPS, PRT_GLTF_FIT_POWER, PRT_GLTF_BELOW};
+    uint64_t h = hash64(HASH64_INIT, params, sizeof params);
+    for (int k = 0; k <= PRT_GLTF_ROUGH_STEPS; k++) h = hash64_u64(h, (uint64_t)lobe_points((float)k / PRT_GLTF_ROUGH_STEPS));
+    h = hash64_u64(h, (uint64_t)order);
+    prt_gltf_lobe *fp = malloc(sizeof *fp); // the roughness-1 table: 64^2 outgoing points, cheap
+    BN_CHECK(fp);
+    prt_gltf_lobe_build(1.0f, order, true, fp);
+    h = hash64(h, fp->g, sizeof fp->g);
+    free(fp);
+    h = hash64_u64(h, vertex_count);
+    h = hash64(h, mat, sizeof(float) * 5 * (size_t)vertex_count);
+    return h ? h : 1; // 0 means "not the glTF BRDF"
+}
+
+bn_result prt_gltf_brdf_key_of(const scene *s, const prt_mesh *m, int order, uint64_t *key)
+{
+    float *mat = malloc(sizeof(float) * 5 * (m->vertex_count ? m->vertex_count : 1));
+    if (!mat) return BN_EFAIL;
+    bn_result r = prt_gltf_vertex_materials(s, m, mat);
+    if (!r) *key = prt_gltf_brdf_key(order, mat, m->vertex_count);
+    free(mat);
+    return r;
+}
+
+void prt_gltf_frame(const double n[3], double t[3], double b[3])
 {
     double a[3] = {fabs(n[0]) > 0.9 ? 0 : 1, fabs(n[0]) > 0.9 ? 1 : 0, 0};
     double d = a[0] * n[0] + a[1] * n[1];
@@ -204,6 +230,27 @@ static void lobe_at(int order, const double (*P)[PRT_GLTF_MAX_NK], const double 
     }
 }
 
+void prt_gltf_vertex_finish(const double n[3], const float mat[5], uint32_t rays, int order, const double *ap, const double *aq,
+                            double *out)
+{
+    int nk = order * order;
+    double t[3], b[3];
+    prt_gltf_frame(n, t, b);
+    // Local outgoing index q to the world frame: world = R local, R's columns t, b, n.
+    double R[3][3] = {{t[0], b[0], n[0]}, {t[1], b[1], n[1]}, {t[2], b[2], n[2]}}, scale = M_PI / rays;
+    sh_rotation rot;
+    sh_rotation_init(&rot, order, R);
+    for (int i = 0; i < nk; i++) {
+        sh_coeffs c;
+        sh_coeffs_zero(&c, order);
+        for (int q = 0; q < nk; q++)
+            for (int ch = 0; ch < 3; ch++) c.c[q][ch] = scale * (ap[q * nk + i] + mat[ch] * aq[q * nk + i]);
+        sh_rotation_apply(&rot, &c, &c);
+        for (int j = 0; j < nk; j++)
+            for (int ch = 0; ch < 3; ch++) out[((size_t)j * nk + i) * 3 + ch] = c.c[j][ch];
+    }
+}
+
 void prt_gltf_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, const float mat[5], const prt_gltf_lobe *lobe,
                           uint32_t vertex, double *out)
 {
@@ -217,7 +264,7 @@ void prt_gltf_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settin
         }
     vec3 nf = v3_load(m->normals + 3 * (size_t)vertex), org = rt_offset_ray(v3_load(m->positions + 3 * (size_t)vertex), nf);
     double n[3] = {nf.x, nf.y, nf.z}, t[3], b[3];
-    frame(n, t, b);
+    prt_gltf_frame(n, t, b);
     static _Thread_local double ap[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK], aq[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK];
     memset(ap, 0, sizeof ap), memset(aq, 0, sizeof aq);
     uint32_t sx, sy;
@@ -234,19 +281,7 @@ void prt_gltf_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settin
         for (int q = 0; q < nk; q++)
             for (int i = 0; i < nk; i++) ap[q * nk + i] += gp[q] * yw[i], aq[q * nk + i] += gq[q] * yw[i];
     }
-    // Local outgoing index q to the world frame: world = R local, R's columns t, b, n.
-    double R[3][3] = {{t[0], b[0], n[0]}, {t[1], b[1], n[1]}, {t[2], b[2], n[2]}}, scale = M_PI / s->rays;
-    sh_rotation rot;
-    sh_rotation_init(&rot, L, R);
-    for (int i = 0; i < nk; i++) {
-        sh_coeffs c;
-        sh_coeffs_zero(&c, L);
-        for (int q = 0; q < nk; q++)
-            for (int ch = 0; ch < 3; ch++) c.c[q][ch] = scale * (ap[q * nk + i] + mat[ch] * aq[q * nk + i]);
-        sh_rotation_apply(&rot, &c, &c);
-        for (int j = 0; j < nk; j++)
-            for (int ch = 0; ch < 3; ch++) out[((size_t)j * nk + i) * 3 + ch] = c.c[j][ch];
-    }
+    prt_gltf_vertex_finish(n, mat, s->rays, L, ap, aq, out);
 }
 
 // ---- the threaded bake ----------------------------------------------------------------------------------------
@@ -256,7 +291,7 @@ typedef struct bake_job {
     rt_bvh bvh;
     const float *mat;
     prt_gltf_lobe *lobes[PRT_GLTF_ROUGH_STEPS + 1];
-    int keys[PRT_GLTF_ROUGH_STEPS + 1], key_count;
+    int keys[PRT_GLTF_ROUGH_STEPS + 1], key_count, order;
     atomic_uint next;
     int phase; // 0: tables, 1: vertices
     float *glossy;
@@ -267,7 +302,7 @@ typedef struct bake_job {
 static void *bake_thread(void *arg)
 {
     bake_job *j = arg;
-    size_t ng = prt_glossy_floats(j->s->order, 3);
+    size_t ng = prt_glossy_floats(j->order, 3);
     double *acc = malloc(sizeof(double) * ng);
     prt_gltf_lobe *mix = malloc(sizeof *mix);
     BN_CHECK(acc && mix);
@@ -276,13 +311,13 @@ static void *bake_thread(void *arg)
         if (j->phase == 0) {
             if (first >= (unsigned)j->key_count) break;
             int k = j->keys[first];
-            prt_gltf_lobe_build((float)k / PRT_GLTF_ROUGH_STEPS, j->s->order, true, j->lobes[k]);
+            prt_gltf_lobe_build((float)k / PRT_GLTF_ROUGH_STEPS, j->order, true, j->lobes[k]);
             continue;
         }
         if (first >= j->m->vertex_count) break;
         for (uint32_t v = first; v < first + BLOCK && v < j->m->vertex_count; v++) {
             double w;
-            int k = rough_cell(j->mat[5 * (size_t)v + 4], &w);
+            int k = prt_gltf_rough_cell(j->mat[5 * (size_t)v + 4], &w);
             prt_gltf_lobe_mix(j->lobes[k], j->lobes[k + 1], w, mix);
             prt_gltf_bake_vertex(j->m, &j->bvh, j->s, j->mat + 5 * (size_t)v, mix, v, acc);
             for (size_t e = 0; e < ng; e++) j->glossy[(size_t)v * ng + e] = (float)acc[e];
@@ -304,14 +339,44 @@ static void run_phase(bake_job *j, int phase, uint32_t threads)
     for (uint32_t t = 0; t < started; t++) pthread_join(th[t], NULL);
 }
 
+// The grid tables some vertex needs into j->lobes (keys, key_count), built on nt threads.
+static bn_result build_tables(bake_job *j, const float *mat, uint32_t vertex_count, uint32_t nt)
+{
+    for (uint32_t v = 0; v < vertex_count; v++) {
+        double w;
+        int k0 = prt_gltf_rough_cell(mat[5 * (size_t)v + 4], &w);
+        for (int k = k0; k <= k0 + 1; k++) {
+            if (j->lobes[k]) continue;
+            if (!(j->lobes[k] = malloc(sizeof(prt_gltf_lobe)))) return BN_EFAIL;
+            j->keys[j->key_count++] = k;
+        }
+    }
+    run_phase(j, 0, nt);
+    return BN_OK;
+}
+
+bn_result prt_gltf_tables(const float *mat, uint32_t vertex_count, int order, uint32_t threads, prt_gltf_lobe **lobes, int *count)
+{
+    bake_job *j = calloc(1, sizeof *j);
+    if (!j) return BN_EFAIL;
+    j->order = order;
+    bn_result r = build_tables(j, mat, vertex_count, prt_cpu_threads(threads));
+    memcpy(lobes, j->lobes, sizeof j->lobes);
+    *count = j->key_count;
+    free(j);
+    if (r) prt_gltf_tables_free(lobes);
+    return r;
+}
+
+void prt_gltf_tables_free(prt_gltf_lobe **lobes)
+{
+    for (int k = 0; k <= PRT_GLTF_ROUGH_STEPS; k++) free(lobes[k]), lobes[k] = NULL;
+}
+
 bn_result prt_gltf_bake(const scene *sc, prt_mesh *m, const prt_settings *s, uint32_t threads, prt_data *out)
 {
-    if (s->transport != PRT_GLOSSY || s->bounces != 0 || s->order < 1 || s->order > PRT_MAX_GLOSSY_ORDER) {
-        log_error("prt: the glTF glossy transport is shadowed glossy (no bounces) of order 1..%d", PRT_MAX_GLOSSY_ORDER);
-        return BN_EINPUT;
-    }
-    struct timespec t0;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
+    if (!prt_gltf_settings_ok(s)) return BN_EINPUT;
+    double t0 = time_now_s();
     bake_job *j = calloc(1, sizeof *j);
     float *mat = malloc(sizeof(float) * 5 * (m->vertex_count ? m->vertex_count : 1));
     bn_result r = j && mat ? BN_OK : BN_EFAIL;
@@ -323,30 +388,27 @@ bn_result prt_gltf_bake(const scene *sc, prt_mesh *m, const prt_settings *s, uin
         return r;
     }
     *out = (prt_data){.settings = *s, .scene_hash = sc->content_hash, .mesh = *m, .channels = 3};
+    out->settings.brdf_key = prt_gltf_brdf_key(s->order, mat, m->vertex_count);
     memset(m, 0, sizeof *m);
     if (!(r = prt_data_alloc(out))) {
-        j->m = &out->mesh, j->s = s, j->mat = mat, j->glossy = out->glossy;
-        for (uint32_t v = 0; v < out->mesh.vertex_count && !r; v++) {
-            double w;
-            int k0 = rough_cell(mat[5 * (size_t)v + 4], &w);
-            for (int k = k0; k <= k0 + 1 && !r; k++) {
-                if (j->lobes[k]) continue;
-                if (!(j->lobes[k] = malloc(sizeof(prt_gltf_lobe)))) r = BN_EFAIL;
-                else j->keys[j->key_count++] = k;
-            }
-        }
+        j->m = &out->mesh, j->s = s, j->mat = mat, j->glossy = out->glossy, j->order = s->order;
         uint32_t nt = prt_cpu_threads(threads);
-        if (!r) run_phase(j, 0, nt), run_phase(j, 1, nt);
+        if (!(r = build_tables(j, mat, out->mesh.vertex_count, nt))) run_phase(j, 1, nt);
         log_verbose("prt: glTF glossy bake, order %d, %u rays, %u vertices, %d roughness tables, %u threads", s->order, s->rays,
                     out->mesh.vertex_count, j->key_count, nt);
     }
-    for (int k = 0; k <= PRT_GLTF_ROUGH_STEPS; k++) free(j->lobes[k]);
+    prt_gltf_tables_free(j->lobes);
     rt_bvh_finish(&j->bvh);
     free(j), free(mat);
-    struct timespec t1;
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    out->bake_s = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
-    snprintf(out->device, sizeof out->device, "CPU: prt_glossy_gltf.c (double)");
+    out->bake_s = time_now_s() - t0;
+    snprintf(out->device, sizeof out->device, "%s", PRT_GLTF_CPU_DEVICE);
     if (r) prt_data_free(out);
     return r;
+}
+
+bool prt_gltf_settings_ok(const prt_settings *s)
+{
+    if (s->transport == PRT_GLOSSY && s->bounces == 0 && s->order >= 1 && s->order <= PRT_MAX_GLOSSY_ORDER) return true;
+    log_error("prt: the glTF glossy transport is shadowed glossy (no bounces) of order 1..%d", PRT_MAX_GLOSSY_ORDER);
+    return false;
 }

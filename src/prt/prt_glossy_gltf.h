@@ -84,11 +84,38 @@ void prt_gltf_lobe_for(float roughness, int order, bool fit, prt_gltf_lobe *out)
 // Per vertex: base rgb, metallic, roughness (5 floats), from the scene's materials and textures (see the header).
 bn_result prt_gltf_vertex_materials(const scene *s, const prt_mesh *m, float *out);
 
+// The cache key of the BRDF (prt_settings.brdf_key, never 0): a hash of the table parameters (PRT_GLTF_MU, the
+// roughness grid, the fit's power and weight, the outgoing quadrature sizes), of the roughness-1 table itself at this
+// order (so a change to brdf_gltf.h's bg_eval or to the fit changes it), of the order (the fit at order L is not the
+// truncation of a higher order's: the weighted Gram matrix couples the bands) and of the vertex materials `mat`
+// (5 floats per vertex, prt_gltf_vertex_materials). The scene hash, rays, seed and mesh settings are the other
+// fields of the key (prt_settings_key).
+uint64_t prt_gltf_brdf_key(int order, const float *mat, uint32_t vertex_count);
+bn_result prt_gltf_brdf_key_of(const scene *s, const prt_mesh *m, int order, uint64_t *key); // materials, then the key
+
 // One vertex's matrix, world frame, [j][i][channel] doubles (L^4 x 3), from its material mat (5 floats) and the table
 // of its roughness. bvh over m (prim = triangle) for the shadow rays.
 void prt_gltf_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, const float mat[5], const prt_gltf_lobe *lobe,
                           uint32_t vertex, double *out);
 
+// The grid cell of a roughness: tables k and k + 1, weight w of k + 1.
+int prt_gltf_rough_cell(float roughness, double *w);
+// The grid tables the vertices' roughnesses need (mat: 5 floats per vertex; lobes[0 .. PRT_GLTF_ROUGH_STEPS], NULL
+// where no vertex needs one), built on `threads` threads (0 = all); *count = how many; free with prt_gltf_tables_free.
+bn_result prt_gltf_tables(const float *mat, uint32_t vertex_count, int order, uint32_t threads, prt_gltf_lobe **lobes, int *count);
+void prt_gltf_tables_free(prt_gltf_lobe **lobes);
+// The bake's frame about a unit normal n (t, b: t from the axis x, or y when |n_x| > 0.9; b = n x t; the GPU bake's too).
+void prt_gltf_frame(const double n[3], double t[3], double b[3]);
+// From the local-frame sums of a vertex, ap[q][i] = sum_s V Y_i(w_s) G^P_q(w_s) and aq (the base colour's part,
+// G^Q: prt_gltf_bake_vertex's P and Q tables), L^2 x L^2 each: its world-frame matrix out [j][i][channel] =
+// (pi / rays) R (ap + base_c aq) (R the rotation of the frame to the world). The CPU and the GPU bake end here.
+void prt_gltf_vertex_finish(const double n[3], const float mat[5], uint32_t rays, int order, const double *ap, const double *aq,
+                            double *out);
+// Shadowed glossy, order 1 .. PRT_MAX_GLOSSY_ORDER; else one error line and false.
+bool prt_gltf_settings_ok(const prt_settings *s);
+#define PRT_GLTF_CPU_DEVICE "CPU: prt_glossy_gltf.c (double)"
+
 // The whole bake: s->transport glossy, bounces 0 (shadowed), order 1 .. PRT_MAX_GLOSSY_ORDER; the mesh is taken over
-// by out (moved from *m, which is zeroed). out: channels 3, diffuse zero, glossy the matrices. threads 0 = all.
+// by out (moved from *m, which is zeroed). out: channels 3, diffuse zero, glossy the matrices, settings.brdf_key set
+// (prt_gltf_brdf_key; s->brdf_key is not read). threads 0 = all.
 bn_result prt_gltf_bake(const scene *sc, prt_mesh *m, const prt_settings *s, uint32_t threads, prt_data *out);

@@ -134,6 +134,7 @@ uint64_t prt_settings_key(const prt_settings *s)
         h = hash64(h, &m, sizeof m);
         h = hash64(h, &s->subdiv_error, sizeof s->subdiv_error);
     }
+    if (s->brdf_key) h = hash64_u64(h, s->brdf_key); // only when set: the other transports' keys stay as they were
     h = hash64_u64(h, PRT_CACHE_VERSION);
     return h;
 }
