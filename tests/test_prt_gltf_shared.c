@@ -15,7 +15,7 @@
 #include "image/envmap.h"
 #include "passes/path.h"
 #include "passes/prt_render.h"
-#include "prt/prt_glossy_gltf.h"
+#include "passes/prt_gltf_bake.h"
 #include "support/gltf_spheres.h"
 #include "support/path_bed.h"
 
@@ -105,8 +105,8 @@ int main(void)
     prt_data d = {0};
     BN_CHECK(prt_mesh_build(&s, 0, 0, &mesh) == BN_OK);
     double t0 = time_now_s();
-    BN_CHECK(prt_gltf_bake(&s, &mesh, &set, 0, &d) == BN_OK);
-    printf("bake: %u vertices, order 5, %u rays, %.1f s (this machine, CPU)\n", d.mesh.vertex_count, set.rays, time_now_s() - t0);
+    BN_CHECK(prt_gltf_bake_on(&ctx, &s, &mesh, &set, PRT_BAKE_AUTO, 0, &d) == BN_OK); // the GPU where the device is one
+    printf("bake: %u vertices, order 5, %u rays, %.1f s (this machine, %s)\n", d.mesh.vertex_count, set.rays, time_now_s() - t0, d.device);
     gpu_scene gs;
     gpu_environment genv;
     prt_renderer pr;
