@@ -1,12 +1,15 @@
 // The bake's noise predictor and the ray ladder (prt/prt_noise.h, docs/model-selection.md "PRT: the bake's noise"),
 // on the CPU twin of the bake (prt_cpu_bake: the GPU path's estimator, test_prt_bake holds the two equal).
 // prt-object without subdivision, shadowed transport at order 6, lit by the sun-less sky's SH projection.
-// Predicted: e_S from a bake at S rays and its partner (another jitter seed). Achieved: the same bake's difference
+// Predicted: e_S from a bake at S rays and its partner (another jitter seed, S' rays, m = S / S'). Achieved: a bake's difference
 // from a reference, the mean of two 2048-ray bakes (its own noise e_ref^2 = e_2048^2 / 2, predicted from that pair),
 // as m_S^2 = mean (a sum_k (T_S - T_ref)_k L_k)^2 / mean|R|^2, whose expectation is e_S^2 + e_ref^2 (independent
 // rays), so achieved = sqrt(m_S^2 - e_ref^2). Tolerance: both sides are means over V vertices; each one's sd comes
 // from the spread of its own squares (prt_noise_error's sd, and the same formula here), combined in quadrature; the
-// check is |achieved - predicted| <= Z sd with Z = 4. Then: the 1/sqrt(S) extrapolation from 64 rays is not below
+// check is |expected - predicted| <= Z sd with Z = 4, where expected = sqrt((achieved_S^2 + achieved_S'^2) / (1 + m)),
+// the estimator's exact expectation (prt_noise.h); for m = 1 that is the achieved noise itself, for m = 4 (the
+// default's partner) predicted is an upper bound on achieved_S, at most sqrt((1 + m^2) / (1 + m)) x it, both
+// checked. Then: the 1/sqrt(S) extrapolation from 64 rays is not below
 // the noise achieved at 256 (it is meant as an upper bound: stratification falls faster), the ladder's arithmetic,
 // and prt_select_model_noise's budget.
 #include <math.h>
@@ -80,46 +83,71 @@ int main(void)
     double eref2 = e2048 * e2048 / 2;
     printf("reference: 2 x 2048 rays, e_2048 %.5f (sd %.2g), reference noise %.5f\n", e2048, ref_sd, sqrt(eref2));
 
-    const uint32_t counts[] = {64, 256};
-    double achieved[2], predicted[2], sds[2];
-    for (int i = 0; i < 2; i++) {
-        prt_data a, b;
-        bake(&mesh, counts[i], 1, &a);
-        bake(&mesh, counts[i], prt_noise_partner_seed(1), &b);
-        float *dn = NULL;
-        CHECK(prt_noise_delta(&a, &b, "test", &dn) == BN_OK);
-        double psd, msd;
-        predicted[i] = prt_noise_error(&a, dn, &light, &light, &psd);
-        double m2 = measured_sq(&a, ref, &light, &msd);
-        achieved[i] = sqrt(fmax(m2 - eref2, 0));
+    // The bakes at 16, 64 and 256 rays (seed 1) and their achieved noise against the reference.
+    const uint32_t counts[] = {16, 64, 256};
+    prt_data bk[3];
+    double ach[3], asd[3];
+    for (int i = 0; i < 3; i++) {
+        bake(&mesh, counts[i], 1, &bk[i]);
+        double msd, m2 = measured_sq(&bk[i], ref, &light, &msd);
+        ach[i] = sqrt(fmax(m2 - eref2, 0));
         // sd of achieved from its square's: d sqrt(x) = dx / (2 sqrt(x)); the reference's noise term's own sd (as e^2/2)
-        double asd = sqrt(msd * msd + pow(e2048 * ref_sd, 2)) / (2 * fmax(achieved[i], 1e-12));
-        sds[i] = sqrt(psd * psd + asd * asd);
-        printf("S = %4u: predicted %.5f (sd %.2g), achieved %.5f (sd %.2g), achieved / predicted %.3f\n", counts[i], predicted[i], psd,
-               achieved[i], asd, achieved[i] / predicted[i]);
-        CHECK(fabs(achieved[i] - predicted[i]) <= Z * sds[i], "S %u: |%.5f - %.5f| > %g x %.3g", counts[i], achieved[i], predicted[i],
-              Z, sds[i]);
+        asd[i] = sqrt(msd * msd + pow(e2048 * ref_sd, 2)) / (2 * fmax(ach[i], 1e-12));
+        printf("S = %4u: achieved %.5f (sd %.2g)\n", counts[i], ach[i], asd[i]);
+    }
+    // The partners (seed prt_noise_partner_seed(1)): 64 at 64 (m = 1, the pilot's, prt_noise_partner_rays(64)), 64
+    // at 16 and 256 at 64 (m = 4, the default's, prt_noise_partner_rays(256)).
+    const struct { int bake, partner; } cases[] = {{1, 1}, {1, 0}, {2, 1}};
+    double predicted[3], sds[3];
+    for (int i = 0; i < 3; i++) {
+        const prt_data *a = &bk[cases[i].bake];
+        uint32_t sa = counts[cases[i].bake], sb = counts[cases[i].partner];
+        double m = (double)sa / sb, psd;
+        prt_data b;
+        bake(&mesh, sb, prt_noise_partner_seed(1), &b);
+        float *dn = NULL;
+        CHECK(prt_noise_delta(a, &b, "test", &dn) == BN_OK);
+        predicted[i] = prt_noise_error(a, dn, &light, &light, &psd);
+        // The exact identity: (1 + m) E[x^2] = Var R(S) + Var R(S'), i.e. predicted^2 (1 + m) against the achieved
+        // squares of the bake and of the partner's ray count (the same seed's bake stands for the partner's: equal
+        // in distribution). sd of the expectation by propagation; predicted's and the achieved ones' errors are
+        // positively correlated (shared rays), so adding them in quadrature is conservative.
+        double xa = ach[cases[i].bake], xb = ach[cases[i].partner], ex = sqrt((xa * xa + xb * xb) / (1 + m));
+        double exsd = cases[i].bake == cases[i].partner ? asd[cases[i].bake] // one number twice: fully correlated
+                                                        : sqrt(pow(xa * asd[cases[i].bake], 2) + pow(xb * asd[cases[i].partner], 2)) / ((1 + m) * ex);
+        sds[i] = sqrt(psd * psd + exsd * exsd);
+        double hi = sqrt((1 + m * m) / (1 + m)); // the bound's largest over-estimate (prt_noise.h: rho <= m)
+        printf("S = %4u, partner %4u (m = %g): predicted %.5f (sd %.2g), expected from the achieved %.5f, predicted / achieved %.3f "
+               "(bound: 1 .. %.3f)\n", sa, sb, m, predicted[i], psd, ex, predicted[i] / xa, hi);
+        CHECK(fabs(ex - predicted[i]) <= Z * sds[i], "S %u / %u: |%.5f - %.5f| > %g x %.3g", sa, sb, ex, predicted[i], Z, sds[i]);
+        // The upper bound: never below the achieved noise, and at most hi x it (each within Z of the combined sd).
+        double bsd = sqrt(psd * psd + pow(asd[cases[i].bake], 2));
+        CHECK(predicted[i] >= xa - Z * bsd, "S %u / %u: predicted %.5f below achieved %.5f", sa, sb, predicted[i], xa);
+        CHECK(predicted[i] <= hi * xa + Z * sqrt(psd * psd + pow(hi * asd[cases[i].bake], 2)));
         // A lower order's lighting sees less of the noise (fewer noisy coefficients).
         sh_coeffs low = light;
         low.order = 2;
-        CHECK(prt_noise_error(&a, dn, &light, &low, NULL) < predicted[i]);
+        CHECK(prt_noise_error(a, dn, &light, &low, NULL) < predicted[i]);
         if (i == 0) {
             // prt_select_model_noise: a target below the noise cannot be met; a loose one is, within the budget.
             prt_selection sel;
-            prt_select_model_noise(&a, dn, &light, predicted[0] * 0.5, false, &sel);
+            prt_select_model_noise(a, dn, &light, predicted[0] * 0.5, false, &sel);
             CHECK(!sel.met && sel.noise > 0);
-            prt_select_model_noise(&a, dn, &light, 0.5, false, &sel);
+            prt_select_model_noise(a, dn, &light, 0.5, false, &sel);
             CHECK(sel.met && pow(sel.truncation * PRT_SELECT_MARGIN, 2) + pow(sel.noise, 2) <= 0.25);
             CHECK_NEAR(sel.predicted, sqrt(sel.truncation * sel.truncation + sel.noise * sel.noise), 1e-12);
         }
         free(dn);
-        a.mesh = b.mesh = (prt_mesh){0};
-        prt_data_free(&a), prt_data_free(&b);
+        b.mesh = (prt_mesh){0};
+        prt_data_free(&b);
     }
-    // The 1/sqrt(S) extrapolation from 64 rays is meant as an upper bound at 256.
+    // The 1/sqrt(S) extrapolation from the 64-ray pilot (its exact partner) is meant as an upper bound at 256.
     double extrap = predicted[0] * 0.5;
-    printf("64 -> 256 extrapolated %.5f, achieved at 256 %.5f (ratio %.3f)\n", extrap, achieved[1], achieved[1] / extrap);
-    CHECK(achieved[1] <= extrap + Z * sds[1]);
+    printf("64 -> 256 extrapolated %.5f, achieved at 256 %.5f (ratio %.3f)\n", extrap, ach[2], ach[2] / extrap);
+    CHECK(ach[2] <= extrap + Z * sds[0] * 0.5 + Z * asd[2]);
+    CHECK(prt_noise_partner_rays(1024) == 256 && prt_noise_partner_rays(256) == 64 && prt_noise_partner_rays(128) == 64 &&
+          prt_noise_partner_rays(64) == 64 && prt_noise_partner_rays(32) == 32);
+    for (int i = 0; i < 3; i++) bk[i].mesh = (prt_mesh){0}, prt_data_free(&bk[i]);
 
     // The ladder's arithmetic.
     bool met;

@@ -3,13 +3,20 @@
 #include <math.h>
 #include <stdlib.h>
 
+uint32_t prt_noise_partner_rays(uint32_t rays)
+{
+    uint32_t lo = rays < PRT_NOISE_LADDER_MIN ? rays : PRT_NOISE_LADDER_MIN, r = rays / PRT_NOISE_PARTNER_DIV;
+    return r > lo ? r : lo;
+}
+
 bn_result prt_noise_delta(const prt_data *a, const prt_data *b, const char *what, float **out)
 {
     *out = NULL;
     if (a->mesh.vertex_count != b->mesh.vertex_count || a->channels != b->channels || b->settings.order < a->settings.order ||
-        !a->diffuse || !b->diffuse) {
-        log_error("%s: the noise partner bake does not match the bake (%u / %u vertices, %u / %u channels, order %d / %d)", what,
-                  a->mesh.vertex_count, b->mesh.vertex_count, a->channels, b->channels, a->settings.order, b->settings.order);
+        !a->diffuse || !b->diffuse || !b->settings.rays || b->settings.rays > a->settings.rays) {
+        log_error("%s: the noise partner bake does not match the bake (%u / %u vertices, %u / %u channels, order %d / %d, %u / %u rays)",
+                  what, a->mesh.vertex_count, b->mesh.vertex_count, a->channels, b->channels, a->settings.order, b->settings.order,
+                  a->settings.rays, b->settings.rays);
         return BN_EINPUT;
     }
     size_t na = prt_diffuse_floats(a->settings.order, a->channels), nb = prt_diffuse_floats(b->settings.order, b->channels);
@@ -18,7 +25,7 @@ bn_result prt_noise_delta(const prt_data *a, const prt_data *b, const char *what
         log_error("%s: out of memory for the bake's noise (%u vertices)", what, a->mesh.vertex_count);
         return BN_EFAIL;
     }
-    const float inv = (float)(1.0 / sqrt(2.0));
+    const float inv = (float)(1.0 / sqrt(1.0 + (double)a->settings.rays / b->settings.rays)); // prt_noise.h
     for (uint32_t v = 0; v < a->mesh.vertex_count; v++)
         for (size_t i = 0; i < na; i++) d[v * na + i] = (a->diffuse[v * na + i] - b->diffuse[v * nb + i]) * inv;
     *out = d;

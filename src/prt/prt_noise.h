@@ -2,12 +2,23 @@
 // measurements: docs/model-selection.md "PRT: the bake's noise and the rays per vertex").
 //
 // A bake's transport T_v of vertex v is an estimate from S stratified rays (prt.h). Its noise is estimated from a
-// second bake, the partner, with the same settings but another jitter seed (prt_noise_partner_seed): the two are
-// independent draws of the same estimator, so with D_v = (T_v - T'_v) / sqrt(2) (per coefficient and channel) and
-// x_v = a_v sum_k D_vk U_k the difference of the two vertex radiances under a lighting U, divided by sqrt(2),
-//     E[x_v^2] = (Var R_v + Var R'_v) / 2 = Var R_v,        R_v = a_v sum_k T_vk U_k,
-// exactly, for any lighting and any stratification (no model of how the variance falls with S is needed), and by
-// linearity the lighting enters only at the end: D is stored once and serves every lighting, order and window.
+// second bake, the partner, with the same settings but another jitter seed (prt_noise_partner_seed) and S' =
+// prt_noise_partner_rays(S) rays (S/4 from 256 rays up, so that it costs a quarter of the bake, not a whole one). The
+// two are independent, so with the ray ratio m = S/S' and
+//     D_v = (T_v - T'_v) / sqrt(1 + m)        (per coefficient and channel; m = 1 is the old equal-rays partner),
+//     x_v = a_v sum_k D_vk U_k                (the two vertex radiances' difference under a lighting U, scaled),
+//     E[x_v^2] = (Var R_v(S) + Var R_v(S')) / (1 + m),        R_v = a_v sum_k T_vk U_k,
+// exactly, for any lighting. Var R(S') = rho m Var R(S) with rho >= 1 where the S'-grid's strata are unions of the
+// S-grid's (prt_strata of powers of two, the ladder's and the default's counts): within each coarse stratum the m
+// fine jittered samples are a stratified sample of it, whose variance is at most that of m independent ones
+// (= the one coarse sample's / m). So E[x_v^2] = Var R_v(S) (1 + rho m) / (1 + m) >= Var R_v(S): the prediction is
+// an upper bound, exact where stratification does not help (rho = 1, the 1/S of independent rays), and at most
+// sqrt((1 + m^2) / (1 + m)) = 1.84x high for m = 4 where it helps most (a smooth integrand: 2D jittered variance
+// falls as S^-2, rho = m; a visibility edge gives S^-1.5, rho = sqrt(m) = 2, 1.34x). Measured on prt-object
+// (test_prt_noise): 1.3x. A partner at equal rays (m = 1) would be exact, at twice the bake's cost; no unbiased
+// estimate of a jittered estimator's variance exists from whole bakes at fewer rays without a second pair (the
+// coarse partner's variance is itself unknown), so the bound is what a quarter-cost partner gives.
+// By linearity the lighting enters only at the end: D is stored once and serves every lighting, order and window.
 // The predicted relative RMS noise over the bake vertices and R, G, B is
 //     e_noise = sqrt(mean_{v,c} x_vc^2) / mean_{v,c} |R_vc|,
 // with the same denominator as prt_select.h's truncation predictor (the lighting `full`), so the two add in
@@ -15,6 +26,7 @@
 // Its own spread: mean x^2 is a mean over V independent vertices (the vertices' rays are hashed independently; the
 // three channels of one vertex share its rays, so they are one unit), sd(mean x^2) = sd(q_v) / sqrt(V) / 3 with q_v
 // the vertex's sum of its three squares, measured from the q_v themselves; sd(e) = e sd(mean x^2) / (2 mean x^2).
+// (The partner's rays do not change this: x_v is still one roughly Gaussian draw per vertex.)
 // The prediction is for the bake vertices. A vertex-shaded pixel interpolates three vertices' independent noise with
 // barycentric weights w (E sum w^2 = 1/2 for a point uniform in the triangle), so the image's noise is lower, about
 // e_noise / sqrt(2): the predictor is conservative there.
@@ -28,8 +40,12 @@
 #define PRT_NOISE_SEED_XOR (0x9E3779B9ull << 32)
 static inline uint64_t prt_noise_partner_seed(uint64_t seed) { return seed ^ PRT_NOISE_SEED_XOR; }
 
-// D = (a - b) / sqrt(2) in a's layout ([vertex][k][channel], a's order); b must be of the same mesh and channels with
-// an order >= a's. *out is allocated (caller frees). BN_EINPUT (one line naming `what`) when they do not match.
+// The partner's rays for a bake of S rays: S / PRT_NOISE_PARTNER_DIV, but not below min(S, PRT_NOISE_LADDER_MIN)
+// (a 64-ray pilot keeps an equal, exact partner: its e0 is extrapolated by the ladder, and the saving would be small).
+#define PRT_NOISE_PARTNER_DIV 4u
+uint32_t prt_noise_partner_rays(uint32_t rays);
+// D = (a - b) / sqrt(1 + m), m = a's rays / b's, in a's layout ([vertex][k][channel], a's order); b must be of the
+// same mesh and channels with an order >= a's and at most a's rays. *out is allocated (caller frees). BN_EINPUT (one line naming `what`) when they do not match.
 bn_result prt_noise_delta(const prt_data *a, const prt_data *b, const char *what, float **out);
 // e_noise above for the lighting `used` (order <= the bake's), relative to the mean |R| under `full`. NaN without
 // vertices or light. *sd (may be NULL): its standard deviation from the spread of the squares.
