@@ -10,10 +10,12 @@ bn_result prt_model_noise(gpu_context *ctx, const scene *sc, const prt_data *d, 
     *noise = NULL;
     prt_settings ps = d->settings;
     ps.seed = prt_noise_partner_seed(ps.seed);
+    ps.rays = prt_noise_partner_rays(ps.rays); // a quarter of the rays: its own cache entry (the settings key has the rays)
     prt_cache_use pu = u ? *u : (prt_cache_use){0};
     pu.path = NULL, pu.match_bounces = false;
     prt_data partner = {0};
-    log_verbose("prt: the bake's noise from its partner bake (seed %#llx, the same settings otherwise)", (unsigned long long)ps.seed);
+    log_verbose("prt: the bake's noise from its partner bake (seed %#llx, %u rays, the same settings otherwise)", (unsigned long long)ps.seed,
+                ps.rays);
     bn_result r = prt_load_or_bake(ctx, sc, &ps, &pu, &partner, NULL);
     if (!r) r = prt_noise_delta(d, &partner, "prt", noise);
     prt_data_free(&partner);
@@ -40,5 +42,26 @@ bn_result prt_model_rays(gpu_context *ctx, const scene *sc, const prt_settings *
     }
     free(noise);
     prt_data_free(&pilot);
+    return r;
+}
+
+bn_result prt_model_select(gpu_context *ctx, const scene *sc, const prt_data *d, const prt_cache_use *u, const sh_coeffs *full,
+                           double target, bool nonneg, prt_selection *sel)
+{
+    float *noise = NULL;
+    bn_result r = prt_model_noise(ctx, sc, d, u, &noise);
+    if (!r) prt_select_model_noise(d, noise, full, target, nonneg, sel);
+    free(noise);
+    return r;
+}
+
+bn_result prt_model_choose(gpu_context *ctx, const scene *sc, prt_settings *s, const prt_cache_use *u, const sh_coeffs *full,
+                           const prt_model_want *w, prt_data *d, prt_selection *sel, double *e0, bool *rays_met)
+{
+    *e0 = NAN, *rays_met = true;
+    bn_result r = BN_OK;
+    if (w->choose_rays) r = prt_model_rays(ctx, sc, s, u, full, w->target, &s->rays, e0, rays_met);
+    if (!r) r = prt_load_or_bake(ctx, sc, s, u, d, NULL);
+    if (!r) r = prt_model_select(ctx, sc, d, u, full, w->target, w->nonneg, sel);
     return r;
 }

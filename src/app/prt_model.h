@@ -2,8 +2,10 @@
 // partner bake (prt/prt_noise.h) and the rays per vertex a target needs.
 #pragma once
 #include "passes/prt_bake.h"
+#include "prt/prt_select.h"
 
-// The noise estimate D of the bake d: its partner (d's settings, prt_noise_partner_seed) from the cache folder, else
+// The noise estimate D of the bake d: its partner (d's settings, prt_noise_partner_seed, prt_noise_partner_rays: a
+// quarter of d's rays from 256 up, so a different cache entry from any equal-rays partner of before) from the cache folder, else
 // baked and stored there (u: how a bake runs; its path is ignored: the partner always lives in the cache folder).
 // *noise is allocated (caller frees).
 bn_result prt_model_noise(gpu_context *ctx, const scene *sc, const prt_data *d, const prt_cache_use *u, float **noise);
@@ -13,3 +15,21 @@ bn_result prt_model_noise(gpu_context *ctx, const scene *sc, const prt_data *d, 
 // *met false: not even the top rung is predicted within it (the top rung is returned).
 bn_result prt_model_rays(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_cache_use *u, const sh_coeffs *full,
                          double target, uint32_t *rays, double *e0, bool *met);
+
+// The selection for the bake d (at the selector's order, PRT_MAX_ORDER) under `full` (the map's lighting at d's
+// order, unwindowed, turned as shown: what the predictors compare with): its noise from the partner (prt_model_noise)
+// and prt_select_model_noise at `target` (nonneg: the guard against ringing). One code path for render --method prt
+// (every transport source: the cache, a glTF bake) and view's prt mode.
+bn_result prt_model_select(gpu_context *ctx, const scene *sc, const prt_data *d, const prt_cache_use *u, const sh_coeffs *full,
+                           double target, bool nonneg, prt_selection *sel);
+
+// The selector's bake and model from the cache or baked: with choose_rays the rays of the ladder first
+// (prt_model_rays; s->rays is set to them, *e0 and *rays_met as there), then the bake s into *d (prt_load_or_bake;
+// caller frees), then prt_model_select. render --method prt (SH, not glTF) and view's prt mode both call it.
+typedef struct prt_model_want {
+    double target;
+    bool choose_rays; // an explicit target: the ray ladder (the default target keeps s->rays)
+    bool nonneg;      // the guard against ringing (off when the user gave a window)
+} prt_model_want;
+bn_result prt_model_choose(gpu_context *ctx, const scene *sc, prt_settings *s, const prt_cache_use *u, const sh_coeffs *full,
+                           const prt_model_want *w, prt_data *d, prt_selection *sel, double *e0, bool *rays_met);

@@ -272,29 +272,16 @@ static bn_result full_lighting(const render_job *job, const gpu_environment *env
     return r;
 }
 
-// The selection (prt/prt_select.h) for the bake at the highest order (d), its noise estimate (prt/prt_noise.h) and
-// the lighting at that order; the guard against ringing unless --window is given (then that window is used as given).
-static bn_result select_model(const render_job *job, const gpu_environment *env, const prt_data *d, const float *noise,
-                              prt_selection *sel)
-{
-    sh_coeffs full;
-    bn_result r = full_lighting(job, env, d->settings.order, &full);
-    if (!r) prt_select_model_noise(d, noise, &full, job->opt->target_error, !o.window, sel);
-    return r;
-}
-
-// --target-error (or the default target) without --order: the lowest SH order whose predicted error, truncation
-// (prt/prt_select.h) and the bake's noise (prt/prt_noise.h) in quadrature, is at most the target, guarded against
-// ringing.
-static bn_result choose_order(render_job *job, const gpu_environment *env, const prt_data *d, const float *noise, prt_selection *sel)
+// --target-error (or the default target) without --order: what the selector (prt_model_select: the lowest SH order
+// whose predicted error, truncation (prt/prt_select.h) and the bake's noise (prt/prt_noise.h) in quadrature, is at
+// most the target, guarded against ringing) chose, said.
+static void say_order(render_job *job, const prt_data *d, const prt_selection *sel)
 {
     char tn[64];
-    bn_result r = select_model(job, env, d, noise, sel);
-    if (r) return r;
     target_name(job, tn, sizeof tn);
     if (isnan(sel->predicted)) {
         SELECT_NOTE(job, "prt: %s: the environment gives the bake vertices no light, so there is no error to predict; using order 1", tn);
-        return BN_OK;
+        return;
     }
     char wn[48];
     snprintf(wn, sizeof wn, sel->window.kind == SH_WINDOW_NONE ? "%s" : "%s:%.4g", sh_window_name(sel->window.kind), sel->window.param);
@@ -312,25 +299,16 @@ static bn_result choose_order(render_job *job, const gpu_environment *env, const
     else if (sel->window.kind != SH_WINDOW_NONE)
         log_verbose("prt: order %d's lighting goes negative (it would ring): the weakest Sloan window that lifts it, "
                     "%s, is in the prediction (its own share %.4g)", sel->order, wn, sel->window_error);
-    return BN_OK;
 }
 
-// --target-error E given, no --order, no --rays: the rays from the ladder (prt/prt_noise.h), at the bake's order.
-static bn_result choose_rays(render_job *job, const gpu_environment *env, const prt_cache_use *u, prt_settings *s)
+// --target-error E given, no --order, no --rays: the rays came from the ladder (prt/prt_noise.h); said when even its
+// top rung is predicted to leave more noise than the noise's share.
+static void say_rays(const render_job *job, uint32_t rays, double e0, bool met)
 {
-    sh_coeffs full;
-    uint32_t rays;
-    double e0;
-    bool met;
-    bn_result r = full_lighting(job, env, s->order, &full);
-    if (!r) r = prt_model_rays(job->ctx, job->scene, s, u, &full, job->opt->target_error, &rays, &e0, &met);
-    if (r) return r;
     if (!met)
         log_warn("prt: --target-error %g: even %u rays per vertex are predicted to leave a bake noise of %.4g, above the noise's "
                  "share %g; baking %u", job->opt->target_error, rays, e0 * sqrt((double)PRT_NOISE_LADDER_MIN / rays),
                  PRT_NOISE_SHARE * job->opt->target_error, rays);
-    s->rays = rays;
-    return BN_OK;
 }
 
 // Keeps the first order^2 coefficients of every vertex (diffuse transport: the selector's bake at the highest order
@@ -406,15 +384,23 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
                          .threads = (uint32_t)o.bake_threads};
     // An explicit target picks the rays too (the default target keeps --rays, 1024 without it: bake's default cache).
     bool rays_chosen = select && !job->opt->target_default && !cli_given(&o.rays);
-    float *noise = NULL;
     bool gltf = cli_given(&job->opt->brdf) && job->opt->brdf == RENDER_BRDF_GLTF;
+    sh_coeffs full; // the lighting at the bake's order, unwindowed: what the predictors compare every lighting with
+    if (select && (r = full_lighting(job, env, s.order, &full))) goto done;
     if (gltf) {
         if ((r = render_prt_gltf_data(job, &s, (uint32_t)o.bake_threads, &d))) goto done;
-    } else {
-        if (rays_chosen && (r = choose_rays(job, env, &use, &s))) goto done;
-        if ((r = prt_load_or_bake(ctx, job->scene, &s, &use, &d, NULL))) goto done;
+        if (select && (r = prt_model_select(ctx, job->scene, &d, &use, &full, job->opt->target_error, !o.window, &sel))) goto done;
+    } else if (select) {
+        double e0;
+        bool met;
+        if ((r = prt_model_choose(ctx, job->scene, &s, &use, &full, &(prt_model_want){job->opt->target_error, rays_chosen, !o.window},
+                                  &d, &sel, &e0, &met)))
+            goto done;
+        say_rays(job, s.rays, e0, met);
+    } else if ((r = prt_load_or_bake(ctx, job->scene, &s, &use, &d, NULL))) {
+        goto done;
     }
-    if (select && ((r = prt_model_noise(ctx, job->scene, &d, &use, &noise)) || (r = choose_order(job, env, &d, noise, &sel)))) goto done;
+    if (select) say_order(job, &d, &sel);
     if (select) truncate_transport(&d, order = sel.order);
     if (o.basis == BASIS_ZH) {
         uint32_t lobes = o.terms ? (uint32_t)o.terms : 2u;
@@ -442,7 +428,6 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
                 job->scene->vertex_count, bytes_per_vertex(&d));
     if (o.basis == BASIS_SH) record_model(job, &d, order, select ? &sel : NULL, rays_chosen);
 done:
-    free(noise);
     prt_renderer_destroy(ctx, &pr);
     prt_data_free(&d);
     return r;
