@@ -171,6 +171,17 @@ expect_one_error "bake --env with --order" "$B" bake prt-object --order 3 --env 
 grep -q -- '--env' "$T/err"; check "the refusal names --env" "[ $? = 0 ]"
 expect_one_error "view --order 0" "$B" view prt-object --order 0 --frames 1
 expect_one_error "view --order 11" "$B" view prt-object --order 11 --frames 1
+# view --target-error (the prt mode's SH selector): refused under another --mode, out of range, without a map; all
+# before any window opens, so no display is needed.
+for m in raster rsm; do
+    expect_one_error "view --target-error under --mode $m" "$B" view prt-object --mode "$m" --target-error 0.05 --frames 1
+    grep -q -- "--target-error applies to --mode prt only (this view starts in --mode $m)" "$T/err"
+    check "the refusal names --target-error, the prt mode and --mode $m" "[ $? = 0 ]"
+done
+expect_one_error "view --target-error 0" "$B" view prt-object --target-error 0 --frames 1
+expect_one_error "view --target-error x" "$B" view prt-object --target-error x --frames 1
+expect_one_error "view --target-error without a map" "$B" view cornell --target-error 0.05 --frames 1
+grep -q -- '--target-error needs an environment map' "$T/err"; check "the refusal says it needs a map" "[ $? = 0 ]"
 # Interreflected Haar (issue 10): 0 bounces is Haar's only (SH needs 1..8), --bake-on chooses for interreflected
 # transport only, view --transport takes what render --basis haar does.
 expect_one_error "sh interreflected:0" "$B" render cornell --method prt --transport interreflected:0 "${small[@]}" --out "$T/s.exr"

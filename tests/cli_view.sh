@@ -86,6 +86,24 @@ ET="${BOUNCE_SHARED_DATA:-$(dirname "$0")/../../shared/data}/gltf-pbr/Environmen
 if [ -f "$ET" ]; then
     expect "view EnvironmentTest: glTF raster" 0 timeout 300 "$B" view "$ET" --size 160x90 --frames 4
 fi
+# view --target-error E (issue 12): without --mode it starts in the prt mode, at the selector's model for E with the
+# rays from the ladder (prt_model_choose: render's code path), said once; render --sun off --target-error E (the
+# view's --sun default) afterwards bakes nothing and chooses the same order and rays (the sun-less sky: 5 % is met at a
+# rung below the top, as in cli_prt_noise).
+expect "view --target-error 0.05" 0 timeout 300 "$B" view prt-object --env sky:sun=0 --target-error 0.05 --size 160x90 --frames 3 --verbose
+check "the model for 5 % is said once" "[ \"\$(grep -c 'prt view: --target-error 0.05: SH order [0-9]*, window [a-z]*, [0-9]* rays (chosen)' '$T/err')\" = 1 ]"
+grep -q 'prt final - sh shadowed' "$T/err"; check "--target-error starts in the prt mode" "[ $? = 0 ]"
+to=$(grep -o 'prt view: --target-error 0.05: SH order [0-9]*' "$T/err" | grep -o '[0-9]*$')
+tr=$(grep -o 'prt view: --target-error 0.05: SH order [0-9]*, window [a-z]*, [0-9]* rays' "$T/err" | grep -o '[0-9]* rays' | grep -o '[0-9]*')
+expect "render --target-error 0.05 --sun off after the view" 0 "$B" render prt-object --env sky:sun=0 --method prt --sun off --target-error 0.05 \
+    --size 32x18 --json --out "$T/t.exr"
+grep 'baking' "$T/err" >&2; check "render finds the view's pilot, bake and partner" "[ $? != 0 ]"
+check "the view chose render's order and rays ($to / $tr)" \
+    "[ -n '$to' ] && grep -q '\"order\":$to[,}]' '$T/out' && grep -q '\"rays\":$tr[,}]' '$T/out'"
+expect "view --target-error 0.05 --order 4: --order wins" 0 timeout 300 "$B" view prt-object --target-error 0.05 --order 4 \
+    --size 160x90 --frames 2 --verbose
+grep -q 'it wins over --target-error' "$T/err" && grep -q 'prt final - sh shadowed L4' "$T/err"
+check "--order wins over --target-error (said)" "[ $? = 0 ]"
 unset DISPLAY
 expect "view without a display fails cleanly" 1 "$B" view --frames 1
 finish

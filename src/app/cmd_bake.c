@@ -32,9 +32,10 @@ static const char bake_details[] =
     "row) and optionally quantized (--bits), and stored sparse in a Haar cache (.prth; docs/wavelets.md).\n"
     "--shard i/n bakes part i of n of the vertices into a part file; --merge PART... joins a complete set into the cache\n"
     "the one-machine bake writes, byte for byte (with bounces: one round per pass, --previous; docs/scale.md; SH only).\n"
-    "Without --order (SH, a diffuse transport, a map): the bake is of order 10 with its noise partner (another seed), the\n"
-    "bake `render --method prt` makes for its default, and the model it would render is reported: the selector at the\n"
-    "default target 0.02, or at --target-error E, which also picks the rays per vertex (docs/model-selection.md).";
+    "Without --order (SH, a diffuse transport, a map): the bake is of order 10 with its noise partner (another seed, a\n"
+    "quarter of the rays), the bake `render --method prt` makes for its default, and the model it would render is\n"
+    "reported: the selector at the default target 0.02, or at --target-error E, which also picks the rays per vertex\n"
+    "(docs/model-selection.md).";
 
 // The summary of a finished bake: text lines, or one JSON object.
 // The model line (text) or fields (JSON) of a bake that chose one.

@@ -254,6 +254,7 @@ typedef struct view_args {
     int start_mode;
     double env_scale, exposure;
     long camera, frames, cube_size, order;
+    double target_error;       // --target-error E: the prt mode's selector target (0: not given)
     const char *keys;
     bool exercise;
     int sun;                   // --sun: 0 off, 1 auto
@@ -262,6 +263,30 @@ typedef struct view_args {
     prt_transport haar_transport;
     int haar_bounces;
 } view_args;
+
+// --target-error applies to the prt mode (its SH basis): refused (one line) when --mode names another, the prt mode
+// to start in without --mode; with --order it is told that --order wins (as render says). A map: cmd_view.
+static bool target_ok(view_args *o, const char *mode_name)
+{
+    int prt = 0;
+    for (int i = 0; i < MODE_COUNT; i++)
+        if (modes[i] == &view_mode_prt) prt = i;
+    if (mode_name && o->start_mode != prt) {
+        log_error("view: --target-error applies to --mode prt only (this view starts in --mode %s)", mode_name);
+        return false;
+    }
+    o->start_mode = prt;
+    if (o->order) log_info("view: --order %ld given: it wins over --target-error %g (no order is chosen)", o->order, o->target_error);
+    return true;
+}
+
+// --target-error needs a map: the prt mode relights the map only, so without one there is nothing to choose.
+static bn_result target_map_ok(const view_args *a, const image *env)
+{
+    if (!(a->target_error > 0) || env->px) return BN_OK;
+    log_error("view: --target-error needs an environment map (--env MAP, or a scene with one): the prt mode relights the map only");
+    return BN_EINPUT;
+}
 
 // Parses the arguments into *a. Returns -1 to go on, else the exit code.
 static int parse_args(int argc, char **argv, view_args *a)
@@ -281,6 +306,9 @@ static int parse_args(int argc, char **argv, view_args *a)
          HAAR_MIN_SIZE, HAAR_MAX_SIZE},
         {"order", "L", "prt mode: start at SH order L, 1..10 (default: chosen for render's default target 0.02 with a map, "
          "as render --method prt --sun off; else 3)", OPT_INT, &o.order, 1, PRT_MAX_ORDER},
+        {"target-error", "E", "prt mode (SH basis, with a map): choose the order, window and rays per vertex for a relative RMS "
+         "error of at most E, as render --method prt --target-error (default: 0.02 with the bake's rays); starts in the prt "
+         "mode without --mode; --order wins", OPT_FLOAT, &o.target_error, 1e-4, 1},
         {"transport", "T[:B]", "prt mode, haar basis: unshadowed, shadowed (default) or interreflected[:B] (B bounces, 0 .. 8, "
          "default 2; baked on the CPU), as render --method prt --basis haar --transport", OPT_STRING, &o.transport},
         {"keys", "KEYS", "for tests: press one key per frame from the first: a letter or digit (upper case: with Shift), "
@@ -322,6 +350,7 @@ static int parse_args(int argc, char **argv, view_args *a)
             return EXIT_USAGE;
         }
     }
+    if (o.target_error > 0 && !target_ok(&o, mode_name)) return EXIT_USAGE;
     *a = o;
     return -1;
 }
@@ -390,7 +419,7 @@ static bn_result gpu_setup(view_gpu *g, viewer *v, const view_args *a, scene *s)
     v->shared = (view_shared){.ctx = &g->ctx, .scene = s, .gs = &g->gs, .env = &g->env, .light_env = sun ? &v->sun_env : &g->env,
                               .sun = sun, .env_image = v->env_img.px ? &v->env_img : NULL,
                               .width = w, .height = h, .frames_in_flight = GPU_FRAMES_IN_FLIGHT,
-                              .haar_cube_size = (uint32_t)a->cube_size, .prt_order = (int)a->order,
+                              .haar_cube_size = (uint32_t)a->cube_size, .prt_order = (int)a->order, .prt_target = a->target_error,
                               .haar_transport = (int)a->haar_transport, .haar_bounces = a->haar_bounces};
     if ((r = enter_mode(v, a->start_mode))) return r;
     v->next_mode = v->mode;
@@ -592,6 +621,7 @@ int cmd_view(int argc, char **argv)
     char spec[512];
     const char *inputs[] = {a.scene, spec};
     if ((r = app_open_env(&s, a.env_spec, ENV_WIDTH, &v.env_img, spec, sizeof spec)) || // the viewer owns the map from here
+        (r = target_map_ok(&a, &v.env_img)) ||
         (a.sun && (r = sun_prepare(&v, &a, &s, spec))) || (a.dump && (r = app_check_outputs(a.dump, inputs, 2)))) {
         free(v.sun_lights);
         image_free(&v.sun_remainder);

@@ -26,6 +26,7 @@ typedef struct view_shared {
     uint32_t frames_in_flight;
     uint32_t haar_cube_size;   // R of the prt mode's haar basis (view --cube-size)
     int prt_order;             // view --order: the prt mode's first SH order; 0 = chosen (view_prt.c)
+    double prt_target;         // view --target-error: the prt mode's target; 0 = the default target (view_prt.c)
     int haar_transport;        // view --transport: the prt mode's haar transport (a prt_transport), and its bounces
     int haar_bounces;          // (interreflected: -1 = the default, PRT_DEFAULT_BOUNCES)
 } view_shared;

@@ -4,7 +4,8 @@
 // VIEW_GLOSSY_ORDER; one file per transport serves every lower order from its first coefficients) is used when it is
 // there, else the cache or a bake at the order shown. Raising the order past what is loaded bakes the top order once,
 // so that every later switch is free. With a map and no --order the mode starts at the model render --method prt's
-// selector chooses at the default target (RENDER_PRT_DEFAULT_TARGET; prt/prt_select.h with the bake's noise,
+// selector chooses at the default target (RENDER_PRT_DEFAULT_TARGET) or at view --target-error E (prt_model_choose,
+// app/prt_model.h: the same code path as render's; prt/prt_select.h with the bake's noise,
 // prt/prt_noise.h) for the map it shows (the remainder under --sun auto): that needs the order-10 bake and its noise
 // partner, render's default bake, so the two share one cache; the choice is said once on stderr. Turning the environment
 // rotates the lighting coefficients; nothing is re-projected or re-baked.
@@ -27,6 +28,7 @@
 #include "app/prt_model.h"
 #include "app/render.h"
 #include "app/view.h"
+#include "prt/prt_noise.h"
 #include "passes/compose.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_haar_render.h"
@@ -146,33 +148,39 @@ static bn_result project_map(view_shared *v, prt_view *p)
     return r;
 }
 
-// No --order, a map: the order-10 bake (render's default one) and the selector's model at the default target, for
-// the lighting shown (map_light, turned as the view is). The bake stays loaded: every order up to 10 is then free.
+// No --order, a map: the order-10 bake (render's default one) and the selector's model at the default target, or at
+// view --target-error E (which picks the rays too, as render's explicit target does), for the lighting shown
+// (map_light, turned as the view is): prt_model_choose, render's own code path. The bake stays loaded: every order up
+// to 10 is then free.
 static bn_result choose_model(view_shared *v, prt_view *p)
 {
     prt_settings s;
     prt_settings_default(&s, PRT_SHADOWED);
     s.order = PRT_MAX_ORDER;
+    const bool given = v->prt_target > 0;
+    const double target = given ? v->prt_target : RENDER_PRT_DEFAULT_TARGET;
+    sh_coeffs full;
+    prt_lighting_prepare(&p->map_light, v->env->rotation, &(sh_window){SH_WINDOW_NONE, 0}, &full);
     prt_data d = {0};
-    float *noise = NULL;
-    bn_result r = prt_load_or_bake(v->ctx, v->scene, &s, NULL, &d, NULL);
-    if (!r) r = prt_model_noise(v->ctx, v->scene, &d, NULL, &noise);
+    prt_selection sel;
+    double e0;
+    bool rays_met;
+    bn_result r = prt_model_choose(v->ctx, v->scene, &s, NULL, &full, &(prt_model_want){target, given, true}, &d, &sel, &e0, &rays_met);
     if (r) {
         prt_data_free(&d);
         return r;
     }
-    sh_coeffs full;
-    prt_lighting_prepare(&p->map_light, v->env->rotation, &(sh_window){SH_WINDOW_NONE, 0}, &full);
-    prt_selection sel;
-    prt_select_model_noise(&d, noise, &full, RENDER_PRT_DEFAULT_TARGET, true, &sel);
-    free(noise);
     p->data[PRT_SHADOWED] = d;
     p->have[PRT_SHADOWED] = true;
     p->order = sel.order;
     if (sel.window.kind != SH_WINDOW_NONE) p->window = 3, p->auto_window = sel.window; // W cycles on from "auto"
-    log_info("prt view: the default target %g: SH order %d, window %s, %u rays, predicted error %.4g (truncation %.4g, bake noise "
-             "%.4g)%s; --order L starts at order L", RENDER_PRT_DEFAULT_TARGET, sel.order, window_names[p->window], d.settings.rays,
-             sel.predicted, sel.truncation, sel.noise, sel.met ? "" : ", no order below 10 is predicted to meet it");
+    if (!rays_met)
+        log_warn("prt view: --target-error %g: even %u rays per vertex are predicted to leave a bake noise above the noise's share %g",
+                 target, d.settings.rays, PRT_NOISE_SHARE * target);
+    log_info("prt view: %s %g: SH order %d, window %s, %u rays%s, predicted error %.4g (truncation %.4g, bake noise "
+             "%.4g)%s; --order L starts at order L", given ? "--target-error" : "the default target", target, sel.order,
+             window_names[p->window], d.settings.rays, given ? " (chosen)" : "", sel.predicted, sel.truncation, sel.noise,
+             sel.met ? "" : ", no order below 10 is predicted to meet it");
     return BN_OK;
 }
 
