@@ -717,6 +717,35 @@ SHARED_STRUCT(roofline_copy_params) {
 };
 SHARED_SIZE(roofline_copy_params, 16);
 
+// ---- section: rsm_temporal (temporal accumulation of the RSM indirect light, docs/rsm.md "Temporal accumulation") --
+// rsm_temporal.comp, per pixel: the history of the previous frame (rsm_temporal_texel[], one per pixel) is fetched
+// at the pixel's world position projected with the previous frame's view-projection (bilinear, each tap kept only
+// where its surface agrees: plane distance and normal), and the frame's indirect radiance is blended in by a running
+// mean capped at N frames (alpha = 1 / min(n + 1, N)). src/passes/rsm_temporal.c (rsm_temporal_cpu) is the C twin.
+#define RSM_TEMPORAL_BIND_INDIRECT 0   // sampler2D: this frame's indirect radiance (the gather's rsm.indirect)
+#define RSM_TEMPORAL_BIND_DIRECT 1     // sampler2D: the foundation renderer's HDR output
+#define RSM_TEMPORAL_BIND_GB_POSITION 2 // sampler2D: camera G-buffer position (w = 0: background)
+#define RSM_TEMPORAL_BIND_GB_NORMAL 3  // sampler2D: camera G-buffer normal
+#define RSM_TEMPORAL_BIND_HISTORY 4    // rsm_temporal_texel[] (storage, read): the previous frame's
+#define RSM_TEMPORAL_BIND_OUT_HISTORY 5 // rsm_temporal_texel[] (storage, write): this frame's
+#define RSM_TEMPORAL_BIND_OUT 6        // rgba32f storage image: direct + accumulated indirect
+#define RSM_TEMPORAL_BIND_OUT_INDIRECT 7 // rgba32f storage image: accumulated indirect, w = frames n in the mean
+#define RSM_TEMPORAL_LOCAL 8u
+SHARED_STRUCT(rsm_temporal_texel) {
+    vec4 indirect;         // rgb accumulated indirect radiance, w = n, the (fractional) number of frames in it (0: none)
+    vec4 position;         // xyz world position of the pixel's surface, w = 1 where there is one
+    vec4 normal;           // xyz unit normal
+};
+SHARED_SIZE(rsm_temporal_texel, 48);
+SHARED_STRUCT(rsm_temporal_push) {
+    mat4 prev_view_proj;   // the previous frame's world -> clip (the history's camera)
+    uvec4 size;            // x width, y height, z 1 = reset (no history: the light moved, first frame), w 1 = orthographic
+    vec4 camera;           // xyz this frame's camera position, w world size of a pixel at unit distance (perspective)
+    vec4 accept;           // x N (frames the mean is capped at), y plane tolerance (pixel footprints), z normal cosine, w world pixel size (orthographic)
+};
+SHARED_SIZE(rsm_temporal_push, 112);
+SHARED_OFFSET(rsm_temporal_push, size, 64);
+
 #if defined(__STDC__) || defined(__cplusplus)
 #undef vec4
 #undef uvec4

@@ -77,5 +77,18 @@ for o in rsm-size samples rmax indirect-scale lowres weights rotate-pattern patt
     grep -q -- "--$o" "$T/out"; check "render --help lists --$o" "[ $? = 0 ]"
 done
 
+# --temporal F (issue 14, temporal accumulation): one frame is the plain image bit for bit, more frames accumulate
+# (the pattern turns per frame); one error line and exit 2 where it does not apply.
+expect "--temporal 1" 0 "$B" render cornell --method rsm "${small[@]}" --temporal 1 --out "$T/t1.exr"
+check "--temporal 1 is the single frame, bit for bit" "cmp -s '$T/t1.exr' '$T/c.exr'"
+expect "--temporal 8 --aov" 0 "$B" render cornell --method rsm "${small[@]}" --temporal 8 --aov --verbose --out "$T/t8.exr"
+check "--temporal 8 changes the image" "! cmp -s '$T/t8.exr' '$T/t1.exr'"
+check "--verbose prints the temporal pass's timing" "grep -q 'rsm.temporal' '$T/err'"
+expect_one_error "--temporal with --samples all" "$B" render --method rsm --samples all --temporal 4 --out "$T/bad.exr"
+expect_one_error "--temporal 0" "$B" render --method rsm --temporal 0 --out "$T/bad.exr"
+expect_one_error "--temporal with --method raster" "$B" render --method raster --temporal 4 --out "$T/bad.exr"
+expect "render help (temporal)" 0 "$B" render --help
+check "render --help lists --temporal" "grep -q -- '--temporal' '$T/out'"
+
 # The viewer's rsm mode runs in cli_view.sh (skipped there as a whole when Xvfb is absent).
 finish

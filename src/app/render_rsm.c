@@ -5,6 +5,7 @@
 #include "app/render.h"
 #include "core/util.h"
 #include "passes/rsm.h"
+#include "passes/rsm_temporal.h"
 
 static const char *const weight_names[] = {"normalized", "paper", NULL};
 static const char *const env_light_names[] = {"prt", "sh", NULL};
@@ -12,7 +13,7 @@ static const char *const pattern_names[] = {"interleaved", "fixed", "rotated", N
 static const char *const sampling_names[] = {"pattern", "flux", NULL};
 
 static struct {
-    long rsm_size, lowres;
+    long rsm_size, lowres, temporal;
     const char *samples, *filter, *visibility;
     int pattern, sampling;
     double r_max, indirect_scale;
@@ -40,6 +41,9 @@ static const cli_option rsm_options[] = {
     {"visibility", "none|rsm|screen|both[:K]", "indirect visibility: none (ignored, the paper's method, default), or each "
      "gathered texel's segment to the pixel marched in K steps (default 3) against the RSM's depth (rsm), the camera's depth "
      "(screen) or both (blocked where hidden in both views); not with --sampling flux", OPT_STRING, &rsm_opt.visibility, .scope = "rsm"},
+    {"temporal", "F", "render F frames with the pattern turned per frame, each accumulated with the last by reprojection and "
+     "history rejection as the viewer does (a running mean capped at 32 frames), and write the last (default: one frame)",
+     OPT_INT, &rsm_opt.temporal, 1, 4096, .scope = "rsm"},
     {"env-light", "prt|sh", "how an environment map lights the scene: prt (shadowed PRT transport with the --method prt options, "
      "default) or sh (the raster renderer's unshadowed SH irradiance)", OPT_CHOICE, &rsm_opt.env_light, 0, 0, env_light_names, .scope = "rsm"},
     {"aov", NULL, "also write the layers direct (direct light, emission, background; the SH environment light with --env-light sh), "
@@ -51,6 +55,7 @@ static void rsm_reset(void)
 {
     rsm_opt.rsm_size = RSM_DEFAULT_SIZE;
     rsm_opt.lowres = RSM_DEFAULT_LOWRES;
+    rsm_opt.temporal = 1;
     rsm_opt.samples = rsm_opt.filter = rsm_opt.visibility = NULL;
     rsm_opt.pattern = rsm_opt.sampling = 0;
     rsm_opt.r_max = RSM_DEFAULT_RMAX;
@@ -161,6 +166,10 @@ static bn_result rsm_check(const render_job *job)
     uint32_t samples, filter, passes, vis, vis_steps;
     bn_result r = parse_samples(&samples);
     if (r || (r = parse_filter(&filter, &passes)) || (r = parse_visibility(&vis, &vis_steps))) return r;
+    if (cli_given(&rsm_opt.temporal) && samples == 0) {
+        log_error("render: --temporal does not apply with --samples all (every texel is exact: there is no noise to accumulate)");
+        return BN_EINPUT;
+    }
     if (job->env && rsm_opt.env_light == 0) return render_prt_check_options(job);
     if (!job->env && cli_given(&rsm_opt.env_light)) {
         log_error("render: --env-light applies to --method rsm only with an environment map (this render has none)");
@@ -171,6 +180,25 @@ static bn_result rsm_check(const render_job *job)
         log_error("render: --%s applies to --method rsm only with an environment map and --env-light prt (this render has %s)",
                   given, job->env ? "--env-light sh" : "no environment map");
         return BN_EINPUT;
+    }
+    return BN_OK;
+}
+
+// The frames of one render: one, or with --temporal F, F frames with the pattern's seed of each frame, every frame
+// accumulated by the temporal pass (the camera is static: the history is reprojected onto itself). The timings and
+// wall_ms are the last frame's.
+static bn_result render_frames(render_job *job, rsm_renderer *rr, gpu_scene *gs, const gpu_environment *env, rsm_temporal *tp,
+                               uint32_t frames)
+{
+    for (uint32_t f = 0; f < (tp ? frames : 1); f++) {
+        VkCommandBuffer cmd = gpu_cmd_begin(job->ctx, "render.rsm");
+        rsm_frame_begin(job->ctx, rr, cmd);
+        if (tp) rsm_temporal_frame_begin(tp, rr);
+        rsm_record(job->ctx, cmd, rr, gs, env, &job->camera);
+        if (tp) rsm_temporal_record(job->ctx, cmd, tp, rr, &job->camera);
+        bn_result r = gpu_cmd_submit_wait(job->ctx, cmd, &job->wall_ms);
+        if (r) return r;
+        rsm_collect(job->ctx, rr);
     }
     return BN_OK;
 }
@@ -187,7 +215,10 @@ static bn_result render_rsm(render_job *job)
     gpu_scene gs;
     gpu_environment env, rest;
     rsm_renderer rr;
+    rsm_temporal tp;
+    bool temporal = cli_given(&rsm_opt.temporal);
     memset(&rr, 0, sizeof rr);
+    memset(&tp, 0, sizeof tp);
     memset(&rest, 0, sizeof rest);
     // --sun auto: the map's sources join the scene's lights (direct light with shadow maps and an RSM bounce each), the
     // remainder is the environment light (PRT's or the SH ambient), the whole map the background.
@@ -218,12 +249,11 @@ static bn_result render_rsm(render_job *job)
                        .visibility = vis, .vis_steps = vis_steps,
                        .direct = {.shadow_size = (uint32_t)o->shadow_size, .pcf_radius = (int)o->pcf_radius,
                                   .no_shadows = o->no_shadows, .no_ambient = prt_env}};
+    rs.store_indirect |= temporal; // the temporal pass reads the frame's indirect layer
     if ((r = rsm_create(ctx, &gs, &rs, &rr))) goto done;
-    VkCommandBuffer cmd = gpu_cmd_begin(ctx, "render.rsm");
-    rsm_frame_begin(ctx, &rr, cmd);
-    rsm_record(ctx, cmd, &rr, &gs, &env, &job->camera);
-    if ((r = gpu_cmd_submit_wait(ctx, cmd, &job->wall_ms))) goto done;
-    rsm_collect(ctx, &rr);
+    if (temporal && (r = rsm_temporal_create(ctx, &(rsm_temporal_desc){.name = "render.temporal", .width = rs.width, .height = rs.height}, &tp)))
+        goto done;
+    if ((r = render_frames(job, &rr, &gs, &env, temporal ? &tp : NULL, (uint32_t)rsm_opt.temporal))) goto done;
     for (int i = 0; i < RASTER_SCOPE_COUNT; i++) {
         job->scope_names[job->scope_count] = raster_scope_names[i];
         job->scope_ms[job->scope_count++] = gpu_timer_ms(&rr.direct.timer, i);
@@ -240,10 +270,11 @@ static bn_result render_rsm(render_job *job)
     else
         log_warn("%s: no spot or directional light: no indirect light", job->scene->name);
     if ((r = image_alloc(&job->out, rs.width, rs.height, "render"))) goto done;
-    if ((r = gpu_image_readback(ctx, &rr.hdr, 0, job->out.px, (size_t)rs.width * rs.height * 16))) goto done;
-    if (rsm_opt.aov && !(r = add_aov(job, "direct", &rr.direct.hdr))) r = add_aov(job, "indirect", &rr.indirect);
+    if ((r = gpu_image_readback(ctx, temporal ? &tp.out : &rr.hdr, 0, job->out.px, (size_t)rs.width * rs.height * 16))) goto done;
+    if (rsm_opt.aov && !(r = add_aov(job, "direct", &rr.direct.hdr))) r = add_aov(job, "indirect", temporal ? &tp.indirect : &rr.indirect);
     if (!r && prt_env) r = add_environment(job, &gs, rest.present ? &rest : &env);
 done:
+    if (temporal) rsm_temporal_destroy(ctx, &tp);
     rsm_destroy(ctx, &rr);
     if (rest.present) gpu_environment_destroy(ctx, &rest);
     gpu_environment_destroy(ctx, &env);

@@ -1,6 +1,7 @@
 // Viewer mode "rsm": the foundation renderer plus one bounce from reflective shadow maps (passes/rsm.h). The
 // mode's keys turn the spot and directional lights (the RSM and the shadow maps follow), toggle the indirect
-// light, the pattern rotation, and change N and the low-resolution factor. With an environment map, PRT's shadowed
+// light, the pattern rotation, temporal accumulation (passes/rsm_temporal.h: on by default, reset when a light turns
+// or a setting changes), and change N and the low-resolution factor. With an environment map, PRT's shadowed
 // environment light (the default shadowed transport, cached or baked on entry) is added to the frame on the GPU
 // (passes/compose.h) instead of the raster renderer's unshadowed SH irradiance, as `render --method rsm` does. Like every view
 // file it is compiled only with the viewer (BOUNCE_VIEWER, src/CMakeLists.txt).
@@ -15,9 +16,12 @@
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
 #include "passes/rsm.h"
+#include "passes/rsm_temporal.h"
 
 typedef struct view_rsm {
     rsm_renderer r;
+    rsm_temporal temporal;     // the accumulation of the indirect light over frames (T toggles it)
+    bool temporal_on;
     bool indirect;
     char recomputed_name[32];
     bool prt_env;              // an environment map: PRT's environment light is added
@@ -54,16 +58,19 @@ static bn_result create(view_shared *v, void **state)
     view_rsm *s = bn_xcalloc(1, sizeof *s);
     rsm_settings rs = {.width = v->width, .height = v->height, .rsm_size = RSM_DEFAULT_SIZE, .samples = RSM_DEFAULT_SAMPLES,
                        .r_max = RSM_DEFAULT_RMAX, .indirect_scale = 1, .lowres = RSM_DEFAULT_LOWRES,
-                       .direct = {.shadow_size = 1024, .pcf_radius = 1}, .timer_slots = v->frames_in_flight};
+                       .direct = {.shadow_size = 1024, .pcf_radius = 1}, .timer_slots = v->frames_in_flight,
+                       .store_indirect = true}; // the temporal pass reads the frame's indirect layer
     s->prt_env = v->env->present;
     rs.direct.no_ambient = s->prt_env;
     bn_result r = rsm_create(v->ctx, v->gs, &rs, &s->r);
+    if (!r) r = rsm_temporal_create(v->ctx, &(rsm_temporal_desc){.name = "view.temporal", .width = v->width, .height = v->height}, &s->temporal);
     if (!r && s->prt_env) r = create_prt(v, s);
     if (r) {
         destroy(v, s);
         return r;
     }
     s->indirect = true;
+    s->temporal_on = true;
     *state = s;
     return BN_OK;
 }
@@ -71,6 +78,7 @@ static bn_result create(view_shared *v, void **state)
 static void destroy(view_shared *v, void *state)
 {
     view_rsm *s = state;
+    rsm_temporal_destroy(v->ctx, &s->temporal);
     rsm_destroy(v->ctx, &s->r);
     prt_renderer_destroy(v->ctx, &s->prt);
     compose_add_destroy(v->ctx, &s->compose);
@@ -81,6 +89,7 @@ static bn_result resize(view_shared *v, void *state)
 {
     view_rsm *s = state;
     bn_result r = rsm_resize(v->ctx, &s->r, v->width, v->height);
+    if (!r) r = rsm_temporal_resize(v->ctx, &s->temporal, v->width, v->height);
     if (!r && s->prt_env) r = prt_renderer_resize(v->ctx, &s->prt, v->width, v->height);
     if (!r && s->prt_env) r = compose_add_resize(v->ctx, &s->compose, v->width, v->height);
     return r;
@@ -91,6 +100,7 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
     view_rsm *s = state;
     rsm_renderer *r = &s->r;
     if (v->lights_changed) r->maps_dirty = true;
+    if (r->maps_dirty) rsm_temporal_reset(&s->temporal); // the indirect light changed everywhere: no history holds
     if (v->env_replaced) {
         // Another map: PRT's environment light for it (made on first need), or the SH term when there is none.
         bool want = v->env->present;
@@ -100,12 +110,15 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         r->direct.settings.no_ambient = want;
     }
     rsm_frame_begin(v->ctx, r, cmd);
+    bool temporal = s->indirect && s->temporal_on;
+    if (temporal) rsm_temporal_frame_begin(&s->temporal, r); // this frame's turn of the pattern
     rsm_record_direct(v->ctx, cmd, r, v->gs, v->env, cam);
     if (s->indirect) {
         rsm_record_maps(v->ctx, cmd, r, v->gs);
         rsm_record_gather(v->ctx, cmd, r, cam);
     }
-    out->hdr = s->indirect ? &r->hdr : &r->direct.hdr;
+    if (temporal) rsm_temporal_record(v->ctx, cmd, &s->temporal, r, cam);
+    out->hdr = temporal ? &s->temporal.out : s->indirect ? &r->hdr : &r->direct.hdr;
     if (s->prt_env) {
         sh_coeffs world;
         prt_lighting_prepare(&s->map_light, v->env->rotation, &(sh_window){SH_WINDOW_NONE, 0}, &world);
@@ -123,6 +136,7 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         out->timing_names[n] = raster_scope_names[i], out->timing_ms[n++] = gpu_timer_ms(&r->direct.timer, i);
     for (int i = 0; s->indirect && i < RSM_SCOPE_COUNT && n < VIEW_MAX_TIMINGS; i++) {
         if (r->settings.lowres <= 1 && (i == RSM_UPSAMPLE || i == RSM_RECOMPUTE)) continue;
+        if (i == RSM_TEMPORAL && !s->temporal_on) continue;
         out->timing_names[n] = rsm_scope_names[i], out->timing_ms[n++] = gpu_timer_ms(&r->timer, i);
     }
     if (s->indirect && r->settings.lowres > 1 && n < VIEW_MAX_TIMINGS) {
@@ -133,8 +147,8 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
     for (int i = 0; s->prt_env && i < PRT_SCOPE_COUNT && n < VIEW_MAX_TIMINGS; i++)
         out->timing_names[n] = prt_scope_names[i], out->timing_ms[n++] = gpu_timer_ms(&s->prt.timer, i);
     out->timing_count = n;
-    snprintf(out->status, sizeof out->status, "indirect %s N %u F %u rotation %s sampling %s%s", s->indirect ? "on" : "off",
-             r->settings.samples, r->settings.lowres, r->settings.rotate ? "on" : "off",
+    snprintf(out->status, sizeof out->status, "indirect %s N %u F %u rotation %s temporal %s sampling %s%s", s->indirect ? "on" : "off",
+             r->settings.samples, r->settings.lowres, r->settings.rotate ? "on" : "off", s->temporal_on ? "on" : "off",
              r->settings.sampling == RSM_SAMPLING_FLUX ? "flux" : "pattern", s->prt_env ? " + PRT environment light" : "");
 }
 
@@ -146,12 +160,13 @@ static void turn_lights(view_shared *v, float yaw_deg, float pitch_deg)
     v->lights_changed = true;
 }
 
-static bool key(view_shared *v, void *state, int glfw_key, int mods)
+static bool key_apply(view_shared *v, void *state, int glfw_key, int mods)
 {
     view_rsm *s = state;
     rsm_settings *rs = &s->r.settings;
     float step = (mods & GLFW_MOD_SHIFT) ? 1.0f : 5.0f;
     switch (glfw_key) {
+    case GLFW_KEY_T: s->temporal_on = !s->temporal_on; return true;
     case GLFW_KEY_J: turn_lights(v, step, 0); return true;
     case GLFW_KEY_L: turn_lights(v, -step, 0); return true;
     case GLFW_KEY_I: turn_lights(v, 0, step); return true;
@@ -184,6 +199,14 @@ static bool key(view_shared *v, void *state, int glfw_key, int mods)
     }
 }
 
+// Every key of this mode changes the indirect light's estimator or its lights: the history starts afresh.
+static bool key(view_shared *v, void *state, int glfw_key, int mods)
+{
+    bool used = key_apply(v, state, glfw_key, mods);
+    if (used) rsm_temporal_reset(&((view_rsm *)state)->temporal);
+    return used;
+}
+
 static void set_flags(void *state, bool shadows, bool direct)
 {
     view_rsm *s = state;
@@ -196,7 +219,7 @@ const view_mode view_mode_rsm = {
     .name = "rsm",
     .keys = "I/K, J/L turn the spot and directional lights (shift: 1 degree, else 5), G indirect light on/off,\n"
             "       P per-pixel pattern rotation, N/M halve/double the samples, F cycles the low-resolution factor 1/2/4/8,\n"
-            "       X sampling pattern / flux (importance sampling by the texels' flux)",
+            "       X sampling pattern / flux (importance sampling by the texels' flux), T temporal accumulation on/off",
     .create = create,
     .destroy = destroy,
     .resize = resize,

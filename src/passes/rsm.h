@@ -22,7 +22,8 @@
     X(RSM_UPSAMPLE, "rsm.upsample")                                                                       \
     X(RSM_RECOMPUTE, "rsm.recompute")                                                                     \
     X(RSM_FILTER, "rsm.filter")                                                                           \
-    X(RSM_FLUX, "rsm.flux")
+    X(RSM_FLUX, "rsm.flux")                                                                               \
+    X(RSM_TEMPORAL, "rsm.temporal")
 #define X_ENUM(id, name) id,
 enum { RSM_SCOPES(X_ENUM) RSM_SCOPE_COUNT };
 #undef X_ENUM
