@@ -71,7 +71,7 @@ const char *bench_shared(const bench *b, const char *rel);
     X(adapt, bench_suite_adapt, "issue 12: adaptive subdivision of the PRT bake mesh against the uniform one at equal vertex count on prt-object and a box on a floor: shading error against a much finer bake, and the mesh-error predictor against it") \
     X(rsm_vis, bench_suite_rsm_vis, "issue 14: RSM indirect visibility (--visibility): the gather time with the march (both at K = 2, 3, 4, 8; rsm, screen) against the defaults without it, alternated, on the built-in boxes") \
     X(roofline, bench_suite_roofline, "issue 15: same-run FMA and bandwidth probes, then each main GPU kernel (SH lat-long and cube projection, Haar transform, PRT shading, RSM gather) as achieved FLOP/s and bytes/s from an analytic count, arithmetic intensity and the fraction of each probe; a roofline chart") \
-    X(rsm_temporal, bench_suite_rsm_temporal, "issue 14: RSM temporal accumulation at the defaults on the built-in boxes: the indirect layer's relative RMS error against the converged one after 1, 4, 16, 64 frames, and the temporal pass's cost per frame")
+    X(rsm_temporal, bench_suite_rsm_temporal, "issue 14: RSM temporal accumulation at the defaults on the built-in boxes: the indirect layer's relative RMS error against the converged one after 1, 4, 16, 32 frames (defaults, fewer filter passes, flux sampling), and the temporal pass's cost per frame")
 #define X_DECL(name, fn, desc) void fn(bench *b);
 BENCH_SUITES(X_DECL)
 #undef X_DECL

@@ -1,7 +1,7 @@
 // Suite "rsm_temporal": issue 14's temporal accumulation (passes/rsm_temporal.h). For each built-in box at the
 // defaults, a static camera: the relative RMS error of the accumulated indirect layer against the converged one
 // (every texel, F = 1, the same RSM; rsm_indirect_rel_rms) after 1 (= today's single default frame, bit for bit),
-// 4, 16 and 64 frames, and the per-frame cost: the temporal pass's GPU time, the gather's, and the whole frame's wall
+// 4, 16 and 32 frames, and the per-frame cost: the temporal pass's GPU time, the gather's, and the whole frame's wall
 // time per submit (medians over the frames after the first). Rows: rsm_temporal.point (scene, frames). Nothing is
 // asserted (tests/test_rsm_temporal.c asserts the error's fall and the rejection).
 #include <math.h>
@@ -23,7 +23,67 @@ static double median(double *v, int n)
     return n ? (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2])) : NAN;
 }
 
-// One box: the converged layer, then 64 accumulated frames; rows at 1, 4, 16, 64.
+// 32 frames of setting d accumulated at a static camera against the converged layer C; rows at 1, 4, 16, 32.
+static void accumulate(bench *b, rsm_testbed *t, const rsm_frame *C, const char *name, const char *label, const rsm_settings *d)
+{
+    gpu_context *ctx = b->ctx;
+    uint32_t w = d->width, h = d->height;
+    rsm_renderer r;
+    rsm_temporal tp;
+    memset(&tp, 0, sizeof tp);
+    bool ok = rsm_create(ctx, &t->gs, d, &r) == BN_OK;
+    ok = ok && rsm_temporal_create(ctx, &(rsm_temporal_desc){.name = "bench.temporal", .width = w, .height = h}, &tp) == BN_OK;
+    int last = b->smoke ? 4 : 32, n = 0;
+    double wall[32], tms[32], gms[32];
+    for (int k = 1; ok && k <= last; k++) {
+        VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.rsm_temporal");
+        rsm_frame_begin(ctx, &r, cmd);
+        rsm_temporal_frame_begin(&tp, &r);
+        rsm_record(ctx, cmd, &r, &t->gs, &t->env, &t->cam);
+        rsm_temporal_record(ctx, cmd, &tp, &r, &t->cam);
+        double ms;
+        if (gpu_cmd_submit_wait(ctx, cmd, &ms)) break;
+        rsm_collect(ctx, &r);
+        if (k > 1) wall[n] = ms, tms[n] = gpu_timer_ms(&r.timer, RSM_TEMPORAL), gms[n++] = gpu_timer_ms(&r.timer, RSM_GATHER);
+        if (k != 1 && k != 4 && k != 16 && k != last) continue;
+        rsm_frame f = *C;
+        f.indirect = malloc((size_t)w * h * 16);
+        if (!f.indirect || gpu_image_readback(ctx, &tp.indirect, 0, f.indirect, (size_t)w * h * 16)) {
+            free(f.indirect);
+            break;
+        }
+        double e = rsm_indirect_rel_rms(&f, C);
+        free(f.indirect);
+        bench_begin(b, "rsm_temporal.point");
+        bench_param_str(b, "scene", name);
+        bench_param_str(b, "setting", label);
+        bench_param_num(b, "width", w);
+        bench_param_num(b, "height", h);
+        bench_param_num(b, "frames", k);
+        bench_param_num(b, "max_frames", tp.desc.max_frames);
+        json_knumber(b->json, "rel_rms", e);
+        bench_end(b);
+        printf("  %-12s %-22s %ux%u, %2d frames accumulated: relative RMS error %.4f\n", name, label, w, h, k, e);
+        fflush(stdout);
+    }
+    if (n) {
+        double mt = median(tms, n), mg = median(gms, n), mw = median(wall, n);
+        bench_begin(b, "rsm_temporal.cost");
+        bench_param_str(b, "scene", name);
+        bench_param_str(b, "setting", label);
+        bench_samples(b, "frame_wall_ms", wall, n);
+        json_knumber(b->json, "temporal_gpu_ms_median", mt);
+        json_knumber(b->json, "gather_gpu_ms_median", mg);
+        bench_end(b);
+        printf("  %-12s %-22s per frame (median of %d): temporal pass %.2f ms, gather %.2f ms, frame %.2f ms wall\n", name, label, n, mt,
+               mg, mw);
+    }
+    rsm_temporal_destroy(ctx, &tp);
+    rsm_destroy(ctx, &r);
+}
+
+// One box: the converged layer, then the defaults and three variants a temporal accumulation changes the balance of:
+// fewer filter passes (less blur, more noise to average) and flux sampling without the filter (unbiased).
 static void box(bench *b, const char *name)
 {
     gpu_context *ctx = b->ctx;
@@ -41,52 +101,21 @@ static void box(bench *b, const char *name)
     rsm_settings cs = d;
     cs.samples = 0, cs.lowres = 1;
     rsm_renderer r;
-    rsm_temporal tp;
-    rsm_frame C = {0}, f = {0};
-    bool ok = rsm_create(ctx, &t.gs, &cs, &r) == BN_OK && rsm_frame_render(ctx, &r, &t.gs, &t.env, &t.cam, &C) == BN_OK;
-    rsm_destroy(ctx, &r);
-    ok = ok && rsm_create(ctx, &t.gs, &d, &r) == BN_OK;
-    ok = ok && rsm_temporal_create(ctx, &(rsm_temporal_desc){.name = "bench.temporal", .width = w, .height = h}, &tp) == BN_OK;
-    int last = b->smoke ? 4 : 64, n = 0;
-    double wall[64], tms[64], gms[64];
-    for (int k = 1; ok && k <= last; k++) {
-        VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.rsm_temporal");
-        rsm_frame_begin(ctx, &r, cmd);
-        rsm_temporal_frame_begin(&tp, &r);
-        rsm_record(ctx, cmd, &r, &t.gs, &t.env, &t.cam);
-        rsm_temporal_record(ctx, cmd, &tp, &r, &t.cam);
-        double ms;
-        if (gpu_cmd_submit_wait(ctx, cmd, &ms)) break;
-        rsm_collect(ctx, &r);
-        if (k > 1) wall[n] = ms, tms[n] = gpu_timer_ms(&r.timer, RSM_TEMPORAL), gms[n++] = gpu_timer_ms(&r.timer, RSM_GATHER);
-        if (k != 1 && k != 4 && k != 16 && k != 64) continue;
-        f = C;
-        f.indirect = malloc((size_t)w * h * 16);
-        if (!f.indirect || gpu_image_readback(ctx, &tp.indirect, 0, f.indirect, (size_t)w * h * 16)) break;
-        double e = rsm_indirect_rel_rms(&f, &C);
-        free(f.indirect);
-        bench_begin(b, "rsm_temporal.point");
-        bench_param_str(b, "scene", name);
-        bench_param_num(b, "width", w);
-        bench_param_num(b, "height", h);
-        bench_param_num(b, "frames", k);
-        bench_param_num(b, "max_frames", tp.desc.max_frames);
-        json_knumber(b->json, "rel_rms", e);
-        bench_end(b);
-        printf("  %-12s %ux%u defaults, %2d frames accumulated: relative RMS error %.4f\n", name, w, h, k, e);
+    rsm_frame C = {0};
+    bool made = rsm_create(ctx, &t.gs, &cs, &r) == BN_OK;
+    bool ok = made && rsm_frame_render(ctx, &r, &t.gs, &t.env, &t.cam, &C) == BN_OK;
+    if (made) rsm_destroy(ctx, &r);
+    if (ok) {
+        printf("  converged %s: %.1f s\n", name, C.wall_ms / 1000);
+        accumulate(b, &t, &C, name, "defaults", &d);
+        rsm_settings v = d;
+        v.filter = RSM_FILTER_ATROUS, v.filter_passes = 1;
+        accumulate(b, &t, &C, name, "--filter atrous:1", &v);
+        v.filter = RSM_FILTER_NONE;
+        accumulate(b, &t, &C, name, "--filter none", &v);
+        v.sampling = RSM_SAMPLING_FLUX;
+        accumulate(b, &t, &C, name, "--sampling flux, no filter", &v);
     }
-    if (n) {
-        double mt = median(tms, n), mg = median(gms, n), mw = median(wall, n);
-        bench_begin(b, "rsm_temporal.cost");
-        bench_param_str(b, "scene", name);
-        bench_samples(b, "frame_wall_ms", wall, n);
-        json_knumber(b->json, "temporal_gpu_ms_median", mt);
-        json_knumber(b->json, "gather_gpu_ms_median", mg);
-        bench_end(b);
-        printf("  %-12s per frame (median of %d): temporal pass %.2f ms, gather %.2f ms, frame %.2f ms wall\n", name, n, mt, mg, mw);
-    }
-    rsm_temporal_destroy(ctx, &tp);
-    rsm_destroy(ctx, &r);
     rsm_frame_free(&C);
     rsm_testbed_finish(&t, ctx);
     scene_free(&s);
