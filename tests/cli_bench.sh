@@ -234,4 +234,30 @@ EOF
 python3 "$T/roof.py" "$f" >"$T/roof.out" 2>&1
 check "suite roofline: every kernel with finite positive rates and fractions of the probes in (0, 1.5]" \
     "[ $? = 0 ] || { cat '$T/roof.out' >&2; false; }"
+
+# Suite prt_memory (issue 15), from the smoke run above: a CPU-path and a GPU-path bake of prt-object, each in its own
+# bounce process, with finite positive budget parts and peaks; the CPU path's peak at least its budget (the arrays are
+# written, so resident: a peak below them would be a measurement of the wrong process) and above its fixed part.
+cat >"$T/mem.py" <<'EOF'
+import json, math, sys
+rows = json.load(open(sys.argv[1]))["suites"]["prt_memory"]["results"]
+bad = []
+def positive(r, key): return isinstance(r.get(key), (int, float)) and math.isfinite(r[key]) and r[key] > 0
+paths = set()
+for r in rows:
+    if r.get("failed"):
+        bad.append(f"{r.get('bake_path')}: failed ({r.get('failure')})")
+        continue
+    paths.add(r["bake_path"])
+    for key in ("mesh_mib", "bvh_mib", "transport_mib", "budget_mib", "child_peak_rss_mib", "fixed_rss_mib", "peak_over_budget"):
+        if not positive(r, key): bad.append(f"{r['bake_path']}: {key} = {r.get(key)}")
+    if r["bake_path"] == "cpu" and not (r["child_peak_rss_mib"] >= r["budget_mib"] and r["child_peak_rss_mib"] > r["fixed_rss_mib"]):
+        bad.append(f"cpu: peak {r['child_peak_rss_mib']} MiB below its budget {r['budget_mib']} or its fixed part {r['fixed_rss_mib']}")
+if paths != {"cpu", "gpu"}: bad.append(f"paths measured: {sorted(paths)}")
+for m in bad: print("  " + m)
+sys.exit(1 if bad else 0)
+EOF
+python3 "$T/mem.py" "$f" >"$T/mem.out" 2>&1
+check "suite prt_memory: both paths' peaks and budgets, the CPU path's peak at least its budget" \
+    "[ $? = 0 ] || { cat '$T/mem.out' >&2; false; }"
 finish

@@ -129,6 +129,13 @@ grep -q "CPU path, 1 thread$" "$T/out"; check "the summary says the CPU path" "[
 expect "bake on the CPU, 3 threads" 0 "$B" bake $P --bake-on cpu --threads 3 --json --out "$T/cpu3.prt"
 grep -q '"bake_path": *"cpu"' "$T/out" && grep -q '"threads": *3' "$T/out"; check "json: bake_path cpu, 3 threads" "[ $? = 0 ]"
 check "1 and 3 threads: the same cache, byte for byte" "cmp '$T/cpu1.prt' '$T/cpu3.prt'"
+# The CPU path opens no Vulkan device (docs/scale.md "Memory"): with no driver at all it bakes the same file, and
+# --json reports the memory budget's parts and the process's peak.
+expect "bake on the CPU with no Vulkan driver" 0 env VK_ICD_FILENAMES=/nonexistent.json "$B" bake $P --bake-on cpu --threads 1 \
+    --json --out "$T/cpu-nodev.prt"
+check "no Vulkan driver: the same cache, byte for byte" "cmp '$T/cpu1.prt' '$T/cpu-nodev.prt'"
+python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not all(j[k] > 0 for k in ("mesh_bytes","bvh_bytes","transport_bytes","peak_rss_bytes")))' "$T/out"
+check "json: mesh, BVH and transport bytes and the peak memory" "[ $? = 0 ]"
 expect "bake on the GPU" 0 "$B" bake $P --bake-on gpu --json --out "$T/gpu.prt"
 grep -q '"bake_path": *"gpu"' "$T/out"; check "json: bake_path gpu" "[ $? = 0 ]"
 expect "bake, auto" 0 "$B" bake $P --json --out "$T/auto.prt"

@@ -103,6 +103,11 @@ static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d
         json_kstring(&j, "subdiv", prt_subdiv_name(s->subdiv));
         json_kint(&j, "threads", st->path == PRT_BAKE_CPU ? st->threads : 0);
         json_kbool(&j, "up_to_date", !st_or_null);
+        // Memory (docs/scale.md "Memory"): the budget's parts and this process's peak so far (VmHWM), the cache written.
+        json_kint(&j, "mesh_bytes", (int64_t)prt_mesh_bytes(&d->mesh));
+        json_kint(&j, "bvh_bytes", (int64_t)st->bvh_bytes);
+        json_kint(&j, "transport_bytes", (int64_t)prt_data_transport_bytes(d));
+        json_kint(&j, "peak_rss_bytes", (int64_t)process_peak_rss_bytes());
         if (m) print_model(&j, d, m);
         json_object_end(&j);
         json_end(&j);
@@ -125,18 +130,43 @@ static void print_bake(const scene *sc, const prt_settings *s, const prt_data *d
 
 // The bake on the device and path `how` names, written to `path` (replacing a file there when forced or when it is
 // bounce's own cache folder: a stale or corrupt file there is replaced), and its summary. Returns the exit code.
-static int bake_and_write(const scene *sc, const prt_settings *s, const prt_bake_desc *how, const char *path, bool own_folder, bool json)
+// prt_bake_scene for a scene nothing else needs afterwards: the scene's geometry is released once the bake mesh is
+// built (a copy of it), so the bake does not hold the mesh twice (docs/scale.md "Memory"). Adaptive bakes subdivide
+// from the scene between their passes and keep it.
+static bn_result bake_scene_releasing(gpu_context *ctx, scene *sc, const prt_settings *s, const prt_bake_desc *how, prt_data *d,
+                                      prt_bake_stats *st)
 {
+    if (s->subdiv == PRT_SUBDIV_ADAPTIVE) return prt_bake_scene(ctx, sc, s, how, d, st);
+    memset(d, 0, sizeof *d);
+    double t0 = time_now_s();
+    bn_result r = prt_mesh_build(sc, prt_settings_edge_m(s, sc), s->max_vertices, &d->mesh);
+    if (r) return r;
+    double mesh_s = time_now_s() - t0;
+    d->scene_hash = sc->content_hash;
+    scene_release_geometry(sc);
+    if ((r = prt_bake_mesh(ctx, s, how, d, st))) {
+        prt_data_free(d);
+        return r;
+    }
+    st->mesh_s = mesh_s, st->total_s += mesh_s, d->bake_s += mesh_s;
+    return BN_OK;
+}
+
+static int bake_and_write(scene *sc, const prt_settings *s, const prt_bake_desc *how, const char *path, bool own_folder, bool json)
+{
+    // --bake-on cpu with a uniform mesh opens no Vulkan device: the C twin needs none, and a device (lavapipe's
+    // included) is a fixed 30-60 MiB of a bake's peak memory (docs/scale.md "Memory"). Adaptive bakes render.
+    bool device = how->path != PRT_BAKE_CPU || s->subdiv == PRT_SUBDIV_ADAPTIVE;
     gpu_context ctx;
-    bn_result r = app_gpu_init(&ctx, false, NULL, 0);
+    bn_result r = device ? app_gpu_init(&ctx, false, NULL, 0) : BN_OK;
     if (r) return exit_code(r);
     prt_data d;
     prt_bake_stats st;
-    bool baked = !(r = prt_bake_scene(&ctx, sc, s, how, &d, &st));
+    bool baked = !(r = bake_scene_releasing(device ? &ctx : NULL, sc, s, how, &d, &st));
     if (baked) r = prt_cache_write(path, &d, g_cli.force || own_folder);
     if (!r) print_bake(sc, s, &d, &st, path, json, NULL);
     if (baked) prt_data_free(&d); // also when the cache could not be written
-    return app_gpu_finish(&ctx, exit_code(r));
+    return device ? app_gpu_finish(&ctx, exit_code(r)) : exit_code(r);
 }
 
 // --target-error and --env apply to a bake that chooses its model (chooses); with --order, --target-error is told
@@ -179,7 +209,7 @@ static int bake_choose(const scene *sc, prt_settings *s, const prt_bake_desc *ho
 
 // The fixed-model bake: into --out (never over the input; existing only with --force) or the cache folder (an up-to-date
 // entry is kept unless --force). Returns the exit code.
-static int bake_to_cache(const scene *sc, const prt_settings *s, const prt_bake_desc *how, const char *input, const char *out, bool json)
+static int bake_to_cache(scene *sc, const prt_settings *s, const prt_bake_desc *how, const char *input, const char *out, bool json)
 {
     char path[1024];
     bn_result r = BN_OK;

@@ -8,6 +8,10 @@
 #include "core/log.h"
 
 double time_now_s(void); // CLOCK_MONOTONIC seconds
+// The process's peak resident memory in bytes: VmHWM of /proc/self/status (Linux), the high-water mark of this
+// process image's own pages, which starts afresh at exec; else getrusage's ru_maxrss (which on Linux also counts
+// the pre-exec image of a forked child); 0 when neither is available.
+uint64_t process_peak_rss_bytes(void);
 
 // Opens `path` for reading only when it is a regular file, without ever blocking: it is opened with O_NONBLOCK (a
 // named pipe, device or socket would otherwise block in open() or read()) and checked with fstat on the descriptor

@@ -134,15 +134,30 @@ static bn_result make_pipeline(gpu_context *ctx, const prt_settings *s, uint32_t
 
 // The inputs (BVH, vertex records, indices, the SH recurrence table) and the transport buffers, on the device.
 // previous[i] (may be NULL): the initial contents of transport buffer i (a single gather pass of a shard).
-static bn_result bake_upload(gpu_context *ctx, const prt_mesh *m, const prt_settings *s, const rt_bvh *bvh, const float *const previous[2],
+// The bake's device buffers. Memory (docs/scale.md "Memory"): on a device whose memory is the host's (lavapipe)
+// every buffer here is a second copy of a host array, so the host BVH goes as its parts are uploaded (the CPU-only
+// copies first, the nodes and the triangles each once on the device), the BVH before the vertices, and the vertex
+// array built for the upload is freed at once: the peak is the host mesh + the device's BVH, vertices, indices and
+// transport, never two BVHs. The BVH is consumed: only its stats stay valid.
+static bn_result bake_upload(gpu_context *ctx, const prt_mesh *m, const prt_settings *s, rt_bvh *bvh, const float *const previous[2],
                              bake_gpu *g)
 {
-    prt_bake_vertex *verts = bn_try_alloc(m->vertex_count, sizeof *verts, "PRT bake vertices");
-    if (!verts) return BN_EFAIL;
-    for (uint32_t v = 0; v < m->vertex_count; v++) {
+    rt_bvh_release_cpu_copies(bvh);
+    bn_result r = make_buffer(ctx, "prt.bvh_nodes", (uint64_t)bvh->node_count * sizeof(rt_node), &g->nodes, bvh->nodes);
+    free(bvh->nodes);
+    bvh->nodes = NULL;
+    if (!r) r = make_buffer(ctx, "prt.bvh_tris", (uint64_t)(bvh->tri_count ? bvh->tri_count : 1) * sizeof(rt_tri), &g->tris,
+                            bvh->tri_count ? bvh->tris : NULL);
+    free(bvh->tris);
+    bvh->tris = NULL;
+    prt_bake_vertex *verts = r ? NULL : bn_try_alloc(m->vertex_count, sizeof *verts, "PRT bake vertices");
+    if (!r && !verts) r = BN_EFAIL;
+    for (uint32_t v = 0; !r && v < m->vertex_count; v++) {
         const float *p = m->positions + 3 * (size_t)v, *n = m->normals + 3 * (size_t)v, *a = m->albedo_exponent + 4 * (size_t)v;
         verts[v] = (prt_bake_vertex){{p[0], p[1], p[2], 0}, {n[0], n[1], n[2], 0}, {a[0], a[1], a[2], a[3]}};
     }
+    if (!r) r = make_buffer(ctx, "prt.vertices", (uint64_t)m->vertex_count * sizeof *verts, &g->verts, verts);
+    free(verts);
     float table[PRT_SH_TABLE_FLOATS] = {0};
     const sh_recurrence_table *tab = sh_table();
     for (int l = 0; l < SH_MAX_ORDER; l++)
@@ -152,16 +167,11 @@ static bn_result bake_upload(gpu_context *ctx, const prt_mesh *m, const prt_sett
         }
     for (int mm = 0; mm < SH_MAX_ORDER; mm++) table[PRT_SH_NMM + mm] = tab->nmm_f[mm];
     uint64_t tbytes = (uint64_t)m->vertex_count * g->nd * 4, gbytes = tbytes * g->nk;
-    bn_result r = make_buffer(ctx, "prt.bvh_nodes", (uint64_t)bvh->node_count * sizeof(rt_node), &g->nodes, bvh->nodes);
-    if (!r) r = make_buffer(ctx, "prt.bvh_tris", (uint64_t)(bvh->tri_count ? bvh->tri_count : 1) * sizeof(rt_tri), &g->tris,
-                            bvh->tri_count ? bvh->tris : NULL);
-    if (!r) r = make_buffer(ctx, "prt.vertices", (uint64_t)m->vertex_count * sizeof *verts, &g->verts, verts);
     if (!r) r = make_buffer(ctx, "prt.indices", (uint64_t)m->index_count * 4, &g->indices, m->indices);
     if (!r) r = make_buffer(ctx, "prt.sh_table", sizeof table, &g->sh, table);
     if (!r) r = make_buffer(ctx, "prt.transport_a", tbytes, &g->t[0], previous[0]);
     if (!r && s->bounces > 0) r = make_buffer(ctx, "prt.transport_b", tbytes, &g->t[1], previous[1]);
     if (!r && s->transport == PRT_GLOSSY) r = make_buffer(ctx, "prt.transport_glossy", gbytes, &g->glossy, NULL);
-    free(verts);
     return r;
 }
 
@@ -273,7 +283,7 @@ static bn_result check_finite(const gpu_context *ctx, const prt_data *out, uint3
     for (int k = 0; k < 2; k++)
         for (size_t i = 0; i < counts[k]; i++) bad += !isfinite(vals[k][i]);
     if (bad) {
-        log_error("prt bake: %zu non-finite transport values (device %s)", bad, ctx->props.deviceName);
+        log_error("prt bake: %zu non-finite transport values (device %s)", bad, ctx ? ctx->props.deviceName : PRT_CPU_DEVICE);
         return BN_EFAIL;
     }
     return BN_OK;
@@ -373,19 +383,19 @@ static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc 
     return BN_OK;
 }
 
-// Both bake paths' start: the output's settings and storage, then the BVH of the bake mesh (its build time in *bvh_s).
-static bn_result bake_start(const prt_mesh *m, const prt_settings *s, int channels, prt_data *out, rt_bvh *bvh, double *bvh_s)
+// Both bake paths' start: the output's settings, then the BVH of the bake mesh (its build time and size in st). The
+// transport is allocated after the BVH (prt_data_alloc, by the caller), so that the build's temporaries are gone.
+static bn_result bake_start(const prt_mesh *m, const prt_settings *s, int channels, prt_data *out, rt_bvh *bvh, prt_bake_stats *st)
 {
     out->settings = *s;
     out->channels = channels;
     free(out->diffuse), free(out->glossy);
     out->diffuse = out->glossy = NULL;
-    bn_result r = prt_data_alloc(out);
-    if (r) return r;
     double t0 = time_now_s();
-    r = rt_bvh_init(bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
-                                        .indices = m->indices, .tri_count = m->index_count / 3});
-    *bvh_s = time_now_s() - t0;
+    bn_result r = rt_bvh_init(bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
+                                                  .indices = m->indices, .tri_count = m->index_count / 3});
+    st->bvh_s = time_now_s() - t0;
+    if (!r) st->bvh_bytes = bvh->stats.total_bytes;
     return r;
 }
 
@@ -413,7 +423,7 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
         return BN_EFAIL;
     }
     rt_bvh bvh;
-    if ((r = bake_start(m, s, ch, out, &bvh, &st.bvh_s))) return r;
+    if ((r = bake_start(m, s, ch, out, &bvh, &st))) return r;
     bool glossy = s->transport == PRT_GLOSSY;
     if ((r = check_bvh(ctx, &bvh, m->index_count / 3)) || (r = bake_upload(ctx, m, s, &bvh, pl.init, &g))) goto done;
     st.device_bytes = g.nodes.size + g.tris.size + g.verts.size + g.indices.size + g.sh.size + g.t[0].size + g.t[1].size + g.glossy.size;
@@ -462,6 +472,11 @@ bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_d
     }
     st.passes_s = time_now_s() - t_passes;
     if (!desc->quiet && st.passes) progress_end(&bp.prog);
+    // Every submit has completed (gpu_cmd_submit_wait): what only the passes read goes before the host transport
+    // is allocated for the readback (docs/scale.md "Memory").
+    gpu_buffer *inputs[] = {&g.nodes, &g.tris, &g.verts, &g.indices, &g.sh, passes[pl.p1].out == &g.t[0] ? &g.t[1] : &g.t[0]};
+    for (size_t i = 0; i < sizeof inputs / sizeof *inputs; i++) gpu_buffer_destroy(ctx, inputs[i]);
+    if (!r) r = prt_data_alloc(out);
     uint64_t o = (uint64_t)pl.v0 * nd;
     if (!r && nv) r = gpu_buffer_readback(ctx, passes[pl.p1].out, o * 4, out->diffuse + o, (uint64_t)nv * nd * 4);
     if (!r && nv && glossy && pl.p1 == s->bounces)
@@ -500,7 +515,11 @@ static bn_result cpu_bake(const prt_settings *s, const prt_bake_desc *desc, prt_
     bn_result r = bake_plan_make(m, s, desc, &pl);
     if (r) return r;
     rt_bvh bvh;
-    if ((r = bake_start(m, s, prt_channels(s), out, &bvh, &st->bvh_s))) return r;
+    if ((r = bake_start(m, s, prt_channels(s), out, &bvh, st))) return r;
+    if ((r = prt_data_alloc(out))) {
+        rt_bvh_finish(&bvh);
+        return r;
+    }
     st->threads = prt_cpu_threads(desc->threads);
     uint32_t nv = pl.v1 - pl.v0;
     char what[160];
@@ -531,6 +550,7 @@ bn_result prt_bake_mesh(gpu_context *ctx, const prt_settings *s, const prt_bake_
 {
     prt_bake_desc dflt = {0};
     if (!desc) desc = &dflt;
+    BN_CHECK(ctx || desc->path == PRT_BAKE_CPU); // the CPU path asked for needs no Vulkan device (prt_bake.h)
     prt_bake_path path = prt_bake_path_resolve(ctx, desc->path);
     prt_bake_stats st = {0};
     bn_result r;
@@ -550,7 +570,7 @@ bn_result prt_bake_mesh(gpu_context *ctx, const prt_settings *s, const prt_bake_
     if (path == PRT_BAKE_CPU) snprintf(how, sizeof how, ", %u thread%s", st.threads, st.threads == 1 ? "" : "s");
     if (!r)
         log_verbose("prt bake: %s path%s (%s; Vulkan device %s), %.3f s", path == PRT_BAKE_CPU ? "CPU" : "GPU", how,
-                    desc->path == PRT_BAKE_AUTO ? "auto" : "asked", ctx->props.deviceName, st.total_s);
+                    desc->path == PRT_BAKE_AUTO ? "auto" : "asked", ctx ? ctx->props.deviceName : "none opened", st.total_s);
     if (stats) *stats = st;
     return r;
 }

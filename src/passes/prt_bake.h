@@ -55,11 +55,13 @@ typedef struct prt_bake_stats {
     uint64_t device_bytes;       // device memory of the bake (0 on the CPU path)
     prt_bake_path path;          // the path that ran (GPU or CPU)
     uint32_t threads;            // CPU path: the threads it used
+    uint64_t bvh_bytes;          // the BVH of the bake mesh in host memory (rt_bvh_stats.total_bytes)
 } prt_bake_stats;
 
 // Bakes the transport of out->mesh (built and derived) with settings s into out (allocated here): out->settings,
 // channels, diffuse, glossy, bake_s, device (PRT_CPU_DEVICE on the CPU path), on the path desc->path resolves to;
-// one verbose line says which path ran. stats may be NULL.
+// one verbose line says which path ran. stats may be NULL. ctx may be NULL when desc->path is PRT_BAKE_CPU (the
+// CPU path opens nothing on the device: `bounce bake --bake-on cpu` then opens no Vulkan device at all).
 bn_result prt_bake_mesh(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats);
 // The same on the GPU path whatever desc->path says.
 bn_result prt_gpu_bake(gpu_context *ctx, const prt_settings *s, const prt_bake_desc *desc, prt_data *out, prt_bake_stats *stats);

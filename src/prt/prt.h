@@ -135,6 +135,9 @@ const scene_material *prt_surface_material(const scene *s, const prt_mesh *m, ui
 // Bilinear (or nearest, as the texture says) lookup at glTF uv with the texture's wrap modes; sRGB-decoded when srgb.
 void prt_texture_sample(const scene_texture *t, float u, float v, bool srgb, float rgb[3]);
 void prt_mesh_free(prt_mesh *m);
+// Bytes the bake mesh's arrays take in memory (positions, normals, texcoords, colours, albedo/exponent, indices,
+// surfaces): the "mesh" of a bake's memory budget (docs/scale.md "Memory").
+uint64_t prt_mesh_bytes(const prt_mesh *m);
 double prt_mesh_max_edge(const prt_mesh *m); // longest edge (metres)
 
 // ---- stratified directions (mirrored by shaders/prt_common.glsl) ------------------------------------------------
@@ -175,6 +178,8 @@ static inline size_t prt_glossy_floats(int order, uint32_t channels) { return (s
 // Allocates diffuse (and glossy) for mesh->vertex_count vertices; zeroed.
 bn_result prt_data_alloc(prt_data *d);
 void prt_data_free(prt_data *d);
+// Bytes of the transport arrays in memory (f32 diffuse and glossy; the cache may store f16).
+uint64_t prt_data_transport_bytes(const prt_data *d);
 // Bytes of transport per vertex as stored in the cache (the lecture's "big precomputation data").
 size_t prt_data_bytes_per_vertex(const prt_settings *s);
 // Truncates a bake of order L' >= order to `order` (in place).

@@ -385,6 +385,12 @@ bn_result prt_mesh_derive(const scene *s, prt_mesh *m)
     return BN_OK;
 }
 
+uint64_t prt_mesh_bytes(const prt_mesh *m)
+{
+    return (uint64_t)m->vertex_count * (3 + 3 + 2 + 4 + 4) * sizeof(float) + (uint64_t)m->index_count * sizeof(uint32_t) +
+           (uint64_t)m->surface_count * sizeof(scene_surface);
+}
+
 void prt_mesh_free(prt_mesh *m)
 {
     free(m->positions), free(m->normals), free(m->texcoords), free(m->colors), free(m->indices), free(m->surfaces);

@@ -200,6 +200,13 @@ bn_result prt_data_alloc(prt_data *d)
     return BN_OK;
 }
 
+uint64_t prt_data_transport_bytes(const prt_data *d)
+{
+    uint64_t nv = d->mesh.vertex_count, n = nv * prt_diffuse_floats(d->settings.order, d->channels);
+    if (d->glossy) n += nv * prt_glossy_floats(d->settings.order, d->channels);
+    return n * sizeof(float);
+}
+
 void prt_data_free(prt_data *d)
 {
     prt_mesh_free(&d->mesh);

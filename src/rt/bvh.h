@@ -97,6 +97,10 @@ bn_result rt_bvh_init(rt_bvh *bvh, const rt_bvh_desc *desc);
 // All triangles of a scene; prim = global triangle index (scene.indices[3*prim ..]). desc may be NULL; its
 // geometry fields are ignored, its name defaults to the scene's.
 bn_result rt_bvh_init_scene(rt_bvh *bvh, const scene *s, const rt_bvh_desc *desc);
+// Frees the CPU-only parts of a built BVH: the 4-wide copy (rt_any_hit's) and the prim -> tri map. For a user that
+// only reads nodes and tris (the GPU upload); rt_any_hit and tri_of_prim must not be used afterwards, rt_bvh_finish
+// still frees the rest. stats keep describing the whole build.
+void rt_bvh_release_cpu_copies(rt_bvh *bvh);
 void rt_bvh_finish(rt_bvh *bvh);
 
 // Closest hit with tmin <= t < tmax (tmin >= 0, dir nonzero and not necessarily unit: t is in units of |dir|).

@@ -572,6 +572,13 @@ bn_result rt_bvh_init_scene(rt_bvh *bvh, const scene *s, const rt_bvh_desc *desc
     return rt_bvh_init(bvh, &d);
 }
 
+void rt_bvh_release_cpu_copies(rt_bvh *bvh)
+{
+    free(bvh->wide), free(bvh->blocks), free(bvh->tri_of_prim);
+    bvh->wide = NULL, bvh->blocks = NULL, bvh->tri_of_prim = NULL;
+    bvh->wide_count = bvh->block_count = 0;
+}
+
 void rt_bvh_finish(rt_bvh *bvh)
 {
     free(bvh->nodes);

@@ -31,6 +31,14 @@ void scene_free(scene *s)
     memset(s, 0, sizeof *s);
 }
 
+void scene_release_geometry(scene *s)
+{
+    free(s->positions), free(s->normals), free(s->texcoords), free(s->texcoords1), free(s->tangents), free(s->colors);
+    free(s->indices);
+    s->positions = s->normals = s->texcoords = s->texcoords1 = s->tangents = s->colors = NULL;
+    s->indices = NULL;
+}
+
 void scene_set_name(char *dst, size_t cap, const char *src)
 {
     if (!cap) return;

@@ -165,6 +165,11 @@ typedef struct scene_load_opts {
 // "<path>: <problem>" and returns BN_EINPUT (malformed or unsupported input) or BN_EFAIL.
 bn_result scene_load(const char *path, const scene_load_opts *opts, scene *out);
 void scene_free(scene *s);
+// Frees the per-vertex arrays and the indices (the arrays become NULL) and keeps everything else: the name, the
+// content hash, the counts (for reports only), surfaces, materials, textures, lights, cameras. For a job that has
+// copied the geometry it needs (a bake, once its bake mesh is built) and must not hold it twice; nothing may read the
+// geometry afterwards. scene_free is still called.
+void scene_release_geometry(scene *s);
 
 // The surface named `name`, or whose name starts with "name/" (loaded files name surfaces
 // "<node>/<mesh>#<primitive>", so "floor" finds both the built-in's "floor" and "floor/floor#0" of its export);
