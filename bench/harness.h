@@ -71,7 +71,7 @@ const char *bench_shared(const bench *b, const char *rel);
     X(adapt, bench_suite_adapt, "issue 12: adaptive subdivision of the PRT bake mesh against the uniform one at equal vertex count on prt-object and a box on a floor: shading error against a much finer bake, and the mesh-error predictor against it") \
     X(rsm_vis, bench_suite_rsm_vis, "issue 14: RSM indirect visibility (--visibility): the gather time with the march (both at K = 2, 3, 4, 8; rsm, screen) against the defaults without it, alternated, on the built-in boxes") \
     X(roofline, bench_suite_roofline, "issue 15: same-run FMA and bandwidth probes, then each main GPU kernel (SH lat-long and cube projection, Haar transform, PRT shading, RSM gather) as achieved FLOP/s and bytes/s from an analytic count, arithmetic intensity and the fraction of each probe; a roofline chart") \
-    X(prt_memory, bench_suite_prt_memory, "issue 15: the peak resident memory of a whole bounce bake (the shared 1M-triangle MetalRoughSpheresNoTextures; smoke: prt-object) in a child process per bake, CPU and GPU path, against transport + BVH + mesh")
+    X(prt_memory, bench_suite_prt_memory, "issue 15: the peak resident memory of a whole bounce bake (the shared 1M-triangle MetalRoughSpheresNoTextures; smoke: prt-object) in a child process per bake, CPU, GPU and auto path, against transport + BVH + mesh")
 #define X_DECL(name, fn, desc) void fn(bench *b);
 BENCH_SUITES(X_DECL)
 #undef X_DECL

@@ -14,7 +14,8 @@
 // Settings: order 3, 64 rays, shadowed, --max-edge 0 (the 1M triangles as they are: 528,291 vertices). The memory
 // does not depend on the ray count (no array is sized by it), so 64 rays keep the 1M-triangle bake at about a
 // minute on the 2-core machine while every buffer is its real size; order 3 is the renderer's default without a
-// map. Smoke: prt-object, 16 rays.
+// map. Paths: cpu, gpu and auto (the default, which on a CPU device opens it, picks the CPU path and closes it before
+// the bake). Smoke: prt-object, 16 rays.
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
@@ -160,8 +161,8 @@ void bench_suite_prt_memory(bench *b)
     const char *label = b->smoke || !big ? "prt-object" : "MetalRoughSpheresNoTextures";
     const char *rays = b->smoke ? "16" : "64";
     if (!b->smoke && !big) printf("  memory: the shared MetalRoughSpheresNoTextures is absent; prt-object instead\n");
-    static const char *const paths[] = {"cpu", "gpu"};
-    for (int i = 0; i < 2; i++) {
+    static const char *const paths[] = {"cpu", "gpu", "auto"}; // auto: the default (the CPU path on lavapipe)
+    for (int i = 0; i < 3; i++) {
         mem_bake fixed = {0};
         bool have_fixed = bake_child(bin, "cornell", paths[i], "3", "16", &fixed);
         memory_row(b, bin, label, scene, paths[i], rays, have_fixed ? &fixed : NULL);

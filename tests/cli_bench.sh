@@ -235,7 +235,7 @@ python3 "$T/roof.py" "$f" >"$T/roof.out" 2>&1
 check "suite roofline: every kernel with finite positive rates and fractions of the probes in (0, 1.5]" \
     "[ $? = 0 ] || { cat '$T/roof.out' >&2; false; }"
 
-# Suite prt_memory (issue 15), from the smoke run above: a CPU-path and a GPU-path bake of prt-object, each in its own
+# Suite prt_memory (issue 15), from the smoke run above: a CPU-path, a GPU-path and an auto bake of prt-object, each in its own
 # bounce process, with finite positive budget parts and peaks; the CPU path's peak at least its budget (the arrays are
 # written, so resident: a peak below them would be a measurement of the wrong process) and above its fixed part.
 cat >"$T/mem.py" <<'EOF'
@@ -253,7 +253,7 @@ for r in rows:
         if not positive(r, key): bad.append(f"{r['bake_path']}: {key} = {r.get(key)}")
     if r["bake_path"] == "cpu" and not (r["child_peak_rss_mib"] >= r["budget_mib"] and r["child_peak_rss_mib"] > r["fixed_rss_mib"]):
         bad.append(f"cpu: peak {r['child_peak_rss_mib']} MiB below its budget {r['budget_mib']} or its fixed part {r['fixed_rss_mib']}")
-if paths != {"cpu", "gpu"}: bad.append(f"paths measured: {sorted(paths)}")
+if paths != {"cpu", "gpu", "auto"}: bad.append(f"paths measured: {sorted(paths)}")
 for m in bad: print("  " + m)
 sys.exit(1 if bad else 0)
 EOF

@@ -154,8 +154,9 @@ static bn_result bake_scene_releasing(gpu_context *ctx, scene *sc, const prt_set
 
 static int bake_and_write(scene *sc, const prt_settings *s, const prt_bake_desc *how, const char *path, bool own_folder, bool json)
 {
-    // --bake-on cpu with a uniform mesh opens no Vulkan device: the C twin needs none, and a device (lavapipe's
-    // included) is a fixed 30-60 MiB of a bake's peak memory (docs/scale.md "Memory"). Adaptive bakes render.
+    // --bake-on cpu with a uniform mesh opens no Vulkan device: the C twin needs none, and lavapipe's device is a fixed
+    // 60-95 MiB of a bake's peak memory (docs/scale.md "Memory"). Adaptive bakes pass the device on (prt_adapt) and
+    // keep it.
     bool device = how->path != PRT_BAKE_CPU || s->subdiv == PRT_SUBDIV_ADAPTIVE;
     gpu_context ctx;
     bn_result r = device ? app_gpu_init(&ctx, false, NULL, 0) : BN_OK;
