@@ -431,7 +431,6 @@ vec3 trace_sample(uvec2 px, uint si)
             if (n < nlights) { // punctual light: delta, so no MIS
                 gpu_light l = lights[n];
                 int type = int(l.direction_type.w);
-                if (diagnostic && type == LIGHT_POINT) continue; // RSM has spot and directional lights only
                 vec3 to_light;
                 float dist;
                 vec3 e = light_irradiance(l, s.p, s.ns, to_light, dist);

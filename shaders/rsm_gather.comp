@@ -43,7 +43,7 @@ vec3 gather_flux(vec3 x, vec3 n, float turns, uint b)
     float kf = Nf / max(total, 1e-30);
     vec2 cs = vec2(cos(2.0 * PI * turns), sin(2.0 * PI * turns));
     float jr = fract(P.flux.y + (float(b) + 0.5) * (1.0 / 16.0));
-    vec2 st[RSM_MAX_LIGHTS];
+    vec2 st[RSM_MAX_LAYERS];
     vec3 E = vec3(0.0);
     for (uint l = 0u; l < P.size.z; l++) {
         rsm_light L = lights[l];

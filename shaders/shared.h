@@ -278,7 +278,7 @@ SHARED_SIZE(rt_trace_params, 16);
 #define PATH_FLAG_EMITTER_NEE 4u   // next-event estimation of emissive triangles
 #define PATH_FLAG_BSDF_HITS 8u     // emission/environment reached by BSDF sampling counts (MIS-weighted when NEE also does)
 #define PATH_FLAG_JITTER 16u       // uniform jitter over the pixel (else its centre)
-#define PATH_FLAG_RSM_DIAGNOSTIC 32u // one bounce of spot/directional light, indirect visibility ignored
+#define PATH_FLAG_RSM_DIAGNOSTIC 32u // one bounce of the punctual lights, indirect visibility ignored
 #define PATH_FLAG_ALPHA_MASK 64u   // some material is alpha-masked: rays pass through texels below the cutoff
 #define PATH_FLAG_GLOSSY 128u      // the glossy BRDF of scene/brdf.h (brdf.glsl) instead of Lambert with the base colour
 #define PATH_FLAG_GLTF 256u        // the glTF metallic-roughness BRDF (brdf_gltf.h), VNDF-sampled; over PATH_FLAG_GLOSSY
@@ -446,16 +446,19 @@ SHARED_STRUCT(prt_render_params) {
 SHARED_SIZE(prt_render_params, 1632);
 
 // ---- section: rsm (reflective shadow maps, gather) ---------------------------------------------------------
-// docs/rsm.md derives every quantity here. One RSM layer per spot or directional light (point lights get none),
-// rendered with the same frustum as the light's shadow map (shadow_light_views). Targets of layer l:
+// docs/rsm.md derives every quantity here. One RSM layer per spot or directional light and six per point light (the
+// cube faces of its shadow views, shadow_cube_views, at exactly 90 degrees so that they tile the sphere once), each
+// rendered with the frustum of the light's shadow view (shadow_light_views). Targets of layer l:
 //   depth        D32
 //   position     RGBA32F: xyz world position of the texel's surface point, w = a_p = A_p / pi, with A_p the
 //                texel's world area (|dFdx(x) x dFdy(x)|): the near-contact clamp (w = 0: no geometry)
 //   normal_flux  RGBA32UI: x = packHalf2x16(n.x, n.y), y = packHalf2x16(n.z, rho.r), z = packHalf2x16(rho.g, rho.b),
 //                w = floatBitsToUint(q), with q the light's flux through the texel per unit colour*intensity
-//                (spot: cone falloff * range window * texel solid angle [sr]; directional: texel area [m^2]),
+//                (spot: cone falloff * range window * texel solid angle [sr]; point: range window * texel solid
+//                angle; directional: texel area [m^2]),
 //                so the reflected flux is  Phi_p = rho * (light colour * intensity) * q  [lm].
-#define RSM_MAX_LIGHTS 4u
+#define RSM_MAX_LIGHTS 16u      // lights with an RSM (spot, directional or point)
+#define RSM_MAX_LAYERS 24u      // RSM layers over all of them: 1 per spot or directional light, 6 per point light
 #define RSM_MAX_SAMPLES 4096u   // the sample table is a 64 KiB uniform buffer
 #define RSM_MAX_SIZE 4096u
 // Raster pass bindings (BIND_MATERIALS and BIND_BASE_TEX of the renderer section are reused).
@@ -496,10 +499,11 @@ SHARED_SIZE(prt_render_params, 1632);
 
 SHARED_STRUCT(rsm_light) {
     mat4 view_proj;        // world -> the RSM layer's clip space (= the light's shadow view)
-    vec4 position_type;    // xyz world position (spot), w LIGHT_SPOT or LIGHT_DIRECTIONAL
-    vec4 direction_range;  // xyz unit direction the light travels, w range (0 = infinite)
-    vec4 color;            // rgb = colour * intensity (cd for spot, lux for directional), w unused
-    vec4 params;           // x, y: glTF cone scale/offset; z: tan(fov/2) (spot) or texel area m^2 (directional); w: size S
+    vec4 position_type;    // xyz world position (spot, point), w LIGHT_SPOT, LIGHT_POINT or LIGHT_DIRECTIONAL
+    vec4 direction_range;  // xyz unit direction the light travels (point: the cube face's axis), w range (0 = infinite)
+    vec4 color;            // rgb = colour * intensity (cd for spot and point, lux for directional), w unused
+    vec4 params;           // x, y: glTF cone scale/offset (point: 0, 1: no cone); z: tan(fov/2) (spot; point: 1) or
+                           // texel area m^2 (directional); w: size S
 };
 SHARED_SIZE(rsm_light, 128);
 

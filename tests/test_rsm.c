@@ -619,7 +619,9 @@ static void test_grazing_thin(void)
     }
 }
 
-// A point light gets no RSM: one warning, no indirect light, the final image is the direct one.
+// A point light over a single plane: since 2026-12-25 it gets six RSM layers and no warning (test_rsm_point.c checks
+// their light); a plane cannot light itself (cos = 0 at every texel), so the indirect light is 0 and the final image
+// the direct one.
 static void test_point_light(void)
 {
     scene_builder b;
@@ -637,7 +639,7 @@ static void test_point_light(void)
     rsm_settings rs = base(32, 18);
     rsm_frame f;
     if (rsm_test_render(&ctx, &t, &rs, &f)) {
-        CHECK(log_warn_count() == warns + 1);
+        CHECK(log_warn_count() == warns, "%d warnings", log_warn_count() - warns);
         bool zero = true, same = true;
         for (size_t i = 0; i < 32 * 18 * 4; i++) {
             if (i % 4 != 3) zero &= f.indirect[i] == 0;

@@ -32,7 +32,7 @@ static const cli_option path_options[] = {
      OPT_FLAG, &path_opt.jitter, .scope = "path"},
     {"strategy", "S", "how emitters and the environment are reached: mis (light and BSDF sampling, power heuristic; "
                       "default), light, bsdf", OPT_CHOICE, &path_opt.strategy, 0, 0, path_strategy_names, .scope = "path"},
-    {"diagnostic", "D", "none (default) or rsm: one bounce of spot/directional light from directly lit surfaces with "
+    {"diagnostic", "D", "none (default) or rsm: one bounce of the punctual lights from directly lit surfaces with "
                         "the visibility of the indirect segment ignored, indirect radiance only (what RSM approximates)",
      OPT_CHOICE, &path_opt.diagnostic, 0, 0, path_mode_names, .scope = "path"},
     {NULL},

@@ -233,12 +233,12 @@ static bn_result render_rsm(render_job *job)
         job->scope_ms[job->scope_count++] = gpu_timer_ms(&rr.timer, i);
     }
     if (rr.light_count)
-        log_verbose("rsm: %u light%s, RSM %ux%u, %u samples (0 = all texels), r_max %g, lowres %u: %.2f%% of the pixels "
-                    "gathered at full resolution; visibility %s, %u steps", rr.light_count, rr.light_count == 1 ? "" : "s", rr.settings.rsm_size,
-                    rr.settings.rsm_size, samples, rr.settings.r_max, rr.settings.lowres, 100.0 * rr.recomputed_fraction,
+        log_verbose("rsm: %u light%s, RSM %ux%u x %u layers, %u samples (0 = all texels), r_max %g, lowres %u: %.2f%% of the pixels "
+                    "gathered at full resolution; visibility %s, %u steps", rr.rsm_lights, rr.rsm_lights == 1 ? "" : "s", rr.settings.rsm_size,
+                    rr.settings.rsm_size, rr.light_count, samples, rr.settings.r_max, rr.settings.lowres, 100.0 * rr.recomputed_fraction,
                     (const char *const[]){"default", "none", "rsm", "screen", "both"}[rr.settings.visibility], rr.settings.vis_steps);
     else
-        log_warn("%s: no spot or directional light: no indirect light", job->scene->name);
+        log_warn("%s: no punctual light: no indirect light", job->scene->name);
     if ((r = image_alloc(&job->out, rs.width, rs.height, "render"))) goto done;
     if ((r = gpu_image_readback(ctx, &rr.hdr, 0, job->out.px, (size_t)rs.width * rs.height * 16))) goto done;
     if (rsm_opt.aov && !(r = add_aov(job, "direct", &rr.direct.hdr))) r = add_aov(job, "indirect", &rr.indirect);

@@ -41,7 +41,7 @@ extern const char *const path_strategy_names[]; // "mis", "light", "bsdf", NULL
 
 typedef enum path_mode {
     PATH_MODE_FULL,           // the path tracer
-    PATH_MODE_RSM_DIAGNOSTIC, // one bounce of spot/directional light, indirect visibility ignored (docs/path.md)
+    PATH_MODE_RSM_DIAGNOSTIC, // one bounce of the punctual lights, indirect visibility ignored (docs/path.md)
 } path_mode;
 extern const char *const path_mode_names[];     // "none", "rsm", NULL (the CLI's --diagnostic values)
 

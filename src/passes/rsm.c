@@ -169,26 +169,24 @@ static bn_result make_samples(gpu_context *ctx, rsm_renderer *r)
 
 static void select_lights(rsm_renderer *r, const scene *s)
 {
-    r->light_count = 0;
+    r->light_count = r->rsm_lights = 0;
     for (uint32_t i = 0; i < s->light_count; i++) {
         const scene_light *l = &s->lights[i];
-        if (l->type == SCENE_LIGHT_POINT) {
-            log_warn("%s: point light '%s' gets no reflective shadow map: direct light only (docs/rsm.md)", s->name, l->name);
+        uint32_t need = l->type == SCENE_LIGHT_POINT ? RSM_LIGHT_MAX_FACES : 1;
+        if (r->rsm_lights == RSM_MAX_LIGHTS || r->light_count + need > RSM_MAX_LAYERS) {
+            log_warn("%s: light '%s' gets no reflective shadow map: at most %u lights and %u layers (a point light takes 6)",
+                     s->name, l->name, RSM_MAX_LIGHTS, RSM_MAX_LAYERS);
             continue;
         }
-        if (r->light_count == RSM_MAX_LIGHTS) {
-            log_warn("%s: light '%s': only the first %u spot/directional lights get reflective shadow maps", s->name, l->name,
-                     RSM_MAX_LIGHTS);
-            continue;
-        }
-        r->light_index[r->light_count++] = (int)i;
+        for (uint32_t k = 0; k < need; k++) r->light_index[r->light_count++] = (int)i;
+        r->rsm_lights++;
     }
 }
 
 static void update_lights(rsm_renderer *r, const scene *s)
 {
-    for (uint32_t k = 0; k < r->light_count; k++)
-        rsm_light_setup(s, &s->lights[r->light_index[k]], r->settings.rsm_size, &r->lights[k]);
+    for (uint32_t k = 0; k < r->light_count;)
+        k += rsm_light_setup(s, &s->lights[r->light_index[k]], r->settings.rsm_size, &r->lights[k]);
 }
 
 bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s, rsm_renderer *r)

@@ -2,8 +2,8 @@
 // indirect light from the scene's spot and directional lights, on top of the foundation renderer (raster.h:
 // shadow maps, camera G-buffer, direct light with PCF, emission, background, SH environment light).
 //
-//   1. RSM pass: per spot or directional light (at most RSM_MAX_LIGHTS; point lights get none, see docs/rsm.md)
-//      one layer of depth, world position (+ texel area), world normal, albedo and the light's flux through the
+//   1. RSM pass: per spot or directional light one layer, per point light six (cube faces), at most RSM_MAX_LIGHTS
+//      lights and RSM_MAX_LAYERS layers (docs/rsm.md); a layer holds depth, world position (+ texel area), world normal, albedo and the light's flux through the
 //      texel (shared.h, section rsm), rendered with the light's shadow-map frustum;
 //   2. gather (rsm_gather.comp): per pixel, N texels around the pixel's projection with the paper's polar pattern
 //      and either the paper's xi1^2 weights or the normalised estimator derived in docs/rsm.md, or every texel;
@@ -120,9 +120,10 @@ typedef struct rsm_settings {
 typedef struct rsm_renderer {
     rsm_settings settings;
     raster_renderer direct;            // shadow maps, G-buffer, direct lighting
-    uint32_t light_count;              // lights that have an RSM layer
-    int light_index[RSM_MAX_LIGHTS];   // their indices in the scene
-    rsm_light lights[RSM_MAX_LIGHTS];
+    uint32_t light_count;              // RSM layers (1 per spot or directional light, 6 per point light)
+    int light_index[RSM_MAX_LAYERS];   // the scene light of each layer
+    rsm_light lights[RSM_MAX_LAYERS];
+    uint32_t rsm_lights;               // lights that have RSM layers
     gpu_image depth, position, normal_flux; // RSM layers (2D arrays, light_count layers, at least 1)
     gpu_buffer lowres;                 // rsm_lowres_sample per low-resolution sample (per pixel at F = 1 with the filter)
     gpu_buffer lowres_filtered;        // the filter's ping-pong partner
@@ -148,7 +149,7 @@ typedef struct rsm_renderer {
     uint32_t recomputed_pixels;
 } rsm_renderer;
 
-// Lights that get no RSM (point lights, lights beyond RSM_MAX_LIGHTS) are reported with one log_warn line each.
+// Lights that get no RSM (beyond RSM_MAX_LIGHTS lights or RSM_MAX_LAYERS layers) are reported with one log_warn line each.
 bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s, rsm_renderer *out);
 void rsm_destroy(gpu_context *ctx, rsm_renderer *r);
 bn_result rsm_resize(gpu_context *ctx, rsm_renderer *r, uint32_t width, uint32_t height);
@@ -182,8 +183,10 @@ void rsm_turn_light(scene_light *l, float yaw, float pitch);
 
 // ---- CPU side (rsm_cpu.c): the mirror of rsm_common.glsl and the setup the shaders rely on -----------------
 
-// The RSM of one light: its shadow view (shadow_light_views) and parameters. False for point lights.
-bool rsm_light_setup(const scene *s, const scene_light *l, uint32_t size, rsm_light *out);
+// The RSM layers of one light: its shadow view (shadow_light_views) and parameters; a point light has six, the
+// cube faces of shadow_cube_views at exactly 90 degrees. Returns the layer count (1 or 6; out has room for it).
+#define RSM_LIGHT_MAX_FACES 6u
+uint32_t rsm_light_setup(const scene *s, const scene_light *l, uint32_t size, rsm_light *out);
 // Solid angle of texel (i, j) of a perspective map of size S, frustum half-angle atan(t): the 2x2 Gauss rule of
 // the shader (float), and the exact closed form in double.
 float rsm_texel_solid_angle(float i, float j, float S, float t);

@@ -8,10 +8,31 @@
 #include "passes/rsm.h"
 #include "passes/shadow.h"
 
-bool rsm_light_setup(const scene *s, const scene_light *l, uint32_t size, rsm_light *out)
+// A point light's cube face is a spot layer without a cone: params.x, y = 0, 1 make the cone factor 1, and the
+// face's 90 degrees (no margin) give tan(fov/2) = 1, so q = range window * texel solid angle (docs/rsm.md).
+static void point_setup(const scene *s, const scene_light *l, uint32_t size, rsm_light out[6])
 {
+    gpu_shadow_view v[6];
+    shadow_cube_views(s, l, size, 0.0f, v);
+    gpu_light g = gpu_light_from_scene(l, -1, 0);
+    static const float axes[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    for (int f = 0; f < 6; f++) {
+        memset(&out[f], 0, sizeof out[f]);
+        memcpy(out[f].view_proj.m, v[f].view_proj.m, sizeof out[f].view_proj.m);
+        out[f].position_type = (gvec4){l->position[0], l->position[1], l->position[2], LIGHT_POINT};
+        out[f].direction_range = (gvec4){axes[f][0], axes[f][1], axes[f][2], l->range};
+        out[f].color = g.color;
+        out[f].params = (gvec4){0.0f, 1.0f, 0.5f * v[f].params.x * (float)size, (float)size};
+    }
+}
+
+uint32_t rsm_light_setup(const scene *s, const scene_light *l, uint32_t size, rsm_light *out)
+{
+    if (l->type == SCENE_LIGHT_POINT) {
+        point_setup(s, l, size, out);
+        return 6;
+    }
     memset(out, 0, sizeof *out);
-    if (l->type == SCENE_LIGHT_POINT) return false;
     gpu_shadow_view v;
     uint32_t count = 0;
     shadow_light_views(s, l, size, &v, &count);
@@ -25,7 +46,7 @@ bool rsm_light_setup(const scene *s, const scene_light *l, uint32_t size, rsm_li
     // shadow_light_views: params.x = 2 tan(fov/2) / size (perspective) or the texel's side in metres (ortho).
     float texel = v.params.x;
     out->params = (gvec4){g.spot.x, g.spot.y, dir ? texel * texel : 0.5f * texel * (float)size, (float)size};
-    return true;
+    return 1;
 }
 
 float rsm_texel_solid_angle(float i, float j, float S, float t)

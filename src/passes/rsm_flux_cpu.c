@@ -132,7 +132,7 @@ void rsm_gather_flux_cpu(const rsm_layer_cpu *maps, uint32_t L, const float (*ta
     float c = cosf(2.0f * (float)M_PI * turns), s = sinf(2.0f * (float)M_PI * turns);
     float jr = fractf(jitter_turns + ((float)b + 0.5f) * (1.0f / 16.0f));
     double kf = (double)nf / fmax(total, 1e-30);
-    float st[RSM_MAX_LIGHTS][2];
+    float st[RSM_MAX_LAYERS][2];
     for (uint32_t l = 0; l < L; l++) {
         const rsm_layer_cpu *m = &maps[l];
         uint32_t S = m->size;

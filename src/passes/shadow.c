@@ -51,19 +51,29 @@ void shadow_light_views(const scene *s, const scene_light *l, uint32_t size, gpu
         store(&views[0], vp, 2.0f * tanf(0.5f * fov) / (float)size, false, 0);
         *count = 1;
     } else {
-        float n, f;
-        depth_range(pos, centre, radius, &n, &f);
-        n = fminf(n, 1e-2f * radius); // the cube sees everything around the light, near geometry included
-        static const float axes[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-        // 90 degrees plus a texel of margin so PCF taps at face borders stay inside the face.
-        float fov = 2.0f * atanf(1.0f + 2.0f / (float)size);
-        for (int i = 0; i < 6; i++) {
-            vec3 a = v3_load(axes[i]);
-            vec3 up = i == 2 ? v3(0, 0, -1) : i == 3 ? v3(0, 0, 1) : v3(0, -1, 0);
-            mat4 vp = m4_mul(m4_perspective(fov, 1.0f, n, f), m4_look_at(pos, v3_add(pos, a), up));
-            store(&views[i], vp, 2.0f * tanf(0.5f * fov) / (float)size, false, 0);
-        }
+        // One texel of margin so PCF taps at face borders stay inside the face.
+        shadow_cube_views(s, l, size, 1.0f, views);
         *count = 6;
+    }
+}
+
+void shadow_cube_views(const scene *s, const scene_light *l, uint32_t size, float margin_texels, gpu_shadow_view views[6])
+{
+    vec3 centre;
+    float radius;
+    scene_sphere(s, &centre, &radius);
+    vec3 pos = v3_load(l->position);
+    float n, f;
+    depth_range(pos, centre, radius, &n, &f);
+    n = fminf(n, 1e-2f * radius); // the cube sees everything around the light, near geometry included
+    static const float axes[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    // 90 degrees plus margin_texels texels on each side.
+    float fov = 2.0f * atanf(1.0f + 2.0f * margin_texels / (float)size);
+    for (int i = 0; i < 6; i++) {
+        vec3 a = v3_load(axes[i]);
+        vec3 up = i == 2 ? v3(0, 0, -1) : i == 3 ? v3(0, 0, 1) : v3(0, -1, 0);
+        mat4 vp = m4_mul(m4_perspective(fov, 1.0f, n, f), m4_look_at(pos, v3_add(pos, a), up));
+        store(&views[i], vp, 2.0f * tanf(0.5f * fov) / (float)size, false, 0);
     }
 }
 

@@ -26,3 +26,6 @@ void shadow_maps_update(const gpu_context *ctx, VkCommandBuffer cmd, shadow_maps
 void shadow_maps_record(const gpu_context *ctx, VkCommandBuffer cmd, shadow_maps *sm, const gpu_scene *g);
 // The view-projection of one light's shadow layer (for tests and the RSM pass).
 void shadow_light_views(const scene *s, const scene_light *l, uint32_t size, gpu_shadow_view *views, uint32_t *count);
+// The six cube-face views of a point light (+X, -X, +Y, -Y, +Z, -Z), each 90 degrees plus margin_texels texels on
+// every side: the shadow maps take 1 (PCF taps), the RSM 0 (the faces then tile the sphere of directions once).
+void shadow_cube_views(const scene *s, const scene_light *l, uint32_t size, float margin_texels, gpu_shadow_view views[6]);

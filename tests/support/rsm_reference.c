@@ -63,10 +63,12 @@ void rsm_reference_direct(const rsm_reference *ref, const double y[3], const dou
                 double r = dist / l->range, w = fmin(fmax(1.0 - r * r * r * r, 0.0), 1.0);
                 atten *= w * w;
             }
-            double cd = -(l->direction[0] * to[0] + l->direction[1] * to[1] + l->direction[2] * to[2]);
-            double ci = cos(l->inner_cone), co = cos(l->outer_cone), scale = 1.0 / fmax(0.001, ci - co);
-            double a = fmin(fmax(cd * scale - co * scale, 0.0), 1.0);
-            atten *= a * a;
+            if (l->type == SCENE_LIGHT_SPOT) {
+                double cd = -(l->direction[0] * to[0] + l->direction[1] * to[1] + l->direction[2] * to[2]);
+                double ci = cos(l->inner_cone), co = cos(l->outer_cone), scale = 1.0 / fmax(0.001, ci - co);
+                double a = fmin(fmax(cd * scale - co * scale, 0.0), 1.0);
+                atten *= a * a;
+            }
         }
         double c = dot3(n, to);
         if (c <= 0 || atten <= 0) continue;
@@ -92,8 +94,7 @@ bn_result rsm_reference_init(rsm_reference *ref, const rsm_reference_desc *desc)
     if (!ref->desc.max_depth) ref->desc.max_depth = 8;
     if (!ref->desc.threads) ref->desc.threads = 2;
     const scene *s = desc->scene;
-    for (uint32_t i = 0; i < s->light_count && ref->light_count < RSM_MAX_LIGHTS; i++)
-        if (s->lights[i].type != SCENE_LIGHT_POINT) ref->lights[ref->light_count++] = s->lights[i];
+    for (uint32_t i = 0; i < s->light_count && ref->light_count < RSM_MAX_LIGHTS; i++) ref->lights[ref->light_count++] = s->lights[i];
     size_t cap = 0;
     double area_sum = 0;
     for (uint32_t prim = 0; prim < s->index_count / 3; prim++) {

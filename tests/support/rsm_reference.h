@@ -12,7 +12,7 @@
 // clamped. Its error (docs/rsm.md; test_rsm_reference.c): against Lambert's closed form for a uniformly lit
 // polygon, and against itself at half the cell size on the Cornell box.
 //
-// The lights are the ones RSM handles: the first RSM_MAX_LIGHTS spot or directional lights (no point lights).
+// The lights are the ones RSM handles: the first RSM_MAX_LIGHTS punctual lights (spot, directional, point).
 // Albedo is the material's base colour factor (textures are not sampled: the test scenes have none); unlit
 // materials neither reflect nor receive.
 #pragma once
@@ -43,7 +43,7 @@ typedef struct rsm_reference {
     uint8_t *double_sided;
     double edge;              // the cells' typical edge (sqrt(2 * mean area))
     uint32_t light_count;
-    scene_light lights[8];
+    scene_light lights[RSM_MAX_LIGHTS];
     double reflected_flux[3]; // total flux the cells reflect (sum L pi A over both sides), lm
 } rsm_reference;
 
