@@ -1,10 +1,11 @@
 // Reflective shadow maps (Dachsbacher & Stamminger 2005, "Reflective Shadow Maps", I3D): one bounce of diffuse
-// indirect light from the scene's spot and directional lights, on top of the foundation renderer (raster.h:
+// indirect light from the scene's spot, directional and point lights, on top of the foundation renderer (raster.h:
 // shadow maps, camera G-buffer, direct light with PCF, emission, background, SH environment light).
 //
 //   1. RSM pass: per spot or directional light one layer, per point light six (cube faces), at most RSM_MAX_LIGHTS
-//      lights and RSM_MAX_LAYERS layers (docs/rsm.md); a layer holds depth, world position (+ texel area), world normal, albedo and the light's flux through the
-//      texel (shared.h, section rsm), rendered with the light's shadow-map frustum;
+//      lights and RSM_MAX_LAYERS layers (docs/rsm.md); a layer holds depth, world position (+ texel area), world
+//      normal, albedo and the light's flux through the texel (shared.h, section rsm), rendered with the light's
+//      shadow-map frustum; the gather treats every layer as a light of its own (N samples per layer);
 //   2. gather (rsm_gather.comp): per pixel, N texels around the pixel's projection with the paper's polar pattern
 //      and either the paper's xi1^2 weights or the normalised estimator derived in docs/rsm.md, or every texel;
 //   3. with lowres F > 1, the paper's speed-up: the gather runs on every F-th pixel in x and y, the other pixels
