@@ -7,8 +7,10 @@
 //   flux     a budget of N samples in all: --sampling flux with N / L per light, of which the flux share is drawn over
 //            all layers in proportion to each texel's flux (so a light gets samples by its flux, docs/rsm.md
 //            "Importance sampling"), the rest the pattern.
-// RSM 128^2 (32^2 in smoke runs): the converged image sums every texel of up to 16 layers at every pixel. A point
-// light takes six layers (RSM_MAX_LAYERS = 24: four of them), so the sweep uses spots. Nothing is asserted.
+// RSM 60^2 (32^2 in smoke runs): the converged image sums every texel of up to 16 layers at every pixel, and llvmpipe
+// runs at most 65535 loop iterations per invocation (rsm_gather.comp): 16 x 60^2 = 57600 stays under it (at 128^2,
+// 8 spots' sum came out 28 % low on 2026-12-25, 4 spots' exact). A point light takes six layers (RSM_MAX_LAYERS =
+// 24: four of them), so the sweep uses spots. Nothing is asserted.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -50,7 +52,7 @@ static bn_result lights_scene(bench *b, uint32_t count, scene *s, gpu_scene *gs,
 
 static rsm_settings lights_settings(const bench *b, uint32_t samples, uint32_t sampling)
 {
-    return (rsm_settings){.width = b->width, .height = b->height, .rsm_size = b->smoke ? 32 : 128, .indirect_scale = 1,
+    return (rsm_settings){.width = b->width, .height = b->height, .rsm_size = b->smoke ? 32 : 60, .indirect_scale = 1,
                           .samples = samples, .sampling = sampling, .lowres = samples ? 0 : 1, .store_indirect = true,
                           .direct = {.shadow_size = b->smoke ? 256 : 1024, .pcf_radius = 1}};
 }
