@@ -283,8 +283,14 @@ static void run_suites(bench *b, const char *which)
         json_key(b->json, "results");
         json_array_begin(b->json);
         if (b->rss_per_measurement) rss_reset(); // the first row's peak: from the suite's start
+        struct timespec t0, t1;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
         suites[s].run(b);
+        clock_gettime(CLOCK_MONOTONIC, &t1);
         json_array_end(b->json);
+        double wall_s = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+        json_knumber(b->json, "suite_wall_s", wall_s); // the whole suite, set-up and references included
+        printf("suite %s: %.1f s\n", suites[s].name, wall_s);
         json_object_end(b->json);
     }
 }

@@ -131,52 +131,22 @@ static void point(bench *b, clean_bed *t, const char *scene, const char *label, 
     rsm_destroy(ctx, &r);
 }
 
-// The gather time of two settings, submitted alternately (A, B, A, B ...) so that both see the same load: medians
-// and their ratio B / A.
+// The gather time of two settings, submitted alternately (bench_rsm_time_pair): medians and their ratio B / A.
 static void time_ratio(bench *b, clean_bed *t, const char *scene, const rsm_settings *sa, const rsm_settings *sb, const char *la,
                        const char *lb)
 {
-    gpu_context *ctx = b->ctx;
-    rsm_renderer r[2];
-    const rsm_settings *set[2] = {sa, sb};
-    int made = 0;
-    bool ok = true;
-    for (; made < 2 && ok; made++) {
-        rsm_frame f;
-        ok = !rsm_create(ctx, &t->gs, set[made], &r[made]);
-        if (!ok) break;
-        ok = !rsm_frame_render(ctx, &r[made], &t->gs, &t->env, &t->cam, &f);
-        rsm_frame_free(&f);
-    }
-    int frames = 2 * b->frames, n = 0;
-    double *wall[2] = {calloc((size_t)frames + 2, sizeof(double)), calloc((size_t)frames + 2, sizeof(double))};
-    for (int k = 0; ok && wall[0] && wall[1] && k < 2 * (frames + 1); k++) {
-        int w = k & 1;
-        VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.rsm_clean.ratio");
-        rsm_frame_begin(ctx, &r[w], cmd);
-        rsm_record_gather(ctx, cmd, &r[w], &t->cam);
-        double ms;
-        if (gpu_cmd_submit_wait(ctx, cmd, &ms)) ok = false;
-        rsm_collect(ctx, &r[w]);
-        if (k >= 2) wall[w][(k - 2) / 2] = ms, n = w ? (k - 2) / 2 + 1 : n; // the first of each is warm-up
-    }
     bench_begin(b, "rsm_clean.time_ratio");
     bench_param_str(b, "scene", scene);
     bench_param_str(b, "a", la);
     bench_param_str(b, "b", lb);
-    if (!ok || n < frames) bench_failed(b, "a frame or a gather submit failed");
     bench_stats st[2];
-    for (int w = 0; w < 2; w++) {
-        bench_samples(b, w ? "b_gather_wall_ms" : "a_gather_wall_ms", wall[w], ok ? n : 0);
-        bench_stats_of(wall[w], ok ? n : 0, &st[w]);
-    }
-    json_knumber(b->json, "ratio_of_medians", ok ? st[1].median / st[0].median : NAN);
+    int n;
+    bool ok = bench_rsm_time_pair(b, &t->gs, &t->env, &t->cam, (const rsm_settings *const[2]){sa, sb}, "bench.rsm_clean.ratio",
+                                  (const char *const[2]){"a_gather_wall_ms", "b_gather_wall_ms"}, st, &n);
     bench_end(b);
     if (ok)
         printf("  %-12s gather, alternated (%d each): %s %.2f ms (min %.2f), %s %.2f ms (min %.2f): %.2fx (min %.2fx)\n", scene, n, la,
                st[0].median, st[0].min, lb, st[1].median, st[1].min, st[1].median / st[0].median, st[1].min / st[0].min);
-    free(wall[0]), free(wall[1]);
-    for (int i = 0; i < made && i < 2; i++) rsm_destroy(ctx, &r[i]);
 }
 
 void bench_suite_rsm_clean(bench *b)

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "harness.h"
+#include "rsm_timing.h"
 #include "image/envmap.h"
 #include "passes/camera.h"
 #include "support/rsm_eval.h"
@@ -48,51 +49,33 @@ fail:
 static void vis_row(bench *b, vis_bed *t, const char *scene, uint32_t vis, uint32_t steps)
 {
     static const char *const names[] = {"default", "none", "rsm", "screen", "both"};
-    gpu_context *ctx = b->ctx;
     rsm_settings set[2];
     for (int w = 0; w < 2; w++)
         set[w] = (rsm_settings){.width = b->width, .height = b->height, .rsm_size = b->smoke ? 64 : 0, .indirect_scale = 1,
                                 .samples = b->smoke ? 16 : RSM_DEFAULT_SAMPLES, .visibility = w ? vis : RSM_VISIBILITY_NONE,
                                 .vis_steps = steps, .direct = {.shadow_size = b->smoke ? 256 : 1024, .pcf_radius = 1}};
-    rsm_renderer r[2];
-    int made = 0;
-    bool ok = true;
-    for (; made < 2 && ok; made++) {
-        rsm_frame f;
-        ok = !bench_fault("rsm_vis.time_ratio") && !rsm_create(ctx, &t->gs, &set[made], &r[made]);
-        if (!ok) break;
-        ok = !rsm_frame_render(ctx, &r[made], &t->gs, &t->env, &t->cam, &f);
-        rsm_frame_free(&f);
-    }
-    int frames = 2 * b->frames, n = 0;
-    double *wall[2] = {calloc((size_t)frames + 2, sizeof(double)), calloc((size_t)frames + 2, sizeof(double))};
-    for (int k = 0; ok && wall[0] && wall[1] && k < 2 * (frames + 1); k++) {
-        int w = k & 1;
-        VkCommandBuffer cmd = gpu_cmd_begin(ctx, "bench.rsm_vis.ratio");
-        rsm_frame_begin(ctx, &r[w], cmd);
-        rsm_record_gather(ctx, cmd, &r[w], &t->cam);
-        double ms;
-        if (gpu_cmd_submit_wait(ctx, cmd, &ms)) ok = false;
-        rsm_collect(ctx, &r[w]);
-        if (k >= 2) wall[w][(k - 2) / 2] = ms, n = w ? (k - 2) / 2 + 1 : n; // the first of each is warm-up
-    }
     bench_begin(b, "rsm_vis.time_ratio");
     bench_param_str(b, "scene", scene);
     bench_param_str(b, "visibility", names[vis]);
     bench_param_num(b, "steps", steps);
-    if (!ok || n < frames) bench_failed(b, "a frame or a gather submit failed");
     bench_stats st[2];
-    for (int w = 0; w < 2; w++) {
-        bench_samples(b, w ? "vis_gather_wall_ms" : "none_gather_wall_ms", wall[w], ok ? n : 0);
-        bench_stats_of(wall[w], ok ? n : 0, &st[w]);
+    int n = 0;
+    bool ok;
+    if (bench_fault("rsm_vis.time_ratio")) {
+        bench_failed(b, "a frame or a gather submit failed");
+        bench_stats_of(NULL, 0, &st[0]);
+        bench_stats_write(b, "none_gather_wall_ms", &st[0]);
+        bench_stats_write(b, "vis_gather_wall_ms", &st[0]);
+        json_knumber(b->json, "ratio_of_medians", NAN);
+        ok = false;
+    } else {
+        ok = bench_rsm_time_pair(b, &t->gs, &t->env, &t->cam, (const rsm_settings *const[2]){&set[0], &set[1]}, "bench.rsm_vis.ratio",
+                                 (const char *const[2]){"none_gather_wall_ms", "vis_gather_wall_ms"}, st, &n);
     }
-    json_knumber(b->json, "ratio_of_medians", ok ? st[1].median / st[0].median : NAN);
     bench_end(b);
     if (ok)
         printf("  %-12s gather, alternated (%d each): none %.2f ms (min %.2f), %s:%u %.2f ms (min %.2f): %.2fx (min %.2fx)\n", scene, n,
                st[0].median, st[0].min, names[vis], steps, st[1].median, st[1].min, st[1].median / st[0].median, st[1].min / st[0].min);
-    free(wall[0]), free(wall[1]);
-    for (int i = 0; i < made && i < 2; i++) rsm_destroy(ctx, &r[i]);
 }
 
 void bench_suite_rsm_vis(bench *b)

@@ -45,34 +45,10 @@ static bool prt_image(prt_renderer *pr, gpu_scene *gs, gpu_environment *env, con
     return r == BN_OK;
 }
 
-static double lum(const float *p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
-
 static uint32_t env_count(const char *name, uint32_t fallback)
 {
     const char *e = getenv(name);
     return e && atoi(e) > 0 ? (uint32_t)atoi(e) : fallback;
-}
-
-// MRE, mean signed error and mean path noise (sigma / mean) of one sphere's disc; pixels whose reference is <= 0
-// (the map has negative texels) are left out and counted.
-static void disc_error(const float *prt, const result *p, double *mre, double *bias, double *noise, int *dropped)
-{
-    int n = 0;
-    *mre = *bias = *noise = 0, *dropped = 0;
-    for (int y = 0; y < R; y++)
-        for (int x = 0; x < R; x++) {
-            double dx = ((x + 0.5) / R * 2 - 1) * 1.05, dy = ((y + 0.5) / R * 2 - 1) * 1.05;
-            if (dx * dx + dy * dy > 0.81) continue;
-            size_t i = (size_t)y * R + x;
-            double ref = lum(p->mean.px + 4 * i);
-            double sig = sqrt(0.2126 * 0.2126 * p->var[3 * i] + 0.7152 * 0.7152 * p->var[3 * i + 1] + 0.0722 * 0.0722 * p->var[3 * i + 2]);
-            if (!(ref > 0)) {
-                (*dropped)++;
-                continue;
-            }
-            *mre += fabs(lum(prt + 4 * i) - ref) / ref, *bias += (lum(prt + 4 * i) - ref) / ref, *noise += sig / ref, n++;
-        }
-    *mre /= n, *bias /= n, *noise /= n;
 }
 
 int main(void)
@@ -137,7 +113,7 @@ int main(void)
             if (prt_image(&pr, &gs, &genv, &cam, img)) {
                 double mre, bias, noise;
                 int dropped;
-                disc_error(img, &p, &mre, &bias, &noise, &dropped);
+                gltf_spheres_disc_error(img, &p, &mre, &bias, &noise, &dropped);
                 if (dropped) printf(" [%d px <= 0 left out]", dropped);
                 printf(" r%.2f %5.1f%% (%+.1f%%, %.1f%%)", q->roughness, 100 * mre, 100 * bias, 100 * noise);
                 if (q->roughness >= 0.4f - 0.02f) { // the texels' 0.41 for the nominal 0.4

@@ -44,8 +44,6 @@ static bool raster_image(raster_renderer *rr, gpu_scene *gs, gpu_environment *en
     return r == BN_OK;
 }
 
-static double lum(const float *p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
-
 int main(void)
 {
     const char *gl = test_shared_or_skip("gltf-pbr/EnvironmentTest/glTF/EnvironmentTest.gltf");
@@ -94,24 +92,9 @@ int main(void)
             result p;
             if (!path_bed_render(&ctx, &s, &env, &cam, &set, spp, &p)) continue;
             if (raster_image(&rr, &gs, &genv, &cam, ras)) {
-                double mre = 0, noise = 0, bias = 0;
-                int n = 0, dropped = 0;
-                for (int y = 0; y < R; y++)
-                    for (int x = 0; x < R; x++) {
-                        double dx = ((x + 0.5) / R * 2 - 1) * 1.05, dy = ((y + 0.5) / R * 2 - 1) * 1.05;
-                        if (dx * dx + dy * dy > 0.81) continue;
-                        size_t i = (size_t)y * R + x;
-                        double ref = lum(p.mean.px + 4 * i), sig = sqrt(0.2126 * 0.2126 * p.var[3 * i] + 0.7152 * 0.7152 * p.var[3 * i + 1] +
-                                                                         0.0722 * 0.0722 * p.var[3 * i + 2]);
-                        // The map has negative texels (234 of them): a dark pixel's mean can come out <= 0, where a
-                        // relative error means nothing; such pixels are left out (and counted).
-                        if (!(ref > 0)) {
-                            dropped++;
-                            continue;
-                        }
-                        mre += fabs(lum(ras + 4 * i) - ref) / ref, bias += (lum(ras + 4 * i) - ref) / ref, noise += sig / ref, n++;
-                    }
-                mre /= n, noise /= n, bias /= n;
+                double mre, bias, noise;
+                int dropped;
+                gltf_spheres_disc_error(ras, &p, &mre, &bias, &noise, &dropped);
                 if (dropped) printf(" [%d px <= 0 left out]", dropped);
                 printf(" r%.2f %5.1f%% (%+.1f%%, %.1f%%)", q->roughness, 100 * mre, 100 * bias, 100 * noise);
                 // The target, at roughness >= 0.4 (the texels' 0.41 for the nominal 0.4): the measured MRE is the true one

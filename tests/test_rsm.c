@@ -455,6 +455,13 @@ static void test_lowres(void)
 
 // ---- GPU: stability ----------------------------------------------------------------------------------------------
 
+// K = 4 rotations (rsm_rotation_sigma).
+static double rotation_sigma(rsm_testbed *t, const rsm_settings *rs, const rsm_frame *a, void *arg)
+{
+    (void)arg;
+    return rsm_rotation_sigma(&ctx, t, rs, a, 4, uniform01);
+}
+
 // Flicker: the spot turns by 0.25 degrees per frame; on the static pixels the indirect image changes by the true
 // change plus the change of the estimator's error. Its bias (the truncation to r_max, the same in both frames)
 // cancels; its random part is what moves when the samples land on other texels. We measure that part as sigma,
@@ -468,30 +475,12 @@ static void test_flicker(void)
     CHECK(scene_builtin("cornell", &s) == BN_OK);
     rsm_testbed t;
     CHECK(rsm_testbed_init(&t, &ctx, &s, 80, 45, 1, 0.06) == BN_OK);
-    scene_light saved = s.lights[0];
-    const float step = (float)(0.25 * M_PI / 180);
-    const int K = 4;
     for (int rot = 0; rot < 2; rot++) {
         rsm_settings rs = base(80, 45);
         rs.rotate = rot;
         rs.r_max = 0.7f; // the bounds below were measured at this r_max (the default until 2026-12-24)
-        rsm_settings ex = rs;
-        ex.samples = 0;
-        rsm_frame a, b, ea, eb;
-        s.lights[0] = saved;
-        if (!rsm_test_render(&ctx, &t, &rs, &a) || !rsm_test_render(&ctx, &t, &ex, &ea)) return;
-        double sigma = rsm_rotation_sigma(&ctx, &t, &rs, &a, K, uniform01);
-        if (sigma < 0) return;
-        rsm_turn_light(&s.lights[0], 0, step);
-        if (!rsm_test_render(&ctx, &t, &rs, &b) || !rsm_test_render(&ctx, &t, &ex, &eb)) return;
-        double fl = rsm_flicker(&a, &b), true_change = rsm_flicker(&ea, &eb);
-        double bound = 1.25 * sqrt(true_change * true_change + 2 * sigma * sigma);
-        printf("flicker, %s pattern: %.4f per 0.25 degree step; exhaustive change %.4f, random error sigma %.4f, bound %.4f\n",
-               rot ? "rotated" : "fixed", fl, true_change, sigma, bound);
-        CHECK(fl <= bound, "%g > %g", fl, bound);
-        rsm_frame_free(&a), rsm_frame_free(&b), rsm_frame_free(&ea), rsm_frame_free(&eb);
+        if (!rsm_check_flicker(&ctx, &t, &s, &rs, rotation_sigma, NULL, rot ? "rotated pattern" : "fixed pattern")) break;
     }
-    s.lights[0] = saved;
     rsm_testbed_finish(&t, &ctx);
     scene_free(&s);
 }

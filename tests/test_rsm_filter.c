@@ -261,29 +261,19 @@ static void test_default_error(rsm_testbed *t)
 // test_rsm.c's flicker bound with the filter on (the defaults, at F = 1 and F = 4): the spot turns by 0.25 degrees;
 // the change of the image on the static pixels is at most that of the exhaustive sum plus sqrt 2 times the image's
 // random error sigma (two frames' random errors at most independent), plus 25 % for the map's re-rasterisation.
+static double filtered_sigma(rsm_testbed *t, const rsm_settings *rs, const rsm_frame *a, void *arg)
+{
+    (void)a, (void)arg;
+    return random_error(t, rs, 4, NULL);
+}
+
 static void test_flicker_filtered(rsm_testbed *t, scene *s)
 {
-    scene_light saved = s->lights[0];
-    const float step = (float)(0.25 * M_PI / 180);
     for (int F = 1; F <= 4; F += 3) {
         rsm_settings rs = defaults(80, 45);
         rs.lowres = (uint32_t)F;
-        rsm_settings ex = rs;
-        ex.samples = 0;
-        rsm_frame a, b, ea, eb;
-        s->lights[0] = saved;
-        if (!rsm_test_render(&ctx, t, &rs, &a) || !rsm_test_render(&ctx, t, &ex, &ea)) return;
-        double sigma = random_error(t, &rs, 4, NULL);
-        rsm_turn_light(&s->lights[0], 0, step);
-        if (!rsm_test_render(&ctx, t, &rs, &b) || !rsm_test_render(&ctx, t, &ex, &eb)) return;
-        double fl = rsm_flicker(&a, &b), true_change = rsm_flicker(&ea, &eb);
-        double bound = 1.25 * sqrt(true_change * true_change + 2 * sigma * sigma);
-        printf("flicker with the filter, F = %d: %.4f per 0.25 degree step; exhaustive change %.4f, random error %.4f, bound %.4f\n",
-               F, fl, true_change, sigma, bound);
-        CHECK(fl <= bound, "F %d: %g > %g", F, fl, bound);
-        rsm_frame_free(&a), rsm_frame_free(&b), rsm_frame_free(&ea), rsm_frame_free(&eb);
+        if (!rsm_check_flicker(&ctx, t, s, &rs, filtered_sigma, NULL, F == 1 ? "with the filter, F = 1" : "with the filter, F = 4")) break;
     }
-    s->lights[0] = saved;
 }
 
 int main(void)

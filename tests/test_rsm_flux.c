@@ -333,27 +333,19 @@ static double random_error(rsm_testbed *t, const rsm_settings *s, int K)
 // 0.25 degrees; the change on the static pixels is at most the exhaustive sum's change plus sqrt 2 times the image's
 // random error sigma (two frames' random errors at most independent), plus 25 % for the map's re-rasterisation. The
 // flux samples move with the map (drawn from it every frame): still one estimate of the new sum, as bounded.
+static double flux_sigma(rsm_testbed *t, const rsm_settings *rs, const rsm_frame *a, void *arg)
+{
+    (void)a, (void)arg;
+    return random_error(t, rs, 4);
+}
+
 static void test_flicker(rsm_testbed *t, scene *s)
 {
-    scene_light saved = s->lights[0];
-    const float step = (float)(0.25 * M_PI / 180);
     for (int F = 1; F <= 4; F += 3) {
-        rsm_settings rs = flux_defaults(80, 45), ex;
-        rs.lowres = (uint32_t)F, ex = rs, ex.samples = 0;
-        rsm_frame a, b, ea, eb;
-        s->lights[0] = saved;
-        if (!rsm_test_render(&ctx, t, &rs, &a) || !rsm_test_render(&ctx, t, &ex, &ea)) return;
-        double sigma = random_error(t, &rs, 4);
-        rsm_turn_light(&s->lights[0], 0, step);
-        if (!rsm_test_render(&ctx, t, &rs, &b) || !rsm_test_render(&ctx, t, &ex, &eb)) return;
-        double fl = rsm_flicker(&a, &b), true_change = rsm_flicker(&ea, &eb);
-        double bound = 1.25 * sqrt(true_change * true_change + 2 * sigma * sigma);
-        printf("flicker, --sampling flux, F = %d: %.4f per 0.25 degree step; exhaustive change %.4f, random error %.4f, bound %.4f\n", F,
-               fl, true_change, sigma, bound);
-        CHECK(fl <= bound, "F %d: %g > %g", F, fl, bound);
-        rsm_frame_free(&a), rsm_frame_free(&b), rsm_frame_free(&ea), rsm_frame_free(&eb);
+        rsm_settings rs = flux_defaults(80, 45);
+        rs.lowres = (uint32_t)F;
+        if (!rsm_check_flicker(&ctx, t, s, &rs, flux_sigma, NULL, F == 1 ? "--sampling flux, F = 1" : "--sampling flux, F = 4")) break;
     }
-    s->lights[0] = saved;
 }
 
 // Grazing light (a sun 5 degrees over the floor; the wall's light comes from the floor, a band 15 texels tall in the

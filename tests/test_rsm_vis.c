@@ -192,6 +192,12 @@ static void test_unoccluded(void)
 
 // ---- stability, in the shipped mode -------------------------------------------------------------------------------
 
+static double rotation_sigma(rsm_testbed *t, const rsm_settings *rs, const rsm_frame *a, void *arg)
+{
+    (void)arg;
+    return rsm_rotation_sigma(&ctx, t, rs, a, 4, uniform01);
+}
+
 // test_rsm.c's flicker bound with visibility: flicker <= 1.25 sqrt(d^2 + 2 sigma^2), d the change of the exhaustive
 // sum (here with the march: what the light's step changes in V as well), sigma the random error over rotations of
 // the pattern (test_rsm.c derives it). The march adds no randomness of its own (its offsets are fixed per sample).
@@ -201,28 +207,9 @@ static void test_flicker(void)
     CHECK(scene_builtin("cornell", &s) == BN_OK);
     rsm_testbed t;
     CHECK(rsm_testbed_init(&t, &ctx, &s, 80, 45, 80, 0.5) == BN_OK);
-    scene_light saved = s.lights[0];
-    const float step = (float)(0.25 * M_PI / 180);
-    const int K = 4;
     rsm_settings rs = base(80, 45, RSM_VISIBILITY_BOTH);
     rs.r_max = 0.7f;
-    rsm_settings ex = rs;
-    ex.samples = 0;
-    rsm_frame a, b, ea, eb;
-    if (!rsm_test_render(&ctx, &t, &rs, &a) || !rsm_test_render(&ctx, &t, &ex, &ea)) return;
-    double sigma = rsm_rotation_sigma(&ctx, &t, &rs, &a, K, uniform01);
-    if (sigma < 0) return;
-    rsm_turn_light(&s.lights[0], 0, step);
-    if (rsm_test_render(&ctx, &t, &rs, &b) && rsm_test_render(&ctx, &t, &ex, &eb)) {
-        double fl = rsm_flicker(&a, &b), true_change = rsm_flicker(&ea, &eb);
-        double bound = 1.25 * sqrt(true_change * true_change + 2 * sigma * sigma);
-        printf("flicker, both: %.4f per 0.25 degree step; exhaustive change %.4f, random error sigma %.4f, bound %.4f\n", fl, true_change,
-               sigma, bound);
-        CHECK(fl <= bound, "%g > %g", fl, bound);
-        rsm_frame_free(&b), rsm_frame_free(&eb);
-    }
-    rsm_frame_free(&a), rsm_frame_free(&ea);
-    s.lights[0] = saved;
+    rsm_check_flicker(&ctx, &t, &s, &rs, rotation_sigma, NULL, "both");
     rsm_testbed_finish(&t, &ctx);
     scene_free(&s);
 }

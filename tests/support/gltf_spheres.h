@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "passes/camera.h"
+#include "support/path_bed.h"
 #include "support/path_gltf_twin.h"
 
 #define GLTF_SPHERES 11
@@ -68,3 +69,33 @@ static inline render_camera gltf_spheres_camera(vec3 c)
     return cam;
 }
 
+
+static inline double gltf_spheres_lum(const float *p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
+
+// The beds' metric on one sphere's disc (the pixels whose centre lies within 0.9 radius of the sphere's centre,
+// n.v >= 0.44) of an R x R image `img` against the path-traced reference p: per pixel |img - path| / path of the
+// luminance, averaged (the mean relative error, MRE); the mean signed relative error; and the path tracer's own noise,
+// the mean of sigma / mean (part of every MRE: per pixel |a + e| <= |a| + |e| and E|e| <= sigma). The map has negative
+// texels: a dark pixel's mean can come out <= 0, where a relative error means nothing; such pixels are left out and
+// counted in *dropped.
+static inline void gltf_spheres_disc_error(const float *img, const result *p, double *mre, double *bias, double *noise, int *dropped)
+{
+    const int R = GLTF_SPHERES_R;
+    int n = 0;
+    *mre = *bias = *noise = 0, *dropped = 0;
+    for (int y = 0; y < R; y++)
+        for (int x = 0; x < R; x++) {
+            double dx = ((x + 0.5) / R * 2 - 1) * 1.05, dy = ((y + 0.5) / R * 2 - 1) * 1.05;
+            if (dx * dx + dy * dy > 0.81) continue;
+            size_t i = (size_t)y * R + x;
+            double ref = gltf_spheres_lum(p->mean.px + 4 * i);
+            double sig = sqrt(0.2126 * 0.2126 * p->var[3 * i] + 0.7152 * 0.7152 * p->var[3 * i + 1] + 0.0722 * 0.0722 * p->var[3 * i + 2]);
+            if (!(ref > 0)) {
+                (*dropped)++;
+                continue;
+            }
+            double v = gltf_spheres_lum(img + 4 * i);
+            *mre += fabs(v - ref) / ref, *bias += (v - ref) / ref, *noise += sig / ref, n++;
+        }
+    *mre /= n, *bias /= n, *noise /= n;
+}

@@ -3,6 +3,7 @@
 // counters belong to the test's own translation unit.
 #pragma once
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -55,4 +56,39 @@ static inline double rsm_rotation_sigma(gpu_context *ctx, rsm_testbed *t, const 
     }
     free(s1), free(s2);
     return cnt ? sqrt(var / cnt) / (mean / cnt) : 0;
+}
+
+// sigma(t, rs, a, arg): the random error of frames at settings rs, as a fraction of their mean (a: the frame at rs,
+// for its pixel mask); -1 when a render failed.
+typedef double (*rsm_sigma_fn)(rsm_testbed *t, const rsm_settings *rs, const rsm_frame *a, void *arg);
+
+// The flicker bound of the stability tests (test_rsm.c's test_flicker derives it): light 0 of s (t's scene) turns by
+// 0.25 degrees; on the static pixels the indirect image at settings rs changes by at most the change d of its
+// exhaustive twin (samples 0: no sampling) plus sqrt 2 times its random error sigma (two frames' random errors at most
+// independent), plus 25 % for the map's re-rasterisation: CHECKs flicker <= 1.25 sqrt(d^2 + 2 sigma^2) and prints the
+// numbers after `what`. The light is restored. Returns false when a render failed.
+static inline bool rsm_check_flicker(gpu_context *ctx, rsm_testbed *t, scene *s, const rsm_settings *rs, rsm_sigma_fn sigma_of,
+                                     void *arg, const char *what)
+{
+    const float step = (float)(0.25 * M_PI / 180);
+    scene_light saved = s->lights[0];
+    rsm_settings ex = *rs;
+    ex.samples = 0;
+    rsm_frame a = {0}, b = {0}, ea = {0}, eb = {0};
+    double sigma = -1;
+    bool ok = rsm_test_render(ctx, t, rs, &a) && rsm_test_render(ctx, t, &ex, &ea) && (sigma = sigma_of(t, rs, &a, arg)) >= 0;
+    if (ok) {
+        rsm_turn_light(&s->lights[0], 0, step);
+        ok = rsm_test_render(ctx, t, rs, &b) && rsm_test_render(ctx, t, &ex, &eb);
+    }
+    if (ok) {
+        double fl = rsm_flicker(&a, &b), true_change = rsm_flicker(&ea, &eb);
+        double bound = 1.25 * sqrt(true_change * true_change + 2 * sigma * sigma);
+        printf("flicker, %s: %.4f per 0.25 degree step; exhaustive change %.4f, random error sigma %.4f, bound %.4f\n", what, fl,
+               true_change, sigma, bound);
+        CHECK(fl <= bound, "%s: %g > %g", what, fl, bound);
+    }
+    rsm_frame_free(&a), rsm_frame_free(&b), rsm_frame_free(&ea), rsm_frame_free(&eb);
+    s->lights[0] = saved;
+    return ok;
 }
