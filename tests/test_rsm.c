@@ -19,6 +19,10 @@
 
 static gpu_context ctx;
 
+// The box's test bed of test_exhaustive, test_convergence, test_flicker and test_corners (80x45, the reference at
+// every pixel, 6 cm cells): rsm_testbed_init's last four arguments; main makes it once.
+#define BOX_BED 80, 45, 1, 0.06
+
 // The estimator itself: the fixed pattern and no filter (the filter and the interleaved pattern, the defaults since
 // 2026-12-24, have their own tests in test_rsm_filter.c).
 static rsm_settings base(uint32_t w, uint32_t h)
@@ -290,19 +294,15 @@ static void test_mirror(void)
 // ---- GPU: accuracy against the reference -----------------------------------------------------------------------
 
 // Every texel summed (no sampling): what is left is the map's discretisation (texel size, the clamp).
-static void test_exhaustive(scene *s, const char *label, double bound_all, const double bound_region[4])
+// t: the box's bed at 80x45, a reference at every pixel, 6 cm cells (BOX_BED).
+static void test_exhaustive(rsm_testbed *t, const char *label, double bound_all, const double bound_region[4])
 {
-    rsm_testbed t;
-    if (rsm_testbed_init(&t, &ctx, s, 80, 45, 1, 0.06) != BN_OK) {
-        CHECK(false, "%s test bed", label);
-        return;
-    }
     rsm_settings rs = base(80, 45);
     rs.rsm_size = 128, rs.samples = 0;
     rsm_frame f;
-    if (rsm_test_render(&ctx, &t, &rs, &f)) {
+    if (rsm_test_render(&ctx, t, &rs, &f)) {
         rsm_error e;
-        rsm_compare(s, &t.rcv, t.E_ref, &f, 1.0, NULL, &e);
+        rsm_compare(t->s, &t->rcv, t->E_ref, &f, 1.0, NULL, &e);
         char what[96];
         snprintf(what, sizeof what, "exhaustive S=128, %s:", label);
         print_error(what, &e);
@@ -312,34 +312,30 @@ static void test_exhaustive(scene *s, const char *label, double bound_all, const
             if (e.pixels[r] > 50) CHECK(e.rel_l1[r] < bound_region[r], "%s %s: %g", label, rsm_region_names[r], e.rel_l1[r]);
         rsm_frame_free(&f);
     }
-    rsm_testbed_finish(&t, &ctx);
 }
 
 // The normalised estimator against N (r_max covering the map), against the exhaustive sum of the same map: the
-// sampling error alone. Then its unbiasedness, over random rotations.
-static void test_convergence(void)
+// sampling error alone. Then its unbiasedness, over random rotations. t: the built-in box's BOX_BED.
+static void test_convergence(rsm_testbed *t)
 {
-    scene s;
-    CHECK(scene_builtin("cornell", &s) == BN_OK);
-    rsm_testbed t;
-    CHECK(rsm_testbed_init(&t, &ctx, &s, 80, 45, 1, 0.06) == BN_OK);
+    const scene *s = t->s;
     rsm_settings rs = base(80, 45);
     rs.r_max = 1.5f;
     rs.samples = 0;
     rsm_frame exh;
-    if (!rsm_test_render(&ctx, &t, &rs, &exh)) return;
+    if (!rsm_test_render(&ctx, t, &rs, &exh)) return;
     rsm_error ee;
-    rsm_compare(&s, &t.rcv, t.E_ref, &exh, 1.0, NULL, &ee);
+    rsm_compare(s, &t->rcv, t->E_ref, &exh, 1.0, NULL, &ee);
     const uint32_t ns[4] = {16, 64, 256, 1024};
     double rms[4], l1[4], ref_err[4];
     rs.rotate = true;
     for (int k = 0; k < 4; k++) {
         rs.samples = ns[k];
         rsm_frame f;
-        if (!rsm_test_render(&ctx, &t, &rs, &f)) return;
+        if (!rsm_test_render(&ctx, t, &rs, &f)) return;
         frame_diff(&f, &exh, &rms[k], &l1[k]);
         rsm_error e;
-        rsm_compare(&s, &t.rcv, t.E_ref, &f, 1.0, NULL, &e);
+        rsm_compare(s, &t->rcv, t->E_ref, &f, 1.0, NULL, &e);
         ref_err[k] = e.rel_l1[RSM_REGION_ALL];
         printf("N %4u (rotated, r_max 1.5): sampling error rms %.4f l1 %.4f; against the reference %.4f (exhaustive %.4f)\n", ns[k],
                rms[k], l1[k], ref_err[k], ee.rel_l1[RSM_REGION_ALL]);
@@ -366,7 +362,7 @@ static void test_convergence(void)
         rs.rotation_turns = (float)uniform01();
         rsm_frame f;
         T[k] = 0;
-        if (!rsm_test_render(&ctx, &t, &rs, &f)) return;
+        if (!rsm_test_render(&ctx, t, &rs, &f)) return;
         for (size_t i = 0; i < 80 * 45; i++)
             if (exh.position[4 * i + 3] != 0 && exh.albedo[4 * i + 3] != 0)
                 for (int c = 0; c < 3; c++) T[k] += f.indirect[4 * i + c];
@@ -378,8 +374,6 @@ static void test_convergence(void)
     printf("unbiased: mean image total of %d rotations (N = 64) %.6g +- %.3g vs exhaustive %.6g\n", K, tm, se, exh_total);
     CHECK(fabs(tm - exh_total) <= 4 * se + 0.01 * exh_total, "%g vs %g (se %g)", tm, exh_total, se);
     rsm_frame_free(&exh);
-    rsm_testbed_finish(&t, &ctx);
-    scene_free(&s);
 }
 
 // The paper's speed-up: F = 4 against F = 1 at the same N.
@@ -469,42 +463,40 @@ static double rotation_sigma(rsm_testbed *t, const rsm_settings *rs, const rsm_f
 // positions, same map). Two frames' random errors are at most independent, so the RMS of their difference is at
 // most sqrt(2) sigma, and flicker <= sqrt(d^2 + 2 sigma^2), d the exhaustive sum's change (no sampling), plus 25 %
 // for the map's own re-rasterisation.
-static void test_flicker(void)
+static void test_flicker(rsm_testbed *t)
 {
-    scene s;
-    CHECK(scene_builtin("cornell", &s) == BN_OK);
-    rsm_testbed t;
-    CHECK(rsm_testbed_init(&t, &ctx, &s, 80, 45, 1, 0.06) == BN_OK);
     for (int rot = 0; rot < 2; rot++) {
         rsm_settings rs = base(80, 45);
         rs.rotate = rot;
         rs.r_max = 0.7f; // the bounds below were measured at this r_max (the default until 2026-12-24)
-        if (!rsm_check_flicker(&ctx, &t, &s, &rs, rotation_sigma, NULL, rot ? "rotated pattern" : "fixed pattern")) break;
+        if (!rsm_check_flicker(&ctx, t, t->s, &rs, rotation_sigma, NULL, rot ? "rotated pattern" : "fixed pattern")) break;
     }
-    rsm_testbed_finish(&t, &ctx);
-    scene_free(&s);
 }
 
 // Near-contact corners: pixels within 5 cm of another surface, every texel of a 256^2 map summed. At full
 // resolution the clamp leaves no fireflies: the largest ratio to the reference stays near 1 (measured 1.14 at
 // 160x90; the bound 1.5). With F = 4 the interpolation across the steep rise of the light towards a corner
 // overestimates by up to 2.2x (measured, 160x90): the paper's scheme is not made for such gradients; bounded at 3.
-static void test_corners(void)
+// box: the built-in box's BOX_BED (the 80x45 case); the 160x90 case makes its own.
+static void test_corners(rsm_testbed *box)
 {
-    scene s;
-    CHECK(scene_builtin("cornell", &s) == BN_OK);
+    scene *sp = box->s;
     for (int low = 0; low < 2; low++) {
         uint32_t w = low ? 160 : 80, h = low ? 90 : 45;
-        rsm_testbed t;
-        CHECK(rsm_testbed_init(&t, &ctx, &s, w, h, 1, 0.06) == BN_OK);
-        uint8_t *mask = rsm_contact_mask(&s, &t.rcv, 0.05);
+        rsm_testbed bed, *t = box;
+        if (low) {
+            CHECK(rsm_testbed_init(&bed, &ctx, sp, w, h, 1, 0.06) == BN_OK);
+            t = &bed;
+        }
+        const scene *s = t->s;
+        uint8_t *mask = rsm_contact_mask(s, &t->rcv, 0.05);
         CHECK(mask != NULL);
         rsm_settings rs = base(w, h);
         rs.rsm_size = 256, rs.samples = 0, rs.lowres = low ? 4 : 1;
         rsm_frame f;
-        if (mask && rsm_test_render(&ctx, &t, &rs, &f)) {
+        if (mask && rsm_test_render(&ctx, t, &rs, &f)) {
             rsm_error e;
-            rsm_compare(&s, &t.rcv, t.E_ref, &f, 1.0, mask, &e);
+            rsm_compare(s, &t->rcv, t->E_ref, &f, 1.0, mask, &e);
             print_error(low ? "corners, F = 4, 160x90:" : "corners, F = 1, 80x45:", &e);
             printf("  largest ratio to the reference %.2f on %u pixels\n", e.max_ratio[RSM_REGION_ALL], e.pixels[RSM_REGION_ALL]);
             CHECK(e.pixels[RSM_REGION_ALL] > (low ? 300u : 100u));
@@ -514,9 +506,8 @@ static void test_corners(void)
             rsm_frame_free(&f);
         }
         free(mask);
-        rsm_testbed_finish(&t, &ctx);
+        if (low) rsm_testbed_finish(&bed, &ctx);
     }
-    scene_free(&s);
 }
 
 // The clamp itself, on the CPU mirror: a receiver facing a lit floor from h above it, over a texel's centre. The
@@ -691,11 +682,15 @@ int main(int argc, char **argv)
         scene s;
         bool loaded = rsm_scene_shared_cornell(shared, &s) == BN_OK;
         CHECK(loaded, "load %s", shared);
-        if (loaded) {
+        rsm_testbed t;
+        if (loaded && rsm_testbed_init(&t, &ctx, &s, BOX_BED) == BN_OK) {
             // The bounds as for the built-in box below.
-            test_exhaustive(&s, "shared cornell + spot", 0.025, (const double[4]){0.065, 0.005, 0.025, 0.06});
-            scene_free(&s);
+            test_exhaustive(&t, "shared cornell + spot", 0.025, (const double[4]){0.065, 0.005, 0.025, 0.06});
+            rsm_testbed_finish(&t, &ctx);
+        } else if (loaded) {
+            CHECK(false, "shared cornell test bed");
         }
+        if (loaded) scene_free(&s);
         gpu_test_finish(&ctx);
         return check_report();
     }
@@ -707,21 +702,26 @@ int main(int argc, char **argv)
     lap("flux");
     test_mirror();
     lap("mirror");
+    // One bed of the built-in box (its reference computed once) for the tests at 80x45 with every pixel's reference.
     scene s;
     CHECK(scene_builtin("cornell", &s) == BN_OK);
+    rsm_testbed box;
+    bool have_box = rsm_testbed_init(&box, &ctx, &s, BOX_BED) == BN_OK;
+    CHECK(have_box, "built-in cornell test bed");
     // Measured 0.9 % overall at S = 128 (floor 3.4, walls 0.4, ceiling 0.1, boxes 2.9 %); the shared box 1.5 %
     // (floor 4.2, walls 1.4, ceiling 0.2, boxes 3.8 %). The bounds: about 1.5x the worse of the two.
-    test_exhaustive(&s, "built-in cornell", 0.025, (const double[4]){0.065, 0.005, 0.025, 0.06});
-    scene_free(&s);
+    if (have_box) test_exhaustive(&box, "built-in cornell", 0.025, (const double[4]){0.065, 0.005, 0.025, 0.06});
     lap("exhaustive");
-    test_convergence();
+    if (have_box) test_convergence(&box);
     lap("convergence");
     test_lowres();
     lap("lowres");
-    test_flicker();
+    if (have_box) test_flicker(&box);
     lap("flicker");
-    test_corners();
+    if (have_box) test_corners(&box);
     lap("corners");
+    if (have_box) rsm_testbed_finish(&box, &ctx);
+    scene_free(&s);
     test_clamp();
     test_grazing_thin();
     lap("clamp, grazing, thin");
