@@ -347,13 +347,14 @@ static void sweeps(bench *b, rsm_testbed *t, const char *label)
         s.rsm_size = sizes[i];
         measure_gather(b, t, label, "rsm_size", &s);
     }
-    static const uint32_t fs[] = {1, 2, 4, 8};
-    for (int i = 0; i < 4; i++) {
+    // --smoke: every kind of row once (F 1 and 8 for the chart's line, the rotated pattern at F 8), not the whole sweep.
+    static const uint32_t fs[] = {1, 2, 4, 8}, fs_smoke[] = {1, 8};
+    for (int i = 0; i < (b->smoke ? 2 : 4); i++) {
         rsm_settings s = d;
-        s.lowres = fs[i];
+        s.lowres = b->smoke ? fs_smoke[i] : fs[i];
         measure_gather(b, t, label, "lowres", &s);
         s.rotate = true;
-        measure_gather(b, t, label, "lowres", &s);
+        if (!b->smoke || i == 1) measure_gather(b, t, label, "lowres", &s);
     }
     // The speed-up at the default N and at more samples, where the upsampling's fixed cost weighs less.
     measure_speedup(b, t, label, 160);
@@ -362,13 +363,13 @@ static void sweeps(bench *b, rsm_testbed *t, const char *label)
         measure_speedup(b, t, label, 1024);
     }
     // How many corners must serve a pixel (the paper: 3).
-    for (uint32_t m = 1; m <= 3; m++) {
+    for (uint32_t m = 1; m <= (b->smoke ? 1u : 3u); m++) { // --smoke: 1 (the default, 2, is in every other row)
         rsm_settings s = d;
         s.up_min = m;
         measure_gather(b, t, label, "up_min", &s);
     }
     static const float rs[] = {0.1f, 0.2f, 0.3f, 0.5f, 0.7f, 1.0f, 1.42f};
-    for (int i = 0; i < (b->smoke ? 2 : 7); i++) {
+    for (int i = 0; i < (b->smoke ? 1 : 7); i++) {
         rsm_settings s = d;
         s.r_max = rs[i];
         measure_gather(b, t, label, "r_max", &s);
@@ -384,19 +385,25 @@ static void sweeps(bench *b, rsm_testbed *t, const char *label)
     }
 }
 
-// Output resolution: a test bed per size (the reference on a grid of about 14400 receivers each).
-static void resolutions(bench *b, scene *s, const char *label)
+// Output resolution: a test bed per size (the reference on a grid of about 14400 receivers each); where a size's bed
+// would be the suite's own (the same size, stride and cells: the smoke run's 160x90, the full run's 640x360), that one
+// serves, its reference not computed again. --smoke: the run's size.
+static void resolutions(bench *b, rsm_testbed *own, const char *label)
 {
     static const uint32_t sz[3][2] = {{320, 180}, {640, 360}, {1280, 720}};
     for (int i = 0; i < (b->smoke ? 1 : 3); i++) {
-        uint32_t w = b->smoke ? 160 : sz[i][0], h = b->smoke ? 90 : sz[i][1];
-        rsm_testbed t;
-        if (rsm_testbed_init(&t, b->ctx, s, w, h, w / 160, b->smoke ? 0.12 : 0.04)) continue;
+        uint32_t w = b->smoke ? b->width : sz[i][0], h = b->smoke ? b->height : sz[i][1], stride = w >= 320 ? w / 160 : 1;
+        double cell = b->smoke ? 0.12 : 0.04;
+        rsm_testbed bed, *t = own;
+        if (w != own->cam.width || h != own->cam.height || stride != own->stride || cell != own->cell_m) {
+            if (rsm_testbed_init(&bed, b->ctx, own->s, w, h, stride, cell)) continue;
+            t = &bed;
+        }
         rsm_settings d = defaults(b, w, h);
-        measure_gather(b, &t, label, "resolution", &d);
+        measure_gather(b, t, label, "resolution", &d);
         d.lowres = 1;
-        measure_gather(b, &t, label, "resolution", &d);
-        rsm_testbed_finish(&t, b->ctx);
+        measure_gather(b, t, label, "resolution", &d);
+        if (t != own) rsm_testbed_finish(&bed, b->ctx);
     }
 }
 
@@ -411,14 +418,14 @@ static void flicker(bench *b, rsm_testbed *t, const char *label)
         if (t->s->lights[i].type != SCENE_LIGHT_POINT) li = (int)i;
     if (li < 0) return;
     scene_light saved = t->s->lights[li];
-    // The reference at every step (the true change), once.
+    // The reference at every step (the true change), once; step 0's is the bed's own (the light as it is).
     size_t n = 3 * (size_t)t->cam.width * t->cam.height;
     double **refs = calloc((size_t)steps + 1, sizeof *refs);
     for (int k = 0; k <= steps; k++) {
         t->s->lights[li] = saved;
         rsm_turn_light(&t->s->lights[li], 0, (float)(k * step_deg * M_PI / 180));
         refs[k] = malloc(n * sizeof(double));
-        rsm_testbed_update_reference(t);
+        if (k) rsm_testbed_update_reference(t);
         memcpy(refs[k], t->E_ref, n * sizeof(double));
     }
     double ref_change = 0;
@@ -477,7 +484,7 @@ static void flicker(bench *b, rsm_testbed *t, const char *label)
         rsm_destroy(b->ctx, &r);
     }
     t->s->lights[li] = saved;
-    rsm_testbed_update_reference(t);
+    memcpy(t->E_ref, refs[0], n * sizeof(double)); // the reference at the light as it was, without computing it again
     for (int k = 0; k <= steps; k++) free(refs[k]);
     free(refs);
 }
@@ -595,8 +602,8 @@ void bench_suite_rsm(bench *b)
             if (mask) stability_case(b, &t, labels[i], "corners", mask, RSM_REGION_ALL);
             free(mask);
         }
+        if (i == 0) resolutions(b, &t, labels[i]);
         rsm_testbed_finish(&t, b->ctx);
-        if (i == 0) resolutions(b, &scenes[i], labels[i]);
         visibility(b, &scenes[i], labels[i]);
     }
     for (int i = 0; i < count; i++) scene_free(&scenes[i]);

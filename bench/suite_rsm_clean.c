@@ -201,7 +201,7 @@ void bench_suite_rsm_clean(bench *b)
         // gather times alternated.
         rsm_settings pa = d, fl = d;
         pa.sampling = RSM_SAMPLING_PATTERN, fl.sampling = RSM_SAMPLING_FLUX;
-        point(b, &t, scenes[i], "defaults, --sampling pattern", &pa);
+        if (!b->smoke) point(b, &t, scenes[i], "defaults, --sampling pattern", &pa); // = "defaults" (RSM_DEFAULT_SAMPLING)
         point(b, &t, scenes[i], "defaults, --sampling flux", &fl);
         v = fl, v.filter = RSM_FILTER_NONE;
         point(b, &t, scenes[i], "--sampling flux, --filter none", &v);
