@@ -51,6 +51,38 @@ static uint32_t env_count(const char *name, uint32_t fallback)
     return e && atoi(e) > 0 ? (uint32_t)atoi(e) : fallback;
 }
 
+typedef struct prt_table {
+    prt_renderer *pr;
+    gpu_scene *gs;
+    gpu_environment *env;
+    bool checked; // the shared HDR (PRT_TABLE_ENV unset): the documented table applies
+    double worst_target;
+    int in_target, targeted;
+} prt_table;
+
+// The same orthographic camera as the path tracer's: PRT's glossy shading takes an orthographic camera's view
+// direction as the parallel one the path tracer traces (prt_render.c; before 2026-12-25 it took the direction to the
+// eye point, up to 11 degrees off at 3 m, +10 ... +19 % on the rough specular lobes).
+static bool table_image(void *arg, const render_camera *cam, float *out)
+{
+    prt_table *t = arg;
+    return prt_image(t->pr, t->gs, t->env, cam, out);
+}
+
+static void table_check(void *arg, int row, const char *row_name, int k, const gltf_sphere *q, double mre, double noise)
+{
+    prt_table *t = arg;
+    if (q->roughness < 0.4f - 0.02f) return; // the texels' 0.41 for the nominal 0.4
+    t->worst_target = fmax(t->worst_target, mre), t->in_target += mre <= 0.05, t->targeted++;
+    double doc = k >= 5 ? documented[row][k - 5] : 1;
+    if (t->checked)
+        CHECK(mre <= doc + noise + 0.005, "%s roughness %.2f: MRE %.1f %% > documented %.1f %% + noise %.1f %%", row_name, q->roughness,
+              100 * mre, 100 * doc, 100 * noise);
+    if (t->checked && doc <= 0.05)
+        CHECK(mre <= 0.05 + noise, "%s roughness %.2f: MRE %.1f %% > the target 5 %% + noise %.1f %%", row_name, q->roughness, 100 * mre,
+              100 * noise);
+}
+
 int main(void)
 {
     const char *gl = test_shared_or_skip("gltf-pbr/EnvironmentTest/glTF/EnvironmentTest.gltf");
@@ -64,14 +96,7 @@ int main(void)
     BN_CHECK(envmap_open(env_spec ? env_spec : hdr, env_spec ? 256 : 0, &env) == BN_OK);
     gltf_sphere sph[3][GLTF_SPHERES];
     const char *row_name[3];
-    int rows = 0;
-    for (uint32_t si = 0; si < s.surface_count && rows < 3; si++) {
-        const scene_surface *sf = &s.surfaces[si];
-        if (s.materials[sf->material].metallic_roughness_texture < 0) continue;
-        row_name[rows] = s.materials[sf->material].name;
-        gltf_spheres_spread_row(&s, sf, sph[rows++]);
-    }
-    scene_update_derived(&s);
+    int rows = gltf_spheres_rows(&s, sph, row_name);
     CHECK(rows == 3, "EnvironmentTest: %d rows of spheres", rows);
     // The bake: order 5, no subdivision (the spheres' own tessellation), shadowed glossy.
     prt_settings set;
@@ -94,45 +119,9 @@ int main(void)
     prt_renderer_set_lighting(&pr, &light);
     uint32_t spp = env_count("PRT_TABLE_SPP", PATH_SPP);
     printf("per sphere: MRE of prt (glTF glossy, order 5) vs path (mean signed relative error, path noise), disc n.v >= 0.44\n");
-    float *img = malloc(sizeof(float) * 4 * R * R);
-    double worst_target = 0;
-    int in_target = 0, targeted = 0;
-    for (int row = 0; row < rows; row++) {
-        static const char *const kind[3] = {"metal", "white dielectric", "black dielectric"};
-        printf("  %s (%s):\n   ", kind[row], row_name[row]);
-        for (int k = 0; k < GLTF_SPHERES; k++) {
-            const gltf_sphere *q = &sph[row][k];
-            if (!q->found) continue;
-            render_camera cam = gltf_spheres_camera(q->centre);
-            // The same orthographic camera for both: PRT's glossy shading takes an orthographic camera's view
-            // direction as the parallel one the path tracer traces (prt_render.c; before 2026-12-25 it took the
-            // direction to the eye point, up to 11 degrees off at 3 m, +10 ... +19 % on the rough specular lobes).
-            path_settings ps = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 7 + k + 11 * row, .gltf = true};
-            result p;
-            if (!path_bed_render(&ctx, &s, &env, &cam, &ps, spp, &p)) continue;
-            if (prt_image(&pr, &gs, &genv, &cam, img)) {
-                double mre, bias, noise;
-                int dropped;
-                gltf_spheres_disc_error(img, &p, &mre, &bias, &noise, &dropped);
-                if (dropped) printf(" [%d px <= 0 left out]", dropped);
-                printf(" r%.2f %5.1f%% (%+.1f%%, %.1f%%)", q->roughness, 100 * mre, 100 * bias, 100 * noise);
-                if (q->roughness >= 0.4f - 0.02f) { // the texels' 0.41 for the nominal 0.4
-                    worst_target = fmax(worst_target, mre), in_target += mre <= 0.05, targeted++;
-                    double doc = k >= 5 ? documented[row][k - 5] : 1;
-                    if (!env_spec)
-                        CHECK(mre <= doc + noise + 0.005, "%s roughness %.2f: MRE %.1f %% > documented %.1f %% + noise %.1f %%", row_name[row],
-                              q->roughness, 100 * mre, 100 * doc, 100 * noise);
-                    if (!env_spec && doc <= 0.05)
-                        CHECK(mre <= 0.05 + noise, "%s roughness %.2f: MRE %.1f %% > the target 5 %% + noise %.1f %%", row_name[row],
-                              q->roughness, 100 * mre, 100 * noise);
-                }
-            }
-            result_free(&p);
-        }
-        printf("   [metallic %.2f]\n", sph[row][0].metallic);
-    }
-    printf("roughness >= 0.4: %d of %d spheres within 5 %%, worst %.1f %%\n", in_target, targeted, 100 * worst_target);
-    free(img);
+    prt_table tab = {.pr = &pr, .gs = &gs, .env = &genv, .checked = !env_spec};
+    CHECK(gltf_spheres_table(&ctx, &s, &env, sph, rows, row_name, spp, table_image, table_check, &tab));
+    printf("roughness >= 0.4: %d of %d spheres within 5 %%, worst %.1f %%\n", tab.in_target, tab.targeted, 100 * tab.worst_target);
     prt_renderer_destroy(&ctx, &pr);
     prt_data_free(&d);
     gpu_environment_destroy(&ctx, &genv);

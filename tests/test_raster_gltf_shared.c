@@ -44,6 +44,33 @@ static bool raster_image(raster_renderer *rr, gpu_scene *gs, gpu_environment *en
     return r == BN_OK;
 }
 
+typedef struct raster_table {
+    raster_renderer *rr;
+    gpu_scene *gs;
+    gpu_environment *env;
+    double worst_target;
+    int in_target, targeted;
+} raster_table;
+
+static bool table_image(void *arg, const render_camera *cam, float *out)
+{
+    raster_table *t = arg;
+    return raster_image(t->rr, t->gs, t->env, cam, out);
+}
+
+// The target, at roughness >= 0.4 (the texels' 0.41 for the nominal 0.4): the measured MRE is the true one plus the
+// reference's noise, per pixel |a + e| <= |a| + |e| and E|e| <= sigma, so a true MRE <= 10 % measures at most 10 % + the
+// mean sigma / mean (printed as the path noise).
+static void table_check(void *arg, int row, const char *row_name, int k, const gltf_sphere *q, double mre, double noise)
+{
+    raster_table *t = arg;
+    (void)row, (void)k;
+    if (q->roughness < 0.4f - 0.02f) return;
+    t->worst_target = fmax(t->worst_target, mre), t->in_target += mre <= 0.10, t->targeted++;
+    CHECK(mre <= 0.10 + noise, "%s roughness %.2f: MRE %.1f %% > 10 %% + the reference's noise %.1f %%", row_name, q->roughness, 100 * mre,
+          100 * noise);
+}
+
 int main(void)
 {
     const char *gl = test_shared_or_skip("gltf-pbr/EnvironmentTest/glTF/EnvironmentTest.gltf");
@@ -56,14 +83,7 @@ int main(void)
     BN_CHECK(envmap_open(hdr, 0, &env) == BN_OK);
     sphere sph[3][SPHERES];
     const char *row_name[3];
-    int rows = 0;
-    for (uint32_t si = 0; si < s.surface_count && rows < 3; si++) {
-        const scene_surface *sf = &s.surfaces[si];
-        if (s.materials[sf->material].metallic_roughness_texture < 0) continue;
-        row_name[rows] = s.materials[sf->material].name;
-        gltf_spheres_spread_row(&s, sf, sph[rows++]);
-    }
-    scene_update_derived(&s);
+    int rows = gltf_spheres_rows(&s, sph, row_name);
     CHECK(rows == 3, "EnvironmentTest: %d rows of spheres", rows);
     gpu_scene gs;
     gpu_environment genv;
@@ -76,42 +96,11 @@ int main(void)
     printf("environment %u x %u, %u negative texel values\n", env.width, env.height, negative);
     printf("prefilter %.1f ms, DFG table %.1f ms; per sphere: MRE of raster vs path (mean signed relative error, path noise), disc n.v >= 0.44\n",
            rr.ibl.prefilter_ms, rr.ibl.dfg_ms);
-    float *ras = malloc(sizeof(float) * 4 * R * R);
     const char *spp_env = getenv("RASTER_TABLE_SPP");
     uint32_t spp = spp_env && atoi(spp_env) > 0 ? (uint32_t)atoi(spp_env) : PATH_SPP;
-    double worst_target = 0;
-    int in_target = 0, targeted = 0;
-    for (int row = 0; row < rows; row++) {
-        static const char *const kind[3] = {"metal", "white dielectric", "black dielectric"};
-        printf("  %s (%s):\n   ", kind[row], row_name[row]);
-        for (int k = 0; k < SPHERES; k++) {
-            const sphere *q = &sph[row][k];
-            if (!q->found) continue;
-            render_camera cam = gltf_spheres_camera(q->centre);
-            path_settings set = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 7 + k + 11 * row, .gltf = true};
-            result p;
-            if (!path_bed_render(&ctx, &s, &env, &cam, &set, spp, &p)) continue;
-            if (raster_image(&rr, &gs, &genv, &cam, ras)) {
-                double mre, bias, noise;
-                int dropped;
-                gltf_spheres_disc_error(ras, &p, &mre, &bias, &noise, &dropped);
-                if (dropped) printf(" [%d px <= 0 left out]", dropped);
-                printf(" r%.2f %5.1f%% (%+.1f%%, %.1f%%)", q->roughness, 100 * mre, 100 * bias, 100 * noise);
-                // The target, at roughness >= 0.4 (the texels' 0.41 for the nominal 0.4): the measured MRE is the true one
-                // plus the reference's noise, per pixel |a + e| <= |a| + |e| and E|e| <= sigma, so a true MRE <= 10 %
-                // measures at most 10 % + the mean sigma / mean (printed as the path noise).
-                if (q->roughness >= 0.4f - 0.02f) {
-                    worst_target = fmax(worst_target, mre), in_target += mre <= 0.10, targeted++;
-                    CHECK(mre <= 0.10 + noise, "%s roughness %.2f: MRE %.1f %% > 10 %% + the reference's noise %.1f %%", row_name[row],
-                          q->roughness, 100 * mre, 100 * noise);
-                }
-            }
-            result_free(&p);
-        }
-        printf("   [metallic %.2f]\n", sph[row][0].metallic);
-    }
-    printf("roughness >= 0.4: %d of %d spheres within 10 %%, worst %.1f %%\n", in_target, targeted, 100 * worst_target);
-    free(ras);
+    raster_table tab = {.rr = &rr, .gs = &gs, .env = &genv};
+    CHECK(gltf_spheres_table(&ctx, &s, &env, sph, rows, row_name, spp, table_image, table_check, &tab));
+    printf("roughness >= 0.4: %d of %d spheres within 10 %%, worst %.1f %%\n", tab.in_target, tab.targeted, 100 * tab.worst_target);
     raster_destroy(&ctx, &rr);
     gpu_environment_destroy(&ctx, &genv);
     gpu_scene_destroy(&ctx, &gs);

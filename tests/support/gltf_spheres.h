@@ -1,7 +1,8 @@
 // EnvironmentTest's spheres as the glTF test beds measure them (test_raster_gltf_shared.c's set-up, shared here for
 // test_prt_gltf_shared.c): each sphere of a row (3 rows of 11: metal, white and black dielectric, roughness 0..1 from
 // a metallicRoughnessTexture) is moved to 10x its centre so no neighbour shows in its reflections, and seen alone by
-// an orthographic camera at its centre, GLTF_SPHERES_R x GLTF_SPHERES_R pixels over +-1.05 radius. Header-only.
+// an orthographic camera at its centre, GLTF_SPHERES_R x GLTF_SPHERES_R pixels over +-1.05 radius; the per-sphere
+// table against the path tracer (gltf_spheres_table) with the disc metric (gltf_spheres_disc_error). Header-only.
 #pragma once
 #include <math.h>
 #include <stdlib.h>
@@ -98,4 +99,59 @@ static inline void gltf_spheres_disc_error(const float *img, const result *p, do
             *mre += fabs(v - ref) / ref, *bias += (v - ref) / ref, *noise += sig / ref, n++;
         }
     *mre /= n, *bias /= n, *noise /= n;
+}
+
+// The rows of EnvironmentTest's spheres: each surface with a metallicRoughnessTexture (3 of them) spread by
+// gltf_spheres_spread_row, its material's name in row_name[]; then the scene's derived data. Returns the row count.
+static inline int gltf_spheres_rows(scene *s, gltf_sphere sph[3][GLTF_SPHERES], const char *row_name[3])
+{
+    int rows = 0;
+    for (uint32_t si = 0; si < s->surface_count && rows < 3; si++) {
+        const scene_surface *sf = &s->surfaces[si];
+        if (s->materials[sf->material].metallic_roughness_texture < 0) continue;
+        row_name[rows] = s->materials[sf->material].name;
+        gltf_spheres_spread_row(s, sf, sph[rows++]);
+    }
+    scene_update_derived(s);
+    return rows;
+}
+
+// One method's image of a sphere under cam (R x R RGBA floats into out; false when it failed), and what a test checks
+// of a sphere's numbers (gltf_spheres_disc_error's).
+typedef bool (*gltf_spheres_image_fn)(void *arg, const render_camera *cam, float *out);
+typedef void (*gltf_spheres_check_fn)(void *arg, int row, const char *row_name, int k, const gltf_sphere *q, double mre, double noise);
+
+// The per-sphere table of the glTF test beds: for every sphere found, the path-traced reference (bounces 0, MIS,
+// --brdf gltf, spp samples, seed 7 + k + 11 row) and the method's image under the sphere's camera, their disc error
+// printed (MRE, signed error, path noise) and handed to check. Returns false when the image buffer cannot be made.
+static inline bool gltf_spheres_table(gpu_context *ctx, const scene *s, const image *env, gltf_sphere sph[3][GLTF_SPHERES], int rows,
+                                      const char *const row_name[3], uint32_t spp, gltf_spheres_image_fn image_of,
+                                      gltf_spheres_check_fn check, void *arg)
+{
+    float *img = malloc(sizeof(float) * 4 * GLTF_SPHERES_R * GLTF_SPHERES_R);
+    if (!img) return false;
+    for (int row = 0; row < rows; row++) {
+        static const char *const kind[3] = {"metal", "white dielectric", "black dielectric"};
+        printf("  %s (%s):\n   ", kind[row], row_name[row]);
+        for (int k = 0; k < GLTF_SPHERES; k++) {
+            const gltf_sphere *q = &sph[row][k];
+            if (!q->found) continue;
+            render_camera cam = gltf_spheres_camera(q->centre);
+            path_settings ps = {.bounces = 0, .strategy = PATH_STRATEGY_MIS, .env_scale = 1, .seed = 7 + k + 11 * row, .gltf = true};
+            result p;
+            if (!path_bed_render(ctx, s, env, &cam, &ps, spp, &p)) continue;
+            if (image_of(arg, &cam, img)) {
+                double mre, bias, noise;
+                int dropped;
+                gltf_spheres_disc_error(img, &p, &mre, &bias, &noise, &dropped);
+                if (dropped) printf(" [%d px <= 0 left out]", dropped);
+                printf(" r%.2f %5.1f%% (%+.1f%%, %.1f%%)", q->roughness, 100 * mre, 100 * bias, 100 * noise);
+                check(arg, row, row_name[row], k, q, mre, noise);
+            }
+            result_free(&p);
+        }
+        printf("   [metallic %.2f]\n", sph[row][0].metallic);
+    }
+    free(img);
+    return true;
 }
