@@ -8,6 +8,8 @@
 #include "passes/camera.h"
 #include "passes/environment.h"
 #include "passes/gpu_scene.h"
+#include "passes/prt_render.h"
+#include "prt/prt_dense.h"
 #include "prt/prt_haar.h"
 
 typedef struct render_options {
@@ -167,13 +169,24 @@ bn_result render_sun_scene(const render_job *job, bool keep, scene *lit, scene_l
 bn_result render_sun_ambient(const render_job *job, const image *remainder, gpu_environment *env);
 bn_result render_sun_direct(render_job *job, gpu_scene *lit, const gpu_environment *env, image *out);
 // --method prt --basis pc|sg (render_prt_dense.c; prt/prt_dense.h): the Haar bake's dense transport converted to
-// K rows per vertex, relit against the basis's projection of the map (CPU, double) by the SH renderer's shading
-// pass. Bakes on every run (no cache). The rotation must be the identity (the map is not resampled rotated).
+// K rows per vertex, relit against the basis's projection of the map (GPU, passes/basis_light.h) by the SH renderer's
+// shading pass. The rows come from the basis cache (prt/prt_basis_cache.h) or are baked and stored there. render's
+// rotation must be the identity (checked by render_prt_dense_check); the viewer turns the lighting with its map.
 typedef struct render_prt_dense_args {
-    render_prt_haar_args haar;   // transport, R, subdivision (terms and rule unused)
+    render_prt_haar_args haar;   // transport, R, subdivision, cache file and rebake (terms and rule unused)
     basis_approx_spec spec;      // BASIS_PC or BASIS_SG, K, SG's fit
 } render_prt_dense_args;
 bn_result render_prt_dense_check(const render_prt_dense_args *a, const double rotation[3][3]);
+// The rows a asks for: from the cache (bounce's folder, or a->haar.cache), else baked on the GPU and stored (a named
+// file that does not match is left as it is), with the SH cache's messages (prt_load_or_bake).
+bn_result render_prt_dense_load_or_bake(gpu_context *ctx, const scene *sc, const render_prt_dense_args *a, prt_dense_data *out);
+// The basis's lighting (K x 3 doubles) of env turned by rotation (NULL = identity), times env's scale; zero without a map.
+bn_result render_prt_dense_lighting(gpu_context *ctx, const gpu_environment *env, const double rotation[3][3],
+                                    const render_prt_dense_args *a, double *light);
+// What render and the viewer share: the rows (render_prt_dense_load_or_bake), the lighting and a per-vertex renderer
+// with rs's size, slots and light_only holding both. On failure nothing is left to free.
+bn_result render_prt_dense_setup(gpu_context *ctx, const scene *sc, const gpu_environment *env, const double rotation[3][3],
+                                 const render_prt_dense_args *a, const prt_render_settings *rs, prt_dense_data *d, prt_renderer *pr);
 bn_result render_prt_dense_image(render_job *job, const gpu_scene *gs, const gpu_environment *env, const render_prt_dense_args *a,
                                  bool light_only, image *out);
 

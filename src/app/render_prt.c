@@ -10,6 +10,7 @@
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
 #include "prt/prt_adapt.h"
+#include "prt/prt_basis_cache.h"
 #include "prt/prt_dense.h"
 #include "prt/prt_noise.h"
 #include "prt/prt_select.h"
@@ -418,10 +419,11 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     if (select) truncate_transport(&d, order = sel.order);
     if (o.basis == BASIS_ZH) {
         uint32_t lobes = o.terms ? (uint32_t)o.terms : 2u;
-        double err, secs;
-        if ((r = prt_zh_fit_transport(&d, lobes, &err, &secs))) goto done;
-        log_verbose("prt: zh basis, %u lobes at order %d fitted to the SH transport in %.2f s (relative L2 error %.3g), "
-                    "%llu bytes per vertex; relit through their SH expansion", lobes, order, secs, err,
+        prt_zh_fit_info fit;
+        if ((r = prt_zh_load_or_fit(job->scene, &d, lobes, o.rebake, &fit))) goto done;
+        log_verbose("prt: zh basis, %u lobes at order %d fitted to the SH transport in %.2f s%s (relative L2 error %.3g), "
+                    "%llu bytes per vertex; relit through their SH expansion", lobes, order, fit.seconds,
+                    fit.cached ? " (from the cache)" : "", fit.rel_error,
                     (unsigned long long)prt_zh_bytes_per_vertex(order, lobes, d.channels));
     }
     if ((r = lighting(ctx, env, job, order, select && !o.window ? &sel.window : NULL, &light))) goto done;

@@ -59,13 +59,14 @@ static uint32_t chunk_count(const basis *b)
 }
 
 static bn_result run_moments(gpu_context *ctx, basis_light_pass *p, const basis *b, const gpu_image *latlong, gpu_image *cube,
-                             const gpu_buffer *texels, const gpu_buffer *lobes, const gpu_buffer *partials, double *wall_ms)
+                             const double rotation[3][3], const gpu_buffer *texels, const gpu_buffer *lobes,
+                             const gpu_buffer *partials, double *wall_ms)
 {
     const uint32_t chunks = chunk_count(b);
     basis_moments_params params = {.size = b->cube_size, .kind = b->desc.kind == BASIS_SG ? BASIS_MOM_SG : BASIS_MOM_PC,
                                    .lobes = b->coeff_count, .pc_n = b->desc.kind == BASIS_PC ? b->desc.terms : 1};
     VkCommandBuffer cmd = gpu_cmd_begin(ctx, "basis.light");
-    cube_convert_record(ctx, cmd, &p->convert, latlong, cube, 0);
+    cube_convert_record_rotated(ctx, cmd, &p->convert, latlong, cube, 0, rotation);
     gpu_descriptor d[] = {{.binding = BASIS_MOM_BIND_CUBE, .image = cube, .sampler = p->nearest},
                           {.binding = BASIS_MOM_BIND_TEXELS, .buffer = texels},
                           {.binding = BASIS_MOM_BIND_LOBES, .buffer = lobes},
@@ -93,6 +94,12 @@ static bool add_partials(const float *part, uint32_t chunks, uint32_t k, double 
 bn_result basis_light_project(gpu_context *ctx, basis_light_pass *p, const basis *b, const gpu_image *latlong, double scale,
                               const char *what, double *coeffs, basis_light_out *out)
 {
+    return basis_light_project_rotated(ctx, p, b, latlong, NULL, scale, what, coeffs, out);
+}
+
+bn_result basis_light_project_rotated(gpu_context *ctx, basis_light_pass *p, const basis *b, const gpu_image *latlong,
+                                      const double rotation[3][3], double scale, const char *what, double *coeffs, basis_light_out *out)
+{
     if (!basis_has_moments(b)) {
         log_error("%s: the %s basis has no GPU lobe projection (SG and PC do)", what, basis_kind_name(b->desc.kind));
         return BN_EINPUT;
@@ -107,7 +114,7 @@ bn_result basis_light_project(gpu_context *ctx, basis_light_pass *p, const basis
     if (!r) r = upload_tables(ctx, b, &texels, &lobes);
     if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "basis.partials", .size = 16ull * chunks * k,
                                                           .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .memory = GPU_MEMORY_READBACK}, &partials);
-    if (!r) r = run_moments(ctx, p, b, latlong, &cube, &texels, &lobes, &partials, out ? &out->wall_ms : NULL);
+    if (!r) r = run_moments(ctx, p, b, latlong, &cube, rotation, &texels, &lobes, &partials, out ? &out->wall_ms : NULL);
     if (!r) r = gpu_buffer_readback(ctx, &partials, 0, part, 16ull * chunks * k);
     if (!r && !add_partials(part, chunks, k, m)) {
         log_error("%s: the map has non-finite texels (its %s moments are not finite)", what, basis_kind_name(b->desc.kind));

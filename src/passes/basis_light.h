@@ -34,3 +34,7 @@ typedef struct basis_light_out {
 // A non-finite moment (a map with Inf or NaN texels) is one error line naming `what`, BN_EINPUT.
 bn_result basis_light_project(gpu_context *ctx, basis_light_pass *p, const basis *b, const gpu_image *latlong, double scale,
                               const char *what, double *coeffs, basis_light_out *out);
+// The same of the map turned by the environment's rotation (environment.h; NULL = identity): the cube holds
+// L'(w) = L(rotation^T w) (cube_convert_record_rotated), so the coefficients are those of the rotated map.
+bn_result basis_light_project_rotated(gpu_context *ctx, basis_light_pass *p, const basis *b, const gpu_image *latlong,
+                                      const double rotation[3][3], double scale, const char *what, double *coeffs, basis_light_out *out);

@@ -168,9 +168,8 @@ bn_result prt_dense_cpu_bake(prt_dense_data *d, prt_transport transport)
     return BN_OK;
 }
 
-bn_result prt_zh_fit_transport(prt_data *d, uint32_t lobes, double *rel_error, double *seconds)
+static bn_result zh_check(const prt_data *d, uint32_t lobes)
 {
-    int order = d->settings.order, ch = (int)d->channels;
     if (d->glossy) {
         log_error("ZH transport: glossy transport (a matrix per vertex) has no ZH fit; diffuse transports do");
         return BN_EINPUT;
@@ -179,24 +178,56 @@ bn_result prt_zh_fit_transport(prt_data *d, uint32_t lobes, double *rel_error, d
         log_error("ZH transport: %u lobes: use 1..%u", lobes, BASIS_ZH_MAX_LOBES);
         return BN_EINPUT;
     }
+    return BN_OK;
+}
+
+bn_result prt_zh_fit_lobes(const prt_data *d, uint32_t lobes, double **coeffs, double *rel_error, double *seconds)
+{
+    *coeffs = NULL;
+    bn_result r = zh_check(d, lobes);
+    if (r) return r;
+    int order = d->settings.order, ch = (int)d->channels;
     double t0 = time_now_s();
-    size_t n = prt_diffuse_floats(order, d->channels);
+    size_t n = prt_diffuse_floats(order, d->channels), per = prt_zh_values_per_vertex(order, lobes, d->channels);
     double *sh = bn_try_alloc(n, sizeof *sh, "ZH transport fit");
-    double *zh = bn_try_alloc((size_t)lobes * (3 + order) * ch, sizeof *zh, "ZH transport fit");
+    double *zh = bn_try_alloc(per * d->mesh.vertex_count + 1, sizeof *zh, "ZH transport fit");
     if (!sh || !zh) {
         free(sh), free(zh);
         return BN_EFAIL;
     }
     double res = 0, energy = 0;
     for (uint32_t v = 0; v < d->mesh.vertex_count; v++) {
-        float *t = d->diffuse + v * n;
+        const float *t = d->diffuse + v * n;
         for (size_t i = 0; i < n; i++) sh[i] = t[i], energy += sh[i] * sh[i];
-        res += zh_fit_sh(order, lobes, sh, ch, zh);
-        zh_to_sh(order, lobes, zh, ch, sh);
-        for (size_t i = 0; i < n; i++) t[i] = (float)sh[i];
+        res += zh_fit_sh(order, lobes, sh, ch, zh + v * per);
     }
-    free(sh), free(zh);
+    free(sh);
+    *coeffs = zh;
     if (rel_error) *rel_error = energy > 0 ? sqrt(res / energy) : 0;
     if (seconds) *seconds = time_now_s() - t0;
     return BN_OK;
+}
+
+bn_result prt_zh_apply_lobes(prt_data *d, uint32_t lobes, const double *coeffs)
+{
+    int order = d->settings.order, ch = (int)d->channels;
+    size_t n = prt_diffuse_floats(order, d->channels), per = prt_zh_values_per_vertex(order, lobes, d->channels);
+    double *sh = bn_try_alloc(n, sizeof *sh, "ZH transport expansion");
+    if (!sh) return BN_EFAIL;
+    for (uint32_t v = 0; v < d->mesh.vertex_count; v++) {
+        float *t = d->diffuse + v * n;
+        zh_to_sh(order, lobes, coeffs + v * per, ch, sh);
+        for (size_t i = 0; i < n; i++) t[i] = (float)sh[i];
+    }
+    free(sh);
+    return BN_OK;
+}
+
+bn_result prt_zh_fit_transport(prt_data *d, uint32_t lobes, double *rel_error, double *seconds)
+{
+    double *zh;
+    bn_result r = prt_zh_fit_lobes(d, lobes, &zh, rel_error, seconds);
+    if (!r) r = prt_zh_apply_lobes(d, lobes, zh);
+    free(zh);
+    return r;
 }

@@ -68,7 +68,15 @@ bn_result prt_dense_cpu_bake(prt_dense_data *d, prt_transport transport);
 
 // ZH: fits every vertex's SH transport vector of d (order L, channels) with `lobes` lobes and replaces it by the
 // lobes' SH expansion. rel_error (may be NULL): sqrt(sum residual / sum |T|^2) over all vertices; seconds: the fit.
+// The same in two steps (what the cache stores between them, prt/prt_basis_cache.h): the lobes of every vertex,
+// vertex-major, prt_zh_values_per_vertex doubles each (caller frees), then their expansion into d's transport.
 bn_result prt_zh_fit_transport(prt_data *d, uint32_t lobes, double *rel_error, double *seconds);
+bn_result prt_zh_fit_lobes(const prt_data *d, uint32_t lobes, double **coeffs, double *rel_error, double *seconds);
+bn_result prt_zh_apply_lobes(prt_data *d, uint32_t lobes, const double *coeffs);
+static inline size_t prt_zh_values_per_vertex(int order, uint32_t lobes, uint32_t channels)
+{
+    return (size_t)lobes * (3u + (size_t)order) * channels;
+}
 // Bytes of N lobes of order L per vertex and channel count (basis_bytes' ZH rule).
 static inline uint64_t prt_zh_bytes_per_vertex(int order, uint32_t lobes, uint32_t channels)
 {
