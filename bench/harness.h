@@ -70,7 +70,8 @@ const char *bench_shared(const bench *b, const char *rel);
     X(cpca, bench_suite_cpca, "issue 13: clustered PCA of PRT transport on prt-object (sun-less sky), diffuse order 5 and glossy order 3: error against the path tracer and the f32 PRT over bytes per vertex for n' = 0 (VQ), 1, 2, 4, 8, 16 at 16, 64 and 256 clusters, next to f32 and f16, with frame time") \
     X(adapt, bench_suite_adapt, "issue 12: adaptive subdivision of the PRT bake mesh against the uniform one at equal vertex count on prt-object and a box on a floor: shading error against a much finer bake, and the mesh-error predictor against it") \
     X(rsm_vis, bench_suite_rsm_vis, "issue 14: RSM indirect visibility (--visibility): the gather time with the march (both at K = 2, 3, 4, 8; rsm, screen) against the defaults without it, alternated, on the built-in boxes") \
-    X(roofline, bench_suite_roofline, "issue 15: same-run FMA and bandwidth probes, then each main GPU kernel (SH lat-long and cube projection, Haar transform, PRT shading, RSM gather) as achieved FLOP/s and bytes/s from an analytic count, arithmetic intensity and the fraction of each probe; a roofline chart")
+    X(roofline, bench_suite_roofline, "issue 15: same-run FMA and bandwidth probes, then each main GPU kernel (SH lat-long and cube projection, Haar transform, PRT shading, RSM gather) as achieved FLOP/s and bytes/s from an analytic count, arithmetic intensity and the fraction of each probe; a roofline chart") \
+    X(bases_rotate, bench_suite_bases_rotate, "issue 11 part 6: the cost of turning the lighting per basis on the CPU: SH rotation, ZH axes, SG refit, and the turned map resampled and projected again (what PC and Haar must do)")
 #define X_DECL(name, fn, desc) void fn(bench *b);
 BENCH_SUITES(X_DECL)
 #undef X_DECL
