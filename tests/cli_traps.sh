@@ -232,5 +232,14 @@ done
 expect_one_error "render --visibility both --sampling flux" "$B" render cornell --method rsm --visibility both --sampling flux "${small[@]}" --out "$T/vis.exr"
 check "the flux refusal names both flags" "grep -q -- '--visibility both does not apply with --sampling flux' '$T/err'"
 check "no --visibility output written" "[ ! -e '$T/vis.exr' ]"
+# ---- view --basis zh|sg|pc (issue 11): options that do not apply and bad values, one error line, exit 2, before any
+# window (so no display is needed) -------------------------------------------------------------------------------------
+for bad in "--basis pca" "--basis sh --terms 4" "--basis sh --fit ls" "--basis haar --order 3" "--basis haar --terms 3" \
+           "--basis zh --cube-size 8" "--basis zh --fit ls" "--basis zh --terms 65" "--basis zh --transport shadowed" \
+           "--basis sg --order 4" "--basis sg --terms 101" "--basis sg --fit l1" "--basis pc --fit ls" "--basis pc --terms 25" \
+           "--basis pc --cube-size 8 --terms 54" "--basis pc --transport interreflected" "--basis sg --transport glossy"; do
+    expect_one_error "view $bad" "$B" view prt-object --mode prt $bad --frames 1
+    check "view $bad: the error is the viewer's" "grep -q '^bounce: error: view: ' '$T/err'"
+done
 check "nothing partial left behind" "[ -z \"\$(ls -A '$T' | grep -E '\\.tmp\\.')\" ]"
 finish

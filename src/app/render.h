@@ -176,7 +176,8 @@ typedef struct render_prt_dense_args {
     render_prt_haar_args haar;   // transport, R, subdivision, cache file and rebake (terms and rule unused)
     basis_approx_spec spec;      // BASIS_PC or BASIS_SG, K, SG's fit
 } render_prt_dense_args;
-bn_result render_prt_dense_check(const render_prt_dense_args *a, const double rotation[3][3]);
+// One error line beginning with `what` (render, view) and BN_EINPUT for a bad K, transport or rotation.
+bn_result render_prt_dense_check(const render_prt_dense_args *a, const double rotation[3][3], const char *what);
 // The rows a asks for: from the cache (bounce's folder, or a->haar.cache), else baked on the GPU and stored (a named
 // file that does not match is left as it is), with the SH cache's messages (prt_load_or_bake).
 bn_result render_prt_dense_load_or_bake(gpu_context *ctx, const scene *sc, const render_prt_dense_args *a, prt_dense_data *out);

@@ -3,6 +3,7 @@
 // read from the basis cache (prt/prt_basis_cache.h) when it holds them;
 // the lighting is the basis's projection of the map resampled into the same cube (GPU, passes/basis_light.h), times
 // the environment's scale; the SH renderer's shading pass takes the dot product per vertex.
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -15,24 +16,26 @@
 #include "prt/prt_basis_cache.h"
 #include "prt/prt_part.h"
 
-bn_result render_prt_dense_check(const render_prt_dense_args *a, const double rotation[3][3])
+bn_result render_prt_dense_check(const render_prt_dense_args *a, const double rotation[3][3], const char *what)
 {
     prt_haar_settings s;
     bn_result r = render_prt_haar_settings(&(render_prt_haar_args){.transport = a->haar.transport, .bounces = a->haar.bounces,
                                                                    .cube_size = a->haar.cube_size}, &s);
     if (r) return r;
     if (s.transport == PRT_INTERREFLECTED) { // the Haar bake's interreflection makes sparse Haar rows, no dense ones
-        log_error("render: --transport interreflected: the %s basis is made from unshadowed or shadowed transport only",
+        log_error("%s: --transport interreflected: the %s basis is made from unshadowed or shadowed transport only", what,
                   basis_kind_name(a->spec.kind));
         return BN_EINPUT;
     }
     basis b;
-    if ((r = prt_dense_basis(&a->spec, a->haar.cube_size, "render: --terms", &b))) return r;
+    char terms[64];
+    snprintf(terms, sizeof terms, "%s: --terms", what);
+    if ((r = prt_dense_basis(&a->spec, a->haar.cube_size, terms, &b))) return r;
     basis_finish(&b);
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             if (rotation[i][j] != (i == j)) {
-                log_error("render: --rotate: the %s basis relights the map as it is (rotate the map file instead)",
+                log_error("%s: --rotate: the %s basis relights the map as it is (rotate the map file instead)", what,
                           basis_kind_name(a->spec.kind));
                 return BN_EINPUT;
             }
@@ -138,7 +141,7 @@ bn_result render_prt_dense_image(render_job *job, const gpu_scene *gs, const gpu
                                  bool light_only, image *out)
 {
     gpu_context *ctx = job->ctx;
-    bn_result r = render_prt_dense_check(a, job->env_rotation);
+    bn_result r = render_prt_dense_check(a, job->env_rotation, "render");
     if (r) return r;
     prt_haar_settings s;
     haar_settings(a, &s);

@@ -261,7 +261,43 @@ typedef struct view_args {
     const char *transport;     // --transport T[:B]: the prt mode's haar transport
     prt_transport haar_transport;
     int haar_bounces;
+    int basis, fit;            // --basis, --fit: the prt mode's basis (a basis_kind) and SG's lighting fit
+    long terms;                // --terms K: haar K, zh lobes, sg lobes, pc texels (0: render's default)
 } view_args;
+
+// --basis B: which of --order, --cube-size, --terms and --fit apply, as render --method prt's rules; one error
+// line and false for the first that does not. B's own values (K, R, transport) are render's checks (one line each).
+static bool view_basis_options_ok(const view_args *a)
+{
+    static const char *const names[] = {"sh", "haar", "zh", "sg", "pc"};
+    static const char *const not_for[] = {[BASIS_SH] = "terms fit", [BASIS_HAAR] = "order fit", [BASIS_ZH] = "cube-size fit",
+                                          [BASIS_SG] = "order", [BASIS_PC] = "order fit"};
+    const struct { const char *name; const void *target; } given[] = {
+        {"order", &a->order}, {"cube-size", &a->cube_size}, {"terms", &a->terms}, {"fit", &a->fit}};
+    for (size_t i = 0; i < sizeof given / sizeof *given; i++)
+        if (cli_given(given[i].target) && cli_word_in(not_for[a->basis], given[i].name)) {
+            log_error("view: --%s does not apply to --basis %s", given[i].name, names[a->basis]);
+            return false;
+        }
+    if (a->basis == BASIS_SG || a->basis == BASIS_PC) {
+        render_prt_dense_args d = {.haar = {.transport = a->haar_transport, .bounces = a->haar_bounces, .cube_size = (uint32_t)a->cube_size},
+                                   .spec = {.kind = (basis_kind)a->basis, .terms = a->terms ? (uint32_t)a->terms : 24u,
+                                            .fit = (basis_fit)a->fit}};
+        static const double identity[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+        return render_prt_dense_check(&d, identity, "view") == BN_OK;
+    }
+    if (a->basis == BASIS_ZH && (a->terms > (long)BASIS_ZH_MAX_LOBES || cli_given(&a->transport))) {
+        if (cli_given(&a->transport)) log_error("view: --transport does not apply to --basis zh (T cycles the SH transport it fits)");
+        else log_error("view: --terms %ld: zh takes 1..%u lobes", a->terms, BASIS_ZH_MAX_LOBES);
+        return false;
+    }
+    if (a->basis == BASIS_HAAR && a->terms && (a->terms < 6 || a->terms > 6 * a->cube_size * a->cube_size)) {
+        log_error("view: --terms %ld: the haar basis at --cube-size %ld keeps 6 .. %ld terms", a->terms, a->cube_size,
+                  6 * a->cube_size * a->cube_size);
+        return false;
+    }
+    return true;
+}
 
 // Parses the arguments into *a. Returns -1 to go on, else the exit code.
 static int parse_args(int argc, char **argv, view_args *a)
@@ -269,6 +305,8 @@ static int parse_args(int argc, char **argv, view_args *a)
     static view_args o;
     static const char *mode_name;
     static const char *const sun_choices[] = {"off", "auto", NULL};
+    static const char *const basis_choices[] = {"sh", "haar", "zh", "sg", "pc", NULL}; // basis_kind order
+    static const char *const fit_choices[] = {"nnls", "ls", NULL};                    // basis_fit order
     static const cli_option opts[] = {
         {"size", "WxH", "window size (default 960x540)", OPT_SIZE, o.size, 16, 16384},
         {"mode", "NAME", "start in this mode (default raster; the modes are listed above)", OPT_STRING, &mode_name},
@@ -283,6 +321,13 @@ static int parse_args(int argc, char **argv, view_args *a)
          "as render --method prt --sun off; else 3)", OPT_INT, &o.order, 1, PRT_MAX_ORDER},
         {"transport", "T[:B]", "prt mode, haar basis: unshadowed, shadowed (default) or interreflected[:B] (B bounces, 0 .. 8, "
          "default 2; baked on the CPU), as render --method prt --basis haar --transport", OPT_STRING, &o.transport},
+        {"basis", "sh|haar|zh|sg|pc", "prt mode: the basis it starts in (default sh; B toggles sh / haar), as render --method "
+         "prt --basis: zh fits --terms lobes (default 2) to the SH transport at --order; sg, pc show that basis only (K = --terms, "
+         "default 24; R = --cube-size; --transport unshadowed or shadowed), cached as render's (docs/bases.md)", OPT_CHOICE,
+         &o.basis, 0, 0, basis_choices},
+        {"terms", "K", "prt mode: haar lighting terms, zh lobes, sg lobes or pc texels (6 n^2), as render --terms", OPT_INT, &o.terms, 1,
+         6 * 128 * 128},
+        {"fit", "nnls|ls", "prt mode, sg: the lighting's fit (default nnls)", OPT_CHOICE, &o.fit, 0, 0, fit_choices},
         {"keys", "KEYS", "for tests: press one key per frame from the first: a letter or digit (upper case: with Shift), "
          "< > ^ v arrows, . none", OPT_STRING, &o.keys},
         {"sun", "auto|off", "auto: take the map's compact bright sources (sun, small lights) out as shadow-mapped directional "
@@ -308,6 +353,7 @@ static int parse_args(int argc, char **argv, view_args *a)
     }
     o.haar_transport = PRT_SHADOWED, o.haar_bounces = -1;
     if (o.transport && render_prt_haar_parse_transport(o.transport, "view", &o.haar_transport, &o.haar_bounces)) return EXIT_USAGE;
+    if (!view_basis_options_ok(&o)) return EXIT_USAGE;
     for (const char *k = o.keys; k && *k; k++)
         if (!isalnum((unsigned char)*k) && !strchr("<>^v.", *k)) {
             log_error("view: --keys %s: '%c' is not a letter, digit, arrow (< > ^ v) or . (none)", o.keys, *k);
@@ -391,7 +437,8 @@ static bn_result gpu_setup(view_gpu *g, viewer *v, const view_args *a, scene *s)
                               .sun = sun, .env_image = v->env_img.px ? &v->env_img : NULL,
                               .width = w, .height = h, .frames_in_flight = GPU_FRAMES_IN_FLIGHT,
                               .haar_cube_size = (uint32_t)a->cube_size, .prt_order = (int)a->order,
-                              .haar_transport = (int)a->haar_transport, .haar_bounces = a->haar_bounces};
+                              .haar_transport = (int)a->haar_transport, .haar_bounces = a->haar_bounces,
+                              .prt_basis = a->basis, .prt_terms = (uint32_t)a->terms, .prt_fit = a->fit};
     if ((r = enter_mode(v, a->start_mode))) return r;
     v->next_mode = v->mode;
     if ((r = gpu_sampler_create(&g->ctx, &(gpu_sampler_desc){.name = "view.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE},

@@ -28,6 +28,9 @@ typedef struct view_shared {
     int prt_order;             // view --order: the prt mode's first SH order; 0 = chosen (view_prt.c)
     int haar_transport;        // view --transport: the prt mode's haar transport (a prt_transport), and its bounces
     int haar_bounces;          // (interreflected: -1 = the default, PRT_DEFAULT_BOUNCES)
+    int prt_basis;             // view --basis: the prt mode's basis (a basis_kind; sg, pc: that basis only)
+    uint32_t prt_terms;        // view --terms: haar K, zh / sg lobes, pc texels (0 = render's default)
+    int prt_fit;               // view --fit: sg's lighting fit (a basis_fit)
 } view_shared;
 
 // The prt mode's top diffuse order: the orders it offers (O / Shift+O), the bake's highest (PRT_MAX_ORDER), which its

@@ -18,6 +18,12 @@
 // (shared.light_env), and the raster pass without ambient adds the sources' shadow-mapped direct light, the emission
 // and the background (the whole map), summed on the GPU (passes/compose.h). The raster pass sees the viewer's scene,
 // so a scene's own lights are lit too, where render's prt frame has the sources only. The haar basis keeps the whole map.
+// view --basis zh|sg|pc (docs/bases.md), render --method prt --basis's code: zh is the SH mode with every transport
+// loaded at the order shown (view --order, default 3; O is refused, as the fit is per order) and fitted with
+// --terms lobes through the fit's cache (prt_zh_load_or_fit), relit through the expansion (T skips glossy: no fit).
+// sg and pc show that basis only, set up by render's render_prt_dense_setup (rows cached or baked, GPU lighting,
+// per-vertex shading); turning or switching the map re-projects their lighting (the whole map, as haar); O, T, P, W,
+// B, K and L say in the log that they do not apply.
 #include <stdlib.h>
 #include <string.h>
 
@@ -32,6 +38,7 @@
 #include "passes/prt_haar_render.h"
 #include "passes/prt_render.h"
 #include "passes/raster.h"
+#include "prt/prt_basis_cache.h"
 #include "prt/prt_select.h"
 
 #define VIEW_DIFFUSE_ORDER VIEW_PRT_DIFFUSE_ORDER
@@ -62,7 +69,13 @@ typedef struct prt_view {
     bool have_sun;             // view --sun auto: sun_rr's direct light + the SH frame, into sun_add.out
     raster_renderer sun_rr;
     compose_add sun_add;
+    bool dense;                // view --basis sg|pc: only dr is shown
+    render_prt_dense_args dargs;
+    prt_dense_data dd;
+    prt_renderer dr;
 } prt_view;
+
+static bool zh(const view_shared *v) { return v->prt_basis == BASIS_ZH; }
 
 static int max_order(prt_transport t) { return t == PRT_GLOSSY ? VIEW_GLOSSY_ORDER : VIEW_DIFFUSE_ORDER; }
 
@@ -70,14 +83,14 @@ static int max_order(prt_transport t) { return t == PRT_GLOSSY ? VIEW_GLOSSY_ORD
 static bn_result ensure_data(view_shared *v, prt_view *p, prt_transport t)
 {
     int want = p->order < max_order(t) ? p->order : max_order(t);
-    if (p->have[t] && p->data[t].settings.order >= want) return BN_OK;
+    if (p->have[t] && (zh(v) ? p->data[t].settings.order == want : p->data[t].settings.order >= want)) return BN_OK;
     prt_settings s;
     prt_settings_default(&s, t);
     s.order = max_order(t);
     prt_data d = {0};
     char path[1024], why[256];
     bn_result r = BN_OK;
-    bool top_cached = !p->have[t] && prt_cache_default_path(v->scene, &s, path, sizeof path) &&
+    bool top_cached = !zh(v) && !p->have[t] && prt_cache_default_path(v->scene, &s, path, sizeof path) &&
                       prt_cache_read(path, v->scene, &s, &d, why, sizeof why) == PRT_CACHE_OK;
     if (!top_cached) {
         if (p->have[t])
@@ -86,7 +99,13 @@ static bn_result ensure_data(view_shared *v, prt_view *p, prt_transport t)
         else s.order = want;
         r = prt_load_or_bake(v->ctx, v->scene, &s, NULL, &d, NULL);
     }
+    prt_zh_fit_info fit;
+    if (!r && zh(v) && (r = prt_zh_load_or_fit(v->scene, &d, v->prt_terms ? v->prt_terms : 2u, false, &fit)))
+        prt_data_free(&d);
     if (r) return r;
+    if (zh(v))
+        log_info("prt view: zh basis, %u lobes at order %d (relative L2 error of the fit %.3g%s)", v->prt_terms ? v->prt_terms : 2u,
+                 d.settings.order, fit.rel_error, fit.cached ? ", from the cache" : "");
     if (p->have[t]) prt_data_free(&p->data[t]);
     p->data[t] = d;
     p->have[t] = true;
@@ -288,6 +307,62 @@ static bool haar_key(prt_view *p, int glfw_key, int mods)
     }
 }
 
+
+// view --basis sg|pc: render's setup (rows from the cache or a bake, lighting, renderer), the map's lighting shown.
+static bn_result dense_create(view_shared *v, prt_view *p)
+{
+    prt_haar_settings hs;
+    prt_haar_settings_default(&hs, (prt_transport)v->haar_transport);
+    p->dargs = (render_prt_dense_args){.haar = {.transport = hs.transport, .bounces = -1, .cube_size = v->haar_cube_size,
+                                                .max_edge_m = hs.max_edge_m, .max_vertices = hs.max_vertices},
+                                       .spec = {.kind = (basis_kind)v->prt_basis, .terms = v->prt_terms ? v->prt_terms : 24u,
+                                                .fit = (basis_fit)v->prt_fit}};
+    bn_result r = render_prt_dense_setup(v->ctx, v->scene, v->env, v->env->rotation, &p->dargs,
+                                         &(prt_render_settings){.width = v->width, .height = v->height,
+                                                                .timer_slots = v->frames_in_flight}, &p->dd, &p->dr);
+    if (r) return r;
+    p->dense = true;
+    log_info("prt view: %s basis, K = %u, %s transport at R = %u (as render --method prt --basis %s); O, T, P, W, B, K and L "
+             "act on the SH and haar bases only", basis_kind_name(p->dargs.spec.kind), p->dd.coeff_count,
+             prt_transport_name(hs.transport), p->dargs.haar.cube_size, basis_kind_name(p->dargs.spec.kind));
+    return BN_OK;
+}
+
+// One frame in sg or pc: the lighting re-projected when the map turned or changed, then shaded and drawn.
+static void record_dense(view_shared *v, prt_view *p, VkCommandBuffer cmd, const render_camera *cam, view_output *out)
+{
+    if (v->env_changed || v->env_replaced) {
+        double *light = bn_try_alloc(3 * (size_t)p->dd.coeff_count, sizeof *light, "prt view lighting");
+        if (light && render_prt_dense_lighting(v->ctx, v->env, v->env->rotation, &p->dargs, light) == BN_OK)
+            prt_renderer_set_terms_lighting(&p->dr, light);
+        free(light);
+    }
+    gpu_timer_frame_begin(v->ctx, &p->dr.timer, cmd);
+    prt_record(v->ctx, cmd, &p->dr, v->gs, v->env, cam);
+    out->hdr = &p->dr.hdr;
+    snprintf(out->status, sizeof out->status, "%s K %u R%u %s vertex%s", basis_kind_name(p->dargs.spec.kind), p->dd.coeff_count,
+             p->dd.cube_size, prt_transport_name(p->dargs.haar.transport),
+             p->dargs.spec.kind == BASIS_SG ? (p->dargs.spec.fit == BASIS_FIT_LS ? " ls" : " nnls") : "");
+    out->timing_count = PRT_SCOPE_COUNT;
+    for (int i = 0; i < PRT_SCOPE_COUNT; i++) {
+        out->timing_names[i] = prt_scope_names[i];
+        out->timing_ms[i] = gpu_timer_ms(&p->dr.timer, i);
+    }
+}
+
+// The keys that do not apply to the basis shown (sg and pc: all of the mode's; zh: B, K, L and O): said, used.
+static bool refused_key(const view_shared *v, const prt_view *p, int glfw_key)
+{
+    static const char keys_all[] = {GLFW_KEY_O, GLFW_KEY_T, GLFW_KEY_P, GLFW_KEY_W, GLFW_KEY_B, GLFW_KEY_K, GLFW_KEY_L, 0};
+    static const char keys_zh[] = {GLFW_KEY_O, GLFW_KEY_B, GLFW_KEY_K, GLFW_KEY_L, 0};
+    if (glfw_key <= 0 || glfw_key > 127 || !strchr(p->dense ? keys_all : zh(v) ? keys_zh : "", glfw_key)) return false;
+    if (p->dense) log_info("prt view: the %s basis has its fixed K and transport (view --terms, --transport): keys O T P W B K L act "
+                           "on the SH and haar bases", basis_kind_name(p->dargs.spec.kind));
+    else log_info("prt view: the zh fit is made at one order with view --terms lobes (view --order, --terms): O, B, K and L act on "
+                  "the SH and haar bases");
+    return true;
+}
+
 static bn_result create(view_shared *v, void **state)
 {
     prt_view *p = bn_xcalloc(1, sizeof *p);
@@ -296,9 +371,16 @@ static bn_result create(view_shared *v, void **state)
     p->shading = PRT_SHADING_VERTEX;
     p->basis = BASIS_SH;
     p->rule = BASIS_SELECT_AREA; // render --method prt --basis haar's default
+    if (v->prt_basis == BASIS_SG || v->prt_basis == BASIS_PC) {
+        bn_result r = dense_create(v, p);
+        if (r) free(p);
+        else *state = p;
+        return r;
+    }
+    if (v->prt_basis == BASIS_HAAR) p->to_haar = true, p->terms = v->prt_terms;
     bn_result r = project_map(v, p);
     if (v->prt_order) p->order = v->prt_order;
-    else if (!r && v->env_image) r = choose_model(v, p);
+    else if (!r && v->env_image && !zh(v)) r = choose_model(v, p);
     if (!r) r = rebuild(v, p);
     if (!r && v->sun) { // render_sun_direct's raster pass, every frame
         p->have_sun = true;
@@ -324,6 +406,7 @@ static bn_result create(view_shared *v, void **state)
 static void destroy(view_shared *v, void *state)
 {
     prt_view *p = state;
+    if (p->dense) prt_renderer_destroy(v->ctx, &p->dr), prt_dense_data_free(&p->dd);
     if (p->have_renderer) prt_renderer_destroy(v->ctx, &p->r);
     if (p->have_haar) prt_haar_renderer_destroy(v->ctx, &p->hr);
     if (p->have_sun) raster_destroy(v->ctx, &p->sun_rr), compose_add_destroy(v->ctx, &p->sun_add);
@@ -334,6 +417,7 @@ static void destroy(view_shared *v, void *state)
 static bn_result resize(view_shared *v, void *state)
 {
     prt_view *p = state;
+    if (p->dense) return prt_renderer_resize(v->ctx, &p->dr, v->width, v->height);
     bn_result r = prt_renderer_resize(v->ctx, &p->r, v->width, v->height);
     if (!r && p->have_haar) r = prt_renderer_resize(v->ctx, &p->hr.base, v->width, v->height);
     if (!r && p->have_sun) r = raster_resize(v->ctx, &p->sun_rr, v->width, v->height);
@@ -344,6 +428,10 @@ static bn_result resize(view_shared *v, void *state)
 static void record(view_shared *v, void *state, VkCommandBuffer cmd, const render_camera *cam, view_output *out)
 {
     prt_view *p = state;
+    if (p->dense) {
+        record_dense(v, p, cmd, cam, out);
+        return;
+    }
     if (p->rebuild) {
         p->rebuild = false;
         if (rebuild(v, p) == BN_OK)
@@ -389,14 +477,17 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
 static bool key(view_shared *v, void *state, int glfw_key, int mods)
 {
     prt_view *p = state;
-    if (haar_key(p, glfw_key, mods)) return true;
+    if (refused_key(v, p, glfw_key) || haar_key(p, glfw_key, mods)) return true;
     switch (glfw_key) {
     case GLFW_KEY_O:
         p->order += (mods & GLFW_MOD_SHIFT) ? 1 : -1;
         if (p->order < 1) p->order = max_order(p->transport);
         if (p->order > max_order(p->transport)) p->order = 1;
         break;
-    case GLFW_KEY_T: p->transport = (prt_transport)((p->transport + 1) % PRT_TRANSPORT_COUNT); break;
+    case GLFW_KEY_T:
+        p->transport = (prt_transport)((p->transport + 1) % PRT_TRANSPORT_COUNT);
+        if (zh(v) && p->transport == PRT_GLOSSY) p->transport = (prt_transport)((p->transport + 1) % PRT_TRANSPORT_COUNT);
+        break;
     case GLFW_KEY_P: p->shading = p->shading == PRT_SHADING_VERTEX ? PRT_SHADING_PIXEL : PRT_SHADING_VERTEX; break;
     case GLFW_KEY_W: p->window = (p->window + 1) % 4; break;
     default: return false;
