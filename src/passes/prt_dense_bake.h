@@ -1,6 +1,7 @@
 // The dense bases' transport on the GPU (prt/prt_dense.h): the Haar bake's rays (passes/prt_haar_bake.h) with its
 // per-vertex Omega-weighted dense transport sent to the PC or SG row conversion (prt_dense_builder, CPU double)
-// instead of the Haar transform. Not cached: each run bakes (docs/bases.md).
+// instead of the Haar transform. The bake itself is not cached; render_prt_dense_load_or_bake (app/render.h) stores its rows
+// in the basis cache (prt/prt_basis_cache.h, docs/bases.md).
 #pragma once
 #include "gpu/gpu.h"
 #include "prt/prt_dense.h"
