@@ -254,6 +254,7 @@ typedef struct view_args {
     int start_mode;
     double env_scale, exposure;
     long camera, frames, cube_size, order;
+    double target_error;       // --target-error E: the prt mode's selector target (0: not given)
     const char *keys;
     bool exercise;
     int sun;                   // --sun: 0 off, 1 auto
@@ -265,15 +266,42 @@ typedef struct view_args {
     long terms;                // --terms K: haar K, zh lobes, sg lobes, pc texels (0: render's default)
 } view_args;
 
-// --basis B: which of --order, --cube-size, --terms and --fit apply, as render --method prt's rules; one error
-// line and false for the first that does not. B's own values (K, R, transport) are render's checks (one line each).
+// --target-error applies to the prt mode (its SH basis): refused (one line) when --mode names another, the prt mode
+// to start in without --mode; with --order it is told that --order wins (as render says). A map: cmd_view.
+static bool target_ok(view_args *o, const char *mode_name)
+{
+    int prt = 0;
+    for (int i = 0; i < MODE_COUNT; i++)
+        if (modes[i] == &view_mode_prt) prt = i;
+    if (mode_name && o->start_mode != prt) {
+        log_error("view: --target-error applies to --mode prt only (this view starts in --mode %s)", mode_name);
+        return false;
+    }
+    o->start_mode = prt;
+    if (o->order) log_info("view: --order %ld given: it wins over --target-error %g (no order is chosen)", o->order, o->target_error);
+    return true;
+}
+
+// --target-error needs a map: the prt mode relights the map only, so without one there is nothing to choose.
+static bn_result target_map_ok(const view_args *a, const image *env)
+{
+    if (!(a->target_error > 0) || env->px) return BN_OK;
+    log_error("view: --target-error needs an environment map (--env MAP, or a scene with one): the prt mode relights the map only");
+    return BN_EINPUT;
+}
+
+// --basis B: which of --order, --cube-size, --terms, --fit and --target-error (the SH selector's) apply, as render
+// --method prt's rules; one error line and false for the first that does not. B's own values (K, R, transport) are
+// render's checks (one line each).
 static bool view_basis_options_ok(const view_args *a)
 {
     static const char *const names[] = {"sh", "haar", "zh", "sg", "pc"};
-    static const char *const not_for[] = {[BASIS_SH] = "terms fit", [BASIS_HAAR] = "order fit", [BASIS_ZH] = "cube-size fit",
-                                          [BASIS_SG] = "order", [BASIS_PC] = "order fit"};
-    const struct { const char *name; const void *target; } given[] = {
-        {"order", &a->order}, {"cube-size", &a->cube_size}, {"terms", &a->terms}, {"fit", &a->fit}};
+    static const char *const not_for[] = {[BASIS_SH] = "terms fit", [BASIS_HAAR] = "order fit target-error",
+                                          [BASIS_ZH] = "cube-size fit target-error", [BASIS_SG] = "order target-error",
+                                          [BASIS_PC] = "order fit target-error"};
+    const struct { const char *name; const void *target; } given[] = {{"order", &a->order},     {"cube-size", &a->cube_size},
+                                                                      {"terms", &a->terms},     {"fit", &a->fit},
+                                                                      {"target-error", &a->target_error}};
     for (size_t i = 0; i < sizeof given / sizeof *given; i++)
         if (cli_given(given[i].target) && cli_word_in(not_for[a->basis], given[i].name)) {
             log_error("view: --%s does not apply to --basis %s", given[i].name, names[a->basis]);
@@ -319,6 +347,9 @@ static int parse_args(int argc, char **argv, view_args *a)
          HAAR_MIN_SIZE, HAAR_MAX_SIZE},
         {"order", "L", "prt mode: start at SH order L, 1..10 (default: chosen for render's default target 0.02 with a map, "
          "as render --method prt --sun off; else 3)", OPT_INT, &o.order, 1, PRT_MAX_ORDER},
+        {"target-error", "E", "prt mode (SH basis, with a map): choose the order, window and rays per vertex for a relative RMS "
+         "error of at most E, as render --method prt --target-error (default: 0.02 with the bake's rays); starts in the prt "
+         "mode without --mode; --order wins", OPT_FLOAT, &o.target_error, 1e-4, 1},
         {"transport", "T[:B]", "prt mode, haar basis: unshadowed, shadowed (default) or interreflected[:B] (B bounces, 0 .. 8, "
          "default 2; baked on the CPU), as render --method prt --basis haar --transport", OPT_STRING, &o.transport},
         {"basis", "sh|haar|zh|sg|pc", "prt mode: the basis it starts in (default sh; B toggles sh / haar), as render --method "
@@ -368,6 +399,7 @@ static int parse_args(int argc, char **argv, view_args *a)
             return EXIT_USAGE;
         }
     }
+    if (o.target_error > 0 && !target_ok(&o, mode_name)) return EXIT_USAGE;
     *a = o;
     return -1;
 }
@@ -436,7 +468,7 @@ static bn_result gpu_setup(view_gpu *g, viewer *v, const view_args *a, scene *s)
     v->shared = (view_shared){.ctx = &g->ctx, .scene = s, .gs = &g->gs, .env = &g->env, .light_env = sun ? &v->sun_env : &g->env,
                               .sun = sun, .env_image = v->env_img.px ? &v->env_img : NULL,
                               .width = w, .height = h, .frames_in_flight = GPU_FRAMES_IN_FLIGHT,
-                              .haar_cube_size = (uint32_t)a->cube_size, .prt_order = (int)a->order,
+                              .haar_cube_size = (uint32_t)a->cube_size, .prt_order = (int)a->order, .prt_target = a->target_error,
                               .haar_transport = (int)a->haar_transport, .haar_bounces = a->haar_bounces,
                               .prt_basis = a->basis, .prt_terms = (uint32_t)a->terms, .prt_fit = a->fit};
     if ((r = enter_mode(v, a->start_mode))) return r;
@@ -639,6 +671,7 @@ int cmd_view(int argc, char **argv)
     char spec[512];
     const char *inputs[] = {a.scene, spec};
     if ((r = app_open_env(&s, a.env_spec, ENV_WIDTH, &v.env_img, spec, sizeof spec)) || // the viewer owns the map from here
+        (r = target_map_ok(&a, &v.env_img)) ||
         (a.sun && (r = sun_prepare(&v, &a, &s, spec))) || (a.dump && (r = app_check_outputs(a.dump, inputs, 2)))) {
         free(v.sun_lights);
         image_free(&v.sun_remainder);
