@@ -22,6 +22,19 @@ typedef struct bake_gpu {
     uint64_t chunk;           // vertices per binding of the previous pass's transport
 } bake_gpu;
 
+// The SH recurrence constants as the bake and render shaders read them (shared.h PRT_SH_A, PRT_SH_B, PRT_SH_NMM).
+void prt_sh_table_floats(float *table)
+{
+    memset(table, 0, PRT_SH_TABLE_FLOATS * sizeof(float));
+    const sh_recurrence_table *tab = sh_table();
+    for (int l = 0; l < SH_MAX_ORDER; l++)
+        for (int m = 0; m < SH_MAX_ORDER; m++) {
+            table[PRT_SH_A + 10 * l + m] = tab->a_f[l][m];
+            table[PRT_SH_B + 10 * l + m] = tab->b_f[l][m];
+        }
+    for (int m = 0; m < SH_MAX_ORDER; m++) table[PRT_SH_NMM + m] = tab->nmm_f[m];
+}
+
 static uint64_t device_heap(gpu_context *ctx)
 {
     uint64_t best = 0;
@@ -158,14 +171,8 @@ static bn_result bake_upload(gpu_context *ctx, const prt_mesh *m, const prt_sett
     }
     if (!r) r = make_buffer(ctx, "prt.vertices", (uint64_t)m->vertex_count * sizeof *verts, &g->verts, verts);
     free(verts);
-    float table[PRT_SH_TABLE_FLOATS] = {0};
-    const sh_recurrence_table *tab = sh_table();
-    for (int l = 0; l < SH_MAX_ORDER; l++)
-        for (int mm = 0; mm < SH_MAX_ORDER; mm++) {
-            table[PRT_SH_A + 10 * l + mm] = tab->a_f[l][mm];
-            table[PRT_SH_B + 10 * l + mm] = tab->b_f[l][mm];
-        }
-    for (int mm = 0; mm < SH_MAX_ORDER; mm++) table[PRT_SH_NMM + mm] = tab->nmm_f[mm];
+    float table[PRT_SH_TABLE_FLOATS];
+    prt_sh_table_floats(table);
     uint64_t tbytes = (uint64_t)m->vertex_count * g->nd * 4, gbytes = tbytes * g->nk;
     if (!r) r = make_buffer(ctx, "prt.indices", (uint64_t)m->index_count * 4, &g->indices, m->indices);
     if (!r) r = make_buffer(ctx, "prt.sh_table", sizeof table, &g->sh, table);

@@ -86,3 +86,6 @@ typedef struct prt_cache_use {
     uint32_t threads;
 } prt_cache_use;
 bn_result prt_load_or_bake(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_cache_use *u, prt_data *out, bool *baked);
+// The SH recurrence constants (sh_table) as the bake and render shaders read them: float[PRT_SH_TABLE_FLOATS] at
+// shared.h's PRT_SH_A, PRT_SH_B and PRT_SH_NMM offsets.
+void prt_sh_table_floats(float *table);

@@ -26,19 +26,6 @@ static bn_result make_buffer(gpu_context *ctx, const char *name, uint64_t size, 
                                                      .data = size ? data : NULL}, out);
 }
 
-// The SH recurrence table the bake shaders read (prt_bake.c bake_upload's layout).
-static void sh_table_floats(float *table)
-{
-    memset(table, 0, PRT_SH_TABLE_FLOATS * sizeof(float));
-    const sh_recurrence_table *tab = sh_table();
-    for (int l = 0; l < SH_MAX_ORDER; l++)
-        for (int mm = 0; mm < SH_MAX_ORDER; mm++) {
-            table[PRT_SH_A + 10 * l + mm] = tab->a_f[l][mm];
-            table[PRT_SH_B + 10 * l + mm] = tab->b_f[l][mm];
-        }
-    for (int mm = 0; mm < SH_MAX_ORDER; mm++) table[PRT_SH_NMM + mm] = tab->nmm_f[mm];
-}
-
 // Vertex records (metallic, roughness cell, weight in albedo_exponent), the tables as floats, the BVH, the output.
 static bn_result upload(gpu_context *ctx, const prt_mesh *m, const rt_bvh *bvh, const float *mat, prt_gltf_lobe *const *lobes, uint32_t nk,
                         gltf_gpu *g)
@@ -59,7 +46,7 @@ static bn_result upload(gpu_context *ctx, const prt_mesh *m, const rt_bvh *bvh, 
                     for (size_t q = 0; q < PRT_GLTF_MAX_NK; q++)
                         lf[k * LOBE_FLOATS + (c * PRT_GLTF_MU + i) * PRT_GLTF_MAX_NK + q] = (float)lobes[k]->g[c][i][q];
     float table[PRT_SH_TABLE_FLOATS];
-    sh_table_floats(table);
+    prt_sh_table_floats(table);
     if (!r) r = make_buffer(ctx, "prt_gltf.bvh_nodes", (uint64_t)bvh->node_count * sizeof(rt_node), &g->nodes, bvh->nodes);
     if (!r) r = make_buffer(ctx, "prt_gltf.bvh_tris", (uint64_t)(bvh->tri_count ? bvh->tri_count : 1) * sizeof(rt_tri), &g->tris,
                             bvh->tri_count ? bvh->tris : NULL);

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "passes/prt_bake.h"
 #include "passes/raster.h"
 #include "shaders_gen.h"
 #include "shared.h"
@@ -114,14 +115,8 @@ static bn_result create(gpu_context *ctx, const prt_mesh *m, int order, uint32_t
     memcpy(vdata, m->positions, v * 12);
     memcpy(vdata + 3 * v, m->texcoords, v * 8);
     memcpy(vdata + 5 * v, m->colors, v * 16);
-    float table[PRT_SH_TABLE_FLOATS] = {0};
-    const sh_recurrence_table *tab = sh_table();
-    for (int l = 0; l < SH_MAX_ORDER; l++)
-        for (int k = 0; k < SH_MAX_ORDER; k++) {
-            table[PRT_SH_A + 10 * l + k] = tab->a_f[l][k];
-            table[PRT_SH_B + 10 * l + k] = tab->b_f[l][k];
-        }
-    for (int k = 0; k < SH_MAX_ORDER; k++) table[PRT_SH_NMM + k] = tab->nmm_f[k];
+    float table[PRT_SH_TABLE_FLOATS];
+    prt_sh_table_floats(table);
     size_t nd = terms ? terms : prt_diffuse_floats(order, channels), ng = prt_glossy_floats(order, channels);
     bn_result r;
     if ((r = buffer(ctx, "prt.positions", v * 12, VB | SB, m->positions, &out->positions)) ||

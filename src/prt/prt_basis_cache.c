@@ -1,13 +1,11 @@
 // The ZH, SG and PC transport cache (prt_basis_cache.h; docs/bases.md "The cache of ZH, SG and PC").
 #include "prt/prt_basis_cache.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "core/hash.h"
 #include "core/util.h"
@@ -22,7 +20,6 @@
 
 static const char MAGIC[8] = {'B', 'N', 'B', 'A', 'S', 'I', 'S', '\n'};
 #define MAX_VERTICES (1u << 28)
-#define MAX_FILE_BYTES (64ull << 30)
 
 typedef struct file_header {
     char magic[8];
@@ -167,38 +164,13 @@ static const char *differs(const file_header *h, const prt_basis_cache_key *want
     return NULL;
 }
 
-static prt_cache_status read_bytes(const char *path, uint8_t **bytes, size_t *size, char *why, size_t cap)
-{
-    char problem[128];
-    FILE *f = file_open_regular(path, problem, sizeof problem); // never blocks on a named pipe
-    if (!f) {
-        int e = errno;
-        prt_say(why, cap, "%s", problem);
-        return e == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
-    }
-    struct stat st;
-    bool ok = fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && (uint64_t)st.st_size <= MAX_FILE_BYTES;
-    *bytes = NULL;
-    if (ok) {
-        *size = (size_t)st.st_size;
-        *bytes = malloc(*size ? *size : 1);
-        ok = *bytes && fread(*bytes, 1, *size, f) == *size;
-    }
-    fclose(f);
-    if (ok) return PRT_CACHE_OK;
-    free(*bytes);
-    *bytes = NULL;
-    prt_say(why, cap, "not a readable regular file of a plausible size");
-    return PRT_CACHE_CORRUPT;
-}
-
 prt_cache_status prt_basis_cache_read(const char *path, const prt_basis_cache_key *want, void **rows, double *make_s, double *fit_error,
                                       char *why, size_t cap)
 {
     *rows = NULL;
     uint8_t *bytes;
     size_t size = 0;
-    prt_cache_status st = read_bytes(path, &bytes, &size, why, cap);
+    prt_cache_status st = prt_file_read_all(path, &bytes, &size, why, cap);
     if (st != PRT_CACHE_OK) return st;
     file_header h;
     char field[160];
@@ -224,14 +196,9 @@ prt_cache_status prt_basis_cache_read(const char *path, const prt_basis_cache_ke
 
 bool prt_basis_cache_default_path(const scene *s, const prt_basis_cache_key *k, char *out, size_t cap)
 {
-    // The SH cache's folder (prt_cache_default_path makes it), a name of its own.
-    prt_settings sh;
-    prt_settings_default(&sh, PRT_SHADOWED);
+    // The SH cache's folder, a name of its own.
     char sh_path[1024];
-    if (!prt_cache_default_path(s, &sh, sh_path, sizeof sh_path)) return false;
-    char *slash = strrchr(sh_path, '/');
-    if (!slash) return false;
-    *slash = 0;
+    if (!prt_cache_folder(s, sh_path, sizeof sh_path)) return false;
     prt_basis_cache_key named = *k;
     named.mesh_hash = named.input_hash = 0, named.vertex_count = 0;
     file_header h;

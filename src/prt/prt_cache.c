@@ -29,7 +29,6 @@ static const char MAGIC[8] = {'B', 'N', 'P', 'R', 'T', 0, '\r', '\n'};
 #define HEADER_BYTES 256u
 #define MAX_VERTICES (1u << 28)
 #define MAX_SURFACES (1u << 20)
-#define MAX_FILE_BYTES (64ull << 30)
 
 typedef struct file_header {
     char magic[8];
@@ -287,7 +286,7 @@ static prt_cache_status read_impl(const char *path, const scene *s, const prt_se
         return e == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
     }
     struct stat st;
-    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode) || (uint64_t)st.st_size > MAX_FILE_BYTES) {
+    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode) || (uint64_t)st.st_size > PRT_FILE_MAX_BYTES) {
         fclose(f);
         prt_say(why, cap, "not a regular file of a plausible size");
         return PRT_CACHE_CORRUPT;

@@ -3,7 +3,9 @@
 
 #include <errno.h>
 #include <stdarg.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "core/hash.h"
 #include "core/util.h"
@@ -83,4 +85,40 @@ bn_result prt_file_write(const char *path, bool overwrite, void *header, size_t 
         return BN_EFAIL;
     }
     return out_file_commit(&o);
+}
+
+prt_cache_status prt_file_read_all(const char *path, uint8_t **bytes, size_t *size, char *why, size_t cap)
+{
+    *bytes = NULL, *size = 0;
+    char problem[128];
+    FILE *f = file_open_regular(path, problem, sizeof problem); // never blocks on a named pipe
+    if (!f) {
+        int e = errno;
+        prt_say(why, cap, "%s", problem);
+        return e == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
+    }
+    struct stat st;
+    bool ok = fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && (uint64_t)st.st_size <= PRT_FILE_MAX_BYTES;
+    if (ok) {
+        *size = (size_t)st.st_size;
+        *bytes = malloc(*size ? *size : 1);
+        ok = *bytes && fread(*bytes, 1, *size, f) == *size;
+    }
+    fclose(f);
+    if (ok) return PRT_CACHE_OK;
+    free(*bytes);
+    *bytes = NULL, *size = 0;
+    prt_say(why, cap, "not a readable regular file of a plausible size");
+    return PRT_CACHE_CORRUPT;
+}
+
+bool prt_cache_folder(const scene *s, char *out, size_t cap)
+{
+    prt_settings sh;
+    prt_settings_default(&sh, PRT_SHADOWED);
+    if (!prt_cache_default_path(s, &sh, out, cap)) return false;
+    char *slash = strrchr(out, '/');
+    if (!slash) return false;
+    *slash = 0;
+    return true;
 }

@@ -45,3 +45,12 @@ void prt_emit_mesh(prt_emitter *e, const prt_mesh *m);
 typedef void (*prt_emit_fn)(prt_emitter *e, const void *ctx);
 bn_result prt_file_write(const char *path, bool overwrite, void *header, size_t header_bytes, size_t data_crc_offset,
                          size_t header_crc_offset, prt_emit_fn emit, const void *ctx);
+
+// The largest PRT file any reader accepts (a guard against absurd sizes, not a format limit).
+#define PRT_FILE_MAX_BYTES (64ull << 30)
+// The whole file at path into *bytes (malloc'd, free it) and *size: PRT_CACHE_MISSING where there is none,
+// PRT_CACHE_CORRUPT (the reason in why) where it is not a readable regular file of a plausible size. Never blocks
+// on a named pipe.
+prt_cache_status prt_file_read_all(const char *path, uint8_t **bytes, size_t *size, char *why, size_t cap);
+// The folder the default caches live in (prt_cache_default_path's, which makes it), into out; false without one.
+bool prt_cache_folder(const scene *s, char *out, size_t cap);

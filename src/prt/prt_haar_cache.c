@@ -7,14 +7,12 @@
 //           entry-major, channel-minor) bits 0: f32[E C]; bits 8: i8[E C] codes and f32[V C] scales;
 //           bits 16: i16[E C] codes and f32[V C] scales (the bytes prt_haar_row_bytes counts)
 // Written through a temporary file renamed into place (core/util.h out_file), like the SH cache (prt_cache.c).
-#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "basis/basis.h"
 #include "basis/haar.h"
@@ -31,7 +29,6 @@
 static const char MAGIC[8] = {'B', 'N', 'H', 'A', 'A', 'R', '\r', '\n'};
 #define MAX_VERTICES (1u << 28)
 #define MAX_SURFACES (1u << 20)
-#define MAX_FILE_BYTES (64ull << 30)
 
 typedef struct file_header {
     char magic[8];
@@ -344,27 +341,9 @@ prt_cache_status prt_haar_cache_read(const char *path, const scene *s, const prt
     memset(out, 0, sizeof *out);
     uint8_t *bytes = NULL;
     size_t size = 0;
-    char problem[128];
-    FILE *f = file_open_regular(path, problem, sizeof problem); // never blocks on a named pipe
-    if (!f) {
-        int e = errno;
-        prt_say(why, cap, "%s", problem);
-        return e == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
-    }
-    struct stat st;
-    bool ok = fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && (uint64_t)st.st_size <= MAX_FILE_BYTES;
-    if (ok) {
-        size = (size_t)st.st_size;
-        bytes = malloc(size ? size : 1);
-        ok = bytes && fread(bytes, 1, size, f) == size;
-    }
-    fclose(f);
-    if (!ok) {
-        free(bytes);
-        prt_say(why, cap, "not a readable regular file of a plausible size");
-        return PRT_CACHE_CORRUPT;
-    }
-    prt_cache_status status = prt_haar_cache_validate(bytes, size, why, cap);
+    prt_cache_status status = prt_file_read_all(path, &bytes, &size, why, cap);
+    if (status != PRT_CACHE_OK) return status;
+    status = prt_haar_cache_validate(bytes, size, why, cap);
     file_header h;
     if (status == PRT_CACHE_OK) {
         memcpy(&h, bytes, sizeof h);
@@ -405,14 +384,9 @@ prt_cache_status prt_haar_cache_read(const char *path, const scene *s, const prt
 
 bool prt_haar_cache_default_path(const scene *s, const prt_haar_settings *st, char *out, size_t cap)
 {
-    // The SH cache's folder (prt_cache_default_path makes it), a name of its own.
-    prt_settings sh;
-    prt_settings_default(&sh, PRT_SHADOWED);
+    // The SH cache's folder, a name of its own.
     char sh_path[1024];
-    if (!prt_cache_default_path(s, &sh, sh_path, sizeof sh_path)) return false;
-    char *slash = strrchr(sh_path, '/');
-    if (!slash) return false;
-    *slash = 0;
+    if (!prt_cache_folder(s, sh_path, sizeof sh_path)) return false;
     uint64_t key = HASH64_INIT;
     uint64_t fields[7] = {(uint64_t)st->transport, (uint64_t)st->bounces, st->cube_size, 0, (uint64_t)st->bits, 0, st->max_vertices};
     memcpy(&fields[3], &st->energy_drop, 8);

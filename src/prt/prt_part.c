@@ -2,13 +2,11 @@
 #include "prt/prt_part.h"
 #include "prt/prt_file.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "core/hash.h"
 #include "core/util.h"
@@ -20,7 +18,6 @@
 static const char MAGIC[8] = {'B', 'N', 'S', 'H', 'A', 'R', 'D', '\n'};
 #define MAX_VERTICES (1u << 28)
 #define MAX_SURFACES (1u << 20)
-#define MAX_FILE_BYTES (64ull << 30)
 #define MAX_PARTS (1u << 30) // as bake --shard takes
 
 typedef struct part_header {
@@ -114,23 +111,9 @@ bn_result prt_part_write(const char *path, const prt_data *d, uint32_t index, ui
 
 static uint8_t *read_bytes(const char *path, size_t *size, prt_cache_status *st, char *why, size_t cap)
 {
-    char problem[128];
-    FILE *f = file_open_regular(path, problem, sizeof problem);
-    if (!f) {
-        *st = errno == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
-        prt_say(why, cap, "%s", problem);
-        return NULL;
-    }
-    struct stat s;
-    uint8_t *bytes = NULL;
-    *st = PRT_CACHE_CORRUPT;
-    if (fstat(fileno(f), &s) != 0 || (uint64_t)s.st_size > MAX_FILE_BYTES) prt_say(why, cap, "not a file of a plausible size");
-    else if (!(bytes = malloc(s.st_size ? (size_t)s.st_size : 1))) prt_say(why, cap, "out of memory");
-    else if (fread(bytes, 1, (size_t)s.st_size, f) != (size_t)s.st_size) prt_say(why, cap, "read error");
-    else *st = PRT_CACHE_OK, *size = (size_t)s.st_size;
-    fclose(f);
-    if (*st != PRT_CACHE_OK) free(bytes);
-    return *st == PRT_CACHE_OK ? bytes : NULL;
+    uint8_t *bytes;
+    *st = prt_file_read_all(path, &bytes, size, why, cap);
+    return bytes;
 }
 
 // Header fields that must hold before any section is looked at.
