@@ -56,6 +56,7 @@ typedef struct bounce_job {
     uint8_t *mark;           // V
     uint64_t rays, hits;
     bool failed;
+    progress *prog;          // job 0 of the C twin's rays and bounce passes: its share's fraction stands for the pass's
     const float *prev;       // bounce pass: V x 3 x N in, V x 3 x N out
     float *cur;
     const uint64_t *start;   // V + 1: G's rows
@@ -138,7 +139,10 @@ static bool trace_vertex(bounce_job *j, uint32_t v, const rt_hit *rec)
 static void *trace_thread(void *arg)
 {
     bounce_job *j = arg;
-    for (uint32_t v = j->first; v < j->end && !j->failed; v++) j->failed = !trace_vertex(j, v, NULL);
+    for (uint32_t v = j->first; v < j->end && !j->failed; v++) {
+        j->failed = !trace_vertex(j, v, NULL);
+        if (j->prog) progress_update_fraction(j->prog, (double)(v + 1 - j->first) / (double)(j->end - j->first));
+    }
     return NULL;
 }
 
@@ -159,6 +163,7 @@ static void *gather_thread(void *arg)
                 for (uint32_t t = 0; t < nt; t++) out[t] += wc * in[t];
             }
         }
+        if (j->prog) progress_update_fraction(j->prog, (double)(v + 1 - j->first) / (double)(j->end - j->first));
     }
     return NULL;
 }
@@ -213,7 +218,14 @@ static bn_result cpu_bounces(bounce_job *jobs, const prt_haar_gather_matrix *g, 
     for (int k = 1; k <= bounces; k++) {
         for (int i = 0; i < 2; i++)
             jobs[i].prev = field[(k - 1) & 1], jobs[i].cur = field[k & 1], jobs[i].start = g->start, jobs[i].gu = g->u, jobs[i].gw = g->w;
+        char what[64];
+        snprintf(what, sizeof what, "haar interreflection bounce %d/%d", k, bounces);
+        progress prog;
+        progress_begin(&prog, what, nv);
+        jobs[0].prog = &prog;
         run2(jobs, gather_thread);
+        jobs[0].prog = NULL;
+        progress_end(&prog);
     }
     free(other);
     return BN_OK;
@@ -252,8 +264,13 @@ static bn_result bounce_rows(prt_haar_data *d, const basis *b, bounce_job *jobs,
 // (the fold is the C twin's own code, so G differs only by what the two tracers return).
 static bn_result trace_all(bounce_job *jobs, uint32_t nv, const prt_haar_bounce_hooks *hooks)
 {
-    if (!hooks->trace) {
+    if (!hooks->trace) { // the rays' progress (then each bounce pass's: cpu_bounces)
+        progress prog;
+        progress_begin(&prog, "haar interreflection rays", nv);
+        jobs[0].prog = &prog;
         run2(jobs, trace_thread);
+        jobs[0].prog = NULL;
+        progress_end(&prog);
     } else {
         const uint32_t nt = jobs[0].texels, batch = hooks->batch ? hooks->batch : 1;
         rt_hit *rec = bn_try_alloc((size_t)batch * nt, sizeof *rec, "Haar bounce hits");
