@@ -351,7 +351,8 @@ static int parse_args(int argc, char **argv, view_args *a)
          "error of at most E, as render --method prt --target-error (default: 0.02 with the bake's rays); starts in the prt "
          "mode without --mode; --order wins", OPT_FLOAT, &o.target_error, 1e-4, 1},
         {"transport", "T[:B]", "prt mode, haar basis: unshadowed, shadowed (default) or interreflected[:B] (B bounces, 0 .. 8, "
-         "default 2; baked on the CPU), as render --method prt --basis haar --transport", OPT_STRING, &o.transport},
+         "default 2; baked on the CPU), as render --method prt --basis haar --transport; the start's transport, which T "
+         "cycles (interreflected keeps B)", OPT_STRING, &o.transport},
         {"basis", "sh|haar|zh|sg|pc", "prt mode: the basis it starts in (default sh; B toggles sh / haar), as render --method "
          "prt --basis: zh fits --terms lobes (default 2) to the SH transport at --order; sg, pc show that basis only (K = --terms, "
          "default 24; R = --cube-size; --transport unshadowed or shadowed), cached as render's (docs/bases.md)", OPT_CHOICE,

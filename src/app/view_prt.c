@@ -10,11 +10,14 @@
 // partner, render's default bake, so the two share one cache; the choice is said once on stderr. Turning the environment
 // rotates the lighting coefficients; nothing is re-projected or re-baked.
 // B switches to the haar basis (passes/prt_haar_render.h): its transport (render --method prt --basis haar's: view
-// --transport, default shadowed; interreflected[:B] baked on the CPU; R = view --cube-size, default 32) is loaded from the cache or baked on the first switch only, through render's
-// render_prt_haar_load_or_bake; K starts at render's default (1 % of 6 R^2) and K / Shift+K halve / double it within
-// [6, 6 R^2], L cycles the selection rule. The haar lighting is the rotated map resampled into the cube, transformed
-// and cut to K terms every frame, so turning or switching the map needs nothing here. O, T, W and P act on the SH
-// basis only (haar shades per vertex, one transport): in haar mode they say so in the log.
+// --transport, default shadowed; interreflected[:B] baked on the CPU; R = view --cube-size, default 32) is loaded from
+// the cache or baked on the first switch only, through render's render_prt_haar_load_or_bake; in the haar basis T
+// cycles its transport (unshadowed, shadowed, interreflected with view --transport's bounces, else render's default)
+// through the same function, each from the cache or baked once, K and the rule kept. K starts at render's default
+// (1 % of 6 R^2) and K / Shift+K halve / double it within [6, 6 R^2], L cycles the selection rule. The haar lighting
+// is the rotated map resampled into the cube, transformed and cut to K terms every frame, so turning or switching the
+// map needs nothing here. O, W and P act on the SH basis only (haar shades per vertex): in haar mode they say so in
+// the log.
 // view --sun auto (the SH basis, as render --method prt --sun auto): the SH frame is the remainder's light only
 // (shared.light_env), and the raster pass without ambient adds the sources' shadow-mapped direct light, the emission
 // and the background (the whole map), summed on the GPU (passes/compose.h). The raster pass sees the viewer's scene,
@@ -62,8 +65,9 @@ typedef struct prt_view {
     bool fresh;                // data[transport] was replaced: the renderer must be made anew
     basis_kind basis;          // shown: BASIS_SH or BASIS_HAAR
     bool to_haar;              // B asked for the haar basis: made on the next frame
-    prt_haar_renderer hr;      // made on the first switch to haar, kept afterwards
-    prt_haar_settings haar;    // its transport (view --transport, R = view --cube-size)
+    bool to_haar_transport;    // T in the haar basis asked for its next transport: made on the next frame
+    prt_haar_renderer hr;      // made on the first switch to haar, kept afterwards (remade by T for its transport)
+    prt_haar_settings haar;    // its transport (view --transport at the start, then T's; R = view --cube-size)
     bool have_haar;
     uint32_t terms;            // K asked for (0 = render's default until the renderer exists)
     basis_select_rule rule;
@@ -203,16 +207,23 @@ static bn_result choose_model(view_shared *v, prt_view *p)
     return BN_OK;
 }
 
-// The haar renderer, on the first switch to the basis: render --method prt --basis haar's default transport at
-// view --cube-size, from its cache or baked (render_prt_haar_load_or_bake), at render's default K and rule.
-static bn_result ensure_haar(view_shared *v, prt_view *p)
+// The haar transport t's settings: render --method prt --basis haar's for t at view --cube-size; interreflected takes
+// view --transport's bounces (render's default without them), so T comes back to the start's transport.
+static bn_result haar_settings(const view_shared *v, prt_transport t, prt_haar_settings *hs)
 {
-    if (p->have_haar) return BN_OK;
+    prt_haar_settings_default(hs, t);
+    if (t == PRT_INTERREFLECTED && v->haar_bounces >= 0) hs->bounces = v->haar_bounces;
+    hs->cube_size = v->haar_cube_size;
+    return prt_haar_settings_check(hs, "view");
+}
+
+// The haar renderer for transport t, from its cache or baked (render_prt_haar_load_or_bake: render's message and
+// the bake's progress on the terminal), at the K and rule asked for. The one path of the first switch to the basis
+// (B, view --basis haar) and of T; the renderer shown stays when this fails.
+static bn_result load_haar(view_shared *v, prt_view *p, prt_transport t)
+{
     prt_haar_settings hs;
-    prt_haar_settings_default(&hs, (prt_transport)v->haar_transport);
-    if (hs.transport == PRT_INTERREFLECTED && v->haar_bounces >= 0) hs.bounces = v->haar_bounces;
-    hs.cube_size = v->haar_cube_size;
-    bn_result r = prt_haar_settings_check(&hs, "view");
+    bn_result r = haar_settings(v, t, &hs);
     if (r) return r;
     char bounces[48] = "";
     if (hs.transport == PRT_INTERREFLECTED) snprintf(bounces, sizeof bounces, " (%d bounces, baked on the CPU)", hs.bounces);
@@ -221,16 +232,25 @@ static bn_result ensure_haar(view_shared *v, prt_view *p)
     gpu_wait_idle(v->ctx);
     prt_haar_data d = {0};
     if ((r = render_prt_haar_load_or_bake(v->ctx, v->scene, &hs, &(render_prt_haar_args){0}, &d))) return r;
+    prt_haar_renderer hr;
     r = prt_haar_renderer_create(v->ctx, &d, &(prt_haar_render_settings){.base = {.width = v->width, .height = v->height,
                                                                                   .shading = PRT_SHADING_VERTEX,
                                                                                   .timer_slots = v->frames_in_flight},
-                                                                         .terms = p->terms, .rule = p->rule}, &p->hr);
+                                                                         .terms = p->terms, .rule = p->rule}, &hr);
     prt_haar_data_free(&d);
     if (r) return r;
+    if (p->have_haar) prt_haar_renderer_destroy(v->ctx, &p->hr); // idle since the wait above
+    p->hr = hr;
     p->have_haar = true;
     p->haar = hs;
     p->terms = p->hr.terms;
     return BN_OK;
+}
+
+// The haar renderer on the first switch to the basis: view --transport's (default shadowed).
+static bn_result ensure_haar(view_shared *v, prt_view *p)
+{
+    return p->have_haar ? BN_OK : load_haar(v, p, (prt_transport)v->haar_transport);
 }
 
 static void haar_status(const prt_view *p, char *buf, size_t size)
@@ -269,6 +289,11 @@ static void haar_updates(view_shared *v, prt_view *p)
         if (ensure_haar(v, p) == BN_OK) p->basis = BASIS_HAAR;
         p->reselect = p->basis == BASIS_HAAR;
     }
+    if (p->to_haar_transport) { // T: unshadowed, shadowed, interreflected (the start's bounces), round
+        p->to_haar_transport = false;
+        const prt_transport next = p->haar.transport == PRT_INTERREFLECTED ? PRT_UNSHADOWED : (prt_transport)(p->haar.transport + 1);
+        p->reselect = load_haar(v, p, next) == BN_OK;
+    }
     if (p->reselect && p->have_haar) {
         p->reselect = false;
         if (prt_haar_renderer_select(&p->hr, p->rule, p->terms, "prt view") == BN_OK) {
@@ -279,7 +304,8 @@ static void haar_updates(view_shared *v, prt_view *p)
     }
 }
 
-// The haar basis's keys (B, K, L) and, while it is shown, the SH-only ones (O, T, W, P); false for other keys.
+// The haar basis's keys (B, K, L, and T while it is shown) and, while it is shown, the SH-only ones (O, W, P); false
+// for other keys.
 static bool haar_key(prt_view *p, int glfw_key, int mods)
 {
     const bool haar = p->basis == BASIS_HAAR;
@@ -306,10 +332,12 @@ static bool haar_key(prt_view *p, int glfw_key, int mods)
     case GLFW_KEY_P:
         if (haar) log_info("prt view: per-pixel shading is not available in the haar basis (per-vertex only)");
         return haar;
-    case GLFW_KEY_O:
     case GLFW_KEY_T:
+        if (haar) p->to_haar_transport = true; // the haar transport, made on the next frame
+        return haar;
+    case GLFW_KEY_O:
     case GLFW_KEY_W:
-        if (haar) log_info("prt view: O, T and W set the SH basis's order, transport and window: B switches back to it");
+        if (haar) log_info("prt view: O and W set the SH basis's order and window: B switches back to it");
         return haar;
     default: return false;
     }
@@ -506,7 +534,8 @@ static bool key(view_shared *v, void *state, int glfw_key, int mods)
 
 const view_mode view_mode_prt = {
     .name = "prt",
-    .keys = "O lowers the SH order, Shift+O raises it (wrapping), T transport (loaded or baked on first use),\n"
+    .keys = "O lowers the SH order, Shift+O raises it (wrapping), T transport (loaded or baked on first use; in the haar\n"
+            "       basis unshadowed, shadowed, interreflected with --transport's bounces, cached or baked once each),\n"
             "       P per-vertex / per-pixel, W lighting window; no albedo/normal/emission views (Tab);\n"
             "       B SH / haar basis (haar: render's transport, --transport at --cube-size, cached or baked on the first switch),\n"
             "       K / Shift+K halve / double the haar lighting terms (6 .. 6 R^2), L haar selection rule",

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# bounce view's T key in the prt mode's Haar basis under Xvfb (issue 10, docs/wavelets.md "Not done yet" item, done
+# 2026-12-25): T cycles the Haar transport (unshadowed, shadowed, interreflected with the start's bounces), each one
+# read from the cache or baked through the start's own function (render_prt_haar_load_or_bake); the title names it,
+# and the frame after T is the frame `view --transport X` shows at the start. --keys presses one key per frame.
+source "$(dirname "$0")/cli.sh" "$@"
+export BOUNCE_CACHE_DIR="$T/cache" # the bakes stay in the test's folder
+start_xvfb
+V="prt-object --mode prt --basis haar --cube-size 8 --size 96x54 --verbose"
+rel() { "$B" diff "$1" "$2" --json | sed -n 's/.*"rel_mse": \([^,]*\),.*/\1/p'; }
+# The transports of the run's titles, in order, repeats folded.
+shown() { grep 'prt final - haar' "$T/err" | sed 's/.*area, \([a-z]*\( B[0-9]\)\?\) vertex.*/\1/' | uniq | paste -sd/; }
+# 1. Start interreflected with 1 bounce (baked), T: unshadowed, baked on first use (render's message).
+expect "view --transport interreflected:1, T" 0 timeout 300 "$B" view $V --transport interreflected:1 --frames 4 --keys '.T..' \
+    --dump "$T/t_un.exr"
+check "two bakes: the start's and T's" "[ \"\$(grep -c 'baking haar' '$T/err')\" = 2 ] && grep -q 'baking haar unshadowed transport' '$T/err'"
+check "T says what it loads or bakes" "grep -q 'prt view: haar basis: the unshadowed transport at R = 8' '$T/err'"
+s=$(shown)
+check "the title goes from interreflected B1 to unshadowed ($s)" "[ '$s' = 'interreflected B1/unshadowed' ]"
+check "the last title names the transport, K and the rule" \
+    "grep 'prt final - ' '$T/err' | tail -1 | grep -q 'prt final - haar R8 K 6 (1.6 % of 384) area, unshadowed vertex - map'"
+check "no nan in the titles" "! grep -q nan '$T/err'"
+# 2. The starts T's transports are compared with, both from the cache now.
+expect "view --transport unshadowed" 0 timeout 300 "$B" view $V --transport unshadowed --frames 2 --dump "$T/s_un.exr"
+check "the start reads T's bake from the cache" "! grep -q 'baking' '$T/err' && grep -q 'prt: .*: haar unshadowed transport, R = 8' '$T/err'"
+expect "view --transport interreflected:1" 0 timeout 300 "$B" view $V --transport interreflected:1 --frames 2 --dump "$T/s_ir.exr"
+check "interreflected from the cache" "! grep -q 'baking' '$T/err'"
+# 3. T round the cycle from interreflected: unshadowed (cache), shadowed (baked: the one bake), interreflected B1 (cache).
+expect "view --transport interreflected:1, T T T" 0 timeout 300 "$B" view $V --transport interreflected:1 --frames 8 \
+    --keys '.T.T.T..' --dump "$T/t_ir.exr"
+check "one bake (shadowed) in the cycle" "[ \"\$(grep -c 'baking haar' '$T/err')\" = 1 ] && grep -q 'baking haar shadowed transport' '$T/err'"
+check "the second switch to each transport reads the cache" \
+    "[ \"\$(grep -c 'prt: .*: haar interreflected transport, R = 8' '$T/err')\" = 2 ] && grep -q 'prt: .*: haar unshadowed transport, R = 8' '$T/err'"
+s=$(shown)
+check "the titles cycle interreflected B1, unshadowed, shadowed, interreflected B1 ($s)" \
+    "[ '$s' = 'interreflected B1/unshadowed/shadowed/interreflected B1' ]"
+expect "view --transport shadowed after the cycle" 0 timeout 300 "$B" view $V --transport shadowed --frames 2
+check "the cycle's shadowed bake serves the start" "! grep -q 'baking' '$T/err'"
+# The frame after T against the start's frame: the same renderer, rows, K, rule, map and camera, so the same image up
+# to float rounding (0 measured); 1e-6 is far below what a transport changes (unshadowed against interreflected:
+# rel_mse $far, asserted > 1e-3), so it fails for a frame still showing the old transport or a K or rule reset.
+TOL=1e-6
+a=$(rel "$T/t_un.exr" "$T/s_un.exr") b=$(rel "$T/t_ir.exr" "$T/s_ir.exr") far=$(rel "$T/s_un.exr" "$T/s_ir.exr")
+check "T's unshadowed frame is the start's (rel_mse $a < $TOL)" "awk 'BEGIN { exit !($a < $TOL) }'"
+check "T's interreflected frame after the cycle is the start's (rel_mse $b < $TOL)" "awk 'BEGIN { exit !($b < $TOL) }'"
+check "the transports differ (unshadowed against interreflected: rel_mse $far > 1e-3)" "awk 'BEGIN { exit !($far > 1e-3) }'"
+finish
