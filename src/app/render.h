@@ -171,13 +171,14 @@ bn_result render_sun_direct(render_job *job, gpu_scene *lit, const gpu_environme
 // --method prt --basis pc|sg (render_prt_dense.c; prt/prt_dense.h): the Haar bake's dense transport converted to
 // K rows per vertex, relit against the basis's projection of the map (GPU, passes/basis_light.h) by the SH renderer's
 // shading pass. The rows come from the basis cache (prt/prt_basis_cache.h) or are baked and stored there. render's
-// rotation must be the identity (checked by render_prt_dense_check); the viewer turns the lighting with its map.
+// --rotate and the viewer's turned map reach the lighting the same way (render_prt_dense_lighting: the GPU resamples
+// the turned map into the basis's cube and projects again).
 typedef struct render_prt_dense_args {
     render_prt_haar_args haar;   // transport, R, subdivision, cache file and rebake (terms and rule unused)
     basis_approx_spec spec;      // BASIS_PC or BASIS_SG, K, SG's fit
 } render_prt_dense_args;
-// One error line beginning with `what` (render, view) and BN_EINPUT for a bad K, transport or rotation.
-bn_result render_prt_dense_check(const render_prt_dense_args *a, const double rotation[3][3], const char *what);
+// One error line beginning with `what` (render, view) and BN_EINPUT for a bad K or transport.
+bn_result render_prt_dense_check(const render_prt_dense_args *a, const char *what);
 // The rows a asks for: from the cache (bounce's folder, or a->haar.cache), else baked on the GPU and stored (a named
 // file that does not match is left as it is), with the SH cache's messages (prt_load_or_bake).
 bn_result render_prt_dense_load_or_bake(gpu_context *ctx, const scene *sc, const render_prt_dense_args *a, prt_dense_data *out);

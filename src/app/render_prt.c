@@ -231,7 +231,7 @@ bn_result render_prt_check_options(const render_job *job)
     if (!r && (o.basis == BASIS_SG || o.basis == BASIS_PC)) {
         render_prt_dense_args a;
         dense_args(&s, bounces_given, &a);
-        r = render_prt_dense_check(&a, job->env_rotation, "render");
+        r = render_prt_dense_check(&a, "render");
     }
     if (!r && o.basis == BASIS_ZH && s.transport == PRT_GLOSSY) {
         log_error("render: --transport glossy: the zh basis fits diffuse transport only");

@@ -2,7 +2,8 @@
 // transport is the Haar bake's dense per-texel transport converted to K rows per vertex (passes/prt_dense_bake.h),
 // read from the basis cache (prt/prt_basis_cache.h) when it holds them;
 // the lighting is the basis's projection of the map resampled into the same cube (GPU, passes/basis_light.h), times
-// the environment's scale; the SH renderer's shading pass takes the dot product per vertex.
+// the environment's scale, the map turned by --rotate while resampling (basis_light_project_rotated, as the
+// viewer's turned map); the SH renderer's shading pass takes the dot product per vertex.
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,7 +17,7 @@
 #include "prt/prt_basis_cache.h"
 #include "prt/prt_part.h"
 
-bn_result render_prt_dense_check(const render_prt_dense_args *a, const double rotation[3][3], const char *what)
+bn_result render_prt_dense_check(const render_prt_dense_args *a, const char *what)
 {
     prt_haar_settings s;
     bn_result r = render_prt_haar_settings(&(render_prt_haar_args){.transport = a->haar.transport, .bounces = a->haar.bounces,
@@ -32,13 +33,6 @@ bn_result render_prt_dense_check(const render_prt_dense_args *a, const double ro
     snprintf(terms, sizeof terms, "%s: --terms", what);
     if ((r = prt_dense_basis(&a->spec, a->haar.cube_size, terms, &b))) return r;
     basis_finish(&b);
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            if (rotation[i][j] != (i == j)) {
-                log_error("%s: --rotate: the %s basis relights the map as it is (rotate the map file instead)", what,
-                          basis_kind_name(a->spec.kind));
-                return BN_EINPUT;
-            }
     return BN_OK;
 }
 
@@ -141,7 +135,7 @@ bn_result render_prt_dense_image(render_job *job, const gpu_scene *gs, const gpu
                                  bool light_only, image *out)
 {
     gpu_context *ctx = job->ctx;
-    bn_result r = render_prt_dense_check(a, job->env_rotation, "render");
+    bn_result r = render_prt_dense_check(a, "render");
     if (r) return r;
     prt_haar_settings s;
     haar_settings(a, &s);

@@ -311,8 +311,7 @@ static bool view_basis_options_ok(const view_args *a)
         render_prt_dense_args d = {.haar = {.transport = a->haar_transport, .bounces = a->haar_bounces, .cube_size = (uint32_t)a->cube_size},
                                    .spec = {.kind = (basis_kind)a->basis, .terms = a->terms ? (uint32_t)a->terms : 24u,
                                             .fit = (basis_fit)a->fit}};
-        static const double identity[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-        return render_prt_dense_check(&d, identity, "view") == BN_OK;
+        return render_prt_dense_check(&d, "view") == BN_OK;
     }
     if (a->basis == BASIS_ZH && (a->terms > (long)BASIS_ZH_MAX_LOBES || cli_given(&a->transport))) {
         if (cli_given(&a->transport)) log_error("view: --transport does not apply to --basis zh (T cycles the SH transport it fits)");
