@@ -10,9 +10,18 @@
 //   time       median of 3 calls after one untimed warm-up (1 call in smoke runs), one thread: wall clock and the
 //              thread's CPU time (CLOCK_THREAD_CPUTIME_ID: on the shared, loaded machine the wall clock counts the waits
 //              for a core too, so the CPU time is the cost; both are in the row, the CPU time is printed).
+//   error      where the basis rotates, on two maps where radiance L2 means something (the sky's 0.53 degree sun is
+//              a sub-texel spike at R = 64 that no smooth basis holds, and it is all of that map's L2): the studio
+//              (three area lights, medium frequency) and the sun-less sky (low). Each map is projected, the
+//              coefficients rotated, and the turned map resampled and projected again as above; the reconstruction
+//              of each way's coefficients at the texels against the turned map there, relative L2 weighted by the
+//              texels' solid angles (rotate_rel_l2_MAP, reproject_rel_l2_MAP), and of the two against each other
+//              (rotate_vs_reproject_rel_l2_MAP): for SH and ZH the exact rotation differs from the reprojection
+//              by the resampling only (a bilinear lookup against the box-filtered texels), so their figure is the
+//              floor; SG's excess over it is the refit's own loss.
 // Rows: bases.rotate, one per config: rotate_ms_median (absent where the basis cannot rotate), resample_ms_median,
-// reproject_ms_median (resample + projection), each also as *_cpu_ms_median, and rotation_cpu_ms: the cheaper way the
-// basis has, in CPU time.
+// reproject_ms_median (resample + projection), each also as *_cpu_ms_median, rotation_cpu_ms: the cheaper way the
+// basis has, in CPU time, and the three errors above where the basis rotates.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -70,7 +79,58 @@ static void resample_rotated(const basis *b, const image *ll, const double R[3][
     }
 }
 
-static void run_config(bench *b, const rotate_config *c, uint32_t r, const image *ll, const double *field, const double R[3][3])
+// sqrt(sum_t Omega_t |a_t - b_t|^2 / sum_t Omega_t |b_t|^2) over the texels' rgb.
+static double rel_l2(const basis *b, const double *a, const double *ref)
+{
+    double d = 0, n = 0;
+    for (uint32_t t = 0; t < b->texel_count; t++) {
+        double w = basis_texel_sr(b, t);
+        for (int c = 0; c < 3; c++) {
+            double x = a[3 * (size_t)t + c] - ref[3 * (size_t)t + c];
+            d += w * x * x, n += w * ref[3 * (size_t)t + c] * ref[3 * (size_t)t + c];
+        }
+    }
+    return n > 0 ? sqrt(d / n) : NAN;
+}
+
+typedef struct error_map {
+    const char *name;   // the generated map's spec
+    const char *key;    // the rows' suffix
+    const image *ll;
+    const double *field; // its box-filtered texels at the suite's R
+} error_map;
+
+// The rotation's error on one map (see the top): its coefficients rotated against the turned map resampled and
+// projected again, each reconstructed at the texels, against the turned map and against each other.
+static bn_result rotation_errors(bench *b, const basis *bs, const rotate_config *c, const error_map *m, const double R[3][3])
+{
+    const size_t n = (size_t)bs->coeff_count * 3, nt = (size_t)bs->texel_count * 3;
+    double *coeffs = bn_xcalloc(n, sizeof *coeffs), *rotated = bn_xcalloc(n, sizeof *rotated), *reproj = bn_xcalloc(n, sizeof *reproj);
+    double *moved = bn_xcalloc(nt, sizeof *moved), *fr = bn_xcalloc(nt, sizeof *fr), *fp = bn_xcalloc(nt, sizeof *fp);
+    basis_project(bs, BASIS_LIGHT, m->field, 3, coeffs);
+    bn_result e = basis_rotate(bs, R, coeffs, 3, rotated, "bases_rotate");
+    resample_rotated(bs, m->ll, R, moved);
+    basis_project(bs, BASIS_LIGHT, moved, 3, reproj);
+    if (!e) {
+        basis_reconstruct(bs, BASIS_LIGHT, rotated, 3, fr);
+        basis_reconstruct(bs, BASIS_LIGHT, reproj, 3, fp);
+        double er = rel_l2(bs, fr, moved), ep = rel_l2(bs, fp, moved), ex = rel_l2(bs, fr, fp);
+        char key[64];
+        snprintf(key, sizeof key, "rotate_rel_l2_%s", m->key);
+        bench_param_num(b, key, er);
+        snprintf(key, sizeof key, "reproject_rel_l2_%s", m->key);
+        bench_param_num(b, key, ep);
+        snprintf(key, sizeof key, "rotate_vs_reproject_rel_l2_%s", m->key);
+        bench_param_num(b, key, ex);
+        printf("  bases rotate %-18s K %4u, %-11s: rel L2 against the turned map: rotate %.4f, reproject %.4f; rotate against "
+               "reproject %.4f\n", c->series, c->spec.terms, m->name, er, ep, ex);
+    }
+    free(coeffs), free(rotated), free(reproj), free(moved), free(fr), free(fp);
+    return e;
+}
+
+static void run_config(bench *b, const rotate_config *c, uint32_t r, const image *ll, const double *field, const double R[3][3],
+                       const error_map *maps, int map_count)
 {
     basis_desc desc;
     uint32_t select_k;
@@ -126,6 +186,8 @@ static void run_config(bench *b, const rotate_config *c, uint32_t r, const image
         if (can_rotate) snprintf(rs, sizeof rs, "%.4f", mr);
         printf("  bases rotate %-18s K %4u: CPU time: rotate %s ms, resample %.3f ms, reproject %.3f ms\n", c->series, c->spec.terms, rs, ms,
                mp);
+        for (int i = 0; can_rotate && i < map_count; i++)
+            if (rotation_errors(b, &bs, c, &maps[i], R)) bench_failed(b, "the rotation failed");
     }
     bench_end(b);
     free(coeffs), free(turned), free(moved);
@@ -145,9 +207,21 @@ void bench_suite_bases_rotate(bench *b)
     double *field = bn_xcalloc((size_t)probe.texel_count * 3, sizeof *field);
     double R[3][3];
     sh_rotation_matrix_euler_deg(30, 10, 5, R);
-    if (basis_field_from_latlong(&probe, &ll, "sky", field) == BN_OK)
+    error_map maps[] = {{"studio", "studio", NULL, NULL}, {"sky:illum=0", "sunless_sky", NULL, NULL}};
+    enum { MAP_COUNT = sizeof maps / sizeof *maps };
+    image ells[MAP_COUNT] = {0};
+    double *fields[MAP_COUNT] = {0};
+    bool ok = basis_field_from_latlong(&probe, &ll, "sky", field) == BN_OK;
+    for (int i = 0; ok && i < MAP_COUNT; i++) {
+        fields[i] = bn_xcalloc((size_t)probe.texel_count * 3, sizeof *fields[i]);
+        ok = envmap_open(maps[i].name, b->smoke ? 128 : 1024, &ells[i]) == BN_OK &&
+             basis_field_from_latlong(&probe, &ells[i], maps[i].name, fields[i]) == BN_OK;
+        maps[i].ll = &ells[i], maps[i].field = fields[i];
+    }
+    if (ok)
         for (int ci = 0; ci < CONFIG_COUNT; ci++)
-            if (!b->smoke || configs[ci].smoke) run_config(b, &configs[ci], r, &ll, field, R);
+            if (!b->smoke || configs[ci].smoke) run_config(b, &configs[ci], r, &ll, field, R, maps, MAP_COUNT);
+    for (int i = 0; i < MAP_COUNT; i++) image_free(&ells[i]), free(fields[i]);
     free(field);
     basis_finish(&probe);
     image_free(&ll);
