@@ -7,6 +7,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/util.h"
 #include "gpu_test.h"
 #include "passes/prt_bake.h"
 #include "scene/brdf.h"
@@ -358,8 +359,17 @@ static void eta_record(void *user, double fraction)
     if (e->n < 4096) e->t[e->n] = cpu_now_s() - e->t0, e->f[e->n++] = fraction;
 }
 
-// One bake with the progress recorded; the worst relative error of t / f against the total from f >= 0.1 on.
-static double eta_worst(const scene *sc, const prt_settings *s, prt_bake_path path, uint32_t *vertices)
+// The recorded times replayed through the progress line's own estimator (core/util.h progress_eta_s) by its clock hook.
+static double replay_now;
+static double replay_clock(void *user)
+{
+    (void)user;
+    return replay_now;
+}
+
+// One bake with the progress recorded; the worst relative error, from f >= 0.1 on, of the total the progress line
+// predicts (elapsed + progress_eta_s, replayed); *naive: the same for elapsed / f (the estimator before 2026-12-25).
+static double eta_worst(const scene *sc, const prt_settings *s, prt_bake_path path, uint32_t *vertices, double *naive)
 {
     static eta_log e;
     prt_data d;
@@ -369,14 +379,28 @@ static double eta_worst(const scene *sc, const prt_settings *s, prt_bake_path pa
     CHECK(prt_bake_scene(&ctx, sc, s, &desc, &d, NULL) == BN_OK);
     *vertices = d.mesh.vertex_count;
     bool monotonic = e.n > 1 && e.f[0] == 0 && e.f[e.n - 1] > 0.999 && e.f[e.n - 1] < 1.001;
-    double total = e.n ? e.t[e.n - 1] - e.t[0] : 0, worst = 0;
+    double total = e.n ? e.t[e.n - 1] - e.t[0] : 0, worst = 0, worst_naive = 0;
+    progress p;
+    replay_now = e.n ? e.t[0] : 0;
+    progress_begin_clock(&p, "replay", 1, replay_clock, NULL);
     for (int i = 1; i < e.n; i++) {
         if (e.f[i] < e.f[i - 1]) monotonic = false;
-        if (e.f[i] >= 0.1) worst = fmax(worst, fabs((e.t[i] - e.t[0]) / e.f[i] / total - 1));
+        replay_now = e.t[i];
+        progress_update_fraction(&p, e.f[i]);
+        if (e.f[i] < 0.1 || e.f[i] >= 0.999) continue;
+        worst_naive = fmax(worst_naive, fabs((e.t[i] - e.t[0]) / e.f[i] / total - 1));
+        worst = fmax(worst, fabs((e.t[i] - e.t[0] + progress_eta_s(&p)) / total - 1));
     }
+    progress_end(&p);
     CHECK(monotonic, "the fraction must rise to 1");
     prt_data_free(&d);
+    *naive = worst_naive;
     return worst;
+}
+
+static double median3(const double *w)
+{
+    return w[0] + w[1] + w[2] - fmin(w[0], fmin(w[1], w[2])) - fmax(w[0], fmax(w[1], w[2]));
 }
 
 static void test_eta(void)
@@ -394,21 +418,18 @@ static void test_eta(void)
             s.order = cases[c].order, s.bounces = cases[c].bounces, s.rays = path == PRT_BAKE_CPU ? 512 : 256, s.max_edge_m = 0.12f;
             // CPU time still moves with the load (other processes share the cores' caches and hyperthreads): one run
             // in a few measures 30 % where the others measure under 10 %, so the CPU path's check takes the median of
-            // 3 bakes. The bound is checked on the CPU path, the one lavapipe bakes on (auto). On the GPU path here
-            // every submit also pays the validation layer's and ASan's fixed cost, which no per-vertex weight models
-            // (the first, small batches run slower per vertex): it measures 20-55 %, printed, not checked.
-            double w[3];
+            // 3 bakes. The bound is checked on the CPU path, the one lavapipe bakes on (auto). The GPU path, with the
+            // pilot's fit of the fixed cost per submit (prt_bake_pilot_fit), still measures 28-58 % (median of 3,
+            // 2026-12-25; elapsed / f 23-56 %): printed, not checked (docs/prt.md "ETA", not done).
+            double w[3], naive[3];
             uint32_t nv = 0;
             int runs = path == PRT_BAKE_CPU ? 3 : 1;
-            for (int k = 0; k < runs; k++) w[k] = eta_worst(&sc, &s, (prt_bake_path)path, &nv);
-            if (runs == 3) { // median of 3
-                double lo = fmin(w[0], fmin(w[1], w[2])), hi = fmax(w[0], fmax(w[1], w[2]));
-                w[0] = w[0] + w[1] + w[2] - lo - hi;
-            }
-            printf("ETA, %s path, %s, %d bounces, %u vertices: worst ETA error after 10 %% of the work%s: %.1f %%\n",
+            for (int k = 0; k < runs; k++) w[k] = eta_worst(&sc, &s, (prt_bake_path)path, &nv, &naive[k]);
+            double med = runs == 3 ? median3(w) : w[0], med_naive = runs == 3 ? median3(naive) : naive[0];
+            printf("ETA, %s path, %s, %d bounces, %u vertices: worst ETA error after 10 %% of the work%s: %.1f %% (elapsed / f: %.1f %%)\n",
                    path == PRT_BAKE_CPU ? "CPU" : "GPU", prt_transport_name(s.transport), s.bounces, nv, runs == 3 ? " (median of 3 bakes)" : "",
-                   100 * w[0]);
-            if (path == PRT_BAKE_CPU) CHECK(w[0] <= 0.25, "ETA off by %.1f %%", 100 * w[0]);
+                   100 * med, 100 * med_naive);
+            if (path == PRT_BAKE_CPU) CHECK(med <= 0.25, "ETA off by %.1f %%", 100 * med);
         }
     scene_free(&sc);
 }

@@ -393,13 +393,43 @@ bool parse_floats(const char *s, int n, double *out)
     return *p == 0;
 }
 
-void progress_begin(progress *p, const char *what, uint64_t total)
+static double progress_now(const progress *p) { return p->clock ? p->clock(p->clock_user) : time_now_s(); }
+
+void progress_begin_clock(progress *p, const char *what, uint64_t total, double (*clock)(void *user), void *clock_user)
 {
     memset(p, 0, sizeof *p);
     p->what = what;
     p->total = total ? total : 1;
-    p->start_s = p->last_print_s = time_now_s();
+    p->clock = clock, p->clock_user = clock_user;
+    p->start_s = p->last_print_s = p->now_t = progress_now(p);
     p->tty = isatty(fileno(stderr));
+}
+
+void progress_begin(progress *p, const char *what, uint64_t total) { progress_begin_clock(p, what, total, NULL, NULL); }
+
+static void progress_note(progress *p, double now, double frac)
+{
+    if (frac > 1) frac = 1;
+    if (frac < p->now_f) frac = p->now_f;
+    p->now_t = now, p->now_f = frac;
+    if (frac > 0 && !p->first_f) p->first_t = now, p->first_f = frac;
+}
+
+// The remaining fraction at the rate since the first update with a fraction above 0. The time before it (a pilot,
+// which reports nothing until the first batch of the first pass; a first dispatch's compile; a first batch that pays
+// more than its share) is not the work's rate; everything after it is averaged, so that batches of unequal cost (the
+// GPU bake takes its batches from 8 slices of the mesh in turn, and a slice under an overhang costs less per vertex)
+// do not swing the estimate (a rate from the latest quarter of the time was tried: on the real GPU bakes it followed
+// those swings, 26-94 % off; docs/prt.md "ETA"). Before a second update: elapsed / f.
+double progress_eta_s(const progress *p)
+{
+    double f = p->now_f, t = p->now_t;
+    if (f <= 0) return -1;
+    if (f >= 1) return 0;
+    double rt = p->start_s, rf = 0;
+    if (p->first_f > 0 && p->first_f < f && p->first_t < t) rt = p->first_t, rf = p->first_f;
+    if (t <= rt) return -1;
+    return (1 - f) * (t - rt) / (f - rf);
 }
 
 static void fmt_duration(double s, char *out, size_t cap)
@@ -411,17 +441,18 @@ static void fmt_duration(double s, char *out, size_t cap)
 
 static void progress_print(progress *p, double frac, const char *counts)
 {
-    double now = time_now_s();
+    double now = progress_now(p);
+    progress_note(p, now, frac);
     if (now - p->last_print_s < (p->tty ? 0.1 : 5.0)) return;
     if (!p->tty && !log_is_verbose()) return;
     p->last_print_s = now;
-    if (frac > 1) frac = 1;
-    double elapsed = now - p->start_s;
+    double elapsed = now - p->start_s, left = progress_eta_s(p);
     char eta[32] = "?";
-    if (frac > 0.001) fmt_duration(elapsed * (1 - frac) / frac, eta, sizeof eta);
+    if (left >= 0) fmt_duration(left, eta, sizeof eta);
     char el[32];
     fmt_duration(elapsed, el, sizeof el);
-    fprintf(stderr, "%s%s: %5.1f%%%s %s elapsed, ETA %s%s", p->tty ? "\r" : "", p->what, 100 * frac, counts, el, eta, p->tty ? "\033[K" : "\n");
+    fprintf(stderr, "%s%s: %5.1f%%%s %s elapsed, ETA %s%s", p->tty ? "\r" : "", p->what, 100 * p->now_f, counts, el, eta,
+            p->tty ? "\033[K" : "\n");
     p->printed = true;
 }
 
@@ -438,7 +469,7 @@ void progress_end(progress *p)
 {
     if (p->printed && p->tty) {
         char el[32];
-        fmt_duration(time_now_s() - p->start_s, el, sizeof el);
+        fmt_duration(progress_now(p) - p->start_s, el, sizeof el);
         fprintf(stderr, "\r%s: done in %s\033[K\n", p->what, el);
     }
 }

@@ -69,15 +69,27 @@ bool parse_float(const char *s, double lo, double hi, double *out);
 bool parse_floats(const char *s, int n, double *out);
 
 // Progress with ETA on a terminal (stderr is a tty); silent otherwise unless verbose.
+// The ETA is the remaining fraction at the rate since the first update (progress_eta_s), not elapsed * (1 - f) / f:
+// the time before it (a pilot, a first dispatch's compile, a first small batch's fixed cost) is not the work's rate
+// (docs/prt.md "ETA"). It holds as far as the fraction is proportional to the time spent from there on.
 typedef struct progress {
     const char *what;
     uint64_t total;
     double start_s, last_print_s;
     bool tty, printed;
+    // The clock, seconds (NULL: time_now_s). A plain hook so that a test can replay recorded times (tests/test_progress.c).
+    double (*clock)(void *user);
+    void *clock_user;
+    double first_t, first_f; // the first update with a fraction above 0
+    double now_t, now_f;     // the latest update
 } progress;
 void progress_begin(progress *p, const char *what, uint64_t total);
+// The same with the clock given (clock NULL: time_now_s).
+void progress_begin_clock(progress *p, const char *what, uint64_t total, double (*clock)(void *user), void *clock_user);
 void progress_update(progress *p, uint64_t done);
-// The same from a fraction of the work in [0, 1] (work measured in units of unequal cost, e.g. the PRT bake's passes):
-// the ETA is elapsed * (1 - fraction) / fraction, so it holds as far as the fraction is proportional to the time spent.
+// The same from a fraction of the work in [0, 1] (work measured in units of unequal cost, e.g. the PRT bake's passes,
+// each weighed by its piloted cost per unit).
 void progress_update_fraction(progress *p, double fraction);
+// Seconds left at the latest update, as the progress line prints it; negative while unknown (nothing done yet).
+double progress_eta_s(const progress *p);
 void progress_end(progress *p);

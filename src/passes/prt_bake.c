@@ -336,14 +336,38 @@ static double pilot_clock_s(const gpu_context *ctx)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+void prt_bake_pilot_fit(double blocks_s, uint32_t blocks, uint32_t block_vertices, double singles_s, uint32_t singles, double *fixed_s,
+                        double *vertex_s)
+{
+    // blocks_s = blocks (a + block_vertices b), singles_s = singles (a + b): two equations, a and b. Noise can push
+    // either below 0: b keeps at least 1 % of the blocks' mean per vertex (a pass is never free), a at least 0.
+    double per_block = blocks_s / (blocks ? blocks : 1), per_single = singles_s / (singles ? singles : 1);
+    double b = block_vertices > 1 ? (per_block - per_single) / (block_vertices - 1) : per_block;
+    double floor_b = 0.01 * per_block / (block_vertices ? block_vertices : 1);
+    if (!(b >= floor_b)) b = floor_b;
+    double a = per_single - b;
+    *fixed_s = a > 0 ? a : 0, *vertex_s = b;
+}
+
+double prt_bake_pass_model_s(double fixed_s, double vertex_s, uint32_t vertices, uint64_t max_batch)
+{
+    if (!vertices) return 0;
+    double want = vertex_s > 0 ? PRT_BAKE_TARGET_SUBMIT_S / vertex_s : (double)max_batch;
+    double batch = want > (double)max_batch ? (double)max_batch : want < 64 ? 64 : floor(want / 64) * 64;
+    double slice = vertices / 8.0, submits = vertices <= 64 ? 1 : 1 + ceil((slice - 64 > 0 ? slice - 64 : 0) / batch) + 7 * ceil(slice / batch);
+    return submits * fixed_s + vertices * vertex_s;
+}
+
 // The GPU twin of prt_bake_cpu.c's pilot: each kind of pass of the plan timed on 8 blocks of vertices spread over the
-// range (1 % of it, at least 128 vertices in all) after an untimed block, baked into the outputs that the real passes
-// overwrite (timed by pilot_clock_s); frac0[i] and
-// per_vertex[i]: the fraction of the bake's cost before pass i and per vertex of it.
+// range (1 % of it, at least 256 vertices in all: blocks of 32, so that the fit below is not all noise) and on
+// 4 single vertices, after an untimed block, baked into the
+// outputs that the real passes overwrite (timed by pilot_clock_s); the two give the submit's fixed cost and the cost
+// per vertex (prt_bake_pilot_fit), and the pass's cost is what its own submits take (prt_bake_pass_model_s).
+// frac0[i] and per_vertex[i]: the fraction of the bake's cost before pass i and per vertex of it.
 static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc *passes, gpu_pipeline pipes[2][3], prt_bake_push push,
                            const bake_plan *pl, uint64_t max_batch, const prt_bake_desc *desc, double *frac0, double *per_vertex)
 {
-    uint32_t nv = pl->v1 - pl->v0, want = nv / 100 < 128 ? 128 : nv / 100, block = (want + 7) / 8;
+    uint32_t nv = pl->v1 - pl->v0, want = nv / 100 < 256 ? 256 : nv / 100, block = (want + 7) / 8;
     double cost[1 + PRT_MAX_BOUNCES], total = 0, start = pilot_clock_s(ctx);
     prt_bake_stats scratch = {0};
     if (!nv) return BN_OK; // nothing to bake, nothing to weigh
@@ -354,23 +378,37 @@ static bn_result gpu_pilot(gpu_context *ctx, const bake_gpu *g, const pass_desc 
         if (same >= 0) {
             cost[i] = cost[same];
         } else {
+            const gpu_pipeline *pipe = &pipes[passes[i].glossy][passes[i].trace];
             // Untimed first: a device may compile or page in at the first dispatch of a pipeline (lavapipe does).
-            bn_result r = bake_pass(ctx, g, &passes[i], &pipes[passes[i].glossy][passes[i].trace], push, pl->v0,
-                                    pl->v1 - pl->v0 < 64 ? pl->v1 : pl->v0 + 64, max_batch, desc, &scratch, NULL, 0, 0);
+            bn_result r = bake_pass(ctx, g, &passes[i], pipe, push, pl->v0, pl->v1 - pl->v0 < 64 ? pl->v1 : pl->v0 + 64, max_batch, desc,
+                                    &scratch, NULL, 0, 0);
             if (r) return r;
-            double t0 = pilot_clock_s(ctx);
-            uint32_t baked = 0;
-            for (uint32_t b = 0; b < 8; b++) {
-                // Blocks start at multiples of 64 vertices, as batches do (binding offsets stay aligned).
-                uint32_t a = (pl->v0 + (uint32_t)((uint64_t)nv * (2 * b + 1) / 16)) / 64 * 64;
+            double t0 = pilot_clock_s(ctx), singles_s = 0;
+            uint32_t baked = 0, blocks = 0, singles = 0;
+            for (uint32_t b = 0; b < 12; b++) {
+                // Blocks start at multiples of 64 vertices, as batches do (binding offsets stay aligned); blocks 8-11
+                // are single vertices, at the starts of blocks 0, 2, 4, 6.
+                uint32_t k = b < 8 ? b : 2 * (b - 8);
+                uint32_t a = (pl->v0 + (uint32_t)((uint64_t)nv * (2 * k + 1) / 16)) / 64 * 64;
                 if (a < pl->v0) a = pl->v0;
-                uint32_t e = pl->v1 - a < block ? pl->v1 : a + block;
+                uint32_t len = b < 8 ? block : 1, e = pl->v1 - a < len ? pl->v1 : a + len;
                 if (a >= e) continue;
-                r = bake_pass(ctx, g, &passes[i], &pipes[passes[i].glossy][passes[i].trace], push, a, e, max_batch, desc, &scratch, NULL, 0, 0);
+                double tb = pilot_clock_s(ctx);
+                r = bake_pass(ctx, g, &passes[i], pipe, push, a, e, max_batch, desc, &scratch, NULL, 0, 0);
                 if (r) return r;
-                baked += e - a;
+                if (b < 8) baked += e - a, blocks++;
+                else singles_s += pilot_clock_s(ctx) - tb, singles++;
             }
-            cost[i] = (pilot_clock_s(ctx) - t0) / (baked ? baked : 1) + 1e-12;
+            double blocks_s = pilot_clock_s(ctx) - t0 - singles_s, fixed_s, vertex_s;
+            if (!singles || !blocks) fixed_s = 0, vertex_s = blocks_s / (baked ? baked : 1);
+            else prt_bake_pilot_fit(blocks_s, blocks, baked / blocks, singles_s, singles, &fixed_s, &vertex_s);
+            cost[i] = prt_bake_pass_model_s(fixed_s, vertex_s, nv, max_batch) / nv + 1e-12;
+            const char *kind = passes[i].glossy                     ? "glossy"
+                               : passes[i].trace == PRT_TRACE_GATHER ? "gather"
+                               : passes[i].trace == PRT_TRACE_ANY    ? "shadowed"
+                                                                     : "unshadowed";
+            log_verbose("prt bake pilot: %s pass: %.3f ms per submit, %.2f us per vertex (%u vertices in %u blocks, %u single)", kind,
+                        1e3 * fixed_s, 1e6 * vertex_s, baked, blocks, singles);
         }
         total += cost[i] * nv;
     }

@@ -45,6 +45,16 @@ typedef struct prt_bake_desc {
     const float *previous;
 } prt_bake_desc;
 
+// The GPU bake's pilot model of a pass (docs/prt.md "ETA"): a submit costs fixed_s + n * vertex_s for n vertices.
+// prt_bake_pilot_fit solves it from `blocks` timed submits of block_vertices each (blocks_s in all) and `singles`
+// of one vertex (singles_s in all); prt_bake_pass_model_s is the time of a pass of `vertices` in the submits bake_pass
+// makes (a first batch of 64, then batches of about PRT_BAKE_TARGET_SUBMIT_S, at most max_batch, within 8 slices).
+// The progress fraction weighs the passes by it: each submit's fixed cost (the validation layer, ASan, the fence wait)
+// is paid once per 16-64 vertices in the pilot and once per hundreds or thousands in the passes.
+void prt_bake_pilot_fit(double blocks_s, uint32_t blocks, uint32_t block_vertices, double singles_s, uint32_t singles, double *fixed_s,
+                        double *vertex_s);
+double prt_bake_pass_model_s(double fixed_s, double vertex_s, uint32_t vertices, uint64_t max_batch);
+
 typedef struct prt_bake_stats {
     double total_s;              // everything: mesh, BVH, uploads, passes, readback
     double mesh_s, bvh_s;        // subdivision (prt_bake_scene), BVH build
