@@ -419,8 +419,8 @@ static void test_eta(void)
             // CPU time still moves with the load (other processes share the cores' caches and hyperthreads): one run
             // in a few measures 30 % where the others measure under 10 %, so the CPU path's check takes the median of
             // 3 bakes. The bound is checked on the CPU path, the one lavapipe bakes on (auto). The GPU path, with the
-            // pilot's fit of the fixed cost per submit (prt_bake_pilot_fit), still measures 28-58 % (median of 3,
-            // 2026-12-25; elapsed / f 23-56 %): printed, not checked (docs/prt.md "ETA", not done).
+            // pilot's fit of the fixed cost per submit (prt_bake_pilot_fit), still measures 24-58 % (2026-12-25;
+            // elapsed / f 17-56 %): printed, not checked (docs/prt.md "ETA", not done).
             double w[3], naive[3];
             uint32_t nv = 0;
             int runs = path == PRT_BAKE_CPU ? 3 : 1;
