@@ -50,8 +50,9 @@ a=$(rel "$T/vp_sun.exr" "$T/rp_sun.exr") b=$(rel "$T/rp_off.exr" "$T/rp_sun.exr"
 check "prt: view --sun auto is render --sun auto (rel_mse $a < $TOL, --sun off $b > 0.1)" "awk 'BEGIN { exit !($a < $TOL && $b > 0.1) }'"
 
 # rsm falls out: the sun is one of the scene's lights (an RSM and its bounce) and PRT lights with the remainder.
+# The viewer accumulates the indirect light over its frames (docs/rsm-temporal.md): its third frame is render --temporal 3.
 expect "view rsm --sun auto" 0 timeout 300 "$B" view $S --size $Z --mode rsm --sun auto --frames 3 --dump "$T/vm_sun.exr" --verbose
-expect "render rsm --sun auto" 0 "$B" render $S --size $Z --method rsm --sun auto --out "$T/rm_sun.exr"
+expect "render rsm --sun auto" 0 "$B" render $S --size $Z --method rsm --sun auto --temporal 3 --out "$T/rm_sun.exr"
 a=$(rel "$T/vm_sun.exr" "$T/rm_sun.exr")
 check "rsm: view --sun auto is render --sun auto (rel_mse $a < $TOL)" "awk 'BEGIN { exit !($a < $TOL) }'"
 # Every mode under the sun through --exercise's mode cycling (prt's raster pass and sum made on entry), environment
