@@ -8,15 +8,16 @@ export BOUNCE_CACHE_DIR="$T/cache" # the bakes stay in the test's folder
 start_xvfb
 V="prt-object --mode prt --basis haar --cube-size 8 --size 96x54 --verbose"
 rel() { "$B" diff "$1" "$2" --json | sed -n 's/.*"rel_mse": \([^,]*\),.*/\1/p'; }
-# The transports of the run's titles, in order, repeats folded.
-shown() { grep 'prt final - haar' "$T/err" | sed 's/.*area, \([a-z]*\( B[0-9]\)\?\) vertex.*/\1/' | uniq | paste -sd/; }
+# The transports the run loaded (the start's and each T's "prt view: haar basis: the X transport" line), in order.
+# Not the titles: the viewer writes its title every 0.5 s (and on the last frame), so a quick switch can leave none.
+loaded() { sed -n 's/.*prt view: haar basis: the \([a-z]*\) transport\( (\([0-9]*\) bounce\)\?.*/\1\3/p' "$T/err" | paste -sd/; }
 # 1. Start interreflected with 1 bounce (baked), T: unshadowed, baked on first use (render's message).
 expect "view --transport interreflected:1, T" 0 timeout 300 "$B" view $V --transport interreflected:1 --frames 4 --keys '.T..' \
     --dump "$T/t_un.exr"
 check "two bakes: the start's and T's" "[ \"\$(grep -c 'baking haar' '$T/err')\" = 2 ] && grep -q 'baking haar unshadowed transport' '$T/err'"
 check "T says what it loads or bakes" "grep -q 'prt view: haar basis: the unshadowed transport at R = 8' '$T/err'"
-s=$(shown)
-check "the title goes from interreflected B1 to unshadowed ($s)" "[ '$s' = 'interreflected B1/unshadowed' ]"
+s=$(loaded)
+check "T goes from interreflected (1 bounce) to unshadowed ($s)" "[ '$s' = 'interreflected1/unshadowed' ]"
 check "the last title names the transport, K and the rule" \
     "grep 'prt final - ' '$T/err' | tail -1 | grep -q 'prt final - haar R8 K 6 (1.6 % of 384) area, unshadowed vertex - map'"
 check "no nan in the titles" "! grep -q nan '$T/err'"
@@ -31,9 +32,10 @@ expect "view --transport interreflected:1, T T T" 0 timeout 300 "$B" view $V --t
 check "one bake (shadowed) in the cycle" "[ \"\$(grep -c 'baking haar' '$T/err')\" = 1 ] && grep -q 'baking haar shadowed transport' '$T/err'"
 check "the second switch to each transport reads the cache" \
     "[ \"\$(grep -c 'prt: .*: haar interreflected transport, R = 8' '$T/err')\" = 2 ] && grep -q 'prt: .*: haar unshadowed transport, R = 8' '$T/err'"
-s=$(shown)
-check "the titles cycle interreflected B1, unshadowed, shadowed, interreflected B1 ($s)" \
-    "[ '$s' = 'interreflected B1/unshadowed/shadowed/interreflected B1' ]"
+s=$(loaded)
+check "T cycles interreflected (1 bounce), unshadowed, shadowed, interreflected ($s)" \
+    "[ '$s' = 'interreflected1/unshadowed/shadowed/interreflected1' ]"
+check "the last title names interreflected B1" "grep 'prt final - ' '$T/err' | tail -1 | grep -q 'area, interreflected B1 vertex'"
 expect "view --transport shadowed after the cycle" 0 timeout 300 "$B" view $V --transport shadowed --frames 2
 check "the cycle's shadowed bake serves the start" "! grep -q 'baking' '$T/err'"
 # The frame after T against the start's frame: the same renderer, rows, K, rule, map and camera, so the same image up
