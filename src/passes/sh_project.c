@@ -354,6 +354,19 @@ bn_result sh_gpu_map_project_d(int order, const sh_gpu_map *m, const char *what,
     return sh_project_image_d(order, &m->cube.faces, &map, what, out);
 }
 
+// BN_EINPUT (one line naming what, out zeroed) when a projected coefficient is not finite, else BN_OK.
+static bn_result finite_or_input_error(int order, const char *what, sh_coeffs *out)
+{
+    for (int k = 0; k < sh_count(order); k++)
+        for (int ch = 0; ch < 3; ch++)
+            if (!isfinite(out->c[k][ch])) {
+                log_error("%s: the map has non-finite texels (the projection is not finite)", what);
+                sh_coeffs_zero(out, order);
+                return BN_EINPUT;
+            }
+    return BN_OK;
+}
+
 // ---- CPU twin of sh_project_latlong.glsl --------------------------------------------------------------------------
 // The same operations in the same order as the double shader (column angles rotated and re-read every 64 columns,
 // Chebyshev recurrence for n phi', row moments, the recurrence for N_l^n, rotation back), summed row by row.
@@ -409,14 +422,7 @@ bn_result sh_gpu_latlong_model_d(int order, const image *img, const char *what, 
     sh_rotation rot;
     sh_rotation_init(&rot, order, k_frame_to_world);
     sh_rotation_apply(&rot, &frame, out);
-    for (int k = 0; k < sh_count(order); k++)
-        for (int ch = 0; ch < 3; ch++)
-            if (!isfinite(out->c[k][ch])) {
-                log_error("%s: the map has non-finite texels (the projection is not finite)", what);
-                sh_coeffs_zero(out, order);
-                return BN_EINPUT;
-            }
-    return BN_OK;
+    return finite_or_input_error(order, what, out);
 }
 
 // ---- CPU twin of sh_project_cube.glsl -----------------------------------------------------------------------------
@@ -463,12 +469,5 @@ bn_result sh_gpu_cube_model_d(int order, const cubemap *c, const char *what, sh_
                         for (int ch = 0; ch < 3; ch++) out->c[sh_index(l, m)][ch] += yb[sh_index(l, m)] * (om * f[b][ch]);
                     }
             }
-    for (int k = 0; k < sh_count(order); k++)
-        for (int ch = 0; ch < 3; ch++)
-            if (!isfinite(out->c[k][ch])) {
-                log_error("%s: the map has non-finite texels (the projection is not finite)", what);
-                sh_coeffs_zero(out, order);
-                return BN_EINPUT;
-            }
-    return BN_OK;
+    return finite_or_input_error(order, what, out);
 }
