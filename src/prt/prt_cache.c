@@ -5,7 +5,6 @@
 //   diffuse: [V][L^2][channels] in f32 or f16 (IEEE binary16, round to nearest even)
 //   glossy:  [V][L^2][L^2][channels] (glossy transport only)
 // The header carries a CRC-32 of itself (computed with header_crc = 0) and one of everything after it.
-#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -278,35 +277,12 @@ static prt_cache_status read_impl(const char *path, const scene *s, const prt_se
                                   size_t cap)
 {
     memset(out, 0, sizeof *out);
-    char problem[128];
-    FILE *f = file_open_regular(path, problem, sizeof problem); // never blocks on a named pipe
-    if (!f) {
-        int e = errno;
-        prt_say(why, cap, "%s", problem);
-        return e == ENOENT ? PRT_CACHE_MISSING : PRT_CACHE_CORRUPT;
-    }
-    struct stat st;
-    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode) || (uint64_t)st.st_size > PRT_FILE_MAX_BYTES) {
-        fclose(f);
-        prt_say(why, cap, "not a regular file of a plausible size");
-        return PRT_CACHE_CORRUPT;
-    }
-    size_t size = (size_t)st.st_size;
-    uint8_t *bytes = malloc(size ? size : 1);
-    if (!bytes) {
-        fclose(f);
-        prt_say(why, cap, "out of memory reading %zu bytes", size);
-        return PRT_CACHE_CORRUPT;
-    }
-    bool ok = fread(bytes, 1, size, f) == size;
-    fclose(f);
-    if (!ok) {
-        free(bytes);
-        prt_say(why, cap, "read error");
-        return PRT_CACHE_CORRUPT;
-    }
+    uint8_t *bytes;
+    size_t size;
+    prt_cache_status status = prt_file_read_all(path, &bytes, &size, why, cap);
+    if (status != PRT_CACHE_OK) return status;
     layout L;
-    prt_cache_status status = check_bytes(bytes, size, &L, why, cap);
+    status = check_bytes(bytes, size, &L, why, cap);
     if (status != PRT_CACHE_OK) {
         free(bytes);
         return status;
