@@ -19,7 +19,9 @@ expect "sg render (ls)" 0 "$B" render $P --basis sg --cube-size 8 --terms 12 --f
 check "the fit changes the image" "! cmp -s '$T/sg.exr' '$T/sgls.exr'"
 expect "zh render" 0 "$B" render $P --basis zh --terms 2 --order 3 --rays 64 --out "$T/zh.exr" -v
 grep -q "zh basis, 2 lobes at order 3" "$T/err"; check "zh names its lobes and order" "[ $? = 0 ]"
-for f in pc sg sgls zh; do
+expect "zh render at order 6" 0 "$B" render $P --basis zh --terms 4 --order 6 --rays 64 --out "$T/zh6.exr" -v
+grep -q "zh basis, 4 lobes at order 6" "$T/err"; check "zh fits 4 lobes at order 6" "[ $? = 0 ]"
+for f in pc sg sgls zh zh6; do
     expect "$f image finite" 0 "$B" diff "$T/$f.exr" "$T/$f.exr" --json
     grep -q '"nonfinite_test": 0,' "$T/out"; check "$f has no non-finite value" "[ $? = 0 ]"
 done
@@ -34,6 +36,7 @@ expect_one_error "--order with sg" "$B" render $P --basis sg --order 4 --out "$T
 expect_one_error "--cube-size with zh" "$B" render $P --basis zh --cube-size 8 --out "$T/bad8.exr"
 expect_one_error "zh lobes past the limit" "$B" render $P --basis zh --terms 65 --out "$T/bad9.exr"
 expect_one_error "glossy zh" "$B" render $P --basis zh --transport glossy --out "$T/bad10.exr"
+expect_one_error "zh order past the limit" "$B" render $P --basis zh --order 11 --out "$T/bad15.exr"
 expect_one_error "--shading pixel with pc" "$B" render $P --basis pc --shading pixel --out "$T/bad11.exr"
 expect_one_error "--basis unknown" "$B" render $P --basis pca --out "$T/bad13.exr"
 expect_one_error "interreflected pc" "$B" render $P --basis pc --transport interreflected --out "$T/bad14.exr"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # bounce view --basis zh|sg|pc under Xvfb (docs/bases.md "The viewer"): the prt mode starts in the basis through
 # render's set-up, so its rows and fit are render's cache (render after the viewer bakes nothing); keys that do not
-# apply say so in one line; the map turned (arrows) and switched (E) relights without nan; the title shows the basis
+# apply say so in one line (zh: O refits at the new order); the map turned (arrows) and switched (E) relights without nan; the title shows the basis
 # (zh: the SH path it is relit by, at the fit's order).
 source "$(dirname "$0")/cli.sh" "$@"
 export BOUNCE_CACHE_DIR="$T/cache"
@@ -22,9 +22,10 @@ grep 'final - ' "$T/err" | tail -1 | grep -q 'prt final - sg K 12 R8 shadowed ve
 check "the title shows sg, K and the fit" "[ $? = 0 ]"
 expect "view --basis zh" 0 timeout 300 "$B" view $V --basis zh --terms 2 --order 3 --frames 5 --keys ".B.O." --verbose
 grep -q 'prt view: zh basis, 2 lobes at order 3' "$T/err"; check "zh says its lobes and order" "[ $? = 0 ]"
-check "B and O are refused in zh, a line each" "[ \$(grep -c 'the zh fit is made at one order' '$T/err') = 2 ]"
-grep 'final - ' "$T/err" | tail -1 | grep -q 'prt final - sh shadowed L3'
-check "the title shows the SH path at the fit's order" "[ $? = 0 ]"
+check "B is refused in zh, in one line" "[ \$(grep -c 'the zh fit is made with view --terms lobes' '$T/err') = 1 ]"
+grep -q 'prt view: zh basis, 2 lobes at order 2' "$T/err"; check "O refits zh at order 2" "[ $? = 0 ]"
+grep 'final - ' "$T/err" | tail -1 | grep -q 'prt final - sh shadowed L2'
+check "the title shows the SH path at the refit's order" "[ $? = 0 ]"
 expect "render --basis zh after the view" 0 "$B" render prt-object --method prt --basis zh --terms 2 --order 3 --size 48x27 --env sky -v --out "$T/zh.exr"
 grep -q '(from the cache)' "$T/err"; check "the view's zh fit is render's cache" "[ $? = 0 ]"
 finish

@@ -152,11 +152,46 @@ static void test_dot_identity(void)
     CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_ZH, .cube_size = 8, .sh_order = 3, .terms = 0, .what = "test: expected error"}) == BN_EINPUT);
 }
 
+// zh_fit_sh (screened candidates, Levenberg-Marquardt) against zh_fit_sh_dense (every candidate refitted,
+// coordinate descent), the search it replaced, on random functions at orders 3..6 and N = 1 .. 2L - 2 (2L - 1
+// reproduces both), one and three channels. Neither search is global, so neither wins every function. Bounds:
+//   - per order, the sum of the relative L2 errors over N and the functions is no more than the dense search's
+//     (up to 1e-9 of rounding): measured over 100 functions per order and N (docs/bases.md) the new mean is below
+//     the dense one at every order and N (by up to 5x at order 4, 3 lobes), though 6 functions can tip one N;
+//   - per function e_new <= ZH_WORST_RATIO e_dense + 1e-6 (1e-6: where both are at their stopping noise): the
+//     worst single-function ratio in that measurement was 7.3 (order 4, 3 lobes; at most 2.8 elsewhere), the bound
+//     about doubles it.
+#define ZH_WORST_RATIO 15.0
+static void test_against_dense(void)
+{
+    for (int order = 3; order <= 6; order++) {
+        double total_new = 0, total_dense = 0;
+        for (uint32_t n = 1; n <= 2 * (uint32_t)order - 2; n++) {
+            double sum_new = 0, sum_dense = 0, worst = 0;
+            for (int t = 0; t < 6; t++) {
+                int ch = t % 3 == 2 ? 3 : 1;
+                double f[SH_MAX_COEFFS * 3], *c = bn_xcalloc(n * (3 + order) * 3, sizeof *c);
+                random_sh(order, ch, 0.7, f);
+                double fn2 = norm(f, order * order * ch) * norm(f, order * order * ch);
+                double en = sqrt(zh_fit_sh(order, n, f, ch, c) / fn2), ed = sqrt(zh_fit_sh_dense(order, n, f, ch, c) / fn2);
+                sum_new += en, sum_dense += ed, worst = fmax(worst, (en - 1e-6) / ed);
+                CHECK(en <= ZH_WORST_RATIO * ed + 1e-6, "order %d, %u lobes, function %d: error %.4g, dense search %.4g", order, n, t, en, ed);
+                free(c);
+            }
+            printf("  zh order %d, %2u lobes: mean relative error %.4f (dense search %.4f), worst ratio %.3f\n", order, n,
+                   sum_new / 6, sum_dense / 6, worst);
+            total_new += sum_new, total_dense += sum_dense;
+        }
+        CHECK(total_new <= total_dense + 1e-9, "order %d: summed error %.6g above the dense search's %.6g", order, total_new, total_dense);
+    }
+}
+
 int main(void)
 {
     test_span();
     test_error_falls();
     test_rotation();
     test_dot_identity();
+    test_against_dense();
     return check_report();
 }

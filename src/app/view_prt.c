@@ -23,8 +23,9 @@
 // and the background (the whole map), summed on the GPU (passes/compose.h). The raster pass sees the viewer's scene,
 // so a scene's own lights are lit too, where render's prt frame has the sources only. The haar basis keeps the whole map.
 // view --basis zh|sg|pc (docs/bases.md), render --method prt --basis's code: zh is the SH mode with every transport
-// loaded at the order shown (view --order, default 3; O is refused, as the fit is per order) and fitted with
-// --terms lobes through the fit's cache (prt_zh_load_or_fit), relit through the expansion (T skips glossy: no fit).
+// loaded at the order shown (view --order, default 3; O loads or bakes the SH transport at the new order and refits,
+// both cached: the fit costs about 10 to 30 us a vertex at orders 3..6 since 2026-12-25) and fitted with --terms
+// lobes through the fit's cache (prt_zh_load_or_fit), relit through the expansion (T skips glossy: no fit).
 // sg and pc show that basis only, set up by render's render_prt_dense_setup (rows cached or baked, GPU lighting,
 // per-vertex shading); turning or switching the map re-projects their lighting (the whole map, as haar); O, T, P, W,
 // B, K and L say in the log that they do not apply.
@@ -99,10 +100,10 @@ static bn_result ensure_data(view_shared *v, prt_view *p, prt_transport t)
     bool top_cached = !zh(v) && !p->have[t] && prt_cache_default_path(v->scene, &s, path, sizeof path) &&
                       prt_cache_read(path, v->scene, &s, &d, why, sizeof why) == PRT_CACHE_OK;
     if (!top_cached) {
-        if (p->have[t])
+        if (p->have[t] && !zh(v))
             log_info("prt view: order %d is more than the loaded order %d: loading or baking order %d, after which every "
                      "order up to it is free", want, p->data[t].settings.order, s.order);
-        else s.order = want;
+        else s.order = want; // zh: the SH transport at the order shown exactly, which the lobes are fitted to
         r = prt_load_or_bake(v->ctx, v->scene, &s, NULL, &d, NULL);
     }
     prt_zh_fit_info fit;
@@ -386,15 +387,15 @@ static void record_dense(view_shared *v, prt_view *p, VkCommandBuffer cmd, const
     }
 }
 
-// The keys that do not apply to the basis shown (sg and pc: all of the mode's; zh: B, K, L and O): said, used.
+// The keys that do not apply to the basis shown (sg and pc: all of the mode's; zh: B, K and L): said, used.
 static bool refused_key(const view_shared *v, const prt_view *p, int glfw_key)
 {
     static const char keys_all[] = {GLFW_KEY_O, GLFW_KEY_T, GLFW_KEY_P, GLFW_KEY_W, GLFW_KEY_B, GLFW_KEY_K, GLFW_KEY_L, 0};
-    static const char keys_zh[] = {GLFW_KEY_O, GLFW_KEY_B, GLFW_KEY_K, GLFW_KEY_L, 0};
+    static const char keys_zh[] = {GLFW_KEY_B, GLFW_KEY_K, GLFW_KEY_L, 0};
     if (glfw_key <= 0 || glfw_key > 127 || !strchr(p->dense ? keys_all : zh(v) ? keys_zh : "", glfw_key)) return false;
     if (p->dense) log_info("prt view: the %s basis has its fixed K and transport (view --terms, --transport): keys O T P W B K L act "
                            "on the SH and haar bases", basis_kind_name(p->dargs.spec.kind));
-    else log_info("prt view: the zh fit is made at one order with view --terms lobes (view --order, --terms): O, B, K and L act on "
+    else log_info("prt view: the zh fit is made with view --terms lobes (O refits it at the new order): B, K and L act on "
                   "the SH and haar bases");
     return true;
 }

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "basis/zh.h"
 #include "core/hash.h"
 #include "core/util.h"
 #include "prt/prt_dense.h"
@@ -213,7 +214,8 @@ void prt_zh_cache_key(const scene *sc, const prt_data *d, uint32_t lobes, prt_ba
 {
     *k = (prt_basis_cache_key){.kind = BASIS_ZH, .terms = lobes, .order = d->settings.order, .channels = d->channels,
                                .transport = d->settings.transport, .scene_hash = sc->content_hash,
-                               .source_key = prt_settings_key(&d->settings), .mesh_hash = prt_mesh_hash(&d->mesh),
+                               .source_key = hash64_u64(prt_settings_key(&d->settings), ZH_FIT_VERSION),
+                               .mesh_hash = prt_mesh_hash(&d->mesh),
                                .input_hash = prt_basis_cache_transport_hash(d), .vertex_count = d->mesh.vertex_count};
 }
 

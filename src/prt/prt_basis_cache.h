@@ -30,7 +30,8 @@ typedef struct prt_basis_cache_key {
     double sharpness;         // SG: lambda of the lobes (sg_sharpness(K)); 0 otherwise
     prt_transport transport;
     uint64_t scene_hash;      // scene content hash
-    uint64_t source_key;      // ZH: prt_settings_key of the SH bake (rays, seed, bounces, subdivision, ...);
+    uint64_t source_key;      // ZH: prt_settings_key of the SH bake (rays, seed, bounces, subdivision, ...) hashed
+                              // with ZH_FIT_VERSION (a new search makes other lobes: the old file misses);
                               // dense: prt_basis_cache_haar_key of the Haar bake's settings (R, max edge, budget)
     uint64_t mesh_hash;       // prt_mesh_hash of the bake mesh
     uint64_t input_hash;      // ZH: hash of the fitted SH transport (vertex-major floats); dense: 0
