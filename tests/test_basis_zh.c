@@ -152,6 +152,41 @@ static void test_dot_identity(void)
     CHECK(basis_init(&b, &(basis_desc){.kind = BASIS_ZH, .cube_size = 8, .sh_order = 3, .terms = 0, .what = "test: expected error"}) == BN_EINPUT);
 }
 
+// zh_sh_gradient against central differences on the sphere, (Y(p) - Y(m)) / 2 atan(h) with p, m = normalize(d +- h t)
+// (at angle atan(h) either side of d on the great circle along t): the truncation error is atan(h)^2 / 6 times the
+// third derivative along the circle, which grows as l^3 |Y| (l <= 9, |Y_lm| <= 1.7 at l = 9): 1e-8 x 729 x 1.7 / 6
+// ~ 2e-6 at h = 1e-4; rounding adds 2^-53 / h ~ 1e-12. Bound 1e-5 absolute; the values are sh_eval_d's to the bit.
+static void test_gradient(void)
+{
+    double worst = 0;
+    int differ = 0;
+    for (int t = 0; t < 50; t++) {
+        double d[3], y[SH_MAX_COEFFS], gy[SH_MAX_COEFFS][3], u[3], tt[3], p[3], m[3], yp[SH_MAX_COEFFS], ym[SH_MAX_COEFFS];
+        double y0[SH_MAX_COEFFS];
+        const double h = 1e-4;
+        random_dir(d);
+        random_dir(u);
+        double ud = u[0] * d[0] + u[1] * d[1] + u[2] * d[2], tn = 0;
+        for (int c = 0; c < 3; c++) tt[c] = u[c] - ud * d[c], tn += tt[c] * tt[c];
+        for (int c = 0; c < 3; c++) tt[c] /= sqrt(tn);
+        for (int c = 0; c < 3; c++) p[c] = d[c] + h * tt[c], m[c] = d[c] - h * tt[c];
+        double pn = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+        for (int c = 0; c < 3; c++) p[c] /= pn, m[c] /= pn; // |d + h t| = |d - h t|
+        zh_sh_gradient(SH_MAX_ORDER, d, y, gy);
+        sh_eval_d(SH_MAX_ORDER, p, yp);
+        sh_eval_d(SH_MAX_ORDER, m, ym);
+        sh_eval_d(SH_MAX_ORDER, d, y0);
+        for (int k = 0; k < SH_MAX_COEFFS; k++) {
+            double fd = (yp[k] - ym[k]) / (2 * atan(h)), an = gy[k][0] * tt[0] + gy[k][1] * tt[1] + gy[k][2] * tt[2];
+            worst = fmax(worst, fabs(fd - an));
+            differ += y0[k] != y[k];
+        }
+    }
+    printf("  zh_sh_gradient: worst |analytic - central difference| %.3g (order %d)\n", worst, SH_MAX_ORDER);
+    CHECK(worst <= 1e-5, "gradient off by %.3g", worst);
+    CHECK(differ == 0, "%d values differ from sh_eval_d's", differ);
+}
+
 // zh_fit_sh (screened candidates, Levenberg-Marquardt) against zh_fit_sh_dense (every candidate refitted,
 // coordinate descent), the search it replaced, on random functions at orders 3..6 and N = 1 .. 2L - 2 (2L - 1
 // reproduces both), one and three channels. Neither search is global, so neither wins every function. Bounds:
@@ -192,6 +227,7 @@ int main(void)
     test_error_falls();
     test_rotation();
     test_dot_identity();
+    test_gradient();
     test_against_dense();
     return check_report();
 }

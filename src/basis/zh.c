@@ -128,10 +128,8 @@ static void candidates_build(void)
     }
 }
 
-// Y (sh_eval_d) and gy, the gradient of its polynomial extension in (x, y, z): the forward-mode derivative of the
-// same recurrence (N_l^m depends on z only; C_m, S_m on x, y). Along a tangent t of the sphere at dir the derivative
-// of Y is gy . t (any extension's directional derivative along t is the surface one).
-static void sh_eval_grad(int order, const double dir[3], double *y, double (*gy)[3])
+// zh.h. The forward-mode derivative of sh_eval_d's recurrence (N_l^m depends on z only; C_m, S_m on x, y).
+void zh_sh_gradient(int order, const double dir[3], double *y, double (*gy)[3])
 {
     const sh_recurrence_table *t = sh_table();
     double x = dir[0], yy = dir[1], z = dir[2], c = 1, s = 0, dc[3] = {0, 0, 0}, ds[3] = {0, 0, 0};
@@ -274,7 +272,7 @@ static void jacobian(int order, uint32_t n, const double (*axes)[3], const doubl
     uint32_t cols = 2 * n;
     double(*d)[2][SH_MAX_COEFFS] = bn_xcalloc(n, sizeof *d);
     for (uint32_t i = 0; i < n; i++) {
-        sh_eval_grad(order, axes[i], ys[i], gy);
+        zh_sh_gradient(order, axes[i], ys[i], gy);
         for (int k = 0; k < 2; k++)
             for (int c = 0; c < order * order; c++) d[i][k][c] = gy[c][0] * tan[i][k][0] + gy[c][1] * tan[i][k][1] + gy[c][2] * tan[i][k][2];
     }

@@ -37,3 +37,7 @@ double zh_fit_sh(int order, uint32_t lobes, const double *sh, int channels, doub
 double zh_fit_sh_dense(int order, uint32_t lobes, const double *sh, int channels, double *coeffs);
 // (1): the lobes' SH expansion, L^2 x channels.
 void zh_to_sh(int order, uint32_t lobes, const double *coeffs, int channels, double *sh);
+// Y_lm(dir) as sh_eval_d, and gy[k], the gradient of its polynomial extension in (x, y, z): along a tangent t of the
+// sphere at dir the derivative of Y_lm is gy[k] . t (any extension's directional derivative along t is the surface
+// one). The search's Jacobian; test_basis_zh checks it against central differences.
+void zh_sh_gradient(int order, const double dir[3], double *y, double (*gy)[3]);
