@@ -192,10 +192,11 @@ static void test_gradient(void)
 // reproduces both), one and three channels. Neither search is global, so neither wins every function. Bounds:
 //   - per order, the sum of the relative L2 errors over N and the functions is no more than the dense search's
 //     (up to 1e-9 of rounding): measured over 100 functions per order and N (docs/bases.md) the new mean is below
-//     the dense one at every order and N (by up to 5x at order 4, 3 lobes), though 6 functions can tip one N;
+//     the dense one at every order and N for one channel (by up to 5x at order 4, 3 lobes) and for three but order
+//     6 with 2 and 3 lobes (0.1 % above), so 6 functions can tip one N, not an order's sum;
 //   - per function e_new <= ZH_WORST_RATIO e_dense + 1e-6 (1e-6: where both are at their stopping noise): the
-//     worst single-function ratio in that measurement was 7.3 (order 4, 3 lobes; at most 2.8 elsewhere), the bound
-//     about doubles it.
+//     worst single-function ratio in that measurement was 7.3 (order 4, 3 lobes, one channel; at most 2.8
+//     elsewhere), the bound about doubles it.
 #define ZH_WORST_RATIO 15.0
 static void test_against_dense(void)
 {

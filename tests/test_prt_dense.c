@@ -197,7 +197,8 @@ static void test_shading(const scene *sc, const prt_dense_data *d, const double 
 }
 
 // ZH on a real SH bake (order 3, shadowed): the fit's error falls with N (each fit is the previous plus a lobe) and
-// N = 2L - 1 = 5 lobes reproduce the order-3 transport to float storage (the fit is exact there: Sloan's count).
+// N = 2L - 1 = 5 lobes reproduce the order-3 transport to float storage (the fit is exact there: Sloan's count; on
+// this scene the search of 2026-12-25 is exact from 3 lobes, which the check does not require).
 static void test_zh(const scene *sc)
 {
     prt_settings s;
