@@ -23,8 +23,8 @@ check "the title shows sg, K and the fit" "[ $? = 0 ]"
 expect "view --basis zh" 0 timeout 300 "$B" view $V --basis zh --terms 2 --order 3 --frames 5 --keys ".B.O." --verbose
 grep -q 'prt view: zh basis, 2 lobes at order 3' "$T/err"; check "zh says its lobes and order" "[ $? = 0 ]"
 check "B is refused in zh, in one line" "[ \$(grep -c 'the zh fit is made with view --terms lobes' '$T/err') = 1 ]"
-grep -q 'prt view: zh basis, 2 lobes at order 2' "$T/err"; check "O refits zh at order 2" "[ $? = 0 ]"
-grep 'final - ' "$T/err" | tail -1 | grep -q 'prt final - sh shadowed L2'
+grep -q 'prt view: zh basis, 2 lobes at order 4' "$T/err"; check "O (Shift+O) refits zh at order 4" "[ $? = 0 ]"
+grep 'final - ' "$T/err" | tail -1 | grep -q 'prt final - sh shadowed L4'
 check "the title shows the SH path at the refit's order" "[ $? = 0 ]"
 expect "render --basis zh after the view" 0 "$B" render prt-object --method prt --basis zh --terms 2 --order 3 --size 48x27 --env sky -v --out "$T/zh.exr"
 grep -q '(from the cache)' "$T/err"; check "the view's zh fit is render's cache" "[ $? = 0 ]"

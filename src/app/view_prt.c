@@ -24,7 +24,7 @@
 // so a scene's own lights are lit too, where render's prt frame has the sources only. The haar basis keeps the whole map.
 // view --basis zh|sg|pc (docs/bases.md), render --method prt --basis's code: zh is the SH mode with every transport
 // loaded at the order shown (view --order, default 3; O loads or bakes the SH transport at the new order and refits,
-// both cached: the fit costs about 10 to 30 us a vertex at orders 3..6 since 2026-12-25) and fitted with --terms
+// both cached: the fit costs 9 to 330 us a vertex at orders 3..6, 1..4 lobes since 2026-12-25) and fitted with --terms
 // lobes through the fit's cache (prt_zh_load_or_fit), relit through the expansion (T skips glossy: no fit).
 // sg and pc show that basis only, set up by render's render_prt_dense_setup (rows cached or baked, GPU lighting,
 // per-vertex shading); turning or switching the map re-projects their lighting (the whole map, as haar); O, T, P, W,
