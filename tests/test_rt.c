@@ -4,6 +4,7 @@
 
 #include "check.h"
 #include "rt/bvh.h"
+#include "rt/bvh_count.h"
 
 #include <float.h>
 #include <stdint.h>
@@ -738,6 +739,51 @@ static void test_shared_models(void)
 }
 
 // With the argument "shared" (the ctest entry test_rt_shared): the shared models only, skipped when absent.
+// rt_trace_count (bvh_count.h, the roofline's counts of the GPU traversal's work): the counting walk gives the same
+// answers as the uncounted ones, bit for bit, and its counts hold their invariants: every ray visits the root, a
+// test hits at most once per test and at least once per ray that hits, closest hit tests no fewer triangles than any
+// hit on the same ray, and the touched sets are within the visits. A ray that misses the root's boxes visits the
+// root only and tests nothing.
+static void test_trace_counts(void)
+{
+    mesh m = {0};
+    make_soup(&m, 2000, v3(0, 0, 0), 1, 0.1f, 0);
+    rt_bvh bvh;
+    CHECK(build(&bvh, &m, 2) == BN_OK);
+    int n = 2000, differ = 0, bad = 0;
+    rt_ray *rays = bn_xmalloc(sizeof(rt_ray) * n);
+    random_rays(&m, rays, n, v3(0, 0, 0), 1);
+    rt_trace_counts any = {0}, closest = {0};
+    closest.node_touched = bn_xcalloc(bvh.node_count, 1);
+    closest.tri_touched = bn_xcalloc(bvh.tri_count, 1);
+    for (int i = 0; i < n; i++) {
+        vec3 o = v3(rays[i].org_tmin.x, rays[i].org_tmin.y, rays[i].org_tmin.z), d = v3(rays[i].dir_tmax.x, rays[i].dir_tmax.y, rays[i].dir_tmax.z);
+        float tmin = rays[i].org_tmin.w, tmax = rays[i].dir_tmax.w;
+        rt_hit a, b;
+        uint64_t tests_any = any.tri_tests, tests_closest = closest.tri_tests;
+        bool got = rt_closest_hit(&bvh, o, d, tmin, tmax, &a), counted = rt_trace_count(&bvh, o, d, tmin, tmax, false, &b, &closest);
+        differ += got != counted || memcmp(&a, &b, sizeof a) != 0;
+        differ += rt_any_hit_binary(&bvh, o, d, tmin, tmax) != rt_trace_count(&bvh, o, d, tmin, tmax, true, NULL, &any);
+        bad += any.tri_tests - tests_any > closest.tri_tests - tests_closest;
+    }
+    CHECK(differ == 0, "%d rays answered differently by the counting walk", differ);
+    CHECK(bad == 0, "%d rays with more any-hit than closest-hit triangle tests", bad);
+    CHECK(closest.rays == (uint64_t)n && any.rays == (uint64_t)n && closest.hits == any.hits && closest.hits > (uint64_t)n / 8);
+    CHECK(closest.node_visits >= closest.rays && any.node_visits >= any.rays);
+    CHECK(closest.tri_hits >= closest.hits && closest.tri_hits <= closest.tri_tests && any.tri_hits == any.hits);
+    uint64_t nodes = 0, tris = 0;
+    for (uint32_t i = 0; i < bvh.node_count; i++) nodes += closest.node_touched[i];
+    for (uint32_t i = 0; i < bvh.tri_count; i++) tris += closest.tri_touched[i];
+    CHECK(closest.node_touched[0] == 1 && nodes <= closest.node_visits && tris <= closest.tri_tests && tris > 0);
+    rt_trace_counts miss = {0};
+    CHECK(!rt_trace_count(&bvh, v3(10, 10, 10), v3(1, 0, 0), 0, INFINITY, false, NULL, &miss));
+    CHECK(miss.node_visits == 1 && miss.tri_tests == 0 && miss.rays == 1 && miss.hits == 0);
+    free(closest.node_touched), free(closest.tri_touched);
+    free(rays);
+    rt_bvh_finish(&bvh);
+    mesh_free(&m);
+}
+
 int main(int argc, char **argv)
 {
     const char *seed = getenv("RT_TEST_SEED"); // to run the random cases with other draws
@@ -754,5 +800,6 @@ int main(int argc, char **argv)
     test_watertight_quads();
     test_self_intersection();
     test_degenerate_and_empty();
+    test_trace_counts();
     return check_report();
 }

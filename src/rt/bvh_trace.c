@@ -9,6 +9,7 @@
 #include "rt/ray.h" // first: switches FMA contraction off for this file
 
 #include "rt/bvh.h"
+#include "rt/bvh_count.h"
 #include "rt/bvh_wide.h"
 
 #include <pthread.h>
@@ -23,7 +24,8 @@ static inline bool child_box_hit(const rt_ray_pre *r, const rt_node *n, int c, f
     return rt_box_hit(r, lo, hi, tmax, tnear);
 }
 
-static inline bool traverse(const rt_bvh *bvh, const rt_ray_pre *r, float tmax, bool any, rt_hit *hit)
+// c: the counters of rt_trace_count (bvh_count.h), NULL everywhere else (a constant: inlined, the counting goes).
+static inline bool traverse(const rt_bvh *bvh, const rt_ray_pre *r, float tmax, bool any, rt_hit *hit, rt_trace_counts *c)
 {
     uint32_t stack[RT_STACK_SIZE];
     uint32_t sp = 0, ref = 0; // node 0, the root, is always an inner node
@@ -33,6 +35,10 @@ static inline bool traverse(const rt_bvh *bvh, const rt_ray_pre *r, float tmax, 
     for (;;) {
         while ((ref & RT_LEAF_BIT) == 0) {
             const rt_node *n = &bvh->nodes[ref];
+            if (c) {
+                c->node_visits++;
+                if (c->node_touched) c->node_touched[ref] = 1;
+            }
             float tn0, tn1;
             bool h0 = child_box_hit(r, n, 0, tmax, &tn0);
             bool h1 = child_box_hit(r, n, 1, tmax, &tn1);
@@ -55,8 +61,13 @@ static inline bool traverse(const rt_bvh *bvh, const rt_ray_pre *r, float tmax, 
         for (uint32_t i = first; i < end; i++) {
             const rt_tri *tr = &bvh->tris[i];
             float t, u, v;
+            if (c) {
+                c->tri_tests++;
+                if (c->tri_touched) c->tri_touched[i] = 1;
+            }
             if (rt_tri_hit(r, v3(tr->v0.x, tr->v0.y, tr->v0.z), v3(tr->v1.x, tr->v1.y, tr->v1.z),
                            v3(tr->v2x, tr->v2y, tr->v2z), tmax, &t, &u, &v)) {
+                if (c) c->tri_hits++;
                 tmax = t;
                 hit->t = t, hit->u = u, hit->v = v;
                 best_tri = i;
@@ -77,14 +88,14 @@ static inline bool traverse(const rt_bvh *bvh, const rt_ray_pre *r, float tmax, 
 bool rt_closest_hit(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax, rt_hit *hit)
 {
     rt_ray_pre r = rt_ray_prepare(org, dir, tmin);
-    return traverse(bvh, &r, tmax, false, hit);
+    return traverse(bvh, &r, tmax, false, hit, NULL);
 }
 
 bool rt_any_hit_binary(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax)
 {
     rt_ray_pre r = rt_ray_prepare(org, dir, tmin);
     rt_hit hit;
-    return traverse(bvh, &r, tmax, true, &hit);
+    return traverse(bvh, &r, tmax, true, &hit, NULL);
 }
 
 bool rt_any_hit(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax)
@@ -92,9 +103,19 @@ bool rt_any_hit(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax)
     rt_ray_pre r = rt_ray_prepare(org, dir, tmin);
     if (!bvh->wide) { // a BVH that rt_bvh_init did not finish (zeroed): the binary walk knows what to do
         rt_hit hit;
-        return traverse(bvh, &r, tmax, true, &hit);
+        return traverse(bvh, &r, tmax, true, &hit, NULL);
     }
     return rt_wide_any_hit_(bvh, &r, tmax);
+}
+
+bool rt_trace_count(const rt_bvh *bvh, vec3 org, vec3 dir, float tmin, float tmax, bool any, rt_hit *hit, rt_trace_counts *c)
+{
+    rt_ray_pre r = rt_ray_prepare(org, dir, tmin);
+    rt_hit h;
+    bool got = traverse(bvh, &r, tmax, any, hit ? hit : &h, c);
+    c->rays++;
+    c->hits += got;
+    return got;
 }
 
 vec3 rt_hit_point(const rt_bvh *bvh, const rt_hit *hit)
@@ -138,7 +159,7 @@ static void trace_one(const batch *b, uint32_t i)
     }
     rt_ray_pre r = rt_ray_prepare(v3(ray->org_tmin.x, ray->org_tmin.y, ray->org_tmin.z),
                                   v3(ray->dir_tmax.x, ray->dir_tmax.y, ray->dir_tmax.z), ray->org_tmin.w);
-    traverse(b->bvh, &r, ray->dir_tmax.w, (b->flags & RT_TRACE_ANY_HIT) != 0, &b->hits[i]);
+    traverse(b->bvh, &r, ray->dir_tmax.w, (b->flags & RT_TRACE_ANY_HIT) != 0, &b->hits[i], NULL);
 }
 
 static void *batch_worker(void *arg)
