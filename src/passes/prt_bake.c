@@ -679,3 +679,90 @@ bn_result prt_load_or_bake(gpu_context *ctx, const scene *sc, const prt_settings
         log_warn("prt: the bake was not stored; the next run bakes again");
     return BN_OK;
 }
+
+// ---- one pass's kernel on its own (prt_bake_kernel.h: the benchmark's roofline) ----------------------------------
+
+#include "passes/prt_bake_kernel.h"
+
+#define X_NAME(id, name) name,
+static const char *const kernel_scope_names[PRT_BAKE_KERNEL_SCOPE_COUNT] = {PRT_BAKE_KERNEL_SCOPES(X_NAME)};
+#undef X_NAME
+
+struct prt_bake_kernel_gpu {
+    bake_gpu g;
+    pass_desc pd;
+};
+
+static bn_result kernel_setup(gpu_context *ctx, const prt_mesh *m, const prt_settings *s, prt_trace trace, const float *previous,
+                              prt_bake_kernel *out)
+{
+    bn_result r = prt_settings_check(s, "prt bake kernel");
+    if (r) return r;
+    if (s->transport == PRT_GLOSSY || (trace == PRT_TRACE_GATHER && (s->bounces < 1 || !previous))) {
+        log_error("prt bake kernel: the diffuse direct pass, or a gather pass of a transport with bounces and its previous pass");
+        return BN_EINPUT;
+    }
+    if (!ctx->shader_float64) {
+        log_error("prt bake kernel: the device %s has no shaderFloat64 (shaders/rt_ray.glsl)", ctx->props.deviceName);
+        return BN_EFAIL;
+    }
+    struct prt_bake_kernel_gpu *kg = out->gpu = bn_xcalloc(1, sizeof *kg);
+    bake_gpu *g = &kg->g;
+    g->nk = (uint32_t)(s->order * s->order), g->nd = g->nk * prt_channels(s);
+    uint64_t chunk = ctx->props.limits.maxStorageBufferRange / ((uint64_t)g->nd * 4) / 64 * 64;
+    g->chunk = chunk = chunk < 64 ? 64 : chunk;
+    if ((r = check_fits(ctx, m, s, chunk))) return r;
+    rt_bvh bvh;
+    r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt bake mesh", .positions = m->positions, .vertex_count = m->vertex_count,
+                                         .indices = m->indices, .tri_count = m->index_count / 3});
+    if (r) return r;
+    out->node_count = bvh.node_count, out->tri_count = bvh.tri_count;
+    const float *init[2] = {trace == PRT_TRACE_GATHER ? previous : NULL, NULL};
+    if (!(r = check_bvh(ctx, &bvh, m->index_count / 3))) r = bake_upload(ctx, m, s, &bvh, init, g);
+    rt_bvh_finish(&bvh);
+    kg->pd = (pass_desc){trace, false, trace == PRT_TRACE_GATHER ? &g->t[0] : NULL, trace == PRT_TRACE_GATHER ? &g->t[1] : &g->t[0]};
+    if (!r) r = subgroup_size(ctx, &out->local);
+    if (!r) r = make_pipeline(ctx, s, prt_channels(s), trace, false, out->local, &out->pipeline);
+    if (!r) r = gpu_timer_create(ctx, &(gpu_timer_desc){.name = "prt.bake_kernel", .scope_names = kernel_scope_names,
+                                                        .scope_count = PRT_BAKE_KERNEL_SCOPE_COUNT}, &out->timer);
+    uint32_t sx, sy;
+    prt_strata(s->rays, &sx, &sy);
+    out->push = (prt_bake_push){.rays = s->rays, .sx = sx, .sy = sy, .seed = (uint32_t)s->seed ^ (uint32_t)(s->seed >> 32),
+                                .chunk_vertices = (uint32_t)chunk};
+    return r;
+}
+
+bn_result prt_bake_kernel_create(gpu_context *ctx, const prt_mesh *m, const prt_settings *s, prt_trace trace, const float *previous,
+                                 prt_bake_kernel *out)
+{
+    memset(out, 0, sizeof *out);
+    bn_result r = kernel_setup(ctx, m, s, trace, previous, out);
+    if (r) prt_bake_kernel_destroy(ctx, out);
+    return r;
+}
+
+void prt_bake_kernel_record(gpu_context *ctx, VkCommandBuffer cmd, prt_bake_kernel *k, uint32_t first, uint32_t count)
+{
+    BN_CHECK(first % 64 == 0 && count > 0 && count <= MAX_BATCH);
+    gpu_timer_frame_begin(ctx, &k->timer, cmd);
+    // The previous run wrote the same outputs: order its writes before this run's.
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    gpu_descriptor d[16];
+    uint32_t n = bake_descriptors(&k->gpu->g, &k->gpu->pd, first, count, d);
+    k->push.first_vertex = first;
+    gpu_timer_begin(ctx, &k->timer, cmd, PRT_BAKE_KERNEL_DISPATCH);
+    gpu_bind(ctx, cmd, &k->pipeline, d, n);
+    gpu_push_constants(cmd, &k->pipeline, &k->push, sizeof k->push);
+    vkCmdDispatch(cmd, count, 1, 1);
+    gpu_timer_end(ctx, &k->timer, cmd, PRT_BAKE_KERNEL_DISPATCH);
+}
+
+void prt_bake_kernel_destroy(gpu_context *ctx, prt_bake_kernel *k)
+{
+    if (k->gpu) bake_gpu_destroy(ctx, &k->gpu->g);
+    free(k->gpu);
+    gpu_pipeline_destroy(ctx, &k->pipeline);
+    gpu_timer_destroy(ctx, &k->timer);
+    memset(k, 0, sizeof *k);
+}
