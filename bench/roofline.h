@@ -40,6 +40,22 @@ void roofline_timing_free(roofline_timing *t);
 // fractions of the probes; also the kernel's point on the roofline chart.
 void roofline_write(bench *b, const char *kernel, const roofline_probes *p, double flop, double bytes, roofline_timing *t);
 
+// The time roofline_write's rates are from (ms): the median of the GPU timestamps, or of the wall time where they
+// are missing or under half of it.
+double roofline_run_ms(roofline_timing *t);
+
+// The kernels' intensities, for the roofs' extent.
+typedef struct roofline_span {
+    double lo, hi;
+} roofline_span;
+void roofline_span_add(roofline_span *s, double flop, double bytes);
+// A kernel's row (the caller has called bench_begin and written its sizes): measured, written, ended; a failed
+// submit is a failed row.
+void roofline_kernel_row(bench *b, const char *kernel, const roofline_probes *p, const roofline_kernel *k, double flop, double bytes,
+                         roofline_span *sp);
+// The bake's kernels and the BVH traversal (roofline_bake.c): counted from the C twin's traversal of the same rays.
+void roofline_measure_bake(bench *b, const roofline_probes *p, roofline_span *sp);
+
 // The probes (roofline_probe.c): rows "roofline.probe_fma" and "roofline.probe_bandwidth", and the chart's roofs
 // once the kernels' points are in (roofline_roofs).
 bn_result roofline_probe_run(bench *b, roofline_probes *out);

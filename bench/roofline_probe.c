@@ -48,6 +48,35 @@ void roofline_timing_free(roofline_timing *t)
     memset(t, 0, sizeof *t);
 }
 
+double roofline_run_ms(roofline_timing *t)
+{
+    bench_stats g, w;
+    bench_stats_of(t->gpu_ms, t->n, &g);
+    bench_stats_of(t->wall_ms, t->n, &w);
+    return stamps_cover(g.median, w.median) ? g.median : w.median;
+}
+
+void roofline_span_add(roofline_span *s, double flop, double bytes)
+{
+    double x = flop / bytes;
+    if (x > 0 && isfinite(x)) s->lo = fmin(s->lo, x), s->hi = fmax(s->hi, x);
+}
+
+void roofline_kernel_row(bench *b, const char *kernel, const roofline_probes *p, const roofline_kernel *k, double flop, double bytes,
+                         roofline_span *sp)
+{
+    roofline_timing t = {0};
+    if (!roofline_measure(b, kernel, k, &t)) {
+        bench_param_str(b, "kernel", kernel);
+        bench_failed(b, "a submit failed");
+    } else {
+        roofline_write(b, kernel, p, flop, bytes, &t);
+        roofline_span_add(sp, flop, bytes);
+    }
+    roofline_timing_free(&t);
+    bench_end(b);
+}
+
 void roofline_write(bench *b, const char *kernel, const roofline_probes *p, double flop, double bytes, roofline_timing *t)
 {
     bench_stats g, w;

@@ -3,8 +3,8 @@
 // timed by its pass's own timer scope, with an analytic count of its FLOPs and compulsory bytes written next to it:
 // achieved FLOP/s, bytes/s, arithmetic intensity and the fraction of each probe, and one roofline chart.
 // Kernels: sh_project_latlong and sh_project_cube (float path), haar_transform, prt_shade (per-vertex diffuse relighting) and
-// rsm_gather (every pixel, the sampled estimator). Not here: the GPU bake (its work is the BVH traversal's node and
-// triangle visits, which depend on the rays and the tree; docs/benchmarks.md "Roofline" says what is missing).
+// rsm_gather (every pixel, the sampled estimator); then (roofline_bake.c) the BVH traversal and the GPU bake's
+// passes, whose work is counted from the C twin's traversal of the same rays.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,31 +21,6 @@
 #include "roofline.h"
 #include "shared.h"
 #include "support/rsm_eval.h"
-
-typedef struct span {
-    double lo, hi; // the kernels' intensities, for the roofs' extent
-} span;
-
-static void span_add(span *s, double flop, double bytes)
-{
-    double x = flop / bytes;
-    if (x > 0 && isfinite(x)) s->lo = fmin(s->lo, x), s->hi = fmax(s->hi, x);
-}
-
-static void kernel_row(bench *b, const char *kernel, const roofline_probes *p, const roofline_kernel *k, double flop,
-                       double bytes, span *sp)
-{
-    roofline_timing t = {0};
-    if (!roofline_measure(b, kernel, k, &t)) {
-        bench_param_str(b, "kernel", kernel);
-        bench_failed(b, "a submit failed");
-    } else {
-        roofline_write(b, kernel, p, flop, bytes, &t);
-        span_add(sp, flop, bytes);
-    }
-    roofline_timing_free(&t);
-    bench_end(b);
-}
 
 // ---- SH projection of a lat-long map (sh_project_latlong.glsl, float path) ------------------------------------
 
@@ -116,7 +91,7 @@ static double sh_collect(gpu_context *ctx, void *user)
 }
 
 // One projection row: img of source `src` (w x h lat-long, or faces of w x w).
-static void sh_row(bench *b, const roofline_probes *pr, span *sp, sh_gpu_projector *p, sh_gpu_source src, const gpu_image *img, int order)
+static void sh_row(bench *b, const roofline_probes *pr, roofline_span *sp, sh_gpu_projector *p, sh_gpu_source src, const gpu_image *img, int order)
 {
     sh_gpu_projection j;
     if (sh_gpu_projection_create(b->ctx, p, src, order, img->width, img->height, &j)) return;
@@ -130,11 +105,11 @@ static void sh_row(bench *b, const roofline_probes *pr, span *sp, sh_gpu_project
     bench_param_num(b, "order", order);
     bench_param_str(b, "precision", "float");
     sh_run run = {p, &j, img};
-    kernel_row(b, cube ? "sh_project_cube" : "sh_project_latlong", pr, &(roofline_kernel){sh_record, sh_collect, &run}, flop, bytes, sp);
+    roofline_kernel_row(b, cube ? "sh_project_cube" : "sh_project_latlong", pr, &(roofline_kernel){sh_record, sh_collect, &run}, flop, bytes, sp);
     sh_gpu_projection_destroy(b->ctx, &j);
 }
 
-static void measure_sh(bench *b, const roofline_probes *pr, span *sp)
+static void measure_sh(bench *b, const roofline_probes *pr, roofline_span *sp)
 {
     gpu_context *ctx = b->ctx;
     const uint32_t n = b->smoke ? 32 : 256, w = 4 * n; // the lat-long envmap_open makes of an n^2 cube, and the cube
@@ -194,7 +169,7 @@ static double haar_collect(gpu_context *ctx, void *user)
     return gpu_timer_ms(&h->p->timer, HAAR_GPU_TRANSFORM);
 }
 
-static void measure_haar(bench *b, const roofline_probes *pr, span *sp)
+static void measure_haar(bench *b, const roofline_probes *pr, roofline_span *sp)
 {
     gpu_context *ctx = b->ctx;
     const uint32_t R = b->smoke ? 16 : 128;
@@ -215,7 +190,7 @@ static void measure_haar(bench *b, const roofline_probes *pr, span *sp)
             bench_param_num(b, "cube_size", R);
             bench_param_num(b, "tile", l.tile);
             haar_run run = {&p, &l};
-            kernel_row(b, "haar_transform", pr, &(roofline_kernel){haar_record, haar_collect, &run}, flop, bytes, sp);
+            roofline_kernel_row(b, "haar_transform", pr, &(roofline_kernel){haar_record, haar_collect, &run}, flop, bytes, sp);
         }
     }
     if (made) haar_lighting_destroy(ctx, &l);
@@ -252,7 +227,7 @@ static double prt_collect(gpu_context *ctx, void *user)
 
 // The transport is synthetic (a constant): the shading's cost does not depend on its values, and a bake of this
 // size would take minutes. The mesh is prt-object subdivided to the vertex budget (the bake's own subdivision).
-static void measure_prt(bench *b, const roofline_probes *pr, span *sp)
+static void measure_prt(bench *b, const roofline_probes *pr, roofline_span *sp)
 {
     gpu_context *ctx = b->ctx;
     scene s;
@@ -286,7 +261,7 @@ static void measure_prt(bench *b, const roofline_probes *pr, span *sp)
     bench_param_num(b, "order", d.settings.order);
     bench_param_num(b, "channels", 1);
     prt_run run = {&r, &g, &env, &cam};
-    kernel_row(b, "prt_shade", pr, &(roofline_kernel){prt_record_run, prt_collect, &run}, flop, bytes, sp);
+    roofline_kernel_row(b, "prt_shade", pr, &(roofline_kernel){prt_record_run, prt_collect, &run}, flop, bytes, sp);
 out:
     if (have_r) prt_renderer_destroy(ctx, &r);
     if (have_env) gpu_environment_destroy(ctx, &env);
@@ -334,7 +309,7 @@ static double rsm_collect_run(gpu_context *ctx, void *user)
     return gpu_timer_ms(&p->r->timer, RSM_GATHER);
 }
 
-static void measure_rsm(bench *b, const roofline_probes *pr, span *sp)
+static void measure_rsm(bench *b, const roofline_probes *pr, roofline_span *sp)
 {
     gpu_context *ctx = b->ctx;
     scene s;
@@ -368,7 +343,7 @@ static void measure_rsm(bench *b, const roofline_probes *pr, span *sp)
     bench_param_num(b, "rsm_size", st.rsm_size);
     bench_param_num(b, "lights", r.light_count);
     rsm_run run = {&r, &cam};
-    kernel_row(b, "rsm_gather", pr, &(roofline_kernel){rsm_record_run, rsm_collect_run, &run}, flop, bytes, sp);
+    roofline_kernel_row(b, "rsm_gather", pr, &(roofline_kernel){rsm_record_run, rsm_collect_run, &run}, flop, bytes, sp);
 out:
     rsm_frame_free(&f);
     if (have_r) rsm_destroy(ctx, &r);
@@ -384,10 +359,11 @@ void bench_suite_roofline(bench *b)
         printf("  the probes failed: no kernel is measured against them\n");
         return;
     }
-    span sp = {INFINITY, 0};
+    roofline_span sp = {INFINITY, 0};
     measure_sh(b, &p, &sp);
     measure_haar(b, &p, &sp);
     measure_prt(b, &p, &sp);
     measure_rsm(b, &p, &sp);
+    roofline_measure_bake(b, &p, &sp);
     if (sp.hi > 0) roofline_roofs(b, &p, sp.lo, sp.hi);
 }

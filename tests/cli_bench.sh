@@ -214,7 +214,8 @@ for name, key in (("roofline.probe_fma", "flop_per_s"), ("roofline.probe_bandwid
     r = next((r for r in rows if r["name"] == name), None)
     if r is None or r.get("failed") or not positive(r, key): bad.append(f"{name}: no finite positive {key}")
     else: labelled(r, name)
-kernels = {"sh_project_latlong", "sh_project_cube", "haar_transform", "prt_shade", "rsm_gather"}
+kernels = {"sh_project_latlong", "sh_project_cube", "haar_transform", "prt_shade", "rsm_gather",
+           "rt_trace_any", "rt_trace_closest", "prt_haar_bake_shadowed", "prt_bake_shadowed", "prt_bake_unshadowed", "prt_bake_gather"}
 for r in rows:
     if r["name"] != "roofline.kernel": continue
     k = r.get("kernel")
@@ -227,6 +228,16 @@ for r in rows:
         if not positive(r, key): bad.append(f"{k}: {key} = {r.get(key)}")
     for key in ("flop_fraction_of_fma_probe", "bytes_fraction_of_bandwidth_probe"):
         if not (positive(r, key) and r[key] <= 1.5): bad.append(f"{k}: {key} = {r.get(key)} outside (0, 1.5]")
+    # The traced kernels (bench/roofline_bake.c): counts from the C twin's walk of the same rays, which must have
+    # walked (at least the root per ray), a rate of rays, and the visit traffic at least the compulsory bytes (every
+    # touched node and triangle is visited at least once). Its fraction has no upper bound: the caches serve it.
+    if k.startswith(("rt_trace_", "prt_bake_", "prt_haar_bake_")):
+        traced = k != "prt_bake_unshadowed"
+        if traced and not (positive(r, "rays_traced") and r.get("node_visits_per_ray", 0) >= 1 and positive(r, "rays_per_s")):
+            bad.append(f"{k}: no rays counted or timed ({r.get('rays_traced')}, {r.get('node_visits_per_ray')}, {r.get('rays_per_s')})")
+        if not (positive(r, "visit_bytes_per_s") and positive(r, "visit_bytes_fraction_of_bandwidth_probe")
+                and r.get("visit_bytes_per_run", 0) >= r["bytes_per_run"]):
+            bad.append(f"{k}: visit traffic {r.get('visit_bytes_per_run')} not finite or below the compulsory {r['bytes_per_run']}")
 for k in sorted(kernels): bad.append(f"kernel {k} missing")
 for m in bad: print("  " + m)
 sys.exit(1 if bad else 0)
