@@ -228,17 +228,20 @@ static void haar_bake_record(gpu_context *ctx, VkCommandBuffer cmd, void *user)
 {
     haar_bake_run *h = user;
     gpu_timer_frame_begin(ctx, &h->timer, cmd);
-    // The previous run wrote the same output: order its writes before this run's.
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
     gpu_descriptor d[5] = {{.binding = PRT_HAAR_BIND_NODES, .buffer = &h->g->nodes},   {.binding = PRT_HAAR_BIND_TRIS, .buffer = &h->g->tris},
                            {.binding = PRT_HAAR_BIND_VERTICES, .buffer = &h->verts}, {.binding = PRT_HAAR_BIND_TEXELS, .buffer = &h->texels},
                            {.binding = PRT_HAAR_BIND_OUT, .buffer = &h->out}};
     prt_haar_bake_push push = {.first_vertex = 0, .texels = h->texel_count};
     gpu_timer_begin(ctx, &h->timer, cmd, HAAR_BAKE_DISPATCH);
+    // The previous run wrote the same output: order its writes before this run's. Both barriers inside the scope,
+    // as prt_bake_kernel_record's (lavapipe takes its timestamps where the work is flushed).
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
     gpu_bind(ctx, cmd, &h->pipeline, d, 5);
     gpu_push_constants(cmd, &h->pipeline, &push, sizeof push);
     vkCmdDispatch(cmd, (h->texel_count + PRT_HAAR_BAKE_LOCAL - 1) / PRT_HAAR_BAKE_LOCAL, h->count, 1);
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
     gpu_timer_end(ctx, &h->timer, cmd, HAAR_BAKE_DISPATCH);
 }
 

@@ -745,16 +745,23 @@ void prt_bake_kernel_record(gpu_context *ctx, VkCommandBuffer cmd, prt_bake_kern
 {
     BN_CHECK(first % 64 == 0 && count > 0 && count <= MAX_BATCH);
     gpu_timer_frame_begin(ctx, &k->timer, cmd);
-    // The previous run wrote the same outputs: order its writes before this run's.
-    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
     gpu_descriptor d[16];
     uint32_t n = bake_descriptors(&k->gpu->g, &k->gpu->pd, first, count, d);
     k->push.first_vertex = first;
     gpu_timer_begin(ctx, &k->timer, cmd, PRT_BAKE_KERNEL_DISPATCH);
+    // The previous run wrote the same outputs: order its writes before this run's. Both barriers sit inside the
+    // scope: on lavapipe a barrier is where recorded work is flushed, and its timestamps are taken when their
+    // flushed work runs, so without them both stamps land together and span nothing of the dispatch (rt_gpu.c's
+    // trace has the same order).
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
     gpu_bind(ctx, cmd, &k->pipeline, d, n);
     gpu_push_constants(cmd, &k->pipeline, &k->push, sizeof k->push);
     vkCmdDispatch(cmd, count, 1, 1);
+    // What follows (a readback, the next run) sees the writes.
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT | VK_ACCESS_2_HOST_READ_BIT);
     gpu_timer_end(ctx, &k->timer, cmd, PRT_BAKE_KERNEL_DISPATCH);
 }
 
