@@ -1,8 +1,9 @@
 // Suite roofline's ray-traced kernels (roofline.h; docs/benchmarks.md "Roofline"): the BVH traversal on its own
-// (rt_trace.comp, any hit and closest hit, on the PRT bake's kind of rays) and the GPU bake's passes (prt_bake.comp:
-// the direct pass shadowed and unshadowed, and a gather pass of interreflection), each timed by GPU timestamps in
-// the same run as the probes, and the Haar bake's visibility kernel (prt_haar_bake.comp, shadowed), on one bake mesh: the shared Suzanne (the bake target of docs/prt.md) or, without
-// shared data and in --smoke, the built-in prt-object.
+// (rt_trace.comp, any hit and closest hit, on the PRT bake's kind of rays), the Haar bake's visibility kernel
+// (prt_haar_bake.comp, shadowed) and the GPU bake's passes (prt_bake.comp: the direct pass shadowed and unshadowed,
+// and a gather pass of interreflection), each timed by GPU timestamps in the same run as the probes, on one bake
+// mesh: the shared Suzanne (the bake target of docs/prt.md) or, without shared data and in --smoke, the built-in
+// prt-object.
 //
 // A traced kernel's work depends on the rays and the tree, so its count is not a formula of the sizes: the C twin of
 // the traversal (src/rt/bvh_count.h: the same loop with counters) walks the very rays the kernel traces, on a BVH
@@ -269,9 +270,10 @@ static bn_result haar_bake_setup(gpu_context *ctx, const prt_mesh *m, const floa
         verts[v] = (prt_bake_vertex){{p[0], p[1], p[2], 0}, {n[0], n[1], n[2], 0}, {0, 0, 0, 0}};
     }
     const VkBufferUsageFlags u = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
-    if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "roofline.haar_vertices", .size = h->count * sizeof *verts, .usage = u, .data = verts}, &h->verts);
-    if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "roofline.haar_texels", .size = 16ull * h->texel_count, .usage = u, .data = table}, &h->texels);
-    if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "roofline.haar_out", .size = 4ull * h->texel_count * h->count, .usage = u}, &h->out);
+    const VkDeviceSize vbytes = h->count * sizeof *verts, tbytes = 16ull * h->texel_count, obytes = 4ull * h->texel_count * h->count;
+    if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "roofline.haar_vertices", .size = vbytes, .usage = u, .data = verts}, &h->verts);
+    if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "roofline.haar_texels", .size = tbytes, .usage = u, .data = table}, &h->texels);
+    if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "roofline.haar_out", .size = obytes, .usage = u}, &h->out);
     free(verts);
     return r;
 }
