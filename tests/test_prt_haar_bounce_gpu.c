@@ -1,9 +1,12 @@
 // The interreflected Haar bake on the GPU (passes/prt_haar_bounce_gpu.h; docs/wavelets.md "Interreflection") against
 // its C twin (prt_haar_bounce_bake) on lavapipe with synchronization validation: the floor under a box (313 vertices)
 // at R = 8 with 1 and 2 bounces, rows to float rounding; where --bake-on auto puts the bake on this device; the
-// memory budget's refusal before anything reaches the device.
+// memory budget's refusal before anything reaches the device; the progress of the rays and bounces on both twins
+// (prt_haar_bounce_report): the lines appear and reach 100 %, the fraction rises from 0 to 1 batch by batch, and
+// forced small batches and chunks give the same rows.
 #include <math.h>
 #include <stdio.h>
+#include <unistd.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -106,6 +109,107 @@ static void test_budget(void)
     scene_free(&sc);
 }
 
+// The progress hook's record: each update's step and fraction, in order.
+#define MAX_UPDATES 2048
+static struct {
+    char step[MAX_UPDATES][64];
+    double f[MAX_UPDATES];
+    int n;
+} rec;
+static void record(void *user, const char *step, double fraction)
+{
+    (void)user;
+    if (rec.n == MAX_UPDATES) return;
+    snprintf(rec.step[rec.n], sizeof rec.step[0], "%s", step);
+    rec.f[rec.n++] = fraction;
+}
+// A clock 10 s on at every reading: each update is past the 5 s a progress line waits when stderr is not a terminal.
+static double fake_now;
+static double fake_clock(void *user)
+{
+    (void)user;
+    return fake_now += 10;
+}
+
+// Checks the record of one step from update *at on: named `name`, fraction 0 first, then `updates` fractions rising
+// (at most 1), then 1; *at moves past it.
+static void check_step(int *at, const char *name, int updates)
+{
+    int i = *at, n = 0;
+    CHECK(i < rec.n && strcmp(rec.step[i], name) == 0, "update %d: step '%s', want '%s'", i, i < rec.n ? rec.step[i] : "(none)", name);
+    CHECK(i < rec.n && rec.f[i] == 0, "%s starts at %g", name, i < rec.n ? rec.f[i] : -1);
+    double last = 0;
+    for (i++; i < rec.n && strcmp(rec.step[i], name) == 0; i++, n++) {
+        CHECK(rec.f[i] >= last && rec.f[i] <= 1, "%s: fraction %g after %g", name, rec.f[i], last);
+        last = rec.f[i];
+    }
+    CHECK(last == 1, "%s ends at %g", name, last);
+    CHECK(n == updates + 1, "%s: %d updates after the start, want %d and the end's", name, n, updates);
+    *at = i;
+}
+
+// The interreflected bake's progress on the GPU: 313 vertices in forced batches of 64 (5 rays updates) and 384
+// texels in chunks of 100 (4 bounce updates), the lines captured from stderr (verbose, a clock stepping 10 s: every
+// update prints), then the C twin's steps from the hook. The forced batches and chunks must not change a row: each
+// vertex's rays and each texel's bounces are independent, so the rows equal the default bake's bit for bit.
+static void test_progress(const scene *sc)
+{
+    prt_haar_settings s = settings(2, 8);
+    prt_haar_data d, ref;
+    CHECK(prt_haar_bake_scene(&ctx, sc, &s, &(prt_haar_bake_desc){.quiet = true, .path = PRT_BAKE_GPU}, &ref, NULL) == BN_OK);
+    FILE *cap = tmpfile();
+    CHECK(cap != NULL);
+    if (!cap) return;
+    const bool verbose = log_is_verbose();
+    fflush(stderr);
+    const int saved = dup(2);
+    dup2(fileno(cap), 2);
+    log_set_verbose(true);
+    rec.n = 0;
+    bn_result r = prt_haar_bake_scene(&ctx, sc, &s, &(prt_haar_bake_desc){.path = PRT_BAKE_GPU, .batch_vertices = 64, .chunk_texels = 100,
+                                                                             .on_progress = record, .clock = fake_clock}, &d, NULL);
+    fflush(stderr);
+    dup2(saved, 2);
+    close(saved);
+    log_set_verbose(verbose);
+    CHECK(r == BN_OK);
+    if (r) return;
+    int at = 0;
+    check_step(&at, "haar interreflection rays (GPU)", 5);
+    check_step(&at, "haar interreflection bounces 2 (GPU)", 4);
+    CHECK(at == rec.n, "%d updates after the steps", rec.n - at);
+    // The lines: every update of each step printed, the last at 100 % with nothing left.
+    char line[512];
+    int lines[2] = {0}, full[2] = {0};
+    const char *names[2] = {"haar interreflection rays (GPU): ", "haar interreflection bounces 2 (GPU): "};
+    rewind(cap);
+    while (fgets(line, sizeof line, cap)) {
+        for (int k = 0; k < 2; k++) {
+            if (strncmp(line, names[k], strlen(names[k]))) continue;
+            lines[k]++;
+            full[k] += strstr(line, "100.0%") && strstr(line, "ETA 0.0s");
+        }
+    }
+    fclose(cap);
+    printf("GPU bounce progress: %d rays lines, %d bounce lines, %d / %d at 100 %%\n", lines[0], lines[1], full[0], full[1]);
+    CHECK(lines[0] == 7 && lines[1] == 6, "%d rays lines (want 7), %d bounce lines (want 6)", lines[0], lines[1]);
+    CHECK(full[0] >= 1 && full[1] >= 1, "lines at 100 %%: %d rays, %d bounces", full[0], full[1]);
+    CHECK(d.coeff_count == ref.coeff_count && d.row_start[d.mesh.vertex_count] == ref.row_start[ref.mesh.vertex_count]);
+    const uint64_t entries = ref.row_start[ref.mesh.vertex_count];
+    CHECK(memcmp(d.index, ref.index, entries * sizeof *d.index) == 0 && memcmp(d.value, ref.value, entries * 3 * sizeof *d.value) == 0,
+          "forced batches and chunks changed the rows");
+    prt_haar_data_free(&d), prt_haar_data_free(&ref);
+    // The C twin: the rays (job 0's half per vertex: 156 updates), then one step per bounce pass.
+    rec.n = 0;
+    CHECK(prt_haar_bake_scene(&ctx, sc, &s, &(prt_haar_bake_desc){.quiet = true, .path = PRT_BAKE_CPU, .on_progress = record}, &d, NULL) == BN_OK);
+    at = 0;
+    check_step(&at, "haar interreflection rays", 156);
+    check_step(&at, "haar interreflection bounce 1/2", 156);
+    check_step(&at, "haar interreflection bounce 2/2", 156);
+    CHECK(at == rec.n, "%d updates after the steps", rec.n - at);
+    prt_haar_data_free(&d);
+}
+
 int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
@@ -115,6 +219,7 @@ int main(void)
     test_twin(&sc, 1);
     test_twin(&sc, 2);
     test_auto(&sc);
+    test_progress(&sc);
     test_budget();
     scene_free(&sc);
     gpu_test_finish(&ctx);

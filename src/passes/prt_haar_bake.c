@@ -136,7 +136,12 @@ static bn_result bounce_bake(gpu_context *ctx, const prt_haar_settings *s, const
     }
     prt_haar_bounce_stats bs = {0};
     prt_bake_path path = prt_bake_path_resolve(ctx, desc->path);
-    bn_result r = path == PRT_BAKE_GPU ? prt_haar_bounce_gpu_bake(ctx, out, s, &bs, NULL) : prt_haar_bounce_bake(out, s, &bs);
+    const prt_haar_bounce_report report = {.quiet = desc->quiet, .on_progress = desc->on_progress, .user = desc->progress_user,
+                                           .clock = desc->clock, .clock_user = desc->clock_user};
+    bn_result r = path == PRT_BAKE_GPU
+                      ? prt_haar_bounce_gpu_bake(ctx, out, s, &(prt_haar_bounce_gpu_desc){.report = report, .batch_vertices = desc->batch_vertices,
+                                                                                         .chunk_texels = desc->chunk_texels}, &bs, NULL)
+                      : prt_haar_bounce_bake(out, s, &report, &bs);
     if (stats) {
         *stats = (prt_haar_bake_stats){.trace_s = bs.trace_s, .rows_s = bs.gather_s + bs.rows_s, .rays = bs.rays,
                                        .total_s = time_now_s() - t_start, .gather_entries = bs.gather_entries, .path = path,

@@ -36,6 +36,14 @@ typedef struct prt_haar_bake_desc {
     void (*dense_sink)(void *user, uint32_t vertex, const double *weighted);
     void *sink_user;
     prt_bake_path path;       // interreflected transport: AUTO (0) by default, GPU or CPU
+    // Interreflected transport (prt_haar_bounce_report, prt/prt_haar.h): each step's name and fraction (also when
+    // quiet), the lines' clock (NULL: time_now_s; tests), and on the GPU a forced texel chunk of the bounces (0: as
+    // many as fit; tests; batch_vertices forces the rays' batch there).
+    void (*on_progress)(void *user, const char *step, double fraction);
+    void *progress_user;
+    double (*clock)(void *user);
+    void *clock_user;
+    uint32_t chunk_texels;
 } prt_haar_bake_desc;
 
 // out is overwritten (memset first; prt_haar_data_free it). stats and desc may be NULL.

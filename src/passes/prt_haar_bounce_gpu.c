@@ -17,6 +17,7 @@ typedef struct bounce_gpu {
     uint32_t texels;
     gpu_buffer nodes, tris, verts, table, hits;
     gpu_pipeline trace, gather;
+    uint32_t force_chunk; // prt_haar_bounce_gpu_desc.chunk_texels
     prt_haar_bounce_gpu_stats st;
 } bounce_gpu;
 
@@ -118,7 +119,7 @@ static bn_result gather_chunk(bounce_gpu *g, gather_buffers *b, const prt_haar_g
 }
 
 // g_B of every texel (prt_haar_bounce_hooks.gather), chunk by chunk.
-static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bounces, float *out)
+static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bounces, float *out, prt_haar_step *step)
 {
     bounce_gpu *g = user;
     const uint32_t nv = m->vertex_count, nt = m->texel_count;
@@ -128,7 +129,9 @@ static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bo
                   (unsigned long long)entries);
         return BN_EINPUT;
     }
-    const uint32_t w = g->st.chunk_texels = chunk_texels(g->ctx, nv, nt);
+    uint32_t w = chunk_texels(g->ctx, nv, nt);
+    if (g->force_chunk && g->force_chunk < w) w = g->force_chunk;
+    g->st.chunk_texels = w;
     uint32_t *start = bn_try_alloc((size_t)nv + 1, sizeof *start, "Haar bounce gather");
     float *stage = bn_try_alloc((size_t)nv * 3 * w, sizeof *stage, "Haar bounce chunk");
     gather_buffers b = {0};
@@ -147,6 +150,7 @@ static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bo
         for (uint32_t v = 0; v < nv; v++)
             for (int c = 0; c < 3; c++)
                 memcpy(out + ((size_t)v * 3 + c) * nt + t0, stage + ((size_t)v * 3 + c) * cw, cw * sizeof(float));
+        prt_haar_step_update(step, (double)(t0 + cw) / nt); // every texel costs the same B passes
     }
     gpu_buffer *all[] = {&b.start, &b.u, &b.w, &b.g0, &b.f[0], &b.f[1]};
     for (size_t i = 0; i < sizeof all / sizeof *all; i++) gpu_buffer_destroy(g->ctx, all[i]);
@@ -155,11 +159,12 @@ static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bo
 }
 
 // The BVH, vertices and texel table on the device, the hit buffer of one batch, the two pipelines.
-static bn_result setup(bounce_gpu *g, const prt_mesh *m, uint32_t cube_size, uint32_t *batch)
+static bn_result setup(bounce_gpu *g, const prt_mesh *m, uint32_t cube_size, uint32_t force_batch, uint32_t *batch)
 {
     uint64_t per = (uint64_t)g->texels * sizeof(rt_hit), range = g->ctx->props.limits.maxStorageBufferRange, n = PRT_HAAR_BATCH_BYTES / per;
     if (range / per < n) n = range / per;
     if (n > MAX_GROUPS_Y) n = MAX_GROUPS_Y;
+    if (force_batch && force_batch < n) n = force_batch;
     *batch = g->st.trace_batch = n ? (uint32_t)n : 1;
     rt_bvh bvh;
     bn_result r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "haar bounce bake (GPU)", .positions = m->positions,
@@ -184,9 +189,11 @@ static bn_result setup(bounce_gpu *g, const prt_mesh *m, uint32_t cube_size, uin
     return r;
 }
 
-bn_result prt_haar_bounce_gpu_bake(gpu_context *ctx, prt_haar_data *d, const prt_haar_settings *s, prt_haar_bounce_stats *stats,
-                                   prt_haar_bounce_gpu_stats *gpu_stats)
+bn_result prt_haar_bounce_gpu_bake(gpu_context *ctx, prt_haar_data *d, const prt_haar_settings *s, const prt_haar_bounce_gpu_desc *desc,
+                                   prt_haar_bounce_stats *stats, prt_haar_bounce_gpu_stats *gpu_stats)
 {
+    const prt_haar_bounce_gpu_desc dflt = {0};
+    if (!desc) desc = &dflt;
     if (!ctx->shader_float64) {
         log_error("prt haar bake: the device %s has no shaderFloat64, which the watertight ray test needs (shaders/rt_ray.glsl; "
                   "--bake-on cpu bakes on the CPU)", ctx->props.deviceName);
@@ -194,11 +201,13 @@ bn_result prt_haar_bounce_gpu_bake(gpu_context *ctx, prt_haar_data *d, const prt
     }
     bn_result r = prt_haar_settings_check(s, "prt haar bake");
     if (r) return r;
-    bounce_gpu g = {.ctx = ctx, .texels = 6u * s->cube_size * s->cube_size};
+    bounce_gpu g = {.ctx = ctx, .texels = 6u * s->cube_size * s->cube_size, .force_chunk = desc->chunk_texels};
     uint32_t batch = 0;
     // The budget is checked (one line, nothing allocated) before anything goes to the device.
-    if (prt_haar_bounce_bytes(d->mesh.vertex_count, s->cube_size) <= PRT_HAAR_BOUNCE_BUDGET_BYTES) r = setup(&g, &d->mesh, s->cube_size, &batch);
-    if (!r) r = prt_haar_bounce_bake_with(d, s, &(prt_haar_bounce_hooks){.trace = trace_hook, .batch = batch, .gather = gather_hook, .user = &g}, stats);
+    if (prt_haar_bounce_bytes(d->mesh.vertex_count, s->cube_size) <= PRT_HAAR_BOUNCE_BUDGET_BYTES) r = setup(&g, &d->mesh, s->cube_size, desc->batch_vertices, &batch);
+    if (!r)
+        r = prt_haar_bounce_bake_with(d, s, &(prt_haar_bounce_hooks){.trace = trace_hook, .batch = batch, .gather = gather_hook, .user = &g,
+                                                                     .report = desc->report}, stats);
     gpu_pipeline_destroy(ctx, &g.trace);
     gpu_pipeline_destroy(ctx, &g.gather);
     gpu_buffer *all[] = {&g.nodes, &g.tris, &g.verts, &g.table, &g.hits};

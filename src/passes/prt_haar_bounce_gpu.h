@@ -17,7 +17,14 @@ typedef struct prt_haar_bounce_gpu_stats {
     uint32_t trace_batch, chunk_texels, chunks;
 } prt_haar_bounce_gpu_stats;
 
+typedef struct prt_haar_bounce_gpu_desc {
+    prt_haar_bounce_report report; // the progress lines of the rays and of the bounces (per batch, per texel chunk)
+    uint32_t batch_vertices;       // 0: as many as PRT_HAAR_BATCH_BYTES allows; tests force small batches
+    uint32_t chunk_texels;         // 0: as many as PRT_HAAR_GATHER_BYTES allows; tests force small chunks
+} prt_haar_bounce_gpu_desc;
+
 // prt_haar_bounce_bake_with(d, s, GPU hooks): d->mesh built, d's rows out. Needs shaderFloat64 (the watertight ray
-// test); gpu_stats may be NULL.
-bn_result prt_haar_bounce_gpu_bake(gpu_context *ctx, prt_haar_data *d, const prt_haar_settings *s, prt_haar_bounce_stats *stats,
-                                   prt_haar_bounce_gpu_stats *gpu_stats);
+// test); desc and gpu_stats may be NULL. The rows do not depend on the batches or chunks (vertices and texels are
+// independent in both steps).
+bn_result prt_haar_bounce_gpu_bake(gpu_context *ctx, prt_haar_data *d, const prt_haar_settings *s, const prt_haar_bounce_gpu_desc *desc,
+                                   prt_haar_bounce_stats *stats, prt_haar_bounce_gpu_stats *gpu_stats);

@@ -246,7 +246,7 @@ bn_result prt_haar_cpu_bake(prt_haar_data *d, const prt_haar_settings *s)
 {
     bn_result r = prt_haar_settings_check(s, "Haar CPU bake");
     if (r) return r;
-    if (s->transport == PRT_INTERREFLECTED) return prt_haar_bounce_bake(d, s, NULL);
+    if (s->transport == PRT_INTERREFLECTED) return prt_haar_bounce_bake(d, s, NULL, NULL);
     double t0 = time_now_s();
     d->settings = *s;
     const prt_mesh *m = &d->mesh;

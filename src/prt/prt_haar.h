@@ -109,9 +109,28 @@ typedef struct prt_haar_bounce_stats {
     uint64_t rays, hits;              // closest-hit rays (texels with n.w_t > 0), front-face hits among them
     uint64_t gather_entries;          // entries of G
 } prt_haar_bounce_stats;
+// The interreflected bake's progress, on both twins: one progress line with an ETA (core/util.h) per step, the rays
+// ("haar interreflection rays", "... rays (GPU)"), then the bounces: one step per pass on the C twin ("haar
+// interreflection bounce k/B"), one for all B passes on the GPU ("haar interreflection bounces B (GPU)"), whose
+// submits take the B passes of one texel chunk at once. The fraction is the vertices traced (C: job 0's share, whose
+// vertices cost as much as the other half's on average), or the texels gathered (GPU: chunks of equal texel count but
+// the last, which the fraction weighs by its texels).
+typedef struct prt_haar_bounce_report {
+    bool quiet; // no progress lines (on_progress is still called)
+    // Not NULL: each step's name (as its line says it) and fraction done: 0 when it starts, after each batch, vertex
+    // or texel chunk, 1 when it ends; from one thread at a time (the C twin's job 0, else the caller).
+    void (*on_progress)(void *user, const char *step, double fraction);
+    void *user;
+    double (*clock)(void *user); // the lines' clock (NULL: time_now_s; progress_begin_clock): tests replay time
+    void *clock_user;
+} prt_haar_bounce_report;
+typedef struct prt_haar_step prt_haar_step; // one step's progress (prt_haar_bounce.c)
+void prt_haar_step_update(prt_haar_step *step, double fraction);
 // The interreflected bake of d->mesh (settings s, transport PRT_INTERREFLECTED): d's rows. BN_EINPUT with one line
-// when the fields would exceed the budget (naming the largest R that fits). stats may be NULL.
-bn_result prt_haar_bounce_bake(prt_haar_data *d, const prt_haar_settings *s, prt_haar_bounce_stats *stats);
+// when the fields would exceed the budget (naming the largest R that fits). stats may be NULL. Progress lines as
+// report says (NULL: the lines, no hook).
+bn_result prt_haar_bounce_bake(prt_haar_data *d, const prt_haar_settings *s, const prt_haar_bounce_report *report,
+                               prt_haar_bounce_stats *stats);
 // The same bake with its two heavy steps done elsewhere (the GPU pass, passes/prt_haar_bounce_gpu.h), each the twin
 // of the C step it replaces; the rest (G folded from the hits in double, the rows) is this file's, shared by both.
 struct rt_hit;
@@ -133,9 +152,11 @@ typedef struct prt_haar_bounce_hooks {
     bn_result (*trace)(void *user, uint32_t first, uint32_t count, struct rt_hit *rec);
     uint32_t batch;
     // Not NULL: g_B = g_0 + G g_{B-1}, g_0 in every channel before the first bounce, into out (V x 3 x N floats,
-    // vertex-major, 3 planar channels), summing in float in the C twin's order (entries ascending, zero weights skipped).
-    bn_result (*gather)(void *user, const prt_haar_gather_matrix *g, int bounces, float *out);
+    // vertex-major, 3 planar channels), summing in float in the C twin's order (entries ascending, zero weights skipped);
+    // its progress into step (prt_haar_step_update: the fraction of the texels done).
+    bn_result (*gather)(void *user, const prt_haar_gather_matrix *g, int bounces, float *out, prt_haar_step *step);
     void *user;
+    prt_haar_bounce_report report; // the progress of both steps, whoever runs them
 } prt_haar_bounce_hooks;
 bn_result prt_haar_bounce_bake_with(prt_haar_data *d, const prt_haar_settings *s, const prt_haar_bounce_hooks *hooks,
                                     prt_haar_bounce_stats *stats);

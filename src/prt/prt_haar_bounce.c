@@ -56,7 +56,7 @@ typedef struct bounce_job {
     uint8_t *mark;           // V
     uint64_t rays, hits;
     bool failed;
-    progress *prog;          // job 0 of the C twin's rays and bounce passes: its share's fraction stands for the pass's
+    prt_haar_step *prog;     // job 0 of the C twin's rays and bounce passes: its share's fraction stands for the pass's
     const float *prev;       // bounce pass: V x 3 x N in, V x 3 x N out
     float *cur;
     const uint64_t *start;   // V + 1: G's rows
@@ -136,12 +136,40 @@ static bool trace_vertex(bounce_job *j, uint32_t v, const rt_hit *rec)
     return true;
 }
 
+struct prt_haar_step {
+    progress prog;
+    const prt_haar_bounce_report *report;
+    char what[64];
+};
+
+// A step's line (unless quiet) and hook, from fraction 0.
+static void step_begin(prt_haar_step *st, const prt_haar_bounce_report *report, const char *what)
+{
+    st->report = report;
+    snprintf(st->what, sizeof st->what, "%s", what);
+    if (!report->quiet) progress_begin_clock(&st->prog, st->what, 1, report->clock, report->clock_user);
+    prt_haar_step_update(st, 0);
+}
+
+void prt_haar_step_update(prt_haar_step *st, double fraction)
+{
+    if (!st->report->quiet) progress_update_fraction(&st->prog, fraction);
+    if (st->report->on_progress) st->report->on_progress(st->report->user, st->what, fraction);
+}
+
+// Fraction 1 (a step that failed part way ends where it stopped), then the line's end.
+static void step_end(prt_haar_step *st, bool ok)
+{
+    if (ok) prt_haar_step_update(st, 1);
+    if (!st->report->quiet) progress_end(&st->prog);
+}
+
 static void *trace_thread(void *arg)
 {
     bounce_job *j = arg;
     for (uint32_t v = j->first; v < j->end && !j->failed; v++) {
         j->failed = !trace_vertex(j, v, NULL);
-        if (j->prog) progress_update_fraction(j->prog, (double)(v + 1 - j->first) / (double)(j->end - j->first));
+        if (j->prog) prt_haar_step_update(j->prog, (double)(v + 1 - j->first) / (double)(j->end - j->first));
     }
     return NULL;
 }
@@ -163,7 +191,7 @@ static void *gather_thread(void *arg)
                 for (uint32_t t = 0; t < nt; t++) out[t] += wc * in[t];
             }
         }
-        if (j->prog) progress_update_fraction(j->prog, (double)(v + 1 - j->first) / (double)(j->end - j->first));
+        if (j->prog) prt_haar_step_update(j->prog, (double)(v + 1 - j->first) / (double)(j->end - j->first));
     }
     return NULL;
 }
@@ -206,7 +234,7 @@ static bn_result check_budget(const prt_haar_settings *s, uint32_t nv)
 }
 
 // g_B in f (V x 3 x N floats) by the C twin: B passes of gather_thread on 2 threads, ping-ponging with a second field.
-static bn_result cpu_bounces(bounce_job *jobs, const prt_haar_gather_matrix *g, int bounces, float *f)
+static bn_result cpu_bounces(bounce_job *jobs, const prt_haar_gather_matrix *g, int bounces, float *f, const prt_haar_bounce_report *report)
 {
     const uint32_t nv = g->vertex_count, nt = g->texel_count;
     float *other = bn_try_alloc((size_t)nv * 3 * nt, sizeof(float), "Haar bounce fields");
@@ -220,12 +248,12 @@ static bn_result cpu_bounces(bounce_job *jobs, const prt_haar_gather_matrix *g, 
             jobs[i].prev = field[(k - 1) & 1], jobs[i].cur = field[k & 1], jobs[i].start = g->start, jobs[i].gu = g->u, jobs[i].gw = g->w;
         char what[64];
         snprintf(what, sizeof what, "haar interreflection bounce %d/%d", k, bounces);
-        progress prog;
-        progress_begin(&prog, what, nv);
-        jobs[0].prog = &prog;
+        prt_haar_step step;
+        step_begin(&step, report, what);
+        jobs[0].prog = &step;
         run2(jobs, gather_thread);
         jobs[0].prog = NULL;
-        progress_end(&prog);
+        step_end(&step, true);
     }
     free(other);
     return BN_OK;
@@ -244,7 +272,16 @@ static bn_result bounce_rows(prt_haar_data *d, const basis *b, bounce_job *jobs,
     bn_result r = field && scratch ? BN_OK : BN_EFAIL;
     if (!r && bounces > 0 && !(last = bn_try_alloc((size_t)nv * 3 * nt, sizeof(float), "Haar bounce fields"))) r = BN_EFAIL;
     double t0 = time_now_s();
-    if (!r && bounces > 0) r = hooks->gather ? hooks->gather(hooks->user, g, bounces, last) : cpu_bounces(jobs, g, bounces, last);
+    if (!r && bounces > 0 && hooks->gather) {
+        char what[64];
+        snprintf(what, sizeof what, "haar interreflection bounces %d (GPU)", bounces);
+        prt_haar_step step;
+        step_begin(&step, &hooks->report, what);
+        r = hooks->gather(hooks->user, g, bounces, last, &step);
+        step_end(&step, !r);
+    } else if (!r && bounces > 0) {
+        r = cpu_bounces(jobs, g, bounces, last, &hooks->report);
+    }
     st->gather_s = time_now_s() - t0;
     t0 = time_now_s();
     for (uint32_t v = 0; !r && v < nv; v++) {
@@ -264,28 +301,29 @@ static bn_result bounce_rows(prt_haar_data *d, const basis *b, bounce_job *jobs,
 // (the fold is the C twin's own code, so G differs only by what the two tracers return).
 static bn_result trace_all(bounce_job *jobs, uint32_t nv, const prt_haar_bounce_hooks *hooks)
 {
-    if (!hooks->trace) { // the rays' progress (then each bounce pass's: cpu_bounces)
-        progress prog;
-        progress_begin(&prog, "haar interreflection rays", nv);
-        jobs[0].prog = &prog;
+    prt_haar_step step; // the rays' progress (then the bounces': cpu_bounces, bounce_rows)
+    if (!hooks->trace) {
+        step_begin(&step, &hooks->report, "haar interreflection rays");
+        jobs[0].prog = &step;
         run2(jobs, trace_thread);
         jobs[0].prog = NULL;
-        progress_end(&prog);
+        step_end(&step, !jobs[0].failed && !jobs[1].failed);
     } else {
         const uint32_t nt = jobs[0].texels, batch = hooks->batch ? hooks->batch : 1;
         rt_hit *rec = bn_try_alloc((size_t)batch * nt, sizeof *rec, "Haar bounce hits");
         if (!rec) return BN_EFAIL;
         jobs[0].first = 0, jobs[0].end = nv, jobs[1].first = jobs[1].end = nv;
-        for (uint32_t first = 0; first < nv && !jobs[0].failed; first += batch) {
+        step_begin(&step, &hooks->report, "haar interreflection rays (GPU)");
+        bn_result r = BN_OK;
+        for (uint32_t first = 0; first < nv && !jobs[0].failed && !r; first += batch) { // a batch's fraction after its fold
             uint32_t count = nv - first < batch ? nv - first : batch;
-            bn_result r = hooks->trace(hooks->user, first, count, rec);
-            if (r) {
-                free(rec);
-                return r;
-            }
+            if ((r = hooks->trace(hooks->user, first, count, rec))) break;
             for (uint32_t i = 0; i < count && !jobs[0].failed; i++) jobs[0].failed = !trace_vertex(&jobs[0], first + i, rec + (size_t)i * nt);
+            prt_haar_step_update(&step, (double)(first + count) / nv);
         }
+        step_end(&step, !r && !jobs[0].failed);
         free(rec);
+        if (r) return r;
     }
     if (jobs[0].failed || jobs[1].failed) {
         log_error("Haar interreflection: out of memory for the gather entries");
@@ -294,9 +332,10 @@ static bn_result trace_all(bounce_job *jobs, uint32_t nv, const prt_haar_bounce_
     return BN_OK;
 }
 
-bn_result prt_haar_bounce_bake(prt_haar_data *d, const prt_haar_settings *s, prt_haar_bounce_stats *stats)
+bn_result prt_haar_bounce_bake(prt_haar_data *d, const prt_haar_settings *s, const prt_haar_bounce_report *report,
+                               prt_haar_bounce_stats *stats)
 {
-    return prt_haar_bounce_bake_with(d, s, &(prt_haar_bounce_hooks){0}, stats);
+    return prt_haar_bounce_bake_with(d, s, &(prt_haar_bounce_hooks){.report = report ? *report : (prt_haar_bounce_report){0}}, stats);
 }
 
 bn_result prt_haar_bounce_bake_with(prt_haar_data *d, const prt_haar_settings *s, const prt_haar_bounce_hooks *hooks,
