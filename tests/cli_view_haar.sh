@@ -3,6 +3,8 @@
 # 2026-12-25): T cycles the Haar transport (unshadowed, shadowed, interreflected with the start's bounces), each one
 # read from the cache or baked through the start's own function (render_prt_haar_load_or_bake); the title names it,
 # and the frame after T is the frame `view --transport X` shows at the start. --keys presses one key per frame.
+# view --basis haar starts without the SH basis (done 2026-12-25): no SH projection, model choice or bake before the
+# first frame; the first B sets SH up (baked once, from the cache afterwards) and B goes back to haar without a bake.
 source "$(dirname "$0")/cli.sh" "$@"
 export BOUNCE_CACHE_DIR="$T/cache" # the bakes stay in the test's folder
 start_xvfb
@@ -11,6 +13,29 @@ rel() { "$B" diff "$1" "$2" --json | sed -n 's/.*"rel_mse": \([^,]*\),.*/\1/p'; 
 # The transports the run loaded (the start's and each T's "prt view: haar basis: the X transport" line), in order.
 # Not the titles: the viewer writes its title every 0.5 s (and on the last frame), so a quick switch can leave none.
 loaded() { sed -n 's/.*prt view: haar basis: the \([a-z]*\) transport\( (\([0-9]*\) bounce\)\?.*/\1\3/p' "$T/err" | paste -sd/; }
+# 0. The haar start without SH: the default start (no --order: in SH the selector's model and its order-10 bake)
+# loads, chooses and bakes nothing of SH; its only bake is the haar one.
+C0="env BOUNCE_CACHE_DIR=$T/cache0" # its own cache: section 3 bakes the shadowed haar transport in its cycle
+expect "view --basis haar: no SH at the start" 0 $C0 timeout 300 "$B" view $V --frames 2
+check "the start's one bake is haar's" "[ \"\$(grep -c 'baking' '$T/err')\" = 1 ] && grep -q 'baking haar shadowed transport' '$T/err'"
+check "no SH transport loaded or model chosen at the start" \
+    "! grep -q 'prt: .*: shadowed transport, order\|prt view: the default target\|prt view: SH basis' '$T/err'"
+check "the start says B sets up the SH basis" "grep -q 'B the SH basis (loaded or baked on the first switch)' '$T/err'"
+# B to SH sets it up as an SH start does (the default target's model: its order-10 bake and the noise partner, baked
+# once), B back to haar bakes nothing, B to SH again sets up nothing; the SH start afterwards finds B's bakes in the
+# cache and chooses the same order (the map is not turned).
+expect "view --basis haar, B B B" 0 $C0 timeout 600 "$B" view $V --frames 8 --keys '.B..B.B.'
+check "the haar transport from the cache" "! grep -q 'baking haar' '$T/err'"
+check "the first B bakes SH after the haar start" "sed -n '/SH basis: setting it up/,\$p' '$T/err' | grep -q 'baking shadowed transport'"
+check "B sets SH up once" "[ \"\$(grep -c 'SH basis: setting it up' '$T/err')\" = 1 ] && [ \"\$(grep -c 'prt view: SH basis\$' '$T/err')\" = 2 ]"
+check "B chooses the model once" "[ \"\$(grep -c 'prt view: the default target 0.02: SH order' '$T/err')\" = 1 ]"
+bo=$(grep -o 'prt view: the default target 0.02: SH order [0-9]*' "$T/err" | grep -o '[0-9]*$')
+check "the last title is SH at the chosen order ($bo)" "grep 'prt final - ' '$T/err' | tail -1 | grep -q 'prt final - sh shadowed L$bo (loaded L10)'"
+check "no nan in the titles" "! grep -q nan '$T/err'"
+expect "view --mode prt (SH start) after it" 0 $C0 timeout 300 "$B" view prt-object --mode prt --size 96x54 --frames 2 --verbose
+check "the SH start reads B's bakes from the cache" "! grep -q 'baking' '$T/err'"
+so=$(grep -o 'prt view: the default target 0.02: SH order [0-9]*' "$T/err" | grep -o '[0-9]*$')
+check "the SH start chooses B's order ($so = $bo)" "[ -n '$bo' ] && [ '$so' = '$bo' ]"
 # 1. Start interreflected with 1 bounce (baked), T: unshadowed, baked on first use (render's message).
 expect "view --transport interreflected:1, T" 0 timeout 300 "$B" view $V --transport interreflected:1 --frames 4 --keys '.T..' \
     --dump "$T/t_un.exr"

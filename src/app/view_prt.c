@@ -17,7 +17,9 @@
 // (1 % of 6 R^2) and K / Shift+K halve / double it within [6, 6 R^2], L cycles the selection rule. The haar lighting
 // is the rotated map resampled into the cube, transformed and cut to K terms every frame, so turning or switching the
 // map needs nothing here. O, W and P act on the SH basis only (haar shades per vertex): in haar mode they say so in
-// the log.
+// the log. view --basis haar starts in the haar basis without the SH one: the map's SH coefficients, the selector's
+// model (its order-10 bake) and the SH renderer wait for the first B (sh_setup), so the first frame does not wait for
+// an SH bake.
 // view --sun auto (the SH basis, as render --method prt --sun auto): the SH frame is the remainder's light only
 // (shared.light_env), and the raster pass without ambient adds the sources' shadow-mapped direct light, the emission
 // and the background (the whole map), summed on the GPU (passes/compose.h). The raster pass sees the viewer's scene,
@@ -65,6 +67,7 @@ typedef struct prt_view {
     bool fresh;                // data[transport] was replaced: the renderer must be made anew
     basis_kind basis;          // shown: BASIS_SH or BASIS_HAAR
     bool to_haar;              // B asked for the haar basis: made on the next frame
+    bool to_sh;                // B asked for the SH basis before it was set up (a haar start): sh_setup on the next frame
     bool to_haar_transport;    // T in the haar basis asked for its next transport: made on the next frame
     prt_haar_renderer hr;      // made on the first switch to haar, kept afterwards (remade by T for its transport)
     prt_haar_settings haar;    // its transport (view --transport at the start, then T's; R = view --cube-size)
@@ -207,6 +210,19 @@ static bn_result choose_model(view_shared *v, prt_view *p)
     return BN_OK;
 }
 
+// The SH basis: the map's coefficients, then the order (view --order, else the selector's model for a map: the
+// order-10 bake, choose_model) and its renderer. At the start, or on the first B from a haar start (view --basis
+// haar), which so shows its first frame without the SH bake; the model is then chosen for the map as it is turned
+// at that moment.
+static bn_result sh_setup(view_shared *v, prt_view *p)
+{
+    bn_result r = project_map(v, p);
+    if (v->prt_order) p->order = v->prt_order;
+    else if (!r && v->env_image && !zh(v) && !p->have[PRT_SHADOWED]) r = choose_model(v, p); // once: a retry keeps its choice
+    if (!r) r = rebuild(v, p);
+    return r;
+}
+
 // The haar transport t's settings: render --method prt --basis haar's for t at view --cube-size; interreflected takes
 // view --transport's bounces (render's default without them), so T comes back to the start's transport.
 static bn_result haar_settings(const view_shared *v, prt_transport t, prt_haar_settings *hs)
@@ -284,6 +300,11 @@ static void record_haar(view_shared *v, prt_view *p, VkCommandBuffer cmd, const 
 // B's switch and K / L's new selection, before the frame.
 static void haar_updates(view_shared *v, prt_view *p)
 {
+    if (p->to_sh) { // the first B from a haar start: the SH basis as a start in it would have made it
+        p->to_sh = false;
+        log_info("prt view: SH basis: setting it up (loaded from the cache or baked once)");
+        if (sh_setup(v, p) == BN_OK) p->basis = BASIS_SH, p->relight = true, log_info("prt view: SH basis");
+    }
     if (p->to_haar) {
         p->to_haar = false;
         if (ensure_haar(v, p) == BN_OK) p->basis = BASIS_HAAR;
@@ -311,7 +332,8 @@ static bool haar_key(prt_view *p, int glfw_key, int mods)
     const bool haar = p->basis == BASIS_HAAR;
     switch (glfw_key) {
     case GLFW_KEY_B:
-        if (haar) p->basis = BASIS_SH, p->relight = true, log_info("prt view: SH basis");
+        if (haar && !p->have_renderer) p->to_sh = true; // a haar start: the SH basis is set up on the next frame
+        else if (haar) p->basis = BASIS_SH, p->relight = true, log_info("prt view: SH basis");
         else p->to_haar = true;
         return true;
     case GLFW_KEY_K:
@@ -413,11 +435,12 @@ static bn_result create(view_shared *v, void **state)
         else *state = p;
         return r;
     }
-    if (v->prt_basis == BASIS_HAAR) p->to_haar = true, p->terms = v->prt_terms;
-    bn_result r = project_map(v, p);
-    if (v->prt_order) p->order = v->prt_order;
-    else if (!r && v->env_image && !zh(v)) r = choose_model(v, p);
-    if (!r) r = rebuild(v, p);
+    bn_result r = BN_OK;
+    if (v->prt_basis == BASIS_HAAR) { // the SH basis waits for B (sh_setup); a haar start that fails shows SH, as B's
+        p->terms = v->prt_terms;
+        if (ensure_haar(v, p) == BN_OK) p->basis = BASIS_HAAR, p->reselect = true;
+    }
+    if (p->basis == BASIS_SH) r = sh_setup(v, p);
     if (!r && v->sun) { // render_sun_direct's raster pass, every frame
         p->have_sun = true;
         r = raster_create(v->ctx, v->gs, &(raster_settings){.width = v->width, .height = v->height, .shadow_size = 1024,
@@ -428,13 +451,19 @@ static bn_result create(view_shared *v, void **state)
     if (r) {
         if (p->have_sun) raster_destroy(v->ctx, &p->sun_rr), compose_add_destroy(v->ctx, &p->sun_add);
         if (p->have_renderer) prt_renderer_destroy(v->ctx, &p->r);
+        if (p->have_haar) prt_haar_renderer_destroy(v->ctx, &p->hr);
         for (int t = 0; t < PRT_TRANSPORT_COUNT; t++) prt_data_free(&p->data[t]);
         free(p);
         return r;
     }
-    log_info("prt view: O lowers the order, Shift+O raises it, T transport, P per-vertex/per-pixel, W window (%s transport, "
-             "order %d); B haar basis, K / Shift+K halve / double its terms, L its selection rule", prt_transport_name(p->transport),
-             p->order);
+    if (p->basis == BASIS_HAAR)
+        log_info("prt view: haar basis: K / Shift+K halve / double its terms, L its selection rule, T its transport; B the SH "
+                 "basis (loaded or baked on the first switch), where O lowers the order, Shift+O raises it, T transport, P "
+                 "per-vertex/per-pixel, W window");
+    else
+        log_info("prt view: O lowers the order, Shift+O raises it, T transport, P per-vertex/per-pixel, W window (%s transport, "
+                 "order %d); B haar basis, K / Shift+K halve / double its terms, L its selection rule", prt_transport_name(p->transport),
+                 p->order);
     *state = p;
     return BN_OK;
 }
@@ -454,7 +483,7 @@ static bn_result resize(view_shared *v, void *state)
 {
     prt_view *p = state;
     if (p->dense) return prt_renderer_resize(v->ctx, &p->dr, v->width, v->height);
-    bn_result r = prt_renderer_resize(v->ctx, &p->r, v->width, v->height);
+    bn_result r = p->have_renderer ? prt_renderer_resize(v->ctx, &p->r, v->width, v->height) : BN_OK; // none yet: a haar start
     if (!r && p->have_haar) r = prt_renderer_resize(v->ctx, &p->hr.base, v->width, v->height);
     if (!r && p->have_sun) r = raster_resize(v->ctx, &p->sun_rr, v->width, v->height);
     if (!r && p->have_sun) r = compose_add_resize(v->ctx, &p->sun_add, v->width, v->height);
@@ -475,7 +504,7 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
                      prt_shading_name(p->shading), window_names[p->window]);
         p->relight = true;
     }
-    if (v->env_replaced) { // another map: its coefficients and automatic window
+    if (v->env_replaced && p->have_renderer) { // another map: its coefficients and automatic window (else sh_setup's)
         project_map(v, p);
         p->relight = true;
     }
