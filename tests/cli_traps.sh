@@ -171,6 +171,11 @@ expect_one_error "bake --env with --order" "$B" bake prt-object --order 3 --env 
 grep -q -- '--env' "$T/err"; check "the refusal names --env" "[ $? = 0 ]"
 expect_one_error "view --order 0" "$B" view prt-object --order 0 --frames 1
 expect_one_error "view --order 11" "$B" view prt-object --order 11 --frames 1
+expect_one_error "view --hysteresis -1" "$B" view prt-object --hysteresis -1 --frames 1
+expect_one_error "view --hysteresis 11" "$B" view prt-object --hysteresis 11 --frames 1
+for b in zh sg pc; do
+    expect_one_error "view --basis $b --hysteresis 1" "$B" view prt-object --mode prt --basis $b --hysteresis 1 --frames 1
+done
 # view --target-error (the prt mode's SH selector): refused under another --mode, out of range, without a map; all
 # before any window opens, so no display is needed.
 for m in raster rsm; do

@@ -71,4 +71,22 @@ a=$(rel "$T/t_un.exr" "$T/s_un.exr") b=$(rel "$T/t_ir.exr" "$T/s_ir.exr") far=$(
 check "T's unshadowed frame is the start's (rel_mse $a < $TOL)" "awk 'BEGIN { exit !($a < $TOL) }'"
 check "T's interreflected frame after the cycle is the start's (rel_mse $b < $TOL)" "awk 'BEGIN { exit !($b < $TOL) }'"
 check "the transports differ (unshadowed against interreflected: rel_mse $far > 1e-3)" "awk 'BEGIN { exit !($far > 1e-3) }'"
+# 4. view --hysteresis H (the selection's temporal coherence, haar_lighting.hysteresis; docs/wavelets.md "Stability
+# when the map turns"), section 0's shadowed cache, K = 24 of 384, the map turned 15 degrees a frame (8 times: the
+# sun moves 120 degrees). H = 0 multiplies every score by exactly 1: the frame is the default's bit for bit. A map
+# that does not turn selects once (the first selection has no previous one; then the lighting is reused): H = 10 is
+# then the default too. Turned, H = 10 keeps the first frame's terms unless a new one scores 11x (all but frozen), so
+# its frame must differ from the default's (measured rel_mse: printed); the title names H.
+H="$C0 timeout 300 $B view $V --terms 24"
+expect "view --hysteresis: the default, turned" 0 $H --frames 10 --keys '.>>>>>>>>.' --dump "$T/h_def.exr"
+expect "view --hysteresis 0, turned" 0 $H --hysteresis 0 --frames 10 --keys '.>>>>>>>>.' --dump "$T/h_0.exr"
+expect "view --hysteresis 10, turned" 0 $H --hysteresis 10 --frames 10 --keys '.>>>>>>>>.' --dump "$T/h_10.exr"
+check "the title names the hysteresis" "grep 'prt final - ' '$T/err' | tail -1 | grep -q 'K 24 (6.2 % of 384) area h 10, shadowed vertex'"
+expect "view --hysteresis 10, still" 0 $H --hysteresis 10 --frames 3 --dump "$T/h_10s.exr"
+expect "view, still" 0 $H --frames 3 --dump "$T/h_defs.exr"
+a=$(rel "$T/h_0.exr" "$T/h_def.exr") b=$(rel "$T/h_10s.exr" "$T/h_defs.exr") c=$(rel "$T/h_10.exr" "$T/h_def.exr")
+check "H = 0 is the default (rel_mse $a = 0)" "awk 'BEGIN { exit !($a == 0) }'"
+check "H = 10 on a map that does not turn is the default (rel_mse $b = 0)" "awk 'BEGIN { exit !($b == 0) }'"
+check "H = 10 changes the turned frame (rel_mse $c > 0)" "awk 'BEGIN { exit !($c > 0) }'"
+echo "view --hysteresis 10 against 0 after 8 turns of 15 degrees, K 24 at R 8: rel_mse $c"
 finish

@@ -255,6 +255,7 @@ typedef struct view_args {
     double env_scale, exposure;
     long camera, frames, cube_size, order;
     double target_error;       // --target-error E: the prt mode's selector target (0: not given)
+    double hysteresis;         // --hysteresis H: the haar selection's temporal coherence (0: off)
     const char *keys;
     bool exercise;
     int sun;                   // --sun: 0 off, 1 auto
@@ -297,11 +298,12 @@ static bool view_basis_options_ok(const view_args *a)
 {
     static const char *const names[] = {"sh", "haar", "zh", "sg", "pc"};
     static const char *const not_for[] = {[BASIS_SH] = "terms fit", [BASIS_HAAR] = "order fit target-error",
-                                          [BASIS_ZH] = "cube-size fit target-error", [BASIS_SG] = "order target-error",
-                                          [BASIS_PC] = "order fit target-error"};
+                                          [BASIS_ZH] = "cube-size fit target-error hysteresis", [BASIS_SG] = "order target-error hysteresis",
+                                          [BASIS_PC] = "order fit target-error hysteresis"};
     const struct { const char *name; const void *target; } given[] = {{"order", &a->order},     {"cube-size", &a->cube_size},
                                                                       {"terms", &a->terms},     {"fit", &a->fit},
-                                                                      {"target-error", &a->target_error}};
+                                                                      {"target-error", &a->target_error},
+                                                                      {"hysteresis", &a->hysteresis}};
     for (size_t i = 0; i < sizeof given / sizeof *given; i++)
         if (cli_given(given[i].target) && cli_word_in(not_for[a->basis], given[i].name)) {
             log_error("view: --%s does not apply to --basis %s", given[i].name, names[a->basis]);
@@ -359,6 +361,9 @@ static int parse_args(int argc, char **argv, view_args *a)
         {"terms", "K", "prt mode: haar lighting terms, zh lobes, sg lobes or pc texels (6 n^2), as render --terms", OPT_INT, &o.terms, 1,
          6 * 128 * 128},
         {"fit", "nnls|ls", "prt mode, sg: the lighting's fit (default nnls)", OPT_CHOICE, &o.fit, 0, 0, fit_choices},
+        {"hysteresis", "H", "prt mode, haar basis: temporal coherence of the K-term selection, 0..10 (default 0: off): a term "
+         "the previous frame kept scores 1 + H times its own, so a new one replaces it only when that much larger "
+         "(docs/wavelets.md \"Stability when the map turns\")", OPT_FLOAT, &o.hysteresis, 0, VIEW_MAX_HYSTERESIS},
         {"keys", "KEYS", "for tests: press one key per frame from the first: a letter or digit (upper case: with Shift), "
          "< > ^ v arrows, . none", OPT_STRING, &o.keys},
         {"sun", "auto|off", "auto: take the map's compact bright sources (sun, small lights) out as shadow-mapped directional "
@@ -470,7 +475,8 @@ static bn_result gpu_setup(view_gpu *g, viewer *v, const view_args *a, scene *s)
                               .width = w, .height = h, .frames_in_flight = GPU_FRAMES_IN_FLIGHT,
                               .haar_cube_size = (uint32_t)a->cube_size, .prt_order = (int)a->order, .prt_target = a->target_error,
                               .haar_transport = (int)a->haar_transport, .haar_bounces = a->haar_bounces,
-                              .prt_basis = a->basis, .prt_terms = (uint32_t)a->terms, .prt_fit = a->fit};
+                              .prt_basis = a->basis, .prt_terms = (uint32_t)a->terms, .prt_fit = a->fit,
+                              .haar_hysteresis = (float)a->hysteresis};
     if ((r = enter_mode(v, a->start_mode))) return r;
     v->next_mode = v->mode;
     if ((r = gpu_sampler_create(&g->ctx, &(gpu_sampler_desc){.name = "view.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE},

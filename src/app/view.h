@@ -25,6 +25,7 @@ typedef struct view_shared {
     bool lights_changed;       // a light moved since the last frame
     uint32_t frames_in_flight;
     uint32_t haar_cube_size;   // R of the prt mode's haar basis (view --cube-size)
+    float haar_hysteresis;     // its selection's hysteresis h (view --hysteresis; haar_lighting.hysteresis), 0 = off
     int prt_order;             // view --order: the prt mode's first SH order; 0 = chosen (view_prt.c)
     double prt_target;         // view --target-error: the prt mode's target; 0 = the default target (view_prt.c)
     int haar_transport;        // view --transport: the prt mode's haar transport (a prt_transport), and its bounces
@@ -39,6 +40,9 @@ typedef struct view_shared {
 #define VIEW_PRT_DIFFUSE_ORDER 10
 
 #define VIEW_MAX_TIMINGS 16
+// view --hysteresis H's top: at 10 a kept term is replaced only by one 11x its score, i.e. the selection all but
+// frozen (docs/wavelets.md measured 0 .. 1).
+#define VIEW_MAX_HYSTERESIS 10
 typedef struct view_output {
     gpu_image *hdr;            // linear radiance to display (SHADER_READ_ONLY after the frame's commands)
     gpu_image *albedo, *normal, *emissive; // for the debug views (may be NULL)

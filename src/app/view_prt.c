@@ -19,7 +19,8 @@
 // map needs nothing here. O, W and P act on the SH basis only (haar shades per vertex): in haar mode they say so in
 // the log. view --basis haar starts in the haar basis without the SH one: the map's SH coefficients, the selector's
 // model (its order-10 bake) and the SH renderer wait for the first B (sh_setup), so the first frame does not wait for
-// an SH bake.
+// an SH bake. view --hysteresis H sets the haar selection's temporal coherence (haar_lighting.hysteresis) on every
+// haar renderer made (the first B and each T), shown in the title when above 0.
 // view --sun auto (the SH basis, as render --method prt --sun auto): the SH frame is the remainder's light only
 // (shared.light_env), and the raster pass without ambient adds the sources' shadow-mapped direct light, the emission
 // and the background (the whole map), summed on the GPU (passes/compose.h). The raster pass sees the viewer's scene,
@@ -255,6 +256,7 @@ static bn_result load_haar(view_shared *v, prt_view *p, prt_transport t)
                                                                          .terms = p->terms, .rule = p->rule}, &hr);
     prt_haar_data_free(&d);
     if (r) return r;
+    hr.lighting.hysteresis = v->haar_hysteresis; // view --hysteresis (the renderer's first selection has no previous one)
     if (p->have_haar) prt_haar_renderer_destroy(v->ctx, &p->hr); // idle since the wait above
     p->hr = hr;
     p->have_haar = true;
@@ -272,10 +274,11 @@ static bn_result ensure_haar(view_shared *v, prt_view *p)
 static void haar_status(const prt_view *p, char *buf, size_t size)
 {
     const uint32_t n = p->hr.lighting.coeff_count;
-    char bounces[16] = "";
+    char bounces[16] = "", hyst[24] = "";
     if (p->haar.transport == PRT_INTERREFLECTED) snprintf(bounces, sizeof bounces, " B%d", p->haar.bounces);
-    snprintf(buf, size, "haar R%u K %u (%.2g %% of %u) %s, %s%s vertex", p->hr.lighting.cube_size, p->hr.terms, 100.0 * p->hr.terms / n,
-             n, basis_select_name(p->hr.rule), prt_transport_name(p->haar.transport), bounces);
+    if (p->hr.lighting.hysteresis > 0) snprintf(hyst, sizeof hyst, " h %g", p->hr.lighting.hysteresis);
+    snprintf(buf, size, "haar R%u K %u (%.2g %% of %u) %s%s, %s%s vertex", p->hr.lighting.cube_size, p->hr.terms, 100.0 * p->hr.terms / n,
+             n, basis_select_name(p->hr.rule), hyst, prt_transport_name(p->haar.transport), bounces);
 }
 
 // One frame in the haar basis: the rotated map resampled, transformed and cut to K terms, then shaded and drawn.
