@@ -149,7 +149,8 @@ static void check_step(int *at, const char *name, int updates)
 }
 
 // The interreflected bake's progress on the GPU: 313 vertices in forced batches of 64 (5 rays updates) and 384
-// texels in chunks of 100 (4 bounce updates), the lines captured from stderr (verbose, a clock stepping 10 s: every
+// texels in chunks of 100, each of the 2 passes of a chunk in 16 slices of 20 vertices (PRT_HAAR_GATHER_SLICES; 4 x 2
+// x 16 = 128 bounce updates), the lines captured from stderr (verbose, a clock stepping 10 s: every
 // update prints), then the C twin's steps from the hook. The forced batches and chunks must not change a row: each
 // vertex's rays and each texel's bounces are independent, so the rows equal the default bake's bit for bit.
 static void test_progress(const scene *sc)
@@ -176,7 +177,7 @@ static void test_progress(const scene *sc)
     if (r) return;
     int at = 0;
     check_step(&at, "haar interreflection rays (GPU)", 5);
-    check_step(&at, "haar interreflection bounces 2 (GPU)", 4);
+    check_step(&at, "haar interreflection bounces 2 (GPU)", 4 * 2 * PRT_HAAR_GATHER_SLICES);
     CHECK(at == rec.n, "%d updates after the steps", rec.n - at);
     // The lines: every update of each step printed, the last at 100 % with nothing left.
     char line[512];
@@ -192,7 +193,8 @@ static void test_progress(const scene *sc)
     }
     fclose(cap);
     printf("GPU bounce progress: %d rays lines, %d bounce lines, %d / %d at 100 %%\n", lines[0], lines[1], full[0], full[1]);
-    CHECK(lines[0] == 7 && lines[1] == 6, "%d rays lines (want 7), %d bounce lines (want 6)", lines[0], lines[1]);
+    const int want_bounce = 4 * 2 * PRT_HAAR_GATHER_SLICES + 2; // the start's, every slice's, the end's
+    CHECK(lines[0] == 7 && lines[1] == want_bounce, "%d rays lines (want 7), %d bounce lines (want %d)", lines[0], lines[1], want_bounce);
     CHECK(full[0] >= 1 && full[1] >= 1, "lines at 100 %%: %d rays, %d bounces", full[0], full[1]);
     CHECK(d.coeff_count == ref.coeff_count && d.row_start[d.mesh.vertex_count] == ref.row_start[ref.mesh.vertex_count]);
     const uint64_t entries = ref.row_start[ref.mesh.vertex_count];

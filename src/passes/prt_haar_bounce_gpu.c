@@ -75,10 +75,12 @@ typedef struct gather_buffers {
     gpu_buffer start, u, w, g0, f[2];
 } gather_buffers;
 
-// The B bounces of texels [t0, t0 + w): g_0 and the first field (g_0 in every channel) up, B dispatches over every
-// vertex, the last field into stage (V x 3 x w).
+// The B bounces of texels [t0, t0 + w): g_0 and the first field (g_0 in every channel) up, then per bounce one submit
+// per slice of the vertices (PRT_HAAR_GATHER_SLICES of them, so the progress moves within a chunk and no submit runs
+// long), the last field into stage (V x 3 x w). The barrier after each slice orders it before every later submit's
+// dispatches on the queue (a barrier's second scope is everything after it in submission order).
 static bn_result gather_chunk(bounce_gpu *g, gather_buffers *b, const prt_haar_gather_matrix *m, int bounces, uint32_t t0,
-                              uint32_t w, float *stage)
+                              uint32_t w, float *stage, prt_haar_step *step)
 {
     const uint32_t nv = m->vertex_count, nt = m->texel_count;
     for (uint32_t v = 0; v < nv; v++)
@@ -90,31 +92,39 @@ static bn_result gather_chunk(bounce_gpu *g, gather_buffers *b, const prt_haar_g
     if (!r) r = gpu_buffer_upload(g->ctx, &b->f[0], 0, stage, (uint64_t)nv * 3 * w * sizeof(float));
     if (r) return r;
     const uint64_t field = (uint64_t)nv * 3 * w * sizeof(float);
-    VkCommandBuffer cmd = gpu_cmd_begin(g->ctx, "prt_haar.bounce_gather");
-    gpu_label_begin(g->ctx, cmd, "prt_haar.bounce_gather");
-    for (int k = 1; k <= bounces; k++) {
+    uint32_t slice = (nv + PRT_HAAR_GATHER_SLICES - 1) / PRT_HAAR_GATHER_SLICES;
+    if (slice > MAX_GROUPS_Y) slice = MAX_GROUPS_Y;
+    if (!slice) slice = 1;
+    for (int k = 1; !r && k <= bounces; k++) {
         gpu_descriptor d[6] = {
             {.binding = PRT_HAAR_GATHER_BIND_START, .buffer = &b->start}, {.binding = PRT_HAAR_GATHER_BIND_U, .buffer = &b->u},
             {.binding = PRT_HAAR_GATHER_BIND_W, .buffer = &b->w},
             {.binding = PRT_HAAR_GATHER_BIND_G0, .buffer = &b->g0, .range = (uint64_t)nv * w * sizeof(float)},
             {.binding = PRT_HAAR_GATHER_BIND_PREV, .buffer = &b->f[(k - 1) & 1], .range = field},
             {.binding = PRT_HAAR_GATHER_BIND_CUR, .buffer = &b->f[k & 1], .range = field}};
-        gpu_bind(g->ctx, cmd, &g->gather, d, 6);
-        for (uint32_t first = 0; first < nv; first += MAX_GROUPS_Y) {
+        for (uint32_t first = 0; !r && first < nv; first += slice) {
+            const uint32_t count = nv - first < slice ? nv - first : slice;
+            VkCommandBuffer cmd = gpu_cmd_begin(g->ctx, "prt_haar.bounce_gather");
+            gpu_label_begin(g->ctx, cmd, "prt_haar.bounce_gather");
+            gpu_bind(g->ctx, cmd, &g->gather, d, 6);
             prt_haar_bake_push push = {.first_vertex = first, .texels = w};
             gpu_push_constants(cmd, &g->gather, &push, sizeof push);
-            vkCmdDispatch(cmd, gpu_groups(w, PRT_HAAR_BAKE_LOCAL), nv - first < MAX_GROUPS_Y ? nv - first : MAX_GROUPS_Y, 1);
+            vkCmdDispatch(cmd, gpu_groups(w, PRT_HAAR_BAKE_LOCAL), count, 1);
+            // The next bounce reads this one's field and overwrites the field this one read; the readback copies the last.
+            gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
+                               VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
+                               VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_TRANSFER_READ_BIT |
+                                   VK_ACCESS_2_HOST_READ_BIT);
+            gpu_label_end(g->ctx, cmd);
+            double ts = time_now_s();
+            r = gpu_cmd_submit_wait(g->ctx, cmd, NULL);
+            g->st.gather_gpu_s += time_now_s() - ts;
+            // Work done: the earlier chunks' B passes of t0 texels, this chunk's k - 1 passes and the slices of pass k
+            // (a vertex's cost taken as equal: its entries differ, the slices average them).
+            const double done = (double)t0 * bounces + (double)w * (k - 1 + (double)(first + count) / nv);
+            if (!r) prt_haar_step_update(step, done / ((double)m->texel_count * bounces));
         }
-        // The next bounce reads this one's field and overwrites the field this one read; the readback copies the last.
-        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
-                           VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
-                           VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_TRANSFER_READ_BIT |
-                               VK_ACCESS_2_HOST_READ_BIT);
     }
-    gpu_label_end(g->ctx, cmd);
-    double ts = time_now_s();
-    r = gpu_cmd_submit_wait(g->ctx, cmd, NULL);
-    g->st.gather_gpu_s += time_now_s() - ts;
     return r ? r : gpu_buffer_readback(g->ctx, &b->f[bounces & 1], 0, stage, field);
 }
 
@@ -145,12 +155,11 @@ static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bo
     if (!r) r = storage(g->ctx, "prt_haar.gather_field1", (uint64_t)nv * 3 * w * 4, NULL, &b.f[1]);
     for (uint32_t t0 = 0; !r && t0 < nt; t0 += w) {
         const uint32_t cw = nt - t0 < w ? nt - t0 : w;
-        if ((r = gather_chunk(g, &b, m, bounces, t0, cw, stage))) break;
+        if ((r = gather_chunk(g, &b, m, bounces, t0, cw, stage, step))) break;
         g->st.chunks++;
         for (uint32_t v = 0; v < nv; v++)
             for (int c = 0; c < 3; c++)
                 memcpy(out + ((size_t)v * 3 + c) * nt + t0, stage + ((size_t)v * 3 + c) * cw, cw * sizeof(float));
-        prt_haar_step_update(step, (double)(t0 + cw) / nt); // every texel costs the same B passes
     }
     gpu_buffer *all[] = {&b.start, &b.u, &b.w, &b.g0, &b.f[0], &b.f[1]};
     for (size_t i = 0; i < sizeof all / sizeof *all; i++) gpu_buffer_destroy(g->ctx, all[i]);

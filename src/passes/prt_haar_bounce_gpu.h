@@ -4,13 +4,15 @@
 //    (shaders/rt_bvh.glsl, the twin of the C traversal), in batches of at most PRT_HAAR_BATCH_BYTES of hit records,
 //    read back and folded into the gather matrix G on the CPU by the C twin's own code (in double).
 //  - Bounces (shaders/prt_haar_gather.comp): g_{b+1} = g_0 + G g_b over texel chunks (bounces do not mix texels):
-//    per chunk g_0 and the first field go up, B dispatches ping-pong two fields on the device, the last comes back.
+//    per chunk g_0 and the first field go up, B passes ping-pong two fields on the device (each pass in
+//    PRT_HAAR_GATHER_SLICES submits over slices of the vertices: the progress's steps), the last comes back.
 // The Haar transform, threshold and quantization of the rows stay on the CPU, as for the shadowed GPU bake.
 #pragma once
 #include "gpu/gpu.h"
 #include "prt/prt_haar.h"
 
 #define PRT_HAAR_GATHER_BYTES (96ull << 20) // one field of a texel chunk at most (within lavapipe's 128 MiB binding)
+#define PRT_HAAR_GATHER_SLICES 16u          // submits per bounce and chunk: slices of the vertices, for the progress
 
 typedef struct prt_haar_bounce_gpu_stats {
     double trace_gpu_s, gather_gpu_s; // the waited submits of the ray and the bounce dispatches (wall)

@@ -111,10 +111,10 @@ typedef struct prt_haar_bounce_stats {
 } prt_haar_bounce_stats;
 // The interreflected bake's progress, on both twins: one progress line with an ETA (core/util.h) per step, the rays
 // ("haar interreflection rays", "... rays (GPU)"), then the bounces: one step per pass on the C twin ("haar
-// interreflection bounce k/B"), one for all B passes on the GPU ("haar interreflection bounces B (GPU)"), whose
-// submits take the B passes of one texel chunk at once. The fraction is the vertices traced (C: job 0's share, whose
-// vertices cost as much as the other half's on average), or the texels gathered (GPU: chunks of equal texel count but
-// the last, which the fraction weighs by its texels).
+// interreflection bounce k/B"), one for all B passes on the GPU ("haar interreflection bounces B (GPU)"), which runs
+// them texel chunk by texel chunk. The fraction is the vertices traced or gathered (C: job 0's share, whose vertices
+// cost as much as the other half's on average), on the GPU the passes' work done: chunks weighed by their texels,
+// each pass in slices of the vertices (passes/prt_haar_bounce_gpu.h).
 typedef struct prt_haar_bounce_report {
     bool quiet; // no progress lines (on_progress is still called)
     // Not NULL: each step's name (as its line says it) and fraction done: 0 when it starts, after each batch, vertex
