@@ -17,6 +17,7 @@ typedef struct bounce_gpu {
     uint32_t texels;
     gpu_buffer nodes, tris, verts, table, hits;
     gpu_pipeline trace, gather;
+    uint32_t force_chunk; // prt_haar_bounce_gpu_desc.chunk_texels
     prt_haar_bounce_gpu_stats st;
 } bounce_gpu;
 
@@ -74,10 +75,12 @@ typedef struct gather_buffers {
     gpu_buffer start, u, w, g0, f[2];
 } gather_buffers;
 
-// The B bounces of texels [t0, t0 + w): g_0 and the first field (g_0 in every channel) up, B dispatches over every
-// vertex, the last field into stage (V x 3 x w).
+// The B bounces of texels [t0, t0 + w): g_0 and the first field (g_0 in every channel) up, then per bounce one submit
+// per slice of the vertices (PRT_HAAR_GATHER_SLICES of them, so the progress moves within a chunk and no submit runs
+// long), the last field into stage (V x 3 x w). The barrier after each slice orders it before every later submit's
+// dispatches on the queue (a barrier's second scope is everything after it in submission order).
 static bn_result gather_chunk(bounce_gpu *g, gather_buffers *b, const prt_haar_gather_matrix *m, int bounces, uint32_t t0,
-                              uint32_t w, float *stage)
+                              uint32_t w, float *stage, prt_haar_step *step)
 {
     const uint32_t nv = m->vertex_count, nt = m->texel_count;
     for (uint32_t v = 0; v < nv; v++)
@@ -89,36 +92,44 @@ static bn_result gather_chunk(bounce_gpu *g, gather_buffers *b, const prt_haar_g
     if (!r) r = gpu_buffer_upload(g->ctx, &b->f[0], 0, stage, (uint64_t)nv * 3 * w * sizeof(float));
     if (r) return r;
     const uint64_t field = (uint64_t)nv * 3 * w * sizeof(float);
-    VkCommandBuffer cmd = gpu_cmd_begin(g->ctx, "prt_haar.bounce_gather");
-    gpu_label_begin(g->ctx, cmd, "prt_haar.bounce_gather");
-    for (int k = 1; k <= bounces; k++) {
+    uint32_t slice = (nv + PRT_HAAR_GATHER_SLICES - 1) / PRT_HAAR_GATHER_SLICES;
+    if (slice > MAX_GROUPS_Y) slice = MAX_GROUPS_Y;
+    if (!slice) slice = 1;
+    for (int k = 1; !r && k <= bounces; k++) {
         gpu_descriptor d[6] = {
             {.binding = PRT_HAAR_GATHER_BIND_START, .buffer = &b->start}, {.binding = PRT_HAAR_GATHER_BIND_U, .buffer = &b->u},
             {.binding = PRT_HAAR_GATHER_BIND_W, .buffer = &b->w},
             {.binding = PRT_HAAR_GATHER_BIND_G0, .buffer = &b->g0, .range = (uint64_t)nv * w * sizeof(float)},
             {.binding = PRT_HAAR_GATHER_BIND_PREV, .buffer = &b->f[(k - 1) & 1], .range = field},
             {.binding = PRT_HAAR_GATHER_BIND_CUR, .buffer = &b->f[k & 1], .range = field}};
-        gpu_bind(g->ctx, cmd, &g->gather, d, 6);
-        for (uint32_t first = 0; first < nv; first += MAX_GROUPS_Y) {
+        for (uint32_t first = 0; !r && first < nv; first += slice) {
+            const uint32_t count = nv - first < slice ? nv - first : slice;
+            VkCommandBuffer cmd = gpu_cmd_begin(g->ctx, "prt_haar.bounce_gather");
+            gpu_label_begin(g->ctx, cmd, "prt_haar.bounce_gather");
+            gpu_bind(g->ctx, cmd, &g->gather, d, 6);
             prt_haar_bake_push push = {.first_vertex = first, .texels = w};
             gpu_push_constants(cmd, &g->gather, &push, sizeof push);
-            vkCmdDispatch(cmd, gpu_groups(w, PRT_HAAR_BAKE_LOCAL), nv - first < MAX_GROUPS_Y ? nv - first : MAX_GROUPS_Y, 1);
+            vkCmdDispatch(cmd, gpu_groups(w, PRT_HAAR_BAKE_LOCAL), count, 1);
+            // The next bounce reads this one's field and overwrites the field this one read; the readback copies the last.
+            gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
+                               VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
+                               VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_TRANSFER_READ_BIT |
+                                   VK_ACCESS_2_HOST_READ_BIT);
+            gpu_label_end(g->ctx, cmd);
+            double ts = time_now_s();
+            r = gpu_cmd_submit_wait(g->ctx, cmd, NULL);
+            g->st.gather_gpu_s += time_now_s() - ts;
+            // Work done: the earlier chunks' B passes of t0 texels, this chunk's k - 1 passes and the slices of pass k
+            // (a vertex's cost taken as equal: its entries differ, the slices average them).
+            const double done = (double)t0 * bounces + (double)w * (k - 1 + (double)(first + count) / nv);
+            if (!r) prt_haar_step_update(step, done / ((double)m->texel_count * bounces));
         }
-        // The next bounce reads this one's field and overwrites the field this one read; the readback copies the last.
-        gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
-                           VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
-                           VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_TRANSFER_READ_BIT |
-                               VK_ACCESS_2_HOST_READ_BIT);
     }
-    gpu_label_end(g->ctx, cmd);
-    double ts = time_now_s();
-    r = gpu_cmd_submit_wait(g->ctx, cmd, NULL);
-    g->st.gather_gpu_s += time_now_s() - ts;
     return r ? r : gpu_buffer_readback(g->ctx, &b->f[bounces & 1], 0, stage, field);
 }
 
 // g_B of every texel (prt_haar_bounce_hooks.gather), chunk by chunk.
-static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bounces, float *out)
+static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bounces, float *out, prt_haar_step *step)
 {
     bounce_gpu *g = user;
     const uint32_t nv = m->vertex_count, nt = m->texel_count;
@@ -128,7 +139,9 @@ static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bo
                   (unsigned long long)entries);
         return BN_EINPUT;
     }
-    const uint32_t w = g->st.chunk_texels = chunk_texels(g->ctx, nv, nt);
+    uint32_t w = chunk_texels(g->ctx, nv, nt);
+    if (g->force_chunk && g->force_chunk < w) w = g->force_chunk;
+    g->st.chunk_texels = w;
     uint32_t *start = bn_try_alloc((size_t)nv + 1, sizeof *start, "Haar bounce gather");
     float *stage = bn_try_alloc((size_t)nv * 3 * w, sizeof *stage, "Haar bounce chunk");
     gather_buffers b = {0};
@@ -142,7 +155,7 @@ static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bo
     if (!r) r = storage(g->ctx, "prt_haar.gather_field1", (uint64_t)nv * 3 * w * 4, NULL, &b.f[1]);
     for (uint32_t t0 = 0; !r && t0 < nt; t0 += w) {
         const uint32_t cw = nt - t0 < w ? nt - t0 : w;
-        if ((r = gather_chunk(g, &b, m, bounces, t0, cw, stage))) break;
+        if ((r = gather_chunk(g, &b, m, bounces, t0, cw, stage, step))) break;
         g->st.chunks++;
         for (uint32_t v = 0; v < nv; v++)
             for (int c = 0; c < 3; c++)
@@ -155,11 +168,12 @@ static bn_result gather_hook(void *user, const prt_haar_gather_matrix *m, int bo
 }
 
 // The BVH, vertices and texel table on the device, the hit buffer of one batch, the two pipelines.
-static bn_result setup(bounce_gpu *g, const prt_mesh *m, uint32_t cube_size, uint32_t *batch)
+static bn_result setup(bounce_gpu *g, const prt_mesh *m, uint32_t cube_size, uint32_t force_batch, uint32_t *batch)
 {
     uint64_t per = (uint64_t)g->texels * sizeof(rt_hit), range = g->ctx->props.limits.maxStorageBufferRange, n = PRT_HAAR_BATCH_BYTES / per;
     if (range / per < n) n = range / per;
     if (n > MAX_GROUPS_Y) n = MAX_GROUPS_Y;
+    if (force_batch && force_batch < n) n = force_batch;
     *batch = g->st.trace_batch = n ? (uint32_t)n : 1;
     rt_bvh bvh;
     bn_result r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "haar bounce bake (GPU)", .positions = m->positions,
@@ -184,9 +198,11 @@ static bn_result setup(bounce_gpu *g, const prt_mesh *m, uint32_t cube_size, uin
     return r;
 }
 
-bn_result prt_haar_bounce_gpu_bake(gpu_context *ctx, prt_haar_data *d, const prt_haar_settings *s, prt_haar_bounce_stats *stats,
-                                   prt_haar_bounce_gpu_stats *gpu_stats)
+bn_result prt_haar_bounce_gpu_bake(gpu_context *ctx, prt_haar_data *d, const prt_haar_settings *s, const prt_haar_bounce_gpu_desc *desc,
+                                   prt_haar_bounce_stats *stats, prt_haar_bounce_gpu_stats *gpu_stats)
 {
+    const prt_haar_bounce_gpu_desc dflt = {0};
+    if (!desc) desc = &dflt;
     if (!ctx->shader_float64) {
         log_error("prt haar bake: the device %s has no shaderFloat64, which the watertight ray test needs (shaders/rt_ray.glsl; "
                   "--bake-on cpu bakes on the CPU)", ctx->props.deviceName);
@@ -194,11 +210,13 @@ bn_result prt_haar_bounce_gpu_bake(gpu_context *ctx, prt_haar_data *d, const prt
     }
     bn_result r = prt_haar_settings_check(s, "prt haar bake");
     if (r) return r;
-    bounce_gpu g = {.ctx = ctx, .texels = 6u * s->cube_size * s->cube_size};
+    bounce_gpu g = {.ctx = ctx, .texels = 6u * s->cube_size * s->cube_size, .force_chunk = desc->chunk_texels};
     uint32_t batch = 0;
     // The budget is checked (one line, nothing allocated) before anything goes to the device.
-    if (prt_haar_bounce_bytes(d->mesh.vertex_count, s->cube_size) <= PRT_HAAR_BOUNCE_BUDGET_BYTES) r = setup(&g, &d->mesh, s->cube_size, &batch);
-    if (!r) r = prt_haar_bounce_bake_with(d, s, &(prt_haar_bounce_hooks){.trace = trace_hook, .batch = batch, .gather = gather_hook, .user = &g}, stats);
+    if (prt_haar_bounce_bytes(d->mesh.vertex_count, s->cube_size) <= PRT_HAAR_BOUNCE_BUDGET_BYTES) r = setup(&g, &d->mesh, s->cube_size, desc->batch_vertices, &batch);
+    if (!r)
+        r = prt_haar_bounce_bake_with(d, s, &(prt_haar_bounce_hooks){.trace = trace_hook, .batch = batch, .gather = gather_hook, .user = &g,
+                                                                     .report = desc->report}, stats);
     gpu_pipeline_destroy(ctx, &g.trace);
     gpu_pipeline_destroy(ctx, &g.gather);
     gpu_buffer *all[] = {&g.nodes, &g.tris, &g.verts, &g.table, &g.hits};
