@@ -196,10 +196,11 @@ bn_result render_prt_dense_image(render_job *job, const gpu_scene *gs, const gpu
 // glossy vector and matrix) compressed by clustered PCA after the bake or the cache, relit from the compressed form
 // on the GPU (passes/prt_cpca_render.h). The check runs before any work: one error line and BN_EINPUT for a bad
 // spec, N above the transport's dimension, another basis or per-pixel shading; C above the bake's vertex count is
-// refused (the same way) once the bake is known.
+// refused (the same way) once the bake is known. The compression goes through its cache (prt/prt_cpca_cache.h);
+// rebuild (--rebake) compresses again and replaces the file.
 bn_result render_prt_cpca_check(const char *spec, const prt_settings *s, bool sh_basis, bool pixel);
 bn_result render_prt_cpca_image(render_job *job, const gpu_environment *env, const gpu_scene *gs, const prt_data *d, int order,
-                                const sh_coeffs *light, const char *spec, bool light_only, image *out);
+                                const sh_coeffs *light, const char *spec, bool light_only, bool rebuild, image *out);
 
 // --method prt --brdf B (render_prt_gltf.c): gltf is the glossy transport of the glTF BRDF (prt/prt_glossy_gltf.h),
 // baked on the GPU or the CPU (--bake-on), cached in the cache folder (prt_settings.brdf_key in the key); glossy is the Phong glossy transport,

@@ -414,7 +414,7 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     }
     if ((r = lighting(ctx, env, job, order, select && !o.window ? &sel.window : NULL, &light))) goto done;
     if (o.compress) {
-        r = render_prt_cpca_image(job, env, gs, &d, order, &light, o.compress, light_only, out);
+        r = render_prt_cpca_image(job, env, gs, &d, order, &light, o.compress, light_only, o.rebake, out);
         goto done;
     }
     prt_render_settings rs = {.width = job->camera.width, .height = job->camera.height, .shading = (prt_shading)o.shading,

@@ -6,6 +6,7 @@
 #include "app/render.h"
 #include "core/util.h"
 #include "passes/prt_cpca_render.h"
+#include "prt/prt_cpca_cache.h"
 
 static bn_result parse(const char *spec, uint32_t *clusters, uint32_t *vectors, bool *cg, bool *vg)
 {
@@ -51,34 +52,31 @@ bn_result render_prt_cpca_check(const char *spec, const prt_settings *s, bool sh
 }
 
 bn_result render_prt_cpca_image(render_job *job, const gpu_environment *env, const gpu_scene *gs, const prt_data *d, int order,
-                                const sh_coeffs *light, const char *spec, bool light_only, image *out)
+                                const sh_coeffs *light, const char *spec, bool light_only, bool rebuild, image *out)
 {
     gpu_context *ctx = job->ctx;
     uint32_t c, n;
     bool cg, vg;
     bn_result r = parse(spec, &c, &n, &cg, &vg);
     if (r) return r;
-    prt_cpca_layout lay;
-    float *x = prt_cpca_vectors(d, order, &lay);
-    if (!x) return BN_EFAIL;
-    const uint32_t dim = prt_cpca_dim(&lay), nv = d->mesh.vertex_count;
+    const uint32_t nk = (uint32_t)(order * order), dim = (d->glossy ? 1 + nk : 1) * nk * d->channels, nv = d->mesh.vertex_count;
     // The defaults fit small bakes; values the user gave are checked as given.
     if (!vg && n > dim) n = dim;
     if (!cg && c > nv) c = nv;
     if (cg && c > nv) {
         log_error("render: --compress %s: %u clusters, but the bake has %u vertices", spec, c, nv);
-        free(x);
         return BN_EINPUT;
     }
     prt_cpca cp;
-    double t0 = time_now_s();
-    r = prt_cpca_build(x, nv, dim, &(prt_cpca_desc){.clusters = c, .vectors = n, .refine = PRT_CPCA_DEFAULT_REFINE, .what = "render: --compress"},
-                       &cp);
-    free(x);
+    prt_cpca_layout lay;
+    prt_cpca_info info;
+    r = prt_cpca_load_or_build(job->scene, d, order,
+                               &(prt_cpca_desc){.clusters = c, .vectors = n, .refine = PRT_CPCA_DEFAULT_REFINE, .what = "render: --compress"},
+                               rebuild, &cp, &lay, &info);
     if (r) return r;
-    log_verbose("prt: cpca %u clusters x %u vectors of dimension %u in %.2f s (%u Lloyd and %u CPCA rounds): relative L2 error %.4g, "
-                "%.1f bytes per vertex (f32 %u)", c, n, dim, time_now_s() - t0, cp.lloyd_rounds, cp.refine_rounds, prt_cpca_rel_error(&cp),
-                prt_cpca_bytes(&cp), 4 * dim);
+    log_verbose("prt: cpca %u clusters x %u vectors of dimension %u in %.2f s%s (%u Lloyd and %u CPCA rounds): relative L2 error %.4g, "
+                "%.1f bytes per vertex (f32 %u)", c, n, dim, info.seconds, info.cached ? " (from the cache)" : "", cp.lloyd_rounds,
+                cp.refine_rounds, prt_cpca_rel_error(&cp), prt_cpca_bytes(&cp), 4 * dim);
     prt_cpca_renderer pr;
     prt_render_settings rs = {.width = job->camera.width, .height = job->camera.height, .shading = PRT_SHADING_VERTEX, .order = order,
                               .timer_slots = 1, .light_only = light_only};
