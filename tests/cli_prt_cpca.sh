@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # render --method prt --compress cpca[:C,N] (docs/prt.md "CPCA"): diffuse and glossy transport relit from the
 # clustered-PCA form render finite images, C and N change them, the verbose line names clusters, vectors, error and
-# bytes, n' = D reproduces the uncompressed image to float rounding; bad or inapplicable values get one error line and
-# exit code 2. No subdivision and 64 rays keep the bakes fast.
+# bytes, n' = D reproduces the uncompressed image to float rounding; the compression's cache is read back to the
+# bit, rebuilt on --rebake and on damage; bad or inapplicable values get one error line and exit code 2. No
+# subdivision and 64 rays keep the bakes fast.
 source "$(dirname "$0")/cli.sh" "$@"
 export BOUNCE_CACHE_DIR="$T/cache"
 # --order 3: a fixed model (D = 9), not the default selector's choice, which depends on the map.
@@ -13,6 +14,24 @@ expect "cpca default" 0 "$B" render $P --compress cpca --out "$T/cpca.exr" -v
 grep -q "prt: cpca 64 clusters x 4 vectors of dimension 9" "$T/err"; check "the verbose line names C, N and D" "[ $? = 0 ]"
 grep -q "bytes per vertex (f32 36)" "$T/err"; check "the verbose line gives the bytes next to f32's" "[ $? = 0 ]"
 grep -q "gpu prt.shade" "$T/err"; check "cpca is shaded by the prt pass" "[ $? = 0 ]"
+grep -q "no cache yet, compressing (cpca 64 x 4)" "$T/err"; check "the first render compresses (one line says so)" "[ $? = 0 ]"
+# The cache (docs/prt-cpca.md "The CPCA cache"): the second render reads the compression and renders the same image
+# to the bit; --rebake compresses again; a damaged file is recompressed with one line and replaced.
+expect "cpca from the cache" 0 "$B" render $P --compress cpca --out "$T/cpca2.exr" -v
+grep -q "compressing" "$T/err"; check "the second render does not compress" "[ $? != 0 ]"
+grep -q "\.prtc: cpca, 64 clusters x 4 vectors of dimension 9" "$T/err"; check "-v names the file it read" "[ $? = 0 ]"
+grep -q "prt: cpca 64 clusters x 4 vectors of dimension 9 in .* s (from the cache)" "$T/err"; check "-v says from the cache" "[ $? = 0 ]"
+check "cached cpca render = fresh compression, bit for bit" "cmp -s '$T/cpca.exr' '$T/cpca2.exr'"
+expect "cpca --rebake" 0 "$B" render $P --compress cpca --rebake --out "$T/cpca3.exr"
+grep -q "rebake asked, compressing" "$T/err"; check "--rebake compresses again" "[ $? = 0 ]"
+check "... the same image" "cmp -s '$T/cpca.exr' '$T/cpca3.exr'"
+f=$(ls "$T"/cache/prt/*-cpca-*.prtc | head -1)
+python3 -c "import sys; b=bytearray(open(sys.argv[1],'rb').read()); b[-3]^=0x40; open(sys.argv[1],'wb').write(b)" "$f"
+expect "cpca over a damaged file" 0 "$B" render $P --compress cpca --out "$T/cpca4.exr"
+check "damaged: one line, corrupt, recompressing" "[ \$(grep -c 'is corrupt (data checksum mismatch): recompressing' '$T/err') = 1 ]"
+check "damaged: the same image" "cmp -s '$T/cpca.exr' '$T/cpca4.exr'"
+expect "cpca after the recompression" 0 "$B" render $P --compress cpca --out "$T/cpca5.exr"
+grep -q "compressing" "$T/err"; check "damaged: the file was replaced" "[ $? != 0 ]"
 expect "cpca vq" 0 "$B" render $P --compress cpca:16,0 --out "$T/vq.exr"
 check "N changes the image" "! cmp -s '$T/cpca.exr' '$T/vq.exr'"
 expect "vq against f32" 0 "$B" diff "$T/vq.exr" "$T/f32.exr" --json
