@@ -4,15 +4,16 @@
 //   cpca.point   per transport (diffuse: shadowed, order 5, D = 25; glossy: shadowed glossy, order 3, D = (1 + 9) x 9
 //                = 90, the diffuse vector with the matrix) and per form (f32; f16: the bake rounded to half floats,
 //                as --compact stores it; cpca with C clusters and n' vectors, relit from the compressed form on the
-//                GPU): transport bytes per vertex (f32 D x 4, f16 D x 2, cpca 4 + 4 n' + the clusters' C (1 + n') D x
-//                4 shared out), the compression ratio against f32, the transport's relative L2 error
+//                GPU; cpca16: the same compression in the paper's storage, 16-bit cluster index and weights,
+//                prt_cpca_q16): transport bytes per vertex (f32 D x 4, f16 D x 2, cpca 4 + 4 n' + the clusters' C (1 +
+//                n') D x 4 shared out, cpca16 2 + 2 n' + the clusters' C ((1 + n') D + n') x 4), the compression ratio against f32, the transport's relative L2 error
 //                (prt_cpca_rel_error), the image's relative RMS error against the path tracer (the metric of
 //                haar_accuracy: prt_accuracy.h, the reference's noise removed) and against the uncompressed (f32) PRT
 //                image (geometry pixels, plain relative RMS), the CPCA build time, and the median wall time of repeated
 //                frames (CPCA: the per-cluster projection + per-vertex shading + draw; f32/f16: the SH shading + draw).
 // Charts cpca-diffuse-bytes and cpca-glossy-bytes: error against the path tracer over bytes per vertex, one line per
-// cluster count and one point each for f32 and f16. --smoke: order 3 diffuse, glossy order 2, no subdivision, 16
-// clusters, n' 0 and 2, 16 spp. The full run: the default subdivision, C = 16, 64 and 256, 256 spp.
+// cluster count and form (cpca, cpca16) and one point each for f32 and f16. --smoke: order 3 diffuse, glossy order 2,
+// no subdivision, 16 clusters, n' 0 and 2, 16 spp. The full run: the default subdivision, C = 16, 64 and 256, 256 spp.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,7 +26,7 @@
 #include "prt_accuracy.h"
 
 typedef struct cp_point {
-    const char *transport, *form; // "diffuse" / "glossy"; "f32", "f16", "cpca"
+    const char *transport, *form; // "diffuse" / "glossy"; "f32", "f16", "cpca", "cpca16"
     int order;
     uint32_t dim, clusters, vectors;
     double bytes, ratio, transport_error, build_s, ms, e, sigma, e_f32;
@@ -43,14 +44,15 @@ static void cp_write(bench *b, const cp_point *p, bench_chart_id chart, const ch
     bench_param_num(b, "order", p->order);
     bench_param_num(b, "dimension", p->dim);
     bench_param_str(b, "form", p->form);
-    if (!strcmp(p->form, "cpca")) bench_param_num(b, "clusters", p->clusters), bench_param_num(b, "vectors", p->vectors);
+    const bool cpca = !strncmp(p->form, "cpca", 4); // "cpca" (u32 index, f32 weights) or "cpca16" (the 16-bit form)
+    if (cpca) bench_param_num(b, "clusters", p->clusters), bench_param_num(b, "vectors", p->vectors);
     bench_param_num(b, "transport_bytes_per_vertex", p->bytes);
     bench_param_num(b, "ratio_to_f32", p->ratio);
     bench_param_num(b, "transport_relative_l2_error", p->transport_error);
     bench_param_num(b, "build_s", p->build_s);
     if (failed) bench_failed(b, why ? why : "the time or the error could not be measured");
     bench_param_num(b, "wall_median_ms", failed ? NAN : p->ms);
-    bench_param_str(b, "time_includes", !strcmp(p->form, "cpca") ? "frame: per-cluster lighting projection + per-vertex shading + draw"
+    bench_param_str(b, "time_includes", cpca ? "frame: per-cluster lighting projection + per-vertex shading + draw"
                                                                   : "frame: SH shading (dot product per vertex) + draw");
     json_kint(b->json, "timed_runs", b->frames);
     bench_param_num(b, "relative_rms_error", resolved ? p->e : NAN);
@@ -61,8 +63,8 @@ static void cp_write(bench *b, const cp_point *p, bench_chart_id chart, const ch
     bench_end(b);
     if (failed) return;
     char series[48], label[24];
-    if (!strcmp(p->form, "cpca")) {
-        snprintf(series, sizeof series, "CPCA, %u clusters", p->clusters);
+    if (cpca) {
+        snprintf(series, sizeof series, "CPCA%s, %u clusters", strcmp(p->form, "cpca16") ? "" : " 16-bit", p->clusters);
         snprintf(label, sizeof label, "n'=%u%s", p->vectors, resolved ? "" : " <=");
     } else {
         snprintf(series, sizeof series, "%s", p->form);
@@ -73,7 +75,7 @@ static void cp_write(bench *b, const cp_point *p, bench_chart_id chart, const ch
         printf("  cpca %-7s f32 (the reference form): %7.1f B/vertex, %7.3f ms, error %.4f +- %.4f\n", p->transport, p->bytes, p->ms, p->e,
                p->sigma);
     else
-        printf("  cpca %-7s %-4s C %4u n' %2u: %7.1f B/vertex (%5.1fx), transport error %.3g, %7.3f ms, error %.4f +- %.4f (vs f32 PRT %.3g)\n",
+        printf("  cpca %-7s %-6s C %4u n' %2u: %7.1f B/vertex (%5.1fx), transport error %.3g, %7.3f ms, error %.4f +- %.4f (vs f32 PRT %.3g)\n",
                p->transport, p->form, p->clusters, p->vectors, p->bytes, p->ratio, p->transport_error, p->ms, p->e, p->sigma, p->e_f32);
 }
 
@@ -137,6 +139,22 @@ static void sh_point(bench *b, acc_bed *bed, const prt_data *d, const sh_coeffs 
     prt_renderer_destroy(b->ctx, &r);
 }
 
+// One CPCA point's frames: c (its 16-bit form q when given) relit on the GPU, timed and measured.
+static void cpca_frame(bench *b, acc_bed *bed, const prt_data *d, const prt_cpca *c, const prt_cpca_q16 *q, const prt_cpca_layout *lay,
+                       const sh_coeffs *light, cp_point p, bench_chart_id chart, const image *f32)
+{
+    prt_cpca_renderer r;
+    if (prt_cpca_renderer_create(b->ctx, &d->mesh, c, q, lay, &(prt_render_settings){.width = b->width, .height = b->height, .timer_slots = 1},
+                                 &r)) {
+        cp_write(b, &p, chart, "the CPCA renderer could not be made");
+        return;
+    }
+    prt_cpca_renderer_set_lighting(&r, light);
+    measure(b, bed, &(cp_frame){.cpca = true, .cp = &r}, &r.base.hdr, f32, &p, NULL);
+    cp_write(b, &p, chart, isfinite(p.ms) ? NULL : "a frame's submit failed");
+    prt_cpca_renderer_destroy(b->ctx, &r);
+}
+
 static void cpca_point(bench *b, acc_bed *bed, const prt_data *d, const float *x, const prt_cpca_layout *lay, const sh_coeffs *light,
                        cp_point p, bench_chart_id chart, const image *f32)
 {
@@ -149,16 +167,17 @@ static void cpca_point(bench *b, acc_bed *bed, const prt_data *d, const float *x
     }
     p.build_s = time_now_s() - t0;
     p.bytes = prt_cpca_bytes(&c), p.ratio = 4.0 * p.dim / p.bytes, p.transport_error = prt_cpca_rel_error(&c);
-    prt_cpca_renderer r;
-    if (prt_cpca_renderer_create(b->ctx, &d->mesh, &c, lay, &(prt_render_settings){.width = b->width, .height = b->height, .timer_slots = 1}, &r)) {
-        prt_cpca_free(&c);
-        cp_write(b, &p, chart, "the CPCA renderer could not be made");
-        return;
+    cpca_frame(b, bed, d, &c, NULL, lay, light, p, chart, f32);
+    // The same compression in the paper's storage (prt_cpca_q16: 16-bit index and weights, 2 + 2 n' bytes per vertex).
+    prt_cpca_q16 q;
+    p.form = "cpca16";
+    if (prt_cpca_quantize(&c, x, &q)) {
+        cp_write(b, &p, chart, "the 16-bit form could not be made");
+    } else {
+        p.bytes = prt_cpca_q16_bytes(&c), p.ratio = 4.0 * p.dim / p.bytes, p.transport_error = prt_cpca_rel_error(&c);
+        cpca_frame(b, bed, d, &c, &q, lay, light, p, chart, f32);
+        prt_cpca_q16_free(&q);
     }
-    prt_cpca_renderer_set_lighting(&r, light);
-    measure(b, bed, &(cp_frame){.cpca = true, .cp = &r}, &r.base.hdr, f32, &p, NULL);
-    cp_write(b, &p, chart, isfinite(p.ms) ? NULL : "a frame's submit failed");
-    prt_cpca_renderer_destroy(b->ctx, &r);
     prt_cpca_free(&c);
 }
 

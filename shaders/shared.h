@@ -701,6 +701,8 @@ SHARED_SIZE(basis_moments_params, 16);
 #define PRT_CPCA_BIND_CLUSTER 3        // uint[vertex_count]
 #define PRT_CPCA_BIND_WEIGHTS 4        // float[vertex_count][n']
 #define PRT_CPCA_FLAG_PIXEL 1u         // prt_cpca_params.flags: per-pixel shading (no S towards the camera)
+#define PRT_CPCA_FLAG_Q16 2u           // flags: the 16-bit form (prt_cpca_q16): CLUSTER holds the packed uint16 vertex
+                                       // records [vertex][1 + n'], WEIGHTS the float scales [clusters][n']
 SHARED_STRUCT(prt_cpca_params) {
     uint clusters, vectors, rows, terms; // C, n', R (1 or 1 + L^2), L^2
     uint channels, vertex_count, stride, flags; // 1 or 3; stride: vec4s per vertex in PRT_BIND_SHADED

@@ -45,6 +45,17 @@ expect "cpca n' = D" 0 "$B" render $P --compress cpca:8,9 --out "$T/full.exr"
 expect "n' = D against f32" 0 "$B" diff "$T/full.exr" "$T/f32.exr" --json
 rel=$(sed -n 's/.*"rel_mse": \([0-9.eE+-]*\).*/\1/p' "$T/out" | head -1)
 check "n' = D reproduces the uncompressed image (rel_mse $rel)" "awk 'BEGIN { exit !($rel < 1e-10) }'"
+# The 16-bit form (the paper's storage: 16-bit cluster index and weights, quantized after the cache, which holds the
+# float form and serves it). Each weight moves by at most s_cj / 2 = max |w| / 65534 of its (cluster, vector), so the
+# image moves by ~1e-5 of the transport relative: rel_mse (its square) far below the 1e-6 of 16 clusters of VQ; 1e-8
+# allows 100x the rounding's scale (5.6e-11 measured). It still differs from the f32-weight image.
+expect "cpca q16" 0 "$B" render $P --compress cpca:q16 --out "$T/q16.exr" -v
+grep -q "prt: cpca 64 clusters x 4 vectors of dimension 9 in .* s (from the cache)" "$T/err"; check "q16 reads the float form from the cache" "[ $? = 0 ]"
+grep -q "prt: cpca 16-bit form: relative L2 error .* (f32 weights .*), .* bytes per vertex" "$T/err"; check "q16's verbose line" "[ $? = 0 ]"
+expect "q16 against f32 weights" 0 "$B" diff "$T/q16.exr" "$T/cpca.exr" --json
+rel=$(sed -n 's/.*"rel_mse": \([0-9.eE+-]*\).*/\1/p' "$T/out" | head -1)
+check "q16 = the f32-weight image within the quantization (rel_mse $rel)" "awk 'BEGIN { exit !($rel < 1e-8) }'"
+check "q16 is not the f32-weight image" "! cmp -s '$T/q16.exr' '$T/cpca.exr'"
 expect "glossy cpca" 0 "$B" render $P --transport glossy --compress cpca:32,8 --out "$T/glossy.exr" -v
 grep -q "prt: cpca 32 clusters x 8 vectors of dimension 90" "$T/err"; check "glossy: D = (1 + L^2) L^2" "[ $? = 0 ]"
 # Glossy order 2: D = (1 + 4) 4 = 20, so n' = 20 spans it and the glossy image (D, the c_j and S per vertex, the
@@ -55,7 +66,7 @@ expect "glossy n' = D against f32" 0 "$B" diff "$T/g2full.exr" "$T/g2.exr" --jso
 rel=$(sed -n 's/.*"rel_mse": \([0-9.eE+-]*\).*/\1/p' "$T/out" | head -1)
 check "glossy n' = D reproduces the uncompressed image (rel_mse $rel)" "awk 'BEGIN { exit !($rel < 1e-10) }'"
 expect "interreflected cpca" 0 "$B" render $P --transport interreflected:1 --compress cpca:8,16 --out "$T/inter.exr"
-for f in cpca vq full glossy inter; do
+for f in cpca vq full q16 glossy inter; do
     expect "$f image finite" 0 "$B" diff "$T/$f.exr" "$T/$f.exr" --json
     grep -q '"nonfinite_test": 0,' "$T/out"; check "$f has no non-finite value" "[ $? = 0 ]"
 done
@@ -63,6 +74,8 @@ done
 expect_one_error "no clusters" "$B" render $P --compress cpca:0,3 --out "$T/bad1.exr"
 expect_one_error "n' past the dimension" "$B" render $P --compress cpca:8,10 --out "$T/bad2.exr"
 expect_one_error "more clusters than vertices" "$B" render $P --compress cpca:1000000,2 --out "$T/bad3.exr"
+expect_one_error "q16 past 65536 clusters" "$B" render $P --compress cpca:70000,2:q16 --out "$T/bad10.exr"
+expect_one_error "q16 malformed" "$B" render $P --compress cpca:q16:q16 --out "$T/bad11.exr"
 expect_one_error "malformed" "$B" render $P --compress cpca:4, --out "$T/bad4.exr"
 expect_one_error "unknown scheme" "$B" render $P --compress pca --out "$T/bad5.exr"
 expect_one_error "with --basis haar" "$B" render $P --basis haar --compress cpca --out "$T/bad6.exr"

@@ -2,7 +2,7 @@
 // lavapipe with validation: exact reconstruction when n' equals the dimension (random data and a real bake), LBG
 // against an exhaustive search of all assignments, the PCA against a Jacobi eigendecomposition of the covariance,
 // the error non-increasing in n' and under iterative CPCA on a real bake, the GPU shading passes against the C twin
-// (diffuse one- and three-channel, glossy), refusals.
+// (diffuse one- and three-channel, glossy; the f32 weights and the 16-bit form), the 16-bit form's bound, refusals.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -241,6 +241,64 @@ static void test_refusals(void)
     CHECK(prt_cpca_build(x, 4, 3, &(prt_cpca_desc){.clusters = 1, .vectors = 65}, &c) == BN_EINPUT);
 }
 
+// The 16-bit form (prt_cpca_quantize) on random data: every record decodes to the vertex's cluster and to an int16 q
+// whose float(q) s_cj is the weight the twin now holds; that weight is within s_cj / 2 (the rounding of q) plus the
+// product's rounding (u |w^|) of the float one; each (cluster, vector) with a non-zero weight reaches |q| = 32767
+// (s_cj is its largest |w| / 32767, not larger); with orthonormal basis vectors the reconstruction moves by exactly
+// |w - w^|, so sqrt(sq_error) rises by at most sqrt(sum (w - w^)^2) (plus the float reconstruction's rounding, 1e-6 of
+// |x|). C above 65536 is refused with one line; the ":q16" suffix is parsed off the spec.
+static void test_q16(void)
+{
+    const uint32_t n = 400, d = 12, nv = 5, C = 7;
+    float *x = random_data(n, d, 11);
+    prt_cpca c, f;
+    const prt_cpca_desc desc = {.clusters = C, .vectors = nv, .refine = 1};
+    CHECK(prt_cpca_build(x, n, d, &desc, &c) == BN_OK && prt_cpca_build(x, n, d, &desc, &f) == BN_OK);
+    prt_cpca_q16 q;
+    CHECK(prt_cpca_quantize(&c, x, &q) == BN_OK);
+    uint32_t bad_index = 0, bad_twin = 0, bad_bound = 0, most[7][5] = {{0}};
+    double moved2 = 0;
+    for (uint32_t p = 0; p < n; p++) {
+        const uint16_t *rec = q.packed + (size_t)p * (1 + nv);
+        bad_index += rec[0] != f.cluster[p];
+        for (uint32_t j = 0; j < nv; j++) {
+            int16_t v;
+            memcpy(&v, &rec[1 + j], 2);
+            const float s = q.scale[(size_t)f.cluster[p] * nv + j], wq = (float)v * s, w = f.weights[(size_t)p * nv + j];
+            bad_twin += wq != c.weights[(size_t)p * nv + j];
+            double e = fabs((double)wq - w);
+            bad_bound += e > s / 2.0 + EPS_F * fabs(wq);
+            moved2 += e * e;
+            uint32_t a = (uint32_t)abs(v);
+            if (a > most[f.cluster[p]][j]) most[f.cluster[p]][j] = a;
+        }
+    }
+    uint32_t bad_scale = 0;
+    for (uint32_t k = 0; k < C; k++)
+        for (uint32_t j = 0; j < nv; j++) bad_scale += most[k][j] != 32767;
+    CHECK(bad_index == 0 && bad_twin == 0, "%u indices, %u twin weights differ from the records", bad_index, bad_twin);
+    CHECK(bad_bound == 0, "%u weights off by more than s / 2", bad_bound);
+    CHECK(bad_scale == 0, "%u (cluster, vector) scales not the largest |w| / 32767", bad_scale);
+    CHECK(c.sq_norm == f.sq_norm);
+    double e32 = sqrt(f.sq_error), e16 = sqrt(c.sq_error);
+    CHECK(e16 <= e32 + sqrt(moved2) + 1e-6 * sqrt(f.sq_norm), "16-bit error %.9g above %.9g + %.3g", e16, e32, sqrt(moved2));
+    printf("  16-bit form, random 12-D, C = 7, n' = 5: relative error %.9g (f32 weights %.9g; weights moved by %.3g of |x|), %.2f bytes per "
+           "vertex (f32 weights %.2f)\n", prt_cpca_rel_error(&c), prt_cpca_rel_error(&f), sqrt(moved2 / f.sq_norm), prt_cpca_q16_bytes(&c),
+           prt_cpca_bytes(&c));
+    prt_cpca_q16_free(&q);
+    prt_cpca_free(&c), prt_cpca_free(&f);
+    free(x);
+    prt_cpca big = {.count = 70000, .clusters = 65537, .vectors = 1};
+    int errors = log_error_count();
+    printf("  (one error line expected)\n");
+    CHECK(prt_cpca_quantize(&big, NULL, &q) == BN_EINPUT && log_error_count() == errors + 1 && !q.packed, "65537 clusters refused");
+    char base[32];
+    CHECK(prt_cpca_spec_q16("cpca:8,2:q16", base, sizeof base) && !strcmp(base, "cpca:8,2"));
+    CHECK(prt_cpca_spec_q16("cpca:q16", base, sizeof base) && !strcmp(base, "cpca"));
+    CHECK(!prt_cpca_spec_q16("cpca:8,2", base, sizeof base) && !strcmp(base, "cpca:8,2"));
+    CHECK(!prt_cpca_spec_q16("cpca:8,2:q8", base, sizeof base));
+}
+
 // ---- real bakes, and the GPU against the C twin ------------------------------------------------------------
 
 // The float forward-error bound of one row as the passes compute it (Higham's gamma_n = n u / (1 - n u) ~ n u): the
@@ -260,7 +318,7 @@ static double row_bound(const prt_cpca *c, const prt_cpca_layout *lay, const dou
     return 2 * (lay->terms + nv + 2) * EPS_F * total;
 }
 
-static void gpu_against_twin(const prt_data *d, const prt_cpca *c, const prt_cpca_layout *lay, const char *what)
+static void gpu_against_twin(const prt_data *d, const prt_cpca *c, const prt_cpca_q16 *q, const prt_cpca_layout *lay, const char *what)
 {
     const int order = (int)lround(sqrt(lay->terms));
     sh_coeffs light;
@@ -281,7 +339,7 @@ static void gpu_against_twin(const prt_data *d, const prt_cpca *c, const prt_cpc
     render_camera cam;
     camera_look_at(&cam, v3(0, 2, 4), v3(0, 0, 0), 0.8f, 48, 48, 0.05f, 20);
     prt_cpca_renderer pr;
-    CHECK(prt_cpca_renderer_create(&ctx, &d->mesh, c, lay, &(prt_render_settings){.width = 48, .height = 48, .timer_slots = 1}, &pr) == BN_OK);
+    CHECK(prt_cpca_renderer_create(&ctx, &d->mesh, c, q, lay, &(prt_render_settings){.width = 48, .height = 48, .timer_slots = 1}, &pr) == BN_OK);
     prt_cpca_renderer_set_lighting(&pr, &light);
     for (int frame = 0; frame < 2; frame++) { // the second frame rewrites what the first's draws read (sync validation)
         VkCommandBuffer cmd = gpu_cmd_begin(&ctx, "test.prt_cpca");
@@ -336,8 +394,8 @@ static void gpu_against_twin(const prt_data *d, const prt_cpca *c, const prt_cpc
     CHECK(bad == 0, "%s: %u GPU rows outside the float bound of the C twin (worst %.3g of it)", what, bad, worst);
     CHECK(bad_s == 0, "%s: %u vertices' S outside its bound", what, bad_s);
     CHECK(bad_dot == 0, "%s: %u twin rows differ from the reconstruction's dot product", what, bad_dot);
-    printf("  %s: GPU = C twin on %u vertices x %u rows, C = %u, n' = %u (worst %.3g of the float bound)\n", what, nv, R, c->clusters,
-           c->vectors, worst);
+    printf("  %s%s: GPU = C twin on %u vertices x %u rows, C = %u, n' = %u (worst %.3g of the float bound)\n", what, q ? " (16-bit)" : "", nv,
+           R, c->clusters, c->vectors, worst);
     free(sh), free(proj), free(row), free(rec);
     prt_cpca_renderer_destroy(&ctx, &pr);
     gpu_environment_destroy(&ctx, &env);
@@ -380,11 +438,17 @@ static void real_bake(prt_transport t, int order, int bounces, const char *what)
     for (int i = 0; i < 2; i++) {
         prt_cpca c;
         CHECK(prt_cpca_build(x, nv, dim, &(prt_cpca_desc){.clusters = 8, .vectors = gv[i], .refine = 2}, &c) == BN_OK);
-        gpu_against_twin(&d, &c, &lay, what);
+        gpu_against_twin(&d, &c, NULL, &lay, what);
+        // The 16-bit form (packed records, int16 weights and their scales on the GPU) against its twin: c with the
+        // dequantized weights.
+        prt_cpca_q16 q;
+        CHECK(prt_cpca_quantize(&c, x, &q) == BN_OK);
+        gpu_against_twin(&d, &c, &q, &lay, what);
+        prt_cpca_q16_free(&q);
         if (i == 0) { // per-pixel shading is refused with one line
             prt_cpca_renderer pr;
             printf("  (one error line expected)\n");
-            CHECK(prt_cpca_renderer_create(&ctx, &d.mesh, &c, &lay, &(prt_render_settings){.width = 8, .height = 8, .shading = PRT_SHADING_PIXEL,
+            CHECK(prt_cpca_renderer_create(&ctx, &d.mesh, &c, NULL, &lay, &(prt_render_settings){.width = 8, .height = 8, .shading = PRT_SHADING_PIXEL,
                                                                                           .timer_slots = 1}, &pr) == BN_EINPUT);
         }
         prt_cpca_free(&c);
@@ -408,6 +472,7 @@ int main(int argc, char **argv)
     test_kmeans();
     test_pca();
     test_refusals();
+    test_q16();
     gpu_test_init(&ctx, true);
     test_real_bakes();
     gpu_test_finish(&ctx);

@@ -58,8 +58,9 @@ static const cli_option prt_options[] = {
     {"select", "RULE", "haar: how the K terms are chosen (default area)", OPT_CHOICE, &o.select, 0, 0, select_choices, .scope = "prt"},
     {"cube-size", "R", "haar, sg, pc: cube face size of the transport bake and lighting, a power of two 8..128 (default 32)", OPT_INT,
      &o.cube_size, 8, 128, .scope = "prt"},
-    {"compress", "cpca[:C,N]", "sh: the transport compressed by clustered PCA, C clusters (default 64) of N PCA vectors (default 4; 0: "
-     "vector quantization), relit from the compressed form (docs/prt.md)", OPT_STRING, &o.compress, .scope = "prt"},
+    {"compress", "cpca[:C,N][:q16]", "sh: the transport compressed by clustered PCA, C clusters (default 64) of N PCA vectors (default 4; 0: "
+     "vector quantization), cached, relit from the compressed form; q16: 16-bit cluster index and weights (docs/prt-cpca.md)", OPT_STRING,
+     &o.compress, .scope = "prt"},
     {"bake-on", "WHERE", "sh, zh, haar (interreflected): where a bake runs: auto (default: the CPU when the Vulkan device is "
      "one), the gpu, or the cpu through the C twin", OPT_CHOICE, &o.bake_on, 0, 0, bake_on_choices, .scope = "prt"},
     {"bake-threads", "N", "sh, zh: threads of a CPU bake (default: every core)", OPT_INT, &o.bake_threads, 1, 256, .scope = "prt"},

@@ -34,7 +34,7 @@ static bn_result make_pipelines(gpu_context *ctx, prt_cpca_renderer *r)
     return res;
 }
 
-static bn_result upload_compressed(gpu_context *ctx, const prt_cpca *c, prt_cpca_renderer *r)
+static bn_result upload_compressed(gpu_context *ctx, const prt_cpca *c, const prt_cpca_q16 *q, prt_cpca_renderer *r)
 {
     const uint32_t d = c->dim, nv = c->vectors;
     // Per cluster its mean, then its basis vectors: the projection pass's vector index is c (1 + n') + j.
@@ -48,14 +48,16 @@ static bn_result upload_compressed(gpu_context *ctx, const prt_cpca *c, prt_cpca
     bn_result res;
     if (!(res = upload(ctx, "prt_cpca.vectors", (uint64_t)c->clusters * (1 + nv) * d * 4, y, &r->vectors_buf)) &&
         !(res = upload(ctx, "prt_cpca.proj", (uint64_t)c->clusters * (1 + nv) * r->layout.rows * 16, NULL, &r->proj)) &&
-        !(res = upload(ctx, "prt_cpca.cluster", (uint64_t)c->count * 4, c->cluster, &r->cluster)) &&
-        !(res = upload(ctx, "prt_cpca.weights", (uint64_t)c->count * nv * 4, c->weights, &r->weights)))
+        !(res = q ? upload(ctx, "prt_cpca.packed", ((uint64_t)c->count * (1 + nv) + 1) / 2 * 4, q->packed, &r->cluster)
+                  : upload(ctx, "prt_cpca.cluster", (uint64_t)c->count * 4, c->cluster, &r->cluster)) &&
+        !(res = q ? upload(ctx, "prt_cpca.scale", (uint64_t)c->clusters * nv * 4, q->scale, &r->weights)
+                  : upload(ctx, "prt_cpca.weights", (uint64_t)c->count * nv * 4, c->weights, &r->weights)))
         res = upload(ctx, "prt_cpca.light", sizeof r->light_rgb, NULL, &r->light);
     free(y);
     return res;
 }
 
-bn_result prt_cpca_renderer_create(gpu_context *ctx, const prt_mesh *m, const prt_cpca *c, const prt_cpca_layout *lay,
+bn_result prt_cpca_renderer_create(gpu_context *ctx, const prt_mesh *m, const prt_cpca *c, const prt_cpca_q16 *q16, const prt_cpca_layout *lay,
                                    const prt_render_settings *s, prt_cpca_renderer *out)
 {
     memset(out, 0, sizeof *out);
@@ -63,15 +65,16 @@ bn_result prt_cpca_renderer_create(gpu_context *ctx, const prt_mesh *m, const pr
         log_error("prt renderer: the cpca transport is shaded per vertex only");
         return BN_EINPUT;
     }
-    if (c->count != m->vertex_count || c->dim != prt_cpca_dim(lay) || lay->terms > PRT_RENDER_MAX_TERMS) {
+    if (c->count != m->vertex_count || c->dim != prt_cpca_dim(lay) || lay->terms > PRT_RENDER_MAX_TERMS ||
+        (q16 && (q16->count != c->count || q16->clusters != c->clusters || q16->vectors != c->vectors))) {
         log_error("prt renderer: cpca transport of %u vectors of dimension %u does not fit %u vertices and %u x %u x %u", c->count, c->dim,
                   m->vertex_count, lay->rows, lay->terms, lay->channels);
         return BN_EINPUT;
     }
-    out->layout = *lay, out->clusters = c->clusters, out->vectors = c->vectors;
+    out->layout = *lay, out->clusters = c->clusters, out->vectors = c->vectors, out->q16 = q16 != NULL;
     const int order = (int)lround(sqrt((double)lay->terms));
     bn_result res = lay->rows > 1 ? prt_renderer_create_mesh_glossy(ctx, m, order, s, &out->base) : prt_renderer_create_mesh(ctx, m, s, &out->base);
-    if (!res) res = upload_compressed(ctx, c, out);
+    if (!res) res = upload_compressed(ctx, c, q16, out);
     if (!res) res = make_pipelines(ctx, out);
     if (res) prt_cpca_renderer_destroy(ctx, out);
     return res;
@@ -106,7 +109,7 @@ static void record_shade(gpu_context *ctx, VkCommandBuffer cmd, prt_renderer *ba
     prt_cpca_renderer *r = job->r;
     prt_cpca_params prm = {.clusters = r->clusters, .vectors = r->vectors, .rows = r->layout.rows, .terms = r->layout.terms,
                            .channels = r->layout.channels, .vertex_count = base->vertex_count,
-                           .stride = PRT_SHADED_STRIDE(base->glossy, (uint32_t)base->data_order),
+                           .stride = PRT_SHADED_STRIDE(base->glossy, (uint32_t)base->data_order), .flags = r->q16 ? PRT_CPCA_FLAG_Q16 : 0u,
                            .camera = {job->cam->ortho ? -job->cam->forward.x : job->cam->position.x,
                                       job->cam->ortho ? -job->cam->forward.y : job->cam->position.y,
                                       job->cam->ortho ? -job->cam->forward.z : job->cam->position.z, job->cam->ortho ? 0.0f : 1.0f}};

@@ -11,14 +11,16 @@ typedef struct prt_cpca_renderer {
     prt_renderer base;          // the mesh, draws and `shaded` (glossy layout for glossy transport)
     prt_cpca_layout layout;
     uint32_t clusters, vectors;
+    bool q16;                   // the 16-bit form: `cluster` holds the packed records, `weights` the scales
     gpu_buffer light, vectors_buf, proj, cluster, weights;
     gpu_pipeline project, shade;
     float light_rgb[PRT_RENDER_MAX_TERMS][4];
 } prt_cpca_renderer;
 
 // The mesh m (of the bake c was made from, its vertex order) with c's compressed transport of layout `lay`; order
-// is sqrt(lay->terms). Vertex shading only (else one error line, BN_EINPUT).
-bn_result prt_cpca_renderer_create(gpu_context *ctx, const prt_mesh *m, const prt_cpca *c, const prt_cpca_layout *lay,
+// is sqrt(lay->terms). q16 (NULL: c's u32 clusters and f32 weights) is c's 16-bit form (prt_cpca_quantize), which
+// the GPU then holds instead. Vertex shading only (else one error line, BN_EINPUT).
+bn_result prt_cpca_renderer_create(gpu_context *ctx, const prt_mesh *m, const prt_cpca *c, const prt_cpca_q16 *q16, const prt_cpca_layout *lay,
                                    const prt_render_settings *s, prt_cpca_renderer *out);
 void prt_cpca_renderer_destroy(gpu_context *ctx, prt_cpca_renderer *r);
 // The lighting's first lay->terms SH coefficients (world frame).

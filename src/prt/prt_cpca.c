@@ -252,14 +252,13 @@ static double residual(const prt_cpca *out, const float *x, uint32_t c, float *w
     return e2 - p2 > 0 ? e2 - p2 : 0;
 }
 
-// The weights of every vertex and the exact squared error of the float reconstruction.
-static void finish(const float *x, prt_cpca *out)
+// The exact squared error of the float reconstruction (weights as they are) and the squared norm of x.
+static void measure(const float *x, prt_cpca *out)
 {
     const uint32_t d = out->dim;
     float *r = bn_xcalloc(d, sizeof *r);
     out->sq_error = out->sq_norm = 0;
     for (uint32_t p = 0; p < out->count; p++) {
-        residual(out, x + (size_t)p * d, out->cluster[p], out->weights + (size_t)p * out->vectors);
         prt_cpca_reconstruct(out, p, r);
         for (uint32_t i = 0; i < d; i++) {
             double xi = x[(size_t)p * d + i], e = xi - r[i];
@@ -267,6 +266,14 @@ static void finish(const float *x, prt_cpca *out)
         }
     }
     free(r);
+}
+
+// The weights of every vertex, then the error.
+static void finish(const float *x, prt_cpca *out)
+{
+    for (uint32_t p = 0; p < out->count; p++)
+        residual(out, x + (size_t)p * out->dim, out->cluster[p], out->weights + (size_t)p * out->vectors);
+    measure(x, out);
 }
 
 static bn_result check(uint32_t count, uint32_t dim, const prt_cpca_desc *desc)
@@ -354,6 +361,66 @@ double prt_cpca_bytes(const prt_cpca *c)
 {
     double per_vertex = 4.0 + 4.0 * c->vectors, clusters = 4.0 * c->clusters * (1.0 + c->vectors) * c->dim;
     return c->count ? per_vertex + clusters / c->count : 0;
+}
+
+bn_result prt_cpca_quantize(prt_cpca *c, const float *x, prt_cpca_q16 *q)
+{
+    memset(q, 0, sizeof *q);
+    const uint32_t C = c->clusters, nv = c->vectors, n = c->count;
+    if (C > PRT_CPCA_Q16_MAX_CLUSTERS) {
+        log_error("cpca: %u clusters, but the 16-bit form indexes at most %u", C, PRT_CPCA_Q16_MAX_CLUSTERS);
+        return BN_EINPUT;
+    }
+    *q = (prt_cpca_q16){.count = n, .clusters = C, .vectors = nv};
+    const size_t halves = (size_t)n * (1 + nv);
+    q->packed = bn_try_alloc(halves + 1, sizeof *q->packed, "cpca 16-bit vertices");
+    q->scale = bn_try_alloc((size_t)C * nv + 1, sizeof *q->scale, "cpca weight scales");
+    if (!q->packed || !q->scale) return prt_cpca_q16_free(q), BN_EFAIL;
+    float *most = q->scale; // m_cj first, then s_cj
+    for (size_t i = 0; i < (size_t)C * nv; i++) most[i] = 0;
+    for (uint32_t p = 0; p < n; p++)
+        for (uint32_t j = 0; j < nv; j++) {
+            float a = fabsf(c->weights[(size_t)p * nv + j]);
+            float *m = &most[(size_t)c->cluster[p] * nv + j];
+            if (a > *m) *m = a;
+        }
+    for (size_t i = 0; i < (size_t)C * nv; i++) q->scale[i] = most[i] > 0 ? most[i] / 32767.0f : 1.0f;
+    for (uint32_t p = 0; p < n; p++) {
+        uint16_t *o = q->packed + (size_t)p * (1 + nv);
+        const uint32_t k = c->cluster[p];
+        o[0] = (uint16_t)k;
+        for (uint32_t j = 0; j < nv; j++) {
+            float *w = &c->weights[(size_t)p * nv + j];
+            const float s = q->scale[(size_t)k * nv + j];
+            double r = nearbyint((double)*w / s);
+            int16_t v = (int16_t)(r > 32767 ? 32767 : r < -32767 ? -32767 : r);
+            memcpy(&o[1 + j], &v, 2);
+            *w = (float)v * s; // what the shader reads: one float product
+        }
+    }
+    q->packed[halves] = 0;
+    measure(x, c);
+    return BN_OK;
+}
+
+void prt_cpca_q16_free(prt_cpca_q16 *q)
+{
+    free(q->packed), free(q->scale);
+    memset(q, 0, sizeof *q);
+}
+
+double prt_cpca_q16_bytes(const prt_cpca *c)
+{
+    double per_vertex = 2.0 + 2.0 * c->vectors, clusters = 4.0 * c->clusters * ((1.0 + c->vectors) * c->dim + c->vectors);
+    return c->count ? per_vertex + clusters / c->count : 0;
+}
+
+bool prt_cpca_spec_q16(const char *spec, char *base, size_t cap)
+{
+    size_t n = spec ? strlen(spec) : 0;
+    bool q16 = n >= 4 && !strcmp(spec + n - 4, ":q16");
+    snprintf(base, cap, "%.*s", (int)(q16 ? n - 4 : n), spec ? spec : "");
+    return q16;
 }
 
 bool prt_cpca_parse(const char *s, uint32_t *clusters, uint32_t *vectors, bool *clusters_given, bool *vectors_given)

@@ -77,6 +77,28 @@ double prt_cpca_rel_error(const prt_cpca *c);
 // cluster (1 + n') D floats. Per vertex with the clusters' share: total / count.
 double prt_cpca_bytes(const prt_cpca *c);
 
+// The paper's storage (Sloan, Hall, Hart & Snyder 2003, section 5: a 16-bit cluster index and 16-bit weights, 2 + 2 n'
+// bytes per vertex). Weight j of cluster c is stored as q = round(w / s_cj) in int16, with s_cj = m_cj / 32767 (float)
+// and m_cj the largest |w_pj| among c's members (s_cj = 1 where they are all 0), and read back as float(q) * s_cj in
+// float (the shader's product, one IEEE rounding): |w - w^| <= s_cj / 2 + the rounding of w^. The index needs C <= 65536.
+#define PRT_CPCA_Q16_MAX_CLUSTERS 65536u
+typedef struct prt_cpca_q16 {
+    uint32_t count, clusters, vectors;
+    uint16_t *packed; // [count][1 + n'] (one more uint16 when the total is odd): the cluster index, then the int16 weights
+    float *scale;     // [clusters][n']: s_cj
+} prt_cpca_q16;
+// Quantizes c into q (free with prt_cpca_q16_free) and puts the dequantized weights in place of c's, so that
+// prt_cpca_shade / prt_cpca_reconstruct are the C twin of the 16-bit form; c's sq_error and sq_norm are measured
+// again against x (count x dim: the vectors c was built from). BN_EINPUT with one line when C > 65536, BN_EFAIL when
+// memory runs out (c unchanged in both cases).
+bn_result prt_cpca_quantize(prt_cpca *c, const float *x, prt_cpca_q16 *q);
+void prt_cpca_q16_free(prt_cpca_q16 *q);
+// Bytes of the 16-bit form as the GPU holds it, per vertex: 2 + 2 n', plus the clusters' C ((1 + n') D + n') floats
+// (means, basis vectors, scales) shared out over the vertices.
+double prt_cpca_q16_bytes(const prt_cpca *c);
+// Whether spec ends in ":q16" (the 16-bit form: "cpca:q16", "cpca:C,N:q16"); spec without it into base (cap bytes).
+bool prt_cpca_spec_q16(const char *spec, char *base, size_t cap);
+
 // Parses "cpca", "cpca:C,N" (C clusters, N vectors; 0 = the default for either, "cpca:C" keeps the default N).
 // False on anything else (no logging). *clusters_given / *vectors_given say which were named.
 bool prt_cpca_parse(const char *s, uint32_t *clusters, uint32_t *vectors, bool *clusters_given, bool *vectors_given);
