@@ -24,7 +24,7 @@ static double median(double *v, int n)
 }
 
 // 32 frames of setting d accumulated at a static camera against the converged layer C; rows at 1, 4, 16, 32.
-static void accumulate(bench *b, rsm_testbed *t, const rsm_frame *C, const char *name, const char *label, const rsm_settings *d)
+static void accumulate(bench *b, rsm_testbed *t, const rsm_frame *C, const char *name, const char *label, const rsm_settings *d, float m0)
 {
     gpu_context *ctx = b->ctx;
     uint32_t w = d->width, h = d->height;
@@ -32,7 +32,7 @@ static void accumulate(bench *b, rsm_testbed *t, const rsm_frame *C, const char 
     rsm_temporal tp;
     memset(&tp, 0, sizeof tp);
     bool ok = rsm_create(ctx, &t->gs, d, &r) == BN_OK;
-    ok = ok && rsm_temporal_create(ctx, &(rsm_temporal_desc){.name = "bench.temporal", .width = w, .height = h}, &tp) == BN_OK;
+    ok = ok && rsm_temporal_create(ctx, &(rsm_temporal_desc){.name = "bench.temporal", .width = w, .height = h, .filter_m0 = m0}, &tp) == BN_OK;
     int last = b->smoke ? 4 : 32, n = 0;
     double wall[32], tms[32], gms[32];
     for (int k = 1; ok && k <= last; k++) {
@@ -61,6 +61,7 @@ static void accumulate(bench *b, rsm_testbed *t, const rsm_frame *C, const char 
         bench_param_num(b, "height", h);
         bench_param_num(b, "frames", k);
         bench_param_num(b, "max_frames", tp.desc.max_frames);
+        bench_param_num(b, "filter_m0", tp.desc.filter_m0 > 0 ? tp.desc.filter_m0 : 0);
         json_knumber(b->json, "rel_rms", e);
         bench_end(b);
         printf("  %-12s %-22s %ux%u, %2d frames accumulated: relative RMS error %.4f\n", name, label, w, h, k, e);
@@ -82,8 +83,9 @@ static void accumulate(bench *b, rsm_testbed *t, const rsm_frame *C, const char 
     rsm_destroy(ctx, &r);
 }
 
-// One box: the converged layer, then the defaults and three variants a temporal accumulation changes the balance of:
-// fewer filter passes (less blur, more noise to average) and flux sampling without the filter (unbiased).
+// One box: the converged layer, then the defaults, the defaults with the filter's relaxation off or at another m0, and
+// three variants a temporal accumulation changes the balance of: fewer filter passes (less blur, more noise to
+// average) and flux sampling without the filter (unbiased).
 static void box(bench *b, const char *name)
 {
     gpu_context *ctx = b->ctx;
@@ -107,14 +109,19 @@ static void box(bench *b, const char *name)
     if (made) rsm_destroy(ctx, &r);
     if (ok) {
         printf("  converged %s: %.1f s\n", name, C.wall_ms / 1000);
-        accumulate(b, &t, &C, name, "defaults", &d);
+        accumulate(b, &t, &C, name, "defaults", &d, 0);
+        // The filter's relaxation with the history off (the full filter every frame: the default before
+        // 2026-12-25's relaxation) and at half and twice the default m0.
+        accumulate(b, &t, &C, name, "--temporal-relax 0", &d, -1);
+        accumulate(b, &t, &C, name, "--temporal-relax 4", &d, 4);
+        accumulate(b, &t, &C, name, "--temporal-relax 16", &d, 16);
         rsm_settings v = d;
         v.filter = RSM_FILTER_ATROUS, v.filter_passes = 1;
-        accumulate(b, &t, &C, name, "--filter atrous:1", &v);
+        accumulate(b, &t, &C, name, "--filter atrous:1", &v, 0);
         v.filter = RSM_FILTER_NONE;
-        accumulate(b, &t, &C, name, "--filter none", &v);
+        accumulate(b, &t, &C, name, "--filter none", &v, 0);
         v.sampling = RSM_SAMPLING_FLUX;
-        accumulate(b, &t, &C, name, "--sampling flux, no filter", &v);
+        accumulate(b, &t, &C, name, "--sampling flux, no filter", &v, 0);
     }
     rsm_frame_free(&C);
     rsm_testbed_finish(&t, ctx);

@@ -5,7 +5,8 @@
 //      history holds it at (pixel centres at integer + 1/2, as the rasteriser);
 //   2. the four history texels around p' are weighted bilinearly, and a tap counts only where its surface is the
 //      pixel's: |n . (x_t - x)| <= plane tolerance x footprint (the world size of a pixel at x) and n . n_t >= the
-//      normal cosine. A disoccluded pixel (its history shows an occluder, or the background) keeps no tap;
+//      normal cosine (rsm_history.glsl, shared with the filter's relaxation). A disoccluded pixel (its history shows
+//      an occluder, or the background) keeps no tap;
 //   3. history h with n frames (the kept taps' normalised bilinear mean, of colours and of counts) and this frame's
 //      value c blend as a running mean capped at N: m = min(n + 1, N), out = h + (c - h) / m. For n + 1 <= N this is
 //      the plain mean of the m frames; after that an exponential moving average with alpha = 1/N.
@@ -23,30 +24,15 @@ layout(std430, binding = RSM_TEMPORAL_BIND_OUT_HISTORY) writeonly buffer OutHist
 layout(binding = RSM_TEMPORAL_BIND_OUT, rgba32f) uniform writeonly image2D out_final;
 layout(binding = RSM_TEMPORAL_BIND_OUT_INDIRECT, rgba32f) uniform writeonly image2D out_indirect;
 
+#define RSM_HISTORY_TEXEL(i) hist[i]
+#include "rsm_history.glsl"
+
 // The kept history at x (normal n): rgb colour, w frames; w = 0 where nothing is kept.
 vec4 history_at(vec3 x, vec3 n)
 {
     if (P.size.z != 0u) return vec4(0.0);
-    vec4 c = P.prev_view_proj * vec4(x, 1.0);
-    if (c.w <= 1e-6) return vec4(0.0);
-    vec2 p = (c.xy / c.w * 0.5 + 0.5) * vec2(P.size.xy) - 0.5;
-    vec2 b = floor(p), f = p - b;
     float fp = P.size.w != 0u ? P.accept.w : P.camera.w * length(x - P.camera.xyz);
-    float tol = P.accept.y * fp;
-    vec4 sum = vec4(0.0);
-    float wsum = 0.0;
-    for (int k = 0; k < 4; k++) {
-        int dx = k & 1, dy = k >> 1;
-        ivec2 q = ivec2(b) + ivec2(dx, dy);
-        if (q.x < 0 || q.y < 0 || q.x >= int(P.size.x) || q.y >= int(P.size.y)) continue;
-        float w = (dx == 1 ? f.x : 1.0 - f.x) * (dy == 1 ? f.y : 1.0 - f.y);
-        rsm_temporal_texel t = hist[q.y * int(P.size.x) + q.x];
-        if (w <= 0.0 || t.indirect.w <= 0.0 || t.position.w == 0.0) continue;
-        if (abs(dot(n, t.position.xyz - x)) > tol || dot(n, t.normal.xyz) < P.accept.z) continue;
-        sum += w * t.indirect;
-        wsum += w;
-    }
-    return wsum > 1e-4 ? sum / wsum : vec4(0.0);
+    return rsm_history_fetch(P.prev_view_proj, ivec2(P.size.xy), x, n, P.accept.y * fp, P.accept.z);
 }
 
 void main()

@@ -544,15 +544,25 @@ SHARED_SIZE(rsm_list, 16);
 // The edge-stopping a-trous filter of the indirect light (rsm_filter.comp, docs/rsm.md "Clean images"): one pass
 // reads rsm_lowres_sample[] at RSM_FILTER_BIND_SRC and writes the filtered copy to RSM_FILTER_BIND_DST; the passes
 // ping-pong between the two buffers with step 1, 2, 4, ... samples.
+// With the temporal pass's history (docs/rsm-temporal.md, "The filter relaxes with the history"): the last pass
+// returns U + w (A U - U), U the unfiltered sample (kept at RSM_FILTER_BIND_RAW by the first pass), A U the passes'
+// result and w = m0 / (m0 + n), n the frames of history at the sample's surface (read at RSM_FILTER_BIND_HISTORY as
+// the temporal pass reads it: reprojected, bilinear, kept only where the surface agrees). n = 0 (the first frame,
+// a disoccluded surface) and m0 = 0 (no history) give A U unchanged.
 #define RSM_FILTER_BIND_SRC 0
 #define RSM_FILTER_BIND_DST 1
+#define RSM_FILTER_BIND_RAW 2      // vec4[] (storage) per sample: the unfiltered irradiance (first pass -> last pass)
+#define RSM_FILTER_BIND_HISTORY 3  // rsm_temporal_texel[] (storage, read): the previous frame's history (any buffer when m0 = 0)
 #define RSM_FILTER_LOCAL 8u
 SHARED_STRUCT(rsm_filter_push) {
     uvec4 size;            // x, y the sample grid (low-resolution width, height), z step (samples), w F (pixels per sample)
-    vec4 camera;           // xyz camera position, w world size of a pixel at unit distance (perspective)
-    vec4 sigma;            // x normal exponent, y plane tolerance (in footprints of step * F pixels), z 1 = orthographic, w world pixel size (orthographic)
+    vec4 camera;           // xyz camera position, w > 0 world size of a pixel at unit distance (perspective), w < 0 minus the world pixel size (orthographic)
+    vec4 sigma;            // x normal exponent, y plane tolerance (in footprints of step * F pixels), z m0 (0: the full filter everywhere, no history read), w 1 = the last pass
+    vec4 history;          // xy the history's width, height (pixels; floats, exact below 2^24), z its plane tolerance (pixel footprints), w its normal cosine
+    mat4 prev_view_proj;   // the history's world -> clip
 };
-SHARED_SIZE(rsm_filter_push, 48);
+SHARED_SIZE(rsm_filter_push, 128);
+SHARED_OFFSET(rsm_filter_push, prev_view_proj, 64);
 
 // Flux importance sampling of the RSM texels (rsm_flux.comp, docs/rsm.md "Importance sampling"): per frame, ROWS
 // writes the inclusive prefix sums of every texel row's flux luminance (cdf[(l S + j) S + i]), MARGINAL the inclusive

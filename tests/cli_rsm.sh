@@ -89,6 +89,11 @@ expect_one_error "--temporal 0" "$B" render --method rsm --temporal 0 --out "$T/
 expect_one_error "--temporal with --method raster" "$B" render --method raster --temporal 4 --out "$T/bad.exr"
 expect "render help (temporal)" 0 "$B" render --help
 check "render --help lists --temporal" "grep -q -- '--temporal' '$T/out'"
+# --temporal-relax M0 (the filter relaxing with the history, default 8): 0 is the full filter every frame, a
+# different image from the default's after 8 frames; without --temporal it is refused.
+expect "--temporal 8 --temporal-relax 0" 0 "$B" render cornell --method rsm "${small[@]}" --temporal 8 --temporal-relax 0 --out "$T/t8f.exr"
+check "--temporal-relax 0 changes the accumulated image" "! cmp -s '$T/t8f.exr' '$T/t8.exr'"
+expect_one_error "--temporal-relax without --temporal" "$B" render --method rsm --temporal-relax 4 --out "$T/bad.exr"
 
 # The viewer's rsm mode runs in cli_view.sh (skipped there as a whole when Xvfb is absent).
 finish

@@ -24,6 +24,7 @@ scoped=(
     "bake-on:cpu prt" "bake-threads:2 prt"
     "subdiv:adaptive prt" "subdiv-error:0.1 prt"
     "visibility:both rsm" "temporal:4 rsm"
+    "temporal-relax:4 rsm"
 )
 "$B" render --help >"$T/help"
 # The options under the "--method M:" headings, and those of the main list that name a method.

@@ -49,7 +49,7 @@ static void filter_passes(rsm_lowres_sample *g, int passes)
     rsm_lowres_sample tmp[GW * GH];
     for (int k = 0; k < passes; k++) {
         rsm_filter_push p = grid_push(1u << k);
-        rsm_filter_cpu(g, tmp, &p);
+        rsm_filter_cpu(g, tmp, NULL, NULL, &p);
         memcpy(g, tmp, sizeof tmp);
     }
 }
@@ -72,7 +72,7 @@ static void test_twin_synthetic(void)
         for (int y = 0; y < GH; y++)
             for (int x = 0; x < GW; x++) g[y * GW + x] = in[y * GW + x] = plane_sample(x, y, 2.5f, 1.0f + 0.02f * x);
         rsm_filter_push p = grid_push((uint32_t)step);
-        rsm_filter_cpu(in, g, &p);
+        rsm_filter_cpu(in, g, NULL, NULL, &p);
         worst = 0;
         for (int y = 2 * step; y < GH - 2 * step; y++)
             for (int x = 2 * step; x < GW - 2 * step; x++)
@@ -111,7 +111,7 @@ static void test_twin_synthetic(void)
     for (int q = 0; q < GW * GH; q++) {
         for (int i = 0; i < GW * GH; i++) in[i] = plane_sample(i % GW, i / GW, 2.5f, i == q ? 1.0f : 0.0f);
         rsm_filter_push p = grid_push(2);
-        rsm_filter_cpu(in, g, &p);
+        rsm_filter_cpu(in, g, NULL, NULL, &p);
         c[q] = 0;
         for (int i = 0; i < GW * GH; i++) c[q] += g[i].irradiance.x;
     }
@@ -123,7 +123,7 @@ static void test_twin_synthetic(void)
         sum_in += in[i].irradiance.x;
     }
     rsm_filter_push p = grid_push(2);
-    rsm_filter_cpu(in, g, &p);
+    rsm_filter_cpu(in, g, NULL, NULL, &p);
     for (int i = 0; i < GW * GH; i++) sum_out += g[i].irradiance.x;
     double bound = 4 * sigma * sqrt(dev) + 1e-5 * sum_in;
     printf("energy: sum %.4f -> %.4f (%.2e relative), bound %.4f (boundary terms sqrt(sum (c-1)^2) = %.3f)\n", sum_in, sum_out,
@@ -176,8 +176,8 @@ static void test_twin_gpu(rsm_testbed *t)
                            VK_ACCESS_2_TRANSFER_READ_BIT);
         CHECK(gpu_cmd_submit_wait(&ctx, cmd, NULL) == BN_OK);
         CHECK(gpu_buffer_readback(&ctx, &dst, 0, gpu, n * sizeof *gpu) == BN_OK);
-        rsm_filter_push p = rsm_filter_params(&r.settings, &t->cam, w, h, step);
-        rsm_filter_cpu(in, cpu, &p);
+        rsm_filter_push p = rsm_filter_params(&r.settings, &t->cam, w, h, step, NULL);
+        rsm_filter_cpu(in, cpu, NULL, NULL, &p);
         double worst = 0, changed = 0;
         for (uint32_t i = 0; i < n; i++) {
             const float *a = &gpu[i].irradiance.x, *b = &cpu[i].irradiance.x, *o = &in[i].irradiance.x;

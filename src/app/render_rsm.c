@@ -16,7 +16,7 @@ static struct {
     long rsm_size, lowres, temporal;
     const char *samples, *filter, *visibility;
     int pattern, sampling;
-    double r_max, indirect_scale;
+    double r_max, indirect_scale, temporal_relax;
     int weights, env_light;
     bool rotate, aov;
 } rsm_opt;
@@ -44,6 +44,9 @@ static const cli_option rsm_options[] = {
     {"temporal", "F", "render F frames with the pattern turned per frame, each accumulated with the last by reprojection and "
      "history rejection as the viewer does (a running mean capped at 32 frames), and write the last (default: one frame)",
      OPT_INT, &rsm_opt.temporal, 1, 4096, .scope = "rsm"},
+    {"temporal-relax", "M0", "with --temporal: a pixel with n frames of history gets m0 / (m0 + n) of the a-trous filter's "
+     "change (the rest is its unfiltered value; default 8), 0: the full filter every frame", OPT_FLOAT, &rsm_opt.temporal_relax, 0, 1e6,
+     .scope = "rsm"},
     {"env-light", "prt|sh", "how an environment map lights the scene: prt (shadowed PRT transport with the --method prt options, "
      "default) or sh (the raster renderer's unshadowed SH irradiance)", OPT_CHOICE, &rsm_opt.env_light, 0, 0, env_light_names, .scope = "rsm"},
     {"aov", NULL, "also write the layers direct (direct light, emission, background; the SH environment light with --env-light sh), "
@@ -56,6 +59,7 @@ static void rsm_reset(void)
     rsm_opt.rsm_size = RSM_DEFAULT_SIZE;
     rsm_opt.lowres = RSM_DEFAULT_LOWRES;
     rsm_opt.temporal = 1;
+    rsm_opt.temporal_relax = RSM_TEMPORAL_DEFAULT_M0;
     rsm_opt.samples = rsm_opt.filter = rsm_opt.visibility = NULL;
     rsm_opt.pattern = rsm_opt.sampling = 0;
     rsm_opt.r_max = RSM_DEFAULT_RMAX;
@@ -166,6 +170,10 @@ static bn_result rsm_check(const render_job *job)
     uint32_t samples, filter, passes, vis, vis_steps;
     bn_result r = parse_samples(&samples);
     if (r || (r = parse_filter(&filter, &passes)) || (r = parse_visibility(&vis, &vis_steps))) return r;
+    if (cli_given(&rsm_opt.temporal_relax) && !cli_given(&rsm_opt.temporal)) {
+        log_error("render: --temporal-relax applies only with --temporal");
+        return BN_EINPUT;
+    }
     if (cli_given(&rsm_opt.temporal) && samples == 0) {
         log_error("render: --temporal does not apply with --samples all (every texel is exact: there is no noise to accumulate)");
         return BN_EINPUT;
@@ -251,7 +259,9 @@ static bn_result render_rsm(render_job *job)
                                   .no_shadows = o->no_shadows, .no_ambient = prt_env}};
     rs.store_indirect |= temporal; // the temporal pass reads the frame's indirect layer
     if ((r = rsm_create(ctx, &gs, &rs, &rr))) goto done;
-    if (temporal && (r = rsm_temporal_create(ctx, &(rsm_temporal_desc){.name = "render.temporal", .width = rs.width, .height = rs.height}, &tp)))
+    if (temporal && (r = rsm_temporal_create(ctx, &(rsm_temporal_desc){.name = "render.temporal", .width = rs.width, .height = rs.height,
+                                                                         .filter_m0 = rsm_opt.temporal_relax > 0 ? (float)rsm_opt.temporal_relax : -1.0f},
+                                                &tp)))
         goto done;
     if ((r = render_frames(job, &rr, &gs, &env, temporal ? &tp : NULL, (uint32_t)rsm_opt.temporal))) goto done;
     for (int i = 0; i < RASTER_SCOPE_COUNT; i++) {

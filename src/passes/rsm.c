@@ -97,6 +97,8 @@ static bn_result make_targets(gpu_context *ctx, rsm_renderer *r)
                                                          .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &r->lowres)) ||
         (res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.lowres_filtered", .size = filtered_size,
                                                          .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &r->lowres_filtered)) ||
+        (res = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "rsm.filter_raw", .size = 16 * (r->filter_on ? grid : 1),
+                                                         .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT}, &r->filter_raw)) ||
         (res = gpu_image_create(ctx, &(gpu_image_desc){.name = "rsm.hdr", .format = VK_FORMAT_R32G32B32A32_SFLOAT,
                                                        .width = s->width, .height = s->height, .usage = u}, &r->hdr)) ||
         (res = gpu_image_create(ctx, &(gpu_image_desc){.name = "rsm.indirect", .format = VK_FORMAT_R32G32B32A32_SFLOAT,
@@ -118,6 +120,7 @@ static void destroy_targets(gpu_context *ctx, rsm_renderer *r)
 {
     gpu_buffer_destroy(ctx, &r->lowres);
     gpu_buffer_destroy(ctx, &r->lowres_filtered);
+    gpu_buffer_destroy(ctx, &r->filter_raw);
     gpu_image_destroy(ctx, &r->hdr);
     gpu_image_destroy(ctx, &r->indirect);
     gpu_buffer_destroy(ctx, &r->list);
@@ -283,10 +286,11 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
                                                                          .spec_count = 4}, &r->gather[m])))
             goto fail;
     }
-    gpu_binding fb[] = {{RSM_FILTER_BIND_SRC, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}, {RSM_FILTER_BIND_DST, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+    gpu_binding fb[] = {{RSM_FILTER_BIND_SRC, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}, {RSM_FILTER_BIND_DST, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                        {RSM_FILTER_BIND_RAW, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}, {RSM_FILTER_BIND_HISTORY, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
     const shader_blob *fcs = &shader_blobs[SHADER_rsm_filter_comp];
     if ((res = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "rsm.filter", .shader = {fcs->name, fcs->code, fcs->size},
-                                                                     .bindings = fb, .binding_count = 2, .push_size = sizeof(rsm_filter_push)},
+                                                                     .bindings = fb, .binding_count = 4, .push_size = sizeof(rsm_filter_push)},
                                            &r->filter)))
         goto fail;
     gpu_binding xb[] = {{RSM_FLUX_BIND_NORMAL_FLUX, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
@@ -599,6 +603,7 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
     gpu_barriers_sampled(&b, &r->hdr);
     gpu_barriers_sampled(&b, &r->indirect);
     gpu_barriers_record(cmd, &b);
+    r->filter_history.buffer = NULL; // one frame's: set anew before every gather (rsm_temporal_frame_begin)
 }
 
 void rsm_record_filter_pass(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const render_camera *cam, gpu_buffer *src,
@@ -607,9 +612,13 @@ void rsm_record_filter_pass(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer 
     // src was written and dst read (the previous pass, the previous frame's upsampling) by compute work.
     gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                        VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
-    gpu_descriptor d[2] = {{.binding = RSM_FILTER_BIND_SRC, .buffer = src}, {.binding = RSM_FILTER_BIND_DST, .buffer = dst}};
-    gpu_bind(ctx, cmd, &r->filter, d, 2);
-    rsm_filter_push push = rsm_filter_params(&r->settings, cam, w, h, step);
+    // Without a history the shader reads none: src stands in (read by this pass anyway).
+    const rsm_filter_history *fh = &r->filter_history;
+    gpu_descriptor d[4] = {{.binding = RSM_FILTER_BIND_SRC, .buffer = src}, {.binding = RSM_FILTER_BIND_DST, .buffer = dst},
+                           {.binding = RSM_FILTER_BIND_RAW, .buffer = &r->filter_raw},
+                           {.binding = RSM_FILTER_BIND_HISTORY, .buffer = fh->buffer ? fh->buffer : src}};
+    gpu_bind(ctx, cmd, &r->filter, d, 4);
+    rsm_filter_push push = rsm_filter_params(&r->settings, cam, w, h, step, fh);
     gpu_push_constants(cmd, &r->filter, &push, sizeof push);
     vkCmdDispatch(cmd, gpu_groups(w, RSM_FILTER_LOCAL), gpu_groups(h, RSM_FILTER_LOCAL), 1);
 }

@@ -88,6 +88,15 @@ typedef enum rsm_visibility_mode {
 #define RSM_DEFAULT_FILTER_NORMAL 32.0f   // normal exponent k of rsm_filter_edge
 #define RSM_DEFAULT_FILTER_PLANE 0.5f     // plane tolerance, in footprints of step * F pixels
 
+// The temporal pass's history as the filter's relaxation reads it (passes/rsm_temporal.h; docs/rsm-temporal.md,
+// "The filter relaxes with the history"): buffer NULL (or m0 0) = the full filter at every sample.
+typedef struct rsm_filter_history {
+    const gpu_buffer *buffer;  // rsm_temporal_texel per pixel, the previous frame's (width x height of the settings)
+    mat4 prev_view_proj;       // its camera's world -> clip
+    float m0;                  // w = m0 / (m0 + n), n the frames of history at the sample's surface
+    float plane, normal_cos;   // the temporal pass's acceptance (pixel footprints, cosine)
+} rsm_filter_history;
+
 typedef struct rsm_settings {
     uint32_t width, height;
     uint32_t rsm_size;        // texels per side of each RSM layer (0 = RSM_DEFAULT_SIZE), 16..RSM_MAX_SIZE
@@ -129,6 +138,8 @@ typedef struct rsm_renderer {
     gpu_image depth, position, normal_flux; // RSM layers (2D arrays, light_count layers, at least 1)
     gpu_buffer lowres;                 // rsm_lowres_sample per low-resolution sample (per pixel at F = 1 with the filter)
     gpu_buffer lowres_filtered;        // the filter's ping-pong partner
+    gpu_buffer filter_raw;             // vec4 per sample: the unfiltered irradiance, for the relaxation (16 bytes without the filter)
+    rsm_filter_history filter_history; // the next gather's filter relaxes with this history (rsm_temporal_frame_begin sets it; one frame)
     bool filter_on;                    // the filter runs (settings resolved)
     gpu_image hdr, indirect;           // final radiance, indirect radiance (RGBA32F)
     uint32_t lowres_width, lowres_height;
@@ -173,8 +184,8 @@ void rsm_record_direct(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, g
 void rsm_record_maps(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const gpu_scene *g); // when dirty
 void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const render_camera *cam);
 // One filter pass from src to dst (rsm_lowres_sample[] of w x h) with the given step: what rsm_record_gather
-// records per pass, exposed for the test against the C twin (rsm_filter_cpu). Orders itself after earlier compute
-// work; the caller orders what reads dst.
+// records per pass, exposed for the test against the C twin (rsm_filter_cpu); it relaxes with r->filter_history
+// (binds r->filter_raw and the history). Orders itself after earlier compute work; the caller orders what reads dst.
 void rsm_record_filter_pass(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, const render_camera *cam, gpu_buffer *src,
                             gpu_buffer *dst, uint32_t w, uint32_t h, uint32_t step);
 // After the frame's submission completed (offscreen): timer results and the recomputed fraction.
@@ -209,13 +220,17 @@ double rsm_norm_paper(const float (*table)[4], uint32_t n, double r_max, uint32_
 float rsm_pixel_turns(uint32_t x, uint32_t y, float offset);
 // Interleaved rotation of gathering cell (x, y), in turns (shader: rsm_interleave_turns).
 float rsm_interleave_turns(uint32_t x, uint32_t y, float offset);
-// The push constants of one filter pass of r's settings for camera cam (what rsm_record_filter_pass pushes).
-rsm_filter_push rsm_filter_params(const rsm_settings *s, const render_camera *cam, uint32_t w, uint32_t h, uint32_t step);
+// The push constants of one filter pass of r's settings for camera cam (what rsm_record_filter_pass pushes); hist
+// NULL (or its buffer NULL) = no relaxation. The pass of step 2^(filter_passes - 1) is the last.
+rsm_filter_push rsm_filter_params(const rsm_settings *s, const render_camera *cam, uint32_t w, uint32_t h, uint32_t step,
+                                  const rsm_filter_history *hist);
 // The pattern / flux split of N for light_count lights (--sampling flux): *np pattern samples per light, *nf flux
 // samples per set, nf = round(N share) light_count.
 void rsm_flux_split(uint32_t n, float share, uint32_t light_count, uint32_t *np, uint32_t *nf);
-// The plain C twin of one rsm_filter.comp pass (float, the shader's operations in its order): src -> dst, w x h.
-void rsm_filter_cpu(const rsm_lowres_sample *src, rsm_lowres_sample *dst, const rsm_filter_push *p);
+// The plain C twin of one rsm_filter.comp pass (float, the shader's operations in its order): src -> dst, w x h;
+// raw (a float4 per sample) and hist (rsm_temporal_texel per history pixel) as the shader's RSM_FILTER_BIND_RAW and
+// _HISTORY: read and written only when p->sigma.z (m0) > 0, NULL allowed otherwise.
+void rsm_filter_cpu(const rsm_lowres_sample *src, rsm_lowres_sample *dst, gvec4 *raw, const rsm_temporal_texel *hist, const rsm_filter_push *p);
 
 // A read-back RSM layer (texels row by row, as in the images).
 typedef struct rsm_layer_cpu {

@@ -6,6 +6,7 @@
 
 #include "image/image.h"
 #include "passes/rsm.h"
+#include "passes/rsm_temporal.h"
 #include "passes/shadow.h"
 
 // A point light's cube face is a spot layer without a cone: params.x, y = 0, 1 make the cone factor 1, and the
@@ -255,16 +256,22 @@ float rsm_interleave_turns(uint32_t x, uint32_t y, float offset)
     return t - floorf(t);
 }
 
-rsm_filter_push rsm_filter_params(const rsm_settings *s, const render_camera *cam, uint32_t w, uint32_t h, uint32_t step)
+rsm_filter_push rsm_filter_params(const rsm_settings *s, const render_camera *cam, uint32_t w, uint32_t h, uint32_t step,
+                                  const rsm_filter_history *hist)
 {
-    float pix = cam->ortho ? 0.0f : 2.0f * tanf(0.5f * cam->yfov) / (float)cam->height;
-    // As fill_params (rsm.c): an orthographic projection's m[5] is -1/ymag, 2 ymag / H per pixel.
-    float ortho_pix = cam->ortho ? 2.0f / (fabsf(cam->proj.m[5]) * (float)cam->height) : 0.0f;
+    // A pixel's world size at unit distance (perspective), or minus its world size (orthographic; as fill_params
+    // (rsm.c): an orthographic projection's m[5] is -1/ymag, 2 ymag / H per pixel).
+    float pix = cam->ortho ? -2.0f / (fabsf(cam->proj.m[5]) * (float)cam->height) : 2.0f * tanf(0.5f * cam->yfov) / (float)cam->height;
     float k = s->filter_normal > 0 ? s->filter_normal : RSM_DEFAULT_FILTER_NORMAL;
     float plane = s->filter_plane > 0 ? s->filter_plane : RSM_DEFAULT_FILTER_PLANE;
-    return (rsm_filter_push){.size = {w, h, step, s->lowres ? s->lowres : 1},
-                             .camera = {cam->position.x, cam->position.y, cam->position.z, pix},
-                             .sigma = {k, plane, cam->ortho ? 1.0f : 0.0f, ortho_pix}};
+    uint32_t passes = s->filter_passes ? s->filter_passes : RSM_DEFAULT_FILTER_PASSES;
+    bool relax = hist && hist->buffer && hist->m0 > 0;
+    rsm_filter_push p = {.size = {w, h, step, s->lowres ? s->lowres : 1},
+                         .camera = {cam->position.x, cam->position.y, cam->position.z, pix},
+                         .sigma = {k, plane, relax ? hist->m0 : 0.0f, step >= 1u << (passes - 1) ? 1.0f : 0.0f},
+                         .history = {(float)s->width, (float)s->height, relax ? hist->plane : 0.0f, relax ? hist->normal_cos : 0.0f}};
+    if (relax) memcpy(p.prev_view_proj.m, hist->prev_view_proj.m, sizeof p.prev_view_proj.m);
+    return p;
 }
 
 static float atrous_h(int k)
@@ -283,7 +290,20 @@ static float filter_edge(const gvec4 *np, const gvec4 *xp, const gvec4 *nq, cons
     return wn * expf(-(t * t + r2));
 }
 
-void rsm_filter_cpu(const rsm_lowres_sample *src, rsm_lowres_sample *dst, const rsm_filter_push *p)
+// The last pass's relaxation of sample i (rsm_filter.comp): e (the passes' result) -> U + w (e - U).
+static void relax_cpu(const rsm_lowres_sample *c, const gvec4 *raw, const rsm_temporal_texel *hist, const rsm_filter_push *p, float pix,
+                      float e[3])
+{
+    const float *u = p->size.z == 1 ? &c->irradiance.x : &raw->x;
+    float h[4];
+    rsm_history_cpu(p->prev_view_proj.m, (int)p->history.x, (int)p->history.y, hist, &c->position.x, &c->normal.x, p->history.z * pix,
+                    p->history.w, h);
+    if (!(h[3] > 0.0f)) return;
+    float w = p->sigma.z / (p->sigma.z + h[3]);
+    for (int k = 0; k < 3; k++) e[k] = u[k] + w * (e[k] - u[k]);
+}
+
+void rsm_filter_cpu(const rsm_lowres_sample *src, rsm_lowres_sample *dst, gvec4 *raw, const rsm_temporal_texel *hist, const rsm_filter_push *p)
 {
     int W = (int)p->size.x, H = (int)p->size.y, step = (int)p->size.z;
     for (int y = 0; y < H; y++)
@@ -296,7 +316,7 @@ void rsm_filter_cpu(const rsm_lowres_sample *src, rsm_lowres_sample *dst, const 
             }
             const gvec4 *cp = &c->position;
             float ex = cp->x - p->camera.x, ey = cp->y - p->camera.y, ez = cp->z - p->camera.z;
-            float pix = p->sigma.z > 0.5f ? p->sigma.w : p->camera.w * sqrtf(ex * ex + ey * ey + ez * ez);
+            float pix = p->camera.w > 0.0f ? p->camera.w * sqrtf(ex * ex + ey * ey + ez * ez) : -p->camera.w;
             float fp = p->sigma.y * pix * (float)(p->size.w * p->size.z);
             float inv = 1.0f / (fp > 1e-30f ? fp : 1e-30f);
             float sum[3] = {0, 0, 0}, wsum = 0;
@@ -309,7 +329,12 @@ void rsm_filter_cpu(const rsm_lowres_sample *src, rsm_lowres_sample *dst, const 
                     sum[0] += w * q->irradiance.x, sum[1] += w * q->irradiance.y, sum[2] += w * q->irradiance.z;
                     wsum += w;
                 }
-            *o = (rsm_lowres_sample){.irradiance = {sum[0] / wsum, sum[1] / wsum, sum[2] / wsum, 1.0f}, .position = c->position,
-                                     .normal = c->normal};
+            float e[3] = {sum[0] / wsum, sum[1] / wsum, sum[2] / wsum};
+            if (p->sigma.z > 0.0f) {
+                bool last = p->sigma.w != 0.0f;
+                if (step == 1 && !last) raw[y * W + x] = c->irradiance;
+                if (last) relax_cpu(c, &raw[y * W + x], hist, p, pix, e);
+            }
+            *o = (rsm_lowres_sample){.irradiance = {e[0], e[1], e[2], 1.0f}, .position = c->position, .normal = c->normal};
         }
 }

@@ -44,6 +44,7 @@ bn_result rsm_temporal_create(gpu_context *ctx, const rsm_temporal_desc *desc, r
     if (!d->max_frames) d->max_frames = RSM_TEMPORAL_DEFAULT_FRAMES;
     if (!(d->plane > 0)) d->plane = RSM_TEMPORAL_DEFAULT_PLANE;
     if (!(d->normal_cos > 0)) d->normal_cos = RSM_TEMPORAL_DEFAULT_COS;
+    if (d->filter_m0 == 0) d->filter_m0 = RSM_TEMPORAL_DEFAULT_M0;
     if (d->max_frames > RSM_TEMPORAL_MAX_FRAMES || !d->width || !d->height) {
         log_error("%s: N %u frames (1..%u), %ux%u pixels: out of range", d->name, d->max_frames, RSM_TEMPORAL_MAX_FRAMES, d->width, d->height);
         return BN_EINPUT;
@@ -93,6 +94,10 @@ void rsm_temporal_frame_begin(rsm_temporal *t, rsm_renderer *r)
 {
     if (t->frame == 0) t->base_rotation = r->settings.rotation_turns, t->base_jitter = r->settings.jitter_turns;
     rsm_temporal_seed(t->frame, t->base_rotation, t->base_jitter, &r->settings.rotation_turns, &r->settings.jitter_turns);
+    bool relax = !t->reset && t->desc.filter_m0 > 0 && t->desc.width == r->settings.width && t->desc.height == r->settings.height;
+    r->filter_history = relax ? (rsm_filter_history){.buffer = &t->history[t->cur], .prev_view_proj = t->prev_view_proj,
+                                                     .m0 = t->desc.filter_m0, .plane = t->desc.plane, .normal_cos = t->desc.normal_cos}
+                              : (rsm_filter_history){0};
 }
 
 rsm_temporal_push rsm_temporal_params(const rsm_temporal *t, const render_camera *cam)
@@ -150,34 +155,40 @@ void rsm_temporal_record(gpu_context *ctx, VkCommandBuffer cmd, rsm_temporal *t,
 
 static float dot3(const float *a, const float *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
+void rsm_history_cpu(const float *m, int w, int h, const rsm_temporal_texel *hist, const float *x, const float *n, float tol,
+                     float cos_min, float *out)
+{
+    memset(out, 0, 4 * sizeof *out);
+    float c[4]; // m column-major, as GLSL
+    for (int r = 0; r < 4; r++) c[r] = m[r] * x[0] + m[4 + r] * x[1] + m[8 + r] * x[2] + m[12 + r];
+    if (c[3] <= 1e-6f) return;
+    float px = (c[0] / c[3] * 0.5f + 0.5f) * (float)w - 0.5f, py = (c[1] / c[3] * 0.5f + 0.5f) * (float)h - 0.5f;
+    float bx = floorf(px), by = floorf(py), fx = px - bx, fy = py - by;
+    float sum[4] = {0}, wsum = 0;
+    for (int k = 0; k < 4; k++) {
+        int dx = k & 1, dy = k >> 1, qx = (int)bx + dx, qy = (int)by + dy;
+        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+        float wt = (dx == 1 ? fx : 1.0f - fx) * (dy == 1 ? fy : 1.0f - fy);
+        const rsm_temporal_texel *t = &hist[qy * w + qx];
+        if (wt <= 0 || t->indirect.w <= 0 || t->position.w == 0) continue;
+        float e[3] = {t->position.x - x[0], t->position.y - x[1], t->position.z - x[2]};
+        if (fabsf(dot3(n, e)) > tol || dot3(n, &t->normal.x) < cos_min) continue;
+        const float *ti = &t->indirect.x;
+        for (int i = 0; i < 4; i++) sum[i] += wt * ti[i];
+        wsum += wt;
+    }
+    if (wsum > 1e-4f)
+        for (int i = 0; i < 4; i++) out[i] = sum[i] / wsum;
+}
+
 // history_at of rsm_temporal.comp: out = kept colour (rgb) and frames (w), all 0 when nothing is kept.
 static void history_at(const rsm_temporal_push *p, const rsm_temporal_texel *hist, const float x[3], const float n[3], float out[4])
 {
     memset(out, 0, 4 * sizeof *out);
     if (p->size.z != 0) return;
-    const float *m = p->prev_view_proj.m; // column-major, as GLSL
-    float c[4];
-    for (int r = 0; r < 4; r++) c[r] = m[r] * x[0] + m[4 + r] * x[1] + m[8 + r] * x[2] + m[12 + r];
-    if (c[3] <= 1e-6f) return;
-    float px = (c[0] / c[3] * 0.5f + 0.5f) * (float)p->size.x - 0.5f, py = (c[1] / c[3] * 0.5f + 0.5f) * (float)p->size.y - 0.5f;
-    float bx = floorf(px), by = floorf(py), fx = px - bx, fy = py - by;
     float d[3] = {x[0] - p->camera.x, x[1] - p->camera.y, x[2] - p->camera.z};
     float fp = p->size.w != 0 ? p->accept.w : p->camera.w * sqrtf(dot3(d, d));
-    float tol = p->accept.y * fp, sum[4] = {0}, wsum = 0;
-    for (int k = 0; k < 4; k++) {
-        int dx = k & 1, dy = k >> 1, qx = (int)bx + dx, qy = (int)by + dy;
-        if (qx < 0 || qy < 0 || qx >= (int)p->size.x || qy >= (int)p->size.y) continue;
-        float w = (dx == 1 ? fx : 1.0f - fx) * (dy == 1 ? fy : 1.0f - fy);
-        const rsm_temporal_texel *t = &hist[qy * (int)p->size.x + qx];
-        if (w <= 0 || t->indirect.w <= 0 || t->position.w == 0) continue;
-        float e[3] = {t->position.x - x[0], t->position.y - x[1], t->position.z - x[2]};
-        if (fabsf(dot3(n, e)) > tol || dot3(n, &t->normal.x) < p->accept.z) continue;
-        const float *ti = &t->indirect.x;
-        for (int i = 0; i < 4; i++) sum[i] += w * ti[i];
-        wsum += w;
-    }
-    if (wsum > 1e-4f)
-        for (int i = 0; i < 4; i++) out[i] = sum[i] / wsum;
+    rsm_history_cpu(p->prev_view_proj.m, (int)p->size.x, (int)p->size.y, hist, x, n, p->accept.y * fp, p->accept.z, out);
 }
 
 void rsm_temporal_cpu(const rsm_temporal_push *p, const rsm_temporal_texel *hist, const float *indirect, const float *gb_position,

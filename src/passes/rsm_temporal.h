@@ -15,12 +15,18 @@
 #define RSM_TEMPORAL_MAX_FRAMES 1024u
 #define RSM_TEMPORAL_DEFAULT_PLANE 1.0f   // plane tolerance in pixel footprints at the receiver
 #define RSM_TEMPORAL_DEFAULT_COS 0.9f     // normals within acos(0.9) = 25.8 degrees (as the upsampling's)
+// m0 of the filter's relaxation (docs/rsm-temporal.md, "The filter relaxes with the history"): a sample with n frames
+// of history gets U + m0 / (m0 + n) (A U - U) of its filter A. m0 = (v_U - v_A) / b_A^2, the variance the filter
+// removes over the bias it adds (per frame, relative): 7.1 (cornell) and 7.7 (cornell-open) from the 2026-12-25
+// measurements at 640x360 (docs/rsm-temporal.md).
+#define RSM_TEMPORAL_DEFAULT_M0 8.0f
 
 typedef struct rsm_temporal_desc {
     const char *name;
     uint32_t width, height;
     uint32_t max_frames;      // N (0 = RSM_TEMPORAL_DEFAULT_FRAMES), 1..RSM_TEMPORAL_MAX_FRAMES; 1 = no accumulation
     float plane, normal_cos;  // 0 = the defaults
+    float filter_m0;          // the filter's relaxation: 0 = RSM_TEMPORAL_DEFAULT_M0, < 0 = off (the full filter every frame)
 } rsm_temporal_desc;
 
 typedef struct rsm_temporal {
@@ -46,7 +52,8 @@ static inline void rsm_temporal_reset(rsm_temporal *t) { t->reset = true; }
 // g^3 = g + 1) added to the base offsets, so frame 0 is the renderer's own pattern and any run of frames spreads its
 // rotations evenly over the turn.
 void rsm_temporal_seed(uint32_t k, float base_rotation, float base_jitter, float *rotation, float *jitter);
-// Before the gather of a frame: sets r's rotation_turns and jitter_turns to this frame's seed.
+// Before the gather of a frame: sets r's rotation_turns and jitter_turns to this frame's seed, and r's filter_history
+// to this pass's (none after a reset, with the relaxation off or at another size: the full filter).
 void rsm_temporal_frame_begin(rsm_temporal *t, rsm_renderer *r);
 // After rsm_record_gather: t->out and t->indirect for this frame (timed as RSM_TEMPORAL in r's timer); the camera
 // becomes the history's.
@@ -58,3 +65,8 @@ rsm_temporal_push rsm_temporal_params(const rsm_temporal *t, const render_camera
 // row 0 at the top) -> *out (the pixel's new history texel; its indirect.rgb is the accumulated radiance).
 void rsm_temporal_cpu(const rsm_temporal_push *p, const rsm_temporal_texel *hist, const float *indirect, const float *gb_position,
                       const float *gb_normal, uint32_t x, uint32_t y, rsm_temporal_texel *out);
+// The history at x (normal n; 3 floats each) as rsm_history.glsl's rsm_history_fetch, float, its operations in its order: the
+// prev_view_proj m (column-major) projection into the w x h history hist, its bilinear taps kept within tol (world)
+// of x's plane and cos_min of its normal -> out (rgb colour, w frames; all 0 where nothing is kept).
+void rsm_history_cpu(const float *m, int w, int h, const rsm_temporal_texel *hist, const float *x, const float *n, float tol,
+                     float cos_min, float *out);
