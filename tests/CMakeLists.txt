@@ -98,3 +98,6 @@ set_tests_properties(test_prt_gltf_shared PROPERTIES TIMEOUT 2400)
 # test_rsm_vis (issue 14, indirect visibility): the march costs K steps per gathered texel; under ASan on a shared
 # 2-core machine the program took 7 minutes, more than the default 600 s leaves room for.
 set_tests_properties(test_rsm_vis PROPERTIES TIMEOUT 1500)
+# test_rsm_temporal (issue 14, the filter relaxing with the history): 64 + 32 + 32 accumulated frames and the move;
+# 5 minutes under ASan on the loaded 2-core machine, too close to the default 600 s.
+set_tests_properties(test_rsm_temporal PROPERTIES TIMEOUT 1500)
