@@ -56,12 +56,33 @@ bn_result prt_model_select(gpu_context *ctx, const scene *sc, const prt_data *d,
 }
 
 bn_result prt_model_choose(gpu_context *ctx, const scene *sc, prt_settings *s, const prt_cache_use *u, const sh_coeffs *full,
-                           const prt_model_want *w, prt_data *d, prt_selection *sel, double *e0, bool *rays_met)
+                           const prt_model_want *w, prt_data *d, prt_selection *sel, double *noise, bool *rays_met)
 {
-    *e0 = NAN, *rays_met = true;
+    double e0;
+    *noise = NAN, *rays_met = true;
     bn_result r = BN_OK;
-    if (w->choose_rays) r = prt_model_rays(ctx, sc, s, u, full, w->target, &s->rays, e0, rays_met);
-    if (!r) r = prt_load_or_bake(ctx, sc, s, u, d, NULL);
-    if (!r) r = prt_model_select(ctx, sc, d, u, full, w->target, w->nonneg, sel);
+    if (w->choose_rays && w->pilot) r = prt_model_rays(ctx, sc, s, u, full, w->target, &s->rays, &e0, rays_met);
+    while (!r) {
+        float *delta = NULL;
+        if (!(r = prt_load_or_bake(ctx, sc, s, u, d, NULL)) && !(r = prt_model_noise(ctx, sc, d, u, &delta)))
+            prt_select_model_noise(d, delta, full, w->target, w->nonneg, sel);
+        uint32_t next = 0;
+        bool met = true;
+        if (!r && w->choose_rays) {
+            next = prt_noise_step(d, delta, full, w->target, w->nonneg, sel, noise, &met);
+            *rays_met = met; // the rung kept's measured noise decides (the pilot's extrapolation was a bound)
+            if (next)
+                log_verbose("prt: the bake at %u rays has a measured noise of %.4g, above the noise's share %g x %g, which alone keeps "
+                            "the target from being met; %u rays are predicted to bring it within (1/sqrt(S) from this bake)",
+                            s->rays, *noise, PRT_NOISE_SHARE, w->target, next);
+            else
+                log_verbose("prt: the ray ladder keeps %u rays (measured noise %.4g; the noise's share %g x %g)%s", s->rays, *noise,
+                            PRT_NOISE_SHARE, w->target, met ? "" : ": it is above the share at the ladder's top rung");
+        }
+        free(delta);
+        if (r || !next) break;
+        prt_data_free(d);
+        s->rays = next;
+    }
     return r;
 }

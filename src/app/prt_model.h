@@ -23,13 +23,18 @@ bn_result prt_model_rays(gpu_context *ctx, const scene *sc, const prt_settings *
 bn_result prt_model_select(gpu_context *ctx, const scene *sc, const prt_data *d, const prt_cache_use *u, const sh_coeffs *full,
                            double target, bool nonneg, prt_selection *sel);
 
-// The selector's bake and model from the cache or baked: with choose_rays the rays of the ladder first
-// (prt_model_rays; s->rays is set to them, *e0 and *rays_met as there), then the bake s into *d (prt_load_or_bake;
-// caller frees), then prt_model_select. render --method prt (SH, not glTF) and view's prt mode both call it.
+// The selector's bake and model from the cache or baked. With choose_rays the ray ladder (prt/prt_noise.h): its first
+// rung is the 64-ray pilot's extrapolation (prt_model_rays, with pilot: an explicit target) or s->rays (the default
+// target: 1024, the default bake, no pilot); every rung baked is measured (its partner's noise) and selected, and
+// prt_noise_step says whether it goes up a rung (s->rays is set to the rung kept). Then the bake s is in *d
+// (prt_load_or_bake; caller frees) and its selection in *sel. *noise: the kept rung's measured noise under `full`
+// (NaN without choose_rays); *rays_met false when more rays were wanted above the ladder's top (or, with pilot,
+// the pilot found none within the share). render --method prt (SH, not glTF) and view's prt mode both call it.
 typedef struct prt_model_want {
     double target;
-    bool choose_rays; // an explicit target: the ray ladder (the default target keeps s->rays)
+    bool choose_rays; // no --rays: the ray ladder
+    bool pilot;       // the ladder starts from the 64-ray pilot (an explicit target) rather than at s->rays
     bool nonneg;      // the guard against ringing (off when the user gave a window)
 } prt_model_want;
 bn_result prt_model_choose(gpu_context *ctx, const scene *sc, prt_settings *s, const prt_cache_use *u, const sh_coeffs *full,
-                           const prt_model_want *w, prt_data *d, prt_selection *sel, double *e0, bool *rays_met);
+                           const prt_model_want *w, prt_data *d, prt_selection *sel, double *noise, bool *rays_met);

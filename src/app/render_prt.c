@@ -302,14 +302,14 @@ static void say_order(render_job *job, const prt_data *d, const prt_selection *s
                     "%s, is in the prediction (its own share %.4g)", sel->order, wn, sel->window_error);
 }
 
-// --target-error E given, no --order, no --rays: the rays came from the ladder (prt/prt_noise.h); said when even its
-// top rung is predicted to leave more noise than the noise's share.
-static void say_rays(const render_job *job, uint32_t rays, double e0, bool met)
+// No --order, no --rays: the rays came from the ladder (prt/prt_noise.h, the default target's too); said when even its
+// top rung measures more noise than the noise's share and only that keeps the target from being met.
+static void say_rays(const render_job *job, uint32_t rays, double noise, bool met)
 {
+    char tn[64];
     if (!met)
-        log_warn("prt: --target-error %g: even %u rays per vertex are predicted to leave a bake noise of %.4g, above the noise's "
-                 "share %g; baking %u", job->opt->target_error, rays, e0 * sqrt((double)PRT_NOISE_LADDER_MIN / rays),
-                 PRT_NOISE_SHARE * job->opt->target_error, rays);
+        SELECT_NOTE(job, "prt: %s: even %u rays per vertex leave a measured bake noise of %.4g, above the noise's share %g; "
+                    "baking %u", target_name(job, tn, sizeof tn), rays, noise, PRT_NOISE_SHARE * job->opt->target_error, rays);
 }
 
 // Keeps the first order^2 coefficients of every vertex (diffuse transport: the selector's bake at the highest order
@@ -383,21 +383,22 @@ bn_result render_prt_image(render_job *job, const gpu_scene *gs, const gpu_envir
     int order = s.order;
     prt_cache_use use = {.path = o.cache, .rebake = o.rebake, .match_bounces = bounces_given, .path_kind = (prt_bake_path)o.bake_on,
                          .threads = (uint32_t)o.bake_threads};
-    // An explicit target picks the rays too (the default target keeps --rays, 1024 without it: bake's default cache).
-    bool rays_chosen = select && !job->opt->target_default && !cli_given(&o.rays);
+    // Without --rays the target picks the rays (the ladder: an explicit target from the 64-ray pilot, the default from
+    // the default bake's 1024, going up only when its measured noise keeps the target from being met); not for glTF.
     bool gltf = cli_given(&job->opt->brdf) && job->opt->brdf == RENDER_BRDF_GLTF;
+    bool rays_chosen = select && !cli_given(&o.rays) && !gltf;
     sh_coeffs full; // the lighting at the bake's order, unwindowed: what the predictors compare every lighting with
     if (select && (r = full_lighting(job, env, s.order, &full))) goto done;
     if (gltf) {
         if ((r = render_prt_gltf_data(job, &s, (uint32_t)o.bake_threads, o.rebake, o.bake_on, &d))) goto done;
         if (select && (r = prt_model_select(ctx, job->scene, &d, &use, &full, job->opt->target_error, !o.window, &sel))) goto done;
     } else if (select) {
-        double e0;
+        double noise;
         bool met;
-        if ((r = prt_model_choose(ctx, job->scene, &s, &use, &full, &(prt_model_want){job->opt->target_error, rays_chosen, !o.window},
-                                  &d, &sel, &e0, &met)))
-            goto done;
-        say_rays(job, s.rays, e0, met);
+        prt_model_want want = {.target = job->opt->target_error, .choose_rays = rays_chosen, .pilot = !job->opt->target_default,
+                               .nonneg = !o.window};
+        if ((r = prt_model_choose(ctx, job->scene, &s, &use, &full, &want, &d, &sel, &noise, &met))) goto done;
+        say_rays(job, s.rays, noise, met);
     } else if ((r = prt_load_or_bake(ctx, job->scene, &s, &use, &d, NULL))) {
         goto done;
     }
@@ -479,7 +480,8 @@ static bn_result sun_needed(render_job *job, const gpu_environment *env, bool *n
     bn_result r = checked_settings(&s, &bounces_given);
     if (r) return r;
     s.order = PRT_MAX_ORDER;
-    // When the rays will be chosen, the ladder's pilot bake (which that choice loads again) decides the sun.
+    // When the rays will be chosen, the ladder's first bake (which that choice loads again) decides the sun: an explicit
+    // target's 64-ray pilot, the default target's default bake (s.rays, 1024 without --rays).
     if (!job->opt->target_default && !cli_given(&o.rays) && !cli_given(&o.order)) s.rays = PRT_NOISE_LADDER_MIN;
     prt_data d = {0};
     sh_coeffs map, full;

@@ -347,7 +347,7 @@ static int parse_args(int argc, char **argv, view_args *a)
         {"order", "L", "prt mode: start at SH order L, 1..10 (default: chosen for render's default target 0.02 with a map, "
          "as render --method prt --sun off; else 3)", OPT_INT, &o.order, 1, PRT_MAX_ORDER},
         {"target-error", "E", "prt mode (SH basis, with a map): choose the order, window and rays per vertex for a relative RMS "
-         "error of at most E, as render --method prt --target-error (default: 0.02 with the bake's rays); starts in the prt "
+         "error of at most E, as render --method prt --target-error (default: 0.02, the rays from 1024 up); starts in the prt "
          "mode without --mode; --order wins", OPT_FLOAT, &o.target_error, 1e-4, 1},
         {"transport", "T[:B]", "prt mode, haar basis: unshadowed, shadowed (default) or interreflected[:B] (B bounces, 0 .. 8, "
          "default 2; baked on the CPU), as render --method prt --basis haar --transport; the start's transport, which T "

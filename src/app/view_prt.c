@@ -172,7 +172,7 @@ static bn_result project_map(view_shared *v, prt_view *p)
 }
 
 // No --order, a map: the order-10 bake (render's default one) and the selector's model at the default target, or at
-// view --target-error E (which picks the rays too, as render's explicit target does), for the lighting shown
+// view --target-error E, the rays from render's ladder (from the pilot for E, from 1024 for the default), for the lighting shown
 // (map_light, turned as the view is): prt_model_choose, render's own code path. The bake stays loaded: every order up
 // to 10 is then free.
 static bn_result choose_model(view_shared *v, prt_view *p)
@@ -186,9 +186,10 @@ static bn_result choose_model(view_shared *v, prt_view *p)
     prt_lighting_prepare(&p->map_light, v->env->rotation, &(sh_window){SH_WINDOW_NONE, 0}, &full);
     prt_data d = {0};
     prt_selection sel;
-    double e0;
+    double noise;
     bool rays_met;
-    bn_result r = prt_model_choose(v->ctx, v->scene, &s, NULL, &full, &(prt_model_want){target, given, true}, &d, &sel, &e0, &rays_met);
+    prt_model_want want = {.target = target, .choose_rays = true, .pilot = given, .nonneg = true}; // view has no --rays
+    bn_result r = prt_model_choose(v->ctx, v->scene, &s, NULL, &full, &want, &d, &sel, &noise, &rays_met);
     if (r) {
         prt_data_free(&d);
         return r;
@@ -197,12 +198,16 @@ static bn_result choose_model(view_shared *v, prt_view *p)
     p->have[PRT_SHADOWED] = true;
     p->order = sel.order;
     if (sel.window.kind != SH_WINDOW_NONE) p->window = 3, p->auto_window = sel.window; // W cycles on from "auto"
-    if (!rays_met)
-        log_warn("prt view: --target-error %g: even %u rays per vertex are predicted to leave a bake noise above the noise's share %g",
-                 target, d.settings.rays, PRT_NOISE_SHARE * target);
-    log_info("prt view: %s %g: SH order %d, window %s, %u rays%s, predicted error %.4g (truncation %.4g, bake noise "
-             "%.4g)%s; --order L starts at order L", given ? "--target-error" : "the default target", target, sel.order,
-             window_names[p->window], d.settings.rays, given ? " (chosen)" : "", sel.predicted, sel.truncation, sel.noise,
+    const char *tn = given ? "--target-error" : "the default target";
+    if (!rays_met && given)
+        log_warn("prt view: %s %g: even %u rays per vertex leave a measured bake noise of %.4g, above the noise's share %g", tn,
+                 target, d.settings.rays, noise, PRT_NOISE_SHARE * target);
+    else if (!rays_met)
+        log_verbose("prt view: %s %g: even %u rays per vertex leave a measured bake noise of %.4g, above the noise's share %g", tn,
+                    target, d.settings.rays, noise, PRT_NOISE_SHARE * target);
+    log_info("prt view: %s %g: SH order %d, window %s, %u rays (chosen), predicted error %.4g (truncation %.4g, bake noise "
+             "%.4g)%s; --order L starts at order L", tn, target, sel.order, window_names[p->window], d.settings.rays,
+             sel.predicted, sel.truncation, sel.noise,
              sel.met ? "" : ", no order below 10 is predicted to meet it");
     return BN_OK;
 }

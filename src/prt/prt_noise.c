@@ -72,3 +72,18 @@ uint32_t prt_noise_rays(double e0, uint32_t s0, double budget, bool *met)
     *met = false;
     return PRT_NOISE_LADDER_MAX;
 }
+
+uint32_t prt_noise_step(const prt_data *d, const float *delta, const sh_coeffs *full, double target, bool nonneg,
+                        const prt_selection *sel, double *e, bool *met)
+{
+    const double budget = PRT_NOISE_SHARE * target;
+    *met = true;
+    *e = prt_noise_error(d, delta, full, full, NULL);
+    if (sel->met || !(*e > budget)) return 0; // met, or the miss is the truncation's: more rays would not make it
+    prt_selection trunc;
+    prt_select_model(d, full, target * sqrt(1 - PRT_NOISE_SHARE * PRT_NOISE_SHARE), nonneg, &trunc);
+    if (!trunc.met) return 0; // no order meets what the noise's share leaves: the truncation misses anyway
+    uint32_t next = prt_noise_rays(*e, d->settings.rays, budget, met);
+    if (next <= d->settings.rays) *met = false; // at the top rung already
+    return next > d->settings.rays ? next : 0;
+}

@@ -32,6 +32,7 @@
 // e_noise / sqrt(2): the predictor is conservative there.
 #pragma once
 #include "prt/prt.h"
+#include "prt/prt_select.h"
 
 // The partner's seed: a golden-ratio word xored into the high half (user seeds are 32-bit, so no user seed is a
 // partner's). The jitter hashes low ^ high (prt_direction), so the partner's hash input differs in about half of its
@@ -61,3 +62,13 @@ double prt_noise_error(const prt_data *d, const float *delta, const sh_coeffs *f
 #define PRT_NOISE_SHARE 0.5
 // The smallest rung S >= S0 of the ladder with e0 sqrt(S0 / S) <= budget; the top rung when none (*met false).
 uint32_t prt_noise_rays(double e0, uint32_t s0, double budget, bool *met);
+// The ladder's step after a bake d at S rays (docs/model-selection.md "The rays"): its noise is measured there, and
+// more rays are baked only when they can make the target and nothing else can: the selection sel
+// (prt_select_model_noise of d at `target`) did not meet it, the bake's noise e (prt_noise_error under `full`, every
+// coefficient) is above the noise's share, and the truncation alone meets what the share leaves
+// (prt_select_model at target sqrt(1 - PRT_NOISE_SHARE^2)). The rung is then prt_noise_rays(e, S, share x target):
+// the 1/sqrt(S) bound from the point measured (an upper bound of the noise there too: e itself is the partner's
+// upper bound, and stratification falls faster). Returns that rung (above S), else 0 (keep S); *e gets the noise
+// measured; *met false only when more rays are wanted and none are left (S at the top rung: 0 then).
+uint32_t prt_noise_step(const prt_data *d, const float *delta, const sh_coeffs *full, double target, bool nonneg,
+                        const prt_selection *sel, double *e, bool *met);
