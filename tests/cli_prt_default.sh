@@ -16,6 +16,7 @@ num() { sed -n "s/.*\"$1\":\([^,}]*\).*/\1/p" "$2"; }
 expect "path reference" 0 "$B" render $S --method path --bounces 0 --spp 256 --out "$T/path.exr"
 expect "the newcomer's command" 0 "$B" render $S --method prt --json --verbose --reference "$T/path.exr" --out "$T/new.exr"
 cp "$T/out" "$T/new.json"
+cp "$T/err" "$T/new.err"
 grep -q 'prt: the default target 0.02: SH order [1-9], window' "$T/err"; check "--verbose names the default target and the order" "[ $? = 0 ]"
 grep -q 'render: achieved error .* against --reference' "$T/err"; check "--verbose reports the achieved error" "[ $? = 0 ]"
 grep -q 'warning' "$T/err"; check "the default's choices are not warnings" "[ $? != 0 ]"
@@ -40,6 +41,14 @@ grep -q '"sun":true,"sources":1,' "$T/new.json"; check "--json: the sun was take
 p=$(num predicted_error "$T/new.json")
 check "--json: the prediction meets the default target ($p <= 0.02)" "awk 'BEGIN { exit !($p <= 0.02) }'"
 grep -q '"predicted_meets_target":true' "$T/new.json"; check "--json: said to meet it" "[ $? = 0 ]"
+# The default target's ray ladder (docs/model-selection.md "The rays") starts at the default bake's 1024 rays and goes
+# up only when the measured noise alone keeps the target: here the selection meets 0.02 at 1024 (measured noise
+# 0.0078 by the partner's bound, within the share 0.01), so it keeps 1024, the old default's bake and cost, reported
+# as chosen; run from the 64-ray pilot the ladder would have baked 2048.
+grep -q '"rays":1024,"rays_chosen":true' "$T/new.json"; check "--json: the ladder kept 1024 rays, chosen" "[ $? = 0 ]"
+grep -q 'prt: the ray ladder keeps 1024 rays (measured noise' "$T/new.err"; check "--verbose says the ladder kept 1024" "[ $? = 0 ]"
+n=$(num predicted_noise "$T/new.json")
+check "the default's noise at 1024 rays ($n) is within the share 0.01" "awk 'BEGIN { exit !($n > 0 && $n <= 0.01) }'"
 for k in total_ms bake_vertices transport_bytes gpu_scopes achieved_error_sd; do
     grep -q "\"$k\":" "$T/new.json"; check "--json reports $k" "[ $? = 0 ]"
 done

@@ -9,7 +9,7 @@
 // check is |expected - predicted| <= Z sd with Z = 4, where expected = sqrt((achieved_S^2 + achieved_S'^2) / (1 + m)),
 // the estimator's exact expectation (prt_noise.h); for m = 1 that is the achieved noise itself, for m = 4 (the
 // default's partner) predicted is an upper bound on achieved_S, at most sqrt((1 + m^2) / (1 + m)) x it, both
-// checked. Then: the 1/sqrt(S) extrapolation from 64 rays is not below
+// checked. Then: the ladder's step from a measured point (prt_noise_step) and its rule, the 1/sqrt(S) extrapolation from 64 rays is not below
 // the noise achieved at 256 (it is meant as an upper bound: stratification falls faster), the ladder's arithmetic,
 // and prt_select_model_noise's budget.
 #include <math.h>
@@ -145,6 +145,46 @@ int main(void)
     double extrap = predicted[0] * 0.5;
     printf("64 -> 256 extrapolated %.5f, achieved at 256 %.5f (ratio %.3f)\n", extrap, ach[2], ach[2] / extrap);
     CHECK(ach[2] <= extrap + Z * sds[0] * 0.5 + Z * asd[2]);
+    // The ladder's step from a measured point (prt_noise_step, the default target's ladder): the quarter-rays partner's
+    // bound at 64 rays, e_64, names 256 rays for a budget of e_64 / 2 (the 1/sqrt(S) bound), and the bound measured
+    // there the same way (its partner at 64) is within that budget: both carry the partner's over-estimate (1.30x,
+    // above), so their ratio is the noise's own fall, which stratification makes faster than 1/sqrt(S). Tolerance:
+    // Z of the two predictions' sds in quadrature (independent bakes).
+    bool step_met;
+    CHECK(prt_noise_rays(predicted[1], 64, predicted[1] * 0.5, &step_met) == 256 && step_met);
+    printf("step 64 -> 256 from the measured bound %.5f: budget %.5f, measured there %.5f (ratio %.3f)\n", predicted[1],
+           predicted[1] * 0.5, predicted[2], predicted[2] / (predicted[1] * 0.5));
+    CHECK(predicted[2] <= predicted[1] * 0.5 + Z * sqrt(pow(sds[1] * 0.5, 2) + pow(sds[2], 2)));
+    // Its rule on the 64-ray bake and its 16-ray partner (e_64 = 0.064 measured): at E = 0.04 the noise alone keeps
+    // the target (the selection misses, its share 0.02 < e_64, and an order's truncation is within E sqrt(3/4) / 1.3 =
+    // 0.027: checked, the premise): a rung up, the one prt_noise_rays names; at E = 0.5 the selection meets it: none;
+    // at E = 0.002 no order's truncation meets E sqrt(3/4) (checked): none (more rays would not make it).
+    {
+        prt_data b;
+        bake(&mesh, 16, prt_noise_partner_seed(1), &b);
+        float *dn = NULL;
+        CHECK(prt_noise_delta(&bk[1], &b, "test", &dn) == BN_OK);
+        const double targets[] = {0.04, 0.5, 0.002};
+        for (int i = 0; i < 3; i++) {
+            prt_selection sel;
+            prt_select_model_noise(&bk[1], dn, &light, targets[i], true, &sel);
+            double e;
+            bool m2;
+            uint32_t next = prt_noise_step(&bk[1], dn, &light, targets[i], true, &sel, &e, &m2);
+            printf("step at E = %g: selection %s (order %d), measured noise %.5f, next rung %u\n", targets[i], sel.met ? "met" : "not met",
+                   sel.order, e, next);
+            CHECK_NEAR(e, predicted[1], 1e-12);
+            prt_selection trunc;
+            prt_select_model(&bk[1], &light, targets[i] * sqrt(1 - PRT_NOISE_SHARE * PRT_NOISE_SHARE), true, &trunc);
+            CHECK(i == 1 || (trunc.met == (i == 0) && !sel.met), "E %g: the premise (truncation met %d, selection met %d)", targets[i],
+                  trunc.met, sel.met);
+            bool m3;
+            CHECK(next == (i == 0 ? prt_noise_rays(e, 64, PRT_NOISE_SHARE * targets[i], &m3) : 0u) && m2, "E %g: next %u", targets[i], next);
+        }
+        free(dn);
+        b.mesh = (prt_mesh){0};
+        prt_data_free(&b);
+    }
     CHECK(prt_noise_partner_rays(1024) == 256 && prt_noise_partner_rays(256) == 64 && prt_noise_partner_rays(128) == 64 &&
           prt_noise_partner_rays(64) == 64 && prt_noise_partner_rays(32) == 32);
     for (int i = 0; i < 3; i++) bk[i].mesh = (prt_mesh){0}, prt_data_free(&bk[i]);
