@@ -145,11 +145,11 @@ int main(void)
     double extrap = predicted[0] * 0.5;
     printf("64 -> 256 extrapolated %.5f, achieved at 256 %.5f (ratio %.3f)\n", extrap, ach[2], ach[2] / extrap);
     CHECK(ach[2] <= extrap + Z * sds[0] * 0.5 + Z * asd[2]);
-    // The ladder's step from a measured point (prt_noise_step, the default target's ladder): the quarter-rays partner's
-    // bound at 64 rays, e_64, names 256 rays for a budget of e_64 / 2 (the 1/sqrt(S) bound), and the bound measured
-    // there the same way (its partner at 64) is within that budget: both carry the partner's over-estimate (1.30x,
-    // above), so their ratio is the noise's own fall, which stratification makes faster than 1/sqrt(S). Tolerance:
-    // Z of the two predictions' sds in quadrature (independent bakes).
+    // The 1/sqrt(S) bound from a measured point (why prt_noise_step goes one rung at a time rather than to the rung the
+    // bound names): the quarter-rays partner's bound at 64 rays, e_64, names 256 rays for a budget of e_64 / 2, and
+    // the bound measured there the same way (its partner at 64) is within that budget, well below it: both carry the
+    // partner's over-estimate (1.30x, above), so their ratio is the noise's own fall, faster than 1/sqrt(S).
+    // Tolerance: Z of the two predictions' sds in quadrature (independent bakes).
     bool step_met;
     CHECK(prt_noise_rays(predicted[1], 64, predicted[1] * 0.5, &step_met) == 256 && step_met);
     printf("step 64 -> 256 from the measured bound %.5f: budget %.5f, measured there %.5f (ratio %.3f)\n", predicted[1],
@@ -157,7 +157,7 @@ int main(void)
     CHECK(predicted[2] <= predicted[1] * 0.5 + Z * sqrt(pow(sds[1] * 0.5, 2) + pow(sds[2], 2)));
     // Its rule on the 64-ray bake and its 16-ray partner (e_64 = 0.064 measured): at E = 0.04 the noise alone keeps
     // the target (the selection misses, its share 0.02 < e_64, and an order's truncation is within E sqrt(3/4) / 1.3 =
-    // 0.027: checked, the premise): a rung up, the one prt_noise_rays names; at E = 0.5 the selection meets it: none;
+    // 0.027: checked, the premise): one rung up, 128; at E = 0.5 the selection meets it: none;
     // at E = 0.002 no order's truncation meets E sqrt(3/4) (checked): none (more rays would not make it).
     {
         prt_data b;
@@ -178,8 +178,12 @@ int main(void)
             prt_select_model(&bk[1], &light, targets[i] * sqrt(1 - PRT_NOISE_SHARE * PRT_NOISE_SHARE), true, &trunc);
             CHECK(i == 1 || (trunc.met == (i == 0) && !sel.met), "E %g: the premise (truncation met %d, selection met %d)", targets[i],
                   trunc.met, sel.met);
-            bool m3;
-            CHECK(next == (i == 0 ? prt_noise_rays(e, 64, PRT_NOISE_SHARE * targets[i], &m3) : 0u) && m2, "E %g: next %u", targets[i], next);
+            CHECK(next == (i == 0 ? 128u : 0u) && m2, "E %g: next %u", targets[i], next); // one rung up
+            if (i == 0) { // the same bake taken as the top rung's: no rung left, said (*met false)
+                prt_data top = bk[1];
+                top.settings.rays = PRT_NOISE_LADDER_MAX;
+                CHECK(prt_noise_step(&top, dn, &light, targets[i], true, &sel, &e, &m2) == 0 && !m2);
+            }
         }
         free(dn);
         b.mesh = (prt_mesh){0};

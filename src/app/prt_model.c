@@ -73,7 +73,7 @@ bn_result prt_model_choose(gpu_context *ctx, const scene *sc, prt_settings *s, c
             *rays_met = met; // the rung kept's measured noise decides (the pilot's extrapolation was a bound)
             if (next)
                 log_verbose("prt: the bake at %u rays has a measured noise of %.4g, above the noise's share %g x %g, which alone keeps "
-                            "the target from being met; %u rays are predicted to bring it within (1/sqrt(S) from this bake)",
+                            "the target from being met; %u rays next (one rung up, measured in turn)",
                             s->rays, *noise, PRT_NOISE_SHARE, w->target, next);
             else
                 log_verbose("prt: the ray ladder keeps %u rays (measured noise %.4g; the noise's share %g x %g)%s", s->rays, *noise,

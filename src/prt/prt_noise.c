@@ -83,7 +83,10 @@ uint32_t prt_noise_step(const prt_data *d, const float *delta, const sh_coeffs *
     prt_selection trunc;
     prt_select_model(d, full, target * sqrt(1 - PRT_NOISE_SHARE * PRT_NOISE_SHARE), nonneg, &trunc);
     if (!trunc.met) return 0; // no order meets what the noise's share leaves: the truncation misses anyway
-    uint32_t next = prt_noise_rays(*e, d->settings.rays, budget, met);
+    // One rung at a time (the next power of two), measured before another: the noise falls faster than the 1/sqrt(S)
+    // bound (S^-0.73 on prt-object), so a jump to the rung the bound names over-buys where one rung already meets E.
+    uint32_t next = PRT_NOISE_LADDER_MIN;
+    while (next <= d->settings.rays && next < PRT_NOISE_LADDER_MAX) next *= 2;
     if (next <= d->settings.rays) *met = false; // at the top rung already
     return next > d->settings.rays ? next : 0;
 }

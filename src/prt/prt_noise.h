@@ -66,9 +66,11 @@ uint32_t prt_noise_rays(double e0, uint32_t s0, double budget, bool *met);
 // more rays are baked only when they can make the target and nothing else can: the selection sel
 // (prt_select_model_noise of d at `target`) did not meet it, the bake's noise e (prt_noise_error under `full`, every
 // coefficient) is above the noise's share, and the truncation alone meets what the share leaves
-// (prt_select_model at target sqrt(1 - PRT_NOISE_SHARE^2)). The rung is then prt_noise_rays(e, S, share x target):
-// the 1/sqrt(S) bound from the point measured (an upper bound of the noise there too: e itself is the partner's
-// upper bound, and stratification falls faster). Returns that rung (above S), else 0 (keep S); *e gets the noise
-// measured; *met false only when more rays are wanted and none are left (S at the top rung: 0 then).
+// (prt_select_model at target sqrt(1 - PRT_NOISE_SHARE^2)). The rung is then the next one up (the smallest power of
+// two above S), which is baked and measured in turn: not the rung the 1/sqrt(S) bound names from e, since the noise
+// falls faster than the bound (test_prt_noise: 0.73x it over 64 -> 256) and the selection may meet E with the noise
+// still above its share (polyhaven_apartment at the default target: 2048 rays meet it, the bound from 1024 names
+// 4096). Returns that rung, else 0 (keep S); *e gets the noise measured; *met false only when more rays are wanted
+// and none are left (S at the top rung: 0 then).
 uint32_t prt_noise_step(const prt_data *d, const float *delta, const sh_coeffs *full, double target, bool nonneg,
                         const prt_selection *sel, double *e, bool *met);
