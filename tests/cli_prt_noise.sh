@@ -42,4 +42,26 @@ expect "bake --order 3 --target-error 0.05: --order wins" 0 "$B" bake prt-object
 grep -q 'it wins over --target-error' "$T/err"; check "says that --order wins" "[ $? = 0 ]"
 expect "bake of a scene without a map keeps order 3" 0 "$B" bake cornell --rays 8 --json --out "$T/c.prt"
 check "no map: order 3" "[ '$(num order "$T/out")' = 3 ] && ! grep -q '\"model\"' '$T/out'"
+
+# The default target's ladder going up a rung (docs/model-selection.md "The rays"): under the shared
+# polyhaven_apartment the default bake's 1024 rays miss 0.02 only because of their noise (measured 2026-12-25: 0.0191
+# against the share 0.01, order 10 not met; order 9's truncation, 0.0117, within 0.87 x 0.02 / 1.3), so bake goes up
+# one rung, to 2048, which meets 0.02 (order 9, predicted 0.0160, noise 0.0113); the 1/sqrt(S) bound from 1024 would
+# have named 4096. render afterwards bakes nothing and chooses the same rays and order. Runs where ../shared has the map.
+AP="${BOUNCE_SHARED_DATA:-$(dirname "$0")/../../shared/data}/env/polyhaven_apartment_512.exr"
+if [ -f "$AP" ]; then
+    expect "bake under polyhaven_apartment (default target)" 0 "$B" bake prt-object --env "$AP" --json --verbose
+    cp "$T/out" "$T/ap.json"
+    check "the ladder went up one rung to 2048 rays ($(num rays "$T/ap.json"))" "[ '$(num rays "$T/ap.json")' = 2048 ]"
+    grep -q 'bake: 1024 rays leave a measured noise of' "$T/err"; check "bake --verbose says why it went up" "[ $? = 0 ]"
+    grep -q '"rays_chosen":true' "$T/ap.json" && grep -q '"predicted_meets_target":true' "$T/ap.json"
+    check "chosen, and 2048 rays meet the default target" "[ $? = 0 ]"
+    ao=$(sed -n 's/.*"model":{[^}]*"order":\([0-9]*\).*/\1/p' "$T/ap.json")
+    expect "render under polyhaven_apartment after it" 0 "$B" render prt-object --env "$AP" --method prt --size 32x18 --json --verbose --out "$T/ap.exr"
+    grep -q 'baking' "$T/err"; check "render finds every rung and partner in the cache" "[ $? != 0 ]"
+    grep -q 'prt: the bake at 1024 rays has a measured noise of' "$T/err"; check "render --verbose says the rung it went up" "[ $? = 0 ]"
+    check "render chose bake's rays and order (2048 / $ao)" "[ '$(num rays "$T/out")' = 2048 ] && [ '$(num order "$T/out")' = '$ao' ]"
+else
+    echo "(polyhaven_apartment_512.exr not in the shared data: the ladder's step is not checked here)"
+fi
 finish

@@ -37,13 +37,16 @@ static bn_result bake_or_keep(gpu_context *ctx, const scene *sc, const prt_setti
 }
 
 // Render's rule (render_prt.c sun_needed): the order for the whole map, or, when no order below the bake's meets
-// the target there and the map has compact sources, for the remainder after them. *used: the lighting chosen for.
+// the target there by the truncation alone (sun_needed's prt_select_model: the noise is not in the sun's rule) and
+// the map has compact sources, for the remainder after them. *used: the lighting chosen for.
 static bn_result choose(gpu_context *ctx, const image *env, const prt_data *d, const float *noise, const sh_coeffs *whole, bake_model *m,
                         sh_coeffs *used)
 {
     *used = *whole;
+    prt_select_model(d, whole, m->target, true, &m->sel);
+    bool whole_met = m->sel.met;
     prt_select_model_noise(d, noise, whole, m->target, true, &m->sel);
-    if (m->sel.met) return BN_OK;
+    if (whole_met) return BN_OK;
     env_decomposition dec;
     image rest = {0};
     bn_result r = env_decompose(env, NULL, &dec, &rest);
