@@ -26,7 +26,60 @@ layout(binding = RSM_BIND_OUT, rgba32f) uniform writeonly image2D out_final;
 layout(binding = RSM_BIND_OUT_INDIRECT, rgba32f) uniform writeonly image2D out_indirect;
 layout(std430, binding = RSM_BIND_LIST) buffer List { rsm_list head; uint pixels[]; };
 layout(std430, binding = RSM_BIND_FLUX) readonly buffer Flux { uvec4 flux_head; uvec4 flux_samples[]; };
+layout(binding = RSM_BIND_GB_EMISSIVE) uniform sampler2D gb_emissive;
+layout(binding = RSM_BIND_GB_ANISO) uniform sampler2D gb_aniso;
 #include "rsm_visibility.glsl"
+#include "brdf_gltf.h"
+
+// Glossy receivers (RSM_FLAG_GLTF, docs/rsm.md "Glossy receivers"): the texels stay diffuse emitters (the paper's
+// assumption), the receiver reflects their light through the glTF BRDF f(l, v) of brdf_gltf.h with l the direction
+// to the texel: L_o = sum_texels f(l_i, v) T_i / pi, T_i = rsm_texel_term x light colour (so that T_i / pi is the
+// texel's irradiance). The gather returns E' = sum_texels (pi f(l_i, v) / m) T_i / pi with m = max(base colour,
+// RSM_GLTF_MIN_BASE) per channel, which write_pixel turns into L_o = K m / pi E' exactly as it turns a Lambertian
+// receiver's irradiance E into K rho / pi E: the filter and the upsampling average E', a quantity as smooth as the
+// irradiance where the receiver is Lambertian (f = base / pi gives E' = E where base >= m). The frame, the view
+// direction and the normal bent to n.v >= 1e-3 are lighting.comp's shade_gltf, which lights the same pixel directly.
+// The receiver's state is per invocation (set by receiver_gltf before gather; rg_on false: Lambert, bit for bit the
+// gather of before).
+bool rg_on = false;
+bg_material rg_m;
+vec3 rg_t, rg_b, rg_n, rg_v, rg_k;
+
+vec3 receiver_base(vec3 base) { return max(base, vec3(RSM_GLTF_MIN_BASE)); }
+
+// Sets the receiver at pixel px (world position x, G-buffer normal n, base colour) and returns the normal the gather
+// uses (n, bent towards the viewer where n.v < 1e-3).
+vec3 receiver_gltf(ivec2 px, vec3 x, vec3 n, vec3 base)
+{
+    vec3 v = P.camera_ortho.x > 0.5 ? -P.camera_forward.xyz : normalize(P.camera.xyz - x);
+    float nv = dot(n, v);
+    if (nv < 1e-3) n = normalize(n + v * (1e-3 - nv));
+    nv = max(dot(n, v), 1e-3);
+    vec4 aniso = texelFetch(gb_aniso, px, 0);
+    rg_m.base = base, rg_m.metallic = texelFetch(gb_emissive, px, 0).w, rg_m.roughness = texelFetch(gb_normal, px, 0).w;
+    rg_m.anisotropy = 0.0, rg_m.aniso_cos = 1.0, rg_m.aniso_sin = 0.0;
+    vec3 t = abs(n.x) > 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
+    vec3 ta = aniso.xyz - n * dot(n, aniso.xyz);
+    if (aniso.w > 0.0 && dot(ta, ta) > 1e-12) t = ta, rg_m.anisotropy = clamp(aniso.w, 0.0, 1.0);
+    t = normalize(t - n * dot(n, t));
+    rg_t = t, rg_b = cross(n, t), rg_n = n;
+    rg_v = vec3(dot(v, rg_t), dot(v, rg_b), nv);
+    rg_k = PI / receiver_base(base);
+    rg_on = true;
+    return n;
+}
+
+// One texel's term (rsm_texel_term), times pi f(l, v) / m at a glossy receiver.
+vec3 texel_term(vec4 pos_a, uvec4 nf, vec3 x, vec3 n, float w)
+{
+    vec3 t = rsm_texel_term(pos_a, nf, x, n, w);
+    if (!rg_on) return t;
+    vec3 d = pos_a.xyz - x;
+    float d2 = dot(d, d);
+    if (!(d2 > 0.0)) return vec3(0.0);
+    vec3 l = d * inversesqrt(d2);
+    return t * bg_eval(rg_m, vec3(dot(l, rg_t), dot(l, rg_b), dot(l, rg_n)), rg_v) * rg_k;
+}
 
 // --sampling flux (docs/rsm.md, "Importance sampling"): two techniques over the map's uv square of every layer,
 // combined by the balance heuristic: N_p pattern samples per light (the polar pattern, its radius stratified and
@@ -61,7 +114,7 @@ vec3 gather_flux(vec3 x, vec3 n, float turns, uint b)
             vec4 pa = texelFetch(rsm_position, tc, 0);
             uvec4 nf = texelFetch(rsm_normal_flux, tc, 0);
             float dens = Np / (2.0 * PI * rmax * rmax * xi1) + kf * S2 * rsm_texel_lum(nf, L.color.rgb);
-            El += rsm_texel_term(vec4(pa.xyz, pa.w * ck), nf, x, n, inside ? S2 / dens : 0.0);
+            El += texel_term(vec4(pa.xyz, pa.w * ck), nf, x, n, inside ? S2 / dens : 0.0);
         }
         E += El * L.color.rgb;
     }
@@ -79,7 +132,7 @@ vec3 gather_flux(vec3 x, vec3 n, float turns, uint b)
         uvec4 nf = texelFetch(rsm_normal_flux, tc, 0);
         float pp = r < rmax && r > 0.0 ? Np / (2.0 * PI * r * rmax) : 0.0;
         float dens = pp + kf * S2 * rsm_texel_lum(nf, L.color.rgb);
-        E += rsm_texel_term(vec4(pa.xyz, pa.w * ck), nf, x, n, dens > 0.0 ? S2 / dens : 0.0) * L.color.rgb;
+        E += texel_term(vec4(pa.xyz, pa.w * ck), nf, x, n, dens > 0.0 ? S2 / dens : 0.0) * L.color.rgb;
     }
     return E * (1.0 / PI);
 }
@@ -123,7 +176,7 @@ vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
                 for (int i = 0; i < S; i++) {
                     ivec3 tc = ivec3(i, j, int(l));
                     vec4 pa = texelFetch(rsm_position, tc, 0);
-                    El += rsm_texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, 1.0);
+                    El += texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, 1.0);
                 }
         } else if (exhaustive) {
             for (int j = 0; j < S; j++)
@@ -131,7 +184,7 @@ vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
                     ivec3 tc = ivec3(i, j, int(l));
                     vec4 pa = texelFetch(rsm_position, tc, 0);
                     float v = pa.w != 0.0 && dot(n, pa.xyz - x) > 0.0 ? rsm_visibility(L, l, x, lx, cx, pa.xyz, uint(j * S + i)) : 1.0;
-                    El += rsm_texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, v);
+                    El += texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, v);
                 }
         } else {
             vec2 st = rsm_project(L, x);
@@ -148,7 +201,7 @@ vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
                 // of the texel): the march costs K steps, the test a few operations.
                 vec3 d = pa.xyz - x;
                 if (vis && inside && pa.w != 0.0 && dot(n, d) > 0.0) w *= rsm_visibility(L, l, x, lx, cx, pa.xyz, k);
-                El += rsm_texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, inside ? w : 0.0);
+                El += texel_term(vec4(pa.xyz, pa.w * ck), texelFetch(rsm_normal_flux, tc, 0), x, n, inside ? w : 0.0);
             }
             El *= P.pattern.y;
         }
@@ -158,10 +211,11 @@ vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
 }
 
 // Final radiance = direct (foundation renderer: direct light, emission, background, SH environment) + indirect
-// K rho/pi E on lit (non-unlit) surfaces.
+// K rho/pi E on lit (non-unlit) surfaces (glossy receivers: rho = m, E = E', above).
 void write_pixel(ivec2 px, vec3 E, vec4 albedo, bool covered, bool exact)
 {
-    vec3 ind = covered ? P.pattern.z * albedo.rgb * (1.0 / PI) * E : vec3(0.0);
+    vec3 rho = (P.lowres.w & RSM_FLAG_GLTF) != 0u ? receiver_base(albedo.rgb) : albedo.rgb;
+    vec3 ind = covered ? P.pattern.z * rho * (1.0 / PI) * E : vec3(0.0);
     imageStore(out_final, px, vec4(texelFetch(direct_hdr, px, 0).rgb + ind, 1.0));
     if (STORE_INDIRECT) imageStore(out_indirect, px, vec4(ind, exact ? 1.0 : 0.0));
 }
@@ -263,7 +317,9 @@ void main()
         if (i >= head.count) return;
         ivec2 px = ivec2(pixels[i] % P.size.x, pixels[i] / P.size.x);
         vec3 x = texelFetch(gb_position, px, 0).xyz, n = normalize(texelFetch(gb_normal, px, 0).xyz);
-        write_pixel(px, gather(x, n, uvec2(px), uvec2(px)), texelFetch(gb_albedo, px, 0), true, true);
+        vec4 albedo = texelFetch(gb_albedo, px, 0);
+        if ((P.lowres.w & RSM_FLAG_GLTF) != 0u) n = receiver_gltf(px, x, n, albedo.rgb);
+        write_pixel(px, gather(x, n, uvec2(px), uvec2(px)), albedo, true, true);
         return;
     }
     ivec2 id = ivec2(gl_GlobalInvocationID.xy);
@@ -272,8 +328,11 @@ void main()
         ivec2 px = sample_pixel(id);
         vec4 pos = texelFetch(gb_position, px, 0);
         vec3 n = normalize(texelFetch(gb_normal, px, 0).xyz);
-        bool covered = pos.w != 0.0 && texelFetch(gb_albedo, px, 0).a != 0.0;
-        vec3 E = covered ? gather(pos.xyz, n, uvec2(px), uvec2(id)) : vec3(0.0);
+        vec4 albedo = texelFetch(gb_albedo, px, 0);
+        bool covered = pos.w != 0.0 && albedo.a != 0.0;
+        // The sample keeps the G-buffer's normal for the upsampling and the filter; the gather may bend it.
+        vec3 ng = covered && (P.lowres.w & RSM_FLAG_GLTF) != 0u ? receiver_gltf(px, pos.xyz, n, albedo.rgb) : n;
+        vec3 E = covered ? gather(pos.xyz, ng, uvec2(px), uvec2(id)) : vec3(0.0);
         // The upsampling reads the samples' geometry from here: one storage buffer load each instead of three
         // texture fetches (texel fetches from the G-buffer cost llvmpipe about 10 ns each in that pass).
         lowres[id.y * int(P.lowres.y) + id.x] = rsm_lowres_sample(vec4(E, covered ? 1.0 : 0.0), vec4(pos.xyz, 1.0), vec4(n, 0.0));
@@ -283,6 +342,8 @@ void main()
     if (id.x >= int(P.size.x) || id.y >= int(P.size.y)) return;
     vec4 pos = texelFetch(gb_position, id, 0), albedo = texelFetch(gb_albedo, id, 0);
     bool covered = pos.w != 0.0 && albedo.a != 0.0;
-    vec3 E = covered ? gather(pos.xyz, normalize(texelFetch(gb_normal, id, 0).xyz), uvec2(id), uvec2(id)) : vec3(0.0);
+    vec3 n = normalize(texelFetch(gb_normal, id, 0).xyz);
+    if (covered && (P.lowres.w & RSM_FLAG_GLTF) != 0u) n = receiver_gltf(id, pos.xyz, n, albedo.rgb);
+    vec3 E = covered ? gather(pos.xyz, n, uvec2(id), uvec2(id)) : vec3(0.0);
     write_pixel(id, E, albedo, covered, true);
 }

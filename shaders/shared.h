@@ -482,6 +482,8 @@ SHARED_SIZE(prt_render_params, 1632);
 #define RSM_BIND_FLUX 13           // the flux-sampled texels (storage, written by rsm_flux.comp): uvec4 head (x = float bits of
                                    // the total flux luminance), then N_f uvec4 (x i | j << 16, y layer,
                                    // z, w float bits of the position inside the texel); --sampling flux only
+#define RSM_BIND_GB_EMISSIVE 14    // camera G-buffer emission, w = metallic (sampler2D; RSM_FLAG_GLTF reads w)
+#define RSM_BIND_GB_ANISO 15       // camera G-buffer anisotropy: world direction, w strength (sampler2D; RSM_FLAG_GLTF)
 
 // Gather modes (specialization constant 0 of rsm_gather.comp).
 #define RSM_MODE_FULL 0u           // every pixel gathers (lowres factor 1), writes the outputs
@@ -499,6 +501,9 @@ SHARED_SIZE(prt_render_params, 1632);
                                    // proportion to their flux, combined by the balance heuristic (docs/rsm.md, "Importance sampling")
 #define RSM_FLAG_VIS_LIGHT 32u     // --visibility rsm/both: march each sample's segment against the RSM depth (rsm_visibility.glsl)
 #define RSM_FLAG_VIS_SCREEN 64u    // --visibility screen/both: ... against the camera G-buffer's depth; both flags: hidden in both views
+#define RSM_FLAG_GLTF 128u         // glossy receivers: every texel lights the pixel through the glTF BRDF (brdf_gltf.h) with the
+                                   // G-buffer's base colour, metallic, roughness and anisotropy (docs/rsm.md "Glossy receivers")
+#define RSM_GLTF_MIN_BASE 0.02f    // RSM_FLAG_GLTF: the gathered radiance is stored divided by max(base colour, this) per channel
 
 SHARED_STRUCT(rsm_light) {
     mat4 view_proj;        // world -> the RSM layer's clip space (= the light's shadow view)

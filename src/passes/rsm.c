@@ -6,6 +6,7 @@
 
 #include "shaders_gen.h"
 
+#define RSM_GATHER_BINDINGS 16 // RSM_BIND_PARAMS .. RSM_BIND_GB_ANISO (shared.h)
 #define X_NAME(id, name) name,
 const char *const rsm_scope_names[RSM_SCOPE_COUNT] = {RSM_SCOPES(X_NAME)};
 #undef X_NAME
@@ -273,13 +274,15 @@ bn_result rsm_create(gpu_context *ctx, const gpu_scene *g, const rsm_settings *s
                         {RSM_BIND_OUT, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
                         {RSM_BIND_OUT_INDIRECT, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE},
                         {RSM_BIND_LIST, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-                        {RSM_BIND_FLUX, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+                        {RSM_BIND_FLUX, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                        {RSM_BIND_GB_EMISSIVE, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER},
+                        {RSM_BIND_GB_ANISO, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}};
     const shader_blob *cs = &shader_blobs[SHADER_rsm_gather_comp];
     static const char *const names[4] = {"rsm.gather.full", "rsm.gather.lowres", "rsm.gather.upsample", "rsm.gather.list"};
     for (uint32_t m = 0; m < 4; m++) {
         uint32_t spec[4] = {m, m == RSM_MODE_LIST ? 64 : RSM_GATHER_LOCAL, m == RSM_MODE_LIST ? 1 : RSM_GATHER_LOCAL, rs->store_indirect};
         if ((res = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = names[m], .shader = {cs->name, cs->code, cs->size},
-                                                                         .bindings = gb, .binding_count = 14, .spec = spec,
+                                                                         .bindings = gb, .binding_count = RSM_GATHER_BINDINGS, .spec = spec,
                                                                          .spec_count = 4}, &r->gather[m])))
             goto fail;
     }
@@ -460,7 +463,7 @@ static void fill_params(const rsm_renderer *r, const render_camera *cam, rsm_gat
     uint32_t flags = (s->rotate ? RSM_FLAG_ROTATE : 0) | (s->samples == 0 ? RSM_FLAG_EXHAUSTIVE : 0) |
                      (s->paper_weights ? RSM_FLAG_PAPER : 0) |
                      (!s->rotate && s->pattern == RSM_PATTERN_INTERLEAVED ? RSM_FLAG_INTERLEAVE : 0) | (r->flux_on ? RSM_FLAG_FLUX : 0) |
-                     rsm_visibility_flags(s->visibility);
+                     rsm_visibility_flags(s->visibility) | (s->direct.gltf ? RSM_FLAG_GLTF : 0);
     p->size = (guvec4){s->width, s->height, s->no_indirect ? 0 : r->light_count, r->flux_on ? r->flux_np : s->samples};
     p->lowres = (guvec4){s->lowres, r->lowres_width, r->lowres_height, flags};
     double norm = s->paper_weights ? r->norm_paper : r->norm_normalized;
@@ -510,15 +513,15 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
     // The inputs are normally sampled already (no barrier then); a readback in between (tests, benchmark) leaves
     // them in TRANSFER_SRC, so say where they must be.
     gpu_barriers b = {0};
-    gpu_image *inputs[6] = {&gb->albedo, &gb->normal, &gb->position, &r->direct.hdr, &r->position, &r->normal_flux};
-    for (int i = 0; i < 6; i++) gpu_barriers_sampled(&b, inputs[i]);
+    gpu_image *inputs[8] = {&gb->albedo, &gb->normal, &gb->position, &r->direct.hdr, &r->position, &r->normal_flux, &gb->emissive, &gb->aniso};
+    for (int i = 0; i < 8; i++) gpu_barriers_sampled(&b, inputs[i]);
     gpu_barriers_storage(&b, &r->hdr);
     gpu_barriers_storage(&b, &r->indirect);
     gpu_barriers_record(cmd, &b);
     gpu_timer_begin(ctx, &r->timer, cmd, RSM_FLUX);
     if (r->flux_on && r->light_count && !s->no_indirect) record_flux(ctx, cmd, r);
     gpu_timer_end(ctx, &r->timer, cmd, RSM_FLUX);
-    gpu_descriptor d[14] = {
+    gpu_descriptor d[RSM_GATHER_BINDINGS] = {
         {.binding = RSM_BIND_PARAMS, .buffer = &r->params},
         {.binding = RSM_BIND_LIGHTS, .buffer = &r->lights_buffer},
         {.binding = RSM_BIND_SAMPLES, .buffer = &r->samples},
@@ -533,10 +536,12 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         {.binding = RSM_BIND_OUT_INDIRECT, .image = &r->indirect},
         {.binding = RSM_BIND_LIST, .buffer = &r->list},
         {.binding = RSM_BIND_FLUX, .buffer = &r->flux_samples},
+        {.binding = RSM_BIND_GB_EMISSIVE, .image = &gb->emissive, .sampler = r->nearest},
+        {.binding = RSM_BIND_GB_ANISO, .image = &gb->aniso, .sampler = r->nearest},
     };
     if (s->lowres <= 1 && !r->filter_on) {
         gpu_timer_begin(ctx, &r->timer, cmd, RSM_GATHER);
-        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_FULL], d, 14);
+        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_FULL], d, RSM_GATHER_BINDINGS);
         vkCmdDispatch(cmd, gpu_groups(s->width, RSM_GATHER_LOCAL), gpu_groups(s->height, RSM_GATHER_LOCAL), 1);
         gpu_timer_end(ctx, &r->timer, cmd, RSM_GATHER);
         r->list_pending[r->slot] = false;
@@ -544,7 +549,7 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         r->recomputed_pixels = s->width * s->height;
     } else {
         gpu_timer_begin(ctx, &r->timer, cmd, RSM_GATHER);
-        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LOWRES], d, 14);
+        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LOWRES], d, RSM_GATHER_BINDINGS);
         vkCmdDispatch(cmd, gpu_groups(r->lowres_width, RSM_GATHER_LOCAL), gpu_groups(r->lowres_height, RSM_GATHER_LOCAL), 1);
         gpu_timer_end(ctx, &r->timer, cmd, RSM_GATHER);
 
@@ -573,7 +578,7 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
         gpu_barriers_memory(&b, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                             VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT); // low-res samples
         gpu_barriers_record(cmd, &b);
-        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_UPSAMPLE], d, 14);
+        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_UPSAMPLE], d, RSM_GATHER_BINDINGS);
         // One invocation per 2 x 2 quad of pixels.
         vkCmdDispatch(cmd, gpu_groups((s->width + 1) / 2, RSM_GATHER_LOCAL), gpu_groups((s->height + 1) / 2, RSM_GATHER_LOCAL), 1);
         gpu_timer_end(ctx, &r->timer, cmd, RSM_UPSAMPLE);
@@ -586,7 +591,7 @@ void rsm_record_gather(gpu_context *ctx, VkCommandBuffer cmd, rsm_renderer *r, c
                             VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT |
                                 VK_ACCESS_2_TRANSFER_READ_BIT);
         gpu_barriers_record(cmd, &b);
-        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LIST], d, 14);
+        gpu_bind(ctx, cmd, &r->gather[RSM_MODE_LIST], d, RSM_GATHER_BINDINGS);
         vkCmdDispatchIndirect(cmd, r->list.buffer, offsetof(rsm_list, dispatch_x));
         gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
                            VK_ACCESS_2_TRANSFER_READ_BIT);

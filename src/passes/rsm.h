@@ -259,6 +259,22 @@ void rsm_gather_vis_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const flo
                         double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
                         const rsm_vis_cpu *vis, double E[3]);
 
+// Glossy receivers (RSM_FLAG_GLTF, docs/rsm.md "Glossy receivers"): the G-buffer's values at the receiver's pixel and
+// the view direction (rsm_view_dir: the shader's, from the camera's position or, orthographic, its forward axis).
+typedef struct rsm_receiver_cpu {
+    vec3 base;                // base colour (G-buffer albedo rgb)
+    float metallic, roughness; // G-buffer emissive w, normal w
+    float aniso[4];           // G-buffer anisotropy: world direction, strength
+    vec3 view;                // unit, from the receiver towards the viewer
+} rsm_receiver_cpu;
+vec3 rsm_view_dir(const render_camera *cam, vec3 x);
+// rsm_gather_vis_cpu at a glossy receiver (rc NULL: the Lambertian one, = rsm_gather_vis_cpu): E', the sum of every
+// texel's irradiance times pi f(l, v) / m (brdf_gltf.h's f, m = max(base, RSM_GLTF_MIN_BASE)), so that the indirect
+// radiance is K m / pi E' as a Lambertian receiver's is K rho / pi E. vis may be NULL.
+void rsm_gather_gltf_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
+                         double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
+                         const rsm_receiver_cpu *rc, const rsm_vis_cpu *vis, double E[3]);
+
 // One texel's term (shader: rsm_texel_term) times w, added to acc (double); the receiver's RSM uv (rsm_project).
 void rsm_texel_term_cpu(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 x, vec3 n, double w, double acc[3]);
 void rsm_project_cpu(const rsm_light *L, vec3 x, float st[2]);

@@ -8,6 +8,8 @@
 #include "passes/rsm.h"
 #include "passes/shadow.h"
 
+#include "brdf_gltf.h"
+
 // A point light's cube face is a spot layer without a cone: params.x, y = 0, 1 make the cone factor 1, and the
 // face's 90 degrees (no margin) give tan(fov/2) = 1, so q = range window * texel solid angle (docs/rsm.md).
 static void point_setup(const scene *s, const scene_light *l, uint32_t size, rsm_light out[6])
@@ -208,6 +210,68 @@ void rsm_gather_vis_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const flo
                         double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
                         const rsm_vis_cpu *vis, double E[3])
 {
+    rsm_gather_gltf_cpu(maps, map_count, table, n, r_max, norm, flags, rotation_turns, px, py, x, nrm, NULL, vis, E);
+}
+
+vec3 rsm_view_dir(const render_camera *cam, vec3 x)
+{
+    return cam->ortho ? v3(-cam->forward.x, -cam->forward.y, -cam->forward.z) : v3_norm(v3_sub(cam->position, x));
+}
+
+// The glossy receiver of rsm_gather.comp (receiver_gltf): material, frame (t, b, n: n bent to n.v >= 1e-3), view
+// direction in it, pi / m per channel.
+typedef struct receiver {
+    bg_material m;
+    vec3 t, b, n;
+    bg_v3 v;
+    float k[3];
+} receiver;
+
+static receiver receiver_setup(const rsm_receiver_cpu *rc, vec3 n)
+{
+    receiver r;
+    vec3 v = rc->view;
+    float nv = v3_dot(n, v);
+    if (nv < 1e-3f) n = v3_norm(v3_add(n, v3_scale(v, 1e-3f - nv)));
+    nv = fmaxf(v3_dot(n, v), 1e-3f);
+    r.m = (bg_material){.base = {rc->base.x, rc->base.y, rc->base.z}, .metallic = rc->metallic, .roughness = rc->roughness,
+                        .anisotropy = 0, .aniso_cos = 1, .aniso_sin = 0};
+    vec3 t = fabsf(n.x) > 0.9f ? v3(0, 1, 0) : v3(1, 0, 0);
+    vec3 a = v3(rc->aniso[0], rc->aniso[1], rc->aniso[2]);
+    vec3 ta = v3_sub(a, v3_scale(n, v3_dot(n, a)));
+    if (rc->aniso[3] > 0 && v3_dot(ta, ta) > 1e-12f) t = ta, r.m.anisotropy = fminf(fmaxf(rc->aniso[3], 0), 1);
+    t = v3_norm(v3_sub(t, v3_scale(n, v3_dot(n, t))));
+    r.t = t, r.b = v3_cross(n, t), r.n = n;
+    r.v = (bg_v3){v3_dot(v, r.t), v3_dot(v, r.b), nv};
+    const float *base = &rc->base.x;
+    for (int c = 0; c < 3; c++) r.k[c] = (float)M_PI / fmaxf(base[c], RSM_GLTF_MIN_BASE);
+    return r;
+}
+
+// One texel's term (rsm_texel_term_cpu), times pi f(l, v) / m at a glossy receiver (rg non-NULL).
+static void texel_term(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 x, vec3 n, double w, const receiver *rg, double acc[3])
+{
+    if (!rg) {
+        rsm_texel_term_cpu(m, i, j, x, n, w, acc);
+        return;
+    }
+    double t[3] = {0, 0, 0};
+    rsm_texel_term_cpu(m, i, j, x, n, w, t);
+    const float *p = m->position + 4 * ((size_t)j * m->size + i);
+    vec3 d = v3(p[0] - x.x, p[1] - x.y, p[2] - x.z);
+    float d2 = v3_dot(d, d);
+    if (!(d2 > 0)) return;
+    vec3 l = v3_scale(d, 1.0f / sqrtf(d2));
+    bg_v3 f = bg_eval(rg->m, (bg_v3){v3_dot(l, rg->t), v3_dot(l, rg->b), v3_dot(l, rg->n)}, rg->v);
+    acc[0] += t[0] * f.x * rg->k[0], acc[1] += t[1] * f.y * rg->k[1], acc[2] += t[2] * f.z * rg->k[2];
+}
+
+void rsm_gather_gltf_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
+                         double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
+                         const rsm_receiver_cpu *rc, const rsm_vis_cpu *vis, double E[3])
+{
+    receiver rgv, *rg = NULL;
+    if (rc) rgv = receiver_setup(rc, nrm), rg = &rgv, nrm = rgv.n;
     bool use_vis = vis && vis->flags;
     E[0] = E[1] = E[2] = 0;
     float turns = (flags & RSM_FLAG_ROTATE)       ? rsm_pixel_turns(px, py, rotation_turns)
@@ -223,7 +287,7 @@ void rsm_gather_vis_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const flo
                 for (uint32_t i = 0; i < S; i++) {
                     const float *p = m->position + 4 * ((size_t)j * S + i);
                     float v = use_vis && p[3] != 0.0f && front_of(x, nrm, p) ? rsm_visibility_cpu(maps, l, vis, x, v3(p[0], p[1], p[2]), j * S + i) : 1.0f;
-                    rsm_texel_term_cpu(m, i, j, x, nrm, v, acc);
+                    texel_term(m, i, j, x, nrm, v, rg, acc);
                 }
         } else {
             float st[2];
@@ -238,7 +302,7 @@ void rsm_gather_vis_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const flo
                 float w = (flags & RSM_FLAG_PAPER) ? t[2] : t[3];
                 const float *p = m->position + 4 * ((size_t)tj * S + (uint32_t)ti);
                 if (use_vis && p[3] != 0.0f && front_of(x, nrm, p)) w *= rsm_visibility_cpu(maps, l, vis, x, v3(p[0], p[1], p[2]), k);
-                rsm_texel_term_cpu(m, (uint32_t)ti, (uint32_t)tj, x, nrm, w, acc);
+                texel_term(m, (uint32_t)ti, (uint32_t)tj, x, nrm, w, rg, acc);
             }
             for (int k = 0; k < 3; k++) acc[k] *= norm;
         }
