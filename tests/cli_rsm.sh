@@ -90,5 +90,14 @@ expect_one_error "--temporal with --method raster" "$B" render --method raster -
 expect "render help (temporal)" 0 "$B" render --help
 check "render --help lists --temporal" "grep -q -- '--temporal' '$T/out'"
 
+# --brdf (issue 13, glossy receivers): gltf lights the receivers through the glTF BRDF, lambert is the default for the
+# built-in box (raster's rule) and its image bit for bit; glossy applies to --method path only.
+expect "--brdf lambert" 0 "$B" render cornell --method rsm "${small[@]}" --brdf lambert --out "$T/bl.exr"
+check "--brdf lambert is the default image of the built-in box, bit for bit" "cmp -s '$T/bl.exr' '$T/c.exr'"
+expect "--brdf gltf" 0 "$B" render cornell --method rsm "${small[@]}" --brdf gltf --verbose --out "$T/bg.exr"
+check "--verbose names the receivers' BRDF" "grep -q 'rsm: receivers gltf' '$T/err'"
+check "--brdf gltf changes the image" "! cmp -s '$T/bg.exr' '$T/c.exr'"
+expect_one_error "--brdf glossy with --method rsm" "$B" render cornell --method rsm --brdf glossy --out "$T/bad.exr"
+
 # The viewer's rsm mode runs in cli_view.sh (skipped there as a whole when Xvfb is absent).
 finish

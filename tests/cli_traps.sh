@@ -10,7 +10,7 @@ small=(--size 32x18)
 # ---- options scoped to their methods: every option of a method group, given to a method it does not apply to -----
 # option:value (no value for flags) and the methods it applies to; the list must cover `render --help` (checked).
 scoped=(
-    "spp:4 path" "bounces:2 path" "seed:1 path" "jitter path" "strategy:mis path" "brdf:lambert path,raster,prt" "diagnostic:none path"
+    "spp:4 path" "bounces:2 path" "seed:1 path" "jitter path" "strategy:mis path" "brdf:lambert path,raster,prt,rsm" "diagnostic:none path"
     "no-ambient raster"
     "rsm-size:64 rsm" "samples:16 rsm" "rmax:0.5 rsm" "indirect-scale:1 rsm" "lowres:2 rsm" "weights:paper rsm"
     "rotate-pattern rsm" "env-light:sh rsm" "aov rsm" "pattern:fixed rsm" "filter:none rsm" "sampling:flux rsm"

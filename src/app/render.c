@@ -45,10 +45,11 @@ static const cli_option render_opts[] = {
      .scope = "path prt"},
     {"brdf", "B", "lambert (base colour / pi), glossy (path only: scene/brdf.h, Lambert + normalised Phong from metallic and "
      "roughness, the BRDF of PRT's glossy transport) or gltf (the glTF 2.0 metallic-roughness BRDF: GGX, Smith, Schlick; "
-     "shaders/brdf_gltf.h; raster: split-sum environment light, docs/raster.md). Default (path and raster): gltf "
+     "shaders/brdf_gltf.h; raster: split-sum environment light, docs/raster.md; rsm: glossy receivers of diffuse "
+     "reflectors, docs/rsm.md). Default (path, raster and rsm): gltf "
      "when a material is metallic or not fully rough or has a metallic-roughness texture, else lambert; prt: gltf with "
      "--transport glossy bakes the glTF BRDF's transport (docs/prt.md)", OPT_CHOICE, &opt.brdf,
-     0, 0, render_brdf_names, .scope = "path raster prt"},
+     0, 0, render_brdf_names, .scope = "path raster prt rsm"},
     {"reference", "REF.exr", "a --method path render of the same scene, camera and size: report the achieved error against "
      "it (docs/metrics.md) with --verbose and --json", OPT_STRING, &opt.reference},
     {"json", NULL, "print one JSON object: the model chosen, its predicted error, its cost and the achieved error", OPT_FLAG, &opt.json},

@@ -160,10 +160,20 @@ static bn_result parse_visibility(uint32_t *mode, uint32_t *steps)
     return BN_OK;
 }
 
+// --brdf: glossy receivers with the glTF BRDF (docs/rsm.md "Glossy receivers"); the default is raster's.
+static bool rsm_gltf(const render_job *job)
+{
+    return cli_given(&job->opt->brdf) ? job->opt->brdf == RENDER_BRDF_GLTF : raster_scene_wants_gltf(job->scene);
+}
+
 // The PRT options apply to the environment light only: with a map and --env-light prt; --env-light needs a map.
 static bn_result rsm_check(const render_job *job)
 {
     uint32_t samples, filter, passes, vis, vis_steps;
+    if (cli_given(&job->opt->brdf) && job->opt->brdf == RENDER_BRDF_GLOSSY) {
+        log_error("render: --brdf glossy applies to --method path only (--method rsm: lambert or gltf)");
+        return BN_EINPUT;
+    }
     bn_result r = parse_samples(&samples);
     if (r || (r = parse_filter(&filter, &passes)) || (r = parse_visibility(&vis, &vis_steps))) return r;
     if (cli_given(&rsm_opt.temporal) && samples == 0) {
@@ -248,9 +258,10 @@ static bn_result render_rsm(render_job *job)
                        .sampling = cli_given(&rsm_opt.sampling) ? samplings[rsm_opt.sampling] : RSM_SAMPLING_DEFAULT, .filter = filter, .filter_passes = passes, .store_indirect = rsm_opt.aov,
                        .visibility = vis, .vis_steps = vis_steps,
                        .direct = {.shadow_size = (uint32_t)o->shadow_size, .pcf_radius = (int)o->pcf_radius,
-                                  .no_shadows = o->no_shadows, .no_ambient = prt_env}};
+                                  .no_shadows = o->no_shadows, .no_ambient = prt_env, .gltf = rsm_gltf(job)}};
     rs.store_indirect |= temporal; // the temporal pass reads the frame's indirect layer
-    if ((r = rsm_create(ctx, &gs, &rs, &rr))) goto done;
+    if ((r = rsm_create(ctx, &gs, &rs, &rr)) || (!prt_env && (r = raster_prepare_ibl(ctx, &rr.direct, &env)))) goto done;
+    log_verbose("rsm: receivers %s%s", rs.direct.gltf ? "gltf" : "lambert", cli_given(&o->brdf) ? "" : " (default for this scene)");
     if (temporal && (r = rsm_temporal_create(ctx, &(rsm_temporal_desc){.name = "render.temporal", .width = rs.width, .height = rs.height}, &tp)))
         goto done;
     if ((r = render_frames(job, &rr, &gs, &env, temporal ? &tp : NULL, (uint32_t)rsm_opt.temporal))) goto done;

@@ -12,6 +12,7 @@
 #include <GLFW/glfw3.h>
 
 #include "app/view.h"
+#include "core/log.h"
 #include "passes/compose.h"
 #include "passes/prt_bake.h"
 #include "passes/prt_render.h"
@@ -62,7 +63,9 @@ static bn_result create(view_shared *v, void **state)
                        .store_indirect = true}; // the temporal pass reads the frame's indirect layer
     s->prt_env = v->env->present;
     rs.direct.no_ambient = s->prt_env;
+    rs.direct.gltf = raster_scene_wants_gltf(v->gs->src); // glossy receivers as render --method rsm picks them (docs/rsm.md)
     bn_result r = rsm_create(v->ctx, v->gs, &rs, &s->r);
+    if (!r) r = raster_prepare_ibl(v->ctx, &s->r.direct, v->light_env);
     if (!r) r = rsm_temporal_create(v->ctx, &(rsm_temporal_desc){.name = "view.temporal", .width = v->width, .height = v->height}, &s->temporal);
     if (!r && s->prt_env) r = create_prt(v, s);
     if (r) {
@@ -108,6 +111,7 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         else if (want && prt_lighting_project(v->ctx, v->light_env, s->prt.settings.order, &s->map_light) != BN_OK) want = false;
         s->prt_env = want;
         r->direct.settings.no_ambient = want;
+        if (raster_prepare_ibl(v->ctx, &r->direct, v->light_env)) log_warn("view: the new map could not be prefiltered");
     }
     rsm_frame_begin(v->ctx, r, cmd);
     bool temporal = s->indirect && s->temporal_on;
