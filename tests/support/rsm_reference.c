@@ -13,6 +13,8 @@
 #include "core/util.h"
 #include "shared.h"
 
+#include "brdf_gltf.h"
+
 static inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static inline void sub3(const double *a, const double *b, double *o) { o[0] = a[0] - b[0], o[1] = a[1] - b[1], o[2] = a[2] - b[2]; }
 static inline void cross3(const double *a, const double *b, double *o)
@@ -195,8 +197,31 @@ static bool mutually_visible(const rsm_reference *ref, const double x[3], const 
 }
 
 // One cell's contribution, split into four while it is near x. L holds front and back radiance (6 doubles).
-static void cell_term(const rsm_reference *ref, const double x[3], const double n[3], const double *t, const double *nc,
-                      double area, double edge, const double *L, const double *rho, bool double_sided, int depth, double E[3])
+// The glossy receiver's weight of light arriving from direction d (unit, towards the light): f(l, v) per channel, or 1
+// (Lambert: the caller sums irradiance). brdf_gltf.h's float BRDF; the frame is any tangent (isotropic materials).
+static void receiver_weight(const rsm_reference_gltf *g, const double n[3], const double d[3], double w[3])
+{
+    if (!g) {
+        w[0] = w[1] = w[2] = 1;
+        return;
+    }
+    double t[3] = {fabs(n[0]) > 0.9 ? 0 : 1, fabs(n[0]) > 0.9 ? 1 : 0, 0}, b[3];
+    double tn = dot3(t, n);
+    for (int c = 0; c < 3; c++) t[c] -= n[c] * tn;
+    double tl = sqrt(dot3(t, t));
+    for (int c = 0; c < 3; c++) t[c] /= tl;
+    cross3(n, t, b);
+    bg_material m = {.base = {(float)g->base[0], (float)g->base[1], (float)g->base[2]}, .metallic = g->metallic,
+                     .roughness = g->roughness, .anisotropy = 0, .aniso_cos = 1, .aniso_sin = 0};
+    bg_v3 l = {(float)dot3(d, t), (float)dot3(d, b), (float)dot3(d, n)};
+    bg_v3 v = {(float)dot3(g->view, t), (float)dot3(g->view, b), (float)dot3(g->view, n)};
+    bg_v3 f = bg_eval(m, l, v);
+    w[0] = f.x, w[1] = f.y, w[2] = f.z;
+}
+
+static void cell_term(const rsm_reference *ref, const double x[3], const double n[3], const rsm_reference_gltf *gr, const double *t,
+                      const double *nc, double area, double edge, const double *L, const double *rho, bool double_sided, int depth,
+                      double E[3])
 {
     double y[3], d[3];
     for (int c = 0; c < 3; c++) y[c] = (t[c] + t[3 + c] + t[6 + c]) / 3;
@@ -229,7 +254,7 @@ static void cell_term(const rsm_reference *ref, const double x[3], const double 
             rsm_reference_direct(ref, cen, nc, ef);
             if (double_sided) rsm_reference_direct(ref, cen, back, eb);
             for (int q = 0; q < 3; q++) Lk[q] = rho[q] / M_PI * ef[q], Lk[3 + q] = rho[q] / M_PI * eb[q];
-            cell_term(ref, x, n, kids[k], nc, 0.25 * area, 0.5 * edge, Lk, rho, double_sided, depth + 1, E);
+            cell_term(ref, x, n, gr, kids[k], nc, 0.25 * area, 0.5 * edge, Lk, rho, double_sided, depth + 1, E);
         }
         return;
     }
@@ -246,11 +271,18 @@ static void cell_term(const rsm_reference *ref, const double x[3], const double 
     }
     if (Ls[0] + Ls[1] + Ls[2] <= 0) return;
     if (ref->desc.visibility && !mutually_visible(ref, x, n, y, ns)) return;
-    double g = area * cx * cc / d2;
-    for (int q = 0; q < 3; q++) E[q] += Ls[q] * g;
+    double g = area * cx * cc / d2, w[3], dir[3] = {d[0] / dist, d[1] / dist, d[2] / dist};
+    receiver_weight(gr, n, dir, w);
+    for (int q = 0; q < 3; q++) E[q] += Ls[q] * g * w[q];
 }
 
 void rsm_reference_irradiance(const rsm_reference *ref, const double x[3], const double n[3], double E[3])
+{
+    rsm_reference_radiance_gltf(ref, x, n, NULL, E);
+}
+
+void rsm_reference_radiance_gltf(const rsm_reference *ref, const double x[3], const double n[3], const rsm_reference_gltf *gr,
+                                 double E[3])
 {
     E[0] = E[1] = E[2] = 0;
     double nf2 = ref->desc.near_factor * ref->desc.near_factor;
@@ -259,7 +291,7 @@ void rsm_reference_irradiance(const rsm_reference *ref, const double x[3], const
         double d[3] = {y[0] - x[0], y[1] - x[1], y[2] - x[2]};
         double d2 = dot3(d, d), cx = dot3(n, d);
         if (d2 < nf2 * ref->edge_len[c] * ref->edge_len[c] || ref->desc.visibility) {
-            cell_term(ref, x, n, ref->tri + 9 * c, ref->normal + 3 * c, ref->area[c], ref->edge_len[c], ref->radiance + 6 * c,
+            cell_term(ref, x, n, gr, ref->tri + 9 * c, ref->normal + 3 * c, ref->area[c], ref->edge_len[c], ref->radiance + 6 * c,
                       ref->albedo + 3 * c, ref->double_sided[c], 0, E);
             continue;
         }
@@ -271,8 +303,9 @@ void rsm_reference_irradiance(const rsm_reference *ref, const double x[3], const
             if (!ref->double_sided[c]) continue;
             cc = -cc, L += 3;
         }
-        double g = ref->area[c] * cx * cc / (d2 * d2);
-        E[0] += L[0] * g, E[1] += L[1] * g, E[2] += L[2] * g;
+        double g = ref->area[c] * cx * cc / (d2 * d2), w[3], dist = sqrt(d2), dir[3] = {d[0] / dist, d[1] / dist, d[2] / dist};
+        receiver_weight(gr, n, dir, w);
+        E[0] += L[0] * g * w[0], E[1] += L[1] * g * w[1], E[2] += L[2] * g * w[2];
     }
 }
 

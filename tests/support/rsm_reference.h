@@ -53,6 +53,17 @@ void rsm_reference_finish(rsm_reference *ref);
 void rsm_reference_direct(const rsm_reference *ref, const double y[3], const double n[3], double E[3]);
 // One-bounce indirect irradiance (lux) at x with unit normal n.
 void rsm_reference_irradiance(const rsm_reference *ref, const double x[3], const double n[3], double E[3]);
+// A glossy receiver (RSM's --brdf gltf, docs/rsm.md "Glossy receivers"): the glTF material's factors and the unit
+// direction towards the viewer. The reflectors stay Lambertian (the cells' radiance), as RSM's texels.
+typedef struct rsm_reference_gltf {
+    double base[3];
+    float metallic, roughness;
+    double view[3];
+} rsm_reference_gltf;
+// The one-bounce indirect radiance towards the viewer at x (unit normal n): every cell's radiance times
+// f(l, v) cos / |x - y|^2 A (brdf_gltf.h's f, isotropic); g NULL: the irradiance (rsm_reference_irradiance).
+void rsm_reference_radiance_gltf(const rsm_reference *ref, const double x[3], const double n[3], const rsm_reference_gltf *g,
+                                 double E[3]);
 
 // Receivers: what a camera sees, by ray casting through the pixel centres (camera.h's convention) with the BVH,
 // so that the reference depends on no GPU output. Normal = geometric normal facing the camera. Hits within 1e-5
