@@ -28,16 +28,32 @@
 
 static gpu_context ctx;
 
-// The built-in box, its materials made glossy (see the top of the file).
-static bool glossy_box(scene *s)
+// The built-in box, its materials made glossy (see the top of the file), through a glTF file and back (the file stays
+// in the test's scratch folder: docs/rsm.md's command-line measurements render it).
+static bool glossy_box(scene *out)
 {
-    if (scene_builtin("cornell", s) != BN_OK) return false;
-    for (uint32_t i = 0; i < s->material_count; i++) {
-        scene_material *m = &s->materials[i];
+    scene s;
+    if (scene_builtin("cornell", &s) != BN_OK) return false;
+    for (uint32_t i = 0; i < s.material_count; i++) {
+        scene_material *m = &s.materials[i];
         if (!strcmp(m->name, "white")) m->metallic = 0, m->roughness = 0.3f;
         else if (!strcmp(m->name, "red")) m->metallic = 1, m->roughness = 0.45f;
     }
-    return true;
+    const char *path = BOUNCE_TEST_TMP "/rsm_gltf_box.gltf";
+    bool ok = scene_write_gltf(&s, path, true) == BN_OK;
+    scene_free(&s);
+    CHECK(ok, "write %s", path);
+    ok = ok && scene_load(path, &(scene_load_opts){0}, out) == BN_OK;
+    CHECK(ok, "load %s", path);
+    if (!ok) return false;
+    int glossy = 0;
+    for (uint32_t i = 0; i < out->material_count; i++) {
+        const scene_material *m = &out->materials[i];
+        glossy += (!strcmp(m->name, "white") && m->metallic == 0 && fabsf(m->roughness - 0.3f) < 1e-6f) ||
+                  (!strcmp(m->name, "red") && m->metallic == 1 && fabsf(m->roughness - 0.45f) < 1e-6f);
+    }
+    CHECK(glossy == 2 && out->light_count == 1, "the materials and the spot survive the glTF round trip");
+    return glossy == 2;
 }
 
 static rsm_settings every_texel(bool gltf)
@@ -218,7 +234,7 @@ static bool reference_images(rsm_testbed *t, const uint8_t *reg, refs *r)
     return true;
 }
 
-// Sums over the pixels of one row of the table: region r (0..3) or, r < 0, the surface named `name`; the reference
+// Sums over the pixels of one row of the table: region r (0..3) or, r < 0, the surfaces of material `name`; the reference
 // sums (and the RSM's and T's on the same pixels) over the grid pixels.
 typedef struct sums {
     double g, l, t, tv, eg, el, ta, tav;       // every pixel of the row
@@ -231,7 +247,8 @@ static sums region_sums(const rsm_testbed *t, const uint8_t *reg, const int32_t 
 {
     sums z = {0};
     for (size_t i = 0; i < NPX; i++) {
-        if (reg[i] == 0xff || (r >= 0 ? reg[i] != r : strcmp(t->s->surfaces[surf[i]].name, name) != 0)) continue;
+        if (reg[i] == 0xff || (r >= 0 ? reg[i] != r : strcmp(t->s->materials[t->s->surfaces[surf[i]].material].name, name) != 0))
+            continue;
         z.px++;
         z.grid += p->grid[i];
         for (int c = 0; c < 3; c++) {
@@ -274,7 +291,7 @@ static void test_against_references(rsm_testbed *t, scene *s, const rsm_frame *g
         s->materials[white].roughness = 0.3f;
     }
     CHECK(ok, "references");
-    static const char *const walls[2] = {"left", "right"};
+    static const char *const walls[2] = {"red", "green"}; // the left and the right wall's materials
     for (int r = 0; ok && r < 6; r++) {
         const char *name = r < 4 ? rsm_region_names[r] : walls[r - 4];
         sums z = region_sums(t, reg, surf, r < 4 ? r : -1, name, g, l, &p);
@@ -295,7 +312,10 @@ int main(void)
 {
     gpu_test_init(&ctx, false);
     scene s;
-    CHECK(glossy_box(&s), "scene");
+    if (!glossy_box(&s)) {
+        gpu_test_finish(&ctx);
+        return check_report();
+    }
     rsm_testbed t;
     // The CPU reference of the test bed (Lambertian, 6 cm cells, one pixel of every 4 x 4 cell) is not what this test
     // compares with; the bed provides the scene's GPU side, the BVH and the camera.
