@@ -296,7 +296,8 @@ done:
 
 const render_method render_method_rsm = {
     .name = "rsm",
-    .summary = "the raster renderer plus one bounce of diffuse indirect light from reflective shadow maps",
+    .summary = "the raster renderer plus one bounce of indirect light from reflective shadow maps (diffuse reflectors; "
+               "glossy receivers with --brdf gltf)",
     .run = render_rsm,
     .check = rsm_check,
     .options = rsm_options,
