@@ -98,6 +98,9 @@ expect "--brdf gltf" 0 "$B" render cornell --method rsm "${small[@]}" --brdf glt
 check "--verbose names the receivers' BRDF" "grep -q 'rsm: receivers gltf' '$T/err'"
 check "--brdf gltf changes the image" "! cmp -s '$T/bg.exr' '$T/c.exr'"
 expect_one_error "--brdf glossy with --method rsm" "$B" render cornell --method rsm --brdf glossy --out "$T/bad.exr"
+expect "--brdf gltf with the SH environment light (split-sum specular)" 0 "$B" render cornell-open --method rsm "${small[@]}" --brdf gltf --env-light sh --out "$T/bgsh.exr"
+expect_one_error "--brdf gltf with PRT's diffuse environment light" "$B" render cornell-open --method rsm "${small[@]}" --brdf gltf --out "$T/bad.exr"
+check "the error asks for PRT's glossy transport" "grep -q -- '--transport glossy' '$T/err'"
 
 # The viewer's rsm mode runs in cli_view.sh (skipped there as a whole when Xvfb is absent).
 finish

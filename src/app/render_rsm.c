@@ -260,7 +260,9 @@ static bn_result render_rsm(render_job *job)
                        .direct = {.shadow_size = (uint32_t)o->shadow_size, .pcf_radius = (int)o->pcf_radius,
                                   .no_shadows = o->no_shadows, .no_ambient = prt_env, .gltf = rsm_gltf(job)}};
     rs.store_indirect |= temporal; // the temporal pass reads the frame's indirect layer
-    if ((r = rsm_create(ctx, &gs, &rs, &rr)) || (!prt_env && (r = raster_prepare_ibl(ctx, &rr.direct, &env)))) goto done;
+    // --brdf gltf with the SH environment light: raster's split-sum specular too (not with --sun auto, whose map would
+    // count the sun twice: there the specular environment term stays black, docs/rsm.md).
+    if ((r = rsm_create(ctx, &gs, &rs, &rr)) || (!prt_env && !job->sun && (r = raster_prepare_ibl(ctx, &rr.direct, &env)))) goto done;
     log_verbose("rsm: receivers %s%s", rs.direct.gltf ? "gltf" : "lambert", cli_given(&o->brdf) ? "" : " (default for this scene)");
     if (temporal && (r = rsm_temporal_create(ctx, &(rsm_temporal_desc){.name = "render.temporal", .width = rs.width, .height = rs.height}, &tp)))
         goto done;
