@@ -95,5 +95,17 @@ expect "--temporal 8 --temporal-relax 0" 0 "$B" render cornell --method rsm "${s
 check "--temporal-relax 0 changes the accumulated image" "! cmp -s '$T/t8f.exr' '$T/t8.exr'"
 expect_one_error "--temporal-relax without --temporal" "$B" render --method rsm --temporal-relax 4 --out "$T/bad.exr"
 
+# --brdf (issue 13, glossy receivers): gltf lights the receivers through the glTF BRDF, lambert is the default for the
+# built-in box (raster's rule) and its image bit for bit; glossy applies to --method path only.
+expect "--brdf lambert" 0 "$B" render cornell --method rsm "${small[@]}" --brdf lambert --out "$T/bl.exr"
+check "--brdf lambert is the default image of the built-in box, bit for bit" "cmp -s '$T/bl.exr' '$T/c.exr'"
+expect "--brdf gltf" 0 "$B" render cornell --method rsm "${small[@]}" --brdf gltf --verbose --out "$T/bg.exr"
+check "--verbose names the receivers' BRDF" "grep -q 'rsm: receivers gltf' '$T/err'"
+check "--brdf gltf changes the image" "! cmp -s '$T/bg.exr' '$T/c.exr'"
+expect_one_error "--brdf glossy with --method rsm" "$B" render cornell --method rsm --brdf glossy --out "$T/bad.exr"
+expect "--brdf gltf with the SH environment light (split-sum specular)" 0 "$B" render cornell-open --method rsm "${small[@]}" --brdf gltf --env-light sh --out "$T/bgsh.exr"
+expect_one_error "--brdf gltf with PRT's diffuse environment light" "$B" render cornell-open --method rsm "${small[@]}" --brdf gltf --out "$T/bad.exr"
+check "the error asks for PRT's glossy transport" "grep -q -- '--transport glossy' '$T/err'"
+
 # The viewer's rsm mode runs in cli_view.sh (skipped there as a whole when Xvfb is absent).
 finish
