@@ -19,7 +19,7 @@ scoped=(
     "compact prt,rsm" "basis:haar prt" "terms:10 prt" "select:area prt" "cube-size:16 prt" "fit:ls prt"
     "shadow-size:64 raster,rsm" "pcf:1 raster,rsm" "no-shadows raster,rsm"
     "sun:auto raster,rsm,prt"
-    "target-error:0.1 path,prt"
+    "target-error:0.1 path,prt,rsm"
     "compress:cpca prt"
     "bake-on:cpu prt" "bake-threads:2 prt"
     "subdiv:adaptive prt" "subdiv-error:0.1 prt"

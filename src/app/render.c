@@ -41,8 +41,9 @@ static const cli_option render_opts[] = {
      .scope = "raster rsm prt"},
     {"target-error", "E", "pick the model for a relative RMS error of at most E over the pixels that see geometry, "
      "1e-4 .. 1, e.g. 0.02 (docs/metrics.md, docs/model-selection.md): path: samples in rounds up to --spp; prt: the "
-     "SH order (an explicit --order wins); prt's default without --order: 0.02", OPT_FLOAT, &opt.target_error, 1e-4, 1,
-     .scope = "path prt"},
+     "SH order (an explicit --order wins); rsm: the samples N and the filter for the indirect layer's error against "
+     "every texel (an explicit --samples wins); prt's default without --order: 0.02", OPT_FLOAT, &opt.target_error, 1e-4, 1,
+     .scope = "path prt rsm"},
     {"brdf", "B", "lambert (base colour / pi), glossy (path only: scene/brdf.h, Lambert + normalised Phong from metallic and "
      "roughness, the BRDF of PRT's glossy transport) or gltf (the glTF 2.0 metallic-roughness BRDF: GGX, Smith, Schlick; "
      "shaders/brdf_gltf.h; raster: split-sum environment light, docs/raster.md). Default (path and raster): gltf "

@@ -57,6 +57,10 @@ typedef struct render_model {
     uint32_t rays;               // prt: rays per vertex of the bake (0: not sh)
     bool rays_chosen;            // prt: picked from the ladder for --target-error (prt/prt_noise.h)
     double truncation, noise, noise_sd; // prt, chosen: the two parts of predicted (noise NaN: not estimated)
+    uint32_t rsm_samples, rsm_lowres; // rsm, chosen: N (0: every texel), F, r_max, the filter, the pilot's wall time
+    float rsm_r_max;
+    bool rsm_filter;
+    double rsm_pilot_ms, rsm_predicted_sd, rsm_draw_sd;
 } render_model;
 
 #define RENDER_MAX_AOVS 8

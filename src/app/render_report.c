@@ -100,6 +100,15 @@ static void model_json(json_writer *j, const render_job *job, const char *method
             json_knumber(j, "predicted_noise", m->noise);
             json_knumber(j, "predicted_noise_sd", m->noise_sd);
         }
+        if (!strcmp(method, "rsm")) {
+            json_kint(j, "samples", m->rsm_samples);
+            json_kstring(j, "filter", m->rsm_filter ? "atrous" : "none");
+            json_kint(j, "lowres", m->rsm_lowres);
+            json_knumber(j, "rmax", m->rsm_r_max);
+            json_knumber(j, "predicted_error_sd", m->rsm_predicted_sd);
+            json_knumber(j, "draw_sd", m->rsm_draw_sd);
+            json_knumber(j, "pilot_ms", m->rsm_pilot_ms);
+        }
     }
     json_object_end(j);
 }

@@ -5,6 +5,7 @@
 #include "app/render.h"
 #include "core/util.h"
 #include "passes/rsm.h"
+#include "passes/rsm_select.h"
 #include "passes/rsm_temporal.h"
 
 static const char *const weight_names[] = {"normalized", "paper", NULL};
@@ -160,6 +161,59 @@ static bn_result parse_visibility(uint32_t *mode, uint32_t *steps)
     return BN_OK;
 }
 
+// --target-error chooses N and the filter for the normalised estimator of one frame: --samples wins (said), and the
+// settings the predictor does not model are refused (the paper's weights are biased against the every-texel sum;
+// --temporal averages frames the pilot does not).
+static bn_result target_check(void)
+{
+    if (cli_given(&rsm_opt.samples))
+        log_info("render: --samples %s given: it wins over --target-error (no sample count is chosen)", rsm_opt.samples);
+    const char *bad = rsm_opt.weights == 1 ? "--weights paper" : cli_given(&rsm_opt.temporal) ? "--temporal" : NULL;
+    if (bad && !cli_given(&rsm_opt.samples)) {
+        log_error("render: --target-error under --method rsm predicts one frame of the normalised estimator (not with %s)", bad);
+        return BN_EINPUT;
+    }
+    return BN_OK;
+}
+
+// --target-error E: the pilot (rsm_select.h) on the created renderer, then N and the filter it chooses (the filter
+// only among what --filter allows), set on rr; the choice is reported with --verbose and kept for --json.
+static bn_result choose_samples(render_job *job, rsm_renderer *rr, gpu_scene *gs, const gpu_environment *env)
+{
+    double E = job->opt->target_error;
+    rsm_pilot p;
+    bn_result r = rsm_pilot_run(job->ctx, rr, gs, env, &job->camera, &p);
+    if (r) return r;
+    int fc = !rsm_opt.filter ? -1 : rr->filter_on ? 1 : 0;
+    bool full_res = !cli_given(&rsm_opt.lowres) && !cli_given(&rsm_opt.r_max); // --lowres and --rmax given are kept
+    rsm_choice c;
+    rsm_settings *s = &rr->settings;
+    rsm_choose_model(&p, E, fc, full_res, s->rsm_size, s->lowres, &c);
+    if ((r = rsm_configure(job->ctx, rr, c.samples, c.r_max > 0 ? c.r_max : s->r_max, s->paper_weights, s->rsm_size, c.lowres))) return r;
+    rr->filter_on = c.filter;
+    const rsm_pilot_part *q = &p.part[c.family < 3 ? c.family : 2];
+    log_verbose("rsm: pilot: %u frames (%u rotations at N %u and %u%s, and of the reference estimate: N %u, F 1, r_max %g) in %.1f ms: "
+                "mean indirect %.4g over %zu samples; noise variance %.4g at N %u, falling as N^-%.2f; bias^2 %.4g (sd %.2g)", p.frames,
+                p.rotations, p.n0, p.n1, p.has_filter ? ", with and without the filter" : "", p.n_ref, RSM_PILOT_REF_RMAX, p.ms, p.mean,
+                p.samples, q->var1, c.family == 2 ? p.n_ref : p.n1, q->alpha, q->bias2, q->bias2_sd);
+    if (!(p.mean > 0)) {
+        log_info("render: --target-error %g: the pilot saw no indirect light: %u samples", E, c.samples);
+    } else if (c.samples == 0) {
+        log_verbose("--target-error %g: every texel at F 1 (the reference; no sampled model is predicted to meet it), cost %.0f texels "
+                    "per pixel", E, c.cost);
+    } else {
+        log_verbose("--target-error %g: N %u, filter %s, F %u, r_max %g, predicted error %.4g (sd %.2g; one image's spread %.2g), cost %.1f "
+                    "texels per pixel", E, c.samples, c.filter ? "atrous" : "none", c.lowres, s->r_max, c.predicted, c.predicted_sd, c.draw_sd,
+                    c.cost);
+        if (!c.met)
+            log_warn("render: --target-error %g not reached: the least predicted error with the options given is %.4g (N %u); without "
+                     "--lowres, --rmax and --filter atrous the selector can go to full resolution", E, c.predicted, c.samples);
+    }
+    job->model = (render_model){.chosen = true, .predicted = c.samples ? c.predicted : 0, .met = c.met, .rsm_samples = c.samples,
+                                .rsm_filter = c.filter, .rsm_lowres = c.lowres, .rsm_r_max = s->r_max, .rsm_pilot_ms = p.ms, .rsm_predicted_sd = c.predicted_sd, .rsm_draw_sd = c.draw_sd};
+    return BN_OK;
+}
+
 // The PRT options apply to the environment light only: with a map and --env-light prt; --env-light needs a map.
 static bn_result rsm_check(const render_job *job)
 {
@@ -170,6 +224,7 @@ static bn_result rsm_check(const render_job *job)
         log_error("render: --temporal does not apply with --samples all (every texel is exact: there is no noise to accumulate)");
         return BN_EINPUT;
     }
+    if (job->opt->target_error > 0 && (r = target_check())) return r;
     if (job->env && rsm_opt.env_light == 0) return render_prt_check_options(job);
     if (!job->env && cli_given(&rsm_opt.env_light)) {
         log_error("render: --env-light applies to --method rsm only with an environment map (this render has none)");
@@ -249,8 +304,10 @@ static bn_result render_rsm(render_job *job)
                        .visibility = vis, .vis_steps = vis_steps,
                        .direct = {.shadow_size = (uint32_t)o->shadow_size, .pcf_radius = (int)o->pcf_radius,
                                   .no_shadows = o->no_shadows, .no_ambient = prt_env}};
-    rs.store_indirect |= temporal; // the temporal pass reads the frame's indirect layer
+    bool target = o->target_error > 0 && !cli_given(&rsm_opt.samples);
+    rs.store_indirect |= temporal || target; // the temporal pass and the pilot read the frame's indirect layer
     if ((r = rsm_create(ctx, &gs, &rs, &rr))) goto done;
+    if (target && (r = choose_samples(job, &rr, &gs, &env))) goto done;
     if (temporal && (r = rsm_temporal_create(ctx, &(rsm_temporal_desc){.name = "render.temporal", .width = rs.width, .height = rs.height}, &tp)))
         goto done;
     if ((r = render_frames(job, &rr, &gs, &env, temporal ? &tp : NULL, (uint32_t)rsm_opt.temporal))) goto done;
@@ -265,7 +322,7 @@ static bn_result render_rsm(render_job *job)
     if (rr.light_count)
         log_verbose("rsm: %u light%s, RSM %ux%u x %u layers, %u samples (0 = all texels), r_max %g, lowres %u: %.2f%% of the pixels "
                     "gathered at full resolution; visibility %s, %u steps", rr.rsm_lights, rr.rsm_lights == 1 ? "" : "s", rr.settings.rsm_size,
-                    rr.settings.rsm_size, rr.light_count, samples, rr.settings.r_max, rr.settings.lowres, 100.0 * rr.recomputed_fraction,
+                    rr.settings.rsm_size, rr.light_count, rr.settings.samples, rr.settings.r_max, rr.settings.lowres, 100.0 * rr.recomputed_fraction,
                     (const char *const[]){"default", "none", "rsm", "screen", "both"}[rr.settings.visibility], rr.settings.vis_steps);
     else
         log_warn("%s: no punctual light: no indirect light", job->scene->name);

@@ -38,25 +38,27 @@ static void spread(const float *const *x, uint32_t R, size_t pixels, const uint8
     free(D);
 }
 
-// The squared bias of x against the reference estimate from frames paired by rotation index (d = x - ref): mean over
-// samples of d-bar^2 - s_d^2 / R.
-static double bias2_of(const float *const *f, const float *const *u, uint32_t R, size_t pixels, const uint8_t *mask)
+// The squared bias of x against the exact reference c at the sparse pixels: mean over their samples of
+// (x-bar - c)^2 - s_x^2 / R (E[(x-bar - c)^2] = b^2 + Var(x) / R; c has no noise). *se: its standard error as the
+// mean of a sample of pixels (the terms of a pixel's three channels taken together: they are correlated).
+static double bias2_of(const float *const *x, uint32_t R, const float *exact, size_t pixels, const uint8_t *sparse, double *se)
 {
-    double sum = 0;
+    double sum = 0, sq = 0;
     size_t m = 0;
     for (size_t p = 0; p < pixels; p++) {
-        if (!mask[p]) continue;
-        for (int c = 0; c < 3; c++, m++) {
+        if (!sparse[p]) continue;
+        double t = 0;
+        for (int c = 0; c < 3; c++) {
             double s = 0, ss = 0;
-            for (uint32_t k = 0; k < R; k++) {
-                double d = (double)f[k][4 * p + c] - u[k][4 * p + c];
-                s += d, ss += d * d;
-            }
-            double mean = s / R, var = fmax(ss - R * mean * mean, 0) / (R - 1.0);
-            sum += mean * mean - var / R;
+            for (uint32_t k = 0; k < R; k++) s += x[k][4 * p + c], ss += (double)x[k][4 * p + c] * x[k][4 * p + c];
+            double mean = s / R, var = fmax(ss - R * mean * mean, 0) / (R - 1.0), d = mean - exact[4 * p + c];
+            t += (d * d - var / R) / 3;
         }
+        sum += t, sq += t * t, m++;
     }
-    return m ? sum / (double)m : 0;
+    double mean = m ? sum / (double)m : 0;
+    *se = m > 1 ? sqrt(fmax(sq / m - mean * mean, 0) / (m - 1.0)) : 0;
+    return mean;
 }
 
 static void part_stats(const float *const *x0, const float *const *x1, size_t pixels, const uint8_t *mask, rsm_pilot *p,
@@ -70,19 +72,20 @@ static void part_stats(const float *const *x0, const float *const *x1, size_t pi
     out->alpha = fmin(fmax(a, 0.5), 2.0);
 }
 
-// Two estimates of the same N-independent bias (at N0 and N1): their mean, and its sd from their difference (for two
-// iid estimates of sd s, E|a - b| = 2 s / sqrt(pi) and the mean's sd is s / sqrt 2). The two share the reference
-// frames, so this understates the sd by the reference's share of the noise.
-static void bias_stats(const float *const *x0, const float *const *x1, const float *const *ref, size_t pixels, const uint8_t *mask,
-                       uint32_t R, rsm_pilot_part *q)
+// Two estimates of the same N-independent bias (at N0 and N1) on the same pixels: their mean; its sd the larger
+// of the pixel sample's standard error (N1's: the frames' noise is smaller there) and the one from their difference
+// (for two iid estimates of sd s, E|a - b| = 2 s / sqrt(pi) and the mean's sd is s / sqrt 2).
+static void bias_stats(const float *const *x0, const float *const *x1, uint32_t R, const float *exact, size_t pixels,
+                       const uint8_t *sparse, rsm_pilot_part *q)
 {
-    double b0 = bias2_of(x0, ref, R, pixels, mask), b1 = bias2_of(x1, ref, R, pixels, mask);
+    double se0, se1, b0 = bias2_of(x0, R, exact, pixels, sparse, &se0), b1 = bias2_of(x1, R, exact, pixels, sparse, &se1);
     q->bias2 = fmax(0.5 * (b0 + b1), 0);
-    q->bias2_sd = fabs(b0 - b1) * sqrt(M_PI) / (2.0 * sqrt(2.0));
+    q->bias2_sd = fmax(se1, fabs(b0 - b1) * sqrt(M_PI) / (2.0 * sqrt(2.0)));
 }
 
 void rsm_pilot_stats(const float *const *u0, const float *const *u1, const float *const *f0, const float *const *f1,
-                     const float *const *ref, size_t pixels, const uint8_t *mask, rsm_pilot *p)
+                     const float *const *ref, const float *exact, const uint8_t *sparse, size_t pixels, const uint8_t *mask,
+                     rsm_pilot *p)
 {
     uint32_t R = p->rotations;
     double sum = 0;
@@ -94,16 +97,19 @@ void rsm_pilot_stats(const float *const *u0, const float *const *u1, const float
     }
     p->samples = m;
     p->mean = m ? sum / (R * (double)m) : 0;
+    p->sparse_samples = 0;
+    for (size_t i = 0; i < pixels; i++) p->sparse_samples += sparse[i] ? 3 : 0;
     memset(p->part, 0, sizeof p->part);
     part_stats(u0, u1, pixels, mask, p, &p->part[0]);
-    bias_stats(u0, u1, ref, pixels, mask, R, &p->part[0]);
+    bias_stats(u0, u1, R, exact, pixels, sparse, &p->part[0]);
     rsm_pilot_part *q = &p->part[2];
     spread(ref, R, pixels, mask, &q->var1, &q->draw_rel_sd);
     q->var0 = q->var1, q->alpha = p->part[0].alpha, q->var_rel_sd = q->draw_rel_sd / sqrt((double)R);
+    q->bias2 = fmax(bias2_of(ref, R, exact, pixels, sparse, &q->bias2_sd), 0);
     p->has_filter = f0 && f1;
     if (!p->has_filter) return;
     part_stats(f0, f1, pixels, mask, p, &p->part[1]);
-    bias_stats(f0, f1, ref, pixels, mask, R, &p->part[1]);
+    bias_stats(f0, f1, R, exact, pixels, sparse, &p->part[1]);
 }
 
 static double noise_var(const rsm_pilot *p, int family, uint32_t n)
@@ -166,13 +172,23 @@ void rsm_choose_model(const rsm_pilot *p, double target, int filter_choice, bool
             c.cost = f == 2 ? ladder[i] : (ladder[i] + (f == 1 ? RSM_FILTER_COST : 0)) / F2;
             c.predicted = rsm_predict_error(p, c.samples, f, &c.predicted_sd);
             c.draw_sd = rsm_predict_draw_sd(p, c.samples, f);
-            c.met = c.predicted + 2 * c.draw_sd <= target;
+            // Two sd of one image's draw and of the prediction's own noise (the bias from a sample of pixels can be far
+            // off where it is concentrated at edges: then the selector goes to a model whose bias it can bound).
+            c.met = c.predicted + 2 * hypot(c.draw_sd, c.predicted_sd) <= target;
             if (better(&c, out, have)) *out = c, have = true;
         }
     }
     // Every texel at F = 1: the reference itself.
     rsm_choice all = {.samples = 0, .lowres = 1, .family = 3, .met = true, .cost = (double)rsm_size * rsm_size};
     if (full_res && filter_choice != 1 && better(&all, out, have)) *out = all;
+}
+
+uint32_t rsm_pilot_sparse_factor(uint32_t width, uint32_t height, uint32_t rsm_size, uint32_t layers)
+{
+    double budget = 64.0 * 1024 * 1024, per_cell = (double)rsm_size * rsm_size * (layers ? layers : 1);
+    uint32_t F = 3;
+    while (F < 63 && (double)((width + F - 1) / F) * ((height + F - 1) / F) * per_cell > budget) F += 2;
+    return F;
 }
 
 // A rotation in [0, 1) for pilot frame k (splitmix64: independent, so the spread over rotations is unbiased).
@@ -238,21 +254,40 @@ bn_result rsm_pilot_run(gpu_context *ctx, rsm_renderer *r, gpu_scene *g, const g
     uint32_t R = out->rotations;
     float **frames = bn_xcalloc(5 * R, sizeof *frames), *pos = bn_try_alloc(px * 4, sizeof *pos, "RSM pilot positions");
     uint8_t *mask = bn_try_alloc(px, 1, "RSM pilot mask");
-    bn_result res = pos && mask ? pilot_frames(ctx, r, g, env, cam, out, frames) : BN_EFAIL;
+    float *exact = bn_try_alloc(px * 4, sizeof *exact, "RSM pilot reference");
+    uint8_t *sparse = bn_try_alloc(px, 1, "RSM pilot mask");
+    bn_result res = pos && mask && exact && sparse ? pilot_frames(ctx, r, g, env, cam, out, frames) : BN_EFAIL;
+    // The exact reference at a sparse set of pixels: every texel, gathered at every F_s-th pixel (F_s odd, so that
+    // the set visits every position relative to the render's F grid, not only its own samples, where interpolation
+    // is exact), read where the gather wrote its exact value (indirect.w = 1) at the sample pixels F_s i + F_s / 2.
+    uint32_t Fs = rsm_pilot_sparse_factor(s->width, s->height, s->rsm_size, r->light_count);
+    out->sparse_factor = Fs;
+    if (!res && !(res = rsm_configure(ctx, r, 0, saved.r_max, saved.paper_weights, saved.rsm_size, Fs))) {
+        r->filter_on = false;
+        res = pilot_frame(ctx, r, g, env, cam, exact, &out->ms);
+        out->frames++;
+    }
     bn_result back = rsm_configure(ctx, r, saved.samples, saved.r_max, saved.paper_weights, saved.rsm_size, saved.lowres);
     r->filter_on = filter;
     s->rotation_turns = saved.rotation_turns, s->jitter_turns = saved.jitter_turns;
     // The covered pixels: the camera G-buffer's position.w (1 where a surface was drawn), as rsm_indirect_rel_rms.
     if (!res) res = gpu_image_readback(ctx, &r->direct.gb.position, 0, pos, px * 16);
     if (!res) {
-        for (size_t i = 0; i < px; i++) mask[i] = pos[4 * i + 3] != 0;
+        for (size_t i = 0; i < px; i++) {
+            uint32_t x = (uint32_t)(i % s->width), y = (uint32_t)(i / s->width);
+            mask[i] = pos[4 * i + 3] != 0;
+            sparse[i] = mask[i] && x % Fs == Fs / 2 && y % Fs == Fs / 2 && exact[4 * i + 3] == 1.0f;
+        }
         const float *const *u0 = (const float *const *)frames, *const *f0 = (const float *const *)frames + R;
         const float *const *u1 = (const float *const *)frames + 2 * R, *const *f1 = (const float *const *)frames + 3 * R;
-        rsm_pilot_stats(u0, u1, filter ? f0 : NULL, filter ? f1 : NULL, (const float *const *)frames + 4 * R, px, mask, out);
+        rsm_pilot_stats(u0, u1, filter ? f0 : NULL, filter ? f1 : NULL, (const float *const *)frames + 4 * R, exact, sparse, px, mask,
+                        out);
     }
     for (uint32_t i = 0; i < 5 * R; i++) free(frames[i]);
     free(frames);
     free(pos);
     free(mask);
+    free(exact);
+    free(sparse);
     return res ? res : back;
 }
