@@ -101,3 +101,8 @@ set_tests_properties(test_rsm_vis PROPERTIES TIMEOUT 1500)
 # test_rsm_temporal (issue 14, the filter relaxing with the history): 64 + 32 + 32 accumulated frames and the move;
 # 5 minutes under ASan on the loaded 2-core machine, too close to the default 600 s.
 set_tests_properties(test_rsm_temporal PROPERTIES TIMEOUT 1500)
+# cli_bench (every suite's smoke run) took 889 s of the default 900 s under ASan on the loaded 2-core machine
+# (2026-12-25, after the roofline's bake rows and the rsm_target suite were added).
+if(TARGET bounce_bench)
+  set_tests_properties(cli_bench PROPERTIES TIMEOUT 1800)
+endif()
