@@ -738,7 +738,6 @@ static void test_shared_models(void)
     }
 }
 
-// With the argument "shared" (the ctest entry test_rt_shared): the shared models only, skipped when absent.
 // rt_trace_count (bvh_count.h, the roofline's counts of the GPU traversal's work): the counting walk gives the same
 // answers as the uncounted ones, bit for bit, and its counts hold their invariants: every ray visits the root, a
 // test hits at most once per test and at least once per ray that hits, closest hit tests no fewer triangles than any
@@ -784,6 +783,7 @@ static void test_trace_counts(void)
     mesh_free(&m);
 }
 
+// With the argument "shared" (the ctest entry test_rt_shared): the shared models only, skipped when absent.
 int main(int argc, char **argv)
 {
     const char *seed = getenv("RT_TEST_SEED"); // to run the random cases with other draws
