@@ -28,4 +28,31 @@ grep 'final - ' "$T/err" | tail -1 | grep -q 'prt final - sh shadowed L4'
 check "the title shows the SH path at the refit's order" "[ $? = 0 ]"
 expect "render --basis zh after the view" 0 "$B" render prt-object --method prt --basis zh --terms 2 --order 3 --size 48x27 --env sky -v --out "$T/zh.exr"
 grep -q '(from the cache)' "$T/err"; check "the view's zh fit is render's cache" "[ $? = 0 ]"
+# O twice in zh from a cold cache (docs/bases.md "The viewer"): the start bakes order 3 (no top-order file), the first
+# Shift+O (order 4) bakes the top order 10 once, the SH mode's rule, and the second (5) only truncates it and fits:
+# two SH bakes in all, one for both presses. The first 25 coefficients of the order-10 bake are an order-5 bake's bit
+# for bit (docs/prt.md), so the last frame is render --order 5's, whose fit comes from the view's cache: the two differ
+# by the viewer's camera rebuilt in float only (rel_mse 7e-8 measured in cli_view_sun.sh; TOL 1e-4 as there, far
+# below the order's own change, 4 against 5: $far, asserted > 10 TOL). A render from an order-5 bake and a fresh fit
+# (its own cache) must be render's frame from the truncated order-10 bake exactly: the same floats, the same lobes.
+TOL=1e-4
+rel() { "$B" diff "$1" "$2" --json | sed -n 's/.*"rel_mse": \([^,]*\),.*/\1/p'; }
+export BOUNCE_CACHE_DIR="$T/cache_o"
+expect "view --basis zh, O twice" 0 timeout 300 "$B" view $V --env sky --basis zh --terms 2 --order 3 --frames 6 --keys ".O.O.." \
+    --verbose --dump "$T/zh_o.exr"
+check "two SH bakes: the start's (order 3) and one for both O presses (order 10)" \
+    "[ \$(grep -c 'baking shadowed transport' '$T/err') = 2 ] && [ \$(grep -c 'loading or baking order 10' '$T/err') = 1 ]"
+grep -q 'prt view: zh basis, 2 lobes at order 5 (.*; SH source L10)' "$T/err"; check "the second O fits order 5 from the order-10 source" "[ $? = 0 ]"
+grep 'final - ' "$T/err" | tail -1 | grep -q 'prt final - sh shadowed L5'; check "the last title is order 5" "[ $? = 0 ]"
+expect "render --basis zh --order 5 after it" 0 "$B" render prt-object --method prt --basis zh --terms 2 --order 5 --size 160x90 \
+    --env sky -v --out "$T/zh5.exr"
+check "render finds the view's bake and fit" "! grep -q 'baking' '$T/err' && grep -q '(from the cache)' '$T/err'"
+expect "render --basis zh --order 4" 0 "$B" render prt-object --method prt --basis zh --terms 2 --order 4 --size 160x90 --env sky --out "$T/zh4.exr"
+BOUNCE_CACHE_DIR="$T/cache_5" expect "render --basis zh --order 5, an order-5 bake" 0 "$B" render prt-object --method prt --basis zh \
+    --terms 2 --order 5 --size 160x90 --env sky --out "$T/zh5b.exr"
+check "the order-5 bake is baked and fitted anew" "grep -q 'baking shadowed transport' '$T/err' && grep -q 'fitting 2 zh lobes' '$T/err'"
+a=$(rel "$T/zh_o.exr" "$T/zh5.exr") far=$(rel "$T/zh4.exr" "$T/zh5.exr") b=$(rel "$T/zh5b.exr" "$T/zh5.exr")
+check "the view's order-5 frame after O O is render --order 5's (rel_mse $a < $TOL; order 4: $far)" \
+    "awk 'BEGIN { exit !($a < $TOL && $far > 10 * $TOL) }'"
+check "the order-5 bake's fit renders as the truncated order-10 bake's (rel_mse $b = 0)" "awk 'BEGIN { exit !($b == 0) }'"
 finish

@@ -26,9 +26,10 @@
 // and the background (the whole map), summed on the GPU (passes/compose.h). The raster pass sees the viewer's scene,
 // so a scene's own lights are lit too, where render's prt frame has the sources only. The haar basis keeps the whole map.
 // view --basis zh|sg|pc (docs/bases.md), render --method prt --basis's code: zh is the SH mode with every transport
-// loaded at the order shown (view --order, default 3; O loads or bakes the SH transport at the new order and refits,
-// both cached: the fit costs 9 to 330 us a vertex at orders 3..6, 1..4 lobes since 2026-12-25) and fitted with --terms
-// lobes through the fit's cache (prt_zh_load_or_fit), relit through the expansion (T skips glossy: no fit).
+// at the order shown (view --order, default 3), each fitted with --terms lobes through the fit's cache
+// (prt_zh_load_or_fit) to the truncation of an SH source loaded or baked by the SH mode's rule above (so the first O
+// past it bakes the top order once, and every later O only truncates and refits: the fit costs 9 to 330 us a vertex
+// at orders 3..6, 1..4 lobes since 2026-12-25, or a cache read), relit through the expansion (T skips glossy: no fit).
 // sg and pc show that basis only, set up by render's render_prt_dense_setup (rows cached or baked, GPU lighting,
 // per-vertex shading); turning or switching the map re-projects their lighting (the whole map, as haar); O, T, P, W,
 // B, K and L say in the log that they do not apply.
@@ -44,6 +45,7 @@
 #include "prt/prt_noise.h"
 #include "passes/compose.h"
 #include "passes/prt_bake.h"
+#include "prt/prt_dense.h"
 #include "passes/prt_haar_render.h"
 #include "passes/prt_render.h"
 #include "passes/raster.h"
@@ -84,39 +86,76 @@ typedef struct prt_view {
     render_prt_dense_args dargs;
     prt_dense_data dd;
     prt_renderer dr;
+    prt_data zh_source[PRT_TRANSPORT_COUNT]; // zh: the SH transport the lobes are fitted to (data[]: their expansion)
+    bool have_zh_source[PRT_TRANSPORT_COUNT];
 } prt_view;
 
 static bool zh(const view_shared *v) { return v->prt_basis == BASIS_ZH; }
 
 static int max_order(prt_transport t) { return t == PRT_GLOSSY ? VIEW_GLOSSY_ORDER : VIEW_DIFFUSE_ORDER; }
 
-// The transport t with at least the order shown (see the top of the file for which order is baked when).
-static bn_result ensure_data(view_shared *v, prt_view *p, prt_transport t)
+// The SH transport t with at least the order shown into *d (see the top of the file for which order is baked when):
+// the SH mode's data, or zh's SH source (the lobes' input, kept beside their expansion).
+static bn_result ensure_sh(view_shared *v, prt_view *p, prt_transport t, prt_data *dst, bool *have)
 {
     int want = p->order < max_order(t) ? p->order : max_order(t);
-    if (p->have[t] && (zh(v) ? p->data[t].settings.order == want : p->data[t].settings.order >= want)) return BN_OK;
+    if (*have && dst->settings.order >= want) return BN_OK;
     prt_settings s;
     prt_settings_default(&s, t);
     s.order = max_order(t);
     prt_data d = {0};
     char path[1024], why[256];
     bn_result r = BN_OK;
-    bool top_cached = !zh(v) && !p->have[t] && prt_cache_default_path(v->scene, &s, path, sizeof path) &&
+    bool top_cached = !*have && prt_cache_default_path(v->scene, &s, path, sizeof path) &&
                       prt_cache_read(path, v->scene, &s, &d, why, sizeof why) == PRT_CACHE_OK;
     if (!top_cached) {
-        if (p->have[t] && !zh(v))
+        if (*have)
             log_info("prt view: order %d is more than the loaded order %d: loading or baking order %d, after which every "
-                     "order up to it is free", want, p->data[t].settings.order, s.order);
-        else s.order = want; // zh: the SH transport at the order shown exactly, which the lobes are fitted to
-        r = prt_load_or_bake(v->ctx, v->scene, &s, NULL, &d, NULL);
+                     "order up to it is free", want, dst->settings.order, s.order);
+        else s.order = want;
+        if ((r = prt_load_or_bake(v->ctx, v->scene, &s, NULL, &d, NULL))) return r;
     }
-    prt_zh_fit_info fit;
-    if (!r && zh(v) && (r = prt_zh_load_or_fit(v->scene, &d, v->prt_terms ? v->prt_terms : 2u, false, &fit)))
-        prt_data_free(&d);
+    if (*have) prt_data_free(dst);
+    *dst = d;
+    *have = true;
+    return BN_OK;
+}
+
+// A copy of src's diffuse transport cut to its first order^2 coefficients: the first order^2 of a higher-order bake
+// are bit for bit an order-`order` bake of the same rays (docs/prt.md "Cache location and reuse", test_prt_bake), so
+// the lobes fitted to it, and their cache key (order, settings, mesh, hash of these floats), are the order's own.
+static bn_result truncated_copy(const prt_data *src, int order, prt_data *out)
+{
+    *out = (prt_data){.settings = src->settings, .scene_hash = src->scene_hash, .channels = src->channels, .bake_s = src->bake_s};
+    memcpy(out->device, src->device, sizeof out->device);
+    out->settings.order = order;
+    bn_result r = prt_mesh_copy(&src->mesh, &out->mesh);
+    if (!r && (r = prt_data_alloc(out))) prt_mesh_free(&out->mesh);
     if (r) return r;
-    if (zh(v))
-        log_info("prt view: zh basis, %u lobes at order %d (relative L2 error of the fit %.3g%s)", v->prt_terms ? v->prt_terms : 2u,
-                 d.settings.order, fit.rel_error, fit.cached ? ", from the cache" : "");
+    size_t from = prt_diffuse_floats(src->settings.order, src->channels), to = prt_diffuse_floats(order, src->channels);
+    for (uint32_t i = 0; i < src->mesh.vertex_count; i++) memcpy(out->diffuse + i * to, src->diffuse + i * from, to * sizeof(float));
+    return BN_OK;
+}
+
+// The transport t at the order shown: the SH mode's (ensure_sh), or zh's lobes fitted to the SH source's truncation
+// at exactly that order (the source is loaded or baked by the SH mode's rule, so O past it bakes the top order once).
+static bn_result ensure_data(view_shared *v, prt_view *p, prt_transport t)
+{
+    if (!zh(v)) return ensure_sh(v, p, t, &p->data[t], &p->have[t]);
+    int want = p->order < max_order(t) ? p->order : max_order(t);
+    if (p->have[t] && p->data[t].settings.order == want) return BN_OK;
+    bn_result r = ensure_sh(v, p, t, &p->zh_source[t], &p->have_zh_source[t]);
+    prt_data d = {0};
+    if (!r) r = truncated_copy(&p->zh_source[t], want, &d);
+    if (r) return r;
+    uint32_t lobes = v->prt_terms ? v->prt_terms : 2u;
+    prt_zh_fit_info fit;
+    if ((r = prt_zh_load_or_fit(v->scene, &d, lobes, false, &fit))) {
+        prt_data_free(&d);
+        return r;
+    }
+    log_info("prt view: zh basis, %u lobes at order %d (relative L2 error of the fit %.3g%s; SH source L%d)", lobes, want,
+             fit.rel_error, fit.cached ? ", from the cache" : "", p->zh_source[t].settings.order);
     if (p->have[t]) prt_data_free(&p->data[t]);
     p->data[t] = d;
     p->have[t] = true;
@@ -461,7 +500,7 @@ static bn_result create(view_shared *v, void **state)
         if (p->have_sun) raster_destroy(v->ctx, &p->sun_rr), compose_add_destroy(v->ctx, &p->sun_add);
         if (p->have_renderer) prt_renderer_destroy(v->ctx, &p->r);
         if (p->have_haar) prt_haar_renderer_destroy(v->ctx, &p->hr);
-        for (int t = 0; t < PRT_TRANSPORT_COUNT; t++) prt_data_free(&p->data[t]);
+        for (int t = 0; t < PRT_TRANSPORT_COUNT; t++) prt_data_free(&p->data[t]), prt_data_free(&p->zh_source[t]);
         free(p);
         return r;
     }
@@ -484,7 +523,7 @@ static void destroy(view_shared *v, void *state)
     if (p->have_renderer) prt_renderer_destroy(v->ctx, &p->r);
     if (p->have_haar) prt_haar_renderer_destroy(v->ctx, &p->hr);
     if (p->have_sun) raster_destroy(v->ctx, &p->sun_rr), compose_add_destroy(v->ctx, &p->sun_add);
-    for (int t = 0; t < PRT_TRANSPORT_COUNT; t++) prt_data_free(&p->data[t]);
+    for (int t = 0; t < PRT_TRANSPORT_COUNT; t++) prt_data_free(&p->data[t]), prt_data_free(&p->zh_source[t]);
     free(p);
 }
 
