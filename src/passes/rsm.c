@@ -384,6 +384,36 @@ bn_result rsm_set_sampling(gpu_context *ctx, rsm_renderer *r, uint32_t sampling)
     return make_samples(ctx, r);
 }
 
+bn_result rsm_set_filter(gpu_context *ctx, rsm_renderer *r, uint32_t filter, uint32_t passes)
+{
+    if (filter > RSM_FILTER_ATROUS || passes > RSM_MAX_FILTER_PASSES) {
+        log_error("rsm: filter %u or its passes %u out of range (1..%u)", filter, passes, RSM_MAX_FILTER_PASSES);
+        return BN_EINPUT;
+    }
+    gpu_wait_idle(ctx);
+    rsm_settings *s = &r->settings;
+    s->filter = filter ? filter : s->samples ? RSM_DEFAULT_FILTER : RSM_FILTER_NONE; // fill_defaults' rule
+    s->filter_passes = passes ? passes : RSM_DEFAULT_FILTER_PASSES;
+    // The filter's buffers are sized by filter_on (make_targets): remade as a change of F remakes them.
+    destroy_targets(ctx, r);
+    memset(r->list_pending, 0, sizeof r->list_pending);
+    return make_targets(ctx, r);
+}
+
+bn_result rsm_set_visibility(rsm_renderer *r, uint32_t mode, uint32_t steps)
+{
+    rsm_settings *s = &r->settings;
+    uint32_t m = mode ? mode : RSM_DEFAULT_VISIBILITY;
+    if (m > RSM_VISIBILITY_BOTH || steps > RSM_MAX_VIS_STEPS || (m != RSM_VISIBILITY_NONE && s->sampling == RSM_SAMPLING_FLUX)) {
+        log_error("rsm: visibility %u or its steps %u out of range (1..%u), or visibility with flux sampling (not implemented)", m,
+                  steps, RSM_MAX_VIS_STEPS);
+        return BN_EINPUT;
+    }
+    s->visibility = m; // read by the next gather's parameters (fill_params): nothing to remake
+    s->vis_steps = steps ? steps : RSM_DEFAULT_VIS_STEPS;
+    return BN_OK;
+}
+
 static void read_list(gpu_context *ctx, rsm_renderer *r);
 
 void rsm_frame_begin(gpu_context *ctx, rsm_renderer *r, VkCommandBuffer cmd)

@@ -172,6 +172,12 @@ bn_result rsm_configure(gpu_context *ctx, rsm_renderer *r, uint32_t samples, flo
 // Switches the texel choice (rsm_sampling: pattern or flux; remakes the sample table and the flux buffers; waits for
 // the device). Flux with the paper's weights is refused (BN_EINPUT, one line) as rsm_create refuses it.
 bn_result rsm_set_sampling(gpu_context *ctx, rsm_renderer *r, uint32_t sampling);
+// Switches the filter of the irradiance (rsm_filter, 0 = the default rule; passes 0 = RSM_DEFAULT_FILTER_PASSES;
+// remakes the gathering grid's buffers; waits for the device). Out of range: BN_EINPUT, one line.
+bn_result rsm_set_filter(gpu_context *ctx, rsm_renderer *r, uint32_t filter, uint32_t passes);
+// Switches indirect visibility (rsm_visibility_mode, 0 = RSM_DEFAULT_VISIBILITY; steps 0 = RSM_DEFAULT_VIS_STEPS):
+// a gather parameter, nothing remade. With flux sampling (no visibility there) or out of range: BN_EINPUT, one line.
+bn_result rsm_set_visibility(rsm_renderer *r, uint32_t mode, uint32_t steps);
 // Call once per frame before rsm_record (starts both timers' slots, reads the recompute counter of the slot's
 // previous frame).
 void rsm_frame_begin(gpu_context *ctx, rsm_renderer *r, VkCommandBuffer cmd);

@@ -48,6 +48,14 @@ void rsm_temporal_destroy(gpu_context *ctx, rsm_temporal *t);
 bn_result rsm_temporal_resize(gpu_context *ctx, rsm_temporal *t, uint32_t width, uint32_t height);
 // The next frame keeps no history (a light moved, the method's settings changed).
 static inline void rsm_temporal_reset(rsm_temporal *t) { t->reset = true; }
+// A reset that also starts the seed sequence again at frame 0 (r's own offsets back): the frames after it are those
+// of a fresh run, e.g. the viewer's after a key equal `render --temporal F`'s (docs/rsm-temporal.md).
+static inline void rsm_temporal_restart(rsm_temporal *t, rsm_renderer *r)
+{
+    if (t->frame) r->settings.rotation_turns = t->base_rotation, r->settings.jitter_turns = t->base_jitter;
+    t->frame = 0;
+    t->reset = true;
+}
 // The pattern offsets of frame k (turns): the R2 sequence (Roberts 2018, the plastic number's powers 1/g, 1/g^2 with
 // g^3 = g + 1) added to the base offsets, so frame 0 is the renderer's own pattern and any run of frames spreads its
 // rotations evenly over the turn.
