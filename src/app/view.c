@@ -234,8 +234,8 @@ static const char view_details_head[] =
     "       (the scene's or --env, then sky, sky:sun=0, studio, white), +/- exposure, C next scene camera,\n"
     "       R resets the view, Q or Esc quits\n"
     "The title bar shows the mode, the view (and when the mode has no such view), the mode's settings (PRT in SH:\n"
-    "transport, order, shading, window; PRT in haar: R, K and its share of 6 R^2, selection rule; RSM: N, F, rotation),\n"
-    "the map, the frame time and the GPU time of every pass.\nmodes:";
+    "transport, order, shading, window; PRT in haar: R, K and its share of 6 R^2, selection rule; RSM: N, F, rotation,\n"
+    "temporal, sampling, filter, visibility), the map, the frame time and the GPU time of every pass.\nmodes:";
 
 // The help text: the fixed part, then every mode with its number and its own keys (from the mode table).
 static const char *view_details(void)

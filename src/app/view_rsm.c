@@ -1,9 +1,9 @@
 // Viewer mode "rsm": the foundation renderer plus one bounce from reflective shadow maps (passes/rsm.h). The
 // mode's keys turn the spot and directional lights (the RSM and the shadow maps follow), toggle the indirect
-// light, the pattern rotation, temporal accumulation (passes/rsm_temporal.h: on by default, reset when a light turns
-// or a setting changes), and change N and the low-resolution factor. With an environment map, PRT's shadowed
-// environment light (the default shadowed transport, cached or baked on entry) is added to the frame on the GPU
-// (passes/compose.h) instead of the raster renderer's unshadowed SH irradiance, as `render --method rsm` does. Like every view
+// light, the pattern rotation, temporal accumulation (passes/rsm_temporal.h: on by default, started afresh when a light
+// turns or a setting changes), the filter (A) and indirect visibility (V), and change N and the low-resolution factor.
+// With an environment map, PRT's shadowed environment light (the default shadowed transport, cached or baked on
+// entry) is added to the frame on the GPU (passes/compose.h) instead of the raster renderer's unshadowed SH irradiance, as `render --method rsm` does. Like every view
 // file it is compiled only with the viewer (BOUNCE_VIEWER, src/CMakeLists.txt).
 #include <math.h>
 #include <stdlib.h>
@@ -98,6 +98,21 @@ static bn_result resize(view_shared *v, void *state)
     return r;
 }
 
+// The filter and the visibility as render's options spell them (--filter none|atrous:N, --visibility MODE:K).
+static void filter_name(const rsm_settings *rs, char *buf, size_t size)
+{
+    if (rs->filter == RSM_FILTER_ATROUS) snprintf(buf, size, "atrous:%u", rs->filter_passes);
+    else snprintf(buf, size, "none");
+}
+
+static void visibility_name(const rsm_settings *rs, char *buf, size_t size)
+{
+    static const char *const names[] = {[RSM_VISIBILITY_NONE] = "none", [RSM_VISIBILITY_RSM] = "rsm",
+                                        [RSM_VISIBILITY_SCREEN] = "screen", [RSM_VISIBILITY_BOTH] = "both"};
+    if (rs->visibility == RSM_VISIBILITY_NONE || rs->visibility > RSM_VISIBILITY_BOTH) snprintf(buf, size, "none");
+    else snprintf(buf, size, "%s:%u", names[rs->visibility], rs->vis_steps);
+}
+
 static void record(view_shared *v, void *state, VkCommandBuffer cmd, const render_camera *cam, view_output *out)
 {
     view_rsm *s = state;
@@ -151,9 +166,13 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
     for (int i = 0; s->prt_env && i < PRT_SCOPE_COUNT && n < VIEW_MAX_TIMINGS; i++)
         out->timing_names[n] = prt_scope_names[i], out->timing_ms[n++] = gpu_timer_ms(&s->prt.timer, i);
     out->timing_count = n;
-    snprintf(out->status, sizeof out->status, "indirect %s N %u F %u rotation %s temporal %s sampling %s%s", s->indirect ? "on" : "off",
-             r->settings.samples, r->settings.lowres, r->settings.rotate ? "on" : "off", s->temporal_on ? "on" : "off",
-             r->settings.sampling == RSM_SAMPLING_FLUX ? "flux" : "pattern", s->prt_env ? " + PRT environment light" : "");
+    char filter[24], vis[24];
+    filter_name(&r->settings, filter, sizeof filter);
+    visibility_name(&r->settings, vis, sizeof vis);
+    snprintf(out->status, sizeof out->status, "indirect %s N %u F %u rotation %s temporal %s sampling %s filter %s visibility %s%s",
+             s->indirect ? "on" : "off", r->settings.samples, r->settings.lowres, r->settings.rotate ? "on" : "off",
+             s->temporal_on ? "on" : "off", r->settings.sampling == RSM_SAMPLING_FLUX ? "flux" : "pattern", filter, vis,
+             s->prt_env ? " + PRT environment light" : "");
 }
 
 static void turn_lights(view_shared *v, float yaw_deg, float pitch_deg)
@@ -190,8 +209,34 @@ static bool key_apply(view_shared *v, void *state, int glfw_key, int mods)
     }
     case GLFW_KEY_X: { // render --sampling pattern|flux (docs/rsm.md "Importance sampling")
         uint32_t next = rs->sampling == RSM_SAMPLING_FLUX ? RSM_SAMPLING_PATTERN : RSM_SAMPLING_FLUX;
+        if (next == RSM_SAMPLING_FLUX && rs->visibility != RSM_VISIBILITY_NONE) { // as render refuses the two together
+            log_info("rsm view: flux sampling does not apply with indirect visibility (V back to none first)");
+            return false; // nothing changed: the history stays
+        }
         if (rsm_set_sampling(v->ctx, &s->r, next) == BN_OK)
             log_info("rsm view: sampling %s", next == RSM_SAMPLING_FLUX ? "flux (pattern + flux importance sampling)" : "pattern");
+        return true;
+    }
+    case GLFW_KEY_A: { // render --filter: the defaults (atrous:2) <-> none (docs/rsm.md "Clean images")
+        uint32_t next = rs->filter == RSM_FILTER_ATROUS ? RSM_FILTER_NONE : RSM_FILTER_ATROUS;
+        if (rsm_set_filter(v->ctx, &s->r, next, RSM_DEFAULT_FILTER_PASSES) == BN_OK) {
+            char name[24];
+            filter_name(rs, name, sizeof name);
+            log_info("rsm view: filter %s", name);
+        }
+        return true;
+    }
+    case GLFW_KEY_V: { // render --visibility: none -> rsm -> screen -> both -> none, K the default (docs/rsm.md "Indirect visibility")
+        uint32_t next = rs->visibility >= RSM_VISIBILITY_BOTH ? RSM_VISIBILITY_NONE : rs->visibility + 1;
+        if (rs->sampling == RSM_SAMPLING_FLUX) { // as render refuses it: the flux-drawn texels have no visibility yet
+            log_info("rsm view: visibility does not apply with flux sampling (X back to pattern first)");
+            return false; // nothing changed: the history stays
+        }
+        if (rsm_set_visibility(&s->r, next, RSM_DEFAULT_VIS_STEPS) == BN_OK) {
+            char name[24];
+            visibility_name(rs, name, sizeof name);
+            log_info("rsm view: visibility %s", name);
+        }
         return true;
     }
     case GLFW_KEY_F: {
@@ -203,11 +248,13 @@ static bool key_apply(view_shared *v, void *state, int glfw_key, int mods)
     }
 }
 
-// Every key of this mode changes the indirect light's estimator or its lights: the history starts afresh.
+// Every key of this mode changes the indirect light's estimator or its lights: the history starts afresh, and so does
+// the pattern's sequence (the frames after a key are render --temporal F's, F the frames since the key).
 static bool key(view_shared *v, void *state, int glfw_key, int mods)
 {
+    view_rsm *s = state;
     bool used = key_apply(v, state, glfw_key, mods);
-    if (used) rsm_temporal_reset(&((view_rsm *)state)->temporal);
+    if (used) rsm_temporal_restart(&s->temporal, &s->r);
     return used;
 }
 
@@ -223,7 +270,8 @@ const view_mode view_mode_rsm = {
     .name = "rsm",
     .keys = "I/K, J/L turn the spot and directional lights (shift: 1 degree, else 5), G indirect light on/off,\n"
             "       P per-pixel pattern rotation, N/M halve/double the samples, F cycles the low-resolution factor 1/2/4/8,\n"
-            "       X sampling pattern / flux (importance sampling by the texels' flux), T temporal accumulation on/off",
+            "       X sampling pattern / flux (importance sampling by the texels' flux), T temporal accumulation on/off,\n"
+            "       A filter atrous:2 (the default) / none, V indirect visibility none -> rsm -> screen -> both (K 3; not with flux)",
     .create = create,
     .destroy = destroy,
     .resize = resize,
