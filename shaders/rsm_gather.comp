@@ -210,6 +210,20 @@ vec3 gather(vec3 x, vec3 n, uvec2 px, uvec2 cell)
     return E * (1.0 / PI);
 }
 
+// A glossy receiver's pixel of the list (the upsampling could not serve it; docs/rsm.md "Glossy receivers", "The
+// list pixels"): no filtered neighbour averages its pattern, and the peaked factor pi f / m makes one pattern's
+// noise about twice a Lambertian receiver's, so with the interleaved pattern it averages the gathers of the
+// RSM_GLTF_LIST_CELLS cells of the 2 x 2 block from px (4 of the tile's 16 rotations, evenly spread by the Bayer order).
+// Other patterns, and every texel, gather once (averaging the same rotation would change nothing).
+vec3 gather_list_gltf(vec3 x, vec3 n, ivec2 px)
+{
+    uint f = P.lowres.w;
+    if ((f & RSM_FLAG_INTERLEAVE) == 0u || (f & (RSM_FLAG_ROTATE | RSM_FLAG_EXHAUSTIVE)) != 0u) return gather(x, n, uvec2(px), uvec2(px));
+    vec3 E = vec3(0.0);
+    for (uint k = 0u; k < RSM_GLTF_LIST_CELLS; k++) E += gather(x, n, uvec2(px), uvec2(px) + uvec2(k & 1u, k >> 1u));
+    return E * (1.0 / float(RSM_GLTF_LIST_CELLS));
+}
+
 // Final radiance = direct (foundation renderer: direct light, emission, background, SH environment) + indirect
 // K rho/pi E on lit (non-unlit) surfaces (glossy receivers: rho = m, E = E', above).
 void write_pixel(ivec2 px, vec3 E, vec4 albedo, bool covered, bool exact)
@@ -319,7 +333,7 @@ void main()
         vec3 x = texelFetch(gb_position, px, 0).xyz, n = normalize(texelFetch(gb_normal, px, 0).xyz);
         vec4 albedo = texelFetch(gb_albedo, px, 0);
         if ((P.lowres.w & RSM_FLAG_GLTF) != 0u) n = receiver_gltf(px, x, n, albedo.rgb);
-        write_pixel(px, gather(x, n, uvec2(px), uvec2(px)), albedo, true, true);
+        write_pixel(px, (P.lowres.w & RSM_FLAG_GLTF) != 0u ? gather_list_gltf(x, n, px) : gather(x, n, uvec2(px), uvec2(px)), albedo, true, true);
         return;
     }
     ivec2 id = ivec2(gl_GlobalInvocationID.xy);

@@ -504,6 +504,7 @@ SHARED_SIZE(prt_render_params, 1632);
 #define RSM_FLAG_GLTF 128u         // glossy receivers: every texel lights the pixel through the glTF BRDF (brdf_gltf.h) with the
                                    // G-buffer's base colour, metallic, roughness and anisotropy (docs/rsm.md "Glossy receivers")
 #define RSM_GLTF_MIN_BASE 0.02f    // RSM_FLAG_GLTF: the gathered radiance is stored divided by max(base colour, this) per channel
+#define RSM_GLTF_LIST_CELLS 4u     // RSM_FLAG_GLTF, interleaved pattern: a list pixel averages the gathers of the 2 x 2 cells from it
 
 SHARED_STRUCT(rsm_light) {
     mat4 view_proj;        // world -> the RSM layer's clip space (= the light's shadow view)

@@ -84,7 +84,10 @@ static void check_mirror(const rsm_frame *f, const rsm_layer_cpu *map, const rsm
 {
     float(*table)[4] = malloc(RSM_MAX_SAMPLES * sizeof *table);
     rsm_sample_table(rs->samples, table);
-    uint32_t flags = rs->samples ? 0 : RSM_FLAG_EXHAUSTIVE;
+    uint32_t flags = (rs->samples ? 0 : RSM_FLAG_EXHAUSTIVE) | (rs->pattern == RSM_PATTERN_INTERLEAVED ? RSM_FLAG_INTERLEAVE : 0);
+    // F > 1 (no filter): only the list pass's pixels (exact, w = 1, and not a low-resolution sample's own pixel) are
+    // gathered per pixel; they are compared with the list pass's twin (a glossy receiver's mean over 2 x 2 cells).
+    uint32_t F = rs->lowres;
     double norm = rs->samples ? r->norm_normalized : 1;
     double bound = ((rs->samples ? rs->samples : S_MAP * S_MAP) + 64.0) * FLT_EPS;
     int compared = 0, off = 0;
@@ -94,12 +97,14 @@ static void check_mirror(const rsm_frame *f, const rsm_layer_cpu *map, const rsm
             size_t i = (size_t)y * W + x;
             const float *al = f->albedo + 4 * i, *p = f->position + 4 * i, *nn = f->normal + 4 * i;
             if (p[3] == 0 || al[3] == 0) continue;
+            bool sample_px = (x % F == F / 2 || x == W - 1) && (y % F == F / 2 || y == H - 1);
+            if (F > 1 && (f->indirect[4 * i + 3] != 1.0f || sample_px)) continue;
             vec3 xp = v3(p[0], p[1], p[2]);
             rsm_receiver_cpu rc = {.base = v3(al[0], al[1], al[2]), .metallic = emissive[4 * i + 3], .roughness = nn[3],
                                    .aniso = {aniso[4 * i], aniso[4 * i + 1], aniso[4 * i + 2], aniso[4 * i + 3]},
                                    .view = rsm_view_dir(cam, xp)};
             double E[3];
-            rsm_gather_gltf_cpu(map, 1, (const float(*)[4])table, rs->samples, rs->r_max, norm, flags, rs->rotation_turns, x, y, xp,
+            (F > 1 ? rsm_gather_gltf_list_cpu : rsm_gather_gltf_cpu)(map, 1, (const float(*)[4])table, rs->samples, rs->r_max, norm, flags, rs->rotation_turns, x, y, xp,
                                 v3_norm(v3(nn[0], nn[1], nn[2])), rs->direct.gltf ? &rc : NULL, NULL, E);
             for (int c = 0; c < 3; c++) {
                 double m = rs->direct.gltf ? fmax(al[c], RSM_GLTF_MIN_BASE) : al[c];
@@ -110,9 +115,9 @@ static void check_mirror(const rsm_frame *f, const rsm_layer_cpu *map, const rsm
                 else worst = fmax(worst, rel);
             }
         }
-    printf("mirror, %s receivers, %s: %d values, %d beyond %.1e, worst inlier %.2e\n", rs->direct.gltf ? "gltf" : "lambert",
-           rs->samples ? "sampled" : "every texel", compared, off, bound, worst);
-    CHECK(compared > 1000, "%d values", compared);
+    printf("mirror, %s receivers, %s, F %u: %d values, %d beyond %.1e, worst inlier %.2e\n", rs->direct.gltf ? "gltf" : "lambert",
+           rs->samples ? "sampled" : "every texel", F, compared, off, bound, worst);
+    CHECK(compared > (F > 1 ? 60 : 1000), "%d values", compared); // F > 1: the list (edges) of a 16 x 9 grid
     CHECK(off <= (rs->samples ? compared / 100 : 0), "%d of %d values beyond %.1e", off, compared, bound);
     free(table);
 }
@@ -328,6 +333,13 @@ int main(void)
         rsm_settings rs = every_texel(true);
         rs.samples = 64, rs.r_max = 0.5f, rs.rotation_turns = 0.3f;
         if (render_checked(&t, rs, &g)) rsm_frame_free(&g);
+        // The list pass (F = 4, interleaved pattern): a glossy receiver's list pixel averages 2 x 2 cells, a Lambertian
+        // one gathers once (its image bit for bit that of before).
+        rs.lowres = 4, rs.pattern = RSM_PATTERN_INTERLEAVED, rs.rotation_turns = 0;
+        for (int gl = 1; gl >= 0; gl--) {
+            rs.direct.gltf = gl;
+            if (render_checked(&t, rs, &g)) rsm_frame_free(&g);
+        }
         rsm_testbed_finish(&t, &ctx);
     } else {
         CHECK(false, "test bed");

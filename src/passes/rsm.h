@@ -289,6 +289,11 @@ vec3 rsm_view_dir(const render_camera *cam, vec3 x);
 void rsm_gather_gltf_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
                          double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
                          const rsm_receiver_cpu *rc, const rsm_vis_cpu *vis, double E[3]);
+// A pixel of the list pass (rsm_gather.comp's gather_list_gltf): with a glossy receiver (rc) and the interleaved pattern
+// the mean of rsm_gather_gltf_cpu over the RSM_GLTF_LIST_CELLS cells (px + i, py + j), i, j in 0..1; otherwise one gather.
+void rsm_gather_gltf_list_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
+                              double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
+                              const rsm_receiver_cpu *rc, const rsm_vis_cpu *vis, double E[3]);
 
 // One texel's term (shader: rsm_texel_term) times w, added to acc (double); the receiver's RSM uv (rsm_project).
 void rsm_texel_term_cpu(const rsm_layer_cpu *m, uint32_t i, uint32_t j, vec3 x, vec3 n, double w, double acc[3]);

@@ -313,6 +313,20 @@ void rsm_gather_gltf_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const fl
     }
 }
 
+void rsm_gather_gltf_list_cpu(const rsm_layer_cpu *maps, uint32_t map_count, const float (*table)[4], uint32_t n, float r_max,
+                              double norm, uint32_t flags, float rotation_turns, uint32_t px, uint32_t py, vec3 x, vec3 nrm,
+                              const rsm_receiver_cpu *rc, const rsm_vis_cpu *vis, double E[3])
+{
+    bool average = rc && (flags & RSM_FLAG_INTERLEAVE) && !(flags & (RSM_FLAG_ROTATE | RSM_FLAG_EXHAUSTIVE));
+    uint32_t cells = average ? RSM_GLTF_LIST_CELLS : 1;
+    E[0] = E[1] = E[2] = 0;
+    for (uint32_t k = 0; k < cells; k++) {
+        double e[3];
+        rsm_gather_gltf_cpu(maps, map_count, table, n, r_max, norm, flags, rotation_turns, px + (k & 1u), py + (k >> 1), x, nrm, rc, vis, e);
+        for (int c = 0; c < 3; c++) E[c] += e[c] / cells;
+    }
+}
+
 float rsm_interleave_turns(uint32_t x, uint32_t y, float offset)
 {
     static const uint32_t bayer[16] = {0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5};
