@@ -107,7 +107,7 @@ for e in 0 2 nan -1 x; do
 done
 expect_one_error "--target-error with --basis haar" "$B" render prt-object --method prt --size 32x18 --basis haar --target-error 0.05 --out "$T/x.exr"
 expect_one_error "--target-error with glossy" "$B" render prt-object --method prt $R --transport glossy --target-error 0.05 --out "$T/x.exr"
-expect_one_error "--target-error under --method rsm" "$B" render cornell --method rsm --size 32x18 --target-error 0.05 --out "$T/x.exr"
+expect_one_error "--target-error under --method raster" "$B" render cornell --method raster --size 32x18 --target-error 0.05 --out "$T/x.exr" # rsm takes it since 2026-12-25 (cli_rsm_target)
 
 expect "bake help" 0 "$B" bake --help
 for o in order transport bounces rays max-edge max-vertices seed compact out json force; do
