@@ -49,8 +49,11 @@ typedef struct roofline_span {
     double lo, hi;
 } roofline_span;
 void roofline_span_add(roofline_span *s, double flop, double bytes);
-// A kernel's row (the caller has called bench_begin and written its sizes): measured, written, ended; a failed
-// submit is a failed row.
+// A kernel's measurement into the open row (the caller has called bench_begin and written its sizes): measured,
+// written and added to the span, true; a failed submit marks the row failed, false. The row stays open.
+bool roofline_kernel_measure(bench *b, const char *kernel, const roofline_probes *p, const roofline_kernel *k, double flop, double bytes,
+                             roofline_span *sp, roofline_timing *t);
+// A kernel's row: roofline_kernel_measure, then the row ended; a failed submit is a failed row.
 void roofline_kernel_row(bench *b, const char *kernel, const roofline_probes *p, const roofline_kernel *k, double flop, double bytes,
                          roofline_span *sp);
 // The bake's kernels and the BVH traversal (roofline_bake.c): counted from the C twin's traversal of the same rays.

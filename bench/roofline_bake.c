@@ -116,12 +116,7 @@ static void traced_row(bench *b, const char *kernel, const roofline_probes *p, c
         bench_param_num(b, "tris_touched", (double)w->tris_touched);
     }
     roofline_timing t = {0};
-    if (!roofline_measure(b, kernel, k, &t)) {
-        bench_param_str(b, "kernel", kernel);
-        bench_failed(b, "a submit failed");
-    } else {
-        roofline_write(b, kernel, p, flop, bytes, &t);
-        roofline_span_add(sp, flop, bytes);
+    if (roofline_kernel_measure(b, kernel, p, k, flop, bytes, sp, &t)) {
         const double s = 1e-3 * roofline_run_ms(&t), vb = visit_bytes(w) + extra_visit_bytes;
         if (rays > 0) bench_param_num(b, "rays_per_s", rays / s);
         bench_param_num(b, "visit_bytes_per_run", vb);

@@ -62,17 +62,24 @@ void roofline_span_add(roofline_span *s, double flop, double bytes)
     if (x > 0 && isfinite(x)) s->lo = fmin(s->lo, x), s->hi = fmax(s->hi, x);
 }
 
+bool roofline_kernel_measure(bench *b, const char *kernel, const roofline_probes *p, const roofline_kernel *k, double flop, double bytes,
+                             roofline_span *sp, roofline_timing *t)
+{
+    if (!roofline_measure(b, kernel, k, t)) {
+        bench_param_str(b, "kernel", kernel);
+        bench_failed(b, "a submit failed");
+        return false;
+    }
+    roofline_write(b, kernel, p, flop, bytes, t);
+    roofline_span_add(sp, flop, bytes);
+    return true;
+}
+
 void roofline_kernel_row(bench *b, const char *kernel, const roofline_probes *p, const roofline_kernel *k, double flop, double bytes,
                          roofline_span *sp)
 {
     roofline_timing t = {0};
-    if (!roofline_measure(b, kernel, k, &t)) {
-        bench_param_str(b, "kernel", kernel);
-        bench_failed(b, "a submit failed");
-    } else {
-        roofline_write(b, kernel, p, flop, bytes, &t);
-        roofline_span_add(sp, flop, bytes);
-    }
+    roofline_kernel_measure(b, kernel, p, k, flop, bytes, sp, &t);
     roofline_timing_free(&t);
     bench_end(b);
 }

@@ -2,7 +2,6 @@
 // that changes the rows makes a file stale (and names itself); a damaged file is corrupt, never read; the ZH fit
 // through the cache (prt_zh_load_or_fit) gives the same expansion to the bit from the file as from a fresh fit, and
 // refits when its input changes. The GPU side (render and its bakes through the cache) is tests/cli_prt_basis_cache.sh.
-#include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,6 +9,7 @@
 #include <unistd.h>
 
 #include "check.h"
+#include "support/cache_dir.h"
 #include "core/log.h"
 #include "prt/prt_basis_cache.h"
 #include "prt/prt_dense.h"
@@ -152,26 +152,13 @@ static void copy_data(const prt_data *a, prt_data *b)
     memcpy(b->diffuse, a->diffuse, n);
 }
 
-// Empties the cache folder of earlier runs' basis files, so that the first fit is a fresh one.
-static void clear_cache_folder(const char *dir)
-{
-    DIR *d = opendir(dir);
-    for (struct dirent *e; d && (e = readdir(d));) {
-        size_t n = strlen(e->d_name);
-        if (n < 5 || strcmp(e->d_name + n - 5, ".prtb")) continue;
-        char p[1024];
-        snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
-        unlink(p);
-    }
-    if (d) closedir(d);
-}
 
 // The fit through the cache: fresh, then from the file to the bit; a changed input, lobe count or bake setting misses.
 static void test_zh(void)
 {
     scene sc;
     prt_test_floor_box(&sc);
-    clear_cache_folder(BOUNCE_TEST_TMP "/basis_cache/prt");
+    cache_dir_clear(BOUNCE_TEST_TMP "/basis_cache/prt", ".prtb");
     prt_data src, a, b, c;
     sh_data(&sc, &src);
     size_t n = prt_diffuse_floats(3, 1) * src.mesh.vertex_count * sizeof(float);

@@ -4,7 +4,6 @@
 // (prt_cpca_load_or_build) equals a fresh prt_cpca_build to the bit from the file, misses when C, n', the rounds, the
 // order, the input or a bake setting changes, and rebuilds a damaged or stale file with one line. The GPU side (render
 // through the cache) is tests/cli_prt_cpca.sh.
-#include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,6 +11,7 @@
 #include <unistd.h>
 
 #include "check.h"
+#include "support/cache_dir.h"
 #include "core/hash.h"
 #include "core/log.h"
 #include "prt/prt_cpca_cache.h"
@@ -194,19 +194,6 @@ static void sh_data(const scene *sc, prt_data *d)
     free(x);
 }
 
-// Removes the cache folder's .prtc files, so that the first compression is a fresh one.
-static void clear_cache_folder(const char *dir)
-{
-    DIR *d = opendir(dir);
-    for (struct dirent *e; d && (e = readdir(d));) {
-        size_t n = strlen(e->d_name);
-        if (n < 5 || strcmp(e->d_name + n - 5, ".prtc")) continue;
-        char p[1024];
-        snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
-        unlink(p);
-    }
-    if (d) closedir(d);
-}
 
 // prt_cpca_load_or_build with the log captured: its lines into lines (cap bytes), the number of lines returned.
 static int through_cache(const scene *sc, const prt_data *d, int order, uint32_t clusters, uint32_t vectors, uint32_t refine, bool rebuild,
@@ -236,7 +223,7 @@ static void test_through_cache(void)
     scene sc;
     prt_test_floor_box(&sc);
     const char *dir = BOUNCE_TEST_TMP "/cpca_cache/prt";
-    clear_cache_folder(dir);
+    cache_dir_clear(dir, ".prtc");
     prt_data src;
     sh_data(&sc, &src);
     char lines[4096];
