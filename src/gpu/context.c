@@ -508,6 +508,7 @@ void gpu_context_finish(gpu_context *ctx)
 {
     if (ctx->device) {
         vkDeviceWaitIdle(ctx->device);
+        gpu_pipeline_memo_finish(ctx);
         if (ctx->pipeline_cache) {
             pipeline_cache_save(ctx);
             vkDestroyPipelineCache(ctx->device, ctx->pipeline_cache, NULL);

@@ -55,6 +55,8 @@ typedef struct gpu_context {
     bool shader_float64, shader_int64;
     VkPipelineCache pipeline_cache;
     char pipeline_cache_path[1024];
+    struct gpu_pipeline_memo *memo;     // compiled compute pipelines, reused by later creations (pipeline.c)
+    uint32_t memo_count, memo_cap;
     VkCommandPool command_pool;         // one-shot command buffers (gpu_cmd_begin)
     bool validation, sync_validation;
     bool timestamps;                    // the queue supports timestamps
@@ -270,11 +272,14 @@ typedef struct gpu_pipeline {
     uint32_t push_size;
     gpu_binding bindings[GPU_MAX_BINDINGS];
     uint32_t binding_count;
+    bool memo;  // owned by the context's memo: gpu_pipeline_destroy leaves the Vulkan objects to gpu_context_finish
 } gpu_pipeline;
 
 bn_result gpu_compute_pipeline_create(gpu_context *ctx, const gpu_compute_desc *desc, gpu_pipeline *out);
 bn_result gpu_graphics_pipeline_create(gpu_context *ctx, const gpu_graphics_desc *desc, gpu_pipeline *out);
 void gpu_pipeline_destroy(gpu_context *ctx, gpu_pipeline *p);
+// Destroys the compute pipelines the memo holds (gpu_context_finish calls it).
+void gpu_pipeline_memo_finish(gpu_context *ctx);
 
 // A resource for one binding of the bound pipeline; the descriptor type comes from the pipeline.
 typedef struct gpu_descriptor {

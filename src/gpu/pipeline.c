@@ -1,3 +1,4 @@
+#include <stdlib.h>
 #include <string.h>
 
 #include "gpu/gpu.h"
@@ -61,10 +62,84 @@ static const VkSpecializationInfo *make_spec(spec_info *s, const uint32_t *value
     return &s->info;
 }
 
+// The memo of compiled compute pipelines. Creating a pipeline compiles its shader, and lavapipe's VkPipelineCache
+// keeps nothing (its data is the 32-byte header), so every renderer made again (a test's or the bench's next
+// configuration, the viewer's remade passes) compiled the same shaders again: about 2 to 8 s per RSM renderer
+// under the validation layer. A creation whose shader, specialisation, bindings, push size and name equal an
+// earlier one's gets that pipeline; the context owns it until gpu_context_finish. Graphics pipelines are not
+// memoised (they carry render state, and none of them is made more than once per renderer).
+typedef struct gpu_pipeline_memo {
+    uint64_t code_hash;
+    size_t code_size;
+    char *name;
+    uint32_t spec[GPU_MAX_SPEC], spec_count, push_size;
+    gpu_pipeline p;  // bindings and push size inside
+} gpu_pipeline_memo;
+
+static uint64_t fnv1a(const void *data, size_t n)
+{
+    const unsigned char *b = data;
+    uint64_t h = 1469598103934665603ull;
+    for (size_t i = 0; i < n; i++) h = (h ^ b[i]) * 1099511628211ull;
+    return h;
+}
+
+static gpu_pipeline_memo *memo_find(gpu_context *ctx, const gpu_compute_desc *d, uint64_t hash)
+{
+    for (uint32_t i = 0; i < ctx->memo_count; i++) {
+        gpu_pipeline_memo *m = &ctx->memo[i];
+        if (m->code_hash != hash || m->code_size != d->shader.size || m->spec_count != d->spec_count || m->push_size != d->push_size ||
+            m->p.binding_count != d->binding_count || strcmp(m->name, d->name) != 0)
+            continue;
+        if (d->spec_count && memcmp(m->spec, d->spec, 4 * d->spec_count) != 0) continue;
+        bool same = true;
+        for (uint32_t k = 0; k < d->binding_count && same; k++)
+            same = m->p.bindings[k].binding == d->bindings[k].binding && m->p.bindings[k].type == d->bindings[k].type;
+        if (same) return m;
+    }
+    return NULL;
+}
+
+static void memo_add(gpu_context *ctx, const gpu_compute_desc *d, uint64_t hash, const gpu_pipeline *p)
+{
+    if (ctx->memo_count == ctx->memo_cap) {
+        uint32_t cap = ctx->memo_cap ? 2 * ctx->memo_cap : 32;
+        gpu_pipeline_memo *m = realloc(ctx->memo, cap * sizeof *m);
+        if (!m) return; // not memoised: the caller keeps its own pipeline
+        ctx->memo = m, ctx->memo_cap = cap;
+    }
+    char *name = strdup(d->name);
+    if (!name) return;
+    gpu_pipeline_memo *m = &ctx->memo[ctx->memo_count++];
+    *m = (gpu_pipeline_memo){.code_hash = hash, .code_size = d->shader.size, .name = name, .spec_count = d->spec_count,
+                             .push_size = d->push_size, .p = *p};
+    if (d->spec_count) memcpy(m->spec, d->spec, 4 * d->spec_count);
+    m->p.memo = true;
+}
+
+void gpu_pipeline_memo_finish(gpu_context *ctx)
+{
+    for (uint32_t i = 0; i < ctx->memo_count; i++) {
+        ctx->memo[i].p.memo = false;
+        gpu_pipeline_destroy(ctx, &ctx->memo[i].p);
+        free(ctx->memo[i].name);
+    }
+    free(ctx->memo);
+    ctx->memo = NULL, ctx->memo_count = ctx->memo_cap = 0;
+}
+
 bn_result gpu_compute_pipeline_create(gpu_context *ctx, const gpu_compute_desc *desc, gpu_pipeline *out)
 {
     BN_CHECKF(desc->name, "every GPU object needs a name");
+    BN_CHECK(desc->spec_count <= GPU_MAX_SPEC);
     memset(out, 0, sizeof *out);
+    BN_CHECKF(desc->shader.code && desc->shader.size, "shader %s has no SPIR-V", desc->shader.name ? desc->shader.name : "?");
+    uint64_t hash = fnv1a(desc->shader.code, desc->shader.size);
+    const gpu_pipeline_memo *hit = memo_find(ctx, desc, hash);
+    if (hit) {
+        *out = hit->p;
+        return BN_OK;
+    }
     VkShaderModule mod;
     bn_result r = make_module(ctx, desc->shader, &mod);
     if (r) return r;
@@ -86,6 +161,8 @@ bn_result gpu_compute_pipeline_create(gpu_context *ctx, const gpu_compute_desc *
     }
     gpu_set_name(ctx, VK_OBJECT_TYPE_PIPELINE, (uint64_t)out->pipeline, desc->name);
     out->bind_point = VK_PIPELINE_BIND_POINT_COMPUTE;
+    memo_add(ctx, desc, hash, out);
+    if (ctx->memo_count && ctx->memo[ctx->memo_count - 1].p.pipeline == out->pipeline) out->memo = true;
     return BN_OK;
 }
 
@@ -190,6 +267,10 @@ bn_result gpu_graphics_pipeline_create(gpu_context *ctx, const gpu_graphics_desc
 
 void gpu_pipeline_destroy(gpu_context *ctx, gpu_pipeline *p)
 {
+    if (p->memo) {
+        memset(p, 0, sizeof *p);
+        return;
+    }
     if (p->pipeline) vkDestroyPipeline(ctx->device, p->pipeline, NULL);
     if (p->layout) vkDestroyPipelineLayout(ctx->device, p->layout, NULL);
     if (p->set_layout) vkDestroyDescriptorSetLayout(ctx->device, p->set_layout, NULL);
