@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The bake's noise and the rays per vertex (issue 12; docs/model-selection.md "PRT: the bake's noise and the rays per
-# vertex"), and bake's default model: `bake --target-error E` picks the rays from the ladder (a 64-ray pilot and its
-# noise partner, extrapolated), reports the model render would choose, and `render --target-error E` afterwards
+# vertex"), and bake's default model: `bake --target-error E` picks the rays from the ladder (a 64-ray pilot, its
+# equal-rays and 16-ray partners: the noise and its fall, extrapolated), reports the model render would choose, and `render --target-error E` afterwards
 # bakes nothing and chooses the same; a looser target takes fewer rays; bake without --order is render's default bake
 # (order 10 with its partner), which the default render then reuses; the noise is in --json and --verbose.
 source "$(dirname "$0")/cli.sh" "$@"
@@ -23,6 +23,8 @@ check "render chose the bake's rays and order ($(num rays "$T/out") / $(num orde
 grep -q 'predicted error .*: truncation .*, bake noise .* rays\|rays, predicted error .*truncation .*bake noise' "$T/err"
 check "render --verbose names the rays, the truncation and the bake noise" "[ $? = 0 ]"
 grep -q '"predicted_noise":' "$T/out" && grep -q '"predicted_truncation":' "$T/out"; check "render --json has both parts" "[ $? = 0 ]"
+# The first rung from the pilot's fitted fall (prt_noise_fall: its 64- and 16-ray partners, both from the cache).
+grep -q 'against its 16-ray partner: the variance falls as S^-' "$T/err"; check "render --verbose names the pilot's fitted fall" "[ $? = 0 ]"
 expect "bake --target-error 0.1" 0 "$B" bake $M --target-error 0.1 --json
 r10=$(num rays "$T/out")
 check "a looser target takes fewer rays ($r10 < $r5)" "[ '$r10' -lt '$r5' ]"

@@ -10,8 +10,9 @@
 // the estimator's exact expectation (prt_noise.h); for m = 1 that is the achieved noise itself, for m = 4 (the
 // default's partner) predicted is an upper bound on achieved_S, at most sqrt((1 + m^2) / (1 + m)) x it, both
 // checked. Then: the ladder's step from a measured point (prt_noise_step) and its rule, the 1/sqrt(S) extrapolation from 64 rays is not below
-// the noise achieved at 256 (it is meant as an upper bound: stratification falls faster), the ladder's arithmetic,
-// and prt_select_model_noise's budget.
+// the noise achieved at 256 (it is meant as an upper bound: stratification falls faster), the first rung's
+// prediction from the pilot's fitted fall (prt_noise_fall: the 64-ray bake against its 64- and 16-ray partners)
+// against what the 256-ray rung measures, the ladder's and the fall's arithmetic, and prt_select_model_noise's budget.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -98,7 +99,7 @@ int main(void)
     // The partners (seed prt_noise_partner_seed(1)): 64 at 64 (m = 1, the pilot's, prt_noise_partner_rays(64)), 64
     // at 16 and 256 at 64 (m = 4, the default's, prt_noise_partner_rays(256)).
     const struct { int bake, partner; } cases[] = {{1, 1}, {1, 0}, {2, 1}};
-    double predicted[3], sds[3];
+    double predicted[3], sds[3], psds[3];
     for (int i = 0; i < 3; i++) {
         const prt_data *a = &bk[cases[i].bake];
         uint32_t sa = counts[cases[i].bake], sb = counts[cases[i].partner];
@@ -108,6 +109,7 @@ int main(void)
         float *dn = NULL;
         CHECK(prt_noise_delta(a, &b, "test", &dn) == BN_OK);
         predicted[i] = prt_noise_error(a, dn, &light, &light, &psd);
+        psds[i] = psd;
         // The exact identity: (1 + m) E[x^2] = Var R(S) + Var R(S'), i.e. predicted^2 (1 + m) against the achieved
         // squares of the bake and of the partner's ray count (the same seed's bake stands for the partner's: equal
         // in distribution). sd of the expectation by propagation; predicted's and the achieved ones' errors are
@@ -151,10 +153,27 @@ int main(void)
     // partner's over-estimate (1.30x, above), so their ratio is the noise's own fall, faster than 1/sqrt(S).
     // Tolerance: Z of the two predictions' sds in quadrature (independent bakes).
     bool step_met;
-    CHECK(prt_noise_rays(predicted[1], 64, predicted[1] * 0.5, &step_met) == 256 && step_met);
+    CHECK(prt_noise_rays(predicted[1], 64, 1, predicted[1] * 0.5, &step_met) == 256 && step_met);
     printf("step 64 -> 256 from the measured bound %.5f: budget %.5f, measured there %.5f (ratio %.3f)\n", predicted[1],
            predicted[1] * 0.5, predicted[2], predicted[2] / (predicted[1] * 0.5));
     CHECK(predicted[2] <= predicted[1] * 0.5 + Z * sqrt(pow(sds[1] * 0.5, 2) + pow(sds[2], 2)));
+    // The first rung's prediction (prt_model_rays): the fall alpha from the pilot's two partners (64 rays against 64:
+    // predicted[0]; against 16: predicted[1]) predicts what the 256-ray rung measures against its 64-ray partner,
+    // predicted[1] (64 / 256)^(alpha / 2); measured there: predicted[2]. Tolerance: Z of the prediction's sd (each
+    // input moved by its own sd, in quadrature: their errors correlate positively through the shared pilot, which
+    // cancels in their ratio, so this over-states it) and the measurement's, in quadrature.
+    {
+        double alpha = prt_noise_fall(predicted[0], predicted[1], 4), p256 = predicted[1] * pow(0.25, alpha / 2);
+        double d0 = predicted[1] * pow(0.25, prt_noise_fall(predicted[0] + psds[0], predicted[1], 4) / 2) - p256;
+        double d1 = (predicted[1] + psds[1]) * pow(0.25, prt_noise_fall(predicted[0], predicted[1] + psds[1], 4) / 2) - p256;
+        double psd = sqrt(d0 * d0 + d1 * d1 + psds[2] * psds[2]);
+        printf("the pilot's fall: alpha %.3f; 256 rays predicted to measure %.5f, measured %.5f (ratio %.3f, sd %.2g); the 1/sqrt(S) "
+               "bound from the same point %.5f\n", alpha, p256, predicted[2], predicted[2] / p256, psd, predicted[1] * 0.5);
+        CHECK(alpha > 1 && alpha < 2, "alpha %.3f: prt-object's visibility edges fall as about S^-1.5", alpha);
+        CHECK(fabs(p256 - predicted[2]) <= Z * psd, "|%.5f - %.5f| > %g x %.2g", p256, predicted[2], Z, psd);
+        bool fm;
+        CHECK(prt_noise_rays(predicted[1], 64, alpha, p256 * 1.01, &fm) == 256 && fm); // the rung it names
+    }
     // Its rule on the 64-ray bake and its 16-ray partner (e_64 = 0.064 measured): at E = 0.04 the noise alone keeps
     // the target (the selection misses, its share 0.02 < e_64, and an order's truncation is within E sqrt(3/4) / 1.3 =
     // 0.027: checked, the premise): one rung up, 128; at E = 0.5 the selection meets it: none;
@@ -195,10 +214,15 @@ int main(void)
 
     // The ladder's arithmetic.
     bool met;
-    CHECK(prt_noise_rays(0.04, 64, 0.01, &met) == 1024 && met); // sqrt(64 / S) <= 1/4
-    CHECK(prt_noise_rays(0.04, 64, 0.04, &met) == 64 && met);
-    CHECK(prt_noise_rays(0.04, 64, 0.001, &met) == PRT_NOISE_LADDER_MAX && !met);
-    CHECK(prt_noise_rays(NAN, 64, 0.01, &met) == 64 && met);
+    CHECK(prt_noise_rays(0.04, 64, 1, 0.01, &met) == 1024 && met); // sqrt(64 / S) <= 1/4
+    CHECK(prt_noise_rays(0.04, 64, 1.5, 0.01, &met) == 512 && met); // (64 / S)^0.75 <= 1/4: S >= 406
+    CHECK(prt_noise_rays(0.04, 64, 1, 0.04, &met) == 64 && met);
+    CHECK(prt_noise_rays(0.04, 64, 1, 0.001, &met) == PRT_NOISE_LADDER_MAX && !met);
+    CHECK(prt_noise_rays(NAN, 64, 1, 0.01, &met) == 64 && met);
+    // The fall's arithmetic: (1 + m) r^2 - 1 = m^alpha; clamped to [1, 2]; 1 when it cannot be read.
+    CHECK_NEAR(prt_noise_fall(0.01, 0.01 * sqrt((1 + pow(4, 1.5)) / 5), 4), 1.5, 1e-12);
+    CHECK(prt_noise_fall(0.01, 0.01, 4) == 1 && prt_noise_fall(0.01, 0.005, 4) == 1 && prt_noise_fall(0.01, 0.1, 4) == 2);
+    CHECK(prt_noise_fall(0, 0.01, 4) == 1 && prt_noise_fall(NAN, 0.01, 4) == 1);
     CHECK(prt_noise_partner_seed(1) != 1 && prt_noise_partner_seed(prt_noise_partner_seed(7)) == 7);
     prt_data other = {0};
     float *bad = NULL;

@@ -25,23 +25,37 @@ bn_result prt_model_noise(gpu_context *ctx, const scene *sc, const prt_data *d, 
 bn_result prt_model_rays(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_cache_use *u, const sh_coeffs *full,
                          double target, uint32_t *rays, double *e0, bool *met)
 {
-    prt_settings ps = *s;
+    prt_settings ps = *s, cs;
     ps.rays = PRT_NOISE_LADDER_MIN;
     prt_cache_use pu = u ? *u : (prt_cache_use){0};
     pu.path = NULL, pu.match_bounces = false; // the pilot lives in the cache folder, never in a file the user named
-    prt_data pilot = {0};
-    float *noise = NULL;
+    prt_data pilot = {0}, coarse = {0};
+    float *noise = NULL, *noise_c = NULL;
+    *met = true;
     bn_result r = prt_load_or_bake(ctx, sc, &ps, &pu, &pilot, NULL);
-    if (!r) r = prt_model_noise(ctx, sc, &pilot, &pu, &noise);
+    if (!r) r = prt_model_noise(ctx, sc, &pilot, &pu, &noise); // the equal-rays partner (prt_noise_partner_rays(64))
+    // The fall (prt_noise_fall): a second partner at a quarter of the pilot's rays, the partner's seed (independent
+    // of the pilot's rays; a sixteenth of a 1024-ray bake).
+    cs = ps, cs.rays = PRT_NOISE_FALL_RAYS, cs.seed = prt_noise_partner_seed(ps.seed);
+    if (!r) r = prt_load_or_bake(ctx, sc, &cs, &pu, &coarse, NULL);
+    if (!r) r = prt_noise_delta(&pilot, &coarse, "prt", &noise_c);
     if (!r) {
+        const double m = (double)ps.rays / cs.rays, budget = PRT_NOISE_SHARE * target;
+        double ec = prt_noise_error(&pilot, noise_c, full, full, NULL);
         *e0 = prt_noise_error(&pilot, noise, full, full, NULL);
-        *rays = prt_noise_rays(*e0, ps.rays, PRT_NOISE_SHARE * target, met);
-        log_verbose("prt: the pilot bake at %u rays has a predicted noise of %.4g; %u rays are predicted to bring it to %.4g "
-                    "(the noise's share of the target: %g x %g)", ps.rays, *e0, *rays, *e0 * sqrt((double)ps.rays / *rays),
+        double alpha = prt_noise_fall(*e0, ec, m);
+        // What a rung S above the pilot will measure: its partner is at a quarter of its rays (the same ratio m as
+        // ec's: the measurement's over-estimate sqrt((1 + m^alpha) / (1 + m)) is in ec already), ec (64 / S)^(alpha
+        // / 2). The pilot's own rung is measured against the equal partner, *e0. (The 128-ray rung's partner is at
+        // m = 2, a smaller over-estimate: that rung's prediction is conservative.)
+        *rays = !(*e0 > budget) ? ps.rays : prt_noise_rays(ec, ps.rays, alpha, budget, met);
+        log_verbose("prt: the pilot bake at %u rays has a predicted noise of %.4g (%.4g against its %u-ray partner: the variance "
+                    "falls as S^-%.2f); %u rays are predicted to bring it to %.4g (the noise's share of the target: %g x %g)",
+                    ps.rays, *e0, ec, cs.rays, alpha, *rays, *rays == ps.rays ? *e0 : ec * pow((double)ps.rays / *rays, alpha / 2),
                     PRT_NOISE_SHARE, target);
     }
-    free(noise);
-    prt_data_free(&pilot);
+    free(noise), free(noise_c);
+    prt_data_free(&pilot), prt_data_free(&coarse);
     return r;
 }
 

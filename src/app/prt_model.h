@@ -9,10 +9,13 @@
 // baked and stored there (u: how a bake runs; its path is ignored: the partner always lives in the cache folder).
 // *noise is allocated (caller frees).
 bn_result prt_model_noise(gpu_context *ctx, const scene *sc, const prt_data *d, const prt_cache_use *u, float **noise);
-// The rays of the ladder (prt_noise.h) for target E: a pilot bake and its partner at PRT_NOISE_LADDER_MIN rays (s
-// otherwise, cached like any bake), their noise e0 under the lighting `full` (all of s->order's coefficients: no
-// lower order's lighting sees more of the noise), extrapolated to the smallest rung within PRT_NOISE_SHARE x E.
-// *met false: not even the top rung is predicted within it (the top rung is returned).
+// The first rung of the ladder (prt_noise.h) for target E: a pilot bake at PRT_NOISE_LADDER_MIN rays (s otherwise,
+// cached like any bake) and two partners, one at its rays (the noise e0 at the pilot, exact) and one at
+// PRT_NOISE_FALL_RAYS (with e0, how fast the noise falls: prt_noise_fall), under the lighting `full` (all of
+// s->order's coefficients: no lower order's lighting sees more of the noise); the smallest rung whose noise, as its
+// quarter-rays partner will measure it, is predicted within PRT_NOISE_SHARE x E. A prediction, not a bound: the step
+// (prt_noise_step) measures the rung baked. *met false: not even the top rung is predicted within it (the top rung
+// is returned).
 bn_result prt_model_rays(gpu_context *ctx, const scene *sc, const prt_settings *s, const prt_cache_use *u, const sh_coeffs *full,
                          double target, uint32_t *rays, double *e0, bool *met);
 
@@ -24,7 +27,7 @@ bn_result prt_model_select(gpu_context *ctx, const scene *sc, const prt_data *d,
                            double target, bool nonneg, prt_selection *sel);
 
 // The selector's bake and model from the cache or baked. With choose_rays the ray ladder (prt/prt_noise.h): its first
-// rung is the 64-ray pilot's extrapolation (prt_model_rays, with pilot: an explicit target) or s->rays (the default
+// rung is the 64-ray pilot's prediction (prt_model_rays, with pilot: an explicit target) or s->rays (the default
 // target: 1024, the default bake, no pilot); every rung baked is measured (its partner's noise) and selected, and
 // prt_noise_step says whether it goes up a rung (s->rays is set to the rung kept). Then the bake s is in *d
 // (prt_load_or_bake; caller frees) and its selection in *sel. *noise: the kept rung's measured noise under `full`

@@ -62,12 +62,19 @@ double prt_noise_error(const prt_data *d, const float *delta, const sh_coeffs *f
     return e;
 }
 
-uint32_t prt_noise_rays(double e0, uint32_t s0, double budget, bool *met)
+double prt_noise_fall(double e_equal, double e_coarse, double m)
+{
+    double q = (1 + m) * (e_coarse / e_equal) * (e_coarse / e_equal) - 1, a = log(q) / log(m); // prt_noise.h
+    return isfinite(a) ? fmin(fmax(a, 1), 2) : 1;
+}
+
+uint32_t prt_noise_rays(double e0, uint32_t s0, double alpha, double budget, bool *met)
 {
     *met = true;
     for (uint32_t s = PRT_NOISE_LADDER_MIN; s <= PRT_NOISE_LADDER_MAX; s *= 2) {
         if (s < s0) continue;
-        if (!(e0 > 0) || e0 * sqrt((double)s0 / s) <= budget) return s; // no noise (e0 = 0, NaN: no light) needs no rays
+        // no noise (e0 = 0, NaN: no light) needs no rays
+        if (!(e0 > 0) || e0 * pow((double)s0 / s, alpha / 2) <= budget) return s;
     }
     *met = false;
     return PRT_NOISE_LADDER_MAX;

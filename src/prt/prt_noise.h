@@ -55,13 +55,27 @@ double prt_noise_error(const prt_data *d, const float *delta, const sh_coeffs *f
 // The ray ladder of --target-error: 64, 128, ..., 4096 (powers of two). The noise of a stratified estimator falls
 // at least as fast as 1/sqrt(S) (jittered stratification never has more variance than independent samples, and its
 // advantage grows with S), so a noise e0 measured at S0 rays extrapolates to at most e0 sqrt(S0 / S) at S >= S0.
+// How much faster it falls is measured by the pilot (prt_noise_fall): Var R(S) ~ S^-alpha, alpha in [1, 2].
 #define PRT_NOISE_LADDER_MIN 64u
 #define PRT_NOISE_LADDER_MAX 4096u
 // The noise's share of the target: e_noise <= E / 2 (a quarter of E^2) when the rays are chosen; the truncation gets
 // what the measured noise leaves, (margin x e_trunc)^2 + e_noise^2 <= E^2 (prt_select.h).
 #define PRT_NOISE_SHARE 0.5
-// The smallest rung S >= S0 of the ladder with e0 sqrt(S0 / S) <= budget; the top rung when none (*met false).
-uint32_t prt_noise_rays(double e0, uint32_t s0, double budget, bool *met);
+// The pilot's rays for the fall (prt_model_rays): its partner at a quarter of the pilot's rays, besides the equal one.
+#define PRT_NOISE_FALL_RAYS (PRT_NOISE_LADDER_MIN / PRT_NOISE_PARTNER_DIV)
+// The variance's fall exponent alpha (Var R(S) ~ S^-alpha) from a bake at S rays measured twice (prt_noise_error):
+// against an equal-rays partner, e_equal^2 = Var R(S) / M^2 exactly, and against a partner at S / m rays, e_coarse^2 =
+// (Var R(S) + Var R(S / m)) / ((1 + m) M^2) (the identity above). So Var R(S / m) / Var R(S) = (1 + m) (e_coarse /
+// e_equal)^2 - 1 = m^alpha. Clamped to [1, 2]: below 1 is more variance than independent rays (only the estimate's
+// own noise gives it), above 2 a smooth integrand's 2D jittered S^-2. 1 (the 1/sqrt(S) bound) when not finite.
+// Not a bound: the exponent is measured between S / m and S and used above S; where the variance is a sum of a
+// visibility edge's S^-1.5 and a smooth part's S^-2 the local exponent falls towards 1.5 as S grows, so a pilot
+// that sees much of the smooth part under-predicts the noise of high rungs (then the step below adds one rung, the
+// rung measured in turn: the pick is never taken from the extrapolation). Measured: docs/model-selection.md.
+double prt_noise_fall(double e_equal, double e_coarse, double m);
+// The smallest rung S >= S0 of the ladder with e0 (S0 / S)^(alpha / 2) <= budget; the top rung when none (*met
+// false). alpha = 1 is the 1/sqrt(S) bound; prt_model_rays passes the pilot's prt_noise_fall.
+uint32_t prt_noise_rays(double e0, uint32_t s0, double alpha, double budget, bool *met);
 // The ladder's step after a bake d at S rays (docs/model-selection.md "The rays"): its noise is measured there, and
 // more rays are baked only when they can make the target and nothing else can: the selection sel
 // (prt_select_model_noise of d at `target`) did not meet it, the bake's noise e (prt_noise_error under `full`, every
