@@ -20,3 +20,9 @@ if(TARGET bounce_bench)
     message(STATUS "bounce_bench: Embree ${embree_VERSION} found, suite rt compares against it")
   endif()
 endif()
+
+# The select suite runs render's model choice (the ray ladder, issue 12), which lives with the app but uses only the
+# core library (passes, prt): compiled in here rather than linking bn_app (the viewer's GLFW).
+if(TARGET bounce_bench)
+  target_sources(bounce_bench PRIVATE ${CMAKE_SOURCE_DIR}/src/app/prt_model.c)
+endif()

@@ -5,19 +5,23 @@
 // only: the study of the case the selector gives up on), at targets 5, 2 and 1 %. Per scene one shadowed bake at
 // order 10 (1024 rays, the automatic subdivision); per map one path-traced reference (--bounces 0: the map's direct
 // light, what shadowed transport is; its noise removed by the metric, prt_accuracy.h) and the fixed maximal setting,
-// SH order 10, rendered and measured once; per target the selector's model (prt_select_model with its guard against
-// ringing) rendered and measured. A row per case: predicted and achieved error, achieved <= target, and the cost
-// against order 10: frame time (median of repeated frames) and transport bytes per vertex (n^2 x 4 per channel).
+// SH order 10 of that bake, rendered and measured once; per target the model render --method prt --target-error E
+// chooses (prt_model_choose, src/app/prt_model.h: the ray ladder from its 64-ray pilot, each rung's noise measured
+// by its partner, the selection with the noise and the guard against ringing; its bakes in the cache folder)
+// rendered and measured. A row per case: predicted and achieved error, achieved <= target, the rays chosen, and the
+// cost against order 10: frame time (median of repeated frames) and transport bytes per vertex (n^2 x 4 per channel).
 // The summary row: the fraction of the cases the selector says it meets whose achieved error is at most the
 // target, the same over the cases where order 10 meets the target (the target is reachable: the error that is
 // not truncation, bake noise and interpolation, is below it), and the mean cost ratios over those. Chart select-predicted-
 // achieved: one point per case. --smoke: prt-object, 64 rays, no subdivision, the low-frequency map, the 5 % target,
-// 32 spp.
+// 32 spp, and the selection (prt_select_model) of the 64-ray bake itself, without the ladder (its bakes would be most
+// of the smoke run's time; cli_prt_noise runs the ladder).
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "app/prt_model.h"
 #include "core/util.h"
 #include "image/env_decompose.h"
 #include "image/envmap.h"
@@ -71,8 +75,8 @@ static bool frame(bench *b, acc_bed *bed, const prt_data *d, const sh_coeffs *ma
     return isfinite(p.ms) && isfinite(p.e);
 }
 
-static void write_case(bench *b, const char *scene_name, const sel_map *m, double target, const prt_selection *s, const sel_frame *f,
-                       const sel_frame *max, sel_totals *t)
+static void write_case(bench *b, const char *scene_name, const sel_map *m, double target, const prt_selection *s, uint32_t rays,
+                       const sel_frame *f, const sel_frame *max, sel_totals *t)
 {
     bool resolved = f->e > 2 * f->sigma, max_meets = max->e <= target, achieved_ok = f->e <= target;
     bench_begin(b, "select.case");
@@ -84,7 +88,9 @@ static void write_case(bench *b, const char *scene_name, const sel_map *m, doubl
     bench_param_str(b, "window", s->window.kind == SH_WINDOW_NONE ? "none" : "sloan");
     bench_param_num(b, "window_lambda", s->window.kind == SH_WINDOW_NONE ? NAN : s->window.param);
     json_kbool(b->json, "rings", s->rings);
+    bench_param_num(b, "rays", rays);
     bench_param_num(b, "predicted_error", s->predicted);
+    bench_param_num(b, "predicted_noise", s->noise);
     json_kbool(b->json, "predicted_meets_target", s->met);
     bench_param_num(b, "relative_rms_error", resolved ? f->e : NAN);
     bench_param_num(b, "relative_rms_error_sigma", f->sigma);
@@ -109,8 +115,8 @@ static void write_case(bench *b, const char *scene_name, const sel_map *m, doubl
     char label[16];
     snprintf(label, sizeof label, "L=%d", s->order);
     if (s->met) bench_chart_point(b, BENCH_CHART_SELECT_PREDICTED_ACHIEVED, m->cls, label, s->predicted, resolved ? f->e : f->e + 2 * f->sigma);
-    printf("  select %-10s %-11s E %.2f: order %2d%s, predicted %.4f%s, achieved %.4f +- %.4f (%s); %.2f ms, %4.0f B/vertex; order 10: "
-           "%.4f, %.2f ms\n", scene_name, m->cls, target, s->order, s->window.kind == SH_WINDOW_NONE ? "" : " (window)", s->predicted,
+    printf("  select %-10s %-11s E %.2f: %4u rays, order %2d%s, predicted %.4f%s, achieved %.4f +- %.4f (%s); %.2f ms, %4.0f B/vertex; order 10: "
+           "%.4f, %.2f ms\n", scene_name, m->cls, target, rays, s->order, s->window.kind == SH_WINDOW_NONE ? "" : " (window)", s->predicted,
            s->met ? "" : " (not met: gives up)", f->e, f->sigma, achieved_ok ? "met" : "MISSED", f->ms, f->bytes, max->e, max->ms);
 }
 
@@ -124,7 +130,8 @@ static void fail_row(bench *b, const char *scene_name, const char *map, const ch
 }
 
 // The cases of one scene under one map: the reference, order 10, then each target's selection.
-static void map_cases(bench *b, acc_bed *bed, const scene *s, const prt_data *d, const char *scene_name, const sel_map *m, sel_totals *t)
+static void map_cases(bench *b, acc_bed *bed, const scene *s, const prt_data *d, const prt_settings *st, const char *scene_name,
+                      const sel_map *m, sel_totals *t)
 {
     image env = {0}, rest = {0};
     env_decomposition dec;
@@ -143,13 +150,29 @@ static void map_cases(bench *b, acc_bed *bed, const scene *s, const prt_data *d,
         for (int i = 0; i < (b->smoke ? 1 : 3); i++) {
             prt_selection sel;
             sel_frame f;
-            prt_select_model(d, &full, sel_targets[i], true, &sel);
+            prt_data dk = {0};
+            prt_settings ks = *st;
+            double noise;
+            bool rays_met;
+            const prt_data *used = &dk;
+            if (b->smoke) {
+                prt_select_model(d, &full, sel_targets[i], true, &sel);
+                used = d;
+            } else if (prt_model_choose(b->ctx, s, &ks, &(prt_cache_use){.quiet = true}, &full,
+                                        &(prt_model_want){.target = sel_targets[i], .choose_rays = true, .pilot = true, .nonneg = true}, &dk,
+                                        &sel, &noise, &rays_met)) {
+                fail_row(b, scene_name, m->spec, "the ray ladder's bakes could not be made");
+                if (dk.diffuse) prt_data_free(&dk);
+                continue;
+            }
             if (isnan(sel.predicted)) {
                 printf("  select %s %s: the map gives the vertices no light (nothing to select)\n", scene_name, m->cls);
+                if (dk.diffuse) prt_data_free(&dk);
                 break;
             }
-            if (!frame(b, bed, d, &map, sel.order, &sel.window, &f)) fail_row(b, scene_name, m->spec, "the selected frame could not be made");
-            else write_case(b, scene_name, m, sel_targets[i], &sel, &f, &max, t);
+            if (!frame(b, bed, used, &map, sel.order, &sel.window, &f)) fail_row(b, scene_name, m->spec, "the selected frame could not be made");
+            else write_case(b, scene_name, m, sel_targets[i], &sel, used->settings.rays, &f, &max, t);
+            if (dk.diffuse) prt_data_free(&dk);
         }
     }
     image_free(&bed->ref);
@@ -172,13 +195,15 @@ static void scene_cases(bench *b, const char *name, const scene *s, sel_totals *
         return;
     }
     double t0 = time_now_s();
-    if (prt_bake_scene(b->ctx, s, &st, &(prt_bake_desc){.quiet = true}, &d, NULL)) {
+    // Full runs: from the cache folder, where the ladder's 1024-ray rung is the same bake.
+    if (b->smoke ? prt_bake_scene(b->ctx, s, &st, &(prt_bake_desc){.quiet = true}, &d, NULL)
+                 : prt_load_or_bake(b->ctx, s, &st, &(prt_cache_use){.quiet = true}, &d, NULL)) {
         fail_row(b, name, NULL, "the order-10 bake could not be made");
     } else {
         printf("  select %s: shadowed bake at order 10, %u rays, %u vertices, %.1f s\n", name, st.rays, d.mesh.vertex_count, time_now_s() - t0);
         for (size_t i = 0; i < sizeof sel_maps / sizeof *sel_maps; i++) {
             if (b->smoke && i) continue; // the smoke run: the low-frequency map only
-            map_cases(b, &bed, s, &d, name, &sel_maps[i], t);
+            map_cases(b, &bed, s, &d, &st, name, &sel_maps[i], t);
         }
     }
     prt_data_free(&d);
