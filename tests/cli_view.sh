@@ -104,6 +104,51 @@ expect "view --target-error 0.05 --order 4: --order wins" 0 timeout 300 "$B" vie
     --size 160x90 --frames 2 --verbose
 grep -q 'it wins over --target-error' "$T/err" && grep -q 'prt final - sh shadowed L4' "$T/err"
 check "--order wins over --target-error (said)" "[ $? = 0 ]"
+# The prt mode chooses its model again when the map has turned (issue 12, README "bounce view"): the selector's
+# choice (order, window, rays: prt_model_choose, render's code path) is made for the map as it is turned, once the map
+# is at rest (8 frames or 0.3 s without a turn), so a turn of several frames chooses once, at its end, and the model is
+# the one `render --rotate YAW,PITCH,0` picks; O hands the order to the user (no choice after it). The default bake
+# and its partner are the ones above (the shadowed transport does not depend on the map).
+# sky:sun=0 on prt-object: the default target 0.02 takes SH order 4 as the map is (predicted 0.0141) and order 6 with
+# the map pitched 90 degrees (measured 2026-12-25: the sky's horizon band then runs through the object's poles), so
+# the start's model would miss the target on the turned map.
+S="prt-object --env sky:sun=0"
+Z=96x54
+rel() { "$B" diff "$1" "$2" --json | sed -n 's/.*"rel_mse": \([^,]*\),.*/\1/p'; }
+chosen() { sed -n "s/.*prt view: $1the default target 0.02: SH order \([0-9]*\), window \([a-z]*\), \([0-9]*\) rays.*/\1 \2 \3/p" "$T/err"; }
+said() { sed -n 's/.*prt: the default target 0.02: SH order \([0-9]*\), window \([a-z]*\), \([0-9]*\) rays.*/\1 \2 \3/p' "$T/err"; }
+# Six up arrows (pitch +15 each, one a frame: the map never rests between them), then 10 frames at rest.
+expect "view prt, the map pitched 6 x 15 degrees, then at rest" 0 timeout 300 "$B" view $S --mode prt --size $Z --frames 17 \
+    --keys '.^^^^^^' --verbose --dump "$T/v90.exr"
+start=$(chosen '') again=$(chosen 'the map at yaw 0, pitch 90 (render --rotate 0,90,0): ')
+check "the start's model is chosen once ($start)" "[ \"\$(grep -c 'prt view: the default target 0.02: SH order' '$T/err')\" = 1 ]"
+check "the turn chooses once, at rest, for pitch 90 ($again)" \
+    "[ \"\$(grep -c 'prt view: the map at .*SH order' '$T/err')\" = 1 ] && [ -n '$again' ]"
+check "the turned model is not the start's ($start -> $again)" "[ '$start' != '$again' ]"
+ao=${again%% *}
+grep 'prt final - ' "$T/err" | tail -1 | grep -q "prt final - sh shadowed L$ao (loaded L10) vertex window [a-z]*, chosen for 0.02 (predicted 0"
+check "the last title shows the new order and the target it was chosen for" "[ $? = 0 ]"
+grep -q 'map turned: again at rest' "$T/err"; check "a title while the turn waits says so" "[ $? = 0 ]"
+check "no nan in the titles" "! grep -q nan '$T/err'"
+expect "render --rotate 0,90,0 after the view" 0 "$B" render $S --method prt --sun off --rotate 0,90,0 --size $Z --verbose \
+    --out "$T/r90.exr"
+check "render bakes nothing (the view's bake and partner)" "! grep -q 'baking' '$T/err'"
+r90=$(said)
+check "the view's model after the turn is render's for the rotation ($again = $r90)" "[ -n '$r90' ] && [ '$again' = '$r90' ]"
+# The frame after the choice against render's: the same renderer, transport, order, window and lighting; only the
+# camera differs, rebuilt in float from the scene's (3e-13 measured here, 7e-8 in cli_view_sun). TOL = 1e-6 is 14x
+# the latter and far below what the order changes: the start's order 4 on the turned map differs from order 6 by
+# $far (4.3e-5 measured), asserted > 10 TOL.
+TOL=1e-6
+expect "render --rotate 0,90,0 at the start's order" 0 "$B" render $S --method prt --sun off --rotate 0,90,0 --size $Z \
+    --order "${start%% *}" --out "$T/r90o.exr"
+a=$(rel "$T/v90.exr" "$T/r90.exr") far=$(rel "$T/r90o.exr" "$T/r90.exr")
+check "the view's frame after the turn is render --rotate 0,90,0's (rel_mse $a < $TOL; the start's order: $far)" \
+    "awk 'BEGIN { exit !($a < $TOL && $far > 10 * $TOL) }'"
+# O makes the order the user's: the turn after it chooses nothing.
+expect "view prt, O then the map turned" 0 timeout 300 "$B" view $S --mode prt --size $Z --frames 12 --keys '.O^' --verbose
+check "O says the turns no longer choose" "grep -q 'the order and window are yours now' '$T/err'"
+check "no choice after O" "! grep -q 'prt view: the map at' '$T/err'"
 unset DISPLAY
 expect "view without a display fails cleanly" 1 "$B" view --frames 1
 finish

@@ -97,6 +97,7 @@ static void turn_environment(viewer *v, double dyaw, double dpitch)
     sh_rotation_matrix_euler_deg(v->env_yaw, v->env_pitch, 0, R);
     gpu_environment_rotate(v->shared.env, R);
     v->shared.env_changed = true;
+    v->shared.env_yaw = v->env_yaw, v->shared.env_pitch = v->env_pitch;
     if (!v->shared.sun) return;
     gpu_environment_rotate(&v->sun_env, R);
     // The sources turn with the map: render_sun_scene's directions under the new rotation.
@@ -234,8 +235,9 @@ static const char view_details_head[] =
     "       (the scene's or --env, then sky, sky:sun=0, studio, white), +/- exposure, C next scene camera,\n"
     "       R resets the view, Q or Esc quits\n"
     "The title bar shows the mode, the view (and when the mode has no such view), the mode's settings (PRT in SH:\n"
-    "transport, order, shading, window; PRT in haar: R, K and its share of 6 R^2, selection rule; RSM: N, F, rotation,\n"
-    "temporal, sampling, filter, visibility), the map, the frame time and the GPU time of every pass.\nmodes:";
+    "transport, order, shading, window, the target the model was chosen for (again when a turned map is at rest);\n"
+    "PRT in haar: R, K and its share of 6 R^2, selection rule; RSM: N, F, rotation, temporal, sampling, filter,\n"
+    "visibility, receivers; raster: brdf), the map, the frame time and the GPU time of every pass.\nmodes:";
 
 // The help text: the fixed part, then every mode with its number and its own keys (from the mode table).
 static const char *view_details(void)
@@ -265,6 +267,7 @@ typedef struct view_args {
     int haar_bounces;
     int basis, fit;            // --basis, --fit: the prt mode's basis (a basis_kind) and SG's lighting fit
     long terms;                // --terms K: haar K, zh lobes, sg lobes, pc texels (0: render's default)
+    int brdf;                  // --brdf: RENDER_BRDF_*, -1 not given (each mode's default for the scene)
 } view_args;
 
 // --target-error applies to the prt mode (its SH basis): refused (one line) when --mode names another, the prt mode
@@ -328,6 +331,27 @@ static bool view_basis_options_ok(const view_args *a)
     return true;
 }
 
+// --brdf B: render's meaning in every mode that takes B (raster, rsm: lambert or gltf receivers, as render --method
+// raster|rsm --brdf; prt: lambert its diffuse transports, glossy the Phong glossy transport, gltf the glTF BRDF's glossy
+// transport, as render --method prt --brdf B --transport glossy). Refused (one line, render's words) when the start mode
+// does not take B or B does not go with the prt options given; a mode entered later that does not take B keeps its
+// default for the scene (view_brdf).
+static bool brdf_ok(const view_args *o)
+{
+    if (!cli_given(&o->brdf) || o->brdf == RENDER_BRDF_LAMBERT) return true;
+    const char *b = render_brdf_names[o->brdf];
+    if (modes[o->start_mode] != &view_mode_prt) {
+        if (o->brdf == RENDER_BRDF_GLOSSY)
+            log_error("view: --brdf glossy applies to --mode prt only (its glossy transport; --mode %s: lambert or gltf)",
+                      modes[o->start_mode]->name);
+        return o->brdf != RENDER_BRDF_GLOSSY;
+    }
+    const char *bad = o->basis != BASIS_SH ? "--basis other than sh" : o->target_error > 0 ? "--target-error (it chooses the SH "
+                      "order of a diffuse transport only)" : NULL;
+    if (bad) log_error("view: --brdf %s with --mode prt does not support %s", b, bad);
+    return !bad;
+}
+
 // Parses the arguments into *a. Returns -1 to go on, else the exit code.
 static int parse_args(int argc, char **argv, view_args *a)
 {
@@ -336,6 +360,7 @@ static int parse_args(int argc, char **argv, view_args *a)
     static const char *const sun_choices[] = {"off", "auto", NULL};
     static const char *const basis_choices[] = {"sh", "haar", "zh", "sg", "pc", NULL}; // basis_kind order
     static const char *const fit_choices[] = {"nnls", "ls", NULL};                    // basis_fit order
+    static const char *const brdf_choices[] = {"lambert", "glossy", "gltf", NULL};    // RENDER_BRDF_* order
     static const cli_option opts[] = {
         {"size", "WxH", "window size (default 960x540)", OPT_SIZE, o.size, 16, 16384},
         {"mode", "NAME", "start in this mode (default raster; the modes are listed above)", OPT_STRING, &mode_name},
@@ -364,6 +389,11 @@ static int parse_args(int argc, char **argv, view_args *a)
         {"hysteresis", "H", "prt mode, haar basis: temporal coherence of the K-term selection, 0..10 (default 0: off): a term "
          "the previous frame kept scores 1 + H times its own, so a new one replaces it only when that much larger "
          "(docs/wavelets.md \"Stability when the map turns\")", OPT_FLOAT, &o.hysteresis, 0, VIEW_MAX_HYSTERESIS},
+        {"brdf", "B", "lambert, glossy or gltf, as render --brdf: raster and rsm: lambert or gltf (glossy receivers with the "
+         "glTF BRDF); prt (SH basis): lambert its diffuse transports, glossy the Phong glossy transport, gltf the glTF BRDF's "
+         "glossy transport (baked at the order shown, render --method prt --transport glossy --brdf gltf's cache); default: "
+         "each mode's for the scene (gltf when a material is metallic or not fully rough); refused where the start mode does "
+         "not take it", OPT_CHOICE, &o.brdf, 0, 0, brdf_choices},
         {"keys", "KEYS", "for tests: press one key per frame from the first: a letter or digit (upper case: with Shift), "
          "< > ^ v arrows, . none", OPT_STRING, &o.keys},
         {"sun", "auto|off", "auto: take the map's compact bright sources (sun, small lights) out as shadow-mapped directional "
@@ -405,6 +435,8 @@ static int parse_args(int argc, char **argv, view_args *a)
         }
     }
     if (o.target_error > 0 && !target_ok(&o, mode_name)) return EXIT_USAGE;
+    if (!brdf_ok(&o)) return EXIT_USAGE;
+    if (!cli_given(&o.brdf)) o.brdf = -1; // cli_given knows the option's own storage only: *a says it with -1
     *a = o;
     return -1;
 }
@@ -476,7 +508,7 @@ static bn_result gpu_setup(view_gpu *g, viewer *v, const view_args *a, scene *s)
                               .haar_cube_size = (uint32_t)a->cube_size, .prt_order = (int)a->order, .prt_target = a->target_error,
                               .haar_transport = (int)a->haar_transport, .haar_bounces = a->haar_bounces,
                               .prt_basis = a->basis, .prt_terms = (uint32_t)a->terms, .prt_fit = a->fit,
-                              .haar_hysteresis = (float)a->hysteresis};
+                              .haar_hysteresis = (float)a->hysteresis, .brdf = a->brdf};
     if ((r = enter_mode(v, a->start_mode))) return r;
     v->next_mode = v->mode;
     if ((r = gpu_sampler_create(&g->ctx, &(gpu_sampler_desc){.name = "view.nearest", .address = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE},

@@ -20,6 +20,7 @@ typedef struct view_shared {
     bool sun;
     const image *env_image;    // the lat-long map on the CPU, NULL when there is none
     uint32_t width, height;    // render size (the window's framebuffer)
+    double env_yaw, env_pitch; // the environment's rotation in degrees (sh.h's Euler angles, render --rotate YAW,PITCH,0)
     bool env_changed;          // the environment's rotation changed since the last frame
     bool env_replaced;         // a different map since the last frame (env recreated): re-project its lighting
     bool lights_changed;       // a light moved since the last frame
@@ -33,7 +34,12 @@ typedef struct view_shared {
     int prt_basis;             // view --basis: the prt mode's basis (a basis_kind; sg, pc: that basis only)
     uint32_t prt_terms;        // view --terms: haar K, zh / sg lobes, pc texels (0 = render's default)
     int prt_fit;               // view --fit: sg's lighting fit (a basis_fit)
+    int brdf;                  // view --brdf: RENDER_BRDF_* (render.h), -1 = not given (each mode's default for the scene)
 } view_shared;
+
+// Whether a raster or rsm mode shades with the glTF BRDF: view --brdf lambert|gltf, else (not given, or glossy: the prt
+// mode's) raster_scene_wants_gltf, render --method raster|rsm's default.
+bool view_brdf_gltf(const view_shared *v);
 
 // The prt mode's top diffuse order: the orders it offers (O / Shift+O), the bake's highest (PRT_MAX_ORDER), which its
 // default model needs (view_prt.c).
@@ -46,7 +52,7 @@ typedef struct view_shared {
 typedef struct view_output {
     gpu_image *hdr;            // linear radiance to display (SHADER_READ_ONLY after the frame's commands)
     gpu_image *albedo, *normal, *emissive; // for the debug views (may be NULL)
-    char status[160];          // the mode's settings for the title (e.g. PRT's transport and order), "" when none
+    char status[256];          // the mode's settings for the title (e.g. PRT's transport and order), "" when none
     int timing_count;
     const char *timing_names[VIEW_MAX_TIMINGS];
     double timing_ms[VIEW_MAX_TIMINGS];

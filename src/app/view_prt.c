@@ -7,8 +7,11 @@
 // selector chooses at the default target (RENDER_PRT_DEFAULT_TARGET) or at view --target-error E (prt_model_choose,
 // app/prt_model.h: the same code path as render's; prt/prt_select.h with the bake's noise,
 // prt/prt_noise.h) for the map it shows (the remainder under --sun auto): that needs the order-10 bake and its noise
-// partner, render's default bake, so the two share one cache; the choice is said once on stderr. Turning the environment
-// rotates the lighting coefficients; nothing is re-projected or re-baked.
+// partner, render's default bake, so the two share one cache; the choice is said on stderr. Turning the environment
+// rotates the lighting coefficients (nothing is re-projected); once a turned or switched map is at rest the model is
+// chosen again for it (model_at_rest: render --rotate's model; a bake only where the ladder moves to other rays).
+// view --brdf (render --brdf's meaning): lambert keeps T to the diffuse transports; glossy and gltf show the glossy
+// transport only (gltf: the glTF BRDF's, render_prt_gltf_data's cache entry at the order shown) and choose no model.
 // B switches to the haar basis (passes/prt_haar_render.h): its transport (render --method prt --basis haar's: view
 // --transport, default shadowed; interreflected[:B] baked on the CPU; R = view --cube-size, default 32) is loaded from
 // the cache or baked on the first switch only, through render's render_prt_haar_load_or_bake; in the haar basis T
@@ -42,6 +45,7 @@
 #include "app/prt_model.h"
 #include "app/render.h"
 #include "app/view.h"
+#include "core/util.h"
 #include "prt/prt_noise.h"
 #include "passes/compose.h"
 #include "passes/prt_bake.h"
@@ -88,17 +92,49 @@ typedef struct prt_view {
     prt_renderer dr;
     prt_data zh_source[PRT_TRANSPORT_COUNT]; // zh: the SH transport the lobes are fitted to (data[]: their expansion)
     bool have_zh_source[PRT_TRANSPORT_COUNT];
+    bool chosen;               // the order and window are the selector's (choose_model; O and W clear it)
+    double chosen_target, chosen_predicted;
+    double chosen_rotation[3][3]; // the map's rotation they were chosen for
+    bool turn_pending, replaced; // the map turned (replaced: another map) since the last choice: model_at_rest
+    uint32_t still_frames;     // frames since the last turn, and its time
+    double still_since;
 } prt_view;
 
 static bool zh(const view_shared *v) { return v->prt_basis == BASIS_ZH; }
 
 static int max_order(prt_transport t) { return t == PRT_GLOSSY ? VIEW_GLOSSY_ORDER : VIEW_DIFFUSE_ORDER; }
 
+// view --brdf glossy|gltf: the mode shows the glossy transport only (render --brdf B takes --transport glossy only);
+// gltf_shown: the glTF BRDF's (render_prt_gltf_data), relit with prt_render_settings.gltf.
+static bool glossy_only(const view_shared *v) { return v->brdf == RENDER_BRDF_GLOSSY || v->brdf == RENDER_BRDF_GLTF; }
+static bool gltf_transport(const view_shared *v, prt_transport t) { return v->brdf == RENDER_BRDF_GLTF && t == PRT_GLOSSY; }
+
+// The glTF BRDF's glossy transport at exactly the order shown (its cache key holds the order and the materials, so no
+// higher order serves it): render --method prt --transport glossy --brdf gltf's cache entry, else baked once.
+static bn_result ensure_gltf(view_shared *v, prt_view *p, int want)
+{
+    prt_data *dst = &p->data[PRT_GLOSSY];
+    if (p->have[PRT_GLOSSY] && dst->settings.order == want) return BN_OK;
+    prt_settings s;
+    prt_settings_default(&s, PRT_GLOSSY);
+    s.order = want;
+    render_job job = {.ctx = v->ctx, .scene = v->scene};
+    prt_data d = {0};
+    bn_result r = render_prt_gltf_data(&job, &s, 0, false, PRT_BAKE_AUTO, &d);
+    if (r) return r;
+    if (p->have[PRT_GLOSSY]) prt_data_free(dst);
+    *dst = d;
+    p->have[PRT_GLOSSY] = true;
+    if (p->shown == PRT_GLOSSY) p->fresh = true;
+    return BN_OK;
+}
+
 // The SH transport t with at least the order shown into *d (see the top of the file for which order is baked when):
 // the SH mode's data, or zh's SH source (the lobes' input, kept beside their expansion).
 static bn_result ensure_sh(view_shared *v, prt_view *p, prt_transport t, prt_data *dst, bool *have)
 {
     int want = p->order < max_order(t) ? p->order : max_order(t);
+    if (gltf_transport(v, t)) return ensure_gltf(v, p, want);
     if (*have && dst->settings.order >= want) return BN_OK;
     prt_settings s;
     prt_settings_default(&s, t);
@@ -178,7 +214,8 @@ static bn_result rebuild(view_shared *v, prt_view *p)
     r = prt_renderer_create(v->ctx, &p->data[p->transport], &(prt_render_settings){.width = v->width, .height = v->height,
                                                                                    .shading = p->shading, .order = p->order,
                                                                                    .timer_slots = v->frames_in_flight,
-                                                                                   .light_only = v->sun}, &nr);
+                                                                                   .light_only = v->sun,
+                                                                                   .gltf = gltf_transport(v, p->transport)}, &nr);
     if (r) {
         p->transport = p->shown;
         return r;
@@ -218,8 +255,10 @@ static bn_result project_map(view_shared *v, prt_view *p)
 // No --order, a map: the order-10 bake (render's default one) and the selector's model at the default target, or at
 // view --target-error E, the rays from render's ladder (from the pilot for E, from 1024 for the default), for the lighting shown
 // (map_light, turned as the view is): prt_model_choose, render's own code path. The bake stays loaded: every order up
-// to 10 is then free.
-static bn_result choose_model(view_shared *v, prt_view *p)
+// to 10 is then free. again: the map has turned (or changed) since the last choice (model_at_rest): the same call
+// for the lighting as it is now, so the model is what render --rotate YAW,PITCH,0 picks; a bake of the same rays is
+// the one loaded (kept), another (the ladder went to another rung) replaces it.
+static bn_result choose_model(view_shared *v, prt_view *p, bool again)
 {
     prt_settings s;
     prt_settings_default(&s, PRT_SHADOWED);
@@ -233,27 +272,65 @@ static bn_result choose_model(view_shared *v, prt_view *p)
     double noise;
     bool rays_met;
     prt_model_want want = {.target = target, .choose_rays = true, .pilot = given, .nonneg = true}; // view has no --rays
+    if (again) gpu_wait_idle(v->ctx); // the ladder's bakes (if it climbs) use the queue
     bn_result r = prt_model_choose(v->ctx, v->scene, &s, NULL, &full, &want, &d, &sel, &noise, &rays_met);
     if (r) {
         prt_data_free(&d);
         return r;
     }
-    p->data[PRT_SHADOWED] = d;
-    p->have[PRT_SHADOWED] = true;
+    const int was_order = p->order;
+    const uint32_t was_rays = p->have[PRT_SHADOWED] ? p->data[PRT_SHADOWED].settings.rays : 0;
+    if (again && was_rays == d.settings.rays) {
+        prt_data_free(&d); // the same cache entry as the one loaded
+    } else {
+        if (p->have[PRT_SHADOWED]) prt_data_free(&p->data[PRT_SHADOWED]);
+        p->data[PRT_SHADOWED] = d;
+        p->have[PRT_SHADOWED] = true;
+        if (again && p->shown == PRT_SHADOWED) p->fresh = true;
+    }
+    const uint32_t rays = p->data[PRT_SHADOWED].settings.rays;
     p->order = sel.order;
     if (sel.window.kind != SH_WINDOW_NONE) p->window = 3, p->auto_window = sel.window; // W cycles on from "auto"
+    else if (again) p->window = 0;
+    p->chosen = true, p->chosen_predicted = sel.predicted, p->chosen_target = target;
+    memcpy(p->chosen_rotation, v->env->rotation, sizeof p->chosen_rotation);
     const char *tn = given ? "--target-error" : "the default target";
     if (!rays_met && given)
         log_warn("prt view: %s %g: even %u rays per vertex leave a measured bake noise of %.4g, above the noise's share %g", tn,
-                 target, d.settings.rays, noise, PRT_NOISE_SHARE * target);
+                 target, rays, noise, PRT_NOISE_SHARE * target);
     else if (!rays_met)
         log_verbose("prt view: %s %g: even %u rays per vertex leave a measured bake noise of %.4g, above the noise's share %g", tn,
-                    target, d.settings.rays, noise, PRT_NOISE_SHARE * target);
-    log_info("prt view: %s %g: SH order %d, window %s, %u rays (chosen), predicted error %.4g (truncation %.4g, bake noise "
-             "%.4g)%s; --order L starts at order L", tn, target, sel.order, window_names[p->window], d.settings.rays,
-             sel.predicted, sel.truncation, sel.noise,
-             sel.met ? "" : ", no order below 10 is predicted to meet it");
+                    target, rays, noise, PRT_NOISE_SHARE * target);
+    char turned[96] = "";
+    if (again) snprintf(turned, sizeof turned, "the map at yaw %g, pitch %g (render --rotate %g,%g,0): ", v->env_yaw, v->env_pitch,
+                        v->env_yaw, v->env_pitch);
+    log_info("prt view: %s%s %g: SH order %d, window %s, %u rays (chosen%s), predicted error %.4g (truncation %.4g, bake noise "
+             "%.4g)%s%s", turned, tn, target, sel.order, window_names[p->window], rays, again ? " again" : "",
+             sel.predicted, sel.truncation, sel.noise, sel.met ? "" : ", no order below 10 is predicted to meet it",
+             !again ? "; --order L starts at order L" : was_order == sel.order && was_rays == rays ? "; unchanged" : "");
     return BN_OK;
+}
+
+// The model chosen again once the map has come to rest after turning (or another map, E): VIEW_RESELECT_FRAMES frames
+// or VIEW_RESELECT_S seconds without a turn, whichever comes first, so a drag (a turn every frame) chooses once at its
+// end, and a map back at the rotation of the last choice chooses nothing. Only while the model is the selector's (no
+// --order; O and W hand the model to the user) and the SH basis is shown (a turn in haar waits for B).
+#define VIEW_RESELECT_FRAMES 8
+#define VIEW_RESELECT_S 0.3
+static void model_at_rest(view_shared *v, prt_view *p)
+{
+    if (!p->chosen) return;
+    if (v->env_changed || v->env_replaced) {
+        p->turn_pending = true, p->still_frames = 0, p->still_since = time_now_s();
+        p->replaced |= v->env_replaced;
+        return;
+    }
+    if (!p->turn_pending || p->basis != BASIS_SH || !v->env_image) return; // a map switched to none: nothing to choose for
+    if (++p->still_frames < VIEW_RESELECT_FRAMES && time_now_s() - p->still_since < VIEW_RESELECT_S) return;
+    p->turn_pending = false;
+    if (!p->replaced && !memcmp(p->chosen_rotation, v->env->rotation, sizeof p->chosen_rotation)) return;
+    p->replaced = false;
+    if (choose_model(v, p, true) == BN_OK) p->rebuild = true;
 }
 
 // The SH basis: the map's coefficients, then the order (view --order, else the selector's model for a map: the
@@ -264,7 +341,7 @@ static bn_result sh_setup(view_shared *v, prt_view *p)
 {
     bn_result r = project_map(v, p);
     if (v->prt_order) p->order = v->prt_order;
-    else if (!r && v->env_image && !zh(v) && !p->have[PRT_SHADOWED]) r = choose_model(v, p); // once: a retry keeps its choice
+    else if (!r && v->env_image && !zh(v) && !glossy_only(v) && !p->have[PRT_SHADOWED]) r = choose_model(v, p, false); // once: a retry keeps its choice
     if (!r) r = rebuild(v, p);
     return r;
 }
@@ -472,7 +549,7 @@ static bool refused_key(const view_shared *v, const prt_view *p, int glfw_key)
 static bn_result create(view_shared *v, void **state)
 {
     prt_view *p = bn_xcalloc(1, sizeof *p);
-    p->transport = p->shown = PRT_SHADOWED;
+    p->transport = p->shown = glossy_only(v) ? PRT_GLOSSY : PRT_SHADOWED; // --brdf glossy|gltf: render's --transport glossy
     p->order = PRT_DEFAULT_ORDER;
     p->shading = PRT_SHADING_VERTEX;
     p->basis = BASIS_SH;
@@ -545,15 +622,16 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         record_dense(v, p, cmd, cam, out);
         return;
     }
+    if (v->env_replaced && p->have_renderer) { // another map: its coefficients and automatic window (else sh_setup's)
+        project_map(v, p);
+        p->relight = true;
+    }
+    model_at_rest(v, p); // after project_map: a new map's coefficients are the ones chosen for
     if (p->rebuild) {
         p->rebuild = false;
         if (rebuild(v, p) == BN_OK)
             log_info("prt view: %s transport, order %d, %s shading, window %s", prt_transport_name(p->transport), p->order,
                      prt_shading_name(p->shading), window_names[p->window]);
-        p->relight = true;
-    }
-    if (v->env_replaced && p->have_renderer) { // another map: its coefficients and automatic window (else sh_setup's)
-        project_map(v, p);
         p->relight = true;
     }
     haar_updates(v, p);
@@ -566,8 +644,15 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
     gpu_timer_frame_begin(v->ctx, &p->r.timer, cmd);
     prt_record(v->ctx, cmd, &p->r, v->gs, v->env, cam);
     out->hdr = &p->r.hdr;
-    snprintf(out->status, sizeof out->status, "sh %s L%d (loaded L%d) %s window %s", prt_transport_name(p->shown), p->r.settings.order,
-             p->data[p->shown].settings.order, prt_shading_name(p->r.settings.shading), window_names[p->window]);
+    int n = snprintf(out->status, sizeof out->status, "sh %s L%d (loaded L%d) %s window %s", prt_transport_name(p->shown),
+                     p->r.settings.order, p->data[p->shown].settings.order, prt_shading_name(p->r.settings.shading),
+                     window_names[p->window]);
+    if (v->brdf >= 0 && n > 0 && (size_t)n < sizeof out->status)
+        n += snprintf(out->status + n, sizeof out->status - (size_t)n, " brdf %s", gltf_transport(v, p->shown) ? "gltf"
+                      : p->shown == PRT_GLOSSY ? "glossy" : "lambert");
+    if (p->chosen && n > 0 && (size_t)n < sizeof out->status) // the selector's model: for which target, and whether a turn awaits rest
+        snprintf(out->status + n, sizeof out->status - (size_t)n, ", chosen for %g (predicted %.3g%s)", p->chosen_target,
+                 p->chosen_predicted, p->turn_pending ? ", map turned: again at rest" : "");
     out->timing_count = PRT_SCOPE_COUNT;
     for (int i = 0; i < PRT_SCOPE_COUNT; i++) {
         out->timing_names[i] = prt_scope_names[i];
@@ -583,8 +668,8 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
         out->timing_names[out->timing_count] = raster_scope_names[i];
         out->timing_ms[out->timing_count++] = gpu_timer_ms(&p->sun_rr.timer, i);
     }
-    size_t n = strlen(out->status);
-    snprintf(out->status + n, sizeof out->status - n, " + sun (raster)");
+    size_t len = strlen(out->status);
+    snprintf(out->status + len, sizeof out->status - len, " + sun (raster)");
 }
 
 static bool key(view_shared *v, void *state, int glfw_key, int mods)
@@ -598,12 +683,22 @@ static bool key(view_shared *v, void *state, int glfw_key, int mods)
         if (p->order > max_order(p->transport)) p->order = 1;
         break;
     case GLFW_KEY_T:
+        if (glossy_only(v)) {
+            log_info("prt view: --brdf %s shows the glossy transport only (render --brdf %s takes --transport glossy only)",
+                     render_brdf_names[v->brdf], render_brdf_names[v->brdf]);
+            return true;
+        }
         p->transport = (prt_transport)((p->transport + 1) % PRT_TRANSPORT_COUNT);
-        if (zh(v) && p->transport == PRT_GLOSSY) p->transport = (prt_transport)((p->transport + 1) % PRT_TRANSPORT_COUNT);
+        if ((zh(v) || v->brdf == RENDER_BRDF_LAMBERT) && p->transport == PRT_GLOSSY) // lambert: the diffuse transports
+            p->transport = (prt_transport)((p->transport + 1) % PRT_TRANSPORT_COUNT);
         break;
     case GLFW_KEY_P: p->shading = p->shading == PRT_SHADING_VERTEX ? PRT_SHADING_PIXEL : PRT_SHADING_VERTEX; break;
     case GLFW_KEY_W: p->window = (p->window + 1) % 4; break;
     default: return false;
+    }
+    if (p->chosen && (glfw_key == GLFW_KEY_O || glfw_key == GLFW_KEY_W)) {
+        p->chosen = p->turn_pending = false;
+        log_info("prt view: the order and window are yours now (O, W): turning the map no longer chooses the model again");
     }
     p->rebuild = true;
     return true;

@@ -1,16 +1,22 @@
 // Viewer mode "raster": the foundation renderer (passes/raster.h).
 #include <stdlib.h>
 
+#include "app/render.h"
 #include "app/view.h"
 #include "core/log.h"
 #include "passes/raster.h"
+
+bool view_brdf_gltf(const view_shared *v)
+{
+    return v->brdf == RENDER_BRDF_GLTF || (v->brdf != RENDER_BRDF_LAMBERT && raster_scene_wants_gltf(v->gs->src));
+}
 
 static bn_result create(view_shared *v, void **state)
 {
     raster_renderer *rr = bn_xcalloc(1, sizeof *rr);
     raster_settings rs = {.width = v->width, .height = v->height, .shadow_size = 1024, .pcf_radius = 1,
-                          .timer_slots = v->frames_in_flight, .gltf = raster_scene_wants_gltf(v->gs->src)};
-    // The glTF BRDF as render --method raster picks it by default (docs/raster.md), lit by the map that lights.
+                          .timer_slots = v->frames_in_flight, .gltf = view_brdf_gltf(v)};
+    // The glTF BRDF as render --method raster --brdf picks it (by default: docs/raster.md), lit by the map that lights.
     bn_result r = raster_create(v->ctx, v->gs, &rs, rr);
     if (!r) r = raster_prepare_ibl(v->ctx, rr, v->light_env);
     if (r) {
@@ -42,6 +48,7 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
     out->albedo = &rr->gb.albedo;
     out->normal = &rr->gb.normal;
     out->emissive = &rr->gb.emissive;
+    snprintf(out->status, sizeof out->status, "brdf %s", rr->settings.gltf ? "gltf" : "lambert");
     out->timing_count = RASTER_SCOPE_COUNT;
     for (int i = 0; i < RASTER_SCOPE_COUNT; i++) {
         out->timing_names[i] = raster_scope_names[i];

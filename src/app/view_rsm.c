@@ -63,7 +63,7 @@ static bn_result create(view_shared *v, void **state)
                        .store_indirect = true}; // the temporal pass reads the frame's indirect layer
     s->prt_env = v->env->present;
     rs.direct.no_ambient = s->prt_env;
-    rs.direct.gltf = raster_scene_wants_gltf(v->gs->src); // glossy receivers as render --method rsm picks them (docs/rsm.md)
+    rs.direct.gltf = view_brdf_gltf(v); // glossy receivers as render --method rsm --brdf picks them (docs/rsm.md)
     bn_result r = rsm_create(v->ctx, v->gs, &rs, &s->r);
     if (!r) r = raster_prepare_ibl(v->ctx, &s->r.direct, v->light_env);
     if (!r) r = rsm_temporal_create(v->ctx, &(rsm_temporal_desc){.name = "view.temporal", .width = v->width, .height = v->height}, &s->temporal);
@@ -169,10 +169,10 @@ static void record(view_shared *v, void *state, VkCommandBuffer cmd, const rende
     char filter[24], vis[24];
     filter_name(&r->settings, filter, sizeof filter);
     visibility_name(&r->settings, vis, sizeof vis);
-    snprintf(out->status, sizeof out->status, "indirect %s N %u F %u rotation %s temporal %s sampling %s filter %s visibility %s%s",
-             s->indirect ? "on" : "off", r->settings.samples, r->settings.lowres, r->settings.rotate ? "on" : "off",
+    snprintf(out->status, sizeof out->status, "indirect %s N %u F %u rotation %s temporal %s sampling %s filter %s visibility %s "
+             "receivers %s%s", s->indirect ? "on" : "off", r->settings.samples, r->settings.lowres, r->settings.rotate ? "on" : "off",
              s->temporal_on ? "on" : "off", r->settings.sampling == RSM_SAMPLING_FLUX ? "flux" : "pattern", filter, vis,
-             s->prt_env ? " + PRT environment light" : "");
+             r->direct.settings.gltf ? "gltf" : "lambert", s->prt_env ? " + PRT environment light" : "");
 }
 
 static void turn_lights(view_shared *v, float yaw_deg, float pitch_deg)
