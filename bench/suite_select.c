@@ -78,7 +78,10 @@ static bool frame(bench *b, acc_bed *bed, const prt_data *d, const sh_coeffs *ma
 static void write_case(bench *b, const char *scene_name, const sel_map *m, double target, const prt_selection *s, uint32_t rays,
                        const sel_frame *f, const sel_frame *max, sel_totals *t)
 {
-    bool resolved = f->e > 2 * f->sigma, max_meets = max->e <= target, achieved_ok = f->e <= target;
+    // An error within twice its noise is not resolved (metrics_rel_rms_denoised may then return 0): written as null
+    // with its upper bound, and order 10 counts as meeting the target only by that bound.
+    bool resolved = f->e > 2 * f->sigma, max_resolved = max->e > 2 * max->sigma, achieved_ok = f->e <= target;
+    bool max_meets = (max_resolved ? max->e : max->e + 2 * max->sigma) <= target;
     bench_begin(b, "select.case");
     bench_param_str(b, "scene", scene_name);
     bench_param_str(b, "map", m->spec);
@@ -100,7 +103,8 @@ static void write_case(bench *b, const char *scene_name, const sel_map *m, doubl
     bench_param_str(b, "time_includes", "frame: shade (SH dot product per vertex at the chosen order) + draw; lighting made once before");
     json_kint(b->json, "timed_runs", b->frames);
     bench_param_num(b, "transport_bytes_per_vertex", f->bytes);
-    bench_param_num(b, "order10_relative_rms_error", max->e);
+    bench_param_num(b, "order10_relative_rms_error", max_resolved ? max->e : NAN);
+    bench_param_num(b, "order10_relative_rms_error_upper", max->e + 2 * max->sigma);
     bench_param_num(b, "order10_wall_median_ms", max->ms);
     bench_param_num(b, "order10_transport_bytes_per_vertex", max->bytes);
     json_kbool(b->json, "order10_meets_target", max_meets);

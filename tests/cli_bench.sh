@@ -14,7 +14,9 @@ if ! command -v python3 >/dev/null; then
     exit 1
 fi
 expect "bench --list" 0 "$bench" --list
-expect "bench smoke" 0 "$bench" --smoke --out "$T"
+# 80x45 rather than the smoke default 160x90: every suite and row kind still runs; the RSM suites' converged references
+# (every texel at every pixel) are what scales with the pixels, and at 160x90 they made this test 380 s of the suite.
+expect "bench smoke" 0 "$bench" --smoke --size 80x45 --out "$T"
 cp "$T/out" "$T/smoke.log"
 f=$(ls "$T"/bench-*.json 2>/dev/null | head -1)
 check "one JSON file" "[ -n '$f' ] && [ \$(ls '$T'/bench-*.json | wc -l) = 1 ]"
