@@ -234,10 +234,12 @@ void write_pixel(ivec2 px, vec3 E, vec4 albedo, bool covered, bool exact)
     if (STORE_INDIRECT) imageStore(out_indirect, px, vec4(ind, exact ? 1.0 : 0.0));
 }
 
+// The pixel of low-resolution sample ij: F ij + o, o the grid's offset (F/2 for the fixed grid; per frame under
+// temporal accumulation, rsm_lowres_offset), clamped to the image.
 ivec2 sample_pixel(ivec2 ij)
 {
     int F = int(P.lowres.x);
-    return min(ij * F + F / 2, ivec2(P.size.xy) - 1);
+    return min(ij * F + ivec2(P.grid.xy), ivec2(P.size.xy) - 1);
 }
 
 // World size of F pixels at x (what "close" means for the upsampling).
@@ -250,8 +252,8 @@ float footprint(vec3 x)
 // The upsampling pass (the paper's section 4): each invocation serves a 2 x 2 quad of pixels. A pixel is
 // interpolated bilinearly from the four nearest low-resolution samples, using only those whose normal and position
 // are close to its own; with fewer suitable samples than min(upsample.w, corners of non-zero weight) it joins the
-// list and is gathered exactly. For even F the four pixels of a quad (at even coordinates) share their four
-// corners, so these are fetched once per quad; a pixel of an odd F whose corners differ fetches its own.
+// list and is gathered exactly. For even F and an even grid offset the four pixels of a quad (at even coordinates)
+// share their four corners, so these are fetched once per quad; a pixel whose corners differ fetches its own.
 struct corners {
     vec4 E[4], pos[4], nrm[4];
 };
@@ -308,7 +310,9 @@ void upsample()
 {
     ivec2 q = ivec2(gl_GlobalInvocationID.xy) * 2;
     if (q.x >= int(P.size.x) || q.y >= int(P.size.y)) return;
-    float F = float(P.lowres.x), h = float(P.lowres.x / 2u);
+    // Pixel p lies at (p - o) / F in the sample grid (o the grid's offset: sample_pixel).
+    float F = float(P.lowres.x);
+    vec2 h = vec2(P.grid.xy);
     ivec2 iq = ivec2(floor((vec2(q) - h) / F));
     corners cq = load_corners(iq);
     for (int k = 0; k < 4; k++) {

@@ -527,10 +527,12 @@ SHARED_STRUCT(rsm_gather_params) {
     mat4 camera_view_proj; // --visibility: world -> the camera's clip space (the G-buffer's pixels)
     vec4 camera_forward;   // xyz the camera's unit forward direction (orthographic depth), w unused
     vec4 visibility;       // x steps K per segment, y bias kb (footprints), z 1 / K, w unused
+    uvec4 grid;            // xy the low-resolution grid's offset o in pixels, 0..F-1 (sample (i, j) is pixel F (i, j) + o;
+                           // F/2 = the fixed grid, per-frame jitter: rsm_lowres_offset), z, w unused
 };
-SHARED_SIZE(rsm_gather_params, 208);
+SHARED_SIZE(rsm_gather_params, 224);
 
-// A low-resolution sample (pixel F i + F/2, F j + F/2), written by the LOWRES pass with what the upsampling needs.
+// A low-resolution sample (pixel F i + o_x, F j + o_y, o = rsm_gather_params.grid; F/2 without jitter), written by the LOWRES pass with what the upsampling needs.
 SHARED_STRUCT(rsm_lowres_sample) {
     vec4 irradiance;       // rgb E (lux), w = 1 where the pixel had a lit surface and was gathered
     vec4 position;         // xyz world position of the sample's pixel

@@ -385,9 +385,10 @@ static void test_move(rsm_testbed *tb, scene *s)
     rsm_temporal_push p = rsm_temporal_params(&u.t, &cam);
     if (!run_frame(&u, tb, &cam, &f)) return;
     check_twin(&p, hist_in, &f);
-    // The fresh frame's settings: a new renderer at this frame's seed (frame 8 of the sequence).
+    // The fresh frame's settings: a new renderer at this frame's seed and grid offset (frame 8 of the sequence).
     rsm_settings fs = defaults();
     rsm_temporal_seed(8, 0, 0, &fs.rotation_turns, &fs.jitter_turns);
+    fs.lowres_jitter = 8; // and its low-resolution grid
     rsm_testbed moved = *tb;
     moved.cam = cam;
     check_filter_twin(&u, &cam, hist_in, &fs, &moved);

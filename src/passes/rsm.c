@@ -512,6 +512,16 @@ static void fill_params(const rsm_renderer *r, const render_camera *cam, rsm_gat
     memcpy(p->camera_view_proj.m, cam->view_proj.m, sizeof p->camera_view_proj.m);
     p->camera_forward = (gvec4){cam->forward.x, cam->forward.y, cam->forward.z, 0};
     p->visibility = (gvec4){(float)s->vis_steps, s->vis_bias, 1.0f / (float)s->vis_steps, 0};
+    uint32_t o[2];
+    rsm_lowres_offset(s->lowres, s->lowres_jitter, o);
+    p->grid = (guvec4){o[0], o[1], 0, 0};
+}
+
+rsm_gather_params rsm_gather_params_of(const rsm_renderer *r, const render_camera *cam)
+{
+    rsm_gather_params p;
+    fill_params(r, cam, &p);
+    return p;
 }
 
 // rsm_flux.comp's three passes: prefix sums of the texels' flux luminance, then the frame's flux samples.

@@ -115,6 +115,8 @@ typedef struct rsm_settings {
     float flux_share;         // --sampling flux: share of N drawn by flux, 0..1 (0 = RSM_DEFAULT_FLUX_SHARE; 1e-6: none)
     float jitter_turns;       // --sampling flux: the second random offset (the pattern's radius, the flux samples'
                               // row position); with rotation_turns drawn at random each sample is uniform in its stratum
+    uint32_t lowres_jitter;   // frame k of the low-resolution grid's jitter (rsm_lowres_offset): sample (i, j) at pixel
+                              // F (i, j) + o_k; 0 = the fixed grid (o_0 = F/2); the temporal pass sets k per frame
     uint32_t visibility;      // rsm_visibility_mode (0 = RSM_DEFAULT_VISIBILITY); not with --sampling flux
     uint32_t vis_steps;       // K, steps per segment, 1..RSM_MAX_VIS_STEPS (0 = RSM_DEFAULT_VIS_STEPS)
     float vis_bias;           // kb (0 = RSM_DEFAULT_VIS_BIAS)
@@ -230,6 +232,19 @@ float rsm_interleave_turns(uint32_t x, uint32_t y, float offset);
 // NULL (or its buffer NULL) = no relaxation. The pass of step 2^(filter_passes - 1) is the last.
 rsm_filter_push rsm_filter_params(const rsm_settings *s, const render_camera *cam, uint32_t w, uint32_t h, uint32_t step,
                                   const rsm_filter_history *hist);
+// The low-resolution grid's offset o (pixels, 0..F-1 per axis) in frame k of its jitter (docs/rsm-temporal.md, "The
+// jittered grid"): frame 0 is the fixed grid's F/2; for F a power of two, frames k = 1 .. F^2 - 1 move o through the
+// F x F cell in the order of the F x F Bayer matrix (every 4 frames cover the cell's 2 x 2 quarters, every F^2 frames
+// each offset once), other F by the Halton (2, 3) points; both taken from F/2 modulo F.
+void rsm_lowres_offset(uint32_t F, uint32_t k, uint32_t o[2]);
+// The gather's parameters for r's settings and camera cam (what rsm_record_gather writes to its uniform buffer).
+rsm_gather_params rsm_gather_params_of(const rsm_renderer *r, const render_camera *cam);
+// The upsampling of rsm_gather.comp (upsample_pixel) for pixel (x, y), in float and the shader's order: p the gather's
+// parameters, lowres the p->lowres.y x p->lowres.z samples it reads (the filter's output with the filter), the camera
+// G-buffer's position, normal and albedo (4 floats per pixel, row 0 at the top). Returns 0 where the pixel has no lit
+// surface (E = 0), 1 where it interpolates (E the irradiance), 2 where it joins the list (gathered exactly; E = 0).
+int rsm_upsample_cpu(const rsm_gather_params *p, const rsm_lowres_sample *lowres, const float *gb_position, const float *gb_normal,
+                     const float *gb_albedo, uint32_t x, uint32_t y, float E[3]);
 // The pattern / flux split of N for light_count lights (--sampling flux): *np pattern samples per light, *nf flux
 // samples per set, nf = round(N share) light_count.
 void rsm_flux_split(uint32_t n, float share, uint32_t light_count, uint32_t *np, uint32_t *nf);

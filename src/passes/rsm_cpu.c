@@ -416,3 +416,72 @@ void rsm_filter_cpu(const rsm_lowres_sample *src, rsm_lowres_sample *dst, gvec4 
             *o = (rsm_lowres_sample){.irradiance = {e[0], e[1], e[2], 1.0f}, .position = c->position, .normal = c->normal};
         }
 }
+
+// ---- the low-resolution grid (rsm_gather.comp's sample_pixel and upsampling) --------------------------------------
+
+// Halton point k in base b (the radical inverse), double.
+static double radical_inverse(uint32_t k, uint32_t b)
+{
+    double f = 1.0, r = 0.0;
+    for (; k; k /= b) f /= b, r += f * (double)(k % b);
+    return r;
+}
+
+void rsm_lowres_offset(uint32_t F, uint32_t k, uint32_t o[2])
+{
+    uint32_t F2 = F ? F : 1, d[2] = {0, 0};
+    if ((F2 & (F2 - 1)) == 0) {
+        // The inverse of the recursive Bayer matrix M_2n = (4 M_n, 4 M_n + 2; 4 M_n + 3, 4 M_n + 1): the lowest two bits of
+        // k pick the quarter of the cell (0 top left, 2 top right, 3 bottom left, 1 bottom right), the next two the
+        // quarter within it, ... (for F = 4 the positions of 0..15 in rsm_bayer16's matrix).
+        uint32_t r = k % (F2 * F2);
+        for (uint32_t n = F2 / 2; n >= 1; n /= 2, r >>= 2) {
+            uint32_t q = r & 3u;
+            d[0] += (q == 1 || q == 2) ? n : 0;
+            d[1] += (q == 1 || q == 3) ? n : 0;
+        }
+    } else {
+        d[0] = (uint32_t)floor(F2 * radical_inverse(k, 2)), d[1] = (uint32_t)floor(F2 * radical_inverse(k, 3));
+    }
+    for (int a = 0; a < 2; a++) o[a] = (F2 / 2 + d[a]) % F2;
+}
+
+static float dotf3(const float *a, const float *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+int rsm_upsample_cpu(const rsm_gather_params *p, const rsm_lowres_sample *lowres, const float *gb_position, const float *gb_normal,
+                     const float *gb_albedo, uint32_t x, uint32_t y, float E[3])
+{
+    size_t i = 4 * ((size_t)y * p->size.x + x);
+    const float *pos = &gb_position[i], *al = &gb_albedo[i], *g = &gb_normal[i];
+    E[0] = E[1] = E[2] = 0;
+    if (pos[3] == 0 || al[3] == 0) return 0;
+    float len = sqrtf(dotf3(g, g)), n[3] = {g[0] / len, g[1] / len, g[2] / len};
+    float F = (float)p->lowres.x;
+    float dc[3] = {pos[0] - p->camera.x, pos[1] - p->camera.y, pos[2] - p->camera.z};
+    float fp = (p->camera_ortho.x > 0.5f ? p->camera_ortho.y : p->camera.w * sqrtf(dotf3(dc, dc))) * F;
+    float tp = p->upsample.y * fp, td2 = p->upsample.z * p->upsample.z * fp * fp;
+    float gx = ((float)x - (float)p->grid.x) / F, gy = ((float)y - (float)p->grid.y) / F;
+    int i0x = (int)floorf(gx), i0y = (int)floorf(gy);
+    float fx = gx - (float)i0x, fy = gy - (float)i0y;
+    float wq[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+    float Es[3] = {0, 0, 0}, wsum = 0, suitable = 0, needed = 0;
+    int lw = (int)p->lowres.y, lh = (int)p->lowres.z;
+    for (int k = 0; k < 4; k++) {
+        int cx = i0x + (k & 1), cy = i0y + (k >> 1);
+        cx = cx < 0 ? 0 : cx > lw - 1 ? lw - 1 : cx;
+        cy = cy < 0 ? 0 : cy > lh - 1 ? lh - 1 : cy;
+        const rsm_lowres_sample *c = &lowres[cy * lw + cx];
+        float w = wq[k], dd[3] = {c->position.x - pos[0], c->position.y - pos[1], c->position.z - pos[2]};
+        bool ok = w > 0 && c->irradiance.w != 0 && dotf3(n, &c->normal.x) >= p->upsample.x && fabsf(dotf3(n, dd)) <= tp && dotf3(dd, dd) <= td2;
+        float m = ok ? 1.0f : 0.0f;
+        needed += w > 0 ? 1.0f : 0.0f;
+        suitable += m;
+        wsum += m * w;
+        for (int a = 0; a < 3; a++) Es[a] += (m * w) * (&c->irradiance.x)[a];
+    }
+    if (suitable >= fminf(p->upsample.w, needed) && wsum > 0) {
+        for (int a = 0; a < 3; a++) E[a] = Es[a] / wsum;
+        return 1;
+    }
+    return 2;
+}

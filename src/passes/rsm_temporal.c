@@ -94,6 +94,7 @@ void rsm_temporal_frame_begin(rsm_temporal *t, rsm_renderer *r)
 {
     if (t->frame == 0) t->base_rotation = r->settings.rotation_turns, t->base_jitter = r->settings.jitter_turns;
     rsm_temporal_seed(t->frame, t->base_rotation, t->base_jitter, &r->settings.rotation_turns, &r->settings.jitter_turns);
+    r->settings.lowres_jitter = t->desc.fixed_grid ? 0 : t->frame;
     bool relax = !t->reset && t->desc.filter_m0 > 0 && t->desc.width == r->settings.width && t->desc.height == r->settings.height;
     r->filter_history = relax ? (rsm_filter_history){.buffer = &t->history[t->cur], .prev_view_proj = t->prev_view_proj,
                                                      .m0 = t->desc.filter_m0, .plane = t->desc.plane, .normal_cos = t->desc.normal_cos}

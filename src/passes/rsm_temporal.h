@@ -27,6 +27,8 @@ typedef struct rsm_temporal_desc {
     uint32_t max_frames;      // N (0 = RSM_TEMPORAL_DEFAULT_FRAMES), 1..RSM_TEMPORAL_MAX_FRAMES; 1 = no accumulation
     float plane, normal_cos;  // 0 = the defaults
     float filter_m0;          // the filter's relaxation: 0 = RSM_TEMPORAL_DEFAULT_M0, < 0 = off (the full filter every frame)
+    bool fixed_grid;          // keep the low-resolution grid fixed (before 2026-12-25's jitter); default: frame k jitters it
+                              // by rsm_lowres_offset(F, k) (docs/rsm-temporal.md, "The jittered grid")
 } rsm_temporal_desc;
 
 typedef struct rsm_temporal {
@@ -53,6 +55,7 @@ static inline void rsm_temporal_reset(rsm_temporal *t) { t->reset = true; }
 static inline void rsm_temporal_restart(rsm_temporal *t, rsm_renderer *r)
 {
     if (t->frame) r->settings.rotation_turns = t->base_rotation, r->settings.jitter_turns = t->base_jitter;
+    r->settings.lowres_jitter = 0;
     t->frame = 0;
     t->reset = true;
 }
@@ -60,7 +63,8 @@ static inline void rsm_temporal_restart(rsm_temporal *t, rsm_renderer *r)
 // g^3 = g + 1) added to the base offsets, so frame 0 is the renderer's own pattern and any run of frames spreads its
 // rotations evenly over the turn.
 void rsm_temporal_seed(uint32_t k, float base_rotation, float base_jitter, float *rotation, float *jitter);
-// Before the gather of a frame: sets r's rotation_turns and jitter_turns to this frame's seed, and r's filter_history
+// Before the gather of a frame: sets r's rotation_turns and jitter_turns to this frame's seed, its lowres_jitter to the
+// frame's index (0 with fixed_grid: the low-resolution grid's offset, rsm_lowres_offset), and r's filter_history
 // to this pass's (none after a reset, with the relaxation off or at another size: the full filter).
 void rsm_temporal_frame_begin(rsm_temporal *t, rsm_renderer *r);
 // After rsm_record_gather: t->out and t->indirect for this frame (timed as RSM_TEMPORAL in r's timer); the camera
