@@ -424,6 +424,23 @@ SHARED_SIZE(prt_haar_bake_push, 16);
 #define PRT_HAAR_GATHER_BIND_G0 3      // float[V W]: g_0 of the chunk
 #define PRT_HAAR_GATHER_BIND_PREV 4    // float[V 3 W]: the previous bounce's field of the chunk
 #define PRT_HAAR_GATHER_BIND_CUR 5     // float[V 3 W]: this bounce's
+// The transport rows' Haar transform on the GPU (src/passes/prt_haar_transform.h, shaders/prt_haar_transform.comp; C
+// twin haar_face_forward in src/basis/haar.c): haar_transform.comp's tiled non-standard decomposition on one float
+// channel, for every face of every vertex of a batch: face F = 6 v + f of the batch at [F R^2 + y R + x] in the field
+// (the bake's PRT_HAAR_BIND_OUT) and in the coefficients (the Mallat layout of basis/haar.h). One dispatch per factor
+// T <= PRT_HAAR_TRANSFORM_MAX_TILE of R; workgroup (x: a group of tiles of one vertex's 6 faces, y: the vertex).
+#define PRT_HAAR_TRANSFORM_LOCAL 256u
+#define PRT_HAAR_TRANSFORM_MAX_TILE 32u // a group's T x T texels (1.25 x 1024 floats of shared memory)
+#define PRT_HAAR_TRANSFORM_BIND_IN 0    // float[]: the field (first dispatch) or the averages [F][y][x] of the last
+#define PRT_HAAR_TRANSFORM_BIND_COEFFS 1 // float[]: the coefficients, 6 R^2 per vertex
+#define PRT_HAAR_TRANSFORM_BIND_OUT 2   // float[]: the averages this dispatch leaves, [F][n/T][n/T]
+SHARED_STRUCT(prt_haar_transform_push) {
+    uint size;             // R
+    uint n;                // side of the per-face grid this dispatch starts from (R, R/T, ...)
+    uint tile;             // T of this dispatch (<= n)
+    uint tiles_per_group;  // max(1, 1024 / T^2), tiles of one vertex per workgroup
+};
+SHARED_SIZE(prt_haar_transform_push, 16);
 
 // Relighting (src/passes/prt_render.h, shaders/prt_shade.comp, prt_vertex.*, prt_pixel.*, prt_background.frag). The
 // raster bindings BIND_FRAME (gpu_frame), BIND_MATERIALS, BIND_BASE_TEX, BIND_EMISSIVE_TEX and BIND_ENV are reused.

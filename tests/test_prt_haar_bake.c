@@ -11,6 +11,7 @@
 #include "gpu_test.h"
 #include "passes/prt_haar_bake.h"
 #include "rt/bvh.h"
+#include "support/haar_bound.h"
 #include "scene/build.h"
 #include "test_prt_common.h"
 
@@ -25,12 +26,24 @@ static prt_haar_settings settings(prt_transport t, double energy_drop, int bits)
     return s;
 }
 
-static void bake(const scene *sc, const prt_haar_settings *s, uint32_t batch, prt_haar_data *out)
+// cpu_transform: the rows' transform on the CPU in double (the former path), for the checks whose tolerance is per
+// texel; the GPU transform's float rounding against it is test_prt_haar_transform's.
+static void bake_on(const scene *sc, const prt_haar_settings *s, uint32_t batch, bool cpu_transform, prt_haar_data *out)
 {
     prt_haar_bake_stats st;
-    CHECK(prt_haar_bake_scene(&ctx, sc, s, &(prt_haar_bake_desc){.quiet = true, .batch_vertices = batch}, out, &st) == BN_OK);
+    CHECK(prt_haar_bake_scene(&ctx, sc, s, &(prt_haar_bake_desc){.quiet = true, .batch_vertices = batch, .cpu_transform = cpu_transform},
+                              out, &st) == BN_OK);
     CHECK(out->mesh.vertex_count == 313 && out->coeff_count == 384 && out->channels == 1);
+    CHECK(st.transform_on_gpu == !cpu_transform);
 }
+
+static void bake(const scene *sc, const prt_haar_settings *s, uint32_t batch, prt_haar_data *out) { bake_on(sc, s, batch, false, out); }
+
+// The float rounding of the GPU transform (support/haar_bound.h): |dc| <= gamma_{6L} |H| |f| componentwise, and for
+// f >= 0 a level maps a block's energy e to at most e (average) + 3 e (details) (each output is its sum over 2, and
+// (a + b + c + d)^2 <= 4 (a^2 + b^2 + c^2 + d^2)), so || |H| f || <= sqrt(3 L + 1) ||f||; with f_t <= Omega_t,
+// ||dc|| <= gamma_{6L} sqrt(3 L + 1) sqrt(sum Omega_t^2). At R = 8: L = 3.
+static double transform_bound(double sum_o2) { return haar_bound_gamma(8) * sqrt(3 * 3 + 1) * sqrt(sum_o2); }
 
 // Vertex v's row scattered into a dense vector.
 static void dense_row(const prt_haar_data *d, uint32_t v, double *row)
@@ -62,7 +75,7 @@ static uint32_t vertex_at(const prt_mesh *m, float x, float y, float z, float ny
 // field error (orthonormal transform: the same L2 norm). Per texel, with u = EPS_F the unit roundoff: the float dot
 // of 3 terms errs by <= 3u (sum |n_i w_i| <= 1), w's rounding moves n.w by <= u, Omega's rounding and the product
 // add 2u relative: |dT_t| <= 6u Omega_t, bounded by 12u Omega_t (a factor 2 to spare); and each side stores its
-// coefficients as floats (<= u |c_i| each). A shadow ray that
+// coefficients as floats (<= u |c_i| each); the GPU's float transform adds transform_bound. A shadow ray that
 // grazes an edge may see another visibility on the two sides: vertices beyond the bound are counted, at most 2 %.
 static void test_twin(const scene *sc, basis *b)
 {
@@ -84,7 +97,7 @@ static void test_twin(const scene *sc, basis *b)
             double diff = 0;
             for (uint32_t i = 0; i < n; i++) diff += (g[i] - c[i]) * (g[i] - c[i]);
             diff = sqrt(diff);
-            double tol = 12 * EPS_F * sqrt(sum_o2) + 2 * EPS_F * norm(c, n);
+            double tol = 12 * EPS_F * sqrt(sum_o2) + 2 * EPS_F * norm(c, n) + transform_bound(sum_o2);
             if (diff > tol) off++;
             else worst = fmax(worst, diff / tol);
         }
@@ -99,7 +112,9 @@ static void test_twin(const scene *sc, basis *b)
 // Unshadowed floor under constant radiance 1: the dot product with the transform of the constant map is
 // sum_t max(0, n.w_t) Omega_t (Parseval), the cube quadrature of int max(0, n.w) dw = pi. GPU against that texel sum
 // in double: the per-texel bound of test_twin summed, 12 EPS_F sum Omega_t (4 pi), plus the float storage of the
-// coefficients (EPS_F sum |l_i c_i|). The texel sum against pi: the midpoint rule's error (the horizon of n = +Y runs
+// coefficients (EPS_F sum |l_i c_i|), plus the GPU transform's rounding: l is R on the six scaling coefficients and 0
+// elsewhere, and for f >= 0 the bound on a face's scaling coefficient is gamma_{6L} sum_face f / R, so the dot product
+// moves by at most gamma_{6L} sum_t f_t = gamma_{6L} times the texel sum. The texel sum against pi: the midpoint rule's error (the horizon of n = +Y runs
 // along texel edges, so the integrand is smooth on every texel): measured 5.2e-3 relative at R = 8, bounded at 1 %.
 static void test_constant_plane(const scene *sc, basis *b)
 {
@@ -125,7 +140,7 @@ static void test_constant_plane(const scene *sc, basis *b)
         dense_row(&d, v, row);
         double abs_sum = 0;
         for (uint32_t i = 0; i < n; i++) abs_sum += fabs(l[i] * row[i]);
-        double got = dot(l, row, n), tol = 12 * EPS_F * 4 * M_PI + EPS_F * abs_sum;
+        double got = dot(l, row, n), tol = 12 * EPS_F * 4 * M_PI + EPS_F * abs_sum + haar_bound_gamma(8) * sum;
         CHECK(fabs(got - sum) <= tol, "vertex %u: %.9g vs %.9g", v, got, sum);
         worst = fmax(worst, fabs(got - sum));
         checked++;
@@ -139,13 +154,14 @@ static void test_constant_plane(const scene *sc, basis *b)
 // One bright texel k (radiance 1 there, 0 elsewhere) lights vertex v by exactly T_k = V(w_k) max(0, n.w_k) Omega_k:
 // against the C twin's field value (shadow flips excluded by comparing where the twin's row matches, test_twin),
 // within the rounding of test_twin's per-texel bound plus the coefficients' float storage. The box's shadow: from the
-// floor vertex at the origin every +Y-face texel is blocked (T = 0) and every other upward texel is lit.
+// floor vertex at the origin every +Y-face texel is blocked (T = 0) and every other upward texel is lit. Per-texel
+// bounds: the rows' transform on the CPU (bake_on); the GPU transform's own rounding spreads over the whole row.
 static void test_bright_texel_and_shadow(const scene *sc, basis *b)
 {
     uint32_t n = b->coeff_count, r = b->cube_size;
     prt_haar_settings s = settings(PRT_SHADOWED, 0, 0);
     prt_haar_data d;
-    bake(sc, &s, 0, &d);
+    bake_on(sc, &s, 0, true, &d);
     float *table;
     CHECK(prt_haar_texel_table(r, &table) == BN_OK);
     rt_bvh bvh;

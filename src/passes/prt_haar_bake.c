@@ -7,6 +7,7 @@
 #include "basis/basis.h"
 #include "core/util.h"
 #include "passes/prt_haar_bounce_gpu.h"
+#include "passes/prt_haar_transform.h"
 #include "rt/bvh.h"
 #include "shaders_gen.h"
 #include "shared.h"
@@ -71,9 +72,10 @@ static bn_result make_pipeline(gpu_context *ctx, prt_transport transport, gpu_pi
                                        p);
 }
 
-// One batch: vertices [first, first + count) traced into g->out and read back into field (count x texels floats).
-static bn_result trace_batch(gpu_context *ctx, const haar_gpu *g, const gpu_pipeline *p, uint32_t texels, uint32_t first,
-                             uint32_t count, float *field, prt_haar_bake_stats *st)
+// One batch: vertices [first, first + count) traced into g->out, then (tp not NULL) Haar-transformed on the GPU in a
+// submit of its own (timed apart), and read back into field (count x texels floats: the coefficients, or the field).
+static bn_result trace_batch(gpu_context *ctx, const haar_gpu *g, const gpu_pipeline *p, prt_haar_transform_pass *tp, uint32_t texels,
+                             uint32_t first, uint32_t count, float *field, prt_haar_bake_stats *st)
 {
     gpu_descriptor d[5] = {
         {.binding = PRT_HAAR_BIND_NODES, .buffer = &g->nodes},   {.binding = PRT_HAAR_BIND_TRIS, .buffer = &g->tris},
@@ -94,12 +96,22 @@ static bn_result trace_batch(gpu_context *ctx, const haar_gpu *g, const gpu_pipe
     st->trace_s += time_now_s() - t0;
     st->dispatches++;
     if (r) return r;
-    return gpu_buffer_readback(ctx, &g->out, 0, field, (uint64_t)count * texels * 4);
+    if (tp) {
+        cmd = gpu_cmd_begin(ctx, "prt_haar.transform");
+        prt_haar_transform_record(ctx, cmd, tp, &g->out, count);
+        t0 = time_now_s();
+        r = gpu_cmd_submit_wait(ctx, cmd, NULL);
+        st->transform_s += time_now_s() - t0;
+        if (r) return r;
+    }
+    return gpu_buffer_readback(ctx, tp ? &tp->coeffs : &g->out, 0, field, (uint64_t)count * texels * 4);
 }
 
-// Rows of one batch from its read-back fields; shadowed rays counted (one per texel with n.w_t > 0, as the shader).
+// Rows of one batch from its read-back fields (coeffs: the GPU's coefficients; else the fields, transformed here in
+// double, the C twin of the GPU transform, timed into transform_s); shadowed rays counted (one per texel with n.w_t > 0,
+// as the shader).
 static bn_result batch_rows(prt_haar_data *out, const prt_haar_bake_desc *desc, const basis *b, const float *table, const float *field,
-                            uint32_t first, uint32_t count, double *dfield, double *scratch, prt_haar_bake_stats *st)
+                            bool coeffs, uint32_t first, uint32_t count, double *dfield, double *scratch, prt_haar_bake_stats *st)
 {
     uint32_t texels = b->texel_count;
     for (uint32_t i = 0; i < count; i++) {
@@ -107,7 +119,7 @@ static bn_result batch_rows(prt_haar_data *out, const prt_haar_bake_desc *desc, 
         const float *n = out->mesh.normals + 3 * (size_t)v, *f = field + (size_t)i * texels;
         for (uint32_t t = 0; t < texels; t++) {
             if (!isfinite(f[t])) {
-                log_error("prt haar bake: vertex %u texel %u: the device returned a non-finite value", v, t);
+                log_error("prt haar bake: vertex %u %s %u: the device returned a non-finite value", v, coeffs ? "coefficient" : "texel", t);
                 return BN_EFAIL;
             }
             dfield[t] = f[t];
@@ -120,7 +132,12 @@ static bn_result batch_rows(prt_haar_data *out, const prt_haar_bake_desc *desc, 
             desc->dense_sink(desc->sink_user, v, dfield);
             continue;
         }
-        bn_result r = prt_haar_rows_add(out, b, v, dfield, true, scratch);
+        if (!coeffs) {
+            double t0 = time_now_s();
+            basis_project(b, BASIS_LIGHT, dfield, 1, scratch); // the field carries Omega_t already
+            st->transform_s += time_now_s() - t0;
+        }
+        bn_result r = prt_haar_rows_add_coeffs(out, v, coeffs ? dfield : scratch);
         if (r) return r;
     }
     return BN_OK;
@@ -175,6 +192,8 @@ bn_result prt_haar_gpu_bake(gpu_context *ctx, const prt_haar_settings *s, const 
     double *dfield = NULL, *scratch = NULL;
     haar_gpu g = {0};
     gpu_pipeline pipe = {0};
+    prt_haar_transform_pass tp = {0};
+    const bool gpu_transform = st.transform_on_gpu = !desc->dense_sink && !desc->cpu_transform;
     rt_bvh bvh = {0};
     bool have_bvh = false;
     if ((r = prt_haar_texel_table(s->cube_size, &table)) || (r = prt_haar_rows_begin(out))) goto done;
@@ -194,8 +213,10 @@ bn_result prt_haar_gpu_bake(gpu_context *ctx, const prt_haar_settings *s, const 
     if ((r = upload(ctx, m, &bvh, table, texels, batch, &g))) goto done;
     st.device_bytes = g.nodes.size + g.tris.size + g.verts.size + g.texels.size + g.out.size;
     t0 = time_now_s();
-    if ((r = make_pipeline(ctx, s->transport, &pipe))) goto done;
+    if ((r = make_pipeline(ctx, s->transport, &pipe)) || (gpu_transform && (r = prt_haar_transform_pass_create(ctx, s->cube_size, batch, 0, &tp))))
+        goto done;
     st.pipelines_s = time_now_s() - t0;
+    if (gpu_transform) st.device_bytes += tp.coeffs.size + tp.avg[0].size + tp.avg[1].size;
     char what[160];
     snprintf(what, sizeof what, "prt haar bake %s R %u, %u vertices x %u directions", prt_transport_name(s->transport), s->cube_size,
              m->vertex_count, texels);
@@ -203,15 +224,16 @@ bn_result prt_haar_gpu_bake(gpu_context *ctx, const prt_haar_settings *s, const 
     if (!desc->quiet) progress_begin(&prog, what, m->vertex_count);
     for (uint32_t first = 0; first < m->vertex_count && !r; first += batch) {
         uint32_t count = m->vertex_count - first < batch ? m->vertex_count - first : batch;
-        r = trace_batch(ctx, &g, &pipe, texels, first, count, field, &st);
+        r = trace_batch(ctx, &g, &pipe, gpu_transform ? &tp : NULL, texels, first, count, field, &st);
         double tr = time_now_s();
-        if (!r) r = batch_rows(out, desc, &b, table, field, first, count, dfield, scratch, &st);
+        if (!r) r = batch_rows(out, desc, &b, table, field, gpu_transform, first, count, dfield, scratch, &st);
         st.rows_s += time_now_s() - tr;
         if (!desc->quiet) progress_update(&prog, first + count);
     }
     if (!desc->quiet) progress_end(&prog);
 done:
     gpu_pipeline_destroy(ctx, &pipe);
+    if (gpu_transform) prt_haar_transform_pass_destroy(ctx, &tp);
     haar_gpu_destroy(ctx, &g);
     if (have_bvh) rt_bvh_finish(&bvh);
     free(table), free(field), free(dfield), free(scratch);

@@ -154,8 +154,13 @@ static bn_result rows_reserve(prt_haar_data *d, uint64_t need)
 bn_result prt_haar_rows_add(prt_haar_data *d, const basis *b, uint32_t v, const double *field, bool with_sr, double *scratch)
 {
     basis_project(b, with_sr ? BASIS_LIGHT : BASIS_TRANSPORT, field, 1, scratch);
+    return prt_haar_rows_add_coeffs(d, v, scratch);
+}
+
+bn_result prt_haar_rows_add_coeffs(prt_haar_data *d, uint32_t v, const double *coeffs)
+{
     basis_sparse_row row;
-    bn_result r = basis_row_sparsify(scratch, d->coeff_count, d->settings.energy_drop, "Haar transport row", &row);
+    bn_result r = basis_row_sparsify(coeffs, d->coeff_count, d->settings.energy_drop, "Haar transport row", &row);
     if (!r && d->settings.bits) r = basis_row_quantize(&row, d->settings.bits, "Haar transport row");
     if (r) {
         basis_row_finish(&row);

@@ -78,6 +78,9 @@ void prt_haar_cpu_field(const prt_mesh *m, const struct rt_bvh *bvh, const struc
 bn_result prt_haar_rows_begin(prt_haar_data *d);
 bn_result prt_haar_rows_add(prt_haar_data *d, const struct basis *b, uint32_t v, const double *field, bool with_sr,
                             double *scratch);
+// The same from vertex v's row already transformed (6 R^2 coefficients: the GPU transform's, passes/prt_haar_transform.h):
+// basis_row_sparsify(energy_drop), basis_row_quantize(bits). prt_haar_rows_add is the projection, then this.
+bn_result prt_haar_rows_add_coeffs(prt_haar_data *d, uint32_t v, const double *coeffs);
 // RGB rows (d->channels = 3): vertex v's row from three planar fields (field + c 6R^2, each without the solid
 // angle: BASIS_TRANSPORT applies it), thresholded on the energy summed over the channels (basis_row_sparsify of the
 // per-coefficient RGB norm: one index set for the three channels), each channel quantized with its own scale.
