@@ -16,6 +16,7 @@
 #include "passes/prt_haar_bake.h"
 #include "passes/prt_haar_bounce_gpu.h"
 #include "scene/build.h"
+#include "support/haar_bound.h"
 #include "test_prt_common.h"
 
 static gpu_context ctx;
@@ -41,7 +42,10 @@ static void dense_row(const prt_haar_data *d, uint32_t v, uint32_t c, double *ro
 // where the two traversals return the same hits the rows agree to the rounding of the hit barycentrics. The bound
 // per row, with u = EPS_F: a bounce sums at most V + 1 non-negative float terms per texel, each sum within
 // (V + 1) u of its exact value relative, B bounces compounding, and g_0 rounded once to float; the orthonormal
-// transform keeps the L2 norm: ||dg|| <= (B (V + 1) + 1) u ||g||, times 2 to spare. A ray that grazes an edge may
+// transform keeps the L2 norm: ||dg|| <= (B (V + 1) + 1) u ||g||, times 2 to spare. The GPU path's rows are then
+// transformed on the GPU in float (passes/prt_haar_transform.h) from g Omega rounded to float (u ||g Omega||): the
+// transform's rounding is at most gamma_{6L} || |H| f || <= gamma_{6L} sqrt(3 L + 1) ||f|| for f >= 0
+// (test_prt_haar_bake's transform_bound; L = 3 at R = 8), relative to the row's norm. A ray that grazes an edge may
 // hit the other triangle (or miss) on one side only: rows beyond the bound are counted, at most 2 % of them.
 static void test_twin(const scene *sc, int bounces)
 {
@@ -56,7 +60,7 @@ static void test_twin(const scene *sc, int bounces)
     const uint32_t n = gd.coeff_count, nv = gd.mesh.vertex_count;
     double *g = malloc(n * sizeof *g), *c = malloc(n * sizeof *c), worst = 0;
     uint32_t off = 0, exact = 0;
-    const double bound = 2 * (bounces * (nv + 1.0) + 1) * EPS_F;
+    const double bound = 2 * (bounces * (nv + 1.0) + 1) * EPS_F + EPS_F + haar_bound_gamma(8) * sqrt(3 * 3 + 1);
     for (uint32_t v = 0; v < nv; v++) {
         bool row_off = false, row_exact = true;
         for (uint32_t ch = 0; ch < 3; ch++) {

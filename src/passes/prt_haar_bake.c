@@ -162,7 +162,7 @@ static bn_result bounce_bake(gpu_context *ctx, const prt_haar_settings *s, const
     if (stats) {
         *stats = (prt_haar_bake_stats){.trace_s = bs.trace_s, .rows_s = bs.gather_s + bs.rows_s, .rays = bs.rays,
                                        .total_s = time_now_s() - t_start, .gather_entries = bs.gather_entries, .path = path,
-                                       .gather_s = bs.gather_s};
+                                       .gather_s = bs.gather_s, .transform_s = bs.transform_s, .transform_on_gpu = path == PRT_BAKE_GPU};
     }
     if (!r) out->bake_s = time_now_s() - t_start;
     return r;

@@ -29,7 +29,9 @@ typedef struct prt_haar_bake_stats {
     prt_bake_path path;      // interreflected: where it ran (PRT_BAKE_GPU or PRT_BAKE_CPU); else PRT_BAKE_GPU
     double gather_s;         // interreflected: the B bounces (part of rows_s)
     // Unshadowed and shadowed: the rows' Haar transform, on the GPU (the submits of its dispatches, wall; not in trace_s)
-    // or, with cpu_transform or dense_sink, on the CPU in double, 1 thread (basis_project; part of rows_s).
+    // or, with cpu_transform or dense_sink, on the CPU in double, 1 thread (basis_project; part of rows_s). Interreflected
+    // on the GPU path: the transform hook's calls (uploads, submits, readbacks; part of rows_s); on the CPU path 0 (the
+    // transform is inside rows_s).
     double transform_s;
     bool transform_on_gpu;
 } prt_haar_bake_stats;

@@ -6,6 +6,7 @@
 
 #include "core/util.h"
 #include "passes/prt_haar_bake.h"
+#include "passes/prt_haar_transform.h"
 #include "rt/bvh.h"
 #include "shaders_gen.h"
 #include "shared.h"
@@ -19,7 +20,19 @@ typedef struct bounce_gpu {
     gpu_pipeline trace, gather;
     uint32_t force_chunk; // prt_haar_bounce_gpu_desc.chunk_texels
     prt_haar_bounce_gpu_stats st;
+    prt_haar_transform_pass transform; // the rows' transform (prt_haar_bounce_hooks.transform)
+    bool have_transform;
 } bounce_gpu;
+
+// The rows' Haar transform of count Omega-weighted fields (prt_haar_bounce_hooks.transform).
+static bn_result transform_hook(void *user, const float *fields, uint32_t count, float *coeffs)
+{
+    bounce_gpu *g = user;
+    double ms;
+    bn_result r = prt_haar_transform_run(g->ctx, &g->transform, fields, count, coeffs, &ms);
+    g->st.transform_gpu_s += ms * 1e-3;
+    return r;
+}
 
 static bn_result storage(gpu_context *ctx, const char *name, uint64_t size, const void *data, gpu_buffer *out)
 {
@@ -214,9 +227,15 @@ bn_result prt_haar_bounce_gpu_bake(gpu_context *ctx, prt_haar_data *d, const prt
     uint32_t batch = 0;
     // The budget is checked (one line, nothing allocated) before anything goes to the device.
     if (prt_haar_bounce_bytes(d->mesh.vertex_count, s->cube_size) <= PRT_HAAR_BOUNCE_BUDGET_BYTES) r = setup(&g, &d->mesh, s->cube_size, desc->batch_vertices, &batch);
+    // The transform's batch: fields of 6 R^2 floats within PRT_HAAR_BATCH_BYTES (at least one vertex's three channels).
+    uint64_t fields = PRT_HAAR_BATCH_BYTES / (4ull * g.texels);
+    fields = fields < 3 ? 3 : fields > 65535 ? 65535 : fields;
+    if (!r && !(r = prt_haar_transform_pass_create(ctx, s->cube_size, (uint32_t)fields, 0, &g.transform))) g.have_transform = true;
     if (!r)
         r = prt_haar_bounce_bake_with(d, s, &(prt_haar_bounce_hooks){.trace = trace_hook, .batch = batch, .gather = gather_hook, .user = &g,
-                                                                     .report = desc->report}, stats);
+                                                                     .report = desc->report, .transform = transform_hook,
+                                                                     .transform_batch = (uint32_t)fields}, stats);
+    if (g.have_transform) prt_haar_transform_pass_destroy(ctx, &g.transform);
     gpu_pipeline_destroy(ctx, &g.trace);
     gpu_pipeline_destroy(ctx, &g.gather);
     gpu_buffer *all[] = {&g.nodes, &g.tris, &g.verts, &g.table, &g.hits};

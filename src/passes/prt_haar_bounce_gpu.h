@@ -6,7 +6,9 @@
 //  - Bounces (shaders/prt_haar_gather.comp): g_{b+1} = g_0 + G g_b over texel chunks (bounces do not mix texels):
 //    per chunk g_0 and the first field go up, B passes ping-pong two fields on the device (each pass in
 //    PRT_HAAR_GATHER_SLICES submits over slices of the vertices: the progress's steps), the last comes back.
-// The Haar transform, threshold and quantization of the rows stay on the CPU, as for the shadowed GPU bake.
+//  - The rows' Haar transform (passes/prt_haar_transform.h), as for the shadowed GPU bake: the result's fields times
+//    Omega_t (rounded to float on the CPU) go up in batches of PRT_HAAR_BATCH_BYTES, their coefficients come back;
+//    threshold and quantization stay on the CPU in double.
 #pragma once
 #include "gpu/gpu.h"
 #include "prt/prt_haar.h"
@@ -16,6 +18,7 @@
 
 typedef struct prt_haar_bounce_gpu_stats {
     double trace_gpu_s, gather_gpu_s; // the waited submits of the ray and the bounce dispatches (wall)
+    double transform_gpu_s;           // the waited submits of the rows' transform (wall)
     uint32_t trace_batch, chunk_texels, chunks;
 } prt_haar_bounce_gpu_stats;
 

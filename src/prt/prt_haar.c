@@ -196,6 +196,13 @@ bn_result prt_haar_rows_add_rgb(prt_haar_data *d, const basis *b, uint32_t v, co
     BN_CHECK(d->channels == 3 && b->coeff_count == n);
     double *coef = scratch, *mag = scratch + 3 * (size_t)n;
     for (int c = 0; c < 3; c++) basis_project(b, BASIS_TRANSPORT, field + (size_t)c * n, 1, coef + (size_t)c * n);
+    return prt_haar_rows_add_rgb_coeffs(d, v, coef, mag);
+}
+
+bn_result prt_haar_rows_add_rgb_coeffs(prt_haar_data *d, uint32_t v, const double *coef, double *mag)
+{
+    const uint32_t n = d->coeff_count;
+    BN_CHECK(d->channels == 3);
     for (uint32_t i = 0; i < n; i++)
         mag[i] = sqrt(coef[i] * coef[i] + coef[n + i] * coef[n + i] + coef[2 * (size_t)n + i] * coef[2 * (size_t)n + i]);
     basis_sparse_row row;

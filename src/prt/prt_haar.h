@@ -86,6 +86,8 @@ bn_result prt_haar_rows_add_coeffs(prt_haar_data *d, uint32_t v, const double *c
 // per-coefficient RGB norm: one index set for the three channels), each channel quantized with its own scale.
 // scratch: 4 x 6 R^2 doubles.
 bn_result prt_haar_rows_add_rgb(prt_haar_data *d, const struct basis *b, uint32_t v, const double *field, double *scratch);
+// The same from the three channels already transformed (coef: 3 planar x 6 R^2 coefficients); mag: 6 R^2 doubles.
+bn_result prt_haar_rows_add_rgb_coeffs(prt_haar_data *d, uint32_t v, const double *coef, double *mag);
 // Channels of a bake's rows: 3 when interreflection colours them (bounces > 0), else 1 (as prt_channels).
 static inline uint32_t prt_haar_channels(const prt_haar_settings *s) { return s->transport == PRT_INTERREFLECTED && s->bounces > 0 ? 3u : 1u; }
 // The whole CPU bake of d->mesh (2 threads for the fields), rows as the GPU bake makes them; interreflected transport
@@ -109,6 +111,7 @@ uint64_t prt_haar_bounce_bytes(uint32_t vertices, uint32_t cube_size);
 uint32_t prt_haar_bounce_max_size(uint32_t vertices);
 typedef struct prt_haar_bounce_stats {
     double trace_s, gather_s, rows_s; // the rays and G, the B bounce passes, the transform and rows
+    double transform_s;               // with a transform hook: its calls (part of rows_s)
     uint64_t rays, hits;              // closest-hit rays (texels with n.w_t > 0), front-face hits among them
     uint64_t gather_entries;          // entries of G
 } prt_haar_bounce_stats;
@@ -160,6 +163,11 @@ typedef struct prt_haar_bounce_hooks {
     bn_result (*gather)(void *user, const prt_haar_gather_matrix *g, int bounces, float *out, prt_haar_step *step);
     void *user;
     prt_haar_bounce_report report; // the progress of both steps, whoever runs them
+    // Not NULL: the rows' Haar transform done elsewhere (passes/prt_haar_transform.h on the GPU): count <= transform_batch
+    // fields of 6 R^2 floats (g_B of a vertex's channel, or g_0, times Omega_t and rounded to float: vertex-major,
+    // planar channels) into as many coefficient vectors. Else basis_project in double (the twin).
+    bn_result (*transform)(void *user, const float *fields, uint32_t count, float *coeffs);
+    uint32_t transform_batch;
 } prt_haar_bounce_hooks;
 bn_result prt_haar_bounce_bake_with(prt_haar_data *d, const prt_haar_settings *s, const prt_haar_bounce_hooks *hooks,
                                     prt_haar_bounce_stats *stats);

@@ -259,6 +259,37 @@ static bn_result cpu_bounces(bounce_job *jobs, const prt_haar_gather_matrix *g, 
     return BN_OK;
 }
 
+// The rows through the transform hook: per call up to transform_batch fields (ch per vertex: 3 planar channels of g_B,
+// or g_0), each texel times Omega_t in double and rounded to float once, then the coefficients' rows in double.
+static bn_result rows_transformed(prt_haar_data *d, const basis *b, const prt_haar_gather_matrix *g, const float *last,
+                                  const prt_haar_bounce_hooks *hooks, prt_haar_bounce_stats *st)
+{
+    const uint32_t nv = d->mesh.vertex_count, nt = b->texel_count, ch = last ? 3 : 1, per = hooks->transform_batch / ch;
+    BN_CHECK(per >= 1);
+    float *w = bn_try_alloc((size_t)per * ch * nt, sizeof *w, "Haar bounce weighted fields"),
+          *cf = bn_try_alloc((size_t)per * ch * nt, sizeof *cf, "Haar bounce coefficients");
+    double *coef = bn_try_alloc((size_t)4 * nt, sizeof *coef, "Haar bounce row");
+    bn_result r = w && cf && coef ? BN_OK : BN_EFAIL;
+    for (uint32_t first = 0; !r && first < nv; first += per) {
+        const uint32_t count = nv - first < per ? nv - first : per;
+        for (uint32_t i = 0; i < count; i++)
+            for (uint32_t c = 0; c < ch; c++)
+                for (uint32_t t = 0; t < nt; t++) {
+                    const size_t at = ((size_t)(first + i) * ch + c) * nt + t;
+                    w[((size_t)i * ch + c) * nt + t] = (float)((last ? last[at] : g->g0[at]) * basis_texel_sr(b, t));
+                }
+        double t0 = time_now_s();
+        r = hooks->transform(hooks->user, w, count * ch, cf);
+        st->transform_s += time_now_s() - t0;
+        for (uint32_t i = 0; !r && i < count; i++) {
+            for (size_t k = 0; k < (size_t)ch * nt; k++) coef[k] = cf[(size_t)i * ch * nt + k];
+            r = ch == 3 ? prt_haar_rows_add_rgb_coeffs(d, first + i, coef, coef + 3 * (size_t)nt) : prt_haar_rows_add_coeffs(d, first + i, coef);
+        }
+    }
+    free(w), free(cf), free(coef);
+    return r;
+}
+
 // The B bounce passes (the hook's or the C twin's) and the rows of the result (g_0's rows when B = 0: one channel, as
 // prt_haar_cpu_bake).
 static bn_result bounce_rows(prt_haar_data *d, const basis *b, bounce_job *jobs, const prt_haar_gather_matrix *g,
@@ -284,7 +315,8 @@ static bn_result bounce_rows(prt_haar_data *d, const basis *b, bounce_job *jobs,
     }
     st->gather_s = time_now_s() - t0;
     t0 = time_now_s();
-    for (uint32_t v = 0; !r && v < nv; v++) {
+    if (!r && hooks->transform) r = rows_transformed(d, b, g, last, hooks, st);
+    for (uint32_t v = 0; !r && !hooks->transform && v < nv; v++) {
         if (!last) {
             r = prt_haar_rows_add(d, b, v, g->g0 + (size_t)v * nt, false, field);
             continue;
