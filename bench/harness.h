@@ -75,7 +75,8 @@ const char *bench_shared(const bench *b, const char *rel);
     X(prt_memory, bench_suite_prt_memory, "issue 15: the peak resident memory of a whole bounce bake (the shared 1M-triangle MetalRoughSpheresNoTextures; smoke: prt-object) in a child process per bake, CPU, GPU and auto path, against transport + BVH + mesh") \
     X(rsm_lights, bench_suite_rsm_lights, "issue 14: RSM gather cost against the number of lights (1, 2, 4, 8, 16 spots on the built-in box): N per light with the pattern, or N in all spent by flux (--sampling flux), each with its error against the converged image") \
     X(bases_rotate, bench_suite_bases_rotate, "issue 11 part 6: the cost of turning the lighting per basis on the CPU: SH rotation, ZH axes, SG refit, and the turned map resampled and projected again (what PC and Haar must do)") \
-    X(rsm_target, bench_suite_rsm_target, "issue 12: the RSM selector (--method rsm --target-error) on the built-in boxes at targets 5, 2, 1 %: chosen N and filter, predicted against achieved error of the indirect layer (against every texel), gather time, next to the fixed default N 224")
+    X(rsm_target, bench_suite_rsm_target, "issue 12: the RSM selector (--method rsm --target-error) on the built-in boxes at targets 5, 2, 1 %: chosen N and filter, predicted against achieved error of the indirect layer (against every texel), gather time, next to the fixed default N 224") \
+    X(haar_bake, bench_suite_haar_bake, "issue 10: the shadowed Haar transport bake on prt-object and cornell at R = 32 with the rows' Haar transform on the GPU against the CPU (double, 1 thread, the bake before the GPU transform; the default on a CPU device): whole bake, rays, transform and rows")
 #define X_DECL(name, fn, desc) void fn(bench *b);
 BENCH_SUITES(X_DECL)
 #undef X_DECL

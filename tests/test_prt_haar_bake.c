@@ -26,12 +26,13 @@ static prt_haar_settings settings(prt_transport t, double energy_drop, int bits)
     return s;
 }
 
-// cpu_transform: the rows' transform on the CPU in double (the former path), for the checks whose tolerance is per
+// cpu_transform: the rows' transform on the CPU in double (the former path; else on the GPU, forced), for the checks whose tolerance is per
 // texel; the GPU transform's float rounding against it is test_prt_haar_transform's.
 static void bake_on(const scene *sc, const prt_haar_settings *s, uint32_t batch, bool cpu_transform, prt_haar_data *out)
 {
     prt_haar_bake_stats st;
-    CHECK(prt_haar_bake_scene(&ctx, sc, s, &(prt_haar_bake_desc){.quiet = true, .batch_vertices = batch, .cpu_transform = cpu_transform},
+    CHECK(prt_haar_bake_scene(&ctx, sc, s, &(prt_haar_bake_desc){.quiet = true, .batch_vertices = batch,
+                                                                 .transform = cpu_transform ? PRT_BAKE_CPU : PRT_BAKE_GPU},
                               out, &st) == BN_OK);
     CHECK(out->mesh.vertex_count == 313 && out->coeff_count == 384 && out->channels == 1);
     CHECK(st.transform_on_gpu == !cpu_transform);

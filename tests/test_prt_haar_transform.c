@@ -2,7 +2,7 @@
 // lavapipe under synchronization validation: against its C twin haar_face_forward (double) within the float rounding
 // bound of support/haar_bound.h at R = 8 .. 128 (one dispatch, and two: R/32 then the rest), every tile size bit-identical,
 // orthonormality (energy preserved, the C inverse of the GPU coefficients gives the field back), and the Haar bake's
-// rows with the GPU transform against those with the CPU transform (prt_haar_bake_desc.cpu_transform) on a floor
+// rows with the GPU transform against those with the CPU transform (prt_haar_bake_desc.transform = PRT_BAKE_CPU) on a floor
 // under a box at R = 8 (313 vertices), to the same bound plus the threshold's dropped energy.
 #include <math.h>
 #include <stdio.h>
@@ -139,9 +139,16 @@ static void test_rows(const scene *sc, double drop)
     s.cube_size = 8, s.energy_drop = drop, s.max_edge_m = 0;
     prt_haar_data gd, cd, fd;
     prt_haar_bake_stats gs, cs;
-    CHECK(prt_haar_bake_scene(&ctx, sc, &s, &(prt_haar_bake_desc){.quiet = true}, &gd, &gs) == BN_OK);
-    CHECK(prt_haar_bake_scene(&ctx, sc, &s, &(prt_haar_bake_desc){.quiet = true, .cpu_transform = true}, &cd, &cs) == BN_OK);
+    CHECK(prt_haar_bake_scene(&ctx, sc, &s, &(prt_haar_bake_desc){.quiet = true, .transform = PRT_BAKE_GPU}, &gd, &gs) == BN_OK);
+    CHECK(prt_haar_bake_scene(&ctx, sc, &s, &(prt_haar_bake_desc){.quiet = true, .transform = PRT_BAKE_CPU}, &cd, &cs) == BN_OK);
     CHECK(gs.transform_on_gpu && !cs.transform_on_gpu);
+    if (drop == 0) { // the default (AUTO) puts it where prt_bake_path_resolve says: the CPU on a CPU device
+        prt_haar_data ad;
+        prt_haar_bake_stats as;
+        CHECK(prt_haar_bake_scene(&ctx, sc, &s, &(prt_haar_bake_desc){.quiet = true}, &ad, &as) == BN_OK);
+        CHECK(as.transform_on_gpu == (ctx.props.deviceType != VK_PHYSICAL_DEVICE_TYPE_CPU));
+        prt_haar_data_free(&ad);
+    }
     const uint32_t nv = gd.mesh.vertex_count, n = gd.coeff_count, r = s.cube_size, rr = r * r;
     CHECK(nv == 313 && cd.mesh.vertex_count == nv && n == 384);
     sink sk = {.n = n, .fields = malloc((size_t)nv * n * sizeof(double))};

@@ -193,7 +193,7 @@ bn_result prt_haar_gpu_bake(gpu_context *ctx, const prt_haar_settings *s, const 
     haar_gpu g = {0};
     gpu_pipeline pipe = {0};
     prt_haar_transform_pass tp = {0};
-    const bool gpu_transform = st.transform_on_gpu = !desc->dense_sink && !desc->cpu_transform;
+    const bool gpu_transform = st.transform_on_gpu = !desc->dense_sink && prt_bake_path_resolve(ctx, desc->transform) == PRT_BAKE_GPU;
     rt_bvh bvh = {0};
     bool have_bvh = false;
     if ((r = prt_haar_texel_table(s->cube_size, &table)) || (r = prt_haar_rows_begin(out))) goto done;

@@ -4,8 +4,9 @@
 // go in batches whose output stays within PRT_HAAR_BATCH_BYTES of device memory; each batch is Haar-transformed on the
 // GPU (passes/prt_haar_transform.h: every vertex's six faces, the lighting's normalisation), read back, and every row
 // is thresholded and quantized on the CPU in double (basis_row_sparsify, basis_row_quantize: prt_haar_rows_add_coeffs);
-// desc->cpu_transform reads the fields back instead and transforms them on the CPU in double (basis_project, the
-// twin). The C twin of the whole bake is prt_haar_cpu_bake (src/prt/prt_haar.c). Interreflected
+// desc->transform = PRT_BAKE_CPU reads the fields back instead and transforms them on the CPU in double (basis_project,
+// the twin); AUTO, the default, does that on a CPU device (lavapipe), where it was measured 30x faster (docs/wavelets.md),
+// and transforms on the GPU elsewhere. The C twin of the whole bake is prt_haar_cpu_bake (src/prt/prt_haar.c). Interreflected
 // transport goes where desc->path says, as the SH bake (prt_bake_path_resolve: auto = the CPU on a CPU device, else
 // the GPU): the GPU bounce pass (passes/prt_haar_bounce_gpu.h) or the C twin (prt_haar_bounce_bake, prt_haar.h).
 #pragma once
@@ -21,7 +22,7 @@ typedef struct prt_haar_bake_stats {
     double mesh_s, bvh_s;  // subdivision, BVH build
     double pipelines_s;    // pipeline creation
     double trace_s;        // the submits of the ray dispatches (wall); interreflected: the CPU rays and gather matrix
-    double rows_s;         // the rows on the CPU: (cpu_transform: the transform,) threshold, quantization; interreflected: also the bounces
+    double rows_s;         // the rows on the CPU: (CPU transform: the transform,) threshold, quantization; interreflected: also the bounces
     uint64_t rays;         // any-hit rays traced (shadowed: texels with n.w_t > 0)
     uint32_t dispatches, batch_vertices;
     uint64_t device_bytes;
@@ -29,7 +30,7 @@ typedef struct prt_haar_bake_stats {
     prt_bake_path path;      // interreflected: where it ran (PRT_BAKE_GPU or PRT_BAKE_CPU); else PRT_BAKE_GPU
     double gather_s;         // interreflected: the B bounces (part of rows_s)
     // Unshadowed and shadowed: the rows' Haar transform, on the GPU (the submits of its dispatches, wall; not in trace_s)
-    // or, with cpu_transform or dense_sink, on the CPU in double, 1 thread (basis_project; part of rows_s). Interreflected
+    // or, on the CPU transform or with dense_sink, on the CPU in double, 1 thread (basis_project; part of rows_s). Interreflected
     // on the GPU path: the transform hook's calls (uploads, submits, readbacks; part of rows_s); on the CPU path 0 (the
     // transform is inside rows_s).
     double transform_s;
@@ -52,9 +53,10 @@ typedef struct prt_haar_bake_desc {
     double (*clock)(void *user);
     void *clock_user;
     uint32_t chunk_texels;
-    // Unshadowed and shadowed: the rows' Haar transform on the CPU in double from the read-back fields (the C twin of
-    // the GPU transform: tests, the bench's before/after) instead of on the GPU. Rows equal to float rounding.
-    bool cpu_transform;
+    // Unshadowed and shadowed: where the rows' Haar transform runs. PRT_BAKE_CPU: in double from the read-back fields
+    // (the C twin of the GPU transform; the bake before the GPU transform); PRT_BAKE_GPU: passes/prt_haar_transform.h;
+    // AUTO (0): as prt_bake_path_resolve, the CPU on a CPU device, else the GPU. Rows equal to float rounding.
+    prt_bake_path transform;
 } prt_haar_bake_desc;
 
 // out is overwritten (memset first; prt_haar_data_free it). stats and desc may be NULL.
