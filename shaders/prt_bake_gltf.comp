@@ -9,13 +9,18 @@
 // it owns of A_P[q][i] = sum V Y_i G^P_q and A_Q (entry e = lane + 64 k), directions in order: deterministic. The
 // host scales, adds the base colour and rotates to the world frame (prt_gltf_vertex_finish), in double.
 // Vertex record: position, normal, albedo_exponent = (metallic, roughness cell k, weight w of table k + 1, 0).
+// Anisotropic vertices (KHR_materials_anisotropy, prt_glossy_gltf.h "Anisotropy"; the twin prt_gltf_bake_vertex_aniso):
+// position.w = k_s + w_s (the strength cell and weight; 0 = isotropic), normal.w = psi (the direction's angle in the
+// bake frame); their lobe comes from the tables G'(mu, phi_a) of the four grid tables around (roughness, strength)
+// (slots from the head of ALOBES), bilinear in (mu, phi_a = phi_w - psi, periodic), the pairs turned about z by phi_w.
 #include "prt_bake.glsl"
 
 layout(local_size_x = PRT_BAKE_LOCAL) in;
 layout(std430, binding = PRT_BAKE_BIND_OUT) writeonly buffer Out { float out_a[]; };
 layout(std430, binding = PRT_BAKE_BIND_GLTF_LOBES) readonly buffer Lobes { float lobes[]; };
+layout(std430, binding = PRT_BAKE_BIND_GLTF_ALOBES) readonly buffer ALobes { float alobes[]; };
 
-const uint MU = PRT_BAKE_GLTF_MU, NKMAX = PRT_BAKE_GLTF_NKMAX;
+const uint MU = PRT_BAKE_GLTF_MU, NKMAX = PRT_BAKE_GLTF_NKMAX, PHI = PRT_BAKE_GLTF_PHI;
 const uint NM = NK * NK;
 const uint NE = 2u * NM;                 // A_P then A_Q, each [q][i]
 const uint PER_LANE = (NE + PRT_BAKE_LOCAL - 1u) / PRT_BAKE_LOCAL;
@@ -25,6 +30,8 @@ shared float s_gq[PRT_BAKE_LOCAL * NK];
 float acc[PER_LANE];
 uint g_k;
 float g_w, g_mt;
+uint g_slot[4]; // anisotropic: the four tables' slots and weights (prt_gltf_aniso_tables_of)
+float g_tw[4];
 
 // Corner c's table at mu node `node`, entry q, between the vertex's two grid roughnesses (prt_gltf_lobe_mix).
 float corner(uint c, uint node, uint q)
@@ -70,6 +77,52 @@ void lobe_at(uint lane, float mu, float cphi, float sphi)
     }
 }
 
+// The anisotropic tables' P and Q (as pq) at mu node k, phi node j, entry q: the metallic mix of the four grid tables.
+vec2 apq(uint k, uint j, uint q)
+{
+    vec2 r = vec2(0.0);
+    for (uint t = 0u; t < 4u; t++) {
+        if (g_tw[t] == 0.0) continue;
+        uint cs = MU * PHI * NKMAX, a = PRT_BAKE_GLTF_ASLOT_FLOATS + g_slot[t] * 4u * cs + (k * PHI + j) * NKMAX + q;
+        float g0 = alobes[a], g1 = alobes[a + cs], g2 = alobes[a + 2u * cs], g3 = alobes[a + 3u * cs];
+        r += g_tw[t] * vec2((1.0 - g_mt) * g0 + g_mt * g1, (1.0 - g_mt) * (g2 - g0) + g_mt * (g3 - g1));
+    }
+    return r;
+}
+
+// prt_glossy_gltf_aniso.c lobe_at_aniso: G' bilinear in (mu, phi_a; u = phi_a PHI / pi), the pairs turned about z to
+// the azimuth (cphi, sphi), into lane's shared rows.
+void lobe_at_aniso(uint lane, float mu, float u, float cphi, float sphi)
+{
+    float tm = mu * float(MU) - 0.5;
+    int k0 = clamp(int(floor(tm)), 0, int(MU) - 2);
+    float fr = clamp(tm - float(k0), 0.0, 1.0);
+    u -= float(PHI) * floor(u / float(PHI));
+    int j0 = clamp(int(floor(u)), 0, int(PHI) - 1);
+    uint j1 = (uint(j0) + 1u) % PHI;
+    float fj = u - float(j0);
+    for (uint q = 0u; q < NK; q++) {
+        vec2 g = (1.0 - fr) * ((1.0 - fj) * apq(uint(k0), uint(j0), q) + fj * apq(uint(k0), j1, q)) +
+                 fr * ((1.0 - fj) * apq(uint(k0) + 1u, uint(j0), q) + fj * apq(uint(k0) + 1u, j1, q));
+        s_gp[lane * NK + q] = g.x;
+        s_gq[lane * NK + q] = g.y;
+    }
+    float cm = 1.0, sm = 0.0;
+    for (uint m = 1u; m < ORDER; m++) {
+        float c2 = cm * cphi - sm * sphi;
+        sm = sm * cphi + cm * sphi;
+        cm = c2;
+        for (uint l = m; l < ORDER; l++) {
+            uint q = l * (l + 1u) + m, qn = l * (l + 1u) - m;
+            vec2 p = vec2(s_gp[lane * NK + q], s_gp[lane * NK + qn]), g = vec2(s_gq[lane * NK + q], s_gq[lane * NK + qn]);
+            s_gp[lane * NK + q] = p.x * cm - p.y * sm;
+            s_gp[lane * NK + qn] = p.x * sm + p.y * cm;
+            s_gq[lane * NK + q] = g.x * cm - g.y * sm;
+            s_gq[lane * NK + qn] = g.x * sm + g.y * cm;
+        }
+    }
+}
+
 // prt_gltf_frame: t from the axis x (y when |n_x| > 0.9) made orthogonal to n, b = n x t.
 void gltf_frame(vec3 n, out vec3 t, out vec3 b)
 {
@@ -87,6 +140,17 @@ void main()
     g_mt = verts[v].albedo_exponent.x;
     g_k = uint(verts[v].albedo_exponent.y);
     g_w = verts[v].albedo_exponent.z;
+    float ua = verts[v].position.w, psi = verts[v].normal.w;
+    bool aniso = ua > 0.0;
+    if (aniso) { // prt_gltf_aniso_tables_of: a weight of 0 reads one table
+        uint ks = uint(floor(ua));
+        float ws = ua - float(ks);
+        uint kr1 = g_w > 0.0 ? g_k + 1u : g_k, ks1 = ws > 0.0 ? ks + 1u : ks, A = PRT_BAKE_GLTF_ASTEPS + 1u;
+        g_slot[0] = uint(alobes[g_k * A + ks]), g_slot[1] = uint(alobes[kr1 * A + ks]);
+        g_slot[2] = uint(alobes[g_k * A + ks1]), g_slot[3] = uint(alobes[kr1 * A + ks1]);
+        g_tw[0] = (1.0 - g_w) * (1.0 - ws), g_tw[1] = g_w * (1.0 - ws), g_tw[2] = (1.0 - g_w) * ws, g_tw[3] = g_w * ws;
+    }
+    float cpsi = cos(psi), spsi = sin(psi);
     vec3 t, b;
     gltf_frame(n, t, b);
     for (uint base = 0u; base < pc.rays; base += PRT_BAKE_LOCAL) {
@@ -99,7 +163,12 @@ void main()
                 live = true;
                 for (uint i = 0u; i < NK; i++) s_y[lane * NK + i] = prt_y[i];
                 float x = dot(w, t), y = dot(w, b), r = sqrt(x * x + y * y);
-                lobe_at(lane, mu, r > 0.0 ? x / r : 1.0, r > 0.0 ? y / r : 0.0);
+                float cphi = r > 0.0 ? x / r : 1.0, sphi = r > 0.0 ? y / r : 0.0;
+                if (aniso)
+                    lobe_at_aniso(lane, mu, atan(sphi * cpsi - cphi * spsi, cphi * cpsi + sphi * spsi) * (float(PHI) / 3.14159265358979),
+                                  cphi, sphi);
+                else
+                    lobe_at(lane, mu, cphi, sphi);
             }
         }
         if (!live)

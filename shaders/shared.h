@@ -377,6 +377,11 @@ SHARED_SIZE(path_dispatch, 16);
 #define PRT_BAKE_BIND_GLTF_LOBES 15    // glTF glossy bake (prt_bake_gltf.comp): float[PRT_GLTF_ROUGH_STEPS + 1][4][MU][NKMAX]
 #define PRT_BAKE_GLTF_MU 64u           // = PRT_GLTF_MU (prt/prt_glossy_gltf.h)
 #define PRT_BAKE_GLTF_NKMAX 25u        // = PRT_GLTF_MAX_NK
+#define PRT_BAKE_BIND_GLTF_ALOBES 16   // anisotropic tables: float[ASLOT_FLOATS] slot of grid table k_r (ASTEPS + 1) + k_s,
+                                       // then float[slot][4][MU][PHI][NKMAX] (prt_gltf_alobe as floats)
+#define PRT_BAKE_GLTF_ASLOT_FLOATS 300u // >= PRT_GLTF_ATABLES = 33 x 9
+#define PRT_BAKE_GLTF_PHI 8u           // = PRT_GLTF_PHI
+#define PRT_BAKE_GLTF_ASTEPS 8u        // = PRT_GLTF_ANISO_STEPS
 #define PRT_SH_A 0u                    // a_lm at PRT_SH_A + 10 l + m
 #define PRT_SH_B 100u                  // b_lm at PRT_SH_B + 10 l + m
 #define PRT_SH_NMM 200u                // N_m^m at PRT_SH_NMM + m

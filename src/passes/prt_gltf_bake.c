@@ -11,12 +11,16 @@
 
 _Static_assert(PRT_BAKE_GLTF_MU == PRT_GLTF_MU && PRT_BAKE_GLTF_NKMAX == PRT_GLTF_MAX_NK, "glTF table layout");
 _Static_assert(PRT_BAKE_BIND_GLTF_LOBES == PRT_BAKE_BIND_PREV + PRT_BAKE_CHUNKS, "glTF lobe binding after the chunks");
+_Static_assert(PRT_BAKE_GLTF_PHI == PRT_GLTF_PHI && PRT_BAKE_GLTF_ASTEPS == PRT_GLTF_ANISO_STEPS, "glTF anisotropic table layout");
+_Static_assert(PRT_BAKE_BIND_GLTF_ALOBES == PRT_BAKE_BIND_GLTF_LOBES + 1, "glTF anisotropic tables after the lobes");
+_Static_assert(PRT_BAKE_GLTF_ASLOT_FLOATS >= PRT_GLTF_ATABLES && PRT_BAKE_GLTF_ASLOT_FLOATS % 4 == 0, "glTF anisotropic slot map");
 
 #define BATCH 512u // vertices per submit: about 0.1 s on lavapipe at 1024 rays, far below any watchdog
 #define LOBE_FLOATS ((size_t)4 * PRT_GLTF_MU * PRT_GLTF_MAX_NK)
+#define ALOBE_FLOATS ((size_t)4 * PRT_GLTF_MU * PRT_GLTF_PHI * PRT_GLTF_MAX_NK)
 
 typedef struct gltf_gpu {
-    gpu_buffer nodes, tris, verts, indices, sh, lobes, out;
+    gpu_buffer nodes, tris, verts, indices, sh, lobes, alobes, out;
     gpu_pipeline pipe;
 } gltf_gpu;
 
@@ -26,9 +30,32 @@ static bn_result make_buffer(gpu_context *ctx, const char *name, uint64_t size, 
                                                      .data = size ? data : NULL}, out);
 }
 
-// Vertex records (metallic, roughness cell, weight in albedo_exponent), the tables as floats, the BVH, the output.
-static bn_result upload(gpu_context *ctx, const prt_mesh *m, const rt_bvh *bvh, const float *mat, prt_gltf_lobe *const *lobes, uint32_t nk,
-                        gltf_gpu *g)
+// The anisotropic tables as floats: the slot map first (PRT_BAKE_GLTF_ASLOT_FLOATS floats, the grid index's slot,
+// exact as a float), then the tables some vertex needs, in slots.
+static bn_result upload_aniso(gpu_context *ctx, prt_gltf_alobe *const *atab, gltf_gpu *g)
+{
+    size_t n = 0, head = PRT_BAKE_GLTF_ASLOT_FLOATS;
+    for (int k = 0; k < PRT_GLTF_ATABLES; k++) n += atab[k] != NULL;
+    float *af = bn_try_alloc(head + n * ALOBE_FLOATS, sizeof(float), "PRT glTF anisotropic tables");
+    if (!af) return BN_EFAIL;
+    memset(af, 0, sizeof(float) * head);
+    n = 0;
+    for (int k = 0; k < PRT_GLTF_ATABLES; k++)
+        if (atab[k]) {
+            const double *src = &atab[k]->g[0][0][0][0];
+            af[k] = (float)n;
+            for (size_t e = 0; e < ALOBE_FLOATS; e++) af[head + n * ALOBE_FLOATS + e] = (float)src[e];
+            n++;
+        }
+    bn_result r = make_buffer(ctx, "prt_gltf.alobes", (head + n * ALOBE_FLOATS) * 4, &g->alobes, af);
+    free(af);
+    return r;
+}
+
+// Vertex records (metallic, roughness cell, weight in albedo_exponent; anisotropic: the strength cell and weight in
+// position.w, psi in normal.w), the tables as floats, the BVH, the output.
+static bn_result upload(gpu_context *ctx, const prt_mesh *m, const rt_bvh *bvh, const float *mat, const float *an, prt_gltf_lobe *const *lobes,
+                        uint32_t nk, gltf_gpu *g)
 {
     prt_bake_vertex *verts = bn_try_alloc(m->vertex_count, sizeof *verts, "PRT glTF bake vertices");
     float *lf = calloc((PRT_GLTF_ROUGH_STEPS + 1) * LOBE_FLOATS, sizeof(float));
@@ -37,7 +64,12 @@ static bn_result upload(gpu_context *ctx, const prt_mesh *m, const rt_bvh *bvh, 
         const float *p = m->positions + 3 * (size_t)v, *n = m->normals + 3 * (size_t)v, *mt = mat + 5 * (size_t)v;
         double w;
         int k = prt_gltf_rough_cell(mt[4], &w);
-        verts[v] = (prt_bake_vertex){{p[0], p[1], p[2], 0}, {n[0], n[1], n[2], 0}, {mt[3], (float)k, (float)w, 0}};
+        const float *av = an + PRT_GLTF_ANISO_FLOATS * (size_t)v;
+        double ws = 0;
+        int ks = av[0] > 0 ? prt_gltf_aniso_cell(av[0], &ws) : 0;
+        float ua = av[0] > 0 ? (float)(ks + ws) : 0.0f;
+        if (av[0] > 0 && !(ua > 0)) ua = 0x1p-20f; // strength > 0 so small that k_s + w_s rounds to 0: still anisotropic (k_s 0)
+        verts[v] = (prt_bake_vertex){{p[0], p[1], p[2], ua}, {n[0], n[1], n[2], av[1]}, {mt[3], (float)k, (float)w, 0}};
     }
     for (int k = 0; k <= PRT_GLTF_ROUGH_STEPS && !r; k++)
         if (lobes[k])
@@ -61,11 +93,12 @@ static bn_result upload(gpu_context *ctx, const prt_mesh *m, const rt_bvh *bvh, 
 
 static bn_result make_pipeline(gpu_context *ctx, const prt_settings *s, gpu_pipeline *p)
 {
-    gpu_binding b[16];
+    gpu_binding b[20];
     uint32_t n = 0;
     for (uint32_t i = 0; i <= PRT_BAKE_BIND_OUT; i++) b[n++] = (gpu_binding){i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
     for (uint32_t i = 0; i < PRT_BAKE_CHUNKS; i++) b[n++] = (gpu_binding){PRT_BAKE_BIND_PREV + i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
     b[n++] = (gpu_binding){PRT_BAKE_BIND_GLTF_LOBES, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    b[n++] = (gpu_binding){PRT_BAKE_BIND_GLTF_ALOBES, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
     uint32_t spec[4] = {(uint32_t)s->order, 1, PRT_BAKE_TRACE_ANY, PRT_BAKE_LOCAL};
     const shader_blob *cs = &shader_blobs[SHADER_prt_bake_gltf_comp];
     return gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "prt.bake_gltf", .shader = {cs->name, cs->code, cs->size},
@@ -82,7 +115,7 @@ static bn_result dispatch_all(gpu_context *ctx, const gltf_gpu *g, const prt_set
     uint64_t per_v = 2ull * nk * nk * 4;
     for (uint32_t first = 0; first < vertex_count; first += BATCH) {
         uint32_t count = vertex_count - first < BATCH ? vertex_count - first : BATCH;
-        gpu_descriptor d[16];
+        gpu_descriptor d[20];
         uint32_t n = 0;
         d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_NODES, .buffer = &g->nodes};
         d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_TRIS, .buffer = &g->tris};
@@ -92,6 +125,7 @@ static bn_result dispatch_all(gpu_context *ctx, const gltf_gpu *g, const prt_set
         d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT, .buffer = &g->out, .offset = first * per_v, .range = count * per_v};
         for (uint32_t c = 0; c < PRT_BAKE_CHUNKS; c++) d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = &g->sh}; // unused
         d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_LOBES, .buffer = &g->lobes};
+        d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_ALOBES, .buffer = &g->alobes};
         push.first_vertex = first;
         VkCommandBuffer cmd = gpu_cmd_begin(ctx, "prt.bake_gltf");
         gpu_label_begin(ctx, cmd, "prt.bake_gltf");
@@ -151,24 +185,29 @@ bn_result prt_gltf_gpu_bake(gpu_context *ctx, const scene *sc, prt_mesh *m, cons
     if (r) return r;
     double t0 = time_now_s();
     uint32_t nk = (uint32_t)(s->order * s->order);
-    float *mat = malloc(sizeof(float) * 5 * (m->vertex_count ? m->vertex_count : 1));
+    size_t nv = m->vertex_count ? m->vertex_count : 1;
+    float *mat = malloc(sizeof(float) * 5 * nv), *an = malloc(sizeof(float) * PRT_GLTF_ANISO_FLOATS * nv);
     prt_gltf_lobe *lobes[PRT_GLTF_ROUGH_STEPS + 1] = {0};
+    prt_gltf_alobe *atab[PRT_GLTF_ATABLES] = {0};
     rt_bvh bvh = {0};
     gltf_gpu g = {0};
     float *sums = NULL;
-    int tables = 0;
-    r = mat ? prt_gltf_vertex_materials(sc, m, mat) : BN_EFAIL;
+    int tables = 0, atables = 0;
+    r = mat && an ? prt_gltf_vertex_materials(sc, m, mat) : BN_EFAIL;
+    if (!r) r = prt_gltf_vertex_aniso(sc, m, an);
     if (!r) r = prt_gltf_tables(mat, m->vertex_count, s->order, threads, lobes, &tables);
+    if (!r) r = prt_gltf_atables(mat, an, m->vertex_count, s->order, threads, lobes, atab, &atables);
     if (!r) r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt gltf gpu bake", .positions = m->positions, .vertex_count = m->vertex_count,
                                                  .indices = m->indices, .tri_count = m->index_count / 3});
-    if (!r) r = upload(ctx, m, &bvh, mat, lobes, nk, &g);
+    if (!r) r = upload(ctx, m, &bvh, mat, an, lobes, nk, &g);
+    if (!r) r = upload_aniso(ctx, atab, &g);
     if (!r) r = make_pipeline(ctx, s, &g.pipe);
     if (!r) r = dispatch_all(ctx, &g, s, m->vertex_count, nk);
     if (!r && !(sums = bn_try_alloc((size_t)m->vertex_count * 2 * nk * nk, sizeof(float), "PRT glTF bake sums"))) r = BN_EFAIL;
     if (!r) r = gpu_buffer_readback(ctx, &g.out, 0, sums, (uint64_t)m->vertex_count * 2 * nk * nk * 4);
     if (!r) {
         *out = (prt_data){.settings = *s, .scene_hash = sc->content_hash, .mesh = *m, .channels = 3};
-        out->settings.brdf_key = prt_gltf_brdf_key(s->order, mat, m->vertex_count);
+        out->settings.brdf_key = prt_gltf_brdf_key(s->order, mat, an, m->vertex_count);
         memset(m, 0, sizeof *m);
         if (!(r = prt_data_alloc(out)) && !finish_all(&out->mesh, s, mat, sums, out->glossy)) {
             log_error("prt: the glTF glossy GPU bake returned non-finite values (device %s)", ctx->props.deviceName);
@@ -179,11 +218,12 @@ bn_result prt_gltf_gpu_bake(gpu_context *ctx, const scene *sc, prt_mesh *m, cons
         if (r) prt_data_free(out);
     }
     gpu_pipeline_destroy(ctx, &g.pipe);
-    gpu_buffer *b[] = {&g.nodes, &g.tris, &g.verts, &g.indices, &g.sh, &g.lobes, &g.out};
+    gpu_buffer *b[] = {&g.nodes, &g.tris, &g.verts, &g.indices, &g.sh, &g.lobes, &g.alobes, &g.out};
     for (size_t i = 0; i < sizeof b / sizeof *b; i++) gpu_buffer_destroy(ctx, b[i]);
     rt_bvh_finish(&bvh);
     prt_gltf_tables_free(lobes);
-    free(mat), free(sums);
+    prt_gltf_atables_free(atab);
+    free(mat), free(an), free(sums);
     return r;
 }
 

@@ -115,6 +115,10 @@ typedef struct prt_mesh {
     // (base colour factor * base colour texture at the vertex's texcoord * vertex colour, linear) and the Phong
     // exponent of its material (brdf.h).
     float *albedo_exponent;  // 4 per vertex
+    // Derived, not stored in the cache: the scene's tangents (4 per vertex, scene.h's convention; midpoints of the
+    // edge's ends, renormalised, where subdivided), NULL where the scene has none or the mesh came from a file. The
+    // glTF glossy bake reads them for KHR_materials_anisotropy (prt_glossy_gltf.h).
+    float *tangents;
     uint32_t passes;         // subdivision passes made
 } prt_mesh;
 

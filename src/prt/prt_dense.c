@@ -92,6 +92,7 @@ bn_result prt_mesh_copy(const prt_mesh *m, prt_mesh *out)
     out->indices = dup(m->indices, (size_t)m->index_count * 4, &ok);
     out->surfaces = dup(m->surfaces, m->surface_count * sizeof *m->surfaces, &ok);
     out->albedo_exponent = dup(m->albedo_exponent, v * 16, &ok);
+    out->tangents = m->tangents ? dup(m->tangents, v * 16, &ok) : NULL;
     if (!ok) prt_mesh_free(out);
     return ok ? BN_OK : BN_EFAIL;
 }

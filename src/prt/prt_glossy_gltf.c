@@ -43,72 +43,142 @@ static void cholesky_solve(int n, double *a, double *b)
     }
 }
 
-// The fit (prt_glossy_gltf.h "The outgoing fit") from the weighted projections in out->g and the grid's weighted
-// Gram matrix h (m >= 0 functions qs[0 .. nq)), per node and corner.
-static void lobe_fit(prt_gltf_lobe *out, int nq, const int *qs, const double *h)
+// The fit (prt_glossy_gltf.h "The outgoing fit") from the weighted projections in g (node k, corner c at
+// g + c cstride + k kstride, entries q) and the grid's weighted Gram matrix h (functions qs[0 .. nq)), per node and corner.
+static void lobe_fit(double *g, size_t cstride, size_t kstride, int nq, const int *qs, const double *h)
 {
     double sgn[PRT_GLTF_MAX_NK];
     for (int p = 0; p < nq; p++) {
         int l = (int)floor(sqrt((double)qs[p])), m = qs[p] - l * (l + 1);
-        sgn[p] = (l + m) % 2 ? -1 : 1;
+        sgn[p] = (l + m) % 2 ? -1 : 1; // l + m >= 0, and of the parity of l + |m|
     }
     for (int c = 0; c < 4; c++)
         for (int k = 0; k < PRT_GLTF_MU; k++) {
-            double a[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK], x[PRT_GLTF_MAX_NK];
+            double a[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK], x[PRT_GLTF_MAX_NK], *gk = g + c * cstride + k * kstride;
             for (int p = 0; p < nq; p++) {
                 for (int q = 0; q < nq; q++) a[p * nq + q] = (1 + PRT_GLTF_BELOW * sgn[p] * sgn[q]) * h[p * nq + q];
-                x[p] = (1 + PRT_GLTF_BELOW * sgn[p]) * out->g[c][k][qs[p]];
+                x[p] = (1 + PRT_GLTF_BELOW * sgn[p]) * gk[qs[p]];
             }
             cholesky_solve(nq, a, x);
-            for (int p = 0; p < nq; p++) out->g[c][k][qs[p]] = x[p];
+            for (int p = 0; p < nq; p++) gk[qs[p]] = x[p];
         }
+}
+
+// The outgoing quadrature of one roughness: n x n (phi_o in [0, pi], doubled: isotropic) or n x 2n points (full,
+// phi_o in [0, 2 pi): anisotropic), their weights (times mu_o^P for the fit), directions and SH, and the functions
+// qs[0 .. nq) the tables hold (m >= 0 only, or all L^2 when full).
+typedef struct lobe_quad {
+    int nk, nq, qs[PRT_GLTF_MAX_NK];
+    size_t np;
+    double *y, *w;
+    bg_v3 *o;
+} lobe_quad;
+
+static void quad_init(lobe_quad *qd, float roughness, int order, bool fit, bool full)
+{
+    int n = lobe_points(roughness), nph = full ? 2 * n : n;
+    qd->nk = order * order, qd->nq = 0;
+    for (int l = 0; l < order; l++)
+        for (int m = full ? -l : 0; m <= l; m++) qd->qs[qd->nq++] = sh_index(l, m); // G0 has no m < 0 part (header)
+    qd->np = (size_t)n * nph;
+    qd->y = malloc(sizeof(double) * qd->np * qd->nk), qd->w = malloc(sizeof(double) * qd->np), qd->o = malloc(sizeof(bg_v3) * qd->np);
+    BN_CHECK(qd->y && qd->w && qd->o);
+    double dth = M_PI / 2 / n, dph = M_PI / n;
+    for (int a = 0; a < n; a++)
+        for (int b = 0; b < nph; b++) {
+            size_t p = (size_t)a * nph + b;
+            double th = (a + 0.5) * dth, ph = (b + 0.5) * dph;
+            double d[3] = {sin(th) * cos(ph), sin(th) * sin(ph), cos(th)};
+            qd->o[p] = BG_V3((float)d[0], (float)d[1], (float)d[2]);
+            qd->w[p] = (full ? 1.0 : 2.0) * sin(th) * dth * dph; // isotropic: phi_o in [0, pi], doubled: f is even in phi_o
+            if (fit) qd->w[p] *= pow(d[2], PRT_GLTF_FIT_POWER);
+            sh_eval_d(order, d, qd->y + p * qd->nk);
+        }
+}
+
+static void quad_free(lobe_quad *qd) { free(qd->y), free(qd->w), free(qd->o); }
+
+// The weighted projections of the four corners' f(w', .) at every mu node (w' in the x-z plane) into g (strides
+// as lobe_fit's); mats: the corners with the roughness (and, anisotropic, the strength and direction) set.
+static void quad_project(const lobe_quad *qd, const bg_material mats[4], double *g, size_t cstride, size_t kstride)
+{
+    for (int k = 0; k < PRT_GLTF_MU; k++) {
+        double mu = (k + 0.5) / PRT_GLTF_MU;
+        bg_v3 wi = BG_V3((float)sqrt(1 - mu * mu), 0.0f, (float)mu);
+        for (size_t p = 0; p < qd->np; p++)
+            for (int c = 0; c < 4; c++) {
+                double f = bg_eval(mats[c], wi, qd->o[p]).x * qd->w[p];
+                if (f == 0) continue;
+                double *gk = g + c * cstride + k * kstride;
+                for (int q = 0; q < qd->nq; q++) gk[qd->qs[q]] += f * qd->y[p * qd->nk + qd->qs[q]];
+            }
+    }
+}
+
+// The weighted Gram matrix h[a][b] = sum_p w_p Y_qs[a] Y_qs[b] of the quadrature.
+static void quad_gram(const lobe_quad *qd, double *h)
+{
+    int nq = qd->nq;
+    memset(h, 0, sizeof(double) * nq * nq);
+    for (size_t p = 0; p < qd->np; p++)
+        for (int a = 0; a < nq; a++)
+            for (int b = 0; b < nq; b++) h[a * nq + b] += qd->w[p] * qd->y[p * qd->nk + qd->qs[a]] * qd->y[p * qd->nk + qd->qs[b]];
+}
+
+// The four (base, metallic) corners of a roughness (header: f is bilinear in them).
+static void corner_materials(float roughness, bg_material mats[4])
+{
+    for (int c = 0; c < 4; c++) {
+        float base = (float)(c >> 1);
+        mats[c] = (bg_material){.base = BG_V3(base, base, base), .metallic = (float)(c & 1), .roughness = roughness, .aniso_cos = 1};
+    }
 }
 
 void prt_gltf_lobe_build(float roughness, int order, bool fit, prt_gltf_lobe *out)
 {
     memset(out, 0, sizeof *out);
     out->roughness = roughness, out->order = order;
-    int nk = order * order, n = lobe_points(roughness), nq = 0, qs[PRT_GLTF_MAX_NK];
-    for (int l = 0; l < order; l++)
-        for (int m = 0; m <= l; m++) qs[nq++] = sh_index(l, m); // G0 has no m < 0 part (header)
-    size_t np = (size_t)n * n;
-    double *y = malloc(sizeof(double) * np * nk), *w = malloc(sizeof(double) * np);
-    bg_v3 *o = malloc(sizeof(bg_v3) * np);
-    BN_CHECK(y && w && o);
-    double dth = M_PI / 2 / n, dph = M_PI / n;
-    for (int a = 0; a < n; a++)
-        for (int b = 0; b < n; b++) {
-            size_t p = (size_t)a * n + b;
-            double th = (a + 0.5) * dth, ph = (b + 0.5) * dph;
-            double d[3] = {sin(th) * cos(ph), sin(th) * sin(ph), cos(th)};
-            o[p] = BG_V3((float)d[0], (float)d[1], (float)d[2]);
-            w[p] = 2.0 * sin(th) * dth * dph; // phi_o in [0, pi], doubled: f is even in phi_o
-            if (fit) w[p] *= pow(d[2], PRT_GLTF_FIT_POWER);
-            sh_eval_d(order, d, y + p * nk);
-        }
+    lobe_quad qd;
+    quad_init(&qd, roughness, order, fit, false);
     bg_material mats[4];
-    for (int c = 0; c < 4; c++) {
-        float base = (float)(c >> 1);
-        mats[c] = (bg_material){.base = BG_V3(base, base, base), .metallic = (float)(c & 1), .roughness = roughness, .aniso_cos = 1};
-    }
-    for (int k = 0; k < PRT_GLTF_MU; k++) {
-        double mu = (k + 0.5) / PRT_GLTF_MU;
-        bg_v3 wi = BG_V3((float)sqrt(1 - mu * mu), 0.0f, (float)mu);
-        for (size_t p = 0; p < np; p++)
-            for (int c = 0; c < 4; c++) {
-                double f = bg_eval(mats[c], wi, o[p]).x * w[p];
-                if (f == 0) continue;
-                for (int q = 0; q < nq; q++) out->g[c][k][qs[q]] += f * y[p * nk + qs[q]];
-            }
-    }
+    corner_materials(roughness, mats);
+    size_t cs = PRT_GLTF_MU * PRT_GLTF_MAX_NK, ks = PRT_GLTF_MAX_NK;
+    quad_project(&qd, mats, &out->g[0][0][0], cs, ks);
     if (fit) {
-        double h[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK] = {0};
-        for (size_t p = 0; p < np; p++)
-            for (int a = 0; a < nq; a++)
-                for (int b = 0; b < nq; b++) h[a * nq + b] += w[p] * y[p * nk + qs[a]] * y[p * nk + qs[b]];
-        lobe_fit(out, nq, qs, h);
+        double h[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK];
+        quad_gram(&qd, h);
+        lobe_fit(&out->g[0][0][0], cs, ks, qd.nq, qd.qs, h);
     }
-    free(y), free(w), free(o);
+    quad_free(&qd);
+}
+
+void prt_gltf_alobe_build(float roughness, float strength, int order, bool fit, prt_gltf_alobe *out)
+{
+    memset(out, 0, sizeof *out);
+    out->roughness = roughness, out->strength = strength, out->order = order;
+    lobe_quad qd;
+    quad_init(&qd, roughness, order, fit, true);
+    double h[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK];
+    if (fit) quad_gram(&qd, h);
+    size_t cs = (size_t)PRT_GLTF_MU * PRT_GLTF_PHI * PRT_GLTF_MAX_NK, ks = (size_t)PRT_GLTF_PHI * PRT_GLTF_MAX_NK;
+    for (int j = 0; j < PRT_GLTF_PHI; j++) {
+        double pa = M_PI * j / PRT_GLTF_PHI; // w's azimuth from the anisotropy direction; the direction at -pa in F
+        bg_material mats[4];
+        corner_materials(roughness, mats);
+        for (int c = 0; c < 4; c++)
+            mats[c].anisotropy = strength, mats[c].aniso_cos = (float)cos(pa), mats[c].aniso_sin = (float)-sin(pa);
+        quad_project(&qd, mats, &out->g[0][0][j][0], cs, ks);
+        if (fit) lobe_fit(&out->g[0][0][j][0], cs, ks, qd.nq, qd.qs, h);
+    }
+    quad_free(&qd);
+}
+
+void prt_gltf_alobe_from_iso(const prt_gltf_lobe *iso, prt_gltf_alobe *out)
+{
+    out->roughness = iso->roughness, out->strength = 0, out->order = iso->order;
+    for (int c = 0; c < 4; c++)
+        for (int k = 0; k < PRT_GLTF_MU; k++)
+            for (int j = 0; j < PRT_GLTF_PHI; j++) memcpy(out->g[c][k][j], iso->g[c][k], sizeof iso->g[c][k]);
 }
 
 static float clamp01(float x) { return x < 0 ? 0 : x > 1 ? 1 : x; }
@@ -165,7 +235,7 @@ bn_result prt_gltf_vertex_materials(const scene *s, const prt_mesh *m, float *ou
     return BN_OK;
 }
 
-uint64_t prt_gltf_brdf_key(int order, const float *mat, uint32_t vertex_count)
+uint64_t prt_gltf_brdf_key(int order, const float *mat, const float *an, uint32_t vertex_count)
 {
     double params[4] = {PRT_GLTF_MU, PRT_GLTF_ROUGH_STEPS, PRT_GLTF_FIT_POWER, PRT_GLTF_BELOW};
     uint64_t h = hash64(HASH64_INIT, params, sizeof params);
@@ -178,16 +248,22 @@ uint64_t prt_gltf_brdf_key(int order, const float *mat, uint32_t vertex_count)
     free(fp);
     h = hash64_u64(h, vertex_count);
     h = hash64(h, mat, sizeof(float) * 5 * (size_t)vertex_count);
+    if (prt_gltf_any_aniso(an, vertex_count)) { // only then: scenes without anisotropy keep their key
+        double ap[3] = {PRT_GLTF_PHI, PRT_GLTF_ANISO_STEPS, 2 /* the anisotropic tables' layout version */};
+        h = hash64(h, ap, sizeof ap);
+        h = hash64(h, an, sizeof(float) * PRT_GLTF_ANISO_FLOATS * (size_t)vertex_count);
+    }
     return h ? h : 1; // 0 means "not the glTF BRDF"
 }
 
 bn_result prt_gltf_brdf_key_of(const scene *s, const prt_mesh *m, int order, uint64_t *key)
 {
-    float *mat = malloc(sizeof(float) * 5 * (m->vertex_count ? m->vertex_count : 1));
-    if (!mat) return BN_EFAIL;
-    bn_result r = prt_gltf_vertex_materials(s, m, mat);
-    if (!r) *key = prt_gltf_brdf_key(order, mat, m->vertex_count);
-    free(mat);
+    size_t nv = m->vertex_count ? m->vertex_count : 1;
+    float *mat = malloc(sizeof(float) * 5 * nv), *an = malloc(sizeof(float) * PRT_GLTF_ANISO_FLOATS * nv);
+    bn_result r = mat && an ? prt_gltf_vertex_materials(s, m, mat) : BN_EFAIL;
+    if (!r) r = prt_gltf_vertex_aniso(s, m, an);
+    if (!r) *key = prt_gltf_brdf_key(order, mat, an, m->vertex_count);
+    free(mat), free(an);
     return r;
 }
 
@@ -289,11 +365,13 @@ typedef struct bake_job {
     const prt_mesh *m;
     const prt_settings *s;
     rt_bvh bvh;
-    const float *mat;
+    const float *mat, *an; // an: NULL or PRT_GLTF_ANISO_FLOATS per vertex
     prt_gltf_lobe *lobes[PRT_GLTF_ROUGH_STEPS + 1];
     int keys[PRT_GLTF_ROUGH_STEPS + 1], key_count, order;
+    prt_gltf_alobe *atab[PRT_GLTF_ATABLES];
+    int akeys[PRT_GLTF_ATABLES], akey_count;
     atomic_uint next;
-    int phase; // 0: tables, 1: vertices
+    int phase; // 0: tables, 1: vertices, 2: anisotropic tables
     float *glossy;
 } bake_job;
 
@@ -307,15 +385,31 @@ static void *bake_thread(void *arg)
     prt_gltf_lobe *mix = malloc(sizeof *mix);
     BN_CHECK(acc && mix);
     for (;;) {
-        unsigned first = atomic_fetch_add(&j->next, j->phase ? BLOCK : 1u);
+        unsigned first = atomic_fetch_add(&j->next, j->phase == 1 ? BLOCK : 1u);
         if (j->phase == 0) {
             if (first >= (unsigned)j->key_count) break;
             int k = j->keys[first];
             prt_gltf_lobe_build((float)k / PRT_GLTF_ROUGH_STEPS, j->order, true, j->lobes[k]);
             continue;
         }
+        if (j->phase == 2) {
+            if (first >= (unsigned)j->akey_count) break;
+            int k = j->akeys[first], kr = k / (PRT_GLTF_ANISO_STEPS + 1), ks = k % (PRT_GLTF_ANISO_STEPS + 1);
+            prt_gltf_alobe_build((float)kr / PRT_GLTF_ROUGH_STEPS, (float)sqrt((double)ks / PRT_GLTF_ANISO_STEPS), j->order, true, j->atab[k]);
+            continue;
+        }
         if (first >= j->m->vertex_count) break;
         for (uint32_t v = first; v < first + BLOCK && v < j->m->vertex_count; v++) {
+            if (j->an && j->an[PRT_GLTF_ANISO_FLOATS * (size_t)v] > 0) {
+                int idx[4];
+                double tw[4];
+                const float *mv = j->mat + 5 * (size_t)v, *av = j->an + PRT_GLTF_ANISO_FLOATS * (size_t)v;
+                prt_gltf_aniso_tables_of(mv[4], av[0], idx, tw);
+                const prt_gltf_alobe *tab[4] = {j->atab[idx[0]], j->atab[idx[1]], j->atab[idx[2]], j->atab[idx[3]]};
+                prt_gltf_bake_vertex_aniso(j->m, &j->bvh, j->s, mv, av, tab, tw, v, acc);
+                for (size_t e = 0; e < ng; e++) j->glossy[(size_t)v * ng + e] = (float)acc[e];
+                continue;
+            }
             double w;
             int k = prt_gltf_rough_cell(j->mat[5 * (size_t)v + 4], &w);
             prt_gltf_lobe_mix(j->lobes[k], j->lobes[k + 1], w, mix);
@@ -373,33 +467,84 @@ void prt_gltf_tables_free(prt_gltf_lobe **lobes)
     for (int k = 0; k <= PRT_GLTF_ROUGH_STEPS; k++) free(lobes[k]), lobes[k] = NULL;
 }
 
+// The anisotropic grid tables the vertices need into j->atab (akeys, akey_count), after build_tables: strength 0 from
+// the isotropic tables, the others built on nt threads.
+static bn_result build_atables(bake_job *j, const float *mat, const float *an, uint32_t vertex_count, uint32_t nt)
+{
+    for (uint32_t v = 0; an && v < vertex_count; v++) {
+        if (!(an[PRT_GLTF_ANISO_FLOATS * (size_t)v] > 0)) continue;
+        int idx[4];
+        double tw[4];
+        prt_gltf_aniso_tables_of(mat[5 * (size_t)v + 4], an[PRT_GLTF_ANISO_FLOATS * (size_t)v], idx, tw);
+        for (int t = 0; t < 4; t++) {
+            int k = idx[t], kr = k / (PRT_GLTF_ANISO_STEPS + 1), ks = k % (PRT_GLTF_ANISO_STEPS + 1);
+            if (tw[t] == 0 || j->atab[k]) continue; // a weight of 0 is never read (the GPU's cells: prt_gltf_bake.c)
+            if (!(j->atab[k] = malloc(sizeof(prt_gltf_alobe)))) return BN_EFAIL;
+            if (ks == 0) prt_gltf_alobe_from_iso(j->lobes[kr], j->atab[k]); // build_tables made both roughness tables
+            else j->akeys[j->akey_count++] = k;
+        }
+    }
+    run_phase(j, 2, nt);
+    return BN_OK;
+}
+
+bn_result prt_gltf_atables(const float *mat, const float *an, uint32_t vertex_count, int order, uint32_t threads, prt_gltf_lobe **lobes,
+                           prt_gltf_alobe **atab, int *count)
+{
+    bake_job *j = calloc(1, sizeof *j);
+    if (!j) return BN_EFAIL;
+    j->order = order;
+    memcpy(j->lobes, lobes, sizeof j->lobes);
+    bn_result r = build_atables(j, mat, an, vertex_count, prt_cpu_threads(threads));
+    memcpy(atab, j->atab, sizeof j->atab);
+    *count = j->akey_count;
+    free(j);
+    if (r) prt_gltf_atables_free(atab);
+    return r;
+}
+
+void prt_gltf_atables_free(prt_gltf_alobe **atab)
+{
+    for (int k = 0; k < PRT_GLTF_ATABLES; k++) free(atab[k]), atab[k] = NULL;
+}
+
 bn_result prt_gltf_bake(const scene *sc, prt_mesh *m, const prt_settings *s, uint32_t threads, prt_data *out)
 {
     if (!prt_gltf_settings_ok(s)) return BN_EINPUT;
     double t0 = time_now_s();
     bake_job *j = calloc(1, sizeof *j);
-    float *mat = malloc(sizeof(float) * 5 * (m->vertex_count ? m->vertex_count : 1));
-    bn_result r = j && mat ? BN_OK : BN_EFAIL;
+    size_t nv = m->vertex_count ? m->vertex_count : 1;
+    float *mat = malloc(sizeof(float) * 5 * nv), *an = malloc(sizeof(float) * PRT_GLTF_ANISO_FLOATS * nv);
+    bn_result r = j && mat && an ? BN_OK : BN_EFAIL;
     if (!r) r = prt_gltf_vertex_materials(sc, m, mat);
+    if (!r) r = prt_gltf_vertex_aniso(sc, m, an);
     if (!r) r = rt_bvh_init(&j->bvh, &(rt_bvh_desc){.name = "prt gltf bake", .positions = m->positions, .vertex_count = m->vertex_count,
                                                     .indices = m->indices, .tri_count = m->index_count / 3});
     if (r) {
-        free(j), free(mat);
+        free(j), free(mat), free(an);
         return r;
     }
     *out = (prt_data){.settings = *s, .scene_hash = sc->content_hash, .mesh = *m, .channels = 3};
-    out->settings.brdf_key = prt_gltf_brdf_key(s->order, mat, m->vertex_count);
+    out->settings.brdf_key = prt_gltf_brdf_key(s->order, mat, an, m->vertex_count);
     memset(m, 0, sizeof *m);
     if (!(r = prt_data_alloc(out))) {
         j->m = &out->mesh, j->s = s, j->mat = mat, j->glossy = out->glossy, j->order = s->order;
+        j->an = prt_gltf_any_aniso(an, out->mesh.vertex_count) ? an : NULL;
         uint32_t nt = prt_cpu_threads(threads);
-        if (!(r = build_tables(j, mat, out->mesh.vertex_count, nt))) run_phase(j, 1, nt);
-        log_verbose("prt: glTF glossy bake, order %d, %u rays, %u vertices, %d roughness tables, %u threads", s->order, s->rays,
-                    out->mesh.vertex_count, j->key_count, nt);
+        double ta = 0;
+        if (!(r = build_tables(j, mat, out->mesh.vertex_count, nt))) {
+            ta = time_now_s();
+            r = build_atables(j, mat, j->an, out->mesh.vertex_count, nt);
+            ta = time_now_s() - ta;
+        }
+        if (!r) run_phase(j, 1, nt);
+        log_verbose("prt: glTF glossy bake, order %d, %u rays, %u vertices, %d roughness tables, %d anisotropic tables (%.2f s), %u threads",
+                    s->order, s->rays, out->mesh.vertex_count, j->key_count, j->akey_count, ta, nt);
     }
     prt_gltf_tables_free(j->lobes);
+    prt_gltf_atables_free(j->atab);
     rt_bvh_finish(&j->bvh);
-    free(j), free(mat);
+    free(j), free(mat), free(an);
     out->bake_s = time_now_s() - t0;
     snprintf(out->device, sizeof out->device, "%s", PRT_GLTF_CPU_DEVICE);
     if (r) prt_data_free(out);

@@ -51,6 +51,27 @@
 // whole BRDF (its diffuse lobe included, which carries the Fresnel weight 1 - F) is in M. The render evaluates
 // L_o = sum_j c_j Y_j(o) (+ emission): prt_render_settings.gltf.
 //
+// Anisotropy (KHR_materials_anisotropy; prt_glossy_gltf_aniso.c). An anisotropic f is not isotropic about n, so
+// G^loc(w) is no longer the z-rotation of one function of mu; it still is once the material is turned with w:
+// with phi_a the azimuth of w from the anisotropy direction a and F the tangent frame whose x axis is w's azimuth,
+// G^loc(w) = Rot_z(phi_w) G'(mu, phi_a), G'(mu, phi_a) = the SH of f(w', .) in F, w' = (sqrt(1 - mu^2), 0, mu), the
+// material's direction at angle -phi_a in F (bg_material aniso_cos = cos phi_a, aniso_sin = -sin phi_a). G' has
+// m < 0 parts now, and the z-rotation by phi of a pair (c, s) = (G'_{l,m}, G'_{l,-m}) is (c cos m phi - s sin m phi,
+// c sin m phi + s cos m phi) (for s = 0 the isotropic rule above). f's GGX terms depend on the squares of the
+// anisotropy frame's coordinates, so G' has period pi in phi_a: PRT_GLTF_PHI nodes phi_k = k pi / PRT_GLTF_PHI,
+// linear interpolation, periodic. At strength 0 G' does not depend on phi_a and is the isotropic G0 (the tables at
+// strength 0 are copied from the isotropic ones). The outgoing quadrature takes phi_o over [0, 2 pi) (n x 2n points,
+// no symmetry left to halve it), and the fit's weighted Gram matrix over all L^2 functions (block-diagonal in m).
+// Strength: tables on the grid strength^2 = k / PRT_GLTF_ANISO_STEPS (alpha_t = mix(alpha, 1, strength^2) is linear in
+// it), linear between the two around a vertex's strength (bilinear with the roughness grid); a weight of 0 needs one
+// table. Direction per vertex: the anisotropy texel (factor, rotation: material_gltf.h's mg_material, the path
+// tracer's code) in the frame (T, B = w n x T) of the vertex's tangent (prt_mesh.tangents, Gram-Schmidt against the
+// vertex normal; any frame where the mesh has none), stored as its angle psi from the bake frame's t towards b
+// (prt_gltf_frame), so that the sums are taken in the bake frame as for isotropic vertices and prt_gltf_vertex_finish
+// rotates them to the world frame unchanged: the matrices are world-frame, the renderer evaluates Y_j(o) of the world
+// exit direction o for every vertex, and the tangent frame enters the bake only (phi_a = phi_w - psi). Vertices of
+// strength 0 (every vertex of a material without the extension) take the isotropic path unchanged, bit for bit.
+//
 // Material at a vertex: base = prt_mesh.albedo_exponent's rgb (base colour factor x base colour texture x vertex
 // colour), metallic and roughness = the factors x the metallic-roughness texture's B and G (linear, bilinear, at
 // the vertex's texcoord through the slot's KHR_texture_transform; the bake mesh keeps TEXCOORD_0 only).
@@ -90,7 +111,9 @@ bn_result prt_gltf_vertex_materials(const scene *s, const prt_mesh *m, float *ou
 // truncation of a higher order's: the weighted Gram matrix couples the bands) and of the vertex materials `mat`
 // (5 floats per vertex, prt_gltf_vertex_materials). The scene hash, rays, seed and mesh settings are the other
 // fields of the key (prt_settings_key).
-uint64_t prt_gltf_brdf_key(int order, const float *mat, uint32_t vertex_count);
+// an (PRT_GLTF_ANISO_FLOATS per vertex, or NULL) enters the key only where some vertex is anisotropic, with the
+// anisotropy tables' parameters: a scene without anisotropy keeps the key it had before anisotropy was baked.
+uint64_t prt_gltf_brdf_key(int order, const float *mat, const float *an, uint32_t vertex_count);
 bn_result prt_gltf_brdf_key_of(const scene *s, const prt_mesh *m, int order, uint64_t *key); // materials, then the key
 
 // One vertex's matrix, world frame, [j][i][channel] doubles (L^4 x 3), from its material mat (5 floats) and the table
@@ -111,6 +134,40 @@ void prt_gltf_frame(const double n[3], double t[3], double b[3]);
 // (pi / rays) R (ap + base_c aq) (R the rotation of the frame to the world). The CPU and the GPU bake end here.
 void prt_gltf_vertex_finish(const double n[3], const float mat[5], uint32_t rays, int order, const double *ap, const double *aq,
                             double *out);
+// ---- anisotropy (prt_glossy_gltf_aniso.c; the derivation is the header's "Anisotropy") ----
+#define PRT_GLTF_PHI 8          // table nodes in phi_a (period pi)
+#define PRT_GLTF_ANISO_STEPS 8  // strength grid: tables at strength^2 = k / PRT_GLTF_ANISO_STEPS
+#define PRT_GLTF_ANISO_FLOATS 2 // per vertex: strength, psi (radians, the direction from prt_gltf_frame's t towards b)
+// G'[corner][mu node][phi node][q] for one roughness and strength, corners as prt_gltf_lobe's.
+typedef struct prt_gltf_alobe {
+    float roughness, strength;
+    int order;
+    double g[4][PRT_GLTF_MU][PRT_GLTF_PHI][PRT_GLTF_MAX_NK];
+} prt_gltf_alobe;
+void prt_gltf_alobe_build(float roughness, float strength, int order, bool fit, prt_gltf_alobe *out);
+void prt_gltf_alobe_from_iso(const prt_gltf_lobe *iso, prt_gltf_alobe *out); // strength 0: G0 at every phi node
+// The strength grid cell: tables k and k + 1 (k itself when the weight w of k + 1 is 0).
+int prt_gltf_aniso_cell(float strength, double *w);
+// Per vertex: strength (0 = isotropic) and psi (PRT_GLTF_ANISO_FLOATS), from the materials, textures and tangents.
+bn_result prt_gltf_vertex_aniso(const scene *s, const prt_mesh *m, float *out);
+// One anisotropic vertex's matrix as prt_gltf_bake_vertex's: an = its (strength, psi); tab[4] the grid tables around
+// its roughness and strength ((k_r, k_s), (k_r + 1, k_s), (k_r, k_s + 1), (k_r + 1, k_s + 1)) with weights tw[4]
+// (a table of weight 0 is not read and may be NULL).
+void prt_gltf_bake_vertex_aniso(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, const float mat[5], const float an[2],
+                                const prt_gltf_alobe *const tab[4], const double tw[4], uint32_t vertex, double *out);
+// The four tables' grid indices (roughness k_r .. k_r + 1 times strength k_s .. k_s + 1: index k_r *
+// (PRT_GLTF_ANISO_STEPS + 1) + k_s) and weights of a vertex's roughness and strength (the C and the GPU bake's).
+void prt_gltf_aniso_tables_of(float roughness, float strength, int idx[4], double tw[4]);
+#define PRT_GLTF_ATABLES ((PRT_GLTF_ROUGH_STEPS + 1) * (PRT_GLTF_ANISO_STEPS + 1))
+// The anisotropic grid tables the vertices need (an: PRT_GLTF_ANISO_FLOATS per vertex; only vertices of strength > 0),
+// atab[0 .. PRT_GLTF_ATABLES), NULL where none needs one; the strength-0 ones from lobes (the isotropic tables, which
+// must hold the roughnesses those need: prt_gltf_tables builds them). *count = how many were built (strength > 0).
+bn_result prt_gltf_atables(const float *mat, const float *an, uint32_t vertex_count, int order, uint32_t threads, prt_gltf_lobe **lobes,
+                           prt_gltf_alobe **atab, int *count);
+void prt_gltf_atables_free(prt_gltf_alobe **atab);
+// Whether any vertex is anisotropic (strength > 0).
+bool prt_gltf_any_aniso(const float *an, uint32_t vertex_count);
+
 // Shadowed glossy, order 1 .. PRT_MAX_GLOSSY_ORDER; else one error line and false.
 bool prt_gltf_settings_ok(const prt_settings *s);
 #define PRT_GLTF_CPU_DEVICE "CPU: prt_glossy_gltf.c (double)"

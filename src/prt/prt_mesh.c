@@ -9,7 +9,7 @@
 
 
 typedef struct growing {
-    float *pos, *nrm, *uv, *col;
+    float *pos, *nrm, *uv, *col, *tan; // tan: NULL when the scene has no tangents
     uint32_t *surf; // surface of each vertex
     uint32_t count, cap;
 } growing;
@@ -28,6 +28,9 @@ static bool grow_vertices(growing *g, uint64_t need)
     if (u) g->uv = u;
     float *c = realloc(g->col, cap * 4 * sizeof(float));
     if (c) g->col = c;
+    float *t = g->tan ? realloc(g->tan, cap * 4 * sizeof(float)) : NULL;
+    if (t) g->tan = t;
+    if (g->tan && !t) return false;
     uint32_t *s = realloc(g->surf, cap * sizeof(uint32_t));
     if (s) g->surf = s;
     if (!p || !n || !u || !c || !s) return false;
@@ -93,6 +96,12 @@ static uint32_t midpoint(growing *g, uint32_t a, uint32_t b)
     vec3 n = v3_add(v3_load(g->nrm + 3 * a), v3_load(g->nrm + 3 * b));
     float l = v3_len(n);
     v3_store(g->nrm + 3 * v, l > 1e-6f ? v3_scale(n, 1.0f / l) : v3_load(g->nrm + 3 * a));
+    if (g->tan) { // the ends' mean, renormalised (the bake orthogonalises it against the normal); a's handedness
+        vec3 t = v3_add(v3_load(g->tan + 4 * a), v3_load(g->tan + 4 * b));
+        float lt = v3_len(t);
+        v3_store(g->tan + 4 * v, lt > 1e-6f ? v3_scale(t, 1.0f / lt) : v3_load(g->tan + 4 * a));
+        g->tan[4 * v + 3] = g->tan[4 * a + 3];
+    }
     g->surf[v] = g->surf[a];
     return v;
 }
@@ -238,8 +247,10 @@ bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices
     growing g = {0};
     uint32_t index_count = s->index_count;
     uint32_t *idx = malloc((size_t)index_count * sizeof *idx), *tri_surf = malloc((size_t)(index_count / 3 + 1) * sizeof *tri_surf);
-    bool ok = idx && tri_surf && grow_vertices(&g, s->vertex_count);
+    if (s->tangents) g.tan = malloc(sizeof(float) * 4); // grown with the others from here on
+    bool ok = idx && tri_surf && (g.tan || !s->tangents) && grow_vertices(&g, s->vertex_count);
     if (ok) {
+        if (g.tan) memcpy(g.tan, s->tangents, (size_t)s->vertex_count * 4 * sizeof(float));
         memcpy(g.pos, s->positions, (size_t)s->vertex_count * 3 * sizeof(float));
         memcpy(g.nrm, s->normals, (size_t)s->vertex_count * 3 * sizeof(float));
         memcpy(g.uv, s->texcoords, (size_t)s->vertex_count * 2 * sizeof(float));
@@ -273,8 +284,9 @@ bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices
     out->texcoords = malloc((size_t)nv * 2 * sizeof(float));
     out->colors = malloc((size_t)nv * 4 * sizeof(float));
     out->albedo_exponent = calloc((size_t)nv * 4, sizeof(float));
+    out->tangents = g.tan ? malloc((size_t)nv * 4 * sizeof(float)) : NULL;
     ok = ok && newid && first && out->surfaces && out->positions && out->normals && out->texcoords && out->colors &&
-         out->albedo_exponent;
+         out->albedo_exponent && (out->tangents || !g.tan);
     if (ok) {
         for (uint32_t v = 0; v < nv; v++) first[g.surf[v] + 1]++;
         for (uint32_t i = 0; i < ns; i++) first[i + 1] += first[i];
@@ -291,6 +303,7 @@ bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices
             memcpy(out->normals + 3 * (size_t)d, g.nrm + 3 * (size_t)v, 3 * sizeof(float));
             memcpy(out->texcoords + 2 * (size_t)d, g.uv + 2 * (size_t)v, 2 * sizeof(float));
             memcpy(out->colors + 4 * (size_t)d, g.col + 4 * (size_t)v, 4 * sizeof(float));
+            if (g.tan) memcpy(out->tangents + 4 * (size_t)d, g.tan + 4 * (size_t)v, 4 * sizeof(float));
         }
         for (uint32_t i = 0; i < index_count; i++) idx[i] = newid[idx[i]];
         // Triangles stayed in surface order (children replace their parent in place).
@@ -307,7 +320,7 @@ bn_result prt_mesh_build(const scene *s, float max_edge_m, uint32_t max_vertices
         idx = NULL;
     }
     free(newid), free(first), free(idx), free(tri_surf);
-    free(g.pos), free(g.nrm), free(g.uv), free(g.col), free(g.surf);
+    free(g.pos), free(g.nrm), free(g.uv), free(g.col), free(g.tan), free(g.surf);
     if (!ok) {
         prt_mesh_free(out);
         log_error("%s: out of memory subdividing the bake mesh", s->name);
@@ -394,7 +407,7 @@ uint64_t prt_mesh_bytes(const prt_mesh *m)
 void prt_mesh_free(prt_mesh *m)
 {
     free(m->positions), free(m->normals), free(m->texcoords), free(m->colors), free(m->indices), free(m->surfaces);
-    free(m->albedo_exponent);
+    free(m->albedo_exponent), free(m->tangents);
     memset(m, 0, sizeof *m);
 }
 
