@@ -106,3 +106,5 @@ set_tests_properties(test_rsm_temporal PROPERTIES TIMEOUT 1500)
 if(TARGET bounce_bench)
   set_tests_properties(cli_bench PROPERTIES TIMEOUT 1800)
 endif()
+# test_prt_gltf_aniso (issue 13, anisotropic PRT glossy transport of the glTF BRDF) comes from the glob above; it needs
+# no shared data (the AnisotropyRotationTest numbers in docs/prt.md were measured with the bounce binary).
