@@ -698,8 +698,9 @@ static bn_result kernel_setup(gpu_context *ctx, const prt_mesh *m, const prt_set
 {
     bn_result r = prt_settings_check(s, "prt bake kernel");
     if (r) return r;
-    if (s->transport == PRT_GLOSSY || (trace == PRT_TRACE_GATHER && (s->bounces < 1 || !previous))) {
-        log_error("prt bake kernel: the diffuse direct pass, or a gather pass of a transport with bounces and its previous pass");
+    if (trace == PRT_TRACE_GATHER ? s->bounces < 1 || !previous : s->bounces > 0 && s->transport == PRT_GLOSSY) {
+        log_error("prt bake kernel: a direct pass (glossy: of a transport without bounces), or a gather pass of a transport with bounces "
+                  "and its previous pass");
         return BN_EINPUT;
     }
     if (!ctx->shader_float64) {
@@ -720,9 +721,12 @@ static bn_result kernel_setup(gpu_context *ctx, const prt_mesh *m, const prt_set
     const float *init[2] = {trace == PRT_TRACE_GATHER ? previous : NULL, NULL};
     if (!(r = check_bvh(ctx, &bvh, m->index_count / 3))) r = bake_upload(ctx, m, s, &bvh, init, g);
     rt_bvh_finish(&bvh);
-    kg->pd = (pass_desc){trace, false, trace == PRT_TRACE_GATHER ? &g->t[0] : NULL, trace == PRT_TRACE_GATHER ? &g->t[1] : &g->t[0]};
+    // The glossy matrices come with the last pass, as prt_gpu_bake's (the direct pass without bounces).
+    const bool glossy = s->transport == PRT_GLOSSY && (trace == PRT_TRACE_GATHER || s->bounces == 0);
+    kg->pd = (pass_desc){trace, glossy, trace == PRT_TRACE_GATHER ? &g->t[0] : NULL, trace == PRT_TRACE_GATHER ? &g->t[1] : &g->t[0]};
+    out->glossy = glossy;
     if (!r) r = subgroup_size(ctx, &out->local);
-    if (!r) r = make_pipeline(ctx, s, prt_channels(s), trace, false, out->local, &out->pipeline);
+    if (!r) r = make_pipeline(ctx, s, prt_channels(s), trace, glossy, out->local, &out->pipeline);
     if (!r) r = gpu_timer_create(ctx, &(gpu_timer_desc){.name = "prt.bake_kernel", .scope_names = kernel_scope_names,
                                                         .scope_count = PRT_BAKE_KERNEL_SCOPE_COUNT}, &out->timer);
     uint32_t sx, sy;
@@ -763,6 +767,15 @@ void prt_bake_kernel_record(gpu_context *ctx, VkCommandBuffer cmd, prt_bake_kern
                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
                        VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT | VK_ACCESS_2_HOST_READ_BIT);
     gpu_timer_end(ctx, &k->timer, cmd, PRT_BAKE_KERNEL_DISPATCH);
+}
+
+bn_result prt_bake_kernel_read(gpu_context *ctx, const prt_bake_kernel *k, uint32_t first, uint32_t count, float *diffuse, float *glossy)
+{
+    const bake_gpu *g = &k->gpu->g;
+    const uint64_t nd = g->nd, nk = g->nk;
+    bn_result r = gpu_buffer_readback(ctx, k->gpu->pd.out, (uint64_t)first * nd * 4, diffuse, (uint64_t)count * nd * 4);
+    if (!r && k->glossy && glossy) r = gpu_buffer_readback(ctx, &g->glossy, (uint64_t)first * nd * nk * 4, glossy, (uint64_t)count * nd * nk * 4);
+    return r;
 }
 
 void prt_bake_kernel_destroy(gpu_context *ctx, prt_bake_kernel *k)

@@ -197,3 +197,94 @@ bn_result prt_gltf_bake_on(gpu_context *ctx, const scene *sc, prt_mesh *m, const
                     want == PRT_BAKE_AUTO ? "auto: the CPU where the Vulkan device is the CPU" : "asked", ctx->props.deviceName, out->bake_s);
     return r;
 }
+
+// ---- the kernel on its own (prt_gltf_bake.h prt_gltf_kernel: the benchmark's roofline) -------------------------
+
+#define X_NAME(id, name) name,
+static const char *const gltf_kernel_scope_names[PRT_GLTF_KERNEL_SCOPE_COUNT] = {PRT_GLTF_KERNEL_SCOPES(X_NAME)};
+#undef X_NAME
+
+struct prt_gltf_kernel_gpu {
+    gltf_gpu g;
+};
+
+bn_result prt_gltf_kernel_create(gpu_context *ctx, const scene *sc, const prt_mesh *m, const prt_settings *s, uint32_t threads,
+                                 prt_gltf_kernel *out)
+{
+    memset(out, 0, sizeof *out);
+    if (!prt_gltf_settings_ok(s)) return BN_EINPUT;
+    bn_result r = check_device(ctx, m, s);
+    if (r) return r;
+    out->gpu = bn_xcalloc(1, sizeof *out->gpu);
+    out->nk = (uint32_t)(s->order * s->order);
+    float *mat = bn_xcalloc(5 * (size_t)(m->vertex_count ? m->vertex_count : 1), sizeof *mat);
+    prt_gltf_lobe *lobes[PRT_GLTF_ROUGH_STEPS + 1] = {0};
+    int tables = 0;
+    rt_bvh bvh = {0};
+    r = prt_gltf_vertex_materials(sc, m, mat);
+    if (!r) r = prt_gltf_tables(mat, m->vertex_count, s->order, threads, lobes, &tables);
+    if (!r) r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt gltf kernel", .positions = m->positions, .vertex_count = m->vertex_count,
+                                                 .indices = m->indices, .tri_count = m->index_count / 3});
+    if (!r) out->node_count = bvh.node_count, out->tri_count = bvh.tri_count, out->tables = (uint32_t)tables;
+    if (!r) r = upload(ctx, m, &bvh, mat, lobes, out->nk, &out->gpu->g);
+    if (!r) r = make_pipeline(ctx, s, &out->gpu->g.pipe);
+    if (!r) r = gpu_timer_create(ctx, &(gpu_timer_desc){.name = "prt_gltf.kernel", .scope_names = gltf_kernel_scope_names,
+                                                        .scope_count = PRT_GLTF_KERNEL_SCOPE_COUNT}, &out->timer);
+    uint32_t sx, sy;
+    prt_strata(s->rays, &sx, &sy);
+    out->push = (prt_bake_push){.rays = s->rays, .sx = sx, .sy = sy, .seed = (uint32_t)s->seed ^ (uint32_t)(s->seed >> 32), .chunk_vertices = 1};
+    rt_bvh_finish(&bvh);
+    prt_gltf_tables_free(lobes);
+    free(mat);
+    if (r) prt_gltf_kernel_destroy(ctx, out);
+    return r;
+}
+
+// dispatch_all's bindings and dispatch for vertices [0, count), inside the timer's scope.
+void prt_gltf_kernel_record(gpu_context *ctx, VkCommandBuffer cmd, prt_gltf_kernel *k, uint32_t count)
+{
+    BN_CHECK(count > 0 && count <= BATCH);
+    const gltf_gpu *g = &k->gpu->g;
+    const uint64_t per_v = 2ull * k->nk * k->nk * 4;
+    gpu_descriptor d[16];
+    uint32_t n = 0;
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_NODES, .buffer = &g->nodes};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_TRIS, .buffer = &g->tris};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_VERTICES, .buffer = &g->verts};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_INDICES, .buffer = &g->indices};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_SH, .buffer = &g->sh};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT, .buffer = &g->out, .offset = 0, .range = count * per_v};
+    for (uint32_t c = 0; c < PRT_BAKE_CHUNKS; c++) d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = &g->sh}; // unused
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_LOBES, .buffer = &g->lobes};
+    k->push.first_vertex = 0;
+    gpu_timer_frame_begin(ctx, &k->timer, cmd);
+    gpu_timer_begin(ctx, &k->timer, cmd, PRT_GLTF_KERNEL_DISPATCH);
+    // The previous run wrote the same sums; both barriers inside the scope (lavapipe's timestamps: prt_bake_kernel_record).
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    gpu_bind(ctx, cmd, &g->pipe, d, n);
+    gpu_push_constants(cmd, &g->pipe, &k->push, sizeof k->push);
+    vkCmdDispatch(cmd, count, 1, 1);
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_TRANSFER_READ_BIT | VK_ACCESS_2_HOST_READ_BIT);
+    gpu_timer_end(ctx, &k->timer, cmd, PRT_GLTF_KERNEL_DISPATCH);
+}
+
+bn_result prt_gltf_kernel_read(gpu_context *ctx, const prt_gltf_kernel *k, uint32_t count, float *sums)
+{
+    return gpu_buffer_readback(ctx, &k->gpu->g.out, 0, sums, (uint64_t)count * 2 * k->nk * k->nk * 4);
+}
+
+void prt_gltf_kernel_destroy(gpu_context *ctx, prt_gltf_kernel *k)
+{
+    if (k->gpu) {
+        gltf_gpu *g = &k->gpu->g;
+        gpu_pipeline_destroy(ctx, &g->pipe);
+        gpu_buffer *b[] = {&g->nodes, &g->tris, &g->verts, &g->indices, &g->sh, &g->lobes, &g->out};
+        for (size_t i = 0; i < sizeof b / sizeof *b; i++) gpu_buffer_destroy(ctx, b[i]);
+    }
+    free(k->gpu);
+    gpu_timer_destroy(ctx, &k->timer);
+    memset(k, 0, sizeof *k);
+}

@@ -14,3 +14,26 @@ bn_result prt_gltf_gpu_bake(gpu_context *ctx, const scene *sc, prt_mesh *m, cons
 // which ran and why.
 bn_result prt_gltf_bake_on(gpu_context *ctx, const scene *sc, prt_mesh *m, const prt_settings *s, prt_bake_path want, uint32_t threads,
                            prt_data *out);
+
+// The bake's kernel (prt_bake_gltf.comp) set up to be timed on its own, for the benchmark's roofline
+// (bench/roofline_glossy.c): the buffers, tables and pipeline prt_gltf_gpu_bake makes (the same functions) and a
+// timer scope around one dispatch of vertices [0, count) (count <= 512, the bake's batch). Its sums are the float
+// A_P, A_Q of each vertex (2 L^4 floats) before the host's finish; tests/test_prt_bake_kernel.c finishes them as the
+// bake does and compares with prt_gltf_gpu_bake's matrices bit for bit.
+#define PRT_GLTF_KERNEL_SCOPES(X) X(PRT_GLTF_KERNEL_DISPATCH, "prt_gltf.kernel")
+#define X_ENUM(id, name) id,
+enum { PRT_GLTF_KERNEL_SCOPES(X_ENUM) PRT_GLTF_KERNEL_SCOPE_COUNT };
+#undef X_ENUM
+typedef struct prt_gltf_kernel {
+    struct prt_gltf_kernel_gpu *gpu;
+    gpu_timer timer;                 // PRT_GLTF_KERNEL_SCOPES
+    prt_bake_push push;
+    uint32_t nk;                     // L^2
+    uint32_t node_count, tri_count;  // of the BVH uploaded (rt_bvh_init's build of the mesh)
+    uint32_t tables;                 // lobe tables built (roughness grid points the mesh's materials use)
+} prt_gltf_kernel;
+bn_result prt_gltf_kernel_create(gpu_context *ctx, const scene *sc, const prt_mesh *m, const prt_settings *s, uint32_t threads,
+                                 prt_gltf_kernel *out);
+void prt_gltf_kernel_record(gpu_context *ctx, VkCommandBuffer cmd, prt_gltf_kernel *k, uint32_t count);
+bn_result prt_gltf_kernel_read(gpu_context *ctx, const prt_gltf_kernel *k, uint32_t count, float *sums);
+void prt_gltf_kernel_destroy(gpu_context *ctx, prt_gltf_kernel *k);
