@@ -1,9 +1,10 @@
 // Suite roofline's ray-traced kernels (roofline.h; docs/benchmarks.md "Roofline"): the BVH traversal on its own
 // (rt_trace.comp, any hit and closest hit, on the PRT bake's kind of rays), the Haar bake's visibility kernel
-// (prt_haar_bake.comp, shadowed) and the GPU bake's passes (prt_bake.comp: the direct pass shadowed and unshadowed,
-// and a gather pass of interreflection), each timed by GPU timestamps in the same run as the probes, on one bake
-// mesh: the shared Suzanne (the bake target of docs/prt.md) or, without shared data and in --smoke, the built-in
-// prt-object.
+// (prt_haar_bake.comp, shadowed and unshadowed) and its bounce rays (prt_haar_hits.comp), and the GPU bake's passes
+// (prt_bake.comp: the direct pass shadowed and unshadowed, and a gather pass of interreflection), each timed by GPU
+// timestamps in the same run as the probes, on one bake mesh: the shared Suzanne (the bake target of docs/prt.md)
+// or, without shared data and in --smoke, the built-in prt-object; then the glossy bakes on the same mesh
+// (roofline_glossy.c) and the Haar interreflection's gather (roofline_haar_gather.c).
 //
 // A traced kernel's work depends on the rays and the tree, so its count is not a formula of the sizes: the C twin of
 // the traversal (src/rt/bvh_count.h: the same loop with counters) walks the very rays the kernel traces, on a BVH
@@ -41,35 +42,20 @@
 #include "prt/prt.h"
 #include "prt/prt_haar.h"
 #include "roofline.h"
+#include "roofline_traced.h"
 #include "rt/bvh_count.h"
 #include "scene/scene.h"
 #include "shaders_gen.h"
 #include "shared.h"
 
-#define F_PREPARE 10.0
-#define F_NODE 26.0
-#define F_TRI_TEST 36.0
-#define F_TRI_HIT 41.0
-#define F_DIRECTION 52.0
-#define F_OFFSET 6.0       // rt_offset_ray near the origin: n scaled (3 mul) and added (3); per invocation and vertex
-#define F_HIT_NORMAL 29.0  // gather: rt_tri_normal (edges 6, cross 9, normalize 9) and its dot with w (5)
-#define F_GATHER_HIT 17.0  // gather: b0 (2) and the albedo interpolated (15); then 7 per transport element (below)
-
-static double sh_eval_flop(int order)
+double roofline_sh_eval_flop(int order)
 {
     double f = 4.0 * (order - 1);
     for (int m = 1; m < order; m++) f += 8 + 6.0 * (order - 1 - m);
     return f;
 }
 
-// What the C twin counted for one kernel's rays.
-typedef struct traced_work {
-    rt_trace_counts c;
-    uint64_t escaped, gathered, blocked;  // bake rays by what they brought (prt_bake.glsl prt_incident)
-    uint64_t nodes_touched, tris_touched, hit_vertices, hit_prims;
-} traced_work;
-
-static double traversal_flop(const rt_trace_counts *c)
+double roofline_traversal_flop(const rt_trace_counts *c)
 {
     return F_PREPARE * (double)c->rays + F_NODE * (double)c->node_visits + F_TRI_TEST * (double)c->tri_tests +
            F_TRI_HIT * (double)c->tri_hits;
@@ -82,14 +68,14 @@ static uint64_t count_set(const uint8_t *a, size_t n)
     return k;
 }
 
-static void work_begin(traced_work *w, const rt_bvh *bvh)
+void roofline_work_begin(roofline_traced_work *w, const rt_bvh *bvh)
 {
     memset(w, 0, sizeof *w);
     w->c.node_touched = bn_xcalloc(bvh->node_count ? bvh->node_count : 1, 1);
     w->c.tri_touched = bn_xcalloc(bvh->tri_count ? bvh->tri_count : 1, 1);
 }
 
-static void work_end(traced_work *w, const rt_bvh *bvh)
+void roofline_work_end(roofline_traced_work *w, const rt_bvh *bvh)
 {
     w->nodes_touched = count_set(w->c.node_touched, bvh->node_count);
     w->tris_touched = count_set(w->c.tri_touched, bvh->tri_count);
@@ -97,13 +83,13 @@ static void work_end(traced_work *w, const rt_bvh *bvh)
     w->c.node_touched = NULL, w->c.tri_touched = NULL;
 }
 
-static double bvh_bytes(const traced_work *w) { return 64.0 * (double)w->nodes_touched + 48.0 * (double)w->tris_touched; }
-static double visit_bytes(const traced_work *w) { return 64.0 * (double)w->c.node_visits + 48.0 * (double)w->c.tri_tests; }
+double roofline_bvh_bytes(const roofline_traced_work *w) { return 64.0 * (double)w->nodes_touched + 48.0 * (double)w->tris_touched; }
+static double visit_bytes(const roofline_traced_work *w) { return 64.0 * (double)w->c.node_visits + 48.0 * (double)w->c.tri_tests; }
 
 // The row of a traced kernel: its counts, then the measurement (roofline_write's fields), the rays per second and
 // the visit traffic's rate and fraction.
-static void traced_row(bench *b, const char *kernel, const roofline_probes *p, const roofline_kernel *k, const traced_work *w,
-                       double flop, double bytes, double extra_visit_bytes, roofline_span *sp)
+void roofline_traced_row(bench *b, const char *kernel, const roofline_probes *p, const roofline_kernel *k, const roofline_traced_work *w,
+                         double flop, double bytes, double extra_visit_bytes, roofline_span *sp)
 {
     const double rays = (double)w->c.rays;
     bench_param_str(b, "count_source", rays > 0 ? "the C twin's traversal of the same rays (src/rt/bvh_count.h)" : "no rays traced: per direction");
@@ -181,17 +167,17 @@ static void measure_trace(bench *b, const roofline_probes *p, roofline_span *sp,
             bench_end(b);
             continue;
         }
-        traced_work w;
-        work_begin(&w, bvh);
+        roofline_traced_work w;
+        roofline_work_begin(&w, bvh);
         for (uint32_t i = 0; i < n; i++) {
             const rt_ray *r = &rays[i];
             rt_trace_count(bvh, v3(r->org_tmin.x, r->org_tmin.y, r->org_tmin.z), v3(r->dir_tmax.x, r->dir_tmax.y, r->dir_tmax.z),
                            r->org_tmin.w, r->dir_tmax.w, any, NULL, &w.c);
         }
-        work_end(&w, bvh);
-        const double flop = traversal_flop(&w.c), io = 48.0 * n;
+        roofline_work_end(&w, bvh);
+        const double flop = roofline_traversal_flop(&w.c), io = 48.0 * n;
         trace_run run = {&tr, g, &rb, &hb, n, any ? RT_TRACE_ANY_HIT : 0};
-        traced_row(b, kernel, p, &(roofline_kernel){trace_record, trace_collect, &run}, &w, flop, io + bvh_bytes(&w), io, sp);
+        roofline_traced_row(b, kernel, p, &(roofline_kernel){trace_record, trace_collect, &run}, &w, flop, io + roofline_bvh_bytes(&w), io, sp);
     }
     gpu_buffer_destroy(ctx, &hb);
     gpu_buffer_destroy(ctx, &rb);
@@ -199,17 +185,21 @@ static void measure_trace(bench *b, const roofline_probes *p, roofline_span *sp,
     free(rays);
 }
 
-// ---- the Haar bake's visibility (prt_haar_bake.comp, shadowed) -------------------------------------------------
+// ---- the Haar bake's visibility (prt_haar_bake.comp, shadowed and unshadowed) and its bounce rays --------------
+// ---- (prt_haar_hits.comp, closest hit) ---------------------------------------------------------------------------
 
-// Set up here from the shader's interface in shared.h (PRT_HAAR_BIND_*, prt_haar_bake_push, specialization constant
-// 0 = the trace kind), as src/passes/prt_haar_bake.c makes it, which keeps its pipeline to itself; the BVH buffers
-// are rt_gpu_bvh's (the same rt_node and rt_tri arrays that pass uploads).
+// Set up here from the shaders' interface in shared.h (PRT_HAAR_BIND_*, prt_haar_bake_push, specialization constant
+// 0 = the trace kind of prt_haar_bake.comp; prt_haar_hits.comp has none, and a map entry for an id a shader does not
+// declare is ignored), as src/passes/prt_haar_bake.c and prt_haar_bounce_gpu.c make them, which keep their pipelines
+// to themselves; the BVH buffers are rt_gpu_bvh's (the same rt_node and rt_tri arrays those passes upload).
+typedef enum haar_kind { HAAR_SHADOWED, HAAR_UNSHADOWED, HAAR_HITS } haar_kind;
 typedef struct haar_bake_run {
     gpu_pipeline pipeline;
     gpu_timer timer;
     const rt_gpu_bvh *g;
     gpu_buffer verts, texels, out;
     uint32_t texel_count, count;
+    haar_kind kind;
 } haar_bake_run;
 
 #define HAAR_BAKE_SCOPES(X) X(HAAR_BAKE_DISPATCH, "roofline.haar_bake")
@@ -252,8 +242,8 @@ static bn_result haar_bake_setup(gpu_context *ctx, const prt_mesh *m, const floa
 {
     gpu_binding bind[5];
     for (uint32_t i = 0; i < 5; i++) bind[i] = (gpu_binding){i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-    const uint32_t spec[1] = {PRT_BAKE_TRACE_ANY};
-    const shader_blob *cs = &shader_blobs[SHADER_prt_haar_bake_comp];
+    const uint32_t spec[1] = {h->kind == HAAR_UNSHADOWED ? PRT_BAKE_TRACE_NONE : PRT_BAKE_TRACE_ANY};
+    const shader_blob *cs = &shader_blobs[h->kind == HAAR_HITS ? SHADER_prt_haar_hits_comp : SHADER_prt_haar_bake_comp];
     bn_result r = gpu_compute_pipeline_create(ctx, &(gpu_compute_desc){.name = "roofline.haar_bake", .shader = {cs->name, cs->code, cs->size},
                                                                        .bindings = bind, .binding_count = 5, .push_size = sizeof(prt_haar_bake_push),
                                                                        .spec = spec, .spec_count = 1}, &h->pipeline);
@@ -265,7 +255,8 @@ static bn_result haar_bake_setup(gpu_context *ctx, const prt_mesh *m, const floa
         verts[v] = (prt_bake_vertex){{p[0], p[1], p[2], 0}, {n[0], n[1], n[2], 0}, {0, 0, 0, 0}};
     }
     const VkBufferUsageFlags u = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
-    const VkDeviceSize vbytes = h->count * sizeof *verts, tbytes = 16ull * h->texel_count, obytes = 4ull * h->texel_count * h->count;
+    const VkDeviceSize record = h->kind == HAAR_HITS ? sizeof(rt_hit) : 4; // an rt_hit per ray, else a float per texel
+    const VkDeviceSize vbytes = h->count * sizeof *verts, tbytes = 16ull * h->texel_count, obytes = record * h->texel_count * h->count;
     if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "roofline.haar_vertices", .size = vbytes, .usage = u, .data = verts}, &h->verts);
     if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "roofline.haar_texels", .size = tbytes, .usage = u, .data = table}, &h->texels);
     if (!r) r = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "roofline.haar_out", .size = obytes, .usage = u}, &h->out);
@@ -282,14 +273,18 @@ static void haar_bake_destroy(gpu_context *ctx, haar_bake_run *h)
     gpu_pipeline_destroy(ctx, &h->pipeline);
 }
 
-// Per invocation (texel t of vertex v): c = n.w_t (5); where c > 0 the origin (F_OFFSET), the ray's set-up and walk,
-// and for a visible texel c Omega_t (1). Bytes: the vertices' position and normal (32 B), the texel table (16 B
-// per texel), the output (4 B per invocation), the BVH touched.
+// Per invocation (texel t of vertex v): c = n.w_t (5); shadowed, where c > 0, the origin (F_OFFSET), the ray's
+// set-up and walk (any hit), and for a visible texel c Omega_t (1); unshadowed, c Omega_t (1) for every facing texel
+// and no ray; the bounce rays (prt_haar_hits.comp), where c > -PRT_HAAR_TRACE_SLACK, the origin and a closest-hit
+// walk. Bytes: the vertices' position and normal (32 B), the texel table (16 B per texel), the output (4 B per
+// invocation; the hits: an rt_hit, 16 B), the BVH touched.
 static void measure_haar_bake(bench *b, const roofline_probes *p, roofline_span *sp, const char *scene_name, const prt_mesh *m,
-                              const rt_bvh *bvh, const rt_gpu_bvh *g)
+                              const rt_bvh *bvh, const rt_gpu_bvh *g, haar_kind kind)
 {
+    static const char *const names[] = {"prt_haar_bake_shadowed", "prt_haar_unshadowed", "prt_haar_hits"};
+    const char *kernel = names[kind];
     const uint32_t R = b->smoke ? 8 : 32, texels = 6 * R * R;
-    haar_bake_run h = {.g = g, .texel_count = texels, .count = b->smoke ? 16 : 64};
+    haar_bake_run h = {.g = g, .texel_count = texels, .count = b->smoke ? 16 : 64, .kind = kind};
     if (h.count > m->vertex_count) h.count = m->vertex_count;
     bench_begin(b, "roofline.kernel");
     bench_param_str(b, "scene", scene_name);
@@ -297,29 +292,33 @@ static void measure_haar_bake(bench *b, const roofline_probes *p, roofline_span 
     bench_param_num(b, "vertices", h.count);
     float *table = NULL;
     if (prt_haar_texel_table(R, &table) || haar_bake_setup(b->ctx, m, table, &h)) {
-        bench_param_str(b, "kernel", "prt_haar_bake_shadowed");
+        bench_param_str(b, "kernel", kernel);
         bench_failed(b, "the texel table or the kernel could not be made");
         bench_end(b);
     } else {
-        traced_work w;
-        work_begin(&w, bvh);
-        uint64_t facing = 0;
+        roofline_traced_work w;
+        roofline_work_begin(&w, bvh);
+        uint64_t traced = 0, facing = 0;
         for (uint32_t v = 0; v < h.count; v++) {
             const float *pp = m->positions + 3 * (size_t)v, *pn = m->normals + 3 * (size_t)v;
             vec3 n = v3(pn[0], pn[1], pn[2]), org = rt_offset_ray(v3(pp[0], pp[1], pp[2]), n);
             for (uint32_t t = 0; t < texels; t++) {
                 vec3 e = v3(table[4 * t], table[4 * t + 1], table[4 * t + 2]);
-                if (!(v3_dot(n, e) > 0)) continue;
-                facing++;
-                w.escaped += !rt_trace_count(bvh, org, e, 0, INFINITY, true, NULL, &w.c);
+                const float c = v3_dot(n, e);
+                facing += c > 0;
+                if (kind == HAAR_HITS ? !(c > -PRT_HAAR_TRACE_SLACK) : kind == HAAR_UNSHADOWED || !(c > 0)) continue;
+                traced++;
+                w.escaped += !rt_trace_count(bvh, org, e, 0, INFINITY, kind == HAAR_SHADOWED, NULL, &w.c);
             }
         }
-        work_end(&w, bvh);
+        roofline_work_end(&w, bvh);
         const double inv = (double)texels * h.count;
-        const double flop = 5 * inv + (F_OFFSET) * (double)facing + traversal_flop(&w.c) + (double)w.escaped;
-        const double io = 32.0 * h.count + 16.0 * texels + 4 * inv;
-        traced_row(b, "prt_haar_bake_shadowed", p, &(roofline_kernel){haar_bake_record, haar_bake_collect, &h}, &w, flop, io + bvh_bytes(&w),
-                   io, sp);
+        const double lit = kind == HAAR_SHADOWED ? (double)w.escaped : kind == HAAR_UNSHADOWED ? (double)facing : 0;
+        const double flop = 5 * inv + F_OFFSET * (double)traced + roofline_traversal_flop(&w.c) + lit;
+        const double io = 32.0 * h.count + 16.0 * texels + (kind == HAAR_HITS ? (double)sizeof(rt_hit) : 4) * inv;
+        bench_param_num(b, "facing_texels", (double)facing);
+        roofline_traced_row(b, kernel, p, &(roofline_kernel){haar_bake_record, haar_bake_collect, &h}, &w, flop,
+                            io + roofline_bvh_bytes(&w), io, sp);
     }
     haar_bake_destroy(b->ctx, &h);
     free(table);
@@ -328,7 +327,7 @@ static void measure_haar_bake(bench *b, const roofline_probes *p, roofline_span 
 // ---- the bake's passes (prt_bake.comp) ------------------------------------------------------------------------
 
 // The rays of vertices [0, count) of pass `trace`, through the C twin: what each brought, and its traversal.
-static void bake_count(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, prt_trace trace, uint32_t count, traced_work *w)
+void roofline_bake_count(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, prt_trace trace, uint32_t count, roofline_traced_work *w)
 {
     uint32_t sx, sy;
     prt_strata(s->rays, &sx, &sy);
@@ -364,12 +363,12 @@ static void bake_count(const prt_mesh *m, const rt_bvh *bvh, const prt_settings 
 // adds for every ray; gather: the traversal, an escaped ray's basis and adds (per channel), a hit's normal test,
 // and a front-face hit's interpolation of the previous pass (6 per element) and its add); per vertex the sums'
 // subgroup reduction (local - 1 adds each), the subgroups' sum (1) and the scaling by 1 / S (1).
-static double bake_flop(const prt_settings *s, prt_trace trace, uint32_t count, uint32_t local, const traced_work *w)
+static double bake_flop(const prt_settings *s, prt_trace trace, uint32_t count, uint32_t local, const roofline_traced_work *w)
 {
-    const double nk = (double)s->order * s->order, ch = prt_channels(s), nd = nk * ch, sh = sh_eval_flop(s->order);
+    const double nk = (double)s->order * s->order, ch = prt_channels(s), nd = nk * ch, sh = roofline_sh_eval_flop(s->order);
     const double sums = trace == PRT_TRACE_GATHER ? nd : nk;
     double f = F_OFFSET * local * count + (sums * (local - 1 + 2) + 1) * count;
-    f += F_DIRECTION * (double)(w->escaped + w->gathered + w->blocked) + traversal_flop(&w->c);
+    f += F_DIRECTION * (double)(w->escaped + w->gathered + w->blocked) + roofline_traversal_flop(&w->c);
     if (trace == PRT_TRACE_GATHER) {
         f += (double)w->escaped * (sh + ch * nk) + (double)(w->gathered + w->blocked) * F_HIT_NORMAL;
         f += (double)w->gathered * (F_GATHER_HIT + 7 * nd);
@@ -379,20 +378,15 @@ static double bake_flop(const prt_settings *s, prt_trace trace, uint32_t count, 
     return f;
 }
 
-typedef struct bake_run {
-    prt_bake_kernel *k;
-    uint32_t count;
-} bake_run;
-
-static void bake_record(gpu_context *ctx, VkCommandBuffer cmd, void *user)
+void roofline_bake_record(gpu_context *ctx, VkCommandBuffer cmd, void *user)
 {
-    bake_run *r = user;
+    roofline_bake_run *r = user;
     prt_bake_kernel_record(ctx, cmd, r->k, 0, r->count);
 }
 
-static double bake_collect(gpu_context *ctx, void *user)
+double roofline_bake_collect(gpu_context *ctx, void *user)
 {
-    bake_run *r = user;
+    roofline_bake_run *r = user;
     gpu_timer_collect(ctx, &r->k->timer);
     return gpu_timer_ms(&r->k->timer, PRT_BAKE_KERNEL_DISPATCH);
 }
@@ -425,15 +419,16 @@ static void measure_pass(bench *b, const roofline_probes *p, roofline_span *sp, 
         return;
     }
     bench_param_num(b, "workgroup_invocations", k.local);
-    traced_work w;
-    work_begin(&w, bvh);
-    bake_count(m, bvh, s, trace, count, &w);
-    work_end(&w, bvh);
+    roofline_traced_work w;
+    roofline_work_begin(&w, bvh);
+    roofline_bake_count(m, bvh, s, trace, count, &w);
+    roofline_work_end(&w, bvh);
     const double flop = bake_flop(s, trace, count, k.local, &w);
     double io = 48.0 * count + 4.0 * (double)nd * count + (trace == PRT_TRACE_ANY && !w.escaped ? 0 : 840.0);
     if (trace == PRT_TRACE_GATHER) io += 12.0 * (double)w.hit_prims + (16.0 + 4.0 * (double)nd) * (double)w.hit_vertices;
-    bake_run run = {&k, count};
-    traced_row(b, kernel, p, &(roofline_kernel){bake_record, bake_collect, &run}, &w, flop, io + bvh_bytes(&w), io, sp);
+    roofline_bake_run run = {&k, count};
+    roofline_traced_row(b, kernel, p, &(roofline_kernel){roofline_bake_record, roofline_bake_collect, &run}, &w, flop, io + roofline_bvh_bytes(&w),
+                        io, sp);
     prt_bake_kernel_destroy(b->ctx, &k);
     free(prev);
 }
@@ -455,7 +450,7 @@ void roofline_measure_bake(bench *b, const roofline_probes *p, roofline_span *sp
         rt_gpu_bvh g;
         const bool have_g = !rt_gpu_bvh_create(b->ctx, &bvh, "roofline.bvh", &g);
         measure_trace(b, p, sp, name, &bvh, have_g ? &g : NULL);
-        if (have_g) measure_haar_bake(b, p, sp, name, &m, &bvh, &g);
+        for (haar_kind k = HAAR_SHADOWED; have_g && k <= HAAR_HITS; k++) measure_haar_bake(b, p, sp, name, &m, &bvh, &g, k);
         if (have_g) rt_gpu_bvh_destroy(b->ctx, &g);
         prt_settings s;
         prt_settings_default(&s, PRT_SHADOWED);
@@ -468,8 +463,10 @@ void roofline_measure_bake(bench *b, const roofline_probes *p, roofline_span *sp
         prt_settings_default(&s, PRT_INTERREFLECTED);
         s.order = b->smoke ? 3 : 5, s.rays = b->smoke ? 64 : 1024, s.max_edge_m = 0, s.bounces = 1;
         measure_pass(b, p, sp, name, &m, &bvh, &s, PRT_TRACE_GATHER, count);
+        roofline_measure_glossy(b, p, sp, name, &sc, &m, &bvh, count);
     }
     if (have_bvh) rt_bvh_finish(&bvh);
     prt_mesh_free(&m);
     scene_free(&sc);
+    roofline_measure_haar_gather(b, p, sp);
 }

@@ -2,9 +2,11 @@
 // GPU kernels, each set up through its pass's public functions (the same ones suites sh, haar, prt and rsm time),
 // timed by its pass's own timer scope, with an analytic count of its FLOPs and compulsory bytes written next to it:
 // achieved FLOP/s, bytes/s, arithmetic intensity and the fraction of each probe, and one roofline chart.
-// Kernels: sh_project_latlong and sh_project_cube (float path), haar_transform, prt_shade (per-vertex diffuse relighting) and
-// rsm_gather (every pixel, the sampled estimator); then (roofline_bake.c) the BVH traversal and the GPU bake's
-// passes, whose work is counted from the C twin's traversal of the same rays.
+// Kernels: sh_project_latlong and sh_project_cube (float path, and the double path where the device has
+// shaderFloat64), haar_transform, prt_shade (per-vertex diffuse relighting) and rsm_gather (every pixel, the sampled
+// estimator); then (roofline_bake.c, roofline_glossy.c, roofline_haar_gather.c) the BVH traversal, the Haar and PRT
+// bakes' kernels (diffuse, glossy, glTF), whose work is counted from the C twin's traversal of the same rays, and the
+// Haar interreflection's gather.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -34,14 +36,20 @@
 //   per workgroup: each of the 3 L^2 partial sums adds SH_GPU_LANES values.
 // No transcendental: cos and sin of n phi come from the table. Bytes: the RGBA32F texels (16 each), the geometry
 // table (column and row terms) and the recurrence constants, whole, and the partial sums written.
-static double sh_latlong_flop(uint32_t w, uint32_t h, int order, uint32_t groups)
+// The double path (SH_DOUBLE 1) differs in the column loop only: plain sums (moment 0: 3 adds), and for L > 1 c2 =
+// cp + cp (1), moment 1 (two f * c sums: 12), per moment n >= 2 the Chebyshev step of cos and sin (c2 cp - cq, c2 sp
+// - sq: 4) and its two sums (12), and the column's rotation of (cos, sin) by the step (6): 3 + 19 + 16 (L - 2).
+// Its FLOPs are double-precision ones, reported against the float FMA probe (no double probe is run): on a device
+// whose double rate is a fraction of its float rate (1/2 on lavapipe's AVX2 vectors and on H100, 1/64 on most
+// consumer GPUs) that fraction is the double path's ceiling.
+static double sh_latlong_flop(uint32_t w, uint32_t h, int order, uint32_t groups, bool dbl)
 {
     double row = 0;
     for (int n = 0; n < order; n++) {
         row += (n > 0) + 6;
         for (int l = n; l < order; l++) row += (l > n ? 4 : 0) + 6 + (n > 0 ? 6 : 0);
     }
-    const double texel = 12.0 + 30.0 * (order - 1);
+    const double texel = dbl ? 3.0 + (order > 1 ? 19.0 + 16.0 * (order - 2) : 0) : 12.0 + 30.0 * (order - 1);
     return texel * w * h + row * h + 3.0 * order * order * SH_GPU_LANES * groups;
 }
 
@@ -90,46 +98,57 @@ static double sh_collect(gpu_context *ctx, void *user)
     return gpu_timer_ms(&s->p->timer, SH_GPU_PROJECT);
 }
 
-// One projection row: img of source `src` (w x h lat-long, or faces of w x w).
-static void sh_row(bench *b, const roofline_probes *pr, roofline_span *sp, sh_gpu_projector *p, sh_gpu_source src, const gpu_image *img, int order)
+// One projection row: img of source `src` (w x h lat-long, or faces of w x w). The cube's count holds for both
+// precisions (sh_project_cube.glsl has the same operations in REAL).
+static void sh_row(bench *b, const roofline_probes *pr, roofline_span *sp, sh_gpu_projector *p, sh_gpu_source src, const gpu_image *img, int order,
+                   bool dbl)
 {
     sh_gpu_projection j;
     if (sh_gpu_projection_create(b->ctx, p, src, order, img->width, img->height, &j)) return;
     const bool cube = src == SH_GPU_CUBE;
     const double texels = cube ? 6.0 * img->width * img->width : (double)img->width * img->height;
-    const double flop = cube ? sh_cube_flop(img->width, order, j.group_count) : sh_latlong_flop(img->width, img->height, order, j.group_count);
+    const double flop = cube ? sh_cube_flop(img->width, order, j.group_count) : sh_latlong_flop(img->width, img->height, order, j.group_count, dbl);
     const double bytes = 16.0 * texels + (double)j.geometry.size + (double)p->consts.size + (double)j.partials.size;
     bench_begin(b, "roofline.kernel");
     bench_param_num(b, cube ? "face" : "width", img->width);
     bench_param_num(b, "height", img->height);
     bench_param_num(b, "order", order);
-    bench_param_str(b, "precision", "float");
+    bench_param_str(b, "precision", dbl ? "double (FLOPs in double, against the float FMA probe)" : "float");
     sh_run run = {p, &j, img};
-    roofline_kernel_row(b, cube ? "sh_project_cube" : "sh_project_latlong", pr, &(roofline_kernel){sh_record, sh_collect, &run}, flop, bytes, sp);
+    const char *kernel = cube ? dbl ? "sh_project_cube_double" : "sh_project_cube" : dbl ? "sh_project_latlong_double" : "sh_project_latlong";
+    roofline_kernel_row(b, kernel, pr, &(roofline_kernel){sh_record, sh_collect, &run}, flop, bytes, sp);
     sh_gpu_projection_destroy(b->ctx, &j);
 }
 
+// Both paths where the device has shaderFloat64 (the double path: docs/sh.md "GPU projection"); the float path alone
+// where it has not (the rows say so).
 static void measure_sh(bench *b, const roofline_probes *pr, roofline_span *sp)
 {
     gpu_context *ctx = b->ctx;
     const uint32_t n = b->smoke ? 32 : 256, w = 4 * n; // the lat-long envmap_open makes of an n^2 cube, and the cube
     const int order = b->smoke ? 3 : 10;
-    sh_gpu_projector p;
-    if (sh_gpu_projector_create(ctx, SH_GPU_FLOAT, &p)) return;
+    sh_gpu_projector p[2];
+    const int paths = ctx->shader_float64 ? 2 : 1;
+    bool have_p[2] = {false, false};
+    for (int i = 0; i < paths; i++) have_p[i] = !sh_gpu_projector_create(ctx, i ? SH_GPU_DOUBLE : SH_GPU_FLOAT, &p[i]);
+    if (!ctx->shader_float64) printf("  the device has no shaderFloat64: no double-precision SH rows\n");
     cube_converter cc;
     bool have_cc = !cube_convert_create(ctx, &cc);
     image img = {0};
     gpu_image ll = {0}, cube = {0};
     if (have_cc && !envmap_sky_generate(&envmap_sky_default, w, &img) && !sh_gpu_upload_latlong(ctx, &img, "roofline.latlong", &ll)) {
-        sh_row(b, pr, sp, &p, SH_GPU_LATLONG, &ll, order);
+        for (int i = 0; i < paths; i++)
+            if (have_p[i]) sh_row(b, pr, sp, &p[i], SH_GPU_LATLONG, &ll, order, i == 1);
         if (!cube_convert_image_create(ctx, n, "roofline.cube", &cube) && !cube_convert_run(ctx, &cc, &ll, &cube, 0, NULL))
-            sh_row(b, pr, sp, &p, SH_GPU_CUBE, &cube, order);
+            for (int i = 0; i < paths; i++)
+                if (have_p[i]) sh_row(b, pr, sp, &p[i], SH_GPU_CUBE, &cube, order, i == 1);
     }
     gpu_image_destroy(ctx, &cube);
     gpu_image_destroy(ctx, &ll);
     image_free(&img);
     if (have_cc) cube_convert_destroy(ctx, &cc);
-    sh_gpu_projector_destroy(ctx, &p);
+    for (int i = 0; i < paths; i++)
+        if (have_p[i]) sh_gpu_projector_destroy(ctx, &p[i]);
 }
 
 // ---- Haar transform of a cube (haar_transform.comp) -----------------------------------------------------------

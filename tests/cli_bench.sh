@@ -271,4 +271,32 @@ EOF
 python3 "$T/mem.py" "$f" >"$T/mem.out" 2>&1
 check "suite prt_memory: both paths' peaks and budgets, the CPU path's peak at least its budget" \
     "[ $? = 0 ] || { cat '$T/mem.out' >&2; false; }"
+# Suite roofline's glossy, Haar and double-precision rows (issue 15, bench/roofline_glossy.c, roofline_haar_gather.c,
+# roofline_bake.c, suite_roofline.c), from the smoke run above: each present and not failed (the check above holds
+# their rates and fractions), the traced ones (the glossy bake, the Haar bounce rays) with rays counted and timed, the
+# double SH rows where the device has shaderFloat64 (the rows' precision says double; lavapipe has it).
+cat >"$T/roof2.py" <<'EOF2'
+import json, math, sys
+rows = [r for r in json.load(open(sys.argv[1]))["suites"]["roofline"]["results"] if r["name"] == "roofline.kernel"]
+by = {r.get("kernel"): r for r in rows}
+bad = []
+def positive(r, key): return isinstance(r.get(key), (int, float)) and math.isfinite(r[key]) and r[key] > 0
+for k in ("prt_bake_glossy", "prt_haar_unshadowed", "prt_haar_hits", "prt_haar_gather", "sh_project_latlong_double", "sh_project_cube_double"):
+    r = by.get(k)
+    if r is None: bad.append(f"kernel {k} missing"); continue
+    if r.get("failed"): bad.append(f"{k}: failed ({r.get('failure')})"); continue
+    if not positive(r, "flop_per_s"): bad.append(f"{k}: flop_per_s = {r.get('flop_per_s')}")
+for k in ("prt_bake_glossy", "prt_haar_hits"):
+    r = by.get(k, {})
+    if not (positive(r, "rays_traced") and r.get("node_visits_per_ray", 0) >= 1 and positive(r, "rays_per_s")):
+        bad.append(f"{k}: no rays counted or timed")
+if by.get("prt_haar_unshadowed", {}).get("rays_traced", 1) != 0: bad.append("prt_haar_unshadowed: traced rays")
+if not by.get("sh_project_cube_double", {}).get("precision", "").startswith("double"): bad.append("sh_project_cube_double: precision not double")
+if not by.get("prt_haar_gather", {}).get("gather_entries", 0) > 0: bad.append("prt_haar_gather: an empty gather matrix")
+for m in bad: print("  " + m)
+sys.exit(1 if bad else 0)
+EOF2
+python3 "$T/roof2.py" "$f" >"$T/roof2.out" 2>&1
+check "suite roofline: the glossy bake, Haar unshadowed, bounce rays and gather, and double SH rows" \
+    "[ $? = 0 ] || { cat '$T/roof2.out' >&2; false; }"
 finish

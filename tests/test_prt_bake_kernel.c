@@ -65,7 +65,8 @@ static void check_case(const char *what, const prt_mesh *mesh, const prt_setting
         CHECK(!r, "%s: the product's direct pass failed", what);
     }
     const uint32_t nv = mesh->vertex_count;
-    const size_t nd = prt_diffuse_floats(s->order, prt_channels(s)), ng = s->transport == PRT_GLOSSY ? prt_glossy_floats(s->order, prt_channels(s)) : 0;
+    const size_t nd = prt_diffuse_floats(s->order, prt_channels(s));
+    const size_t ng = s->transport == PRT_GLOSSY ? prt_glossy_floats(s->order, prt_channels(s)) : 0;
     float *kd = bn_xcalloc((size_t)nv * nd, sizeof *kd), *kg = bn_xcalloc((size_t)nv * ng + 1, sizeof *kg);
     bool made_glossy = false;
     if (!r) {
