@@ -11,7 +11,7 @@
 #include "core/util.h"
 #include "harness.h"
 
-#define MAX_SERIES 12
+#define MAX_SERIES 24 // the roofline chart has a series per kernel (19 with its roofs); past the 12 colours, hollow and dashed
 #define MAX_POINTS 64
 
 typedef struct series {
@@ -197,12 +197,13 @@ static bn_result write_one(const chart *c, int id, const char *path)
     for (int i = 0; i < c->count; i++) {
         const series *s = &c->s[i];
         const char *col = colours[i % 12];
-        fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\" points=\"", col);
+        const char *dash = i >= 12 ? " stroke-dasharray=\"5 3\"" : ""; // the second round of colours: dashed lines, hollow markers
+        fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\"%s points=\"", col, dash);
         for (int k = 0; k < s->n; k++) fprintf(f, "%.1f,%.1f ", PX(s->x[k]), PY(s->y[k]));
         fputs("\"/>\n", f);
         for (int k = 0; k < s->n; k++) {
             double px = PX(s->x[k]), py = PY(s->y[k]), tx, ty;
-            fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>\n", px, py, col);
+            fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\" stroke=\"%s\"/>\n", px, py, i >= 12 ? "white" : col, col);
             if (!s->label[k][0]) continue;
             if (!place_label(px, py, s->label[k], 9, area, taken, ntaken, &tx, &ty)) {
                 fputs("<!-- a label left out: no free place -->\n", f);
@@ -218,7 +219,7 @@ static bn_result write_one(const chart *c, int id, const char *path)
             fputs("</text>\n", f);
         }
         double lx = L + (i % columns) * PW / 2, ly = T + PH + 58 + 18 * (i / columns);
-        fprintf(f, "<line x1=\"%.0f\" y1=\"%.0f\" x2=\"%.0f\" y2=\"%.0f\" stroke=\"%s\" stroke-width=\"2\"/>", lx, ly - 4, lx + 22, ly - 4, col);
+        fprintf(f, "<line x1=\"%.0f\" y1=\"%.0f\" x2=\"%.0f\" y2=\"%.0f\" stroke=\"%s\" stroke-width=\"2\"%s/>", lx, ly - 4, lx + 22, ly - 4, col, dash);
         fprintf(f, "<text x=\"%.0f\" y=\"%.0f\">", lx + 28, ly);
         text(f, s->name);
         fputs("</text>\n", f);
