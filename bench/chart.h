@@ -61,7 +61,19 @@ struct bench;
     X(ADAPT_PREDICTED_MEASURED, "adapt-predicted-measured", "Mesh-error predictor: measured against predicted, one point per mesh", \
       "predicted mesh error (step model)", "measured relative RMS against a much finer uniform bake") \
     X(ROOFLINE, "roofline", "Roofline: each GPU kernel against the same-run FMA and bandwidth probes", \
-      "arithmetic intensity (FLOP per byte of compulsory traffic)", "achieved GFLOP/s (median of the runs after a warm-up)")
+      "arithmetic intensity (FLOP per byte of compulsory traffic)", "achieved GFLOP/s (median of the runs after a warm-up)") \
+    X(BASES_PRT_SHARED_LOW_BYTES, "bases-prt-shared-low-bytes", "Shadowed PRT, shared low-frequency HDRs: error against transport size", \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (class mean, its noise removed)") \
+    X(BASES_PRT_SHARED_MEDIUM_BYTES, "bases-prt-shared-medium-bytes", "Shadowed PRT, shared medium-frequency HDRs: error against transport size", \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (class mean, its noise removed)") \
+    X(BASES_PRT_SHARED_HIGH_BYTES, "bases-prt-shared-high-bytes", "Shadowed PRT, shared high-frequency HDRs: error against transport size", \
+      "transport bytes per vertex (floats)", "relative RMS error against the path tracer (class mean, its noise removed)") \
+    X(BASES_PRT_SHARED_LOW_TIME, "bases-prt-shared-low-time", "Shadowed PRT, shared low-frequency HDRs: error against frame time", \
+      "frame wall time (ms, class mean of medians; loaded machine)", "relative RMS error against the path tracer (class mean, its noise removed)") \
+    X(BASES_PRT_SHARED_MEDIUM_TIME, "bases-prt-shared-medium-time", "Shadowed PRT, shared medium-frequency HDRs: error against frame time", \
+      "frame wall time (ms, class mean of medians; loaded machine)", "relative RMS error against the path tracer (class mean, its noise removed)") \
+    X(BASES_PRT_SHARED_HIGH_TIME, "bases-prt-shared-high-time", "Shadowed PRT, shared high-frequency HDRs: error against frame time", \
+      "frame wall time (ms, class mean of medians; loaded machine)", "relative RMS error against the path tracer (class mean, its noise removed)")
 
 typedef enum bench_chart_id {
 #define X_ENUM(id, file, title, xl, yl) BENCH_CHART_##id,

@@ -13,7 +13,8 @@
 //            2 |a - b| / (|a| + |b| + eps), eps = 0.01 x the mean reference irradiance (docs/metrics.md's form with
 //            its epsilon scaled to the map). Also the radiance's relative L2, minimum and negative fraction.
 //   configs  SH K = L^2, L = 1..10; Haar K in {6, 24, 96, 384, 1536} kept by magnitude; ZH order 3 with 1, 2, 3, 5
-//            lobes and order 6 with 2, 4, 8, 11; SG K in {6, 12, 24, 48, 96, 192} by LS and by NNLS; PC 6 n^2,
+//            lobes, order 4 with 1, 2, 3, 7, order 5 with 1, 2, 4, 9 and order 6 with 1, 2, 4, 8, 11 (2L - 1 lobes
+//            reproduce order L; fewer cost fewer bytes than SH at the order); SG K in {6, 12, 24, 48, 96, 192} by LS and by NNLS; PC 6 n^2,
 //            n = 1, 2, 4, 8, 16.
 //   time     the projection (Haar: with its selection) on the CPU in double, median of 3 calls after one untimed
 //            warm-up call (1 call in smoke runs); the basis's set-up (SG: its Gram matrices) separately. Wall clock.
@@ -68,6 +69,8 @@ typedef struct bases_config {
 #define SH(l, s) {"SH", {BASIS_SH, (l) * (l), 0, 0}, s}
 #define HAAR(k, s) {"Haar (magnitude)", {BASIS_HAAR, k, 0, 0}, s}
 #define ZH3(n, s) {"ZH order 3", {BASIS_ZH, n, 3, 0}, s}
+#define ZH4(n, s) {"ZH order 4", {BASIS_ZH, n, 4, 0}, s}
+#define ZH5(n, s) {"ZH order 5", {BASIS_ZH, n, 5, 0}, s}
 #define ZH6(n, s) {"ZH order 6", {BASIS_ZH, n, 6, 0}, s}
 #define SGL(k, s) {"SG least squares", {BASIS_SG, k, 0, BASIS_FIT_LS}, s}
 #define SGN(k, s) {"SG NNLS", {BASIS_SG, k, 0, BASIS_FIT_NNLS}, s}
@@ -76,7 +79,9 @@ static const bases_config configs[] = {
     SH(1, true), SH(2, false), SH(3, true), SH(4, false), SH(5, false), SH(6, false), SH(7, false), SH(8, false),
     SH(9, false), SH(10, false),
     HAAR(6, true), HAAR(24, false), HAAR(96, true), HAAR(384, false), HAAR(1536, false),
-    ZH3(1, true), ZH3(2, false), ZH3(3, true), ZH3(5, false), ZH6(2, false), ZH6(4, false), ZH6(8, false), ZH6(11, false),
+    ZH3(1, true), ZH3(2, false), ZH3(3, true), ZH3(5, false), ZH4(1, false), ZH4(2, false), ZH4(3, false), ZH4(7, false),
+    ZH5(1, false), ZH5(2, false), ZH5(4, false), ZH5(9, false), ZH6(1, false), ZH6(2, false), ZH6(4, false), ZH6(8, false),
+    ZH6(11, false),
     SGL(6, true), SGL(12, false), SGL(24, true), SGL(48, false), SGL(96, false), SGL(192, false),
     SGN(6, true), SGN(12, false), SGN(24, true), SGN(48, false), SGN(96, false), SGN(192, false),
     PC(1, true), PC(2, true), PC(4, false), PC(8, false), PC(16, false),

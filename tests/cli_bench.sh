@@ -48,6 +48,13 @@ for cls in low medium high; do # suite bases_prt: SH, ZH, SG NNLS, SG LS and PC 
     check "the bases-prt $cls-bytes chart is written with a line per basis" \
         "[ -n '$h' ] && [ \$(grep -c '<polyline' '$h') -ge 4 ] && grep -q '>SG LS' '$h' && grep -q '>ZH, order 3' '$h'"
 done
+if ! grep -q 'polyhaven_sky_512.exr left out' "$T/smoke.log"; then # bases_prt on a shared HDR: the class-mean charts
+    for c in bytes time; do
+        h=$(ls "$T"/bench-*-bases-prt-shared-high-$c.svg 2>/dev/null | head -1)
+        check "the bases-prt shared high-$c chart is written with a line per basis" \
+            "[ -n '$h' ] && [ \$(grep -c '<polyline' '$h') -ge 4 ] && grep -q '>SG LS' '$h' && grep -q '>PC' '$h'"
+    done
+fi
 
 # check.py MODE JSON [SVG...]: prints one line per violation, exits 1 when there is any.
 cat >"$T/check.py" <<'EOF'
