@@ -637,6 +637,7 @@ static bn_result dump_frame(viewer *v, view_gpu *g, const view_args *a, gpu_imag
 static bn_result run_loop(viewer *v, view_gpu *g, const view_args *a, const scene *s)
 {
     double last_title = 0, frame_start = time_now_s();
+    char shown_status[sizeof ((view_output *)0)->status] = "";
     bn_result r;
     gpu_image *last = NULL; // the last frame's image, for --dump
     for (long frame = 0; !glfwWindowShouldClose(v->window);) {
@@ -669,8 +670,11 @@ static bn_result run_loop(viewer *v, view_gpu *g, const view_args *a, const scen
         last = out.hdr;
         double now = time_now_s(), frame_ms = 1e3 * (now - frame_start);
         frame_start = now;
-        if (now - last_title > 0.5 || (a->frames && frame + 1 >= a->frames)) { // and the last of --frames
+        // Twice a second for the times; at once when the mode's settings change (a key, a model chosen again, a
+        // turn waiting for rest), so that no state goes unshown however fast the frames are; and the last of --frames.
+        if (now - last_title > 0.5 || strcmp(out.status, shown_status) != 0 || (a->frames && frame + 1 >= a->frames)) {
             update_title(v, s, &out, frame_ms);
+            snprintf(shown_status, sizeof shown_status, "%s", out.status);
             last_title = now;
         }
         if (a->frames && ++frame >= a->frames) break;
