@@ -257,16 +257,21 @@ bn_result prt_gltf_kernel_create(gpu_context *ctx, const scene *sc, const prt_me
     if (r) return r;
     out->gpu = bn_xcalloc(1, sizeof *out->gpu);
     out->nk = (uint32_t)(s->order * s->order);
-    float *mat = bn_xcalloc(5 * (size_t)(m->vertex_count ? m->vertex_count : 1), sizeof *mat);
+    size_t nv = m->vertex_count ? m->vertex_count : 1;
+    float *mat = bn_xcalloc(5 * nv, sizeof *mat), *an = bn_xcalloc(PRT_GLTF_ANISO_FLOATS * nv, sizeof *an);
     prt_gltf_lobe *lobes[PRT_GLTF_ROUGH_STEPS + 1] = {0};
-    int tables = 0;
+    prt_gltf_alobe *atab[PRT_GLTF_ATABLES] = {0};
+    int tables = 0, atables = 0;
     rt_bvh bvh = {0};
     r = prt_gltf_vertex_materials(sc, m, mat);
+    if (!r) r = prt_gltf_vertex_aniso(sc, m, an); // as prt_gltf_gpu_bake: the same inputs, the same tables
     if (!r) r = prt_gltf_tables(mat, m->vertex_count, s->order, threads, lobes, &tables);
+    if (!r) r = prt_gltf_atables(mat, an, m->vertex_count, s->order, threads, lobes, atab, &atables);
     if (!r) r = rt_bvh_init(&bvh, &(rt_bvh_desc){.name = "prt gltf kernel", .positions = m->positions, .vertex_count = m->vertex_count,
                                                  .indices = m->indices, .tri_count = m->index_count / 3});
     if (!r) out->node_count = bvh.node_count, out->tri_count = bvh.tri_count, out->tables = (uint32_t)tables;
-    if (!r) r = upload(ctx, m, &bvh, mat, lobes, out->nk, &out->gpu->g);
+    if (!r) r = upload(ctx, m, &bvh, mat, an, lobes, out->nk, &out->gpu->g);
+    if (!r) r = upload_aniso(ctx, atab, &out->gpu->g);
     if (!r) r = make_pipeline(ctx, s, &out->gpu->g.pipe);
     if (!r) r = gpu_timer_create(ctx, &(gpu_timer_desc){.name = "prt_gltf.kernel", .scope_names = gltf_kernel_scope_names,
                                                         .scope_count = PRT_GLTF_KERNEL_SCOPE_COUNT}, &out->timer);
@@ -275,7 +280,8 @@ bn_result prt_gltf_kernel_create(gpu_context *ctx, const scene *sc, const prt_me
     out->push = (prt_bake_push){.rays = s->rays, .sx = sx, .sy = sy, .seed = (uint32_t)s->seed ^ (uint32_t)(s->seed >> 32), .chunk_vertices = 1};
     rt_bvh_finish(&bvh);
     prt_gltf_tables_free(lobes);
-    free(mat);
+    prt_gltf_atables_free(atab);
+    free(mat), free(an);
     if (r) prt_gltf_kernel_destroy(ctx, out);
     return r;
 }
@@ -286,7 +292,7 @@ void prt_gltf_kernel_record(gpu_context *ctx, VkCommandBuffer cmd, prt_gltf_kern
     BN_CHECK(count > 0 && count <= BATCH);
     const gltf_gpu *g = &k->gpu->g;
     const uint64_t per_v = 2ull * k->nk * k->nk * 4;
-    gpu_descriptor d[16];
+    gpu_descriptor d[20];
     uint32_t n = 0;
     d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_NODES, .buffer = &g->nodes};
     d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_TRIS, .buffer = &g->tris};
@@ -296,6 +302,7 @@ void prt_gltf_kernel_record(gpu_context *ctx, VkCommandBuffer cmd, prt_gltf_kern
     d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT, .buffer = &g->out, .offset = 0, .range = count * per_v};
     for (uint32_t c = 0; c < PRT_BAKE_CHUNKS; c++) d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = &g->sh}; // unused
     d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_LOBES, .buffer = &g->lobes};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_ALOBES, .buffer = &g->alobes};
     k->push.first_vertex = 0;
     gpu_timer_frame_begin(ctx, &k->timer, cmd);
     gpu_timer_begin(ctx, &k->timer, cmd, PRT_GLTF_KERNEL_DISPATCH);
@@ -321,7 +328,7 @@ void prt_gltf_kernel_destroy(gpu_context *ctx, prt_gltf_kernel *k)
     if (k->gpu) {
         gltf_gpu *g = &k->gpu->g;
         gpu_pipeline_destroy(ctx, &g->pipe);
-        gpu_buffer *b[] = {&g->nodes, &g->tris, &g->verts, &g->indices, &g->sh, &g->lobes, &g->out};
+        gpu_buffer *b[] = {&g->nodes, &g->tris, &g->verts, &g->indices, &g->sh, &g->lobes, &g->alobes, &g->out};
         for (size_t i = 0; i < sizeof b / sizeof *b; i++) gpu_buffer_destroy(ctx, b[i]);
     }
     free(k->gpu);
