@@ -13,6 +13,7 @@
 #include "check.h"
 #include "prt/prt_glossy_gltf.h"
 #include "scene/build.h"
+#include "support/gltf_brute.h"
 #include "support/path_gltf_twin.h"
 
 #ifndef BOUNCE_TEST_TMP
@@ -30,74 +31,16 @@ static void unit(double v[3])
     double l = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     for (int c = 0; c < 3; c++) v[c] /= l;
 }
-static void cross(const double a[3], const double b[3], double o[3])
-{
-    o[0] = a[1] * b[2] - a[2] * b[1], o[1] = a[2] * b[0] - a[0] * b[2], o[2] = a[0] * b[1] - a[1] * b[0];
-}
 
-// The brute-force reference on an nt x 4nt grid per hemisphere: [j][i][channel].
+// The brute-force reference (support/gltf_brute.h) in a frame about n other than the bake's: [j][i][channel].
 static void reference(const double n[3], int nt, double *m)
 {
-    double t[3] = {0.2, 1, -0.3}, b[3];
+    double t[3] = {0.2, 1, -0.3};
     double d = t[0] * n[0] + t[1] * n[1] + t[2] * n[2];
     for (int c = 0; c < 3; c++) t[c] -= d * n[c];
     unit(t);
-    cross(n, t, b);
-    int np = 4 * nt;
-    size_t count = (size_t)nt * np;
-    double *y = malloc(sizeof(double) * count * NK), *wt = malloc(sizeof(double) * count), *g = malloc(sizeof(double) * NK * 3);
-    bg_v3 *loc = malloc(sizeof(bg_v3) * count);
-    double dth = M_PI / 2 / nt, dph = 2 * M_PI / np;
-    for (int a = 0; a < nt; a++)
-        for (int k = 0; k < np; k++) {
-            size_t p = (size_t)a * np + k;
-            double th = (a + 0.5) * dth, ph = (k + 0.5) * dph, l[3] = {sin(th) * cos(ph), sin(th) * sin(ph), cos(th)}, w[3];
-            for (int c = 0; c < 3; c++) w[c] = l[0] * t[c] + l[1] * b[c] + l[2] * n[c];
-            sh_eval_d(ORDER, w, y + p * NK);
-            wt[p] = sin(th) * dth * dph;
-            loc[p] = BG_V3((float)l[0], (float)l[1], (float)l[2]);
-        }
-    bg_material mat = {.base = BG_V3(BASE[0], BASE[1], BASE[2]), .metallic = METAL, .roughness = ROUGH, .aniso_cos = 1};
-    memset(m, 0, sizeof(double) * NK * NK * 3);
-    for (size_t pw = 0; pw < count; pw++) {
-        memset(g, 0, sizeof(double) * NK * 3);
-        for (size_t po = 0; po < count; po++) {
-            bg_v3 f = bg_eval(mat, loc[pw], loc[po]);
-            double fw[3] = {f.x * wt[po], f.y * wt[po], f.z * wt[po]};
-            for (int j = 0; j < NK; j++)
-                for (int c = 0; c < 3; c++) g[j * 3 + c] += fw[c] * y[po * NK + j];
-        }
-        double cw = loc[pw].z * wt[pw];
-        for (int j = 0; j < NK; j++)
-            for (int i = 0; i < NK; i++)
-                for (int c = 0; c < 3; c++) m[(j * NK + i) * 3 + c] += cw * y[pw * NK + i] * g[j * 3 + c];
-    }
-    free(y), free(wt), free(g), free(loc);
-}
-
-// One small triangle in the plane through p perpendicular to n, all three normals n: nothing occludes the
-// hemisphere above it.
-static void one_triangle(const double n[3], prt_mesh *m, rt_bvh *bvh)
-{
-    memset(m, 0, sizeof *m);
-    m->vertex_count = 3, m->index_count = 3, m->surface_count = 1;
-    m->positions = calloc(9, sizeof(float)), m->normals = calloc(9, sizeof(float)), m->texcoords = calloc(6, sizeof(float));
-    m->colors = calloc(12, sizeof(float)), m->indices = calloc(3, sizeof(uint32_t)), m->surfaces = calloc(1, sizeof(scene_surface));
-    m->albedo_exponent = calloc(12, sizeof(float));
-    double t[3] = {1, 0, 0}, b[3];
-    cross(n, t, b), unit(b), cross(b, n, t);
-    for (int v = 0; v < 3; v++) {
-        double a = 2 * M_PI * v / 3;
-        for (int c = 0; c < 3; c++) {
-            m->positions[3 * v + c] = (float)(0.01 * (cos(a) * t[c] + sin(a) * b[c]));
-            m->normals[3 * v + c] = (float)n[c];
-            m->albedo_exponent[4 * v + c] = BASE[c];
-        }
-        m->indices[v] = (uint32_t)v;
-    }
-    m->surfaces[0] = (scene_surface){.index_count = 3, .vertex_count = 3, .material = 0};
-    BN_CHECK(rt_bvh_init(bvh, &(rt_bvh_desc){.name = "test", .positions = m->positions, .vertex_count = 3, .indices = m->indices,
-                                             .tri_count = 1}) == BN_OK);
+    gltf_brute_matrix(ORDER, n, t, (bg_material){.base = BG_V3(BASE[0], BASE[1], BASE[2]), .metallic = METAL, .roughness = ROUGH, .aniso_cos = 1},
+                      nt, m);
 }
 
 // The error of the table's linear interpolation in mu: h^2/8 |G0''| between nodes, with h^2 G0'' estimated by the
@@ -140,7 +83,7 @@ static void check_matrix(void)
     reference(n, 16, coarse);
     prt_mesh m;
     rt_bvh bvh;
-    one_triangle(n, &m, &bvh);
+    gltf_one_triangle(n, BASE, &m, &bvh);
     prt_gltf_lobe *lobe = malloc(sizeof *lobe);
     prt_gltf_lobe_for(ROUGH, ORDER, false, lobe);
     double interp = table_interpolation_error(lobe) + roughness_interpolation_error(ROUGH);
@@ -292,7 +235,7 @@ static void check_fit(void)
     double n[3] = {0, 0, 1};
     prt_mesh m;
     rt_bvh bvh;
-    one_triangle(n, &m, &bvh);
+    gltf_one_triangle(n, BASE, &m, &bvh);
     prt_settings s;
     prt_settings_default(&s, PRT_GLOSSY);
     s.order = ORDER, s.rays = 4096;

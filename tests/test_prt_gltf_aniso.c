@@ -19,6 +19,7 @@
 #include "passes/prt_gltf_bake.h"
 #include "passes/prt_render.h"
 #include "scene/build.h"
+#include "support/gltf_brute.h"
 #include "support/path_bed.h"
 
 #define ORDER 5
@@ -30,75 +31,16 @@ static const float BASE[3] = {0.8f, 0.5f, 0.2f};
 
 static gpu_context ctx;
 
+// The test's material for the brute-force integral (support/gltf_brute.h), its anisotropy along the frame's x axis.
+static bg_material brute_material(float strength)
+{
+    return (bg_material){.base = BG_V3(BASE[0], BASE[1], BASE[2]), .metallic = METAL, .roughness = ROUGH, .anisotropy = strength, .aniso_cos = 1};
+}
+
 static void unit(double v[3])
 {
     double l = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     for (int c = 0; c < 3; c++) v[c] /= l;
-}
-static void cross(const double a[3], const double b[3], double o[3])
-{
-    o[0] = a[1] * b[2] - a[2] * b[1], o[1] = a[2] * b[0] - a[0] * b[2], o[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-// M_ji = int_H dw int_H do Y_i(w) (n.w) f(w, o) Y_j(o) on an nt x 4nt midpoint grid per hemisphere, in the frame
-// (a, n x a, n) of the anisotropy direction a (bg_eval's x axis: aniso_cos 1): [j][i][channel].
-static void reference(const double n[3], const double a[3], float strength, int nt, double *m)
-{
-    double b[3];
-    cross(n, a, b);
-    int np = 4 * nt;
-    size_t count = (size_t)nt * np;
-    double *y = malloc(sizeof(double) * count * NK), *wt = malloc(sizeof(double) * count), *g = malloc(sizeof(double) * NK * 3);
-    bg_v3 *loc = malloc(sizeof(bg_v3) * count);
-    double dth = M_PI / 2 / nt, dph = 2 * M_PI / np;
-    for (int i = 0; i < nt; i++)
-        for (int k = 0; k < np; k++) {
-            size_t p = (size_t)i * np + k;
-            double th = (i + 0.5) * dth, ph = (k + 0.5) * dph, l[3] = {sin(th) * cos(ph), sin(th) * sin(ph), cos(th)}, w[3];
-            for (int c = 0; c < 3; c++) w[c] = l[0] * a[c] + l[1] * b[c] + l[2] * n[c];
-            sh_eval_d(ORDER, w, y + p * NK);
-            wt[p] = sin(th) * dth * dph;
-            loc[p] = BG_V3((float)l[0], (float)l[1], (float)l[2]);
-        }
-    bg_material mat = {.base = BG_V3(BASE[0], BASE[1], BASE[2]), .metallic = METAL, .roughness = ROUGH, .anisotropy = strength, .aniso_cos = 1};
-    memset(m, 0, sizeof(double) * NK * NK * 3);
-    for (size_t pw = 0; pw < count; pw++) {
-        memset(g, 0, sizeof(double) * NK * 3);
-        for (size_t po = 0; po < count; po++) {
-            bg_v3 f = bg_eval(mat, loc[pw], loc[po]);
-            double fw[3] = {f.x * wt[po], f.y * wt[po], f.z * wt[po]};
-            for (int j = 0; j < NK; j++)
-                for (int c = 0; c < 3; c++) g[j * 3 + c] += fw[c] * y[po * NK + j];
-        }
-        double cw = loc[pw].z * wt[pw];
-        for (int j = 0; j < NK; j++)
-            for (int i = 0; i < NK; i++)
-                for (int c = 0; c < 3; c++) m[(j * NK + i) * 3 + c] += cw * y[pw * NK + i] * g[j * 3 + c];
-    }
-    free(y), free(wt), free(g), free(loc);
-}
-
-// One small triangle through the origin perpendicular to n, all normals n: nothing occludes the hemisphere.
-static void one_triangle(const double n[3], prt_mesh *m, rt_bvh *bvh)
-{
-    memset(m, 0, sizeof *m);
-    m->vertex_count = 3, m->index_count = 3, m->surface_count = 1;
-    m->positions = calloc(9, sizeof(float)), m->normals = calloc(9, sizeof(float)), m->texcoords = calloc(6, sizeof(float));
-    m->colors = calloc(12, sizeof(float)), m->indices = calloc(3, sizeof(uint32_t)), m->surfaces = calloc(1, sizeof(scene_surface));
-    m->albedo_exponent = calloc(12, sizeof(float));
-    double t[3] = {1, 0, 0}, b[3];
-    cross(n, t, b), unit(b), cross(b, n, t);
-    for (int v = 0; v < 3; v++) {
-        double a = 2 * M_PI * v / 3;
-        for (int c = 0; c < 3; c++) {
-            m->positions[3 * v + c] = (float)(0.01 * (cos(a) * t[c] + sin(a) * b[c]));
-            m->normals[3 * v + c] = (float)n[c];
-        }
-        m->indices[v] = (uint32_t)v;
-    }
-    m->surfaces[0] = (scene_surface){.index_count = 3, .vertex_count = 3, .material = 0};
-    BN_CHECK(rt_bvh_init(bvh, &(rt_bvh_desc){.name = "test", .positions = m->positions, .vertex_count = 3, .indices = m->indices,
-                                             .tri_count = 1}) == BN_OK);
 }
 
 // The linear interpolations' error in mu and phi, integrated as the estimator sees it: at a node the error is
@@ -153,7 +95,7 @@ static void check_strength_zero(void)
     unit(n);
     prt_mesh m;
     rt_bvh bvh;
-    one_triangle(n, &m, &bvh);
+    gltf_one_triangle(n, NULL, &m, &bvh);
     prt_settings s;
     prt_settings_default(&s, PRT_GLOSSY);
     s.order = ORDER, s.rays = 256;
@@ -182,12 +124,12 @@ static void check_matrix(void)
     size_t ne = NK * NK * 3;
     double *ref = malloc(sizeof(double) * ne), *coarse = malloc(sizeof(double) * ne), *iso = malloc(sizeof(double) * ne),
            *sum = calloc(ne, sizeof(double)), *sum2 = calloc(ne, sizeof(double)), *one = malloc(sizeof(double) * ne);
-    reference(n, dir, STRENGTH, 24, ref);
-    reference(n, dir, STRENGTH, 12, coarse);
-    reference(n, dir, 0, 12, iso); // the isotropic material's matrix (coarse: it only has to be far)
+    gltf_brute_matrix(ORDER, n, dir, brute_material(STRENGTH), 24, ref);
+    gltf_brute_matrix(ORDER, n, dir, brute_material(STRENGTH), 12, coarse);
+    gltf_brute_matrix(ORDER, n, dir, brute_material(0), 12, iso); // the isotropic material's matrix (coarse: it only has to be far)
     prt_mesh m;
     rt_bvh bvh;
-    one_triangle(n, &m, &bvh);
+    gltf_one_triangle(n, NULL, &m, &bvh);
     prt_gltf_alobe *tb = malloc(sizeof *tb);
     prt_gltf_alobe_build(ROUGH, STRENGTH, ORDER, false, tb); // the plain projection: what the brute force integrates
     double gmax, interp = interpolation_error(tb, &gmax);

@@ -106,6 +106,24 @@ static bn_result make_pipeline(gpu_context *ctx, const prt_settings *s, gpu_pipe
                                                                 .spec = spec, .spec_count = 4}, p);
 }
 
+// The bake's bindings (make_pipeline's), the sums' binding at [offset, offset + range).
+#define GLTF_DESCRIPTORS (PRT_BAKE_BIND_OUT + 1 + PRT_BAKE_CHUNKS + 2)
+static uint32_t descriptors(const gltf_gpu *g, uint64_t offset, uint64_t range, gpu_descriptor d[GLTF_DESCRIPTORS])
+{
+    uint32_t n = 0;
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_NODES, .buffer = &g->nodes};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_TRIS, .buffer = &g->tris};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_VERTICES, .buffer = &g->verts};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_INDICES, .buffer = &g->indices};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_SH, .buffer = &g->sh};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT, .buffer = &g->out, .offset = offset, .range = range};
+    for (uint32_t c = 0; c < PRT_BAKE_CHUNKS; c++) d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = &g->sh}; // unused
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_LOBES, .buffer = &g->lobes};
+    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_ALOBES, .buffer = &g->alobes};
+    BN_CHECK(n <= GLTF_DESCRIPTORS);
+    return n;
+}
+
 // Every vertex in batches of BATCH (binding offsets: BATCH x 2 L^4 x 4 bytes, a multiple of 256).
 static bn_result dispatch_all(gpu_context *ctx, const gltf_gpu *g, const prt_settings *s, uint32_t vertex_count, uint32_t nk)
 {
@@ -115,17 +133,8 @@ static bn_result dispatch_all(gpu_context *ctx, const gltf_gpu *g, const prt_set
     uint64_t per_v = 2ull * nk * nk * 4;
     for (uint32_t first = 0; first < vertex_count; first += BATCH) {
         uint32_t count = vertex_count - first < BATCH ? vertex_count - first : BATCH;
-        gpu_descriptor d[20];
-        uint32_t n = 0;
-        d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_NODES, .buffer = &g->nodes};
-        d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_TRIS, .buffer = &g->tris};
-        d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_VERTICES, .buffer = &g->verts};
-        d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_INDICES, .buffer = &g->indices};
-        d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_SH, .buffer = &g->sh};
-        d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT, .buffer = &g->out, .offset = first * per_v, .range = count * per_v};
-        for (uint32_t c = 0; c < PRT_BAKE_CHUNKS; c++) d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = &g->sh}; // unused
-        d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_LOBES, .buffer = &g->lobes};
-        d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_ALOBES, .buffer = &g->alobes};
+        gpu_descriptor d[GLTF_DESCRIPTORS];
+        uint32_t n = descriptors(g, first * per_v, count * per_v, d);
         push.first_vertex = first;
         VkCommandBuffer cmd = gpu_cmd_begin(ctx, "prt.bake_gltf");
         gpu_label_begin(ctx, cmd, "prt.bake_gltf");
@@ -292,17 +301,8 @@ void prt_gltf_kernel_record(gpu_context *ctx, VkCommandBuffer cmd, prt_gltf_kern
     BN_CHECK(count > 0 && count <= BATCH);
     const gltf_gpu *g = &k->gpu->g;
     const uint64_t per_v = 2ull * k->nk * k->nk * 4;
-    gpu_descriptor d[20];
-    uint32_t n = 0;
-    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_NODES, .buffer = &g->nodes};
-    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_TRIS, .buffer = &g->tris};
-    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_VERTICES, .buffer = &g->verts};
-    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_INDICES, .buffer = &g->indices};
-    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_SH, .buffer = &g->sh};
-    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_OUT, .buffer = &g->out, .offset = 0, .range = count * per_v};
-    for (uint32_t c = 0; c < PRT_BAKE_CHUNKS; c++) d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_PREV + c, .buffer = &g->sh}; // unused
-    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_LOBES, .buffer = &g->lobes};
-    d[n++] = (gpu_descriptor){.binding = PRT_BAKE_BIND_GLTF_ALOBES, .buffer = &g->alobes};
+    gpu_descriptor d[GLTF_DESCRIPTORS];
+    uint32_t n = descriptors(g, 0, count * per_v, d);
     k->push.first_vertex = 0;
     gpu_timer_frame_begin(ctx, &k->timer, cmd);
     gpu_timer_begin(ctx, &k->timer, cmd, PRT_GLTF_KERNEL_DISPATCH);
