@@ -327,22 +327,15 @@ void prt_gltf_vertex_finish(const double n[3], const float mat[5], uint32_t rays
     }
 }
 
-void prt_gltf_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, const float mat[5], const prt_gltf_lobe *lobe,
-                          uint32_t vertex, double *out)
+void prt_gltf_vertex_sums(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, uint32_t vertex, prt_gltf_lobe_fn lobe,
+                          const void *arg, double n[3], double *ap, double *aq)
 {
     int L = s->order, nk = L * L;
-    double P[PRT_GLTF_MU][PRT_GLTF_MAX_NK], Q[PRT_GLTF_MU][PRT_GLTF_MAX_NK];
-    double mt = mat[3];
-    for (int k = 0; k < PRT_GLTF_MU; k++)
-        for (int q = 0; q < nk; q++) {
-            P[k][q] = (1 - mt) * lobe->g[0][k][q] + mt * lobe->g[1][k][q];
-            Q[k][q] = (1 - mt) * (lobe->g[2][k][q] - lobe->g[0][k][q]) + mt * (lobe->g[3][k][q] - lobe->g[1][k][q]);
-        }
     vec3 nf = v3_load(m->normals + 3 * (size_t)vertex), org = rt_offset_ray(v3_load(m->positions + 3 * (size_t)vertex), nf);
-    double n[3] = {nf.x, nf.y, nf.z}, t[3], b[3];
+    double t[3], b[3];
+    n[0] = nf.x, n[1] = nf.y, n[2] = nf.z;
     prt_gltf_frame(n, t, b);
-    static _Thread_local double ap[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK], aq[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK];
-    memset(ap, 0, sizeof ap), memset(aq, 0, sizeof aq);
+    memset(ap, 0, sizeof(double) * nk * nk), memset(aq, 0, sizeof(double) * nk * nk);
     uint32_t sx, sy;
     prt_strata(s->rays, &sx, &sy);
     for (uint32_t si = 0; si < s->rays; si++) {
@@ -353,10 +346,37 @@ void prt_gltf_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settin
         if (!(mu > 0)) continue;
         double x = wd[0] * t[0] + wd[1] * t[1] + wd[2] * t[2], y = wd[0] * b[0] + wd[1] * b[1] + wd[2] * b[2], r = sqrt(x * x + y * y);
         sh_eval_d(L, wd, yw);
-        lobe_at(L, P, Q, mu, r > 0 ? x / r : 1, r > 0 ? y / r : 0, gp, gq);
+        lobe(arg, mu, r > 0 ? x / r : 1, r > 0 ? y / r : 0, gp, gq);
         for (int q = 0; q < nk; q++)
             for (int i = 0; i < nk; i++) ap[q * nk + i] += gp[q] * yw[i], aq[q * nk + i] += gq[q] * yw[i];
     }
+}
+
+typedef struct iso_lobe {
+    int order;
+    double P[PRT_GLTF_MU][PRT_GLTF_MAX_NK], Q[PRT_GLTF_MU][PRT_GLTF_MAX_NK];
+} iso_lobe;
+
+static void iso_lobe_at(const void *arg, double mu, double cphi, double sphi, double *gp, double *gq)
+{
+    const iso_lobe *l = arg;
+    lobe_at(l->order, l->P, l->Q, mu, cphi, sphi, gp, gq);
+}
+
+void prt_gltf_bake_vertex(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, const float mat[5], const prt_gltf_lobe *lobe,
+                          uint32_t vertex, double *out)
+{
+    int L = s->order, nk = L * L;
+    static _Thread_local iso_lobe l;
+    static _Thread_local double ap[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK], aq[PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK];
+    double mt = mat[3], n[3];
+    l.order = L;
+    for (int k = 0; k < PRT_GLTF_MU; k++)
+        for (int q = 0; q < nk; q++) {
+            l.P[k][q] = (1 - mt) * lobe->g[0][k][q] + mt * lobe->g[1][k][q];
+            l.Q[k][q] = (1 - mt) * (lobe->g[2][k][q] - lobe->g[0][k][q]) + mt * (lobe->g[3][k][q] - lobe->g[1][k][q]);
+        }
+    prt_gltf_vertex_sums(m, bvh, s, vertex, iso_lobe_at, &l, n, ap, aq);
     prt_gltf_vertex_finish(n, mat, s->rays, L, ap, aq, out);
 }
 

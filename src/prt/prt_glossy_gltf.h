@@ -134,6 +134,13 @@ void prt_gltf_frame(const double n[3], double t[3], double b[3]);
 // (pi / rays) R (ap + base_c aq) (R the rotation of the frame to the world). The CPU and the GPU bake end here.
 void prt_gltf_vertex_finish(const double n[3], const float mat[5], uint32_t rays, int order, const double *ap, const double *aq,
                             double *out);
+// The estimator's ray loop, the isotropic and the anisotropic vertex's: for each unoccluded bake direction w of the
+// vertex with mu = n.w > 0, lobe(arg, mu, cos phi, sin phi, gp, gq) gives the lobe's L^2 coefficients at w (phi
+// its azimuth in prt_gltf_frame's (t, b)), summed into ap[q][i] += gp[q] Y_i(w), aq likewise (L^2 x L^2 each, zeroed
+// here); n, t, b: the frame it used.
+typedef void (*prt_gltf_lobe_fn)(const void *arg, double mu, double cphi, double sphi, double *gp, double *gq);
+void prt_gltf_vertex_sums(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, uint32_t vertex, prt_gltf_lobe_fn lobe,
+                          const void *arg, double n[3], double *ap, double *aq);
 // ---- anisotropy (prt_glossy_gltf_aniso.c; the derivation is the header's "Anisotropy") ----
 #define PRT_GLTF_PHI 8          // table nodes in phi_a (period pi)
 #define PRT_GLTF_ANISO_STEPS 8  // strength grid: tables at strength^2 = k / PRT_GLTF_ANISO_STEPS

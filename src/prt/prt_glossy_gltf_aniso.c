@@ -123,43 +123,38 @@ static void lobe_at_aniso(int order, const double *P, const double *Q, double mu
     }
 }
 
+typedef struct aniso_lobe {
+    int order;
+    const double *P, *Q;
+    double cpsi, spsi;
+} aniso_lobe;
+
+static void aniso_lobe_at(const void *arg, double mu, double cphi, double sphi, double *gp, double *gq)
+{
+    const aniso_lobe *l = arg;
+    double pa = atan2(sphi * l->cpsi - cphi * l->spsi, cphi * l->cpsi + sphi * l->spsi); // phi_w - psi
+    lobe_at_aniso(l->order, l->P, l->Q, mu, pa * (PRT_GLTF_PHI / M_PI), cphi, sphi, gp, gq);
+}
+
 void prt_gltf_bake_vertex_aniso(const prt_mesh *m, const rt_bvh *bvh, const prt_settings *s, const float mat[5], const float an[2],
                                 const prt_gltf_alobe *const tab[4], const double tw[4], uint32_t vertex, double *out)
 {
     int L = s->order, nk = L * L;
-    size_t per = (size_t)PRT_GLTF_MU * PRT_GLTF_PHI * PRT_GLTF_MAX_NK;
-    double *P = calloc(2 * per, sizeof(double)), *Q = P + per, mt = mat[3];
+    size_t per = (size_t)PRT_GLTF_MU * PRT_GLTF_PHI * PRT_GLTF_MAX_NK, nm = (size_t)nk * nk;
+    double *P = calloc(2 * per + 2 * nm, sizeof(double)), *Q = P + per, *ap = Q + per, *aq = ap + nm, mt = mat[3], n[3];
     BN_CHECK(P);
+    // The vertex's lobe: the four tables' mix; only the order's L^2 coefficients of each node (the rest stay 0).
     for (int t = 0; t < 4; t++) {
         if (tw[t] == 0) continue;
         const double *g0 = &tab[t]->g[0][0][0][0], *g1 = &tab[t]->g[1][0][0][0], *g2 = &tab[t]->g[2][0][0][0], *g3 = &tab[t]->g[3][0][0][0];
-        for (size_t e = 0; e < per; e++) {
-            P[e] += tw[t] * ((1 - mt) * g0[e] + mt * g1[e]);
-            Q[e] += tw[t] * ((1 - mt) * (g2[e] - g0[e]) + mt * (g3[e] - g1[e]));
-        }
+        for (size_t node = 0; node < per; node += PRT_GLTF_MAX_NK)
+            for (size_t e = node; e < node + (size_t)nk; e++) {
+                P[e] += tw[t] * ((1 - mt) * g0[e] + mt * g1[e]);
+                Q[e] += tw[t] * ((1 - mt) * (g2[e] - g0[e]) + mt * (g3[e] - g1[e]));
+            }
     }
-    vec3 nf = v3_load(m->normals + 3 * (size_t)vertex), org = rt_offset_ray(v3_load(m->positions + 3 * (size_t)vertex), nf);
-    double n[3] = {nf.x, nf.y, nf.z}, t[3], b[3], cpsi = cos(an[1]), spsi = sin(an[1]);
-    prt_gltf_frame(n, t, b);
-    size_t nm = (size_t)PRT_GLTF_MAX_NK * PRT_GLTF_MAX_NK;
-    double *ap = calloc(2 * nm, sizeof(double)), *aq = ap + nm;
-    BN_CHECK(ap);
-    uint32_t sx, sy;
-    prt_strata(s->rays, &sx, &sy);
-    for (uint32_t si = 0; si < s->rays; si++) {
-        vec3 w = prt_direction(s->seed, vertex, si, sx, sy, nf);
-        if (rt_any_hit(bvh, org, w, 0.0f, INFINITY)) continue;
-        double wd[3] = {w.x, w.y, w.z}, yw[PRT_GLTF_MAX_NK], gp[PRT_GLTF_MAX_NK], gq[PRT_GLTF_MAX_NK];
-        double mu = wd[0] * n[0] + wd[1] * n[1] + wd[2] * n[2];
-        if (!(mu > 0)) continue;
-        double x = wd[0] * t[0] + wd[1] * t[1] + wd[2] * t[2], y = wd[0] * b[0] + wd[1] * b[1] + wd[2] * b[2], r = sqrt(x * x + y * y);
-        double cphi = r > 0 ? x / r : 1, sphi = r > 0 ? y / r : 0;
-        double pa = atan2(sphi * cpsi - cphi * spsi, cphi * cpsi + sphi * spsi); // phi_w - psi
-        sh_eval_d(L, wd, yw);
-        lobe_at_aniso(L, P, Q, mu, pa * (PRT_GLTF_PHI / M_PI), cphi, sphi, gp, gq);
-        for (int q = 0; q < nk; q++)
-            for (int i = 0; i < nk; i++) ap[q * nk + i] += gp[q] * yw[i], aq[q * nk + i] += gq[q] * yw[i];
-    }
+    aniso_lobe l = {.order = L, .P = P, .Q = Q, .cpsi = cos(an[1]), .spsi = sin(an[1])};
+    prt_gltf_vertex_sums(m, bvh, s, vertex, aniso_lobe_at, &l, n, ap, aq);
     prt_gltf_vertex_finish(n, mat, s->rays, L, ap, aq, out);
-    free(P), free(ap);
+    free(P);
 }
