@@ -220,12 +220,61 @@ static void test_out_of_memory(gpu_context *ctx)
     }
 }
 
+// The context's memo of compute pipelines (gpu/pipeline.c): the same description gives the same pipeline, another
+// specialisation or name another one; destroying one holder leaves the pipeline to the others (and to the context).
+static bool saxpy_once(gpu_context *ctx, const gpu_pipeline *p, float offset)
+{
+    enum { N = 256 };
+    float x[N], y[N], out[N];
+    for (int i = 0; i < N; i++) x[i] = (float)i, y[i] = 1;
+    gpu_buffer bx, by;
+    bool ok = gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "memo.x", .size = sizeof x, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .data = x}, &bx) == BN_OK &&
+              gpu_buffer_create(ctx, &(gpu_buffer_desc){.name = "memo.y", .size = sizeof y, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, .data = y}, &by) == BN_OK;
+    VkCommandBuffer cmd = gpu_cmd_begin(ctx, "test.memo");
+    struct { float a; uint32_t n; } push = {3.0f, N};
+    gpu_bind(ctx, cmd, p, (gpu_descriptor[]){{.binding = 0, .buffer = &bx}, {.binding = 1, .buffer = &by}}, 2);
+    gpu_push_constants(cmd, p, &push, sizeof push);
+    vkCmdDispatch(cmd, gpu_groups(N, 64), 1, 1);
+    gpu_memory_barrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                       VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_TRANSFER_READ_BIT | VK_ACCESS_2_HOST_READ_BIT);
+    ok = ok && gpu_cmd_submit_wait(ctx, cmd, NULL) == BN_OK && gpu_buffer_readback(ctx, &by, 0, out, sizeof out) == BN_OK;
+    for (int i = 0; ok && i < N; i++) ok = fabsf(out[i] - (3.0f * x[i] + 1 + offset)) <= 1e-6f * (3.0f * x[i] + 1 + offset);
+    gpu_buffer_destroy(ctx, &bx);
+    gpu_buffer_destroy(ctx, &by);
+    return ok;
+}
+
+static void test_pipeline_memo(gpu_context *ctx)
+{
+    const float offsets[2] = {0.25f, 0.5f};
+    uint32_t spec[2];
+    memcpy(&spec[0], &offsets[0], 4), memcpy(&spec[1], &offsets[1], 4);
+    gpu_binding b[] = {{0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}, {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}};
+    gpu_compute_desc d = {.name = "test.memo", .shader = shader(SHADER_test_saxpy_comp), .bindings = b, .binding_count = 2, .push_size = 8,
+                          .spec = &spec[0], .spec_count = 1};
+    gpu_pipeline p[4];
+    uint32_t before = ctx->memo_count;
+    CHECK(gpu_compute_pipeline_create(ctx, &d, &p[0]) == BN_OK && gpu_compute_pipeline_create(ctx, &d, &p[1]) == BN_OK);
+    CHECK(p[0].pipeline == p[1].pipeline && p[0].layout == p[1].layout && p[1].memo, "the same description: one pipeline");
+    d.spec = &spec[1];
+    CHECK(gpu_compute_pipeline_create(ctx, &d, &p[2]) == BN_OK);
+    d.name = "test.memo.other";
+    CHECK(gpu_compute_pipeline_create(ctx, &d, &p[3]) == BN_OK);
+    CHECK(p[2].pipeline != p[0].pipeline && p[3].pipeline != p[2].pipeline, "another specialisation or name: another pipeline");
+    CHECK(ctx->memo_count == before + 3, "memo entries %u -> %u", before, ctx->memo_count);
+    gpu_pipeline_destroy(ctx, &p[0]);
+    CHECK(saxpy_once(ctx, &p[1], offsets[0]), "the pipeline outlives one holder's destroy");
+    CHECK(saxpy_once(ctx, &p[2], offsets[1]), "the other specialisation's constant");
+    for (int i = 1; i < 4; i++) gpu_pipeline_destroy(ctx, &p[i]);
+}
+
 int main(void)
 {
     test_shader_table();
     gpu_context ctx;
     gpu_test_init(&ctx, true);
     test_buffers_and_compute(&ctx);
+    test_pipeline_memo(&ctx);
     test_images_and_graphics(&ctx);
     test_limits(&ctx);
     test_initial_data(&ctx);
