@@ -6,7 +6,8 @@
 //   haar_bake.bake   per scene and transform: the whole bake (mesh, BVH, uploads, rays, transform, readback, rows),
 //                    the rays' submits, the transform alone (GPU: the submits of its dispatches, wall; CPU:
 //                    basis_project over every row) and the CPU rows (threshold, default 1e-5 of the energy, f32;
-//                    with the CPU transform it includes the transform); 3 bakes each (smoke: 1), medians
+//                    with the CPU transform it includes the transform); one untimed warm-up bake (the kernels' compilation, page
+//                    faults), then 3 timed bakes each (smoke: 1), medians
 // Timings are reported, never asserted.
 #include <math.h>
 #include <stdio.h>
@@ -31,9 +32,13 @@ static void bake_row(bench *b, const char *label, const scene *sc, uint32_t cube
     uint32_t vertices = 0;
     double bytes_per_vertex = NAN;
     int n = 0;
-    for (int i = 0; i < reps; i++) {
+    for (int i = -1; i < reps; i++) { // i = -1: the warm-up, not recorded
         prt_haar_data d;
         if (prt_haar_bake_scene(b->ctx, sc, &s, &(prt_haar_bake_desc){.quiet = true, .transform = cpu_transform ? PRT_BAKE_CPU : PRT_BAKE_GPU}, &d, &st)) break;
+        if (i < 0) {
+            prt_haar_data_free(&d);
+            continue;
+        }
         total[n] = st.total_s * 1e3, trace[n] = st.trace_s * 1e3, transform[n] = st.transform_s * 1e3, rows[n] = st.rows_s * 1e3;
         vertices = d.mesh.vertex_count, bytes_per_vertex = prt_haar_bytes_per_vertex(&d);
         prt_haar_data_free(&d);
@@ -44,6 +49,7 @@ static void bake_row(bench *b, const char *label, const scene *sc, uint32_t cube
     bench_param_num(b, "cube_size", cube_size);
     bench_param_str(b, "transport", "shadowed");
     bench_param_str(b, "transform", cpu_transform ? "cpu_double_1_thread" : "gpu");
+    json_kint(b->json, "warmup_bakes", 1);
     if (n < reps) bench_failed(b, "a bake failed"), n = 0;
     bench_param_num(b, "vertices", n ? vertices : NAN);
     bench_param_num(b, "rays", n ? (double)st.rays : NAN);
