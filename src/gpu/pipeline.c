@@ -64,8 +64,9 @@ static const VkSpecializationInfo *make_spec(spec_info *s, const uint32_t *value
 
 // The memo of compiled compute pipelines. Creating a pipeline compiles its shader, and lavapipe's VkPipelineCache
 // keeps nothing (its data is the 32-byte header), so every renderer made again (a test's or the bench's next
-// configuration, the viewer's remade passes) compiled the same shaders again: about 2 to 8 s per RSM renderer
-// under the validation layer. A creation whose shader, specialisation, bindings, push size and name equal an
+// configuration, the viewer's remade passes) compiled the same shaders again: about 2.4 s per RSM renderer in the
+// ASan build under the validation layer (test_rsm's convergence part, 13 renderers: 31.7 s before, 0.9 s with the
+// memo). A creation whose shader, specialisation, bindings, push size and name equal an
 // earlier one's gets that pipeline; the context owns it until gpu_context_finish. Graphics pipelines are not
 // memoised (they carry render state, and none of them is made more than once per renderer).
 typedef struct gpu_pipeline_memo {
